@@ -1,0 +1,47 @@
+"""qpforce: passivity-based full-body force control for torque-controlled humanoids.
+
+Implements Hyon & Cheng, "Passivity-Based Full-Body Force Control for Humanoids and
+Application to Dynamic Balancing and Locomotion" (IROS 2006), with pluggable contact-force
+distributors. Layers: state -> GAF (eqs. 13, 23) -> distribution (eqs. 9-11, 16-18, or a QP)
+-> Jacobian-transpose torques (eq. 12) -> plant.
+"""
+
+from __future__ import annotations
+
+from . import robots, scenarios, solvers
+from .contacts import SupportPolygon, convex_hull_indices
+from .controller import (
+    BalanceController,
+    BalanceReference,
+    ControllerConfig,
+    ControlOutput,
+)
+from .errors import (
+    ConfigError,
+    InvalidOptionError,
+    InvalidProblemError,
+    ModelError,
+    QPForceError,
+    SolverError,
+    UnknownNameError,
+    ZMPOutsideSupportError,
+)
+from .gains import PAPER_GAINS, BalanceGains, PDGains
+from .kinematics import Kinematics
+from .plant import MujocoPlant, Push
+from .simulation import SimulationLog, simulate
+from .solvers import ContactProblem, Distribution, DistributionStatus
+from .state import RobotState, mujoco_to_pinocchio, pinocchio_to_mujoco
+from .torque import TorqueLayer
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "PAPER_GAINS", "BalanceController", "BalanceGains", "BalanceReference", "ConfigError",
+    "ContactProblem", "ControlOutput", "ControllerConfig", "Distribution",
+    "DistributionStatus", "InvalidOptionError", "InvalidProblemError", "Kinematics",
+    "ModelError", "MujocoPlant", "PDGains", "Push", "QPForceError", "RobotState",
+    "SimulationLog", "SolverError", "SupportPolygon", "TorqueLayer", "UnknownNameError",
+    "ZMPOutsideSupportError", "convex_hull_indices", "mujoco_to_pinocchio",
+    "pinocchio_to_mujoco", "robots", "scenarios", "simulate", "solvers",
+]

@@ -1,0 +1,248 @@
+"""The balance controller: state -> GAF -> distribution -> torques (Sec. III, V-B).
+
+Per tick (1 kHz):
+  1. kinematics of the controller's own model (pinocchio) at the measured (q, v);
+  2. GAF: gravity compensation + CoM PD (eqs. 13, 23), optional m c''_ref feed-forward;
+  3. desired moment about the CoM: base roll/pitch PD (qpforce extension, see README) and base
+     heading PD (eq. 19);
+  4. desired ZMP on the wrench's line of action, truncated to the support polygon, F_xy
+     recomputed accordingly (Sec. V-B, footnote 2);
+  5. contact forces from the pluggable distributor (eqs. 9-11, 16-18 for ``pinv``);
+  6. torques tau = -sum J_Sj^T f_j - D q' + tau_a (eq. 12), tau_a = torso PD (eq. 24).
+
+The controller sees only a :class:`~qpforce.state.RobotState` and its own model, never the
+simulator, so it can drive a plant whose model differs (``--plant-mass-scale``).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .attitude import attitude_pd_moment
+from .contacts import SupportPolygon, SupportPolygonCache
+from .errors import ConfigError, QPForceError
+from .gaf import GRAVITY_MPS2, com_pd_force, desired_contact_force
+from .gains import PAPER_GAINS, BalanceGains
+from .kinematics import Kinematics
+from .robots.spec import RobotModel
+from .solvers.problem import ContactProblem, Distribution, DistributionStatus
+from .solvers.registry import Distributor
+from .state import RobotState
+from .torque import TorqueLayer
+from .zmp import truncate_to_support
+
+BOTH_FEET = ("left_foot", "right_foot")
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """Switches and bounds of :class:`BalanceController`.
+
+    Attributes:
+        gains: PD gains (paper's defaults, Sec. V-A).
+        com_pd: apply f_u of eq. 23 (False: gravity compensation and damping only).
+        horizontal_balance: keep f_xu, f_yu (False enforces f_xu = f_yu = 0, Sec. V-C).
+        com_feedforward: add m c''_ref to the GAF (the paper's experiments have it off).
+        base_attitude: base roll/pitch PD through the contact moment (qpforce extension).
+        heading: base yaw PD, eq. 19.
+        torso_attitude: torso PD, eq. 24.
+        min_normal_force_fraction: lower bound on F_z as a fraction of m g (no take-off).
+        zmp_margin_m: the desired ZMP is truncated to the support polygon shrunk by this [m].
+        mu: friction coefficient given to the distributor.
+        min_point_normal_force_N: per-point normal-force bound given to the distributor.
+        fallback_ticks: after a failed distribution, reuse the last good forces for at most
+            this many ticks, then fall back to a uniform split of F.
+        polygon_refresh_ticks: recompute the support polygon every this many ticks.
+    """
+
+    gains: BalanceGains = PAPER_GAINS
+    com_pd: bool = True
+    horizontal_balance: bool = True
+    com_feedforward: bool = False
+    base_attitude: bool = True
+    heading: bool = True
+    torso_attitude: bool = True
+    min_normal_force_fraction: float = 0.2
+    zmp_margin_m: float = 0.01
+    mu: float = 1.0
+    min_point_normal_force_N: float = 0.0
+    fallback_ticks: int = 20
+    polygon_refresh_ticks: int = 10
+
+
+@dataclass
+class BalanceReference:
+    """References at one instant, world frame (positions m, velocities m/s, angles rad)."""
+
+    com_position: np.ndarray
+    com_velocity: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    com_acceleration: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    torso_rotation: np.ndarray = field(default_factory=lambda: np.eye(3))
+    torso_angular_velocity: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    base_rotation: np.ndarray = field(default_factory=lambda: np.eye(3))
+    support_groups: tuple[str, ...] = BOTH_FEET
+
+
+@dataclass
+class ControlOutput:
+    """What the last tick computed (for logging and analysis)."""
+
+    torques_Nm: np.ndarray
+    force_desired_in_world: np.ndarray
+    moment_desired_about_com: np.ndarray
+    zmp_desired: np.ndarray
+    zmp_truncated: bool
+    forces_in_world: np.ndarray
+    active_sites: np.ndarray
+    status: DistributionStatus
+    solve_time_s: float
+    tick_time_s: float
+
+
+class BalanceController:
+    """Hyon & Cheng's passivity-based full-body force controller for one robot."""
+
+    def __init__(self, robot: RobotModel, distributor: Distributor,
+                 config: ControllerConfig | None = None):
+        self.robot = robot
+        self.distributor = distributor
+        self.config = config or ControllerConfig()
+        if not 0.0 <= self.config.min_normal_force_fraction <= 1.0:
+            raise ConfigError("min_normal_force_fraction must be in [0, 1]")
+        self.kin = Kinematics(robot)
+        self.torque_layer = TorqueLayer(robot.damping_Nms, robot.torque_limits_Nm, robot.nv)
+        g = self.config.gains
+        self._com_kp, self._com_kd = g.com.kp_vector, g.com.kd_vector
+        if not self.config.horizontal_balance:
+            self._com_kp[:2] = 0.0
+            self._com_kd[:2] = 0.0
+        self._base_kp = np.zeros(3)
+        self._base_kd = np.zeros(3)
+        if self.config.base_attitude:
+            self._base_kp[:2] = g.base_attitude.kp_vector[:2]
+            self._base_kd[:2] = g.base_attitude.kd_vector[:2]
+        if self.config.heading:
+            self._base_kp[2] = g.heading.kp_vector[2]
+            self._base_kd[2] = g.heading.kd_vector[2]
+        self._torso_kp, self._torso_kd = g.torso.kp_vector, g.torso.kd_vector
+        self._min_fz = self.config.min_normal_force_fraction * robot.mass_kg * GRAVITY_MPS2
+        self._active_cache: dict[tuple[str, ...], np.ndarray] = {}
+        self._polygons = SupportPolygonCache(self.config.zmp_margin_m,
+                                             self.config.polygon_refresh_ticks)
+        self._last_good: tuple[tuple[str, ...], np.ndarray] | None = None
+        self._ticks_since_good = 0
+        self.solver_failures = 0
+        self.fallbacks = 0
+        self.nonfinite_torques = 0
+        self.output: ControlOutput | None = None
+
+    # -- helpers -------------------------------------------------------------------------
+    def active_sites(self, groups: tuple[str, ...]) -> np.ndarray:
+        """Indices (into ``robot.site_names``) of the contact sites of ``groups``."""
+        if groups not in self._active_cache:
+            try:
+                idx = [np.arange(self.robot.group_slices[g].start, self.robot.group_slices[g].stop)
+                       for g in groups]
+            except KeyError as exc:
+                raise ConfigError(f"unknown contact group {exc.args[0]!r}; groups of "
+                                  f"{self.robot.spec.name}: {self.robot.groups}") from None
+            self._active_cache[groups] = np.concatenate(idx) if idx else np.zeros(0, int)
+        return self._active_cache[groups]
+
+    def support_polygon(self, groups: tuple[str, ...],
+                        points: np.ndarray) -> tuple[SupportPolygon, SupportPolygon]:
+        """(support polygon of the active points, the same shrunk by the ZMP margin), cached
+        per contact set and refreshed every ``polygon_refresh_ticks``."""
+        return self._polygons.get(groups, points)
+
+    def base_moment(self, reference: BalanceReference) -> np.ndarray:
+        """Desired moment about the CoM [N m]: base roll/pitch PD (extension) + heading (eq. 19)."""
+        if not (self.config.base_attitude or self.config.heading):
+            return np.zeros(3)
+        return attitude_pd_moment(self.kin.base_rotation, self.kin.base_angular_velocity,
+                                  reference.base_rotation, np.zeros(3),
+                                  self._base_kp, self._base_kd)
+
+    def torso_torques(self, reference: BalanceReference) -> np.ndarray:
+        """tau_a of eq. 24: torso attitude PD mapped through the torso joints' angular Jacobian."""
+        tau_a = np.zeros(self.robot.n_joints)
+        if not self.config.torso_attitude:
+            return tau_a
+        moment = attitude_pd_moment(self.kin.torso_rotation, self.kin.torso_angular_velocity,
+                                    reference.torso_rotation, reference.torso_angular_velocity,
+                                    self._torso_kp, self._torso_kd)
+        idx = self.robot.torso_v_indices
+        tau_a[idx - 6] = self.kin.torso_angular_jacobian[:, idx].T @ moment
+        return tau_a
+
+    # -- the tick ------------------------------------------------------------------------
+    def compute(self, state: RobotState, reference: BalanceReference) -> np.ndarray:
+        """Joint torques (n_joints,) [N m] for the measured state; never NaN."""
+        start = time.perf_counter()
+        kin = self.kin
+        kin.update(state.q, state.v)
+        groups = tuple(reference.support_groups)
+        active = self.active_sites(groups)
+        points = kin.site_positions[active]
+        moment = self.base_moment(reference)
+        if self.config.com_pd:
+            f_u = com_pd_force(kin.com, kin.com_velocity, reference.com_position,
+                               reference.com_velocity, self._com_kp, self._com_kd)
+        else:
+            f_u = np.zeros(3)
+        force = desired_contact_force(
+            self.robot.mass_kg, f_u,
+            reference.com_acceleration if self.config.com_feedforward else None,
+            None, self._min_fz)
+        if len(active):
+            hull, polygon = self.support_polygon(groups, points)
+            ground = float(points[:, 2].sum()) / len(points)
+            zmp, force, truncated = truncate_to_support(kin.com, force, moment, polygon, ground)
+            distribution = self._distribute(groups, points, force, moment, zmp, hull)
+            forces = distribution.forces_in_world
+        else:
+            zmp, truncated = np.full(2, np.nan), False
+            distribution = Distribution(np.zeros((0, 3)))
+            forces = distribution.forces_in_world
+        tau_a = self.torso_torques(reference)
+        tau = self.torque_layer.torques(kin.site_jacobians[active], kin.com_jacobian, forces,
+                                        state.v[6:], tau_a)
+        if not np.all(np.isfinite(tau)):
+            self.nonfinite_torques += 1
+            tau = -self.robot.damping_Nms * np.nan_to_num(state.v[6:])
+            np.clip(tau, -self.robot.torque_limits_Nm, self.robot.torque_limits_Nm, out=tau)
+        self.output = ControlOutput(tau, force, moment, zmp, truncated, forces, active,
+                                    distribution.status, distribution.solve_time_s,
+                                    time.perf_counter() - start)
+        return tau
+
+    def _distribute(self, groups: tuple[str, ...], points: np.ndarray, force: np.ndarray,
+                    moment: np.ndarray, zmp: np.ndarray, hull: SupportPolygon) -> Distribution:
+        try:
+            problem = ContactProblem(points, self.kin.com, force,
+                                     np.array([0.0, 0.0, moment[2]]), zmp, self.config.mu,
+                                     self.config.min_point_normal_force_N, support=hull)
+            result = self.distributor.distribute(problem)
+            if result.status in (DistributionStatus.OPTIMAL, DistributionStatus.INACCURATE) \
+                    and np.all(np.isfinite(result.forces_in_world)):
+                self._last_good = (groups, result.forces_in_world)
+                self._ticks_since_good = 0
+                return result
+            self.solver_failures += 1
+        except QPForceError:
+            self.solver_failures += 1
+        return self._fallback(groups, points, force)
+
+    def _fallback(self, groups: tuple[str, ...], points: np.ndarray,
+                  force: np.ndarray) -> Distribution:
+        """Last good forces (same support, at most ``fallback_ticks``), else F split evenly."""
+        self.fallbacks += 1
+        self._ticks_since_good += 1
+        if (self._last_good is not None and self._last_good[0] == groups
+                and self._ticks_since_good <= self.config.fallback_ticks):
+            return Distribution(self._last_good[1].copy(), DistributionStatus.FALLBACK)
+        even = np.tile(force / len(points), (len(points), 1))
+        return Distribution(even, DistributionStatus.FALLBACK)

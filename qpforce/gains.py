@@ -1,0 +1,45 @@
+"""Gain sets. Defaults are the paper's (Sec. V-A) unless marked as a qpforce extension."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class PDGains:
+    """A diagonal PD pair; scalars apply to every axis."""
+
+    kp: float | tuple[float, float, float]
+    kd: float | tuple[float, float, float]
+
+    @property
+    def kp_vector(self) -> np.ndarray:
+        return np.broadcast_to(np.asarray(self.kp, dtype=float), (3,)).copy()
+
+    @property
+    def kd_vector(self) -> np.ndarray:
+        return np.broadcast_to(np.asarray(self.kd, dtype=float), (3,)).copy()
+
+
+@dataclass(frozen=True)
+class BalanceGains:
+    """Gains of the balance controller.
+
+    Attributes:
+        com: CoM PD of eq. 23 [N/m, N s/m] per axis (x, y, z); paper: (100, 50) horizontal,
+            (5000, 500) vertical.
+        torso: torso attitude PD of eq. 24 [N m/rad, N m s/rad]; paper (1000, 10).
+        heading: base yaw PD of eq. 19 [N m/rad, N m s/rad]; paper (1000, 10).
+        base_attitude: base roll/pitch PD, a qpforce extension (the paper leaves the pelvis
+            attitude uncontrolled; DESIGN.md Sec. 5) [N m/rad, N m s/rad].
+    """
+
+    com: PDGains = PDGains(kp=(100.0, 100.0, 5000.0), kd=(50.0, 50.0, 500.0))
+    torso: PDGains = PDGains(kp=1000.0, kd=10.0)
+    heading: PDGains = PDGains(kp=1000.0, kd=10.0)
+    base_attitude: PDGains = PDGains(kp=400.0, kd=40.0)
+
+
+PAPER_GAINS = BalanceGains()

@@ -1,0 +1,64 @@
+"""CoM and contact-point kinematics with pinocchio (the controller's model).
+
+Computes, into preallocated arrays, everything the torque layer and the GAF need:
+- the CoM c, its velocity and its Jacobian J_C (3, nv), world frame [m, m/s];
+- each contact site's position p_j and linear Jacobian J_pj (3, nv), world-aligned
+  (pinocchio LOCAL_WORLD_ALIGNED), so that J_Sj = J_pj - J_C = d(p_j - c)/dq (Sec. III-C);
+- base and torso rotations (world) and angular velocities (world) and the torso's angular
+  Jacobian (for eq. 24).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from .robots.spec import RobotModel
+
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+class Kinematics:
+    """A pinocchio workspace for one robot; call :meth:`update` once per control tick."""
+
+    def __init__(self, robot: RobotModel):
+        self.robot = robot
+        self.model = robot.model
+        self.data = self.model.createData()
+        n_sites = len(robot.site_names)
+        nv = self.model.nv
+        self._site_ids = [robot.frame_id(s) for s in robot.site_names]
+        self._torso_joint = robot.torso_joint_id
+        self.com = np.zeros(3)
+        self.com_velocity = np.zeros(3)
+        self.com_jacobian = np.zeros((3, nv))
+        self.site_positions = np.zeros((n_sites, 3))
+        self.site_jacobians = np.zeros((n_sites, 3, nv))
+        self.base_rotation = np.eye(3)
+        self.base_angular_velocity = np.zeros(3)
+        self.torso_rotation = np.eye(3)
+        self.torso_angular_velocity = np.zeros(3)
+        self.torso_angular_jacobian = np.zeros((3, nv))
+
+    def update(self, q: np.ndarray, v: np.ndarray) -> None:
+        """Forward kinematics, CoM, Jacobians at (q, v) [pinocchio convention]."""
+        model, data = self.model, self.data
+        self.com_jacobian[:] = pin.jacobianCenterOfMass(model, data, q, False)
+        self.com[:] = data.com[0]
+        np.dot(self.com_jacobian, v, out=self.com_velocity)
+        pin.computeJointJacobians(model, data)
+        pin.updateFramePlacements(model, data)
+        for k, fid in enumerate(self._site_ids):
+            self.site_positions[k] = data.oMf[fid].translation
+            self.site_jacobians[k] = pin.getFrameJacobian(model, data, fid, _LWA)[:3]
+        self.base_rotation[:] = data.oMi[1].rotation
+        np.dot(self.base_rotation, v[3:6], out=self.base_angular_velocity)
+        self.torso_rotation[:] = data.oMi[self._torso_joint].rotation
+        self.torso_angular_jacobian[:] = pin.getJointJacobian(
+            model, data, self._torso_joint, _LWA
+        )[3:]
+        np.dot(self.torso_angular_jacobian, v, out=self.torso_angular_velocity)
+
+    def site_velocities(self, v: np.ndarray) -> np.ndarray:
+        """Linear velocities (n_sites, 3) of the contact sites, world frame [m/s]."""
+        return self.site_jacobians @ v

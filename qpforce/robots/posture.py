@@ -1,0 +1,67 @@
+"""Nominal standing posture: feet flat on z = 0, knees bent to reach a CoM height."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from ..errors import ConfigError
+from .spec import RobotModel
+
+
+def _place(robot: RobotModel, kappa: float, lean: float) -> np.ndarray:
+    """Configuration with knees at ``kappa``, legs tilted by ``lean`` about the ankles, the
+    pelvis upright, the mean of the contact bodies' origins at x = y = 0 and the lowest
+    contact site at z = 0."""
+    model = robot.model
+    data = model.createData()
+    q = pin.neutral(model)
+    for hip, knee, ankle in robot.spec.sagittal_chains.values():
+        q[robot.q_index(hip)] = -0.5 * kappa - lean
+        q[robot.q_index(knee)] = kappa
+        q[robot.q_index(ankle)] = -0.5 * kappa + lean
+    pin.framesForwardKinematics(model, data, q)
+    feet = np.array([data.oMf[robot.frame_id(b)].translation
+                     for b in robot.spec.contact_bodies.values()])
+    sites_z = [data.oMf[robot.frame_id(s)].translation[2] for s in robot.site_names]
+    q[0] -= feet[:, 0].mean()
+    q[1] -= feet[:, 1].mean()
+    q[2] -= min(sites_z)
+    return q
+
+
+def standing_configuration(
+    robot: RobotModel, com_height_m: float | None = None, com_x_m: float = 0.0
+) -> np.ndarray:
+    """Pinocchio configuration q of a symmetric stance with the CoM at (com_x_m, ~0, height).
+
+    Solves for the knee angle and the leg lean by Newton's method with finite differences.
+    Raises :class:`ConfigError` if the height is out of reach (straight legs or a deep squat).
+    """
+    height = robot.spec.nominal_com_height_m if com_height_m is None else float(com_height_m)
+    model = robot.model
+    data = model.createData()
+
+    def com_of(x: np.ndarray) -> np.ndarray:
+        q = _place(robot, x[0], x[1])
+        c = pin.centerOfMass(model, data, q)
+        return np.array([c[2] - height, c[0] - com_x_m])
+
+    x = np.array([1.0, 0.0])
+    for _ in range(50):
+        r = com_of(x)
+        if np.max(np.abs(r)) < 1e-9:
+            break
+        jac = np.empty((2, 2))
+        for i in range(2):
+            dx = np.zeros(2)
+            dx[i] = 1e-6
+            jac[:, i] = (com_of(x + dx) - r) / 1e-6
+        x = x - np.linalg.solve(jac, r)
+        x[0] = np.clip(x[0], 0.05, 2.4)
+    if np.max(np.abs(com_of(x))) > 1e-6:
+        raise ConfigError(
+            f"robot {robot.spec.name!r} cannot stand with its CoM at {height:.3f} m "
+            f"(try a height between the deep-squat and straight-leg heights)"
+        )
+    return _place(robot, x[0], x[1])

@@ -1,0 +1,142 @@
+"""Robot description the controller needs beyond the MJCF: contact sites, key bodies, damping.
+
+A :class:`RobotSpec` names things; :class:`RobotModel` is the controller's own model of the
+robot (pinocchio, from the same MJCF the plant loads), with index maps and actuator limits.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from ..errors import ModelError
+
+
+@dataclass(frozen=True)
+class RobotSpec:
+    """What qpforce needs to know about a humanoid besides its MJCF.
+
+    Attributes:
+        name: registry name.
+        mjcf_path: absolute path to the MJCF file.
+        base_body: floating-base body (the pelvis).
+        torso_body: body whose world attitude eq. 24 controls (the HAT / trunk).
+        torso_joints: joints that carry the torso PD torque (eq. 24).
+        contact_groups: contact group (limb) name -> sites at its contact points (sole corners).
+        contact_bodies: contact group name -> the body whose geoms touch the ground.
+        sagittal_chains: contact group -> (hip pitch, knee, ankle pitch) joints, used only to
+            build the nominal standing posture.
+        joint_damping_Nms: joint-name prefix -> damping d [N m s/rad] of eq. 12; the first
+            matching prefix wins, ``"*"`` is the default.
+        nominal_com_height_m: CoM height of the default standing posture [m].
+    """
+
+    name: str
+    mjcf_path: Path
+    base_body: str
+    torso_body: str
+    torso_joints: tuple[str, ...]
+    contact_groups: dict[str, tuple[str, ...]]
+    contact_bodies: dict[str, str]
+    sagittal_chains: dict[str, tuple[str, str, str]]
+    joint_damping_Nms: dict[str, float] = field(default_factory=lambda: {"*": 2.0})
+    nominal_com_height_m: float = 0.80
+
+
+class RobotModel:
+    """The controller's model: a pinocchio model built from the spec's MJCF, plus index maps.
+
+    Attributes:
+        spec: the :class:`RobotSpec`.
+        model: ``pinocchio.Model`` (free-flyer root, joints in MJCF order).
+        mass_kg: total mass [kg].
+        joint_names: actuated joint names in velocity order (v[6:]).
+        torque_limits_Nm: |tau| bound per joint (nv - 6,), from the MJCF motors' ctrlrange.
+        damping_Nms: joint damping D (nv - 6,) of eq. 12.
+        site_names: all contact sites, group after group; ``group_slices`` index them.
+    """
+
+    def __init__(self, spec: RobotSpec):
+        self.spec = spec
+        path = Path(spec.mjcf_path)
+        if not path.is_file():
+            raise ModelError(f"MJCF file of robot {spec.name!r} not found: {path}")
+        self.model = pin.buildModelFromMJCF(str(path))
+        if self.model.joints[1].shortname() != "JointModelFreeFlyer":
+            raise ModelError(
+                f"robot {spec.name!r}: the first joint must be a free joint (floating base), "
+                f"got {self.model.joints[1].shortname()}"
+            )
+        self.mass_kg = float(sum(inertia.mass for inertia in self.model.inertias))
+        self.nq, self.nv = self.model.nq, self.model.nv
+        self.n_joints = self.nv - 6
+        self.joint_names: list[str] = [self.model.names[i] for i in range(2, self.model.njoints)]
+        if any(self.model.joints[i].nv != 1 for i in range(2, self.model.njoints)):
+            raise ModelError(f"robot {spec.name!r}: only 1-DOF joints after the free joint")
+        self._frame_ids: dict[str, int] = {}
+        self.site_names: list[str] = []
+        self.group_slices: dict[str, slice] = {}
+        for group, sites in spec.contact_groups.items():
+            start = len(self.site_names)
+            for site in sites:
+                self.frame_id(site)
+                self.site_names.append(site)
+            self.group_slices[group] = slice(start, len(self.site_names))
+        self.base_joint_id = 1
+        self.torso_joint_id = self.model.frames[self.frame_id(spec.torso_body)].parentJoint
+        self.torso_v_indices = np.array([self.v_index(j) for j in spec.torso_joints])
+        self.torque_limits_Nm = self._read_torque_limits(path)
+        self.damping_Nms = np.array([self._damping_of(n) for n in self.joint_names])
+
+    def frame_id(self, name: str) -> int:
+        """pinocchio frame id of a site or body; a clear error if it is missing."""
+        if name not in self._frame_ids:
+            if not self.model.existFrame(name):
+                raise ModelError(
+                    f"robot {self.spec.name!r} has no site or body named {name!r}; "
+                    f"contact sites must exist in {self.spec.mjcf_path.name}"
+                )
+            self._frame_ids[name] = self.model.getFrameId(name)
+        return self._frame_ids[name]
+
+    def v_index(self, joint_name: str) -> int:
+        """Index of a 1-DOF joint in the generalized velocity v (free flyer = 0..5)."""
+        if not self.model.existJointName(joint_name):
+            raise ModelError(f"robot {self.spec.name!r} has no joint {joint_name!r}")
+        return self.model.joints[self.model.getJointId(joint_name)].idx_v
+
+    def q_index(self, joint_name: str) -> int:
+        """Index of a 1-DOF joint in the configuration q."""
+        self.v_index(joint_name)
+        return self.model.joints[self.model.getJointId(joint_name)].idx_q
+
+    @property
+    def groups(self) -> list[str]:
+        return list(self.spec.contact_groups)
+
+    def _damping_of(self, joint: str) -> float:
+        for prefix, value in self.spec.joint_damping_Nms.items():
+            if prefix != "*" and joint.startswith(prefix):
+                return float(value)
+        return float(self.spec.joint_damping_Nms.get("*", 0.0))
+
+    def _read_torque_limits(self, path: Path) -> np.ndarray:
+        import mujoco  # reading the model description only; the controller never sees MjData
+
+        mj_model = mujoco.MjModel.from_xml_path(str(path))
+        limits = np.full(self.n_joints, np.inf)
+        for a in range(mj_model.nu):
+            joint = mj_model.joint(int(mj_model.actuator_trnid[a, 0])).name
+            if joint in self.joint_names and mj_model.actuator_ctrllimited[a]:
+                gear = abs(mj_model.actuator_gear[a, 0])
+                lo, hi = mj_model.actuator_ctrlrange[a]
+                limits[self.joint_names.index(joint)] = gear * max(abs(lo), abs(hi))
+        return limits
+
+    @cached_property
+    def actuator_joint_order(self) -> list[str]:
+        return list(self.joint_names)

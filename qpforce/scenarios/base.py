@@ -1,0 +1,91 @@
+"""Scenario interface and registry: a scenario gives the initial state, the references and
+the controller configuration of one of the paper's experiments."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+from ..controller import BalanceReference, ControllerConfig
+from ..errors import UnknownNameError
+from ..plant import Push
+from ..robots.spec import RobotModel
+
+
+class Scenario(Protocol):
+    """What :func:`qpforce.simulation.simulate` needs from a scenario."""
+
+    name: str
+    default_duration_s: float
+
+    def initial_state(self, robot: RobotModel) -> tuple[np.ndarray, np.ndarray]: ...
+
+    def reference(self, time_s: float) -> BalanceReference: ...
+
+    def controller_config(self, base: ControllerConfig) -> ControllerConfig: ...
+
+    def pushes(self) -> list[Push]: ...
+
+    def describe(self) -> dict: ...
+
+
+@dataclass(frozen=True)
+class ScenarioEntry:
+    name: str
+    factory: Callable[..., Scenario]
+    description: str
+
+
+_REGISTRY: dict[str, ScenarioEntry] = {}
+
+
+def register_scenario(name: str, factory: Callable[..., Scenario], description: str) -> None:
+    _REGISTRY[name] = ScenarioEntry(name, factory, description)
+
+
+def available() -> list[str]:
+    return sorted(_REGISTRY)
+
+
+def entries() -> list[ScenarioEntry]:
+    return [_REGISTRY[n] for n in available()]
+
+
+def make_scenario(name: str, **config) -> Scenario:
+    """Build a registered scenario; an error that lists the available names otherwise."""
+    if name not in _REGISTRY:
+        raise UnknownNameError(
+            f"unknown scenario {name!r}; available scenarios: {', '.join(available())}")
+    return _REGISTRY[name].factory(**config)
+
+
+def smoothstep(t: float, t0: float, ramp_s: float) -> tuple[float, float, float]:
+    """C2 ramp 0 -> 1 over [t0, t0 + ramp_s]: value, first and second derivatives."""
+    if ramp_s <= 0:
+        return (1.0, 0.0, 0.0) if t >= t0 else (0.0, 0.0, 0.0)
+    s = (t - t0) / ramp_s
+    if s <= 0:
+        return 0.0, 0.0, 0.0
+    if s >= 1:
+        return 1.0, 0.0, 0.0
+    v = s**3 * (10 - 15 * s + 6 * s * s)
+    d1 = 30 * s * s * (1 - s) ** 2 / ramp_s
+    d2 = 60 * s * (1 - s) * (1 - 2 * s) / ramp_s**2
+    return v, d1, d2
+
+
+def ramped_sine(t: float, amplitude: float, frequency_hz: float, t0: float,
+                ramp_s: float) -> tuple[float, float, float]:
+    """a(t) sin(w (t - t0)) with the amplitude ramped in smoothly; value, d/dt, d2/dt2."""
+    e, de, dde = smoothstep(t, t0, ramp_s)
+    if t <= t0:
+        return 0.0, 0.0, 0.0
+    w = 2 * np.pi * frequency_hz
+    s, c = np.sin(w * (t - t0)), np.cos(w * (t - t0))
+    value = amplitude * e * s
+    d1 = amplitude * (de * s + e * w * c)
+    d2 = amplitude * (dde * s + 2 * de * w * c - e * w * w * s)
+    return value, d1, d2

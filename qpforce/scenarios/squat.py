@@ -1,0 +1,82 @@
+"""Scenario ``squat``: balanced squatting with torso swinging (Sec. V-B, Figs. 6-7).
+
+x_ref = y_ref = 0 (the origin is the centre of the feet, at the ankles), z_ref a sinusoid,
+torso pitch reference a sinusoid; amplitudes ramp in over ``ramp_s`` after ``start_s``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, replace
+
+import numpy as np
+
+from ..attitude import rotation_rpy
+from ..controller import BOTH_FEET, BalanceReference, ControllerConfig
+from ..plant import Push
+from ..robots.posture import standing_configuration
+from ..robots.spec import RobotModel
+from .base import ramped_sine
+
+
+@dataclass(frozen=True)
+class SquatConfig:
+    """Squat references (defaults: 8 cm peak to peak at 0.5 Hz, torso pitch +-0.2 rad at
+    0.25 Hz, both around a 0.79 m CoM height).
+
+    Attributes:
+        com_height_m: mean CoM height [m]; the robot starts standing at this height.
+        squat_amplitude_m: half of the peak-to-peak CoM height motion [m].
+        squat_frequency_hz: [Hz].
+        torso_pitch_amplitude_rad: [rad].
+        torso_frequency_hz: [Hz].
+        start_s: the motion starts after standing still this long [s].
+        ramp_s: the amplitudes ramp in over this time [s].
+        com_feedforward: add m c''_ref to the GAF (paper: off).
+        duration_s: default duration [s].
+    """
+
+    com_height_m: float = 0.79
+    squat_amplitude_m: float = 0.04
+    squat_frequency_hz: float = 0.5
+    torso_pitch_amplitude_rad: float = 0.2
+    torso_frequency_hz: float = 0.25
+    start_s: float = 0.5
+    ramp_s: float = 1.0
+    com_feedforward: bool = False
+    duration_s: float = 10.0
+
+
+class SquatScenario:
+    name = "squat"
+
+    def __init__(self, **config):
+        self.config = SquatConfig(**config)
+        self.default_duration_s = self.config.duration_s
+
+    def initial_state(self, robot: RobotModel) -> tuple[np.ndarray, np.ndarray]:
+        q = standing_configuration(robot, self.config.com_height_m)
+        return q, np.zeros(robot.nv)
+
+    def reference(self, time_s: float) -> BalanceReference:
+        c = self.config
+        z, dz, ddz = ramped_sine(time_s, c.squat_amplitude_m, c.squat_frequency_hz,
+                                 c.start_s, c.ramp_s)
+        pitch, dpitch, _ = ramped_sine(time_s, c.torso_pitch_amplitude_rad,
+                                       c.torso_frequency_hz, c.start_s, c.ramp_s)
+        return BalanceReference(
+            com_position=np.array([0.0, 0.0, c.com_height_m + z]),
+            com_velocity=np.array([0.0, 0.0, dz]),
+            com_acceleration=np.array([0.0, 0.0, ddz]),
+            torso_rotation=rotation_rpy(0.0, pitch, 0.0),
+            torso_angular_velocity=np.array([0.0, dpitch, 0.0]),
+            support_groups=BOTH_FEET,
+        )
+
+    def controller_config(self, base: ControllerConfig) -> ControllerConfig:
+        return replace(base, com_feedforward=base.com_feedforward or self.config.com_feedforward)
+
+    def pushes(self) -> list[Push]:
+        return []
+
+    def describe(self) -> dict:
+        return {"name": self.name, **asdict(self.config)}

@@ -1,0 +1,162 @@
+"""Closed loop: scenario references -> controller -> MuJoCo plant, at the plant's 1 kHz.
+
+:func:`simulate` returns a :class:`SimulationLog` of time series (CoM and reference, ZMP
+desired and measured, attitudes, contact forces commanded and measured, torques, timings,
+energy terms) that metrics, figures and tests read.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .attitude import orientation_error, rpy_of
+from .contacts import SupportPolygon
+from .controller import BalanceController, ControllerConfig
+from .plant import MujocoPlant, Push
+from .robots.spec import RobotModel
+from .scenarios.base import Scenario
+from .solvers.registry import Distributor
+
+
+@dataclass
+class SimulationLog:
+    """Time series, one row per control tick (arrays with a leading time axis)."""
+
+    scenario: str
+    distributor: str
+    robot: str
+    groups: list[str]
+    joint_names: list[str]
+    dt_s: float
+    pushes: list[Push] = field(default_factory=list)
+    series: dict[str, np.ndarray] = field(default_factory=dict)
+    fell: bool = False
+    fall_time_s: float | None = None
+    wall_time_s: float = 0.0
+    counters: dict[str, int] = field(default_factory=dict)
+    scenario_config: dict = field(default_factory=dict)
+    controller_config: dict = field(default_factory=dict)
+
+    def __getitem__(self, key: str) -> np.ndarray:
+        return self.series[key]
+
+    @property
+    def n(self) -> int:
+        return len(self.series["t"])
+
+    def save_npz(self, path) -> None:
+        np.savez_compressed(path, **self.series)
+
+
+_SERIES_SHAPES = {
+    "t": (), "com": (3,), "com_ref": (3,), "com_velocity": (3,), "com_velocity_ref": (3,),
+    "zmp_desired": (2,), "zmp_measured": (2,), "zmp_inside": (), "zmp_margin_m": (),
+    "torso_rpy": (3,), "torso_ref_rpy": (3,), "torso_error_rad": (), "base_rpy": (3,),
+    "force_desired": (3,), "moment_desired": (3,), "normal_force_measured": (),
+    "solve_time_us": (), "tick_time_us": (), "kinetic_energy_J": (), "damping_power_W": (),
+    "push_power_W": (), "com_potential_J": (), "push_force": (3,), "non_foot_contact": (),
+}
+
+
+def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor,
+             duration_s: float | None = None, base_config: ControllerConfig | None = None,
+             pushes: list[Push] | None = None, plant_mass_scale: float = 1.0,
+             mu: float | None = None, progress: bool = False,
+             stop_after_fall_s: float = 0.5) -> SimulationLog:
+    """Run ``scenario`` with ``distributor`` on a MuJoCo plant of ``robot``."""
+    config = scenario.controller_config(base_config or ControllerConfig())
+    controller = BalanceController(robot, distributor, config)
+    plant = MujocoPlant(robot, mass_scale=plant_mass_scale, mu=mu)
+    q0, v0 = scenario.initial_state(robot)
+    plant.reset(q0, v0)
+    all_pushes = list(scenario.pushes()) + list(pushes or [])
+    plant.add_pushes(all_pushes)
+    duration = scenario.default_duration_s if duration_s is None else float(duration_s)
+    n = int(round(duration / plant.dt))
+    groups = list(robot.groups)
+    s = {k: np.zeros((n, *shape)) for k, shape in _SERIES_SHAPES.items()}
+    s["forces_commanded"] = np.zeros((n, len(groups), 3))
+    s["forces_measured"] = np.zeros((n, len(groups), 3))
+    s["torques"] = np.zeros((n, robot.n_joints))
+    site_ids = [plant.model.site(name).id for name in robot.site_names]
+    com0_z = plant.com()[2]
+    log = SimulationLog(scenario.name, getattr(distributor, "name", type(distributor).__name__),
+                        robot.spec.name, groups, list(robot.joint_names), plant.dt, all_pushes,
+                        scenario_config=scenario.describe(),
+                        controller_config={k: v for k, v in vars(config).items()
+                                           if k != "gains"})
+    kp_com = controller._com_kp if config.com_pd else np.zeros(3)
+    fall_tick = None
+    wall0 = time.perf_counter()
+    next_report = 0.1
+    k = 0
+    for k in range(n):
+        t = k * plant.dt
+        state = plant.state()
+        ref = scenario.reference(t)
+        tau = controller.compute(state, ref)
+        plant.step(tau)
+        out = controller.output
+        kin = controller.kin
+        # ---- log -------------------------------------------------------------------
+        s["t"][k] = t
+        s["com"][k] = kin.com
+        s["com_ref"][k] = ref.com_position
+        s["com_velocity"][k] = kin.com_velocity
+        s["com_velocity_ref"][k] = ref.com_velocity
+        s["zmp_desired"][k] = out.zmp_desired
+        per_group, zmp_meas, fz_total, other = plant.contact_measurements()
+        s["zmp_measured"][k] = zmp_meas
+        s["normal_force_measured"][k] = fz_total
+        active_pts = plant.data.site_xpos[[site_ids[i] for i in out.active_sites]]
+        if len(active_pts) and np.all(np.isfinite(zmp_meas)):
+            poly = SupportPolygon.from_points(active_pts)
+            margin = -poly.signed_distance(zmp_meas)
+            s["zmp_margin_m"][k] = margin
+            s["zmp_inside"][k] = margin >= -1e-3  # sphere contacts sit within 1 mm of the sites
+        s["torso_rpy"][k] = rpy_of(kin.torso_rotation)
+        s["torso_ref_rpy"][k] = rpy_of(ref.torso_rotation)
+        s["torso_error_rad"][k] = np.linalg.norm(
+            orientation_error(kin.torso_rotation, ref.torso_rotation))
+        s["base_rpy"][k] = rpy_of(kin.base_rotation)
+        s["force_desired"][k] = out.force_desired_in_world
+        s["moment_desired"][k] = out.moment_desired_about_com
+        for gi, g in enumerate(groups):
+            sl = robot.group_slices[g]
+            mask = (out.active_sites >= sl.start) & (out.active_sites < sl.stop)
+            s["forces_commanded"][k, gi] = out.forces_in_world[mask].sum(axis=0)
+            s["forces_measured"][k, gi] = per_group[g]
+        s["torques"][k] = tau
+        s["solve_time_us"][k] = out.solve_time_s * 1e6
+        s["tick_time_us"][k] = out.tick_time_s * 1e6
+        s["kinetic_energy_J"][k] = plant.kinetic_energy()
+        qd = state.v[6:]
+        s["damping_power_W"][k] = float(qd @ (robot.damping_Nms * qd))
+        s["push_power_W"][k] = plant.push_power(t)
+        e = kin.com - ref.com_position
+        s["com_potential_J"][k] = 0.5 * float(e @ (kp_com * e))
+        s["push_force"][k] = plant.push_force(t)[1]
+        s["non_foot_contact"][k] = other
+        if fall_tick is None and (other or kin.com[2] < 0.5 * com0_z):
+            fall_tick = k
+            log.fell, log.fall_time_s = True, t
+        if fall_tick is not None and (k - fall_tick) * plant.dt >= stop_after_fall_s:
+            break
+        if progress and (k + 1) / n >= next_report:
+            elapsed = time.perf_counter() - wall0
+            print(f"  {scenario.name}/{log.distributor}: t = {t + plant.dt:5.2f} / {duration:.2f} s"
+                  f"  ({elapsed:5.1f} s wall)", file=sys.stderr, flush=True)
+            next_report += 0.1
+    log.wall_time_s = time.perf_counter() - wall0
+    log.series = {key: val[: k + 1] for key, val in s.items()}
+    log.counters = {
+        "solver_failures": controller.solver_failures,
+        "fallbacks": controller.fallbacks,
+        "nonfinite_torques": controller.nonfinite_torques,
+        "torque_saturations": controller.torque_layer.saturated,
+    }
+    return log

@@ -1,0 +1,127 @@
+"""The paper's closed-form distributor (Sec. III-B, III-E): eqs. 9-11 and 16-18.
+
+Normal forces (eq. 10): f_z = A_z^# f_zP [x_P, y_P, 1]^T with the RIGHT pseudo-inverse
+A_z^# = A_z^T (A_z A_z^T)^-1 (the paper prints A_z^T (A_z^T A_z)^-1, a misprint: A_z^T A_z is
+alpha x alpha of rank 3, singular for alpha > 3). The horizontal GAF is distributed with the
+same weights (eq. 11: A is A_z repeated per axis), so every f_j = w_j F is parallel to F and
+the wrench's line of action passes through the ZMP.
+
+Yaw moment (eqs. 16-18, 21): the remaining moment tau_z is added as horizontal forces, the
+minimum-norm solution of {B f_xy = tau_z, sum_j f_xy,j = 0}: B^# with positions taken from
+the contact points' centroid. That is the paper's B^# (eq. 18, with eq. 17's row fixed to
+[-y_1, x_1, ..., -y_a, x_a] over (f_x1, f_y1, ..., f_xa, f_ya)) made not to disturb the net
+force, which B^# alone does whenever the contacts' centroid is not below the CoM.
+
+Computation: with the centroid p0 and offsets d_j = p_j - p0 (x, y), the right pseudo-inverse
+of A_z reduces to w_j = 1/alpha + d_j^T S^+ (p_zmp - p0), S = sum_j d_j d_j^T (2 x 2): no
+alpha x alpha matrix, no np.linalg.pinv. Collinear points (rank-deficient A_z) give the
+minimum-norm least-squares weights through S^+; they are exact when the ZMP lies on the line.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ..errors import InvalidProblemError, ZMPOutsideSupportError
+from .problem import ContactProblem, Distribution, DistributionStatus
+
+
+def distribution_matrix(points_in_world: np.ndarray) -> np.ndarray:
+    """A_z of eq. 9, shape (3, alpha): rows x_Sj, y_Sj, 1."""
+    pts = np.asarray(points_in_world, dtype=float)
+    return np.vstack([pts[:, 0], pts[:, 1], np.ones(len(pts))])
+
+
+def moment_distribution_matrix(points_in_world: np.ndarray, com_in_world: np.ndarray) -> np.ndarray:
+    """B of eq. 17, shape (1, 2 alpha): [-y_S1, x_S1, ..., -y_Sa, x_Sa] (positions from the CoM)
+    over the force ordering (f_x1, f_y1, ..., f_xa, f_ya) (the paper misprints x_S2 in the
+    first pair and swaps the last pair's order)."""
+    r = np.asarray(points_in_world, dtype=float)[:, :2] - np.asarray(com_in_world)[:2]
+    return np.stack([-r[:, 1], r[:, 0]], axis=1).reshape(1, -1)
+
+
+def right_pseudo_inverse(a: np.ndarray) -> np.ndarray:
+    """A^T (A A^T)^-1 for a wide full-row-rank A (eq. 10 as intended)."""
+    return a.T @ np.linalg.inv(a @ a.T)
+
+
+def _sym2_pinv(s: np.ndarray, rtol: float = 1e-10) -> np.ndarray:
+    """Pseudo-inverse of a symmetric positive semi-definite 2 x 2 matrix."""
+    a, b, d = s[0, 0], s[0, 1], s[1, 1]
+    tr = a + d
+    det = a * d - b * b
+    if tr <= 0.0:
+        return np.zeros((2, 2))
+    if det > rtol * tr * tr:
+        return np.array([[d, -b], [-b, a]]) / det
+    # rank one: S = tr * u u^T with u the dominant eigenvector
+    return s / (tr * tr)
+
+
+class ClosedFormDistributor:
+    """``pinv``: the paper's minimum-norm closed form. Options:
+
+    - ``zmp_tolerance_m`` (default 1e-6): how far outside the support polygon the requested ZMP
+      may be before :class:`ZMPOutsideSupportError` is raised. The controller truncates the ZMP
+      to the polygon before asking (Sec. V-B), so in the loop this never triggers.
+    """
+
+    name = "pinv"
+
+    def __init__(self, zmp_tolerance_m: float = 1e-6):
+        if not np.isfinite(zmp_tolerance_m) or zmp_tolerance_m < 0:
+            raise InvalidProblemError(f"zmp_tolerance_m must be >= 0, got {zmp_tolerance_m}")
+        self.zmp_tolerance_m = float(zmp_tolerance_m)
+        self.options = {"zmp_tolerance_m": self.zmp_tolerance_m}
+
+    def distribute(self, problem: ContactProblem) -> Distribution:
+        start = time.perf_counter()
+        if not problem.is_coplanar_horizontal:
+            raise InvalidProblemError(
+                "pinv (the ZMP closed form) needs contact points on one horizontal plane; "
+                "use a QP distributor for non-coplanar contacts")
+        force = problem.force_in_world
+        if force[2] <= 0.0:
+            raise InvalidProblemError(
+                f"pinv needs a positive normal force (the ground only pushes), got "
+                f"F_z = {force[2]:.6g} N; bound F_z from below (Sec. V-B) before distributing")
+        zmp = problem.zmp
+        polygon = problem.support_polygon
+        distance = polygon.signed_distance(zmp)
+        if distance > self.zmp_tolerance_m:
+            raise ZMPOutsideSupportError(
+                f"requested ZMP ({zmp[0]:.4f}, {zmp[1]:.4f}) m lies {distance * 1e3:.2f} mm "
+                f"outside the support polygon; truncate it first "
+                f"(qpforce.zmp.truncate_to_support) or use a constrained QP distributor",
+                zmp=zmp, vertices=polygon.vertices, distance_m=distance)
+        forces, yaw_ok = closed_form_forces(problem.points_in_world, problem.com_in_world,
+                                            force, zmp, problem.moment[2])
+        info = {} if yaw_ok else {"yaw_moment_unachievable": True}
+        return Distribution(forces, DistributionStatus.OPTIMAL,
+                            time.perf_counter() - start, info)
+
+
+def closed_form_forces(
+    points_in_world: np.ndarray, com_in_world: np.ndarray, force_in_world: np.ndarray,
+    zmp_xy: np.ndarray, yaw_moment_Nm: float,
+) -> tuple[np.ndarray, bool]:
+    """Eqs. 10, 11, 18, 21: forces (alpha, 3) [N] and whether the yaw moment was achievable."""
+    pts_xy = points_in_world[:, :2]
+    alpha = pts_xy.shape[0]
+    centroid = pts_xy.sum(axis=0) / alpha
+    d = pts_xy - centroid
+    s = d.T @ d
+    weights = 1.0 / alpha + d @ (_sym2_pinv(s) @ (zmp_xy - centroid))
+    forces = weights[:, None] * force_in_world[None, :]
+    # yaw moment left after the parallel forces (whose moment z is (p - c) x F at the ZMP)
+    r = zmp_xy - com_in_world[:2]
+    residual = yaw_moment_Nm - (r[0] * force_in_world[1] - r[1] * force_in_world[0])
+    norm2 = float(s[0, 0] + s[1, 1])
+    if norm2 <= 1e-18:
+        return forces, abs(residual) <= 1e-9
+    scale = residual / norm2
+    forces[:, 0] -= scale * d[:, 1]
+    forces[:, 1] += scale * d[:, 0]
+    return forces, True

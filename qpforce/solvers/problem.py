@@ -1,0 +1,187 @@
+"""The distributor API: a :class:`ContactProblem` in, a :class:`Distribution` out.
+
+Conventions (DESIGN.md Sec. 3): forces are the forces ON the robot (ground reaction), world
+frame, N; moments are about the CoM, world frame, N m; positions world frame, m.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+
+from ..contacts import SupportPolygon
+from ..errors import InvalidProblemError
+
+
+def _as_array(name: str, value, shape: tuple[int, ...] | None = None) -> np.ndarray:
+    try:
+        arr = np.array(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InvalidProblemError(f"{name} must be numeric, got {value!r}") from exc
+    if shape is not None and arr.shape != shape:
+        raise InvalidProblemError(f"{name} must have shape {shape}, got {arr.shape}")
+    if not np.isfinite(arr).all():
+        raise InvalidProblemError(f"{name} has NaN or inf entries: {arr}")
+    return arr
+
+
+@dataclass(frozen=True)
+class ContactProblem:
+    """A request to distribute a desired net contact wrench over contact points.
+
+    Attributes:
+        points_in_world: contact points r_Sj, shape (alpha, 3) [m].
+        com_in_world: CoM r_C, shape (3,) [m].
+        force_in_world: desired total contact force on the robot F = sum_j f_j, (3,) [N]
+            (the paper's -f_P; eq. 13: F = m (0, 0, 9.81) + f_u).
+        moment_about_com_in_world: desired moment of the contact forces about the CoM, (3,)
+            [N m]; None = zero. Its x, y parts shift the ZMP, its z part is the yaw moment
+            tau_z of eqs. 16-21.
+        desired_zmp_in_world: desired ZMP (x, y) [m] on the contact plane; if given it fixes
+            the roll/pitch moment (then ``moment_about_com_in_world`` may only carry z).
+        mu: friction coefficient (>= 0) of the ground.
+        min_normal_force_N: lower bound on each point's normal force (>= 0) [N], used by the
+            constrained distributors.
+        support: the support polygon of the points if the caller has it (a control loop
+            caches it per contact set); computed from the points when None.
+    """
+
+    points_in_world: np.ndarray
+    com_in_world: np.ndarray
+    force_in_world: np.ndarray
+    moment_about_com_in_world: np.ndarray | None = None
+    desired_zmp_in_world: np.ndarray | None = None
+    mu: float = 1.0
+    min_normal_force_N: float = 0.0
+    support: SupportPolygon | None = field(default=None, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        pts = _as_array("points_in_world", self.points_in_world)
+        if pts.ndim != 2 or pts.shape[1] != 3:
+            raise InvalidProblemError(
+                f"points_in_world must have shape (alpha, 3), got {pts.shape}")
+        if pts.shape[0] == 0:
+            raise InvalidProblemError(
+                "points_in_world is empty: at least one contact point is needed to produce "
+                "a contact force (a flight phase has no distribution problem)")
+        object.__setattr__(self, "points_in_world", pts)
+        object.__setattr__(self, "com_in_world", _as_array("com_in_world", self.com_in_world, (3,)))
+        object.__setattr__(
+            self, "force_in_world", _as_array("force_in_world", self.force_in_world, (3,)))
+        if self.moment_about_com_in_world is not None:
+            object.__setattr__(self, "moment_about_com_in_world", _as_array(
+                "moment_about_com_in_world", self.moment_about_com_in_world, (3,)))
+        if self.desired_zmp_in_world is not None:
+            zmp = _as_array("desired_zmp_in_world", self.desired_zmp_in_world)
+            if zmp.shape == (3,):
+                zmp = zmp[:2]
+            if zmp.shape != (2,):
+                raise InvalidProblemError(
+                    f"desired_zmp_in_world must have shape (2,) (x, y), got {zmp.shape}")
+            object.__setattr__(self, "desired_zmp_in_world", zmp)
+            m = self.moment_about_com_in_world
+            if m is not None and (m[0] != 0.0 or m[1] != 0.0):
+                raise InvalidProblemError(
+                    "give either desired_zmp_in_world or the roll/pitch moment "
+                    "(moment_about_com_in_world[0:2]), not both: the ZMP fixes that moment")
+        for name in ("mu", "min_normal_force_N"):
+            value = getattr(self, name)
+            if not isinstance(value, (int, float, np.floating)) or not np.isfinite(value):
+                raise InvalidProblemError(f"{name} must be a finite number, got {value!r}")
+            if value < 0:
+                raise InvalidProblemError(f"{name} must be >= 0, got {value}")
+            object.__setattr__(self, name, float(value))
+
+    @property
+    def n_points(self) -> int:
+        return self.points_in_world.shape[0]
+
+    @cached_property
+    def ground_height_m(self) -> float:
+        """Height of the contact plane (mean z of the points) [m]."""
+        return float(self.points_in_world[:, 2].mean())
+
+    @cached_property
+    def is_coplanar_horizontal(self) -> bool:
+        """True when all points lie on one horizontal plane (within 1 mm)."""
+        z = self.points_in_world[:, 2]
+        return bool(z.max() - z.min() <= 1e-3)
+
+    @cached_property
+    def support_polygon(self) -> SupportPolygon:
+        if self.support is not None:
+            return self.support
+        return SupportPolygon.from_points(self.points_in_world)
+
+    @cached_property
+    def moment(self) -> np.ndarray:
+        """The requested moment about the CoM (3,) [N m], from the ZMP if one was given."""
+        m = np.zeros(3) if self.moment_about_com_in_world is None else \
+            self.moment_about_com_in_world.copy()
+        if self.desired_zmp_in_world is not None:
+            c, f = self.com_in_world, self.force_in_world
+            rx, ry = self.desired_zmp_in_world - c[:2]
+            rz = self.ground_height_m - c[2]
+            m[0] = ry * f[2] - rz * f[1]
+            m[1] = rz * f[0] - rx * f[2]
+        return m
+
+    @cached_property
+    def zmp(self) -> np.ndarray:
+        """The ZMP (x, y) [m] the requested wrench implies on the contact plane.
+
+        From M = (p - c) x F + tau_z e_z with p_z the ground height, h = c_z - p_z:
+        p_x = c_x - (h F_x + M_y) / F_z,  p_y = c_y - (h F_y - M_x) / F_z.
+        NaN if F_z <= 0 (no ZMP exists).
+        """
+        if self.desired_zmp_in_world is not None:
+            return self.desired_zmp_in_world.copy()
+        f, m, c = self.force_in_world, self.moment, self.com_in_world
+        if f[2] <= 0.0:
+            return np.full(2, np.nan)
+        h = c[2] - self.ground_height_m
+        return np.array([c[0] - (h * f[0] + m[1]) / f[2], c[1] - (h * f[1] - m[0]) / f[2]])
+
+
+class DistributionStatus(str, enum.Enum):
+    """Outcome of one distribution."""
+
+    OPTIMAL = "optimal"
+    INACCURATE = "inaccurate"
+    FAILED = "failed"
+    FALLBACK = "fallback"
+
+
+@dataclass
+class Distribution:
+    """Contact forces chosen by a distributor.
+
+    Attributes:
+        forces_in_world: f_j on the robot, shape (alpha, 3), world frame [N].
+        status: :class:`DistributionStatus`.
+        solve_time_s: wall time of the distribution [s].
+        info: distributor-specific details (iterations, residuals, ...).
+    """
+
+    forces_in_world: np.ndarray
+    status: DistributionStatus = DistributionStatus.OPTIMAL
+    solve_time_s: float = 0.0
+    info: dict = field(default_factory=dict)
+
+    @property
+    def net_force(self) -> np.ndarray:
+        return self.forces_in_world.sum(axis=0)
+
+    def moment_about(self, points_in_world: np.ndarray, point: np.ndarray) -> np.ndarray:
+        """Moment of the forces about ``point`` [N m]."""
+        return np.cross(points_in_world - point, self.forces_in_world).sum(axis=0)
+
+    def wrench_residual(self, problem: ContactProblem) -> np.ndarray:
+        """(force error, moment-about-CoM error), shape (6,), against the request."""
+        return np.concatenate([
+            self.net_force - problem.force_in_world,
+            self.moment_about(problem.points_in_world, problem.com_in_world) - problem.moment,
+        ])

@@ -1,0 +1,82 @@
+"""Robot state as the controller sees it, and the MuJoCo <-> pinocchio conversion.
+
+The controller never touches MuJoCo: it receives a :class:`RobotState` in pinocchio's
+convention, which a real robot's state estimator could produce as well.
+
+Conventions (DESIGN.md Sec. 3):
+- MuJoCo ``qpos`` = [p_base (world, m), quat (w, x, y, z), joints (rad)];
+  pinocchio ``q`` = [p_base, quat (x, y, z, w), joints].
+- MuJoCo ``qvel`` = [v_base in world (m/s), omega_base in base frame (rad/s), joints];
+  pinocchio ``v`` = [v_base in base frame, omega_base in base frame, joints], so
+  ``v[0:3] = R^T qvel[0:3]``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass
+class RobotState:
+    """Measured state of a floating-base robot in pinocchio's convention.
+
+    Attributes:
+        q: configuration (nq,), free-flyer first, quaternion xyzw.
+        v: generalized velocity (nv,), base twist in the base frame.
+        time_s: time [s].
+        contact_flags: per contact group name (e.g. ``"left_foot"``), whether the robot's
+            own sensors report contact; a real robot would get these from force sensors.
+    """
+
+    q: np.ndarray
+    v: np.ndarray
+    time_s: float = 0.0
+    contact_flags: dict[str, bool] = field(default_factory=dict)
+
+
+def quat_wxyz_to_rotation(quat_wxyz: np.ndarray) -> np.ndarray:
+    """Rotation matrix (3, 3) of a unit quaternion given as (w, x, y, z)."""
+    w, x, y, z = quat_wxyz
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+def mujoco_to_pinocchio(
+    qpos: np.ndarray, qvel: np.ndarray, out_q: np.ndarray | None = None,
+    out_v: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Convert MuJoCo (qpos, qvel) of a free-floating robot to pinocchio (q, v).
+
+    ``out_q``/``out_v`` may be preallocated arrays to fill (no allocation in the loop).
+    """
+    q = np.empty(qpos.shape[0]) if out_q is None else out_q
+    v = np.empty(qvel.shape[0]) if out_v is None else out_v
+    q[0:3] = qpos[0:3]
+    q[3:6] = qpos[4:7]
+    q[6] = qpos[3]
+    q[7:] = qpos[7:]
+    rotation = quat_wxyz_to_rotation(qpos[3:7])
+    v[0:3] = rotation.T @ qvel[0:3]
+    v[3:] = qvel[3:]
+    return q, v
+
+
+def pinocchio_to_mujoco(q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Inverse of :func:`mujoco_to_pinocchio`."""
+    qpos = np.empty(q.shape[0])
+    qvel = np.empty(v.shape[0])
+    qpos[0:3] = q[0:3]
+    qpos[3] = q[6]
+    qpos[4:7] = q[3:6]
+    qpos[7:] = q[7:]
+    rotation = quat_wxyz_to_rotation(qpos[3:7])
+    qvel[0:3] = rotation @ v[0:3]
+    qvel[3:] = v[3:]
+    return qpos, qvel
