@@ -20,8 +20,9 @@ from .base import ramped_sine
 
 @dataclass(frozen=True)
 class SquatConfig:
-    """Squat references (defaults: 8 cm peak to peak at 0.5 Hz, torso pitch +-0.2 rad at
-    0.25 Hz, both around a 0.79 m CoM height).
+    """Squat references (defaults: CoM height 0.79 m +- 4 cm (8 cm peak to peak) at 0.5 Hz,
+    torso pitch +-0.2 rad at 0.5 Hz, the 2 s swing period of Fig. 6's "torso swinging for
+    1-3 sec").
 
     Attributes:
         com_height_m: mean CoM height [m]; the robot starts standing at this height.
@@ -39,7 +40,7 @@ class SquatConfig:
     squat_amplitude_m: float = 0.04
     squat_frequency_hz: float = 0.5
     torso_pitch_amplitude_rad: float = 0.2
-    torso_frequency_hz: float = 0.25
+    torso_frequency_hz: float = 0.5
     start_s: float = 0.5
     ramp_s: float = 1.0
     com_feedforward: bool = False

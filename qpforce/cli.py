@@ -1,0 +1,132 @@
+"""Command line: ``qpforce run|distributors|scenarios|bench``."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+from . import robots, scenarios, solvers
+from .controller import ControllerConfig
+from .errors import QPForceError
+from .plant import Push
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from .metrics import compute_metrics
+    from .plots import energy_figure, squat_figure
+    from .simulation import simulate
+
+    robot = robots.load(args.robot)
+    scenario_opts = {}
+    if args.feedforward:
+        scenario_opts["com_feedforward"] = True
+    scenario = scenarios.make_scenario(args.scenario, **scenario_opts)
+    distributor = solvers.make(args.distributor)
+    config = ControllerConfig()
+    if args.no_base_attitude:
+        config = replace(config, base_attitude=False)
+    if args.mu is not None:
+        config = replace(config, mu=args.mu)
+    pushes = [Push.parse(p) for p in args.push]
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    duration = args.duration if args.duration is not None else scenario.default_duration_s
+    if not args.quiet:
+        print(f"qpforce run {scenario.name}: robot {robot.spec.name}, distributor "
+              f"{args.distributor}, {duration:.1f} s, plant mass x{args.plant_mass_scale}",
+              file=sys.stderr)
+    log = simulate(robot, scenario, distributor, duration, config, pushes,
+                   plant_mass_scale=args.plant_mass_scale, mu=args.mu, progress=not args.quiet)
+    metrics = compute_metrics(log)
+    metrics["plant_mass_scale"] = args.plant_mass_scale
+    (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
+    log.save_npz(out / "log.npz")
+    squat_figure(log, out / "figure.png")
+    if args.energy:
+        energy_figure(log, out / "energy.png")
+    c = metrics["com_rms_m"]
+    print(f"{scenario.name}/{args.distributor}: fell={metrics['fell']}  CoM RMS x/y/z = "
+          f"{c['x'] * 1e3:.1f}/{c['y'] * 1e3:.1f}/{c['z'] * 1e3:.1f} mm  torso RMS = "
+          f"{metrics['torso_rms_rad']:.4f} rad  ZMP inside {metrics['zmp_inside_fraction']:.1%}"
+          f"  tick median {metrics['tick_time_us']['median']:.0f} us  RTF "
+          f"{metrics['real_time_factor']:.1f}")
+    print(f"wrote {out / 'metrics.json'}, {out / 'log.npz'}, {out / 'figure.png'}"
+          + (f", {out / 'energy.png'}" if args.energy else ""))
+    return 1 if metrics["fell"] and args.fail_on_fall else 0
+
+
+def _cmd_distributors(_: argparse.Namespace) -> int:
+    for entry in solvers.entries():
+        opts = ", ".join(f"{k}={v!r}" for k, v in entry.options.items())
+        print(f"{entry.name:<16} {entry.description}" + (f"  [options: {opts}]" if opts else ""))
+    return 0
+
+
+def _cmd_scenarios(_: argparse.Namespace) -> int:
+    for entry in scenarios.entries():
+        print(f"{entry.name:<16} {entry.description}")
+    return 0
+
+
+def _cmd_bench(args: argparse.Namespace) -> int:
+    from .bench import format_table, run_bench, write_json
+
+    result = run_bench(args.distributors.split(","), args.scenario, args.duration, args.robot)
+    print(format_table(result))
+    if args.json:
+        write_json(result, args.json)
+        print(f"wrote {args.json}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="qpforce", description="Passivity-based full-body force control (Hyon & Cheng 2006)")
+    sub = parser.add_subparsers(dest="command", required=True)
+    run = sub.add_parser("run", help="run a paper scenario in MuJoCo; writes metrics, log, figure")
+    run.add_argument("scenario", help=f"one of: {', '.join(scenarios.available())}")
+    run.add_argument("--distributor", default="pinv", help="contact-force distributor name")
+    run.add_argument("--robot", default="model1", help=f"one of: {', '.join(robots.available())}")
+    run.add_argument("--duration", type=float, default=None, help="simulated time [s]")
+    run.add_argument("--push", action="append", default=[], metavar="T:FX,FY,FZ:DUR",
+                     help="push on the pelvis: start [s], force [N] (world), duration [s]")
+    run.add_argument("--plant-mass-scale", type=float, default=1.0,
+                     help="scale every body mass of the simulated plant only")
+    run.add_argument("--mu", type=float, default=None, help="ground friction (plant and controller)")
+    run.add_argument("--no-base-attitude", action="store_true",
+                     help="switch off the base roll/pitch term (paper-pure)")
+    run.add_argument("--feedforward", action="store_true",
+                     help="add the reference CoM acceleration m c''_ref to the GAF")
+    run.add_argument("--energy", action="store_true", help="also plot the passivity budget")
+    run.add_argument("--out", default="runs/latest", help="output directory")
+    run.add_argument("--quiet", action="store_true", help="no progress output")
+    run.add_argument("--fail-on-fall", action="store_true", help="exit 1 if the robot fell")
+    run.set_defaults(func=_cmd_run)
+    d = sub.add_parser("distributors", help="list the distributors")
+    d.set_defaults(func=_cmd_distributors)
+    s = sub.add_parser("scenarios", help="list the scenarios")
+    s.set_defaults(func=_cmd_scenarios)
+    b = sub.add_parser("bench", help="time the control tick in a closed-loop run")
+    b.add_argument("--distributors", default="pinv", help="comma-separated names")
+    b.add_argument("--scenario", default="squat")
+    b.add_argument("--robot", default="model1")
+    b.add_argument("--duration", type=float, default=5.0, help="simulated seconds per distributor")
+    b.add_argument("--json", default=None, help="write the results to this JSON file")
+    b.set_defaults(func=_cmd_bench)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.func(args))
+    except QPForceError as exc:
+        print(f"qpforce: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

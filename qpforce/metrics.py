@@ -1,0 +1,59 @@
+"""Metrics of a simulation log (the keys of ``metrics.json``)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .simulation import SimulationLog
+
+
+def timing_stats(values_us: np.ndarray) -> dict[str, float]:
+    """median, p99 and max [us]."""
+    if len(values_us) == 0:
+        return {"median": float("nan"), "p99": float("nan"), "max": float("nan")}
+    return {"median": float(np.median(values_us)), "p99": float(np.percentile(values_us, 99)),
+            "max": float(np.max(values_us))}
+
+
+def _rms(x: np.ndarray, axis: int = 0) -> np.ndarray:
+    return np.sqrt(np.nanmean(np.square(x), axis=axis))
+
+
+def compute_metrics(log: SimulationLog, skip_s: float = 0.0) -> dict:
+    """Tracking RMS (after ``skip_s``), ZMP containment, timings and counters."""
+    t = log["t"]
+    sel = t >= skip_s
+    com_err = (log["com"] - log["com_ref"])[sel]
+    com_rms = _rms(com_err)
+    zmp_err = (log["zmp_measured"] - log["zmp_desired"])[sel]
+    valid = np.all(np.isfinite(zmp_err), axis=1)
+    duration = float(t[-1] + log.dt_s) if len(t) else 0.0
+    forces_meas = log["forces_measured"]
+    forces_cmd = log["forces_commanded"]
+    return {
+        "scenario": log.scenario,
+        "distributor": log.distributor,
+        "robot": log.robot,
+        "duration_s": duration,
+        "fell": bool(log.fell),
+        "fall_time_s": log.fall_time_s,
+        "com_rms_m": {"x": float(com_rms[0]), "y": float(com_rms[1]), "z": float(com_rms[2])},
+        "com_max_error_m": float(np.max(np.linalg.norm(com_err, axis=1))) if len(com_err) else 0.0,
+        "torso_rms_rad": float(_rms(log["torso_error_rad"][sel])),
+        "base_max_tilt_rad": float(np.max(np.abs(log["base_rpy"][:, :2]))),
+        "zmp_rms_m": float(_rms(np.linalg.norm(zmp_err[valid], axis=1))) if valid.any() else None,
+        "zmp_inside_fraction": float(np.mean(log["zmp_inside"])),
+        "zmp_min_margin_m": float(np.min(log["zmp_margin_m"])),
+        "contact_force_rms_N": float(_rms(np.linalg.norm(
+            (forces_meas - forces_cmd).reshape(len(t), -1), axis=1)[sel])),
+        "max_abs_torque_Nm": float(np.max(np.abs(log["torques"]))),
+        "solve_time_us": timing_stats(log["solve_time_us"]),
+        "tick_time_us": timing_stats(log["tick_time_us"]),
+        "real_time_factor": duration / log.wall_time_s if log.wall_time_s > 0 else None,
+        "wall_time_s": log.wall_time_s,
+        "pushes": [{"start_s": p.start_s, "force_N": list(p.force_N), "duration_s": p.duration_s,
+                    "body": p.body} for p in log.pushes],
+        **log.counters,
+        "scenario_config": log.scenario_config,
+        "controller_config": log.controller_config,
+    }

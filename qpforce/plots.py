@@ -1,0 +1,81 @@
+"""Figures written by ``qpforce run``: a Fig. 7-like panel set and the energy budget."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from .energy import energy_budget  # noqa: E402
+from .simulation import SimulationLog  # noqa: E402
+
+
+def _push_markers(ax, log: SimulationLog) -> None:
+    for p in log.pushes:
+        ax.axvspan(p.start_s, p.start_s + p.duration_s, color="tab:red", alpha=0.15, lw=0)
+
+
+def squat_figure(log: SimulationLog, path: str | Path, title: str | None = None) -> Path:
+    """CoM x, y, z with references; ZMP x, y desired and measured; torso and base attitude."""
+    t = log["t"]
+    fig, axes = plt.subplots(3, 2, figsize=(11, 8.5), sharex=True)
+    labels = ["x", "y", "z"]
+    for i, ax in enumerate(axes[:, 0]):
+        ax.plot(t, log["com"][:, i], label=f"$c_{labels[i]}$")
+        ax.plot(t, log["com_ref"][:, i], "--", label=f"$c_{labels[i]}$.d")
+        ax.set_ylabel(f"CoM {labels[i]} [m]")
+        _push_markers(ax, log)
+        ax.legend(loc="upper right", fontsize=8)
+    for i, ax in enumerate(axes[:2, 1]):
+        ax.plot(t, log["zmp_measured"][:, i], lw=0.8, label=f"ZMP {labels[i]} measured")
+        ax.plot(t, log["zmp_desired"][:, i], "--", lw=1.0, label=f"ZMP {labels[i]}.d")
+        ax.plot(t, log["com"][:, i], ":", lw=0.8, color="gray", label=f"$c_{labels[i]}$")
+        ax.set_ylabel(f"ZMP {labels[i]} [m]")
+        _push_markers(ax, log)
+        ax.legend(loc="upper right", fontsize=8)
+    ax = axes[2, 1]
+    for i, name in enumerate(["roll", "pitch", "yaw"]):
+        line, = ax.plot(t, log["torso_rpy"][:, i], label=f"torso {name}")
+        ax.plot(t, log["torso_ref_rpy"][:, i], "--", color=line.get_color(), lw=0.8)
+    ax.plot(t, log["base_rpy"][:, 1], ":", color="k", label="base pitch")
+    ax.set_ylabel("attitude [rad]")
+    ax.legend(loc="upper right", fontsize=8, ncol=2)
+    for ax in axes[-1]:
+        ax.set_xlabel("time [s]")
+    fig.suptitle(title or f"{log.scenario} / {log.distributor} / {log.robot}"
+                 + ("  (FELL)" if log.fell else ""))
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def energy_figure(log: SimulationLog, path: str | Path) -> Path:
+    """Passivity budget: storage change vs push work minus damping work."""
+    b = energy_budget(log)
+    fig, ax = plt.subplots(figsize=(8, 4))
+    ax.plot(b["t"], b["storage_change_J"], label="V(t) - V(0)")
+    ax.plot(b["t"], b["push_work_J"] - b["damping_work_J"],
+            label=r"$\int v\cdot f_{push} - \int \dot q^T D \dot q$")
+    ax.plot(b["t"], b["push_work_J"], ":", label="push work")
+    _push_markers(ax, log)
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("energy [J]")
+    ax.set_title("passivity budget: storage stays below supplied minus dissipated")
+    ax.legend()
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def tracking_summary(log: SimulationLog) -> str:
+    e = log["com"] - log["com_ref"]
+    rms = np.sqrt(np.mean(e**2, axis=0)) * 1e3
+    return f"CoM RMS x/y/z = {rms[0]:.1f}/{rms[1]:.1f}/{rms[2]:.1f} mm"
