@@ -70,7 +70,7 @@ class ControllerConfig:
     mu: float = 1.0
     min_point_normal_force_N: float = 0.0
     fallback_ticks: int = 20
-    polygon_refresh_ticks: int = 10
+    polygon_refresh_ticks: int = 50
 
 
 @dataclass

@@ -75,6 +75,10 @@ class MujocoPlant:
         body_of_group = {g: mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, b)
                          for g, b in robot.spec.contact_bodies.items()}
         self._group_of_body = {b: g for g, b in body_of_group.items()}
+        self._body_of_group = body_of_group
+        self._foot_bodies = np.array(list(body_of_group.values()))
+        self._is_foot_body = np.zeros(self.model.nbody, dtype=bool)
+        self._is_foot_body[self._foot_bodies] = True
         self.groups = list(body_of_group)
         self._q = np.empty(self.model.nq)
         self._v = np.empty(self.model.nv)
@@ -98,13 +102,8 @@ class MujocoPlant:
     def state(self) -> RobotState:
         """The measured state (pinocchio convention) with per-foot contact flags."""
         q, v = mujoco_to_pinocchio(self.data.qpos, self.data.qvel)
-        flags = dict.fromkeys(self.groups, False)
-        for i in range(self.data.ncon):
-            c = self.data.contact[i]
-            for geom in (c.geom1, c.geom2):
-                group = self._group_of_body.get(int(self.model.geom_bodyid[geom]))
-                if group is not None:
-                    flags[group] = True
+        touching = set(self.model.geom_bodyid[self.data.contact.geom[: self.data.ncon]].ravel())
+        flags = {g: int(b) in touching for g, b in self._body_of_group.items()}
         return RobotState(q, v, self.time_s, flags)
 
     # -- actuation -----------------------------------------------------------------------
@@ -137,31 +136,29 @@ class MujocoPlant:
 
     # -- measurements for analysis -------------------------------------------------------
     def contact_measurements(self) -> tuple[dict[str, np.ndarray], np.ndarray, float, bool]:
-        """Per-group total ground force on the robot (world, N), the measured ZMP (x, y),
-        the total normal force [N], and whether a non-foot body touches the floor."""
-        per_group = {g: np.zeros(3) for g in self.groups}
-        moment_xy = np.zeros(2)
-        normal_total = 0.0
-        other = False
-        for i in range(self.data.ncon):
-            c = self.data.contact[i]
-            if self._floor not in (c.geom1, c.geom2):
-                continue
-            robot_geom = c.geom2 if c.geom1 == self._floor else c.geom1
-            group = self._group_of_body.get(int(self.model.geom_bodyid[robot_geom]))
-            mujoco.mj_contactForce(self.model, self.data, i, self._force6)
-            frame = c.frame.reshape(3, 3)
-            force_world = frame.T @ self._force6[:3]  # force of geom1 on geom2
-            if c.geom1 != self._floor:
-                force_world = -force_world
-            if group is None:
-                other = True
-                continue
-            per_group[group] += force_world
-            moment_xy += force_world[2] * c.pos[:2]
-            normal_total += force_world[2]
-        zmp = moment_xy / normal_total if normal_total > 1e-6 else np.full(2, np.nan)
-        return per_group, zmp, normal_total, other
+        """Per-group ground force on the robot (world, N), the measured ZMP (x, y) [m] on the
+        floor, the total normal force [N], and whether a non-foot body touches the floor.
+
+        From MuJoCo's per-body external contact wrenches (``cfrc_ext`` after
+        ``mj_rnePostConstraint``), the state of the last step (what a foot F/T sensor gives).
+        """
+        m, d = self.model, self.data
+        mujoco.mj_rnePostConstraint(m, d)
+        geoms = d.contact.geom[: d.ncon]
+        robot_geoms = np.where(geoms[:, 0] == self._floor, geoms[:, 1], geoms[:, 0])
+        on_floor = (geoms == self._floor).any(axis=1)
+        other = bool((on_floor & ~self._is_foot_body[m.geom_bodyid[robot_geoms]]).any())
+        wrench = d.cfrc_ext[self._foot_bodies]  # (torque, force) about subtree_com of the root
+        per_group = {g: wrench[i, 3:].copy() for i, g in enumerate(self.groups)}
+        torque, force = wrench[:, :3].sum(axis=0), wrench[:, 3:].sum(axis=0)
+        origin = d.subtree_com[m.body_rootid[self._foot_bodies[0]]]
+        if force[2] > 1e-6:
+            dz = -origin[2]  # the floor is z = 0
+            zmp = np.array([origin[0] + (dz * force[0] - torque[1]) / force[2],
+                            origin[1] + (torque[0] + dz * force[1]) / force[2]])
+        else:
+            zmp = np.full(2, np.nan)
+        return per_group, zmp, float(force[2]), other
 
     def kinetic_energy(self) -> float:
         """K = 1/2 qvel^T M qvel [J] (MuJoCo's own computation, armature included)."""

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .attitude import orientation_error, rpy_of
-from .contacts import SupportPolygon
+from .contacts import SupportPolygonCache
 from .controller import BalanceController, ControllerConfig
 from .plant import MujocoPlant, Push
 from .robots.spec import RobotModel
@@ -82,7 +82,7 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor,
     s["forces_commanded"] = np.zeros((n, len(groups), 3))
     s["forces_measured"] = np.zeros((n, len(groups), 3))
     s["torques"] = np.zeros((n, robot.n_joints))
-    site_ids = [plant.model.site(name).id for name in robot.site_names]
+    site_ids = np.array([plant.model.site(name).id for name in robot.site_names])
     com0_z = plant.com()[2]
     log = SimulationLog(scenario.name, getattr(distributor, "name", type(distributor).__name__),
                         robot.spec.name, groups, list(robot.joint_names), plant.dt, all_pushes,
@@ -90,6 +90,8 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor,
                         controller_config={k: v for k, v in vars(config).items()
                                            if k != "gains"})
     kp_com = controller._com_kp if config.com_pd else np.zeros(3)
+    measured_support = SupportPolygonCache(margin_m=0.0, refresh_ticks=10)
+    group_masks: dict[tuple, list[np.ndarray]] = {}
     fall_tick = None
     wall0 = time.perf_counter()
     next_report = 0.1
@@ -112,9 +114,14 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor,
         per_group, zmp_meas, fz_total, other = plant.contact_measurements()
         s["zmp_measured"][k] = zmp_meas
         s["normal_force_measured"][k] = fz_total
-        active_pts = plant.data.site_xpos[[site_ids[i] for i in out.active_sites]]
+        key = tuple(ref.support_groups)
+        if key not in group_masks:
+            group_masks[key] = [
+                (out.active_sites >= robot.group_slices[g].start)
+                & (out.active_sites < robot.group_slices[g].stop) for g in groups]
+        active_pts = plant.data.site_xpos[site_ids[out.active_sites]]
         if len(active_pts) and np.all(np.isfinite(zmp_meas)):
-            poly = SupportPolygon.from_points(active_pts)
+            poly, _ = measured_support.get(key, active_pts)
             margin = -poly.signed_distance(zmp_meas)
             s["zmp_margin_m"][k] = margin
             s["zmp_inside"][k] = margin >= -1e-3  # sphere contacts sit within 1 mm of the sites
@@ -126,8 +133,7 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor,
         s["force_desired"][k] = out.force_desired_in_world
         s["moment_desired"][k] = out.moment_desired_about_com
         for gi, g in enumerate(groups):
-            sl = robot.group_slices[g]
-            mask = (out.active_sites >= sl.start) & (out.active_sites < sl.stop)
+            mask = group_masks[key][gi]
             s["forces_commanded"][k, gi] = out.forces_in_world[mask].sum(axis=0)
             s["forces_measured"][k, gi] = per_group[g]
         s["torques"][k] = tau
