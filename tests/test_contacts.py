@@ -1,0 +1,61 @@
+"""Support polygon: hull, containment, projection, margin, degenerate sets; ZMP truncation."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from qpforce.contacts import SupportPolygon, convex_hull_indices
+from qpforce.zmp import truncate_to_support, zmp_of_wrench
+
+SQUARE = np.array([[0, 0], [1, 0], [1, 1], [0, 1], [0.5, 0.5]], dtype=float)
+
+
+def test_hull_ccw_drops_interior():
+    idx = convex_hull_indices(SQUARE)
+    assert sorted(idx) == [0, 1, 2, 3]
+    poly = SupportPolygon(SQUARE[idx])
+    assert poly.is_convex_ccw()
+    assert poly.contains([0.5, 0.5]) and not poly.contains([1.1, 0.5])
+    assert poly.signed_distance([0.5, 0.5]) == pytest.approx(-0.5)
+    np.testing.assert_allclose(poly.project([2.0, 0.5]), [1.0, 0.5])
+    np.testing.assert_allclose(poly.project([2.0, 2.0]), [1.0, 1.0])
+
+
+def test_shrunk_polygon_and_degenerate_sets():
+    poly = SupportPolygon.from_points(SQUARE)
+    inner = poly.shrunk(0.1)
+    np.testing.assert_allclose(sorted(map(tuple, inner.vertices)),
+                               [(0.1, 0.1), (0.1, 0.9), (0.9, 0.1), (0.9, 0.9)])
+    seg = SupportPolygon.from_points(np.array([[0, 0], [1, 0], [0.5, 0]]))
+    assert len(seg.vertices) == 2
+    assert seg.contains([0.3, 0.0]) and not seg.contains([0.3, 0.01])
+    np.testing.assert_allclose(seg.project([2, 1]), [1, 0])
+    point = SupportPolygon.from_points(np.array([[0.2, 0.3], [0.2, 0.3]]))
+    np.testing.assert_allclose(point.project([5, 5]), [0.2, 0.3])
+
+
+def test_truncation_keeps_line_of_action_through_zmp():
+    poly = SupportPolygon.from_points(SQUARE).shrunk(0.0)
+    com = np.array([0.5, 0.5, 0.8])
+    force = np.array([800.0, 0.0, 700.0])  # would put the ZMP far behind
+    moment = np.array([0.0, 2.0, 0.0])
+    zmp, out, truncated = truncate_to_support(com, force, moment, poly, 0.0)
+    assert truncated and poly.contains(zmp, tol=1e-12)
+    np.testing.assert_allclose(zmp_of_wrench(com, out, moment, 0.0), zmp, atol=1e-12)
+    assert out[2] == force[2] and abs(out[0]) < abs(force[0])
+
+
+@settings(max_examples=100, deadline=None)
+@given(seed=st.integers(0, 100_000), n=st.integers(3, 12))
+def test_projection_is_nearest_and_inside(seed, n):
+    rng = np.random.default_rng(seed)
+    pts = rng.uniform(-1, 1, (n, 2))
+    poly = SupportPolygon.from_points(pts)
+    p = rng.uniform(-2, 2, 2)
+    proj = poly.project(p)
+    assert poly.contains(proj, tol=1e-9)
+    # nearest: no sampled point of the hull (convex combinations) is closer
+    w = rng.dirichlet(np.ones(n), 200)
+    samples = w @ pts
+    assert np.linalg.norm(proj - p) <= np.min(np.linalg.norm(samples - p, axis=1)) + 1e-9

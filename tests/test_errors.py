@@ -1,0 +1,86 @@
+"""Bad input never yields NaN: each gets a typed QPForceError with a helpful message."""
+
+import numpy as np
+import pytest
+
+from qpforce import (
+    ConfigError,
+    ContactProblem,
+    InvalidOptionError,
+    InvalidProblemError,
+    Push,
+    QPForceError,
+    UnknownNameError,
+    ZMPOutsideSupportError,
+    solvers,
+)
+from qpforce.cli import main
+from qpforce.scenarios import make_scenario
+
+PTS = np.array([[0.1, 0.05, 0], [0.1, -0.05, 0], [-0.05, -0.05, 0], [-0.05, 0.05, 0.0]])
+COM = np.array([0.0, 0.0, 0.8])
+F = np.array([0.0, 0.0, 700.0])
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"points_in_world": np.full((4, 3), np.nan)}, "NaN or inf"),
+    ({"points_in_world": np.zeros((4, 2))}, r"shape \(alpha, 3\)"),
+    ({"points_in_world": np.zeros((0, 3))}, "at least one contact point"),
+    ({"com_in_world": [0, 0, np.inf]}, "NaN or inf"),
+    ({"com_in_world": [0, 0]}, r"shape \(3,\)"),
+    ({"force_in_world": [0, np.nan, 1]}, "NaN or inf"),
+    ({"force_in_world": "up"}, "numeric"),
+    ({"mu": -0.1}, "mu must be >= 0"),
+    ({"mu": float("nan")}, "finite"),
+    ({"min_normal_force_N": -1.0}, ">= 0"),
+    ({"desired_zmp_in_world": [0.0]}, r"shape \(2,\)"),
+    ({"desired_zmp_in_world": [0.0, 0.0], "moment_about_com_in_world": [1.0, 0, 0]}, "not both"),
+])
+def test_bad_problem_is_rejected(kwargs, match):
+    args = {"points_in_world": PTS, "com_in_world": COM, "force_in_world": F, **kwargs}
+    with pytest.raises(InvalidProblemError, match=match) as err:
+        ContactProblem(**args)
+    assert isinstance(err.value, QPForceError) and isinstance(err.value, ValueError)
+
+
+def test_pinv_rejects_what_it_cannot_do():
+    pinv = solvers.make("pinv")
+    with pytest.raises(InvalidProblemError, match="positive normal force"):
+        pinv.distribute(ContactProblem(PTS, COM, [0, 0, -10.0]))
+    raised = PTS.copy()
+    raised[0, 2] = 0.2
+    with pytest.raises(InvalidProblemError, match="horizontal plane"):
+        pinv.distribute(ContactProblem(raised, COM, F))
+    with pytest.raises(ZMPOutsideSupportError):
+        pinv.distribute(ContactProblem(PTS, COM, F, desired_zmp_in_world=[0.5, 0.0]))
+    # a single point: only a ZMP at that point is feasible, no yaw moment
+    one = ContactProblem(PTS[:1], COM, F, desired_zmp_in_world=PTS[0, :2])
+    d = pinv.distribute(one)
+    np.testing.assert_allclose(d.forces_in_world, F[None])
+    d = pinv.distribute(ContactProblem(PTS[:1], COM, F, np.array([0, 0, 5.0]), PTS[0, :2]))
+    assert d.info.get("yaw_moment_unachievable") and np.all(np.isfinite(d.forces_in_world))
+
+
+def test_registry_errors_list_the_valid_names():
+    with pytest.raises(UnknownNameError, match="available distributors: pinv"):
+        solvers.make("qp-magic")
+    with pytest.raises(InvalidOptionError, match="zmp_tolerance_m"):
+        solvers.make("pinv", tolerance=1)
+    with pytest.raises(UnknownNameError, match="squat"):
+        make_scenario("moonwalk")
+
+
+def test_bad_push_and_config():
+    with pytest.raises(ConfigError, match="T:FX,FY,FZ:DUR"):
+        Push.parse("1.0:100,0:0.1")
+    with pytest.raises(ConfigError, match="duration > 0"):
+        Push.parse("1.0:100,0,0:-0.1")
+    assert Push.parse("2:10,-5,0:0.25").force_N == (10.0, -5.0, 0.0)
+
+
+def test_cli_reports_errors_without_traceback(capsys, tmp_path):
+    assert main(["run", "squat", "--distributor", "nope", "--out", str(tmp_path)]) == 2
+    assert "available distributors" in capsys.readouterr().err
+    assert main(["run", "squat", "--push", "bad", "--out", str(tmp_path)]) == 2
+    assert main(["run", "squat", "--plant-mass-scale", "0", "--duration", "0.01",
+                 "--out", str(tmp_path), "--quiet"]) == 2

@@ -1,0 +1,121 @@
+"""Model I: masses, and pinocchio vs MuJoCo kinematics from the same MJCF (DESIGN Sec. 3-4)."""
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from qpforce import robots
+from qpforce.kinematics import Kinematics
+from qpforce.robots import standing_configuration
+from qpforce.state import mujoco_to_pinocchio, pinocchio_to_mujoco
+
+
+@pytest.fixture(scope="module")
+def mj(model1):
+    m = mujoco.MjModel.from_xml_path(str(model1.spec.mjcf_path))
+    return m, mujoco.MjData(m)
+
+
+def _subtree_mass(m, root_name):
+    root = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, root_name)
+    total = 0.0
+    for b in range(m.nbody):
+        a = b
+        while a > 0 and a != root:
+            a = m.body_parentid[a]
+        if a == root:
+            total += m.body_mass[b]
+    return total
+
+
+def test_masses(model1, mj):
+    m, _ = mj
+    assert model1.mass_kg == pytest.approx(75.0, abs=1e-9)
+    assert m.body_mass.sum() == pytest.approx(75.0, abs=1e-9)
+    assert _subtree_mass(m, "l_hip_yaw_link") == pytest.approx(14.2, abs=1e-9)
+    assert _subtree_mass(m, "r_hip_yaw_link") == pytest.approx(14.2, abs=1e-9)
+    assert _subtree_mass(m, "waist_yaw_link") == pytest.approx(39.1, abs=1e-9)
+    pelvis = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "pelvis")
+    assert m.body_mass[pelvis] == pytest.approx(7.5)
+
+
+def test_dimensions_and_limits(model1):
+    q = pin.neutral(model1.model)
+    q[2] = 0.0
+    data = model1.model.createData()
+    pin.framesForwardKinematics(model1.model, data, q)
+    hip = data.oMi[model1.model.getJointId("l_hip_pitch")].translation
+    soles = np.array([data.oMf[model1.frame_id(s)].translation for s in model1.site_names])
+    assert hip[2] - soles[:, 2].min() == pytest.approx(0.70, abs=1e-9)  # hip height 0.7 m
+    left = soles[:4]
+    assert np.ptp(left[:, 0]) == pytest.approx(0.15)  # sole length
+    assert np.ptp(left[:, 1]) == pytest.approx(0.10)  # sole width
+    ankle = data.oMi[model1.model.getJointId("l_ankle_roll")].translation
+    assert ankle[0] - left[:, 0].min() == pytest.approx(0.05)  # ankle 5 cm in front of the heel
+    assert np.all(np.isfinite(model1.torque_limits_Nm))
+    assert np.all(model1.torque_limits_Nm >= 80.0)
+
+
+def test_walking_height_with_bent_knees(model1):
+    q = standing_configuration(model1, 0.80)
+    data = model1.model.createData()
+    assert pin.centerOfMass(model1.model, data, q)[2] == pytest.approx(0.80, abs=1e-8)
+    knee = q[model1.q_index("l_knee")]
+    assert 0.6 < knee < 1.4, "0.8 m must be reached with the knees clearly bent"
+
+
+def _random_state(model1, rng):
+    q = pin.randomConfiguration(model1.model, -np.ones(model1.nq), np.ones(model1.nq))
+    q[:3] = rng.uniform(-1, 1, 3)
+    quat = rng.normal(size=4)
+    q[3:7] = quat / np.linalg.norm(quat)
+    v = rng.normal(size=model1.nv)
+    return q, v
+
+
+def test_conversion_roundtrip(model1, rng):
+    for _ in range(5):
+        q, v = _random_state(model1, rng)
+        qpos, qvel = pinocchio_to_mujoco(q, v)
+        q2, v2 = mujoco_to_pinocchio(qpos, qvel)
+        np.testing.assert_allclose(q2, q, atol=1e-14)
+        np.testing.assert_allclose(v2, v, atol=1e-12)
+
+
+def test_pinocchio_matches_mujoco(model1, mj, rng):
+    """CoM, CoM velocity (J_C v), contact-site positions and velocities (J v) agree to 1e-9."""
+    m, d = mj
+    kin = Kinematics(model1)
+    jacp = np.zeros((3, m.nv))
+    jacr = np.zeros((3, m.nv))
+    for _ in range(10):
+        q, v = _random_state(model1, rng)
+        qpos, qvel = pinocchio_to_mujoco(q, v)
+        d.qpos[:], d.qvel[:] = qpos, qvel
+        mujoco.mj_forward(m, d)
+        kin.update(q, v)
+        np.testing.assert_allclose(kin.com, d.subtree_com[1], atol=1e-9)
+        mujoco.mj_jacSubtreeCom(m, d, jacp, 1)
+        np.testing.assert_allclose(kin.com_velocity, jacp @ qvel, atol=1e-9)
+        site_vel = kin.site_velocities(v)
+        for i, name in enumerate(model1.site_names):
+            sid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, name)
+            np.testing.assert_allclose(kin.site_positions[i], d.site_xpos[sid], atol=1e-9)
+            mujoco.mj_jacSite(m, d, jacp, jacr, sid)
+            np.testing.assert_allclose(site_vel[i], jacp @ qvel, atol=1e-9)
+            # the joint columns (what the torque layer uses) are convention-free
+            np.testing.assert_allclose(kin.site_jacobians[i][:, 6:], jacp[:, 6:], atol=1e-9)
+        mujoco.mj_jacSubtreeCom(m, d, jacp, 1)
+        np.testing.assert_allclose(kin.com_jacobian[:, 6:], jacp[:, 6:], atol=1e-9)
+        # torso angular velocity (world)
+        tid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "torso")
+        mujoco.mj_jacBody(m, d, jacp, jacr, tid)
+        np.testing.assert_allclose(kin.torso_angular_velocity, jacr @ qvel, atol=1e-9)
+
+
+def test_unknown_robot_lists_names():
+    from qpforce import UnknownNameError
+
+    with pytest.raises(UnknownNameError, match="model1"):
+        robots.load("nao")

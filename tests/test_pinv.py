@@ -1,0 +1,152 @@
+"""The paper's closed-form distributor (eqs. 9-11, 16-18) and its misprints (DESIGN Sec. 3)."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from qpforce import ContactProblem, ZMPOutsideSupportError, solvers
+from qpforce.solvers import distribution_matrix, moment_distribution_matrix, right_pseudo_inverse
+
+PINV = solvers.make("pinv")
+
+
+def double_support(x0=0.0, y_sep=0.11):
+    """8 sole corners of Model I's feet, ankles at x0, 0.10 x 0.15 m soles."""
+    pts = []
+    for y in (y_sep / 2, -y_sep / 2):
+        for dx, dy in ((0.10, 0.05), (0.10, -0.05), (-0.05, -0.05), (-0.05, 0.05)):
+            pts.append([x0 + dx, y + dy, 0.0])
+    return np.array(pts)
+
+
+def single_support():
+    return double_support()[:4]
+
+
+COM = np.array([0.01, 0.005, 0.8])
+
+
+@pytest.mark.parametrize("points", [single_support(), double_support()], ids=["alpha4", "alpha8"])
+def test_sum_zmp_and_min_norm(points):
+    zmp = points[:, :2].mean(axis=0) + np.array([0.012, -0.008])
+    force = np.array([20.0, -15.0, 700.0])
+    # CoM above the ZMP: the parallel forces then have no yaw moment to correct
+    com = np.array([zmp[0], zmp[1], 0.8]) - force * 0.8 / force[2]
+    com[2] = 0.8
+    problem = ContactProblem(points, com, force, desired_zmp_in_world=zmp)
+    f = PINV.distribute(problem).forces_in_world
+    np.testing.assert_allclose(f.sum(axis=0), force, atol=1e-9)
+    measured_zmp = (points[:, :2] * f[:, 2:3]).sum(axis=0) / f[:, 2].sum()  # eq. 8
+    np.testing.assert_allclose(measured_zmp, zmp, atol=1e-12)
+    # independent minimum-norm solve of eq. 9 per axis (eq. 11: A repeated per axis)
+    a = distribution_matrix(points)
+    for axis in range(3):
+        rhs = force[axis] * np.array([zmp[0], zmp[1], 1.0])
+        ref, *_ = np.linalg.lstsq(a, rhs, rcond=None)
+        np.testing.assert_allclose(f[:, axis], ref, atol=1e-9)
+
+
+def test_eq10_misprint_right_pseudo_inverse():
+    """A_z^T (A_z^T A_z)^-1 as printed is singular for alpha > 3; the right one is exact."""
+    a = distribution_matrix(double_support())
+    assert np.linalg.matrix_rank(a.T @ a) == 3 < a.shape[1]  # printed form: not invertible
+    pinv = right_pseudo_inverse(a)
+    np.testing.assert_allclose(a @ pinv, np.eye(3), atol=1e-12)
+    np.testing.assert_allclose(pinv, np.linalg.pinv(a), atol=1e-10)
+
+
+def test_eq17_misprint_moment_matrix():
+    """B = [-y_1, x_1, ..., -y_a, x_a] over (f_x1, f_y1, ..., f_xa, f_ya) reproduces eq. 16."""
+    rng = np.random.default_rng(0)
+    pts = np.column_stack([rng.uniform(-0.2, 0.2, (8, 2)), np.zeros(8)])
+    com = np.array([0.02, -0.01, 0.8])
+    fxy = rng.normal(size=(8, 2))
+    b = moment_distribution_matrix(pts, com)
+    r = pts[:, :2] - com[:2]
+    tau_16 = float(np.sum(r[:, 0] * fxy[:, 1] - r[:, 1] * fxy[:, 0]))  # eq. 16
+    assert (b @ fxy.reshape(-1))[0] == pytest.approx(tau_16, abs=1e-12)
+    # the printed row (x_S2 in the first pair) gives a different moment
+    printed = b.copy()
+    printed[0, 1] = r[1, 0]
+    assert abs((printed @ fxy.reshape(-1))[0] - tau_16) > 1e-3
+
+
+def test_yaw_moment_eq18_21_keeps_net_force():
+    """Eq. 21 (f_S <- f_S + B^# tau_z): the yaw moment is produced and the net force kept."""
+    pts = double_support()
+    force = np.array([5.0, 3.0, 720.0])
+    zmp = np.array([0.02, 0.0])
+    base = PINV.distribute(ContactProblem(pts, COM, force, desired_zmp_in_world=zmp))
+    tau_z = 12.5
+    with_yaw = PINV.distribute(ContactProblem(pts, COM, force, np.array([0, 0, tau_z]), zmp))
+    np.testing.assert_allclose(with_yaw.net_force, force, atol=1e-9)
+    m0 = base.moment_about(pts, COM)
+    m1 = with_yaw.moment_about(pts, COM)
+    assert m1[2] - m0[2] == pytest.approx(tau_z, abs=1e-9)
+    np.testing.assert_allclose(m1[:2], m0[:2], atol=1e-9)  # roll/pitch (the ZMP) untouched
+    extra = with_yaw.forces_in_world - base.forces_in_world
+    np.testing.assert_allclose(extra[:, 2], 0.0, atol=1e-12)  # horizontal forces only
+    # minimum norm among {B f = tau, sum f = 0}: compare with lstsq on the stacked system
+    b = moment_distribution_matrix(pts, COM)
+    sums = np.zeros((2, 16))
+    sums[0, 0::2] = 1
+    sums[1, 1::2] = 1
+    ref, *_ = np.linalg.lstsq(np.vstack([b, sums]), [tau_z, 0, 0], rcond=None)
+    np.testing.assert_allclose(extra[:, :2].reshape(-1), ref, atol=1e-9)
+
+
+def test_moment_request_equals_zmp_request():
+    pts = double_support()
+    force = np.array([10.0, -4.0, 700.0])
+    zmp = np.array([0.03, -0.02])
+    via_zmp = ContactProblem(pts, COM, force, desired_zmp_in_world=zmp)
+    via_moment = ContactProblem(pts, COM, force, via_zmp.moment)
+    np.testing.assert_allclose(via_moment.zmp, zmp, atol=1e-12)
+    np.testing.assert_allclose(PINV.distribute(via_moment).forces_in_world,
+                               PINV.distribute(via_zmp).forces_in_world, atol=1e-9)
+    res = PINV.distribute(via_moment).wrench_residual(via_moment)
+    np.testing.assert_allclose(res, 0.0, atol=1e-9)
+
+
+def test_collinear_points_documented_behaviour():
+    """A sole edge (rank-deficient A_z): exact on the segment, typed error off it."""
+    pts = np.array([[0.1, 0.05, 0.0], [0.1, 0.0, 0.0], [0.1, -0.05, 0.0]])
+    force = np.array([0.0, 0.0, 500.0])
+    on = ContactProblem(pts, COM, force, desired_zmp_in_world=[0.1, 0.02])
+    f = PINV.distribute(on).forces_in_world
+    np.testing.assert_allclose(f.sum(axis=0), force, atol=1e-9)
+    assert (pts[:, 1] * f[:, 2]).sum() / f[:, 2].sum() == pytest.approx(0.02)
+    ref, *_ = np.linalg.lstsq(distribution_matrix(pts), 500 * np.array([0.1, 0.02, 1]), rcond=None)
+    np.testing.assert_allclose(f[:, 2], ref, atol=1e-9)
+    with pytest.raises(ZMPOutsideSupportError) as err:
+        PINV.distribute(ContactProblem(pts, COM, force, desired_zmp_in_world=[0.12, 0.0]))
+    assert err.value.distance_m == pytest.approx(0.02)
+
+
+def test_zmp_outside_raises_with_evidence():
+    pts = double_support()
+    with pytest.raises(ZMPOutsideSupportError, match="outside the support polygon") as err:
+        PINV.distribute(ContactProblem(pts, COM, [0, 0, 700.0], desired_zmp_in_world=[0.3, 0]))
+    assert err.value.distance_m == pytest.approx(0.2)
+    assert err.value.vertices.shape[1] == 2
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    n=st.integers(3, 10),
+    seed=st.integers(0, 10_000),
+    fz=st.floats(50, 2000),
+    fx=st.floats(-200, 200),
+    fy=st.floats(-200, 200),
+    tau=st.floats(-50, 50),
+)
+def test_random_contact_sets_reproduce_wrench(n, seed, fz, fx, fy, tau):
+    rng = np.random.default_rng(seed)
+    pts = np.column_stack([rng.uniform(-0.3, 0.3, (n, 2)), np.zeros(n)])
+    poly_center = pts[:, :2].mean(axis=0)
+    problem = ContactProblem(pts, np.array([0, 0, 0.8]), [fx, fy, fz],
+                             np.array([0, 0, tau]), desired_zmp_in_world=poly_center)
+    d = PINV.distribute(problem)
+    assert np.all(np.isfinite(d.forces_in_world))
+    np.testing.assert_allclose(d.wrench_residual(problem), 0.0, atol=1e-7 * max(1.0, fz))
