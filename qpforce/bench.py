@@ -52,10 +52,11 @@ def run_bench(distributors: list[str], scenario: str = "squat", duration_s: floa
     state = plant.state()
     ctrl = BalanceController(model, solvers.make(distributors[0]))
     ref = make_scenario(scenario).reference(0.0)
+    zero = np.zeros(model.n_joints)
     pieces = {
         "kinematics_us": timing_stats(_time_calls(lambda: ctrl.kin.update(state.q, state.v), 3000)),
-        "mujoco_step_us": timing_stats(_time_calls(lambda: plant.step(np.zeros(model.n_joints)), 3000)),
         "controller_tick_us": timing_stats(_time_calls(lambda: ctrl.compute(state, ref), 3000)),
+        "mujoco_step_us": timing_stats(_time_calls(lambda: plant.step(zero), 3000)),
     }
     return {"scenario": scenario, "robot": robot, "duration_s": duration_s,
             "machine": {"python": platform.python_version(), "processor": platform.processor(),

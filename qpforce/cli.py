@@ -95,7 +95,8 @@ def build_parser() -> argparse.ArgumentParser:
                      help="push on the pelvis: start [s], force [N] (world), duration [s]")
     run.add_argument("--plant-mass-scale", type=float, default=1.0,
                      help="scale every body mass of the simulated plant only")
-    run.add_argument("--mu", type=float, default=None, help="ground friction (plant and controller)")
+    run.add_argument("--mu", type=float, default=None,
+                     help="ground friction (plant and controller)")
     run.add_argument("--no-base-attitude", action="store_true",
                      help="switch off the base roll/pitch term (paper-pure)")
     run.add_argument("--feedforward", action="store_true",

@@ -28,6 +28,7 @@ from .gaf import GRAVITY_MPS2, com_pd_force, desired_contact_force
 from .gains import PAPER_GAINS, BalanceGains
 from .kinematics import Kinematics
 from .robots.spec import RobotModel
+from .solvers.pinv import closed_form_forces
 from .solvers.problem import ContactProblem, Distribution, DistributionStatus
 from .solvers.registry import Distributor
 from .state import RobotState
@@ -54,7 +55,8 @@ class ControllerConfig:
         mu: friction coefficient given to the distributor.
         min_point_normal_force_N: per-point normal-force bound given to the distributor.
         fallback_ticks: after a failed distribution, reuse the last good forces for at most
-            this many ticks, then fall back to a uniform split of F.
+            this many ticks (same contact set), then fall back to the closed form (eqs. 10-11)
+            on the truncated ZMP, which is always defined.
         polygon_refresh_ticks: recompute the support polygon every this many ticks.
     """
 
@@ -234,15 +236,18 @@ class BalanceController:
             self.solver_failures += 1
         except QPForceError:
             self.solver_failures += 1
-        return self._fallback(groups, points, force)
+        return self._fallback(groups, points, force, moment, zmp)
 
-    def _fallback(self, groups: tuple[str, ...], points: np.ndarray,
-                  force: np.ndarray) -> Distribution:
-        """Last good forces (same support, at most ``fallback_ticks``), else F split evenly."""
+    def _fallback(self, groups: tuple[str, ...], points: np.ndarray, force: np.ndarray,
+                  moment: np.ndarray, zmp: np.ndarray) -> Distribution:
+        """Last good forces (same support, at most ``fallback_ticks``), else the closed form
+        on the truncated ZMP (finite for any contact set and F_z > 0)."""
         self.fallbacks += 1
         self._ticks_since_good += 1
         if (self._last_good is not None and self._last_good[0] == groups
                 and self._ticks_since_good <= self.config.fallback_ticks):
             return Distribution(self._last_good[1].copy(), DistributionStatus.FALLBACK)
-        even = np.tile(force / len(points), (len(points), 1))
-        return Distribution(even, DistributionStatus.FALLBACK)
+        forces, _ = closed_form_forces(points, self.kin.com, force, zmp, moment[2])
+        if not np.all(np.isfinite(forces)):
+            forces = np.tile(force / len(points), (len(points), 1))
+        return Distribution(forces, DistributionStatus.FALLBACK)

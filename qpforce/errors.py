@@ -12,7 +12,7 @@ class QPForceError(Exception):
 
 
 class InvalidProblemError(QPForceError, ValueError):
-    """A contact problem (or other numeric input) has NaN/inf entries, wrong shapes or bad values."""
+    """A contact problem (or other numeric input) has NaN/inf entries, bad shapes or values."""
 
 
 class ZMPOutsideSupportError(QPForceError, ValueError):

@@ -54,7 +54,8 @@ class SimulationLog:
 
 _SERIES_SHAPES = {
     "t": (), "com": (3,), "com_ref": (3,), "com_velocity": (3,), "com_velocity_ref": (3,),
-    "zmp_desired": (2,), "zmp_measured": (2,), "zmp_inside": (), "zmp_margin_m": (),
+    "zmp_desired": (2,), "zmp_truncated": (), "zmp_measured": (2,), "zmp_inside": (),
+    "zmp_margin_m": (),
     "torso_rpy": (3,), "torso_ref_rpy": (3,), "torso_error_rad": (), "base_rpy": (3,),
     "force_desired": (3,), "moment_desired": (3,), "normal_force_measured": (),
     "solve_time_us": (), "tick_time_us": (), "kinetic_energy_J": (), "damping_power_W": (),
@@ -111,6 +112,7 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor,
         s["com_velocity"][k] = kin.com_velocity
         s["com_velocity_ref"][k] = ref.com_velocity
         s["zmp_desired"][k] = out.zmp_desired
+        s["zmp_truncated"][k] = out.zmp_truncated
         per_group, zmp_meas, fz_total, other = plant.contact_measurements()
         s["zmp_measured"][k] = zmp_meas
         s["normal_force_measured"][k] = fz_total

@@ -24,7 +24,7 @@ import time
 
 import numpy as np
 
-from ..errors import InvalidProblemError, ZMPOutsideSupportError
+from ..errors import InvalidOptionError, InvalidProblemError, ZMPOutsideSupportError
 from .problem import ContactProblem, Distribution, DistributionStatus
 
 
@@ -66,22 +66,31 @@ class ClosedFormDistributor:
     - ``zmp_tolerance_m`` (default 1e-6): how far outside the support polygon the requested ZMP
       may be before :class:`ZMPOutsideSupportError` is raised. The controller truncates the ZMP
       to the polygon before asking (Sec. V-B), so in the loop this never triggers.
+    - ``coplanar_tolerance_m`` (default 0.02): the largest height difference between contact
+      points that is still treated as one horizontal contact plane (a sole tilting on an
+      edge lifts its far corners by a few mm); beyond it :class:`InvalidProblemError`.
     """
 
     name = "pinv"
 
-    def __init__(self, zmp_tolerance_m: float = 1e-6):
-        if not np.isfinite(zmp_tolerance_m) or zmp_tolerance_m < 0:
-            raise InvalidProblemError(f"zmp_tolerance_m must be >= 0, got {zmp_tolerance_m}")
+    def __init__(self, zmp_tolerance_m: float = 1e-6, coplanar_tolerance_m: float = 0.02):
+        for key, value in (("zmp_tolerance_m", zmp_tolerance_m),
+                           ("coplanar_tolerance_m", coplanar_tolerance_m)):
+            if not isinstance(value, (int, float)) or not np.isfinite(value) or value < 0:
+                raise InvalidOptionError(f"{key} must be a number >= 0, got {value!r}")
         self.zmp_tolerance_m = float(zmp_tolerance_m)
-        self.options = {"zmp_tolerance_m": self.zmp_tolerance_m}
+        self.coplanar_tolerance_m = float(coplanar_tolerance_m)
+        self.options = {"zmp_tolerance_m": self.zmp_tolerance_m,
+                        "coplanar_tolerance_m": self.coplanar_tolerance_m}
 
     def distribute(self, problem: ContactProblem) -> Distribution:
         start = time.perf_counter()
-        if not problem.is_coplanar_horizontal:
+        z = problem.points_in_world[:, 2]
+        if z.max() - z.min() > self.coplanar_tolerance_m:
             raise InvalidProblemError(
-                "pinv (the ZMP closed form) needs contact points on one horizontal plane; "
-                "use a QP distributor for non-coplanar contacts")
+                f"pinv (the ZMP closed form) needs contact points on one horizontal plane; "
+                f"their heights differ by {z.max() - z.min():.4f} m > coplanar_tolerance_m = "
+                f"{self.coplanar_tolerance_m} m (use a QP distributor for non-coplanar contacts)")
         force = problem.force_in_world
         if force[2] <= 0.0:
             raise InvalidProblemError(
