@@ -10,7 +10,7 @@ from pathlib import Path
 
 from . import robots, scenarios, solvers
 from .controller import ControllerConfig
-from .errors import QPForceError
+from .errors import ConfigError, QPForceError
 from .plant import Push
 
 
@@ -20,7 +20,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from .simulation import simulate
 
     robot = robots.load(args.robot)
-    scenario_opts = {}
+    scenario_opts = _parse_settings(args.set)
     if args.feedforward:
         scenario_opts["com_feedforward"] = True
     scenario = scenarios.make_scenario(args.scenario, **scenario_opts)
@@ -28,6 +28,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
     config = ControllerConfig()
     if args.no_base_attitude:
         config = replace(config, base_attitude=False)
+    if args.gcomp_only:
+        config = replace(config, com_pd=False, base_attitude=False, heading=False,
+                         torso_attitude=False)
     if args.mu is not None:
         config = replace(config, mu=args.mu)
     pushes = [Push.parse(p) for p in args.push]
@@ -56,6 +59,25 @@ def _cmd_run(args: argparse.Namespace) -> int:
     print(f"wrote {out / 'metrics.json'}, {out / 'log.npz'}, {out / 'figure.png'}"
           + (f", {out / 'energy.png'}" if args.energy else ""))
     return 1 if metrics["fell"] and args.fail_on_fall else 0
+
+
+def _parse_settings(items: list[str]) -> dict:
+    """``KEY=VALUE`` scenario overrides; values parsed as bool, int, float or left as text."""
+    out: dict = {}
+    for item in items:
+        if "=" not in item:
+            raise ConfigError(f"bad --set {item!r}; expected KEY=VALUE, e.g. squat_amplitude_m=0")
+        key, text = item.split("=", 1)
+        value: object = text
+        if text.lower() in ("true", "false"):
+            value = text.lower() == "true"
+        else:
+            try:
+                value = float(text)
+            except ValueError:
+                pass
+        out[key.strip()] = value
+    return out
 
 
 def _cmd_distributors(_: argparse.Namespace) -> int:
@@ -101,7 +123,12 @@ def build_parser() -> argparse.ArgumentParser:
                      help="switch off the base roll/pitch term (paper-pure)")
     run.add_argument("--feedforward", action="store_true",
                      help="add the reference CoM acceleration m c''_ref to the GAF")
-    run.add_argument("--energy", action="store_true", help="also plot the passivity budget")
+    run.add_argument("--gcomp-only", action="store_true",
+                     help="gravity compensation and damping only (f_u = 0, no attitude terms)")
+    run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                     help="override a scenario setting, e.g. --set squat_amplitude_m=0")
+    run.add_argument("--energy", action="store_true",
+                     help="also plot the passivity budget (meaningful with fixed references)")
     run.add_argument("--out", default="runs/latest", help="output directory")
     run.add_argument("--quiet", action="store_true", help="no progress output")
     run.add_argument("--fail-on-fall", action="store_true", help="exit 1 if the robot fell")

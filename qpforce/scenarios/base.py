@@ -10,7 +10,7 @@ from typing import Protocol
 import numpy as np
 
 from ..controller import BalanceReference, ControllerConfig
-from ..errors import UnknownNameError
+from ..errors import ConfigError, UnknownNameError
 from ..plant import Push
 from ..robots.spec import RobotModel
 
@@ -59,7 +59,10 @@ def make_scenario(name: str, **config) -> Scenario:
     if name not in _REGISTRY:
         raise UnknownNameError(
             f"unknown scenario {name!r}; available scenarios: {', '.join(available())}")
-    return _REGISTRY[name].factory(**config)
+    try:
+        return _REGISTRY[name].factory(**config)
+    except TypeError as exc:
+        raise ConfigError(f"scenario {name!r}: {exc}") from None
 
 
 def smoothstep(t: float, t0: float, ramp_s: float) -> tuple[float, float, float]:

@@ -1,0 +1,48 @@
+"""The CLI end to end: run writes metrics.json, log.npz, figure.png; list commands; bench."""
+
+import json
+
+import numpy as np
+
+from qpforce.cli import main
+
+REQUIRED = {"scenario", "distributor", "robot", "duration_s", "fell", "com_rms_m",
+            "torso_rms_rad", "zmp_rms_m", "solve_time_us", "tick_time_us", "real_time_factor",
+            "solver_failures", "fallbacks"}
+
+
+def test_run_writes_outputs(tmp_path, capsys):
+    out = tmp_path / "squat"
+    code = main(["run", "squat", "--duration", "1.5", "--out", str(out), "--energy",
+                 "--push", "0.8:30,0,0:0.1", "--plant-mass-scale", "1.05"])
+    assert code == 0
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert REQUIRED <= set(metrics)
+    assert metrics["scenario"] == "squat" and metrics["distributor"] == "pinv"
+    assert metrics["duration_s"] == 1.5 and metrics["fell"] is False
+    assert set(metrics["com_rms_m"]) == {"x", "y", "z"}
+    assert set(metrics["tick_time_us"]) == {"median", "p99", "max"}
+    assert metrics["pushes"][0]["force_N"] == [30.0, 0.0, 0.0]
+    assert metrics["plant_mass_scale"] == 1.05
+    log = np.load(out / "log.npz")
+    assert log["com"].shape == (1500, 3) and np.all(np.isfinite(log["torques"]))
+    assert (out / "figure.png").stat().st_size > 10_000
+    assert (out / "energy.png").stat().st_size > 10_000
+    assert "CoM RMS" in capsys.readouterr().out
+
+
+def test_list_commands(capsys):
+    assert main(["distributors"]) == 0
+    assert "pinv" in capsys.readouterr().out
+    assert main(["scenarios"]) == 0
+    assert "squat" in capsys.readouterr().out
+
+
+def test_bench_json(tmp_path, capsys):
+    path = tmp_path / "bench.json"
+    assert main(["bench", "--duration", "0.3", "--json", str(path)]) == 0
+    result = json.loads(path.read_text())
+    row = result["distributors"][0]
+    assert row["name"] == "pinv" and row["failures"] == 0
+    assert row["tick_us"]["median"] > 0 and row["real_time_factor"] > 0
+    assert "tick med" in capsys.readouterr().out
