@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import sys
 from dataclasses import replace
@@ -72,10 +73,8 @@ def _parse_settings(items: list[str]) -> dict:
         if text.lower() in ("true", "false"):
             value = text.lower() == "true"
         else:
-            try:
+            with contextlib.suppress(ValueError):
                 value = float(text)
-            except ValueError:
-                pass
         out[key.strip()] = value
     return out
 

@@ -19,6 +19,14 @@ def _push_markers(ax, log: SimulationLog) -> None:
         ax.axvspan(p.start_s, p.start_s + p.duration_s, color="tab:red", alpha=0.15, lw=0)
 
 
+def _min_span(ax, span: float = 0.01) -> None:
+    """Keep a readable y range when a signal is flat (e.g. y = 1e-17 in a symmetric run)."""
+    lo, hi = ax.get_ylim()
+    if hi - lo < span:
+        mid = 0.5 * (lo + hi)
+        ax.set_ylim(mid - span / 2, mid + span / 2)
+
+
 def squat_figure(log: SimulationLog, path: str | Path, title: str | None = None) -> Path:
     """CoM x, y, z with references; ZMP x, y desired and measured; torso and base attitude."""
     t = log["t"]
@@ -29,6 +37,7 @@ def squat_figure(log: SimulationLog, path: str | Path, title: str | None = None)
         ax.plot(t, log["com_ref"][:, i], "--", label=f"$c_{labels[i]}$.d")
         ax.set_ylabel(f"CoM {labels[i]} [m]")
         _push_markers(ax, log)
+        _min_span(ax)
         ax.legend(loc="upper right", fontsize=8)
     for i, ax in enumerate(axes[:2, 1]):
         ax.plot(t, log["zmp_measured"][:, i], lw=0.8, label=f"ZMP {labels[i]} measured")
@@ -36,6 +45,7 @@ def squat_figure(log: SimulationLog, path: str | Path, title: str | None = None)
         ax.plot(t, log["com"][:, i], ":", lw=0.8, color="gray", label=f"$c_{labels[i]}$")
         ax.set_ylabel(f"ZMP {labels[i]} [m]")
         _push_markers(ax, log)
+        _min_span(ax)
         ax.legend(loc="upper right", fontsize=8)
     ax = axes[2, 1]
     for i, name in enumerate(["roll", "pitch", "yaw"]):

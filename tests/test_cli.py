@@ -17,7 +17,7 @@ def test_run_writes_outputs(tmp_path, capsys):
                  "--push", "0.8:30,0,0:0.1", "--plant-mass-scale", "1.05"])
     assert code == 0
     metrics = json.loads((out / "metrics.json").read_text())
-    assert REQUIRED <= set(metrics)
+    assert set(metrics) >= REQUIRED
     assert metrics["scenario"] == "squat" and metrics["distributor"] == "pinv"
     assert metrics["duration_s"] == 1.5 and metrics["fell"] is False
     assert set(metrics["com_rms_m"]) == {"x", "y", "z"}
