@@ -26,7 +26,7 @@ from .errors import (
     UnknownNameError,
     ZMPOutsideSupportError,
 )
-from .gains import PAPER_GAINS, BalanceGains, PDGains
+from .gains import GAIN_PRESETS, PAPER_GAINS, STIFF_GAINS, BalanceGains, PDGains
 from .kinematics import Kinematics
 from .plant import MujocoPlant, Push
 from .simulation import SimulationLog, simulate
@@ -37,7 +37,8 @@ from .torque import TorqueLayer
 __version__ = "0.1.0"
 
 __all__ = [
-    "PAPER_GAINS", "BalanceController", "BalanceGains", "BalanceReference", "ConfigError",
+    "GAIN_PRESETS", "PAPER_GAINS", "STIFF_GAINS", "BalanceController", "BalanceGains",
+    "BalanceReference", "ConfigError",
     "ContactProblem", "ControlOutput", "ControllerConfig", "Distribution",
     "DistributionStatus", "InvalidOptionError", "InvalidProblemError", "Kinematics",
     "ModelError", "MujocoPlant", "PDGains", "Push", "QPForceError", "RobotState",

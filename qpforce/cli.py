@@ -12,6 +12,7 @@ from pathlib import Path
 from . import robots, scenarios, solvers
 from .controller import ControllerConfig
 from .errors import ConfigError, QPForceError
+from .gains import GAIN_PRESETS
 from .plant import Push
 
 
@@ -26,7 +27,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         scenario_opts["com_feedforward"] = True
     scenario = scenarios.make_scenario(args.scenario, **scenario_opts)
     distributor = solvers.make(args.distributor)
-    config = ControllerConfig()
+    config = ControllerConfig(gains=GAIN_PRESETS[args.gains])
     if args.no_base_attitude:
         config = replace(config, base_attitude=False)
     if args.gcomp_only:
@@ -111,6 +112,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("scenario", help=f"one of: {', '.join(scenarios.available())}")
     run.add_argument("--distributor", default="pinv", help="contact-force distributor name")
     run.add_argument("--robot", default="model1", help=f"one of: {', '.join(robots.available())}")
+    run.add_argument("--gains", default="paper", choices=sorted(GAIN_PRESETS),
+                     help="gain preset: the paper's (Sec. V-A) or stiffer horizontal CoM gains")
     run.add_argument("--duration", type=float, default=None, help="simulated time [s]")
     run.add_argument("--push", action="append", default=[], metavar="T:FX,FY,FZ:DUR",
                      help="push on the pelvis: start [s], force [N] (world), duration [s]")

@@ -43,3 +43,11 @@ class BalanceGains:
 
 
 PAPER_GAINS = BalanceGains()
+
+#: Stiffer horizontal CoM gains for push recovery (a qpforce preset, not the paper's): for
+#: Model I (75 kg, CoM 0.8 m, omega_0 = sqrt(g/h) = 3.5 rad/s) K_P ~ m omega_0^2 = 900 N/m and
+#: K_D ~ 2 m omega_0 = 500 N s/m put the desired ZMP near the capture point, using the
+#: support polygon the paper's compliant gains (100, 50) leave unused.
+STIFF_GAINS = BalanceGains(com=PDGains(kp=(900.0, 900.0, 5000.0), kd=(500.0, 500.0, 500.0)))
+
+GAIN_PRESETS = {"paper": PAPER_GAINS, "stiff": STIFF_GAINS}

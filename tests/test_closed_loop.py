@@ -64,3 +64,21 @@ def test_passivity_energy_budget(model1, config, force):
     # F_xy, an input that does work)
     assert log["zmp_margin_m"].min() > 0.0
     assert not log["zmp_truncated"].any()
+
+
+def _four_pushes(magnitude):
+    return [Push(2.0, (magnitude, 0.0, 0.0), 0.1), Push(4.0, (-magnitude, 0.0, 0.0), 0.1),
+            Push(6.0, (0.0, magnitude, 0.0), 0.1), Push(8.0, (0.0, -magnitude, 0.0), 0.1)]
+
+
+@pytest.mark.parametrize("gains, magnitude", [("paper", 40.0), ("stiff", 100.0)])
+def test_squat_survives_pushes_in_four_directions(model1, gains, magnitude):
+    from qpforce.gains import GAIN_PRESETS
+
+    log = simulate(model1, make_scenario("squat"), solvers.make("pinv"), duration_s=10.0,
+                   base_config=ControllerConfig(gains=GAIN_PRESETS[gains]),
+                   pushes=_four_pushes(magnitude))
+    m = compute_metrics(log)
+    assert not m["fell"]
+    assert m["zmp_inside_fraction"] == 1.0
+    assert np.abs(log["com"][-1000:, :2]).max() < 0.04  # back near the reference
