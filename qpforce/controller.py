@@ -177,7 +177,7 @@ class BalanceController:
                                     reference.torso_rotation, reference.torso_angular_velocity,
                                     self._torso_kp, self._torso_kd)
         idx = self.robot.torso_v_indices
-        tau_a[idx - 6] = self.kin.torso_angular_jacobian[:, idx].T @ moment
+        tau_a[idx - 6] = moment @ self.kin.torso_angular_jacobian[:, idx]
         return tau_a
 
     # -- the tick ------------------------------------------------------------------------
@@ -224,9 +224,9 @@ class BalanceController:
     def _distribute(self, groups: tuple[str, ...], points: np.ndarray, force: np.ndarray,
                     moment: np.ndarray, zmp: np.ndarray, hull: SupportPolygon) -> Distribution:
         try:
-            problem = ContactProblem(points, self.kin.com, force,
-                                     np.array([0.0, 0.0, moment[2]]), zmp, self.config.mu,
-                                     self.config.min_point_normal_force_N, support=hull)
+            problem = ContactProblem.unchecked(
+                points, self.kin.com, force, np.array([0.0, 0.0, moment[2]]), zmp,
+                self.config.mu, self.config.min_point_normal_force_N, support=hull)
             result = self.distributor.distribute(problem)
             if result.status in (DistributionStatus.OPTIMAL, DistributionStatus.INACCURATE) \
                     and np.all(np.isfinite(result.forces_in_world)):

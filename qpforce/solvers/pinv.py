@@ -105,8 +105,10 @@ class ClosedFormDistributor:
                 f"outside the support polygon; truncate it first "
                 f"(qpforce.zmp.truncate_to_support) or use a constrained QP distributor",
                 zmp=zmp, vertices=polygon.vertices, distance_m=distance)
+        m = problem.moment_about_com_in_world
+        yaw = 0.0 if m is None else float(m[2])  # the ZMP fixes only the roll/pitch moment
         forces, yaw_ok = closed_form_forces(problem.points_in_world, problem.com_in_world,
-                                            force, zmp, problem.moment[2])
+                                            force, zmp, yaw)
         info = {} if yaw_ok else {"yaw_moment_unachievable": True}
         return Distribution(forces, DistributionStatus.OPTIMAL,
                             time.perf_counter() - start, info)

@@ -95,6 +95,23 @@ class ContactProblem:
                 raise InvalidProblemError(f"{name} must be >= 0, got {value}")
             object.__setattr__(self, name, float(value))
 
+    @classmethod
+    def unchecked(cls, points_in_world: np.ndarray, com_in_world: np.ndarray,
+                  force_in_world: np.ndarray, moment_about_com_in_world: np.ndarray | None,
+                  desired_zmp_in_world: np.ndarray | None, mu: float,
+                  min_normal_force_N: float, support: SupportPolygon | None = None
+                  ) -> ContactProblem:
+        """Build without validation, for a control loop whose inputs are finite float arrays
+        of the right shapes by construction (the arrays are copied, not checked)."""
+        problem = object.__new__(cls)
+        problem.__dict__.update(
+            points_in_world=points_in_world.copy(), com_in_world=com_in_world.copy(),
+            force_in_world=force_in_world.copy(),
+            moment_about_com_in_world=moment_about_com_in_world,
+            desired_zmp_in_world=desired_zmp_in_world, mu=float(mu),
+            min_normal_force_N=float(min_normal_force_N), support=support)
+        return problem
+
     @property
     def n_points(self) -> int:
         return self.points_in_world.shape[0]
@@ -138,7 +155,7 @@ class ContactProblem:
         NaN if F_z <= 0 (no ZMP exists).
         """
         if self.desired_zmp_in_world is not None:
-            return self.desired_zmp_in_world.copy()
+            return self.desired_zmp_in_world
         f, m, c = self.force_in_world, self.moment, self.com_in_world
         if f[2] <= 0.0:
             return np.full(2, np.nan)
