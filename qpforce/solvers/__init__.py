@@ -2,11 +2,13 @@
 
 >>> from qpforce import solvers
 >>> solvers.available()
-['pinv']
+['pinv', 'qp-pyramid', 'qp-unilateral', 'socp-cone']
 >>> d = solvers.make("pinv")
 """
 
 from __future__ import annotations
+
+from functools import partial
 
 from .pinv import (
     ClosedFormDistributor,
@@ -16,13 +18,20 @@ from .pinv import (
     right_pseudo_inverse,
 )
 from .problem import ContactProblem, Distribution, DistributionStatus
+from .qp import QPDistributor
 from .registry import Distributor, available, entries, make, register
 
 register("pinv", ClosedFormDistributor,
          "paper's closed form: right pseudo-inverse through the ZMP (eqs. 9-11, 16-18)")
+register("qp-unilateral", partial(QPDistributor, "unilateral"),
+         "QP: wrench fit + closed-form regularization, f_z >= f_min")
+register("qp-pyramid", partial(QPDistributor, "pyramid"),
+         "QP: plus a linearized friction pyramid (faces, inner/outer)")
+register("socp-cone", partial(QPDistributor, "cone"),
+         "SOCP: the exact second-order friction cone |f_t| <= mu f_z (clarabel)")
 
 __all__ = [
-    "ClosedFormDistributor", "ContactProblem", "Distribution", "DistributionStatus",
+    "ClosedFormDistributor", "QPDistributor", "ContactProblem", "Distribution", "DistributionStatus",
     "Distributor", "available", "closed_form_forces", "distribution_matrix", "entries", "make",
     "moment_distribution_matrix", "register", "right_pseudo_inverse",
 ]

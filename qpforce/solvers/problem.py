@@ -47,6 +47,9 @@ class ContactProblem:
             constrained distributors.
         support: the support polygon of the points if the caller has it (a control loop
             caches it per contact set); computed from the points when None.
+        joint_torque_map, joint_torque_offset_Nm, joint_torque_limits_Nm: the torque layer's
+            affine map tau = offset + map @ f (map (n_joints, 3 alpha), offset (n_joints,))
+            and |tau| bounds, for distributors with ``torque_limits=True``.
     """
 
     points_in_world: np.ndarray
@@ -57,6 +60,9 @@ class ContactProblem:
     mu: float = 1.0
     min_normal_force_N: float = 0.0
     support: SupportPolygon | None = field(default=None, repr=False, compare=False)
+    joint_torque_map: np.ndarray | None = field(default=None, repr=False, compare=False)
+    joint_torque_offset_Nm: np.ndarray | None = field(default=None, repr=False, compare=False)
+    joint_torque_limits_Nm: np.ndarray | None = field(default=None, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         pts = _as_array("points_in_world", self.points_in_world)
@@ -87,6 +93,27 @@ class ContactProblem:
                 raise InvalidProblemError(
                     "give either desired_zmp_in_world or the roll/pitch moment "
                     "(moment_about_com_in_world[0:2]), not both: the ZMP fixes that moment")
+        n = 3 * pts.shape[0]
+        torque = (self.joint_torque_map, self.joint_torque_offset_Nm, self.joint_torque_limits_Nm)
+        if any(t is not None for t in torque):
+            if any(t is None for t in torque):
+                raise InvalidProblemError(
+                    "give all of joint_torque_map, joint_torque_offset_Nm and "
+                    "joint_torque_limits_Nm, or none")
+            tmap = _as_array("joint_torque_map", self.joint_torque_map)
+            if tmap.ndim != 2 or tmap.shape[1] != n:
+                raise InvalidProblemError(
+                    f"joint_torque_map must have shape (n_joints, {n}), got {tmap.shape}")
+            off = _as_array("joint_torque_offset_Nm", self.joint_torque_offset_Nm,
+                            (tmap.shape[0],))
+            lim = np.array(self.joint_torque_limits_Nm, dtype=float)
+            if lim.shape != (tmap.shape[0],) or np.any(np.isnan(lim)) or np.any(lim <= 0):
+                raise InvalidProblemError(
+                    f"joint_torque_limits_Nm must be {tmap.shape[0]} positive values (inf "
+                    f"allowed), got {lim}")
+            object.__setattr__(self, "joint_torque_map", tmap)
+            object.__setattr__(self, "joint_torque_offset_Nm", off)
+            object.__setattr__(self, "joint_torque_limits_Nm", lim)
         for name in ("mu", "min_normal_force_N"):
             value = getattr(self, name)
             if not isinstance(value, (int, float, np.floating)) or not np.isfinite(value):
@@ -109,7 +136,8 @@ class ContactProblem:
             force_in_world=force_in_world.copy(),
             moment_about_com_in_world=moment_about_com_in_world,
             desired_zmp_in_world=desired_zmp_in_world, mu=float(mu),
-            min_normal_force_N=float(min_normal_force_N), support=support)
+            min_normal_force_N=float(min_normal_force_N), support=support,
+            joint_torque_map=None, joint_torque_offset_Nm=None, joint_torque_limits_Nm=None)
         return problem
 
     @property

@@ -56,6 +56,12 @@ def make(name: str, **options: Any) -> Distributor:
     Raises :class:`UnknownNameError` (listing the available names) or
     :class:`InvalidOptionError` (listing the valid options).
     """
+    if "/" in name:  # CLI form: formulation/backend, e.g. qp-pyramid/proxqp
+        name, solver = name.split("/", 1)
+        if "solver" in options and options["solver"] != solver:
+            raise InvalidOptionError(
+                f"solver given twice: {solver!r} in the name, {options['solver']!r} as option")
+        options = {**options, "solver": solver}
     if name not in _REGISTRY:
         raise UnknownNameError(
             f"unknown distributor {name!r}; available distributors: {', '.join(available())}")

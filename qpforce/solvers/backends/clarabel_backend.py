@@ -1,0 +1,71 @@
+"""Clarabel (interior point): the exact second-order friction cone ||f_t|| <= mu f_z, and
+the QP formulations too. Data laid out as A x + s = b, s in K."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..formulation import INF, QPData
+from .base import BackendResult, SolverSettings
+
+
+class ClarabelBackend:
+    name = "clarabel"
+    supports_cones = True
+
+    def __init__(self, settings: SolverSettings, cones: bool = False):
+        import clarabel
+        import scipy.sparse as sp
+
+        self._clarabel = clarabel
+        self._sp = sp
+        self.settings = settings
+        self.cones = cones
+        s = clarabel.DefaultSettings()
+        s.verbose = False
+        s.max_iter = max(settings.max_iter, 50)
+        s.time_limit = settings.time_limit_s * 10
+        s.tol_gap_abs = s.tol_gap_rel = s.tol_feas = 1e-10
+        s.tol_ktratio = 1e-8
+        self._clarabel_settings = s
+
+    def solve(self, qp: QPData) -> BackendResult:
+        sp, cl = self._sp, self._clarabel
+        n = qp.n
+        blocks, rhs, cones = [], [], []
+        if qp.A_eq is not None:
+            blocks.append(qp.A_eq)
+            rhs.append(qp.b_eq)
+            cones.append(cl.ZeroConeT(len(qp.b_eq)))
+        upper = qp.u < INF / 2
+        lower = qp.l > -INF / 2
+        n_nonneg = int(upper.sum() + lower.sum())
+        blocks += [qp.C[upper], -qp.C[lower]]
+        rhs += [qp.u[upper], -qp.l[lower]]
+        if n_nonneg:
+            cones.append(cl.NonnegativeConeT(n_nonneg))
+        if self.cones:
+            for j in range(qp.n_points):
+                a = np.zeros((3, n))
+                a[0, 3 * j + 2] = -qp.mu
+                a[1, 3 * j] = -1.0
+                a[2, 3 * j + 1] = -1.0
+                blocks.append(a)
+                rhs.append(np.zeros(3))
+                cones.append(cl.SecondOrderConeT(3))
+        a_all = sp.csc_matrix(np.vstack(blocks))
+        b_all = np.concatenate(rhs)
+        p = sp.csc_matrix(np.triu(qp.H))
+        solver = cl.DefaultSolver(p, qp.g, a_all, b_all, cones, self._clarabel_settings)
+        sol = solver.solve()
+        status = str(sol.status)
+        if status == "Solved":
+            state = "optimal"
+        elif "AlmostSolved" in status or "MaxIterations" in status or "MaxTime" in status:
+            state = "inaccurate"
+        else:
+            state = "failed"
+        x = np.array(sol.x, dtype=float)
+        if not np.all(np.isfinite(x)):
+            x, state = None, "failed"
+        return BackendResult(x, state, int(sol.iterations), {"backend_status": status})

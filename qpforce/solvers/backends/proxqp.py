@@ -1,0 +1,51 @@
+"""Fast path: proxsuite's dense ProxQP object, built once per problem size, updated and
+warm-started from the previous solution every tick."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..formulation import QPData
+from .base import BackendResult, SolverSettings
+
+
+class ProxQPBackend:
+    name = "proxqp"
+    supports_cones = False
+
+    def __init__(self, settings: SolverSettings):
+        import proxsuite
+
+        self._proxsuite = proxsuite
+        self.settings = settings
+        self._workspaces: dict[tuple[int, int, int], object] = {}
+
+    def solve(self, qp: QPData) -> BackendResult:
+        px = self._proxsuite.proxqp
+        n_eq = 0 if qp.A_eq is None else qp.A_eq.shape[0]
+        key = (qp.n, n_eq, qp.C.shape[0])
+        solver = self._workspaces.get(key)
+        if solver is None:
+            solver = px.dense.QP(qp.n, n_eq, qp.C.shape[0])
+            solver.settings.eps_abs = self.settings.eps_abs
+            solver.settings.eps_rel = 0.0
+            solver.settings.max_iter = self.settings.max_iter
+            solver.settings.verbose = False
+            solver.init(qp.H, qp.g, qp.A_eq, qp.b_eq, qp.C, qp.l, qp.u)
+            solver.solve()
+            # only after a first solve: warm-starting from a missing result crashes proxsuite
+            if self.settings.warm_start:
+                solver.settings.initial_guess = px.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+            self._workspaces[key] = solver
+        else:
+            solver.update(qp.H, qp.g, qp.A_eq, qp.b_eq, qp.C, qp.l, qp.u)
+            solver.solve()
+        info = solver.results.info
+        if info.status == px.QPSolverOutput.PROXQP_SOLVED:
+            status = "optimal"
+        elif info.status == px.QPSolverOutput.PROXQP_MAX_ITER_REACHED:
+            status = "inaccurate"
+        else:
+            status = "failed"
+        x = np.array(solver.results.x)
+        return BackendResult(x, status, int(info.iter), {"backend_status": str(info.status)})

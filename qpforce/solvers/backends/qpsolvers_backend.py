@@ -1,0 +1,52 @@
+"""The uniform path: any backend of ``qpsolvers`` by name, rebuilt every call (the yardstick
+the fast paths are benchmarked against)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..formulation import QPData
+from .base import BackendResult, SolverSettings, to_inequalities
+
+# per-solver keyword names for tolerances and iteration caps
+_SOLVER_KWARGS = {
+    "osqp": lambda s: {"eps_abs": s.eps_abs, "eps_rel": 0.0, "polishing": False,
+                       "max_iter": max(s.max_iter, 4000), "time_limit": s.time_limit_s},
+    "proxqp": lambda s: {"eps_abs": s.eps_abs, "eps_rel": 0.0, "max_iter": s.max_iter},
+    "clarabel": lambda s: {"max_iter": s.max_iter, "time_limit": s.time_limit_s,
+                           "tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10, "tol_feas": 1e-10},
+    "piqp": lambda s: {"eps_abs": s.eps_abs, "eps_rel": 1e-12, "max_iter": s.max_iter},
+}
+
+
+class QPSolversBackend:
+    supports_cones = False
+
+    def __init__(self, solver: str, settings: SolverSettings):
+        import qpsolvers
+
+        self._qpsolvers = qpsolvers
+        self.solver = solver
+        self.name = f"qpsolvers:{solver}"
+        self.settings = settings
+        self._kwargs = _SOLVER_KWARGS.get(solver, lambda s: {})(settings)
+        import scipy.sparse as sp
+
+        self._sp = sp
+        self._sparse = solver in qpsolvers.sparse_solvers and solver not in qpsolvers.dense_solvers
+
+    def solve(self, qp: QPData) -> BackendResult:
+        g, h = to_inequalities(qp)
+        p, a = qp.H, qp.A_eq
+        if self._sparse:  # the solver only takes sparse matrices: convert here, not in qpsolvers
+            p, g = self._sp.csc_matrix(p), self._sp.csc_matrix(g)
+            a = None if a is None else self._sp.csc_matrix(a)
+        problem = self._qpsolvers.Problem(p, qp.g, g, h, a, qp.b_eq)
+        try:
+            solution = self._qpsolvers.solve_problem(problem, solver=self.solver,
+                                                     verbose=False, **self._kwargs)
+        except Exception as exc:  # noqa: BLE001 - any backend error is a failed solve
+            return BackendResult(None, "failed", 0, {"error": repr(exc)})
+        if not solution.found or solution.x is None or not np.all(np.isfinite(solution.x)):
+            return BackendResult(None, "failed", 0, {})
+        return BackendResult(np.asarray(solution.x, dtype=float), "optimal", 0, {})

@@ -1,0 +1,240 @@
+"""Convex contact-force formulations (qp-unilateral, qp-pyramid, socp-cone) in one form.
+
+Variables x = f / s: the forces of all points stacked (f_x1, f_y1, f_z1, f_x2, ...), scaled by
+s = max(|F|, 1 N) so that the Hessian is O(1) (DESIGN Sec. 6). The objective fits the
+requested net wrench and stays close to the paper's closed form:
+
+    min_x  1/2 w || W_r (A x - b) ||^2 + 1/2 || x - x_ref ||^2
+    s.t.   l <= C x <= u            (normal bounds, friction pyramid, torque limits)
+           x_j in SOC(mu)           (socp-cone only)
+
+A (6, 3 alpha) maps forces to (net force, moment about the CoM); W_r scales the moment rows
+by 1 / moment_scale_m; b is the requested wrench / s; x_ref is the closed form (eqs. 10-11,
+18) on the ZMP projected onto the support polygon. Whenever the closed form is defined and
+no inequality is active, A x_ref = b, so x = x_ref exactly: a QP answer is the paper's
+distribution minimally corrected by the constraints. ``hard_wrench=True`` turns the fit
+into the equality A x = b (can be infeasible).
+
+Friction pyramid with k faces: a_i . f_t <= mu_k f_z with a_i = (cos t_i, sin t_i),
+t_i = 2 pi i / k, mu_k = mu cos(pi / k) for the inner pyramid (inscribed in the cone: every
+feasible force is inside the true cone) or mu_k = mu for the outer one (circumscribed: it
+admits |f_t| up to mu / cos(pi / k), sqrt(2) mu for k = 4).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import InvalidOptionError
+from .pinv import closed_form_forces
+from .problem import ContactProblem
+
+INF = 1e20
+
+
+@dataclass(frozen=True)
+class FormulationOptions:
+    """Which constraints, and how the fit is weighted."""
+
+    kind: str = "pyramid"  # "unilateral" | "pyramid" | "cone"
+    faces: int = 4
+    pyramid: str = "inner"  # "inner" | "outer"
+    torque_limits: bool = False
+    hard_wrench: bool = False
+    wrench_weight: float = 1e4
+    moment_scale_m: float = 0.1
+    mu: float | None = None  # overrides problem.mu
+    min_normal_force_N: float | None = None  # overrides problem.min_normal_force_N
+
+    def __post_init__(self) -> None:
+        if self.kind not in ("unilateral", "pyramid", "cone"):
+            raise InvalidOptionError(f"kind must be unilateral, pyramid or cone, got {self.kind!r}")
+        if not isinstance(self.faces, int) or self.faces < 3:
+            raise InvalidOptionError(f"faces must be an integer >= 3, got {self.faces!r}")
+        if self.pyramid not in ("inner", "outer"):
+            raise InvalidOptionError(f"pyramid must be 'inner' or 'outer', got {self.pyramid!r}")
+        for name in ("wrench_weight", "moment_scale_m"):
+            value = getattr(self, name)
+            if not isinstance(value, (int, float)) or not np.isfinite(value) or value <= 0:
+                raise InvalidOptionError(f"{name} must be a number > 0, got {value!r}")
+        for name in ("mu", "min_normal_force_N"):
+            value = getattr(self, name)
+            if value is not None and (not isinstance(value, (int, float))
+                                      or not np.isfinite(value) or value < 0):
+                raise InvalidOptionError(f"{name} must be a number >= 0 or None, got {value!r}")
+
+    def friction_coefficient(self, problem: ContactProblem) -> float:
+        return problem.mu if self.mu is None else float(self.mu)
+
+    def min_normal_force(self, problem: ContactProblem) -> float:
+        return problem.min_normal_force_N if self.min_normal_force_N is None \
+            else float(self.min_normal_force_N)
+
+
+@dataclass
+class QPData:
+    """One scaled problem: min 1/2 x'Hx + g'x, l <= Cx <= u, [A_eq x = b_eq], [cones]."""
+
+    H: np.ndarray
+    g: np.ndarray
+    C: np.ndarray
+    l: np.ndarray
+    u: np.ndarray
+    A_eq: np.ndarray | None
+    b_eq: np.ndarray | None
+    scale_N: float
+    x_ref: np.ndarray
+    mu: float
+    n_points: int
+
+    @property
+    def n(self) -> int:
+        return self.H.shape[0]
+
+
+def wrench_matrix(points_in_world: np.ndarray, com_in_world: np.ndarray) -> np.ndarray:
+    """A (6, 3 alpha): [sum_j f_j; sum_j (p_j - c) x f_j]."""
+    r = points_in_world - com_in_world
+    n = len(r)
+    a = np.zeros((6, 3 * n))
+    for axis in range(3):
+        a[axis, axis::3] = 1.0
+    a[3, 1::3], a[3, 2::3] = -r[:, 2], r[:, 1]
+    a[4, 0::3], a[4, 2::3] = r[:, 2], -r[:, 0]
+    a[5, 0::3], a[5, 1::3] = -r[:, 1], r[:, 0]
+    return a
+
+
+def reference_forces(problem: ContactProblem) -> np.ndarray:
+    """The closed form on the ZMP projected onto the support polygon (zero if F_z <= 0)."""
+    force = problem.force_in_world
+    if force[2] <= 0.0:
+        return np.zeros((problem.n_points, 3))
+    zmp = problem.support_polygon.project(problem.zmp)
+    m = problem.moment_about_com_in_world
+    yaw = 0.0 if m is None else float(m[2])
+    forces, _ = closed_form_forces(problem.points_in_world, problem.com_in_world, force, zmp, yaw)
+    return forces
+
+
+class ConstraintCache:
+    """The friction/normal rows depend only on (alpha, mu, faces, pyramid, f_min): built once."""
+
+    def __init__(self) -> None:
+        self._cache: dict[tuple, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+
+    def rows(self, n_points: int, opts: FormulationOptions, mu: float, fmin_scaled: float
+             ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        key = (n_points, opts.kind, opts.faces, opts.pyramid, mu, fmin_scaled)
+        if key not in self._cache:
+            self._cache[key] = _contact_rows(n_points, opts, mu, fmin_scaled)
+        return self._cache[key]
+
+
+def _contact_rows(n_points: int, opts: FormulationOptions, mu: float, fmin: float
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    per_point = 1 + (opts.faces if opts.kind == "pyramid" else 0)
+    c = np.zeros((per_point * n_points, 3 * n_points))
+    lo = np.full(per_point * n_points, -INF)
+    hi = np.zeros(per_point * n_points)
+    mu_k = mu * (np.cos(np.pi / opts.faces) if opts.pyramid == "inner" else 1.0)
+    angles = 2 * np.pi * np.arange(opts.faces) / opts.faces
+    row = 0
+    for j in range(n_points):
+        c[row, 3 * j + 2] = 1.0
+        lo[row], hi[row] = fmin, INF
+        row += 1
+        if opts.kind == "pyramid":
+            for t in angles:
+                c[row, 3 * j:3 * j + 3] = (np.cos(t), np.sin(t), -mu_k)
+                row += 1
+    return c, lo, hi
+
+
+def build(problem: ContactProblem, opts: FormulationOptions, cache: ConstraintCache) -> QPData:
+    """The scaled QP (or SOCP data) of ``problem``."""
+    alpha = problem.n_points
+    n = 3 * alpha
+    scale = max(float(np.linalg.norm(problem.force_in_world)), 1.0)
+    mu = opts.friction_coefficient(problem)
+    fmin = opts.min_normal_force(problem) / scale
+    a = wrench_matrix(problem.points_in_world, problem.com_in_world)
+    b = np.concatenate([problem.force_in_world, problem.moment]) / scale
+    row_scale = np.array([1.0, 1.0, 1.0, *([1.0 / opts.moment_scale_m] * 3)])
+    a_s = a * row_scale[:, None]
+    b_s = b * row_scale
+    x_ref = reference_forces(problem).reshape(-1) / scale
+    c, lo, hi = cache.rows(alpha, opts, mu, fmin)
+    if opts.torque_limits:
+        c, lo, hi = _with_torque_rows(problem, c, lo, hi, scale)
+    if opts.hard_wrench:
+        h = np.eye(n)
+        g = -x_ref
+        return QPData(h, g, c, lo, hi, a_s, b_s, scale, x_ref, mu, alpha)
+    w = opts.wrench_weight
+    h = w * (a_s.T @ a_s)
+    h[np.diag_indices(n)] += 1.0
+    g = -w * (a_s.T @ b_s) - x_ref
+    return QPData(h, g, c, lo, hi, None, None, scale, x_ref, mu, alpha)
+
+
+def _with_torque_rows(problem: ContactProblem, c, lo, hi, scale):
+    m = problem.joint_torque_map
+    off = problem.joint_torque_offset_Nm
+    lim = problem.joint_torque_limits_Nm
+    if m is None or off is None or lim is None:
+        raise InvalidOptionError(
+            "torque_limits=True needs the problem's joint_torque_map, joint_torque_offset_Nm "
+            "and joint_torque_limits_Nm (the controller fills them)")
+    finite = np.isfinite(lim)
+    rows = (m[finite] * scale) / lim[finite, None]
+    lo_t = (-lim[finite] - off[finite]) / lim[finite]
+    hi_t = (lim[finite] - off[finite]) / lim[finite]
+    return np.vstack([c, rows]), np.concatenate([lo, lo_t]), np.concatenate([hi, hi_t])
+
+
+def clip_to_constraints(forces: np.ndarray, mu: float, fmin: float) -> np.ndarray:
+    """Each force moved into {f_z >= fmin, |f_t| <= mu f_z} (normal raised, tangent shrunk)."""
+    out = np.array(forces, dtype=float, copy=True)
+    out[:, 2] = np.maximum(out[:, 2], fmin)
+    tangential = np.linalg.norm(out[:, :2], axis=1)
+    limit = mu * out[:, 2]
+    over = tangential > limit
+    if np.any(over):
+        out[over, :2] *= (limit[over] / tangential[over])[:, None]
+    return out
+
+
+@dataclass(frozen=True)
+class Residuals:
+    """Constraint violations of a solution [N, or N m for torques]."""
+
+    normal: float  # max(f_min - f_z, 0)
+    friction: float  # max(|f_t| - mu f_z, 0) for the cone / faces for the pyramid
+    torque: float
+    wrench: float  # || A f - w || (force rows N, moment rows N m)
+
+
+def residuals(problem: ContactProblem, forces: np.ndarray, opts: FormulationOptions) -> Residuals:
+    mu = opts.friction_coefficient(problem)
+    fmin = opts.min_normal_force(problem)
+    normal = float(np.max(np.maximum(fmin - forces[:, 2], 0.0)))
+    friction = 0.0
+    if opts.kind == "cone":
+        friction = float(np.max(np.linalg.norm(forces[:, :2], axis=1) - mu * forces[:, 2]))
+    elif opts.kind == "pyramid":
+        mu_k = mu * (np.cos(np.pi / opts.faces) if opts.pyramid == "inner" else 1.0)
+        t = 2 * np.pi * np.arange(opts.faces) / opts.faces
+        faces = forces[:, 0:1] * np.cos(t) + forces[:, 1:2] * np.sin(t) - mu_k * forces[:, 2:3]
+        friction = float(np.max(faces))
+    friction = max(friction, 0.0)
+    torque = 0.0
+    if opts.torque_limits and problem.joint_torque_map is not None:
+        tau = problem.joint_torque_offset_Nm + problem.joint_torque_map @ forces.reshape(-1)
+        torque = float(np.max(np.maximum(np.abs(tau) - problem.joint_torque_limits_Nm, 0.0)))
+    a = wrench_matrix(problem.points_in_world, problem.com_in_world)
+    wrench = float(np.linalg.norm(a @ forces.reshape(-1)
+                                  - np.concatenate([problem.force_in_world, problem.moment])))
+    return Residuals(normal, friction, torque, wrench)

@@ -1,0 +1,120 @@
+"""QP/SOCP distributors: qp-unilateral, qp-pyramid, socp-cone (see ``formulation``)."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ..errors import InvalidOptionError
+from .backends import SolverSettings, make_backend
+from .formulation import (
+    ConstraintCache,
+    FormulationOptions,
+    build,
+    clip_to_constraints,
+    reference_forces,
+    residuals,
+)
+from .problem import ContactProblem, Distribution, DistributionStatus
+
+DEFAULT_QP_SOLVER = "proxqp"
+
+
+def enforce_constraints(forces: np.ndarray, opts: FormulationOptions, mu: float,
+                        fmin: float) -> np.ndarray:
+    """Remove the solver-tolerance violations (normal bound, cone or pyramid faces) by
+    raising f_z and shrinking f_t; a no-op on feasible forces."""
+    out = forces.copy()
+    np.maximum(out[:, 2], fmin, out=out[:, 2])
+    if opts.kind == "cone":
+        return clip_to_constraints(out, mu, fmin)
+    if opts.kind == "pyramid":
+        mu_k = mu * (np.cos(np.pi / opts.faces) if opts.pyramid == "inner" else 1.0)
+        t = 2 * np.pi * np.arange(opts.faces) / opts.faces
+        worst = (out[:, 0:1] * np.cos(t) + out[:, 1:2] * np.sin(t)).max(axis=1)
+        limit = mu_k * out[:, 2]
+        over = worst > limit
+        if np.any(over):
+            out[over, :2] *= (np.maximum(limit[over], 0.0) / worst[over])[:, None]
+    return out
+
+
+class QPDistributor:
+    """A convex distributor: a formulation solved by a backend, checked by residuals.
+
+    Options (validated): ``solver`` (backend name), ``mu`` (overrides the problem's),
+    ``faces``, ``pyramid`` ("inner"/"outer"), ``torque_limits``, ``hard_wrench``,
+    ``wrench_weight``, ``min_normal_force_N``, ``max_iter``, ``time_limit_s``, ``eps_abs``,
+    ``accept_tolerance`` (largest constraint violation, relative to |F|, still accepted and
+    cleaned up; beyond it the solve is FAILED), ``warm_start``.
+    """
+
+    def __init__(self, kind: str, solver: str | None = None, mu: float | None = None,
+                 faces: int = 4, pyramid: str = "inner", torque_limits: bool = False,
+                 hard_wrench: bool = False, wrench_weight: float = 1e4,
+                 min_normal_force_N: float | None = None, max_iter: int = 500,
+                 time_limit_s: float = 0.005, eps_abs: float = 1e-9,
+                 accept_tolerance: float = 1e-4, warm_start: bool = True):
+        cones = kind == "cone"
+        solver = solver or ("clarabel" if cones else DEFAULT_QP_SOLVER)
+        if not isinstance(solver, str):
+            raise InvalidOptionError(f"solver must be a name, got {solver!r}")
+        if not isinstance(max_iter, int) or max_iter < 1:
+            raise InvalidOptionError(f"max_iter must be a positive integer, got {max_iter!r}")
+        for key, value in (("time_limit_s", time_limit_s), ("eps_abs", eps_abs),
+                           ("accept_tolerance", accept_tolerance)):
+            if not isinstance(value, (int, float)) or not np.isfinite(value) or value <= 0:
+                raise InvalidOptionError(f"{key} must be a number > 0, got {value!r}")
+        self.options = FormulationOptions(kind, faces, pyramid, bool(torque_limits),
+                                          bool(hard_wrench), wrench_weight, 0.1, mu,
+                                          min_normal_force_N)
+        self.settings = SolverSettings(max_iter, time_limit_s, eps_abs, warm_start)
+        self.backend = make_backend(solver, self.settings, cones=cones)
+        self.accept_tolerance = float(accept_tolerance)
+        base = {"unilateral": "qp-unilateral", "pyramid": "qp-pyramid", "cone": "socp-cone"}[kind]
+        self.name = f"{base}/{solver}"
+        self._cache = ConstraintCache()
+
+    def distribute(self, problem: ContactProblem) -> Distribution:
+        start = time.perf_counter()
+        opts = self.options
+        mu, fmin = opts.friction_coefficient(problem), opts.min_normal_force(problem)
+        qp = build(problem, opts, self._cache)
+        try:
+            result = self.backend.solve(qp)
+        except Exception as exc:  # noqa: BLE001 - a backend crash is a failed solve
+            result = None
+            info = {"error": repr(exc)}
+        else:
+            info = {"iterations": result.iterations, **result.info}
+        if result is None or result.x is None or result.status == "failed":
+            forces = clip_to_constraints(reference_forces(problem), mu, fmin)
+            return Distribution(forces, DistributionStatus.FAILED,
+                                time.perf_counter() - start, info)
+        raw = result.x.reshape(-1, 3) * qp.scale_N
+        res = residuals(problem, raw, opts)
+        worst = max(res.normal, res.friction)
+        scale = max(float(np.linalg.norm(problem.force_in_world)), 1.0)
+        if worst > self.accept_tolerance * scale or res.torque > self.accept_tolerance * scale:
+            forces = clip_to_constraints(reference_forces(problem), mu, fmin)
+            info["residuals"] = res
+            return Distribution(forces, DistributionStatus.FAILED,
+                                time.perf_counter() - start, info)
+        forces = enforce_constraints(raw, opts, mu, fmin)
+        status = DistributionStatus.OPTIMAL if result.status == "optimal" \
+            else DistributionStatus.INACCURATE
+        info["residuals"] = res
+        return Distribution(forces, status, time.perf_counter() - start, info)
+
+
+def qp_unilateral(**options) -> QPDistributor:
+    return QPDistributor("unilateral", **options)
+
+
+def qp_pyramid(**options) -> QPDistributor:
+    return QPDistributor("pyramid", **options)
+
+
+def socp_cone(**options) -> QPDistributor:
+    return QPDistributor("cone", **options)
