@@ -31,7 +31,8 @@ register("socp-cone", partial(QPDistributor, "cone"),
          "SOCP: the exact second-order friction cone |f_t| <= mu f_z (clarabel)")
 
 __all__ = [
-    "ClosedFormDistributor", "QPDistributor", "ContactProblem", "Distribution", "DistributionStatus",
-    "Distributor", "available", "closed_form_forces", "distribution_matrix", "entries", "make",
+    "ClosedFormDistributor", "ContactProblem", "Distribution", "DistributionStatus",
+    "Distributor", "QPDistributor", "available", "closed_form_forces", "distribution_matrix",
+    "entries", "make",
     "moment_distribution_matrix", "register", "right_pseudo_inverse",
 ]

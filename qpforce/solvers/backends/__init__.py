@@ -25,7 +25,7 @@ def qpsolvers_names() -> list[str]:
     return sorted(qpsolvers.available_solvers)
 
 
-CASADI_PLUGINS = ("qpoases", "osqp", "proxqp", "daqp", "qrqp", "highs")
+CASADI_PLUGINS = ("qpoases", "osqp", "proxqp", "daqp")
 
 
 def available_backends(cones: bool = False) -> dict[str, bool]:

@@ -20,6 +20,12 @@ class BackendResult:
     info: dict = field(default_factory=dict)
 
 
+#: OSQP (ADMM, first order) needs thousands of iterations for 1e-9 on these problems (the
+#: wrench weight makes H span 3e2..6e5); 1e-7 on the scaled forces is reached in hundreds and
+#: is still 1e-7 of |F|.
+OSQP_EPS = 1e-7
+
+
 @dataclass(frozen=True)
 class SolverSettings:
     """Caps and tolerances shared by every backend."""

@@ -10,18 +10,17 @@ import sys
 import numpy as np
 
 from ..formulation import QPData
-from .base import BackendResult, SolverSettings, stacked_bounds
+from .base import OSQP_EPS, BackendResult, SolverSettings, stacked_bounds
 
 _PLUGIN_OPTIONS = {
     "qpoases": lambda s: {"printLevel": "none", "error_on_fail": False},
-    "osqp": lambda s: {"osqp": {"verbose": False, "eps_abs": s.eps_abs, "eps_rel": 0.0,
-                                "polish": False, "max_iter": max(s.max_iter, 4000)},
+    "osqp": lambda s: {"osqp": {"verbose": False, "eps_abs": max(s.eps_abs, OSQP_EPS),
+                                "eps_rel": 0.0, "polish": False,
+                                "max_iter": max(s.max_iter, 10000)},
                        "error_on_fail": False},
     "proxqp": lambda s: {"proxqp": {"eps_abs": s.eps_abs, "max_iter": s.max_iter},
                          "error_on_fail": False},
     "daqp": lambda s: {"error_on_fail": False},
-    "qrqp": lambda s: {"print_iter": False, "print_header": False, "error_on_fail": False},
-    "highs": lambda s: {"error_on_fail": False},
 }
 
 

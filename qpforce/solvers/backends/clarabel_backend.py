@@ -25,8 +25,9 @@ class ClarabelBackend:
         s.verbose = False
         s.max_iter = max(settings.max_iter, 50)
         s.time_limit = settings.time_limit_s * 10
-        s.tol_gap_abs = s.tol_gap_rel = s.tol_feas = 1e-10
-        s.tol_ktratio = 1e-8
+        # tight: with the wrench weight the objective is O(1e4); 1e-10 left 5e-5 |F| errors
+        s.tol_gap_abs = s.tol_gap_rel = s.tol_feas = 1e-12
+        s.tol_ktratio = 1e-10
         self._clarabel_settings = s
 
     def solve(self, qp: QPData) -> BackendResult:
@@ -61,7 +62,8 @@ class ClarabelBackend:
         status = str(sol.status)
         if status == "Solved":
             state = "optimal"
-        elif "AlmostSolved" in status or "MaxIterations" in status or "MaxTime" in status:
+        elif any(k in status for k in ("AlmostSolved", "MaxIterations", "MaxTime",
+                                       "InsufficientProgress")):
             state = "inaccurate"
         else:
             state = "failed"

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..formulation import QPData
-from .base import BackendResult, SolverSettings, stacked_bounds
+from .base import OSQP_EPS, BackendResult, SolverSettings, stacked_bounds
 
 
 def _dense_csc(shape: tuple[int, int], upper_triangular: bool = False):
@@ -50,9 +50,9 @@ class OSQPBackend:
             a_pattern.data[:] = ax
             solver = self._osqp.OSQP()
             solver.setup(p_pattern, qp.g, a_pattern, lo, hi, verbose=False,
-                         eps_abs=self.settings.eps_abs, eps_rel=0.0, polishing=False,
-                         max_iter=max(self.settings.max_iter, 4000),
-                         time_limit=self.settings.time_limit_s,
+                         eps_abs=max(self.settings.eps_abs, OSQP_EPS), eps_rel=0.0, polishing=False,
+                         max_iter=max(self.settings.max_iter, 10000),
+                         time_limit=10 * self.settings.time_limit_s,
                          warm_starting=self.settings.warm_start)
             self._workspaces[key] = (solver, triu)
         else:

@@ -40,6 +40,12 @@ class ProxQPBackend:
         else:
             solver.update(qp.H, qp.g, qp.A_eq, qp.b_eq, qp.C, qp.l, qp.u)
             solver.solve()
+            if solver.results.info.status != px.QPSolverOutput.PROXQP_SOLVED:
+                # a warm start from a distant solution can end in a false infeasibility
+                # report: retry once from scratch
+                solver.settings.initial_guess = px.InitialGuess.NO_INITIAL_GUESS
+                solver.solve()
+                solver.settings.initial_guess = px.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
         info = solver.results.info
         if info.status == px.QPSolverOutput.PROXQP_SOLVED:
             status = "optimal"

@@ -6,15 +6,16 @@ from __future__ import annotations
 import numpy as np
 
 from ..formulation import QPData
-from .base import BackendResult, SolverSettings, to_inequalities
+from .base import OSQP_EPS, BackendResult, SolverSettings, to_inequalities
 
 # per-solver keyword names for tolerances and iteration caps
 _SOLVER_KWARGS = {
-    "osqp": lambda s: {"eps_abs": s.eps_abs, "eps_rel": 0.0, "polishing": False,
-                       "max_iter": max(s.max_iter, 4000), "time_limit": s.time_limit_s},
+    "osqp": lambda s: {"eps_abs": max(s.eps_abs, OSQP_EPS), "eps_rel": 0.0, "polishing": False,
+                       "max_iter": max(s.max_iter, 10000), "time_limit": 10 * s.time_limit_s},
     "proxqp": lambda s: {"eps_abs": s.eps_abs, "eps_rel": 0.0, "max_iter": s.max_iter},
     "clarabel": lambda s: {"max_iter": s.max_iter, "time_limit": s.time_limit_s,
-                           "tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10, "tol_feas": 1e-10},
+                           "tol_gap_abs": 1e-12, "tol_gap_rel": 1e-12, "tol_feas": 1e-12,
+                           "tol_ktratio": 1e-10},
     "piqp": lambda s: {"eps_abs": s.eps_abs, "eps_rel": 1e-12, "max_iter": s.max_iter},
 }
 

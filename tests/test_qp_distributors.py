@@ -1,0 +1,197 @@
+"""Solver equivalence: every formulation x backend against pinv and against each other."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from qpforce import ContactProblem, DistributionStatus, InvalidOptionError, solvers
+from qpforce.solvers.backends import available_backends
+from qpforce.solvers.formulation import ConstraintCache, build
+
+QP_BACKENDS = [name for name, ok in available_backends().items() if ok]
+FAST = [b for b in ("proxqp", "daqp", "osqp") if b in QP_BACKENDS]
+FORMULATIONS = ["qp-unilateral", "qp-pyramid"]
+
+
+def feet(x0=0.0, y_sep=0.11):
+    pts = []
+    for y in (y_sep / 2, -y_sep / 2):
+        for dx, dy in ((0.10, 0.05), (0.10, -0.05), (-0.05, -0.05), (-0.05, 0.05)):
+            pts.append([x0 + dx, y + dy, 0.0])
+    return np.array(pts)
+
+
+COM = np.array([0.01, 0.0, 0.79])
+
+
+def interior_problem(mu=1.0):
+    """Closed form well inside every constraint: no inequality active."""
+    return ContactProblem(feet(), COM, [10.0, -5.0, 736.0], np.array([0, 0, 1.5]),
+                          np.array([0.02, 0.01]), mu=mu)
+
+
+def edge_problem(mu=0.3):
+    """ZMP near the outer edge, large horizontal force: pinv pulls and slides."""
+    return ContactProblem(feet(), COM, [180.0, 120.0, 736.0], np.array([0, 0, 5.0]),
+                          np.array([0.085, 0.09]), mu=mu)
+
+
+@pytest.mark.parametrize("backend", QP_BACKENDS)
+@pytest.mark.parametrize("formulation", FORMULATIONS)
+def test_unconstrained_equals_pinv(formulation, backend):
+    problem = interior_problem()
+    ref = solvers.make("pinv").distribute(problem).forces_in_world
+    d = solvers.make(f"{formulation}/{backend}").distribute(problem)
+    assert d.status == DistributionStatus.OPTIMAL
+    rel = np.abs(d.forces_in_world - ref).max() / np.abs(ref).max()
+    tol = 1e-6 if backend not in ("clarabel", "qpsolvers:clarabel") else 5e-6
+    assert rel <= tol, rel
+
+
+def test_socp_unconstrained_equals_pinv():
+    problem = interior_problem()
+    ref = solvers.make("pinv").distribute(problem).forces_in_world
+    d = solvers.make("socp-cone").distribute(problem)
+    assert np.abs(d.forces_in_world - ref).max() / np.abs(ref).max() <= 5e-6
+
+
+def _check_constraints(problem, forces, kind, faces=4, inner=True):
+    fmin = problem.min_normal_force_N
+    assert forces[:, 2].min() >= fmin - 1e-7
+    norm = np.linalg.norm(forces)
+    mu = problem.mu
+    if kind == "cone":
+        assert np.max(np.linalg.norm(forces[:, :2], axis=1) - mu * forces[:, 2]) <= 1e-6 * norm
+    elif kind == "pyramid":
+        mu_k = mu * np.cos(np.pi / faces) if inner else mu
+        t = 2 * np.pi * np.arange(faces) / faces
+        faces_val = forces[:, :1] * np.cos(t) + forces[:, 1:2] * np.sin(t) - mu_k * forces[:, 2:]
+        assert faces_val.max() <= 1e-6 * norm
+        if inner:  # inner pyramid lies inside the true cone
+            assert np.max(np.linalg.norm(forces[:, :2], axis=1) - mu * forces[:, 2]) <= 1e-6 * norm
+
+
+@pytest.mark.parametrize("formulation", FORMULATIONS)
+def test_backends_agree_on_constrained_problem(formulation):
+    problem = edge_problem()
+    pinv = solvers.make("pinv").distribute(problem).forces_in_world
+    assert pinv[:, 2].min() < 0 or formulation == "qp-unilateral"  # pinv pulls somewhere
+    results = {}
+    for backend in QP_BACKENDS:
+        d = solvers.make(f"{formulation}/{backend}").distribute(problem)
+        assert d.status in (DistributionStatus.OPTIMAL, DistributionStatus.INACCURATE), backend
+        _check_constraints(problem, d.forces_in_world, formulation.split("-")[1])
+        results[backend] = d.forces_in_world
+    ref = results[QP_BACKENDS[0]]
+    scale = np.abs(ref).max()
+    for backend, f in results.items():
+        assert np.abs(f - ref).max() / scale <= 1e-5, backend
+
+
+def test_cone_holds_and_pyramids_converge_to_cone():
+    problem = edge_problem()
+    cone = solvers.make("socp-cone").distribute(problem).forces_in_world
+    _check_constraints(problem, cone, "cone")
+    gaps = []
+    for faces in (4, 8, 16, 32, 64, 128):
+        d = solvers.make("qp-pyramid/proxqp", faces=faces).distribute(problem)
+        _check_constraints(problem, d.forces_in_world, "pyramid", faces)
+        gaps.append(np.abs(d.forces_in_world - cone).max())
+    assert gaps[-1] < 0.01 * gaps[0]
+    # from 32 faces on within 0.5 % of |F| (the fit's optimum moves with the facets)
+    assert max(gaps[3:]) < 0.005 * np.linalg.norm(problem.force_in_world)
+
+
+def test_outer_pyramid_admits_sqrt2_mu():
+    problem = ContactProblem(feet()[:1], COM, [400.0, 400.0, 500.0], mu=0.5,
+                             desired_zmp_in_world=feet()[0, :2])
+    inner = solvers.make("qp-pyramid/proxqp").distribute(problem).forces_in_world[0]
+    outer_d = solvers.make("qp-pyramid/proxqp", pyramid="outer")
+    outer = outer_d.distribute(problem).forces_in_world[0]
+    ratio_inner = np.linalg.norm(inner[:2]) / inner[2]
+    ratio_outer = np.linalg.norm(outer[:2]) / outer[2]
+    assert ratio_inner <= 0.5 + 1e-6
+    assert ratio_outer == pytest.approx(np.sqrt(2) * 0.5, rel=1e-4)
+
+
+def test_min_normal_force_and_hard_wrench():
+    problem = ContactProblem(feet(), COM, [0.0, 0.0, 736.0], desired_zmp_in_world=[0.095, 0.0],
+                             min_normal_force_N=20.0)
+    d = solvers.make("qp-unilateral/proxqp").distribute(problem)
+    assert d.forces_in_world[:, 2].min() >= 20.0 - 1e-7
+    hard = solvers.make("qp-pyramid/daqp", hard_wrench=True).distribute(interior_problem())
+    np.testing.assert_allclose(hard.wrench_residual(interior_problem()), 0.0, atol=1e-6)
+
+
+def test_torque_limits_are_respected():
+    rng = np.random.default_rng(3)
+    problem0 = edge_problem(mu=1.0)
+    tmap = rng.normal(scale=0.2, size=(6, 24))
+    offset = rng.normal(scale=5.0, size=6)
+    free = solvers.make("qp-pyramid/proxqp").distribute(problem0).forces_in_world
+    tau_free = offset + tmap @ free.reshape(-1)
+    limits = np.abs(tau_free) * 0.7 + 1.0  # the unconstrained answer violates them
+    problem = ContactProblem(problem0.points_in_world, COM, problem0.force_in_world,
+                             problem0.moment_about_com_in_world, problem0.desired_zmp_in_world,
+                             mu=1.0, joint_torque_map=tmap, joint_torque_offset_Nm=offset,
+                             joint_torque_limits_Nm=limits)
+    for backend in FAST:
+        d = solvers.make(f"qp-pyramid/{backend}", torque_limits=True).distribute(problem)
+        tau = offset + tmap @ d.forces_in_world.reshape(-1)
+        assert np.all(np.abs(tau) <= limits + 1e-4), backend
+
+
+def test_options_are_validated():
+    with pytest.raises(InvalidOptionError, match="valid"):
+        solvers.make("qp-pyramid/gurobi")
+    with pytest.raises(InvalidOptionError, match="faces"):
+        solvers.make("qp-pyramid", faces=2)
+    with pytest.raises(InvalidOptionError, match="inner"):
+        solvers.make("qp-pyramid", pyramid="middle")
+    with pytest.raises(InvalidOptionError, match="second-order"):
+        solvers.make("socp-cone/proxqp")
+    with pytest.raises(InvalidOptionError, match="no option"):
+        solvers.make("qp-pyramid", colour="red")
+    with pytest.raises(InvalidOptionError, match="torque_limits=True needs"):
+        solvers.make("qp-pyramid", torque_limits=True).distribute(interior_problem())
+
+
+@pytest.mark.parametrize("backend", FAST)
+def test_perturbed_sequence_never_fails(backend):
+    """1000 perturbed problems in sequence (a squat-like drift) on each fast path."""
+    rng = np.random.default_rng(7)
+    d = solvers.make(f"qp-pyramid/{backend}", mu=0.6)
+    base = feet()
+    for k in range(1000):
+        phase = 2 * np.pi * k / 500
+        pts = base + rng.normal(scale=2e-4, size=base.shape) * [1, 1, 0]
+        com = np.array([0.02 * np.sin(phase), 0.01 * np.cos(phase), 0.79 + 0.04 * np.sin(phase)])
+        force = np.array([40 * np.sin(phase), 30 * np.cos(phase), 736 + 60 * np.sin(2 * phase)])
+        zmp = np.array([0.03 + 0.06 * np.sin(phase), 0.08 * np.cos(phase)])
+        problem = ContactProblem(pts, com, force, np.array([0, 0, 3 * np.sin(phase)]), zmp,
+                                 mu=0.6)
+        out = d.distribute(problem)
+        assert out.status in (DistributionStatus.OPTIMAL, DistributionStatus.INACCURATE), k
+        assert np.all(np.isfinite(out.forces_in_world))
+        _check_constraints(problem, out.forces_in_world, "pyramid")
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 10_000), n=st.integers(3, 10), mu=st.floats(0.1, 1.5),
+       fx=st.floats(-300, 300), fy=st.floats(-300, 300), fz=st.floats(100, 1500))
+def test_property_random_sets(seed, n, mu, fx, fy, fz):
+    rng = np.random.default_rng(seed)
+    pts = np.column_stack([rng.uniform(-0.2, 0.2, (n, 2)), np.zeros(n)])
+    zmp = rng.uniform(-0.3, 0.3, 2)  # possibly outside: the QP fits it as well as it can
+    problem = ContactProblem(pts, np.array([0, 0, 0.8]), [fx, fy, fz], np.array([0, 0, 2.0]),
+                             zmp, mu=mu)
+    for name in ("qp-pyramid/proxqp", "socp-cone"):
+        d = solvers.make(name).distribute(problem)
+        assert np.all(np.isfinite(d.forces_in_world))
+        assert d.status != DistributionStatus.FAILED
+        _check_constraints(problem, d.forces_in_world, name.split("-")[1].split("/")[0])
+        # optimality sanity: zero force is feasible, so the objective is at most its value there
+        qp = build(problem, solvers.make(name).options, ConstraintCache())
+        x = d.forces_in_world.reshape(-1) / qp.scale_N
+        assert 0.5 * x @ qp.H @ x + qp.g @ x <= 1e-6 * (1 + abs(qp.g).sum())
