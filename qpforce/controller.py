@@ -28,6 +28,7 @@ from .gaf import GRAVITY_MPS2, com_pd_force, desired_contact_force
 from .gains import PAPER_GAINS, BalanceGains
 from .kinematics import Kinematics
 from .robots.spec import RobotModel
+from .solvers.formulation import clip_to_constraints
 from .solvers.pinv import closed_form_forces
 from .solvers.problem import ContactProblem, Distribution, DistributionStatus
 from .solvers.registry import Distributor
@@ -56,7 +57,8 @@ class ControllerConfig:
         min_point_normal_force_N: per-point normal-force bound given to the distributor.
         fallback_ticks: after a failed distribution, reuse the last good forces for at most
             this many ticks (same contact set), then fall back to the closed form (eqs. 10-11)
-            on the truncated ZMP, which is always defined.
+            on the truncated ZMP, which is always defined, clipped to the friction cone and
+            the normal-force bound.
         polygon_refresh_ticks: recompute the support polygon every this many ticks.
     """
 
@@ -140,6 +142,7 @@ class BalanceController:
         self.fallbacks = 0
         self.nonfinite_torques = 0
         self.output: ControlOutput | None = None
+        self._needs_torque_map = bool(getattr(distributor, "needs_torque_map", False))
 
     # -- helpers -------------------------------------------------------------------------
     def active_sites(self, groups: tuple[str, ...]) -> np.ndarray:
@@ -199,17 +202,20 @@ class BalanceController:
             self.robot.mass_kg, f_u,
             reference.com_acceleration if self.config.com_feedforward else None,
             None, self._min_fz)
+        tau_a = self.torso_torques(reference)
         if len(active):
             hull, polygon = self.support_polygon(groups, points)
             ground = float(points[:, 2].sum()) / len(points)
             zmp, force, truncated = truncate_to_support(kin.com, force, moment, polygon, ground)
-            distribution = self._distribute(groups, points, force, moment, zmp, hull)
+            torque_terms = self._torque_terms(active, state.v[6:], tau_a) \
+                if self._needs_torque_map else None
+            distribution = self._distribute(groups, points, force, moment, zmp, hull,
+                                            torque_terms)
             forces = distribution.forces_in_world
         else:
             zmp, truncated = np.full(2, np.nan), False
             distribution = Distribution(np.zeros((0, 3)))
             forces = distribution.forces_in_world
-        tau_a = self.torso_torques(reference)
         tau = self.torque_layer.torques(kin.site_jacobians[active], kin.com_jacobian, forces,
                                         state.v[6:], tau_a)
         if not np.all(np.isfinite(tau)):
@@ -221,12 +227,23 @@ class BalanceController:
                                     time.perf_counter() - start)
         return tau
 
+    def _torque_terms(self, active: np.ndarray, joint_velocities: np.ndarray,
+                      tau_a: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The torque layer's affine map tau = offset + map @ f for the active points
+        (map = -J_S^T over the joint columns, offset = -D q' + tau_a) and the limits."""
+        jac = self.kin.site_jacobians[active][:, :, 6:] - self.kin.com_jacobian[None, :, 6:]
+        tmap = -jac.reshape(3 * len(active), -1).T
+        offset = -self.robot.damping_Nms * joint_velocities + tau_a
+        return tmap, offset, self.robot.torque_limits_Nm
+
     def _distribute(self, groups: tuple[str, ...], points: np.ndarray, force: np.ndarray,
-                    moment: np.ndarray, zmp: np.ndarray, hull: SupportPolygon) -> Distribution:
+                    moment: np.ndarray, zmp: np.ndarray, hull: SupportPolygon,
+                    torque_terms: tuple | None = None) -> Distribution:
         try:
             problem = ContactProblem.unchecked(
                 points, self.kin.com, force, np.array([0.0, 0.0, moment[2]]), zmp,
-                self.config.mu, self.config.min_point_normal_force_N, support=hull)
+                self.config.mu, self.config.min_point_normal_force_N, support=hull,
+                torque_terms=torque_terms)
             result = self.distributor.distribute(problem)
             if result.status in (DistributionStatus.OPTIMAL, DistributionStatus.INACCURATE) \
                     and np.all(np.isfinite(result.forces_in_world)):
@@ -250,4 +267,5 @@ class BalanceController:
         forces, _ = closed_form_forces(points, self.kin.com, force, zmp, moment[2])
         if not np.all(np.isfinite(forces)):
             forces = np.tile(force / len(points), (len(points), 1))
+        forces = clip_to_constraints(forces, self.config.mu, self.config.min_point_normal_force_N)
         return Distribution(forces, DistributionStatus.FALLBACK)

@@ -153,31 +153,69 @@ def _contact_rows(n_points: int, opts: FormulationOptions, mu: float, fmin: floa
     return c, lo, hi
 
 
-def build(problem: ContactProblem, opts: FormulationOptions, cache: ConstraintCache) -> QPData:
-    """The scaled QP (or SOCP data) of ``problem``."""
-    alpha = problem.n_points
-    n = 3 * alpha
-    scale = max(float(np.linalg.norm(problem.force_in_world)), 1.0)
-    mu = opts.friction_coefficient(problem)
-    fmin = opts.min_normal_force(problem) / scale
-    a = wrench_matrix(problem.points_in_world, problem.com_in_world)
-    b = np.concatenate([problem.force_in_world, problem.moment]) / scale
-    row_scale = np.array([1.0, 1.0, 1.0, *([1.0 / opts.moment_scale_m] * 3)])
-    a_s = a * row_scale[:, None]
-    b_s = b * row_scale
-    x_ref = reference_forces(problem).reshape(-1) / scale
-    c, lo, hi = cache.rows(alpha, opts, mu, fmin)
-    if opts.torque_limits:
-        c, lo, hi = _with_torque_rows(problem, c, lo, hi, scale)
-    if opts.hard_wrench:
-        h = np.eye(n)
-        g = -x_ref
-        return QPData(h, g, c, lo, hi, a_s, b_s, scale, x_ref, mu, alpha)
-    w = opts.wrench_weight
-    h = w * (a_s.T @ a_s)
-    h[np.diag_indices(n)] += 1.0
-    g = -w * (a_s.T @ b_s) - x_ref
-    return QPData(h, g, c, lo, hi, None, None, scale, x_ref, mu, alpha)
+class QPBuilder:
+    """Builds :class:`QPData` into preallocated arrays, one workspace per contact count."""
+
+    def __init__(self, opts: FormulationOptions):
+        self.opts = opts
+        self.cache = ConstraintCache()
+        self._work: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+
+    def _workspace(self, alpha: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        if alpha not in self._work:
+            n = 3 * alpha
+            a = np.zeros((6, n))
+            for axis in range(3):
+                a[axis, axis::3] = 1.0
+            self._work[alpha] = (a, np.empty((n, n)), np.empty(n))
+        return self._work[alpha]
+
+    def build(self, problem: ContactProblem, x_ref_forces: np.ndarray | None = None) -> QPData:
+        """The scaled QP of ``problem``; ``x_ref_forces`` (alpha, 3) [N] defaults to
+        :func:`reference_forces`."""
+        opts = self.opts
+        alpha = problem.n_points
+        n = 3 * alpha
+        force = problem.force_in_world
+        scale = max(float(np.sqrt(force @ force)), 1.0)
+        mu = opts.friction_coefficient(problem)
+        fmin = opts.min_normal_force(problem) / scale
+        a, h, g = self._workspace(alpha)
+        r = (problem.points_in_world - problem.com_in_world) * (1.0 / opts.moment_scale_m)
+        a[3, 1::3], a[3, 2::3] = -r[:, 2], r[:, 1]
+        a[4, 0::3], a[4, 2::3] = r[:, 2], -r[:, 0]
+        a[5, 0::3], a[5, 1::3] = -r[:, 1], r[:, 0]
+        b = np.empty(6)
+        b[:3] = force
+        b[3:] = problem.moment * (1.0 / opts.moment_scale_m)
+        b *= 1.0 / scale
+        if x_ref_forces is None:
+            x_ref_forces = reference_forces(problem)
+        x_ref = x_ref_forces.reshape(-1) * (1.0 / scale)
+        c, lo, hi = self.cache.rows(alpha, opts, mu, fmin)
+        if opts.torque_limits:
+            c, lo, hi = _with_torque_rows(problem, c, lo, hi, scale)
+        if opts.hard_wrench:
+            return QPData(np.eye(n), -x_ref, c, lo, hi, a.copy(), b, scale, x_ref, mu, alpha)
+        w = opts.wrench_weight
+        np.dot(a.T, a, out=h)
+        h *= w
+        h.flat[:: n + 1] += 1.0
+        np.dot(a.T, b, out=g)
+        g *= -w
+        g -= x_ref
+        return QPData(h, g, c, lo, hi, None, None, scale, x_ref, mu, alpha)
+
+
+def build(problem: ContactProblem, opts: FormulationOptions,
+          cache: ConstraintCache | None = None) -> QPData:
+    """The scaled QP (or SOCP data) of ``problem`` (a fresh copy of every array)."""
+    qp = QPBuilder(opts)
+    if cache is not None:
+        qp.cache = cache
+    data = qp.build(problem)
+    data.H, data.g = data.H.copy(), data.g.copy()
+    return data
 
 
 def _with_torque_rows(problem: ContactProblem, c, lo, hi, scale):

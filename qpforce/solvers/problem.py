@@ -126,7 +126,8 @@ class ContactProblem:
     def unchecked(cls, points_in_world: np.ndarray, com_in_world: np.ndarray,
                   force_in_world: np.ndarray, moment_about_com_in_world: np.ndarray | None,
                   desired_zmp_in_world: np.ndarray | None, mu: float,
-                  min_normal_force_N: float, support: SupportPolygon | None = None
+                  min_normal_force_N: float, support: SupportPolygon | None = None,
+                  torque_terms: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
                   ) -> ContactProblem:
         """Build without validation, for a control loop whose inputs are finite float arrays
         of the right shapes by construction (the arrays are copied, not checked)."""
@@ -138,6 +139,10 @@ class ContactProblem:
             desired_zmp_in_world=desired_zmp_in_world, mu=float(mu),
             min_normal_force_N=float(min_normal_force_N), support=support,
             joint_torque_map=None, joint_torque_offset_Nm=None, joint_torque_limits_Nm=None)
+        if torque_terms is not None:
+            problem.__dict__.update(joint_torque_map=torque_terms[0],
+                                    joint_torque_offset_Nm=torque_terms[1],
+                                    joint_torque_limits_Nm=torque_terms[2])
         return problem
 
     @property

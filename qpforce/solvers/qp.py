@@ -9,12 +9,10 @@ import numpy as np
 from ..errors import InvalidOptionError
 from .backends import SolverSettings, make_backend
 from .formulation import (
-    ConstraintCache,
     FormulationOptions,
-    build,
+    QPBuilder,
     clip_to_constraints,
     reference_forces,
-    residuals,
 )
 from .problem import ContactProblem, Distribution, DistributionStatus
 
@@ -74,38 +72,52 @@ class QPDistributor:
         self.accept_tolerance = float(accept_tolerance)
         base = {"unilateral": "qp-unilateral", "pyramid": "qp-pyramid", "cone": "socp-cone"}[kind]
         self.name = f"{base}/{solver}"
-        self._cache = ConstraintCache()
+        self._builder = QPBuilder(self.options)
+        self.needs_torque_map = self.options.torque_limits
 
     def distribute(self, problem: ContactProblem) -> Distribution:
         start = time.perf_counter()
         opts = self.options
         mu, fmin = opts.friction_coefficient(problem), opts.min_normal_force(problem)
-        qp = build(problem, opts, self._cache)
+        reference = reference_forces(problem)
+        qp = self._builder.build(problem, reference)
         try:
             result = self.backend.solve(qp)
         except Exception as exc:  # noqa: BLE001 - a backend crash is a failed solve
-            result = None
-            info = {"error": repr(exc)}
-        else:
-            info = {"iterations": result.iterations, **result.info}
-        if result is None or result.x is None or result.status == "failed":
-            forces = clip_to_constraints(reference_forces(problem), mu, fmin)
-            return Distribution(forces, DistributionStatus.FAILED,
-                                time.perf_counter() - start, info)
-        raw = result.x.reshape(-1, 3) * qp.scale_N
-        res = residuals(problem, raw, opts)
-        worst = max(res.normal, res.friction)
-        scale = max(float(np.linalg.norm(problem.force_in_world)), 1.0)
-        if worst > self.accept_tolerance * scale or res.torque > self.accept_tolerance * scale:
-            forces = clip_to_constraints(reference_forces(problem), mu, fmin)
-            info["residuals"] = res
-            return Distribution(forces, DistributionStatus.FAILED,
-                                time.perf_counter() - start, info)
-        forces = enforce_constraints(raw, opts, mu, fmin)
+            return self._failed(reference, mu, fmin, start, {"error": repr(exc)})
+        info = {"iterations": result.iterations, **result.info}
+        if result.x is None or result.status == "failed":
+            return self._failed(reference, mu, fmin, start, info)
+        x = result.x
+        violation = self._violation(qp, x)
+        info["max_violation"] = violation
+        if not violation <= self.accept_tolerance:  # also catches NaN
+            return self._failed(reference, mu, fmin, start, info)
+        forces = x.reshape(-1, 3) * qp.scale_N
+        if violation > 0.0:
+            forces = enforce_constraints(forces, opts, mu, fmin)
         status = DistributionStatus.OPTIMAL if result.status == "optimal" \
             else DistributionStatus.INACCURATE
-        info["residuals"] = res
         return Distribution(forces, status, time.perf_counter() - start, info)
+
+    def _violation(self, qp, x: np.ndarray) -> float:
+        """Largest constraint violation in scaled units (fraction of |F| for force rows, of
+        the limit for torque rows)."""
+        cx = qp.C @ x
+        worst = max(float(np.max(cx - qp.u)), float(np.max(qp.l - cx)), 0.0)
+        if self.options.kind == "cone":
+            xs = x.reshape(-1, 3)
+            cone = np.sqrt(xs[:, 0] ** 2 + xs[:, 1] ** 2) - qp.mu * xs[:, 2]
+            worst = max(worst, float(cone.max()))
+        if qp.A_eq is not None:
+            worst = max(worst, float(np.max(np.abs(qp.A_eq @ x - qp.b_eq))))
+        return worst
+
+    def _failed(self, reference: np.ndarray, mu: float, fmin: float, start: float,
+                info: dict) -> Distribution:
+        """Never NaN: the closed form clipped to the constraints, marked FAILED."""
+        forces = clip_to_constraints(reference, mu, fmin)
+        return Distribution(forces, DistributionStatus.FAILED, time.perf_counter() - start, info)
 
 
 def qp_unilateral(**options) -> QPDistributor:

@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..formulation import QPData
+from ..formulation import INF, QPData
+
+DAQP_INF = 1e30
 from .base import BackendResult, SolverSettings, stacked_bounds
 
 
@@ -27,9 +29,12 @@ class DAQPBackend:
             sense = np.zeros(c.shape[0], dtype=np.intc)
             sense[:n_eq] = 5  # equality
             self._sense[key] = sense
+        # DAQP's infinity is 1e30: map qpforce's 1e20 sentinels onto it
+        hi = np.where(hi >= INF / 2, DAQP_INF, hi)
+        lo = np.where(lo <= -INF / 2, -DAQP_INF, lo)
         x, _, exitflag, info = self._daqp.solve(
             np.ascontiguousarray(qp.H), np.ascontiguousarray(qp.g), np.ascontiguousarray(c),
-            np.ascontiguousarray(hi), np.ascontiguousarray(lo), sense.copy())
+            hi, lo, sense.copy())
         status = "optimal" if exitflag in (1, 2) else "failed"
         return BackendResult(np.asarray(x, dtype=float), status, int(info.get("iterations", 0)),
                              {"exitflag": int(exitflag)})
