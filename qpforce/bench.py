@@ -1,8 +1,11 @@
-"""``qpforce bench``: per-tick timing of the controller on a real closed-loop run.
+"""``qpforce bench``: distributor solve times on a recorded per-tick problem sequence, and the
+control tick in the closed loop.
 
-All numbers come from one process and one run: the controller tick (kinematics, GAF,
-distribution, torques), the distributor call alone, and the real-time factor of the whole
-simulation loop (MuJoCo step and logging included).
+Everything is measured in one process and one run: the problem sequence is recorded from a
+real closed-loop run of a scenario (every tick's ContactProblem), then each distributor
+solves the whole sequence in order (warm starts see the same drift as in the loop). Each QP
+fast path is compared with the same formulation through ``qpsolvers.solve_qp`` on the same
+backend (the uniform path), as a ratio.
 """
 
 from __future__ import annotations
@@ -16,66 +19,174 @@ import numpy as np
 from . import robots, solvers
 from .controller import BalanceController
 from .metrics import timing_stats
-from .plant import MujocoPlant
+from .plant import MujocoPlant, Push
 from .scenarios import make_scenario
 from .simulation import simulate
+from .solvers.problem import ContactProblem, DistributionStatus
+
+DEFAULT_DISTRIBUTORS = ("pinv", "qp-unilateral/proxqp", "qp-pyramid/proxqp", "qp-pyramid/daqp",
+                        "qp-pyramid/osqp", "socp-cone/clarabel")
+FAST_PATHS = ("proxqp", "daqp", "osqp")
 
 
-def _time_calls(fn, n: int) -> np.ndarray:
-    out = np.empty(n)
-    for i in range(n):
-        t0 = time.perf_counter_ns()
-        fn()
-        out[i] = (time.perf_counter_ns() - t0) / 1e3
+class _Recorder:
+    """Wraps a distributor and keeps a copy of every problem it is asked."""
+
+    def __init__(self, inner):
+        self.inner = inner
+        self.name = inner.name
+        self.problems: list[ContactProblem] = []
+
+    def distribute(self, problem):
+        self.problems.append(problem)
+        return self.inner.distribute(problem)
+
+
+def record_problems(scenario: str = "squat", duration_s: float = 3.0, robot: str = "model1",
+                    pushes: list[Push] | None = None) -> list[ContactProblem]:
+    """Every tick's ContactProblem of a closed-loop run with the closed form."""
+    rec = _Recorder(solvers.make("pinv"))
+    simulate(robots.load(robot), make_scenario(scenario), rec, duration_s, pushes=pushes)
+    return rec.problems
+
+
+def random_problems(n: int = 2000, seed: int = 0, mu: float = 0.6) -> list[ContactProblem]:
+    """Double-support problems (two Model I soles) with random wrenches and ZMPs."""
+    rng = np.random.default_rng(seed)
+    pts = np.array([[x, y0 + dy, 0.0] for y0 in (0.055, -0.055)
+                    for x, dy in ((0.10, 0.05), (0.10, -0.05), (-0.05, -0.05), (-0.05, 0.05))])
+    out = []
+    for _ in range(n):
+        force = np.array([*rng.uniform(-150, 150, 2), rng.uniform(300, 1200)])
+        zmp = np.array([rng.uniform(-0.05, 0.10), rng.uniform(-0.105, 0.105)])
+        out.append(ContactProblem(pts, np.array([0.02, 0.0, 0.79]), force,
+                                  np.array([0.0, 0.0, rng.uniform(-10, 10)]), zmp, mu=mu))
     return out
 
 
-def run_bench(distributors: list[str], scenario: str = "squat", duration_s: float = 5.0,
-              robot: str = "model1") -> dict:
-    """Benchmark each distributor in the closed loop of ``scenario``; returns a dict."""
-    model = robots.load(robot)
+def time_distributor(name: str, problems: list[ContactProblem], repeats: int = 1) -> dict:
+    """Per-solve wall time [us] of ``name`` over the sequence (after one warm-up pass)."""
+    dist = solvers.make(name)
+    for p in problems[: min(50, len(problems))]:
+        dist.distribute(p)
+    times = np.empty(len(problems) * repeats)
+    failures = 0
+    k = 0
+    for _ in range(repeats):
+        for p in problems:
+            t0 = time.perf_counter_ns()
+            d = dist.distribute(p)
+            times[k] = (time.perf_counter_ns() - t0) / 1e3
+            k += 1
+            failures += d.status == DistributionStatus.FAILED
+    stats = timing_stats(times)
+    return {"name": name, "median_us": stats["median"], "p99_us": stats["p99"],
+            "max_us": stats["max"], "failures": int(failures), "solves": int(len(times))}
+
+
+def time_backends_only(name: str, problems: list[ContactProblem]) -> dict:
+    """The solver call alone (formulation built beforehand): a fast path vs qpsolvers on the
+    same backend, on the same scaled QPs; medians [us] and their ratio."""
+    base, _, backend = name.partition("/")
+    fast = solvers.make(name)
+    uniform = solvers.make(f"{base}/qpsolvers:{backend}")
+    qps = []
+    for p in problems:
+        qp = fast._builder.build(p)
+        qp.H, qp.g = qp.H.copy(), qp.g.copy()
+        qps.append(qp)
+    out = {}
+    for label, dist in (("fast", fast), ("qpsolvers", uniform)):
+        for qp in qps[:50]:
+            dist.backend.solve(qp)
+        times = np.empty(len(qps))
+        for i, qp in enumerate(qps):
+            t0 = time.perf_counter_ns()
+            dist.backend.solve(qp)
+            times[i] = (time.perf_counter_ns() - t0) / 1e3
+        out[f"{label}_median_us"] = float(np.median(times))
+        out[f"{label}_p99_us"] = float(np.percentile(times, 99))
+    out["speedup"] = out["qpsolvers_median_us"] / out["fast_median_us"]
+    return out
+
+
+def run_bench(distributors: list[str] | None = None, problems: str = "squat",
+              duration_s: float = 3.0, robot: str = "model1", with_yardstick: bool = True,
+              loop: bool = True, progress: bool = False) -> dict:
+    """Solve-time table over recorded problems, the qpsolvers yardstick, the closed loop."""
+    names = list(distributors or DEFAULT_DISTRIBUTORS)
+    if problems == "squat":
+        seq = record_problems("squat", duration_s, robot)
+    elif problems == "random":
+        seq = random_problems(int(duration_s * 1000))
+    else:
+        from .errors import ConfigError
+
+        raise ConfigError(f"unknown problem set {problems!r}; use 'squat' or 'random'")
     rows = []
+    for name in names:
+        if progress:
+            print(f"  timing {name} on {len(seq)} problems", flush=True)
+        row = time_distributor(name, seq)
+        base, _, backend = name.partition("/")
+        if with_yardstick and backend in FAST_PATHS:
+            yard = time_distributor(f"{base}/qpsolvers:{backend}", seq)
+            row["yardstick"] = yard
+            row["speedup_vs_qpsolvers"] = yard["median_us"] / row["median_us"]
+            row["solver_only"] = time_backends_only(name, seq)
+        rows.append(row)
+    result = {"problems": problems, "n_problems": len(seq), "robot": robot,
+              "machine": {"python": platform.python_version(), "machine": platform.machine(),
+                          "processor": platform.processor(), "numpy": np.__version__},
+              "distributors": rows}
+    if loop:
+        result["closed_loop"] = closed_loop_timing(names[:1] if names else ["pinv"], robot)
+    return result
+
+
+def closed_loop_timing(distributors: list[str], robot: str = "model1",
+                       duration_s: float = 3.0) -> list[dict]:
+    """Controller tick and real-time factor in the squat loop (logging included)."""
+    model = robots.load(robot)
+    out = []
     for name in distributors:
-        log = simulate(model, make_scenario(scenario), solvers.make(name), duration_s=duration_s)
-        rows.append({
-            "name": name,
-            "tick_us": timing_stats(log["tick_time_us"]),
-            "solve_us": timing_stats(log["solve_time_us"]),
-            "real_time_factor": duration_s / log.wall_time_s,
-            "failures": log.counters["solver_failures"],
-            "fell": log.fell,
-        })
-    # pieces of the tick, measured on one state
+        log = simulate(model, make_scenario("squat"), solvers.make(name), duration_s)
+        out.append({"name": name, "tick_us": timing_stats(log["tick_time_us"]),
+                    "solve_us": timing_stats(log["solve_time_us"]),
+                    "real_time_factor": duration_s / log.wall_time_s})
     plant = MujocoPlant(model)
-    q0, v0 = make_scenario(scenario).initial_state(model)
+    q0, v0 = make_scenario("squat").initial_state(model)
     plant.reset(q0, v0)
     state = plant.state()
-    ctrl = BalanceController(model, solvers.make(distributors[0]))
-    ref = make_scenario(scenario).reference(0.0)
-    zero = np.zeros(model.n_joints)
-    pieces = {
-        "kinematics_us": timing_stats(_time_calls(lambda: ctrl.kin.update(state.q, state.v), 3000)),
-        "controller_tick_us": timing_stats(_time_calls(lambda: ctrl.compute(state, ref), 3000)),
-        "mujoco_step_us": timing_stats(_time_calls(lambda: plant.step(zero), 3000)),
-    }
-    return {"scenario": scenario, "robot": robot, "duration_s": duration_s,
-            "machine": {"python": platform.python_version(), "processor": platform.processor(),
-                        "machine": platform.machine()},
-            "distributors": rows, "pieces": pieces}
+    ctrl = BalanceController(model, solvers.make("pinv"))
+    times = np.empty(2000)
+    for i in range(len(times)):
+        t0 = time.perf_counter_ns()
+        ctrl.kin.update(state.q, state.v)
+        times[i] = (time.perf_counter_ns() - t0) / 1e3
+    out.append({"name": "kinematics only", "tick_us": timing_stats(times)})
+    return out
 
 
 def format_table(result: dict) -> str:
-    lines = [f"closed loop: {result['scenario']} on {result['robot']}, "
-             f"{result['duration_s']:.1f} s simulated per distributor",
-             f"{'distributor':<16}{'tick med':>10}{'tick p99':>10}{'tick max':>10}"
-             f"{'solve med':>11}{'solve p99':>11}{'RTF':>7}{'fail':>6}"]
+    lines = [f"distribution: {result['n_problems']} {result['problems']} problems "
+             f"(per solve, us)",
+             f"{'distributor':<32}{'median':>9}{'p99':>9}{'max':>10}{'fail':>6}"
+             f"{'qpsolvers med':>15}{'speedup':>9}{'solver-only speedup':>21}"]
     for r in result["distributors"]:
-        lines.append(f"{r['name']:<16}{r['tick_us']['median']:>10.1f}{r['tick_us']['p99']:>10.1f}"
-                     f"{r['tick_us']['max']:>10.1f}{r['solve_us']['median']:>11.1f}"
-                     f"{r['solve_us']['p99']:>11.1f}{r['real_time_factor']:>7.2f}"
-                     f"{r['failures']:>6d}")
-    lines.append("pieces (one state, 3000 calls) [us]:  " + "  ".join(
-        f"{k[:-3]} {v['median']:.1f} (p99 {v['p99']:.1f})" for k, v in result["pieces"].items()))
+        yard = r.get("yardstick")
+        extra = ""
+        if yard:
+            so = r["solver_only"]
+            extra = (f"{yard['median_us']:>15.1f}{r['speedup_vs_qpsolvers']:>8.1f}x"
+                     f"{so['fast_median_us']:>9.1f} vs {so['qpsolvers_median_us']:.1f}"
+                     f" = {so['speedup']:.1f}x")
+        lines.append(f"{r['name']:<32}{r['median_us']:>9.1f}{r['p99_us']:>9.1f}"
+                     f"{r['max_us']:>10.1f}{r['failures']:>6d}{extra}")
+    for r in result.get("closed_loop", []):
+        rtf = f"  RTF {r['real_time_factor']:.2f}" if "real_time_factor" in r else ""
+        lines.append(f"closed loop {r['name']}: tick median {r['tick_us']['median']:.1f} us, "
+                     f"p99 {r['tick_us']['p99']:.1f} us{rtf}")
     return "\n".join(lines)
 
 

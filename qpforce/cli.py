@@ -94,9 +94,12 @@ def _cmd_scenarios(_: argparse.Namespace) -> int:
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
-    from .bench import format_table, run_bench, write_json
+    from .bench import DEFAULT_DISTRIBUTORS, format_table, run_bench, write_json
 
-    result = run_bench(args.distributors.split(","), args.scenario, args.duration, args.robot)
+    names = args.distributors.split(",") if args.distributors else list(DEFAULT_DISTRIBUTORS)
+    result = run_bench(names, args.problems, args.duration, args.robot,
+                       with_yardstick=not args.no_yardstick, loop=not args.no_loop,
+                       progress=True)
     print(format_table(result))
     if args.json:
         write_json(result, args.json)
@@ -139,11 +142,17 @@ def build_parser() -> argparse.ArgumentParser:
     d.set_defaults(func=_cmd_distributors)
     s = sub.add_parser("scenarios", help="list the scenarios")
     s.set_defaults(func=_cmd_scenarios)
-    b = sub.add_parser("bench", help="time the control tick in a closed-loop run")
-    b.add_argument("--distributors", default="pinv", help="comma-separated names")
-    b.add_argument("--scenario", default="squat")
+    b = sub.add_parser("bench", help="distributor solve times on recorded problems; the tick")
+    b.add_argument("--distributors", default=None,
+                   help="comma-separated names (default: pinv and the QP/SOCP fast paths)")
+    b.add_argument("--problems", default="squat", choices=["squat", "random"],
+                   help="problem sequence: recorded from a squat run, or random wrenches")
     b.add_argument("--robot", default="model1")
-    b.add_argument("--duration", type=float, default=5.0, help="simulated seconds per distributor")
+    b.add_argument("--duration", type=float, default=3.0,
+                   help="seconds of squat to record (x 1000 problems)")
+    b.add_argument("--no-yardstick", action="store_true",
+                   help="skip the qpsolvers.solve_qp comparison")
+    b.add_argument("--no-loop", action="store_true", help="skip the closed-loop tick timing")
     b.add_argument("--json", default=None, help="write the results to this JSON file")
     b.set_defaults(func=_cmd_bench)
     return parser

@@ -47,19 +47,6 @@ def right_pseudo_inverse(a: np.ndarray) -> np.ndarray:
     return a.T @ np.linalg.inv(a @ a.T)
 
 
-def _sym2_pinv(s: np.ndarray, rtol: float = 1e-10) -> np.ndarray:
-    """Pseudo-inverse of a symmetric positive semi-definite 2 x 2 matrix."""
-    a, b, d = s[0, 0], s[0, 1], s[1, 1]
-    tr = a + d
-    det = a * d - b * b
-    if tr <= 0.0:
-        return np.zeros((2, 2))
-    if det > rtol * tr * tr:
-        return np.array([[d, -b], [-b, a]]) / det
-    # rank one: S = tr * u u^T with u the dominant eigenvector
-    return s / (tr * tr)
-
-
 class ClosedFormDistributor:
     """``pinv``: the paper's minimum-norm closed form. Options:
 
@@ -118,21 +105,32 @@ def closed_form_forces(
     points_in_world: np.ndarray, com_in_world: np.ndarray, force_in_world: np.ndarray,
     zmp_xy: np.ndarray, yaw_moment_Nm: float,
 ) -> tuple[np.ndarray, bool]:
-    """Eqs. 10, 11, 18, 21: forces (alpha, 3) [N] and whether the yaw moment was achievable."""
-    pts_xy = points_in_world[:, :2]
-    alpha = pts_xy.shape[0]
-    centroid = pts_xy.sum(axis=0) / alpha
-    d = pts_xy - centroid
-    s = d.T @ d
-    weights = 1.0 / alpha + d @ (_sym2_pinv(s) @ (zmp_xy - centroid))
-    forces = weights[:, None] * force_in_world[None, :]
+    """Eqs. 10, 11, 18, 21: forces (alpha, 3) [N] and whether the yaw moment was achievable.
+
+    Scalar arithmetic on the 2 x 2 system S = sum d d^T (see the module docstring); the
+    rank-one (collinear) case uses S^+ = S / tr(S)^2.
+    """
+    alpha = points_in_world.shape[0]
+    x, y = points_in_world[:, 0], points_in_world[:, 1]
+    cx, cy = float(x.sum()) / alpha, float(y.sum()) / alpha
+    dx, dy = x - cx, y - cy
+    a, b, d = float(dx @ dx), float(dx @ dy), float(dy @ dy)
+    tr, det = a + d, a * d - b * b
+    ex, ey = float(zmp_xy[0]) - cx, float(zmp_xy[1]) - cy
+    if tr <= 0.0:
+        vx = vy = 0.0
+    elif det > 1e-10 * tr * tr:
+        vx, vy = (d * ex - b * ey) / det, (a * ey - b * ex) / det
+    else:
+        vx, vy = (a * ex + b * ey) / (tr * tr), (b * ex + d * ey) / (tr * tr)
+    weights = dx * vx + dy * vy + 1.0 / alpha
+    forces = np.multiply.outer(weights, force_in_world)
     # yaw moment left after the parallel forces (whose moment z is (p - c) x F at the ZMP)
-    r = zmp_xy - com_in_world[:2]
-    residual = yaw_moment_Nm - (r[0] * force_in_world[1] - r[1] * force_in_world[0])
-    norm2 = float(s[0, 0] + s[1, 1])
-    if norm2 <= 1e-18:
+    rx, ry = float(zmp_xy[0]) - float(com_in_world[0]), float(zmp_xy[1]) - float(com_in_world[1])
+    residual = yaw_moment_Nm - (rx * float(force_in_world[1]) - ry * float(force_in_world[0]))
+    if tr <= 1e-18:
         return forces, abs(residual) <= 1e-9
-    scale = residual / norm2
-    forces[:, 0] -= scale * d[:, 1]
-    forces[:, 1] += scale * d[:, 0]
+    k = residual / tr
+    forces[:, 0] -= k * dy
+    forces[:, 1] += k * dx
     return forces, True

@@ -19,22 +19,23 @@ class DAQPBackend:
 
         self._daqp = daqp
         self.settings = settings
-        self._sense: dict[tuple[int, int], np.ndarray] = {}
+        self._last: tuple | None = None
 
     def solve(self, qp: QPData) -> BackendResult:
-        c, lo, hi, n_eq = stacked_bounds(qp)
-        key = (c.shape[0], n_eq)
-        sense = self._sense.get(key)
-        if sense is None:
+        if qp.A_eq is None and self._last is not None and self._last[0] is qp.C \
+                and self._last[1] is qp.l and self._last[2] is qp.u:
+            c, lo, hi, sense = self._last[3]  # cached friction rows: reuse the mapped bounds
+        else:
+            c, lo, hi, n_eq = stacked_bounds(qp)
             sense = np.zeros(c.shape[0], dtype=np.intc)
             sense[:n_eq] = 5  # equality
-            self._sense[key] = sense
-        # DAQP's infinity is 1e30: map qpforce's 1e20 sentinels onto it
-        hi = np.where(hi >= INF / 2, DAQP_INF, hi)
-        lo = np.where(lo <= -INF / 2, -DAQP_INF, lo)
-        x, _, exitflag, info = self._daqp.solve(
-            np.ascontiguousarray(qp.H), np.ascontiguousarray(qp.g), np.ascontiguousarray(c),
-            hi, lo, sense.copy())
+            # DAQP's infinity is 1e30: map qpforce's 1e20 sentinels onto it
+            hi = np.where(hi >= INF / 2, DAQP_INF, hi)
+            lo = np.where(lo <= -INF / 2, -DAQP_INF, lo)
+            c = np.ascontiguousarray(c)
+            if qp.A_eq is None:
+                self._last = (qp.C, qp.l, qp.u, (c, lo, hi, sense))
+        x, _, exitflag, info = self._daqp.solve(qp.H, qp.g, c, hi, lo, sense.copy())
         status = "optimal" if exitflag in (1, 2) else "failed"
         return BackendResult(np.asarray(x, dtype=float), status, int(info.get("iterations", 0)),
                              {"exitflag": int(exitflag)})

@@ -19,6 +19,7 @@ class ProxQPBackend:
         self._proxsuite = proxsuite
         self.settings = settings
         self._workspaces: dict[tuple[int, int, int], object] = {}
+        self._constraints: dict[tuple[int, int, int], tuple] = {}
 
     def solve(self, qp: QPData) -> BackendResult:
         px = self._proxsuite.proxqp
@@ -37,8 +38,15 @@ class ProxQPBackend:
             if self.settings.warm_start:
                 solver.settings.initial_guess = px.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
             self._workspaces[key] = solver
+            self._constraints[key] = (qp.C, qp.l, qp.u)
         else:
-            solver.update(qp.H, qp.g, qp.A_eq, qp.b_eq, qp.C, qp.l, qp.u)
+            previous = self._constraints[key]
+            if previous[0] is qp.C and previous[1] is qp.l and previous[2] is qp.u:
+                # the friction rows come from a cache: same objects, so only H and g change
+                solver.update(H=qp.H, g=qp.g, A=qp.A_eq, b=qp.b_eq)
+            else:
+                solver.update(qp.H, qp.g, qp.A_eq, qp.b_eq, qp.C, qp.l, qp.u)
+                self._constraints[key] = (qp.C, qp.l, qp.u)
             solver.solve()
             if solver.results.info.status != px.QPSolverOutput.PROXQP_SOLVED:
                 # a warm start from a distant solution can end in a false infeasibility
