@@ -40,9 +40,15 @@ def test_list_commands(capsys):
 
 def test_bench_json(tmp_path, capsys):
     path = tmp_path / "bench.json"
-    assert main(["bench", "--duration", "0.3", "--json", str(path)]) == 0
+    assert main(["bench", "--duration", "0.3", "--distributors", "pinv,qp-pyramid/daqp",
+                 "--json", str(path)]) == 0
     result = json.loads(path.read_text())
-    row = result["distributors"][0]
-    assert row["name"] == "pinv" and row["failures"] == 0
-    assert row["tick_us"]["median"] > 0 and row["real_time_factor"] > 0
-    assert "tick med" in capsys.readouterr().out
+    assert result["n_problems"] == 300
+    names = [r["name"] for r in result["distributors"]]
+    assert names == ["pinv", "qp-pyramid/daqp"]
+    for row in result["distributors"]:
+        assert {"name", "median_us", "p99_us", "max_us", "failures"} <= set(row)
+        assert row["failures"] == 0 and 0 < row["median_us"] <= row["p99_us"] <= row["max_us"]
+    assert result["distributors"][1]["yardstick"]["name"] == "qp-pyramid/qpsolvers:daqp"
+    assert result["closed_loop"][0]["real_time_factor"] > 0
+    assert "median" in capsys.readouterr().out

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 
 from ..formulation import INF, QPData
+from .base import BackendResult, SolverSettings, stacked_bounds
 
 DAQP_INF = 1e30
-from .base import BackendResult, SolverSettings, stacked_bounds
 
 
 class DAQPBackend:
