@@ -80,10 +80,20 @@ def _parse_settings(items: list[str]) -> dict:
     return out
 
 
-def _cmd_distributors(_: argparse.Namespace) -> int:
+def _cmd_distributors(args: argparse.Namespace) -> int:
+    from .solvers.backends import available_backends
+
     for entry in solvers.entries():
-        opts = ", ".join(f"{k}={v!r}" for k, v in entry.options.items())
-        print(f"{entry.name:<16} {entry.description}" + (f"  [options: {opts}]" if opts else ""))
+        print(f"{entry.name:<16} {entry.description}")
+        if args.verbose:
+            opts = ", ".join(f"{k}={v!r}" for k, v in entry.options.items())
+            print(f"{'':<16} options: {opts or 'none'}")
+        if entry.name == "pinv":
+            continue
+        backends = available_backends(cones=entry.name == "socp-cone")
+        for backend, ok in backends.items():
+            state = "available" if ok else "not installed (pip install 'qpforce[qp]')"
+            print(f"  {entry.name + '/' + backend:<40} {state}")
     return 0
 
 
@@ -138,7 +148,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--quiet", action="store_true", help="no progress output")
     run.add_argument("--fail-on-fall", action="store_true", help="exit 1 if the robot fell")
     run.set_defaults(func=_cmd_run)
-    d = sub.add_parser("distributors", help="list the distributors")
+    d = sub.add_parser("distributors", help="list the distributors (formulation/backend)")
+    d.add_argument("--verbose", action="store_true", help="also list each one's options")
     d.set_defaults(func=_cmd_distributors)
     s = sub.add_parser("scenarios", help="list the scenarios")
     s.set_defaults(func=_cmd_scenarios)

@@ -15,8 +15,34 @@ def timing_stats(values_us: np.ndarray) -> dict[str, float]:
             "max": float(np.max(values_us))}
 
 
+def _min_active_normal(site_forces: np.ndarray) -> float | None:
+    active = np.linalg.norm(site_forces, axis=-1) > 1e-9
+    return float(site_forces[..., 2][active].min()) if active.any() else None
+
+
 def _rms(x: np.ndarray, axis: int = 0) -> np.ndarray:
     return np.sqrt(np.nanmean(np.square(x), axis=axis))
+
+
+def friction_violation_ticks(site_forces: np.ndarray, mu: float, rel_tol: float = 1e-6) -> int:
+    """Ticks where some commanded force leaves the true cone |f_t| <= mu f_z (pulling forces,
+    f_z < 0, included); inactive points (zero force) never count."""
+    tangential = np.linalg.norm(site_forces[..., :2], axis=-1)
+    normal = site_forces[..., 2]
+    magnitude = np.linalg.norm(site_forces, axis=-1)
+    outside = (tangential - mu * normal > rel_tol * magnitude + 1e-9) & (magnitude > 1e-9)
+    return int(np.any(outside, axis=1).sum())
+
+
+def foot_slip(foot_position: np.ndarray, foot_contact: np.ndarray) -> float:
+    """Largest horizontal travel [m] of a foot (its contact sites' centroid) summed over the
+    ticks it stays in contact, between consecutive contact ticks."""
+    worst = 0.0
+    for g in range(foot_position.shape[1]):
+        both = foot_contact[1:, g] & foot_contact[:-1, g]
+        step = np.linalg.norm(np.diff(foot_position[:, g, :2], axis=0), axis=1)
+        worst = max(worst, float(step[both].sum()))
+    return worst
 
 
 def compute_metrics(log: SimulationLog, skip_s: float = 0.0) -> dict:
@@ -47,6 +73,11 @@ def compute_metrics(log: SimulationLog, skip_s: float = 0.0) -> dict:
         "contact_force_rms_N": float(_rms(np.linalg.norm(
             (forces_meas - forces_cmd).reshape(len(t), -1), axis=1)[sel])),
         "max_abs_torque_Nm": float(np.max(np.abs(log["torques"]))),
+        "mu": log.plant_mu,
+        "friction_violations": friction_violation_ticks(log["site_forces_commanded"],
+                                                        log.plant_mu),
+        "min_normal_force_N": _min_active_normal(log["site_forces_commanded"]),
+        "foot_slip_m": foot_slip(log["foot_position"], log["foot_contact"]),
         "solve_time_us": timing_stats(log["solve_time_us"]),
         "tick_time_us": timing_stats(log["tick_time_us"]),
         "real_time_factor": duration / log.wall_time_s if log.wall_time_s > 0 else None,

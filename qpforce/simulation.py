@@ -40,6 +40,7 @@ class SimulationLog:
     counters: dict[str, int] = field(default_factory=dict)
     scenario_config: dict = field(default_factory=dict)
     controller_config: dict = field(default_factory=dict)
+    plant_mu: float = 1.0
 
     def __getitem__(self, key: str) -> np.ndarray:
         return self.series[key]
@@ -81,10 +82,14 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor,
     groups = list(robot.groups)
     s = {k: np.zeros((n, *shape)) for k, shape in _SERIES_SHAPES.items()}
     s["forces_commanded"] = np.zeros((n, len(groups), 3))
+    s["site_forces_commanded"] = np.zeros((n, len(robot.site_names), 3))
+    s["foot_position"] = np.zeros((n, len(groups), 3))
+    s["foot_contact"] = np.zeros((n, len(groups)), dtype=bool)
     s["forces_measured"] = np.zeros((n, len(groups), 3))
     s["torques"] = np.zeros((n, robot.n_joints))
     site_ids = np.array([plant.model.site(name).id for name in robot.site_names])
     com0_z = plant.com()[2]
+    plant_mu = float(plant.model.geom_friction[plant._floor, 0]) if mu is None else float(mu)
     log = SimulationLog(scenario.name, getattr(distributor, "name", type(distributor).__name__),
                         robot.spec.name, groups, list(robot.joint_names), plant.dt, all_pushes,
                         scenario_config=scenario.describe(),
@@ -139,6 +144,11 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor,
             s["forces_commanded"][k, gi] = out.forces_in_world[mask].sum(axis=0)
             s["forces_measured"][k, gi] = per_group[g]
         s["torques"][k] = tau
+        s["site_forces_commanded"][k, out.active_sites] = out.forces_in_world
+        site_xpos = plant.data.site_xpos
+        for gi, g in enumerate(groups):
+            s["foot_position"][k, gi] = site_xpos[site_ids[robot.group_slices[g]]].mean(axis=0)
+            s["foot_contact"][k, gi] = state.contact_flags.get(g, False)
         s["solve_time_us"][k] = out.solve_time_s * 1e6
         s["tick_time_us"][k] = out.tick_time_s * 1e6
         s["kinetic_energy_J"][k] = plant.kinetic_energy()
@@ -160,6 +170,7 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor,
                   f"  ({elapsed:5.1f} s wall)", file=sys.stderr, flush=True)
             next_report += 0.1
     log.wall_time_s = time.perf_counter() - wall0
+    log.plant_mu = plant_mu
     log.series = {key: val[: k + 1] for key, val in s.items()}
     log.counters = {
         "solver_failures": controller.solver_failures,
