@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import contextlib
 import json
 import sys
 from dataclasses import replace
@@ -26,7 +25,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if args.feedforward:
         scenario_opts["com_feedforward"] = True
     scenario = scenarios.make_scenario(args.scenario, **scenario_opts)
-    distributor = solvers.make(args.distributor)
+    distributor = solvers.make(args.distributor, **_parse_settings(args.distributor_option))
     config = ControllerConfig(gains=GAIN_PRESETS[args.gains])
     if args.no_base_attitude:
         config = replace(config, base_attitude=False)
@@ -73,9 +72,15 @@ def _parse_settings(items: list[str]) -> dict:
         value: object = text
         if text.lower() in ("true", "false"):
             value = text.lower() == "true"
+        elif text.lower() == "none":
+            value = None
         else:
-            with contextlib.suppress(ValueError):
-                value = float(text)
+            for kind in (int, float):
+                try:
+                    value = kind(text)
+                    break
+                except ValueError:
+                    continue
         out[key.strip()] = value
     return out
 
@@ -123,7 +128,11 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
     run = sub.add_parser("run", help="run a paper scenario in MuJoCo; writes metrics, log, figure")
     run.add_argument("scenario", help=f"one of: {', '.join(scenarios.available())}")
-    run.add_argument("--distributor", default="pinv", help="contact-force distributor name")
+    run.add_argument("--distributor", default="pinv",
+                     help="contact-force distributor: pinv, qp-unilateral, qp-pyramid, socp-cone, "
+                          "optionally /BACKEND (e.g. qp-pyramid/proxqp); see 'qpforce distributors'")
+    run.add_argument("--distributor-option", action="append", default=[], metavar="KEY=VALUE",
+                     help="distributor option, e.g. faces=8, pyramid=outer, torque_limits=true")
     run.add_argument("--robot", default="model1", help=f"one of: {', '.join(robots.available())}")
     run.add_argument("--gains", default="paper", choices=sorted(GAIN_PRESETS),
                      help="gain preset: the paper's (Sec. V-A) or stiffer horizontal CoM gains")

@@ -195,3 +195,27 @@ def test_property_random_sets(seed, n, mu, fx, fy, fz):
         qp = build(problem, solvers.make(name).options, ConstraintCache())
         x = d.forces_in_world.reshape(-1) / qp.scale_N
         assert 0.5 * x @ qp.H @ x + qp.g @ x <= 1e-6 * (1 + abs(qp.g).sum())
+
+
+@pytest.fixture(scope="module")
+def recorded_squat():
+    from qpforce.bench import record_problems
+
+    return record_problems("squat", duration_s=1.0)
+
+
+@pytest.mark.parametrize("name", [f"qp-pyramid/{b}" for b in FAST] + ["socp-cone"])
+def test_recorded_squat_perturbed_solves_without_failure(recorded_squat, name):
+    """1000 problems recorded from a squat run, perturbed, solved in sequence."""
+    assert len(recorded_squat) == 1000
+    rng = np.random.default_rng(11)
+    d = solvers.make(name, mu=0.5)
+    for k, p in enumerate(recorded_squat):
+        force = p.force_in_world + rng.normal(scale=[30, 30, 50])
+        zmp = p.support_polygon.project(p.zmp + rng.normal(scale=0.01, size=2))
+        problem = ContactProblem(p.points_in_world, p.com_in_world, force,
+                                 np.array([0, 0, rng.normal(scale=3.0)]), zmp, mu=0.5)
+        out = d.distribute(problem)
+        assert out.status != DistributionStatus.FAILED, (k, out.info)
+        _check_constraints(problem, out.forces_in_world,
+                           "cone" if name == "socp-cone" else "pyramid")
