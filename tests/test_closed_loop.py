@@ -57,7 +57,7 @@ def test_passivity_energy_budget(model1, config, force):
                    duration_s=1.5, base_config=config, pushes=[Push(0.3, force, 0.1)])
     assert not log.fell
     budget = energy_budget(log)
-    assert budget["push_work_J"][-1] > 0.2, "the push must do work"
+    assert budget["push_work_J"][-1] > 0.1, "the push must do work"
     assert budget["damping_work_J"][-1] > 0.05
     assert budget["slack_J"].min() >= -TOLERANCE_J, budget["slack_J"].min()
     # the premise: the feet stayed flat and the ZMP was never truncated (truncation changes

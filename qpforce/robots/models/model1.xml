@@ -6,7 +6,9 @@
   the ankle 0.05 m in front of the heel; contact at the 4 sole corners (spheres r = 5 mm,
   sites at the contact points). Pure torque motors (gear 1); ctrlrange = the joint's torque
   limit [N m]. Self-collision is disabled (the paper disregards it): robot geoms collide with
-  the floor only.
+  the floor only. Sole and floor contacts use solref 0.004 (time constant 4 ms): with MuJoCo's
+  default 0.02 the stance feet crept about 0.35 mm/s under the few newtons of tangential
+  force of a squat; at 0.004 the creep is 0.05 mm/s and the penetration 0.04 mm.
 -->
 <mujoco model="qpforce_model1">
   <compiler angle="radian" autolimits="true"/>
@@ -23,7 +25,7 @@
       <geom contype="0" conaffinity="0" group="1" rgba="0.3 0.3 0.35 1" mass="0"/>
     </default>
     <default class="corner">
-      <geom type="sphere" size="0.005" contype="2" conaffinity="1" condim="3" friction="1.0 0.005 0.0001" mass="0" rgba="0.9 0.3 0.2 1"/>
+      <geom type="sphere" size="0.005" contype="2" conaffinity="1" condim="3" friction="1.0 0.005 0.0001" solref="0.004 1" mass="0" rgba="0.9 0.3 0.2 1"/>
     </default>
     <motor ctrllimited="true"/>
   </default>
@@ -36,7 +38,7 @@
   </asset>
   <worldbody>
     <light name="sun" pos="0 -2 4" dir="0 0.4 -1" directional="true"/>
-    <geom name="floor" type="plane" size="20 20 0.1" material="grid" contype="1" conaffinity="1" friction="1.0 0.005 0.0001"/>
+    <geom name="floor" type="plane" size="20 20 0.1" material="grid" contype="1" conaffinity="1" friction="1.0 0.005 0.0001" solref="0.004 1"/>
     <body name="pelvis" pos="0 0 0.70">
       <freejoint name="root"/>
       <inertial pos="0 0 0.03" mass="7.5" diaginertia="0.048 0.034 0.064"/>

@@ -58,7 +58,7 @@ class OSQPBackend:
         else:
             solver, _ = entry
             solver.update(q=qp.g, l=lo, u=hi, Px=px, Ax=ax)
-        res = solver.solve()
+        res = solver.solve(raise_error=False)
         status_text = str(res.info.status).lower()
         if status_text == "solved":
             status = "optimal"
