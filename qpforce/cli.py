@@ -17,7 +17,7 @@ from .plant import Push
 
 def _cmd_run(args: argparse.Namespace) -> int:
     from .metrics import compute_metrics
-    from .plots import energy_figure, squat_figure
+    from .plots import energy_figure, scenario_figure
     from .simulation import simulate
 
     robot = robots.load(args.robot)
@@ -48,18 +48,27 @@ def _cmd_run(args: argparse.Namespace) -> int:
     metrics["plant_mass_scale"] = args.plant_mass_scale
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
     log.save_npz(out / "log.npz")
-    squat_figure(log, out / "figure.png")
+    scenario_figure(log, out / "figure.png")
     if args.energy:
         energy_figure(log, out / "energy.png")
-    c = metrics["com_rms_m"]
-    print(f"{scenario.name}/{args.distributor}: fell={metrics['fell']}  CoM RMS x/y/z = "
-          f"{c['x'] * 1e3:.1f}/{c['y'] * 1e3:.1f}/{c['z'] * 1e3:.1f} mm  torso RMS = "
-          f"{metrics['torso_rms_rad']:.4f} rad  ZMP inside {metrics['zmp_inside_fraction']:.1%}"
-          f"  tick median {metrics['tick_time_us']['median']:.0f} us  RTF "
-          f"{metrics['real_time_factor']:.1f}")
+    print(_summary(scenario.name, args.distributor, metrics))
     print(f"wrote {out / 'metrics.json'}, {out / 'log.npz'}, {out / 'figure.png'}"
           + (f", {out / 'energy.png'}" if args.energy else ""))
     return 1 if metrics["fell"] and args.fail_on_fall else 0
+
+
+def _summary(scenario: str, distributor: str, metrics: dict) -> str:
+    """One line of the headline metrics."""
+    c = metrics["com_rms_m"]
+    text = (f"{scenario}/{distributor}: fell={metrics['fell']}  CoM RMS x/y/z = "
+            f"{c['x'] * 1e3:.1f}/{c['y'] * 1e3:.1f}/{c['z'] * 1e3:.1f} mm  torso RMS = "
+            f"{metrics['torso_rms_rad']:.4f} rad  ZMP inside {metrics['zmp_inside_fraction']:.1%}")
+    swing = metrics.get("swing_rms_m")
+    if swing:
+        text += (f"  swing RMS x/y/z = {swing['x'] * 1e3:.1f}/{swing['y'] * 1e3:.1f}/"
+                 f"{swing['z'] * 1e3:.1f} mm  slip {metrics['foot_slip_m'] * 1e3:.1f} mm")
+    return (text + f"  tick median {metrics['tick_time_us']['median']:.0f} us  RTF "
+            f"{metrics['real_time_factor']:.1f}")
 
 
 def _parse_settings(items: list[str]) -> dict:

@@ -125,6 +125,21 @@ class SupportPolygon:
         return SupportPolygon(c + 0.5 * (self.vertices - c))
 
 
+def clip_polygon(vertices: np.ndarray, normal: np.ndarray, offset: float) -> np.ndarray:
+    """Sutherland-Hodgman: the part of a convex polygon (k, 2) with normal . p >= offset."""
+    out: list[np.ndarray] = []
+    k = len(vertices)
+    for i in range(k):
+        a, b = vertices[i], vertices[(i + 1) % k]
+        da, db = normal @ a - offset, normal @ b - offset
+        if da >= 0:
+            out.append(a)
+        if (da >= 0) != (db >= 0):
+            t = da / (da - db)
+            out.append(a + t * (b - a))
+    return np.array(out).reshape(-1, 2)
+
+
 class SupportPolygonCache:
     """Support polygon of a changing contact set, refreshed cheaply in the control loop.
 
@@ -132,9 +147,10 @@ class SupportPolygonCache:
     that order and recomputes the hull only if the order is no longer convex.
     """
 
-    def __init__(self, margin_m: float, refresh_ticks: int):
+    def __init__(self, margin_m: float, refresh_ticks: int, region=None):
         self.margin_m = float(margin_m)
         self.refresh_ticks = int(refresh_ticks)
+        self.region = region  # optional (points, hull) -> admissible polygon (a distributor's)
         self._key: object = None
         self._indices: list[int] = []
         self._age = 0
@@ -142,7 +158,8 @@ class SupportPolygonCache:
         self.shrunk: SupportPolygon | None = None
 
     def get(self, key: object, points: np.ndarray) -> tuple[SupportPolygon, SupportPolygon]:
-        """(hull, hull shrunk by the margin) of ``points`` (n, >=2) for contact set ``key``."""
+        """(hull, hull shrunk by the margin [and cut to the admissible region]) of ``points``
+        (n, >= 2) for contact set ``key``."""
         if key != self._key:
             self._indices = convex_hull_indices(points[:, :2])
             self._key = key
@@ -152,7 +169,10 @@ class SupportPolygonCache:
             if not hull.is_convex_ccw():
                 self._indices = convex_hull_indices(points[:, :2])
                 hull = SupportPolygon(points[self._indices, :2])
-            self.hull, self.shrunk = hull, hull.shrunk(self.margin_m)
+            admissible = hull.shrunk(self.margin_m)
+            if self.region is not None:
+                admissible = self.region(points, admissible)
+            self.hull, self.shrunk = hull, admissible
             self._age = 0
         self._age += 1
         return self.hull, self.shrunk

@@ -24,6 +24,7 @@ import numpy as np
 from .attitude import attitude_pd_moment
 from .contacts import SupportPolygon, SupportPolygonCache
 from .errors import ConfigError, QPForceError
+from .floating import FloatingPointTarget, FloatingTerms, floating_terms
 from .gaf import GRAVITY_MPS2, com_pd_force, desired_contact_force
 from .gains import PAPER_GAINS, BalanceGains
 from .kinematics import Kinematics
@@ -52,7 +53,9 @@ class ControllerConfig:
         heading: base yaw PD, eq. 19.
         torso_attitude: torso PD, eq. 24.
         min_normal_force_fraction: lower bound on F_z as a fraction of m g (no take-off).
-        zmp_margin_m: the desired ZMP is truncated to the support polygon shrunk by this [m].
+        zmp_margin_m: the desired ZMP is truncated to the support polygon shrunk by this [m],
+            and to the distributor's admissible region if it has one (``pinv``: where its
+            normal forces are non-negative).
         mu: friction coefficient given to the distributor.
         min_point_normal_force_N: per-point normal-force bound given to the distributor.
         fallback_ticks: after a failed distribution, reuse the last good forces for at most
@@ -60,6 +63,11 @@ class ControllerConfig:
             on the truncated ZMP, which is always defined, clipped to the friction cone and
             the normal-force bound.
         polygon_refresh_ticks: recompute the support polygon every this many ticks.
+        transition_s: when the support set changes, the contact forces are blended from the
+            old set's distribution to the new one's over this time [s], with the desired ZMP
+            kept in the support the two sets share (no force step at lift-off/touchdown).
+        gate_with_contact_flags: drop support groups whose contact flag is False (a real
+            robot's force sensors), so a foot that left the ground gets no stance torques.
     """
 
     gains: BalanceGains = PAPER_GAINS
@@ -75,6 +83,8 @@ class ControllerConfig:
     min_point_normal_force_N: float = 0.0
     fallback_ticks: int = 20
     polygon_refresh_ticks: int = 50
+    transition_s: float = 0.2
+    gate_with_contact_flags: bool = False
 
 
 @dataclass
@@ -88,6 +98,7 @@ class BalanceReference:
     torso_angular_velocity: np.ndarray = field(default_factory=lambda: np.zeros(3))
     base_rotation: np.ndarray = field(default_factory=lambda: np.eye(3))
     support_groups: tuple[str, ...] = BOTH_FEET
+    floating_points: tuple[FloatingPointTarget, ...] = ()
 
 
 @dataclass
@@ -134,8 +145,9 @@ class BalanceController:
         self._torso_kp, self._torso_kd = g.torso.kp_vector, g.torso.kd_vector
         self._min_fz = self.config.min_normal_force_fraction * robot.mass_kg * GRAVITY_MPS2
         self._active_cache: dict[tuple[str, ...], np.ndarray] = {}
-        self._polygons = SupportPolygonCache(self.config.zmp_margin_m,
-                                             self.config.polygon_refresh_ticks)
+        self._polygons = SupportPolygonCache(
+            self.config.zmp_margin_m, self.config.polygon_refresh_ticks,
+            getattr(distributor, "admissible_zmp_region", None))
         self._last_good: tuple[tuple[str, ...], np.ndarray] | None = None
         self._ticks_since_good = 0
         self.solver_failures = 0
@@ -143,6 +155,10 @@ class BalanceController:
         self.nonfinite_torques = 0
         self.output: ControlOutput | None = None
         self._needs_torque_map = bool(getattr(distributor, "needs_torque_map", False))
+        self._support: tuple[str, ...] | None = None
+        self._previous_support: tuple[str, ...] | None = None
+        self._switch_time = 0.0
+        self.floating: FloatingTerms | None = None
 
     # -- helpers -------------------------------------------------------------------------
     def active_sites(self, groups: tuple[str, ...]) -> np.ndarray:
@@ -184,34 +200,70 @@ class BalanceController:
         return tau_a
 
     # -- the tick ------------------------------------------------------------------------
+    def support_for(self, state: RobotState, reference: BalanceReference
+                    ) -> tuple[tuple[str, ...], tuple[str, ...] | None, float]:
+        """(support groups now, the previous ones while blending or None, blend fraction)."""
+        target = tuple(reference.support_groups)
+        if self.config.gate_with_contact_flags and state.contact_flags:
+            target = tuple(g for g in target if state.contact_flags.get(g, True))
+        if self._support is None:
+            self._support = target
+        if target != self._support:
+            self._previous_support, self._support = self._support, target
+            self._switch_time = state.time_s
+        if self._previous_support is None or self.config.transition_s <= 0:
+            return self._support, None, 1.0
+        fraction = (state.time_s - self._switch_time) / self.config.transition_s
+        if fraction >= 1.0 or not self._previous_support or not self._support:
+            self._previous_support = None
+            return self._support, None, 1.0
+        return self._support, self._previous_support, max(fraction, 0.0)
+
     def compute(self, state: RobotState, reference: BalanceReference) -> np.ndarray:
         """Joint torques (n_joints,) [N m] for the measured state; never NaN."""
         start = time.perf_counter()
         kin = self.kin
         kin.update(state.q, state.v)
-        groups = tuple(reference.support_groups)
+        groups, previous, fraction = self.support_for(state, reference)
         active = self.active_sites(groups)
-        points = kin.site_positions[active]
         moment = self.base_moment(reference)
         if self.config.com_pd:
             f_u = com_pd_force(kin.com, kin.com_velocity, reference.com_position,
                                reference.com_velocity, self._com_kp, self._com_kd)
         else:
             f_u = np.zeros(3)
+        tau_a = self.torso_torques(reference)
+        floating_sum = None
+        if reference.floating_points:
+            terms = floating_terms(kin, self.robot, reference.floating_points, state.v)
+            floating_sum = terms.force_sum
+            moment = moment + terms.moment_about_com
+            tau_a += terms.torques
+            self.floating = terms
         force = desired_contact_force(
             self.robot.mass_kg, f_u,
             reference.com_acceleration if self.config.com_feedforward else None,
-            None, self._min_fz)
-        tau_a = self.torso_torques(reference)
+            floating_sum, self._min_fz)
         if len(active):
-            hull, polygon = self.support_polygon(groups, points)
+            points = kin.site_positions[active]
+            # while blending, keep the ZMP in the support both sets share
+            shared = groups if previous is None else tuple(g for g in groups if g in previous)
+            shared = shared or groups
+            shared_points = kin.site_positions[self.active_sites(shared)]
+            hull, polygon = self.support_polygon(shared, shared_points)
             ground = float(points[:, 2].sum()) / len(points)
             zmp, force, truncated = truncate_to_support(kin.com, force, moment, polygon, ground)
+            if shared != groups:
+                hull = SupportPolygon.from_points(points)
             torque_terms = self._torque_terms(active, state.v[6:], tau_a) \
                 if self._needs_torque_map else None
             distribution = self._distribute(groups, points, force, moment, zmp, hull,
                                             torque_terms)
             forces = distribution.forces_in_world
+            if previous is not None:
+                active, forces, distribution = self._blend(
+                    previous, active, forces, distribution, force, moment, zmp, fraction,
+                    state, tau_a)
         else:
             zmp, truncated = np.full(2, np.nan), False
             distribution = Distribution(np.zeros((0, 3)))
@@ -227,6 +279,25 @@ class BalanceController:
                                     time.perf_counter() - start)
         return tau
 
+    def _blend(self, previous: tuple[str, ...], active: np.ndarray, forces: np.ndarray,
+               distribution: Distribution, force: np.ndarray, moment: np.ndarray,
+               zmp: np.ndarray, fraction: float, state: RobotState, tau_a: np.ndarray):
+        """(1 - s) * distribution on the previous set + s * the new one, per site."""
+        prev_active = self.active_sites(previous)
+        prev_points = self.kin.site_positions[prev_active]
+        torque_terms = self._torque_terms(prev_active, state.v[6:], tau_a) \
+            if self._needs_torque_map else None
+        prev = self._distribute(previous, prev_points, force, moment, zmp,
+                                SupportPolygon.from_points(prev_points), torque_terms,
+                                remember=False)
+        union = np.union1d(prev_active, active)
+        blended = np.zeros((len(union), 3))
+        blended[np.searchsorted(union, active)] += fraction * forces
+        blended[np.searchsorted(union, prev_active)] += (1.0 - fraction) * prev.forces_in_world
+        info = Distribution(blended, distribution.status,
+                            distribution.solve_time_s + prev.solve_time_s)
+        return union, blended, info
+
     def _torque_terms(self, active: np.ndarray, joint_velocities: np.ndarray,
                       tau_a: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The torque layer's affine map tau = offset + map @ f for the active points
@@ -238,7 +309,7 @@ class BalanceController:
 
     def _distribute(self, groups: tuple[str, ...], points: np.ndarray, force: np.ndarray,
                     moment: np.ndarray, zmp: np.ndarray, hull: SupportPolygon,
-                    torque_terms: tuple | None = None) -> Distribution:
+                    torque_terms: tuple | None = None, remember: bool = True) -> Distribution:
         try:
             problem = ContactProblem.unchecked(
                 points, self.kin.com, force, np.array([0.0, 0.0, moment[2]]), zmp,
@@ -247,8 +318,9 @@ class BalanceController:
             result = self.distributor.distribute(problem)
             if result.status in (DistributionStatus.OPTIMAL, DistributionStatus.INACCURATE) \
                     and np.all(np.isfinite(result.forces_in_world)):
-                self._last_good = (groups, result.forces_in_world)
-                self._ticks_since_good = 0
+                if remember:
+                    self._last_good = (groups, result.forces_in_world)
+                    self._ticks_since_good = 0
                 return result
             self.solver_failures += 1
         except QPForceError:

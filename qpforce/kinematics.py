@@ -29,6 +29,9 @@ class Kinematics:
         nv = self.model.nv
         self._site_ids = [robot.frame_id(s) for s in robot.site_names]
         self._torso_joint = robot.torso_joint_id
+        self._group_joint = {
+            g: self.model.frames[robot.frame_id(robot.site_names[sl.start])].parentJoint
+            for g, sl in robot.group_slices.items()}
         self.com = np.zeros(3)
         self.com_velocity = np.zeros(3)
         self.com_jacobian = np.zeros((3, nv))
@@ -58,6 +61,13 @@ class Kinematics:
             model, data, self._torso_joint, _LWA
         )[3:]
         np.dot(self.torso_angular_jacobian, v, out=self.torso_angular_velocity)
+
+    def group_frame(self, group: str, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(rotation, angular velocity (world), angular Jacobian (3, nv)) of the body that
+        carries ``group``'s contact sites (valid after :meth:`update`)."""
+        joint = self._group_joint[group]
+        jac = pin.getJointJacobian(self.model, self.data, joint, _LWA)[3:]
+        return self.data.oMi[joint].rotation.copy(), jac @ v, jac
 
     def site_velocities(self, v: np.ndarray) -> np.ndarray:
         """Linear velocities (n_sites, 3) of the contact sites, world frame [m/s]."""

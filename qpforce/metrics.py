@@ -20,6 +20,17 @@ def _min_active_normal(site_forces: np.ndarray) -> float | None:
     return float(site_forces[..., 2][active].min()) if active.any() else None
 
 
+def _swing_rms(log: SimulationLog) -> dict | None:
+    """RMS per axis of floating point (swing foot, hand) minus its reference, over all the
+    ticks where a floating point is commanded."""
+    err = (log["floating_position"] - log["floating_reference"]).reshape(-1, 3)
+    err = err[np.all(np.isfinite(err), axis=1)]
+    if len(err) == 0:
+        return None
+    rms = np.sqrt(np.mean(err**2, axis=0))
+    return {"x": float(rms[0]), "y": float(rms[1]), "z": float(rms[2])}
+
+
 def _rms(x: np.ndarray, axis: int = 0) -> np.ndarray:
     return np.sqrt(np.nanmean(np.square(x), axis=axis))
 
@@ -78,6 +89,7 @@ def compute_metrics(log: SimulationLog, skip_s: float = 0.0) -> dict:
                                                         log.plant_mu),
         "min_normal_force_N": _min_active_normal(log["site_forces_commanded"]),
         "foot_slip_m": foot_slip(log["foot_position"], log["foot_contact"]),
+        "swing_rms_m": _swing_rms(log),
         "solve_time_us": timing_stats(log["solve_time_us"]),
         "tick_time_us": timing_stats(log["tick_time_us"]),
         "real_time_factor": duration / log.wall_time_s if log.wall_time_s > 0 else None,

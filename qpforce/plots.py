@@ -65,6 +65,52 @@ def squat_figure(log: SimulationLog, path: str | Path, title: str | None = None)
     return path
 
 
+def reach_figure(log: SimulationLog, path: str | Path) -> Path:
+    """Fig. 10-like: swing-foot position with its references, CoM x/y with references,
+    vertical contact force per foot."""
+    t = log["t"]
+    fig, axes = plt.subplots(3, 2, figsize=(11, 8.5), sharex=True)
+    labels = "xyz"
+    groups = log.groups
+    moving = [i for i in range(len(groups)) if np.isfinite(log["floating_reference"][:, i]).any()]
+    for i, ax in enumerate(axes[:, 0]):
+        for gi in moving:
+            ax.plot(t, log["floating_position"][:, gi, i], label=f"{groups[gi]} {labels[i]}")
+            ax.plot(t, log["floating_reference"][:, gi, i], "--", label=f"{labels[i]}_F.d")
+        ax.set_ylabel(f"swing foot {labels[i]} [m]")
+        ax.legend(loc="upper right", fontsize=8)
+        _min_span(ax)
+    for i, ax in enumerate(axes[:2, 1]):
+        ax.plot(t, log["com"][:, i], label=f"$c_{labels[i]}$")
+        ax.plot(t, log["com_ref"][:, i], "--", label=f"$c_{labels[i]}$.d")
+        ax.plot(t, log["zmp_measured"][:, i], lw=0.6, alpha=0.6, label="ZMP measured")
+        ax.set_ylabel(f"CoM {labels[i]} [m]")
+        ax.legend(loc="upper right", fontsize=8)
+        _min_span(ax)
+    ax = axes[2, 1]
+    for gi, g in enumerate(groups):
+        ax.plot(t, log["forces_measured"][:, gi, 2], label=f"{g} f_z measured")
+        ax.plot(t, log["forces_commanded"][:, gi, 2], "--", lw=0.8, label=f"{g} commanded")
+    ax.set_ylabel("normal force [N]")
+    ax.legend(loc="upper right", fontsize=8)
+    for ax in axes[-1]:
+        ax.set_xlabel("time [s]")
+    fig.suptitle(f"{log.scenario} / {log.distributor} / {log.robot}"
+                 + ("  (FELL)" if log.fell else ""))
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def scenario_figure(log: SimulationLog, path: str | Path) -> Path:
+    """The figure that fits the scenario: Fig. 10-like with floating points, else Fig. 7."""
+    if np.isfinite(log["floating_reference"]).any():
+        return reach_figure(log, path)
+    return squat_figure(log, path)
+
+
 def energy_figure(log: SimulationLog, path: str | Path) -> Path:
     """Passivity budget: storage change vs push work minus damping work."""
     b = energy_budget(log)

@@ -85,6 +85,9 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor,
     s["site_forces_commanded"] = np.zeros((n, len(robot.site_names), 3))
     s["foot_position"] = np.zeros((n, len(groups), 3))
     s["foot_contact"] = np.zeros((n, len(groups)), dtype=bool)
+    s["floating_position"] = np.full((n, len(groups), 3), np.nan)
+    s["floating_reference"] = np.full((n, len(groups), 3), np.nan)
+    s["floating_force"] = np.zeros((n, len(groups), 3))
     s["forces_measured"] = np.zeros((n, len(groups), 3))
     s["torques"] = np.zeros((n, robot.n_joints))
     site_ids = np.array([plant.model.site(name).id for name in robot.site_names])
@@ -121,7 +124,7 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor,
         per_group, zmp_meas, fz_total, other = plant.contact_measurements()
         s["zmp_measured"][k] = zmp_meas
         s["normal_force_measured"][k] = fz_total
-        key = tuple(ref.support_groups)
+        key = tuple(out.active_sites.tolist())
         if key not in group_masks:
             group_masks[key] = [
                 (out.active_sites >= robot.group_slices[g].start)
@@ -149,6 +152,12 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor,
         for gi, g in enumerate(groups):
             s["foot_position"][k, gi] = site_xpos[site_ids[robot.group_slices[g]]].mean(axis=0)
             s["foot_contact"][k, gi] = state.contact_flags.get(g, False)
+        for target in ref.floating_points:
+            gi = groups.index(target.group)
+            s["floating_reference"][k, gi] = target.position
+            s["floating_position"][k, gi] = s["foot_position"][k, gi]
+            if controller.floating is not None:
+                s["floating_force"][k, gi] = controller.floating.forces[target.group]
         s["solve_time_us"][k] = out.solve_time_s * 1e6
         s["tick_time_us"][k] = out.tick_time_s * 1e6
         s["kinetic_energy_J"][k] = plant.kinetic_energy()

@@ -150,3 +150,28 @@ def test_random_contact_sets_reproduce_wrench(n, seed, fz, fx, fy, tau):
     d = PINV.distribute(problem)
     assert np.all(np.isfinite(d.forces_in_world))
     np.testing.assert_allclose(d.wrench_residual(problem), 0.0, atol=1e-7 * max(1.0, fz))
+
+
+def test_nonnegative_region_bounds_corner_forces():
+    """Inside the admissible region every closed-form normal force is >= 0; outside some are
+    negative (the corners would pull)."""
+    from qpforce.contacts import SupportPolygon
+
+    pts = double_support()
+    hull = SupportPolygon.from_points(pts)
+    region = solvers.make("pinv", nonnegative_region=True).admissible_zmp_region(pts, hull)
+    assert len(region.vertices) >= 3
+    assert solvers.make("pinv").admissible_zmp_region(pts, hull) is hull  # off by default
+    rng = np.random.default_rng(5)
+    inside = outside = 0
+    for _ in range(400):
+        zmp = rng.uniform([-0.05, -0.105], [0.10, 0.105])
+        f = PINV.distribute(ContactProblem(pts, COM, [0, 0, 700.0],
+                                           desired_zmp_in_world=zmp)).forces_in_world
+        if region.contains(zmp, tol=-1e-9):
+            inside += 1
+            assert f[:, 2].min() >= -1e-9
+        elif not region.contains(zmp, tol=1e-6):
+            outside += 1
+            assert f[:, 2].min() < 0
+    assert inside > 50 and outside > 50

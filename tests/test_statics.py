@@ -118,3 +118,50 @@ def test_contact_moment_acts_on_base_only(model1, rng, moment):
     np.testing.assert_allclose(gen[:3], 0.0, atol=1e-8)  # no net force
     rotation = data.oMi[1].rotation
     np.testing.assert_allclose(rotation @ gen[3:6], moment, atol=1e-8)  # the moment M
+
+
+def test_floating_point_acts_as_an_external_force_on_the_foot(model1, rng):
+    """Eqs. 14, 15, 20: with F <- F + f_F and the moment (r_F - c) x f_F in the contact wrench,
+    the controller's torques plus ground forces plus gravity are exactly f_F on the floating
+    point: q'' = M^-1 J_F^T f_F at rest, nothing else moves."""
+    from qpforce.floating import FloatingPointTarget, floating_terms
+    from qpforce.gains import PDGains
+
+    q, kin, _, layer = _setup(model1, rng)
+    v = np.zeros(model1.nv)
+    sl = model1.group_slices["right_foot"]
+    r_f = kin.site_positions[sl].mean(axis=0)
+    f_f = np.array([12.0, -7.0, 30.0])
+    target = FloatingPointTarget("right_foot", r_f + f_f, gains=PDGains(1.0, 0.0))
+    terms = floating_terms(kin, model1, (target,), v)
+    np.testing.assert_allclose(terms.force_sum, f_f, atol=1e-12)
+    stance = model1.group_slices["left_foot"]
+    points = kin.site_positions[stance]
+    total = np.array([0.0, 0.0, model1.mass_kg * GRAVITY_MPS2]) + terms.force_sum
+    n = len(points)
+    a = np.zeros((6, 3 * n))
+    for j, p in enumerate(points):
+        r = p - kin.com
+        a[:3, 3 * j:3 * j + 3] = np.eye(3)
+        a[3:, 3 * j:3 * j + 3] = np.array([[0, -r[2], r[1]], [r[2], 0, -r[0]], [-r[1], r[0], 0]])
+    f, *_ = np.linalg.lstsq(a, np.concatenate([total, terms.moment_about_com]), rcond=None)
+    forces = f.reshape(n, 3)
+    tau = layer.contact_torques(kin.site_jacobians[stance], kin.com_jacobian, forces)
+    tau += terms.torques
+    model = model1.model
+    data = model.createData()
+    pin.forwardKinematics(model, data, q)
+    fext = [pin.Force.Zero() for _ in range(model.njoints)]
+    for name, p, fj in zip(model1.site_names[stance], points, forces, strict=True):
+        joint = model.frames[model1.frame_id(name)].parentJoint
+        fext[joint] = fext[joint] + data.oMi[joint].actInv(pin.Force(fj, np.cross(p, fj)))
+    qdd = pin.aba(model, data, q, v, np.concatenate([np.zeros(6), tau]), fext)
+    jac = kin.site_jacobians[sl].mean(axis=0)
+    expected = np.linalg.solve(_mass_matrix(model, q), jac.T @ f_f)
+    np.testing.assert_allclose(qdd, expected, atol=1e-8)
+
+
+def _mass_matrix(model, q):
+    data = model.createData()
+    m = pin.crba(model, data, q)
+    return np.triu(m) + np.triu(m, 1).T

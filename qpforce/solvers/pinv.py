@@ -25,6 +25,7 @@ import time
 import numpy as np
 
 from ..errors import InvalidOptionError, InvalidProblemError, ZMPOutsideSupportError
+from ..contacts import SupportPolygon, clip_polygon
 from .problem import ContactProblem, Distribution, DistributionStatus
 
 
@@ -56,19 +57,59 @@ class ClosedFormDistributor:
     - ``coplanar_tolerance_m`` (default 0.02): the largest height difference between contact
       points that is still treated as one horizontal contact plane (a sole tilting on an
       edge lifts its far corners by a few mm); beyond it :class:`InvalidProblemError`.
+    - ``nonnegative_region`` (default False): offer the controller
+      :meth:`admissible_zmp_region`, so that the desired ZMP is truncated to where every
+      corner force is >= 0 instead of to the whole support polygon. Physically consistent,
+      but it halves the lateral ZMP range in double support (measured: the largest lateral
+      push survived in the squat drops from 200 N to 100 N with the stiff gains); the
+      constrained QP distributors keep the whole range without pulling.
     """
 
     name = "pinv"
 
-    def __init__(self, zmp_tolerance_m: float = 1e-6, coplanar_tolerance_m: float = 0.02):
+    def __init__(self, zmp_tolerance_m: float = 1e-6, coplanar_tolerance_m: float = 0.02,
+                 nonnegative_region: bool = False):
         for key, value in (("zmp_tolerance_m", zmp_tolerance_m),
                            ("coplanar_tolerance_m", coplanar_tolerance_m)):
             if not isinstance(value, (int, float)) or not np.isfinite(value) or value < 0:
                 raise InvalidOptionError(f"{key} must be a number >= 0, got {value!r}")
         self.zmp_tolerance_m = float(zmp_tolerance_m)
         self.coplanar_tolerance_m = float(coplanar_tolerance_m)
+        self.nonnegative_region = bool(nonnegative_region)
         self.options = {"zmp_tolerance_m": self.zmp_tolerance_m,
-                        "coplanar_tolerance_m": self.coplanar_tolerance_m}
+                        "coplanar_tolerance_m": self.coplanar_tolerance_m,
+                        "nonnegative_region": self.nonnegative_region}
+
+    def admissible_zmp_region(self, points_in_world: np.ndarray,
+                              support: SupportPolygon) -> SupportPolygon:
+        """``nonnegative_zmp_region`` if the option is on, else ``support`` unchanged."""
+        if not self.nonnegative_region:
+            return support
+        return self.nonnegative_zmp_region(points_in_world, support)
+
+    def nonnegative_zmp_region(self, points_in_world: np.ndarray,
+                               support: SupportPolygon) -> SupportPolygon:
+        """The part of ``support`` where the closed form's normal forces are all >= 0.
+
+        w_j(p) = 1/alpha + d_j^T S^-1 (p - p0) is affine in the ZMP p, so {w_j >= 0} is a
+        half-plane per point; in double support it is about the inner half of each sole
+        (|y| <= 5.3 cm for Model I's feet). Outside it the minimum-norm corners pull, which a
+        foot cannot do (it tilts). Collinear or single points: the support itself.
+        """
+        pts = points_in_world[:, :2]
+        alpha = len(pts)
+        centroid = pts.mean(axis=0)
+        d = pts - centroid
+        s = d.T @ d
+        if alpha < 3 or np.linalg.det(s) <= 1e-10 * np.trace(s) ** 2 or len(support.vertices) < 3:
+            return support
+        a = d @ np.linalg.inv(s)  # rows: w_j = 1/alpha + a_j . (p - p0) >= 0
+        vertices = support.vertices
+        for a_j in a:
+            vertices = clip_polygon(vertices, a_j, float(a_j @ centroid) - 1.0 / alpha)
+            if len(vertices) < 3:
+                return SupportPolygon(np.array([centroid]))
+        return SupportPolygon(vertices)
 
     def distribute(self, problem: ContactProblem) -> Distribution:
         start = time.perf_counter()

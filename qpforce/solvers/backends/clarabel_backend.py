@@ -24,7 +24,7 @@ class ClarabelBackend:
         s = clarabel.DefaultSettings()
         s.verbose = False
         s.max_iter = max(settings.max_iter, 50)
-        s.time_limit = settings.time_limit_s * 10
+        s.time_limit = max(settings.time_limit_s * 10, 0.1)  # not the real-time path
         # tight: with the wrench weight the objective is O(1e4); 1e-10 left 5e-5 |F| errors
         s.tol_gap_abs = s.tol_gap_rel = s.tol_feas = 1e-12
         s.tol_ktratio = 1e-10

@@ -1,0 +1,159 @@
+"""Scenario ``reach``: continuous reaching with a leg while balancing on the other
+(Sec. V-B, Figs. 9-10).
+
+Timeline: stand; move the CoM over the stance sole's centre (``shift_s``); switch to single
+support (the controller blends the forces over its ``transition_s``); lift the swing foot
+(``lift_s``); then its target follows 0.2 Hz sinusoids in x, y and z (eq. 14, paper gains
+1000 / 10). The CoM height is not controlled, only damped (K_PC = 0 vertically, K_DC = 500
+kept); the horizontal CoM is regulated to the stance sole's centre (100, 50).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, replace
+
+import numpy as np
+import pinocchio as pin
+
+from ..controller import BOTH_FEET, BalanceReference, ControllerConfig
+from ..floating import FloatingPointTarget
+from ..gains import PDGains
+from ..plant import Push
+from ..robots.posture import standing_configuration
+from ..robots.spec import RobotModel
+from .base import ramped_sine, smoothstep
+
+
+@dataclass(frozen=True)
+class ReachConfig:
+    """Reach references (sinusoid amplitudes about the lifted swing-foot position).
+
+    Attributes:
+        stance, swing: contact groups.
+        com_height_m: standing CoM height [m].
+        shift_start_s, shift_s: the CoM moves to the stance sole centre over this [s].
+        double_support_fraction: in double support the CoM goes only this fraction of the
+            way to the stance sole centre (0.7: 3.9 cm of 5.5), where the closed form still
+            loads every corner (its admissible ZMP region is the inner half of each sole);
+            the rest of the way is made in single support, over ``shift_s`` again.
+        hold_s: wait this long after the shift before switching to single support, so the
+            soft horizontal CoM loop (omega_n = 1.15 rad/s) has arrived (DESIGN Sec. 5) [s].
+        lift_s: the swing foot rises to ``lift_height_m`` over this after the switch [s].
+        amplitude_m: (x, y, z) amplitudes of the swing-foot target [m]; y moves outward.
+        frequency_hz: 0.2 Hz in the paper.
+        ramp_s: the sinusoids ramp in over this [s].
+        swing_gains: eq. 14 PD (paper: 1000 N/m, 10 N s/m).
+        compensate_swing_force: add the swing PD force to the GAF (eq. 15). Off by default:
+            the swing foot's force is internal, and compensating it moved the CoM with the
+            leg (horizontal CoM RMS 19 / 14 mm with it, 6 / 6 mm without; swing RMS 1-3 mm
+            either way). The moment compensation (eq. 20 generalised) stays on.
+        duration_s: default duration [s].
+    """
+
+    stance: str = "left_foot"
+    swing: str = "right_foot"
+    com_height_m: float = 0.80
+    shift_start_s: float = 0.3
+    shift_s: float = 2.0
+    double_support_fraction: float = 0.7
+    hold_s: float = 1.0
+    lift_s: float = 1.0
+    lift_height_m: float = 0.06
+    amplitude_m: tuple[float, float, float] = (0.10, 0.05, 0.03)
+    frequency_hz: float = 0.2
+    ramp_s: float = 1.0
+    swing_gains: tuple[float, float] = (1000.0, 10.0)
+    compensate_swing_force: bool = False
+    duration_s: float = 15.0
+
+
+class ReachScenario:
+    name = "reach"
+
+    def __init__(self, **config):
+        if "amplitude_m" in config and not isinstance(config["amplitude_m"], tuple):
+            config["amplitude_m"] = tuple(config["amplitude_m"])
+        self.config = ReachConfig(**config)
+        self.default_duration_s = self.config.duration_s
+        self._stance_centre: np.ndarray | None = None
+        self._swing_start: np.ndarray | None = None
+
+    @property
+    def switch_time_s(self) -> float:
+        return self.config.shift_start_s + self.config.shift_s + self.config.hold_s
+
+    @property
+    def lift_start_s(self) -> float:
+        return self.switch_time_s + self.config.shift_s
+
+    @property
+    def reach_start_s(self) -> float:
+        return self.lift_start_s + self.config.lift_s
+
+    def initial_state(self, robot: RobotModel) -> tuple[np.ndarray, np.ndarray]:
+        q = standing_configuration(robot, self.config.com_height_m)
+        data = robot.model.createData()
+        pin.framesForwardKinematics(robot.model, data, q)
+        self._com0 = pin.centerOfMass(robot.model, data, q).copy()
+
+        def centre(group: str) -> np.ndarray:
+            sites = robot.site_names[robot.group_slices[group]]
+            return np.mean([data.oMf[robot.frame_id(s)].translation for s in sites], axis=0)
+
+        self._stance_centre = centre(self.config.stance)
+        self._swing_start = centre(self.config.swing)
+        self._outward = np.sign(self._swing_start[1] - self._stance_centre[1]) or -1.0
+        return q, np.zeros(robot.nv)
+
+    def swing_target(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """Swing-foot centre reference (position, velocity) [m, m/s]."""
+        c = self.config
+        lift, dlift, _ = smoothstep(t, self.lift_start_s, c.lift_s)
+        pos = self._swing_start.copy()
+        vel = np.zeros(3)
+        pos[2] += c.lift_height_m * lift
+        vel[2] += c.lift_height_m * dlift
+        ax, ay, az = c.amplitude_m
+        x, dx, _ = ramped_sine(t, ax, c.frequency_hz, self.reach_start_s, c.ramp_s)
+        # y: outward, 1 - cos keeps it from crossing toward the stance foot
+        yc, dyc, _ = ramped_sine(t + 0.25 / c.frequency_hz, ay, c.frequency_hz,
+                                 self.reach_start_s + 0.25 / c.frequency_hz, c.ramp_s)
+        e, de, _ = smoothstep(t, self.reach_start_s, c.ramp_s)
+        y, dy = self._outward * (ay * e - yc), self._outward * (ay * de - dyc)
+        z, dz, _ = ramped_sine(t, az, c.frequency_hz, self.reach_start_s, c.ramp_s)
+        pos += (x, y, z)
+        vel += (dx, dy, dz)
+        return pos, vel
+
+    def reference(self, time_s: float) -> BalanceReference:
+        c = self.config
+        start = self._com0.copy()
+        goal = np.array([self._stance_centre[0], self._stance_centre[1], self._com0[2]])
+        mid = start + np.array([1.0, c.double_support_fraction, 1.0]) * (goal - start)
+        s1, ds1, _ = smoothstep(time_s, c.shift_start_s, c.shift_s)
+        s2, ds2, _ = smoothstep(time_s, self.switch_time_s, c.shift_s)
+        com = start + s1 * (mid - start) + s2 * (goal - mid)
+        com_vel = ds1 * (mid - start) + ds2 * (goal - mid)
+        if time_s < self.switch_time_s:
+            return BalanceReference(com_position=com, com_velocity=com_vel,
+                                    support_groups=BOTH_FEET)
+        pos, vel = self.swing_target(time_s)
+        kp, kd = c.swing_gains
+        target = FloatingPointTarget(c.swing, pos, vel, gains=PDGains(kp, kd),
+                                     rotation=np.eye(3),
+                                     compensate_force=c.compensate_swing_force)
+        return BalanceReference(com_position=com, com_velocity=com_vel,
+                                support_groups=(c.stance,), floating_points=(target,))
+
+    def controller_config(self, base: ControllerConfig) -> ControllerConfig:
+        g = base.gains
+        kp, kd = g.com.kp_vector, g.com.kd_vector
+        kp[2] = 0.0  # CoM height only damped (Sec. V-B)
+        gains = replace(g, com=PDGains(tuple(kp), tuple(kd)))
+        return replace(base, gains=gains)
+
+    def pushes(self) -> list[Push]:
+        return []
+
+    def describe(self) -> dict:
+        return {"name": self.name, **asdict(self.config)}

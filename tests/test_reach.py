@@ -1,0 +1,55 @@
+"""Reaching on one leg (Sec. V-B, Figs. 9-10): floating-point control, single support,
+support transitions without torque spikes."""
+
+import numpy as np
+import pytest
+
+from qpforce import simulate, solvers
+from qpforce.metrics import compute_metrics
+from qpforce.scenarios import make_scenario
+
+
+@pytest.fixture(scope="module")
+def reach_log(model1):
+    return simulate(model1, make_scenario("reach"), solvers.make("pinv"), 15.0)
+
+
+def test_reach_tracks_and_balances(reach_log):
+    m = compute_metrics(reach_log)
+    assert not m["fell"]
+    for axis in "xyz":
+        assert m["swing_rms_m"][axis] <= 0.01, m["swing_rms_m"]
+    assert m["com_rms_m"]["x"] <= 0.02 and m["com_rms_m"]["y"] <= 0.02
+    assert m["foot_slip_m"] <= 0.005
+    assert m["zmp_inside_fraction"] == 1.0 and m["solver_failures"] == 0
+    # the swing foot really moved: 20 cm in x, 10 cm in y, off the ground
+    ref = reach_log["floating_reference"][:, 1]
+    sel = np.isfinite(ref[:, 0])
+    assert np.ptp(ref[sel, 0]) > 0.19 and np.ptp(ref[sel, 1]) > 0.09
+    assert np.nanmin(reach_log["floating_position"][-5000:, 1, 2]) > 0.02
+    # single support: all the weight on the stance foot
+    assert np.abs(reach_log["forces_measured"][-5000:, 1, 2]).max() < 1.0
+
+
+def test_lift_off_is_smooth(reach_log):
+    """The support switch blends the forces: no torque step, the swing foot unloads over
+    the transition time instead of in one tick."""
+    t = reach_log["t"]
+    tau = reach_log["torques"]
+    step = np.abs(np.diff(tau, axis=0)).max(axis=1)
+    assert step[100:].max() < 2.0  # N m per tick, everywhere including the switch
+    fz = reach_log["forces_commanded"][:, 1, 2]
+    scenario = make_scenario("reach")
+    k = np.searchsorted(t, scenario.config.shift_start_s + scenario.config.shift_s
+                        + scenario.config.hold_s)
+    assert fz[k - 1] > 50.0  # loaded just before the switch
+    assert np.abs(np.diff(fz[k - 1:k + 250])).max() < 0.1 * fz[k - 1]  # no jump
+    assert fz[k + 250] == pytest.approx(0.0, abs=1e-9)  # unloaded after the ramp
+
+
+def test_reach_with_qp(model1):
+    log = simulate(model1, make_scenario("reach"), solvers.make("qp-pyramid/daqp"), 9.0)
+    m = compute_metrics(log)
+    assert not m["fell"] and m["solver_failures"] == 0
+    assert m["swing_rms_m"]["z"] <= 0.01 and m["foot_slip_m"] <= 0.005
+    assert m["friction_violations"] == 0
