@@ -138,8 +138,9 @@ def build_parser() -> argparse.ArgumentParser:
     run = sub.add_parser("run", help="run a paper scenario in MuJoCo; writes metrics, log, figure")
     run.add_argument("scenario", help=f"one of: {', '.join(scenarios.available())}")
     run.add_argument("--distributor", default="pinv",
-                     help="contact-force distributor: pinv, qp-unilateral, qp-pyramid, socp-cone, "
-                          "optionally /BACKEND (e.g. qp-pyramid/proxqp); see 'qpforce distributors'")
+                     help="contact-force distributor: pinv, qp-unilateral, qp-pyramid, "
+                          "socp-cone, optionally /BACKEND (e.g. qp-pyramid/proxqp); see "
+                          "'qpforce distributors'")
     run.add_argument("--distributor-option", action="append", default=[], metavar="KEY=VALUE",
                      help="distributor option, e.g. faces=8, pyramid=outer, torque_limits=true")
     run.add_argument("--robot", default="model1", help=f"one of: {', '.join(robots.available())}")

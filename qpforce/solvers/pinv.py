@@ -24,8 +24,8 @@ import time
 
 import numpy as np
 
-from ..errors import InvalidOptionError, InvalidProblemError, ZMPOutsideSupportError
 from ..contacts import SupportPolygon, clip_polygon
+from ..errors import InvalidOptionError, InvalidProblemError, ZMPOutsideSupportError
 from .problem import ContactProblem, Distribution, DistributionStatus
 
 
