@@ -131,6 +131,30 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_compare(args: argparse.Namespace) -> int:
+    from .comparisons import Grid, report, run
+
+    mus = tuple(None if m.strip() in ("", "model") else float(m)
+                for m in args.mu.split(",")) if args.mu else (None,)
+    pushes = tuple(Push.parse(p) for p in args.push) or (None,)
+    grid = Grid(tuple(s.strip() for s in args.scenarios.split(",")),
+                tuple(d.strip() for d in args.distributors.split(",")),
+                tuple(range(args.seeds)), mus, pushes, args.duration, args.gains)
+    for name in grid.scenarios:
+        scenarios.make_scenario(name)  # fail fast on a typo, before any cell runs
+    for name in grid.distributors:
+        if name != "tsid":
+            solvers.make(name)
+    results = run(grid, args.out, jobs=args.jobs, engine=args.engine,
+                  rerun_errors=args.rerun_errors)
+    print(f"{len(results.rows)} cells ({results.ran} run, {results.skipped} already done); "
+          f"table: {results.table_path()}")
+    if not args.no_report:
+        md, html_path = report(results)
+        print(f"report: {md}, {html_path}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="qpforce", description="Passivity-based full-body force control (Hyon & Cheng 2006)")
@@ -185,6 +209,23 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--no-loop", action="store_true", help="skip the closed-loop tick timing")
     b.add_argument("--json", default=None, help="write the results to this JSON file")
     b.set_defaults(func=_cmd_bench)
+    c = sub.add_parser("compare", help="scenarios x distributors grid, results table, report")
+    c.add_argument("--scenarios", default="squat,reach", help="comma-separated scenario names")
+    c.add_argument("--distributors", default="pinv,qp-pyramid/proxqp,socp-cone",
+                   help="comma-separated distributors ('tsid' for the TSID baseline)")
+    c.add_argument("--seeds", type=int, default=1, help="seeds 0..N-1 (0 is nominal)")
+    c.add_argument("--mu", default=None, help="comma-separated ground frictions ('model' = 1.0)")
+    c.add_argument("--push", action="append", default=[], metavar="T:FX,FY,FZ:DUR",
+                   help="push sweep: one grid axis value per --push")
+    c.add_argument("--duration", type=float, default=None, help="override every duration [s]")
+    c.add_argument("--gains", default="paper", choices=sorted(GAIN_PRESETS))
+    c.add_argument("--out", default="runs/compare", help="output directory (resumable)")
+    c.add_argument("--jobs", type=int, default=1,
+                   help="cells at once (1 keeps the timing fair; more distorts it)")
+    c.add_argument("--engine", default="local", choices=["local", "ray"])
+    c.add_argument("--rerun-errors", action="store_true", help="run cells that raised again")
+    c.add_argument("--no-report", action="store_true", help="only the results table")
+    c.set_defaults(func=_cmd_compare)
     return parser
 
 

@@ -1,0 +1,81 @@
+"""A comparison grid: scenarios x distributors x seeds x optional friction and push sweeps.
+
+Every cell is a frozen :class:`Cell`; its ``key`` (a hash of its config) names its result, so
+a rerun finds what is already done.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+from dataclasses import asdict, dataclass, field
+
+from ..errors import ConfigError
+from ..plant import Push
+
+
+@dataclass(frozen=True)
+class Cell:
+    """One run: a scenario with one distributor (or controller) under one condition.
+
+    Attributes:
+        scenario, distributor: registry names (``distributor`` may be ``tsid`` for the peer
+            baseline controller, or ``name/backend``).
+        seed: 0 is the nominal run; k > 0 perturbs the initial base and joint velocities
+            (N(0, 0.02 m/s), N(0, 0.05 rad/s)) and the plant masses (x U(0.97, 1.03)).
+        mu: ground friction (plant and controller); None = the model's (1.0).
+        push: an extra push on the pelvis, or None.
+        duration_s: None = the scenario's default.
+        gains: gain preset name.
+        robot: robot name.
+    """
+
+    scenario: str
+    distributor: str
+    seed: int = 0
+    mu: float | None = None
+    push: Push | None = None
+    duration_s: float | None = None
+    gains: str = "paper"
+    robot: str = "model1"
+
+    def config(self) -> dict:
+        d = asdict(self)
+        d["push"] = None if self.push is None else asdict(self.push)
+        return d
+
+    @property
+    def key(self) -> str:
+        """Stable id: readable prefix + hash of the full config."""
+        blob = json.dumps(self.config(), sort_keys=True).encode()
+        digest = hashlib.sha1(blob).hexdigest()[:10]
+        name = f"{self.scenario}__{self.distributor.replace('/', '_').replace(':', '-')}"
+        return f"{name}__s{self.seed}__{digest}"
+
+
+@dataclass(frozen=True)
+class Grid:
+    """The cartesian product of the axes, in a stable order."""
+
+    scenarios: tuple[str, ...]
+    distributors: tuple[str, ...]
+    seeds: tuple[int, ...] = (0,)
+    mus: tuple[float | None, ...] = (None,)
+    pushes: tuple[Push | None, ...] = (None,)
+    duration_s: float | None = None
+    gains: str = "paper"
+    robot: str = "model1"
+    extra: tuple[Cell, ...] = field(default_factory=tuple)
+
+    def __post_init__(self) -> None:
+        if not self.scenarios or not self.distributors:
+            raise ConfigError("a grid needs at least one scenario and one distributor")
+        if not self.seeds:
+            raise ConfigError("a grid needs at least one seed")
+
+    def cells(self) -> list[Cell]:
+        out = [Cell(s, d, seed, mu, push, self.duration_s, self.gains, self.robot)
+               for s, d, seed, mu, push in itertools.product(
+                   self.scenarios, self.distributors, self.seeds, self.mus, self.pushes)]
+        return out + list(self.extra)

@@ -1,0 +1,262 @@
+"""The comparison report: Markdown (figures as PNG files) and one self-contained HTML file
+(figures embedded), built from the same blocks."""
+
+from __future__ import annotations
+
+import base64
+import html
+import io
+import platform
+from collections import defaultdict
+from datetime import datetime, timezone
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from ..gains import PAPER_GAINS  # noqa: E402
+from .runner import Results, atomic_write_text  # noqa: E402
+
+PAPER_REFERENCE = {
+    "squat": [("CoM gains (horizontal / vertical)", "(100, 50) / (5000, 500)",
+               "same (paper preset)"),
+              ("torso attitude gains (eq. 24)", "(1000, 10)", "same"),
+              ("joint damping d_legs / d_torso", "2 / 8", "same"),
+              ("CoM height motion", "sinusoid (amplitude not stated)", "8 cm p-p at 0.5 Hz"),
+              ("torso motion", "swinging for 1-3 s", "+-0.2 rad pitch at 0.5 Hz")],
+    "reach": [("swing-foot gains (eq. 14)", "(1000, 10)", "same"),
+              ("swing target", "0.2 Hz sinusoids in x, y, z", "0.2 Hz: 10 / 5 / 3 cm"),
+              ("CoM height", "not controlled, damped with K_DC", "K_PC = 0, K_DC = 500"),
+              ("horizontal CoM", "regulated to the stance sole centre", "same, (100, 50)")],
+}
+
+
+class _Doc:
+    """Blocks rendered to Markdown and HTML."""
+
+    def __init__(self) -> None:
+        self.blocks: list[tuple[str, object]] = []
+
+    def h(self, level: int, text: str) -> None:
+        self.blocks.append(("h", (level, text)))
+
+    def p(self, text: str) -> None:
+        self.blocks.append(("p", text))
+
+    def table(self, header: list[str], rows: list[list[str]]) -> None:
+        self.blocks.append(("table", (header, rows)))
+
+    def image(self, fig, name: str, caption: str) -> None:
+        buf = io.BytesIO()
+        fig.savefig(buf, format="png", dpi=100)
+        plt.close(fig)
+        self.blocks.append(("img", (name, buf.getvalue(), caption)))
+
+    def markdown(self, fig_dir: Path) -> str:
+        out = []
+        for kind, value in self.blocks:
+            if kind == "h":
+                out.append("#" * value[0] + " " + value[1])
+            elif kind == "p":
+                out.append(value)
+            elif kind == "table":
+                header, rows = value
+                out.append("| " + " | ".join(header) + " |")
+                out.append("|" + "---|" * len(header))
+                out += ["| " + " | ".join(r) + " |" for r in rows]
+            else:
+                name, data, caption = value
+                fig_dir.mkdir(parents=True, exist_ok=True)
+                target = fig_dir / name
+                if not target.is_file() or target.read_bytes() != data:
+                    target.write_bytes(data)
+                out.append(f"![{caption}]({fig_dir.name}/{name})")
+            out.append("")
+        return "\n".join(out)
+
+    def html(self, title: str) -> str:
+        parts = [f"<!doctype html><html><head><meta charset='utf-8'><title>{html.escape(title)}"
+                 "</title><style>body{font-family:sans-serif;max-width:1100px;margin:auto}"
+                 "table{border-collapse:collapse;font-size:13px}td,th{border:1px solid #ccc;"
+                 "padding:3px 6px;text-align:right}th{background:#eee}img{max-width:100%}"
+                 "</style></head><body>"]
+        for kind, value in self.blocks:
+            if kind == "h":
+                parts.append(f"<h{value[0]}>{html.escape(value[1])}</h{value[0]}>")
+            elif kind == "p":
+                parts.append(f"<p>{html.escape(value)}</p>")
+            elif kind == "table":
+                header, rows = value
+                parts.append("<table><tr>" + "".join(f"<th>{html.escape(h)}</th>" for h in header)
+                             + "</tr>")
+                parts += ["<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in r) + "</tr>"
+                          for r in rows]
+                parts.append("</table>")
+            else:
+                name, data, caption = value
+                b64 = base64.b64encode(data).decode()
+                parts.append(f"<figure><img alt='{html.escape(caption)}' "
+                             f"src='data:image/png;base64,{b64}'><figcaption>"
+                             f"{html.escape(caption)}</figcaption></figure>")
+        parts.append("</body></html>")
+        return "\n".join(parts)
+
+
+def _fmt(value, scale: float = 1.0, digits: int = 1) -> str:
+    if value is None or (isinstance(value, float) and not np.isfinite(value)):
+        return "-"
+    return f"{value * scale:.{digits}f}"
+
+
+def _mean(rows: list[dict], key: str):
+    vals = [r[key] for r in rows if r.get(key) is not None]
+    return float(np.mean(vals)) if vals else None
+
+
+def headline_rows(results: Results) -> dict[str, list[list[str]]]:
+    """Per scenario: one line per (distributor, mu, push), averaged over seeds."""
+    groups: dict[str, dict[tuple, list[dict]]] = defaultdict(lambda: defaultdict(list))
+    for row in results.rows:
+        if row.get("status") != "ok":
+            continue
+        groups[row["scenario"]][(row["distributor"], row.get("mu"), row.get("push") or "")
+                                ].append(row)
+    out = {}
+    for scenario, by in groups.items():
+        lines = []
+        for (dist, mu, push), rows in by.items():
+            falls = sum(bool(r["fell"]) for r in rows)
+            lines.append([
+                dist, _fmt(mu, digits=2), push or "-", str(len(rows)), str(falls),
+                "/".join(_fmt(_mean(rows, f"com_rms_{a}_m"), 1e3) for a in "xyz"),
+                _fmt(_mean(rows, "zmp_rms_m"), 1e3), _fmt(_mean(rows, "torso_rms_rad"), 1e3),
+                "/".join(_fmt(_mean(rows, f"swing_rms_{a}_m"), 1e3) for a in "xyz")
+                if _mean(rows, "swing_rms_x_m") is not None else "-",
+                _fmt(_mean(rows, "friction_violations"), digits=0),
+                _fmt(_mean(rows, "foot_slip_m"), 1e3),
+                str(sum(int(r["solver_failures"]) for r in rows)),
+                str(sum(int(r["fallbacks"]) for r in rows)),
+                _fmt(_mean(rows, "solve_median_us")), _fmt(_mean(rows, "solve_p99_us")),
+                _fmt(_mean(rows, "tick_median_us")), _fmt(_mean(rows, "real_time_factor"), 1, 2)])
+        out[scenario] = lines
+    return out
+
+
+HEADER = ["distributor", "mu", "push", "runs", "falls", "CoM RMS x/y/z [mm]", "ZMP RMS [mm]",
+          "torso RMS [mrad]", "swing RMS x/y/z [mm]", "friction viol. [ticks]", "slip [mm]",
+          "solver failures", "fallbacks", "solve med [us]", "solve p99 [us]",
+          "tick med [us]", "RTF"]
+
+
+def _logs(results: Results, scenario: str) -> list[tuple[str, dict]]:
+    out = []
+    for row in results.rows:
+        if row.get("status") != "ok" or row["scenario"] != scenario or row["seed"] != 0:
+            continue
+        path = results.out_dir / "cells" / row["key"] / "log.npz"
+        if path.is_file():
+            with np.load(path) as data:
+                out.append((row["distributor"], {k: data[k] for k in data.files}))
+    return out
+
+
+def _series_figure(scenario: str, logs: list[tuple[str, dict]]):
+    fig, axes = plt.subplots(1, 2, figsize=(11, 3.6))
+    for name, log in logs:
+        t = log["t"]
+        if np.isfinite(log["floating_reference"]).any():
+            gi = int(np.argmax(np.isfinite(log["floating_reference"][:, :, 0]).any(axis=0)))
+            axes[0].plot(t, log["floating_position"][:, gi, 0], label=name)
+            axes[0].set_ylabel("swing foot x [m]")
+            axes[1].plot(t, log["com"][:, 1], label=name)
+            axes[1].set_ylabel("CoM y [m]")
+        else:
+            axes[0].plot(t, log["com"][:, 2], label=name)
+            axes[0].set_ylabel("CoM z [m]")
+            axes[1].plot(t, log["com"][:, 0], label=name)
+            axes[1].set_ylabel("CoM x [m]")
+    if logs:
+        t, log = logs[0][1]["t"], logs[0][1]
+        if np.isfinite(log["floating_reference"]).any():
+            gi = int(np.argmax(np.isfinite(log["floating_reference"][:, :, 0]).any(axis=0)))
+            axes[0].plot(t, log["floating_reference"][:, gi, 0], "k--", lw=0.8, label="ref")
+            axes[1].plot(t, log["com_ref"][:, 1], "k--", lw=0.8, label="ref")
+        else:
+            axes[0].plot(t, log["com_ref"][:, 2], "k--", lw=0.8, label="ref")
+            axes[1].plot(t, log["com_ref"][:, 0], "k--", lw=0.8, label="ref")
+    for ax in axes:
+        ax.set_xlabel("time [s]")
+        ax.legend(fontsize=7)
+    fig.suptitle(f"{scenario}: time series, seed 0")
+    fig.tight_layout()
+    return fig
+
+
+def _solve_time_figure(scenario: str, logs: list[tuple[str, dict]]):
+    fig, ax = plt.subplots(figsize=(11, 3.6))
+    data = [np.maximum(log["solve_time_us"], 1e-3) for _, log in logs]
+    if data:
+        ax.boxplot(data, whis=(1, 99), showfliers=False)
+        ax.set_xticks(range(1, len(logs) + 1), [n for n, _ in logs], rotation=15, fontsize=8)
+    ax.set_yscale("log")
+    ax.set_ylabel("distribution time per tick [us]")
+    ax.set_title(f"{scenario}: solve-time distributions (whiskers p1-p99)")
+    fig.tight_layout()
+    return fig
+
+
+def report(results: Results, out_dir: str | Path | None = None) -> tuple[Path, Path]:
+    """Write ``report.md`` (+ ``figures/``) and a self-contained ``report.html``."""
+    out = Path(out_dir) if out_dir is not None else results.out_dir
+    doc = _Doc()
+    doc.h(1, "qpforce comparison report")
+    machine = results.rows[0].get("machine", platform.machine()) if results.rows else "?"
+    stamps = [p.stat().st_mtime for p in (results.out_dir / "cells").glob("*/result.json")]
+    as_of = datetime.fromtimestamp(max(stamps), timezone.utc) if stamps else None
+    doc.p(f"Data as of {as_of.strftime('%Y-%m-%d %H:%M UTC') if as_of else '?'} (newest cell); "
+          f"{len(results.rows)} cells; machine: {machine}; versions: "
+          + (", ".join(f"{k.split('_')[0]} {results.rows[0].get(k)}" for k in
+                       ("qpforce_version", "numpy_version", "mujoco_version",
+                        "pinocchio_version", "python_version")) if results.rows else "?"))
+    parallel = max((int(r.get("parallel_jobs") or 1) for r in results.rows), default=1)
+    doc.p("Timing: each cell is one serial run in one process; solve and tick times are "
+          "medians and p99 over that run's ticks. " + (
+              f"WARNING: {parallel} cells ran at the same time, which distorts wall times; "
+              "rerun with --jobs 1 for timing." if parallel > 1 else
+              "Cells ran one at a time (--jobs 1), so timings are comparable within this "
+              "report."))
+    errors = [r for r in results.rows if r.get("status") != "ok"]
+    tables = headline_rows(results)
+    for scenario, lines in tables.items():
+        doc.h(2, f"Scenario {scenario}")
+        doc.table(HEADER, lines)
+        tsid = [line for line in lines if line[0] == "tsid"]
+        others = [line for line in lines if line[0] == "pinv"]
+        if tsid and others and tsid[0][15] != "-" and others[0][15] != "-":
+            ratio = float(others[0][15]) / float(tsid[0][15])
+            doc.p(f"Per-tick time, measured in this run: qpforce (pinv) {others[0][15]} us vs "
+                  f"TSID {tsid[0][15]} us, ratio qpforce / TSID = {ratio:.2f}.")
+        if scenario in PAPER_REFERENCE:
+            doc.p("The paper's conditions beside the ones used here:")
+            doc.table(["quantity", "paper (Hyon & Cheng 2006)", "this run"],
+                      [list(r) for r in PAPER_REFERENCE[scenario]])
+        logs = _logs(results, scenario)
+        if logs:
+            doc.image(_series_figure(scenario, logs), f"{scenario}_series.png",
+                      f"{scenario}: overlaid time series")
+            doc.image(_solve_time_figure(scenario, logs), f"{scenario}_solve_times.png",
+                      f"{scenario}: solve-time distributions")
+    if errors:
+        doc.h(2, "Cells that raised")
+        doc.table(["cell", "error"], [[r["key"], r.get("error", "")] for r in errors])
+    doc.p(f"Gains of the paper preset: CoM {PAPER_GAINS.com.kp}/{PAPER_GAINS.com.kd}, torso "
+          f"{PAPER_GAINS.torso.kp}/{PAPER_GAINS.torso.kd}, heading {PAPER_GAINS.heading.kp}/"
+          f"{PAPER_GAINS.heading.kd}; base attitude (qpforce extension) "
+          f"{PAPER_GAINS.base_attitude.kp}/{PAPER_GAINS.base_attitude.kd}.")
+    md_path, html_path = out / "report.md", out / "report.html"
+    atomic_write_text(md_path, doc.markdown(out / "figures"))
+    atomic_write_text(html_path, doc.html("qpforce comparison report"))
+    return md_path, html_path

@@ -1,0 +1,257 @@
+"""Running a grid: each cell in its own serial run, its result written atomically as it
+finishes; a rerun skips finished cells; a cell that raises is recorded and the sweep goes on.
+
+Engines: ``local`` (in this process when ``jobs == 1``, the fair-timing default; a process
+pool otherwise) and ``ray`` (``pip install 'qpforce[ray]'``; a local instance is started if
+none is connected).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import socket
+import sys
+import tempfile
+import time
+import traceback
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import ConfigError
+from .grid import Cell, Grid
+
+RESULT_FILE = "result.json"
+
+
+def atomic_write_text(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` so that readers see the old file or the new one, never half."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if path.is_file() and path.read_bytes() == text.encode():
+        return  # unchanged: keep the file (and its time stamp) as it is
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as fh:
+            fh.write(text)
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def _versions() -> dict:
+    import mujoco
+    import pinocchio
+
+    from .. import __version__
+
+    return {"qpforce_version": __version__, "numpy_version": np.__version__,
+            "mujoco_version": mujoco.__version__, "pinocchio_version": pinocchio.__version__,
+            "python_version": platform.python_version(),
+            "machine": f"{platform.machine()} / {platform.processor() or '?'} / "
+                       f"{os.cpu_count()} cpus",
+            "hostname": socket.gethostname()}
+
+
+class _SeededScenario:
+    """A scenario whose initial velocities are perturbed by a seed."""
+
+    def __init__(self, inner, seed: int):
+        self._inner = inner
+        self._rng = np.random.default_rng(seed)
+
+    def __getattr__(self, name):
+        return getattr(self._inner, name)
+
+    def initial_state(self, robot):
+        q, v = self._inner.initial_state(robot)
+        v = v.copy()
+        v[:3] += self._rng.normal(scale=0.02, size=3)
+        v[6:] += self._rng.normal(scale=0.05, size=len(v) - 6)
+        return q, v
+
+
+def simulate_cell(cell: Cell, progress: bool = False):
+    """The closed-loop log of one cell (qpforce controller, or the TSID baseline)."""
+    from .. import robots, solvers
+    from ..controller import ControllerConfig
+    from ..gains import GAIN_PRESETS
+    from ..scenarios import make_scenario
+    from ..simulation import simulate
+
+    robot = robots.load(cell.robot)
+    scenario = make_scenario(cell.scenario)
+    mass_scale = 1.0
+    if cell.seed:
+        scenario = _SeededScenario(scenario, cell.seed)
+        mass_scale = float(np.random.default_rng(10_000 + cell.seed).uniform(0.97, 1.03))
+    if cell.gains not in GAIN_PRESETS:
+        raise ConfigError(f"unknown gain preset {cell.gains!r}; valid: {sorted(GAIN_PRESETS)}")
+    config = ControllerConfig(gains=GAIN_PRESETS[cell.gains])
+    if cell.mu is not None:
+        config = replace(config, mu=cell.mu)
+    pushes = [cell.push] if cell.push is not None else []
+    if cell.distributor == "tsid":
+        from .tsid_baseline import simulate_tsid
+
+        return simulate_tsid(robot, scenario, cell.duration_s, pushes, mass_scale, cell.mu)
+    return simulate(robot, scenario, solvers.make(cell.distributor), cell.duration_s, config,
+                    pushes, plant_mass_scale=mass_scale, mu=cell.mu, progress=progress)
+
+
+def row_from_metrics(cell: Cell, metrics: dict) -> dict:
+    """Flatten metrics.json into a results-table row."""
+    push = "" if cell.push is None else (
+        f"{cell.push.start_s}:{','.join(str(f) for f in cell.push.force_N)}:"
+        f"{cell.push.duration_s}")
+    swing = metrics.get("swing_rms_m") or {}
+    return {
+        "scenario": cell.scenario, "distributor": cell.distributor, "seed": cell.seed,
+        "mu": metrics.get("mu"), "push": push, "gains": cell.gains, "robot": cell.robot,
+        "duration_s": metrics["duration_s"], "fell": metrics["fell"],
+        "com_rms_x_m": metrics["com_rms_m"]["x"], "com_rms_y_m": metrics["com_rms_m"]["y"],
+        "com_rms_z_m": metrics["com_rms_m"]["z"], "torso_rms_rad": metrics["torso_rms_rad"],
+        "zmp_rms_m": metrics["zmp_rms_m"], "swing_rms_x_m": swing.get("x"),
+        "swing_rms_y_m": swing.get("y"), "swing_rms_z_m": swing.get("z"),
+        "friction_violations": metrics["friction_violations"],
+        "min_normal_force_N": metrics["min_normal_force_N"],
+        "foot_slip_m": metrics["foot_slip_m"], "solver_failures": metrics["solver_failures"],
+        "fallbacks": metrics["fallbacks"],
+        "solve_median_us": metrics["solve_time_us"]["median"],
+        "solve_p99_us": metrics["solve_time_us"]["p99"],
+        "tick_median_us": metrics["tick_time_us"]["median"],
+        "tick_p99_us": metrics["tick_time_us"]["p99"],
+        "real_time_factor": metrics["real_time_factor"], "wall_time_s": metrics["wall_time_s"],
+    }
+
+
+def run_cell(cell: Cell, out_dir: str, parallel_jobs: int = 1, engine: str = "local") -> dict:
+    """Run one cell and write ``cells/<key>/`` (metrics.json, log.npz, result.json last)."""
+    from ..metrics import compute_metrics
+
+    cell_dir = Path(out_dir) / "cells" / cell.key
+    cell_dir.mkdir(parents=True, exist_ok=True)
+    base = {"key": cell.key, "parallel_jobs": parallel_jobs, "engine": engine, **_versions()}
+    try:
+        log = simulate_cell(cell)
+        metrics = compute_metrics(log)
+        metrics["cell"] = cell.config()
+        atomic_write_text(cell_dir / "metrics.json", json.dumps(metrics, indent=2))
+        fd, tmp = tempfile.mkstemp(dir=cell_dir, suffix=".npz")
+        os.close(fd)
+        log.save_npz(tmp)
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, cell_dir / "log.npz")
+        row = {**base, "status": "ok", "error": "", **row_from_metrics(cell, metrics)}
+    except Exception as exc:  # noqa: BLE001 - a failing cell is recorded, the sweep goes on
+        row = {**base, "status": "error", "error": f"{type(exc).__name__}: {exc}",
+               "traceback": traceback.format_exc(), "scenario": cell.scenario,
+               "distributor": cell.distributor, "seed": cell.seed, "mu": cell.mu,
+               "gains": cell.gains, "robot": cell.robot}
+    atomic_write_text(cell_dir / RESULT_FILE, json.dumps(row, indent=2, default=str))
+    return row
+
+
+def load_result(out_dir: Path, cell: Cell) -> dict | None:
+    path = Path(out_dir) / "cells" / cell.key / RESULT_FILE
+    if not path.is_file():
+        return None
+    try:
+        return json.loads(path.read_text())
+    except json.JSONDecodeError:
+        return None  # cannot happen with atomic writes; rerun the cell if it does
+
+
+@dataclass
+class Results:
+    """Rows of a finished grid, in grid order, and where they live."""
+
+    rows: list[dict]
+    out_dir: Path
+    ran: int
+    skipped: int
+
+    def table_path(self) -> Path:
+        return self.out_dir / "results.csv"
+
+
+def run(grid: Grid, out_dir: str | Path, jobs: int = 1, engine: str = "local",
+        progress: bool = True, rerun_errors: bool = False) -> Results:
+    """Run every unfinished cell of ``grid`` and write the results table."""
+    from .table import write_table
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    cells = grid.cells()
+    keys = [c.key for c in cells]
+    if len(set(keys)) != len(keys):
+        raise ConfigError("the grid has duplicate cells")
+    todo = []
+    for cell in cells:
+        row = load_result(out, cell)
+        if row is None or (rerun_errors and row.get("status") == "error"):
+            todo.append(cell)
+    skipped = len(cells) - len(todo)
+    if progress:
+        print(f"qpforce compare: {len(cells)} cells, {skipped} already done, {len(todo)} to run "
+              f"({engine}, {jobs} job{'s' if jobs > 1 else ''})", file=sys.stderr, flush=True)
+    if engine not in ("local", "ray"):
+        raise ConfigError(f"unknown engine {engine!r}; use 'local' or 'ray'")
+    if jobs < 1:
+        raise ConfigError(f"jobs must be >= 1, got {jobs}")
+    start = time.perf_counter()
+    done = 0
+
+    def report(cell: Cell, row: dict) -> None:
+        nonlocal done
+        done += 1
+        if progress:
+            state = row["status"] if row["status"] == "ok" else f"ERROR {row['error']}"
+            print(f"  [{done}/{len(todo)}] {cell.scenario}/{cell.distributor} seed {cell.seed}"
+                  f": {state} ({time.perf_counter() - start:.0f} s)", file=sys.stderr,
+                  flush=True)
+
+    if engine == "ray":
+        _run_ray(todo, out, jobs, report)
+    elif jobs == 1:
+        for cell in todo:
+            report(cell, run_cell(cell, str(out), 1, "local"))
+    else:
+        import multiprocessing as mp
+        from concurrent.futures import ProcessPoolExecutor, as_completed
+
+        with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn")) as pool:
+            futures = {pool.submit(run_cell, c, str(out), jobs, "local"): c for c in todo}
+            for fut in as_completed(futures):
+                report(futures[fut], fut.result())
+    rows = [load_result(out, c) for c in cells]
+    results = Results([r for r in rows if r is not None], out, len(todo), skipped)
+    write_table(results.rows, results.table_path())
+    return results
+
+
+def _run_ray(todo: list[Cell], out: Path, jobs: int, report) -> None:
+    try:
+        import ray
+    except ImportError:
+        raise ConfigError("the ray engine needs Ray: pip install 'qpforce[ray]'") from None
+    started = False
+    if not ray.is_initialized():
+        ray.init(num_cpus=jobs, include_dashboard=False, log_to_driver=False,
+                 ignore_reinit_error=True)
+        started = True
+    try:
+        remote = ray.remote(run_cell)
+        pending = {remote.remote(c, str(out), jobs, "ray"): c for c in todo}
+        while pending:
+            ready, _ = ray.wait(list(pending), num_returns=1)
+            for ref in ready:
+                report(pending.pop(ref), ray.get(ref))
+    finally:
+        if started:
+            ray.shutdown()

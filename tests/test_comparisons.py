@@ -1,0 +1,119 @@
+"""The comparison harness itself: schema, a two-cell grid end to end, resume after a kill,
+a failing cell, and the Ray engine against the local one."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from qpforce.comparisons import SCHEMA, TIMING_COLUMNS, Cell, Grid, read_table, report, run
+
+SHORT = 0.6
+
+
+def test_two_cell_grid_end_to_end(tmp_path):
+    grid = Grid(("squat",), ("pinv", "qp-pyramid/daqp"), duration_s=SHORT)
+    results = run(grid, tmp_path, progress=False)
+    assert results.ran == 2 and results.skipped == 0
+    rows = read_table(results.table_path())
+    assert [r["distributor"] for r in rows] == ["pinv", "qp-pyramid/daqp"]
+    for row in rows:
+        assert row["status"] == "ok" and row["fell"] is False
+        assert row["duration_s"] == pytest.approx(SHORT)
+        assert row["tick_median_us"] > 0 and row["numpy_version"]
+        cell_dir = tmp_path / "cells" / row["key"]
+        assert (cell_dir / "metrics.json").is_file() and (cell_dir / "log.npz").is_file()
+    md, html = report(results)
+    text = md.read_text()
+    assert "## Scenario squat" in text and "qp-pyramid/daqp" in text
+    page = html.read_text()
+    assert "data:image/png;base64," in page and "<table>" in page
+    assert "src='figures" not in page  # self-contained
+
+
+def test_schema(tmp_path):
+    results = run(Grid(("squat",), ("pinv",), duration_s=SHORT), tmp_path, progress=False)
+    header = results.table_path().read_text().splitlines()[0].split(",")
+    assert header == list(SCHEMA)
+    schema = json.loads(results.table_path().with_suffix(".schema.json").read_text())
+    assert set(schema) == set(SCHEMA)
+    assert all({"type", "description"} <= set(v) for v in schema.values())
+    row = read_table(results.table_path())[0]
+    types = {"float": float, "int": int, "bool": bool, "str": str}
+    for key, (kind, _) in SCHEMA.items():
+        if row[key] is not None:
+            assert isinstance(row[key], types[kind]), key
+
+
+def test_rerun_skips_and_changes_nothing(tmp_path):
+    grid = Grid(("squat",), ("pinv",), duration_s=SHORT)
+    run(grid, tmp_path, progress=False)
+    result_file = next((tmp_path / "cells").glob("*/result.json"))
+    table = tmp_path / "results.csv"
+    before = (result_file.stat().st_mtime_ns, table.stat().st_mtime_ns, table.read_bytes())
+    again = run(grid, tmp_path, progress=False)
+    assert again.ran == 0 and again.skipped == 1
+    assert (result_file.stat().st_mtime_ns, table.stat().st_mtime_ns,
+            table.read_bytes()) == before
+
+
+def test_failing_cell_is_recorded_and_sweep_goes_on(tmp_path):
+    grid = Grid(("squat",), ("qp-pyramid/no-such-backend", "pinv"), duration_s=SHORT)
+    results = run(grid, tmp_path, progress=False)
+    by = {r["distributor"]: r for r in results.rows}
+    assert by["qp-pyramid/no-such-backend"]["status"] == "error"
+    assert "InvalidOptionError" in by["qp-pyramid/no-such-backend"]["error"]
+    assert by["pinv"]["status"] == "ok"
+    again = run(grid, tmp_path, progress=False)
+    assert again.ran == 0  # errors are kept unless asked
+    assert run(grid, tmp_path, progress=False, rerun_errors=True).ran == 1
+
+
+def test_killed_sweep_resumes_keeping_finished_cells(tmp_path):
+    out = tmp_path / "sweep"
+    cmd = [sys.executable, "-m", "qpforce.cli", "compare", "--scenarios", "squat",
+           "--distributors", "pinv,qp-unilateral/daqp,qp-pyramid/daqp", "--duration", "1.5",
+           "--out", str(out), "--no-report"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)
+    deadline = time.time() + 120
+    while time.time() < deadline and len(list(out.glob("cells/*/result.json"))) < 1:
+        time.sleep(0.1)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    finished = {p: p.stat().st_mtime_ns for p in out.glob("cells/*/result.json")}
+    assert 1 <= len(finished) < 3, "the kill should land mid-sweep"
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert len(list(out.glob("cells/*/result.json"))) == 3
+    for path, mtime in finished.items():
+        assert path.stat().st_mtime_ns == mtime  # finished cells were kept, not rerun
+    rows = read_table(out / "results.csv")
+    assert [r["status"] for r in rows] == ["ok"] * 3
+
+
+def test_ray_engine_matches_local(tmp_path):
+    pytest.importorskip("ray")
+    grid = Grid(("squat",), ("pinv", "qp-pyramid/daqp"), seeds=(0, 1), duration_s=SHORT)
+    local = run(grid, tmp_path / "local", progress=False)
+    remote = run(grid, tmp_path / "ray", jobs=2, engine="ray", progress=False)
+    a, b = read_table(local.table_path()), read_table(remote.table_path())
+    assert [r["engine"] for r in b] == ["ray"] * 4
+    skip = set(TIMING_COLUMNS) | {"key"}
+    for ra, rb in zip(a, b, strict=True):
+        for col in SCHEMA:
+            if col in skip:
+                continue
+            assert ra[col] == rb[col], col
+
+
+def test_cell_key_is_stable_and_distinct():
+    a = Cell("squat", "pinv")
+    assert a.key == Cell("squat", "pinv").key
+    assert a.key != Cell("squat", "pinv", seed=1).key != Cell("squat", "pinv", mu=0.3).key
+    assert Path(a.key).name == a.key
