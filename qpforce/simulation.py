@@ -68,10 +68,16 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor,
              duration_s: float | None = None, base_config: ControllerConfig | None = None,
              pushes: list[Push] | None = None, plant_mass_scale: float = 1.0,
              mu: float | None = None, progress: bool = False,
-             stop_after_fall_s: float = 0.5) -> SimulationLog:
-    """Run ``scenario`` with ``distributor`` on a MuJoCo plant of ``robot``."""
+             stop_after_fall_s: float = 0.5, controller=None) -> SimulationLog:
+    """Run ``scenario`` with ``distributor`` on a MuJoCo plant of ``robot``.
+
+    ``controller`` replaces the :class:`BalanceController` (e.g. the TSID baseline): any
+    object with ``compute(state, reference) -> torques``, ``output`` (a ControlOutput) and
+    ``kin`` (a :class:`~qpforce.kinematics.Kinematics` updated by ``compute``).
+    """
     config = scenario.controller_config(base_config or ControllerConfig())
-    controller = BalanceController(robot, distributor, config)
+    if controller is None:
+        controller = BalanceController(robot, distributor, config)
     plant = MujocoPlant(robot, mass_scale=plant_mass_scale, mu=mu)
     q0, v0 = scenario.initial_state(robot)
     plant.reset(q0, v0)
@@ -93,12 +99,14 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor,
     site_ids = np.array([plant.model.site(name).id for name in robot.site_names])
     com0_z = plant.com()[2]
     plant_mu = float(plant.model.geom_friction[plant._floor, 0]) if mu is None else float(mu)
-    log = SimulationLog(scenario.name, getattr(distributor, "name", type(distributor).__name__),
+    name = getattr(controller, "name", None) or getattr(distributor, "name",
+                                                          type(distributor).__name__)
+    log = SimulationLog(scenario.name, name,
                         robot.spec.name, groups, list(robot.joint_names), plant.dt, all_pushes,
                         scenario_config=scenario.describe(),
                         controller_config={k: v for k, v in vars(config).items()
                                            if k != "gains"})
-    kp_com = controller._com_kp if config.com_pd else np.zeros(3)
+    kp_com = getattr(controller, "_com_kp", np.zeros(3)) if config.com_pd else np.zeros(3)
     measured_support = SupportPolygonCache(margin_m=0.0, refresh_ticks=10)
     group_masks: dict[tuple, list[np.ndarray]] = {}
     fall_tick = None
@@ -156,7 +164,7 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor,
             gi = groups.index(target.group)
             s["floating_reference"][k, gi] = target.position
             s["floating_position"][k, gi] = s["foot_position"][k, gi]
-            if controller.floating is not None:
+            if getattr(controller, "floating", None) is not None:
                 s["floating_force"][k, gi] = controller.floating.forces[target.group]
         s["solve_time_us"][k] = out.solve_time_s * 1e6
         s["tick_time_us"][k] = out.tick_time_s * 1e6
@@ -181,10 +189,11 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor,
     log.wall_time_s = time.perf_counter() - wall0
     log.plant_mu = plant_mu
     log.series = {key: val[: k + 1] for key, val in s.items()}
+    layer = getattr(controller, "torque_layer", None)
     log.counters = {
-        "solver_failures": controller.solver_failures,
-        "fallbacks": controller.fallbacks,
-        "nonfinite_torques": controller.nonfinite_torques,
-        "torque_saturations": controller.torque_layer.saturated,
+        "solver_failures": getattr(controller, "solver_failures", 0),
+        "fallbacks": getattr(controller, "fallbacks", 0),
+        "nonfinite_torques": getattr(controller, "nonfinite_torques", 0),
+        "torque_saturations": layer.saturated if layer is not None else 0,
     }
     return log

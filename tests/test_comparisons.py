@@ -117,3 +117,17 @@ def test_cell_key_is_stable_and_distinct():
     assert a.key == Cell("squat", "pinv").key
     assert a.key != Cell("squat", "pinv", seed=1).key != Cell("squat", "pinv", mu=0.3).key
     assert Path(a.key).name == a.key
+
+
+def test_tsid_baseline_row(tmp_path):
+    """The TSID peer baseline drives the same Model I squat and gets its own row."""
+    from qpforce.comparisons.tsid_baseline import tsid_available
+
+    if not tsid_available():
+        pytest.skip("tsid not installed (bash scripts/install_tsid.sh)")
+    results = run(Grid(("squat",), ("tsid", "pinv"), duration_s=2.0), tmp_path, progress=False)
+    rows = {r["distributor"]: r for r in read_table(results.table_path())}
+    assert rows["tsid"]["status"] == "ok" and rows["tsid"]["fell"] is False
+    assert rows["tsid"]["com_rms_z_m"] < 0.01 and rows["tsid"]["tick_median_us"] > 0
+    md, _ = report(results)
+    assert "ratio qpforce / TSID" in md.read_text()
