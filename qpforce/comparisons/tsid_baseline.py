@@ -141,7 +141,9 @@ class TSIDController:
             task.setReference(self._se3_sample(rotation, target.position - rotation @ offset,
                                                target.velocity))
         problem = self.formulation.computeProblemData(state.time_s, state.q, state.v)
+        solve_start = time.perf_counter()
         solution = self.solver.solve(problem)
+        solve_time = time.perf_counter() - solve_start
         status = DistributionStatus.OPTIMAL
         if solution.status != 0:
             self.solver_failures += 1
@@ -156,7 +158,7 @@ class TSIDController:
         forces, active = self._contact_forces(solution)
         self.output = ControlOutput(tau, np.full(3, np.nan), np.full(3, np.nan),
                                     np.full(2, np.nan), False, forces, active, status,
-                                    float("nan"), time.perf_counter() - start)
+                                    solve_time, time.perf_counter() - start)
         return tau
 
     def _contact_forces(self, solution) -> tuple[np.ndarray, np.ndarray]:
