@@ -39,7 +39,8 @@ class TSIDController:
             import pinocchio as pin
             import tsid
         except ImportError:
-            raise ConfigError("the TSID baseline needs tsid: bash scripts/install_tsid.sh") from None
+            raise ConfigError(
+                "the TSID baseline needs tsid: bash scripts/install_tsid.sh") from None
         self._tsid, self._pin = tsid, pin
         self.robot = robot
         self.kin = Kinematics(robot)
