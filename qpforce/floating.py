@@ -64,6 +64,11 @@ class FloatingTerms:
     positions: dict[str, np.ndarray]  # r_F per group [m]
 
 
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                     a[0] * b[1] - a[1] * b[0]])
+
+
 def floating_terms(kin, robot, targets: tuple[FloatingPointTarget, ...], v: np.ndarray
                    ) -> FloatingTerms:
     """Eqs. 14, 15, 20 for every target, from the controller's kinematics ``kin``."""
@@ -74,23 +79,22 @@ def floating_terms(kin, robot, targets: tuple[FloatingPointTarget, ...], v: np.n
     positions: dict[str, np.ndarray] = {}
     for target in targets:
         sl = robot.group_slices[target.group]
-        position = kin.site_positions[sl].mean(axis=0)
-        jacobian = kin.site_jacobians[sl].mean(axis=0)  # (3, nv), of the centroid
+        inv = 1.0 / (sl.stop - sl.start)
+        position = kin.site_positions[sl].sum(axis=0) * inv
+        jacobian = kin.site_jacobians[sl].sum(axis=0) * inv  # (3, nv), of the centroid
         velocity = jacobian @ v
         gains = target.gains or PAPER_FLOATING_GAINS
-        f = -gains.kp_vector * (position - target.position) - gains.kd_vector * (
-            velocity - target.velocity)
+        f = -gains._kp * (position - target.position) - gains._kd * (velocity - target.velocity)
         if target.feedforward_force is not None:
             f = f + target.feedforward_force
         tau += (jacobian[:, 6:] - kin.com_jacobian[:, 6:]).T @ f
         if target.compensate_force:
             force_sum += f
-        moment += np.cross(position - kin.com, f)
+        moment += _cross(position - kin.com, f)
         if target.rotation is not None:
             rotation, omega, ang_jac = kin.group_frame(target.group, v)
             m = attitude_pd_moment(rotation, omega, target.rotation, np.zeros(3),
-                                   target.orientation_gains.kp_vector,
-                                   target.orientation_gains.kd_vector)
+                                   target.orientation_gains._kp, target.orientation_gains._kd)
             tau += ang_jac[:, 6:].T @ m
             moment += m
         forces[target.group] = f

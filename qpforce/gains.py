@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -14,13 +15,23 @@ class PDGains:
     kp: float | tuple[float, float, float]
     kd: float | tuple[float, float, float]
 
+    @cached_property
+    def _kp(self) -> np.ndarray:
+        return np.broadcast_to(np.asarray(self.kp, dtype=float), (3,)).copy()
+
+    @cached_property
+    def _kd(self) -> np.ndarray:
+        return np.broadcast_to(np.asarray(self.kd, dtype=float), (3,)).copy()
+
     @property
     def kp_vector(self) -> np.ndarray:
-        return np.broadcast_to(np.asarray(self.kp, dtype=float), (3,)).copy()
+        """K_P per axis (3,), a fresh copy."""
+        return self._kp.copy()
 
     @property
     def kd_vector(self) -> np.ndarray:
-        return np.broadcast_to(np.asarray(self.kd, dtype=float), (3,)).copy()
+        """K_D per axis (3,), a fresh copy."""
+        return self._kd.copy()
 
 
 @dataclass(frozen=True)
