@@ -219,11 +219,16 @@ class BalanceController:
             return self._support, None, 1.0
         return self._support, self._previous_support, max(fraction, 0.0)
 
-    def compute(self, state: RobotState, reference: BalanceReference) -> np.ndarray:
-        """Joint torques (n_joints,) [N m] for the measured state; never NaN."""
+    def compute(self, state: RobotState, reference: BalanceReference,
+                update_kinematics: bool = True) -> np.ndarray:
+        """Joint torques (n_joints,) [N m] for the measured state; never NaN.
+
+        ``update_kinematics=False`` reuses ``self.kin`` as already updated at this state (by
+        an upper layer such as SWC)."""
         start = time.perf_counter()
         kin = self.kin
-        kin.update(state.q, state.v)
+        if update_kinematics:
+            kin.update(state.q, state.v)
         groups, previous, fraction = self.support_for(state, reference)
         active = self.active_sites(groups)
         moment = self.base_moment(reference)

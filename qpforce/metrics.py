@@ -56,6 +56,41 @@ def foot_slip(foot_position: np.ndarray, foot_contact: np.ndarray) -> float:
     return worst
 
 
+def walking_metrics(log: SimulationLog, desired_speed_mps: float | None = None) -> dict:
+    """steps, mean forward speed over the last 3 s, heading RMS, recovery after the last push.
+
+    Recovery: the first time after the last push ends at which the forward CoM speed is back
+    within 10 % of the target (the desired speed, else the mean speed over the second before
+    that push) and stays there for 1 s; None if never.
+    """
+    t, v = log["t"], log["com_velocity"][:, 0]
+    last = t >= t[-1] - 3.0
+    yaw = log["base_rpy"][:, 2]
+    out = {"steps": log.counters.get("steps"),
+           "mean_speed_mps": float(np.mean(v[last])) if last.any() else None,
+           "heading_error_rad": float(np.sqrt(np.mean(yaw**2))),
+           "recovery_time_s": None}
+    pushes = [p for p in log.pushes if p.start_s > 0.5]
+    if pushes:
+        p = max(pushes, key=lambda q: q.start_s)
+        end = p.start_s + p.duration_s
+        if desired_speed_mps is not None:
+            target = desired_speed_mps
+        else:
+            before = (t >= p.start_s - 1.0) & (t < p.start_s)
+            target = float(np.mean(v[before])) if before.any() else None
+        if target and abs(target) > 1e-3:
+            ok = np.abs(v - target) <= 0.1 * abs(target)
+            dt = log.dt_s
+            hold = int(round(1.0 / dt))
+            after = np.nonzero(t >= end)[0]
+            for k in after:
+                if k + hold <= len(ok) and ok[k:k + hold].all():
+                    out["recovery_time_s"] = float(t[k] - end)
+                    break
+    return out
+
+
 def compute_metrics(log: SimulationLog, skip_s: float = 0.0) -> dict:
     """Tracking RMS (after ``skip_s``), ZMP containment, timings and counters."""
     t = log["t"]
@@ -97,6 +132,8 @@ def compute_metrics(log: SimulationLog, skip_s: float = 0.0) -> dict:
         "pushes": [{"start_s": p.start_s, "force_N": list(p.force_N), "duration_s": p.duration_s,
                     "body": p.body} for p in log.pushes],
         **log.counters,
+        **(walking_metrics(log, (log.scenario_config or {}).get("speed_mps"))
+           if "steps" in log.counters else {}),
         "scenario_config": log.scenario_config,
         "controller_config": log.controller_config,
     }

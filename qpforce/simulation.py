@@ -76,6 +76,8 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor,
     ``kin`` (a :class:`~qpforce.kinematics.Kinematics` updated by ``compute``).
     """
     config = scenario.controller_config(base_config or ControllerConfig())
+    if controller is None and hasattr(scenario, "make_controller"):
+        controller = scenario.make_controller(robot, distributor, config)
     if controller is None:
         controller = BalanceController(robot, distributor, config)
     plant = MujocoPlant(robot, mass_scale=plant_mass_scale, mu=mu)
@@ -196,4 +198,6 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor,
         "nonfinite_torques": getattr(controller, "nonfinite_torques", 0),
         "torque_saturations": layer.saturated if layer is not None else 0,
     }
+    if hasattr(controller, "steps"):
+        log.counters["steps"] = int(controller.steps)
     return log

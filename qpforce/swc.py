@@ -1,0 +1,144 @@
+"""Symmetric Walking Control (Sec. IV, eq. 22): an invariance controller on top of the
+balance controller.
+
+The swing foot is held horizontally symmetric to the stance point P with respect to the CoM,
+r_Q,xy = -r_P,xy (vectors from the CoM), i.e. Q_xy = 2 c_xy - P_xy, and its height follows a
+clearance function of the foot distance d_xy that is zero at the stride: z_Q = z_P + zbar(d)
+(eq. 22's third row with its z sign misprint fixed: the swing foot is *above* the ground). The
+support is exchanged when d_xy >= dbar_xy, the swing foot is down and the CoM moves away from
+P. Following DESIGN Sec. 5b: P is the stance sole centre (not the truncated ZMP), d_xy is
+taken with the nominal lateral half-separation removed, the landing velocity is shaped, and
+the stance set is gated by contact.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .controller import BalanceController, BalanceReference
+from .floating import FloatingPointTarget
+from .gains import PDGains
+from .state import RobotState
+
+
+@dataclass(frozen=True)
+class SWCConfig:
+    """SWC parameters.
+
+    Attributes:
+        stride_m: dbar_xy, the exchange distance (paper 0.15 m fixed; may vary with speed,
+            footnote 5).
+        clearance_m: swing height at d_xy = 0; zbar(d) = clearance (1 - d / dbar), >= 0.
+        lateral_half_separation_m: nominal lateral offset of a foot from the walking line,
+            removed from the lateral distance before comparing with the stride.
+        touchdown_height_m, touchdown_force_N: the swing foot counts as down below this
+            height or above this measured normal force.
+        swing_gains: eq. 14 PD for the swing foot [N/m, N s/m].
+        landing_brake: the mirrored target velocity 2 c' is scaled down to 0 as the
+            clearance goes to 0 over this fraction of the stride (landing-velocity shaping).
+        exchange_transition_s: double-support blend at an exchange [s].
+    """
+
+    stride_m: float = 0.15
+    clearance_m: float = 0.05
+    lateral_half_separation_m: float = 0.055
+    touchdown_height_m: float = 0.01
+    touchdown_force_N: float = 50.0
+    swing_gains: tuple[float, float] = (3000.0, 60.0)
+    landing_brake: float = 0.3
+    exchange_transition_s: float = 0.03
+
+
+class SymmetricWalkingController:
+    """Wraps a :class:`BalanceController`; ``compute`` has the same signature."""
+
+    def __init__(self, balance: BalanceController, config: SWCConfig | None = None,
+                 stance: str = "left_foot", swing: str = "right_foot", start_s: float = 0.0):
+        self.balance = balance
+        self.config = config or SWCConfig()
+        self.stance, self.swing = stance, swing
+        self.start_s = start_s
+        self.steps = 0
+        self.exchange_times: list[float] = []
+        self._last_exchange = -np.inf
+
+    # delegate what simulate() reads
+    def __getattr__(self, name):
+        return getattr(self.balance, name)
+
+    def distance(self, q_xy: np.ndarray, p_xy: np.ndarray) -> float:
+        """d_xy with the nominal lateral separation removed (DESIGN Sec. 5b)."""
+        dx, dy = q_xy - p_xy
+        lateral = max(abs(dy) - 2.0 * self.config.lateral_half_separation_m, 0.0)
+        return float(np.hypot(dx, lateral))
+
+    def clearance(self, d: float) -> tuple[float, float]:
+        """zbar(d) [m] and d zbar / dd: linear, zero at and beyond the stride."""
+        c = self.config
+        if d >= c.stride_m:
+            return 0.0, 0.0
+        return c.clearance_m * (1.0 - d / c.stride_m), -c.clearance_m / c.stride_m
+
+    def swing_target(self, com: np.ndarray, com_velocity: np.ndarray, p: np.ndarray
+                     ) -> tuple[np.ndarray, np.ndarray]:
+        """Eq. 22: Q_xy = 2 c_xy - P_xy, z_Q = z_P + zbar(d) (P fixed while it stands)."""
+        c = self.config
+        q_xy = 2.0 * com[:2] - p[:2]
+        v_xy = 2.0 * com_velocity[:2]
+        d = self.distance(q_xy, p[:2])
+        z, dz_dd = self.clearance(d)
+        rel = q_xy - p[:2]
+        dd_dt = float(rel @ v_xy) / max(float(np.linalg.norm(rel)), 1e-6)
+        brake = min(1.0, z / max(c.clearance_m * c.landing_brake, 1e-9))
+        position = np.array([q_xy[0], q_xy[1], p[2] + z])
+        velocity = np.array([v_xy[0] * brake, v_xy[1] * brake, dz_dd * dd_dt])
+        return position, velocity
+
+    def _maybe_exchange(self, state: RobotState, swing_pos: np.ndarray, p: np.ndarray,
+                        com: np.ndarray, com_velocity: np.ndarray) -> None:
+        c = self.config
+        d = self.distance(swing_pos[:2], p[:2])
+        down = (swing_pos[2] - p[2] < c.touchdown_height_m
+                or state.contact_flags.get(self.swing, False))
+        away = float((com[:2] - p[:2]) @ com_velocity[:2]) > 0.0
+        recent = state.time_s - self._last_exchange < 0.1
+        if d >= c.stride_m and down and away and not recent:
+            self.stance, self.swing = self.swing, self.stance
+            self.steps += 1
+            self._last_exchange = state.time_s
+            self.exchange_times.append(state.time_s)
+
+    def compute(self, state: RobotState, reference: BalanceReference) -> np.ndarray:
+        if state.time_s < self.start_s:
+            return self.balance.compute(state, reference)
+        kin = self.balance.kin
+        kin.update(state.q, state.v)
+        robot = self.balance.robot
+        stance_sl, swing_sl = robot.group_slices[self.stance], robot.group_slices[self.swing]
+        p = kin.site_positions[stance_sl].mean(axis=0)
+        swing_pos = kin.site_positions[swing_sl].mean(axis=0)
+        self._maybe_exchange(state, swing_pos, p, kin.com, kin.com_velocity)
+        stance_sl = robot.group_slices[self.stance]
+        p = kin.site_positions[stance_sl].mean(axis=0)
+        position, velocity = self.swing_target(kin.com, kin.com_velocity, p)
+        kp, kd = self.config.swing_gains
+        heading = reference.base_rotation
+        target = FloatingPointTarget(self.swing, position, velocity, PDGains(kp, kd),
+                                     rotation=heading, compensate_force=False)
+        floating = (target,)
+        if state.contact_flags and not state.contact_flags.get(self.stance, True):
+            # the stance foot left the ground (a push, a bounce): no stance torques for it
+            # (the balance layer gates it by its contact flag); bring it back down instead
+            down = FloatingPointTarget(self.stance, np.array([p[0], p[1], 0.0]), np.zeros(3),
+                                       PDGains(kp, kd), rotation=heading,
+                                       compensate_force=False)
+            floating = (target, down)
+        ref = BalanceReference(
+            com_position=np.array([kin.com[0], kin.com[1], reference.com_position[2]]),
+            com_velocity=np.array([*reference.com_velocity[:2], 0.0]),
+            torso_rotation=reference.torso_rotation,
+            torso_angular_velocity=reference.torso_angular_velocity,
+            base_rotation=heading, support_groups=(self.stance,), floating_points=floating)
+        return self.balance.compute(state, ref, update_kinematics=False)

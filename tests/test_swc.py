@@ -1,0 +1,73 @@
+"""Symmetric Walking Control: eq. 22's geometry, the clearance, the exchange, a short walk."""
+
+import numpy as np
+import pytest
+
+from qpforce import RobotState, simulate, solvers
+from qpforce.controller import BalanceController
+from qpforce.metrics import compute_metrics
+from qpforce.scenarios import make_scenario
+from qpforce.swc import SWCConfig, SymmetricWalkingController
+
+
+@pytest.fixture(scope="module")
+def swc(model1):
+    return SymmetricWalkingController(BalanceController(model1, solvers.make("pinv")),
+                                      SWCConfig(stride_m=0.2, clearance_m=0.05))
+
+
+def test_swing_target_is_symmetric_to_the_stance_point(swc):
+    """Eq. 22 rows 1-2: r_Q,xy = -r_P,xy (from the CoM); row 3 (sign fixed): z_Q above P."""
+    rng = np.random.default_rng(2)
+    for _ in range(20):
+        com = np.array([*rng.uniform(-0.2, 0.2, 2), 0.8])
+        p = np.array([*rng.uniform(-0.2, 0.2, 2), 0.0])
+        q, _ = swc.swing_target(com, rng.normal(size=3), p)
+        np.testing.assert_allclose(q[:2] - com[:2], -(p[:2] - com[:2]), atol=1e-12)
+        assert q[2] >= p[2]  # the misprinted sign would put the foot below the ground
+
+
+def test_clearance_is_linear_and_zero_at_the_stride(swc):
+    assert swc.clearance(0.0)[0] == pytest.approx(0.05)
+    assert swc.clearance(0.1)[0] == pytest.approx(0.025)
+    assert swc.clearance(0.2)[0] == 0.0 and swc.clearance(0.3)[0] == 0.0
+    # lateral separation of the feet does not count toward the stride
+    assert swc.distance(np.array([0.0, -0.11]), np.array([0.0, 0.0])) == pytest.approx(0.0)
+    assert swc.distance(np.array([0.2, -0.11]), np.array([0.0, 0.0])) == pytest.approx(0.2)
+
+
+def test_landing_velocity_is_braked(swc):
+    com, p = np.array([0.1, 0.0, 0.8]), np.zeros(3)  # d = 0.2 = stride: touchdown
+    _, v_land = swc.swing_target(com, np.array([0.5, 0.0, 0.0]), p)
+    com_mid = np.array([0.0, 0.0, 0.8])  # d = 0: highest point, full mirrored speed
+    _, v_mid = swc.swing_target(com_mid, np.array([0.5, 0.0, 0.0]), p)
+    assert abs(v_land[0]) < 1e-9 and v_mid[0] == pytest.approx(1.0)
+
+
+def test_exchange_conditions(model1):
+    ctrl = SymmetricWalkingController(BalanceController(model1, solvers.make("pinv")),
+                                      SWCConfig(stride_m=0.2))
+    p = np.array([0.0, 0.055, 0.0])
+    com, v = np.array([0.1, 0.0, 0.8]), np.array([0.5, 0.0, 0.0])
+    state = RobotState(np.zeros(model1.nq), np.zeros(model1.nv), 1.0,
+                       {"left_foot": True, "right_foot": True})
+    ctrl._maybe_exchange(state, np.array([0.1, -0.055, 0.05]), p, com, v)  # foot still up
+    assert ctrl.stance == "left_foot"
+    ctrl._maybe_exchange(state, np.array([0.15, -0.055, 0.0]), p, com, v)  # short of stride
+    assert ctrl.stance == "left_foot"
+    ctrl._maybe_exchange(state, np.array([0.2, -0.055, 0.0]), p, com, -v)  # CoM coming back
+    assert ctrl.stance == "left_foot"
+    ctrl._maybe_exchange(state, np.array([0.2, -0.055, 0.0]), p, com, v)
+    assert ctrl.stance == "right_foot" and ctrl.swing == "left_foot" and ctrl.steps == 1
+
+
+def test_short_walk_does_not_fall(model1):
+    """A push starts SWC walking; it keeps alternating steps and stays up for 6 s."""
+    log = simulate(model1, make_scenario("driven-walk", pushes=()), solvers.make("pinv"), 6.0)
+    m = compute_metrics(log)
+    assert not m["fell"]
+    assert m["steps"] >= 8
+    assert log["com"][-1, 0] > 1.0  # it went somewhere: more than 1 m forward
+    contact = log["foot_contact"]
+    assert contact[:, 0].any() and contact[:, 1].any() and (~contact[3000:]).any(axis=0).all()
+    assert abs(m["heading_error_rad"]) < 0.2
