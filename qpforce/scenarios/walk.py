@@ -57,7 +57,7 @@ class WalkScenario:
     def __init__(self, name: str = "driven-walk", **config):
         self.name = name
         if "pushes" in config:
-            config["pushes"] = tuple(tuple(p) for p in config["pushes"])
+            config["pushes"] = tuple(tuple(p) for p in (config["pushes"] or ()))
         self.config = WalkConfig(**config)
         self.default_duration_s = self.config.duration_s
 

@@ -1,0 +1,28 @@
+#!/usr/bin/env bash
+# Re-run every measurement quoted in the README into $1 (default runs/readme). Sequential on
+# purpose: the timings are only comparable when nothing else runs. About 6 minutes.
+set -euo pipefail
+OUT="${1:-runs/readme}"
+mkdir -p "$OUT"
+run() { local name="$1"; shift; qpforce run "$@" --quiet --out "$OUT/$name" | head -1; }
+run squat_default squat --duration 10
+run squat_ff squat --duration 10 --feedforward
+run squat_stiff squat --duration 10 --gains stiff
+run squat_m12 squat --duration 10 --plant-mass-scale 1.2
+run squat_nobase squat --duration 20 --no-base-attitude
+for d in pinv qp-unilateral/proxqp qp-pyramid/proxqp qp-pyramid/daqp qp-pyramid/osqp socp-cone; do
+    run "squat_${d//\//_}" squat --duration 10 --distributor "$d"
+done
+for d in pinv qp-pyramid/daqp socp-cone; do
+    run "slip_${d//\//_}" squat --gains stiff --mu 0.1 --push 3:200,0,0:0.1 --duration 6 --distributor "$d"
+done
+run slip_outer squat --gains stiff --mu 0.1 --push 3:200,0,0:0.1 --duration 6 \
+    --distributor qp-pyramid/daqp --distributor-option pyramid=outer
+run reach_pinv reach --duration 15
+run reach_daqp reach --duration 15 --distributor qp-pyramid/daqp
+run energy squat --gcomp-only --set squat_amplitude_m=0 --set torso_pitch_amplitude_rad=0 \
+    --push 1.0:60,0,0:0.1 --duration 3 --energy
+run walk_driven driven-walk --duration 25
+run walk_driven_nopush driven-walk --duration 10 --set pushes=none
+run walk_speed speed-walk --duration 12
+qpforce bench --duration 3 --json "$OUT/bench.json" | grep -v timing
