@@ -19,6 +19,17 @@ def _push_markers(ax, log: SimulationLog) -> None:
         ax.axvspan(p.start_s, p.start_s + p.duration_s, color="tab:red", alpha=0.15, lw=0)
 
 
+def _finish(fig, log: SimulationLog, path: str | Path, title: str | None = None) -> Path:
+    """Title (scenario / distributor / robot, FELL if it fell), layout, save, close."""
+    fig.suptitle(title or f"{log.scenario} / {log.distributor} / {log.robot}"
+                 + ("  (FELL)" if log.fell else ""))
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def _min_span(ax, span: float = 0.01) -> None:
     """Keep a readable y range when a signal is flat (e.g. y = 1e-17 in a symmetric run)."""
     lo, hi = ax.get_ylim()
@@ -56,13 +67,7 @@ def squat_figure(log: SimulationLog, path: str | Path, title: str | None = None)
     ax.legend(loc="upper right", fontsize=8, ncol=2)
     for ax in axes[-1]:
         ax.set_xlabel("time [s]")
-    fig.suptitle(title or f"{log.scenario} / {log.distributor} / {log.robot}"
-                 + ("  (FELL)" if log.fell else ""))
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _finish(fig, log, path, title)
 
 
 def reach_figure(log: SimulationLog, path: str | Path) -> Path:
@@ -95,13 +100,7 @@ def reach_figure(log: SimulationLog, path: str | Path) -> Path:
     ax.legend(loc="upper right", fontsize=8)
     for ax in axes[-1]:
         ax.set_xlabel("time [s]")
-    fig.suptitle(f"{log.scenario} / {log.distributor} / {log.robot}"
-                 + ("  (FELL)" if log.fell else ""))
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _finish(fig, log, path)
 
 
 def scenario_figure(log: SimulationLog, path: str | Path) -> Path:

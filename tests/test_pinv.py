@@ -8,16 +8,11 @@ from hypothesis import strategies as st
 from qpforce import ContactProblem, ZMPOutsideSupportError, solvers
 from qpforce.solvers import distribution_matrix, moment_distribution_matrix, right_pseudo_inverse
 
+from .helpers import double_support
+
 PINV = solvers.make("pinv")
 
 
-def double_support(x0=0.0, y_sep=0.11):
-    """8 sole corners of Model I's feet, ankles at x0, 0.10 x 0.15 m soles."""
-    pts = []
-    for y in (y_sep / 2, -y_sep / 2):
-        for dx, dy in ((0.10, 0.05), (0.10, -0.05), (-0.05, -0.05), (-0.05, 0.05)):
-            pts.append([x0 + dx, y + dy, 0.0])
-    return np.array(pts)
 
 
 def single_support():

@@ -9,17 +9,14 @@ from qpforce import ContactProblem, DistributionStatus, InvalidOptionError, solv
 from qpforce.solvers.backends import available_backends
 from qpforce.solvers.formulation import ConstraintCache, build
 
+from .helpers import double_support
+
 QP_BACKENDS = [name for name, ok in available_backends().items() if ok]
 FAST = [b for b in ("proxqp", "daqp", "osqp") if b in QP_BACKENDS]
 FORMULATIONS = ["qp-unilateral", "qp-pyramid"]
 
 
-def feet(x0=0.0, y_sep=0.11):
-    pts = []
-    for y in (y_sep / 2, -y_sep / 2):
-        for dx, dy in ((0.10, 0.05), (0.10, -0.05), (-0.05, -0.05), (-0.05, 0.05)):
-            pts.append([x0 + dx, y + dy, 0.0])
-    return np.array(pts)
+feet = double_support
 
 
 COM = np.array([0.01, 0.0, 0.79])
