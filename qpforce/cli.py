@@ -155,6 +155,20 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_push_study(args: argparse.Namespace) -> int:
+    from .pushstudy import PushStudy, format_table, run_push_study
+
+    study = PushStudy(args.scenario, tuple(args.distributors.split(",")), args.directions,
+                      args.max_force, args.push_time, args.push_duration, args.settle,
+                      args.resolution, args.gains)
+    for name in study.distributors:
+        solvers.make(name)
+    result = run_push_study(study, args.out)
+    print(format_table(result))
+    print(f"wrote {Path(args.out) / 'push_study.json'}, {Path(args.out) / 'push_study.png'}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="qpforce", description="Passivity-based full-body force control (Hyon & Cheng 2006)")
@@ -226,6 +240,18 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--rerun-errors", action="store_true", help="run cells that raised again")
     c.add_argument("--no-report", action="store_true", help="only the results table")
     c.set_defaults(func=_cmd_compare)
+    ps = sub.add_parser("push-study", help="largest push survived against direction (polar)")
+    ps.add_argument("--scenario", default="squat")
+    ps.add_argument("--distributors", default="pinv,qp-pyramid/daqp")
+    ps.add_argument("--directions", type=int, default=8)
+    ps.add_argument("--max-force", type=float, default=1500.0, help="upper bound [N]")
+    ps.add_argument("--push-time", type=float, default=3.0, help="push start [s]")
+    ps.add_argument("--push-duration", type=float, default=0.1, help="[s]")
+    ps.add_argument("--settle", type=float, default=3.0, help="time after the push [s]")
+    ps.add_argument("--resolution", type=float, default=25.0, help="bisection resolution [N]")
+    ps.add_argument("--gains", default="paper", choices=sorted(GAIN_PRESETS))
+    ps.add_argument("--out", default="runs/push-study")
+    ps.set_defaults(func=_cmd_push_study)
     return parser
 
 

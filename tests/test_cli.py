@@ -52,3 +52,20 @@ def test_bench_json(tmp_path, capsys):
     assert result["distributors"][1]["yardstick"]["name"] == "qp-pyramid/qpsolvers:daqp"
     assert result["closed_loop"][0]["real_time_factor"] > 0
     assert "median" in capsys.readouterr().out
+
+
+def test_push_study_bisects(tmp_path):
+    from qpforce.pushstudy import PushStudy, largest_push, run_push_study
+
+    study = PushStudy("squat", ("pinv",), n_directions=2, max_force_N=400.0, push_time_s=1.0,
+                      settle_s=1.5, resolution_N=50.0, gains="stiff")
+    result = run_push_study(study, tmp_path, progress=False)
+    forward, backward = result["largest_push_N"]["pinv"]
+    assert 0 < backward < forward <= 400.0  # the heel is closer to the ankle than the toe
+    assert (tmp_path / "push_study.png").stat().st_size > 5000
+    # the bisection brackets the threshold: a bit more than the answer falls
+    from qpforce.pushstudy import survives
+
+    assert survives(study, "pinv", np.array([-backward, 0.0]))
+    assert not survives(study, "pinv", np.array([-(backward + 50.0), 0.0]))
+    assert largest_push(study, "pinv", np.pi) == backward
