@@ -131,3 +131,16 @@ def test_tsid_baseline_row(tmp_path):
     assert rows["tsid"]["com_rms_z_m"] < 0.01 and rows["tsid"]["tick_median_us"] > 0
     md, _ = report(results)
     assert "ratio qpforce / TSID" in md.read_text()
+
+
+def test_report_includes_a_push_study(tmp_path):
+    from qpforce.pushstudy import PushStudy, run_push_study
+
+    results = run(Grid(("squat",), ("pinv",), duration_s=SHORT), tmp_path, progress=False)
+    study = PushStudy("squat", ("pinv",), n_directions=2, max_force_N=200.0, push_time_s=0.5,
+                      settle_s=1.0, resolution_N=100.0, gains="stiff")
+    run_push_study(study, tmp_path / "push-study", progress=False)
+    md, html = report(results)
+    text = md.read_text()
+    assert "## Push robustness: squat" in text and "| pinv |" in text
+    assert html.read_text().count("data:image/png;base64,") >= 3

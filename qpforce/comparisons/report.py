@@ -6,6 +6,7 @@ from __future__ import annotations
 import base64
 import html
 import io
+import json
 import platform
 from collections import defaultdict
 from datetime import datetime, timezone
@@ -18,6 +19,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from ..gains import PAPER_GAINS  # noqa: E402
+from ..pushstudy import polar_figure  # noqa: E402
 from .runner import Results, atomic_write_text  # noqa: E402
 
 PAPER_REFERENCE = {
@@ -27,6 +29,13 @@ PAPER_REFERENCE = {
               ("joint damping d_legs / d_torso", "2 / 8", "same"),
               ("CoM height motion", "sinusoid (amplitude not stated)", "8 cm p-p at 0.5 Hz"),
               ("torso motion", "swinging for 1-3 s", "+-0.2 rad pitch at 0.5 Hz")],
+    "driven-walk": [("switching stride", "0.15 m fixed", "0.20 m (DESIGN Sec. 5b)"),
+                    ("CoM height", "0.8 m", "0.8 m"),
+                    ("pushes on the base link, 0.1 s", "1500 N front, 1500 N back, 1000 N left, "
+                     "1000 N right, 500 N left", "the same, 4 s apart from t = 5 s"),
+                    ("walking speed", "about 0.5 m/s, steady", "started at 0.45 m/s, decays")],
+    "speed-walk": [("desired speed", "1 m/s", "1 m/s"),
+                   ("push", "-1500 N at 4-4.1 s", "the same")],
     "reach": [("swing-foot gains (eq. 14)", "(1000, 10)", "same"),
               ("swing target", "0.2 Hz sinusoids in x, y, z", "0.2 Hz: 10 / 5 / 3 cm"),
               ("CoM height", "not controlled, damped with K_DC", "K_PC = 0, K_DC = 500"),
@@ -249,6 +258,22 @@ def report(results: Results, out_dir: str | Path | None = None) -> tuple[Path, P
                       f"{scenario}: overlaid time series")
             doc.image(_solve_time_figure(scenario, logs), f"{scenario}_solve_times.png",
                       f"{scenario}: solve-time distributions")
+    for study_path in sorted(results.out_dir.glob("**/push_study.json")):
+        study = json.loads(study_path.read_text())
+        doc.h(2, f"Push robustness: {study['study']['scenario']} "
+                 f"({study_path.parent.relative_to(results.out_dir) or '.'})")
+        dirs = [f"{d:.0f} deg" for d in study["directions_deg"]]
+        doc.table(["distributor", *dirs],
+                  [[name, *(f"{v:.0f}" for v in values)]
+                   for name, values in study["largest_push_N"].items()])
+        doc.p("Largest 0.1 s push on the pelvis survived [N] against its direction "
+              "(0 deg = +x); the paper's walking survived 1500 N from the front and the back "
+              "and 1000 N from the sides.")
+        tmp = results.out_dir / ".push_study_polar.png"
+        polar_figure(study, tmp)
+        doc.blocks.append(("img", (f"push_study_{len(doc.blocks)}.png", tmp.read_bytes(),
+                                   "push robustness (polar)")))
+        tmp.unlink()
     if errors:
         doc.h(2, "Cells that raised")
         doc.table(["cell", "error"], [[r["key"], r.get("error", "")] for r in errors])
