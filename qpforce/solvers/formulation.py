@@ -128,9 +128,10 @@ class ConstraintCache:
     def rows(self, n_points: int, opts: FormulationOptions, mu: float, fmin_scaled: float
              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         key = (n_points, opts.kind, opts.faces, opts.pyramid, mu, fmin_scaled)
-        if key not in self._cache:
-            self._cache[key] = _contact_rows(n_points, opts, mu, fmin_scaled)
-        return self._cache[key]
+        rows = self._cache.get(key)
+        if rows is None:
+            rows = self._cache[key] = _contact_rows(n_points, opts, mu, fmin_scaled)
+        return rows
 
 
 def _contact_rows(n_points: int, opts: FormulationOptions, mu: float, fmin: float
@@ -181,17 +182,20 @@ class QPBuilder:
         mu = opts.friction_coefficient(problem)
         fmin = opts.min_normal_force(problem) / scale
         a, h, g = self._workspace(alpha)
-        r = (problem.points_in_world - problem.com_in_world) * (1.0 / opts.moment_scale_m)
-        a[3, 1::3], a[3, 2::3] = -r[:, 2], r[:, 1]
-        a[4, 0::3], a[4, 2::3] = r[:, 2], -r[:, 0]
-        a[5, 0::3], a[5, 1::3] = -r[:, 1], r[:, 0]
-        b = np.empty(6)
-        b[:3] = force
-        b[3:] = problem.moment * (1.0 / opts.moment_scale_m)
-        b *= 1.0 / scale
+        inv_l = 1.0 / opts.moment_scale_m
+        r = (problem.points_in_world - problem.com_in_world) * inv_l
+        rt = r.T
+        a[3, 1::3] = -rt[2]
+        a[3, 2::3] = rt[1]
+        a[4, 0::3] = rt[2]
+        a[4, 2::3] = -rt[0]
+        a[5, 0::3] = -rt[1]
+        a[5, 1::3] = rt[0]
+        inv_s = 1.0 / scale
+        b = np.concatenate([force * inv_s, problem.moment * (inv_l * inv_s)])
         if x_ref_forces is None:
             x_ref_forces = reference_forces(problem)
-        x_ref = x_ref_forces.reshape(-1) * (1.0 / scale)
+        x_ref = x_ref_forces.reshape(-1) * inv_s
         c, lo, hi = self.cache.rows(alpha, opts, mu, fmin)
         if opts.torque_limits:
             c, lo, hi = _with_torque_rows(problem, c, lo, hi, scale)

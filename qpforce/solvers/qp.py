@@ -104,7 +104,7 @@ class QPDistributor:
         """Largest constraint violation in scaled units (fraction of |F| for force rows, of
         the limit for torque rows)."""
         cx = qp.C @ x
-        worst = max(float(np.max(cx - qp.u)), float(np.max(qp.l - cx)), 0.0)
+        worst = max(float(np.maximum(cx - qp.u, qp.l - cx).max()), 0.0)
         if self.options.kind == "cone":
             xs = x.reshape(-1, 3)
             cone = np.sqrt(xs[:, 0] ** 2 + xs[:, 1] ** 2) - qp.mu * xs[:, 2]
