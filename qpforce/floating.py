@@ -41,6 +41,10 @@ class FloatingPointTarget:
             environment (the ground must supply it); for a free swing limb f_F is internal
             and compensating it drives the CoM along with the limb (measured in the reach:
             CoM RMS 19 mm with, 6 mm without), so swing targets may switch it off.
+        compensate_moment: add (r_F - c) x f_F (and the orientation PD's moment) to the
+            desired contact moment (eq. 20 generalised). For a fast swing the moment is large
+            (hundreds of N m in walking: the ZMP would move by decimetres) and, being internal,
+            better left to the base attitude feedback.
     """
 
     group: str
@@ -51,6 +55,7 @@ class FloatingPointTarget:
     orientation_gains: PDGains = FOOT_ORIENTATION_GAINS
     feedforward_force: np.ndarray | None = None
     compensate_force: bool = True
+    compensate_moment: bool = True
 
 
 @dataclass
@@ -90,13 +95,15 @@ def floating_terms(kin, robot, targets: tuple[FloatingPointTarget, ...], v: np.n
         tau += (jacobian[:, 6:] - kin.com_jacobian[:, 6:]).T @ f
         if target.compensate_force:
             force_sum += f
-        moment += _cross(position - kin.com, f)
+        if target.compensate_moment:
+            moment += _cross(position - kin.com, f)
         if target.rotation is not None:
             rotation, omega, ang_jac = kin.group_frame(target.group, v)
             m = attitude_pd_moment(rotation, omega, target.rotation, np.zeros(3),
                                    target.orientation_gains._kp, target.orientation_gains._kd)
             tau += ang_jac[:, 6:].T @ m
-            moment += m
+            if target.compensate_moment:
+                moment += m
         forces[target.group] = f
         positions[target.group] = position
     return FloatingTerms(force_sum, moment, tau, forces, positions)
