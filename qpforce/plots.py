@@ -128,9 +128,3 @@ def energy_figure(log: SimulationLog, path: str | Path) -> Path:
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
-
-
-def tracking_summary(log: SimulationLog) -> str:
-    e = log["com"] - log["com_ref"]
-    rms = np.sqrt(np.mean(e**2, axis=0)) * 1e3
-    return f"CoM RMS x/y/z = {rms[0]:.1f}/{rms[1]:.1f}/{rms[2]:.1f} mm"

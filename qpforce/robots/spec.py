@@ -7,7 +7,6 @@ robot (pinocchio, from the same MJCF the plant loads), with index maps and actua
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -136,7 +135,3 @@ class RobotModel:
                 lo, hi = mj_model.actuator_ctrlrange[a]
                 limits[self.joint_names.index(joint)] = gear * max(abs(lo), abs(hi))
         return limits
-
-    @cached_property
-    def actuator_joint_order(self) -> list[str]:
-        return list(self.joint_names)

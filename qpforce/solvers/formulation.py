@@ -247,36 +247,3 @@ def clip_to_constraints(forces: np.ndarray, mu: float, fmin: float) -> np.ndarra
     if np.any(over):
         out[over, :2] *= (limit[over] / tangential[over])[:, None]
     return out
-
-
-@dataclass(frozen=True)
-class Residuals:
-    """Constraint violations of a solution [N, or N m for torques]."""
-
-    normal: float  # max(f_min - f_z, 0)
-    friction: float  # max(|f_t| - mu f_z, 0) for the cone / faces for the pyramid
-    torque: float
-    wrench: float  # || A f - w || (force rows N, moment rows N m)
-
-
-def residuals(problem: ContactProblem, forces: np.ndarray, opts: FormulationOptions) -> Residuals:
-    mu = opts.friction_coefficient(problem)
-    fmin = opts.min_normal_force(problem)
-    normal = float(np.max(np.maximum(fmin - forces[:, 2], 0.0)))
-    friction = 0.0
-    if opts.kind == "cone":
-        friction = float(np.max(np.linalg.norm(forces[:, :2], axis=1) - mu * forces[:, 2]))
-    elif opts.kind == "pyramid":
-        mu_k = mu * (np.cos(np.pi / opts.faces) if opts.pyramid == "inner" else 1.0)
-        t = 2 * np.pi * np.arange(opts.faces) / opts.faces
-        faces = forces[:, 0:1] * np.cos(t) + forces[:, 1:2] * np.sin(t) - mu_k * forces[:, 2:3]
-        friction = float(np.max(faces))
-    friction = max(friction, 0.0)
-    torque = 0.0
-    if opts.torque_limits and problem.joint_torque_map is not None:
-        tau = problem.joint_torque_offset_Nm + problem.joint_torque_map @ forces.reshape(-1)
-        torque = float(np.max(np.maximum(np.abs(tau) - problem.joint_torque_limits_Nm, 0.0)))
-    a = wrench_matrix(problem.points_in_world, problem.com_in_world)
-    wrench = float(np.linalg.norm(a @ forces.reshape(-1)
-                                  - np.concatenate([problem.force_in_world, problem.moment])))
-    return Residuals(normal, friction, torque, wrench)

@@ -155,12 +155,6 @@ class ContactProblem:
         return float(self.points_in_world[:, 2].mean())
 
     @cached_property
-    def is_coplanar_horizontal(self) -> bool:
-        """True when all points lie on one horizontal plane (within 1 mm)."""
-        z = self.points_in_world[:, 2]
-        return bool(z.max() - z.min() <= 1e-3)
-
-    @cached_property
     def support_polygon(self) -> SupportPolygon:
         if self.support is not None:
             return self.support

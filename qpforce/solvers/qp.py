@@ -118,15 +118,3 @@ class QPDistributor:
         """Never NaN: the closed form clipped to the constraints, marked FAILED."""
         forces = clip_to_constraints(reference, mu, fmin)
         return Distribution(forces, DistributionStatus.FAILED, time.perf_counter() - start, info)
-
-
-def qp_unilateral(**options) -> QPDistributor:
-    return QPDistributor("unilateral", **options)
-
-
-def qp_pyramid(**options) -> QPDistributor:
-    return QPDistributor("pyramid", **options)
-
-
-def socp_cone(**options) -> QPDistributor:
-    return QPDistributor("cone", **options)
