@@ -94,19 +94,6 @@ class QPData:
         return self.H.shape[0]
 
 
-def wrench_matrix(points_in_world: np.ndarray, com_in_world: np.ndarray) -> np.ndarray:
-    """A (6, 3 alpha): [sum_j f_j; sum_j (p_j - c) x f_j]."""
-    r = points_in_world - com_in_world
-    n = len(r)
-    a = np.zeros((6, 3 * n))
-    for axis in range(3):
-        a[axis, axis::3] = 1.0
-    a[3, 1::3], a[3, 2::3] = -r[:, 2], r[:, 1]
-    a[4, 0::3], a[4, 2::3] = r[:, 2], -r[:, 0]
-    a[5, 0::3], a[5, 1::3] = -r[:, 1], r[:, 0]
-    return a
-
-
 def reference_forces(problem: ContactProblem) -> np.ndarray:
     """The closed form on the ZMP projected onto the support polygon (zero if F_z <= 0)."""
     force = problem.force_in_world
