@@ -8,7 +8,7 @@ distributors. Layers: state -> GAF (eqs. 13, 23) -> distribution (eqs. 9-11, 16-
 
 from __future__ import annotations
 
-from . import robots, scenarios, solvers
+from . import comparisons, metrics, robots, scenarios, solvers
 from .contacts import SupportPolygon, convex_hull_indices
 from .controller import (
     BalanceController,
@@ -44,5 +44,6 @@ __all__ = [
     "ModelError", "MujocoPlant", "PDGains", "Push", "QPForceError", "RobotState",
     "SimulationLog", "SolverError", "SupportPolygon", "TorqueLayer", "UnknownNameError",
     "ZMPOutsideSupportError", "convex_hull_indices", "mujoco_to_pinocchio",
-    "pinocchio_to_mujoco", "robots", "scenarios", "simulate", "solvers",
+    "comparisons", "metrics", "pinocchio_to_mujoco", "robots", "scenarios", "simulate",
+    "solvers",
 ]
