@@ -16,6 +16,7 @@ import numpy as np
 from .attitude import orientation_error, rpy_of
 from .contacts import SupportPolygonCache
 from .controller import BalanceController, ControllerConfig
+from .errors import ConfigError
 from .plant import MujocoPlant, Push
 from .robots.spec import RobotModel
 from .scenarios.base import Scenario
@@ -86,6 +87,9 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor,
     all_pushes = list(scenario.pushes()) + list(pushes or [])
     plant.add_pushes(all_pushes)
     duration = scenario.default_duration_s if duration_s is None else float(duration_s)
+    if not np.isfinite(duration) or duration < plant.dt:
+        raise ConfigError(f"duration must be a finite number >= one time step ({plant.dt} s), "
+                          f"got {duration_s!r}")
     n = int(round(duration / plant.dt))
     groups = list(robot.groups)
     s = {k: np.zeros((n, *shape)) for k, shape in _SERIES_SHAPES.items()}

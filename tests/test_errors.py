@@ -84,3 +84,12 @@ def test_cli_reports_errors_without_traceback(capsys, tmp_path):
     assert main(["run", "squat", "--push", "bad", "--out", str(tmp_path)]) == 2
     assert main(["run", "squat", "--plant-mass-scale", "0", "--duration", "0.01",
                  "--out", str(tmp_path), "--quiet"]) == 2
+
+
+def test_bad_durations_and_scenario_settings(tmp_path, capsys):
+    for args in (["--duration", "-1"], ["--duration", "0"], ["--duration", "nan"],
+                 ["--set", "squat_amplitude_m=abc"], ["--set", "com_feedforward=3"],
+                 ["--set", "no_such_setting=1"]):
+        assert main(["run", "squat", *args, "--quiet", "--out", str(tmp_path)]) == 2, args
+    err = capsys.readouterr().err
+    assert "one time step" in err and "finite number" in err and "true or false" in err

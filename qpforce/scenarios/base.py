@@ -65,6 +65,26 @@ def make_scenario(name: str, **config) -> Scenario:
         raise ConfigError(f"scenario {name!r}: {exc}") from None
 
 
+def validate_config(config) -> None:
+    """Raise :class:`ConfigError` when a numeric field of a scenario config is not a finite
+    number (e.g. ``--set squat_amplitude_m=abc``) or a bool field is not a bool."""
+    import dataclasses
+
+    for f in dataclasses.fields(config):
+        value = getattr(config, f.name)
+        kind = str(f.type)
+        if kind in ("float", "int") or kind.startswith("float |"):
+            if value is None and "None" in kind:
+                continue
+            if isinstance(value, bool) or not isinstance(value, (int, float)) \
+                    or not np.isfinite(value):
+                raise ConfigError(f"{type(config).__name__}.{f.name} must be a finite number, "
+                                  f"got {value!r}")
+        elif kind == "bool" and not isinstance(value, bool):
+            raise ConfigError(f"{type(config).__name__}.{f.name} must be true or false, "
+                              f"got {value!r}")
+
+
 def smoothstep(t: float, t0: float, ramp_s: float) -> tuple[float, float, float]:
     """C2 ramp 0 -> 1 over [t0, t0 + ramp_s]: value, first and second derivatives."""
     if ramp_s <= 0:

@@ -21,7 +21,7 @@ from ..gains import PDGains
 from ..plant import Push
 from ..robots.posture import standing_configuration
 from ..robots.spec import RobotModel
-from .base import ramped_sine, smoothstep
+from .base import ramped_sine, smoothstep, validate_config
 
 
 @dataclass(frozen=True)
@@ -65,6 +65,9 @@ class ReachConfig:
     swing_gains: tuple[float, float] = (1000.0, 10.0)
     compensate_swing_force: bool = False
     duration_s: float = 15.0
+
+    def __post_init__(self) -> None:
+        validate_config(self)
 
 
 class ReachScenario:

@@ -15,7 +15,7 @@ from ..controller import BOTH_FEET, BalanceReference, ControllerConfig
 from ..plant import Push
 from ..robots.posture import standing_configuration
 from ..robots.spec import RobotModel
-from .base import ramped_sine
+from .base import ramped_sine, validate_config
 
 
 @dataclass(frozen=True)
@@ -45,6 +45,9 @@ class SquatConfig:
     ramp_s: float = 1.0
     com_feedforward: bool = False
     duration_s: float = 10.0
+
+    def __post_init__(self) -> None:
+        validate_config(self)
 
 
 class SquatScenario:

@@ -19,6 +19,7 @@ from ..plant import Push
 from ..robots.posture import standing_configuration
 from ..robots.spec import RobotModel
 from ..swc import SWCConfig, SymmetricWalkingController
+from .base import validate_config
 
 PAPER_DRIVEN_PUSHES = (
     (-1500.0, 0.0), (1500.0, 0.0), (0.0, -1000.0), (0.0, 1000.0), (0.0, -500.0))
@@ -49,6 +50,9 @@ class WalkConfig:
     push_duration_s: float = 0.1
     swc: SWCConfig = field(default_factory=lambda: SWCConfig(stride_m=0.20))
     duration_s: float = 25.0
+
+    def __post_init__(self) -> None:
+        validate_config(self)
 
 
 class WalkScenario:
