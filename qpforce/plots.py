@@ -103,8 +103,51 @@ def reach_figure(log: SimulationLog, path: str | Path) -> Path:
     return _finish(fig, log, path)
 
 
+def walk_figure(log: SimulationLog, path: str | Path) -> Path:
+    """Fig. 11(c)/12-like: CoM velocities with the pushes marked, torso and base attitude,
+    the path on the ground with the stance feet."""
+    t = log["t"]
+    fig, axes = plt.subplots(2, 2, figsize=(11, 7))
+    ax = axes[0, 0]
+    ax.plot(t, log["com_velocity"][:, 0], label="$\\dot x_C$")
+    ax.plot(t, log["com_velocity"][:, 1], label="$\\dot y_C$")
+    if np.any(log["com_velocity_ref"][:, 0]):
+        ax.plot(t, log["com_velocity_ref"][:, 0], "k--", lw=0.8, label="speed ref")
+    ax.set_ylabel("CoM velocity [m/s]")
+    ax.legend(fontsize=8)
+    ax = axes[1, 0]
+    for i, name in enumerate(("roll", "pitch", "yaw")):
+        ax.plot(t, log["torso_rpy"][:, i], label=f"torso {name}")
+    ax.plot(t, log["base_rpy"][:, 2], "k:", label="base yaw (heading)")
+    ax.set_ylabel("attitude [rad]")
+    ax.set_xlabel("time [s]")
+    ax.legend(fontsize=8, ncol=2)
+    for a in axes[:, 0]:
+        _push_markers(a, log)
+    ax = axes[0, 1]
+    ax.plot(log["com"][:, 0], log["com"][:, 1], label="CoM")
+    for gi, g in enumerate(log.groups):
+        down = log["foot_contact"][:, gi]
+        ax.plot(log["foot_position"][down, gi, 0], log["foot_position"][down, gi, 1], ".",
+                ms=1.5, label=f"{g} in contact")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.axis("equal")
+    ax.legend(fontsize=8)
+    ax = axes[1, 1]
+    ax.plot(t, log["com"][:, 2], label="$z_C$")
+    ax.plot(t, log["com_ref"][:, 2], "--", label="$z_C$.d")
+    ax.set_ylabel("CoM height [m]")
+    ax.set_xlabel("time [s]")
+    ax.legend(fontsize=8)
+    return _finish(fig, log, path)
+
+
 def scenario_figure(log: SimulationLog, path: str | Path) -> Path:
-    """The figure that fits the scenario: Fig. 10-like with floating points, else Fig. 7."""
+    """The figure that fits the scenario: walking (steps counted) Fig. 11/12-like,
+    Fig. 10-like with floating points, else Fig. 7."""
+    if "steps" in log.counters:
+        return walk_figure(log, path)
     if np.isfinite(log["floating_reference"]).any():
         return reach_figure(log, path)
     return squat_figure(log, path)
