@@ -32,6 +32,22 @@ class Scenario(Protocol):
     def describe(self) -> dict: ...
 
 
+class ConfiguredScenario:
+    """Shared behaviour of the shipped scenarios: ``self.name`` and a frozen ``self.config``
+    dataclass; no pushes unless overridden."""
+
+    name: str
+    config: object
+
+    def pushes(self) -> list[Push]:
+        return []
+
+    def describe(self) -> dict:
+        from dataclasses import asdict
+
+        return {"name": self.name, **asdict(self.config)}
+
+
 @dataclass(frozen=True)
 class ScenarioEntry:
     name: str

@@ -10,7 +10,7 @@ kept); the horizontal CoM is regulated to the stance sole's centre (100, 50).
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pinocchio as pin
@@ -18,10 +18,9 @@ import pinocchio as pin
 from ..controller import BOTH_FEET, BalanceReference, ControllerConfig
 from ..floating import FloatingPointTarget
 from ..gains import PDGains
-from ..plant import Push
 from ..robots.posture import standing_configuration
 from ..robots.spec import RobotModel
-from .base import ramped_sine, smoothstep, validate_config
+from .base import ConfiguredScenario, ramped_sine, smoothstep, validate_config
 
 
 @dataclass(frozen=True)
@@ -70,7 +69,7 @@ class ReachConfig:
         validate_config(self)
 
 
-class ReachScenario:
+class ReachScenario(ConfiguredScenario):
     name = "reach"
 
     def __init__(self, **config):
@@ -154,9 +153,3 @@ class ReachScenario:
         kp[2] = 0.0  # CoM height only damped (Sec. V-B)
         gains = replace(g, com=PDGains(tuple(kp), tuple(kd)))
         return replace(base, gains=gains)
-
-    def pushes(self) -> list[Push]:
-        return []
-
-    def describe(self) -> dict:
-        return {"name": self.name, **asdict(self.config)}

@@ -6,16 +6,15 @@ torso pitch reference a sinusoid; amplitudes ramp in over ``ramp_s`` after ``sta
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from ..attitude import rotation_rpy
 from ..controller import BOTH_FEET, BalanceReference, ControllerConfig
-from ..plant import Push
 from ..robots.posture import standing_configuration
 from ..robots.spec import RobotModel
-from .base import ramped_sine, validate_config
+from .base import ConfiguredScenario, ramped_sine, validate_config
 
 
 @dataclass(frozen=True)
@@ -50,7 +49,7 @@ class SquatConfig:
         validate_config(self)
 
 
-class SquatScenario:
+class SquatScenario(ConfiguredScenario):
     name = "squat"
 
     def __init__(self, **config):
@@ -78,9 +77,3 @@ class SquatScenario:
 
     def controller_config(self, base: ControllerConfig) -> ControllerConfig:
         return replace(base, com_feedforward=base.com_feedforward or self.config.com_feedforward)
-
-    def pushes(self) -> list[Push]:
-        return []
-
-    def describe(self) -> dict:
-        return {"name": self.name, **asdict(self.config)}

@@ -9,7 +9,7 @@ at 4-4.1 s.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -19,7 +19,7 @@ from ..plant import Push
 from ..robots.posture import standing_configuration
 from ..robots.spec import RobotModel
 from ..swc import SWCConfig, SymmetricWalkingController
-from .base import validate_config
+from .base import ConfiguredScenario, validate_config
 
 PAPER_DRIVEN_PUSHES = (
     (-1500.0, 0.0), (1500.0, 0.0), (0.0, -1000.0), (0.0, 1000.0), (0.0, -500.0))
@@ -55,7 +55,7 @@ class WalkConfig:
         validate_config(self)
 
 
-class WalkScenario:
+class WalkScenario(ConfiguredScenario):
     """SWC walking; ``name`` is ``driven-walk`` or ``speed-walk``."""
 
     def __init__(self, name: str = "driven-walk", **config):
@@ -95,9 +95,6 @@ class WalkScenario:
         out = [Push(c.start_push_s, (c.start_push_N, 0.0, 0.0), 0.1)] if c.start_push_N else []
         out += [Push(t, (fx, fy, 0.0), c.push_duration_s) for t, fx, fy in c.pushes]
         return out
-
-    def describe(self) -> dict:
-        return {"name": self.name, **asdict(self.config)}
 
 
 def driven_walk(**config) -> WalkScenario:
