@@ -76,7 +76,7 @@ class MujocoPlant:
                          for g, b in robot.spec.contact_bodies.items()}
         self._group_of_body = {b: g for g, b in body_of_group.items()}
         self._body_of_group = body_of_group
-        self._foot_bodies = np.array(list(body_of_group.values()))
+        self._foot_bodies = np.array([body_of_group[g] for g in robot.foot_groups])
         self._is_foot_body = np.zeros(self.model.nbody, dtype=bool)
         self._is_foot_body[self._foot_bodies] = True
         self.groups = list(body_of_group)
@@ -136,8 +136,9 @@ class MujocoPlant:
 
     # -- measurements for analysis -------------------------------------------------------
     def contact_measurements(self) -> tuple[dict[str, np.ndarray], np.ndarray, float, bool]:
-        """Per-group ground force on the robot (world, N), the measured ZMP (x, y) [m] on the
-        floor, the total normal force [N], and whether a non-foot body touches the floor.
+        """Per-group contact force on the robot (world, N; hands included), the measured ZMP
+        (x, y) [m] of the feet on the floor, the feet's total normal force [N], and whether
+        a non-foot body touches the floor.
 
         From MuJoCo's per-body external contact wrenches (``cfrc_ext`` after
         ``mj_rnePostConstraint``), the state of the last step (what a foot F/T sensor gives).
@@ -148,8 +149,8 @@ class MujocoPlant:
         robot_geoms = np.where(geoms[:, 0] == self._floor, geoms[:, 1], geoms[:, 0])
         on_floor = (geoms == self._floor).any(axis=1)
         other = bool((on_floor & ~self._is_foot_body[m.geom_bodyid[robot_geoms]]).any())
+        per_group = {g: d.cfrc_ext[b, 3:].copy() for g, b in self._body_of_group.items()}
         wrench = d.cfrc_ext[self._foot_bodies]  # (torque, force) about subtree_com of the root
-        per_group = {g: wrench[i, 3:].copy() for i, g in enumerate(self.groups)}
         torque, force = wrench[:, :3].sum(axis=0), wrench[:, 3:].sum(axis=0)
         origin = d.subtree_com[m.body_rootid[self._foot_bodies[0]]]
         if force[2] > 1e-6:

@@ -1,4 +1,5 @@
-"""Model I: masses, and pinocchio vs MuJoCo kinematics from the same MJCF (DESIGN Sec. 3-4)."""
+"""Models I and II: masses, and pinocchio vs MuJoCo kinematics from the same MJCF (DESIGN
+Sec. 3-4)."""
 
 import mujoco
 import numpy as np
@@ -74,6 +75,31 @@ def _random_state(model1, rng):
     return q, v
 
 
+@pytest.fixture(scope="module", params=["model1", "model2"])
+def shipped(request):
+    robot = robots.load(request.param)
+    m = mujoco.MjModel.from_xml_path(str(robot.spec.mjcf_path))
+    return robot, m, mujoco.MjData(m)
+
+
+def test_model2_masses_and_joints(shipped):
+    robot, m, _ = shipped
+    if robot.spec.name != "model2":
+        pytest.skip("Model II only")
+    assert robot.n_joints == 31 and m.nu == 31
+    assert robot.mass_kg == pytest.approx(75.0, abs=1e-9)
+    for side in "lr":
+        assert _subtree_mass(m, f"{side}_hip_yaw_link") == pytest.approx(14.2, abs=1e-9)
+        assert _subtree_mass(m, f"{side}_shoulder_pitch_link") == pytest.approx(5.0, abs=1e-9)
+        arm = [j for j in robot.joint_names if j.startswith(side + "_")
+               and any(k in j for k in ("shoulder", "elbow", "wrist"))]
+        assert len(arm) == 7
+    trunk = _subtree_mass(m, "waist_yaw_link") - 10.0
+    assert trunk == pytest.approx(29.1, abs=1e-9)
+    assert robot.foot_groups == ("left_foot", "right_foot")
+    assert set(robot.groups) == {"left_foot", "right_foot", "left_hand", "right_hand"}
+
+
 def test_conversion_roundtrip(model1, rng):
     for _ in range(5):
         q, v = _random_state(model1, rng)
@@ -83,9 +109,9 @@ def test_conversion_roundtrip(model1, rng):
         np.testing.assert_allclose(v2, v, atol=1e-12)
 
 
-def test_pinocchio_matches_mujoco(model1, mj, rng):
+def test_pinocchio_matches_mujoco(shipped, rng):
     """CoM, CoM velocity (J_C v), contact-site positions and velocities (J v) agree to 1e-9."""
-    m, d = mj
+    model1, m, d = shipped
     kin = Kinematics(model1)
     jacp = np.zeros((3, m.nv))
     jacr = np.zeros((3, m.nv))

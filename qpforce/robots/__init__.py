@@ -8,10 +8,11 @@ from __future__ import annotations
 
 from ..errors import UnknownNameError
 from .model1 import MODEL1
+from .model2 import MODEL2
 from .posture import standing_configuration
 from .spec import RobotModel, RobotSpec
 
-_REGISTRY: dict[str, RobotSpec] = {MODEL1.name: MODEL1}
+_REGISTRY: dict[str, RobotSpec] = {MODEL1.name: MODEL1, MODEL2.name: MODEL2}
 
 
 def available() -> list[str]:
@@ -40,4 +41,4 @@ def load(name: str = "model1") -> RobotModel:
 
 
 __all__ = ["RobotModel", "RobotSpec", "available", "get_spec", "load", "register",
-           "standing_configuration", "MODEL1"]
+           "standing_configuration", "MODEL1", "MODEL2"]

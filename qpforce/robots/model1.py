@@ -2,24 +2,22 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
-from .spec import RobotSpec
-
-_MODELS = Path(__file__).parent / "models"
+from .spec import RobotSpec, models_dir
 
 
-def _sole(prefix: str) -> tuple[str, ...]:
-    return tuple(f"{prefix}_sole_{corner}" for corner in ("fo", "fi", "bi", "bo"))
+def corner_sites(prefix: str) -> tuple[str, ...]:
+    """Site names of a contact face's 4 corners: front-outer, front-inner, back-inner,
+    back-outer (counter-clockwise on the left side)."""
+    return tuple(f"{prefix}_{corner}" for corner in ("fo", "fi", "bi", "bo"))
 
 
 MODEL1 = RobotSpec(
     name="model1",
-    mjcf_path=_MODELS / "model1.xml",
+    mjcf_path=models_dir() / "model1.xml",
     base_body="pelvis",
     torso_body="torso",
     torso_joints=("waist_yaw", "waist_roll", "waist_pitch"),
-    contact_groups={"left_foot": _sole("l"), "right_foot": _sole("r")},
+    contact_groups={"left_foot": corner_sites("l_sole"), "right_foot": corner_sites("r_sole")},
     contact_bodies={"left_foot": "l_foot", "right_foot": "r_foot"},
     sagittal_chains={
         "left_foot": ("l_hip_pitch", "l_knee", "l_ankle_pitch"),

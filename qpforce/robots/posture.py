@@ -21,9 +21,10 @@ def _place(robot: RobotModel, kappa: float, lean: float) -> np.ndarray:
         q[robot.q_index(knee)] = kappa
         q[robot.q_index(ankle)] = -0.5 * kappa + lean
     pin.framesForwardKinematics(model, data, q)
-    feet = np.array([data.oMf[robot.frame_id(b)].translation
-                     for b in robot.spec.contact_bodies.values()])
-    sites_z = [data.oMf[robot.frame_id(s)].translation[2] for s in robot.site_names]
+    feet = np.array([data.oMf[robot.frame_id(robot.spec.contact_bodies[g])].translation
+                     for g in robot.foot_groups])
+    sites_z = [data.oMf[robot.frame_id(s)].translation[2]
+               for g in robot.foot_groups for s in robot.spec.contact_groups[g]]
     q[0] -= feet[:, 0].mean()
     q[1] -= feet[:, 1].mean()
     q[2] -= min(sites_z)

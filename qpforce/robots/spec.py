@@ -15,6 +15,11 @@ import pinocchio as pin
 from ..errors import ModelError
 
 
+def models_dir() -> Path:
+    """The folder of the MJCF models shipped with qpforce (package data)."""
+    return Path(__file__).parent / "models"
+
+
 @dataclass(frozen=True)
 class RobotSpec:
     """What qpforce needs to know about a humanoid besides its MJCF.
@@ -27,8 +32,10 @@ class RobotSpec:
         torso_joints: joints that carry the torso PD torque (eq. 24).
         contact_groups: contact group (limb) name -> sites at its contact points (sole corners).
         contact_bodies: contact group name -> the body whose geoms touch the ground.
-        sagittal_chains: contact group -> (hip pitch, knee, ankle pitch) joints, used only to
-            build the nominal standing posture.
+        sagittal_chains: foot contact group -> (hip pitch, knee, ankle pitch) joints, used
+            only to build the nominal standing posture; its keys are the *feet* (the groups
+            that stand on the floor), every other contact group (a hand) is placed by its
+            scenario.
         joint_damping_Nms: joint-name prefix -> damping d [N m s/rad] of eq. 12; the first
             matching prefix wins, ``"*"`` is the default.
         nominal_com_height_m: CoM height of the default standing posture [m].
@@ -85,6 +92,12 @@ class RobotModel:
                 self.frame_id(site)
                 self.site_names.append(site)
             self.group_slices[group] = slice(start, len(self.site_names))
+        unknown = set(spec.sagittal_chains) - set(spec.contact_groups)
+        if unknown or set(spec.contact_bodies) != set(spec.contact_groups):
+            raise ModelError(
+                f"robot {spec.name!r}: sagittal_chains keys {sorted(unknown)} are not contact "
+                f"groups, or contact_bodies does not name one body per contact group")
+        self.foot_groups: tuple[str, ...] = tuple(spec.sagittal_chains)
         self.base_joint_id = 1
         self.torso_joint_id = self.model.frames[self.frame_id(spec.torso_body)].parentJoint
         self.torso_v_indices = np.array([self.v_index(j) for j in spec.torso_joints])

@@ -24,7 +24,9 @@ class SquatConfig:
     1-3 sec").
 
     Attributes:
-        com_height_m: mean CoM height [m]; the robot starts standing at this height.
+        com_height_m: mean CoM height [m]; the robot starts standing at this height. None:
+            1 cm below the robot's nominal standing height (0.79 m for Model I, 0.75 m for
+            Model II), so that the knees are bent alike on every robot.
         squat_amplitude_m: half of the peak-to-peak CoM height motion [m].
         squat_frequency_hz: [Hz].
         torso_pitch_amplitude_rad: [rad].
@@ -35,7 +37,7 @@ class SquatConfig:
         duration_s: default duration [s].
     """
 
-    com_height_m: float = 0.79
+    com_height_m: float | None = None
     squat_amplitude_m: float = 0.04
     squat_frequency_hz: float = 0.5
     torso_pitch_amplitude_rad: float = 0.2
@@ -55,9 +57,13 @@ class SquatScenario(ConfiguredScenario):
     def __init__(self, **config):
         self.config = SquatConfig(**config)
         self.default_duration_s = self.config.duration_s
+        self.com_height_m = 0.79 if self.config.com_height_m is None \
+            else self.config.com_height_m
 
     def initial_state(self, robot: RobotModel) -> tuple[np.ndarray, np.ndarray]:
-        q = standing_configuration(robot, self.config.com_height_m)
+        if self.config.com_height_m is None:
+            self.com_height_m = robot.spec.nominal_com_height_m - 0.01
+        q = standing_configuration(robot, self.com_height_m)
         return q, np.zeros(robot.nv)
 
     def reference(self, time_s: float) -> BalanceReference:
@@ -67,7 +73,7 @@ class SquatScenario(ConfiguredScenario):
         pitch, dpitch, _ = ramped_sine(time_s, c.torso_pitch_amplitude_rad,
                                        c.torso_frequency_hz, c.start_s, c.ramp_s)
         return BalanceReference(
-            com_position=np.array([0.0, 0.0, c.com_height_m + z]),
+            com_position=np.array([0.0, 0.0, self.com_height_m + z]),
             com_velocity=np.array([0.0, 0.0, dz]),
             com_acceleration=np.array([0.0, 0.0, ddz]),
             torso_rotation=rotation_rpy(0.0, pitch, 0.0),
