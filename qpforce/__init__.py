@@ -8,6 +8,15 @@ distributors. Layers: state -> GAF (eqs. 13, 23) -> distribution (eqs. 9-11, 16-
 
 from __future__ import annotations
 
+import os as _os
+import sys as _sys
+
+# MuJoCo picks its OpenGL backend when it is first imported: render offscreen with EGL on a
+# Linux machine without a display unless the user chose (qpforce.video, --video).
+if _sys.platform.startswith("linux") and not _os.environ.get("DISPLAY") \
+        and not _os.environ.get("WAYLAND_DISPLAY"):
+    _os.environ.setdefault("MUJOCO_GL", "egl")
+
 from . import comparisons, metrics, robots, scenarios, solvers
 from .contacts import SupportPolygon, convex_hull_indices
 from .controller import (

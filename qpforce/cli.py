@@ -42,8 +42,19 @@ def _cmd_run(args: argparse.Namespace) -> int:
         print(f"qpforce run {scenario.name}: robot {robot.spec.name}, distributor "
               f"{args.distributor}, {duration:.1f} s, plant mass x{args.plant_mass_scale}",
               file=sys.stderr)
+    video_config = None
+    if args.video is not None:
+        from .video import VideoConfig
+
+        width, _, height = args.video_size.partition("x")
+        try:
+            video_config = VideoConfig(width=int(width), height=int(height), fps=args.video_fps)
+        except ValueError:
+            raise ConfigError(f"--video-size must be WIDTHxHEIGHT, e.g. 640x480, got "
+                              f"{args.video_size!r}") from None
     log = simulate(robot, scenario, distributor, duration, config, pushes,
-                   plant_mass_scale=args.plant_mass_scale, mu=args.mu, progress=not args.quiet)
+                   plant_mass_scale=args.plant_mass_scale, mu=args.mu, progress=not args.quiet,
+                   video=args.video, video_config=video_config, viewer=args.viewer)
     metrics = compute_metrics(log)
     metrics["plant_mass_scale"] = args.plant_mass_scale
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
@@ -53,7 +64,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
         energy_figure(log, out / "energy.png")
     print(_summary(scenario.name, args.distributor, metrics))
     print(f"wrote {out / 'metrics.json'}, {out / 'log.npz'}, {out / 'figure.png'}"
-          + (f", {out / 'energy.png'}" if args.energy else ""))
+          + (f", {out / 'energy.png'}" if args.energy else "")
+          + (f", {args.video} ({log.counters.get('video_frames', 0)} frames)"
+             if args.video else ""))
     return 1 if metrics["fell"] and args.fail_on_fall else 0
 
 
@@ -202,6 +215,13 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--energy", action="store_true",
                      help="also plot the passivity budget (meaningful with fixed references)")
     run.add_argument("--out", default="runs/latest", help="output directory")
+    run.add_argument("--video", default=None, metavar="FILE.mp4",
+                     help="render an offscreen video with CoM, ZMP and contact-force markers "
+                          "(MUJOCO_GL=egl or osmesa; pip install 'qpforce[video]')")
+    run.add_argument("--video-size", default="640x480", metavar="WxH", help="video frame size")
+    run.add_argument("--video-fps", type=int, default=30, help="video frames per simulated s")
+    run.add_argument("--viewer", action="store_true",
+                     help="show the run in MuJoCo's interactive viewer (needs a display)")
     run.add_argument("--quiet", action="store_true", help="no progress output")
     run.add_argument("--fail-on-fall", action="store_true", help="exit 1 if the robot fell")
     run.set_defaults(func=_cmd_run)

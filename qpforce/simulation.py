@@ -69,8 +69,13 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor,
              duration_s: float | None = None, base_config: ControllerConfig | None = None,
              pushes: list[Push] | None = None, plant_mass_scale: float = 1.0,
              mu: float | None = None, progress: bool = False,
-             stop_after_fall_s: float = 0.5, controller=None) -> SimulationLog:
+             stop_after_fall_s: float = 0.5, controller=None, video=None,
+             video_config=None, viewer: bool = False) -> SimulationLog:
     """Run ``scenario`` with ``distributor`` on a MuJoCo plant of ``robot``.
+
+    ``video`` (a path) writes an MP4 with the Fig. 6 markers (:mod:`qpforce.video`,
+    ``video_config`` a :class:`~qpforce.video.VideoConfig`); ``viewer=True`` mirrors the run
+    in MuJoCo's interactive viewer (needs a display).
 
     ``controller`` replaces the :class:`BalanceController` (e.g. the TSID baseline): any
     object with ``compute(state, reference) -> torques``, ``output`` (a ControlOutput) and
@@ -86,6 +91,27 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor,
     plant.reset(q0, v0)
     all_pushes = list(scenario.pushes()) + list(pushes or [])
     plant.add_pushes(all_pushes)
+    observers = []
+    if video is not None or viewer:
+        from .video import InteractiveViewer, VideoRecorder
+
+        if video is not None:
+            observers.append(VideoRecorder(video, plant, robot, video_config))
+        if viewer:
+            observers.append(InteractiveViewer(plant, robot))
+    try:
+        log = _run(robot, scenario, distributor, duration_s, config, controller, plant,
+                   all_pushes, mu, progress, stop_after_fall_s, observers)
+    finally:
+        for observer in observers:
+            observer.close()
+    if observers and video is not None:
+        log.counters["video_frames"] = observers[0].frames
+    return log
+
+
+def _run(robot, scenario, distributor, duration_s, config, controller, plant, all_pushes, mu,
+         progress, stop_after_fall_s, observers) -> SimulationLog:
     duration = scenario.default_duration_s if duration_s is None else float(duration_s)
     if not np.isfinite(duration) or duration < plant.dt:
         raise ConfigError(f"duration must be a finite number >= one time step ({plant.dt} s), "
@@ -125,6 +151,8 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor,
         ref = scenario.reference(t)
         tau = controller.compute(state, ref)
         plant.step(tau)
+        for observer in observers:
+            observer(t + plant.dt, controller)
         out = controller.output
         kin = controller.kin
         # ---- log -------------------------------------------------------------------

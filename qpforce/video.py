@@ -1,0 +1,212 @@
+"""Offscreen video and the interactive viewer, with the paper's Fig. 6 markers.
+
+:class:`VideoRecorder` renders the MuJoCo plant offscreen (``MUJOCO_GL=egl`` or ``osmesa``;
+qpforce sets ``egl`` on a Linux machine without a display when nothing is set) at ``fps``
+frames per simulated second and pipes them to the ffmpeg binary of the ``imageio-ffmpeg``
+package (``pip install "qpforce[video]"``). Markers drawn on every frame, like Fig. 6:
+the CoM (red sphere) and its ground projection, the desired ZMP (green) and the measured
+ZMP (blue) on the floor, and each commanded contact force as an arrow from its contact
+point (``force_scale_m_per_N``; 2 mm per N by default).
+
+:class:`InteractiveViewer` shows the same scene in MuJoCo's passive viewer where a display
+exists, synchronised with the simulation (slowed to real time).
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from .errors import QPForceError
+
+
+class VideoError(QPForceError, RuntimeError):
+    """Offscreen rendering or video encoding is not available on this machine."""
+
+
+@dataclass(frozen=True)
+class VideoConfig:
+    """Video settings: size [px], frame rate [1/s of simulated time], camera and markers."""
+
+    width: int = 640
+    height: int = 480
+    fps: int = 30
+    camera_distance_m: float = 3.2
+    camera_azimuth_deg: float = 135.0
+    camera_elevation_deg: float = -15.0
+    markers: bool = True
+    force_scale_m_per_N: float = 0.002
+
+    def __post_init__(self) -> None:
+        for name in ("width", "height", "fps"):
+            value = getattr(self, name)
+            if not isinstance(value, int) or value <= 0:
+                raise VideoError(f"VideoConfig.{name} must be a positive integer, got {value!r}")
+        if self.width % 2 or self.height % 2:
+            raise VideoError(f"video width and height must be even (H.264), got "
+                             f"{self.width} x {self.height}")
+
+
+def _ffmpeg_executable() -> str:
+    try:
+        import imageio_ffmpeg
+    except ImportError:
+        exe = shutil.which("ffmpeg")
+        if exe:
+            return exe
+        raise VideoError(
+            "writing a video needs ffmpeg: pip install \"qpforce[video]\" (the imageio-ffmpeg "
+            "package ships the binary), or install ffmpeg on the PATH") from None
+    return imageio_ffmpeg.get_ffmpeg_exe()
+
+
+def make_renderer(model: mujoco.MjModel, width: int, height: int) -> mujoco.Renderer:
+    """An offscreen renderer; a :class:`VideoError` naming the system packages otherwise."""
+    model.vis.global_.offwidth = max(model.vis.global_.offwidth, width)
+    model.vis.global_.offheight = max(model.vis.global_.offheight, height)
+    try:
+        return mujoco.Renderer(model, height, width)
+    except Exception as exc:  # mujoco raises FatalError, RuntimeError or AttributeError here
+        backend = os.environ.get("MUJOCO_GL", "(unset)")
+        raise VideoError(
+            f"offscreen rendering failed with MUJOCO_GL={backend}: {exc}. On a machine "
+            f"without a display set MUJOCO_GL=egl (needs Debian's libegl1, e.g. apt-get "
+            f"install libegl1 libgl1-mesa-dri) or MUJOCO_GL=osmesa (needs libosmesa6) before "
+            f"Python starts") from exc
+
+
+def _add_geom(scene: mujoco.MjvScene, kind: int, size, pos, rgba, mat=None) -> None:
+    if scene.ngeom >= scene.maxgeom:
+        return
+    geom = scene.geoms[scene.ngeom]
+    mujoco.mjv_initGeom(geom, kind, np.asarray(size, float), np.asarray(pos, float),
+                        np.eye(3).ravel() if mat is None else mat, np.asarray(rgba, np.float32))
+    scene.ngeom += 1
+
+
+def _add_arrow(scene: mujoco.MjvScene, start, end, width: float, rgba) -> None:
+    if scene.ngeom >= scene.maxgeom or np.linalg.norm(np.subtract(end, start)) < 1e-4:
+        return
+    geom = scene.geoms[scene.ngeom]
+    mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_ARROW, np.zeros(3), np.zeros(3),
+                        np.eye(3).ravel(), np.asarray(rgba, np.float32))
+    mujoco.mjv_connector(geom, mujoco.mjtGeom.mjGEOM_ARROW, width,
+                         np.asarray(start, float), np.asarray(end, float))
+    scene.ngeom += 1
+
+
+def add_markers(scene: mujoco.MjvScene, com: np.ndarray, zmp_desired: np.ndarray,
+                zmp_measured: np.ndarray, points: np.ndarray, forces: np.ndarray,
+                force_scale_m_per_N: float) -> None:
+    """Fig. 6 markers into a MuJoCo scene (world frame, m; forces N on the robot)."""
+    sphere, cylinder = mujoco.mjtGeom.mjGEOM_SPHERE, mujoco.mjtGeom.mjGEOM_CYLINDER
+    _add_geom(scene, sphere, (0.03, 0, 0), com, (0.9, 0.1, 0.1, 1.0))
+    _add_geom(scene, cylinder, (0.02, 0.002, 0), (com[0], com[1], 0.002), (0.9, 0.1, 0.1, 0.8))
+    for zmp, rgba in ((zmp_desired, (0.1, 0.8, 0.2, 0.9)), (zmp_measured, (0.1, 0.3, 0.9, 0.9))):
+        if np.all(np.isfinite(zmp)):
+            _add_geom(scene, cylinder, (0.025, 0.003, 0), (zmp[0], zmp[1], 0.004), rgba)
+    for p, f in zip(points, forces, strict=True):
+        _add_arrow(scene, p, p + force_scale_m_per_N * f, 0.008, (1.0, 0.6, 0.0, 0.9))
+
+
+class _Observer:
+    """Reads what a frame shows from the plant and the controller's last output."""
+
+    def __init__(self, plant, robot):
+        self.plant = plant
+        self.site_ids = np.array([plant.model.site(n).id for n in robot.site_names])
+
+    def marker_data(self, controller):
+        out = controller.output
+        _, zmp_measured, _, _ = self.plant.contact_measurements()
+        points = self.plant.data.site_xpos[self.site_ids[out.active_sites]]
+        return self.plant.com(), out.zmp_desired, zmp_measured, points, out.forces_in_world
+
+
+class VideoRecorder(_Observer):
+    """Observer of :func:`~qpforce.simulation.simulate` that writes an MP4 (H.264)."""
+
+    def __init__(self, path: str | Path, plant, robot, config: VideoConfig | None = None):
+        super().__init__(plant, robot)
+        self.config = config or VideoConfig()
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        c = self.config
+        self.renderer = make_renderer(plant.model, c.width, c.height)
+        self.camera = mujoco.MjvCamera()
+        self.camera.distance = c.camera_distance_m
+        self.camera.azimuth = c.camera_azimuth_deg
+        self.camera.elevation = c.camera_elevation_deg
+        self.frames = 0
+        self._next_time = 0.0
+        cmd = [_ffmpeg_executable(), "-loglevel", "error", "-y", "-f", "rawvideo",
+               "-pix_fmt", "rgb24", "-s", f"{c.width}x{c.height}", "-r", str(c.fps), "-i", "-",
+               "-an", "-vcodec", "libx264", "-pix_fmt", "yuv420p", "-preset", "veryfast",
+               str(self.path)]
+        self._proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stderr=subprocess.PIPE)
+
+    def __call__(self, time_s: float, controller) -> None:
+        if time_s + 1e-9 < self._next_time:
+            return
+        self._next_time += 1.0 / self.config.fps
+        com, zd, zm, points, forces = self.marker_data(controller)
+        self.camera.lookat[:] = (com[0], com[1], 0.85 * com[2])
+        self.renderer.update_scene(self.plant.data, self.camera)
+        if self.config.markers:
+            add_markers(self.renderer.scene, com, zd, zm, points, forces,
+                        self.config.force_scale_m_per_N)
+        frame = self.renderer.render()
+        try:
+            self._proc.stdin.write(np.ascontiguousarray(frame).tobytes())
+        except BrokenPipeError:
+            raise VideoError(f"ffmpeg stopped: {self._proc.stderr.read().decode()}") from None
+        self.frames += 1
+
+    def close(self) -> None:
+        """Finish the file (idempotent)."""
+        if self._proc.stdin and not self._proc.stdin.closed:
+            self._proc.stdin.close()
+            if self._proc.wait(timeout=60) != 0:
+                raise VideoError(f"ffmpeg failed writing {self.path}: "
+                                 f"{self._proc.stderr.read().decode()}")
+        self.renderer.close()
+
+
+class InteractiveViewer(_Observer):
+    """Observer that mirrors the simulation in MuJoCo's passive viewer, in real time."""
+
+    def __init__(self, plant, robot, force_scale_m_per_N: float = VideoConfig.force_scale_m_per_N):
+        super().__init__(plant, robot)
+        if os.name == "posix" and not (os.environ.get("DISPLAY")
+                                       or os.environ.get("WAYLAND_DISPLAY")):
+            raise VideoError("--viewer needs a display (DISPLAY is not set); use --video "
+                             "FILE.mp4 to render offscreen instead")
+        import mujoco.viewer
+
+        self.force_scale = force_scale_m_per_N
+        self.handle = mujoco.viewer.launch_passive(plant.model, plant.data)
+        self._wall0 = time.perf_counter()
+
+    def __call__(self, time_s: float, controller) -> None:
+        if not self.handle.is_running():
+            return
+        if int(round(time_s / self.plant.dt)) % 16:  # ~60 Hz
+            return
+        with self.handle.lock():
+            self.handle.user_scn.ngeom = 0
+            add_markers(self.handle.user_scn, *self.marker_data(controller),
+                        self.force_scale)
+        self.handle.sync()
+        lag = time_s - (time.perf_counter() - self._wall0)
+        if lag > 0:
+            time.sleep(lag)
+
+    def close(self) -> None:
+        self.handle.close()

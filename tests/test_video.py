@@ -1,0 +1,63 @@
+"""Offscreen video on a CPU-only machine (MUJOCO_GL=egl), with the Fig. 6 markers."""
+
+import subprocess
+
+import numpy as np
+import pytest
+
+from qpforce import robots, simulate, solvers
+from qpforce.scenarios import make_scenario
+from qpforce.video import VideoConfig, VideoError
+
+imageio_ffmpeg = pytest.importorskip("imageio_ffmpeg")
+
+
+def _decode(path, width, height):
+    raw = subprocess.run([imageio_ffmpeg.get_ffmpeg_exe(), "-loglevel", "error", "-i",
+                          str(path), "-f", "rawvideo", "-pix_fmt", "rgb24", "-"],
+                         capture_output=True, check=True).stdout
+    return np.frombuffer(raw, np.uint8).reshape(-1, height, width, 3)
+
+
+def test_squat_video_renders_frames_with_markers(tmp_path, model1):
+    config = VideoConfig(width=320, height=240, fps=20)
+    log = simulate(model1, make_scenario("squat"), solvers.make("pinv"), 0.5,
+                   video=tmp_path / "squat.mp4", video_config=config)
+    assert log.counters["video_frames"] in (10, 11)  # one every 1/20 s of [0, 0.5] s
+    frames = _decode(tmp_path / "squat.mp4", 320, 240)
+    assert len(frames) == log.counters["video_frames"]
+    assert frames.std() > 10.0, "frames are blank"
+    plain = tmp_path / "plain.mp4"
+    simulate(model1, make_scenario("squat"), solvers.make("pinv"), 0.05, video=plain,
+             video_config=VideoConfig(width=320, height=240, fps=20, markers=False))
+    marked = frames[0].astype(int)
+    unmarked = _decode(plain, 320, 240)[0].astype(int)
+    # same state, same camera: only the markers (CoM, ZMPs, force arrows) differ
+    changed = (np.abs(marked - unmarked).max(axis=2) > 40).sum()
+    assert changed > 30, changed  # 84 px at 320 x 240 when written
+
+
+def test_video_config_errors():
+    with pytest.raises(VideoError, match="even"):
+        VideoConfig(width=321, height=240)
+    with pytest.raises(VideoError, match="positive integer"):
+        VideoConfig(fps=0)
+
+
+def test_cli_video(tmp_path):
+    from qpforce.cli import main
+
+    out = tmp_path / "run"
+    assert main(["run", "squat", "--duration", "0.2", "--quiet", "--out", str(out),
+                 "--video", str(out / "v.mp4"), "--video-size", "160x120"]) == 0
+    assert 6 <= len(_decode(out / "v.mp4", 160, 120)) <= 7  # 30 fps over 0.2 s
+    assert main(["run", "squat", "--duration", "0.2", "--quiet", "--out", str(out),
+                 "--video", str(out / "v.mp4"), "--video-size", "big"]) == 2
+
+
+def test_viewer_without_display_is_a_clear_error(monkeypatch, model1):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    with pytest.raises(VideoError, match="display"):
+        simulate(robots.load("model1"), make_scenario("squat"), solvers.make("pinv"), 0.01,
+                 viewer=True)
