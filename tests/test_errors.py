@@ -50,7 +50,11 @@ def test_pinv_rejects_what_it_cannot_do():
     raised = PTS.copy()
     raised[0, 2] = 0.2
     with pytest.raises(InvalidProblemError, match="horizontal plane"):
-        pinv.distribute(ContactProblem(raised, COM, F))
+        solvers.make("pinv", general_contacts=False).distribute(ContactProblem(raised, COM, F))
+    with pytest.raises(InvalidProblemError, match="zero rows"):
+        ContactProblem(PTS, COM, F, normals_in_world=np.zeros_like(PTS))
+    with pytest.raises(InvalidProblemError, match="shape"):
+        ContactProblem(PTS, COM, F, normals_in_world=np.ones((1, 3)))
     with pytest.raises(ZMPOutsideSupportError):
         pinv.distribute(ContactProblem(PTS, COM, F, desired_zmp_in_world=[0.5, 0.0]))
     # a single point: only a ZMP at that point is feasible, no yaw moment

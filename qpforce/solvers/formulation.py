@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InvalidOptionError
-from .pinv import closed_form_forces
+from .pinv import closed_form_forces, minimum_norm_forces
 from .problem import ContactProblem
 
 INF = 1e20
@@ -88,6 +88,7 @@ class QPData:
     x_ref: np.ndarray
     mu: float
     n_points: int
+    frames: np.ndarray | None = None  # per-point (t1, t2, n) columns; None = world axes
 
     @property
     def n(self) -> int:
@@ -95,8 +96,13 @@ class QPData:
 
 
 def reference_forces(problem: ContactProblem) -> np.ndarray:
-    """The closed form on the ZMP projected onto the support polygon (zero if F_z <= 0)."""
+    """The closed form on the ZMP projected onto the support polygon (zero if F_z <= 0); on
+    non-flat contact sets (points at different heights, tilted normals) the minimum-norm
+    forces of the whole wrench (see ``pinv``)."""
     force = problem.force_in_world
+    if not problem.is_flat_ground:
+        return minimum_norm_forces(problem.points_in_world, problem.com_in_world, force,
+                                   problem.moment)
     if force[2] <= 0.0:
         return np.zeros((problem.n_points, 3))
     zmp = problem.support_polygon.project(problem.zmp)
@@ -107,37 +113,44 @@ def reference_forces(problem: ContactProblem) -> np.ndarray:
 
 
 class ConstraintCache:
-    """The friction/normal rows depend only on (alpha, mu, faces, pyramid, f_min): built once."""
+    """The friction/normal rows depend only on (alpha, mu, faces, pyramid, f_min) and the
+    contact frames: built once per key (at most ``max_entries`` kept)."""
 
-    def __init__(self) -> None:
+    def __init__(self, max_entries: int = 64) -> None:
         self._cache: dict[tuple, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        self.max_entries = max_entries
 
-    def rows(self, n_points: int, opts: FormulationOptions, mu: float, fmin_scaled: float
-             ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        key = (n_points, opts.kind, opts.faces, opts.pyramid, mu, fmin_scaled)
+    def rows(self, n_points: int, opts: FormulationOptions, mu: float, fmin_scaled: float,
+             frames: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        key = (n_points, opts.kind, opts.faces, opts.pyramid, mu, fmin_scaled,
+               None if frames is None else frames.tobytes())
         rows = self._cache.get(key)
         if rows is None:
-            rows = self._cache[key] = _contact_rows(n_points, opts, mu, fmin_scaled)
+            if len(self._cache) >= self.max_entries:
+                self._cache.clear()
+            rows = self._cache[key] = _contact_rows(n_points, opts, mu, fmin_scaled, frames)
         return rows
 
 
-def _contact_rows(n_points: int, opts: FormulationOptions, mu: float, fmin: float
+def _contact_rows(n_points: int, opts: FormulationOptions, mu: float, fmin: float,
+                  frames: np.ndarray | None = None
                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Rows per point in its contact frame, (0, 0, 1) . f_local >= fmin and the pyramid
+    faces (cos t, sin t, -mu_k) . f_local <= 0, mapped to world forces by f_local = R^T f."""
     per_point = 1 + (opts.faces if opts.kind == "pyramid" else 0)
+    mu_k = mu * (np.cos(np.pi / opts.faces) if opts.pyramid == "inner" else 1.0)
+    angles = 2 * np.pi * np.arange(opts.faces) / opts.faces
+    block = np.zeros((per_point, 3))
+    block[0, 2] = 1.0
+    if opts.kind == "pyramid":
+        block[1:] = np.stack([np.cos(angles), np.sin(angles), np.full(opts.faces, -mu_k)], 1)
     c = np.zeros((per_point * n_points, 3 * n_points))
     lo = np.full(per_point * n_points, -INF)
     hi = np.zeros(per_point * n_points)
-    mu_k = mu * (np.cos(np.pi / opts.faces) if opts.pyramid == "inner" else 1.0)
-    angles = 2 * np.pi * np.arange(opts.faces) / opts.faces
-    row = 0
     for j in range(n_points):
-        c[row, 3 * j + 2] = 1.0
-        lo[row], hi[row] = fmin, INF
-        row += 1
-        if opts.kind == "pyramid":
-            for t in angles:
-                c[row, 3 * j:3 * j + 3] = (np.cos(t), np.sin(t), -mu_k)
-                row += 1
+        rows = slice(per_point * j, per_point * (j + 1))
+        c[rows, 3 * j:3 * j + 3] = block if frames is None else block @ frames[j].T
+        lo[per_point * j], hi[per_point * j] = fmin, INF
     return c, lo, hi
 
 
@@ -183,11 +196,13 @@ class QPBuilder:
         if x_ref_forces is None:
             x_ref_forces = reference_forces(problem)
         x_ref = x_ref_forces.reshape(-1) * inv_s
-        c, lo, hi = self.cache.rows(alpha, opts, mu, fmin)
+        frames = problem.contact_frames
+        c, lo, hi = self.cache.rows(alpha, opts, mu, fmin, frames)
         if opts.torque_limits:
             c, lo, hi = _with_torque_rows(problem, c, lo, hi, scale)
         if opts.hard_wrench:
-            return QPData(np.eye(n), -x_ref, c, lo, hi, a.copy(), b, scale, x_ref, mu, alpha)
+            return QPData(np.eye(n), -x_ref, c, lo, hi, a.copy(), b, scale, x_ref, mu, alpha,
+                          frames)
         w = opts.wrench_weight
         np.dot(a.T, a, out=h)
         h *= w
@@ -195,7 +210,7 @@ class QPBuilder:
         np.dot(a.T, b, out=g)
         g *= -w
         g -= x_ref
-        return QPData(h, g, c, lo, hi, None, None, scale, x_ref, mu, alpha)
+        return QPData(h, g, c, lo, hi, None, None, scale, x_ref, mu, alpha, frames)
 
 
 def build(problem: ContactProblem, opts: FormulationOptions,
@@ -224,8 +239,23 @@ def _with_torque_rows(problem: ContactProblem, c, lo, hi, scale):
     return np.vstack([c, rows]), np.concatenate([lo, lo_t]), np.concatenate([hi, hi_t])
 
 
-def clip_to_constraints(forces: np.ndarray, mu: float, fmin: float) -> np.ndarray:
-    """Each force moved into {f_z >= fmin, |f_t| <= mu f_z} (normal raised, tangent shrunk)."""
+def to_local(forces: np.ndarray, frames: np.ndarray | None) -> np.ndarray:
+    """World forces (alpha, 3) in their contact frames (t1, t2, n components)."""
+    return np.array(forces, dtype=float) if frames is None \
+        else np.einsum("jik,ji->jk", frames, forces)
+
+
+def to_world(local: np.ndarray, frames: np.ndarray | None) -> np.ndarray:
+    """Inverse of :func:`to_local`."""
+    return local if frames is None else np.einsum("jik,jk->ji", frames, local)
+
+
+def clip_to_constraints(forces: np.ndarray, mu: float, fmin: float,
+                        frames: np.ndarray | None = None) -> np.ndarray:
+    """Each force moved into {f_n >= fmin, |f_t| <= mu f_n} (normal raised, tangent shrunk),
+    in each point's contact frame (``frames`` (alpha, 3, 3), None = world z normals)."""
+    if frames is not None:
+        return to_world(clip_to_constraints(to_local(forces, frames), mu, fmin), frames)
     out = np.array(forces, dtype=float, copy=True)
     out[:, 2] = np.maximum(out[:, 2], fmin)
     tangential = np.linalg.norm(out[:, :2], axis=1)

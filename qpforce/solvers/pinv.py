@@ -26,7 +26,7 @@ import numpy as np
 
 from ..contacts import SupportPolygon, clip_polygon
 from ..errors import InvalidOptionError, InvalidProblemError, ZMPOutsideSupportError
-from .problem import ContactProblem, Distribution, DistributionStatus
+from .problem import COPLANAR_TOLERANCE_M, ContactProblem, Distribution, DistributionStatus
 
 
 def distribution_matrix(points_in_world: np.ndarray) -> np.ndarray:
@@ -54,9 +54,12 @@ class ClosedFormDistributor:
     - ``zmp_tolerance_m`` (default 1e-6): how far outside the support polygon the requested ZMP
       may be before :class:`ZMPOutsideSupportError` is raised. The controller truncates the ZMP
       to the polygon before asking (Sec. V-B), so in the loop this never triggers.
-    - ``coplanar_tolerance_m`` (default 0.02): the largest height difference between contact
-      points that is still treated as one horizontal contact plane (a sole tilting on an
-      edge lifts its far corners by a few mm); beyond it :class:`InvalidProblemError`.
+    - ``general_contacts`` (default True): contact sets that are not one horizontal plane
+      (heights differing by more than 2 cm, ``problem.COPLANAR_TOLERANCE_M``, or a normal
+      other than +z: hands on a table or a wall) get eq. 10's criterion applied to the whole
+      wrench, :func:`minimum_norm_forces`; the ZMP form of eqs. 9-11 is only defined on a
+      plane. False raises :class:`InvalidProblemError` for them instead. Neither bounds the
+      normal forces: pulling or sliding is the QP distributors' job.
     - ``nonnegative_region`` (default False): offer the controller
       :meth:`admissible_zmp_region`, so that the desired ZMP is truncated to where every
       corner force is >= 0 instead of to the whole support polygon. Physically consistent,
@@ -67,17 +70,17 @@ class ClosedFormDistributor:
 
     name = "pinv"
 
-    def __init__(self, zmp_tolerance_m: float = 1e-6, coplanar_tolerance_m: float = 0.02,
+    def __init__(self, zmp_tolerance_m: float = 1e-6, general_contacts: bool = True,
                  nonnegative_region: bool = False):
-        for key, value in (("zmp_tolerance_m", zmp_tolerance_m),
-                           ("coplanar_tolerance_m", coplanar_tolerance_m)):
-            if not isinstance(value, (int, float)) or not np.isfinite(value) or value < 0:
-                raise InvalidOptionError(f"{key} must be a number >= 0, got {value!r}")
+        if not isinstance(zmp_tolerance_m, (int, float)) or not np.isfinite(zmp_tolerance_m) \
+                or zmp_tolerance_m < 0:
+            raise InvalidOptionError(f"zmp_tolerance_m must be a number >= 0, got "
+                                     f"{zmp_tolerance_m!r}")
         self.zmp_tolerance_m = float(zmp_tolerance_m)
-        self.coplanar_tolerance_m = float(coplanar_tolerance_m)
+        self.general_contacts = bool(general_contacts)
         self.nonnegative_region = bool(nonnegative_region)
         self.options = {"zmp_tolerance_m": self.zmp_tolerance_m,
-                        "coplanar_tolerance_m": self.coplanar_tolerance_m,
+                        "general_contacts": self.general_contacts,
                         "nonnegative_region": self.nonnegative_region}
 
     def admissible_zmp_region(self, points_in_world: np.ndarray,
@@ -113,12 +116,18 @@ class ClosedFormDistributor:
 
     def distribute(self, problem: ContactProblem) -> Distribution:
         start = time.perf_counter()
-        z = problem.points_in_world[:, 2]
-        if z.max() - z.min() > self.coplanar_tolerance_m:
-            raise InvalidProblemError(
-                f"pinv (the ZMP closed form) needs contact points on one horizontal plane; "
-                f"their heights differ by {z.max() - z.min():.4f} m > coplanar_tolerance_m = "
-                f"{self.coplanar_tolerance_m} m (use a QP distributor for non-coplanar contacts)")
+        if not problem.is_flat_ground:
+            if not self.general_contacts:
+                z = problem.points_in_world[:, 2]
+                raise InvalidProblemError(
+                    f"pinv (the ZMP closed form) needs contact points on one horizontal "
+                    f"plane with +z normals; heights differ by {np.ptp(z):.4f} m "
+                    f"(tolerance {COPLANAR_TOLERANCE_M} m) or a normal is tilted. Allow "
+                    f"general_contacts=True (minimum-norm wrench forces) or use a QP")
+            forces = minimum_norm_forces(problem.points_in_world, problem.com_in_world,
+                                         problem.force_in_world, problem.moment)
+            return Distribution(forces, DistributionStatus.OPTIMAL,
+                                time.perf_counter() - start, {"general_contacts": True})
         force = problem.force_in_world
         if force[2] <= 0.0:
             raise InvalidProblemError(
@@ -140,6 +149,30 @@ class ClosedFormDistributor:
         info = {} if yaw_ok else {"yaw_moment_unachievable": True}
         return Distribution(forces, DistributionStatus.OPTIMAL,
                             time.perf_counter() - start, info)
+
+
+def wrench_matrix(points_in_world: np.ndarray, com_in_world: np.ndarray) -> np.ndarray:
+    """G (6, 3 alpha): stacked forces (f_x1, f_y1, f_z1, ...) -> (net force, moment about
+    the CoM), the moment rows being sum_j (p_j - c) x f_j."""
+    r = np.asarray(points_in_world, dtype=float) - np.asarray(com_in_world, dtype=float)
+    alpha = len(r)
+    g = np.zeros((6, 3 * alpha))
+    for axis in range(3):
+        g[axis, axis::3] = 1.0
+    g[3, 1::3], g[3, 2::3] = -r[:, 2], r[:, 1]
+    g[4, 0::3], g[4, 2::3] = r[:, 2], -r[:, 0]
+    g[5, 0::3], g[5, 1::3] = -r[:, 1], r[:, 0]
+    return g
+
+
+def minimum_norm_forces(points_in_world: np.ndarray, com_in_world: np.ndarray,
+                        force_in_world: np.ndarray, moment_about_com: np.ndarray) -> np.ndarray:
+    """min sum |f_j|^2 s.t. G f = (F, M): eq. 10's criterion applied to the whole wrench, the
+    closed form for contacts not on one horizontal plane (hands on a table, a wall).
+    Minimum-norm least squares (exact when G has full row rank), forces (alpha, 3) [N]."""
+    g = wrench_matrix(points_in_world, com_in_world)
+    w = np.concatenate([force_in_world, moment_about_com])
+    return np.linalg.lstsq(g, w, rcond=None)[0].reshape(-1, 3)
 
 
 def closed_form_forces(

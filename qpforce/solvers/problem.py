@@ -15,6 +15,22 @@ import numpy as np
 from ..contacts import SupportPolygon
 from ..errors import InvalidProblemError
 
+COPLANAR_TOLERANCE_M = 0.02
+"""Largest height difference between contact points still treated as one horizontal plane
+(a sole tilting on an edge lifts its far corners by a few mm)."""
+
+
+def contact_frames(normals_in_world: np.ndarray) -> np.ndarray:
+    """Rotations (alpha, 3, 3) with columns (t1, t2, n) for unit normals n (alpha, 3):
+    t1 is world x projected on the contact plane (world y where n is along x)."""
+    n = np.asarray(normals_in_world, dtype=float)
+    seed = np.where(np.abs(n[:, :1]) < 0.9, np.array([[1.0, 0.0, 0.0]]),
+                    np.array([[0.0, 1.0, 0.0]]))
+    t1 = seed - np.einsum("ij,ij->i", seed, n)[:, None] * n
+    t1 /= np.linalg.norm(t1, axis=1, keepdims=True)
+    t2 = np.cross(n, t1)
+    return np.stack([t1, t2, n], axis=2)
+
 
 def _as_array(name: str, value, shape: tuple[int, ...] | None = None) -> np.ndarray:
     try:
@@ -50,6 +66,10 @@ class ContactProblem:
         joint_torque_map, joint_torque_offset_Nm, joint_torque_limits_Nm: the torque layer's
             affine map tau = offset + map @ f (map (n_joints, 3 alpha), offset (n_joints,))
             and |tau| bounds, for distributors with ``torque_limits=True``.
+        normals_in_world: per-point contact normal (alpha, 3), the direction in which the
+            surface pushes the robot (normalised on construction); None = world +z for every
+            point (flat ground). The friction cone, the pyramid and the normal-force bound of
+            each point are taken about its own normal.
     """
 
     points_in_world: np.ndarray
@@ -63,6 +83,7 @@ class ContactProblem:
     joint_torque_map: np.ndarray | None = field(default=None, repr=False, compare=False)
     joint_torque_offset_Nm: np.ndarray | None = field(default=None, repr=False, compare=False)
     joint_torque_limits_Nm: np.ndarray | None = field(default=None, repr=False, compare=False)
+    normals_in_world: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         pts = _as_array("points_in_world", self.points_in_world)
@@ -114,6 +135,14 @@ class ContactProblem:
             object.__setattr__(self, "joint_torque_map", tmap)
             object.__setattr__(self, "joint_torque_offset_Nm", off)
             object.__setattr__(self, "joint_torque_limits_Nm", lim)
+        if self.normals_in_world is not None:
+            normals = _as_array("normals_in_world", self.normals_in_world, pts.shape)
+            norms = np.linalg.norm(normals, axis=1)
+            if np.any(norms < 1e-9):
+                raise InvalidProblemError(
+                    f"normals_in_world has zero rows {np.flatnonzero(norms < 1e-9).tolist()}: "
+                    f"each contact needs a unit normal (e.g. (0, 0, 1) for the floor)")
+            object.__setattr__(self, "normals_in_world", normals / norms[:, None])
         for name in ("mu", "min_normal_force_N"):
             value = getattr(self, name)
             if not isinstance(value, (int, float, np.floating)) or not np.isfinite(value):
@@ -127,8 +156,8 @@ class ContactProblem:
                   force_in_world: np.ndarray, moment_about_com_in_world: np.ndarray | None,
                   desired_zmp_in_world: np.ndarray | None, mu: float,
                   min_normal_force_N: float, support: SupportPolygon | None = None,
-                  torque_terms: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
-                  ) -> ContactProblem:
+                  torque_terms: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
+                  normals_in_world: np.ndarray | None = None) -> ContactProblem:
         """Build without validation, for a control loop whose inputs are finite float arrays
         of the right shapes by construction (the arrays are copied, not checked)."""
         problem = object.__new__(cls)
@@ -138,7 +167,8 @@ class ContactProblem:
             moment_about_com_in_world=moment_about_com_in_world,
             desired_zmp_in_world=desired_zmp_in_world, mu=float(mu),
             min_normal_force_N=float(min_normal_force_N), support=support,
-            joint_torque_map=None, joint_torque_offset_Nm=None, joint_torque_limits_Nm=None)
+            joint_torque_map=None, joint_torque_offset_Nm=None, joint_torque_limits_Nm=None,
+            normals_in_world=normals_in_world)
         if torque_terms is not None:
             problem.__dict__.update(joint_torque_map=torque_terms[0],
                                     joint_torque_offset_Nm=torque_terms[1],
@@ -148,6 +178,22 @@ class ContactProblem:
     @property
     def n_points(self) -> int:
         return self.points_in_world.shape[0]
+
+    @cached_property
+    def contact_frames(self) -> np.ndarray | None:
+        """Per-point rotations (alpha, 3, 3), columns (t1, t2, n), world frame; None when
+        every normal is world +z (the local frame is then the world's)."""
+        normals = self.normals_in_world
+        if normals is None or np.allclose(normals, (0.0, 0.0, 1.0), atol=1e-12):
+            return None
+        return contact_frames(normals)
+
+    @cached_property
+    def is_flat_ground(self) -> bool:
+        """True when the paper's ZMP closed form applies: every normal +z and all points on
+        one horizontal plane (within ``COPLANAR_TOLERANCE_M``, 2 cm)."""
+        z = self.points_in_world[:, 2]
+        return self.contact_frames is None and float(z.max() - z.min()) <= COPLANAR_TOLERANCE_M
 
     @cached_property
     def ground_height_m(self) -> float:

@@ -13,6 +13,8 @@ from .formulation import (
     QPBuilder,
     clip_to_constraints,
     reference_forces,
+    to_local,
+    to_world,
 )
 from .problem import ContactProblem, Distribution, DistributionStatus
 
@@ -20,9 +22,12 @@ DEFAULT_QP_SOLVER = "proxqp"
 
 
 def enforce_constraints(forces: np.ndarray, opts: FormulationOptions, mu: float,
-                        fmin: float) -> np.ndarray:
+                        fmin: float, frames: np.ndarray | None = None) -> np.ndarray:
     """Remove the solver-tolerance violations (normal bound, cone or pyramid faces) by
-    raising f_z and shrinking f_t; a no-op on feasible forces."""
+    raising f_n and shrinking f_t in each contact frame; a no-op on feasible forces."""
+    if frames is not None:
+        local = enforce_constraints(to_local(forces, frames), opts, mu, fmin)
+        return to_world(local, frames)
     out = forces.copy()
     np.maximum(out[:, 2], fmin, out=out[:, 2])
     if opts.kind == "cone":
@@ -84,18 +89,18 @@ class QPDistributor:
         try:
             result = self.backend.solve(qp)
         except Exception as exc:  # noqa: BLE001 - a backend crash is a failed solve
-            return self._failed(reference, mu, fmin, start, {"error": repr(exc)})
+            return self._failed(reference, mu, fmin, start, {"error": repr(exc)}, qp.frames)
         info = {"iterations": result.iterations, **result.info}
         if result.x is None or result.status == "failed":
-            return self._failed(reference, mu, fmin, start, info)
+            return self._failed(reference, mu, fmin, start, info, qp.frames)
         x = result.x
         violation = self._violation(qp, x)
         info["max_violation"] = violation
         if not violation <= self.accept_tolerance:  # also catches NaN
-            return self._failed(reference, mu, fmin, start, info)
+            return self._failed(reference, mu, fmin, start, info, qp.frames)
         forces = x.reshape(-1, 3) * qp.scale_N
         if violation > 0.0:
-            forces = enforce_constraints(forces, opts, mu, fmin)
+            forces = enforce_constraints(forces, opts, mu, fmin, qp.frames)
         status = DistributionStatus.OPTIMAL if result.status == "optimal" \
             else DistributionStatus.INACCURATE
         return Distribution(forces, status, time.perf_counter() - start, info)
@@ -106,7 +111,7 @@ class QPDistributor:
         cx = qp.C @ x
         worst = max(float(np.maximum(cx - qp.u, qp.l - cx).max()), 0.0)
         if self.options.kind == "cone":
-            xs = x.reshape(-1, 3)
+            xs = to_local(x.reshape(-1, 3), qp.frames)
             cone = np.sqrt(xs[:, 0] ** 2 + xs[:, 1] ** 2) - qp.mu * xs[:, 2]
             worst = max(worst, float(cone.max()))
         if qp.A_eq is not None:
@@ -114,7 +119,7 @@ class QPDistributor:
         return worst
 
     def _failed(self, reference: np.ndarray, mu: float, fmin: float, start: float,
-                info: dict) -> Distribution:
+                info: dict, frames: np.ndarray | None = None) -> Distribution:
         """Never NaN: the closed form clipped to the constraints, marked FAILED."""
-        forces = clip_to_constraints(reference, mu, fmin)
+        forces = clip_to_constraints(reference, mu, fmin, frames)
         return Distribution(forces, DistributionStatus.FAILED, time.perf_counter() - start, info)

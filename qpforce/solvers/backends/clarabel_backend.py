@@ -28,6 +28,10 @@ class ClarabelBackend:
         # tight: with the wrench weight the objective is O(1e4); 1e-10 left 5e-5 |F| errors
         s.tol_gap_abs = s.tol_gap_rel = s.tol_feas = 1e-12
         s.tol_ktratio = 1e-10
+        # at these tolerances the default refinement stalls ("InsufficientProgress") on
+        # ill-conditioned multi-contact problems (hands on a wall): refine further
+        s.iterative_refinement_reltol = s.iterative_refinement_abstol = 1e-14
+        s.iterative_refinement_max_iter = 50
         self._clarabel_settings = s
 
     def solve(self, qp: QPData) -> BackendResult:
@@ -47,10 +51,10 @@ class ClarabelBackend:
             cones.append(cl.NonnegativeConeT(n_nonneg))
         if self.cones:
             for j in range(qp.n_points):
+                # (mu n . f, t1 . f, t2 . f) in the second-order cone, n = world z by default
+                local = np.diag([-1.0, -1.0, -qp.mu])[[2, 0, 1]]
                 a = np.zeros((3, n))
-                a[0, 3 * j + 2] = -qp.mu
-                a[1, 3 * j] = -1.0
-                a[2, 3 * j + 1] = -1.0
+                a[:, 3 * j:3 * j + 3] = local if qp.frames is None else local @ qp.frames[j].T
                 blocks.append(a)
                 rhs.append(np.zeros(3))
                 cones.append(cl.SecondOrderConeT(3))

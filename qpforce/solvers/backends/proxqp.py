@@ -32,6 +32,10 @@ class ProxQPBackend:
             solver.settings.eps_rel = 0.0
             solver.settings.max_iter = self.settings.max_iter
             solver.settings.verbose = False
+            # the default certificate threshold (1e-4) reported a feasible problem (x = 0 is
+            # always feasible here) primal infeasible with the wrench weight's large Hessian
+            solver.settings.eps_primal_inf = 1e-6
+            solver.settings.eps_dual_inf = 1e-6
             solver.init(qp.H, qp.g, qp.A_eq, qp.b_eq, qp.C, qp.l, qp.u)
             solver.solve()
             # only after a first solve: warm-starting from a missing result crashes proxsuite
