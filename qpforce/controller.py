@@ -29,8 +29,7 @@ from .gaf import GRAVITY_MPS2, com_pd_force, desired_contact_force
 from .gains import PAPER_GAINS, BalanceGains
 from .kinematics import Kinematics
 from .robots.spec import RobotModel
-from .solvers.formulation import clip_to_constraints
-from .solvers.pinv import closed_form_forces
+from .solvers.formulation import clip_to_constraints, reference_forces
 from .solvers.problem import ContactProblem, Distribution, DistributionStatus
 from .solvers.registry import Distributor
 from .state import RobotState
@@ -56,7 +55,11 @@ class ControllerConfig:
         zmp_margin_m: the desired ZMP is truncated to the support polygon shrunk by this [m],
             and to the distributor's admissible region if it has one (``pinv``: where its
             normal forces are non-negative).
-        mu: friction coefficient given to the distributor.
+        mu: friction coefficient of the ground (the plant's, if known).
+        friction_margin: the distributor is given ``friction_margin * mu``: a cone-aware
+            distributor that saturates the true cone leaves soft contacts creeping
+            (measured: hands on a table at mu = 0.3 slid 10 cm in 3 s and the robot fell
+            with the exact cone; see the README).
         min_point_normal_force_N: per-point normal-force bound given to the distributor.
         fallback_ticks: after a failed distribution, reuse the last good forces for at most
             this many ticks (same contact set), then fall back to the closed form (eqs. 10-11)
@@ -80,6 +83,7 @@ class ControllerConfig:
     min_normal_force_fraction: float = 0.2
     zmp_margin_m: float = 0.01
     mu: float = 1.0
+    friction_margin: float = 0.8
     min_point_normal_force_N: float = 0.0
     fallback_ticks: int = 20
     polygon_refresh_ticks: int = 50
@@ -99,6 +103,10 @@ class BalanceReference:
     base_rotation: np.ndarray = field(default_factory=lambda: np.eye(3))
     support_groups: tuple[str, ...] = BOTH_FEET
     floating_points: tuple[FloatingPointTarget, ...] = ()
+    contact_normals: dict[str, tuple[float, float, float]] | None = None
+    """World normal of the surface under each contact group (the direction it pushes the
+    robot), e.g. ``{"left_hand": (-1, 0, 0)}`` for a wall in front; groups not listed (and
+    None) are on flat ground, +z."""
 
 
 @dataclass
@@ -127,6 +135,10 @@ class BalanceController:
         self.config = config or ControllerConfig()
         if not 0.0 <= self.config.min_normal_force_fraction <= 1.0:
             raise ConfigError("min_normal_force_fraction must be in [0, 1]")
+        if not 0.0 < self.config.friction_margin <= 1.0:
+            raise ConfigError(f"friction_margin must be in (0, 1], got "
+                              f"{self.config.friction_margin!r}")
+        self._mu = self.config.friction_margin * self.config.mu
         self.kin = Kinematics(robot)
         self.torque_layer = TorqueLayer(robot.damping_Nms, robot.torque_limits_Nm, robot.nv)
         g = self.config.gains
@@ -159,6 +171,8 @@ class BalanceController:
         self._previous_support: tuple[str, ...] | None = None
         self._switch_time = 0.0
         self.floating: FloatingTerms | None = None
+        self._normals: dict[str, tuple[float, float, float]] | None = None
+        self._normals_cache: dict[tuple, np.ndarray | None] = {}
 
     # -- helpers -------------------------------------------------------------------------
     def active_sites(self, groups: tuple[str, ...]) -> np.ndarray:
@@ -172,6 +186,22 @@ class BalanceController:
                                   f"{self.robot.spec.name}: {self.robot.groups}") from None
             self._active_cache[groups] = np.concatenate(idx) if idx else np.zeros(0, int)
         return self._active_cache[groups]
+
+    def contact_normals(self, groups: tuple[str, ...]) -> np.ndarray | None:
+        """Per-site normals (alpha, 3) of ``groups`` from the reference, None if all +z."""
+        normals = self._normals
+        if not normals:
+            return None
+        key = (groups, tuple(sorted(normals.items())))
+        if key not in self._normals_cache:
+            rows = [np.tile(np.asarray(normals.get(g, (0.0, 0.0, 1.0)), dtype=float),
+                            (self.robot.group_slices[g].stop - self.robot.group_slices[g].start,
+                             1)) for g in groups]
+            stacked = np.vstack(rows) if rows else np.zeros((0, 3))
+            up = np.allclose(stacked / np.linalg.norm(stacked, axis=1, keepdims=True),
+                             (0.0, 0.0, 1.0))
+            self._normals_cache[key] = None if up else stacked
+        return self._normals_cache[key]
 
     def support_polygon(self, groups: tuple[str, ...],
                         points: np.ndarray) -> tuple[SupportPolygon, SupportPolygon]:
@@ -231,6 +261,7 @@ class BalanceController:
             kin.update(state.q, state.v)
         groups, previous, fraction = self.support_for(state, reference)
         active = self.active_sites(groups)
+        self._normals = reference.contact_normals
         moment = self.base_moment(reference)
         if self.config.com_pd:
             f_u = com_pd_force(kin.com, kin.com_velocity, reference.com_position,
@@ -315,11 +346,11 @@ class BalanceController:
     def _distribute(self, groups: tuple[str, ...], points: np.ndarray, force: np.ndarray,
                     moment: np.ndarray, zmp: np.ndarray, hull: SupportPolygon,
                     torque_terms: tuple | None = None, remember: bool = True) -> Distribution:
+        problem = ContactProblem.unchecked(
+            points, self.kin.com, force, np.array([0.0, 0.0, moment[2]]), zmp,
+            self._mu, self.config.min_point_normal_force_N, support=hull,
+            torque_terms=torque_terms, normals_in_world=self.contact_normals(groups))
         try:
-            problem = ContactProblem.unchecked(
-                points, self.kin.com, force, np.array([0.0, 0.0, moment[2]]), zmp,
-                self.config.mu, self.config.min_point_normal_force_N, support=hull,
-                torque_terms=torque_terms)
             result = self.distributor.distribute(problem)
             if result.status in (DistributionStatus.OPTIMAL, DistributionStatus.INACCURATE) \
                     and np.all(np.isfinite(result.forces_in_world)):
@@ -330,19 +361,21 @@ class BalanceController:
             self.solver_failures += 1
         except QPForceError:
             self.solver_failures += 1
-        return self._fallback(groups, points, force, moment, zmp)
+        return self._fallback(groups, problem)
 
-    def _fallback(self, groups: tuple[str, ...], points: np.ndarray, force: np.ndarray,
-                  moment: np.ndarray, zmp: np.ndarray) -> Distribution:
+    def _fallback(self, groups: tuple[str, ...], problem: ContactProblem) -> Distribution:
         """Last good forces (same support, at most ``fallback_ticks``), else the closed form
-        on the truncated ZMP (finite for any contact set and F_z > 0)."""
+        on the truncated ZMP (minimum-norm wrench forces on non-flat contact sets; finite for
+        any contact set and F_z > 0), clipped to each contact's cone."""
         self.fallbacks += 1
         self._ticks_since_good += 1
         if (self._last_good is not None and self._last_good[0] == groups
                 and self._ticks_since_good <= self.config.fallback_ticks):
             return Distribution(self._last_good[1].copy(), DistributionStatus.FALLBACK)
-        forces, _ = closed_form_forces(points, self.kin.com, force, zmp, moment[2])
+        forces = reference_forces(problem)
         if not np.all(np.isfinite(forces)):
-            forces = np.tile(force / len(points), (len(points), 1))
-        forces = clip_to_constraints(forces, self.config.mu, self.config.min_point_normal_force_N)
+            n = problem.n_points
+            forces = np.tile(problem.force_in_world / n, (n, 1))
+        forces = clip_to_constraints(forces, self._mu, self.config.min_point_normal_force_N,
+                                     problem.contact_frames)
         return Distribution(forces, DistributionStatus.FALLBACK)

@@ -35,14 +35,40 @@ def _rms(x: np.ndarray, axis: int = 0) -> np.ndarray:
     return np.sqrt(np.nanmean(np.square(x), axis=axis))
 
 
-def friction_violation_ticks(site_forces: np.ndarray, mu: float, rel_tol: float = 1e-6) -> int:
-    """Ticks where some commanded force leaves the true cone |f_t| <= mu f_z (pulling forces,
-    f_z < 0, included); inactive points (zero force) never count."""
-    tangential = np.linalg.norm(site_forces[..., :2], axis=-1)
-    normal = site_forces[..., 2]
+def friction_violation_ticks(site_forces: np.ndarray, mu: float, rel_tol: float = 1e-6,
+                             site_normals: np.ndarray | None = None) -> int:
+    """Ticks where some commanded force leaves the true cone |f_t| <= mu f_n (pulling forces,
+    f_n < 0, included) about its contact's normal (``site_normals`` (n, sites, 3) unit
+    vectors; None = world z); inactive points (zero force) never count."""
+    if site_normals is None:
+        tangential = np.linalg.norm(site_forces[..., :2], axis=-1)
+        normal = site_forces[..., 2]
+    else:
+        normal = np.einsum("...i,...i->...", site_forces, site_normals)
+        tangential = np.linalg.norm(site_forces - normal[..., None] * site_normals, axis=-1)
     magnitude = np.linalg.norm(site_forces, axis=-1)
     outside = (tangential - mu * normal > rel_tol * magnitude + 1e-9) & (magnitude > 1e-9)
     return int(np.any(outside, axis=1).sum())
+
+
+def load_share(log: SimulationLog, after_s: float = 0.0) -> dict[str, dict[str, float]]:
+    """Per contact group, its share of the total measured normal force (z; the normal of
+    each group where the log has ``site_normals``): mean, min and max over the ticks after
+    ``after_s`` where the total exceeds 10 % of the largest total (flight, falls excluded)."""
+    forces = log["forces_measured"]
+    if "site_normals" in log.series:
+        first = [log.group_site_start[g] for g in log.groups]
+        normals = log["site_normals"][:, first]
+        normal = np.einsum("tgi,tgi->tg", forces, normals)
+    else:
+        normal = forces[..., 2]
+    total = normal.sum(axis=1)
+    ok = (total > 0.1 * max(float(total.max()), 1e-9)) & (log["t"] >= after_s)
+    if not ok.any():
+        return {}
+    share = normal[ok] / total[ok, None]
+    return {g: {"mean": float(share[:, i].mean()), "min": float(share[:, i].min()),
+                "max": float(share[:, i].max())} for i, g in enumerate(log.groups)}
 
 
 def foot_slip(foot_position: np.ndarray, foot_contact: np.ndarray) -> float:
@@ -120,8 +146,12 @@ def compute_metrics(log: SimulationLog, skip_s: float = 0.0) -> dict:
             (forces_meas - forces_cmd).reshape(len(t), -1), axis=1)[sel])),
         "max_abs_torque_Nm": float(np.max(np.abs(log["torques"]))),
         "mu": log.plant_mu,
-        "friction_violations": friction_violation_ticks(log["site_forces_commanded"],
-                                                        log.plant_mu),
+        "friction_violations": friction_violation_ticks(
+            log["site_forces_commanded"], log.plant_mu,
+            site_normals=log.series.get("site_normals")),
+        # after the scenario's settling phase (its start_s), when it has one
+        "load_share": load_share(log, max(skip_s, float(
+            (log.scenario_config or {}).get("start_s", 0.0) or 0.0))),
         "min_normal_force_N": _min_active_normal(log["site_forces_commanded"]),
         "foot_slip_m": foot_slip(log["foot_position"], log["foot_contact"]),
         "swing_rms_m": _swing_rms(log),

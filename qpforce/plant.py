@@ -48,11 +48,19 @@ class Push:
 class MujocoPlant:
     """MuJoCo simulation of a :class:`RobotModel`'s MJCF at its own time step."""
 
-    def __init__(self, robot: RobotModel, mass_scale: float = 1.0, mu: float | None = None):
+    def __init__(self, robot: RobotModel, mass_scale: float = 1.0, mu: float | None = None,
+                 scene=None):
+        """``scene``: optional callable editing the ``mujoco.MjSpec`` before it is compiled
+        (a scenario's furniture: a table, a wall); the controller's model never sees it."""
         if not np.isfinite(mass_scale) or mass_scale <= 0:
             raise ConfigError(f"mass_scale must be > 0, got {mass_scale}")
         self.robot = robot
-        self.model = mujoco.MjModel.from_xml_path(str(robot.spec.mjcf_path))
+        if scene is None:
+            self.model = mujoco.MjModel.from_xml_path(str(robot.spec.mjcf_path))
+        else:
+            spec = mujoco.MjSpec.from_file(str(robot.spec.mjcf_path))
+            scene(spec)
+            self.model = spec.compile()
         self.model.opt.enableflags |= int(mujoco.mjtEnableBit.mjENBL_ENERGY)
         if mass_scale != 1.0:
             self.model.body_mass[1:] *= mass_scale

@@ -42,6 +42,7 @@ class SimulationLog:
     scenario_config: dict = field(default_factory=dict)
     controller_config: dict = field(default_factory=dict)
     plant_mu: float = 1.0
+    group_site_start: dict[str, int] = field(default_factory=dict)
 
     def __getitem__(self, key: str) -> np.ndarray:
         return self.series[key]
@@ -86,8 +87,9 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor,
         controller = scenario.make_controller(robot, distributor, config)
     if controller is None:
         controller = BalanceController(robot, distributor, config)
-    plant = MujocoPlant(robot, mass_scale=plant_mass_scale, mu=mu)
     q0, v0 = scenario.initial_state(robot)
+    plant = MujocoPlant(robot, mass_scale=plant_mass_scale, mu=mu,
+                        scene=getattr(scenario, "edit_scene", None))
     plant.reset(q0, v0)
     all_pushes = list(scenario.pushes()) + list(pushes or [])
     plant.add_pushes(all_pushes)
@@ -137,7 +139,8 @@ def _run(robot, scenario, distributor, duration_s, config, controller, plant, al
                         robot.spec.name, groups, list(robot.joint_names), plant.dt, all_pushes,
                         scenario_config=scenario.describe(),
                         controller_config={k: v for k, v in vars(config).items()
-                                           if k != "gains"})
+                                           if k != "gains"},
+                        group_site_start={g: sl.start for g, sl in robot.group_slices.items()})
     kp_com = getattr(controller, "_com_kp", np.zeros(3)) if config.com_pd else np.zeros(3)
     measured_support = SupportPolygonCache(margin_m=0.0, refresh_ticks=10)
     group_masks: dict[tuple, list[np.ndarray]] = {}
@@ -190,6 +193,12 @@ def _run(robot, scenario, distributor, duration_s, config, controller, plant, al
             s["forces_measured"][k, gi] = per_group[g]
         s["torques"][k] = tau
         s["site_forces_commanded"][k, out.active_sites] = out.forces_in_world
+        if ref.contact_normals:
+            if "site_normals" not in s:
+                s["site_normals"] = np.tile([0.0, 0.0, 1.0], (n, len(robot.site_names), 1))
+            for g, normal in ref.contact_normals.items():
+                sl = robot.group_slices[g]
+                s["site_normals"][k, sl] = np.asarray(normal) / np.linalg.norm(normal)
         site_xpos = plant.data.site_xpos
         for gi, g in enumerate(groups):
             s["foot_position"][k, gi] = site_xpos[site_ids[robot.group_slices[g]]].mean(axis=0)

@@ -110,3 +110,45 @@ def test_flat_ground_with_explicit_up_normals_is_unchanged():
         np.testing.assert_allclose(solvers.make(name).distribute(up).forces_in_world,
                                    solvers.make(name).distribute(flat).forces_in_world,
                                    atol=1e-9)
+
+
+def _table_problem(force=(25.0, -10.0, 736.0), line_point=(0.06, 0.01, -0.4)):
+    """Feet and hands on a table 0.92 m high; the wrench's line of action passes through
+    CoM + line_point (a moment perpendicular to F, no yaw)."""
+    moment = np.cross(line_point, force)
+    hands = np.array([[0.36, y + dy, 0.92] for y in (0.22, -0.22) for dy in (0.03, -0.03)])
+    points = np.vstack([double_support(), hands])
+    return ContactProblem(points, COM, force, moment)
+
+
+def test_parallel_forces_on_a_table_fit_the_wrench_without_internal_squeeze():
+    problem = _table_problem()
+    d = solvers.make("pinv").distribute(problem)
+    assert d.info["general_contacts"] == "parallel"
+    f = d.forces_in_world
+    np.testing.assert_allclose(_independent_wrench(problem.points_in_world, f, COM),
+                               np.concatenate([problem.force_in_world, problem.moment]),
+                               atol=1e-8)
+    # every force parallel to F: one friction ratio everywhere, no squeezing pair
+    np.testing.assert_allclose(np.cross(f, problem.force_in_world), 0.0, atol=1e-9)
+    assert np.all(f[:, 2] > 0)
+
+
+def test_parallel_forces_reduce_to_the_paper_on_a_plane():
+    from qpforce.solvers.pinv import closed_form_forces, parallel_forces
+
+    pts = double_support()
+    force = np.array([0.0, 0.0, 736.0])
+    zmp = np.array([0.03, -0.02])
+    paper, _ = closed_form_forces(pts, COM, force, zmp, 0.0)
+    r = np.array([zmp[0] - COM[0], zmp[1] - COM[1], -COM[2]])
+    np.testing.assert_allclose(parallel_forces(pts, COM, force, np.cross(r, force)), paper,
+                               atol=1e-9)
+
+
+@pytest.mark.parametrize("name", ["qp-pyramid/daqp", "socp-cone"])
+def test_qps_on_a_table_equal_the_closed_form_when_nothing_is_active(name):
+    problem = _table_problem()
+    np.testing.assert_allclose(solvers.make(name).distribute(problem).forces_in_world,
+                               solvers.make("pinv").distribute(problem).forces_in_world,
+                               rtol=1e-6, atol=1e-5)

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InvalidOptionError
-from .pinv import closed_form_forces, minimum_norm_forces
+from .pinv import general_closed_form
 from .problem import ContactProblem
 
 INF = 1e20
@@ -96,20 +96,10 @@ class QPData:
 
 
 def reference_forces(problem: ContactProblem) -> np.ndarray:
-    """The closed form on the ZMP projected onto the support polygon (zero if F_z <= 0); on
-    non-flat contact sets (points at different heights, tilted normals) the minimum-norm
-    forces of the whole wrench (see ``pinv``)."""
-    force = problem.force_in_world
-    if not problem.is_flat_ground:
-        return minimum_norm_forces(problem.points_in_world, problem.com_in_world, force,
-                                   problem.moment)
-    if force[2] <= 0.0:
-        return np.zeros((problem.n_points, 3))
-    zmp = problem.support_polygon.project(problem.zmp)
-    m = problem.moment_about_com_in_world
-    yaw = 0.0 if m is None else float(m[2])
-    forces, _ = closed_form_forces(problem.points_in_world, problem.com_in_world, force, zmp, yaw)
-    return forces
+    """The closed form (:func:`~qpforce.solvers.pinv.general_closed_form`): eqs. 9-11 on the
+    ZMP projected onto the support polygon (zero if F_z <= 0) on flat ground, their
+    generalisation on other contact sets."""
+    return general_closed_form(problem)[0]
 
 
 class ConstraintCache:

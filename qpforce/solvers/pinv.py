@@ -56,9 +56,10 @@ class ClosedFormDistributor:
       to the polygon before asking (Sec. V-B), so in the loop this never triggers.
     - ``general_contacts`` (default True): contact sets that are not one horizontal plane
       (heights differing by more than 2 cm, ``problem.COPLANAR_TOLERANCE_M``, or a normal
-      other than +z: hands on a table or a wall) get eq. 10's criterion applied to the whole
-      wrench, :func:`minimum_norm_forces`; the ZMP form of eqs. 9-11 is only defined on a
-      plane. False raises :class:`InvalidProblemError` for them instead. Neither bounds the
+      other than +z) get :func:`general_closed_form`: parallel forces through the wrench's
+      line of action (eqs. 9-11 generalised to points at any height: hands on a table) or,
+      with tilted normals (a wall), eq. 10's minimum norm applied to the whole wrench.
+      False raises :class:`InvalidProblemError` for them instead. Neither bounds the
       normal forces: pulling or sliding is the QP distributors' job.
     - ``nonnegative_region`` (default False): offer the controller
       :meth:`admissible_zmp_region`, so that the desired ZMP is truncated to where every
@@ -123,11 +124,10 @@ class ClosedFormDistributor:
                     f"pinv (the ZMP closed form) needs contact points on one horizontal "
                     f"plane with +z normals; heights differ by {np.ptp(z):.4f} m "
                     f"(tolerance {COPLANAR_TOLERANCE_M} m) or a normal is tilted. Allow "
-                    f"general_contacts=True (minimum-norm wrench forces) or use a QP")
-            forces = minimum_norm_forces(problem.points_in_world, problem.com_in_world,
-                                         problem.force_in_world, problem.moment)
+                    f"general_contacts=True or use a QP distributor")
+            forces, kind = general_closed_form(problem)
             return Distribution(forces, DistributionStatus.OPTIMAL,
-                                time.perf_counter() - start, {"general_contacts": True})
+                                time.perf_counter() - start, {"general_contacts": kind})
         force = problem.force_in_world
         if force[2] <= 0.0:
             raise InvalidProblemError(
@@ -173,6 +173,47 @@ def minimum_norm_forces(points_in_world: np.ndarray, com_in_world: np.ndarray,
     g = wrench_matrix(points_in_world, com_in_world)
     w = np.concatenate([force_in_world, moment_about_com])
     return np.linalg.lstsq(g, w, rcond=None)[0].reshape(-1, 3)
+
+
+def parallel_forces(points_in_world: np.ndarray, com_in_world: np.ndarray,
+                    force_in_world: np.ndarray, moment_about_com: np.ndarray) -> np.ndarray:
+    """Eqs. 9-11 for points at any height: f_j = w_j F with the minimum-norm weights such
+    that sum w_j = 1 and sum_j w_j (p_j - c) x F = M (the weighted centroid of the points on
+    the wrench's line of action: in 3D what eq. 9 says with the ZMP on a plane, and the same
+    weights when the points are coplanar and F vertical). The moment parallel forces cannot
+    make (along F: the yaw moment, eqs. 16-18) is added as :func:`minimum_norm_forces` with
+    zero net force. Every point then uses the same friction ratio |F_t| / F_n."""
+    r = np.asarray(points_in_world, dtype=float) - np.asarray(com_in_world, dtype=float)
+    force = np.asarray(force_in_world, dtype=float)
+    a = np.vstack([np.ones(len(r)), np.cross(r, force).T])  # (4, alpha), rank 3
+    w = np.linalg.lstsq(a, np.concatenate([[1.0], moment_about_com]), rcond=None)[0]
+    forces = np.multiply.outer(w, force)
+    residual = moment_about_com - np.cross(r, forces).sum(axis=0)
+    if np.abs(residual).max() > 1e-12 * (1.0 + np.abs(moment_about_com).max()):
+        forces += minimum_norm_forces(points_in_world, com_in_world, np.zeros(3), residual)
+    return forces
+
+
+def general_closed_form(problem: ContactProblem) -> tuple[np.ndarray, str]:
+    """The closed form for any contact set: (forces (alpha, 3) [N], which one was used).
+
+    ``"zmp"``: the paper's eqs. 9-11, 18 on flat ground (on the ZMP projected onto the
+    support polygon); ``"parallel"``: :func:`parallel_forces` for +z normals at different
+    heights; ``"minimum-norm"``: :func:`minimum_norm_forces` when a normal is tilted."""
+    force = problem.force_in_world
+    if problem.is_flat_ground:
+        if force[2] <= 0.0:
+            return np.zeros((problem.n_points, 3)), "zmp"
+        zmp = problem.support_polygon.project(problem.zmp)
+        m = problem.moment_about_com_in_world
+        yaw = 0.0 if m is None else float(m[2])
+        return closed_form_forces(problem.points_in_world, problem.com_in_world, force, zmp,
+                                  yaw)[0], "zmp"
+    if problem.contact_frames is None:
+        return parallel_forces(problem.points_in_world, problem.com_in_world, force,
+                               problem.moment), "parallel"
+    return minimum_norm_forces(problem.points_in_world, problem.com_in_world, force,
+                               problem.moment), "minimum-norm"
 
 
 def closed_form_forces(

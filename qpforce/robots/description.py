@@ -1,0 +1,282 @@
+"""Any humanoid from its MJCF or URDF plus a small TOML description (``--robot PATH``).
+
+The description names what qpforce needs beyond the model file; every other setting has a
+default. Example (the Unitree G1 shipped as ``qpforce/robots/descriptions/g1.toml``)::
+
+    name = "g1"
+    model = "package:example-robot-data:robots/g1_description/urdf/g1_29dof_rev_1_0.urdf"
+    base_body = "pelvis"                # floating base (a free joint is added if missing)
+    torso_body = "torso_link"           # attitude of eq. 24
+    torso_joints = ["waist_yaw_joint", "waist_roll_joint", "waist_pitch_joint"]
+    nominal_com_height_m = 0.60         # standing CoM height with bent knees
+
+    [feet.left_foot]                    # one table per foot: the body touching the ground,
+    body = "left_ankle_roll_link"       # its sole corners in the body frame [m] (contact
+    corners = [[0.12, 0.03, -0.035], [0.12, -0.03, -0.035],     # points, counter-clockwise
+               [-0.05, -0.025, -0.035], [-0.05, 0.025, -0.035]] # seen from above)
+    sagittal = ["left_hip_pitch_joint", "left_knee_joint", "left_ankle_pitch_joint"]
+
+    [hands.left_hand]                   # optional, same keys but no "sagittal"
+    ...
+    [damping_Nms]                       # joint-name prefix -> d of eq. 12; "*" = default
+    "*" = 1.0
+
+Optional top-level keys: ``torque_limits_Nm`` (prefix -> |tau| bound, for joints whose
+model gives none), ``meshdir`` (URDF meshes, default ``../meshes`` beside the URDF),
+``contact_radius_m`` (0.005), ``armature`` (added where the model has none, 0.01),
+``friction`` (1.0). ``model`` is a path relative to the description, or
+``package:DISTRIBUTION:PATH`` for a file inside an installed PyPI package (found offline).
+``--robot ROBOT.xml`` / ``ROBOT.urdf`` reads the description ``ROBOT.qpforce.toml`` beside it.
+
+The model is turned into a plant MJCF with :mod:`mujoco`'s ``MjSpec``: free joint on the
+base, a floor named ``floor`` (if missing), a torque motor on every joint without one
+(ctrlrange = the URDF effort or ``torque_limits_Nm``), a site and a 5 mm contact sphere at
+every corner (the contact body's own geoms stop colliding), every other robot geom
+colliding with the floor only (no self-collision, as the paper), 1 kHz implicitfast.
+Controller (pinocchio) and plant (MuJoCo) then load that one generated file, written to
+``$QPFORCE_CACHE`` (default ``~/.cache/qpforce``) under a hash of its inputs.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import tomllib
+
+from ..errors import ModelError
+from .spec import RobotSpec
+
+_TOP_KEYS = {"name", "model", "base_body", "torso_body", "torso_joints", "feet", "hands",
+             "nominal_com_height_m", "damping_Nms", "torque_limits_Nm", "meshdir",
+             "contact_radius_m", "armature", "friction"}
+_REQUIRED = ("name", "model", "base_body", "torso_body", "torso_joints", "feet")
+_GROUP_KEYS = {"body", "corners", "sagittal"}
+
+
+@dataclass(frozen=True)
+class ContactFace:
+    """A contact group: the body that touches, its corner points (body frame, m)."""
+
+    group: str
+    body: str
+    corners: tuple[tuple[float, float, float], ...]
+    sagittal: tuple[str, str, str] | None = None
+
+    def site_names(self) -> tuple[str, ...]:
+        return tuple(f"{self.group}_corner{k}" for k in range(len(self.corners)))
+
+
+def description_path(path: str | Path) -> Path:
+    """The TOML description for ``--robot PATH`` (the file itself, or the sidecar
+    ``ROBOT.qpforce.toml`` of a model file)."""
+    p = Path(path)
+    if p.suffix == ".toml":
+        return p
+    if p.suffix in (".xml", ".urdf"):
+        return p.with_suffix(".qpforce.toml")
+    raise ModelError(f"--robot {path}: expected a description .toml, or an .xml/.urdf model "
+                     f"with a ROBOT.qpforce.toml description beside it")
+
+
+def resolve_model(reference: str, base_dir: Path) -> Path:
+    """A model path relative to ``base_dir``, or ``package:DIST:PATH`` inside an installed
+    distribution (cmeel packages such as example-robot-data keep data in cmeel.prefix/share)."""
+    if reference.startswith("package:"):
+        try:
+            _, dist, rel = reference.split(":", 2)
+        except ValueError:
+            raise ModelError(f"model {reference!r}: expected package:DISTRIBUTION:PATH") from None
+        import importlib.metadata as md
+
+        try:
+            distribution = md.distribution(dist)
+        except md.PackageNotFoundError:
+            raise ModelError(f"model {reference!r} needs the PyPI package {dist!r}: "
+                             f"pip install {dist} (or pip install \"qpforce[public-robots]\")"
+                             ) from None
+        for prefix in ("", f"cmeel.prefix/share/{dist}/"):
+            candidate = Path(str(distribution.locate_file(prefix + rel)))
+            if candidate.is_file():
+                return candidate
+        raise ModelError(f"model {reference!r}: {rel} is not in the installed {dist}")
+    path = (base_dir / reference).resolve()
+    if not path.is_file():
+        raise ModelError(f"model file not found: {path}")
+    return path
+
+
+def _faces(table: dict, kind: str, need_sagittal: bool) -> list[ContactFace]:
+    faces = []
+    for group, entry in table.items():
+        if not isinstance(entry, dict):
+            raise ModelError(f"[{kind}.{group}] must be a table with body and corners")
+        unknown = set(entry) - _GROUP_KEYS
+        if unknown or "body" not in entry or "corners" not in entry:
+            raise ModelError(f"[{kind}.{group}] needs body and corners (optional sagittal); "
+                             f"unknown keys: {sorted(unknown)}")
+        corners = np.asarray(entry["corners"], dtype=float)
+        if corners.ndim != 2 or corners.shape[1] != 3 or len(corners) < 1 \
+                or not np.all(np.isfinite(corners)):
+            raise ModelError(f"[{kind}.{group}].corners must be a list of [x, y, z] points in "
+                             f"the body frame [m], got {entry['corners']!r}")
+        sagittal = entry.get("sagittal")
+        if need_sagittal and (not isinstance(sagittal, list) or len(sagittal) != 3):
+            raise ModelError(f"[{kind}.{group}].sagittal must list the hip pitch, knee and "
+                             f"ankle pitch joints (3 names)")
+        faces.append(ContactFace(group, str(entry["body"]), tuple(map(tuple, corners)),
+                                 tuple(sagittal) if sagittal else None))
+    return faces
+
+
+def load_description(path: str | Path) -> RobotSpec:
+    """Read a description (see the module docstring), build its plant MJCF, return the spec."""
+    desc_file = description_path(path)
+    if not desc_file.is_file():
+        raise ModelError(f"robot description not found: {desc_file} (see qpforce.robots."
+                         f"description for its keys)")
+    try:
+        desc = tomllib.loads(desc_file.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise ModelError(f"{desc_file}: not valid TOML: {exc}") from None
+    unknown = set(desc) - _TOP_KEYS
+    if unknown:
+        raise ModelError(f"{desc_file}: unknown keys {sorted(unknown)}; valid keys: "
+                         f"{sorted(_TOP_KEYS)}")
+    missing = [k for k in _REQUIRED if k not in desc]
+    if missing:
+        raise ModelError(f"{desc_file}: missing required keys {missing}")
+    if Path(path).suffix in (".xml", ".urdf") and "model" not in desc:
+        desc["model"] = Path(path).name
+    model = resolve_model(str(desc["model"]), desc_file.parent)
+    feet = _faces(desc["feet"], "feet", need_sagittal=True)
+    hands = _faces(desc.get("hands", {}), "hands", need_sagittal=False)
+    if len(feet) < 1:
+        raise ModelError(f"{desc_file}: [feet] needs at least one foot")
+    mjcf = build_plant_mjcf(model, desc, feet + hands, desc_file)
+    damping = {str(k): float(v) for k, v in desc.get("damping_Nms", {"*": 2.0}).items()}
+    return RobotSpec(
+        name=str(desc["name"]), mjcf_path=mjcf, base_body=str(desc["base_body"]),
+        torso_body=str(desc["torso_body"]), torso_joints=tuple(desc["torso_joints"]),
+        contact_groups={f.group: f.site_names() for f in feet + hands},
+        contact_bodies={f.group: f.body for f in feet + hands},
+        sagittal_chains={f.group: f.sagittal for f in feet},  # type: ignore[misc]
+        joint_damping_Nms=damping,
+        nominal_com_height_m=float(desc.get("nominal_com_height_m", 0.8)))
+
+
+def _urdf_efforts(model: Path) -> dict[str, float]:
+    if model.suffix != ".urdf":
+        return {}
+    root = ET.parse(model).getroot()
+    efforts = {}
+    for joint in root.iter("joint"):
+        limit = joint.find("limit")
+        if limit is not None and limit.get("effort"):
+            efforts[joint.get("name", "")] = float(limit.get("effort"))
+    return efforts
+
+
+def _cache_dir() -> Path:
+    return Path(os.environ.get("QPFORCE_CACHE", Path.home() / ".cache" / "qpforce")) / "robots"
+
+
+def build_plant_mjcf(model: Path, desc: dict, faces: list[ContactFace],
+                     desc_file: Path) -> Path:
+    """Generate (or reuse from the cache) the plant MJCF of a described robot."""
+    import mujoco
+
+    stat = model.stat()
+    key = hashlib.sha256(repr((desc_file.read_text(), str(model), stat.st_size,
+                               stat.st_mtime_ns, mujoco.__version__)).encode()).hexdigest()[:16]
+    out = _cache_dir() / f"{desc['name']}-{key}.xml"
+    if out.is_file():
+        return out
+    spec = mujoco.MjSpec.from_file(str(model))
+    if model.suffix == ".urdf":
+        spec.compiler.fusestatic = False  # keep the base body (URDF imports fuse it away)
+        meshdir = Path(desc.get("meshdir", model.parent.parent / "meshes"))
+        if not meshdir.is_absolute():
+            meshdir = (desc_file.parent / meshdir).resolve()
+        for mesh in spec.meshes:
+            mesh.file = os.path.basename(mesh.file)
+        spec.meshdir = str(meshdir)
+    base = spec.body(str(desc["base_body"]))
+    if base is None:
+        raise ModelError(f"{desc_file}: base_body {desc['base_body']!r} is not a body of "
+                         f"{model.name}")
+    if base.parent.name != "world":
+        raise ModelError(f"{desc_file}: base_body {desc['base_body']!r} must be a child of "
+                         f"the world body")
+    if not any(j.type == mujoco.mjtJoint.mjJNT_FREE for j in base.joints):
+        if base.joints:
+            raise ModelError(f"{desc_file}: base_body has non-free joints")
+        base.add_freejoint(name="root")
+    spec.option.timestep = 0.001
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec.option.cone = mujoco.mjtCone.mjCONE_PYRAMIDAL
+    friction = [float(desc.get("friction", 1.0)), 0.005, 0.0001]
+    contact_bodies = {f.body for f in faces}
+    for geom in spec.geoms:
+        if geom.parent.name == "world":
+            continue
+        if geom.parent.name in contact_bodies:
+            geom.contype = geom.conaffinity = 0
+        elif geom.contype or geom.conaffinity:
+            geom.contype, geom.conaffinity = 2, 1  # the floor only: no self-collision
+    if spec.geom("floor") is None:
+        spec.worldbody.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE,
+                                size=[20, 20, 0.1], contype=1, conaffinity=1,
+                                friction=friction, solref=[0.004, 1], rgba=[0.8, 0.8, 0.8, 1])
+        spec.worldbody.add_light(name="sun", pos=[0, -2, 4], dir=[0, 0.4, -1],
+                                 type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL)
+    radius = float(desc.get("contact_radius_m", 0.005))
+    for face in faces:
+        body = spec.body(face.body)
+        if body is None:
+            raise ModelError(f"{desc_file}: contact body {face.body!r} ({face.group}) is not "
+                             f"a body of {model.name}")
+        for site, corner in zip(face.site_names(), face.corners, strict=True):
+            c = np.asarray(corner)
+            body.add_site(name=site, pos=c, size=[0.004, 0, 0])
+            body.add_geom(name=f"{site}_geom", type=mujoco.mjtGeom.mjGEOM_SPHERE,
+                          size=[radius, 0, 0], pos=c + (0, 0, radius), contype=2,
+                          conaffinity=1, condim=3, friction=friction, solref=[0.004, 1],
+                          rgba=[0.9, 0.3, 0.2, 1], mass=0)
+    actuated = {a.target for a in spec.actuators}
+    efforts = _urdf_efforts(model)
+    limits = {str(k): float(v) for k, v in desc.get("torque_limits_Nm", {}).items()}
+    armature = float(desc.get("armature", 0.01))
+    missing = []
+    for joint in spec.joints:
+        if joint.type not in (mujoco.mjtJoint.mjJNT_HINGE, mujoco.mjtJoint.mjJNT_SLIDE):
+            continue
+        if joint.armature == 0.0:
+            joint.armature = armature
+        if joint.name in actuated:
+            continue
+        bound = next((v for p, v in limits.items() if joint.name.startswith(p)),
+                     efforts.get(joint.name))
+        if bound is None or bound <= 0:
+            missing.append(joint.name)
+            continue
+        spec.add_actuator(name=joint.name, target=joint.name,
+                          trntype=mujoco.mjtTrn.mjTRN_JOINT,
+                          ctrlrange=[-bound, bound], gear=[1, 0, 0, 0, 0, 0],
+                          ctrllimited=mujoco.mjtLimited.mjLIMITED_TRUE)
+    if missing:
+        raise ModelError(f"{desc_file}: no torque limit for joints {missing}: give "
+                         f"torque_limits_Nm (joint-name prefix -> N m) in the description")
+    try:
+        spec.compile()
+    except Exception as exc:  # mujoco.FatalError / ValueError with the compiler's message
+        raise ModelError(f"{model.name}: MuJoCo could not compile the plant: {exc}") from exc
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_suffix(f".{os.getpid()}.tmp")
+    tmp.write_text(spec.to_xml())
+    tmp.replace(out)
+    return out

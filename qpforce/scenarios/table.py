@@ -1,0 +1,180 @@
+"""Scenario ``table-lean``: Model II leaning with both hands on a table (multi-contact,
+Fig. 4(b)-style contact set: feet and hands all contact points, alpha = 16).
+
+The robot stands, its arms placed by inverse kinematics so that each hand's flat end face
+rests level on a table in front of it (the table is added to the plant's scene at the
+hands' height). The support set is both feet and both hands from the start; the CoM
+reference then sways forward and back toward the table (x sinusoid), so the hands take a
+varying share of the weight. The distributor decides that share (``pinv``: the minimum-norm
+wrench forces, the generalisation of eq. 10 to non-coplanar points; the QPs: the same,
+corrected by each contact's friction cone).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+import pinocchio as pin
+
+from ..controller import BalanceReference, ControllerConfig
+from ..errors import ConfigError
+from ..gains import STIFF_GAINS, PDGains
+from ..robots.posture import standing_configuration
+from ..robots.spec import RobotModel
+from .base import ConfiguredScenario, ramped_sine, smoothstep, validate_config
+
+HANDS = ("left_hand", "right_hand")
+
+
+@dataclass(frozen=True)
+class TableLeanConfig:
+    """Table and sway settings (Model II's reach: shoulders about 1.28 m high).
+
+    Attributes:
+        hand_forward_m: hands' contact-face centres this far in front of the feet centre [m].
+        table_height_m: table top height [m] (where the hand faces rest).
+        lean_m: mean CoM shift toward the table from its initial position [m], over
+            [0.2 s, ``start_s``]; the hands' share of the weight grows with it.
+        sway_amplitude_m, sway_frequency_hz: CoM x sinusoid about the lean [m, Hz].
+        start_s, ramp_s: the sway starts after this long and ramps in over ``ramp_s`` [s].
+        table_margin_m: the table's front edge is this far in front of the hands' rear
+            corners [m].
+        com_feedforward: add m c''_ref to the GAF (on: the sway is above the bandwidth of the
+            paper's horizontal CoM gains, sqrt(100 / 75) rad/s = 0.18 Hz).
+        stiff_horizontal_gains: use the ``stiff`` preset's horizontal CoM gains (900, 500):
+            with the paper's (100, 50) the CoM lags 4 cm behind the lean (measured: CoM x
+            RMS 40 mm instead of 9 mm with the QP distributors).
+        duration_s: default duration [s].
+    """
+
+    hand_forward_m: float = 0.36
+    table_height_m: float = 0.92
+    lean_m: float = 0.10
+    sway_amplitude_m: float = 0.03
+    sway_frequency_hz: float = 0.25
+    start_s: float = 2.0
+    ramp_s: float = 1.0
+    table_margin_m: float = 0.06
+    com_feedforward: bool = True
+    stiff_horizontal_gains: bool = True
+    duration_s: float = 10.0
+
+    def __post_init__(self) -> None:
+        validate_config(self)
+        if self.table_height_m <= 0 or self.hand_forward_m <= 0:
+            raise ConfigError("table_height_m and hand_forward_m must be > 0")
+
+
+def _hand_centre(robot: RobotModel, data, group: str) -> np.ndarray:
+    sites = robot.site_names[robot.group_slices[group]]
+    return np.mean([data.oMf[robot.frame_id(s)].translation for s in sites], axis=0)
+
+
+def place_hands(robot: RobotModel, q: np.ndarray, targets: dict[str, np.ndarray],
+                chains: dict[str, tuple[str, str, str]]) -> np.ndarray:
+    """``q`` with each hand group's contact-face centre at its target and the face level.
+
+    Newton's method (finite differences) on (shoulder pitch, elbow, wrist pitch) per arm:
+    residual (centre x - target x, centre z - target z, x-component of the hand's z axis).
+    """
+    model, data = robot.model, robot.model.createData()
+    q = q.copy()
+    for group, joints in chains.items():
+        idx = [robot.q_index(j) for j in joints]
+        target = targets[group]
+        body = robot.frame_id(robot.spec.contact_bodies[group])
+
+        def residual(x, idx=idx, group=group, target=target, body=body):
+            qq = q.copy()
+            qq[idx] = x
+            pin.framesForwardKinematics(model, data, qq)
+            c = _hand_centre(robot, data, group)
+            return np.array([c[0] - target[0], c[2] - target[2],
+                             data.oMf[body].rotation[0, 2]])
+
+        x = np.array([-0.6, -0.6, 1.2])
+        for _ in range(60):
+            r = residual(x)
+            if np.max(np.abs(r)) < 1e-10:
+                break
+            jac = np.column_stack([(residual(x + 1e-7 * e) - r) / 1e-7 for e in np.eye(3)])
+            x = x - np.linalg.lstsq(jac, r, rcond=None)[0]
+        if np.max(np.abs(residual(x))) > 1e-6:
+            raise ConfigError(f"{group} cannot reach the table at {target} (try a table "
+                              f"closer or higher: hand_forward_m, table_height_m)")
+        q[idx] = x
+    return q
+
+
+class TableLeanScenario(ConfiguredScenario):
+    name = "table-lean"
+
+    def __init__(self, **config):
+        self.config = TableLeanConfig(**config)
+        self.default_duration_s = self.config.duration_s
+        self._com0 = np.zeros(3)
+        self._hands: dict[str, np.ndarray] = {}
+        self._feet: tuple[str, ...] = ("left_foot", "right_foot")
+
+    def initial_state(self, robot: RobotModel) -> tuple[np.ndarray, np.ndarray]:
+        missing = [g for g in HANDS if g not in robot.groups]
+        if missing:
+            raise ConfigError(f"table-lean needs hand contact groups {HANDS}; robot "
+                              f"{robot.spec.name!r} has {robot.groups} (use --robot model2)")
+        c = self.config
+        q = standing_configuration(robot)
+        self._feet = robot.foot_groups
+        data = robot.model.createData()
+        pin.framesForwardKinematics(robot.model, data, q)
+        feet = np.mean([_hand_centre(robot, data, g) for g in robot.foot_groups], axis=0)
+        chains, targets = {}, {}
+        for group in HANDS:
+            side = robot.spec.contact_bodies[group][0]  # "l" / "r"
+            chains[group] = (f"{side}_shoulder_pitch", f"{side}_elbow", f"{side}_wrist_pitch")
+            y = _hand_centre(robot, data, group)[1]
+            targets[group] = np.array([feet[0] + c.hand_forward_m, y, c.table_height_m])
+        q = place_hands(robot, q, targets, chains)
+        pin.framesForwardKinematics(robot.model, data, q)
+        self._com0 = pin.centerOfMass(robot.model, data, q).copy()
+        self._hands = {g: _hand_centre(robot, data, g) for g in HANDS}
+        self._hand_rear_x = min(
+            data.oMf[robot.frame_id(s)].translation[0]
+            for g in HANDS for s in robot.site_names[robot.group_slices[g]])
+        return q, np.zeros(robot.nv)
+
+    def edit_scene(self, spec) -> None:
+        """Add the table (a static box whose top is at the hands' contact sites)."""
+        import mujoco
+
+        if not self._hands:
+            raise ConfigError("table-lean: initial_state() must run before the scene is built")
+        c = self.config
+        top = float(np.mean([h[2] for h in self._hands.values()]))
+        front = self._hand_rear_x - c.table_margin_m
+        depth, half_width = 0.5, 0.6
+        floor = spec.geom("floor")
+        body = spec.worldbody.add_body(name="table", pos=[front + depth / 2, 0.0, top / 2])
+        body.add_geom(name="table_top", type=mujoco.mjtGeom.mjGEOM_BOX,
+                      size=[depth / 2, half_width, top / 2], rgba=[0.55, 0.4, 0.3, 1.0],
+                      friction=floor.friction, solref=floor.solref, contype=1, conaffinity=1)
+
+    def reference(self, time_s: float) -> BalanceReference:
+        c = self.config
+        x, dx, ddx = ramped_sine(time_s, c.sway_amplitude_m, c.sway_frequency_hz, c.start_s,
+                                 c.ramp_s)
+        lean, dlean, ddlean = smoothstep(time_s, 0.2, c.start_s - 0.2)
+        com = self._com0 + np.array([c.lean_m * lean + x, 0.0, 0.0])
+        return BalanceReference(
+            com_position=com,
+            com_velocity=np.array([c.lean_m * dlean + dx, 0.0, 0.0]),
+            com_acceleration=np.array([c.lean_m * ddlean + ddx, 0.0, 0.0]),
+            support_groups=(*self._feet, *HANDS))
+
+    def controller_config(self, base: ControllerConfig) -> ControllerConfig:
+        config = replace(base, com_feedforward=base.com_feedforward or self.config.com_feedforward)
+        if self.config.stiff_horizontal_gains:
+            kp, kd = base.gains.com.kp_vector, base.gains.com.kd_vector
+            kp[:2], kd[:2] = STIFF_GAINS.com.kp_vector[:2], STIFF_GAINS.com.kd_vector[:2]
+            config = replace(config, gains=replace(base.gains, com=PDGains(tuple(kp), tuple(kd))))
+        return config
