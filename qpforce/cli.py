@@ -20,11 +20,11 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from .plots import energy_figure, scenario_figure
     from .simulation import simulate
 
-    robot = robots.load(args.robot)
     scenario_opts = _parse_settings(args.set)
     if args.feedforward:
         scenario_opts["com_feedforward"] = True
     scenario = scenarios.make_scenario(args.scenario, **scenario_opts)
+    robot = robots.load(args.robot or getattr(scenario, "default_robot", "model1"))
     distributor = solvers.make(args.distributor, **_parse_settings(args.distributor_option))
     config = ControllerConfig(gains=GAIN_PRESETS[args.gains])
     if args.no_base_attitude:
@@ -34,6 +34,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
                          torso_attitude=False)
     if args.mu is not None:
         config = replace(config, mu=args.mu)
+    if args.friction_margin is not None:
+        config = replace(config, friction_margin=args.friction_margin)
     pushes = [Push.parse(p) for p in args.push]
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -73,9 +75,15 @@ def _cmd_run(args: argparse.Namespace) -> int:
 def _summary(scenario: str, distributor: str, metrics: dict) -> str:
     """One line of the headline metrics."""
     c = metrics["com_rms_m"]
+    inside = metrics["zmp_inside_fraction"]
     text = (f"{scenario}/{distributor}: fell={metrics['fell']}  CoM RMS x/y/z = "
             f"{c['x'] * 1e3:.1f}/{c['y'] * 1e3:.1f}/{c['z'] * 1e3:.1f} mm  torso RMS = "
-            f"{metrics['torso_rms_rad']:.4f} rad  ZMP inside {metrics['zmp_inside_fraction']:.1%}")
+            f"{metrics['torso_rms_rad']:.4f} rad  ZMP inside "
+            + ("n/a" if inside is None else f"{inside:.1%}"))
+    hands = {g: v for g, v in (metrics.get("load_share") or {}).items() if "hand" in g}
+    if hands:
+        share = sum(v["mean"] for v in hands.values())
+        text += f"  hands carry {share:.0%} of the weight"
     swing = metrics.get("swing_rms_m")
     if swing:
         text += (f"  swing RMS x/y/z = {swing['x'] * 1e3:.1f}/{swing['y'] * 1e3:.1f}/"
@@ -152,7 +160,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     pushes = tuple(Push.parse(p) for p in args.push) or (None,)
     grid = Grid(tuple(s.strip() for s in args.scenarios.split(",")),
                 tuple(d.strip() for d in args.distributors.split(",")),
-                tuple(range(args.seeds)), mus, pushes, args.duration, args.gains)
+                tuple(range(args.seeds)), mus, pushes, args.duration, args.gains, args.robot)
     for name in grid.scenarios:
         scenarios.make_scenario(name)  # fail fast on a typo, before any cell runs
     for name in grid.distributors:
@@ -194,7 +202,10 @@ def build_parser() -> argparse.ArgumentParser:
                           "'qpforce distributors'")
     run.add_argument("--distributor-option", action="append", default=[], metavar="KEY=VALUE",
                      help="distributor option, e.g. faces=8, pyramid=outer, torque_limits=true")
-    run.add_argument("--robot", default="model1", help=f"one of: {', '.join(robots.available())}")
+    run.add_argument("--robot", default=None,
+                     help=f"one of: {', '.join(robots.available())}, or a robot description "
+                          f"(ROBOT.toml, or ROBOT.xml/.urdf with ROBOT.qpforce.toml beside "
+                          f"it); default: the scenario's robot (model1 for the paper's)")
     run.add_argument("--gains", default="paper", choices=sorted(GAIN_PRESETS),
                      help="gain preset: the paper's (Sec. V-A) or stiffer horizontal CoM gains")
     run.add_argument("--duration", type=float, default=None, help="simulated time [s]")
@@ -204,6 +215,8 @@ def build_parser() -> argparse.ArgumentParser:
                      help="scale every body mass of the simulated plant only")
     run.add_argument("--mu", type=float, default=None,
                      help="ground friction (plant and controller)")
+    run.add_argument("--friction-margin", type=float, default=None, metavar="F",
+                     help="give the distributor F * mu (0 < F <= 1; default 1)")
     run.add_argument("--no-base-attitude", action="store_true",
                      help="switch off the base roll/pitch term (paper-pure)")
     run.add_argument("--feedforward", action="store_true",
@@ -254,6 +267,8 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--duration", type=float, default=None, help="override every duration [s]")
     c.add_argument("--gains", default="paper", choices=sorted(GAIN_PRESETS))
     c.add_argument("--out", default="runs/compare", help="output directory (resumable)")
+    c.add_argument("--robot", default=None,
+                   help="robot of every cell (default: each scenario's own robot)")
     c.add_argument("--jobs", type=int, default=1,
                    help="cells at once (1 keeps the timing fair; more distorts it)")
     c.add_argument("--engine", default="local", choices=["local", "ray"])

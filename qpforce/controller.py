@@ -56,10 +56,10 @@ class ControllerConfig:
             and to the distributor's admissible region if it has one (``pinv``: where its
             normal forces are non-negative).
         mu: friction coefficient of the ground (the plant's, if known).
-        friction_margin: the distributor is given ``friction_margin * mu``: a cone-aware
-            distributor that saturates the true cone leaves soft contacts creeping
-            (measured: hands on a table at mu = 0.3 slid 10 cm in 3 s and the robot fell
-            with the exact cone; see the README).
+        friction_margin: the distributor is given ``friction_margin * mu`` (1: the true
+            cone). Below 1 keeps forces off the cone's surface, where MuJoCo's soft contacts
+            creep, at the cost of friction: measured, 0.8 made socp-cone fall in the mu = 0.1
+            push squat that it survives with 1.
         min_point_normal_force_N: per-point normal-force bound given to the distributor.
         fallback_ticks: after a failed distribution, reuse the last good forces for at most
             this many ticks (same contact set), then fall back to the closed form (eqs. 10-11)
@@ -83,7 +83,7 @@ class ControllerConfig:
     min_normal_force_fraction: float = 0.2
     zmp_margin_m: float = 0.01
     mu: float = 1.0
-    friction_margin: float = 0.8
+    friction_margin: float = 1.0
     min_point_normal_force_N: float = 0.0
     fallback_ticks: int = 20
     polygon_refresh_ticks: int = 50

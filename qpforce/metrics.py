@@ -128,6 +128,7 @@ def compute_metrics(log: SimulationLog, skip_s: float = 0.0) -> dict:
     duration = float(t[-1] + log.dt_s) if len(t) else 0.0
     forces_meas = log["forces_measured"]
     forces_cmd = log["forces_commanded"]
+    measured = np.all(np.isfinite(log["zmp_measured"]), axis=1)
     return {
         "scenario": log.scenario,
         "distributor": log.distributor,
@@ -140,7 +141,9 @@ def compute_metrics(log: SimulationLog, skip_s: float = 0.0) -> dict:
         "torso_rms_rad": float(_rms(log["torso_error_rad"][sel])),
         "base_max_tilt_rad": float(np.max(np.abs(log["base_rpy"][:, :2]))),
         "zmp_rms_m": float(_rms(np.linalg.norm(zmp_err[valid], axis=1))) if valid.any() else None,
-        "zmp_inside_fraction": float(np.mean(log["zmp_inside"])),
+        # over the ticks with a measured ZMP (a normal force on the feet)
+        "zmp_inside_fraction": float(np.mean(log["zmp_inside"][measured]))
+        if measured.any() else None,
         "zmp_min_margin_m": float(np.min(log["zmp_margin_m"])),
         "contact_force_rms_N": float(_rms(np.linalg.norm(
             (forces_meas - forces_cmd).reshape(len(t), -1), axis=1)[sel])),

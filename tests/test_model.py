@@ -75,7 +75,7 @@ def _random_state(model1, rng):
     return q, v
 
 
-@pytest.fixture(scope="module", params=["model1", "model2"])
+@pytest.fixture(scope="module", params=["model1", "model2", "g1"])
 def shipped(request):
     robot = robots.load(request.param)
     m = mujoco.MjModel.from_xml_path(str(robot.spec.mjcf_path))
@@ -135,7 +135,7 @@ def test_pinocchio_matches_mujoco(shipped, rng):
         mujoco.mj_jacSubtreeCom(m, d, jacp, 1)
         np.testing.assert_allclose(kin.com_jacobian[:, 6:], jacp[:, 6:], atol=1e-9)
         # torso angular velocity (world)
-        tid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "torso")
+        tid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, model1.spec.torso_body)
         mujoco.mj_jacBody(m, d, jacp, jacr, tid)
         np.testing.assert_allclose(kin.torso_angular_velocity, jacr @ qvel, atol=1e-9)
 

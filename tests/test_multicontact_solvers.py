@@ -138,12 +138,14 @@ def test_parallel_forces_reduce_to_the_paper_on_a_plane():
     from qpforce.solvers.pinv import closed_form_forces, parallel_forces
 
     pts = double_support()
-    force = np.array([0.0, 0.0, 736.0])
     zmp = np.array([0.03, -0.02])
-    paper, _ = closed_form_forces(pts, COM, force, zmp, 0.0)
     r = np.array([zmp[0] - COM[0], zmp[1] - COM[1], -COM[2]])
-    np.testing.assert_allclose(parallel_forces(pts, COM, force, np.cross(r, force)), paper,
-                               atol=1e-9)
+    for force, yaw in (([0.0, 0.0, 736.0], 0.0), ([30.0, -20.0, 736.0], 6.0)):
+        force = np.array(force)
+        paper, _ = closed_form_forces(pts, COM, force, zmp, yaw)
+        moment = np.cross(r, force)
+        moment[2] = yaw  # the paper's request: ZMP (roll/pitch) and the total yaw moment
+        np.testing.assert_allclose(parallel_forces(pts, COM, force, moment), paper, atol=1e-9)
 
 
 @pytest.mark.parametrize("name", ["qp-pyramid/daqp", "socp-cone"])

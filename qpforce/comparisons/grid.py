@@ -65,7 +65,7 @@ class Grid:
     pushes: tuple[Push | None, ...] = (None,)
     duration_s: float | None = None
     gains: str = "paper"
-    robot: str = "model1"
+    robot: str | None = None  # None: each scenario's own robot (model1; model2 for table-lean)
     extra: tuple[Cell, ...] = field(default_factory=tuple)
 
     def __post_init__(self) -> None:
@@ -75,7 +75,14 @@ class Grid:
             raise ConfigError("a grid needs at least one seed")
 
     def cells(self) -> list[Cell]:
-        out = [Cell(s, d, seed, mu, push, self.duration_s, self.gains, self.robot)
+        out = [Cell(s, d, seed, mu, push, self.duration_s, self.gains,
+                    self.robot or _default_robot(s))
                for s, d, seed, mu, push in itertools.product(
                    self.scenarios, self.distributors, self.seeds, self.mus, self.pushes)]
         return out + list(self.extra)
+
+
+def _default_robot(scenario: str) -> str:
+    from ..scenarios import make_scenario
+
+    return getattr(make_scenario(scenario), "default_robot", "model1")

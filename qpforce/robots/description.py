@@ -119,7 +119,10 @@ def _faces(table: dict, kind: str, need_sagittal: bool) -> list[ContactFace]:
         if unknown or "body" not in entry or "corners" not in entry:
             raise ModelError(f"[{kind}.{group}] needs body and corners (optional sagittal); "
                              f"unknown keys: {sorted(unknown)}")
-        corners = np.asarray(entry["corners"], dtype=float)
+        try:
+            corners = np.asarray(entry["corners"], dtype=float)
+        except (TypeError, ValueError):
+            corners = np.zeros((0, 0))
         if corners.ndim != 2 or corners.shape[1] != 3 or len(corners) < 1 \
                 or not np.all(np.isfinite(corners)):
             raise ModelError(f"[{kind}.{group}].corners must be a list of [x, y, z] points in "
@@ -147,11 +150,11 @@ def load_description(path: str | Path) -> RobotSpec:
     if unknown:
         raise ModelError(f"{desc_file}: unknown keys {sorted(unknown)}; valid keys: "
                          f"{sorted(_TOP_KEYS)}")
+    if Path(path).suffix in (".xml", ".urdf") and "model" not in desc:
+        desc["model"] = Path(path).name  # a sidecar description describes its model file
     missing = [k for k in _REQUIRED if k not in desc]
     if missing:
         raise ModelError(f"{desc_file}: missing required keys {missing}")
-    if Path(path).suffix in (".xml", ".urdf") and "model" not in desc:
-        desc["model"] = Path(path).name
     model = resolve_model(str(desc["model"]), desc_file.parent)
     feet = _faces(desc["feet"], "feet", need_sagittal=True)
     hands = _faces(desc.get("hands", {}), "hands", need_sagittal=False)

@@ -109,6 +109,7 @@ def place_hands(robot: RobotModel, q: np.ndarray, targets: dict[str, np.ndarray]
 
 class TableLeanScenario(ConfiguredScenario):
     name = "table-lean"
+    default_robot = "model2"
 
     def __init__(self, **config):
         self.config = TableLeanConfig(**config)

@@ -178,15 +178,16 @@ def minimum_norm_forces(points_in_world: np.ndarray, com_in_world: np.ndarray,
 def parallel_forces(points_in_world: np.ndarray, com_in_world: np.ndarray,
                     force_in_world: np.ndarray, moment_about_com: np.ndarray) -> np.ndarray:
     """Eqs. 9-11 for points at any height: f_j = w_j F with the minimum-norm weights such
-    that sum w_j = 1 and sum_j w_j (p_j - c) x F = M (the weighted centroid of the points on
-    the wrench's line of action: in 3D what eq. 9 says with the ZMP on a plane, and the same
-    weights when the points are coplanar and F vertical). The moment parallel forces cannot
-    make (along F: the yaw moment, eqs. 16-18) is added as :func:`minimum_norm_forces` with
-    zero net force. Every point then uses the same friction ratio |F_t| / F_n."""
+    that sum w_j = 1 and the roll and pitch moments of sum_j w_j (p_j - c) x F are M's (as
+    the ZMP fixes them in eq. 9; for coplanar points these are eq. 10's weights exactly).
+    The yaw moment left is added as eq. 18 does, by :func:`minimum_norm_forces` with zero
+    net force and zero roll/pitch moment (for coplanar points: the paper's B^# forces).
+    Every point then uses the same friction ratio |F_t| / F_n."""
     r = np.asarray(points_in_world, dtype=float) - np.asarray(com_in_world, dtype=float)
     force = np.asarray(force_in_world, dtype=float)
-    a = np.vstack([np.ones(len(r)), np.cross(r, force).T])  # (4, alpha), rank 3
-    w = np.linalg.lstsq(a, np.concatenate([[1.0], moment_about_com]), rcond=None)[0]
+    a = np.vstack([np.ones(len(r)), np.cross(r, force)[:, :2].T])  # (3, alpha)
+    w = np.linalg.lstsq(a, np.array([1.0, moment_about_com[0], moment_about_com[1]]),
+                        rcond=None)[0]
     forces = np.multiply.outer(w, force)
     residual = moment_about_com - np.cross(r, forces).sum(axis=0)
     if np.abs(residual).max() > 1e-12 * (1.0 + np.abs(moment_about_com).max()):
@@ -199,7 +200,9 @@ def general_closed_form(problem: ContactProblem) -> tuple[np.ndarray, str]:
 
     ``"zmp"``: the paper's eqs. 9-11, 18 on flat ground (on the ZMP projected onto the
     support polygon); ``"parallel"``: :func:`parallel_forces` for +z normals at different
-    heights; ``"minimum-norm"``: :func:`minimum_norm_forces` when a normal is tilted."""
+    heights (equal to eqs. 9-11 for coplanar points, so the switch at the 2 cm coplanar
+    tolerance is continuous up to the tilt's height effect); ``"minimum-norm"``:
+    :func:`minimum_norm_forces` when a normal is tilted."""
     force = problem.force_in_world
     if problem.is_flat_ground:
         if force[2] <= 0.0:

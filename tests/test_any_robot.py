@@ -1,0 +1,117 @@
+"""Any humanoid from its model file and a TOML description: the public Unitree G1 (URDF from
+the PyPI package example-robot-data, converted offline) and a user's own MJCF."""
+
+import shutil
+
+import numpy as np
+import pytest
+
+from qpforce import ModelError, robots, simulate, solvers
+from qpforce.metrics import compute_metrics
+from qpforce.robots.spec import models_dir
+from qpforce.scenarios import make_scenario
+
+pytest.importorskip("mujoco")
+
+
+@pytest.fixture(autouse=True)
+def _cache(tmp_path, monkeypatch):
+    monkeypatch.setenv("QPFORCE_CACHE", str(tmp_path / "cache"))
+
+
+@pytest.mark.parametrize("distributor", ["pinv", "qp-pyramid/daqp"])
+def test_public_g1_balances_through_the_squat(distributor):
+    g1 = robots.load("g1")
+    assert g1.n_joints == 29 and 30.0 < g1.mass_kg < 40.0
+    log = simulate(g1, make_scenario("squat"), solvers.make(distributor), 8.0)
+    m = compute_metrics(log)
+    assert not m["fell"]
+    for axis in "xyz":
+        assert m["com_rms_m"][axis] <= 0.015, m["com_rms_m"]
+    assert m["torso_rms_rad"] <= 0.03 and m["zmp_inside_fraction"] == 1.0
+    assert np.ptp(log["com"][3000:, 2]) > 0.07  # it squatted 8 cm peak to peak
+    # measured contact forces (MuJoCo) equal the commanded ones while standing still
+    cmd, meas = log["forces_commanded"][200:450], log["forces_measured"][200:450]
+    assert np.abs(cmd - meas).max() < 0.02 * g1.mass_kg * 9.81
+
+
+MODEL1_DESCRIPTION = """
+name = "my_biped"
+base_body = "pelvis"
+torso_body = "torso"
+torso_joints = ["waist_yaw", "waist_roll", "waist_pitch"]
+nominal_com_height_m = 0.80
+[feet.left_foot]
+body = "l_foot"
+corners = [[0.1, 0.05, -0.06], [0.1, -0.05, -0.06], [-0.05, -0.05, -0.06], [-0.05, 0.05, -0.06]]
+sagittal = ["l_hip_pitch", "l_knee", "l_ankle_pitch"]
+[feet.right_foot]
+body = "r_foot"
+corners = [[0.1, -0.05, -0.06], [0.1, 0.05, -0.06], [-0.05, 0.05, -0.06], [-0.05, -0.05, -0.06]]
+sagittal = ["r_hip_pitch", "r_knee", "r_ankle_pitch"]
+[damping_Nms]
+"waist" = 8.0
+"*" = 2.0
+"""
+
+
+def test_users_mjcf_with_a_sidecar_description_runs_the_squat(tmp_path):
+    model = tmp_path / "my_biped.xml"
+    shutil.copy(models_dir() / "model1.xml", model)
+    (tmp_path / "my_biped.qpforce.toml").write_text(MODEL1_DESCRIPTION)
+    robot = robots.load(str(model))
+    assert robot.spec.name == "my_biped" and robot.n_joints == 17
+    assert robot.site_names[:2] == ["left_foot_corner0", "left_foot_corner1"]
+    log = simulate(robot, make_scenario("squat"), solvers.make("pinv"), 3.0)
+    m = compute_metrics(log)
+    assert not m["fell"] and m["com_rms_m"]["z"] < 0.015
+
+
+@pytest.mark.parametrize("change, match", [
+    (lambda d: "colour = 'red'\n" + d, "unknown keys \\['colour'\\]"),
+    (lambda d: d.replace('base_body = "pelvis"', 'base_body = "hips"'), "base_body 'hips'"),
+    (lambda d: d.replace('body = "l_foot"', 'body = "l_sock"'), "contact body 'l_sock'"),
+    (lambda d: d.replace('sagittal = ["l_hip_pitch", "l_knee", "l_ankle_pitch"]', ""),
+     "sagittal must list"),
+    (lambda d: d.replace("[[0.1, 0.05, -0.06],", "[[0.1, 0.05],"), "corners must be"),
+    (lambda d: d.replace('name = "my_biped"', ""), "missing required keys \\['name'\\]"),
+    (lambda d: d + "\n= = =\n", "not valid TOML"),
+])
+def test_bad_descriptions_are_clear_errors(tmp_path, change, match):
+    model = tmp_path / "my_biped.xml"
+    shutil.copy(models_dir() / "model1.xml", model)
+    (tmp_path / "my_biped.qpforce.toml").write_text(change(MODEL1_DESCRIPTION))
+    with pytest.raises(ModelError, match=match):
+        robots.load(str(model))
+
+
+def test_missing_files_and_packages_are_clear_errors(tmp_path):
+    with pytest.raises(ModelError, match="description not found"):
+        robots.load(str(tmp_path / "nothing.xml"))
+    (tmp_path / "r.toml").write_text('model = "package:no-such-dist:x"\n' + MODEL1_DESCRIPTION)
+    with pytest.raises(ModelError, match="pip install no-such-dist"):
+        robots.load(str(tmp_path / "r.toml"))
+
+
+def test_urdf_without_effort_limits_asks_for_torque_limits(tmp_path):
+    urdf = tmp_path / "two_link.urdf"
+    urdf.write_text("""<robot name="two_link">
+  <link name="base"><inertial><mass value="5"/><inertia ixx="0.1" iyy="0.1" izz="0.1"
+    ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <link name="foot"><inertial><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.01"
+    ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <joint name="knee" type="revolute"><parent link="base"/><child link="foot"/>
+    <axis xyz="0 1 0"/><limit lower="-1" upper="1" effort="0" velocity="1"/></joint>
+</robot>""")
+    (tmp_path / "two_link.qpforce.toml").write_text("""
+name = "two_link"
+base_body = "base"
+torso_body = "base"
+torso_joints = []
+[feet.left_foot]
+body = "foot"
+corners = [[0, 0, 0]]
+sagittal = ["knee", "knee", "knee"]
+""")
+    with pytest.raises(ModelError, match="torque_limits_Nm"):
+        robots.load(str(urdf))

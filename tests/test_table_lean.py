@@ -1,0 +1,63 @@
+"""Multi-contact: Model II leaning with both hands on a table (feet + hands, alpha = 16)."""
+
+import numpy as np
+import pytest
+
+from qpforce import ConfigError, ControllerConfig, robots, simulate, solvers
+from qpforce.metrics import compute_metrics
+from qpforce.scenarios import make_scenario
+
+
+@pytest.fixture(scope="module")
+def model2():
+    return robots.load("model2")
+
+
+def _hand_share(log, after_s):
+    sel = log["t"] >= after_s
+    fz = log["forces_measured"][sel, :, 2]
+    hands = [i for i, g in enumerate(log.groups) if "hand" in g]
+    return fz[:, hands].sum(axis=1) / fz.sum(axis=1)
+
+
+@pytest.mark.parametrize("distributor, mu", [("pinv", None), ("qp-pyramid/daqp", 0.3),
+                                             ("socp-cone", 0.3)])
+def test_hands_carry_a_share_of_the_weight_inside_their_cones(model2, distributor, mu):
+    duration = 5.0 if distributor == "socp-cone" else 8.0  # the SOCP runs at ~0.4 x real time
+    config = ControllerConfig(mu=mu if mu is not None else 1.0)  # what the controller assumes
+    log = simulate(model2, make_scenario("table-lean"), solvers.make(distributor), duration,
+                   config, mu=mu)
+    m = compute_metrics(log)
+    assert not m["fell"]
+    assert m["com_rms_m"]["x"] <= 0.015 and m["com_rms_m"]["z"] <= 0.01, m["com_rms_m"]
+    share = _hand_share(log, 2.5)  # measured (MuJoCo) forces, after the lean
+    assert share.min() >= 0.18 and share.mean() >= 0.2, (share.min(), share.mean())
+    # the hands rest on the table: their contact flags hold and they do not slide
+    hands = [i for i, g in enumerate(log.groups) if "hand" in g]
+    assert log["foot_contact"][2500:, hands].mean() > 0.99
+    travel = np.abs(log["foot_position"][-1, hands, :2] - log["foot_position"][2500, hands, :2])
+    assert travel.max() < 0.005
+    if distributor != "pinv":
+        # every commanded force inside the true cone (mu 0.3) and no pulling, at every tick
+        assert m["friction_violations"] == 0 and m["min_normal_force_N"] >= -1e-6
+        assert m["foot_slip_m"] < 0.01
+
+
+def test_pinv_generalised_closed_form_is_used_on_the_table(model2):
+    from qpforce import BalanceController, RobotState
+
+    scenario = make_scenario("table-lean")
+    q, v = scenario.initial_state(model2)
+    controller = BalanceController(model2, solvers.make("pinv"))
+    controller.compute(RobotState(q, v, 3.0, {}), scenario.reference(3.0))
+    out = controller.output
+    assert len(out.active_sites) == 16
+    f = out.forces_in_world
+    # the closed form's forces are parallel (one friction ratio) and sum to the desired force
+    np.testing.assert_allclose(f.sum(axis=0), out.force_desired_in_world, atol=1e-6)
+    np.testing.assert_allclose(np.cross(f, out.force_desired_in_world), 0.0, atol=1e-6)
+
+
+def test_table_lean_needs_hands(model1):
+    with pytest.raises(ConfigError, match="model2"):
+        make_scenario("table-lean").initial_state(model1)
