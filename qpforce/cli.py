@@ -81,8 +81,8 @@ def _summary(scenario: str, distributor: str, metrics: dict) -> str:
             f"{metrics['torso_rms_rad']:.4f} rad  ZMP inside "
             + ("n/a" if inside is None else f"{inside:.1%}"))
     hands = {g: v for g, v in (metrics.get("load_share") or {}).items() if "hand" in g}
-    if hands:
-        share = sum(v["mean"] for v in hands.values())
+    share = sum(v["mean"] for v in hands.values())
+    if share > 0.005:
         text += f"  hands carry {share:.0%} of the weight"
     swing = metrics.get("swing_rms_m")
     if swing:

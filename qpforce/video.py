@@ -38,7 +38,7 @@ class VideoConfig:
     width: int = 640
     height: int = 480
     fps: int = 30
-    camera_distance_m: float = 3.2
+    camera_distance_m: float | None = None  # None: 4 x the CoM height (3.2 m for Model I)
     camera_azimuth_deg: float = 135.0
     camera_elevation_deg: float = -15.0
     markers: bool = True
@@ -141,7 +141,10 @@ class VideoRecorder(_Observer):
         c = self.config
         self.renderer = make_renderer(plant.model, c.width, c.height)
         self.camera = mujoco.MjvCamera()
-        self.camera.distance = c.camera_distance_m
+        if c.camera_distance_m is not None:
+            self.camera.distance = c.camera_distance_m
+        else:
+            self.camera.distance = 4.0 * float(plant.com()[2])
         self.camera.azimuth = c.camera_azimuth_deg
         self.camera.elevation = c.camera_elevation_deg
         self.frames = 0

@@ -26,3 +26,12 @@ run walk_driven driven-walk --duration 25
 run walk_driven_nopush driven-walk --duration 10 --set pushes=none
 run walk_speed speed-walk --duration 12
 qpforce bench --duration 3 --json "$OUT/bench.json" | grep -v timing
+# issue 6: Model II, the table, the public G1
+run squat_model2 squat --robot model2 --duration 10
+run squat_model2_daqp squat --robot model2 --duration 10 --distributor qp-pyramid/daqp
+for d in pinv qp-pyramid/daqp socp-cone; do
+    run "table_${d//\//_}" table-lean --duration 10 --distributor "$d"
+    run "table_mu03_${d//\//_}" table-lean --duration 10 --mu 0.3 --distributor "$d"
+done
+run squat_g1 squat --robot g1 --duration 10
+run squat_g1_daqp squat --robot g1 --duration 10 --distributor qp-pyramid/daqp

@@ -110,6 +110,7 @@ def place_hands(robot: RobotModel, q: np.ndarray, targets: dict[str, np.ndarray]
 class TableLeanScenario(ConfiguredScenario):
     name = "table-lean"
     default_robot = "model2"
+    camera_azimuth_deg = 60.0  # video: from the side, the table does not hide the robot
 
     def __init__(self, **config):
         self.config = TableLeanConfig(**config)
