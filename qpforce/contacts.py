@@ -84,7 +84,7 @@ class SupportPolygon:
         k = len(self.vertices)
         if k == 1:
             return self.vertices[0].copy()
-        if k >= 3 and np.all(self._normals @ p - self._offsets >= 0.0):
+        if k >= 3 and float((self._normals @ p - self._offsets).min()) >= 0.0:
             return p.copy()
         best, best_d = p, np.inf
         n_edges = k if k >= 3 else 1

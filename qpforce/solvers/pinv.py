@@ -229,26 +229,29 @@ def closed_form_forces(
     rank-one (collinear) case uses S^+ = S / tr(S)^2.
     """
     alpha = points_in_world.shape[0]
-    x, y = points_in_world[:, 0], points_in_world[:, 1]
-    cx, cy = float(x.sum()) / alpha, float(y.sum()) / alpha
-    dx, dy = x - cx, y - cy
-    a, b, d = float(dx @ dx), float(dx @ dy), float(dy @ dy)
-    tr, det = a + d, a * d - b * b
+    xy = points_in_world[:, :2]
+    centre = xy.sum(axis=0) / alpha
+    d = xy - centre
+    (a, b), (_, dd) = (d.T @ d).tolist()
+    cx, cy = centre.tolist()
+    tr, det = a + dd, a * dd - b * b
     ex, ey = float(zmp_xy[0]) - cx, float(zmp_xy[1]) - cy
     if tr <= 0.0:
         vx = vy = 0.0
     elif det > 1e-10 * tr * tr:
-        vx, vy = (d * ex - b * ey) / det, (a * ey - b * ex) / det
+        vx, vy = (dd * ex - b * ey) / det, (a * ey - b * ex) / det
     else:
-        vx, vy = (a * ex + b * ey) / (tr * tr), (b * ex + d * ey) / (tr * tr)
-    weights = dx * vx + dy * vy + 1.0 / alpha
+        vx, vy = (a * ex + b * ey) / (tr * tr), (b * ex + dd * ey) / (tr * tr)
+    weights = d @ np.array([vx, vy])
+    weights += 1.0 / alpha
     forces = np.multiply.outer(weights, force_in_world)
     # yaw moment left after the parallel forces (whose moment z is (p - c) x F at the ZMP)
+    fx, fy = float(force_in_world[0]), float(force_in_world[1])
     rx, ry = float(zmp_xy[0]) - float(com_in_world[0]), float(zmp_xy[1]) - float(com_in_world[1])
-    residual = yaw_moment_Nm - (rx * float(force_in_world[1]) - ry * float(force_in_world[0]))
+    residual = yaw_moment_Nm - (rx * fy - ry * fx)
     if tr <= 1e-18:
         return forces, abs(residual) <= 1e-9
     k = residual / tr
-    forces[:, 0] -= k * dy
-    forces[:, 1] += k * dx
+    forces[:, 0] -= k * d[:, 1]
+    forces[:, 1] += k * d[:, 0]
     return forces, True

@@ -192,13 +192,16 @@ class ContactProblem:
     def is_flat_ground(self) -> bool:
         """True when the paper's ZMP closed form applies: every normal +z and all points on
         one horizontal plane (within ``COPLANAR_TOLERANCE_M``, 2 cm)."""
+        if self.contact_frames is not None:
+            return False
         z = self.points_in_world[:, 2]
-        return self.contact_frames is None and float(z.max() - z.min()) <= COPLANAR_TOLERANCE_M
+        return float(z.max()) - float(z.min()) <= COPLANAR_TOLERANCE_M
 
     @cached_property
     def ground_height_m(self) -> float:
         """Height of the contact plane (mean z of the points) [m]."""
-        return float(self.points_in_world[:, 2].mean())
+        z = self.points_in_world[:, 2]
+        return float(z.sum()) / len(z)
 
     @cached_property
     def support_polygon(self) -> SupportPolygon:
@@ -209,15 +212,16 @@ class ContactProblem:
     @cached_property
     def moment(self) -> np.ndarray:
         """The requested moment about the CoM (3,) [N m], from the ZMP if one was given."""
-        m = np.zeros(3) if self.moment_about_com_in_world is None else \
-            self.moment_about_com_in_world.copy()
-        if self.desired_zmp_in_world is not None:
-            c, f = self.com_in_world, self.force_in_world
-            rx, ry = self.desired_zmp_in_world - c[:2]
-            rz = self.ground_height_m - c[2]
-            m[0] = ry * f[2] - rz * f[1]
-            m[1] = rz * f[0] - rx * f[2]
-        return m
+        given = self.moment_about_com_in_world
+        if self.desired_zmp_in_world is None:
+            return np.zeros(3) if given is None else given.copy()
+        # plain floats: this runs every control tick
+        cx, cy, cz = self.com_in_world.tolist()
+        fx, fy, fz = self.force_in_world.tolist()
+        px, py = self.desired_zmp_in_world.tolist()
+        rx, ry, rz = px - cx, py - cy, self.ground_height_m - cz
+        yaw = 0.0 if given is None else float(given[2])
+        return np.array([ry * fz - rz * fy, rz * fx - rx * fz, yaw])
 
     @cached_property
     def zmp(self) -> np.ndarray:
