@@ -30,3 +30,62 @@ def test_model2_squat_meets_model1_bounds_with_arm_torques(model2, distributor):
     assert arm_torque.max() > 1.0
     shoulder_pitch = [k for k, i in enumerate(arm) if "shoulder_pitch" in model2.joint_names[i]]
     assert np.all(arm_torque[shoulder_pitch] > 1.0)
+
+
+class _HandReachSquat:
+    """The squat with Model II's left hand as a floating point (eq. 14) tracking a 0.5 Hz
+    circle in front of the shoulder: a Fig. 4(b)-style set (feet contact, hand floating)."""
+
+    def __init__(self):
+        from qpforce.scenarios.squat import SquatScenario
+
+        self.inner = SquatScenario(squat_amplitude_m=0.0, torso_pitch_amplitude_rad=0.0)
+        self.name, self.default_duration_s = "hand-reach", 6.0
+
+    def __getattr__(self, name):
+        return getattr(self.inner, name)
+
+    def initial_state(self, robot):
+        import pinocchio as pin
+
+        q, v = self.inner.initial_state(robot)
+        data = robot.model.createData()
+        pin.framesForwardKinematics(robot.model, data, q)
+        sites = robot.site_names[robot.group_slices["left_hand"]]
+        self.start = np.mean([data.oMf[robot.frame_id(s)].translation for s in sites], axis=0)
+        return q, v
+
+    def target(self, t):
+        from qpforce.scenarios.base import smoothstep
+
+        s, ds, _ = smoothstep(t, 0.5, 1.0)
+        w = 2 * np.pi * 0.5
+        centre = self.start + np.array([0.15, 0.0, 0.15])
+        circle = np.array([0.0, 0.08 * np.cos(w * t), 0.08 * np.sin(w * t)])
+        dcircle = np.array([0.0, -0.08 * w * np.sin(w * t), 0.08 * w * np.cos(w * t)])
+        return self.start + s * (centre + circle - self.start), \
+            ds * (centre + circle - self.start) + s * dcircle
+
+    def reference(self, t):
+        from qpforce.floating import FloatingPointTarget
+        from qpforce.gains import PDGains
+
+        ref = self.inner.reference(t)
+        pos, vel = self.target(t)
+        ref.floating_points = (FloatingPointTarget("left_hand", pos, vel, PDGains(300.0, 20.0),
+                                                   compensate_force=False),)
+        return ref
+
+
+def test_model2_hand_as_a_floating_point_tracks_while_balancing(model2):
+    scenario = _HandReachSquat()
+    log = simulate(model2, scenario, solvers.make("pinv"), 6.0)
+    m = compute_metrics(log)
+    assert not m["fell"]
+    gi = log.groups.index("left_hand")
+    sel = log["t"] >= 2.0
+    err = log["floating_position"][sel, gi] - log["floating_reference"][sel, gi]
+    assert np.sqrt(np.mean(err**2, axis=0)).max() < 0.03, np.sqrt(np.mean(err**2, axis=0))
+    moved = np.ptp(log["floating_position"][sel, gi], axis=0)
+    assert moved[1] > 0.1 and moved[2] > 0.1  # it really drew the circle
+    assert m["com_rms_m"]["x"] < 0.02 and m["com_rms_m"]["y"] < 0.02

@@ -23,6 +23,7 @@ admits |f_t| up to mu / cos(pi / k), sqrt(2) mu for k = 4).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -152,13 +153,26 @@ class QPBuilder:
         self.cache = ConstraintCache()
         self._work: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
 
-    def _workspace(self, alpha: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _workspace(self, alpha: int) -> tuple:
+        """(A, H, g, identity, moment-row flat indices, r flat indices, signs) for alpha."""
         if alpha not in self._work:
             n = 3 * alpha
             a = np.zeros((6, n))
             for axis in range(3):
                 a[axis, axis::3] = 1.0
-            self._work[alpha] = (a, np.empty((n, n)), np.empty(n))
+            # moment rows of A: (r x f) = [r]x f per point, [r]x = [[0, -z, y], [z, 0, -x],
+            # [-y, x, 0]]: the six non-zeros per point as one scatter from r
+            rows, cols, src, sign = [], [], [], []
+            for j in range(alpha):
+                for row, col, comp, sg in ((3, 1, 2, -1.0), (3, 2, 1, 1.0), (4, 0, 2, 1.0),
+                                           (4, 2, 0, -1.0), (5, 0, 1, -1.0), (5, 1, 0, 1.0)):
+                    rows.append(row)
+                    cols.append(3 * j + col)
+                    src.append(3 * j + comp)
+                    sign.append(sg)
+            flat = np.ravel_multi_index((np.array(rows), np.array(cols)), a.shape)
+            self._work[alpha] = (a, np.empty((n, n)), np.empty(n), np.eye(n), flat,
+                                 np.array(src), np.array(sign))
         return self._work[alpha]
 
     def build(self, problem: ContactProblem, x_ref_forces: np.ndarray | None = None) -> QPData:
@@ -168,19 +182,14 @@ class QPBuilder:
         alpha = problem.n_points
         n = 3 * alpha
         force = problem.force_in_world
-        scale = max(float(np.sqrt(force @ force)), 1.0)
+        fx, fy, fz = force.tolist()
+        scale = max(math.sqrt(fx * fx + fy * fy + fz * fz), 1.0)
         mu = opts.friction_coefficient(problem)
         fmin = opts.min_normal_force(problem) / scale
-        a, h, g = self._workspace(alpha)
+        a, h, g, eye, flat, src, sign = self._workspace(alpha)
         inv_l = 1.0 / opts.moment_scale_m
-        r = (problem.points_in_world - problem.com_in_world) * inv_l
-        rt = r.T
-        a[3, 1::3] = -rt[2]
-        a[3, 2::3] = rt[1]
-        a[4, 0::3] = rt[2]
-        a[4, 2::3] = -rt[0]
-        a[5, 0::3] = -rt[1]
-        a[5, 1::3] = rt[0]
+        r = problem.points_in_world - problem.com_in_world
+        a.put(flat, r.ravel()[src] * (sign * inv_l))
         inv_s = 1.0 / scale
         b = np.concatenate([force * inv_s, problem.moment * (inv_l * inv_s)])
         if x_ref_forces is None:
@@ -196,7 +205,7 @@ class QPBuilder:
         w = opts.wrench_weight
         np.dot(a.T, a, out=h)
         h *= w
-        h.flat[:: n + 1] += 1.0
+        h += eye
         np.dot(a.T, b, out=g)
         g *= -w
         g -= x_ref

@@ -230,28 +230,31 @@ def closed_form_forces(
     """
     alpha = points_in_world.shape[0]
     xy = points_in_world[:, :2]
-    centre = xy.sum(axis=0) / alpha
+    centre = xy.sum(axis=0)
+    centre /= alpha
     d = xy - centre
     (a, b), (_, dd) = (d.T @ d).tolist()
     cx, cy = centre.tolist()
+    zx, zy = float(zmp_xy[0]), float(zmp_xy[1])
     tr, det = a + dd, a * dd - b * b
-    ex, ey = float(zmp_xy[0]) - cx, float(zmp_xy[1]) - cy
+    ex, ey = zx - cx, zy - cy
     if tr <= 0.0:
         vx = vy = 0.0
     elif det > 1e-10 * tr * tr:
         vx, vy = (dd * ex - b * ey) / det, (a * ey - b * ex) / det
     else:
         vx, vy = (a * ex + b * ey) / (tr * tr), (b * ex + dd * ey) / (tr * tr)
+    fx, fy, _ = force_in_world.tolist()
+    gx, gy, _ = com_in_world.tolist()
+    # yaw moment left after the parallel forces (whose moment z is (p - c) x F at the ZMP)
+    residual = yaw_moment_Nm - ((zx - gx) * fy - (zy - gy) * fx)
+    k = residual / tr if tr > 1e-18 else 0.0
+    # w_j = 1/alpha + d_j . v; forces w_j F, then + k (-d_y, d_x) for the yaw (eq. 18)
     weights = d @ np.array([vx, vy])
     weights += 1.0 / alpha
     forces = np.multiply.outer(weights, force_in_world)
-    # yaw moment left after the parallel forces (whose moment z is (p - c) x F at the ZMP)
-    fx, fy = float(force_in_world[0]), float(force_in_world[1])
-    rx, ry = float(zmp_xy[0]) - float(com_in_world[0]), float(zmp_xy[1]) - float(com_in_world[1])
-    residual = yaw_moment_Nm - (rx * fy - ry * fx)
+    if k != 0.0:
+        forces[:, :2] += d @ np.array([[0.0, k], [-k, 0.0]])
     if tr <= 1e-18:
         return forces, abs(residual) <= 1e-9
-    k = residual / tr
-    forces[:, 0] -= k * d[:, 1]
-    forces[:, 1] += k * d[:, 0]
     return forces, True
