@@ -69,8 +69,13 @@ class ControllerConfig:
         transition_s: when the support set changes, the contact forces are blended from the
             old set's distribution to the new one's over this time [s], with the desired ZMP
             kept in the support the two sets share (no force step at lift-off/touchdown).
-        gate_with_contact_flags: drop support groups whose contact flag is False (a real
-            robot's force sensors), so a foot that left the ground gets no stance torques.
+        gate_with_contact_flags: drop support groups whose contact is lost (a real robot's
+            force sensors), so a foot that left the ground gets no stance torques. A group
+            counts as lost once its flag has been False for ``contact_off_delay_s`` (a landing
+            foot's flag flickers for milliseconds while it bounces), and gating never empties
+            the support: if every support group is lost, all are kept (gravity compensation is
+            not dropped for a bounce).
+        contact_off_delay_s: see ``gate_with_contact_flags`` [s].
     """
 
     gains: BalanceGains = PAPER_GAINS
@@ -89,6 +94,7 @@ class ControllerConfig:
     polygon_refresh_ticks: int = 50
     transition_s: float = 0.2
     gate_with_contact_flags: bool = False
+    contact_off_delay_s: float = 0.02
 
 
 @dataclass
@@ -172,6 +178,7 @@ class BalanceController:
         self._switch_time = 0.0
         self.floating: FloatingTerms | None = None
         self._normals: dict[str, tuple[float, float, float]] | None = None
+        self._last_contact: dict[str, float] = {}
         self._normals_cache: dict[tuple, np.ndarray | None] = {}
 
     # -- helpers -------------------------------------------------------------------------
@@ -235,7 +242,8 @@ class BalanceController:
         """(support groups now, the previous ones while blending or None, blend fraction)."""
         target = tuple(reference.support_groups)
         if self.config.gate_with_contact_flags and state.contact_flags:
-            target = tuple(g for g in target if state.contact_flags.get(g, True))
+            gated = tuple(g for g in target if self.in_contact(g, state))
+            target = gated or target
         if self._support is None:
             self._support = target
         if target != self._support:
@@ -248,6 +256,16 @@ class BalanceController:
             self._previous_support = None
             return self._support, None, 1.0
         return self._support, self._previous_support, max(fraction, 0.0)
+
+    def in_contact(self, group: str, state: RobotState) -> bool:
+        """Debounced contact state of ``group``: False only after its flag has been False for
+        ``contact_off_delay_s`` (call once per tick and group, with increasing times)."""
+        flag = state.contact_flags.get(group, True)
+        if flag:
+            self._last_contact[group] = state.time_s
+            return True
+        last = self._last_contact.get(group)
+        return last is not None and state.time_s - last < self.config.contact_off_delay_s
 
     def compute(self, state: RobotState, reference: BalanceReference,
                 update_kinematics: bool = True) -> np.ndarray:
@@ -323,9 +341,11 @@ class BalanceController:
         prev_points = self.kin.site_positions[prev_active]
         torque_terms = self._torque_terms(prev_active, state.v[6:], tau_a) \
             if self._needs_torque_map else None
-        prev = self._distribute(previous, prev_points, force, moment, zmp,
-                                SupportPolygon.from_points(prev_points), torque_terms,
-                                remember=False)
+        prev_hull = SupportPolygon.from_points(prev_points)
+        # the ZMP was kept in the support both sets share; with none shared (a single to
+        # single exchange) it lies in the new set's polygon: the old set gets its own nearest
+        prev = self._distribute(previous, prev_points, force, moment, prev_hull.project(zmp),
+                                prev_hull, torque_terms, remember=False)
         union = np.union1d(prev_active, active)
         blended = np.zeros((len(union), 3))
         blended[np.searchsorted(union, active)] += fraction * forces

@@ -39,6 +39,22 @@ class SWCConfig:
         landing_brake: the mirrored target velocity 2 c' is scaled down to 0 as the
             clearance goes to 0 over this fraction of the stride (landing-velocity shaping).
         exchange_transition_s: double-support blend at an exchange [s].
+        stride_time_s: footnote 5, the stride grows with speed: dbar = |c'_xy| * this,
+            between ``stride_m`` and ``max_stride_m`` (0: fixed stride).
+        max_stride_m: upper bound of the speed-dependent stride [m].
+        lateral_capture: place the swing foot laterally at the CoM's lateral capture point
+            c + c'/omega (omega = sqrt(g / CoM height)) plus the nominal half-separation
+            toward the swing side, instead of the lateral mirror (the sagittal mirror of
+            eq. 22 is kept). Not in the paper.
+        lateral_step_range_m: (min, max) lateral offset of the swing foot's target from the
+            stance foot, toward the swing side, in the heading frame [m]; None: the pure
+            mirror. Not in the paper: the mirror conserves the lateral sway's orbital energy
+            only to first order, and in MuJoCo the sway grew until the feet stood 0.7 m apart
+            (measured) before a push ended the walk.
+        compensate_swing_moment: add the swing foot's interaction-force moment about the CoM
+            to the contact moment (eq. 20 generalised). Off by default: the swing force is
+            internal, and far from its target (after a push) its moment reaches hundreds of
+            N m, which the ZMP truncation turns into kilonewtons of horizontal force.
     """
 
     stride_m: float = 0.15
@@ -49,6 +65,11 @@ class SWCConfig:
     swing_gains: tuple[float, float] = (3000.0, 60.0)
     landing_brake: float = 0.3
     exchange_transition_s: float = 0.03
+    compensate_swing_moment: bool = False
+    stride_time_s: float = 0.0
+    max_stride_m: float = 0.45
+    lateral_step_range_m: tuple[float, float] | None = None
+    lateral_capture: bool = False
 
 
 class SymmetricWalkingController:
@@ -74,21 +95,49 @@ class SymmetricWalkingController:
         lateral = max(abs(dy) - 2.0 * self.config.lateral_half_separation_m, 0.0)
         return float(np.hypot(dx, lateral))
 
-    def clearance(self, d: float) -> tuple[float, float]:
+    def stride(self, com_velocity: np.ndarray) -> float:
+        """dbar_xy [m]: ``stride_m``, or the speed-dependent stride of footnote 5."""
+        c = self.config
+        if c.stride_time_s <= 0.0:
+            return c.stride_m
+        speed = float(np.hypot(com_velocity[0], com_velocity[1]))
+        return min(max(speed * c.stride_time_s, c.stride_m), c.max_stride_m)
+
+    def clearance(self, d: float, stride: float | None = None) -> tuple[float, float]:
         """zbar(d) [m] and d zbar / dd: linear, zero at and beyond the stride."""
         c = self.config
-        if d >= c.stride_m:
+        stride = c.stride_m if stride is None else stride
+        if d >= stride:
             return 0.0, 0.0
-        return c.clearance_m * (1.0 - d / c.stride_m), -c.clearance_m / c.stride_m
+        return c.clearance_m * (1.0 - d / stride), -c.clearance_m / stride
 
-    def swing_target(self, com: np.ndarray, com_velocity: np.ndarray, p: np.ndarray
+    def swing_target(self, com: np.ndarray, com_velocity: np.ndarray, p: np.ndarray,
+                     heading_yaw: float = 0.0, side: float = 0.0
                      ) -> tuple[np.ndarray, np.ndarray]:
-        """Eq. 22: Q_xy = 2 c_xy - P_xy, z_Q = z_P + zbar(d) (P fixed while it stands)."""
+        """Eq. 22: Q_xy = 2 c_xy - P_xy, z_Q = z_P + zbar(d) (P fixed while it stands);
+        ``side`` (+1 left swing foot, -1 right) with ``lateral_step_range_m`` bounds the
+        lateral offset Q - P in the heading frame (yaw ``heading_yaw``)."""
         c = self.config
         q_xy = 2.0 * com[:2] - p[:2]
         v_xy = 2.0 * com_velocity[:2]
+        cy, sy = np.cos(heading_yaw), np.sin(heading_yaw)
+        lateral_axis = np.array([-sy, cy])
+        if c.lateral_capture and side != 0.0:
+            omega = np.sqrt(9.81 / max(float(com[2] - p[2]), 0.1))
+            lat_c = float(com[:2] @ lateral_axis)
+            lat_v = float(com_velocity[:2] @ lateral_axis)
+            target = lat_c + lat_v / omega + side * c.lateral_half_separation_m
+            q_xy = q_xy + (target - float(q_xy @ lateral_axis)) * lateral_axis
+            v_xy = v_xy - float(v_xy @ lateral_axis) * lateral_axis
+        if c.lateral_step_range_m is not None and side != 0.0:
+            offset = float((q_xy - p[:2]) @ lateral_axis) * side
+            lo, hi = c.lateral_step_range_m
+            bounded = min(max(offset, lo), hi)
+            if bounded != offset:
+                q_xy = q_xy + (bounded - offset) * side * lateral_axis
+                v_xy = v_xy - float(v_xy @ lateral_axis) * lateral_axis
         d = self.distance(q_xy, p[:2])
-        z, dz_dd = self.clearance(d)
+        z, dz_dd = self.clearance(d, self.stride(com_velocity))
         rel = q_xy - p[:2]
         dd_dt = float(rel @ v_xy) / max(float(np.linalg.norm(rel)), 1e-6)
         brake = min(1.0, z / max(c.clearance_m * c.landing_brake, 1e-9))
@@ -104,7 +153,7 @@ class SymmetricWalkingController:
                 or state.contact_flags.get(self.swing, False))
         away = float((com[:2] - p[:2]) @ com_velocity[:2]) > 0.0
         recent = state.time_s - self._last_exchange < 0.1
-        if d >= c.stride_m and down and away and not recent:
+        if d >= self.stride(com_velocity) and down and away and not recent:
             self.stance, self.swing = self.swing, self.stance
             self.steps += 1
             self._last_exchange = state.time_s
@@ -122,11 +171,15 @@ class SymmetricWalkingController:
         self._maybe_exchange(state, swing_pos, p, kin.com, kin.com_velocity)
         stance_sl = robot.group_slices[self.stance]
         p = kin.site_positions[stance_sl].mean(axis=0)
-        position, velocity = self.swing_target(kin.com, kin.com_velocity, p)
+        side = 1.0 if self.swing.startswith("left") else -1.0 if self.swing.startswith(
+            "right") else 0.0
+        yaw = float(np.arctan2(reference.base_rotation[1, 0], reference.base_rotation[0, 0]))
+        position, velocity = self.swing_target(kin.com, kin.com_velocity, p, yaw, side)
         kp, kd = self.config.swing_gains
         heading = reference.base_rotation
         target = FloatingPointTarget(self.swing, position, velocity, PDGains(kp, kd),
-                                     rotation=heading, compensate_force=False)
+                                     rotation=heading, compensate_force=False,
+                                     compensate_moment=self.config.compensate_swing_moment)
         floating = (target,)
         if state.contact_flags and not state.contact_flags.get(self.stance, True):
             # the stance foot left the ground (a push, a bounce): no stance torques for it

@@ -87,7 +87,9 @@ def test_constrained_distributors_respect_each_contacts_own_cone(name):
 def test_backends_agree_on_tilted_normals(backend):
     problem = _wall_problem(mu=0.3, force=(-150.0, 40.0, 736.0))
     reference = solvers.make("qp-pyramid/proxqp").distribute(problem).forces_in_world
-    got = solvers.make(f"qp-pyramid/{backend}").distribute(problem).forces_in_world
+    # accuracy, not real time: without the 5 ms loop cap a loaded machine cannot cut OSQP short
+    got = solvers.make(f"qp-pyramid/{backend}", time_limit_s=5.0, max_iter=100000) \
+        .distribute(problem).forces_in_world
     np.testing.assert_allclose(got, reference, atol=1e-5 * np.abs(reference).max())
 
 

@@ -66,8 +66,48 @@ def test_short_walk_does_not_fall(model1):
     log = simulate(model1, make_scenario("driven-walk", pushes=()), solvers.make("pinv"), 6.0)
     m = compute_metrics(log)
     assert not m["fell"]
-    assert m["steps"] >= 8
+    # the stride grows with speed (footnote 5, stride_time_s): fewer, longer steps than the
+    # fixed 0.20 m stride's 8; each one a real step of at least the minimum stride's worth
+    assert m["steps"] >= 6
     assert log["com"][-1, 0] > 1.0  # it went somewhere: more than 1 m forward
+    assert log["com"][-1, 0] / m["steps"] > 0.15
+    # single-to-single exchanges blend without a failed distribution (the old stance set
+    # gets its own ZMP, not one outside its polygon)
+    assert m["solver_failures"] == 0 and m["fallbacks"] == 0
     contact = log["foot_contact"]
     assert contact[:, 0].any() and contact[:, 1].any() and (~contact[3000:]).any(axis=0).all()
     assert abs(m["heading_error_rad"]) < 0.2
+
+
+def test_stride_grows_with_speed_between_its_bounds():
+    from qpforce.swc import SWCConfig, SymmetricWalkingController
+
+    swc = SymmetricWalkingController(None, SWCConfig(stride_m=0.2, stride_time_s=0.25,
+                                                     max_stride_m=0.45))
+    assert swc.stride(np.array([0.4, 0.0, 0.0])) == pytest.approx(0.2)   # slow: the minimum
+    assert swc.stride(np.array([1.2, 0.5, 0.0])) == pytest.approx(0.25 * 1.3)
+    assert swc.stride(np.array([3.0, 0.0, 0.0])) == pytest.approx(0.45)  # capped
+    z, _ = swc.clearance(0.3, stride=0.325)
+    assert z > 0.0 and swc.clearance(0.33, stride=0.325)[0] == 0.0
+
+
+def test_contact_gating_is_debounced_and_never_empties_the_support(model1):
+    from qpforce import BalanceController, BalanceReference, ControllerConfig, RobotState
+
+    q, v = make_scenario("squat").initial_state(model1)
+    ctrl = BalanceController(model1, solvers.make("pinv"),
+                             ControllerConfig(gate_with_contact_flags=True, transition_s=0.0))
+    ref = BalanceReference(com_position=np.array([0.0, 0.0, 0.79]))
+    both = {"left_foot": True, "right_foot": True}
+    ctrl.compute(RobotState(q, v, 0.0, both), ref)
+    assert len(ctrl.output.active_sites) == 8
+    # a 5 ms flicker of one foot: still both (off-delay 20 ms)
+    ctrl.compute(RobotState(q, v, 0.005, {"left_foot": False, "right_foot": True}), ref)
+    assert len(ctrl.output.active_sites) == 8
+    # off for 30 ms: the left foot is dropped
+    ctrl.compute(RobotState(q, v, 0.030, {"left_foot": False, "right_foot": True}), ref)
+    assert len(ctrl.output.active_sites) == 4
+    # both flags off for long (a bounce, a flight): the support is kept, gravity compensated
+    ctrl.compute(RobotState(q, v, 0.2, {"left_foot": False, "right_foot": False}), ref)
+    assert len(ctrl.output.active_sites) == 8
+    assert ctrl.output.forces_in_world[:, 2].sum() > 0.5 * model1.mass_kg * 9.81
