@@ -87,7 +87,9 @@ def walking_metrics(log: SimulationLog, desired_speed_mps: float | None = None) 
 
     Recovery: the first time after the last push ends at which the forward CoM speed is back
     within 10 % of the target (the desired speed, else the mean speed over the second before
-    that push) and stays there for 1 s; None if never.
+    that push) and stays there for 1 s; None if never. The speed compared is the trailing
+    0.5 s mean (about two steps): the instantaneous CoM speed of any gait swings by +-15 %
+    within each step.
     """
     t, v = log["t"], log["com_velocity"][:, 0]
     last = t >= t[-1] - 3.0
@@ -97,6 +99,19 @@ def walking_metrics(log: SimulationLog, desired_speed_mps: float | None = None) 
            "heading_error_rad": float(np.sqrt(np.mean(yaw**2))),
            "recovery_time_s": None}
     pushes = [p for p in log.pushes if p.start_s > 0.5]
+    # per push: time from its end until |heading error| < 0.1 rad for 0.5 s (None: never)
+    heading_ok = np.abs(yaw) < 0.1
+    hold_h = int(round(0.5 / log.dt_s))
+    recoveries = []
+    for p in pushes:
+        end = p.start_s + p.duration_s
+        found = None
+        for k in np.nonzero(t >= end)[0]:
+            if k + hold_h <= len(heading_ok) and heading_ok[k:k + hold_h].all():
+                found = float(t[k] - end)
+                break
+        recoveries.append(found)
+    out["heading_recovery_s"] = recoveries
     if pushes:
         p = max(pushes, key=lambda q: q.start_s)
         end = p.start_s + p.duration_s
@@ -106,8 +121,13 @@ def walking_metrics(log: SimulationLog, desired_speed_mps: float | None = None) 
             before = (t >= p.start_s - 1.0) & (t < p.start_s)
             target = float(np.mean(v[before])) if before.any() else None
         if target and abs(target) > 1e-3:
-            ok = np.abs(v - target) <= 0.1 * abs(target)
             dt = log.dt_s
+            window = max(int(round(0.5 / dt)), 1)
+            cumulative = np.concatenate([[0.0], np.cumsum(v)])
+            idx = np.arange(len(v))
+            start = np.maximum(idx + 1 - window, 0)
+            trailing = (cumulative[idx + 1] - cumulative[start]) / (idx + 1 - start)
+            ok = np.abs(trailing - target) <= 0.1 * abs(target)
             hold = int(round(1.0 / dt))
             after = np.nonzero(t >= end)[0]
             for k in after:

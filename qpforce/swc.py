@@ -51,6 +51,9 @@ class SWCConfig:
             mirror. Not in the paper: the mirror conserves the lateral sway's orbital energy
             only to first order, and in MuJoCo the sway grew until the feet stood 0.7 m apart
             (measured) before a push ended the walk.
+        compensate_swing_force: add the swing foot's interaction force to the GAF (eq. 15),
+            so that the ground, not the CoM, supplies it.
+        swing_compensation_limit_N: norm bound of that compensation [N] (None: unbounded).
         compensate_swing_moment: add the swing foot's interaction-force moment about the CoM
             to the contact moment (eq. 20 generalised). Off by default: the swing force is
             internal, and far from its target (after a push) its moment reaches hundreds of
@@ -65,6 +68,8 @@ class SWCConfig:
     swing_gains: tuple[float, float] = (3000.0, 60.0)
     landing_brake: float = 0.3
     exchange_transition_s: float = 0.03
+    compensate_swing_force: bool = True
+    swing_compensation_limit_N: float | None = None
     compensate_swing_moment: bool = False
     stride_time_s: float = 0.0
     max_stride_m: float = 0.45
@@ -178,7 +183,9 @@ class SymmetricWalkingController:
         kp, kd = self.config.swing_gains
         heading = reference.base_rotation
         target = FloatingPointTarget(self.swing, position, velocity, PDGains(kp, kd),
-                                     rotation=heading, compensate_force=False,
+                                     rotation=heading,
+                                     compensate_force=self.config.compensate_swing_force,
+                                     compensation_limit_N=self.config.swing_compensation_limit_N,
                                      compensate_moment=self.config.compensate_swing_moment)
         floating = (target,)
         if state.contact_flags and not state.contact_flags.get(self.stance, True):

@@ -111,3 +111,17 @@ def test_contact_gating_is_debounced_and_never_empties_the_support(model1):
     ctrl.compute(RobotState(q, v, 0.2, {"left_foot": False, "right_foot": False}), ref)
     assert len(ctrl.output.active_sites) == 8
     assert ctrl.output.forces_in_world[:, 2].sum() > 0.5 * model1.mass_kg * 9.81
+
+
+def test_speed_walk_holds_1mps_and_recovers_from_the_1500N_push(model1):
+    """Fig. 12: SWC + CoM speed feedback to 1 m/s, -1500 N x 0.1 s at 4 s (pinv)."""
+    log = simulate(model1, make_scenario("speed-walk"), solvers.make("pinv"), 12.0)
+    m = compute_metrics(log)
+    assert not m["fell"]
+    assert [p["force_N"][0] for p in m["pushes"]] == [375.0, -1500.0]
+    assert abs(m["mean_speed_mps"] - 1.0) <= 0.1, m["mean_speed_mps"]
+    assert m["recovery_time_s"] is not None and m["recovery_time_s"] <= 3.0
+    # the push really threw it backward: the CoM moved backward right after it
+    t, v = log["t"], log["com_velocity"][:, 0]
+    assert v[(t > 4.1) & (t < 4.6)].min() < -0.5
+    assert m["steps"] >= 20 and m["solver_failures"] == 0

@@ -48,7 +48,8 @@ class WalkConfig:
     speed_gain_Ns_per_m: float = 200.0
     pushes: tuple[tuple[float, float, float], ...] = ()
     push_duration_s: float = 0.1
-    swc: SWCConfig = field(default_factory=lambda: SWCConfig(stride_m=0.20, stride_time_s=0.25))
+    swc: SWCConfig = field(default_factory=lambda: SWCConfig(
+        stride_m=0.20, stride_time_s=0.2, clearance_m=0.08))
     duration_s: float = 25.0
 
     def __post_init__(self) -> None:
