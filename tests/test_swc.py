@@ -113,7 +113,7 @@ def test_contact_gating_is_debounced_and_never_empties_the_support(model1):
     assert ctrl.output.forces_in_world[:, 2].sum() > 0.5 * model1.mass_kg * 9.81
 
 
-def test_speed_walk_holds_1mps_and_recovers_from_the_1500N_push(model1):
+def test_speed_walk_holds_1mps_and_recovers_from_the_1500n_push(model1):
     """Fig. 12: SWC + CoM speed feedback to 1 m/s, -1500 N x 0.1 s at 4 s (pinv)."""
     log = simulate(model1, make_scenario("speed-walk"), solvers.make("pinv"), 12.0)
     m = compute_metrics(log)
