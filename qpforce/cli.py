@@ -181,7 +181,9 @@ def _cmd_push_study(args: argparse.Namespace) -> int:
 
     study = PushStudy(args.scenario, tuple(args.distributors.split(",")), args.directions,
                       args.max_force, args.push_time, args.push_duration, args.settle,
-                      args.resolution, args.gains)
+                      args.resolution, args.gains,
+                      settings=tuple(_parse_settings(args.set).items()))
+    scenarios.make_scenario(study.scenario, **dict(study.settings))  # fail fast on a typo
     for name in study.distributors:
         solvers.make(name)
     result = run_push_study(study, args.out)
@@ -285,6 +287,8 @@ def build_parser() -> argparse.ArgumentParser:
     ps.add_argument("--settle", type=float, default=3.0, help="time after the push [s]")
     ps.add_argument("--resolution", type=float, default=25.0, help="bisection resolution [N]")
     ps.add_argument("--gains", default="paper", choices=sorted(GAIN_PRESETS))
+    ps.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="scenario setting, e.g. --set speed_mps=0.5 --set pushes=none")
     ps.add_argument("--out", default="runs/push-study")
     ps.set_defaults(func=_cmd_push_study)
     return parser

@@ -3,7 +3,10 @@
 For each distributor and each of ``n_directions`` horizontal directions, bisect the force
 magnitude of a push on the pelvis (duration ``push_duration_s``, at ``push_time_s``) between
 0 and ``max_force_N``: a run survives when the robot has not fallen by the end. Writes a table,
-a JSON file and a polar figure.
+a JSON file and a polar figure. ``settings`` are the scenario's (e.g. ``speed_mps=0.5,
+pushes=None`` for walking at 0.5 m/s without the scenario's own pushes). Bisection assumes
+that survival is monotonic in the magnitude; in walking it also depends on the gait phase at
+the push, so a walking study's figure is an estimate at that push time.
 """
 
 from __future__ import annotations
@@ -35,12 +38,13 @@ class PushStudy:
     resolution_N: float = 25.0
     gains: str = "paper"
     robot: str = "model1"
+    settings: tuple[tuple[str, object], ...] = ()
 
 
 def survives(study: PushStudy, distributor: str, force: np.ndarray) -> bool:
     push = Push(study.push_time_s, (float(force[0]), float(force[1]), 0.0),
                 study.push_duration_s)
-    log = simulate(robots.load(study.robot), make_scenario(study.scenario),
+    log = simulate(robots.load(study.robot), make_scenario(study.scenario, **dict(study.settings)),
                    solvers.make(distributor), study.push_time_s + study.settle_s,
                    ControllerConfig(gains=GAIN_PRESETS[study.gains]), [push])
     return not log.fell
