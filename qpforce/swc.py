@@ -51,6 +51,8 @@ class SWCConfig:
             mirror. Not in the paper: the mirror conserves the lateral sway's orbital energy
             only to first order, and in MuJoCo the sway grew until the feet stood 0.7 m apart
             (measured) before a push ended the walk.
+        clearance_from_foot: take d of the clearance from the swing foot itself as well as
+            from its target (see :meth:`SymmetricWalkingController.swing_target`).
         compensate_swing_force: add the swing foot's interaction force to the GAF (eq. 15),
             so that the ground, not the CoM, supplies it.
         swing_compensation_limit_N: norm bound of that compensation [N] (None: unbounded).
@@ -69,6 +71,7 @@ class SWCConfig:
     landing_brake: float = 0.3
     exchange_transition_s: float = 0.03
     compensate_swing_force: bool = True
+    clearance_from_foot: bool = False
     swing_compensation_limit_N: float | None = None
     compensate_swing_moment: bool = False
     stride_time_s: float = 0.0
@@ -117,11 +120,15 @@ class SymmetricWalkingController:
         return c.clearance_m * (1.0 - d / stride), -c.clearance_m / stride
 
     def swing_target(self, com: np.ndarray, com_velocity: np.ndarray, p: np.ndarray,
-                     heading_yaw: float = 0.0, side: float = 0.0
+                     heading_yaw: float = 0.0, side: float = 0.0,
+                     swing_position: np.ndarray | None = None
                      ) -> tuple[np.ndarray, np.ndarray]:
         """Eq. 22: Q_xy = 2 c_xy - P_xy, z_Q = z_P + zbar(d) (P fixed while it stands);
         ``side`` (+1 left swing foot, -1 right) with ``lateral_step_range_m`` bounds the
-        lateral offset Q - P in the heading frame (yaw ``heading_yaw``)."""
+        lateral offset Q - P in the heading frame (yaw ``heading_yaw``). With
+        ``swing_position`` (the swing foot's measured centre) d is the smaller of the target's
+        and the foot's own distance to P: a foot lagging behind its target (after a push)
+        stays lifted instead of being pulled down to the ground behind the body."""
         c = self.config
         q_xy = 2.0 * com[:2] - p[:2]
         v_xy = 2.0 * com_velocity[:2]
@@ -142,6 +149,8 @@ class SymmetricWalkingController:
                 q_xy = q_xy + (bounded - offset) * side * lateral_axis
                 v_xy = v_xy - float(v_xy @ lateral_axis) * lateral_axis
         d = self.distance(q_xy, p[:2])
+        if swing_position is not None:
+            d = min(d, self.distance(swing_position[:2], p[:2]))
         z, dz_dd = self.clearance(d, self.stride(com_velocity))
         rel = q_xy - p[:2]
         dd_dt = float(rel @ v_xy) / max(float(np.linalg.norm(rel)), 1e-6)
@@ -179,7 +188,9 @@ class SymmetricWalkingController:
         side = 1.0 if self.swing.startswith("left") else -1.0 if self.swing.startswith(
             "right") else 0.0
         yaw = float(np.arctan2(reference.base_rotation[1, 0], reference.base_rotation[0, 0]))
-        position, velocity = self.swing_target(kin.com, kin.com_velocity, p, yaw, side)
+        position, velocity = self.swing_target(
+            kin.com, kin.com_velocity, p, yaw, side,
+            swing_pos if self.config.clearance_from_foot else None)
         kp, kd = self.config.swing_gains
         heading = reference.base_rotation
         target = FloatingPointTarget(self.swing, position, velocity, PDGains(kp, kd),
