@@ -35,3 +35,6 @@ for d in pinv qp-pyramid/daqp socp-cone; do
 done
 run squat_g1 squat --robot g1 --duration 10
 run squat_g1_daqp squat --robot g1 --duration 10 --distributor qp-pyramid/daqp
+qpforce push-study --scenario speed-walk --set speed_mps=0.5 --set pushes=none \
+    --distributors pinv,qp-unilateral/daqp --push-time 4 --settle 3 --resolution 100 \
+    --out "$OUT/push_study_walk" | tail -3
