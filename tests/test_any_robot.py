@@ -115,3 +115,18 @@ sagittal = ["knee", "knee", "knee"]
 """)
     with pytest.raises(ModelError, match="torque_limits_Nm"):
         robots.load(str(urdf))
+
+
+def test_cli_runs_a_described_robot_and_reports_bad_ones(tmp_path, capsys):
+    from qpforce.cli import main
+
+    model = tmp_path / "my_biped.xml"
+    shutil.copy(models_dir() / "model1.xml", model)
+    (tmp_path / "my_biped.qpforce.toml").write_text(MODEL1_DESCRIPTION)
+    out = tmp_path / "run"
+    assert main(["run", "squat", "--robot", str(model), "--duration", "0.3", "--quiet",
+                 "--out", str(out)]) == 0
+    assert '"robot": "my_biped"' in (out / "metrics.json").read_text()
+    assert main(["run", "squat", "--robot", str(tmp_path / "missing.xml"), "--duration",
+                 "0.3", "--quiet", "--out", str(out)]) == 2
+    assert "description not found" in capsys.readouterr().err
