@@ -199,7 +199,7 @@ class BalanceController:
         normals = self._normals
         if not normals:
             return None
-        key = (groups, tuple(sorted(normals.items())))
+        key = (groups, tuple((g, tuple(map(float, n))) for g, n in sorted(normals.items())))
         if key not in self._normals_cache:
             rows = [np.tile(np.asarray(normals.get(g, (0.0, 0.0, 1.0)), dtype=float),
                             (self.robot.group_slices[g].stop - self.robot.group_slices[g].start,

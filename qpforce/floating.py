@@ -41,10 +41,6 @@ class FloatingPointTarget:
             environment (the ground must supply it); for a free swing limb f_F is internal
             and compensating it drives the CoM along with the limb (measured in the reach:
             CoM RMS 19 mm with, 6 mm without), so swing targets may switch it off.
-        compensation_limit_N: with ``compensate_force``, the force added to the GAF is f_F
-            scaled down to this norm [N] (None: unbounded). A swing foot far from its target
-            (after a push) has a PD force of kilonewtons; the ground would be asked to push
-            the whole robot with it.
         compensate_moment: add (r_F - c) x f_F (and the orientation PD's moment) to the
             desired contact moment (eq. 20 generalised). For a fast swing the moment is large
             (hundreds of N m in walking: the ZMP would move by decimetres) and, being internal,
@@ -59,7 +55,6 @@ class FloatingPointTarget:
     orientation_gains: PDGains = FOOT_ORIENTATION_GAINS
     feedforward_force: np.ndarray | None = None
     compensate_force: bool = True
-    compensation_limit_N: float | None = None
     compensate_moment: bool = True
 
 
@@ -99,9 +94,7 @@ def floating_terms(kin, robot, targets: tuple[FloatingPointTarget, ...], v: np.n
             f = f + target.feedforward_force
         tau += (jacobian[:, 6:] - kin.com_jacobian[:, 6:]).T @ f
         if target.compensate_force:
-            limit = target.compensation_limit_N
-            norm = float(np.sqrt(f @ f))
-            force_sum += f if limit is None or norm <= limit else f * (limit / norm)
+            force_sum += f
         if target.compensate_moment:
             moment += _cross(position - kin.com, f)
         if target.rotation is not None:

@@ -82,6 +82,19 @@ def foot_slip(foot_position: np.ndarray, foot_contact: np.ndarray) -> float:
     return worst
 
 
+def _time_until_held(t: np.ndarray, ok: np.ndarray, after_s: float, hold_s: float
+                     ) -> float | None:
+    """Time [s] from ``after_s`` to the first tick from which ``ok`` stays True for
+    ``hold_s`` (None if never)."""
+    hold = max(int(round(hold_s / (t[1] - t[0]))), 1) if len(t) > 1 else 1
+    first = int(np.searchsorted(t, after_s))
+    tail = ok[first:]
+    idx = np.arange(len(tail))
+    next_false = np.minimum.accumulate(np.where(tail, len(tail), idx)[::-1])[::-1]
+    hits = np.nonzero(next_false - idx >= hold)[0]
+    return float(t[first + hits[0]] - after_s) if len(hits) else None
+
+
 def walking_metrics(log: SimulationLog, desired_speed_mps: float | None = None) -> dict:
     """steps, mean forward speed over the last 3 s, heading RMS, recovery after the last push.
 
@@ -101,39 +114,23 @@ def walking_metrics(log: SimulationLog, desired_speed_mps: float | None = None) 
     pushes = [p for p in log.pushes if p.start_s > 0.5]
     # per push: time from its end until |heading error| < 0.1 rad for 0.5 s (None: never)
     heading_ok = np.abs(yaw) < 0.1
-    hold_h = int(round(0.5 / log.dt_s))
-    recoveries = []
-    for p in pushes:
-        end = p.start_s + p.duration_s
-        found = None
-        for k in np.nonzero(t >= end)[0]:
-            if k + hold_h <= len(heading_ok) and heading_ok[k:k + hold_h].all():
-                found = float(t[k] - end)
-                break
-        recoveries.append(found)
-    out["heading_recovery_s"] = recoveries
+    out["heading_recovery_s"] = [_time_until_held(t, heading_ok, p.start_s + p.duration_s, 0.5)
+                                 for p in pushes]
     if pushes:
         p = max(pushes, key=lambda q: q.start_s)
-        end = p.start_s + p.duration_s
         if desired_speed_mps is not None:
             target = desired_speed_mps
         else:
             before = (t >= p.start_s - 1.0) & (t < p.start_s)
             target = float(np.mean(v[before])) if before.any() else None
         if target and abs(target) > 1e-3:
-            dt = log.dt_s
-            window = max(int(round(0.5 / dt)), 1)
+            window = max(int(round(0.5 / log.dt_s)), 1)
             cumulative = np.concatenate([[0.0], np.cumsum(v)])
             idx = np.arange(len(v))
             start = np.maximum(idx + 1 - window, 0)
             trailing = (cumulative[idx + 1] - cumulative[start]) / (idx + 1 - start)
             ok = np.abs(trailing - target) <= 0.1 * abs(target)
-            hold = int(round(1.0 / dt))
-            after = np.nonzero(t >= end)[0]
-            for k in after:
-                if k + hold <= len(ok) and ok[k:k + hold].all():
-                    out["recovery_time_s"] = float(t[k] - end)
-                    break
+            out["recovery_time_s"] = _time_until_held(t, ok, p.start_s + p.duration_s, 1.0)
     return out
 
 

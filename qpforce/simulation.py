@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -98,15 +98,13 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor,
         from .video import InteractiveViewer, VideoRecorder
 
         if video is not None:
-            from dataclasses import replace as _replace
-
             from .video import VideoConfig
 
             video_config = video_config or VideoConfig()
             azimuth = getattr(scenario, "camera_azimuth_deg", None)
             if azimuth is not None and \
                     video_config.camera_azimuth_deg == VideoConfig.camera_azimuth_deg:
-                video_config = _replace(video_config, camera_azimuth_deg=azimuth)
+                video_config = replace(video_config, camera_azimuth_deg=azimuth)
             observers.append(VideoRecorder(video, plant, robot, video_config))
         if viewer:
             observers.append(InteractiveViewer(plant, robot))

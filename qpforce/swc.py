@@ -33,8 +33,8 @@ class SWCConfig:
         clearance_m: swing height at d_xy = 0; zbar(d) = clearance (1 - d / dbar), >= 0.
         lateral_half_separation_m: nominal lateral offset of a foot from the walking line,
             removed from the lateral distance before comparing with the stride.
-        touchdown_height_m, touchdown_force_N: the swing foot counts as down below this
-            height or above this measured normal force.
+        touchdown_height_m: the swing foot counts as down below this height (or when its
+            contact flag is set).
         swing_gains: eq. 14 PD for the swing foot [N/m, N s/m].
         landing_brake: the mirrored target velocity 2 c' is scaled down to 0 as the
             clearance goes to 0 over this fraction of the stride (landing-velocity shaping).
@@ -42,20 +42,10 @@ class SWCConfig:
         stride_time_s: footnote 5, the stride grows with speed: dbar = |c'_xy| * this,
             between ``stride_m`` and ``max_stride_m`` (0: fixed stride).
         max_stride_m: upper bound of the speed-dependent stride [m].
-        lateral_capture: place the swing foot laterally at the CoM's lateral capture point
-            c + c'/omega (omega = sqrt(g / CoM height)) plus the nominal half-separation
-            toward the swing side, instead of the lateral mirror (the sagittal mirror of
-            eq. 22 is kept). Not in the paper.
-        lateral_step_range_m: (min, max) lateral offset of the swing foot's target from the
-            stance foot, toward the swing side, in the heading frame [m]; None: the pure
-            mirror. Not in the paper: the mirror conserves the lateral sway's orbital energy
-            only to first order, and in MuJoCo the sway grew until the feet stood 0.7 m apart
-            (measured) before a push ended the walk.
         clearance_from_foot: take d of the clearance from the swing foot itself as well as
             from its target (see :meth:`SymmetricWalkingController.swing_target`).
         compensate_swing_force: add the swing foot's interaction force to the GAF (eq. 15),
             so that the ground, not the CoM, supplies it.
-        swing_compensation_limit_N: norm bound of that compensation [N] (None: unbounded).
         compensate_swing_moment: add the swing foot's interaction-force moment about the CoM
             to the contact moment (eq. 20 generalised). Off by default: the swing force is
             internal, and far from its target (after a push) its moment reaches hundreds of
@@ -66,18 +56,14 @@ class SWCConfig:
     clearance_m: float = 0.05
     lateral_half_separation_m: float = 0.055
     touchdown_height_m: float = 0.01
-    touchdown_force_N: float = 50.0
     swing_gains: tuple[float, float] = (3000.0, 60.0)
     landing_brake: float = 0.3
     exchange_transition_s: float = 0.03
     compensate_swing_force: bool = True
     clearance_from_foot: bool = False
-    swing_compensation_limit_N: float | None = None
     compensate_swing_moment: bool = False
     stride_time_s: float = 0.0
     max_stride_m: float = 0.45
-    lateral_step_range_m: tuple[float, float] | None = None
-    lateral_capture: bool = False
 
 
 class SymmetricWalkingController:
@@ -120,34 +106,15 @@ class SymmetricWalkingController:
         return c.clearance_m * (1.0 - d / stride), -c.clearance_m / stride
 
     def swing_target(self, com: np.ndarray, com_velocity: np.ndarray, p: np.ndarray,
-                     heading_yaw: float = 0.0, side: float = 0.0,
                      swing_position: np.ndarray | None = None
                      ) -> tuple[np.ndarray, np.ndarray]:
-        """Eq. 22: Q_xy = 2 c_xy - P_xy, z_Q = z_P + zbar(d) (P fixed while it stands);
-        ``side`` (+1 left swing foot, -1 right) with ``lateral_step_range_m`` bounds the
-        lateral offset Q - P in the heading frame (yaw ``heading_yaw``). With
+        """Eq. 22: Q_xy = 2 c_xy - P_xy, z_Q = z_P + zbar(d) (P fixed while it stands). With
         ``swing_position`` (the swing foot's measured centre) d is the smaller of the target's
         and the foot's own distance to P: a foot lagging behind its target (after a push)
         stays lifted instead of being pulled down to the ground behind the body."""
         c = self.config
         q_xy = 2.0 * com[:2] - p[:2]
         v_xy = 2.0 * com_velocity[:2]
-        cy, sy = np.cos(heading_yaw), np.sin(heading_yaw)
-        lateral_axis = np.array([-sy, cy])
-        if c.lateral_capture and side != 0.0:
-            omega = np.sqrt(9.81 / max(float(com[2] - p[2]), 0.1))
-            lat_c = float(com[:2] @ lateral_axis)
-            lat_v = float(com_velocity[:2] @ lateral_axis)
-            target = lat_c + lat_v / omega + side * c.lateral_half_separation_m
-            q_xy = q_xy + (target - float(q_xy @ lateral_axis)) * lateral_axis
-            v_xy = v_xy - float(v_xy @ lateral_axis) * lateral_axis
-        if c.lateral_step_range_m is not None and side != 0.0:
-            offset = float((q_xy - p[:2]) @ lateral_axis) * side
-            lo, hi = c.lateral_step_range_m
-            bounded = min(max(offset, lo), hi)
-            if bounded != offset:
-                q_xy = q_xy + (bounded - offset) * side * lateral_axis
-                v_xy = v_xy - float(v_xy @ lateral_axis) * lateral_axis
         d = self.distance(q_xy, p[:2])
         if swing_position is not None:
             d = min(d, self.distance(swing_position[:2], p[:2]))
@@ -185,18 +152,13 @@ class SymmetricWalkingController:
         self._maybe_exchange(state, swing_pos, p, kin.com, kin.com_velocity)
         stance_sl = robot.group_slices[self.stance]
         p = kin.site_positions[stance_sl].mean(axis=0)
-        side = 1.0 if self.swing.startswith("left") else -1.0 if self.swing.startswith(
-            "right") else 0.0
-        yaw = float(np.arctan2(reference.base_rotation[1, 0], reference.base_rotation[0, 0]))
         position, velocity = self.swing_target(
-            kin.com, kin.com_velocity, p, yaw, side,
-            swing_pos if self.config.clearance_from_foot else None)
+            kin.com, kin.com_velocity, p, swing_pos if self.config.clearance_from_foot else None)
         kp, kd = self.config.swing_gains
         heading = reference.base_rotation
         target = FloatingPointTarget(self.swing, position, velocity, PDGains(kp, kd),
                                      rotation=heading,
                                      compensate_force=self.config.compensate_swing_force,
-                                     compensation_limit_N=self.config.swing_compensation_limit_N,
                                      compensate_moment=self.config.compensate_swing_moment)
         floating = (target,)
         if state.contact_flags and not state.contact_flags.get(self.stance, True):

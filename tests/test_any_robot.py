@@ -11,8 +11,6 @@ from qpforce.metrics import compute_metrics
 from qpforce.robots.spec import models_dir
 from qpforce.scenarios import make_scenario
 
-pytest.importorskip("mujoco")
-
 
 @pytest.fixture(autouse=True)
 def _cache(tmp_path, monkeypatch):

@@ -51,8 +51,7 @@ class _HandReachSquat:
         q, v = self.inner.initial_state(robot)
         data = robot.model.createData()
         pin.framesForwardKinematics(robot.model, data, q)
-        sites = robot.site_names[robot.group_slices["left_hand"]]
-        self.start = np.mean([data.oMf[robot.frame_id(s)].translation for s in sites], axis=0)
+        self.start = robot.group_centre(data, "left_hand")
         return q, v
 
     def target(self, t):

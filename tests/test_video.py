@@ -5,7 +5,7 @@ import subprocess
 import numpy as np
 import pytest
 
-from qpforce import robots, simulate, solvers
+from qpforce import simulate, solvers
 from qpforce.scenarios import make_scenario
 from qpforce.video import VideoConfig, VideoError
 
@@ -59,5 +59,4 @@ def test_viewer_without_display_is_a_clear_error(monkeypatch, model1):
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
     with pytest.raises(VideoError, match="display"):
-        simulate(robots.load("model1"), make_scenario("squat"), solvers.make("pinv"), 0.01,
-                 viewer=True)
+        simulate(model1, make_scenario("squat"), solvers.make("pinv"), 0.01, viewer=True)

@@ -126,6 +126,12 @@ class RobotModel:
         self.v_index(joint_name)
         return self.model.joints[self.model.getJointId(joint_name)].idx_q
 
+    def group_centre(self, data, group: str) -> np.ndarray:
+        """Centroid (3,) [m] of a contact group's sites in a pinocchio ``data`` whose frame
+        placements are up to date (``framesForwardKinematics``)."""
+        sites = self.site_names[self.group_slices[group]]
+        return np.mean([data.oMf[self.frame_id(s)].translation for s in sites], axis=0)
+
     @property
     def groups(self) -> list[str]:
         return list(self.spec.contact_groups)

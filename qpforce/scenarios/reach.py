@@ -97,13 +97,8 @@ class ReachScenario(ConfiguredScenario):
         data = robot.model.createData()
         pin.framesForwardKinematics(robot.model, data, q)
         self._com0 = pin.centerOfMass(robot.model, data, q).copy()
-
-        def centre(group: str) -> np.ndarray:
-            sites = robot.site_names[robot.group_slices[group]]
-            return np.mean([data.oMf[robot.frame_id(s)].translation for s in sites], axis=0)
-
-        self._stance_centre = centre(self.config.stance)
-        self._swing_start = centre(self.config.swing)
+        self._stance_centre = robot.group_centre(data, self.config.stance)
+        self._swing_start = robot.group_centre(data, self.config.swing)
         self._outward = np.sign(self._swing_start[1] - self._stance_centre[1]) or -1.0
         return q, np.zeros(robot.nv)
 

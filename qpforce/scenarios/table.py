@@ -66,11 +66,6 @@ class TableLeanConfig:
             raise ConfigError("table_height_m and hand_forward_m must be > 0")
 
 
-def _hand_centre(robot: RobotModel, data, group: str) -> np.ndarray:
-    sites = robot.site_names[robot.group_slices[group]]
-    return np.mean([data.oMf[robot.frame_id(s)].translation for s in sites], axis=0)
-
-
 def place_hands(robot: RobotModel, q: np.ndarray, targets: dict[str, np.ndarray],
                 chains: dict[str, tuple[str, str, str]]) -> np.ndarray:
     """``q`` with each hand group's contact-face centre at its target and the face level.
@@ -89,7 +84,7 @@ def place_hands(robot: RobotModel, q: np.ndarray, targets: dict[str, np.ndarray]
             qq = q.copy()
             qq[idx] = x
             pin.framesForwardKinematics(model, data, qq)
-            c = _hand_centre(robot, data, group)
+            c = robot.group_centre(data, group)
             return np.array([c[0] - target[0], c[2] - target[2],
                              data.oMf[body].rotation[0, 2]])
 
@@ -129,17 +124,17 @@ class TableLeanScenario(ConfiguredScenario):
         self._feet = robot.foot_groups
         data = robot.model.createData()
         pin.framesForwardKinematics(robot.model, data, q)
-        feet = np.mean([_hand_centre(robot, data, g) for g in robot.foot_groups], axis=0)
+        feet = np.mean([robot.group_centre(data, g) for g in robot.foot_groups], axis=0)
         chains, targets = {}, {}
         for group in HANDS:
             side = robot.spec.contact_bodies[group][0]  # "l" / "r"
             chains[group] = (f"{side}_shoulder_pitch", f"{side}_elbow", f"{side}_wrist_pitch")
-            y = _hand_centre(robot, data, group)[1]
+            y = robot.group_centre(data, group)[1]
             targets[group] = np.array([feet[0] + c.hand_forward_m, y, c.table_height_m])
         q = place_hands(robot, q, targets, chains)
         pin.framesForwardKinematics(robot.model, data, q)
         self._com0 = pin.centerOfMass(robot.model, data, q).copy()
-        self._hands = {g: _hand_centre(robot, data, g) for g in HANDS}
+        self._hands = {g: robot.group_centre(data, g) for g in HANDS}
         self._hand_rear_x = min(
             data.oMf[robot.frame_id(s)].translation[0]
             for g in HANDS for s in robot.site_names[robot.group_slices[g]])

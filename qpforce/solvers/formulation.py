@@ -154,7 +154,7 @@ class QPBuilder:
         self._work: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
 
     def _workspace(self, alpha: int) -> tuple:
-        """(A, H, g, identity, moment-row flat indices, r flat indices, signs) for alpha."""
+        """(A, H, g, identity, moment-row flat indices, r flat indices, signs / l) for alpha."""
         if alpha not in self._work:
             n = 3 * alpha
             a = np.zeros((6, n))
@@ -171,8 +171,9 @@ class QPBuilder:
                     src.append(3 * j + comp)
                     sign.append(sg)
             flat = np.ravel_multi_index((np.array(rows), np.array(cols)), a.shape)
+            scaled_sign = np.array(sign) / self.opts.moment_scale_m  # moment rows / l
             self._work[alpha] = (a, np.empty((n, n)), np.empty(n), np.eye(n), flat,
-                                 np.array(src), np.array(sign))
+                                 np.array(src), scaled_sign)
         return self._work[alpha]
 
     def build(self, problem: ContactProblem, x_ref_forces: np.ndarray | None = None) -> QPData:
@@ -186,10 +187,10 @@ class QPBuilder:
         scale = max(math.sqrt(fx * fx + fy * fy + fz * fz), 1.0)
         mu = opts.friction_coefficient(problem)
         fmin = opts.min_normal_force(problem) / scale
-        a, h, g, eye, flat, src, sign = self._workspace(alpha)
+        a, h, g, eye, flat, src, scaled_sign = self._workspace(alpha)
         inv_l = 1.0 / opts.moment_scale_m
         r = problem.points_in_world - problem.com_in_world
-        a.put(flat, r.ravel()[src] * (sign * inv_l))
+        a.put(flat, r.ravel()[src] * scaled_sign)
         inv_s = 1.0 / scale
         b = np.concatenate([force * inv_s, problem.moment * (inv_l * inv_s)])
         if x_ref_forces is None:
