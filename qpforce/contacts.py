@@ -54,6 +54,9 @@ class SupportPolygon:
             self._normals = np.stack([-self._edges[:, 1], self._edges[:, 0]], axis=1)
             self._normals /= lengths[:, None]
             self._offsets = np.einsum("ij,ij->i", self._normals, self.vertices)
+            # the same half-planes as float triples: the per-tick inside test in project()
+            self._halfplanes = [tuple(row) for row in
+                                np.column_stack([self._normals, self._offsets]).tolist()]
 
     @classmethod
     def from_points(cls, points: np.ndarray) -> SupportPolygon:
@@ -84,8 +87,13 @@ class SupportPolygon:
         k = len(self.vertices)
         if k == 1:
             return self.vertices[0].copy()
-        if k >= 3 and float((self._normals @ p - self._offsets).min()) >= 0.0:
-            return p.copy()
+        if k >= 3:
+            px, py = p.tolist()
+            for nx, ny, offset in self._halfplanes:
+                if nx * px + ny * py < offset:
+                    break
+            else:
+                return p.copy()
         best, best_d = p, np.inf
         n_edges = k if k >= 3 else 1
         for i in range(n_edges):

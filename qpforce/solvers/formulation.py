@@ -29,7 +29,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InvalidOptionError
-from .pinv import general_closed_form
+from .kernels import wrench_fit_into
+from .pinv import general_closed_form, wrench_matrix
 from .problem import ContactProblem
 
 INF = 1e20
@@ -146,70 +147,51 @@ def _contact_rows(n_points: int, opts: FormulationOptions, mu: float, fmin: floa
 
 
 class QPBuilder:
-    """Builds :class:`QPData` into preallocated arrays, one workspace per contact count."""
+    """Builds :class:`QPData` into preallocated arrays (one workspace per contact count) with
+    the compiled kernel :func:`~qpforce.solvers.kernels.wrench_fit_into`."""
 
     def __init__(self, opts: FormulationOptions):
         self.opts = opts
         self.cache = ConstraintCache()
         self._work: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
 
-    def _workspace(self, alpha: int) -> tuple:
-        """(A, H, g, identity, moment-row flat indices, r flat indices, signs / l) for alpha."""
-        if alpha not in self._work:
+    def _workspace(self, alpha: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(H, g, x_ref) buffers for alpha points (overwritten by every build)."""
+        work = self._work.get(alpha)
+        if work is None:
             n = 3 * alpha
-            a = np.zeros((6, n))
-            for axis in range(3):
-                a[axis, axis::3] = 1.0
-            # moment rows of A: (r x f) = [r]x f per point, [r]x = [[0, -z, y], [z, 0, -x],
-            # [-y, x, 0]]: the six non-zeros per point as one scatter from r
-            rows, cols, src, sign = [], [], [], []
-            for j in range(alpha):
-                for row, col, comp, sg in ((3, 1, 2, -1.0), (3, 2, 1, 1.0), (4, 0, 2, 1.0),
-                                           (4, 2, 0, -1.0), (5, 0, 1, -1.0), (5, 1, 0, 1.0)):
-                    rows.append(row)
-                    cols.append(3 * j + col)
-                    src.append(3 * j + comp)
-                    sign.append(sg)
-            flat = np.ravel_multi_index((np.array(rows), np.array(cols)), a.shape)
-            scaled_sign = np.array(sign) / self.opts.moment_scale_m  # moment rows / l
-            self._work[alpha] = (a, np.empty((n, n)), np.empty(n), np.eye(n), flat,
-                                 np.array(src), scaled_sign)
-        return self._work[alpha]
+            work = self._work[alpha] = (np.empty((n, n)), np.empty(n), np.empty(n))
+        return work
 
     def build(self, problem: ContactProblem, x_ref_forces: np.ndarray | None = None) -> QPData:
         """The scaled QP of ``problem``; ``x_ref_forces`` (alpha, 3) [N] defaults to
-        :func:`reference_forces`."""
+        :func:`reference_forces`. H, g and x_ref are the builder's buffers (copy them to keep
+        them past the next build)."""
         opts = self.opts
         alpha = problem.n_points
-        n = 3 * alpha
-        force = problem.force_in_world
-        fx, fy, fz = force.tolist()
-        scale = max(math.sqrt(fx * fx + fy * fy + fz * fz), 1.0)
-        mu = opts.friction_coefficient(problem)
-        fmin = opts.min_normal_force(problem) / scale
-        a, h, g, eye, flat, src, scaled_sign = self._workspace(alpha)
-        inv_l = 1.0 / opts.moment_scale_m
-        r = problem.points_in_world - problem.com_in_world
-        a.put(flat, r.ravel()[src] * scaled_sign)
-        inv_s = 1.0 / scale
-        b = np.concatenate([force * inv_s, problem.moment * (inv_l * inv_s)])
+        fx, fy, fz = problem.force_in_world.tolist()
+        norm = math.sqrt(fx * fx + fy * fy + fz * fz)
+        scale = norm if norm > 1.0 else 1.0
+        mu = problem.mu if opts.mu is None else float(opts.mu)
+        fmin = (problem.min_normal_force_N if opts.min_normal_force_N is None
+                else float(opts.min_normal_force_N)) / scale
         if x_ref_forces is None:
             x_ref_forces = reference_forces(problem)
-        x_ref = x_ref_forces.reshape(-1) * inv_s
         frames = problem.contact_frames
         c, lo, hi = self.cache.rows(alpha, opts, mu, fmin, frames)
         if opts.torque_limits:
             c, lo, hi = _with_torque_rows(problem, c, lo, hi, scale)
         if opts.hard_wrench:
-            return QPData(np.eye(n), -x_ref, c, lo, hi, a.copy(), b, scale, x_ref, mu, alpha,
-                          frames)
-        w = opts.wrench_weight
-        np.dot(a.T, a, out=h)
-        h *= w
-        h += eye
-        np.dot(a.T, b, out=g)
-        g *= -w
-        g -= x_ref
+            x_ref = x_ref_forces.reshape(-1) / scale
+            a = wrench_matrix(problem.points_in_world, problem.com_in_world)
+            a[3:] /= opts.moment_scale_m
+            b = np.concatenate([problem.force_in_world, problem.moment / opts.moment_scale_m])
+            return QPData(np.eye(3 * alpha), -x_ref, c, lo, hi, a, b / scale, scale, x_ref, mu,
+                          alpha, frames)
+        h, g, x_ref = self._workspace(alpha)
+        wrench_fit_into(problem.points_in_world, problem.com_in_world, problem.force_in_world,
+                        problem.moment, np.ascontiguousarray(x_ref_forces, dtype=float),
+                        opts.wrench_weight, opts.moment_scale_m, scale, h, g, x_ref)
         return QPData(h, g, c, lo, hi, None, None, scale, x_ref, mu, alpha, frames)
 
 
@@ -220,7 +202,7 @@ def build(problem: ContactProblem, opts: FormulationOptions,
     if cache is not None:
         qp.cache = cache
     data = qp.build(problem)
-    data.H, data.g = data.H.copy(), data.g.copy()
+    data.H, data.g, data.x_ref = data.H.copy(), data.g.copy(), data.x_ref.copy()
     return data
 
 

@@ -26,6 +26,7 @@ import numpy as np
 
 from ..contacts import SupportPolygon, clip_polygon
 from ..errors import InvalidOptionError, InvalidProblemError, ZMPOutsideSupportError
+from .kernels import closed_form_into
 from .problem import COPLANAR_TOLERANCE_M, ContactProblem, Distribution, DistributionStatus
 
 
@@ -225,36 +226,14 @@ def closed_form_forces(
 ) -> tuple[np.ndarray, bool]:
     """Eqs. 10, 11, 18, 21: forces (alpha, 3) [N] and whether the yaw moment was achievable.
 
-    Scalar arithmetic on the 2 x 2 system S = sum d d^T (see the module docstring); the
-    rank-one (collinear) case uses S^+ = S / tr(S)^2.
+    The compiled kernel :func:`~qpforce.solvers.kernels.closed_form_into` (scalar
+    arithmetic on the 2 x 2 system S = sum d d^T, see the module docstring; the rank-one,
+    collinear case uses S^+ = S / tr(S)^2).
     """
-    alpha = points_in_world.shape[0]
-    xy = points_in_world[:, :2]
-    centre = xy.sum(axis=0)
-    centre /= alpha
-    d = xy - centre
-    (a, b), (_, dd) = (d.T @ d).tolist()
-    cx, cy = centre.tolist()
-    zx, zy = float(zmp_xy[0]), float(zmp_xy[1])
-    tr, det = a + dd, a * dd - b * b
-    ex, ey = zx - cx, zy - cy
-    if tr <= 0.0:
-        vx = vy = 0.0
-    elif det > 1e-10 * tr * tr:
-        vx, vy = (dd * ex - b * ey) / det, (a * ey - b * ex) / det
-    else:
-        vx, vy = (a * ex + b * ey) / (tr * tr), (b * ex + dd * ey) / (tr * tr)
-    fx, fy, _ = force_in_world.tolist()
-    gx, gy, _ = com_in_world.tolist()
-    # yaw moment left after the parallel forces (whose moment z is (p - c) x F at the ZMP)
-    residual = yaw_moment_Nm - ((zx - gx) * fy - (zy - gy) * fx)
-    k = residual / tr if tr > 1e-18 else 0.0
-    # w_j = 1/alpha + d_j . v; forces w_j F, then + k (-d_y, d_x) for the yaw (eq. 18)
-    weights = d @ np.array([vx, vy])
-    weights += 1.0 / alpha
-    forces = np.multiply.outer(weights, force_in_world)
-    if k != 0.0:
-        forces[:, :2] += d @ np.array([[0.0, k], [-k, 0.0]])
-    if tr <= 1e-18:
-        return forces, abs(residual) <= 1e-9
-    return forces, True
+    pts = np.ascontiguousarray(points_in_world, dtype=float)
+    forces = np.empty((pts.shape[0], 3))
+    zmp_x, zmp_y = float(zmp_xy[0]), float(zmp_xy[1])
+    yaw_ok = closed_form_into(pts, np.ascontiguousarray(com_in_world, dtype=float),
+                              np.ascontiguousarray(force_in_world, dtype=float), zmp_x, zmp_y,
+                              float(yaw_moment_Nm), forces)
+    return forces, bool(yaw_ok)

@@ -16,6 +16,7 @@ from .formulation import (
     to_local,
     to_world,
 )
+from .kernels import max_violation
 from .problem import ContactProblem, Distribution, DistributionStatus
 
 DEFAULT_QP_SOLVER = "proxqp"
@@ -83,24 +84,24 @@ class QPDistributor:
     def distribute(self, problem: ContactProblem) -> Distribution:
         start = time.perf_counter()
         opts = self.options
-        mu, fmin = opts.friction_coefficient(problem), opts.min_normal_force(problem)
         reference = reference_forces(problem)
         qp = self._builder.build(problem, reference)
         try:
             result = self.backend.solve(qp)
         except Exception as exc:  # noqa: BLE001 - a backend crash is a failed solve
-            return self._failed(reference, mu, fmin, start, {"error": repr(exc)}, qp.frames)
+            return self._failed(problem, reference, start, {"error": repr(exc)}, qp.frames)
         info = {"iterations": result.iterations, **result.info}
         if result.x is None or result.status == "failed":
-            return self._failed(reference, mu, fmin, start, info, qp.frames)
+            return self._failed(problem, reference, start, info, qp.frames)
         x = result.x
         violation = self._violation(qp, x)
         info["max_violation"] = violation
         if not violation <= self.accept_tolerance:  # also catches NaN
-            return self._failed(reference, mu, fmin, start, info, qp.frames)
+            return self._failed(problem, reference, start, info, qp.frames)
         forces = x.reshape(-1, 3) * qp.scale_N
         if violation > 0.0:
-            forces = enforce_constraints(forces, opts, mu, fmin, qp.frames)
+            forces = enforce_constraints(forces, opts, qp.mu, opts.min_normal_force(problem),
+                                         qp.frames)
         status = DistributionStatus.OPTIMAL if result.status == "optimal" \
             else DistributionStatus.INACCURATE
         return Distribution(forces, status, time.perf_counter() - start, info)
@@ -108,8 +109,7 @@ class QPDistributor:
     def _violation(self, qp, x: np.ndarray) -> float:
         """Largest constraint violation in scaled units (fraction of |F| for force rows, of
         the limit for torque rows)."""
-        cx = qp.C @ x
-        worst = max(float(np.maximum(cx - qp.u, qp.l - cx).max()), 0.0)
+        worst = max_violation(qp.C, qp.l, qp.u, x)
         if self.options.kind == "cone":
             xs = to_local(x.reshape(-1, 3), qp.frames)
             cone = np.sqrt(xs[:, 0] ** 2 + xs[:, 1] ** 2) - qp.mu * xs[:, 2]
@@ -118,8 +118,9 @@ class QPDistributor:
             worst = max(worst, float(np.max(np.abs(qp.A_eq @ x - qp.b_eq))))
         return worst
 
-    def _failed(self, reference: np.ndarray, mu: float, fmin: float, start: float,
+    def _failed(self, problem: ContactProblem, reference: np.ndarray, start: float,
                 info: dict, frames: np.ndarray | None = None) -> Distribution:
         """Never NaN: the closed form clipped to the constraints, marked FAILED."""
-        forces = clip_to_constraints(reference, mu, fmin, frames)
+        forces = clip_to_constraints(reference, self.options.friction_coefficient(problem),
+                                     self.options.min_normal_force(problem), frames)
         return Distribution(forces, DistributionStatus.FAILED, time.perf_counter() - start, info)

@@ -1,0 +1,141 @@
+"""Compiled per-tick kernels (numba): the closed form and the QP's wrench fit, in place.
+
+A 1 kHz loop in Python spends most of a distribution on numpy's per-call overhead (about
+0.5-1.5 us per call on 24-element arrays), not on arithmetic. These kernels do the same
+arithmetic in one compiled call each; they are the only implementation (pinv and every QP
+formulation call them), checked in the tests against independent numpy constructions
+(the right pseudo-inverse of eq. 10, the dense wrench matrix G^T G).
+
+Compiled on first use and cached on disk (``cache=True``); ``NUMBA_DISABLE_JIT=1`` runs
+them as plain Python.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def closed_form_into(points_in_world: np.ndarray, com_in_world: np.ndarray,
+                     force_in_world: np.ndarray, zmp_x: float, zmp_y: float,
+                     yaw_moment_Nm: float, out: np.ndarray) -> bool:
+    """Eqs. 10, 11, 18, 21 into ``out`` (alpha, 3) [N]; returns whether the yaw moment was
+    achievable (False only for a single point asked for a yaw moment).
+
+    With the centroid p0 and offsets d_j = p_j - p0 (x, y), S = sum_j d_j d_j^T (2 x 2):
+    w_j = 1/alpha + d_j . S^+ (p_zmp - p0) (S^+ = S / tr(S)^2 when S has rank one), then
+    f_j = w_j F + k (-d_jy, d_jx, 0) with k = (tau_z - ((p_zmp - c) x F)_z) / tr(S).
+    """
+    alpha = points_in_world.shape[0]
+    cx = 0.0
+    cy = 0.0
+    for j in range(alpha):
+        cx += points_in_world[j, 0]
+        cy += points_in_world[j, 1]
+    cx /= alpha
+    cy /= alpha
+    sxx = 0.0
+    sxy = 0.0
+    syy = 0.0
+    for j in range(alpha):
+        dx = points_in_world[j, 0] - cx
+        dy = points_in_world[j, 1] - cy
+        sxx += dx * dx
+        sxy += dx * dy
+        syy += dy * dy
+    tr = sxx + syy
+    det = sxx * syy - sxy * sxy
+    ex = zmp_x - cx
+    ey = zmp_y - cy
+    if tr <= 1e-18:  # one point (all within 1 nm): no moment arm
+        vx = 0.0
+        vy = 0.0
+    elif det > 1e-10 * tr * tr:
+        vx = (syy * ex - sxy * ey) / det
+        vy = (sxx * ey - sxy * ex) / det
+    else:
+        vx = (sxx * ex + sxy * ey) / (tr * tr)
+        vy = (sxy * ex + syy * ey) / (tr * tr)
+    fx = force_in_world[0]
+    fy = force_in_world[1]
+    fz = force_in_world[2]
+    # yaw moment left after the parallel forces (whose moment z is (p - c) x F at the ZMP)
+    residual = yaw_moment_Nm - ((zmp_x - com_in_world[0]) * fy - (zmp_y - com_in_world[1]) * fx)
+    k = residual / tr if tr > 1e-18 else 0.0
+    for j in range(alpha):
+        dx = points_in_world[j, 0] - cx
+        dy = points_in_world[j, 1] - cy
+        w = 1.0 / alpha + dx * vx + dy * vy
+        out[j, 0] = w * fx - k * dy
+        out[j, 1] = w * fy + k * dx
+        out[j, 2] = w * fz
+    if tr <= 1e-18:
+        return abs(residual) <= 1e-9
+    return True
+
+
+@njit(cache=True)
+def wrench_fit_into(points_in_world: np.ndarray, com_in_world: np.ndarray,
+                    force_in_world: np.ndarray, moment_about_com: np.ndarray,
+                    reference_forces: np.ndarray, wrench_weight: float, moment_scale_m: float,
+                    scale_N: float, hessian: np.ndarray, gradient: np.ndarray,
+                    x_ref: np.ndarray) -> None:
+    """The scaled QP objective 1/2 w |W_r (A x - b)|^2 + 1/2 |x - x_ref|^2 into ``hessian``
+    (3 alpha, 3 alpha), ``gradient`` and ``x_ref`` (3 alpha), x = f / s (formulation module).
+
+    With r_j = p_j - c and A's blocks (I; [r_j]x / l): H = w A^T A + I has 3 x 3 blocks
+    H_ij = w ((1 + r_i . r_j / l^2) I - r_j r_i^T / l^2) + delta_ij I (from
+    [r_i]x^T [r_j]x = (r_i . r_j) I - r_j r_i^T), and g_j = -(w / s) (F + (M x r_j) / l^2)
+    - x_ref_j, b = (F, M / l) / s.
+    """
+    alpha = points_in_world.shape[0]
+    inv_l2 = 1.0 / (moment_scale_m * moment_scale_m)
+    inv_s = 1.0 / scale_N
+    w = wrench_weight
+    r = np.empty((alpha, 3))
+    for j in range(alpha):
+        for p in range(3):
+            r[j, p] = points_in_world[j, p] - com_in_world[p]
+    for i in range(alpha):
+        for j in range(i, alpha):
+            dot = r[i, 0] * r[j, 0] + r[i, 1] * r[j, 1] + r[i, 2] * r[j, 2]
+            diag = w * (1.0 + dot * inv_l2) + (1.0 if i == j else 0.0)
+            for p in range(3):
+                for q in range(3):
+                    value = -w * inv_l2 * r[j, p] * r[i, q]
+                    if p == q:
+                        value += diag
+                    hessian[3 * i + p, 3 * j + q] = value
+                    hessian[3 * j + q, 3 * i + p] = value
+    mx = moment_about_com[0]
+    my = moment_about_com[1]
+    mz = moment_about_com[2]
+    ws = w * inv_s
+    for j in range(alpha):
+        rx = r[j, 0]
+        ry = r[j, 1]
+        rz = r[j, 2]
+        cross = (my * rz - mz * ry, mz * rx - mx * rz, mx * ry - my * rx)  # M x r_j
+        for p in range(3):
+            ref = reference_forces[j, p] * inv_s
+            x_ref[3 * j + p] = ref
+            gradient[3 * j + p] = -ws * (force_in_world[p] + cross[p] * inv_l2) - ref
+
+
+@njit(cache=True)
+def max_violation(rows: np.ndarray, lower: np.ndarray, upper: np.ndarray,
+                  x: np.ndarray) -> float:
+    """max(0, max_i(l_i - C_i x, C_i x - u_i)): the largest bound violation of C x."""
+    worst = 0.0
+    for i in range(rows.shape[0]):
+        value = 0.0
+        for k in range(rows.shape[1]):
+            value += rows[i, k] * x[k]
+        if value - upper[i] > worst:
+            worst = value - upper[i]
+        if lower[i] - value > worst:
+            worst = lower[i] - value
+        if value != value:  # NaN
+            return np.inf
+    return worst
