@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from dataclasses import replace
 from pathlib import Path
@@ -301,6 +302,10 @@ def main(argv: list[str] | None = None) -> int:
     except QPForceError as exc:
         print(f"qpforce: error: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # the output's reader left (e.g. "| head -1"): not an error
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())  # no second error when Python flushes stdout
+        return 0
 
 
 if __name__ == "__main__":

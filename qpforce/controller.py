@@ -30,6 +30,7 @@ from .gains import PAPER_GAINS, BalanceGains
 from .kinematics import Kinematics
 from .robots.spec import RobotModel
 from .solvers.formulation import clip_to_constraints, reference_forces
+from .solvers.kernels import warm_up as warm_up_kernels
 from .solvers.problem import ContactProblem, Distribution, DistributionStatus
 from .solvers.registry import Distributor
 from .state import RobotState
@@ -145,6 +146,7 @@ class BalanceController:
             raise ConfigError(f"friction_margin must be in (0, 1], got "
                               f"{self.config.friction_margin!r}")
         self._mu = self.config.friction_margin * self.config.mu
+        warm_up_kernels()  # the compiled distribution kernels, before the first tick
         self.kin = Kinematics(robot)
         self.torque_layer = TorqueLayer(robot.damping_Nms, robot.torque_limits_Nm, robot.nv)
         g = self.config.gains

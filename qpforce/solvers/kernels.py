@@ -139,3 +139,15 @@ def max_violation(rows: np.ndarray, lower: np.ndarray, upper: np.ndarray,
         if value != value:  # NaN
             return np.inf
     return worst
+
+
+def warm_up() -> None:
+    """Compile (or load from the disk cache) every kernel now, on tiny inputs, so that a
+    control loop's first tick does not pay for it (about 1 s cold, 0.1-0.3 s cached)."""
+    points = np.array([[0.1, 0.05, 0.0], [0.1, -0.05, 0.0], [-0.05, 0.0, 0.0]])
+    com, force, moment = np.array([0.0, 0.0, 0.8]), np.array([0.0, 0.0, 100.0]), np.zeros(3)
+    forces = np.empty((3, 3))
+    closed_form_into(points, com, force, 0.0, 0.0, 0.0, forces)
+    h, g, x_ref = np.empty((9, 9)), np.empty(9), np.empty(9)
+    wrench_fit_into(points, com, force, moment, forces, 1.0, 0.1, 100.0, h, g, x_ref)
+    max_violation(h, g, g, x_ref)
