@@ -105,6 +105,12 @@ def _parse_settings(items: list[str]) -> dict:
             value = text.lower() == "true"
         elif text.lower() == "none":
             value = None
+        elif text.strip().startswith("["):  # a list, e.g. swc.swing_gains=[3000,60]
+            try:
+                value = json.loads(text)
+            except ValueError:
+                raise ConfigError(f"bad --set {item!r}: {text!r} is not a list like "
+                                  f"[3000, 60]") from None
         else:
             for kind in (int, float):
                 try:

@@ -179,6 +179,7 @@ class BalanceController:
         self._previous_support: tuple[str, ...] | None = None
         self._switch_time = 0.0
         self.floating: FloatingTerms | None = None
+        self.reference: BalanceReference | None = None
         self._normals: dict[str, tuple[float, float, float]] | None = None
         self._last_contact: dict[str, float] = {}
         self._normals_cache: dict[tuple, np.ndarray | None] = {}
@@ -276,6 +277,7 @@ class BalanceController:
         ``update_kinematics=False`` reuses ``self.kin`` as already updated at this state (by
         an upper layer such as SWC)."""
         start = time.perf_counter()
+        self.reference = reference  # what this tick was asked (an upper layer's, e.g. SWC's)
         kin = self.kin
         if update_kinematics:
             kin.update(state.q, state.v)

@@ -210,7 +210,8 @@ def _run(robot, scenario, distributor, duration_s, config, controller, plant, al
         for gi, g in enumerate(groups):
             s["foot_position"][k, gi] = site_xpos[site_ids[robot.group_slices[g]]].mean(axis=0)
             s["foot_contact"][k, gi] = state.contact_flags.get(g, False)
-        for target in ref.floating_points:
+        used = getattr(controller, "reference", None) or ref  # SWC's swing target, if any
+        for target in used.floating_points:
             gi = groups.index(target.group)
             s["floating_reference"][k, gi] = target.position
             s["floating_position"][k, gi] = s["foot_position"][k, gi]

@@ -44,6 +44,12 @@ class SWCConfig:
         max_stride_m: upper bound of the speed-dependent stride [m].
         clearance_from_foot: take d of the clearance from the swing foot itself as well as
             from its target (see :meth:`SymmetricWalkingController.swing_target`).
+        clearance_from_exchange: in the first half of a step (the CoM still approaching P),
+            measure the clearance against the feet's distance at the exchange instead of the
+            stride, so that a late exchange (feet further apart than the stride) lifts the new
+            swing foot at once instead of dragging it along the ground at zero clearance
+            (the drag's reaction pitched the pelvis forward by up to 0.6 rad every step in
+            the driven walk, and the drag sped the gait up to 1 m/s).
         compensate_swing_force: add the swing foot's interaction force to the GAF (eq. 15),
             so that the ground, not the CoM, supplies it.
         compensate_swing_moment: add the swing foot's interaction-force moment about the CoM
@@ -64,6 +70,7 @@ class SWCConfig:
     compensate_swing_moment: bool = False
     stride_time_s: float = 0.0
     max_stride_m: float = 0.45
+    clearance_from_exchange: bool = False
 
 
 class SymmetricWalkingController:
@@ -78,6 +85,7 @@ class SymmetricWalkingController:
         self.steps = 0
         self.exchange_times: list[float] = []
         self._last_exchange = -np.inf
+        self._exchange_distance = 0.0
 
     # delegate what simulate() reads
     def __getattr__(self, name):
@@ -106,8 +114,8 @@ class SymmetricWalkingController:
         return c.clearance_m * (1.0 - d / stride), -c.clearance_m / stride
 
     def swing_target(self, com: np.ndarray, com_velocity: np.ndarray, p: np.ndarray,
-                     swing_position: np.ndarray | None = None
-                     ) -> tuple[np.ndarray, np.ndarray]:
+                     swing_position: np.ndarray | None = None,
+                     exchange_distance_m: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
         """Eq. 22: Q_xy = 2 c_xy - P_xy, z_Q = z_P + zbar(d) (P fixed while it stands). With
         ``swing_position`` (the swing foot's measured centre) d is the smaller of the target's
         and the foot's own distance to P: a foot lagging behind its target (after a push)
@@ -118,7 +126,12 @@ class SymmetricWalkingController:
         d = self.distance(q_xy, p[:2])
         if swing_position is not None:
             d = min(d, self.distance(swing_position[:2], p[:2]))
-        z, dz_dd = self.clearance(d, self.stride(com_velocity))
+        stride = self.stride(com_velocity)
+        if float((com[:2] - p[:2]) @ com_velocity[:2]) < 0.0:
+            # first half (the CoM still approaches P): clearance against the feet's distance
+            # at the exchange, so that a late exchange (d > stride) still lifts the foot at once
+            stride = max(stride, exchange_distance_m)
+        z, dz_dd = self.clearance(d, stride)
         rel = q_xy - p[:2]
         dd_dt = float(rel @ v_xy) / max(float(np.linalg.norm(rel)), 1e-6)
         brake = min(1.0, z / max(c.clearance_m * c.landing_brake, 1e-9))
@@ -139,6 +152,7 @@ class SymmetricWalkingController:
             self.steps += 1
             self._last_exchange = state.time_s
             self.exchange_times.append(state.time_s)
+            self._exchange_distance = d
 
     def compute(self, state: RobotState, reference: BalanceReference) -> np.ndarray:
         if state.time_s < self.start_s:
@@ -153,7 +167,8 @@ class SymmetricWalkingController:
         stance_sl = robot.group_slices[self.stance]
         p = kin.site_positions[stance_sl].mean(axis=0)
         position, velocity = self.swing_target(
-            kin.com, kin.com_velocity, p, swing_pos if self.config.clearance_from_foot else None)
+            kin.com, kin.com_velocity, p, swing_pos if self.config.clearance_from_foot else None,
+            self._exchange_distance if self.config.clearance_from_exchange else 0.0)
         kp, kd = self.config.swing_gains
         heading = reference.base_rotation
         target = FloatingPointTarget(self.swing, position, velocity, PDGains(kp, kd),

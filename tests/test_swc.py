@@ -44,6 +44,21 @@ def test_landing_velocity_is_braked(swc):
     assert abs(v_land[0]) < 1e-9 and v_mid[0] == pytest.approx(1.0)
 
 
+def test_clearance_from_the_exchange_lifts_a_late_swing_foot(swc):
+    """A late exchange (feet 0.3 m apart, stride 0.2 m): in the step's first half the
+    clearance is measured against the exchange distance, so the foot lifts at once; in the
+    second half it is the paper's again (zero at the stride, for the landing)."""
+    p, v = np.zeros(3), np.array([0.8, 0.0, 0.0])
+    com_first = np.array([-0.14, 0.0, 0.8])  # behind P, moving toward it: d = 0.28
+    plain, _ = swc.swing_target(com_first, v, p)
+    lifted, _ = swc.swing_target(com_first, v, p, exchange_distance_m=0.3)
+    assert plain[2] == 0.0  # d > stride: the foot would drag along the ground
+    assert lifted[2] == pytest.approx(0.05 * (1 - 0.28 / 0.3))
+    com_second = np.array([0.14, 0.0, 0.8])  # past P, moving away: landing at the stride
+    landing, _ = swc.swing_target(com_second, v, p, exchange_distance_m=0.3)
+    assert landing[2] == 0.0
+
+
 def test_exchange_conditions(model1):
     ctrl = SymmetricWalkingController(BalanceController(model1, solvers.make("pinv")),
                                       SWCConfig(stride_m=0.2))
@@ -77,6 +92,30 @@ def test_short_walk_does_not_fall(model1):
     contact = log["foot_contact"]
     assert contact[:, 0].any() and contact[:, 1].any() and (~contact[3000:]).any(axis=0).all()
     assert abs(m["heading_error_rad"]) < 0.2
+
+
+def test_driven_walk_settles_near_half_a_metre_per_second_upright(model1):
+    """The driven walk (no speed feedback) keeps the paper's gait: about 0.5 m/s with the
+    pelvis within 0.3 rad of upright (it dragged the new swing foot, pitched 0.6 rad
+    forward every step and sped up to 1 m/s before the foot was lifted at once)."""
+    log = simulate(model1, make_scenario("driven-walk", pushes=()), solvers.make("pinv"), 8.0)
+    m = compute_metrics(log)
+    assert not m["fell"]
+    steady = log["t"] >= 2.0
+    speed = log["com_velocity"][steady, 0].mean()
+    assert 0.3 <= speed <= 0.7, speed
+    assert np.abs(log["base_rpy"][steady, :2]).max() < 0.3
+
+
+@pytest.mark.parametrize("fy", [500.0, -500.0], ids=["from-right", "from-left"])
+def test_driven_walk_survives_a_lateral_push(model1, fy):
+    """500 N x 0.1 s on the base from either side while walking: it steps aside and walks
+    on (the dragging gait fell to both)."""
+    log = simulate(model1, make_scenario("driven-walk", pushes=((5.0, 0.0, fy),)),
+                   solvers.make("pinv"), 9.0)
+    m = compute_metrics(log)
+    assert not m["fell"], m["fall_time_s"]
+    assert log["com_velocity"][log["t"] >= 8.0, 0].mean() > 0.2  # still walking forward
 
 
 def test_stride_grows_with_speed_between_its_bounds():

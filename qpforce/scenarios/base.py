@@ -75,10 +75,38 @@ def make_scenario(name: str, **config) -> Scenario:
     if name not in _REGISTRY:
         raise UnknownNameError(
             f"unknown scenario {name!r}; available scenarios: {', '.join(available())}")
+    factory = _REGISTRY[name].factory
+    flat = {k: v for k, v in config.items() if "." not in k}
+    nested: dict[str, dict] = {}
+    for key, value in config.items():
+        if "." in key:
+            head, _, rest = key.partition(".")
+            nested.setdefault(head, {})[rest] = value
     try:
-        return _REGISTRY[name].factory(**config)
+        if nested:  # "swc.stride_m": a field of a nested settings dataclass
+            base = factory(**flat)
+            for head, sub in nested.items():
+                flat[head] = _replace_nested(name, base, head, sub)
+        return factory(**flat)
     except TypeError as exc:
         raise ConfigError(f"scenario {name!r}: {exc}") from None
+
+
+def _replace_nested(name: str, scenario: Scenario, head: str, sub: dict):
+    import dataclasses
+
+    current = getattr(getattr(scenario, "config", None), head, None)
+    if current is None or not dataclasses.is_dataclass(current):
+        raise ConfigError(f"scenario {name!r} has no nested settings {head!r} (a dotted key "
+                          f"names a field of a settings group, e.g. swc.stride_m)")
+    fields = [f.name for f in dataclasses.fields(current)]
+    unknown = [k for k in sub if k not in fields]
+    if unknown:
+        raise ConfigError(f"scenario {name!r}: {head} has no setting {unknown[0]!r}; its "
+                          f"settings: {', '.join(fields)}")
+    new = dataclasses.replace(current, **sub)
+    validate_config(new)
+    return new
 
 
 def validate_config(config) -> None:

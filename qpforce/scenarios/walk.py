@@ -101,6 +101,9 @@ class WalkScenario(ConfiguredScenario):
 def driven_walk(**config) -> WalkScenario:
     config.setdefault("pushes", tuple((5.0 + 4.0 * i, fx, fy)
                                       for i, (fx, fy) in enumerate(PAPER_DRIVEN_PUSHES)))
+    # no speed feedback here: the new swing foot is lifted at once (SWCConfig docstring),
+    # which gives the paper's steady 0.5 m/s instead of a dragging gait that speeds up
+    config.setdefault("swc", replace(WalkConfig().swc, clearance_from_exchange=True))
     return WalkScenario("driven-walk", **config)
 
 
