@@ -28,7 +28,9 @@ def test_wrench_fit_equals_dense_normal_equations(n, seed, weight, scale):
     w_r = np.diag([1.0, 1.0, 1.0, 1 / length, 1 / length, 1 / length])
     a = w_r @ wrench_matrix(pts, com)
     b = w_r @ np.concatenate([force, moment]) / scale
-    np.testing.assert_allclose(h, weight * a.T @ a + np.eye(3 * n), rtol=1e-12, atol=1e-9)
+    expected = weight * a.T @ a + np.eye(3 * n)
+    # rounding level: entries that cancel to ~0 are compared against the matrix's scale
+    np.testing.assert_allclose(h, expected, rtol=1e-12, atol=1e-13 * np.abs(expected).max())
     np.testing.assert_allclose(x_ref, ref.ravel() / scale, rtol=1e-14)
     np.testing.assert_allclose(g, -weight * a.T @ b - x_ref, rtol=1e-12,
                                atol=1e-9 * weight * (1 + np.abs(b).max()))

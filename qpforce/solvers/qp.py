@@ -109,7 +109,7 @@ class QPDistributor:
     def _violation(self, qp, x: np.ndarray) -> float:
         """Largest constraint violation in scaled units (fraction of |F| for force rows, of
         the limit for torque rows)."""
-        worst = max_violation(qp.C, qp.l, qp.u, x)
+        worst = max_violation(qp.C, qp.l, qp.u, np.ascontiguousarray(x))
         if self.options.kind == "cone":
             xs = to_local(x.reshape(-1, 3), qp.frames)
             cone = np.sqrt(xs[:, 0] ** 2 + xs[:, 1] ** 2) - qp.mu * xs[:, 2]
