@@ -64,6 +64,16 @@ def random_problems(n: int = 2000, seed: int = 0, mu: float = 0.6) -> list[Conta
     return out
 
 
+def warm_problem_caches(problems: list[ContactProblem]) -> None:
+    """Evaluate every problem's lazily computed properties (support polygon, ZMP, moment,
+    contact frames) once, before any timing: otherwise the first distributor timed pays for
+    them (a convex hull per problem, tens of us) and every later one does not. In the control
+    loop the controller hands each problem its cached support polygon, so warm caches are
+    what a distributor sees there."""
+    for p in problems:
+        p.support_polygon, p.zmp, p.moment, p.contact_frames, p.is_flat_ground  # noqa: B018
+
+
 def time_distributor(name: str, problems: list[ContactProblem], repeats: int = 1) -> dict:
     """Per-solve wall time [us] of ``name`` over the sequence (after one warm-up pass)."""
     dist = solvers.make(name)
@@ -115,6 +125,8 @@ def run_bench(distributors: list[str] | None = None, problems: str = "squat",
               loop: bool = True, progress: bool = False) -> dict:
     """Solve-time table over recorded problems, the qpsolvers yardstick, the closed loop."""
     names = list(distributors or DEFAULT_DISTRIBUTORS)
+    for name in names:  # fail on a typo before recording thousands of problems
+        solvers.make(name)
     if problems == "squat":
         seq = record_problems("squat", duration_s, robot)
     elif problems == "random":
@@ -123,6 +135,7 @@ def run_bench(distributors: list[str] | None = None, problems: str = "squat",
         from .errors import ConfigError
 
         raise ConfigError(f"unknown problem set {problems!r}; use 'squat' or 'random'")
+    warm_problem_caches(seq)
     rows = []
     for name in names:
         if progress:
@@ -172,13 +185,14 @@ def format_table(result: dict) -> str:
     lines = [f"distribution: {result['n_problems']} {result['problems']} problems "
              f"(per solve, us)",
              f"{'distributor':<32}{'median':>9}{'p99':>9}{'max':>10}{'fail':>6}"
-             f"{'qpsolvers med':>15}{'speedup':>9}{'solver-only speedup':>21}"]
+             f"{'qpsolvers med':>15}{'fail':>6}{'speedup':>9}{'solver-only speedup':>21}"]
     for r in result["distributors"]:
         yard = r.get("yardstick")
         extra = ""
         if yard:
             so = r["solver_only"]
-            extra = (f"{yard['median_us']:>15.1f}{r['speedup_vs_qpsolvers']:>8.1f}x"
+            extra = (f"{yard['median_us']:>15.1f}{yard['failures']:>6d}"
+                     f"{r['speedup_vs_qpsolvers']:>8.1f}x"
                      f"{so['fast_median_us']:>9.1f} vs {so['qpsolvers_median_us']:.1f}"
                      f" = {so['speedup']:.1f}x")
         lines.append(f"{r['name']:<32}{r['median_us']:>9.1f}{r['p99_us']:>9.1f}"

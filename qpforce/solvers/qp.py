@@ -20,6 +20,10 @@ from .kernels import max_violation
 from .problem import ContactProblem, Distribution, DistributionStatus
 
 DEFAULT_QP_SOLVER = "proxqp"
+# violations (fraction of |F|) up to this are floating-point rounding of active constraints
+# (1e-17 typical: 1e-14 N at 1 kN) and are not cleaned up; far inside the acceptance tests'
+# 1e-7 N and 1e-6 |f|
+ROUNDING_VIOLATION = 1e-12
 
 
 def enforce_constraints(forces: np.ndarray, opts: FormulationOptions, mu: float,
@@ -99,7 +103,7 @@ class QPDistributor:
         if not violation <= self.accept_tolerance:  # also catches NaN
             return self._failed(problem, reference, start, info, qp.frames)
         forces = x.reshape(-1, 3) * qp.scale_N
-        if violation > 0.0:
+        if violation > ROUNDING_VIOLATION:  # below it: rounding (1e-17 typical), leave it
             forces = enforce_constraints(forces, opts, qp.mu, opts.min_normal_force(problem),
                                          qp.frames)
         status = DistributionStatus.OPTIMAL if result.status == "optimal" \
