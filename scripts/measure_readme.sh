@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Re-run every measurement quoted in the README into $1 (default runs/readme). Sequential on
-# purpose: the timings are only comparable when nothing else runs. About 6 minutes.
+# purpose: the timings are only comparable when nothing else runs. About 12 minutes.
 set -euo pipefail
 OUT="${1:-runs/readme}"
 mkdir -p "$OUT"
@@ -38,3 +38,7 @@ run squat_g1_daqp squat --robot g1 --duration 10 --distributor qp-pyramid/daqp
 qpforce push-study --scenario speed-walk --set speed_mps=0.5 --set pushes=none \
     --distributors pinv,qp-unilateral/daqp --push-time 4 --settle 3 --resolution 100 \
     --out "$OUT/push_study_walk" | tail -3
+qpforce push-study --scenario driven-walk --set pushes=none \
+    --distributors pinv,qp-unilateral/daqp --push-time 5 --settle 3 --resolution 100 \
+    --out "$OUT/push_study_driven_walk" | tail -3
+qpforce bench --problems random --no-loop --json "$OUT/bench_random.json" | tail -8
