@@ -164,8 +164,9 @@ class SymmetricWalkingController:
         p = kin.site_positions[stance_sl].mean(axis=0)
         swing_pos = kin.site_positions[swing_sl].mean(axis=0)
         self._maybe_exchange(state, swing_pos, p, kin.com, kin.com_velocity)
-        stance_sl = robot.group_slices[self.stance]
-        p = kin.site_positions[stance_sl].mean(axis=0)
+        # after an exchange the feet have swapped roles: both centres again, for the new pair
+        p = kin.site_positions[robot.group_slices[self.stance]].mean(axis=0)
+        swing_pos = kin.site_positions[robot.group_slices[self.swing]].mean(axis=0)
         position, velocity = self.swing_target(
             kin.com, kin.com_velocity, p, swing_pos if self.config.clearance_from_foot else None,
             self._exchange_distance if self.config.clearance_from_exchange else 0.0)
