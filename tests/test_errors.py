@@ -1,5 +1,7 @@
 """Bad input never yields NaN: each gets a typed QPForceError with a helpful message."""
 
+import json
+
 import numpy as np
 import pytest
 
@@ -97,3 +99,25 @@ def test_bad_durations_and_scenario_settings(tmp_path, capsys):
         assert main(["run", "squat", *args, "--quiet", "--out", str(tmp_path)]) == 2, args
     err = capsys.readouterr().err
     assert "one time step" in err and "finite number" in err and "true or false" in err
+
+
+def test_nested_scenario_settings(tmp_path, capsys):
+    """``--set group.key=value`` reaches a nested settings dataclass (SWC's); every mistake
+    is a typed error naming what was wrong and what is valid."""
+    from qpforce.scenarios import make_scenario
+
+    walk = make_scenario("driven-walk", **{"swc.stride_m": 0.25, "swc.swing_gains": [2000, 40]})
+    assert walk.config.swc.stride_m == 0.25 and tuple(walk.config.swc.swing_gains) == (2000, 40)
+    assert walk.config.swc.clearance_from_exchange  # the driven walk's own default is kept
+    for item, message in (("swc.bogus=1", "its settings: stride_m"),
+                          ("nothing.stride_m=1", "no nested settings 'nothing'"),
+                          ("swc.stride_m=abc", "must be a finite number"),
+                          ("swc.swing_gains=[1,", "is not a list")):
+        assert main(["run", "driven-walk", "--set", item, "--duration", "0.01", "--quiet",
+                     "--out", str(tmp_path)]) == 2, item
+        assert message in capsys.readouterr().err, item
+    # a list value through the CLI, end to end
+    assert main(["run", "driven-walk", "--set", "swc.swing_gains=[2500,50]", "--duration",
+                 "0.05", "--quiet", "--out", str(tmp_path / "ok")]) == 0
+    config = json.loads((tmp_path / "ok" / "metrics.json").read_text())
+    assert "2500" in json.dumps(config)
