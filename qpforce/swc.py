@@ -140,7 +140,8 @@ class SymmetricWalkingController:
         return position, velocity
 
     def _maybe_exchange(self, state: RobotState, swing_pos: np.ndarray, p: np.ndarray,
-                        com: np.ndarray, com_velocity: np.ndarray) -> None:
+                        com: np.ndarray, com_velocity: np.ndarray) -> bool:
+        """Exchange the support if eq. 22's conditions hold; True if it did."""
         c = self.config
         d = self.distance(swing_pos[:2], p[:2])
         down = (swing_pos[2] - p[2] < c.touchdown_height_m
@@ -153,6 +154,8 @@ class SymmetricWalkingController:
             self._last_exchange = state.time_s
             self.exchange_times.append(state.time_s)
             self._exchange_distance = d
+            return True
+        return False
 
     def compute(self, state: RobotState, reference: BalanceReference) -> np.ndarray:
         if state.time_s < self.start_s:
@@ -163,10 +166,8 @@ class SymmetricWalkingController:
         stance_sl, swing_sl = robot.group_slices[self.stance], robot.group_slices[self.swing]
         p = kin.site_positions[stance_sl].mean(axis=0)
         swing_pos = kin.site_positions[swing_sl].mean(axis=0)
-        self._maybe_exchange(state, swing_pos, p, kin.com, kin.com_velocity)
-        # after an exchange the feet have swapped roles: both centres again, for the new pair
-        p = kin.site_positions[robot.group_slices[self.stance]].mean(axis=0)
-        swing_pos = kin.site_positions[robot.group_slices[self.swing]].mean(axis=0)
+        if self._maybe_exchange(state, swing_pos, p, kin.com, kin.com_velocity):
+            p, swing_pos = swing_pos, p  # the feet swapped roles
         position, velocity = self.swing_target(
             kin.com, kin.com_velocity, p, swing_pos if self.config.clearance_from_foot else None,
             self._exchange_distance if self.config.clearance_from_exchange else 0.0)

@@ -172,9 +172,8 @@ class QPBuilder:
         fx, fy, fz = problem.force_in_world.tolist()
         norm = math.sqrt(fx * fx + fy * fy + fz * fz)
         scale = norm if norm > 1.0 else 1.0
-        mu = problem.mu if opts.mu is None else float(opts.mu)
-        fmin = (problem.min_normal_force_N if opts.min_normal_force_N is None
-                else float(opts.min_normal_force_N)) / scale
+        mu = opts.friction_coefficient(problem)
+        fmin = opts.min_normal_force(problem) / scale
         if x_ref_forces is None:
             x_ref_forces = reference_forces(problem)
         frames = problem.contact_frames

@@ -93,15 +93,15 @@ class QPDistributor:
         try:
             result = self.backend.solve(qp)
         except Exception as exc:  # noqa: BLE001 - a backend crash is a failed solve
-            return self._failed(problem, reference, start, {"error": repr(exc)}, qp.frames)
+            return self._failed(problem, reference, start, {"error": repr(exc)})
         info = {"iterations": result.iterations, **result.info}
         if result.x is None or result.status == "failed":
-            return self._failed(problem, reference, start, info, qp.frames)
+            return self._failed(problem, reference, start, info)
         x = result.x
         violation = self._violation(qp, x)
         info["max_violation"] = violation
         if not violation <= self.accept_tolerance:  # also catches NaN
-            return self._failed(problem, reference, start, info, qp.frames)
+            return self._failed(problem, reference, start, info)
         forces = x.reshape(-1, 3) * qp.scale_N
         if violation > ROUNDING_VIOLATION:  # below it: rounding (1e-17 typical), leave it
             forces = enforce_constraints(forces, opts, qp.mu, opts.min_normal_force(problem),
@@ -115,7 +115,7 @@ class QPDistributor:
         the limit for torque rows)."""
         worst = max_violation(qp.C, qp.l, qp.u, np.ascontiguousarray(x))
         if self.options.kind == "cone":
-            xs = to_local(x.reshape(-1, 3), qp.frames)
+            xs = to_local(x.reshape(-1, 3))
             cone = np.sqrt(xs[:, 0] ** 2 + xs[:, 1] ** 2) - qp.mu * xs[:, 2]
             worst = max(worst, float(cone.max()))
         if qp.A_eq is not None:
@@ -123,8 +123,9 @@ class QPDistributor:
         return worst
 
     def _failed(self, problem: ContactProblem, reference: np.ndarray, start: float,
-                info: dict, frames: np.ndarray | None = None) -> Distribution:
+                info: dict) -> Distribution:
         """Never NaN: the closed form clipped to the constraints, marked FAILED."""
         forces = clip_to_constraints(reference, self.options.friction_coefficient(problem),
-                                     self.options.min_normal_force(problem), frames)
+                                     self.options.min_normal_force(problem),
+                                     problem.contact_frames)
         return Distribution(forces, DistributionStatus.FAILED, time.perf_counter() - start, info)
