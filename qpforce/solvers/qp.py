@@ -115,7 +115,7 @@ class QPDistributor:
         the limit for torque rows)."""
         worst = max_violation(qp.C, qp.l, qp.u, np.ascontiguousarray(x))
         if self.options.kind == "cone":
-            xs = to_local(x.reshape(-1, 3))
+            xs = to_local(x.reshape(-1, 3), qp.frames)
             cone = np.sqrt(xs[:, 0] ** 2 + xs[:, 1] ** 2) - qp.mu * xs[:, 2]
             worst = max(worst, float(cone.max()))
         if qp.A_eq is not None:
