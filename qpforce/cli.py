@@ -189,7 +189,9 @@ def _cmd_push_study(args: argparse.Namespace) -> int:
     study = PushStudy(args.scenario, tuple(args.distributors.split(",")), args.directions,
                       args.max_force, args.push_time, args.push_duration, args.settle,
                       args.resolution, args.gains,
-                      settings=tuple(_parse_settings(args.set).items()))
+                      settings=tuple(_parse_settings(args.set).items()),
+                      forces_N=_float_list("--forces", args.forces),
+                      push_times_s=_float_list("--push-times", args.push_times), jobs=args.jobs)
     scenarios.make_scenario(study.scenario, **dict(study.settings))  # fail fast on a typo
     for name in study.distributors:
         solvers.make(name)
@@ -197,6 +199,17 @@ def _cmd_push_study(args: argparse.Namespace) -> int:
     print(format_table(result))
     print(f"wrote {Path(args.out) / 'push_study.json'}, {Path(args.out) / 'push_study.png'}")
     return 0
+
+
+def _float_list(option: str, text: str | None) -> tuple[float, ...]:
+    """'1000,1500' -> (1000.0, 1500.0); None or '' -> ()."""
+    if not text:
+        return ()
+    try:
+        return tuple(float(x) for x in text.split(","))
+    except ValueError:
+        raise ConfigError(f"{option} takes comma-separated numbers, e.g. {option} 1000,1500; "
+                          f"got {text!r}") from None
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -296,6 +309,12 @@ def build_parser() -> argparse.ArgumentParser:
     ps.add_argument("--gains", default="paper", choices=sorted(GAIN_PRESETS))
     ps.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="scenario setting, e.g. --set speed_mps=0.5 --set pushes=none")
+    ps.add_argument("--forces", metavar="N,N,...",
+                    help="survival grid instead of bisection: these magnitudes [N], each run at "
+                         "every --push-times; the table gives the fraction survived")
+    ps.add_argument("--push-times", metavar="S,S,...",
+                    help="push starts of the survival grid [s] (default: --push-time)")
+    ps.add_argument("--jobs", type=int, default=1, help="runs at once (processes)")
     ps.add_argument("--out", default="runs/push-study")
     ps.set_defaults(func=_cmd_push_study)
     return parser

@@ -20,6 +20,7 @@ import numpy as np
 
 from . import robots, solvers
 from .controller import ControllerConfig
+from .errors import ConfigError
 from .gains import GAIN_PRESETS
 from .plant import Push
 from .scenarios import make_scenario
@@ -39,15 +40,76 @@ class PushStudy:
     gains: str = "paper"
     robot: str = "model1"
     settings: tuple[tuple[str, object], ...] = ()
+    forces_N: tuple[float, ...] = ()
+    push_times_s: tuple[float, ...] = ()
+    jobs: int = 1
+
+    def __post_init__(self) -> None:
+        if self.n_directions < 1:
+            raise ConfigError(f"n_directions must be >= 1, got {self.n_directions}")
+        if not (np.isfinite(self.push_duration_s) and self.push_duration_s > 0):
+            raise ConfigError(f"push_duration_s must be > 0, got {self.push_duration_s}")
+        if not (np.isfinite(self.settle_s) and self.settle_s > 0):
+            raise ConfigError(f"settle_s must be > 0, got {self.settle_s}")
+        if any(not (np.isfinite(f) and f > 0) for f in self.forces_N):
+            raise ConfigError(f"forces_N must be finite and > 0 [N], got {self.forces_N}")
+        if any(not (np.isfinite(t) and t >= 0) for t in self.push_times_s):
+            raise ConfigError(f"push_times_s must be finite and >= 0 [s], got "
+                              f"{self.push_times_s}")
+        if self.push_times_s and not self.forces_N:
+            raise ConfigError("push_times_s is for the survival grid: give forces_N too "
+                              "(bisection uses push_time_s)")
+        if self.jobs < 1:
+            raise ConfigError(f"jobs must be >= 1, got {self.jobs}")
+
+    @property
+    def is_grid(self) -> bool:
+        return bool(self.forces_N)
+
+    def directions_rad(self) -> np.ndarray:
+        return 2 * np.pi * np.arange(self.n_directions) / self.n_directions
 
 
-def survives(study: PushStudy, distributor: str, force: np.ndarray) -> bool:
-    push = Push(study.push_time_s, (float(force[0]), float(force[1]), 0.0),
-                study.push_duration_s)
+def survives(study: PushStudy, distributor: str, force: np.ndarray,
+             push_time_s: float | None = None) -> bool:
+    """One run: the push (``force`` (fx, fy) [N] on the pelvis) at ``push_time_s`` (default
+    the study's), then ``settle_s``; True if the robot has not fallen by the end."""
+    start = study.push_time_s if push_time_s is None else push_time_s
+    push = Push(start, (float(force[0]), float(force[1]), 0.0), study.push_duration_s)
     log = simulate(robots.load(study.robot), make_scenario(study.scenario, **dict(study.settings)),
-                   solvers.make(distributor), study.push_time_s + study.settle_s,
+                   solvers.make(distributor), start + study.settle_s,
                    ControllerConfig(gains=GAIN_PRESETS[study.gains]), [push])
     return not log.fell
+
+
+def _grid_case(args: tuple) -> bool:
+    study, distributor, force, push_time_s = args
+    return survives(study, distributor, np.asarray(force), push_time_s)
+
+
+def survival_grid(study: PushStudy, distributor: str, progress: bool = True) -> list[list[float]]:
+    """Fraction of ``push_times_s`` survived, [direction][force] (the grid mode)."""
+    times = study.push_times_s or (study.push_time_s,)
+    cases = [(study, distributor, (f * np.cos(a), f * np.sin(a)), t)
+             for a in study.directions_rad() for f in study.forces_N for t in times]
+    if study.jobs == 1:
+        outcomes = [_grid_case(c) for c in cases]
+    else:
+        import multiprocessing as mp
+        from concurrent.futures import ProcessPoolExecutor
+
+        with ProcessPoolExecutor(max_workers=study.jobs,
+                                 mp_context=mp.get_context("spawn")) as pool:
+            outcomes = list(pool.map(_grid_case, cases))
+    per = np.array(outcomes, dtype=float).reshape(study.n_directions, len(study.forces_N),
+                                                  len(times))
+    rates = per.mean(axis=2)
+    if progress:
+        for a, row in zip(study.directions_rad(), rates, strict=True):
+            cells = zip(study.forces_N, row, strict=True)
+            print(f"  {distributor}: {np.degrees(a):5.1f} deg -> "
+                  + ", ".join(f"{f:.0f} N {r:.0%}" for f, r in cells), file=sys.stderr, flush=True)
+    return rates.tolist()
 
 
 def largest_push(study: PushStudy, distributor: str, direction_rad: float) -> float:
@@ -68,9 +130,16 @@ def largest_push(study: PushStudy, distributor: str, direction_rad: float) -> fl
 def run_push_study(study: PushStudy, out_dir: str | Path, progress: bool = True) -> dict:
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    angles = 2 * np.pi * np.arange(study.n_directions) / study.n_directions
+    angles = study.directions_rad()
     result = {"study": study.__dict__ | {"distributors": list(study.distributors)},
               "directions_deg": [float(np.degrees(a)) for a in angles], "largest_push_N": {}}
+    if study.is_grid:
+        del result["largest_push_N"]
+        result["survival_fraction"] = {name: survival_grid(study, name, progress)
+                                       for name in study.distributors}
+        (out / "push_study.json").write_text(json.dumps(result, indent=2))
+        polar_figure(result, out / "push_study.png")
+        return result
     for name in study.distributors:
         values = []
         for a in angles:
@@ -93,11 +162,21 @@ def polar_figure(result: dict, path: Path) -> Path:
     fig = plt.figure(figsize=(5.5, 5.5))
     ax = fig.add_subplot(projection="polar")
     angles = np.radians(result["directions_deg"] + result["directions_deg"][:1])
-    for name, values in result["largest_push_N"].items():
-        ax.plot(angles, values + values[:1], marker="o", label=name)
     s = result["study"]
-    ax.set_title(f"largest {s['push_duration_s']} s push survived [N]\n{s['scenario']}, "
-                 f"{s['gains']} gains (0 deg = +x, forward)", fontsize=9)
+    if "survival_fraction" in result:
+        for name, rates in result["survival_fraction"].items():
+            for k, force in enumerate(s["forces_N"]):
+                values = [row[k] for row in rates]
+                ax.plot(angles, values + values[:1], marker="o", label=f"{name}, {force:.0f} N")
+        ax.set_ylim(0.0, 1.0)
+        title = (f"fraction of {len(s['push_times_s']) or 1} push times survived\n"
+                 f"({s['push_duration_s']} s pushes)")
+    else:
+        for name, values in result["largest_push_N"].items():
+            ax.plot(angles, values + values[:1], marker="o", label=name)
+        title = f"largest {s['push_duration_s']} s push survived [N]"
+    ax.set_title(f"{title}\n{s['scenario']}, {s['gains']} gains (0 deg = +x, forward)",
+                 fontsize=9)
     ax.legend(loc="lower left", fontsize=8, bbox_to_anchor=(-0.1, -0.12))
     fig.tight_layout()
     fig.savefig(path, dpi=110)
@@ -107,6 +186,19 @@ def polar_figure(result: dict, path: Path) -> Path:
 
 def format_table(result: dict) -> str:
     dirs = result["directions_deg"]
+    if "survival_fraction" in result:
+        forces = result["study"]["forces_N"]
+        lines = [f"{'distributor':<20}{'force':>7}" + "".join(f"{d:>6.0f}" for d in dirs)
+                 + "   (deg; fraction of push times survived)"]
+        for name, rates in result["survival_fraction"].items():
+            for k, force in enumerate(forces):
+                lines.append(f"{name:<20}{force:>6.0f}N"
+                             + "".join(f"{row[k]:>6.2f}" for row in rates))
+            total = float(np.mean(rates))
+            lines.append(f"{'':<20}{'all':>7}  {total:.2f} of "
+                         f"{len(dirs) * len(forces) * (len(result['study']['push_times_s']) or 1)}"
+                         " runs")
+        return "\n".join(lines)
     lines = [f"{'distributor':<20}" + "".join(f"{d:>8.0f}" for d in dirs) + "   (deg; N)"]
     for name, values in result["largest_push_N"].items():
         lines.append(f"{name:<20}" + "".join(f"{v:>8.0f}" for v in values))

@@ -3,6 +3,7 @@
 import json
 
 import numpy as np
+import pytest
 
 from qpforce.cli import main
 
@@ -69,3 +70,42 @@ def test_push_study_bisects(tmp_path):
     assert survives(study, "pinv", np.array([-backward, 0.0]))
     assert not survives(study, "pinv", np.array([-(backward + 50.0), 0.0]))
     assert largest_push(study, "pinv", np.pi) == backward
+
+
+def test_push_study_survival_grid(tmp_path, capsys):
+    """The grid mode runs every (direction, force, push time) once, in two processes here:
+    a 50 N push is survived at every phase, a 2000 N one at none (the squat's bisection above
+    brackets its thresholds between those)."""
+    from qpforce.pushstudy import PushStudy, format_table, run_push_study
+
+    study = PushStudy("squat", ("pinv",), n_directions=2, push_duration_s=0.1, settle_s=1.0,
+                      gains="stiff", forces_N=(50.0, 2000.0), push_times_s=(1.0, 1.05),
+                      jobs=2)
+    result = run_push_study(study, tmp_path, progress=False)
+    assert result["survival_fraction"]["pinv"] == [[1.0, 0.0], [1.0, 0.0]]
+    assert "largest_push_N" not in result
+    saved = json.loads((tmp_path / "push_study.json").read_text())
+    assert saved["survival_fraction"] == result["survival_fraction"]
+    assert saved["study"]["push_times_s"] == [1.0, 1.05]
+    assert (tmp_path / "push_study.png").stat().st_size > 5000
+    table = format_table(result)
+    assert "2000N" in table and "0.50 of 8 runs" in table
+
+
+def test_push_study_grid_errors(tmp_path, capsys):
+    from qpforce.errors import ConfigError
+    from qpforce.pushstudy import PushStudy
+
+    for kwargs, match in [({"forces_N": (1000.0, -5.0)}, "forces_N"),
+                          ({"forces_N": (float("nan"),)}, "forces_N"),
+                          ({"push_times_s": (5.0,)}, "give forces_N"),
+                          ({"forces_N": (100.0,), "push_times_s": (-1.0,)}, "push_times_s"),
+                          ({"jobs": 0}, "jobs"), ({"n_directions": 0}, "n_directions"),
+                          ({"settle_s": 0.0}, "settle_s")]:
+        with pytest.raises(ConfigError, match=match):
+            PushStudy("squat", **kwargs)
+    out = str(tmp_path)
+    assert main(["push-study", "--forces", "1000,abc", "--out", out]) == 2
+    assert "--forces takes comma-separated numbers" in capsys.readouterr().err
+    assert main(["push-study", "--push-times", "5.0", "--out", out]) == 2
+    assert "give forces_N" in capsys.readouterr().err
