@@ -87,8 +87,10 @@ def _grid_case(args: tuple) -> bool:
     return survives(study, distributor, np.asarray(force), push_time_s)
 
 
-def survival_grid(study: PushStudy, distributor: str, progress: bool = True) -> list[list[float]]:
-    """Fraction of ``push_times_s`` survived, [direction][force] (the grid mode)."""
+def survival_grid(study: PushStudy, distributor: str, progress: bool = True
+                  ) -> tuple[list[list[float]], list[list[list[bool]]]]:
+    """(fraction of ``push_times_s`` survived [direction][force], each run's outcome
+    [direction][force][push time]) of the grid mode."""
     times = study.push_times_s or (study.push_time_s,)
     cases = [(study, distributor, (f * np.cos(a), f * np.sin(a)), t)
              for a in study.directions_rad() for f in study.forces_N for t in times]
@@ -109,7 +111,7 @@ def survival_grid(study: PushStudy, distributor: str, progress: bool = True) -> 
             cells = zip(study.forces_N, row, strict=True)
             print(f"  {distributor}: {np.degrees(a):5.1f} deg -> "
                   + ", ".join(f"{f:.0f} N {r:.0%}" for f, r in cells), file=sys.stderr, flush=True)
-    return rates.tolist()
+    return rates.tolist(), per.astype(bool).tolist()
 
 
 def largest_push(study: PushStudy, distributor: str, direction_rad: float) -> float:
@@ -135,8 +137,10 @@ def run_push_study(study: PushStudy, out_dir: str | Path, progress: bool = True)
               "directions_deg": [float(np.degrees(a)) for a in angles], "largest_push_N": {}}
     if study.is_grid:
         del result["largest_push_N"]
-        result["survival_fraction"] = {name: survival_grid(study, name, progress)
-                                       for name in study.distributors}
+        result["survival_fraction"], result["survived"] = {}, {}
+        for name in study.distributors:
+            result["survival_fraction"][name], result["survived"][name] = \
+                survival_grid(study, name, progress)
         (out / "push_study.json").write_text(json.dumps(result, indent=2))
         polar_figure(result, out / "push_study.png")
         return result
@@ -164,11 +168,17 @@ def polar_figure(result: dict, path: Path) -> Path:
     angles = np.radians(result["directions_deg"] + result["directions_deg"][:1])
     s = result["study"]
     if "survival_fraction" in result:
-        for name, rates in result["survival_fraction"].items():
+        # colour = force, line style = distributor; the legend beside the plot
+        colours = plt.cm.viridis(np.linspace(0.0, 0.85, len(s["forces_N"])))
+        styles = ["-", "--", ":", "-."]
+        for i, (name, rates) in enumerate(result["survival_fraction"].items()):
             for k, force in enumerate(s["forces_N"]):
                 values = [row[k] for row in rates]
-                ax.plot(angles, values + values[:1], marker="o", label=f"{name}, {force:.0f} N")
-        ax.set_ylim(0.0, 1.0)
+                ax.plot(angles, values + values[:1], marker="o", markersize=4,
+                        color=colours[k], linestyle=styles[i % len(styles)],
+                        label=f"{name}, {force:.0f} N")
+        ax.set_ylim(0.0, 1.05)
+        fig.set_size_inches(8.0, 5.5)
         title = (f"fraction of {len(s['push_times_s']) or 1} push times survived\n"
                  f"({s['push_duration_s']} s pushes)")
     else:
@@ -177,7 +187,10 @@ def polar_figure(result: dict, path: Path) -> Path:
         title = f"largest {s['push_duration_s']} s push survived [N]"
     ax.set_title(f"{title}\n{s['scenario']}, {s['gains']} gains (0 deg = +x, forward)",
                  fontsize=9)
-    ax.legend(loc="lower left", fontsize=8, bbox_to_anchor=(-0.1, -0.12))
+    if "survival_fraction" in result:
+        ax.legend(loc="center left", fontsize=8, bbox_to_anchor=(1.1, 0.5))
+    else:
+        ax.legend(loc="lower left", fontsize=8, bbox_to_anchor=(-0.1, -0.12))
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Re-run every measurement quoted in the README into $1 (default runs/readme). Sequential on
-# purpose: the timings are only comparable when nothing else runs. About 12 minutes.
+# purpose: the timings are only comparable when nothing else runs (the survival grids at the
+# end use two processes: they time nothing). About 27 minutes.
 set -euo pipefail
 OUT="${1:-runs/readme}"
 mkdir -p "$OUT"
@@ -42,3 +43,14 @@ qpforce push-study --scenario driven-walk --set pushes=none \
     --distributors pinv,qp-unilateral/daqp --push-time 5 --settle 3 --resolution 100 \
     --out "$OUT/push_study_driven_walk" | tail -3
 qpforce bench --problems random --no-loop --json "$OUT/bench_random.json" | tail -8
+# survival grids (fourth session; about 14 minutes with two processes)
+qpforce push-study --scenario driven-walk --set pushes=none \
+    --distributors pinv,qp-unilateral/daqp --forces 500,1000,1500 \
+    --push-times 5.0,5.1,5.2,5.3 --settle 3 --jobs 2 --out "$OUT/push_grid_driven_walk" | tail -9
+qpforce push-study --scenario speed-walk --set pushes=none \
+    --distributors pinv,qp-unilateral/daqp --forces 500,1000,1500 \
+    --push-times 4.0,4.1,4.2,4.3 --settle 3 --jobs 2 --out "$OUT/push_grid_speed_walk" | tail -9
+run walk_speed_nopush_unilateral speed-walk --duration 12 --set pushes=none \
+    --distributor qp-unilateral/daqp
+run walk_speed_nopush_pyramid speed-walk --duration 12 --set pushes=none \
+    --distributor qp-pyramid/daqp

@@ -83,6 +83,8 @@ def test_push_study_survival_grid(tmp_path, capsys):
                       jobs=2)
     result = run_push_study(study, tmp_path, progress=False)
     assert result["survival_fraction"]["pinv"] == [[1.0, 0.0], [1.0, 0.0]]
+    # [direction][force][push time]
+    assert result["survived"]["pinv"] == [[[True, True], [False, False]]] * 2
     assert "largest_push_N" not in result
     saved = json.loads((tmp_path / "push_study.json").read_text())
     assert saved["survival_fraction"] == result["survival_fraction"]
