@@ -49,7 +49,8 @@ class SWCConfig:
             stride, so that a late exchange (feet further apart than the stride) lifts the new
             swing foot at once instead of dragging it along the ground at zero clearance
             (the drag's reaction pitched the pelvis forward by up to 0.6 rad every step in
-            the driven walk, and the drag sped the gait up to 1 m/s).
+            the driven walk, and the drag sped the gait up to 1 m/s; at 1 m/s it made the
+            QP distributors fall or stall). On in both walking scenarios.
         compensate_swing_force: add the swing foot's interaction force to the GAF (eq. 15),
             so that the ground, not the CoM, supplies it.
         compensate_swing_moment: add the swing foot's interaction-force moment about the CoM

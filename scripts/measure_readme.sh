@@ -50,7 +50,13 @@ qpforce push-study --scenario driven-walk --set pushes=none \
 qpforce push-study --scenario speed-walk --set pushes=none \
     --distributors pinv,qp-unilateral/daqp --forces 500,1000,1500 \
     --push-times 4.0,4.1,4.2,4.3 --settle 3 --jobs 2 --out "$OUT/push_grid_speed_walk" | tail -9
-run walk_speed_nopush_unilateral speed-walk --duration 12 --set pushes=none \
+run walk_speed_nopush speed-walk --duration 9 --set pushes=none
+run walk_speed_nopush_unilateral speed-walk --duration 9 --set pushes=none \
     --distributor qp-unilateral/daqp
-run walk_speed_nopush_pyramid speed-walk --duration 12 --set pushes=none \
+run walk_speed_nopush_pyramid speed-walk --duration 10 --set pushes=none \
     --distributor qp-pyramid/daqp
+run walk_speed_nopush_socp speed-walk --duration 10 --set pushes=none --distributor socp-cone
+run walk_speed_500 speed-walk --duration 10 --set "pushes=[[4.0,-500,0]]"
+run walk_speed_500_unilateral speed-walk --duration 10 --set "pushes=[[4.0,-500,0]]" \
+    --distributor qp-unilateral/daqp
+run walk_speed_unilateral speed-walk --duration 12 --distributor qp-unilateral/daqp

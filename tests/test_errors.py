@@ -108,7 +108,7 @@ def test_nested_scenario_settings(tmp_path, capsys):
 
     walk = make_scenario("driven-walk", **{"swc.stride_m": 0.25, "swc.swing_gains": [2000, 40]})
     assert walk.config.swc.stride_m == 0.25 and tuple(walk.config.swc.swing_gains) == (2000, 40)
-    assert walk.config.swc.clearance_from_exchange  # the driven walk's own default is kept
+    assert walk.config.swc.clearance_from_exchange  # the walks' own default is kept
     for item, message in (("swc.bogus=1", "its settings: stride_m"),
                           ("nothing.stride_m=1", "no nested settings 'nothing'"),
                           ("swc.stride_m=abc", "must be a finite number"),

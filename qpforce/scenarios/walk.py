@@ -49,7 +49,8 @@ class WalkConfig:
     pushes: tuple[tuple[float, float, float], ...] = ()
     push_duration_s: float = 0.1
     swc: SWCConfig = field(default_factory=lambda: SWCConfig(
-        stride_m=0.20, stride_time_s=0.2, clearance_m=0.08, clearance_from_foot=True))
+        stride_m=0.20, stride_time_s=0.2, clearance_m=0.08, clearance_from_foot=True,
+        clearance_from_exchange=True))
     duration_s: float = 25.0
 
     def __post_init__(self) -> None:
@@ -101,9 +102,6 @@ class WalkScenario(ConfiguredScenario):
 def driven_walk(**config) -> WalkScenario:
     config.setdefault("pushes", tuple((5.0 + 4.0 * i, fx, fy)
                                       for i, (fx, fy) in enumerate(PAPER_DRIVEN_PUSHES)))
-    # no speed feedback here: the new swing foot is lifted at once (SWCConfig docstring),
-    # which gives the paper's steady 0.5 m/s instead of a dragging gait that speeds up
-    config.setdefault("swc", replace(WalkConfig().swc, clearance_from_exchange=True))
     return WalkScenario("driven-walk", **config)
 
 
