@@ -142,6 +142,12 @@ class MujocoPlant:
             self.data.xfrc_applied[body, :3] = force
         mujoco.mj_step(self.model, self.data)
 
+    @property
+    def diverged(self) -> bool:
+        """True once MuJoCo met a NaN/Inf/huge acceleration; it then resets its state to the
+        model's defaults and warns, so what follows is not the run's state."""
+        return self.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0
+
     # -- measurements for analysis -------------------------------------------------------
     def contact_measurements(self) -> tuple[dict[str, np.ndarray], np.ndarray, float, bool]:
         """Per-group contact force on the robot (world, N; hands included), the measured ZMP

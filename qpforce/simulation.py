@@ -43,6 +43,7 @@ class SimulationLog:
     controller_config: dict = field(default_factory=dict)
     plant_mu: float = 1.0
     group_site_start: dict[str, int] = field(default_factory=dict)
+    counters_extra: dict[str, int] = field(default_factory=dict)
 
     def __getitem__(self, key: str) -> np.ndarray:
         return self.series[key]
@@ -152,6 +153,7 @@ def _run(robot, scenario, distributor, duration_s, config, controller, plant, al
     measured_support = SupportPolygonCache(margin_m=0.0, refresh_ticks=10)
     group_masks: dict[tuple, list[np.ndarray]] = {}
     fall_tick = None
+    rows = 0
     wall0 = time.perf_counter()
     next_report = 0.1
     k = 0
@@ -161,6 +163,13 @@ def _run(robot, scenario, distributor, duration_s, config, controller, plant, al
         ref = scenario.reference(t)
         tau = controller.compute(state, ref)
         plant.step(tau)
+        if plant.diverged:  # MuJoCo reset its state: a fall at the latest; this tick unlogged
+            if fall_tick is None:
+                log.fell, log.fall_time_s = True, t
+            log.counters_extra["simulation_diverged"] = 1
+            rows = k
+            break
+        rows = k + 1
         for observer in observers:
             observer(t + plant.dt, controller)
         out = controller.output
@@ -239,7 +248,7 @@ def _run(robot, scenario, distributor, duration_s, config, controller, plant, al
             next_report += 0.1
     log.wall_time_s = time.perf_counter() - wall0
     log.plant_mu = plant_mu
-    log.series = {key: val[: k + 1] for key, val in s.items()}
+    log.series = {key: val[:rows] for key, val in s.items()}
     layer = getattr(controller, "torque_layer", None)
     log.counters = {
         "solver_failures": getattr(controller, "solver_failures", 0),
@@ -247,6 +256,7 @@ def _run(robot, scenario, distributor, duration_s, config, controller, plant, al
         "nonfinite_torques": getattr(controller, "nonfinite_torques", 0),
         "torque_saturations": layer.saturated if layer is not None else 0,
     }
+    log.counters.update(log.counters_extra)
     if hasattr(controller, "steps"):
         log.counters["steps"] = int(controller.steps)
     return log

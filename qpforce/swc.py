@@ -35,7 +35,11 @@ class SWCConfig:
             removed from the lateral distance before comparing with the stride.
         touchdown_height_m: the swing foot counts as down below this height (or when its
             contact flag is set).
-        swing_gains: eq. 14 PD for the swing foot [N/m, N s/m].
+        swing_gains: eq. 14 PD for the swing foot [N/m, N s/m], scalars or per world axis
+            (x, y, z). The vertical axis is twice as stiff as the horizontal ones: with
+            (3000, 60) on every axis the foot hovered 3-5 cm above a zero-clearance target for
+            up to 0.15 s at speed, the exchange (which waits for touchdown) came late and the
+            CoM ran on; a stiffer horizontal PD instead pulls the pelvis over (its reaction).
         landing_brake: the mirrored target velocity 2 c' is scaled down to 0 as the
             clearance goes to 0 over this fraction of the stride (landing-velocity shaping).
         exchange_transition_s: double-support blend at an exchange [s].
@@ -63,7 +67,9 @@ class SWCConfig:
     clearance_m: float = 0.05
     lateral_half_separation_m: float = 0.055
     touchdown_height_m: float = 0.01
-    swing_gains: tuple[float, float] = (3000.0, 60.0)
+    swing_gains: tuple[float | tuple[float, float, float],
+                       float | tuple[float, float, float]] = ((3000.0, 3000.0, 6000.0),
+                                                             (60.0, 60.0, 120.0))
     landing_brake: float = 0.3
     exchange_transition_s: float = 0.03
     compensate_swing_force: bool = True

@@ -56,7 +56,7 @@ run walk_speed_nopush_unilateral speed-walk --duration 9 --set pushes=none \
 run walk_speed_nopush_pyramid speed-walk --duration 10 --set pushes=none \
     --distributor qp-pyramid/daqp
 run walk_speed_nopush_socp speed-walk --duration 10 --set pushes=none --distributor socp-cone
-run walk_speed_500 speed-walk --duration 10 --set "pushes=[[4.0,-500,0]]"
-run walk_speed_500_unilateral speed-walk --duration 10 --set "pushes=[[4.0,-500,0]]" \
+run walk_speed_500 speed-walk --duration 12 --set "pushes=[[4.0,-500,0]]"
+run walk_speed_500_unilateral speed-walk --duration 12 --set "pushes=[[4.0,-500,0]]" \
     --distributor qp-unilateral/daqp
 run walk_speed_unilateral speed-walk --duration 12 --distributor qp-unilateral/daqp

@@ -121,3 +121,19 @@ def test_nested_scenario_settings(tmp_path, capsys):
                  "0.05", "--quiet", "--out", str(tmp_path / "ok")]) == 0
     config = json.loads((tmp_path / "ok" / "metrics.json").read_text())
     assert "2500" in json.dumps(config)
+
+
+def test_a_diverging_simulation_counts_as_a_fall(model1):
+    """A push MuJoCo cannot integrate (1e30 N) makes it reset its state with a warning; the
+    run is then a fall at that tick, not a robot standing again at the model's defaults."""
+    from qpforce import simulate, solvers
+    from qpforce.plant import Push
+    from qpforce.scenarios import make_scenario
+
+    log = simulate(model1, make_scenario("squat"), solvers.make("pinv"), 0.3,
+                   pushes=[Push(0.05, (1e30, 0.0, 0.0), 0.01)])
+    assert log.fell and log.counters["simulation_diverged"] == 1
+    assert log.fall_time_s == pytest.approx(0.05, abs=2e-3)
+    assert log.n == int(round(log.fall_time_s / log.dt_s))  # nothing logged after the reset
+    assert all(np.all(np.isfinite(v)) for k, v in log.series.items()
+               if k not in ("floating_position", "floating_reference", "zmp_measured"))

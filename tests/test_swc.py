@@ -163,15 +163,16 @@ def test_speed_walk_holds_1mps(model1, name):
     assert not m["fell"], m["fall_time_s"]
     assert abs(m["mean_speed_mps"] - 1.0) <= 0.1, m["mean_speed_mps"]
     assert m["steps"] >= 18 and m["solver_failures"] == 0 and m["fallbacks"] == 0
-    # the pelvis pitches with every step at this speed (0.44 / 0.53 rad measured), not over
-    assert np.abs(log["base_rpy"][log["t"] >= 2.0, :2]).max() < 0.7
+    # the pelvis stays near upright (0.15 / 0.14 rad measured; 0.44 / 0.53 with the swing
+    # foot's vertical PD as soft as its horizontal one, when the foot hovered before landing)
+    assert np.abs(log["base_rpy"][log["t"] >= 2.0, :2]).max() < 0.3
 
 
 def test_speed_walk_catches_a_push_from_the_front(model1):
     """-500 N x 0.1 s at 4 s (survived at all four phases of the README's grid): slowed to
-    below 0.5 m/s, it walks on and is back near 1 m/s over the last 3 s."""
+    below 0.5 m/s, it walks on and is back near 1 m/s over the last 3 s (of 12)."""
     log = simulate(model1, make_scenario("speed-walk", pushes=((4.0, -500.0, 0.0),)),
-                   solvers.make("pinv"), 9.0)
+                   solvers.make("pinv"), 12.0)
     m = compute_metrics(log)
     assert not m["fell"], m["fall_time_s"]
     t, v = log["t"], log["com_velocity"][:, 0]
