@@ -181,8 +181,8 @@ def test_speed_walk_catches_a_push_from_the_front(model1):
 
 
 @pytest.mark.xfail(strict=True, reason="issue 4 acceptance not met: the paper's -1500 N push "
-                   "at 4 s is survived at 0 of 4 push phases with pinv, 1 of 4 with "
-                   "qp-unilateral/daqp (README, survival grids); this run falls at 5.1 s")
+                   "at 4 s is survived at 1 of 4 push phases with pinv, 2 of 4 with "
+                   "qp-unilateral/daqp (README, survival grids); this run falls at 5.9 s")
 def test_speed_walk_survives_the_paper_push_and_recovers_within_3s(model1):
     log = simulate(model1, make_scenario("speed-walk"), solvers.make("pinv"), 12.0)
     m = compute_metrics(log)
