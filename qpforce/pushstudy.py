@@ -62,10 +62,6 @@ class PushStudy:
         if self.jobs < 1:
             raise ConfigError(f"jobs must be >= 1, got {self.jobs}")
 
-    @property
-    def is_grid(self) -> bool:
-        return bool(self.forces_N)
-
     def directions_rad(self) -> np.ndarray:
         return 2 * np.pi * np.arange(self.n_directions) / self.n_directions
 
@@ -134,9 +130,8 @@ def run_push_study(study: PushStudy, out_dir: str | Path, progress: bool = True)
     out.mkdir(parents=True, exist_ok=True)
     angles = study.directions_rad()
     result = {"study": study.__dict__ | {"distributors": list(study.distributors)},
-              "directions_deg": [float(np.degrees(a)) for a in angles], "largest_push_N": {}}
-    if study.is_grid:
-        del result["largest_push_N"]
+              "directions_deg": [float(np.degrees(a)) for a in angles]}
+    if study.forces_N:  # the survival grid
         result["survival_fraction"], result["survived"] = {}, {}
         for name in study.distributors:
             result["survival_fraction"][name], result["survived"][name] = \
@@ -144,6 +139,7 @@ def run_push_study(study: PushStudy, out_dir: str | Path, progress: bool = True)
         (out / "push_study.json").write_text(json.dumps(result, indent=2))
         polar_figure(result, out / "push_study.png")
         return result
+    result["largest_push_N"] = {}
     for name in study.distributors:
         values = []
         for a in angles:
@@ -179,18 +175,16 @@ def polar_figure(result: dict, path: Path) -> Path:
                         label=f"{name}, {force:.0f} N")
         ax.set_ylim(0.0, 1.05)
         fig.set_size_inches(8.0, 5.5)
+        ax.legend(loc="center left", fontsize=8, bbox_to_anchor=(1.1, 0.5))
         title = (f"fraction of {len(s['push_times_s']) or 1} push times survived\n"
                  f"({s['push_duration_s']} s pushes)")
     else:
         for name, values in result["largest_push_N"].items():
             ax.plot(angles, values + values[:1], marker="o", label=name)
+        ax.legend(loc="lower left", fontsize=8, bbox_to_anchor=(-0.1, -0.12))
         title = f"largest {s['push_duration_s']} s push survived [N]"
     ax.set_title(f"{title}\n{s['scenario']}, {s['gains']} gains (0 deg = +x, forward)",
                  fontsize=9)
-    if "survival_fraction" in result:
-        ax.legend(loc="center left", fontsize=8, bbox_to_anchor=(1.1, 0.5))
-    else:
-        ax.legend(loc="lower left", fontsize=8, bbox_to_anchor=(-0.1, -0.12))
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -43,7 +43,6 @@ class SimulationLog:
     controller_config: dict = field(default_factory=dict)
     plant_mu: float = 1.0
     group_site_start: dict[str, int] = field(default_factory=dict)
-    counters_extra: dict[str, int] = field(default_factory=dict)
 
     def __getitem__(self, key: str) -> np.ndarray:
         return self.series[key]
@@ -154,6 +153,7 @@ def _run(robot, scenario, distributor, duration_s, config, controller, plant, al
     group_masks: dict[tuple, list[np.ndarray]] = {}
     fall_tick = None
     rows = 0
+    diverged = False
     wall0 = time.perf_counter()
     next_report = 0.1
     k = 0
@@ -166,8 +166,7 @@ def _run(robot, scenario, distributor, duration_s, config, controller, plant, al
         if plant.diverged:  # MuJoCo reset its state: a fall at the latest; this tick unlogged
             if fall_tick is None:
                 log.fell, log.fall_time_s = True, t
-            log.counters_extra["simulation_diverged"] = 1
-            rows = k
+            diverged, rows = True, k
             break
         rows = k + 1
         for observer in observers:
@@ -256,7 +255,8 @@ def _run(robot, scenario, distributor, duration_s, config, controller, plant, al
         "nonfinite_torques": getattr(controller, "nonfinite_torques", 0),
         "torque_saturations": layer.saturated if layer is not None else 0,
     }
-    log.counters.update(log.counters_extra)
+    if diverged:
+        log.counters["simulation_diverged"] = 1
     if hasattr(controller, "steps"):
         log.counters["steps"] = int(controller.steps)
     return log

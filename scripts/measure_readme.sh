@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Re-run every measurement quoted in the README into $1 (default runs/readme). Sequential on
 # purpose: the timings are only comparable when nothing else runs (the survival grids at the
-# end use two processes: they time nothing). About 27 minutes.
+# end use two processes: they time nothing). About 30 minutes (the grids took 7-12 min
+# each here).
 set -euo pipefail
 OUT="${1:-runs/readme}"
 mkdir -p "$OUT"
@@ -43,7 +44,7 @@ qpforce push-study --scenario driven-walk --set pushes=none \
     --distributors pinv,qp-unilateral/daqp --push-time 5 --settle 3 --resolution 100 \
     --out "$OUT/push_study_driven_walk" | tail -3
 qpforce bench --problems random --no-loop --json "$OUT/bench_random.json" | tail -8
-# survival grids (fourth session; about 14 minutes with two processes)
+# survival grids (fourth session; two processes)
 qpforce push-study --scenario driven-walk --set pushes=none \
     --distributors pinv,qp-unilateral/daqp --forces 500,1000,1500 \
     --push-times 5.0,5.1,5.2,5.3 --settle 3 --jobs 2 --out "$OUT/push_grid_driven_walk" | tail -9
