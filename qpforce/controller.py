@@ -77,6 +77,9 @@ class ControllerConfig:
             the support: if every support group is lost, all are kept (gravity compensation is
             not dropped for a bounce).
         contact_off_delay_s: see ``gate_with_contact_flags`` [s].
+        clip_torques: clip the torques to the robot's actuator limits (and give those limits
+            to distributors with ``torque_limits=True``); False for ideal actuators (the
+            paper's conditions, :mod:`qpforce.conditions`).
     """
 
     gains: BalanceGains = PAPER_GAINS
@@ -96,6 +99,7 @@ class ControllerConfig:
     transition_s: float = 0.2
     gate_with_contact_flags: bool = False
     contact_off_delay_s: float = 0.02
+    clip_torques: bool = True
 
 
 @dataclass
@@ -148,7 +152,9 @@ class BalanceController:
         self._mu = self.config.friction_margin * self.config.mu
         warm_up_kernels()  # the compiled distribution kernels, before the first tick
         self.kin = Kinematics(robot)
-        self.torque_layer = TorqueLayer(robot.damping_Nms, robot.torque_limits_Nm, robot.nv)
+        self._torque_limits = robot.torque_limits_Nm if self.config.clip_torques \
+            else np.full(robot.n_joints, np.inf)
+        self.torque_layer = TorqueLayer(robot.damping_Nms, self._torque_limits, robot.nv)
         g = self.config.gains
         self._com_kp, self._com_kd = g.com.kp_vector, g.com.kd_vector
         if not self.config.horizontal_balance:
@@ -331,7 +337,7 @@ class BalanceController:
         if not np.all(np.isfinite(tau)):
             self.nonfinite_torques += 1
             tau = -self.robot.damping_Nms * np.nan_to_num(state.v[6:])
-            np.clip(tau, -self.robot.torque_limits_Nm, self.robot.torque_limits_Nm, out=tau)
+            np.clip(tau, -self._torque_limits, self._torque_limits, out=tau)
         self.output = ControlOutput(tau, force, moment, zmp, truncated, forces, active,
                                     distribution.status, distribution.solve_time_s,
                                     time.perf_counter() - start)
@@ -365,7 +371,7 @@ class BalanceController:
         jac = self.kin.site_jacobians[active][:, :, 6:] - self.kin.com_jacobian[None, :, 6:]
         tmap = -jac.reshape(3 * len(active), -1).T
         offset = -self.robot.damping_Nms * joint_velocities + tau_a
-        return tmap, offset, self.robot.torque_limits_Nm
+        return tmap, offset, self._torque_limits
 
     def _distribute(self, groups: tuple[str, ...], points: np.ndarray, force: np.ndarray,
                     moment: np.ndarray, zmp: np.ndarray, hull: SupportPolygon,

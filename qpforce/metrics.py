@@ -165,10 +165,12 @@ def compute_metrics(log: SimulationLog, skip_s: float = 0.0) -> dict:
         "contact_force_rms_N": float(_rms(np.linalg.norm(
             (forces_meas - forces_cmd).reshape(len(t), -1), axis=1)[sel])),
         "max_abs_torque_Nm": float(np.max(np.abs(log["torques"]))),
-        "mu": log.plant_mu,
+        "conditions": log.conditions,
+        # None: no friction bound (the paper's spring ground)
+        "mu": log.plant_mu if np.isfinite(log.plant_mu) else None,
         "friction_violations": friction_violation_ticks(
             log["site_forces_commanded"], log.plant_mu,
-            site_normals=log.series.get("site_normals")),
+            site_normals=log.series.get("site_normals")) if np.isfinite(log.plant_mu) else None,
         # after the scenario's settling phase (its start_s), when it has one
         "load_share": load_share(log, max(skip_s, float(
             (log.scenario_config or {}).get("start_s", 0.0) or 0.0))),

@@ -1,9 +1,10 @@
 """The simulated robot: a MuJoCo plant with torque motors, pushes and contact sensing.
 
 The plant loads the same MJCF as the controller's model and may differ from it on purpose
-(``mass_scale`` scales every body's mass and inertia, ``mu`` the ground friction). It
-exposes only what a real robot would: a :class:`RobotState`, contact flags, and for analysis
-the measured contact forces and ZMP.
+(``mass_scale`` scales every body's mass and inertia, ``mu`` the ground friction, and
+``conditions`` the joint and torque limits and the ground model: :mod:`qpforce.conditions`).
+It exposes only what a real robot would: a :class:`RobotState`, contact flags, and for
+analysis the measured contact forces and ZMP.
 """
 
 from __future__ import annotations
@@ -13,7 +14,9 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from .conditions import PlantConditions, make_conditions
 from .errors import ConfigError
+from .ground import CornerSpringContact
 from .robots.spec import RobotModel
 from .state import RobotState, mujoco_to_pinocchio, pinocchio_to_mujoco
 
@@ -46,15 +49,19 @@ class Push:
 
 
 class MujocoPlant:
-    """MuJoCo simulation of a :class:`RobotModel`'s MJCF at its own time step."""
+    """MuJoCo simulation of a :class:`RobotModel`'s MJCF; one :meth:`step` is one control
+    tick of the MJCF's time step (``dt``), split into physics substeps by a spring ground."""
 
     def __init__(self, robot: RobotModel, mass_scale: float = 1.0, mu: float | None = None,
-                 scene=None):
+                 scene=None, conditions: str | PlantConditions = "realistic"):
         """``scene``: optional callable editing the ``mujoco.MjSpec`` before it is compiled
-        (a scenario's furniture: a table, a wall); the controller's model never sees it."""
+        (a scenario's furniture: a table, a wall); the controller's model never sees it.
+        ``conditions``: ``realistic`` (the MJCF as it is) or ``paper`` (no joint or torque
+        limits, spring-damper sole corners; ``mu`` then bounds their friction)."""
         if not np.isfinite(mass_scale) or mass_scale <= 0:
             raise ConfigError(f"mass_scale must be > 0, got {mass_scale}")
         self.robot = robot
+        self.conditions = make_conditions(conditions).with_friction(mu)
         if scene is None:
             self.model = mujoco.MjModel.from_xml_path(str(robot.spec.mjcf_path))
         else:
@@ -69,7 +76,10 @@ class MujocoPlant:
             if not np.isfinite(mu) or mu < 0:
                 raise ConfigError(f"mu must be >= 0, got {mu}")
             self.model.geom_friction[:, 0] = mu
-        self.data = mujoco.MjData(self.model)
+        if not self.conditions.joint_limits:
+            self.model.jnt_limited[:] = 0
+        if not self.conditions.torque_limits:
+            self.model.actuator_ctrllimited[:] = 0
         self.dt = float(self.model.opt.timestep)
         self._floor = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, "floor")
         # actuator k drives joint robot.joint_names[k]: build the ctrl permutation
@@ -88,6 +98,26 @@ class MujocoPlant:
         self._is_foot_body = np.zeros(self.model.nbody, dtype=bool)
         self._is_foot_body[self._foot_bodies] = True
         self.groups = list(body_of_group)
+        self.ground: CornerSpringContact | None = None
+        self._substeps = 1
+        if self.conditions.ground is not None:
+            # the feet meet the floor through the corner springs only
+            feet = self._is_foot_body[self.model.geom_bodyid]
+            self.model.geom_contype[feet] = 0
+            self.model.geom_conaffinity[feet] = 0
+            corners = [name for g in robot.foot_groups
+                       for name in robot.site_names[robot.group_slices[g]]]
+            self._substeps = self.conditions.ground.substeps
+            self.model.opt.timestep = self.dt / self._substeps
+            self.ground = CornerSpringContact(
+                self.conditions.ground, self.model,
+                np.array([self.model.site(name).id for name in corners]))
+            self._corner_slices: dict[str, slice] = {}
+            for g in robot.foot_groups:
+                start = sum(s.stop - s.start for s in self._corner_slices.values())
+                size = robot.group_slices[g].stop - robot.group_slices[g].start
+                self._corner_slices[g] = slice(start, start + size)
+        self.data = mujoco.MjData(self.model)
         self._q = np.empty(self.model.nq)
         self._v = np.empty(self.model.nv)
         self._force6 = np.zeros(6)
@@ -102,6 +132,8 @@ class MujocoPlant:
         self.data.qpos[:] = qpos
         self.data.qvel[:] = qvel
         mujoco.mj_forward(self.model, self.data)
+        if self.ground is not None:
+            self.ground.reset()
 
     @property
     def time_s(self) -> float:
@@ -112,6 +144,9 @@ class MujocoPlant:
         q, v = mujoco_to_pinocchio(self.data.qpos, self.data.qvel)
         touching = set(self.model.geom_bodyid[self.data.contact.geom[: self.data.ncon]].ravel())
         flags = {g: int(b) in touching for g, b in self._body_of_group.items()}
+        if self.ground is not None:
+            for g, sl in self._corner_slices.items():
+                flags[g] = bool(self.ground.in_contact[sl].any())
         return RobotState(q, v, self.time_s, flags)
 
     # -- actuation -----------------------------------------------------------------------
@@ -140,7 +175,13 @@ class MujocoPlant:
         body, force = self.push_force(self.time_s)
         if body >= 0:
             self.data.xfrc_applied[body, :3] = force
-        mujoco.mj_step(self.model, self.data)
+        if self.ground is None:
+            mujoco.mj_step(self.model, self.data)
+            return
+        for _ in range(self._substeps):  # the corner forces at every physics step
+            mujoco.mj_step1(self.model, self.data)
+            self.ground.apply(self.model, self.data)
+            mujoco.mj_step2(self.model, self.data)
 
     @property
     def diverged(self) -> bool:
@@ -155,7 +196,8 @@ class MujocoPlant:
         a non-foot body touches the floor.
 
         From MuJoCo's per-body external contact wrenches (``cfrc_ext`` after
-        ``mj_rnePostConstraint``), the state of the last step (what a foot F/T sensor gives).
+        ``mj_rnePostConstraint``), the state of the last step (what a foot F/T sensor gives);
+        on the spring ground, the feet's from the corner forces of the last physics step.
         """
         m, d = self.model, self.data
         mujoco.mj_rnePostConstraint(m, d)
@@ -164,6 +206,8 @@ class MujocoPlant:
         on_floor = (geoms == self._floor).any(axis=1)
         other = bool((on_floor & ~self._is_foot_body[m.geom_bodyid[robot_geoms]]).any())
         per_group = {g: d.cfrc_ext[b, 3:].copy() for g, b in self._body_of_group.items()}
+        if self.ground is not None:
+            return self._corner_measurements(per_group, other)
         wrench = d.cfrc_ext[self._foot_bodies]  # (torque, force) about subtree_com of the root
         torque, force = wrench[:, :3].sum(axis=0), wrench[:, 3:].sum(axis=0)
         origin = d.subtree_com[m.body_rootid[self._foot_bodies[0]]]
@@ -174,6 +218,22 @@ class MujocoPlant:
         else:
             zmp = np.full(2, np.nan)
         return per_group, zmp, float(force[2]), other
+
+    def _corner_measurements(self, per_group: dict[str, np.ndarray], other: bool
+                             ) -> tuple[dict[str, np.ndarray], np.ndarray, float, bool]:
+        """:meth:`contact_measurements` on the spring ground: point forces f_i at the corners
+        p_i, ZMP on the floor z = 0: x = sum(x_i f_zi - z_i f_xi) / sum f_zi (y alike)."""
+        forces = self.ground.forces_in_world
+        points = self.data.site_xpos[self.ground.site_ids]
+        for g, sl in self._corner_slices.items():
+            per_group[g] = forces[sl].sum(axis=0)
+        fz = float(forces[:, 2].sum())
+        if fz > 1e-6:
+            zmp = np.array([points[:, 0] @ forces[:, 2] - points[:, 2] @ forces[:, 0],
+                            points[:, 1] @ forces[:, 2] - points[:, 2] @ forces[:, 1]]) / fz
+        else:
+            zmp = np.full(2, np.nan)
+        return per_group, zmp, fz, other
 
     def kinetic_energy(self) -> float:
         """K = 1/2 qvel^T M qvel [J] (MuJoCo's own computation, armature included)."""

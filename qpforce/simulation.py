@@ -14,6 +14,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from .attitude import orientation_error, rpy_of
+from .conditions import PlantConditions, make_conditions
 from .contacts import SupportPolygonCache
 from .controller import BalanceController, ControllerConfig
 from .errors import ConfigError
@@ -42,6 +43,7 @@ class SimulationLog:
     scenario_config: dict = field(default_factory=dict)
     controller_config: dict = field(default_factory=dict)
     plant_mu: float = 1.0
+    conditions: str = "realistic"
     group_site_start: dict[str, int] = field(default_factory=dict)
 
     def __getitem__(self, key: str) -> np.ndarray:
@@ -71,8 +73,13 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor,
              pushes: list[Push] | None = None, plant_mass_scale: float = 1.0,
              mu: float | None = None, progress: bool = False,
              stop_after_fall_s: float = 0.5, controller=None, video=None,
-             video_config=None, viewer: bool = False) -> SimulationLog:
+             video_config=None, viewer: bool = False,
+             conditions: str | PlantConditions = "realistic") -> SimulationLog:
     """Run ``scenario`` with ``distributor`` on a MuJoCo plant of ``robot``.
+
+    ``conditions`` (:mod:`qpforce.conditions`): ``realistic``, the shipped model, or
+    ``paper``, Sec. V-A's simulator (no joint or torque limits, the torque layer not
+    clipping either, spring-damper sole corners; ``mu`` then bounds the corners' friction).
 
     ``video`` (a path) writes an MP4 with the Fig. 6 markers (:mod:`qpforce.video`,
     ``video_config`` a :class:`~qpforce.video.VideoConfig`); ``viewer=True`` mirrors the run
@@ -82,14 +89,17 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor,
     object with ``compute(state, reference) -> torques``, ``output`` (a ControlOutput) and
     ``kin`` (a :class:`~qpforce.kinematics.Kinematics` updated by ``compute``).
     """
+    conditions = make_conditions(conditions).with_friction(mu)
     config = scenario.controller_config(base_config or ControllerConfig())
+    if not conditions.torque_limits:
+        config = replace(config, clip_torques=False)
     if controller is None and hasattr(scenario, "make_controller"):
         controller = scenario.make_controller(robot, distributor, config)
     if controller is None:
         controller = BalanceController(robot, distributor, config)
     q0, v0 = scenario.initial_state(robot)
     plant = MujocoPlant(robot, mass_scale=plant_mass_scale, mu=mu,
-                        scene=getattr(scenario, "edit_scene", None))
+                        scene=getattr(scenario, "edit_scene", None), conditions=conditions)
     plant.reset(q0, v0)
     all_pushes = list(scenario.pushes()) + list(pushes or [])
     plant.add_pushes(all_pushes)
@@ -140,6 +150,9 @@ def _run(robot, scenario, distributor, duration_s, config, controller, plant, al
     site_ids = np.array([plant.model.site(name).id for name in robot.site_names])
     com0_z = plant.com()[2]
     plant_mu = float(plant.model.geom_friction[plant._floor, 0]) if mu is None else float(mu)
+    ground = plant.conditions.ground
+    if ground is not None:  # the feet's friction is the corner springs'
+        plant_mu = float("inf") if ground.mu is None else float(ground.mu)
     name = getattr(controller, "name", None) or getattr(distributor, "name",
                                                           type(distributor).__name__)
     log = SimulationLog(scenario.name, name,
@@ -247,6 +260,7 @@ def _run(robot, scenario, distributor, duration_s, config, controller, plant, al
             next_report += 0.1
     log.wall_time_s = time.perf_counter() - wall0
     log.plant_mu = plant_mu
+    log.conditions = plant.conditions.name
     log.series = {key: val[:rows] for key, val in s.items()}
     layer = getattr(controller, "torque_layer", None)
     log.counters = {

@@ -1,0 +1,72 @@
+"""Simulation conditions: what the plant is allowed to do, chosen by name.
+
+``realistic`` (the default) is the shipped MJCF as it is: joint ranges, motors with torque
+limits, MuJoCo's soft contacts with the model's friction. ``paper`` is Sec. V-A's simulator as
+far as the paper states it: "the self-collision between limbs and the joint angle limits are
+disregarded" (no joint ranges; self-collision is off in both), no torque limits are stated
+(ideal motors, and the controller's torque layer does not clip either), and the ground is
+unilateral spring-dampers at the sole corners without a friction bound
+(:class:`~qpforce.ground.CornerSpringGround`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+from .errors import UnknownNameError
+from .ground import CornerSpringGround
+
+
+@dataclass(frozen=True)
+class PlantConditions:
+    """One set of simulation conditions.
+
+    Attributes:
+        name: registry name.
+        description: one line for listings.
+        joint_limits: keep the MJCF's joint ranges.
+        torque_limits: keep the motors' torque limits (plant) and clip in the torque layer
+            (controller).
+        ground: the corner spring-damper ground for the feet, or None for MuJoCo's contacts.
+    """
+
+    name: str
+    description: str
+    joint_limits: bool = True
+    torque_limits: bool = True
+    ground: CornerSpringGround | None = None
+
+    def with_friction(self, mu: float | None) -> PlantConditions:
+        """The same conditions with the spring ground's friction bound set to ``mu`` (no
+        change for MuJoCo's ground, whose friction the plant sets itself)."""
+        if mu is None or self.ground is None:
+            return self
+        return replace(self, ground=replace(self.ground, mu=float(mu)))
+
+    def describe(self) -> dict:
+        from dataclasses import asdict
+
+        return asdict(self)
+
+
+REALISTIC = PlantConditions(
+    "realistic", "the shipped MJCF: joint ranges, torque-limited motors, MuJoCo contacts")
+PAPER = PlantConditions(
+    "paper", "Sec. V-A: no joint or torque limits, spring-damper sole corners, no slip",
+    joint_limits=False, torque_limits=False, ground=CornerSpringGround())
+
+_REGISTRY: dict[str, PlantConditions] = {c.name: c for c in (REALISTIC, PAPER)}
+
+
+def available() -> list[str]:
+    return sorted(_REGISTRY)
+
+
+def make_conditions(conditions: str | PlantConditions) -> PlantConditions:
+    """The registered conditions of that name (or ``conditions`` itself)."""
+    if isinstance(conditions, PlantConditions):
+        return conditions
+    if conditions not in _REGISTRY:
+        raise UnknownNameError(f"unknown conditions {conditions!r}; available: "
+                               f"{', '.join(available())}")
+    return _REGISTRY[conditions]
