@@ -9,6 +9,7 @@ import sys
 from dataclasses import replace
 from pathlib import Path
 
+from . import conditions as plant_conditions
 from . import robots, scenarios, solvers
 from .controller import ControllerConfig
 from .errors import ConfigError, QPForceError
@@ -43,7 +44,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     duration = args.duration if args.duration is not None else scenario.default_duration_s
     if not args.quiet:
         print(f"qpforce run {scenario.name}: robot {robot.spec.name}, distributor "
-              f"{args.distributor}, {duration:.1f} s, plant mass x{args.plant_mass_scale}",
+              f"{args.distributor}, {duration:.1f} s, {args.conditions} conditions, plant mass "
+              f"x{args.plant_mass_scale}",
               file=sys.stderr)
     video_config = None
     if args.video is not None:
@@ -57,7 +59,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
                               f"{args.video_size!r}") from None
     log = simulate(robot, scenario, distributor, duration, config, pushes,
                    plant_mass_scale=args.plant_mass_scale, mu=args.mu, progress=not args.quiet,
-                   video=args.video, video_config=video_config, viewer=args.viewer)
+                   video=args.video, video_config=video_config, viewer=args.viewer,
+                   conditions=args.conditions)
     metrics = compute_metrics(log)
     metrics["plant_mass_scale"] = args.plant_mass_scale
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
@@ -167,7 +170,8 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     pushes = tuple(Push.parse(p) for p in args.push) or (None,)
     grid = Grid(tuple(s.strip() for s in args.scenarios.split(",")),
                 tuple(d.strip() for d in args.distributors.split(",")),
-                tuple(range(args.seeds)), mus, pushes, args.duration, args.gains, args.robot)
+                tuple(range(args.seeds)), mus, pushes, args.duration, args.gains, args.robot,
+                conditions=args.conditions)
     for name in grid.scenarios:
         scenarios.make_scenario(name)  # fail fast on a typo, before any cell runs
     for name in grid.distributors:
@@ -191,7 +195,8 @@ def _cmd_push_study(args: argparse.Namespace) -> int:
                       args.resolution, args.gains,
                       settings=tuple(_parse_settings(args.set).items()),
                       forces_N=_float_list("--forces", args.forces),
-                      push_times_s=_float_list("--push-times", args.push_times), jobs=args.jobs)
+                      push_times_s=_float_list("--push-times", args.push_times), jobs=args.jobs,
+                      conditions=args.conditions)
     scenarios.make_scenario(study.scenario, **dict(study.settings))  # fail fast on a typo
     for name in study.distributors:
         solvers.make(name)
@@ -210,6 +215,15 @@ def _float_list(option: str, text: str | None) -> tuple[float, ...]:
     except ValueError:
         raise ConfigError(f"{option} takes comma-separated numbers, e.g. {option} 1000,1500; "
                           f"got {text!r}") from None
+
+
+def _add_conditions(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--conditions", default="realistic",
+                        choices=plant_conditions.available(),
+                        help="simulation conditions: realistic (the shipped model: joint ranges, "
+                             "torque limits, MuJoCo contacts) or paper (Sec. V-A: no joint or "
+                             "torque limits, spring-damper sole corners without slip; --mu "
+                             "bounds their friction)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -259,6 +273,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help="show the run in MuJoCo's interactive viewer (needs a display)")
     run.add_argument("--quiet", action="store_true", help="no progress output")
     run.add_argument("--fail-on-fall", action="store_true", help="exit 1 if the robot fell")
+    _add_conditions(run)
     run.set_defaults(func=_cmd_run)
     d = sub.add_parser("distributors", help="list the distributors (formulation/backend)")
     d.add_argument("--verbose", action="store_true", help="also list each one's options")
@@ -296,6 +311,7 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--engine", default="local", choices=["local", "ray"])
     c.add_argument("--rerun-errors", action="store_true", help="run cells that raised again")
     c.add_argument("--no-report", action="store_true", help="only the results table")
+    _add_conditions(c)
     c.set_defaults(func=_cmd_compare)
     ps = sub.add_parser("push-study", help="largest push survived against direction (polar)")
     ps.add_argument("--scenario", default="squat")
@@ -316,6 +332,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="push starts of the survival grid [s] (default: --push-time)")
     ps.add_argument("--jobs", type=int, default=1, help="runs at once (processes)")
     ps.add_argument("--out", default="runs/push-study")
+    _add_conditions(ps)
     ps.set_defaults(func=_cmd_push_study)
     return parser
 

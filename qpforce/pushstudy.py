@@ -43,8 +43,12 @@ class PushStudy:
     forces_N: tuple[float, ...] = ()
     push_times_s: tuple[float, ...] = ()
     jobs: int = 1
+    conditions: str = "realistic"
 
     def __post_init__(self) -> None:
+        from .conditions import make_conditions
+
+        make_conditions(self.conditions)  # a typed error for an unknown name
         if self.n_directions < 1:
             raise ConfigError(f"n_directions must be >= 1, got {self.n_directions}")
         if not (np.isfinite(self.push_duration_s) and self.push_duration_s > 0):
@@ -74,7 +78,8 @@ def survives(study: PushStudy, distributor: str, force: np.ndarray,
     push = Push(start, (float(force[0]), float(force[1]), 0.0), study.push_duration_s)
     log = simulate(robots.load(study.robot), make_scenario(study.scenario, **dict(study.settings)),
                    solvers.make(distributor), start + study.settle_s,
-                   ControllerConfig(gains=GAIN_PRESETS[study.gains]), [push])
+                   ControllerConfig(gains=GAIN_PRESETS[study.gains]), [push],
+                   conditions=study.conditions)
     return not log.fell
 
 
@@ -183,7 +188,8 @@ def polar_figure(result: dict, path: Path) -> Path:
             ax.plot(angles, values + values[:1], marker="o", label=name)
         ax.legend(loc="lower left", fontsize=8, bbox_to_anchor=(-0.1, -0.12))
         title = f"largest {s['push_duration_s']} s push survived [N]"
-    ax.set_title(f"{title}\n{s['scenario']}, {s['gains']} gains (0 deg = +x, forward)",
+    ax.set_title(f"{title}\n{s['scenario']}, {s['gains']} gains, "
+                 f"{s.get('conditions', 'realistic')} conditions (0 deg = +x, forward)",
                  fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110)

@@ -29,6 +29,8 @@ class Cell:
         duration_s: None = the scenario's default.
         gains: gain preset name.
         robot: robot name.
+        conditions: simulation conditions (:mod:`qpforce.conditions`), ``realistic`` or
+            ``paper``.
     """
 
     scenario: str
@@ -39,10 +41,13 @@ class Cell:
     duration_s: float | None = None
     gains: str = "paper"
     robot: str = "model1"
+    conditions: str = "realistic"
 
     def config(self) -> dict:
         d = asdict(self)
         d["push"] = None if self.push is None else asdict(self.push)
+        if self.conditions == "realistic":  # keys of realistic cells as before the field
+            del d["conditions"]
         return d
 
     @property
@@ -67,6 +72,7 @@ class Grid:
     gains: str = "paper"
     robot: str | None = None  # None: each scenario's own robot (model1; model2 for table-lean)
     extra: tuple[Cell, ...] = field(default_factory=tuple)
+    conditions: str = "realistic"
 
     def __post_init__(self) -> None:
         if not self.scenarios or not self.distributors:
@@ -76,7 +82,7 @@ class Grid:
 
     def cells(self) -> list[Cell]:
         out = [Cell(s, d, seed, mu, push, self.duration_s, self.gains,
-                    self.robot or _default_robot(s))
+                    self.robot or _default_robot(s), self.conditions)
                for s, d, seed, mu, push in itertools.product(
                    self.scenarios, self.distributors, self.seeds, self.mus, self.pushes)]
         return out + list(self.extra)

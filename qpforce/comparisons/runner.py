@@ -99,9 +99,13 @@ def simulate_cell(cell: Cell, progress: bool = False):
     if cell.distributor == "tsid":
         from .tsid_baseline import simulate_tsid
 
+        if cell.conditions != "realistic":
+            raise ConfigError(f"the TSID baseline runs on the realistic plant only, not "
+                              f"{cell.conditions!r}")
         return simulate_tsid(robot, scenario, cell.duration_s, pushes, mass_scale, cell.mu)
     return simulate(robot, scenario, solvers.make(cell.distributor), cell.duration_s, config,
-                    pushes, plant_mass_scale=mass_scale, mu=cell.mu, progress=progress)
+                    pushes, plant_mass_scale=mass_scale, mu=cell.mu, progress=progress,
+                    conditions=cell.conditions)
 
 
 def row_from_metrics(cell: Cell, metrics: dict) -> dict:
@@ -113,7 +117,7 @@ def row_from_metrics(cell: Cell, metrics: dict) -> dict:
     return {
         "scenario": cell.scenario, "distributor": cell.distributor, "seed": cell.seed,
         "mu": metrics.get("mu"), "push": push, "gains": cell.gains, "robot": cell.robot,
-        "duration_s": metrics["duration_s"], "fell": metrics["fell"],
+        "conditions": cell.conditions, "duration_s": metrics["duration_s"], "fell": metrics["fell"],
         "com_rms_x_m": metrics["com_rms_m"]["x"], "com_rms_y_m": metrics["com_rms_m"]["y"],
         "com_rms_z_m": metrics["com_rms_m"]["z"], "torso_rms_rad": metrics["torso_rms_rad"],
         "zmp_rms_m": metrics["zmp_rms_m"], "swing_rms_x_m": swing.get("x"),

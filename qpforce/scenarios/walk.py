@@ -36,6 +36,8 @@ class WalkConfig:
         speed_mps: desired forward CoM speed (None: externally driven, no feedback).
         speed_gain_Ns_per_m: K_D of the CoM velocity feedback (speed-walk).
         pushes: (start [s], fx [N], fy [N]) on the base link, 0.1 s each.
+        push_offset_s: every push of ``pushes`` starts this much later [s] (the same
+            sequence at another gait phase).
         swc: SWC parameters.
         duration_s: default duration [s].
     """
@@ -48,6 +50,7 @@ class WalkConfig:
     speed_gain_Ns_per_m: float = 200.0
     pushes: tuple[tuple[float, float, float], ...] = ()
     push_duration_s: float = 0.1
+    push_offset_s: float = 0.0
     swc: SWCConfig = field(default_factory=lambda: SWCConfig(
         stride_m=0.20, stride_time_s=0.2, clearance_m=0.08, clearance_from_foot=True,
         clearance_from_exchange=True))
@@ -95,7 +98,8 @@ class WalkScenario(ConfiguredScenario):
     def pushes(self) -> list[Push]:
         c = self.config
         out = [Push(c.start_push_s, (c.start_push_N, 0.0, 0.0), 0.1)] if c.start_push_N else []
-        out += [Push(t, (fx, fy, 0.0), c.push_duration_s) for t, fx, fy in c.pushes]
+        out += [Push(t + c.push_offset_s, (fx, fy, 0.0), c.push_duration_s)
+                for t, fx, fy in c.pushes]
         return out
 
 

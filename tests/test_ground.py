@@ -1,0 +1,190 @@
+"""The paper's simulation conditions: the corner spring-damper ground and the limit-free plant."""
+
+import json
+
+import mujoco
+import numpy as np
+import pytest
+
+from qpforce import (
+    ConfigError,
+    ControllerConfig,
+    MujocoPlant,
+    UnknownNameError,
+    simulate,
+    solvers,
+)
+from qpforce.cli import main
+from qpforce.conditions import PAPER, make_conditions
+from qpforce.controller import BalanceController
+from qpforce.ground import CornerSpringContact, CornerSpringGround
+from qpforce.metrics import compute_metrics
+from qpforce.robots.posture import standing_configuration
+from qpforce.scenarios import make_scenario
+
+G = 9.81
+
+
+def _workspace(model1, ground=None):
+    plant = MujocoPlant(model1, conditions="paper")
+    return CornerSpringContact(ground or CornerSpringGround(), plant.model,
+                               plant.ground.site_ids[:1])
+
+
+def test_a_corner_pushes_only_while_it_penetrates_and_never_pulls(model1):
+    ws = _workspace(model1)
+    k, b = ws.ground.stiffness_N_per_m, ws.ground.damping_Ns_per_m
+    down = ws.corner_forces(np.array([[0.0, 0.0, -0.002]]), np.zeros((1, 3)))
+    assert down[0, 2] == pytest.approx(k * 0.002)
+    # still 1 mm deep but leaving fast: the damper would pull; the force is zero instead
+    leaving = ws.corner_forces(np.array([[0.0, 0.0, -0.001]]), np.array([[0.0, 0.0, 2.0]]))
+    assert k * 0.001 - b * 2.0 < 0 and leaving[0, 2] == 0.0 and not leaving[0, :2].any()
+    above = ws.corner_forces(np.array([[0.0, 0.0, 0.001]]), np.array([[0.0, 0.0, -1.0]]))
+    assert not above.any() and not ws.in_contact[0]
+
+
+def test_the_tangential_spring_is_anchored_at_touchdown(model1):
+    ws = _workspace(model1)
+    kt = ws.ground.tangential_stiffness_N_per_m
+    ws.corner_forces(np.array([[0.3, 0.1, -0.001]]), np.zeros((1, 3)))  # touchdown here
+    f = ws.corner_forces(np.array([[0.302, 0.099, -0.001]]), np.zeros((1, 3)))
+    np.testing.assert_allclose(f[0, :2], [-kt * 0.002, kt * 0.001], rtol=1e-9)
+    # without a friction bound nothing slips: |f_t| may exceed f_z
+    assert np.linalg.norm(f[0, :2]) > f[0, 2]
+    # lift off, land elsewhere: a new anchor
+    ws.corner_forces(np.array([[0.4, 0.1, 0.01]]), np.zeros((1, 3)))
+    f = ws.corner_forces(np.array([[0.5, 0.2, -0.001]]), np.zeros((1, 3)))
+    np.testing.assert_allclose(f[0, :2], 0.0, atol=1e-12)
+    np.testing.assert_allclose(ws.anchors_xy[0], [0.5, 0.2])
+
+
+def test_a_friction_bound_makes_the_anchor_slide(model1):
+    ws = _workspace(model1, CornerSpringGround(mu=0.5))
+    ws.corner_forces(np.array([[0.0, 0.0, -0.001]]), np.zeros((1, 3)))
+    f = ws.corner_forces(np.array([[0.01, 0.0, -0.001]]), np.zeros((1, 3)))
+    assert np.linalg.norm(f[0, :2]) == pytest.approx(0.5 * f[0, 2])
+    assert f[0, 0] < 0  # against the displacement
+    # the anchor followed: a step back by the spring's share of the limit unloads it
+    back = 0.5 * f[0, 2] / ws.ground.tangential_stiffness_N_per_m
+    f = ws.corner_forces(np.array([[0.01 - back, 0.0, -0.001]]), np.zeros((1, 3)))
+    np.testing.assert_allclose(f[0, :2], 0.0, atol=1e-9)
+
+
+def test_standing_on_the_corners_the_ground_carries_the_weight(model1):
+    """Newton, independent of the ground code: at rest the corner forces sum to m g, every
+    corner pushes (none pulls), and the feet rest a stiffness-predicted depth in."""
+    plant = MujocoPlant(model1, conditions="paper")
+    controller = BalanceController(model1, solvers.make("pinv"),
+                                   ControllerConfig(clip_torques=False))
+    from qpforce.controller import BalanceReference
+
+    plant.reset(standing_configuration(model1, 0.80))
+    ref = BalanceReference(com_position=np.array([0.0, 0.0, 0.80]))
+    totals, min_fz = [], np.inf
+    for k in range(1500):
+        plant.step(controller.compute(plant.state(), ref))
+        forces = plant.ground.forces_in_world
+        if k >= 1000:
+            totals.append(forces.sum(axis=0))
+            min_fz = min(min_fz, forces[:, 2].min())
+    total = np.mean(totals, axis=0)
+    weight = model1.mass_kg * G
+    assert total[2] == pytest.approx(weight, rel=2e-3)
+    assert np.all(np.abs(total[:2]) < 1e-2 * weight)
+    assert min_fz > 0.0
+    depth = -plant.data.site_xpos[plant.ground.site_ids, 2]
+    expected = weight / 8 / plant.conditions.ground.stiffness_N_per_m
+    assert np.all(np.abs(depth - expected) < 0.5 * expected)
+    assert all(plant.state().contact_flags[g] for g in model1.foot_groups)
+
+
+def test_the_paper_plant_has_no_joint_or_torque_limits(model1):
+    real, paper = MujocoPlant(model1), MujocoPlant(model1, conditions="paper")
+    assert real.model.jnt_limited[1:].all() and not paper.model.jnt_limited.any()
+    assert real.model.actuator_ctrllimited.all() and not paper.model.actuator_ctrllimited.any()
+    # MuJoCo's own foot contacts are off on the spring ground, the rest still collide
+    feet = paper._is_foot_body[paper.model.geom_bodyid]
+    assert not paper.model.geom_contype[feet].any()
+    assert paper.model.geom_contype[~feet & (paper.model.geom_bodyid > 0)].any()
+    knee = model1.joint_names.index("l_knee")
+    tau = np.zeros(model1.n_joints)
+    tau[knee] = 1000.0  # over the shipped 300 N m
+    for plant in (real, paper):
+        plant.reset(standing_configuration(model1, 0.80))
+        plant.step(tau)
+    act = [real.model.actuator(a).name for a in range(real.model.nu)].index("l_knee")
+    assert real.data.actuator_force[act] == pytest.approx(300.0)
+    assert paper.data.actuator_force[act] == pytest.approx(1000.0)
+
+
+def test_conditions_are_chosen_by_name_with_typed_errors():
+    assert make_conditions("paper") is PAPER
+    assert make_conditions("paper").with_friction(0.7).ground.mu == 0.7
+    with pytest.raises(UnknownNameError, match="available: paper, realistic"):
+        make_conditions("mars")
+    with pytest.raises(ConfigError, match="stiffness_N_per_m"):
+        CornerSpringGround(stiffness_N_per_m=-1.0)
+    with pytest.raises(ConfigError, match="substeps"):
+        CornerSpringGround(substeps=0)
+    with pytest.raises(ConfigError, match="mu"):
+        CornerSpringGround(mu=float("nan"))
+
+
+@pytest.mark.parametrize("scenario,duration,keys,tolerance", [
+    ("squat", 5.0, ("z",), 0.05),         # CoM z RMS within 5 % of MuJoCo's contact
+    ("reach", 6.0, ("x", "y", "z"), 0.1),  # swing-foot RMS within 10 %
+])
+def test_squat_and_reach_track_on_the_spring_ground_as_on_mujoco(model1, scenario, duration,
+                                                                  keys, tolerance):
+    results = {}
+    for conditions in ("realistic", "paper"):
+        log = simulate(model1, make_scenario(scenario), solvers.make("pinv"), duration,
+                       conditions=conditions)
+        results[conditions] = compute_metrics(log)
+        assert not log.fell
+    metric = "com_rms_m" if scenario == "squat" else "swing_rms_m"
+    for key in keys:
+        real = results["realistic"][metric][key]
+        assert results["paper"][metric][key] == pytest.approx(real, rel=tolerance, abs=2e-4)
+    assert results["paper"]["conditions"] == "paper" and results["paper"]["mu"] is None
+    assert results["paper"]["zmp_inside_fraction"] > 0.99
+
+
+def test_a_lifted_foot_carries_no_force(model1):
+    """The reach lifts the right foot: its measured force is exactly zero while it is up."""
+    log = simulate(model1, make_scenario("reach"), solvers.make("pinv"), 7.5,
+                   conditions="paper")
+    right = log.groups.index("right_foot")
+    up = log["foot_position"][:, right, 2] > 0.005
+    assert up.sum() > 500
+    assert not log["forces_measured"][up, right].any()
+
+
+def test_cli_runs_the_paper_conditions(tmp_path):
+    out = tmp_path / "paper"
+    assert main(["run", "squat", "--conditions", "paper", "--duration", "0.5", "--quiet",
+                 "--out", str(out)]) == 0
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["conditions"] == "paper" and metrics["mu"] is None
+    assert metrics["friction_violations"] is None and not metrics["fell"]
+    with pytest.raises(SystemExit):
+        main(["run", "squat", "--conditions", "moon"])
+
+
+def test_mujoco_sees_the_corner_forces_as_applied_forces(model1):
+    """The generalized force written by the ground equals sum_i J_i^T f_i with each corner's
+    translational Jacobian from mj_jacSite (an independent computation)."""
+    plant = MujocoPlant(model1, conditions="paper")
+    q = standing_configuration(model1, 0.80)
+    plant.reset(q)
+    plant.data.qpos[2] -= 0.002  # 2 mm into the floor
+    mujoco.mj_forward(plant.model, plant.data)
+    mujoco.mj_step1(plant.model, plant.data)
+    plant.ground.apply(plant.model, plant.data)
+    expected = np.zeros(plant.model.nv)
+    jac = np.zeros((3, plant.model.nv))
+    for i, sid in enumerate(plant.ground.site_ids):
+        mujoco.mj_jacSite(plant.model, plant.data, jac, None, int(sid))
+        expected += jac.T @ plant.ground.forces_in_world[i]
+    assert plant.ground.forces_in_world[:, 2].min() > 0
+    np.testing.assert_allclose(plant.data.qfrc_applied, expected, atol=1e-9)
