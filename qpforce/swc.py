@@ -20,6 +20,7 @@ import numpy as np
 from .controller import BalanceController, BalanceReference
 from .floating import FloatingPointTarget
 from .gains import PDGains
+from .placement import make_placement
 from .state import RobotState
 
 
@@ -57,6 +58,9 @@ class SWCConfig:
             QP distributors fall or stall). On in both walking scenarios.
         compensate_swing_force: add the swing foot's interaction force to the GAF (eq. 15),
             so that the ground, not the CoM, supplies it.
+        placement: the swing foot's horizontal placement law, by name
+            (:mod:`qpforce.placement`): ``mirror`` (the paper's eq. 22) or ``capture-point``
+            (step adaptation: toward the capture point, within reach, legs not crossing).
         compensate_swing_moment: add the swing foot's interaction-force moment about the CoM
             to the contact moment (eq. 20 generalised). Off by default: the swing force is
             internal, and far from its target (after a push) its moment reaches hundreds of
@@ -78,25 +82,67 @@ class SWCConfig:
     stride_time_s: float = 0.0
     max_stride_m: float = 0.45
     clearance_from_exchange: bool = False
+    placement: str = "mirror"
 
 
 class SymmetricWalkingController:
     """Wraps a :class:`BalanceController`; ``compute`` has the same signature."""
 
     def __init__(self, balance: BalanceController, config: SWCConfig | None = None,
-                 stance: str = "left_foot", swing: str = "right_foot", start_s: float = 0.0):
+                 stance: str = "left_foot", swing: str = "right_foot", start_s: float = 0.0,
+                 speed_integral_gain_N_per_m: float = 0.0):
+        """``speed_integral_gain_N_per_m``: K_I of an integral term of the upper layer's
+        speed loop (0: none), see :meth:`speed_integral_force`."""
         self.balance = balance
+        self.speed_integral_gain_N_per_m = float(speed_integral_gain_N_per_m)
+        self._speed_error_integral = np.zeros(2)
+        self._last_time: float | None = None
         self.config = config or SWCConfig()
+        self.placement = make_placement(self.config.placement)
         self.stance, self.swing = stance, swing
+        self._lateral_sign = self._lateral_signs(balance.robot)
         self.start_s = start_s
         self.steps = 0
         self.exchange_times: list[float] = []
         self._last_exchange = -np.inf
         self._exchange_distance = 0.0
 
+    SPEED_INTEGRAL_BAND = 0.2
+    """The speed error is integrated only while it is below this fraction of the desired
+    speed (anti-windup: a push's large error is the proportional term's)."""
+    SPEED_INTEGRAL_LIMIT_G = 0.1
+    """|K_I integral| is clamped to this fraction of m g [N]."""
+
+    def speed_integral_force(self, state: RobotState, desired_velocity_xy: np.ndarray,
+                             com_velocity_xy: np.ndarray) -> np.ndarray:
+        """f_I = K_I * integral(v_des - v) dt, horizontal [N], added to f_u of eq. 23 by the
+        upper layer: the proportional speed loop alone leaves the steady error at which
+        K_D (v_des - v) balances the gait's losses (about 12 % at 1 m/s with K_D = 200)."""
+        dt = 0.0 if self._last_time is None else state.time_s - self._last_time
+        self._last_time = state.time_s
+        if self.speed_integral_gain_N_per_m <= 0.0 or not np.any(desired_velocity_xy):
+            return np.zeros(2)
+        error = desired_velocity_xy - com_velocity_xy
+        if np.linalg.norm(error) < self.SPEED_INTEGRAL_BAND * np.linalg.norm(desired_velocity_xy):
+            self._speed_error_integral += error * dt
+        limit = self.SPEED_INTEGRAL_LIMIT_G * self.balance.robot.mass_kg * 9.81
+        return np.clip(self.speed_integral_gain_N_per_m * self._speed_error_integral,
+                       -limit, limit)
+
     # delegate what simulate() reads
     def __getattr__(self, name):
         return getattr(self.balance, name)
+
+    @staticmethod
+    def _lateral_signs(robot) -> dict[str, float]:
+        """+1 for the foot group on the robot's left (+y at the neutral posture), -1 else."""
+        import pinocchio as pin
+
+        data = robot.model.createData()
+        pin.framesForwardKinematics(robot.model, data, pin.neutral(robot.model))
+        ys = {g: float(robot.group_centre(data, g)[1]) for g in robot.foot_groups}
+        middle = float(np.mean(list(ys.values())))
+        return {g: 1.0 if y > middle else -1.0 for g, y in ys.items()}
 
     def distance(self, q_xy: np.ndarray, p_xy: np.ndarray) -> float:
         """d_xy with the nominal lateral separation removed (DESIGN Sec. 5b)."""
@@ -122,18 +168,21 @@ class SymmetricWalkingController:
 
     def swing_target(self, com: np.ndarray, com_velocity: np.ndarray, p: np.ndarray,
                      swing_position: np.ndarray | None = None,
-                     exchange_distance_m: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
-        """Eq. 22: Q_xy = 2 c_xy - P_xy, z_Q = z_P + zbar(d) (P fixed while it stands). With
-        ``swing_position`` (the swing foot's measured centre) d is the smaller of the target's
-        and the foot's own distance to P: a foot lagging behind its target (after a push)
-        stays lifted instead of being pulled down to the ground behind the body."""
+                     exchange_distance_m: float = 0.0,
+                     heading_rad: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+        """Eq. 22: Q_xy from the placement law (``mirror``: 2 c_xy - P_xy), z_Q = z_P + zbar(d)
+        (P fixed while it stands). With ``swing_position`` (the swing foot's measured centre)
+        d is the smaller of the target's and the foot's own distance to P: a foot lagging
+        behind its target (after a push) stays lifted instead of being pulled down to the
+        ground behind the body."""
         c = self.config
-        q_xy = 2.0 * com[:2] - p[:2]
-        v_xy = 2.0 * com_velocity[:2]
+        stride = self.stride(com_velocity)
+        q_xy, v_xy = self.placement.target(com, com_velocity, p[:2],
+                                           self._lateral_sign.get(self.swing, 1.0), heading_rad,
+                                           stride)
         d = self.distance(q_xy, p[:2])
         if swing_position is not None:
             d = min(d, self.distance(swing_position[:2], p[:2]))
-        stride = self.stride(com_velocity)
         if float((com[:2] - p[:2]) @ com_velocity[:2]) < 0.0:
             # first half (the CoM still approaches P): clearance against the feet's distance
             # at the exchange, so that a late exchange (d > stride) still lifts the foot at once
@@ -175,11 +224,12 @@ class SymmetricWalkingController:
         swing_pos = kin.site_positions[swing_sl].mean(axis=0)
         if self._maybe_exchange(state, swing_pos, p, kin.com, kin.com_velocity):
             p, swing_pos = swing_pos, p  # the feet swapped roles
+        heading = reference.base_rotation
         position, velocity = self.swing_target(
             kin.com, kin.com_velocity, p, swing_pos if self.config.clearance_from_foot else None,
-            self._exchange_distance if self.config.clearance_from_exchange else 0.0)
+            self._exchange_distance if self.config.clearance_from_exchange else 0.0,
+            float(np.arctan2(heading[1, 0], heading[0, 0])))
         kp, kd = self.config.swing_gains
-        heading = reference.base_rotation
         target = FloatingPointTarget(self.swing, position, velocity, PDGains(kp, kd),
                                      rotation=heading,
                                      compensate_force=self.config.compensate_swing_force,
@@ -192,9 +242,12 @@ class SymmetricWalkingController:
                                        PDGains(kp, kd), rotation=heading,
                                        compensate_force=False)
             floating = (target, down)
+        integral = self.speed_integral_force(state, reference.com_velocity[:2],
+                                             kin.com_velocity[:2])
         ref = BalanceReference(
             com_position=np.array([kin.com[0], kin.com[1], reference.com_position[2]]),
             com_velocity=np.array([*reference.com_velocity[:2], 0.0]),
+            com_acceleration=np.array([*integral, 0.0]) / robot.mass_kg,
             torso_rotation=reference.torso_rotation,
             torso_angular_velocity=reference.torso_angular_velocity,
             base_rotation=heading, support_groups=(self.stance,), floating_points=floating)

@@ -190,3 +190,35 @@ def test_speed_walk_survives_the_paper_push_and_recovers_within_3s(model1):
     assert not m["fell"], m["fall_time_s"]
     assert abs(m["mean_speed_mps"] - 1.0) <= 0.1, m["mean_speed_mps"]
     assert m["recovery_time_s"] is not None and m["recovery_time_s"] <= 3.0
+
+
+def test_paper_conditions_driven_walk_survives_the_paper_pushes_from_front_and_back(model1):
+    """Under the paper's conditions (no joint or torque limits, spring-damper corners) the
+    mirror-law walk takes the paper's 1500 N pushes from the front and from behind, walking
+    off with them, and its heading is back under 0.1 rad within 2 s of each."""
+    pushes = ((5.0, -1500.0, 0.0), (9.0, 1500.0, 0.0))
+    log = simulate(model1, make_scenario("driven-walk", pushes=pushes), solvers.make("pinv"),
+                   11.0, conditions="paper")
+    m = compute_metrics(log)
+    assert not m["fell"], m["fall_time_s"]
+    assert m["steps"] >= 20
+    assert all(r is not None and r < 2.0 for r in m["heading_recovery_s"])
+    v = log["com_velocity"][:, 0]
+    t = log["t"]
+    assert v[(t > 5.1) & (t < 5.6)].mean() < 0.0 < v[(t > 9.1) & (t < 9.6)].mean()
+
+
+def test_the_speed_integral_learns_only_near_the_target_and_is_bounded(model1):
+    swc = SymmetricWalkingController(BalanceController(model1, solvers.make("pinv")),
+                                     SWCConfig(), speed_integral_gain_N_per_m=100.0)
+    state = lambda t: RobotState(np.zeros(model1.nq), np.zeros(model1.nv), t, {})  # noqa: E731
+    want = np.array([1.0, 0.0])
+    for k in range(1001):  # 1 s at 0.9 m/s: inside the 20 % band
+        force = swc.speed_integral_force(state(k * 1e-3), want, np.array([0.9, 0.0]))
+    assert force == pytest.approx([100.0 * 0.1 * 1.0, 0.0])
+    for k in range(1001, 2001):  # a push: 1 m/s of error, outside the band: frozen
+        frozen = swc.speed_integral_force(state(k * 1e-3), want, np.array([0.0, 0.0]))
+    np.testing.assert_allclose(frozen, force)
+    for k in range(2001, 40001):  # long inside the band: clamped to 0.1 m g
+        force = swc.speed_integral_force(state(k * 1e-3), want, np.array([0.85, 0.0]))
+    assert force[0] == pytest.approx(0.1 * model1.mass_kg * 9.81)

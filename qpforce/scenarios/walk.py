@@ -35,6 +35,8 @@ class WalkConfig:
         swc_start_s: SWC takes over from double support at this time [s].
         speed_mps: desired forward CoM speed (None: externally driven, no feedback).
         speed_gain_Ns_per_m: K_D of the CoM velocity feedback (speed-walk).
+        speed_integral_gain_N_per_m: K_I of its integral term (0: proportional only), see
+            :meth:`~qpforce.swc.SymmetricWalkingController.speed_integral_force`.
         pushes: (start [s], fx [N], fy [N]) on the base link, 0.1 s each.
         push_offset_s: every push of ``pushes`` starts this much later [s] (the same
             sequence at another gait phase).
@@ -48,6 +50,7 @@ class WalkConfig:
     swc_start_s: float = 0.3
     speed_mps: float | None = None
     speed_gain_Ns_per_m: float = 200.0
+    speed_integral_gain_N_per_m: float = 0.0
     pushes: tuple[tuple[float, float, float], ...] = ()
     push_duration_s: float = 0.1
     push_offset_s: float = 0.0
@@ -88,12 +91,17 @@ class WalkScenario(ConfiguredScenario):
         kp[:2] = 0.0
         kd[:2] = 0.0 if c.speed_mps is None else c.speed_gain_Ns_per_m
         gains = replace(g, com=PDGains(tuple(kp), tuple(kd)))
+        # the speed loop's integral term reaches the GAF as a desired acceleration (m c''_ref)
         return replace(base, gains=gains, transition_s=c.swc.exchange_transition_s,
-                       gate_with_contact_flags=True)
+                       gate_with_contact_flags=True,
+                       com_feedforward=base.com_feedforward or (
+                           c.speed_mps is not None and c.speed_integral_gain_N_per_m > 0))
 
     def make_controller(self, robot: RobotModel, distributor, config: ControllerConfig):
-        return SymmetricWalkingController(BalanceController(robot, distributor, config),
-                                          self.config.swc, start_s=self.config.swc_start_s)
+        return SymmetricWalkingController(
+            BalanceController(robot, distributor, config), self.config.swc,
+            start_s=self.config.swc_start_s,
+            speed_integral_gain_N_per_m=self.config.speed_integral_gain_N_per_m)
 
     def pushes(self) -> list[Push]:
         c = self.config
