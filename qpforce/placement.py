@@ -9,9 +9,10 @@ stance foot across the walking line: the legs cross.
 pendulum, xi = c + c'/omega, omega = sqrt(g / h) (h: CoM height above the stance point):
 a foot placed at xi brings the CoM to rest over it. The target is the mirror target while
 the capture point stays within the stride plus the steady gait's lead (v_nominal / omega) of
-the stance point; when a push throws it further, the target moves out by the excess. Either way it is then kept within the leg's
-horizontal reach of the CoM and on the swing foot's own side of the stance foot (at least
-``min_width_m`` apart across the heading), so lateral steps do not cross the legs.
+the stance point; when a push throws it further, the target moves out by the excess. Either
+way it is then kept within the leg's horizontal reach of the CoM and on the swing foot's own
+side of the stance foot (at least ``min_width_m`` apart across the heading), so lateral steps
+do not cross the legs.
 """
 
 from __future__ import annotations
