@@ -18,7 +18,7 @@ do not cross the legs.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Protocol
+from typing import NamedTuple, Protocol
 
 import numpy as np
 
@@ -27,14 +27,23 @@ from .errors import ConfigError, UnknownNameError
 GRAVITY_MPS2 = 9.81
 
 
+class SwingPlacement(NamedTuple):
+    """A placement law's answer: the horizontal target (world, m), its velocity (m/s), and
+    whether the target left the mirror law's (then SWC lands the foot on the target and
+    exchanges there, whatever the stride)."""
+
+    position_xy: np.ndarray
+    velocity_xy: np.ndarray
+    adapted: bool = False
+
+
 class FootPlacement(Protocol):
     """A swing-foot placement law: horizontal target and its velocity (world, m, m/s)."""
 
     name: str
 
     def target(self, com: np.ndarray, com_velocity: np.ndarray, stance_xy: np.ndarray,
-               lateral_sign: float, heading_rad: float, stride_m: float
-               ) -> tuple[np.ndarray, np.ndarray]:
+               lateral_sign: float, heading_rad: float, stride_m: float) -> SwingPlacement:
         """``com``, ``com_velocity`` (3,) world; ``stance_xy`` the stance point P (2,);
         ``lateral_sign`` +1 if the swing foot is the left one (its side is +y in the heading
         frame), -1 for the right; ``heading_rad`` the walking heading (yaw); ``stride_m``
@@ -49,7 +58,7 @@ class MirrorPlacement:
     name: str = "mirror"
 
     def target(self, com, com_velocity, stance_xy, lateral_sign, heading_rad, stride_m):
-        return 2.0 * com[:2] - stance_xy, 2.0 * com_velocity[:2]
+        return SwingPlacement(2.0 * com[:2] - stance_xy, 2.0 * com_velocity[:2])
 
 
 @dataclass(frozen=True)
@@ -87,7 +96,7 @@ class CapturePointPlacement:
         return com[:2] + com_velocity[:2] / omega
 
     def target(self, com, com_velocity, stance_xy, lateral_sign, heading_rad, stride_m):
-        mirror, mirror_velocity = MirrorPlacement().target(
+        mirror, mirror_velocity, _ = MirrorPlacement().target(
             com, com_velocity, stance_xy, lateral_sign, heading_rad, stride_m)
         xi = self.capture_point(com, com_velocity)
         # the capture point beyond what the mirror step reaches (the stride from P, plus the
@@ -97,7 +106,8 @@ class CapturePointPlacement:
         distance = float(np.linalg.norm(excess_vector))
         lead = stride_m + self.nominal_speed_mps / omega
         target = mirror.copy()
-        if distance > lead:
+        adapted = distance > lead
+        if adapted:
             target = mirror + excess_vector * ((distance - lead) / distance)
         # within reach of the CoM
         offset = target - com[:2]
@@ -109,7 +119,8 @@ class CapturePointPlacement:
         across = float((target - stance_xy) @ lateral_axis) * lateral_sign
         if across < self.min_width_m:
             target = target + (self.min_width_m - across) * lateral_sign * lateral_axis
-        return target, mirror_velocity
+            adapted = True
+        return SwingPlacement(target, np.zeros(2) if adapted else mirror_velocity, adapted)
 
 
 _REGISTRY = {"mirror": MirrorPlacement, "capture-point": CapturePointPlacement}

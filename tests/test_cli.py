@@ -111,3 +111,15 @@ def test_push_study_grid_errors(tmp_path, capsys):
     assert "--forces takes comma-separated numbers" in capsys.readouterr().err
     assert main(["push-study", "--push-times", "5.0", "--out", out]) == 2
     assert "give forces_N" in capsys.readouterr().err
+
+
+def test_unknown_conditions_are_refused(tmp_path, capsys):
+    from qpforce.errors import UnknownNameError
+    from qpforce.pushstudy import PushStudy
+
+    with pytest.raises(UnknownNameError, match="available: paper, realistic"):
+        PushStudy("squat", conditions="moon")
+    for command in (["push-study"], ["compare"]):
+        with pytest.raises(SystemExit):
+            main([*command, "--conditions", "moon", "--out", str(tmp_path)])
+    assert "invalid choice: 'moon'" in capsys.readouterr().err

@@ -144,3 +144,21 @@ def test_report_includes_a_push_study(tmp_path):
     text = md.read_text()
     assert "## Push robustness: squat" in text and "| pinv |" in text
     assert html.read_text().count("data:image/png;base64,") >= 3
+
+
+def test_cells_run_under_the_paper_conditions(tmp_path):
+    """A conditions axis: realistic cells keep the key they had before the field existed,
+    paper cells get their own and run on the spring ground (no friction bound)."""
+    import hashlib
+    from dataclasses import asdict
+
+    plain = Cell("squat", "pinv")
+    legacy = {k: v for k, v in asdict(plain).items() if k != "conditions"}
+    digest = hashlib.sha1(json.dumps(legacy, sort_keys=True).encode()).hexdigest()[:10]
+    assert plain.key.endswith(digest)
+    assert Cell("squat", "pinv", conditions="paper").key != plain.key
+    results = run(Grid(("squat",), ("pinv",), duration_s=SHORT, conditions="paper"), tmp_path,
+                  progress=False)
+    (row,) = read_table(results.table_path())
+    assert row["status"] == "ok" and row["conditions"] == "paper"
+    assert row["mu"] in (None, "") and row["fell"] is False

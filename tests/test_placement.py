@@ -12,7 +12,8 @@ OMEGA = np.sqrt(9.81 / 0.8)
 
 def test_mirror_is_eq_22():
     com, vel, p = np.array([0.1, 0.02, 0.8]), np.array([0.5, -0.1, 0.0]), np.array([0.0, 0.05])
-    q, v = MirrorPlacement().target(com, vel, p, -1.0, 0.0, 0.2)
+    q, v, adapted = MirrorPlacement().target(com, vel, p, -1.0, 0.0, 0.2)
+    assert not adapted
     np.testing.assert_allclose(q - com[:2], -(p - com[:2]))  # r_Q = -r_P from the CoM
     np.testing.assert_allclose(v, 2 * vel[:2])
 
@@ -35,8 +36,9 @@ def test_the_steady_gait_is_left_to_the_mirror_law():
     cp = CapturePointPlacement()
     p = np.array([0.0, -0.055])
     com, vel = np.array([0.1, 0.0, 0.8]), np.array([0.5, 0.0, 0.0])  # CoM over the front
-    q_cp, _ = cp.target(com, vel, p, 1.0, 0.0, 0.2)
-    q_mirror, _ = MirrorPlacement().target(com, vel, p, 1.0, 0.0, 0.2)
+    q_cp, _, adapted = cp.target(com, vel, p, 1.0, 0.0, 0.2)
+    assert not adapted
+    q_mirror, _, _ = MirrorPlacement().target(com, vel, p, 1.0, 0.0, 0.2)
     np.testing.assert_allclose(q_cp, q_mirror)
 
 
@@ -45,8 +47,8 @@ def test_after_a_push_from_behind_the_step_moves_toward_the_capture_point_within
     p = np.array([0.0, -0.055])
     com, vel = np.array([0.05, 0.0, 0.8]), np.array([2.5, 0.0, 0.0])  # Delta v = 2 m/s
     xi = cp.capture_point(com, vel)
-    q, _ = cp.target(com, vel, p, 1.0, 0.0, 0.45)
-    q_mirror, _ = MirrorPlacement().target(com, vel, p, 1.0, 0.0, 0.45)
+    q, _, adapted = cp.target(com, vel, p, 1.0, 0.0, 0.45)
+    q_mirror, _, _ = MirrorPlacement().target(com, vel, p, 1.0, 0.0, 0.45)
     assert q[0] > q_mirror[0]  # further out than the mirror
     assert np.linalg.norm(q - xi) < np.linalg.norm(q_mirror - xi)
     assert np.linalg.norm(q - com[:2]) <= cp.max_reach_m + 1e-12  # within reach
@@ -63,8 +65,8 @@ def test_a_push_sideways_does_not_cross_the_legs(heading):
     p = rot @ np.array([0.0, -0.055])
     com = np.array([*(rot @ np.array([0.0, -0.10])), 0.8])  # CoM already right of P
     vel = np.array([*(rot @ np.array([0.4, -1.3])), 0.0])
-    q_mirror, _ = MirrorPlacement().target(com, vel, p, 1.0, heading, 0.2)
-    q, _ = cp.target(com, vel, p, 1.0, heading, 0.2)
+    q_mirror, _, _ = MirrorPlacement().target(com, vel, p, 1.0, heading, 0.2)
+    q, _, adapted = cp.target(com, vel, p, 1.0, heading, 0.2)
     assert (q_mirror - p) @ lateral < 0  # the mirror law crosses
     assert (q - p) @ lateral >= cp.min_width_m - 1e-12
 

@@ -156,7 +156,7 @@ def run_cell(cell: Cell, out_dir: str, parallel_jobs: int = 1, engine: str = "lo
         row = {**base, "status": "error", "error": f"{type(exc).__name__}: {exc}",
                "traceback": traceback.format_exc(), "scenario": cell.scenario,
                "distributor": cell.distributor, "seed": cell.seed, "mu": cell.mu,
-               "gains": cell.gains, "robot": cell.robot}
+               "gains": cell.gains, "robot": cell.robot, "conditions": cell.conditions}
     atomic_write_text(cell_dir / RESULT_FILE, json.dumps(row, indent=2, default=str))
     return row
 
