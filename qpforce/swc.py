@@ -84,6 +84,9 @@ class SWCConfig:
     clearance_from_exchange: bool = False
     placement: str = "mirror"
 
+    def __post_init__(self) -> None:
+        make_placement(self.placement)  # a typed error for an unknown name, at once
+
 
 class SymmetricWalkingController:
     """Wraps a :class:`BalanceController`; ``compute`` has the same signature."""

@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Re-run every measurement quoted in the README into $1 (default runs/readme). Sequential on
 # purpose: the timings are only comparable when nothing else runs (the survival grids at the
-# end use two processes: they time nothing). About 30 minutes (the grids took 7-12 min
-# each here).
+# end use two processes: they time nothing). About 2 hours: the survival grids take 7-12 min
+# each here, 10-20 min under the paper conditions; README and docs/walking.md quote them).
 set -euo pipefail
 OUT="${1:-runs/readme}"
 mkdir -p "$OUT"
@@ -28,7 +28,7 @@ run walk_driven driven-walk --duration 25
 run walk_driven_nopush driven-walk --duration 10 --set pushes=none
 run walk_speed speed-walk --duration 12
 qpforce bench --duration 3 --json "$OUT/bench.json" | grep -v timing
-# issue 6: Model II, the table, the public G1
+# Model II, the table, the public G1
 run squat_model2 squat --robot model2 --duration 10
 run squat_model2_daqp squat --robot model2 --duration 10 --distributor qp-pyramid/daqp
 for d in pinv qp-pyramid/daqp socp-cone; do
@@ -44,7 +44,7 @@ qpforce push-study --scenario driven-walk --set pushes=none \
     --distributors pinv,qp-unilateral/daqp --push-time 5 --settle 3 --resolution 100 \
     --out "$OUT/push_study_driven_walk" | tail -3
 qpforce bench --problems random --no-loop --json "$OUT/bench_random.json" | tail -8
-# survival grids (fourth session; two processes)
+# survival grids (two processes)
 qpforce push-study --scenario driven-walk --set pushes=none \
     --distributors pinv,qp-unilateral/daqp --forces 500,1000,1500 \
     --push-times 5.0,5.1,5.2,5.3 --settle 3 --jobs 2 --out "$OUT/push_grid_driven_walk" | tail -9
@@ -61,3 +61,31 @@ run walk_speed_500 speed-walk --duration 12 --set "pushes=[[4.0,-500,0]]"
 run walk_speed_500_unilateral speed-walk --duration 12 --set "pushes=[[4.0,-500,0]]" \
     --distributor qp-unilateral/daqp
 run walk_speed_unilateral speed-walk --duration 12 --distributor qp-unilateral/daqp
+# the paper's simulation conditions (docs/walking.md): the five pushes at four shifts, the speed
+# walk at four push times, the survival grids; then step adaptation and the speed integral on
+# the realistic plant
+for d in pinv qp-unilateral/daqp qp-pyramid/daqp; do
+    for s in 0 0.1 0.2 0.3; do
+        run "paper_driven_${d//\//_}_$s" driven-walk --conditions paper --duration 25 \
+            --distributor "$d" --set push_offset_s=$s
+        run "paper_speed_${d//\//_}_$s" speed-walk --conditions paper --distributor "$d" \
+            --set push_offset_s=$s
+    done
+done
+qpforce push-study --scenario driven-walk --set pushes=none --conditions paper \
+    --distributors pinv,qp-unilateral/daqp --forces 500,1000,1500 \
+    --push-times 5.0,5.1,5.2,5.3 --settle 3 --jobs 2 --out "$OUT/push_grid_paper_driven" | tail -9
+qpforce push-study --scenario speed-walk --set pushes=none --conditions paper \
+    --distributors pinv --forces 500,1000,1500 \
+    --push-times 4.0,4.1,4.2,4.3 --settle 3 --jobs 2 --out "$OUT/push_grid_paper_speed" | tail -5
+qpforce push-study --scenario driven-walk --set pushes=none --set swc.placement=capture-point \
+    --distributors pinv --directions 4 --forces 1000 --push-times 5.0,5.1,5.2,5.3 --settle 3 \
+    --jobs 2 --out "$OUT/push_grid_capture_point" | tail -3
+for ki in 100 200; do
+    for cond in paper realistic; do
+        for s in 0 0.1 0.2 0.3; do
+            run "speed_integral_${ki}_${cond}_$s" speed-walk --conditions "$cond" \
+                --set speed_integral_gain_N_per_m=$ki --set push_offset_s=$s
+        done
+    done
+done

@@ -49,7 +49,7 @@ def test_after_a_push_from_behind_the_step_moves_toward_the_capture_point_within
     xi = cp.capture_point(com, vel)
     q, _, adapted = cp.target(com, vel, p, 1.0, 0.0, 0.45)
     q_mirror, _, _ = MirrorPlacement().target(com, vel, p, 1.0, 0.0, 0.45)
-    assert q[0] > q_mirror[0]  # further out than the mirror
+    assert adapted and q[0] > q_mirror[0]  # further out than the mirror
     assert np.linalg.norm(q - xi) < np.linalg.norm(q_mirror - xi)
     assert np.linalg.norm(q - com[:2]) <= cp.max_reach_m + 1e-12  # within reach
 
@@ -68,7 +68,7 @@ def test_a_push_sideways_does_not_cross_the_legs(heading):
     q_mirror, _, _ = MirrorPlacement().target(com, vel, p, 1.0, heading, 0.2)
     q, _, adapted = cp.target(com, vel, p, 1.0, heading, 0.2)
     assert (q_mirror - p) @ lateral < 0  # the mirror law crosses
-    assert (q - p) @ lateral >= cp.min_width_m - 1e-12
+    assert adapted and (q - p) @ lateral >= cp.min_width_m - 1e-12
 
 
 def test_placement_is_chosen_by_name_with_typed_errors():
@@ -82,10 +82,5 @@ def test_placement_is_chosen_by_name_with_typed_errors():
         make_placement("mirror", reach=1.0)
     walk = make_scenario("driven-walk", **{"swc.placement": "capture-point"})
     assert walk.config.swc.placement == "capture-point"
-    with pytest.raises(UnknownNameError, match="unknown foot placement"):
-        from qpforce import robots, solvers
-
-        walk = make_scenario("driven-walk", **{"swc.placement": "hop"})
-        from qpforce.controller import ControllerConfig
-
-        walk.make_controller(robots.load("model1"), solvers.make("pinv"), ControllerConfig())
+    with pytest.raises(UnknownNameError, match="unknown foot placement 'hop'"):
+        make_scenario("driven-walk", **{"swc.placement": "hop"})
