@@ -29,8 +29,8 @@ GRAVITY_MPS2 = 9.81
 
 class SwingPlacement(NamedTuple):
     """A placement law's answer: the horizontal target (world, m), its velocity (m/s), and
-    whether the target left the mirror law's (then SWC lands the foot on the target and
-    exchanges there, whatever the stride)."""
+    whether the law moved the target off the mirror law's (``SymmetricWalkingController.
+    adapted`` keeps the last one)."""
 
     position_xy: np.ndarray
     velocity_xy: np.ndarray
@@ -120,7 +120,7 @@ class CapturePointPlacement:
         if across < self.min_width_m:
             target = target + (self.min_width_m - across) * lateral_sign * lateral_axis
             adapted = True
-        return SwingPlacement(target, np.zeros(2) if adapted else mirror_velocity, adapted)
+        return SwingPlacement(target, mirror_velocity, adapted)
 
 
 _REGISTRY = {"mirror": MirrorPlacement, "capture-point": CapturePointPlacement}

@@ -107,14 +107,9 @@ class SymmetricWalkingController:
         self.start_s = start_s
         self.steps = 0
         self.adapted = False  # the placement law moved the last target off the mirror's
-        self._target_xy = np.zeros(2)
-        self._swing_lifted = False  # the swing foot has been up since the last exchange
         self.exchange_times: list[float] = []
         self._last_exchange = -np.inf
         self._exchange_distance = 0.0
-
-    ADAPTED_LANDING_DISTANCE_M = 0.1
-    """An adapted step descends over its last this many metres to the target."""
 
     SPEED_INTEGRAL_BAND = 0.2
     """The speed error is integrated only while it is below this fraction of the desired
@@ -191,25 +186,17 @@ class SymmetricWalkingController:
         q_xy, v_xy, self.adapted = self.placement.target(
             com, com_velocity, p[:2], self._lateral_sign.get(self.swing, 1.0), heading_rad,
             stride)
-        if self.adapted and swing_position is not None:
-            # an adapted step lands on its target: the clearance falls as the foot arrives
-            to_go = float(np.linalg.norm(swing_position[:2] - q_xy))
-            scale = self.ADAPTED_LANDING_DISTANCE_M
-            z, dz_dd = c.clearance_m * min(to_go / scale, 1.0), 0.0
-        else:
-            d = self.distance(q_xy, p[:2])
-            if swing_position is not None:
-                d = min(d, self.distance(swing_position[:2], p[:2]))
-            if float((com[:2] - p[:2]) @ com_velocity[:2]) < 0.0:
-                # first half (the CoM still approaches P): clearance against the feet's
-                # distance at the exchange, so that a late exchange (d > stride) still lifts
-                # the foot at once
-                stride = max(stride, exchange_distance_m)
-            z, dz_dd = self.clearance(d, stride)
+        d = self.distance(q_xy, p[:2])
+        if swing_position is not None:
+            d = min(d, self.distance(swing_position[:2], p[:2]))
+        if float((com[:2] - p[:2]) @ com_velocity[:2]) < 0.0:
+            # first half (the CoM still approaches P): clearance against the feet's distance
+            # at the exchange, so that a late exchange (d > stride) still lifts the foot at once
+            stride = max(stride, exchange_distance_m)
+        z, dz_dd = self.clearance(d, stride)
         rel = q_xy - p[:2]
         dd_dt = float(rel @ v_xy) / max(float(np.linalg.norm(rel)), 1e-6)
         brake = min(1.0, z / max(c.clearance_m * c.landing_brake, 1e-9))
-        self._target_xy = q_xy
         position = np.array([q_xy[0], q_xy[1], p[2] + z])
         velocity = np.array([v_xy[0] * brake, v_xy[1] * brake, dz_dd * dd_dt])
         return position, velocity
@@ -223,19 +210,12 @@ class SymmetricWalkingController:
                 or state.contact_flags.get(self.swing, False))
         away = float((com[:2] - p[:2]) @ com_velocity[:2]) > 0.0
         recent = state.time_s - self._last_exchange < 0.1
-        if swing_pos[2] - p[2] > 2.0 * c.touchdown_height_m:
-            self._swing_lifted = True
-        # an adapted step exchanges where it lands: once it has lifted and come down near its
-        # target
-        landed = self.adapted and self._swing_lifted and float(
-            np.linalg.norm(swing_pos[:2] - self._target_xy)) < 0.5 * self.ADAPTED_LANDING_DISTANCE_M
-        if (landed or (d >= self.stride(com_velocity) and away)) and down and not recent:
+        if d >= self.stride(com_velocity) and down and away and not recent:
             self.stance, self.swing = self.swing, self.stance
             self.steps += 1
             self._last_exchange = state.time_s
             self.exchange_times.append(state.time_s)
             self._exchange_distance = d
-            self._swing_lifted = False
             return True
         return False
 
