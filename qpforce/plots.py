@@ -21,7 +21,8 @@ def _push_markers(ax, log: SimulationLog) -> None:
 
 def _finish(fig, log: SimulationLog, path: str | Path, title: str | None = None) -> Path:
     """Title (scenario / distributor / robot, FELL if it fell), layout, save, close."""
-    fig.suptitle(title or f"{log.scenario} / {log.distributor} / {log.robot}"
+    conditions = "" if log.conditions == "realistic" else f" / {log.conditions} conditions"
+    fig.suptitle(title or f"{log.scenario} / {log.distributor} / {log.robot}{conditions}"
                  + ("  (FELL)" if log.fell else ""))
     fig.tight_layout()
     path = Path(path)
