@@ -23,8 +23,7 @@ from typing import NamedTuple, Protocol
 import numpy as np
 
 from .errors import ConfigError, UnknownNameError
-
-GRAVITY_MPS2 = 9.81
+from .gaf import GRAVITY_MPS2
 
 
 class SwingPlacement(NamedTuple):

@@ -112,11 +112,12 @@ class MujocoPlant:
             self.ground = CornerSpringContact(
                 self.conditions.ground, self.model,
                 np.array([self.model.site(name).id for name in corners]))
-            self._corner_slices: dict[str, slice] = {}
+            self._corner_slices: dict[str, slice] = {}  # each foot's rows of the corners
+            start = 0
             for g in robot.foot_groups:
-                start = sum(s.stop - s.start for s in self._corner_slices.values())
                 size = robot.group_slices[g].stop - robot.group_slices[g].start
                 self._corner_slices[g] = slice(start, start + size)
+                start += size
         self.data = mujoco.MjData(self.model)
         self._q = np.empty(self.model.nq)
         self._v = np.empty(self.model.nv)

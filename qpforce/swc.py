@@ -19,6 +19,7 @@ import numpy as np
 
 from .controller import BalanceController, BalanceReference
 from .floating import FloatingPointTarget
+from .gaf import GRAVITY_MPS2
 from .gains import PDGains
 from .placement import make_placement
 from .state import RobotState
@@ -129,7 +130,7 @@ class SymmetricWalkingController:
         error = desired_velocity_xy - com_velocity_xy
         if np.linalg.norm(error) < self.SPEED_INTEGRAL_BAND * np.linalg.norm(desired_velocity_xy):
             self._speed_error_integral += error * dt
-        limit = self.SPEED_INTEGRAL_LIMIT_G * self.balance.robot.mass_kg * 9.81
+        limit = self.SPEED_INTEGRAL_LIMIT_G * self.balance.robot.mass_kg * GRAVITY_MPS2
         return np.clip(self.speed_integral_gain_N_per_m * self._speed_error_integral,
                        -limit, limit)
 
