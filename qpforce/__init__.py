@@ -17,7 +17,8 @@ if _sys.platform.startswith("linux") and not _os.environ.get("DISPLAY") \
         and not _os.environ.get("WAYLAND_DISPLAY"):
     _os.environ.setdefault("MUJOCO_GL", "egl")
 
-from . import comparisons, metrics, robots, scenarios, solvers
+from . import comparisons, conditions, metrics, placement, robots, scenarios, solvers
+from .conditions import PlantConditions, make_conditions
 from .contacts import SupportPolygon, convex_hull_indices
 from .controller import (
     BalanceController,
@@ -36,7 +37,9 @@ from .errors import (
     ZMPOutsideSupportError,
 )
 from .gains import GAIN_PRESETS, PAPER_GAINS, STIFF_GAINS, BalanceGains, PDGains
+from .ground import CornerSpringGround
 from .kinematics import Kinematics
+from .placement import CapturePointPlacement, MirrorPlacement, make_placement
 from .plant import MujocoPlant, Push
 from .simulation import SimulationLog, simulate
 from .solvers import ContactProblem, Distribution, DistributionStatus
@@ -47,12 +50,14 @@ __version__ = "0.1.0"
 
 __all__ = [
     "GAIN_PRESETS", "PAPER_GAINS", "STIFF_GAINS", "BalanceController", "BalanceGains",
-    "BalanceReference", "ConfigError",
+    "BalanceReference", "CapturePointPlacement", "ConfigError", "CornerSpringGround",
     "ContactProblem", "ControlOutput", "ControllerConfig", "Distribution",
     "DistributionStatus", "InvalidOptionError", "InvalidProblemError", "Kinematics",
-    "ModelError", "MujocoPlant", "PDGains", "Push", "QPForceError", "RobotState",
+    "MirrorPlacement", "ModelError", "MujocoPlant", "PDGains", "PlantConditions", "Push",
+    "QPForceError", "RobotState",
     "SimulationLog", "SolverError", "SupportPolygon", "TorqueLayer", "UnknownNameError",
     "ZMPOutsideSupportError", "convex_hull_indices", "mujoco_to_pinocchio",
-    "comparisons", "metrics", "pinocchio_to_mujoco", "robots", "scenarios", "simulate",
+    "comparisons", "conditions", "make_conditions", "make_placement", "metrics",
+    "pinocchio_to_mujoco", "placement", "robots", "scenarios", "simulate",
     "solvers",
 ]
