@@ -1,4 +1,4 @@
-"""The README's "API in ten lines" runs as written."""
+"""The README's "API in a dozen lines" runs as written (durations shortened)."""
 
 import numpy as np
 
@@ -12,6 +12,9 @@ def test_readme_api_snippet():
     log = qpforce.simulate(robot, scenarios.make_scenario("squat"), dist, duration_s=0.5)
     rms = qpforce.metrics.compute_metrics(log)["com_rms_m"]
     assert set(rms) == {"x", "y", "z"}
+    walk = qpforce.simulate(robot, scenarios.make_scenario("driven-walk"), dist, 0.5,
+                            conditions="paper")
+    assert walk.conditions == "paper" and not walk.fell
     pts = np.array([[0.1, 0.105, 0], [0.1, 0.005, 0], [-0.05, 0.005, 0], [-0.05, 0.105, 0],
                     [0.1, -0.005, 0], [0.1, -0.105, 0], [-0.05, -0.105, 0], [-0.05, -0.005, 0]])
     com = np.array([0.0, 0.0, 0.8])
