@@ -33,8 +33,8 @@ class CornerSpringGround:
     Attributes:
         stiffness_N_per_m: k_n per corner. 1e5 N/m: the 75 kg Model I standing on 8 corners
             sinks 0.9 mm, on one foot 1.8 mm (MuJoCo's contact here: 0.04 mm).
-        damping_Ns_per_m: b_n per corner. 1e3 N s/m: a touchdown of a 2 kg foot is
-            critically damped near k_n (zeta 0.9 on the foot's mass), the body's share of
+        damping_Ns_per_m: b_n per corner. 1e3 N s/m: the 3 kg foot and ankle links landing
+            on one corner are damped near critically (zeta 0.9), the body's share of
             about 19 kg per corner is under-damped (zeta 0.4) as a compliant sole is.
         tangential_stiffness_N_per_m, tangential_damping_Ns_per_m: k_t, b_t of the anchored
             horizontal spring-damper per corner (the same as the normal ones by default).
