@@ -9,10 +9,11 @@ stance foot across the walking line: the legs cross.
 pendulum, xi = c + c'/omega, omega = sqrt(g / h) (h: CoM height above the stance point):
 a foot placed at xi brings the CoM to rest over it. The target is the mirror target while
 the capture point stays within the stride plus the steady gait's lead (v_nominal / omega) of
-the stance point; when a push throws it further, the target moves out by the excess. Either
-way it is then kept within the leg's horizontal reach of the CoM and on the swing foot's own
-side of the stance foot (at least ``min_width_m`` apart across the heading), so lateral steps
-do not cross the legs.
+the stance point; beyond that it moves from the mirror's to the capture point itself over the
+next ``blend_m``, so a pushed step lands on the capture point when that is within reach.
+Either way it is then kept within the leg's horizontal reach of the CoM and on the swing
+foot's own side of the stance foot (at least ``min_width_m`` apart across the heading), so
+lateral steps do not cross the legs.
 """
 
 from __future__ import annotations
@@ -62,8 +63,8 @@ class MirrorPlacement:
 
 @dataclass(frozen=True)
 class CapturePointPlacement:
-    """The mirror target, pulled out to the capture point when that lies beyond it, within
-    the leg's reach and without crossing the legs (module docstring).
+    """The mirror target, moved to the capture point when that lies beyond the mirror step's
+    reach, within the leg's reach and without crossing the legs (module docstring).
 
     Attributes:
         max_reach_m: largest horizontal distance of the swing foot's target from the CoM [m]
@@ -74,16 +75,21 @@ class CapturePointPlacement:
         nominal_speed_mps: the fastest unperturbed walk: a capture point within
             ``stride + nominal_speed / omega`` of the stance point is the gait's own and left
             to the mirror law.
+        blend_m: beyond that the target moves from the mirror's to the capture point over
+            this distance of the capture point [m] (no jump at the threshold).
     """
 
     name: str = "capture-point"
     max_reach_m: float = 0.45
     min_width_m: float = 0.08
     nominal_speed_mps: float = 1.0
+    blend_m: float = 0.1
 
     def __post_init__(self) -> None:
         if not (np.isfinite(self.max_reach_m) and self.max_reach_m > 0):
             raise ConfigError(f"max_reach_m must be > 0 [m], got {self.max_reach_m!r}")
+        if not (np.isfinite(self.blend_m) and self.blend_m > 0):
+            raise ConfigError(f"blend_m must be > 0 [m], got {self.blend_m!r}")
         if not (np.isfinite(self.min_width_m) and self.min_width_m >= 0):
             raise ConfigError(f"min_width_m must be >= 0 [m], got {self.min_width_m!r}")
 
@@ -99,15 +105,15 @@ class CapturePointPlacement:
             com, com_velocity, stance_xy, lateral_sign, heading_rad, stride_m)
         xi = self.capture_point(com, com_velocity)
         # the capture point beyond what the mirror step reaches (the stride from P, plus the
-        # steady gait's own lead v / omega at the exchange): the target moves out by that much
+        # steady gait's own lead v / omega at the exchange): the target moves from the
+        # mirror's to the capture point itself over the next blend_m
         omega = np.sqrt(GRAVITY_MPS2 / max(float(com[2]), 1e-3))
         excess_vector = xi - stance_xy
         distance = float(np.linalg.norm(excess_vector))
         lead = stride_m + self.nominal_speed_mps / omega
-        target = mirror.copy()
-        adapted = distance > lead
-        if adapted:
-            target = mirror + excess_vector * ((distance - lead) / distance)
+        share = min(max((distance - lead) / self.blend_m, 0.0), 1.0)
+        adapted = share > 0.0
+        target = mirror + share * (xi - mirror)
         # within reach of the CoM
         offset = target - com[:2]
         reach = float(np.linalg.norm(offset))

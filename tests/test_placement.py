@@ -84,3 +84,17 @@ def test_placement_is_chosen_by_name_with_typed_errors():
     assert walk.config.swc.placement == "capture-point"
     with pytest.raises(UnknownNameError, match="unknown foot placement 'hop'"):
         make_scenario("driven-walk", **{"swc.placement": "hop"})
+
+
+def test_a_pushed_step_lands_on_the_capture_point_when_it_is_within_reach():
+    """CoM 0.26 m past the stance point at 1.5 m/s (a push from behind): the capture point
+    lies beyond the stride plus the gait's lead, within the leg's reach of the CoM, and the
+    new stance foot (a 0.15 x 0.10 m sole centred on the target) contains it."""
+    cp = CapturePointPlacement()
+    p = np.array([0.0, -0.055])
+    com, vel = np.array([0.26, 0.0, 0.8]), np.array([1.5, 0.0, 0.0])
+    xi = cp.capture_point(com, vel)
+    assert np.linalg.norm(xi - com[:2]) <= cp.max_reach_m
+    q, _, adapted = cp.target(com, vel, p, 1.0, 0.0, 0.3)  # stride 0.2 s x 1.5 m/s
+    assert adapted
+    assert abs(xi[0] - q[0]) <= 0.075 and abs(xi[1] - q[1]) <= 0.05
