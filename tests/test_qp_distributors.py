@@ -56,7 +56,9 @@ def test_socp_unconstrained_equals_pinv():
 def _check_constraints(problem, forces, kind, faces=4, inner=True):
     fmin = problem.min_normal_force_N
     assert forces[:, 2].min() >= fmin - 1e-7
-    norm = np.linalg.norm(forces)
+    # relative to the solution, with a floor at rounding level of the problem's force: a
+    # solution of ~1e-15 N (the wrench unreachable) may not violate by 1e-21 N, 1e-13 may
+    norm = max(np.linalg.norm(forces), 1e-9 * np.linalg.norm(problem.force_in_world))
     mu = problem.mu
     if kind == "cone":
         assert np.max(np.linalg.norm(forces[:, :2], axis=1) - mu * forces[:, 2]) <= 1e-6 * norm
