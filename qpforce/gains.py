@@ -44,7 +44,7 @@ class BalanceGains:
         torso: torso attitude PD of eq. 24 [N m/rad, N m s/rad]; paper (1000, 10).
         heading: base yaw PD of eq. 19 [N m/rad, N m s/rad]; paper (1000, 10).
         base_attitude: base roll/pitch PD, a qpforce extension (the paper leaves the pelvis
-            attitude uncontrolled; DESIGN.md Sec. 5) [N m/rad, N m s/rad].
+            attitude uncontrolled; docs/design.md, base attitude) [N m/rad, N m s/rad].
     """
 
     com: PDGains = PDGains(kp=(100.0, 100.0, 5000.0), kd=(50.0, 50.0, 500.0))

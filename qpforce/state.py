@@ -3,7 +3,7 @@
 The controller never touches MuJoCo: it receives a :class:`RobotState` in pinocchio's
 convention, which a real robot's state estimator could produce as well.
 
-Conventions (DESIGN.md Sec. 3):
+Conventions (docs/design.md):
 - MuJoCo ``qpos`` = [p_base (world, m), quat (w, x, y, z), joints (rad)];
   pinocchio ``q`` = [p_base, quat (x, y, z, w), joints].
 - MuJoCo ``qvel`` = [v_base in world (m/s), omega_base in base frame (rad/s), joints];

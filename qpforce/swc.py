@@ -6,9 +6,10 @@ r_Q,xy = -r_P,xy (vectors from the CoM), i.e. Q_xy = 2 c_xy - P_xy, and its heig
 clearance function of the foot distance d_xy that is zero at the stride: z_Q = z_P + zbar(d)
 (eq. 22's third row with its z sign misprint fixed: the swing foot is *above* the ground). The
 support is exchanged when d_xy >= dbar_xy, the swing foot is down and the CoM moves away from
-P. Following DESIGN Sec. 5b: P is the stance sole centre (not the truncated ZMP), d_xy is
-taken with the nominal lateral half-separation removed, the landing velocity is shaped, and
-the stance set is gated by contact.
+P. Following docs/design.md (SWC geometry): P is the stance sole centre (not the truncated
+ZMP), d_xy is taken with the nominal lateral half-separation removed, the landing velocity is
+shaped, and the stance set is gated by contact. The horizontal placement is a strategy chosen
+by name (:mod:`qpforce.placement`; the paper's mirror law by default).
 """
 
 from __future__ import annotations
@@ -150,7 +151,7 @@ class SymmetricWalkingController:
         return {g: 1.0 if y > middle else -1.0 for g, y in ys.items()}
 
     def distance(self, q_xy: np.ndarray, p_xy: np.ndarray) -> float:
-        """d_xy with the nominal lateral separation removed (DESIGN Sec. 5b)."""
+        """d_xy with the nominal lateral separation removed (docs/design.md, SWC geometry)."""
         dx, dy = q_xy - p_xy
         lateral = max(abs(dy) - 2.0 * self.config.lateral_half_separation_m, 0.0)
         return float(np.hypot(dx, lateral))

@@ -1,4 +1,4 @@
-"""Jacobian-transpose torque layer, eq. 12 with signs made consistent (DESIGN.md Sec. 3).
+"""Jacobian-transpose torque layer, eq. 12 with signs made consistent (docs/design.md).
 
     tau = -sum_j J_Sj^T f_j - D q' + tau_a,   J_Sj = d(p_j - c)/dq  (joint columns only)
 

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Build TSID (the peer baseline of the comparison harness) from its PyPI sources against the
 # installed pin. PyPI has only source packages of libtsid/tsid; a prebuilt wheel found in some
-# caches is built against another libpinocchio and crashes (DESIGN.md Sec. 6). About 5.5
+# caches is built against another libpinocchio and crashes (docs/design.md, speed). About 5.5
 # minutes on 2 cores. Usage: bash scripts/install_tsid.sh   (in the environment qpforce uses)
 set -euo pipefail
 PIN_VERSION="$(python -c 'import pinocchio; print(pinocchio.__version__)')"

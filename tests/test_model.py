@@ -1,5 +1,5 @@
-"""Models I and II: masses, and pinocchio vs MuJoCo kinematics from the same MJCF (DESIGN
-Sec. 3-4)."""
+"""Models I and II: masses, and pinocchio vs MuJoCo kinematics from the same MJCF
+(docs/design.md: conventions, the robots)."""
 
 import mujoco
 import numpy as np

@@ -1,4 +1,4 @@
-"""The paper's closed-form distributor (eqs. 9-11, 16-18) and its misprints (DESIGN Sec. 3)."""
+"""The paper's closed-form distributor (eqs. 9-11, 16-18) and its misprints (docs/design.md)."""
 
 import numpy as np
 import pytest

@@ -29,7 +29,7 @@ PAPER_REFERENCE = {
               ("joint damping d_legs / d_torso", "2 / 8", "same"),
               ("CoM height motion", "sinusoid (amplitude not stated)", "8 cm p-p at 0.5 Hz"),
               ("torso motion", "swinging for 1-3 s", "+-0.2 rad pitch at 0.5 Hz")],
-    "driven-walk": [("switching stride", "0.15 m fixed", "0.20 m (DESIGN Sec. 5b)"),
+    "driven-walk": [("switching stride", "0.15 m fixed", "0.20 m (docs/design.md, SWC geometry)"),
                     ("CoM height", "0.8 m", "0.8 m"),
                     ("pushes on the base link, 0.1 s", "1500 N front, 1500 N back, 1000 N left, "
                      "1000 N right, 500 N left", "the same, 4 s apart from t = 5 s"),

@@ -36,7 +36,8 @@ class ReachConfig:
             loads every corner (its admissible ZMP region is the inner half of each sole);
             the rest of the way is made in single support, over ``shift_s`` again.
         hold_s: wait this long after the shift before switching to single support, so the
-            soft horizontal CoM loop (omega_n = 1.15 rad/s) has arrived (DESIGN Sec. 5) [s].
+            soft horizontal CoM loop (omega_n = 1.15 rad/s) has arrived (docs/design.md,
+            support switches) [s].
         lift_s: the swing foot rises to ``lift_height_m`` over this after the switch [s].
         amplitude_m: (x, y, z) amplitudes of the swing-foot target [m]; y moves outward.
         frequency_hz: 0.2 Hz in the paper.

@@ -1,7 +1,7 @@
 """Convex contact-force formulations (qp-unilateral, qp-pyramid, socp-cone) in one form.
 
 Variables x = f / s: the forces of all points stacked (f_x1, f_y1, f_z1, f_x2, ...), scaled by
-s = max(|F|, 1 N) so that the Hessian is O(1) (DESIGN Sec. 6). The objective fits the
+s = max(|F|, 1 N) so that the Hessian is O(1) (docs/design.md, speed). The objective fits the
 requested net wrench and stays close to the paper's closed form:
 
     min_x  1/2 w || W_r (A x - b) ||^2 + 1/2 || x - x_ref ||^2

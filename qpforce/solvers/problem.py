@@ -1,6 +1,6 @@
 """The distributor API: a :class:`ContactProblem` in, a :class:`Distribution` out.
 
-Conventions (DESIGN.md Sec. 3): forces are the forces ON the robot (ground reaction), world
+Conventions (docs/design.md): forces are the forces ON the robot (ground reaction), world
 frame, N; moments are about the CoM, world frame, N m; positions world frame, m.
 """
 

@@ -1,6 +1,6 @@
 """Fast path: OSQP set up once per problem size on a dense sparsity pattern, then updated
 (q, l, u and the matrix values) and warm-started every tick. Tolerances are tightened and
-the solution polished: OSQP's defaults visibly violate bounds (DESIGN Sec. 7)."""
+the solution polished: OSQP's defaults visibly violate bounds (docs/design.md, reliability)."""
 
 from __future__ import annotations
 
