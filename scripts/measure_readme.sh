@@ -89,3 +89,13 @@ for ki in 100 200; do
         done
     done
 done
+# the speed loop with a stiffer proportional and an integral term (docs/walking.md)
+for s in 0 0.1 0.2 0.3; do
+    for cond in paper realistic; do
+        run "speed_pi_${cond}_$s" speed-walk --conditions "$cond" --set speed_gain_Ns_per_m=300 \
+            --set speed_integral_gain_N_per_m=200 --set push_offset_s=$s
+    done
+done
+qpforce push-study --scenario speed-walk --set pushes=none --set speed_gain_Ns_per_m=300 \
+    --set speed_integral_gain_N_per_m=200 --distributors pinv --forces 500,1000,1500 \
+    --push-times 4.0,4.1,4.2,4.3 --settle 3 --jobs 2 --out "$OUT/push_grid_speed_pi" | tail -5
