@@ -226,11 +226,37 @@ def _add_conditions(parser: argparse.ArgumentParser) -> None:
                              "bounds their friction)")
 
 
+class _DefaultsFormatter(argparse.HelpFormatter):
+    """Help that shows each option's default, unless it has none worth showing."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        if "default" in text or action.default in (None, [], False, argparse.SUPPRESS) \
+                or not action.option_strings:
+            return text
+        return f"{text} (default: {action.default})"
+
+
+def _scenario_durations() -> str:
+    durations = []
+    for name in scenarios.available():
+        config = getattr(scenarios.make_scenario(name), "config", None)
+        if getattr(config, "duration_s", None) is not None:
+            durations.append(f"{name} {config.duration_s:g} s")
+    return ", ".join(durations)
+
+
+def _subcommand(sub, name: str, help: str) -> argparse.ArgumentParser:
+    """A subcommand whose help shows the defaults."""
+    return sub.add_parser(name, help=help, formatter_class=_DefaultsFormatter)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="qpforce", description="Passivity-based full-body force control (Hyon & Cheng 2006)")
     sub = parser.add_subparsers(dest="command", required=True)
-    run = sub.add_parser("run", help="run a paper scenario in MuJoCo; writes metrics, log, figure")
+    run = _subcommand(sub, "run",
+                      help="run a paper scenario in MuJoCo; writes metrics, log, figure")
     run.add_argument("scenario", help=f"one of: {', '.join(scenarios.available())}")
     run.add_argument("--distributor", default="pinv",
                      help="contact-force distributor: pinv, qp-unilateral, qp-pyramid, "
@@ -244,7 +270,8 @@ def build_parser() -> argparse.ArgumentParser:
                           f"it); default: the scenario's robot (model1 for the paper's)")
     run.add_argument("--gains", default="paper", choices=sorted(GAIN_PRESETS),
                      help="gain preset: the paper's (Sec. V-A) or stiffer horizontal CoM gains")
-    run.add_argument("--duration", type=float, default=None, help="simulated time [s]")
+    run.add_argument("--duration", type=float, default=None,
+                     help=f"simulated time [s] (default: the scenario's: {_scenario_durations()})")
     run.add_argument("--push", action="append", default=[], metavar="T:FX,FY,FZ:DUR",
                      help="push on the pelvis: start [s], force [N] (world), duration [s]")
     run.add_argument("--plant-mass-scale", type=float, default=1.0,
@@ -275,17 +302,17 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--fail-on-fall", action="store_true", help="exit 1 if the robot fell")
     _add_conditions(run)
     run.set_defaults(func=_cmd_run)
-    d = sub.add_parser("distributors", help="list the distributors (formulation/backend)")
+    d = _subcommand(sub, "distributors", help="list the distributors (formulation/backend)")
     d.add_argument("--verbose", action="store_true", help="also list each one's options")
     d.set_defaults(func=_cmd_distributors)
-    s = sub.add_parser("scenarios", help="list the scenarios")
+    s = _subcommand(sub, "scenarios", help="list the scenarios")
     s.set_defaults(func=_cmd_scenarios)
-    b = sub.add_parser("bench", help="distributor solve times on recorded problems; the tick")
+    b = _subcommand(sub, "bench", help="distributor solve times on recorded problems; the tick")
     b.add_argument("--distributors", default=None,
                    help="comma-separated names (default: pinv and the QP/SOCP fast paths)")
     b.add_argument("--problems", default="squat", choices=["squat", "random"],
                    help="problem sequence: recorded from a squat run, or random wrenches")
-    b.add_argument("--robot", default="model1")
+    b.add_argument("--robot", default="model1", help="robot of the recorded problems")
     b.add_argument("--duration", type=float, default=3.0,
                    help="seconds of squat to record (x 1000 problems)")
     b.add_argument("--no-yardstick", action="store_true",
@@ -293,7 +320,7 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--no-loop", action="store_true", help="skip the closed-loop tick timing")
     b.add_argument("--json", default=None, help="write the results to this JSON file")
     b.set_defaults(func=_cmd_bench)
-    c = sub.add_parser("compare", help="scenarios x distributors grid, results table, report")
+    c = _subcommand(sub, "compare", help="scenarios x distributors grid, results table, report")
     c.add_argument("--scenarios", default="squat,reach", help="comma-separated scenario names")
     c.add_argument("--distributors", default="pinv,qp-pyramid/proxqp,socp-cone",
                    help="comma-separated distributors ('tsid' for the TSID baseline)")
@@ -308,15 +335,18 @@ def build_parser() -> argparse.ArgumentParser:
                    help="robot of every cell (default: each scenario's own robot)")
     c.add_argument("--jobs", type=int, default=1,
                    help="cells at once (1 keeps the timing fair; more distorts it)")
-    c.add_argument("--engine", default="local", choices=["local", "ray"])
+    c.add_argument("--engine", default="local", choices=["local", "ray"],
+                   help="local processes, or Ray (pip install 'qpforce[ray]')")
     c.add_argument("--rerun-errors", action="store_true", help="run cells that raised again")
     c.add_argument("--no-report", action="store_true", help="only the results table")
     _add_conditions(c)
     c.set_defaults(func=_cmd_compare)
-    ps = sub.add_parser("push-study", help="largest push survived against direction (polar)")
-    ps.add_argument("--scenario", default="squat")
-    ps.add_argument("--distributors", default="pinv,qp-pyramid/daqp")
-    ps.add_argument("--directions", type=int, default=8)
+    ps = _subcommand(sub, "push-study", help="largest push survived against direction (polar)")
+    ps.add_argument("--scenario", default="squat", help="scenario to push")
+    ps.add_argument("--distributors", default="pinv,qp-pyramid/daqp",
+                    help="comma-separated distributor names")
+    ps.add_argument("--directions", type=int, default=8,
+                    help="push directions, evenly spaced from +x")
     ps.add_argument("--max-force", type=float, default=1500.0, help="upper bound [N]")
     ps.add_argument("--push-time", type=float, default=3.0, help="push start [s]")
     ps.add_argument("--push-duration", type=float, default=0.1, help="[s]")
@@ -331,7 +361,7 @@ def build_parser() -> argparse.ArgumentParser:
     ps.add_argument("--push-times", metavar="S,S,...",
                     help="push starts of the survival grid [s] (default: --push-time)")
     ps.add_argument("--jobs", type=int, default=1, help="runs at once (processes)")
-    ps.add_argument("--out", default="runs/push-study")
+    ps.add_argument("--out", default="runs/push-study", help="output directory")
     _add_conditions(ps)
     ps.set_defaults(func=_cmd_push_study)
     return parser

@@ -9,6 +9,7 @@ analysis the measured contact forces and ZMP.
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass
 
 import mujoco
@@ -19,6 +20,18 @@ from .errors import ConfigError
 from .ground import CornerSpringContact
 from .robots.spec import RobotModel
 from .state import RobotState, mujoco_to_pinocchio, pinocchio_to_mujoco
+
+MUJOCO_LOGGER = logging.getLogger("qpforce.mujoco")
+
+
+def _forward_mujoco_warning(message: str) -> None:
+    """MuJoCo's warnings go to the ``qpforce.mujoco`` logger instead of a MUJOCO_LOG.TXT in
+    the working directory (a diverged run is reported by :attr:`MujocoPlant.diverged`)."""
+    MUJOCO_LOGGER.warning("MuJoCo: %s", message.strip())
+
+
+if mujoco.get_mju_user_warning() is None:  # leave a handler the user installed alone
+    mujoco.set_mju_user_warning(_forward_mujoco_warning)
 
 
 @dataclass(frozen=True)

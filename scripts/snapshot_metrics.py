@@ -70,7 +70,7 @@ def _diff(a, b, path: str, tol: float, out: list[str]) -> None:
             else:
                 _diff(a[key], b[key], f"{path}/{key}", tol, out)
     elif isinstance(a, list) and isinstance(b, list) and len(a) == len(b):
-        for i, (x, y) in enumerate(zip(a, b)):
+        for i, (x, y) in enumerate(zip(a, b, strict=True)):
             _diff(x, y, f"{path}[{i}]", tol, out)
     elif isinstance(a, (int, float)) and isinstance(b, (int, float)) \
             and not isinstance(a, bool) and not isinstance(b, bool):

@@ -123,3 +123,24 @@ def test_unknown_conditions_are_refused(tmp_path, capsys):
         with pytest.raises(SystemExit):
             main([*command, "--conditions", "moon", "--out", str(tmp_path)])
     assert "invalid choice: 'moon'" in capsys.readouterr().err
+
+
+def test_help_shows_the_defaults(capsys, monkeypatch):
+    """Every subcommand's --help states the defaults a user would otherwise have to guess:
+    the scenarios' durations, the output folders, the distributor."""
+    import pytest
+
+    from qpforce.cli import main
+    from qpforce.scenarios import available, make_scenario
+
+    monkeypatch.setenv("COLUMNS", "400")  # no line wrapping inside the names
+    with pytest.raises(SystemExit):
+        main(["run", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    for name in available():
+        assert f"{name} {make_scenario(name).config.duration_s:g} s" in text, name
+    assert "(default: runs/latest)" in text and "(default: pinv)" in text
+    for command, folder in (("compare", "runs/compare"), ("push-study", "runs/push-study")):
+        with pytest.raises(SystemExit):
+            main([command, "--help"])
+        assert f"(default: {folder})" in " ".join(capsys.readouterr().out.split()), command

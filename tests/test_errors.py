@@ -137,3 +137,42 @@ def test_a_diverging_simulation_counts_as_a_fall(model1):
     assert log.n == int(round(log.fall_time_s / log.dt_s))  # nothing logged after the reset
     assert all(np.all(np.isfinite(v)) for k, v in log.series.items()
                if k not in ("floating_position", "floating_reference", "zmp_measured"))
+
+
+def test_mujoco_warnings_reach_the_logger_not_a_file(model1, tmp_path, monkeypatch, caplog):
+    """MuJoCo writes its warnings to MUJOCO_LOG.TXT in the working directory unless a handler
+    is installed; qpforce's goes to the ``qpforce.mujoco`` logger."""
+    from qpforce import simulate, solvers
+    from qpforce.plant import Push
+    from qpforce.scenarios import make_scenario
+
+    monkeypatch.chdir(tmp_path)
+    with caplog.at_level("WARNING", logger="qpforce.mujoco"):
+        simulate(model1, make_scenario("squat"), solvers.make("pinv"), 0.2,
+                 pushes=[Push(0.05, (1e30, 0.0, 0.0), 0.01)])
+    assert not (tmp_path / "MUJOCO_LOG.TXT").exists()
+    assert any("unstable" in r.getMessage() for r in caplog.records)
+
+
+def test_unknown_scenario_setting_lists_the_valid_ones(tmp_path, capsys):
+    from qpforce.cli import main
+
+    assert main(["run", "squat", "--set", "foo=1", "--duration", "0.01", "--quiet",
+                 "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert "has no setting 'foo'" in err and "squat_amplitude_m" in err
+    assert "__init__" not in err and "keyword argument" not in err
+
+
+def test_missing_robot_files_are_named_as_given(tmp_path, capsys):
+    from qpforce.cli import main
+
+    missing = tmp_path / "missing.xml"
+    assert main(["run", "squat", "--robot", str(missing), "--duration", "0.01", "--quiet",
+                 "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert f"robot model not found: {missing}" in err and ".qpforce.toml" not in err
+    missing.write_text("<mujoco/>")
+    assert main(["run", "squat", "--robot", str(missing), "--duration", "0.01", "--quiet",
+                 "--out", str(tmp_path)]) == 2
+    assert "missing.qpforce.toml" in capsys.readouterr().err

@@ -218,3 +218,32 @@ def test_recorded_squat_perturbed_solves_without_failure(recorded_squat, name):
         assert out.status != DistributionStatus.FAILED, (k, out.info)
         _check_constraints(problem, out.forces_in_world,
                            "cone" if name == "socp-cone" else "pyramid")
+
+
+def test_moment_scale_trades_moment_for_force():
+    """With the ZMP asked for far outside the feet the wrench cannot be met; the moment scale
+    l weighs |M - M_d|^2 / l^2 against |F - F_d|^2. Checked from the returned forces (net
+    force and moment summed here, not taken from the solver): a larger l keeps the net force
+    nearer the request and gives up more moment, an unconstrained problem is unaffected."""
+    points = double_support()
+    problem = ContactProblem(points, COM, [0.0, 0.0, 736.0], np.zeros(3), np.array([0.0, 0.3]))
+    force_error, moment_error = [], []
+    for scale in (0.1, 1.0, 3.0):
+        d = solvers.make("qp-unilateral/daqp", moment_scale_m=scale).distribute(problem)
+        f = d.forces_in_world
+        assert np.all(f[:, 2] >= -1e-7)
+        net = f.sum(axis=0)
+        moment = np.cross(points - COM, f).sum(axis=0)
+        wanted_moment = np.cross([0.0, 0.3, 0.0] - COM, [0.0, 0.0, 736.0])  # M through the ZMP
+        force_error.append(np.linalg.norm(net - [0.0, 0.0, 736.0]))
+        moment_error.append(np.linalg.norm(moment - wanted_moment))
+    assert force_error[0] > force_error[1] > force_error[2]
+    assert moment_error[0] < moment_error[1] < moment_error[2]
+    assert force_error[0] > 100.0 and force_error[2] < 0.05 * 736.0  # 176 N vs 12 N here
+    ref = solvers.make("pinv").distribute(interior_problem()).forces_in_world
+    for scale in (0.1, 1.0, 3.0):
+        d = solvers.make("qp-unilateral/daqp", moment_scale_m=scale).distribute(
+            interior_problem())
+        assert np.abs(d.forces_in_world - ref).max() <= 1e-6 * np.abs(ref).max()
+    with pytest.raises(InvalidOptionError, match="moment_scale_m"):
+        solvers.make("qp-pyramid/daqp", moment_scale_m=0.0)

@@ -139,9 +139,17 @@ def _faces(table: dict, kind: str, need_sagittal: bool) -> list[ContactFace]:
 def load_description(path: str | Path) -> RobotSpec:
     """Read a description (see the module docstring), build its plant MJCF, return the spec."""
     desc_file = description_path(path)
-    if not desc_file.is_file():
-        raise ModelError(f"robot description not found: {desc_file} (see qpforce.robots."
-                         f"description for its keys)")
+    if desc_file != Path(path):  # a model file given: it must exist, its sidecar beside it
+        if not Path(path).is_file():
+            raise ModelError(f"robot model not found: {path} (give a robot name, a "
+                             f"ROBOT.toml description, or an existing .xml/.urdf model)")
+        if not desc_file.is_file():
+            raise ModelError(f"model {path} has no qpforce description beside it: write "
+                             f"{desc_file} (its keys: docs/robots.md, qpforce.robots."
+                             f"description) or pass a ROBOT.toml with --robot")
+    elif not desc_file.is_file():
+        raise ModelError(f"robot description not found: {desc_file} (its keys: "
+                         f"docs/robots.md, qpforce.robots.description)")
     try:
         desc = tomllib.loads(desc_file.read_text())
     except tomllib.TOMLDecodeError as exc:

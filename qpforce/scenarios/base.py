@@ -82,6 +82,7 @@ def make_scenario(name: str, **config) -> Scenario:
         if "." in key:
             head, _, rest = key.partition(".")
             nested.setdefault(head, {})[rest] = value
+    _check_setting_names(name, factory, flat)
     try:
         if nested:  # "swc.stride_m": a field of a nested settings dataclass
             base = factory(**flat)
@@ -90,6 +91,22 @@ def make_scenario(name: str, **config) -> Scenario:
         return factory(**flat)
     except TypeError as exc:
         raise ConfigError(f"scenario {name!r}: {exc}") from None
+
+
+def _check_setting_names(name: str, factory: Callable[..., Scenario], flat: dict) -> None:
+    """A :class:`ConfigError` listing the scenario's settings when a key is not one."""
+    import dataclasses
+
+    if not flat:
+        return
+    config = getattr(factory(), "config", None)
+    if config is None or not dataclasses.is_dataclass(config):
+        return
+    fields = [f.name for f in dataclasses.fields(config)]
+    unknown = [k for k in flat if k not in fields]
+    if unknown:
+        raise ConfigError(f"scenario {name!r} has no setting {unknown[0]!r}; its settings: "
+                          f"{', '.join(fields)}")
 
 
 def _replace_nested(name: str, scenario: Scenario, head: str, sub: dict):

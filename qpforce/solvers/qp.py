@@ -53,7 +53,9 @@ class QPDistributor:
 
     Options (validated): ``solver`` (backend name), ``mu`` (overrides the problem's),
     ``faces``, ``pyramid`` ("inner"/"outer"), ``torque_limits``, ``hard_wrench``,
-    ``wrench_weight``, ``min_normal_force_N``, ``max_iter``, ``time_limit_s``, ``eps_abs``,
+    ``wrench_weight``, ``moment_scale_m`` (the length l that weighs a moment error M against a
+    force error: |F - F_d|^2 + |M - M_d|^2 / l^2; larger l gives the force priority),
+    ``min_normal_force_N``, ``max_iter``, ``time_limit_s``, ``eps_abs``,
     ``accept_tolerance`` (largest constraint violation, relative to |F|, still accepted and
     cleaned up; beyond it the solve is FAILED), ``warm_start``.
     """
@@ -61,7 +63,8 @@ class QPDistributor:
     def __init__(self, kind: str, solver: str | None = None, mu: float | None = None,
                  faces: int = 4, pyramid: str = "inner", torque_limits: bool = False,
                  hard_wrench: bool = False, wrench_weight: float = 1e4,
-                 min_normal_force_N: float | None = None, max_iter: int = 500,
+                 moment_scale_m: float = 0.1, min_normal_force_N: float | None = None,
+                 max_iter: int = 500,
                  time_limit_s: float = 0.005, eps_abs: float = 1e-9,
                  accept_tolerance: float = 1e-4, warm_start: bool = True):
         cones = kind == "cone"
@@ -75,7 +78,7 @@ class QPDistributor:
             if not isinstance(value, (int, float)) or not np.isfinite(value) or value <= 0:
                 raise InvalidOptionError(f"{key} must be a number > 0, got {value!r}")
         self.options = FormulationOptions(kind, faces, pyramid, bool(torque_limits),
-                                          bool(hard_wrench), wrench_weight, 0.1, mu,
+                                          bool(hard_wrench), wrench_weight, moment_scale_m, mu,
                                           min_normal_force_N)
         self.settings = SolverSettings(max_iter, time_limit_s, eps_abs, warm_start)
         self.backend = make_backend(solver, self.settings, cones=cones)
