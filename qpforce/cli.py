@@ -196,10 +196,12 @@ def _cmd_push_study(args: argparse.Namespace) -> int:
                       settings=tuple(_parse_settings(args.set).items()),
                       forces_N=_float_list("--forces", args.forces),
                       push_times_s=_float_list("--push-times", args.push_times), jobs=args.jobs,
-                      conditions=args.conditions)
+                      conditions=args.conditions,
+                      distributor_options=tuple(
+                          _parse_settings(args.distributor_option).items()))
     scenarios.make_scenario(study.scenario, **dict(study.settings))  # fail fast on a typo
     for name in study.distributors:
-        solvers.make(name)
+        solvers.make(name, **dict(study.distributor_options))
     result = run_push_study(study, args.out)
     print(format_table(result))
     print(f"wrote {Path(args.out) / 'push_study.json'}, {Path(args.out) / 'push_study.png'}")
@@ -362,6 +364,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="push starts of the survival grid [s] (default: --push-time)")
     ps.add_argument("--jobs", type=int, default=1, help="runs at once (processes)")
     ps.add_argument("--out", default="runs/push-study", help="output directory")
+    ps.add_argument("--distributor-option", action="append", default=[], metavar="KEY=VALUE",
+                    help="an option given to every distributor of the study, e.g. "
+                         "moment_scale_m=0.8")
     _add_conditions(ps)
     ps.set_defaults(func=_cmd_push_study)
     return parser

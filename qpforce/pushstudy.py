@@ -44,6 +44,7 @@ class PushStudy:
     push_times_s: tuple[float, ...] = ()
     jobs: int = 1
     conditions: str = "realistic"
+    distributor_options: tuple[tuple[str, object], ...] = ()  # given to every distributor
 
     def __post_init__(self) -> None:
         from .conditions import make_conditions
@@ -77,7 +78,8 @@ def survives(study: PushStudy, distributor: str, force: np.ndarray,
     start = study.push_time_s if push_time_s is None else push_time_s
     push = Push(start, (float(force[0]), float(force[1]), 0.0), study.push_duration_s)
     log = simulate(robots.load(study.robot), make_scenario(study.scenario, **dict(study.settings)),
-                   solvers.make(distributor), start + study.settle_s,
+                   solvers.make(distributor, **dict(study.distributor_options)),
+                   start + study.settle_s,
                    ControllerConfig(gains=GAIN_PRESETS[study.gains]), [push],
                    conditions=study.conditions)
     return not log.fell

@@ -144,3 +144,28 @@ def test_help_shows_the_defaults(capsys, monkeypatch):
         with pytest.raises(SystemExit):
             main([command, "--help"])
         assert f"(default: {folder})" in " ".join(capsys.readouterr().out.split()), command
+
+
+def test_push_study_passes_distributor_options(tmp_path, capsys):
+    """--distributor-option reaches every distributor of the study (checked by an option the
+    distributor rejects) and is recorded in push_study.json."""
+    import numpy as np
+    import pytest
+
+    from qpforce.cli import main
+    from qpforce.errors import InvalidOptionError
+    from qpforce.pushstudy import PushStudy, run_push_study, survives
+
+    bad = PushStudy("squat", ("qp-unilateral/daqp",), distributor_options=(("faces", 2),))
+    with pytest.raises(InvalidOptionError, match="faces"):
+        survives(bad, "qp-unilateral/daqp", np.zeros(2))
+    assert main(["push-study", "--distributors", "pinv", "--distributor-option",
+                 "moment_scale_m=1", "--out", str(tmp_path)]) == 2
+    assert "moment_scale_m" in capsys.readouterr().err
+    study = PushStudy("squat", ("qp-unilateral/daqp",), n_directions=1, settle_s=0.3,
+                      push_time_s=0.2, forces_N=(50.0,),
+                      distributor_options=(("moment_scale_m", 0.8),))
+    result = run_push_study(study, tmp_path, progress=False)
+    assert result["survival_fraction"]["qp-unilateral/daqp"] == [[1.0]]
+    saved = json.loads((tmp_path / "push_study.json").read_text())
+    assert saved["study"]["distributor_options"] == [["moment_scale_m", 0.8]]
