@@ -12,20 +12,26 @@ import os as _os
 import sys as _sys
 
 # MuJoCo picks its OpenGL backend when it is first imported: render offscreen with EGL on a
-# Linux machine without a display unless the user chose (qpforce.video, --video).
+# Linux machine without a display unless the user chose (qpforce.sim.video, --video).
 if _sys.platform.startswith("linux") and not _os.environ.get("DISPLAY") \
         and not _os.environ.get("WAYLAND_DISPLAY"):
     _os.environ.setdefault("MUJOCO_GL", "egl")
 
-from . import comparisons, conditions, metrics, placement, robots, scenarios, solvers
-from .conditions import PlantConditions, make_conditions
-from .contacts import SupportPolygon, convex_hull_indices
-from .controller import (
+from . import analysis, comparisons, control, robots, scenarios, sim, solvers
+from .analysis import energy, metrics, plots
+from .analysis.metrics import compute_metrics
+from .control import placement
+from .control.balance import (
     BalanceController,
     BalanceReference,
     ControllerConfig,
     ControlOutput,
 )
+from .control.gains import GAIN_PRESETS, PAPER_GAINS, STIFF_GAINS, BalanceGains, PDGains
+from .control.kinematics import Kinematics
+from .control.placement import CapturePointPlacement, MirrorPlacement, make_placement
+from .control.state import RobotState, mujoco_to_pinocchio, pinocchio_to_mujoco
+from .control.torque import TorqueLayer
 from .errors import (
     ConfigError,
     InvalidOptionError,
@@ -36,15 +42,13 @@ from .errors import (
     UnknownNameError,
     ZMPOutsideSupportError,
 )
-from .gains import GAIN_PRESETS, PAPER_GAINS, STIFF_GAINS, BalanceGains, PDGains
-from .ground import CornerSpringGround
-from .kinematics import Kinematics
-from .placement import CapturePointPlacement, MirrorPlacement, make_placement
-from .plant import MujocoPlant, Push
-from .simulation import SimulationLog, simulate
+from .sim import conditions
+from .sim.conditions import PlantConditions, make_conditions
+from .sim.ground import CornerSpringGround
+from .sim.loop import SimulationLog, simulate
+from .sim.plant import MujocoPlant, Push
 from .solvers import ContactProblem, Distribution, DistributionStatus
-from .state import RobotState, mujoco_to_pinocchio, pinocchio_to_mujoco
-from .torque import TorqueLayer
+from .solvers.support import SupportPolygon, convex_hull_indices
 
 __version__ = "0.1.0"
 
@@ -57,7 +61,7 @@ __all__ = [
     "QPForceError", "RobotState",
     "SimulationLog", "SolverError", "SupportPolygon", "TorqueLayer", "UnknownNameError",
     "ZMPOutsideSupportError", "convex_hull_indices", "mujoco_to_pinocchio",
-    "comparisons", "conditions", "make_conditions", "make_placement", "metrics",
-    "pinocchio_to_mujoco", "placement", "robots", "scenarios", "simulate",
-    "solvers",
+    "analysis", "comparisons", "compute_metrics", "conditions", "control", "energy",
+    "make_conditions", "make_placement", "metrics", "pinocchio_to_mujoco", "placement",
+    "plots", "robots", "scenarios", "sim", "simulate", "solvers",
 ]

@@ -9,18 +9,18 @@ import sys
 from dataclasses import replace
 from pathlib import Path
 
-from . import conditions as plant_conditions
 from . import robots, scenarios, solvers
-from .controller import ControllerConfig
+from .control.balance import ControllerConfig
+from .control.gains import GAIN_PRESETS
 from .errors import ConfigError, QPForceError
-from .gains import GAIN_PRESETS
-from .plant import Push
+from .sim import conditions as plant_conditions
+from .sim.plant import Push
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from .metrics import compute_metrics
-    from .plots import energy_figure, scenario_figure
-    from .simulation import simulate
+    from .analysis.metrics import compute_metrics
+    from .analysis.plots import energy_figure, scenario_figure
+    from .sim.loop import simulate
 
     scenario_opts = _parse_settings(args.set)
     if args.feedforward:
@@ -49,7 +49,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
               file=sys.stderr)
     video_config = None
     if args.video is not None:
-        from .video import VideoConfig
+        from .sim.video import VideoConfig
 
         width, _, height = args.video_size.partition("x")
         try:
@@ -149,7 +149,7 @@ def _cmd_scenarios(_: argparse.Namespace) -> int:
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
-    from .bench import DEFAULT_DISTRIBUTORS, format_table, run_bench, write_json
+    from .comparisons.bench import DEFAULT_DISTRIBUTORS, format_table, run_bench, write_json
 
     names = args.distributors.split(",") if args.distributors else list(DEFAULT_DISTRIBUTORS)
     result = run_bench(names, args.problems, args.duration, args.robot,
@@ -188,7 +188,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
 
 def _cmd_push_study(args: argparse.Namespace) -> int:
-    from .pushstudy import PushStudy, format_table, run_push_study
+    from .comparisons.push_study import PushStudy, format_table, run_push_study
 
     study = PushStudy(args.scenario, tuple(args.distributors.split(",")), args.directions,
                       args.max_force, args.push_time, args.push_duration, args.settle,

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from qpforce import ModelError, robots, simulate, solvers
-from qpforce.metrics import compute_metrics
+from qpforce.analysis.metrics import compute_metrics
 from qpforce.robots.spec import models_dir
 from qpforce.scenarios import make_scenario
 
@@ -84,7 +84,7 @@ def test_bad_descriptions_are_clear_errors(tmp_path, change, match):
 
 
 def test_missing_files_and_packages_are_clear_errors(tmp_path):
-    with pytest.raises(ModelError, match="description not found"):
+    with pytest.raises(ModelError, match="robot model not found: .*nothing.xml"):
         robots.load(str(tmp_path / "nothing.xml"))
     (tmp_path / "r.toml").write_text('model = "package:no-such-dist:x"\n' + MODEL1_DESCRIPTION)
     with pytest.raises(ModelError, match="pip install no-such-dist"):
@@ -127,4 +127,4 @@ def test_cli_runs_a_described_robot_and_reports_bad_ones(tmp_path, capsys):
     assert '"robot": "my_biped"' in (out / "metrics.json").read_text()
     assert main(["run", "squat", "--robot", str(tmp_path / "missing.xml"), "--duration",
                  "0.3", "--quiet", "--out", str(out)]) == 2
-    assert "description not found" in capsys.readouterr().err
+    assert "robot model not found" in capsys.readouterr().err

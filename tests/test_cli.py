@@ -56,7 +56,7 @@ def test_bench_json(tmp_path, capsys):
 
 
 def test_push_study_bisects(tmp_path):
-    from qpforce.pushstudy import PushStudy, largest_push, run_push_study
+    from qpforce.comparisons.push_study import PushStudy, largest_push, run_push_study
 
     study = PushStudy("squat", ("pinv",), n_directions=2, max_force_N=400.0, push_time_s=1.0,
                       settle_s=1.5, resolution_N=50.0, gains="stiff")
@@ -65,7 +65,7 @@ def test_push_study_bisects(tmp_path):
     assert 0 < backward < forward <= 400.0  # the heel is closer to the ankle than the toe
     assert (tmp_path / "push_study.png").stat().st_size > 5000
     # the bisection brackets the threshold: a bit more than the answer falls
-    from qpforce.pushstudy import survives
+    from qpforce.comparisons.push_study import survives
 
     assert survives(study, "pinv", np.array([-backward, 0.0]))
     assert not survives(study, "pinv", np.array([-(backward + 50.0), 0.0]))
@@ -76,7 +76,7 @@ def test_push_study_survival_grid(tmp_path, capsys):
     """The grid mode runs every (direction, force, push time) once, in two processes here:
     a 50 N push is survived at every phase, a 2000 N one at none (the squat's bisection above
     brackets its thresholds between those)."""
-    from qpforce.pushstudy import PushStudy, format_table, run_push_study
+    from qpforce.comparisons.push_study import PushStudy, format_table, run_push_study
 
     study = PushStudy("squat", ("pinv",), n_directions=2, push_duration_s=0.1, settle_s=1.0,
                       gains="stiff", forces_N=(50.0, 2000.0), push_times_s=(1.0, 1.05),
@@ -95,8 +95,8 @@ def test_push_study_survival_grid(tmp_path, capsys):
 
 
 def test_push_study_grid_errors(tmp_path, capsys):
+    from qpforce.comparisons.push_study import PushStudy
     from qpforce.errors import ConfigError
-    from qpforce.pushstudy import PushStudy
 
     for kwargs, match in [({"forces_N": (1000.0, -5.0)}, "forces_N"),
                           ({"forces_N": (float("nan"),)}, "forces_N"),
@@ -114,8 +114,8 @@ def test_push_study_grid_errors(tmp_path, capsys):
 
 
 def test_unknown_conditions_are_refused(tmp_path, capsys):
+    from qpforce.comparisons.push_study import PushStudy
     from qpforce.errors import UnknownNameError
-    from qpforce.pushstudy import PushStudy
 
     with pytest.raises(UnknownNameError, match="available: paper, realistic"):
         PushStudy("squat", conditions="moon")
@@ -153,8 +153,8 @@ def test_push_study_passes_distributor_options(tmp_path, capsys):
     import pytest
 
     from qpforce.cli import main
+    from qpforce.comparisons.push_study import PushStudy, run_push_study, survives
     from qpforce.errors import InvalidOptionError
-    from qpforce.pushstudy import PushStudy, run_push_study, survives
 
     bad = PushStudy("squat", ("qp-unilateral/daqp",), distributor_options=(("faces", 2),))
     with pytest.raises(InvalidOptionError, match="faces"):

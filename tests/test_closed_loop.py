@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from qpforce import ControllerConfig, Push, simulate, solvers
-from qpforce.energy import energy_budget
-from qpforce.metrics import compute_metrics
+from qpforce.analysis.energy import energy_budget
+from qpforce.analysis.metrics import compute_metrics
 from qpforce.scenarios import make_scenario
 
 
@@ -73,7 +73,7 @@ def _four_pushes(magnitude):
 
 @pytest.mark.parametrize("gains, magnitude", [("paper", 40.0), ("stiff", 100.0)])
 def test_squat_survives_pushes_in_four_directions(model1, gains, magnitude):
-    from qpforce.gains import GAIN_PRESETS
+    from qpforce.control.gains import GAIN_PRESETS
 
     log = simulate(model1, make_scenario("squat"), solvers.make("pinv"), duration_s=10.0,
                    base_config=ControllerConfig(gains=GAIN_PRESETS[gains]),

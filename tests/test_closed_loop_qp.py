@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from qpforce import ControllerConfig, Push, SolverError, simulate, solvers
-from qpforce.gains import STIFF_GAINS
-from qpforce.metrics import compute_metrics
+from qpforce.analysis.metrics import compute_metrics
+from qpforce.control.gains import STIFF_GAINS
 from qpforce.scenarios import make_scenario
 from qpforce.solvers import Distribution, DistributionStatus
 

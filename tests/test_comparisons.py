@@ -134,7 +134,7 @@ def test_tsid_baseline_row(tmp_path):
 
 
 def test_report_includes_a_push_study(tmp_path):
-    from qpforce.pushstudy import PushStudy, run_push_study
+    from qpforce.comparisons.push_study import PushStudy, run_push_study
 
     results = run(Grid(("squat",), ("pinv",), duration_s=SHORT), tmp_path, progress=False)
     study = PushStudy("squat", ("pinv",), n_directions=2, max_force_N=200.0, push_time_s=0.5,

@@ -5,8 +5,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from qpforce.contacts import SupportPolygon, convex_hull_indices
-from qpforce.zmp import truncate_to_support, zmp_of_wrench
+from qpforce.control.zmp import truncate_to_support, zmp_of_wrench
+from qpforce.solvers.support import SupportPolygon, convex_hull_indices
 
 SQUARE = np.array([[0, 0], [1, 0], [1, 1], [0, 1], [0.5, 0.5]], dtype=float)
 

@@ -127,8 +127,8 @@ def test_a_diverging_simulation_counts_as_a_fall(model1):
     """A push MuJoCo cannot integrate (1e30 N) makes it reset its state with a warning; the
     run is then a fall at that tick, not a robot standing again at the model's defaults."""
     from qpforce import simulate, solvers
-    from qpforce.plant import Push
     from qpforce.scenarios import make_scenario
+    from qpforce.sim.plant import Push
 
     log = simulate(model1, make_scenario("squat"), solvers.make("pinv"), 0.3,
                    pushes=[Push(0.05, (1e30, 0.0, 0.0), 0.01)])
@@ -143,8 +143,8 @@ def test_mujoco_warnings_reach_the_logger_not_a_file(model1, tmp_path, monkeypat
     """MuJoCo writes its warnings to MUJOCO_LOG.TXT in the working directory unless a handler
     is installed; qpforce's goes to the ``qpforce.mujoco`` logger."""
     from qpforce import simulate, solvers
-    from qpforce.plant import Push
     from qpforce.scenarios import make_scenario
+    from qpforce.sim.plant import Push
 
     monkeypatch.chdir(tmp_path)
     with caplog.at_level("WARNING", logger="qpforce.mujoco"):

@@ -14,13 +14,13 @@ from qpforce import (
     simulate,
     solvers,
 )
+from qpforce.analysis.metrics import compute_metrics
 from qpforce.cli import main
-from qpforce.conditions import PAPER, make_conditions
-from qpforce.controller import BalanceController
-from qpforce.ground import CornerSpringContact, CornerSpringGround
-from qpforce.metrics import compute_metrics
+from qpforce.control.balance import BalanceController
 from qpforce.robots.posture import standing_configuration
 from qpforce.scenarios import make_scenario
+from qpforce.sim.conditions import PAPER, make_conditions
+from qpforce.sim.ground import CornerSpringContact, CornerSpringGround
 
 G = 9.81
 
@@ -76,7 +76,7 @@ def test_standing_on_the_corners_the_ground_carries_the_weight(model1):
     plant = MujocoPlant(model1, conditions="paper")
     controller = BalanceController(model1, solvers.make("pinv"),
                                    ControllerConfig(clip_torques=False))
-    from qpforce.controller import BalanceReference
+    from qpforce.control.balance import BalanceReference
 
     plant.reset(standing_configuration(model1, 0.80))
     ref = BalanceReference(com_position=np.array([0.0, 0.0, 0.80]))

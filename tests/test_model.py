@@ -7,9 +7,9 @@ import pinocchio as pin
 import pytest
 
 from qpforce import robots
-from qpforce.kinematics import Kinematics
+from qpforce.control.kinematics import Kinematics
+from qpforce.control.state import mujoco_to_pinocchio, pinocchio_to_mujoco
 from qpforce.robots import standing_configuration
-from qpforce.state import mujoco_to_pinocchio, pinocchio_to_mujoco
 
 
 @pytest.fixture(scope="module")

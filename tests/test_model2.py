@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from qpforce import robots, simulate, solvers
-from qpforce.metrics import compute_metrics
+from qpforce.analysis.metrics import compute_metrics
 from qpforce.scenarios import make_scenario
 
 
@@ -66,8 +66,8 @@ class _HandReachSquat:
             ds * (centre + circle - self.start) + s * dcircle
 
     def reference(self, t):
-        from qpforce.floating import FloatingPointTarget
-        from qpforce.gains import PDGains
+        from qpforce.control.floating import FloatingPointTarget
+        from qpforce.control.gains import PDGains
 
         ref = self.inner.reference(t)
         pos, vel = self.target(t)

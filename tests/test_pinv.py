@@ -150,7 +150,7 @@ def test_random_contact_sets_reproduce_wrench(n, seed, fz, fx, fy, tau):
 def test_nonnegative_region_bounds_corner_forces():
     """Inside the admissible region every closed-form normal force is >= 0; outside some are
     negative (the corners would pull)."""
-    from qpforce.contacts import SupportPolygon
+    from qpforce.solvers.support import SupportPolygon
 
     pts = double_support()
     hull = SupportPolygon.from_points(pts)

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from qpforce import ConfigError, UnknownNameError
-from qpforce.placement import CapturePointPlacement, MirrorPlacement, make_placement
+from qpforce.control.placement import CapturePointPlacement, MirrorPlacement, make_placement
 from qpforce.scenarios import make_scenario
 
 OMEGA = np.sqrt(9.81 / 0.8)

@@ -198,7 +198,7 @@ def test_property_random_sets(seed, n, mu, fx, fy, fz):
 
 @pytest.fixture(scope="module")
 def recorded_squat():
-    from qpforce.bench import record_problems
+    from qpforce.comparisons.bench import record_problems
 
     return record_problems("squat", duration_s=1.0)
 

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from qpforce import simulate, solvers
-from qpforce.metrics import compute_metrics
+from qpforce.analysis.metrics import compute_metrics
 from qpforce.scenarios import make_scenario
 
 

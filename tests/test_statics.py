@@ -9,9 +9,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from qpforce.gaf import GRAVITY_MPS2
-from qpforce.kinematics import Kinematics
-from qpforce.torque import TorqueLayer
+from qpforce.control.gaf import GRAVITY_MPS2
+from qpforce.control.kinematics import Kinematics
+from qpforce.control.torque import TorqueLayer
 
 
 def _min_norm_forces(points, com, total):
@@ -124,8 +124,8 @@ def test_floating_point_acts_as_an_external_force_on_the_foot(model1, rng):
     """Eqs. 14, 15, 20: with F <- F + f_F and the moment (r_F - c) x f_F in the contact wrench,
     the controller's torques plus ground forces plus gravity are exactly f_F on the floating
     point: q'' = M^-1 J_F^T f_F at rest, nothing else moves."""
-    from qpforce.floating import FloatingPointTarget, floating_terms
-    from qpforce.gains import PDGains
+    from qpforce.control.floating import FloatingPointTarget, floating_terms
+    from qpforce.control.gains import PDGains
 
     q, kin, _, layer = _setup(model1, rng)
     v = np.zeros(model1.nv)

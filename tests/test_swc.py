@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 
 from qpforce import RobotState, simulate, solvers
-from qpforce.controller import BalanceController
-from qpforce.metrics import compute_metrics
+from qpforce.analysis.metrics import compute_metrics
+from qpforce.control.balance import BalanceController
+from qpforce.control.swc import SWCConfig, SymmetricWalkingController
 from qpforce.scenarios import make_scenario
-from qpforce.swc import SWCConfig, SymmetricWalkingController
 
 
 @pytest.fixture(scope="module")
@@ -119,7 +119,7 @@ def test_driven_walk_survives_a_lateral_push(model1, fy):
 
 
 def test_stride_grows_with_speed_between_its_bounds():
-    from qpforce.swc import SWCConfig, SymmetricWalkingController
+    from qpforce.control.swc import SWCConfig, SymmetricWalkingController
 
     swc = SymmetricWalkingController(None, SWCConfig(stride_m=0.2, stride_time_s=0.25,
                                                      max_stride_m=0.45))

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from qpforce import ConfigError, ControllerConfig, robots, simulate, solvers
-from qpforce.metrics import compute_metrics
+from qpforce.analysis.metrics import compute_metrics
 from qpforce.scenarios import make_scenario
 
 

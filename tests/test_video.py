@@ -7,7 +7,7 @@ import pytest
 
 from qpforce import simulate, solvers
 from qpforce.scenarios import make_scenario
-from qpforce.video import VideoConfig, VideoError
+from qpforce.sim.video import VideoConfig, VideoError
 
 imageio_ffmpeg = pytest.importorskip("imageio_ffmpeg")
 

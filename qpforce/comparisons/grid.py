@@ -12,7 +12,7 @@ import json
 from dataclasses import asdict, dataclass, field
 
 from ..errors import ConfigError
-from ..plant import Push
+from ..sim.plant import Push
 
 
 @dataclass(frozen=True)
@@ -29,7 +29,7 @@ class Cell:
         duration_s: None = the scenario's default.
         gains: gain preset name.
         robot: robot name.
-        conditions: simulation conditions (:mod:`qpforce.conditions`), ``realistic`` or
+        conditions: simulation conditions (:mod:`qpforce.sim.conditions`), ``realistic`` or
             ``paper``.
     """
 

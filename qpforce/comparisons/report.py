@@ -18,8 +18,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from ..gains import PAPER_GAINS  # noqa: E402
-from ..pushstudy import polar_figure  # noqa: E402
+from ..control.gains import PAPER_GAINS  # noqa: E402
+from .push_study import polar_figure  # noqa: E402
 from .runner import Results, atomic_write_text  # noqa: E402
 
 PAPER_REFERENCE = {

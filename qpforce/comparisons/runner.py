@@ -79,10 +79,10 @@ class _SeededScenario:
 def simulate_cell(cell: Cell, progress: bool = False):
     """The closed-loop log of one cell (qpforce controller, or the TSID baseline)."""
     from .. import robots, solvers
-    from ..controller import ControllerConfig
-    from ..gains import GAIN_PRESETS
+    from ..control.balance import ControllerConfig
+    from ..control.gains import GAIN_PRESETS
     from ..scenarios import make_scenario
-    from ..simulation import simulate
+    from ..sim.loop import simulate
 
     robot = robots.load(cell.robot)
     scenario = make_scenario(cell.scenario)
@@ -136,7 +136,7 @@ def row_from_metrics(cell: Cell, metrics: dict) -> dict:
 
 def run_cell(cell: Cell, out_dir: str, parallel_jobs: int = 1, engine: str = "local") -> dict:
     """Run one cell and write ``cells/<key>/`` (metrics.json, log.npz, result.json last)."""
-    from ..metrics import compute_metrics
+    from ..analysis.metrics import compute_metrics
 
     cell_dir = Path(out_dir) / "cells" / cell.key
     cell_dir.mkdir(parents=True, exist_ok=True)

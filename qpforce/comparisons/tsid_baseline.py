@@ -15,9 +15,9 @@ import time
 
 import numpy as np
 
-from ..controller import ControlOutput
+from ..control.balance import ControlOutput
+from ..control.kinematics import Kinematics
 from ..errors import ConfigError
-from ..kinematics import Kinematics
 from ..solvers.problem import DistributionStatus
 
 
@@ -30,7 +30,7 @@ def tsid_available() -> bool:
 
 
 class TSIDController:
-    """TSID as a drop-in controller for :func:`qpforce.simulation.simulate`."""
+    """TSID as a drop-in controller for :func:`qpforce.sim.loop.simulate`."""
 
     name = "tsid"
 
@@ -179,8 +179,8 @@ class TSIDController:
 
 def simulate_tsid(robot, scenario, duration_s, pushes, mass_scale: float = 1.0,
                   mu: float | None = None):
-    """:func:`qpforce.simulation.simulate` with the TSID controller."""
-    from ..simulation import simulate
+    """:func:`qpforce.sim.loop.simulate` with the TSID controller."""
+    from ..sim.loop import simulate
 
     q0, _ = scenario.initial_state(robot)
     controller = TSIDController(robot, q0)

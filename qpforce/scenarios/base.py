@@ -9,14 +9,14 @@ from typing import Protocol
 
 import numpy as np
 
-from ..controller import BalanceReference, ControllerConfig
+from ..control.balance import BalanceReference, ControllerConfig
 from ..errors import ConfigError, UnknownNameError
-from ..plant import Push
 from ..robots.spec import RobotModel
+from ..sim.plant import Push
 
 
 class Scenario(Protocol):
-    """What :func:`qpforce.simulation.simulate` needs from a scenario."""
+    """What :func:`qpforce.sim.loop.simulate` needs from a scenario."""
 
     name: str
     default_duration_s: float

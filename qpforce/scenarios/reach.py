@@ -15,9 +15,9 @@ from dataclasses import dataclass, replace
 import numpy as np
 import pinocchio as pin
 
-from ..controller import BOTH_FEET, BalanceReference, ControllerConfig
-from ..floating import FloatingPointTarget
-from ..gains import PDGains
+from ..control.balance import BOTH_FEET, BalanceReference, ControllerConfig
+from ..control.floating import FloatingPointTarget
+from ..control.gains import PDGains
 from ..robots.posture import standing_configuration
 from ..robots.spec import RobotModel
 from .base import ConfiguredScenario, ramped_sine, smoothstep, validate_config

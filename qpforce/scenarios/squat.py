@@ -10,8 +10,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..attitude import rotation_rpy
-from ..controller import BOTH_FEET, BalanceReference, ControllerConfig
+from ..control.attitude import rotation_rpy
+from ..control.balance import BOTH_FEET, BalanceReference, ControllerConfig
 from ..robots.posture import standing_configuration
 from ..robots.spec import RobotModel
 from .base import ConfiguredScenario, ramped_sine, validate_config

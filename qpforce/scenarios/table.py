@@ -17,9 +17,9 @@ from dataclasses import dataclass, replace
 import numpy as np
 import pinocchio as pin
 
-from ..controller import BalanceReference, ControllerConfig
+from ..control.balance import BalanceReference, ControllerConfig
+from ..control.gains import STIFF_GAINS, PDGains
 from ..errors import ConfigError
-from ..gains import STIFF_GAINS, PDGains
 from ..robots.posture import standing_configuration
 from ..robots.spec import RobotModel
 from .base import ConfiguredScenario, ramped_sine, smoothstep, validate_config

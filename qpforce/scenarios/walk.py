@@ -13,12 +13,12 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from ..controller import BalanceController, BalanceReference, ControllerConfig
-from ..gains import PDGains
-from ..plant import Push
+from ..control.balance import BalanceController, BalanceReference, ControllerConfig
+from ..control.gains import PDGains
+from ..control.swc import SWCConfig, SymmetricWalkingController
 from ..robots.posture import standing_configuration
 from ..robots.spec import RobotModel
-from ..swc import SWCConfig, SymmetricWalkingController
+from ..sim.plant import Push
 from .base import ConfiguredScenario, validate_config
 
 PAPER_DRIVEN_PUSHES = (
@@ -36,7 +36,7 @@ class WalkConfig:
         speed_mps: desired forward CoM speed (None: externally driven, no feedback).
         speed_gain_Ns_per_m: K_D of the CoM velocity feedback (speed-walk).
         speed_integral_gain_N_per_m: K_I of its integral term (0: proportional only), see
-            :meth:`~qpforce.swc.SymmetricWalkingController.speed_integral_force`.
+            :meth:`~qpforce.control.swc.SymmetricWalkingController.speed_integral_force`.
         pushes: (start [s], fx [N], fy [N]) on the base link, 0.1 s each.
         push_offset_s: every push of ``pushes`` starts this much later [s] (the same
             sequence at another gait phase).

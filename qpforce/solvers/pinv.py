@@ -24,10 +24,10 @@ import time
 
 import numpy as np
 
-from ..contacts import SupportPolygon, clip_polygon
 from ..errors import InvalidOptionError, InvalidProblemError, ZMPOutsideSupportError
 from .kernels import closed_form_into
 from .problem import COPLANAR_TOLERANCE_M, ContactProblem, Distribution, DistributionStatus
+from .support import SupportPolygon, clip_polygon
 
 
 def distribution_matrix(points_in_world: np.ndarray) -> np.ndarray:
@@ -141,7 +141,7 @@ class ClosedFormDistributor:
             raise ZMPOutsideSupportError(
                 f"requested ZMP ({zmp[0]:.4f}, {zmp[1]:.4f}) m lies {distance * 1e3:.2f} mm "
                 f"outside the support polygon; truncate it first "
-                f"(qpforce.zmp.truncate_to_support) or use a constrained QP distributor",
+                f"(qpforce.control.zmp.truncate_to_support) or use a constrained QP distributor",
                 zmp=zmp, vertices=polygon.vertices, distance_m=distance)
         m = problem.moment_about_com_in_world
         yaw = 0.0 if m is None else float(m[2])  # the ZMP fixes only the roll/pitch moment

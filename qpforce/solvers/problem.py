@@ -12,8 +12,8 @@ from functools import cached_property
 
 import numpy as np
 
-from ..contacts import SupportPolygon
 from ..errors import InvalidProblemError
+from .support import SupportPolygon
 
 COPLANAR_TOLERANCE_M = 0.02
 """Largest height difference between contact points still treated as one horizontal plane

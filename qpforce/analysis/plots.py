@@ -10,8 +10,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from ..sim.loop import SimulationLog  # noqa: E402
 from .energy import energy_budget  # noqa: E402
-from .simulation import SimulationLog  # noqa: E402
 
 
 def _push_markers(ax, log: SimulationLog) -> None:

@@ -24,7 +24,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from .errors import QPForceError
+from ..errors import QPForceError
 
 
 class VideoError(QPForceError, RuntimeError):
@@ -131,7 +131,7 @@ class _Observer:
 
 
 class VideoRecorder(_Observer):
-    """Observer of :func:`~qpforce.simulation.simulate` that writes an MP4 (H.264)."""
+    """Observer of :func:`~qpforce.sim.loop.simulate` that writes an MP4 (H.264)."""
 
     def __init__(self, path: str | Path, plant, robot, config: VideoConfig | None = None):
         super().__init__(plant, robot)

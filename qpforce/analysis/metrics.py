@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .simulation import SimulationLog
+from ..sim.loop import SimulationLog
 
 
 def timing_stats(values_us: np.ndarray) -> dict[str, float]:

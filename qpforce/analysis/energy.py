@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .simulation import SimulationLog
+from ..sim.loop import SimulationLog
 
 
 def energy_budget(log: SimulationLog) -> dict[str, np.ndarray]:

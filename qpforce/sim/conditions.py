@@ -6,14 +6,14 @@ far as the paper states it: "the self-collision between limbs and the joint angl
 disregarded" (no joint ranges; self-collision is off in both), no torque limits are stated
 (ideal motors, and the controller's torque layer does not clip either), and the ground is
 unilateral spring-dampers at the sole corners without a friction bound
-(:class:`~qpforce.ground.CornerSpringGround`).
+(:class:`~qpforce.sim.ground.CornerSpringGround`).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
-from .errors import UnknownNameError
+from ..errors import UnknownNameError
 from .ground import CornerSpringGround
 
 

@@ -16,13 +16,13 @@ import time
 
 import numpy as np
 
-from . import robots, solvers
-from .controller import BalanceController
-from .metrics import timing_stats
-from .plant import MujocoPlant, Push
-from .scenarios import make_scenario
-from .simulation import simulate
-from .solvers.problem import ContactProblem, DistributionStatus
+from .. import robots, solvers
+from ..analysis.metrics import timing_stats
+from ..control.balance import BalanceController
+from ..scenarios import make_scenario
+from ..sim.loop import simulate
+from ..sim.plant import MujocoPlant, Push
+from ..solvers.problem import ContactProblem, DistributionStatus
 
 DEFAULT_DISTRIBUTORS = ("pinv", "qp-unilateral/proxqp", "qp-pyramid/proxqp", "qp-pyramid/daqp",
                         "qp-pyramid/osqp", "socp-cone/clarabel")
@@ -132,7 +132,7 @@ def run_bench(distributors: list[str] | None = None, problems: str = "squat",
     elif problems == "random":
         seq = random_problems(int(duration_s * 1000))
     else:
-        from .errors import ConfigError
+        from ..errors import ConfigError
 
         raise ConfigError(f"unknown problem set {problems!r}; use 'squat' or 'random'")
     warm_problem_caches(seq)

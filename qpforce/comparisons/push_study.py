@@ -18,13 +18,13 @@ from pathlib import Path
 
 import numpy as np
 
-from . import robots, solvers
-from .controller import ControllerConfig
-from .errors import ConfigError
-from .gains import GAIN_PRESETS
-from .plant import Push
-from .scenarios import make_scenario
-from .simulation import simulate
+from .. import robots, solvers
+from ..control.balance import ControllerConfig
+from ..control.gains import GAIN_PRESETS
+from ..errors import ConfigError
+from ..scenarios import make_scenario
+from ..sim.loop import simulate
+from ..sim.plant import Push
 
 
 @dataclass(frozen=True)
@@ -47,7 +47,7 @@ class PushStudy:
     distributor_options: tuple[tuple[str, object], ...] = ()  # given to every distributor
 
     def __post_init__(self) -> None:
-        from .conditions import make_conditions
+        from ..sim.conditions import make_conditions
 
         make_conditions(self.conditions)  # a typed error for an unknown name
         if self.n_directions < 1:

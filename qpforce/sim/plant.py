@@ -2,7 +2,7 @@
 
 The plant loads the same MJCF as the controller's model and may differ from it on purpose
 (``mass_scale`` scales every body's mass and inertia, ``mu`` the ground friction, and
-``conditions`` the joint and torque limits and the ground model: :mod:`qpforce.conditions`).
+``conditions`` the joint and torque limits and the ground model: :mod:`qpforce.sim.conditions`).
 It exposes only what a real robot would: a :class:`RobotState`, contact flags, and for
 analysis the measured contact forces and ZMP.
 """
@@ -15,11 +15,11 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from ..control.state import RobotState, mujoco_to_pinocchio, pinocchio_to_mujoco
+from ..errors import ConfigError
+from ..robots.spec import RobotModel
 from .conditions import PlantConditions, make_conditions
-from .errors import ConfigError
 from .ground import CornerSpringContact
-from .robots.spec import RobotModel
-from .state import RobotState, mujoco_to_pinocchio, pinocchio_to_mujoco
 
 MUJOCO_LOGGER = logging.getLogger("qpforce.mujoco")
 

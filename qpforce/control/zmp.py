@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .contacts import SupportPolygon
+from ..solvers.support import SupportPolygon
 
 
 def zmp_of_wrench(com: np.ndarray, force: np.ndarray, moment: np.ndarray,

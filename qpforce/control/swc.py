@@ -9,7 +9,7 @@ support is exchanged when d_xy >= dbar_xy, the swing foot is down and the CoM mo
 P. Following docs/design.md (SWC geometry): P is the stance sole centre (not the truncated
 ZMP), d_xy is taken with the nominal lateral half-separation removed, the landing velocity is
 shaped, and the stance set is gated by contact. The horizontal placement is a strategy chosen
-by name (:mod:`qpforce.placement`; the paper's mirror law by default).
+by name (:mod:`qpforce.control.placement`; the paper's mirror law by default).
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .controller import BalanceController, BalanceReference
+from .balance import BalanceController, BalanceReference
 from .floating import FloatingPointTarget
 from .gaf import GRAVITY_MPS2
 from .gains import PDGains
@@ -61,7 +61,7 @@ class SWCConfig:
         compensate_swing_force: add the swing foot's interaction force to the GAF (eq. 15),
             so that the ground, not the CoM, supplies it.
         placement: the swing foot's horizontal placement law, by name
-            (:mod:`qpforce.placement`): ``mirror`` (the paper's eq. 22) or ``capture-point``
+            (:mod:`qpforce.control.placement`): ``mirror`` (the paper's eq. 22) or ``capture-point``
             (step adaptation: toward the capture point, within reach, legs not crossing).
         compensate_swing_moment: add the swing foot's interaction-force moment about the CoM
             to the contact moment (eq. 20 generalised). Off by default: the swing force is

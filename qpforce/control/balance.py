@@ -10,7 +10,7 @@ Per tick (1 kHz):
   5. contact forces from the pluggable distributor (eqs. 9-11, 16-18 for ``pinv``);
   6. torques tau = -sum J_Sj^T f_j - D q' + tau_a (eq. 12), tau_a = torso PD (eq. 24).
 
-The controller sees only a :class:`~qpforce.state.RobotState` and its own model, never the
+The controller sees only a :class:`~qpforce.control.state.RobotState` and its own model, never the
 simulator, so it can drive a plant whose model differs (``--plant-mass-scale``).
 """
 
@@ -21,18 +21,18 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..errors import ConfigError, QPForceError
+from ..robots.spec import RobotModel
+from ..solvers.formulation import clip_to_constraints, reference_forces
+from ..solvers.kernels import warm_up as warm_up_kernels
+from ..solvers.problem import ContactProblem, Distribution, DistributionStatus
+from ..solvers.registry import Distributor
+from ..solvers.support import SupportPolygon, SupportPolygonCache
 from .attitude import attitude_pd_moment
-from .contacts import SupportPolygon, SupportPolygonCache
-from .errors import ConfigError, QPForceError
 from .floating import FloatingPointTarget, FloatingTerms, floating_terms
 from .gaf import GRAVITY_MPS2, com_pd_force, desired_contact_force
 from .gains import PAPER_GAINS, BalanceGains
 from .kinematics import Kinematics
-from .robots.spec import RobotModel
-from .solvers.formulation import clip_to_constraints, reference_forces
-from .solvers.kernels import warm_up as warm_up_kernels
-from .solvers.problem import ContactProblem, Distribution, DistributionStatus
-from .solvers.registry import Distributor
 from .state import RobotState
 from .torque import TorqueLayer
 from .zmp import truncate_to_support
@@ -79,7 +79,7 @@ class ControllerConfig:
         contact_off_delay_s: see ``gate_with_contact_flags`` [s].
         clip_torques: clip the torques to the robot's actuator limits (and give those limits
             to distributors with ``torque_limits=True``); False for ideal actuators (the
-            paper's conditions, :mod:`qpforce.conditions`).
+            paper's conditions, :mod:`qpforce.sim.conditions`).
     """
 
     gains: BalanceGains = PAPER_GAINS

@@ -13,15 +13,15 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from .attitude import orientation_error, rpy_of
+from ..control.attitude import orientation_error, rpy_of
+from ..control.balance import BalanceController, ControllerConfig
+from ..errors import ConfigError
+from ..robots.spec import RobotModel
+from ..scenarios.base import Scenario
+from ..solvers.registry import Distributor
+from ..solvers.support import SupportPolygonCache
 from .conditions import PlantConditions, make_conditions
-from .contacts import SupportPolygonCache
-from .controller import BalanceController, ControllerConfig
-from .errors import ConfigError
 from .plant import MujocoPlant, Push
-from .robots.spec import RobotModel
-from .scenarios.base import Scenario
-from .solvers.registry import Distributor
 
 
 @dataclass
@@ -77,17 +77,17 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor,
              conditions: str | PlantConditions = "realistic") -> SimulationLog:
     """Run ``scenario`` with ``distributor`` on a MuJoCo plant of ``robot``.
 
-    ``conditions`` (:mod:`qpforce.conditions`): ``realistic``, the shipped model, or
+    ``conditions`` (:mod:`qpforce.sim.conditions`): ``realistic``, the shipped model, or
     ``paper``, Sec. V-A's simulator (no joint or torque limits, the torque layer not
     clipping either, spring-damper sole corners; ``mu`` then bounds the corners' friction).
 
-    ``video`` (a path) writes an MP4 with the Fig. 6 markers (:mod:`qpforce.video`,
-    ``video_config`` a :class:`~qpforce.video.VideoConfig`); ``viewer=True`` mirrors the run
+    ``video`` (a path) writes an MP4 with the Fig. 6 markers (:mod:`qpforce.sim.video`,
+    ``video_config`` a :class:`~qpforce.sim.video.VideoConfig`); ``viewer=True`` mirrors the run
     in MuJoCo's interactive viewer (needs a display).
 
     ``controller`` replaces the :class:`BalanceController` (e.g. the TSID baseline): any
     object with ``compute(state, reference) -> torques``, ``output`` (a ControlOutput) and
-    ``kin`` (a :class:`~qpforce.kinematics.Kinematics` updated by ``compute``).
+    ``kin`` (a :class:`~qpforce.control.kinematics.Kinematics` updated by ``compute``).
     """
     conditions = make_conditions(conditions).with_friction(mu)
     config = scenario.controller_config(base_config or ControllerConfig())

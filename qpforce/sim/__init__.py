@@ -1,0 +1,13 @@
+"""The simulated robot and the loop that runs a controller on it.
+
+``plant`` (MujocoPlant, Push), ``ground`` (the paper's corner spring-dampers), ``conditions``
+(realistic or the paper's simulator), ``loop`` (simulate, SimulationLog) and ``video``.
+"""
+
+from .conditions import PlantConditions, make_conditions
+from .ground import CornerSpringGround
+from .loop import SimulationLog, simulate
+from .plant import MujocoPlant, Push
+
+__all__ = ["CornerSpringGround", "MujocoPlant", "PlantConditions", "Push", "SimulationLog",
+           "make_conditions", "simulate"]
