@@ -72,6 +72,14 @@ for d in pinv qp-unilateral/daqp qp-pyramid/daqp; do
             --set push_offset_s=$s
     done
 done
+# the QP's moment scale (the length weighing moment against force errors) over the four shifts
+for l in 0.5 0.8 1.0 2.0 10; do
+    for s in 0 0.1 0.2 0.3; do
+        run "paper_driven_unilateral_l${l}_$s" driven-walk --conditions paper --duration 25 \
+            --distributor qp-unilateral/daqp --distributor-option moment_scale_m=$l \
+            --set push_offset_s=$s
+    done
+done
 qpforce push-study --scenario driven-walk --set pushes=none --conditions paper \
     --distributors pinv,qp-unilateral/daqp --forces 500,1000,1500 \
     --push-times 5.0,5.1,5.2,5.3 --settle 3 --jobs 2 --out "$OUT/push_grid_paper_driven" | tail -9

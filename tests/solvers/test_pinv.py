@@ -8,7 +8,7 @@ from hypothesis import strategies as st
 from qpforce import ContactProblem, ZMPOutsideSupportError, solvers
 from qpforce.solvers import distribution_matrix, moment_distribution_matrix, right_pseudo_inverse
 
-from .helpers import double_support
+from ..helpers import double_support
 
 PINV = solvers.make("pinv")
 

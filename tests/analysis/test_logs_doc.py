@@ -8,7 +8,7 @@ import numpy as np
 
 from qpforce.cli import main
 
-DOC = Path(__file__).resolve().parents[1] / "docs" / "logs.md"
+DOC = Path(__file__).resolve().parents[2] / "docs" / "logs.md"
 
 
 def test_every_log_array_and_metric_is_documented(tmp_path):

@@ -9,7 +9,7 @@ from qpforce import ContactProblem, DistributionStatus, InvalidOptionError, solv
 from qpforce.solvers.backends import available_backends
 from qpforce.solvers.formulation import ConstraintCache, build
 
-from .helpers import double_support
+from ..helpers import double_support
 
 QP_BACKENDS = [name for name, ok in available_backends().items() if ok]
 FAST = [b for b in ("proxqp", "daqp", "osqp") if b in QP_BACKENDS]

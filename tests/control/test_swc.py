@@ -180,9 +180,10 @@ def test_speed_walk_catches_a_push_from_the_front(model1):
     assert abs(m["mean_speed_mps"] - 1.0) <= 0.1, m["mean_speed_mps"]
 
 
-@pytest.mark.xfail(strict=True, reason="issue 4 acceptance not met: the paper's -1500 N push "
-                   "at 4 s is survived at 1 of 4 push phases with pinv, 2 of 4 with "
-                   "qp-unilateral/daqp (README, survival grids); this run falls at 5.9 s")
+@pytest.mark.xfail(strict=True, reason="Fig. 12 not reproduced on the realistic plant: the "
+                   "paper's -1500 N push at 4 s is survived at 1 of 4 push phases with pinv, "
+                   "2 of 4 with qp-unilateral/daqp (docs/results/walking.md, survival grids); "
+                   "this run falls at 5.9 s")
 def test_speed_walk_survives_the_paper_push_and_recovers_within_3s(model1):
     log = simulate(model1, make_scenario("speed-walk"), solvers.make("pinv"), 12.0)
     m = compute_metrics(log)
@@ -222,3 +223,23 @@ def test_the_speed_integral_learns_only_near_the_target_and_is_bounded(model1):
     for k in range(2001, 40001):  # long inside the band: clamped to 0.1 m g
         force = swc.speed_integral_force(state(k * 1e-3), want, np.array([0.85, 0.0]))
     assert force[0] == pytest.approx(0.1 * model1.mass_kg * 9.81)
+
+
+def test_paper_conditions_qp_with_com_height_moment_scale_survives_the_side_push(model1):
+    """The paper's sequence shifted by 0.2 s up to its side push (1500 N from the front, from
+    behind, then 1000 N from the left as the left foot lifts: the phase at which the
+    unilateral QP with its default weighting falls at 14.1 s). Weighing moment against force
+    errors by the CoM height (moment_scale_m = 0.8 m) the walk takes all three, the heading
+    back under 0.1 rad within 2 s of each; the contact forces stay unilateral."""
+    from qpforce.scenarios.walk import PAPER_DRIVEN_PUSHES
+
+    pushes = tuple((5.0 + 4.0 * i, fx, fy) for i, (fx, fy) in enumerate(PAPER_DRIVEN_PUSHES))
+    scenario = make_scenario("driven-walk", pushes=pushes[:3], push_offset_s=0.2)
+    log = simulate(model1, scenario, solvers.make("qp-unilateral/daqp", moment_scale_m=0.8),
+                   16.0, conditions="paper")
+    m = compute_metrics(log)
+    assert [p["force_N"][1] for p in m["pushes"]][-1] < -900.0  # from the left: towards -y
+    assert not m["fell"], m["fall_time_s"]
+    assert m["steps"] >= 30
+    assert all(r is not None and r < 2.0 for r in m["heading_recovery_s"])
+    assert log["site_forces_commanded"][:, :, 2].min() >= -1e-6

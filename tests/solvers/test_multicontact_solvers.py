@@ -7,7 +7,7 @@ from qpforce import ContactProblem, DistributionStatus, solvers
 from qpforce.solvers.backends import available_backends
 from qpforce.solvers.pinv import minimum_norm_forces
 
-from .helpers import double_support
+from ..helpers import double_support
 
 QP_BACKENDS = [name for name, ok in available_backends().items() if ok]
 COM = np.array([0.05, 0.0, 0.78])
