@@ -57,7 +57,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         except ValueError:
             raise ConfigError(f"--video-size must be WIDTHxHEIGHT, e.g. 640x480, got "
                               f"{args.video_size!r}") from None
-    log = simulate(robot, scenario, distributor, duration, config, pushes,
+    log = simulate(robot, scenario, distributor, duration, base_config=config, pushes=pushes,
                    plant_mass_scale=args.plant_mass_scale, mu=args.mu, progress=not args.quiet,
                    video=args.video, video_config=video_config, viewer=args.viewer,
                    conditions=args.conditions)

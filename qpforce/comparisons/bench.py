@@ -22,6 +22,7 @@ from ..control.balance import BalanceController
 from ..scenarios import make_scenario
 from ..sim.loop import simulate
 from ..sim.plant import MujocoPlant, Push
+from ..solvers.interface import Distributor, DistributorBase
 from ..solvers.problem import ContactProblem, DistributionStatus
 
 DEFAULT_DISTRIBUTORS = ("pinv", "qp-unilateral/proxqp", "qp-pyramid/proxqp", "qp-pyramid/daqp",
@@ -29,12 +30,14 @@ DEFAULT_DISTRIBUTORS = ("pinv", "qp-unilateral/proxqp", "qp-pyramid/proxqp", "qp
 FAST_PATHS = ("proxqp", "daqp", "osqp")
 
 
-class _Recorder:
+class _Recorder(DistributorBase):
     """Wraps a distributor and keeps a copy of every problem it is asked."""
 
-    def __init__(self, inner):
+    def __init__(self, inner: Distributor):
         self.inner = inner
         self.name = inner.name
+        self.needs_torque_map = inner.needs_torque_map
+        self.admissible_zmp_region = inner.admissible_zmp_region
         self.problems: list[ContactProblem] = []
 
     def distribute(self, problem):

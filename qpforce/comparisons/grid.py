@@ -91,4 +91,4 @@ class Grid:
 def _default_robot(scenario: str) -> str:
     from ..scenarios import make_scenario
 
-    return getattr(make_scenario(scenario), "default_robot", "model1")
+    return make_scenario(scenario).default_robot

@@ -80,7 +80,7 @@ def survives(study: PushStudy, distributor: str, force: np.ndarray,
     log = simulate(robots.load(study.robot), make_scenario(study.scenario, **dict(study.settings)),
                    solvers.make(distributor, **dict(study.distributor_options)),
                    start + study.settle_s,
-                   ControllerConfig(gains=GAIN_PRESETS[study.gains]), [push],
+                   base_config=ControllerConfig(gains=GAIN_PRESETS[study.gains]), pushes=[push],
                    conditions=study.conditions)
     return not log.fell
 

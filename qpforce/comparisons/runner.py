@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ConfigError
+from ..scenarios.base import Scenario
 from .grid import Cell, Grid
 
 RESULT_FILE = "result.json"
@@ -58,22 +59,42 @@ def _versions() -> dict:
             "hostname": socket.gethostname()}
 
 
-class _SeededScenario:
-    """A scenario whose initial velocities are perturbed by a seed."""
+class _SeededScenario(Scenario):
+    """A scenario whose initial velocities are perturbed by a seed; everything else is the
+    inner scenario's."""
 
-    def __init__(self, inner, seed: int):
-        self._inner = inner
+    def __init__(self, inner: Scenario, seed: int):
+        self.inner = inner
         self._rng = np.random.default_rng(seed)
-
-    def __getattr__(self, name):
-        return getattr(self._inner, name)
+        self.name, self.config = inner.name, inner.config
+        self.default_duration_s = inner.default_duration_s
+        self.default_robot = inner.default_robot
+        self.camera_azimuth_deg = inner.camera_azimuth_deg
 
     def initial_state(self, robot):
-        q, v = self._inner.initial_state(robot)
+        q, v = self.inner.initial_state(robot)
         v = v.copy()
         v[:3] += self._rng.normal(scale=0.02, size=3)
         v[6:] += self._rng.normal(scale=0.05, size=len(v) - 6)
         return q, v
+
+    def reference(self, time_s):
+        return self.inner.reference(time_s)
+
+    def controller_config(self, base):
+        return self.inner.controller_config(base)
+
+    def make_controller(self, robot, distributor, config):
+        return self.inner.make_controller(robot, distributor, config)
+
+    def scene_editor(self):
+        return self.inner.scene_editor()
+
+    def pushes(self):
+        return self.inner.pushes()
+
+    def describe(self):
+        return self.inner.describe()
 
 
 def simulate_cell(cell: Cell, progress: bool = False):
@@ -103,9 +124,9 @@ def simulate_cell(cell: Cell, progress: bool = False):
             raise ConfigError(f"the TSID baseline runs on the realistic plant only, not "
                               f"{cell.conditions!r}")
         return simulate_tsid(robot, scenario, cell.duration_s, pushes, mass_scale, cell.mu)
-    return simulate(robot, scenario, solvers.make(cell.distributor), cell.duration_s, config,
-                    pushes, plant_mass_scale=mass_scale, mu=cell.mu, progress=progress,
-                    conditions=cell.conditions)
+    return simulate(robot, scenario, solvers.make(cell.distributor), cell.duration_s,
+                    base_config=config, pushes=pushes, plant_mass_scale=mass_scale, mu=cell.mu,
+                    progress=progress, conditions=cell.conditions)
 
 
 def row_from_metrics(cell: Cell, metrics: dict) -> dict:

@@ -30,7 +30,8 @@ def tsid_available() -> bool:
 
 
 class TSIDController:
-    """TSID as a drop-in controller for :func:`qpforce.sim.loop.simulate`."""
+    """TSID as a drop-in controller for :func:`qpforce.sim.loop.simulate` (it implements
+    :class:`qpforce.control.interface.Controller`)."""
 
     name = "tsid"
 
@@ -84,8 +85,16 @@ class TSIDController:
         self.fallbacks = 0
         self.nonfinite_torques = 0
         self.output: ControlOutput | None = None
+        self.reference = None  # the reference of the last tick
         self.floating = None
+        self.com_stiffness_N_per_m = np.zeros(3)  # no CoM PD in the passivity sense
         self._limits = robot.torque_limits_Nm
+
+    def counters(self) -> dict[str, int]:
+        """The controller interface's counters (TSID has no fallback; torques are clipped to
+        the limits without counting)."""
+        return {"solver_failures": self.solver_failures, "fallbacks": self.fallbacks,
+                "nonfinite_torques": self.nonfinite_torques, "torque_saturations": 0}
 
     def _orientation_task(self, name: str, frame: str, kp: float, weight: float):
         tsid = self._tsid
@@ -113,6 +122,7 @@ class TSIDController:
     def compute(self, state, reference) -> np.ndarray:
         start = time.perf_counter()
         tsid = self._tsid
+        self.reference = reference
         self.kin.update(state.q, state.v)
         support = set(reference.support_groups)
         for group in list(self.active - support):  # lift-off: remove the rigid contact

@@ -23,17 +23,18 @@ import numpy as np
 
 from ..errors import ConfigError, QPForceError
 from ..robots.spec import RobotModel
-from ..solvers.formulation import clip_to_constraints, reference_forces
+from ..solvers.interface import Distributor
 from ..solvers.kernels import warm_up as warm_up_kernels
 from ..solvers.problem import ContactProblem, Distribution, DistributionStatus
-from ..solvers.registry import Distributor
 from ..solvers.support import SupportPolygon, SupportPolygonCache
 from .attitude import attitude_pd_moment
+from .fallback import FailureFallback
 from .floating import FloatingPointTarget, FloatingTerms, floating_terms
 from .gaf import GRAVITY_MPS2, com_pd_force, desired_contact_force
 from .gains import PAPER_GAINS, BalanceGains
 from .kinematics import Kinematics
 from .state import RobotState
+from .support import SupportSchedule, SupportScheduler
 from .torque import TorqueLayer
 from .zmp import truncate_to_support
 
@@ -137,7 +138,12 @@ class ControlOutput:
 
 
 class BalanceController:
-    """Hyon & Cheng's passivity-based full-body force controller for one robot."""
+    """Hyon & Cheng's passivity-based full-body force controller for one robot.
+
+    The tick (:meth:`compute`) is the pipeline of the module docstring; support scheduling
+    (:class:`~qpforce.control.support.SupportScheduler`) and the failure fallback
+    (:class:`~qpforce.control.fallback.FailureFallback`) are parts of their own.
+    """
 
     def __init__(self, robot: RobotModel, distributor: Distributor,
                  config: ControllerConfig | None = None):
@@ -149,46 +155,71 @@ class BalanceController:
         if not 0.0 < self.config.friction_margin <= 1.0:
             raise ConfigError(f"friction_margin must be in (0, 1], got "
                               f"{self.config.friction_margin!r}")
-        self._mu = self.config.friction_margin * self.config.mu
+        c = self.config
+        self._mu = c.friction_margin * c.mu
         warm_up_kernels()  # the compiled distribution kernels, before the first tick
         self.kin = Kinematics(robot)
-        self._torque_limits = robot.torque_limits_Nm if self.config.clip_torques \
+        self._torque_limits = robot.torque_limits_Nm if c.clip_torques \
             else np.full(robot.n_joints, np.inf)
         self.torque_layer = TorqueLayer(robot.damping_Nms, self._torque_limits, robot.nv)
-        g = self.config.gains
+        self._set_gains(c)
+        self._min_fz = c.min_normal_force_fraction * robot.mass_kg * GRAVITY_MPS2
+        self._active_cache: dict[tuple[str, ...], np.ndarray] = {}
+        self._polygons = SupportPolygonCache(c.zmp_margin_m, c.polygon_refresh_ticks,
+                                             distributor.admissible_zmp_region)
+        self.scheduler = SupportScheduler(c.gate_with_contact_flags, c.contact_off_delay_s,
+                                          c.transition_s)
+        self.fallback = FailureFallback(self._mu, c.min_point_normal_force_N, c.fallback_ticks)
+        self.nonfinite_torques = 0
+        self.output: ControlOutput | None = None
+        self._needs_torque_map = bool(distributor.needs_torque_map)
+        self.floating: FloatingTerms | None = None
+        self.reference: BalanceReference | None = None
+        self._normals: dict[str, tuple[float, float, float]] | None = None
+        self._normals_cache: dict[tuple, np.ndarray | None] = {}
+
+    def _set_gains(self, c: ControllerConfig) -> None:
+        g = c.gains
         self._com_kp, self._com_kd = g.com.kp_vector, g.com.kd_vector
-        if not self.config.horizontal_balance:
+        if not c.horizontal_balance:
             self._com_kp[:2] = 0.0
             self._com_kd[:2] = 0.0
         self._base_kp = np.zeros(3)
         self._base_kd = np.zeros(3)
-        if self.config.base_attitude:
+        if c.base_attitude:
             self._base_kp[:2] = g.base_attitude.kp_vector[:2]
             self._base_kd[:2] = g.base_attitude.kd_vector[:2]
-        if self.config.heading:
+        if c.heading:
             self._base_kp[2] = g.heading.kp_vector[2]
             self._base_kd[2] = g.heading.kd_vector[2]
         self._torso_kp, self._torso_kd = g.torso.kp_vector, g.torso.kd_vector
-        self._min_fz = self.config.min_normal_force_fraction * robot.mass_kg * GRAVITY_MPS2
-        self._active_cache: dict[tuple[str, ...], np.ndarray] = {}
-        self._polygons = SupportPolygonCache(
-            self.config.zmp_margin_m, self.config.polygon_refresh_ticks,
-            getattr(distributor, "admissible_zmp_region", None))
-        self._last_good: tuple[tuple[str, ...], np.ndarray] | None = None
-        self._ticks_since_good = 0
-        self.solver_failures = 0
-        self.fallbacks = 0
-        self.nonfinite_torques = 0
-        self.output: ControlOutput | None = None
-        self._needs_torque_map = bool(getattr(distributor, "needs_torque_map", False))
-        self._support: tuple[str, ...] | None = None
-        self._previous_support: tuple[str, ...] | None = None
-        self._switch_time = 0.0
-        self.floating: FloatingTerms | None = None
-        self.reference: BalanceReference | None = None
-        self._normals: dict[str, tuple[float, float, float]] | None = None
-        self._last_contact: dict[str, float] = {}
-        self._normals_cache: dict[tuple, np.ndarray | None] = {}
+        self._com_stiffness = self._com_kp.copy() if c.com_pd else np.zeros(3)
+
+    # -- the controller interface the simulation loop reads ------------------------------
+    @property
+    def name(self) -> str:
+        """The distributor's name (what a run is labelled by)."""
+        return self.distributor.name
+
+    @property
+    def com_stiffness_N_per_m(self) -> np.ndarray:  # noqa: N802 - the unit's capital N
+        """(3,) the CoM PD's stiffness in use (zero without the CoM PD) [N/m]."""
+        return self._com_stiffness
+
+    @property
+    def solver_failures(self) -> int:
+        return self.fallback.solver_failures
+
+    @property
+    def fallbacks(self) -> int:
+        return self.fallback.fallbacks
+
+    def counters(self) -> dict[str, int]:
+        """What went wrong, counted: failed distributions, ticks on a fallback, non-finite
+        torques replaced by damping, ticks with a torque clipped."""
+        return {"solver_failures": self.solver_failures, "fallbacks": self.fallbacks,
+                "nonfinite_torques": self.nonfinite_torques,
+                "torque_saturations": self.torque_layer.saturated}
 
     # -- helpers -------------------------------------------------------------------------
     def active_sites(self, groups: tuple[str, ...]) -> np.ndarray:
@@ -249,32 +280,12 @@ class BalanceController:
     def support_for(self, state: RobotState, reference: BalanceReference
                     ) -> tuple[tuple[str, ...], tuple[str, ...] | None, float]:
         """(support groups now, the previous ones while blending or None, blend fraction)."""
-        target = tuple(reference.support_groups)
-        if self.config.gate_with_contact_flags and state.contact_flags:
-            gated = tuple(g for g in target if self.in_contact(g, state))
-            target = gated or target
-        if self._support is None:
-            self._support = target
-        if target != self._support:
-            self._previous_support, self._support = self._support, target
-            self._switch_time = state.time_s
-        if self._previous_support is None or self.config.transition_s <= 0:
-            return self._support, None, 1.0
-        fraction = (state.time_s - self._switch_time) / self.config.transition_s
-        if fraction >= 1.0 or not self._previous_support or not self._support:
-            self._previous_support = None
-            return self._support, None, 1.0
-        return self._support, self._previous_support, max(fraction, 0.0)
+        schedule = self.scheduler.update(state, reference.support_groups)
+        return schedule.groups, schedule.previous, schedule.fraction
 
     def in_contact(self, group: str, state: RobotState) -> bool:
-        """Debounced contact state of ``group``: False only after its flag has been False for
-        ``contact_off_delay_s`` (call once per tick and group, with increasing times)."""
-        flag = state.contact_flags.get(group, True)
-        if flag:
-            self._last_contact[group] = state.time_s
-            return True
-        last = self._last_contact.get(group)
-        return last is not None and state.time_s - last < self.config.contact_off_delay_s
+        """Debounced contact state of ``group`` (:meth:`SupportScheduler.in_contact`)."""
+        return self.scheduler.in_contact(group, state)
 
     def compute(self, state: RobotState, reference: BalanceReference,
                 update_kinematics: bool = True) -> np.ndarray:
@@ -284,12 +295,29 @@ class BalanceController:
         an upper layer such as SWC)."""
         start = time.perf_counter()
         self.reference = reference  # what this tick was asked (an upper layer's, e.g. SWC's)
-        kin = self.kin
         if update_kinematics:
-            kin.update(state.q, state.v)
-        groups, previous, fraction = self.support_for(state, reference)
-        active = self.active_sites(groups)
+            self.kin.update(state.q, state.v)
+        schedule = self.scheduler.update(state, reference.support_groups)
         self._normals = reference.contact_normals
+        force, moment, tau_a = self._desired_wrench(state, reference)      # steps 2-3
+        active, forces, distribution, zmp, truncated = self._contact_forces(
+            schedule, force, moment, state, tau_a)                          # steps 4-5
+        tau = self.torque_layer.torques(self.kin.site_jacobians[active], self.kin.com_jacobian,
+                                        forces, state.v[6:], tau_a)        # step 6
+        if not np.all(np.isfinite(tau)):
+            self.nonfinite_torques += 1
+            tau = -self.robot.damping_Nms * np.nan_to_num(state.v[6:])
+            np.clip(tau, -self._torque_limits, self._torque_limits, out=tau)
+        self.output = ControlOutput(tau, force, moment, zmp, truncated, forces, active,
+                                    distribution.status, distribution.solve_time_s,
+                                    time.perf_counter() - start)
+        return tau
+
+    def _desired_wrench(self, state: RobotState, reference: BalanceReference
+                        ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(F (eqs. 13, 15, 23) [N], the moment about the CoM (eqs. 19-20 and the base
+        attitude) [N m], tau_a (eq. 24 and the floating points' torques) [N m])."""
+        kin = self.kin
         moment = self.base_moment(reference)
         if self.config.com_pd:
             f_u = com_pd_force(kin.com, kin.com_velocity, reference.com_position,
@@ -308,40 +336,37 @@ class BalanceController:
             self.robot.mass_kg, f_u,
             reference.com_acceleration if self.config.com_feedforward else None,
             floating_sum, self._min_fz)
-        if len(active):
-            points = kin.site_positions[active]
-            # while blending, keep the ZMP in the support both sets share
-            shared = groups if previous is None else tuple(g for g in groups if g in previous)
-            shared = shared or groups
-            shared_points = kin.site_positions[self.active_sites(shared)]
-            hull, polygon = self.support_polygon(shared, shared_points)
-            ground = float(points[:, 2].sum()) / len(points)
-            zmp, force, truncated = truncate_to_support(kin.com, force, moment, polygon, ground)
-            if shared != groups:
-                hull = SupportPolygon.from_points(points)
-            torque_terms = self._torque_terms(active, state.v[6:], tau_a) \
-                if self._needs_torque_map else None
-            distribution = self._distribute(groups, points, force, moment, zmp, hull,
-                                            torque_terms)
-            forces = distribution.forces_in_world
-            if previous is not None:
-                active, forces, distribution = self._blend(
-                    previous, active, forces, distribution, force, moment, zmp, fraction,
-                    state, tau_a)
-        else:
-            zmp, truncated = np.full(2, np.nan), False
+        return force, moment, tau_a
+
+    def _contact_forces(self, schedule: SupportSchedule, force: np.ndarray,
+                        moment: np.ndarray, state: RobotState, tau_a: np.ndarray):
+        """(active sites, their forces (alpha, 3) [N, world], the Distribution, the desired
+        ZMP, truncated?): the ZMP truncated to the support (footnote 2), F_xy with it, then
+        the distribution, blended with the previous support's while it changes."""
+        groups, previous = schedule.groups, schedule.previous
+        active = self.active_sites(groups)
+        if not len(active):
             distribution = Distribution(np.zeros((0, 3)))
-            forces = distribution.forces_in_world
-        tau = self.torque_layer.torques(kin.site_jacobians[active], kin.com_jacobian, forces,
-                                        state.v[6:], tau_a)
-        if not np.all(np.isfinite(tau)):
-            self.nonfinite_torques += 1
-            tau = -self.robot.damping_Nms * np.nan_to_num(state.v[6:])
-            np.clip(tau, -self._torque_limits, self._torque_limits, out=tau)
-        self.output = ControlOutput(tau, force, moment, zmp, truncated, forces, active,
-                                    distribution.status, distribution.solve_time_s,
-                                    time.perf_counter() - start)
-        return tau
+            return active, distribution.forces_in_world, distribution, np.full(2, np.nan), False
+        kin = self.kin
+        points = kin.site_positions[active]
+        # while blending, keep the ZMP in the support both sets share
+        shared = groups if previous is None else tuple(g for g in groups if g in previous)
+        shared = shared or groups
+        hull, polygon = self.support_polygon(shared, kin.site_positions[self.active_sites(shared)])
+        ground = float(points[:, 2].sum()) / len(points)
+        zmp, force, truncated = truncate_to_support(kin.com, force, moment, polygon, ground)
+        if shared != groups:
+            hull = SupportPolygon.from_points(points)
+        torque_terms = self._torque_terms(active, state.v[6:], tau_a) \
+            if self._needs_torque_map else None
+        distribution = self._distribute(groups, points, force, moment, zmp, hull, torque_terms)
+        forces = distribution.forces_in_world
+        if previous is not None:
+            active, forces, distribution = self._blend(
+                previous, active, forces, distribution, force, moment, zmp, schedule.fraction,
+                state, tau_a)
+        return active, forces, distribution, zmp, truncated
 
     def _blend(self, previous: tuple[str, ...], active: np.ndarray, forces: np.ndarray,
                distribution: Distribution, force: np.ndarray, moment: np.ndarray,
@@ -382,30 +407,11 @@ class BalanceController:
             torque_terms=torque_terms, normals_in_world=self.contact_normals(groups))
         try:
             result = self.distributor.distribute(problem)
-            if result.status in (DistributionStatus.OPTIMAL, DistributionStatus.INACCURATE) \
-                    and np.all(np.isfinite(result.forces_in_world)):
-                if remember:
-                    self._last_good = (groups, result.forces_in_world)
-                    self._ticks_since_good = 0
-                return result
-            self.solver_failures += 1
         except QPForceError:
-            self.solver_failures += 1
-        return self._fallback(groups, problem)
+            return self.fallback.replace(groups, problem)
+        if not self.fallback.usable(result):
+            return self.fallback.replace(groups, problem)
+        if remember:
+            self.fallback.remember(groups, result.forces_in_world)
+        return result
 
-    def _fallback(self, groups: tuple[str, ...], problem: ContactProblem) -> Distribution:
-        """Last good forces (same support, at most ``fallback_ticks``), else the closed form
-        on the truncated ZMP (minimum-norm wrench forces on non-flat contact sets; finite for
-        any contact set and F_z > 0), clipped to each contact's cone."""
-        self.fallbacks += 1
-        self._ticks_since_good += 1
-        if (self._last_good is not None and self._last_good[0] == groups
-                and self._ticks_since_good <= self.config.fallback_ticks):
-            return Distribution(self._last_good[1].copy(), DistributionStatus.FALLBACK)
-        forces = reference_forces(problem)
-        if not np.all(np.isfinite(forces)):
-            n = problem.n_points
-            forces = np.tile(problem.force_in_world / n, (n, 1))
-        forces = clip_to_constraints(forces, self._mu, self.config.min_point_normal_force_N,
-                                     problem.contact_frames)
-        return Distribution(forces, DistributionStatus.FALLBACK)

@@ -135,9 +135,40 @@ class SymmetricWalkingController:
         return np.clip(self.speed_integral_gain_N_per_m * self._speed_error_integral,
                        -limit, limit)
 
-    # delegate what simulate() reads
-    def __getattr__(self, name):
-        return getattr(self.balance, name)
+    # -- the controller interface (qpforce.control.interface.Controller) ------------------
+    @property
+    def name(self) -> str:
+        return self.balance.name
+
+    @property
+    def robot(self):
+        return self.balance.robot
+
+    @property
+    def kin(self):
+        return self.balance.kin
+
+    @property
+    def output(self):
+        return self.balance.output
+
+    @property
+    def reference(self):
+        """The reference of the last tick as the balance layer got it (with the swing
+        target), None before the first."""
+        return self.balance.reference
+
+    @property
+    def floating(self):
+        return self.balance.floating
+
+    @property
+    def com_stiffness_N_per_m(self) -> np.ndarray:  # noqa: N802 - the unit's capital N
+        return self.balance.com_stiffness_N_per_m
+
+    def counters(self) -> dict[str, int]:
+        """The balance layer's counters and the steps taken."""
+        return {**self.balance.counters(), "steps": int(self.steps)}
 
     @staticmethod
     def _lateral_signs(robot) -> dict[str, float]:

@@ -5,44 +5,60 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Protocol
 
 import numpy as np
 
-from ..control.balance import BalanceReference, ControllerConfig
+from ..control.balance import BalanceController, BalanceReference, ControllerConfig
+from ..control.interface import Controller
 from ..errors import ConfigError, UnknownNameError
 from ..robots.spec import RobotModel
 from ..sim.plant import Push
+from ..solvers.interface import Distributor
 
 
-class Scenario(Protocol):
-    """What :func:`qpforce.sim.loop.simulate` needs from a scenario."""
+class Scenario:
+    """One of the paper's experiments: the initial state, the references and the controller
+    settings that :func:`qpforce.sim.loop.simulate` runs.
 
-    name: str
-    default_duration_s: float
-
-    def initial_state(self, robot: RobotModel) -> tuple[np.ndarray, np.ndarray]: ...
-
-    def reference(self, time_s: float) -> BalanceReference: ...
-
-    def controller_config(self, base: ControllerConfig) -> ControllerConfig: ...
-
-    def pushes(self) -> list[Push]: ...
-
-    def describe(self) -> dict: ...
-
-
-class ConfiguredScenario:
-    """Shared behaviour of the shipped scenarios: ``self.name`` and a frozen ``self.config``
-    dataclass; no pushes unless overridden."""
+    A subclass sets ``name``, a frozen ``config`` dataclass and ``default_duration_s`` and
+    implements :meth:`initial_state` and :meth:`reference`; every other member has a
+    default here.
+    """
 
     name: str
     config: object
+    default_duration_s: float
+    default_robot: str = "model1"
+    camera_azimuth_deg: float | None = None
+    """The video camera's azimuth [deg] (None: the video's default)."""
+
+    def initial_state(self, robot: RobotModel) -> tuple[np.ndarray, np.ndarray]:
+        """(q, v) at t = 0 in pinocchio's layout."""
+        raise NotImplementedError
+
+    def reference(self, time_s: float) -> BalanceReference:
+        """The references at ``time_s`` [s]."""
+        raise NotImplementedError
+
+    def controller_config(self, base: ControllerConfig) -> ControllerConfig:
+        """The controller settings this scenario needs, from ``base``."""
+        return base
+
+    def make_controller(self, robot: RobotModel, distributor: Distributor,
+                        config: ControllerConfig) -> Controller:
+        """The controller to run (an upper layer over the balance controller for walking)."""
+        return BalanceController(robot, distributor, config)
+
+    def scene_editor(self) -> Callable | None:
+        """A callable editing the plant's ``mujoco.MjSpec`` (furniture), or None."""
+        return None
 
     def pushes(self) -> list[Push]:
+        """The scenario's own pushes."""
         return []
 
     def describe(self) -> dict:
+        """The settings, for metrics.json."""
         from dataclasses import asdict
 
         return {"name": self.name, **asdict(self.config)}
@@ -99,8 +115,8 @@ def _check_setting_names(name: str, factory: Callable[..., Scenario], flat: dict
 
     if not flat:
         return
-    config = getattr(factory(), "config", None)
-    if config is None or not dataclasses.is_dataclass(config):
+    config = factory().config
+    if not dataclasses.is_dataclass(config):
         return
     fields = [f.name for f in dataclasses.fields(config)]
     unknown = [k for k in flat if k not in fields]
@@ -112,7 +128,7 @@ def _check_setting_names(name: str, factory: Callable[..., Scenario], flat: dict
 def _replace_nested(name: str, scenario: Scenario, head: str, sub: dict):
     import dataclasses
 
-    current = getattr(getattr(scenario, "config", None), head, None)
+    current = getattr(scenario.config, head, None)
     if current is None or not dataclasses.is_dataclass(current):
         raise ConfigError(f"scenario {name!r} has no nested settings {head!r} (a dotted key "
                           f"names a field of a settings group, e.g. swc.stride_m)")

@@ -20,7 +20,7 @@ from ..control.floating import FloatingPointTarget
 from ..control.gains import PDGains
 from ..robots.posture import standing_configuration
 from ..robots.spec import RobotModel
-from .base import ConfiguredScenario, ramped_sine, smoothstep, validate_config
+from .base import Scenario, ramped_sine, smoothstep, validate_config
 
 
 @dataclass(frozen=True)
@@ -70,7 +70,7 @@ class ReachConfig:
         validate_config(self)
 
 
-class ReachScenario(ConfiguredScenario):
+class ReachScenario(Scenario):
     name = "reach"
 
     def __init__(self, **config):

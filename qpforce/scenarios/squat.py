@@ -14,7 +14,7 @@ from ..control.attitude import rotation_rpy
 from ..control.balance import BOTH_FEET, BalanceReference, ControllerConfig
 from ..robots.posture import standing_configuration
 from ..robots.spec import RobotModel
-from .base import ConfiguredScenario, ramped_sine, validate_config
+from .base import Scenario, ramped_sine, validate_config
 
 
 @dataclass(frozen=True)
@@ -51,7 +51,7 @@ class SquatConfig:
         validate_config(self)
 
 
-class SquatScenario(ConfiguredScenario):
+class SquatScenario(Scenario):
     name = "squat"
 
     def __init__(self, **config):

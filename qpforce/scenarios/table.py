@@ -22,7 +22,7 @@ from ..control.gains import STIFF_GAINS, PDGains
 from ..errors import ConfigError
 from ..robots.posture import standing_configuration
 from ..robots.spec import RobotModel
-from .base import ConfiguredScenario, ramped_sine, smoothstep, validate_config
+from .base import Scenario, ramped_sine, smoothstep, validate_config
 
 HANDS = ("left_hand", "right_hand")
 
@@ -102,7 +102,7 @@ def place_hands(robot: RobotModel, q: np.ndarray, targets: dict[str, np.ndarray]
     return q
 
 
-class TableLeanScenario(ConfiguredScenario):
+class TableLeanScenario(Scenario):
     name = "table-lean"
     default_robot = "model2"
     camera_azimuth_deg = 60.0  # video: from the side, the table does not hide the robot
@@ -139,6 +139,9 @@ class TableLeanScenario(ConfiguredScenario):
             data.oMf[robot.frame_id(s)].translation[0]
             for g in HANDS for s in robot.site_names[robot.group_slices[g]])
         return q, np.zeros(robot.nv)
+
+    def scene_editor(self):
+        return self.edit_scene
 
     def edit_scene(self, spec) -> None:
         """Add the table (a static box whose top is at the hands' contact sites)."""

@@ -19,7 +19,7 @@ from ..control.swc import SWCConfig, SymmetricWalkingController
 from ..robots.posture import standing_configuration
 from ..robots.spec import RobotModel
 from ..sim.plant import Push
-from .base import ConfiguredScenario, validate_config
+from .base import Scenario, validate_config
 
 PAPER_DRIVEN_PUSHES = (
     (-1500.0, 0.0), (1500.0, 0.0), (0.0, -1000.0), (0.0, 1000.0), (0.0, -500.0))
@@ -63,7 +63,7 @@ class WalkConfig:
         validate_config(self)
 
 
-class WalkScenario(ConfiguredScenario):
+class WalkScenario(Scenario):
     """SWC walking; ``name`` is ``driven-walk`` or ``speed-walk``."""
 
     def __init__(self, name: str = "driven-walk", **config):

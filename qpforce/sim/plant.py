@@ -75,24 +75,7 @@ class MujocoPlant:
             raise ConfigError(f"mass_scale must be > 0, got {mass_scale}")
         self.robot = robot
         self.conditions = make_conditions(conditions).with_friction(mu)
-        if scene is None:
-            self.model = mujoco.MjModel.from_xml_path(str(robot.spec.mjcf_path))
-        else:
-            spec = mujoco.MjSpec.from_file(str(robot.spec.mjcf_path))
-            scene(spec)
-            self.model = spec.compile()
-        self.model.opt.enableflags |= int(mujoco.mjtEnableBit.mjENBL_ENERGY)
-        if mass_scale != 1.0:
-            self.model.body_mass[1:] *= mass_scale
-            self.model.body_inertia[1:] *= mass_scale
-        if mu is not None:
-            if not np.isfinite(mu) or mu < 0:
-                raise ConfigError(f"mu must be >= 0, got {mu}")
-            self.model.geom_friction[:, 0] = mu
-        if not self.conditions.joint_limits:
-            self.model.jnt_limited[:] = 0
-        if not self.conditions.torque_limits:
-            self.model.actuator_ctrllimited[:] = 0
+        self.model = self._build_model(robot, mass_scale, mu, scene)
         self.dt = float(self.model.opt.timestep)
         self._floor = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, "floor")
         # actuator k drives joint robot.joint_names[k]: build the ctrl permutation
@@ -114,23 +97,7 @@ class MujocoPlant:
         self.ground: CornerSpringContact | None = None
         self._substeps = 1
         if self.conditions.ground is not None:
-            # the feet meet the floor through the corner springs only
-            feet = self._is_foot_body[self.model.geom_bodyid]
-            self.model.geom_contype[feet] = 0
-            self.model.geom_conaffinity[feet] = 0
-            corners = [name for g in robot.foot_groups
-                       for name in robot.site_names[robot.group_slices[g]]]
-            self._substeps = self.conditions.ground.substeps
-            self.model.opt.timestep = self.dt / self._substeps
-            self.ground = CornerSpringContact(
-                self.conditions.ground, self.model,
-                np.array([self.model.site(name).id for name in corners]))
-            self._corner_slices: dict[str, slice] = {}  # each foot's rows of the corners
-            start = 0
-            for g in robot.foot_groups:
-                size = robot.group_slices[g].stop - robot.group_slices[g].start
-                self._corner_slices[g] = slice(start, start + size)
-                start += size
+            self._use_corner_ground(robot)
         self.data = mujoco.MjData(self.model)
         self._q = np.empty(self.model.nq)
         self._v = np.empty(self.model.nv)
@@ -138,7 +105,51 @@ class MujocoPlant:
         self._pushes: list[Push] = []
         self._push_bodies: dict[str, int] = {}
 
+    def _build_model(self, robot: RobotModel, mass_scale: float, mu: float | None,
+                     scene) -> mujoco.MjModel:
+        """The MJCF with the scene's edits, the mass scale, the friction and the conditions'
+        joint and torque limits."""
+        if scene is None:
+            model = mujoco.MjModel.from_xml_path(str(robot.spec.mjcf_path))
+        else:
+            spec = mujoco.MjSpec.from_file(str(robot.spec.mjcf_path))
+            scene(spec)
+            model = spec.compile()
+        model.opt.enableflags |= int(mujoco.mjtEnableBit.mjENBL_ENERGY)
+        if mass_scale != 1.0:
+            model.body_mass[1:] *= mass_scale
+            model.body_inertia[1:] *= mass_scale
+        if mu is not None:
+            if not np.isfinite(mu) or mu < 0:
+                raise ConfigError(f"mu must be >= 0, got {mu}")
+            model.geom_friction[:, 0] = mu
+        if not self.conditions.joint_limits:
+            model.jnt_limited[:] = 0
+        if not self.conditions.torque_limits:
+            model.actuator_ctrllimited[:] = 0
+        return model
+
+    def _use_corner_ground(self, robot: RobotModel) -> None:
+        """The feet meet the floor through the corner springs only (the paper's ground)."""
+        feet = self._is_foot_body[self.model.geom_bodyid]
+        self.model.geom_contype[feet] = 0
+        self.model.geom_conaffinity[feet] = 0
+        corners = [name for g in robot.foot_groups
+                   for name in robot.site_names[robot.group_slices[g]]]
+        self._substeps = self.conditions.ground.substeps
+        self.model.opt.timestep = self.dt / self._substeps
+        self.ground = CornerSpringContact(
+            self.conditions.ground, self.model,
+            np.array([self.model.site(name).id for name in corners]))
+        self._corner_slices: dict[str, slice] = {}  # each foot's rows of the corners
+        start = 0
+        for g in robot.foot_groups:
+            size = robot.group_slices[g].stop - robot.group_slices[g].start
+            self._corner_slices[g] = slice(start, start + size)
+            start += size
+
     # -- state ---------------------------------------------------------------------------
+
     def reset(self, q: np.ndarray, v: np.ndarray | None = None) -> None:
         """Set the state from pinocchio (q, v)."""
         qpos, qvel = pinocchio_to_mujoco(q, np.zeros(self.model.nv) if v is None else v)

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from functools import partial
 
+from .interface import Distributor, DistributorBase
 from .pinv import (
     ClosedFormDistributor,
     closed_form_forces,
@@ -19,7 +20,7 @@ from .pinv import (
 )
 from .problem import ContactProblem, Distribution, DistributionStatus
 from .qp import QPDistributor
-from .registry import Distributor, available, entries, make, register
+from .registry import available, entries, make, register
 
 register("pinv", ClosedFormDistributor,
          "paper's closed form: right pseudo-inverse through the ZMP (eqs. 9-11, 16-18)")
@@ -32,7 +33,7 @@ register("socp-cone", partial(QPDistributor, "cone"),
 
 __all__ = [
     "ClosedFormDistributor", "ContactProblem", "Distribution", "DistributionStatus",
-    "Distributor", "QPDistributor", "available", "closed_form_forces", "distribution_matrix",
-    "entries", "make",
+    "Distributor", "DistributorBase", "QPDistributor", "available", "closed_form_forces",
+    "distribution_matrix", "entries", "make",
     "moment_distribution_matrix", "register", "right_pseudo_inverse",
 ]

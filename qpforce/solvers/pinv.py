@@ -25,6 +25,7 @@ import time
 import numpy as np
 
 from ..errors import InvalidOptionError, InvalidProblemError, ZMPOutsideSupportError
+from .interface import DistributorBase
 from .kernels import closed_form_into
 from .problem import COPLANAR_TOLERANCE_M, ContactProblem, Distribution, DistributionStatus
 from .support import SupportPolygon, clip_polygon
@@ -49,7 +50,7 @@ def right_pseudo_inverse(a: np.ndarray) -> np.ndarray:
     return a.T @ np.linalg.inv(a @ a.T)
 
 
-class ClosedFormDistributor:
+class ClosedFormDistributor(DistributorBase):
     """``pinv``: the paper's minimum-norm closed form. Options:
 
     - ``zmp_tolerance_m`` (default 1e-6): how far outside the support polygon the requested ZMP

@@ -16,6 +16,7 @@ from .formulation import (
     to_local,
     to_world,
 )
+from .interface import DistributorBase
 from .kernels import max_violation
 from .problem import ContactProblem, Distribution, DistributionStatus
 
@@ -48,7 +49,7 @@ def enforce_constraints(forces: np.ndarray, opts: FormulationOptions, mu: float,
     return out
 
 
-class QPDistributor:
+class QPDistributor(DistributorBase):
     """A convex distributor: a formulation solved by a backend, checked by residuals.
 
     Options (validated): ``solver`` (backend name), ``mu`` (overrides the problem's),

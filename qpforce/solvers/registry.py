@@ -5,18 +5,10 @@ from __future__ import annotations
 import inspect
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Any
 
 from ..errors import InvalidOptionError, UnknownNameError
-from .problem import ContactProblem, Distribution
-
-
-class Distributor(Protocol):
-    """Anything with ``distribute(problem) -> Distribution`` and a ``name``."""
-
-    name: str
-
-    def distribute(self, problem: ContactProblem) -> Distribution: ...
+from .interface import Distributor
 
 
 @dataclass(frozen=True)

@@ -8,7 +8,7 @@ from qpforce import ControllerConfig, Push, SolverError, simulate, solvers
 from qpforce.analysis.metrics import compute_metrics
 from qpforce.control.gains import STIFF_GAINS
 from qpforce.scenarios import make_scenario
-from qpforce.solvers import Distribution, DistributionStatus
+from qpforce.solvers import Distribution, DistributionStatus, DistributorBase
 
 
 def test_squat_with_qp_pyramid_meets_the_bounds(model1):
@@ -46,7 +46,7 @@ def test_slippery_ground_cone_holds_where_pinv_slips(model1):
     assert runs["socp-cone"]["foot_slip_m"] < 0.5 * runs["pinv"]["foot_slip_m"]
 
 
-class FlakyDistributor:
+class FlakyDistributor(DistributorBase):
     """Fails every third call (raises) and every fifth (returns NaN): a broken solver."""
 
     name = "flaky"

@@ -26,7 +26,7 @@ def test_hands_carry_a_share_of_the_weight_inside_their_cones(model2, distributo
     duration = 5.0 if distributor == "socp-cone" else 8.0  # the SOCP runs at ~0.4 x real time
     config = ControllerConfig(mu=mu if mu is not None else 1.0)  # what the controller assumes
     log = simulate(model2, make_scenario("table-lean"), solvers.make(distributor), duration,
-                   config, mu=mu)
+                   base_config=config, mu=mu)
     m = compute_metrics(log)
     assert not m["fell"]
     assert m["com_rms_m"]["x"] <= 0.015 and m["com_rms_m"]["z"] <= 0.01, m["com_rms_m"]

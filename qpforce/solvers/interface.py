@@ -1,0 +1,47 @@
+"""The distributor interface: what the balance controller asks of a distributor.
+
+A distributor turns a :class:`~qpforce.solvers.problem.ContactProblem` into a
+:class:`~qpforce.solvers.problem.Distribution`. :class:`DistributorBase` gives the optional
+members their defaults; subclass it for your own.
+"""
+
+from __future__ import annotations
+
+from typing import Protocol
+
+import numpy as np
+
+from .problem import ContactProblem, Distribution
+from .support import SupportPolygon
+
+
+class Distributor(Protocol):
+    """``distribute(problem) -> Distribution``, a ``name``, and two declared options:
+
+    - ``needs_torque_map``: the controller fills ``problem.torque_terms`` (the torque layer's
+      affine map and limits), e.g. for a QP with torque limits;
+    - ``admissible_zmp_region(points, support)``: the part of the (shrunk) support polygon
+      where the distributor's answer is admissible; the desired ZMP is truncated to it.
+    """
+
+    name: str
+    needs_torque_map: bool
+
+    def distribute(self, problem: ContactProblem) -> Distribution: ...
+
+    def admissible_zmp_region(self, points_in_world: np.ndarray,
+                              support: SupportPolygon) -> SupportPolygon: ...
+
+
+class DistributorBase:
+    """Defaults of the optional members: no torque map, the whole support admissible."""
+
+    name = "distributor"
+    needs_torque_map = False
+
+    def admissible_zmp_region(self, points_in_world: np.ndarray,
+                              support: SupportPolygon) -> SupportPolygon:
+        return support
+
+    def distribute(self, problem: ContactProblem) -> Distribution:
+        raise NotImplementedError

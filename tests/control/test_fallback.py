@@ -1,0 +1,59 @@
+"""The failure fallback alone: never NaN, the last good forces of the same support for a
+bounded number of ticks, then the closed form clipped to the constraints; every failure
+counted."""
+
+import numpy as np
+
+from qpforce import ContactProblem, solvers
+from qpforce.control.fallback import FailureFallback
+from qpforce.solvers import Distribution, DistributionStatus
+
+from ..helpers import double_support
+
+LEFT = ("left_foot",)
+
+
+def problem(force=(0.0, 0.0, 736.0), zmp=(0.02, 0.0)):
+    return ContactProblem(double_support(), [0.01, 0.0, 0.79], list(force), np.zeros(3),
+                          np.array(zmp), mu=0.5)
+
+
+def test_usable_rejects_failures_and_nonfinite_forces():
+    good = Distribution(np.ones((8, 3)), DistributionStatus.OPTIMAL)
+    assert FailureFallback.usable(good)
+    assert not FailureFallback.usable(Distribution(np.ones((8, 3)), DistributionStatus.FAILED))
+    assert not FailureFallback.usable(Distribution(np.full((8, 3), np.nan)))
+
+
+def test_last_good_forces_are_reused_for_at_most_fallback_ticks():
+    fb = FailureFallback(mu=0.5, min_point_normal_force_N=0.0, fallback_ticks=3)
+    last = np.full((8, 3), 7.0)
+    fb.remember(LEFT, last)
+    for _ in range(3):
+        out = fb.replace(LEFT, problem())
+        assert out.status == DistributionStatus.FALLBACK
+        np.testing.assert_array_equal(out.forces_in_world, last)
+    closed = fb.replace(LEFT, problem())  # the 4th: the closed form, not the stale forces
+    assert not np.allclose(closed.forces_in_world, last)
+    assert fb.solver_failures == 4 and fb.fallbacks == 4
+
+
+def test_another_support_set_gets_the_closed_form_inside_the_cone():
+    fb = FailureFallback(mu=0.5, min_point_normal_force_N=5.0, fallback_ticks=20)
+    fb.remember(LEFT, np.full((8, 3), 7.0))
+    p = problem(force=(300.0, 0.0, 736.0))  # |F_xy| / F_z = 0.41 < mu, but per point ...
+    out = fb.replace(("right_foot",), p).forces_in_world
+    assert np.all(np.isfinite(out))
+    assert np.all(out[:, 2] >= 5.0 - 1e-9)
+    assert np.all(np.hypot(out[:, 0], out[:, 1]) <= 0.5 * out[:, 2] + 1e-9)
+    # independent of the fallback: the closed form on the same problem, before clipping
+    ref = solvers.make("pinv").distribute(p).forces_in_world
+    assert np.allclose(out.sum(axis=0)[2], ref.sum(axis=0)[2], rtol=0.05)
+
+
+def test_a_remembered_success_resets_the_count():
+    fb = FailureFallback(0.5, 0.0, fallback_ticks=1)
+    fb.remember(LEFT, np.full((8, 3), 7.0))
+    fb.replace(LEFT, problem())
+    fb.remember(LEFT, np.full((8, 3), 9.0))
+    np.testing.assert_array_equal(fb.replace(LEFT, problem()).forces_in_world, 9.0)

@@ -1,0 +1,63 @@
+"""The simulation loop reads a controller only through the Controller interface, and its
+settings beyond the duration are keyword-only."""
+
+import numpy as np
+import pytest
+
+from qpforce import BalanceController, ControllerConfig, simulate, solvers
+from qpforce.scenarios import make_scenario
+
+
+class CountingController:
+    """Exactly the members of qpforce.control.interface.Controller, around a balance
+    controller, plus a counter of its own."""
+
+    name = "counting"
+
+    def __init__(self, robot):
+        self._inner = BalanceController(robot, solvers.make("pinv"), ControllerConfig())
+        self.ticks = 0
+
+    @property
+    def kin(self):
+        return self._inner.kin
+
+    @property
+    def output(self):
+        return self._inner.output
+
+    @property
+    def reference(self):
+        return self._inner.reference
+
+    @property
+    def floating(self):
+        return self._inner.floating
+
+    @property
+    def com_stiffness_N_per_m(self):  # noqa: N802
+        return self._inner.com_stiffness_N_per_m
+
+    def compute(self, state, reference):
+        self.ticks += 1
+        return self._inner.compute(state, reference)
+
+    def counters(self):
+        return {**self._inner.counters(), "ticks": self.ticks}
+
+
+def test_a_controller_of_the_interface_runs_and_reports(model1):
+    controller = CountingController(model1)
+    log = simulate(model1, make_scenario("squat"), None, 0.3, controller=controller)
+    assert log.distributor == "counting" and not log.fell
+    assert log.counters["ticks"] == 300 == log.n
+    assert log.counters["solver_failures"] == 0
+    # the energy term uses the controller's declared CoM stiffness
+    e = log["com"] - log["com_ref"]
+    kp = controller.com_stiffness_N_per_m
+    np.testing.assert_allclose(log["com_potential_J"], 0.5 * (e * e) @ kp)
+
+
+def test_settings_after_the_duration_are_keyword_only(model1):
+    with pytest.raises(TypeError):
+        simulate(model1, make_scenario("squat"), solvers.make("pinv"), 0.1, ControllerConfig())
