@@ -26,7 +26,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if args.feedforward:
         scenario_opts["com_feedforward"] = True
     scenario = scenarios.make_scenario(args.scenario, **scenario_opts)
-    robot = robots.load(args.robot or getattr(scenario, "default_robot", "model1"))
+    robot = robots.load(args.robot or scenario.default_robot)
     distributor = solvers.make(args.distributor, **_parse_settings(args.distributor_option))
     config = ControllerConfig(gains=GAIN_PRESETS[args.gains])
     if args.no_base_attitude:
@@ -126,7 +126,7 @@ def _parse_settings(items: list[str]) -> dict:
 
 
 def _cmd_distributors(args: argparse.Namespace) -> int:
-    from .solvers.backends import available_backends
+    from .solvers.backends import available_backends, install_hint
 
     for entry in solvers.entries():
         print(f"{entry.name:<16} {entry.description}")
@@ -137,7 +137,7 @@ def _cmd_distributors(args: argparse.Namespace) -> int:
             continue
         backends = available_backends(cones=entry.name == "socp-cone")
         for backend, ok in backends.items():
-            state = "available" if ok else "not installed (pip install 'qpforce[qp]')"
+            state = "available" if ok else f"not installed ({install_hint(backend)})"
             print(f"  {entry.name + '/' + backend:<40} {state}")
     return 0
 
@@ -242,9 +242,7 @@ class _DefaultsFormatter(argparse.HelpFormatter):
 def _scenario_durations() -> str:
     durations = []
     for name in scenarios.available():
-        config = getattr(scenarios.make_scenario(name), "config", None)
-        if getattr(config, "duration_s", None) is not None:
-            durations.append(f"{name} {config.duration_s:g} s")
+        durations.append(f"{name} {scenarios.make_scenario(name).default_duration_s:g} s")
     return ", ".join(durations)
 
 

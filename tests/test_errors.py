@@ -176,3 +176,27 @@ def test_missing_robot_files_are_named_as_given(tmp_path, capsys):
     assert main(["run", "squat", "--robot", str(missing), "--duration", "0.01", "--quiet",
                  "--out", str(tmp_path)]) == 2
     assert "missing.qpforce.toml" in capsys.readouterr().err
+
+
+def test_install_hints_name_what_installs_the_missing_piece():
+    """Every ``qpforce[EXTRA]`` the code suggests exists in pyproject.toml and adds something
+    beyond the core dependencies; a missing qpsolvers backend is named by its own package."""
+    import re
+    import tomllib
+    from pathlib import Path
+
+    from qpforce.solvers.backends import install_hint
+
+    root = Path(__file__).resolve().parents[1]
+    project = tomllib.loads((root / "pyproject.toml").read_text())["project"]
+    extras = project["optional-dependencies"]
+    core = {re.split(r"[<>=\[]", d)[0] for d in project["dependencies"]}
+    for name, deps in extras.items():
+        added = {re.split(r"[<>=\[]", d)[0] for d in deps} - core
+        assert added, f"the extra {name!r} adds nothing to the core dependencies"
+    for path in [*root.glob("qpforce/**/*.py"), root / "README.md", *root.glob("docs/**/*.md")]:
+        for extra in re.findall(r"qpforce\[([\w-]+)\]", path.read_text()):
+            assert extra in extras, f"{path.name} suggests qpforce[{extra}], which is no extra"
+    assert install_hint("qpsolvers:highs") == "pip install highspy"
+    assert install_hint("daqp") == "pip install daqp"
+    assert install_hint("casadi:qpoases") == "pip install 'qpforce[casadi]'"

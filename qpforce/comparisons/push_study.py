@@ -25,6 +25,7 @@ from ..errors import ConfigError
 from ..scenarios import make_scenario
 from ..sim.loop import simulate
 from ..sim.plant import Push
+from ..sim.progress import progress_bar
 
 
 @dataclass(frozen=True)
@@ -97,24 +98,21 @@ def survival_grid(study: PushStudy, distributor: str, progress: bool = True
     times = study.push_times_s or (study.push_time_s,)
     cases = [(study, distributor, (f * np.cos(a), f * np.sin(a)), t)
              for a in study.directions_rad() for f in study.forces_N for t in times]
-    def report(done: int) -> None:
-        if progress and (done % max(len(cases) // 10, 1) == 0 or done == len(cases)):
-            print(f"  {distributor}: {done} / {len(cases)} runs", file=sys.stderr, flush=True)
-
     outcomes = []
-    if study.jobs == 1:
-        for case in cases:
-            outcomes.append(_grid_case(case))
-            report(len(outcomes))
-    else:
-        import multiprocessing as mp
-        from concurrent.futures import ProcessPoolExecutor
+    with progress_bar(len(cases), f"{distributor}", "runs", enabled=progress) as bar:
+        if study.jobs == 1:
+            for case in cases:
+                outcomes.append(_grid_case(case))
+                bar.update(1)
+        else:
+            import multiprocessing as mp
+            from concurrent.futures import ProcessPoolExecutor
 
-        with ProcessPoolExecutor(max_workers=study.jobs,
-                                 mp_context=mp.get_context("spawn")) as pool:
-            for outcome in pool.map(_grid_case, cases):  # in order, as each completes
-                outcomes.append(outcome)
-                report(len(outcomes))
+            with ProcessPoolExecutor(max_workers=study.jobs,
+                                     mp_context=mp.get_context("spawn")) as pool:
+                for outcome in pool.map(_grid_case, cases):  # in order, as each completes
+                    outcomes.append(outcome)
+                    bar.update(1)
     per = np.array(outcomes, dtype=float).reshape(study.n_directions, len(study.forces_N),
                                                   len(times))
     rates = per.mean(axis=2)

@@ -9,7 +9,7 @@ import io
 import json
 import platform
 from collections import defaultdict
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 
 import matplotlib
@@ -224,7 +224,7 @@ def report(results: Results, out_dir: str | Path | None = None) -> tuple[Path, P
     doc.h(1, "qpforce comparison report")
     machine = results.rows[0].get("machine", platform.machine()) if results.rows else "?"
     stamps = [p.stat().st_mtime for p in (results.out_dir / "cells").glob("*/result.json")]
-    as_of = datetime.fromtimestamp(max(stamps), timezone.utc) if stamps else None
+    as_of = datetime.fromtimestamp(max(stamps), UTC) if stamps else None
     doc.p(f"Data as of {as_of.strftime('%Y-%m-%d %H:%M UTC') if as_of else '?'} (newest cell); "
           f"{len(results.rows)} cells; machine: {machine}; versions: "
           + (", ".join(f"{k.split('_')[0]} {results.rows[0].get(k)}" for k in

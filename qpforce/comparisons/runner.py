@@ -23,6 +23,7 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..scenarios.base import Scenario
+from ..sim.progress import progress_bar
 from .grid import Cell, Grid
 
 RESULT_FILE = "result.json"
@@ -155,15 +156,17 @@ def row_from_metrics(cell: Cell, metrics: dict) -> dict:
     }
 
 
-def run_cell(cell: Cell, out_dir: str, parallel_jobs: int = 1, engine: str = "local") -> dict:
-    """Run one cell and write ``cells/<key>/`` (metrics.json, log.npz, result.json last)."""
+def run_cell(cell: Cell, out_dir: str, parallel_jobs: int = 1, engine: str = "local",
+             progress: bool = False) -> dict:
+    """Run one cell and write ``cells/<key>/`` (metrics.json, log.npz, result.json last);
+    ``progress``: the cell's own progress bar over simulated time."""
     from ..analysis.metrics import compute_metrics
 
     cell_dir = Path(out_dir) / "cells" / cell.key
     cell_dir.mkdir(parents=True, exist_ok=True)
     base = {"key": cell.key, "parallel_jobs": parallel_jobs, "engine": engine, **_versions()}
     try:
-        log = simulate_cell(cell)
+        log = simulate_cell(cell, progress)
         metrics = compute_metrics(log)
         metrics["cell"] = cell.config()
         atomic_write_text(cell_dir / "metrics.json", json.dumps(metrics, indent=2))
@@ -230,22 +233,32 @@ def run(grid: Grid, out_dir: str | Path, jobs: int = 1, engine: str = "local",
     if jobs < 1:
         raise ConfigError(f"jobs must be >= 1, got {jobs}")
     start = time.perf_counter()
-    done = 0
+    bar = progress_bar(len(todo), "cells", "cells", enabled=progress)
 
     def report(cell: Cell, row: dict) -> None:
-        nonlocal done
-        done += 1
+        bar.update(1)
         if progress:
             state = row["status"] if row["status"] == "ok" else f"ERROR {row['error']}"
-            print(f"  [{done}/{len(todo)}] {cell.scenario}/{cell.distributor} seed {cell.seed}"
-                  f": {state} ({time.perf_counter() - start:.0f} s)", file=sys.stderr,
-                  flush=True)
+            bar.write(f"  {cell.scenario}/{cell.distributor} seed {cell.seed}: {state} "
+                      f"({time.perf_counter() - start:.0f} s)", file=sys.stderr)
 
+    with bar:
+        _run_cells(todo, out, jobs, engine, progress, report)
+    rows = [load_result(out, c) for c in cells]
+    results = Results([r for r in rows if r is not None], out, len(todo), skipped)
+    write_table(results.rows, results.table_path())
+    return results
+
+
+def _run_cells(todo: list[Cell], out: Path, jobs: int, engine: str, progress: bool,
+               report) -> None:
+    """Every cell of ``todo``: Ray, serially (each cell with its own progress bar) or in
+    ``jobs`` processes; ``report(cell, row)`` as each finishes."""
     if engine == "ray":
         _run_ray(todo, out, jobs, report)
     elif jobs == 1:
         for cell in todo:
-            report(cell, run_cell(cell, str(out), 1, "local"))
+            report(cell, run_cell(cell, str(out), 1, "local", progress))
     else:
         import multiprocessing as mp
         from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -254,10 +267,6 @@ def run(grid: Grid, out_dir: str | Path, jobs: int = 1, engine: str = "local",
             futures = {pool.submit(run_cell, c, str(out), jobs, "local"): c for c in todo}
             for fut in as_completed(futures):
                 report(futures[fut], fut.result())
-    rows = [load_result(out, c) for c in cells]
-    results = Results([r for r in rows if r is not None], out, len(todo), skipped)
-    write_table(results.rows, results.table_path())
-    return results
 
 
 def _run_ray(todo: list[Cell], out: Path, jobs: int, report) -> None:

@@ -39,6 +39,9 @@ from .torque import TorqueLayer
 from .zmp import truncate_to_support
 
 BOTH_FEET = ("left_foot", "right_foot")
+POLYGON_REFRESH_TICKS = 50
+"""The support polygon of a contact set is recomputed every this many ticks (the feet move
+little in 50 ms; its hull's vertex order is kept in between)."""
 
 
 @dataclass(frozen=True)
@@ -48,7 +51,6 @@ class ControllerConfig:
     Attributes:
         gains: PD gains (paper's defaults, Sec. V-A).
         com_pd: apply f_u of eq. 23 (False: gravity compensation and damping only).
-        horizontal_balance: keep f_xu, f_yu (False enforces f_xu = f_yu = 0, Sec. V-C).
         com_feedforward: add m c''_ref to the GAF (the paper's experiments have it off).
         base_attitude: base roll/pitch PD through the contact moment (qpforce extension).
         heading: base yaw PD, eq. 19.
@@ -67,7 +69,6 @@ class ControllerConfig:
             this many ticks (same contact set), then fall back to the closed form (eqs. 10-11)
             on the truncated ZMP, which is always defined, clipped to the friction cone and
             the normal-force bound.
-        polygon_refresh_ticks: recompute the support polygon every this many ticks.
         transition_s: when the support set changes, the contact forces are blended from the
             old set's distribution to the new one's over this time [s], with the desired ZMP
             kept in the support the two sets share (no force step at lift-off/touchdown).
@@ -85,7 +86,6 @@ class ControllerConfig:
 
     gains: BalanceGains = PAPER_GAINS
     com_pd: bool = True
-    horizontal_balance: bool = True
     com_feedforward: bool = False
     base_attitude: bool = True
     heading: bool = True
@@ -96,7 +96,6 @@ class ControllerConfig:
     friction_margin: float = 1.0
     min_point_normal_force_N: float = 0.0
     fallback_ticks: int = 20
-    polygon_refresh_ticks: int = 50
     transition_s: float = 0.2
     gate_with_contact_flags: bool = False
     contact_off_delay_s: float = 0.02
@@ -165,7 +164,7 @@ class BalanceController:
         self._set_gains(c)
         self._min_fz = c.min_normal_force_fraction * robot.mass_kg * GRAVITY_MPS2
         self._active_cache: dict[tuple[str, ...], np.ndarray] = {}
-        self._polygons = SupportPolygonCache(c.zmp_margin_m, c.polygon_refresh_ticks,
+        self._polygons = SupportPolygonCache(c.zmp_margin_m, POLYGON_REFRESH_TICKS,
                                              distributor.admissible_zmp_region)
         self.scheduler = SupportScheduler(c.gate_with_contact_flags, c.contact_off_delay_s,
                                           c.transition_s)
@@ -181,9 +180,6 @@ class BalanceController:
     def _set_gains(self, c: ControllerConfig) -> None:
         g = c.gains
         self._com_kp, self._com_kd = g.com.kp_vector, g.com.kd_vector
-        if not c.horizontal_balance:
-            self._com_kp[:2] = 0.0
-            self._com_kd[:2] = 0.0
         self._base_kp = np.zeros(3)
         self._base_kd = np.zeros(3)
         if c.base_attitude:
@@ -253,7 +249,7 @@ class BalanceController:
     def support_polygon(self, groups: tuple[str, ...],
                         points: np.ndarray) -> tuple[SupportPolygon, SupportPolygon]:
         """(support polygon of the active points, the same shrunk by the ZMP margin), cached
-        per contact set and refreshed every ``polygon_refresh_ticks``."""
+        per contact set and refreshed every ``POLYGON_REFRESH_TICKS``."""
         return self._polygons.get(groups, points)
 
     def base_moment(self, reference: BalanceReference) -> np.ndarray:

@@ -28,7 +28,7 @@ from .state import RobotState
 
 @dataclass(frozen=True)
 class SWCConfig:
-    """SWC parameters.
+    """SWC parameters; the defaults are the shipped gait, :meth:`paper_eq22` the paper's.
 
     Attributes:
         stride_m: dbar_xy, the exchange distance (paper 0.15 m fixed; may vary with speed,
@@ -63,14 +63,10 @@ class SWCConfig:
         placement: the swing foot's horizontal placement law, by name
             (:mod:`qpforce.control.placement`): ``mirror`` (the paper's eq. 22) or ``capture-point``
             (step adaptation: toward the capture point, within reach, legs not crossing).
-        compensate_swing_moment: add the swing foot's interaction-force moment about the CoM
-            to the contact moment (eq. 20 generalised). Off by default: the swing force is
-            internal, and far from its target (after a push) its moment reaches hundreds of
-            N m, which the ZMP truncation turns into kilonewtons of horizontal force.
     """
 
-    stride_m: float = 0.15
-    clearance_m: float = 0.05
+    stride_m: float = 0.20
+    clearance_m: float = 0.08
     lateral_half_separation_m: float = 0.055
     touchdown_height_m: float = 0.01
     swing_gains: tuple[float | tuple[float, float, float],
@@ -79,12 +75,20 @@ class SWCConfig:
     landing_brake: float = 0.3
     exchange_transition_s: float = 0.03
     compensate_swing_force: bool = True
-    clearance_from_foot: bool = False
-    compensate_swing_moment: bool = False
-    stride_time_s: float = 0.0
+    clearance_from_foot: bool = True
+    stride_time_s: float = 0.2
     max_stride_m: float = 0.45
-    clearance_from_exchange: bool = False
+    clearance_from_exchange: bool = True
     placement: str = "mirror"
+
+    @classmethod
+    def paper_eq22(cls, **overrides) -> SWCConfig:
+        """Eq. 22 as printed (its z sign fixed): a fixed 0.15 m stride, 5 cm clearance taken
+        from the target's distance alone (the defaults are the shipped gait: the stride growing
+        with speed, 8 cm, the clearance also from the swing foot and from the exchange)."""
+        return cls(**{"stride_m": 0.15, "clearance_m": 0.05, "stride_time_s": 0.0,
+                      "clearance_from_foot": False, "clearance_from_exchange": False,
+                      **overrides})
 
     def __post_init__(self) -> None:
         make_placement(self.placement)  # a typed error for an unknown name, at once
@@ -272,7 +276,7 @@ class SymmetricWalkingController:
         target = FloatingPointTarget(self.swing, position, velocity, PDGains(kp, kd),
                                      rotation=heading,
                                      compensate_force=self.config.compensate_swing_force,
-                                     compensate_moment=self.config.compensate_swing_moment)
+                                     compensate_moment=False)  # its moment: internal
         floating = (target,)
         if state.contact_flags and not state.contact_flags.get(self.stance, True):
             # the stance foot left the ground (a push, a bounce): no stance torques for it

@@ -11,15 +11,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..solvers.problem import zmp_of_wrench
 from ..solvers.support import SupportPolygon
 
-
-def zmp_of_wrench(com: np.ndarray, force: np.ndarray, moment: np.ndarray,
-                  ground_height_m: float) -> np.ndarray:
-    """ZMP (x, y) [m] of the wrench (F, M about the CoM); F_z must be positive."""
-    h = com[2] - ground_height_m
-    return np.array([com[0] - (h * force[0] + moment[1]) / force[2],
-                     com[1] - (h * force[1] - moment[0]) / force[2]])
+__all__ = ["horizontal_force_through", "truncate_to_support", "zmp_of_wrench"]
 
 
 def horizontal_force_through(com: np.ndarray, force_z: float, moment: np.ndarray,

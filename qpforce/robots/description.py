@@ -41,12 +41,12 @@ from __future__ import annotations
 
 import hashlib
 import os
+import tomllib
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import tomllib
 
 from ..errors import ModelError
 from .spec import RobotSpec

@@ -54,9 +54,7 @@ class WalkConfig:
     pushes: tuple[tuple[float, float, float], ...] = ()
     push_duration_s: float = 0.1
     push_offset_s: float = 0.0
-    swc: SWCConfig = field(default_factory=lambda: SWCConfig(
-        stride_m=0.20, stride_time_s=0.2, clearance_m=0.08, clearance_from_foot=True,
-        clearance_from_exchange=True))
+    swc: SWCConfig = field(default_factory=SWCConfig)
     duration_s: float = 25.0
 
     def __post_init__(self) -> None:

@@ -10,7 +10,6 @@ and tests read; every array is listed in docs/logs.md.
 
 from __future__ import annotations
 
-import sys
 import time
 from dataclasses import dataclass, field, replace
 
@@ -27,6 +26,7 @@ from ..solvers.interface import Distributor
 from ..solvers.support import SupportPolygonCache
 from .conditions import PlantConditions, make_conditions
 from .plant import MujocoPlant, Push
+from .progress import progress_bar
 
 
 @dataclass
@@ -188,7 +188,9 @@ def _run(log: SimulationLog, scenario: Scenario, controller: Controller, plant: 
     rows = 0
     diverged = False
     wall0 = time.perf_counter()
-    next_report = 0.1
+    bar = progress_bar(n, f"{scenario.name}/{log.distributor}", "s simulated",
+                       enabled=progress, leave=False, unit_scale=plant.dt)
+    report_every = max(n // 100, 1)
     for k in range(n):
         t = k * plant.dt
         state = plant.state()
@@ -205,11 +207,9 @@ def _run(log: SimulationLog, scenario: Scenario, controller: Controller, plant: 
         other = recorder.record(k, t, state, ref, controller, tau)
         if falls.update(log, k, t, controller.kin.com[2], other):
             break
-        if progress and (k + 1) / n >= next_report:
-            elapsed = time.perf_counter() - wall0
-            print(f"  {scenario.name}/{log.distributor}: t = {t + plant.dt:5.2f} / "
-                  f"{duration_s:.2f} s  ({elapsed:5.1f} s wall)", file=sys.stderr, flush=True)
-            next_report += 0.1
+        if (k + 1) % report_every == 0:
+            bar.update(report_every)
+    bar.close()
     log.wall_time_s = time.perf_counter() - wall0
     log.series = recorder.series(rows)
     log.counters = dict(controller.counters())

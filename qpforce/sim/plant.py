@@ -18,6 +18,7 @@ import numpy as np
 from ..control.state import RobotState, mujoco_to_pinocchio, pinocchio_to_mujoco
 from ..errors import ConfigError
 from ..robots.spec import RobotModel
+from ..solvers.problem import zmp_of_wrench
 from .conditions import PlantConditions, make_conditions
 from .ground import CornerSpringContact
 
@@ -236,26 +237,23 @@ class MujocoPlant:
         wrench = d.cfrc_ext[self._foot_bodies]  # (torque, force) about subtree_com of the root
         torque, force = wrench[:, :3].sum(axis=0), wrench[:, 3:].sum(axis=0)
         origin = d.subtree_com[m.body_rootid[self._foot_bodies[0]]]
-        if force[2] > 1e-6:
-            dz = -origin[2]  # the floor is z = 0
-            zmp = np.array([origin[0] + (dz * force[0] - torque[1]) / force[2],
-                            origin[1] + (torque[0] + dz * force[1]) / force[2]])
-        else:
-            zmp = np.full(2, np.nan)
+        zmp = zmp_of_wrench(origin, force, torque, 0.0) if force[2] > 1e-6 \
+            else np.full(2, np.nan)  # the floor is z = 0
         return per_group, zmp, float(force[2]), other
 
     def _corner_measurements(self, per_group: dict[str, np.ndarray], other: bool
                              ) -> tuple[dict[str, np.ndarray], np.ndarray, float, bool]:
         """:meth:`contact_measurements` on the spring ground: point forces f_i at the corners
-        p_i, ZMP on the floor z = 0: x = sum(x_i f_zi - z_i f_xi) / sum f_zi (y alike)."""
+        p_i, ZMP on the floor z = 0 of their wrench (x = sum(x_i f_zi - z_i f_xi) / sum f_zi,
+        y alike)."""
         forces = self.ground.forces_in_world
         points = self.data.site_xpos[self.ground.site_ids]
         for g, sl in self._corner_slices.items():
             per_group[g] = forces[sl].sum(axis=0)
         fz = float(forces[:, 2].sum())
-        if fz > 1e-6:
-            zmp = np.array([points[:, 0] @ forces[:, 2] - points[:, 2] @ forces[:, 0],
-                            points[:, 1] @ forces[:, 2] - points[:, 2] @ forces[:, 1]]) / fz
+        if fz > 1e-6:  # the corner forces' wrench about the world origin
+            zmp = zmp_of_wrench(np.zeros(3), forces.sum(axis=0),
+                                np.cross(points, forces).sum(axis=0), 0.0)
         else:
             zmp = np.full(2, np.nan)
         return per_group, zmp, fz, other

@@ -15,6 +15,18 @@ import numpy as np
 from ..errors import InvalidProblemError
 from .support import SupportPolygon
 
+
+def zmp_of_wrench(point: np.ndarray, force: np.ndarray, moment: np.ndarray,
+                  ground_height_m: float) -> np.ndarray:
+    """ZMP (x, y) [m] on the plane z = ``ground_height_m`` of the wrench (F, M about
+    ``point``), world frame: from M = (p - c) x F + tau_z e_z with h = c_z - z_g,
+    p_x = c_x - (h F_x + M_y) / F_z, p_y = c_y - (h F_y - M_x) / F_z. F_z must be > 0.
+    The one place qpforce computes a ZMP (desired, requested or measured)."""
+    h = point[2] - ground_height_m
+    return np.array([point[0] - (h * force[0] + moment[1]) / force[2],
+                     point[1] - (h * force[1] - moment[0]) / force[2]])
+
+
 COPLANAR_TOLERANCE_M = 0.02
 """Largest height difference between contact points still treated as one horizontal plane
 (a sole tilting on an edge lifts its far corners by a few mm)."""
@@ -233,14 +245,13 @@ class ContactProblem:
         """
         if self.desired_zmp_in_world is not None:
             return self.desired_zmp_in_world
-        f, m, c = self.force_in_world, self.moment, self.com_in_world
-        if f[2] <= 0.0:
+        if self.force_in_world[2] <= 0.0:
             return np.full(2, np.nan)
-        h = c[2] - self.ground_height_m
-        return np.array([c[0] - (h * f[0] + m[1]) / f[2], c[1] - (h * f[1] - m[0]) / f[2]])
+        return zmp_of_wrench(self.com_in_world, self.force_in_world, self.moment,
+                             self.ground_height_m)
 
 
-class DistributionStatus(str, enum.Enum):
+class DistributionStatus(str, enum.Enum):  # noqa: UP042 - str() shows the member
     """Outcome of one distribution."""
 
     OPTIMAL = "optimal"

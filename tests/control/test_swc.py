@@ -13,7 +13,7 @@ from qpforce.scenarios import make_scenario
 @pytest.fixture(scope="module")
 def swc(model1):
     return SymmetricWalkingController(BalanceController(model1, solvers.make("pinv")),
-                                      SWCConfig(stride_m=0.2, clearance_m=0.05))
+                                      SWCConfig.paper_eq22(stride_m=0.2))
 
 
 def test_swing_target_is_symmetric_to_the_stance_point(swc):
@@ -61,7 +61,7 @@ def test_clearance_from_the_exchange_lifts_a_late_swing_foot(swc):
 
 def test_exchange_conditions(model1):
     ctrl = SymmetricWalkingController(BalanceController(model1, solvers.make("pinv")),
-                                      SWCConfig(stride_m=0.2))
+                                      SWCConfig.paper_eq22(stride_m=0.2))
     p = np.array([0.0, 0.055, 0.0])
     com, v = np.array([0.1, 0.0, 0.8]), np.array([0.5, 0.0, 0.0])
     state = RobotState(np.zeros(model1.nq), np.zeros(model1.nv), 1.0,
@@ -243,3 +243,14 @@ def test_paper_conditions_qp_with_com_height_moment_scale_survives_the_side_push
     assert m["steps"] >= 30
     assert all(r is not None and r < 2.0 for r in m["heading_recovery_s"])
     assert log["site_forces_commanded"][:, :, 2].min() >= -1e-6
+
+
+def test_the_defaults_are_the_shipped_gait_and_eq22_is_a_constructor():
+    """Both walks run SWCConfig() as it is; the paper's eq. 22 (fixed 0.15 m stride, 5 cm
+    clearance from the target alone) is a named constructor, overridable."""
+    for name in ("driven-walk", "speed-walk"):
+        assert make_scenario(name).config.swc == SWCConfig()
+    paper = SWCConfig.paper_eq22()
+    assert (paper.stride_m, paper.clearance_m, paper.stride_time_s) == (0.15, 0.05, 0.0)
+    assert not paper.clearance_from_foot and not paper.clearance_from_exchange
+    assert SWCConfig.paper_eq22(stride_m=0.2).stride_m == 0.2

@@ -61,3 +61,11 @@ def test_a_controller_of_the_interface_runs_and_reports(model1):
 def test_settings_after_the_duration_are_keyword_only(model1):
     with pytest.raises(TypeError):
         simulate(model1, make_scenario("squat"), solvers.make("pinv"), 0.1, ControllerConfig())
+
+
+def test_progress_shows_simulated_time_and_the_time_left(model1, capsys):
+    simulate(model1, make_scenario("squat"), solvers.make("pinv"), 0.3, progress=True)
+    err = capsys.readouterr().err
+    assert "squat/pinv" in err and "s simulated" in err and "left" in err
+    simulate(model1, make_scenario("squat"), solvers.make("pinv"), 0.1)
+    assert capsys.readouterr().err == ""  # quiet by default

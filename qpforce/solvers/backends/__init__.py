@@ -10,7 +10,20 @@ from .base import BackendResult, SolverSettings
 
 FAST_PATHS = {"proxqp": "proxsuite", "daqp": "daqp", "osqp": "osqp"}
 CONE_SOLVERS = {"clarabel": "clarabel"}
-INSTALL_HINT = "pip install 'qpforce[qp]' (or the backend's own package)"
+QPSOLVERS_PACKAGES = {"proxqp": "proxsuite", "quadprog": "quadprog", "osqp": "osqp",
+                      "daqp": "daqp", "clarabel": "clarabel", "piqp": "piqp",
+                      "cvxopt": "cvxopt", "ecos": "ecos", "highs": "highspy",
+                      "mosek": "mosek", "qpalm": "qpalm", "scs": "scs", "gurobi": "gurobipy"}
+
+
+def install_hint(backend: str) -> str:
+    """The command that installs ``backend`` (the solvers qpforce depends on come with it;
+    casadi is the ``casadi`` extra; any other qpsolvers backend is its own package)."""
+    if backend.startswith("casadi:"):
+        return "pip install 'qpforce[casadi]'"
+    name = backend.split(":", 1)[-1]
+    package = {**QPSOLVERS_PACKAGES, **FAST_PATHS, **CONE_SOLVERS}.get(name, name)
+    return f"pip install {package}"
 
 
 def _installed(module: str) -> bool:
@@ -54,14 +67,14 @@ def make_backend(solver: str, settings: SolverSettings, cones: bool = False):
         if solver not in valid:
             raise InvalidOptionError(
                 f"qpsolvers backend {name!r} is not installed; installed: "
-                f"{', '.join(qpsolvers_names()) or 'none'}; {INSTALL_HINT}")
+                f"{', '.join(qpsolvers_names()) or 'none'}; {install_hint(solver)}")
         from .qpsolvers_backend import QPSolversBackend
 
         return QPSolversBackend(name, settings)
     if solver.startswith("casadi:"):
         plugin = solver.split(":", 1)[1]
         if not _installed("casadi"):
-            raise InvalidOptionError(f"casadi is not installed; {INSTALL_HINT}")
+            raise InvalidOptionError(f"casadi is not installed; {install_hint(solver)}")
         if plugin not in CASADI_PLUGINS:
             raise InvalidOptionError(
                 f"unknown casadi plugin {plugin!r}; valid: {', '.join(CASADI_PLUGINS)}")
@@ -72,7 +85,7 @@ def make_backend(solver: str, settings: SolverSettings, cones: bool = False):
         raise InvalidOptionError(
             f"unknown solver {solver!r}; valid: {', '.join(sorted(valid))}")
     if not valid[solver]:
-        raise InvalidOptionError(f"solver {solver!r} is not installed; {INSTALL_HINT}")
+        raise InvalidOptionError(f"solver {solver!r} is not installed; {install_hint(solver)}")
     if solver == "proxqp":
         from .proxqp import ProxQPBackend
 
