@@ -2,11 +2,9 @@
 a failing cell, and the Ray engine against the local one."""
 
 import json
-import os
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
@@ -74,22 +72,38 @@ def test_failing_cell_is_recorded_and_sweep_goes_on(tmp_path):
     assert run(grid, tmp_path, progress=False, rerun_errors=True).ran == 1
 
 
+KILL_ON_SECOND_CELL = """
+import os, signal, sys
+from qpforce.comparisons import runner
+from qpforce.cli import main
+
+real, calls = runner.run_cell, []
+def run_cell(*args, **kwargs):  # the process dies as it starts its second cell
+    calls.append(1)
+    if len(calls) == 2:
+        os.kill(os.getpid(), signal.SIGKILL)
+    return real(*args, **kwargs)
+runner.run_cell = run_cell
+sys.exit(main(sys.argv[1:]))
+"""
+
+
 def test_killed_sweep_resumes_keeping_finished_cells(tmp_path):
+    """A sweep killed (SIGKILL, no clean-up) as it starts its second cell keeps the first and
+    the rerun does only the other two: deterministic, no race with a timer."""
     out = tmp_path / "sweep"
-    cmd = [sys.executable, "-m", "qpforce.cli", "compare", "--scenarios", "squat",
-           "--distributors", "pinv,qp-unilateral/daqp,qp-pyramid/daqp", "--duration", "1.5",
-           "--out", str(out), "--no-report"]
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                            start_new_session=True)
-    deadline = time.time() + 120
-    while time.time() < deadline and len(list(out.glob("cells/*/result.json"))) < 1:
-        time.sleep(0.1)
-    os.killpg(proc.pid, signal.SIGKILL)
-    proc.wait()
+    args = ["compare", "--scenarios", "squat", "--distributors",
+            "pinv,qp-unilateral/daqp,qp-pyramid/daqp", "--duration", "0.5", "--out", str(out),
+            "--no-report"]
+    killed = subprocess.run([sys.executable, "-c", KILL_ON_SECOND_CELL, *args],
+                            capture_output=True, text=True, timeout=300)
+    assert killed.returncode == -signal.SIGKILL, killed.stderr
     finished = {p: p.stat().st_mtime_ns for p in out.glob("cells/*/result.json")}
-    assert 1 <= len(finished) < 3, "the kill should land mid-sweep"
-    done = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert len(finished) == 1
+    done = subprocess.run([sys.executable, "-m", "qpforce.cli", *args], capture_output=True,
+                          text=True, timeout=300)
     assert done.returncode == 0, done.stderr
+    assert "1 already done, 2 to run" in done.stderr
     assert len(list(out.glob("cells/*/result.json"))) == 3
     for path, mtime in finished.items():
         assert path.stat().st_mtime_ns == mtime  # finished cells were kept, not rerun
