@@ -18,6 +18,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from ..analysis.plots import distinguishable, legend  # noqa: E402
 from ..control.gains import PAPER_GAINS  # noqa: E402
 from .push_study import polar_figure  # noqa: E402
 from .runner import Results, atomic_write_text  # noqa: E402
@@ -173,32 +174,33 @@ def _logs(results: Results, scenario: str) -> list[tuple[str, dict]]:
 
 
 def _series_figure(scenario: str, logs: list[tuple[str, dict]]):
-    fig, axes = plt.subplots(1, 2, figsize=(11, 3.6))
-    for name, log in logs:
-        t = log["t"]
-        if np.isfinite(log["floating_reference"]).any():
+    """CoM (or swing foot) time series of every distributor, one line style each, so that
+    coinciding runs stay visible; the reference in black."""
+    fig, axes = plt.subplots(1, 2, figsize=(11, 3.8))
+    reach = bool(logs) and bool(np.isfinite(logs[0][1]["floating_reference"]).any())
+    for index, (name, log) in enumerate(logs):
+        t, style = log["t"], distinguishable(index)
+        if reach:
             gi = int(np.argmax(np.isfinite(log["floating_reference"][:, :, 0]).any(axis=0)))
-            axes[0].plot(t, log["floating_position"][:, gi, 0], label=name)
-            axes[0].set_ylabel("swing foot x [m]")
-            axes[1].plot(t, log["com"][:, 1], label=name)
-            axes[1].set_ylabel("CoM y [m]")
+            axes[0].plot(t, log["floating_position"][:, gi, 0], label=name, **style)
+            axes[1].plot(t, log["com"][:, 1], label=name, **style)
         else:
-            axes[0].plot(t, log["com"][:, 2], label=name)
-            axes[0].set_ylabel("CoM z [m]")
-            axes[1].plot(t, log["com"][:, 0], label=name)
-            axes[1].set_ylabel("CoM x [m]")
+            axes[0].plot(t, log["com"][:, 2], label=name, **style)
+            axes[1].plot(t, log["com"][:, 0], label=name, **style)
     if logs:
         t, log = logs[0][1]["t"], logs[0][1]
-        if np.isfinite(log["floating_reference"]).any():
+        if reach:
             gi = int(np.argmax(np.isfinite(log["floating_reference"][:, :, 0]).any(axis=0)))
-            axes[0].plot(t, log["floating_reference"][:, gi, 0], "k--", lw=0.8, label="ref")
-            axes[1].plot(t, log["com_ref"][:, 1], "k--", lw=0.8, label="ref")
+            axes[0].plot(t, log["floating_reference"][:, gi, 0], "k", lw=0.6, label="reference")
+            axes[1].plot(t, log["com_ref"][:, 1], "k", lw=0.6, label="reference")
         else:
-            axes[0].plot(t, log["com_ref"][:, 2], "k--", lw=0.8, label="ref")
-            axes[1].plot(t, log["com_ref"][:, 0], "k--", lw=0.8, label="ref")
-    for ax in axes:
+            axes[0].plot(t, log["com_ref"][:, 2], "k", lw=0.6, label="reference")
+            axes[1].plot(t, log["com_ref"][:, 0], "k", lw=0.6, label="reference")
+    labels = ("swing foot x [m]", "CoM y [m]") if reach else ("CoM z [m]", "CoM x [m]")
+    for ax, label in zip(axes, labels, strict=True):
+        ax.set_ylabel(label)
         ax.set_xlabel("time [s]")
-        ax.legend(fontsize=7)
+        legend(ax)
     fig.suptitle(f"{scenario}: time series, seed 0")
     fig.tight_layout()
     return fig

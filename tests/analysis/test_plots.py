@@ -1,0 +1,34 @@
+"""Figures: nothing drawn after a fall's aftermath, flat panels labelled, overlaid runs
+distinguishable, legends outside the data."""
+
+import numpy as np
+
+from qpforce import simulate, solvers
+from qpforce.analysis.plots import distinguishable, mark_if_flat, scenario_figure, until_fall
+from qpforce.scenarios import make_scenario
+from qpforce.sim.plant import Push
+
+
+def test_a_fallen_run_is_drawn_only_until_just_after_its_fall(model1, tmp_path):
+    log = simulate(model1, make_scenario("squat"), solvers.make("pinv"), 1.5,
+                   pushes=[Push(0.2, (2500.0, 0.0, 0.0), 0.2)])
+    assert log.fell
+    cut = until_fall(log)
+    assert cut["t"][-1] <= log.fall_time_s + 0.1 + 1e-9 < log["t"][-1]
+    assert len(cut["com"]) == len(cut["t"])
+    assert until_fall(simulate(model1, make_scenario("squat"), solvers.make("pinv"), 0.2)).n \
+        == 200  # a run that stood is drawn whole
+    path = scenario_figure(log, tmp_path / "fell.png")
+    assert path.stat().st_size > 10_000
+
+
+def test_flat_panels_are_labelled_and_overlays_differ():
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots()
+    assert mark_if_flat(ax, np.zeros(10), np.full(10, 1e-9))
+    assert "identically 0" in ax.texts[0].get_text()
+    assert not mark_if_flat(ax, np.zeros(10), np.linspace(0.0, 0.01, 10))
+    plt.close(fig)
+    styles = [distinguishable(i) for i in range(4)]
+    assert len({(s["ls"], s["lw"]) for s in styles}) == 4
