@@ -60,6 +60,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     log = simulate(robot, scenario, distributor, duration, base_config=config, pushes=pushes,
                    plant_mass_scale=args.plant_mass_scale, mu=args.mu, progress=not args.quiet,
                    video=args.video, video_config=video_config, viewer=args.viewer,
+                   rerun="spawn" if args.rerun_viewer else args.rerun,
                    conditions=args.conditions)
     metrics = compute_metrics(log)
     metrics["plant_mass_scale"] = args.plant_mass_scale
@@ -294,6 +295,11 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--video", default=None, metavar="FILE.mp4",
                      help="render an offscreen video with CoM, ZMP and contact-force markers "
                           "(MUJOCO_GL=egl or osmesa; pip install 'qpforce[video]')")
+    run.add_argument("--rerun", default=None, metavar="FILE.rrd",
+                     help="log the run to a Rerun recording: bodies, CoM, ZMPs, contact forces, "
+                          "pushes, metrics (pip install 'qpforce[rerun]'; open: rerun FILE.rrd)")
+    run.add_argument("--rerun-viewer", action="store_true",
+                     help="log the run live to a spawned Rerun viewer (needs a display)")
     run.add_argument("--video-size", default="640x480", metavar="WxH", help="video frame size")
     run.add_argument("--video-fps", type=int, default=30, help="video frames per simulated s")
     run.add_argument("--viewer", action="store_true",

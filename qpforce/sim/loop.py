@@ -78,7 +78,7 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor | N
              pushes: list[Push] | None = None, plant_mass_scale: float = 1.0,
              mu: float | None = None, progress: bool = False,
              stop_after_fall_s: float = 0.5, controller: Controller | None = None,
-             video=None, video_config=None, viewer: bool = False,
+             video=None, video_config=None, viewer: bool = False, rerun=None,
              conditions: str | PlantConditions = "realistic") -> SimulationLog:
     """Run ``scenario`` with ``distributor`` on a MuJoCo plant of ``robot``.
 
@@ -89,7 +89,8 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor | N
 
     ``video`` (a path) writes an MP4 with the Fig. 6 markers (:mod:`qpforce.sim.video`,
     ``video_config`` a :class:`~qpforce.sim.video.VideoConfig`); ``viewer=True`` mirrors the run
-    in MuJoCo's interactive viewer (needs a display).
+    in MuJoCo's interactive viewer (needs a display). ``rerun`` (a ``.rrd`` path, or
+    ``"spawn"`` for a live viewer) logs the run to Rerun (:mod:`qpforce.sim.rerun_log`).
 
     ``controller`` replaces the scenario's controller (e.g. the TSID baseline; then
     ``distributor`` may be None): any :class:`~qpforce.control.interface.Controller`.
@@ -111,6 +112,10 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor | N
         raise ConfigError(f"duration must be a finite number >= one time step ({plant.dt} s), "
                           f"got {duration_s!r}")
     observers = _observers(scenario, plant, robot, video, video_config, viewer)
+    if rerun is not None:
+        from .rerun_log import RerunRecorder
+
+        observers.append(RerunRecorder(rerun, plant, robot))
     log = SimulationLog(scenario.name, controller.name, robot.spec.name, list(robot.groups),
                         list(robot.joint_names), plant.dt, all_pushes,
                         scenario_config=scenario.describe(),
@@ -124,8 +129,10 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor | N
     finally:
         for observer in observers:
             observer.close()
-    if observers and video is not None:
+    if video is not None:
         log.counters["video_frames"] = observers[0].frames
+    if rerun is not None:
+        log.counters["rerun_frames"] = observers[-1].frames
     return log
 
 
