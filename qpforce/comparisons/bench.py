@@ -105,7 +105,7 @@ def time_backends_only(name: str, problems: list[ContactProblem]) -> dict:
     uniform = solvers.make(f"{base}/qpsolvers:{backend}")
     qps = []
     for p in problems:
-        qp = fast._builder.build(p)
+        qp = fast.formulate(p)
         qp.H, qp.g = qp.H.copy(), qp.g.copy()
         qps.append(qp)
     out = {}

@@ -89,7 +89,8 @@ def floating_terms(kin, robot, targets: tuple[FloatingPointTarget, ...], v: np.n
         jacobian = kin.site_jacobians[sl].sum(axis=0) * inv  # (3, nv), of the centroid
         velocity = jacobian @ v
         gains = target.gains or PAPER_FLOATING_GAINS
-        f = -gains._kp * (position - target.position) - gains._kd * (velocity - target.velocity)
+        f = (-gains.kp_per_axis * (position - target.position)
+             - gains.kd_per_axis * (velocity - target.velocity))
         if target.feedforward_force is not None:
             f = f + target.feedforward_force
         tau += (jacobian[:, 6:] - kin.com_jacobian[:, 6:]).T @ f
@@ -99,8 +100,9 @@ def floating_terms(kin, robot, targets: tuple[FloatingPointTarget, ...], v: np.n
             moment += _cross(position - kin.com, f)
         if target.rotation is not None:
             rotation, omega, ang_jac = kin.group_frame(target.group, v)
+            orientation = target.orientation_gains
             m = attitude_pd_moment(rotation, omega, target.rotation, np.zeros(3),
-                                   target.orientation_gains._kp, target.orientation_gains._kd)
+                                   orientation.kp_per_axis, orientation.kd_per_axis)
             tau += ang_jac[:, 6:].T @ m
             if target.compensate_moment:
                 moment += m

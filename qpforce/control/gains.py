@@ -8,6 +8,12 @@ from functools import cached_property
 import numpy as np
 
 
+def _read_only(gain) -> np.ndarray:
+    out = np.broadcast_to(np.asarray(gain, dtype=float), (3,)).copy()
+    out.flags.writeable = False
+    return out
+
+
 @dataclass(frozen=True)
 class PDGains:
     """A diagonal PD pair; scalars apply to every axis."""
@@ -16,22 +22,24 @@ class PDGains:
     kd: float | tuple[float, float, float]
 
     @cached_property
-    def _kp(self) -> np.ndarray:
-        return np.broadcast_to(np.asarray(self.kp, dtype=float), (3,)).copy()
+    def kp_per_axis(self) -> np.ndarray:
+        """K_P per axis (3,), read-only (computed once; for the per-tick terms)."""
+        return _read_only(self.kp)
 
     @cached_property
-    def _kd(self) -> np.ndarray:
-        return np.broadcast_to(np.asarray(self.kd, dtype=float), (3,)).copy()
+    def kd_per_axis(self) -> np.ndarray:
+        """K_D per axis (3,), read-only."""
+        return _read_only(self.kd)
 
     @property
     def kp_vector(self) -> np.ndarray:
         """K_P per axis (3,), a fresh copy."""
-        return self._kp.copy()
+        return self.kp_per_axis.copy()
 
     @property
     def kd_vector(self) -> np.ndarray:
         """K_D per axis (3,), a fresh copy."""
-        return self._kd.copy()
+        return self.kd_per_axis.copy()
 
 
 @dataclass(frozen=True)

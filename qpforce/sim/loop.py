@@ -160,7 +160,7 @@ def _plant_friction(plant: MujocoPlant, mu: float | None) -> float:
     ground = plant.conditions.ground
     if ground is not None:  # the feet's friction is the corner springs'
         return float("inf") if ground.mu is None else float(ground.mu)
-    return float(plant.model.geom_friction[plant._floor, 0]) if mu is None else float(mu)
+    return plant.floor_friction if mu is None else float(mu)
 
 
 class FallDetector:

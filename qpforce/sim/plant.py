@@ -149,6 +149,11 @@ class MujocoPlant:
             self._corner_slices[g] = slice(start, start + size)
             start += size
 
+    @property
+    def floor_friction(self) -> float:
+        """The floor geom's sliding friction coefficient (MuJoCo's contact)."""
+        return float(self.model.geom_friction[self._floor, 0])
+
     # -- state ---------------------------------------------------------------------------
 
     def reset(self, q: np.ndarray, v: np.ndarray | None = None) -> None:

@@ -11,6 +11,7 @@ from .backends import SolverSettings, make_backend
 from .formulation import (
     FormulationOptions,
     QPBuilder,
+    QPData,
     clip_to_constraints,
     reference_forces,
     to_local,
@@ -88,6 +89,11 @@ class QPDistributor(DistributorBase):
         self.name = f"{base}/{solver}"
         self._builder = QPBuilder(self.options)
         self.needs_torque_map = self.options.torque_limits
+
+    def formulate(self, problem: ContactProblem) -> QPData:
+        """The scaled QP this distributor solves for ``problem`` (the builder's buffers:
+        copy H and g to keep them past the next call)."""
+        return self._builder.build(problem)
 
     def distribute(self, problem: ContactProblem) -> Distribution:
         start = time.perf_counter()
