@@ -52,7 +52,17 @@ def test_bench_json(tmp_path, capsys):
         assert row["failures"] == 0 and 0 < row["median_us"] <= row["p99_us"] <= row["max_us"]
     assert result["distributors"][1]["yardstick"]["name"] == "qp-pyramid/qpsolvers:daqp"
     assert result["closed_loop"][0]["real_time_factor"] > 0
-    assert "median" in capsys.readouterr().out
+    # the loop's overheads as ratios: a tick contains the kinematics, a loop tick contains
+    # the controller tick and MuJoCo's step, a distribute call contains its solver call
+    ratios = result["ratios"]
+    assert ratios["tick_over_kinematics"] > 1.0
+    assert ratios["loop_over_tick"] > 1.0 and ratios["loop_over_tick_plus_step"] > 0.5
+    assert ratios["mujoco_step_us"] > 0.0
+    assert set(ratios["distributors"]) == {"pinv", "qp-pyramid/daqp"}
+    assert all(e["in_loop_over_bench"] > 0 for e in ratios["distributors"].values())
+    assert ratios["distributors"]["qp-pyramid/daqp"]["call_over_solver"] > 1.0
+    out = capsys.readouterr().out
+    assert "median" in out and "tick / kinematics" in out
 
 
 def test_push_study_bisects(tmp_path):

@@ -156,19 +156,86 @@ def run_bench(distributors: list[str] | None = None, problems: str = "squat",
                           "processor": platform.processor(), "numpy": np.__version__},
               "distributors": rows}
     if loop:
-        result["closed_loop"] = closed_loop_timing(names[:1] if names else ["pinv"], robot)
+        result["closed_loop"] = closed_loop_timing(names, robot, duration_s)
+        result["ratios"] = loop_ratios(result, robot)
     return result
+
+
+def mujoco_step_us(robot: str = "model1", ticks: int = 2000) -> dict:
+    """MuJoCo's step alone on the standing robot (zero torques, the squat's initial state),
+    per tick [us]: the floor under any simulation loop."""
+    model = robots.load(robot)
+    plant = MujocoPlant(model)
+    q0, v0 = make_scenario("squat").initial_state(model)
+    plant.reset(q0, v0)
+    tau = np.zeros(model.n_joints)
+    times = np.empty(ticks)
+    for i in range(ticks):
+        t0 = time.perf_counter_ns()
+        plant.step(tau)
+        times[i] = (time.perf_counter_ns() - t0) / 1e3
+    return timing_stats(times)
+
+
+def loop_ratios(result: dict, robot: str = "model1") -> dict:
+    """The closed loop's overheads as ratios of medians measured in this run (comparable
+    across machines): ``tick_over_kinematics`` (the pinv tick / pinocchio's kinematics
+    alone), ``loop_over_tick`` (wall time per simulated tick / the tick),
+    ``loop_over_tick_plus_step`` (the same over tick + MuJoCo's step), ``mujoco_step_us``,
+    and per distributor ``in_loop_over_bench`` (its solve in the loop / on the recorded
+    problems) and, for the fast paths, ``call_over_solver`` (the whole distribute call / the
+    solver call alone); with TSID installed, ``tsid_over_qpforce`` per scenario (TSID's tick
+    / pinv's, same plant and references)."""
+    loops = {r["name"]: r for r in result["closed_loop"]}
+    kinematics = loops["kinematics only"]["tick_us"]["median"]
+    step = mujoco_step_us(robot)
+    ratios: dict = {"mujoco_step_us": step["median"], "distributors": {}}
+    reference = loops.get("pinv") or next(r for r in result["closed_loop"] if "loop_us" in r)
+    tick = reference["tick_us"]["median"]
+    ratios["tick_over_kinematics"] = tick / kinematics
+    ratios["loop_over_tick"] = reference["loop_us"] / tick
+    ratios["loop_over_tick_plus_step"] = reference["loop_us"] / (tick + step["median"])
+    for row in result["distributors"]:
+        entry = {}
+        loop = loops.get(row["name"])
+        if loop is not None:
+            entry["in_loop_over_bench"] = loop["solve_us"]["median"] / row["median_us"]
+        if "solver_only" in row:
+            entry["call_over_solver"] = row["median_us"] / row["solver_only"]["fast_median_us"]
+        ratios["distributors"][row["name"]] = entry
+    tsid = tsid_ratios(robot)
+    if tsid is not None:
+        ratios["tsid_over_qpforce"] = tsid
+    return ratios
+
+
+def tsid_ratios(robot: str = "model1", duration_s: float = 3.0) -> dict | None:
+    """TSID's tick over pinv's in the squat and the reach (None without TSID)."""
+    from .tsid_baseline import simulate_tsid, tsid_available
+
+    if not tsid_available():
+        return None
+    model = robots.load(robot)
+    out = {}
+    for name in ("squat", "reach"):
+        ours = simulate(model, make_scenario(name), solvers.make("pinv"), duration_s)
+        theirs = simulate_tsid(model, make_scenario(name), duration_s, [])
+        out[name] = float(np.median(theirs["tick_time_us"]) / np.median(ours["tick_time_us"]))
+    return out
 
 
 def closed_loop_timing(distributors: list[str], robot: str = "model1",
                        duration_s: float = 3.0) -> list[dict]:
-    """Controller tick and real-time factor in the squat loop (logging included)."""
+    """Per distributor in the squat loop: the controller tick, the solve inside it, the wall
+    time per simulated tick (``loop_us``: controller, MuJoCo and logging) and the real-time
+    factor; then pinocchio's kinematics alone."""
     model = robots.load(robot)
     out = []
     for name in distributors:
         log = simulate(model, make_scenario("squat"), solvers.make(name), duration_s)
         out.append({"name": name, "tick_us": timing_stats(log["tick_time_us"]),
                     "solve_us": timing_stats(log["solve_time_us"]),
+                    "loop_us": log.wall_time_s / log.n * 1e6,
                     "real_time_factor": duration_s / log.wall_time_s})
     plant = MujocoPlant(model)
     q0, v0 = make_scenario("squat").initial_state(model)
@@ -204,6 +271,16 @@ def format_table(result: dict) -> str:
         rtf = f"  RTF {r['real_time_factor']:.2f}" if "real_time_factor" in r else ""
         lines.append(f"closed loop {r['name']}: tick median {r['tick_us']['median']:.1f} us, "
                      f"p99 {r['tick_us']['p99']:.1f} us{rtf}")
+    ratios = result.get("ratios")
+    if ratios:
+        lines.append(f"ratios: tick / kinematics {ratios['tick_over_kinematics']:.2f}, "
+                     f"loop / tick {ratios['loop_over_tick']:.2f}, loop / (tick + MuJoCo step "
+                     f"{ratios['mujoco_step_us']:.1f} us) {ratios['loop_over_tick_plus_step']:.2f}")
+        for name, entry in ratios["distributors"].items():
+            parts = [f"{k.replace('_', ' ')} {v:.2f}" for k, v in entry.items()]
+            lines.append(f"  {name}: " + (", ".join(parts) or "-"))
+        for scenario, value in ratios.get("tsid_over_qpforce", {}).items():
+            lines.append(f"  TSID tick / qpforce tick, {scenario}: {value:.2f}")
     return "\n".join(lines)
 
 
