@@ -176,3 +176,12 @@ def test_cells_run_under_the_paper_conditions(tmp_path):
     (row,) = read_table(results.table_path())
     assert row["status"] == "ok" and row["conditions"] == "paper"
     assert row["mu"] in (None, "") and row["fell"] is False
+
+
+def test_a_serial_sweep_shows_each_cell_progressing(tmp_path, capsys):
+    """A cell is not silent until it ends: its own bar over simulated time, with the time
+    left, and the sweep's bar over cells."""
+    run(Grid(("squat",), ("pinv",), duration_s=SHORT), tmp_path / "sweep", progress=True)
+    err = capsys.readouterr().err
+    assert "squat/pinv" in err and "s simulated" in err and "left" in err
+    assert "cells:" in err and "1/1" in err
