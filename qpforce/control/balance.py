@@ -273,16 +273,6 @@ class BalanceController:
         return tau_a
 
     # -- the tick ------------------------------------------------------------------------
-    def support_for(self, state: RobotState, reference: BalanceReference
-                    ) -> tuple[tuple[str, ...], tuple[str, ...] | None, float]:
-        """(support groups now, the previous ones while blending or None, blend fraction)."""
-        schedule = self.scheduler.update(state, reference.support_groups)
-        return schedule.groups, schedule.previous, schedule.fraction
-
-    def in_contact(self, group: str, state: RobotState) -> bool:
-        """Debounced contact state of ``group`` (:meth:`SupportScheduler.in_contact`)."""
-        return self.scheduler.in_contact(group, state)
-
     def compute(self, state: RobotState, reference: BalanceReference,
                 update_kinematics: bool = True) -> np.ndarray:
         """Joint torques (n_joints,) [N m] for the measured state; never NaN.
