@@ -170,6 +170,7 @@ class BalanceController:
                                           c.transition_s)
         self.fallback = FailureFallback(self._mu, c.min_point_normal_force_N, c.fallback_ticks)
         self.nonfinite_torques = 0
+        self.wrench_relaxations = 0
         self.output: ControlOutput | None = None
         self._needs_torque_map = bool(distributor.needs_torque_map)
         self.floating: FloatingTerms | None = None
@@ -211,9 +212,11 @@ class BalanceController:
         return self.fallback.fallbacks
 
     def counters(self) -> dict[str, int]:
-        """What went wrong, counted: failed distributions, ticks on a fallback, non-finite
-        torques replaced by damping, ticks with a torque clipped."""
+        """What went wrong, counted: failed distributions, ticks on a fallback, relaxed
+        distributions (the net wrench given way to the constraints), non-finite torques
+        replaced by damping, ticks with a torque clipped."""
         return {"solver_failures": self.solver_failures, "fallbacks": self.fallbacks,
+                "wrench_relaxations": self.wrench_relaxations,
                 "nonfinite_torques": self.nonfinite_torques,
                 "torque_saturations": self.torque_layer.saturated}
 
@@ -399,5 +402,6 @@ class BalanceController:
             return self.fallback.replace(groups, problem)
         if remember:
             self.fallback.remember(groups, result.forces_in_world)
+            self.wrench_relaxations += result.status == DistributionStatus.RELAXED
         return result
 

@@ -13,6 +13,8 @@ import numpy as np
 from ..solvers.formulation import clip_to_constraints, reference_forces
 from ..solvers.problem import ContactProblem, Distribution, DistributionStatus
 
+USABLE = (DistributionStatus.OPTIMAL, DistributionStatus.RELAXED, DistributionStatus.INACCURATE)
+
 
 class FailureFallback:
     """Counts failures and fallbacks and supplies the replacement forces (stateful)."""
@@ -28,9 +30,9 @@ class FailureFallback:
 
     @staticmethod
     def usable(result: Distribution) -> bool:
-        """A result the controller may apply: OPTIMAL or INACCURATE, and finite."""
-        return result.status in (DistributionStatus.OPTIMAL, DistributionStatus.INACCURATE) \
-            and bool(np.all(np.isfinite(result.forces_in_world)))
+        """A result the controller may apply: OPTIMAL, RELAXED (valid forces for a wrench the
+        constraints do not allow in full) or INACCURATE, and finite."""
+        return result.status in USABLE and bool(np.all(np.isfinite(result.forces_in_world)))
 
     def remember(self, groups: tuple[str, ...], forces_in_world: np.ndarray) -> None:
         """The last good forces of ``groups`` (alpha, 3) [N, world]."""

@@ -141,6 +141,31 @@ def max_violation(rows: np.ndarray, lower: np.ndarray, upper: np.ndarray,
     return worst
 
 
+@njit(cache=True)
+def wrench_errors(points_in_world: np.ndarray, com_in_world: np.ndarray,
+                  forces_in_world: np.ndarray, force_desired: np.ndarray,
+                  moment_desired: np.ndarray) -> tuple[float, float]:
+    """(|sum f_j - F_d| [N], |sum (p_j - c) x f_j - M_d| [N m]): how far the forces' net
+    wrench about the CoM is from the requested one."""
+    fx = fy = fz = mx = my = mz = 0.0
+    for j in range(points_in_world.shape[0]):
+        rx = points_in_world[j, 0] - com_in_world[0]
+        ry = points_in_world[j, 1] - com_in_world[1]
+        rz = points_in_world[j, 2] - com_in_world[2]
+        f0, f1, f2 = forces_in_world[j, 0], forces_in_world[j, 1], forces_in_world[j, 2]
+        fx += f0
+        fy += f1
+        fz += f2
+        mx += ry * f2 - rz * f1
+        my += rz * f0 - rx * f2
+        mz += rx * f1 - ry * f0
+    df = np.sqrt((fx - force_desired[0]) ** 2 + (fy - force_desired[1]) ** 2
+                 + (fz - force_desired[2]) ** 2)
+    dm = np.sqrt((mx - moment_desired[0]) ** 2 + (my - moment_desired[1]) ** 2
+                 + (mz - moment_desired[2]) ** 2)
+    return df, dm
+
+
 def warm_up() -> None:
     """Compile (or load from the disk cache) every kernel now, on tiny inputs, so that a
     control loop's first tick does not pay for it (about 1 s cold, 0.1-0.3 s cached)."""
@@ -151,3 +176,4 @@ def warm_up() -> None:
     h, g, x_ref = np.empty((9, 9)), np.empty(9), np.empty(9)
     wrench_fit_into(points, com, force, moment, forces, 1.0, 0.1, 100.0, h, g, x_ref)
     max_violation(h, g, g, x_ref)
+    wrench_errors(points, com, forces, force, moment)

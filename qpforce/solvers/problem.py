@@ -255,9 +255,18 @@ class DistributionStatus(str, enum.Enum):  # noqa: UP042 - str() shows the membe
     """Outcome of one distribution."""
 
     OPTIMAL = "optimal"
+    """Solved; the forces give the requested net force and moment (within tolerance)."""
+    RELAXED = "relaxed"
+    """Solved within the constraints, but the net wrench differs from the request beyond the
+    distributor's ``wrench_tolerance`` (the soft wrench gave way): the forces are valid,
+    ``info["force_error_N"]`` and ``info["moment_error_Nm"]`` say by how much."""
     INACCURATE = "inaccurate"
+    """The solver stopped at its iteration or time cap; constraints hold within tolerance."""
     FAILED = "failed"
+    """No solution; the forces are the closed form clipped to the constraints."""
     FALLBACK = "fallback"
+    """The control loop's replacement after a failure (last good forces or clipped closed
+    form)."""
 
 
 @dataclass

@@ -18,7 +18,7 @@ from .formulation import (
     to_world,
 )
 from .interface import DistributorBase
-from .kernels import max_violation
+from .kernels import max_violation, wrench_errors
 from .problem import ContactProblem, Distribution, DistributionStatus
 
 DEFAULT_QP_SOLVER = "proxqp"
@@ -59,7 +59,10 @@ class QPDistributor(DistributorBase):
     force error: |F - F_d|^2 + |M - M_d|^2 / l^2; larger l gives the force priority),
     ``min_normal_force_N``, ``max_iter``, ``time_limit_s``, ``eps_abs``,
     ``accept_tolerance`` (largest constraint violation, relative to |F|, still accepted and
-    cleaned up; beyond it the solve is FAILED), ``warm_start``.
+    cleaned up; beyond it the solve is FAILED), ``warm_start``, ``wrench_tolerance`` (a
+    solution whose net force misses the request by more than this fraction of |F|, or its
+    moment by more than this fraction of |F| times ``moment_scale_m``, is RELAXED, not
+    OPTIMAL; the errors are in ``info``).
     """
 
     def __init__(self, kind: str, solver: str | None = None, mu: float | None = None,
@@ -68,7 +71,8 @@ class QPDistributor(DistributorBase):
                  moment_scale_m: float = 0.1, min_normal_force_N: float | None = None,
                  max_iter: int = 500,
                  time_limit_s: float = 0.005, eps_abs: float = 1e-9,
-                 accept_tolerance: float = 1e-4, warm_start: bool = True):
+                 accept_tolerance: float = 1e-4, warm_start: bool = True,
+                 wrench_tolerance: float = 1e-3):
         cones = kind == "cone"
         solver = solver or ("clarabel" if cones else DEFAULT_QP_SOLVER)
         if not isinstance(solver, str):
@@ -76,7 +80,8 @@ class QPDistributor(DistributorBase):
         if not isinstance(max_iter, int) or max_iter < 1:
             raise InvalidOptionError(f"max_iter must be a positive integer, got {max_iter!r}")
         for key, value in (("time_limit_s", time_limit_s), ("eps_abs", eps_abs),
-                           ("accept_tolerance", accept_tolerance)):
+                           ("accept_tolerance", accept_tolerance),
+                           ("wrench_tolerance", wrench_tolerance)):
             if not isinstance(value, (int, float)) or not np.isfinite(value) or value <= 0:
                 raise InvalidOptionError(f"{key} must be a number > 0, got {value!r}")
         self.options = FormulationOptions(kind, faces, pyramid, bool(torque_limits),
@@ -85,6 +90,7 @@ class QPDistributor(DistributorBase):
         self.settings = SolverSettings(max_iter, time_limit_s, eps_abs, warm_start)
         self.backend = make_backend(solver, self.settings, cones=cones)
         self.accept_tolerance = float(accept_tolerance)
+        self.wrench_tolerance = float(wrench_tolerance)
         base = {"unilateral": "qp-unilateral", "pyramid": "qp-pyramid", "cone": "socp-cone"}[kind]
         self.name = f"{base}/{solver}"
         self._builder = QPBuilder(self.options)
@@ -118,7 +124,19 @@ class QPDistributor(DistributorBase):
                                          qp.frames)
         status = DistributionStatus.OPTIMAL if result.status == "optimal" \
             else DistributionStatus.INACCURATE
+        force_error, moment_error = wrench_errors(
+            problem.points_in_world, problem.com_in_world, forces, problem.force_in_world,
+            problem.moment)
+        info["force_error_N"], info["moment_error_Nm"] = force_error, moment_error
+        if self._relaxed(force_error, moment_error, qp.scale_N):
+            status = DistributionStatus.RELAXED
         return Distribution(forces, status, time.perf_counter() - start, info)
+
+    def _relaxed(self, force_error_N: float, moment_error_Nm: float, scale_N: float) -> bool:
+        """The wrench gave way: force error above ``wrench_tolerance`` |F|, or moment error
+        above ``wrench_tolerance`` |F| l (l = ``moment_scale_m``); |F| at least 1 N."""
+        tol = self.wrench_tolerance * scale_N
+        return force_error_N > tol or moment_error_Nm > tol * self.options.moment_scale_m
 
     def _violation(self, qp, x: np.ndarray) -> float:
         """Largest constraint violation in scaled units (fraction of |F| for force rows, of

@@ -57,3 +57,19 @@ def test_a_remembered_success_resets_the_count():
     fb.replace(LEFT, problem())
     fb.remember(LEFT, np.full((8, 3), 9.0))
     np.testing.assert_array_equal(fb.replace(LEFT, problem()).forces_in_world, 9.0)
+
+
+def test_relaxed_distributions_are_applied_and_counted(model1):
+    """A RELAXED distribution is valid forces: the loop applies it (no fallback) and counts
+    it. The slippery push squat asks the friction-aware QP for more than the cone gives."""
+    from qpforce import ControllerConfig, Push, simulate
+    from qpforce.control.gains import STIFF_GAINS
+    from qpforce.scenarios import make_scenario
+
+    config = ControllerConfig(gains=STIFF_GAINS, mu=0.1)
+    log = simulate(model1, make_scenario("squat"), solvers.make("socp-cone"), 3.5,
+                   base_config=config, pushes=[Push(3.0, (200.0, 0.0, 0.0), 0.1)], mu=0.1)
+    assert log.counters["wrench_relaxations"] > 0
+    assert log.counters["fallbacks"] == 0 and log.counters["solver_failures"] == 0
+    pinv = simulate(model1, make_scenario("squat"), solvers.make("pinv"), 0.5)
+    assert pinv.counters["wrench_relaxations"] == 0

@@ -79,7 +79,13 @@ def test_backends_agree_on_constrained_problem(formulation):
     results = {}
     for backend in QP_BACKENDS:
         d = solvers.make(f"{formulation}/{backend}").distribute(problem)
-        assert d.status in (DistributionStatus.OPTIMAL, DistributionStatus.INACCURATE), backend
+        assert d.status in (DistributionStatus.OPTIMAL, DistributionStatus.RELAXED,
+                            DistributionStatus.INACCURATE), backend
+        # RELAXED exactly when the net wrench (summed here) misses the request
+        residual = d.wrench_residual(problem)
+        missed = np.linalg.norm(residual[:3]) > 1e-3 * 736.0 * 1.0001 \
+            or np.linalg.norm(residual[3:]) > 1e-3 * 736.0 * 0.1 * 1.0001
+        assert (d.status == DistributionStatus.RELAXED) == missed, (backend, residual)
         _check_constraints(problem, d.forces_in_world, formulation.split("-")[1])
         results[backend] = d.forces_in_world
     ref = results[QP_BACKENDS[0]]
@@ -247,3 +253,23 @@ def test_moment_scale_trades_moment_for_force():
         assert np.abs(d.forces_in_world - ref).max() <= 1e-6 * np.abs(ref).max()
     with pytest.raises(InvalidOptionError, match="moment_scale_m"):
         solvers.make("qp-pyramid/daqp", moment_scale_m=0.0)
+
+
+def test_a_wrench_the_constraints_refuse_is_relaxed_never_optimal():
+    """Asked for the ZMP 0.3 m beside the feet, every convex distributor gives way on the
+    wrench: the status says RELAXED and info carries the errors, which match the net force
+    and moment summed from the returned forces; a feasible request stays OPTIMAL."""
+    points = double_support()
+    far = ContactProblem(points, COM, [0.0, 0.0, 736.0], np.zeros(3), np.array([0.0, 0.3]))
+    for name in ("qp-unilateral/daqp", "qp-pyramid/proxqp", "socp-cone"):
+        d = solvers.make(name).distribute(far)
+        assert d.status == DistributionStatus.RELAXED, name
+        residual = d.wrench_residual(far)
+        assert d.info["force_error_N"] == pytest.approx(np.linalg.norm(residual[:3]), abs=1e-6)
+        assert d.info["moment_error_Nm"] == pytest.approx(np.linalg.norm(residual[3:]),
+                                                          abs=1e-6)
+        assert np.linalg.norm(residual[:3]) > 0.74 or np.linalg.norm(residual[3:]) > 0.074
+        ok = solvers.make(name).distribute(interior_problem())
+        assert ok.status == DistributionStatus.OPTIMAL, name
+    with pytest.raises(InvalidOptionError, match="wrench_tolerance"):
+        solvers.make("qp-pyramid/daqp", wrench_tolerance=-1.0)
