@@ -29,7 +29,8 @@ class ReachConfig:
 
     Attributes:
         stance, swing: contact groups.
-        com_height_m: standing CoM height [m].
+        com_height_m: standing CoM height [m]; None: the robot's nominal standing height
+            (``nominal_com_height_m`` of its description: 0.80 m for Model I).
         shift_start_s, shift_s: the CoM moves to the stance sole centre over this [s].
         double_support_fraction: in double support the CoM goes only this fraction of the
             way to the stance sole centre (0.7: 3.9 cm of 5.5), where the closed form still
@@ -52,7 +53,7 @@ class ReachConfig:
 
     stance: str = "left_foot"
     swing: str = "right_foot"
-    com_height_m: float = 0.80
+    com_height_m: float | None = None
     shift_start_s: float = 0.3
     shift_s: float = 2.0
     double_support_fraction: float = 0.7
@@ -94,7 +95,9 @@ class ReachScenario(Scenario):
         return self.lift_start_s + self.config.lift_s
 
     def initial_state(self, robot: RobotModel) -> tuple[np.ndarray, np.ndarray]:
-        q = standing_configuration(robot, self.config.com_height_m)
+        height = robot.spec.nominal_com_height_m if self.config.com_height_m is None \
+            else self.config.com_height_m
+        q = standing_configuration(robot, height)
         data = robot.model.createData()
         pin.framesForwardKinematics(robot.model, data, q)
         self._com0 = pin.centerOfMass(robot.model, data, q).copy()

@@ -53,3 +53,18 @@ def test_reach_with_qp(model1):
     assert not m["fell"] and m["solver_failures"] == 0
     assert m["swing_rms_m"]["z"] <= 0.01 and m["foot_slip_m"] <= 0.005
     assert m["friction_violations"] == 0
+
+
+@pytest.mark.parametrize("name", ["model1", "model2", "g1"])
+def test_reach_stands_each_robot_at_its_nominal_height(name):
+    """The reach starts from the robot's own nominal CoM height (the G1's is 0.65 m, where
+    0.80 m cannot be stood), checked by pinocchio's CoM of the initial configuration."""
+    import pinocchio as pin
+
+    from qpforce import robots
+
+    robot = robots.load(name)
+    q, _ = make_scenario("reach").initial_state(robot)
+    data = robot.model.createData()
+    com = pin.centerOfMass(robot.model, data, q)
+    assert com[2] == pytest.approx(robot.spec.nominal_com_height_m, abs=1e-3)
