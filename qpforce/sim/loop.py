@@ -116,13 +116,7 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor | N
         from .rerun_log import RerunRecorder
 
         observers.append(RerunRecorder(rerun, plant, robot))
-    log = SimulationLog(scenario.name, controller.name, robot.spec.name, list(robot.groups),
-                        list(robot.joint_names), plant.dt, all_pushes,
-                        scenario_config=scenario.describe(),
-                        controller_config={k: v for k, v in vars(config).items()
-                                           if k != "gains"},
-                        group_site_start={g: sl.start for g, sl in robot.group_slices.items()},
-                        plant_mu=_plant_friction(plant, mu), conditions=conditions.name)
+    log = _new_log(scenario, controller, robot, plant, config, all_pushes, mu)
     try:
         _run(log, scenario, controller, plant, duration, observers,
              FallDetector(plant.com()[2], stop_after_fall_s), progress)
@@ -134,6 +128,19 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor | N
     if rerun is not None:
         log.counters["rerun_frames"] = observers[-1].frames
     return log
+
+
+def _new_log(scenario: Scenario, controller: Controller, robot: RobotModel,
+             plant: MujocoPlant, config: ControllerConfig, pushes: list[Push],
+             mu: float | None) -> SimulationLog:
+    """An empty log with the run's description."""
+    return SimulationLog(scenario.name, controller.name, robot.spec.name, list(robot.groups),
+                         list(robot.joint_names), plant.dt, pushes,
+                         scenario_config=scenario.describe(),
+                         controller_config={k: v for k, v in vars(config).items()
+                                            if k != "gains"},
+                         group_site_start={g: sl.start for g, sl in robot.group_slices.items()},
+                         plant_mu=_plant_friction(plant, mu), conditions=plant.conditions.name)
 
 
 def _observers(scenario: Scenario, plant: MujocoPlant, robot: RobotModel, video,
