@@ -10,7 +10,8 @@ default. Example (the Unitree G1 shipped as ``qpforce/robots/descriptions/g1.tom
     torso_joints = ["waist_yaw_joint", "waist_roll_joint", "waist_pitch_joint"]
     nominal_com_height_m = 0.60         # standing CoM height with bent knees
 
-    [feet.left_foot]                    # one table per foot: the body touching the ground,
+    [feet.left_foot]                    # [feet.left_foot] and [feet.right_foot], named so:
+                                        # per foot the body touching the ground,
     body = "left_ankle_roll_link"       # its sole corners in the body frame [m] (contact
     corners = [[0.12, 0.03, -0.035], [0.12, -0.03, -0.035],     # points, counter-clockwise
                [-0.05, -0.025, -0.035], [-0.05, 0.025, -0.035]] # seen from above)
@@ -54,6 +55,8 @@ from .spec import RobotSpec
 _TOP_KEYS = {"name", "model", "base_body", "torso_body", "torso_joints", "feet", "hands",
              "nominal_com_height_m", "damping_Nms", "torque_limits_Nm", "meshdir",
              "contact_radius_m", "armature", "friction"}
+FOOT_GROUPS = ("left_foot", "right_foot")
+"""The foot tables a description must have: every scenario stands and steps on these."""
 _REQUIRED = ("name", "model", "base_body", "torso_body", "torso_joints", "feet")
 _GROUP_KEYS = {"body", "corners", "sagittal"}
 
@@ -168,6 +171,11 @@ def load_description(path: str | Path) -> RobotSpec:
     hands = _faces(desc.get("hands", {}), "hands", need_sagittal=False)
     if len(feet) < 1:
         raise ModelError(f"{desc_file}: [feet] needs at least one foot")
+    odd = [f"feet.{f.group}" for f in feet if f.group not in FOOT_GROUPS]
+    if odd:
+        raise ModelError(f"{desc_file}: the feet must be the tables [feet.left_foot] and "
+                         f"[feet.right_foot] (the scenarios stand and step on these), got "
+                         f"{odd}")
     mjcf = build_plant_mjcf(model, desc, feet + hands, desc_file)
     damping = {str(k): float(v) for k, v in desc.get("damping_Nms", {"*": 2.0}).items()}
     return RobotSpec(

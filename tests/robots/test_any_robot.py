@@ -74,6 +74,8 @@ def test_users_mjcf_with_a_sidecar_description_runs_the_squat(tmp_path):
     (lambda d: d.replace("[[0.1, 0.05, -0.06],", "[[0.1, 0.05],"), "corners must be"),
     (lambda d: d.replace('name = "my_biped"', ""), "missing required keys \\['name'\\]"),
     (lambda d: d + "\n= = =\n", "not valid TOML"),
+    (lambda d: d.replace("[feet.left_foot]", "[feet.lfoot]"),
+     "feet must be the tables \\[feet.left_foot\\] and \\[feet.right_foot\\].*feet.lfoot"),
 ])
 def test_bad_descriptions_are_clear_errors(tmp_path, change, match):
     model = tmp_path / "my_biped.xml"
