@@ -65,6 +65,30 @@ def test_bench_json(tmp_path, capsys):
     assert "median" in out and "tick / kinematics" in out
 
 
+def test_bisection_brackets_the_threshold(monkeypatch):
+    """largest_push on a known threshold (a stand-in for the closed loop): the answer is
+    survived, the answer plus the resolution is not, and the cap is returned when survived."""
+    from qpforce.comparisons import push_study
+    from qpforce.comparisons.push_study import PushStudy, largest_push
+
+    threshold = {0.0: 237.0, np.pi: 118.0}
+    calls = []
+
+    def survives(study, distributor, force, push_time_s=None):
+        calls.append(float(np.linalg.norm(force)))
+        angle = 0.0 if force[0] >= 0 else np.pi
+        return np.linalg.norm(force) <= threshold[angle]
+
+    monkeypatch.setattr(push_study, "survives", survives)
+    study = PushStudy("squat", ("pinv",), max_force_N=400.0, resolution_N=25.0)
+    for angle, limit in threshold.items():
+        found = largest_push(study, "pinv", angle)
+        assert found <= limit < found + 25.0
+    assert largest_push(PushStudy("squat", ("pinv",), max_force_N=100.0), "pinv", 0.0) == 100.0
+    assert calls[0] == 400.0  # the cap is tried first
+
+
+@pytest.mark.slow  # the closed loop of the bisection; its logic: the test above
 def test_push_study_bisects(tmp_path):
     from qpforce.comparisons.push_study import PushStudy, largest_push, run_push_study
 

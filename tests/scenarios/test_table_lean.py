@@ -20,8 +20,11 @@ def _hand_share(log, after_s):
     return fz[:, hands].sum(axis=1) / fz.sum(axis=1)
 
 
-@pytest.mark.parametrize("distributor, mu", [("pinv", None), ("qp-pyramid/daqp", 0.3),
-                                             ("socp-cone", 0.3)])
+@pytest.mark.parametrize("distributor, mu", [
+    ("pinv", None), ("qp-pyramid/daqp", 0.3),
+    # the exact cone in a closed loop is covered by the slippery push squat
+    # (tests/scenarios/test_closed_loop_qp.py) and per problem by tests/solvers
+    pytest.param("socp-cone", 0.3, marks=pytest.mark.slow)])
 def test_hands_carry_a_share_of_the_weight_inside_their_cones(model2, distributor, mu):
     duration = 5.0 if distributor == "socp-cone" else 8.0  # the SOCP runs at ~0.4 x real time
     config = ControllerConfig(mu=mu if mu is not None else 1.0)  # what the controller assumes
