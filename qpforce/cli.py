@@ -366,7 +366,8 @@ def build_parser() -> argparse.ArgumentParser:
                          "every --push-times; the table gives the fraction survived")
     ps.add_argument("--push-times", metavar="S,S,...",
                     help="push starts of the survival grid [s] (default: --push-time)")
-    ps.add_argument("--jobs", type=int, default=1, help="runs at once (processes)")
+    ps.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
+                    help="runs at once (processes; the runs time nothing, so every core)")
     ps.add_argument("--out", default="runs/push-study", help="output directory")
     ps.add_argument("--distributor-option", action="append", default=[], metavar="KEY=VALUE",
                     help="an option given to every distributor of the study, e.g. "

@@ -86,6 +86,31 @@ def survives(study: PushStudy, distributor: str, force: np.ndarray,
     return not log.fell
 
 
+def _map(function, cases: list, jobs: int, bar) -> list:
+    """``function`` over ``cases`` in order, in ``jobs`` processes (1: here), advancing
+    ``bar`` as each finishes; the runs are deterministic, so the result is the same."""
+    if jobs == 1:
+        out = []
+        for case in cases:
+            out.append(function(case))
+            bar.update(1)
+        return out
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+
+    out = []
+    with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn")) as pool:
+        for value in pool.map(function, cases):  # in order, as each completes
+            out.append(value)
+            bar.update(1)
+    return out
+
+
+def _bisect_case(args: tuple) -> float:
+    study, distributor, direction_rad = args
+    return largest_push(study, distributor, direction_rad)
+
+
 def _grid_case(args: tuple) -> bool:
     study, distributor, force, push_time_s = args
     return survives(study, distributor, np.asarray(force), push_time_s)
@@ -98,21 +123,8 @@ def survival_grid(study: PushStudy, distributor: str, progress: bool = True
     times = study.push_times_s or (study.push_time_s,)
     cases = [(study, distributor, (f * np.cos(a), f * np.sin(a)), t)
              for a in study.directions_rad() for f in study.forces_N for t in times]
-    outcomes = []
     with progress_bar(len(cases), f"{distributor}", "runs", enabled=progress) as bar:
-        if study.jobs == 1:
-            for case in cases:
-                outcomes.append(_grid_case(case))
-                bar.update(1)
-        else:
-            import multiprocessing as mp
-            from concurrent.futures import ProcessPoolExecutor
-
-            with ProcessPoolExecutor(max_workers=study.jobs,
-                                     mp_context=mp.get_context("spawn")) as pool:
-                for outcome in pool.map(_grid_case, cases):  # in order, as each completes
-                    outcomes.append(outcome)
-                    bar.update(1)
+        outcomes = _map(_grid_case, cases, study.jobs, bar)
     per = np.array(outcomes, dtype=float).reshape(study.n_directions, len(study.forces_N),
                                                   len(times))
     rates = per.mean(axis=2)
@@ -154,13 +166,14 @@ def run_push_study(study: PushStudy, out_dir: str | Path, progress: bool = True)
         polar_figure(result, out / "push_study.png")
         return result
     result["largest_push_N"] = {}
-    for name in study.distributors:
-        values = []
-        for a in angles:
-            values.append(largest_push(study, name, float(a)))
-            if progress:
-                print(f"  {name}: {np.degrees(a):5.1f} deg -> {values[-1]:.0f} N",
-                      file=sys.stderr, flush=True)
+    for name in study.distributors:  # one direction per process
+        with progress_bar(len(angles), f"{name}", "directions", enabled=progress) as bar:
+            values = _map(_bisect_case, [(study, name, float(a)) for a in angles],
+                          study.jobs, bar)
+        if progress:
+            print(f"  {name}: " + ", ".join(f"{np.degrees(a):.0f} deg {v:.0f} N"
+                                          for a, v in zip(angles, values, strict=True)),
+                  file=sys.stderr, flush=True)
         result["largest_push_N"][name] = values
     (out / "push_study.json").write_text(json.dumps(result, indent=2))
     polar_figure(result, out / "push_study.png")
