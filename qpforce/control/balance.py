@@ -191,6 +191,7 @@ class BalanceController:
             self._base_kd[2] = g.heading.kd_vector[2]
         self._torso_kp, self._torso_kd = g.torso.kp_vector, g.torso.kd_vector
         self._com_stiffness = self._com_kp.copy() if c.com_pd else np.zeros(3)
+        self._com_stiffness.flags.writeable = False  # handed out as is, every tick
 
     # -- the controller interface the simulation loop reads ------------------------------
     @property

@@ -88,10 +88,10 @@ class RerunRecorder:
         origins = [data.xpos[body]] if body >= 0 else np.zeros((0, 3))
         rec.log("world/push", rr.Arrows3D(origins=origins, vectors=vectors,
                                            colors=[[200, 0, 200]]))
-        self._log_metrics(controller)
+        self._log_metrics(controller, zmp_measured)
         self.frames += 1
 
-    def _log_metrics(self, controller) -> None:
+    def _log_metrics(self, controller, zmp_measured: np.ndarray) -> None:
         from ..control.attitude import rpy_of
 
         rr, rec, out, kin = self.rr, self.rec, controller.output, controller.kin
@@ -101,7 +101,6 @@ class RerunRecorder:
             if reference is not None:
                 rec.log(f"metrics/com_ref/{axis}",
                         rr.Scalars(float(reference.com_position[i])))
-        _, zmp_measured, _, _ = self.plant.contact_measurements()
         error = np.linalg.norm(zmp_measured - out.zmp_desired)
         if np.isfinite(error):
             rec.log("metrics/zmp_error_m", rr.Scalars(float(error)))
