@@ -25,12 +25,34 @@ def rpy_of(rotation: np.ndarray) -> np.ndarray:
     return pin.rpy.matrixToRpy(rotation)
 
 
+def rpy_of_rotations(rotations: np.ndarray) -> np.ndarray:
+    """(roll, pitch, yaw) (n, 3) [rad] of rotations (n, 3, 3), R = Rz Ry Rx, pitch in
+    [-pi/2, pi/2]: :func:`rpy_of` for many at once (an analysis helper, not the loop's)."""
+    r = np.asarray(rotations, dtype=float)
+    return np.stack([np.arctan2(r[:, 2, 1], r[:, 2, 2]),
+                     np.arctan2(-r[:, 2, 0], np.hypot(r[:, 0, 0], r[:, 1, 0])),
+                     np.arctan2(r[:, 1, 0], r[:, 0, 0])], axis=1)
+
+
+def rotation_angles(rotations: np.ndarray) -> np.ndarray:
+    """Rotation angles |log(R)| (n,) [rad] of rotations (n, 3, 3), in [0, pi]: the norm of
+    :func:`orientation_error` for many at once, theta = atan2(|vee(R - R^T)| / 2,
+    (tr R - 1) / 2), accurate near 0 and pi."""
+    r = np.asarray(rotations, dtype=float)
+    vee = np.stack([r[:, 2, 1] - r[:, 1, 2], r[:, 0, 2] - r[:, 2, 0],
+                    r[:, 1, 0] - r[:, 0, 1]], axis=1)
+    cos = 0.5 * (np.trace(r, axis1=1, axis2=2) - 1.0)
+    return np.arctan2(0.5 * np.linalg.norm(vee, axis=1), cos)
+
+
 def attitude_pd_moment(rotation: np.ndarray, angular_velocity: np.ndarray,
                        rotation_ref: np.ndarray, angular_velocity_ref: np.ndarray,
                        kp: np.ndarray, kd: np.ndarray) -> np.ndarray:
     """m = -K_P log(R R_ref^T) - K_D (omega - omega_ref) [N m], world frame."""
-    return -kp * orientation_error(rotation, rotation_ref) - kd * (
-        angular_velocity - angular_velocity_ref)
+    e = orientation_error(rotation, rotation_ref).tolist()
+    return np.array([-p * ei - d * (w - w_ref) for p, ei, d, w, w_ref in zip(
+        np.asarray(kp).tolist(), e, np.asarray(kd).tolist(), np.asarray(angular_velocity).tolist(),
+        np.asarray(angular_velocity_ref).tolist(), strict=True)])
 
 
 def yaw_of(rotation: np.ndarray) -> float:

@@ -38,7 +38,7 @@ class RobotState:
 
 def quat_wxyz_to_rotation(quat_wxyz: np.ndarray) -> np.ndarray:
     """Rotation matrix (3, 3) of a unit quaternion given as (w, x, y, z)."""
-    w, x, y, z = quat_wxyz
+    w, x, y, z = quat_wxyz.tolist() if isinstance(quat_wxyz, np.ndarray) else quat_wxyz
     return np.array(
         [
             [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from ..control.attitude import orientation_error, rpy_of
+from ..control.attitude import rotation_angles, rpy_of_rotations
 from ..control.balance import BalanceReference, ControllerConfig
 from ..control.interface import Controller
 from ..control.state import RobotState
@@ -71,6 +71,9 @@ _SERIES_SHAPES = {
     "solve_time_us": (), "tick_time_us": (), "kinetic_energy_J": (), "damping_power_W": (),
     "push_power_W": (), "com_potential_J": (), "push_force": (3,), "non_foot_contact": (),
 }
+_SERIES_ORDER = (*_SERIES_SHAPES, "forces_commanded", "site_forces_commanded", "foot_position",
+                 "foot_contact", "floating_position", "floating_reference", "floating_force",
+                 "forces_measured", "torques")
 
 
 def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor | None,
@@ -224,37 +227,52 @@ def _run(log: SimulationLog, scenario: Scenario, controller: Controller, plant: 
         if (k + 1) % report_every == 0:
             bar.update(report_every)
     bar.close()
-    log.wall_time_s = time.perf_counter() - wall0
     log.series = recorder.series(rows)
+    log.wall_time_s = time.perf_counter() - wall0  # the derived series included
     log.counters = dict(controller.counters())
     if diverged:
         log.counters["simulation_diverged"] = 1
 
 
 class Recorder:
-    """Every tick of a run into preallocated arrays (the series of :class:`SimulationLog`)."""
+    """Every tick of a run into preallocated arrays (the series of :class:`SimulationLog`).
+
+    :meth:`record` only copies what the tick produced (states, references, outputs, the
+    contact sensing, rotation matrices, site positions); what is derived from those (roll,
+    pitch and yaw, the torso's attitude error, the measured ZMP's margin to the support
+    polygon, per-group sums, the energy terms, the pushes) is computed once, vectorized, by
+    :meth:`series`.
+    """
 
     def __init__(self, robot: RobotModel, plant: MujocoPlant, n_ticks: int):
         self.robot, self.plant, self.n = robot, plant, n_ticks
         self.groups = list(robot.groups)
-        n, g = n_ticks, len(self.groups)
-        s = {k: np.zeros((n, *shape)) for k, shape in _SERIES_SHAPES.items()}
-        s["forces_commanded"] = np.zeros((n, g, 3))
-        s["site_forces_commanded"] = np.zeros((n, len(robot.site_names), 3))
-        s["foot_position"] = np.zeros((n, g, 3))
+        n, g, n_sites = n_ticks, len(self.groups), len(robot.site_names)
+        raw = ("t", "com", "com_ref", "com_velocity", "com_velocity_ref", "zmp_desired",
+               "zmp_truncated", "zmp_measured", "normal_force_measured", "force_desired",
+               "moment_desired", "solve_time_us", "tick_time_us", "kinetic_energy_J",
+               "push_power_W", "non_foot_contact")
+        s = {k: np.zeros((n, *_SERIES_SHAPES[k])) for k in raw}
+        s["site_forces_commanded"] = np.zeros((n, n_sites, 3))
         s["foot_contact"] = np.zeros((n, g), dtype=bool)
-        s["floating_position"] = np.full((n, g, 3), np.nan)
         s["floating_reference"] = np.full((n, g, 3), np.nan)
         s["floating_force"] = np.zeros((n, g, 3))
         s["forces_measured"] = np.zeros((n, g, 3))
         s["torques"] = np.zeros((n, robot.n_joints))
         self.s = s
+        self._rotations = np.zeros((n, 3, 3, 3))  # torso, torso reference, base
+        self._site_positions = np.zeros((n, n_sites, 3))
+        self._joint_velocities = np.zeros((n, robot.n_joints))
+        self._com_stiffness = np.zeros((n, 3))
+        self._active_key = np.full(n, -1)
+        self._keys: dict[tuple, int] = {}
+        self._active_of_key: list[np.ndarray] = []
         self.site_ids = np.array([plant.model.site(name).id for name in robot.site_names])
-        self.measured_support = SupportPolygonCache(margin_m=0.0, refresh_ticks=10)
-        self.group_masks: dict[tuple, list[np.ndarray]] = {}
-
-    def series(self, rows: int) -> dict[str, np.ndarray]:
-        return {key: val[:rows] for key, val in self.s.items()}
+        self._group_index = {grp: i for i, grp in enumerate(self.groups)}
+        self._pushed = np.zeros(n, dtype=bool)
+        for p in plant.pushes:
+            k0 = max(int(np.floor(p.start_s / plant.dt)) - 1, 0)
+            self._pushed[k0:int(np.ceil((p.start_s + p.duration_s) / plant.dt)) + 1] = True
 
     def record(self, k: int, t: float, state: RobotState, ref: BalanceReference,
                controller: Controller, tau: np.ndarray) -> bool:
@@ -267,44 +285,42 @@ class Recorder:
         s["com_velocity_ref"][k] = ref.com_velocity
         s["zmp_desired"][k] = out.zmp_desired
         s["zmp_truncated"][k] = out.zmp_truncated
-        other = self._record_contacts(k, out, ref, tau)
-        s["torso_rpy"][k] = rpy_of(kin.torso_rotation)
-        s["torso_ref_rpy"][k] = rpy_of(ref.torso_rotation)
-        s["torso_error_rad"][k] = np.linalg.norm(
-            orientation_error(kin.torso_rotation, ref.torso_rotation))
-        s["base_rpy"][k] = rpy_of(kin.base_rotation)
         s["force_desired"][k] = out.force_desired_in_world
         s["moment_desired"][k] = out.moment_desired_about_com
-        self._record_feet(k, state, controller.reference or ref, controller)
         s["solve_time_us"][k] = out.solve_time_s * 1e6
         s["tick_time_us"][k] = out.tick_time_s * 1e6
-        self._record_energy(k, t, state, ref, controller)
+        s["torques"][k] = tau
+        rotations = self._rotations[k]
+        rotations[0] = kin.torso_rotation
+        rotations[1] = ref.torso_rotation
+        rotations[2] = kin.base_rotation
+        other = self._record_contacts(k, out, ref)
+        self._record_feet(k, state, controller.reference or ref, controller)
+        plant = self.plant
+        s["kinetic_energy_J"][k] = plant.kinetic_energy()
+        if self._pushed[k]:
+            s["push_power_W"][k] = plant.push_power(t)
+        self._joint_velocities[k] = state.v[6:]
+        self._com_stiffness[k] = controller.com_stiffness_N_per_m
         s["non_foot_contact"][k] = other
         return other
 
-    def _record_contacts(self, k: int, out, ref: BalanceReference, tau: np.ndarray) -> bool:
-        s, robot, plant, groups = self.s, self.robot, self.plant, self.groups
-        per_group, zmp_meas, fz_total, other = plant.contact_measurements()
-        s["zmp_measured"][k] = zmp_meas
+    def _record_contacts(self, k: int, out, ref: BalanceReference) -> bool:
+        s = self.s
+        zmp, fz_total, other = self.plant.measure_contacts(s["forces_measured"][k])
+        s["zmp_measured"][k] = zmp
         s["normal_force_measured"][k] = fz_total
-        key = tuple(out.active_sites.tolist())
-        if key not in self.group_masks:
-            self.group_masks[key] = [
-                (out.active_sites >= robot.group_slices[g].start)
-                & (out.active_sites < robot.group_slices[g].stop) for g in groups]
-        active_pts = plant.data.site_xpos[self.site_ids[out.active_sites]]
-        if len(active_pts) and np.all(np.isfinite(zmp_meas)):
-            poly, _ = self.measured_support.get(key, active_pts)
-            margin = -poly.signed_distance(zmp_meas)
-            s["zmp_margin_m"][k] = margin
-            s["zmp_inside"][k] = margin >= -1e-3  # sphere contacts sit within 1 mm of the sites
-        for gi, g in enumerate(groups):
-            mask = self.group_masks[key][gi]
-            s["forces_commanded"][k, gi] = out.forces_in_world[mask].sum(axis=0)
-            s["forces_measured"][k, gi] = per_group[g]
-        s["torques"][k] = tau
-        s["site_forces_commanded"][k, out.active_sites] = out.forces_in_world
+        active = out.active_sites
+        key = tuple(active.tolist())
+        key_id = self._keys.get(key)
+        if key_id is None:
+            key_id = self._keys[key] = len(self._active_of_key)
+            self._active_of_key.append(active.copy())
+        self._active_key[k] = key_id
+        np.take(self.plant.data.site_xpos, self.site_ids, axis=0, out=self._site_positions[k])
+        s["site_forces_commanded"][k, active] = out.forces_in_world
         if ref.contact_normals:
+            robot = self.robot
             if "site_normals" not in s:
                 s["site_normals"] = np.tile([0.0, 0.0, 1.0], (self.n, len(robot.site_names), 1))
             for g, normal in ref.contact_normals.items():
@@ -314,30 +330,77 @@ class Recorder:
 
     def _record_feet(self, k: int, state: RobotState, used: BalanceReference,
                      controller: Controller) -> None:
-        """Foot positions and contact flags; the floating points' targets and forces (``used``:
-        the reference the controller applied, with SWC's swing target)."""
-        s, groups = self.s, self.groups
-        site_xpos = self.plant.data.site_xpos
-        for gi, g in enumerate(groups):
-            s["foot_position"][k, gi] = site_xpos[self.site_ids[self.robot.group_slices[g]]
-                                                  ].mean(axis=0)
-            s["foot_contact"][k, gi] = state.contact_flags.get(g, False)
+        """Contact flags; the floating points' targets and forces (``used``: the reference
+        the controller applied, with SWC's swing target)."""
+        s, flags = self.s, state.contact_flags
+        contact = s["foot_contact"][k]
+        for gi, g in enumerate(self.groups):
+            contact[gi] = flags.get(g, False)
         for target in used.floating_points:
-            gi = groups.index(target.group)
+            gi = self._group_index[target.group]
             s["floating_reference"][k, gi] = target.position
-            s["floating_position"][k, gi] = s["foot_position"][k, gi]
             if controller.floating is not None:
                 s["floating_force"][k, gi] = controller.floating.forces[target.group]
 
-    def _record_energy(self, k: int, t: float, state: RobotState, ref: BalanceReference,
-                       controller: Controller) -> None:
-        """The passivity budget's terms (:mod:`qpforce.analysis.energy`)."""
-        s, plant = self.s, self.plant
-        s["kinetic_energy_J"][k] = plant.kinetic_energy()
-        qd = state.v[6:]
-        s["damping_power_W"][k] = float(qd @ (self.robot.damping_Nms * qd))
-        s["push_power_W"][k] = plant.push_power(t)
-        e = controller.kin.com - ref.com_position
-        kp_com = controller.com_stiffness_N_per_m
-        s["com_potential_J"][k] = 0.5 * float(e @ (kp_com * e))
-        s["push_force"][k] = plant.push_force(t)[1]
+    # -- the derived series, computed once --------------------------------------------------
+    def series(self, rows: int) -> dict[str, np.ndarray]:
+        """The log's series over the first ``rows`` ticks (docs/logs.md)."""
+        out = {key: val[:rows] for key, val in self.s.items()}
+        rotations = self._rotations[:rows]
+        out["torso_rpy"] = rpy_of_rotations(rotations[:, 0])
+        out["torso_ref_rpy"] = rpy_of_rotations(rotations[:, 1])
+        out["torso_error_rad"] = rotation_angles(
+            np.einsum("nij,nkj->nik", rotations[:, 0], rotations[:, 1]))
+        out["base_rpy"] = rpy_of_rotations(rotations[:, 2])
+        sites = self._site_positions[:rows]
+        commanded = out["site_forces_commanded"]
+        g = len(self.groups)
+        out["forces_commanded"] = np.zeros((rows, g, 3))
+        out["foot_position"] = np.zeros((rows, g, 3))
+        for gi, grp in enumerate(self.groups):
+            sl = self.robot.group_slices[grp]
+            out["forces_commanded"][:, gi] = commanded[:, sl].sum(axis=1)
+            out["foot_position"][:, gi] = sites[:, sl].mean(axis=1)
+        floating = ~np.isnan(out["floating_reference"][..., 0])
+        out["floating_position"] = np.full((rows, g, 3), np.nan)
+        out["floating_position"][floating] = out["foot_position"][floating]
+        out["zmp_margin_m"], out["zmp_inside"] = self._zmp_margins(rows, out["zmp_measured"])
+        qd = self._joint_velocities[:rows]
+        out["damping_power_W"] = np.einsum("ij,ij->i", qd, self.robot.damping_Nms * qd)
+        e = out["com"] - out["com_ref"]
+        out["com_potential_J"] = 0.5 * np.einsum("ij,ij->i", e, self._com_stiffness[:rows] * e)
+        out["push_force"] = np.zeros((rows, 3))
+        for p in self.plant.pushes:
+            t = out["t"]
+            out["push_force"][(p.start_s <= t) & (t < p.start_s + p.duration_s)] += p.force_N
+        return {key: out[key] for key in _SERIES_ORDER} | {
+            key: val for key, val in out.items() if key not in _SERIES_ORDER}
+
+    def _zmp_margins(self, rows: int, zmp_measured: np.ndarray
+                     ) -> tuple[np.ndarray, np.ndarray]:
+        """The measured ZMP's distance inside the support polygon of the active sites (the
+        polygon refreshed every 10 ticks of a contact set, as in the loop) and whether it
+        is inside (sphere contacts sit within 1 mm of the sites)."""
+        margin, inside = np.zeros(rows), np.zeros(rows)
+        refresh = 10
+        cache = SupportPolygonCache(margin_m=0.0, refresh_ticks=refresh)
+        keys = list(self._keys)
+        key_of_tick = self._active_key[:rows]
+        valid = np.all(np.isfinite(zmp_measured), axis=1) & (key_of_tick >= 0)
+        ticks = np.flatnonzero(valid)
+        # runs of one contact set among the valid ticks: the cache refreshes at the start of
+        # each and every ``refresh`` ticks within it
+        starts = np.flatnonzero(np.diff(key_of_tick[ticks], prepend=-2) != 0)
+        for run_start, run_end in zip(starts.tolist(), [*starts[1:].tolist(), len(ticks)],
+                                      strict=True):
+            key_id = int(key_of_tick[ticks[run_start]])
+            active = self._active_of_key[key_id]
+            if not len(active):
+                continue
+            for j in range(run_start, run_end, refresh):
+                idx = ticks[j:min(j + refresh, run_end)]
+                poly, _ = cache.get(keys[key_id], self._site_positions[idx[0], active],
+                                    ticks=len(idx))
+                margin[idx] = -poly.signed_distances(zmp_measured[idx])
+        inside[valid] = margin[valid] >= -1e-3
+        return margin, inside

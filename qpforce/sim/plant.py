@@ -95,6 +95,10 @@ class MujocoPlant:
         self._is_foot_body = np.zeros(self.model.nbody, dtype=bool)
         self._is_foot_body[self._foot_bodies] = True
         self.groups = list(body_of_group)
+        self._group_bodies = np.array([body_of_group[g] for g in self.groups])
+        self._geom_body = self.model.geom_bodyid.tolist()
+        self._is_foot_geom = self._is_foot_body[self.model.geom_bodyid].tolist()
+        self._root_body = int(self.model.body_rootid[self._foot_bodies[0]])
         self.ground: CornerSpringContact | None = None
         self._substeps = 1
         if self.conditions.ground is not None:
@@ -173,8 +177,10 @@ class MujocoPlant:
     def state(self) -> RobotState:
         """The measured state (pinocchio convention) with per-foot contact flags."""
         q, v = mujoco_to_pinocchio(self.data.qpos, self.data.qvel)
-        touching = set(self.model.geom_bodyid[self.data.contact.geom[: self.data.ncon]].ravel())
-        flags = {g: int(b) in touching for g, b in self._body_of_group.items()}
+        body = self._geom_body
+        touching = {body[g] for pair in self.data.contact.geom[: self.data.ncon].tolist()
+                    for g in pair}
+        flags = {g: b in touching for g, b in self._body_of_group.items()}
         if self.ground is not None:
             for g, sl in self._corner_slices.items():
                 flags[g] = bool(self.ground.in_contact[sl].any())
@@ -221,10 +227,23 @@ class MujocoPlant:
         return self.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0
 
     # -- measurements for analysis -------------------------------------------------------
+    @property
+    def pushes(self) -> list[Push]:
+        """The pushes added to this plant (:meth:`add_pushes`)."""
+        return list(self._pushes)
+
     def contact_measurements(self) -> tuple[dict[str, np.ndarray], np.ndarray, float, bool]:
         """Per-group contact force on the robot (world, N; hands included), the measured ZMP
         (x, y) [m] of the feet on the floor, the feet's total normal force [N], and whether
-        a non-foot body touches the floor.
+        a non-foot body touches the floor (see :meth:`measure_contacts`)."""
+        forces = np.zeros((len(self.groups), 3))
+        zmp, fz, other = self.measure_contacts(forces)
+        return dict(zip(self.groups, forces, strict=True)), zmp, fz, other
+
+    def measure_contacts(self, group_forces_out: np.ndarray) -> tuple[np.ndarray, float, bool]:
+        """Write each group's contact force on the robot (world, N) into ``group_forces_out``
+        (len(groups), 3) and return (the measured ZMP (x, y) [m] of the feet on the floor,
+        the feet's total normal force [N], whether a non-foot body touches the floor).
 
         From MuJoCo's per-body external contact wrenches (``cfrc_ext`` after
         ``mj_rnePostConstraint``), the state of the last step (what a foot F/T sensor gives);
@@ -232,36 +251,38 @@ class MujocoPlant:
         """
         m, d = self.model, self.data
         mujoco.mj_rnePostConstraint(m, d)
-        geoms = d.contact.geom[: d.ncon]
-        robot_geoms = np.where(geoms[:, 0] == self._floor, geoms[:, 1], geoms[:, 0])
-        on_floor = (geoms == self._floor).any(axis=1)
-        other = bool((on_floor & ~self._is_foot_body[m.geom_bodyid[robot_geoms]]).any())
-        per_group = {g: d.cfrc_ext[b, 3:].copy() for g, b in self._body_of_group.items()}
+        floor, foot_geom = self._floor, self._is_foot_geom
+        other = False
+        for g1, g2 in d.contact.geom[: d.ncon].tolist():
+            if g1 == floor or g2 == floor:
+                other = other or not foot_geom[g2 if g1 == floor else g1]
+        cfrc = d.cfrc_ext
+        np.take(cfrc[:, 3:], self._group_bodies, axis=0, out=group_forces_out)
         if self.ground is not None:
-            return self._corner_measurements(per_group, other)
-        wrench = d.cfrc_ext[self._foot_bodies]  # (torque, force) about subtree_com of the root
-        torque, force = wrench[:, :3].sum(axis=0), wrench[:, 3:].sum(axis=0)
-        origin = d.subtree_com[m.body_rootid[self._foot_bodies[0]]]
-        zmp = zmp_of_wrench(origin, force, torque, 0.0) if force[2] > 1e-6 \
-            else np.full(2, np.nan)  # the floor is z = 0
-        return per_group, zmp, float(force[2]), other
+            return self._corner_measurements(group_forces_out, other)
+        wrench = cfrc[self._foot_bodies].sum(axis=0)  # (torque, force) about subtree_com
+        fz = float(wrench[5])                         # of the root
+        if fz <= 1e-6:
+            return np.full(2, np.nan), fz, other
+        return zmp_of_wrench(d.subtree_com[self._root_body], wrench[3:], wrench[:3],
+                             0.0), fz, other  # the floor is z = 0
 
-    def _corner_measurements(self, per_group: dict[str, np.ndarray], other: bool
-                             ) -> tuple[dict[str, np.ndarray], np.ndarray, float, bool]:
-        """:meth:`contact_measurements` on the spring ground: point forces f_i at the corners
+    def _corner_measurements(self, group_forces: np.ndarray, other: bool
+                             ) -> tuple[np.ndarray, float, bool]:
+        """:meth:`measure_contacts` on the spring ground: point forces f_i at the corners
         p_i, ZMP on the floor z = 0 of their wrench (x = sum(x_i f_zi - z_i f_xi) / sum f_zi,
         y alike)."""
         forces = self.ground.forces_in_world
         points = self.data.site_xpos[self.ground.site_ids]
         for g, sl in self._corner_slices.items():
-            per_group[g] = forces[sl].sum(axis=0)
+            group_forces[self.groups.index(g)] = forces[sl].sum(axis=0)
         fz = float(forces[:, 2].sum())
         if fz > 1e-6:  # the corner forces' wrench about the world origin
             zmp = zmp_of_wrench(np.zeros(3), forces.sum(axis=0),
                                 np.cross(points, forces).sum(axis=0), 0.0)
         else:
             zmp = np.full(2, np.nan)
-        return per_group, zmp, fz, other
+        return zmp, fz, other
 
     def kinetic_energy(self) -> float:
         """K = 1/2 qvel^T M qvel [J] (MuJoCo's own computation, armature included)."""

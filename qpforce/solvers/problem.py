@@ -22,9 +22,15 @@ def zmp_of_wrench(point: np.ndarray, force: np.ndarray, moment: np.ndarray,
     ``point``), world frame: from M = (p - c) x F + tau_z e_z with h = c_z - z_g,
     p_x = c_x - (h F_x + M_y) / F_z, p_y = c_y - (h F_y - M_x) / F_z. F_z must be > 0.
     The one place qpforce computes a ZMP (desired, requested or measured)."""
-    h = point[2] - ground_height_m
-    return np.array([point[0] - (h * force[0] + moment[1]) / force[2],
-                     point[1] - (h * force[1] - moment[0]) / force[2]])
+    (cx, cy, cz), (fx, fy, fz), (mx, my, _) = _floats(point), _floats(force), _floats(moment)
+    h = cz - ground_height_m
+    return np.array([cx - (h * fx + my) / fz, cy - (h * fy - mx) / fz])
+
+
+def _floats(vector) -> list[float]:
+    """A short vector as Python floats: the per-tick scalar arithmetic without numpy's
+    per-element overhead (the same IEEE operations, so the same results)."""
+    return vector.tolist() if isinstance(vector, np.ndarray) else [float(x) for x in vector]
 
 
 COPLANAR_TOLERANCE_M = 0.02

@@ -7,6 +7,8 @@ containment, distance and projection below handle all three cases.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 
@@ -17,11 +19,12 @@ def convex_hull_indices(points_xy: np.ndarray, tol: float = 1e-12) -> list[int]:
     collinear ones.
     """
     pts = np.asarray(points_xy, dtype=float)
-    order = sorted(range(len(pts)), key=lambda i: (pts[i, 0], pts[i, 1]))
+    xy = [(x, y) for x, y, *_ in pts.tolist()]
+    order = sorted(range(len(xy)), key=xy.__getitem__)
 
     def cross(o: int, a: int, b: int) -> float:
-        return float((pts[a, 0] - pts[o, 0]) * (pts[b, 1] - pts[o, 1])
-                     - (pts[a, 1] - pts[o, 1]) * (pts[b, 0] - pts[o, 0]))
+        (ox, oy), (ax, ay), (bx, by) = xy[o], xy[a], xy[b]
+        return (ax - ox) * (by - oy) - (ay - oy) * (bx - ox)
 
     lower: list[int] = []
     for i in order:
@@ -46,17 +49,22 @@ class SupportPolygon:
 
     def __init__(self, vertices_xy: np.ndarray):
         self.vertices = np.asarray(vertices_xy, dtype=float).reshape(-1, 2)
-        k = len(self.vertices)
-        self._edges = np.roll(self.vertices, -1, axis=0) - self.vertices
+        verts = self.vertices.tolist()  # a few vertices: scalar arithmetic, same IEEE results
+        k = len(verts)
+        edges = [(verts[(i + 1) % k][0] - x, verts[(i + 1) % k][1] - y)
+                 for i, (x, y) in enumerate(verts)]
+        self._edges = np.array(edges).reshape(-1, 2)
         if k >= 3:
-            lengths = np.linalg.norm(self._edges, axis=1)
             # inward unit normals of a CCW polygon: rotate the edge by +90 degrees
-            self._normals = np.stack([-self._edges[:, 1], self._edges[:, 0]], axis=1)
-            self._normals /= lengths[:, None]
-            self._offsets = np.einsum("ij,ij->i", self._normals, self.vertices)
-            # the same half-planes as float triples: the per-tick inside test in project()
-            self._halfplanes = [tuple(row) for row in
-                                np.column_stack([self._normals, self._offsets]).tolist()]
+            normals = []
+            for ex, ey in edges:
+                length = math.sqrt(ex * ex + ey * ey)
+                normals.append((-ey / length, ex / length) if length else (math.nan, math.nan))
+            # the half-planes n . p >= offset as float triples: the per-tick inside test
+            self._halfplanes = [(nx, ny, nx * x + ny * y)
+                                for (nx, ny), (x, y) in zip(normals, verts, strict=True)]
+            self._normals = np.array(normals)
+            self._offsets = np.array([h[2] for h in self._halfplanes])
 
     @classmethod
     def from_points(cls, points: np.ndarray) -> SupportPolygon:
@@ -73,10 +81,24 @@ class SupportPolygon:
         for a segment or a point, the (non-negative) distance to it."""
         p = np.asarray(point_xy, dtype=float)
         if len(self.vertices) >= 3:
-            inside = self._normals @ p - self._offsets  # >= 0 inside each half-plane
-            if np.all(inside >= 0.0):
-                return -float(inside.min())
+            px, py = p.tolist()  # >= 0 inside each half-plane
+            inside = min(nx * px + ny * py - offset for nx, ny, offset in self._halfplanes)
+            if inside >= 0.0:
+                return -inside
         return float(np.linalg.norm(self.project(p) - p))
+
+    def signed_distances(self, points_xy: np.ndarray) -> np.ndarray:
+        """:meth:`signed_distance` of many points (n, 2) at once (n,) [m]."""
+        p = np.asarray(points_xy, dtype=float).reshape(-1, 2)
+        out = np.empty(len(p))
+        outside = np.ones(len(p), dtype=bool)
+        if len(self.vertices) >= 3:
+            inside = p @ self._normals.T - self._offsets
+            outside = ~np.all(inside >= 0.0, axis=1)
+            out[~outside] = -inside[~outside].min(axis=1)
+        for i in np.flatnonzero(outside):  # rare in a log: the boundary's nearest point
+            out[i] = np.linalg.norm(self.project(p[i]) - p[i])
+        return out
 
     def contains(self, point_xy: np.ndarray, tol: float = 1e-9) -> bool:
         return self.signed_distance(point_xy) <= tol
@@ -87,31 +109,33 @@ class SupportPolygon:
         k = len(self.vertices)
         if k == 1:
             return self.vertices[0].copy()
+        px, py = p.tolist()
         if k >= 3:
-            px, py = p.tolist()
             for nx, ny, offset in self._halfplanes:
                 if nx * px + ny * py < offset:
                     break
             else:
                 return p.copy()
-        best, best_d = p, np.inf
-        n_edges = k if k >= 3 else 1
-        for i in range(n_edges):
-            a, e = self.vertices[i], self._edges[i]
-            t = np.clip(np.dot(p - a, e) / np.dot(e, e), 0.0, 1.0)
-            c = a + t * e
-            d = float(np.dot(p - c, p - c))
+        best, best_d = (px, py), math.inf
+        verts, edges = self.vertices.tolist(), self._edges.tolist()
+        for i in range(k if k >= 3 else 1):
+            (ax, ay), (ex, ey) = verts[i], edges[i]
+            ee = ex * ex + ey * ey
+            t = ((px - ax) * ex + (py - ay) * ey) / ee if ee else math.nan
+            t = min(max(t, 0.0), 1.0)
+            cx, cy = ax + t * ex, ay + t * ey
+            d = (px - cx) * (px - cx) + (py - cy) * (py - cy)
             if d < best_d:
-                best, best_d = c, d
+                best, best_d = (cx, cy), d
         return np.array(best)
 
     def is_convex_ccw(self) -> bool:
         """True when the vertices still form a strictly convex counter-clockwise polygon."""
         if len(self.vertices) < 3:
             return True
-        e = self._edges
-        nxt = np.roll(e, -1, axis=0)
-        return bool(np.all(e[:, 0] * nxt[:, 1] - e[:, 1] * nxt[:, 0] > 0.0))
+        e = self._edges.tolist()
+        return all(ex * ny - ey * nx > 0.0
+                   for (ex, ey), (nx, ny) in zip(e, e[1:] + e[:1], strict=True))
 
     def shrunk(self, margin_m: float) -> SupportPolygon:
         """The polygon with every edge moved inward by ``margin_m`` (a safety margin for the
@@ -119,15 +143,21 @@ class SupportPolygon:
         the polygon shrinks it to half its size about the centroid instead."""
         if margin_m <= 0.0 or len(self.vertices) < 3:
             return self
-        n, off = self._normals, self._offsets + margin_m
-        n_prev, off_prev = np.roll(n, 1, axis=0), np.roll(off, 1)
+        planes = [(nx, ny, off + margin_m) for nx, ny, off in self._halfplanes]
+        vertices = []
         # vertex i lies on edge i-1 and edge i: solve [n_prev; n] x = [off_prev; off]
-        det = n_prev[:, 0] * n[:, 1] - n_prev[:, 1] * n[:, 0]
-        x = (off_prev * n[:, 1] - n_prev[:, 1] * off) / det
-        y = (n_prev[:, 0] * off - off_prev * n[:, 0]) / det
-        shrunk = SupportPolygon(np.stack([x, y], axis=1))
-        if np.all(np.isfinite(shrunk.vertices)) and shrunk.is_convex_ccw() and all(
-                self.contains(v) for v in shrunk.vertices):
+        for (px, py, p_off), (nx, ny, off) in zip(planes[-1:] + planes[:-1], planes,
+                                                  strict=True):
+            det = px * ny - py * nx
+            if det == 0.0:  # parallel neighbours: no vertex
+                vertices.append((math.nan, math.nan))
+                continue
+            vertices.append(((p_off * ny - py * off) / det, (px * off - p_off * nx) / det))
+        shrunk = SupportPolygon(np.array(vertices))
+        if all(math.isfinite(x) and math.isfinite(y) for x, y in vertices) \
+                and shrunk.is_convex_ccw() and all(
+                    nx * x + ny * y - off >= -1e-9 for x, y in vertices
+                    for nx, ny, off in self._halfplanes):
             return shrunk
         c = self.centroid
         return SupportPolygon(c + 0.5 * (self.vertices - c))
@@ -165,9 +195,11 @@ class SupportPolygonCache:
         self.hull: SupportPolygon | None = None
         self.shrunk: SupportPolygon | None = None
 
-    def get(self, key: object, points: np.ndarray) -> tuple[SupportPolygon, SupportPolygon]:
+    def get(self, key: object, points: np.ndarray, ticks: int = 1
+            ) -> tuple[SupportPolygon, SupportPolygon]:
         """(hull, hull shrunk by the margin [and cut to the admissible region]) of ``points``
-        (n, >= 2) for contact set ``key``."""
+        (n, >= 2) for contact set ``key``; the call stands for ``ticks`` consecutive ticks of
+        that set (a log replayed a refresh period at a time)."""
         if key != self._key:
             self._indices = convex_hull_indices(points[:, :2])
             self._key = key
@@ -182,5 +214,5 @@ class SupportPolygonCache:
                 admissible = self.region(points, admissible)
             self.hull, self.shrunk = hull, admissible
             self._age = 0
-        self._age += 1
+        self._age += ticks
         return self.hull, self.shrunk

@@ -59,3 +59,16 @@ def test_projection_is_nearest_and_inside(seed, n):
     w = rng.dirichlet(np.ones(n), 200)
     samples = w @ pts
     assert np.linalg.norm(proj - p) <= np.min(np.linalg.norm(samples - p, axis=1)) + 1e-9
+
+
+def test_signed_distances_of_many_points_are_those_of_one_at_a_time():
+    """The log's vectorized margin against the per-point distance (inside, outside, on
+    segments and single points)."""
+    rng = np.random.default_rng(4)
+    polygons = [SupportPolygon.from_points(rng.normal(size=(n, 2)) * 0.1) for n in (1, 2, 3, 8)]
+    points = rng.normal(size=(400, 2)) * 0.15
+    for polygon in polygons:
+        many = polygon.signed_distances(points)
+        one = np.array([polygon.signed_distance(p) for p in points])
+        assert np.allclose(many, one, rtol=0, atol=1e-15)
+    assert polygons[-1].signed_distances(np.zeros((0, 2))).shape == (0,)

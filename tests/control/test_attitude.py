@@ -1,0 +1,52 @@
+"""The vectorized attitude helpers against pinocchio's per-rotation functions."""
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from qpforce.control.attitude import (
+    orientation_error,
+    rotation_angles,
+    rotation_rpy,
+    rpy_of,
+    rpy_of_rotations,
+)
+
+
+def _rotations(rng, n):
+    """Random rotations, with small angles, angles near pi and pitches near +-pi/2."""
+    out = [pin.exp3(rng.normal(size=3) * s) for s in rng.choice([1e-7, 1e-3, 0.3, 2.0], n)]
+    out += [pin.exp3(np.pi * (1 - 1e-9) * v / np.linalg.norm(v)) for v in rng.normal(size=(5, 3))]
+    out += [rotation_rpy(*rng.uniform(-3, 3, 3)) for _ in range(n)]
+    out += [rotation_rpy(r, np.pi / 2 - d, y) for r, d, y in
+            zip(rng.uniform(-3, 3, 5), [1e-2, 1e-3, 2e-3, 0.05, 0.2], rng.uniform(-3, 3, 5),
+                strict=True)]
+    return np.array(out)
+
+
+def test_rpy_of_many_rotations_is_pinocchios_one_by_one():
+    rots = _rotations(np.random.default_rng(0), 300)
+    ours = rpy_of_rotations(rots)
+    theirs = np.array([rpy_of(r) for r in rots])
+    wrapped = np.angle(np.exp(1j * (ours - theirs)))  # roll and yaw are defined modulo 2 pi
+    assert np.abs(wrapped).max() < 1e-9
+    # and each triple rebuilds its rotation
+    rebuilt = np.array([rotation_rpy(*a) for a in ours])
+    assert np.abs(rebuilt - rots).max() < 1e-9
+
+
+def test_rotation_angles_are_the_norms_of_pinocchios_log():
+    rots = _rotations(np.random.default_rng(1), 300)
+    ours = rotation_angles(rots)
+    theirs = np.array([np.linalg.norm(orientation_error(r, np.eye(3))) for r in rots])
+    assert np.abs(ours - theirs).max() < 1e-7  # pinocchio's acos branch near 0 and pi
+    assert np.all((ours >= 0) & (ours <= np.pi))
+    small = theirs < 1e-3
+    assert np.allclose(ours[small], theirs[small], rtol=1e-6, atol=1e-12)
+
+
+@pytest.mark.parametrize("shape", [(0, 3, 3), (1, 3, 3)])
+def test_the_helpers_keep_the_leading_axis(shape):
+    rots = np.broadcast_to(np.eye(3), shape)
+    assert rpy_of_rotations(rots).shape == (shape[0], 3)
+    assert rotation_angles(rots).shape == (shape[0],)
