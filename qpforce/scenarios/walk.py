@@ -34,9 +34,8 @@ class WalkConfig:
         start_push_N, start_push_s: the push that starts the walk (about 0.5 m/s).
         swc_start_s: SWC takes over from double support at this time [s].
         speed_mps: desired forward CoM speed (None: externally driven, no feedback).
-        speed_gain_Ns_per_m: K_D of the CoM velocity feedback (``speed-walk``: 300).
-        speed_integral_gain_N_per_m: K_I of its integral term (0: proportional only;
-            ``speed-walk``: 200), see
+        speed_gain_Ns_per_m: K_D of the CoM velocity feedback (speed-walk).
+        speed_integral_gain_N_per_m: K_I of its integral term (0: proportional only), see
             :meth:`~qpforce.control.swc.SymmetricWalkingController.speed_integral_force`.
         pushes: (start [s], fx [N], fy [N]) on the base link, 0.1 s each.
         push_offset_s: every push of ``pushes`` starts this much later [s] (the same
@@ -120,8 +119,4 @@ def speed_walk(**config) -> WalkScenario:
     config.setdefault("speed_mps", 1.0)
     config.setdefault("pushes", ((4.0, -1500.0, 0.0),))
     config.setdefault("duration_s", 12.0)
-    # K_D = 200 N s/m alone leaves a steady lag near 10 % of 1 m/s and regains the speed 5-7 s
-    # after the paper's push; with K_D = 300 and an integral term it is back within 3 s
-    config.setdefault("speed_gain_Ns_per_m", 300.0)
-    config.setdefault("speed_integral_gain_N_per_m", 200.0)
     return WalkScenario("speed-walk", **config)
