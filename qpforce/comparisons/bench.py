@@ -67,31 +67,34 @@ def random_problems(n: int = 2000, seed: int = 0, mu: float = 0.6) -> list[Conta
     return out
 
 
-def warm_problem_caches(problems: list[ContactProblem]) -> None:
-    """Evaluate every problem's lazily computed properties (support polygon, ZMP, moment,
-    contact frames) once, before any timing: otherwise the first distributor timed pays for
-    them (a convex hull per problem, tens of us) and every later one does not. In the control
-    loop the controller hands each problem its cached support polygon, so warm caches are
-    what a distributor sees there."""
-    for p in problems:
-        p.support_polygon, p.zmp, p.moment, p.contact_frames, p.is_flat_ground  # noqa: B018
+def as_the_loop_builds_it(problem: ContactProblem) -> ContactProblem:
+    """A fresh copy of ``problem`` with what the controller hands a distributor and nothing
+    computed yet: the support polygon (cached per contact set) and the ground height (from
+    the same sum). The ZMP, the moment and the flatness test are the distributor's to
+    compute, in the loop as here, so each distributor timed pays for them itself."""
+    torque = None if problem.joint_torque_map is None else (
+        problem.joint_torque_map, problem.joint_torque_offset_Nm, problem.joint_torque_limits_Nm)
+    return ContactProblem.unchecked(
+        problem.points_in_world, problem.com_in_world, problem.force_in_world,
+        problem.moment_about_com_in_world, problem.desired_zmp_in_world, problem.mu,
+        problem.min_normal_force_N, support=problem.support_polygon, torque_terms=torque,
+        normals_in_world=problem.normals_in_world, ground_height_m=problem.ground_height_m)
 
 
 def time_distributor(name: str, problems: list[ContactProblem], repeats: int = 1) -> dict:
-    """Per-solve wall time [us] of ``name`` over the sequence (after one warm-up pass)."""
+    """Per-solve wall time [us] of ``name`` over the sequence (after one warm-up pass), each
+    problem fresh as the control loop builds it (:func:`as_the_loop_builds_it`)."""
     dist = solvers.make(name)
     for p in problems[: min(50, len(problems))]:
-        dist.distribute(p)
-    times = np.empty(len(problems) * repeats)
+        dist.distribute(as_the_loop_builds_it(p))
+    problems = [as_the_loop_builds_it(p) for _ in range(repeats) for p in problems]
+    times = np.empty(len(problems))
     failures = 0
-    k = 0
-    for _ in range(repeats):
-        for p in problems:
-            t0 = time.perf_counter_ns()
-            d = dist.distribute(p)
-            times[k] = (time.perf_counter_ns() - t0) / 1e3
-            k += 1
-            failures += d.status == DistributionStatus.FAILED
+    for k, p in enumerate(problems):
+        t0 = time.perf_counter_ns()
+        d = dist.distribute(p)
+        times[k] = (time.perf_counter_ns() - t0) / 1e3
+        failures += d.status == DistributionStatus.FAILED
     stats = timing_stats(times)
     return {"name": name, "median_us": stats["median"], "p99_us": stats["p99"],
             "max_us": stats["max"], "failures": int(failures), "solves": int(len(times))}
@@ -138,7 +141,6 @@ def run_bench(distributors: list[str] | None = None, problems: str = "squat",
         from ..errors import ConfigError
 
         raise ConfigError(f"unknown problem set {problems!r}; use 'squat' or 'random'")
-    warm_problem_caches(seq)
     rows = []
     for name in names:
         if progress:

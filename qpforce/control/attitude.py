@@ -49,10 +49,8 @@ def attitude_pd_moment(rotation: np.ndarray, angular_velocity: np.ndarray,
                        rotation_ref: np.ndarray, angular_velocity_ref: np.ndarray,
                        kp: np.ndarray, kd: np.ndarray) -> np.ndarray:
     """m = -K_P log(R R_ref^T) - K_D (omega - omega_ref) [N m], world frame."""
-    e = orientation_error(rotation, rotation_ref).tolist()
-    return np.array([-p * ei - d * (w - w_ref) for p, ei, d, w, w_ref in zip(
-        np.asarray(kp).tolist(), e, np.asarray(kd).tolist(), np.asarray(angular_velocity).tolist(),
-        np.asarray(angular_velocity_ref).tolist(), strict=True)])
+    return -kp * orientation_error(rotation, rotation_ref) - kd * (
+        angular_velocity - angular_velocity_ref)
 
 
 def yaw_of(rotation: np.ndarray) -> float:

@@ -192,6 +192,8 @@ class BalanceController:
         self._torso_kp, self._torso_kd = g.torso.kp_vector, g.torso.kd_vector
         self._com_stiffness = self._com_kp.copy() if c.com_pd else np.zeros(3)
         self._com_stiffness.flags.writeable = False  # handed out as is, every tick
+        self._torso_v_indices = np.asarray(self.robot.torso_v_indices)
+        self._torso_joint_indices = self._torso_v_indices - 6
 
     # -- the controller interface the simulation loop reads ------------------------------
     @property
@@ -272,8 +274,8 @@ class BalanceController:
         moment = attitude_pd_moment(self.kin.torso_rotation, self.kin.torso_angular_velocity,
                                     reference.torso_rotation, reference.torso_angular_velocity,
                                     self._torso_kp, self._torso_kd)
-        idx = self.robot.torso_v_indices
-        tau_a[idx - 6] = moment @ self.kin.torso_angular_jacobian[:, idx]
+        tau_a[self._torso_joint_indices] = moment @ self.kin.torso_angular_jacobian[
+            :, self._torso_v_indices]
         return tau_a
 
     # -- the tick ------------------------------------------------------------------------
@@ -294,7 +296,7 @@ class BalanceController:
             schedule, force, moment, state, tau_a)                          # steps 4-5
         tau = self.torque_layer.torques(self.kin.site_jacobians[active], self.kin.com_jacobian,
                                         forces, state.v[6:], tau_a)        # step 6
-        if not np.all(np.isfinite(tau)):
+        if not np.isfinite(tau).all():
             self.nonfinite_torques += 1
             tau = -self.robot.damping_Nms * np.nan_to_num(state.v[6:])
             np.clip(tau, -self._torque_limits, self._torque_limits, out=tau)
@@ -350,7 +352,8 @@ class BalanceController:
             hull = SupportPolygon.from_points(points)
         torque_terms = self._torque_terms(active, state.v[6:], tau_a) \
             if self._needs_torque_map else None
-        distribution = self._distribute(groups, points, force, moment, zmp, hull, torque_terms)
+        distribution = self._distribute(groups, points, force, moment, zmp, hull, torque_terms,
+                                        ground_height_m=ground)
         forces = distribution.forces_in_world
         if previous is not None:
             active, forces, distribution = self._blend(
@@ -390,11 +393,13 @@ class BalanceController:
 
     def _distribute(self, groups: tuple[str, ...], points: np.ndarray, force: np.ndarray,
                     moment: np.ndarray, zmp: np.ndarray, hull: SupportPolygon,
-                    torque_terms: tuple | None = None, remember: bool = True) -> Distribution:
+                    torque_terms: tuple | None = None, remember: bool = True,
+                    ground_height_m: float | None = None) -> Distribution:
         problem = ContactProblem.unchecked(
             points, self.kin.com, force, np.array([0.0, 0.0, moment[2]]), zmp,
             self._mu, self.config.min_point_normal_force_N, support=hull,
-            torque_terms=torque_terms, normals_in_world=self.contact_normals(groups))
+            torque_terms=torque_terms, normals_in_world=self.contact_normals(groups),
+            ground_height_m=ground_height_m)
         try:
             result = self.distributor.distribute(problem)
         except QPForceError:

@@ -32,7 +32,7 @@ class FailureFallback:
     def usable(result: Distribution) -> bool:
         """A result the controller may apply: OPTIMAL, RELAXED (valid forces for a wrench the
         constraints do not allow in full) or INACCURATE, and finite."""
-        return result.status in USABLE and bool(np.all(np.isfinite(result.forces_in_world)))
+        return result.status in USABLE and bool(np.isfinite(result.forces_in_world).all())
 
     def remember(self, groups: tuple[str, ...], forces_in_world: np.ndarray) -> None:
         """The last good forces of ``groups`` (alpha, 3) [N, world]."""

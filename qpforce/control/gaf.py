@@ -20,9 +20,7 @@ GRAVITY_MPS2 = 9.81
 def com_pd_force(com: np.ndarray, com_velocity: np.ndarray, com_ref: np.ndarray,
                  com_velocity_ref: np.ndarray, kp: np.ndarray, kd: np.ndarray) -> np.ndarray:
     """f_u of eq. 23 [N], world frame."""
-    return np.array([-p * (c - c_ref) - d * (v - v_ref) for p, c, c_ref, d, v, v_ref in zip(
-        *(np.asarray(x).tolist() for x in (kp, com, com_ref, kd, com_velocity, com_velocity_ref)),
-        strict=True)])
+    return -kp * (com - com_ref) - kd * (com_velocity - com_velocity_ref)
 
 
 def desired_contact_force(mass_kg: float, f_u: np.ndarray, com_acceleration_ref: np.ndarray | None,

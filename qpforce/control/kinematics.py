@@ -46,10 +46,10 @@ class Kinematics:
     def update(self, q: np.ndarray, v: np.ndarray) -> None:
         """Forward kinematics, CoM, Jacobians at (q, v) [pinocchio convention]."""
         model, data = self.model, self.data
+        # also the forward kinematics and the joint Jacobians data.J (world frame)
         self.com_jacobian[:] = pin.jacobianCenterOfMass(model, data, q, False)
         self.com[:] = data.com[0]
         np.dot(self.com_jacobian, v, out=self.com_velocity)
-        pin.computeJointJacobians(model, data)
         pin.updateFramePlacements(model, data)
         for k, fid in enumerate(self._site_ids):
             self.site_positions[k] = data.oMf[fid].translation

@@ -39,6 +39,7 @@ class SupportScheduler:
         self._previous: tuple[str, ...] | None = None
         self._switch_time_s = 0.0
         self._last_contact_s: dict[str, float] = {}
+        self._steady_schedule: SupportSchedule | None = None
 
     def update(self, state: RobotState, requested: tuple[str, ...]) -> SupportSchedule:
         """The schedule for this tick (call once per tick, with increasing times)."""
@@ -52,12 +53,18 @@ class SupportScheduler:
             self._previous, self._support = self._support, target
             self._switch_time_s = state.time_s
         if self._previous is None or self.transition_s <= 0:
-            return SupportSchedule(self._support, None, 1.0)
+            return self._steady()
         fraction = (state.time_s - self._switch_time_s) / self.transition_s
         if fraction >= 1.0 or not self._previous or not self._support:
             self._previous = None
-            return SupportSchedule(self._support, None, 1.0)
+            return self._steady()
         return SupportSchedule(self._support, self._previous, max(fraction, 0.0))
+
+    def _steady(self) -> SupportSchedule:
+        """The schedule of the current support without blending (one object per support)."""
+        if self._steady_schedule is None or self._steady_schedule.groups != self._support:
+            self._steady_schedule = SupportSchedule(self._support, None, 1.0)
+        return self._steady_schedule
 
     def in_contact(self, group: str, state: RobotState) -> bool:
         """Debounced contact state of ``group``: False only after its flag has been False for

@@ -14,6 +14,7 @@ by name (:mod:`qpforce.control.placement`; the paper's mirror law by default).
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -116,6 +117,7 @@ class SymmetricWalkingController:
         self.exchange_times: list[float] = []
         self._last_exchange = -np.inf
         self._exchange_distance = 0.0
+        self._swing_gains = PDGains(*self.config.swing_gains)
 
     SPEED_INTEGRAL_BAND = 0.2
     """The speed error is integrated only while it is below this fraction of the desired
@@ -187,9 +189,9 @@ class SymmetricWalkingController:
 
     def distance(self, q_xy: np.ndarray, p_xy: np.ndarray) -> float:
         """d_xy with the nominal lateral separation removed (docs/design.md, SWC geometry)."""
-        dx, dy = q_xy - p_xy
-        lateral = max(abs(dy) - 2.0 * self.config.lateral_half_separation_m, 0.0)
-        return float(np.hypot(dx, lateral))
+        (qx, qy), (px, py) = (np.asarray(x, dtype=float)[:2].tolist() for x in (q_xy, p_xy))
+        lateral = max(abs(qy - py) - 2.0 * self.config.lateral_half_separation_m, 0.0)
+        return float(np.hypot(qx - px, lateral))
 
     def stride(self, com_velocity: np.ndarray) -> float:
         """dbar_xy [m]: ``stride_m``, or the speed-dependent stride of footnote 5."""
@@ -257,14 +259,22 @@ class SymmetricWalkingController:
         return False
 
     def compute(self, state: RobotState, reference: BalanceReference) -> np.ndarray:
+        """The balance layer's torques for this tick's swing target and support; the tick
+        time reported (``output.tick_time_s``) includes SWC's own work."""
         if state.time_s < self.start_s:
             return self.balance.compute(state, reference)
+        start = time.perf_counter()
+        tau = self._compute(state, reference)
+        self.balance.output.tick_time_s = time.perf_counter() - start
+        return tau
+
+    def _compute(self, state: RobotState, reference: BalanceReference) -> np.ndarray:
         kin = self.balance.kin
         kin.update(state.q, state.v)
         robot = self.balance.robot
         stance_sl, swing_sl = robot.group_slices[self.stance], robot.group_slices[self.swing]
-        p = kin.site_positions[stance_sl].mean(axis=0)
-        swing_pos = kin.site_positions[swing_sl].mean(axis=0)
+        p = kin.site_positions[stance_sl].sum(axis=0) / (stance_sl.stop - stance_sl.start)
+        swing_pos = kin.site_positions[swing_sl].sum(axis=0) / (swing_sl.stop - swing_sl.start)
         if self._maybe_exchange(state, swing_pos, p, kin.com, kin.com_velocity):
             p, swing_pos = swing_pos, p  # the feet swapped roles
         heading = reference.base_rotation
@@ -272,8 +282,8 @@ class SymmetricWalkingController:
             kin.com, kin.com_velocity, p, swing_pos if self.config.clearance_from_foot else None,
             self._exchange_distance if self.config.clearance_from_exchange else 0.0,
             float(np.arctan2(heading[1, 0], heading[0, 0])))
-        kp, kd = self.config.swing_gains
-        target = FloatingPointTarget(self.swing, position, velocity, PDGains(kp, kd),
+        gains = self._swing_gains
+        target = FloatingPointTarget(self.swing, position, velocity, gains,
                                      rotation=heading,
                                      compensate_force=self.config.compensate_swing_force,
                                      compensate_moment=False)  # its moment: internal
@@ -282,7 +292,7 @@ class SymmetricWalkingController:
             # the stance foot left the ground (a push, a bounce): no stance torques for it
             # (the balance layer gates it by its contact flag); bring it back down instead
             down = FloatingPointTarget(self.stance, np.array([p[0], p[1], 0.0]), np.zeros(3),
-                                       PDGains(kp, kd), rotation=heading,
+                                       gains, rotation=heading,
                                        compensate_force=False)
             floating = (target, down)
         integral = self.speed_integral_force(state, reference.com_velocity[:2],

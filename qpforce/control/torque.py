@@ -45,7 +45,7 @@ class TorqueLayer:
             tau += tau_a
         if clip:
             limits = self.torque_limits_Nm
-            if np.any(np.abs(tau) > limits):
+            if (np.abs(tau) > limits).any():
                 self.saturated += 1
                 np.clip(tau, -limits, limits, out=tau)
         return tau

@@ -20,10 +20,9 @@ __all__ = ["horizontal_force_through", "truncate_to_support", "zmp_of_wrench"]
 def horizontal_force_through(com: np.ndarray, force_z: float, moment: np.ndarray,
                              zmp_xy: np.ndarray, ground_height_m: float) -> np.ndarray:
     """F_xy [N] that puts the ZMP of (F, M) at ``zmp_xy`` (inverse of :func:`zmp_of_wrench`)."""
-    (cx, cy, cz), (px, py), (mx, my, _) = (np.asarray(v).tolist() for v in (com, zmp_xy, moment))
-    h = cz - ground_height_m
-    force_z = float(force_z)
-    return np.array([((cx - px) * force_z - my) / h, ((cy - py) * force_z + mx) / h])
+    h = com[2] - ground_height_m
+    return np.array([((com[0] - zmp_xy[0]) * force_z - moment[1]) / h,
+                     ((com[1] - zmp_xy[1]) * force_z + moment[0]) / h])
 
 
 def truncate_to_support(com: np.ndarray, force: np.ndarray, moment: np.ndarray,

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass, field
-from functools import cached_property
 
 import numpy as np
 
@@ -60,6 +59,25 @@ def _as_array(name: str, value, shape: tuple[int, ...] | None = None) -> np.ndar
     if not np.isfinite(arr).all():
         raise InvalidProblemError(f"{name} has NaN or inf entries: {arr}")
     return arr
+
+
+class lazy_property:  # noqa: N801 - used as a decorator, like functools.cached_property
+    """A property computed once per instance and stored in its ``__dict__``: what
+    ``functools.cached_property`` does, without the lock Python 3.11 takes on every first
+    access (a contact problem is new every control tick)."""
+
+    def __init__(self, func):
+        self.func = func
+        self.__doc__ = func.__doc__
+
+    def __set_name__(self, owner, name: str) -> None:
+        self.name = name
+
+    def __get__(self, instance, owner=None):
+        if instance is None:
+            return self
+        value = instance.__dict__[self.name] = self.func(instance)
+        return value
 
 
 @dataclass(frozen=True)
@@ -175,9 +193,11 @@ class ContactProblem:
                   desired_zmp_in_world: np.ndarray | None, mu: float,
                   min_normal_force_N: float, support: SupportPolygon | None = None,
                   torque_terms: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
-                  normals_in_world: np.ndarray | None = None) -> ContactProblem:
+                  normals_in_world: np.ndarray | None = None,
+                  ground_height_m: float | None = None) -> ContactProblem:
         """Build without validation, for a control loop whose inputs are finite float arrays
-        of the right shapes by construction (the arrays are copied, not checked)."""
+        of the right shapes by construction (the arrays are copied, not checked);
+        ``ground_height_m``: the points' mean height if the caller has it (the same sum)."""
         problem = object.__new__(cls)
         problem.__dict__.update(
             points_in_world=points_in_world.copy(), com_in_world=com_in_world.copy(),
@@ -187,6 +207,10 @@ class ContactProblem:
             min_normal_force_N=float(min_normal_force_N), support=support,
             joint_torque_map=None, joint_torque_offset_Nm=None, joint_torque_limits_Nm=None,
             normals_in_world=normals_in_world)
+        if ground_height_m is not None:
+            problem.__dict__["ground_height_m"] = ground_height_m
+        if normals_in_world is None:  # flat ground: the world's frame at every point
+            problem.__dict__["contact_frames"] = None
         if torque_terms is not None:
             problem.__dict__.update(joint_torque_map=torque_terms[0],
                                     joint_torque_offset_Nm=torque_terms[1],
@@ -197,7 +221,7 @@ class ContactProblem:
     def n_points(self) -> int:
         return self.points_in_world.shape[0]
 
-    @cached_property
+    @lazy_property
     def contact_frames(self) -> np.ndarray | None:
         """Per-point rotations (alpha, 3, 3), columns (t1, t2, n), world frame; None when
         every normal is world +z (the local frame is then the world's)."""
@@ -206,7 +230,7 @@ class ContactProblem:
             return None
         return contact_frames(normals)
 
-    @cached_property
+    @lazy_property
     def is_flat_ground(self) -> bool:
         """True when the paper's ZMP closed form applies: every normal +z and all points on
         one horizontal plane (within ``COPLANAR_TOLERANCE_M``, 2 cm)."""
@@ -215,19 +239,19 @@ class ContactProblem:
         z = self.points_in_world[:, 2]
         return float(z.max()) - float(z.min()) <= COPLANAR_TOLERANCE_M
 
-    @cached_property
+    @lazy_property
     def ground_height_m(self) -> float:
         """Height of the contact plane (mean z of the points) [m]."""
         z = self.points_in_world[:, 2]
         return float(z.sum()) / len(z)
 
-    @cached_property
+    @lazy_property
     def support_polygon(self) -> SupportPolygon:
         if self.support is not None:
             return self.support
         return SupportPolygon.from_points(self.points_in_world)
 
-    @cached_property
+    @lazy_property
     def moment(self) -> np.ndarray:
         """The requested moment about the CoM (3,) [N m], from the ZMP if one was given."""
         given = self.moment_about_com_in_world
@@ -241,7 +265,7 @@ class ContactProblem:
         yaw = 0.0 if given is None else float(given[2])
         return np.array([ry * fz - rz * fy, rz * fx - rx * fz, yaw])
 
-    @cached_property
+    @lazy_property
     def zmp(self) -> np.ndarray:
         """The ZMP (x, y) [m] the requested wrench implies on the contact plane.
 
