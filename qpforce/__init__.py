@@ -44,6 +44,7 @@ from .errors import (
 )
 from .sim import conditions
 from .sim.conditions import PlantConditions, make_conditions
+from .sim.faults import Faults
 from .sim.ground import CornerSpringGround
 from .sim.loop import SimulationLog, simulate
 from .sim.plant import MujocoPlant, Push
@@ -56,7 +57,7 @@ __all__ = [
     "GAIN_PRESETS", "PAPER_GAINS", "STIFF_GAINS", "BalanceController", "BalanceGains",
     "BalanceReference", "CapturePointPlacement", "ConfigError", "CornerSpringGround",
     "ContactProblem", "ControlOutput", "ControllerConfig", "Distribution",
-    "DistributionStatus", "InvalidOptionError", "InvalidProblemError", "Kinematics",
+    "DistributionStatus", "Faults", "InvalidOptionError", "InvalidProblemError", "Kinematics",
     "MirrorPlacement", "ModelError", "MujocoPlant", "PDGains", "PlantConditions", "Push",
     "QPForceError", "RobotState",
     "SimulationLog", "SolverError", "SupportPolygon", "TorqueLayer", "UnknownNameError",

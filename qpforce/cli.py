@@ -14,6 +14,7 @@ from .control.balance import ControllerConfig
 from .control.gains import GAIN_PRESETS
 from .errors import ConfigError, QPForceError
 from .sim import conditions as plant_conditions
+from .sim.faults import Faults
 from .sim.plant import Push
 
 
@@ -38,6 +39,16 @@ def _cmd_run(args: argparse.Namespace) -> int:
         config = replace(config, mu=args.mu)
     if args.friction_margin is not None:
         config = replace(config, friction_margin=args.friction_margin)
+    faults = Faults.from_settings(_parse_settings(args.fault, "--fault", "latency_ticks=5")) \
+        if args.fault else None
+    latency_s = args.controller_latency_s
+    if latency_s is None and faults is not None and faults.latency_ticks:
+        import mujoco  # the controller is told the injected latency: ticks x the time step
+
+        timestep = mujoco.MjModel.from_xml_path(str(robot.spec.mjcf_path)).opt.timestep
+        latency_s = faults.latency_ticks * float(timestep)
+    if latency_s:
+        config = replace(config, latency_s=latency_s)
     pushes = [Push.parse(p) for p in args.push]
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -61,7 +72,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
                    plant_mass_scale=args.plant_mass_scale, mu=args.mu, progress=not args.quiet,
                    video=args.video, video_config=video_config, viewer=args.viewer,
                    rerun="spawn" if args.rerun_viewer else args.rerun,
-                   conditions=args.conditions)
+                   conditions=args.conditions, faults=faults)
     metrics = compute_metrics(log)
     metrics["plant_mass_scale"] = args.plant_mass_scale
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
@@ -97,12 +108,13 @@ def _summary(scenario: str, distributor: str, metrics: dict) -> str:
             f"{metrics['real_time_factor']:.1f}")
 
 
-def _parse_settings(items: list[str]) -> dict:
-    """``KEY=VALUE`` scenario overrides; values parsed as bool, int, float or left as text."""
+def _parse_settings(items: list[str], flag: str = "--set",
+                    example: str = "squat_amplitude_m=0") -> dict:
+    """``KEY=VALUE`` overrides; values parsed as bool, int, float or left as text."""
     out: dict = {}
     for item in items:
         if "=" not in item:
-            raise ConfigError(f"bad --set {item!r}; expected KEY=VALUE, e.g. squat_amplitude_m=0")
+            raise ConfigError(f"bad {flag} {item!r}; expected KEY=VALUE, e.g. {example}")
         key, text = item.split("=", 1)
         value: object = text
         if text.lower() in ("true", "false"):
@@ -289,6 +301,14 @@ def build_parser() -> argparse.ArgumentParser:
                      help="gravity compensation and damping only (f_u = 0, no attitude terms)")
     run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                      help="override a scenario setting, e.g. --set squat_amplitude_m=0")
+    run.add_argument("--fault", action="append", default=[], metavar="KEY=VALUE",
+                     help="inject a fault between plant and controller, e.g. latency_ticks=5, "
+                          "joint_position_noise_rad=0.001, base_attitude_noise_rad=0.002, "
+                          "torque_noise_Nm=1, actuator_bandwidth_hz=50, seed=1 "
+                          "(qpforce.sim.faults.Faults)")
+    run.add_argument("--controller-latency-s", type=float, default=None, metavar="S",
+                     help="the latency the controller expects [s] (limits the base attitude "
+                          "PD); default: the injected latency_ticks x the time step")
     run.add_argument("--energy", action="store_true",
                      help="also plot the passivity budget (meaningful with fixed references)")
     run.add_argument("--out", default="runs/latest", help="output directory")

@@ -166,6 +166,7 @@ def compute_metrics(log: SimulationLog, skip_s: float = 0.0) -> dict:
             (forces_meas - forces_cmd).reshape(len(t), -1), axis=1)[sel])),
         "max_abs_torque_Nm": float(np.max(np.abs(log["torques"]))),
         "conditions": log.conditions,
+        "faults": log.faults,
         # None: no friction bound (the paper's spring ground)
         "mu": log.plant_mu if np.isfinite(log.plant_mu) else None,
         "friction_violations": friction_violation_ticks(

@@ -82,6 +82,12 @@ class ControllerConfig:
         clip_torques: clip the torques to the robot's actuator limits (and give those limits
             to distributors with ``torque_limits=True``); False for ideal actuators (the
             paper's conditions, :mod:`qpforce.sim.conditions`).
+        latency_s: the measurement-to-torque latency tau the controller is to expect [s]
+            (0: none). The base roll/pitch PD (the extension's stiff, fast loop on the pelvis
+            alone) is then limited to K_D <= I / tau and K_P <= I (0.5 / tau)^2, I the base
+            body's smaller horizontal inertia: a rate feedback delayed by tau on an inertia I
+            is unstable beyond K_D tau = (pi / 2) I, and the crossover is kept below 0.5 / tau
+            (docs/results/robustness.md). The paper's gains are not changed.
     """
 
     gains: BalanceGains = PAPER_GAINS
@@ -100,6 +106,12 @@ class ControllerConfig:
     gate_with_contact_flags: bool = False
     contact_off_delay_s: float = 0.02
     clip_torques: bool = True
+    latency_s: float = 0.0
+
+
+LATENCY_CROSSOVER_RAD = 0.5
+"""With ``latency_s``, the base roll/pitch PD's natural frequency times the latency is kept
+below this (the phase the delay costs at crossover) [rad]."""
 
 
 @dataclass
@@ -151,6 +163,9 @@ class BalanceController:
         self.config = config or ControllerConfig()
         if not 0.0 <= self.config.min_normal_force_fraction <= 1.0:
             raise ConfigError("min_normal_force_fraction must be in [0, 1]")
+        if not (np.isfinite(self.config.latency_s) and self.config.latency_s >= 0.0):
+            raise ConfigError(f"latency_s must be a finite number >= 0 [s], got "
+                              f"{self.config.latency_s!r}")
         if not 0.0 < self.config.friction_margin <= 1.0:
             raise ConfigError(f"friction_margin must be in (0, 1], got "
                               f"{self.config.friction_margin!r}")
@@ -186,6 +201,12 @@ class BalanceController:
         if c.base_attitude:
             self._base_kp[:2] = g.base_attitude.kp_vector[:2]
             self._base_kd[:2] = g.base_attitude.kd_vector[:2]
+            if c.latency_s > 0.0:  # the delay-limited base PD (see ControllerConfig)
+                inertia = self.robot.model.inertias[1].inertia
+                i_h = float(min(inertia[0, 0], inertia[1, 1]))
+                np.minimum(self._base_kd, i_h / c.latency_s, out=self._base_kd)
+                np.minimum(self._base_kp, i_h * (LATENCY_CROSSOVER_RAD / c.latency_s) ** 2,
+                           out=self._base_kp)
         if c.heading:
             self._base_kp[2] = g.heading.kp_vector[2]
             self._base_kd[2] = g.heading.kd_vector[2]

@@ -1,13 +1,15 @@
 """The simulated robot and the loop that runs a controller on it.
 
 ``plant`` (MujocoPlant, Push), ``ground`` (the paper's corner spring-dampers), ``conditions``
-(realistic or the paper's simulator), ``loop`` (simulate, SimulationLog) and ``video``.
+(realistic or the paper's simulator), ``faults`` (latency, noise and actuation faults between
+plant and controller), ``loop`` (simulate, SimulationLog) and ``video``.
 """
 
 from .conditions import PlantConditions, make_conditions
+from .faults import FaultInjector, Faults
 from .ground import CornerSpringGround
 from .loop import SimulationLog, simulate
 from .plant import MujocoPlant, Push
 
-__all__ = ["CornerSpringGround", "MujocoPlant", "PlantConditions", "Push", "SimulationLog",
-           "make_conditions", "simulate"]
+__all__ = ["CornerSpringGround", "FaultInjector", "Faults", "MujocoPlant", "PlantConditions",
+           "Push", "SimulationLog", "make_conditions", "simulate"]

@@ -18,6 +18,7 @@ import numpy as np
 from ..control.attitude import rotation_angles, rpy_of_rotations
 from ..control.balance import BalanceReference, ControllerConfig
 from ..control.interface import Controller
+from ..control.kinematics import Kinematics
 from ..control.state import RobotState
 from ..errors import ConfigError
 from ..robots.spec import RobotModel
@@ -25,6 +26,7 @@ from ..scenarios.base import Scenario
 from ..solvers.interface import Distributor
 from ..solvers.support import SupportPolygonCache
 from .conditions import PlantConditions, make_conditions
+from .faults import FaultInjector, Faults
 from .plant import MujocoPlant, Push
 from .progress import progress_bar
 
@@ -50,6 +52,7 @@ class SimulationLog:
     plant_mu: float = 1.0
     conditions: str = "realistic"
     group_site_start: dict[str, int] = field(default_factory=dict)
+    faults: dict | None = None
 
     def __getitem__(self, key: str) -> np.ndarray:
         return self.series[key]
@@ -82,7 +85,8 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor | N
              mu: float | None = None, progress: bool = False,
              stop_after_fall_s: float = 0.5, controller: Controller | None = None,
              video=None, video_config=None, viewer: bool = False, rerun=None,
-             conditions: str | PlantConditions = "realistic") -> SimulationLog:
+             conditions: str | PlantConditions = "realistic",
+             faults: Faults | None = None) -> SimulationLog:
     """Run ``scenario`` with ``distributor`` on a MuJoCo plant of ``robot``.
 
     ``conditions`` (:mod:`qpforce.sim.conditions`): ``realistic``, the shipped model, or
@@ -94,6 +98,10 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor | N
     ``video_config`` a :class:`~qpforce.sim.video.VideoConfig`); ``viewer=True`` mirrors the run
     in MuJoCo's interactive viewer (needs a display). ``rerun`` (a ``.rrd`` path, or
     ``"spawn"`` for a live viewer) logs the run to Rerun (:mod:`qpforce.sim.rerun_log`).
+
+    ``faults`` (:class:`~qpforce.sim.faults.Faults`): latency, sensor and torque noise, an
+    actuator lag and contact-flag faults between the plant and the controller; the log then
+    holds the plant's true state, recorded with a kinematics of its own.
 
     ``controller`` replaces the scenario's controller (e.g. the TSID baseline; then
     ``distributor`` may be None): any :class:`~qpforce.control.interface.Controller`.
@@ -120,9 +128,13 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor | N
 
         observers.append(RerunRecorder(rerun, plant, robot))
     log = _new_log(scenario, controller, robot, plant, config, all_pushes, mu)
+    injector = None
+    if faults is not None and faults.active:
+        injector = FaultInjector(faults, robot.n_joints, plant.dt)
+    log.faults = None if faults is None else faults.describe()
     try:
         _run(log, scenario, controller, plant, duration, observers,
-             FallDetector(plant.com()[2], stop_after_fall_s), progress)
+             FallDetector(plant.com()[2], stop_after_fall_s), progress, injector)
     finally:
         for observer in observers:
             observer.close()
@@ -199,9 +211,12 @@ class FallDetector:
 
 
 def _run(log: SimulationLog, scenario: Scenario, controller: Controller, plant: MujocoPlant,
-         duration_s: float, observers: list, falls: FallDetector, progress: bool) -> None:
+         duration_s: float, observers: list, falls: FallDetector, progress: bool,
+         injector: FaultInjector | None = None) -> None:
     n = int(round(duration_s / plant.dt))
     recorder = Recorder(plant.robot, plant, n)
+    # with faults the controller's kinematics are of what it was given: the truth apart
+    truth = None if injector is None else Kinematics(plant.robot)
     rows = 0
     diverged = False
     wall0 = time.perf_counter()
@@ -212,8 +227,12 @@ def _run(log: SimulationLog, scenario: Scenario, controller: Controller, plant: 
         t = k * plant.dt
         state = plant.state()
         ref = scenario.reference(t)
-        tau = controller.compute(state, ref)
-        plant.step(tau)
+        if injector is None:
+            tau = controller.compute(state, ref)
+            plant.step(tau)
+        else:
+            tau = controller.compute(injector.sense(state), ref)
+            plant.step(injector.actuate(tau))
         if plant.diverged:  # MuJoCo reset its state: a fall at the latest; this tick unlogged
             falls.diverged(log, t)
             diverged, rows = True, k
@@ -221,8 +240,12 @@ def _run(log: SimulationLog, scenario: Scenario, controller: Controller, plant: 
         rows = k + 1
         for observer in observers:
             observer(t + plant.dt, controller)
-        other = recorder.record(k, t, state, ref, controller, tau)
-        if falls.update(log, k, t, controller.kin.com[2], other):
+        kin = controller.kin
+        if truth is not None:
+            truth.update(state.q, state.v)
+            kin = truth
+        other = recorder.record(k, t, state, ref, controller, tau, kin)
+        if falls.update(log, k, t, kin.com[2], other):
             break
         if (k + 1) % report_every == 0:
             bar.update(report_every)
@@ -230,6 +253,8 @@ def _run(log: SimulationLog, scenario: Scenario, controller: Controller, plant: 
     log.series = recorder.series(rows)
     log.wall_time_s = time.perf_counter() - wall0  # the derived series included
     log.counters = dict(controller.counters())
+    if injector is not None:
+        log.counters.update(injector.counters())
     if diverged:
         log.counters["simulation_diverged"] = 1
 
@@ -275,9 +300,11 @@ class Recorder:
             self._pushed[k0:int(np.ceil((p.start_s + p.duration_s) / plant.dt)) + 1] = True
 
     def record(self, k: int, t: float, state: RobotState, ref: BalanceReference,
-               controller: Controller, tau: np.ndarray) -> bool:
-        """Tick ``k`` at ``t`` [s]; returns whether a non-foot body touches the floor."""
-        s, out, kin = self.s, controller.output, controller.kin
+               controller: Controller, tau: np.ndarray, kin: Kinematics | None = None) -> bool:
+        """Tick ``k`` at ``t`` [s] (``kin``: the kinematics of ``state``, by default the
+        controller's); returns whether a non-foot body touches the floor."""
+        s, out = self.s, controller.output
+        kin = controller.kin if kin is None else kin
         s["t"][k] = t
         s["com"][k] = kin.com
         s["com_ref"][k] = ref.com_position
