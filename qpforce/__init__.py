@@ -48,6 +48,7 @@ from .sim.faults import Faults
 from .sim.ground import CornerSpringGround
 from .sim.loop import SimulationLog, simulate
 from .sim.plant import MujocoPlant, Push
+from .sim.variations import PlantVariation
 from .solvers import ContactProblem, Distribution, DistributionStatus
 from .solvers.support import SupportPolygon, convex_hull_indices
 
@@ -58,7 +59,7 @@ __all__ = [
     "BalanceReference", "CapturePointPlacement", "ConfigError", "CornerSpringGround",
     "ContactProblem", "ControlOutput", "ControllerConfig", "Distribution",
     "DistributionStatus", "Faults", "InvalidOptionError", "InvalidProblemError", "Kinematics",
-    "MirrorPlacement", "ModelError", "MujocoPlant", "PDGains", "PlantConditions", "Push",
+    "MirrorPlacement", "ModelError", "MujocoPlant", "PDGains", "PlantConditions", "PlantVariation", "Push",
     "QPForceError", "RobotState",
     "SimulationLog", "SolverError", "SupportPolygon", "TorqueLayer", "UnknownNameError",
     "ZMPOutsideSupportError", "convex_hull_indices", "mujoco_to_pinocchio",

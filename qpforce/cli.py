@@ -16,6 +16,7 @@ from .errors import ConfigError, QPForceError
 from .sim import conditions as plant_conditions
 from .sim.faults import Faults
 from .sim.plant import Push
+from .sim.variations import PlantVariation
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
@@ -49,6 +50,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
         latency_s = faults.latency_ticks * float(timestep)
     if latency_s:
         config = replace(config, latency_s=latency_s)
+    variation = PlantVariation.from_settings(
+        _parse_settings(args.plant, "--plant", "slope_deg=5")) if args.plant else None
     pushes = [Push.parse(p) for p in args.push]
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -72,7 +75,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
                    plant_mass_scale=args.plant_mass_scale, mu=args.mu, progress=not args.quiet,
                    video=args.video, video_config=video_config, viewer=args.viewer,
                    rerun="spawn" if args.rerun_viewer else args.rerun,
-                   conditions=args.conditions, faults=faults)
+                   conditions=args.conditions, faults=faults, variation=variation)
     metrics = compute_metrics(log)
     metrics["plant_mass_scale"] = args.plant_mass_scale
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
@@ -306,6 +309,12 @@ def build_parser() -> argparse.ArgumentParser:
                           "joint_position_noise_rad=0.001, base_attitude_noise_rad=0.002, "
                           "torque_noise_Nm=1, actuator_bandwidth_hz=50, seed=1 "
                           "(qpforce.sim.faults.Faults)")
+    run.add_argument("--plant", action="append", default=[], metavar="KEY=VALUE",
+                     help="make the plant differ from the controller's model or flat ground, "
+                          "e.g. slope_deg=5, step_height_m=-0.01, step_x_m=0.5, "
+                          "friction_patch_mu=0.3, ground_time_constant_s=0.02, "
+                          "com_offset_m=[0.03,0,0], inertia_scale=1.5 "
+                          "(qpforce.sim.variations.PlantVariation)")
     run.add_argument("--controller-latency-s", type=float, default=None, metavar="S",
                      help="the latency the controller expects [s] (limits the base attitude "
                           "PD); default: the injected latency_ticks x the time step")

@@ -167,6 +167,7 @@ def compute_metrics(log: SimulationLog, skip_s: float = 0.0) -> dict:
         "max_abs_torque_Nm": float(np.max(np.abs(log["torques"]))),
         "conditions": log.conditions,
         "faults": log.faults,
+        "plant_variation": log.plant_variation,
         # None: no friction bound (the paper's spring ground)
         "mu": log.plant_mu if np.isfinite(log.plant_mu) else None,
         "friction_violations": friction_violation_ticks(

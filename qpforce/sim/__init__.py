@@ -2,7 +2,7 @@
 
 ``plant`` (MujocoPlant, Push), ``ground`` (the paper's corner spring-dampers), ``conditions``
 (realistic or the paper's simulator), ``faults`` (latency, noise and actuation faults between
-plant and controller), ``loop`` (simulate, SimulationLog) and ``video``.
+plant and controller), ``variations`` (model errors and uneven ground), ``loop`` (simulate, SimulationLog) and ``video``.
 """
 
 from .conditions import PlantConditions, make_conditions
@@ -10,6 +10,7 @@ from .faults import FaultInjector, Faults
 from .ground import CornerSpringGround
 from .loop import SimulationLog, simulate
 from .plant import MujocoPlant, Push
+from .variations import PlantVariation
 
 __all__ = ["CornerSpringGround", "FaultInjector", "Faults", "MujocoPlant", "PlantConditions",
-           "Push", "SimulationLog", "make_conditions", "simulate"]
+           "PlantVariation", "Push", "SimulationLog", "make_conditions", "simulate"]

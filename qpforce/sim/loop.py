@@ -29,6 +29,7 @@ from .conditions import PlantConditions, make_conditions
 from .faults import FaultInjector, Faults
 from .plant import MujocoPlant, Push
 from .progress import progress_bar
+from .variations import PlantVariation
 
 
 @dataclass
@@ -53,6 +54,7 @@ class SimulationLog:
     conditions: str = "realistic"
     group_site_start: dict[str, int] = field(default_factory=dict)
     faults: dict | None = None
+    plant_variation: dict | None = None
 
     def __getitem__(self, key: str) -> np.ndarray:
         return self.series[key]
@@ -86,7 +88,8 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor | N
              stop_after_fall_s: float = 0.5, controller: Controller | None = None,
              video=None, video_config=None, viewer: bool = False, rerun=None,
              conditions: str | PlantConditions = "realistic",
-             faults: Faults | None = None) -> SimulationLog:
+             faults: Faults | None = None,
+             variation: PlantVariation | None = None) -> SimulationLog:
     """Run ``scenario`` with ``distributor`` on a MuJoCo plant of ``robot``.
 
     ``conditions`` (:mod:`qpforce.sim.conditions`): ``realistic``, the shipped model, or
@@ -103,6 +106,10 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor | N
     actuator lag and contact-flag faults between the plant and the controller; the log then
     holds the plant's true state, recorded with a kinematics of its own.
 
+    ``variation`` (:class:`~qpforce.sim.variations.PlantVariation`): model errors (a CoM
+    offset, inertia) and ground (a slope, a step, a friction patch, soft ground) of the plant
+    only; on a slope the scenario's initial pose is rotated with the floor.
+
     ``controller`` replaces the scenario's controller (e.g. the TSID baseline; then
     ``distributor`` may be None): any :class:`~qpforce.control.interface.Controller`.
     """
@@ -113,8 +120,11 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor | N
     if controller is None:
         controller = scenario.make_controller(robot, distributor, config)
     q0, v0 = scenario.initial_state(robot)
+    if variation is not None:
+        q0 = variation.initial_state(robot, q0)
     plant = MujocoPlant(robot, mass_scale=plant_mass_scale, mu=mu,
-                        scene=scenario.scene_editor(), conditions=conditions)
+                        scene=scenario.scene_editor(), conditions=conditions,
+                        variation=variation)
     plant.reset(q0, v0)
     all_pushes = list(scenario.pushes()) + list(pushes or [])
     plant.add_pushes(all_pushes)
@@ -132,6 +142,7 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor | N
     if faults is not None and faults.active:
         injector = FaultInjector(faults, robot.n_joints, plant.dt)
     log.faults = None if faults is None else faults.describe()
+    log.plant_variation = None if variation is None else variation.describe()
     try:
         _run(log, scenario, controller, plant, duration, observers,
              FallDetector(plant.com()[2], stop_after_fall_s), progress, injector)

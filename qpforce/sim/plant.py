@@ -21,6 +21,7 @@ from ..robots.spec import RobotModel
 from ..solvers.problem import zmp_of_wrench
 from .conditions import PlantConditions, make_conditions
 from .ground import CornerSpringContact
+from .variations import GROUND_PREFIX, PlantVariation
 
 MUJOCO_LOGGER = logging.getLogger("qpforce.mujoco")
 
@@ -67,18 +68,24 @@ class MujocoPlant:
     tick of the MJCF's time step (``dt``), split into physics substeps by a spring ground."""
 
     def __init__(self, robot: RobotModel, mass_scale: float = 1.0, mu: float | None = None,
-                 scene=None, conditions: str | PlantConditions = "realistic"):
+                 scene=None, conditions: str | PlantConditions = "realistic",
+                 variation: PlantVariation | None = None):
         """``scene``: optional callable editing the ``mujoco.MjSpec`` before it is compiled
         (a scenario's furniture: a table, a wall); the controller's model never sees it.
         ``conditions``: ``realistic`` (the MJCF as it is) or ``paper`` (no joint or torque
-        limits, spring-damper sole corners; ``mu`` then bounds their friction)."""
+        limits, spring-damper sole corners; ``mu`` then bounds their friction).
+        ``variation``: model errors and uneven or soft ground
+        (:class:`~qpforce.sim.variations.PlantVariation`)."""
         if not np.isfinite(mass_scale) or mass_scale <= 0:
             raise ConfigError(f"mass_scale must be > 0, got {mass_scale}")
         self.robot = robot
         self.conditions = make_conditions(conditions).with_friction(mu)
+        self.variation = variation if variation is not None else PlantVariation()
         self.model = self._build_model(robot, mass_scale, mu, scene)
         self.dt = float(self.model.opt.timestep)
         self._floor = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, "floor")
+        self._is_ground_geom = [i == self._floor or (self.model.geom(i).name or "").startswith(
+            GROUND_PREFIX) for i in range(self.model.ngeom)]
         # actuator k drives joint robot.joint_names[k]: build the ctrl permutation
         act_joint = [self.model.joint(int(self.model.actuator_trnid[a, 0])).name
                      for a in range(self.model.nu)]
@@ -114,11 +121,14 @@ class MujocoPlant:
                      scene) -> mujoco.MjModel:
         """The MJCF with the scene's edits, the mass scale, the friction and the conditions'
         joint and torque limits."""
-        if scene is None:
+        variation = self.variation
+        if scene is None and not variation.active:
             model = mujoco.MjModel.from_xml_path(str(robot.spec.mjcf_path))
         else:
             spec = mujoco.MjSpec.from_file(str(robot.spec.mjcf_path))
-            scene(spec)
+            if scene is not None:
+                scene(spec)
+            variation.edit(spec)
             model = spec.compile()
         model.opt.enableflags |= int(mujoco.mjtEnableBit.mjENBL_ENERGY)
         if mass_scale != 1.0:
@@ -128,6 +138,10 @@ class MujocoPlant:
             if not np.isfinite(mu) or mu < 0:
                 raise ConfigError(f"mu must be >= 0, got {mu}")
             model.geom_friction[:, 0] = mu
+            if variation.friction_patch_mu is not None:  # the patch keeps its own
+                patch = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM,
+                                          f"{GROUND_PREFIX}friction_patch")
+                model.geom_friction[patch, 0] = variation.friction_patch_mu
         if not self.conditions.joint_limits:
             model.jnt_limited[:] = 0
         if not self.conditions.torque_limits:
@@ -251,11 +265,11 @@ class MujocoPlant:
         """
         m, d = self.model, self.data
         mujoco.mj_rnePostConstraint(m, d)
-        floor, foot_geom = self._floor, self._is_foot_geom
+        ground, foot_geom = self._is_ground_geom, self._is_foot_geom
         other = False
         for g1, g2 in d.contact.geom[: d.ncon].tolist():
-            if g1 == floor or g2 == floor:
-                other = other or not foot_geom[g2 if g1 == floor else g1]
+            if ground[g1] or ground[g2]:
+                other = other or not foot_geom[g2 if ground[g1] else g1]
         cfrc = d.cfrc_ext
         np.take(cfrc[:, 3:], self._group_bodies, axis=0, out=group_forces_out)
         if self.ground is not None:

@@ -1,0 +1,109 @@
+"""Plant variations: the edited MuJoCo model checked by MuJoCo's own queries (ray casts, the
+subtree CoM), and the closed loop on a slope and over a step."""
+
+import math
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from qpforce import ConfigError, PlantVariation, compute_metrics, solvers
+from qpforce.scenarios import make_scenario
+from qpforce.sim.loop import simulate
+from qpforce.sim.plant import MujocoPlant
+
+
+def _ground_height(plant: MujocoPlant, x: float, y: float = 0.3) -> tuple[float, str]:
+    """Height of the ground below (x, y) and the geom hit, by a ray cast from 1 m up (y off
+    the robot)."""
+    mujoco.mj_forward(plant.model, plant.data)  # the geoms' world poses
+    geom = np.zeros(1, dtype=np.int32)
+    dist = mujoco.mj_ray(plant.model, plant.data, np.array([x, y, 1.0]), np.array([0, 0, -1.0]),
+                         None, 1, -1, geom)
+    return 1.0 - dist, plant.model.geom(int(geom[0])).name
+
+
+def test_a_step_down_and_a_step_up_are_where_asked(model1):
+    down = MujocoPlant(model1, variation=PlantVariation(step_height_m=-0.01, step_x_m=0.5))
+    assert _ground_height(down, 0.4)[0] == pytest.approx(0.0, abs=1e-9)
+    assert _ground_height(down, 0.6)[0] == pytest.approx(-0.01, abs=1e-9)
+    up = MujocoPlant(model1, variation=PlantVariation(step_height_m=0.02, step_x_m=0.7))
+    assert _ground_height(up, 0.6)[0] == pytest.approx(0.0, abs=1e-9)
+    assert _ground_height(up, 0.8)[0] == pytest.approx(0.02, abs=1e-9)
+
+
+def test_the_slope_rises_toward_plus_x_and_the_robot_starts_flat_on_it(model1):
+    variation = PlantVariation(slope_deg=5.0)
+    plant = MujocoPlant(model1, variation=variation)
+    for x in (-1.0, 1.0):
+        assert _ground_height(plant, x)[0] == pytest.approx(x * math.tan(math.radians(5)),
+                                                            abs=1e-9)
+    q0, _ = make_scenario("squat").initial_state(model1)
+    q = variation.initial_state(model1, q0)
+    data = model1.model.createData()
+    pin.framesForwardKinematics(model1.model, data, q)
+    corners = np.array([data.oMf[model1.frame_id(s)].translation
+                        for g in model1.foot_groups for s in model1.spec.contact_groups[g]])
+    assert np.allclose(corners[:, 2], corners[:, 0] * math.tan(math.radians(5)), atol=1e-9)
+    assert np.allclose(data.oMi[1].rotation, np.eye(3), atol=1e-12)  # the pelvis upright
+
+
+def test_a_friction_patch_and_soft_ground_set_their_contact_parameters(model1):
+    plant = MujocoPlant(model1, variation=PlantVariation(
+        friction_patch_mu=0.3, friction_patch_x_m=(0.3, 1.0), ground_time_constant_s=0.02),
+        mu=0.9)
+    height, name = _ground_height(plant, 0.5)
+    assert name == "ground_friction_patch" and height == pytest.approx(0.001)
+    assert plant.model.geom_friction[plant.model.geom(name).id, 0] == pytest.approx(0.3)
+    assert _ground_height(plant, 1.2)[1] == "floor"
+    assert plant.model.geom("floor").solref[0] == pytest.approx(0.02)
+
+
+def test_the_com_offset_moves_the_plants_com_by_its_share(model1):
+    offset = np.array([0.03, -0.01, 0.02])
+    plain, shifted = MujocoPlant(model1), MujocoPlant(
+        model1, variation=PlantVariation(com_offset_m=tuple(offset)))
+    q0, v0 = make_scenario("squat").initial_state(model1)
+    for plant in (plain, shifted):
+        plant.reset(q0, v0)
+    heaviest = int(np.argmax(plain.model.body_mass))
+    rotation = plain.data.xmat[heaviest].reshape(3, 3)
+    share = plain.model.body_mass[heaviest] / plain.model.body_mass.sum()
+    assert np.allclose(shifted.com() - plain.com(), share * rotation @ offset, atol=1e-12)
+
+
+def test_the_inertia_scale_scales_every_body(model1):
+    plain, scaled = MujocoPlant(model1), MujocoPlant(
+        model1, variation=PlantVariation(inertia_scale=1.5))
+    assert np.allclose(scaled.model.body_inertia, 1.5 * plain.model.body_inertia)
+    assert np.allclose(scaled.model.body_mass, plain.model.body_mass)
+
+
+@pytest.mark.parametrize("settings", [
+    {"slope_deg": 45.0}, {"inertia_scale": 0.0}, {"com_offset_m": (0.1, 0.0)},
+    {"friction_patch_x_m": (1.0, 0.5)}, {"friction_patch_mu": -0.1},
+    {"ground_time_constant_s": float("nan")}, {"step_height_m": "1cm"}])
+def test_bad_variations_are_typed_errors(settings):
+    with pytest.raises(ConfigError, match=next(iter(settings))):
+        PlantVariation(**settings)
+    with pytest.raises(ConfigError, match="variations: com_offset_m"):
+        PlantVariation.from_settings({"slope": 5})
+
+
+def test_the_squat_holds_on_a_5_degree_slope(model1):
+    log = simulate(model1, make_scenario("squat"), solvers.make("pinv"), 4.0,
+                   variation=PlantVariation(slope_deg=5.0))
+    m = compute_metrics(log)
+    assert not m["fell"] and max(m["com_rms_m"].values()) < 0.015
+    assert m["plant_variation"]["slope_deg"] == 5.0
+
+
+def test_the_half_speed_walk_steps_down_a_centimetre(model1):
+    scenario = make_scenario("speed-walk", speed_mps=0.5, pushes=())
+    log = simulate(model1, scenario, solvers.make("pinv"), 6.0,
+                   variation=PlantVariation(step_height_m=-0.01, step_x_m=0.5))
+    assert not log.fell
+    assert log["com"][-1, 0] > 1.0  # it walked past the step
+    feet_z = log["foot_position"][-1, :, 2]
+    assert feet_z.min() < -0.005  # and its stance foot stands on the lower floor
