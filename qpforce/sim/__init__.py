@@ -2,7 +2,8 @@
 
 ``plant`` (MujocoPlant, Push), ``ground`` (the paper's corner spring-dampers), ``conditions``
 (realistic or the paper's simulator), ``faults`` (latency, noise and actuation faults between
-plant and controller), ``variations`` (model errors and uneven ground), ``loop`` (simulate, SimulationLog) and ``video``.
+plant and controller), ``variations`` (model errors and uneven ground), ``loop`` (simulate,
+SimulationLog) and ``video``.
 """
 
 from .conditions import PlantConditions, make_conditions
