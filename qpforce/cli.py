@@ -15,6 +15,7 @@ from .control.gains import GAIN_PRESETS
 from .errors import ConfigError, QPForceError
 from .sim import conditions as plant_conditions
 from .sim.faults import Faults
+from .sim.faults import latency_s as injected_latency_s
 from .sim.plant import Push
 from .sim.variations import PlantVariation
 
@@ -42,12 +43,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
         config = replace(config, friction_margin=args.friction_margin)
     faults = Faults.from_settings(_parse_settings(args.fault, "--fault", "latency_ticks=5")) \
         if args.fault else None
-    latency_s = args.controller_latency_s
-    if latency_s is None and faults is not None and faults.latency_ticks:
-        import mujoco  # the controller is told the injected latency: ticks x the time step
-
-        timestep = mujoco.MjModel.from_xml_path(str(robot.spec.mjcf_path)).opt.timestep
-        latency_s = faults.latency_ticks * float(timestep)
+    latency_s = args.controller_latency_s  # by default the controller knows its latency
+    if latency_s is None:
+        latency_s = injected_latency_s(faults, robot)
     if latency_s:
         config = replace(config, latency_s=latency_s)
     variation = PlantVariation.from_settings(
@@ -221,6 +219,23 @@ def _cmd_push_study(args: argparse.Namespace) -> int:
     result = run_push_study(study, args.out)
     print(format_table(result))
     print(f"wrote {Path(args.out) / 'push_study.json'}, {Path(args.out) / 'push_study.png'}")
+    return 0
+
+
+def _cmd_robustness(args: argparse.Namespace) -> int:
+    from .comparisons.robustness import FAULTS, SCENARIOS, RobustnessStudy, run_study, write
+
+    def names(text: str | None, default: dict) -> tuple[str, ...]:
+        return tuple(default) if not text else tuple(x.strip() for x in text.split(","))
+
+    study = RobustnessStudy(names(args.faults, FAULTS), names(args.scenarios, SCENARIOS),
+                            tuple(args.distributors.split(",")), args.duration_scale, args.jobs)
+    result = run_study(study, progress=not args.quiet)
+    paths = write(result, Path(args.out))
+    from .comparisons.robustness import format_table
+
+    print(format_table(result))
+    print("wrote " + ", ".join(str(p) for p in paths))
     return 0
 
 
@@ -403,6 +418,25 @@ def build_parser() -> argparse.ArgumentParser:
                          "moment_scale_m=0.8")
     _add_conditions(ps)
     ps.set_defaults(func=_cmd_push_study)
+    rb = _subcommand(sub, "robustness",
+                     help="survival and tracking per fault x level x distributor x scenario")
+    rb.add_argument("--faults", default=None, metavar="NAME,...",
+                    help="faults to sweep (default: all; see qpforce.comparisons.robustness."
+                         "FAULTS: latency, encoder-noise, attitude-noise, gyro-noise, "
+                         "torque-noise, actuator-lag, contact-dropout, mass-heavy, mass-light, "
+                         "com-offset, inertia, slope, step-down, step-up, friction-patch, "
+                         "soft-ground)")
+    rb.add_argument("--scenarios", default=None, metavar="NAME,...",
+                    help="squat, reach, walk (0.5 m/s), table-lean (default: all)")
+    rb.add_argument("--distributors", default="pinv,qp-pyramid/daqp",
+                    help="comma-separated distributor names")
+    rb.add_argument("--duration-scale", type=float, default=1.0,
+                    help="shorten every run by this factor (a quick look)")
+    rb.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
+                    help="chains at once (processes; the runs time nothing, so every core)")
+    rb.add_argument("--out", default="runs/robustness", help="output directory")
+    rb.add_argument("--quiet", action="store_true", help="no progress bar")
+    rb.set_defaults(func=_cmd_robustness)
     return parser
 
 

@@ -203,3 +203,55 @@ def test_push_study_passes_distributor_options(tmp_path, capsys):
     assert result["survival_fraction"]["qp-unilateral/daqp"] == [[1.0]]
     saved = json.loads((tmp_path / "push_study.json").read_text())
     assert saved["study"]["distributor_options"] == [["moment_scale_m", 0.8]]
+
+
+def test_run_with_faults_and_a_varied_plant_records_them(tmp_path, capsys):
+    """--fault and --plant reach the run and metrics.json; the controller is told the
+    injected latency unless --controller-latency-s says otherwise."""
+    out = tmp_path / "faulty"
+    code = main(["run", "squat", "--duration", "1.0", "--out", str(out), "--quiet",
+                 "--fault", "latency_ticks=3", "--fault", "joint_position_noise_rad=0.001",
+                 "--plant", "slope_deg=3", "--plant", "com_offset_m=[0.01,0,0]"])
+    assert code == 0
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["faults"]["latency_ticks"] == 3
+    assert metrics["faults"]["joint_position_noise_rad"] == 0.001
+    assert metrics["plant_variation"]["slope_deg"] == 3.0
+    assert metrics["plant_variation"]["com_offset_m"] == [0.01, 0.0, 0.0]
+    assert metrics["controller_config"]["latency_s"] == pytest.approx(0.003)
+    assert not metrics["fell"]
+    code = main(["run", "squat", "--duration", "0.2", "--out", str(out), "--quiet",
+                 "--fault", "latency_ticks=3", "--controller-latency-s", "0"])
+    assert json.loads((out / "metrics.json").read_text())["controller_config"]["latency_s"] == 0
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--fault", "latency=3"], "unknown fault 'latency'; faults: latency_ticks"),
+    (["--fault", "latency_ticks"], "expected KEY=VALUE, e.g. latency_ticks=5"),
+    (["--fault", "torque_noise_Nm=-1"], "torque_noise_Nm must be a finite number >= 0"),
+    (["--plant", "slope=5"], "unknown plant variation 'slope'"),
+    (["--plant", "slope_deg=90"], "slope_deg must be within"),
+])
+def test_bad_faults_and_variations_are_clear_errors(tmp_path, capsys, args, message):
+    code = main(["run", "squat", "--duration", "0.1", "--out", str(tmp_path), "--quiet", *args])
+    assert code == 2
+    assert message in capsys.readouterr().err
+
+
+def test_robustness_sweeps_levels_until_the_first_fall(tmp_path, capsys):
+    """A two-chain sweep: the levels run mildest first, a chain stops at its first fall, the
+    table and the figure are written."""
+    code = main(["robustness", "--faults", "latency", "--scenarios", "squat", "--distributors",
+                 "pinv", "--duration-scale", "0.25", "--jobs", "1", "--quiet",
+                 "--out", str(tmp_path)])
+    assert code == 0
+    result = json.loads((tmp_path / "robustness.json").read_text())
+    (chain,) = result["chains"]
+    levels = [c["level"] for c in chain["cells"]]
+    assert levels == [2, 5, 8, 12][:len(levels)]
+    assert all(c["held"] for c in chain["cells"][:-1])
+    if not chain["cells"][-1]["held"]:
+        assert chain["largest_held"] == (levels[-2] if len(levels) > 1 else None)
+    assert (tmp_path / "robustness.png").stat().st_size > 5_000
+    assert "latency (2, 5, 8, 12 ms)" in capsys.readouterr().out
+    assert main(["robustness", "--faults", "wind", "--out", str(tmp_path)]) == 2

@@ -26,6 +26,7 @@ from ..scenarios import make_scenario
 from ..sim.loop import simulate
 from ..sim.plant import Push
 from ..sim.progress import progress_bar
+from .parallel import map_in_processes
 
 
 @dataclass(frozen=True)
@@ -86,26 +87,6 @@ def survives(study: PushStudy, distributor: str, force: np.ndarray,
     return not log.fell
 
 
-def _map(function, cases: list, jobs: int, bar) -> list:
-    """``function`` over ``cases`` in order, in ``jobs`` processes (1: here), advancing
-    ``bar`` as each finishes; the runs are deterministic, so the result is the same."""
-    if jobs == 1:
-        out = []
-        for case in cases:
-            out.append(function(case))
-            bar.update(1)
-        return out
-    import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor
-
-    out = []
-    with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn")) as pool:
-        for value in pool.map(function, cases):  # in order, as each completes
-            out.append(value)
-            bar.update(1)
-    return out
-
-
 def _bisect_case(args: tuple) -> float:
     study, distributor, direction_rad = args
     return largest_push(study, distributor, direction_rad)
@@ -124,7 +105,7 @@ def survival_grid(study: PushStudy, distributor: str, progress: bool = True
     cases = [(study, distributor, (f * np.cos(a), f * np.sin(a)), t)
              for a in study.directions_rad() for f in study.forces_N for t in times]
     with progress_bar(len(cases), f"{distributor}", "runs", enabled=progress) as bar:
-        outcomes = _map(_grid_case, cases, study.jobs, bar)
+        outcomes = map_in_processes(_grid_case, cases, study.jobs, bar)
     per = np.array(outcomes, dtype=float).reshape(study.n_directions, len(study.forces_N),
                                                   len(times))
     rates = per.mean(axis=2)
@@ -168,7 +149,7 @@ def run_push_study(study: PushStudy, out_dir: str | Path, progress: bool = True)
     result["largest_push_N"] = {}
     for name in study.distributors:  # one direction per process
         with progress_bar(len(angles), f"{name}", "directions", enabled=progress) as bar:
-            values = _map(_bisect_case, [(study, name, float(a)) for a in angles],
+            values = map_in_processes(_bisect_case, [(study, name, float(a)) for a in angles],
                           study.jobs, bar)
         if progress:
             print(f"  {name}: " + ", ".join(f"{np.degrees(a):.0f} deg {v:.0f} N"

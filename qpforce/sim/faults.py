@@ -98,6 +98,17 @@ class Faults:
         return asdict(self)
 
 
+def latency_s(faults: Faults | None, robot) -> float:
+    """The injected latency in seconds on ``robot``'s plant (ticks x the MJCF's time step);
+    what a controller that knows its latency is told (``ControllerConfig.latency_s``)."""
+    if faults is None or not faults.latency_ticks:
+        return 0.0
+    import mujoco
+
+    timestep = mujoco.MjModel.from_xml_path(str(robot.spec.mjcf_path)).opt.timestep
+    return faults.latency_ticks * float(timestep)
+
+
 class FaultInjector:
     """Applies :class:`Faults` every tick: :meth:`sense` on the measured state before the
     controller, :meth:`actuate` on its torques before the plant (stateful, one per run)."""

@@ -1,0 +1,250 @@
+"""``qpforce robustness``: survival and tracking per fault x level x distributor x scenario.
+
+Every fault of :data:`FAULTS` is applied at increasing levels (harsher to the right) to the
+squat, the reach, a 0.5 m/s walk and the table-lean, with each distributor; a cell holds when
+the robot has not fallen by the end of the run. The harsher levels of a (fault, scenario,
+distributor) chain stop at its first fall. Reported per cell: held, the CoM RMS (the largest
+axis) against the same run without the fault, the walk's mean speed, and per chain the
+largest level held with every milder one held too. Faults are the sensing and actuation
+faults of :mod:`qpforce.sim.faults` (the controller told the latency), the plant's mass, and
+the model and ground variations of :mod:`qpforce.sim.variations`.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .. import robots, solvers
+from ..analysis.metrics import compute_metrics
+from ..control.balance import ControllerConfig
+from ..errors import ConfigError
+from ..scenarios import make_scenario
+from ..sim.faults import Faults, latency_s
+from ..sim.loop import simulate
+from ..sim.progress import progress_bar
+from ..sim.variations import PlantVariation
+from .parallel import map_in_processes
+
+
+@dataclass(frozen=True)
+class FaultAxis:
+    """One fault swept over levels: ``kind`` is ``fault`` (a :class:`Faults` field),
+    ``variation`` (a :class:`PlantVariation` field) or ``mass`` (the plant's mass scale)."""
+
+    name: str
+    kind: str
+    key: str
+    levels: tuple
+    unit: str
+    description: str
+
+    def apply(self, level) -> dict:
+        """simulate() keyword arguments for ``level``."""
+        if self.kind == "fault":
+            return {"faults": Faults(**{self.key: level})}
+        if self.kind == "variation":
+            return {"variation": PlantVariation(**{self.key: level})}
+        return {"plant_mass_scale": float(level)}
+
+
+FAULTS: dict[str, FaultAxis] = {f.name: f for f in (
+    FaultAxis("latency", "fault", "latency_ticks", (2, 5, 8, 12), "ms",
+              "measurement-to-torque latency (the controller told it)"),
+    FaultAxis("encoder-noise", "fault", "joint_position_noise_rad", (0.0005, 0.001, 0.002, 0.005),
+              "rad", "joint position noise (std)"),
+    FaultAxis("attitude-noise", "fault", "base_attitude_noise_rad", (0.001, 0.002, 0.005, 0.01),
+              "rad", "base attitude noise (std per axis)"),
+    FaultAxis("gyro-noise", "fault", "base_angular_velocity_noise_radps", (0.01, 0.05, 0.1, 0.2),
+              "rad/s", "base angular velocity noise (std per axis)"),
+    FaultAxis("torque-noise", "fault", "torque_noise_Nm", (1.0, 3.0, 10.0, 30.0), "N m",
+              "applied torque noise (std)"),
+    FaultAxis("actuator-lag", "fault", "actuator_bandwidth_hz", (200.0, 100.0, 50.0, 20.0), "Hz",
+              "first-order actuator bandwidth"),
+    FaultAxis("contact-dropout", "fault", "contact_dropout_probability", (0.01, 0.05, 0.2, 0.5),
+              "per tick", "a contact flag reads False"),
+    FaultAxis("mass-heavy", "mass", "plant_mass_scale", (1.1, 1.2, 1.3, 1.5), "x",
+              "plant heavier than the model"),
+    FaultAxis("mass-light", "mass", "plant_mass_scale", (0.9, 0.8, 0.7, 0.6), "x",
+              "plant lighter than the model"),
+    FaultAxis("com-offset", "variation", "com_offset_m",
+              ((0.01, 0, 0), (0.02, 0, 0), (0.05, 0, 0), (0.1, 0, 0)), "m",
+              "the heaviest body's CoM shifted forward"),
+    FaultAxis("inertia", "variation", "inertia_scale", (1.2, 1.5, 2.0, 3.0), "x",
+              "every body's rotational inertia scaled"),
+    FaultAxis("slope", "variation", "slope_deg", (2.0, 5.0, 10.0, 15.0), "deg",
+              "floor tilted (uphill toward +x)"),
+    FaultAxis("step-down", "variation", "step_height_m", (-0.01, -0.02, -0.03, -0.05), "m",
+              "the floor drops at x = 0.5 m"),
+    FaultAxis("step-up", "variation", "step_height_m", (0.01, 0.02, 0.03, 0.05), "m",
+              "the floor rises at x = 0.5 m"),
+    FaultAxis("friction-patch", "variation", "friction_patch_mu", (0.5, 0.3, 0.2, 0.1), "mu",
+              "a strip of floor (x 0.3-1.3 m) with this friction"),
+    FaultAxis("soft-ground", "variation", "ground_time_constant_s", (0.01, 0.02, 0.05, 0.1), "s",
+              "the floor's contact time constant (MJCF: 0.004 s)"),
+)}
+
+SCENARIOS: dict[str, tuple[str, dict, float, str]] = {
+    # name -> (scenario, settings, duration [s], robot)
+    "squat": ("squat", {}, 10.0, "model1"),
+    "reach": ("reach", {}, 15.0, "model1"),
+    "walk": ("speed-walk", {"speed_mps": 0.5, "pushes": ()}, 10.0, "model1"),
+    "table-lean": ("table-lean", {}, 10.0, "model2"),
+}
+
+
+@dataclass(frozen=True)
+class RobustnessStudy:
+    """What to sweep; ``duration_scale`` shortens every run (a quick look, not the table)."""
+
+    faults: tuple[str, ...] = tuple(FAULTS)
+    scenarios: tuple[str, ...] = tuple(SCENARIOS)
+    distributors: tuple[str, ...] = ("pinv", "qp-pyramid/daqp")
+    duration_scale: float = 1.0
+    jobs: int = 1
+
+    def __post_init__(self) -> None:
+        for kind, names, known in (("fault", self.faults, FAULTS),
+                                   ("scenario", self.scenarios, SCENARIOS)):
+            unknown = [n for n in names if n not in known]
+            if unknown or not names:
+                raise ConfigError(f"unknown {kind} {unknown[0] if unknown else '(none given)'!r};"
+                                  f" {kind}s: {', '.join(known)}")
+        for name in self.distributors:
+            solvers.make(name)  # a typed error for a typo, before hours of runs
+        if not (np.isfinite(self.duration_scale) and 0 < self.duration_scale <= 1):
+            raise ConfigError(f"duration_scale must be in (0, 1], got {self.duration_scale!r}")
+        if self.jobs < 1:
+            raise ConfigError(f"jobs must be >= 1, got {self.jobs}")
+
+
+def run_cell(scenario: str, distributor: str, duration_scale: float = 1.0,
+             fault: str | None = None, level=None) -> dict:
+    """One run: held?, the CoM RMS's largest axis [m], the walk's mean speed [m/s]."""
+    name, settings, duration, robot_name = SCENARIOS[scenario]
+    robot = robots.load(robot_name)
+    kwargs = FAULTS[fault].apply(level) if fault is not None else {}
+    config = ControllerConfig(latency_s=latency_s(kwargs.get("faults"), robot))
+    log = simulate(robot, make_scenario(name, **settings), solvers.make(distributor),
+                   duration * duration_scale, base_config=config, **kwargs)
+    m = compute_metrics(log)
+    return {"held": not m["fell"], "fall_time_s": m["fall_time_s"],
+            "com_rms_m": max(m["com_rms_m"].values()), "mean_speed_mps": m.get("mean_speed_mps")}
+
+
+def _chain(args: tuple) -> dict:
+    """A (fault, scenario, distributor) chain: its levels in order, stopping at a fall."""
+    study, fault, scenario, distributor = args
+    cells = []
+    for level in FAULTS[fault].levels:
+        cell = run_cell(scenario, distributor, study.duration_scale, fault, level)
+        cells.append({"level": level, **cell})
+        if not cell["held"]:
+            break
+    held = [c["level"] for c in cells if c["held"]]  # every one before the first fall
+    return {"fault": fault, "scenario": scenario, "distributor": distributor, "cells": cells,
+            "largest_held": held[-1] if held else None}
+
+
+def _nominal(args: tuple) -> dict:
+    study, scenario, distributor = args
+    return {"scenario": scenario, "distributor": distributor,
+            **run_cell(scenario, distributor, study.duration_scale)}
+
+
+def run_study(study: RobustnessStudy, progress: bool = True) -> dict:
+    """Every chain of ``study`` (processes when ``jobs`` > 1); JSON-ready results."""
+    pairs = [(s, d) for s in study.scenarios for d in study.distributors]
+    chains = [(study, f, s, d) for f in study.faults for s, d in pairs]
+    bar = progress_bar(len(pairs) + len(chains), "robustness", "chains", enabled=progress)
+    nominal = map_in_processes(_nominal, [(study, s, d) for s, d in pairs], study.jobs, bar)
+    results = map_in_processes(_chain, chains, study.jobs, bar)
+    bar.close()
+    return {"faults": {f: {"key": FAULTS[f].key, "levels": list(FAULTS[f].levels),
+                           "unit": FAULTS[f].unit, "description": FAULTS[f].description}
+                       for f in study.faults},
+            "scenarios": list(study.scenarios), "distributors": list(study.distributors),
+            "duration_scale": study.duration_scale, "nominal": nominal, "chains": results}
+
+
+def _level_text(fault: str, level) -> str:
+    axis = FAULTS[fault]
+    if level is None:
+        return "none"
+    if axis.key == "com_offset_m":
+        level = level[0]
+    return f"{level:g}"
+
+
+def format_table(result: dict) -> str:
+    """Markdown: per fault (rows) and scenario/distributor (columns) the largest level held
+    (every milder one held too) and, in brackets, the CoM RMS there over the fault-free
+    run's."""
+    nominal = {(n["scenario"], n["distributor"]): n for n in result["nominal"]}
+    columns = [(s, d) for s in result["scenarios"] for d in result["distributors"]]
+    head = "| fault (levels) | " + " | ".join(f"{s}, {d}" for s, d in columns) + " |"
+    lines = [head, "|" + "---|" * (len(columns) + 1)]
+    chains = {(c["fault"], c["scenario"], c["distributor"]): c for c in result["chains"]}
+    for fault, info in result["faults"].items():
+        levels = ", ".join(_level_text(fault, v) for v in info["levels"])
+        row = [f"{fault} ({levels} {info['unit']})"]
+        for s, d in columns:
+            chain = chains[(fault, s, d)]
+            largest = chain["largest_held"]
+            if largest is None:
+                row.append("falls at " + _level_text(fault, chain["cells"][0]["level"]))
+                continue
+            cell = next(c for c in chain["cells"] if c["level"] == largest)
+            base = nominal[(s, d)]["com_rms_m"]
+            ratio = cell["com_rms_m"] / base if base > 0 else float("nan")
+            all_held = len(chain["cells"]) == len(info["levels"]) and chain["cells"][-1]["held"]
+            text = _level_text(fault, largest) + (" (all)" if all_held else "")
+            row.append(f"{text} [{ratio:.1f}x]")
+        lines.append("| " + " | ".join(row) + " |")
+    return "\n".join(lines)
+
+
+def figure(result: dict, path) -> None:
+    """A heat map: the fraction of each fault's levels held, per scenario and distributor."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    columns = [(s, d) for s in result["scenarios"] for d in result["distributors"]]
+    faults = list(result["faults"])
+    chains = {(c["fault"], c["scenario"], c["distributor"]): c for c in result["chains"]}
+    grid = np.zeros((len(faults), len(columns)))
+    for i, f in enumerate(faults):
+        for j, (s, d) in enumerate(columns):
+            cells = chains[(f, s, d)]["cells"]
+            held = 0
+            for c in cells:
+                if not c["held"]:
+                    break
+                held += 1
+            grid[i, j] = held / len(result["faults"][f]["levels"])
+    fig, ax = plt.subplots(figsize=(1.3 * len(columns) + 3, 0.42 * len(faults) + 1.8))
+    im = ax.imshow(grid, cmap="RdYlGn", vmin=0, vmax=1, aspect="auto")
+    ax.set_xticks(range(len(columns)), [f"{s}\n{d}" for s, d in columns], fontsize=7)
+    ax.set_yticks(range(len(faults)), faults, fontsize=8)
+    for i in range(len(faults)):
+        for j in range(len(columns)):
+            ax.text(j, i, f"{grid[i, j]:.2f}", ha="center", va="center", fontsize=7)
+    fig.colorbar(im, ax=ax, label="fraction of the levels held (milder first)")
+    ax.set_title("robustness: fault levels held per scenario and distributor")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def write(result: dict, out: Path) -> list[Path]:
+    out.mkdir(parents=True, exist_ok=True)
+    paths = [out / "robustness.json", out / "robustness.md", out / "robustness.png"]
+    paths[0].write_text(json.dumps(result, indent=2))
+    paths[1].write_text(format_table(result) + "\n")
+    figure(result, paths[2])
+    return paths
