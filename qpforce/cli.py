@@ -41,6 +41,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
         config = replace(config, mu=args.mu)
     if args.friction_margin is not None:
         config = replace(config, friction_margin=args.friction_margin)
+    if args.com_integral_gain is not None:
+        config = replace(config, com_integral_gain_N_per_ms=_float_list(
+            "--com-integral-gain", args.com_integral_gain))
     faults = Faults.from_settings(_parse_settings(args.fault, "--fault", "latency_ticks=5")) \
         if args.fault else None
     latency_s = args.controller_latency_s  # by default the controller knows its latency
@@ -311,6 +314,9 @@ def build_parser() -> argparse.ArgumentParser:
                      help="ground friction (plant and controller)")
     run.add_argument("--friction-margin", type=float, default=None, metavar="F",
                      help="give the distributor F * mu (0 < F <= 1; default 1)")
+    run.add_argument("--com-integral-gain", default=None, metavar="KX,KY,KZ",
+                     help="an integral term on the CoM error [N/(m s)] per axis, e.g. 0,0,5000 "
+                          "against a plant heavier or lighter than the model (default: none)")
     run.add_argument("--no-base-attitude", action="store_true",
                      help="switch off the base roll/pitch term (paper-pure)")
     run.add_argument("--feedforward", action="store_true",

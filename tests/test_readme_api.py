@@ -30,6 +30,9 @@ def test_readme_api_snippet_runs(capsys):
     assert namespace["metrics"]["fell"] is False
     assert set(namespace["metrics"]["com_rms_m"]) == {"x", "y", "z"}
     assert namespace["walk"].conditions == "paper" and not namespace["walk"].fell
+    faulty = namespace["faulty"]
+    assert not faulty.fell and faulty.faults["latency_ticks"] == 5
+    assert faulty.plant_variation["slope_deg"] == 5.0
     result, problem = namespace["result"], namespace["problem"]
     forces = result.forces_in_world
     assert result.status.name == "OPTIMAL" and forces.shape == (8, 3)

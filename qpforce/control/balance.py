@@ -82,6 +82,12 @@ class ControllerConfig:
         clip_torques: clip the torques to the robot's actuator limits (and give those limits
             to distributors with ``torque_limits=True``); False for ideal actuators (the
             paper's conditions, :mod:`qpforce.sim.conditions`).
+        com_integral_gain_N_per_ms: K_I per axis (x, y, z) of an integral term added to f_u
+            (eq. 23), f_I = K_I integral(c_ref - c) dt, clamped to ``COM_INTEGRAL_LIMIT_G`` m g
+            per axis (anti-windup: the integral stops at the clamp); zero (the default, the
+            paper's PD): none. With a plant heavier or lighter than the model the PD alone
+            leaves the CoM lower or higher by dm g / K_P (29 mm for +20 % on Model I); z alone,
+            e.g. (0, 0, 5000), learns the missing weight within about a second.
         latency_s: the measurement-to-torque latency tau the controller is to expect [s]
             (0: none). The base roll/pitch PD (the extension's stiff, fast loop on the pelvis
             alone) is then limited to K_D <= I / tau and K_P <= I (0.5 / tau)^2, I the base
@@ -107,7 +113,11 @@ class ControllerConfig:
     contact_off_delay_s: float = 0.02
     clip_torques: bool = True
     latency_s: float = 0.0
+    com_integral_gain_N_per_ms: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
+
+COM_INTEGRAL_LIMIT_G = 0.3
+"""|f_I| per axis is clamped to this fraction of m g [N]."""
 
 LATENCY_CROSSOVER_RAD = 0.5
 """With ``latency_s``, the base roll/pitch PD's natural frequency times the latency is kept
@@ -196,6 +206,13 @@ class BalanceController:
     def _set_gains(self, c: ControllerConfig) -> None:
         g = c.gains
         self._com_kp, self._com_kd = g.com.kp_vector, g.com.kd_vector
+        ki = np.asarray(c.com_integral_gain_N_per_ms, dtype=float)
+        if ki.shape != (3,) or not np.all(np.isfinite(ki)) or np.any(ki < 0):
+            raise ConfigError(f"com_integral_gain_N_per_ms must be three finite gains >= 0 "
+                              f"(x, y, z) [N/(m s)], got {c.com_integral_gain_N_per_ms!r}")
+        self._com_ki = ki if np.any(ki > 0) else None
+        self._com_error_integral = np.zeros(3)
+        self._com_integral_time: float | None = None
         self._base_kp = np.zeros(3)
         self._base_kd = np.zeros(3)
         if c.base_attitude:
@@ -287,6 +304,18 @@ class BalanceController:
                                   reference.base_rotation, np.zeros(3),
                                   self._base_kp, self._base_kd)
 
+    def com_integral_force(self, state: RobotState, reference: BalanceReference) -> np.ndarray:
+        """f_I = K_I integral(c_ref - c) dt [N] (``ControllerConfig.com_integral_gain_N_per_ms``),
+        per axis within +-``COM_INTEGRAL_LIMIT_G`` m g; call once per tick."""
+        dt = 0.0 if self._com_integral_time is None else state.time_s - self._com_integral_time
+        self._com_integral_time = state.time_s
+        limit = COM_INTEGRAL_LIMIT_G * self.robot.mass_kg * GRAVITY_MPS2
+        ki = self._com_ki
+        self._com_error_integral += (reference.com_position - self.kin.com) * dt
+        bound = np.divide(limit, ki, out=np.full(3, np.inf), where=ki > 0)
+        np.clip(self._com_error_integral, -bound, bound, out=self._com_error_integral)
+        return ki * self._com_error_integral
+
     def torso_torques(self, reference: BalanceReference) -> np.ndarray:
         """tau_a of eq. 24: torso attitude PD mapped through the torso joints' angular Jacobian."""
         tau_a = np.zeros(self.robot.n_joints)
@@ -337,6 +366,8 @@ class BalanceController:
                                reference.com_velocity, self._com_kp, self._com_kd)
         else:
             f_u = np.zeros(3)
+        if self._com_ki is not None:
+            f_u = f_u + self.com_integral_force(state, reference)
         tau_a = self.torso_torques(reference)
         floating_sum = None
         if reference.floating_points:

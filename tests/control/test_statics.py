@@ -165,3 +165,43 @@ def _mass_matrix(model, q):
     data = model.createData()
     m = pin.crba(model, data, q)
     return np.triu(m) + np.triu(m, 1).T
+
+
+def test_the_com_integral_learns_a_missing_weight(model1):
+    """A plant 20 % heavier than the model: the paper's PD alone leaves the CoM about
+    dm g / K_P = 29 mm low; the integral term (z) removes the offset within seconds."""
+    from qpforce import ControllerConfig, compute_metrics, solvers
+    from qpforce.scenarios import make_scenario
+    from qpforce.sim.loop import simulate
+
+    def offset(config):
+        log = simulate(model1, make_scenario("squat", squat_amplitude_m=0.0,
+                                             torso_pitch_amplitude_rad=0.0),
+                       solvers.make("pinv"), 5.0, plant_mass_scale=1.2, base_config=config)
+        assert not compute_metrics(log)["fell"]
+        late = log["t"] > 4.0
+        return float(np.mean(log["com"][late, 2] - log["com_ref"][late, 2]))
+
+    expected = 0.2 * model1.mass_kg * 9.81 / 5000.0
+    assert offset(ControllerConfig()) == pytest.approx(-expected, rel=0.15)
+    assert abs(offset(ControllerConfig(com_integral_gain_N_per_ms=(0.0, 0.0, 5000.0)))) < 2e-3
+
+
+def test_the_com_integral_is_clamped_and_checked(model1):
+    from qpforce import BalanceController, ConfigError, ControllerConfig, solvers
+    from qpforce.control.balance import COM_INTEGRAL_LIMIT_G, BalanceReference
+    from qpforce.control.state import RobotState
+    from qpforce.robots.posture import standing_configuration
+
+    ctrl = BalanceController(model1, solvers.make("pinv"),
+                             ControllerConfig(com_integral_gain_N_per_ms=(0.0, 0.0, 1e5)))
+    q = standing_configuration(model1)
+    ctrl.kin.update(q, np.zeros(model1.nv))
+    far = BalanceReference(com_position=ctrl.kin.com + np.array([0.0, 0.0, 0.5]))
+    for k in range(200):
+        force = ctrl.com_integral_force(RobotState(q, np.zeros(model1.nv), k * 1e-3), far)
+    limit = COM_INTEGRAL_LIMIT_G * model1.mass_kg * 9.81
+    assert force[2] == pytest.approx(limit) and force[0] == force[1] == 0.0
+    with pytest.raises(ConfigError, match="com_integral_gain_N_per_ms"):
+        BalanceController(model1, solvers.make("pinv"),
+                          ControllerConfig(com_integral_gain_N_per_ms=(0.0, -1.0, 0.0)))
