@@ -76,16 +76,19 @@ def _cmd_run(args: argparse.Namespace) -> int:
                    plant_mass_scale=args.plant_mass_scale, mu=args.mu, progress=not args.quiet,
                    video=args.video, video_config=video_config, viewer=args.viewer,
                    rerun="spawn" if args.rerun_viewer else args.rerun,
-                   conditions=args.conditions, faults=faults, variation=variation)
+                   conditions=args.conditions, faults=faults, variation=variation,
+                   log_dir=out / "series" if args.stream_log else None)
     metrics = compute_metrics(log)
     metrics["plant_mass_scale"] = args.plant_mass_scale
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
-    log.save_npz(out / "log.npz")
+    if not args.stream_log:
+        log.save_npz(out / "log.npz")
     scenario_figure(log, out / "figure.png")
     if args.energy:
         energy_figure(log, out / "energy.png")
     print(_summary(scenario.name, args.distributor, metrics))
-    print(f"wrote {out / 'metrics.json'}, {out / 'log.npz'}, {out / 'figure.png'}"
+    print(f"wrote {out / 'metrics.json'}, {out / ('series/' if args.stream_log else 'log.npz')}, "
+          f"{out / 'figure.png'}"
           + (f", {out / 'energy.png'}" if args.energy else "")
           + (f", {args.video} ({log.counters.get('video_frames', 0)} frames)"
              if args.video else ""))
@@ -342,6 +345,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--energy", action="store_true",
                      help="also plot the passivity budget (meaningful with fixed references)")
     run.add_argument("--out", default="runs/latest", help="output directory")
+    run.add_argument("--stream-log", action="store_true",
+                     help="write the log's series to OUT/series/*.npy as the run goes instead of "
+                          "holding them in memory (long runs; no log.npz then)")
     run.add_argument("--video", default=None, metavar="FILE.mp4",
                      help="render an offscreen video with CoM, ZMP and contact-force markers "
                           "(MUJOCO_GL=egl or osmesa; pip install 'qpforce[video]')")

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field, replace
+from pathlib import Path
 
 import numpy as np
 
@@ -89,7 +90,8 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor | N
              video=None, video_config=None, viewer: bool = False, rerun=None,
              conditions: str | PlantConditions = "realistic",
              faults: Faults | None = None,
-             variation: PlantVariation | None = None) -> SimulationLog:
+             variation: PlantVariation | None = None,
+             log_dir=None) -> SimulationLog:
     """Run ``scenario`` with ``distributor`` on a MuJoCo plant of ``robot``.
 
     ``conditions`` (:mod:`qpforce.sim.conditions`): ``realistic``, the shipped model, or
@@ -109,6 +111,9 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor | N
     ``variation`` (:class:`~qpforce.sim.variations.PlantVariation`): model errors (a CoM
     offset, inertia) and ground (a slope, a step, a friction patch, soft ground) of the plant
     only; on a slope the scenario's initial pose is rotated with the floor.
+
+    ``log_dir``: stream the log's series to ``.npy`` files in this directory as the run goes
+    (the memory of a long run stays flat); the log's arrays are then memory-mapped from it.
 
     ``controller`` replaces the scenario's controller (e.g. the TSID baseline; then
     ``distributor`` may be None): any :class:`~qpforce.control.interface.Controller`.
@@ -145,7 +150,7 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor | N
     log.plant_variation = None if variation is None else variation.describe()
     try:
         _run(log, scenario, controller, plant, duration, observers,
-             FallDetector(plant.com()[2], stop_after_fall_s), progress, injector)
+             FallDetector(plant.com()[2], stop_after_fall_s), progress, injector, log_dir)
     finally:
         for observer in observers:
             observer.close()
@@ -223,9 +228,9 @@ class FallDetector:
 
 def _run(log: SimulationLog, scenario: Scenario, controller: Controller, plant: MujocoPlant,
          duration_s: float, observers: list, falls: FallDetector, progress: bool,
-         injector: FaultInjector | None = None) -> None:
+         injector: FaultInjector | None = None, log_dir=None) -> None:
     n = int(round(duration_s / plant.dt))
-    recorder = Recorder(plant.robot, plant, n)
+    recorder = Recorder(plant.robot, plant, n, log_dir)
     # with faults the controller's kinematics are of what it was given: the truth apart
     truth = None if injector is None else Kinematics(plant.robot)
     rows = 0
@@ -263,11 +268,47 @@ def _run(log: SimulationLog, scenario: Scenario, controller: Controller, plant: 
     bar.close()
     log.series = recorder.series(rows)
     log.wall_time_s = time.perf_counter() - wall0  # the derived series included
+    if log_dir is not None:  # the working arrays are no longer needed; the files' length
+        import json
+        import shutil
+
+        shutil.rmtree(Path(log_dir) / ".work", ignore_errors=True)
+        (Path(log_dir) / "rows.json").write_text(json.dumps(
+            {"rows": rows, "dt_s": plant.dt, "note": "the first `rows` rows of each .npy are "
+             "the run; the rest (after a fall) is unused"}))
     log.counters = dict(controller.counters())
     if injector is not None:
         log.counters.update(injector.counters())
     if diverged:
         log.counters["simulation_diverged"] = 1
+
+
+class _Storage:
+    """Where a recorder's arrays live: in memory, or (``directory`` given) in ``.npy`` files
+    memory-mapped there, so that a long run's log goes to disk as it is written instead of
+    growing the process's memory (read back with ``np.load(path, mmap_mode="r")``)."""
+
+    def __init__(self, directory=None):
+        self.directory = None if directory is None else Path(directory)
+        if self.directory is not None:
+            self.directory.mkdir(parents=True, exist_ok=True)
+
+    def array(self, name: str, shape: tuple, dtype=float, fill=0) -> np.ndarray:
+        if self.directory is None:
+            return np.full(shape, fill, dtype=dtype) if fill else np.zeros(shape, dtype=dtype)
+        out = np.lib.format.open_memmap(self.directory / f"{name}.npy", mode="w+", dtype=dtype,
+                                        shape=shape)
+        if fill:
+            out[...] = fill
+        return out
+
+    def keep(self, name: str, values: np.ndarray) -> np.ndarray:
+        """A derived series: on disk too when streaming."""
+        if self.directory is None:
+            return values
+        out = self.array(name, values.shape, values.dtype)
+        out[...] = values
+        return out
 
 
 class Recorder:
@@ -280,27 +321,32 @@ class Recorder:
     :meth:`series`.
     """
 
-    def __init__(self, robot: RobotModel, plant: MujocoPlant, n_ticks: int):
+    def __init__(self, robot: RobotModel, plant: MujocoPlant, n_ticks: int, directory=None):
+        """``directory``: stream the arrays to ``.npy`` files there (see :class:`_Storage`);
+        the working arrays (rotations, site positions) go to its ``.work`` subfolder."""
         self.robot, self.plant, self.n = robot, plant, n_ticks
+        self.storage = store = _Storage(directory)
+        work = _Storage(None if directory is None else Path(directory) / ".work")
         self.groups = list(robot.groups)
         n, g, n_sites = n_ticks, len(self.groups), len(robot.site_names)
         raw = ("t", "com", "com_ref", "com_velocity", "com_velocity_ref", "zmp_desired",
                "zmp_truncated", "zmp_measured", "normal_force_measured", "force_desired",
                "moment_desired", "solve_time_us", "tick_time_us", "kinetic_energy_J",
                "push_power_W", "non_foot_contact")
-        s = {k: np.zeros((n, *_SERIES_SHAPES[k])) for k in raw}
-        s["site_forces_commanded"] = np.zeros((n, n_sites, 3))
-        s["foot_contact"] = np.zeros((n, g), dtype=bool)
-        s["floating_reference"] = np.full((n, g, 3), np.nan)
-        s["floating_force"] = np.zeros((n, g, 3))
-        s["forces_measured"] = np.zeros((n, g, 3))
-        s["torques"] = np.zeros((n, robot.n_joints))
+        s = {k: store.array(k, (n, *_SERIES_SHAPES[k])) for k in raw}
+        s["site_forces_commanded"] = store.array("site_forces_commanded", (n, n_sites, 3))
+        s["foot_contact"] = store.array("foot_contact", (n, g), dtype=bool)
+        s["floating_reference"] = store.array("floating_reference", (n, g, 3), fill=np.nan)
+        s["floating_force"] = store.array("floating_force", (n, g, 3))
+        s["forces_measured"] = store.array("forces_measured", (n, g, 3))
+        s["torques"] = store.array("torques", (n, robot.n_joints))
         self.s = s
-        self._rotations = np.zeros((n, 3, 3, 3))  # torso, torso reference, base
-        self._site_positions = np.zeros((n, n_sites, 3))
-        self._joint_velocities = np.zeros((n, robot.n_joints))
-        self._com_stiffness = np.zeros((n, 3))
-        self._active_key = np.full(n, -1)
+        # torso, torso reference, base
+        self._rotations = work.array("rotations", (n, 3, 3, 3))
+        self._site_positions = work.array("site_positions", (n, n_sites, 3))
+        self._joint_velocities = work.array("joint_velocities", (n, robot.n_joints))
+        self._com_stiffness = work.array("com_stiffness", (n, 3))
+        self._active_key = work.array("active_key", (n,), dtype=np.int64, fill=-1)
         self._keys: dict[tuple, int] = {}
         self._active_of_key: list[np.ndarray] = []
         self.site_ids = np.array([plant.model.site(name).id for name in robot.site_names])
@@ -360,7 +406,9 @@ class Recorder:
         if ref.contact_normals:
             robot = self.robot
             if "site_normals" not in s:
-                s["site_normals"] = np.tile([0.0, 0.0, 1.0], (self.n, len(robot.site_names), 1))
+                s["site_normals"] = self.storage.array("site_normals",
+                                                       (self.n, len(robot.site_names), 3))
+                s["site_normals"][..., 2] = 1.0
             for g, normal in ref.contact_normals.items():
                 sl = robot.group_slices[g]
                 s["site_normals"][k, sl] = np.asarray(normal) / np.linalg.norm(normal)
@@ -411,8 +459,10 @@ class Recorder:
         for p in self.plant.pushes:
             t = out["t"]
             out["push_force"][(p.start_s <= t) & (t < p.start_s + p.duration_s)] += p.force_N
-        return {key: out[key] for key in _SERIES_ORDER} | {
-            key: val for key, val in out.items() if key not in _SERIES_ORDER}
+        derived = {key: self.storage.keep(key, val) if key not in self.s else val
+                   for key, val in out.items()}
+        return {key: derived[key] for key in _SERIES_ORDER} | {
+            key: val for key, val in derived.items() if key not in _SERIES_ORDER}
 
     def _zmp_margins(self, rows: int, zmp_measured: np.ndarray
                      ) -> tuple[np.ndarray, np.ndarray]:

@@ -69,3 +69,27 @@ def test_progress_shows_simulated_time_and_the_time_left(model1, capsys):
     assert "squat/pinv" in err and "s simulated" in err and "left" in err
     simulate(model1, make_scenario("squat"), solvers.make("pinv"), 0.1)
     assert capsys.readouterr().err == ""  # quiet by default
+
+
+def test_a_streamed_log_is_the_same_log_on_disk(model1, tmp_path):
+    """With log_dir the series are .npy files memory-mapped as the run goes, equal to the
+    in-memory run's; the recorder's working arrays are removed afterwards."""
+    import numpy as np
+
+    from qpforce import solvers
+    from qpforce.scenarios import make_scenario
+    from qpforce.sim.loop import simulate
+
+    scenario = make_scenario("reach")
+    memory = simulate(model1, scenario, solvers.make("pinv"), 0.6)
+    disk = simulate(model1, make_scenario("reach"), solvers.make("pinv"), 0.6,
+                    log_dir=tmp_path / "series")
+    assert list(memory.series) == list(disk.series)
+    for key, values in memory.series.items():
+        if key in ("tick_time_us", "solve_time_us"):
+            continue
+        assert isinstance(disk[key], np.memmap), key
+        assert np.array_equal(values, disk[key], equal_nan=True), key
+        on_disk = np.load(tmp_path / "series" / f"{key}.npy", mmap_mode="r")
+        assert on_disk.shape[0] >= memory.n
+    assert not (tmp_path / "series" / ".work").exists()
