@@ -16,6 +16,7 @@ simulator, so it can drive a plant whose model differs (``--plant-mass-scale``).
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 
@@ -115,6 +116,48 @@ class ControllerConfig:
     latency_s: float = 0.0
     com_integral_gain_N_per_ms: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
+    def __post_init__(self) -> None:
+        """Every setting checked: a typed error naming it and its valid range."""
+        def number(name: str, low: float, high: float = math.inf, low_open: bool = False):
+            value = getattr(self, name)
+            ok = not isinstance(value, bool) and isinstance(value, (int, float, np.floating)) \
+                and math.isfinite(value) and (value > low if low_open else value >= low) \
+                and value <= high
+            if not ok:
+                bound = f"in ({low}, {high}]" if low_open else (
+                    f"in [{low}, {high}]" if math.isfinite(high) else f">= {low}")
+                raise ConfigError(f"ControllerConfig.{name} must be a finite number {bound}, "
+                                  f"got {value!r}")
+
+        number("min_normal_force_fraction", 0.0, 1.0)
+        number("zmp_margin_m", 0.0)
+        number("mu", 0.0)
+        number("friction_margin", 0.0, 1.0, low_open=True)
+        number("min_point_normal_force_N", 0.0)
+        number("transition_s", 0.0)
+        number("contact_off_delay_s", 0.0)
+        number("latency_s", 0.0)
+        if isinstance(self.fallback_ticks, bool) or not isinstance(self.fallback_ticks, int) \
+                or self.fallback_ticks < 0:
+            raise ConfigError(f"ControllerConfig.fallback_ticks must be an integer >= 0, got "
+                              f"{self.fallback_ticks!r}")
+        for name in ("com_pd", "com_feedforward", "base_attitude", "heading", "torso_attitude",
+                     "gate_with_contact_flags", "clip_torques"):
+            if not isinstance(getattr(self, name), (bool, np.bool_)):
+                raise ConfigError(f"ControllerConfig.{name} must be True or False, got "
+                                  f"{getattr(self, name)!r}")
+        if not isinstance(self.gains, BalanceGains):
+            raise ConfigError(f"ControllerConfig.gains must be a BalanceGains (e.g. "
+                              f"qpforce.PAPER_GAINS), got {self.gains!r}")
+        try:
+            ki = np.asarray(self.com_integral_gain_N_per_ms, dtype=float)
+        except (TypeError, ValueError):
+            ki = np.full(1, np.nan)
+        if ki.shape != (3,) or not np.all(np.isfinite(ki)) or np.any(ki < 0):
+            raise ConfigError(f"ControllerConfig.com_integral_gain_N_per_ms must be three "
+                              f"finite gains >= 0 (x, y, z) [N/(m s)], got "
+                              f"{self.com_integral_gain_N_per_ms!r}")
+
 
 COM_INTEGRAL_LIMIT_G = 0.3
 """|f_I| per axis is clamped to this fraction of m g [N]."""
@@ -170,15 +213,7 @@ class BalanceController:
                  config: ControllerConfig | None = None):
         self.robot = robot
         self.distributor = distributor
-        self.config = config or ControllerConfig()
-        if not 0.0 <= self.config.min_normal_force_fraction <= 1.0:
-            raise ConfigError("min_normal_force_fraction must be in [0, 1]")
-        if not (np.isfinite(self.config.latency_s) and self.config.latency_s >= 0.0):
-            raise ConfigError(f"latency_s must be a finite number >= 0 [s], got "
-                              f"{self.config.latency_s!r}")
-        if not 0.0 < self.config.friction_margin <= 1.0:
-            raise ConfigError(f"friction_margin must be in (0, 1], got "
-                              f"{self.config.friction_margin!r}")
+        self.config = config or ControllerConfig()  # its settings checked on construction
         c = self.config
         self._mu = c.friction_margin * c.mu
         warm_up_kernels()  # the compiled distribution kernels, before the first tick
@@ -207,9 +242,6 @@ class BalanceController:
         g = c.gains
         self._com_kp, self._com_kd = g.com.kp_vector, g.com.kd_vector
         ki = np.asarray(c.com_integral_gain_N_per_ms, dtype=float)
-        if ki.shape != (3,) or not np.all(np.isfinite(ki)) or np.any(ki < 0):
-            raise ConfigError(f"com_integral_gain_N_per_ms must be three finite gains >= 0 "
-                              f"(x, y, z) [N/(m s)], got {c.com_integral_gain_N_per_ms!r}")
         self._com_ki = ki if np.any(ki > 0) else None
         self._com_error_integral = np.zeros(3)
         self._com_integral_time: float | None = None

@@ -39,7 +39,18 @@ def standing_configuration(
     Solves for the knee angle and the leg lean by Newton's method with finite differences.
     Raises :class:`ConfigError` if the height is out of reach (straight legs or a deep squat).
     """
-    height = robot.spec.nominal_com_height_m if com_height_m is None else float(com_height_m)
+    try:
+        height = robot.spec.nominal_com_height_m if com_height_m is None else float(com_height_m)
+        com_x_m = float(com_x_m)
+    except (TypeError, ValueError):
+        raise ConfigError(f"the CoM height and x must be numbers [m], got {com_height_m!r} and "
+                          f"{com_x_m!r}") from None
+    unreachable = ConfigError(
+        f"robot {robot.spec.name!r} cannot stand with its CoM at {height:.3f} m, x = "
+        f"{com_x_m:.3f} m (try a height between the deep-squat and straight-leg heights; "
+        f"nominal {robot.spec.nominal_com_height_m:.3f} m)")
+    if not (np.isfinite(height) and height > 0 and np.isfinite(com_x_m)):
+        raise unreachable
     model = robot.model
     data = model.createData()
 
@@ -58,11 +69,13 @@ def standing_configuration(
             dx = np.zeros(2)
             dx[i] = 1e-6
             jac[:, i] = (com_of(x + dx) - r) / 1e-6
-        x = x - np.linalg.solve(jac, r)
+        try:
+            x = x - np.linalg.solve(jac, r)
+        except np.linalg.LinAlgError:  # the legs straight or folded: no direction to go
+            raise unreachable from None
         x[0] = np.clip(x[0], 0.05, 2.4)
+        if not np.all(np.isfinite(x)):
+            raise unreachable
     if np.max(np.abs(com_of(x))) > 1e-6:
-        raise ConfigError(
-            f"robot {robot.spec.name!r} cannot stand with its CoM at {height:.3f} m "
-            f"(try a height between the deep-squat and straight-leg heights)"
-        )
+        raise unreachable
     return _place(robot, x[0], x[1])

@@ -64,9 +64,12 @@ class Faults:
                 or self.latency_ticks < 0:
             raise ConfigError(f"latency_ticks must be an integer >= 0 (control ticks), got "
                               f"{self.latency_ticks!r}")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ConfigError(f"seed must be an integer >= 0, got {self.seed!r}")
         for f in fields(self):
             value = getattr(self, f.name)
-            if f.name in ("latency_ticks", "seed") or value is None:
+            if f.name in ("latency_ticks", "seed") or (
+                    f.name == "actuator_bandwidth_hz" and value is None):
                 continue
             if isinstance(value, bool) or not isinstance(value, (int, float)) \
                     or not math.isfinite(value) or value < 0:

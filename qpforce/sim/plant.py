@@ -10,6 +10,7 @@ analysis the measured contact forces and ZMP.
 from __future__ import annotations
 
 import logging
+import math
 from dataclasses import dataclass
 
 import mujoco
@@ -45,6 +46,23 @@ class Push:
     duration_s: float
     body: str = "pelvis"
 
+    def __post_init__(self) -> None:
+        try:
+            force = tuple(float(f) for f in self.force_N)
+            start, duration = float(self.start_s), float(self.duration_s)
+        except (TypeError, ValueError):
+            raise ConfigError(f"a push needs numbers: start [s], force (fx, fy, fz) [N], "
+                              f"duration [s]; got {self.start_s!r}, {self.force_N!r}, "
+                              f"{self.duration_s!r}") from None
+        if len(force) != 3 or not all(math.isfinite(v) for v in (*force, start, duration)) \
+                or start < 0 or duration <= 0:
+            raise ConfigError(f"a push needs a finite start >= 0 s, a finite force (fx, fy, fz) "
+                              f"[N] and duration > 0 s; got start {self.start_s!r}, force "
+                              f"{self.force_N!r}, duration {self.duration_s!r}")
+        object.__setattr__(self, "force_N", force)
+        object.__setattr__(self, "start_s", start)
+        object.__setattr__(self, "duration_s", duration)
+
     def active(self, time_s: float) -> bool:
         return self.start_s <= time_s < self.start_s + self.duration_s
 
@@ -54,13 +72,12 @@ class Push:
         try:
             t, f, d = text.split(":")
             fx, fy, fz = (float(x) for x in f.split(","))
-            push = cls(float(t), (fx, fy, fz), float(d), body)
+            return cls(float(t), (fx, fy, fz), float(d), body)
+        except ConfigError as exc:  # numbers, but not a push
+            raise ConfigError(f"bad push {text!r}: {exc}") from None
         except ValueError:
             raise ConfigError(
                 f"bad push {text!r}; expected T:FX,FY,FZ:DUR, e.g. 2.0:150,0,0:0.2") from None
-        if push.duration_s <= 0 or push.start_s < 0 or not np.all(np.isfinite(push.force_N)):
-            raise ConfigError(f"bad push {text!r}: start >= 0, duration > 0, finite force")
-        return push
 
 
 class MujocoPlant:
