@@ -1,7 +1,9 @@
 """Bad input, fuzzed: every public entry point either accepts a value or raises a typed
 qpforce error with a message, never a bare Python exception, a crash or NaN forces."""
 
+import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -164,3 +166,43 @@ def test_the_fuzzers_reach_the_error_paths():
             (PlantVariation.from_settings, ({"slope_deg": math.inf},), {})]:
         with pytest.raises(QPForceError):
             make(*args, **kwargs)
+
+
+G1_TOML = Path(robots.__file__).parent / "descriptions" / "g1.toml"
+_VALUES = st.one_of(st.integers(-3, 3), st.floats(allow_nan=True, allow_infinity=True),
+                    st.text(max_size=8), st.booleans(),
+                    st.lists(st.floats(-1, 1), max_size=4),
+                    st.lists(st.lists(st.floats(-1, 1), min_size=3, max_size=3), max_size=5))
+
+
+def _toml_value(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return {math.inf: "inf", -math.inf: "-inf"}.get(value, "nan" if value != value
+                                                          else repr(value))
+    if isinstance(value, str):
+        return json.dumps(value)
+    if isinstance(value, list):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    return str(value)
+
+
+@settings(max_examples=25, deadline=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(line=st.sampled_from(["name", "base_body", "torso_body", "torso_joints",
+                             "nominal_com_height_m", "body", "corners", "sagittal", "*"]),
+       value=_VALUES, drop=st.booleans())
+def test_robot_descriptions(tmp_path_factory, line, value, drop):
+    """The shipped G1 description with one key dropped or given another value."""
+    lines = G1_TOML.read_text().splitlines()
+    for i, row in enumerate(lines):
+        key = row.split("=", 1)[0].strip().strip('"')
+        if "=" in row and key == line:
+            lines[i] = "" if drop else f'{row.split("=", 1)[0]}= {_toml_value(value)}'
+            break
+    path = tmp_path_factory.mktemp("robot") / "g1.toml"
+    path.write_text("\n".join(lines) + "\n")
+    robot = _accepts_or_explains(robots.load, str(path))
+    if robot is not None:
+        assert robot.mass_kg > 0 and len(robot.site_names) >= 2

@@ -166,6 +166,7 @@ def load_description(path: str | Path) -> RobotSpec:
     missing = [k for k in _REQUIRED if k not in desc]
     if missing:
         raise ModelError(f"{desc_file}: missing required keys {missing}")
+    _check_types(desc, desc_file)
     model = resolve_model(str(desc["model"]), desc_file.parent)
     feet = _faces(desc["feet"], "feet", need_sagittal=True)
     hands = _faces(desc.get("hands", {}), "hands", need_sagittal=False)
@@ -186,6 +187,48 @@ def load_description(path: str | Path) -> RobotSpec:
         sagittal_chains={f.group: f.sagittal for f in feet},  # type: ignore[misc]
         joint_damping_Nms=damping,
         nominal_com_height_m=float(desc.get("nominal_com_height_m", 0.8)))
+
+
+def _check_types(desc: dict, desc_file: Path) -> None:
+    """Each top-level key of the right kind: a typed error naming the key otherwise."""
+    def fail(key: str, what: str) -> None:
+        raise ModelError(f"{desc_file}: {key} must be {what}, got {desc[key]!r}")
+
+    def number(value) -> bool:
+        return not isinstance(value, bool) and isinstance(value, (int, float)) \
+            and np.isfinite(value)
+
+    for key in ("name", "model", "base_body", "torso_body", "meshdir"):
+        if key in desc and (not isinstance(desc[key], str) or not desc[key].strip()):
+            fail(key, "a non-empty string")
+    joints = desc["torso_joints"]
+    if not isinstance(joints, list) or not all(isinstance(j, str) and j for j in joints):
+        fail("torso_joints", "a list of joint names")
+    for key, low in (("nominal_com_height_m", 0.0), ("contact_radius_m", 0.0)):
+        if key in desc and not (number(desc[key]) and desc[key] > low):
+            fail(key, f"a finite number > {low:g}")
+    for key in ("armature", "friction"):
+        if key in desc and not (number(desc[key]) and desc[key] >= 0):
+            fail(key, "a finite number >= 0")
+    for key in ("damping_Nms", "torque_limits_Nm"):
+        table = desc.get(key, {})
+        if not isinstance(table, dict) or not all(
+                number(v) and v >= 0 for v in table.values()):
+            fail(key, "a table of joint-name prefix = finite number >= 0")
+    for key in ("feet", "hands"):
+        if key in desc and not isinstance(desc[key], dict):
+            fail(key, f"tables [{key}.GROUP] with body and corners")
+    for kind in ("feet", "hands"):
+        for group, entry in desc.get(kind, {}).items():
+            if isinstance(entry, dict) and "body" in entry and (
+                    not isinstance(entry["body"], str) or not entry["body"]):
+                raise ModelError(f"{desc_file}: [{kind}.{group}].body must be a body name, "
+                                 f"got {entry['body']!r}")
+            sagittal = entry.get("sagittal") if isinstance(entry, dict) else None
+            if sagittal is not None and not (isinstance(sagittal, list) and all(
+                    isinstance(j, str) and j for j in sagittal)):
+                raise ModelError(f"{desc_file}: [{kind}.{group}].sagittal must list joint "
+                                 f"names, got {sagittal!r}")
 
 
 def _urdf_efforts(model: Path) -> dict[str, float]:
