@@ -66,6 +66,23 @@ def test_passivity_energy_budget(model1, config, force):
     assert not log["zmp_truncated"].any()
 
 
+@pytest.mark.parametrize("force", [(60.0, 0.0, 0.0), (-30.0, 15.0, 0.0)])
+def test_passivity_energy_budget_holds_at_5_ms_latency(model1, force):
+    """The budget with the state 5 ticks old (and the controller told so): the delay costs
+    a little of the slack (about 10 mJ against 2 mJ), within the same tolerance."""
+    from qpforce import Faults
+
+    config = ControllerConfig(base_attitude=False, heading=False, torso_attitude=False,
+                              latency_s=0.005)
+    log = simulate(model1, make_scenario("squat", **STANDING), solvers.make("pinv"),
+                   duration_s=1.5, base_config=config, pushes=[Push(0.3, force, 0.1)],
+                   faults=Faults(latency_ticks=5))
+    assert not log.fell
+    budget = energy_budget(log)
+    assert budget["push_work_J"][-1] > 0.1
+    assert budget["slack_J"].min() >= -TOLERANCE_J, budget["slack_J"].min()
+
+
 def _four_pushes(magnitude):
     return [Push(2.0, (magnitude, 0.0, 0.0), 0.1), Push(4.0, (-magnitude, 0.0, 0.0), 0.1),
             Push(6.0, (0.0, magnitude, 0.0), 0.1), Push(8.0, (0.0, -magnitude, 0.0), 0.1)]
