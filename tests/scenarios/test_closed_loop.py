@@ -69,7 +69,7 @@ def test_passivity_energy_budget(model1, config, force):
 @pytest.mark.parametrize("force", [(60.0, 0.0, 0.0), (-30.0, 15.0, 0.0)])
 def test_passivity_energy_budget_holds_at_5_ms_latency(model1, force):
     """The budget with the state 5 ticks old (and the controller told so): the delay costs
-    a little of the slack (about 10 mJ against 2 mJ), within the same tolerance."""
+    a little of the slack (about 13 mJ against 2 mJ), within the same tolerance."""
     from qpforce import Faults
 
     config = ControllerConfig(base_attitude=False, heading=False, torso_attitude=False,
