@@ -43,6 +43,7 @@ from __future__ import annotations
 import hashlib
 import os
 import tomllib
+import warnings
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
@@ -51,10 +52,11 @@ import numpy as np
 
 from ..errors import ModelError
 from .spec import RobotSpec
+from .urdf_assets import prepare_urdf
 
 _TOP_KEYS = {"name", "model", "base_body", "torso_body", "torso_joints", "feet", "hands",
              "nominal_com_height_m", "damping_Nms", "torque_limits_Nm", "meshdir",
-             "contact_radius_m", "armature", "friction"}
+             "contact_radius_m", "armature", "friction", "compiler"}
 FOOT_GROUPS = ("left_foot", "right_foot")
 """The foot tables a description must have: every scenario stands and steps on these."""
 _REQUIRED = ("name", "model", "base_body", "torso_body", "torso_joints", "feet")
@@ -231,6 +233,35 @@ def _check_types(desc: dict, desc_file: Path) -> None:
                                  f"names, got {sagittal!r}")
 
 
+def _set_compiler_options(spec, options: dict, desc_file: Path) -> None:
+    """The description's ``[compiler]`` table onto MuJoCo's compiler (e.g.
+    ``balanceinertia = true``, ``boundmass = 0.01``, ``boundinertia = 1e-5``)."""
+    for key, value in options.items():
+        if key.startswith("_") or not hasattr(spec.compiler, key):
+            valid = sorted(k for k in dir(spec.compiler) if not k.startswith("_"))
+            raise ModelError(f"{desc_file}: [compiler] {key!r} is not a MuJoCo compiler "
+                             f"option; options: {', '.join(valid)}")
+        try:
+            setattr(spec.compiler, key, value)
+        except (TypeError, ValueError) as exc:
+            raise ModelError(f"{desc_file}: [compiler] {key} = {value!r}: {exc}") from None
+
+
+def _unbalanced_inertias(spec) -> list[str]:
+    """Bodies whose principal inertias violate the triangle inequality A + B >= C."""
+    out = []
+    for body in spec.bodies:
+        full = np.asarray(body.fullinertia, dtype=float)
+        if np.all(np.isfinite(full)):
+            ixx, iyy, izz, ixy, ixz, iyz = full
+            moments = np.linalg.eigvalsh([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+        else:
+            moments = np.sort(np.asarray(body.inertia, dtype=float))
+        if body.mass > 0 and moments[0] + moments[1] < moments[2] * (1 - 1e-9):
+            out.append(body.name)
+    return out
+
+
 def _urdf_efforts(model: Path) -> dict[str, float]:
     if model.suffix != ".urdf":
         return {}
@@ -258,15 +289,18 @@ def build_plant_mjcf(model: Path, desc: dict, faces: list[ContactFace],
     out = _cache_dir() / f"{desc['name']}-{key}.xml"
     if out.is_file():
         return out
-    spec = mujoco.MjSpec.from_file(str(model))
     if model.suffix == ".urdf":
-        spec.compiler.fusestatic = False  # keep the base body (URDF imports fuse it away)
+        # meshes resolved with their folders, uniquely named, COLLADA converted
         meshdir = Path(desc.get("meshdir", model.parent.parent / "meshes"))
         if not meshdir.is_absolute():
             meshdir = (desc_file.parent / meshdir).resolve()
-        for mesh in spec.meshes:
-            mesh.file = os.path.basename(mesh.file)
+        urdf, meshdir = prepare_urdf(model, _cache_dir(), meshdir)
+        spec = mujoco.MjSpec.from_file(str(urdf))
+        spec.compiler.fusestatic = False  # keep the base body (URDF imports fuse it away)
         spec.meshdir = str(meshdir)
+    else:
+        spec = mujoco.MjSpec.from_file(str(model))
+    _set_compiler_options(spec, desc.get("compiler", {}), desc_file)
     base = spec.body(str(desc["base_body"]))
     if base is None:
         raise ModelError(f"{desc_file}: base_body {desc['base_body']!r} is not a body of "
@@ -333,6 +367,12 @@ def build_plant_mjcf(model: Path, desc: dict, faces: list[ContactFace],
     if missing:
         raise ModelError(f"{desc_file}: no torque limit for joints {missing}: give "
                          f"torque_limits_Nm (joint-name prefix -> N m) in the description")
+    unbalanced = _unbalanced_inertias(spec)
+    if unbalanced and not spec.compiler.balanceinertia:
+        warnings.warn(f"{desc_file.name}: the inertias of {', '.join(unbalanced)} violate "
+                      f"A + B >= C, which MuJoCo rejects; balanced (compiler balanceinertia; "
+                      f"set [compiler] balanceinertia = true to silence this)", stacklevel=3)
+        spec.compiler.balanceinertia = True
     try:
         spec.compile()
     except Exception as exc:  # mujoco.FatalError / ValueError with the compiler's message
