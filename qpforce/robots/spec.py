@@ -136,6 +136,21 @@ class RobotModel:
     def groups(self) -> list[str]:
         return list(self.spec.contact_groups)
 
+    def torso_axes(self, tolerance: float = 0.1) -> dict[str, bool]:
+        """Whether the torso joints can turn the torso about the world's x (roll), y (pitch)
+        and z (yaw) at the neutral posture: some joint's axis has a component above
+        ``tolerance`` along it."""
+        data = self.model.createData()
+        q = pin.neutral(self.model)
+        pin.computeJointJacobians(self.model, data, q)
+        jac = pin.getJointJacobian(self.model, data, self.torso_joint_id,
+                                   pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[3:]
+        columns = np.abs(jac[:, self.torso_v_indices]) if len(self.torso_v_indices) \
+            else np.zeros((3, 0))
+        reach = columns.max(axis=1) if columns.shape[1] else np.zeros(3)
+        return {axis: bool(reach[i] > tolerance) for i, axis in enumerate(("roll", "pitch",
+                                                                            "yaw"))}
+
     def _damping_of(self, joint: str) -> float:
         for prefix, value in self.spec.joint_damping_Nms.items():
             if prefix != "*" and joint.startswith(prefix):

@@ -6,6 +6,7 @@ torso pitch reference a sinusoid; amplitudes ramp in over ``ramp_s`` after ``sta
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -63,6 +64,11 @@ class SquatScenario(Scenario):
     def initial_state(self, robot: RobotModel) -> tuple[np.ndarray, np.ndarray]:
         if self.config.com_height_m is None:
             self.com_height_m = robot.spec.nominal_com_height_m - 0.01
+        if self.config.torso_pitch_amplitude_rad and not robot.torso_axes()["pitch"]:
+            warnings.warn(f"robot {robot.spec.name!r}: its torso joints "
+                          f"{list(robot.spec.torso_joints)} cannot pitch the torso; the squat's "
+                          f"torso pitch reference is dropped", stacklevel=2)
+            self.config = replace(self.config, torso_pitch_amplitude_rad=0.0)
         q = standing_configuration(robot, self.com_height_m)
         return q, np.zeros(robot.nv)
 

@@ -1,0 +1,125 @@
+"""Published URDFs: meshes in folders, repeated base names, COLLADA, bad inertias; Talos and
+Romeo straight from example-robot-data."""
+
+import textwrap
+import warnings
+
+import mujoco
+import numpy as np
+import pytest
+
+from qpforce import ModelError, compute_metrics, robots, solvers
+from qpforce.robots.description import load_description
+from qpforce.robots.urdf_assets import prepare_urdf
+from qpforce.scenarios import make_scenario
+from qpforce.sim.loop import simulate
+
+trimesh = pytest.importorskip("trimesh")
+
+
+def _link(name: str, mesh: str, parent: str | None, inertia: str = "0.01 0.01 0.01") -> str:
+    ixx, iyy, izz = inertia.split()
+    joint = "" if parent is None else f"""
+      <joint name="{name}_joint" type="revolute"><parent link="{parent}"/><child link="{name}"/>
+        <origin xyz="0 0 -0.3"/><axis xyz="0 1 0"/><limit effort="50" lower="-1" upper="1"
+        velocity="5"/></joint>"""
+    return f"""
+      <link name="{name}"><inertial><mass value="1"/><origin xyz="0 0 0"/>
+        <inertia ixx="{ixx}" iyy="{iyy}" izz="{izz}" ixy="0" ixz="0" iyz="0"/></inertial>
+        <collision><geometry><mesh filename="{mesh}"/></geometry></collision></link>{joint}"""
+
+
+@pytest.fixture
+def package(tmp_path, monkeypatch):
+    """A ROS-style package "toy" with meshes in two folders, one base name twice, one .dae."""
+    root = tmp_path / "ws" / "toy"
+    for folder, size in (("torso", 0.2), ("gripper", 0.05)):
+        (root / "meshes" / folder).mkdir(parents=True)
+        trimesh.creation.box(extents=[size] * 3).export(root / "meshes" / folder / "base_link.STL")
+    trimesh.creation.icosphere(radius=0.04).export(root / "meshes" / "foot.dae")
+    (root / "urdf").mkdir()
+    monkeypatch.setenv("ROS_PACKAGE_PATH", str(tmp_path / "ws"))
+    return root
+
+
+def _write_urdf(root, inertia="0.01 0.01 0.01"):
+    urdf = root / "urdf" / "toy.urdf"
+    urdf.write_text(f"""<robot name="toy">
+      {_link("base", "package://toy/meshes/torso/base_link.STL", None)}
+      {_link("hand", "package://toy/meshes/gripper/base_link.STL", "base", inertia)}
+      {_link("foot", "../meshes/foot.dae", "hand")}
+    </robot>""")
+    return urdf
+
+
+def test_meshes_keep_their_folders_and_collada_is_converted(package, tmp_path):
+    urdf, folder = prepare_urdf(_write_urdf(package), tmp_path / "cache")
+    spec = mujoco.MjSpec.from_file(str(urdf))
+    spec.meshdir = str(folder)
+    model = spec.compile()
+    assert model.nmesh == 3
+    sizes = sorted(float(np.ptp(model.mesh_vert[model.mesh_vertadr[i]:model.mesh_vertadr[i]
+                                                + model.mesh_vertnum[i]], axis=0).max())
+                   for i in range(model.nmesh))
+    # the two base_link.STL are two meshes (0.05 and 0.2 m boxes), the .dae a 0.08 m sphere
+    assert sizes == pytest.approx([0.05, 0.08, 0.2], abs=2e-3)
+
+
+def test_a_missing_mesh_names_where_it_looked(package, tmp_path):
+    urdf = _write_urdf(package)
+    urdf.write_text(urdf.read_text().replace("foot.dae", "nofoot.dae"))
+    with pytest.raises(ModelError, match="nofoot.dae' not found; looked in"):
+        prepare_urdf(urdf, tmp_path / "cache")
+
+
+def _description(package, tmp_path, extra=""):
+    desc = tmp_path / "toy.toml"
+    desc.write_text(textwrap.dedent(f"""
+        name = "toy"
+        model = "{package / 'urdf' / 'toy.urdf'}"
+        base_body = "base"
+        torso_body = "base"
+        torso_joints = []
+        {extra}
+        [feet.left_foot]
+        body = "foot"
+        corners = [[0.05, 0.03, -0.04], [0.05, -0.03, -0.04], [-0.05, -0.03, -0.04]]
+        sagittal = ["hand_joint", "hand_joint", "foot_joint"]
+        [torque_limits_Nm]
+        "*" = 10
+        """))
+    return desc
+
+
+def test_an_inertia_mujoco_rejects_is_balanced_with_a_warning_naming_the_link(
+        package, tmp_path, monkeypatch):
+    monkeypatch.setenv("QPFORCE_CACHE", str(tmp_path / "cache"))
+    _write_urdf(package, inertia="0.001 0.001 0.01")  # 0.001 + 0.001 < 0.01
+    with pytest.warns(UserWarning, match="inertias of hand violate A \\+ B >= C"):
+        load_description(_description(package, tmp_path))
+
+
+def test_compiler_options_from_the_description(package, tmp_path, monkeypatch):
+    monkeypatch.setenv("QPFORCE_CACHE", str(tmp_path / "cache"))
+    _write_urdf(package, inertia="0.001 0.001 0.01")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # balanceinertia given: no warning
+        load_description(_description(package, tmp_path, "[compiler]\nbalanceinertia = true"))
+    with pytest.raises(ModelError, match="'balance' is not a MuJoCo compiler option"):
+        load_description(_description(package, tmp_path, "[compiler]\nbalance = true"))
+
+
+@pytest.mark.parametrize("name, pitch", [("talos", True), ("romeo", False)])
+def test_published_humanoids_squat_from_their_package(name, pitch):
+    """Straight from example-robot-data's URDFs (Talos: STL in folders with repeated names;
+    Romeo: COLLADA, unbalanced inertias, a trunk that only yaws)."""
+    robot = robots.load(name)
+    assert robot.torso_axes()["pitch"] is pitch
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        log = simulate(robot, make_scenario("squat"), solvers.make("pinv"), 3.0)
+    m = compute_metrics(log)
+    assert not m["fell"] and max(m["com_rms_m"].values()) < 0.03
+    assert m["torso_rms_rad"] < 0.02  # what it cannot track is not asked of it
+    dropped = [w for w in caught if "torso pitch reference is dropped" in str(w.message)]
+    assert bool(dropped) is (not pitch)
