@@ -30,6 +30,11 @@ def _cmd_run(args: argparse.Namespace) -> int:
         scenario_opts["com_feedforward"] = True
     scenario = scenarios.make_scenario(args.scenario, **scenario_opts)
     robot = robots.load(args.robot or scenario.default_robot)
+    if args.robot and Path(args.robot).suffix in (".toml", ".xml", ".urdf") and not args.quiet:
+        from .robots.check import check_robot  # a description of the user's: checked first
+
+        for finding in check_robot(robot).findings:
+            print(f"qpforce robot check: {finding}", file=sys.stderr)
     distributor = solvers.make(args.distributor, **_parse_settings(args.distributor_option))
     config = ControllerConfig(gains=GAIN_PRESETS[args.gains])
     if args.no_base_attitude:
@@ -245,6 +250,14 @@ def _cmd_robustness(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_robot_check(args: argparse.Namespace) -> int:
+    from .robots.check import check_robot
+
+    report = check_robot(robots.load(args.robot))
+    print(report.format())
+    return 0 if report.ok else 1
+
+
 def _float_list(option: str, text: str | None) -> tuple[float, ...]:
     """'1000,1500' -> (1000.0, 1500.0); None or '' -> ()."""
     if not text:
@@ -449,6 +462,13 @@ def build_parser() -> argparse.ArgumentParser:
     rb.add_argument("--out", default="runs/robustness", help="output directory")
     rb.add_argument("--quiet", action="store_true", help="no progress bar")
     rb.set_defaults(func=_cmd_robustness)
+    rc = _subcommand(sub, "robot", help="robot descriptions: check one")
+    rc_sub = rc.add_subparsers(dest="robot_command", required=True)
+    check = _subcommand(rc_sub, "check", help="mass, heights, joint-limit margins of the "
+                        "standing and squat postures, torso axes, sole corners; exit 1 on errors")
+    check.add_argument("robot", help="a robot name or description (ROBOT.toml, or ROBOT.xml/"
+                                     ".urdf with ROBOT.qpforce.toml beside it)")
+    check.set_defaults(func=_cmd_robot_check)
     return parser
 
 

@@ -321,7 +321,9 @@ def build_plant_mjcf(model: Path, desc: dict, faces: list[ContactFace],
         if geom.parent.name == "world":
             continue
         if geom.parent.name in contact_bodies:
-            geom.contype = geom.conaffinity = 0
+            # the corner spheres touch the floor instead; kept (a geom that collides with
+            # nothing is discarded by MuJoCo as visual) but colliding with nothing: 4 & 8
+            geom.contype, geom.conaffinity = 4, 8
         elif geom.contype or geom.conaffinity:
             geom.contype, geom.conaffinity = 2, 1  # the floor only: no self-collision
     if spec.geom("floor") is None:

@@ -1,0 +1,176 @@
+"""``qpforce robot check``: a robot description checked against what the scenarios need.
+
+:func:`check_robot` loads the description (its own errors are typed :class:`ModelError`
+naming the key) and reports: the mass; the straight-leg CoM height and a suggested
+``nominal_com_height_m`` (the knees bent as Model I's at its nominal height, 0.95 rad); the
+joint-limit margins of the standing posture and of the squat's extremes (nominal +-4 cm);
+which axes the torso joints can turn; the sole corners against the foot's own collision
+geometry. Each problem names the key to change.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+
+from ..errors import ConfigError
+from .posture import _place, standing_configuration
+from .spec import RobotModel
+
+MODEL_I_NOMINAL_KNEE_RAD = 0.95
+SQUAT_AMPLITUDE_M = 0.04
+CORNER_TOLERANCE_M = 0.01
+
+
+@dataclass
+class Finding:
+    """One problem: ``error`` (a scenario will not run as meant) or ``warning``; the
+    description ``key`` to change and what is wrong."""
+
+    severity: str
+    key: str
+    message: str
+
+    def __str__(self) -> str:
+        return f"{self.severity}: {self.key}: {self.message}"
+
+
+@dataclass
+class RobotCheck:
+    """What :func:`check_robot` found (heights in m, margins in rad)."""
+
+    robot: str
+    mass_kg: float
+    straight_leg_com_height_m: float
+    suggested_nominal_com_height_m: float
+    nominal_com_height_m: float
+    joint_margins_rad: dict[str, tuple[str, float]] = field(default_factory=dict)
+    torso_axes: dict[str, bool] = field(default_factory=dict)
+    findings: list[Finding] = field(default_factory=list)
+
+    @property
+    def ok(self) -> bool:
+        return not any(f.severity == "error" for f in self.findings)
+
+    def format(self) -> str:
+        lines = [f"robot {self.robot}: {self.mass_kg:.1f} kg",
+                 f"  CoM height with straight legs {self.straight_leg_com_height_m:.3f} m; "
+                 f"nominal_com_height_m {self.nominal_com_height_m:.3f} m (suggested "
+                 f"{self.suggested_nominal_com_height_m:.3f} m: knees at "
+                 f"{MODEL_I_NOMINAL_KNEE_RAD} rad)"]
+        for posture, (joint, margin) in self.joint_margins_rad.items():
+            lines.append(f"  {posture}: smallest leg joint-limit margin {margin:+.3f} rad "
+                         f"({joint})")
+        axes = ", ".join(a for a, ok in self.torso_axes.items() if ok) or "none"
+        lines.append(f"  torso joints turn the torso about: {axes}")
+        lines += [f"  {f}" for f in self.findings] or ["  no problems found"]
+        return "\n".join(lines)
+
+
+def _margins(robot: RobotModel, q: np.ndarray, joints: list[str]) -> tuple[str, float]:
+    """Of ``joints`` (the legs' sagittal chains, which the posture sets), the one closest to
+    (or furthest past, negative) one of its limits."""
+    lower, upper = robot.model.lowerPositionLimit, robot.model.upperPositionLimit
+    worst = ("", np.inf)
+    for name in joints:
+        i = robot.q_index(name)
+        if not (np.isfinite(lower[i]) and np.isfinite(upper[i])) or upper[i] - lower[i] > 1e3:
+            continue
+        margin = float(min(q[i] - lower[i], upper[i] - q[i]))
+        if margin < worst[1]:
+            worst = (name, margin)
+    return worst
+
+
+def _corner_findings(robot: RobotModel, q: np.ndarray) -> list[Finding]:
+    """Each foot's corners against the extent of the foot body's own collision geoms (the
+    MJCF the plant uses; the 5 mm corner spheres excluded), at the standing posture."""
+    from ..control.state import pinocchio_to_mujoco
+
+    model = mujoco.MjModel.from_xml_path(str(robot.spec.mjcf_path))
+    data = mujoco.MjData(model)
+    data.qpos[:], data.qvel[:] = pinocchio_to_mujoco(q, np.zeros(robot.nv))
+    mujoco.mj_forward(model, data)
+    out = []
+    for group in robot.foot_groups:
+        body = robot.spec.contact_bodies[group]
+        bid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, body)
+        spheres = {f"{site}_geom" for site in robot.spec.contact_groups[group]}
+        geoms = [g for g in range(model.ngeom) if model.geom_bodyid[g] == bid
+                 and model.geom(g).name not in spheres]
+        if not geoms:
+            out.append(Finding("warning", f"feet.{group}.corners",
+                               f"body {body!r} has no geometry of its own to check the corners "
+                               f"against"))
+            continue
+        boxes = []
+        for g in geoms:  # a mesh's vertices, a primitive's bounding box, in the world
+            mesh = model.geom_dataid[g]
+            if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_MESH and mesh >= 0:
+                start, count = model.mesh_vertadr[mesh], model.mesh_vertnum[mesh]
+                local = model.mesh_vert[start:start + count]
+            else:
+                centre, half = model.geom_aabb[g, :3], model.geom_aabb[g, 3:]
+                local = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1)
+                                  for sz in (-1, 1)]) * half + centre
+            boxes.append(local @ data.geom_xmat[g].reshape(3, 3).T + data.geom_xpos[g])
+        points = np.vstack(boxes)
+        low, high = points.min(axis=0), points.max(axis=0)
+        for site in robot.spec.contact_groups[group]:
+            p = data.site_xpos[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, site)]
+            outside = max(float(np.max(low[:2] - p[:2])), float(np.max(p[:2] - high[:2])))
+            below_sole = abs(float(p[2] - low[2]))
+            if outside > CORNER_TOLERANCE_M or below_sole > CORNER_TOLERANCE_M:
+                out.append(Finding(
+                    "error", f"feet.{group}.corners",
+                    f"corner {site} at ({p[0]:.3f}, {p[1]:.3f}, {p[2]:.3f}) m is "
+                    f"{max(outside, 0.0) * 1e3:.0f} mm outside and {below_sole * 1e3:.0f} mm "
+                    f"above or below the sole of {body!r} (x {low[0]:.3f}..{high[0]:.3f}, y "
+                    f"{low[1]:.3f}..{high[1]:.3f}, bottom z {low[2]:.3f} m at the standing "
+                    f"posture)"))
+    return out
+
+
+def check_robot(robot: RobotModel) -> RobotCheck:
+    """The checks of the module docstring for a loaded robot."""
+    data = robot.model.createData()
+    straight = float(pin.centerOfMass(robot.model, data, _place(robot, 0.05, 0.0))[2])
+    suggested = float(pin.centerOfMass(
+        robot.model, data, _place(robot, MODEL_I_NOMINAL_KNEE_RAD, 0.0))[2])
+    nominal = float(robot.spec.nominal_com_height_m)
+    report = RobotCheck(robot.spec.name, robot.mass_kg, straight, suggested, nominal,
+                        torso_axes=robot.torso_axes())
+    standing = None
+    legs = [j for chain in robot.spec.sagittal_chains.values() for j in chain]
+    for posture, height in (("standing", nominal),
+                            ("squat, lowest", nominal - 0.01 - SQUAT_AMPLITUDE_M),
+                            ("squat, highest", nominal - 0.01 + SQUAT_AMPLITUDE_M)):
+        try:
+            q = standing_configuration(robot, height)
+        except ConfigError:
+            report.findings.append(Finding(
+                "error", "nominal_com_height_m",
+                f"the {posture} posture (CoM at {height:.3f} m) cannot be reached: the legs "
+                f"straighten at {straight:.3f} m; try {suggested:.3f} m"))
+            continue
+        standing = q if standing is None else standing
+        joint, margin = _margins(robot, q, legs)
+        report.joint_margins_rad[posture] = (joint, margin)
+        if margin < 0:
+            report.findings.append(Finding(
+                "error", "nominal_com_height_m",
+                f"the {posture} posture (CoM at {height:.3f} m) puts {joint} {-margin:.3f} rad "
+                f"past its limit: raise nominal_com_height_m (the legs straighten at "
+                f"{straight:.3f} m) or squat less (squat_amplitude_m)"))
+    for axis, effect in (("pitch", "the squat's torso pitch reference is dropped"),
+                         ("roll", "torso roll references cannot be tracked")):
+        if not report.torso_axes[axis]:
+            report.findings.append(Finding(
+                "warning", "torso_joints",
+                f"{list(robot.spec.torso_joints)} cannot {axis} the torso: {effect}"))
+    if standing is not None:
+        report.findings += _corner_findings(robot, standing)
+    return report

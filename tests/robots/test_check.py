@@ -1,0 +1,67 @@
+"""qpforce robot check: each problem found on a description broken on purpose, named by the
+key to change."""
+
+from pathlib import Path
+
+import pytest
+
+from qpforce import ModelError, robots
+from qpforce.cli import main
+from qpforce.robots.check import check_robot
+
+DESCRIPTIONS = Path(robots.__file__).parent / "descriptions"
+
+
+def _edited(tmp_path, name: str, old: str, new: str) -> Path:
+    text = (DESCRIPTIONS / f"{name}.toml").read_text()
+    assert old in text
+    path = tmp_path / f"{name}.toml"
+    path.write_text(text.replace(old, new))
+    return path
+
+
+def test_the_shipped_robots_pass():
+    for name in ("model1", "g1", "talos", "romeo"):
+        report = check_robot(robots.load(name))
+        assert report.ok, report.format()
+        assert report.straight_leg_com_height_m > report.nominal_com_height_m
+
+
+def test_a_squat_past_a_joint_limit_is_an_error_on_the_nominal_height(tmp_path):
+    path = _edited(tmp_path, "romeo", "nominal_com_height_m = 0.67", "nominal_com_height_m = 0.65")
+    report = check_robot(robots.load(str(path)))
+    errors = [f for f in report.findings if f.severity == "error"]
+    assert [f.key for f in errors] == ["nominal_com_height_m"]
+    assert "LAnklePitch" in errors[0].message and "past its limit" in errors[0].message
+
+
+def test_a_torso_without_pitch_is_a_warning_on_the_torso_joints():
+    report = check_robot(robots.load("romeo"))
+    warnings = [f.message for f in report.findings
+                if f.severity == "warning" and f.key == "torso_joints"]
+    assert any("cannot pitch the torso" in w for w in warnings)
+    assert report.torso_axes == {"roll": False, "pitch": False, "yaw": True}
+
+
+def test_misplaced_sole_corners_are_errors_on_the_corners(tmp_path):
+    path = _edited(tmp_path, "talos", "[0.095, 0.062, -0.107], [0.095, -0.062, -0.107]",
+                   "[0.195, 0.062, -0.107], [0.095, -0.062, -0.057]")
+    report = check_robot(robots.load(str(path)))
+    bad = [f for f in report.findings if f.key == "feet.left_foot.corners"]
+    assert len(bad) == 2 and not report.ok
+    assert "left_foot_corner0" in bad[0].message and "mm outside" in bad[0].message
+    assert "left_foot_corner1" in bad[1].message
+
+
+def test_a_wrong_group_name_is_a_typed_error(tmp_path):
+    path = _edited(tmp_path, "talos", "[feet.left_foot]", "[feet.left]")
+    with pytest.raises(ModelError, match=r"\[feet.left_foot\] and \[feet.right_foot\]"):
+        robots.load(str(path))
+
+
+def test_the_cli_exits_1_on_errors(tmp_path, capsys):
+    assert main(["robot", "check", "g1"]) == 0
+    assert "no problems found" in capsys.readouterr().out
+    path = _edited(tmp_path, "romeo", "nominal_com_height_m = 0.67", "nominal_com_height_m = 0.65")
+    assert main(["robot", "check", str(path)]) == 1
+    assert "error: nominal_com_height_m" in capsys.readouterr().out
