@@ -258,6 +258,16 @@ def _cmd_robot_check(args: argparse.Namespace) -> int:
     return 0 if report.ok else 1
 
 
+def _cmd_robot_init(args: argparse.Namespace) -> int:
+    from .robots.init import init_description
+
+    out = Path(args.out) if args.out else Path(args.urdf).with_suffix(".qpforce.toml")
+    init_description(args.urdf, out)
+    print(out.read_text())
+    print(f"wrote {out}; review it, then: qpforce robot check {out}")
+    return 0
+
+
 def _float_list(option: str, text: str | None) -> tuple[float, ...]:
     """'1000,1500' -> (1000.0, 1500.0); None or '' -> ()."""
     if not text:
@@ -462,13 +472,19 @@ def build_parser() -> argparse.ArgumentParser:
     rb.add_argument("--out", default="runs/robustness", help="output directory")
     rb.add_argument("--quiet", action="store_true", help="no progress bar")
     rb.set_defaults(func=_cmd_robustness)
-    rc = _subcommand(sub, "robot", help="robot descriptions: check one")
+    rc = _subcommand(sub, "robot", help="robot descriptions: check one, draft one")
     rc_sub = rc.add_subparsers(dest="robot_command", required=True)
     check = _subcommand(rc_sub, "check", help="mass, heights, joint-limit margins of the "
                         "standing and squat postures, torso axes, sole corners; exit 1 on errors")
     check.add_argument("robot", help="a robot name or description (ROBOT.toml, or ROBOT.xml/"
                                      ".urdf with ROBOT.qpforce.toml beside it)")
     check.set_defaults(func=_cmd_robot_check)
+    init = _subcommand(rc_sub, "init", help="draft a description from a URDF (feet from the "
+                       "lowest geometry, sagittal joints from their axes, torso from the tree)")
+    init.add_argument("urdf", help="the robot's URDF, as published (package:// meshes resolved)")
+    init.add_argument("--out", default=None,
+                      help="the description to write (default: URDF.qpforce.toml beside it)")
+    init.set_defaults(func=_cmd_robot_init)
     return parser
 
 

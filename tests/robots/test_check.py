@@ -65,3 +65,26 @@ def test_the_cli_exits_1_on_errors(tmp_path, capsys):
     path = _edited(tmp_path, "romeo", "nominal_com_height_m = 0.67", "nominal_com_height_m = 0.65")
     assert main(["robot", "check", str(path)]) == 1
     assert "error: nominal_com_height_m" in capsys.readouterr().out
+
+
+def test_init_drafts_a_talos_description_that_squats(tmp_path, capsys):
+    """robot init on TALOS's URDF as published: the draft finds the feet, their corners, the
+    sagittal joints and the torso, and runs the squat as drafted (the nominal height from
+    the knees bent as Model I's)."""
+    from qpforce import compute_metrics, solvers
+    from qpforce.robots.description import resolve_model
+    from qpforce.scenarios import make_scenario
+    from qpforce.sim.loop import simulate
+
+    urdf = resolve_model("package:example-robot-data:robots/talos_data/robots/talos_reduced.urdf",
+                         tmp_path)
+    out = tmp_path / "talos.toml"
+    assert main(["robot", "init", str(urdf), "--out", str(out)]) == 0
+    text = out.read_text()
+    assert 'body = "leg_left_6_link"' in text and 'torso_body = "torso_2_link"' in text
+    assert '["leg_left_3_joint", "leg_left_4_joint", "leg_left_5_joint"]' in text
+    robot = robots.load(str(out))
+    assert check_robot(robot).ok
+    log = simulate(robot, make_scenario("squat"), solvers.make("pinv"), 3.0)
+    m = compute_metrics(log)
+    assert not m["fell"] and max(m["com_rms_m"].values()) < 0.02
