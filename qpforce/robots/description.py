@@ -247,6 +247,28 @@ def _set_compiler_options(spec, options: dict, desc_file: Path) -> None:
             raise ModelError(f"{desc_file}: [compiler] {key} = {value!r}: {exc}") from None
 
 
+def repair_inertias(spec, source: str) -> None:
+    """Bodies whose inertia tensor is not positive definite (MuJoCo refuses them): replaced by
+    the diagonal of its principal moments' magnitudes (at least 1e-6 kg m^2), with a warning
+    naming them."""
+    fixed = []
+    for body in spec.bodies:
+        full = np.asarray(body.fullinertia, dtype=float)
+        if body.mass <= 0 or not np.all(np.isfinite(full)):
+            continue
+        ixx, iyy, izz, ixy, ixz, iyz = full
+        moments, axes = np.linalg.eigh([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+        if moments.min() > 1e-8:  # MuJoCo's own test is stricter than > 0
+            continue
+        repaired = axes @ np.diag(np.maximum(np.abs(moments), 1e-6)) @ axes.T
+        body.fullinertia = [repaired[0, 0], repaired[1, 1], repaired[2, 2], repaired[0, 1],
+                            repaired[0, 2], repaired[1, 2]]
+        fixed.append(body.name)
+    if fixed:
+        warnings.warn(f"{source}: the inertias of {', '.join(fixed)} are not positive definite; "
+                      f"their principal moments' magnitudes are used", stacklevel=3)
+
+
 def _unbalanced_inertias(spec) -> list[str]:
     """Bodies whose principal inertias violate the triangle inequality A + B >= C."""
     out = []
@@ -369,6 +391,7 @@ def build_plant_mjcf(model: Path, desc: dict, faces: list[ContactFace],
     if missing:
         raise ModelError(f"{desc_file}: no torque limit for joints {missing}: give "
                          f"torque_limits_Nm (joint-name prefix -> N m) in the description")
+    repair_inertias(spec, desc_file.name)
     unbalanced = _unbalanced_inertias(spec)
     if unbalanced and not spec.compiler.balanceinertia:
         warnings.warn(f"{desc_file.name}: the inertias of {', '.join(unbalanced)} violate "

@@ -21,15 +21,23 @@ from .urdf_assets import prepare_urdf
 
 SOLE_BAND_M = 0.005
 INSET_M = 0.005
+DRAFT_COMPILER = {"boundmass": 1e-4, "boundinertia": 1e-8}
+"""MuJoCo's lower bounds on a moving body's mass and inertia: published URDFs have links of
+zero mass (sensor frames, iCub's hip links), which MuJoCo refuses."""
 
 
 def _compiled(urdf: Path, cache: Path) -> tuple[mujoco.MjModel, mujoco.MjData]:
+    from .description import repair_inertias
+
     prepared, meshdir = prepare_urdf(urdf, cache)
     spec = mujoco.MjSpec.from_file(str(prepared))
     spec.compiler.fusestatic = False
     spec.compiler.discardvisual = True
     spec.compiler.balanceinertia = True
+    for key, value in DRAFT_COMPILER.items():
+        setattr(spec.compiler, key, value)
     spec.meshdir = str(meshdir)
+    repair_inertias(spec, urdf.name)
     try:
         model = spec.compile()
     except Exception as exc:  # noqa: BLE001 - the compiler's message says what
@@ -140,6 +148,9 @@ def draft_description(urdf: str | Path, cache: Path | None = None) -> str:
         rows = ", ".join("[" + ", ".join(f"{v:.4f}" for v in c) + "]" for c in corners)
         lines += [f"[feet.{group}]", f'body = "{body}"', f"corners = [{rows}]",
                   f"sagittal = {list(chain)!r}".replace("'", '"'), ""]
+    lines += ["[compiler]  # links of (nearly) zero mass or inertia, which MuJoCo refuses",
+              *(f"{k} = {v:g}" for k, v in DRAFT_COMPILER.items()), "balanceinertia = true",
+              ""]
     lines += ["[damping_Nms]", f"# the paper's d (Sec. V-A) scaled to {mass:.0f} kg",
               f'"*" = {2.0 * mass / 75.0:.2f}', ""]
     return "\n".join(lines)
