@@ -3,9 +3,8 @@
     python scripts/soak.py SCENARIO DURATION_S [--stream]
 
 SCENARIO is ``squat`` or ``walk`` (0.5 m/s, unpushed). Samples the process's resident
-(RSS) and unique (USS: what the process alone holds) memory every simulated second and
-prints the growth after the first 10 s, and the controller tick's median over the first and
-the last 10 s. ``--stream`` writes the log to ``.npy`` files as the run goes
+memory (RSS) every simulated second and prints its growth after the first 10 s, and the
+controller tick's median over the first and the last 10 s. ``--stream`` writes the log to ``.npy`` files as the run goes
 (``simulate(log_dir=...)``), the way to keep a long run's memory flat. Needs psutil.
 """
 
@@ -30,13 +29,12 @@ def main() -> None:
     parser.add_argument("--stream", action="store_true")
     args = parser.parse_args()
     process = psutil.Process()
-    samples: list[tuple[float, float, float]] = []
+    samples: list[tuple[float, float]] = []
     record = loop.Recorder.record
 
     def sampled(self, k, *rest, **kw):
         if k % 1000 == 0:
-            info = process.memory_full_info()
-            samples.append((k * self.plant.dt, info.rss / 1e6, info.uss / 1e6))
+            samples.append((k * self.plant.dt, process.memory_info().rss / 1e6))
         return record(self, k, *rest, **kw)
 
     loop.Recorder.record = sampled
@@ -53,7 +51,7 @@ def main() -> None:
         "scenario": args.scenario, "duration_s": args.duration_s, "stream": args.stream,
         "fell": metrics["fell"],
         "rss_growth_after_10s_MB": round(float(s[-1, 1] - at_10[1]), 1),
-        "uss_growth_after_10s_MB": round(float(s[-1, 2] - at_10[2]), 1),
+        "rss_max_MB": round(float(s[:, 1].max()), 1),
         "tick_median_first_10s_us": round(float(np.median(tick[1000:11000])), 1),
         "tick_median_last_10s_us": round(float(np.median(tick[-10000:])), 1)}, indent=1))
 

@@ -41,6 +41,7 @@ class FaultAxis:
     levels: tuple
     unit: str
     description: str
+    scenarios: tuple[str, ...] | None = None  # None: all; the ground ahead: the walk only
 
     def apply(self, level) -> dict:
         """simulate() keyword arguments for ``level``."""
@@ -78,11 +79,11 @@ FAULTS: dict[str, FaultAxis] = {f.name: f for f in (
     FaultAxis("slope", "variation", "slope_deg", (2.0, 5.0, 10.0, 15.0), "deg",
               "floor tilted (uphill toward +x)"),
     FaultAxis("step-down", "variation", "step_height_m", (-0.01, -0.02, -0.03, -0.05), "m",
-              "the floor drops at x = 0.5 m"),
+              "the floor drops at x = 0.5 m", ("walk",)),
     FaultAxis("step-up", "variation", "step_height_m", (0.01, 0.02, 0.03, 0.05), "m",
-              "the floor rises at x = 0.5 m"),
+              "the floor rises at x = 0.5 m", ("walk",)),
     FaultAxis("friction-patch", "variation", "friction_patch_mu", (0.5, 0.3, 0.2, 0.1), "mu",
-              "a strip of floor (x 0.3-1.3 m) with this friction"),
+              "a strip of floor (x 0.3-1.3 m) with this friction", ("walk",)),
     FaultAxis("soft-ground", "variation", "ground_time_constant_s", (0.01, 0.02, 0.05, 0.1), "s",
               "the floor's contact time constant (MJCF: 0.004 s)"),
 )}
@@ -158,7 +159,8 @@ def _nominal(args: tuple) -> dict:
 def run_study(study: RobustnessStudy, progress: bool = True) -> dict:
     """Every chain of ``study`` (processes when ``jobs`` > 1); JSON-ready results."""
     pairs = [(s, d) for s in study.scenarios for d in study.distributors]
-    chains = [(study, f, s, d) for f in study.faults for s, d in pairs]
+    chains = [(study, f, s, d) for f in study.faults for s, d in pairs
+              if applies(f, s)]
     bar = progress_bar(len(pairs) + len(chains), "robustness", "chains", enabled=progress)
     nominal = map_in_processes(_nominal, [(study, s, d) for s, d in pairs], study.jobs, bar)
     results = map_in_processes(_chain, chains, study.jobs, bar)
@@ -168,6 +170,12 @@ def run_study(study: RobustnessStudy, progress: bool = True) -> dict:
                        for f in study.faults},
             "scenarios": list(study.scenarios), "distributors": list(study.distributors),
             "duration_scale": study.duration_scale, "nominal": nominal, "chains": results}
+
+
+def applies(fault: str, scenario: str) -> bool:
+    """Whether ``fault`` is met in ``scenario`` (the ground ahead only by the walk)."""
+    only = FAULTS[fault].scenarios
+    return only is None or scenario in only
 
 
 def _level_text(fault: str, level) -> str:
@@ -182,7 +190,7 @@ def _level_text(fault: str, level) -> str:
 def format_table(result: dict) -> str:
     """Markdown: per fault (rows) and scenario/distributor (columns) the largest level held
     (every milder one held too) and, in brackets, the CoM RMS there over the fault-free
-    run's."""
+    run's (the walk: its mean speed there; its CoM has no fixed reference)."""
     nominal = {(n["scenario"], n["distributor"]): n for n in result["nominal"]}
     columns = [(s, d) for s in result["scenarios"] for d in result["distributors"]]
     head = "| fault (levels) | " + " | ".join(f"{s}, {d}" for s, d in columns) + " |"
@@ -192,16 +200,22 @@ def format_table(result: dict) -> str:
         levels = ", ".join(_level_text(fault, v) for v in info["levels"])
         row = [f"{fault} ({levels} {info['unit']})"]
         for s, d in columns:
+            if (fault, s, d) not in chains or not applies(fault, s):
+                row.append("-")
+                continue
             chain = chains[(fault, s, d)]
             largest = chain["largest_held"]
             if largest is None:
                 row.append("falls at " + _level_text(fault, chain["cells"][0]["level"]))
                 continue
             cell = next(c for c in chain["cells"] if c["level"] == largest)
-            base = nominal[(s, d)]["com_rms_m"]
-            ratio = cell["com_rms_m"] / base if base > 0 else float("nan")
             all_held = len(chain["cells"]) == len(info["levels"]) and chain["cells"][-1]["held"]
             text = _level_text(fault, largest) + (" (all)" if all_held else "")
+            if cell.get("mean_speed_mps") is not None:
+                row.append(f"{text} [{cell['mean_speed_mps']:.2f} m/s]")
+                continue
+            base = nominal[(s, d)]["com_rms_m"]
+            ratio = cell["com_rms_m"] / base if base > 0 else float("nan")
             row.append(f"{text} [{ratio:.1f}x]")
         lines.append("| " + " | ".join(row) + " |")
     return "\n".join(lines)
@@ -217,9 +231,11 @@ def figure(result: dict, path) -> None:
     columns = [(s, d) for s in result["scenarios"] for d in result["distributors"]]
     faults = list(result["faults"])
     chains = {(c["fault"], c["scenario"], c["distributor"]): c for c in result["chains"]}
-    grid = np.zeros((len(faults), len(columns)))
+    grid = np.full((len(faults), len(columns)), np.nan)
     for i, f in enumerate(faults):
         for j, (s, d) in enumerate(columns):
+            if (f, s, d) not in chains or not applies(f, s):
+                continue
             cells = chains[(f, s, d)]["cells"]
             held = 0
             for c in cells:
@@ -233,7 +249,8 @@ def figure(result: dict, path) -> None:
     ax.set_yticks(range(len(faults)), faults, fontsize=8)
     for i in range(len(faults)):
         for j in range(len(columns)):
-            ax.text(j, i, f"{grid[i, j]:.2f}", ha="center", va="center", fontsize=7)
+            ax.text(j, i, "-" if np.isnan(grid[i, j]) else f"{grid[i, j]:.2f}", ha="center",
+                    va="center", fontsize=7)
     fig.colorbar(im, ax=ax, label="fraction of the levels held (milder first)")
     ax.set_title("robustness: fault levels held per scenario and distributor")
     fig.tight_layout()

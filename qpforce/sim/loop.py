@@ -288,8 +288,12 @@ class _Storage:
     memory-mapped there, so that a long run's log goes to disk as it is written instead of
     growing the process's memory (read back with ``np.load(path, mmap_mode="r")``)."""
 
+    RELEASE_TICKS = 5000
+    """How often a streaming recorder hands the rows it has written to the disk [ticks]."""
+
     def __init__(self, directory=None):
         self.directory = None if directory is None else Path(directory)
+        self.mapped: list[np.memmap] = []
         if self.directory is not None:
             self.directory.mkdir(parents=True, exist_ok=True)
 
@@ -300,7 +304,24 @@ class _Storage:
                                         shape=shape)
         if fill:
             out[...] = fill
+        self.mapped.append(out)
         return out
+
+    def release(self, rows: int) -> None:
+        """Write the first ``rows`` rows of every mapped array to its file and drop them from
+        the process's memory (they are read back from the file when used)."""
+        import mmap
+
+        for array in self.mapped:
+            buffer = getattr(array, "_mmap", None)
+            if buffer is None or not array.shape or array.shape[0] == 0:
+                continue
+            array.flush()
+            start = array.ctypes.data - np.frombuffer(buffer, dtype=np.uint8).ctypes.data
+            end = start + rows * array.strides[0]
+            length = end - end % mmap.PAGESIZE
+            if length > 0:
+                buffer.madvise(mmap.MADV_DONTNEED, 0, length)
 
     def keep(self, name: str, values: np.ndarray) -> np.ndarray:
         """A derived series: on disk too when streaming."""
@@ -326,7 +347,7 @@ class Recorder:
         the working arrays (rotations, site positions) go to its ``.work`` subfolder."""
         self.robot, self.plant, self.n = robot, plant, n_ticks
         self.storage = store = _Storage(directory)
-        work = _Storage(None if directory is None else Path(directory) / ".work")
+        self._work = work = _Storage(None if directory is None else Path(directory) / ".work")
         self.groups = list(robot.groups)
         n, g, n_sites = n_ticks, len(self.groups), len(robot.site_names)
         raw = ("t", "com", "com_ref", "com_velocity", "com_velocity_ref", "zmp_desired",
@@ -387,6 +408,9 @@ class Recorder:
         self._joint_velocities[k] = state.v[6:]
         self._com_stiffness[k] = controller.com_stiffness_N_per_m
         s["non_foot_contact"][k] = other
+        if self.storage.directory is not None and (k + 1) % _Storage.RELEASE_TICKS == 0:
+            self.storage.release(k + 1)
+            self._work.release(k + 1)
         return other
 
     def _record_contacts(self, k: int, out, ref: BalanceReference) -> bool:
