@@ -4,8 +4,9 @@
 
 SCENARIO is ``squat`` or ``walk`` (0.5 m/s, unpushed). Samples the process's resident
 memory (RSS) every simulated second and prints its growth after the first 10 s, and the
-controller tick's median over the first and the last 10 s. ``--stream`` writes the log to ``.npy`` files as the run goes
-(``simulate(log_dir=...)``), the way to keep a long run's memory flat. Needs psutil.
+controller tick's median over the first and the last 10 s. ``--stream`` writes the log to
+``.npy`` files as the run goes (``simulate(log_dir=...)``), the way to keep a long run's
+memory flat. Needs psutil.
 """
 
 from __future__ import annotations

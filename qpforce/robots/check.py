@@ -17,6 +17,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import ConfigError
+from .geometry import geom_points_in_world
 from .posture import _place, standing_configuration
 from .spec import RobotModel
 
@@ -106,17 +107,7 @@ def _corner_findings(robot: RobotModel, q: np.ndarray) -> list[Finding]:
                                f"body {body!r} has no geometry of its own to check the corners "
                                f"against"))
             continue
-        boxes = []
-        for g in geoms:  # a mesh's vertices, a primitive's bounding box, in the world
-            mesh = model.geom_dataid[g]
-            if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_MESH and mesh >= 0:
-                start, count = model.mesh_vertadr[mesh], model.mesh_vertnum[mesh]
-                local = model.mesh_vert[start:start + count]
-            else:
-                centre, half = model.geom_aabb[g, :3], model.geom_aabb[g, 3:]
-                local = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1)
-                                  for sz in (-1, 1)]) * half + centre
-            boxes.append(local @ data.geom_xmat[g].reshape(3, 3).T + data.geom_xpos[g])
+        boxes = [geom_points_in_world(model, data, g) for g in geoms]
         points = np.vstack(boxes)
         low, high = points.min(axis=0), points.max(axis=0)
         for site in robot.spec.contact_groups[group]:

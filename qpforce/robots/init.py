@@ -17,6 +17,7 @@ import mujoco
 import numpy as np
 
 from ..errors import ModelError
+from .geometry import geom_points_in_world
 from .urdf_assets import prepare_urdf
 
 SOLE_BAND_M = 0.005
@@ -49,20 +50,9 @@ def _compiled(urdf: Path, cache: Path) -> tuple[mujoco.MjModel, mujoco.MjData]:
 
 def _body_points(model, data, body: int) -> np.ndarray:
     """World points of a body's collision geometry (mesh vertices, primitive boxes)."""
-    out = []
-    for g in range(model.ngeom):
-        if model.geom_bodyid[g] != body or not (
-                model.geom_contype[g] or model.geom_conaffinity[g]):
-            continue
-        mesh = model.geom_dataid[g]
-        if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_MESH and mesh >= 0:
-            start, count = model.mesh_vertadr[mesh], model.mesh_vertnum[mesh]
-            local = model.mesh_vert[start:start + count]
-        else:
-            centre, half = model.geom_aabb[g, :3], model.geom_aabb[g, 3:]
-            local = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1)
-                              for sz in (-1, 1)]) * half + centre
-        out.append(local @ data.geom_xmat[g].reshape(3, 3).T + data.geom_xpos[g])
+    out = [geom_points_in_world(model, data, g) for g in range(model.ngeom)
+           if model.geom_bodyid[g] == body
+           and (model.geom_contype[g] or model.geom_conaffinity[g])]
     return np.vstack(out) if out else np.zeros((0, 3))
 
 
