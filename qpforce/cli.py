@@ -239,9 +239,15 @@ def _cmd_robustness(args: argparse.Namespace) -> int:
     def names(text: str | None, default: dict) -> tuple[str, ...]:
         return tuple(default) if not text else tuple(x.strip() for x in text.split(","))
 
-    study = RobustnessStudy(names(args.faults, FAULTS), names(args.scenarios, SCENARIOS),
-                            tuple(args.distributors.split(",")), args.duration_scale, args.jobs)
-    result = run_study(study, progress=not args.quiet)
+    if args.merge:
+        from .comparisons.robustness import merge_results
+
+        result = merge_results([json.loads(Path(p).read_text()) for p in args.merge])
+    else:
+        study = RobustnessStudy(names(args.faults, FAULTS), names(args.scenarios, SCENARIOS),
+                                tuple(args.distributors.split(",")), args.duration_scale,
+                                args.jobs)
+        result = run_study(study, progress=not args.quiet)
     paths = write(result, Path(args.out))
     from .comparisons.robustness import format_table
 
@@ -471,6 +477,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="chains at once (processes; the runs time nothing, so every core)")
     rb.add_argument("--out", default="runs/robustness", help="output directory")
     rb.add_argument("--quiet", action="store_true", help="no progress bar")
+    rb.add_argument("--merge", nargs="+", metavar="JSON", default=None,
+                    help="instead of running: one table and figure from several studies' "
+                         "robustness.json (e.g. one distributor each)")
     rb.set_defaults(func=_cmd_robustness)
     rc = _subcommand(sub, "robot", help="robot descriptions: check one, draft one")
     rc_sub = rc.add_subparsers(dest="robot_command", required=True)

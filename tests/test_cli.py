@@ -255,3 +255,19 @@ def test_robustness_sweeps_levels_until_the_first_fall(tmp_path, capsys):
     assert (tmp_path / "robustness.png").stat().st_size > 5_000
     assert "latency (2, 5, 8, 12 ms)" in capsys.readouterr().out
     assert main(["robustness", "--faults", "wind", "--out", str(tmp_path)]) == 2
+
+
+def test_robustness_merges_studies(tmp_path, capsys):
+    """Two one-distributor studies as one table: the union of their columns."""
+    for name in ("pinv", "qp-unilateral/daqp"):
+        assert main(["robustness", "--faults", "inertia", "--scenarios", "squat",
+                     "--distributors", name, "--duration-scale", "0.1", "--jobs", "1",
+                     "--quiet", "--out", str(tmp_path / name.replace("/", "_"))]) == 0
+    capsys.readouterr()
+    assert main(["robustness", "--merge", str(tmp_path / "pinv" / "robustness.json"),
+                 str(tmp_path / "qp-unilateral_daqp" / "robustness.json"),
+                 "--out", str(tmp_path / "merged")]) == 0
+    merged = json.loads((tmp_path / "merged" / "robustness.json").read_text())
+    assert merged["distributors"] == ["pinv", "qp-unilateral/daqp"]
+    assert len(merged["chains"]) == 2
+    assert "squat, pinv | squat, qp-unilateral/daqp" in capsys.readouterr().out

@@ -172,6 +172,27 @@ def run_study(study: RobustnessStudy, progress: bool = True) -> dict:
             "duration_scale": study.duration_scale, "nominal": nominal, "chains": results}
 
 
+def merge_results(results: list[dict]) -> dict:
+    """Several studies' results as one (e.g. one distributor or scenario per run): the union
+    of their scenarios, distributors and chains (a later run's chain replaces an earlier's)."""
+    if not results:
+        raise ConfigError("nothing to merge: give at least one robustness.json")
+    merged = {"faults": {}, "scenarios": [], "distributors": [], "nominal": [], "chains": [],
+              "duration_scale": results[0]["duration_scale"]}
+    chains, nominal = {}, {}
+    for result in results:
+        if result["duration_scale"] != merged["duration_scale"]:
+            raise ConfigError("the studies to merge have different duration scales")
+        merged["faults"].update(result["faults"])
+        for key in ("scenarios", "distributors"):
+            merged[key] += [x for x in result[key] if x not in merged[key]]
+        nominal.update({(n["scenario"], n["distributor"]): n for n in result["nominal"]})
+        chains.update({(c["fault"], c["scenario"], c["distributor"]): c
+                       for c in result["chains"]})
+    merged["nominal"], merged["chains"] = list(nominal.values()), list(chains.values())
+    return merged
+
+
 def applies(fault: str, scenario: str) -> bool:
     """Whether ``fault`` is met in ``scenario`` (the ground ahead only by the walk)."""
     only = FAULTS[fault].scenarios
@@ -214,7 +235,7 @@ def format_table(result: dict) -> str:
             if cell.get("mean_speed_mps") is not None:
                 row.append(f"{text} [{cell['mean_speed_mps']:.2f} m/s]")
                 continue
-            base = nominal[(s, d)]["com_rms_m"]
+            base = nominal.get((s, d), {}).get("com_rms_m", float("nan"))
             ratio = cell["com_rms_m"] / base if base > 0 else float("nan")
             row.append(f"{text} [{ratio:.1f}x]")
         lines.append("| " + " | ".join(row) + " |")
