@@ -234,14 +234,20 @@ def _cmd_push_study(args: argparse.Namespace) -> int:
 
 
 def _cmd_robustness(args: argparse.Namespace) -> int:
-    from .comparisons.robustness import FAULTS, SCENARIOS, RobustnessStudy, run_study, write
+    from .comparisons.robustness import (
+        FAULTS,
+        SCENARIOS,
+        RobustnessStudy,
+        format_table,
+        merge_results,
+        run_study,
+        write,
+    )
 
     def names(text: str | None, default: dict) -> tuple[str, ...]:
         return tuple(default) if not text else tuple(x.strip() for x in text.split(","))
 
     if args.merge:
-        from .comparisons.robustness import merge_results
-
         result = merge_results([json.loads(Path(p).read_text()) for p in args.merge])
     else:
         study = RobustnessStudy(names(args.faults, FAULTS), names(args.scenarios, SCENARIOS),
@@ -249,8 +255,6 @@ def _cmd_robustness(args: argparse.Namespace) -> int:
                                 args.jobs)
         result = run_study(study, progress=not args.quiet)
     paths = write(result, Path(args.out))
-    from .comparisons.robustness import format_table
-
     print(format_table(result))
     print("wrote " + ", ".join(str(p) for p in paths))
     return 0

@@ -137,7 +137,8 @@ class ControllerConfig:
         number("transition_s", 0.0)
         number("contact_off_delay_s", 0.0)
         number("latency_s", 0.0)
-        if isinstance(self.fallback_ticks, bool) or not isinstance(self.fallback_ticks, int) \
+        if isinstance(self.fallback_ticks, bool) or not isinstance(self.fallback_ticks,
+                                                                  (int, np.integer)) \
                 or self.fallback_ticks < 0:
             raise ConfigError(f"ControllerConfig.fallback_ticks must be an integer >= 0, got "
                               f"{self.fallback_ticks!r}")
