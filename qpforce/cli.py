@@ -11,7 +11,7 @@ from pathlib import Path
 
 from . import robots, scenarios, solvers
 from .control.balance import ControllerConfig
-from .control.gains import GAIN_PRESETS
+from .control.gains import GAIN_PRESETS, gains_for
 from .errors import ConfigError, QPForceError
 from .sim import conditions as plant_conditions
 from .sim.faults import Faults
@@ -36,7 +36,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         for finding in check_robot(robot).findings:
             print(f"qpforce robot check: {finding}", file=sys.stderr)
     distributor = solvers.make(args.distributor, **_parse_settings(args.distributor_option))
-    config = ControllerConfig(gains=GAIN_PRESETS[args.gains])
+    config = ControllerConfig(gains=gains_for(robot, args.gains))
     if args.no_base_attitude:
         config = replace(config, base_attitude=False)
     if args.gcomp_only:
@@ -338,8 +338,9 @@ def build_parser() -> argparse.ArgumentParser:
                      help=f"one of: {', '.join(robots.available())}, or a robot description "
                           f"(ROBOT.toml, or ROBOT.xml/.urdf with ROBOT.qpforce.toml beside "
                           f"it); default: the scenario's robot (model1 for the paper's)")
-    run.add_argument("--gains", default="paper", choices=sorted(GAIN_PRESETS),
-                     help="gain preset: the paper's (Sec. V-A) or stiffer horizontal CoM gains")
+    run.add_argument("--gains", default=None, choices=sorted(GAIN_PRESETS),
+                     help="gain preset: the paper's (Sec. V-A) or stiffer horizontal CoM gains "
+                          "(default: the robot's, paper unless its description names another)")
     run.add_argument("--duration", type=float, default=None,
                      help=f"simulated time [s] (default: the scenario's: {_scenario_durations()})")
     run.add_argument("--push", action="append", default=[], metavar="T:FX,FY,FZ:DUR",

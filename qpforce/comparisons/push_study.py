@@ -20,7 +20,7 @@ import numpy as np
 
 from .. import robots, solvers
 from ..control.balance import ControllerConfig
-from ..control.gains import GAIN_PRESETS
+from ..control.gains import gains_for
 from ..errors import ConfigError
 from ..scenarios import make_scenario
 from ..sim.loop import simulate
@@ -79,10 +79,12 @@ def survives(study: PushStudy, distributor: str, force: np.ndarray,
     the study's), then ``settle_s``; True if the robot has not fallen by the end."""
     start = study.push_time_s if push_time_s is None else push_time_s
     push = Push(start, (float(force[0]), float(force[1]), 0.0), study.push_duration_s)
-    log = simulate(robots.load(study.robot), make_scenario(study.scenario, **dict(study.settings)),
+    robot = robots.load(study.robot)
+    log = simulate(robot, make_scenario(study.scenario, **dict(study.settings)),
                    solvers.make(distributor, **dict(study.distributor_options)),
                    start + study.settle_s,
-                   base_config=ControllerConfig(gains=GAIN_PRESETS[study.gains]), pushes=[push],
+                   base_config=ControllerConfig(gains=gains_for(robot, study.gains)),
+                   pushes=[push],
                    conditions=study.conditions)
     return not log.fell
 

@@ -102,7 +102,7 @@ def simulate_cell(cell: Cell, progress: bool = False):
     """The closed-loop log of one cell (qpforce controller, or the TSID baseline)."""
     from .. import robots, solvers
     from ..control.balance import ControllerConfig
-    from ..control.gains import GAIN_PRESETS
+    from ..control.gains import gains_for
     from ..scenarios import make_scenario
     from ..sim.loop import simulate
 
@@ -112,9 +112,7 @@ def simulate_cell(cell: Cell, progress: bool = False):
     if cell.seed:
         scenario = _SeededScenario(scenario, cell.seed)
         mass_scale = float(np.random.default_rng(10_000 + cell.seed).uniform(0.97, 1.03))
-    if cell.gains not in GAIN_PRESETS:
-        raise ConfigError(f"unknown gain preset {cell.gains!r}; valid: {sorted(GAIN_PRESETS)}")
-    config = ControllerConfig(gains=GAIN_PRESETS[cell.gains])
+    config = ControllerConfig(gains=gains_for(robot, cell.gains))
     if cell.mu is not None:
         config = replace(config, mu=cell.mu)
     pushes = [cell.push] if cell.push is not None else []

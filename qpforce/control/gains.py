@@ -70,3 +70,14 @@ PAPER_GAINS = BalanceGains()
 STIFF_GAINS = BalanceGains(com=PDGains(kp=(900.0, 900.0, 5000.0), kd=(500.0, 500.0, 500.0)))
 
 GAIN_PRESETS = {"paper": PAPER_GAINS, "stiff": STIFF_GAINS}
+
+
+def gains_for(robot, preset: str | None = None) -> BalanceGains:
+    """The gains of ``preset`` ("paper", "stiff"), or of the robot's own preset when None
+    (a description's ``gains`` key; "paper" for Model I and Model II)."""
+    from ..errors import ConfigError
+
+    name = robot.spec.gain_preset if preset is None else preset
+    if name not in GAIN_PRESETS:
+        raise ConfigError(f"unknown gain preset {name!r}; valid: {sorted(GAIN_PRESETS)}")
+    return GAIN_PRESETS[name]

@@ -29,6 +29,8 @@ class Kinematics:
         nv = self.model.nv
         self._site_ids = [robot.frame_id(s) for s in robot.site_names]
         self._torso_joint = robot.torso_joint_id
+        self._frame_offsets = robot.frame_offsets
+        self._torso_offset = robot.frame_offsets.get(robot.torso_joint_id)
         self._group_joint = {
             g: self.model.frames[robot.frame_id(robot.site_names[sl.start])].parentJoint
             for g, sl in robot.group_slices.items()}
@@ -57,6 +59,8 @@ class Kinematics:
         self.base_rotation[:] = data.oMi[1].rotation
         np.dot(self.base_rotation, v[3:6], out=self.base_angular_velocity)
         self.torso_rotation[:] = data.oMi[self._torso_joint].rotation
+        if self._torso_offset is not None:  # a torso frame not upright at the zero posture
+            self.torso_rotation[:] = self.torso_rotation @ self._torso_offset
         self.torso_angular_jacobian[:] = pin.getJointJacobian(
             model, data, self._torso_joint, _LWA
         )[3:]
@@ -67,7 +71,10 @@ class Kinematics:
         carries ``group``'s contact sites (valid after :meth:`update`)."""
         joint = self._group_joint[group]
         jac = pin.getJointJacobian(self.model, self.data, joint, _LWA)[3:]
-        return self.data.oMi[joint].rotation.copy(), jac @ v, jac
+        rotation = self.data.oMi[joint].rotation.copy()
+        if joint in self._frame_offsets:  # relative to the body's attitude when flat
+            rotation = rotation @ self._frame_offsets[joint]
+        return rotation, jac @ v, jac
 
     def site_velocities(self, v: np.ndarray) -> np.ndarray:
         """Linear velocities (n_sites, 3) of the contact sites, world frame [m/s]."""

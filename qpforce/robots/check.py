@@ -97,6 +97,11 @@ def _corner_findings(robot: RobotModel, q: np.ndarray) -> list[Finding]:
     mujoco.mj_forward(model, data)
     out = []
     for group in robot.foot_groups:
+        if group in robot.spec.corners_unchecked:
+            out.append(Finding("warning", f"feet.{group}.check_corners",
+                               "the corners are not checked against the foot's geometry "
+                               "(check_corners = false)"))
+            continue
         body = robot.spec.contact_bodies[group]
         bid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, body)
         spheres = {f"{site}_geom" for site in robot.spec.contact_groups[group]}

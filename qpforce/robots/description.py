@@ -17,6 +17,9 @@ default. Example (the Unitree G1 shipped as ``qpforce/robots/descriptions/g1.tom
                [-0.05, -0.025, -0.035], [-0.05, 0.025, -0.035]] # seen from above)
     sagittal = ["left_hip_pitch_joint", "left_knee_joint", "left_ankle_pitch_joint"]
 
+    check_corners = true                # false: corners not compared with the foot's
+                                        # collision geometry by ``robot check`` (for a
+                                        # model whose meshes are known to be misplaced)
     [hands.left_hand]                   # optional, same keys but no "sagittal"
     ...
     [damping_Nms]                       # joint-name prefix -> d of eq. 12; "*" = default
@@ -25,7 +28,11 @@ default. Example (the Unitree G1 shipped as ``qpforce/robots/descriptions/g1.tom
 Optional top-level keys: ``torque_limits_Nm`` (prefix -> |tau| bound, for joints whose
 model gives none), ``meshdir`` (URDF meshes, default ``../meshes`` beside the URDF),
 ``contact_radius_m`` (0.005), ``armature`` (added where the model has none, 0.01),
-``friction`` (1.0). ``model`` is a path relative to the description, or
+``friction`` (1.0), ``forward_axis`` (``"+x"``: which axis of a URDF's root link points
+forward; iCub's is ``"-x"``, the model is then turned to face +x), ``gains`` (the gain
+preset runs use by default: ``"paper"``, or ``"stiff"`` for soles small for the stance,
+as G1's and iCub's). ``model`` is a path
+relative to the description, or
 ``package:DISTRIBUTION:PATH`` for a file inside an installed PyPI package (found offline).
 ``--robot ROBOT.xml`` / ``ROBOT.urdf`` reads the description ``ROBOT.qpforce.toml`` beside it.
 
@@ -56,11 +63,12 @@ from .urdf_assets import prepare_urdf
 
 _TOP_KEYS = {"name", "model", "base_body", "torso_body", "torso_joints", "feet", "hands",
              "nominal_com_height_m", "damping_Nms", "torque_limits_Nm", "meshdir",
-             "contact_radius_m", "armature", "friction", "compiler"}
+             "contact_radius_m", "armature", "friction", "compiler", "forward_axis",
+             "gains"}
 FOOT_GROUPS = ("left_foot", "right_foot")
 """The foot tables a description must have: every scenario stands and steps on these."""
 _REQUIRED = ("name", "model", "base_body", "torso_body", "torso_joints", "feet")
-_GROUP_KEYS = {"body", "corners", "sagittal"}
+_GROUP_KEYS = {"body", "corners", "sagittal", "check_corners"}
 
 
 @dataclass(frozen=True)
@@ -71,6 +79,7 @@ class ContactFace:
     body: str
     corners: tuple[tuple[float, float, float], ...]
     sagittal: tuple[str, str, str] | None = None
+    check_corners: bool = True
 
     def site_names(self) -> tuple[str, ...]:
         return tuple(f"{self.group}_corner{k}" for k in range(len(self.corners)))
@@ -136,8 +145,12 @@ def _faces(table: dict, kind: str, need_sagittal: bool) -> list[ContactFace]:
         if need_sagittal and (not isinstance(sagittal, list) or len(sagittal) != 3):
             raise ModelError(f"[{kind}.{group}].sagittal must list the hip pitch, knee and "
                              f"ankle pitch joints (3 names)")
+        check = entry.get("check_corners", True)
+        if not isinstance(check, bool):
+            raise ModelError(f"[{kind}.{group}].check_corners must be true or false, got "
+                             f"{check!r}")
         faces.append(ContactFace(group, str(entry["body"]), tuple(map(tuple, corners)),
-                                 tuple(sagittal) if sagittal else None))
+                                 tuple(sagittal) if sagittal else None, check))
     return faces
 
 
@@ -188,7 +201,9 @@ def load_description(path: str | Path) -> RobotSpec:
         contact_bodies={f.group: f.body for f in feet + hands},
         sagittal_chains={f.group: f.sagittal for f in feet},  # type: ignore[misc]
         joint_damping_Nms=damping,
-        nominal_com_height_m=float(desc.get("nominal_com_height_m", 0.8)))
+        nominal_com_height_m=float(desc.get("nominal_com_height_m", 0.8)),
+        corners_unchecked=tuple(f.group for f in feet + hands if not f.check_corners),
+        gain_preset=str(desc.get("gains", "paper")))
 
 
 def _check_types(desc: dict, desc_file: Path) -> None:
@@ -200,9 +215,13 @@ def _check_types(desc: dict, desc_file: Path) -> None:
         return not isinstance(value, bool) and isinstance(value, (int, float)) \
             and np.isfinite(value)
 
-    for key in ("name", "model", "base_body", "torso_body", "meshdir"):
+    for key in ("name", "model", "base_body", "torso_body", "meshdir", "forward_axis"):
         if key in desc and (not isinstance(desc[key], str) or not desc[key].strip()):
             fail(key, "a non-empty string")
+    from ..control.gains import GAIN_PRESETS
+
+    if "gains" in desc and desc["gains"] not in GAIN_PRESETS:
+        fail("gains", f"a gain preset, one of {sorted(GAIN_PRESETS)}")
     joints = desc["torso_joints"]
     if not isinstance(joints, list) or not all(isinstance(j, str) and j for j in joints):
         fail("torso_joints", "a list of joint names")
@@ -316,11 +335,15 @@ def build_plant_mjcf(model: Path, desc: dict, faces: list[ContactFace],
         meshdir = Path(desc.get("meshdir", model.parent.parent / "meshes"))
         if not meshdir.is_absolute():
             meshdir = (desc_file.parent / meshdir).resolve()
-        urdf, meshdir = prepare_urdf(model, _cache_dir(), meshdir)
+        urdf, meshdir = prepare_urdf(model, _cache_dir(), meshdir,
+                                     forward_axis=str(desc.get("forward_axis", "+x")))
         spec = mujoco.MjSpec.from_file(str(urdf))
         spec.compiler.fusestatic = False  # keep the base body (URDF imports fuse it away)
         spec.meshdir = str(meshdir)
     else:
+        if desc.get("forward_axis", "+x") != "+x":
+            raise ModelError(f"{desc_file}: forward_axis is for URDF models; turn the base "
+                             f"body of {model.name} to face +x in the MJCF instead")
         spec = mujoco.MjSpec.from_file(str(model))
     _set_compiler_options(spec, desc.get("compiler", {}), desc_file)
     base = spec.body(str(desc["base_body"]))

@@ -1,12 +1,16 @@
 """``qpforce robot init URDF``: a first robot description drafted from a URDF, for review.
 
-At the URDF's zero posture: the base is the root link; the feet are the two lowest bodies
-(the lowest collision geometry), left the one at +y; each sole's corners are the corners of
-that body's geometry within 5 mm of its bottom, 5 mm inside; each leg's sagittal joints are
-the hinges on the path from the base to the foot whose axes lie along the world y axis (hip
-pitch, knee, ankle pitch, in that order); the torso is the first body above the base where
-the chain that is not a leg branches (arms, head), its joints the hinges on the way. The
-nominal CoM height is the one with the knees bent 0.95 rad, as Model I's.
+At the URDF's zero posture: the base is the root link; the feet are the lowest body (the
+lowest collision geometry) and the lowest on another branch of the tree; forward is where a
+knee's flexion does not swing its foot (the leg hinge with the most one-sided range; a
+root link facing another way than +x gets ``forward_axis`` and the rest is read from the
+turned model); left is the foot at +y; each sole's corners are the corners of that body's
+geometry within 5 mm of its bottom, 5 mm inside; each leg's sagittal joints are the hinges
+between the pelvis (the deepest body both legs hang from) and the foot whose axes lie along
+the world y axis (hip pitch, knee, ankle pitch, in that order); the torso is the first body
+above the pelvis where the chain that is not a leg branches (arms, head), its joints the
+hinges on the way. The nominal CoM height is the one with the knees bent 0.95 rad, as
+Model I's.
 """
 
 from __future__ import annotations
@@ -27,10 +31,11 @@ DRAFT_COMPILER = {"boundmass": 1e-4, "boundinertia": 1e-8}
 zero mass (sensor frames, iCub's hip links), which MuJoCo refuses."""
 
 
-def _compiled(urdf: Path, cache: Path) -> tuple[mujoco.MjModel, mujoco.MjData]:
+def _compiled(urdf: Path, cache: Path, forward_axis: str = "+x"
+              ) -> tuple[mujoco.MjModel, mujoco.MjData]:
     from .description import repair_inertias
 
-    prepared, meshdir = prepare_urdf(urdf, cache)
+    prepared, meshdir = prepare_urdf(urdf, cache, forward_axis=forward_axis)
     spec = mujoco.MjSpec.from_file(str(prepared))
     spec.compiler.fusestatic = False
     spec.compiler.discardvisual = True
@@ -74,6 +79,72 @@ def _hinges(model, data, bodies: list[int]) -> list[tuple[str, np.ndarray]]:
     return out
 
 
+def _feet(model, data, name: str) -> tuple[int, int]:
+    """The two feet: the lowest body, then the lowest on another branch of the tree (a
+    shank or an ankle link just above a foot is on the foot's own chain)."""
+    lows = {}
+    for b in range(1, model.nbody):
+        points = _body_points(model, data, b)
+        if len(points):
+            lows[b] = float(points[:, 2].min())
+    if len(lows) < 2:
+        raise ModelError(f"{name}: no collision geometry to find the feet from")
+    first = min(lows, key=lambda b: (lows[b], -len(_path_to_root(model, b))))
+    chain = set(_path_to_root(model, first))
+    others = {b: z for b, z in lows.items()
+              if b not in chain and first not in _path_to_root(model, b)}
+    if not others:
+        raise ModelError(f"{name}: found one lowest body ({model.body(first).name}), not "
+                         f"two feet")
+    second = min(others, key=lambda b: (others[b], -len(_path_to_root(model, b))))
+    if others[second] > lows[first] + 0.02:
+        raise ModelError(f"{name}: the lowest bodies on two branches, "
+                         f"{model.body(first).name} and {model.body(second).name}, are "
+                         f"{others[second] - lows[first]:.3f} m apart in height: not two feet "
+                         f"on the floor at the zero posture")
+    return first, second
+
+
+def _pelvis(model, feet: tuple[int, int]) -> int:
+    """The deepest body both legs hang from."""
+    left, right = (_path_to_root(model, f) for f in feet)
+    common = [a for a, b in zip(left, right, strict=False) if a == b]
+    if not common:
+        raise ModelError("the two feet share no body above them")
+    return common[-1]
+
+
+def forward_axis_of(model, data, feet: tuple[int, int], pelvis: int) -> str:
+    """The root frame's axis that points forward ("+x", "-x", "+y", "-y"), from a knee:
+    the hinge of a leg along the lateral axis (the line between the feet) whose range is
+    the most one-sided; its flexion swings the foot backward. "+x" when no leg hinge has a
+    one-sided range (the draft then says so)."""
+    lateral = data.xpos[feet[0]] - data.xpos[feet[1]]
+    lateral[2] = 0.0
+    lateral /= np.linalg.norm(lateral)
+    path = _path_to_root(model, feet[0])
+    best, knee = 0.2, None  # a range at least 0.2 rad more one side than the other
+    for b in path[path.index(pelvis) + 1:]:
+        for j in range(model.body_jntadr[b], model.body_jntadr[b] + model.body_jntnum[b]):
+            if model.jnt_type[j] != mujoco.mjtJoint.mjJNT_HINGE or not model.jnt_limited[j]:
+                continue
+            if abs(float(data.xaxis[j] @ lateral)) < 0.9:
+                continue
+            lo, hi = model.jnt_range[j]
+            if abs(abs(hi) - abs(lo)) > best:
+                best, knee = abs(abs(hi) - abs(lo)), j
+    if knee is None:
+        return "+x"
+    lo, hi = model.jnt_range[knee]
+    flexion = 1.0 if abs(hi) > abs(lo) else -1.0
+    shank = data.xpos[feet[0]] - data.xanchor[knee]
+    backward = flexion * np.cross(data.xaxis[knee], shank)
+    backward[2] = 0.0
+    forward = -backward / max(np.linalg.norm(backward), 1e-12)
+    axes = {"+x": (1, 0), "-x": (-1, 0), "+y": (0, 1), "-y": (0, -1)}
+    return max(axes, key=lambda a: axes[a][0] * forward[0] + axes[a][1] * forward[1])
+
+
 def draft_description(urdf: str | Path, cache: Path | None = None) -> str:
     """The TOML text of a draft description of ``urdf`` (see the module docstring)."""
     from .description import _cache_dir
@@ -81,25 +152,19 @@ def draft_description(urdf: str | Path, cache: Path | None = None) -> str:
     urdf = Path(urdf).resolve()
     if not urdf.is_file() or urdf.suffix != ".urdf":
         raise ModelError(f"robot init needs a .urdf file, got {urdf}")
-    model, data = _compiled(urdf, cache or _cache_dir())
+    cache = cache or _cache_dir()
+    model, data = _compiled(urdf, cache)
     roots = [b for b in range(1, model.nbody) if model.body_parentid[b] == 0]
     if len(roots) != 1:
         raise ModelError(f"{urdf.name}: expected one root link, found {len(roots)}")
     base = roots[0]
-    lows = {}
-    for b in range(1, model.nbody):
-        points = _body_points(model, data, b)
-        if len(points):
-            lows[b] = float(points[:, 2].min())
-    if len(lows) < 2:
-        raise ModelError(f"{urdf.name}: no collision geometry to find the feet from")
-    floor = min(lows.values())
-    candidates = [b for b, z in lows.items() if z < floor + 0.02]
-    left = max(candidates, key=lambda b: data.xpos[b][1])
-    right = min(candidates, key=lambda b: data.xpos[b][1])
-    if left == right:
-        raise ModelError(f"{urdf.name}: found one lowest body ({model.body(left).name}), not "
-                         f"two feet")
+    feet_pair = _feet(model, data, urdf.name)
+    forward = forward_axis_of(model, data, feet_pair, _pelvis(model, feet_pair))
+    if forward != "+x":  # turned to face +x: the frames below are then qpforce's
+        model, data = _compiled(urdf, cache, forward)
+        feet_pair = _feet(model, data, urdf.name)
+    pelvis = _pelvis(model, feet_pair)
+    left, right = sorted(feet_pair, key=lambda b: -data.xpos[b][1])
     feet, leg_bodies = {}, set()
     for group, body in (("left_foot", left), ("right_foot", right)):
         points = _body_points(model, data, body)
@@ -110,14 +175,15 @@ def draft_description(urdf: str | Path, cache: Path | None = None) -> str:
         rotation = data.xmat[body].reshape(3, 3)
         local = (world - data.xpos[body]) @ rotation  # R^T (p - o), row-wise
         path = _path_to_root(model, body)
-        leg_bodies.update(path[path.index(base) + 1:] if base in path else path)
-        pitch = [name for name, axis in _hinges(model, data, path) if abs(axis[1]) > 0.9]
+        leg_bodies.update(path[path.index(pelvis) + 1:])
+        pitch = [name for name, axis in _hinges(model, data, path[path.index(pelvis) + 1:])
+                 if abs(axis[1]) > 0.9]
         if len(pitch) < 3:
             raise ModelError(f"{urdf.name}: the leg to {model.body(body).name} has "
                              f"{len(pitch)} hinges along y ({pitch}), a hip pitch, a knee and an "
                              f"ankle pitch are needed")
         feet[group] = (model.body(body).name, local, (pitch[0], pitch[-2], pitch[-1]))
-    torso, torso_joints = base, []
+    torso, torso_joints = pelvis, []
     while True:  # up the chain that is not a leg, to where it branches
         children = [b for b in range(1, model.nbody)
                     if model.body_parentid[b] == torso and b not in leg_bodies]
@@ -133,7 +199,11 @@ def draft_description(urdf: str | Path, cache: Path | None = None) -> str:
              f'name = "{urdf.stem}"', f'model = "{urdf}"',
              f'base_body = "{model.body(base).name}"', f'torso_body = "{model.body(torso).name}"',
              f"torso_joints = {list(torso_joints)!r}".replace("'", '"'),
-             "nominal_com_height_m = 0.0  # set below from the legs' geometry", ""]
+             "nominal_com_height_m = 0.0  # set below from the legs' geometry"]
+    if forward != "+x":
+        lines.append(f'forward_axis = "{forward}"  # the root link\'s axis that points '
+                     f"forward (from the knees' flexion)")
+    lines.append("")
     for group, (body, corners, chain) in feet.items():
         rows = ", ".join("[" + ", ".join(f"{v:.4f}" for v in c) + "]" for c in corners)
         lines += [f"[feet.{group}]", f'body = "{body}"', f"corners = [{rows}]",

@@ -16,10 +16,11 @@ def _place(robot: RobotModel, kappa: float, lean: float) -> np.ndarray:
     model = robot.model
     data = model.createData()
     q = pin.neutral(model)
-    for hip, knee, ankle in robot.spec.sagittal_chains.values():
-        q[robot.q_index(hip)] = -0.5 * kappa - lean
-        q[robot.q_index(knee)] = kappa
-        q[robot.q_index(ankle)] = -0.5 * kappa + lean
+    for group, (hip, knee, ankle) in robot.spec.sagittal_chains.items():
+        s_hip, s_knee, s_ankle = robot.sagittal_signs[group]  # +1: the axis along +y
+        q[robot.q_index(hip)] = s_hip * (-0.5 * kappa - lean)
+        q[robot.q_index(knee)] = s_knee * kappa
+        q[robot.q_index(ankle)] = s_ankle * (-0.5 * kappa + lean)
     pin.framesForwardKinematics(model, data, q)
     feet = np.array([data.oMf[robot.frame_id(robot.spec.contact_bodies[g])].translation
                      for g in robot.foot_groups])

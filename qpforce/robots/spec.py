@@ -39,6 +39,11 @@ class RobotSpec:
         joint_damping_Nms: joint-name prefix -> damping d [N m s/rad] of eq. 12; the first
             matching prefix wins, ``"*"`` is the default.
         nominal_com_height_m: CoM height of the default standing posture [m].
+        corners_unchecked: contact groups whose corners ``robot check`` does not compare
+            with the body's collision geometry (a description's ``check_corners = false``).
+        gain_preset: the gain preset (``qpforce.control.gains.GAIN_PRESETS``) runs use
+            unless given others: "paper" (tuned for Model I), "stiff" for a robot whose
+            soles are small for its stance (a description's ``gains`` key).
     """
 
     name: str
@@ -51,6 +56,8 @@ class RobotSpec:
     sagittal_chains: dict[str, tuple[str, str, str]]
     joint_damping_Nms: dict[str, float] = field(default_factory=lambda: {"*": 2.0})
     nominal_com_height_m: float = 0.80
+    corners_unchecked: tuple[str, ...] = ()
+    gain_preset: str = "paper"
 
 
 class RobotModel:
@@ -103,6 +110,53 @@ class RobotModel:
         self.torso_v_indices = np.array([self.v_index(j) for j in spec.torso_joints])
         self.torque_limits_Nm = self._read_torque_limits(path)
         self.damping_Nms = np.array([self._damping_of(n) for n in self.joint_names])
+        self._read_neutral_frames()
+
+    def _read_neutral_frames(self) -> None:
+        """What the model's zero posture (upright, feet flat, facing +x) says of its frames.
+
+        ``frame_offsets``: joint id -> R0^T for the torso's and each contact group's joint
+        whose frame is not aligned with the world there (iCub's feet have z down), so that
+        R R0^T is the body's attitude relative to upright (identity at the zero posture);
+        absent where R0 = I, which then needs no product. ``sagittal_signs``: group ->
+        the sign of each sagittal joint's axis along world +y (a knee that flexes
+        with a negative angle has -1). ``leg_length_m``: see below.
+        """
+        data = self.model.createData()
+        q = pin.neutral(self.model)
+        pin.computeJointJacobians(self.model, data, q)
+        joints = {self.torso_joint_id} | {
+            self.model.frames[self.frame_id(self.site_names[sl.start])].parentJoint
+            for sl in self.group_slices.values()}
+        self.frame_offsets: dict[int, np.ndarray] = {
+            j: data.oMi[j].rotation.T.copy() for j in sorted(joints)
+            if np.max(np.abs(data.oMi[j].rotation - np.eye(3))) > 1e-9}
+        pin.updateFramePlacements(self.model, data)
+        self.sagittal_signs: dict[str, tuple[float, float, float]] = {}
+        legs = []
+        for group, chain in self.spec.sagittal_chains.items():
+            signs = []
+            for name in chain:
+                joint = self.model.getJointId(name) if self.model.existJointName(name) else 0
+                if joint == 0:
+                    raise ModelError(f"robot {self.spec.name!r}: sagittal joint {name!r} of "
+                                     f"{group} is not a joint of the model")
+                jac = pin.getJointJacobian(self.model, data, joint,
+                                           pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+                axis = jac[3:, self.v_index(name)]  # the joint's own axis, world frame
+                if abs(axis[1]) < 0.5:
+                    raise ModelError(
+                        f"robot {self.spec.name!r}: sagittal joint {name!r} of {group} turns "
+                        f"about {np.round(axis, 2).tolist()} at the zero posture, not about "
+                        f"the lateral axis y: list the hip pitch, knee and ankle pitch")
+                signs.append(1.0 if axis[1] > 0 else -1.0)
+            self.sagittal_signs[group] = tuple(signs)  # type: ignore[assignment]
+            sole_z = min(data.oMf[self.frame_id(site)].translation[2]
+                         for site in self.spec.contact_groups[group])
+            legs.append(float(data.oMi[self.model.getJointId(chain[0])].translation[2] - sole_z))
+        self.leg_length_m = float(np.mean(legs)) if legs else float("nan")
+        """Hip pitch axis to sole, straight legs (the zero posture) [m]: the length the
+        scenarios' default amplitudes scale with (:mod:`qpforce.robots.scaling`)."""
 
     def frame_id(self, name: str) -> int:
         """pinocchio frame id of a site or body; a clear error if it is missing."""

@@ -7,18 +7,84 @@ or relative paths in folders, may reuse a base name in two folders (``torso/base
 copy of the URDF into the cache whose every mesh is a uniquely named file in one cache
 folder: resolved with its folders, linked (STL, OBJ) or converted to STL with trimesh
 (COLLADA through pycollada; ``pip install "qpforce[public-robots]"``).
+
+qpforce's frames have x forward, y left, z up. A URDF whose root link faces another way
+(iCub's ``root_link``: x backward) is turned with :func:`face_forward`: the root link's own
+origins and the joints it parents are rotated about z, so that the robot faces +x with its
+root frame aligned to qpforce's.
 """
 
 from __future__ import annotations
 
 import hashlib
+import math
 import os
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
+import numpy as np
+
 from ..errors import ModelError
 
 MUJOCO_MESH_SUFFIXES = (".stl", ".obj", ".msh")
+FORWARD_AXES = {"+x": 0.0, "+y": -0.5 * math.pi, "-x": math.pi, "-y": 0.5 * math.pi}
+"""The root frame's axis that points forward -> the yaw [rad] that turns it onto +x."""
+
+
+def _rpy_matrix(rpy: np.ndarray) -> np.ndarray:
+    """URDF's fixed-axis roll-pitch-yaw: R = Rz(yaw) Ry(pitch) Rx(roll)."""
+    (cr, cp, cy), (sr, sp, sy) = np.cos(rpy), np.sin(rpy)
+    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+                     [-sp, cp * sr, cp * cr]])
+
+
+def _matrix_rpy(rotation: np.ndarray) -> np.ndarray:
+    """The inverse of :func:`_rpy_matrix` (pitch in [-pi/2, pi/2])."""
+    pitch = math.asin(max(-1.0, min(1.0, -rotation[2, 0])))
+    if abs(rotation[2, 0]) < 1.0 - 1e-12:
+        roll = math.atan2(rotation[2, 1], rotation[2, 2])
+        yaw = math.atan2(rotation[1, 0], rotation[0, 0])
+    else:  # gimbal lock: the yaw carries the whole rotation about the vertical
+        roll, yaw = 0.0, math.atan2(-rotation[0, 1], rotation[1, 1])
+    return np.array([roll, pitch, yaw])
+
+
+def _numbers(text: str | None, default: str) -> np.ndarray:
+    return np.array([float(v) for v in (text or default).split()])
+
+
+def face_forward(root: ET.Element, forward_axis: str) -> None:
+    """Rotate a URDF tree (``<robot>`` element, in place) so that the root link's
+    ``forward_axis`` ("+x", "-x", "+y" or "-y") becomes +x: every ``<origin>`` of the root
+    link (inertial, visual, collision) and of the joints whose parent it is, premultiplied
+    by Rz(yaw). Nothing else changes: the kinematic tree below keeps its frames."""
+    if forward_axis not in FORWARD_AXES:
+        raise ModelError(f"forward_axis must be one of {sorted(FORWARD_AXES)} (the root "
+                         f"link's axis that points forward), got {forward_axis!r}")
+    yaw = FORWARD_AXES[forward_axis]
+    if yaw == 0.0:
+        return
+    children = {j.find("child").get("link") for j in root.iter("joint")
+                if j.find("child") is not None}
+    roots = [link for link in root.findall("link") if link.get("name") not in children]
+    if len(roots) != 1:
+        raise ModelError(f"forward_axis: the URDF must have one root link, found "
+                         f"{[link.get('name') for link in roots]}")
+    name = roots[0].get("name")
+    turn = _rpy_matrix(np.array([0.0, 0.0, yaw]))
+    holders = [*roots[0].findall("inertial"), *roots[0].findall("visual"),
+               *roots[0].findall("collision"),
+               *(j for j in root.iter("joint")
+                 if j.find("parent") is not None and j.find("parent").get("link") == name)]
+    for holder in holders:
+        origin = holder.find("origin")
+        if origin is None:
+            origin = ET.SubElement(holder, "origin")
+        xyz = turn @ _numbers(origin.get("xyz"), "0 0 0")
+        rpy = _matrix_rpy(turn @ _rpy_matrix(_numbers(origin.get("rpy"), "0 0 0")))
+        origin.set("xyz", " ".join(f"{v:.17g}" for v in xyz))
+        origin.set("rpy", " ".join(f"{v:.17g}" for v in rpy))
 
 
 def _package_roots(name: str, urdf: Path) -> list[Path]:
@@ -88,9 +154,12 @@ def _converted(source: Path, folder: Path, name: str) -> Path:
     return target
 
 
-def prepare_urdf(urdf: Path, cache: Path, fallback_dir: Path | None = None) -> tuple[Path, Path]:
-    """(A copy of ``urdf`` in ``cache`` whose meshes are unique files, their folder)."""
+def prepare_urdf(urdf: Path, cache: Path, fallback_dir: Path | None = None,
+                 forward_axis: str = "+x") -> tuple[Path, Path]:
+    """(A copy of ``urdf`` in ``cache`` whose meshes are unique files, their folder); the
+    root link turned to face +x (:func:`face_forward`)."""
     tree = ET.parse(urdf)
+    face_forward(tree.getroot(), forward_axis)
     meshes = list(tree.getroot().iter("mesh"))
     key = hashlib.sha256(str(urdf.resolve()).encode()).hexdigest()[:12]
     folder = cache / f"meshes-{urdf.stem}-{key}"
@@ -109,6 +178,8 @@ def prepare_urdf(urdf: Path, cache: Path, fallback_dir: Path | None = None) -> t
         else:
             target = _converted(source, folder, name)
         element.set("filename", target.name)
-    out = cache / f"{urdf.stem}-{key}.urdf"
+    turned = "" if forward_axis == "+x" else "-facing" + forward_axis.replace("+", "p").replace(
+        "-", "m")
+    out = cache / f"{urdf.stem}-{key}{turned}.urdf"
     tree.write(out)
     return out, folder

@@ -19,8 +19,12 @@ from ..control.balance import BOTH_FEET, BalanceReference, ControllerConfig
 from ..control.floating import FloatingPointTarget
 from ..control.gains import PDGains
 from ..robots.posture import standing_configuration
+from ..robots.scaling import scaled
 from ..robots.spec import RobotModel
 from .base import Scenario, ramped_sine, smoothstep, validate_config
+
+MODEL1_LIFT_HEIGHT_M = 0.06
+MODEL1_AMPLITUDE_M = (0.10, 0.05, 0.03)
 
 
 @dataclass(frozen=True)
@@ -35,12 +39,19 @@ class ReachConfig:
         double_support_fraction: in double support the CoM goes only this fraction of the
             way to the stance sole centre (0.7: 3.9 cm of 5.5), where the closed form still
             loads every corner (its admissible ZMP region is the inner half of each sole);
-            the rest of the way is made in single support, over ``shift_s`` again.
+            the rest of the way is made in single support, over ``shift_s`` again. On a
+            robot whose soles are narrow for its stance (G1, iCub) that point would lie at
+            or past the stance sole's inner edge; it is then moved in to
+            ``double_support_min_depth`` of the sole's width inside that edge.
+        double_support_min_depth: see above (0.25: the middle of the sole's inner half).
         hold_s: wait this long after the shift before switching to single support, so the
             soft horizontal CoM loop (omega_n = 1.15 rad/s) has arrived (docs/design.md,
             support switches) [s].
         lift_s: the swing foot rises to ``lift_height_m`` over this after the switch [s].
+        lift_height_m: None: 6 cm on Model I, scaled to the robot's legs
+            (:mod:`qpforce.robots.scaling`).
         amplitude_m: (x, y, z) amplitudes of the swing-foot target [m]; y moves outward.
+            None: (10, 5, 3) cm on Model I, scaled to the robot's legs.
         frequency_hz: 0.2 Hz in the paper.
         ramp_s: the sinusoids ramp in over this [s].
         swing_gains: eq. 14 PD (paper: 1000 N/m, 10 N s/m).
@@ -57,10 +68,11 @@ class ReachConfig:
     shift_start_s: float = 0.3
     shift_s: float = 2.0
     double_support_fraction: float = 0.7
+    double_support_min_depth: float = 0.25
     hold_s: float = 1.0
     lift_s: float = 1.0
-    lift_height_m: float = 0.06
-    amplitude_m: tuple[float, float, float] = (0.10, 0.05, 0.03)
+    lift_height_m: float | None = None
+    amplitude_m: tuple[float, float, float] | None = None
     frequency_hz: float = 0.2
     ramp_s: float = 1.0
     swing_gains: tuple[float, float] = (1000.0, 10.0)
@@ -75,9 +87,13 @@ class ReachScenario(Scenario):
     name = "reach"
 
     def __init__(self, **config):
-        if "amplitude_m" in config and not isinstance(config["amplitude_m"], tuple):
+        if config.get("amplitude_m") is not None and not isinstance(config["amplitude_m"],
+                                                                       tuple):
             config["amplitude_m"] = tuple(config["amplitude_m"])
         self.config = ReachConfig(**config)
+        self.lift_height_m = MODEL1_LIFT_HEIGHT_M
+        self.amplitude_m = MODEL1_AMPLITUDE_M
+        self._double_support_fraction = self.config.double_support_fraction
         self.default_duration_s = self.config.duration_s
         self._stance_centre: np.ndarray | None = None
         self._swing_start: np.ndarray | None = None
@@ -104,7 +120,28 @@ class ReachScenario(Scenario):
         self._stance_centre = robot.group_centre(data, self.config.stance)
         self._swing_start = robot.group_centre(data, self.config.swing)
         self._outward = np.sign(self._swing_start[1] - self._stance_centre[1]) or -1.0
+        c = self.config
+        self.lift_height_m = scaled(c.lift_height_m, MODEL1_LIFT_HEIGHT_M, robot)
+        self.amplitude_m = tuple(c.amplitude_m) if c.amplitude_m is not None else tuple(
+            scaled(None, a, robot) for a in MODEL1_AMPLITUDE_M)
+        # the CoM's double-support goal: the fraction of the way, but inside the stance sole
+        sole_y = np.array([data.oMf[robot.frame_id(s)].translation[1]
+                           for s in robot.spec.contact_groups[c.stance]])
+        inner = sole_y.min() if self._outward < 0 else sole_y.max()  # the edge facing the swing
+        deepest = inner - self._outward * c.double_support_min_depth * np.ptp(sole_y)
+        start_y, goal_y = self._com0[1], self._stance_centre[1]
+        mid_y = start_y + c.double_support_fraction * (goal_y - start_y)
+        if self._outward * (mid_y - deepest) > 0:  # short of that depth into the sole
+            self._double_support_fraction = (deepest - start_y) / (goal_y - start_y)
+        else:
+            self._double_support_fraction = c.double_support_fraction
         return q, np.zeros(robot.nv)
+
+    def describe(self) -> dict:
+        """The settings, the robot-scaled ones as used (after :meth:`initial_state`)."""
+        return {**super().describe(), "lift_height_m": self.lift_height_m,
+                "amplitude_m": list(self.amplitude_m),
+                "double_support_fraction": self._double_support_fraction}
 
     def swing_target(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """Swing-foot centre reference (position, velocity) [m, m/s]."""
@@ -112,9 +149,9 @@ class ReachScenario(Scenario):
         lift, dlift, _ = smoothstep(t, self.lift_start_s, c.lift_s)
         pos = self._swing_start.copy()
         vel = np.zeros(3)
-        pos[2] += c.lift_height_m * lift
-        vel[2] += c.lift_height_m * dlift
-        ax, ay, az = c.amplitude_m
+        pos[2] += self.lift_height_m * lift
+        vel[2] += self.lift_height_m * dlift
+        ax, ay, az = self.amplitude_m
         x, dx, _ = ramped_sine(t, ax, c.frequency_hz, self.reach_start_s, c.ramp_s)
         # y: outward, 1 - cos keeps it from crossing toward the stance foot
         yc, dyc, _ = ramped_sine(t + 0.25 / c.frequency_hz, ay, c.frequency_hz,
@@ -130,7 +167,7 @@ class ReachScenario(Scenario):
         c = self.config
         start = self._com0.copy()
         goal = np.array([self._stance_centre[0], self._stance_centre[1], self._com0[2]])
-        mid = start + np.array([1.0, c.double_support_fraction, 1.0]) * (goal - start)
+        mid = start + np.array([1.0, self._double_support_fraction, 1.0]) * (goal - start)
         s1, ds1, _ = smoothstep(time_s, c.shift_start_s, c.shift_s)
         s2, ds2, _ = smoothstep(time_s, self.switch_time_s, c.shift_s)
         com = start + s1 * (mid - start) + s2 * (goal - mid)

@@ -14,8 +14,14 @@ import numpy as np
 from ..control.attitude import rotation_rpy
 from ..control.balance import BOTH_FEET, BalanceReference, ControllerConfig
 from ..robots.posture import standing_configuration
+from ..robots.scaling import scaled
 from ..robots.spec import RobotModel
 from .base import Scenario, ramped_sine, validate_config
+
+MODEL1_NOMINAL_COM_HEIGHT_M = 0.80
+MODEL1_BELOW_NOMINAL_M = 0.01
+"""The squat's mean CoM height below the nominal standing height, on Model I [m]."""
+MODEL1_SQUAT_AMPLITUDE_M = 0.04
 
 
 @dataclass(frozen=True)
@@ -26,9 +32,11 @@ class SquatConfig:
 
     Attributes:
         com_height_m: mean CoM height [m]; the robot starts standing at this height. None:
-            1 cm below the robot's nominal standing height (0.79 m for Model I, 0.75 m for
-            Model II), so that the knees are bent alike on every robot.
-        squat_amplitude_m: half of the peak-to-peak CoM height motion [m].
+            1 cm (Model I's, scaled: :mod:`qpforce.robots.scaling`) below the robot's
+            nominal standing height (0.79 m for Model I, 0.75 m for Model II), so that the
+            knees are bent alike on every robot.
+        squat_amplitude_m: half of the peak-to-peak CoM height motion [m]; None: 4 cm on
+            Model I, scaled to the robot's legs (2.7 cm on iCub).
         squat_frequency_hz: [Hz].
         torso_pitch_amplitude_rad: [rad].
         torso_frequency_hz: [Hz].
@@ -39,7 +47,7 @@ class SquatConfig:
     """
 
     com_height_m: float | None = None
-    squat_amplitude_m: float = 0.04
+    squat_amplitude_m: float | None = None
     squat_frequency_hz: float = 0.5
     torso_pitch_amplitude_rad: float = 0.2
     torso_frequency_hz: float = 0.5
@@ -58,12 +66,17 @@ class SquatScenario(Scenario):
     def __init__(self, **config):
         self.config = SquatConfig(**config)
         self.default_duration_s = self.config.duration_s
-        self.com_height_m = 0.79 if self.config.com_height_m is None \
-            else self.config.com_height_m
+        self.com_height_m = MODEL1_NOMINAL_COM_HEIGHT_M - MODEL1_BELOW_NOMINAL_M \
+            if self.config.com_height_m is None else self.config.com_height_m
+        self.squat_amplitude_m = MODEL1_SQUAT_AMPLITUDE_M \
+            if self.config.squat_amplitude_m is None else self.config.squat_amplitude_m
 
     def initial_state(self, robot: RobotModel) -> tuple[np.ndarray, np.ndarray]:
         if self.config.com_height_m is None:
-            self.com_height_m = robot.spec.nominal_com_height_m - 0.01
+            self.com_height_m = robot.spec.nominal_com_height_m - scaled(
+                None, MODEL1_BELOW_NOMINAL_M, robot)
+        self.squat_amplitude_m = scaled(self.config.squat_amplitude_m,
+                                        MODEL1_SQUAT_AMPLITUDE_M, robot)
         if self.config.torso_pitch_amplitude_rad and not robot.torso_axes()["pitch"]:
             warnings.warn(f"robot {robot.spec.name!r}: its torso joints "
                           f"{list(robot.spec.torso_joints)} cannot pitch the torso; the squat's "
@@ -72,9 +85,13 @@ class SquatScenario(Scenario):
         q = standing_configuration(robot, self.com_height_m)
         return q, np.zeros(robot.nv)
 
+    def describe(self) -> dict:
+        """The settings, the robot-scaled ones as used (after :meth:`initial_state`)."""
+        return {**super().describe(), "squat_amplitude_m": self.squat_amplitude_m}
+
     def reference(self, time_s: float) -> BalanceReference:
         c = self.config
-        z, dz, ddz = ramped_sine(time_s, c.squat_amplitude_m, c.squat_frequency_hz,
+        z, dz, ddz = ramped_sine(time_s, self.squat_amplitude_m, c.squat_frequency_hz,
                                  c.start_s, c.ramp_s)
         pitch, dpitch, _ = ramped_sine(time_s, c.torso_pitch_amplitude_rad,
                                        c.torso_frequency_hz, c.start_s, c.ramp_s)

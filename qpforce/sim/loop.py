@@ -18,6 +18,7 @@ import numpy as np
 
 from ..control.attitude import rotation_angles, rpy_of_rotations
 from ..control.balance import BalanceReference, ControllerConfig
+from ..control.gains import gains_for
 from ..control.interface import Controller
 from ..control.kinematics import Kinematics
 from ..control.state import RobotState
@@ -119,7 +120,7 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor | N
     ``distributor`` may be None): any :class:`~qpforce.control.interface.Controller`.
     """
     conditions = make_conditions(conditions).with_friction(mu)
-    config = scenario.controller_config(base_config or ControllerConfig())
+    config = scenario.controller_config(base_config or ControllerConfig(gains=gains_for(robot)))
     if not conditions.torque_limits:
         config = replace(config, clip_torques=False)
     if controller is None:

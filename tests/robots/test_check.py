@@ -21,7 +21,7 @@ def _edited(tmp_path, name: str, old: str, new: str) -> Path:
 
 
 def test_the_shipped_robots_pass():
-    for name in ("model1", "g1", "talos", "romeo"):
+    for name in ("model1", "g1", "talos", "romeo", "icub"):
         report = check_robot(robots.load(name))
         assert report.ok, report.format()
         assert report.straight_leg_com_height_m > report.nominal_com_height_m
@@ -88,3 +88,24 @@ def test_init_drafts_a_talos_description_that_squats(tmp_path, capsys):
     log = simulate(robot, make_scenario("squat"), solvers.make("pinv"), 3.0)
     m = compute_metrics(log)
     assert not m["fell"] and max(m["com_rms_m"].values()) < 0.02
+
+
+def test_init_finds_icubs_feet_torso_and_forward_axis(tmp_path):
+    """iCub's URDF as published: its root link faces -x, an ankle link hangs as low as the
+    foot below it, the pelvis sits below a massless base link; the draft turns the model,
+    names l_foot / r_foot on their sides, the three torso joints and the sagittal hinges."""
+    from qpforce.robots.description import resolve_model
+
+    urdf = resolve_model(
+        "package:example-robot-data:robots/icub_description/robots/icub_reduced.urdf", tmp_path)
+    out = tmp_path / "icub.toml"
+    assert main(["robot", "init", str(urdf), "--out", str(out)]) == 0
+    text = out.read_text()
+    assert 'forward_axis = "-x"' in text
+    left, right = text.index("[feet.left_foot]"), text.index("[feet.right_foot]")
+    assert 'body = "l_foot"' in text[left:right] and 'body = "r_foot"' in text[right:]
+    assert '["l_hip_pitch", "l_knee", "l_ankle_pitch"]' in text
+    assert 'torso_body = "chest"' in text
+    assert 'torso_joints = ["torso_pitch", "torso_roll", "torso_yaw"]' in text
+    robot = robots.load(str(out))
+    assert robot.torso_axes() == {"roll": True, "pitch": True, "yaw": True}

@@ -123,3 +123,86 @@ def test_published_humanoids_squat_from_their_package(name, pitch):
     assert m["torso_rms_rad"] < 0.02  # what it cannot track is not asked of it
     dropped = [w for w in caught if "torso pitch reference is dropped" in str(w.message)]
     assert bool(dropped) is (not pitch)
+
+
+@pytest.mark.parametrize("axis, forward_in_root", [("-x", (-1, 0, 0)), ("+y", (0, 1, 0)),
+                                                    ("-y", (0, -1, 0))])
+def test_a_root_link_facing_another_way_is_turned_to_face_x(tmp_path, axis, forward_in_root):
+    """face_forward against pinocchio's own parse of both files: every frame of the turned
+    model is the original's turned by the yaw that maps the root's forward axis onto +x."""
+    import pinocchio as pin
+
+    from qpforce.robots.urdf_assets import face_forward
+
+    source = tmp_path / "odd.urdf"
+    source.write_text("""<robot name="odd">
+      <link name="root"><inertial><mass value="2"/><origin xyz="0.1 0.02 0" rpy="0.1 0 0.3"/>
+        <inertia ixx="0.1" iyy="0.1" izz="0.1" ixy="0" ixz="0" iyz="0"/></inertial></link>
+      <link name="leg"><inertial><mass value="1"/>
+        <inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>
+      <joint name="hip" type="revolute"><parent link="root"/><child link="leg"/>
+        <origin xyz="0.03 -0.07 -0.1" rpy="0.2 -0.4 1.1"/><axis xyz="0 1 0"/>
+        <limit effort="5" lower="-1" upper="1" velocity="1"/></joint>
+    </robot>""")
+    import xml.etree.ElementTree as ET
+
+    tree = ET.parse(source)
+    face_forward(tree.getroot(), axis)
+    turned = tmp_path / "turned.urdf"
+    tree.write(turned)
+    before, after = pin.buildModelFromUrdf(str(source)), pin.buildModelFromUrdf(str(turned))
+    forward = np.array(forward_in_root, dtype=float)
+    yaw = -np.arctan2(forward[1], forward[0])
+    turn = pin.utils.rpyToMatrix(0.0, 0.0, yaw)
+    assert np.allclose(turn @ forward, [1, 0, 0])
+    q = np.array([0.37])
+    for model in (before, after):
+        model.data = model.createData()
+        pin.framesForwardKinematics(model, model.data, q)
+    for name in ("leg", "hip"):
+        a = before.data.oMf[before.getFrameId(name)]
+        b = after.data.oMf[after.getFrameId(name)]
+        assert np.allclose(b.translation, turn @ a.translation, atol=1e-12)
+        assert np.allclose(b.rotation, turn @ a.rotation, atol=1e-12)
+    com = [pin.centerOfMass(m, m.data, q) for m in (before, after)]
+    assert np.allclose(com[1], turn @ com[0], atol=1e-12)
+    with pytest.raises(ModelError, match="forward_axis must be one of"):
+        face_forward(ET.parse(source).getroot(), "x")
+
+
+def test_icub_faces_forward_with_its_frames_read_from_the_zero_posture():
+    """iCub's root link faces -x and its feet have z down: the controller's attitudes are
+    relative to the zero posture, the knees flex with negative angles, and the standing
+    posture puts both soles flat under a CoM at the nominal height (pinocchio vs MuJoCo)."""
+    import pinocchio as pin
+
+    from qpforce.control.kinematics import Kinematics
+    from qpforce.control.state import pinocchio_to_mujoco
+
+    icub = robots.load("icub")
+    assert icub.sagittal_signs["left_foot"] == icub.sagittal_signs["right_foot"]
+    assert icub.sagittal_signs["left_foot"][1] == -1.0  # the knee's axis along -y
+    assert icub.frame_offsets, "the feet's frames are not aligned at the zero posture"
+    q = robots.standing_configuration(icub)
+    kin = Kinematics(icub)
+    kin.update(q, np.zeros(icub.nv))
+    assert np.allclose(kin.base_rotation, np.eye(3))
+    assert np.allclose(kin.torso_rotation, np.eye(3), atol=1e-4)
+    for group in icub.foot_groups:
+        rotation, _, _ = kin.group_frame(group, np.zeros(icub.nv))
+        assert np.allclose(rotation, np.eye(3), atol=1e-4)  # flat, facing +x (the URDF's
+        # rpy are rounded to 1.5708: its hinge axes are off by a few micro-radians)
+    model = mujoco.MjModel.from_xml_path(str(icub.spec.mjcf_path))
+    data = mujoco.MjData(model)
+    data.qpos[:], data.qvel[:] = pinocchio_to_mujoco(q, np.zeros(icub.nv))
+    mujoco.mj_forward(model, data)
+    left = [data.site_xpos[model.site(s).id] for s in icub.spec.contact_groups["left_foot"]]
+    right = [data.site_xpos[model.site(s).id] for s in icub.spec.contact_groups["right_foot"]]
+    assert np.allclose(np.array(left + right)[:, 2], 0.0, atol=1e-5)  # both soles flat
+    assert np.mean(left, axis=0)[1] > 0.05 > -0.05 > np.mean(right, axis=0)[1]  # left at +y
+    front = max(p[0] for p in left)
+    ankle = data.xanchor[model.joint("l_ankle_pitch").id]
+    assert front - ankle[0] > 0.08  # the toes ahead of the ankle: it faces +x
+    assert abs(data.subtree_com[0][2] - icub.spec.nominal_com_height_m) < 1e-6
+    assert abs(pin.centerOfMass(icub.model, icub.model.createData(), q)[2]
+               - data.subtree_com[0][2]) < 1e-9
