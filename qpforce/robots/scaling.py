@@ -4,6 +4,8 @@ The paper's scenarios are sized for Model I (0.80 m CoM height, 4 cm squat, a 10
 A scenario setting left unset (``None``) takes Model I's value times
 :func:`geometry_scale`, the robot's leg length (hip pitch axis to sole, straight legs) over
 Model I's: 1 for Model I and Model II (the same legs), 0.68 for iCub, 1.16 for TALOS.
+Forces that start a motion scale with the mass (:func:`mass_scale`), the feet's lateral
+offsets with the stance (:func:`stance_scale`).
 """
 
 from __future__ import annotations
@@ -14,16 +16,37 @@ from .spec import RobotModel
 
 
 @lru_cache(maxsize=1)
-def model1_leg_length_m() -> float:
-    """Model I's hip-to-sole length [m] (the reference every scale is relative to)."""
+def _model1() -> tuple[float, float, float]:
+    """Model I's leg length [m], mass [kg] and feet half separation [m] (the references)."""
     from . import load
 
-    return load("model1").leg_length_m
+    model1 = load("model1")
+    return model1.leg_length_m, model1.mass_kg, feet_half_separation_m(model1)
+
+
+def feet_half_separation_m(robot: RobotModel) -> float:
+    """Half the lateral distance between the feet's sole centres at the zero posture [m]."""
+    import pinocchio as pin
+
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, pin.neutral(robot.model))
+    ys = [robot.group_centre(data, g)[1] for g in robot.foot_groups]
+    return 0.5 * (max(ys) - min(ys))
 
 
 def geometry_scale(robot: RobotModel) -> float:
     """The robot's leg length over Model I's (exactly 1.0 for Model I)."""
-    return robot.leg_length_m / model1_leg_length_m()
+    return robot.leg_length_m / _model1()[0]
+
+
+def mass_scale(robot: RobotModel) -> float:
+    """The robot's mass over Model I's 75 kg (exactly 1.0 for Model I)."""
+    return robot.mass_kg / _model1()[1]
+
+
+def stance_scale(robot: RobotModel) -> float:
+    """The feet's lateral half separation over Model I's (exactly 1.0 for Model I)."""
+    return feet_half_separation_m(robot) / _model1()[2]
 
 
 def scaled(value_m: float | None, model1_value_m: float, robot: RobotModel) -> float:

@@ -129,6 +129,8 @@ def _replace_nested(name: str, scenario: Scenario, head: str, sub: dict):
     import dataclasses
 
     current = getattr(scenario.config, head, None)
+    if current is None:  # unset (sized to the robot): the scenario's own default then
+        current = getattr(scenario, head, None)
     if current is None or not dataclasses.is_dataclass(current):
         raise ConfigError(f"scenario {name!r} has no nested settings {head!r} (a dotted key "
                           f"names a field of a settings group, e.g. swc.stride_m)")

@@ -9,7 +9,7 @@ at 4-4.1 s.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -17,9 +17,15 @@ from ..control.balance import BalanceController, BalanceReference, ControllerCon
 from ..control.gains import PDGains
 from ..control.swc import SWCConfig, SymmetricWalkingController
 from ..robots.posture import standing_configuration
+from ..robots.scaling import mass_scale, scaled, stance_scale
 from ..robots.spec import RobotModel
 from ..sim.plant import Push
 from .base import Scenario, validate_config
+
+MODEL1_COM_HEIGHT_M = 0.80
+MODEL1_START_PUSH_N = 375.0
+SWC_LENGTHS = ("stride_m", "clearance_m", "touchdown_height_m", "max_stride_m")
+"""The SWC settings that are lengths, scaled with the legs when the SWC config is unset."""
 
 PAPER_DRIVEN_PUSHES = (
     (-1500.0, 0.0), (1500.0, 0.0), (0.0, -1000.0), (0.0, 1000.0), (0.0, -500.0))
@@ -30,8 +36,10 @@ class WalkConfig:
     """Walking references and pushes.
 
     Attributes:
-        com_height_m: held CoM height (paper 0.8 m).
-        start_push_N, start_push_s: the push that starts the walk (about 0.5 m/s).
+        com_height_m: held CoM height (paper 0.8 m); None: the robot's nominal standing
+            height (0.80 m for Model I).
+        start_push_N, start_push_s: the push that starts the walk (about 0.5 m/s); None:
+            375 N on Model I's 75 kg, in proportion to the robot's mass.
         swc_start_s: SWC takes over from double support at this time [s].
         speed_mps: desired forward CoM speed (None: externally driven, no feedback).
         speed_gain_Ns_per_m: K_D of the CoM velocity feedback (speed-walk).
@@ -40,12 +48,18 @@ class WalkConfig:
         pushes: (start [s], fx [N], fy [N]) on the base link, 0.1 s each.
         push_offset_s: every push of ``pushes`` starts this much later [s] (the same
             sequence at another gait phase).
-        swc: SWC parameters.
+        swc: SWC parameters; None: :class:`SWCConfig`'s defaults with their lengths
+            (stride, clearance, touchdown height, maximum stride) scaled to the robot's legs
+            and the feet's lateral offset to its stance (:mod:`qpforce.robots.scaling`; the
+            defaults themselves on Model I). An SWC config given, or any ``swc.*`` setting
+            (``--set swc.placement=capture-point``), is used as it is, at Model I's sizes.
         duration_s: default duration [s].
+
+    The pushes (``pushes``) are forces as given, the paper's for Model I.
     """
 
-    com_height_m: float = 0.80
-    start_push_N: float = 375.0
+    com_height_m: float | None = None
+    start_push_N: float | None = None
     start_push_s: float = 0.2
     swc_start_s: float = 0.3
     speed_mps: float | None = None
@@ -54,7 +68,7 @@ class WalkConfig:
     pushes: tuple[tuple[float, float, float], ...] = ()
     push_duration_s: float = 0.1
     push_offset_s: float = 0.0
-    swc: SWCConfig = field(default_factory=SWCConfig)
+    swc: SWCConfig | None = None
     duration_s: float = 25.0
 
     def __post_init__(self) -> None:
@@ -70,16 +84,42 @@ class WalkScenario(Scenario):
             config["pushes"] = tuple(tuple(p) for p in (config["pushes"] or ()))
         self.config = WalkConfig(**config)
         self.default_duration_s = self.config.duration_s
+        self.swc = self.config.swc or SWCConfig()
+        self.com_height_m = MODEL1_COM_HEIGHT_M if self.config.com_height_m is None \
+            else self.config.com_height_m
+        self.start_push_N = MODEL1_START_PUSH_N if self.config.start_push_N is None \
+            else self.config.start_push_N
+
+    def _size_to(self, robot: RobotModel) -> None:
+        """The unset heights, lengths and the starting push sized to ``robot``."""
+        c = self.config
+        self.com_height_m = robot.spec.nominal_com_height_m if c.com_height_m is None \
+            else c.com_height_m
+        self.start_push_N = c.start_push_N if c.start_push_N is not None else \
+            MODEL1_START_PUSH_N * mass_scale(robot)
+        if c.swc is None:
+            d = SWCConfig()
+            self.swc = replace(
+                d, **{k: scaled(None, getattr(d, k), robot) for k in SWC_LENGTHS},
+                lateral_half_separation_m=d.lateral_half_separation_m * stance_scale(robot))
 
     def initial_state(self, robot: RobotModel) -> tuple[np.ndarray, np.ndarray]:
-        return standing_configuration(robot, self.config.com_height_m), np.zeros(robot.nv)
+        self._size_to(robot)
+        return standing_configuration(robot, self.com_height_m), np.zeros(robot.nv)
+
+    def describe(self) -> dict:
+        """The settings, the robot-sized ones as used (after :meth:`initial_state`)."""
+        from dataclasses import asdict
+
+        return {**super().describe(), "com_height_m": self.com_height_m,
+                "start_push_N": self.start_push_N, "swc": asdict(self.swc)}
 
     def reference(self, time_s: float) -> BalanceReference:
         c = self.config
         v = np.zeros(3)
         if c.speed_mps is not None and time_s >= c.swc_start_s:
             v[0] = c.speed_mps
-        return BalanceReference(com_position=np.array([0.0, 0.0, c.com_height_m]),
+        return BalanceReference(com_position=np.array([0.0, 0.0, self.com_height_m]),
                                 com_velocity=v)
 
     def controller_config(self, base: ControllerConfig) -> ControllerConfig:
@@ -90,20 +130,22 @@ class WalkScenario(Scenario):
         kd[:2] = 0.0 if c.speed_mps is None else c.speed_gain_Ns_per_m
         gains = replace(g, com=PDGains(tuple(kp), tuple(kd)))
         # the speed loop's integral term reaches the GAF as a desired acceleration (m c''_ref)
-        return replace(base, gains=gains, transition_s=c.swc.exchange_transition_s,
+        return replace(base, gains=gains, transition_s=self.swc.exchange_transition_s,
                        gate_with_contact_flags=True,
                        com_feedforward=base.com_feedforward or (
                            c.speed_mps is not None and c.speed_integral_gain_N_per_m > 0))
 
     def make_controller(self, robot: RobotModel, distributor, config: ControllerConfig):
+        self._size_to(robot)
         return SymmetricWalkingController(
-            BalanceController(robot, distributor, config), self.config.swc,
+            BalanceController(robot, distributor, config), self.swc,
             start_s=self.config.swc_start_s,
             speed_integral_gain_N_per_m=self.config.speed_integral_gain_N_per_m)
 
     def pushes(self) -> list[Push]:
         c = self.config
-        out = [Push(c.start_push_s, (c.start_push_N, 0.0, 0.0), 0.1)] if c.start_push_N else []
+        out = [Push(c.start_push_s, (self.start_push_N, 0.0, 0.0), 0.1)] \
+            if self.start_push_N else []
         out += [Push(t + c.push_offset_s, (fx, fy, 0.0), c.push_duration_s)
                 for t, fx, fy in c.pushes]
         return out

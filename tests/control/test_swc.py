@@ -246,10 +246,19 @@ def test_paper_conditions_qp_with_com_height_moment_scale_survives_the_side_push
 
 
 def test_the_defaults_are_the_shipped_gait_and_eq22_is_a_constructor():
-    """Both walks run SWCConfig() as it is; the paper's eq. 22 (fixed 0.15 m stride, 5 cm
-    clearance from the target alone) is a named constructor, overridable."""
+    """Both walks run SWCConfig() as it is on Model I (its lengths sized to other robots);
+    the paper's eq. 22 (fixed 0.15 m stride, 5 cm clearance from the target alone) is a
+    named constructor, overridable."""
+    from qpforce import robots
+
     for name in ("driven-walk", "speed-walk"):
-        assert make_scenario(name).config.swc == SWCConfig()
+        walk = make_scenario(name)
+        assert walk.config.swc is None and walk.swc == SWCConfig()
+        walk.initial_state(robots.load("model1"))
+        assert walk.swc == SWCConfig() and walk.describe()["com_height_m"] == 0.80
+        walk.initial_state(robots.load("g1"))
+        assert walk.swc.stride_m < SWCConfig().stride_m
+        assert walk.swc.lateral_half_separation_m > 0.1  # G1's feet are 0.24 m apart
     paper = SWCConfig.paper_eq22()
     assert (paper.stride_m, paper.clearance_m, paper.stride_time_s) == (0.15, 0.05, 0.0)
     assert not paper.clearance_from_foot and not paper.clearance_from_exchange

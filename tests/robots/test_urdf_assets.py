@@ -109,10 +109,11 @@ def test_compiler_options_from_the_description(package, tmp_path, monkeypatch):
         load_description(_description(package, tmp_path, "[compiler]\nbalance = true"))
 
 
-@pytest.mark.parametrize("name, pitch", [("talos", True), ("romeo", False)])
+@pytest.mark.parametrize("name, pitch", [("talos", True), ("romeo", False), ("icub", True)])
 def test_published_humanoids_squat_from_their_package(name, pitch):
     """Straight from example-robot-data's URDFs (Talos: STL in folders with repeated names;
-    Romeo: COLLADA, unbalanced inertias, a trunk that only yaws)."""
+    Romeo: COLLADA, unbalanced inertias, a trunk that only yaws; iCub: COLLADA, a root link
+    facing -x, feet frames with z down)."""
     robot = robots.load(name)
     assert robot.torso_axes()["pitch"] is pitch
     with warnings.catch_warnings(record=True) as caught:
@@ -206,3 +207,24 @@ def test_icub_faces_forward_with_its_frames_read_from_the_zero_posture():
     assert abs(data.subtree_com[0][2] - icub.spec.nominal_com_height_m) < 1e-6
     assert abs(pin.centerOfMass(icub.model, icub.model.createData(), q)[2]
                - data.subtree_com[0][2]) < 1e-9
+
+
+@pytest.mark.parametrize("name", ["icub", "g1"])
+@pytest.mark.parametrize("distributor", ["pinv", "qp-pyramid/daqp"])
+def test_small_robots_reach_on_one_foot(name, distributor):
+    """iCub and the G1 (soles narrow for their stance) shift onto one foot, lift the other by
+    the scaled lift height and reach with it: no fall, the swing foot within 2 cm of its
+    target, the CoM over the stance sole (its polygon holds the measured ZMP)."""
+    from qpforce.robots.scaling import geometry_scale
+
+    robot = robots.load(name)
+    scenario = make_scenario("reach")
+    log = simulate(robot, scenario, solvers.make(distributor), 8.0)
+    m = compute_metrics(log)
+    assert not m["fell"]
+    assert max(m["swing_rms_m"].values()) < 0.02, m["swing_rms_m"]
+    lifted = log["floating_position"][..., 2]
+    assert np.nanmax(lifted) > 0.8 * 0.06 * geometry_scale(robot)  # the foot left the floor
+    after = log["t"] > scenario.switch_time_s + 0.5
+    assert np.all(log["zmp_inside"][after])
+    assert m["com_rms_m"]["x"] < 0.01 and m["com_rms_m"]["y"] < 0.015, m["com_rms_m"]
