@@ -21,10 +21,14 @@ from ..control.balance import BalanceReference, ControllerConfig
 from ..control.gains import STIFF_GAINS, PDGains
 from ..errors import ConfigError
 from ..robots.posture import standing_configuration
+from ..robots.scaling import scaled
 from ..robots.spec import RobotModel
 from .base import Scenario, ramped_sine, smoothstep, validate_config
 
 HANDS = ("left_hand", "right_hand")
+MODEL2_SIZES_M = {"hand_forward_m": 0.36, "table_height_m": 0.92, "lean_m": 0.10,
+                  "sway_amplitude_m": 0.03, "table_margin_m": 0.06}
+"""The table-lean's lengths on Model II [m] (its legs are Model I's)."""
 
 
 @dataclass(frozen=True)
@@ -46,23 +50,26 @@ class TableLeanConfig:
             with the paper's (100, 50) the CoM lags 4 cm behind the lean (measured: CoM x
             RMS 40 mm instead of 9 mm with the QP distributors).
         duration_s: default duration [s].
+
+    The lengths left None take Model I's and Model II's values (:data:`MODEL2_SIZES_M`)
+    scaled to the robot's legs (:mod:`qpforce.robots.scaling`).
     """
 
-    hand_forward_m: float = 0.36
-    table_height_m: float = 0.92
-    lean_m: float = 0.10
-    sway_amplitude_m: float = 0.03
+    hand_forward_m: float | None = None
+    table_height_m: float | None = None
+    lean_m: float | None = None
+    sway_amplitude_m: float | None = None
     sway_frequency_hz: float = 0.25
     start_s: float = 2.0
     ramp_s: float = 1.0
-    table_margin_m: float = 0.06
+    table_margin_m: float | None = None
     com_feedforward: bool = True
     stiff_horizontal_gains: bool = True
     duration_s: float = 10.0
 
     def __post_init__(self) -> None:
         validate_config(self)
-        if self.table_height_m <= 0 or self.hand_forward_m <= 0:
+        if any(v is not None and v <= 0 for v in (self.table_height_m, self.hand_forward_m)):
             raise ConfigError("table_height_m and hand_forward_m must be > 0")
 
 
@@ -110,6 +117,8 @@ class TableLeanScenario(Scenario):
     def __init__(self, **config):
         self.config = TableLeanConfig(**config)
         self.default_duration_s = self.config.duration_s
+        self.sizes_m = {k: v if getattr(self.config, k) is None else getattr(self.config, k)
+                        for k, v in MODEL2_SIZES_M.items()}
         self._com0 = np.zeros(3)
         self._hands: dict[str, np.ndarray] = {}
         self._feet: tuple[str, ...] = ("left_foot", "right_foot")
@@ -119,7 +128,9 @@ class TableLeanScenario(Scenario):
         if missing:
             raise ConfigError(f"table-lean needs hand contact groups {HANDS}; robot "
                               f"{robot.spec.name!r} has {robot.groups} (use --robot model2)")
-        c = self.config
+        self.sizes_m = {k: scaled(getattr(self.config, k), v, robot)
+                        for k, v in MODEL2_SIZES_M.items()}
+        size = self.sizes_m
         q = standing_configuration(robot)
         self._feet = robot.foot_groups
         data = robot.model.createData()
@@ -130,7 +141,8 @@ class TableLeanScenario(Scenario):
             side = robot.spec.contact_bodies[group][0]  # "l" / "r"
             chains[group] = (f"{side}_shoulder_pitch", f"{side}_elbow", f"{side}_wrist_pitch")
             y = robot.group_centre(data, group)[1]
-            targets[group] = np.array([feet[0] + c.hand_forward_m, y, c.table_height_m])
+            targets[group] = np.array([feet[0] + size["hand_forward_m"], y,
+                                       size["table_height_m"]])
         q = place_hands(robot, q, targets, chains)
         pin.framesForwardKinematics(robot.model, data, q)
         self._com0 = pin.centerOfMass(robot.model, data, q).copy()
@@ -139,6 +151,10 @@ class TableLeanScenario(Scenario):
             data.oMf[robot.frame_id(s)].translation[0]
             for g in HANDS for s in robot.site_names[robot.group_slices[g]])
         return q, np.zeros(robot.nv)
+
+    def describe(self) -> dict:
+        """The settings, the robot-scaled lengths as used (after :meth:`initial_state`)."""
+        return {**super().describe(), **self.sizes_m}
 
     def scene_editor(self):
         return self.edit_scene
@@ -149,9 +165,8 @@ class TableLeanScenario(Scenario):
 
         if not self._hands:
             raise ConfigError("table-lean: initial_state() must run before the scene is built")
-        c = self.config
         top = float(np.mean([h[2] for h in self._hands.values()]))
-        front = self._hand_rear_x - c.table_margin_m
+        front = self._hand_rear_x - self.sizes_m["table_margin_m"]
         depth, half_width = 0.5, 0.6
         floor = spec.geom("floor")
         body = spec.worldbody.add_body(name="table", pos=[front + depth / 2, 0.0, top / 2])
@@ -160,15 +175,15 @@ class TableLeanScenario(Scenario):
                       friction=floor.friction, solref=floor.solref, contype=1, conaffinity=1)
 
     def reference(self, time_s: float) -> BalanceReference:
-        c = self.config
-        x, dx, ddx = ramped_sine(time_s, c.sway_amplitude_m, c.sway_frequency_hz, c.start_s,
-                                 c.ramp_s)
+        c, lean_m = self.config, self.sizes_m["lean_m"]
+        x, dx, ddx = ramped_sine(time_s, self.sizes_m["sway_amplitude_m"], c.sway_frequency_hz,
+                                 c.start_s, c.ramp_s)
         lean, dlean, ddlean = smoothstep(time_s, 0.2, c.start_s - 0.2)
-        com = self._com0 + np.array([c.lean_m * lean + x, 0.0, 0.0])
+        com = self._com0 + np.array([lean_m * lean + x, 0.0, 0.0])
         return BalanceReference(
             com_position=com,
-            com_velocity=np.array([c.lean_m * dlean + dx, 0.0, 0.0]),
-            com_acceleration=np.array([c.lean_m * ddlean + ddx, 0.0, 0.0]),
+            com_velocity=np.array([lean_m * dlean + dx, 0.0, 0.0]),
+            com_acceleration=np.array([lean_m * ddlean + ddx, 0.0, 0.0]),
             support_groups=(*self._feet, *HANDS))
 
     def controller_config(self, base: ControllerConfig) -> ControllerConfig:
