@@ -76,6 +76,15 @@ def test_users_mjcf_with_a_sidecar_description_runs_the_squat(tmp_path):
     (lambda d: d + "\n= = =\n", "not valid TOML"),
     (lambda d: d.replace("[feet.left_foot]", "[feet.lfoot]"),
      "feet must be the tables \\[feet.left_foot\\] and \\[feet.right_foot\\].*feet.lfoot"),
+    (lambda d: 'gains = "soft"\n' + d,
+     "gains must be a gain preset, one of \\['paper', 'stiff'\\]"),
+    (lambda d: 'forward_axis = "-x"\n' + d, "forward_axis is for URDF models"),
+    (lambda d: d.replace('sagittal = ["l_hip_pitch", "l_knee", "l_ankle_pitch"]',
+                         'sagittal = ["l_hip_pitch", "l_knee", "l_ankle_pitch"]\ncheck_corners = 1'),
+     "check_corners must be true or false"),
+    (lambda d: d.replace('sagittal = ["l_hip_pitch", "l_knee", "l_ankle_pitch"]',
+                         'sagittal = ["l_hip_roll", "l_knee", "l_ankle_pitch"]'),
+     "sagittal joint 'l_hip_roll' of left_foot turns about .* not about the lateral axis y"),
 ])
 def test_bad_descriptions_are_clear_errors(tmp_path, change, match):
     model = tmp_path / "my_biped.xml"
