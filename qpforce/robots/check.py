@@ -5,7 +5,8 @@ naming the key) and reports: the mass; the straight-leg CoM height and a suggest
 ``nominal_com_height_m`` (the knees bent as Model I's at its nominal height, 0.95 rad); the
 joint-limit margins of the standing posture and of the squat's extremes (nominal +-4 cm);
 which axes the torso joints can turn; the sole corners against the foot's own collision
-geometry. Each problem names the key to change.
+geometry; soles narrow for the stance (the ``stiff`` gains advised). Each problem names
+the key to change.
 """
 
 from __future__ import annotations
@@ -169,4 +170,24 @@ def check_robot(robot: RobotModel) -> RobotCheck:
                 f"{list(robot.spec.torso_joints)} cannot {axis} the torso: {effect}"))
     if standing is not None:
         report.findings += _corner_findings(robot, standing)
+    if narrow_soles(robot) and robot.spec.gain_preset == "paper":
+        report.findings.append(Finding(
+            "warning", "gains",
+            "the soles are narrow for the stance (narrower than the feet's half separation): "
+            "with the paper's horizontal CoM gains the reach's CoM drifts off the stance "
+            "sole; set gains = \"stiff\""))
     return report
+
+
+def narrow_soles(robot: RobotModel) -> bool:
+    """Whether a foot's sole is narrower (y extent of its corners, zero posture) than half
+    the feet's lateral separation: the G1's (6 cm, feet 11.9 cm off the centre line) and
+    iCub's (5 cm, 6.8 cm), on which the reach fell with the paper's gains; Model I's sole is
+    10 cm wide, 5.5 cm off the centre line."""
+    from .scaling import feet_half_separation_m
+
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, pin.neutral(robot.model))
+    widths = [np.ptp([data.oMf[robot.frame_id(s)].translation[1]
+                      for s in robot.spec.contact_groups[g]]) for g in robot.foot_groups]
+    return min(widths) < feet_half_separation_m(robot)

@@ -219,12 +219,17 @@ def draft_description(urdf: str | Path, cache: Path | None = None) -> str:
 def init_description(urdf: str | Path, out: str | Path) -> Path:
     """Write the draft of ``urdf`` to ``out`` with the suggested nominal height."""
     from . import load
-    from .check import check_robot
+    from .check import check_robot, narrow_soles
 
     out = Path(out)
     text = draft_description(urdf)
     out.write_text(text.replace("nominal_com_height_m = 0.0", "nominal_com_height_m = 0.8"))
-    suggested = check_robot(load(str(out))).suggested_nominal_com_height_m
+    robot = load(str(out))
+    suggested = check_robot(robot).suggested_nominal_com_height_m
+    if narrow_soles(robot):
+        text = text.replace("nominal_com_height_m = 0.0  # set below from the legs' geometry",
+                            "nominal_com_height_m = 0.0  # set below from the legs' geometry\n"
+                            'gains = "stiff"  # soles narrow for the stance (robot check)')
     out.write_text(text.replace(
         "nominal_com_height_m = 0.0  # set below from the legs' geometry",
         f"nominal_com_height_m = {suggested:.3f}  # the knees bent 0.95 rad; review"))

@@ -109,3 +109,13 @@ def test_init_finds_icubs_feet_torso_and_forward_axis(tmp_path):
     assert 'torso_joints = ["torso_pitch", "torso_roll", "torso_yaw"]' in text
     robot = robots.load(str(out))
     assert robot.torso_axes() == {"roll": True, "pitch": True, "yaw": True}
+
+
+def test_soles_narrow_for_the_stance_advise_the_stiff_gains(tmp_path):
+    """The G1 with the paper's gains (its description's preset removed): a warning on the
+    gains key; with its own description none."""
+    g1 = _edited(tmp_path, "g1", 'gains = "stiff"', "")
+    report = check_robot(robots.load(str(g1)))
+    assert report.ok and [f.key for f in report.findings if "narrow" in f.message] == ["gains"]
+    assert not any(f.key == "gains" for f in check_robot(robots.load("g1")).findings)
+    assert not any(f.key == "gains" for f in check_robot(robots.load("model1")).findings)
