@@ -344,7 +344,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--duration", type=float, default=None,
                      help=f"simulated time [s] (default: the scenario's: {_scenario_durations()})")
     run.add_argument("--push", action="append", default=[], metavar="T:FX,FY,FZ:DUR",
-                     help="push on the pelvis: start [s], force [N] (world), duration [s]")
+                     help="push on the floating base (the pelvis): start [s], force [N] (world), "
+                          "duration [s]")
     run.add_argument("--plant-mass-scale", type=float, default=1.0,
                      help="scale every body mass of the simulated plant only")
     run.add_argument("--mu", type=float, default=None,

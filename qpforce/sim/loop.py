@@ -132,7 +132,8 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor | N
                         scene=scenario.scene_editor(), conditions=conditions,
                         variation=variation)
     plant.reset(q0, v0)
-    all_pushes = list(scenario.pushes()) + list(pushes or [])
+    all_pushes = [p.on_body(robot.spec.base_body)
+                  for p in list(scenario.pushes()) + list(pushes or [])]
     plant.add_pushes(all_pushes)
     duration = scenario.default_duration_s if duration_s is None else float(duration_s)
     if not np.isfinite(duration) or duration < plant.dt:

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import logging
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import mujoco
 import numpy as np
@@ -39,12 +39,13 @@ if mujoco.get_mju_user_warning() is None:  # leave a handler the user installed 
 
 @dataclass(frozen=True)
 class Push:
-    """An external force on a body: ``force_N`` (world, N) from ``start_s`` for ``duration_s``."""
+    """An external force on a body: ``force_N`` (world, N) from ``start_s`` for ``duration_s``;
+    ``body`` None: the robot's floating base (``RobotSpec.base_body``, Model I's pelvis)."""
 
     start_s: float
     force_N: tuple[float, float, float]
     duration_s: float
-    body: str = "pelvis"
+    body: str | None = None
 
     def __post_init__(self) -> None:
         try:
@@ -66,8 +67,12 @@ class Push:
     def active(self, time_s: float) -> bool:
         return self.start_s <= time_s < self.start_s + self.duration_s
 
+    def on_body(self, default_body: str) -> Push:
+        """This push, on ``default_body`` if it names none."""
+        return self if self.body is not None else replace(self, body=default_body)
+
     @classmethod
-    def parse(cls, text: str, body: str = "pelvis") -> Push:
+    def parse(cls, text: str, body: str | None = None) -> Push:
         """``T:FX,FY,FZ:DUR`` (s, N, s), e.g. ``2.0:150,0,0:0.2``."""
         try:
             t, f, d = text.split(":")
@@ -219,6 +224,8 @@ class MujocoPlant:
 
     # -- actuation -----------------------------------------------------------------------
     def add_pushes(self, pushes: list[Push]) -> None:
+        """Pushes to apply; those without a body go to the robot's floating base."""
+        pushes = [p.on_body(self.robot.spec.base_body) for p in pushes]
         for p in pushes:
             if p.body not in self._push_bodies:
                 bid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, p.body)

@@ -8,7 +8,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from qpforce import ModelError, compute_metrics, robots, solvers
+from qpforce import ConfigError, ModelError, compute_metrics, robots, solvers
 from qpforce.robots.description import load_description
 from qpforce.robots.urdf_assets import prepare_urdf
 from qpforce.scenarios import make_scenario
@@ -228,3 +228,17 @@ def test_small_robots_reach_on_one_foot(name, distributor):
     after = log["t"] > scenario.switch_time_s + 0.5
     assert np.all(log["zmp_inside"][after])
     assert m["com_rms_m"]["x"] < 0.01 and m["com_rms_m"]["y"] < 0.015, m["com_rms_m"]
+
+
+def test_a_push_without_a_body_goes_to_the_robots_floating_base():
+    """iCub has no body named "pelvis": a push goes to its base_link (the CLI's --push and
+    every scenario's pushes), and the base moves with it."""
+    from qpforce.sim.plant import MujocoPlant, Push
+
+    icub = robots.load("icub")
+    plant = MujocoPlant(icub)
+    plant.add_pushes([Push(0.0, (30.0, 0.0, 0.0), 0.1)])
+    body, force = plant.push_force(0.05)
+    assert plant.model.body(body).name == "base_link" and force[0] == 30.0
+    with pytest.raises(ConfigError, match="push body .hips. is not in the model"):
+        plant.add_pushes([Push(0.0, (1.0, 0.0, 0.0), 0.1, body="hips")])
