@@ -79,6 +79,18 @@ def _hinges(model, data, bodies: list[int]) -> list[tuple[str, np.ndarray]]:
     return out
 
 
+def _joints_without_effort(urdf: Path) -> list[str]:
+    """The URDF's moving joints whose <limit> gives no positive effort."""
+    import xml.etree.ElementTree as ET
+
+    from .description import _urdf_efforts
+
+    efforts = _urdf_efforts(urdf)
+    return [j.get("name", "") for j in ET.parse(urdf).getroot().iter("joint")
+            if j.get("type") in ("revolute", "continuous", "prismatic")
+            and efforts.get(j.get("name", ""), 0.0) <= 0]
+
+
 def _feet(model, data, name: str) -> tuple[int, int]:
     """The two feet: the lowest body, then the lowest on another branch of the tree (a
     shank or an ankle link just above a foot is on the foot's own chain)."""
@@ -88,7 +100,10 @@ def _feet(model, data, name: str) -> tuple[int, int]:
         if len(points):
             lows[b] = float(points[:, 2].min())
     if len(lows) < 2:
-        raise ModelError(f"{name}: no collision geometry to find the feet from")
+        raise ModelError(f"{name}: collision geometry on {len(lows)} link(s) "
+                         f"({', '.join(model.body(b).name for b in lows) or 'none'}): too few "
+                         f"to find the feet from; write the [feet.left_foot] and "
+                         f"[feet.right_foot] tables by hand (docs/robots.md)")
     first = min(lows, key=lambda b: (lows[b], -len(_path_to_root(model, b))))
     chain = set(_path_to_root(model, first))
     others = {b: z for b, z in lows.items()
@@ -213,6 +228,14 @@ def draft_description(urdf: str | Path, cache: Path | None = None) -> str:
               ""]
     lines += ["[damping_Nms]", f"# the paper's d (Sec. V-A) scaled to {mass:.0f} kg",
               f'"*" = {2.0 * mass / 75.0:.2f}', ""]
+    missing = _joints_without_effort(urdf)
+    if missing:
+        from .description import _urdf_efforts
+
+        bound = min([v for v in _urdf_efforts(urdf).values() if v > 0] or [10.0])
+        lines += [f"[torque_limits_Nm]  # the URDF gives these joints no effort limit: the "
+                  f"smallest it gives ({bound:g} N m), review",
+                  *(f'"{name}" = {bound:g}' for name in missing), ""]
     return "\n".join(lines)
 
 

@@ -5,8 +5,8 @@ URDF as published (ROS packages, ``example-robot-data``) names its meshes ``pack
 or relative paths in folders, may reuse a base name in two folders (``torso/base_link.STL``,
 ``gripper/base_link.STL``) and often uses COLLADA (``.dae``). :func:`prepare_urdf` writes a
 copy of the URDF into the cache whose every mesh is a uniquely named file in one cache
-folder: resolved with its folders, linked (STL, OBJ) or converted to STL with trimesh
-(COLLADA through pycollada; ``pip install "qpforce[public-robots]"``).
+folder: resolved with its folders, linked (binary STL, OBJ) or converted to a binary STL with
+trimesh (COLLADA through pycollada, text STL; ``pip install "qpforce[public-robots]"``).
 
 qpforce's frames have x forward, y left, z up. A URDF whose root link faces another way
 (iCub's ``root_link``: x backward) is turned with :func:`face_forward`: the root link's own
@@ -131,9 +131,20 @@ def resolve_mesh(filename: str, urdf: Path, fallback_dir: Path | None = None) ->
                      f"description, or ROS_PACKAGE_PATH)")
 
 
+def _ascii_stl(path: Path) -> bool:
+    """An STL in the text format (``solid ...`` then ``facet``), which MuJoCo cannot read."""
+    if path.suffix.lower() != ".stl":
+        return False
+    with open(path, "rb") as f:
+        head = f.read(512)
+    return head.lstrip().startswith(b"solid") and b"facet" in head
+
+
 def _converted(source: Path, folder: Path, name: str) -> Path:
     """``source`` (COLLADA or another format trimesh reads) as an STL in ``folder``."""
     target = folder / f"{name}.stl"
+    if target.is_symlink():  # a link to the source itself, left by an older cache
+        target.unlink()
     if target.is_file():
         return target
     try:
@@ -168,7 +179,7 @@ def prepare_urdf(urdf: Path, cache: Path, fallback_dir: Path | None = None,
         source = resolve_mesh(element.get("filename", ""), urdf, fallback_dir)
         # unique per source file: a base name may repeat in two folders of one package
         name = f"{source.stem}-{hashlib.sha256(str(source).encode()).hexdigest()[:8]}"
-        if source.suffix.lower() in MUJOCO_MESH_SUFFIXES:
+        if source.suffix.lower() in MUJOCO_MESH_SUFFIXES and not _ascii_stl(source):
             target = folder / f"{name}{source.suffix.lower()}"
             if not target.exists():
                 try:
