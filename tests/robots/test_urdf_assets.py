@@ -65,6 +65,35 @@ def test_meshes_keep_their_folders_and_collada_is_converted(package, tmp_path):
     assert sizes == pytest.approx([0.05, 0.08, 0.2], abs=2e-3)
 
 
+def test_a_text_stl_is_converted_to_a_binary_one(package, tmp_path):
+    """MuJoCo reads binary STL only; a text STL (as example-robot-data's simple humanoid's)
+    becomes a binary one of the same geometry."""
+    box = trimesh.creation.box(extents=[0.3, 0.2, 0.1])
+    text = package / "meshes" / "torso" / "base_link.STL"
+    text.write_bytes(box.export(file_type="stl_ascii").encode())
+    assert text.read_bytes().startswith(b"solid")
+    urdf, folder = prepare_urdf(_write_urdf(package), tmp_path / "cache")
+    spec = mujoco.MjSpec.from_file(str(urdf))
+    spec.meshdir = str(folder)
+    model = spec.compile()
+    extents = [np.ptp(model.mesh_vert[model.mesh_vertadr[i]:model.mesh_vertadr[i]
+                                      + model.mesh_vertnum[i]], axis=0)
+               for i in range(model.nmesh)]
+    assert any(np.allclose(sorted(e), [0.1, 0.2, 0.3], atol=1e-6) for e in extents)
+
+
+def test_init_drafts_torque_limits_for_joints_without_effort(tmp_path):
+    from qpforce.robots.init import _joints_without_effort
+
+    urdf = tmp_path / "r.urdf"
+    urdf.write_text("""<robot name="r"><link name="a"/><link name="b"/><link name="c"/>
+      <joint name="j1" type="revolute"><parent link="a"/><child link="b"/>
+        <limit effort="40" lower="-1" upper="1" velocity="1"/></joint>
+      <joint name="finger" type="revolute"><parent link="b"/><child link="c"/>
+        <limit lower="-1" upper="1" velocity="1"/></joint></robot>""")
+    assert _joints_without_effort(urdf) == ["finger"]
+
+
 def test_a_missing_mesh_names_where_it_looked(package, tmp_path):
     urdf = _write_urdf(package)
     urdf.write_text(urdf.read_text().replace("foot.dae", "nofoot.dae"))
