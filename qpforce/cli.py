@@ -193,9 +193,10 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     mus = tuple(None if m.strip() in ("", "model") else float(m)
                 for m in args.mu.split(",")) if args.mu else (None,)
     pushes = tuple(Push.parse(p) for p in args.push) or (None,)
+    gains = args.gains or (robots.get_spec(args.robot).gain_preset if args.robot else "paper")
     grid = Grid(tuple(s.strip() for s in args.scenarios.split(",")),
                 tuple(d.strip() for d in args.distributors.split(",")),
-                tuple(range(args.seeds)), mus, pushes, args.duration, args.gains, args.robot,
+                tuple(range(args.seeds)), mus, pushes, args.duration, gains, args.robot,
                 conditions=args.conditions)
     for name in grid.scenarios:
         scenarios.make_scenario(name)  # fail fast on a typo, before any cell runs
@@ -426,7 +427,9 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--push", action="append", default=[], metavar="T:FX,FY,FZ:DUR",
                    help="push sweep: one grid axis value per --push")
     c.add_argument("--duration", type=float, default=None, help="override every duration [s]")
-    c.add_argument("--gains", default="paper", choices=sorted(GAIN_PRESETS))
+    c.add_argument("--gains", default=None, choices=sorted(GAIN_PRESETS),
+                   help="gain preset (default: the robot's, paper unless its description "
+                        "names another)")
     c.add_argument("--out", default="runs/compare", help="output directory (resumable)")
     c.add_argument("--robot", default=None,
                    help="robot of every cell (default: each scenario's own robot)")

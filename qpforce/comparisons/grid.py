@@ -25,7 +25,7 @@ class Cell:
         seed: 0 is the nominal run; k > 0 perturbs the initial base and joint velocities
             (N(0, 0.02 m/s), N(0, 0.05 rad/s)) and the plant masses (x U(0.97, 1.03)).
         mu: ground friction (plant and controller); None = the model's (1.0).
-        push: an extra push on the pelvis, or None.
+        push: an extra push (on the floating base unless it names a body), or None.
         duration_s: None = the scenario's default.
         gains: gain preset name.
         robot: robot name.
@@ -46,6 +46,8 @@ class Cell:
     def config(self) -> dict:
         d = asdict(self)
         d["push"] = None if self.push is None else asdict(self.push)
+        if d["push"] is not None and d["push"]["body"] is None:  # the base: keys as before
+            d["push"]["body"] = "pelvis"
         if self.conditions == "realistic":  # keys of realistic cells as before the field
             del d["conditions"]
         return d

@@ -42,6 +42,12 @@ class TSIDController:
         except ImportError:
             raise ConfigError(
                 "the TSID baseline needs tsid: bash scripts/install_tsid.sh") from None
+        if robot.frame_offsets:
+            names = sorted(robot.model.names[j] for j in robot.frame_offsets)
+            raise ConfigError(
+                f"the TSID baseline takes the torso's and feet's frames as upright and flat "
+                f"at identity; robot {robot.spec.name!r} has frames turned at its zero "
+                f"posture (joints {names}): run it with qpforce's distributors")
         self._tsid, self._pin = tsid, pin
         self.robot = robot
         self.kin = Kinematics(robot)

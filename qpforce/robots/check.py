@@ -3,7 +3,8 @@
 :func:`check_robot` loads the description (its own errors are typed :class:`ModelError`
 naming the key) and reports: the mass; the straight-leg CoM height and a suggested
 ``nominal_com_height_m`` (the knees bent as Model I's at its nominal height, 0.95 rad); the
-joint-limit margins of the standing posture and of the squat's extremes (nominal +-4 cm);
+joint-limit margins of the standing posture and of the squat's extremes (as the squat runs
+them: 1 cm below nominal +-4 cm on Model I, scaled to the robot's legs);
 which axes the torso joints can turn; the sole corners against the foot's own collision
 geometry; soles narrow for the stance (the ``stiff`` gains advised). Each problem names
 the key to change.
@@ -23,7 +24,6 @@ from .posture import _place, standing_configuration
 from .spec import RobotModel
 
 MODEL_I_NOMINAL_KNEE_RAD = 0.95
-SQUAT_AMPLITUDE_M = 0.04
 CORNER_TOLERANCE_M = 0.01
 
 
@@ -142,9 +142,13 @@ def check_robot(robot: RobotModel) -> RobotCheck:
                         torso_axes=robot.torso_axes())
     standing = None
     legs = [j for chain in robot.spec.sagittal_chains.values() for j in chain]
-    for posture, height in (("standing", nominal),
-                            ("squat, lowest", nominal - 0.01 - SQUAT_AMPLITUDE_M),
-                            ("squat, highest", nominal - 0.01 + SQUAT_AMPLITUDE_M)):
+    from ..scenarios.squat import MODEL1_BELOW_NOMINAL_M, MODEL1_SQUAT_AMPLITUDE_M
+    from .scaling import scaled
+
+    mean = nominal - scaled(None, MODEL1_BELOW_NOMINAL_M, robot)  # the squat's, as it runs
+    amplitude = scaled(None, MODEL1_SQUAT_AMPLITUDE_M, robot)
+    for posture, height in (("standing", nominal), ("squat, lowest", mean - amplitude),
+                            ("squat, highest", mean + amplitude)):
         try:
             q = standing_configuration(robot, height)
         except ConfigError:
@@ -184,10 +188,9 @@ def narrow_soles(robot: RobotModel) -> bool:
     the feet's lateral separation: the G1's (6 cm, feet 11.9 cm off the centre line) and
     iCub's (5 cm, 6.8 cm), on which the reach fell with the paper's gains; Model I's sole is
     10 cm wide, 5.5 cm off the centre line."""
-    from .scaling import feet_half_separation_m
+    from .scaling import feet_half_separation_m, sole_y_m
 
     data = robot.model.createData()
     pin.framesForwardKinematics(robot.model, data, pin.neutral(robot.model))
-    widths = [np.ptp([data.oMf[robot.frame_id(s)].translation[1]
-                      for s in robot.spec.contact_groups[g]]) for g in robot.foot_groups]
+    widths = [np.ptp(sole_y_m(robot, data, g)) for g in robot.foot_groups]
     return min(widths) < feet_half_separation_m(robot)

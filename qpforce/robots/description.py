@@ -220,7 +220,8 @@ def _check_types(desc: dict, desc_file: Path) -> None:
             fail(key, "a non-empty string")
     from ..control.gains import GAIN_PRESETS
 
-    if "gains" in desc and desc["gains"] not in GAIN_PRESETS:
+    if "gains" in desc and (not isinstance(desc["gains"], str)
+                            or desc["gains"] not in GAIN_PRESETS):
         fail("gains", f"a gain preset, one of {sorted(GAIN_PRESETS)}")
     joints = desc["torso_joints"]
     if not isinstance(joints, list) or not all(isinstance(j, str) and j for j in joints):
@@ -335,8 +336,11 @@ def build_plant_mjcf(model: Path, desc: dict, faces: list[ContactFace],
         meshdir = Path(desc.get("meshdir", model.parent.parent / "meshes"))
         if not meshdir.is_absolute():
             meshdir = (desc_file.parent / meshdir).resolve()
-        urdf, meshdir = prepare_urdf(model, _cache_dir(), meshdir,
-                                     forward_axis=str(desc.get("forward_axis", "+x")))
+        try:
+            urdf, meshdir = prepare_urdf(model, _cache_dir(), meshdir,
+                                         forward_axis=str(desc.get("forward_axis", "+x")))
+        except ModelError as exc:
+            raise ModelError(f"{desc_file}: {exc}") from None
         spec = mujoco.MjSpec.from_file(str(urdf))
         spec.compiler.fusestatic = False  # keep the base body (URDF imports fuse it away)
         spec.meshdir = str(meshdir)

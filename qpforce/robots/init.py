@@ -2,15 +2,15 @@
 
 At the URDF's zero posture: the base is the root link; the feet are the lowest body (the
 lowest collision geometry) and the lowest on another branch of the tree; forward is where a
-knee's flexion does not swing its foot (the leg hinge with the most one-sided range; a
-root link facing another way than +x gets ``forward_axis`` and the rest is read from the
-turned model); left is the foot at +y; each sole's corners are the corners of that body's
-geometry within 5 mm of its bottom, 5 mm inside; each leg's sagittal joints are the hinges
-between the pelvis (the deepest body both legs hang from) and the foot whose axes lie along
-the world y axis (hip pitch, knee, ankle pitch, in that order); the torso is the first body
-above the pelvis where the chain that is not a leg branches (arms, head), its joints the
-hinges on the way. The nominal CoM height is the one with the knees bent 0.95 rad, as
-Model I's.
+knee's flexion does not swing its foot (the knee: the middle one of the leg's hinges along
+the line between the feet, its range one-sided; a root link facing another way than +x gets
+``forward_axis`` and the rest is read from the turned model); left is the foot at +y; each
+sole's corners are the corners of that body's geometry within 5 mm of its bottom, 5 mm
+inside; each leg's sagittal joints are the hinges between the pelvis (the deepest body both
+legs hang from) and the foot whose axes lie along the world y axis (hip pitch, knee, ankle
+pitch, in that order); the torso is the first body above the pelvis where the chain that is
+not a leg branches (arms, head), its joints the hinges on the way. The nominal CoM height
+is the one with the knees bent 0.95 rad, as Model I's.
 """
 
 from __future__ import annotations
@@ -129,28 +129,26 @@ def _pelvis(model, feet: tuple[int, int]) -> int:
     return common[-1]
 
 
-def forward_axis_of(model, data, feet: tuple[int, int], pelvis: int) -> str:
-    """The root frame's axis that points forward ("+x", "-x", "+y", "-y"), from a knee:
-    the hinge of a leg along the lateral axis (the line between the feet) whose range is
-    the most one-sided; its flexion swings the foot backward. "+x" when no leg hinge has a
-    one-sided range (the draft then says so)."""
+def forward_axis_of(model, data, feet: tuple[int, int], pelvis: int) -> str | None:
+    """The root frame's axis that points forward ("+x", "-x", "+y", "-y"), from the knee:
+    of the leg's hinges along the lateral axis (the line between the feet), hip pitch, knee
+    and ankle pitch in that order, the second to last; its range is one-sided (flexion), and
+    flexion swings the foot backward. None when that hinge has no range at least 0.2 rad
+    more one side than the other (the draft then says forward was not found)."""
     lateral = data.xpos[feet[0]] - data.xpos[feet[1]]
     lateral[2] = 0.0
     lateral /= np.linalg.norm(lateral)
     path = _path_to_root(model, feet[0])
-    best, knee = 0.2, None  # a range at least 0.2 rad more one side than the other
-    for b in path[path.index(pelvis) + 1:]:
-        for j in range(model.body_jntadr[b], model.body_jntadr[b] + model.body_jntnum[b]):
-            if model.jnt_type[j] != mujoco.mjtJoint.mjJNT_HINGE or not model.jnt_limited[j]:
-                continue
-            if abs(float(data.xaxis[j] @ lateral)) < 0.9:
-                continue
-            lo, hi = model.jnt_range[j]
-            if abs(abs(hi) - abs(lo)) > best:
-                best, knee = abs(abs(hi) - abs(lo)), j
-    if knee is None:
-        return "+x"
+    hinges = [j for b in path[path.index(pelvis) + 1:]
+              for j in range(model.body_jntadr[b], model.body_jntadr[b] + model.body_jntnum[b])
+              if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE
+              and abs(float(data.xaxis[j] @ lateral)) > 0.9]
+    if len(hinges) < 2:
+        return None
+    knee = hinges[-2]
     lo, hi = model.jnt_range[knee]
+    if not model.jnt_limited[knee] or abs(abs(hi) - abs(lo)) < 0.2:
+        return None
     flexion = 1.0 if abs(hi) > abs(lo) else -1.0
     shank = data.xpos[feet[0]] - data.xanchor[knee]
     backward = flexion * np.cross(data.xaxis[knee], shank)
@@ -174,7 +172,8 @@ def draft_description(urdf: str | Path, cache: Path | None = None) -> str:
         raise ModelError(f"{urdf.name}: expected one root link, found {len(roots)}")
     base = roots[0]
     feet_pair = _feet(model, data, urdf.name)
-    forward = forward_axis_of(model, data, feet_pair, _pelvis(model, feet_pair))
+    found = forward_axis_of(model, data, feet_pair, _pelvis(model, feet_pair))
+    forward = found or "+x"
     if forward != "+x":  # turned to face +x: the frames below are then qpforce's
         model, data = _compiled(urdf, cache, forward)
         feet_pair = _feet(model, data, urdf.name)
@@ -218,6 +217,9 @@ def draft_description(urdf: str | Path, cache: Path | None = None) -> str:
     if forward != "+x":
         lines.append(f'forward_axis = "{forward}"  # the root link\'s axis that points '
                      f"forward (from the knees' flexion)")
+    elif found is None:
+        lines.append('# forward_axis = "+x"  # not found: the knees\' ranges are symmetric; '
+                     "check which way the robot faces")
     lines.append("")
     for group, (body, corners, chain) in feet.items():
         rows = ", ".join("[" + ", ".join(f"{v:.4f}" for v in c) + "]" for c in corners)

@@ -12,7 +12,12 @@ from __future__ import annotations
 
 from functools import lru_cache
 
+import numpy as np
+
 from .spec import RobotModel
+
+MODEL1_NOMINAL_COM_HEIGHT_M = 0.80
+"""Model I's nominal standing CoM height, the paper's walking height [m]."""
 
 
 @lru_cache(maxsize=1)
@@ -34,19 +39,33 @@ def feet_half_separation_m(robot: RobotModel) -> float:
     return 0.5 * (max(ys) - min(ys))
 
 
+def _ratio(value: float, reference: float) -> float:
+    """value / reference, exactly 1.0 within 1e-9 of it (Model II's 75 kg summed in another
+    order is 0.9999999999999997 of Model I's: the same robot for every size)."""
+    ratio = value / reference
+    return 1.0 if abs(ratio - 1.0) < 1e-9 else ratio
+
+
 def geometry_scale(robot: RobotModel) -> float:
-    """The robot's leg length over Model I's (exactly 1.0 for Model I)."""
-    return robot.leg_length_m / _model1()[0]
+    """The robot's leg length over Model I's (exactly 1.0 for Model I and Model II)."""
+    return _ratio(robot.leg_length_m, _model1()[0])
 
 
 def mass_scale(robot: RobotModel) -> float:
-    """The robot's mass over Model I's 75 kg (exactly 1.0 for Model I)."""
-    return robot.mass_kg / _model1()[1]
+    """The robot's mass over Model I's 75 kg (exactly 1.0 for Model I and Model II)."""
+    return _ratio(robot.mass_kg, _model1()[1])
 
 
 def stance_scale(robot: RobotModel) -> float:
     """The feet's lateral half separation over Model I's (exactly 1.0 for Model I)."""
-    return feet_half_separation_m(robot) / _model1()[2]
+    return _ratio(feet_half_separation_m(robot), _model1()[2])
+
+
+def sole_y_m(robot: RobotModel, data, group: str) -> np.ndarray:
+    """The lateral coordinates (k,) [m] of a contact group's corners in a pinocchio ``data``
+    whose frame placements are up to date."""
+    return np.array([data.oMf[robot.frame_id(s)].translation[1]
+                     for s in robot.spec.contact_groups[group]])
 
 
 def scaled(value_m: float | None, model1_value_m: float, robot: RobotModel) -> float:

@@ -132,19 +132,24 @@ def resolve_mesh(filename: str, urdf: Path, fallback_dir: Path | None = None) ->
 
 
 def _ascii_stl(path: Path) -> bool:
-    """An STL in the text format (``solid ...`` then ``facet``), which MuJoCo cannot read."""
+    """An STL in the text format, which MuJoCo cannot read: a binary STL's size is exactly
+    84 + 50 n bytes for the n triangles its header counts."""
     if path.suffix.lower() != ".stl":
         return False
+    size = path.stat().st_size
+    if size < 84:
+        return True
     with open(path, "rb") as f:
-        head = f.read(512)
-    return head.lstrip().startswith(b"solid") and b"facet" in head
+        f.seek(80)
+        count = int.from_bytes(f.read(4), "little")
+    return size != 84 + 50 * count
 
 
 def _converted(source: Path, folder: Path, name: str) -> Path:
     """``source`` (COLLADA or another format trimesh reads) as an STL in ``folder``."""
     target = folder / f"{name}.stl"
-    if target.is_symlink():  # a link to the source itself, left by an older cache
-        target.unlink()
+    if target.is_symlink() or (target.is_file() and _ascii_stl(target)):
+        target.unlink()  # the source itself, linked or copied by an older cache
     if target.is_file():
         return target
     try:

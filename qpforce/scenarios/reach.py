@@ -18,11 +18,13 @@ import pinocchio as pin
 from ..control.balance import BOTH_FEET, BalanceReference, ControllerConfig
 from ..control.floating import FloatingPointTarget
 from ..control.gains import PDGains
+from ..errors import ConfigError
 from ..robots.posture import standing_configuration
-from ..robots.scaling import scaled
+from ..robots.scaling import scaled, sole_y_m
 from ..robots.spec import RobotModel
 from .base import Scenario, ramped_sine, smoothstep, validate_config
 
+MODEL1_DOUBLE_SUPPORT_FRACTION = 0.7
 MODEL1_LIFT_HEIGHT_M = 0.06
 MODEL1_AMPLITUDE_M = (0.10, 0.05, 0.03)
 
@@ -39,11 +41,13 @@ class ReachConfig:
         double_support_fraction: in double support the CoM goes only this fraction of the
             way to the stance sole centre (0.7: 3.9 cm of 5.5), where the closed form still
             loads every corner (its admissible ZMP region is the inner half of each sole);
-            the rest of the way is made in single support, over ``shift_s`` again. On a
-            robot whose soles are narrow for its stance (G1, iCub) that point would lie at
-            or past the stance sole's inner edge; it is then moved in to
-            ``double_support_min_depth`` of the sole's width inside that edge.
-        double_support_min_depth: see above (0.25: the middle of the sole's inner half).
+            the rest of the way is made in single support, over ``shift_s`` again. None:
+            0.7, but on a robot whose soles are narrow for its stance (G1, iCub) that point
+            would lie at or past the stance sole's inner edge; it is then moved in to
+            ``double_support_min_depth`` of the sole's width inside that edge. A fraction
+            given is used as it is.
+        double_support_min_depth: see above, in [0, 0.5] (0.25: the middle of the sole's
+            inner half).
         hold_s: wait this long after the shift before switching to single support, so the
             soft horizontal CoM loop (omega_n = 1.15 rad/s) has arrived (docs/design.md,
             support switches) [s].
@@ -67,7 +71,7 @@ class ReachConfig:
     com_height_m: float | None = None
     shift_start_s: float = 0.3
     shift_s: float = 2.0
-    double_support_fraction: float = 0.7
+    double_support_fraction: float | None = None
     double_support_min_depth: float = 0.25
     hold_s: float = 1.0
     lift_s: float = 1.0
@@ -81,6 +85,10 @@ class ReachConfig:
 
     def __post_init__(self) -> None:
         validate_config(self)
+        if not 0.0 <= self.double_support_min_depth <= 0.5:
+            raise ConfigError(f"ReachConfig.double_support_min_depth must be in [0, 0.5] (a "
+                              f"fraction of the sole's width inside its inner edge; 0.5 is "
+                              f"the sole's centre), got {self.double_support_min_depth!r}")
 
 
 class ReachScenario(Scenario):
@@ -93,7 +101,10 @@ class ReachScenario(Scenario):
         self.config = ReachConfig(**config)
         self.lift_height_m = MODEL1_LIFT_HEIGHT_M
         self.amplitude_m = MODEL1_AMPLITUDE_M
-        self._double_support_fraction = self.config.double_support_fraction
+        self.com_height_m = self.config.com_height_m
+        self._double_support_fraction = MODEL1_DOUBLE_SUPPORT_FRACTION \
+            if self.config.double_support_fraction is None \
+            else self.config.double_support_fraction
         self.default_duration_s = self.config.duration_s
         self._stance_centre: np.ndarray | None = None
         self._swing_start: np.ndarray | None = None
@@ -113,6 +124,7 @@ class ReachScenario(Scenario):
     def initial_state(self, robot: RobotModel) -> tuple[np.ndarray, np.ndarray]:
         height = robot.spec.nominal_com_height_m if self.config.com_height_m is None \
             else self.config.com_height_m
+        self.com_height_m = height
         q = standing_configuration(robot, height)
         data = robot.model.createData()
         pin.framesForwardKinematics(robot.model, data, q)
@@ -125,21 +137,22 @@ class ReachScenario(Scenario):
         self.amplitude_m = tuple(c.amplitude_m) if c.amplitude_m is not None else tuple(
             scaled(None, a, robot) for a in MODEL1_AMPLITUDE_M)
         # the CoM's double-support goal: the fraction of the way, but inside the stance sole
-        sole_y = np.array([data.oMf[robot.frame_id(s)].translation[1]
-                           for s in robot.spec.contact_groups[c.stance]])
-        inner = sole_y.min() if self._outward < 0 else sole_y.max()  # the edge facing the swing
-        deepest = inner - self._outward * c.double_support_min_depth * np.ptp(sole_y)
-        start_y, goal_y = self._com0[1], self._stance_centre[1]
-        mid_y = start_y + c.double_support_fraction * (goal_y - start_y)
-        if self._outward * (mid_y - deepest) > 0:  # short of that depth into the sole
-            self._double_support_fraction = (deepest - start_y) / (goal_y - start_y)
-        else:
-            self._double_support_fraction = c.double_support_fraction
+        self._double_support_fraction = MODEL1_DOUBLE_SUPPORT_FRACTION \
+            if c.double_support_fraction is None else c.double_support_fraction
+        if c.double_support_fraction is None:
+            sole_y = sole_y_m(robot, data, c.stance)
+            inner = sole_y.min() if self._outward < 0 else sole_y.max()  # facing the swing
+            deepest = inner - self._outward * c.double_support_min_depth * np.ptp(sole_y)
+            start_y, goal_y = self._com0[1], self._stance_centre[1]
+            mid_y = start_y + self._double_support_fraction * (goal_y - start_y)
+            if self._outward * (mid_y - deepest) > 0:  # short of that depth into the sole
+                self._double_support_fraction = (deepest - start_y) / (goal_y - start_y)
         return q, np.zeros(robot.nv)
 
     def describe(self) -> dict:
         """The settings, the robot-scaled ones as used (after :meth:`initial_state`)."""
         return {**super().describe(), "lift_height_m": self.lift_height_m,
+                "com_height_m": self.com_height_m,
                 "amplitude_m": list(self.amplitude_m),
                 "double_support_fraction": self._double_support_fraction}
 

@@ -14,11 +14,10 @@ import numpy as np
 from ..control.attitude import rotation_rpy
 from ..control.balance import BOTH_FEET, BalanceReference, ControllerConfig
 from ..robots.posture import standing_configuration
-from ..robots.scaling import scaled
+from ..robots.scaling import MODEL1_NOMINAL_COM_HEIGHT_M, scaled
 from ..robots.spec import RobotModel
 from .base import Scenario, ramped_sine, validate_config
 
-MODEL1_NOMINAL_COM_HEIGHT_M = 0.80
 MODEL1_BELOW_NOMINAL_M = 0.01
 """The squat's mean CoM height below the nominal standing height, on Model I [m]."""
 MODEL1_SQUAT_AMPLITUDE_M = 0.04
@@ -87,7 +86,8 @@ class SquatScenario(Scenario):
 
     def describe(self) -> dict:
         """The settings, the robot-scaled ones as used (after :meth:`initial_state`)."""
-        return {**super().describe(), "squat_amplitude_m": self.squat_amplitude_m}
+        return {**super().describe(), "squat_amplitude_m": self.squat_amplitude_m,
+                "com_height_m": self.com_height_m}
 
     def reference(self, time_s: float) -> BalanceReference:
         c = self.config

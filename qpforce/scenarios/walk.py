@@ -17,12 +17,11 @@ from ..control.balance import BalanceController, BalanceReference, ControllerCon
 from ..control.gains import PDGains
 from ..control.swc import SWCConfig, SymmetricWalkingController
 from ..robots.posture import standing_configuration
-from ..robots.scaling import mass_scale, scaled, stance_scale
+from ..robots.scaling import MODEL1_NOMINAL_COM_HEIGHT_M, mass_scale, scaled, stance_scale
 from ..robots.spec import RobotModel
 from ..sim.plant import Push
 from .base import Scenario, validate_config
 
-MODEL1_COM_HEIGHT_M = 0.80
 MODEL1_START_PUSH_N = 375.0
 SWC_LENGTHS = ("stride_m", "clearance_m", "touchdown_height_m", "max_stride_m")
 """The SWC settings that are lengths, scaled with the legs when the SWC config is unset."""
@@ -85,7 +84,7 @@ class WalkScenario(Scenario):
         self.config = WalkConfig(**config)
         self.default_duration_s = self.config.duration_s
         self.swc = self.config.swc or SWCConfig()
-        self.com_height_m = MODEL1_COM_HEIGHT_M if self.config.com_height_m is None \
+        self.com_height_m = MODEL1_NOMINAL_COM_HEIGHT_M if self.config.com_height_m is None \
             else self.config.com_height_m
         self.start_push_N = MODEL1_START_PUSH_N if self.config.start_push_N is None \
             else self.config.start_push_N
