@@ -14,8 +14,8 @@ import json
 import math
 import sys
 
-TIMING_KEYS = ("solve_time_us", "tick_time_us", "real_time_factor", "wall_time_s",
-               "versions", "machine", "created")
+TIMING_KEYS = ("solve_time_us", "tick_time_us", "kinematics_time_us", "real_time_factor",
+               "wall_time_s", "versions", "machine", "created")
 
 RUNS = [  # (name, scenario, distributor, robot, duration_s, quick_duration_s, kwargs)
     ("squat_pinv", "squat", "pinv", "model1", 10.0, 3.0, {}),
@@ -24,6 +24,8 @@ RUNS = [  # (name, scenario, distributor, robot, duration_s, quick_duration_s, k
     ("squat_socp-cone", "squat", "socp-cone", "model1", 10.0, 3.0, {}),
     ("reach_pinv", "reach", "pinv", "model1", 15.0, 6.0, {}),
     ("driven-walk_pinv", "driven-walk", "pinv", "model1", 25.0, 6.0, {}),
+    ("driven-walk_qp-unilateral_daqp", "driven-walk", "qp-unilateral/daqp", "model1", 25.0,
+     6.0, {}),
     ("driven-walk_paper_pinv", "driven-walk", "pinv", "model1", 25.0, 6.0,
      {"conditions": "paper"}),
     ("speed-walk_pinv", "speed-walk", "pinv", "model1", 12.0, 5.0, {}),

@@ -56,6 +56,10 @@ def test_bench_json(tmp_path, capsys):
     # the controller tick and MuJoCo's step, a distribute call contains its solver call
     ratios = result["ratios"]
     assert ratios["tick_over_kinematics"] > 1.0
+    # the tick's own kinematics update is part of the tick
+    assert ratios["tick_over_kinematics_in_tick"] > 1.0
+    loop = result["closed_loop"][0]
+    assert 0 < loop["kinematics_us"]["median"] < loop["tick_us"]["median"]
     assert ratios["loop_over_tick"] > 1.0 and ratios["loop_over_tick_plus_step"] > 0.5
     assert ratios["mujoco_step_us"] > 0.0
     assert set(ratios["distributors"]) == {"pinv", "qp-pyramid/daqp"}

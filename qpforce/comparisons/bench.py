@@ -179,24 +179,49 @@ def mujoco_step_us(robot: str = "model1", ticks: int = 2000) -> dict:
     return timing_stats(times)
 
 
+def kinematics_alone_us(robot: str = "model1", iterations: int = 2000) -> dict:
+    """pinocchio's kinematics update (:class:`~qpforce.control.kinematics.Kinematics`) alone,
+    in a tight loop at the squat's initial state [us]."""
+    model = robots.load(robot)
+    plant = MujocoPlant(model)
+    q0, v0 = make_scenario("squat").initial_state(model)
+    plant.reset(q0, v0)
+    state = plant.state()
+    ctrl = BalanceController(model, solvers.make("pinv"))
+    times = np.empty(iterations)
+    for i in range(iterations):
+        t0 = time.perf_counter_ns()
+        ctrl.kin.update(state.q, state.v)
+        times[i] = (time.perf_counter_ns() - t0) / 1e3
+    return timing_stats(times)
+
+
 def loop_ratios(result: dict, robot: str = "model1") -> dict:
     """The closed loop's overheads as ratios of medians measured in this run (comparable
-    across machines): ``tick_over_kinematics`` (the pinv tick / pinocchio's kinematics
-    alone), ``loop_over_tick`` (wall time per simulated tick / the tick),
-    ``loop_over_tick_plus_step`` (the same over tick + MuJoCo's step), ``mujoco_step_us``,
-    and per distributor ``in_loop_over_bench`` (its solve in the loop / on the recorded
-    problems) and, for the fast paths, ``call_over_solver`` (the whole distribute call / the
-    solver call alone); with TSID installed, ``tsid_over_qpforce`` per scenario (TSID's tick
-    / pinv's, same plant and references)."""
+    across machines). Each closed-loop run is bracketed by measurements of pinocchio's
+    kinematics alone and of MuJoCo's step alone, so that a machine whose speed drifts
+    (shared hosts do, by up to 2x within seconds) compares figures taken together:
+
+    - ``tick_over_kinematics``: the pinv tick / pinocchio's kinematics alone (tight loop,
+      measured just before and after the run);
+    - ``tick_over_kinematics_in_tick``: the pinv tick / the same tick's own kinematics update
+      (``kinematics_time_us``: the same work under the loop's cache conditions);
+    - ``loop_over_tick``: wall time per simulated tick / the tick; ``loop_over_tick_plus_step``:
+      the same over tick + MuJoCo's step; ``mujoco_step_us``;
+    - per distributor ``in_loop_over_bench`` (its solve in the loop / on the recorded
+      problems) and, for the fast paths, ``call_over_solver`` (the whole distribute call / the
+      solver call alone);
+    - with TSID installed, ``tsid_over_qpforce`` per scenario (TSID's tick / pinv's, same
+      plant and references, runs alternating)."""
     loops = {r["name"]: r for r in result["closed_loop"]}
-    kinematics = loops["kinematics only"]["tick_us"]["median"]
-    step = mujoco_step_us(robot)
-    ratios: dict = {"mujoco_step_us": step["median"], "distributors": {}}
     reference = loops.get("pinv") or next(r for r in result["closed_loop"] if "loop_us" in r)
     tick = reference["tick_us"]["median"]
-    ratios["tick_over_kinematics"] = tick / kinematics
+    step = reference["mujoco_step_alone_us"]
+    ratios: dict = {"mujoco_step_us": step, "distributors": {}}
+    ratios["tick_over_kinematics"] = tick / reference["kinematics_alone_us"]
+    ratios["tick_over_kinematics_in_tick"] = tick / reference["kinematics_us"]["median"]
     ratios["loop_over_tick"] = reference["loop_us"] / tick
-    ratios["loop_over_tick_plus_step"] = reference["loop_us"] / (tick + step["median"])
+    ratios["loop_over_tick_plus_step"] = reference["loop_us"] / (tick + step)
     for row in result["distributors"]:
         entry = {}
         loop = loops.get(row["name"])
@@ -211,8 +236,10 @@ def loop_ratios(result: dict, robot: str = "model1") -> dict:
     return ratios
 
 
-def tsid_ratios(robot: str = "model1", duration_s: float = 3.0) -> dict | None:
-    """TSID's tick over pinv's in the squat and the reach (None without TSID)."""
+def tsid_ratios(robot: str = "model1", duration_s: float = 3.0, rounds: int = 2
+                ) -> dict | None:
+    """TSID's tick over pinv's in the squat and the reach (None without TSID): the two
+    alternate ``rounds`` times and the medians of all their ticks are compared."""
     from .tsid_baseline import simulate_tsid, tsid_available
 
     if not tsid_available():
@@ -220,36 +247,37 @@ def tsid_ratios(robot: str = "model1", duration_s: float = 3.0) -> dict | None:
     model = robots.load(robot)
     out = {}
     for name in ("squat", "reach"):
-        ours = simulate(model, make_scenario(name), solvers.make("pinv"), duration_s)
-        theirs = simulate_tsid(model, make_scenario(name), duration_s, [])
-        out[name] = float(np.median(theirs["tick_time_us"]) / np.median(ours["tick_time_us"]))
+        ours, theirs = [], []
+        for _ in range(rounds):
+            ours.append(simulate(model, make_scenario(name), solvers.make("pinv"),
+                                 duration_s)["tick_time_us"])
+            theirs.append(simulate_tsid(model, make_scenario(name), duration_s, [])
+                          ["tick_time_us"])
+        out[name] = float(np.median(np.concatenate(theirs)) / np.median(np.concatenate(ours)))
     return out
 
 
 def closed_loop_timing(distributors: list[str], robot: str = "model1",
                        duration_s: float = 3.0) -> list[dict]:
-    """Per distributor in the squat loop: the controller tick, the solve inside it, the wall
-    time per simulated tick (``loop_us``: controller, MuJoCo and logging) and the real-time
-    factor; then pinocchio's kinematics alone."""
+    """Per distributor in the squat loop: the controller tick, its kinematics update, the
+    solve inside it, the wall time per simulated tick (``loop_us``: controller, MuJoCo and
+    logging) and the real-time factor, with pinocchio's kinematics alone and MuJoCo's step
+    alone measured just before and after the run (their means)."""
     model = robots.load(robot)
     out = []
     for name in distributors:
+        before_kin, before_step = kinematics_alone_us(robot), mujoco_step_us(robot)
         log = simulate(model, make_scenario("squat"), solvers.make(name), duration_s)
+        after_kin, after_step = kinematics_alone_us(robot), mujoco_step_us(robot)
+        kin = 0.5 * (before_kin["median"] + after_kin["median"])
         out.append({"name": name, "tick_us": timing_stats(log["tick_time_us"]),
+                    "kinematics_us": timing_stats(log["kinematics_time_us"]),
                     "solve_us": timing_stats(log["solve_time_us"]),
                     "loop_us": log.wall_time_s / log.n * 1e6,
-                    "real_time_factor": duration_s / log.wall_time_s})
-    plant = MujocoPlant(model)
-    q0, v0 = make_scenario("squat").initial_state(model)
-    plant.reset(q0, v0)
-    state = plant.state()
-    ctrl = BalanceController(model, solvers.make("pinv"))
-    times = np.empty(2000)
-    for i in range(len(times)):
-        t0 = time.perf_counter_ns()
-        ctrl.kin.update(state.q, state.v)
-        times[i] = (time.perf_counter_ns() - t0) / 1e3
-    out.append({"name": "kinematics only", "tick_us": timing_stats(times)})
+                    "real_time_factor": duration_s / log.wall_time_s,
+                    "kinematics_alone_us": kin,
+                    "mujoco_step_alone_us": 0.5 * (before_step["median"]
+                                                   + after_step["median"])})
     return out
 
 
@@ -272,10 +300,13 @@ def format_table(result: dict) -> str:
     for r in result.get("closed_loop", []):
         rtf = f"  RTF {r['real_time_factor']:.2f}" if "real_time_factor" in r else ""
         lines.append(f"closed loop {r['name']}: tick median {r['tick_us']['median']:.1f} us, "
-                     f"p99 {r['tick_us']['p99']:.1f} us{rtf}")
+                     f"p99 {r['tick_us']['p99']:.1f} us (kinematics in the tick "
+                     f"{r['kinematics_us']['median']:.1f}, alone {r['kinematics_alone_us']:.1f}; "
+                     f"loop {r['loop_us']:.1f} us per tick){rtf}")
     ratios = result.get("ratios")
     if ratios:
-        lines.append(f"ratios: tick / kinematics {ratios['tick_over_kinematics']:.2f}, "
+        lines.append(f"ratios: tick / kinematics {ratios['tick_over_kinematics']:.2f} "
+                     f"(/ the tick's own {ratios['tick_over_kinematics_in_tick']:.2f}), "
                      f"loop / tick {ratios['loop_over_tick']:.2f}, loop / (tick + MuJoCo step "
                      f"{ratios['mujoco_step_us']:.1f} us) {ratios['loop_over_tick_plus_step']:.2f}")
         for name, entry in ratios["distributors"].items():

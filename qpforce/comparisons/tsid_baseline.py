@@ -175,7 +175,8 @@ class TSIDController:
         forces, active = self._contact_forces(solution)
         self.output = ControlOutput(tau, np.full(3, np.nan), np.full(3, np.nan),
                                     np.full(2, np.nan), False, forces, active, status,
-                                    solve_time, time.perf_counter() - start)
+                                    solve_time, time.perf_counter() - start,
+                                    self.kin.update_time_s)
         return tau
 
     def _contact_forces(self, solution) -> tuple[np.ndarray, np.ndarray]:

@@ -28,7 +28,7 @@ from ..solvers.interface import Distributor
 from ..solvers.kernels import warm_up as warm_up_kernels
 from ..solvers.problem import ContactProblem, Distribution, DistributionStatus
 from ..solvers.support import SupportPolygon, SupportPolygonCache
-from .attitude import attitude_pd_moment
+from .attitude import orientation_error
 from .fallback import FailureFallback
 from .floating import FloatingPointTarget, FloatingTerms, floating_terms
 from .gaf import GRAVITY_MPS2, com_pd_force, desired_contact_force
@@ -168,16 +168,28 @@ LATENCY_CROSSOVER_RAD = 0.5
 below this (the phase the delay costs at crossover) [rad]."""
 
 
+def _constant(value: np.ndarray) -> np.ndarray:
+    value.flags.writeable = False
+    return value
+
+
+_ZERO3 = _constant(np.zeros(3))
+_EYE3 = _constant(np.eye(3))
+
+
 @dataclass
 class BalanceReference:
-    """References at one instant, world frame (positions m, velocities m/s, angles rad)."""
+    """References at one instant, world frame (positions m, velocities m/s, angles rad).
+
+    The defaults are shared read-only arrays (zero, identity): a reference is built every
+    tick, so they are not allocated anew; give an array of your own to modify it in place."""
 
     com_position: np.ndarray
-    com_velocity: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    com_acceleration: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    torso_rotation: np.ndarray = field(default_factory=lambda: np.eye(3))
-    torso_angular_velocity: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    base_rotation: np.ndarray = field(default_factory=lambda: np.eye(3))
+    com_velocity: np.ndarray = field(default_factory=lambda: _ZERO3)
+    com_acceleration: np.ndarray = field(default_factory=lambda: _ZERO3)
+    torso_rotation: np.ndarray = field(default_factory=lambda: _EYE3)
+    torso_angular_velocity: np.ndarray = field(default_factory=lambda: _ZERO3)
+    base_rotation: np.ndarray = field(default_factory=lambda: _EYE3)
     support_groups: tuple[str, ...] = BOTH_FEET
     floating_points: tuple[FloatingPointTarget, ...] = ()
     contact_normals: dict[str, tuple[float, float, float]] | None = None
@@ -200,6 +212,8 @@ class ControlOutput:
     status: DistributionStatus
     solve_time_s: float
     tick_time_s: float
+    kinematics_time_s: float = float("nan")
+    """The tick's pinocchio kinematics update (part of ``tick_time_s``) [s]."""
 
 
 class BalanceController:
@@ -261,6 +275,8 @@ class BalanceController:
             self._base_kp[2] = g.heading.kp_vector[2]
             self._base_kd[2] = g.heading.kd_vector[2]
         self._torso_kp, self._torso_kd = g.torso.kp_vector, g.torso.kd_vector
+        # -K_P of the attitude PDs, negated once (the same IEEE values as -kp each tick)
+        self._neg_base_kp, self._neg_torso_kp = -self._base_kp, -self._torso_kp
         self._com_stiffness = self._com_kp.copy() if c.com_pd else np.zeros(3)
         self._com_stiffness.flags.writeable = False  # handed out as is, every tick
         self._torso_v_indices = np.asarray(self.robot.torso_v_indices)
@@ -333,9 +349,10 @@ class BalanceController:
         """Desired moment about the CoM [N m]: base roll/pitch PD (extension) + heading (eq. 19)."""
         if not (self.config.base_attitude or self.config.heading):
             return np.zeros(3)
-        return attitude_pd_moment(self.kin.base_rotation, self.kin.base_angular_velocity,
-                                  reference.base_rotation, np.zeros(3),
-                                  self._base_kp, self._base_kd)
+        # attitude_pd_moment with omega_ref = 0 (omega - 0 is omega exactly)
+        return self._neg_base_kp * orientation_error(
+            self.kin.base_rotation, reference.base_rotation) \
+            - self._base_kd * self.kin.base_angular_velocity
 
     def com_integral_force(self, state: RobotState, reference: BalanceReference) -> np.ndarray:
         """f_I = K_I integral(c_ref - c) dt [N] (``ControllerConfig.com_integral_gain_N_per_ms``),
@@ -354,9 +371,10 @@ class BalanceController:
         tau_a = np.zeros(self.robot.n_joints)
         if not self.config.torso_attitude:
             return tau_a
-        moment = attitude_pd_moment(self.kin.torso_rotation, self.kin.torso_angular_velocity,
-                                    reference.torso_rotation, reference.torso_angular_velocity,
-                                    self._torso_kp, self._torso_kd)
+        # attitude_pd_moment with -K_P negated once
+        moment = self._neg_torso_kp * orientation_error(
+            self.kin.torso_rotation, reference.torso_rotation) - self._torso_kd * (
+            self.kin.torso_angular_velocity - reference.torso_angular_velocity)
         tau_a[self._torso_joint_indices] = moment @ self.kin.torso_angular_jacobian[
             :, self._torso_v_indices]
         return tau_a
@@ -385,7 +403,7 @@ class BalanceController:
             np.clip(tau, -self._torque_limits, self._torque_limits, out=tau)
         self.output = ControlOutput(tau, force, moment, zmp, truncated, forces, active,
                                     distribution.status, distribution.solve_time_s,
-                                    time.perf_counter() - start)
+                                    time.perf_counter() - start, self.kin.update_time_s)
         return tau
 
     def _desired_wrench(self, state: RobotState, reference: BalanceReference
@@ -431,7 +449,7 @@ class BalanceController:
         shared = groups if previous is None else tuple(g for g in groups if g in previous)
         shared = shared or groups
         hull, polygon = self.support_polygon(shared, kin.site_positions[self.active_sites(shared)])
-        ground = float(points[:, 2].sum()) / len(points)
+        ground = float(np.add.reduce(points[:, 2])) / len(points)  # = points[:, 2].sum()
         zmp, force, truncated = truncate_to_support(kin.com, force, moment, polygon, ground)
         if shared != groups:
             hull = SupportPolygon.from_points(points)

@@ -10,6 +10,8 @@ Computes, into preallocated arrays, everything the torque layer and the GAF need
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 import pinocchio as pin
 
@@ -44,9 +46,12 @@ class Kinematics:
         self.torso_rotation = np.eye(3)
         self.torso_angular_velocity = np.zeros(3)
         self.torso_angular_jacobian = np.zeros((3, nv))
+        self.update_time_s = 0.0
+        """Wall time of the last :meth:`update` [s] (what pinocchio costs inside a tick)."""
 
     def update(self, q: np.ndarray, v: np.ndarray) -> None:
         """Forward kinematics, CoM, Jacobians at (q, v) [pinocchio convention]."""
+        start = time.perf_counter()
         model, data = self.model, self.data
         # also the forward kinematics and the joint Jacobians data.J (world frame)
         self.com_jacobian[:] = pin.jacobianCenterOfMass(model, data, q, False)
@@ -65,6 +70,7 @@ class Kinematics:
             model, data, self._torso_joint, _LWA
         )[3:]
         np.dot(self.torso_angular_jacobian, v, out=self.torso_angular_velocity)
+        self.update_time_s = time.perf_counter() - start
 
     def group_frame(self, group: str, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(rotation, angular velocity (world), angular Jacobian (3, nv)) of the body that

@@ -56,16 +56,24 @@ def mujoco_to_pinocchio(
 
     ``out_q``/``out_v`` may be preallocated arrays to fill (no allocation in the loop).
     """
-    q = np.empty(qpos.shape[0]) if out_q is None else out_q
-    v = np.empty(qvel.shape[0]) if out_v is None else out_v
-    q[0:3] = qpos[0:3]
-    q[3:6] = qpos[4:7]
-    q[6] = qpos[3]
-    q[7:] = qpos[7:]
+    order = _QUAT_ORDER.get(qpos.shape[0])
+    if order is None:  # [p, (w, x, y, z), joints] -> [p, (x, y, z, w), joints]
+        order = _QUAT_ORDER[qpos.shape[0]] = np.r_[0:3, 4:7, 3, 7:qpos.shape[0]]
+    if out_q is None:
+        q = qpos[order]
+    else:
+        q = out_q
+        np.take(qpos, order, out=q)
+    v = qvel.copy() if out_v is None else out_v
+    if out_v is not None:
+        v[3:] = qvel[3:]
     rotation = quat_wxyz_to_rotation(qpos[3:7])
     v[0:3] = rotation.T @ qvel[0:3]
-    v[3:] = qvel[3:]
     return q, v
+
+
+_QUAT_ORDER: dict[int, np.ndarray] = {}
+"""Per configuration size, MuJoCo's qpos indices in pinocchio's order."""
 
 
 def pinocchio_to_mujoco(q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

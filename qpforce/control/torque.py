@@ -30,7 +30,7 @@ class TorqueLayer:
         alpha = forces_in_world.shape[0]
         stacked = site_jacobians.reshape(3 * alpha, -1)
         g = self._generalized
-        np.dot(com_jacobian.T, forces_in_world.sum(axis=0), out=g)
+        np.dot(com_jacobian.T, np.add.reduce(forces_in_world, axis=0), out=g)  # = .sum(axis=0)
         g -= stacked.T @ forces_in_world.reshape(-1)
         return g[6:].copy()
 

@@ -75,8 +75,9 @@ _SERIES_SHAPES = {
     "zmp_margin_m": (),
     "torso_rpy": (3,), "torso_ref_rpy": (3,), "torso_error_rad": (), "base_rpy": (3,),
     "force_desired": (3,), "moment_desired": (3,), "normal_force_measured": (),
-    "solve_time_us": (), "tick_time_us": (), "kinetic_energy_J": (), "damping_power_W": (),
-    "push_power_W": (), "com_potential_J": (), "push_force": (3,), "non_foot_contact": (),
+    "solve_time_us": (), "tick_time_us": (), "kinematics_time_us": (), "kinetic_energy_J": (),
+    "damping_power_W": (), "push_power_W": (), "com_potential_J": (), "push_force": (3,),
+    "non_foot_contact": (),
 }
 _SERIES_ORDER = (*_SERIES_SHAPES, "forces_commanded", "site_forces_commanded", "foot_position",
                  "foot_contact", "floating_position", "floating_reference", "floating_force",
@@ -354,7 +355,8 @@ class Recorder:
         n, g, n_sites = n_ticks, len(self.groups), len(robot.site_names)
         raw = ("t", "com", "com_ref", "com_velocity", "com_velocity_ref", "zmp_desired",
                "zmp_truncated", "zmp_measured", "normal_force_measured", "force_desired",
-               "moment_desired", "solve_time_us", "tick_time_us", "kinetic_energy_J",
+               "moment_desired", "solve_time_us", "tick_time_us", "kinematics_time_us",
+               "kinetic_energy_J",
                "push_power_W", "non_foot_contact")
         s = {k: store.array(k, (n, *_SERIES_SHAPES[k])) for k in raw}
         s["site_forces_commanded"] = store.array("site_forces_commanded", (n, n_sites, 3))
@@ -373,6 +375,7 @@ class Recorder:
         self._keys: dict[tuple, int] = {}
         self._active_of_key: list[np.ndarray] = []
         self.site_ids = np.array([plant.model.site(name).id for name in robot.site_names])
+        self._site_xpos = plant.data.site_xpos  # a view of MjData's buffer
         self._group_index = {grp: i for i, grp in enumerate(self.groups)}
         self._pushed = np.zeros(n, dtype=bool)
         for p in plant.pushes:
@@ -396,6 +399,7 @@ class Recorder:
         s["moment_desired"][k] = out.moment_desired_about_com
         s["solve_time_us"][k] = out.solve_time_s * 1e6
         s["tick_time_us"][k] = out.tick_time_s * 1e6
+        s["kinematics_time_us"][k] = out.kinematics_time_s * 1e6
         s["torques"][k] = tau
         rotations = self._rotations[k]
         rotations[0] = kin.torso_rotation
@@ -427,7 +431,7 @@ class Recorder:
             key_id = self._keys[key] = len(self._active_of_key)
             self._active_of_key.append(active.copy())
         self._active_key[k] = key_id
-        np.take(self.plant.data.site_xpos, self.site_ids, axis=0, out=self._site_positions[k])
+        self._site_xpos.take(self.site_ids, axis=0, out=self._site_positions[k])
         s["site_forces_commanded"][k, active] = out.forces_in_world
         if ref.contact_normals:
             robot = self.robot

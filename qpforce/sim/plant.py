@@ -125,6 +125,8 @@ class MujocoPlant:
         self._is_foot_body[self._foot_bodies] = True
         self.groups = list(body_of_group)
         self._group_bodies = np.array([body_of_group[g] for g in self.groups])
+        self._group_body_list = self._group_bodies.tolist()
+        self._foot_body_list = self._foot_bodies.tolist()
         self._geom_body = self.model.geom_bodyid.tolist()
         self._is_foot_geom = self._is_foot_body[self.model.geom_bodyid].tolist()
         self._root_body = int(self.model.body_rootid[self._foot_bodies[0]])
@@ -133,11 +135,31 @@ class MujocoPlant:
         if self.conditions.ground is not None:
             self._use_corner_ground(robot)
         self.data = mujoco.MjData(self.model)
-        self._q = np.empty(self.model.nq)
-        self._v = np.empty(self.model.nv)
+        self._bind_views()
         self._force6 = np.zeros(6)
         self._pushes: list[Push] = []
         self._push_bodies: dict[str, int] = {}
+        # the pushes as (start, end, body id, force): the per-tick look-up without objects
+        self._push_table: list[tuple[float, float, int, np.ndarray]] = []
+        self._xfrc_dirty = False
+        # (step count, ncon, time) of the contact list _touching / _other describe
+        self._contacts_step: tuple | None = None
+        self._steps = 0
+        self._touching: set[int] = set()
+        self._other_contact = False
+        # ctrl = torque / gear in actuator order; the plain copy when that is the identity
+        self._ctrl_identity = bool(np.array_equal(self._ctrl_index, np.arange(self.model.nu))
+                                   and np.all(self._gear == 1.0))
+
+    def _bind_views(self) -> None:
+        """Views of MjData's buffers the loop reads every tick (each attribute access of
+        the bindings builds a new view; the buffers live as long as ``data``)."""
+        d = self.data
+        self._qpos, self._qvel, self._ctrl = d.qpos, d.qvel, d.ctrl
+        self._xfrc, self._cfrc, self._subtree_com = d.xfrc_applied, d.cfrc_ext, d.subtree_com
+        self._site_xpos = d.site_xpos
+        self._bad_qacc = d.warning[mujoco.mjtWarning.mjWARN_BADQACC]
+        self._energy = d.energy
 
     def _build_model(self, robot: RobotModel, mass_scale: float, mu: float | None,
                      scene) -> mujoco.MjModel:
@@ -203,6 +225,8 @@ class MujocoPlant:
         self.data.qpos[:] = qpos
         self.data.qvel[:] = qvel
         mujoco.mj_forward(self.model, self.data)
+        self._steps += 1  # a new contact list
+        self._xfrc_dirty = False  # mj_resetData cleared xfrc_applied
         if self.ground is not None:
             self.ground.reset()
 
@@ -212,15 +236,32 @@ class MujocoPlant:
 
     def state(self) -> RobotState:
         """The measured state (pinocchio convention) with per-foot contact flags."""
-        q, v = mujoco_to_pinocchio(self.data.qpos, self.data.qvel)
-        body = self._geom_body
-        touching = {body[g] for pair in self.data.contact.geom[: self.data.ncon].tolist()
-                    for g in pair}
+        q, v = mujoco_to_pinocchio(self._qpos, self._qvel)
+        touching = self._contacts()[0]
         flags = {g: b in touching for g, b in self._body_of_group.items()}
         if self.ground is not None:
             for g, sl in self._corner_slices.items():
                 flags[g] = bool(self.ground.in_contact[sl].any())
-        return RobotState(q, v, self.time_s, flags)
+        return RobotState(q, v, float(self.data.time), flags)
+
+    def _contacts(self) -> tuple[set[int], bool]:
+        """(the bodies in contact, whether a non-foot body touches the ground) of MuJoCo's
+        contact list, read once per step or reset (the state and the contact sensing share
+        it; a contact list recomputed otherwise, by a direct ``mj_forward`` at another time
+        or with another number of contacts, is read again)."""
+        d = self.data
+        key = (self._steps, d.ncon, d.time)
+        if self._contacts_step != key:
+            pairs = d.contact.geom[: d.ncon].tolist()
+            body, ground, foot_geom = self._geom_body, self._is_ground_geom, self._is_foot_geom
+            self._touching = {body[g] for pair in pairs for g in pair}
+            other = False
+            for g1, g2 in pairs:
+                if ground[g1] or ground[g2]:
+                    other = other or not foot_geom[g2 if ground[g1] else g1]
+            self._other_contact = other
+            self._contacts_step = key
+        return self._touching, self._other_contact
 
     # -- actuation -----------------------------------------------------------------------
     def add_pushes(self, pushes: list[Push]) -> None:
@@ -233,23 +274,33 @@ class MujocoPlant:
                     raise ConfigError(f"push body {p.body!r} is not in the model")
                 self._push_bodies[p.body] = bid
         self._pushes.extend(pushes)
+        self._push_table = [(p.start_s, p.start_s + p.duration_s, self._push_bodies[p.body],
+                             np.asarray(p.force_N, dtype=float)) for p in self._pushes]
 
     def push_force(self, time_s: float) -> tuple[int, np.ndarray]:
         """(body id, force) of the pushes active at ``time_s`` (summed; one body assumed)."""
         total, body = np.zeros(3), -1
-        for p in self._pushes:
-            if p.active(time_s):
-                total += p.force_N
-                body = self._push_bodies[p.body]
+        for start, end, push_body, force in self._push_table:
+            if start <= time_s < end:  # Push.active
+                total += force
+                body = push_body
         return body, total
 
     def step(self, torques_Nm: np.ndarray) -> None:
         """Apply joint torques (robot joint order) and pushes, advance one time step."""
-        self.data.ctrl[:] = torques_Nm[self._ctrl_index] / self._gear
-        self.data.xfrc_applied[:] = 0.0
-        body, force = self.push_force(self.time_s)
-        if body >= 0:
-            self.data.xfrc_applied[body, :3] = force
+        if self._ctrl_identity:
+            self._ctrl[:] = torques_Nm
+        else:
+            self._ctrl[:] = torques_Nm[self._ctrl_index] / self._gear
+        self._steps += 1
+        if self._xfrc_dirty:  # only the pushes write xfrc_applied
+            self._xfrc[:] = 0.0
+            self._xfrc_dirty = False
+        if self._push_table:
+            body, force = self.push_force(float(self.data.time))
+            if body >= 0:
+                self._xfrc[body, :3] = force
+                self._xfrc_dirty = True
         if self.ground is None:
             mujoco.mj_step(self.model, self.data)
             return
@@ -262,7 +313,7 @@ class MujocoPlant:
     def diverged(self) -> bool:
         """True once MuJoCo met a NaN/Inf/huge acceleration; it then resets its state to the
         model's defaults and warns, so what follows is not the run's state."""
-        return self.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0
+        return self._bad_qacc.number > 0
 
     # -- measurements for analysis -------------------------------------------------------
     @property
@@ -287,22 +338,23 @@ class MujocoPlant:
         ``mj_rnePostConstraint``), the state of the last step (what a foot F/T sensor gives);
         on the spring ground, the feet's from the corner forces of the last physics step.
         """
-        m, d = self.model, self.data
-        mujoco.mj_rnePostConstraint(m, d)
-        ground, foot_geom = self._is_ground_geom, self._is_foot_geom
-        other = False
-        for g1, g2 in d.contact.geom[: d.ncon].tolist():
-            if ground[g1] or ground[g2]:
-                other = other or not foot_geom[g2 if ground[g1] else g1]
-        cfrc = d.cfrc_ext
-        np.take(cfrc[:, 3:], self._group_bodies, axis=0, out=group_forces_out)
+        mujoco.mj_rnePostConstraint(self.model, self.data)
+        other = self._contacts()[1]
+        cfrc = self._cfrc
+        for i, b in enumerate(self._group_body_list):
+            group_forces_out[i] = cfrc[b, 3:]
         if self.ground is not None:
             return self._corner_measurements(group_forces_out, other)
-        wrench = cfrc[self._foot_bodies].sum(axis=0)  # (torque, force) about subtree_com
-        fz = float(wrench[5])                         # of the root
+        # (torque, force) about the root's subtree_com, the feet's rows added in order (as
+        # cfrc[feet].sum(axis=0) adds them)
+        feet = self._foot_body_list
+        wrench = cfrc[feet[0]].copy()
+        for b in feet[1:]:
+            wrench += cfrc[b]
+        fz = float(wrench[5])
         if fz <= 1e-6:
             return np.full(2, np.nan), fz, other
-        return zmp_of_wrench(d.subtree_com[self._root_body], wrench[3:], wrench[:3],
+        return zmp_of_wrench(self._subtree_com[self._root_body], wrench[3:], wrench[:3],
                              0.0), fz, other  # the floor is z = 0
 
     def _corner_measurements(self, group_forces: np.ndarray, other: bool
@@ -324,7 +376,7 @@ class MujocoPlant:
 
     def kinetic_energy(self) -> float:
         """K = 1/2 qvel^T M qvel [J] (MuJoCo's own computation, armature included)."""
-        return float(self.data.energy[1])
+        return float(self._energy[1])
 
     def push_power(self, time_s: float) -> float:
         """v . f of the active push at the pushed body's CoM [W]."""

@@ -236,8 +236,8 @@ class ContactProblem:
         one horizontal plane (within ``COPLANAR_TOLERANCE_M``, 2 cm)."""
         if self.contact_frames is not None:
             return False
-        z = self.points_in_world[:, 2]
-        return float(z.max()) - float(z.min()) <= COPLANAR_TOLERANCE_M
+        z = self.points_in_world[:, 2].tolist()
+        return max(z) - min(z) <= COPLANAR_TOLERANCE_M
 
     @lazy_property
     def ground_height_m(self) -> float:
