@@ -67,8 +67,16 @@ def mujoco_to_pinocchio(
     v = qvel.copy() if out_v is None else out_v
     if out_v is not None:
         v[3:] = qvel[3:]
-    rotation = quat_wxyz_to_rotation(qpos[3:7])
-    v[0:3] = rotation.T @ qvel[0:3]
+    # v[0:3] = R^T qvel[0:3] with R = quat_wxyz_to_rotation(qpos[3:7]), in Python floats:
+    # the same products and sums in the same order as numpy's 3 x 3 product
+    w, x, y, z = qpos[3:7].tolist()
+    a, b, c = qvel[0:3].tolist()
+    v[0:3] = [(1 - 2 * (y * y + z * z)) * a + (2 * (x * y + w * z)) * b
+              + (2 * (x * z - w * y)) * c,
+              (2 * (x * y - w * z)) * a + (1 - 2 * (x * x + z * z)) * b
+              + (2 * (y * z + w * x)) * c,
+              (2 * (x * z + w * y)) * a + (2 * (y * z - w * x)) * b
+              + (1 - 2 * (x * x + y * y)) * c]
     return q, v
 
 

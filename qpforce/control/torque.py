@@ -10,6 +10,22 @@ when sum_j f_j = m g (eq. 13): no g(q) is computed. D is the joint-wise damping.
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def clip_in_place(tau: np.ndarray, limits: np.ndarray) -> bool:
+    """tau clipped to [-limits, limits] in place (as ``np.clip``; NaN left as it is);
+    returns whether any entry was beyond its limit."""
+    saturated = False
+    for i in range(tau.shape[0]):
+        if tau[i] > limits[i]:
+            tau[i] = limits[i]
+            saturated = True
+        elif tau[i] < -limits[i]:
+            tau[i] = -limits[i]
+            saturated = True
+    return saturated
 
 
 class TorqueLayer:
@@ -20,6 +36,7 @@ class TorqueLayer:
         self.torque_limits_Nm = np.asarray(torque_limits_Nm, dtype=float)
         self._generalized = np.zeros(nv)
         self.saturated = 0
+        clip_in_place(np.zeros(1), np.ones(1))  # compiled (or loaded) before the first tick
 
     def contact_torques(self, site_jacobians: np.ndarray, com_jacobian: np.ndarray,
                         forces_in_world: np.ndarray) -> np.ndarray:
@@ -43,9 +60,6 @@ class TorqueLayer:
         tau -= self.damping_Nms * joint_velocities
         if tau_a is not None:
             tau += tau_a
-        if clip:
-            limits = self.torque_limits_Nm
-            if (np.abs(tau) > limits).any():
-                self.saturated += 1
-                np.clip(tau, -limits, limits, out=tau)
+        if clip and clip_in_place(tau, self.torque_limits_Nm):
+            self.saturated += 1
         return tau
