@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .attitude import attitude_pd_moment
+from .attitude import orientation_error
 from .gains import PDGains
 
 PAPER_FLOATING_GAINS = PDGains(kp=1000.0, kd=10.0)
@@ -89,7 +89,7 @@ def floating_terms(kin, robot, targets: tuple[FloatingPointTarget, ...], v: np.n
         jacobian = kin.site_jacobians[sl].sum(axis=0) * inv  # (3, nv), of the centroid
         velocity = jacobian @ v
         gains = target.gains or PAPER_FLOATING_GAINS
-        f = (-gains.kp_per_axis * (position - target.position)
+        f = (gains.neg_kp_per_axis * (position - target.position)
              - gains.kd_per_axis * (velocity - target.velocity))
         if target.feedforward_force is not None:
             f = f + target.feedforward_force
@@ -101,8 +101,9 @@ def floating_terms(kin, robot, targets: tuple[FloatingPointTarget, ...], v: np.n
         if target.rotation is not None:
             rotation, omega, ang_jac = kin.group_frame(target.group, v)
             orientation = target.orientation_gains
-            m = attitude_pd_moment(rotation, omega, target.rotation, np.zeros(3),
-                                   orientation.kp_per_axis, orientation.kd_per_axis)
+            # attitude_pd_moment with omega_ref = 0 (omega - 0 is omega exactly)
+            m = orientation.neg_kp_per_axis * orientation_error(rotation, target.rotation) \
+                - orientation.kd_per_axis * omega
             tau += ang_jac[:, 6:].T @ m
             if target.compensate_moment:
                 moment += m

@@ -31,6 +31,13 @@ class PDGains:
         """K_D per axis (3,), read-only."""
         return _read_only(self.kd)
 
+    @cached_property
+    def neg_kp_per_axis(self) -> np.ndarray:
+        """-K_P per axis (3,), read-only: the per-tick PD's -K_P e without negating each tick."""
+        out = -self.kp_per_axis
+        out.flags.writeable = False
+        return out
+
     @property
     def kp_vector(self) -> np.ndarray:
         """K_P per axis (3,), a fresh copy."""

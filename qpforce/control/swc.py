@@ -14,6 +14,7 @@ by name (:mod:`qpforce.control.placement`; the paper's mirror law by default).
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 
@@ -189,9 +190,18 @@ class SymmetricWalkingController:
 
     def distance(self, q_xy: np.ndarray, p_xy: np.ndarray) -> float:
         """d_xy with the nominal lateral separation removed (docs/design.md, SWC geometry)."""
-        (qx, qy), (px, py) = (np.asarray(x, dtype=float)[:2].tolist() for x in (q_xy, p_xy))
+        qx, qy = float(q_xy[0]), float(q_xy[1])
+        px, py = float(p_xy[0]), float(p_xy[1])
         lateral = max(abs(qy - py) - 2.0 * self.config.lateral_half_separation_m, 0.0)
         return float(np.hypot(qx - px, lateral))
+
+    @staticmethod
+    def _approaching(com: np.ndarray, com_velocity: np.ndarray, p: np.ndarray) -> float:
+        """(c_xy - P_xy) . c'_xy [m^2/s] in Python floats (the same products and sum as
+        numpy's 2-vector dot): negative while the CoM still approaches the stance point."""
+        cx, cy = float(com[0]), float(com[1])
+        vx, vy = float(com_velocity[0]), float(com_velocity[1])
+        return (cx - float(p[0])) * vx + (cy - float(p[1])) * vy
 
     def stride(self, com_velocity: np.ndarray) -> float:
         """dbar_xy [m]: ``stride_m``, or the speed-dependent stride of footnote 5."""
@@ -228,13 +238,15 @@ class SymmetricWalkingController:
         d = self.distance(q_xy, p[:2])
         if swing_position is not None:
             d = min(d, self.distance(swing_position[:2], p[:2]))
-        if float((com[:2] - p[:2]) @ com_velocity[:2]) < 0.0:
+        if self._approaching(com, com_velocity, p) < 0.0:
             # first half (the CoM still approaches P): clearance against the feet's distance
             # at the exchange, so that a late exchange (d > stride) still lifts the foot at once
             stride = max(stride, exchange_distance_m)
         z, dz_dd = self.clearance(d, stride)
-        rel = q_xy - p[:2]
-        dd_dt = float(rel @ v_xy) / max(float(np.linalg.norm(rel)), 1e-6)
+        # rel = Q_xy - P_xy; dd/dt = rel . Q'_xy / |rel| (Python floats, numpy's operations)
+        rx, ry = float(q_xy[0]) - float(p[0]), float(q_xy[1]) - float(p[1])
+        dd_dt = (rx * float(v_xy[0]) + ry * float(v_xy[1])) / max(math.sqrt(rx * rx + ry * ry),
+                                                                   1e-6)
         brake = min(1.0, z / max(c.clearance_m * c.landing_brake, 1e-9))
         position = np.array([q_xy[0], q_xy[1], p[2] + z])
         velocity = np.array([v_xy[0] * brake, v_xy[1] * brake, dz_dd * dd_dt])
@@ -247,7 +259,7 @@ class SymmetricWalkingController:
         d = self.distance(swing_pos[:2], p[:2])
         down = (swing_pos[2] - p[2] < c.touchdown_height_m
                 or state.contact_flags.get(self.swing, False))
-        away = float((com[:2] - p[:2]) @ com_velocity[:2]) > 0.0
+        away = self._approaching(com, com_velocity, p) > 0.0
         recent = state.time_s - self._last_exchange < 0.1
         if d >= self.stride(com_velocity) and down and away and not recent:
             self.stance, self.swing = self.swing, self.stance
@@ -281,7 +293,7 @@ class SymmetricWalkingController:
         position, velocity = self.swing_target(
             kin.com, kin.com_velocity, p, swing_pos if self.config.clearance_from_foot else None,
             self._exchange_distance if self.config.clearance_from_exchange else 0.0,
-            float(np.arctan2(heading[1, 0], heading[0, 0])))
+            math.atan2(float(heading[1, 0]), float(heading[0, 0])))
         gains = self._swing_gains
         target = FloatingPointTarget(self.swing, position, velocity, gains,
                                      rotation=heading,

@@ -85,7 +85,10 @@ class SupportPolygon:
             inside = min(nx * px + ny * py - offset for nx, ny, offset in self._halfplanes)
             if inside >= 0.0:
                 return -inside
-        return float(np.linalg.norm(self.project(p) - p))
+        # |project(p) - p| in Python floats (as numpy's norm of a 2-vector: sqrt(x x + y y))
+        (qx, qy), (px, py) = self.project(p).tolist(), p.tolist()
+        dx, dy = qx - px, qy - py
+        return math.sqrt(dx * dx + dy * dy)
 
     def signed_distances(self, points_xy: np.ndarray) -> np.ndarray:
         """:meth:`signed_distance` of many points (n, 2) at once (n,) [m]."""
