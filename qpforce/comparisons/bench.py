@@ -129,7 +129,11 @@ def time_backends_only(name: str, problems: list[ContactProblem]) -> dict:
 def run_bench(distributors: list[str] | None = None, problems: str = "squat",
               duration_s: float = 3.0, robot: str = "model1", with_yardstick: bool = True,
               loop: bool = True, progress: bool = False) -> dict:
-    """Solve-time table over recorded problems, the qpsolvers yardstick, the closed loop."""
+    """Solve-time table over recorded problems, the qpsolvers yardstick, the closed loop.
+
+    With ``loop``, each distributor's closed-loop run follows its timing on the recorded
+    problems at once (and is bracketed by the kinematics and MuJoCo references), so that the
+    ratios compare figures measured together on a machine whose speed drifts."""
     names = list(distributors or DEFAULT_DISTRIBUTORS)
     for name in names:  # fail on a typo before recording thousands of problems
         solvers.make(name)
@@ -141,7 +145,7 @@ def run_bench(distributors: list[str] | None = None, problems: str = "squat",
         from ..errors import ConfigError
 
         raise ConfigError(f"unknown problem set {problems!r}; use 'squat' or 'random'")
-    rows = []
+    rows, loops = [], []
     for name in names:
         if progress:
             print(f"  timing {name} on {len(seq)} problems", flush=True)
@@ -153,12 +157,16 @@ def run_bench(distributors: list[str] | None = None, problems: str = "squat",
             row["speedup_vs_qpsolvers"] = yard["median_us"] / row["median_us"]
             row["solver_only"] = time_backends_only(name, seq)
         rows.append(row)
+        if loop:
+            if progress:
+                print(f"  closed loop with {name}", flush=True)
+            loops.extend(closed_loop_timing([name], robot, duration_s))
     result = {"problems": problems, "n_problems": len(seq), "robot": robot,
               "machine": {"python": platform.python_version(), "machine": platform.machine(),
                           "processor": platform.processor(), "numpy": np.__version__},
               "distributors": rows}
     if loop:
-        result["closed_loop"] = closed_loop_timing(names, robot, duration_s)
+        result["closed_loop"] = loops
         result["ratios"] = loop_ratios(result, robot)
     return result
 

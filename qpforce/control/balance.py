@@ -320,7 +320,9 @@ class BalanceController:
             except KeyError as exc:
                 raise ConfigError(f"unknown contact group {exc.args[0]!r}; groups of "
                                   f"{self.robot.spec.name}: {self.robot.groups}") from None
-            self._active_cache[groups] = np.concatenate(idx) if idx else np.zeros(0, int)
+            active = np.concatenate(idx) if idx else np.zeros(0, int)
+            active.flags.writeable = False  # one array per set, handed out every tick
+            self._active_cache[groups] = active
         return self._active_cache[groups]
 
     def contact_normals(self, groups: tuple[str, ...]) -> np.ndarray | None:

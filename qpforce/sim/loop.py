@@ -373,6 +373,7 @@ class Recorder:
         self._com_stiffness = work.array("com_stiffness", (n, 3))
         self._active_key = work.array("active_key", (n,), dtype=np.int64, fill=-1)
         self._keys: dict[tuple, int] = {}
+        self._last_active: tuple[np.ndarray, int] | None = None
         self._active_of_key: list[np.ndarray] = []
         self.site_ids = np.array([plant.model.site(name).id for name in robot.site_names])
         self._site_xpos = plant.data.site_xpos  # a view of MjData's buffer
@@ -425,11 +426,18 @@ class Recorder:
         s["zmp_measured"][k] = zmp
         s["normal_force_measured"][k] = fz_total
         active = out.active_sites
-        key = tuple(active.tolist())
-        key_id = self._keys.get(key)
-        if key_id is None:
-            key_id = self._keys[key] = len(self._active_of_key)
-            self._active_of_key.append(active.copy())
+        # the same array object as the last tick's is taken to hold the same sites (the
+        # balance controller hands out one read-only array per support set)
+        last = self._last_active
+        if last is not None and last[0] is active:
+            key_id = last[1]
+        else:
+            key = tuple(active.tolist())
+            key_id = self._keys.get(key)
+            if key_id is None:
+                key_id = self._keys[key] = len(self._active_of_key)
+                self._active_of_key.append(active.copy())
+            self._last_active = (active, key_id)
         self._active_key[k] = key_id
         self._site_xpos.take(self.site_ids, axis=0, out=self._site_positions[k])
         s["site_forces_commanded"][k, active] = out.forces_in_world

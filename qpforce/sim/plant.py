@@ -252,14 +252,15 @@ class MujocoPlant:
         d = self.data
         key = (self._steps, d.ncon, d.time)
         if self._contacts_step != key:
-            pairs = d.contact.geom[: d.ncon].tolist()
             body, ground, foot_geom = self._geom_body, self._is_ground_geom, self._is_foot_geom
-            self._touching = {body[g] for pair in pairs for g in pair}
+            touching: set[int] = set()
             other = False
-            for g1, g2 in pairs:
+            for g1, g2 in d.contact.geom.tolist():  # ncon rows
+                touching.add(body[g1])
+                touching.add(body[g2])
                 if ground[g1] or ground[g2]:
                     other = other or not foot_geom[g2 if ground[g1] else g1]
-            self._other_contact = other
+            self._touching, self._other_contact = touching, other
             self._contacts_step = key
         return self._touching, self._other_contact
 
