@@ -25,8 +25,9 @@ import numpy as np
 from ..errors import ConfigError, QPForceError
 from ..robots.spec import RobotModel
 from ..solvers.interface import Distributor
+from ..solvers.kernels import all_finite
 from ..solvers.kernels import warm_up as warm_up_kernels
-from ..solvers.problem import ContactProblem, Distribution, DistributionStatus
+from ..solvers.problem import ContactProblem, Distribution, DistributionStatus, mean_height_m
 from ..solvers.support import SupportPolygon, SupportPolygonCache
 from .attitude import orientation_error
 from .fallback import FailureFallback
@@ -399,7 +400,7 @@ class BalanceController:
             schedule, force, moment, state, tau_a)                          # steps 4-5
         tau = self.torque_layer.torques(self.kin.site_jacobians[active], self.kin.com_jacobian,
                                         forces, state.v[6:], tau_a)        # step 6
-        if not np.isfinite(tau).all():
+        if not all_finite(tau):
             self.nonfinite_torques += 1
             tau = -self.robot.damping_Nms * np.nan_to_num(state.v[6:])
             np.clip(tau, -self._torque_limits, self._torque_limits, out=tau)
@@ -451,7 +452,7 @@ class BalanceController:
         shared = groups if previous is None else tuple(g for g in groups if g in previous)
         shared = shared or groups
         hull, polygon = self.support_polygon(shared, kin.site_positions[self.active_sites(shared)])
-        ground = float(np.add.reduce(points[:, 2])) / len(points)  # = points[:, 2].sum()
+        ground = mean_height_m(points)
         zmp, force, truncated = truncate_to_support(kin.com, force, moment, polygon, ground)
         if shared != groups:
             hull = SupportPolygon.from_points(points)

@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..solvers.formulation import clip_to_constraints, reference_forces
+from ..solvers.kernels import all_finite
 from ..solvers.problem import ContactProblem, Distribution, DistributionStatus
 
 USABLE = (DistributionStatus.OPTIMAL, DistributionStatus.RELAXED, DistributionStatus.INACCURATE)
@@ -32,7 +33,7 @@ class FailureFallback:
     def usable(result: Distribution) -> bool:
         """A result the controller may apply: OPTIMAL, RELAXED (valid forces for a wrench the
         constraints do not allow in full) or INACCURATE, and finite."""
-        return result.status in USABLE and bool(np.isfinite(result.forces_in_world).all())
+        return result.status in USABLE and all_finite(result.forces_in_world)
 
     def remember(self, groups: tuple[str, ...], forces_in_world: np.ndarray) -> None:
         """The last good forces of ``groups`` (alpha, 3) [N, world]."""

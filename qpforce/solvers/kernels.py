@@ -166,6 +166,15 @@ def wrench_errors(points_in_world: np.ndarray, com_in_world: np.ndarray,
     return df, dm
 
 
+@njit(cache=True)
+def all_finite(values: np.ndarray) -> bool:
+    """Every entry finite (``np.isfinite(values).all()`` in one compiled call)."""
+    for x in values.flat:  # noqa: SIM110 - a generator is not compiled by numba
+        if not np.isfinite(x):
+            return False
+    return True
+
+
 def warm_up() -> None:
     """Compile (or load from the disk cache) every kernel now, on tiny inputs, so that a
     control loop's first tick does not pay for it (about 1 s cold, 0.1-0.3 s cached)."""
@@ -177,3 +186,5 @@ def warm_up() -> None:
     wrench_fit_into(points, com, force, moment, forces, 1.0, 0.1, 100.0, h, g, x_ref)
     max_violation(h, g, g, x_ref)
     wrench_errors(points, com, forces, force, moment)
+    all_finite(forces)
+    all_finite(force)

@@ -32,6 +32,44 @@ def _floats(vector) -> list[float]:
     return vector.tolist() if isinstance(vector, np.ndarray) else [float(x) for x in vector]
 
 
+def numpy_sum(values: list[float]) -> float:
+    """sum(values) in Python floats with numpy's order of additions (``np.add.reduce`` of a
+    1-D float64 array: pairwise over blocks of 128, eight running sums within a block), so
+    that the result is numpy's to the last bit without its per-call cost."""
+    n = len(values)
+    if n > 128:
+        half = n // 2
+        half -= half % 8
+        return numpy_sum(values[:half]) + numpy_sum(values[half:])
+    if n < 8:
+        total = values[0] if n else 0.0
+        for x in values[1:]:
+            total += x
+        return total
+    r0, r1, r2, r3, r4, r5, r6, r7 = values[:8]
+    i = 8
+    while i + 8 <= n:
+        r0 += values[i]
+        r1 += values[i + 1]
+        r2 += values[i + 2]
+        r3 += values[i + 3]
+        r4 += values[i + 4]
+        r5 += values[i + 5]
+        r6 += values[i + 6]
+        r7 += values[i + 7]
+        i += 8
+    total = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    for x in values[i:]:
+        total += x
+    return total
+
+
+def mean_height_m(points_in_world: np.ndarray) -> float:
+    """Mean z of points (alpha, 3) [m] (numpy's ``points[:, 2].sum() / alpha``)."""
+    z = points_in_world[:, 2].tolist()
+    return numpy_sum(z) / len(z)
+
+
 COPLANAR_TOLERANCE_M = 0.02
 """Largest height difference between contact points still treated as one horizontal plane
 (a sole tilting on an edge lifts its far corners by a few mm)."""
@@ -242,8 +280,7 @@ class ContactProblem:
     @lazy_property
     def ground_height_m(self) -> float:
         """Height of the contact plane (mean z of the points) [m]."""
-        z = self.points_in_world[:, 2]
-        return float(z.sum()) / len(z)
+        return mean_height_m(self.points_in_world)
 
     @lazy_property
     def support_polygon(self) -> SupportPolygon:

@@ -1,0 +1,82 @@
+"""Per-tick arithmetic rewritten for speed gives numpy's results to the last bit.
+
+The closed loop is chaotic in walking (a last-bit change in one tick's torque shows up as a
+different step seconds later), so the fast paths must reproduce numpy's operations exactly,
+not within a tolerance: each is checked with exact equality against the numpy expression it
+replaces, and against an independent computation within rounding.
+"""
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from qpforce.control.state import mujoco_to_pinocchio, quat_wxyz_to_rotation
+from qpforce.control.torque import clip_in_place
+from qpforce.solvers.kernels import all_finite
+from qpforce.solvers.problem import mean_height_m, numpy_sum
+from qpforce.solvers.support import SupportPolygon
+
+RNG = np.random.default_rng(2026)
+
+
+@pytest.mark.parametrize("n", [1, 2, 7, 8, 9, 16, 23, 128, 129, 300])
+def test_numpy_sum_is_numpys_pairwise_sum(n):
+    for _ in range(200):
+        values = RNG.normal(size=n) * 10.0 ** RNG.uniform(-6, 6, size=n)
+        assert numpy_sum(values.tolist()) == float(np.add.reduce(values))
+        points = RNG.normal(size=(n, 3))
+        assert mean_height_m(points) == float(points[:, 2].sum()) / n
+    assert numpy_sum([]) == 0.0
+
+
+def test_base_velocity_conversion_is_numpys_product():
+    """v[0:3] = R^T qvel[0:3]: bit-equal to numpy's product with the rotation matrix, and to
+    pinocchio's quaternion rotation within rounding."""
+    for _ in range(2000):
+        qpos = RNG.normal(size=19)
+        qpos[3:7] /= np.linalg.norm(qpos[3:7])
+        qvel = RNG.normal(size=18) * 10.0 ** RNG.uniform(-4, 4)
+        q, v = mujoco_to_pinocchio(qpos, qvel)
+        rotation = quat_wxyz_to_rotation(qpos[3:7])
+        assert np.array_equal(v[0:3], rotation.T @ qvel[0:3])
+        assert np.array_equal(v[3:], qvel[3:])
+        assert np.array_equal(q, np.r_[qpos[0:3], qpos[4:7], qpos[3], qpos[7:]])
+        w, x, y, z = qpos[3:7]
+        expected = pin.Quaternion(w, x, y, z).toRotationMatrix().T @ qvel[0:3]
+        np.testing.assert_allclose(v[0:3], expected, rtol=1e-12, atol=1e-12 * abs(qvel).max())
+        out_q, out_v = np.empty(19), np.empty(18)
+        q2, v2 = mujoco_to_pinocchio(qpos, qvel, out_q, out_v)
+        assert q2 is out_q and v2 is out_v
+        assert np.array_equal(q2, q) and np.array_equal(v2, v)
+
+
+def test_clip_in_place_is_np_clip():
+    for _ in range(3000):
+        tau = RNG.normal(size=12) * 300.0
+        tau[RNG.integers(12)] = RNG.choice([np.nan, np.inf, -np.inf, 0.0, -0.0, 1e308])
+        limits = np.abs(RNG.normal(size=12)) * 200.0
+        limits[RNG.integers(12)] = np.inf
+        clipped = tau.copy()
+        saturated = clip_in_place(clipped, limits)
+        assert np.array_equal(clipped, np.clip(tau, -limits, limits), equal_nan=True)
+        assert saturated == bool((np.abs(tau) > limits).any())
+
+
+def test_all_finite_is_isfinite_all():
+    for _ in range(3000):
+        x = RNG.normal(size=(RNG.integers(1, 9), 3))
+        if RNG.random() < 0.5:
+            x[RNG.integers(len(x)), RNG.integers(3)] = RNG.choice([np.nan, np.inf, -np.inf])
+        assert all_finite(x) == bool(np.isfinite(x).all())
+        assert all_finite(x[:, ::2]) == bool(np.isfinite(x[:, ::2]).all())
+
+
+def test_polygon_distance_outside_is_numpys_norm():
+    square = SupportPolygon(np.array([[0.0, 0.0], [0.2, 0.0], [0.2, 0.1], [0.0, 0.1]]))
+    for _ in range(3000):
+        p = RNG.normal(size=2) * 0.3
+        d = square.signed_distance(p)
+        if d > 0.0:
+            assert d == float(np.linalg.norm(square.project(p) - p))
+            nearest = np.clip(p, [0.0, 0.0], [0.2, 0.1])  # an axis-aligned box's
+            assert d == pytest.approx(float(np.hypot(*(nearest - p))), abs=1e-15)
