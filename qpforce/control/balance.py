@@ -217,6 +217,14 @@ class ControlOutput:
     """The tick's pinocchio kinematics update (part of ``tick_time_s``) [s]."""
 
 
+def _block(indices: np.ndarray) -> slice | None:
+    """The slice of consecutive ``indices`` (None if they are not)."""
+    n = len(indices)
+    if n == 0 or int(indices[-1]) - int(indices[0]) != n - 1 or not np.all(np.diff(indices) == 1):
+        return None
+    return slice(int(indices[0]), int(indices[-1]) + 1)
+
+
 class BalanceController:
     """Hyon & Cheng's passivity-based full-body force controller for one robot.
 
@@ -240,6 +248,7 @@ class BalanceController:
         self._set_gains(c)
         self._min_fz = c.min_normal_force_fraction * robot.mass_kg * GRAVITY_MPS2
         self._active_cache: dict[tuple[str, ...], np.ndarray] = {}
+        self._spans: dict[int, tuple[np.ndarray, slice | None]] = {}
         self._polygons = SupportPolygonCache(c.zmp_margin_m, POLYGON_REFRESH_TICKS,
                                              distributor.admissible_zmp_region)
         self.scheduler = SupportScheduler(c.gate_with_contact_flags, c.contact_off_delay_s,
@@ -324,7 +333,15 @@ class BalanceController:
             active = np.concatenate(idx) if idx else np.zeros(0, int)
             active.flags.writeable = False  # one array per set, handed out every tick
             self._active_cache[groups] = active
+            self._spans[id(active)] = (active, _block(active))
         return self._active_cache[groups]
+
+    def _rows(self, values: np.ndarray, active: np.ndarray) -> np.ndarray:
+        """``values[active]``: a view when the sites are consecutive (a contiguous block of
+        the kinematics' arrays), else numpy's gather."""
+        span = self._spans.get(id(active))  # the sets' own arrays (active_sites) are known
+        block = span[1] if span is not None and span[0] is active else _block(active)
+        return values[block] if block is not None else values[active]
 
     def contact_normals(self, groups: tuple[str, ...]) -> np.ndarray | None:
         """Per-site normals (alpha, 3) of ``groups`` from the reference, None if all +z."""
@@ -398,7 +415,8 @@ class BalanceController:
         force, moment, tau_a = self._desired_wrench(state, reference)      # steps 2-3
         active, forces, distribution, zmp, truncated = self._contact_forces(
             schedule, force, moment, state, tau_a)                          # steps 4-5
-        tau = self.torque_layer.torques(self.kin.site_jacobians[active], self.kin.com_jacobian,
+        tau = self.torque_layer.torques(self._rows(self.kin.site_jacobians, active),
+                                        self.kin.com_jacobian,
                                         forces, state.v[6:], tau_a)        # step 6
         if not all_finite(tau):
             self.nonfinite_torques += 1
@@ -451,7 +469,8 @@ class BalanceController:
         # while blending, keep the ZMP in the support both sets share
         shared = groups if previous is None else tuple(g for g in groups if g in previous)
         shared = shared or groups
-        hull, polygon = self.support_polygon(shared, kin.site_positions[self.active_sites(shared)])
+        hull, polygon = self.support_polygon(
+            shared, points if shared is groups else kin.site_positions[self.active_sites(shared)])
         ground = mean_height_m(points)
         zmp, force, truncated = truncate_to_support(kin.com, force, moment, polygon, ground)
         if shared != groups:
@@ -492,7 +511,8 @@ class BalanceController:
                       tau_a: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The torque layer's affine map tau = offset + map @ f for the active points
         (map = -J_S^T over the joint columns, offset = -D q' + tau_a) and the limits."""
-        jac = self.kin.site_jacobians[active][:, :, 6:] - self.kin.com_jacobian[None, :, 6:]
+        jac = self._rows(self.kin.site_jacobians, active)[:, :, 6:] \
+            - self.kin.com_jacobian[None, :, 6:]
         tmap = -jac.reshape(3 * len(active), -1).T
         offset = -self.robot.damping_Nms * joint_velocities + tau_a
         return tmap, offset, self._torque_limits
