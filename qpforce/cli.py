@@ -179,7 +179,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     names = args.distributors.split(",") if args.distributors else list(DEFAULT_DISTRIBUTORS)
     result = run_bench(names, args.problems, args.duration, args.robot,
                        with_yardstick=not args.no_yardstick, loop=not args.no_loop,
-                       progress=True)
+                       progress=True, rounds=args.rounds)
     print(format_table(result))
     if args.json:
         write_json(result, args.json)
@@ -416,6 +416,8 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--no-yardstick", action="store_true",
                    help="skip the qpsolvers.solve_qp comparison")
     b.add_argument("--no-loop", action="store_true", help="skip the closed-loop tick timing")
+    b.add_argument("--rounds", type=int, default=1,
+                   help="repeat the measurement; the ratios are the medians over the rounds")
     b.add_argument("--json", default=None, help="write the results to this JSON file")
     b.set_defaults(func=_cmd_bench)
     c = _subcommand(sub, "compare", help="scenarios x distributors grid, results table, report")

@@ -69,6 +69,17 @@ def test_bench_json(tmp_path, capsys):
     assert "median" in out and "tick / kinematics" in out
 
 
+def test_bench_rounds_take_the_median_of_each_ratio():
+    from qpforce.comparisons.bench import _median_ratios, run_bench
+    from qpforce.errors import ConfigError
+
+    rounds = [{"a": 1.0, "d": {"x": {"r": 3.0}}}, {"a": 5.0, "d": {"x": {"r": 1.0}}},
+              {"a": 2.0, "d": {"x": {"r": 2.0}}}]
+    assert _median_ratios(rounds) == {"a": 2.0, "d": {"x": {"r": 2.0}}}
+    with pytest.raises(ConfigError, match="rounds"):
+        run_bench(["pinv"], rounds=0)
+
+
 def test_bisection_brackets_the_threshold(monkeypatch):
     """largest_push on a known threshold (a stand-in for the closed loop): the answer is
     survived, the answer plus the resolution is not, and the cap is returned when survived."""

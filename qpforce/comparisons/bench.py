@@ -128,12 +128,31 @@ def time_backends_only(name: str, problems: list[ContactProblem]) -> dict:
 
 def run_bench(distributors: list[str] | None = None, problems: str = "squat",
               duration_s: float = 3.0, robot: str = "model1", with_yardstick: bool = True,
-              loop: bool = True, progress: bool = False) -> dict:
+              loop: bool = True, progress: bool = False, rounds: int = 1) -> dict:
     """Solve-time table over recorded problems, the qpsolvers yardstick, the closed loop.
 
     With ``loop``, each distributor's closed-loop run follows its timing on the recorded
     problems at once (and is bracketed by the kinematics and MuJoCo references), so that the
-    ratios compare figures measured together on a machine whose speed drifts."""
+    ratios compare figures measured together on a machine whose speed drifts.
+
+    ``rounds`` > 1 repeats the whole measurement: the tables are the first round's, every
+    ratio is the median over the rounds (``ratios``), each round's in ``ratios_per_round``."""
+    if not (isinstance(rounds, int) and rounds >= 1):
+        from ..errors import ConfigError
+
+        raise ConfigError(f"rounds must be an integer >= 1, got {rounds!r}")
+    if rounds > 1:
+        runs = []
+        for k in range(rounds):
+            if progress:
+                print(f"round {k + 1} of {rounds}", flush=True)
+            runs.append(run_bench(distributors, problems, duration_s, robot, with_yardstick,
+                                  loop, progress))
+        result = runs[0]
+        if loop:
+            result["ratios_per_round"] = [r["ratios"] for r in runs]
+            result["ratios"] = _median_ratios(result["ratios_per_round"])
+        return result
     names = list(distributors or DEFAULT_DISTRIBUTORS)
     for name in names:  # fail on a typo before recording thousands of problems
         solvers.make(name)
@@ -169,6 +188,17 @@ def run_bench(distributors: list[str] | None = None, problems: str = "squat",
         result["closed_loop"] = loops
         result["ratios"] = loop_ratios(result, robot)
     return result
+
+
+def _median_ratios(per_round: list[dict]) -> dict:
+    """The entry-wise median of nested ratio dicts with the same keys."""
+    first = per_round[0]
+    out = {}
+    for key, value in first.items():
+        values = [r[key] for r in per_round if key in r]
+        out[key] = _median_ratios(values) if isinstance(value, dict) \
+            else float(np.median(values))
+    return out
 
 
 def mujoco_step_us(robot: str = "model1", ticks: int = 2000) -> dict:
@@ -322,6 +352,8 @@ def format_table(result: dict) -> str:
             lines.append(f"  {name}: " + (", ".join(parts) or "-"))
         for scenario, value in ratios.get("tsid_over_qpforce", {}).items():
             lines.append(f"  TSID tick / qpforce tick, {scenario}: {value:.2f}")
+        if "ratios_per_round" in result:
+            lines.append(f"  (medians over {len(result['ratios_per_round'])} rounds)")
     return "\n".join(lines)
 
 
