@@ -287,6 +287,7 @@ class SymmetricWalkingController:
         stance_sl, swing_sl = robot.group_slices[self.stance], robot.group_slices[self.swing]
         p = kin.site_positions[stance_sl].sum(axis=0) / (stance_sl.stop - stance_sl.start)
         swing_pos = kin.site_positions[swing_sl].sum(axis=0) / (swing_sl.stop - swing_sl.start)
+        v_ref = reference.com_velocity
         if self._maybe_exchange(state, swing_pos, p, kin.com, kin.com_velocity):
             p, swing_pos = swing_pos, p  # the feet swapped roles
         heading = reference.base_rotation
@@ -311,8 +312,8 @@ class SymmetricWalkingController:
                                              kin.com_velocity[:2])
         ref = BalanceReference(
             com_position=np.array([kin.com[0], kin.com[1], reference.com_position[2]]),
-            com_velocity=np.array([*reference.com_velocity[:2], 0.0]),
-            com_acceleration=np.array([*integral, 0.0]) / robot.mass_kg,
+            com_velocity=np.array([v_ref[0], v_ref[1], 0.0]),
+            com_acceleration=np.array([integral[0], integral[1], 0.0]) / robot.mass_kg,
             torso_rotation=reference.torso_rotation,
             torso_angular_velocity=reference.torso_angular_velocity,
             base_rotation=heading, support_groups=(self.stance,), floating_points=floating)
