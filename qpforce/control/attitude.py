@@ -49,24 +49,8 @@ def attitude_pd_moment(rotation: np.ndarray, angular_velocity: np.ndarray,
                        rotation_ref: np.ndarray, angular_velocity_ref: np.ndarray,
                        kp: np.ndarray, kd: np.ndarray) -> np.ndarray:
     """m = -K_P log(R R_ref^T) - K_D (omega - omega_ref) [N m], world frame."""
-    return pd_moment(-np.asarray(kp, dtype=float), orientation_error(rotation, rotation_ref),
-                     kd, angular_velocity, angular_velocity_ref)
-
-
-def pd_moment(neg_kp: np.ndarray, error: np.ndarray, kd: np.ndarray,
-              angular_velocity: np.ndarray, angular_velocity_ref: np.ndarray | None = None
-              ) -> np.ndarray:
-    """(-K_P) e - K_D (omega - omega_ref) [N m] per axis, with -K_P given negated (per-tick
-    callers hold it so) and omega_ref None for zero; in Python floats: numpy's elementwise
-    operations on 3-vectors, so its result."""
-    p = np.broadcast_to(neg_kp, (3,)).tolist()
-    d = np.broadcast_to(kd, (3,)).tolist()
-    e0, e1, e2 = error.tolist()
-    w0, w1, w2 = angular_velocity.tolist()
-    if angular_velocity_ref is not None:
-        r0, r1, r2 = np.asarray(angular_velocity_ref, dtype=float).tolist()
-        w0, w1, w2 = w0 - r0, w1 - r1, w2 - r2
-    return np.array([p[0] * e0 - d[0] * w0, p[1] * e1 - d[1] * w1, p[2] * e2 - d[2] * w2])
+    return -kp * orientation_error(rotation, rotation_ref) - kd * (
+        angular_velocity - angular_velocity_ref)
 
 
 def yaw_of(rotation: np.ndarray) -> float:

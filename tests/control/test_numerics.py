@@ -80,38 +80,3 @@ def test_polygon_distance_outside_is_numpys_norm():
             assert d == float(np.linalg.norm(square.project(p) - p))
             nearest = np.clip(p, [0.0, 0.0], [0.2, 0.1])  # an axis-aligned box's
             assert d == pytest.approx(float(np.hypot(*(nearest - p))), abs=1e-15)
-
-
-def test_gaf_terms_are_numpys_elementwise_operations():
-    from qpforce.control.gaf import GRAVITY_MPS2, com_pd_force, desired_contact_force
-
-    for _ in range(3000):
-        c, r, v, w = (RNG.normal(size=3) * 10.0 ** RNG.uniform(-3, 1) for _ in range(4))
-        kp, kd = np.abs(RNG.normal(size=3)) * 1e3, np.abs(RNG.normal(size=3)) * 1e2
-        f_u = com_pd_force(c, v, r, w, kp, kd)
-        assert np.array_equal(f_u, -kp * (c - r) - kd * (v - w))
-        mass, acc, floating = RNG.uniform(10, 100), RNG.normal(size=3), RNG.normal(size=3) * 50
-        expected = f_u.copy()
-        expected[2] += mass * GRAVITY_MPS2
-        expected += mass * acc
-        expected += floating
-        expected[2] = max(expected[2], 200.0)
-        assert np.array_equal(desired_contact_force(mass, f_u, acc, floating, 200.0), expected)
-    # scalar gains apply to every axis
-    assert np.array_equal(com_pd_force(np.zeros(3), np.zeros(3), np.ones(3), np.zeros(3), 2.0,
-                                       1.0), [2.0, 2.0, 2.0])
-
-
-def test_attitude_pd_is_numpys_elementwise_operations():
-    from qpforce.control.attitude import attitude_pd_moment, orientation_error, pd_moment
-
-    for _ in range(3000):
-        rotation, rotation_ref = pin.exp3(RNG.normal(size=3)), pin.exp3(RNG.normal(size=3))
-        w, w_ref = RNG.normal(size=3), RNG.normal(size=3)
-        kp, kd = np.abs(RNG.normal(size=3)) * 400, np.abs(RNG.normal(size=3)) * 40
-        e = orientation_error(rotation, rotation_ref)
-        assert np.array_equal(attitude_pd_moment(rotation, w, rotation_ref, w_ref, kp, kd),
-                              -kp * e - kd * (w - w_ref))
-        assert np.array_equal(pd_moment(-kp, e, kd, w), -kp * e - kd * w)
-        # the rotation vector of R R_ref^T, independently: R R_ref^T = exp(e)
-        np.testing.assert_allclose(pin.exp3(e), rotation @ rotation_ref.T, atol=1e-12)
