@@ -11,8 +11,16 @@ import pinocchio as pin
 
 
 def orientation_error(rotation: np.ndarray, rotation_ref: np.ndarray) -> np.ndarray:
-    """World-frame rotation vector of R R_ref^T [rad]."""
+    """World-frame rotation vector of R R_ref^T [rad] (R itself when R_ref is the shared
+    identity, :data:`IDENTITY`: the product would return R's entries unchanged)."""
+    if rotation_ref is IDENTITY:
+        return pin.log3(rotation)
     return pin.log3(rotation @ rotation_ref.T)
+
+
+IDENTITY = np.eye(3)
+"""The identity rotation, read-only and shared (the references' default attitude)."""
+IDENTITY.flags.writeable = False
 
 
 def rotation_rpy(roll: float, pitch: float, yaw: float) -> np.ndarray:

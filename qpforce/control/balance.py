@@ -29,7 +29,7 @@ from ..solvers.kernels import all_finite
 from ..solvers.kernels import warm_up as warm_up_kernels
 from ..solvers.problem import ContactProblem, Distribution, DistributionStatus, mean_height_m
 from ..solvers.support import SupportPolygon, SupportPolygonCache
-from .attitude import orientation_error
+from .attitude import IDENTITY, orientation_error
 from .fallback import FailureFallback
 from .floating import FloatingPointTarget, FloatingTerms, floating_terms
 from .gaf import GRAVITY_MPS2, com_pd_force, desired_contact_force
@@ -175,7 +175,7 @@ def _constant(value: np.ndarray) -> np.ndarray:
 
 
 _ZERO3 = _constant(np.zeros(3))
-_EYE3 = _constant(np.eye(3))
+_EYE3 = IDENTITY
 
 
 @dataclass
