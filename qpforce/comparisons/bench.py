@@ -201,13 +201,18 @@ def _median_ratios(per_round: list[dict]) -> dict:
     return out
 
 
+def _standing_plant(robot: str):
+    """(the robot's model, a plant at the squat's initial state)."""
+    model = robots.load(robot)
+    plant = MujocoPlant(model)
+    plant.reset(*make_scenario("squat").initial_state(model))
+    return model, plant
+
+
 def mujoco_step_us(robot: str = "model1", ticks: int = 2000) -> dict:
     """MuJoCo's step alone on the standing robot (zero torques, the squat's initial state),
     per tick [us]: the floor under any simulation loop."""
-    model = robots.load(robot)
-    plant = MujocoPlant(model)
-    q0, v0 = make_scenario("squat").initial_state(model)
-    plant.reset(q0, v0)
+    model, plant = _standing_plant(robot)
     tau = np.zeros(model.n_joints)
     times = np.empty(ticks)
     for i in range(ticks):
@@ -220,10 +225,7 @@ def mujoco_step_us(robot: str = "model1", ticks: int = 2000) -> dict:
 def kinematics_alone_us(robot: str = "model1", iterations: int = 2000) -> dict:
     """pinocchio's kinematics update (:class:`~qpforce.control.kinematics.Kinematics`) alone,
     in a tight loop at the squat's initial state [us]."""
-    model = robots.load(robot)
-    plant = MujocoPlant(model)
-    q0, v0 = make_scenario("squat").initial_state(model)
-    plant.reset(q0, v0)
+    model, plant = _standing_plant(robot)
     state = plant.state()
     ctrl = BalanceController(model, solvers.make("pinv"))
     times = np.empty(iterations)
