@@ -169,13 +169,9 @@ LATENCY_CROSSOVER_RAD = 0.5
 below this (the phase the delay costs at crossover) [rad]."""
 
 
-def _constant(value: np.ndarray) -> np.ndarray:
-    value.flags.writeable = False
-    return value
-
-
-_ZERO3 = _constant(np.zeros(3))
-_EYE3 = IDENTITY
+_ZERO3 = np.zeros(3)
+_ZERO3.flags.writeable = False
+_EYE3 = IDENTITY  # read-only as well
 
 
 @dataclass
