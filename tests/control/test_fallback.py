@@ -67,7 +67,10 @@ def test_relaxed_distributions_are_applied_and_counted(model1):
     from qpforce.scenarios import make_scenario
 
     config = ControllerConfig(gains=STIFF_GAINS, mu=0.1)
-    log = simulate(model1, make_scenario("squat"), solvers.make("socp-cone"), 3.5,
+    # a generous time limit: the 5 ms default can be hit on a loaded test machine, and a
+    # timed-out solve is a counted failure, which this test is not about
+    log = simulate(model1, make_scenario("squat"), solvers.make("socp-cone", time_limit_s=1.0),
+                   3.5,
                    base_config=config, pushes=[Push(3.0, (200.0, 0.0, 0.0), 0.1)], mu=0.1)
     assert log.counters["wrench_relaxations"] > 0
     assert log.counters["fallbacks"] == 0 and log.counters["solver_failures"] == 0

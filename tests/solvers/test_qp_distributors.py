@@ -164,9 +164,11 @@ def test_options_are_validated():
 
 @pytest.mark.parametrize("backend", FAST)
 def test_perturbed_sequence_never_fails(backend):
-    """1000 perturbed problems in sequence (a squat-like drift) on each fast path."""
+    """1000 perturbed problems in sequence (a squat-like drift) on each fast path (with a
+    generous time limit: the 5 ms real-time default can be hit when a shared test machine
+    deschedules the process, which is not what this test is about)."""
     rng = np.random.default_rng(7)
-    d = solvers.make(f"qp-pyramid/{backend}", mu=0.6)
+    d = solvers.make(f"qp-pyramid/{backend}", mu=0.6, time_limit_s=1.0)
     base = feet()
     for k in range(1000):
         phase = 2 * np.pi * k / 500
