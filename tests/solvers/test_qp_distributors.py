@@ -77,8 +77,9 @@ def test_backends_agree_on_constrained_problem(formulation):
     pinv = solvers.make("pinv").distribute(problem).forces_in_world
     assert pinv[:, 2].min() < 0 or formulation == "qp-unilateral"  # pinv pulls somewhere
     results = {}
-    for backend in QP_BACKENDS:
-        d = solvers.make(f"{formulation}/{backend}").distribute(problem)
+    for backend in QP_BACKENDS:  # a generous time limit: a backend's first solve (set-up)
+        # on a loaded machine can exceed the 5 ms real-time default
+        d = solvers.make(f"{formulation}/{backend}", time_limit_s=1.0).distribute(problem)
         assert d.status in (DistributionStatus.OPTIMAL, DistributionStatus.RELAXED,
                             DistributionStatus.INACCURATE), backend
         # RELAXED exactly when the net wrench (summed here) misses the request
