@@ -57,8 +57,15 @@ def attitude_pd_moment(rotation: np.ndarray, angular_velocity: np.ndarray,
                        rotation_ref: np.ndarray, angular_velocity_ref: np.ndarray,
                        kp: np.ndarray, kd: np.ndarray) -> np.ndarray:
     """m = -K_P log(R R_ref^T) - K_D (omega - omega_ref) [N m], world frame."""
-    return -kp * orientation_error(rotation, rotation_ref) - kd * (
-        angular_velocity - angular_velocity_ref)
+    return pd_moment(-kp, orientation_error(rotation, rotation_ref), kd,
+                     angular_velocity - angular_velocity_ref)
+
+
+def pd_moment(neg_kp: np.ndarray, error: np.ndarray, kd: np.ndarray,
+              rate: np.ndarray) -> np.ndarray:
+    """(-K_P) e - K_D rate [N m]: :func:`attitude_pd_moment`'s law with -K_P given negated
+    (per-tick callers hold it so) and the rate error given (omega itself for omega_ref = 0)."""
+    return neg_kp * error - kd * rate
 
 
 def yaw_of(rotation: np.ndarray) -> float:

@@ -29,7 +29,7 @@ from ..solvers.kernels import all_finite
 from ..solvers.kernels import warm_up as warm_up_kernels
 from ..solvers.problem import ContactProblem, Distribution, DistributionStatus, mean_height_m
 from ..solvers.support import SupportPolygon, SupportPolygonCache
-from .attitude import IDENTITY, orientation_error
+from .attitude import IDENTITY, orientation_error, pd_moment
 from .fallback import FailureFallback
 from .floating import FloatingPointTarget, FloatingTerms, floating_terms
 from .gaf import GRAVITY_MPS2, com_pd_force, desired_contact_force
@@ -365,10 +365,10 @@ class BalanceController:
         """Desired moment about the CoM [N m]: base roll/pitch PD (extension) + heading (eq. 19)."""
         if not (self.config.base_attitude or self.config.heading):
             return np.zeros(3)
-        # attitude_pd_moment with omega_ref = 0 (omega - 0 is omega exactly)
-        return self._neg_base_kp * orientation_error(
-            self.kin.base_rotation, reference.base_rotation) \
-            - self._base_kd * self.kin.base_angular_velocity
+        # omega_ref = 0: the rate error is omega itself (omega - 0 is omega exactly)
+        return pd_moment(self._neg_base_kp,
+                         orientation_error(self.kin.base_rotation, reference.base_rotation),
+                         self._base_kd, self.kin.base_angular_velocity)
 
     def com_integral_force(self, state: RobotState, reference: BalanceReference) -> np.ndarray:
         """f_I = K_I integral(c_ref - c) dt [N] (``ControllerConfig.com_integral_gain_N_per_ms``),
@@ -387,10 +387,10 @@ class BalanceController:
         tau_a = np.zeros(self.robot.n_joints)
         if not self.config.torso_attitude:
             return tau_a
-        # attitude_pd_moment with -K_P negated once
-        moment = self._neg_torso_kp * orientation_error(
-            self.kin.torso_rotation, reference.torso_rotation) - self._torso_kd * (
-            self.kin.torso_angular_velocity - reference.torso_angular_velocity)
+        moment = pd_moment(
+            self._neg_torso_kp,
+            orientation_error(self.kin.torso_rotation, reference.torso_rotation),
+            self._torso_kd, self.kin.torso_angular_velocity - reference.torso_angular_velocity)
         tau_a[self._torso_joint_indices] = moment @ self.kin.torso_angular_jacobian[
             :, self._torso_v_indices]
         return tau_a

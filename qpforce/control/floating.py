@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .attitude import orientation_error
+from .attitude import orientation_error, pd_moment
 from .gains import PDGains
 
 PAPER_FLOATING_GAINS = PDGains(kp=1000.0, kd=10.0)
@@ -101,9 +101,10 @@ def floating_terms(kin, robot, targets: tuple[FloatingPointTarget, ...], v: np.n
         if target.rotation is not None:
             rotation, omega, ang_jac = kin.group_frame(target.group, v)
             orientation = target.orientation_gains
-            # attitude_pd_moment with omega_ref = 0 (omega - 0 is omega exactly)
-            m = orientation.neg_kp_per_axis * orientation_error(rotation, target.rotation) \
-                - orientation.kd_per_axis * omega
+            # omega_ref = 0: the rate error is omega itself
+            m = pd_moment(orientation.neg_kp_per_axis,
+                          orientation_error(rotation, target.rotation),
+                          orientation.kd_per_axis, omega)
             tau += ang_jac[:, 6:].T @ m
             if target.compensate_moment:
                 moment += m

@@ -136,7 +136,6 @@ class MujocoPlant:
             self._use_corner_ground(robot)
         self.data = mujoco.MjData(self.model)
         self._bind_views()
-        self._force6 = np.zeros(6)
         self._pushes: list[Push] = []
         self._push_bodies: dict[str, int] = {}
         # the pushes as (start, end, body id, force): the per-tick look-up without objects
