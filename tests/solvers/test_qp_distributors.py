@@ -19,6 +19,13 @@ FORMULATIONS = ["qp-unilateral", "qp-pyramid"]
 feet = double_support
 
 
+def make_qp(name: str, **options):
+    """A convex distributor with a generous solve time limit: the 5 ms real-time default can
+    be hit when a loaded test machine deschedules the process (a first solve, set-up
+    included, failed so at 0 iterations), which is not what these tests are about."""
+    return solvers.make(name, **{"time_limit_s": 1.0, **options})
+
+
 COM = np.array([0.01, 0.0, 0.79])
 
 
@@ -39,7 +46,7 @@ def edge_problem(mu=0.3):
 def test_unconstrained_equals_pinv(formulation, backend):
     problem = interior_problem()
     ref = solvers.make("pinv").distribute(problem).forces_in_world
-    d = solvers.make(f"{formulation}/{backend}").distribute(problem)
+    d = make_qp(f"{formulation}/{backend}").distribute(problem)
     assert d.status == DistributionStatus.OPTIMAL
     rel = np.abs(d.forces_in_world - ref).max() / np.abs(ref).max()
     tol = 1e-6 if backend not in ("clarabel", "qpsolvers:clarabel") else 5e-6
@@ -49,7 +56,7 @@ def test_unconstrained_equals_pinv(formulation, backend):
 def test_socp_unconstrained_equals_pinv():
     problem = interior_problem()
     ref = solvers.make("pinv").distribute(problem).forces_in_world
-    d = solvers.make("socp-cone").distribute(problem)
+    d = make_qp("socp-cone").distribute(problem)
     assert np.abs(d.forces_in_world - ref).max() / np.abs(ref).max() <= 5e-6
 
 
@@ -77,9 +84,8 @@ def test_backends_agree_on_constrained_problem(formulation):
     pinv = solvers.make("pinv").distribute(problem).forces_in_world
     assert pinv[:, 2].min() < 0 or formulation == "qp-unilateral"  # pinv pulls somewhere
     results = {}
-    for backend in QP_BACKENDS:  # a generous time limit: a backend's first solve (set-up)
-        # on a loaded machine can exceed the 5 ms real-time default
-        d = solvers.make(f"{formulation}/{backend}", time_limit_s=1.0).distribute(problem)
+    for backend in QP_BACKENDS:
+        d = make_qp(f"{formulation}/{backend}").distribute(problem)
         assert d.status in (DistributionStatus.OPTIMAL, DistributionStatus.RELAXED,
                             DistributionStatus.INACCURATE), backend
         # RELAXED exactly when the net wrench (summed here) misses the request
@@ -97,11 +103,11 @@ def test_backends_agree_on_constrained_problem(formulation):
 
 def test_cone_holds_and_pyramids_converge_to_cone():
     problem = edge_problem()
-    cone = solvers.make("socp-cone").distribute(problem).forces_in_world
+    cone = make_qp("socp-cone").distribute(problem).forces_in_world
     _check_constraints(problem, cone, "cone")
     gaps = []
     for faces in (4, 8, 16, 32, 64, 128):
-        d = solvers.make("qp-pyramid/proxqp", faces=faces).distribute(problem)
+        d = make_qp("qp-pyramid/proxqp", faces=faces).distribute(problem)
         _check_constraints(problem, d.forces_in_world, "pyramid", faces)
         gaps.append(np.abs(d.forces_in_world - cone).max())
     assert gaps[-1] < 0.01 * gaps[0]
@@ -112,8 +118,8 @@ def test_cone_holds_and_pyramids_converge_to_cone():
 def test_outer_pyramid_admits_sqrt2_mu():
     problem = ContactProblem(feet()[:1], COM, [400.0, 400.0, 500.0], mu=0.5,
                              desired_zmp_in_world=feet()[0, :2])
-    inner = solvers.make("qp-pyramid/proxqp").distribute(problem).forces_in_world[0]
-    outer_d = solvers.make("qp-pyramid/proxqp", pyramid="outer")
+    inner = make_qp("qp-pyramid/proxqp").distribute(problem).forces_in_world[0]
+    outer_d = make_qp("qp-pyramid/proxqp", pyramid="outer")
     outer = outer_d.distribute(problem).forces_in_world[0]
     ratio_inner = np.linalg.norm(inner[:2]) / inner[2]
     ratio_outer = np.linalg.norm(outer[:2]) / outer[2]
@@ -124,9 +130,9 @@ def test_outer_pyramid_admits_sqrt2_mu():
 def test_min_normal_force_and_hard_wrench():
     problem = ContactProblem(feet(), COM, [0.0, 0.0, 736.0], desired_zmp_in_world=[0.095, 0.0],
                              min_normal_force_N=20.0)
-    d = solvers.make("qp-unilateral/proxqp").distribute(problem)
+    d = make_qp("qp-unilateral/proxqp").distribute(problem)
     assert d.forces_in_world[:, 2].min() >= 20.0 - 1e-7
-    hard = solvers.make("qp-pyramid/daqp", hard_wrench=True).distribute(interior_problem())
+    hard = make_qp("qp-pyramid/daqp", hard_wrench=True).distribute(interior_problem())
     np.testing.assert_allclose(hard.wrench_residual(interior_problem()), 0.0, atol=1e-6)
 
 
@@ -135,7 +141,7 @@ def test_torque_limits_are_respected():
     problem0 = edge_problem(mu=1.0)
     tmap = rng.normal(scale=0.2, size=(6, 24))
     offset = rng.normal(scale=5.0, size=6)
-    free = solvers.make("qp-pyramid/proxqp").distribute(problem0).forces_in_world
+    free = make_qp("qp-pyramid/proxqp").distribute(problem0).forces_in_world
     tau_free = offset + tmap @ free.reshape(-1)
     limits = np.abs(tau_free) * 0.7 + 1.0  # the unconstrained answer violates them
     problem = ContactProblem(problem0.points_in_world, COM, problem0.force_in_world,
@@ -143,7 +149,7 @@ def test_torque_limits_are_respected():
                              mu=1.0, joint_torque_map=tmap, joint_torque_offset_Nm=offset,
                              joint_torque_limits_Nm=limits)
     for backend in FAST:
-        d = solvers.make(f"qp-pyramid/{backend}", torque_limits=True).distribute(problem)
+        d = make_qp(f"qp-pyramid/{backend}", torque_limits=True).distribute(problem)
         tau = offset + tmap @ d.forces_in_world.reshape(-1)
         assert np.all(np.abs(tau) <= limits + 1e-4), backend
 
@@ -165,11 +171,9 @@ def test_options_are_validated():
 
 @pytest.mark.parametrize("backend", FAST)
 def test_perturbed_sequence_never_fails(backend):
-    """1000 perturbed problems in sequence (a squat-like drift) on each fast path (with a
-    generous time limit: the 5 ms real-time default can be hit when a shared test machine
-    deschedules the process, which is not what this test is about)."""
+    """1000 perturbed problems in sequence (a squat-like drift) on each fast path."""
     rng = np.random.default_rng(7)
-    d = solvers.make(f"qp-pyramid/{backend}", mu=0.6, time_limit_s=1.0)
+    d = make_qp(f"qp-pyramid/{backend}", mu=0.6)
     base = feet()
     for k in range(1000):
         phase = 2 * np.pi * k / 500
@@ -195,7 +199,7 @@ def test_property_random_sets(seed, n, mu, fx, fy, fz):
     problem = ContactProblem(pts, np.array([0, 0, 0.8]), [fx, fy, fz], np.array([0, 0, 2.0]),
                              zmp, mu=mu)
     for name in ("qp-pyramid/proxqp", "socp-cone"):
-        d = solvers.make(name).distribute(problem)
+        d = make_qp(name).distribute(problem)
         assert np.all(np.isfinite(d.forces_in_world))
         assert d.status != DistributionStatus.FAILED
         _check_constraints(problem, d.forces_in_world, name.split("-")[1].split("/")[0])
@@ -217,7 +221,7 @@ def test_recorded_squat_perturbed_solves_without_failure(recorded_squat, name):
     """1000 problems recorded from a squat run, perturbed, solved in sequence."""
     assert len(recorded_squat) == 1000
     rng = np.random.default_rng(11)
-    d = solvers.make(name, mu=0.5)
+    d = make_qp(name, mu=0.5)
     for k, p in enumerate(recorded_squat):
         force = p.force_in_world + rng.normal(scale=[30, 30, 50])
         zmp = p.support_polygon.project(p.zmp + rng.normal(scale=0.01, size=2))
@@ -238,7 +242,7 @@ def test_moment_scale_trades_moment_for_force():
     problem = ContactProblem(points, COM, [0.0, 0.0, 736.0], np.zeros(3), np.array([0.0, 0.3]))
     force_error, moment_error = [], []
     for scale in (0.1, 1.0, 3.0):
-        d = solvers.make("qp-unilateral/daqp", moment_scale_m=scale).distribute(problem)
+        d = make_qp("qp-unilateral/daqp", moment_scale_m=scale).distribute(problem)
         f = d.forces_in_world
         assert np.all(f[:, 2] >= -1e-7)
         net = f.sum(axis=0)
@@ -251,7 +255,7 @@ def test_moment_scale_trades_moment_for_force():
     assert force_error[0] > 100.0 and force_error[2] < 0.05 * 736.0  # 176 N vs 12 N here
     ref = solvers.make("pinv").distribute(interior_problem()).forces_in_world
     for scale in (0.1, 1.0, 3.0):
-        d = solvers.make("qp-unilateral/daqp", moment_scale_m=scale).distribute(
+        d = make_qp("qp-unilateral/daqp", moment_scale_m=scale).distribute(
             interior_problem())
         assert np.abs(d.forces_in_world - ref).max() <= 1e-6 * np.abs(ref).max()
     with pytest.raises(InvalidOptionError, match="moment_scale_m"):
@@ -265,14 +269,14 @@ def test_a_wrench_the_constraints_refuse_is_relaxed_never_optimal():
     points = double_support()
     far = ContactProblem(points, COM, [0.0, 0.0, 736.0], np.zeros(3), np.array([0.0, 0.3]))
     for name in ("qp-unilateral/daqp", "qp-pyramid/proxqp", "socp-cone"):
-        d = solvers.make(name).distribute(far)
+        d = make_qp(name).distribute(far)
         assert d.status == DistributionStatus.RELAXED, name
         residual = d.wrench_residual(far)
         assert d.info["force_error_N"] == pytest.approx(np.linalg.norm(residual[:3]), abs=1e-6)
         assert d.info["moment_error_Nm"] == pytest.approx(np.linalg.norm(residual[3:]),
                                                           abs=1e-6)
         assert np.linalg.norm(residual[:3]) > 0.74 or np.linalg.norm(residual[3:]) > 0.074
-        ok = solvers.make(name).distribute(interior_problem())
+        ok = make_qp(name).distribute(interior_problem())
         assert ok.status == DistributionStatus.OPTIMAL, name
     with pytest.raises(InvalidOptionError, match="wrench_tolerance"):
         solvers.make("qp-pyramid/daqp", wrench_tolerance=-1.0)
