@@ -79,6 +79,9 @@ class _SeededScenario(Scenario):
         v[6:] += self._rng.normal(scale=0.05, size=len(v) - 6)
         return q, v
 
+    def use_conditions(self, conditions):
+        self.inner.use_conditions(conditions)
+
     def reference(self, time_s):
         return self.inner.reference(time_s)
 

@@ -80,3 +80,56 @@ def standing_configuration(
     if np.max(np.abs(com_of(x))) > 1e-6:
         raise unreachable
     return _place(robot, x[0], x[1])
+
+
+def hip_height_fraction(robot: RobotModel, q: np.ndarray) -> float:
+    """The hip pitch axes' mean height above the lowest sole corner over the leg length
+    (:attr:`RobotModel.leg_length_m`): 1 with the legs straight, smaller as the knees bend."""
+    model = robot.model
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, q)
+    sole_z = min(data.oMf[robot.frame_id(s)].translation[2]
+                 for g in robot.foot_groups for s in robot.spec.contact_groups[g])
+    hips = [data.oMi[model.getJointId(chain[0])].translation[2]
+            for chain in robot.spec.sagittal_chains.values()]
+    return float((np.mean(hips) - sole_z) / robot.leg_length_m)
+
+
+def com_height_for_hip_fraction(robot: RobotModel, fraction: float) -> float:
+    """The CoM height [m] of the :func:`standing_configuration` whose hip pitch axes stand
+    ``fraction`` of the leg length above the soles (:func:`hip_height_fraction`): the
+    knee-bent walking height. A bisection on the knee angle of the unleaning posture gives
+    the first guess; secant steps on the height then take the stance's lean into account."""
+    try:
+        fraction = float(fraction)
+    except (TypeError, ValueError):
+        raise ConfigError(f"the hip height fraction must be a number in (0, 1), got "
+                          f"{fraction!r}") from None
+    if not 0.0 < fraction < 1.0:
+        raise ConfigError(f"the hip height fraction must be in (0, 1) (1: straight legs), got "
+                          f"{fraction!r}")
+    lo, hi = 0.05, 2.4  # knee angles [rad]: nearly straight, deeply folded
+    if not hip_height_fraction(robot, _place(robot, hi, 0.0)) <= fraction \
+            <= hip_height_fraction(robot, _place(robot, lo, 0.0)):
+        raise ConfigError(f"robot {robot.spec.name!r} cannot stand with its hips at "
+                          f"{fraction:.2f} of the leg length (its knee range)")
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        if hip_height_fraction(robot, _place(robot, mid, 0.0)) > fraction:
+            lo = mid
+        else:
+            hi = mid
+    data = robot.model.createData()
+    h0 = float(pin.centerOfMass(robot.model, data, _place(robot, 0.5 * (lo + hi), 0.0))[2])
+
+    def residual(height: float) -> float:
+        return hip_height_fraction(robot, standing_configuration(robot, height)) - fraction
+
+    r0 = residual(h0)
+    h1 = h0 - r0 * robot.leg_length_m  # the hips move about as much as the CoM
+    for _ in range(20):
+        r1 = residual(h1)
+        if abs(r1) < 1e-7 or r1 == r0:
+            break
+        h0, h1, r0 = h1, h1 - r1 * (h1 - h0) / (r1 - r0), r1
+    return h1

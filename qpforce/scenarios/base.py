@@ -12,6 +12,7 @@ from ..control.balance import BalanceController, BalanceReference, ControllerCon
 from ..control.interface import Controller
 from ..errors import ConfigError, UnknownNameError
 from ..robots.spec import RobotModel
+from ..sim.conditions import PlantConditions
 from ..sim.plant import Push
 from ..solvers.interface import Distributor
 
@@ -35,6 +36,11 @@ class Scenario:
     def initial_state(self, robot: RobotModel) -> tuple[np.ndarray, np.ndarray]:
         """(q, v) at t = 0 in pinocchio's layout."""
         raise NotImplementedError
+
+    def use_conditions(self, conditions: PlantConditions) -> None:
+        """Told the simulation conditions before anything else (:func:`~qpforce.sim.loop.
+        simulate` calls it first); a scenario whose defaults depend on them (the walks' CoM
+        height) sets them here. Nothing by default."""
 
     def reference(self, time_s: float) -> BalanceReference:
         """The references at ``time_s`` [s]."""

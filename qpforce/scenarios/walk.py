@@ -16,9 +16,11 @@ import numpy as np
 from ..control.balance import BalanceController, BalanceReference, ControllerConfig
 from ..control.gains import PDGains
 from ..control.swc import SWCConfig, SymmetricWalkingController
-from ..robots.posture import standing_configuration
+from ..errors import ConfigError
+from ..robots.posture import com_height_for_hip_fraction, standing_configuration
 from ..robots.scaling import MODEL1_NOMINAL_COM_HEIGHT_M, mass_scale, scaled, stance_scale
 from ..robots.spec import RobotModel
+from ..sim.conditions import PlantConditions
 from ..sim.plant import Push
 from .base import Scenario, validate_config
 
@@ -35,8 +37,16 @@ class WalkConfig:
     """Walking references and pushes.
 
     Attributes:
-        com_height_m: held CoM height (paper 0.8 m); None: the robot's nominal standing
-            height (0.80 m for Model I).
+        com_height_m: held CoM height [m]; None: the gait's walking height, with the hips
+            ``hip_height_fraction`` of the leg length above the soles (0.67 m on Model I),
+            and under conditions that take the paper's settings (``--conditions paper``) the
+            paper's height, the robot's nominal standing height (0.80 m on Model I). At the
+            paper's height Model I's legs are nearly straight (hips at 0.90 of the leg
+            length), so a foot reaches only 0.29 m ahead of the hip on the ground; with the
+            knees bent to 2/3 the reach is 0.49 m, what the steps after a push need on a
+            plant with joint ranges and torque limits (docs/walking.md).
+        hip_height_fraction: the walking height's hip pitch axes above the soles over the leg
+            length (:func:`~qpforce.robots.posture.com_height_for_hip_fraction`).
         start_push_N, start_push_s: the push that starts the walk (about 0.5 m/s); None:
             375 N on Model I's 75 kg, in proportion to the robot's mass.
         swc_start_s: SWC takes over from double support at this time [s].
@@ -58,6 +68,7 @@ class WalkConfig:
     """
 
     com_height_m: float | None = None
+    hip_height_fraction: float = 2.0 / 3.0
     start_push_N: float | None = None
     start_push_s: float = 0.2
     swc_start_s: float = 0.3
@@ -72,6 +83,9 @@ class WalkConfig:
 
     def __post_init__(self) -> None:
         validate_config(self)
+        if not 0.0 < self.hip_height_fraction < 1.0:
+            raise ConfigError(f"hip_height_fraction must be in (0, 1) (1: straight legs), got "
+                              f"{self.hip_height_fraction!r}")
 
 
 class WalkScenario(Scenario):
@@ -86,14 +100,19 @@ class WalkScenario(Scenario):
         self.swc = self.config.swc or SWCConfig()
         self.com_height_m = MODEL1_NOMINAL_COM_HEIGHT_M if self.config.com_height_m is None \
             else self.config.com_height_m
+        self.paper_height = False  # the paper's CoM height when com_height_m is unset
         self.start_push_N = MODEL1_START_PUSH_N if self.config.start_push_N is None \
             else self.config.start_push_N
 
     def _size_to(self, robot: RobotModel) -> None:
         """The unset heights, lengths and the starting push sized to ``robot``."""
         c = self.config
-        self.com_height_m = robot.spec.nominal_com_height_m if c.com_height_m is None \
-            else c.com_height_m
+        if c.com_height_m is not None:
+            self.com_height_m = c.com_height_m
+        elif self.paper_height:
+            self.com_height_m = robot.spec.nominal_com_height_m
+        else:
+            self.com_height_m = com_height_for_hip_fraction(robot, c.hip_height_fraction)
         self.start_push_N = c.start_push_N if c.start_push_N is not None else \
             MODEL1_START_PUSH_N * mass_scale(robot)
         if c.swc is None:
@@ -101,6 +120,10 @@ class WalkScenario(Scenario):
             self.swc = replace(
                 d, **{k: scaled(None, getattr(d, k), robot) for k in SWC_LENGTHS},
                 lateral_half_separation_m=d.lateral_half_separation_m * stance_scale(robot))
+
+    def use_conditions(self, conditions: PlantConditions) -> None:
+        """Under conditions that take the paper's settings, the paper's CoM height."""
+        self.paper_height = conditions.paper_settings
 
     def initial_state(self, robot: RobotModel) -> tuple[np.ndarray, np.ndarray]:
         self._size_to(robot)

@@ -28,6 +28,10 @@ class PlantConditions:
         torque_limits: keep the motors' torque limits (plant) and clip in the torque layer
             (controller).
         ground: the corner spring-damper ground for the feet, or None for MuJoCo's contacts.
+        paper_settings: the scenarios take the paper's settings where qpforce's defaults
+            differ from them (the walks' CoM height: the paper's 0.8 m instead of the
+            knee-bent walking height, :class:`~qpforce.scenarios.walk.WalkConfig`), so that
+            the paper's figures are run as the paper ran them.
     """
 
     name: str
@@ -35,6 +39,7 @@ class PlantConditions:
     joint_limits: bool = True
     torque_limits: bool = True
     ground: CornerSpringGround | None = None
+    paper_settings: bool = False
 
     def with_friction(self, mu: float | None) -> PlantConditions:
         """The same conditions with the spring ground's friction bound set to ``mu`` (no
@@ -53,7 +58,7 @@ REALISTIC = PlantConditions(
     "realistic", "the shipped MJCF: joint ranges, torque-limited motors, MuJoCo contacts")
 PAPER = PlantConditions(
     "paper", "Sec. V-A: no joint or torque limits, spring-damper sole corners, no slip",
-    joint_limits=False, torque_limits=False, ground=CornerSpringGround())
+    joint_limits=False, torque_limits=False, ground=CornerSpringGround(), paper_settings=True)
 
 _REGISTRY: dict[str, PlantConditions] = {c.name: c for c in (REALISTIC, PAPER)}
 

@@ -121,6 +121,7 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor | N
     ``distributor`` may be None): any :class:`~qpforce.control.interface.Controller`.
     """
     conditions = make_conditions(conditions).with_friction(mu)
+    scenario.use_conditions(conditions)
     config = scenario.controller_config(base_config or ControllerConfig(gains=gains_for(robot)))
     if not conditions.torque_limits:
         config = replace(config, clip_torques=False)

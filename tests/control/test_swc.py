@@ -7,6 +7,7 @@ from qpforce import RobotState, simulate, solvers
 from qpforce.analysis.metrics import compute_metrics
 from qpforce.control.balance import BalanceController
 from qpforce.control.swc import SWCConfig, SymmetricWalkingController
+from qpforce.errors import ConfigError
 from qpforce.scenarios import make_scenario
 
 
@@ -245,6 +246,33 @@ def test_paper_conditions_qp_with_com_height_moment_scale_survives_the_side_push
     assert log["site_forces_commanded"][:, :, 2].min() >= -1e-6
 
 
+def test_walks_bend_the_knees_except_under_the_papers_conditions(model1):
+    """The walks' CoM height: knee-bent (hips at 2/3 of the 0.70 m leg: 0.672 m on Model I)
+    by default, the paper's 0.80 m under conditions that take the paper's settings
+    (``--conditions paper``), a given ``com_height_m`` under both; the metrics record it."""
+    from qpforce.sim.conditions import PAPER, REALISTIC
+
+    for name in ("driven-walk", "speed-walk"):
+        walk = make_scenario(name)
+        walk.use_conditions(REALISTIC)
+        q, _ = walk.initial_state(model1)
+        assert walk.describe()["com_height_m"] == pytest.approx(0.672, abs=5e-4)
+        assert walk.reference(5.0).com_position[2] == walk.describe()["com_height_m"]
+        walk.use_conditions(PAPER)
+        walk.initial_state(model1)
+        assert walk.describe()["com_height_m"] == 0.80
+        given = make_scenario(name, com_height_m=0.75)
+        for conditions in (REALISTIC, PAPER):
+            given.use_conditions(conditions)
+            given.initial_state(model1)
+            assert given.describe()["com_height_m"] == 0.75
+    with pytest.raises(ConfigError, match="hip_height_fraction"):
+        make_scenario("driven-walk", hip_height_fraction=1.0)
+    log = simulate(model1, make_scenario("driven-walk", pushes=()), solvers.make("pinv"), 0.5,
+                   conditions="paper")
+    assert log["com_ref"][-1, 2] == 0.80
+
+
 def test_the_defaults_are_the_shipped_gait_and_eq22_is_a_constructor():
     """Both walks run SWCConfig() as it is on Model I (its lengths sized to other robots);
     the paper's eq. 22 (fixed 0.15 m stride, 5 cm clearance from the target alone) is a
@@ -255,7 +283,7 @@ def test_the_defaults_are_the_shipped_gait_and_eq22_is_a_constructor():
         walk = make_scenario(name)
         assert walk.config.swc is None and walk.swc == SWCConfig()
         walk.initial_state(robots.load("model1"))
-        assert walk.swc == SWCConfig() and walk.describe()["com_height_m"] == 0.80
+        assert walk.swc == SWCConfig()
         walk.initial_state(robots.load("g1"))
         assert walk.swc.stride_m < SWCConfig().stride_m
         assert walk.swc.lateral_half_separation_m > 0.1  # G1's feet are 0.24 m apart

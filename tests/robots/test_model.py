@@ -66,6 +66,40 @@ def test_walking_height_with_bent_knees(model1):
     assert 0.6 < knee < 1.4, "0.8 m must be reached with the knees clearly bent"
 
 
+@pytest.mark.parametrize("fraction", [0.6, 2.0 / 3.0, 0.8])
+def test_knee_bent_walking_height_checked_in_mujoco(model1, mj, fraction):
+    """com_height_for_hip_fraction: at the standing posture of the height it returns, MuJoCo
+    (the same MJCF, its own kinematics) has the hip pitch axes ``fraction`` of the 0.70 m leg
+    above the lowest sole corner (within the legs' lean, 2 mm) and the CoM at that height;
+    the two-link geometry (0.32 m thigh and shank, ankle 0.06 m above the sole) gives the
+    same knee angle."""
+    from qpforce.control.state import pinocchio_to_mujoco
+    from qpforce.robots.posture import com_height_for_hip_fraction
+
+    m, d = mj
+    height = com_height_for_hip_fraction(model1, fraction)
+    q = standing_configuration(model1, height)
+    d.qpos[:], _ = pinocchio_to_mujoco(q, np.zeros(model1.nv))
+    mujoco.mj_forward(m, d)
+    assert d.subtree_com[0, 2] == pytest.approx(height, abs=1e-6)
+    sole_z = min(d.site_xpos[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, s)][2]
+                 for s in model1.site_names)
+    hips = [d.xanchor[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, j)][2]
+            for j in ("l_hip_pitch", "r_hip_pitch")]
+    assert (np.mean(hips) - sole_z) / 0.70 == pytest.approx(fraction, abs=0.003)
+    knee = q[model1.q_index("l_knee")]
+    assert 0.06 + 0.64 * np.cos(knee / 2) == pytest.approx(fraction * 0.70, abs=0.003)
+
+
+def test_walking_height_rejects_fractions_out_of_reach(model1):
+    from qpforce.errors import ConfigError
+    from qpforce.robots.posture import com_height_for_hip_fraction
+
+    for bad in (0.0, 1.0, 1.2, "x", float("nan")):
+        with pytest.raises(ConfigError, match="fraction"):
+            com_height_for_hip_fraction(model1, bad)
+
+
 def _random_state(model1, rng):
     q = pin.randomConfiguration(model1.model, -np.ones(model1.nq), np.ones(model1.nq))
     q[:3] = rng.uniform(-1, 1, 3)
