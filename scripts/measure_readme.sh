@@ -37,14 +37,28 @@ for d in pinv qp-pyramid/daqp socp-cone; do
 done
 run squat_g1 squat --robot g1 --duration 10
 run squat_g1_daqp squat --robot g1 --duration 10 --distributor qp-pyramid/daqp
-qpforce push-study --scenario speed-walk --set speed_mps=0.5 --set pushes=none \
+# (the bisections and the realistic speed-loop and capture-point runs below are quoted at the
+# paper's CoM height, 0.80 m: --set com_height_m=0.8)
+qpforce push-study --scenario speed-walk --set speed_mps=0.5 --set pushes=none --set com_height_m=0.8 \
     --distributors pinv,qp-unilateral/daqp --push-time 4 --settle 3 --resolution 100 \
     --out "$OUT/push_study_walk" | tail -3
-qpforce push-study --scenario driven-walk --set pushes=none \
+qpforce push-study --scenario driven-walk --set pushes=none --set com_height_m=0.8 \
     --distributors pinv,qp-unilateral/daqp --push-time 5 --settle 3 --resolution 100 \
     --out "$OUT/push_study_driven_walk" | tail -3
 qpforce bench --problems random --no-loop --json "$OUT/bench_random.json" | tail -8
 # survival grids (two processes)
+# the walking height (docs/walking.md, "The legs' reach"): 1000 / 1500 N from 4 directions
+for h in 0.80 0.70 0.65 0.60; do
+    qpforce push-study --scenario driven-walk --set pushes=none --set com_height_m=$h \
+        --distributors pinv --directions 4 --forces 1000,1500 --push-times 5.0,5.1,5.2,5.3 \
+        --settle 3 --jobs 2 --out "$OUT/push_grid_height_$h" | tail -1
+done
+for h in 0.80 0.65; do
+    qpforce push-study --scenario speed-walk --set pushes=none --set com_height_m=$h \
+        --set speed_gain_Ns_per_m=200 --set speed_integral_gain_N_per_m=0 \
+        --distributors pinv --directions 4 --forces 1000,1500 --push-times 4.0,4.1,4.2,4.3 \
+        --settle 3 --jobs 2 --out "$OUT/push_grid_speed_height_$h" | tail -1
+done
 qpforce push-study --scenario driven-walk --set pushes=none \
     --distributors pinv,qp-unilateral/daqp --forces 500,1000,1500 \
     --push-times 5.0,5.1,5.2,5.3 --settle 3 --jobs 2 --out "$OUT/push_grid_driven_walk" | tail -9
@@ -84,16 +98,19 @@ qpforce push-study --scenario driven-walk --set pushes=none --conditions paper \
     --distributors pinv,qp-unilateral/daqp --forces 500,1000,1500 \
     --push-times 5.0,5.1,5.2,5.3 --settle 3 --jobs 2 --out "$OUT/push_grid_paper_driven" | tail -9
 qpforce push-study --scenario speed-walk --set pushes=none --conditions paper \
+    --set speed_gain_Ns_per_m=200 --set speed_integral_gain_N_per_m=0 \
     --distributors pinv --forces 500,1000,1500 \
     --push-times 4.0,4.1,4.2,4.3 --settle 3 --jobs 2 --out "$OUT/push_grid_paper_speed" | tail -5
 qpforce push-study --scenario driven-walk --set pushes=none --set swc.placement=capture-point \
+    --set com_height_m=0.8 \
     --distributors pinv --directions 4 --forces 1000 --push-times 5.0,5.1,5.2,5.3 --settle 3 \
     --jobs 2 --out "$OUT/push_grid_capture_point" | tail -3
 for ki in 100 200; do
     for cond in paper realistic; do
         for s in 0 0.1 0.2 0.3; do
             run "speed_integral_${ki}_${cond}_$s" speed-walk --conditions "$cond" \
-                --set speed_integral_gain_N_per_m=$ki --set push_offset_s=$s
+                --set speed_integral_gain_N_per_m=$ki --set speed_gain_Ns_per_m=200 \
+                --set push_offset_s=$s --set com_height_m=0.8
         done
     done
 done
@@ -101,9 +118,9 @@ done
 for s in 0 0.1 0.2 0.3; do
     for cond in paper realistic; do
         run "speed_pi_${cond}_$s" speed-walk --conditions "$cond" --set speed_gain_Ns_per_m=300 \
-            --set speed_integral_gain_N_per_m=200 --set push_offset_s=$s
+            --set speed_integral_gain_N_per_m=200 --set push_offset_s=$s --set com_height_m=0.8
     done
 done
 qpforce push-study --scenario speed-walk --set pushes=none --set speed_gain_Ns_per_m=300 \
-    --set speed_integral_gain_N_per_m=200 --distributors pinv --forces 500,1000,1500 \
+    --set speed_integral_gain_N_per_m=200 --set com_height_m=0.8 --distributors pinv --forces 500,1000,1500 \
     --push-times 4.0,4.1,4.2,4.3 --settle 3 --jobs 2 --out "$OUT/push_grid_speed_pi" | tail -5

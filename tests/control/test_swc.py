@@ -181,10 +181,10 @@ def test_speed_walk_catches_a_push_from_the_front(model1):
     assert abs(m["mean_speed_mps"] - 1.0) <= 0.1, m["mean_speed_mps"]
 
 
-@pytest.mark.xfail(strict=True, reason="Fig. 12 not reproduced on the realistic plant: the "
-                   "paper's -1500 N push at 4 s is survived at 1 of 4 push phases with pinv, "
-                   "2 of 4 with qp-unilateral/daqp (docs/results/walking.md, survival grids); "
-                   "this run falls at 5.9 s")
+@pytest.mark.xfail(strict=True, reason="Fig. 12 on the realistic plant: the paper's -1500 N "
+                   "push at 4 s is survived at all 4 push times with pinv and the speed is "
+                   "back within 10 % after 2.5-2.7 s at three of them, but at this one after "
+                   "3.16 s (docs/results/walking.md)")
 def test_speed_walk_survives_the_paper_push_and_recovers_within_3s(model1):
     log = simulate(model1, make_scenario("speed-walk"), solvers.make("pinv"), 12.0)
     m = compute_metrics(log)
