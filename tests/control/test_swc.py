@@ -291,3 +291,18 @@ def test_the_defaults_are_the_shipped_gait_and_eq22_is_a_constructor():
     assert (paper.stride_m, paper.clearance_m, paper.stride_time_s) == (0.15, 0.05, 0.0)
     assert not paper.clearance_from_foot and not paper.clearance_from_exchange
     assert SWCConfig.paper_eq22(stride_m=0.2).stride_m == 0.2
+
+
+def test_knee_bent_driven_walk_takes_1000_newtons_from_behind(model1):
+    """On the realistic plant, at the knee-bent walking height, 1000 N x 0.1 s from behind
+    (about 1.3 m/s) is caught at every phase of the survival grid (at the paper's 0.80 m at
+    none): the walk goes on forward, faster, with the pelvis within 0.6 rad of upright."""
+    log = simulate(model1, make_scenario("driven-walk", pushes=((5.1, 1000.0, 0.0),)),
+                   solvers.make("pinv"), 9.0)
+    m = compute_metrics(log)
+    assert not m["fell"], m["fall_time_s"]
+    assert log["com_ref"][-1, 2] == pytest.approx(0.672, abs=5e-4)
+    t, v = log["t"], log["com_velocity"][:, 0]
+    assert v[(t > 5.2) & (t < 5.4)].mean() > 1.2  # the push really happened
+    assert v[t > 8.0].mean() > 0.2  # still walking forward
+    assert np.abs(log["base_rpy"][t > 2.0, :2]).max() < 0.6
