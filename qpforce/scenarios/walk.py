@@ -54,10 +54,10 @@ class WalkConfig:
         speed_gain_Ns_per_m: K_D of the CoM velocity feedback (speed-walk).
         speed_integral_gain_N_per_m: K_I of its integral term (0: proportional only). The
             proportional loop acts through the ZMP, which is truncated at the sole's edge for
-            most of a 1 m/s step, so it alone leaves a steady error (0.78 m/s at the knee-bent
-            height with K_D = 200 or 300 N s/m, 0.88-0.99 at 0.80 m); with (K_D, K_I) = (300,
-            200) the walk holds 1.01 m/s and regains it within 3 s of the paper's -1500 N push
-            under the paper's conditions (docs/walking.md, the speed loop). See
+            most of a 1 m/s step, so it alone leaves a steady error (0.78-0.84 m/s at the
+            knee-bent height with K_D = 200-400 N s/m, 0.88-0.99 at 0.80 m); with (K_D, K_I) =
+            (250, 200) the walk holds 1.01 m/s and regains it within 3 s of the paper's
+            -1500 N push (docs/walking.md, the speed loop). See
             :meth:`~qpforce.control.swc.SymmetricWalkingController.speed_integral_force`.
         pushes: (start [s], fx [N], fy [N]) on the base link, 0.1 s each.
         push_offset_s: every push of ``pushes`` starts this much later [s] (the same
@@ -78,7 +78,7 @@ class WalkConfig:
     start_push_s: float = 0.2
     swc_start_s: float = 0.3
     speed_mps: float | None = None
-    speed_gain_Ns_per_m: float = 300.0
+    speed_gain_Ns_per_m: float = 250.0
     speed_integral_gain_N_per_m: float = 200.0
     pushes: tuple[tuple[float, float, float], ...] = ()
     push_duration_s: float = 0.1

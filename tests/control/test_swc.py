@@ -181,11 +181,10 @@ def test_speed_walk_catches_a_push_from_the_front(model1):
     assert abs(m["mean_speed_mps"] - 1.0) <= 0.1, m["mean_speed_mps"]
 
 
-@pytest.mark.xfail(strict=True, reason="Fig. 12 on the realistic plant: the paper's -1500 N "
-                   "push at 4 s is survived at all 4 push times with pinv and the speed is "
-                   "back within 10 % after 2.5-2.7 s at three of them, but at this one after "
-                   "3.16 s (docs/results/walking.md)")
 def test_speed_walk_survives_the_paper_push_and_recovers_within_3s(model1):
+    """Fig. 12 on the realistic plant: -1500 N x 0.1 s at 4 s, the knee-bent gait and the
+    speed loop with its integral term: no fall, back within 10 % of 1 m/s within 3 s (2.66 s
+    measured; at the paper's 0.80 m with the proportional loop this run fell at 5.9 s)."""
     log = simulate(model1, make_scenario("speed-walk"), solvers.make("pinv"), 12.0)
     m = compute_metrics(log)
     assert [p["force_N"][0] for p in m["pushes"]] == [375.0, -1500.0]
