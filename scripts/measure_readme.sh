@@ -40,6 +40,7 @@ run squat_g1_daqp squat --robot g1 --duration 10 --distributor qp-pyramid/daqp
 # (the bisections and the realistic speed-loop and capture-point runs below are quoted at the
 # paper's CoM height, 0.80 m: --set com_height_m=0.8)
 qpforce push-study --scenario speed-walk --set speed_mps=0.5 --set pushes=none --set com_height_m=0.8 \
+    --set speed_gain_Ns_per_m=200 --set speed_integral_gain_N_per_m=0 \
     --distributors pinv,qp-unilateral/daqp --push-time 4 --settle 3 --resolution 100 \
     --out "$OUT/push_study_walk" | tail -3
 qpforce push-study --scenario driven-walk --set pushes=none --set com_height_m=0.8 \
