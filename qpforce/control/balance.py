@@ -38,7 +38,7 @@ from .kinematics import Kinematics
 from .state import RobotState
 from .support import SupportSchedule, SupportScheduler
 from .torque import TorqueLayer
-from .zmp import truncate_to_support
+from .zmp import bound_yaw_moment, truncate_to_support
 
 BOTH_FEET = ("left_foot", "right_foot")
 POLYGON_REFRESH_TICKS = 50
@@ -90,6 +90,12 @@ class ControllerConfig:
             paper's PD): none. With a plant heavier or lighter than the model the PD alone
             leaves the CoM lower or higher by dm g / K_P (29 mm for +20 % on Model I); z alone,
             e.g. (0, 0, 5000), learns the missing weight within about a second.
+        yaw_torsion_fraction: the yaw moment asked of the support (heading, eq. 19) is
+            bounded by this fraction of the torsional friction the support can give about the
+            ZMP, mu F_z rho (:func:`~qpforce.control.zmp.bound_yaw_moment`); inf: unbounded
+            (the paper's ground, where the corners do not slip). Without the bound a side
+            push at 1 m/s asked 300-650 N m of a sole that gives about 50: the hip and ankle
+            yaw motors saturated and the stance leg launched the robot.
         latency_s: the measurement-to-torque latency tau the controller is to expect [s]
             (0: none). The base roll/pitch PD (the extension's stiff, fast loop on the pelvis
             alone) is then limited to K_D <= I / tau and K_P <= I (0.5 / tau)^2, I the base
@@ -115,6 +121,7 @@ class ControllerConfig:
     contact_off_delay_s: float = 0.02
     clip_torques: bool = True
     latency_s: float = 0.0
+    yaw_torsion_fraction: float = 1.0
     com_integral_gain_N_per_ms: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     def __post_init__(self) -> None:
@@ -138,6 +145,11 @@ class ControllerConfig:
         number("transition_s", 0.0)
         number("contact_off_delay_s", 0.0)
         number("latency_s", 0.0)
+        y = self.yaw_torsion_fraction
+        if isinstance(y, bool) or not isinstance(y, (int, float, np.floating)) \
+                or math.isnan(y) or y < 0:
+            raise ConfigError(f"ControllerConfig.yaw_torsion_fraction must be a number >= 0 "
+                              f"(inf: no bound), got {y!r}")
         if isinstance(self.fallback_ticks, bool) or not isinstance(self.fallback_ticks,
                                                                   (int, np.integer)) \
                 or self.fallback_ticks < 0:
@@ -517,8 +529,10 @@ class BalanceController:
                     moment: np.ndarray, zmp: np.ndarray, hull: SupportPolygon,
                     torque_terms: tuple | None = None, remember: bool = True,
                     ground_height_m: float | None = None) -> Distribution:
+        yaw = bound_yaw_moment(moment[2], points, zmp, force[2], self._mu,
+                               self.config.yaw_torsion_fraction)
         problem = ContactProblem.unchecked(
-            points, self.kin.com, force, np.array([0.0, 0.0, moment[2]]), zmp,
+            points, self.kin.com, force, np.array([0.0, 0.0, yaw]), zmp,
             self._mu, self.config.min_point_normal_force_N, support=hull,
             torque_terms=torque_terms, normals_in_world=self.contact_normals(groups),
             ground_height_m=ground_height_m)

@@ -20,12 +20,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import UnknownNameError
 from .balance import BalanceController, BalanceReference
 from .floating import FloatingPointTarget
 from .gaf import GRAVITY_MPS2
 from .gains import PDGains
 from .placement import make_placement
 from .state import RobotState
+
+EXCHANGE_RULES = ("away-from-stance", "toward-swing")
+"""The exchange's direction tests (:attr:`SWCConfig.exchange`)."""
 
 
 @dataclass(frozen=True)
@@ -62,6 +66,12 @@ class SWCConfig:
             QP distributors fall or stall). On in both walking scenarios.
         compensate_swing_force: add the swing foot's interaction force to the GAF (eq. 15),
             so that the ground, not the CoM, supplies it.
+        exchange: the exchange's direction test, by name (:data:`EXCHANGE_RULES`):
+            ``away-from-stance`` (eq. 22 as printed: the CoM moves away from P) or
+            ``toward-swing`` (also toward the swing foot Q). After a side push at speed the
+            CoM moves away from P sideways while it still approaches P along the walk; the
+            printed test then handed the support to the foot behind the CoM, which ran away
+            from it, and the foot ahead, never lifted, took the support back 0.1 s later.
         placement: the swing foot's horizontal placement law, by name
             (:mod:`qpforce.control.placement`): ``mirror`` (the paper's eq. 22) or ``capture-point``
             (step adaptation: toward the capture point, within reach, legs not crossing).
@@ -81,6 +91,7 @@ class SWCConfig:
     stride_time_s: float = 0.2
     max_stride_m: float = 0.45
     clearance_from_exchange: bool = True
+    exchange: str = "toward-swing"
     placement: str = "mirror"
 
     @classmethod
@@ -90,10 +101,13 @@ class SWCConfig:
         with speed, 8 cm, the clearance also from the swing foot and from the exchange)."""
         return cls(**{"stride_m": 0.15, "clearance_m": 0.05, "stride_time_s": 0.0,
                       "clearance_from_foot": False, "clearance_from_exchange": False,
-                      **overrides})
+                      "exchange": "away-from-stance", **overrides})
 
     def __post_init__(self) -> None:
         make_placement(self.placement)  # a typed error for an unknown name, at once
+        if self.exchange not in EXCHANGE_RULES:
+            raise UnknownNameError(f"unknown SWC exchange rule {self.exchange!r}; "
+                                   f"available: {', '.join(EXCHANGE_RULES)}")
 
 
 class SymmetricWalkingController:
@@ -260,6 +274,8 @@ class SymmetricWalkingController:
         down = (swing_pos[2] - p[2] < c.touchdown_height_m
                 or state.contact_flags.get(self.swing, False))
         away = self._approaching(com, com_velocity, p) > 0.0
+        if c.exchange == "toward-swing":
+            away = away and self._approaching(com, com_velocity, swing_pos) < 0.0
         recent = state.time_s - self._last_exchange < 0.1
         if d >= self.stride(com_velocity) and down and away and not recent:
             self.stance, self.swing = self.swing, self.stance

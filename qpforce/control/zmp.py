@@ -5,16 +5,22 @@ p_x = c_x - (h F_x + M_y) / F_z, p_y = c_y - (h F_y - M_x) / F_z with h = c_z - 
 (M = 0: the line of action of F through the CoM, footnote 2). When p leaves the support
 polygon it is projected onto it and F_xy is recomputed so that the wrench passes through the
 truncated ZMP (Sec. V-B: "GAF f_u is then truncated accordingly"), keeping F_z and M.
+
+The yaw moment is bounded alike (:func:`bound_yaw_moment`): by the torsional friction the
+support can give about the ZMP, mu F_z rho (rho the points' mean distance from the ZMP).
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
 from ..solvers.problem import zmp_of_wrench
 from ..solvers.support import SupportPolygon
 
-__all__ = ["horizontal_force_through", "truncate_to_support", "zmp_of_wrench"]
+__all__ = ["bound_yaw_moment", "horizontal_force_through", "torsional_friction_limit",
+           "truncate_to_support", "zmp_of_wrench"]
 
 
 def horizontal_force_through(com: np.ndarray, force_z: float, moment: np.ndarray,
@@ -36,3 +42,29 @@ def truncate_to_support(com: np.ndarray, force: np.ndarray, moment: np.ndarray,
     out = force.copy()
     out[:2] = horizontal_force_through(com, force[2], moment, zmp, ground_height_m)
     return zmp, out, True
+
+
+def torsional_friction_limit(points: np.ndarray, zmp_xy: np.ndarray, force_z_N: float,
+                             mu: float) -> float:
+    """mu F_z rho [N m], rho = mean_i |p_i,xy - zmp_xy| [m]: the yaw moment about the ZMP that
+    friction gives with F_z spread evenly over the points, each tangential force mu f_z,i
+    perpendicular to its lever (sum_i mu f_z,i r_i). Zero for F_z <= 0 or mu = 0."""
+    if force_z_N <= 0.0 or mu <= 0.0:
+        return 0.0
+    zx, zy = float(zmp_xy[0]), float(zmp_xy[1])
+    rho = 0.0
+    for x, y, _ in points.tolist():
+        rho += math.hypot(x - zx, y - zy)
+    return mu * float(force_z_N) * rho / len(points)
+
+
+def bound_yaw_moment(moment_z_Nm: float, points: np.ndarray, zmp_xy: np.ndarray,
+                     force_z_N: float, mu: float, fraction: float) -> float:
+    """The desired yaw moment [N m] clipped to +-``fraction`` x :func:`torsional_friction_limit`
+    (``fraction`` inf: unbounded). A larger demand cannot be met by the sole: the corner
+    forces it asks exceed the friction cone, the foot twists on the floor and the hip and
+    ankle yaw motors saturate (docs/walking.md, the speed walk's side pushes)."""
+    if math.isinf(fraction):
+        return moment_z_Nm
+    limit = fraction * torsional_friction_limit(points, zmp_xy, force_z_N, mu)
+    return min(max(moment_z_Nm, -limit), limit)

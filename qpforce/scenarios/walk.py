@@ -65,7 +65,9 @@ class WalkConfig:
         swc: SWC parameters; None: :class:`SWCConfig`'s defaults with their lengths
             (stride, clearance, touchdown height, maximum stride) scaled to the robot's legs
             and the feet's lateral offset to its stance (:mod:`qpforce.robots.scaling`; the
-            defaults themselves on Model I). An SWC config given, or any ``swc.*`` setting
+            defaults themselves on Model I; under conditions with the paper's settings, with
+            eq. 22's exchange test as printed, ``exchange="away-from-stance"``). An SWC
+            config given, or any ``swc.*`` setting
             (``--set swc.placement=capture-point``), is used as it is, at Model I's sizes.
         duration_s: default duration [s].
 
@@ -105,7 +107,7 @@ class WalkScenario(Scenario):
         self.swc = self.config.swc or SWCConfig()
         self.com_height_m = MODEL1_NOMINAL_COM_HEIGHT_M if self.config.com_height_m is None \
             else self.config.com_height_m
-        self.paper_height = False  # the paper's CoM height when com_height_m is unset
+        self.paper_settings = False  # the paper's CoM height and exchange test (when unset)
         self.start_push_N = MODEL1_START_PUSH_N if self.config.start_push_N is None \
             else self.config.start_push_N
 
@@ -114,21 +116,22 @@ class WalkScenario(Scenario):
         c = self.config
         if c.com_height_m is not None:
             self.com_height_m = c.com_height_m
-        elif self.paper_height:
+        elif self.paper_settings:
             self.com_height_m = robot.spec.nominal_com_height_m
         else:
             self.com_height_m = com_height_for_hip_fraction(robot, c.hip_height_fraction)
         self.start_push_N = c.start_push_N if c.start_push_N is not None else \
             MODEL1_START_PUSH_N * mass_scale(robot)
         if c.swc is None:
-            d = SWCConfig()
+            d = SWCConfig(exchange="away-from-stance") if self.paper_settings else SWCConfig()
             self.swc = replace(
                 d, **{k: scaled(None, getattr(d, k), robot) for k in SWC_LENGTHS},
                 lateral_half_separation_m=d.lateral_half_separation_m * stance_scale(robot))
 
     def use_conditions(self, conditions: PlantConditions) -> None:
-        """Under conditions that take the paper's settings, the paper's CoM height."""
-        self.paper_height = conditions.paper_settings
+        """Under conditions that take the paper's settings, the paper's CoM height and eq. 22's
+        exchange test as printed (``SWCConfig.exchange``)."""
+        self.paper_settings = conditions.paper_settings
 
     def initial_state(self, robot: RobotModel) -> tuple[np.ndarray, np.ndarray]:
         self._size_to(robot)

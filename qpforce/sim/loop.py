@@ -10,6 +10,7 @@ and tests read; every array is listed in docs/logs.md.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -125,6 +126,8 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor | N
     config = scenario.controller_config(base_config or ControllerConfig(gains=gains_for(robot)))
     if not conditions.torque_limits:
         config = replace(config, clip_torques=False)
+    if conditions.ground is not None and conditions.ground.mu is None:  # corners never slip
+        config = replace(config, yaw_torsion_fraction=math.inf)
     if controller is None:
         controller = scenario.make_controller(robot, distributor, config)
     q0, v0 = scenario.initial_state(robot)

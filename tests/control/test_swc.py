@@ -77,6 +77,37 @@ def test_exchange_conditions(model1):
     assert ctrl.stance == "right_foot" and ctrl.swing == "left_foot" and ctrl.steps == 1
 
 
+@pytest.mark.parametrize("rule", ["away-from-stance", "toward-swing"])
+def test_the_exchange_goes_to_the_foot_the_com_moves_toward(model1, rule):
+    """After a side push at speed (a log of the speed walk: stance foot ahead on the right,
+    swing foot behind on the left, the CoM at 0.9 m/s forward and 0.56 m/s to the left) the
+    CoM moves away from P sideways while it still approaches P along the walk: eq. 22's
+    printed test hands the support to the foot behind the CoM; ``toward-swing`` waits for a
+    swing foot the CoM moves toward, and both exchange onto a foot ahead."""
+    ctrl = SymmetricWalkingController(BalanceController(model1, solvers.make("pinv")),
+                                      SWCConfig(exchange=rule), stance="right_foot",
+                                      swing="left_foot")
+    state = RobotState(np.zeros(model1.nq), np.zeros(model1.nv), 1.0,
+                       {"left_foot": True, "right_foot": True})
+    com, v = np.array([0.0, 0.0, 0.67]), np.array([0.89, 0.56, 0.0])
+    behind, ahead = np.array([-0.15, 0.07, 0.0]), np.array([0.15, 0.07, 0.0])
+    exchanged = ctrl._maybe_exchange(state, behind, np.array([0.06, -0.12, 0.0]), com, v)
+    assert exchanged == (rule == "away-from-stance")
+    ctrl = SymmetricWalkingController(BalanceController(model1, solvers.make("pinv")),
+                                      SWCConfig(exchange=rule), stance="right_foot",
+                                      swing="left_foot")
+    assert ctrl._maybe_exchange(state, ahead, np.array([-0.06, -0.12, 0.0]), com, v)
+    assert ctrl.stance == "left_foot"
+
+
+def test_unknown_exchange_rule_is_a_typed_error():
+    from qpforce.errors import UnknownNameError
+
+    with pytest.raises(UnknownNameError, match="toward-swing"):
+        SWCConfig(exchange="sideways")
+    assert SWCConfig.paper_eq22().exchange == "away-from-stance"
+
+
 def test_short_walk_does_not_fall(model1):
     """A push starts SWC walking; it keeps alternating steps and stays up for 6 s."""
     log = simulate(model1, make_scenario("driven-walk", pushes=()), solvers.make("pinv"), 6.0)
