@@ -3,7 +3,10 @@
 The closed loop is chaotic in walking (a last-bit change in one tick's torque shows up as a
 different step seconds later), so the fast paths must reproduce numpy's operations exactly,
 not within a tolerance: each is checked with exact equality against the numpy expression it
-replaces, and against an independent computation within rounding.
+replaces where numpy's result does not depend on the CPU, and against an independent
+computation within rounding. numpy's small products and 2-norms go through SIMD kernels
+chosen at run time (with fused multiply-adds on AVX-512 machines), so there its last bit
+varies between CPUs; those are compared with numpy to within a few units in the last place.
 """
 
 import numpy as np
@@ -30,15 +33,16 @@ def test_numpy_sum_is_numpys_pairwise_sum(n):
 
 
 def test_base_velocity_conversion_is_numpys_product():
-    """v[0:3] = R^T qvel[0:3]: bit-equal to numpy's product with the rotation matrix, and to
-    pinocchio's quaternion rotation within rounding."""
+    """v[0:3] = R^T qvel[0:3]: numpy's product with the rotation matrix to a few ulp (its
+    kernel's last bit varies by CPU), and pinocchio's quaternion rotation within rounding."""
     for _ in range(2000):
         qpos = RNG.normal(size=19)
         qpos[3:7] /= np.linalg.norm(qpos[3:7])
         qvel = RNG.normal(size=18) * 10.0 ** RNG.uniform(-4, 4)
         q, v = mujoco_to_pinocchio(qpos, qvel)
         rotation = quat_wxyz_to_rotation(qpos[3:7])
-        assert np.array_equal(v[0:3], rotation.T @ qvel[0:3])
+        scale = np.abs(rotation).T @ np.abs(qvel[0:3])  # the sum of |products|
+        assert np.all(np.abs(v[0:3] - rotation.T @ qvel[0:3]) <= 4 * np.spacing(scale))
         assert np.array_equal(v[3:], qvel[3:])
         assert np.array_equal(q, np.r_[qpos[0:3], qpos[4:7], qpos[3], qpos[7:]])
         w, x, y, z = qpos[3:7]
@@ -77,6 +81,6 @@ def test_polygon_distance_outside_is_numpys_norm():
         p = RNG.normal(size=2) * 0.3
         d = square.signed_distance(p)
         if d > 0.0:
-            assert d == float(np.linalg.norm(square.project(p) - p))
+            assert abs(d - float(np.linalg.norm(square.project(p) - p))) <= 2 * np.spacing(d)
             nearest = np.clip(p, [0.0, 0.0], [0.2, 0.1])  # an axis-aligned box's
             assert d == pytest.approx(float(np.hypot(*(nearest - p))), abs=1e-15)

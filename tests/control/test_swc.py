@@ -336,3 +336,21 @@ def test_knee_bent_driven_walk_takes_1000_newtons_from_behind(model1):
     assert v[(t > 5.2) & (t < 5.4)].mean() > 1.2  # the push really happened
     assert v[t > 8.0].mean() > 0.2  # still walking forward
     assert np.abs(log["base_rpy"][t > 2.0, :2]).max() < 0.6
+
+
+def test_speed_walk_catches_a_diagonal_push_at_speed(model1):
+    """1000 N x 0.1 s diagonally from behind on the left at 4.2 s, walking at 1 m/s on the
+    realistic plant: the CoM is thrown 0.9 m/s sideways; with eq. 22's printed exchange test
+    and an unbounded heading moment this fell at 5.2 s (the support went to the foot behind
+    the CoM, then the sole was asked several times its torsional friction). Caught: the
+    pelvis within 0.5 rad of upright and of the heading, walking on forward."""
+    force = 1000.0 / np.sqrt(2.0)
+    log = simulate(model1, make_scenario("speed-walk", pushes=((4.2, force, -force),)),
+                   solvers.make("pinv"), 7.2)
+    m = compute_metrics(log)
+    assert not m["fell"], m["fall_time_s"]
+    t, v, rpy = log["t"], log["com_velocity"], log["base_rpy"]
+    assert v[(t > 4.2) & (t < 4.6), 1].min() < -0.6  # the push really happened
+    assert v[t > 6.2, 0].mean() > 0.8
+    assert np.abs(rpy[t > 2.0, :2]).max() < 0.5
+    assert np.abs(rpy[:, 2]).max() < 0.8
