@@ -49,8 +49,12 @@ class SWCConfig:
             (3000, 60) on every axis the foot hovered 3-5 cm above a zero-clearance target for
             up to 0.15 s at speed, the exchange (which waits for touchdown) came late and the
             CoM ran on; a stiffer horizontal PD instead pulls the pelvis over (its reaction).
-        landing_brake: the mirrored target velocity 2 c' is scaled down to 0 as the
-            clearance goes to 0 over this fraction of the stride (landing-velocity shaping).
+        landing_brake: the target velocity (the mirrored 2 c' and the clearance's descent
+            d zbar/dt) is scaled down to 0 as the clearance goes to 0, over this fraction of
+            the clearance (landing-velocity shaping). Unbraked, the descent is
+            (clearance / stride) x dd/dt, 0.8 m/s at 1 m/s, until the foot meets the floor;
+            the impact bounced the foot and, with the lateral velocity after a side push,
+            spun the body.
         exchange_transition_s: double-support blend at an exchange [s].
         stride_time_s: footnote 5, the stride grows with speed: dbar = |c'_xy| * this,
             between ``stride_m`` and ``max_stride_m`` (0: fixed stride).
@@ -263,7 +267,7 @@ class SymmetricWalkingController:
                                                                    1e-6)
         brake = min(1.0, z / max(c.clearance_m * c.landing_brake, 1e-9))
         position = np.array([q_xy[0], q_xy[1], p[2] + z])
-        velocity = np.array([v_xy[0] * brake, v_xy[1] * brake, dz_dd * dd_dt])
+        velocity = np.array([v_xy[0] * brake, v_xy[1] * brake, dz_dd * dd_dt * brake])
         return position, velocity
 
     def _maybe_exchange(self, state: RobotState, swing_pos: np.ndarray, p: np.ndarray,

@@ -45,6 +45,22 @@ def test_landing_velocity_is_braked(swc):
     assert abs(v_land[0]) < 1e-9 and v_mid[0] == pytest.approx(1.0)
 
 
+def test_the_swing_foot_descends_softly_onto_the_floor(swc):
+    """The target's vertical velocity is the clearance's descent d z_Q/dt (checked by a
+    finite difference of the target height as the CoM moves) while the foot is high, and
+    is braked to zero with the height left near touchdown (it was 0.8 m/s at 1 m/s)."""
+    p, velocity, dt = np.zeros(3), np.array([0.5, 0.0, 0.0]), 1e-6
+    threshold = swc.config.clearance_m * swc.config.landing_brake
+    for x in (0.03, 0.05, 0.08, 0.095, 0.099):  # d = 2x: from mid-swing to touchdown
+        com = np.array([x, 0.0, 0.8])
+        q, v = swc.swing_target(com, velocity, p)
+        q_next, _ = swc.swing_target(com + velocity * dt, velocity, p)
+        descent = (q_next[2] - q[2]) / dt
+        assert descent < 0.0
+        assert v[2] == pytest.approx(descent * min(1.0, q[2] / threshold), rel=1e-5)
+    assert abs(v[2]) < 0.05 * abs(descent)  # 1 mm above the floor
+
+
 def test_clearance_from_the_exchange_lifts_a_late_swing_foot(swc):
     """A late exchange (feet 0.3 m apart, stride 0.2 m): in the step's first half the
     clearance is measured against the exchange distance, so the foot lifts at once; in the
