@@ -30,6 +30,8 @@ from .state import RobotState
 
 EXCHANGE_RULES = ("away-from-stance", "toward-swing")
 """The exchange's direction tests (:attr:`SWCConfig.exchange`)."""
+LANDING_RULES = ("horizontal", "soft")
+"""Which target velocities the landing brake scales (:attr:`SWCConfig.landing`)."""
 
 
 @dataclass(frozen=True)
@@ -49,12 +51,15 @@ class SWCConfig:
             (3000, 60) on every axis the foot hovered 3-5 cm above a zero-clearance target for
             up to 0.15 s at speed, the exchange (which waits for touchdown) came late and the
             CoM ran on; a stiffer horizontal PD instead pulls the pelvis over (its reaction).
-        landing_brake: the target velocity (the mirrored 2 c' and the clearance's descent
-            d zbar/dt) is scaled down to 0 as the clearance goes to 0, over this fraction of
-            the clearance (landing-velocity shaping). Unbraked, the descent is
-            (clearance / stride) x dd/dt, 0.8 m/s at 1 m/s, until the foot meets the floor;
-            the impact bounced the foot and, with the lateral velocity after a side push,
-            spun the body.
+        landing_brake: the mirrored target velocity 2 c' is scaled down to 0 as the
+            clearance goes to 0, over this fraction of the clearance (landing-velocity
+            shaping); with ``landing="soft"`` the clearance's descent d zbar/dt too.
+        landing: which of the target's velocities the landing brake scales, by name
+            (:data:`LANDING_RULES`): ``horizontal`` (the mirrored velocity only; what the
+            paper's conditions use) or ``soft`` (also the descent). Unbraked, the descent is
+            (clearance / stride) x dd/dt, 0.8 m/s at 1 m/s, until the foot meets the floor:
+            on the realistic plant the impact bounced the foot and, with the lateral
+            velocity after a side push, spun the body.
         exchange_transition_s: double-support blend at an exchange [s].
         stride_time_s: footnote 5, the stride grows with speed: dbar = |c'_xy| * this,
             between ``stride_m`` and ``max_stride_m`` (0: fixed stride).
@@ -96,6 +101,7 @@ class SWCConfig:
     max_stride_m: float = 0.45
     clearance_from_exchange: bool = True
     exchange: str = "toward-swing"
+    landing: str = "soft"
     placement: str = "mirror"
 
     @classmethod
@@ -105,13 +111,16 @@ class SWCConfig:
         with speed, 8 cm, the clearance also from the swing foot and from the exchange)."""
         return cls(**{"stride_m": 0.15, "clearance_m": 0.05, "stride_time_s": 0.0,
                       "clearance_from_foot": False, "clearance_from_exchange": False,
-                      "exchange": "away-from-stance", **overrides})
+                      "exchange": "away-from-stance", "landing": "horizontal", **overrides})
 
     def __post_init__(self) -> None:
         make_placement(self.placement)  # a typed error for an unknown name, at once
         if self.exchange not in EXCHANGE_RULES:
             raise UnknownNameError(f"unknown SWC exchange rule {self.exchange!r}; "
                                    f"available: {', '.join(EXCHANGE_RULES)}")
+        if self.landing not in LANDING_RULES:
+            raise UnknownNameError(f"unknown SWC landing rule {self.landing!r}; "
+                                   f"available: {', '.join(LANDING_RULES)}")
 
 
 class SymmetricWalkingController:
@@ -267,7 +276,8 @@ class SymmetricWalkingController:
                                                                    1e-6)
         brake = min(1.0, z / max(c.clearance_m * c.landing_brake, 1e-9))
         position = np.array([q_xy[0], q_xy[1], p[2] + z])
-        velocity = np.array([v_xy[0] * brake, v_xy[1] * brake, dz_dd * dd_dt * brake])
+        descent = dz_dd * dd_dt * (brake if c.landing == "soft" else 1.0)
+        velocity = np.array([v_xy[0] * brake, v_xy[1] * brake, descent])
         return position, velocity
 
     def _maybe_exchange(self, state: RobotState, swing_pos: np.ndarray, p: np.ndarray,

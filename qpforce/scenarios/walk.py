@@ -66,7 +66,8 @@ class WalkConfig:
             (stride, clearance, touchdown height, maximum stride) scaled to the robot's legs
             and the feet's lateral offset to its stance (:mod:`qpforce.robots.scaling`; the
             defaults themselves on Model I; under conditions with the paper's settings, with
-            eq. 22's exchange test as printed, ``exchange="away-from-stance"``). An SWC
+            eq. 22's exchange test as printed and its unbraked descent,
+            ``exchange="away-from-stance", landing="horizontal"``). An SWC
             config given, or any ``swc.*`` setting
             (``--set swc.placement=capture-point``), is used as it is, at Model I's sizes.
         duration_s: default duration [s].
@@ -123,14 +124,16 @@ class WalkScenario(Scenario):
         self.start_push_N = c.start_push_N if c.start_push_N is not None else \
             MODEL1_START_PUSH_N * mass_scale(robot)
         if c.swc is None:
-            d = SWCConfig(exchange="away-from-stance") if self.paper_settings else SWCConfig()
+            d = SWCConfig(exchange="away-from-stance", landing="horizontal") \
+                if self.paper_settings else SWCConfig()
             self.swc = replace(
                 d, **{k: scaled(None, getattr(d, k), robot) for k in SWC_LENGTHS},
                 lateral_half_separation_m=d.lateral_half_separation_m * stance_scale(robot))
 
     def use_conditions(self, conditions: PlantConditions) -> None:
-        """Under conditions that take the paper's settings, the paper's CoM height and eq. 22's
-        exchange test as printed (``SWCConfig.exchange``)."""
+        """Under conditions that take the paper's settings, the paper's CoM height, eq. 22's
+        exchange test as printed (``SWCConfig.exchange``) and its unbraked descent
+        (``SWCConfig.landing``)."""
         self.paper_settings = conditions.paper_settings
 
     def initial_state(self, robot: RobotModel) -> tuple[np.ndarray, np.ndarray]:

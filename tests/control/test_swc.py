@@ -45,10 +45,15 @@ def test_landing_velocity_is_braked(swc):
     assert abs(v_land[0]) < 1e-9 and v_mid[0] == pytest.approx(1.0)
 
 
-def test_the_swing_foot_descends_softly_onto_the_floor(swc):
-    """The target's vertical velocity is the clearance's descent d z_Q/dt (checked by a
-    finite difference of the target height as the CoM moves) while the foot is high, and
-    is braked to zero with the height left near touchdown (it was 0.8 m/s at 1 m/s)."""
+def test_the_swing_foot_descends_softly_onto_the_floor(model1):
+    """``landing="soft"``: the target's vertical velocity is the clearance's descent
+    d z_Q/dt (checked by a finite difference of the target height as the CoM moves) while
+    the foot is high, and is braked to zero with the height left near touchdown (it was
+    0.8 m/s at 1 m/s); ``horizontal`` (eq. 22's) keeps the whole descent."""
+    swc = SymmetricWalkingController(BalanceController(model1, solvers.make("pinv")),
+                                     SWCConfig.paper_eq22(stride_m=0.2, landing="soft"))
+    eq22 = SymmetricWalkingController(BalanceController(model1, solvers.make("pinv")),
+                                      SWCConfig.paper_eq22(stride_m=0.2))
     p, velocity, dt = np.zeros(3), np.array([0.5, 0.0, 0.0]), 1e-6
     threshold = swc.config.clearance_m * swc.config.landing_brake
     for x in (0.03, 0.05, 0.08, 0.095, 0.099):  # d = 2x: from mid-swing to touchdown
@@ -58,6 +63,7 @@ def test_the_swing_foot_descends_softly_onto_the_floor(swc):
         descent = (q_next[2] - q[2]) / dt
         assert descent < 0.0
         assert v[2] == pytest.approx(descent * min(1.0, q[2] / threshold), rel=1e-5)
+        assert eq22.swing_target(com, velocity, p)[1][2] == pytest.approx(descent, rel=1e-5)
     assert abs(v[2]) < 0.05 * abs(descent)  # 1 mm above the floor
 
 
@@ -122,6 +128,9 @@ def test_unknown_exchange_rule_is_a_typed_error():
     with pytest.raises(UnknownNameError, match="toward-swing"):
         SWCConfig(exchange="sideways")
     assert SWCConfig.paper_eq22().exchange == "away-from-stance"
+    with pytest.raises(UnknownNameError, match="soft"):
+        SWCConfig(landing="hard")
+    assert SWCConfig.paper_eq22().landing == "horizontal"
 
 
 def test_short_walk_does_not_fall(model1):
