@@ -108,7 +108,7 @@ class WalkScenario(Scenario):
         self.swc = self.config.swc or SWCConfig()
         self.com_height_m = MODEL1_NOMINAL_COM_HEIGHT_M if self.config.com_height_m is None \
             else self.config.com_height_m
-        self.paper_settings = False  # the paper's CoM height and exchange test (when unset)
+        self.paper_settings = False  # the paper's CoM height and SWC rules (when unset)
         self.start_push_N = MODEL1_START_PUSH_N if self.config.start_push_N is None \
             else self.config.start_push_N
 

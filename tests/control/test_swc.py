@@ -122,6 +122,25 @@ def test_the_exchange_goes_to_the_foot_the_com_moves_toward(model1, rule):
     assert ctrl.stance == "left_foot"
 
 
+def test_the_papers_conditions_walk_with_eq22s_rules(model1):
+    """Under ``--conditions paper`` the walks take eq. 22's exchange test and descent and no
+    heading bound (the corners do not slip); on the realistic plant the shipped rules."""
+    from qpforce.sim.conditions import make_conditions
+
+    for name, exchange, landing in (("paper", "away-from-stance", "horizontal"),
+                                    ("realistic", "toward-swing", "soft")):
+        walk = make_scenario("speed-walk")
+        walk.use_conditions(make_conditions(name))
+        walk.initial_state(model1)
+        assert (walk.swc.exchange, walk.swc.landing) == (exchange, landing)
+    paper = simulate(model1, make_scenario("driven-walk", pushes=()), solvers.make("pinv"),
+                     0.01, conditions="paper")
+    realistic = simulate(model1, make_scenario("driven-walk", pushes=()),
+                         solvers.make("pinv"), 0.01)
+    assert compute_metrics(paper)["controller_config"]["yaw_torsion_fraction"] is None  # inf
+    assert compute_metrics(realistic)["controller_config"]["yaw_torsion_fraction"] == 1.0
+
+
 def test_unknown_exchange_rule_is_a_typed_error():
     from qpforce.errors import UnknownNameError
 
