@@ -3,6 +3,7 @@ the controller configuration of one of the paper's experiments."""
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -191,8 +192,9 @@ def ramped_sine(t: float, amplitude: float, frequency_hz: float, t0: float,
     e, de, dde = smoothstep(t, t0, ramp_s)
     if t <= t0:
         return 0.0, 0.0, 0.0
-    w = 2 * np.pi * frequency_hz
-    s, c = np.sin(w * (t - t0)), np.cos(w * (t - t0))
+    w = 2 * math.pi * frequency_hz
+    phase = w * (t - t0)
+    s, c = math.sin(phase), math.cos(phase)  # libm's, as np.sin / np.cos on a float64
     value = amplitude * e * s
     d1 = amplitude * (de * s + e * w * c)
     d2 = amplitude * (dde * s + 2 * de * w * c - e * w * w * s)

@@ -30,6 +30,7 @@ from ..solvers.interface import Distributor
 from ..solvers.support import SupportPolygonCache
 from .conditions import PlantConditions, make_conditions
 from .faults import FaultInjector, Faults
+from .kernels import tick_row_into
 from .plant import MujocoPlant, Push
 from .progress import progress_bar
 from .variations import PlantVariation
@@ -340,45 +341,68 @@ class _Storage:
         return out
 
 
+def _consecutive(indices: np.ndarray) -> slice | np.ndarray:
+    """``indices`` as a slice when they are consecutive (a basic index: no gather), else
+    themselves."""
+    n = len(indices)
+    if n and int(indices[-1]) - int(indices[0]) == n - 1 and np.all(np.diff(indices) == 1):
+        return slice(int(indices[0]), int(indices[-1]) + 1)
+    return indices
+
+
+def tick_row_layout(n_joints: int) -> dict[str, tuple[slice, tuple[int, ...]]]:
+    """Where each value of a tick sits in the recorder's row: name -> (columns, shape), in
+    the order :func:`~qpforce.sim.kernels.tick_row_into` writes them."""
+    fields = [("t", ()), ("com", (3,)), ("com_ref", (3,)), ("com_velocity", (3,)),
+              ("com_velocity_ref", (3,)), ("zmp_desired", (2,)), ("force_desired", (3,)),
+              ("moment_desired", (3,)), ("zmp_truncated", ()), ("solve_time_us", ()),
+              ("tick_time_us", ()), ("kinematics_time_us", ()), ("torques", (n_joints,)),
+              ("rotations", (3, 3, 3)), ("zmp_measured", (2,)), ("normal_force_measured", ()),
+              ("kinetic_energy_J", ()), ("push_power_W", ()), ("non_foot_contact", ()),
+              ("joint_velocities", (n_joints,)), ("com_stiffness", (3,))]
+    layout, start = {}, 0
+    for name, shape in fields:
+        size = int(np.prod(shape, dtype=int))
+        layout[name] = (slice(start, start + size), shape)
+        start += size
+    return layout
+
+
 class Recorder:
     """Every tick of a run into preallocated arrays (the series of :class:`SimulationLog`).
 
-    :meth:`record` only copies what the tick produced (states, references, outputs, the
-    contact sensing, rotation matrices, site positions); what is derived from those (roll,
-    pitch and yaw, the torso's attitude error, the measured ZMP's margin to the support
-    polygon, per-group sums, the energy terms, the pushes) is computed once, vectorized, by
-    :meth:`series`.
+    :meth:`record` only copies what the tick produced: the states, references, outputs,
+    the contact sensing and the rotation matrices into one row of a table (a compiled
+    copy, :func:`~qpforce.sim.kernels.tick_row_into`), the site positions and the forces per
+    site into arrays of their own; what is derived from those (roll, pitch and yaw, the
+    torso's attitude error, the measured ZMP's margin to the support polygon, per-group
+    sums, the energy terms, the pushes) is computed once, vectorized, by :meth:`series`.
     """
 
     def __init__(self, robot: RobotModel, plant: MujocoPlant, n_ticks: int, directory=None):
         """``directory``: stream the arrays to ``.npy`` files there (see :class:`_Storage`);
-        the working arrays (rotations, site positions) go to its ``.work`` subfolder."""
+        the working arrays (the tick table, site positions) go to its ``.work`` subfolder."""
         self.robot, self.plant, self.n = robot, plant, n_ticks
         self.storage = store = _Storage(directory)
         self._work = work = _Storage(None if directory is None else Path(directory) / ".work")
         self.groups = list(robot.groups)
         n, g, n_sites = n_ticks, len(self.groups), len(robot.site_names)
-        raw = ("t", "com", "com_ref", "com_velocity", "com_velocity_ref", "zmp_desired",
-               "zmp_truncated", "zmp_measured", "normal_force_measured", "force_desired",
-               "moment_desired", "solve_time_us", "tick_time_us", "kinematics_time_us",
-               "kinetic_energy_J",
-               "push_power_W", "non_foot_contact")
-        s = {k: store.array(k, (n, *_SERIES_SHAPES[k])) for k in raw}
+        self.layout = tick_row_layout(robot.n_joints)
+        width = max(cols.stop for cols, _ in self.layout.values())
+        self._table = work.array("ticks", (n, width))
+        s = {}
         s["site_forces_commanded"] = store.array("site_forces_commanded", (n, n_sites, 3))
         s["foot_contact"] = store.array("foot_contact", (n, g), dtype=bool)
         s["floating_reference"] = store.array("floating_reference", (n, g, 3), fill=np.nan)
         s["floating_force"] = store.array("floating_force", (n, g, 3))
         s["forces_measured"] = store.array("forces_measured", (n, g, 3))
-        s["torques"] = store.array("torques", (n, robot.n_joints))
         self.s = s
-        # torso, torso reference, base
-        self._rotations = work.array("rotations", (n, 3, 3, 3))
+        self._site_forces = s["site_forces_commanded"]
+        self._forces_measured = s["forces_measured"]
         self._site_positions = work.array("site_positions", (n, n_sites, 3))
-        self._joint_velocities = work.array("joint_velocities", (n, robot.n_joints))
-        self._com_stiffness = work.array("com_stiffness", (n, 3))
         self._active_key = work.array("active_key", (n,), dtype=np.int64, fill=-1)
         self._keys: dict[tuple, int] = {}
-        self._last_active: tuple[np.ndarray, int] | None = None
+        self._last_active: tuple[np.ndarray, int, slice | np.ndarray] | None = None
         self._active_of_key: list[np.ndarray] = []
         self.site_ids = np.array([plant.model.site(name).id for name in robot.site_names])
         self._site_xpos = plant.data.site_xpos  # a view of MjData's buffer
@@ -392,60 +416,49 @@ class Recorder:
                controller: Controller, tau: np.ndarray, kin: Kinematics | None = None) -> bool:
         """Tick ``k`` at ``t`` [s] (``kin``: the kinematics of ``state``, by default the
         controller's); returns whether a non-foot body touches the floor."""
-        s, out = self.s, controller.output
+        out, plant = controller.output, self.plant
         kin = controller.kin if kin is None else kin
-        s["t"][k] = t
-        s["com"][k] = kin.com
-        s["com_ref"][k] = ref.com_position
-        s["com_velocity"][k] = kin.com_velocity
-        s["com_velocity_ref"][k] = ref.com_velocity
-        s["zmp_desired"][k] = out.zmp_desired
-        s["zmp_truncated"][k] = out.zmp_truncated
-        s["force_desired"][k] = out.force_desired_in_world
-        s["moment_desired"][k] = out.moment_desired_about_com
-        s["solve_time_us"][k] = out.solve_time_s * 1e6
-        s["tick_time_us"][k] = out.tick_time_s * 1e6
-        s["kinematics_time_us"][k] = out.kinematics_time_s * 1e6
-        s["torques"][k] = tau
-        rotations = self._rotations[k]
-        rotations[0] = kin.torso_rotation
-        rotations[1] = ref.torso_rotation
-        rotations[2] = kin.base_rotation
-        other = self._record_contacts(k, out, ref)
+        zmp, fz_total, other = plant.measure_contacts(self._forces_measured[k])
+        values = (t, kin.com, ref.com_position, kin.com_velocity, ref.com_velocity,
+                  out.zmp_desired, out.force_desired_in_world, out.moment_desired_about_com,
+                  float(out.zmp_truncated), out.solve_time_s * 1e6, out.tick_time_s * 1e6,
+                  out.kinematics_time_s * 1e6, tau, kin.torso_rotation, ref.torso_rotation,
+                  kin.base_rotation, zmp, fz_total, plant.kinetic_energy(),
+                  plant.push_power(t) if self._pushed[k] else 0.0, float(other), state.v[6:],
+                  controller.com_stiffness_N_per_m)
+        try:
+            tick_row_into(self._table[k], *values)
+        except TypeError:  # a reference of lists or integers (a user's scenario): as floats
+            tick_row_into(self._table[k], *(np.asarray(v, dtype=float) if not isinstance(
+                v, float) else v for v in values))
+        self._record_sites(k, out, ref)
         self._record_feet(k, state, controller.reference or ref, controller)
-        plant = self.plant
-        s["kinetic_energy_J"][k] = plant.kinetic_energy()
-        if self._pushed[k]:
-            s["push_power_W"][k] = plant.push_power(t)
-        self._joint_velocities[k] = state.v[6:]
-        self._com_stiffness[k] = controller.com_stiffness_N_per_m
-        s["non_foot_contact"][k] = other
         if self.storage.directory is not None and (k + 1) % _Storage.RELEASE_TICKS == 0:
             self.storage.release(k + 1)
             self._work.release(k + 1)
         return other
 
-    def _record_contacts(self, k: int, out, ref: BalanceReference) -> bool:
+    def _record_sites(self, k: int, out, ref: BalanceReference) -> None:
+        """The active set (a key per contact set), the sites' positions and commanded
+        forces, and the contact normals if the reference has any."""
         s = self.s
-        zmp, fz_total, other = self.plant.measure_contacts(s["forces_measured"][k])
-        s["zmp_measured"][k] = zmp
-        s["normal_force_measured"][k] = fz_total
         active = out.active_sites
         # the same array object as the last tick's is taken to hold the same sites (the
         # balance controller hands out one read-only array per support set)
         last = self._last_active
         if last is not None and last[0] is active:
-            key_id = last[1]
+            key_id, rows = last[1], last[2]
         else:
             key = tuple(active.tolist())
             key_id = self._keys.get(key)
             if key_id is None:
                 key_id = self._keys[key] = len(self._active_of_key)
                 self._active_of_key.append(active.copy())
-            self._last_active = (active, key_id)
+            rows = _consecutive(active)
+            self._last_active = (active, key_id, rows)
         self._active_key[k] = key_id
         self._site_xpos.take(self.site_ids, axis=0, out=self._site_positions[k])
-        s["site_forces_commanded"][k, active] = out.forces_in_world
+        self._site_forces[k, rows] = out.forces_in_world
         if ref.contact_normals:
             robot = self.robot
             if "site_normals" not in s:
@@ -455,16 +468,13 @@ class Recorder:
             for g, normal in ref.contact_normals.items():
                 sl = robot.group_slices[g]
                 s["site_normals"][k, sl] = np.asarray(normal) / np.linalg.norm(normal)
-        return other
 
     def _record_feet(self, k: int, state: RobotState, used: BalanceReference,
                      controller: Controller) -> None:
         """Contact flags; the floating points' targets and forces (``used``: the reference
         the controller applied, with SWC's swing target)."""
         s, flags = self.s, state.contact_flags
-        contact = s["foot_contact"][k]
-        for gi, g in enumerate(self.groups):
-            contact[gi] = flags.get(g, False)
+        s["foot_contact"][k] = [flags.get(g, False) for g in self.groups]
         for target in used.floating_points:
             gi = self._group_index[target.group]
             s["floating_reference"][k, gi] = target.position
@@ -474,8 +484,13 @@ class Recorder:
     # -- the derived series, computed once --------------------------------------------------
     def series(self, rows: int) -> dict[str, np.ndarray]:
         """The log's series over the first ``rows`` ticks (docs/logs.md)."""
-        out = {key: val[:rows] for key, val in self.s.items()}
-        rotations = self._rotations[:rows]
+        table = self._table[:rows]
+        columns = {name: np.ascontiguousarray(table[:, cols]).reshape(rows, *shape)
+                   for name, (cols, shape) in self.layout.items()}
+        out = {key: columns[key] for key in _SERIES_SHAPES if key in columns}
+        out["torques"] = columns["torques"]
+        out.update({key: val[:rows] for key, val in self.s.items()})
+        rotations = columns["rotations"]
         out["torso_rpy"] = rpy_of_rotations(rotations[:, 0])
         out["torso_ref_rpy"] = rpy_of_rotations(rotations[:, 1])
         out["torso_error_rad"] = rotation_angles(
@@ -494,16 +509,16 @@ class Recorder:
         out["floating_position"] = np.full((rows, g, 3), np.nan)
         out["floating_position"][floating] = out["foot_position"][floating]
         out["zmp_margin_m"], out["zmp_inside"] = self._zmp_margins(rows, out["zmp_measured"])
-        qd = self._joint_velocities[:rows]
+        qd = columns["joint_velocities"]
         out["damping_power_W"] = np.einsum("ij,ij->i", qd, self.robot.damping_Nms * qd)
         e = out["com"] - out["com_ref"]
-        out["com_potential_J"] = 0.5 * np.einsum("ij,ij->i", e, self._com_stiffness[:rows] * e)
+        out["com_potential_J"] = 0.5 * np.einsum("ij,ij->i", e, columns["com_stiffness"] * e)
         out["push_force"] = np.zeros((rows, 3))
         for p in self.plant.pushes:
             t = out["t"]
             out["push_force"][(p.start_s <= t) & (t < p.start_s + p.duration_s)] += p.force_N
         derived = {key: self.storage.keep(key, val) if key not in self.s else val
-                   for key, val in out.items()}
+                   for key, val in out.items()}  # the table's columns to files when streaming
         return {key: derived[key] for key in _SERIES_ORDER} | {
             key: val for key, val in derived.items() if key not in _SERIES_ORDER}
 

@@ -22,6 +22,8 @@ from ..robots.spec import RobotModel
 from ..solvers.problem import zmp_of_wrench
 from .conditions import PlantConditions, make_conditions
 from .ground import CornerSpringContact
+from .kernels import contact_code, feet_measurements_into
+from .kernels import warm_up as warm_up_kernels
 from .variations import GROUND_PREFIX, PlantVariation
 
 MUJOCO_LOGGER = logging.getLogger("qpforce.mujoco")
@@ -106,8 +108,9 @@ class MujocoPlant:
         self.model = self._build_model(robot, mass_scale, mu, scene)
         self.dt = float(self.model.opt.timestep)
         self._floor = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, "floor")
-        self._is_ground_geom = [i == self._floor or (self.model.geom(i).name or "").startswith(
-            GROUND_PREFIX) for i in range(self.model.ngeom)]
+        self._is_ground_geom = np.array([
+            i == self._floor or (self.model.geom(i).name or "").startswith(GROUND_PREFIX)
+            for i in range(self.model.ngeom)], dtype=bool)
         # actuator k drives joint robot.joint_names[k]: build the ctrl permutation
         act_joint = [self.model.joint(int(self.model.actuator_trnid[a, 0])).name
                      for a in range(self.model.nu)]
@@ -125,10 +128,16 @@ class MujocoPlant:
         self._is_foot_body[self._foot_bodies] = True
         self.groups = list(body_of_group)
         self._group_bodies = np.array([body_of_group[g] for g in self.groups])
-        self._group_body_list = self._group_bodies.tolist()
-        self._foot_body_list = self._foot_bodies.tolist()
-        self._geom_body = self.model.geom_bodyid.tolist()
-        self._is_foot_geom = self._is_foot_body[self.model.geom_bodyid].tolist()
+        self._geom_body = self.model.geom_bodyid.copy()  # int32, as MuJoCo's
+        self._is_foot_geom = self._is_foot_body[self.model.geom_bodyid]
+        # each group's bit (2 << index) on its body: the contact list read as one integer
+        if len(self.groups) > 61:
+            raise ConfigError(f"at most 61 contact groups, got {len(self.groups)}")
+        self._body_bits = np.zeros(self.model.nbody, dtype=np.int64)
+        for i, b in enumerate(self._group_bodies.tolist()):
+            self._body_bits[b] |= 2 << i
+        self._flags_of_code: dict[int, dict[str, bool]] = {}
+        warm_up_kernels()
         self._root_body = int(self.model.body_rootid[self._foot_bodies[0]])
         self.ground: CornerSpringContact | None = None
         self._substeps = 1
@@ -141,14 +150,15 @@ class MujocoPlant:
         # the pushes as (start, end, body id, force): the per-tick look-up without objects
         self._push_table: list[tuple[float, float, int, np.ndarray]] = []
         self._xfrc_dirty = False
-        # (step count, ncon, time) of the contact list _touching / _other describe
+        # (step count, ncon, time) of the contact list _flags / _other_contact describe
         self._contacts_step: tuple | None = None
         self._steps = 0
-        self._touching: set[int] = set()
+        self._flags: dict[str, bool] = {}
         self._other_contact = False
         # ctrl = torque / gear in actuator order; the plain copy when that is the identity
-        self._ctrl_identity = bool(np.array_equal(self._ctrl_index, np.arange(self.model.nu))
-                                   and np.all(self._gear == 1.0))
+        self._unit_gears = bool(np.all(self._gear == 1.0))
+        self._ctrl_identity = self._unit_gears and bool(
+            np.array_equal(self._ctrl_index, np.arange(self.model.nu)))
 
     def _bind_views(self) -> None:
         """Views of MjData's buffers the loop reads every tick (each attribute access of
@@ -236,32 +246,29 @@ class MujocoPlant:
     def state(self) -> RobotState:
         """The measured state (pinocchio convention) with per-foot contact flags."""
         q, v = mujoco_to_pinocchio(self._qpos, self._qvel)
-        touching = self._contacts()[0]
-        flags = {g: b in touching for g, b in self._body_of_group.items()}
+        flags = dict(self._contacts()[0])
         if self.ground is not None:
             for g, sl in self._corner_slices.items():
                 flags[g] = bool(self.ground.in_contact[sl].any())
         return RobotState(q, v, float(self.data.time), flags)
 
-    def _contacts(self) -> tuple[set[int], bool]:
-        """(the bodies in contact, whether a non-foot body touches the ground) of MuJoCo's
-        contact list, read once per step or reset (the state and the contact sensing share
-        it; a contact list recomputed otherwise, by a direct ``mj_forward`` at another time
-        or with another number of contacts, is read again)."""
+    def _contacts(self) -> tuple[dict[str, bool], bool]:
+        """(per contact group, whether its body is in MuJoCo's contact list; whether a
+        non-foot body touches the ground), read once per step or reset (the state and the
+        contact sensing share it; a contact list recomputed otherwise, by a direct
+        ``mj_forward`` at another time or with another number of contacts, is read again)."""
         d = self.data
         key = (self._steps, d.ncon, d.time)
         if self._contacts_step != key:
-            body, ground, foot_geom = self._geom_body, self._is_ground_geom, self._is_foot_geom
-            touching: set[int] = set()
-            other = False
-            for g1, g2 in d.contact.geom.tolist():  # ncon rows
-                touching.add(body[g1])
-                touching.add(body[g2])
-                if ground[g1] or ground[g2]:
-                    other = other or not foot_geom[g2 if ground[g1] else g1]
-            self._touching, self._other_contact = touching, other
+            code = contact_code(d.contact.geom, self._geom_body, self._body_bits,
+                                self._is_ground_geom, self._is_foot_geom)
+            flags = self._flags_of_code.get(code)
+            if flags is None:
+                flags = self._flags_of_code[code] = {
+                    g: bool(code & (2 << i)) for i, g in enumerate(self.groups)}
+            self._flags, self._other_contact = flags, bool(code & 1)
             self._contacts_step = key
-        return self._touching, self._other_contact
+        return self._flags, self._other_contact
 
     # -- actuation -----------------------------------------------------------------------
     def add_pushes(self, pushes: list[Push]) -> None:
@@ -290,6 +297,8 @@ class MujocoPlant:
         """Apply joint torques (robot joint order) and pushes, advance one time step."""
         if self._ctrl_identity:
             self._ctrl[:] = torques_Nm
+        elif self._unit_gears:  # x / 1.0 is x: the permutation alone
+            torques_Nm.take(self._ctrl_index, out=self._ctrl)
         else:
             self._ctrl[:] = torques_Nm[self._ctrl_index] / self._gear
         self._steps += 1
@@ -340,22 +349,15 @@ class MujocoPlant:
         """
         mujoco.mj_rnePostConstraint(self.model, self.data)
         other = self._contacts()[1]
-        cfrc = self._cfrc
-        for i, b in enumerate(self._group_body_list):
-            group_forces_out[i] = cfrc[b, 3:]
         if self.ground is not None:
+            cfrc = self._cfrc
+            for i, b in enumerate(self._group_bodies.tolist()):
+                group_forces_out[i] = cfrc[b, 3:]
             return self._corner_measurements(group_forces_out, other)
-        # (torque, force) about the root's subtree_com, the feet's rows added in order (as
-        # cfrc[feet].sum(axis=0) adds them)
-        feet = self._foot_body_list
-        wrench = cfrc[feet[0]].copy()
-        for b in feet[1:]:
-            wrench += cfrc[b]
-        fz = float(wrench[5])
-        if fz <= 1e-6:
-            return np.full(2, np.nan), fz, other
-        return zmp_of_wrench(self._subtree_com[self._root_body], wrench[3:], wrench[:3],
-                             0.0), fz, other  # the floor is z = 0
+        zmp = np.empty(2)
+        fz = feet_measurements_into(self._cfrc, self._group_bodies, self._foot_bodies,
+                                    self._subtree_com[self._root_body], group_forces_out, zmp)
+        return zmp, fz, other
 
     def _corner_measurements(self, group_forces: np.ndarray, other: bool
                              ) -> tuple[np.ndarray, float, bool]:

@@ -1,0 +1,119 @@
+"""Compiled per-tick kernels of the plant (numba): MuJoCo's contact list and contact wrenches
+read in one call each instead of a Python loop over contacts and bodies.
+
+They do exactly the comparisons, copies and IEEE operations of the Python they replace, in
+the same order (tests/sim/test_kernels.py checks them bit for bit against it and against
+MuJoCo's own per-contact forces), so a run's log does not change.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, types
+
+
+@njit(cache=True)
+def contact_code(contact_geoms: np.ndarray, geom_body: np.ndarray, body_bits: np.ndarray,
+                 is_ground_geom: np.ndarray, is_foot_geom: np.ndarray) -> int:
+    """MuJoCo's contact list (``contact_geoms``: ``data.contact.geom``, (ncon, 2)) as one
+    integer: bit 0 set when a body other than a foot touches the ground (a geom of
+    ``is_ground_geom``), and the ``body_bits`` (nbody,) of every body with a geom in the
+    list OR-ed in (a contact group's bit, 2 << group index, on the body carrying it)."""
+    code = 0
+    for i in range(contact_geoms.shape[0]):
+        g1 = contact_geoms[i, 0]
+        g2 = contact_geoms[i, 1]
+        code |= body_bits[geom_body[g1]] | body_bits[geom_body[g2]]
+        if (is_ground_geom[g1] or is_ground_geom[g2]) \
+                and not is_foot_geom[g2 if is_ground_geom[g1] else g1]:
+            code |= 1
+    return code
+
+
+@njit(cache=True)
+def feet_measurements_into(cfrc_ext: np.ndarray, group_bodies: np.ndarray,
+                           foot_bodies: np.ndarray, root_com: np.ndarray,
+                           group_forces_out: np.ndarray, zmp_out: np.ndarray) -> float:
+    """From MuJoCo's external contact wrenches ``cfrc_ext`` (nbody, 6: torque, force about
+    the root's subtree CoM ``root_com``): each group's force into ``group_forces_out``
+    (ngroups, 3) [N, world], and the ZMP (x, y) on the floor z = 0 of the feet's summed
+    wrench into ``zmp_out`` [m] (NaN when their normal force is <= 1e-6 N); returns that
+    normal force [N]. The ZMP is :func:`~qpforce.solvers.problem.zmp_of_wrench`'s:
+    p_x = c_x - (h F_x + M_y) / F_z, p_y = c_y - (h F_y - M_x) / F_z, h = c_z - 0."""
+    for i in range(group_bodies.shape[0]):
+        for a in range(3):
+            group_forces_out[i, a] = cfrc_ext[group_bodies[i], 3 + a]
+    wrench = cfrc_ext[foot_bodies[0]].copy()
+    for j in range(1, foot_bodies.shape[0]):
+        for a in range(6):
+            wrench[a] += cfrc_ext[foot_bodies[j], a]
+    fz = wrench[5]
+    if fz <= 1e-6:
+        zmp_out[0] = np.nan
+        zmp_out[1] = np.nan
+        return fz
+    h = root_com[2] - 0.0
+    zmp_out[0] = root_com[0] - (h * wrench[3] + wrench[1]) / fz
+    zmp_out[1] = root_com[1] - (h * wrench[4] - wrench[0]) / fz
+    return fz
+
+
+def warm_up() -> None:
+    """Compile (or load from the disk cache) the kernels now, before a run's first tick."""
+    geoms = np.zeros((1, 2), dtype=np.int32)  # MuJoCo's dtypes: one specialisation each
+    flags = np.zeros(2, dtype=np.bool_)
+    contact_code(geoms, np.zeros(2, dtype=np.int32), np.zeros(2, dtype=np.int64), flags, flags)
+    cfrc = np.zeros((2, 6))
+    bodies = np.zeros(1, dtype=np.int64)
+    feet_measurements_into(cfrc, bodies, bodies, np.zeros(3), np.zeros((1, 3)), np.zeros(2))
+
+
+_RO1 = types.Array(types.float64, 1, "A", readonly=True)
+_RO2 = types.Array(types.float64, 2, "A", readonly=True)
+_F = types.float64
+
+
+@njit(types.int64(types.Array(types.float64, 1, "A"), _F, _RO1, _RO1, _RO1, _RO1, _RO1, _RO1,
+                  _RO1, _F, _F, _F, _F, _RO1, _RO2, _RO2, _RO2, _RO1, _F, _F, _F, _F, _RO1,
+                  _RO1), cache=True)
+def tick_row_into(row, t, com, com_ref, com_velocity, com_velocity_ref, zmp_desired,
+                  force_desired, moment_desired, zmp_truncated, solve_time_us, tick_time_us,
+                  kinematics_time_us, torques, torso_rotation, torso_rotation_ref,
+                  base_rotation, zmp_measured, normal_force_measured, kinetic_energy_J,
+                  push_power_W, non_foot_contact, joint_velocities, com_stiffness):
+    """Copy one tick's values into ``row``, one after the other in the order of the
+    arguments (matrices row by row); returns how many were written. The recorder's row
+    layout (:data:`qpforce.sim.loop.TICK_ROW`) lists the same fields in the same order."""
+    j = 0
+    row[j] = t
+    j += 1
+    for v in (com, com_ref, com_velocity, com_velocity_ref, zmp_desired, force_desired,
+              moment_desired):
+        for i in range(v.shape[0]):
+            row[j] = v[i]
+            j += 1
+    row[j] = zmp_truncated
+    row[j + 1] = solve_time_us
+    row[j + 2] = tick_time_us
+    row[j + 3] = kinematics_time_us
+    j += 4
+    for i in range(torques.shape[0]):
+        row[j] = torques[i]
+        j += 1
+    for m in (torso_rotation, torso_rotation_ref, base_rotation):
+        for a in range(3):
+            for b in range(3):
+                row[j] = m[a, b]
+                j += 1
+    row[j] = zmp_measured[0]
+    row[j + 1] = zmp_measured[1]
+    row[j + 2] = normal_force_measured
+    row[j + 3] = kinetic_energy_J
+    row[j + 4] = push_power_W
+    row[j + 5] = non_foot_contact
+    j += 6
+    for v in (joint_velocities, com_stiffness):
+        for i in range(v.shape[0]):
+            row[j] = v[i]
+            j += 1
+    return j
