@@ -207,7 +207,7 @@ class BalanceReference:
     None) are on flat ground, +z."""
 
 
-@dataclass
+@dataclass(slots=True)
 class ControlOutput:
     """What the last tick computed (for logging and analysis)."""
 
@@ -331,6 +331,9 @@ class BalanceController:
     # -- helpers -------------------------------------------------------------------------
     def active_sites(self, groups: tuple[str, ...]) -> np.ndarray:
         """Indices (into ``robot.site_names``) of the contact sites of ``groups``."""
+        active = self._active_cache.get(groups)
+        if active is not None:
+            return active
         if groups not in self._active_cache:
             try:
                 idx = [np.arange(self.robot.group_slices[g].start, self.robot.group_slices[g].stop)
@@ -485,8 +488,10 @@ class BalanceController:
             hull = SupportPolygon.from_points(points)
         torque_terms = self._torque_terms(active, state.v[6:], tau_a) \
             if self._needs_torque_map else None
+        # the ZMP is in the shrunk polygon, inside ``hull`` when both come from one set
         distribution = self._distribute(groups, points, force, moment, zmp, hull, torque_terms,
-                                        ground_height_m=ground)
+                                        ground_height_m=ground,
+                                        zmp_inside_support=shared is groups)
         forces = distribution.forces_in_world
         if previous is not None:
             active, forces, distribution = self._blend(
@@ -506,7 +511,8 @@ class BalanceController:
         # the ZMP was kept in the support both sets share; with none shared (a single to
         # single exchange) it lies in the new set's polygon: the old set gets its own nearest
         prev = self._distribute(previous, prev_points, force, moment, prev_hull.project(zmp),
-                                prev_hull, torque_terms, remember=False)
+                                prev_hull, torque_terms, remember=False,
+                                zmp_inside_support=True)
         union = np.union1d(prev_active, active)
         blended = np.zeros((len(union), 3))
         blended[np.searchsorted(union, active)] += fraction * forces
@@ -528,14 +534,15 @@ class BalanceController:
     def _distribute(self, groups: tuple[str, ...], points: np.ndarray, force: np.ndarray,
                     moment: np.ndarray, zmp: np.ndarray, hull: SupportPolygon,
                     torque_terms: tuple | None = None, remember: bool = True,
-                    ground_height_m: float | None = None) -> Distribution:
+                    ground_height_m: float | None = None,
+                    zmp_inside_support: bool = False) -> Distribution:
         yaw = bound_yaw_moment(moment[2], points, zmp, force[2], self._mu,
                                self.config.yaw_torsion_fraction)
         problem = ContactProblem.unchecked(
             points, self.kin.com, force, np.array([0.0, 0.0, yaw]), zmp,
             self._mu, self.config.min_point_normal_force_N, support=hull,
             torque_terms=torque_terms, normals_in_world=self.contact_normals(groups),
-            ground_height_m=ground_height_m)
+            ground_height_m=ground_height_m, zmp_inside_support=zmp_inside_support)
         try:
             result = self.distributor.distribute(problem)
         except QPForceError:

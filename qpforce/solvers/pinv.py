@@ -136,6 +136,19 @@ class ClosedFormDistributor(DistributorBase):
                 f"pinv needs a positive normal force (the ground only pushes), got "
                 f"F_z = {force[2]:.6g} N; bound F_z from below (Sec. V-B) before distributing")
         zmp = problem.zmp
+        if not problem.zmp_inside_support:
+            self._check_zmp(problem, zmp)
+        m = problem.moment_about_com_in_world
+        yaw = 0.0 if m is None else float(m[2])  # the ZMP fixes only the roll/pitch moment
+        forces, yaw_ok = closed_form_forces(problem.points_in_world, problem.com_in_world,
+                                            force, zmp, yaw)
+        info = {} if yaw_ok else {"yaw_moment_unachievable": True}
+        return Distribution(forces, DistributionStatus.OPTIMAL,
+                            time.perf_counter() - start, info)
+
+    def _check_zmp(self, problem: ContactProblem, zmp: np.ndarray) -> None:
+        """:class:`ZMPOutsideSupportError` if the requested ZMP is farther than
+        ``zmp_tolerance_m`` outside the problem's support polygon."""
         polygon = problem.support_polygon
         distance = polygon.signed_distance(zmp)
         if distance > self.zmp_tolerance_m:
@@ -144,13 +157,6 @@ class ClosedFormDistributor(DistributorBase):
                 f"outside the support polygon; truncate it first "
                 f"(qpforce.control.zmp.truncate_to_support) or use a constrained QP distributor",
                 zmp=zmp, vertices=polygon.vertices, distance_m=distance)
-        m = problem.moment_about_com_in_world
-        yaw = 0.0 if m is None else float(m[2])  # the ZMP fixes only the roll/pitch moment
-        forces, yaw_ok = closed_form_forces(problem.points_in_world, problem.com_in_world,
-                                            force, zmp, yaw)
-        info = {} if yaw_ok else {"yaw_moment_unachievable": True}
-        return Distribution(forces, DistributionStatus.OPTIMAL,
-                            time.perf_counter() - start, info)
 
 
 def wrench_matrix(points_in_world: np.ndarray, com_in_world: np.ndarray) -> np.ndarray:

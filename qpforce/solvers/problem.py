@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
 
@@ -159,6 +160,11 @@ class ContactProblem:
     joint_torque_limits_Nm: np.ndarray | None = field(default=None, repr=False, compare=False)
     normals_in_world: np.ndarray | None = None
 
+    zmp_inside_support: ClassVar[bool] = False
+    """True when the caller has put ``desired_zmp_in_world`` inside ``support`` (the control
+    loop truncates it there, Sec. V-B): distributors then skip their own check. Set only by
+    :meth:`unchecked`."""
+
     def __post_init__(self) -> None:
         pts = _as_array("points_in_world", self.points_in_world)
         if pts.ndim != 2 or pts.shape[1] != 3:
@@ -232,10 +238,12 @@ class ContactProblem:
                   min_normal_force_N: float, support: SupportPolygon | None = None,
                   torque_terms: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
                   normals_in_world: np.ndarray | None = None,
-                  ground_height_m: float | None = None) -> ContactProblem:
+                  ground_height_m: float | None = None,
+                  zmp_inside_support: bool = False) -> ContactProblem:
         """Build without validation, for a control loop whose inputs are finite float arrays
         of the right shapes by construction (the arrays are copied, not checked);
-        ``ground_height_m``: the points' mean height if the caller has it (the same sum)."""
+        ``ground_height_m``: the points' mean height if the caller has it (the same sum);
+        ``zmp_inside_support``: the desired ZMP is inside ``support`` by construction."""
         problem = object.__new__(cls)
         problem.__dict__.update(
             points_in_world=points_in_world.copy(), com_in_world=com_in_world.copy(),
@@ -247,6 +255,8 @@ class ContactProblem:
             normals_in_world=normals_in_world)
         if ground_height_m is not None:
             problem.__dict__["ground_height_m"] = ground_height_m
+        if zmp_inside_support:
+            problem.__dict__["zmp_inside_support"] = True
         if normals_in_world is None:  # flat ground: the world's frame at every point
             problem.__dict__["contact_frames"] = None
         if torque_terms is not None:
