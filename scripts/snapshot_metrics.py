@@ -14,7 +14,8 @@ import json
 import math
 import sys
 
-TIMING_KEYS = ("solve_time_us", "tick_time_us", "kinematics_time_us", "real_time_factor",
+TIMING_KEYS = ("solve_time_us", "tick_time_us", "kinematics_time_us", "loop_time_us",
+               "real_time_factor",
                "wall_time_s", "versions", "machine", "created")
 
 RUNS = [  # (name, scenario, distributor, robot, duration_s, quick_duration_s, kwargs)

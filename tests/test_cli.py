@@ -61,6 +61,8 @@ def test_bench_json(tmp_path, capsys):
     loop = result["closed_loop"][0]
     assert 0 < loop["kinematics_us"]["median"] < loop["tick_us"]["median"]
     assert ratios["loop_over_tick"] > 1.0 and ratios["loop_over_tick_plus_step"] > 0.5
+    # a loop tick holds the controller tick and the MuJoCo step: its median is above both
+    assert ratios["loop_median_over_tick"] > 1.0
     assert ratios["mujoco_step_us"] > 0.0
     assert set(ratios["distributors"]) == {"pinv", "qp-pyramid/daqp"}
     assert all(e["in_loop_over_bench"] > 0 for e in ratios["distributors"].values())

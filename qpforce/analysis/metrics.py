@@ -183,6 +183,8 @@ def compute_metrics(log: SimulationLog, skip_s: float = 0.0) -> dict:
         "tick_time_us": timing_stats(log["tick_time_us"]),
         "kinematics_time_us": timing_stats(log["kinematics_time_us"])
         if "kinematics_time_us" in log.series else None,
+        "loop_time_us": timing_stats(log["loop_time_us"]) if "loop_time_us" in log.series
+        else None,
         "real_time_factor": duration / log.wall_time_s if log.wall_time_s > 0 else None,
         "wall_time_s": log.wall_time_s,
         "pushes": [{"start_s": p.start_s, "force_N": list(p.force_N), "duration_s": p.duration_s,

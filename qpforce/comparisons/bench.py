@@ -249,7 +249,10 @@ def loop_ratios(result: dict, robot: str = "model1") -> dict:
     - ``tick_over_kinematics_in_tick``: the pinv tick / the same tick's own kinematics update
       (``kinematics_time_us``: the same work under the loop's cache conditions);
     - ``loop_over_tick``: wall time per simulated tick / the tick; ``loop_over_tick_plus_step``:
-      the same over tick + MuJoCo's step; ``mujoco_step_us``;
+      the same over tick + MuJoCo's step; ``mujoco_step_us``; ``loop_median_over_tick``: the
+      median of the loop's per-tick wall times (``loop_time_us``) / the tick's median (the
+      wall time's mean carries whatever else the host ran: on a shared host with CPU steal
+      the two differ by 10-25 %);
     - per distributor ``in_loop_over_bench`` (its solve in the loop / on the recorded
       problems) and, for the fast paths, ``call_over_solver`` (the whole distribute call / the
       solver call alone);
@@ -264,6 +267,8 @@ def loop_ratios(result: dict, robot: str = "model1") -> dict:
     ratios["tick_over_kinematics_in_tick"] = tick / reference["kinematics_us"]["median"]
     ratios["loop_over_tick"] = reference["loop_us"] / tick
     ratios["loop_over_tick_plus_step"] = reference["loop_us"] / (tick + step)
+    if "loop_tick_us" in reference:  # medians of both: what the host's noise leaves alone
+        ratios["loop_median_over_tick"] = reference["loop_tick_us"]["median"] / tick
     for row in result["distributors"]:
         entry = {}
         loop = loops.get(row["name"])
@@ -316,6 +321,7 @@ def closed_loop_timing(distributors: list[str], robot: str = "model1",
                     "kinematics_us": timing_stats(log["kinematics_time_us"]),
                     "solve_us": timing_stats(log["solve_time_us"]),
                     "loop_us": log.wall_time_s / log.n * 1e6,
+                    "loop_tick_us": timing_stats(log["loop_time_us"]),
                     "real_time_factor": duration_s / log.wall_time_s,
                     "kinematics_alone_us": kin,
                     "mujoco_step_alone_us": 0.5 * (before_step["median"]
@@ -350,7 +356,9 @@ def format_table(result: dict) -> str:
         lines.append(f"ratios: tick / kinematics {ratios['tick_over_kinematics']:.2f} "
                      f"(/ the tick's own {ratios['tick_over_kinematics_in_tick']:.2f}), "
                      f"loop / tick {ratios['loop_over_tick']:.2f}, loop / (tick + MuJoCo step "
-                     f"{ratios['mujoco_step_us']:.1f} us) {ratios['loop_over_tick_plus_step']:.2f}")
+                     f"{ratios['mujoco_step_us']:.1f} us) {ratios['loop_over_tick_plus_step']:.2f}"
+                     + (f", loop median / tick {ratios['loop_median_over_tick']:.2f}"
+                        if "loop_median_over_tick" in ratios else ""))
         for name, entry in ratios["distributors"].items():
             parts = [f"{k.replace('_', ' ')} {v:.2f}" for k, v in entry.items()]
             lines.append(f"  {name}: " + (", ".join(parts) or "-"))

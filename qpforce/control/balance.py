@@ -186,7 +186,7 @@ _ZERO3.flags.writeable = False
 _EYE3 = IDENTITY  # read-only as well
 
 
-@dataclass
+@dataclass(slots=True)
 class BalanceReference:
     """References at one instant, world frame (positions m, velocities m/s, angles rad).
 

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 
-@dataclass
+@dataclass(slots=True)
 class RobotState:
     """Measured state of a floating-base robot in pinocchio's convention.
 

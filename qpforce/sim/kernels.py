@@ -73,17 +73,24 @@ _RO2 = types.Array(types.float64, 2, "A", readonly=True)
 _F = types.float64
 
 
+_I1 = types.Array(types.int64, 1, "A", readonly=True)
+
+
 @njit(types.int64(types.Array(types.float64, 1, "A"), _F, _RO1, _RO1, _RO1, _RO1, _RO1, _RO1,
                   _RO1, _F, _F, _F, _F, _RO1, _RO2, _RO2, _RO2, _RO1, _F, _F, _F, _F, _RO1,
-                  _RO1), cache=True)
+                  _RO1, _RO2, _I1, _RO2, _I1), cache=True)
 def tick_row_into(row, t, com, com_ref, com_velocity, com_velocity_ref, zmp_desired,
                   force_desired, moment_desired, zmp_truncated, solve_time_us, tick_time_us,
                   kinematics_time_us, torques, torso_rotation, torso_rotation_ref,
                   base_rotation, zmp_measured, normal_force_measured, kinetic_energy_J,
-                  push_power_W, non_foot_contact, joint_velocities, com_stiffness):
+                  push_power_W, non_foot_contact, joint_velocities, com_stiffness,
+                  site_xpos, site_ids, forces_in_world, active_sites):
     """Copy one tick's values into ``row``, one after the other in the order of the
-    arguments (matrices row by row); returns how many were written. The recorder's row
-    layout (:data:`qpforce.sim.loop.TICK_ROW`) lists the same fields in the same order."""
+    arguments (matrices row by row), then the contact sites' positions
+    (``site_xpos[site_ids]``, MuJoCo's) and the commanded forces of the ``active_sites``
+    (the others left as they are: zero); returns how many values the fixed part holds. The
+    recorder's layout (:func:`qpforce.sim.loop.tick_row_layout`) lists the same fields in
+    the same order."""
     j = 0
     row[j] = t
     j += 1
@@ -116,4 +123,12 @@ def tick_row_into(row, t, com, com_ref, com_velocity, com_velocity_ref, zmp_desi
         for i in range(v.shape[0]):
             row[j] = v[i]
             j += 1
-    return j
+    fixed = j
+    for i in range(site_ids.shape[0]):
+        for a in range(3):
+            row[j] = site_xpos[site_ids[i], a]
+            j += 1
+    for i in range(active_sites.shape[0]):
+        for a in range(3):
+            row[j + 3 * active_sites[i] + a] = forces_in_world[i, a]
+    return fixed

@@ -77,7 +77,8 @@ _SERIES_SHAPES = {
     "zmp_margin_m": (),
     "torso_rpy": (3,), "torso_ref_rpy": (3,), "torso_error_rad": (), "base_rpy": (3,),
     "force_desired": (3,), "moment_desired": (3,), "normal_force_measured": (),
-    "solve_time_us": (), "tick_time_us": (), "kinematics_time_us": (), "kinetic_energy_J": (),
+    "solve_time_us": (), "tick_time_us": (), "kinematics_time_us": (), "loop_time_us": (),
+    "kinetic_energy_J": (),
     "damping_power_W": (), "push_power_W": (), "com_potential_J": (), "push_force": (3,),
     "non_foot_contact": (),
 }
@@ -248,7 +249,14 @@ def _run(log: SimulationLog, scenario: Scenario, controller: Controller, plant: 
     bar = progress_bar(n, f"{scenario.name}/{log.distributor}", "s simulated",
                        enabled=progress, leave=False, unit_scale=plant.dt)
     report_every = max(n // 100, 1)
+    loop_time_us = recorder.loop_time_us
+    clock = time.perf_counter
+    tick_start = clock()
     for k in range(n):
+        if k:  # the last tick's wall time, start to start
+            now = clock()
+            loop_time_us[k - 1] = (now - tick_start) * 1e6
+            tick_start = now
         t = k * plant.dt
         state = plant.state()
         ref = scenario.reference(t)
@@ -274,6 +282,8 @@ def _run(log: SimulationLog, scenario: Scenario, controller: Controller, plant: 
             break
         if (k + 1) % report_every == 0:
             bar.update(report_every)
+    if rows:
+        loop_time_us[rows - 1] = (clock() - tick_start) * 1e6
     bar.close()
     log.series = recorder.series(rows)
     log.wall_time_s = time.perf_counter() - wall0  # the derived series included
@@ -341,16 +351,7 @@ class _Storage:
         return out
 
 
-def _consecutive(indices: np.ndarray) -> slice | np.ndarray:
-    """``indices`` as a slice when they are consecutive (a basic index: no gather), else
-    themselves."""
-    n = len(indices)
-    if n and int(indices[-1]) - int(indices[0]) == n - 1 and np.all(np.diff(indices) == 1):
-        return slice(int(indices[0]), int(indices[-1]) + 1)
-    return indices
-
-
-def tick_row_layout(n_joints: int) -> dict[str, tuple[slice, tuple[int, ...]]]:
+def tick_row_layout(n_joints: int, n_sites: int) -> dict[str, tuple[slice, tuple[int, ...]]]:
     """Where each value of a tick sits in the recorder's row: name -> (columns, shape), in
     the order :func:`~qpforce.sim.kernels.tick_row_into` writes them."""
     fields = [("t", ()), ("com", (3,)), ("com_ref", (3,)), ("com_velocity", (3,)),
@@ -359,7 +360,8 @@ def tick_row_layout(n_joints: int) -> dict[str, tuple[slice, tuple[int, ...]]]:
               ("tick_time_us", ()), ("kinematics_time_us", ()), ("torques", (n_joints,)),
               ("rotations", (3, 3, 3)), ("zmp_measured", (2,)), ("normal_force_measured", ()),
               ("kinetic_energy_J", ()), ("push_power_W", ()), ("non_foot_contact", ()),
-              ("joint_velocities", (n_joints,)), ("com_stiffness", (3,))]
+              ("joint_velocities", (n_joints,)), ("com_stiffness", (3,)),
+              ("site_positions", (n_sites, 3)), ("site_forces_commanded", (n_sites, 3))]
     layout, start = {}, 0
     for name, shape in fields:
         size = int(np.prod(shape, dtype=int))
@@ -387,24 +389,25 @@ class Recorder:
         self._work = work = _Storage(None if directory is None else Path(directory) / ".work")
         self.groups = list(robot.groups)
         n, g, n_sites = n_ticks, len(self.groups), len(robot.site_names)
-        self.layout = tick_row_layout(robot.n_joints)
+        self.layout = tick_row_layout(robot.n_joints, n_sites)
         width = max(cols.stop for cols, _ in self.layout.values())
         self._table = work.array("ticks", (n, width))
         s = {}
-        s["site_forces_commanded"] = store.array("site_forces_commanded", (n, n_sites, 3))
         s["foot_contact"] = store.array("foot_contact", (n, g), dtype=bool)
         s["floating_reference"] = store.array("floating_reference", (n, g, 3), fill=np.nan)
         s["floating_force"] = store.array("floating_force", (n, g, 3))
         s["forces_measured"] = store.array("forces_measured", (n, g, 3))
         self.s = s
-        self._site_forces = s["site_forces_commanded"]
         self._forces_measured = s["forces_measured"]
-        self._site_positions = work.array("site_positions", (n, n_sites, 3))
+        self.loop_time_us = s["loop_time_us"] = store.array("loop_time_us", (n,))
+        """Wall time of each tick of the loop, from its start to the next's [us] (the
+        simulation loop writes it)."""
         self._active_key = work.array("active_key", (n,), dtype=np.int64, fill=-1)
         self._keys: dict[tuple, int] = {}
-        self._last_active: tuple[np.ndarray, int, slice | np.ndarray] | None = None
+        self._last_active: tuple[np.ndarray, int, np.ndarray] | None = None
         self._active_of_key: list[np.ndarray] = []
-        self.site_ids = np.array([plant.model.site(name).id for name in robot.site_names])
+        self.site_ids = np.array([plant.model.site(name).id for name in robot.site_names],
+                                 dtype=np.int64)
         self._site_xpos = plant.data.site_xpos  # a view of MjData's buffer
         self._group_index = {grp: i for i, grp in enumerate(self.groups)}
         self._pushed = np.zeros(n, dtype=bool)
@@ -425,49 +428,50 @@ class Recorder:
                   out.kinematics_time_s * 1e6, tau, kin.torso_rotation, ref.torso_rotation,
                   kin.base_rotation, zmp, fz_total, plant.kinetic_energy(),
                   plant.push_power(t) if self._pushed[k] else 0.0, float(other), state.v[6:],
-                  controller.com_stiffness_N_per_m)
+                  controller.com_stiffness_N_per_m, self._site_xpos, self.site_ids,
+                  out.forces_in_world, self._active_sites(k, out.active_sites))
         try:
             tick_row_into(self._table[k], *values)
         except TypeError:  # a reference of lists or integers (a user's scenario): as floats
             tick_row_into(self._table[k], *(np.asarray(v, dtype=float) if not isinstance(
-                v, float) else v for v in values))
-        self._record_sites(k, out, ref)
+                v, (float, np.ndarray)) else v for v in values))
+        if ref.contact_normals:
+            self._record_normals(k, ref)
         self._record_feet(k, state, controller.reference or ref, controller)
         if self.storage.directory is not None and (k + 1) % _Storage.RELEASE_TICKS == 0:
             self.storage.release(k + 1)
             self._work.release(k + 1)
         return other
 
-    def _record_sites(self, k: int, out, ref: BalanceReference) -> None:
-        """The active set (a key per contact set), the sites' positions and commanded
-        forces, and the contact normals if the reference has any."""
-        s = self.s
-        active = out.active_sites
+    def _active_sites(self, k: int, active: np.ndarray) -> np.ndarray:
+        """Key the tick by its active set (the support polygon of :meth:`series`) and return
+        the set as int64 indices."""
         # the same array object as the last tick's is taken to hold the same sites (the
         # balance controller hands out one read-only array per support set)
         last = self._last_active
         if last is not None and last[0] is active:
-            key_id, rows = last[1], last[2]
+            key_id, indices = last[1], last[2]
         else:
             key = tuple(active.tolist())
             key_id = self._keys.get(key)
             if key_id is None:
                 key_id = self._keys[key] = len(self._active_of_key)
                 self._active_of_key.append(active.copy())
-            rows = _consecutive(active)
-            self._last_active = (active, key_id, rows)
+            indices = self._active_of_key[key_id].astype(np.int64)
+            self._last_active = (active, key_id, indices)
         self._active_key[k] = key_id
-        self._site_xpos.take(self.site_ids, axis=0, out=self._site_positions[k])
-        self._site_forces[k, rows] = out.forces_in_world
-        if ref.contact_normals:
-            robot = self.robot
-            if "site_normals" not in s:
-                s["site_normals"] = self.storage.array("site_normals",
-                                                       (self.n, len(robot.site_names), 3))
-                s["site_normals"][..., 2] = 1.0
-            for g, normal in ref.contact_normals.items():
-                sl = robot.group_slices[g]
-                s["site_normals"][k, sl] = np.asarray(normal) / np.linalg.norm(normal)
+        return indices
+
+    def _record_normals(self, k: int, ref: BalanceReference) -> None:
+        """The contact normals the reference names (the others: +z)."""
+        s, robot = self.s, self.robot
+        if "site_normals" not in s:
+            s["site_normals"] = self.storage.array("site_normals",
+                                                   (self.n, len(robot.site_names), 3))
+            s["site_normals"][..., 2] = 1.0
+        for g, normal in ref.contact_normals.items():
+            sl = robot.group_slices[g]
+            s["site_normals"][k, sl] = np.asarray(normal) / np.linalg.norm(normal)
 
     def _record_feet(self, k: int, state: RobotState, used: BalanceReference,
                      controller: Controller) -> None:
@@ -496,8 +500,8 @@ class Recorder:
         out["torso_error_rad"] = rotation_angles(
             np.einsum("nij,nkj->nik", rotations[:, 0], rotations[:, 1]))
         out["base_rpy"] = rpy_of_rotations(rotations[:, 2])
-        sites = self._site_positions[:rows]
-        commanded = out["site_forces_commanded"]
+        sites = columns["site_positions"]
+        out["site_forces_commanded"] = commanded = columns["site_forces_commanded"]
         g = len(self.groups)
         out["forces_commanded"] = np.zeros((rows, g, 3))
         out["foot_position"] = np.zeros((rows, g, 3))
@@ -508,7 +512,8 @@ class Recorder:
         floating = ~np.isnan(out["floating_reference"][..., 0])
         out["floating_position"] = np.full((rows, g, 3), np.nan)
         out["floating_position"][floating] = out["foot_position"][floating]
-        out["zmp_margin_m"], out["zmp_inside"] = self._zmp_margins(rows, out["zmp_measured"])
+        out["zmp_margin_m"], out["zmp_inside"] = self._zmp_margins(rows, out["zmp_measured"],
+                                                                   sites)
         qd = columns["joint_velocities"]
         out["damping_power_W"] = np.einsum("ij,ij->i", qd, self.robot.damping_Nms * qd)
         e = out["com"] - out["com_ref"]
@@ -522,7 +527,7 @@ class Recorder:
         return {key: derived[key] for key in _SERIES_ORDER} | {
             key: val for key, val in derived.items() if key not in _SERIES_ORDER}
 
-    def _zmp_margins(self, rows: int, zmp_measured: np.ndarray
+    def _zmp_margins(self, rows: int, zmp_measured: np.ndarray, site_positions: np.ndarray
                      ) -> tuple[np.ndarray, np.ndarray]:
         """The measured ZMP's distance inside the support polygon of the active sites (the
         polygon refreshed every 10 ticks of a contact set, as in the loop) and whether it
@@ -545,7 +550,7 @@ class Recorder:
                 continue
             for j in range(run_start, run_end, refresh):
                 idx = ticks[j:min(j + refresh, run_end)]
-                poly, _ = cache.get(keys[key_id], self._site_positions[idx[0], active],
+                poly, _ = cache.get(keys[key_id], site_positions[idx[0], active],
                                     ticks=len(idx))
                 margin[idx] = -poly.signed_distances(zmp_measured[idx])
         inside[valid] = margin[valid] >= -1e-3

@@ -86,7 +86,7 @@ def test_a_streamed_log_is_the_same_log_on_disk(model1, tmp_path):
                     log_dir=tmp_path / "series")
     assert list(memory.series) == list(disk.series)
     for key, values in memory.series.items():
-        if key in ("tick_time_us", "solve_time_us", "kinematics_time_us"):
+        if key in ("tick_time_us", "solve_time_us", "kinematics_time_us", "loop_time_us"):
             continue
         assert isinstance(disk[key], np.memmap), key
         assert np.array_equal(values, disk[key], equal_nan=True), key
