@@ -127,6 +127,33 @@ def test_zmp_outside_raises_with_evidence():
     assert err.value.vertices.shape[1] == 2
 
 
+def test_only_the_loops_truncated_zmp_skips_the_check():
+    """A problem built by ``unchecked`` is checked too unless its builder says the ZMP was
+    truncated into the support; the balance controller says so only when it is (checked
+    against the hull on every problem of a pushed walk, blending included)."""
+    pts = double_support()
+    outside = ContactProblem.unchecked(pts, COM, np.array([0.0, 0.0, 700.0]), np.zeros(3),
+                                       np.array([0.3, 0.0]), 1.0, 0.0)
+    assert not outside.zmp_inside_support
+    with pytest.raises(ZMPOutsideSupportError):
+        PINV.distribute(outside)
+    assert not ContactProblem(pts, COM, [0, 0, 700.0], desired_zmp_in_world=[0, 0]) \
+        .zmp_inside_support
+
+    import qpforce
+    from qpforce import robots, scenarios
+    from qpforce.comparisons.bench import _Recorder
+    from qpforce.sim.plant import Push
+
+    recorder = _Recorder(solvers.make("pinv"))
+    qpforce.simulate(robots.load("model1"), scenarios.make_scenario("driven-walk"), recorder,
+                     4.0, pushes=[Push(3.0, (0.0, 300.0, 0.0), 0.1)])
+    flagged = [p for p in recorder.problems if p.zmp_inside_support]
+    assert len(flagged) > 0.9 * len(recorder.problems)
+    worst = max(p.support_polygon.signed_distance(p.zmp) for p in flagged)
+    assert worst <= 1e-12
+
+
 @settings(max_examples=60, deadline=None)
 @given(
     n=st.integers(3, 10),

@@ -1,0 +1,160 @@
+"""The plant's compiled kernels against the Python they replace (bit for bit) and against
+MuJoCo's own per-contact forces."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from qpforce import scenarios, solvers
+from qpforce.sim.kernels import contact_code, feet_measurements_into, tick_row_into
+from qpforce.sim.loop import tick_row_layout
+from qpforce.sim.plant import MujocoPlant
+from qpforce.solvers.problem import zmp_of_wrench
+
+
+def _python_contacts(contact_geoms, geom_body, is_ground, is_foot_geom):
+    """The contact list read in plain Python: (bodies touching, a non-foot body on the
+    ground)."""
+    touching, other = set(), False
+    for g1, g2 in contact_geoms.tolist():
+        touching.update((geom_body[g1], geom_body[g2]))
+        if is_ground[g1] or is_ground[g2]:
+            other = other or not is_foot_geom[g2 if is_ground[g1] else g1]
+    return touching, other
+
+
+@pytest.fixture(scope="module")
+def standing_plant(model1):
+    """The robot standing under the balance controller (0.3 s of the squat's start)."""
+    from qpforce.control.balance import ControllerConfig
+
+    scenario = scenarios.make_scenario("squat")
+    controller = scenario.make_controller(model1, solvers.make("pinv"),
+                                          scenario.controller_config(ControllerConfig()))
+    plant = MujocoPlant(model1)
+    plant.reset(*scenario.initial_state(model1))
+    for k in range(300):
+        plant.step(controller.compute(plant.state(), scenario.reference(k * plant.dt)))
+    return plant
+
+
+def test_contact_code_matches_python_on_random_lists(standing_plant):
+    plant = standing_plant
+    rng = np.random.default_rng(3)
+    ngeom = plant.model.ngeom
+    for _ in range(500):
+        geoms = rng.integers(0, ngeom, size=(rng.integers(0, 12), 2)).astype(np.int32)
+        code = contact_code(geoms, plant._geom_body, plant._body_bits, plant._is_ground_geom,
+                            plant._is_foot_geom)
+        touching, other = _python_contacts(geoms, plant._geom_body.tolist(),
+                                           plant._is_ground_geom.tolist(),
+                                           plant._is_foot_geom.tolist())
+        assert bool(code & 1) == other
+        for i, body in enumerate(plant._group_bodies.tolist()):
+            assert bool(code & (2 << i)) == (body in touching)
+
+
+def test_contact_flags_of_a_standing_and_a_fallen_robot(model1, standing_plant):
+    flags, other = standing_plant._contacts()
+    assert flags["left_foot"] and flags["right_foot"] and not other
+    fallen = MujocoPlant(model1)
+    fallen.reset(*scenarios.make_scenario("squat").initial_state(model1))
+    others = []
+    for _ in range(3000):  # no torques: the robot collapses
+        fallen.step(np.zeros(model1.n_joints))
+        others.append(fallen._contacts()[1])
+    assert not others[0] and others[-1]  # a non-foot body on the floor at the end
+
+
+def test_feet_measurements_bit_for_bit_against_numpy():
+    rng = np.random.default_rng(4)
+    for _ in range(2000):
+        cfrc = rng.normal(size=(6, 6)) * [5, 5, 5, 50, 50, 400]
+        cfrc[[2, 4], 5] = np.abs(cfrc[[2, 4], 5])
+        groups, feet = np.array([2, 4, 5], dtype=np.int64), np.array([2, 4], dtype=np.int64)
+        root_com = rng.normal(size=3)
+        forces, zmp = np.zeros((3, 3)), np.zeros(2)
+        fz = feet_measurements_into(cfrc, groups, feet, root_com, forces, zmp)
+        assert np.array_equal(forces, cfrc[groups, 3:])
+        wrench = cfrc[2].copy()
+        wrench += cfrc[4]
+        assert fz == wrench[5]
+        if wrench[5] > 1e-6:
+            assert np.array_equal(zmp, zmp_of_wrench(root_com, wrench[3:], wrench[:3], 0.0))
+        else:
+            assert np.all(np.isnan(zmp))
+
+
+def test_feet_measurements_against_mujoco_contact_forces(model1, standing_plant):
+    """The feet's force and ZMP from the per-body wrenches equal those of MuJoCo's contact
+    forces (mj_contactForce in each contact's frame, at the contact points)."""
+    plant = standing_plant
+    m, d = plant.model, plant.data
+    forces = np.zeros((len(plant.groups), 3))
+    zmp, fz, _ = plant.measure_contacts(forces)
+    total, moment_about_origin = np.zeros(3), np.zeros(3)
+    f6 = np.zeros(6)
+    feet = set(plant._foot_bodies.tolist())
+    for i in range(d.ncon):
+        contact = d.contact[i]
+        mujoco.mj_contactForce(m, d, i, f6)
+        force = contact.frame.reshape(3, 3).T @ f6[:3]  # on geom2, world frame
+        for geom, sign in ((contact.geom1, -1.0), (contact.geom2, 1.0)):
+            if int(m.geom_bodyid[geom]) in feet:
+                total += sign * force
+                moment_about_origin += np.cross(contact.pos, sign * force)
+    assert fz == pytest.approx(total[2], rel=1e-9)
+    assert fz == pytest.approx(model1.mass_kg * 9.81, rel=0.05)  # standing still
+    expected = np.array([-moment_about_origin[1], moment_about_origin[0]]) / total[2]
+    assert np.allclose(zmp, expected, atol=1e-9)
+    assert np.allclose(forces[[plant.groups.index(g) for g in ("left_foot", "right_foot")]]
+                       .sum(axis=0), total, rtol=1e-9, atol=1e-9)
+
+
+def test_tick_row_layout_round_trip():
+    rng = np.random.default_rng(5)
+    n_joints, n_sites = 7, 6
+    layout = tick_row_layout(n_joints, n_sites)
+    width = max(cols.stop for cols, _ in layout.values())
+    values = {name: rng.normal(size=shape) if shape else float(rng.normal())
+              for name, (_, shape) in layout.items() if name not in (
+                  "rotations", "site_positions", "site_forces_commanded")}
+    rotations = rng.normal(size=(3, 3, 3))
+    site_xpos = rng.normal(size=(10, 3))
+    site_ids = np.array([9, 1, 2, 3, 4, 0], dtype=np.int64)
+    active = np.array([1, 4, 5], dtype=np.int64)  # not consecutive
+    forces = rng.normal(size=(3, 3))
+    row = np.zeros(width)
+    v = values
+    fixed = tick_row_into(row, v["t"], v["com"], v["com_ref"], v["com_velocity"],
+                          v["com_velocity_ref"], v["zmp_desired"], v["force_desired"],
+                          v["moment_desired"], v["zmp_truncated"], v["solve_time_us"],
+                          v["tick_time_us"], v["kinematics_time_us"], v["torques"],
+                          rotations[0], rotations[1], rotations[2], v["zmp_measured"],
+                          v["normal_force_measured"], v["kinetic_energy_J"], v["push_power_W"],
+                          v["non_foot_contact"], v["joint_velocities"], v["com_stiffness"],
+                          site_xpos, site_ids, forces, active)
+    assert fixed == layout["site_positions"][0].start
+    for name, value in values.items():
+        cols, shape = layout[name]
+        assert np.array_equal(row[cols].reshape(shape), value), name
+    cols, shape = layout["rotations"]
+    assert np.array_equal(row[cols].reshape(shape), rotations)
+    cols, shape = layout["site_positions"]
+    assert np.array_equal(row[cols].reshape(shape), site_xpos[site_ids])
+    cols, shape = layout["site_forces_commanded"]
+    expected = np.zeros(shape)
+    expected[active] = forces
+    assert np.array_equal(row[cols].reshape(shape), expected)
+
+
+def test_loop_time_covers_the_run(model1):
+    import qpforce
+
+    log = qpforce.simulate(model1, scenarios.make_scenario("squat"), solvers.make("pinv"), 0.3)
+    loop = log["loop_time_us"]
+    assert np.all(loop > 0) and np.all(loop >= log["tick_time_us"])
+    # every tick is timed once; the derived series at the end are not in it
+    assert 0.5 * log.wall_time_s < loop.sum() * 1e-6 <= log.wall_time_s
