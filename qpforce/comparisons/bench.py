@@ -69,10 +69,10 @@ def random_problems(n: int = 2000, seed: int = 0, mu: float = 0.6) -> list[Conta
 
 def as_the_loop_builds_it(problem: ContactProblem) -> ContactProblem:
     """A fresh copy of ``problem`` with what the controller hands a distributor and nothing
-    computed yet: the support polygon (cached per contact set), the ground height (from
-    the same sum) and whether the ZMP was truncated into the support. The ZMP, the moment
-    and the flatness test are the distributor's to compute, in the loop as here, so each
-    distributor timed pays for them itself."""
+    computed yet: the support polygon (cached per contact set), the ground height and the
+    flatness test (from one read of the heights) and whether the ZMP was truncated into the
+    support. The ZMP and the moment are the distributor's to compute, in the loop as here,
+    so each distributor timed pays for them itself."""
     torque = None if problem.joint_torque_map is None else (
         problem.joint_torque_map, problem.joint_torque_offset_Nm, problem.joint_torque_limits_Nm)
     return ContactProblem.unchecked(
@@ -80,7 +80,8 @@ def as_the_loop_builds_it(problem: ContactProblem) -> ContactProblem:
         problem.moment_about_com_in_world, problem.desired_zmp_in_world, problem.mu,
         problem.min_normal_force_N, support=problem.support_polygon, torque_terms=torque,
         normals_in_world=problem.normals_in_world, ground_height_m=problem.ground_height_m,
-        zmp_inside_support=problem.zmp_inside_support)
+        zmp_inside_support=problem.zmp_inside_support,
+        coplanar=problem.is_flat_ground if problem.normals_in_world is None else None)
 
 
 def time_distributor(name: str, problems: list[ContactProblem], repeats: int = 1) -> dict:

@@ -27,7 +27,7 @@ from ..robots.spec import RobotModel
 from ..solvers.interface import Distributor
 from ..solvers.kernels import all_finite
 from ..solvers.kernels import warm_up as warm_up_kernels
-from ..solvers.problem import ContactProblem, Distribution, DistributionStatus, mean_height_m
+from ..solvers.problem import ContactProblem, Distribution, DistributionStatus, contact_plane
 from ..solvers.support import SupportPolygon, SupportPolygonCache
 from .attitude import IDENTITY, orientation_error, pd_moment
 from .fallback import FailureFallback
@@ -482,7 +482,7 @@ class BalanceController:
         shared = shared or groups
         hull, polygon = self.support_polygon(
             shared, points if shared is groups else kin.site_positions[self.active_sites(shared)])
-        ground = mean_height_m(points)
+        ground, coplanar = contact_plane(points)
         zmp, force, truncated = truncate_to_support(kin.com, force, moment, polygon, ground)
         if shared != groups:
             hull = SupportPolygon.from_points(points)
@@ -490,7 +490,7 @@ class BalanceController:
             if self._needs_torque_map else None
         # the ZMP is in the shrunk polygon, inside ``hull`` when both come from one set
         distribution = self._distribute(groups, points, force, moment, zmp, hull, torque_terms,
-                                        ground_height_m=ground,
+                                        ground_height_m=ground, coplanar=coplanar,
                                         zmp_inside_support=shared is groups)
         forces = distribution.forces_in_world
         if previous is not None:
@@ -534,7 +534,7 @@ class BalanceController:
     def _distribute(self, groups: tuple[str, ...], points: np.ndarray, force: np.ndarray,
                     moment: np.ndarray, zmp: np.ndarray, hull: SupportPolygon,
                     torque_terms: tuple | None = None, remember: bool = True,
-                    ground_height_m: float | None = None,
+                    ground_height_m: float | None = None, coplanar: bool | None = None,
                     zmp_inside_support: bool = False) -> Distribution:
         yaw = bound_yaw_moment(moment[2], points, zmp, force[2], self._mu,
                                self.config.yaw_torsion_fraction)
@@ -542,7 +542,8 @@ class BalanceController:
             points, self.kin.com, force, np.array([0.0, 0.0, yaw]), zmp,
             self._mu, self.config.min_point_normal_force_N, support=hull,
             torque_terms=torque_terms, normals_in_world=self.contact_normals(groups),
-            ground_height_m=ground_height_m, zmp_inside_support=zmp_inside_support)
+            ground_height_m=ground_height_m, zmp_inside_support=zmp_inside_support,
+            coplanar=coplanar)
         try:
             result = self.distributor.distribute(problem)
         except QPForceError:

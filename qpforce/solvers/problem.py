@@ -71,6 +71,14 @@ def mean_height_m(points_in_world: np.ndarray) -> float:
     return numpy_sum(z) / len(z)
 
 
+def contact_plane(points_in_world: np.ndarray) -> tuple[float, bool]:
+    """(:func:`mean_height_m`, whether the heights differ by at most
+    ``COPLANAR_TOLERANCE_M``) of points (alpha, 3): the ground height and flatness test of
+    :class:`ContactProblem` from one read of the heights."""
+    z = points_in_world[:, 2].tolist()
+    return numpy_sum(z) / len(z), max(z) - min(z) <= COPLANAR_TOLERANCE_M
+
+
 COPLANAR_TOLERANCE_M = 0.02
 """Largest height difference between contact points still treated as one horizontal plane
 (a sole tilting on an edge lifts its far corners by a few mm)."""
@@ -239,11 +247,14 @@ class ContactProblem:
                   torque_terms: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
                   normals_in_world: np.ndarray | None = None,
                   ground_height_m: float | None = None,
-                  zmp_inside_support: bool = False) -> ContactProblem:
+                  zmp_inside_support: bool = False,
+                  coplanar: bool | None = None) -> ContactProblem:
         """Build without validation, for a control loop whose inputs are finite float arrays
         of the right shapes by construction (the arrays are copied, not checked);
         ``ground_height_m``: the points' mean height if the caller has it (the same sum);
-        ``zmp_inside_support``: the desired ZMP is inside ``support`` by construction."""
+        ``zmp_inside_support``: the desired ZMP is inside ``support`` by construction;
+        ``coplanar``: the points' heights are within ``COPLANAR_TOLERANCE_M``, if the caller
+        has tested it (:func:`contact_plane`)."""
         problem = object.__new__(cls)
         problem.__dict__.update(
             points_in_world=points_in_world.copy(), com_in_world=com_in_world.copy(),
@@ -259,6 +270,8 @@ class ContactProblem:
             problem.__dict__["zmp_inside_support"] = True
         if normals_in_world is None:  # flat ground: the world's frame at every point
             problem.__dict__["contact_frames"] = None
+            if coplanar is not None:  # is_flat_ground, known
+                problem.__dict__["is_flat_ground"] = bool(coplanar)
         if torque_terms is not None:
             problem.__dict__.update(joint_torque_map=torque_terms[0],
                                     joint_torque_offset_Nm=torque_terms[1],

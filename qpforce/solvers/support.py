@@ -104,6 +104,14 @@ class SupportPolygon:
         return out
 
     def contains(self, point_xy: np.ndarray, tol: float = 1e-9) -> bool:
+        if tol >= 0.0 and len(self.vertices) >= 3:  # inside every half-plane: distance <= 0
+            px, py = (point_xy.tolist() if isinstance(point_xy, np.ndarray)
+                      else (float(point_xy[0]), float(point_xy[1])))
+            for nx, ny, offset in self._halfplanes:
+                if not nx * px + ny * py - offset >= 0.0:  # outside, or NaN
+                    break
+            else:
+                return True
         return self.signed_distance(point_xy) <= tol
 
     def project(self, point_xy: np.ndarray) -> np.ndarray:

@@ -84,3 +84,32 @@ def test_polygon_distance_outside_is_numpys_norm():
             assert abs(d - float(np.linalg.norm(square.project(p) - p))) <= 2 * np.spacing(d)
             nearest = np.clip(p, [0.0, 0.0], [0.2, 0.1])  # an axis-aligned box's
             assert d == pytest.approx(float(np.hypot(*(nearest - p))), abs=1e-15)
+
+
+def test_polygon_containment_fast_path_is_the_signed_distance_test():
+    """``contains`` answers from the half-planes when the point is inside all of them, and
+    from the signed distance otherwise: the same answer on random polygons, their vertices,
+    boundary points and NaN."""
+    rng = np.random.default_rng(11)
+    for _ in range(5000):
+        polygon = SupportPolygon.from_points(rng.normal(size=(rng.integers(3, 9), 2)) * 0.1)
+        points = [*rng.normal(size=(4, 2)) * 0.1, polygon.vertices[0],
+                  polygon.project(rng.normal(size=2)), np.array([np.nan, 0.0])]
+        for point in points:
+            for tol in (0.0, 1e-9):
+                assert polygon.contains(point, tol) == (polygon.signed_distance(point) <= tol)
+
+
+def test_contact_plane_is_the_problems_own_height_and_flatness():
+    """The controller's one read of the heights gives the problem's ``ground_height_m`` and
+    ``is_flat_ground`` exactly (heights spread around the coplanar tolerance)."""
+    from qpforce.solvers.problem import COPLANAR_TOLERANCE_M, ContactProblem, contact_plane
+
+    rng = np.random.default_rng(12)
+    for _ in range(2000):
+        points = rng.normal(size=(rng.integers(1, 12), 3)) * 0.1
+        points[:, 2] = rng.uniform(0.0, 2.0 * COPLANAR_TOLERANCE_M, len(points))
+        problem = ContactProblem(points, np.array([0.0, 0.0, 0.8]), np.array([0, 0, 700.0]))
+        height, coplanar = contact_plane(points)
+        assert height == mean_height_m(points) == problem.ground_height_m
+        assert coplanar == problem.is_flat_ground
