@@ -257,6 +257,7 @@ class BalanceController:
         self._min_fz = c.min_normal_force_fraction * robot.mass_kg * GRAVITY_MPS2
         self._active_cache: dict[tuple[str, ...], np.ndarray] = {}
         self._spans: dict[int, tuple[np.ndarray, slice | None]] = {}
+        self._unions: dict[tuple[int, int], tuple] = {}
         self._polygons = SupportPolygonCache(c.zmp_margin_m, POLYGON_REFRESH_TICKS,
                                              distributor.admissible_zmp_region)
         self.scheduler = SupportScheduler(c.gate_with_contact_flags, c.contact_off_delay_s,
@@ -513,13 +514,29 @@ class BalanceController:
         prev = self._distribute(previous, prev_points, force, moment, prev_hull.project(zmp),
                                 prev_hull, torque_terms, remember=False,
                                 zmp_inside_support=True)
-        union = np.union1d(prev_active, active)
+        union, new_rows, old_rows = self._union(prev_active, active)
         blended = np.zeros((len(union), 3))
-        blended[np.searchsorted(union, active)] += fraction * forces
-        blended[np.searchsorted(union, prev_active)] += (1.0 - fraction) * prev.forces_in_world
+        blended[new_rows] += fraction * forces
+        blended[old_rows] += (1.0 - fraction) * prev.forces_in_world
         info = Distribution(blended, distribution.status,
                             distribution.solve_time_s + prev.solve_time_s)
         return union, blended, info
+
+    def _union(self, prev_active: np.ndarray, active: np.ndarray
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(the sites of both sets, sorted; the rows of ``active`` and of ``prev_active`` in
+        it), computed once per pair of the controller's own active-set arrays."""
+        key = (id(prev_active), id(active))
+        entry = self._unions.get(key)
+        if entry is None or entry[0] is not prev_active or entry[1] is not active:
+            union = np.union1d(prev_active, active)
+            union.flags.writeable = False  # handed out as the tick's active sites
+            entry = (prev_active, active, union, np.searchsorted(union, active),
+                     np.searchsorted(union, prev_active))
+            if self._spans.get(id(prev_active), (None,))[0] is prev_active \
+                    and self._spans.get(id(active), (None,))[0] is active:
+                self._unions[key] = entry  # both arrays live as long as the controller
+        return entry[2], entry[3], entry[4]
 
     def _torque_terms(self, active: np.ndarray, joint_velocities: np.ndarray,
                       tau_a: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

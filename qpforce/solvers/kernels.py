@@ -12,6 +12,8 @@ them as plain Python.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
 
@@ -188,3 +190,90 @@ def warm_up() -> None:
     wrench_errors(points, com, forces, force, moment)
     all_finite(forces)
     all_finite(force)
+    square = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+    hull_indices_into(square, 1e-12, np.empty(8, dtype=np.int64))
+    polygon_planes_into(square, np.empty((4, 2)), np.empty((4, 2)), np.empty(4))
+
+
+@njit(cache=True)
+def _xy_less(xy: np.ndarray, i: int, j: int) -> bool:
+    """(x_i, y_i) < (x_j, y_j) as Python compares tuples of floats."""
+    if xy[i, 0] != xy[j, 0]:
+        return xy[i, 0] < xy[j, 0]
+    if xy[i, 1] != xy[j, 1]:
+        return xy[i, 1] < xy[j, 1]
+    return False
+
+
+@njit(cache=True)
+def _cross(xy: np.ndarray, o: int, a: int, b: int) -> float:
+    return (xy[a, 0] - xy[o, 0]) * (xy[b, 1] - xy[o, 1]) \
+        - (xy[a, 1] - xy[o, 1]) * (xy[b, 0] - xy[o, 0])
+
+
+@njit(cache=True)
+def hull_indices_into(xy: np.ndarray, tol: float, out: np.ndarray) -> int:
+    """Andrew's monotone chain on points (n >= 2, 2): the hull's indices, counter-clockwise,
+    into ``out`` (2 n,); returns their count (0: no vertex beyond the first point, -1: a NaN,
+    for the caller's Python path). The points sorted by (x, y) stably (insertion sort: the
+    order of Python's ``sorted``), then exactly :func:`~qpforce.solvers.support.
+    convex_hull_indices`'s cross products and ``<= tol`` tests."""
+    n = xy.shape[0]
+    for i in range(n):
+        if xy[i, 0] != xy[i, 0] or xy[i, 1] != xy[i, 1]:
+            return -1
+    order = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        j = i
+        while j > 0 and _xy_less(xy, i, order[j - 1]):
+            order[j] = order[j - 1]
+            j -= 1
+        order[j] = i
+    chain = np.empty(n, dtype=np.int64)
+    count = 0
+    m = 0  # lower chain
+    for k in range(n):
+        i = order[k]
+        while m >= 2 and _cross(xy, chain[m - 2], chain[m - 1], i) <= tol:
+            m -= 1
+        chain[m] = i
+        m += 1
+    for k in range(m - 1):
+        out[count] = chain[k]
+        count += 1
+    m = 0  # upper chain
+    for k in range(n - 1, -1, -1):
+        i = order[k]
+        while m >= 2 and _cross(xy, chain[m - 2], chain[m - 1], i) <= tol:
+            m -= 1
+        chain[m] = i
+        m += 1
+    for k in range(m - 1):
+        out[count] = chain[k]
+        count += 1
+    return count
+
+
+@njit(cache=True)
+def polygon_planes_into(vertices: np.ndarray, edges_out: np.ndarray, normals_out: np.ndarray,
+                        offsets_out: np.ndarray) -> None:
+    """A counter-clockwise polygon's edges e_i = v_(i+1) - v_i, inward unit normals
+    (-e_y, e_x) / |e| (NaN for a zero edge) and half-plane offsets n_i . v_i, as
+    :class:`~qpforce.solvers.support.SupportPolygon` computes them in Python floats."""
+    k = vertices.shape[0]
+    for i in range(k):
+        j = (i + 1) % k
+        ex = vertices[j, 0] - vertices[i, 0]
+        ey = vertices[j, 1] - vertices[i, 1]
+        edges_out[i, 0] = ex
+        edges_out[i, 1] = ey
+        length = math.sqrt(ex * ex + ey * ey)
+        if length:
+            nx = -ey / length
+            ny = ex / length
+        else:
+            nx = math.nan
+            ny = math.nan
+        normals_out[i, 0] = nx
+        normals_out[i, 1] = ny
+        offsets_out[i] = nx * vertices[i, 0] + ny * vertices[i, 1]

@@ -11,6 +11,8 @@ import math
 
 import numpy as np
 
+from .kernels import hull_indices_into, polygon_planes_into
+
 
 def convex_hull_indices(points_xy: np.ndarray, tol: float = 1e-12) -> list[int]:
     """Indices of the convex hull vertices, counter-clockwise (Andrew's monotone chain).
@@ -19,6 +21,14 @@ def convex_hull_indices(points_xy: np.ndarray, tol: float = 1e-12) -> list[int]:
     collinear ones.
     """
     pts = np.asarray(points_xy, dtype=float)
+    if pts.ndim == 2 and len(pts) >= 2:
+        out = np.empty(2 * len(pts), dtype=np.int64)
+        count = hull_indices_into(np.ascontiguousarray(pts[:, :2]), float(tol), out)
+        if count > 0:  # else a NaN: the Python below
+            hull = out[:count].tolist()
+            if len(hull) == 2 and np.allclose(pts[hull[0]], pts[hull[1]], atol=1e-12):
+                return [hull[0]]
+            return hull
     xy = [(x, y) for x, y, *_ in pts.tolist()]
     order = sorted(range(len(xy)), key=xy.__getitem__)
 
@@ -49,22 +59,20 @@ class SupportPolygon:
 
     def __init__(self, vertices_xy: np.ndarray):
         self.vertices = np.asarray(vertices_xy, dtype=float).reshape(-1, 2)
-        verts = self.vertices.tolist()  # a few vertices: scalar arithmetic, same IEEE results
-        k = len(verts)
+        k = len(self.vertices)
+        if k >= 3:  # edges, inward unit normals and half-plane offsets n . p >= offset
+            self._edges, self._normals = np.empty((k, 2)), np.empty((k, 2))
+            self._offsets = np.empty(k)
+            polygon_planes_into(np.ascontiguousarray(self.vertices), self._edges,
+                                self._normals, self._offsets)
+            self._halfplanes = [(nx, ny, off) for (nx, ny), off in
+                                zip(self._normals.tolist(), self._offsets.tolist(),
+                                    strict=True)]
+            return
+        verts = self.vertices.tolist()  # a segment or a point: its edges only
         edges = [(verts[(i + 1) % k][0] - x, verts[(i + 1) % k][1] - y)
                  for i, (x, y) in enumerate(verts)]
         self._edges = np.array(edges).reshape(-1, 2)
-        if k >= 3:
-            # inward unit normals of a CCW polygon: rotate the edge by +90 degrees
-            normals = []
-            for ex, ey in edges:
-                length = math.sqrt(ex * ex + ey * ey)
-                normals.append((-ey / length, ex / length) if length else (math.nan, math.nan))
-            # the half-planes n . p >= offset as float triples: the per-tick inside test
-            self._halfplanes = [(nx, ny, nx * x + ny * y)
-                                for (nx, ny), (x, y) in zip(normals, verts, strict=True)]
-            self._normals = np.array(normals)
-            self._offsets = np.array([h[2] for h in self._halfplanes])
 
     @classmethod
     def from_points(cls, points: np.ndarray) -> SupportPolygon:

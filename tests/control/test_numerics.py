@@ -9,6 +9,8 @@ chosen at run time (with fused multiply-adds on AVX-512 machines), so there its 
 varies between CPUs; those are compared with numpy to within a few units in the last place.
 """
 
+import math
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -113,3 +115,64 @@ def test_contact_plane_is_the_problems_own_height_and_flatness():
         height, coplanar = contact_plane(points)
         assert height == mean_height_m(points) == problem.ground_height_m
         assert coplanar == problem.is_flat_ground
+
+
+def _python_hull(points_xy, tol=1e-12):
+    """Andrew's monotone chain in Python floats (the reference of the compiled hull)."""
+    xy = [(x, y) for x, y, *_ in np.asarray(points_xy, dtype=float).tolist()]
+    order = sorted(range(len(xy)), key=xy.__getitem__)
+
+    def cross(o, a, b):
+        (ox, oy), (ax, ay), (bx, by) = xy[o], xy[a], xy[b]
+        return (ax - ox) * (by - oy) - (ay - oy) * (bx - ox)
+
+    lower, upper = [], []
+    for i in order:
+        while len(lower) >= 2 and cross(lower[-2], lower[-1], i) <= tol:
+            lower.pop()
+        lower.append(i)
+    for i in reversed(order):
+        while len(upper) >= 2 and cross(upper[-2], upper[-1], i) <= tol:
+            upper.pop()
+        upper.append(i)
+    hull = lower[:-1] + upper[:-1]
+    if not hull:
+        return [order[0]]
+    if len(hull) == 2 and np.allclose(points_xy[hull[0]], points_xy[hull[1]], atol=1e-12):
+        return [hull[0]]
+    return hull
+
+
+def _python_planes(vertices):
+    """Edges, inward unit normals and offsets of a CCW polygon in Python floats."""
+    verts = vertices.tolist()
+    k = len(verts)
+    edges = [(verts[(i + 1) % k][0] - x, verts[(i + 1) % k][1] - y)
+             for i, (x, y) in enumerate(verts)]
+    normals = []
+    for ex, ey in edges:
+        length = math.sqrt(ex * ex + ey * ey)
+        normals.append((-ey / length, ex / length) if length else (math.nan, math.nan))
+    planes = [(nx, ny, nx * x + ny * y) for (nx, ny), (x, y) in zip(normals, verts, strict=True)]
+    return edges, planes
+
+
+def test_compiled_hull_and_planes_are_the_python_ones():
+    """The support polygon's hull (sort, chain, tolerance) and its half-planes are the
+    Python-float computation's to the bit, on random, collinear, duplicated and grid points."""
+    from qpforce.solvers.support import convex_hull_indices
+
+    rng = np.random.default_rng(13)
+    sets = [rng.normal(size=(rng.integers(2, 12), 2)) * 0.1 for _ in range(3000)]
+    sets += [np.round(rng.normal(size=(rng.integers(2, 12), 2)), 1) for _ in range(1000)]  # ties
+    sets += [np.array([[0.0, 0.0], [0.1, 0.0], [0.2, 0.0]]), np.zeros((3, 2)),
+             np.array([[0.1, 0.2], [0.1, 0.2]]), np.array([[0.0, 0.0], [np.nan, 1.0]])]
+    for points in sets:
+        hull = convex_hull_indices(points)
+        assert hull == _python_hull(points), points
+        if len(hull) >= 3:
+            polygon = SupportPolygon(points[hull])
+            edges, planes = _python_planes(points[hull])
+            assert polygon._edges.tolist() == [list(e) for e in edges]
+            assert np.array_equal(np.array(polygon._halfplanes), np.array(planes),
+                                  equal_nan=True)
