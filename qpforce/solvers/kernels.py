@@ -230,19 +230,17 @@ def hull_indices_into(xy: np.ndarray, tol: float, out: np.ndarray) -> int:
             j -= 1
         order[j] = i
     chain = np.empty(n, dtype=np.int64)
-    count = 0
-    m = 0  # lower chain
-    for k in range(n):
-        i = order[k]
-        while m >= 2 and _cross(xy, chain[m - 2], chain[m - 1], i) <= tol:
-            m -= 1
-        chain[m] = i
-        m += 1
-    for k in range(m - 1):
-        out[count] = chain[k]
-        count += 1
-    m = 0  # upper chain
-    for k in range(n - 1, -1, -1):
+    count = _half_hull_into(xy, order, tol, chain, out, 0)  # lower chain
+    return _half_hull_into(xy, order[::-1], tol, chain, out, count)  # upper chain
+
+
+@njit(cache=True)
+def _half_hull_into(xy: np.ndarray, order: np.ndarray, tol: float, chain: np.ndarray,
+                    out: np.ndarray, count: int) -> int:
+    """One chain of the monotone chain over ``order``, its points but the last appended to
+    ``out`` from ``count``; returns the new count."""
+    m = 0
+    for k in range(order.shape[0]):
         i = order[k]
         while m >= 2 and _cross(xy, chain[m - 2], chain[m - 1], i) <= tol:
             m -= 1

@@ -29,6 +29,13 @@ def convex_hull_indices(points_xy: np.ndarray, tol: float = 1e-12) -> list[int]:
             if len(hull) == 2 and np.allclose(pts[hull[0]], pts[hull[1]], atol=1e-12):
                 return [hull[0]]
             return hull
+    return python_hull_indices(pts, tol)
+
+
+def python_hull_indices(points_xy: np.ndarray, tol: float = 1e-12) -> list[int]:
+    """:func:`convex_hull_indices` in plain Python floats: the compiled kernel's reference,
+    and its path for points with a NaN."""
+    pts = np.asarray(points_xy, dtype=float)
     xy = [(x, y) for x, y, *_ in pts.tolist()]
     order = sorted(range(len(xy)), key=xy.__getitem__)
 

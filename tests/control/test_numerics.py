@@ -117,32 +117,6 @@ def test_contact_plane_is_the_problems_own_height_and_flatness():
         assert coplanar == problem.is_flat_ground
 
 
-def _python_hull(points_xy, tol=1e-12):
-    """Andrew's monotone chain in Python floats (the reference of the compiled hull)."""
-    xy = [(x, y) for x, y, *_ in np.asarray(points_xy, dtype=float).tolist()]
-    order = sorted(range(len(xy)), key=xy.__getitem__)
-
-    def cross(o, a, b):
-        (ox, oy), (ax, ay), (bx, by) = xy[o], xy[a], xy[b]
-        return (ax - ox) * (by - oy) - (ay - oy) * (bx - ox)
-
-    lower, upper = [], []
-    for i in order:
-        while len(lower) >= 2 and cross(lower[-2], lower[-1], i) <= tol:
-            lower.pop()
-        lower.append(i)
-    for i in reversed(order):
-        while len(upper) >= 2 and cross(upper[-2], upper[-1], i) <= tol:
-            upper.pop()
-        upper.append(i)
-    hull = lower[:-1] + upper[:-1]
-    if not hull:
-        return [order[0]]
-    if len(hull) == 2 and np.allclose(points_xy[hull[0]], points_xy[hull[1]], atol=1e-12):
-        return [hull[0]]
-    return hull
-
-
 def _python_planes(vertices):
     """Edges, inward unit normals and offsets of a CCW polygon in Python floats."""
     verts = vertices.tolist()
@@ -160,7 +134,7 @@ def _python_planes(vertices):
 def test_compiled_hull_and_planes_are_the_python_ones():
     """The support polygon's hull (sort, chain, tolerance) and its half-planes are the
     Python-float computation's to the bit, on random, collinear, duplicated and grid points."""
-    from qpforce.solvers.support import convex_hull_indices
+    from qpforce.solvers.support import convex_hull_indices, python_hull_indices
 
     rng = np.random.default_rng(13)
     sets = [rng.normal(size=(rng.integers(2, 12), 2)) * 0.1 for _ in range(3000)]
@@ -169,7 +143,7 @@ def test_compiled_hull_and_planes_are_the_python_ones():
              np.array([[0.1, 0.2], [0.1, 0.2]]), np.array([[0.0, 0.0], [np.nan, 1.0]])]
     for points in sets:
         hull = convex_hull_indices(points)
-        assert hull == _python_hull(points), points
+        assert hull == python_hull_indices(points), points
         if len(hull) >= 3:
             polygon = SupportPolygon(points[hull])
             edges, planes = _python_planes(points[hull])
