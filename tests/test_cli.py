@@ -63,6 +63,10 @@ def test_bench_json(tmp_path, capsys):
     assert ratios["loop_over_tick"] > 1.0 and ratios["loop_over_tick_plus_step"] > 0.5
     # a loop tick holds the controller tick and the MuJoCo step: its median is above both
     assert ratios["loop_median_over_tick"] > 1.0
+    # the driven walk: SWC's work on top of the balance tick, walking, not fallen
+    assert result["walk_loop"]["steps"] >= 1 and not result["walk_loop"]["fell"]
+    assert ratios["walk"]["tick_over_squat_tick"] > 1.0
+    assert ratios["walk"]["loop_median_over_tick"] > 1.0
     assert ratios["mujoco_step_us"] > 0.0
     assert set(ratios["distributors"]) == {"pinv", "qp-pyramid/daqp"}
     assert all(e["in_loop_over_bench"] > 0 for e in ratios["distributors"].values())

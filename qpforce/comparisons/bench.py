@@ -189,6 +189,10 @@ def run_bench(distributors: list[str] | None = None, problems: str = "squat",
               "distributors": rows}
     if loop:
         result["closed_loop"] = loops
+        if robot == "model1":  # the walks are Model I's
+            if progress:
+                print("  closed loop: the driven walk with pinv", flush=True)
+            result["walk_loop"] = walk_loop_timing(robot, duration_s)
         result["ratios"] = loop_ratios(result, robot)
     return result
 
@@ -257,6 +261,8 @@ def loop_ratios(result: dict, robot: str = "model1") -> dict:
     - per distributor ``in_loop_over_bench`` (its solve in the loop / on the recorded
       problems) and, for the fast paths, ``call_over_solver`` (the whole distribute call / the
       solver call alone);
+    - ``walk`` (Model I): the driven walk's pinv tick (SWC and the balance layer) over the
+      squat's, and its loop over its tick (mean and median), over its walking ticks;
     - with TSID installed, ``tsid_over_qpforce`` per scenario (TSID's tick / pinv's, same
       plant and references, runs alternating)."""
     loops = {r["name"]: r for r in result["closed_loop"]}
@@ -278,6 +284,12 @@ def loop_ratios(result: dict, robot: str = "model1") -> dict:
         if "solver_only" in row:
             entry["call_over_solver"] = row["median_us"] / row["solver_only"]["fast_median_us"]
         ratios["distributors"][row["name"]] = entry
+    walk = result.get("walk_loop")
+    if walk is not None:
+        walk_tick = walk["tick_us"]["median"]
+        ratios["walk"] = {"tick_over_squat_tick": walk_tick / tick,
+                          "loop_over_tick": walk["loop_us"] / walk_tick,
+                          "loop_median_over_tick": walk["loop_tick_us"]["median"] / walk_tick}
     tsid = tsid_ratios(robot)
     if tsid is not None:
         ratios["tsid_over_qpforce"] = tsid
@@ -330,6 +342,25 @@ def closed_loop_timing(distributors: list[str], robot: str = "model1",
     return out
 
 
+WALK_MIN_S = 1.0
+"""The bench's driven walk is timed over at least this much walking after SWC starts [s]."""
+
+
+def walk_loop_timing(robot: str = "model1", duration_s: float = 3.0) -> dict:
+    """The driven walk with pinv (SWC's per-tick work on top of the balance tick): its tick,
+    its loop's wall time per tick (mean and median) over the walking ticks [us]."""
+    scenario = make_scenario("driven-walk")
+    start_s = float(scenario.config.swc_start_s)
+    total_s = start_s + max(duration_s, WALK_MIN_S)
+    log = simulate(robots.load(robot), scenario, solvers.make("pinv"), total_s)
+    walking = log["t"] >= start_s
+    loop = log["loop_time_us"][walking]
+    return {"name": "driven-walk/pinv", "walking_ticks": int(walking.sum()),
+            "tick_us": timing_stats(log["tick_time_us"][walking]),
+            "loop_tick_us": timing_stats(loop), "loop_us": float(np.mean(loop)),
+            "steps": int(log.counters.get("steps", 0)), "fell": bool(log.fell)}
+
+
 def format_table(result: dict) -> str:
     lines = [f"distribution: {result['n_problems']} {result['problems']} problems "
              f"(per solve, us)",
@@ -363,6 +394,12 @@ def format_table(result: dict) -> str:
         for name, entry in ratios["distributors"].items():
             parts = [f"{k.replace('_', ' ')} {v:.2f}" for k, v in entry.items()]
             lines.append(f"  {name}: " + (", ".join(parts) or "-"))
+        walk = ratios.get("walk")
+        if walk:
+            lines.append(f"  driven walk (pinv): tick / squat tick "
+                         f"{walk['tick_over_squat_tick']:.2f}, loop / tick "
+                         f"{walk['loop_over_tick']:.2f}, loop median / tick "
+                         f"{walk['loop_median_over_tick']:.2f}")
         for scenario, value in ratios.get("tsid_over_qpforce", {}).items():
             lines.append(f"  TSID tick / qpforce tick, {scenario}: {value:.2f}")
         if "ratios_per_round" in result:
