@@ -15,17 +15,11 @@ import time
 
 import numpy as np
 
-from qpforce import robots, scenarios, solvers
-from qpforce.control.balance import ControllerConfig
-from qpforce.sim.plant import MujocoPlant
+from qpforce.comparisons.bench import squat_under_control
 
 
 def main(ticks: int = 4000) -> None:
-    robot, scenario = robots.load("model1"), scenarios.make_scenario("squat")
-    controller = scenario.make_controller(robot, solvers.make("pinv"),
-                                          scenario.controller_config(ControllerConfig()))
-    plant = MujocoPlant(robot)
-    plant.reset(*scenario.initial_state(robot))
+    _, scenario, controller, plant = squat_under_control("model1", 0)
     forces = np.zeros((len(plant.groups), 3))
     parts = ("state", "reference", "tick", "step", "sensing")
     times = np.zeros((ticks, len(parts) + 1))

@@ -16,10 +16,7 @@ import time
 
 import numpy as np
 
-from qpforce import robots, solvers
-from qpforce.control.balance import ControllerConfig
-from qpforce.scenarios import make_scenario
-from qpforce.sim.plant import MujocoPlant
+from qpforce.comparisons.bench import squat_under_control
 
 
 def _median_us(call, n: int = 4000) -> float:
@@ -33,13 +30,7 @@ def _median_us(call, n: int = 4000) -> float:
 
 
 def main(repeats: int = 5) -> None:
-    robot, scenario = robots.load("model1"), make_scenario("squat")
-    ctrl = scenario.make_controller(robot, solvers.make("pinv"),
-                                    scenario.controller_config(ControllerConfig()))
-    plant = MujocoPlant(robot)
-    plant.reset(*scenario.initial_state(robot))
-    for k in range(1500):
-        plant.step(ctrl.compute(plant.state(), scenario.reference(k * plant.dt)))
+    _, scenario, ctrl, plant = squat_under_control("model1", 1500)
     state, reference = plant.state(), scenario.reference(1.5)
     rows = [(_median_us(lambda: ctrl.compute(state, reference)),
              _median_us(lambda: ctrl.kin.update(state.q, state.v))) for _ in range(repeats)]

@@ -216,6 +216,22 @@ def _standing_plant(robot: str):
     return model, plant
 
 
+def squat_under_control(robot: str = "model1", ticks: int = 1500):
+    """(the robot's model, the squat scenario, its pinv controller, a plant driven by it for
+    ``ticks`` ticks from the squat's initial state): a closed loop to time parts of, outside
+    the simulation loop."""
+    from ..control.balance import ControllerConfig
+
+    model, scenario = robots.load(robot), make_scenario("squat")
+    controller = scenario.make_controller(model, solvers.make("pinv"),
+                                          scenario.controller_config(ControllerConfig()))
+    plant = MujocoPlant(model)
+    plant.reset(*scenario.initial_state(model))
+    for k in range(ticks):
+        plant.step(controller.compute(plant.state(), scenario.reference(k * plant.dt)))
+    return model, scenario, controller, plant
+
+
 def mujoco_step_us(robot: str = "model1", ticks: int = 2000) -> dict:
     """MuJoCo's step alone on the standing robot (zero torques, the squat's initial state),
     per tick [us]: the floor under any simulation loop."""

@@ -28,16 +28,9 @@ def _python_contacts(contact_geoms, geom_body, is_ground, is_foot_geom):
 @pytest.fixture(scope="module")
 def standing_plant(model1):
     """The robot standing under the balance controller (0.3 s of the squat's start)."""
-    from qpforce.control.balance import ControllerConfig
+    from qpforce.comparisons.bench import squat_under_control
 
-    scenario = scenarios.make_scenario("squat")
-    controller = scenario.make_controller(model1, solvers.make("pinv"),
-                                          scenario.controller_config(ControllerConfig()))
-    plant = MujocoPlant(model1)
-    plant.reset(*scenario.initial_state(model1))
-    for k in range(300):
-        plant.step(controller.compute(plant.state(), scenario.reference(k * plant.dt)))
-    return plant
+    return squat_under_control("model1", 300)[3]
 
 
 def test_contact_code_matches_python_on_random_lists(standing_plant):
