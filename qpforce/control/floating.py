@@ -26,7 +26,7 @@ PAPER_FLOATING_GAINS = PDGains(kp=1000.0, kd=10.0)
 FOOT_ORIENTATION_GAINS = PDGains(kp=60.0, kd=2.0)
 
 
-@dataclass
+@dataclass(slots=True)
 class FloatingPointTarget:
     """Where a floating point should be (world frame, m and m/s).
 

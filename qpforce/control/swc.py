@@ -160,14 +160,15 @@ class SymmetricWalkingController:
         K_D (v_des - v) balances the gait's losses (about 12 % at 1 m/s with K_D = 200)."""
         dt = 0.0 if self._last_time is None else state.time_s - self._last_time
         self._last_time = state.time_s
-        if self.speed_integral_gain_N_per_m <= 0.0 or not np.any(desired_velocity_xy):
+        desired = desired_velocity_xy
+        if self.speed_integral_gain_N_per_m <= 0.0 or not (
+                desired.any() if isinstance(desired, np.ndarray) else np.any(desired)):
             return np.zeros(2)
         error = desired_velocity_xy - com_velocity_xy
         if np.linalg.norm(error) < self.SPEED_INTEGRAL_BAND * np.linalg.norm(desired_velocity_xy):
             self._speed_error_integral += error * dt
         limit = self.SPEED_INTEGRAL_LIMIT_G * self.balance.robot.mass_kg * GRAVITY_MPS2
-        return np.clip(self.speed_integral_gain_N_per_m * self._speed_error_integral,
-                       -limit, limit)
+        return (self.speed_integral_gain_N_per_m * self._speed_error_integral).clip(-limit, limit)
 
     # -- the controller interface (qpforce.control.interface.Controller) ------------------
     @property
@@ -249,14 +250,16 @@ class SymmetricWalkingController:
     def swing_target(self, com: np.ndarray, com_velocity: np.ndarray, p: np.ndarray,
                      swing_position: np.ndarray | None = None,
                      exchange_distance_m: float = 0.0,
-                     heading_rad: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+                     heading_rad: float = 0.0,
+                     stride_m: float | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Eq. 22: Q_xy from the placement law (``mirror``: 2 c_xy - P_xy), z_Q = z_P + zbar(d)
         (P fixed while it stands). With ``swing_position`` (the swing foot's measured centre)
         d is the smaller of the target's and the foot's own distance to P: a foot lagging
         behind its target (after a push) stays lifted instead of being pulled down to the
-        ground behind the body."""
+        ground behind the body. ``stride_m``: :meth:`stride` at ``com_velocity`` if the caller
+        has it."""
         c = self.config
-        stride = self.stride(com_velocity)
+        stride = self.stride(com_velocity) if stride_m is None else stride_m
         if self._lateral_sign is None:
             self._lateral_sign = self._lateral_signs(self.balance.robot)
         q_xy, v_xy, self.adapted = self.placement.target(
@@ -281,8 +284,10 @@ class SymmetricWalkingController:
         return position, velocity
 
     def _maybe_exchange(self, state: RobotState, swing_pos: np.ndarray, p: np.ndarray,
-                        com: np.ndarray, com_velocity: np.ndarray) -> bool:
-        """Exchange the support if eq. 22's conditions hold; True if it did."""
+                        com: np.ndarray, com_velocity: np.ndarray,
+                        stride_m: float | None = None) -> bool:
+        """Exchange the support if eq. 22's conditions hold (``stride_m``: :meth:`stride`
+        now, if the caller has it); True if it did."""
         c = self.config
         d = self.distance(swing_pos[:2], p[:2])
         down = (swing_pos[2] - p[2] < c.touchdown_height_m
@@ -291,7 +296,8 @@ class SymmetricWalkingController:
         if c.exchange == "toward-swing":
             away = away and self._approaching(com, com_velocity, swing_pos) < 0.0
         recent = state.time_s - self._last_exchange < 0.1
-        if d >= self.stride(com_velocity) and down and away and not recent:
+        stride = self.stride(com_velocity) if stride_m is None else stride_m
+        if d >= stride and down and away and not recent:
             self.stance, self.swing = self.swing, self.stance
             self.steps += 1
             self._last_exchange = state.time_s
@@ -318,13 +324,14 @@ class SymmetricWalkingController:
         p = kin.site_positions[stance_sl].sum(axis=0) / (stance_sl.stop - stance_sl.start)
         swing_pos = kin.site_positions[swing_sl].sum(axis=0) / (swing_sl.stop - swing_sl.start)
         v_ref = reference.com_velocity
-        if self._maybe_exchange(state, swing_pos, p, kin.com, kin.com_velocity):
+        stride = self.stride(kin.com_velocity)
+        if self._maybe_exchange(state, swing_pos, p, kin.com, kin.com_velocity, stride):
             p, swing_pos = swing_pos, p  # the feet swapped roles
         heading = reference.base_rotation
         position, velocity = self.swing_target(
             kin.com, kin.com_velocity, p, swing_pos if self.config.clearance_from_foot else None,
             self._exchange_distance if self.config.clearance_from_exchange else 0.0,
-            math.atan2(float(heading[1, 0]), float(heading[0, 0])))
+            math.atan2(float(heading[1, 0]), float(heading[0, 0])), stride)
         gains = self._swing_gains
         target = FloatingPointTarget(self.swing, position, velocity, gains,
                                      rotation=heading,
