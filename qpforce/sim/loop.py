@@ -374,16 +374,18 @@ class Recorder:
     """Every tick of a run into preallocated arrays (the series of :class:`SimulationLog`).
 
     :meth:`record` only copies what the tick produced: the states, references, outputs,
-    the contact sensing and the rotation matrices into one row of a table (a compiled
-    copy, :func:`~qpforce.sim.kernels.tick_row_into`), the site positions and the forces per
-    site into arrays of their own; what is derived from those (roll, pitch and yaw, the
+    the contact sensing, the rotation matrices, the sites' positions and commanded forces
+    into one row of a table (a compiled copy, :func:`~qpforce.sim.kernels.tick_row_into`),
+    the per-group measured forces, contact flags and floating targets into arrays of their
+    own; what is derived from those (roll, pitch and yaw, the
     torso's attitude error, the measured ZMP's margin to the support polygon, per-group
     sums, the energy terms, the pushes) is computed once, vectorized, by :meth:`series`.
     """
 
     def __init__(self, robot: RobotModel, plant: MujocoPlant, n_ticks: int, directory=None):
         """``directory``: stream the arrays to ``.npy`` files there (see :class:`_Storage`);
-        the working arrays (the tick table, site positions) go to its ``.work`` subfolder."""
+        the working arrays (the tick table, the active sets' keys) go to its ``.work``
+        subfolder."""
         self.robot, self.plant, self.n = robot, plant, n_ticks
         self.storage = store = _Storage(directory)
         self._work = work = _Storage(None if directory is None else Path(directory) / ".work")
