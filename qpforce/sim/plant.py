@@ -134,7 +134,8 @@ class MujocoPlant:
         if len(self.groups) > 61:
             raise ConfigError(f"at most 61 contact groups, got {len(self.groups)}")
         self._body_bits = np.zeros(self.model.nbody, dtype=np.int64)
-        for i, b in enumerate(self._group_bodies.tolist()):
+        self._group_body_list = self._group_bodies.tolist()
+        for i, b in enumerate(self._group_body_list):
             self._body_bits[b] |= 2 << i
         self._flags_of_code: dict[int, dict[str, bool]] = {}
         warm_up_kernels()
@@ -351,7 +352,7 @@ class MujocoPlant:
         other = self._contacts()[1]
         if self.ground is not None:
             cfrc = self._cfrc
-            for i, b in enumerate(self._group_bodies.tolist()):
+            for i, b in enumerate(self._group_body_list):
                 group_forces_out[i] = cfrc[b, 3:]
             return self._corner_measurements(group_forces_out, other)
         zmp = np.empty(2)

@@ -67,8 +67,11 @@ def numpy_sum(values: list[float]) -> float:
 
 def mean_height_m(points_in_world: np.ndarray) -> float:
     """Mean z of points (alpha, 3) [m] (numpy's ``points[:, 2].sum() / alpha``)."""
-    z = points_in_world[:, 2].tolist()
-    return numpy_sum(z) / len(z)
+    return _mean(points_in_world[:, 2].tolist())
+
+
+def _mean(values: list[float]) -> float:
+    return numpy_sum(values) / len(values)
 
 
 def contact_plane(points_in_world: np.ndarray) -> tuple[float, bool]:
@@ -76,7 +79,7 @@ def contact_plane(points_in_world: np.ndarray) -> tuple[float, bool]:
     ``COPLANAR_TOLERANCE_M``) of points (alpha, 3): the ground height and flatness test of
     :class:`ContactProblem` from one read of the heights."""
     z = points_in_world[:, 2].tolist()
-    return numpy_sum(z) / len(z), max(z) - min(z) <= COPLANAR_TOLERANCE_M
+    return _mean(z), max(z) - min(z) <= COPLANAR_TOLERANCE_M
 
 
 COPLANAR_TOLERANCE_M = 0.02
@@ -297,8 +300,7 @@ class ContactProblem:
         one horizontal plane (within ``COPLANAR_TOLERANCE_M``, 2 cm)."""
         if self.contact_frames is not None:
             return False
-        z = self.points_in_world[:, 2].tolist()
-        return max(z) - min(z) <= COPLANAR_TOLERANCE_M
+        return contact_plane(self.points_in_world)[1]
 
     @lazy_property
     def ground_height_m(self) -> float:

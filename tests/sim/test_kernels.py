@@ -151,3 +151,23 @@ def test_loop_time_covers_the_run(model1):
     assert np.all(loop > 0) and np.all(loop >= log["tick_time_us"])
     # every tick is timed once; the derived series at the end are not in it
     assert 0.5 * log.wall_time_s < loop.sum() * 1e-6 <= log.wall_time_s
+
+
+def test_recorder_takes_a_reference_of_lists(model1):
+    """A user's scenario may hand plain lists: the compiled row copy falls back to floats."""
+    import dataclasses
+
+    import qpforce
+
+    class ListSquat(type(scenarios.make_scenario("squat"))):
+        def reference(self, time_s):
+            ref = super().reference(time_s)
+            return dataclasses.replace(ref, com_position=ref.com_position.tolist(),
+                                       com_velocity=ref.com_velocity.tolist())
+
+    plain = qpforce.simulate(model1, scenarios.make_scenario("squat"), solvers.make("pinv"), 0.3)
+    lists = qpforce.simulate(model1, ListSquat(), solvers.make("pinv"), 0.3)
+    assert not lists.fell
+    assert np.array_equal(lists["com_ref"], plain["com_ref"])
+    assert np.array_equal(lists["com_velocity_ref"], plain["com_velocity_ref"])
+    assert np.array_equal(lists["torques"], plain["torques"])
