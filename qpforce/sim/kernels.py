@@ -1,5 +1,6 @@
-"""Compiled per-tick kernels of the plant (numba): MuJoCo's contact list and contact wrenches
-read in one call each instead of a Python loop over contacts and bodies.
+"""Compiled per-tick kernels of the plant (numba): MuJoCo's state in pinocchio's convention,
+its contact list and contact wrenches read in one call each instead of a Python loop over
+contacts and bodies, and the recorder's copy of a tick.
 
 They do exactly the comparisons, copies and IEEE operations of the Python they replace, in
 the same order (tests/sim/test_kernels.py checks them bit for bit against it and against
@@ -58,6 +59,36 @@ def feet_measurements_into(cfrc_ext: np.ndarray, group_bodies: np.ndarray,
     return fz
 
 
+@njit(cache=True)
+def free_flyer_state(qpos: np.ndarray, qvel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """MuJoCo's (qpos, qvel) of a free-floating robot as pinocchio's (q, v), new arrays:
+    :func:`~qpforce.control.state.mujoco_to_pinocchio` compiled, with its products and sums
+    in its order: q = [p, (x, y, z, w), joints], v[0:3] = R^T qvel[0:3] (R of the quaternion
+    (w, x, y, z) = qpos[3:7]), v[3:] = qvel[3:]."""
+    nq = qpos.shape[0]
+    q = np.empty(nq)
+    for i in range(3):
+        q[i] = qpos[i]
+    q[3] = qpos[4]
+    q[4] = qpos[5]
+    q[5] = qpos[6]
+    q[6] = qpos[3]
+    for i in range(7, nq):
+        q[i] = qpos[i]
+    v = np.empty(qvel.shape[0])
+    for i in range(3, qvel.shape[0]):
+        v[i] = qvel[i]
+    w, x, y, z = qpos[3], qpos[4], qpos[5], qpos[6]
+    a, b, c = qvel[0], qvel[1], qvel[2]
+    v[0] = (1 - 2 * (y * y + z * z)) * a + (2 * (x * y + w * z)) * b \
+        + (2 * (x * z - w * y)) * c
+    v[1] = (2 * (x * y - w * z)) * a + (1 - 2 * (x * x + z * z)) * b \
+        + (2 * (y * z + w * x)) * c
+    v[2] = (2 * (x * z + w * y)) * a + (2 * (y * z - w * x)) * b \
+        + (1 - 2 * (x * x + y * y)) * c
+    return q, v
+
+
 def warm_up() -> None:
     """Compile (or load from the disk cache) the kernels now, before a run's first tick."""
     geoms = np.zeros((1, 2), dtype=np.int32)  # MuJoCo's dtypes: one specialisation each
@@ -66,6 +97,7 @@ def warm_up() -> None:
     cfrc = np.zeros((2, 6))
     bodies = np.zeros(1, dtype=np.int64)
     feet_measurements_into(cfrc, bodies, bodies, np.zeros(3), np.zeros((1, 3)), np.zeros(2))
+    free_flyer_state(np.array([0.0, 0, 0, 1, 0, 0, 0]), np.zeros(6))
 
 
 _RO1 = types.Array(types.float64, 1, "A", readonly=True)

@@ -16,13 +16,13 @@ from dataclasses import dataclass, replace
 import mujoco
 import numpy as np
 
-from ..control.state import RobotState, mujoco_to_pinocchio, pinocchio_to_mujoco
+from ..control.state import RobotState, pinocchio_to_mujoco
 from ..errors import ConfigError
 from ..robots.spec import RobotModel
 from ..solvers.problem import zmp_of_wrench
 from .conditions import PlantConditions, make_conditions
 from .ground import CornerSpringContact
-from .kernels import contact_code, feet_measurements_into
+from .kernels import contact_code, feet_measurements_into, free_flyer_state
 from .kernels import warm_up as warm_up_kernels
 from .variations import GROUND_PREFIX, PlantVariation
 
@@ -246,7 +246,7 @@ class MujocoPlant:
 
     def state(self) -> RobotState:
         """The measured state (pinocchio convention) with per-foot contact flags."""
-        q, v = mujoco_to_pinocchio(self._qpos, self._qvel)
+        q, v = free_flyer_state(self._qpos, self._qvel)  # mujoco_to_pinocchio, compiled
         flags = dict(self._contacts()[0])
         if self.ground is not None:
             for g, sl in self._corner_slices.items():

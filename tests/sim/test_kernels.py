@@ -8,7 +8,13 @@ import numpy as np
 import pytest
 
 from qpforce import scenarios, solvers
-from qpforce.sim.kernels import contact_code, feet_measurements_into, tick_row_into
+from qpforce.control.state import mujoco_to_pinocchio, pinocchio_to_mujoco
+from qpforce.sim.kernels import (
+    contact_code,
+    feet_measurements_into,
+    free_flyer_state,
+    tick_row_into,
+)
 from qpforce.sim.loop import tick_row_layout
 from qpforce.sim.plant import MujocoPlant
 from qpforce.solvers.problem import zmp_of_wrench
@@ -171,3 +177,22 @@ def test_recorder_takes_a_reference_of_lists(model1):
     assert np.array_equal(lists["com_ref"], plain["com_ref"])
     assert np.array_equal(lists["com_velocity_ref"], plain["com_velocity_ref"])
     assert np.array_equal(lists["torques"], plain["torques"])
+
+
+def test_free_flyer_state_is_the_python_conversion_bit_for_bit():
+    """The plant's compiled state conversion against mujoco_to_pinocchio (random states,
+    quaternions of any norm, large velocities), and a round trip through the inverse."""
+    rng = np.random.default_rng(11)
+    for n_joints in (0, 1, 23):
+        for _ in range(300):
+            qpos = rng.normal(size=7 + n_joints) * rng.choice([1e-3, 1.0, 1e3])
+            qvel = rng.normal(size=6 + n_joints) * rng.choice([1e-3, 1.0, 1e3])
+            q, v = free_flyer_state(qpos, qvel)
+            q_py, v_py = mujoco_to_pinocchio(qpos, qvel)
+            assert q.tobytes() == q_py.tobytes() and v.tobytes() == v_py.tobytes()
+    qpos = np.r_[0.1, -0.2, 0.8, np.array([0.9, 0.1, -0.3, 0.2]) / np.linalg.norm(
+        [0.9, 0.1, -0.3, 0.2]), rng.normal(size=5)]
+    qvel = rng.normal(size=11)
+    back = pinocchio_to_mujoco(*free_flyer_state(qpos, qvel))  # world velocity recovered
+    np.testing.assert_allclose(back[0], qpos, atol=1e-15)
+    np.testing.assert_allclose(back[1], qvel, atol=1e-14)
