@@ -27,6 +27,7 @@ from .gaf import GRAVITY_MPS2
 from .gains import PDGains
 from .placement import make_placement
 from .state import RobotState
+from .torso_reference import make_torso_reference
 
 EXCHANGE_RULES = ("away-from-stance", "toward-swing")
 """The exchange's direction tests (:attr:`SWCConfig.exchange`)."""
@@ -84,6 +85,15 @@ class SWCConfig:
         placement: the swing foot's horizontal placement law, by name
             (:mod:`qpforce.control.placement`): ``mirror`` (the paper's eq. 22) or ``capture-point``
             (step adaptation: toward the capture point, within reach, legs not crossing).
+        torso: what the torso PD (eq. 24) is asked while walking, by name
+            (:mod:`qpforce.control.torso_reference`): ``world`` (the scenario's attitude in
+            the world frame, the paper's; what the paper's conditions use) or
+            ``follow-pelvis`` (tilted with the pelvis by ``torso_follow_fraction`` of its tilt
+            beyond ``torso_deadzone_rad``, so that after a hard push the HAT shares the swing
+            hip's reaction instead of the 7.5 kg pelvis taking it alone).
+        torso_deadzone_rad: ``follow-pelvis``'s dead zone: the pelvis tilt below which the
+            torso reference is the scenario's [rad].
+        torso_follow_fraction: ``follow-pelvis``'s share of the tilt beyond the dead zone.
     """
 
     stride_m: float = 0.20
@@ -103,6 +113,9 @@ class SWCConfig:
     exchange: str = "toward-swing"
     landing: str = "soft"
     placement: str = "mirror"
+    torso: str = "follow-pelvis"
+    torso_deadzone_rad: float = 0.2
+    torso_follow_fraction: float = 1.0
 
     @classmethod
     def paper_eq22(cls, **overrides) -> SWCConfig:
@@ -111,16 +124,25 @@ class SWCConfig:
         with speed, 8 cm, the clearance also from the swing foot and from the exchange)."""
         return cls(**{"stride_m": 0.15, "clearance_m": 0.05, "stride_time_s": 0.0,
                       "clearance_from_foot": False, "clearance_from_exchange": False,
-                      "exchange": "away-from-stance", "landing": "horizontal", **overrides})
+                      "exchange": "away-from-stance", "landing": "horizontal", "torso": "world",
+                      **overrides})
 
     def __post_init__(self) -> None:
         make_placement(self.placement)  # a typed error for an unknown name, at once
+        self.torso_rule()
         if self.exchange not in EXCHANGE_RULES:
             raise UnknownNameError(f"unknown SWC exchange rule {self.exchange!r}; "
                                    f"available: {', '.join(EXCHANGE_RULES)}")
         if self.landing not in LANDING_RULES:
             raise UnknownNameError(f"unknown SWC landing rule {self.landing!r}; "
                                    f"available: {', '.join(LANDING_RULES)}")
+
+    def torso_rule(self):
+        """The torso reference strategy :attr:`torso` names, with its options."""
+        options = {"deadzone_rad": self.torso_deadzone_rad,
+                   "fraction": self.torso_follow_fraction} if self.torso == "follow-pelvis" \
+            else {}
+        return make_torso_reference(self.torso, **options)
 
 
 class SymmetricWalkingController:
@@ -137,6 +159,7 @@ class SymmetricWalkingController:
         self._last_time: float | None = None
         self.config = config or SWCConfig()
         self.placement = make_placement(self.config.placement)
+        self.torso = self.config.torso_rule()
         self.stance, self.swing = stance, swing
         self._lateral_sign: dict[str, float] | None = None  # from the robot, at first use
         self.start_s = start_s
@@ -347,11 +370,13 @@ class SymmetricWalkingController:
             floating = (target, down)
         integral = self.speed_integral_force(state, reference.com_velocity[:2],
                                              kin.com_velocity[:2])
+        torso_rotation, torso_rate = self.torso.reference(
+            reference.torso_rotation, reference.torso_angular_velocity, kin.base_rotation,
+            kin.base_angular_velocity)
         ref = BalanceReference(
             com_position=np.array([kin.com[0], kin.com[1], reference.com_position[2]]),
             com_velocity=np.array([v_ref[0], v_ref[1], 0.0]),
             com_acceleration=np.array([integral[0], integral[1], 0.0]) / robot.mass_kg,
-            torso_rotation=reference.torso_rotation,
-            torso_angular_velocity=reference.torso_angular_velocity,
+            torso_rotation=torso_rotation, torso_angular_velocity=torso_rate,
             base_rotation=heading, support_groups=(self.stance,), floating_points=floating)
         return self.balance.compute(state, ref, update_kinematics=False)

@@ -66,8 +66,9 @@ class WalkConfig:
             (stride, clearance, touchdown height, maximum stride) scaled to the robot's legs
             and the feet's lateral offset to its stance (:mod:`qpforce.robots.scaling`; the
             defaults themselves on Model I; under conditions with the paper's settings, with
-            eq. 22's exchange test as printed and its unbraked descent,
-            ``exchange="away-from-stance", landing="horizontal"``). An SWC
+            eq. 22's exchange test as printed, its unbraked descent and the torso held in the
+            world frame, ``exchange="away-from-stance", landing="horizontal",
+            torso="world"``). An SWC
             config given, or any ``swc.*`` setting
             (``--set swc.placement=capture-point``), is used as it is, at Model I's sizes.
         duration_s: default duration [s].
@@ -124,7 +125,7 @@ class WalkScenario(Scenario):
         self.start_push_N = c.start_push_N if c.start_push_N is not None else \
             MODEL1_START_PUSH_N * mass_scale(robot)
         if c.swc is None:
-            d = SWCConfig(exchange="away-from-stance", landing="horizontal") \
+            d = SWCConfig(exchange="away-from-stance", landing="horizontal", torso="world") \
                 if self.paper_settings else SWCConfig()
             self.swc = replace(
                 d, **{k: scaled(None, getattr(d, k), robot) for k in SWC_LENGTHS},
@@ -132,8 +133,8 @@ class WalkScenario(Scenario):
 
     def use_conditions(self, conditions: PlantConditions) -> None:
         """Under conditions that take the paper's settings, the paper's CoM height, eq. 22's
-        exchange test as printed (``SWCConfig.exchange``) and its unbraked descent
-        (``SWCConfig.landing``)."""
+        exchange test as printed (``SWCConfig.exchange``), its unbraked descent
+        (``SWCConfig.landing``) and the torso held in the world frame (``SWCConfig.torso``)."""
         self.paper_settings = conditions.paper_settings
 
     def initial_state(self, robot: RobotModel) -> tuple[np.ndarray, np.ndarray]:
