@@ -423,11 +423,12 @@ class Recorder:
         controller's); returns whether a non-foot body touches the floor."""
         out, plant = controller.output, self.plant
         kin = controller.kin if kin is None else kin
+        used = controller.reference or ref  # the reference applied (an upper layer's, SWC's)
         zmp, fz_total, other = plant.measure_contacts(self._forces_measured[k])
         values = (t, kin.com, ref.com_position, kin.com_velocity, ref.com_velocity,
                   out.zmp_desired, out.force_desired_in_world, out.moment_desired_about_com,
                   float(out.zmp_truncated), out.solve_time_s * 1e6, out.tick_time_s * 1e6,
-                  out.kinematics_time_s * 1e6, tau, kin.torso_rotation, ref.torso_rotation,
+                  out.kinematics_time_s * 1e6, tau, kin.torso_rotation, used.torso_rotation,
                   kin.base_rotation, zmp, fz_total, plant.kinetic_energy(),
                   plant.push_power(t) if self._pushed[k] else 0.0, float(other), state.v[6:],
                   controller.com_stiffness_N_per_m, self._site_xpos, self.site_ids,
@@ -439,7 +440,7 @@ class Recorder:
                 v, (float, np.ndarray)) else v for v in values))
         if ref.contact_normals:
             self._record_normals(k, ref)
-        self._record_feet(k, state, controller.reference or ref, controller)
+        self._record_feet(k, state, used, controller)
         if self.storage.directory is not None and (k + 1) % _Storage.RELEASE_TICKS == 0:
             self.storage.release(k + 1)
             self._work.release(k + 1)
