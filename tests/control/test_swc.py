@@ -127,12 +127,14 @@ def test_the_papers_conditions_walk_with_eq22s_rules(model1):
     heading bound (the corners do not slip); on the realistic plant the shipped rules."""
     from qpforce.sim.conditions import make_conditions
 
-    for name, exchange, landing in (("paper", "away-from-stance", "horizontal"),
-                                    ("realistic", "toward-swing", "soft")):
+    for name, exchange, landing, torso in (
+            ("paper", "away-from-stance", "horizontal", "world"),
+            ("realistic", "toward-swing", "soft", "follow-pelvis")):
         walk = make_scenario("speed-walk")
         walk.use_conditions(make_conditions(name))
         walk.initial_state(model1)
-        assert (walk.swc.exchange, walk.swc.landing) == (exchange, landing)
+        assert (walk.swc.exchange, walk.swc.landing, walk.swc.torso) == (exchange, landing,
+                                                                         torso)
     paper = simulate(model1, make_scenario("driven-walk", pushes=()), solvers.make("pinv"),
                      0.01, conditions="paper")
     realistic = simulate(model1, make_scenario("driven-walk", pushes=()),
@@ -398,3 +400,28 @@ def test_speed_walk_catches_a_diagonal_push_at_speed(model1):
     assert v[t > 6.2, 0].mean() > 0.8
     assert np.abs(rpy[t > 2.0, :2]).max() < 0.5
     assert np.abs(rpy[:, 2]).max() < 0.8
+
+
+def test_after_a_hard_push_the_torso_reference_tilts_with_the_pelvis_beyond_the_dead_zone(
+        model1):
+    """1200 N x 0.1 s diagonally from the front on the right at 2.5 s (about 1.3 m/s): the
+    pelvis tilts past the 0.2 rad dead zone and the torso's reference (logged as applied) is
+    tilted by the excess, checked against the logged pelvis attitude; it is upright before the
+    push and whenever the pelvis is within the dead zone; the robot stays up, the pelvis
+    within 0.6 rad of upright."""
+    force = 1200.0 / np.sqrt(2.0)
+    log = simulate(model1, make_scenario("driven-walk", pushes=((2.5, -force, -force),)),
+                   solvers.make("pinv"), 4.5)
+    assert not compute_metrics(log)["fell"]
+    t, base, ref = log["t"], log["base_rpy"], log["torso_ref_rpy"]
+
+    def tilt(rpy):
+        return np.arccos(np.clip(np.cos(rpy[:, 0]) * np.cos(rpy[:, 1]), -1.0, 1.0))
+
+    pelvis = tilt(base)
+    assert np.all(ref[t < 2.5] == 0.0)
+    beyond = pelvis > 0.2 + 1e-6
+    assert beyond[t > 2.5].any() and not beyond[t < 2.5].any()
+    np.testing.assert_allclose(tilt(ref)[beyond], pelvis[beyond] - 0.2, atol=1e-6)
+    assert np.abs(ref[~beyond & (pelvis < 0.2 - 1e-6)]).max() == 0.0
+    assert pelvis[t > 2.0].max() < 0.6
