@@ -66,6 +66,19 @@ qpforce push-study --scenario driven-walk --set pushes=none \
 qpforce push-study --scenario speed-walk --set pushes=none \
     --distributors pinv,qp-unilateral/daqp --forces 500,1000,1500 \
     --push-times 4.0,4.1,4.2,4.3 --settle 3 --jobs 2 --out "$OUT/push_grid_speed_walk" | tail -9
+# the torso reference (docs/walking.md, "The torso and the pelvis"): 64 pushes of 1500 N, and
+# the logged falls of the world-frame torso
+for rule in world follow-pelvis; do
+    qpforce push-study --scenario driven-walk --set pushes=none --set swc.torso=$rule \
+        --distributors pinv --forces 1500 --push-times 5.0,5.05,5.1,5.15,5.2,5.25,5.3,5.35 \
+        --settle 3 --jobs 2 --out "$OUT/push_grid_torso_$rule" | tail -3
+    run "torso_${rule}_315" driven-walk --set pushes=none --set swc.torso=$rule \
+        --push 5.0:1060.66,-1060.66,0:0.1 --duration 8
+    run "torso_${rule}_225" driven-walk --set pushes=none --set swc.torso=$rule \
+        --push 5.15:-1060.66,-1060.66,0:0.1 --duration 8
+    run "torso_${rule}_0" driven-walk --set pushes=none --set swc.torso=$rule \
+        --push 5.05:1500,0,0:0.1 --duration 8
+done
 run walk_speed_nopush speed-walk --duration 9 --set pushes=none
 run walk_speed_nopush_unilateral speed-walk --duration 9 --set pushes=none \
     --distributor qp-unilateral/daqp
