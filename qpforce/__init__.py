@@ -32,6 +32,7 @@ from .control.kinematics import Kinematics
 from .control.placement import CapturePointPlacement, MirrorPlacement, make_placement
 from .control.state import RobotState, mujoco_to_pinocchio, pinocchio_to_mujoco
 from .control.torque import TorqueLayer
+from .control.torso_reference import FollowPelvisTorso, WorldTorso, make_torso_reference
 from .errors import (
     ConfigError,
     InvalidOptionError,
@@ -58,12 +59,15 @@ __all__ = [
     "GAIN_PRESETS", "PAPER_GAINS", "STIFF_GAINS", "BalanceController", "BalanceGains",
     "BalanceReference", "CapturePointPlacement", "ConfigError", "CornerSpringGround",
     "ContactProblem", "ControlOutput", "ControllerConfig", "Distribution",
-    "DistributionStatus", "Faults", "InvalidOptionError", "InvalidProblemError", "Kinematics",
+    "DistributionStatus", "Faults", "FollowPelvisTorso", "InvalidOptionError",
+    "InvalidProblemError", "Kinematics",
     "MirrorPlacement", "ModelError", "MujocoPlant", "PDGains", "PlantConditions",
     "PlantVariation", "Push", "QPForceError", "RobotState",
     "SimulationLog", "SolverError", "SupportPolygon", "TorqueLayer", "UnknownNameError",
+    "WorldTorso",
     "ZMPOutsideSupportError", "convex_hull_indices", "mujoco_to_pinocchio",
     "analysis", "comparisons", "compute_metrics", "conditions", "control", "energy",
-    "make_conditions", "make_placement", "metrics", "pinocchio_to_mujoco", "placement",
+    "make_conditions", "make_placement", "make_torso_reference", "metrics",
+    "pinocchio_to_mujoco", "placement",
     "plots", "robots", "scenarios", "sim", "simulate", "solvers",
 ]

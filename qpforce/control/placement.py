@@ -23,8 +23,9 @@ from typing import NamedTuple, Protocol
 
 import numpy as np
 
-from ..errors import ConfigError, UnknownNameError
+from ..errors import ConfigError
 from .gaf import GRAVITY_MPS2
+from .strategy import StrategyRegistry
 
 
 class SwingPlacement(NamedTuple):
@@ -128,19 +129,14 @@ class CapturePointPlacement:
         return SwingPlacement(target, mirror_velocity, adapted)
 
 
-_REGISTRY = {"mirror": MirrorPlacement, "capture-point": CapturePointPlacement}
+_REGISTRY = StrategyRegistry("foot placement", {"mirror": MirrorPlacement,
+                                                "capture-point": CapturePointPlacement})
 
 
 def available() -> list[str]:
-    return sorted(_REGISTRY)
+    return _REGISTRY.available()
 
 
 def make_placement(name: str, **options) -> FootPlacement:
     """The placement strategy of that name (options: its dataclass fields)."""
-    if name not in _REGISTRY:
-        raise UnknownNameError(f"unknown foot placement {name!r}; available: "
-                               f"{', '.join(available())}")
-    try:
-        return _REGISTRY[name](**options)
-    except TypeError as exc:
-        raise ConfigError(f"foot placement {name!r}: {exc}") from None
+    return _REGISTRY.make(name, **options)

@@ -27,7 +27,8 @@ from typing import Protocol
 import numpy as np
 import pinocchio as pin
 
-from ..errors import ConfigError, UnknownNameError
+from ..errors import ConfigError
+from .strategy import StrategyRegistry
 
 
 class TorsoReference(Protocol):
@@ -89,19 +90,10 @@ class FollowPelvisTorso:
         return tilt @ rotation, angular_velocity + self.fraction * horizontal
 
 
-_REGISTRY = {"world": WorldTorso, "follow-pelvis": FollowPelvisTorso}
-
-
-def available() -> list[str]:
-    return sorted(_REGISTRY)
+_REGISTRY = StrategyRegistry("torso reference", {"world": WorldTorso,
+                                                 "follow-pelvis": FollowPelvisTorso})
 
 
 def make_torso_reference(name: str, **options) -> TorsoReference:
     """The torso reference rule of that name (options: its dataclass fields)."""
-    if name not in _REGISTRY:
-        raise UnknownNameError(f"unknown torso reference {name!r}; available: "
-                               f"{', '.join(available())}")
-    try:
-        return _REGISTRY[name](**options)
-    except TypeError as exc:
-        raise ConfigError(f"torso reference {name!r}: {exc}") from None
+    return _REGISTRY.make(name, **options)

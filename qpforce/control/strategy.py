@@ -1,0 +1,31 @@
+"""Strategies chosen by name: a registry of one kind's frozen dataclasses (SWC's foot
+placement laws, its torso reference rules), made with their fields as options and typed
+errors for an unknown name or option."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from ..errors import ConfigError, UnknownNameError
+
+
+class StrategyRegistry:
+    """The strategies of one ``kind`` (a noun for the error messages, e.g. "foot
+    placement"), each a class made from its options."""
+
+    def __init__(self, kind: str, classes: dict[str, type]):
+        self.kind = kind
+        self._classes = dict(classes)
+
+    def available(self) -> list[str]:
+        return sorted(self._classes)
+
+    def make(self, name: str, **options: Any):
+        """The strategy of that name (options: its dataclass fields)."""
+        if name not in self._classes:
+            raise UnknownNameError(f"unknown {self.kind} {name!r}; available: "
+                                   f"{', '.join(self.available())}")
+        try:
+            return self._classes[name](**options)
+        except TypeError as exc:
+            raise ConfigError(f"{self.kind} {name!r}: {exc}") from None
