@@ -67,7 +67,7 @@ class FollowPelvisTorso:
     """
 
     name: str = "follow-pelvis"
-    deadzone_rad: float = 0.2
+    deadzone_rad: float = 0.4
     fraction: float = 1.0
 
     def __post_init__(self) -> None:

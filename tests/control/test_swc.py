@@ -404,13 +404,16 @@ def test_speed_walk_catches_a_diagonal_push_at_speed(model1):
 
 def test_after_a_hard_push_the_torso_reference_tilts_with_the_pelvis_beyond_the_dead_zone(
         model1):
-    """1200 N x 0.1 s diagonally from the front on the left at 2.5 s (about 1.3 m/s): the
-    pelvis tilts past the 0.2 rad dead zone and the torso's reference (logged as applied) is
+    """1200 N x 0.1 s diagonally from the front on the left at 2.5 s (about 1.3 m/s), the
+    follow-pelvis rule with a 0.2 rad dead zone (the shipped one, 0.4 rad, is above the
+    pelvis tilts of this push): the pelvis tilts past the dead zone and the torso's reference
+    (logged as applied) is
     tilted by the excess, checked against the logged pelvis attitude; it is upright before the
     push and whenever the pelvis is within the dead zone; the robot stays up, the pelvis
     within 0.6 rad of upright."""
     force = 1200.0 / np.sqrt(2.0)
-    log = simulate(model1, make_scenario("driven-walk", pushes=((2.5, -force, -force),)),
+    log = simulate(model1, make_scenario("driven-walk", pushes=((2.5, -force, -force),),
+                                         swc=SWCConfig(torso_deadzone_rad=0.2)),
                    solvers.make("pinv"), 4.5)
     assert not compute_metrics(log)["fell"]
     t, base, ref = log["t"], log["base_rpy"], log["torso_ref_rpy"]
