@@ -114,7 +114,7 @@ class SWCConfig:
     landing: str = "soft"
     placement: str = "mirror"
     torso: str = "follow-pelvis"
-    torso_deadzone_rad: float = 0.4
+    torso_deadzone_rad: float = 0.2
     torso_follow_fraction: float = 1.0
 
     @classmethod

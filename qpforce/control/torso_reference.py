@@ -11,11 +11,11 @@ tilts by up to 0.9 rad, the stance leg's geometry goes with it and the feet leav
 
 ``follow-pelvis`` lets the HAT share the reaction once the pelvis is tilted beyond a dead
 zone: the torso's reference is tilted with the pelvis by ``fraction`` of the tilt beyond
-``deadzone_rad`` (about the horizontal axis the pelvis is tilted about), and its angular
-velocity reference follows the pelvis's horizontal angular velocity by the same fraction
-while the tilt is beyond the dead zone. Within the dead zone the reference is the scenario's
-own, bit for bit: an unpushed walk (pelvis within 0.17 rad of upright on Model I) is
-unchanged.
+``deadzone_rad`` (about the horizontal axis the pelvis is tilted about); its angular
+velocity reference stays the scenario's (following the pelvis's rate too made the torso's
+damping track the pelvis's wobble: the 0.5 m/s walk with 5 ms of latency fell). Within the
+dead zone the reference is the scenario's own, bit for bit: an unpushed walk (pelvis within
+0.17 rad of upright on Model I) is unchanged.
 """
 
 from __future__ import annotations
@@ -67,7 +67,7 @@ class FollowPelvisTorso:
     """
 
     name: str = "follow-pelvis"
-    deadzone_rad: float = 0.4
+    deadzone_rad: float = 0.2
     fraction: float = 1.0
 
     def __post_init__(self) -> None:
@@ -86,8 +86,7 @@ class FollowPelvisTorso:
         if excess <= 0.0 or sin_tilt < 1e-9:
             return rotation, angular_velocity
         tilt = pin.exp3(axis * (self.fraction * excess / sin_tilt))
-        horizontal = np.array([base_angular_velocity[0], base_angular_velocity[1], 0.0])
-        return tilt @ rotation, angular_velocity + self.fraction * horizontal
+        return tilt @ rotation, angular_velocity
 
 
 _REGISTRY = StrategyRegistry("torso reference", {"world": WorldTorso,

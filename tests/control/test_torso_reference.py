@@ -53,8 +53,7 @@ def test_beyond_the_dead_zone_the_reference_tilts_with_the_pelvis(fraction):
         assert np.cross(z_ref, z_base) @ np.array([0.0, 0.0, 1.0]) == pytest.approx(0.0,
                                                                                  abs=1e-12)
         assert z_ref[:2] @ z_base[:2] >= 0.0  # toward the same side
-        np.testing.assert_allclose(rate, fraction * np.array([omega[0], omega[1], 0.0]),
-                                   atol=1e-15)
+        assert np.array_equal(rate, np.zeros(3))  # the scenario's angular velocity
     # with no dead zone and the whole tilt, the reference's z axis is the pelvis's
     full = make_torso_reference("follow-pelvis", deadzone_rad=0.0, fraction=1.0)
     base = rotation_rpy(0.3, -0.4, 0.8)
