@@ -405,9 +405,8 @@ def test_speed_walk_catches_a_diagonal_push_at_speed(model1):
 def test_after_a_hard_push_the_torso_reference_tilts_with_the_pelvis_beyond_the_dead_zone(
         model1):
     """1200 N x 0.1 s diagonally from the front on the left at 2.5 s (about 1.3 m/s), the
-    follow-pelvis rule with a 0.2 rad dead zone (the shipped one, 0.4 rad, is above the
-    pelvis tilts of this push): the pelvis tilts past the dead zone and the torso's reference
-    (logged as applied) is
+    follow-pelvis rule with its 0.2 rad dead zone: the pelvis tilts past the dead zone and
+    the torso's reference (logged as applied) is
     tilted by the excess, checked against the logged pelvis attitude; it is upright before the
     push and whenever the pelvis is within the dead zone; the robot stays up, the pelvis
     within 0.6 rad of upright."""
