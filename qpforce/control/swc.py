@@ -27,7 +27,7 @@ from .gaf import GRAVITY_MPS2
 from .gains import PDGains
 from .placement import make_placement
 from .state import RobotState
-from .torso_reference import make_torso_reference
+from .torso_reference import TorsoReference, make_torso_reference
 
 EXCHANGE_RULES = ("away-from-stance", "toward-swing")
 """The exchange's direction tests (:attr:`SWCConfig.exchange`)."""
@@ -137,7 +137,7 @@ class SWCConfig:
             raise UnknownNameError(f"unknown SWC landing rule {self.landing!r}; "
                                    f"available: {', '.join(LANDING_RULES)}")
 
-    def torso_rule(self):
+    def torso_rule(self) -> TorsoReference:
         """The torso reference strategy :attr:`torso` names, with its options."""
         options = {"deadzone_rad": self.torso_deadzone_rad,
                    "fraction": self.torso_follow_fraction} if self.torso == "follow-pelvis" \

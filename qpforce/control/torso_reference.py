@@ -5,7 +5,7 @@ world frame, the paper's "desired torso attitude set to zero" while walking. Its
 goes through the waist into the pelvis, a light body (7.5 kg of Model I's 75 kg) between the
 HAT and the legs. After a hard push (1500 N for 0.1 s) the swing hip saturates and its
 reaction tilts the pelvis while the waist, saturated too, holds the HAT upright: the pelvis
-tilts by up to 0.9 rad, the stance leg's geometry goes with it and the feet leave the ground.
+tilts by up to 1.4 rad, the stance leg's geometry goes with it and the feet leave the ground.
 
 ``world`` is the paper's rule: the reference as the scenario gives it.
 
@@ -15,7 +15,7 @@ zone: the torso's reference is tilted with the pelvis by ``fraction`` of the til
 velocity reference stays the scenario's (following the pelvis's rate too made the torso's
 damping track the pelvis's wobble: the 0.5 m/s walk with 5 ms of latency fell). Within the
 dead zone the reference is the scenario's own, bit for bit: an unpushed walk (pelvis within
-0.17 rad of upright on Model I) is unchanged.
+0.18 rad of upright on Model I) is unchanged.
 """
 
 from __future__ import annotations
