@@ -302,6 +302,14 @@ class BalanceController:
         self._torso_joint_indices = self._torso_v_indices - 6
 
     # -- the controller interface the simulation loop reads ------------------------------
+    def torso_joint_load(self) -> float:
+        """The largest |torque| of the torso joints (the waist) at the last tick as a fraction
+        of their limits: 1 when one is saturated, 0 before the first tick or without limits."""
+        idx = self._torso_joint_indices
+        if self.output is None or idx.size == 0:
+            return 0.0
+        return float(np.max(np.abs(self.output.torques_Nm[idx]) / self._torque_limits[idx]))
+
     @property
     def name(self) -> str:
         """The distributor's name (what a run is labelled by)."""

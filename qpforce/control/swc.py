@@ -90,10 +90,16 @@ class SWCConfig:
             the world frame, the paper's; what the paper's conditions use) or
             ``follow-pelvis`` (tilted with the pelvis by ``torso_follow_fraction`` of its tilt
             beyond ``torso_deadzone_rad``, so that after a hard push the HAT shares the swing
-            hip's reaction instead of the 7.5 kg pelvis taking it alone).
-        torso_deadzone_rad: ``follow-pelvis``'s dead zone: the pelvis tilt below which the
+            hip's reaction instead of the 7.5 kg pelvis taking it alone) or ``waist-gated``
+            (``follow-pelvis`` engaged when the pelvis leaves the dead zone within
+            ``torso_hold_s`` of a waist joint reaching ``torso_waist_load_fraction`` of its
+            torque limit, held while the pelvis is beyond it: the realistic default).
+        torso_deadzone_rad: the follow rules' dead zone: the pelvis tilt below which the
             torso reference is the scenario's [rad].
-        torso_follow_fraction: ``follow-pelvis``'s share of the tilt beyond the dead zone.
+        torso_follow_fraction: the follow rules' share of the tilt beyond the dead zone.
+        torso_waist_load_fraction: ``waist-gated``'s engaging waist torque, a fraction of the
+            limit.
+        torso_hold_s: ``waist-gated``'s memory of a waist saturation [s].
     """
 
     stride_m: float = 0.20
@@ -113,9 +119,11 @@ class SWCConfig:
     exchange: str = "toward-swing"
     landing: str = "soft"
     placement: str = "mirror"
-    torso: str = "follow-pelvis"
+    torso: str = "waist-gated"
     torso_deadzone_rad: float = 0.2
     torso_follow_fraction: float = 1.0
+    torso_waist_load_fraction: float = 0.95
+    torso_hold_s: float = 1.0
 
     @classmethod
     def paper_eq22(cls, **overrides) -> SWCConfig:
@@ -139,9 +147,13 @@ class SWCConfig:
 
     def torso_rule(self) -> TorsoReference:
         """The torso reference strategy :attr:`torso` names, with its options."""
-        options = {"deadzone_rad": self.torso_deadzone_rad,
-                   "fraction": self.torso_follow_fraction} if self.torso == "follow-pelvis" \
-            else {}
+        options: dict[str, float] = {}
+        if self.torso in ("follow-pelvis", "waist-gated"):
+            options = {"deadzone_rad": self.torso_deadzone_rad,
+                       "fraction": self.torso_follow_fraction}
+        if self.torso == "waist-gated":
+            options.update(waist_load_fraction=self.torso_waist_load_fraction,
+                           hold_s=self.torso_hold_s)
         return make_torso_reference(self.torso, **options)
 
 
@@ -372,7 +384,7 @@ class SymmetricWalkingController:
                                              kin.com_velocity[:2])
         torso_rotation, torso_rate = self.torso.reference(
             reference.torso_rotation, reference.torso_angular_velocity, kin.base_rotation,
-            kin.base_angular_velocity)
+            kin.base_angular_velocity, self.balance.torso_joint_load(), state.time_s)
         ref = BalanceReference(
             com_position=np.array([kin.com[0], kin.com[1], reference.com_position[2]]),
             com_velocity=np.array([v_ref[0], v_ref[1], 0.0]),

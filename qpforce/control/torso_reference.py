@@ -16,12 +16,23 @@ velocity reference stays the scenario's (following the pelvis's rate too made th
 damping track the pelvis's wobble: the 0.5 m/s walk with 5 ms of latency fell). Within the
 dead zone the reference is the scenario's own, bit for bit: an unpushed walk (pelvis within
 0.18 rad of upright on Model I) is unchanged.
+
+``waist-gated`` is ``follow-pelvis`` engaged only by the mechanism it answers: when the pelvis
+is beyond the dead zone within ``hold_s`` of some waist joint's torque (the last tick's)
+reaching ``waist_load_fraction`` of its limit, held until the pelvis is back within it (a push
+saturates the waist while it lasts; the pelvis tilts 0.2-0.4 s later, the waist then no
+longer saturated: engaging only on a saturation seen beyond the dead zone came late and
+stepped the reference by the tilt built up meanwhile). A plant that tilts the pelvis
+without loading the waist (a CoM offset of 10 cm, a 15 deg slope, a soft ground: the waist
+below 80 N m of its 250) keeps the paper's reference; after a hard push, where the waist
+saturates, the HAT follows the pelvis as with ``follow-pelvis``. Without torque limits the waist
+never saturates and the rule is ``world``.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Protocol
 
 import numpy as np
@@ -38,12 +49,37 @@ class TorsoReference(Protocol):
     name: str
 
     def reference(self, rotation: np.ndarray, angular_velocity: np.ndarray,
-                  base_rotation: np.ndarray, base_angular_velocity: np.ndarray
+                  base_rotation: np.ndarray, base_angular_velocity: np.ndarray,
+                  waist_load: float = 0.0, time_s: float = 0.0
                   ) -> tuple[np.ndarray, np.ndarray]:
         """``rotation``, ``angular_velocity``: the scenario's torso reference;
         ``base_rotation``, ``base_angular_velocity``: the pelvis's measured attitude and
-        angular velocity (world)."""
+        angular velocity (world); ``waist_load``: the largest |torque| of the waist joints at
+        the last tick as a fraction of their limits (0 without limits or before a tick);
+        ``time_s``: the tick's time [s]."""
         ...
+
+
+def _pelvis_tilt(base_rotation: np.ndarray) -> tuple[np.ndarray, float, float]:
+    """(the axis e_z x z_base (3,), its norm sin(tilt), the tilt [rad]) of the pelvis's z axis
+    from the vertical."""
+    z_base = base_rotation[:, 2]
+    axis = np.array([-z_base[1], z_base[0], 0.0])
+    sin_tilt = float(np.linalg.norm(axis))
+    return axis, sin_tilt, math.atan2(sin_tilt, float(z_base[2]))
+
+
+def _check_follow_options(deadzone_rad: float, fraction: float) -> None:
+    if not (math.isfinite(deadzone_rad) and 0.0 <= deadzone_rad < math.pi):
+        raise ConfigError(f"the torso dead zone must be in [0, pi) rad, got {deadzone_rad!r}")
+    if not (math.isfinite(fraction) and 0.0 <= fraction <= 1.0):
+        raise ConfigError(f"the torso follow fraction must be in [0, 1], got {fraction!r}")
+
+
+def _tilted(rotation: np.ndarray, axis: np.ndarray, sin_tilt: float, excess_rad: float,
+            fraction: float) -> np.ndarray:
+    """``rotation`` tilted about ``axis`` by ``fraction`` of the tilt beyond the dead zone."""
+    return pin.exp3(axis * (fraction * excess_rad / sin_tilt)) @ rotation
 
 
 @dataclass(frozen=True)
@@ -52,7 +88,8 @@ class WorldTorso:
 
     name: str = "world"
 
-    def reference(self, rotation, angular_velocity, base_rotation, base_angular_velocity):
+    def reference(self, rotation, angular_velocity, base_rotation, base_angular_velocity,
+                  waist_load=0.0, time_s=0.0):
         return rotation, angular_velocity
 
 
@@ -71,26 +108,66 @@ class FollowPelvisTorso:
     fraction: float = 1.0
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.deadzone_rad) and 0.0 <= self.deadzone_rad < math.pi):
-            raise ConfigError(f"the torso dead zone must be in [0, pi) rad, got "
-                              f"{self.deadzone_rad!r}")
-        if not (math.isfinite(self.fraction) and 0.0 <= self.fraction <= 1.0):
-            raise ConfigError(f"the torso follow fraction must be in [0, 1], got "
-                              f"{self.fraction!r}")
+        _check_follow_options(self.deadzone_rad, self.fraction)
 
-    def reference(self, rotation, angular_velocity, base_rotation, base_angular_velocity):
-        z_base = base_rotation[:, 2]
-        axis = np.array([-z_base[1], z_base[0], 0.0])  # e_z x z_base: |axis| = sin(tilt)
-        sin_tilt = float(np.linalg.norm(axis))
-        excess = math.atan2(sin_tilt, float(z_base[2])) - self.deadzone_rad
+    def reference(self, rotation, angular_velocity, base_rotation, base_angular_velocity,
+                  waist_load=0.0, time_s=0.0):
+        axis, sin_tilt, tilt = _pelvis_tilt(base_rotation)
+        excess = tilt - self.deadzone_rad
         if excess <= 0.0 or sin_tilt < 1e-9:
             return rotation, angular_velocity
-        tilt = pin.exp3(axis * (self.fraction * excess / sin_tilt))
-        return tilt @ rotation, angular_velocity
+        return _tilted(rotation, axis, sin_tilt, excess, self.fraction), angular_velocity
+
+
+@dataclass
+class WaistGatedTorso:
+    """``follow-pelvis`` engaged by a saturated waist, held while the pelvis is beyond the dead
+    zone (module docstring). Stateful: one instance per controller.
+
+    Attributes:
+        deadzone_rad, fraction: as :class:`FollowPelvisTorso`'s.
+        waist_load_fraction: the share of its torque limit some waist joint must reach to
+            engage the rule (0-1].
+        hold_s: how long after the waist's last saturation the pelvis leaving the dead zone
+            still engages the rule [s].
+    """
+
+    name: str = "waist-gated"
+    deadzone_rad: float = 0.2
+    fraction: float = 1.0
+    waist_load_fraction: float = 0.95
+    hold_s: float = 1.0
+    engaged: bool = field(default=False, init=False, compare=False)
+    last_saturation_s: float = field(default=-math.inf, init=False, compare=False)
+
+    def __post_init__(self) -> None:
+        _check_follow_options(self.deadzone_rad, self.fraction)
+        if not (math.isfinite(self.waist_load_fraction) and 0.0 < self.waist_load_fraction <= 1.0):
+            raise ConfigError(f"the waist load that engages the torso rule must be a fraction "
+                              f"in (0, 1] of the limit, got {self.waist_load_fraction!r}")
+        if not (math.isfinite(self.hold_s) and self.hold_s >= 0.0):
+            raise ConfigError(f"the torso rule's hold after a waist saturation must be >= 0 s, "
+                              f"got {self.hold_s!r}")
+
+    def reference(self, rotation, angular_velocity, base_rotation, base_angular_velocity,
+                  waist_load=0.0, time_s=0.0):
+        if waist_load >= self.waist_load_fraction:
+            self.last_saturation_s = time_s
+        axis, sin_tilt, tilt = _pelvis_tilt(base_rotation)
+        excess = tilt - self.deadzone_rad
+        if excess <= 0.0:
+            self.engaged = False
+            return rotation, angular_velocity
+        if time_s - self.last_saturation_s <= self.hold_s:
+            self.engaged = True
+        if not self.engaged or sin_tilt < 1e-9:
+            return rotation, angular_velocity
+        return _tilted(rotation, axis, sin_tilt, excess, self.fraction), angular_velocity
 
 
 _REGISTRY = StrategyRegistry("torso reference", {"world": WorldTorso,
-                                                 "follow-pelvis": FollowPelvisTorso})
+                                                 "follow-pelvis": FollowPelvisTorso,
+                                                 "waist-gated": WaistGatedTorso})
 
 
 def make_torso_reference(name: str, **options) -> TorsoReference:

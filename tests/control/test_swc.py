@@ -9,6 +9,7 @@ from qpforce.control.balance import BalanceController
 from qpforce.control.swc import SWCConfig, SymmetricWalkingController
 from qpforce.errors import ConfigError
 from qpforce.scenarios import make_scenario
+from qpforce.sim.variations import PlantVariation
 
 
 @pytest.fixture(scope="module")
@@ -129,7 +130,7 @@ def test_the_papers_conditions_walk_with_eq22s_rules(model1):
 
     for name, exchange, landing, torso in (
             ("paper", "away-from-stance", "horizontal", "world"),
-            ("realistic", "toward-swing", "soft", "follow-pelvis")):
+            ("realistic", "toward-swing", "soft", "waist-gated")):
         walk = make_scenario("speed-walk")
         walk.use_conditions(make_conditions(name))
         walk.initial_state(model1)
@@ -402,28 +403,60 @@ def test_speed_walk_catches_a_diagonal_push_at_speed(model1):
     assert np.abs(rpy[:, 2]).max() < 0.8
 
 
-def test_after_a_hard_push_the_torso_reference_tilts_with_the_pelvis_beyond_the_dead_zone(
+def _pelvis_tilt(rpy: np.ndarray) -> np.ndarray:
+    """The angle of the z axis of roll-pitch-yaw attitudes from the vertical [rad]."""
+    return np.arccos(np.clip(np.cos(rpy[:, 0]) * np.cos(rpy[:, 1]), -1.0, 1.0))
+
+
+def _waist_load(robot, torques: np.ndarray) -> np.ndarray:
+    """Per tick, the largest |torque| of the waist joints over their limits."""
+    idx = np.asarray(robot.torso_v_indices) - 6
+    return np.max(np.abs(torques[:, idx]) / robot.torque_limits_Nm[idx], axis=1)
+
+
+def test_after_a_hard_push_the_torso_reference_tilts_with_the_pelvis_once_the_waist_saturates(
         model1):
-    """1200 N x 0.1 s diagonally from the front on the left at 2.5 s (about 1.3 m/s), the
-    follow-pelvis rule with its 0.2 rad dead zone: the pelvis tilts past the dead zone and
-    the torso's reference (logged as applied) is
-    tilted by the excess, checked against the logged pelvis attitude; it is upright before the
-    push and whenever the pelvis is within the dead zone; the robot stays up, the pelvis
-    within 0.6 rad of upright."""
-    force = 1200.0 / np.sqrt(2.0)
-    log = simulate(model1, make_scenario("driven-walk", pushes=((2.5, -force, -force),),
-                                         swc=SWCConfig(torso_deadzone_rad=0.2)),
-                   solvers.make("pinv"), 4.5)
+    """1500 N x 0.1 s from behind on the left (315 deg) at 5.0 s, the shipped rule
+    (waist-gated: 0.2 rad dead zone, 95 % of the waist's limit, 1 s hold): the waist saturates
+    during the push, the pelvis tilts past the dead zone after it, and the torso's reference
+    (logged as applied) is tilted by the excess exactly while the rule is engaged, the
+    engagement recomputed here from the logged waist torques and pelvis attitude; upright
+    before the push and whenever disengaged. The robot stays up 1.5 s after the push (held in
+    the world frame, the torso's reference let it fall 1.2 s after), the pelvis within 1 rad."""
+    force = 1500.0 / np.sqrt(2.0)
+    log = simulate(model1, make_scenario("driven-walk", pushes=((5.0, force, -force),)),
+                   solvers.make("pinv"), 6.5)
     assert not compute_metrics(log)["fell"]
-    t, base, ref = log["t"], log["base_rpy"], log["torso_ref_rpy"]
+    t, ref = log["t"], log["torso_ref_rpy"]
+    pelvis, load = _pelvis_tilt(log["base_rpy"]), _waist_load(model1, log["torques"])
+    engaged = np.zeros(t.size, dtype=bool)
+    last_saturation = -np.inf
+    for k in range(1, t.size):  # the rule reads the last tick's torques
+        if load[k - 1] >= 0.95:
+            last_saturation = t[k]
+        if pelvis[k] > 0.2:
+            engaged[k] = engaged[k - 1] or t[k] - last_saturation <= 1.0
+    margin = np.abs(pelvis - 0.2) > 1e-6  # away from the dead zone's edge
+    assert (load[(t > 5.0) & (t < 5.2)] >= 0.95).any()
+    assert engaged[t > 5.0].sum() > 100 and not engaged[t < 5.0].any()
+    assert np.all(ref[t < 5.0] == 0.0)
+    np.testing.assert_allclose(_pelvis_tilt(ref)[engaged & margin],
+                               pelvis[engaged & margin] - 0.2, atol=1e-6)
+    assert np.abs(ref[~engaged & margin]).max() == 0.0
+    assert pelvis.max() < 1.0
 
-    def tilt(rpy):
-        return np.arccos(np.clip(np.cos(rpy[:, 0]) * np.cos(rpy[:, 1]), -1.0, 1.0))
 
-    pelvis = tilt(base)
-    assert np.all(ref[t < 2.5] == 0.0)
-    beyond = pelvis > 0.2 + 1e-6
-    assert beyond[t > 2.5].any() and not beyond[t < 2.5].any()
-    np.testing.assert_allclose(tilt(ref)[beyond], pelvis[beyond] - 0.2, atol=1e-6)
-    assert np.abs(ref[~beyond & (pelvis < 0.2 - 1e-6)]).max() == 0.0
-    assert pelvis[t > 2.0].max() < 0.6
+def test_a_pelvis_tilted_without_a_loaded_waist_keeps_the_papers_torso_reference(model1):
+    """The 0.5 m/s walk on a plant whose CoM is 10 cm ahead of the model's: the pelvis tilts
+    beyond the 0.2 rad dead zone for much of the walk while the waist stays far from its
+    limits, and the shipped rule leaves the torso's reference upright (as ``world`` would);
+    the robot stays up and walks on."""
+    log = simulate(model1, make_scenario("speed-walk", speed_mps=0.5, pushes=()),
+                   solvers.make("pinv"), 3.0,
+                   variation=PlantVariation(com_offset_m=(0.1, 0.0, 0.0)))
+    m = compute_metrics(log)
+    assert not m["fell"] and m["steps"] >= 4
+    t = log["t"]
+    assert (_pelvis_tilt(log["base_rpy"])[t > 0.5] > 0.2).mean() > 0.25
+    assert _waist_load(model1, log["torques"]).max() < 0.8
+    assert np.all(log["torso_ref_rpy"] == 0.0)
