@@ -253,7 +253,7 @@ def _cmd_robustness(args: argparse.Namespace) -> int:
     else:
         study = RobustnessStudy(names(args.faults, FAULTS), names(args.scenarios, SCENARIOS),
                                 tuple(args.distributors.split(",")), args.duration_scale,
-                                args.jobs)
+                                args.jobs, tuple(_parse_settings(args.set).items()))
         result = run_study(study, progress=not args.quiet)
     paths = write(result, Path(args.out))
     print(format_table(result))
@@ -486,6 +486,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="shorten every run by this factor (a quick look)")
     rb.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
                     help="chains at once (processes; the runs time nothing, so every core)")
+    rb.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="a setting of every swept scenario, e.g. --scenarios walk --set "
+                         "swc.torso=world")
     rb.add_argument("--out", default="runs/robustness", help="output directory")
     rb.add_argument("--quiet", action="store_true", help="no progress bar")
     rb.add_argument("--merge", nargs="+", metavar="JSON", default=None,

@@ -68,7 +68,7 @@ qpforce push-study --scenario speed-walk --set pushes=none \
     --push-times 4.0,4.1,4.2,4.3 --settle 3 --jobs 2 --out "$OUT/push_grid_speed_walk" | tail -9
 # the torso reference (docs/walking.md, "The torso and the pelvis"): 64 pushes of 1500 N, and
 # the logged falls of the world-frame torso
-for rule in world follow-pelvis; do
+for rule in world follow-pelvis waist-gated; do
     qpforce push-study --scenario driven-walk --set pushes=none --set swc.torso=$rule \
         --distributors pinv --forces 1500 --push-times 5.0,5.05,5.1,5.15,5.2,5.25,5.3,5.35 \
         --settle 3 --jobs 2 --out "$OUT/push_grid_torso_$rule" | tail -3
@@ -79,6 +79,21 @@ for rule in world follow-pelvis; do
     run "torso_${rule}_0" driven-walk --set pushes=none --set swc.torso=$rule \
         --push 5.05:1500,0,0:0.1 --duration 8
 done
+# what engages the torso rule (docs/walking.md, "What engages the rule"): the sweep's walk and
+# the grids with each rule, the rule engaged without the hold, the speed walk's 500 N case
+for rule in world follow-pelvis waist-gated; do
+    qpforce robustness --scenarios walk --jobs 2 --set swc.torso=$rule \
+        --out "$OUT/robustness_walk_torso_$rule" --quiet | tail -17
+done
+qpforce push-study --scenario driven-walk --set pushes=none --set swc.torso=follow-pelvis \
+    --distributors pinv,qp-unilateral/daqp --forces 500,1000,1500 \
+    --push-times 5.0,5.1,5.2,5.3 --settle 3 --jobs 2 --out "$OUT/push_grid_driven_follow" | tail -9
+qpforce push-study --scenario speed-walk --set pushes=none --set swc.torso=follow-pelvis \
+    --distributors pinv,qp-unilateral/daqp --forces 500,1000,1500 \
+    --push-times 4.0,4.1,4.2,4.3 --settle 3 --jobs 2 --out "$OUT/push_grid_speed_follow" | tail -9
+run torso_hold0_315 driven-walk --set pushes=none --set swc.torso_hold_s=0 \
+    --push 5.0:1060.66,-1060.66,0:0.1 --duration 8
+run torso_gated_speed_45 speed-walk --set pushes=none --push 4.3:353.55,353.55,0:0.1 --duration 7.3
 run walk_speed_nopush speed-walk --duration 9 --set pushes=none
 run walk_speed_nopush_unilateral speed-walk --duration 9 --set pushes=none \
     --distributor qp-unilateral/daqp

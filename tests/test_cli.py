@@ -292,3 +292,29 @@ def test_robustness_merges_studies(tmp_path, capsys):
     assert merged["distributors"] == ["pinv", "qp-unilateral/daqp"]
     assert len(merged["chains"]) == 2
     assert "squat, pinv | squat, qp-unilateral/daqp" in capsys.readouterr().out
+
+
+def test_robustness_settings_reach_every_run_and_are_checked(tmp_path, capsys):
+    """``--set`` overrides every swept scenario's settings (recorded in the JSON): a squat
+    without its squat and torso motions tracks its still reference far more closely than the
+    squat; a
+    bad setting is a clear error before any run; studies of different settings do not
+    merge."""
+    runs = {}
+    still_settings = ["--set", "squat_amplitude_m=0", "--set", "torso_pitch_amplitude_rad=0"]
+    for tag, extra in (("still", still_settings), ("squat", [])):
+        assert main(["robustness", "--faults", "inertia", "--scenarios", "squat",
+                     "--distributors", "pinv", "--duration-scale", "0.2", "--jobs", "1",
+                     "--quiet", "--out", str(tmp_path / tag), *extra]) == 0
+        runs[tag] = json.loads((tmp_path / tag / "robustness.json").read_text())
+    assert runs["still"]["settings"] == {"squat_amplitude_m": 0, "torso_pitch_amplitude_rad": 0}
+    (still,), (squat,) = runs["still"]["nominal"], runs["squat"]["nominal"]
+    assert still["com_rms_m"] < 0.2 * squat["com_rms_m"]
+    capsys.readouterr()
+    assert main(["robustness", "--scenarios", "walk", "--set", "swc.torso=upright",
+                 "--out", str(tmp_path / "bad")]) == 2
+    assert "unknown torso reference 'upright'" in capsys.readouterr().err
+    assert main(["robustness", "--merge", str(tmp_path / "still" / "robustness.json"),
+                 str(tmp_path / "squat" / "robustness.json"),
+                 "--out", str(tmp_path / "merged")]) == 2
+    assert "different scenario settings" in capsys.readouterr().err

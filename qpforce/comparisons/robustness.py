@@ -99,13 +99,16 @@ SCENARIOS: dict[str, tuple[str, dict, float, str]] = {
 
 @dataclass(frozen=True)
 class RobustnessStudy:
-    """What to sweep; ``duration_scale`` shortens every run (a quick look, not the table)."""
+    """What to sweep; ``duration_scale`` shortens every run (a quick look, not the table);
+    ``settings`` (key, value) pairs override every swept scenario's settings (e.g.
+    ``(("swc.torso", "world"),)`` for the walk)."""
 
     faults: tuple[str, ...] = tuple(FAULTS)
     scenarios: tuple[str, ...] = tuple(SCENARIOS)
     distributors: tuple[str, ...] = ("pinv", "qp-pyramid/daqp")
     duration_scale: float = 1.0
     jobs: int = 1
+    settings: tuple[tuple[str, object], ...] = ()
 
     def __post_init__(self) -> None:
         for kind, names, known in (("fault", self.faults, FAULTS),
@@ -120,12 +123,17 @@ class RobustnessStudy:
             raise ConfigError(f"duration_scale must be in (0, 1], got {self.duration_scale!r}")
         if self.jobs < 1:
             raise ConfigError(f"jobs must be >= 1, got {self.jobs}")
+        for scenario in self.scenarios:  # a typed error for a bad setting, before the runs
+            name, settings, _, _ = SCENARIOS[scenario]
+            make_scenario(name, **{**settings, **dict(self.settings)})
 
 
 def run_cell(scenario: str, distributor: str, duration_scale: float = 1.0,
-             fault: str | None = None, level=None) -> dict:
+             fault: str | None = None, level=None,
+             settings_override: tuple[tuple[str, object], ...] = ()) -> dict:
     """One run: held?, the CoM RMS's largest axis [m], the walk's mean speed [m/s]."""
     name, settings, duration, robot_name = SCENARIOS[scenario]
+    settings = {**settings, **dict(settings_override)}
     robot = robots.load(robot_name)
     kwargs = FAULTS[fault].apply(level) if fault is not None else {}
     config = ControllerConfig(latency_s=latency_s(kwargs.get("faults"), robot))
@@ -141,7 +149,8 @@ def _chain(args: tuple) -> dict:
     study, fault, scenario, distributor = args
     cells = []
     for level in FAULTS[fault].levels:
-        cell = run_cell(scenario, distributor, study.duration_scale, fault, level)
+        cell = run_cell(scenario, distributor, study.duration_scale, fault, level,
+                        study.settings)
         cells.append({"level": level, **cell})
         if not cell["held"]:
             break
@@ -153,7 +162,8 @@ def _chain(args: tuple) -> dict:
 def _nominal(args: tuple) -> dict:
     study, scenario, distributor = args
     return {"scenario": scenario, "distributor": distributor,
-            **run_cell(scenario, distributor, study.duration_scale)}
+            **run_cell(scenario, distributor, study.duration_scale,
+                       settings_override=study.settings)}
 
 
 def run_study(study: RobustnessStudy, progress: bool = True) -> dict:
@@ -169,7 +179,8 @@ def run_study(study: RobustnessStudy, progress: bool = True) -> dict:
                            "unit": FAULTS[f].unit, "description": FAULTS[f].description}
                        for f in study.faults},
             "scenarios": list(study.scenarios), "distributors": list(study.distributors),
-            "duration_scale": study.duration_scale, "nominal": nominal, "chains": results}
+            "duration_scale": study.duration_scale, "settings": dict(study.settings),
+            "nominal": nominal, "chains": results}
 
 
 def merge_results(results: list[dict]) -> dict:
@@ -178,11 +189,16 @@ def merge_results(results: list[dict]) -> dict:
     if not results:
         raise ConfigError("nothing to merge: give at least one robustness.json")
     merged = {"faults": {}, "scenarios": [], "distributors": [], "nominal": [], "chains": [],
-              "duration_scale": results[0]["duration_scale"]}
+              "duration_scale": results[0]["duration_scale"],
+              "settings": results[0].get("settings", {})}
     chains, nominal = {}, {}
     for result in results:
         if result["duration_scale"] != merged["duration_scale"]:
             raise ConfigError("the studies to merge have different duration scales")
+        if result.get("settings", {}) != results[0].get("settings", {}):
+            raise ConfigError(f"the studies to merge have different scenario settings: "
+                              f"{results[0].get('settings', {})} and "
+                              f"{result.get('settings', {})}")
         merged["faults"].update(result["faults"])
         for key in ("scenarios", "distributors"):
             merged[key] += [x for x in result[key] if x not in merged[key]]
