@@ -93,7 +93,21 @@ qpforce push-study --scenario speed-walk --set pushes=none --set swc.torso=follo
     --push-times 4.0,4.1,4.2,4.3 --settle 3 --jobs 2 --out "$OUT/push_grid_speed_follow" | tail -9
 run torso_hold0_315 driven-walk --set pushes=none --set swc.torso_hold_s=0 \
     --push 5.0:1060.66,-1060.66,0:0.1 --duration 8
-run torso_gated_speed_45 speed-walk --set pushes=none --push 4.3:353.55,353.55,0:0.1 --duration 7.3
+qpforce push-study --scenario driven-walk --set pushes=none --set swc.torso_hold_s=0 \
+    --distributors pinv,qp-unilateral/daqp --forces 500,1000,1500 \
+    --push-times 5.0,5.1,5.2,5.3 --settle 3 --jobs 2 --out "$OUT/push_grid_driven_hold0" | tail -9
+for plant in slope_deg=15 "com_offset_m=[0.1,0,0]" ground_time_constant_s=0.1; do
+    run "torso_hold0_${plant%%=*}" speed-walk --set speed_mps=0.5 --set pushes=none \
+        --set swc.torso_hold_s=0 --plant "$plant" --duration 10
+done
+for rule in waist-gated follow-pelvis; do
+    run "torso_${rule}_speed_45" speed-walk --set pushes=none --set swc.torso=$rule \
+        --push 4.3:353.55,353.55,0:0.1 --duration 7.3
+done
+for d in pinv qp-unilateral/daqp qp-pyramid/daqp; do
+    run "latency_walk_${d//\//_}" speed-walk --set speed_mps=0.5 --set pushes=none \
+        --fault latency_ticks=5 --distributor "$d" --duration 10
+done
 run walk_speed_nopush speed-walk --duration 9 --set pushes=none
 run walk_speed_nopush_unilateral speed-walk --duration 9 --set pushes=none \
     --distributor qp-unilateral/daqp

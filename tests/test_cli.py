@@ -295,11 +295,10 @@ def test_robustness_merges_studies(tmp_path, capsys):
 
 
 def test_robustness_settings_reach_every_run_and_are_checked(tmp_path, capsys):
-    """``--set`` overrides every swept scenario's settings (recorded in the JSON): a squat
-    without its squat and torso motions tracks its still reference far more closely than the
-    squat; a
-    bad setting is a clear error before any run; studies of different settings do not
-    merge."""
+    """``--set`` overrides every swept scenario's settings (recorded in the JSON and the
+    table), in the fault-free runs and in the chains: a squat without its squat and torso
+    motions tracks its still reference far more closely than the squat; a bad setting is a
+    clear error; studies of different settings do not merge."""
     runs = {}
     still_settings = ["--set", "squat_amplitude_m=0", "--set", "torso_pitch_amplitude_rad=0"]
     for tag, extra in (("still", still_settings), ("squat", [])):
@@ -310,7 +309,9 @@ def test_robustness_settings_reach_every_run_and_are_checked(tmp_path, capsys):
     assert runs["still"]["settings"] == {"squat_amplitude_m": 0, "torso_pitch_amplitude_rad": 0}
     (still,), (squat,) = runs["still"]["nominal"], runs["squat"]["nominal"]
     assert still["com_rms_m"] < 0.2 * squat["com_rms_m"]
-    capsys.readouterr()
+    (still_chain,), (squat_chain,) = runs["still"]["chains"], runs["squat"]["chains"]
+    assert still_chain["cells"][0]["com_rms_m"] < 0.2 * squat_chain["cells"][0]["com_rms_m"]
+    assert "settings: squat_amplitude_m=0, torso_pitch_amplitude_rad=0" in capsys.readouterr().out
     assert main(["robustness", "--scenarios", "walk", "--set", "swc.torso=upright",
                  "--out", str(tmp_path / "bad")]) == 2
     assert "unknown torso reference 'upright'" in capsys.readouterr().err

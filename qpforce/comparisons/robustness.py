@@ -124,16 +124,23 @@ class RobustnessStudy:
         if self.jobs < 1:
             raise ConfigError(f"jobs must be >= 1, got {self.jobs}")
         for scenario in self.scenarios:  # a typed error for a bad setting, before the runs
-            name, settings, _, _ = SCENARIOS[scenario]
-            make_scenario(name, **{**settings, **dict(self.settings)})
+            name, settings = scenario_settings(scenario, self.settings)
+            make_scenario(name, **settings)
+
+
+def scenario_settings(scenario: str, override: tuple[tuple[str, object], ...] = ()
+                      ) -> tuple[str, dict]:
+    """(the scenario's registered name, its settings with ``override`` over the sweep's)."""
+    name, settings, _, _ = SCENARIOS[scenario]
+    return name, {**settings, **dict(override)}
 
 
 def run_cell(scenario: str, distributor: str, duration_scale: float = 1.0,
              fault: str | None = None, level=None,
              settings_override: tuple[tuple[str, object], ...] = ()) -> dict:
     """One run: held?, the CoM RMS's largest axis [m], the walk's mean speed [m/s]."""
-    name, settings, duration, robot_name = SCENARIOS[scenario]
-    settings = {**settings, **dict(settings_override)}
+    _, _, duration, robot_name = SCENARIOS[scenario]
+    name, settings = scenario_settings(scenario, settings_override)
     robot = robots.load(robot_name)
     kwargs = FAULTS[fault].apply(level) if fault is not None else {}
     config = ControllerConfig(latency_s=latency_s(kwargs.get("faults"), robot))
@@ -227,7 +234,8 @@ def _level_text(fault: str, level) -> str:
 def format_table(result: dict) -> str:
     """Markdown: per fault (rows) and scenario/distributor (columns) the largest level held
     (every milder one held too) and, in brackets, the CoM RMS there over the fault-free
-    run's (the walk: its mean speed there; its CoM has no fixed reference)."""
+    run's (the walk: its mean speed there; its CoM has no fixed reference). The study's
+    scenario settings, if any, on a line before the table."""
     nominal = {(n["scenario"], n["distributor"]): n for n in result["nominal"]}
     columns = [(s, d) for s in result["scenarios"] for d in result["distributors"]]
     head = "| fault (levels) | " + " | ".join(f"{s}, {d}" for s, d in columns) + " |"
@@ -255,6 +263,9 @@ def format_table(result: dict) -> str:
             ratio = cell["com_rms_m"] / base if base > 0 else float("nan")
             row.append(f"{text} [{ratio:.1f}x]")
         lines.append("| " + " | ".join(row) + " |")
+    settings = result.get("settings") or {}
+    if settings:
+        lines.insert(0, "settings: " + ", ".join(f"{k}={v}" for k, v in settings.items()) + "\n")
     return "\n".join(lines)
 
 

@@ -4,6 +4,7 @@ errors for an unknown name or option."""
 
 from __future__ import annotations
 
+from dataclasses import fields
 from typing import Any
 
 from ..errors import ConfigError, UnknownNameError
@@ -20,11 +21,19 @@ class StrategyRegistry:
     def available(self) -> list[str]:
         return sorted(self._classes)
 
-    def make(self, name: str, **options: Any):
-        """The strategy of that name (options: its dataclass fields)."""
+    def _class(self, name: str) -> type:
         if name not in self._classes:
             raise UnknownNameError(f"unknown {self.kind} {name!r}; available: "
                                    f"{', '.join(self.available())}")
+        return self._classes[name]
+
+    def options(self, name: str) -> tuple[str, ...]:
+        """The options the strategy of that name takes (its dataclass fields but ``name``)."""
+        return tuple(f.name for f in fields(self._class(name)) if f.init and f.name != "name")
+
+    def make(self, name: str, **options: Any):
+        """The strategy of that name (options: its dataclass fields)."""
+        self._class(name)
         try:
             return self._classes[name](**options)
         except TypeError as exc:

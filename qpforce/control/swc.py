@@ -16,18 +16,18 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 
-from ..errors import UnknownNameError
+from ..errors import ConfigError, UnknownNameError
 from .balance import BalanceController, BalanceReference
 from .floating import FloatingPointTarget
 from .gaf import GRAVITY_MPS2
 from .gains import PDGains
 from .placement import make_placement
 from .state import RobotState
-from .torso_reference import TorsoReference, make_torso_reference
+from .torso_reference import TorsoReference, make_torso_reference, torso_reference_options
 
 EXCHANGE_RULES = ("away-from-stance", "toward-swing")
 """The exchange's direction tests (:attr:`SWCConfig.exchange`)."""
@@ -91,9 +91,10 @@ class SWCConfig:
             ``follow-pelvis`` (tilted with the pelvis by ``torso_follow_fraction`` of its tilt
             beyond ``torso_deadzone_rad``, so that after a hard push the HAT shares the swing
             hip's reaction instead of the 7.5 kg pelvis taking it alone) or ``waist-gated``
-            (``follow-pelvis`` engaged when the pelvis leaves the dead zone within
-            ``torso_hold_s`` of a waist joint reaching ``torso_waist_load_fraction`` of its
-            torque limit, held while the pelvis is beyond it: the realistic default).
+            (``follow-pelvis`` engaged while the pelvis is beyond the dead zone no later than
+            ``torso_hold_s`` after a waist joint reached ``torso_waist_load_fraction`` of its
+            torque limit, then held until the pelvis is back within it: the realistic
+            default).
         torso_deadzone_rad: the follow rules' dead zone: the pelvis tilt below which the
             torso reference is the scenario's [rad].
         torso_follow_fraction: the follow rules' share of the tilt beyond the dead zone.
@@ -145,15 +146,26 @@ class SWCConfig:
             raise UnknownNameError(f"unknown SWC landing rule {self.landing!r}; "
                                    f"available: {', '.join(LANDING_RULES)}")
 
+    _TORSO_OPTIONS = {"torso_deadzone_rad": "deadzone_rad", "torso_follow_fraction": "fraction",
+                      "torso_waist_load_fraction": "waist_load_fraction",
+                      "torso_hold_s": "hold_s"}
+    """SWC's torso settings -> the torso reference rules' options."""
+
     def torso_rule(self) -> TorsoReference:
-        """The torso reference strategy :attr:`torso` names, with its options."""
-        options: dict[str, float] = {}
-        if self.torso in ("follow-pelvis", "waist-gated"):
-            options = {"deadzone_rad": self.torso_deadzone_rad,
-                       "fraction": self.torso_follow_fraction}
-        if self.torso == "waist-gated":
-            options.update(waist_load_fraction=self.torso_waist_load_fraction,
-                           hold_s=self.torso_hold_s)
+        """The torso reference strategy :attr:`torso` names, with its options; a torso setting
+        changed from its default for a rule that does not take it is an error."""
+        taken = torso_reference_options(self.torso)
+        defaults = {f.name: f.default for f in fields(self)}
+        options = {}
+        for setting, option in self._TORSO_OPTIONS.items():
+            value = getattr(self, setting)
+            if option in taken:
+                options[option] = value
+            elif value != defaults[setting]:
+                users = [n for n in ("follow-pelvis", "waist-gated")
+                         if option in torso_reference_options(n)]
+                raise ConfigError(f"swc.{setting} is an option of the torso rule(s) "
+                                  f"{', '.join(users)}, not of {self.torso!r}")
         return make_torso_reference(self.torso, **options)
 
 

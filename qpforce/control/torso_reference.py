@@ -17,16 +17,19 @@ damping track the pelvis's wobble: the 0.5 m/s walk with 5 ms of latency fell). 
 dead zone the reference is the scenario's own, bit for bit: an unpushed walk (pelvis within
 0.18 rad of upright on Model I) is unchanged.
 
-``waist-gated`` is ``follow-pelvis`` engaged only by the mechanism it answers: when the pelvis
-is beyond the dead zone within ``hold_s`` of some waist joint's torque (the last tick's)
-reaching ``waist_load_fraction`` of its limit, held until the pelvis is back within it (a push
-saturates the waist while it lasts; the pelvis tilts 0.2-0.4 s later, the waist then no
-longer saturated: engaging only on a saturation seen beyond the dead zone came late and
-stepped the reference by the tilt built up meanwhile). A plant that tilts the pelvis
-without loading the waist (a CoM offset of 10 cm, a 15 deg slope, a soft ground: the waist
-below 80 N m of its 250) keeps the paper's reference; after a hard push, where the waist
-saturates, the HAT follows the pelvis as with ``follow-pelvis``. Without torque limits the waist
-never saturates and the rule is ``world``.
+``waist-gated`` is ``follow-pelvis`` engaged only by the mechanism it answers: at any tick with
+the pelvis beyond the dead zone no later than ``hold_s`` after some waist joint's torque (the
+last tick's) reached ``waist_load_fraction`` of its limit, and then held until the pelvis is
+back within the dead zone (a push saturates the waist while it lasts; the pelvis tilts
+0.2-0.4 s later, the waist then no longer saturated: engaging only on a saturation seen
+beyond the dead zone came late and stepped the reference by the tilt built up meanwhile).
+It engages at the tilt the pelvis has then, so the reference steps by the excess at that
+tick (none when the pelvis is just leaving the dead zone; the excess when the waist
+saturates with the pelvis already beyond it). A plant that tilts the pelvis without loading
+the waist (a CoM offset of 10 cm, a 15 deg slope, a soft ground: the waist at 38-47 % of its
+limit) keeps the paper's reference; after a hard push, where the waist saturates, the HAT
+follows the pelvis as with ``follow-pelvis``. Without torque limits the waist never saturates
+and the rule is ``world``.
 """
 
 from __future__ import annotations
@@ -50,13 +53,13 @@ class TorsoReference(Protocol):
 
     def reference(self, rotation: np.ndarray, angular_velocity: np.ndarray,
                   base_rotation: np.ndarray, base_angular_velocity: np.ndarray,
-                  waist_load: float = 0.0, time_s: float = 0.0
-                  ) -> tuple[np.ndarray, np.ndarray]:
+                  waist_load: float, time_s: float) -> tuple[np.ndarray, np.ndarray]:
         """``rotation``, ``angular_velocity``: the scenario's torso reference;
         ``base_rotation``, ``base_angular_velocity``: the pelvis's measured attitude and
         angular velocity (world); ``waist_load``: the largest |torque| of the waist joints at
         the last tick as a fraction of their limits (0 without limits or before a tick);
-        ``time_s``: the tick's time [s]."""
+        ``time_s``: the tick's time [s] (a time earlier than the last call's starts the rule
+        afresh)."""
         ...
 
 
@@ -89,7 +92,7 @@ class WorldTorso:
     name: str = "world"
 
     def reference(self, rotation, angular_velocity, base_rotation, base_angular_velocity,
-                  waist_load=0.0, time_s=0.0):
+                  waist_load, time_s):
         return rotation, angular_velocity
 
 
@@ -111,7 +114,7 @@ class FollowPelvisTorso:
         _check_follow_options(self.deadzone_rad, self.fraction)
 
     def reference(self, rotation, angular_velocity, base_rotation, base_angular_velocity,
-                  waist_load=0.0, time_s=0.0):
+                  waist_load, time_s):
         axis, sin_tilt, tilt = _pelvis_tilt(base_rotation)
         excess = tilt - self.deadzone_rad
         if excess <= 0.0 or sin_tilt < 1e-9:
@@ -128,7 +131,7 @@ class WaistGatedTorso:
         deadzone_rad, fraction: as :class:`FollowPelvisTorso`'s.
         waist_load_fraction: the share of its torque limit some waist joint must reach to
             engage the rule (0-1].
-        hold_s: how long after the waist's last saturation the pelvis leaving the dead zone
+        hold_s: how long after the waist's last saturation the pelvis beyond the dead zone
             still engages the rule [s].
     """
 
@@ -139,6 +142,7 @@ class WaistGatedTorso:
     hold_s: float = 1.0
     engaged: bool = field(default=False, init=False, compare=False)
     last_saturation_s: float = field(default=-math.inf, init=False, compare=False)
+    _last_time_s: float = field(default=-math.inf, init=False, compare=False, repr=False)
 
     def __post_init__(self) -> None:
         _check_follow_options(self.deadzone_rad, self.fraction)
@@ -150,7 +154,10 @@ class WaistGatedTorso:
                               f"got {self.hold_s!r}")
 
     def reference(self, rotation, angular_velocity, base_rotation, base_angular_velocity,
-                  waist_load=0.0, time_s=0.0):
+                  waist_load, time_s):
+        if time_s < self._last_time_s:  # a new run: nothing of the last one's is held
+            self.engaged, self.last_saturation_s = False, -math.inf
+        self._last_time_s = time_s
         if waist_load >= self.waist_load_fraction:
             self.last_saturation_s = time_s
         axis, sin_tilt, tilt = _pelvis_tilt(base_rotation)
@@ -168,6 +175,11 @@ class WaistGatedTorso:
 _REGISTRY = StrategyRegistry("torso reference", {"world": WorldTorso,
                                                  "follow-pelvis": FollowPelvisTorso,
                                                  "waist-gated": WaistGatedTorso})
+
+
+def torso_reference_options(name: str) -> tuple[str, ...]:
+    """The options the torso reference rule of that name takes."""
+    return _REGISTRY.options(name)
 
 
 def make_torso_reference(name: str, **options) -> TorsoReference:

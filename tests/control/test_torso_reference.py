@@ -22,7 +22,7 @@ def _tilt_of(rotation: np.ndarray) -> float:
 def test_world_is_the_reference_as_given():
     rule = make_torso_reference("world")
     rotation, rate = rotation_rpy(0.0, 0.1, 0.0), np.array([0.0, 0.2, 0.0])
-    out = rule.reference(rotation, rate, rotation_rpy(0.5, 0.4, 0.3), np.ones(3))
+    out = rule.reference(rotation, rate, rotation_rpy(0.5, 0.4, 0.3), np.ones(3), 1.0, 0.0)
     assert out[0] is rotation and out[1] is rate
 
 
@@ -31,7 +31,7 @@ def test_within_the_dead_zone_the_reference_is_the_scenarios_own():
     rotation, rate = np.eye(3), np.zeros(3)
     for roll, pitch in ((0.1, 0.1), (0.0, -0.19), (0.14, 0.0)):  # tilts below 0.2 rad
         base = rotation_rpy(roll, pitch, 1.0)
-        out = rule.reference(rotation, rate, base, np.array([3.0, -2.0, 1.0]))
+        out = rule.reference(rotation, rate, base, np.array([3.0, -2.0, 1.0]), 1.0, 0.0)
         assert out[0] is rotation and out[1] is rate
 
 
@@ -44,7 +44,7 @@ def test_beyond_the_dead_zone_the_reference_tilts_with_the_pelvis(fraction):
         base = rotation_rpy(*rng.uniform(-0.7, 0.7, 2), rng.uniform(-3, 3))
         tilt = _tilt_of(base)
         omega = rng.normal(size=3)
-        rotation, rate = rule.reference(np.eye(3), np.zeros(3), base, omega)
+        rotation, rate = rule.reference(np.eye(3), np.zeros(3), base, omega, 0.0, 0.0)
         if tilt <= deadzone:
             continue
         # tilted by the fraction of the excess, about the axis the pelvis is tilted about,
@@ -58,8 +58,8 @@ def test_beyond_the_dead_zone_the_reference_tilts_with_the_pelvis(fraction):
     # with no dead zone and the whole tilt, the reference's z axis is the pelvis's
     full = make_torso_reference("follow-pelvis", deadzone_rad=0.0, fraction=1.0)
     base = rotation_rpy(0.3, -0.4, 0.8)
-    np.testing.assert_allclose(full.reference(np.eye(3), np.zeros(3), base, np.zeros(3))[0]
-                               [:, 2], base[:, 2], atol=1e-12)
+    rotation = full.reference(np.eye(3), np.zeros(3), base, np.zeros(3), 0.0, 0.0)[0]
+    np.testing.assert_allclose(rotation[:, 2], base[:, 2], atol=1e-12)
 
 
 def test_waist_gated_follows_only_after_a_waist_saturation_and_until_the_pelvis_is_back():
@@ -80,7 +80,7 @@ def test_waist_gated_follows_only_after_a_waist_saturation_and_until_the_pelvis_
     assert follows(0.001, tilted, 0.95) and gated.engaged
     np.testing.assert_array_equal(
         gated.reference(rotation, rate, tilted, np.zeros(3), 0.2, 0.002)[0],
-        follow.reference(rotation, rate, tilted, np.zeros(3))[0])
+        follow.reference(rotation, rate, tilted, np.zeros(3), 0.0, 0.0)[0])
     # held while the pelvis stays beyond the dead zone, long after the saturation
     assert follows(3.0, rotation_rpy(0.3, 0.0, 0.0), 0.0)
     # released once the pelvis is back within it
@@ -96,6 +96,9 @@ def test_waist_gated_follows_only_after_a_waist_saturation_and_until_the_pelvis_
     a, b = config.torso_rule(), config.torso_rule()
     a.reference(rotation, rate, tilted, np.zeros(3), 1.0, 0.0)
     assert a.engaged and not b.engaged
+    # a time earlier than the last call's (the controller run again) holds nothing over
+    assert follows(5.0, tilted, 1.0)
+    assert not follows(0.0, tilted, 0.0) and not gated.engaged
 
 
 def test_the_rules_are_chosen_by_name_with_typed_errors():
