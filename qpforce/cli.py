@@ -224,7 +224,9 @@ def _cmd_push_study(args: argparse.Namespace) -> int:
                       push_times_s=_float_list("--push-times", args.push_times), jobs=args.jobs,
                       conditions=args.conditions,
                       distributor_options=tuple(
-                          _parse_settings(args.distributor_option).items()))
+                          _parse_settings(args.distributor_option).items()),
+                      plant=tuple(_parse_settings(args.plant, "--plant", "slope_deg=5").items()),
+                      plant_mass_scale=args.plant_mass_scale)
     scenarios.make_scenario(study.scenario, **dict(study.settings))  # fail fast on a typo
     for name in study.distributors:
         solvers.make(name, **dict(study.distributor_options))
@@ -457,6 +459,11 @@ def build_parser() -> argparse.ArgumentParser:
     ps.add_argument("--gains", default="paper", choices=sorted(GAIN_PRESETS))
     ps.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="scenario setting, e.g. --set speed_mps=0.5 --set pushes=none")
+    ps.add_argument("--plant", action="append", default=[], metavar="KEY=VALUE",
+                    help="every run on a plant off the controller's model or flat ground, e.g. "
+                         "com_offset_m=[0.05,0,0] (qpforce.sim.variations.PlantVariation)")
+    ps.add_argument("--plant-mass-scale", type=float, default=1.0,
+                    help="scale every body mass of the simulated plant only")
     ps.add_argument("--forces", metavar="N,N,...",
                     help="survival grid instead of bisection: these magnitudes [N], each run at "
                          "every --push-times; the table gives the fraction survived")

@@ -319,3 +319,36 @@ def test_robustness_settings_reach_every_run_and_are_checked(tmp_path, capsys):
                  str(tmp_path / "squat" / "robustness.json"),
                  "--out", str(tmp_path / "merged")]) == 2
     assert "different scenario settings" in capsys.readouterr().err
+
+
+def test_push_study_runs_on_the_plant_given(tmp_path, monkeypatch, capsys):
+    """``--plant`` and ``--plant-mass-scale`` reach every run and the JSON: a squat that holds
+    a 50 N push on its own plant falls on one 2.5 times as heavy; the variation is handed to
+    the simulation as given; a bad plant setting is a clear error."""
+    from qpforce.comparisons import push_study
+    from qpforce.comparisons.push_study import PushStudy, survives
+
+    kwargs = {"n_directions": 1, "push_duration_s": 0.1, "settle_s": 1.0, "gains": "stiff",
+              "forces_N": (50.0,), "push_times_s": (1.0,)}
+    push = np.array([50.0, 0.0])
+    assert survives(PushStudy("squat", ("pinv",), **kwargs), "pinv", push, 1.0)
+    assert not survives(PushStudy("squat", ("pinv",), plant_mass_scale=2.5, **kwargs), "pinv",
+                        push, 1.0)
+    seen = []
+    real = push_study.simulate
+
+    def spy(*args, **kw):
+        seen.append((kw.get("variation"), kw.get("plant_mass_scale")))
+        return real(*args, **kw)
+
+    monkeypatch.setattr(push_study, "simulate", spy)
+    assert main(["push-study", "--scenario", "squat", "--directions", "1", "--forces", "50",
+                 "--push-times", "1.0", "--settle", "0.5", "--jobs", "1", "--plant",
+                 "slope_deg=5", "--plant-mass-scale", "1.1", "--out", str(tmp_path)]) == 0
+    assert seen and all((v.slope_deg, m) == (5, 1.1) for v, m in seen)
+    saved = json.loads((tmp_path / "push_study.json").read_text())
+    assert saved["study"]["plant"] == [["slope_deg", 5]]
+    assert saved["study"]["plant_mass_scale"] == 1.1
+    capsys.readouterr()
+    assert main(["push-study", "--plant", "slope_deg=45", "--out", str(tmp_path)]) == 2
+    assert "slope_deg must be within" in capsys.readouterr().err

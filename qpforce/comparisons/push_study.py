@@ -26,6 +26,7 @@ from ..scenarios import make_scenario
 from ..sim.loop import simulate
 from ..sim.plant import Push
 from ..sim.progress import progress_bar
+from ..sim.variations import PlantVariation
 from .parallel import map_in_processes
 
 
@@ -47,6 +48,8 @@ class PushStudy:
     jobs: int = 1
     conditions: str = "realistic"
     distributor_options: tuple[tuple[str, object], ...] = ()  # given to every distributor
+    plant: tuple[tuple[str, object], ...] = ()  # PlantVariation settings: a plant off the model
+    plant_mass_scale: float = 1.0  # every body mass of the simulated plant only
 
     def __post_init__(self) -> None:
         from ..sim.conditions import make_conditions
@@ -68,6 +71,13 @@ class PushStudy:
                               "(bisection uses push_time_s)")
         if self.jobs < 1:
             raise ConfigError(f"jobs must be >= 1, got {self.jobs}")
+        if not (np.isfinite(self.plant_mass_scale) and self.plant_mass_scale > 0):
+            raise ConfigError(f"plant_mass_scale must be > 0, got {self.plant_mass_scale}")
+        self.variation()  # a typed error for a bad plant setting, before the runs
+
+    def variation(self) -> PlantVariation | None:
+        """The plant's variation from the model and flat ground (None: none)."""
+        return PlantVariation.from_settings(dict(self.plant)) if self.plant else None
 
     def directions_rad(self) -> np.ndarray:
         return 2 * np.pi * np.arange(self.n_directions) / self.n_directions
@@ -85,7 +95,8 @@ def survives(study: PushStudy, distributor: str, force: np.ndarray,
                    start + study.settle_s,
                    base_config=ControllerConfig(gains=gains_for(robot, study.gains)),
                    pushes=[push],
-                   conditions=study.conditions)
+                   conditions=study.conditions, variation=study.variation(),
+                   plant_mass_scale=study.plant_mass_scale)
     return not log.fell
 
 
