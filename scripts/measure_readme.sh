@@ -108,6 +108,22 @@ for d in pinv qp-unilateral/daqp qp-pyramid/daqp; do
     run "latency_walk_${d//\//_}" speed-walk --set speed_mps=0.5 --set pushes=none \
         --fault latency_ticks=5 --distributor "$d" --duration 10
 done
+# the driven-walk grid on a plant that differs from the model (docs/results/walking.md)
+for rule in waist-gated follow-pelvis world; do
+    qpforce push-study --scenario driven-walk --set pushes=none --set swc.torso=$rule \
+        --plant "com_offset_m=[0.03,0.01,0]" --plant inertia_scale=1.2 --plant-mass-scale 1.05 \
+        --distributors pinv --forces 500,1000,1500 --push-times 5.0,5.1,5.2,5.3 --settle 3 \
+        --jobs 2 --out "$OUT/push_grid_plant_$rule" | tail -5
+done
+for plant in "--plant com_offset_m=[0.03,0.01,0]" "--plant inertia_scale=1.2" \
+        "--plant-mass-scale 1.05"; do
+    # shellcheck disable=SC2086
+    qpforce push-study --scenario driven-walk --set pushes=none $plant --distributors pinv \
+        --forces 500,1000,1500 --push-times 5.0,5.1,5.2,5.3 --settle 3 --jobs 2 \
+        --out "$OUT/push_grid_plant_one" | tail -5
+done
+run driven_walk_com_offset driven-walk --set pushes=none --plant "com_offset_m=[0.03,0.01,0]" \
+    --duration 12
 run walk_speed_nopush speed-walk --duration 9 --set pushes=none
 run walk_speed_nopush_unilateral speed-walk --duration 9 --set pushes=none \
     --distributor qp-unilateral/daqp
