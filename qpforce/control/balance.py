@@ -300,6 +300,7 @@ class BalanceController:
         self._com_stiffness.flags.writeable = False  # handed out as is, every tick
         self._torso_v_indices = np.asarray(self.robot.torso_v_indices)
         self._torso_joint_indices = self._torso_v_indices - 6
+        self._torso_torque_limits = self._torque_limits[self._torso_joint_indices]
 
     # -- the controller interface the simulation loop reads ------------------------------
     def torso_joint_load(self) -> float:
@@ -308,7 +309,7 @@ class BalanceController:
         idx = self._torso_joint_indices
         if self.output is None or idx.size == 0:
             return 0.0
-        return float(np.max(np.abs(self.output.torques_Nm[idx]) / self._torque_limits[idx]))
+        return float(np.max(np.abs(self.output.torques_Nm[idx]) / self._torso_torque_limits))
 
     @property
     def name(self) -> str:

@@ -28,6 +28,7 @@ from .gains import PDGains
 from .placement import make_placement
 from .state import RobotState
 from .torso_reference import TorsoReference, make_torso_reference, torso_reference_options
+from .torso_reference import available as torso_rules
 
 EXCHANGE_RULES = ("away-from-stance", "toward-swing")
 """The exchange's direction tests (:attr:`SWCConfig.exchange`)."""
@@ -162,8 +163,7 @@ class SWCConfig:
             if option in taken:
                 options[option] = value
             elif value != defaults[setting]:
-                users = [n for n in ("follow-pelvis", "waist-gated")
-                         if option in torso_reference_options(n)]
+                users = [n for n in torso_rules() if option in torso_reference_options(n)]
                 raise ConfigError(f"swc.{setting} is an option of the torso rule(s) "
                                   f"{', '.join(users)}, not of {self.torso!r}")
         return make_torso_reference(self.torso, **options)

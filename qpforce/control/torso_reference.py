@@ -177,6 +177,11 @@ _REGISTRY = StrategyRegistry("torso reference", {"world": WorldTorso,
                                                  "waist-gated": WaistGatedTorso})
 
 
+def available() -> list[str]:
+    """The torso reference rules' names."""
+    return _REGISTRY.available()
+
+
 def torso_reference_options(name: str) -> tuple[str, ...]:
     """The options the torso reference rule of that name takes."""
     return _REGISTRY.options(name)
