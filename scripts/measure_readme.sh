@@ -124,6 +124,9 @@ for plant in "--plant com_offset_m=[0.03,0.01,0]" "--plant inertia_scale=1.2" \
 done
 run driven_walk_com_offset driven-walk --set pushes=none --plant "com_offset_m=[0.03,0.01,0]" \
     --duration 12
+qpforce push-study --scenario speed-walk --set pushes=none --plant "com_offset_m=[0.03,0.01,0]" \
+    --plant inertia_scale=1.2 --plant-mass-scale 1.05 --distributors pinv --forces 500,1000,1500 \
+    --push-times 4.0,4.1,4.2,4.3 --settle 3 --jobs 2 --out "$OUT/push_grid_plant_speed" | tail -5
 run walk_speed_nopush speed-walk --duration 9 --set pushes=none
 run walk_speed_nopush_unilateral speed-walk --duration 9 --set pushes=none \
     --distributor qp-unilateral/daqp
