@@ -32,7 +32,12 @@ from .control.kinematics import Kinematics
 from .control.placement import CapturePointPlacement, MirrorPlacement, make_placement
 from .control.state import RobotState, mujoco_to_pinocchio, pinocchio_to_mujoco
 from .control.torque import TorqueLayer
-from .control.torso_reference import FollowPelvisTorso, WorldTorso, make_torso_reference
+from .control.torso_reference import (
+    FollowPelvisTorso,
+    WaistGatedTorso,
+    WorldTorso,
+    make_torso_reference,
+)
 from .errors import (
     ConfigError,
     InvalidOptionError,
@@ -64,7 +69,7 @@ __all__ = [
     "MirrorPlacement", "ModelError", "MujocoPlant", "PDGains", "PlantConditions",
     "PlantVariation", "Push", "QPForceError", "RobotState",
     "SimulationLog", "SolverError", "SupportPolygon", "TorqueLayer", "UnknownNameError",
-    "WorldTorso",
+    "WaistGatedTorso", "WorldTorso",
     "ZMPOutsideSupportError", "convex_hull_indices", "mujoco_to_pinocchio",
     "analysis", "comparisons", "compute_metrics", "conditions", "control", "energy",
     "make_conditions", "make_placement", "make_torso_reference", "metrics",

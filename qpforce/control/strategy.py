@@ -33,8 +33,8 @@ class StrategyRegistry:
 
     def make(self, name: str, **options: Any):
         """The strategy of that name (options: its dataclass fields)."""
-        self._class(name)
+        cls = self._class(name)
         try:
-            return self._classes[name](**options)
+            return cls(**options)
         except TypeError as exc:
             raise ConfigError(f"{self.kind} {name!r}: {exc}") from None
