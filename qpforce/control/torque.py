@@ -14,17 +14,43 @@ from numba import njit
 
 
 @njit(cache=True)
-def clip_in_place(tau: np.ndarray, limits: np.ndarray) -> bool:
-    """tau clipped to [-limits, limits] in place (as ``np.clip``; NaN left as it is);
-    returns whether any entry was beyond its limit."""
+def torques_into(site_jacobians: np.ndarray, com_jacobian: np.ndarray,
+                 forces_in_world: np.ndarray, joint_velocities: np.ndarray,
+                 damping_Nms: np.ndarray, tau_a: np.ndarray, limits_Nm: np.ndarray,
+                 clip: bool, generalized: np.ndarray, tau: np.ndarray) -> bool:
+    """Eq. 12 into ``tau`` (n_joints,): tau = (J_C^T sum_j f_j - sum_j J_pj^T f_j)[6:]
+    - D q' + tau_a, clipped to +-``limits_Nm`` if ``clip``; returns whether a torque was
+    clipped. C-contiguous arrays; ``generalized`` (nv,) is scratch.
+
+    The same floating-point operations in the same order as the numpy expression of
+    :meth:`TorqueLayer.contact_torques` (the sum over the points row by row, the two
+    Jacobian-transpose products through BLAS, as numpy's ``dot``), so the same bits."""
+    alpha = forces_in_world.shape[0]
+    if alpha:
+        fsum = forces_in_world[0].copy()
+        for j in range(1, alpha):
+            for i in range(3):
+                fsum[i] = fsum[i] + forces_in_world[j, i]
+        generalized[:] = np.dot(com_jacobian.T, fsum)
+        stacked = site_jacobians.reshape(3 * alpha, com_jacobian.shape[1])
+        generalized -= np.dot(stacked.T, forces_in_world.reshape(3 * alpha))
+    else:
+        generalized[:] = 0.0
     saturated = False
+    offset = generalized.shape[0] - tau.shape[0]
     for i in range(tau.shape[0]):
-        if tau[i] > limits[i]:
-            tau[i] = limits[i]
-            saturated = True
-        elif tau[i] < -limits[i]:
-            tau[i] = -limits[i]
-            saturated = True
+        x = generalized[offset + i]
+        x -= damping_Nms[i] * joint_velocities[i]
+        if tau_a.shape[0]:
+            x += tau_a[i]
+        if clip:
+            if x > limits_Nm[i]:
+                x = limits_Nm[i]
+                saturated = True
+            elif x < -limits_Nm[i]:
+                x = -limits_Nm[i]
+                saturated = True
+        tau[i] = x
     return saturated
 
 
@@ -36,7 +62,9 @@ class TorqueLayer:
         self.torque_limits_Nm = np.asarray(torque_limits_Nm, dtype=float)
         self._generalized = np.zeros(nv)
         self.saturated = 0
-        clip_in_place(np.zeros(1), np.ones(1))  # compiled (or loaded) before the first tick
+        one = np.zeros(1)  # compiled (or loaded) before the first tick
+        torques_into(np.zeros((1, 3, nv)), np.zeros((3, nv)), np.zeros((1, 3)), one, one, one,
+                     one, True, np.zeros(nv), one)
 
     def contact_torques(self, site_jacobians: np.ndarray, com_jacobian: np.ndarray,
                         forces_in_world: np.ndarray) -> np.ndarray:
@@ -44,22 +72,30 @@ class TorqueLayer:
 
         ``site_jacobians``: (alpha, 3, nv) of the active points; ``forces_in_world``: (alpha, 3).
         """
-        alpha = forces_in_world.shape[0]
-        stacked = site_jacobians.reshape(3 * alpha, -1)
-        g = self._generalized
-        np.dot(com_jacobian.T, np.add.reduce(forces_in_world, axis=0), out=g)  # = .sum(axis=0)
-        g -= stacked.T @ forces_in_world.reshape(-1)
-        return g[6:].copy()
+        tau = np.empty_like(self.damping_Nms)
+        torques_into(*_contiguous(site_jacobians, com_jacobian, forces_in_world),
+                     np.zeros_like(tau), np.zeros_like(tau), _NONE, self.torque_limits_Nm,
+                     False, self._generalized, tau)
+        return tau
 
     def torques(self, site_jacobians: np.ndarray, com_jacobian: np.ndarray,
                 forces_in_world: np.ndarray, joint_velocities: np.ndarray,
                 tau_a: np.ndarray | None = None, clip: bool = True) -> np.ndarray:
-        """Eq. 12: contact torques - D q' + tau_a, clipped to the actuator limits."""
-        tau = self.contact_torques(site_jacobians, com_jacobian, forces_in_world) \
-            if forces_in_world.shape[0] else np.zeros_like(self.damping_Nms)
-        tau -= self.damping_Nms * joint_velocities
-        if tau_a is not None:
-            tau += tau_a
-        if clip and clip_in_place(tau, self.torque_limits_Nm):
+        """Eq. 12: contact torques - D q' + tau_a, clipped to the actuator limits (one
+        compiled call, :func:`torques_into`)."""
+        tau = np.empty_like(self.damping_Nms)
+        if torques_into(*_contiguous(site_jacobians, com_jacobian, forces_in_world),
+                        joint_velocities, self.damping_Nms, _NONE if tau_a is None else tau_a,
+                        self.torque_limits_Nm, clip, self._generalized, tau):
             self.saturated += 1
         return tau
+
+
+_NONE = np.zeros(0)
+_NONE.flags.writeable = False
+
+
+def _contiguous(*arrays: np.ndarray) -> tuple[np.ndarray, ...]:
+    """The arrays as C-contiguous float64 (no copy when they are already)."""
+    return tuple(a if a.flags.c_contiguous and a.dtype == np.float64
+                 else np.ascontiguousarray(a, dtype=float) for a in arrays)

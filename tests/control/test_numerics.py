@@ -16,7 +16,7 @@ import pinocchio as pin
 import pytest
 
 from qpforce.control.state import mujoco_to_pinocchio, quat_wxyz_to_rotation
-from qpforce.control.torque import clip_in_place
+from qpforce.control.torque import TorqueLayer
 from qpforce.solvers.kernels import all_finite
 from qpforce.solvers.problem import mean_height_m, numpy_sum
 from qpforce.solvers.support import SupportPolygon
@@ -56,16 +56,46 @@ def test_base_velocity_conversion_is_numpys_product():
         assert np.array_equal(q2, q) and np.array_equal(v2, v)
 
 
-def test_clip_in_place_is_np_clip():
-    for _ in range(3000):
-        tau = RNG.normal(size=12) * 300.0
-        tau[RNG.integers(12)] = RNG.choice([np.nan, np.inf, -np.inf, 0.0, -0.0, 1e308])
-        limits = np.abs(RNG.normal(size=12)) * 200.0
-        limits[RNG.integers(12)] = np.inf
-        clipped = tau.copy()
-        saturated = clip_in_place(clipped, limits)
-        assert np.array_equal(clipped, np.clip(tau, -limits, limits), equal_nan=True)
-        assert saturated == bool((np.abs(tau) > limits).any())
+def _numpy_torques(site_jacobians, com_jacobian, forces, qd, damping, tau_a, limits):
+    """Eq. 12 as numpy expressions: the torque layer's definition."""
+    g = com_jacobian.T @ np.add.reduce(forces, axis=0)
+    g -= site_jacobians.reshape(3 * len(forces), com_jacobian.shape[1]).T @ forces.reshape(-1)
+    tau = g[6:] - damping * qd
+    if tau_a is not None:
+        tau += tau_a
+    return np.clip(tau, -limits, limits), bool((np.abs(tau) > limits).any())
+
+
+@pytest.mark.parametrize("alpha", [0, 1, 4, 8, 12])
+def test_torque_kernel_is_the_numpy_expression(alpha):
+    """The compiled torque layer against numpy's expressions: its BLAS products to a few
+    ulp (the last bit is the BLAS kernel's), the clip exactly, NaN and inf passed on."""
+    nv = 18
+    for trial in range(300):
+        jac = RNG.normal(size=(alpha, 3, nv))
+        com_jac = RNG.normal(size=(3, nv))
+        forces = RNG.normal(size=(alpha, 3)) * 300.0
+        qd = RNG.normal(size=nv - 6) * 3.0
+        damping = np.abs(RNG.normal(size=nv - 6))
+        tau_a = None if trial % 3 == 0 else RNG.normal(size=nv - 6) * 50.0
+        limits = np.abs(RNG.normal(size=nv - 6)) * 200.0
+        limits[RNG.integers(nv - 6)] = np.inf
+        if trial % 5 == 1:
+            qd[RNG.integers(nv - 6)] = RNG.choice([np.nan, np.inf, -np.inf])
+        layer = TorqueLayer(damping, limits, nv)
+        tau = layer.torques(jac, com_jac, forces, qd, tau_a)
+        expected, saturated = _numpy_torques(jac, com_jac, forces, qd, damping, tau_a, limits)
+        scale = np.abs(com_jac[:, 6:]).T @ np.abs(forces).sum(axis=0) + np.abs(
+            jac.reshape(3 * alpha, nv)[:, 6:]).T @ np.abs(forces.reshape(-1)) \
+            + damping * np.abs(qd) + (0 if tau_a is None else np.abs(tau_a))
+        finite = np.isfinite(expected) & np.isfinite(scale)  # else clipped to a limit, or NaN
+        assert np.array_equal(tau[~finite], expected[~finite], equal_nan=True)
+        assert np.all(np.abs(tau[finite] - expected[finite]) <= 8 * np.spacing(scale[finite]))
+        assert layer.saturated == int(saturated)
+        unclipped = layer.torques(jac, com_jac, forces, qd, tau_a, clip=False)
+        assert layer.saturated == int(saturated)
+        assert np.all(np.abs(np.clip(unclipped, -limits, limits)[finite] - tau[finite])
+                      <= 8 * np.spacing(scale[finite]))
 
 
 def test_all_finite_is_isfinite_all():
