@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 import pinocchio as pin
+from numba import njit
 
 
 def orientation_error(rotation: np.ndarray, rotation_ref: np.ndarray) -> np.ndarray:
@@ -61,6 +62,7 @@ def attitude_pd_moment(rotation: np.ndarray, angular_velocity: np.ndarray,
                      angular_velocity - angular_velocity_ref)
 
 
+@njit(cache=True)
 def pd_moment(neg_kp: np.ndarray, error: np.ndarray, kd: np.ndarray,
               rate: np.ndarray) -> np.ndarray:
     """(-K_P) e - K_D rate [N m]: :func:`attitude_pd_moment`'s law with -K_P given negated

@@ -29,10 +29,18 @@ from ..solvers.kernels import all_finite
 from ..solvers.kernels import warm_up as warm_up_kernels
 from ..solvers.problem import ContactProblem, Distribution, DistributionStatus, contact_plane
 from ..solvers.support import SupportPolygon, SupportPolygonCache
-from .attitude import IDENTITY, orientation_error, pd_moment
+from .attitude import IDENTITY, orientation_error
 from .fallback import FailureFallback
 from .floating import FloatingPointTarget, FloatingTerms, floating_terms
-from .gaf import GRAVITY_MPS2, com_pd_force, desired_contact_force
+from .gaf import (
+    GRAVITY_MPS2,
+    WRENCH_BASE,
+    WRENCH_COM_PD,
+    WRENCH_FEEDFORWARD,
+    WRENCH_FLOATING,
+    WRENCH_TORSO,
+    desired_wrench_into,
+)
 from .gains import PAPER_GAINS, BalanceGains
 from .kinematics import Kinematics
 from .state import RobotState
@@ -184,6 +192,8 @@ below this (the phase the delay costs at crossover) [rad]."""
 _ZERO3 = np.zeros(3)
 _ZERO3.flags.writeable = False
 _EYE3 = IDENTITY  # read-only as well
+_NONE = np.zeros(0)
+_NONE.flags.writeable = False
 
 
 @dataclass(slots=True)
@@ -223,6 +233,26 @@ class ControlOutput:
     tick_time_s: float
     kinematics_time_s: float = float("nan")
     """The tick's pinocchio kinematics update (part of ``tick_time_s``) [s]."""
+
+
+_FLOATING_NONE = FloatingTerms(_NONE, _NONE, _NONE, {}, {})
+
+
+def _float_vectors(vectors: tuple) -> tuple[np.ndarray, ...]:
+    """A reference's vectors (CoM position, velocity, acceleration, torso rate) as float
+    arrays of 3 (a user's lists or integers); a typed error for anything else."""
+    names = ("com_position", "com_velocity", "com_acceleration", "torso_angular_velocity")
+    out = []
+    for name, value in zip(names, vectors, strict=True):
+        try:
+            array = np.asarray(value, dtype=float)
+        except (TypeError, ValueError):
+            array = None
+        if array is None or array.shape != (3,):
+            raise ConfigError(f"BalanceReference.{name} must be 3 numbers (world frame), got "
+                              f"{value!r}")
+        out.append(array)
+    return tuple(out)
 
 
 def _block(indices: np.ndarray) -> slice | None:
@@ -298,9 +328,16 @@ class BalanceController:
         self._neg_base_kp, self._neg_torso_kp = -self._base_kp, -self._torso_kp
         self._com_stiffness = self._com_kp.copy() if c.com_pd else np.zeros(3)
         self._com_stiffness.flags.writeable = False  # handed out as is, every tick
-        self._torso_v_indices = np.asarray(self.robot.torso_v_indices)
+        self._torso_v_indices = np.asarray(self.robot.torso_v_indices, dtype=np.int64)
         self._torso_joint_indices = self._torso_v_indices - 6
         self._torso_torque_limits = self._torque_limits[self._torso_joint_indices]
+        self._wrench_gains = np.ascontiguousarray(np.stack(
+            [self._neg_base_kp, self._base_kd, self._com_kp, self._com_kd,
+             self._neg_torso_kp, self._torso_kd]), dtype=float)
+        self._wrench_terms = (
+            (WRENCH_BASE if c.base_attitude or c.heading else 0)
+            | (WRENCH_COM_PD if c.com_pd else 0) | (WRENCH_TORSO if c.torso_attitude else 0)
+            | (WRENCH_FEEDFORWARD if c.com_feedforward else 0))
 
     # -- the controller interface the simulation loop reads ------------------------------
     def torso_joint_load(self) -> float:
@@ -386,15 +423,6 @@ class BalanceController:
         per contact set and refreshed every ``POLYGON_REFRESH_TICKS``."""
         return self._polygons.get(groups, points)
 
-    def base_moment(self, reference: BalanceReference) -> np.ndarray:
-        """Desired moment about the CoM [N m]: base roll/pitch PD (extension) + heading (eq. 19)."""
-        if not (self.config.base_attitude or self.config.heading):
-            return np.zeros(3)
-        # omega_ref = 0: the rate error is omega itself (omega - 0 is omega exactly)
-        return pd_moment(self._neg_base_kp,
-                         orientation_error(self.kin.base_rotation, reference.base_rotation),
-                         self._base_kd, self.kin.base_angular_velocity)
-
     def com_integral_force(self, state: RobotState, reference: BalanceReference) -> np.ndarray:
         """f_I = K_I integral(c_ref - c) dt [N] (``ControllerConfig.com_integral_gain_N_per_ms``),
         per axis within +-``COM_INTEGRAL_LIMIT_G`` m g; call once per tick."""
@@ -406,19 +434,6 @@ class BalanceController:
         bound = np.divide(limit, ki, out=np.full(3, np.inf), where=ki > 0)
         np.clip(self._com_error_integral, -bound, bound, out=self._com_error_integral)
         return ki * self._com_error_integral
-
-    def torso_torques(self, reference: BalanceReference) -> np.ndarray:
-        """tau_a of eq. 24: torso attitude PD mapped through the torso joints' angular Jacobian."""
-        tau_a = np.zeros(self.robot.n_joints)
-        if not self.config.torso_attitude:
-            return tau_a
-        moment = pd_moment(
-            self._neg_torso_kp,
-            orientation_error(self.kin.torso_rotation, reference.torso_rotation),
-            self._torso_kd, self.kin.torso_angular_velocity - reference.torso_angular_velocity)
-        tau_a[self._torso_joint_indices] = moment @ self.kin.torso_angular_jacobian[
-            :, self._torso_v_indices]
-        return tau_a
 
     # -- the tick ------------------------------------------------------------------------
     def compute(self, state: RobotState, reference: BalanceReference,
@@ -451,28 +466,39 @@ class BalanceController:
     def _desired_wrench(self, state: RobotState, reference: BalanceReference
                         ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(F (eqs. 13, 15, 23) [N], the moment about the CoM (eqs. 19-20 and the base
-        attitude) [N m], tau_a (eq. 24 and the floating points' torques) [N m])."""
+        attitude) [N m], tau_a (eq. 24 and the floating points' torques) [N m]): the
+        attitude errors (pinocchio's log3) and the floating points here, the rest in one
+        compiled call (:func:`~qpforce.control.gaf.desired_wrench_into`)."""
         kin = self.kin
-        moment = self.base_moment(reference)
-        if self.config.com_pd:
-            f_u = com_pd_force(kin.com, kin.com_velocity, reference.com_position,
-                               reference.com_velocity, self._com_kp, self._com_kd)
-        else:
-            f_u = np.zeros(3)
-        if self._com_ki is not None:
-            f_u = f_u + self.com_integral_force(state, reference)
-        tau_a = self.torso_torques(reference)
-        floating_sum = None
+        terms = self._wrench_terms
+        base_error = orientation_error(kin.base_rotation, reference.base_rotation) \
+            if terms & WRENCH_BASE else _ZERO3
+        torso_error = orientation_error(kin.torso_rotation, reference.torso_rotation) \
+            if terms & WRENCH_TORSO else _ZERO3
+        f_integral = self.com_integral_force(state, reference) if self._com_ki is not None \
+            else _NONE
+        floating = _FLOATING_NONE
         if reference.floating_points:
-            terms = floating_terms(kin, self.robot, reference.floating_points, state.v)
-            floating_sum = terms.force_sum
-            moment = moment + terms.moment_about_com
-            tau_a += terms.torques
-            self.floating = terms
-        force = desired_contact_force(
-            self.robot.mass_kg, f_u,
-            reference.com_acceleration if self.config.com_feedforward else None,
-            floating_sum, self._min_fz)
+            self.floating = floating = floating_terms(kin, self.robot, reference.floating_points,
+                                                      state.v)
+            terms |= WRENCH_FLOATING
+        force, moment, tau_a = np.empty(3), np.empty(3), np.empty(self.robot.n_joints)
+        references = (reference.com_position, reference.com_velocity,
+                      reference.com_acceleration, reference.torso_angular_velocity)
+        for attempt in (0, 1):
+            try:
+                desired_wrench_into(
+                    terms, self._wrench_gains, kin.com, kin.com_velocity,
+                    kin.base_angular_velocity, kin.torso_angular_velocity, *references,
+                    base_error, torso_error, kin.torso_angular_jacobian, self._torso_v_indices,
+                    f_integral, floating.force_sum, floating.moment_about_com,
+                    floating.torques, self.robot.mass_kg, self._min_fz, force, moment, tau_a)
+                break
+            except (TypeError, ValueError):
+                if attempt:
+                    raise
+                # a reference of lists or integers (a user's scenario): as float vectors
+                references = _float_vectors(references)
         return force, moment, tau_a
 
     def _contact_forces(self, schedule: SupportSchedule, force: np.ndarray,

@@ -180,3 +180,59 @@ def test_compiled_hull_and_planes_are_the_python_ones():
             assert polygon._edges.tolist() == [list(e) for e in edges]
             assert np.array_equal(np.array(polygon._halfplanes), np.array(planes),
                                   equal_nan=True)
+
+
+@pytest.mark.parametrize("terms", range(32))
+def test_desired_wrench_kernel_is_the_numpy_expression(terms):
+    """The compiled desired wrench (GAF, attitude PDs, torso torques, floating terms) against
+    numpy's expressions of eqs. 13, 15, 19, 23, 24: elementwise exactly, the torso's
+    Jacobian product to a few ulp (BLAS)."""
+    from qpforce.control.gaf import (
+        WRENCH_BASE,
+        WRENCH_COM_PD,
+        WRENCH_FEEDFORWARD,
+        WRENCH_FLOATING,
+        WRENCH_TORSO,
+        desired_wrench_into,
+    )
+
+    nv, n = 18, 12
+    idx = np.array([6, 7, 8], dtype=np.int64)
+    for trial in range(100):
+        gains = np.abs(RNG.normal(size=(6, 3))) * 300.0
+        gains[[0, 4]] *= -1.0
+        vec = [RNG.normal(size=3) * 10.0 ** RNG.uniform(-18, 1) for _ in range(10)]
+        com, vcom, w_base, w_torso, c_ref, v_ref, a_ref, w_ref, e_base, e_torso = vec
+        jac = RNG.normal(size=(3, nv))
+        f_int = RNG.normal(size=3) * 20.0 if trial % 2 else np.zeros(0)
+        f_float, m_float = RNG.normal(size=3) * 50.0, RNG.normal(size=3) * 5.0
+        t_float = RNG.normal(size=n) * 10.0
+        mass, fmin = 60.0, 117.0 if trial % 3 else 1e4
+        force, moment, tau_a = np.empty(3), np.empty(3), np.empty(n)
+        desired_wrench_into(terms, gains, com, vcom, w_base, w_torso, c_ref, v_ref, a_ref, w_ref,
+                            e_base, e_torso, jac, idx, f_int, f_float, m_float, t_float, mass,
+                            fmin, force, moment, tau_a)
+        m_ref = gains[0] * e_base - gains[1] * w_base if terms & WRENCH_BASE else np.zeros(3)
+        f_u = -gains[2] * (com - c_ref) - gains[3] * (vcom - v_ref) if terms & WRENCH_COM_PD \
+            else np.zeros(3)
+        if len(f_int):
+            f_u = f_u + f_int
+        ta = np.zeros(n)
+        if terms & WRENCH_TORSO:
+            m_t = gains[4] * e_torso - gains[5] * (w_torso - w_ref)
+            ta[idx - 6] = m_t @ jac[:, idx]
+        f_ref = f_u.copy()
+        f_ref[2] += mass * 9.81
+        if terms & WRENCH_FLOATING:
+            m_ref = m_ref + m_float
+            ta += t_float
+        if terms & WRENCH_FEEDFORWARD:
+            f_ref += mass * a_ref
+        if terms & WRENCH_FLOATING:
+            f_ref += f_float
+        f_ref[2] = max(f_ref[2], fmin)
+        assert np.array_equal(moment, m_ref)
+        assert np.array_equal(force, f_ref)
+        scale = np.abs(t_float) + (np.abs(gains[4] * e_torso) + np.abs(gains[5] * (
+            w_torso - w_ref))) @ np.abs(jac)[:, 6:]
+        assert np.all(np.abs(tau_a - ta) <= 8 * np.spacing(scale))
