@@ -512,7 +512,7 @@ class BalanceController:
             distribution = Distribution(np.zeros((0, 3)))
             return active, distribution.forces_in_world, distribution, np.full(2, np.nan), False
         kin = self.kin
-        points = kin.site_positions[active]
+        points = self._rows(kin.site_positions, active)  # a view for consecutive sites
         # while blending, keep the ZMP in the support both sets share
         shared = groups if previous is None else tuple(g for g in groups if g in previous)
         shared = shared or groups

@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 from typing import ClassVar
 
 import numpy as np
+from numba import njit
 
 from ..errors import InvalidProblemError
 from .support import SupportPolygon
@@ -33,21 +34,28 @@ def _floats(vector) -> list[float]:
     return vector.tolist() if isinstance(vector, np.ndarray) else [float(x) for x in vector]
 
 
-def numpy_sum(values: list[float]) -> float:
-    """sum(values) in Python floats with numpy's order of additions (``np.add.reduce`` of a
-    1-D float64 array: pairwise over blocks of 128, eight running sums within a block), so
+COPLANAR_TOLERANCE_M = 0.02
+"""Largest height difference between contact points still treated as one horizontal plane
+(a sole tilting on an edge lifts its far corners by a few mm)."""
+
+
+@njit(cache=True)
+def numpy_sum(values: np.ndarray) -> float:
+    """sum of a 1-D float array (any stride) with numpy's order of additions
+    (``np.add.reduce``: pairwise over blocks of 128, eight running sums within a block), so
     that the result is numpy's to the last bit without its per-call cost."""
-    n = len(values)
+    n = values.shape[0]
     if n > 128:
         half = n // 2
         half -= half % 8
         return numpy_sum(values[:half]) + numpy_sum(values[half:])
     if n < 8:
         total = values[0] if n else 0.0
-        for x in values[1:]:
-            total += x
+        for i in range(1, n):
+            total += values[i]
         return total
-    r0, r1, r2, r3, r4, r5, r6, r7 = values[:8]
+    r0, r1, r2, r3 = values[0], values[1], values[2], values[3]
+    r4, r5, r6, r7 = values[4], values[5], values[6], values[7]
     i = 8
     while i + 8 <= n:
         r0 += values[i]
@@ -60,31 +68,33 @@ def numpy_sum(values: list[float]) -> float:
         r7 += values[i + 7]
         i += 8
     total = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
-    for x in values[i:]:
-        total += x
+    while i < n:
+        total += values[i]
+        i += 1
     return total
 
 
 def mean_height_m(points_in_world: np.ndarray) -> float:
     """Mean z of points (alpha, 3) [m] (numpy's ``points[:, 2].sum() / alpha``)."""
-    return _mean(points_in_world[:, 2].tolist())
+    return contact_plane(points_in_world)[0]
 
 
-def _mean(values: list[float]) -> float:
-    return numpy_sum(values) / len(values)
-
-
+@njit(cache=True)
 def contact_plane(points_in_world: np.ndarray) -> tuple[float, bool]:
     """(:func:`mean_height_m`, whether the heights differ by at most
     ``COPLANAR_TOLERANCE_M``) of points (alpha, 3): the ground height and flatness test of
-    :class:`ContactProblem` from one read of the heights."""
-    z = points_in_world[:, 2].tolist()
-    return _mean(z), max(z) - min(z) <= COPLANAR_TOLERANCE_M
-
-
-COPLANAR_TOLERANCE_M = 0.02
-"""Largest height difference between contact points still treated as one horizontal plane
-(a sole tilting on an edge lifts its far corners by a few mm)."""
+    :class:`ContactProblem` from one read of the heights (the spread as Python's
+    ``max(z) - min(z)`` of the list: a NaN first stays, a later one is skipped)."""
+    z = points_in_world[:, 2]
+    if z.shape[0] == 0:
+        raise ValueError("contact_plane: no points")
+    high = low = z[0]
+    for i in range(1, z.shape[0]):
+        if z[i] > high:
+            high = z[i]
+        if z[i] < low:
+            low = z[i]
+    return numpy_sum(z) / z.shape[0], high - low <= COPLANAR_TOLERANCE_M
 
 
 def contact_frames(normals_in_world: np.ndarray) -> np.ndarray:

@@ -18,7 +18,12 @@ import pytest
 from qpforce.control.state import mujoco_to_pinocchio, quat_wxyz_to_rotation
 from qpforce.control.torque import TorqueLayer
 from qpforce.solvers.kernels import all_finite
-from qpforce.solvers.problem import mean_height_m, numpy_sum
+from qpforce.solvers.problem import (
+    COPLANAR_TOLERANCE_M,
+    contact_plane,
+    mean_height_m,
+    numpy_sum,
+)
 from qpforce.solvers.support import SupportPolygon
 
 RNG = np.random.default_rng(2026)
@@ -28,10 +33,18 @@ RNG = np.random.default_rng(2026)
 def test_numpy_sum_is_numpys_pairwise_sum(n):
     for _ in range(200):
         values = RNG.normal(size=n) * 10.0 ** RNG.uniform(-6, 6, size=n)
-        assert numpy_sum(values.tolist()) == float(np.add.reduce(values))
+        assert numpy_sum(values) == float(np.add.reduce(values))
+        assert numpy_sum(values[::3]) == float(np.add.reduce(values[::3]))
         points = RNG.normal(size=(n, 3))
         assert mean_height_m(points) == float(points[:, 2].sum()) / n
-    assert numpy_sum([]) == 0.0
+        z = points[:, 2].tolist()
+        assert contact_plane(points) == (float(points[:, 2].sum()) / n,
+                                         max(z) - min(z) <= COPLANAR_TOLERANCE_M)
+    assert numpy_sum(np.zeros(0)) == 0.0
+    for z in ([np.nan, 0.0, 0.01], [0.0, np.nan, 0.05], [0.0, 0.05, np.nan]):
+        points = np.zeros((3, 3))
+        points[:, 2] = z
+        assert contact_plane(points)[1] == (max(z) - min(z) <= COPLANAR_TOLERANCE_M)
 
 
 def test_base_velocity_conversion_is_numpys_product():
