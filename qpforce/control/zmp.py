@@ -15,8 +15,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import njit
 
-from ..solvers.problem import zmp_of_wrench
+from ..solvers.problem import zmp_into, zmp_of_wrench
 from ..solvers.support import SupportPolygon
 
 __all__ = ["bound_yaw_moment", "horizontal_force_through", "torsional_friction_limit",
@@ -31,12 +32,33 @@ def horizontal_force_through(com: np.ndarray, force_z: float, moment: np.ndarray
                      ((com[1] - zmp_xy[1]) * force_z + moment[0]) / h])
 
 
+@njit(cache=True)
+def zmp_inside_into(com: np.ndarray, force: np.ndarray, moment: np.ndarray,
+                    ground_height_m: float, normals: np.ndarray, offsets: np.ndarray,
+                    zmp_out: np.ndarray) -> bool:
+    """The ZMP of (F, M about the CoM) into ``zmp_out`` (:func:`zmp_of_wrench`) and whether
+    it is in every half-plane n . p - offset >= 0 of a polygon (``SupportPolygon.
+    halfplanes``), with the operations of :meth:`SupportPolygon.contains`."""
+    zmp_into(com, force, moment, ground_height_m, zmp_out)
+    px, py = zmp_out[0], zmp_out[1]
+    for i in range(offsets.shape[0]):
+        if not normals[i, 0] * px + normals[i, 1] * py - offsets[i] >= 0.0:  # or NaN
+            return False
+    return True
+
+
 def truncate_to_support(com: np.ndarray, force: np.ndarray, moment: np.ndarray,
                         polygon: SupportPolygon, ground_height_m: float
                         ) -> tuple[np.ndarray, np.ndarray, bool]:
     """(zmp_xy, force adjusted, truncated?) with the ZMP inside ``polygon``."""
-    zmp = zmp_of_wrench(com, force, moment, ground_height_m)
-    if polygon.contains(zmp, tol=0.0):
+    planes = polygon.halfplanes
+    if planes is not None:  # the ZMP and the inside test in one compiled call
+        zmp = np.empty(2)
+        if zmp_inside_into(com, force, moment, ground_height_m, planes[0], planes[1], zmp):
+            return zmp, force, False
+    else:
+        zmp = zmp_of_wrench(com, force, moment, ground_height_m)
+    if polygon.contains(zmp, tol=0.0):  # (again: on an edge, within rounding)
         return zmp, force, False
     zmp = polygon.project(zmp)
     out = force.copy()

@@ -23,9 +23,20 @@ def zmp_of_wrench(point: np.ndarray, force: np.ndarray, moment: np.ndarray,
     ``point``), world frame: from M = (p - c) x F + tau_z e_z with h = c_z - z_g,
     p_x = c_x - (h F_x + M_y) / F_z, p_y = c_y - (h F_y - M_x) / F_z. F_z must be > 0.
     The one place qpforce computes a ZMP (desired, requested or measured)."""
-    (cx, cy, cz), (fx, fy, fz), (mx, my, _) = _floats(point), _floats(force), _floats(moment)
-    h = cz - ground_height_m
-    return np.array([cx - (h * fx + my) / fz, cy - (h * fy - mx) / fz])
+    out = np.empty(2)
+    zmp_into(*(v if isinstance(v, np.ndarray) and v.dtype == np.float64
+               else np.asarray(v, dtype=float) for v in (point, force, moment)),
+             float(ground_height_m), out)
+    return out
+
+
+@njit(cache=True)
+def zmp_into(point: np.ndarray, force: np.ndarray, moment: np.ndarray, ground_height_m: float,
+             out: np.ndarray) -> None:
+    """:func:`zmp_of_wrench` into ``out`` (2,), compiled (F_z = 0: ZeroDivisionError)."""
+    h = point[2] - ground_height_m
+    out[0] = point[0] - (h * force[0] + moment[1]) / force[2]
+    out[1] = point[1] - (h * force[1] - moment[0]) / force[2]
 
 
 def _floats(vector) -> list[float]:

@@ -81,6 +81,12 @@ class SupportPolygon:
                  for i, (x, y) in enumerate(verts)]
         self._edges = np.array(edges).reshape(-1, 2)
 
+    @property
+    def halfplanes(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """(inward unit normals (k, 2), offsets (k,)): the polygon is {p : n_i . p >= offset_i};
+        None for a segment or a point."""
+        return (self._normals, self._offsets) if len(self.vertices) >= 3 else None
+
     @classmethod
     def from_points(cls, points: np.ndarray) -> SupportPolygon:
         """The convex hull of contact points (n, 2) or (n, 3) (z ignored)."""

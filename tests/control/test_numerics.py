@@ -249,3 +249,36 @@ def test_desired_wrench_kernel_is_the_numpy_expression(terms):
         scale = np.abs(t_float) + (np.abs(gains[4] * e_torso) + np.abs(gains[5] * (
             w_torso - w_ref))) @ np.abs(jac)[:, 6:]
         assert np.all(np.abs(tau_a - ta) <= 8 * np.spacing(scale))
+
+
+def test_zmp_kernel_is_the_python_float_formula():
+    """zmp_of_wrench (compiled) against its formula in Python floats, bit for bit, and the
+    compiled inside test against SupportPolygon.contains (points on and near edges too)."""
+    from qpforce.control.zmp import zmp_inside_into
+    from qpforce.solvers.problem import zmp_of_wrench
+
+    for _ in range(3000):
+        c, f, m = RNG.normal(size=3), RNG.normal(size=3) * 100.0, RNG.normal(size=3) * 10.0
+        f[2] = abs(f[2]) + 1e-3
+        ground = float(RNG.normal() * 0.1)
+        (cx, cy, cz), (fx, fy, fz), (mx, my, _) = c.tolist(), f.tolist(), m.tolist()
+        h = cz - ground
+        expected = [cx - (h * fx + my) / fz, cy - (h * fy - mx) / fz]
+        zmp = zmp_of_wrench(c, f, m, ground)
+        assert zmp.tolist() == expected
+        assert zmp_of_wrench(c.tolist(), f.tolist(), m.tolist(), ground).tolist() == expected
+        polygon = SupportPolygon.from_points(RNG.normal(size=(6, 2)) * 0.1 + zmp)
+        if polygon.halfplanes is None:
+            continue
+        vertex = polygon.vertices[RNG.integers(len(polygon.vertices))]
+        for shift in (np.zeros(3), np.r_[vertex - zmp, 0.0]):
+            c2 = c + shift  # moves the ZMP by the shift: onto a vertex (within rounding)
+            out = np.empty(2)
+            inside = zmp_inside_into(c2, f, m, ground, *polygon.halfplanes, out)
+            assert out.tolist() == zmp_of_wrench(c2, f, m, ground).tolist()
+            assert inside == all(nx * out[0] + ny * out[1] - off >= 0.0 for (nx, ny), off in
+                                 zip(*polygon.halfplanes, strict=True))
+            if inside:
+                assert polygon.contains(out, tol=0.0)
+    with pytest.raises(ZeroDivisionError):
+        zmp_of_wrench(np.zeros(3), np.zeros(3), np.zeros(3), 0.0)
