@@ -16,7 +16,18 @@ def orientation_error(rotation: np.ndarray, rotation_ref: np.ndarray) -> np.ndar
     identity, :data:`IDENTITY`: the product would return R's entries unchanged)."""
     if rotation_ref is IDENTITY:
         return pin.log3(rotation)
-    return pin.log3(rotation @ rotation_ref.T)
+    try:
+        return pin.log3(relative_rotation(rotation, rotation_ref))
+    except TypeError:  # not two float arrays (a user's lists): numpy's product
+        return pin.log3(np.asarray(rotation, dtype=float) @ np.asarray(rotation_ref,
+                                                                       dtype=float).T)
+
+
+@njit(cache=True)
+def relative_rotation(rotation: np.ndarray, rotation_ref: np.ndarray) -> np.ndarray:
+    """R R_ref^T (3, 3): numpy's ``rotation @ rotation_ref.T`` (the same BLAS product, so the
+    same bits) without its per-call cost."""
+    return rotation @ rotation_ref.T
 
 
 IDENTITY = np.eye(3)

@@ -282,3 +282,21 @@ def test_zmp_kernel_is_the_python_float_formula():
                 assert polygon.contains(out, tol=0.0)
     with pytest.raises(ZeroDivisionError):
         zmp_of_wrench(np.zeros(3), np.zeros(3), np.zeros(3), 0.0)
+
+
+def test_relative_rotation_is_numpys_product():
+    """R R_ref^T compiled against numpy's product (to a few ulp: BLAS's last bit) for C and
+    Fortran-ordered rotations, and a rotation itself (orthonormal, det 1)."""
+    from qpforce.control.attitude import orientation_error, relative_rotation
+
+    for trial in range(3000):
+        a = pin.rpy.rpyToMatrix(*RNG.uniform(-3.0, 3.0, 3))
+        b = pin.rpy.rpyToMatrix(*RNG.uniform(-3.0, 3.0, 3))
+        if trial % 3 == 0:
+            b = np.asfortranarray(b)
+        r = relative_rotation(a, b)
+        assert np.all(np.abs(r - a @ b.T) <= 4 * np.spacing(1.0))
+        np.testing.assert_allclose(r @ r.T, np.eye(3), atol=1e-12)
+        assert abs(np.linalg.det(r) - 1.0) < 1e-12
+        np.testing.assert_allclose(orientation_error(a, b), pin.log3(a @ b.T), atol=1e-12)
+    assert np.allclose(orientation_error(np.eye(3).tolist(), np.eye(3).tolist()), 0.0)
