@@ -16,11 +16,11 @@ def orientation_error(rotation: np.ndarray, rotation_ref: np.ndarray) -> np.ndar
     identity, :data:`IDENTITY`: the product would return R's entries unchanged)."""
     if rotation_ref is IDENTITY:
         return pin.log3(rotation)
-    try:
+    if isinstance(rotation, np.ndarray) and isinstance(rotation_ref, np.ndarray) \
+            and rotation.dtype == np.float64 and rotation_ref.dtype == np.float64:
         return pin.log3(relative_rotation(rotation, rotation_ref))
-    except TypeError:  # not two float arrays (a user's lists): numpy's product
-        return pin.log3(np.asarray(rotation, dtype=float) @ np.asarray(rotation_ref,
-                                                                       dtype=float).T)
+    # a user's lists or integers: numpy's product of them as floats
+    return pin.log3(np.asarray(rotation, dtype=float) @ np.asarray(rotation_ref, dtype=float).T)
 
 
 @njit(cache=True)
