@@ -29,6 +29,9 @@ from .variations import GROUND_PREFIX, PlantVariation
 MUJOCO_LOGGER = logging.getLogger("qpforce.mujoco")
 
 
+_BADQACC = int(mujoco.mjtWarning.mjWARN_BADQACC)
+
+
 def _forward_mujoco_warning(message: str) -> None:
     """MuJoCo's warnings go to the ``qpforce.mujoco`` logger instead of a MUJOCO_LOG.TXT in
     the working directory (a diverged run is reported by :attr:`MujocoPlant.diverged`)."""
@@ -168,7 +171,7 @@ class MujocoPlant:
         self._qpos, self._qvel, self._ctrl = d.qpos, d.qvel, d.ctrl
         self._xfrc, self._cfrc, self._subtree_com = d.xfrc_applied, d.cfrc_ext, d.subtree_com
         self._site_xpos = d.site_xpos
-        self._bad_qacc = d.warning[mujoco.mjtWarning.mjWARN_BADQACC]
+        self._warning_counts = d.warning.number  # a view of the warnings' counters
         self._energy = d.energy
 
     def _build_model(self, robot: RobotModel, mass_scale: float, mu: float | None,
@@ -323,7 +326,7 @@ class MujocoPlant:
     def diverged(self) -> bool:
         """True once MuJoCo met a NaN/Inf/huge acceleration; it then resets its state to the
         model's defaults and warns, so what follows is not the run's state."""
-        return self._bad_qacc.number > 0
+        return bool(self._warning_counts[_BADQACC] > 0)
 
     # -- measurements for analysis -------------------------------------------------------
     @property
