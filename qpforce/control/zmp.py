@@ -27,9 +27,18 @@ __all__ = ["bound_yaw_moment", "horizontal_force_through", "torsional_friction_l
 def horizontal_force_through(com: np.ndarray, force_z: float, moment: np.ndarray,
                              zmp_xy: np.ndarray, ground_height_m: float) -> np.ndarray:
     """F_xy [N] that puts the ZMP of (F, M) at ``zmp_xy`` (inverse of :func:`zmp_of_wrench`)."""
-    h = com[2] - ground_height_m
-    return np.array([((com[0] - zmp_xy[0]) * force_z - moment[1]) / h,
-                     ((com[1] - zmp_xy[1]) * force_z + moment[0]) / h])
+    (cx, cy, cz), (zx, zy), (mx, my) = (_floats(com, 3), _floats(zmp_xy, 2),
+                                        _floats(moment, 2))
+    fz = float(force_z)
+    h = cz - ground_height_m
+    # Python floats: the same IEEE operations as on numpy's scalars, without their overhead
+    return np.array([((cx - zx) * fz - my) / h, ((cy - zy) * fz + mx) / h])
+
+
+def _floats(vector, n: int) -> list[float]:
+    """The first ``n`` entries of a vector as Python floats."""
+    return vector[:n].tolist() if isinstance(vector, np.ndarray) \
+        else [float(x) for x in vector[:n]]
 
 
 @njit(cache=True)
@@ -58,9 +67,12 @@ def truncate_to_support(com: np.ndarray, force: np.ndarray, moment: np.ndarray,
             return zmp, force, False
     else:
         zmp = zmp_of_wrench(com, force, moment, ground_height_m)
-    if polygon.contains(zmp, tol=0.0):  # (again: on an edge, within rounding)
+    projected = polygon.project(zmp)
+    (qx, qy), (px, py) = projected.tolist(), zmp.tolist()
+    dx, dy = qx - px, qy - py
+    if math.sqrt(dx * dx + dy * dy) <= 0.0:  # on the boundary: SupportPolygon.contains(tol=0)
         return zmp, force, False
-    zmp = polygon.project(zmp)
+    zmp = projected
     out = force.copy()
     out[:2] = horizontal_force_through(com, force[2], moment, zmp, ground_height_m)
     return zmp, out, True

@@ -275,3 +275,45 @@ def polygon_planes_into(vertices: np.ndarray, edges_out: np.ndarray, normals_out
         normals_out[i, 0] = nx
         normals_out[i, 1] = ny
         offsets_out[i] = nx * vertices[i, 0] + ny * vertices[i, 1]
+
+
+@njit(cache=True)
+def project_into(vertices: np.ndarray, edges: np.ndarray, normals: np.ndarray,
+                 offsets: np.ndarray, px: float, py: float, out: np.ndarray) -> None:
+    """The nearest point of a polygon (vertices (k, 2) counter-clockwise, edges e_i, and for
+    k >= 3 the inward normals and offsets of its half-planes) to (px, py) into ``out`` (2,):
+    the point itself when inside every half-plane, else the nearest point of the edges
+    (the first of equally near ones), with the Python-float operations of
+    :meth:`~qpforce.solvers.support.SupportPolygon.project` (Python's ``min``/``max``
+    order for a NaN parameter)."""
+    k = vertices.shape[0]
+    if k == 0:
+        raise ValueError("project_into: a polygon without vertices")
+    if k == 1:
+        out[0] = vertices[0, 0]
+        out[1] = vertices[0, 1]
+        return
+    if k >= 3:
+        inside = True
+        for i in range(k):
+            if normals[i, 0] * px + normals[i, 1] * py < offsets[i]:
+                inside = False
+                break
+        if inside:
+            out[0] = px
+            out[1] = py
+            return
+    best_x, best_y, best_d = px, py, math.inf
+    for i in range(k if k >= 3 else 1):
+        ax, ay = vertices[i, 0], vertices[i, 1]
+        ex, ey = edges[i, 0], edges[i, 1]
+        ee = ex * ex + ey * ey
+        t = ((px - ax) * ex + (py - ay) * ey) / ee if ee else math.nan
+        t = 0.0 if t < 0.0 else t  # Python's max(t, 0.0)
+        t = 1.0 if t > 1.0 else t  # Python's min(t, 1.0)
+        cx, cy = ax + t * ex, ay + t * ey
+        d = (px - cx) * (px - cx) + (py - cy) * (py - cy)
+        if d < best_d:
+            best_x, best_y, best_d = cx, cy, d
+    out[0] = best_x
+    out[1] = best_y

@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from .kernels import hull_indices_into, polygon_planes_into
+from .kernels import hull_indices_into, polygon_planes_into, project_into
 
 
 def convex_hull_indices(points_xy: np.ndarray, tol: float = 1e-12) -> list[int]:
@@ -61,6 +61,9 @@ def python_hull_indices(points_xy: np.ndarray, tol: float = 1e-12) -> list[int]:
     return hull
 
 
+_NO_PLANES = (np.zeros((0, 2)), np.zeros(0))
+
+
 class SupportPolygon:
     """Convex support polygon with vertices (k, 2) counter-clockwise [m], world x-y."""
 
@@ -80,6 +83,7 @@ class SupportPolygon:
         edges = [(verts[(i + 1) % k][0] - x, verts[(i + 1) % k][1] - y)
                  for i, (x, y) in enumerate(verts)]
         self._edges = np.array(edges).reshape(-1, 2)
+        self._normals, self._offsets = _NO_PLANES
 
     @property
     def halfplanes(self) -> tuple[np.ndarray, np.ndarray] | None:
@@ -136,30 +140,13 @@ class SupportPolygon:
         return self.signed_distance(point_xy) <= tol
 
     def project(self, point_xy: np.ndarray) -> np.ndarray:
-        """Nearest point of the polygon (itself if inside)."""
-        p = np.asarray(point_xy, dtype=float)
-        k = len(self.vertices)
-        if k == 1:
-            return self.vertices[0].copy()
-        px, py = p.tolist()
-        if k >= 3:
-            for nx, ny, offset in self._halfplanes:
-                if nx * px + ny * py < offset:
-                    break
-            else:
-                return p.copy()
-        best, best_d = (px, py), math.inf
-        verts, edges = self.vertices.tolist(), self._edges.tolist()
-        for i in range(k if k >= 3 else 1):
-            (ax, ay), (ex, ey) = verts[i], edges[i]
-            ee = ex * ex + ey * ey
-            t = ((px - ax) * ex + (py - ay) * ey) / ee if ee else math.nan
-            t = min(max(t, 0.0), 1.0)
-            cx, cy = ax + t * ex, ay + t * ey
-            d = (px - cx) * (px - cx) + (py - cy) * (py - cy)
-            if d < best_d:
-                best, best_d = (cx, cy), d
-        return np.array(best)
+        """Nearest point of the polygon (itself if inside), compiled
+        (:func:`~qpforce.solvers.kernels.project_into`)."""
+        px, py = (point_xy.tolist() if isinstance(point_xy, np.ndarray)
+                  else (float(point_xy[0]), float(point_xy[1])))[:2]
+        out = np.empty(2)
+        project_into(self.vertices, self._edges, self._normals, self._offsets, px, py, out)
+        return out
 
     def is_convex_ccw(self) -> bool:
         """True when the vertices still form a strictly convex counter-clockwise polygon."""

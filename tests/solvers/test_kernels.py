@@ -1,11 +1,13 @@
 """The compiled per-tick kernels against independent dense numpy constructions."""
 
+import math
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from qpforce import ContactProblem
+from qpforce import ContactProblem, SupportPolygon
 from qpforce.solvers.formulation import FormulationOptions, QPBuilder
 from qpforce.solvers.kernels import max_violation, wrench_fit_into
 from qpforce.solvers.pinv import closed_form_forces, wrench_matrix
@@ -69,3 +71,49 @@ def test_max_violation_matches_numpy(m, n, seed):
     assert max_violation(c, lo, hi, x) == pytest.approx(expected, rel=1e-12, abs=1e-12)
     x[0] = np.nan
     assert max_violation(c, lo, hi, x) == np.inf
+
+
+def _python_project(polygon: SupportPolygon, px: float, py: float) -> list[float]:
+    """The nearest point of the polygon in plain Python floats: the compiled projection's
+    reference (the half-plane test, then the edges' nearest points, the first of ties)."""
+    verts, edges = polygon.vertices.tolist(), polygon._edges.tolist()
+    k = len(verts)
+    if k == 1:
+        return verts[0]
+    if k >= 3:
+        planes = polygon.halfplanes
+        if all(not nx * px + ny * py < off for (nx, ny), off in
+               zip(planes[0].tolist(), planes[1].tolist(), strict=True)):
+            return [px, py]
+    best, best_d = [px, py], math.inf
+    for i in range(k if k >= 3 else 1):
+        (ax, ay), (ex, ey) = verts[i], edges[i]
+        ee = ex * ex + ey * ey
+        t = ((px - ax) * ex + (py - ay) * ey) / ee if ee else math.nan
+        t = min(max(t, 0.0), 1.0)
+        cx, cy = ax + t * ex, ay + t * ey
+        d = (px - cx) * (px - cx) + (py - cy) * (py - cy)
+        if d < best_d:
+            best, best_d = [cx, cy], d
+    return best
+
+
+def test_projection_kernel_is_the_python_projection():
+    """SupportPolygon.project (compiled) against the Python-float projection bit for bit:
+    polygons, segments, points, repeated vertices; points inside, outside, on edges."""
+    rng = np.random.default_rng(7)
+    for trial in range(3000):
+        n = int(rng.integers(1, 9))
+        pts = rng.normal(size=(n, 2)) * 0.1
+        if trial % 7 == 0 and n > 1:
+            pts[1] = pts[0]  # a repeated vertex
+        if trial % 11 == 0:
+            pts[:, 1] = 0.5 * pts[:, 0]  # collinear: a segment
+        polygon = SupportPolygon.from_points(pts)
+        for p in (rng.normal(size=2) * 0.2, polygon.vertices[0] + 1e-17,
+                  polygon.vertices.mean(axis=0), np.array([np.nan, 0.0])):
+            got = polygon.project(p).tolist()
+            want = _python_project(polygon, float(p[0]), float(p[1]))
+            assert np.array_equal(got, want, equal_nan=True), (polygon.vertices, p)
+    with pytest.raises(ValueError, match="without vertices"):
+        SupportPolygon(np.zeros((0, 2))).project(np.zeros(2))
