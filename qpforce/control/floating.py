@@ -18,6 +18,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import njit
 
 from .attitude import orientation_error, pd_moment
 from .gains import PDGains
@@ -69,9 +70,65 @@ class FloatingTerms:
     positions: dict[str, np.ndarray]  # r_F per group [m]
 
 
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
-                     a[0] * b[1] - a[1] * b[0]])
+@njit(cache=True)
+def floating_point_into(site_positions: np.ndarray, site_jacobians: np.ndarray, start: int,
+                        stop: int, v: np.ndarray, com: np.ndarray, com_jacobian: np.ndarray,
+                        target_position: np.ndarray, target_velocity: np.ndarray,
+                        neg_kp: np.ndarray, kd: np.ndarray, feedforward: np.ndarray,
+                        compensate_force: bool, compensate_moment: bool,
+                        position_out: np.ndarray, force_out: np.ndarray, tau: np.ndarray,
+                        force_sum: np.ndarray, moment: np.ndarray) -> None:
+    """Eq. 14 for the floating point r_F, the centroid of sites ``start:stop``: r_F into
+    ``position_out`` [m], f_F = -K_P (r_F - r_ref) - K_D (r_F' - r_ref') (+ the feed-forward
+    if not empty) into ``force_out`` [N]; adds J_F^T f_F (joint columns, J_F = d(r_F - c)/dq)
+    to ``tau``, f_F to ``force_sum`` (eq. 15) and (r_F - c) x f_F to ``moment`` (eq. 20) as
+    asked. numpy's operations in numpy's order (the row sums one row after the other, the
+    Jacobian products through BLAS), so the same bits."""
+    inv = 1.0 / (stop - start)
+    position = site_positions[start].copy()
+    jacobian = site_jacobians[start].copy()
+    for r in range(start + 1, stop):
+        position += site_positions[r]
+        jacobian += site_jacobians[r]
+    position = position * inv
+    jacobian = jacobian * inv
+    velocity = np.dot(jacobian, v)
+    f = neg_kp * (position - target_position) - kd * (velocity - target_velocity)
+    if feedforward.shape[0]:
+        f = f + feedforward
+    tau += np.dot((jacobian[:, 6:] - com_jacobian[:, 6:]).T, f)
+    if compensate_force:
+        force_sum += f
+    if compensate_moment:
+        a = position - com
+        moment += np.array([a[1] * f[2] - a[2] * f[1], a[2] * f[0] - a[0] * f[2],
+                            a[0] * f[1] - a[1] * f[0]])
+    position_out[:] = position
+    force_out[:] = f
+
+
+@njit(cache=True)
+def floating_orientation_into(neg_kp: np.ndarray, error: np.ndarray, kd: np.ndarray,
+                              angular_velocity: np.ndarray, angular_jacobian: np.ndarray,
+                              compensate_moment: bool, tau: np.ndarray,
+                              moment: np.ndarray) -> None:
+    """The floating body's orientation PD m = -K_P e - K_D omega: adds J_w^T m (joint
+    columns) to ``tau`` and m to ``moment`` if asked (numpy's operations, so the same
+    bits)."""
+    m = pd_moment(neg_kp, error, kd, angular_velocity)
+    # the columns copied as numpy's row-major block, transposed: BLAS takes numpy's path
+    tau += np.dot(np.ascontiguousarray(angular_jacobian[:, 6:]).T, m)
+    if compensate_moment:
+        moment += m
+
+
+_NONE = np.zeros(0)
+
+
+def _vectors(*values) -> tuple[np.ndarray, ...]:
+    """A target's vectors as float arrays (a user's lists or integers converted)."""
+    return tuple(v if isinstance(v, np.ndarray) and v.dtype == np.float64
+                 else np.asarray(v, dtype=float) for v in values)
 
 
 def floating_terms(kin, robot, targets: tuple[FloatingPointTarget, ...], v: np.ndarray
@@ -84,30 +141,24 @@ def floating_terms(kin, robot, targets: tuple[FloatingPointTarget, ...], v: np.n
     positions: dict[str, np.ndarray] = {}
     for target in targets:
         sl = robot.group_slices[target.group]
-        inv = 1.0 / (sl.stop - sl.start)
-        position = kin.site_positions[sl].sum(axis=0) * inv
-        jacobian = kin.site_jacobians[sl].sum(axis=0) * inv  # (3, nv), of the centroid
-        velocity = jacobian @ v
         gains = target.gains or PAPER_FLOATING_GAINS
-        f = (gains.neg_kp_per_axis * (position - target.position)
-             - gains.kd_per_axis * (velocity - target.velocity))
-        if target.feedforward_force is not None:
-            f = f + target.feedforward_force
-        tau += (jacobian[:, 6:] - kin.com_jacobian[:, 6:]).T @ f
-        if target.compensate_force:
-            force_sum += f
-        if target.compensate_moment:
-            moment += _cross(position - kin.com, f)
+        f, position = np.empty(3), np.empty(3)
+        target_position, target_velocity, feedforward = _vectors(
+            target.position, target.velocity,
+            _NONE if target.feedforward_force is None else target.feedforward_force)
+        floating_point_into(kin.site_positions, kin.site_jacobians, sl.start, sl.stop, v, kin.com,
+                            kin.com_jacobian, target_position, target_velocity,
+                            gains.neg_kp_per_axis, gains.kd_per_axis, feedforward,
+                            target.compensate_force, target.compensate_moment, position, f, tau,
+                            force_sum, moment)
         if target.rotation is not None:
             rotation, omega, ang_jac = kin.group_frame(target.group, v)
             orientation = target.orientation_gains
             # omega_ref = 0: the rate error is omega itself
-            m = pd_moment(orientation.neg_kp_per_axis,
-                          orientation_error(rotation, target.rotation),
-                          orientation.kd_per_axis, omega)
-            tau += ang_jac[:, 6:].T @ m
-            if target.compensate_moment:
-                moment += m
+            floating_orientation_into(orientation.neg_kp_per_axis,
+                                      orientation_error(rotation, target.rotation),
+                                      orientation.kd_per_axis, omega, ang_jac,
+                                      target.compensate_moment, tau, moment)
         forces[target.group] = f
         positions[target.group] = position
     return FloatingTerms(force_sum, moment, tau, forces, positions)

@@ -300,3 +300,72 @@ def test_relative_rotation_is_numpys_product():
         assert abs(np.linalg.det(r) - 1.0) < 1e-12
         np.testing.assert_allclose(orientation_error(a, b), pin.log3(a @ b.T), atol=1e-12)
     assert np.allclose(orientation_error(np.eye(3).tolist(), np.eye(3).tolist()), 0.0)
+
+
+def _numpy_floating_terms(kin, robot, targets, v):
+    """Eqs. 14, 15, 20 as numpy expressions: the compiled floating terms' reference."""
+    from qpforce.control.attitude import orientation_error
+    from qpforce.control.floating import PAPER_FLOATING_GAINS
+
+    force_sum, moment, tau = np.zeros(3), np.zeros(3), np.zeros(robot.n_joints)
+    scale = np.zeros(robot.n_joints)
+    for target in targets:
+        sl = robot.group_slices[target.group]
+        position = kin.site_positions[sl].mean(axis=0)
+        jacobian = kin.site_jacobians[sl].mean(axis=0)
+        gains = target.gains or PAPER_FLOATING_GAINS
+        f = gains.neg_kp_per_axis * (position - np.asarray(target.position, float)) \
+            - gains.kd_per_axis * (jacobian @ v - np.asarray(target.velocity, float))
+        if target.feedforward_force is not None:
+            f = f + np.asarray(target.feedforward_force, float)
+        lever = jacobian[:, 6:] - kin.com_jacobian[:, 6:]
+        tau += lever.T @ f
+        scale += np.abs(lever).T @ np.abs(f)
+        if target.compensate_force:
+            force_sum += f
+        if target.compensate_moment:
+            moment += np.cross(position - kin.com, f)
+        if target.rotation is not None:
+            rotation, omega, ang_jac = kin.group_frame(target.group, v)
+            o = target.orientation_gains
+            m = o.neg_kp_per_axis * orientation_error(rotation, target.rotation) \
+                - o.kd_per_axis * omega
+            tau += ang_jac[:, 6:].T @ m
+            scale += np.abs(ang_jac[:, 6:]).T @ np.abs(m)
+            if target.compensate_moment:
+                moment += m
+    return force_sum, moment, tau, scale
+
+
+def test_floating_terms_kernel_is_the_numpy_expression(model1):
+    """The compiled floating points (swing feet, hands) against numpy's expressions of
+    eqs. 14, 15, 20 with and without orientation, feed-forward and compensation, targets as
+    lists too: to a few ulp (the centroid's mean, BLAS products)."""
+    from qpforce.control.floating import FloatingPointTarget, floating_terms
+    from qpforce.control.gains import PDGains
+    from qpforce.control.kinematics import Kinematics
+
+    kin = Kinematics(model1)
+    for trial in range(200):
+        q = pin.randomConfiguration(model1.model, -np.ones(model1.nq), np.ones(model1.nq))
+        v = RNG.normal(size=model1.nv)
+        kin.update(q, v)
+        targets = []
+        for group, flag in (("right_foot", trial % 2), ("left_foot", trial % 3 == 0)):
+            rotation = pin.rpy.rpyToMatrix(*RNG.uniform(-1, 1, 3)) if trial % 4 else None
+            position = RNG.normal(size=3) * 0.3
+            targets.append(FloatingPointTarget(
+                group, position.tolist() if trial % 5 == 0 else position,
+                velocity=RNG.normal(size=3), rotation=rotation,
+                gains=PDGains(*np.abs(RNG.normal(size=2)) * 1000) if flag else None,
+                feedforward_force=RNG.normal(size=3) * 10 if trial % 3 == 1 else None,
+                compensate_force=bool(flag), compensate_moment=not flag))
+        terms = floating_terms(kin, model1, tuple(targets), v)
+        force_sum, moment, tau, scale = _numpy_floating_terms(kin, model1, targets, v)
+        for got, want in ((terms.force_sum, force_sum), (terms.moment_about_com, moment)):
+            np.testing.assert_allclose(got, want, rtol=1e-13, atol=1e-12)
+        assert np.all(np.abs(terms.torques - tau) <= 16 * np.spacing(scale + 1e-300))
+        for target in targets:
+            sl = model1.group_slices[target.group]
+            np.testing.assert_allclose(terms.positions[target.group],
+                                       kin.site_positions[sl].mean(axis=0), rtol=0, atol=1e-15)
