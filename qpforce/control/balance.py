@@ -331,6 +331,8 @@ class BalanceController:
         self._torso_v_indices = np.asarray(self.robot.torso_v_indices, dtype=np.int64)
         self._torso_joint_indices = self._torso_v_indices - 6
         self._torso_torque_limits = self._torque_limits[self._torso_joint_indices]
+        self._torso_joints_list = self._torso_joint_indices.tolist()
+        self._torso_limits_list = self._torso_torque_limits.tolist()
         self._wrench_gains = np.ascontiguousarray(np.stack(
             [self._neg_base_kp, self._base_kd, self._com_kp, self._com_kd,
              self._neg_torso_kp, self._torso_kd]), dtype=float)
@@ -343,10 +345,11 @@ class BalanceController:
     def torso_joint_load(self) -> float:
         """The largest |torque| of the torso joints (the waist) at the last tick as a fraction
         of their limits: 1 when one is saturated, 0 before the first tick or without limits."""
-        idx = self._torso_joint_indices
-        if self.output is None or idx.size == 0:
+        if self.output is None or not self._torso_limits_list:
             return 0.0
-        return float(np.max(np.abs(self.output.torques_Nm[idx]) / self._torso_torque_limits))
+        tau = self.output.torques_Nm.tolist()  # Python floats: numpy's abs, division and max
+        return max(abs(tau[i]) / limit for i, limit in zip(
+            self._torso_joints_list, self._torso_limits_list, strict=True))
 
     @property
     def name(self) -> str:

@@ -19,6 +19,7 @@ import time
 from dataclasses import dataclass, fields
 
 import numpy as np
+from numba import njit
 
 from ..errors import ConfigError, UnknownNameError
 from .balance import BalanceController, BalanceReference
@@ -29,6 +30,23 @@ from .placement import make_placement
 from .state import RobotState
 from .torso_reference import TorsoReference, make_torso_reference, torso_reference_options
 from .torso_reference import available as torso_rules
+
+
+@njit(cache=True)
+def _hypot(x: float, y: float) -> float:
+    """C's hypot (as ``np.hypot``; Python's ``math.hypot`` rounds differently)."""
+    return math.hypot(x, y)
+
+
+@njit(cache=True)
+def centroid(points: np.ndarray, start: int, stop: int) -> np.ndarray:
+    """The mean of rows ``start:stop`` of ``points`` (n, 3): numpy's ``sum(axis=0) / n``
+    (the rows added one after the other), compiled."""
+    total = points[start].copy()
+    for r in range(start + 1, stop):
+        total += points[r]
+    return total / (stop - start)
+
 
 EXCHANGE_RULES = ("away-from-stance", "toward-swing")
 """The exchange's direction tests (:attr:`SWCConfig.exchange`)."""
@@ -283,7 +301,7 @@ class SymmetricWalkingController:
         c = self.config
         if c.stride_time_s <= 0.0:
             return c.stride_m
-        speed = float(np.hypot(com_velocity[0], com_velocity[1]))
+        speed = _hypot(float(com_velocity[0]), float(com_velocity[1]))  # numpy's (libm's)
         return min(max(speed * c.stride_time_s, c.stride_m), c.max_stride_m)
 
     def clearance(self, d: float, stride: float | None = None) -> tuple[float, float]:
@@ -368,8 +386,8 @@ class SymmetricWalkingController:
         kin.update(state.q, state.v)
         robot = self.balance.robot
         stance_sl, swing_sl = robot.group_slices[self.stance], robot.group_slices[self.swing]
-        p = kin.site_positions[stance_sl].sum(axis=0) / (stance_sl.stop - stance_sl.start)
-        swing_pos = kin.site_positions[swing_sl].sum(axis=0) / (swing_sl.stop - swing_sl.start)
+        p = centroid(kin.site_positions, stance_sl.start, stance_sl.stop)
+        swing_pos = centroid(kin.site_positions, swing_sl.start, swing_sl.stop)
         v_ref = reference.com_velocity
         stride = self.stride(kin.com_velocity)
         if self._maybe_exchange(state, swing_pos, p, kin.com, kin.com_velocity, stride):

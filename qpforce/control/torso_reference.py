@@ -63,13 +63,14 @@ class TorsoReference(Protocol):
         ...
 
 
-def _pelvis_tilt(base_rotation: np.ndarray) -> tuple[np.ndarray, float, float]:
-    """(the axis e_z x z_base (3,), its norm sin(tilt), the tilt [rad]) of the pelvis's z axis
-    from the vertical."""
-    z_base = base_rotation[:, 2]
-    axis = np.array([-z_base[1], z_base[0], 0.0])
-    sin_tilt = float(np.linalg.norm(axis))
-    return axis, sin_tilt, math.atan2(sin_tilt, float(z_base[2]))
+def _pelvis_tilt(base_rotation: np.ndarray) -> tuple[tuple[float, float], float, float]:
+    """(the axis e_z x z_base (x, y; z = 0), its norm sin(tilt), the tilt [rad]) of the
+    pelvis's z axis from the vertical, in Python floats (numpy's norm of the 3-vector:
+    sqrt of the sum of the squares in order)."""
+    zx, zy, zz = base_rotation[:, 2].tolist()
+    ax, ay = -zy, zx
+    sin_tilt = math.sqrt(ax * ax + ay * ay + 0.0 * 0.0)
+    return (ax, ay), sin_tilt, math.atan2(sin_tilt, zz)
 
 
 def _check_follow_options(deadzone_rad: float, fraction: float) -> None:
@@ -79,10 +80,12 @@ def _check_follow_options(deadzone_rad: float, fraction: float) -> None:
         raise ConfigError(f"the torso follow fraction must be in [0, 1], got {fraction!r}")
 
 
-def _tilted(rotation: np.ndarray, axis: np.ndarray, sin_tilt: float, excess_rad: float,
-            fraction: float) -> np.ndarray:
-    """``rotation`` tilted about ``axis`` by ``fraction`` of the tilt beyond the dead zone."""
-    return pin.exp3(axis * (fraction * excess_rad / sin_tilt)) @ rotation
+def _tilted(rotation: np.ndarray, axis: tuple[float, float], sin_tilt: float,
+            excess_rad: float, fraction: float) -> np.ndarray:
+    """``rotation`` tilted about ``axis`` (horizontal) by ``fraction`` of the tilt beyond the
+    dead zone."""
+    return pin.exp3(np.array([axis[0], axis[1], 0.0]) * (fraction * excess_rad / sin_tilt)) \
+        @ rotation
 
 
 @dataclass(frozen=True)

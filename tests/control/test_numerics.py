@@ -369,3 +369,44 @@ def test_floating_terms_kernel_is_the_numpy_expression(model1):
             sl = model1.group_slices[target.group]
             np.testing.assert_allclose(terms.positions[target.group],
                                        kin.site_positions[sl].mean(axis=0), rtol=0, atol=1e-15)
+
+
+def test_swc_scalar_helpers_are_numpys():
+    """SWC's compiled centroid and stride speed, the torso rule's pelvis tilt: numpy's
+    sum / n, np.hypot and the 3-vector norm, bit for bit (and the centroid within rounding of
+    the mean)."""
+    from qpforce.control.swc import _hypot, centroid
+    from qpforce.control.torso_reference import _pelvis_tilt
+
+    for _ in range(3000):
+        points = RNG.normal(size=(9, 3)) * 10.0 ** RNG.uniform(-3, 1)
+        start = int(RNG.integers(0, 8))
+        stop = int(RNG.integers(start + 1, 10))
+        assert np.array_equal(centroid(points, start, stop),
+                              points[start:stop].sum(axis=0) / (stop - start))
+        x, y = RNG.normal(size=2) * 10.0 ** RNG.uniform(-6, 2, 2)
+        assert _hypot(float(x), float(y)) == float(np.hypot(x, y))
+        rotation = pin.rpy.rpyToMatrix(*RNG.uniform(-2, 2, 3))
+        (ax, ay), sin_tilt, tilt = _pelvis_tilt(rotation)
+        z = rotation[:, 2]
+        axis = np.array([-z[1], z[0], 0.0])
+        assert (ax, ay) == (axis[0], axis[1])
+        assert sin_tilt == float(np.linalg.norm(axis))
+        assert tilt == math.atan2(float(np.linalg.norm(axis)), float(z[2]))
+        np.testing.assert_allclose(tilt, np.arccos(np.clip(z[2], -1, 1)), atol=1e-7)
+
+
+def test_torso_joint_load_is_the_numpy_expression(model1):
+    from qpforce import solvers
+    from qpforce.control.balance import BalanceController, BalanceReference
+    from qpforce.control.state import RobotState
+
+    ctrl = BalanceController(model1, solvers.make("pinv"))
+    assert ctrl.torso_joint_load() == 0.0
+    state = RobotState(pin.neutral(model1.model), RNG.normal(size=model1.nv), 0.0)
+    for _ in range(50):
+        state.v[:] = RNG.normal(size=model1.nv) * 5
+        tau = ctrl.compute(state, BalanceReference(com_position=np.array([0.0, 0.0, 0.7])))
+        idx = ctrl._torso_joint_indices
+        assert ctrl.torso_joint_load() == float(
+            np.max(np.abs(tau[idx]) / model1.torque_limits_Nm[idx]))
