@@ -52,6 +52,12 @@ class FootPlacement(Protocol):
         ...
 
 
+def _xy(vector) -> list[float]:
+    """The horizontal components of a vector as Python floats."""
+    return vector[:2].tolist() if isinstance(vector, np.ndarray) \
+        else [float(vector[0]), float(vector[1])]
+
+
 @dataclass(frozen=True)
 class MirrorPlacement:
     """Eq. 22: Q_xy = 2 c_xy - P_xy, Q'_xy = 2 c'_xy."""
@@ -59,7 +65,10 @@ class MirrorPlacement:
     name: str = "mirror"
 
     def target(self, com, com_velocity, stance_xy, lateral_sign, heading_rad, stride_m):
-        return SwingPlacement(2.0 * com[:2] - stance_xy, 2.0 * com_velocity[:2])
+        # Python floats: numpy's operations on the 2-vectors without their per-call cost
+        (cx, cy), (vx, vy), (px, py) = _xy(com), _xy(com_velocity), _xy(stance_xy)
+        return SwingPlacement(np.array([2.0 * cx - px, 2.0 * cy - py]),
+                              np.array([2.0 * vx, 2.0 * vy]))
 
 
 @dataclass(frozen=True)
