@@ -200,14 +200,9 @@ def test_desired_wrench_kernel_is_the_numpy_expression(terms):
     """The compiled desired wrench (GAF, attitude PDs, torso torques, floating terms) against
     numpy's expressions of eqs. 13, 15, 19, 23, 24: elementwise exactly, the torso's
     Jacobian product to a few ulp (BLAS)."""
-    from qpforce.control.gaf import (
-        WRENCH_BASE,
-        WRENCH_COM_PD,
-        WRENCH_FEEDFORWARD,
-        WRENCH_FLOATING,
-        WRENCH_TORSO,
-        desired_wrench_into,
-    )
+    from qpforce.control import gaf
+
+    desired_wrench_into = gaf.desired_wrench_into
 
     nv, n = 18, 12
     idx = np.array([6, 7, 8], dtype=np.int64)
@@ -225,23 +220,23 @@ def test_desired_wrench_kernel_is_the_numpy_expression(terms):
         desired_wrench_into(terms, gains, com, vcom, w_base, w_torso, c_ref, v_ref, a_ref, w_ref,
                             e_base, e_torso, jac, idx, f_int, f_float, m_float, t_float, mass,
                             fmin, force, moment, tau_a)
-        m_ref = gains[0] * e_base - gains[1] * w_base if terms & WRENCH_BASE else np.zeros(3)
-        f_u = -gains[2] * (com - c_ref) - gains[3] * (vcom - v_ref) if terms & WRENCH_COM_PD \
+        m_ref = gains[0] * e_base - gains[1] * w_base if terms & gaf.WRENCH_BASE else np.zeros(3)
+        f_u = -gains[2] * (com - c_ref) - gains[3] * (vcom - v_ref) if terms & gaf.WRENCH_COM_PD \
             else np.zeros(3)
         if len(f_int):
             f_u = f_u + f_int
         ta = np.zeros(n)
-        if terms & WRENCH_TORSO:
+        if terms & gaf.WRENCH_TORSO:
             m_t = gains[4] * e_torso - gains[5] * (w_torso - w_ref)
             ta[idx - 6] = m_t @ jac[:, idx]
         f_ref = f_u.copy()
         f_ref[2] += mass * 9.81
-        if terms & WRENCH_FLOATING:
+        if terms & gaf.WRENCH_FLOATING:
             m_ref = m_ref + m_float
             ta += t_float
-        if terms & WRENCH_FEEDFORWARD:
+        if terms & gaf.WRENCH_FEEDFORWARD:
             f_ref += mass * a_ref
-        if terms & WRENCH_FLOATING:
+        if terms & gaf.WRENCH_FLOATING:
             f_ref += f_float
         f_ref[2] = max(f_ref[2], fmin)
         assert np.array_equal(moment, m_ref)
