@@ -301,6 +301,7 @@ class BalanceController:
         self.reference: BalanceReference | None = None
         self._normals: dict[str, tuple[float, float, float]] | None = None
         self._normals_cache: dict[tuple, np.ndarray | None] = {}
+        self._warm_up()
 
     def _set_gains(self, c: ControllerConfig) -> None:
         g = c.gains
@@ -340,6 +341,22 @@ class BalanceController:
             (WRENCH_BASE if c.base_attitude or c.heading else 0)
             | (WRENCH_COM_PD if c.com_pd else 0) | (WRENCH_TORSO if c.torso_attitude else 0)
             | (WRENCH_FEEDFORWARD if c.com_feedforward else 0))
+
+    def _warm_up(self) -> None:
+        """Compile (or load from the disk cache) the tick's kernels for the types the loop
+        gives them, so that the first ticks do not pay for it: the floating points with and
+        without orientation, an attitude error against a reference, a ZMP truncation."""
+        robot, kin = self.robot, self.kin
+        groups = [g for g in robot.foot_groups if g in robot.group_slices][:1]
+        if groups:
+            floating_terms(kin, robot, (FloatingPointTarget(groups[0], np.zeros(3),
+                                                            rotation=np.eye(3)),),
+                           np.zeros(robot.nv))
+        orientation_error(np.eye(3), np.eye(3).copy())
+        square = SupportPolygon(np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]))
+        for polygon in (square, SupportPolygon(np.array([[0.0, 0.0], [1.0, 0.0]]))):
+            truncate_to_support(np.array([2.0, 0.5, 1.0]), np.array([0.0, 0.0, 10.0]),
+                                np.zeros(3), polygon, 0.0)
 
     # -- the controller interface the simulation loop reads ------------------------------
     def torso_joint_load(self) -> float:

@@ -193,6 +193,10 @@ def warm_up() -> None:
     square = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
     hull_indices_into(square, 1e-12, np.empty(8, dtype=np.int64))
     polygon_planes_into(square, np.empty((4, 2)), np.empty((4, 2)), np.empty(4))
+    from .problem import contact_plane, zmp_of_wrench  # (they import this module)
+
+    contact_plane(points)
+    zmp_of_wrench(com, force, moment, 0.0)
 
 
 @njit(cache=True)
