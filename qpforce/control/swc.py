@@ -211,7 +211,7 @@ class SymmetricWalkingController:
         self._last_exchange = -np.inf
         self._exchange_distance = 0.0
         self._swing_gains = PDGains(*self.config.swing_gains)
-        centroid(balance.kin.site_positions, 0, 1)  # compiled before the first tick
+        centroid(np.zeros((1, 3)), 0, 1)  # compiled before the first tick
         _hypot(0.0, 0.0)
 
     SPEED_INTEGRAL_BAND = 0.2
