@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 
+from ..errors import ConfigError
 from .attitude import orientation_error, pd_moment
 from .gains import PDGains
 
@@ -125,10 +126,22 @@ def floating_orientation_into(neg_kp: np.ndarray, error: np.ndarray, kd: np.ndar
 _NONE = np.zeros(0)
 
 
-def _vectors(*values) -> tuple[np.ndarray, ...]:
-    """A target's vectors as float arrays (a user's lists or integers converted)."""
-    return tuple(v if isinstance(v, np.ndarray) and v.dtype == np.float64
-                 else np.asarray(v, dtype=float) for v in values)
+def _vectors(target: FloatingPointTarget) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A target's position, velocity and feed-forward (empty: none) as float 3-vectors (a
+    user's lists or integers converted); a typed error for anything else."""
+    out = []
+    for name in ("position", "velocity", "feedforward_force"):
+        value = getattr(target, name)
+        if value is None:
+            out.append(_NONE)
+            continue
+        array = value if isinstance(value, np.ndarray) and value.dtype == np.float64 \
+            else np.asarray(value, dtype=float)
+        if array.shape != (3,):
+            raise ConfigError(f"FloatingPointTarget.{name} of {target.group!r} must be 3 "
+                              f"numbers (world frame), got {value!r}")
+        out.append(array)
+    return out[0], out[1], out[2]
 
 
 def floating_terms(kin, robot, targets: tuple[FloatingPointTarget, ...], v: np.ndarray
@@ -143,9 +156,7 @@ def floating_terms(kin, robot, targets: tuple[FloatingPointTarget, ...], v: np.n
         sl = robot.group_slices[target.group]
         gains = target.gains or PAPER_FLOATING_GAINS
         f, position = np.empty(3), np.empty(3)
-        target_position, target_velocity, feedforward = _vectors(
-            target.position, target.velocity,
-            _NONE if target.feedforward_force is None else target.feedforward_force)
+        target_position, target_velocity, feedforward = _vectors(target)
         floating_point_into(kin.site_positions, kin.site_jacobians, sl.start, sl.stop, v, kin.com,
                             kin.com_jacobian, target_position, target_velocity,
                             gains.neg_kp_per_axis, gains.kd_per_axis, feedforward,

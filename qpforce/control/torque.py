@@ -12,6 +12,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from ..errors import ConfigError
+
 
 @njit(cache=True)
 def torques_into(site_jacobians: np.ndarray, com_jacobian: np.ndarray,
@@ -61,6 +63,11 @@ class TorqueLayer:
         self.damping_Nms = np.asarray(damping_Nms, dtype=float)
         self.torque_limits_Nm = np.asarray(torque_limits_Nm, dtype=float)
         self._generalized = np.zeros(nv)
+        self._nv = nv
+        if self.damping_Nms.shape != (nv - 6,) or self.torque_limits_Nm.shape != (nv - 6,):
+            raise ConfigError(f"torque layer: damping and torque limits of nv - 6 = {nv - 6} "
+                              f"joints expected, got {self.damping_Nms.shape} and "
+                              f"{self.torque_limits_Nm.shape}")
         self.saturated = 0
         one = np.zeros(1)  # compiled (or loaded) before the first tick
         torques_into(np.zeros((1, 3, nv)), np.zeros((3, nv)), np.zeros((1, 3)), one, one, one,
@@ -73,7 +80,7 @@ class TorqueLayer:
         ``site_jacobians``: (alpha, 3, nv) of the active points; ``forces_in_world``: (alpha, 3).
         """
         tau = np.empty_like(self.damping_Nms)
-        torques_into(*_contiguous(site_jacobians, com_jacobian, forces_in_world),
+        torques_into(*_checked(site_jacobians, com_jacobian, forces_in_world, self._nv),
                      np.zeros_like(tau), np.zeros_like(tau), _NONE, self.torque_limits_Nm,
                      False, self._generalized, tau)
         return tau
@@ -84,7 +91,12 @@ class TorqueLayer:
         """Eq. 12: contact torques - D q' + tau_a, clipped to the actuator limits (one
         compiled call, :func:`torques_into`)."""
         tau = np.empty_like(self.damping_Nms)
-        if torques_into(*_contiguous(site_jacobians, com_jacobian, forces_in_world),
+        n = tau.shape[0]
+        if joint_velocities.shape != (n,) or (tau_a is not None and tau_a.shape != (n,)):
+            raise ConfigError(f"torque layer: joint velocities and tau_a of {n} joints "
+                              f"expected, got {joint_velocities.shape} and "
+                              f"{None if tau_a is None else tau_a.shape}")
+        if torques_into(*_checked(site_jacobians, com_jacobian, forces_in_world, self._nv),
                         joint_velocities, self.damping_Nms, _NONE if tau_a is None else tau_a,
                         self.torque_limits_Nm, clip, self._generalized, tau):
             self.saturated += 1
@@ -93,6 +105,20 @@ class TorqueLayer:
 
 _NONE = np.zeros(0)
 _NONE.flags.writeable = False
+
+
+def _checked(site_jacobians: np.ndarray, com_jacobian: np.ndarray, forces_in_world: np.ndarray,
+             nv: int) -> tuple[np.ndarray, ...]:
+    """The torque layer's inputs, C-contiguous floats, their shapes checked (the compiled
+    layer does not check its indices)."""
+    alpha = forces_in_world.shape[0] if forces_in_world.ndim == 2 else -1
+    if forces_in_world.shape != (alpha, 3) or site_jacobians.shape != (alpha, 3, nv) \
+            or com_jacobian.shape != (3, nv):
+        raise ConfigError(f"torque layer: forces (alpha, 3), site Jacobians (alpha, 3, {nv}) "
+                          f"and the CoM Jacobian (3, {nv}) expected, got "
+                          f"{forces_in_world.shape}, {site_jacobians.shape}, "
+                          f"{com_jacobian.shape}")
+    return _contiguous(site_jacobians, com_jacobian, forces_in_world)
 
 
 def _contiguous(*arrays: np.ndarray) -> tuple[np.ndarray, ...]:

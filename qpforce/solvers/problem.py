@@ -23,10 +23,14 @@ def zmp_of_wrench(point: np.ndarray, force: np.ndarray, moment: np.ndarray,
     ``point``), world frame: from M = (p - c) x F + tau_z e_z with h = c_z - z_g,
     p_x = c_x - (h F_x + M_y) / F_z, p_y = c_y - (h F_y - M_x) / F_z. F_z must be > 0.
     The one place qpforce computes a ZMP (desired, requested or measured)."""
+    vectors = [v if isinstance(v, np.ndarray) and v.dtype == np.float64
+               else np.asarray(v, dtype=float) for v in (point, force, moment)]
+    for name, v in zip(("point", "force", "moment"), vectors, strict=True):
+        if v.shape != (3,):
+            raise InvalidProblemError(f"zmp_of_wrench: {name} must be a 3-vector (world "
+                                      f"frame), got shape {v.shape}")
     out = np.empty(2)
-    zmp_into(*(v if isinstance(v, np.ndarray) and v.dtype == np.float64
-               else np.asarray(v, dtype=float) for v in (point, force, moment)),
-             float(ground_height_m), out)
+    zmp_into(*vectors, float(ground_height_m), out)
     return out
 
 
@@ -90,15 +94,21 @@ def mean_height_m(points_in_world: np.ndarray) -> float:
     return contact_plane(points_in_world)[0]
 
 
-@njit(cache=True)
 def contact_plane(points_in_world: np.ndarray) -> tuple[float, bool]:
     """(:func:`mean_height_m`, whether the heights differ by at most
     ``COPLANAR_TOLERANCE_M``) of points (alpha, 3): the ground height and flatness test of
     :class:`ContactProblem` from one read of the heights (the spread as Python's
     ``max(z) - min(z)`` of the list: a NaN first stays, a later one is skipped)."""
+    if points_in_world.ndim != 2 or points_in_world.shape[1] != 3 \
+            or not points_in_world.shape[0]:
+        raise InvalidProblemError(f"contact points must be an (alpha >= 1, 3) array (world "
+                                  f"frame), got shape {points_in_world.shape}")
+    return _contact_plane(points_in_world)
+
+
+@njit(cache=True)
+def _contact_plane(points_in_world: np.ndarray) -> tuple[float, bool]:
     z = points_in_world[:, 2]
-    if z.shape[0] == 0:
-        raise ValueError("contact_plane: no points")
     high = low = z[0]
     for i in range(1, z.shape[0]):
         if z[i] > high:

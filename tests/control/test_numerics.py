@@ -405,3 +405,41 @@ def test_torso_joint_load_is_the_numpy_expression(model1):
         idx = ctrl._torso_joint_indices
         assert ctrl.torso_joint_load() == float(
             np.max(np.abs(tau[idx]) / model1.torque_limits_Nm[idx]))
+
+
+def test_the_compiled_paths_refuse_bad_shapes(model1):
+    """The kernels do not check their indices: their Python entry points do, with typed
+    errors naming what was expected."""
+    from qpforce.control.floating import FloatingPointTarget, floating_terms
+    from qpforce.control.kinematics import Kinematics
+    from qpforce.errors import ConfigError, InvalidProblemError
+    from qpforce.solvers.problem import zmp_of_wrench
+
+    nv, n = model1.nv, model1.n_joints
+    layer = TorqueLayer(model1.damping_Nms, model1.torque_limits_Nm, nv)
+    good = (np.zeros((2, 3, nv)), np.zeros((3, nv)), np.zeros((2, 3)))
+    assert np.all(np.isfinite(layer.torques(*good, np.zeros(n))))
+    for bad in ((np.zeros((3, 3, nv)),) + good[1:], (good[0], np.zeros((3, nv - 1)), good[2]),
+                good[:2] + (np.zeros((2, 2)),), good[:2] + (np.zeros(6),)):
+        with pytest.raises(ConfigError, match="torque layer"):
+            layer.torques(*bad, np.zeros(n))
+        with pytest.raises(ConfigError, match="torque layer"):
+            layer.contact_torques(*bad)
+    with pytest.raises(ConfigError, match="joint velocities"):
+        layer.torques(*good, np.zeros(n - 1))
+    with pytest.raises(ConfigError, match="nv - 6"):
+        TorqueLayer(model1.damping_Nms[:-1], model1.torque_limits_Nm, nv)
+    with pytest.raises(InvalidProblemError, match="force must be a 3-vector"):
+        zmp_of_wrench(np.zeros(3), np.zeros(2), np.zeros(3), 0.0)
+    with pytest.raises(InvalidProblemError, match=r"\(alpha >= 1, 3\)"):
+        contact_plane(np.zeros((4, 2)))
+    with pytest.raises(InvalidProblemError, match=r"\(alpha >= 1, 3\)"):
+        contact_plane(np.zeros((0, 3)))
+    kin = Kinematics(model1)
+    kin.update(pin.neutral(model1.model), np.zeros(nv))
+    with pytest.raises(ConfigError, match="position of 'right_foot' must be 3 numbers"):
+        floating_terms(kin, model1, (FloatingPointTarget("right_foot", np.zeros(2)),),
+                       np.zeros(nv))
+    terms = floating_terms(kin, model1, (FloatingPointTarget("right_foot", [0, 0, 0],
+                                                             velocity=[0, 0, 1]),), np.zeros(nv))
+    assert np.all(np.isfinite(terms.torques))
