@@ -357,6 +357,7 @@ class BalanceController:
         for polygon in (square, SupportPolygon(np.array([[0.0, 0.0], [1.0, 0.0]]))):
             truncate_to_support(np.array([2.0, 0.5, 1.0]), np.array([0.0, 0.0, 10.0]),
                                 np.zeros(3), polygon, 0.0)
+        bound_yaw_moment(np.float64(0.0), kin.site_positions, np.zeros(2), 1.0, 1.0, 1.0)
 
     # -- the controller interface the simulation loop reads ------------------------------
     def torso_joint_load(self) -> float:

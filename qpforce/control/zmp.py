@@ -100,5 +100,25 @@ def bound_yaw_moment(moment_z_Nm: float, points: np.ndarray, zmp_xy: np.ndarray,
     ankle yaw motors saturate (docs/walking.md, the speed walk's side pushes)."""
     if math.isinf(fraction):
         return moment_z_Nm
+    if force_z_N > 0.0 and mu > 0.0 and fraction >= 0.0:
+        # a lower bound of the limit first (compiled): hypot(x, y) >= max(|x|, |y|) and the
+        # same sum and products in the same order round monotonically, so a demand within
+        # it is within the limit and returned as it is, without the hypots
+        rho_low = _sum_of_largest_offsets(points, float(zmp_xy[0]), float(zmp_xy[1]))
+        if abs(moment_z_Nm) <= fraction * (mu * float(force_z_N) * rho_low / len(points)):
+            return moment_z_Nm
     limit = fraction * torsional_friction_limit(points, zmp_xy, force_z_N, mu)
     return min(max(moment_z_Nm, -limit), limit)
+
+
+@njit(cache=True)
+def _sum_of_largest_offsets(points: np.ndarray, zx: float, zy: float) -> float:
+    """sum_i max(|x_i - zx|, |y_i - zy|) in the points' order (NaN if an offset is NaN)."""
+    total = 0.0
+    for i in range(points.shape[0]):
+        dx = abs(points[i, 0] - zx)
+        dy = abs(points[i, 1] - zy)
+        if dx != dx or dy != dy:
+            return math.nan
+        total += dx if dx > dy else dy
+    return total

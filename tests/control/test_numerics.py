@@ -443,3 +443,30 @@ def test_the_compiled_paths_refuse_bad_shapes(model1):
     terms = floating_terms(kin, model1, (FloatingPointTarget("right_foot", [0, 0, 0],
                                                              velocity=[0, 0, 1]),), np.zeros(nv))
     assert np.all(np.isfinite(terms.torques))
+
+
+def test_the_yaw_bounds_shortcut_is_exact():
+    """bound_yaw_moment's compiled lower bound of the torsional limit returns a demand within
+    it unchanged: the same result (value, sign of zero, type) as clipping to the exact limit,
+    and the limit itself an independent mean of distances."""
+    from qpforce.control.zmp import bound_yaw_moment, torsional_friction_limit
+
+    for trial in range(20000):
+        pts = RNG.normal(size=(int(RNG.integers(1, 9)), 3)) * 0.1
+        zmp = RNG.normal(size=2) * 0.1
+        if trial % 997 == 0:
+            zmp[0] = np.nan
+        fz, mu = float(RNG.normal() * 500 + 300), float(abs(RNG.normal()))
+        fraction = float(RNG.choice([1.0, 0.5, 0.0, np.inf]))
+        m = np.float64(-0.0) if trial % 101 == 0 else np.float64(
+            RNG.normal() * 10.0 ** RNG.uniform(-3, 2))
+        got = bound_yaw_moment(m, pts, zmp, fz, mu, fraction)
+        limit = fraction * torsional_friction_limit(pts, zmp, fz, mu) \
+            if not math.isinf(fraction) else math.inf
+        want = m if math.isinf(fraction) else min(max(m, -limit), limit)
+        assert (got == want or (np.isnan(got) and np.isnan(want))) \
+            and math.copysign(1, got) == math.copysign(1, want) and type(got) is type(want)
+        if fz > 0 and mu > 0 and not np.isnan(zmp[0]):
+            rho = np.mean(np.hypot(pts[:, 0] - zmp[0], pts[:, 1] - zmp[1]))
+            np.testing.assert_allclose(torsional_friction_limit(pts, zmp, fz, mu),
+                                       mu * fz * rho, rtol=1e-12)
