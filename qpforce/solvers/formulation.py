@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InvalidOptionError
-from .kernels import as_c_float, wrench_fit_into
+from .kernels import wrench_fit_into
 from .pinv import general_closed_form, wrench_matrix
 from .problem import ContactProblem
 
@@ -188,10 +188,11 @@ class QPBuilder:
             return QPData(np.eye(3 * alpha), -x_ref, c, lo, hi, a, b / scale, scale, x_ref, mu,
                           alpha, frames)
         h, g, x_ref = self._workspace(alpha)
-        wrench_fit_into(as_c_float(problem.points_in_world), as_c_float(problem.com_in_world),
-                        as_c_float(problem.force_in_world), as_c_float(problem.moment),
-                        as_c_float(x_ref_forces), opts.wrench_weight, opts.moment_scale_m, scale,
-                        h, g, x_ref)  # C order: one compiled specialisation for all
+        contiguous = np.ascontiguousarray  # one compiled specialisation (C order) for all
+        wrench_fit_into(contiguous(problem.points_in_world), contiguous(problem.com_in_world),
+                        contiguous(problem.force_in_world), contiguous(problem.moment),
+                        contiguous(x_ref_forces, dtype=float),
+                        opts.wrench_weight, opts.moment_scale_m, scale, h, g, x_ref)
         return QPData(h, g, c, lo, hi, None, None, scale, x_ref, mu, alpha, frames)
 
 

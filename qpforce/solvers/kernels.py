@@ -177,15 +177,6 @@ def all_finite(values: np.ndarray) -> bool:
     return True
 
 
-def as_c_float(array) -> np.ndarray:
-    """``array`` as a C-contiguous float64 array: itself when it is one (the kernels' one
-    specialisation; ``np.ascontiguousarray`` costs a call even then)."""
-    if isinstance(array, np.ndarray) and array.dtype == np.float64 \
-            and array.flags.c_contiguous:
-        return array
-    return np.ascontiguousarray(array, dtype=float)
-
-
 def warm_up() -> None:
     """Compile (or load from the disk cache) every kernel now, on tiny inputs, so that a
     control loop's first tick does not pay for it (about 1 s cold, 0.1-0.3 s cached)."""

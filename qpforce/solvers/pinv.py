@@ -26,7 +26,7 @@ import numpy as np
 
 from ..errors import InvalidOptionError, InvalidProblemError, ZMPOutsideSupportError
 from .interface import DistributorBase
-from .kernels import as_c_float, closed_form_into
+from .kernels import closed_form_into
 from .problem import COPLANAR_TOLERANCE_M, ContactProblem, Distribution, DistributionStatus
 from .support import SupportPolygon, clip_polygon
 
@@ -237,9 +237,10 @@ def closed_form_forces(
     arithmetic on the 2 x 2 system S = sum d d^T, see the module docstring; the rank-one,
     collinear case uses S^+ = S / tr(S)^2).
     """
-    pts = as_c_float(points_in_world)
+    pts = np.ascontiguousarray(points_in_world, dtype=float)
     forces = np.empty((pts.shape[0], 3))
     zmp_x, zmp_y = float(zmp_xy[0]), float(zmp_xy[1])
-    yaw_ok = closed_form_into(pts, as_c_float(com_in_world), as_c_float(force_in_world), zmp_x,
-                              zmp_y, float(yaw_moment_Nm), forces)
+    yaw_ok = closed_form_into(pts, np.ascontiguousarray(com_in_world, dtype=float),
+                              np.ascontiguousarray(force_in_world, dtype=float), zmp_x, zmp_y,
+                              float(yaw_moment_Nm), forces)
     return forces, bool(yaw_ok)

@@ -18,7 +18,7 @@ from .formulation import (
     to_world,
 )
 from .interface import DistributorBase
-from .kernels import as_c_float, max_violation, wrench_errors
+from .kernels import max_violation, wrench_errors
 from .problem import ContactProblem, Distribution, DistributionStatus
 
 DEFAULT_QP_SOLVER = "proxqp"
@@ -141,7 +141,7 @@ class QPDistributor(DistributorBase):
     def _violation(self, qp, x: np.ndarray) -> float:
         """Largest constraint violation in scaled units (fraction of |F| for force rows, of
         the limit for torque rows)."""
-        worst = max_violation(qp.C, qp.l, qp.u, as_c_float(x))
+        worst = max_violation(qp.C, qp.l, qp.u, np.ascontiguousarray(x))
         if self.options.kind == "cone":
             xs = to_local(x.reshape(-1, 3), qp.frames)
             cone = np.sqrt(xs[:, 0] ** 2 + xs[:, 1] ** 2) - qp.mu * xs[:, 2]
