@@ -92,6 +92,9 @@ class TorqueLayer:
         compiled call, :func:`torques_into`)."""
         tau = np.empty_like(self.damping_Nms)
         n = tau.shape[0]
+        joint_velocities = np.ascontiguousarray(joint_velocities, dtype=float)
+        if tau_a is not None:
+            tau_a = np.ascontiguousarray(tau_a, dtype=float)
         if joint_velocities.shape != (n,) or (tau_a is not None and tau_a.shape != (n,)):
             raise ConfigError(f"torque layer: joint velocities and tau_a of {n} joints "
                               f"expected, got {joint_velocities.shape} and "
@@ -109,19 +112,14 @@ _NONE.flags.writeable = False
 
 def _checked(site_jacobians: np.ndarray, com_jacobian: np.ndarray, forces_in_world: np.ndarray,
              nv: int) -> tuple[np.ndarray, ...]:
-    """The torque layer's inputs, C-contiguous floats, their shapes checked (the compiled
-    layer does not check its indices)."""
-    alpha = forces_in_world.shape[0] if forces_in_world.ndim == 2 else -1
-    if forces_in_world.shape != (alpha, 3) or site_jacobians.shape != (alpha, 3, nv) \
-            or com_jacobian.shape != (3, nv):
+    """The torque layer's inputs as C-contiguous floats (no copy when they are), their
+    shapes checked (the compiled layer does not check its indices)."""
+    c = np.ascontiguousarray
+    jac, com_jac, forces = (c(site_jacobians, dtype=float), c(com_jacobian, dtype=float),
+                            c(forces_in_world, dtype=float))
+    alpha = forces.shape[0] if forces.ndim == 2 else -1
+    if forces.shape != (alpha, 3) or jac.shape != (alpha, 3, nv) or com_jac.shape != (3, nv):
         raise ConfigError(f"torque layer: forces (alpha, 3), site Jacobians (alpha, 3, {nv}) "
-                          f"and the CoM Jacobian (3, {nv}) expected, got "
-                          f"{forces_in_world.shape}, {site_jacobians.shape}, "
-                          f"{com_jacobian.shape}")
-    return _contiguous(site_jacobians, com_jacobian, forces_in_world)
-
-
-def _contiguous(*arrays: np.ndarray) -> tuple[np.ndarray, ...]:
-    """The arrays as C-contiguous float64 (no copy when they are already)."""
-    return tuple(a if a.flags.c_contiguous and a.dtype == np.float64
-                 else np.ascontiguousarray(a, dtype=float) for a in arrays)
+                          f"and the CoM Jacobian (3, {nv}) expected, got {forces.shape}, "
+                          f"{jac.shape}, {com_jac.shape}")
+    return jac, com_jac, forces
