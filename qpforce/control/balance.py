@@ -29,6 +29,7 @@ from ..solvers.kernels import all_finite
 from ..solvers.kernels import warm_up as warm_up_kernels
 from ..solvers.problem import ContactProblem, Distribution, DistributionStatus, contact_plane
 from ..solvers.support import SupportPolygon, SupportPolygonCache
+from ..solvers.vectors import EMPTY, vector3
 from .attitude import IDENTITY, orientation_error
 from .fallback import FailureFallback
 from .floating import FloatingPointTarget, FloatingTerms, floating_terms
@@ -192,8 +193,6 @@ below this (the phase the delay costs at crossover) [rad]."""
 _ZERO3 = np.zeros(3)
 _ZERO3.flags.writeable = False
 _EYE3 = IDENTITY  # read-only as well
-_NONE = np.zeros(0)
-_NONE.flags.writeable = False
 
 
 @dataclass(slots=True)
@@ -235,24 +234,17 @@ class ControlOutput:
     """The tick's pinocchio kinematics update (part of ``tick_time_s``) [s]."""
 
 
-_FLOATING_NONE = FloatingTerms(_NONE, _NONE, _NONE, {}, {})
+_FLOATINGEMPTY = FloatingTerms(EMPTY, EMPTY, EMPTY, {}, {})
 
 
 def _float_vectors(vectors: tuple) -> tuple[np.ndarray, ...]:
     """A reference's vectors (CoM position, velocity, acceleration, torso rate) as float
-    arrays of 3 (a user's lists or integers); a typed error for anything else."""
+    3-vectors (a user's lists or integers; None for an optional one: zero); a
+    ``ConfigError`` for anything else."""
     names = ("com_position", "com_velocity", "com_acceleration", "torso_angular_velocity")
-    out = []
-    for name, value in zip(names, vectors, strict=True):
-        try:
-            array = np.asarray(value, dtype=float)
-        except (TypeError, ValueError):
-            array = None
-        if array is None or array.shape != (3,):
-            raise ConfigError(f"BalanceReference.{name} must be 3 numbers (world frame), got "
-                              f"{value!r}")
-        out.append(array)
-    return tuple(out)
+    return tuple(_ZERO3 if value is None and name != "com_position"
+                 else vector3(value, f"BalanceReference.{name}", ConfigError)
+                 for name, value in zip(names, vectors, strict=True))
 
 
 def _block(indices: np.ndarray) -> slice | None:
@@ -333,7 +325,8 @@ class BalanceController:
         self._torso_joint_indices = self._torso_v_indices - 6
         self._torso_torque_limits = self._torque_limits[self._torso_joint_indices]
         self._torso_joints_list = self._torso_joint_indices.tolist()
-        self._torso_limits_list = self._torso_torque_limits.tolist()
+        self._torso_limits_list = self._torso_torque_limits.tolist() \
+            if np.all(self._torso_torque_limits > 0) else None
         self._wrench_gains = np.ascontiguousarray(np.stack(
             [self._neg_base_kp, self._base_kd, self._com_kp, self._com_kd,
              self._neg_torso_kp, self._torso_kd]), dtype=float)
@@ -363,8 +356,11 @@ class BalanceController:
     def torso_joint_load(self) -> float:
         """The largest |torque| of the torso joints (the waist) at the last tick as a fraction
         of their limits: 1 when one is saturated, 0 before the first tick or without limits."""
-        if self.output is None or not self._torso_limits_list:
+        if self.output is None or not self._torso_joints_list:
             return 0.0
+        if self._torso_limits_list is None:  # a zero limit: numpy's inf or NaN
+            idx = self._torso_joint_indices
+            return float(np.max(np.abs(self.output.torques_Nm[idx]) / self._torso_torque_limits))
         tau = self.output.torques_Nm.tolist()  # Python floats: numpy's abs, division and max
         return max(abs(tau[i]) / limit for i, limit in zip(
             self._torso_joints_list, self._torso_limits_list, strict=True))
@@ -497,8 +493,8 @@ class BalanceController:
         torso_error = orientation_error(kin.torso_rotation, reference.torso_rotation) \
             if terms & WRENCH_TORSO else _ZERO3
         f_integral = self.com_integral_force(state, reference) if self._com_ki is not None \
-            else _NONE
-        floating = _FLOATING_NONE
+            else EMPTY
+        floating = _FLOATINGEMPTY
         if reference.floating_points:
             self.floating = floating = floating_terms(kin, self.robot, reference.floating_points,
                                                       state.v)

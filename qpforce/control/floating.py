@@ -21,6 +21,7 @@ import numpy as np
 from numba import njit
 
 from ..errors import ConfigError
+from ..solvers.vectors import EMPTY, vector3
 from .attitude import orientation_error, pd_moment
 from .gains import PDGains
 
@@ -123,25 +124,14 @@ def floating_orientation_into(neg_kp: np.ndarray, error: np.ndarray, kd: np.ndar
         moment += m
 
 
-_NONE = np.zeros(0)
-
-
 def _vectors(target: FloatingPointTarget) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """A target's position, velocity and feed-forward (empty: none) as float 3-vectors (a
-    user's lists or integers converted); a typed error for anything else."""
-    out = []
-    for name in ("position", "velocity", "feedforward_force"):
-        value = getattr(target, name)
-        if value is None:
-            out.append(_NONE)
-            continue
-        array = value if isinstance(value, np.ndarray) and value.dtype == np.float64 \
-            else np.asarray(value, dtype=float)
-        if array.shape != (3,):
-            raise ConfigError(f"FloatingPointTarget.{name} of {target.group!r} must be 3 "
-                              f"numbers (world frame), got {value!r}")
-        out.append(array)
-    return out[0], out[1], out[2]
+    user's lists or integers converted); a ``ConfigError`` for anything else."""
+    what = f"FloatingPointTarget.{{}} of {target.group!r}"
+    feedforward = EMPTY if target.feedforward_force is None else vector3(
+        target.feedforward_force, what.format("feedforward_force"), ConfigError)
+    return (vector3(target.position, what.format("position"), ConfigError),
+            vector3(target.velocity, what.format("velocity"), ConfigError), feedforward)
 
 
 def floating_terms(kin, robot, targets: tuple[FloatingPointTarget, ...], v: np.ndarray

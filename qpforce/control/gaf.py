@@ -97,12 +97,15 @@ def desired_wrench_into(terms: int, gains: np.ndarray, com: np.ndarray,
         m_t = pd_moment(gains[4], torso_error, gains[5],
                         torso_angular_velocity - torso_angular_velocity_ref)
         # the columns gathered as numpy's J[:, idx] lays them out (Fortran order), so that
-        # BLAS takes the same path
+        # BLAS takes the same path: a matrix-vector product, or for one column numpy's dot
         columns = np.empty((torso_v_indices.shape[0], 3))
         for k in range(torso_v_indices.shape[0]):
             for i in range(3):
                 columns[k, i] = torso_jacobian[i, torso_v_indices[k]]
-        tau_a[torso_v_indices - 6] = np.dot(m_t, columns.T)
+        if torso_v_indices.shape[0] == 1:
+            tau_a[torso_v_indices[0] - 6] = np.dot(m_t, columns[0])
+        else:
+            tau_a[torso_v_indices - 6] = np.dot(m_t, columns.T)
     floating = terms & WRENCH_FLOATING
     if floating:
         moment[:] = moment + floating_moment

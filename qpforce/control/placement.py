@@ -24,6 +24,7 @@ from typing import NamedTuple, Protocol
 import numpy as np
 
 from ..errors import ConfigError
+from ..solvers.vectors import floats
 from .gaf import GRAVITY_MPS2
 from .strategy import StrategyRegistry
 
@@ -52,12 +53,6 @@ class FootPlacement(Protocol):
         ...
 
 
-def _xy(vector) -> list[float]:
-    """The horizontal components of a vector as Python floats."""
-    return vector[:2].tolist() if isinstance(vector, np.ndarray) \
-        else [float(vector[0]), float(vector[1])]
-
-
 @dataclass(frozen=True)
 class MirrorPlacement:
     """Eq. 22: Q_xy = 2 c_xy - P_xy, Q'_xy = 2 c'_xy."""
@@ -66,7 +61,8 @@ class MirrorPlacement:
 
     def target(self, com, com_velocity, stance_xy, lateral_sign, heading_rad, stride_m):
         # Python floats: numpy's operations on the 2-vectors without their per-call cost
-        (cx, cy), (vx, vy), (px, py) = _xy(com), _xy(com_velocity), _xy(stance_xy)
+        (cx, cy), (vx, vy), (px, py) = floats(com, 2), floats(com_velocity, 2), \
+            floats(stance_xy, 2)
         return SwingPlacement(np.array([2.0 * cx - px, 2.0 * cy - py]),
                               np.array([2.0 * vx, 2.0 * vy]))
 

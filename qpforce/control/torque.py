@@ -13,6 +13,7 @@ import numpy as np
 from numba import njit
 
 from ..errors import ConfigError
+from ..solvers.vectors import EMPTY
 
 
 @njit(cache=True)
@@ -81,7 +82,7 @@ class TorqueLayer:
         """
         tau = np.empty_like(self.damping_Nms)
         torques_into(*_checked(site_jacobians, com_jacobian, forces_in_world, self._nv),
-                     np.zeros_like(tau), np.zeros_like(tau), _NONE, self.torque_limits_Nm,
+                     np.zeros_like(tau), np.zeros_like(tau), EMPTY, self.torque_limits_Nm,
                      False, self._generalized, tau)
         return tau
 
@@ -100,14 +101,12 @@ class TorqueLayer:
                               f"expected, got {joint_velocities.shape} and "
                               f"{None if tau_a is None else tau_a.shape}")
         if torques_into(*_checked(site_jacobians, com_jacobian, forces_in_world, self._nv),
-                        joint_velocities, self.damping_Nms, _NONE if tau_a is None else tau_a,
+                        joint_velocities, self.damping_Nms, EMPTY if tau_a is None else tau_a,
                         self.torque_limits_Nm, clip, self._generalized, tau):
             self.saturated += 1
         return tau
 
 
-_NONE = np.zeros(0)
-_NONE.flags.writeable = False
 
 
 def _checked(site_jacobians: np.ndarray, com_jacobian: np.ndarray, forces_in_world: np.ndarray,

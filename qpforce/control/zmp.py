@@ -19,6 +19,7 @@ from numba import njit
 
 from ..solvers.problem import zmp_into, zmp_of_wrench
 from ..solvers.support import SupportPolygon
+from ..solvers.vectors import floats, vector3
 
 __all__ = ["bound_yaw_moment", "horizontal_force_through", "torsional_friction_limit",
            "truncate_to_support", "zmp_of_wrench"]
@@ -27,18 +28,13 @@ __all__ = ["bound_yaw_moment", "horizontal_force_through", "torsional_friction_l
 def horizontal_force_through(com: np.ndarray, force_z: float, moment: np.ndarray,
                              zmp_xy: np.ndarray, ground_height_m: float) -> np.ndarray:
     """F_xy [N] that puts the ZMP of (F, M) at ``zmp_xy`` (inverse of :func:`zmp_of_wrench`)."""
-    (cx, cy, cz), (zx, zy), (mx, my) = (_floats(com, 3), _floats(zmp_xy, 2),
-                                        _floats(moment, 2))
+    (cx, cy, cz), (zx, zy), (mx, my) = floats(com, 3), floats(zmp_xy, 2), floats(moment, 2)
     fz = float(force_z)
     h = cz - ground_height_m
+    if h == 0.0:  # the CoM on the contact plane: numpy's inf or NaN (with its warning)
+        h = np.float64(h)
     # Python floats: the same IEEE operations as on numpy's scalars, without their overhead
     return np.array([((cx - zx) * fz - my) / h, ((cy - zy) * fz + mx) / h])
-
-
-def _floats(vector, n: int) -> list[float]:
-    """The first ``n`` entries of a vector as Python floats."""
-    return vector[:n].tolist() if isinstance(vector, np.ndarray) \
-        else [float(x) for x in vector[:n]]
 
 
 @njit(cache=True)
@@ -60,6 +56,8 @@ def truncate_to_support(com: np.ndarray, force: np.ndarray, moment: np.ndarray,
                         polygon: SupportPolygon, ground_height_m: float
                         ) -> tuple[np.ndarray, np.ndarray, bool]:
     """(zmp_xy, force adjusted, truncated?) with the ZMP inside ``polygon``."""
+    com, force, moment = (vector3(com, "the CoM"), vector3(force, "the contact force"),
+                          vector3(moment, "the contact moment"))
     planes = polygon.halfplanes
     if planes is not None:  # the ZMP and the inside test in one compiled call
         zmp = np.empty(2)

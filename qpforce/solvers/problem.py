@@ -15,6 +15,7 @@ from numba import njit
 
 from ..errors import InvalidProblemError
 from .support import SupportPolygon
+from .vectors import vector3
 
 
 def zmp_of_wrench(point: np.ndarray, force: np.ndarray, moment: np.ndarray,
@@ -23,14 +24,9 @@ def zmp_of_wrench(point: np.ndarray, force: np.ndarray, moment: np.ndarray,
     ``point``), world frame: from M = (p - c) x F + tau_z e_z with h = c_z - z_g,
     p_x = c_x - (h F_x + M_y) / F_z, p_y = c_y - (h F_y - M_x) / F_z. F_z must be > 0.
     The one place qpforce computes a ZMP (desired, requested or measured)."""
-    vectors = [v if isinstance(v, np.ndarray) and v.dtype == np.float64
-               else np.asarray(v, dtype=float) for v in (point, force, moment)]
-    for name, v in zip(("point", "force", "moment"), vectors, strict=True):
-        if v.shape != (3,):
-            raise InvalidProblemError(f"zmp_of_wrench: {name} must be a 3-vector (world "
-                                      f"frame), got shape {v.shape}")
     out = np.empty(2)
-    zmp_into(*vectors, float(ground_height_m), out)
+    zmp_into(vector3(point, "zmp_of_wrench: the point"), vector3(force, "zmp_of_wrench: force"),
+             vector3(moment, "zmp_of_wrench: moment"), float(ground_height_m), out)
     return out
 
 
@@ -41,12 +37,6 @@ def zmp_into(point: np.ndarray, force: np.ndarray, moment: np.ndarray, ground_he
     h = point[2] - ground_height_m
     out[0] = point[0] - (h * force[0] + moment[1]) / force[2]
     out[1] = point[1] - (h * force[1] - moment[0]) / force[2]
-
-
-def _floats(vector) -> list[float]:
-    """A short vector as Python floats: the per-tick scalar arithmetic without numpy's
-    per-element overhead (the same IEEE operations, so the same results)."""
-    return vector.tolist() if isinstance(vector, np.ndarray) else [float(x) for x in vector]
 
 
 COPLANAR_TOLERANCE_M = 0.02

@@ -11,7 +11,9 @@ import math
 
 import numpy as np
 
+from ..errors import InvalidProblemError
 from .kernels import hull_indices_into, polygon_planes_into, project_into
+from .vectors import floats
 
 
 def convex_hull_indices(points_xy: np.ndarray, tol: float = 1e-12) -> list[int]:
@@ -130,8 +132,7 @@ class SupportPolygon:
 
     def contains(self, point_xy: np.ndarray, tol: float = 1e-9) -> bool:
         if tol >= 0.0 and len(self.vertices) >= 3:  # inside every half-plane: distance <= 0
-            px, py = (point_xy.tolist() if isinstance(point_xy, np.ndarray)
-                      else (float(point_xy[0]), float(point_xy[1])))
+            px, py = floats(point_xy, 2)
             for nx, ny, offset in self._halfplanes:
                 if not nx * px + ny * py - offset >= 0.0:  # outside, or NaN
                     break
@@ -142,8 +143,9 @@ class SupportPolygon:
     def project(self, point_xy: np.ndarray) -> np.ndarray:
         """Nearest point of the polygon (itself if inside), compiled
         (:func:`~qpforce.solvers.kernels.project_into`)."""
-        px, py = (point_xy.tolist() if isinstance(point_xy, np.ndarray)
-                  else (float(point_xy[0]), float(point_xy[1])))[:2]
+        if not len(self.vertices):
+            raise InvalidProblemError("an empty support polygon has no nearest point")
+        px, py = floats(point_xy, 2)
         out = np.empty(2)
         project_into(self.vertices, self._edges, self._normals, self._offsets, px, py, out)
         return out

@@ -23,7 +23,11 @@ def test_a_reference_of_lists_gives_the_same_torques(model1):
     b = BalanceController(model1, solvers.make("pinv")).compute(state, lists)
     assert np.all(np.isfinite(a)) and np.any(a != 0.0)
     assert np.array_equal(a, b)
-    for bad in ([0.0, 0.7], np.array([0.0, 0.7]), "up", np.zeros(4)):
+    optional_none = BalanceReference(com_position=[0, 0, 0.7], com_velocity=[0, 0, 0.1],
+                                     com_acceleration=None, torso_angular_velocity=[0, 0.2, 0])
+    c = BalanceController(model1, solvers.make("pinv")).compute(state, optional_none)
+    assert np.array_equal(a, c)  # None for an unused feed-forward: zero, as before
+    for bad in ([0.0, 0.7], np.array([0.0, 0.7]), "up", np.zeros(4), None):
         with pytest.raises(ConfigError, match="com_position must be 3 numbers"):
             BalanceController(model1, solvers.make("pinv")).compute(
                 state, BalanceReference(com_position=bad))

@@ -195,8 +195,9 @@ def test_compiled_hull_and_planes_are_the_python_ones():
                                   equal_nan=True)
 
 
+@pytest.mark.parametrize("idx", [[6, 7, 8], [9], [7, 12], [6, 10, 11, 14]])
 @pytest.mark.parametrize("terms", range(32))
-def test_desired_wrench_kernel_is_the_numpy_expression(terms):
+def test_desired_wrench_kernel_is_the_numpy_expression(terms, idx):
     """The compiled desired wrench (GAF, attitude PDs, torso torques, floating terms) against
     numpy's expressions of eqs. 13, 15, 19, 23, 24: elementwise exactly, the torso's
     Jacobian product to a few ulp (BLAS)."""
@@ -205,8 +206,8 @@ def test_desired_wrench_kernel_is_the_numpy_expression(terms):
     desired_wrench_into = gaf.desired_wrench_into
 
     nv, n = 18, 12
-    idx = np.array([6, 7, 8], dtype=np.int64)
-    for trial in range(100):
+    idx = np.array(idx, dtype=np.int64)  # torso joints: three, one (numpy's dot), scattered
+    for trial in range(25):
         gains = np.abs(RNG.normal(size=(6, 3))) * 300.0
         gains[[0, 4]] *= -1.0
         vec = [RNG.normal(size=3) * 10.0 ** RNG.uniform(-18, 1) for _ in range(10)]
@@ -429,7 +430,7 @@ def test_the_compiled_paths_refuse_bad_shapes(model1):
         layer.torques(*good, np.zeros(n - 1))
     with pytest.raises(ConfigError, match="nv - 6"):
         TorqueLayer(model1.damping_Nms[:-1], model1.torque_limits_Nm, nv)
-    with pytest.raises(InvalidProblemError, match="force must be a 3-vector"):
+    with pytest.raises(InvalidProblemError, match="force must be 3 numbers"):
         zmp_of_wrench(np.zeros(3), np.zeros(2), np.zeros(3), 0.0)
     with pytest.raises(InvalidProblemError, match=r"\(alpha >= 1, 3\)"):
         contact_plane(np.zeros((4, 2)))
@@ -437,9 +438,14 @@ def test_the_compiled_paths_refuse_bad_shapes(model1):
         contact_plane(np.zeros((0, 3)))
     kin = Kinematics(model1)
     kin.update(pin.neutral(model1.model), np.zeros(nv))
-    with pytest.raises(ConfigError, match="position of 'right_foot' must be 3 numbers"):
-        floating_terms(kin, model1, (FloatingPointTarget("right_foot", np.zeros(2)),),
-                       np.zeros(nv))
+    for bad in (np.zeros(2), None, "x"):
+        with pytest.raises(ConfigError, match="position of 'right_foot' must be 3 numbers"):
+            floating_terms(kin, model1, (FloatingPointTarget("right_foot", bad),), np.zeros(nv))
+    from qpforce.control.zmp import truncate_to_support
+    square = SupportPolygon.from_points(np.array([[0, 0], [1, 0], [1, 1], [0, 1.0]]))
+    with pytest.raises(InvalidProblemError, match="the CoM must be 3 numbers"):
+        truncate_to_support(np.array([0.5, 0.5]), np.array([0, 0, 10.0]), np.zeros(3), square,
+                            0.0)
     terms = floating_terms(kin, model1, (FloatingPointTarget("right_foot", [0, 0, 0],
                                                              velocity=[0, 0, 1]),), np.zeros(nv))
     assert np.all(np.isfinite(terms.torques))

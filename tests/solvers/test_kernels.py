@@ -8,6 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from qpforce import ContactProblem, SupportPolygon
+from qpforce.errors import InvalidProblemError
 from qpforce.solvers.formulation import FormulationOptions, QPBuilder
 from qpforce.solvers.kernels import max_violation, wrench_fit_into
 from qpforce.solvers.pinv import closed_form_forces, wrench_matrix
@@ -115,5 +116,5 @@ def test_projection_kernel_is_the_python_projection():
             got = polygon.project(p).tolist()
             want = _python_project(polygon, float(p[0]), float(p[1]))
             assert np.array_equal(got, want, equal_nan=True), (polygon.vertices, p)
-    with pytest.raises(ValueError, match="without vertices"):
+    with pytest.raises(InvalidProblemError, match="empty support polygon"):
         SupportPolygon(np.zeros((0, 2))).project(np.zeros(2))
