@@ -25,9 +25,10 @@ def torques_into(site_jacobians: np.ndarray, com_jacobian: np.ndarray,
     - D q' + tau_a, clipped to +-``limits_Nm`` if ``clip``; returns whether a torque was
     clipped. C-contiguous arrays; ``generalized`` (nv,) is scratch.
 
-    The same floating-point operations in the same order as the numpy expression of
-    :meth:`TorqueLayer.contact_torques` (the sum over the points row by row, the two
-    Jacobian-transpose products through BLAS, as numpy's ``dot``), so the same bits."""
+    The same floating-point operations in the same order as the numpy expression
+    ``J_C.T @ forces.sum(axis=0) - J_stacked.T @ forces.ravel()`` (the sum over the points
+    row by row, both products through BLAS as numpy's), so the same bits (tests compare
+    with that expression)."""
     alpha = forces_in_world.shape[0]
     if alpha:
         fsum = forces_in_world[0].copy()

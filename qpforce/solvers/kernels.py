@@ -287,9 +287,9 @@ def project_into(vertices: np.ndarray, edges: np.ndarray, normals: np.ndarray,
     """The nearest point of a polygon (vertices (k, 2) counter-clockwise, edges e_i, and for
     k >= 3 the inward normals and offsets of its half-planes) to (px, py) into ``out`` (2,):
     the point itself when inside every half-plane, else the nearest point of the edges
-    (the first of equally near ones), with the Python-float operations of
-    :meth:`~qpforce.solvers.support.SupportPolygon.project` (Python's ``min``/``max``
-    order for a NaN parameter)."""
+    (the first of equally near ones), with the operations of the projection's Python-float
+    reference (``t = min(max(t, 0), 1)`` in Python's order for a NaN parameter; the tests
+    compare with it bit for bit)."""
     k = vertices.shape[0]
     if k == 0:
         raise ValueError("project_into: a polygon without vertices")
