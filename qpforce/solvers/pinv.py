@@ -140,8 +140,11 @@ class ClosedFormDistributor(DistributorBase):
             self._check_zmp(problem, zmp)
         m = problem.moment_about_com_in_world
         yaw = 0.0 if m is None else float(m[2])  # the ZMP fixes only the roll/pitch moment
-        forces, yaw_ok = closed_form_forces(problem.points_in_world, problem.com_in_world,
-                                            force, zmp, yaw)
+        points = problem.points_in_world  # a problem's own float arrays: the kernel at once
+        forces = np.empty((points.shape[0], 3))
+        zmp_x, zmp_y = float(zmp[0]), float(zmp[1])
+        yaw_ok = closed_form_into(points, problem.com_in_world, force, zmp_x, zmp_y, yaw,
+                                  forces)
         info = {} if yaw_ok else {"yaw_moment_unachievable": True}
         return Distribution(forces, DistributionStatus.OPTIMAL,
                             time.perf_counter() - start, info)
