@@ -140,11 +140,7 @@ class ClosedFormDistributor(DistributorBase):
             self._check_zmp(problem, zmp)
         m = problem.moment_about_com_in_world
         yaw = 0.0 if m is None else float(m[2])  # the ZMP fixes only the roll/pitch moment
-        points = problem.points_in_world  # a problem's own float arrays: the kernel at once
-        forces = np.empty((points.shape[0], 3))
-        zmp_x, zmp_y = float(zmp[0]), float(zmp[1])
-        yaw_ok = closed_form_into(points, problem.com_in_world, force, zmp_x, zmp_y, yaw,
-                                  forces)
+        forces, yaw_ok = _problem_closed_form(problem, zmp, yaw)
         info = {} if yaw_ok else {"yaw_moment_unachievable": True}
         return Distribution(forces, DistributionStatus.OPTIMAL,
                             time.perf_counter() - start, info)
@@ -221,13 +217,23 @@ def general_closed_form(problem: ContactProblem) -> tuple[np.ndarray, str]:
         zmp = problem.support_polygon.project(problem.zmp)
         m = problem.moment_about_com_in_world
         yaw = 0.0 if m is None else float(m[2])
-        return closed_form_forces(problem.points_in_world, problem.com_in_world, force, zmp,
-                                  yaw)[0], "zmp"
+        return _problem_closed_form(problem, zmp, yaw)[0], "zmp"
     if problem.contact_frames is None:
         return parallel_forces(problem.points_in_world, problem.com_in_world, force,
                                problem.moment), "parallel"
     return minimum_norm_forces(problem.points_in_world, problem.com_in_world, force,
                                problem.moment), "minimum-norm"
+
+
+def _problem_closed_form(problem: ContactProblem, zmp_xy: np.ndarray, yaw_moment_Nm: float
+                         ) -> tuple[np.ndarray, bool]:
+    """:func:`closed_form_forces` of a problem's own arrays (float arrays by construction:
+    the kernel is called on them as they are)."""
+    points = problem.points_in_world
+    forces = np.empty((points.shape[0], 3))
+    yaw_ok = closed_form_into(points, problem.com_in_world, problem.force_in_world,
+                              float(zmp_xy[0]), float(zmp_xy[1]), yaw_moment_Nm, forces)
+    return forces, bool(yaw_ok)
 
 
 def closed_form_forces(
