@@ -188,10 +188,10 @@ class QPBuilder:
             return QPData(np.eye(3 * alpha), -x_ref, c, lo, hi, a, b / scale, scale, x_ref, mu,
                           alpha, frames)
         h, g, x_ref = self._workspace(alpha)
-        contiguous = np.ascontiguousarray  # one compiled specialisation (C order) for all
-        wrench_fit_into(contiguous(problem.points_in_world), contiguous(problem.com_in_world),
-                        contiguous(problem.force_in_world), contiguous(problem.moment),
-                        contiguous(x_ref_forces, dtype=float),
+        # the problem's own arrays are C-ordered floats by construction (one compiled
+        # specialisation); the reference forces may be anyone's
+        wrench_fit_into(problem.points_in_world, problem.com_in_world, problem.force_in_world,
+                        problem.moment, np.ascontiguousarray(x_ref_forces, dtype=float),
                         opts.wrench_weight, opts.moment_scale_m, scale, h, g, x_ref)
         return QPData(h, g, c, lo, hi, None, None, scale, x_ref, mu, alpha, frames)
 
