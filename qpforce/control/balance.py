@@ -234,7 +234,7 @@ class ControlOutput:
     """The tick's pinocchio kinematics update (part of ``tick_time_s``) [s]."""
 
 
-_FLOATINGEMPTY = FloatingTerms(EMPTY, EMPTY, EMPTY, {}, {})
+_NO_FLOATING = FloatingTerms(EMPTY, EMPTY, EMPTY, {}, {})
 
 
 def _float_vectors(vectors: tuple) -> tuple[np.ndarray, ...]:
@@ -494,7 +494,7 @@ class BalanceController:
             if terms & WRENCH_TORSO else _ZERO3
         f_integral = self.com_integral_force(state, reference) if self._com_ki is not None \
             else EMPTY
-        floating = _FLOATINGEMPTY
+        floating = _NO_FLOATING
         if reference.floating_points:
             self.floating = floating = floating_terms(kin, self.robot, reference.floating_points,
                                                       state.v)
