@@ -111,13 +111,13 @@ def floating_point_into(site_positions: np.ndarray, site_jacobians: np.ndarray, 
 
 @njit(cache=True)
 def floating_orientation_into(neg_kp: np.ndarray, error: np.ndarray, kd: np.ndarray,
-                              angular_velocity: np.ndarray, angular_jacobian: np.ndarray,
+                              v: np.ndarray, angular_jacobian: np.ndarray,
                               compensate_moment: bool, tau: np.ndarray,
                               moment: np.ndarray) -> None:
-    """The floating body's orientation PD m = -K_P e - K_D omega: adds J_w^T m (joint
-    columns) to ``tau`` and m to ``moment`` if asked (numpy's operations, so the same
+    """The floating body's orientation PD m = -K_P e - K_D omega, omega = J_w v: adds J_w^T m
+    (joint columns) to ``tau`` and m to ``moment`` if asked (numpy's operations, so the same
     bits)."""
-    m = pd_moment(neg_kp, error, kd, angular_velocity)
+    m = pd_moment(neg_kp, error, kd, np.dot(np.ascontiguousarray(angular_jacobian), v))
     # the columns copied as numpy's row-major block, transposed: BLAS takes numpy's path
     tau += np.dot(np.ascontiguousarray(angular_jacobian[:, 6:]).T, m)
     if compensate_moment:
@@ -153,12 +153,12 @@ def floating_terms(kin, robot, targets: tuple[FloatingPointTarget, ...], v: np.n
                             target.compensate_force, target.compensate_moment, position, f, tau,
                             force_sum, moment)
         if target.rotation is not None:
-            rotation, omega, ang_jac = kin.group_frame(target.group, v)
+            rotation, ang_jac = kin.group_attitude(target.group)
             orientation = target.orientation_gains
             # omega_ref = 0: the rate error is omega itself
             floating_orientation_into(orientation.neg_kp_per_axis,
                                       orientation_error(rotation, target.rotation),
-                                      orientation.kd_per_axis, omega, ang_jac,
+                                      orientation.kd_per_axis, v, ang_jac,
                                       target.compensate_moment, tau, moment)
         forces[target.group] = f
         positions[target.group] = position

@@ -75,12 +75,18 @@ class Kinematics:
     def group_frame(self, group: str, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(rotation, angular velocity (world), angular Jacobian (3, nv)) of the body that
         carries ``group``'s contact sites (valid after :meth:`update`)."""
+        rotation, jac = self.group_attitude(group)
+        return rotation, jac @ v, jac
+
+    def group_attitude(self, group: str) -> tuple[np.ndarray, np.ndarray]:
+        """(rotation (world), angular Jacobian (3, nv), world-aligned) of the body that
+        carries ``group``'s contact sites: :meth:`group_frame` without the velocity."""
         joint = self._group_joint[group]
         jac = pin.getJointJacobian(self.model, self.data, joint, _LWA)[3:]
         rotation = self.data.oMi[joint].rotation.copy()
         if joint in self._frame_offsets:  # relative to the body's attitude when flat
             rotation = rotation @ self._frame_offsets[joint]
-        return rotation, jac @ v, jac
+        return rotation, jac
 
     def site_velocities(self, v: np.ndarray) -> np.ndarray:
         """Linear velocities (n_sites, 3) of the contact sites, world frame [m/s]."""
