@@ -22,6 +22,7 @@ import numpy as np
 from numba import njit
 
 from ..errors import ConfigError, UnknownNameError
+from ..solvers.vectors import floats
 from .balance import BalanceController, BalanceReference
 from .floating import FloatingPointTarget
 from .gaf import GRAVITY_MPS2
@@ -284,11 +285,12 @@ class SymmetricWalkingController:
         return {g: 1.0 if y > middle else -1.0 for g, y in ys.items()}
 
     def distance(self, q_xy: np.ndarray, p_xy: np.ndarray) -> float:
-        """d_xy with the nominal lateral separation removed (docs/design.md, SWC geometry)."""
+        """d_xy with the nominal lateral separation removed (docs/design.md, SWC geometry);
+        of the points' x and y (a third entry is ignored)."""
         qx, qy = float(q_xy[0]), float(q_xy[1])
         px, py = float(p_xy[0]), float(p_xy[1])
         lateral = max(abs(qy - py) - 2.0 * self.config.lateral_half_separation_m, 0.0)
-        return float(np.hypot(qx - px, lateral))
+        return _hypot(qx - px, lateral)  # np.hypot's (C's)
 
     @staticmethod
     def _approaching(com: np.ndarray, com_velocity: np.ndarray, p: np.ndarray) -> float:
@@ -332,22 +334,22 @@ class SymmetricWalkingController:
         q_xy, v_xy, self.adapted = self.placement.target(
             com, com_velocity, p[:2], self._lateral_sign.get(self.swing, 1.0), heading_rad,
             stride)
-        d = self.distance(q_xy, p[:2])
+        d = self.distance(q_xy, p)  # (x, y of each)
         if swing_position is not None:
-            d = min(d, self.distance(swing_position[:2], p[:2]))
+            d = min(d, self.distance(swing_position, p))
         if self._approaching(com, com_velocity, p) < 0.0:
             # first half (the CoM still approaches P): clearance against the feet's distance
             # at the exchange, so that a late exchange (d > stride) still lifts the foot at once
             stride = max(stride, exchange_distance_m)
         z, dz_dd = self.clearance(d, stride)
         # rel = Q_xy - P_xy; dd/dt = rel . Q'_xy / |rel| (Python floats, numpy's operations)
-        rx, ry = float(q_xy[0]) - float(p[0]), float(q_xy[1]) - float(p[1])
-        dd_dt = (rx * float(v_xy[0]) + ry * float(v_xy[1])) / max(math.sqrt(rx * rx + ry * ry),
-                                                                   1e-6)
+        (qx, qy), (vx, vy), (px, py, pz) = floats(q_xy, 2), floats(v_xy, 2), floats(p, 3)
+        rx, ry = qx - px, qy - py
+        dd_dt = (rx * vx + ry * vy) / max(math.sqrt(rx * rx + ry * ry), 1e-6)
         brake = min(1.0, z / max(c.clearance_m * c.landing_brake, 1e-9))
-        position = np.array([q_xy[0], q_xy[1], p[2] + z])
+        position = np.array([qx, qy, pz + z])
         descent = dz_dd * dd_dt * (brake if c.landing == "soft" else 1.0)
-        velocity = np.array([v_xy[0] * brake, v_xy[1] * brake, descent])
+        velocity = np.array([vx * brake, vy * brake, descent])
         return position, velocity
 
     def _maybe_exchange(self, state: RobotState, swing_pos: np.ndarray, p: np.ndarray,
@@ -356,7 +358,7 @@ class SymmetricWalkingController:
         """Exchange the support if eq. 22's conditions hold (``stride_m``: :meth:`stride`
         now, if the caller has it); True if it did."""
         c = self.config
-        d = self.distance(swing_pos[:2], p[:2])
+        d = self.distance(swing_pos, p)
         down = (swing_pos[2] - p[2] < c.touchdown_height_m
                 or state.contact_flags.get(self.swing, False))
         away = self._approaching(com, com_velocity, p) > 0.0
