@@ -49,6 +49,9 @@ def centroid(points: np.ndarray, start: int, stop: int) -> np.ndarray:
     return total / (stop - start)
 
 
+_ZERO3 = np.zeros(3)
+_ZERO3.flags.writeable = False
+
 EXCHANGE_RULES = ("away-from-stance", "toward-swing")
 """The exchange's direction tests (:attr:`SWCConfig.exchange`)."""
 LANDING_RULES = ("horizontal", "soft")
@@ -414,15 +417,20 @@ class SymmetricWalkingController:
                                        gains, rotation=heading,
                                        compensate_force=False)
             floating = (target, down)
-        integral = self.speed_integral_force(state, reference.com_velocity[:2],
-                                             kin.com_velocity[:2])
+        if self.speed_integral_gain_N_per_m > 0.0:
+            integral = self.speed_integral_force(state, reference.com_velocity[:2],
+                                                 kin.com_velocity[:2])
+            acceleration = np.array([integral[0], integral[1], 0.0]) / robot.mass_kg
+        else:  # no integral term: its zero force over the mass, as computed
+            acceleration = _ZERO3
         torso_rotation, torso_rate = self.torso.reference(
             reference.torso_rotation, reference.torso_angular_velocity, kin.base_rotation,
             kin.base_angular_velocity, self.balance.torso_joint_load(), state.time_s)
+        (cx, cy, _), (vx, vy) = floats(kin.com, 3), floats(v_ref, 2)
         ref = BalanceReference(
-            com_position=np.array([kin.com[0], kin.com[1], reference.com_position[2]]),
-            com_velocity=np.array([v_ref[0], v_ref[1], 0.0]),
-            com_acceleration=np.array([integral[0], integral[1], 0.0]) / robot.mass_kg,
+            com_position=np.array([cx, cy, float(reference.com_position[2])]),
+            com_velocity=np.array([vx, vy, 0.0]),
+            com_acceleration=acceleration,
             torso_rotation=torso_rotation, torso_angular_velocity=torso_rate,
             base_rotation=heading, support_groups=(self.stance,), floating_points=floating)
         return self.balance.compute(state, ref, update_kinematics=False)
