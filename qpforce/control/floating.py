@@ -127,11 +127,12 @@ def floating_orientation_into(neg_kp: np.ndarray, error: np.ndarray, kd: np.ndar
 def _vectors(target: FloatingPointTarget) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """A target's position, velocity and feed-forward (empty: none) as float 3-vectors (a
     user's lists or integers converted); a ``ConfigError`` for anything else."""
-    what = f"FloatingPointTarget.{{}} of {target.group!r}"
-    feedforward = EMPTY if target.feedforward_force is None else vector3(
-        target.feedforward_force, what.format("feedforward_force"), ConfigError)
-    return (vector3(target.position, what.format("position"), ConfigError),
-            vector3(target.velocity, what.format("velocity"), ConfigError), feedforward)
+    def checked(name: str) -> np.ndarray:
+        return vector3(getattr(target, name), f"FloatingPointTarget.{name} of "
+                       f"{target.group!r}", ConfigError)
+
+    feedforward = EMPTY if target.feedforward_force is None else checked("feedforward_force")
+    return checked("position"), checked("velocity"), feedforward
 
 
 def floating_terms(kin, robot, targets: tuple[FloatingPointTarget, ...], v: np.ndarray

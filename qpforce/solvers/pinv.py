@@ -229,10 +229,15 @@ def _problem_closed_form(problem: ContactProblem, zmp_xy: np.ndarray, yaw_moment
                          ) -> tuple[np.ndarray, bool]:
     """:func:`closed_form_forces` of a problem's own arrays (float arrays by construction:
     the kernel is called on them as they are)."""
-    points = problem.points_in_world
+    return _closed_form(problem.points_in_world, problem.com_in_world, problem.force_in_world,
+                        zmp_xy, yaw_moment_Nm)
+
+
+def _closed_form(points: np.ndarray, com: np.ndarray, force: np.ndarray, zmp_xy: np.ndarray,
+                 yaw_moment_Nm: float) -> tuple[np.ndarray, bool]:
     forces = np.empty((points.shape[0], 3))
-    yaw_ok = closed_form_into(points, problem.com_in_world, problem.force_in_world,
-                              float(zmp_xy[0]), float(zmp_xy[1]), yaw_moment_Nm, forces)
+    yaw_ok = closed_form_into(points, com, force, float(zmp_xy[0]), float(zmp_xy[1]),
+                              float(yaw_moment_Nm), forces)
     return forces, bool(yaw_ok)
 
 
@@ -246,10 +251,6 @@ def closed_form_forces(
     arithmetic on the 2 x 2 system S = sum d d^T, see the module docstring; the rank-one,
     collinear case uses S^+ = S / tr(S)^2).
     """
-    pts = np.ascontiguousarray(points_in_world, dtype=float)
-    forces = np.empty((pts.shape[0], 3))
-    zmp_x, zmp_y = float(zmp_xy[0]), float(zmp_xy[1])
-    yaw_ok = closed_form_into(pts, np.ascontiguousarray(com_in_world, dtype=float),
-                              np.ascontiguousarray(force_in_world, dtype=float), zmp_x, zmp_y,
-                              float(yaw_moment_Nm), forces)
-    return forces, bool(yaw_ok)
+    c = np.ascontiguousarray
+    return _closed_form(c(points_in_world, dtype=float), c(com_in_world, dtype=float),
+                        c(force_in_world, dtype=float), zmp_xy, yaw_moment_Nm)
