@@ -60,6 +60,21 @@ def feet_measurements_into(cfrc_ext: np.ndarray, group_bodies: np.ndarray,
 
 
 @njit(cache=True)
+def sense_feet_into(contact_geoms: np.ndarray, geom_body: np.ndarray, body_bits: np.ndarray,
+                    is_ground_geom: np.ndarray, is_foot_geom: np.ndarray,
+                    cfrc_ext: np.ndarray, group_bodies: np.ndarray, foot_bodies: np.ndarray,
+                    subtree_com: np.ndarray, root_body: int, group_forces_out: np.ndarray,
+                    zmp_out: np.ndarray) -> tuple[int, float]:
+    """:func:`contact_code` and :func:`feet_measurements_into` in one call (the root's
+    subtree CoM read as ``subtree_com[root_body]``): (the contact list's code, the feet's
+    normal force [N])."""
+    code = contact_code(contact_geoms, geom_body, body_bits, is_ground_geom, is_foot_geom)
+    fz = feet_measurements_into(cfrc_ext, group_bodies, foot_bodies, subtree_com[root_body],
+                                group_forces_out, zmp_out)
+    return code, fz
+
+
+@njit(cache=True)
 def free_flyer_state(qpos: np.ndarray, qvel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """MuJoCo's (qpos, qvel) of a free-floating robot as pinocchio's (q, v), new arrays:
     :func:`~qpforce.control.state.mujoco_to_pinocchio` compiled, with its products and sums
@@ -97,6 +112,9 @@ def warm_up() -> None:
     cfrc = np.zeros((2, 6))
     bodies = np.zeros(1, dtype=np.int64)
     feet_measurements_into(cfrc, bodies, bodies, np.zeros(3), np.zeros((1, 3)), np.zeros(2))
+    sense_feet_into(geoms, np.zeros(2, dtype=np.int32), np.zeros(2, dtype=np.int64), flags,
+                    flags, cfrc, bodies, bodies, np.zeros((2, 3)), 0, np.zeros((1, 3)),
+                    np.zeros(2))
     free_flyer_state(np.array([0.0, 0, 0, 1, 0, 0, 0]), np.zeros(6))
 
 

@@ -408,6 +408,8 @@ class Recorder:
         self._keys: dict[tuple, int] = {}
         self._last_active: tuple[np.ndarray, int, np.ndarray] | None = None
         self._active_of_key: list[np.ndarray] = []
+        self._last_flags: dict | None = None  # the last tick's contact flags, as a row
+        self._last_flag_row = np.zeros(g, dtype=bool)
         self.site_ids = np.array([plant.model.site(name).id for name in robot.site_names],
                                  dtype=np.int64)
         self._site_xpos = plant.data.site_xpos  # a view of MjData's buffer
@@ -481,7 +483,10 @@ class Recorder:
         """Contact flags; the floating points' targets and forces (``used``: the reference
         the controller applied, with SWC's swing target)."""
         s, flags = self.s, state.contact_flags
-        s["foot_contact"][k] = [flags.get(g, False) for g in self.groups]
+        if flags != self._last_flags:  # the flags change at touchdowns and lift-offs only
+            self._last_flags = flags
+            self._last_flag_row = np.array([bool(flags.get(g, False)) for g in self.groups])
+        s["foot_contact"][k] = self._last_flag_row
         for target in used.floating_points:
             gi = self._group_index[target.group]
             s["floating_reference"][k, gi] = target.position

@@ -22,7 +22,7 @@ from ..robots.spec import RobotModel
 from ..solvers.problem import zmp_of_wrench
 from .conditions import PlantConditions, make_conditions
 from .ground import CornerSpringContact
-from .kernels import contact_code, feet_measurements_into, free_flyer_state
+from .kernels import contact_code, free_flyer_state, sense_feet_into
 from .kernels import warm_up as warm_up_kernels
 from .variations import GROUND_PREFIX, PlantVariation
 
@@ -264,15 +264,20 @@ class MujocoPlant:
         d = self.data
         key = (self._steps, d.ncon, d.time)
         if self._contacts_step != key:
-            code = contact_code(d.contact.geom, self._geom_body, self._body_bits,
-                                self._is_ground_geom, self._is_foot_geom)
-            flags = self._flags_of_code.get(code)
-            if flags is None:
-                flags = self._flags_of_code[code] = {
-                    g: bool(code & (2 << i)) for i, g in enumerate(self.groups)}
-            self._flags, self._other_contact = flags, bool(code & 1)
-            self._contacts_step = key
+            self._read_contact_code(contact_code(d.contact.geom, self._geom_body,
+                                                 self._body_bits, self._is_ground_geom,
+                                                 self._is_foot_geom), key)
         return self._flags, self._other_contact
+
+    def _read_contact_code(self, code: int, key: tuple) -> None:
+        """The contact list's code (:func:`~qpforce.sim.kernels.contact_code`) as the
+        per-group flags and the non-foot contact, for the contact list ``key`` names."""
+        flags = self._flags_of_code.get(code)
+        if flags is None:
+            flags = self._flags_of_code[code] = {
+                g: bool(code & (2 << i)) for i, g in enumerate(self.groups)}
+        self._flags, self._other_contact = flags, bool(code & 1)
+        self._contacts_step = key
 
     # -- actuation -----------------------------------------------------------------------
     def add_pushes(self, pushes: list[Push]) -> None:
@@ -351,17 +356,21 @@ class MujocoPlant:
         ``mj_rnePostConstraint``), the state of the last step (what a foot F/T sensor gives);
         on the spring ground, the feet's from the corner forces of the last physics step.
         """
-        mujoco.mj_rnePostConstraint(self.model, self.data)
-        other = self._contacts()[1]
+        d = self.data
+        mujoco.mj_rnePostConstraint(self.model, d)
         if self.ground is not None:
+            other = self._contacts()[1]
             cfrc = self._cfrc
             for i, b in enumerate(self._group_body_list):
                 group_forces_out[i] = cfrc[b, 3:]
             return self._corner_measurements(group_forces_out, other)
         zmp = np.empty(2)
-        fz = feet_measurements_into(self._cfrc, self._group_bodies, self._foot_bodies,
-                                    self._subtree_com[self._root_body], group_forces_out, zmp)
-        return zmp, fz, other
+        code, fz = sense_feet_into(d.contact.geom, self._geom_body, self._body_bits,
+                                   self._is_ground_geom, self._is_foot_geom, self._cfrc,
+                                   self._group_bodies, self._foot_bodies, self._subtree_com,
+                                   self._root_body, group_forces_out, zmp)
+        self._read_contact_code(code, (self._steps, d.ncon, d.time))  # for state() too
+        return zmp, fz, self._other_contact
 
     def _corner_measurements(self, group_forces: np.ndarray, other: bool
                              ) -> tuple[np.ndarray, float, bool]:
