@@ -12,15 +12,81 @@ from numba import njit
 
 
 def orientation_error(rotation: np.ndarray, rotation_ref: np.ndarray) -> np.ndarray:
-    """World-frame rotation vector of R R_ref^T [rad] (R itself when R_ref is the shared
-    identity, :data:`IDENTITY`: the product would return R's entries unchanged)."""
-    if rotation_ref is IDENTITY:
-        return pin.log3(rotation)
-    if isinstance(rotation, np.ndarray) and isinstance(rotation_ref, np.ndarray) \
-            and rotation.dtype == np.float64 and rotation_ref.dtype == np.float64:
-        return pin.log3(relative_rotation(rotation, rotation_ref))
+    """World-frame rotation vector log(R R_ref^T) [rad] (log(R) itself when R_ref is the
+    shared identity, :data:`IDENTITY`: the product would return R's entries unchanged), by
+    :func:`log3_into` (pinocchio's ``log3`` near pi)."""
+    if isinstance(rotation, np.ndarray) and rotation.dtype == np.float64 \
+            and rotation.shape == (3, 3):
+        out = np.empty(3)
+        if rotation_ref is IDENTITY:
+            if log3_into(rotation, out):
+                return out
+            return pin.log3(rotation)
+        if isinstance(rotation_ref, np.ndarray) and rotation_ref.dtype == np.float64 \
+                and rotation_ref.shape == (3, 3):
+            if relative_log3_into(rotation, rotation_ref, out):
+                return out
+            return pin.log3(relative_rotation(rotation, rotation_ref))
     # a user's lists or integers: numpy's product of them as floats
-    return pin.log3(np.asarray(rotation, dtype=float) @ np.asarray(rotation_ref, dtype=float).T)
+    product = np.asarray(rotation, dtype=float) @ np.asarray(rotation_ref, dtype=float).T
+    return pin.log3(product)
+
+
+_EPS = float(np.finfo(float).eps)
+_PREC2 = _EPS ** (1.0 / 3.0)
+"""pinocchio's ``TaylorSeriesExpansion<double>::precision<2>()``: eps^(1/3)."""
+
+
+@njit(cache=True)
+def _norm3(a: float, b: float, c: float) -> float:
+    """|(a, b, c)| as Eigen's vectorised norm of a column: (a^2 + b^2) + c^2."""
+    return np.sqrt(a * a + b * b + c * c)
+
+
+@njit(cache=True)
+def log3_into(rotation: np.ndarray, out: np.ndarray) -> bool:
+    """log(R) (3,) [rad] into ``out``, pinocchio 3's ``log3`` with its operations in its order
+    (R re-orthonormalised: c0 / |c0|, c1 / |c1|, c2 = c0 x c1, c0 = c1 x c2; theta = acos((tr
+    - 1) / 2), its expansion sqrt(2 (1 - cos) + eps^2) near 0 and pi; log = theta / sin(theta)
+    vee(R - R^T) / 2, the series 1 + n/6 + 3 n^2/40 below eps^(1/3)). Returns False, ``out``
+    untouched, where pinocchio takes its singular branch (cos theta < -1 + eps^(1/3), theta
+    near pi): the caller asks pinocchio then."""
+    r00, r10, r20 = rotation[0, 0], rotation[1, 0], rotation[2, 0]
+    r01, r11, r21 = rotation[0, 1], rotation[1, 1], rotation[2, 1]
+    n0 = _norm3(r00, r10, r20)
+    a0, a1, a2 = r00 / n0, r10 / n0, r20 / n0
+    n1 = _norm3(r01, r11, r21)
+    b0, b1, b2 = r01 / n1, r11 / n1, r21 / n1
+    c0, c1, c2 = a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
+    a0, a1, a2 = b1 * c2 - b2 * c1, b2 * c0 - b0 * c2, b0 * c1 - b1 * c0
+    tr = a0 + (b1 + c2)  # Eigen's unrolled sum of the diagonal: its halves first
+    cos_value = (tr - 1.0) / 2.0
+    if not cos_value >= -1.0 + _PREC2:
+        return False
+    acos_expansion = np.sqrt(2.0 * (1.0 - cos_value) + _EPS * _EPS)
+    if tr <= 3.0 - _PREC2:
+        theta = np.arccos(cos_value) if tr >= -1.0 + _PREC2 else np.pi - acos_expansion
+    else:
+        theta = acos_expansion
+    w0 = 0.5 * (b2 - c1)  # vee of the re-orthonormalised matrix: columns a, b, c
+    w1 = 0.5 * (c0 - a2)
+    w2 = 0.5 * (a1 - b0)
+    if theta >= _PREC2:
+        t = theta / np.sin(theta)
+    else:
+        n2 = w0 * w0 + w1 * w1 + w2 * w2
+        t = 1.0 + n2 / 6.0 + n2 * n2 * 3.0 / 40.0
+    out[0] = t * w0
+    out[1] = t * w1
+    out[2] = t * w2
+    return True
+
+
+@njit(cache=True)
+def relative_log3_into(rotation: np.ndarray, rotation_ref: np.ndarray, out: np.ndarray
+                       ) -> bool:
+    """log(R R_ref^T) into ``out`` (:func:`relative_rotation`, then :func:`log3_into`)."""
+    return log3_into(rotation @ rotation_ref.T, out)
 
 
 @njit(cache=True)

@@ -345,7 +345,8 @@ class BalanceController:
             floating_terms(kin, robot, (FloatingPointTarget(groups[0], np.zeros(3),
                                                             rotation=np.eye(3)),),
                            np.zeros(robot.nv))
-        orientation_error(np.eye(3), np.eye(3).copy())
+        for rotation_ref in (IDENTITY, np.eye(3), np.asfortranarray(np.eye(3))):  # pinocchio's
+            orientation_error(np.eye(3), rotation_ref)  # matrices are column-major
         square = SupportPolygon(np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]))
         for polygon in (square, SupportPolygon(np.array([[0.0, 0.0], [1.0, 0.0]]))):
             truncate_to_support(np.array([2.0, 0.5, 1.0]), np.array([0.0, 0.0, 10.0]),

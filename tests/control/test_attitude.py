@@ -50,3 +50,42 @@ def test_the_helpers_keep_the_leading_axis(shape):
     rots = np.broadcast_to(np.eye(3), shape)
     assert rpy_of_rotations(rots).shape == (shape[0], 3)
     assert rotation_angles(rots).shape == (shape[0],)
+
+
+def test_compiled_log3_is_pinocchios():
+    """log3_into against pinocchio's log3: the same bits on this machine's builds (a few ulp
+    are allowed: the two compilers may pick other instructions elsewhere), the same vector
+    for nearly orthonormal matrices and every layout; near pi it declines (pinocchio's
+    singular branch) and orientation_error hands those to pinocchio."""
+    from qpforce.control.attitude import log3_into
+
+    rng = np.random.default_rng(2)
+    out = np.empty(3)
+    rots = list(_rotations(rng, 400))
+    rots += [r + rng.normal(size=(3, 3)) * 1e-9 for r in rots[:200]]  # not quite orthonormal
+    declined = 0
+    for r in rots:
+        for layout in (r, np.asfortranarray(r), r.T):
+            theirs = pin.log3(layout)
+            if not log3_into(layout, out):
+                declined += 1
+                assert np.linalg.norm(theirs) > np.pi - 1e-2
+                assert np.array_equal(orientation_error(layout, np.eye(3)), theirs)
+                continue
+            assert np.all(np.abs(out - theirs) <= 4 * np.spacing(np.abs(theirs).max() + 1.0))
+    assert declined > 0  # the rotations near pi reached the fallback
+    assert log3_into(np.eye(3), out) and np.array_equal(out, np.zeros(3))
+
+
+def test_orientation_error_is_log_of_the_relative_rotation():
+    """log(R R_ref^T) by the compiled path and by pinocchio on numpy's product agree, for
+    the shared identity, C and Fortran references, and lists (numpy's path)."""
+    from qpforce.control.attitude import IDENTITY
+
+    rng = np.random.default_rng(3)
+    for _ in range(500):
+        r, ref = (pin.exp3(rng.normal(size=3)) for _ in range(2))
+        expected = pin.log3(r @ ref.T)
+        for given in (ref, np.asfortranarray(ref), ref.tolist()):
+            np.testing.assert_allclose(orientation_error(r, given), expected, atol=1e-12)
+        np.testing.assert_allclose(orientation_error(r, IDENTITY), pin.log3(r), atol=1e-15)

@@ -13,6 +13,7 @@ from qpforce.sim.kernels import (
     contact_code,
     feet_measurements_into,
     free_flyer_state,
+    sense_feet_into,
     tick_row_into,
 )
 from qpforce.sim.loop import tick_row_layout
@@ -84,6 +85,26 @@ def test_feet_measurements_bit_for_bit_against_numpy():
             assert np.array_equal(zmp, zmp_of_wrench(root_com, wrench[3:], wrench[:3], 0.0))
         else:
             assert np.all(np.isnan(zmp))
+
+
+def test_sense_feet_is_the_code_and_the_feet_measurements(standing_plant):
+    """The one-call sensing after a step returns what its two parts return."""
+    plant = standing_plant
+    d = plant.data
+    n = len(plant.groups)
+    mujoco.mj_rnePostConstraint(plant.model, d)
+    forces_a, zmp_a, forces_b, zmp_b = np.zeros((n, 3)), np.zeros(2), np.zeros((n, 3)), np.zeros(2)
+    code, fz = sense_feet_into(d.contact.geom, plant._geom_body, plant._body_bits,
+                               plant._is_ground_geom, plant._is_foot_geom, plant._cfrc,
+                               plant._group_bodies, plant._foot_bodies, plant._subtree_com,
+                               plant._root_body, forces_a, zmp_a)
+    assert code == contact_code(d.contact.geom, plant._geom_body, plant._body_bits,
+                                plant._is_ground_geom, plant._is_foot_geom)
+    assert fz == feet_measurements_into(plant._cfrc, plant._group_bodies, plant._foot_bodies,
+                                        plant._subtree_com[plant._root_body], forces_b, zmp_b)
+    assert np.array_equal(forces_a, forces_b) and np.array_equal(zmp_a, zmp_b)
+    feet = [i for i, g in enumerate(plant.groups) if g in plant.robot.foot_groups]
+    assert all(code & (2 << i) for i in feet) and not code & 1 and fz > 0  # standing
 
 
 def test_feet_measurements_against_mujoco_contact_forces(model1, standing_plant):
