@@ -362,9 +362,13 @@ class BalanceController:
         if self._torso_limits_list is None:  # a zero limit: numpy's inf or NaN
             idx = self._torso_joint_indices
             return float(np.max(np.abs(self.output.torques_Nm[idx]) / self._torso_torque_limits))
-        tau = self.output.torques_Nm.tolist()  # Python floats: numpy's abs, division and max
-        return max(abs(tau[i]) / limit for i, limit in zip(
-            self._torso_joints_list, self._torso_limits_list, strict=True))
+        tau = self.output.torques_Nm  # Python floats: numpy's abs, division and max
+        load = None
+        for i, limit in zip(self._torso_joints_list, self._torso_limits_list, strict=True):
+            x = abs(float(tau[i])) / limit
+            if load is None or x > load:  # max()'s rule: the first of equals, NaN kept first
+                load = x
+        return load
 
     @property
     def name(self) -> str:

@@ -128,8 +128,10 @@ def _vectors(target: FloatingPointTarget) -> tuple[np.ndarray, np.ndarray, np.nd
     """A target's position, velocity and feed-forward (empty: none) as float 3-vectors (a
     user's lists or integers converted); a ``ConfigError`` for anything else."""
     def checked(name: str) -> np.ndarray:
-        return vector3(getattr(target, name), f"FloatingPointTarget.{name} of "
-                       f"{target.group!r}", ConfigError)
+        value = getattr(target, name)
+        if isinstance(value, np.ndarray) and value.dtype == np.float64 and value.shape == (3,):
+            return value  # vector3's own test, before its message is built
+        return vector3(value, f"FloatingPointTarget.{name} of {target.group!r}", ConfigError)
 
     feedforward = EMPTY if target.feedforward_force is None else checked("feedforward_force")
     return checked("position"), checked("velocity"), feedforward

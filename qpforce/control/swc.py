@@ -233,7 +233,8 @@ class SymmetricWalkingController:
         self._last_time = state.time_s
         desired = desired_velocity_xy
         if self.speed_integral_gain_N_per_m <= 0.0 or not (
-                desired.any() if isinstance(desired, np.ndarray) else np.any(desired)):
+                any(desired.tolist()) if isinstance(desired, np.ndarray) and desired.ndim == 1
+                else np.any(desired)):  # a float's truth is numpy's: nonzero or NaN
             return np.zeros(2)
         error = desired_velocity_xy - com_velocity_xy
         if np.linalg.norm(error) < self.SPEED_INTEGRAL_BAND * np.linalg.norm(desired_velocity_xy):
@@ -420,7 +421,9 @@ class SymmetricWalkingController:
         if self.speed_integral_gain_N_per_m > 0.0:
             integral = self.speed_integral_force(state, reference.com_velocity[:2],
                                                  kin.com_velocity[:2])
-            acceleration = np.array([integral[0], integral[1], 0.0]) / robot.mass_kg
+            ix, iy = floats(integral, 2)
+            mass = robot.mass_kg  # the division of numpy's array, in Python floats
+            acceleration = np.array([ix / mass, iy / mass, 0.0 / mass])
         else:  # no integral term: its zero force over the mass, as computed
             acceleration = _ZERO3
         torso_rotation, torso_rate = self.torso.reference(

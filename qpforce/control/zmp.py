@@ -17,6 +17,7 @@ import math
 import numpy as np
 from numba import njit
 
+from ..solvers.kernels import project_into
 from ..solvers.problem import zmp_into, zmp_of_wrench
 from ..solvers.support import SupportPolygon
 from ..solvers.vectors import floats, vector3
@@ -52,17 +53,58 @@ def zmp_inside_into(com: np.ndarray, force: np.ndarray, moment: np.ndarray,
     return True
 
 
+TRUNCATE_INSIDE, TRUNCATE_PROJECTED, TRUNCATE_ON_PLANE = 0, 1, 2
+"""What :func:`truncate_into` did: the ZMP inside (or on the boundary), projected, or (the CoM
+on the contact plane) left to the caller."""
+
+
+@njit(cache=True)
+def truncate_into(com: np.ndarray, force: np.ndarray, moment: np.ndarray,
+                  ground_height_m: float, vertices: np.ndarray, edges: np.ndarray,
+                  normals: np.ndarray, offsets: np.ndarray, zmp_out: np.ndarray,
+                  force_out: np.ndarray) -> int:
+    """:func:`truncate_to_support` for a polygon (k >= 3, ``SupportPolygon.
+    projection_arrays``) in one compiled call, with its operations: the ZMP into
+    ``zmp_out``; inside every half-plane (or projected onto itself): TRUNCATE_INSIDE.
+    Otherwise the projection (:func:`~qpforce.solvers.kernels.project_into`) into
+    ``zmp_out`` and F with F_xy through it (:func:`horizontal_force_through`) into
+    ``force_out``: TRUNCATE_PROJECTED; with the CoM on the contact plane (h = 0, numpy's inf
+    or NaN) TRUNCATE_ON_PLANE, ``zmp_out`` the ZMP and ``force_out`` unwritten."""
+    if zmp_inside_into(com, force, moment, ground_height_m, normals, offsets, zmp_out):
+        return TRUNCATE_INSIDE
+    px, py = zmp_out[0], zmp_out[1]
+    h = com[2] - ground_height_m
+    if h == 0.0:
+        return TRUNCATE_ON_PLANE
+    projected = np.empty(2)
+    project_into(vertices, edges, normals, offsets, px, py, projected)
+    qx, qy = projected[0], projected[1]
+    dx, dy = qx - px, qy - py
+    if math.sqrt(dx * dx + dy * dy) <= 0.0:  # on the boundary: SupportPolygon.contains(tol=0)
+        return TRUNCATE_INSIDE
+    zmp_out[0], zmp_out[1] = qx, qy
+    fz = force[2]
+    force_out[0] = ((com[0] - qx) * fz - moment[1]) / h
+    force_out[1] = ((com[1] - qy) * fz + moment[0]) / h
+    force_out[2] = fz
+    return TRUNCATE_PROJECTED
+
+
 def truncate_to_support(com: np.ndarray, force: np.ndarray, moment: np.ndarray,
                         polygon: SupportPolygon, ground_height_m: float
                         ) -> tuple[np.ndarray, np.ndarray, bool]:
-    """(zmp_xy, force adjusted, truncated?) with the ZMP inside ``polygon``."""
+    """(zmp_xy, force adjusted, truncated?) with the ZMP inside ``polygon``: footnote 2, the
+    ZMP projected onto the polygon and F_xy through it, F_z and M kept."""
     com, force, moment = (vector3(com, "the CoM"), vector3(force, "the contact force"),
                           vector3(moment, "the contact moment"))
-    planes = polygon.halfplanes
-    if planes is not None:  # the ZMP and the inside test in one compiled call
-        zmp = np.empty(2)
-        if zmp_inside_into(com, force, moment, ground_height_m, planes[0], planes[1], zmp):
+    if polygon.halfplanes is not None:  # the whole truncation in one compiled call
+        zmp, out = np.empty(2), np.empty(3)
+        done = truncate_into(com, force, moment, float(ground_height_m),
+                             *polygon.projection_arrays, zmp, out)
+        if done == TRUNCATE_INSIDE:
             return zmp, force, False
+        if done == TRUNCATE_PROJECTED:
+            return zmp, out, True
     else:
         zmp = zmp_of_wrench(com, force, moment, ground_height_m)
     projected = polygon.project(zmp)

@@ -93,6 +93,13 @@ class SupportPolygon:
         None for a segment or a point."""
         return (self._normals, self._offsets) if len(self.vertices) >= 3 else None
 
+    @property
+    def projection_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(vertices, edges, inward normals, offsets): the arguments of
+        :func:`~qpforce.solvers.kernels.project_into` for this polygon (for kernels that
+        project within a larger compiled call)."""
+        return self.vertices, self._edges, self._normals, self._offsets
+
     @classmethod
     def from_points(cls, points: np.ndarray) -> SupportPolygon:
         """The convex hull of contact points (n, 2) or (n, 3) (z ignored)."""

@@ -23,6 +23,7 @@ from qpforce.solvers.problem import (
     contact_plane,
     mean_height_m,
     numpy_sum,
+    zmp_of_wrench,
 )
 from qpforce.solvers.support import SupportPolygon
 
@@ -476,3 +477,48 @@ def test_the_yaw_bounds_shortcut_is_exact():
             rho = np.mean(np.hypot(pts[:, 0] - zmp[0], pts[:, 1] - zmp[1]))
             np.testing.assert_allclose(torsional_friction_limit(pts, zmp, fz, mu),
                                        mu * fz * rho, rtol=1e-12)
+
+
+def _truncation_reference(com, force, moment, polygon, ground):
+    """Footnote 2 step by step with the public pieces: the ZMP of the wrench, inside the
+    polygon (no tolerance) or projected onto it, F_xy through the projection."""
+    from qpforce.control.zmp import horizontal_force_through
+
+    zmp = zmp_of_wrench(com, force, moment, ground)
+    projected = polygon.project(zmp)
+    if np.hypot(*(projected - zmp)) <= 0.0:
+        return zmp, force, False
+    out = force.copy()
+    out[:2] = horizontal_force_through(com, force[2], moment, projected, ground)
+    return projected, out, True
+
+
+def test_the_compiled_truncation_is_footnote_2_step_by_step():
+    """truncate_to_support (one compiled call for polygons) against the reference, bit for
+    bit: random wrenches about random polygons, ZMPs inside, outside, on a vertex and on an
+    edge; a CoM on the contact plane keeps numpy's inf/NaN."""
+    from qpforce.control.zmp import truncate_to_support
+
+    for trial in range(4000):
+        n = int(RNG.integers(3, 9))
+        polygon = SupportPolygon.from_points(RNG.normal(size=(n, 2)) * 0.1)
+        if polygon.halfplanes is None:
+            continue
+        com = np.array([*(RNG.normal(size=2) * 0.1), 0.8 + RNG.normal() * 0.1])
+        force = np.array([*(RNG.normal(size=2) * 300), 700.0 + RNG.normal() * 200])
+        moment = RNG.normal(size=3) * 30
+        ground = float(RNG.normal() * 0.01)
+        if trial % 50 == 0:  # the wrench through a vertex: its ZMP on the boundary
+            vertex = polygon.vertices[0]
+            moment = np.zeros(3)
+            force[:2] = (com[:2] - vertex) * force[2] / (com[2] - ground)
+        got = truncate_to_support(com, force, moment, polygon, ground)
+        want = _truncation_reference(com, force, moment, polygon, ground)
+        assert got[2] == want[2]
+        assert np.array_equal(got[0], want[0]) and np.array_equal(got[1], want[1])
+    square = SupportPolygon.from_points(np.array([[0, 0], [1, 0], [1, 1], [0, 1.0]]))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        zmp, out, truncated = truncate_to_support(np.array([2.0, 0.5, 0.0]),
+                                                  np.array([0.0, 0.0, 10.0]), np.zeros(3),
+                                                  square, 0.0)
+    assert truncated and np.array_equal(zmp, [1.0, 0.5]) and np.isinf(out[0])
