@@ -84,6 +84,10 @@ class RobotModel:
                 f"robot {spec.name!r}: the first joint must be a free joint (floating base), "
                 f"got {self.model.joints[1].shortname()}"
             )
+        # MuJoCo's free joint is the body's world pose (its qpos), whatever the body's ``pos``
+        # and ``quat`` say; pinocchio's MJCF parser before 4.0 also put them in the joint's
+        # placement, which offsets every frame by the initial pose.
+        self.model.jointPlacements[1] = pin.SE3.Identity()
         self.mass_kg = float(sum(inertia.mass for inertia in self.model.inertias))
         self.nq, self.nv = self.model.nq, self.model.nv
         self.n_joints = self.nv - 6
