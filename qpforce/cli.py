@@ -35,7 +35,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
         for finding in check_robot(robot).findings:
             print(f"qpforce robot check: {finding}", file=sys.stderr)
-    distributor = solvers.make(args.distributor, **_parse_settings(args.distributor_option))
+    distributor = solvers.make(args.distributor, **_distributor_options(args))
     config = ControllerConfig(gains=gains_for(robot, args.gains))
     if args.no_base_attitude:
         config = replace(config, base_attitude=False)
@@ -48,7 +48,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         config = replace(config, friction_margin=args.friction_margin)
     if args.com_integral_gain is not None:
         config = replace(config, com_integral_gain_N_per_ms=_float_list(
-            "--com-integral-gain", args.com_integral_gain))
+            "--com-integral-gain", args.com_integral_gain, "0,0,5000"))
     faults = Faults.from_settings(_parse_settings(args.fault, "--fault", "latency_ticks=5")) \
         if args.fault else None
     latency_s = args.controller_latency_s  # by default the controller knows its latency
@@ -59,8 +59,12 @@ def _cmd_run(args: argparse.Namespace) -> int:
     variation = PlantVariation.from_settings(
         _parse_settings(args.plant, "--plant", "slope_deg=5")) if args.plant else None
     pushes = [Push.parse(p) for p in args.push]
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = _output_directory(args.out)
+    for path in (args.video, args.rerun):
+        if path is not None:
+            _output_directory(str(Path(path).parent))
+    if args.stream_log:  # the series are written while the run goes
+        out.mkdir(parents=True, exist_ok=True)
     duration = args.duration if args.duration is not None else scenario.default_duration_s
     if not args.quiet:
         print(f"qpforce run {scenario.name}: robot {robot.spec.name}, distributor "
@@ -85,6 +89,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
                    log_dir=out / "series" if args.stream_log else None)
     metrics = compute_metrics(log)
     metrics["plant_mass_scale"] = args.plant_mass_scale
+    metrics["distributor_options"] = _distributor_options(args)
+    out.mkdir(parents=True, exist_ok=True)
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
     if not args.stream_log:
         log.save_npz(out / "log.npz")
@@ -96,7 +102,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
           f"{out / 'figure.png'}"
           + (f", {out / 'energy.png'}" if args.energy else "")
           + (f", {args.video} ({log.counters.get('video_frames', 0)} frames)"
-             if args.video else ""))
+             if args.video else "")
+          + (f", {args.rerun} ({log.counters.get('rerun_frames', 0)} frames)"
+             if args.rerun else ""))
     return 1 if metrics["fell"] and args.fail_on_fall else 0
 
 
@@ -137,7 +145,7 @@ def _parse_settings(items: list[str], flag: str = "--set",
             try:
                 value = json.loads(text)
             except ValueError:
-                raise ConfigError(f"bad --set {item!r}: {text!r} is not a list like "
+                raise ConfigError(f"bad {flag} {item!r}: {text!r} is not a list like "
                                   f"[3000, 60]") from None
         else:
             for kind in (int, float):
@@ -148,6 +156,37 @@ def _parse_settings(items: list[str], flag: str = "--set",
                     continue
         out[key.strip()] = value
     return out
+
+
+def _distributor_options(args: argparse.Namespace) -> dict:
+    """``--distributor-option KEY=VALUE`` items as keyword arguments."""
+    return _parse_settings(args.distributor_option, "--distributor-option", "faces=8")
+
+
+def _output_directory(path: str) -> Path:
+    """``path`` as a directory to write into (made if missing); a ``ConfigError`` when a file
+    stands where it or one of its parents should be."""
+    out = Path(path)
+    for part in (out, *out.parents):
+        if part.exists() and not part.is_dir():
+            raise ConfigError(f"the output path {str(out)!r} cannot be a directory: "
+                              f"{str(part)!r} is a file; give a directory with --out")
+    return out
+
+
+def _read_json(path: str, option: str):
+    """The JSON file ``path`` names; a ``ConfigError`` if it is missing or not JSON."""
+    try:
+        return json.loads(Path(path).read_text())
+    except OSError as exc:
+        raise ConfigError(f"{option}: cannot read {path!r} ({exc.strerror or exc})") from None
+    except ValueError as exc:
+        raise ConfigError(f"{option}: {path!r} is not JSON ({exc})") from None
+
+
+def _split_names(text: str) -> tuple[str, ...]:
+    """'pinv, qp-pyramid/daqp' -> ('pinv', 'qp-pyramid/daqp'): comma-separated names."""
+    return tuple(name.strip() for name in text.split(",") if name.strip())
 
 
 def _cmd_distributors(args: argparse.Namespace) -> int:
@@ -176,7 +215,8 @@ def _cmd_scenarios(_: argparse.Namespace) -> int:
 def _cmd_bench(args: argparse.Namespace) -> int:
     from .comparisons.bench import DEFAULT_DISTRIBUTORS, format_table, run_bench, write_json
 
-    names = args.distributors.split(",") if args.distributors else list(DEFAULT_DISTRIBUTORS)
+    names = list(_split_names(args.distributors)) if args.distributors \
+        else list(DEFAULT_DISTRIBUTORS)
     result = run_bench(names, args.problems, args.duration, args.robot,
                        with_yardstick=not args.no_yardstick, loop=not args.no_loop,
                        progress=True, rounds=args.rounds)
@@ -190,12 +230,12 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 def _cmd_compare(args: argparse.Namespace) -> int:
     from .comparisons import Grid, report, run
 
-    mus = tuple(None if m.strip() in ("", "model") else float(m)
+    mus = tuple(None if m.strip() in ("", "model") else _float_list("--mu", m, "0.5,model")[0]
                 for m in args.mu.split(",")) if args.mu else (None,)
     pushes = tuple(Push.parse(p) for p in args.push) or (None,)
     gains = args.gains or (robots.get_spec(args.robot).gain_preset if args.robot else "paper")
-    grid = Grid(tuple(s.strip() for s in args.scenarios.split(",")),
-                tuple(d.strip() for d in args.distributors.split(",")),
+    _output_directory(args.out)
+    grid = Grid(_split_names(args.scenarios), _split_names(args.distributors),
                 tuple(range(args.seeds)), mus, pushes, args.duration, gains, args.robot,
                 conditions=args.conditions)
     for name in grid.scenarios:
@@ -216,15 +256,15 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 def _cmd_push_study(args: argparse.Namespace) -> int:
     from .comparisons.push_study import PushStudy, format_table, run_push_study
 
-    study = PushStudy(args.scenario, tuple(args.distributors.split(",")), args.directions,
+    _output_directory(args.out)
+    study = PushStudy(args.scenario, _split_names(args.distributors), args.directions,
                       args.max_force, args.push_time, args.push_duration, args.settle,
                       args.resolution, args.gains,
                       settings=tuple(_parse_settings(args.set).items()),
                       forces_N=_float_list("--forces", args.forces),
                       push_times_s=_float_list("--push-times", args.push_times), jobs=args.jobs,
                       conditions=args.conditions,
-                      distributor_options=tuple(
-                          _parse_settings(args.distributor_option).items()),
+                      distributor_options=tuple(_distributor_options(args).items()),
                       plant=tuple(_parse_settings(args.plant, "--plant", "slope_deg=5").items()),
                       plant_mass_scale=args.plant_mass_scale)
     scenarios.make_scenario(study.scenario, **dict(study.settings))  # fail fast on a typo
@@ -248,13 +288,13 @@ def _cmd_robustness(args: argparse.Namespace) -> int:
     )
 
     def names(text: str | None, default: dict) -> tuple[str, ...]:
-        return tuple(default) if not text else tuple(x.strip() for x in text.split(","))
+        return tuple(default) if not text else _split_names(text)
 
     if args.merge:
-        result = merge_results([json.loads(Path(p).read_text()) for p in args.merge])
+        result = merge_results([_read_json(p, "--merge") for p in args.merge])
     else:
         study = RobustnessStudy(names(args.faults, FAULTS), names(args.scenarios, SCENARIOS),
-                                tuple(args.distributors.split(",")), args.duration_scale,
+                                _split_names(args.distributors), args.duration_scale,
                                 args.jobs, tuple(_parse_settings(args.set).items()))
         result = run_study(study, progress=not args.quiet)
     paths = write(result, Path(args.out))
@@ -281,14 +321,15 @@ def _cmd_robot_init(args: argparse.Namespace) -> int:
     return 0
 
 
-def _float_list(option: str, text: str | None) -> tuple[float, ...]:
+def _float_list(option: str, text: str | None, example: str = "1000,1500"
+                ) -> tuple[float, ...]:
     """'1000,1500' -> (1000.0, 1500.0); None or '' -> ()."""
     if not text:
         return ()
     try:
         return tuple(float(x) for x in text.split(","))
     except ValueError:
-        raise ConfigError(f"{option} takes comma-separated numbers, e.g. {option} 1000,1500; "
+        raise ConfigError(f"{option} takes comma-separated numbers, e.g. {option} {example}; "
                           f"got {text!r}") from None
 
 
@@ -473,8 +514,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="runs at once (processes; the runs time nothing, so every core)")
     ps.add_argument("--out", default="runs/push-study", help="output directory")
     ps.add_argument("--distributor-option", action="append", default=[], metavar="KEY=VALUE",
-                    help="an option given to every distributor of the study, e.g. "
-                         "moment_scale_m=0.8")
+                    help="an option given to every distributor of the study (each must "
+                         "take it), e.g. --distributors qp-unilateral/daqp "
+                         "--distributor-option moment_scale_m=0.8")
     _add_conditions(ps)
     ps.set_defaults(func=_cmd_push_study)
     rb = _subcommand(sub, "robustness",

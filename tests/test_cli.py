@@ -24,7 +24,7 @@ def test_run_writes_outputs(tmp_path, capsys):
     assert set(metrics["com_rms_m"]) == {"x", "y", "z"}
     assert set(metrics["tick_time_us"]) == {"median", "p99", "max"}
     assert metrics["pushes"][0]["force_N"] == [30.0, 0.0, 0.0]
-    assert metrics["plant_mass_scale"] == 1.05
+    assert metrics["plant_mass_scale"] == 1.05 and metrics["distributor_options"] == {}
     log = np.load(out / "log.npz")
     assert log["com"].shape == (1500, 3) and np.all(np.isfinite(log["torques"]))
     assert (out / "figure.png").stat().st_size > 10_000

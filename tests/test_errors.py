@@ -200,3 +200,219 @@ def test_install_hints_name_what_installs_the_missing_piece():
     assert install_hint("qpsolvers:highs") == "pip install highspy"
     assert install_hint("daqp") == "pip install daqp"
     assert install_hint("casadi:qpoases") == "pip install 'qpforce[casadi]'"
+
+
+# -- inputs found wrong by trying the library as a new user would ----------------------------
+
+def test_output_paths_blocked_by_a_file_are_clear_errors(tmp_path, capsys):
+    blocker = tmp_path / "a_file"
+    blocker.write_text("")
+    for args in (["run", "squat", "--duration", "0.01", "--quiet", "--out", str(blocker)],
+                 ["run", "squat", "--duration", "0.01", "--quiet", "--out",
+                  str(blocker / "sub")],
+                 ["run", "squat", "--duration", "0.01", "--quiet", "--out", str(tmp_path / "ok"),
+                  "--video", str(blocker / "v.mp4")],
+                 ["push-study", "--forces", "500", "--directions", "1", "--out", str(blocker)],
+                 ["compare", "--scenarios", "squat", "--distributors", "pinv", "--out",
+                  str(blocker)]):
+        assert main(args) == 2, args
+        assert "is a file" in capsys.readouterr().err, args
+    # a run that fails its checks leaves no output directory behind
+    assert main(["run", "squat", "--duration", "-1", "--quiet", "--out",
+                 str(tmp_path / "never")]) == 2
+    assert not (tmp_path / "never").exists()
+
+
+def test_bad_values_of_the_study_commands_are_clear_errors(tmp_path, capsys):
+    from qpforce.comparisons.push_study import PushStudy
+
+    assert main(["compare", "--scenarios", "squat", "--distributors", "pinv", "--mu", "abc",
+                 "--out", str(tmp_path / "c")]) == 2
+    assert "--mu takes comma-separated numbers" in capsys.readouterr().err
+    for args, message in ((["--duration", "-1"], "duration must be a finite number > 0"),
+                          (["--mu", "-1"], "friction coefficients must be finite numbers > 0")):
+        assert main(["compare", "--scenarios", "squat", "--distributors", "pinv", *args,
+                     "--out", str(tmp_path / "c")]) == 2
+        assert message in capsys.readouterr().err
+    assert not (tmp_path / "c").exists()  # refused before any cell ran
+    for kwargs in ({"resolution_N": 0.0}, {"resolution_N": -1.0}, {"max_force_N": -1000.0},
+                   {"max_force_N": float("nan")}, {"push_time_s": -1.0}):
+        with pytest.raises(ConfigError, match="must be a finite number"):
+            PushStudy(**kwargs)
+    merge = tmp_path / "bad.json"
+    for text, message in ((None, "cannot read"), ("{bad", "is not JSON"),
+                          ("{}", "lacks faults")):
+        if text is not None:
+            merge.write_text(text)
+        assert main(["robustness", "--merge", str(merge if text else tmp_path / "none.json"),
+                     "--out", str(tmp_path / "r")]) == 2
+        assert message in capsys.readouterr().err
+
+
+def test_robot_init_names_what_is_wrong_with_the_urdf(tmp_path, capsys):
+    garbage = tmp_path / "g.urdf"
+    garbage.write_text("garbage")
+    assert main(["robot", "init", str(garbage)]) == 2
+    assert "not a well-formed URDF" in capsys.readouterr().err
+    assert main(["robot", "init", str(tmp_path / "missing.urdf")]) == 2
+    assert "URDF file not found" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("scenario, item, message", [
+    ("squat", "name=foo", "has no setting 'name'"),
+    ("squat", "squat_amplitude_m=-5", "takes the CoM to -4.2"),
+    ("squat", "squat_frequency_hz=-1", "squat_frequency_hz must be >= 0"),
+    ("reach", "swing_gains=[1]", "ReachConfig.swing_gains must be (K_P, K_D)"),
+    ("driven-walk", "pushes=garbage", "pushes must be a list of (time s, fx N, fy N)"),
+    ("driven-walk", "pushes=5", "pushes must be a list of (time s, fx N, fy N)"),
+    ("driven-walk", "pushes=[[1,2]]", "must be (time s, fx N, fy N) triples"),
+    ("driven-walk", 'pushes=[["a",1,2]]', "must be (time s, fx N, fy N) triples"),
+    ("driven-walk", "swc.swing_gains=[1]", "SWCConfig.swing_gains must be (K_P, K_D)"),
+    ("driven-walk", "swc.swing_gains=[-3000,60]", "must be finite and >= 0"),
+    ("driven-walk", "swc=1", "WalkConfig.swc must be an SWCConfig"),
+    ("driven-walk", "swc.clearance_m=-0.1", "SWCConfig.clearance_m must be >= 0"),
+    ("driven-walk", "swc.stride_time_s=-1", "SWCConfig.stride_time_s must be >= 0"),
+    ("speed-walk", "speed_gain_Ns_per_m=-100", "speed_gain_Ns_per_m must be >= 0"),
+])
+def test_scenario_settings_out_of_their_range_are_refused(tmp_path, capsys, scenario, item,
+                                                          message):
+    assert main(["run", scenario, "--set", item, "--duration", "0.01", "--quiet",
+                 "--out", str(tmp_path)]) == 2, item
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err, err
+
+
+def test_option_errors_name_the_flag_given(tmp_path, capsys):
+    for args, message in (
+            (["--plant", "com_offset_m=[0.1"], "bad --plant"),
+            (["--distributor-option", "faces"], "bad --distributor-option 'faces'"),
+            (["--distributor-option", "faces=[8"], "bad --distributor-option"),
+            (["--com-integral-gain", "a,b,c"], "e.g. --com-integral-gain 0,0,5000")):
+        assert main(["run", "squat", "--distributor", "qp-pyramid/daqp", *args, "--duration",
+                     "0.01", "--quiet", "--out", str(tmp_path)]) == 2, args
+        err = capsys.readouterr().err
+        assert message in err and "bad --set" not in err, err
+
+
+def test_on_off_options_take_only_true_or_false():
+    for name, option in (("qp-pyramid/daqp", "torque_limits"), ("qp-unilateral", "hard_wrench"),
+                         ("qp-pyramid/daqp", "warm_start"), ("pinv", "nonnegative_region"),
+                         ("pinv", "general_contacts")):
+        for text in ("no", "yes", 1, None):
+            with pytest.raises(InvalidOptionError, match=f"{option} must be true or false"):
+                solvers.make(name, **{option: text})
+    assert solvers.make("qp-pyramid/daqp", torque_limits=np.bool_(True)).options.torque_limits
+    assert not solvers.make("qp-pyramid/daqp", torque_limits=False).options.torque_limits
+
+
+def test_distributor_names_and_options_that_do_nothing_are_refused():
+    for name in ("socp-cone", "qp-unilateral/daqp"):
+        for option in ({"faces": 8}, {"pyramid": "outer"}):
+            with pytest.raises(InvalidOptionError, match="has no option"):
+                solvers.make(name, **option)
+    assert solvers.make("qp-pyramid/daqp", faces=8, pyramid="outer").options.faces == 8
+    with pytest.raises(UnknownNameError, match="no backend after 'qp-pyramid/'"):
+        solvers.make("qp-pyramid/")
+    with pytest.raises(InvalidOptionError, match="'pinv' has no backend to choose"):
+        solvers.make("pinv/daqp")
+    for name in (None, 3):
+        with pytest.raises(UnknownNameError, match="named by a string"):
+            solvers.make(name)
+    with pytest.raises(InvalidOptionError, match="knows no backend of that name") as err:
+        solvers.make("qp-pyramid/qpsolvers:nosuch")
+    assert "pip install nosuch" not in str(err.value)
+
+
+def test_a_frictionless_floor_is_refused_before_the_run(tmp_path, capsys, model1):
+    from qpforce import simulate
+
+    assert main(["run", "squat", "--mu", "0", "--duration", "0.05", "--quiet",
+                 "--out", str(tmp_path)]) == 2
+    assert "mu must be a finite number > 0" in capsys.readouterr().err
+    with pytest.raises(ConfigError, match="mu must be a finite number > 0"):
+        simulate(model1, make_scenario("squat"), solvers.make("pinv"), 0.05, mu=0.0)
+
+
+def test_ground_variations_under_the_paper_corner_ground_are_refused(tmp_path, capsys):
+    for item in ("ground_time_constant_s=0.5", "slope_deg=5", "step_height_m=0.01",
+                 "friction_patch_mu=0.3"):
+        assert main(["run", "squat", "--conditions", "paper", "--plant", item, "--duration",
+                     "0.05", "--quiet", "--out", str(tmp_path)]) == 2, item
+        err = capsys.readouterr().err
+        assert "use realistic conditions" in err and item.split("=")[0] in err, err
+    assert main(["run", "squat", "--conditions", "paper", "--plant", "com_offset_m=[0.01,0,0]",
+                 "--duration", "0.05", "--quiet", "--out", str(tmp_path)]) == 0
+
+
+def test_a_push_after_the_run_is_warned_about(model1):
+    from qpforce import simulate
+
+    with pytest.warns(UserWarning, match=r"start at or after the run's end \(0.05 s\), at 5 s"):
+        log = simulate(model1, make_scenario("squat"), solvers.make("pinv"), 0.05,
+                       pushes=[Push(5.0, (100.0, 0.0, 0.0), 0.1)])
+    assert not np.any(log.series["push_force"])
+
+
+def test_simulate_names_an_argument_of_the_wrong_kind(model1):
+    from qpforce import simulate
+    from qpforce.robots import load
+
+    squat, pinv = make_scenario("squat"), solvers.make("pinv")
+    for args, kwargs, message in (
+            (("model1", squat, pinv), {}, "robot must be a RobotModel"),
+            ((model1, "squat", pinv), {}, "scenario must be a Scenario"),
+            ((model1, squat, "pinv"), {}, "distributor must be a distributor"),
+            ((model1, squat, None), {}, "distributor must be a distributor"),
+            ((model1, squat, pinv), {"pushes": Push(0.1, (1, 0, 0), 0.1)}, "list of Push"),
+            ((model1, squat, pinv), {"faults": {"latency_ticks": 1}}, "faults must be"),
+            ((model1, squat, pinv), {"variation": {}}, "variation must be"),
+            ((model1, squat, pinv), {"plant_mass_scale": "2"}, "plant_mass_scale must be"),
+            ((model1, squat, pinv), {"stop_after_fall_s": -1}, "stop_after_fall_s must be")):
+        with pytest.raises(ConfigError, match=message):
+            simulate(*args, 0.01, **kwargs)
+    for name in (None, 3):
+        with pytest.raises(UnknownNameError, match="named by a string or a path"):
+            load(name)
+
+
+def test_a_controller_refuses_bad_normals_and_a_state_of_the_wrong_size(model1):
+    from qpforce import BalanceController, BalanceReference, RobotState
+    from qpforce.robots.posture import standing_configuration
+
+    controller = BalanceController(model1, solvers.make("pinv"))
+    q = standing_configuration(model1, 0.79)
+    state = RobotState(q, np.zeros(model1.nv))
+    for normals, message in (({"left_foot": (0, 0, 0)}, "non-zero 3-vectors"),
+                             ({"left_foot": (0, np.nan, 1)}, "finite"),
+                             ({"nosuch": (0, 0, 1)}, r"names \['nosuch'\], not contact groups")):
+        with pytest.raises(ConfigError, match=message):
+            controller.compute(state, BalanceReference(np.array([0.0, 0.0, 0.79]),
+                                                       contact_normals=normals))
+    with pytest.raises(ConfigError, match="BalanceReference.com_position must be finite"):
+        controller.compute(state, BalanceReference(np.array([0.0, np.nan, 0.79])))
+    nan_state = RobotState(np.where(np.arange(model1.nq) == 9, np.nan, q), np.zeros(model1.nv))
+    before = controller.counters()["nonfinite_torques"]  # a sensor's NaN: counted, no NaN out
+    tau = controller.compute(nan_state, BalanceReference(np.array([0.0, 0.0, 0.79])))
+    assert np.all(np.isfinite(tau)) and controller.counters()["nonfinite_torques"] == before + 1
+    with pytest.raises(InvalidProblemError, match=f"q of {model1.nq} and v of {model1.nv}"):
+        controller.compute(RobotState(q[:-2], np.zeros(model1.nv)),
+                           BalanceReference(np.array([0.0, 0.0, 0.79])))
+
+
+def test_a_wrench_beyond_floating_point_fails_with_finite_forces():
+    """|F| = 1e155 N and beyond overflow the QPs' scaling: FAILED, finite forces, no NaN."""
+    import warnings
+
+    from qpforce.solvers import DistributionStatus
+    from qpforce.solvers.backends import available_backends
+
+    names = [f"qp-pyramid/{b}" for b, ok in available_backends(False).items()
+             if ok and ":" not in b] + ["socp-cone"]
+    for magnitude in (1e155, 1e200, 1e300):
+        problem = ContactProblem(PTS, COM, [0.0, 0.0, magnitude], desired_zmp_in_world=[0.02, 0])
+        for name in names:
+            with warnings.catch_warnings():
+                warnings.simplefilter("error", RuntimeWarning)
+                d = solvers.make(name).distribute(problem)
+            assert d.status == DistributionStatus.FAILED, (name, magnitude)
+            assert np.all(np.isfinite(d.forces_in_world)), (name, magnitude)

@@ -9,6 +9,7 @@ from __future__ import annotations
 import hashlib
 import itertools
 import json
+import math
 from dataclasses import asdict, dataclass, field
 
 from ..errors import ConfigError
@@ -81,6 +82,16 @@ class Grid:
             raise ConfigError("a grid needs at least one scenario and one distributor")
         if not self.seeds:
             raise ConfigError("a grid needs at least one seed")
+        d = self.duration_s
+        if d is not None and (isinstance(d, bool) or not isinstance(d, (int, float))
+                              or not math.isfinite(d) or d <= 0):
+            raise ConfigError(f"the grid's duration must be a finite number > 0 [s] (None: "
+                              f"each scenario's own), got {d!r}")
+        for mu in self.mus:
+            if mu is not None and (isinstance(mu, bool) or not isinstance(mu, (int, float))
+                                   or not math.isfinite(mu) or mu <= 0):
+                raise ConfigError(f"the grid's friction coefficients must be finite numbers "
+                                  f"> 0 (None: the model's), got {mu!r} in {self.mus}")
 
     def cells(self) -> list[Cell]:
         out = [Cell(s, d, seed, mu, push, self.duration_s, self.gains,

@@ -57,6 +57,14 @@ class PushStudy:
         make_conditions(self.conditions)  # a typed error for an unknown name
         if self.n_directions < 1:
             raise ConfigError(f"n_directions must be >= 1, got {self.n_directions}")
+        for name in ("max_force_N", "resolution_N"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and np.isfinite(value) and value > 0):
+                raise ConfigError(f"{name} must be a finite number > 0 [N], got {value!r}")
+        if not (isinstance(self.push_time_s, (int, float)) and np.isfinite(self.push_time_s)
+                and self.push_time_s >= 0):
+            raise ConfigError(f"push_time_s must be a finite number >= 0 [s], got "
+                              f"{self.push_time_s!r}")
         if not (np.isfinite(self.push_duration_s) and self.push_duration_s > 0):
             raise ConfigError(f"push_duration_s must be > 0, got {self.push_duration_s}")
         if not (np.isfinite(self.settle_s) and self.settle_s > 0):

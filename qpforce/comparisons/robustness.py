@@ -195,6 +195,12 @@ def merge_results(results: list[dict]) -> dict:
     of their scenarios, distributors and chains (a later run's chain replaces an earlier's)."""
     if not results:
         raise ConfigError("nothing to merge: give at least one robustness.json")
+    required = ("faults", "scenarios", "distributors", "nominal", "chains", "duration_scale")
+    for i, result in enumerate(results):
+        missing = [k for k in required if not isinstance(result, dict) or k not in result]
+        if missing:
+            raise ConfigError(f"study {i + 1} to merge is not a robustness.json (written by "
+                              f"'qpforce robustness'): it lacks {', '.join(missing)}")
     merged = {"faults": {}, "scenarios": [], "distributors": [], "nominal": [], "chains": [],
               "duration_scale": results[0]["duration_scale"],
               "settings": results[0].get("settings", {})}

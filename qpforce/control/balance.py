@@ -141,14 +141,15 @@ class ControllerConfig:
                 and math.isfinite(value) and (value > low if low_open else value >= low) \
                 and value <= high
             if not ok:
-                bound = f"in ({low}, {high}]" if low_open else (
+                bound = (f"in ({low}, {high}]" if math.isfinite(high) else f"> {low}") \
+                    if low_open else (
                     f"in [{low}, {high}]" if math.isfinite(high) else f">= {low}")
                 raise ConfigError(f"ControllerConfig.{name} must be a finite number {bound}, "
                                   f"got {value!r}")
 
         number("min_normal_force_fraction", 0.0, 1.0)
         number("zmp_margin_m", 0.0)
-        number("mu", 0.0)
+        number("mu", 0.0, low_open=True)  # mu = 0: no horizontal force, nothing to balance with
         number("friction_margin", 0.0, 1.0, low_open=True)
         number("min_point_normal_force_N", 0.0)
         number("transition_s", 0.0)
@@ -245,6 +246,16 @@ def _float_vectors(vectors: tuple) -> tuple[np.ndarray, ...]:
     return tuple(_ZERO3 if value is None and name != "com_position"
                  else vector3(value, f"BalanceReference.{name}", ConfigError)
                  for name, value in zip(names, vectors, strict=True))
+
+
+def _refuse_nonfinite_reference(reference: BalanceReference) -> None:
+    """A ``ConfigError`` naming the reference's field that holds a NaN or an infinity (the
+    reason a tick on a finite state gave non-finite torques)."""
+    for name in ("com_position", "com_velocity", "com_acceleration", "torso_rotation",
+                 "torso_angular_velocity", "base_rotation"):
+        value = getattr(reference, name)
+        if value is not None and not np.all(np.isfinite(np.asarray(value, dtype=float))):
+            raise ConfigError(f"BalanceReference.{name} must be finite, got {value!r}")
 
 
 def _block(indices: np.ndarray) -> slice | None:
@@ -428,7 +439,19 @@ class BalanceController:
         normals = self._normals
         if not normals:
             return None
-        key = (groups, tuple((g, tuple(map(float, n))) for g, n in sorted(normals.items())))
+        try:
+            key = (groups, tuple((g, tuple(map(float, n))) for g, n in sorted(normals.items())))
+        except (TypeError, ValueError):
+            key = None
+        if key is None or any(len(n) != 3 or not all(map(math.isfinite, n))
+                              or not any(n) for _, n in key[1]):
+            raise ConfigError(f"BalanceReference.contact_normals must map contact groups to "
+                              f"finite, non-zero 3-vectors (world frame), got {normals!r}")
+        unknown = sorted(set(normals) - set(self.robot.group_slices))
+        if unknown:
+            raise ConfigError(f"BalanceReference.contact_normals names {unknown}, not contact "
+                              f"groups of {self.robot.spec.name!r}: "
+                              f"{', '.join(self.robot.group_slices)}")
         if key not in self._normals_cache:
             rows = [np.tile(np.asarray(normals.get(g, (0.0, 0.0, 1.0)), dtype=float),
                             (self.robot.group_slices[g].stop - self.robot.group_slices[g].start,
@@ -477,6 +500,8 @@ class BalanceController:
                                         self.kin.com_jacobian,
                                         forces, state.v[6:], tau_a)        # step 6
         if not all_finite(tau):
+            if all_finite(state.q) and all_finite(state.v):  # not a sensor's NaN: the request's
+                _refuse_nonfinite_reference(reference)
             self.nonfinite_torques += 1
             tau = -self.robot.damping_Nms * np.nan_to_num(state.v[6:])
             np.clip(tau, -self._torque_limits, self._torque_limits, out=tau)

@@ -7,6 +7,8 @@ from functools import cached_property
 
 import numpy as np
 
+from ..errors import ConfigError
+
 
 def _read_only(gain) -> np.ndarray:
     out = np.broadcast_to(np.asarray(gain, dtype=float), (3,)).copy()
@@ -17,6 +19,20 @@ def _read_only(gain) -> np.ndarray:
 @dataclass(frozen=True)
 class PDGains:
     """A diagonal PD pair; scalars apply to every axis."""
+
+    @classmethod
+    def checked(cls, pair, what: str) -> PDGains:
+        """``pair`` = (K_P, K_D), each a number or 3 numbers (per axis), all finite and >= 0;
+        a ``ConfigError`` naming ``what`` otherwise."""
+        try:
+            kp, kd = pair
+            per_axis = [np.broadcast_to(np.asarray(g, dtype=float), (3,)) for g in (kp, kd)]
+        except (TypeError, ValueError):
+            raise ConfigError(f"{what} must be (K_P, K_D), each a number or 3 numbers, e.g. "
+                              f"[3000, 60], got {pair!r}") from None
+        if not all(np.all(np.isfinite(g)) and np.all(g >= 0) for g in per_axis):
+            raise ConfigError(f"{what} must be finite and >= 0, got {pair!r}")
+        return cls(kp, kd)
 
     kp: float | tuple[float, float, float]
     kd: float | tuple[float, float, float]

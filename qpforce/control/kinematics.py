@@ -15,6 +15,7 @@ import time
 import numpy as np
 import pinocchio as pin
 
+from ..errors import InvalidProblemError
 from ..robots.spec import RobotModel
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -54,9 +55,15 @@ class Kinematics:
         start = time.perf_counter()
         model, data = self.model, self.data
         # also the forward kinematics and the joint Jacobians data.J (world frame)
-        self.com_jacobian[:] = pin.jacobianCenterOfMass(model, data, q, False)
-        self.com[:] = data.com[0]
-        np.dot(self.com_jacobian, v, out=self.com_velocity)
+        try:
+            self.com_jacobian[:] = pin.jacobianCenterOfMass(model, data, q, False)
+            self.com[:] = data.com[0]
+            np.dot(self.com_jacobian, v, out=self.com_velocity)
+        except (TypeError, ValueError):  # pinocchio's and numpy's messages name neither
+            raise InvalidProblemError(
+                f"the state must be q of {model.nq} and v of {model.nv} numbers (pinocchio's "
+                f"convention: the free flyer's position and xyzw quaternion, then the joints), "
+                f"got shapes {np.shape(q)} and {np.shape(v)}") from None
         pin.updateFramePlacements(model, data)
         for k, fid in enumerate(self._site_ids):
             self.site_positions[k] = data.oMf[fid].translation

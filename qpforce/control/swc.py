@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, fields
+from typing import ClassVar
 
 import numpy as np
 from numba import njit
@@ -28,6 +29,7 @@ from .floating import FloatingPointTarget
 from .gaf import GRAVITY_MPS2
 from .gains import PDGains
 from .placement import make_placement
+from .settings import validate_settings
 from .state import RobotState
 from .torso_reference import TorsoReference, make_torso_reference, torso_reference_options
 from .torso_reference import available as torso_rules
@@ -159,7 +161,16 @@ class SWCConfig:
                       "exchange": "away-from-stance", "landing": "horizontal", "torso": "world",
                       **overrides})
 
+    NONNEGATIVE: ClassVar[tuple[str, ...]] = (
+        "stride_m", "clearance_m", "lateral_half_separation_m", "touchdown_height_m",
+        "landing_brake", "exchange_transition_s", "stride_time_s", "max_stride_m",
+        "torso_deadzone_rad", "torso_follow_fraction", "torso_waist_load_fraction",
+        "torso_hold_s")
+    """The settings that cannot be negative (lengths, times, fractions)."""
+
     def __post_init__(self) -> None:
+        validate_settings(self)
+        PDGains.checked(self.swing_gains, "SWCConfig.swing_gains")
         make_placement(self.placement)  # a typed error for an unknown name, at once
         self.torso_rule()
         if self.exchange not in EXCHANGE_RULES:

@@ -35,6 +35,11 @@ def register(spec: RobotSpec) -> None:
 def get_spec(name: str) -> RobotSpec:
     """The spec of a registered robot, a shipped description or a description file (a path
     ending in .toml, .xml or .urdf); an error listing the available names otherwise."""
+    if isinstance(name, Path):
+        name = str(name)
+    if not isinstance(name, str):
+        raise UnknownNameError(f"a robot is named by a string or a path, got {name!r}; "
+                               f"available robots: {', '.join(available())}")
     if name in _REGISTRY:
         return _REGISTRY[name]
     shipped = _DESCRIPTIONS / f"{name}.toml"

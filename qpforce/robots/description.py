@@ -51,7 +51,6 @@ import hashlib
 import os
 import tomllib
 import warnings
-import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -59,7 +58,7 @@ import numpy as np
 
 from ..errors import ModelError
 from .spec import RobotSpec
-from .urdf_assets import prepare_urdf
+from .urdf_assets import prepare_urdf, read_urdf
 
 _TOP_KEYS = {"name", "model", "base_body", "torso_body", "torso_joints", "feet", "hands",
              "nominal_com_height_m", "damping_Nms", "torque_limits_Nm", "meshdir",
@@ -307,7 +306,7 @@ def _unbalanced_inertias(spec) -> list[str]:
 def _urdf_efforts(model: Path) -> dict[str, float]:
     if model.suffix != ".urdf":
         return {}
-    root = ET.parse(model).getroot()
+    root = read_urdf(model).getroot()
     efforts = {}
     for joint in root.iter("joint"):
         limit = joint.find("limit")

@@ -81,12 +81,11 @@ def _hinges(model, data, bodies: list[int]) -> list[tuple[str, np.ndarray]]:
 
 def _joints_without_effort(urdf: Path) -> list[str]:
     """The URDF's moving joints whose <limit> gives no positive effort."""
-    import xml.etree.ElementTree as ET
-
     from .description import _urdf_efforts
+    from .urdf_assets import read_urdf
 
     efforts = _urdf_efforts(urdf)
-    return [j.get("name", "") for j in ET.parse(urdf).getroot().iter("joint")
+    return [j.get("name", "") for j in read_urdf(urdf).getroot().iter("joint")
             if j.get("type") in ("revolute", "continuous", "prismatic")
             and efforts.get(j.get("name", ""), 0.0) <= 0]
 
@@ -163,8 +162,10 @@ def draft_description(urdf: str | Path, cache: Path | None = None) -> str:
     from .description import _cache_dir
 
     urdf = Path(urdf).resolve()
-    if not urdf.is_file() or urdf.suffix != ".urdf":
+    if urdf.suffix != ".urdf":
         raise ModelError(f"robot init needs a .urdf file, got {urdf}")
+    if not urdf.is_file():
+        raise ModelError(f"URDF file not found: {urdf}")
     cache = cache or _cache_dir()
     model, data = _compiled(urdf, cache)
     roots = [b for b in range(1, model.nbody) if model.body_parentid[b] == 0]

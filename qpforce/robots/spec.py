@@ -13,6 +13,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import ModelError
+from ..solvers.support import convex_hull_indices
 
 
 def models_dir() -> Path:
@@ -155,8 +156,15 @@ class RobotModel:
                         f"the lateral axis y: list the hip pitch, knee and ankle pitch")
                 signs.append(1.0 if axis[1] > 0 else -1.0)
             self.sagittal_signs[group] = tuple(signs)  # type: ignore[assignment]
-            sole_z = min(data.oMf[self.frame_id(site)].translation[2]
-                         for site in self.spec.contact_groups[group])
+            corners = np.array([data.oMf[self.frame_id(site)].translation
+                                for site in self.spec.contact_groups[group]])
+            if len(convex_hull_indices(corners[:, :2], tol=1e-8)) < 3:
+                raise ModelError(
+                    f"robot {self.spec.name!r}: the contact sites of {group} "
+                    f"({', '.join(self.spec.contact_groups[group])}) span no area at the zero "
+                    f"posture (they coincide or lie on a line): a sole needs at least 3 "
+                    f"corners around its footprint, e.g. its 4 corners")
+            sole_z = float(corners[:, 2].min())
             legs.append(float(data.oMi[self.model.getJointId(chain[0])].translation[2] - sole_z))
         self.leg_length_m = float(np.mean(legs)) if legs else float("nan")
         """Hip pitch axis to sole, straight legs (the zero posture) [m]: the length the

@@ -170,11 +170,21 @@ def _converted(source: Path, folder: Path, name: str) -> Path:
     return target
 
 
+def read_urdf(urdf: str | Path) -> ET.ElementTree:
+    """The URDF's XML tree; a ``ModelError`` naming the file if it cannot be read or parsed."""
+    try:
+        return ET.parse(urdf)
+    except OSError as exc:
+        raise ModelError(f"cannot read the URDF {str(urdf)!r}: {exc.strerror or exc}") from None
+    except ET.ParseError as exc:
+        raise ModelError(f"{Path(urdf).name} is not a well-formed URDF (XML): {exc}") from None
+
+
 def prepare_urdf(urdf: Path, cache: Path, fallback_dir: Path | None = None,
                  forward_axis: str = "+x") -> tuple[Path, Path]:
     """(A copy of ``urdf`` in ``cache`` whose meshes are unique files, their folder); the
     root link turned to face +x (:func:`face_forward`)."""
-    tree = ET.parse(urdf)
+    tree = read_urdf(urdf)
     face_forward(tree.getroot(), forward_axis)
     meshes = list(tree.getroot().iter("mesh"))
     key = hashlib.sha256(str(urdf.resolve()).encode()).hexdigest()[:12]

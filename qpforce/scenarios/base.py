@@ -11,6 +11,7 @@ import numpy as np
 
 from ..control.balance import BalanceController, BalanceReference, ControllerConfig
 from ..control.interface import Controller
+from ..control.settings import validate_settings
 from ..errors import ConfigError, UnknownNameError
 from ..robots.spec import RobotModel
 from ..sim.conditions import PlantConditions
@@ -93,7 +94,7 @@ def entries() -> list[ScenarioEntry]:
     return [_REGISTRY[n] for n in available()]
 
 
-def make_scenario(name: str, **config) -> Scenario:
+def make_scenario(name: str, /, **config) -> Scenario:
     """Build a registered scenario; an error that lists the available names otherwise."""
     if name not in _REGISTRY:
         raise UnknownNameError(
@@ -152,23 +153,9 @@ def _replace_nested(name: str, scenario: Scenario, head: str, sub: dict):
 
 
 def validate_config(config) -> None:
-    """Raise :class:`ConfigError` when a numeric field of a scenario config is not a finite
-    number (e.g. ``--set squat_amplitude_m=abc``) or a bool field is not a bool."""
-    import dataclasses
-
-    for f in dataclasses.fields(config):
-        value = getattr(config, f.name)
-        kind = str(f.type)
-        if kind in ("float", "int") or kind.startswith("float |"):
-            if value is None and "None" in kind:
-                continue
-            if isinstance(value, bool) or not isinstance(value, (int, float)) \
-                    or not np.isfinite(value):
-                raise ConfigError(f"{type(config).__name__}.{f.name} must be a finite number, "
-                                  f"got {value!r}")
-        elif kind == "bool" and not isinstance(value, bool):
-            raise ConfigError(f"{type(config).__name__}.{f.name} must be true or false, "
-                              f"got {value!r}")
+    """A scenario config's fields checked (:func:`~qpforce.control.settings.validate_settings`:
+    finite numbers, bools, the class's ``NONNEGATIVE`` fields >= 0)."""
+    validate_settings(config)
 
 
 def smoothstep(t: float, t0: float, ramp_s: float) -> tuple[float, float, float]:

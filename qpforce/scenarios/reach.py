@@ -11,6 +11,7 @@ kept); the horizontal CoM is regulated to the stance sole's centre (100, 50).
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from typing import ClassVar
 
 import numpy as np
 import pinocchio as pin
@@ -83,8 +84,12 @@ class ReachConfig:
     compensate_swing_force: bool = False
     duration_s: float = 15.0
 
+    NONNEGATIVE: ClassVar[tuple[str, ...]] = ("shift_start_s", "shift_s", "hold_s", "lift_s",
+                                              "frequency_hz", "lift_height_m")
+
     def __post_init__(self) -> None:
         validate_config(self)
+        PDGains.checked(self.swing_gains, "ReachConfig.swing_gains")
         if not 0.0 <= self.double_support_min_depth <= 0.5:
             raise ConfigError(f"ReachConfig.double_support_min_depth must be in [0, 0.5] (a "
                               f"fraction of the sole's width inside its inner edge; 0.5 is "

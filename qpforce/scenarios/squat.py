@@ -8,11 +8,13 @@ from __future__ import annotations
 
 import warnings
 from dataclasses import dataclass, replace
+from typing import ClassVar
 
 import numpy as np
 
 from ..control.attitude import rotation_rpy
 from ..control.balance import BOTH_FEET, BalanceReference, ControllerConfig
+from ..errors import ConfigError, QPForceError
 from ..robots.posture import standing_configuration
 from ..robots.scaling import MODEL1_NOMINAL_COM_HEIGHT_M, scaled
 from ..robots.spec import RobotModel
@@ -55,6 +57,9 @@ class SquatConfig:
     com_feedforward: bool = False
     duration_s: float = 10.0
 
+    NONNEGATIVE: ClassVar[tuple[str, ...]] = ("squat_frequency_hz", "torso_frequency_hz",
+                                              "start_s", "ramp_s")
+
     def __post_init__(self) -> None:
         validate_config(self)
 
@@ -82,6 +87,14 @@ class SquatScenario(Scenario):
                           f"torso pitch reference is dropped", stacklevel=2)
             self.config = replace(self.config, torso_pitch_amplitude_rad=0.0)
         q = standing_configuration(robot, self.com_height_m)
+        for extreme in (-1.0, 1.0):  # the squat's lowest and highest points must be standable
+            height = self.com_height_m + extreme * abs(self.squat_amplitude_m)
+            try:
+                standing_configuration(robot, height)
+            except QPForceError as exc:
+                raise ConfigError(f"the squat's amplitude {self.squat_amplitude_m:g} m about "
+                                  f"{self.com_height_m:.3f} m takes the CoM to {height:.3f} m: "
+                                  f"{exc}") from None
         return q, np.zeros(robot.nv)
 
     def describe(self) -> dict:

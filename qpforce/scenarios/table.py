@@ -13,6 +13,7 @@ corrected by each contact's friction cone).
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from typing import ClassVar
 
 import numpy as np
 import pinocchio as pin
@@ -66,6 +67,8 @@ class TableLeanConfig:
     com_feedforward: bool = True
     stiff_horizontal_gains: bool = True
     duration_s: float = 10.0
+
+    NONNEGATIVE: ClassVar[tuple[str, ...]] = ("sway_frequency_hz",)
 
     def __post_init__(self) -> None:
         validate_config(self)

@@ -9,7 +9,9 @@ at 4-4.1 s.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
+from typing import ClassVar
 
 import numpy as np
 
@@ -90,8 +92,20 @@ class WalkConfig:
     swc: SWCConfig | None = None
     duration_s: float = 25.0
 
+    NONNEGATIVE: ClassVar[tuple[str, ...]] = ("start_push_s", "swc_start_s",
+                                              "speed_gain_Ns_per_m",
+                                              "speed_integral_gain_N_per_m", "push_duration_s")
+
     def __post_init__(self) -> None:
         validate_config(self)
+        if self.swc is not None and not isinstance(self.swc, SWCConfig):
+            raise ConfigError(f"WalkConfig.swc must be an SWCConfig (or None: the walk's "
+                              f"own), got {self.swc!r}; set its fields as swc.stride_m=...")
+        for push in self.pushes:
+            if len(push) != 3 or not all(isinstance(x, (int, float)) and not isinstance(x, bool)
+                                         and math.isfinite(x) for x in push):
+                raise ConfigError(f"WalkConfig.pushes must be (time s, fx N, fy N) triples, "
+                                  f"e.g. [[5.0, -1500, 0]], got {push!r} in {self.pushes!r}")
         if not 0.0 < self.hip_height_fraction < 1.0:
             raise ConfigError(f"hip_height_fraction must be in (0, 1) (1: straight legs), got "
                               f"{self.hip_height_fraction!r}")
@@ -103,7 +117,13 @@ class WalkScenario(Scenario):
     def __init__(self, name: str = "driven-walk", **config):
         self.name = name
         if "pushes" in config:
-            config["pushes"] = tuple(tuple(p) for p in (config["pushes"] or ()))
+            try:
+                if isinstance(config["pushes"], str):
+                    raise TypeError
+                config["pushes"] = tuple(tuple(p) for p in (config["pushes"] or ()))
+            except TypeError:
+                raise ConfigError(f"pushes must be a list of (time s, fx N, fy N) triples, e.g. "
+                                  f"[[5.0, -1500, 0]], got {config['pushes']!r}") from None
         self.config = WalkConfig(**config)
         self.default_duration_s = self.config.duration_s
         self.swc = self.config.swc or SWCConfig()

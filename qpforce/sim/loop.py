@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -123,6 +124,8 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor | N
     ``controller`` replaces the scenario's controller (e.g. the TSID baseline; then
     ``distributor`` may be None): any :class:`~qpforce.control.interface.Controller`.
     """
+    _check_arguments(robot, scenario, distributor, controller, pushes, plant_mass_scale,
+                     stop_after_fall_s, faults, variation, base_config)
     conditions = make_conditions(conditions).with_friction(mu)
     scenario.use_conditions(conditions)
     config = scenario.controller_config(base_config or ControllerConfig(gains=gains_for(robot)))
@@ -142,10 +145,18 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor | N
     all_pushes = [p.on_body(robot.spec.base_body)
                   for p in list(scenario.pushes()) + list(pushes or [])]
     plant.add_pushes(all_pushes)
-    duration = scenario.default_duration_s if duration_s is None else float(duration_s)
+    try:
+        duration = scenario.default_duration_s if duration_s is None else float(duration_s)
+    except (TypeError, ValueError):
+        duration = math.nan
     if not np.isfinite(duration) or duration < plant.dt:
         raise ConfigError(f"duration must be a finite number >= one time step ({plant.dt} s), "
                           f"got {duration_s!r}")
+    late = [p for p in pushes or () if p.start_s >= duration]  # the scenario's own may be
+    if late:
+        warnings.warn(f"{len(late)} push(es) start at or after the run's end ({duration:g} s), "
+                      f"at {', '.join(f'{p.start_s:g}' for p in late)} s: not applied; give "
+                      f"a longer duration", stacklevel=2)
     observers = _observers(scenario, plant, robot, video, video_config, viewer)
     if rerun is not None:
         from .rerun_log import RerunRecorder
@@ -168,6 +179,39 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor | N
     if rerun is not None:
         log.counters["rerun_frames"] = observers[-1].frames
     return log
+
+
+def _check_arguments(robot, scenario, distributor, controller, pushes, plant_mass_scale,
+                     stop_after_fall_s, faults, variation, base_config) -> None:
+    """A ``ConfigError`` naming the argument of :func:`simulate` that has the wrong kind."""
+    def expect(value, kind, what: str, hint: str, optional: bool = False) -> None:
+        if not (isinstance(value, kind) or (optional and value is None)):
+            raise ConfigError(f"simulate(): {what} must be {hint}, got {value!r}")
+
+    expect(robot, RobotModel, "robot", "a RobotModel, e.g. qpforce.robots.load('model1')")
+    if not all(callable(getattr(scenario, m, None)) for m in ("initial_state", "reference")):
+        raise ConfigError(f"simulate(): scenario must be a Scenario (initial_state and "
+                          f"reference), e.g. qpforce.scenarios.make_scenario('squat'), "
+                          f"got {scenario!r}")
+    if controller is None and not callable(getattr(distributor, "distribute", None)):
+        raise ConfigError(f"simulate(): distributor must be a distributor, e.g. "
+                          f"qpforce.solvers.make('pinv') (or give a controller), "
+                          f"got {distributor!r}")
+    expect(pushes, (list, tuple), "pushes", "a list of Push", optional=True)
+    for push in pushes or ():
+        expect(push, Push, "each push", "a Push, e.g. Push(5.0, (100.0, 0.0, 0.0), 0.1)")
+    expect(faults, Faults, "faults", "a Faults (e.g. Faults(latency_ticks=5)) or None",
+           optional=True)
+    expect(variation, PlantVariation, "variation",
+           "a PlantVariation (e.g. PlantVariation(slope_deg=5)) or None", optional=True)
+    expect(base_config, ControllerConfig, "base_config", "a ControllerConfig or None",
+           optional=True)
+    for name, value, positive in (("plant_mass_scale", plant_mass_scale, True),
+                                  ("stop_after_fall_s", stop_after_fall_s, False)):
+        if isinstance(value, bool) or not isinstance(value, (int, float)) \
+                or not math.isfinite(value) or value < 0 or (positive and value == 0):
+            raise ConfigError(f"simulate(): {name} must be a finite number "
+                              f"{'> 0' if positive else '>= 0'}, got {value!r}")
 
 
 def _new_log(scenario: Scenario, controller: Controller, robot: RobotModel,

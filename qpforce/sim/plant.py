@@ -108,6 +108,14 @@ class MujocoPlant:
         self.robot = robot
         self.conditions = make_conditions(conditions).with_friction(mu)
         self.variation = variation if variation is not None else PlantVariation()
+        if self.conditions.ground is not None:
+            changed = self.variation.ground_changes()
+            if changed:
+                raise ConfigError(
+                    f"under {self.conditions.name} conditions the feet stand on spring-damper "
+                    f"corners over the flat floor z = 0, not on MuJoCo's floor; "
+                    f"{', '.join(changed)} would change only MuJoCo's floor: use realistic "
+                    f"conditions for uneven or soft ground")
         self.model = self._build_model(robot, mass_scale, mu, scene)
         self.dt = float(self.model.opt.timestep)
         self._floor = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, "floor")
@@ -192,8 +200,10 @@ class MujocoPlant:
             model.body_mass[1:] *= mass_scale
             model.body_inertia[1:] *= mass_scale
         if mu is not None:
-            if not np.isfinite(mu) or mu < 0:
-                raise ConfigError(f"mu must be >= 0, got {mu}")
+            if not np.isfinite(mu) or mu <= 0:
+                raise ConfigError(f"mu must be a finite number > 0 (MuJoCo's pyramidal friction "
+                                  f"cone degenerates at 0; a slippery floor is e.g. 0.1), "
+                                  f"got {mu}")
             model.geom_friction[:, 0] = mu
             if variation.friction_patch_mu is not None:  # the patch keeps its own
                 patch = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM,

@@ -74,8 +74,9 @@ class PlantVariation:
             raise ConfigError(f"step_height_m must be within +-0.2 m, got {self.step_height_m!r}")
         number("step_x_m", self.step_x_m)
         if self.friction_patch_mu is not None and number(
-                "friction_patch_mu", self.friction_patch_mu) < 0:
-            raise ConfigError(f"friction_patch_mu must be >= 0, got {self.friction_patch_mu!r}")
+                "friction_patch_mu", self.friction_patch_mu) <= 0:
+            raise ConfigError(f"friction_patch_mu must be > 0 (MuJoCo's friction cone "
+                              f"degenerates at 0), got {self.friction_patch_mu!r}")
         patch = tuple(self.friction_patch_x_m) if np.ndim(self.friction_patch_x_m) == 1 else ()
         if len(patch) != 2 or number("friction_patch_x_m", patch[0]) >= number(
                 "friction_patch_x_m", patch[1]):
@@ -105,6 +106,14 @@ class PlantVariation:
         return asdict(self)
 
     # -- applied to the plant -------------------------------------------------------------
+    def ground_changes(self) -> list[str]:
+        """The settings that change the floor (not the robot) and are set."""
+        return [name for name, value in (
+            ("slope_deg", self.slope_deg), ("step_height_m", self.step_height_m),
+            ("friction_patch_mu", self.friction_patch_mu),
+            ("ground_time_constant_s", self.ground_time_constant_s))
+            if value is not None and value != 0.0]
+
     def edit(self, spec: mujoco.MjSpec) -> None:
         """Apply the variation to the plant's ``spec`` before it is compiled."""
         bodies = [b for b in spec.bodies if b.name != "world"]

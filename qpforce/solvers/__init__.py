@@ -24,12 +24,14 @@ from .registry import available, entries, make, register
 
 register("pinv", ClosedFormDistributor,
          "paper's closed form: right pseudo-inverse through the ZMP (eqs. 9-11, 16-18)")
+_PYRAMID_ONLY = ("faces", "pyramid")  # the linearized pyramid's shape
 register("qp-unilateral", partial(QPDistributor, "unilateral"),
-         "QP: wrench fit + closed-form regularization, f_z >= f_min")
+         "QP: wrench fit + closed-form regularization, f_z >= f_min", _PYRAMID_ONLY)
 register("qp-pyramid", partial(QPDistributor, "pyramid"),
          "QP: plus a linearized friction pyramid (faces, inner/outer)")
 register("socp-cone", partial(QPDistributor, "cone"),
-         "SOCP: the exact second-order friction cone |f_t| <= mu f_z (clarabel)")
+         "SOCP: the exact second-order friction cone |f_t| <= mu f_z (clarabel)",
+         _PYRAMID_ONLY)
 
 __all__ = [
     "ClosedFormDistributor", "ContactProblem", "Distribution", "DistributionStatus",

@@ -11,8 +11,17 @@ from typing import Protocol
 
 import numpy as np
 
+from ..errors import InvalidOptionError
 from .problem import ContactProblem, Distribution
 from .support import SupportPolygon
+
+
+def flag_option(value, name: str) -> bool:
+    """A distributor's on/off option: True or False (numpy's too), nothing else; a string
+    such as ``"no"`` is an ``InvalidOptionError`` rather than Python's truthy text."""
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    raise InvalidOptionError(f"{name} must be true or false, got {value!r}")
 
 
 class Distributor(Protocol):

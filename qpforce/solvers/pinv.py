@@ -25,7 +25,7 @@ import time
 import numpy as np
 
 from ..errors import InvalidOptionError, InvalidProblemError, ZMPOutsideSupportError
-from .interface import DistributorBase
+from .interface import DistributorBase, flag_option
 from .kernels import closed_form_into
 from .problem import COPLANAR_TOLERANCE_M, ContactProblem, Distribution, DistributionStatus
 from .support import SupportPolygon, clip_polygon
@@ -80,8 +80,8 @@ class ClosedFormDistributor(DistributorBase):
             raise InvalidOptionError(f"zmp_tolerance_m must be a number >= 0, got "
                                      f"{zmp_tolerance_m!r}")
         self.zmp_tolerance_m = float(zmp_tolerance_m)
-        self.general_contacts = bool(general_contacts)
-        self.nonnegative_region = bool(nonnegative_region)
+        self.general_contacts = flag_option(general_contacts, "general_contacts")
+        self.nonnegative_region = flag_option(nonnegative_region, "nonnegative_region")
         self.options = {"zmp_tolerance_m": self.zmp_tolerance_m,
                         "general_contacts": self.general_contacts,
                         "nonnegative_region": self.nonnegative_region}

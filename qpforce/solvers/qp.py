@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
@@ -17,7 +18,7 @@ from .formulation import (
     to_local,
     to_world,
 )
-from .interface import DistributorBase
+from .interface import DistributorBase, flag_option
 from .kernels import max_violation, wrench_errors
 from .problem import ContactProblem, Distribution, DistributionStatus
 
@@ -84,10 +85,12 @@ class QPDistributor(DistributorBase):
                            ("wrench_tolerance", wrench_tolerance)):
             if not isinstance(value, (int, float)) or not np.isfinite(value) or value <= 0:
                 raise InvalidOptionError(f"{key} must be a number > 0, got {value!r}")
-        self.options = FormulationOptions(kind, faces, pyramid, bool(torque_limits),
-                                          bool(hard_wrench), wrench_weight, moment_scale_m, mu,
-                                          min_normal_force_N)
-        self.settings = SolverSettings(max_iter, time_limit_s, eps_abs, warm_start)
+        self.options = FormulationOptions(kind, faces, pyramid,
+                                          flag_option(torque_limits, "torque_limits"),
+                                          flag_option(hard_wrench, "hard_wrench"),
+                                          wrench_weight, moment_scale_m, mu, min_normal_force_N)
+        self.settings = SolverSettings(max_iter, time_limit_s, eps_abs,
+                                       flag_option(warm_start, "warm_start"))
         self.backend = make_backend(solver, self.settings, cones=cones)
         self.accept_tolerance = float(accept_tolerance)
         self.wrench_tolerance = float(wrench_tolerance)
@@ -106,6 +109,8 @@ class QPDistributor(DistributorBase):
         opts = self.options
         reference = reference_forces(problem)
         qp = self._builder.build(problem, reference)
+        if not math.isfinite(qp.scale_N):  # |F| beyond floating point: nothing to solve
+            return self._failed(problem, reference, start, {"nonfinite_scale": True})
         try:
             result = self.backend.solve(qp)
         except Exception as exc:  # noqa: BLE001 - a backend crash is a failed solve
@@ -119,6 +124,9 @@ class QPDistributor(DistributorBase):
         if not violation <= self.accept_tolerance:  # also catches NaN
             return self._failed(problem, reference, start, info)
         forces = x.reshape(-1, 3) * qp.scale_N
+        if not np.isfinite(forces).all():  # a NaN the violation test cannot see, an overflow
+            info["nonfinite_solution"] = True
+            return self._failed(problem, reference, start, info)
         if violation > ROUNDING_VIOLATION:  # below it: rounding (1e-17 typical), leave it
             forces = enforce_constraints(forces, opts, qp.mu, opts.min_normal_force(problem),
                                          qp.frames)
@@ -152,8 +160,13 @@ class QPDistributor(DistributorBase):
 
     def _failed(self, problem: ContactProblem, reference: np.ndarray, start: float,
                 info: dict) -> Distribution:
-        """Never NaN: the closed form clipped to the constraints, marked FAILED."""
-        forces = clip_to_constraints(reference, self.options.friction_coefficient(problem),
-                                     self.options.min_normal_force(problem),
-                                     problem.contact_frames)
+        """Never NaN: the closed form clipped to the constraints (zero forces if even that
+        is not finite: a wrench beyond floating point), marked FAILED."""
+        with np.errstate(invalid="ignore", over="ignore"):
+            forces = clip_to_constraints(reference, self.options.friction_coefficient(problem),
+                                         self.options.min_normal_force(problem),
+                                         problem.contact_frames)
+        if not np.isfinite(forces).all():
+            forces = np.zeros_like(reference)
+            info["nonfinite_reference"] = True
         return Distribution(forces, DistributionStatus.FAILED, time.perf_counter() - start, info)

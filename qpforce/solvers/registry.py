@@ -16,21 +16,26 @@ class DistributorEntry:
     name: str
     factory: Callable[..., Distributor]
     description: str
+    not_options: tuple[str, ...] = ()
+    """The factory's parameters this formulation does not use (refused as options)."""
 
     @property
     def options(self) -> dict[str, Any]:
         """Option name -> default value, from the factory's signature."""
         sig = inspect.signature(self.factory)
         return {n: p.default for n, p in sig.parameters.items()
-                if p.kind in (p.KEYWORD_ONLY, p.POSITIONAL_OR_KEYWORD)}
+                if p.kind in (p.KEYWORD_ONLY, p.POSITIONAL_OR_KEYWORD)
+                and n not in self.not_options}
 
 
 _REGISTRY: dict[str, DistributorEntry] = {}
 
 
-def register(name: str, factory: Callable[..., Distributor], description: str) -> None:
-    """Register a distributor factory under ``name``."""
-    _REGISTRY[name] = DistributorEntry(name, factory, description)
+def register(name: str, factory: Callable[..., Distributor], description: str,
+             not_options: tuple[str, ...] = ()) -> None:
+    """Register a distributor factory under ``name`` (``not_options``: parameters of the
+    factory that this distributor does not use, refused if given)."""
+    _REGISTRY[name] = DistributorEntry(name, factory, description, tuple(not_options))
 
 
 def available() -> list[str]:
@@ -48,8 +53,17 @@ def make(name: str, **options: Any) -> Distributor:
     Raises :class:`UnknownNameError` (listing the available names) or
     :class:`InvalidOptionError` (listing the valid options).
     """
+    if not isinstance(name, str):
+        raise UnknownNameError(f"a distributor is named by a string, got {name!r}; available "
+                               f"distributors: {', '.join(available())}")
     if "/" in name:  # CLI form: formulation/backend, e.g. qp-pyramid/proxqp
         name, solver = name.split("/", 1)
+        if name in _REGISTRY and "solver" not in _REGISTRY[name].options:
+            raise InvalidOptionError(f"distributor {name!r} has no backend to choose: give "
+                                     f"{name!r} alone, not {name + '/' + solver!r}")
+        if not solver.strip():
+            raise UnknownNameError(f"no backend after {name + '/'!r}: give one, e.g. "
+                                   f"{name}/daqp (see 'qpforce distributors')")
         if "solver" in options and options["solver"] != solver:
             raise InvalidOptionError(
                 f"solver given twice: {solver!r} in the name, {options['solver']!r} as option")

@@ -119,3 +119,17 @@ def test_soles_narrow_for_the_stance_advise_the_stiff_gains(tmp_path):
     assert report.ok and [f.key for f in report.findings if "narrow" in f.message] == ["gains"]
     assert not any(f.key == "gains" for f in check_robot(robots.load("g1")).findings)
     assert not any(f.key == "gains" for f in check_robot(robots.load("model1")).findings)
+
+
+@pytest.mark.parametrize("corners", [
+    "[[0.095, 0.062, -0.107], [0.095, -0.062, -0.107]]",  # two points: a line
+    "[[0.0, 0.0, -0.107], [0.0, 0.0, -0.107], [0.0, 0.0, -0.107], [0.0, 0.0, -0.107]]",
+    "[[0.1, 0.0, -0.107], [0.0, 0.0, -0.107], [-0.1, 0.0, -0.107]]",  # collinear
+])
+def test_a_sole_without_area_is_a_model_error(tmp_path, corners):
+    path = _edited(tmp_path, "talos", "corners = [[0.095, 0.062, -0.107], [0.095, -0.062, "
+                   "-0.107], [-0.108, -0.062, -0.107], [-0.108, 0.062, -0.107]]\nsagittal = "
+                   '["leg_left', f'corners = {corners}\nsagittal = ["leg_left')
+    with pytest.raises(ModelError, match="left_foot .* span no area"):
+        robots.load(str(path))
+    assert main(["robot", "check", str(path)]) == 2

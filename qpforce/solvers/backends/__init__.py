@@ -65,9 +65,13 @@ def make_backend(solver: str, settings: SolverSettings, cones: bool = False):
     if solver.startswith("qpsolvers:"):
         name = solver.split(":", 1)[1]
         if solver not in valid:
+            known = name in QPSOLVERS_PACKAGES
             raise InvalidOptionError(
                 f"qpsolvers backend {name!r} is not installed; installed: "
-                f"{', '.join(qpsolvers_names()) or 'none'}; {install_hint(solver)}")
+                f"{', '.join(qpsolvers_names()) or 'none'}; "
+                + (install_hint(solver) if known else
+                   f"qpsolvers knows no backend of that name here (its backends: "
+                   f"{', '.join(sorted(QPSOLVERS_PACKAGES))})"))
         from .qpsolvers_backend import QPSolversBackend
 
         return QPSolversBackend(name, settings)

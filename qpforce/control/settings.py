@@ -1,0 +1,32 @@
+"""The checks every settings dataclass (scenario configs, SWC's) runs on its fields."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from ..errors import ConfigError
+
+
+def validate_settings(config) -> None:
+    """Raise :class:`ConfigError` when a numeric field of ``config`` is not a finite number
+    (e.g. ``--set squat_amplitude_m=abc``), a bool field is not a bool, or a field the class
+    lists in its ``NONNEGATIVE`` (durations, frequencies, gains, lengths that cannot point
+    the other way) is negative."""
+    name = type(config).__name__
+    for f in dataclasses.fields(config):
+        value = getattr(config, f.name)
+        kind = str(f.type)
+        if kind in ("float", "int") or kind.startswith("float |"):
+            if value is None and "None" in kind:
+                continue
+            if isinstance(value, bool) or not isinstance(value, (int, float)) \
+                    or not np.isfinite(value):
+                raise ConfigError(f"{name}.{f.name} must be a finite number, got {value!r}")
+        elif kind == "bool" and not isinstance(value, bool):
+            raise ConfigError(f"{name}.{f.name} must be true or false, got {value!r}")
+    for field_name in getattr(config, "NONNEGATIVE", ()):
+        value = getattr(config, field_name)
+        if value is not None and value < 0:
+            raise ConfigError(f"{name}.{field_name} must be >= 0, got {value!r}")
