@@ -60,9 +60,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
         _parse_settings(args.plant, "--plant", "slope_deg=5")) if args.plant else None
     pushes = [Push.parse(p) for p in args.push]
     out = _output_directory(args.out)
-    for path in (args.video, args.rerun):
+    for flag, path in (("--video", args.video), ("--rerun", args.rerun)):
         if path is not None:
-            _output_directory(str(Path(path).parent))
+            _output_directory(str(Path(path).parent), flag)
     if args.stream_log:  # the series are written while the run goes
         out.mkdir(parents=True, exist_ok=True)
     duration = args.duration if args.duration is not None else scenario.default_duration_s
@@ -163,14 +163,14 @@ def _distributor_options(args: argparse.Namespace) -> dict:
     return _parse_settings(args.distributor_option, "--distributor-option", "faces=8")
 
 
-def _output_directory(path: str) -> Path:
-    """``path`` as a directory to write into (made if missing); a ``ConfigError`` when a file
-    stands where it or one of its parents should be."""
+def _output_directory(path: str, flag: str = "--out") -> Path:
+    """``path`` as a directory to write into (made later if missing); a ``ConfigError`` when a
+    file stands where it or one of its parents should be (``flag``: the option it came from)."""
     out = Path(path)
     for part in (out, *out.parents):
         if part.exists() and not part.is_dir():
-            raise ConfigError(f"the output path {str(out)!r} cannot be a directory: "
-                              f"{str(part)!r} is a file; give a directory with --out")
+            raise ConfigError(f"{flag}: {str(out)!r} cannot be a directory, {str(part)!r} is a "
+                              f"file; give another path")
     return out
 
 
@@ -217,6 +217,8 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
     names = list(_split_names(args.distributors)) if args.distributors \
         else list(DEFAULT_DISTRIBUTORS)
+    if args.json:  # refused before the minutes of timing, not after
+        _output_directory(str(Path(args.json).parent), "--json")
     result = run_bench(names, args.problems, args.duration, args.robot,
                        with_yardstick=not args.no_yardstick, loop=not args.no_loop,
                        progress=True, rounds=args.rounds)
@@ -290,6 +292,7 @@ def _cmd_robustness(args: argparse.Namespace) -> int:
     def names(text: str | None, default: dict) -> tuple[str, ...]:
         return tuple(default) if not text else _split_names(text)
 
+    _output_directory(args.out)
     if args.merge:
         result = merge_results([_read_json(p, "--merge") for p in args.merge])
     else:
@@ -315,6 +318,7 @@ def _cmd_robot_init(args: argparse.Namespace) -> int:
     from .robots.init import init_description
 
     out = Path(args.out) if args.out else Path(args.urdf).with_suffix(".qpforce.toml")
+    _output_directory(str(out.parent))
     init_description(args.urdf, out)
     print(out.read_text())
     print(f"wrote {out}; review it, then: qpforce robot check {out}")

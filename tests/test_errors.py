@@ -214,9 +214,14 @@ def test_output_paths_blocked_by_a_file_are_clear_errors(tmp_path, capsys):
                   "--video", str(blocker / "v.mp4")],
                  ["push-study", "--forces", "500", "--directions", "1", "--out", str(blocker)],
                  ["compare", "--scenarios", "squat", "--distributors", "pinv", "--out",
-                  str(blocker)]):
+                  str(blocker)],
+                 ["robustness", "--merge", str(blocker), "--out", str(blocker)],
+                 ["bench", "--json", str(blocker / "bench.json")]):
         assert main(args) == 2, args
-        assert "is a file" in capsys.readouterr().err, args
+        err = capsys.readouterr().err
+        assert "is a file" in err, args
+        assert "--video" in err if "--video" in args else "--json" in err if "--json" in args \
+            else "--out" in err, (args, err)
     # a run that fails its checks leaves no output directory behind
     assert main(["run", "squat", "--duration", "-1", "--quiet", "--out",
                  str(tmp_path / "never")]) == 2
