@@ -152,7 +152,8 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor | N
     if not np.isfinite(duration) or duration < plant.dt:
         raise ConfigError(f"duration must be a finite number >= one time step ({plant.dt} s), "
                           f"got {duration_s!r}")
-    late = [p for p in pushes or () if p.start_s >= duration]  # the scenario's own may be
+    # the caller's pushes only: a scenario's own sequence may run past a short run on purpose
+    late = [p for p in pushes or () if p.start_s >= duration]
     if late:
         warnings.warn(f"{len(late)} push(es) start at or after the run's end ({duration:g} s), "
                       f"at {', '.join(f'{p.start_s:g}' for p in late)} s: not applied; give "
