@@ -421,3 +421,13 @@ def test_a_wrench_beyond_floating_point_fails_with_finite_forces():
                 d = solvers.make(name).distribute(problem)
             assert d.status == DistributionStatus.FAILED, (name, magnitude)
             assert np.all(np.isfinite(d.forces_in_world)), (name, magnitude)
+
+
+def test_metrics_refuse_a_settling_time_past_the_log(model1):
+    from qpforce import compute_metrics, simulate
+
+    log = simulate(model1, make_scenario("squat"), solvers.make("pinv"), 0.2)
+    assert compute_metrics(log, skip_s=0.1)["com_rms_m"]["z"] >= 0.0
+    for skip in (5.0, -1.0, float("nan")):
+        with pytest.raises(ConfigError, match=r"skip_s must be a number in \[0, 0.199\]"):
+            compute_metrics(log, skip_s=skip)

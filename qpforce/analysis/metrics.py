@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
+from ..errors import ConfigError
 from ..sim.loop import SimulationLog
 
 
@@ -135,8 +138,14 @@ def walking_metrics(log: SimulationLog, desired_speed_mps: float | None = None) 
 
 
 def compute_metrics(log: SimulationLog, skip_s: float = 0.0) -> dict:
-    """Tracking RMS (after ``skip_s``), ZMP containment, timings and counters."""
+    """Tracking RMS (after ``skip_s``), ZMP containment, timings and counters (the
+    containment, extremes, timings and counters over the whole run)."""
     t = log["t"]
+    if isinstance(skip_s, bool) or not isinstance(skip_s, (int, float)) \
+            or not math.isfinite(skip_s) or skip_s < 0 or (len(t) and skip_s > t[-1]):
+        last = float(t[-1]) if len(t) else 0.0
+        raise ConfigError(f"skip_s must be a number in [0, {last:g}] s (the log's last tick), "
+                          f"got {skip_s!r}")
     sel = t >= skip_s
     com_err = (log["com"] - log["com_ref"])[sel]
     com_rms = _rms(com_err)

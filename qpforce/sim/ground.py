@@ -18,6 +18,7 @@ contacts of the feet are switched off (every other body still collides with the 
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import mujoco
@@ -39,9 +40,10 @@ class CornerSpringGround:
         tangential_stiffness_N_per_m, tangential_damping_Ns_per_m: k_t, b_t of the anchored
             horizontal spring-damper per corner (the same as the normal ones by default).
         mu: Coulomb bound |f_xy| <= mu f_z, or None for no slip (the paper gives none).
-        substeps: physics steps per control tick. The forces are explicit in MuJoCo's
-            integrator (only joint damping is implicit), and the stiff corner springs on a
-            foot's small inertia need a 0.5 ms step to stay stable: 2 at 1 kHz control.
+        substeps: physics steps per control tick, at least. The forces are explicit in
+            MuJoCo's integrator (only joint damping is implicit), and the stiff corner springs
+            on a foot's small inertia need a 0.5 ms step to stay stable: 2 at 1 kHz control
+            for Model I's 2 kg feet; a lighter foot takes more (:meth:`stable_substeps`).
     """
 
     stiffness_N_per_m: float = 1.0e5
@@ -68,6 +70,18 @@ class CornerSpringGround:
         if not (isinstance(self.substeps, int) and self.substeps >= 1):
             raise ConfigError(f"CornerSpringGround.substeps must be an integer >= 1, "
                               f"got {self.substeps!r}")
+
+
+    def stable_substeps(self, tick_s: float, corners: int, foot_mass_kg: float) -> int:
+        """Physics steps per tick of ``tick_s`` [s] that keep the corners' explicit damping
+        stable on a foot of ``foot_mass_kg`` [kg] standing on ``corners`` corners: the
+        damping's step n_c b h / m at most 1 (explicit Euler diverges beyond 2), with
+        b the larger of the normal and tangential damping and h = tick_s / substeps; never
+        fewer than :attr:`substeps`. Model I's feet (2 kg, 4 corners, 1 ms): 2; the G1's
+        0.61 kg feet: 7 (at 2 their forces chattered between 0 and twice the weight)."""
+        damping = max(self.damping_Ns_per_m, self.tangential_damping_Ns_per_m)
+        needed = math.ceil(corners * damping * tick_s / foot_mass_kg - 1e-9)
+        return max(self.substeps, needed)
 
 
 class CornerSpringContact:

@@ -201,9 +201,10 @@ class MujocoPlant:
             model.body_inertia[1:] *= mass_scale
         if mu is not None:
             if not np.isfinite(mu) or mu <= 0:
-                raise ConfigError(f"mu must be a finite number > 0 (MuJoCo's pyramidal friction "
-                                  f"cone degenerates at 0; a slippery floor is e.g. 0.1), "
-                                  f"got {mu}")
+                raise ConfigError(f"mu must be a finite number > 0 (a floor without friction "
+                                  f"cannot carry the balance's horizontal forces, and MuJoCo's "
+                                  f"pyramidal cone degenerates at 0; a slippery floor is e.g. "
+                                  f"0.1), got {mu}")
             model.geom_friction[:, 0] = mu
             if variation.friction_patch_mu is not None:  # the patch keeps its own
                 patch = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM,
@@ -222,7 +223,10 @@ class MujocoPlant:
         self.model.geom_conaffinity[feet] = 0
         corners = [name for g in robot.foot_groups
                    for name in robot.site_names[robot.group_slices[g]]]
-        self._substeps = self.conditions.ground.substeps
+        ground = self.conditions.ground
+        self._substeps = max(ground.stable_substeps(
+            self.dt, robot.group_slices[g].stop - robot.group_slices[g].start,
+            float(self.model.body_mass[self._body_of_group[g]])) for g in robot.foot_groups)
         self.model.opt.timestep = self.dt / self._substeps
         self.ground = CornerSpringContact(
             self.conditions.ground, self.model,

@@ -96,6 +96,11 @@ class PlantVariation:
         if unknown:
             raise ConfigError(f"unknown plant variation {unknown[0]!r}; variations: "
                               f"{', '.join(valid)}")
+        for where, thing, what in (("step_x_m", "step", "step_height_m"),
+                                   ("friction_patch_x_m", "friction patch", "friction_patch_mu")):
+            if where in settings and not settings.get(what):
+                raise ConfigError(f"{where} places the {thing}; give {what} too (alone it "
+                                  f"changes nothing)")
         return cls(**settings)
 
     @property

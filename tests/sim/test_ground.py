@@ -11,6 +11,7 @@ from qpforce import (
     ControllerConfig,
     MujocoPlant,
     UnknownNameError,
+    robots,
     simulate,
     solvers,
 )
@@ -188,3 +189,28 @@ def test_mujoco_sees_the_corner_forces_as_applied_forces(model1):
         expected += jac.T @ plant.ground.forces_in_world[i]
     assert plant.ground.forces_in_world[:, 2].min() > 0
     np.testing.assert_allclose(plant.data.qfrc_applied, expected, atol=1e-9)
+
+
+def test_a_light_foot_gets_the_substeps_its_damping_needs():
+    """The corners' explicit damping n_c b h / m stays at most 1: Model I's 2 kg feet keep the
+    paper's 0.5 ms step, lighter feet get a finer one, never coarser than asked."""
+    ground = CornerSpringGround()
+    assert ground.stable_substeps(1e-3, 4, 2.0) == 2
+    assert ground.stable_substeps(1e-3, 4, 0.608) == 7
+    assert ground.stable_substeps(1e-3, 4, 20.0) == 2  # a heavy foot: the set minimum
+    assert CornerSpringGround(substeps=5).stable_substeps(1e-3, 4, 2.0) == 5
+    soft = CornerSpringGround(damping_Ns_per_m=100.0, tangential_damping_Ns_per_m=300.0)
+    assert soft.stable_substeps(1e-3, 4, 0.3) == 4  # the larger damping, tangential here
+
+
+def test_the_g1_stands_on_the_spring_ground_without_chatter():
+    """Independent of the substep rule: on the G1's 0.61 kg feet the measured corner forces
+    follow the commanded ones within a few percent of the weight (at the paper's 0.5 ms
+    step they chattered between 0 and twice the weight, an RMS error of 640 N)."""
+    robot = robots.load("g1")
+    log = simulate(robot, make_scenario("squat"), solvers.make("pinv"), 1.0, conditions="paper")
+    metrics = compute_metrics(log)
+    weight = robot.mass_kg * G
+    assert not metrics["fell"]
+    assert metrics["contact_force_rms_N"] < 0.05 * weight
+    assert metrics["zmp_rms_m"] < 0.005

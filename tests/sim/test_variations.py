@@ -91,6 +91,15 @@ def test_bad_variations_are_typed_errors(settings):
         PlantVariation.from_settings({"slope": 5})
 
 
+def test_a_position_without_what_it_places_is_refused():
+    """``step_x_m`` or ``friction_patch_x_m`` alone changes nothing: refused, not ignored."""
+    with pytest.raises(ConfigError, match="step_x_m places the step; give step_height_m"):
+        PlantVariation.from_settings({"step_x_m": 0.5})
+    with pytest.raises(ConfigError, match="give friction_patch_mu too"):
+        PlantVariation.from_settings({"friction_patch_x_m": [0.1, 0.5]})
+    assert PlantVariation.from_settings({"step_x_m": 0.5, "step_height_m": 0.01}).step_x_m == 0.5
+
+
 def test_the_squat_holds_on_a_5_degree_slope(model1):
     log = simulate(model1, make_scenario("squat"), solvers.make("pinv"), 4.0,
                    variation=PlantVariation(slope_deg=5.0))
