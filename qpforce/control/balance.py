@@ -443,6 +443,20 @@ class BalanceController:
             key = (groups, tuple((g, tuple(map(float, n))) for g, n in sorted(normals.items())))
         except (TypeError, ValueError):
             key = None
+        if key is None or key not in self._normals_cache:  # checked once per set of normals
+            self._check_normals(normals, key)
+            rows = [np.tile(np.asarray(normals.get(g, (0.0, 0.0, 1.0)), dtype=float),
+                            (self.robot.group_slices[g].stop - self.robot.group_slices[g].start,
+                             1)) for g in groups]
+            stacked = np.vstack(rows) if rows else np.zeros((0, 3))
+            up = np.allclose(stacked / np.linalg.norm(stacked, axis=1, keepdims=True),
+                             (0.0, 0.0, 1.0))
+            self._normals_cache[key] = None if up else stacked
+        return self._normals_cache[key]
+
+    def _check_normals(self, normals: dict, key: tuple | None) -> None:
+        """A ``ConfigError`` unless ``normals`` maps contact groups of the robot to finite,
+        non-zero 3-vectors (``key``: their float tuples, None if they were not numbers)."""
         if key is None or any(len(n) != 3 or not all(map(math.isfinite, n))
                               or not any(n) for _, n in key[1]):
             raise ConfigError(f"BalanceReference.contact_normals must map contact groups to "
@@ -452,15 +466,6 @@ class BalanceController:
             raise ConfigError(f"BalanceReference.contact_normals names {unknown}, not contact "
                               f"groups of {self.robot.spec.name!r}: "
                               f"{', '.join(self.robot.group_slices)}")
-        if key not in self._normals_cache:
-            rows = [np.tile(np.asarray(normals.get(g, (0.0, 0.0, 1.0)), dtype=float),
-                            (self.robot.group_slices[g].stop - self.robot.group_slices[g].start,
-                             1)) for g in groups]
-            stacked = np.vstack(rows) if rows else np.zeros((0, 3))
-            up = np.allclose(stacked / np.linalg.norm(stacked, axis=1, keepdims=True),
-                             (0.0, 0.0, 1.0))
-            self._normals_cache[key] = None if up else stacked
-        return self._normals_cache[key]
 
     def support_polygon(self, groups: tuple[str, ...],
                         points: np.ndarray) -> tuple[SupportPolygon, SupportPolygon]:

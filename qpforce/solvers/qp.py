@@ -19,7 +19,7 @@ from .formulation import (
     to_world,
 )
 from .interface import DistributorBase, flag_option
-from .kernels import max_violation, wrench_errors
+from .kernels import all_finite, max_violation, wrench_errors
 from .problem import ContactProblem, Distribution, DistributionStatus
 
 DEFAULT_QP_SOLVER = "proxqp"
@@ -124,7 +124,7 @@ class QPDistributor(DistributorBase):
         if not violation <= self.accept_tolerance:  # also catches NaN
             return self._failed(problem, reference, start, info)
         forces = x.reshape(-1, 3) * qp.scale_N
-        if not np.isfinite(forces).all():  # a NaN the violation test cannot see, an overflow
+        if not all_finite(forces):  # an overflow of the scaling (x itself is finite)
             info["nonfinite_solution"] = True
             return self._failed(problem, reference, start, info)
         if violation > ROUNDING_VIOLATION:  # below it: rounding (1e-17 typical), leave it
