@@ -174,9 +174,11 @@ def smoothstep(t: float, t0: float, ramp_s: float) -> tuple[float, float, float]
 
 
 def ramped_sine(t: float, amplitude: float, frequency_hz: float, t0: float,
-                ramp_s: float) -> tuple[float, float, float]:
-    """a(t) sin(w (t - t0)) with the amplitude ramped in smoothly; value, d/dt, d2/dt2."""
-    e, de, dde = smoothstep(t, t0, ramp_s)
+                ramp_s: float, envelope: tuple[float, float, float] | None = None
+                ) -> tuple[float, float, float]:
+    """a(t) sin(w (t - t0)) with the amplitude ramped in smoothly; value, d/dt, d2/dt2.
+    ``envelope``: ``smoothstep(t, t0, ramp_s)`` if the caller has it (sines sharing a ramp)."""
+    e, de, dde = smoothstep(t, t0, ramp_s) if envelope is None else envelope
     if t <= t0:
         return 0.0, 0.0, 0.0
     w = 2 * math.pi * frequency_hz

@@ -170,13 +170,14 @@ class ReachScenario(Scenario):
         pos[2] += self.lift_height_m * lift
         vel[2] += self.lift_height_m * dlift
         ax, ay, az = self.amplitude_m
-        x, dx, _ = ramped_sine(t, ax, c.frequency_hz, self.reach_start_s, c.ramp_s)
+        ramp = smoothstep(t, self.reach_start_s, c.ramp_s)  # x's, y's and z's envelope
+        x, dx, _ = ramped_sine(t, ax, c.frequency_hz, self.reach_start_s, c.ramp_s, ramp)
         # y: outward, 1 - cos keeps it from crossing toward the stance foot
         yc, dyc, _ = ramped_sine(t + 0.25 / c.frequency_hz, ay, c.frequency_hz,
                                  self.reach_start_s + 0.25 / c.frequency_hz, c.ramp_s)
-        e, de, _ = smoothstep(t, self.reach_start_s, c.ramp_s)
+        e, de, _ = ramp
         y, dy = self._outward * (ay * e - yc), self._outward * (ay * de - dyc)
-        z, dz, _ = ramped_sine(t, az, c.frequency_hz, self.reach_start_s, c.ramp_s)
+        z, dz, _ = ramped_sine(t, az, c.frequency_hz, self.reach_start_s, c.ramp_s, ramp)
         pos += (x, y, z)
         vel += (dx, dy, dz)
         return pos, vel

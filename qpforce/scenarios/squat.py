@@ -18,7 +18,7 @@ from ..errors import ConfigError, QPForceError
 from ..robots.posture import standing_configuration
 from ..robots.scaling import MODEL1_NOMINAL_COM_HEIGHT_M, scaled
 from ..robots.spec import RobotModel
-from .base import Scenario, ramped_sine, validate_config
+from .base import Scenario, ramped_sine, smoothstep, validate_config
 
 MODEL1_BELOW_NOMINAL_M = 0.01
 """The squat's mean CoM height below the nominal standing height, on Model I [m]."""
@@ -104,10 +104,11 @@ class SquatScenario(Scenario):
 
     def reference(self, time_s: float) -> BalanceReference:
         c = self.config
+        ramp = smoothstep(time_s, c.start_s, c.ramp_s)  # both sines' envelope
         z, dz, ddz = ramped_sine(time_s, self.squat_amplitude_m, c.squat_frequency_hz,
-                                 c.start_s, c.ramp_s)
+                                 c.start_s, c.ramp_s, ramp)
         pitch, dpitch, _ = ramped_sine(time_s, c.torso_pitch_amplitude_rad,
-                                       c.torso_frequency_hz, c.start_s, c.ramp_s)
+                                       c.torso_frequency_hz, c.start_s, c.ramp_s, ramp)
         return BalanceReference(
             com_position=np.array([0.0, 0.0, self.com_height_m + z]),
             com_velocity=np.array([0.0, 0.0, dz]),

@@ -75,13 +75,15 @@ def sense_feet_into(contact_geoms: np.ndarray, geom_body: np.ndarray, body_bits:
 
 
 @njit(cache=True)
-def free_flyer_state(qpos: np.ndarray, qvel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """MuJoCo's (qpos, qvel) of a free-floating robot as pinocchio's (q, v), new arrays:
-    :func:`~qpforce.control.state.mujoco_to_pinocchio` compiled, with its products and sums
-    in its order: q = [p, (x, y, z, w), joints], v[0:3] = R^T qvel[0:3] (R of the quaternion
-    (w, x, y, z) = qpos[3:7]), v[3:] = qvel[3:]."""
+def free_flyer_state_into(qpos: np.ndarray, qvel: np.ndarray, q: np.ndarray,
+                          v: np.ndarray) -> None:
+    """MuJoCo's (qpos, qvel) of a free-floating robot as pinocchio's (q, v), written into
+    ``q`` (nq,) and ``v`` (nv,): :func:`~qpforce.control.state.mujoco_to_pinocchio`
+    compiled, with its products and sums in its order: q = [p, (x, y, z, w), joints],
+    v[0:3] = R^T qvel[0:3] (R of the quaternion (w, x, y, z) = qpos[3:7]), v[3:] = qvel[3:].
+    The caller allocates the outputs (a compiled function's new arrays cost more to hand
+    back than to fill)."""
     nq = qpos.shape[0]
-    q = np.empty(nq)
     for i in range(3):
         q[i] = qpos[i]
     q[3] = qpos[4]
@@ -90,7 +92,6 @@ def free_flyer_state(qpos: np.ndarray, qvel: np.ndarray) -> tuple[np.ndarray, np
     q[6] = qpos[3]
     for i in range(7, nq):
         q[i] = qpos[i]
-    v = np.empty(qvel.shape[0])
     for i in range(3, qvel.shape[0]):
         v[i] = qvel[i]
     w, x, y, z = qpos[3], qpos[4], qpos[5], qpos[6]
@@ -101,6 +102,12 @@ def free_flyer_state(qpos: np.ndarray, qvel: np.ndarray) -> tuple[np.ndarray, np
         + (2 * (y * z + w * x)) * c
     v[2] = (2 * (x * z + w * y)) * a + (2 * (y * z - w * x)) * b \
         + (1 - 2 * (x * x + y * y)) * c
+
+
+def free_flyer_state(qpos: np.ndarray, qvel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`free_flyer_state_into` into new arrays: (q, v)."""
+    q, v = np.empty(qpos.shape[0]), np.empty(qvel.shape[0])
+    free_flyer_state_into(qpos, qvel, q, v)
     return q, v
 
 

@@ -446,6 +446,8 @@ class Recorder:
         s["forces_measured"] = store.array("forces_measured", (n, g, 3))
         self.s = s
         self._forces_measured = s["forces_measured"]
+        self._foot_contact = s["foot_contact"]
+        self._zmp = np.empty(2)  # the measured ZMP of a tick, copied into its row
         self.loop_time_us = s["loop_time_us"] = store.array("loop_time_us", (n,))
         """Wall time of each tick of the loop, from its start to the next's [us] (the
         simulation loop writes it)."""
@@ -471,7 +473,7 @@ class Recorder:
         out, plant = controller.output, self.plant
         kin = controller.kin if kin is None else kin
         used = controller.reference or ref  # the reference applied (an upper layer's, SWC's)
-        zmp, fz_total, other = plant.measure_contacts(self._forces_measured[k])
+        zmp, fz_total, other = plant.measure_contacts(self._forces_measured[k], self._zmp)
         values = (t, kin.com, ref.com_position, kin.com_velocity, ref.com_velocity,
                   out.zmp_desired, out.force_desired_in_world, out.moment_desired_about_com,
                   float(out.zmp_truncated), out.solve_time_s * 1e6, out.tick_time_s * 1e6,
@@ -527,11 +529,14 @@ class Recorder:
                      controller: Controller) -> None:
         """Contact flags; the floating points' targets and forces (``used``: the reference
         the controller applied, with SWC's swing target)."""
-        s, flags = self.s, state.contact_flags
+        flags = state.contact_flags
         if flags != self._last_flags:  # the flags change at touchdowns and lift-offs only
             self._last_flags = flags
             self._last_flag_row = np.array([bool(flags.get(g, False)) for g in self.groups])
-        s["foot_contact"][k] = self._last_flag_row
+        self._foot_contact[k] = self._last_flag_row
+        if not used.floating_points:
+            return
+        s = self.s
         for target in used.floating_points:
             gi = self._group_index[target.group]
             s["floating_reference"][k, gi] = target.position

@@ -22,7 +22,7 @@ from ..robots.spec import RobotModel
 from ..solvers.problem import zmp_of_wrench
 from .conditions import PlantConditions, make_conditions
 from .ground import CornerSpringContact
-from .kernels import contact_code, free_flyer_state, sense_feet_into
+from .kernels import contact_code, free_flyer_state_into, sense_feet_into
 from .kernels import warm_up as warm_up_kernels
 from .variations import GROUND_PREFIX, PlantVariation
 
@@ -177,6 +177,7 @@ class MujocoPlant:
         the bindings builds a new view; the buffers live as long as ``data``)."""
         d = self.data
         self._qpos, self._qvel, self._ctrl = d.qpos, d.qvel, d.ctrl
+        self._nq, self._nv = self._qpos.shape[0], self._qvel.shape[0]
         self._xfrc, self._cfrc, self._subtree_com = d.xfrc_applied, d.cfrc_ext, d.subtree_com
         self._site_xpos = d.site_xpos
         self._warning_counts = d.warning.number  # a view of the warnings' counters
@@ -263,7 +264,8 @@ class MujocoPlant:
 
     def state(self) -> RobotState:
         """The measured state (pinocchio convention) with per-foot contact flags."""
-        q, v = free_flyer_state(self._qpos, self._qvel)  # mujoco_to_pinocchio, compiled
+        q, v = np.empty(self._nq), np.empty(self._nv)
+        free_flyer_state_into(self._qpos, self._qvel, q, v)  # mujoco_to_pinocchio, compiled
         flags = dict(self._contacts()[0])
         if self.ground is not None:
             for g, sl in self._corner_slices.items():
@@ -361,10 +363,13 @@ class MujocoPlant:
         zmp, fz, other = self.measure_contacts(forces)
         return dict(zip(self.groups, forces, strict=True)), zmp, fz, other
 
-    def measure_contacts(self, group_forces_out: np.ndarray) -> tuple[np.ndarray, float, bool]:
+    def measure_contacts(self, group_forces_out: np.ndarray, zmp_out: np.ndarray | None = None
+                         ) -> tuple[np.ndarray, float, bool]:
         """Write each group's contact force on the robot (world, N) into ``group_forces_out``
         (len(groups), 3) and return (the measured ZMP (x, y) [m] of the feet on the floor,
-        the feet's total normal force [N], whether a non-foot body touches the floor).
+        the feet's total normal force [N], whether a non-foot body touches the floor); the
+        ZMP is written into ``zmp_out`` (2,) if given (MuJoCo's contact; the spring ground
+        returns a new array).
 
         From MuJoCo's per-body external contact wrenches (``cfrc_ext`` after
         ``mj_rnePostConstraint``), the state of the last step (what a foot F/T sensor gives);
@@ -378,7 +383,7 @@ class MujocoPlant:
             for i, b in enumerate(self._group_body_list):
                 group_forces_out[i] = cfrc[b, 3:]
             return self._corner_measurements(group_forces_out, other)
-        zmp = np.empty(2)
+        zmp = np.empty(2) if zmp_out is None else zmp_out
         code, fz = sense_feet_into(d.contact.geom, self._geom_body, self._body_bits,
                                    self._is_ground_geom, self._is_foot_geom, self._cfrc,
                                    self._group_bodies, self._foot_bodies, self._subtree_com,
