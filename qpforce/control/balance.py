@@ -44,6 +44,7 @@ from .gaf import (
 )
 from .gains import PAPER_GAINS, BalanceGains
 from .kinematics import Kinematics
+from .settings import known_fields
 from .state import RobotState
 from .support import SupportSchedule, SupportScheduler
 from .torque import TorqueLayer
@@ -55,6 +56,7 @@ POLYGON_REFRESH_TICKS = 50
 little in 50 ms; its hull's vertex order is kept in between)."""
 
 
+@known_fields
 @dataclass(frozen=True)
 class ControllerConfig:
     """Switches and bounds of :class:`BalanceController`.

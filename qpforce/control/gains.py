@@ -8,6 +8,7 @@ from functools import cached_property
 import numpy as np
 
 from ..errors import ConfigError
+from .settings import known_fields
 
 
 def _read_only(gain) -> np.ndarray:
@@ -16,6 +17,7 @@ def _read_only(gain) -> np.ndarray:
     return out
 
 
+@known_fields
 @dataclass(frozen=True)
 class PDGains:
     """A diagonal PD pair; scalars apply to every axis."""
@@ -65,6 +67,7 @@ class PDGains:
         return self.kd_per_axis.copy()
 
 
+@known_fields
 @dataclass(frozen=True)
 class BalanceGains:
     """Gains of the balance controller.

@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import dataclasses
+import functools
 
 import numpy as np
 
-from ..errors import ConfigError
+from ..errors import ConfigError, InvalidOptionError
 
 
 def validate_settings(config) -> None:
@@ -30,3 +31,23 @@ def validate_settings(config) -> None:
         value = getattr(config, field_name)
         if value is not None and value < 0:
             raise ConfigError(f"{name}.{field_name} must be >= 0, got {value!r}")
+
+
+def known_fields(cls):
+    """Class decorator for a settings dataclass: a keyword that is not one of its fields
+    raises :class:`~qpforce.errors.InvalidOptionError` (a ``TypeError``) naming the fields
+    it has, instead of the bare ``TypeError`` of the generated ``__init__``."""
+    init = cls.__init__
+    names = tuple(f.name for f in dataclasses.fields(cls) if f.init)
+
+    @functools.wraps(init)
+    def checked_init(self, *args, **kwargs):
+        unknown = [key for key in kwargs if key not in names]
+        if unknown:
+            raise InvalidOptionError(f"{cls.__name__} has no setting "
+                                     f"{', '.join(map(repr, unknown))}; its settings: "
+                                     f"{', '.join(names)}")
+        init(self, *args, **kwargs)
+
+    cls.__init__ = checked_init
+    return cls

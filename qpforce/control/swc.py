@@ -29,7 +29,7 @@ from .floating import FloatingPointTarget
 from .gaf import GRAVITY_MPS2
 from .gains import PDGains
 from .placement import make_placement
-from .settings import validate_settings
+from .settings import known_fields, validate_settings
 from .state import RobotState
 from .torso_reference import TorsoReference, make_torso_reference, torso_reference_options
 from .torso_reference import available as torso_rules
@@ -60,6 +60,7 @@ LANDING_RULES = ("horizontal", "soft")
 """Which target velocities the landing brake scales (:attr:`SWCConfig.landing`)."""
 
 
+@known_fields
 @dataclass(frozen=True)
 class SWCConfig:
     """SWC parameters; the defaults are the shipped gait, :meth:`paper_eq22` the paper's.

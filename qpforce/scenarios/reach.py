@@ -19,6 +19,7 @@ import pinocchio as pin
 from ..control.balance import BOTH_FEET, BalanceReference, ControllerConfig
 from ..control.floating import FloatingPointTarget
 from ..control.gains import PDGains
+from ..control.settings import known_fields
 from ..errors import ConfigError
 from ..robots.posture import standing_configuration
 from ..robots.scaling import scaled, sole_y_m
@@ -30,6 +31,7 @@ MODEL1_LIFT_HEIGHT_M = 0.06
 MODEL1_AMPLITUDE_M = (0.10, 0.05, 0.03)
 
 
+@known_fields
 @dataclass(frozen=True)
 class ReachConfig:
     """Reach references (sinusoid amplitudes about the lifted swing-foot position).

@@ -14,6 +14,7 @@ import numpy as np
 
 from ..control.attitude import rotation_rpy
 from ..control.balance import BOTH_FEET, BalanceReference, ControllerConfig
+from ..control.settings import known_fields
 from ..errors import ConfigError, QPForceError
 from ..robots.posture import standing_configuration
 from ..robots.scaling import MODEL1_NOMINAL_COM_HEIGHT_M, scaled
@@ -25,6 +26,7 @@ MODEL1_BELOW_NOMINAL_M = 0.01
 MODEL1_SQUAT_AMPLITUDE_M = 0.04
 
 
+@known_fields
 @dataclass(frozen=True)
 class SquatConfig:
     """Squat references (defaults: CoM height 0.79 m +- 4 cm (8 cm peak to peak) at 0.5 Hz,

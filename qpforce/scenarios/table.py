@@ -20,6 +20,7 @@ import pinocchio as pin
 
 from ..control.balance import BalanceReference, ControllerConfig
 from ..control.gains import STIFF_GAINS, PDGains
+from ..control.settings import known_fields
 from ..errors import ConfigError
 from ..robots.posture import standing_configuration
 from ..robots.scaling import scaled
@@ -32,6 +33,7 @@ MODEL2_SIZES_M = {"hand_forward_m": 0.36, "table_height_m": 0.92, "lean_m": 0.10
 """The table-lean's lengths on Model II [m] (its legs are Model I's)."""
 
 
+@known_fields
 @dataclass(frozen=True)
 class TableLeanConfig:
     """Table and sway settings (Model II's reach: shoulders about 1.28 m high).

@@ -17,6 +17,7 @@ import numpy as np
 
 from ..control.balance import BalanceController, BalanceReference, ControllerConfig
 from ..control.gains import PDGains
+from ..control.settings import known_fields
 from ..control.swc import SWCConfig, SymmetricWalkingController
 from ..errors import ConfigError
 from ..robots.posture import com_height_for_hip_fraction, standing_configuration
@@ -34,6 +35,7 @@ PAPER_DRIVEN_PUSHES = (
     (-1500.0, 0.0), (1500.0, 0.0), (0.0, -1000.0), (0.0, 1000.0), (0.0, -500.0))
 
 
+@known_fields
 @dataclass(frozen=True)
 class WalkConfig:
     """Walking references and pushes.
