@@ -606,10 +606,8 @@ class Recorder:
             active = self._active_of_key[key_id]
             if not len(active):
                 continue
-            for j in range(run_start, run_end, refresh):
-                idx = ticks[j:min(j + refresh, run_end)]
-                poly, _ = cache.get(keys[key_id], site_positions[idx[0], active],
-                                    ticks=len(idx))
-                margin[idx] = -poly.signed_distances(zmp_measured[idx])
+            run = ticks[run_start:run_end]
+            margin[run] = -cache.replay_signed_distances(
+                keys[key_id], site_positions[run[::refresh]][:, active], zmp_measured[run])
         inside[valid] = margin[valid] >= -1e-3
         return margin, inside

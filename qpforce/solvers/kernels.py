@@ -193,6 +193,8 @@ def warm_up() -> None:
     square = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
     hull_indices_into(square, 1e-12, np.empty(8, dtype=np.int64))
     polygon_planes_into(square, np.empty((4, 2)), np.empty((4, 2)), np.empty(4))
+    polygon_planes_batch_into(square[None], np.empty((1, 4, 2)), np.empty((1, 4, 2)),
+                              np.empty((1, 4)), np.empty(1, dtype=np.bool_))
     from .problem import contact_plane, zmp_of_wrench  # (they import this module)
 
     contact_plane(points)
@@ -279,6 +281,27 @@ def polygon_planes_into(vertices: np.ndarray, edges_out: np.ndarray, normals_out
         normals_out[i, 0] = nx
         normals_out[i, 1] = ny
         offsets_out[i] = nx * vertices[i, 0] + ny * vertices[i, 1]
+
+
+@njit(cache=True)
+def polygon_planes_batch_into(vertices: np.ndarray, edges_out: np.ndarray,
+                              normals_out: np.ndarray, offsets_out: np.ndarray,
+                              convex_out: np.ndarray) -> None:
+    """:func:`polygon_planes_into` for B polygons of k vertices each (``vertices`` (B, k, 2)
+    into (B, k, 2), (B, k, 2), (B, k)), and ``convex_out`` (B,) whether each is still
+    strictly convex counter-clockwise, e_i x e_(i+1) > 0 for every edge as
+    :meth:`~qpforce.solvers.support.SupportPolygon.is_convex_ccw` tests it."""
+    k = vertices.shape[1]
+    for b in range(vertices.shape[0]):
+        polygon_planes_into(vertices[b], edges_out[b], normals_out[b], offsets_out[b])
+        convex = True
+        for i in range(k):
+            j = (i + 1) % k
+            if not (edges_out[b, i, 0] * edges_out[b, j, 1]
+                    - edges_out[b, i, 1] * edges_out[b, j, 0] > 0.0):
+                convex = False
+                break
+        convex_out[b] = convex
 
 
 @njit(cache=True)

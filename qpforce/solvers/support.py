@@ -12,7 +12,12 @@ import math
 import numpy as np
 
 from ..errors import InvalidProblemError
-from .kernels import hull_indices_into, polygon_planes_into, project_into
+from .kernels import (
+    hull_indices_into,
+    polygon_planes_batch_into,
+    polygon_planes_into,
+    project_into,
+)
 from .vectors import floats
 
 
@@ -244,3 +249,102 @@ class SupportPolygonCache:
             self._age = 0
         self._age += ticks
         return self.hull, self.shrunk
+
+    def replay_signed_distances(self, key: object, block_points: np.ndarray,
+                                queries: np.ndarray) -> np.ndarray:
+        """The support polygon's signed distances over a log, in one pass: ``queries`` (m, 2)
+        are consecutive ticks of contact set ``key`` in blocks of ``refresh_ticks`` (the
+        last may be shorter) and ``block_points`` (B, n, >= 2) the points at each block's
+        first tick; returns (m,) what ``get(key, block_points[b], ticks=len(block))[0]
+        .signed_distances(block)`` gives block by block, and leaves the cache as those calls
+        would. The blocks between two re-hulls share the hull's vertex order, so their
+        half-planes are computed in one compiled call and their distances in one stacked
+        product (numpy's, as :meth:`SupportPolygon.signed_distances` does per block)."""
+        queries = np.asarray(queries, dtype=float).reshape(-1, 2)
+        points = np.asarray(block_points, dtype=float)
+        size, m = self.refresh_ticks, len(queries)
+        n_blocks = -(-m // size) if size > 0 else 0
+        if size <= 0 or points.shape[0] != n_blocks:
+            raise InvalidProblemError(f"replay_signed_distances: {m} queries in blocks of "
+                                      f"{size} need {n_blocks} blocks of points, got "
+                                      f"{points.shape[0]}")
+        out = np.empty(m)
+        if not m:
+            return out
+        if key != self._key:
+            self._indices = convex_hull_indices(points[0, :, :2])
+            self._key = key
+            self._age = size
+        b = 0
+        if self._age < size and self.hull is not None:  # the standing polygon serves block 0
+            first = queries[:size]
+            out[:len(first)] = self.hull.signed_distances(first)
+            self._age += len(first)
+            b = 1
+        last_polygon = None
+        while b < n_blocks:
+            indices = self._indices
+            if len(indices) < 3:  # a segment or a point: convex by definition
+                for block in range(b, n_blocks):
+                    last_polygon = SupportPolygon(points[block, indices, :2])
+                    rows = slice(block * size, min((block + 1) * size, m))
+                    out[rows] = last_polygon.signed_distances(queries[rows])
+                break
+            vertices = np.ascontiguousarray(points[b:, indices, :2])
+            count, k = vertices.shape[0], len(indices)
+            edges, normals = np.empty((count, k, 2)), np.empty((count, k, 2))
+            offsets, convex = np.empty((count, k)), np.empty(count, dtype=np.bool_)
+            polygon_planes_batch_into(vertices, edges, normals, offsets, convex)
+            bad = np.flatnonzero(~convex)
+            good = count if not len(bad) else int(bad[0])  # blocks b .. b + good - 1 as they are
+            self._planes_distances(queries, b, good, size, vertices, edges, normals, offsets, out)
+            if good:
+                last_polygon = (vertices, good - 1)
+            b += good
+            if b < n_blocks:  # not convex any more: the block's own hull
+                self._indices = convex_hull_indices(points[b, :, :2])
+                last_polygon = SupportPolygon(points[b, self._indices, :2])
+                rows = slice(b * size, min((b + 1) * size, m))
+                out[rows] = last_polygon.signed_distances(queries[rows])
+                b += 1
+        if last_polygon is not None:  # the cache as the last refresh left it
+            if isinstance(last_polygon, tuple):
+                last_polygon = SupportPolygon(last_polygon[0][last_polygon[1]])
+            admissible = last_polygon.shrunk(self.margin_m)
+            if self.region is not None:
+                admissible = self.region(points[-1], admissible)
+            self.hull, self.shrunk = last_polygon, admissible
+            self._age = m - (n_blocks - 1) * size
+        return out
+
+    @staticmethod
+    def _planes_distances(queries: np.ndarray, first_block: int, count: int, size: int,
+                          vertices: np.ndarray, edges: np.ndarray, normals: np.ndarray,
+                          offsets: np.ndarray, out: np.ndarray) -> None:
+        """:meth:`SupportPolygon.signed_distances` of the queries of blocks ``first_block``
+        .. + ``count`` - 1 into ``out``, block j's polygon given by row j of the plane arrays:
+        n . p - offset for every half-plane (the full blocks stacked), minus the smallest
+        where all are >= 0, else the distance to the nearest point of the boundary."""
+        if not count:
+            return
+        m = len(queries)
+        start, stop = first_block * size, min((first_block + count) * size, m)
+        full = min(count, (stop - start) // size)
+        inside = np.empty((stop - start, normals.shape[1]))
+        if full:
+            rows = queries[start:start + full * size].reshape(full, size, 2)
+            inside[:full * size] = (rows @ np.swapaxes(normals[:full], 1, 2)
+                                    - offsets[:full, None, :]).reshape(full * size, -1)
+        if full < count:  # the log's last block, shorter: its own product, as per block
+            inside[full * size:] = queries[start + full * size:stop] @ normals[full].T \
+                - offsets[full]
+        outside = ~np.all(inside >= 0.0, axis=1)
+        result = out[start:stop]
+        result[~outside] = -inside[~outside].min(axis=1)
+        nearest = np.empty(2)
+        for i in np.flatnonzero(outside):  # the boundary's nearest point, as project()
+            j = i // size
+            p = queries[start + i]
+            px, py = floats(p, 2)
+            project_into(vertices[j], edges[j], normals[j], offsets[j], px, py, nearest)
+            result[i] = np.linalg.norm(nearest - p)
