@@ -26,6 +26,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from .sim.loop import simulate
 
     scenario_opts = _parse_settings(args.set)
+    _refuse_conflicting_force_terms(args, scenario_opts)
     if args.feedforward:
         scenario_opts["com_feedforward"] = True
     scenario = scenarios.make_scenario(args.scenario, **scenario_opts)
@@ -163,6 +164,23 @@ def _distributor_options(args: argparse.Namespace) -> dict:
     return _parse_settings(args.distributor_option, "--distributor-option", "faces=8")
 
 
+def _refuse_conflicting_force_terms(args: argparse.Namespace, scenario_opts: dict) -> None:
+    """A ``ConfigError`` for flags of ``run`` that ask opposite things of the GAF: f_u = 0
+    (``--gcomp-only``) with a CoM force term added, or the feedforward on and off at once."""
+    if args.feedforward and scenario_opts.get("com_feedforward") is False:
+        raise ConfigError("--feedforward and --set com_feedforward=false ask opposite things; "
+                          "give one")
+    if args.gcomp_only:
+        added = [flag for flag, on in (
+            ("--feedforward", args.feedforward),
+            ("--set com_feedforward=true", scenario_opts.get("com_feedforward") is True),
+            ("--com-integral-gain", args.com_integral_gain is not None)) if on]
+        if added:
+            raise ConfigError(f"--gcomp-only is gravity compensation and damping only "
+                              f"(f_u = 0), but {' and '.join(added)} would add a CoM force term; "
+                              f"drop one")
+
+
 def _output_directory(path: str, flag: str = "--out") -> Path:
     """``path`` as a directory to write into (made later if missing); a ``ConfigError`` when a
     file stands where it or one of its parents should be (``flag``: the option it came from)."""
@@ -252,7 +270,11 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     if not args.no_report:
         md, html_path = report(results)
         print(f"report: {md}, {html_path}")
-    return 0
+    failed = sum(row.get("status") == "error" for row in results.rows)
+    if failed:
+        print(f"{failed} of {len(results.rows)} cells failed (their errors are in the table; "
+              f"--rerun-errors runs them again)", file=sys.stderr)
+    return 1 if failed else 0
 
 
 def _cmd_push_study(args: argparse.Namespace) -> int:
@@ -318,8 +340,7 @@ def _cmd_robot_init(args: argparse.Namespace) -> int:
     from .robots.init import init_description
 
     out = Path(args.out) if args.out else Path(args.urdf).with_suffix(".qpforce.toml")
-    _output_directory(str(out.parent))
-    init_description(args.urdf, out)
+    out = init_description(args.urdf, out)
     print(out.read_text())
     print(f"wrote {out}; review it, then: qpforce robot check {out}")
     return 0

@@ -352,3 +352,26 @@ def test_push_study_runs_on_the_plant_given(tmp_path, monkeypatch, capsys):
     capsys.readouterr()
     assert main(["push-study", "--plant", "slope_deg=45", "--out", str(tmp_path)]) == 2
     assert "slope_deg must be within" in capsys.readouterr().err
+
+
+def test_compare_exits_nonzero_when_cells_fail(tmp_path, capsys):
+    """A grid whose cells raised (table-lean on Model I, which has no hands) is not a
+    success for a script or CI: exit 1, the count on stderr, the errors in the table."""
+    out = tmp_path / "grid"
+    assert main(["compare", "--scenarios", "table-lean", "--distributors", "pinv",
+                 "--robot", "model1", "--duration", "0.2", "--out", str(out),
+                 "--no-report"]) == 1
+    assert "1 of 1 cells failed" in capsys.readouterr().err
+    assert "ConfigError" in (out / "results.csv").read_text()
+
+
+@pytest.mark.parametrize("flags, message", [
+    (["--gcomp-only", "--feedforward"], "--gcomp-only is gravity compensation"),
+    (["--gcomp-only", "--com-integral-gain", "0,0,5000"], "--com-integral-gain would add"),
+    (["--gcomp-only", "--set", "com_feedforward=true"], "com_feedforward=true would add"),
+    (["--feedforward", "--set", "com_feedforward=false"], "ask opposite things")])
+def test_run_refuses_flags_that_ask_opposite_things_of_the_gaf(tmp_path, capsys, flags,
+                                                                message):
+    assert main(["run", "squat", "--duration", "0.01", "--out", str(tmp_path), *flags]) != 0
+    assert message in capsys.readouterr().err
+    assert not (tmp_path / "metrics.json").exists()

@@ -358,10 +358,12 @@ def test_a_push_after_the_run_is_warned_about(model1):
     assert not np.any(log.series["push_force"])
 
 
-def test_simulate_names_an_argument_of_the_wrong_kind(model1):
+def test_simulate_names_an_argument_of_the_wrong_kind(model1, tmp_path):
     from qpforce import simulate
     from qpforce.robots import load
 
+    blocker = tmp_path / "afile"
+    blocker.write_text("")
     squat, pinv = make_scenario("squat"), solvers.make("pinv")
     for args, kwargs, message in (
             (("model1", squat, pinv), {}, "robot must be a RobotModel"),
@@ -372,7 +374,11 @@ def test_simulate_names_an_argument_of_the_wrong_kind(model1):
             ((model1, squat, pinv), {"faults": {"latency_ticks": 1}}, "faults must be"),
             ((model1, squat, pinv), {"variation": {}}, "variation must be"),
             ((model1, squat, pinv), {"plant_mass_scale": "2"}, "plant_mass_scale must be"),
-            ((model1, squat, pinv), {"stop_after_fall_s": -1}, "stop_after_fall_s must be")):
+            ((model1, squat, pinv), {"stop_after_fall_s": -1}, "stop_after_fall_s must be"),
+            ((model1, squat, pinv), {"mu": "x"}, "mu must be a finite number > 0"),
+            ((model1, squat, pinv), {"mu": 0.0}, "mu must be a finite number > 0"),
+            ((model1, squat, pinv), {"log_dir": 123}, "log_dir must be a directory path"),
+            ((model1, squat, pinv), {"log_dir": blocker / "run"}, "is a file")):
         with pytest.raises(ConfigError, match=message):
             simulate(*args, 0.01, **kwargs)
     for name in (None, 3):

@@ -20,7 +20,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from ..errors import ModelError
+from ..errors import ConfigError, ModelError
 from .geometry import geom_points_in_world
 from .urdf_assets import prepare_urdf
 
@@ -243,12 +243,21 @@ def draft_description(urdf: str | Path, cache: Path | None = None) -> str:
 
 
 def init_description(urdf: str | Path, out: str | Path) -> Path:
-    """Write the draft of ``urdf`` to ``out`` with the suggested nominal height."""
+    """Write the draft of ``urdf`` to ``out`` with the suggested nominal height; returns the
+    file written. ``out`` an existing directory: ``URDF_STEM.qpforce.toml`` in it; missing
+    parent directories are made."""
     from . import load
     from .check import check_robot, narrow_soles
 
     out = Path(out)
+    if out.is_dir():
+        out = out / f"{Path(urdf).stem}.qpforce.toml"
+    for part in out.parents:
+        if part.exists() and not part.is_dir():
+            raise ConfigError(f"robot init: cannot write {str(out)!r}, {str(part)!r} is a file; "
+                              f"give another path")
     text = draft_description(urdf)
+    out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(text.replace("nominal_com_height_m = 0.0", "nominal_com_height_m = 0.8"))
     robot = load(str(out))
     suggested = check_robot(robot).suggested_nominal_com_height_m

@@ -11,6 +11,7 @@ and tests read; every array is listed in docs/logs.md.
 from __future__ import annotations
 
 import math
+import os
 import time
 import warnings
 from dataclasses import dataclass, field, replace
@@ -125,7 +126,7 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor | N
     ``distributor`` may be None): any :class:`~qpforce.control.interface.Controller`.
     """
     _check_arguments(robot, scenario, distributor, controller, pushes, plant_mass_scale,
-                     stop_after_fall_s, faults, variation, base_config)
+                     stop_after_fall_s, faults, variation, base_config, mu, log_dir)
     conditions = make_conditions(conditions).with_friction(mu)
     scenario.use_conditions(conditions)
     config = scenario.controller_config(base_config or ControllerConfig(gains=gains_for(robot)))
@@ -183,7 +184,8 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor | N
 
 
 def _check_arguments(robot, scenario, distributor, controller, pushes, plant_mass_scale,
-                     stop_after_fall_s, faults, variation, base_config) -> None:
+                     stop_after_fall_s, faults, variation, base_config, mu=None,
+                     log_dir=None) -> None:
     """A ``ConfigError`` naming the argument of :func:`simulate` that has the wrong kind."""
     def expect(value, kind, what: str, hint: str, optional: bool = False) -> None:
         if not (isinstance(value, kind) or (optional and value is None)):
@@ -208,11 +210,20 @@ def _check_arguments(robot, scenario, distributor, controller, pushes, plant_mas
     expect(base_config, ControllerConfig, "base_config", "a ControllerConfig or None",
            optional=True)
     for name, value, positive in (("plant_mass_scale", plant_mass_scale, True),
-                                  ("stop_after_fall_s", stop_after_fall_s, False)):
+                                  ("stop_after_fall_s", stop_after_fall_s, False),
+                                  ("mu", 1.0 if mu is None else mu, True)):
         if isinstance(value, bool) or not isinstance(value, (int, float)) \
                 or not math.isfinite(value) or value < 0 or (positive and value == 0):
             raise ConfigError(f"simulate(): {name} must be a finite number "
                               f"{'> 0' if positive else '>= 0'}, got {value!r}")
+    if log_dir is not None:
+        if not isinstance(log_dir, (str, os.PathLike)):
+            raise ConfigError(f"simulate(): log_dir must be a directory path (str or Path) or "
+                              f"None, got {log_dir!r}")
+        for part in (Path(log_dir), *Path(log_dir).parents):
+            if part.exists() and not part.is_dir():
+                raise ConfigError(f"simulate(): log_dir {str(log_dir)!r} cannot be a "
+                                  f"directory, {str(part)!r} is a file; give another path")
 
 
 def _new_log(scenario: Scenario, controller: Controller, robot: RobotModel,

@@ -90,6 +90,27 @@ def test_init_drafts_a_talos_description_that_squats(tmp_path, capsys):
     assert not m["fell"] and max(m["com_rms_m"].values()) < 0.02
 
 
+def test_init_writes_into_a_directory_or_new_folders_and_refuses_a_file_path(tmp_path):
+    """``--out`` an existing directory: the draft goes in it as URDF_STEM.qpforce.toml;
+    missing parent folders are made; a file where a folder should be is a ConfigError."""
+    from qpforce import ConfigError
+    from qpforce.robots.description import resolve_model
+    from qpforce.robots.init import init_description
+
+    urdf = resolve_model("package:example-robot-data:robots/talos_data/robots/talos_reduced.urdf",
+                         tmp_path)
+    folder = tmp_path / "drafts"
+    folder.mkdir()
+    written = init_description(urdf, folder)
+    assert written == folder / "talos_reduced.qpforce.toml" and written.is_file()
+    nested = tmp_path / "new" / "deeper" / "talos.toml"
+    assert init_description(urdf, nested) == nested and nested.is_file()
+    blocker = tmp_path / "afile"
+    blocker.write_text("")
+    with pytest.raises(ConfigError, match="is a file"):
+        init_description(urdf, blocker / "talos.toml")
+
+
 def test_init_finds_icubs_feet_torso_and_forward_axis(tmp_path):
     """iCub's URDF as published: its root link faces -x, an ankle link hangs as low as the
     foot below it, the pelvis sits below a massless base link; the draft turns the model,
