@@ -34,6 +34,7 @@ F = np.array([0.0, 0.0, 700.0])
     ({"force_in_world": "up"}, "numeric"),
     ({"mu": -0.1}, "mu must be >= 0"),
     ({"mu": float("nan")}, "finite"),
+    ({"mu": True}, "mu must be a finite number, got True"),
     ({"min_normal_force_N": -1.0}, ">= 0"),
     ({"desired_zmp_in_world": [0.0]}, r"shape \(2,\)"),
     ({"desired_zmp_in_world": [0.0, 0.0], "moment_about_com_in_world": [1.0, 0, 0]}, "not both"),
@@ -278,6 +279,10 @@ def test_robot_init_names_what_is_wrong_with_the_urdf(tmp_path, capsys):
     ("driven-walk", "swc.clearance_m=-0.1", "SWCConfig.clearance_m must be >= 0"),
     ("driven-walk", "swc.stride_time_s=-1", "SWCConfig.stride_time_s must be >= 0"),
     ("speed-walk", "speed_gain_Ns_per_m=-100", "speed_gain_Ns_per_m must be >= 0"),
+    ("speed-walk", "speed_mps=50", "a walk stays below sqrt(g h) = 2.57 m/s"),
+    ("speed-walk", "speed_mps=-3", "a walk stays below sqrt(g h)"),
+    ("driven-walk", "swc.stride_m=5", "stride_m 5 m exceeds max_stride_m 0.45 m"),
+    ("reach", "double_support_fraction=2", "double_support_fraction must be in [0, 1]"),
 ])
 def test_scenario_settings_out_of_their_range_are_refused(tmp_path, capsys, scenario, item,
                                                           message):
@@ -437,3 +442,22 @@ def test_metrics_refuse_a_settling_time_past_the_log(model1):
     for skip in (5.0, -1.0, float("nan")):
         with pytest.raises(ConfigError, match=r"skip_s must be a number in \[0, 0.199\]"):
             compute_metrics(log, skip_s=skip)
+
+
+def test_faults_that_cannot_act_are_warned_about(model1):
+    """Contact-flag faults on the squat (whose controller does not read the flags) and a
+    latency as long as the run: warnings, the runs still made; the walk reads the flags."""
+    from qpforce import simulate
+    from qpforce.sim.faults import Faults
+
+    squat, pinv = make_scenario("squat"), solvers.make("pinv")
+    with pytest.warns(UserWarning, match="change nothing in this run"):
+        simulate(model1, squat, pinv, 0.02, faults=Faults(contact_dropout_probability=0.5))
+    with pytest.warns(UserWarning, match="as long as the run"):
+        simulate(model1, squat, pinv, 0.02, faults=Faults(latency_ticks=20))
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        simulate(model1, make_scenario("driven-walk"), pinv, 0.02,
+                 faults=Faults(contact_dropout_probability=0.5))

@@ -171,6 +171,10 @@ class SWCConfig:
 
     def __post_init__(self) -> None:
         validate_settings(self)
+        if self.stride_m > self.max_stride_m:
+            raise ConfigError(f"SWCConfig.stride_m {self.stride_m:g} m exceeds max_stride_m "
+                              f"{self.max_stride_m:g} m, which bounds every stride; give "
+                              f"stride_m <= max_stride_m (or raise max_stride_m)")
         PDGains.checked(self.swing_gains, "SWCConfig.swing_gains")
         make_placement(self.placement)  # a typed error for an unknown name, at once
         self.torso_rule()

@@ -92,6 +92,11 @@ class ReachConfig:
     def __post_init__(self) -> None:
         validate_config(self)
         PDGains.checked(self.swing_gains, "ReachConfig.swing_gains")
+        if self.double_support_fraction is not None \
+                and not 0.0 <= self.double_support_fraction <= 1.0:
+            raise ConfigError(f"ReachConfig.double_support_fraction must be in [0, 1] (the "
+                              f"share of the way to the stance sole's centre made in double "
+                              f"support), got {self.double_support_fraction!r}")
         if not 0.0 <= self.double_support_min_depth <= 0.5:
             raise ConfigError(f"ReachConfig.double_support_min_depth must be in [0, 0.5] (a "
                               f"fraction of the sole's width inside its inner edge; 0.5 is "

@@ -16,6 +16,7 @@ from typing import ClassVar
 import numpy as np
 
 from ..control.balance import BalanceController, BalanceReference, ControllerConfig
+from ..control.gaf import GRAVITY_MPS2
 from ..control.gains import PDGains
 from ..control.settings import known_fields
 from ..control.swc import SWCConfig, SymmetricWalkingController
@@ -144,6 +145,12 @@ class WalkScenario(Scenario):
             self.com_height_m = robot.spec.nominal_com_height_m
         else:
             self.com_height_m = com_height_for_hip_fraction(robot, c.hip_height_fraction)
+        froude_speed = math.sqrt(GRAVITY_MPS2 * self.com_height_m)
+        if c.speed_mps is not None and abs(c.speed_mps) >= froude_speed:
+            raise ConfigError(f"speed_mps {c.speed_mps:g} m/s cannot be walked at a CoM height "
+                              f"of {self.com_height_m:.3f} m: a walk stays below sqrt(g h) = "
+                              f"{froude_speed:.2f} m/s (Froude number 1, where the stance leg's "
+                              f"inverted pendulum would leave the ground)")
         self.start_push_N = c.start_push_N if c.start_push_N is not None else \
             MODEL1_START_PUSH_N * mass_scale(robot)
         if c.swc is None:

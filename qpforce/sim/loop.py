@@ -134,6 +134,7 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor | N
         config = replace(config, clip_torques=False)
     if conditions.ground is not None and conditions.ground.mu is None:  # corners never slip
         config = replace(config, yaw_torsion_fraction=math.inf)
+    controller_was_given = controller is not None
     if controller is None:
         controller = scenario.make_controller(robot, distributor, config)
     q0, v0 = scenario.initial_state(robot)
@@ -168,6 +169,8 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor | N
     injector = None
     if faults is not None and faults.active:
         injector = FaultInjector(faults, robot.n_joints, plant.dt)
+        _warn_about_idle_faults(faults, None if controller_was_given else config,
+                                duration, plant.dt)
     log.faults = None if faults is None else faults.describe()
     log.plant_variation = None if variation is None else variation.describe()
     try:
@@ -224,6 +227,23 @@ def _check_arguments(robot, scenario, distributor, controller, pushes, plant_mas
             if part.exists() and not part.is_dir():
                 raise ConfigError(f"simulate(): log_dir {str(log_dir)!r} cannot be a "
                                   f"directory, {str(part)!r} is a file; give another path")
+
+
+def _warn_about_idle_faults(faults: Faults, config: ControllerConfig | None, duration_s: float,
+                            dt_s: float) -> None:
+    """A warning for faults that cannot act on this run: contact-flag faults on a controller
+    that does not read the flags (``config``: the scenario's, None for a user's controller),
+    a latency as long as the run."""
+    contact_faults = faults.contact_dropout_probability > 0 or faults.false_contact_probability > 0
+    if contact_faults and config is not None and not config.gate_with_contact_flags:
+        warnings.warn("contact-flag faults (contact_dropout_probability, "
+                      "false_contact_probability) change nothing in this run: its controller "
+                      "does not read the contact flags (ControllerConfig."
+                      "gate_with_contact_flags is False; the walks read them)", stacklevel=3)
+    if faults.latency_ticks * dt_s >= duration_s:
+        warnings.warn(f"latency_ticks={faults.latency_ticks} ({faults.latency_ticks * dt_s:g} s) "
+                      f"is as long as the run ({duration_s:g} s): the controller never sees "
+                      f"the plant move", stacklevel=3)
 
 
 def _new_log(scenario: Scenario, controller: Controller, robot: RobotModel,

@@ -35,6 +35,12 @@ from .problem import ContactProblem
 
 INF = 1e20
 
+MAX_FRICTION_COEFFICIENT = 1e3
+"""The friction coefficient the constraints use at most: a larger one gives the cone's and
+the pyramid's rows entries 1e4-1e9 times the normal's, on which OSQP fails and Clarabel
+reports inaccurate or relaxed solutions of feasible problems; a tangential force 1000 times
+the normal one is never asked of a contact, so the cap changes no solution."""
+
 
 @dataclass(frozen=True)
 class FormulationOptions:
@@ -68,7 +74,10 @@ class FormulationOptions:
                 raise InvalidOptionError(f"{name} must be a number >= 0 or None, got {value!r}")
 
     def friction_coefficient(self, problem: ContactProblem) -> float:
-        return problem.mu if self.mu is None else float(self.mu)
+        """mu of the constraints: the option's, else the problem's, at most
+        :data:`MAX_FRICTION_COEFFICIENT`."""
+        mu = problem.mu if self.mu is None else float(self.mu)
+        return min(mu, MAX_FRICTION_COEFFICIENT)
 
     def min_normal_force(self, problem: ContactProblem) -> float:
         return problem.min_normal_force_N if self.min_normal_force_N is None \

@@ -257,7 +257,8 @@ class ContactProblem:
             object.__setattr__(self, "normals_in_world", normals / norms[:, None])
         for name in ("mu", "min_normal_force_N"):
             value = getattr(self, name)
-            if not isinstance(value, (int, float, np.floating)) or not np.isfinite(value):
+            if isinstance(value, (bool, np.bool_)) \
+                    or not isinstance(value, (int, float, np.floating)) or not np.isfinite(value):
                 raise InvalidProblemError(f"{name} must be a finite number, got {value!r}")
             if value < 0:
                 raise InvalidProblemError(f"{name} must be >= 0, got {value}")

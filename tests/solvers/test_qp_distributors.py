@@ -280,3 +280,17 @@ def test_a_wrench_the_constraints_refuse_is_relaxed_never_optimal():
         assert ok.status == DistributionStatus.OPTIMAL, name
     with pytest.raises(InvalidOptionError, match="wrench_tolerance"):
         solvers.make("qp-pyramid/daqp", wrench_tolerance=-1.0)
+
+
+@pytest.mark.parametrize("name", [f"qp-pyramid/{b}" for b in QP_BACKENDS] + ["socp-cone"])
+@pytest.mark.parametrize("mu", [1e4, 1e9])
+def test_a_huge_friction_coefficient_solves_as_an_unbinding_one(name, mu):
+    """A cone of mu 1e4-1e9 (rows 1e4-1e9 times the normal's: OSQP failed, Clarabel
+    relaxed feasible problems) is taken at MAX_FRICTION_COEFFICIENT: OPTIMAL, and the forces
+    of the interior problem, where no friction bound binds, equal the closed form's."""
+    problem = interior_problem(mu=mu)
+    ref = solvers.make("pinv").distribute(problem).forces_in_world
+    d = make_qp(name).distribute(problem)
+    assert d.status == DistributionStatus.OPTIMAL, d.status
+    rel = np.abs(d.forces_in_world - ref).max() / np.abs(ref).max()
+    assert rel <= 5e-6, rel
