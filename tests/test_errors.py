@@ -461,3 +461,12 @@ def test_faults_that_cannot_act_are_warned_about(model1):
         warnings.simplefilter("error")
         simulate(model1, make_scenario("driven-walk"), pinv, 0.02,
                  faults=Faults(contact_dropout_probability=0.5))
+
+
+def test_torque_limited_distribution_under_unlimited_motors_is_refused(model1):
+    from qpforce import simulate
+
+    with pytest.raises(ConfigError, match="the motors have no torque limits"):
+        simulate(model1, make_scenario("squat"), solvers.make("qp-pyramid/daqp",
+                                                               torque_limits=True),
+                 0.01, conditions="paper")

@@ -128,6 +128,11 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor | N
     _check_arguments(robot, scenario, distributor, controller, pushes, plant_mass_scale,
                      stop_after_fall_s, faults, variation, base_config, mu, log_dir)
     conditions = make_conditions(conditions).with_friction(mu)
+    if not conditions.torque_limits and getattr(distributor, "needs_torque_map", False):
+        raise ConfigError(f"under {conditions.name} conditions the motors have no torque "
+                          f"limits, but the distributor {distributor.name!r} bounds the forces "
+                          f"by the model's (torque_limits=true): drop the option or use "
+                          f"realistic conditions")
     scenario.use_conditions(conditions)
     config = scenario.controller_config(base_config or ControllerConfig(gains=gains_for(robot)))
     if not conditions.torque_limits:
