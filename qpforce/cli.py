@@ -507,7 +507,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="cells at once (1 keeps the timing fair; more distorts it)")
     c.add_argument("--engine", default="local", choices=["local", "ray"],
                    help="local processes, or Ray (pip install 'qpforce[ray]')")
-    c.add_argument("--rerun-errors", action="store_true", help="run cells that raised again")
+    c.add_argument("--rerun-errors", action="store_true",
+                   help="run cells that raised again (the command exits 1 while any cell of "
+                        "the grid has an error)")
     c.add_argument("--no-report", action="store_true", help="only the results table")
     _add_conditions(c)
     c.set_defaults(func=_cmd_compare)
