@@ -145,8 +145,10 @@ class WalkScenario(Scenario):
             self.com_height_m = robot.spec.nominal_com_height_m
         else:
             self.com_height_m = com_height_for_hip_fraction(robot, c.hip_height_fraction)
-        froude_speed = math.sqrt(GRAVITY_MPS2 * self.com_height_m)
-        if c.speed_mps is not None and abs(c.speed_mps) >= froude_speed:
+        # (a height <= 0 is refused by the standing posture, below)
+        froude_speed = math.sqrt(GRAVITY_MPS2 * max(self.com_height_m, 0.0))
+        if c.speed_mps is not None and self.com_height_m > 0 \
+                and abs(c.speed_mps) >= froude_speed:
             raise ConfigError(f"speed_mps {c.speed_mps:g} m/s cannot be walked at a CoM height "
                               f"of {self.com_height_m:.3f} m: a walk stays below sqrt(g h) = "
                               f"{froude_speed:.2f} m/s (Froude number 1, where the stance leg's "
