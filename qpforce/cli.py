@@ -155,7 +155,11 @@ def _parse_settings(items: list[str], flag: str = "--set",
                     break
                 except ValueError:
                     continue
-        out[key.strip()] = value
+        key = key.strip()
+        if key in out and out[key] != value:
+            raise ConfigError(f"{flag} {key} is given twice, as {out[key]!r} and {value!r}; "
+                              f"give it once")
+        out[key] = value
     return out
 
 

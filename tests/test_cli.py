@@ -375,3 +375,14 @@ def test_run_refuses_flags_that_ask_opposite_things_of_the_gaf(tmp_path, capsys,
     assert main(["run", "squat", "--duration", "0.01", "--out", str(tmp_path), *flags]) != 0
     assert message in capsys.readouterr().err
     assert not (tmp_path / "metrics.json").exists()
+
+
+def test_a_setting_given_twice_with_two_values_is_refused(tmp_path, capsys):
+    for flag, first, second in (("--distributor-option", "faces=8", "faces=16"),
+                                ("--set", "squat_amplitude_m=0.01", "squat_amplitude_m=0.02")):
+        args = ["run", "squat", "--distributor", "qp-pyramid/daqp", "--duration", "0.01",
+                "--out", str(tmp_path), flag, first, flag, second]
+        assert main(args) != 0
+        assert "is given twice" in capsys.readouterr().err
+    assert main(["run", "squat", "--duration", "0.01", "--quiet", "--out", str(tmp_path),
+                 "--set", "squat_amplitude_m=0.01", "--set", "squat_amplitude_m=0.01"]) == 0
