@@ -117,6 +117,9 @@ def _summary(scenario: str, distributor: str, metrics: dict) -> str:
             f"{c['x'] * 1e3:.1f}/{c['y'] * 1e3:.1f}/{c['z'] * 1e3:.1f} mm  torso RMS = "
             f"{metrics['torso_rms_rad']:.4f} rad  ZMP inside "
             + ("n/a" if inside is None else f"{inside:.1%}"))
+    loaded = metrics.get("feet_loaded_fraction")
+    if loaded is not None and loaded < 0.995:  # the robot off the ground (a launch, a fall)
+        text += f" of the {loaded:.1%} of ticks with the feet on the ground"
     hands = {g: v for g, v in (metrics.get("load_share") or {}).items() if "hand" in g}
     share = sum(v["mean"] for v in hands.values())
     if share > 0.005:

@@ -170,6 +170,7 @@ def compute_metrics(log: SimulationLog, skip_s: float = 0.0) -> dict:
         # over the ticks with a measured ZMP (a normal force on the feet)
         "zmp_inside_fraction": float(np.mean(log["zmp_inside"][measured]))
         if measured.any() else None,
+        "feet_loaded_fraction": float(np.mean(measured)) if len(measured) else 0.0,
         "zmp_min_margin_m": float(np.min(log["zmp_margin_m"])),
         "contact_force_rms_N": float(_rms(np.linalg.norm(
             (forces_meas - forces_cmd).reshape(len(t), -1), axis=1)[sel])),
