@@ -145,14 +145,8 @@ class WalkScenario(Scenario):
             self.com_height_m = robot.spec.nominal_com_height_m
         else:
             self.com_height_m = com_height_for_hip_fraction(robot, c.hip_height_fraction)
-        # (a height <= 0 is refused by the standing posture, below)
-        froude_speed = math.sqrt(GRAVITY_MPS2 * max(self.com_height_m, 0.0))
-        if c.speed_mps is not None and self.com_height_m > 0 \
-                and abs(c.speed_mps) >= froude_speed:
-            raise ConfigError(f"speed_mps {c.speed_mps:g} m/s cannot be walked at a CoM height "
-                              f"of {self.com_height_m:.3f} m: a walk stays below sqrt(g h) = "
-                              f"{froude_speed:.2f} m/s (Froude number 1, where the stance leg's "
-                              f"inverted pendulum would leave the ground)")
+        if c.speed_mps is not None and self.com_height_m > 0:  # (<= 0: the posture refuses it)
+            self._check_walkable_speed(c.speed_mps)
         self.start_push_N = c.start_push_N if c.start_push_N is not None else \
             MODEL1_START_PUSH_N * mass_scale(robot)
         if c.swc is None:
@@ -161,6 +155,16 @@ class WalkScenario(Scenario):
             self.swc = replace(
                 d, **{k: scaled(None, getattr(d, k), robot) for k in SWC_LENGTHS},
                 lateral_half_separation_m=d.lateral_half_separation_m * stance_scale(robot))
+
+    def _check_walkable_speed(self, speed_mps: float) -> None:
+        """A ``ConfigError`` for a speed at or beyond sqrt(g h), h the walking CoM height: the
+        Froude number 1, where the stance leg's inverted pendulum would leave the ground."""
+        froude_speed = math.sqrt(GRAVITY_MPS2 * self.com_height_m)
+        if abs(speed_mps) >= froude_speed:
+            raise ConfigError(f"speed_mps {speed_mps:g} m/s cannot be walked at a CoM height "
+                              f"of {self.com_height_m:.3f} m: a walk stays below sqrt(g h) = "
+                              f"{froude_speed:.2f} m/s (Froude number 1, where the stance leg's "
+                              f"inverted pendulum would leave the ground)")
 
     def use_conditions(self, conditions: PlantConditions) -> None:
         """Under conditions that take the paper's settings, the paper's CoM height, eq. 22's

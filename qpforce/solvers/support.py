@@ -281,14 +281,15 @@ class SupportPolygonCache:
             out[:len(first)] = self.hull.signed_distances(first)
             self._age += len(first)
             b = 1
-        last_polygon = None
+        last_vertices = None  # of the last block's polygon: the cache's state at the end
         while b < n_blocks:
             indices = self._indices
             if len(indices) < 3:  # a segment or a point: convex by definition
                 for block in range(b, n_blocks):
-                    last_polygon = SupportPolygon(points[block, indices, :2])
+                    polygon = SupportPolygon(points[block, indices, :2])
                     rows = slice(block * size, min((block + 1) * size, m))
-                    out[rows] = last_polygon.signed_distances(queries[rows])
+                    out[rows] = polygon.signed_distances(queries[rows])
+                    last_vertices = polygon.vertices
                 break
             vertices = np.ascontiguousarray(points[b:, indices, :2])
             count, k = vertices.shape[0], len(indices)
@@ -299,17 +300,17 @@ class SupportPolygonCache:
             good = count if not len(bad) else int(bad[0])  # blocks b .. b + good - 1 as they are
             self._planes_distances(queries, b, good, size, vertices, edges, normals, offsets, out)
             if good:
-                last_polygon = (vertices, good - 1)
+                last_vertices = vertices[good - 1]
             b += good
             if b < n_blocks:  # not convex any more: the block's own hull
                 self._indices = convex_hull_indices(points[b, :, :2])
-                last_polygon = SupportPolygon(points[b, self._indices, :2])
+                polygon = SupportPolygon(points[b, self._indices, :2])
                 rows = slice(b * size, min((b + 1) * size, m))
-                out[rows] = last_polygon.signed_distances(queries[rows])
+                out[rows] = polygon.signed_distances(queries[rows])
+                last_vertices = polygon.vertices
                 b += 1
-        if last_polygon is not None:  # the cache as the last refresh left it
-            if isinstance(last_polygon, tuple):
-                last_polygon = SupportPolygon(last_polygon[0][last_polygon[1]])
+        if last_vertices is not None:  # the cache as the last refresh left it
+            last_polygon = SupportPolygon(last_vertices)
             admissible = last_polygon.shrunk(self.margin_m)
             if self.region is not None:
                 admissible = self.region(points[-1], admissible)
