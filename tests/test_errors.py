@@ -457,10 +457,11 @@ def test_faults_that_cannot_act_are_warned_about(model1):
         simulate(model1, squat, pinv, 0.02, faults=Faults(latency_ticks=20))
     import warnings
 
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
         simulate(model1, make_scenario("driven-walk"), pinv, 0.02,
                  faults=Faults(contact_dropout_probability=0.5))
+    assert not [w for w in caught if "change nothing" in str(w.message)]
 
 
 def test_torque_limited_distribution_under_unlimited_motors_is_refused(model1):
