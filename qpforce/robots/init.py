@@ -21,6 +21,7 @@ import mujoco
 import numpy as np
 
 from ..errors import ConfigError, ModelError
+from ..paths import file_in_the_way
 from .geometry import geom_points_in_world
 from .urdf_assets import prepare_urdf
 
@@ -252,10 +253,10 @@ def init_description(urdf: str | Path, out: str | Path) -> Path:
     out = Path(out)
     if out.is_dir():
         out = out / f"{Path(urdf).stem}.qpforce.toml"
-    for part in out.parents:
-        if part.exists() and not part.is_dir():
-            raise ConfigError(f"robot init: cannot write {str(out)!r}, {str(part)!r} is a file; "
-                              f"give another path")
+    part = file_in_the_way(out, include_self=False)
+    if part is not None:
+        raise ConfigError(f"robot init: cannot write {str(out)!r}, {str(part)!r} is a file; "
+                          f"give another path")
     text = draft_description(urdf)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(text.replace("nominal_com_height_m = 0.0", "nominal_com_height_m = 0.8"))

@@ -26,6 +26,7 @@ from ..control.interface import Controller
 from ..control.kinematics import Kinematics
 from ..control.state import RobotState
 from ..errors import ConfigError
+from ..paths import file_in_the_way
 from ..robots.spec import RobotModel
 from ..scenarios.base import Scenario
 from ..solvers.interface import Distributor
@@ -228,10 +229,10 @@ def _check_arguments(robot, scenario, distributor, controller, pushes, plant_mas
         if not isinstance(log_dir, (str, os.PathLike)):
             raise ConfigError(f"simulate(): log_dir must be a directory path (str or Path) or "
                               f"None, got {log_dir!r}")
-        for part in (Path(log_dir), *Path(log_dir).parents):
-            if part.exists() and not part.is_dir():
-                raise ConfigError(f"simulate(): log_dir {str(log_dir)!r} cannot be a "
-                                  f"directory, {str(part)!r} is a file; give another path")
+        part = file_in_the_way(log_dir)
+        if part is not None:
+            raise ConfigError(f"simulate(): log_dir {str(log_dir)!r} cannot be a "
+                              f"directory, {str(part)!r} is a file; give another path")
 
 
 def _warn_about_idle_faults(faults: Faults, config: ControllerConfig | None, duration_s: float,
