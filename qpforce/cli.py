@@ -19,6 +19,10 @@ from .sim.faults import Faults
 from .sim.faults import latency_s as injected_latency_s
 from .sim.plant import Push
 from .sim.variations import PlantVariation
+from .sim.video import VideoConfig
+
+DEFAULT_VIDEO_SIZE = f"{VideoConfig.width}x{VideoConfig.height}"
+DEFAULT_VIDEO_FPS = VideoConfig.fps
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
@@ -74,12 +78,17 @@ def _cmd_run(args: argparse.Namespace) -> int:
               f"x{args.plant_mass_scale}",
               file=sys.stderr)
     video_config = None
-    if args.video is not None:
-        from .sim.video import VideoConfig
-
-        width, _, height = args.video_size.partition("x")
+    if args.video is None:
+        given = [flag for flag, value in (("--video-size", args.video_size),
+                                          ("--video-fps", args.video_fps)) if value is not None]
+        if given:
+            raise ConfigError(f"{' and '.join(given)} set the video, but no --video FILE.mp4 "
+                              f"was given: add --video, or drop {' and '.join(given)}")
+    else:
+        width, _, height = (args.video_size or DEFAULT_VIDEO_SIZE).partition("x")
+        fps = DEFAULT_VIDEO_FPS if args.video_fps is None else args.video_fps
         try:
-            video_config = VideoConfig(width=int(width), height=int(height), fps=args.video_fps)
+            video_config = VideoConfig(width=int(width), height=int(height), fps=fps)
         except ValueError:
             raise ConfigError(f"--video-size must be WIDTHxHEIGHT, e.g. 640x480, got "
                               f"{args.video_size!r}") from None
@@ -468,8 +477,11 @@ def build_parser() -> argparse.ArgumentParser:
                           "pushes, metrics (pip install 'qpforce[rerun]'; open: rerun FILE.rrd)")
     run.add_argument("--rerun-viewer", action="store_true",
                      help="log the run live to a spawned Rerun viewer (needs a display)")
-    run.add_argument("--video-size", default="640x480", metavar="WxH", help="video frame size")
-    run.add_argument("--video-fps", type=int, default=30, help="video frames per simulated s")
+    run.add_argument("--video-size", default=None, metavar="WxH",
+                     help=f"video frame size (with --video; default {DEFAULT_VIDEO_SIZE})")
+    run.add_argument("--video-fps", type=int, default=None,
+                     help=f"video frames per simulated s (with --video; default "
+                          f"{DEFAULT_VIDEO_FPS})")
     run.add_argument("--viewer", action="store_true",
                      help="show the run in MuJoCo's interactive viewer (needs a display)")
     run.add_argument("--quiet", action="store_true", help="no progress output")

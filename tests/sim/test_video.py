@@ -60,3 +60,14 @@ def test_viewer_without_display_is_a_clear_error(monkeypatch, model1):
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
     with pytest.raises(VideoError, match="display"):
         simulate(model1, make_scenario("squat"), solvers.make("pinv"), 0.01, viewer=True)
+
+
+@pytest.mark.parametrize("flag, value", [("--video-size", "160x120"), ("--video-fps", "10")])
+def test_cli_video_settings_without_a_video_are_refused(tmp_path, capsys, flag, value):
+    from qpforce.cli import main
+
+    out = tmp_path / "run"
+    assert main(["run", "squat", "--duration", "0.05", "--quiet", "--out", str(out),
+                 flag, value]) == 2
+    assert "no --video" in capsys.readouterr().err
+    assert not (out / "metrics.json").exists()  # refused before the run
