@@ -14,14 +14,16 @@ from numba import njit, types
 
 
 @njit(cache=True)
-def contact_code(contact_geoms: np.ndarray, geom_body: np.ndarray, body_bits: np.ndarray,
-                 is_ground_geom: np.ndarray, is_foot_geom: np.ndarray) -> int:
-    """MuJoCo's contact list (``contact_geoms``: ``data.contact.geom``, (ncon, 2)) as one
-    integer: bit 0 set when a body other than a foot touches the ground (a geom of
-    ``is_ground_geom``), and the ``body_bits`` (nbody,) of every body with a geom in the
-    list OR-ed in (a contact group's bit, 2 << group index, on the body carrying it)."""
+def contact_code(contact_geoms: np.ndarray, ncon: int, geom_body: np.ndarray,
+                 body_bits: np.ndarray, is_ground_geom: np.ndarray,
+                 is_foot_geom: np.ndarray) -> int:
+    """MuJoCo's contact list (its first ``ncon`` rows of ``contact_geoms``, (>= ncon, 2):
+    ``data.contact.geom`` or a persistent view of it) as one integer: bit 0 set when a body
+    other than a foot touches the ground (a geom of ``is_ground_geom``), and the
+    ``body_bits`` (nbody,) of every body with a geom in the list OR-ed in (a contact
+    group's bit, 2 << group index, on the body carrying it)."""
     code = 0
-    for i in range(contact_geoms.shape[0]):
+    for i in range(ncon):
         g1 = contact_geoms[i, 0]
         g2 = contact_geoms[i, 1]
         code |= body_bits[geom_body[g1]] | body_bits[geom_body[g2]]
@@ -60,15 +62,16 @@ def feet_measurements_into(cfrc_ext: np.ndarray, group_bodies: np.ndarray,
 
 
 @njit(cache=True)
-def sense_feet_into(contact_geoms: np.ndarray, geom_body: np.ndarray, body_bits: np.ndarray,
-                    is_ground_geom: np.ndarray, is_foot_geom: np.ndarray,
+def sense_feet_into(contact_geoms: np.ndarray, ncon: int, geom_body: np.ndarray,
+                    body_bits: np.ndarray, is_ground_geom: np.ndarray, is_foot_geom: np.ndarray,
                     cfrc_ext: np.ndarray, group_bodies: np.ndarray, foot_bodies: np.ndarray,
                     subtree_com: np.ndarray, root_body: int, group_forces_out: np.ndarray,
                     zmp_out: np.ndarray) -> tuple[int, float]:
     """:func:`contact_code` and :func:`feet_measurements_into` in one call (the root's
     subtree CoM read as ``subtree_com[root_body]``): (the contact list's code, the feet's
     normal force [N])."""
-    code = contact_code(contact_geoms, geom_body, body_bits, is_ground_geom, is_foot_geom)
+    code = contact_code(contact_geoms, ncon, geom_body, body_bits, is_ground_geom,
+                        is_foot_geom)
     fz = feet_measurements_into(cfrc_ext, group_bodies, foot_bodies, subtree_com[root_body],
                                 group_forces_out, zmp_out)
     return code, fz
@@ -113,15 +116,21 @@ def free_flyer_state(qpos: np.ndarray, qvel: np.ndarray) -> tuple[np.ndarray, np
 
 def warm_up() -> None:
     """Compile (or load from the disk cache) the kernels now, before a run's first tick."""
-    geoms = np.zeros((1, 2), dtype=np.int32)  # MuJoCo's dtypes: one specialisation each
+    # MuJoCo's dtypes, the bindings' contact list and the plant's read-only view of it: one
+    # specialisation each
+    strided = np.zeros((2, 4), dtype=np.int32)[:, :2]
+    view = np.zeros((2, 4), dtype=np.int32)[:, :2]
+    view.flags.writeable = False
     flags = np.zeros(2, dtype=np.bool_)
-    contact_code(geoms, np.zeros(2, dtype=np.int32), np.zeros(2, dtype=np.int64), flags, flags)
     cfrc = np.zeros((2, 6))
     bodies = np.zeros(1, dtype=np.int64)
     feet_measurements_into(cfrc, bodies, bodies, np.zeros(3), np.zeros((1, 3)), np.zeros(2))
-    sense_feet_into(geoms, np.zeros(2, dtype=np.int32), np.zeros(2, dtype=np.int64), flags,
-                    flags, cfrc, bodies, bodies, np.zeros((2, 3)), 0, np.zeros((1, 3)),
-                    np.zeros(2))
+    for geoms in (strided, view):
+        contact_code(geoms, 1, np.zeros(2, dtype=np.int32), np.zeros(2, dtype=np.int64), flags,
+                     flags)
+        sense_feet_into(geoms, 1, np.zeros(2, dtype=np.int32), np.zeros(2, dtype=np.int64),
+                        flags, flags, cfrc, bodies, bodies, np.zeros((2, 3)), 0,
+                        np.zeros((1, 3)), np.zeros(2))
     free_flyer_state(np.array([0.0, 0, 0, 1, 0, 0, 0]), np.zeros(6))
 
 

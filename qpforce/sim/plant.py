@@ -9,6 +9,7 @@ analysis the measured contact forces and ZMP.
 
 from __future__ import annotations
 
+import ctypes
 import logging
 import math
 from dataclasses import dataclass, replace
@@ -30,6 +31,31 @@ MUJOCO_LOGGER = logging.getLogger("qpforce.mujoco")
 
 
 _BADQACC = int(mujoco.mjtWarning.mjWARN_BADQACC)
+
+CONTACT_VIEW_CHECK_STEPS = 1000
+"""How often the plant's persistent view of MuJoCo's contact list is checked against the
+bindings' list [physics steps] (:meth:`MujocoPlant._contact_geoms`)."""
+
+
+def arena_contact_geoms(geoms: np.ndarray, arena_bytes: int) -> np.ndarray | None:
+    """A read-only view of the geom pairs of every contact MuJoCo's arena can hold, built from
+    the bindings' ``data.contact.geom`` of a list with two or more contacts (its address is
+    the first contact's, its first stride ``sizeof(mjContact)``); None if ``geoms`` cannot
+    show them. MuJoCo keeps the contact list at the start of the arena, so the view stays
+    valid for the life of its ``MjData``; the bindings build a new list object on every
+    access (about 1 us warm, 4 in the loop)."""
+    if geoms.ndim != 2 or geoms.shape[0] < 2 or geoms.dtype != np.int32 \
+            or geoms.strides[1] != 4:
+        return None
+    stride = geoms.strides[0]
+    rows = arena_bytes // stride - 1  # the first contact's geom field lies within a stride
+    if stride < 8 or rows < geoms.shape[0]:
+        return None
+    size = (rows - 1) * stride + 8
+    buffer = (ctypes.c_char * size).from_address(geoms.__array_interface__["data"][0])
+    view = np.ndarray((rows, 2), dtype=np.int32, buffer=buffer, strides=(stride, 4))
+    view.flags.writeable = False
+    return view
 
 
 def _forward_mujoco_warning(message: str) -> None:
@@ -167,6 +193,11 @@ class MujocoPlant:
         self._steps = 0
         self._flags: dict[str, bool] = {}
         self._other_contact = False
+        # the persistent view of the contact list (built once a list of >= 2 contacts shows
+        # it), the step at which it is next checked, and whether it may be used
+        self._contact_view: np.ndarray | None = None
+        self._contact_view_check = 0
+        self._contact_view_ok = True
         # ctrl = torque / gear in actuator order; the plain copy when that is the identity
         self._unit_gears = bool(np.all(self._gear == 1.0))
         self._ctrl_identity = self._unit_gears and bool(
@@ -280,10 +311,34 @@ class MujocoPlant:
         d = self.data
         key = (self._steps, d.ncon, d.time)
         if self._contacts_step != key:
-            self._read_contact_code(contact_code(d.contact.geom, self._geom_body,
+            geoms, ncon = self._contact_geoms()
+            self._read_contact_code(contact_code(geoms, ncon, self._geom_body,
                                                  self._body_bits, self._is_ground_geom,
                                                  self._is_foot_geom), key)
         return self._flags, self._other_contact
+
+    def _contact_geoms(self) -> tuple[np.ndarray, int]:
+        """(the geom pairs of MuJoCo's contact list, at least ``ncon`` rows; ``ncon``): the
+        persistent view of :func:`arena_contact_geoms` once built, the bindings' list
+        otherwise; every ``CONTACT_VIEW_CHECK_STEPS`` steps the view is compared with the
+        bindings' list, and dropped for good (a warning) if MuJoCo moved it."""
+        d = self.data
+        ncon = d.ncon
+        view = self._contact_view
+        if view is not None and self._steps < self._contact_view_check and ncon <= len(view):
+            return view, ncon
+        geoms = d.contact.geom
+        if ncon >= 2 and self._contact_view_ok:
+            fresh = arena_contact_geoms(geoms, d.narena)
+            if view is not None and (fresh is None or fresh.__array_interface__["data"][0]
+                                     != view.__array_interface__["data"][0]
+                                     or fresh.strides != view.strides):
+                MUJOCO_LOGGER.warning("MuJoCo's contact list moved in its arena: the plant "
+                                      "reads it through the bindings from now on")
+                self._contact_view_ok, fresh = False, None
+            self._contact_view = fresh
+            self._contact_view_check = self._steps + CONTACT_VIEW_CHECK_STEPS
+        return geoms, ncon
 
     def _read_contact_code(self, code: int, key: tuple) -> None:
         """The contact list's code (:func:`~qpforce.sim.kernels.contact_code`) as the
@@ -384,11 +439,12 @@ class MujocoPlant:
                 group_forces_out[i] = cfrc[b, 3:]
             return self._corner_measurements(group_forces_out, other)
         zmp = np.empty(2) if zmp_out is None else zmp_out
-        code, fz = sense_feet_into(d.contact.geom, self._geom_body, self._body_bits,
+        geoms, ncon = self._contact_geoms()
+        code, fz = sense_feet_into(geoms, ncon, self._geom_body, self._body_bits,
                                    self._is_ground_geom, self._is_foot_geom, self._cfrc,
                                    self._group_bodies, self._foot_bodies, self._subtree_com,
                                    self._root_body, group_forces_out, zmp)
-        self._read_contact_code(code, (self._steps, d.ncon, d.time))  # for state() too
+        self._read_contact_code(code, (self._steps, ncon, d.time))  # for state() too
         return zmp, fz, self._other_contact
 
     def _corner_measurements(self, group_forces: np.ndarray, other: bool

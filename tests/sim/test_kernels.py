@@ -46,8 +46,9 @@ def test_contact_code_matches_python_on_random_lists(standing_plant):
     ngeom = plant.model.ngeom
     for _ in range(500):
         geoms = rng.integers(0, ngeom, size=(rng.integers(0, 12), 2)).astype(np.int32)
-        code = contact_code(geoms, plant._geom_body, plant._body_bits, plant._is_ground_geom,
-                            plant._is_foot_geom)
+        padded = np.vstack([geoms, rng.integers(0, ngeom, size=(3, 2)).astype(np.int32)])
+        code = contact_code(padded, len(geoms), plant._geom_body, plant._body_bits,
+                            plant._is_ground_geom, plant._is_foot_geom)  # the rows beyond: not
         touching, other = _python_contacts(geoms, plant._geom_body.tolist(),
                                            plant._is_ground_geom.tolist(),
                                            plant._is_foot_geom.tolist())
@@ -66,6 +67,54 @@ def test_contact_flags_of_a_standing_and_a_fallen_robot(model1, standing_plant):
         fallen.step(np.zeros(model1.n_joints))
         others.append(fallen._contacts()[1])
     assert not others[0] and others[-1]  # a non-foot body on the floor at the end
+
+
+def test_persistent_contact_view_is_the_bindings_list_through_a_fall(model1):
+    """The plant's view of MuJoCo's contact list holds, step after step, the geom pairs the
+    bindings' ``data.contact.geom`` gives: standing, stepping off the feet and falling (the
+    number and the set of contacts change many times)."""
+    plant = MujocoPlant(model1)
+    plant.reset(*scenarios.make_scenario("squat").initial_state(model1))
+    counts = set()
+    for _ in range(2500):  # no torques: the robot collapses onto its back or front
+        plant.step(np.zeros(model1.n_joints))
+        geoms, ncon = plant._contact_geoms()
+        truth = plant.data.contact.geom
+        assert ncon == len(truth)
+        assert np.array_equal(geoms[:ncon], truth)
+        counts.add(ncon)
+    assert plant._contact_view is not None and plant._contact_view_ok
+    assert not plant._contact_view.flags.writeable
+    assert len(counts) >= 4  # the view was tried on many lists
+
+
+def test_persistent_contact_view_is_dropped_if_the_list_moves(model1, caplog):
+    """If MuJoCo ever kept its contact list elsewhere, the periodic check drops the view and
+    the plant reads the bindings' list from then on (with a warning)."""
+    from qpforce.sim import plant as plant_module
+
+    plant = MujocoPlant(model1)
+    plant.reset(*scenarios.make_scenario("squat").initial_state(model1))
+    plant.step(np.zeros(model1.n_joints))
+    plant._contact_geoms()
+    view = plant._contact_view
+    assert view is not None
+    moved = np.zeros((len(view), 4), dtype=np.int32)[:, :2]  # another address, another stride
+    plant._contact_view = moved
+    for _ in range(plant_module.CONTACT_VIEW_CHECK_STEPS + 1):
+        plant.step(np.zeros(model1.n_joints))
+        geoms, ncon = plant._contact_geoms()
+    assert "moved" in caplog.text and not plant._contact_view_ok
+    assert plant._contact_view is None
+    assert np.array_equal(geoms[:ncon], plant.data.contact.geom)
+
+
+def test_arena_view_refuses_lists_that_do_not_show_the_layout():
+    from qpforce.sim.plant import arena_contact_geoms
+
+    assert arena_contact_geoms(np.zeros((1, 2), dtype=np.int32), 1 << 20) is None  # no stride
+    assert arena_contact_geoms(np.zeros((4, 2), dtype=np.int64), 1 << 20) is None
+    assert arena_contact_geoms(np.zeros((4, 80), dtype=np.int32)[:, :2], 320) is None  # small
 
 
 def test_feet_measurements_bit_for_bit_against_numpy():
@@ -94,11 +143,11 @@ def test_sense_feet_is_the_code_and_the_feet_measurements(standing_plant):
     n = len(plant.groups)
     mujoco.mj_rnePostConstraint(plant.model, d)
     forces_a, zmp_a, forces_b, zmp_b = np.zeros((n, 3)), np.zeros(2), np.zeros((n, 3)), np.zeros(2)
-    code, fz = sense_feet_into(d.contact.geom, plant._geom_body, plant._body_bits,
+    code, fz = sense_feet_into(d.contact.geom, d.ncon, plant._geom_body, plant._body_bits,
                                plant._is_ground_geom, plant._is_foot_geom, plant._cfrc,
                                plant._group_bodies, plant._foot_bodies, plant._subtree_com,
                                plant._root_body, forces_a, zmp_a)
-    assert code == contact_code(d.contact.geom, plant._geom_body, plant._body_bits,
+    assert code == contact_code(d.contact.geom, d.ncon, plant._geom_body, plant._body_bits,
                                 plant._is_ground_geom, plant._is_foot_geom)
     assert fz == feet_measurements_into(plant._cfrc, plant._group_bodies, plant._foot_bodies,
                                         plant._subtree_com[plant._root_body], forces_b, zmp_b)
