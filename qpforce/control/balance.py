@@ -652,7 +652,7 @@ class BalanceController:
             coplanar=coplanar)
         try:
             result = self.distributor.distribute(problem)
-        except QPForceError:
+        except (QPForceError, np.linalg.LinAlgError):  # refused, or a factorization failed
             return self.fallback.replace(groups, problem)
         if not self.fallback.usable(result):
             return self.fallback.replace(groups, problem)

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..errors import QPForceError
 from ..solvers.formulation import clip_to_constraints, reference_forces
 from ..solvers.kernels import all_finite
 from ..solvers.problem import ContactProblem, Distribution, DistributionStatus
@@ -48,7 +49,10 @@ class FailureFallback:
         if (self._last_good is not None and self._last_good[0] == groups
                 and self._ticks_since_good <= self.fallback_ticks):
             return Distribution(self._last_good[1].copy(), DistributionStatus.FALLBACK)
-        forces = reference_forces(problem)
+        try:
+            forces = reference_forces(problem)
+        except (QPForceError, np.linalg.LinAlgError):  # e.g. an SVD of a diverged state
+            forces = np.full((problem.n_points, 3), np.nan)
         if not np.all(np.isfinite(forces)):
             n = problem.n_points
             forces = np.tile(problem.force_in_world / n, (n, 1))

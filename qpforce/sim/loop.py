@@ -294,8 +294,8 @@ def _plant_friction(plant: MujocoPlant, mu: float | None) -> float:
 
 
 class FallDetector:
-    """A fall: the CoM below half its initial height or a non-foot body on the floor; the
-    run goes on for ``stop_after_fall_s`` after it."""
+    """A fall: the CoM below half its initial height, not finite (the state diverged) or a
+    non-foot body on the floor; the run goes on for ``stop_after_fall_s`` after it."""
 
     def __init__(self, initial_com_height_m: float, stop_after_fall_s: float):
         self.initial_com_height_m = initial_com_height_m
@@ -306,7 +306,7 @@ class FallDetector:
                non_foot_contact: bool) -> bool:
         """Record a fall in ``log``; True when the run should stop."""
         if self.fall_tick is None and (non_foot_contact
-                                       or com_height_m < 0.5 * self.initial_com_height_m):
+                                       or not com_height_m >= 0.5 * self.initial_com_height_m):
             self.fall_tick = tick
             log.fell, log.fall_time_s = True, time_s
         return self.fall_tick is not None and \
@@ -636,9 +636,9 @@ class Recorder:
         ticks = np.flatnonzero(valid)
         # runs of one contact set among the valid ticks: the cache refreshes at the start of
         # each and every ``refresh`` ticks within it
-        starts = np.flatnonzero(np.diff(key_of_tick[ticks], prepend=-2) != 0)
-        for run_start, run_end in zip(starts.tolist(), [*starts[1:].tolist(), len(ticks)],
-                                      strict=True):
+        starts = np.flatnonzero(np.diff(key_of_tick[ticks], prepend=-2) != 0).tolist()
+        ends = [*starts[1:], len(ticks)] if starts else []  # no valid tick: no run
+        for run_start, run_end in zip(starts, ends, strict=True):
             key_id = int(key_of_tick[ticks[run_start]])
             active = self._active_of_key[key_id]
             if not len(active):

@@ -30,7 +30,10 @@ from .variations import GROUND_PREFIX, PlantVariation
 MUJOCO_LOGGER = logging.getLogger("qpforce.mujoco")
 
 
+# MuJoCo's warnings of a state it reset: a huge or non-finite acceleration, position, velocity
 _BADQACC = int(mujoco.mjtWarning.mjWARN_BADQACC)
+_BADQPOS = int(mujoco.mjtWarning.mjWARN_BADQPOS)
+_BADQVEL = int(mujoco.mjtWarning.mjWARN_BADQVEL)
 
 CONTACT_VIEW_CHECK_STEPS = 1000
 """How often the plant's persistent view of MuJoCo's contact list is checked against the
@@ -400,9 +403,11 @@ class MujocoPlant:
 
     @property
     def diverged(self) -> bool:
-        """True once MuJoCo met a NaN/Inf/huge acceleration; it then resets its state to the
-        model's defaults and warns, so what follows is not the run's state."""
-        return bool(self._warning_counts[_BADQACC] > 0)
+        """True once MuJoCo met a NaN/Inf/huge acceleration, position or velocity; it then
+        resets its state to the model's defaults and warns, so what follows is not the run's
+        state."""
+        counts = self._warning_counts
+        return bool(counts[_BADQACC] > 0 or counts[_BADQPOS] > 0 or counts[_BADQVEL] > 0)
 
     # -- measurements for analysis -------------------------------------------------------
     @property

@@ -93,3 +93,30 @@ def test_a_streamed_log_is_the_same_log_on_disk(model1, tmp_path):
         on_disk = np.load(tmp_path / "series" / f"{key}.npy", mmap_mode="r")
         assert on_disk.shape[0] >= memory.n
     assert not (tmp_path / "series" / ".work").exists()
+
+
+def test_a_run_with_the_feet_never_on_the_ground_completes(model1):
+    """The robot starts 0.2 m above the floor (the floor lowered under it): no tick has a
+    measured ZMP, the log's margins are empty rather than a crash."""
+    from qpforce.sim.variations import PlantVariation
+
+    log = simulate(model1, make_scenario("squat"), solvers.make("pinv"), 0.05,
+                   variation=PlantVariation(step_height_m=-0.2, step_x_m=-5.0))
+    assert log.n == 50 and not log["zmp_inside"].any()
+    assert np.all(np.isnan(log["zmp_measured"])) and np.all(log["zmp_margin_m"] == 0.0)
+    assert not log["foot_contact"].any()
+
+
+@pytest.mark.parametrize("how", ["push", "mass"])
+def test_a_diverging_plant_is_a_fall_with_finite_torques(model1, how):
+    """A push of 1e300 N or a plant 1e300 times heavier: the state leaves floating point;
+    the run ends as a fall (not a crash in a factorization), the torques stay finite and the
+    failed distributions are counted."""
+    from qpforce.sim.plant import Push
+
+    kwargs = {"pushes": [Push(0.01, (1e300, 0.0, 0.0), 0.01)]} if how == "push" \
+        else {"plant_mass_scale": 1e300}
+    log = simulate(model1, make_scenario("squat"), solvers.make("pinv"), 0.1, **kwargs)
+    assert log.fell
+    assert np.all(np.isfinite(log["torques"]))
+    assert log.counters["solver_failures"] > 0 or log.counters.get("simulation_diverged")
