@@ -160,6 +160,7 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor | N
     if not np.isfinite(duration) or duration < plant.dt:
         raise ConfigError(f"duration must be a finite number >= one time step ({plant.dt} s), "
                           f"got {duration_s!r}")
+    _check_log_size(robot, duration, plant.dt, log_dir)
     # the caller's pushes only: a scenario's own sequence may run past a short run on purpose
     late = [p for p in pushes or () if p.start_s >= duration]
     if late:
@@ -233,6 +234,49 @@ def _check_arguments(robot, scenario, distributor, controller, pushes, plant_mas
         if part is not None:
             raise ConfigError(f"simulate(): log_dir {str(log_dir)!r} cannot be a "
                               f"directory, {str(part)!r} is a file; give another path")
+
+
+LOG_MEMORY_FACTOR = 2.5
+"""A log in memory takes about this many times its recorder's arrays at the end of a run (the
+derived series beside the table they come from)."""
+
+
+def log_bytes_per_tick(robot: RobotModel) -> int:
+    """The recorder's arrays for one control tick of ``robot`` [bytes]: the tick table's row
+    and the per-group forces, targets and flags (as 8-byte values)."""
+    layout = tick_row_layout(robot.n_joints, len(robot.site_names))
+    width = max(cols.stop for cols, _ in layout.values())
+    return 8 * (width + 10 * len(robot.groups) + 2)
+
+
+def _check_log_size(robot: RobotModel, duration_s: float, dt_s: float, log_dir) -> None:
+    """A ``ConfigError`` before the run if its log cannot fit: in memory (about
+    ``LOG_MEMORY_FACTOR`` x the recorder's arrays against the machine's memory), or with
+    ``log_dir`` on the disk that holds it."""
+    import shutil
+
+    need = duration_s / dt_s * log_bytes_per_tick(robot)
+    gib = 2.0 ** 30
+    if log_dir is None:
+        try:
+            memory = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+        except (AttributeError, ValueError, OSError):  # not a POSIX system: numpy will tell
+            return
+        if need * LOG_MEMORY_FACTOR > memory:
+            in_memory = need * LOG_MEMORY_FACTOR / gib
+            raise ConfigError(f"a {duration_s:g} s run logs about {in_memory:.3g} GiB, more "
+                              f"than this machine's {memory / gib:.3g} GiB of memory: stream "
+                              f"the log to disk (simulate(log_dir=...), qpforce run "
+                              f"--stream-log) or give a shorter duration")
+        return
+    parent = Path(log_dir)
+    while not parent.exists() and parent != parent.parent:
+        parent = parent.parent
+    free = shutil.disk_usage(parent).free
+    if need > free:
+        raise ConfigError(f"a {duration_s:g} s run streams about {need / gib:.3g} GiB to "
+                          f"{str(log_dir)!r}, whose disk has {free / gib:.3g} GiB free: give a "
+                          f"shorter duration or another log_dir")
 
 
 def _warn_about_idle_faults(faults: Faults, config: ControllerConfig | None, duration_s: float,

@@ -120,3 +120,19 @@ def test_a_diverging_plant_is_a_fall_with_finite_torques(model1, how):
     assert log.fell
     assert np.all(np.isfinite(log["torques"]))
     assert log.counters["solver_failures"] > 0 or log.counters.get("simulation_diverged")
+
+
+def test_a_log_too_large_for_the_machine_is_refused_before_the_run(model1, tmp_path):
+    from qpforce.errors import ConfigError
+    from qpforce.sim.loop import Recorder, log_bytes_per_tick
+    from qpforce.sim.plant import MujocoPlant
+
+    # the estimate is the recorder's own arrays: a 1 s run's table and group arrays
+    recorder = Recorder(model1, MujocoPlant(model1), 1000)
+    arrays = recorder._table.nbytes + sum(a.nbytes for a in recorder.s.values())
+    assert arrays <= 1000 * log_bytes_per_tick(model1) <= 1.5 * arrays
+    with pytest.raises(ConfigError, match="memory.*stream"):
+        simulate(model1, make_scenario("squat"), solvers.make("pinv"), 1e8)
+    with pytest.raises(ConfigError, match="free"):
+        simulate(model1, make_scenario("squat"), solvers.make("pinv"), 1e12,
+                 log_dir=tmp_path / "series")
