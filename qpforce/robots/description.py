@@ -319,6 +319,19 @@ def _cache_dir() -> Path:
     return Path(os.environ.get("QPFORCE_CACHE", Path.home() / ".cache" / "qpforce")) / "robots"
 
 
+def _load_spec(model: Path, desc_file: Path):
+    """MuJoCo's spec of a description's model file; a ``ModelError`` naming both files if
+    MuJoCo cannot parse it."""
+    import mujoco
+
+    try:
+        return mujoco.MjSpec.from_file(str(model))
+    except ValueError as exc:
+        reason = " ".join(str(exc).split())[:200] or "unreadable"
+        raise ModelError(f"{desc_file}: its model {model.name} is not a model MuJoCo can "
+                         f"read ({reason}); give an MJCF (.xml) or URDF (.urdf) file") from None
+
+
 def build_plant_mjcf(model: Path, desc: dict, faces: list[ContactFace],
                      desc_file: Path) -> Path:
     """Generate (or reuse from the cache) the plant MJCF of a described robot."""
@@ -340,14 +353,14 @@ def build_plant_mjcf(model: Path, desc: dict, faces: list[ContactFace],
                                          forward_axis=str(desc.get("forward_axis", "+x")))
         except ModelError as exc:
             raise ModelError(f"{desc_file}: {exc}") from None
-        spec = mujoco.MjSpec.from_file(str(urdf))
+        spec = _load_spec(urdf, desc_file)
         spec.compiler.fusestatic = False  # keep the base body (URDF imports fuse it away)
         spec.meshdir = str(meshdir)
     else:
         if desc.get("forward_axis", "+x") != "+x":
             raise ModelError(f"{desc_file}: forward_axis is for URDF models; turn the base "
                              f"body of {model.name} to face +x in the MJCF instead")
-        spec = mujoco.MjSpec.from_file(str(model))
+        spec = _load_spec(model, desc_file)
     _set_compiler_options(spec, desc.get("compiler", {}), desc_file)
     base = spec.body(str(desc["base_body"]))
     if base is None:

@@ -101,6 +101,15 @@ def test_missing_files_and_packages_are_clear_errors(tmp_path):
         robots.load(str(tmp_path / "r.toml"))
 
 
+@pytest.mark.parametrize("text", ["<mujoco><bad", ""])
+def test_a_model_mujoco_cannot_parse_is_a_clear_error(tmp_path, text):
+    model = tmp_path / "my_biped.xml"
+    model.write_text(text)
+    (tmp_path / "my_biped.qpforce.toml").write_text(MODEL1_DESCRIPTION)
+    with pytest.raises(ModelError, match="my_biped.xml is not a model MuJoCo can read"):
+        robots.load(str(model))
+
+
 def test_urdf_without_effort_limits_asks_for_torque_limits(tmp_path):
     urdf = tmp_path / "two_link.urdf"
     urdf.write_text("""<robot name="two_link">
