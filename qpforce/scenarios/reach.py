@@ -97,6 +97,10 @@ class ReachConfig:
             raise ConfigError(f"ReachConfig.double_support_fraction must be in [0, 1] (the "
                               f"share of the way to the stance sole's centre made in double "
                               f"support), got {self.double_support_fraction!r}")
+        if self.stance == self.swing:
+            raise ConfigError(f"ReachConfig.stance and swing must be two different feet, got "
+                              f"{self.stance!r} for both (e.g. stance='left_foot', "
+                              f"swing='right_foot')")
         if not 0.0 <= self.double_support_min_depth <= 0.5:
             raise ConfigError(f"ReachConfig.double_support_min_depth must be in [0, 0.5] (a "
                               f"fraction of the sole's width inside its inner edge; 0.5 is "
@@ -134,6 +138,11 @@ class ReachScenario(Scenario):
         return self.lift_start_s + self.config.lift_s
 
     def initial_state(self, robot: RobotModel) -> tuple[np.ndarray, np.ndarray]:
+        for role in ("stance", "swing"):
+            group = getattr(self.config, role)
+            if group not in robot.foot_groups:
+                raise ConfigError(f"ReachConfig.{role} must be one of {robot.spec.name}'s feet "
+                                  f"{list(robot.foot_groups)}, got {group!r}")
         height = robot.spec.nominal_com_height_m if self.config.com_height_m is None \
             else self.config.com_height_m
         self.com_height_m = height

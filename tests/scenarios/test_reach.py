@@ -68,3 +68,15 @@ def test_reach_stands_each_robot_at_its_nominal_height(name):
     data = robot.model.createData()
     com = pin.centerOfMass(robot.model, data, q)
     assert com[2] == pytest.approx(robot.spec.nominal_com_height_m, abs=1e-3)
+
+
+@pytest.mark.parametrize("settings, match", [
+    ({"stance": "bogus"}, "stance must be one of model1's feet"),
+    ({"swing": "left_hand"}, "swing must be one of model1's feet"),
+    ({"stance": "right_foot", "swing": "right_foot"}, "two different feet"),
+])
+def test_reach_feet_that_are_not_two_of_the_robots_are_refused(model1, settings, match):
+    from qpforce.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=match):
+        make_scenario("reach", **settings).initial_state(model1)
