@@ -13,7 +13,7 @@ from . import robots, scenarios, solvers
 from .control.balance import ControllerConfig
 from .control.gains import GAIN_PRESETS, gains_for
 from .errors import ConfigError, QPForceError
-from .paths import file_in_the_way
+from .paths import directory_problem
 from .sim import conditions as plant_conditions
 from .sim.faults import Faults
 from .sim.faults import latency_s as injected_latency_s
@@ -202,10 +202,10 @@ def _output_directory(path: str, flag: str = "--out") -> Path:
     """``path`` as a directory to write into (made later if missing); a ``ConfigError`` when a
     file stands where it or one of its parents should be (``flag``: the option it came from)."""
     out = Path(path)
-    part = file_in_the_way(out)
-    if part is not None:
-        raise ConfigError(f"{flag}: {str(out)!r} cannot be a directory, {str(part)!r} is a "
-                          f"file; give another path")
+    problem = directory_problem(out)
+    if problem is not None:
+        raise ConfigError(f"{flag}: {str(out)!r} cannot be a directory, {problem}; give "
+                          f"another path")
     return out
 
 

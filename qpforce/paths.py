@@ -14,3 +14,33 @@ def file_in_the_way(path: str | Path, *, include_self: bool = True) -> Path | No
         if part.exists() and not part.is_dir():
             return part
     return None
+
+
+def cannot_create_directory(path: str | Path) -> str | None:
+    """Why ``path`` cannot be made a directory (the OS's reason, e.g. a read-only file
+    system or a parent that refuses new entries), or None if it exists as one or can be
+    made. Tried by making it and removing what was made, so nothing is left behind."""
+    out = Path(path)
+    if out.is_dir():
+        return None
+    missing = [part for part in (out, *out.parents) if not part.exists()]
+    try:
+        out.mkdir(parents=True)
+    except OSError as exc:
+        return exc.strerror or str(exc)
+    for part in missing:  # deepest first
+        try:
+            part.rmdir()
+        except OSError:
+            break
+    return None
+
+
+def directory_problem(path: str | Path) -> str | None:
+    """Why ``path`` cannot be a directory to write into, as a clause for an error message
+    (a file standing at it or at a parent, or the OS's refusal to make it); None if it can."""
+    part = file_in_the_way(path)
+    if part is not None:
+        return f"{str(part)!r} is a file"
+    reason = cannot_create_directory(path)
+    return None if reason is None else f"it cannot be made ({reason})"

@@ -1,6 +1,10 @@
 """What stands in the way of an output path."""
 
-from qpforce.paths import file_in_the_way
+import sys
+
+import pytest
+
+from qpforce.paths import cannot_create_directory, directory_problem, file_in_the_way
 
 
 def test_a_file_in_the_path_or_its_parents_is_found(tmp_path):
@@ -11,3 +15,32 @@ def test_a_file_in_the_path_or_its_parents_is_found(tmp_path):
     assert file_in_the_way(blocker, include_self=False) is None
     assert file_in_the_way(blocker / "run" / "x") == blocker
     assert file_in_the_way(blocker / "x.toml", include_self=False) == blocker
+
+
+def test_a_directory_that_can_be_made_is_tried_and_left_unmade(tmp_path):
+    target = tmp_path / "new" / "deeper" / "dir"
+    assert cannot_create_directory(target) is None
+    assert not (tmp_path / "new").exists()  # nothing left behind
+    assert cannot_create_directory(tmp_path) is None and tmp_path.is_dir()  # exists: kept
+    assert directory_problem(target) is None
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="needs /proc")
+def test_a_directory_the_system_refuses_is_reported_with_its_reason(tmp_path):
+    reason = cannot_create_directory("/proc/qpforce-no-such/run")
+    assert reason and "No such file" in reason
+    assert "cannot be made" in directory_problem("/proc/qpforce-no-such/run")
+    blocker = tmp_path / "afile"
+    blocker.write_text("")
+    assert directory_problem(blocker / "run") == f"{str(blocker)!r} is a file"
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="needs /proc")
+def test_cli_outputs_that_cannot_be_made_are_refused_before_the_run(capsys):
+    from qpforce.cli import main
+
+    assert main(["run", "squat", "--duration", "0.01", "--quiet",
+                 "--out", "/proc/qpforce-no-such"]) == 2
+    assert "cannot be made" in capsys.readouterr().err
+    assert main(["bench", "--duration", "0.1", "--json", "/proc/qpforce-no-such/b.json"]) == 2
+    assert "cannot be made" in capsys.readouterr().err

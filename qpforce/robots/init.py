@@ -21,7 +21,7 @@ import mujoco
 import numpy as np
 
 from ..errors import ConfigError, ModelError
-from ..paths import file_in_the_way
+from ..paths import directory_problem
 from .geometry import geom_points_in_world
 from .urdf_assets import prepare_urdf
 
@@ -253,10 +253,11 @@ def init_description(urdf: str | Path, out: str | Path) -> Path:
     out = Path(out)
     if out.is_dir():
         out = out / f"{Path(urdf).stem}.qpforce.toml"
-    part = file_in_the_way(out, include_self=False)
-    if part is not None:
-        raise ConfigError(f"robot init: cannot write {str(out)!r}, {str(part)!r} is a file; "
-                          f"give another path")
+    problem = directory_problem(out.parent)
+    if problem is not None:
+        raise ConfigError(f"robot init: cannot write {str(out)!r}, its folder "
+                          f"{str(out.parent)!r} cannot be a directory: {problem}; give "
+                          f"another path")
     text = draft_description(urdf)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(text.replace("nominal_com_height_m = 0.0", "nominal_com_height_m = 0.8"))

@@ -26,7 +26,7 @@ from ..control.interface import Controller
 from ..control.kinematics import Kinematics
 from ..control.state import RobotState
 from ..errors import ConfigError
-from ..paths import file_in_the_way
+from ..paths import directory_problem
 from ..robots.spec import RobotModel
 from ..scenarios.base import Scenario
 from ..solvers.interface import Distributor
@@ -230,10 +230,10 @@ def _check_arguments(robot, scenario, distributor, controller, pushes, plant_mas
         if not isinstance(log_dir, (str, os.PathLike)):
             raise ConfigError(f"simulate(): log_dir must be a directory path (str or Path) or "
                               f"None, got {log_dir!r}")
-        part = file_in_the_way(log_dir)
-        if part is not None:
+        problem = directory_problem(log_dir)
+        if problem is not None:
             raise ConfigError(f"simulate(): log_dir {str(log_dir)!r} cannot be a "
-                              f"directory, {str(part)!r} is a file; give another path")
+                              f"directory, {problem}; give another path")
 
 
 LOG_MEMORY_FACTOR = 2.5
