@@ -47,6 +47,13 @@ class RerunRecorder:
         self.force_scale = float(force_scale_m_per_N)
         self.rec = rr.RecordingStream("qpforce")
         if str(target) == "spawn":
+            from .video import display_available
+
+            if not display_available():
+                raise ConfigError("a live Rerun viewer (rerun='spawn', --rerun-viewer) needs a "
+                                  "display (DISPLAY is not set); write a recording instead: "
+                                  "rerun='run.rrd' (--rerun run.rrd), open it with rerun "
+                                  "run.rrd")
             self.rec.spawn()
             self.path = None
         else:

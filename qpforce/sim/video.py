@@ -182,13 +182,19 @@ class VideoRecorder(_Observer):
         self.renderer.close()
 
 
+def display_available() -> bool:
+    """Whether a window can be opened: always off POSIX, else when DISPLAY or
+    WAYLAND_DISPLAY is set."""
+    return os.name != "posix" or bool(os.environ.get("DISPLAY")
+                                      or os.environ.get("WAYLAND_DISPLAY"))
+
+
 class InteractiveViewer(_Observer):
     """Observer that mirrors the simulation in MuJoCo's passive viewer, in real time."""
 
     def __init__(self, plant, robot, force_scale_m_per_N: float = VideoConfig.force_scale_m_per_N):
         super().__init__(plant, robot)
-        if os.name == "posix" and not (os.environ.get("DISPLAY")
-                                       or os.environ.get("WAYLAND_DISPLAY")):
+        if not display_available():
             raise VideoError("--viewer needs a display (DISPLAY is not set); use --video "
                              "FILE.mp4 to render offscreen instead")
         import mujoco.viewer

@@ -44,3 +44,15 @@ def test_run_logs_a_recording_rerun_reads_back(tmp_path):
     log = np.load(tmp_path / "run" / "log.npz")
     ticks = np.rint(t / 1e-3).astype(int) - 1  # logged after the step of tick k, at (k+1) dt
     np.testing.assert_allclose(z, log["com"][ticks, 2], atol=1e-12)
+
+
+def test_a_live_viewer_without_a_display_is_refused(monkeypatch, model1):
+    from qpforce import simulate, solvers
+    from qpforce.errors import ConfigError
+    from qpforce.scenarios import make_scenario
+
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    monkeypatch.setattr("os.name", "posix")
+    with pytest.raises(ConfigError, match="needs a display.*rrd"):
+        simulate(model1, make_scenario("squat"), solvers.make("pinv"), 0.01, rerun="spawn")
