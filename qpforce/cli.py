@@ -10,6 +10,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from . import robots, scenarios, solvers
+from .comparisons.push_study import PushStudy
 from .control.balance import ControllerConfig
 from .control.gains import GAIN_PRESETS, gains_for
 from .errors import ConfigError, QPForceError
@@ -219,9 +220,22 @@ def _read_json(path: str, option: str):
         raise ConfigError(f"{option}: {path!r} is not JSON ({exc})") from None
 
 
-def _split_names(text: str) -> tuple[str, ...]:
-    """'pinv, qp-pyramid/daqp' -> ('pinv', 'qp-pyramid/daqp'): comma-separated names."""
-    return tuple(name.strip() for name in text.split(",") if name.strip())
+def _split_names(text: str, option: str) -> tuple[str, ...]:
+    """'pinv, qp-pyramid/daqp' -> ('pinv', 'qp-pyramid/daqp'): comma-separated names; a
+    ``ConfigError`` naming ``option`` for a list without a name or with one twice."""
+    names = tuple(name.strip() for name in text.split(",") if name.strip())
+    if not names:
+        raise ConfigError(f"{option} needs at least one name (comma-separated), got {text!r}")
+    _refuse_repeats(option, names)
+    return names
+
+
+def _refuse_repeats(option: str, values: tuple) -> None:
+    """A ``ConfigError`` if ``values`` holds one twice (a run repeated, counted twice)."""
+    repeated = sorted({str(v) for v in values if values.count(v) > 1})
+    if repeated:
+        raise ConfigError(f"{option} gives {', '.join(repeated)} more than once; give each "
+                          f"once")
 
 
 def _cmd_distributors(args: argparse.Namespace) -> int:
@@ -250,8 +264,8 @@ def _cmd_scenarios(_: argparse.Namespace) -> int:
 def _cmd_bench(args: argparse.Namespace) -> int:
     from .comparisons.bench import DEFAULT_DISTRIBUTORS, format_table, run_bench, write_json
 
-    names = list(_split_names(args.distributors)) if args.distributors \
-        else list(DEFAULT_DISTRIBUTORS)
+    names = list(_split_names(args.distributors, "--distributors")) \
+        if args.distributors is not None else list(DEFAULT_DISTRIBUTORS)
     if args.json:  # refused before the minutes of timing, not after
         _output_directory(str(Path(args.json).parent), "--json")
     result = run_bench(names, args.problems, args.duration, args.robot,
@@ -267,12 +281,17 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 def _cmd_compare(args: argparse.Namespace) -> int:
     from .comparisons import Grid, report, run
 
+    if args.mu is not None and not args.mu.strip():
+        raise ConfigError("--mu needs at least one friction coefficient or 'model', e.g. "
+                          "--mu 0.5,model; got ''")
     mus = tuple(None if m.strip() in ("", "model") else _float_list("--mu", m, "0.5,model")[0]
                 for m in args.mu.split(",")) if args.mu else (None,)
+    _refuse_repeats("--mu", mus)
     pushes = tuple(Push.parse(p) for p in args.push) or (None,)
     gains = args.gains or (robots.get_spec(args.robot).gain_preset if args.robot else "paper")
     _output_directory(args.out)
-    grid = Grid(_split_names(args.scenarios), _split_names(args.distributors),
+    grid = Grid(_split_names(args.scenarios, "--scenarios"),
+                _split_names(args.distributors, "--distributors"),
                 tuple(range(args.seeds)), mus, pushes, args.duration, gains, args.robot,
                 conditions=args.conditions)
     for name in grid.scenarios:
@@ -295,15 +314,29 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
 
 def _cmd_push_study(args: argparse.Namespace) -> int:
-    from .comparisons.push_study import PushStudy, format_table, run_push_study
+    from .comparisons.push_study import format_table, run_push_study
 
     _output_directory(args.out)
-    study = PushStudy(args.scenario, _split_names(args.distributors), args.directions,
-                      args.max_force, args.push_time, args.push_duration, args.settle,
-                      args.resolution, args.gains,
+    forces = _float_list("--forces", args.forces, distinct=True)
+    if forces:  # a survival grid: the bisection's settings have nothing to do
+        given = [flag for flag, value in (("--max-force", args.max_force),
+                                          ("--resolution", args.resolution))
+                 if value is not None]
+        if given:
+            raise ConfigError(f"{' and '.join(given)} set the bisection, which --forces "
+                              f"replaces by a survival grid: drop {' and '.join(given)} or "
+                              f"--forces")
+    bisection = {key: value for key, value in (("max_force_N", args.max_force),
+                                               ("resolution_N", args.resolution))
+                 if value is not None}
+    study = PushStudy(args.scenario, _split_names(args.distributors, "--distributors"),
+                      args.directions, push_time_s=args.push_time,
+                      push_duration_s=args.push_duration, settle_s=args.settle,
+                      gains=args.gains, **bisection,
                       settings=tuple(_parse_settings(args.set).items()),
-                      forces_N=_float_list("--forces", args.forces),
-                      push_times_s=_float_list("--push-times", args.push_times), jobs=args.jobs,
+                      forces_N=forces,
+                      push_times_s=_float_list("--push-times", args.push_times, distinct=True),
+                      jobs=args.jobs,
                       conditions=args.conditions,
                       distributor_options=tuple(_distributor_options(args).items()),
                       plant=tuple(_parse_settings(args.plant, "--plant", "slope_deg=5").items()),
@@ -328,15 +361,17 @@ def _cmd_robustness(args: argparse.Namespace) -> int:
         write,
     )
 
-    def names(text: str | None, default: dict) -> tuple[str, ...]:
-        return tuple(default) if not text else _split_names(text)
+    def names(text: str | None, default: dict, option: str) -> tuple[str, ...]:
+        return tuple(default) if text is None else _split_names(text, option)
 
     _output_directory(args.out)
     if args.merge:
         result = merge_results([_read_json(p, "--merge") for p in args.merge])
     else:
-        study = RobustnessStudy(names(args.faults, FAULTS), names(args.scenarios, SCENARIOS),
-                                _split_names(args.distributors), args.duration_scale,
+        study = RobustnessStudy(names(args.faults, FAULTS, "--faults"),
+                                names(args.scenarios, SCENARIOS, "--scenarios"),
+                                _split_names(args.distributors, "--distributors"),
+                                args.duration_scale,
                                 args.jobs, tuple(_parse_settings(args.set).items()))
         result = run_study(study, progress=not args.quiet)
     paths = write(result, Path(args.out))
@@ -363,16 +398,20 @@ def _cmd_robot_init(args: argparse.Namespace) -> int:
     return 0
 
 
-def _float_list(option: str, text: str | None, example: str = "1000,1500"
-                ) -> tuple[float, ...]:
-    """'1000,1500' -> (1000.0, 1500.0); None or '' -> ()."""
-    if not text:
+def _float_list(option: str, text: str | None, example: str = "1000,1500",
+                distinct: bool = False) -> tuple[float, ...]:
+    """'1000,1500' -> (1000.0, 1500.0); None (the option not given) -> (); ``distinct``: a
+    value given twice is refused."""
+    if text is None:
         return ()
     try:
-        return tuple(float(x) for x in text.split(","))
+        values = tuple(float(x) for x in text.split(","))
     except ValueError:
         raise ConfigError(f"{option} takes comma-separated numbers, e.g. {option} {example}; "
                           f"got {text!r}") from None
+    if distinct:
+        _refuse_repeats(option, values)
+    return values
 
 
 def _add_conditions(parser: argparse.ArgumentParser) -> None:
@@ -539,11 +578,13 @@ def build_parser() -> argparse.ArgumentParser:
                     help="comma-separated distributor names")
     ps.add_argument("--directions", type=int, default=8,
                     help="push directions, evenly spaced from +x")
-    ps.add_argument("--max-force", type=float, default=1500.0, help="upper bound [N]")
+    ps.add_argument("--max-force", type=float, default=None,
+                    help=f"the bisection's upper bound [N] (default {PushStudy.max_force_N:g})")
     ps.add_argument("--push-time", type=float, default=3.0, help="push start [s]")
     ps.add_argument("--push-duration", type=float, default=0.1, help="[s]")
     ps.add_argument("--settle", type=float, default=3.0, help="time after the push [s]")
-    ps.add_argument("--resolution", type=float, default=25.0, help="bisection resolution [N]")
+    ps.add_argument("--resolution", type=float, default=None,
+                    help=f"the bisection's resolution [N] (default {PushStudy.resolution_N:g})")
     ps.add_argument("--gains", default="paper", choices=sorted(GAIN_PRESETS))
     ps.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="scenario setting, e.g. --set speed_mps=0.5 --set pushes=none")

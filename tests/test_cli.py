@@ -168,6 +168,32 @@ def test_push_study_grid_errors(tmp_path, capsys):
     assert "give forces_N" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("args, message", [
+    (["push-study", "--distributors", "", "--forces", "100"], "--distributors needs at least"),
+    (["push-study", "--forces", "100,100"], "--forces gives 100.0 more than once"),
+    (["push-study", "--forces", "100", "--push-times", "3,3"], "--push-times gives 3.0"),
+    (["push-study", "--forces", "100", "--max-force", "50"], "--max-force set the bisection"),
+    (["push-study", "--forces", "100", "--resolution", "5"], "--resolution set the bisection"),
+    (["push-study", "--forces", ""], "--forces takes comma-separated numbers"),
+    (["robustness", "--faults", ""], "--faults needs at least one name"),
+    (["robustness", "--scenarios", " , "], "--scenarios needs at least one name"),
+    (["robustness", "--distributors", "pinv,pinv"], "--distributors gives pinv"),
+    (["compare", "--mu", ""], "--mu needs at least one"),
+    (["compare", "--mu", "0.5,0.5"], "--mu gives 0.5 more than once"),
+    (["compare", "--scenarios", "squat,squat"], "--scenarios gives squat"),
+    (["bench", "--distributors", ""], "--distributors needs at least one name"),
+    (["bench", "--distributors", "pinv,pinv"], "--distributors gives pinv"),
+])
+def test_empty_and_repeated_lists_are_refused_before_any_run(tmp_path, capsys, args,
+                                                              message):
+    from qpforce.cli import main
+
+    out = [] if args[0] == "bench" else ["--out", str(tmp_path / "out")]
+    assert main(args + out) == 2
+    assert message in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()
+
+
 def test_unknown_conditions_are_refused(tmp_path, capsys):
     from qpforce.comparisons.push_study import PushStudy
     from qpforce.errors import UnknownNameError
