@@ -471,3 +471,34 @@ def test_torque_limited_distribution_under_unlimited_motors_is_refused(model1):
         simulate(model1, make_scenario("squat"), solvers.make("qp-pyramid/daqp",
                                                                torque_limits=True),
                  0.01, conditions="paper")
+
+
+@pytest.mark.parametrize("name", ["pinv", "qp-pyramid/daqp", "socp-cone"])
+@pytest.mark.parametrize("bad", [None, {}, PTS])
+def test_distribute_takes_a_contact_problem(name, bad):
+    with pytest.raises(InvalidProblemError, match="takes a qpforce.ContactProblem"):
+        solvers.make(name).distribute(bad)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"duration_s": "0.05"}, "duration_s must be a number"),
+    ({"duration_s": True}, "duration_s must be a number"),
+    ({"duration_s": 0.01, "progress": "no"}, "progress must be True or False"),
+    ({"duration_s": 0.01, "viewer": "no"}, "viewer must be True or False"),
+    ({"duration_s": 0.01, "video_config": object()}, "no video path"),
+])
+def test_simulate_refuses_options_of_the_wrong_kind(model1, kwargs, match):
+    from qpforce import simulate
+
+    with pytest.raises(ConfigError, match=match):
+        simulate(model1, make_scenario("squat"), solvers.make("pinv"), **kwargs)
+
+
+def test_numpy_numbers_are_numbers_in_scenario_settings():
+    scenario = make_scenario("squat", com_height_m=np.float32(0.75), start_s=np.int64(1))
+    assert type(scenario.config.com_height_m) is float and scenario.config.start_s == 1.0
+    assert scenario.config.com_height_m == float(np.float32(0.75))
+    walk = make_scenario("driven-walk", **{"swc.stride_m": np.float64(0.2)})
+    assert type(walk.config.swc.stride_m) is float
+    with pytest.raises(ConfigError, match="must be true or false"):
+        make_scenario("squat", com_feedforward=np.int64(1))

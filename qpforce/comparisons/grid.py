@@ -12,6 +12,7 @@ import json
 import math
 from dataclasses import asdict, dataclass, field
 
+from ..control.settings import known_fields
 from ..errors import ConfigError
 from ..sim.plant import Push
 
@@ -62,6 +63,7 @@ class Cell:
         return f"{name}__s{self.seed}__{digest}"
 
 
+@known_fields
 @dataclass(frozen=True)
 class Grid:
     """The cartesian product of the axes, in a stable order."""

@@ -21,6 +21,7 @@ import numpy as np
 from .. import robots, solvers
 from ..control.balance import ControllerConfig
 from ..control.gains import gains_for
+from ..control.settings import known_fields
 from ..errors import ConfigError
 from ..scenarios import make_scenario
 from ..sim.loop import simulate
@@ -30,6 +31,7 @@ from ..sim.variations import PlantVariation
 from .parallel import map_in_processes
 
 
+@known_fields
 @dataclass(frozen=True)
 class PushStudy:
     scenario: str = "squat"

@@ -21,6 +21,7 @@ import numpy as np
 from .. import robots, solvers
 from ..analysis.metrics import compute_metrics
 from ..control.balance import ControllerConfig
+from ..control.settings import known_fields
 from ..errors import ConfigError
 from ..scenarios import make_scenario
 from ..sim.faults import Faults, latency_s
@@ -97,6 +98,7 @@ SCENARIOS: dict[str, tuple[str, dict, float, str]] = {
 }
 
 
+@known_fields
 @dataclass(frozen=True)
 class RobustnessStudy:
     """What to sweep; ``duration_scale`` shortens every run (a quick look, not the table);

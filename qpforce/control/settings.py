@@ -22,11 +22,18 @@ def validate_settings(config) -> None:
         if kind in ("float", "int") or kind.startswith("float |"):
             if value is None and "None" in kind:
                 continue
+            if isinstance(value, (np.integer, np.floating)):  # numpy's numbers: Python's
+                value = int(value) if kind == "int" and isinstance(value, np.integer) \
+                    else float(value)
+                object.__setattr__(config, f.name, value)  # frozen dataclasses too
             if isinstance(value, bool) or not isinstance(value, (int, float)) \
                     or not np.isfinite(value):
                 raise ConfigError(f"{name}.{f.name} must be a finite number, got {value!r}")
-        elif kind == "bool" and not isinstance(value, bool):
-            raise ConfigError(f"{name}.{f.name} must be true or false, got {value!r}")
+        elif kind == "bool":
+            if isinstance(value, np.bool_):
+                object.__setattr__(config, f.name, bool(value))
+            elif not isinstance(value, bool):
+                raise ConfigError(f"{name}.{f.name} must be true or false, got {value!r}")
     for field_name in getattr(config, "NONNEGATIVE", ()):
         value = getattr(config, field_name)
         if value is not None and value < 0:

@@ -27,10 +27,12 @@ from dataclasses import asdict, dataclass, fields
 import numpy as np
 import pinocchio as pin
 
+from ..control.settings import known_fields
 from ..control.state import RobotState
 from ..errors import ConfigError
 
 
+@known_fields
 @dataclass(frozen=True)
 class Faults:
     """What the controller's sensing and the actuators add to a perfect plant (0: none).

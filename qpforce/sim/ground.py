@@ -24,9 +24,11 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from ..control.settings import known_fields
 from ..errors import ConfigError
 
 
+@known_fields
 @dataclass(frozen=True)
 class CornerSpringGround:
     """Spring-damper corner contact (the paper's SD/FAST ground).

@@ -128,6 +128,7 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor | N
     """
     _check_arguments(robot, scenario, distributor, controller, pushes, plant_mass_scale,
                      stop_after_fall_s, faults, variation, base_config, mu, log_dir)
+    _check_run_options(duration_s, progress, viewer, video, video_config)
     conditions = make_conditions(conditions).with_friction(mu)
     if not conditions.torque_limits and getattr(distributor, "needs_torque_map", False):
         raise ConfigError(f"under {conditions.name} conditions the motors have no torque "
@@ -277,6 +278,22 @@ def _check_log_size(robot: RobotModel, duration_s: float, dt_s: float, log_dir) 
         raise ConfigError(f"a {duration_s:g} s run streams about {need / gib:.3g} GiB to "
                           f"{str(log_dir)!r}, whose disk has {free / gib:.3g} GiB free: give a "
                           f"shorter duration or another log_dir")
+
+
+def _check_run_options(duration_s, progress, viewer, video=None, video_config=None) -> None:
+    """A ``ConfigError`` for a duration that is not a number (a string, a bool), for on/off
+    options that are not bools (``progress="no"`` would read as on), and for a video's
+    settings without a video."""
+    if video_config is not None and video is None:
+        raise ConfigError("simulate(): video_config sets the video, but no video path was "
+                          "given: add video='run.mp4', or drop video_config")
+    if duration_s is not None and (isinstance(duration_s, (bool, np.bool_, str, bytes))
+                                   or not isinstance(duration_s, (int, float, np.number))):
+        raise ConfigError(f"simulate(): duration_s must be a number of seconds or None (the "
+                          f"scenario's), got {duration_s!r}")
+    for name, value in (("progress", progress), ("viewer", viewer)):
+        if not isinstance(value, (bool, np.bool_)):
+            raise ConfigError(f"simulate(): {name} must be True or False, got {value!r}")
 
 
 def _warn_about_idle_faults(faults: Faults, config: ControllerConfig | None, duration_s: float,

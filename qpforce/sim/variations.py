@@ -23,12 +23,14 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 
+from ..control.settings import known_fields
 from ..errors import ConfigError
 
 GROUND_PREFIX = "ground_"
 _HALF_EXTENT_M = 20.0  # of the added ground geometry (the floor plane's size)
 
 
+@known_fields
 @dataclass(frozen=True)
 class PlantVariation:
     """The plant's differences from the controller's model and from flat ground (defaults:

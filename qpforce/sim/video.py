@@ -24,6 +24,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from ..control.settings import known_fields
 from ..errors import QPForceError
 
 
@@ -31,6 +32,7 @@ class VideoError(QPForceError, RuntimeError):
     """Offscreen rendering or video encoding is not available on this machine."""
 
 
+@known_fields
 @dataclass(frozen=True)
 class VideoConfig:
     """Video settings: size [px], frame rate [1/s of simulated time], camera and markers."""

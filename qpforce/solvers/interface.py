@@ -11,7 +11,7 @@ from typing import Protocol
 
 import numpy as np
 
-from ..errors import InvalidOptionError
+from ..errors import InvalidOptionError, InvalidProblemError
 from .problem import ContactProblem, Distribution
 from .support import SupportPolygon
 
@@ -22,6 +22,15 @@ def flag_option(value, name: str) -> bool:
     if isinstance(value, (bool, np.bool_)):
         return bool(value)
     raise InvalidOptionError(f"{name} must be true or false, got {value!r}")
+
+
+def require_problem(problem, distributor_name: str) -> None:
+    """An ``InvalidProblemError`` unless ``problem`` is a :class:`ContactProblem` (a clear
+    error instead of an ``AttributeError`` deep in a distributor)."""
+    if not isinstance(problem, ContactProblem):
+        raise InvalidProblemError(
+            f"{distributor_name}.distribute() takes a qpforce.ContactProblem (points, CoM, "
+            f"force, ...), got {type(problem).__name__}: {problem!r:.80}")
 
 
 class Distributor(Protocol):

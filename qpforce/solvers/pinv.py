@@ -25,7 +25,7 @@ import time
 import numpy as np
 
 from ..errors import InvalidOptionError, InvalidProblemError, ZMPOutsideSupportError
-from .interface import DistributorBase, flag_option
+from .interface import DistributorBase, flag_option, require_problem
 from .kernels import closed_form_into
 from .problem import COPLANAR_TOLERANCE_M, ContactProblem, Distribution, DistributionStatus
 from .support import SupportPolygon, clip_polygon
@@ -119,6 +119,7 @@ class ClosedFormDistributor(DistributorBase):
 
     def distribute(self, problem: ContactProblem) -> Distribution:
         start = time.perf_counter()
+        require_problem(problem, self.name)
         if not problem.is_flat_ground:
             if not self.general_contacts:
                 z = problem.points_in_world[:, 2]

@@ -18,7 +18,7 @@ from .formulation import (
     to_local,
     to_world,
 )
-from .interface import DistributorBase, flag_option
+from .interface import DistributorBase, flag_option, require_problem
 from .kernels import all_finite, max_violation, wrench_errors
 from .problem import ContactProblem, Distribution, DistributionStatus
 
@@ -106,6 +106,7 @@ class QPDistributor(DistributorBase):
 
     def distribute(self, problem: ContactProblem) -> Distribution:
         start = time.perf_counter()
+        require_problem(problem, self.name)
         opts = self.options
         reference = reference_forces(problem)
         qp = self._builder.build(problem, reference)
