@@ -36,6 +36,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if args.feedforward:
         scenario_opts["com_feedforward"] = True
     scenario = scenarios.make_scenario(args.scenario, **scenario_opts)
+    if args.robot is not None and not args.robot.strip():
+        raise ConfigError("--robot needs a name or a description file (qpforce robots lists "
+                          "the shipped ones), got ''")
     robot = robots.load(args.robot or scenario.default_robot)
     if args.robot and Path(args.robot).suffix in (".toml", ".xml", ".urdf") and not args.quiet:
         from .robots.check import check_robot  # a description of the user's: checked first
@@ -160,8 +163,9 @@ def _parse_settings(items: list[str], flag: str = "--set",
             try:
                 value = json.loads(text)
             except ValueError:
-                raise ConfigError(f"bad {flag} {item!r}: {text!r} is not a list like "
-                                  f"[3000, 60]") from None
+                raise ConfigError(f"bad {flag} {item!r}: {text!r} is not a JSON list of "
+                                  f"finite numbers, e.g. [3000, 60] (nan and inf are not "
+                                  f"allowed)") from None
         else:
             for kind in (int, float):
                 try:

@@ -113,7 +113,7 @@ def test_nested_scenario_settings(tmp_path, capsys):
     for item, message in (("swc.bogus=1", "its settings: stride_m"),
                           ("nothing.stride_m=1", "no nested settings 'nothing'"),
                           ("swc.stride_m=abc", "must be a finite number"),
-                          ("swc.swing_gains=[1,", "is not a list")):
+                          ("swc.swing_gains=[1,", "is not a JSON list")):
         assert main(["run", "driven-walk", "--set", item, "--duration", "0.01", "--quiet",
                      "--out", str(tmp_path)]) == 2, item
         assert message in capsys.readouterr().err, item
@@ -502,3 +502,14 @@ def test_numpy_numbers_are_numbers_in_scenario_settings():
     assert type(walk.config.swc.stride_m) is float
     with pytest.raises(ConfigError, match="must be true or false"):
         make_scenario("squat", com_feedforward=np.int64(1))
+
+
+@pytest.mark.parametrize("name", ["squat", "reach", "driven-walk", "table-lean"])
+def test_a_scenario_default_duration_must_be_positive(name):
+    with pytest.raises(ConfigError, match="duration_s .* must be > 0"):
+        make_scenario(name, duration_s=-1.0)
+
+
+def test_an_empty_robot_name_is_refused(capsys):
+    assert main(["run", "squat", "--robot", "", "--duration", "0.01"]) == 2
+    assert "--robot needs a name" in capsys.readouterr().err

@@ -166,6 +166,13 @@ def check_robot(robot: RobotModel) -> RobotCheck:
                 f"the {posture} posture (CoM at {height:.3f} m) puts {joint} {-margin:.3f} rad "
                 f"past its limit: raise nominal_com_height_m (the legs straighten at "
                 f"{straight:.3f} m) or squat less (squat_amplitude_m)"))
+    unmatched = [prefix for prefix in robot.spec.joint_damping_Nms if prefix != "*"
+                 and not any(j.startswith(prefix) for j in robot.joint_names)]
+    if unmatched:
+        report.findings.append(Finding(
+            "warning", "damping_Nms",
+            f"the prefixes {unmatched} match no joint (the default '*' applies instead); the "
+            f"joints: {', '.join(robot.joint_names)}"))
     for axis, effect in (("pitch", "the squat's torso pitch reference is dropped"),
                          ("roll", "torso roll references cannot be tracked")):
         if not report.torso_axes[axis]:

@@ -154,8 +154,13 @@ def _replace_nested(name: str, scenario: Scenario, head: str, sub: dict):
 
 def validate_config(config) -> None:
     """A scenario config's fields checked (:func:`~qpforce.control.settings.validate_settings`:
-    finite numbers, bools, the class's ``NONNEGATIVE`` fields >= 0)."""
+    finite numbers, bools, the class's ``NONNEGATIVE`` fields >= 0) and its default duration
+    > 0."""
     validate_settings(config)
+    duration = getattr(config, "duration_s", None)
+    if duration is not None and duration <= 0:
+        raise ConfigError(f"{type(config).__name__}.duration_s (the default run length) must "
+                          f"be > 0 [s], got {duration!r}")
 
 
 def smoothstep(t: float, t0: float, ramp_s: float) -> tuple[float, float, float]:

@@ -58,7 +58,9 @@ class QPDistributor(DistributorBase):
     ``faces``, ``pyramid`` ("inner"/"outer"), ``torque_limits``, ``hard_wrench``,
     ``wrench_weight``, ``moment_scale_m`` (the length l that weighs a moment error M against a
     force error: |F - F_d|^2 + |M - M_d|^2 / l^2; larger l gives the force priority),
-    ``min_normal_force_N``, ``max_iter``, ``time_limit_s``, ``eps_abs``,
+    ``min_normal_force_N``, ``max_iter``, ``time_limit_s`` (for the solvers that take a time
+    limit: osqp, clarabel and qpsolvers' osqp and clarabel; DAQP, ProxQP and casadi's are
+    bounded by ``max_iter`` alone), ``eps_abs``,
     ``accept_tolerance`` (largest constraint violation, relative to |F|, still accepted and
     cleaned up; beyond it the solve is FAILED), ``warm_start``, ``wrench_tolerance`` (a
     solution whose net force misses the request by more than this fraction of |F|, or its

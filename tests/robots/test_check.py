@@ -35,6 +35,15 @@ def test_a_squat_past_a_joint_limit_is_an_error_on_the_nominal_height(tmp_path):
     assert "LAnklePitch" in errors[0].message and "past its limit" in errors[0].message
 
 
+def test_a_damping_prefix_that_matches_no_joint_is_a_warning(tmp_path):
+    path = _edited(tmp_path, "g1", '"waist" = 3.0', '"wiast" = 3.0')
+    report = check_robot(robots.load(str(path)))
+    found = [f for f in report.findings if f.key == "damping_Nms"]
+    assert len(found) == 1 and found[0].severity == "warning"
+    assert "['wiast'] match no joint" in found[0].message
+    assert not [f for f in check_robot(robots.load("g1")).findings if f.key == "damping_Nms"]
+
+
 def test_a_torso_without_pitch_is_a_warning_on_the_torso_joints():
     report = check_robot(robots.load("romeo"))
     warnings = [f.message for f in report.findings
