@@ -418,13 +418,13 @@ def _float_list(option: str, text: str | None, example: str = "1000,1500",
     return values
 
 
-def _add_conditions(parser: argparse.ArgumentParser) -> None:
+def _add_conditions(parser: argparse.ArgumentParser, has_mu: bool = True) -> None:
     parser.add_argument("--conditions", default="realistic",
                         choices=plant_conditions.available(),
                         help="simulation conditions: realistic (the shipped model: joint ranges, "
                              "torque limits, MuJoCo contacts) or paper (Sec. V-A: no joint or "
-                             "torque limits, spring-damper sole corners without slip; --mu "
-                             "bounds their friction)")
+                             "torque limits, spring-damper sole corners without slip"
+                             + ("; --mu bounds their friction)" if has_mu else ")"))
 
 
 class _DefaultsFormatter(argparse.HelpFormatter):
@@ -609,7 +609,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="an option given to every distributor of the study (each must "
                          "take it), e.g. --distributors qp-unilateral/daqp "
                          "--distributor-option moment_scale_m=0.8")
-    _add_conditions(ps)
+    _add_conditions(ps, has_mu=False)
     ps.set_defaults(func=_cmd_push_study)
     rb = _subcommand(sub, "robustness",
                      help="survival and tracking per fault x level x distributor x scenario")

@@ -184,13 +184,16 @@ def load_description(path: str | Path) -> RobotSpec:
     model = resolve_model(str(desc["model"]), desc_file.parent)
     feet = _faces(desc["feet"], "feet", need_sagittal=True)
     hands = _faces(desc.get("hands", {}), "hands", need_sagittal=False)
-    if len(feet) < 1:
-        raise ModelError(f"{desc_file}: [feet] needs at least one foot")
     odd = [f"feet.{f.group}" for f in feet if f.group not in FOOT_GROUPS]
     if odd:
         raise ModelError(f"{desc_file}: the feet must be the tables [feet.left_foot] and "
                          f"[feet.right_foot] (the scenarios stand and step on these), got "
                          f"{odd}")
+    missing = [g for g in FOOT_GROUPS if g not in {f.group for f in feet}]
+    if missing:
+        raise ModelError(f"{desc_file}: [feet] needs both feet, [feet.left_foot] and "
+                         f"[feet.right_foot] (the scenarios stand on both); missing: "
+                         f"{', '.join(f'[feet.{g}]' for g in missing)}")
     mjcf = build_plant_mjcf(model, desc, feet + hands, desc_file)
     damping = {str(k): float(v) for k, v in desc.get("damping_Nms", {"*": 2.0}).items()}
     return RobotSpec(
