@@ -19,6 +19,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import ConfigError
+from .description import FOOT_GROUPS
 from .geometry import geom_points_in_world
 from .posture import _place, standing_configuration
 from .spec import RobotModel
@@ -166,6 +167,12 @@ def check_robot(robot: RobotModel) -> RobotCheck:
                 f"the {posture} posture (CoM at {height:.3f} m) puts {joint} {-margin:.3f} rad "
                 f"past its limit: raise nominal_com_height_m (the legs straighten at "
                 f"{straight:.3f} m) or squat less (squat_amplitude_m)"))
+    missing = [g for g in FOOT_GROUPS if g not in robot.foot_groups]
+    if missing:
+        report.findings.append(Finding(
+            "error", "feet",
+            f"no {' or '.join(f'[feet.{g}]' for g in missing)}: the scenarios stand and step "
+            f"on both feet (a one-legged description loads, for kinematics, but runs none)"))
     unmatched = [prefix for prefix in robot.spec.joint_damping_Nms if prefix != "*"
                  and not any(j.startswith(prefix) for j in robot.joint_names)]
     if unmatched:

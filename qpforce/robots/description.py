@@ -189,11 +189,6 @@ def load_description(path: str | Path) -> RobotSpec:
         raise ModelError(f"{desc_file}: the feet must be the tables [feet.left_foot] and "
                          f"[feet.right_foot] (the scenarios stand and step on these), got "
                          f"{odd}")
-    missing = [g for g in FOOT_GROUPS if g not in {f.group for f in feet}]
-    if missing:
-        raise ModelError(f"{desc_file}: [feet] needs both feet, [feet.left_foot] and "
-                         f"[feet.right_foot] (the scenarios stand on both); missing: "
-                         f"{', '.join(f'[feet.{g}]' for g in missing)}")
     mjcf = build_plant_mjcf(model, desc, feet + hands, desc_file)
     damping = {str(k): float(v) for k, v in desc.get("damping_Nms", {"*": 2.0}).items()}
     return RobotSpec(

@@ -44,6 +44,16 @@ def test_a_damping_prefix_that_matches_no_joint_is_a_warning(tmp_path):
     assert not [f for f in check_robot(robots.load("g1")).findings if f.key == "damping_Nms"]
 
 
+def test_a_one_legged_description_loads_but_is_an_error_of_the_check(tmp_path):
+    text = (DESCRIPTIONS / "g1.toml").read_text()
+    path = tmp_path / "g1.toml"
+    path.write_text(text[:text.index("[feet.right_foot]")] + text[text.index("[damping_Nms]"):])
+    robot = robots.load(str(path))  # kinematics and models of one leg are fine
+    assert list(robot.foot_groups) == ["left_foot"]
+    errors = [f for f in check_robot(robot).findings if f.severity == "error"]
+    assert [f.key for f in errors] == ["feet"] and "[feet.right_foot]" in errors[0].message
+
+
 def test_a_torso_without_pitch_is_a_warning_on_the_torso_joints():
     report = check_robot(robots.load("romeo"))
     warnings = [f.message for f in report.findings
