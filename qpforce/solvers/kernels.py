@@ -21,9 +21,10 @@ from numba import njit
 @njit(cache=True)
 def closed_form_into(points_in_world: np.ndarray, com_in_world: np.ndarray,
                      force_in_world: np.ndarray, zmp_x: float, zmp_y: float,
-                     yaw_moment_Nm: float, out: np.ndarray) -> bool:
-    """Eqs. 10, 11, 18, 21 into ``out`` (alpha, 3) [N]; returns whether the yaw moment was
-    achievable (False only for a single point asked for a yaw moment).
+                     yaw_moment_Nm: float, out: np.ndarray) -> int:
+    """Eqs. 10, 11, 18, 21 into ``out`` (alpha, 3) [N]; returns a status: bit 0 set when the
+    yaw moment was not achievable (only a single point asked for a yaw moment), bit 1 when
+    a force is not finite (inputs so large that the products overflow).
 
     With the centroid p0 and offsets d_j = p_j - p0 (x, y), S = sum_j d_j d_j^T (2 x 2):
     w_j = 1/alpha + d_j . S^+ (p_zmp - p0) (S^+ = S / tr(S)^2 when S has rank one), then
@@ -65,6 +66,7 @@ def closed_form_into(points_in_world: np.ndarray, com_in_world: np.ndarray,
     # yaw moment left after the parallel forces (whose moment z is (p - c) x F at the ZMP)
     residual = yaw_moment_Nm - ((zmp_x - com_in_world[0]) * fy - (zmp_y - com_in_world[1]) * fx)
     k = residual / tr if tr > 1e-18 else 0.0
+    total = 0.0  # finite iff every force is
     for j in range(alpha):
         dx = points_in_world[j, 0] - cx
         dy = points_in_world[j, 1] - cy
@@ -72,9 +74,13 @@ def closed_form_into(points_in_world: np.ndarray, com_in_world: np.ndarray,
         out[j, 0] = w * fx - k * dy
         out[j, 1] = w * fy + k * dx
         out[j, 2] = w * fz
-    if tr <= 1e-18:
-        return abs(residual) <= 1e-9
-    return True
+        total += abs(out[j, 0]) + abs(out[j, 1]) + abs(out[j, 2])
+    status = 0
+    if tr <= 1e-18 and not abs(residual) <= 1e-9:
+        status |= 1
+    if not np.isfinite(total):
+        status |= 2
+    return status
 
 
 @njit(cache=True)

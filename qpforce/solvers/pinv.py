@@ -141,8 +141,11 @@ class ClosedFormDistributor(DistributorBase):
             self._check_zmp(problem, zmp)
         m = problem.moment_about_com_in_world
         yaw = 0.0 if m is None else float(m[2])  # the ZMP fixes only the roll/pitch moment
-        forces, yaw_ok = _problem_closed_form(problem, zmp, yaw)
-        info = {} if yaw_ok else {"yaw_moment_unachievable": True}
+        forces, code = _problem_closed_form(problem, zmp, yaw)
+        if code & NONFINITE:  # inputs beyond floating point's products: nothing to apply
+            return Distribution(np.zeros_like(forces), DistributionStatus.FAILED,
+                                time.perf_counter() - start, {"nonfinite_solution": True})
+        info = {"yaw_moment_unachievable": True} if code & YAW_UNACHIEVABLE else {}
         return Distribution(forces, DistributionStatus.OPTIMAL,
                             time.perf_counter() - start, info)
 
@@ -226,20 +229,24 @@ def general_closed_form(problem: ContactProblem) -> tuple[np.ndarray, str]:
                                problem.moment), "minimum-norm"
 
 
+YAW_UNACHIEVABLE, NONFINITE = 1, 2
+"""The status bits of :func:`~qpforce.solvers.kernels.closed_form_into`."""
+
+
 def _problem_closed_form(problem: ContactProblem, zmp_xy: np.ndarray, yaw_moment_Nm: float
-                         ) -> tuple[np.ndarray, bool]:
+                         ) -> tuple[np.ndarray, int]:
     """:func:`closed_form_forces` of a problem's own arrays (float arrays by construction:
-    the kernel is called on them as they are)."""
+    the kernel is called on them as they are), with the kernel's status bits."""
     return _closed_form(problem.points_in_world, problem.com_in_world, problem.force_in_world,
                         zmp_xy, yaw_moment_Nm)
 
 
 def _closed_form(points: np.ndarray, com: np.ndarray, force: np.ndarray, zmp_xy: np.ndarray,
-                 yaw_moment_Nm: float) -> tuple[np.ndarray, bool]:
+                 yaw_moment_Nm: float) -> tuple[np.ndarray, int]:
     forces = np.empty((points.shape[0], 3))
-    yaw_ok = closed_form_into(points, com, force, float(zmp_xy[0]), float(zmp_xy[1]),
-                              float(yaw_moment_Nm), forces)
-    return forces, bool(yaw_ok)
+    code = closed_form_into(points, com, force, float(zmp_xy[0]), float(zmp_xy[1]),
+                            float(yaw_moment_Nm), forces)
+    return forces, int(code)
 
 
 def closed_form_forces(
@@ -253,5 +260,6 @@ def closed_form_forces(
     collinear case uses S^+ = S / tr(S)^2).
     """
     c = np.ascontiguousarray
-    return _closed_form(c(points_in_world, dtype=float), c(com_in_world, dtype=float),
-                        c(force_in_world, dtype=float), zmp_xy, yaw_moment_Nm)
+    forces, code = _closed_form(c(points_in_world, dtype=float), c(com_in_world, dtype=float),
+                                c(force_in_world, dtype=float), zmp_xy, yaw_moment_Nm)
+    return forces, not code & YAW_UNACHIEVABLE

@@ -197,3 +197,18 @@ def test_nonnegative_region_bounds_corner_forces():
             outside += 1
             assert f[:, 2].min() < 0
     assert inside > 50 and outside > 50
+
+
+def test_forces_beyond_floating_point_are_a_failed_solve_not_nan():
+    """Points 1e200 m away: the closed form's products overflow; pinv says FAILED and hands
+    back finite forces instead of NaN marked OPTIMAL."""
+    from qpforce import ContactProblem, DistributionStatus, solvers
+
+    pts = np.array([[0.1, 0.05, 0], [0.1, -0.05, 0], [-0.05, -0.05, 0], [-0.05, 0.05, 0.0]])
+    problem = ContactProblem(pts * 1e200, np.array([0.0, 0.0, 0.8]), np.array([0, 0, 700.0]))
+    result = solvers.make("pinv").distribute(problem)
+    assert result.status == DistributionStatus.FAILED and result.info["nonfinite_solution"]
+    assert np.all(np.isfinite(result.forces_in_world))
+    normal = solvers.make("pinv").distribute(
+        ContactProblem(pts, np.array([0.0, 0.0, 0.8]), np.array([0, 0, 700.0])))
+    assert normal.status == DistributionStatus.OPTIMAL and "nonfinite_solution" not in normal.info
