@@ -102,6 +102,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
                    rerun="spawn" if args.rerun_viewer else args.rerun,
                    conditions=args.conditions, faults=faults, variation=variation,
                    log_dir=out / "series" if args.stream_log else None)
+    _remove_stale_log(out, streamed=args.stream_log)
     metrics = compute_metrics(log)
     metrics["plant_mass_scale"] = args.plant_mass_scale
     metrics["distributor_options"] = _distributor_options(args)
@@ -201,6 +202,18 @@ def _refuse_conflicting_force_terms(args: argparse.Namespace, scenario_opts: dic
             raise ConfigError(f"--gcomp-only is gravity compensation and damping only "
                               f"(f_u = 0), but {' and '.join(added)} would add a CoM force term; "
                               f"drop one")
+
+
+def _remove_stale_log(out: Path, streamed: bool) -> None:
+    """The other form of a log an earlier run left in ``out`` (``log.npz`` beside a streamed
+    ``series/``, or a streamed ``series/`` beside a new ``log.npz``), so that the directory
+    holds one run."""
+    import shutil
+
+    if streamed:
+        (out / "log.npz").unlink(missing_ok=True)
+    elif (out / "series" / "rows.json").is_file():  # a streamed log of qpforce's own
+        shutil.rmtree(out / "series")
 
 
 def _output_directory(path: str, flag: str = "--out") -> Path:

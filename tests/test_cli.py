@@ -412,3 +412,16 @@ def test_a_setting_given_twice_with_two_values_is_refused(tmp_path, capsys):
         assert "is given twice" in capsys.readouterr().err
     assert main(["run", "squat", "--duration", "0.01", "--quiet", "--out", str(tmp_path),
                  "--set", "squat_amplitude_m=0.01", "--set", "squat_amplitude_m=0.01"]) == 0
+
+
+def test_a_run_replaces_the_other_form_of_an_earlier_runs_log(tmp_path):
+    from qpforce.cli import main
+
+    out = tmp_path / "run"
+    base = ["run", "squat", "--duration", "0.02", "--quiet", "--out", str(out)]
+    assert main(base) == 0 and (out / "log.npz").is_file()
+    assert main(base + ["--stream-log"]) == 0
+    assert (out / "series" / "rows.json").is_file() and not (out / "log.npz").exists()
+    assert main(base) == 0 and (out / "log.npz").is_file() and not (out / "series").exists()
+    (out / "series").mkdir()  # a folder of the user's (no rows.json): left alone
+    assert main(base) == 0 and (out / "series").is_dir()
