@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -253,11 +254,80 @@ def _float_vectors(vectors: tuple) -> tuple[np.ndarray, ...]:
 def _refuse_nonfinite_reference(reference: BalanceReference) -> None:
     """A ``ConfigError`` naming the reference's field that holds a NaN or an infinity (the
     reason a tick on a finite state gave non-finite torques)."""
-    for name in ("com_position", "com_velocity", "com_acceleration", "torso_rotation",
-                 "torso_angular_velocity", "base_rotation"):
-        value = getattr(reference, name)
+    values = [(f"BalanceReference.{name}", getattr(reference, name))
+              for name in ("com_position", "com_velocity", "com_acceleration",
+                           "torso_rotation", "torso_angular_velocity", "base_rotation")]
+    for i, target in enumerate(reference.floating_points or ()):
+        values += [(f"BalanceReference.floating_points[{i}].{name}", getattr(target, name))
+                   for name in ("position", "velocity")]
+    for what, value in values:
         if value is not None and not np.all(np.isfinite(np.asarray(value, dtype=float))):
-            raise ConfigError(f"BalanceReference.{name} must be finite, got {value!r}")
+            raise ConfigError(f"{what} must be finite, got {value!r}")
+
+
+def refuse_bad_reference(reference, groups) -> None:
+    """A ``ConfigError`` naming what is wrong with a reference that made a tick fail: not a
+    :class:`BalanceReference`, support groups that are not a tuple of the robot's
+    ``groups``, rotations that are not 3 x 3 rotation matrices, floating points and contact
+    normals of the wrong kind, non-finite values. Returns if it finds nothing (the failure
+    is then not the reference's). Run only after a failure: it costs more than a tick's
+    use of the reference."""
+    if not isinstance(reference, BalanceReference):
+        raise ConfigError(f"a scenario's reference(t) must return a BalanceReference, got "
+                          f"{type(reference).__name__}: {reference!r:.80}")
+    _float_vectors((reference.com_position, reference.com_velocity,
+                    reference.com_acceleration, reference.torso_angular_velocity))
+    support = reference.support_groups
+    if isinstance(support, str) or not isinstance(support, (tuple, list)):
+        raise ConfigError(f"BalanceReference.support_groups must be a tuple of contact "
+                          f"groups, e.g. ('left_foot', 'right_foot'), got {support!r}")
+    normals = reference.contact_normals
+    if normals is not None and not isinstance(normals, dict):
+        raise ConfigError(f"BalanceReference.contact_normals must be a dict of group -> "
+                          f"normal, e.g. {{'left_hand': (-1, 0, 0)}}, got {normals!r}")
+    for name, items in (("support_groups", support),
+                        ("floating_points", [getattr(t, "group", None)
+                                             for t in _sequence(reference.floating_points)]),
+                        ("contact_normals", list(reference.contact_normals or {}))):
+        unknown = [g for g in items if g not in groups]
+        if unknown:
+            raise ConfigError(f"BalanceReference.{name} names {unknown}, not contact groups "
+                              f"of the robot: {list(groups)}")
+    for name in ("torso_rotation", "base_rotation"):
+        value = getattr(reference, name)
+        try:
+            matrix = np.asarray(value, dtype=float)
+        except (TypeError, ValueError):
+            matrix = np.empty(0)
+        if matrix.shape != (3, 3) or not np.all(np.isfinite(matrix)) \
+                or not np.allclose(matrix.T @ matrix, np.eye(3), atol=1e-6) \
+                or np.linalg.det(matrix) <= 0:
+            raise ConfigError(f"BalanceReference.{name} must be a 3 x 3 rotation matrix "
+                              f"(orthonormal, det +1), got {value!r}")
+    if normals is not None:
+        for group, normal in normals.items():
+            n = vector3(normal, f"BalanceReference.contact_normals[{group!r}]", ConfigError)
+            if not np.all(np.isfinite(n)) or np.linalg.norm(n) < 1e-9:
+                raise ConfigError(f"BalanceReference.contact_normals[{group!r}] must be a "
+                                  f"finite non-zero direction, got {normal!r}")
+    for i, target in enumerate(_sequence(reference.floating_points)):
+        if not isinstance(target, FloatingPointTarget):
+            raise ConfigError(f"BalanceReference.floating_points[{i}] must be a "
+                              f"FloatingPointTarget, got {target!r:.80}")
+        for name in ("position", "velocity"):
+            vector3(getattr(target, name), f"BalanceReference.floating_points[{i}].{name}",
+                    ConfigError)
+    _refuse_nonfinite_reference(reference)
+
+
+def _sequence(items) -> tuple:
+    """A reference's tuple field as a tuple (a single item given bare is refused)."""
+    if items is None:
+        return ()
+    if not isinstance(items, (tuple, list)):
+        raise ConfigError(f"BalanceReference.floating_points must be a tuple of "
+                          f"FloatingPointTarget, got {items!r:.80}")
+    return tuple(items)
 
 
 def _block(indices: np.ndarray) -> slice | None:
@@ -298,6 +368,7 @@ class BalanceController:
         self.scheduler = SupportScheduler(c.gate_with_contact_flags, c.contact_off_delay_s,
                                           c.transition_s)
         self.fallback = FailureFallback(self._mu, c.min_point_normal_force_N, c.fallback_ticks)
+        self._distributor_warned = False  # a user's distributor's unusable answer: said once
         self.nonfinite_torques = 0
         self.wrench_relaxations = 0
         self.output: ControlOutput | None = None
@@ -498,17 +569,22 @@ class BalanceController:
         self.reference = reference  # what this tick was asked (an upper layer's, e.g. SWC's)
         if update_kinematics:
             self.kin.update(state.q, state.v)
-        schedule = self.scheduler.update(state, reference.support_groups)
-        self._normals = reference.contact_normals
-        force, moment, tau_a = self._desired_wrench(state, reference)      # steps 2-3
-        active, forces, distribution, zmp, truncated = self._contact_forces(
-            schedule, force, moment, state, tau_a)                          # steps 4-5
-        tau = self.torque_layer.torques(self._rows(self.kin.site_jacobians, active),
-                                        self.kin.com_jacobian,
-                                        forces, state.v[6:], tau_a)        # step 6
+        try:
+            schedule = self.scheduler.update(state, reference.support_groups)
+            self._normals = reference.contact_normals
+            force, moment, tau_a = self._desired_wrench(state, reference)      # steps 2-3
+            active, forces, distribution, zmp, truncated = self._contact_forces(
+                schedule, force, moment, state, tau_a)                          # steps 4-5
+            tau = self.torque_layer.torques(self._rows(self.kin.site_jacobians, active),
+                                            self.kin.com_jacobian,
+                                            forces, state.v[6:], tau_a)        # step 6
+        except (AttributeError, TypeError, KeyError, IndexError, ValueError,
+                ZeroDivisionError):
+            refuse_bad_reference(reference, self.robot.groups)  # a clearer error, if it is
+            raise
         if not all_finite(tau):
             if all_finite(state.q) and all_finite(state.v):  # not a sensor's NaN: the request's
-                _refuse_nonfinite_reference(reference)
+                refuse_bad_reference(reference, self.robot.groups)
             self.nonfinite_torques += 1
             tau = -self.robot.damping_Nms * np.nan_to_num(state.v[6:])
             np.clip(tau, -self._torque_limits, self._torque_limits, out=tau)
@@ -637,6 +713,37 @@ class BalanceController:
         offset = -self.robot.damping_Nms * joint_velocities + tau_a
         return tmap, offset, self._torque_limits
 
+    def _as_distribution(self, result) -> Distribution | None:
+        """A user's distributor's answer as a :class:`Distribution` of float forces, or None
+        (said once) when it is not one: e.g. a bare array, float32 or integer forces, a
+        solve time that is not a number."""
+        if not isinstance(result, Distribution):
+            self._warn_distributor_once(f"returned {type(result).__name__}, not a "
+                                        f"qpforce.Distribution")
+            return None
+        try:
+            forces = np.asarray(result.forces_in_world)
+        except (TypeError, ValueError):  # ragged lists
+            forces = np.empty(0, dtype=object)
+        if forces.dtype.kind not in "iuf":
+            self._warn_distributor_once(f"returned forces that are not real numbers (dtype "
+                                        f"{forces.dtype})")
+            return None
+        forces = forces.astype(np.float64)
+        time_s = result.solve_time_s
+        if isinstance(time_s, bool) or not isinstance(time_s, (int, float, np.number)):
+            time_s = math.nan
+        return Distribution(forces, result.status, float(time_s), result.info)
+
+    def _warn_distributor_once(self, what: str) -> None:
+        """One warning per controller for a distributor whose answer cannot be used (each
+        such tick is a counted failure, replaced by the fallback)."""
+        if not self._distributor_warned:
+            self._distributor_warned = True
+            warnings.warn(f"distributor {getattr(self.distributor, 'name', self.distributor)!r} "
+                          f"{what}; its ticks are counted as solver failures and replaced by "
+                          f"the fallback (the counters' solver_failures)", stacklevel=4)
+
     def _distribute(self, groups: tuple[str, ...], points: np.ndarray, force: np.ndarray,
                     moment: np.ndarray, zmp: np.ndarray, hull: SupportPolygon,
                     torque_terms: tuple | None = None, remember: bool = True,
@@ -654,6 +761,15 @@ class BalanceController:
             result = self.distributor.distribute(problem)
         except (QPForceError, np.linalg.LinAlgError):  # refused, or a factorization failed
             return self.fallback.replace(groups, problem)
+        except Exception as exc:  # noqa: BLE001 - a distributor's bug: counted, said once
+            self._warn_distributor_once(f"raised {exc!r}")
+            return self.fallback.replace(groups, problem)
+        if type(result) is not Distribution or type(result.forces_in_world) is not np.ndarray \
+                or result.forces_in_world.dtype != np.float64 \
+                or type(result.solve_time_s) is not float:
+            result = self._as_distribution(result)
+            if result is None:
+                return self.fallback.replace(groups, problem)
         if not self.fallback.usable(result):
             return self.fallback.replace(groups, problem)
         if remember:

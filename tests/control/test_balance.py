@@ -1,13 +1,18 @@
 """The balance controller's tick: the desired wrench's inputs as a user may give them."""
 
+from dataclasses import replace
+
 import numpy as np
 import pinocchio as pin
 import pytest
 
 from qpforce import solvers
-from qpforce.control.balance import BalanceController, BalanceReference
+from qpforce.control.balance import BalanceController, BalanceReference, ControllerConfig
+from qpforce.control.floating import FloatingPointTarget
+from qpforce.control.gains import gains_for
 from qpforce.control.state import RobotState
 from qpforce.errors import ConfigError
+from qpforce.scenarios import make_scenario
 
 
 def test_a_reference_of_lists_gives_the_same_torques(model1):
@@ -31,3 +36,29 @@ def test_a_reference_of_lists_gives_the_same_torques(model1):
         with pytest.raises(ConfigError, match="com_position must be 3 numbers"):
             BalanceController(model1, solvers.make("pinv")).compute(
                 state, BalanceReference(com_position=bad))
+
+
+@pytest.mark.parametrize("change, match", [
+    (lambda r: None, "must return a BalanceReference"),
+    (lambda r: replace(r, support_groups="left_foot"), "support_groups must be a tuple"),
+    (lambda r: replace(r, support_groups=("left_foot", "tail")), "names \\['tail'\\]"),
+    (lambda r: replace(r, torso_rotation=None), "torso_rotation must be a 3 x 3 rotation"),
+    (lambda r: replace(r, base_rotation=np.zeros((3, 3))), "base_rotation must be a 3 x 3"),
+    (lambda r: replace(r, contact_normals=[(0, 0, 1)]), "contact_normals must be a dict"),
+    (lambda r: replace(r, floating_points=FloatingPointTarget("right_foot", np.zeros(3))),
+     "floating_points must be a tuple"),
+    (lambda r: replace(r, support_groups=("left_foot",), floating_points=(
+        FloatingPointTarget("right_foot", np.array([np.nan, -0.1, 0.05])),)),
+     "floating_points\\[0\\].position must be finite"),
+])
+def test_a_reference_that_breaks_a_tick_is_named_in_a_config_error(model1, change, match):
+    """What a scenario's reference got wrong, named, instead of an exception from deep in the
+    tick (or, for a NaN swing target, a collapse counted as solver failures)."""
+    scenario = make_scenario("squat")
+    q, v = scenario.initial_state(model1)
+    controller = scenario.make_controller(model1, solvers.make("pinv"),
+                                          ControllerConfig(gains=gains_for(model1)))
+    state = RobotState(q, v, 0.0, {"left_foot": True, "right_foot": True})
+    controller.compute(state, scenario.reference(0.0))  # the reference as it is: fine
+    with pytest.raises(ConfigError, match=match):
+        controller.compute(state, change(scenario.reference(0.0)))

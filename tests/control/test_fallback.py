@@ -3,9 +3,11 @@ bounded number of ticks, then the closed form clipped to the constraints; every 
 counted."""
 
 import numpy as np
+import pytest
 
-from qpforce import ContactProblem, solvers
+from qpforce import ContactProblem, simulate, solvers
 from qpforce.control.fallback import FailureFallback
+from qpforce.scenarios import make_scenario
 from qpforce.solvers import Distribution, DistributionStatus
 
 from ..helpers import double_support
@@ -76,3 +78,43 @@ def test_relaxed_distributions_are_applied_and_counted(model1):
     assert log.counters["fallbacks"] == 0 and log.counters["solver_failures"] == 0
     pinv = simulate(model1, make_scenario("squat"), solvers.make("pinv"), 0.5)
     assert pinv.counters["wrench_relaxations"] == 0
+
+
+def _distributor(answer):
+    from qpforce.solvers.interface import DistributorBase
+
+    class Custom(DistributorBase):
+        name = "custom"
+
+        def distribute(self, problem):
+            return answer(problem)
+
+    return Custom()
+
+
+@pytest.mark.parametrize("answer, counted", [
+    (lambda p: solvers.make("pinv").distribute(p).forces_in_world, True),  # not a Distribution
+    (lambda p: (_ for _ in ()).throw(RuntimeError("boom")), True),          # a bug of its own
+    (lambda p: Distribution(solvers.make("pinv").distribute(p).forces_in_world + 1j), True),
+    (lambda p: Distribution(solvers.make("pinv").distribute(p).forces_in_world
+                            .astype(np.float32)), False),                  # float32: converted
+    (lambda p: Distribution(solvers.make("pinv").distribute(p).forces_in_world.tolist(),
+                            solve_time_s=None), False),                    # a list, no time
+])
+def test_a_users_distributor_that_misbehaves_is_counted_or_converted(model1, answer, counted):
+    """A distributor of the user's that returns the wrong kind of answer or raises: the run
+    goes on with finite torques, the unusable ticks counted as failures (and said once);
+    float32 or list forces are used as floats."""
+    import warnings
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        log = simulate(model1, make_scenario("squat"), _distributor(answer), 0.1)
+    assert np.all(np.isfinite(log["torques"])) and not log.fell
+    assert (log.counters["solver_failures"] == log.n) is counted
+    assert (log.counters["solver_failures"] == 0) is not counted
+    said = [w for w in caught if "counted as solver failures" in str(w.message)]
+    assert len(said) == (1 if counted else 0)
+    if not counted:  # the same forces as pinv's own: the same run
+        ref = simulate(model1, make_scenario("squat"), solvers.make("pinv"), 0.1)
+        assert np.allclose(log["torques"], ref["torques"], atol=1e-3)
