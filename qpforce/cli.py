@@ -358,9 +358,6 @@ def _cmd_push_study(args: argparse.Namespace) -> int:
                       distributor_options=tuple(_distributor_options(args).items()),
                       plant=tuple(_parse_settings(args.plant, "--plant", "slope_deg=5").items()),
                       plant_mass_scale=args.plant_mass_scale)
-    scenarios.make_scenario(study.scenario, **dict(study.settings))  # fail fast on a typo
-    for name in study.distributors:
-        solvers.make(name, **dict(study.distributor_options))
     result = run_push_study(study, args.out)
     print(format_table(result))
     print(f"wrote {Path(args.out) / 'push_study.json'}, {Path(args.out) / 'push_study.png'}")

@@ -230,16 +230,14 @@ def test_help_shows_the_defaults(capsys, monkeypatch):
 def test_push_study_passes_distributor_options(tmp_path, capsys):
     """--distributor-option reaches every distributor of the study (checked by an option the
     distributor rejects) and is recorded in push_study.json."""
-    import numpy as np
     import pytest
 
     from qpforce.cli import main
-    from qpforce.comparisons.push_study import PushStudy, run_push_study, survives
+    from qpforce.comparisons.push_study import PushStudy, run_push_study
     from qpforce.errors import InvalidOptionError
 
-    bad = PushStudy("squat", ("qp-unilateral/daqp",), distributor_options=(("faces", 2),))
-    with pytest.raises(InvalidOptionError, match="faces"):
-        survives(bad, "qp-unilateral/daqp", np.zeros(2))
+    with pytest.raises(InvalidOptionError, match="faces"):  # refused when the study is built
+        PushStudy("squat", ("qp-unilateral/daqp",), distributor_options=(("faces", 2),))
     assert main(["push-study", "--distributors", "pinv", "--distributor-option",
                  "moment_scale_m=1", "--out", str(tmp_path)]) == 2
     assert "moment_scale_m" in capsys.readouterr().err

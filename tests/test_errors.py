@@ -513,3 +513,72 @@ def test_a_scenario_default_duration_must_be_positive(name):
 def test_an_empty_robot_name_is_refused(capsys):
     assert main(["run", "squat", "--robot", "", "--duration", "0.01"]) == 2
     assert "--robot needs a name" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("broken", ["nan", "short", "lists", "none"])
+def test_a_bad_initial_state_is_refused_before_the_run(model1, broken):
+    from qpforce import simulate
+
+    base = make_scenario("squat")
+
+    class Broken(type(base)):
+        def initial_state(self, robot):
+            q, v = super().initial_state(robot)
+            q = q.copy()
+            if broken == "nan":
+                q[7] = np.nan
+                return q, v
+            if broken == "short":
+                return q[:-1], v
+            if broken == "lists":  # fine: converted
+                return q.tolist(), v.tolist()
+            return None
+
+    if broken == "lists":
+        assert simulate(model1, Broken(), solvers.make("pinv"), 0.02).n == 20
+        return
+    with pytest.raises(ConfigError, match="initial_state\\(\\) must return \\(q, v\\)"):
+        simulate(model1, Broken(), solvers.make("pinv"), 0.02)
+
+
+def test_metrics_of_a_log_without_ticks_say_so(model1):
+    from qpforce import compute_metrics, simulate
+
+    log = simulate(model1, make_scenario("squat"), solvers.make("pinv"), 0.02)
+    log.series = {key: value[:0] for key, value in log.series.items()}
+    with pytest.raises(ConfigError, match="no ticks"):
+        compute_metrics(log)
+
+
+@pytest.mark.parametrize("body, match", [("world", "is the world"), (3, "body name"),
+                                         ("", "body name"), ("no_such_body", "not in the model")])
+def test_a_push_on_no_body_of_the_robot_is_refused(model1, body, match):
+    from qpforce import simulate
+
+    with pytest.raises(ConfigError, match=match):
+        simulate(model1, make_scenario("squat"), solvers.make("pinv"), 0.05,
+                 pushes=[Push(0.01, (300.0, 0.0, 0.0), 0.01, body=body)])
+
+
+@pytest.mark.parametrize("kwargs, error", [
+    ({"n_directions": 2.5}, ConfigError), ({"jobs": 1.5}, ConfigError),
+    ({"push_duration_s": "0.1"}, ConfigError), ({"distributors": ()}, ConfigError),
+    ({"distributors": ("nope",)}, UnknownNameError), ({"scenario": "nope"}, UnknownNameError),
+    ({"gains": "soft"}, ConfigError), ({"robot": "nope"}, UnknownNameError),
+    ({"settings": (("bogus", 1),)}, ConfigError),
+    ({"distributor_options": (("bogus", 1),)}, InvalidOptionError),
+])
+def test_a_push_study_checks_its_settings_when_built(kwargs, error):
+    from qpforce.comparisons.push_study import PushStudy
+
+    with pytest.raises(error):
+        PushStudy(**kwargs)
+
+
+def test_a_grid_needs_seeds_that_are_non_negative_integers():
+    from qpforce.comparisons import Grid
+
+    for seeds in ((-1,), (0.5,), (True,)):
+        with pytest.raises(ConfigError, match="seeds must be integers >= 0"):
+            Grid(("squat",), ("pinv",), seeds)
+    assert len(Grid(("squat",), ("pinv",), (0, 1)).cells()) == 2

@@ -146,6 +146,9 @@ def compute_metrics(log: SimulationLog, skip_s: float = 0.0) -> dict:
         last = float(t[-1]) if len(t) else 0.0
         raise ConfigError(f"skip_s must be a number in [0, {last:g}] s (the log's last tick), "
                           f"got {skip_s!r}")
+    if not len(t):
+        raise ConfigError("the log has no ticks: the run ended before its first (e.g. MuJoCo "
+                          "reset a non-finite initial state); nothing to measure")
     sel = t >= skip_s
     com_err = (log["com"] - log["com_ref"])[sel]
     com_rms = _rms(com_err)
@@ -171,7 +174,7 @@ def compute_metrics(log: SimulationLog, skip_s: float = 0.0) -> dict:
         "zmp_inside_fraction": float(np.mean(log["zmp_inside"][measured]))
         if measured.any() else None,
         "feet_loaded_fraction": float(np.mean(measured)) if len(measured) else 0.0,
-        "zmp_min_margin_m": float(np.min(log["zmp_margin_m"])),
+        "zmp_min_margin_m": float(np.min(log["zmp_margin_m"])) if measured.any() else None,
         "contact_force_rms_N": float(_rms(np.linalg.norm(
             (forces_meas - forces_cmd).reshape(len(t), -1), axis=1)[sel])),
         "max_abs_torque_Nm": float(np.max(np.abs(log["torques"]))),

@@ -12,6 +12,8 @@ import json
 import math
 from dataclasses import asdict, dataclass, field
 
+import numpy as np
+
 from ..control.settings import known_fields
 from ..errors import ConfigError
 from ..sim.plant import Push
@@ -84,6 +86,11 @@ class Grid:
             raise ConfigError("a grid needs at least one scenario and one distributor")
         if not self.seeds:
             raise ConfigError("a grid needs at least one seed")
+        bad = [s for s in self.seeds
+               if isinstance(s, bool) or not isinstance(s, (int, np.integer)) or s < 0]
+        if bad:
+            raise ConfigError(f"the grid's seeds must be integers >= 0 (0 is the nominal run), "
+                              f"got {bad} in {self.seeds}")
         d = self.duration_s
         if d is not None and (isinstance(d, bool) or not isinstance(d, (int, float))
                               or not math.isfinite(d) or d <= 0):

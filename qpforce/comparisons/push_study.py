@@ -20,7 +20,7 @@ import numpy as np
 
 from .. import robots, solvers
 from ..control.balance import ControllerConfig
-from ..control.gains import gains_for
+from ..control.gains import GAIN_PRESETS, gains_for
 from ..control.settings import known_fields
 from ..errors import ConfigError
 from ..scenarios import make_scenario
@@ -57,8 +57,17 @@ class PushStudy:
         from ..sim.conditions import make_conditions
 
         make_conditions(self.conditions)  # a typed error for an unknown name
-        if self.n_directions < 1:
-            raise ConfigError(f"n_directions must be >= 1, got {self.n_directions}")
+        for name in ("n_directions", "jobs"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+                raise ConfigError(f"{name} must be an integer >= 1, got {value!r}")
+        if not self.distributors or isinstance(self.distributors, str):
+            raise ConfigError(f"distributors must be a tuple of at least one distributor "
+                              f"name, e.g. ('pinv',), got {self.distributors!r}")
+        for name in ("push_duration_s", "settle_s", "plant_mass_scale"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float, np.number)):
+                raise ConfigError(f"{name} must be a number, got {value!r}")
         for name in ("max_force_N", "resolution_N"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and np.isfinite(value) and value > 0):
@@ -79,11 +88,17 @@ class PushStudy:
         if self.push_times_s and not self.forces_N:
             raise ConfigError("push_times_s is for the survival grid: give forces_N too "
                               "(bisection uses push_time_s)")
-        if self.jobs < 1:
-            raise ConfigError(f"jobs must be >= 1, got {self.jobs}")
         if not (np.isfinite(self.plant_mass_scale) and self.plant_mass_scale > 0):
             raise ConfigError(f"plant_mass_scale must be > 0, got {self.plant_mass_scale}")
         self.variation()  # a typed error for a bad plant setting, before the runs
+        # and for the names and settings the runs would meet first
+        robots.get_spec(self.robot)
+        if self.gains not in GAIN_PRESETS:
+            raise ConfigError(f"gains must be a preset, one of {sorted(GAIN_PRESETS)}, got "
+                              f"{self.gains!r}")
+        make_scenario(self.scenario, **dict(self.settings))
+        for name in self.distributors:
+            solvers.make(name, **dict(self.distributor_options))
 
     def variation(self) -> PlantVariation | None:
         """The plant's variation from the model and flat ground (None: none)."""

@@ -578,6 +578,8 @@ class BalanceController:
             tau = self.torque_layer.torques(self._rows(self.kin.site_jacobians, active),
                                             self.kin.com_jacobian,
                                             forces, state.v[6:], tau_a)        # step 6
+        except QPForceError:  # already says what is wrong
+            raise
         except (AttributeError, TypeError, KeyError, IndexError, ValueError,
                 ZeroDivisionError):
             refuse_bad_reference(reference, self.robot.groups)  # a clearer error, if it is

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from ..errors import ConfigError
 from .state import RobotState
 
 
@@ -43,6 +44,9 @@ class SupportScheduler:
 
     def update(self, state: RobotState, requested: tuple[str, ...]) -> SupportSchedule:
         """The schedule for this tick (call once per tick, with increasing times)."""
+        if isinstance(requested, str):  # not read letter by letter
+            raise ConfigError(f"support groups must be a tuple of names, e.g. "
+                              f"({requested!r},), got the string {requested!r}")
         target = tuple(requested)
         if self.gate_with_contact_flags and state.contact_flags:
             gated = tuple(g for g in target if self.in_contact(g, state))

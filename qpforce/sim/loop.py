@@ -144,7 +144,7 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor | N
     controller_was_given = controller is not None
     if controller is None:
         controller = scenario.make_controller(robot, distributor, config)
-    q0, v0 = scenario.initial_state(robot)
+    q0, v0 = _checked_initial_state(scenario, robot)
     if variation is not None:
         q0 = variation.initial_state(robot, q0)
     plant = MujocoPlant(robot, mass_scale=plant_mass_scale, mu=mu,
@@ -278,6 +278,25 @@ def _check_log_size(robot: RobotModel, duration_s: float, dt_s: float, log_dir) 
         raise ConfigError(f"a {duration_s:g} s run streams about {need / gib:.3g} GiB to "
                           f"{str(log_dir)!r}, whose disk has {free / gib:.3g} GiB free: give a "
                           f"shorter duration or another log_dir")
+
+
+def _checked_initial_state(scenario: Scenario, robot: RobotModel
+                           ) -> tuple[np.ndarray, np.ndarray]:
+    """The scenario's (q, v) as finite float arrays of the robot's sizes; a ``ConfigError``
+    naming what is wrong otherwise (MuJoCo would reset a non-finite state and end the run
+    before its first tick)."""
+    state = scenario.initial_state(robot)
+    nq, nv = robot.model.nq, robot.model.nv
+    try:
+        q, v = (np.asarray(x, dtype=float) for x in state)
+    except (TypeError, ValueError):
+        q = v = None
+    if q is None or q.shape != (nq,) or v.shape != (nv,) or not np.all(np.isfinite(q)) \
+            or not np.all(np.isfinite(v)):
+        raise ConfigError(f"{type(scenario).__name__}.initial_state() must return (q, v): "
+                          f"finite arrays of the robot's nq = {nq} and nv = {nv} (pinocchio's "
+                          f"convention), got {state!r:.120}")
+    return q, v
 
 
 def _check_run_options(duration_s, progress, viewer, video=None, video_config=None) -> None:

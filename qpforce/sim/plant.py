@@ -94,6 +94,9 @@ class Push:
             raise ConfigError(f"a push needs a finite start >= 0 s, a finite force (fx, fy, fz) "
                               f"[N] and duration > 0 s; got start {self.start_s!r}, force "
                               f"{self.force_N!r}, duration {self.duration_s!r}")
+        if self.body is not None and (not isinstance(self.body, str) or not self.body):
+            raise ConfigError(f"a push's body must be a body name of the model (or None for "
+                              f"the floating base), got {self.body!r}")
         object.__setattr__(self, "force_N", force)
         object.__setattr__(self, "start_s", start)
         object.__setattr__(self, "duration_s", duration)
@@ -362,6 +365,10 @@ class MujocoPlant:
                 bid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, p.body)
                 if bid < 0:
                     raise ConfigError(f"push body {p.body!r} is not in the model")
+                if bid == 0:  # MuJoCo's world body: a force on it moves nothing
+                    raise ConfigError(f"push body {p.body!r} is the world, which a force "
+                                      f"cannot move; push a body of the robot (None: its "
+                                      f"floating base)")
                 self._push_bodies[p.body] = bid
         self._pushes.extend(pushes)
         self._push_table = [(p.start_s, p.start_s + p.duration_s, self._push_bodies[p.body],
