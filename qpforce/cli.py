@@ -45,7 +45,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
         for finding in check_robot(robot).findings:
             print(f"qpforce robot check: {finding}", file=sys.stderr)
-    distributor = solvers.make(args.distributor, **_distributor_options(args))
+    options = _distributor_options(args)
+    distributor = solvers.make(args.distributor, **options)
+    if args.mu is not None and options.get("mu") not in (None, args.mu):
+        print(f"qpforce run: the distributor plans with mu = {options['mu']:g} "
+              f"(--distributor-option mu), the ground and the controller have --mu "
+              f"{args.mu:g}; metrics.json records both (mu, distributor_options)",
+              file=sys.stderr)
     config = ControllerConfig(gains=gains_for(robot, args.gains))
     if args.no_base_attitude:
         config = replace(config, base_attitude=False)
@@ -311,8 +317,11 @@ def _cmd_compare(args: argparse.Namespace) -> int:
                 _split_names(args.distributors, "--distributors"),
                 tuple(range(args.seeds)), mus, pushes, args.duration, gains, args.robot,
                 conditions=args.conditions)
+    robot = robots.load(args.robot) if args.robot else None
     for name in grid.scenarios:
-        scenarios.make_scenario(name)  # fail fast on a typo, before any cell runs
+        scenario = scenarios.make_scenario(name)  # fail fast on a typo, before any cell runs
+        if robot is not None:  # and on a robot the scenario cannot stand (e.g. no hands)
+            scenario.initial_state(robot)
     for name in grid.distributors:
         if name != "tsid":
             solvers.make(name)

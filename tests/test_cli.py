@@ -423,3 +423,25 @@ def test_a_run_replaces_the_other_form_of_an_earlier_runs_log(tmp_path):
     assert main(base) == 0 and (out / "log.npz").is_file() and not (out / "series").exists()
     (out / "series").mkdir()  # a folder of the user's (no rows.json): left alone
     assert main(base) == 0 and (out / "series").is_dir()
+
+
+def test_a_distributor_mu_beside_the_grounds_is_said(tmp_path, capsys):
+    from qpforce.cli import main
+
+    args = ["run", "squat", "--duration", "0.01", "--quiet", "--out", str(tmp_path),
+            "--distributor", "qp-pyramid/daqp", "--mu", "0.5"]
+    assert main(args + ["--distributor-option", "mu=0.9"]) == 0
+    assert "plans with mu = 0.9" in capsys.readouterr().err
+    assert main(args + ["--distributor-option", "mu=0.5"]) == 0
+    assert "plans with mu" not in capsys.readouterr().err
+
+
+def test_compare_refuses_a_scenario_the_robot_cannot_stand_before_any_cell(tmp_path, capsys):
+    from qpforce.cli import main
+
+    out = tmp_path / "grid"
+    assert main(["compare", "--scenarios", "squat,table-lean", "--robot", "model1",
+                 "--distributors", "pinv", "--duration", "0.05", "--out", str(out),
+                 "--no-report"]) == 2
+    assert "table-lean needs hand contact groups" in capsys.readouterr().err
+    assert not out.exists()  # no cell ran
