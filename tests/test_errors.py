@@ -582,3 +582,15 @@ def test_a_grid_needs_seeds_that_are_non_negative_integers():
         with pytest.raises(ConfigError, match="seeds must be integers >= 0"):
             Grid(("squat",), ("pinv",), seeds)
     assert len(Grid(("squat",), ("pinv",), (0, 1)).cells()) == 2
+
+
+@pytest.mark.parametrize("scenario, setting", [("squat", "squat_frequency_hz"),
+                                               ("squat", "torso_frequency_hz"),
+                                               ("reach", "frequency_hz")])
+def test_a_reference_frequency_beyond_the_control_rate_is_refused(model1, scenario, setting):
+    from qpforce import simulate
+
+    with pytest.raises(ConfigError, match="Nyquist frequency \\(500 Hz"):
+        simulate(model1, make_scenario(scenario, **{setting: 600.0}), solvers.make("pinv"),
+                 0.01)
+    simulate(model1, make_scenario(scenario, **{setting: 2.0}), solvers.make("pinv"), 0.01)
