@@ -379,11 +379,12 @@ def test_push_study_runs_on_the_plant_given(tmp_path, monkeypatch, capsys):
 
 
 def test_compare_exits_nonzero_when_cells_fail(tmp_path, capsys):
-    """A grid whose cells raised (table-lean on Model I, which has no hands) is not a
-    success for a script or CI: exit 1, the count on stderr, the errors in the table."""
+    """A grid whose cells raised as they ran (the TSID baseline asked for the paper's plant,
+    which only its cell finds out) is not a success for a script or CI: exit 1, the count on
+    stderr, the errors in the table."""
     out = tmp_path / "grid"
-    assert main(["compare", "--scenarios", "table-lean", "--distributors", "pinv",
-                 "--robot", "model1", "--duration", "0.2", "--out", str(out),
+    assert main(["compare", "--scenarios", "squat", "--distributors", "tsid",
+                 "--conditions", "paper", "--duration", "0.2", "--out", str(out),
                  "--no-report"]) == 1
     assert "1 of 1 cells failed" in capsys.readouterr().err
     assert "ConfigError" in (out / "results.csv").read_text()
