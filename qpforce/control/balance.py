@@ -265,7 +265,7 @@ def _refuse_nonfinite_reference(reference: BalanceReference) -> None:
             raise ConfigError(f"{what} must be finite, got {value!r}")
 
 
-def refuse_bad_reference(reference, groups) -> None:
+def _refuse_bad_reference(reference, groups) -> None:
     """A ``ConfigError`` naming what is wrong with a reference that made a tick fail: not a
     :class:`BalanceReference`, support groups that are not a tuple of the robot's
     ``groups``, rotations that are not 3 x 3 rotation matrices, floating points and contact
@@ -582,11 +582,11 @@ class BalanceController:
             raise
         except (AttributeError, TypeError, KeyError, IndexError, ValueError,
                 ZeroDivisionError):
-            refuse_bad_reference(reference, self.robot.groups)  # a clearer error, if it is
+            _refuse_bad_reference(reference, self.robot.groups)  # a clearer error, if it is
             raise
         if not all_finite(tau):
             if all_finite(state.q) and all_finite(state.v):  # not a sensor's NaN: the request's
-                refuse_bad_reference(reference, self.robot.groups)
+                _refuse_bad_reference(reference, self.robot.groups)
             self.nonfinite_torques += 1
             tau = -self.robot.damping_Nms * np.nan_to_num(state.v[6:])
             np.clip(tau, -self._torque_limits, self._torque_limits, out=tau)
