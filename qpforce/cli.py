@@ -111,7 +111,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     _remove_stale_log(out, streamed=args.stream_log)
     metrics = compute_metrics(log)
     metrics["plant_mass_scale"] = args.plant_mass_scale
-    metrics["distributor_options"] = _distributor_options(args)
+    metrics["distributor_options"] = options
     out.mkdir(parents=True, exist_ok=True)
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
     if not args.stream_log:

@@ -184,6 +184,8 @@ def load_description(path: str | Path) -> RobotSpec:
     model = resolve_model(str(desc["model"]), desc_file.parent)
     feet = _faces(desc["feet"], "feet", need_sagittal=True)
     hands = _faces(desc.get("hands", {}), "hands", need_sagittal=False)
+    if len(feet) < 1:
+        raise ModelError(f"{desc_file}: [feet] needs at least one foot")
     odd = [f"feet.{f.group}" for f in feet if f.group not in FOOT_GROUPS]
     if odd:
         raise ModelError(f"{desc_file}: the feet must be the tables [feet.left_foot] and "

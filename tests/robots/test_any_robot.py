@@ -76,6 +76,8 @@ def test_users_mjcf_with_a_sidecar_description_runs_the_squat(tmp_path):
     (lambda d: d + "\n= = =\n", "not valid TOML"),
     (lambda d: d.replace("[feet.left_foot]", "[feet.lfoot]"),
      "feet must be the tables \\[feet.left_foot\\] and \\[feet.right_foot\\].*feet.lfoot"),
+    (lambda d: d[:d.index("[feet.left_foot]")] + "feet = {}\n" + d[d.index("[damping_Nms]"):],
+     "\\[feet\\] needs at least one foot"),
     (lambda d: 'gains = "soft"\n' + d,
      "gains must be a gain preset, one of \\['paper', 'stiff'\\]"),
     (lambda d: 'forward_axis = "-x"\n' + d, "forward_axis is for URDF models"),
