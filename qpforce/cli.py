@@ -134,7 +134,10 @@ def _summary(scenario: str, distributor: str, metrics: dict) -> str:
     """One line of the headline metrics."""
     c = metrics["com_rms_m"]
     inside = metrics["zmp_inside_fraction"]
-    text = (f"{scenario}/{distributor}: fell={metrics['fell']}  CoM RMS x/y/z = "
+    fell = f"fell={metrics['fell']}"
+    if metrics["fell"] and metrics.get("fall_time_s") is not None:
+        fell += f" ({metrics.get('fall_cause') or 'fall'} at {metrics['fall_time_s']:.2f} s)"
+    text = (f"{scenario}/{distributor}: {fell}  CoM RMS x/y/z = "
             f"{c['x'] * 1e3:.1f}/{c['y'] * 1e3:.1f}/{c['z'] * 1e3:.1f} mm  torso RMS = "
             f"{metrics['torso_rms_rad']:.4f} rad  ZMP inside "
             + ("n/a" if inside is None else f"{inside:.1%}"))

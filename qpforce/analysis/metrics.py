@@ -165,6 +165,7 @@ def compute_metrics(log: SimulationLog, skip_s: float = 0.0) -> dict:
         "duration_s": duration,
         "fell": bool(log.fell),
         "fall_time_s": log.fall_time_s,
+        "fall_cause": log.fall_cause,
         "com_rms_m": {"x": float(com_rms[0]), "y": float(com_rms[1]), "z": float(com_rms[2])},
         "com_max_error_m": float(np.max(np.linalg.norm(com_err, axis=1))) if len(com_err) else 0.0,
         "torso_rms_rad": float(_rms(log["torso_error_rad"][sel])),

@@ -34,6 +34,12 @@ class Scenario:
     default_robot: str = "model1"
     camera_azimuth_deg: float | None = None
     """The video camera's azimuth [deg] (None: the video's default)."""
+    steps: bool = True
+    """Whether the controller may step (the walks). A scenario that does not (the squat, the
+    reach, the table lean) has also fallen once the CoM's ground projection leaves the
+    support by more than :data:`qpforce.sim.loop.TIP_MARGIN_M`, or the run ends with the
+    capture point that far beyond it; one that may step is judged by its CoM height and its
+    non-foot contacts only (what a walk's CoM does between its steps is no fall)."""
 
     def initial_state(self, robot: RobotModel) -> tuple[np.ndarray, np.ndarray]:
         """(q, v) at t = 0 in pinocchio's layout."""

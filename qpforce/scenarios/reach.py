@@ -109,6 +109,7 @@ class ReachConfig:
 
 class ReachScenario(Scenario):
     name = "reach"
+    steps = False
 
     def __init__(self, **config):
         if config.get("amplitude_m") is not None and not isinstance(config["amplitude_m"],

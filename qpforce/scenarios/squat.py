@@ -68,6 +68,7 @@ class SquatConfig:
 
 class SquatScenario(Scenario):
     name = "squat"
+    steps = False
 
     def __init__(self, **config):
         self.config = SquatConfig(**config)

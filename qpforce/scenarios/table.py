@@ -116,6 +116,7 @@ def place_hands(robot: RobotModel, q: np.ndarray, targets: dict[str, np.ndarray]
 
 class TableLeanScenario(Scenario):
     name = "table-lean"
+    steps = False
     default_robot = "model2"
     camera_azimuth_deg = 60.0  # video: from the side, the table does not hide the robot
 

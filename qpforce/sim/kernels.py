@@ -198,3 +198,69 @@ def tick_row_into(row, t, com, com_ref, com_velocity, com_velocity_ref, zmp_desi
         for a in range(3):
             row[j + 3 * active_sites[i] + a] = forces_in_world[i, a]
     return fixed
+
+
+@njit(cache=True)
+def com_beyond_support_m(com: np.ndarray, site_xpos: np.ndarray, site_ids: np.ndarray,
+                         group_in_contact: np.ndarray, group_start: np.ndarray,
+                         group_stop: np.ndarray) -> float:
+    """How far the CoM's ground projection lies outside the support [m]: the signed distance
+    of ``com``'s (x, y) to the convex hull of the (x, y) of the contact sites of the groups
+    in contact (``site_xpos[site_ids[group_start[g]:group_stop[g]]]`` for each ``g`` with
+    ``group_in_contact[g]``); > 0 outside, <= 0 inside (minus the distance to the nearest
+    edge), NaN with no group in contact. The hull is Andrew's monotone chain."""
+    n = 0
+    for g in range(group_in_contact.shape[0]):
+        if group_in_contact[g]:
+            n += group_stop[g] - group_start[g]
+    if n == 0:
+        return np.nan
+    pts = np.empty((n, 2))
+    i = 0
+    for g in range(group_in_contact.shape[0]):
+        if group_in_contact[g]:
+            for s in range(group_start[g], group_stop[g]):
+                pts[i, 0] = site_xpos[site_ids[s], 0]
+                pts[i, 1] = site_xpos[site_ids[s], 1]
+                i += 1
+    # sort by x then y (insertion sort: a few dozen points at most)
+    for a in range(1, n):
+        x, y = pts[a, 0], pts[a, 1]
+        b = a - 1
+        while b >= 0 and (pts[b, 0] > x or (pts[b, 0] == x and pts[b, 1] > y)):
+            pts[b + 1, 0], pts[b + 1, 1] = pts[b, 0], pts[b, 1]
+            b -= 1
+        pts[b + 1, 0], pts[b + 1, 1] = x, y
+    hull = np.empty((2 * n, 2))
+    k = 0
+    for rev in range(2):  # the lower chain, then the upper
+        start = k
+        for j in range(n):
+            a = j if rev == 0 else n - 1 - j
+            while k >= start + 2 and (
+                    (hull[k - 1, 0] - hull[k - 2, 0]) * (pts[a, 1] - hull[k - 2, 1])
+                    - (hull[k - 1, 1] - hull[k - 2, 1]) * (pts[a, 0] - hull[k - 2, 0])) <= 0.0:
+                k -= 1
+            hull[k, 0], hull[k, 1] = pts[a, 0], pts[a, 1]
+            k += 1
+        k -= 1  # each chain's last point is the other's first
+    cx, cy = com[0], com[1]
+    if k < 1:
+        k = 1
+    # the nearest point of the hull's boundary (a point or a segment when degenerate)
+    best = np.inf
+    outside = False
+    for e in range(k):
+        ax, ay = hull[e, 0], hull[e, 1]
+        bx, by = hull[(e + 1) % k, 0], hull[(e + 1) % k, 1]
+        ex, ey = bx - ax, by - ay
+        length2 = ex * ex + ey * ey
+        u = 0.0 if length2 == 0.0 else min(max(((cx - ax) * ex + (cy - ay) * ey) / length2,
+                                               0.0), 1.0)
+        dx, dy = cx - (ax + u * ex), cy - (ay + u * ey)
+        best = min(best, np.sqrt(dx * dx + dy * dy))
+        if ex * (cy - ay) - ey * (cx - ax) < 0.0:  # right of a counter-clockwise edge
+            outside = True
+    if k < 3:
+        outside = True  # a point or a segment: nothing lies strictly inside
+    return best if outside else -best

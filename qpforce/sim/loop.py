@@ -21,6 +21,7 @@ import numpy as np
 
 from ..control.attitude import rotation_angles, rpy_of_rotations
 from ..control.balance import BalanceReference, ControllerConfig
+from ..control.gaf import GRAVITY_MPS2
 from ..control.gains import gains_for
 from ..control.interface import Controller
 from ..control.kinematics import Kinematics
@@ -33,10 +34,24 @@ from ..solvers.interface import Distributor
 from ..solvers.support import SupportPolygonCache
 from .conditions import PlantConditions, make_conditions
 from .faults import FaultInjector, Faults
-from .kernels import tick_row_into
+from .kernels import com_beyond_support_m, tick_row_into
 from .plant import MujocoPlant, Push
 from .progress import progress_bar
 from .variations import PlantVariation
+
+FALL_CAUSES = ("low-com", "non-foot-contact", "tipped", "tipping-at-end", "diverged")
+"""What made a run a fall (:attr:`SimulationLog.fall_cause`): the CoM below half its initial
+height; a body other than a foot on the floor; the CoM's ground projection beyond the support
+by more than :data:`TIP_MARGIN_M` (scenarios that do not step); the run ending with the
+capture point that far beyond it (the same scenarios); MuJoCo's state diverging."""
+
+TIP_MARGIN_M = 0.05
+"""How far beyond the support the CoM's ground projection may go before a scenario that does
+not step (:attr:`~qpforce.scenarios.base.Scenario.steps` False) has fallen [m]. Beyond the
+support's edge the centre of pressure cannot follow the CoM and gravity's moment about the
+edge grows with the distance: the robot rotates over its toes or a sole's side. After the
+largest pushes the standing controllers survive the CoM stays inside the support (docs/logs.md,
+"Falls"); the margin leaves room for soles that reach beyond their contact sites."""
 
 
 @dataclass
@@ -53,6 +68,8 @@ class SimulationLog:
     series: dict[str, np.ndarray] = field(default_factory=dict)
     fell: bool = False
     fall_time_s: float | None = None
+    fall_cause: str | None = None
+    """Why the run counts as a fall (:data:`FALL_CAUSES`); None without a fall."""
     wall_time_s: float = 0.0
     counters: dict[str, int] = field(default_factory=dict)
     scenario_config: dict = field(default_factory=dict)
@@ -184,7 +201,9 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor | N
     log.plant_variation = None if variation is None else variation.describe()
     try:
         _run(log, scenario, controller, plant, duration, observers,
-             FallDetector(plant.com()[2], stop_after_fall_s), progress, injector, log_dir)
+             FallDetector(plant.com()[2], stop_after_fall_s,
+                          None if getattr(scenario, "steps", True) else TIP_MARGIN_M),
+             progress, injector, log_dir)
     finally:
         for observer in observers:
             observer.close()
@@ -394,28 +413,51 @@ def _plant_friction(plant: MujocoPlant, mu: float | None) -> float:
 
 
 class FallDetector:
-    """A fall: the CoM below half its initial height, not finite (the state diverged) or a
-    non-foot body on the floor; the run goes on for ``stop_after_fall_s`` after it."""
+    """A fall, with its cause (:data:`FALL_CAUSES`): the CoM below half its initial height,
+    not finite (the state diverged) or a non-foot body on the floor; for a scenario that does
+    not step (``tip_margin_m`` given), also the CoM's ground projection more than
+    ``tip_margin_m`` outside the support (the convex hull of the contact sites of the groups
+    in contact): a robot rolling over its toes has fallen before it lands. The run goes on
+    for ``stop_after_fall_s`` after it."""
 
-    def __init__(self, initial_com_height_m: float, stop_after_fall_s: float):
+    def __init__(self, initial_com_height_m: float, stop_after_fall_s: float,
+                 tip_margin_m: float | None = None):
         self.initial_com_height_m = initial_com_height_m
         self.stop_after_fall_s = stop_after_fall_s
+        self.tip_margin_m = tip_margin_m
         self.fall_tick: int | None = None
 
     def update(self, log: SimulationLog, tick: int, time_s: float, com_height_m: float,
-               non_foot_contact: bool) -> bool:
-        """Record a fall in ``log``; True when the run should stop."""
-        if self.fall_tick is None and (non_foot_contact
-                                       or not com_height_m >= 0.5 * self.initial_com_height_m):
-            self.fall_tick = tick
-            log.fell, log.fall_time_s = True, time_s
+               non_foot_contact: bool, com_beyond_support_m: float = math.nan) -> bool:
+        """Record a fall in ``log``; True when the run should stop. ``com_beyond_support_m``:
+        the CoM's distance outside the support (:func:`~qpforce.sim.kernels.
+        com_beyond_support_m`), read only with a ``tip_margin_m``."""
+        if self.fall_tick is None:
+            cause = None
+            if not com_height_m >= 0.5 * self.initial_com_height_m:
+                cause = "low-com"
+            elif non_foot_contact:
+                cause = "non-foot-contact"
+            elif self.tip_margin_m is not None and com_beyond_support_m > self.tip_margin_m:
+                cause = "tipped"
+            if cause is not None:
+                self.fall_tick = tick
+                log.fell, log.fall_time_s, log.fall_cause = True, time_s, cause
         return self.fall_tick is not None and \
             (tick - self.fall_tick) * log.dt_s >= self.stop_after_fall_s
+
+    def tipping_at_end(self, log: SimulationLog, time_s: float,
+                       capture_point_beyond_support_m: float) -> None:
+        """The run ended with the capture point more than ``tip_margin_m`` outside the
+        support (a scenario that does not step): a fall under way, at the end at the latest."""
+        if self.fall_tick is None and self.tip_margin_m is not None \
+                and capture_point_beyond_support_m > self.tip_margin_m:
+            log.fell, log.fall_time_s, log.fall_cause = True, time_s, "tipping-at-end"
 
     def diverged(self, log: SimulationLog, time_s: float) -> None:
         """MuJoCo reset its state: a fall at the latest now."""
         if self.fall_tick is None:
-            log.fell, log.fall_time_s = True, time_s
+            log.fell, log.fall_time_s, log.fall_cause = True, time_s, "diverged"
 
 
 def _run(log: SimulationLog, scenario: Scenario, controller: Controller, plant: MujocoPlant,
@@ -460,12 +502,18 @@ def _run(log: SimulationLog, scenario: Scenario, controller: Controller, plant: 
             truth.update(state.q, state.v)
             kin = truth
         other = recorder.record(k, t, state, ref, controller, tau, kin)
-        if falls.update(log, k, t, kin.com[2], other):
+        if falls.update(log, k, t, kin.com[2], other, math.nan if falls.tip_margin_m is None
+                        else recorder.com_beyond_support_m(kin.com)):
             break
         if (k + 1) % report_every == 0:
             bar.update(report_every)
     if rows:
         loop_time_us[rows - 1] = (clock() - tick_start) * 1e6
+        if not diverged and falls.tip_margin_m is not None:  # a fall under way at the end
+            com, velocity = kin.com, kin.com_velocity
+            omega = math.sqrt(GRAVITY_MPS2 / max(float(com[2] - recorder.support_height_m()), 1e-3))
+            falls.tipping_at_end(log, t, recorder.com_beyond_support_m(
+                np.array([com[0] + velocity[0] / omega, com[1] + velocity[1] / omega, com[2]])))
     bar.close()
     log.series = recorder.series(rows)
     log.wall_time_s = time.perf_counter() - wall0  # the derived series included
@@ -598,6 +646,10 @@ class Recorder:
                                  dtype=np.int64)
         self._site_xpos = plant.data.site_xpos  # a view of MjData's buffer
         self._group_index = {grp: i for i, grp in enumerate(self.groups)}
+        self._group_start = np.array([robot.group_slices[grp].start for grp in self.groups],
+                                     dtype=np.int64)
+        self._group_stop = np.array([robot.group_slices[grp].stop for grp in self.groups],
+                                    dtype=np.int64)
         self._pushed = np.zeros(n, dtype=bool)
         for p in plant.pushes:
             k0 = max(int(np.floor(p.start_s / plant.dt)) - 1, 0)
@@ -631,6 +683,19 @@ class Recorder:
             self.storage.release(k + 1)
             self._work.release(k + 1)
         return other
+
+    def com_beyond_support_m(self, com: np.ndarray) -> float:
+        """How far ``com``'s ground projection lies outside the support at the last recorded
+        tick (the hull of the contact sites of the groups in contact; NaN with none) [m]."""
+        return com_beyond_support_m(com, self._site_xpos, self.site_ids, self._last_flag_row,
+                                    self._group_start, self._group_stop)
+
+    def support_height_m(self) -> float:
+        """The mean height of the contact sites of the groups in contact at the last
+        recorded tick (0 with none) [m]."""
+        heights = [self._site_xpos[self.site_ids[self._group_start[g]:self._group_stop[g]], 2]
+                   for g in np.flatnonzero(self._last_flag_row)]
+        return float(np.mean(np.concatenate(heights))) if heights else 0.0
 
     def _active_sites(self, k: int, active: np.ndarray) -> np.ndarray:
         """Key the tick by its active set (the support polygon of :meth:`series`) and return

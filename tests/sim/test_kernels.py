@@ -10,6 +10,7 @@ import pytest
 from qpforce import scenarios, solvers
 from qpforce.control.state import mujoco_to_pinocchio, pinocchio_to_mujoco
 from qpforce.sim.kernels import (
+    com_beyond_support_m,
     contact_code,
     feet_measurements_into,
     free_flyer_state,
@@ -266,3 +267,55 @@ def test_free_flyer_state_is_the_python_conversion_bit_for_bit():
     back = pinocchio_to_mujoco(*free_flyer_state(qpos, qvel))  # world velocity recovered
     np.testing.assert_allclose(back[0], qpos, atol=1e-15)
     np.testing.assert_allclose(back[1], qvel, atol=1e-14)
+
+
+def _hull_distance(points_xy: np.ndarray, point_xy: np.ndarray) -> float:
+    """The signed distance of a point to the convex hull of ``points_xy`` from scipy's qhull
+    (> 0 outside): the nearest of the hull's edges, the sign from its facet equations."""
+    from scipy.spatial import ConvexHull
+
+    hull = ConvexHull(points_xy)
+    vertices = points_xy[hull.vertices]
+    nearest = np.inf
+    for a, b in zip(vertices, np.roll(vertices, -1, axis=0), strict=True):
+        u = np.clip((point_xy - a) @ (b - a) / ((b - a) @ (b - a)), 0.0, 1.0)
+        nearest = min(nearest, float(np.linalg.norm(point_xy - (a + u * (b - a)))))
+    inside = np.all(hull.equations[:, :2] @ point_xy + hull.equations[:, 2] <= 0.0)
+    return -nearest if inside else nearest
+
+
+def test_com_beyond_support_is_the_distance_to_qhulls_hull(rng):
+    """Random contact groups, some in contact, sites in any order: the kernel's signed
+    distance is the one of scipy's convex hull (an independent hull algorithm)."""
+    checked = 0
+    for _ in range(400):
+        n_groups, per = int(rng.integers(1, 4)), int(rng.integers(3, 6))
+        sites = rng.normal(size=(n_groups * per, 3)) * 0.1
+        ids = rng.permutation(n_groups * per).astype(np.int64)
+        start = np.arange(n_groups, dtype=np.int64) * per
+        flags = rng.random(n_groups) < 0.7
+        com = np.r_[rng.normal(size=2) * 0.15, 0.8]
+        got = com_beyond_support_m(com, sites, ids, flags, start, start + per)
+        if not flags.any():
+            assert np.isnan(got)
+            continue
+        points = np.concatenate([sites[ids[start[g]:start[g] + per], :2]
+                                 for g in np.flatnonzero(flags)])
+        assert got == pytest.approx(_hull_distance(points, com[:2]), abs=1e-12)
+        checked += 1
+    assert checked > 200
+
+
+@pytest.mark.parametrize("points, com, expected", [
+    ([[0.0, 0.0], [0.0, 0.0], [0.0, 0.0]], [0.3, 0.4], 0.5),  # one point, repeated
+    ([[0.0, 0.0], [1.0, 0.0], [0.5, 0.0]], [0.5, 0.2], 0.2),  # collinear: a segment
+    ([[0.0, 0.0], [1.0, 0.0], [0.5, 0.0]], [1.3, -0.4], 0.5),  # beyond its end
+    ([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]], [0.5, 0.4], -0.4),  # inside
+    ([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]], [1.0, 0.5], 0.0),  # on an edge
+])
+def test_com_beyond_support_of_degenerate_supports(points, com, expected):
+    sites = np.c_[np.array(points), np.zeros(len(points))]
+    got = com_beyond_support_m(np.r_[com, 0.8], sites, np.arange(len(points), dtype=np.int64),
+                               np.array([True]), np.array([0], dtype=np.int64),
+                               np.array([len(points)], dtype=np.int64))
+    assert got == pytest.approx(expected, abs=1e-12)

@@ -136,3 +136,49 @@ def test_a_log_too_large_for_the_machine_is_refused_before_the_run(model1, tmp_p
     with pytest.raises(ConfigError, match="free"):
         simulate(model1, make_scenario("squat"), solvers.make("pinv"), 1e12,
                  log_dir=tmp_path / "series")
+
+
+def test_a_standing_robot_rolling_over_its_toes_has_fallen_before_it_lands(model1):
+    """100 N x 0.1 s forward on the paper's compliant gains: the CoM creeps to the toes,
+    hovers there and tips over them about 2.5 s after the push. The fall is the CoM's ground
+    projection 5 cm beyond the soles (``tipped``), about 1 s before the CoM is down at half
+    its height; the log, run on for 3 s after it, shows that it was one."""
+    from qpforce.sim.loop import TIP_MARGIN_M
+    from qpforce.sim.plant import Push
+
+    log = simulate(model1, make_scenario("squat"), solvers.make("pinv"), 6.0,
+                   pushes=[Push(1.0, (100.0, 0.0, 0.0), 0.1)], stop_after_fall_s=3.0)
+    assert log.fell and log.fall_cause == "tipped"
+    com, t = log["com"], log["t"]
+    low = np.flatnonzero(com[:, 2] < 0.5 * com[0, 2])
+    assert len(low) and t[low[0]] > log.fall_time_s + 0.5  # it is on the floor later
+    # at the fall the CoM is the margin beyond the soles' front sites, taken from MuJoCo at
+    # the start (the feet have not slid: their centres moved less than 5 mm until then)
+    import mujoco
+
+    from qpforce.sim.plant import MujocoPlant
+
+    plant = MujocoPlant(model1)
+    plant.reset(*make_scenario("squat").initial_state(model1))
+    mujoco.mj_forward(plant.model, plant.data)
+    toes_x = max(plant.data.site(name).xpos[0] for name in model1.site_names)
+    k = int(round(log.fall_time_s / log.dt_s))
+    feet = log["foot_position"]
+    assert np.abs(feet[k, :, :2] - feet[0, :, :2]).max() < 5e-3
+    assert com[k, 0] - toes_x == pytest.approx(TIP_MARGIN_M, abs=2e-3)
+
+
+def test_a_run_ending_while_the_robot_tips_is_a_fall(model1):
+    """The same push, the run ended 0.1 s before the CoM is 5 cm beyond the toes: the capture
+    point is already beyond them by more than that, so the run is a fall under way
+    (``tipping-at-end``), not a robot standing; a walk, which may step, is judged by its
+    CoM height and contacts only."""
+    from qpforce.sim.plant import Push
+
+    push = [Push(1.0, (100.0, 0.0, 0.0), 0.1)]
+    log = simulate(model1, make_scenario("squat"), solvers.make("pinv"), 3.6, pushes=push)
+    assert log.fell and log.fall_cause == "tipping-at-end"
+    assert log.fall_time_s == pytest.approx(3.6, abs=2e-3)
+    standing = simulate(model1, make_scenario("squat"), solvers.make("pinv"), 3.6)
+    assert not standing.fell and standing.fall_cause is None
+    assert make_scenario("driven-walk").steps and not make_scenario("reach").steps
