@@ -57,7 +57,9 @@ def friction_violation_ticks(site_forces: np.ndarray, mu: float, rel_tol: float 
 def load_share(log: SimulationLog, after_s: float = 0.0) -> dict[str, dict[str, float]]:
     """Per contact group, its share of the total measured normal force (z; the normal of
     each group where the log has ``site_normals``): mean, min and max over the ticks after
-    ``after_s`` where the total exceeds 10 % of the largest total (flight, falls excluded)."""
+    ``after_s`` where the total exceeds 10 % of the largest total (flight, falls excluded)
+    and at least half the groups' summed magnitudes (a group pulling along its normal, a
+    normal given the wrong way round, would otherwise divide by a total near zero)."""
     forces = log["forces_measured"]
     if "site_normals" in log.series:
         first = [log.group_site_start[g] for g in log.groups]
@@ -66,7 +68,8 @@ def load_share(log: SimulationLog, after_s: float = 0.0) -> dict[str, dict[str, 
     else:
         normal = forces[..., 2]
     total = normal.sum(axis=1)
-    ok = (total > 0.1 * max(float(total.max()), 1e-9)) & (log["t"] >= after_s)
+    ok = (total > 0.1 * max(float(total.max()), 1e-9)) & (log["t"] >= after_s) \
+        & (total >= 0.5 * np.abs(normal).sum(axis=1))
     if not ok.any():
         return {}
     share = normal[ok] / total[ok, None]
@@ -114,7 +117,8 @@ def walking_metrics(log: SimulationLog, desired_speed_mps: float | None = None) 
            "mean_speed_mps": float(np.mean(v[last])) if last.any() else None,
            "heading_error_rad": float(np.sqrt(np.mean(yaw**2))),
            "recovery_time_s": None}
-    pushes = [p for p in log.pushes if p.start_s > 0.5]
+    end_s = t[-1] + log.dt_s if len(t) else 0.0
+    pushes = [p for p in log.pushes if 0.5 < p.start_s < end_s]  # the run's, not its start's
     # per push: time from its end until |heading error| < 0.1 rad for 0.5 s (None: never)
     heading_ok = np.abs(yaw) < 0.1
     out["heading_recovery_s"] = [_time_until_held(t, heading_ok, p.start_s + p.duration_s, 0.5)
@@ -202,7 +206,7 @@ def compute_metrics(log: SimulationLog, skip_s: float = 0.0) -> dict:
         "real_time_factor": duration / log.wall_time_s if log.wall_time_s > 0 else None,
         "wall_time_s": log.wall_time_s,
         "pushes": [{"start_s": p.start_s, "force_N": list(p.force_N), "duration_s": p.duration_s,
-                    "body": p.body} for p in log.pushes],
+                    "body": p.body} for p in log.pushes if p.start_s < log.n * log.dt_s],
         **log.counters,
         **(walking_metrics(log, (log.scenario_config or {}).get("speed_mps"))
            if "steps" in log.counters else {}),

@@ -51,6 +51,10 @@ class SupportScheduler:
         if self.gate_with_contact_flags and state.contact_flags:
             gated = tuple(g for g in target if self.in_contact(g, state))
             target = gated or target
+        if (self._support is None or target != self._support) \
+                and len(set(target)) != len(target):  # a new support: checked once
+            raise ConfigError(f"support groups must name each group once (its contact "
+                                  f"points would count twice), got {tuple(requested)!r}")
         if self._support is None:
             self._support = target
         if target != self._support:

@@ -109,6 +109,14 @@ class RobotModel:
             raise ModelError(
                 f"robot {spec.name!r}: sagittal_chains keys {sorted(unknown)} are not contact "
                 f"groups, or contact_bodies does not name one body per contact group")
+        bodies = list(spec.contact_bodies.values())
+        shared = sorted({b for b in bodies if bodies.count(b) > 1})
+        if shared:
+            raise ModelError(
+                f"robot {spec.name!r}: contact groups "
+                f"{sorted(g for g, b in spec.contact_bodies.items() if b in shared)} name the "
+                f"same body {', '.join(map(repr, shared))}; each contact group (each foot, "
+                f"each hand) needs a body of its own")
         self.foot_groups: tuple[str, ...] = tuple(spec.sagittal_chains)
         self.base_joint_id = 1
         self.torso_joint_id = self.model.frames[self.frame_id(spec.torso_body)].parentJoint

@@ -1,5 +1,7 @@
 """Metrics that say when the robot was off the ground."""
 
+import pytest
+
 from qpforce import compute_metrics, robots, solvers
 from qpforce.cli import _summary
 from qpforce.scenarios import make_scenario
@@ -19,3 +21,42 @@ def test_a_launched_robot_shows_in_the_feet_loaded_fraction_and_the_summary():
     assert launched["feet_loaded_fraction"] < 0.5
     assert "of ticks with the feet on the ground" in _summary("squat", "pinv", launched)
     assert "feet on the ground" not in _summary("squat", "pinv", standing)
+
+
+def test_a_short_walk_lists_only_the_pushes_it_ran():
+    """The driven walk's sequence starts at 5 s: a 3 s run lists its start push only and has
+    no heading recovery to report; a push within the run is listed and judged."""
+    model = robots.load("model1")
+    short = compute_metrics(simulate(model, make_scenario("driven-walk"), solvers.make("pinv"),
+                                     3.0))
+    assert [p["start_s"] for p in short["pushes"]] == [0.2]
+    assert short["heading_recovery_s"] == []
+    pushed = compute_metrics(simulate(model, make_scenario("driven-walk"), solvers.make("pinv"),
+                                      3.0, pushes=[Push(1.5, (0.0, 200.0, 0.0), 0.1)]))
+    assert [p["start_s"] for p in pushed["pushes"]] == [0.2, 1.5]
+    assert len(pushed["heading_recovery_s"]) == 1
+
+
+def test_load_share_skips_ticks_whose_normals_cancel():
+    """Two feet carrying 400 and 300 N: shares 4/7 and 3/7. With the left foot's normal given
+    the wrong way round (down), its projected force is -400 N and the total 100 N: those
+    ticks are no load sharing to report (before, the shares divided by a near-zero total)."""
+    import numpy as np
+
+    from qpforce.analysis.metrics import load_share
+    from qpforce.sim.loop import SimulationLog
+
+    n = 50
+    forces = np.zeros((n, 2, 3))
+    forces[:, 0, 2], forces[:, 1, 2] = 400.0, 300.0
+    log = SimulationLog("s", "d", "r", ["left_foot", "right_foot"], [], 1e-3,
+                        series={"t": np.arange(n) * 1e-3, "forces_measured": forces},
+                        group_site_start={"left_foot": 0, "right_foot": 4})
+    share = load_share(log)
+    assert share["left_foot"]["mean"] == pytest.approx(4 / 7)
+    assert share["right_foot"]["max"] == pytest.approx(3 / 7)
+    normals = np.zeros((n, 8, 3))
+    normals[..., 2] = 1.0
+    normals[:, :4, 2] = -1.0
+    log.series["site_normals"] = normals
+    assert load_share(log) == {}

@@ -42,6 +42,8 @@ def test_a_reference_of_lists_gives_the_same_torques(model1):
     (lambda r: None, "must return a BalanceReference"),
     (lambda r: replace(r, support_groups="left_foot"), "must be a tuple of names, e.g."),
     (lambda r: replace(r, support_groups=("left_foot", "tail")), "unknown contact group 'tail'"),
+    (lambda r: replace(r, support_groups=("left_foot", "left_foot", "right_foot")),
+     "must name each group once"),
     (lambda r: replace(r, torso_rotation=None), "torso_rotation must be a 3 x 3 rotation"),
     (lambda r: replace(r, base_rotation=np.zeros((3, 3))), "base_rotation must be a 3 x 3"),
     (lambda r: replace(r, contact_normals=[(0, 0, 1)]), "contact_normals must be a dict"),

@@ -78,6 +78,8 @@ def test_users_mjcf_with_a_sidecar_description_runs_the_squat(tmp_path):
      "feet must be the tables \\[feet.left_foot\\] and \\[feet.right_foot\\].*feet.lfoot"),
     (lambda d: d[:d.index("[feet.left_foot]")] + "feet = {}\n" + d[d.index("[damping_Nms]"):],
      "\\[feet\\] needs at least one foot"),
+    (lambda d: d.replace('body = "r_foot"', 'body = "l_foot"'),
+     "contact groups \\['left_foot', 'right_foot'\\] name the same body 'l_foot'"),
     (lambda d: 'gains = "soft"\n' + d,
      "gains must be a gain preset, one of \\['paper', 'stiff'\\]"),
     (lambda d: 'forward_axis = "-x"\n' + d, "forward_axis is for URDF models"),
