@@ -54,6 +54,25 @@ def friction_violation_ticks(site_forces: np.ndarray, mu: float, rel_tol: float 
     return int(np.any(outside, axis=1).sum())
 
 
+def ground_mu(log: SimulationLog) -> float | np.ndarray:
+    """The friction coefficient under each contact site at each tick: the plant's floor's,
+    or a friction patch's (``PlantVariation.friction_patch_mu``) while the site's group's
+    centre is over the patch's x range; (n, sites), or the floor's alone without a patch."""
+    patch = (log.plant_variation or {}).get("friction_patch_mu")
+    if patch is None:
+        return log.plant_mu
+    start_x, end_x = (log.plant_variation or {})["friction_patch_x_m"]
+    n_sites = log["site_forces_commanded"].shape[1]
+    edges = sorted(log.group_site_start[g] for g in log.groups) + [n_sites]
+    x = log["foot_position"][..., 0]  # (n, groups), the groups in the log's order
+    over = (x >= start_x) & (x <= end_x)
+    mu = np.full((len(x), n_sites), float(log.plant_mu))
+    for gi, group in enumerate(log.groups):
+        a = log.group_site_start[group]
+        mu[over[:, gi], a:edges[edges.index(a) + 1]] = float(patch)
+    return mu
+
+
 def load_share(log: SimulationLog, after_s: float = 0.0) -> dict[str, dict[str, float]]:
     """Per contact group, its share of the total measured normal force (z; the normal of
     each group where the log has ``site_normals``): mean, min and max over the ticks after
@@ -189,7 +208,7 @@ def compute_metrics(log: SimulationLog, skip_s: float = 0.0) -> dict:
         # None: no friction bound (the paper's spring ground)
         "mu": log.plant_mu if np.isfinite(log.plant_mu) else None,
         "friction_violations": friction_violation_ticks(
-            log["site_forces_commanded"], log.plant_mu,
+            log["site_forces_commanded"], ground_mu(log),
             site_normals=log.series.get("site_normals")) if np.isfinite(log.plant_mu) else None,
         # after the scenario's settling phase (its start_s), when it has one
         "load_share": load_share(log, max(skip_s, float(

@@ -60,3 +60,28 @@ def test_load_share_skips_ticks_whose_normals_cancel():
     normals[:, :4, 2] = -1.0
     log.series["site_normals"] = normals
     assert load_share(log) == {}
+
+
+def test_friction_violations_count_against_the_patch_under_a_foot():
+    """Forces at 0.1 of their normal everywhere: inside mu = 1, outside a 0.05 friction
+    patch. The left foot stands on the patch for the first 20 of 50 ticks: those 20 count."""
+    import numpy as np
+
+    from qpforce.analysis.metrics import friction_violation_ticks, ground_mu
+    from qpforce.sim.loop import SimulationLog
+
+    n = 50
+    forces = np.zeros((n, 8, 3))
+    forces[..., 2], forces[..., 0] = 100.0, 10.0
+    feet = np.zeros((n, 2, 3))
+    feet[:20, 0, 0] = 0.7
+    log = SimulationLog("s", "d", "r", ["left_foot", "right_foot"], [], 1e-3,
+                        series={"t": np.arange(n) * 1e-3, "site_forces_commanded": forces,
+                                "foot_position": feet},
+                        group_site_start={"left_foot": 0, "right_foot": 4}, plant_mu=1.0,
+                        plant_variation={"friction_patch_mu": 0.05,
+                                         "friction_patch_x_m": (0.5, 1.0)})
+    mu = ground_mu(log)
+    assert np.all(mu[:20, :4] == 0.05) and np.all(mu[20:, :4] == 1.0) and np.all(mu[:, 4:] == 1)
+    assert friction_violation_ticks(forces, mu) == 20
+    assert friction_violation_ticks(forces, 1.0) == 0

@@ -100,6 +100,18 @@ def test_a_position_without_what_it_places_is_refused():
     assert PlantVariation.from_settings({"step_x_m": 0.5, "step_height_m": 0.01}).step_x_m == 0.5
 
 
+@pytest.mark.parametrize("height_m", [0.05, -0.05])
+@pytest.mark.parametrize("step_x_m", [0.0, 0.099, -1.0])
+def test_a_step_under_or_behind_the_feet_is_refused(model1, height_m, step_x_m):
+    """The floor changes height at ``step_x_m``: with the soles' toes at 0.10 m, a step there
+    or behind would start the feet inside the slab (up) or over the drop (down)."""
+    q, _ = make_scenario("squat").initial_state(model1)
+    with pytest.raises(ConfigError, match="give a step_x_m beyond 0.100 m"):
+        PlantVariation(step_height_m=height_m, step_x_m=step_x_m).initial_state(model1, q)
+    ahead = PlantVariation(step_height_m=height_m, step_x_m=0.11)
+    assert np.array_equal(ahead.initial_state(model1, q), q)
+
+
 def test_the_squat_holds_on_a_5_degree_slope(model1):
     log = simulate(model1, make_scenario("squat"), solvers.make("pinv"), 4.0,
                    variation=PlantVariation(slope_deg=5.0))
