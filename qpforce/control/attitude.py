@@ -28,7 +28,10 @@ def orientation_error(rotation: np.ndarray, rotation_ref: np.ndarray) -> np.ndar
                 return out
             return pin.log3(relative_rotation(rotation, rotation_ref))
     # a user's lists or integers: numpy's product of them as floats
-    product = np.asarray(rotation, dtype=float) @ np.asarray(rotation_ref, dtype=float).T
+    reference = np.asarray(rotation_ref, dtype=float)
+    if reference.shape != (3, 3) or not is_rotation(reference):
+        raise ValueError("the attitude reference is not a 3 x 3 rotation matrix")
+    product = np.asarray(rotation, dtype=float) @ reference.T
     return pin.log3(product)
 
 
@@ -85,8 +88,29 @@ def log3_into(rotation: np.ndarray, out: np.ndarray) -> bool:
 @njit(cache=True)
 def relative_log3_into(rotation: np.ndarray, rotation_ref: np.ndarray, out: np.ndarray
                        ) -> bool:
-    """log(R R_ref^T) into ``out`` (:func:`relative_rotation`, then :func:`log3_into`)."""
+    """log(R R_ref^T) into ``out`` (:func:`relative_rotation`, then :func:`log3_into`); a
+    ``ValueError`` if R_ref is not a rotation (:func:`is_rotation`): the error of a reference
+    that is none has no meaning (a 2 x identity or a reflection gave torques without one)."""
+    if not is_rotation(rotation_ref):
+        raise ValueError("the attitude reference is not a rotation matrix")
     return log3_into(rotation @ rotation_ref.T, out)
+
+
+@njit(cache=True)
+def is_rotation(matrix: np.ndarray) -> bool:
+    """Whether ``matrix`` (3, 3) is a rotation: finite, M^T M = I within numpy's ``allclose``
+    with atol 1e-6 (|.| <= 1e-6 + 1e-5 |I|), det > 0."""
+    for i in range(3):
+        for j in range(3):
+            dot = matrix[0, i] * matrix[0, j] + matrix[1, i] * matrix[1, j] \
+                + matrix[2, i] * matrix[2, j]
+            identity = 1.0 if i == j else 0.0
+            if not abs(dot - identity) <= 1e-6 + 1e-5 * identity:
+                return False
+    det = matrix[0, 0] * (matrix[1, 1] * matrix[2, 2] - matrix[1, 2] * matrix[2, 1]) \
+        - matrix[0, 1] * (matrix[1, 0] * matrix[2, 2] - matrix[1, 2] * matrix[2, 0]) \
+        + matrix[0, 2] * (matrix[1, 0] * matrix[2, 1] - matrix[1, 1] * matrix[2, 0])
+    return det > 0.0
 
 
 @njit(cache=True)

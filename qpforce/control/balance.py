@@ -294,16 +294,7 @@ def _refuse_bad_reference(reference, groups) -> None:
             raise ConfigError(f"BalanceReference.{name} names {unknown}, not contact groups "
                               f"of the robot: {list(groups)}")
     for name in ("torso_rotation", "base_rotation"):
-        value = getattr(reference, name)
-        try:
-            matrix = np.asarray(value, dtype=float)
-        except (TypeError, ValueError):
-            matrix = np.empty(0)
-        if matrix.shape != (3, 3) or not np.all(np.isfinite(matrix)) \
-                or not np.allclose(matrix.T @ matrix, np.eye(3), atol=1e-6) \
-                or np.linalg.det(matrix) <= 0:
-            raise ConfigError(f"BalanceReference.{name} must be a 3 x 3 rotation matrix "
-                              f"(orthonormal, det +1), got {value!r}")
+        _refuse_non_rotation(getattr(reference, name), name)
     if normals is not None:
         for group, normal in normals.items():
             n = vector3(normal, f"BalanceReference.contact_normals[{group!r}]", ConfigError)
@@ -317,7 +308,22 @@ def _refuse_bad_reference(reference, groups) -> None:
         for name in ("position", "velocity"):
             vector3(getattr(target, name), f"BalanceReference.floating_points[{i}].{name}",
                     ConfigError)
+        if target.rotation is not None:
+            _refuse_non_rotation(target.rotation, f"floating_points[{i}].rotation")
     _refuse_nonfinite_reference(reference)
+
+
+def _refuse_non_rotation(value, name: str) -> None:
+    """A ``ConfigError`` unless ``value`` is a 3 x 3 rotation matrix."""
+    try:
+        matrix = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        matrix = np.empty(0)
+    if matrix.shape != (3, 3) or not np.all(np.isfinite(matrix)) \
+            or not np.allclose(matrix.T @ matrix, np.eye(3), atol=1e-6) \
+            or np.linalg.det(matrix) <= 0:
+        raise ConfigError(f"BalanceReference.{name} must be a 3 x 3 rotation matrix "
+                          f"(orthonormal, det +1), got {value!r}")
 
 
 def _sequence(items) -> tuple:

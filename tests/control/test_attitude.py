@@ -89,3 +89,23 @@ def test_orientation_error_is_log_of_the_relative_rotation():
         for given in (ref, np.asfortranarray(ref), ref.tolist()):
             np.testing.assert_allclose(orientation_error(r, given), expected, atol=1e-12)
         np.testing.assert_allclose(orientation_error(r, IDENTITY), pin.log3(r), atol=1e-15)
+
+
+def test_is_rotation_is_numpys_allclose_and_determinant(rng):
+    """The compiled check against numpy's allclose(M^T M, I, atol=1e-6) and det > 0, on
+    rotations perturbed by 1e-8 to 1e-4 and on reflections."""
+    import pinocchio as pin
+
+    from qpforce.control.attitude import is_rotation
+
+    agreed = {True: 0, False: 0}
+    for _ in range(600):
+        r = pin.exp3(rng.normal(size=3))
+        r = r + rng.normal(size=(3, 3)) * 10.0 ** rng.uniform(-8, -4)
+        if rng.random() < 0.2:
+            r = r @ np.diag([1.0, 1.0, -1.0])
+        expected = bool(np.allclose(r.T @ r, np.eye(3), atol=1e-6) and np.linalg.det(r) > 0)
+        assert is_rotation(r) == expected
+        agreed[expected] += 1
+    assert min(agreed.values()) > 100
+    assert not is_rotation(np.full((3, 3), np.nan))
