@@ -137,8 +137,13 @@ def _summary(scenario: str, distributor: str, metrics: dict) -> str:
     fell = f"fell={metrics['fell']}"
     if metrics["fell"] and metrics.get("fall_time_s") is not None:
         fell += f" ({metrics.get('fall_cause') or 'fall'} at {metrics['fall_time_s']:.2f} s)"
-    text = (f"{scenario}/{distributor}: {fell}  CoM RMS x/y/z = "
-            f"{c['x'] * 1e3:.1f}/{c['y'] * 1e3:.1f}/{c['z'] * 1e3:.1f} mm  torso RMS = "
+    if "steps" in metrics:  # a walk: no horizontal CoM reference, its x, y are the distance
+        speed = metrics.get("mean_speed_mps")
+        com = (f"CoM height RMS {c['z'] * 1e3:.1f} mm  {metrics['steps']} steps  mean speed "
+               + ("n/a" if speed is None else f"{speed:.2f} m/s") + " (last 3 s)")
+    else:
+        com = f"CoM RMS x/y/z = {c['x'] * 1e3:.1f}/{c['y'] * 1e3:.1f}/{c['z'] * 1e3:.1f} mm"
+    text = (f"{scenario}/{distributor}: {fell}  {com}  torso RMS = "
             f"{metrics['torso_rms_rad']:.4f} rad  ZMP inside "
             + ("n/a" if inside is None else f"{inside:.1%}"))
     loaded = metrics.get("feet_loaded_fraction")

@@ -31,6 +31,8 @@ def test_a_short_walk_lists_only_the_pushes_it_ran():
                                      3.0))
     assert [p["start_s"] for p in short["pushes"]] == [0.2]
     assert short["heading_recovery_s"] == []
+    line = _summary("driven-walk", "pinv", short)  # no x, y reference: not "tracked"
+    assert "CoM RMS x/y/z" not in line and f"{short['steps']} steps  mean speed" in line
     pushed = compute_metrics(simulate(model, make_scenario("driven-walk"), solvers.make("pinv"),
                                       3.0, pushes=[Push(1.5, (0.0, 200.0, 0.0), 0.1)]))
     assert [p["start_s"] for p in pushed["pushes"]] == [0.2, 1.5]
