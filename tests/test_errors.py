@@ -134,6 +134,7 @@ def test_a_diverging_simulation_counts_as_a_fall(model1):
     log = simulate(model1, make_scenario("squat"), solvers.make("pinv"), 0.3,
                    pushes=[Push(0.05, (1e30, 0.0, 0.0), 0.01)])
     assert log.fell and log.counters["simulation_diverged"] == 1
+    assert log.fall_cause == "diverged"
     assert log.fall_time_s == pytest.approx(0.05, abs=2e-3)
     assert log.n == int(round(log.fall_time_s / log.dt_s))  # nothing logged after the reset
     assert all(np.all(np.isfinite(v)) for k, v in log.series.items()

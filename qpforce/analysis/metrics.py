@@ -38,11 +38,13 @@ def _rms(x: np.ndarray, axis: int = 0) -> np.ndarray:
     return np.sqrt(np.nanmean(np.square(x), axis=axis))
 
 
-def friction_violation_ticks(site_forces: np.ndarray, mu: float, rel_tol: float = 1e-6,
+def friction_violation_ticks(site_forces: np.ndarray, mu: float | np.ndarray,
+                             rel_tol: float = 1e-6,
                              site_normals: np.ndarray | None = None) -> int:
     """Ticks where some commanded force leaves the true cone |f_t| <= mu f_n (pulling forces,
     f_n < 0, included) about its contact's normal (``site_normals`` (n, sites, 3) unit
-    vectors; None = world z); inactive points (zero force) never count."""
+    vectors; None = world z); ``mu`` one coefficient or one per tick and site (n, sites,
+    :func:`ground_mu`); inactive points (zero force) never count."""
     if site_normals is None:
         tangential = np.linalg.norm(site_forces[..., :2], axis=-1)
         normal = site_forces[..., 2]
@@ -57,15 +59,17 @@ def friction_violation_ticks(site_forces: np.ndarray, mu: float, rel_tol: float 
 def ground_mu(log: SimulationLog) -> float | np.ndarray:
     """The friction coefficient under each contact site at each tick: the plant's floor's,
     or a friction patch's (``PlantVariation.friction_patch_mu``) while the site's group's
-    centre is over the patch's x range; (n, sites), or the floor's alone without a patch."""
+    centre is over the patch's x range and on the floor (within 5 cm of z = 0: a hand on a
+    table is not on the patch); (n, sites), or the floor's alone without a patch."""
     patch = (log.plant_variation or {}).get("friction_patch_mu")
     if patch is None:
         return log.plant_mu
     start_x, end_x = (log.plant_variation or {})["friction_patch_x_m"]
     n_sites = log["site_forces_commanded"].shape[1]
     edges = sorted(log.group_site_start[g] for g in log.groups) + [n_sites]
-    x = log["foot_position"][..., 0]  # (n, groups), the groups in the log's order
-    over = (x >= start_x) & (x <= end_x)
+    centres = log["foot_position"]  # (n, groups, 3), the groups in the log's order
+    x = centres[..., 0]
+    over = (x >= start_x) & (x <= end_x) & (np.abs(centres[..., 2]) < 0.05)
     mu = np.full((len(x), n_sites), float(log.plant_mu))
     for gi, group in enumerate(log.groups):
         a = log.group_site_start[group]

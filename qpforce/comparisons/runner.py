@@ -141,6 +141,7 @@ def row_from_metrics(cell: Cell, metrics: dict) -> dict:
         "scenario": cell.scenario, "distributor": cell.distributor, "seed": cell.seed,
         "mu": metrics.get("mu"), "push": push, "gains": cell.gains, "robot": cell.robot,
         "conditions": cell.conditions, "duration_s": metrics["duration_s"], "fell": metrics["fell"],
+        "fall_cause": metrics.get("fall_cause"),
         "com_rms_x_m": metrics["com_rms_m"]["x"], "com_rms_y_m": metrics["com_rms_m"]["y"],
         "com_rms_z_m": metrics["com_rms_m"]["z"], "torso_rms_rad": metrics["torso_rms_rad"],
         "zmp_rms_m": metrics["zmp_rms_m"], "swing_rms_x_m": swing.get("x"),

@@ -41,6 +41,7 @@ class SupportScheduler:
         self._switch_time_s = 0.0
         self._last_contact_s: dict[str, float] = {}
         self._steady_schedule: SupportSchedule | None = None
+        self._requested: tuple[str, ...] | None = None
 
     def update(self, state: RobotState, requested: tuple[str, ...]) -> SupportSchedule:
         """The schedule for this tick (call once per tick, with increasing times)."""
@@ -48,13 +49,13 @@ class SupportScheduler:
             raise ConfigError(f"support groups must be a tuple of names, e.g. "
                               f"({requested!r},), got the string {requested!r}")
         target = tuple(requested)
+        if target != self._requested and len(set(target)) != len(target):  # checked once
+            raise ConfigError(f"support groups must name each group once (its contact "
+                              f"points would count twice), got {target!r}")
+        self._requested = target
         if self.gate_with_contact_flags and state.contact_flags:
             gated = tuple(g for g in target if self.in_contact(g, state))
             target = gated or target
-        if (self._support is None or target != self._support) \
-                and len(set(target)) != len(target):  # a new support: checked once
-            raise ConfigError(f"support groups must name each group once (its contact "
-                                  f"points would count twice), got {tuple(requested)!r}")
         if self._support is None:
             self._support = target
         if target != self._support:

@@ -208,7 +208,10 @@ def com_beyond_support_m(com: np.ndarray, site_xpos: np.ndarray, site_ids: np.nd
     of ``com``'s (x, y) to the convex hull of the (x, y) of the contact sites of the groups
     in contact (``site_xpos[site_ids[group_start[g]:group_stop[g]]]`` for each ``g`` with
     ``group_in_contact[g]``); > 0 outside, <= 0 inside (minus the distance to the nearest
-    edge), NaN with no group in contact. The hull is Andrew's monotone chain."""
+    edge), NaN with no group in contact or a CoM that is not finite. The hull is Andrew's
+    monotone chain."""
+    if not (np.isfinite(com[0]) and np.isfinite(com[1])):
+        return np.nan
     n = 0
     for g in range(group_in_contact.shape[0]):
         if group_in_contact[g]:

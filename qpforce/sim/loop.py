@@ -428,9 +428,9 @@ class FallDetector:
         self.fall_tick: int | None = None
 
     def update(self, log: SimulationLog, tick: int, time_s: float, com_height_m: float,
-               non_foot_contact: bool, com_beyond_support_m: float = math.nan) -> bool:
-        """Record a fall in ``log``; True when the run should stop. ``com_beyond_support_m``:
-        the CoM's distance outside the support (:func:`~qpforce.sim.kernels.
+               non_foot_contact: bool, beyond_support_m: float = math.nan) -> bool:
+        """Record a fall in ``log``; True when the run should stop. ``beyond_support_m``:
+        the plant's CoM's distance outside the support (:func:`~qpforce.sim.kernels.
         com_beyond_support_m`), read only with a ``tip_margin_m``."""
         if self.fall_tick is None:
             cause = None
@@ -438,7 +438,7 @@ class FallDetector:
                 cause = "low-com"
             elif non_foot_contact:
                 cause = "non-foot-contact"
-            elif self.tip_margin_m is not None and com_beyond_support_m > self.tip_margin_m:
+            elif self.tip_margin_m is not None and beyond_support_m > self.tip_margin_m:
                 cause = "tipped"
             if cause is not None:
                 self.fall_tick = tick
@@ -503,15 +503,15 @@ def _run(log: SimulationLog, scenario: Scenario, controller: Controller, plant: 
             kin = truth
         other = recorder.record(k, t, state, ref, controller, tau, kin)
         if falls.update(log, k, t, kin.com[2], other, math.nan if falls.tip_margin_m is None
-                        else recorder.com_beyond_support_m(kin.com)):
+                        else recorder.com_beyond_support_m()):
             break
         if (k + 1) % report_every == 0:
             bar.update(report_every)
     if rows:
         loop_time_us[rows - 1] = (clock() - tick_start) * 1e6
         if not diverged and falls.tip_margin_m is not None:  # a fall under way at the end
-            com, velocity = kin.com, kin.com_velocity
-            omega = math.sqrt(GRAVITY_MPS2 / max(float(com[2] - recorder.support_height_m()), 1e-3))
+            com, velocity = recorder.plant_com, kin.com_velocity  # the plant's CoM, as above
+            omega = math.sqrt(GRAVITY_MPS2 / max(float(com[2]) - recorder.feet_height_m(), 1e-3))
             falls.tipping_at_end(log, t, recorder.com_beyond_support_m(
                 np.array([com[0] + velocity[0] / omega, com[1] + velocity[1] / omega, com[2]])))
     bar.close()
@@ -650,6 +650,10 @@ class Recorder:
                                      dtype=np.int64)
         self._group_stop = np.array([robot.group_slices[grp].stop for grp in self.groups],
                                     dtype=np.int64)
+        self._is_foot = [grp in robot.foot_groups for grp in self.groups]
+        self.plant_com = plant.data.subtree_com[1]
+        """The plant's CoM (world) [m], a view of MjData's buffer: after a step, the CoM of
+        the state the step started from (MuJoCo's positions stage), the tick just recorded."""
         self._pushed = np.zeros(n, dtype=bool)
         for p in plant.pushes:
             k0 = max(int(np.floor(p.start_s / plant.dt)) - 1, 0)
@@ -684,17 +688,20 @@ class Recorder:
             self._work.release(k + 1)
         return other
 
-    def com_beyond_support_m(self, com: np.ndarray) -> float:
-        """How far ``com``'s ground projection lies outside the support at the last recorded
-        tick (the hull of the contact sites of the groups in contact; NaN with none) [m]."""
-        return com_beyond_support_m(com, self._site_xpos, self.site_ids, self._last_flag_row,
+    def com_beyond_support_m(self, point: np.ndarray | None = None) -> float:
+        """How far ``point``'s ground projection (default: the plant's CoM, MuJoCo's, which
+        a plant variation may move off the model's) lies outside the support at the last
+        recorded tick (the hull of the contact sites of the groups in contact; NaN with
+        none) [m]."""
+        return com_beyond_support_m(self.plant_com if point is None else point,
+                                    self._site_xpos, self.site_ids, self._last_flag_row,
                                     self._group_start, self._group_stop)
 
-    def support_height_m(self) -> float:
-        """The mean height of the contact sites of the groups in contact at the last
-        recorded tick (0 with none) [m]."""
+    def feet_height_m(self) -> float:
+        """The mean height of the feet's contact sites in contact at the last recorded tick
+        (a hand on a table is no floor; 0 with no foot in contact) [m]."""
         heights = [self._site_xpos[self.site_ids[self._group_start[g]:self._group_stop[g]], 2]
-                   for g in np.flatnonzero(self._last_flag_row)]
+                   for g in np.flatnonzero(self._last_flag_row) if self._is_foot[g]]
         return float(np.mean(np.concatenate(heights))) if heights else 0.0
 
     def _active_sites(self, k: int, active: np.ndarray) -> np.ndarray:

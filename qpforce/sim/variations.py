@@ -41,8 +41,8 @@ class PlantVariation:
         inertia_scale: every body's rotational inertia times this (> 0).
         slope_deg: the floor's tilt about the world y axis, uphill toward +x [deg], |.| < 30.
         step_height_m: the floor beyond ``step_x_m`` raised (> 0) or lowered (< 0) [m].
-        step_x_m: where the step is, world x [m] (ahead of the feet at the start: checked by
-            :meth:`initial_state`).
+        step_x_m: where the step is, world x [m] (a step up ahead of the feet at the start:
+            checked by :meth:`initial_state`).
         friction_patch_mu: friction coefficient of a 1 mm raised strip of floor (None: none).
         friction_patch_x_m: the strip's (start, end) along world x [m].
         ground_time_constant_s: the floor's contact time constant (soft ground) [s] (None:
@@ -167,16 +167,17 @@ class PlantVariation:
             rgba=[0.6, 0.6, 0.6, 1.0])
 
     def _check_step_ahead_of_feet(self, robot, q: np.ndarray) -> None:
-        """The floor changes height at ``step_x_m``: the soles must start before it."""
+        """The floor rises at ``step_x_m``: the soles must start before it."""
         data = robot.model.createData()
         pin.framesForwardKinematics(robot.model, data, q)
         x = [float(data.oMf[robot.frame_id(site)].translation[0])
              for g in robot.foot_groups for site in robot.spec.contact_groups[g]]
         if self.step_x_m <= max(x):
             raise ConfigError(
-                f"step_x_m = {self.step_x_m:g} m puts the step under or behind the feet, whose "
-                f"soles span x = {min(x):.3f} to {max(x):.3f} m at the start; the floor changes "
-                f"height at step_x_m, so give a step_x_m beyond {max(x):.3f} m")
+                f"step_x_m = {self.step_x_m:g} m puts the step up under or behind the feet, "
+                f"whose soles span x = {min(x):.3f} to {max(x):.3f} m at the start (they would "
+                f"start inside it); the floor rises at step_x_m, so give a step_x_m beyond "
+                f"{max(x):.3f} m")
 
     def slope_rotation_quat_wxyz(self) -> list[float]:
         """The floor's rotation about world y (uphill toward +x: a negative pitch)."""
@@ -186,9 +187,10 @@ class PlantVariation:
     def initial_state(self, robot, q: np.ndarray) -> np.ndarray:
         """The scenario's initial configuration (pinocchio) on the tilted floor: the pelvis
         kept upright, each ankle pitched by the slope (the legs' sagittal chains) so that the
-        soles lie flat on it, the robot lowered or raised onto it. A step must lie ahead of
-        the soles (a ``ConfigError`` otherwise: the feet would start inside the slab)."""
-        if self.step_height_m:
+        soles lie flat on it, the robot lowered or raised onto it. A step up must lie ahead
+        of the soles (a ``ConfigError`` otherwise: the feet would start inside the slab); a
+        step down under or behind them starts them over the drop, in the air, as asked."""
+        if self.step_height_m > 0:
             self._check_step_ahead_of_feet(robot, q)
         if not self.slope_deg:
             return q

@@ -66,7 +66,8 @@ def test_load_share_skips_ticks_whose_normals_cancel():
 
 def test_friction_violations_count_against_the_patch_under_a_foot():
     """Forces at 0.1 of their normal everywhere: inside mu = 1, outside a 0.05 friction
-    patch. The left foot stands on the patch for the first 20 of 50 ticks: those 20 count."""
+    patch. The left foot stands on the patch for the first 20 of 50 ticks: those 20 count;
+    a group above the patch, off the floor (a hand on a table), keeps the floor's mu."""
     import numpy as np
 
     from qpforce.analysis.metrics import friction_violation_ticks, ground_mu
@@ -77,6 +78,7 @@ def test_friction_violations_count_against_the_patch_under_a_foot():
     forces[..., 2], forces[..., 0] = 100.0, 10.0
     feet = np.zeros((n, 2, 3))
     feet[:20, 0, 0] = 0.7
+    feet[:, 1] = (0.7, 0.0, 0.7)  # the other group over the patch but 0.7 m up: a hand
     log = SimulationLog("s", "d", "r", ["left_foot", "right_foot"], [], 1e-3,
                         series={"t": np.arange(n) * 1e-3, "site_forces_commanded": forces,
                                 "foot_position": feet},

@@ -57,3 +57,15 @@ def test_without_gating_the_flags_are_ignored():
     s = SupportScheduler(False, 0.02, 0.0)
     assert s.update(state(0.0, left_foot=False), BOTH).groups == BOTH
     assert s.update(state(1.0, left_foot=False), BOTH).groups == BOTH
+
+
+def test_a_group_named_twice_is_refused_even_while_gated_out():
+    """("left_foot", "left_foot", "right_foot") counts the left corners twice: refused at
+    once, not when the left foot lands and the gate lets it through."""
+    from qpforce.errors import ConfigError
+
+    s = SupportScheduler(gate_with_contact_flags=True, contact_off_delay_s=0.0,
+                         transition_s=0.0)
+    with pytest.raises(ConfigError, match="must name each group once"):
+        s.update(state(0.0, left_foot=False, right_foot=True),
+                 ("left_foot", "left_foot", "right_foot"))

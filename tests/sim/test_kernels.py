@@ -306,6 +306,14 @@ def test_com_beyond_support_is_the_distance_to_qhulls_hull(rng):
     assert checked > 200
 
 
+def test_com_beyond_support_of_a_com_that_is_not_finite_is_nan():
+    sites = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+    for com in ([np.nan, 0.0, 0.8], [0.0, np.inf, 0.8]):
+        assert np.isnan(com_beyond_support_m(
+            np.array(com), sites, np.arange(3, dtype=np.int64), np.array([True]),
+            np.array([0], dtype=np.int64), np.array([3], dtype=np.int64)))
+
+
 @pytest.mark.parametrize("points, com, expected", [
     ([[0.0, 0.0], [0.0, 0.0], [0.0, 0.0]], [0.3, 0.4], 0.5),  # one point, repeated
     ([[0.0, 0.0], [1.0, 0.0], [0.5, 0.0]], [0.5, 0.2], 0.2),  # collinear: a segment

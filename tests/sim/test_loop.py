@@ -182,3 +182,29 @@ def test_a_run_ending_while_the_robot_tips_is_a_fall(model1):
     standing = simulate(model1, make_scenario("squat"), solvers.make("pinv"), 3.6)
     assert not standing.fell and standing.fall_cause is None
     assert make_scenario("driven-walk").steps and not make_scenario("reach").steps
+
+
+def test_the_fall_detector_names_the_first_cause():
+    """One cause per fall, the first tick's: the CoM low before a non-foot contact before
+    tipping; tipping only for a detector with a margin; a NaN distance is no tip; the end
+    of a run with the capture point beyond the margin is a fall under way."""
+    from qpforce.sim.loop import FallDetector, SimulationLog
+
+    def log():
+        return SimulationLog("s", "d", "r", [], [], 1e-3)
+
+    for args, cause in (((0.3, True, 1.0), "low-com"), ((0.8, True, 1.0), "non-foot-contact"),
+                        ((0.8, False, 1.0), "tipped"), ((float("nan"), False, 0.0), "low-com")):
+        run = log()
+        FallDetector(0.8, 0.5, tip_margin_m=0.05).update(run, 10, 0.01, *args)
+        assert run.fell and run.fall_cause == cause and run.fall_time_s == 0.01
+    for detector, beyond in ((FallDetector(0.8, 0.5), 1.0),
+                             (FallDetector(0.8, 0.5, tip_margin_m=0.05), float("nan")),
+                             (FallDetector(0.8, 0.5, tip_margin_m=0.05), 0.05)):
+        run = log()
+        assert not detector.update(run, 10, 0.01, 0.8, False, beyond) and not run.fell
+    run, detector = log(), FallDetector(0.8, 0.5, tip_margin_m=0.05)
+    detector.tipping_at_end(run, 3.0, float("nan"))
+    assert not run.fell
+    detector.tipping_at_end(run, 3.0, 0.06)
+    assert run.fell and run.fall_cause == "tipping-at-end" and run.fall_time_s == 3.0

@@ -100,16 +100,17 @@ def test_a_position_without_what_it_places_is_refused():
     assert PlantVariation.from_settings({"step_x_m": 0.5, "step_height_m": 0.01}).step_x_m == 0.5
 
 
-@pytest.mark.parametrize("height_m", [0.05, -0.05])
 @pytest.mark.parametrize("step_x_m", [0.0, 0.099, -1.0])
-def test_a_step_under_or_behind_the_feet_is_refused(model1, height_m, step_x_m):
-    """The floor changes height at ``step_x_m``: with the soles' toes at 0.10 m, a step there
-    or behind would start the feet inside the slab (up) or over the drop (down)."""
+def test_a_step_up_under_or_behind_the_feet_is_refused(model1, step_x_m):
+    """The floor rises at ``step_x_m``: with the soles' toes at 0.10 m, a step up there or
+    behind would start the feet inside the slab. A step down there starts them over the
+    drop, in the air (the run of the feet never on the ground, tests/sim/test_loop.py)."""
     q, _ = make_scenario("squat").initial_state(model1)
     with pytest.raises(ConfigError, match="give a step_x_m beyond 0.100 m"):
-        PlantVariation(step_height_m=height_m, step_x_m=step_x_m).initial_state(model1, q)
-    ahead = PlantVariation(step_height_m=height_m, step_x_m=0.11)
-    assert np.array_equal(ahead.initial_state(model1, q), q)
+        PlantVariation(step_height_m=0.05, step_x_m=step_x_m).initial_state(model1, q)
+    for height_m, x_m in ((0.05, 0.11), (-0.05, step_x_m)):
+        variation = PlantVariation(step_height_m=height_m, step_x_m=x_m)
+        assert np.array_equal(variation.initial_state(model1, q), q)
 
 
 def test_the_squat_holds_on_a_5_degree_slope(model1):
