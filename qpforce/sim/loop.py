@@ -53,6 +53,11 @@ edge grows with the distance: the robot rotates over its toes or a sole's side. 
 largest pushes the standing controllers survive the CoM stays inside the support (docs/logs.md,
 "Falls"); the margin leaves room for soles that reach beyond their contact sites."""
 
+TIP_CHECK_TICKS = 10
+"""How often the loop checks :data:`TIP_MARGIN_M` [ticks]: a robot tipping over an edge takes
+hundreds of milliseconds, and the check costs about 2 us of a tick's 150-300 (1.5 % of the
+squat's loop when made every tick)."""
+
 
 @dataclass
 class SimulationLog:
@@ -502,8 +507,9 @@ def _run(log: SimulationLog, scenario: Scenario, controller: Controller, plant: 
             truth.update(state.q, state.v)
             kin = truth
         other = recorder.record(k, t, state, ref, controller, tau, kin)
-        if falls.update(log, k, t, kin.com[2], other, math.nan if falls.tip_margin_m is None
-                        else recorder.com_beyond_support_m()):
+        if falls.update(log, k, t, kin.com[2], other,
+                        recorder.com_beyond_support_m() if falls.tip_margin_m is not None
+                        and k % TIP_CHECK_TICKS == 0 else math.nan):
             break
         if (k + 1) % report_every == 0:
             bar.update(report_every)

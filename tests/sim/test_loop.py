@@ -143,7 +143,7 @@ def test_a_standing_robot_rolling_over_its_toes_has_fallen_before_it_lands(model
     hovers there and tips over them about 2.5 s after the push. The fall is the CoM's ground
     projection 5 cm beyond the soles (``tipped``), about 1 s before the CoM is down at half
     its height; the log, run on for 3 s after it, shows that it was one."""
-    from qpforce.sim.loop import TIP_MARGIN_M
+    from qpforce.sim.loop import TIP_CHECK_TICKS, TIP_MARGIN_M
     from qpforce.sim.plant import Push
 
     log = simulate(model1, make_scenario("squat"), solvers.make("pinv"), 6.0,
@@ -165,7 +165,8 @@ def test_a_standing_robot_rolling_over_its_toes_has_fallen_before_it_lands(model
     k = int(round(log.fall_time_s / log.dt_s))
     feet = log["foot_position"]
     assert np.abs(feet[k, :, :2] - feet[0, :, :2]).max() < 5e-3
-    assert com[k, 0] - toes_x == pytest.approx(TIP_MARGIN_M, abs=2e-3)
+    assert TIP_MARGIN_M < com[k, 0] - toes_x < TIP_MARGIN_M + 5e-3  # checked every 10 ms
+    assert k % TIP_CHECK_TICKS == 0
 
 
 def test_a_run_ending_while_the_robot_tips_is_a_fall(model1):
