@@ -19,7 +19,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from ..analysis.plots import distinguishable, legend  # noqa: E402
-from ..control.gains import PAPER_GAINS  # noqa: E402
+from ..control.gains import GAIN_PRESETS, PAPER_GAINS  # noqa: E402
 from .push_study import polar_figure  # noqa: E402
 from .runner import Results, atomic_write_text  # noqa: E402
 
@@ -251,9 +251,13 @@ def report(results: Results, out_dir: str | Path | None = None) -> tuple[Path, P
             doc.p(f"Per-tick time, measured in this run: qpforce (pinv) {others[0][15]} us vs "
                   f"TSID {tsid[0][15]} us, ratio qpforce / TSID = {ratio:.2f}.")
         if scenario in PAPER_REFERENCE:
+            presets = sorted({str(r.get("gains") or "paper") for r in results.rows
+                              if r.get("scenario") == scenario})
             doc.p("The paper's conditions beside the ones used here:")
             doc.table(["quantity", "paper (Hyon & Cheng 2006)", "this run"],
-                      [list(r) for r in PAPER_REFERENCE[scenario]])
+                      [[q, paper, ours if presets == ["paper"] or ours != "same (paper preset)"
+                        else f"the {' / '.join(presets)} preset (below)"]
+                       for q, paper, ours in PAPER_REFERENCE[scenario]])
         logs = _logs(results, scenario)
         if logs:
             doc.image(_series_figure(scenario, logs), f"{scenario}_series.png",
@@ -265,12 +269,25 @@ def report(results: Results, out_dir: str | Path | None = None) -> tuple[Path, P
         doc.h(2, f"Push robustness: {study['study']['scenario']} "
                  f"({study_path.parent.relative_to(results.out_dir) or '.'})")
         dirs = [f"{d:.0f} deg" for d in study["directions_deg"]]
-        doc.table(["distributor", *dirs],
-                  [[name, *(f"{v:.0f}" for v in values)]
-                   for name, values in study["largest_push_N"].items()])
-        doc.p("Largest 0.1 s push on the pelvis survived [N] against its direction "
-              "(0 deg = +x); the paper's walking survived 1500 N from the front and the back "
-              "and 1000 N from the sides.")
+        duration = study["study"].get("push_duration_s", 0.1)
+        if "largest_push_N" in study:  # a bisection
+            doc.table(["distributor", *dirs],
+                      [[name, *(f"{v:.0f}" for v in values)]
+                       for name, values in study["largest_push_N"].items()])
+            text = (f"Largest {duration:g} s push on the pelvis survived [N] against its "
+                    f"direction (0 deg = +x).")
+        else:  # a survival grid: per force, the fraction of push times survived
+            forces = study["study"].get("forces_N") or []
+            doc.table(["distributor", "force", *dirs],  # rates: per direction, per force
+                      [[name, f"{force:g} N", *(f"{per_force[i]:.2f}" for per_force in rates)]
+                       for name, rates in study["survival_fraction"].items()
+                       for i, force in enumerate(forces)])
+            text = (f"Fraction of the push times survived per {duration:g} s push and "
+                    f"direction (0 deg = +x).")
+        if "walk" in study["study"]["scenario"]:
+            text += (" The paper's walking survived 1500 N from the front and the back and "
+                     "1000 N from the sides.")
+        doc.p(text)
         tmp = results.out_dir / ".push_study_polar.png"
         polar_figure(study, tmp)
         doc.blocks.append(("img", (f"push_study_{len(doc.blocks)}.png", tmp.read_bytes(),
@@ -279,10 +296,11 @@ def report(results: Results, out_dir: str | Path | None = None) -> tuple[Path, P
     if errors:
         doc.h(2, "Cells that raised")
         doc.table(["cell", "error"], [[r["key"], r.get("error", "")] for r in errors])
-    doc.p(f"Gains of the paper preset: CoM {PAPER_GAINS.com.kp}/{PAPER_GAINS.com.kd}, torso "
-          f"{PAPER_GAINS.torso.kp}/{PAPER_GAINS.torso.kd}, heading {PAPER_GAINS.heading.kp}/"
-          f"{PAPER_GAINS.heading.kd}; base attitude (qpforce extension) "
-          f"{PAPER_GAINS.base_attitude.kp}/{PAPER_GAINS.base_attitude.kd}.")
+    for preset in sorted({str(r.get("gains") or "paper") for r in results.rows} or {"paper"}):
+        g = GAIN_PRESETS.get(preset, PAPER_GAINS)
+        doc.p(f"Gains of the {preset} preset: CoM {g.com.kp}/{g.com.kd}, torso "
+              f"{g.torso.kp}/{g.torso.kd}, heading {g.heading.kp}/{g.heading.kd}; base "
+              f"attitude (qpforce extension) {g.base_attitude.kp}/{g.base_attitude.kd}.")
     md_path, html_path = out / "report.md", out / "report.html"
     atomic_write_text(md_path, doc.markdown(out / "figures"))
     atomic_write_text(html_path, doc.html("qpforce comparison report"))

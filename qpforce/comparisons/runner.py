@@ -62,21 +62,25 @@ def _versions() -> dict:
 
 class _SeededScenario(Scenario):
     """A scenario whose initial velocities are perturbed by a seed; everything else is the
-    inner scenario's."""
+    inner scenario's. The perturbation is the seed's alone: every call of
+    :meth:`initial_state` gives the same state (a controller that reads it before the run,
+    TSID's, and the run start from one perturbation)."""
 
     def __init__(self, inner: Scenario, seed: int):
         self.inner = inner
-        self._rng = np.random.default_rng(seed)
+        self.seed = seed
         self.name, self.config = inner.name, inner.config
         self.default_duration_s = inner.default_duration_s
         self.default_robot = inner.default_robot
         self.camera_azimuth_deg = inner.camera_azimuth_deg
+        self.steps = getattr(inner, "steps", True)  # the fall rule is the inner scenario's
 
     def initial_state(self, robot):
         q, v = self.inner.initial_state(robot)
+        rng = np.random.default_rng(self.seed)
         v = v.copy()
-        v[:3] += self._rng.normal(scale=0.02, size=3)
-        v[6:] += self._rng.normal(scale=0.05, size=len(v) - 6)
+        v[:3] += rng.normal(scale=0.02, size=3)
+        v[6:] += rng.normal(scale=0.05, size=len(v) - 6)
         return q, v
 
     def use_conditions(self, conditions):

@@ -2,7 +2,7 @@
 in the same MuJoCo plant, on the same scenario references.
 
 Formulation (in the spirit of TSID's biped examples, written for qpforce): one Contact6d per
-stance foot (its 4 sole corners, mu, f_z in [1, 1500] N), a CoM task with the reference
+stance foot (its 4 sole corners, the plant's mu, f_z in [1, 1500] N), a CoM task with the reference
 acceleration fed forward (kp 100, kd 2 sqrt(kp)), an orientation-only SE(3) task for the torso
 (kp 300) and for the pelvis (kp 300), a joint posture task (kp 10), a swing-foot SE(3) task
 when the scenario has a floating point, solved by SolverHQuadProgFast. It needs TSID built
@@ -35,7 +35,7 @@ class TSIDController:
 
     name = "tsid"
 
-    def __init__(self, robot, q0: np.ndarray, dt: float = 0.001):
+    def __init__(self, robot, q0: np.ndarray, dt: float = 0.001, mu: float = 1.0):
         try:
             import pinocchio as pin
             import tsid
@@ -64,7 +64,7 @@ class TSIDController:
             points = np.array([robot.model.frames[robot.frame_id(s)].placement.translation
                                for s in sites]).T  # in the body frame (same parent joint)
             contact = tsid.Contact6d(f"contact_{group}", self.wrapper, body, points,
-                                     np.array([0.0, 0.0, 1.0]), 1.0, 1.0, 1500.0)
+                                     np.array([0.0, 0.0, 1.0]), mu, 1.0, 1500.0)
             contact.setKp(30.0 * np.ones(6))
             contact.setKd(2.0 * np.sqrt(30.0) * np.ones(6))
             contact.setReference(self.wrapper.framePosition(data, frame))
@@ -198,8 +198,11 @@ def simulate_tsid(robot, scenario, duration_s, pushes, mass_scale: float = 1.0,
                   mu: float | None = None):
     """:func:`qpforce.sim.loop.simulate` with the TSID controller."""
     from ..sim.loop import simulate
+    from ..sim.plant import MujocoPlant
 
     q0, _ = scenario.initial_state(robot)
-    controller = TSIDController(robot, q0)
+    # the friction the plant will have: the grid's, else the MJCF floor's
+    friction = float(mu) if mu is not None else MujocoPlant(robot).floor_friction
+    controller = TSIDController(robot, q0, mu=friction)
     return simulate(robot, scenario, None, duration_s, pushes=pushes,
                     plant_mass_scale=mass_scale, mu=mu, controller=controller)

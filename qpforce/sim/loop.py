@@ -205,7 +205,8 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor | N
     log.faults = None if faults is None else faults.describe()
     log.plant_variation = None if variation is None else variation.describe()
     try:
-        _run(log, scenario, controller, plant, duration, observers,
+        _run(log, scenario, controller if not controller_was_given
+             else _TorqueChecked(controller, robot.n_joints), plant, duration, observers,
              FallDetector(plant.com()[2], stop_after_fall_s,
                           None if getattr(scenario, "steps", True) else TIP_MARGIN_M),
              progress, injector, log_dir)
@@ -217,6 +218,47 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor | N
     if rerun is not None:
         log.counters["rerun_frames"] = observers[-1].frames
     return log
+
+
+class _TorqueChecked:
+    """A user's controller whose torques are checked every tick: ``n_joints`` finite numbers.
+    Too few or too many are a ``ConfigError``; a non-finite tick applies zero torques and is
+    counted (``nonfinite_torques``, warned once), as the balance controller's own fallback
+    never lets a NaN reach the motors (MuJoCo would zero the controls of that step with a
+    warning, and the log would carry the NaN). Every other member is the controller's."""
+
+    def __init__(self, controller: Controller, n_joints: int):
+        self._controller, self._n_joints = controller, n_joints
+        self._nonfinite = 0
+
+    def __getattr__(self, name: str):
+        return getattr(self._controller, name)
+
+    def compute(self, state: RobotState, reference: BalanceReference) -> np.ndarray:
+        tau = self._controller.compute(state, reference)
+        try:
+            tau = np.asarray(tau, dtype=float)
+        except (TypeError, ValueError):
+            tau = np.empty(0)
+        if tau.shape != (self._n_joints,):
+            raise ConfigError(f"the controller's compute() must return {self._n_joints} joint "
+                              f"torques [N m] (the robot's joints), got an array of shape "
+                              f"{tau.shape}")
+        if not np.all(np.isfinite(tau)):
+            if not self._nonfinite:
+                warnings.warn("the controller returned non-finite torques: zero torques are "
+                              "applied at such ticks and counted (nonfinite_torques)",
+                              stacklevel=2)
+            self._nonfinite += 1
+            tau = np.zeros(self._n_joints)
+        return tau
+
+    def counters(self) -> dict[str, int]:
+        counters = dict(self._controller.counters())
+        if self._nonfinite:
+            counters["nonfinite_torques"] = counters.get("nonfinite_torques", 0) \
+                + self._nonfinite
+        return counters
 
 
 def _check_arguments(robot, scenario, distributor, controller, pushes, plant_mass_scale,
@@ -232,6 +274,15 @@ def _check_arguments(robot, scenario, distributor, controller, pushes, plant_mas
         raise ConfigError(f"simulate(): scenario must be a Scenario (initial_state and "
                           f"reference), e.g. qpforce.scenarios.make_scenario('squat'), "
                           f"got {scenario!r}")
+    if controller is not None:
+        missing = [m for m in ("name", "kin", "output", "reference", "floating",
+                               "com_stiffness_N_per_m", "compute", "counters")
+                   if not hasattr(controller, m)]
+        if missing:
+            raise ConfigError(f"simulate(): controller lacks {', '.join(missing)} of the "
+                              f"Controller interface (qpforce.control.interface.Controller: "
+                              f"name, kin, output, reference, floating, com_stiffness_N_per_m, "
+                              f"compute(state, reference), counters()), got {controller!r:.80}")
     if controller is None and not callable(getattr(distributor, "distribute", None)):
         raise ConfigError(f"simulate(): distributor must be a distributor, e.g. "
                           f"qpforce.solvers.make('pinv') (or give a controller), "

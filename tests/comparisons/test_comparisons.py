@@ -7,6 +7,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from qpforce.comparisons import SCHEMA, TIMING_COLUMNS, Cell, Grid, read_table, report, run
@@ -154,10 +155,15 @@ def test_report_includes_a_push_study(tmp_path):
     study = PushStudy("squat", ("pinv",), n_directions=2, max_force_N=200.0, push_time_s=0.5,
                       settle_s=1.0, resolution_N=100.0, gains="stiff")
     run_push_study(study, tmp_path / "push-study", progress=False)
+    grid = PushStudy("squat", ("pinv",), n_directions=2, push_time_s=0.5, settle_s=1.0,
+                     forces_N=(50.0, 100.0), gains="stiff")
+    run_push_study(grid, tmp_path / "push-grid", progress=False)  # a survival grid beside
     md, html = report(results)
     text = md.read_text()
     assert "## Push robustness: squat" in text and "| pinv |" in text
-    assert html.read_text().count("data:image/png;base64,") >= 3
+    assert "| pinv | 50 N |" in text and "Fraction of the push times survived" in text
+    assert "walking survived 1500 N" not in text  # the paper's walking: not the squat's
+    assert html.read_text().count("data:image/png;base64,") >= 4
 
 
 def test_cells_run_under_the_paper_conditions(tmp_path):
@@ -185,3 +191,17 @@ def test_a_serial_sweep_shows_each_cell_progressing(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "squat/pinv" in err and "s simulated" in err and "left" in err
     assert "cells:" in err and "1/1" in err
+
+
+def test_a_seeded_cell_is_its_scenario_with_one_perturbation(model1):
+    """The seed's perturbed start is the same at every call (TSID reads it before the run),
+    differs between seeds, and the scenario's fall rule (it does not step) carries over."""
+    from qpforce.comparisons.runner import _SeededScenario
+    from qpforce.scenarios import make_scenario
+
+    one, two = (_SeededScenario(make_scenario("squat"), seed) for seed in (1, 2))
+    q1, v1 = one.initial_state(model1)
+    assert np.array_equal(v1, one.initial_state(model1)[1])
+    assert not np.array_equal(v1, two.initial_state(model1)[1])
+    assert np.array_equal(q1, make_scenario("squat").initial_state(model1)[0])
+    assert one.steps is False and _SeededScenario(make_scenario("driven-walk"), 1).steps

@@ -209,3 +209,41 @@ def test_the_fall_detector_names_the_first_cause():
     assert not run.fell
     detector.tipping_at_end(run, 3.0, 0.06)
     assert run.fell and run.fall_cause == "tipping-at-end" and run.fall_time_s == 3.0
+
+
+def test_a_users_controller_has_its_torques_checked(model1):
+    """A controller of one's own: NaN torques are applied as zeros and counted (the log and
+    metrics stay finite: metrics.json was invalid JSON with a bare NaN); the wrong number of
+    torques, or a controller missing part of the interface, is a ConfigError naming it."""
+    import json
+
+    from qpforce import compute_metrics
+    from qpforce.errors import ConfigError
+
+    class Broken(CountingController):
+        def __init__(self, robot, result):
+            super().__init__(robot)
+            self.result = result
+
+        def compute(self, state, reference):
+            tau = super().compute(state, reference)
+            return self.result(tau) if state.time_s >= 0.1 else tau
+
+    squat = make_scenario("squat")
+    with pytest.warns(UserWarning, match="non-finite torques"):
+        log = simulate(model1, squat, None, 0.2,
+                       controller=Broken(model1, lambda tau: np.full_like(tau, np.nan)))
+    assert log.counters["nonfinite_torques"] == 100
+    assert np.all(np.isfinite(log["torques"])) and np.all(log["torques"][100:] == 0.0)
+    json.dumps(compute_metrics(log), allow_nan=False)
+    with pytest.raises(ConfigError, match="must return 17 joint torques.*shape \\(3,\\)"):
+        simulate(model1, squat, None, 0.2, controller=Broken(model1, lambda tau: tau[:3]))
+
+    class NoKinematics:
+        name = "bare"
+
+        def compute(self, state, reference):
+            return np.zeros(model1.n_joints)
+
+    with pytest.raises(ConfigError, match="controller lacks kin, output, reference"):
+        simulate(model1, squat, None, 0.2, controller=NoKinematics())
