@@ -146,7 +146,12 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor | N
     (the memory of a long run stays flat); the log's arrays are then memory-mapped from it.
 
     ``controller`` replaces the scenario's controller (e.g. the TSID baseline; then
-    ``distributor`` may be None): any :class:`~qpforce.control.interface.Controller`.
+    ``distributor`` may be None): any :class:`~qpforce.control.interface.Controller`; its
+    torques are checked every tick (their number; a non-finite tick applies zeros and is
+    counted in ``nonfinite_torques``).
+
+    The run stops ``stop_after_fall_s`` after a fall; ``log.fell``, ``fall_time_s`` and
+    ``fall_cause`` say when and why (:data:`FALL_CAUSES`, docs/logs.md "Falls").
     """
     _check_arguments(robot, scenario, distributor, controller, pushes, plant_mass_scale,
                      stop_after_fall_s, faults, variation, base_config, mu, log_dir)
