@@ -21,10 +21,10 @@ import numpy as np
 
 from ..control.attitude import rotation_angles, rpy_of_rotations
 from ..control.balance import BalanceReference, ControllerConfig
-from ..control.gaf import GRAVITY_MPS2
 from ..control.gains import gains_for
 from ..control.interface import Controller
 from ..control.kinematics import Kinematics
+from ..control.placement import CapturePointPlacement
 from ..control.state import RobotState
 from ..errors import ConfigError
 from ..paths import directory_problem
@@ -572,10 +572,11 @@ def _run(log: SimulationLog, scenario: Scenario, controller: Controller, plant: 
     if rows:
         loop_time_us[rows - 1] = (clock() - tick_start) * 1e6
         if not diverged and falls.tip_margin_m is not None:  # a fall under way at the end
-            com, velocity = recorder.plant_com, kin.com_velocity  # the plant's CoM, as above
-            omega = math.sqrt(GRAVITY_MPS2 / max(float(com[2]) - recorder.feet_height_m(), 1e-3))
+            com = recorder.plant_com  # the plant's CoM, as above
+            xi = CapturePointPlacement.capture_point(com, kin.com_velocity,
+                                                     recorder.feet_height_m())
             falls.tipping_at_end(log, t, recorder.com_beyond_support_m(
-                np.array([com[0] + velocity[0] / omega, com[1] + velocity[1] / omega, com[2]])))
+                np.array([xi[0], xi[1], com[2]])))
     bar.close()
     log.series = recorder.series(rows)
     log.wall_time_s = time.perf_counter() - wall0  # the derived series included
