@@ -141,6 +141,10 @@ def _summary(scenario: str, distributor: str, metrics: dict) -> str:
         speed = metrics.get("mean_speed_mps")
         com = (f"CoM height RMS {c['z'] * 1e3:.1f} mm  {metrics['steps']} steps  mean speed "
                + ("n/a" if speed is None else f"{speed:.2f} m/s") + " (last 3 s)")
+        crossing = metrics.get("leg_crossing_m")
+        if crossing:  # a step through the other leg, which the plant lets pass
+            com += (f"  feet crossed by up to {crossing * 1e3:.0f} mm for "
+                    f"{metrics['legs_crossed_s']:.2f} s")
     else:
         com = f"CoM RMS x/y/z = {c['x'] * 1e3:.1f}/{c['y'] * 1e3:.1f}/{c['z'] * 1e3:.1f} mm"
     text = (f"{scenario}/{distributor}: {fell}  {com}  torso RMS = "

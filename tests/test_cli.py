@@ -140,6 +140,8 @@ def test_push_study_survival_grid(tmp_path, capsys):
     assert result["survival_fraction"]["pinv"] == [[1.0, 0.0], [1.0, 0.0]]
     # [direction][force][push time]
     assert result["survived"]["pinv"] == [[[True, True], [False, False]]] * 2
+    # the standing survivors' feet do not move: never crossed, so survived uncrossed
+    assert [d[0] for d in result["leg_crossing_m"]["pinv"]] == [[0.0, 0.0]] * 2
     assert "largest_push_N" not in result
     saved = json.loads((tmp_path / "push_study.json").read_text())
     assert saved["survival_fraction"] == result["survival_fraction"]
@@ -147,6 +149,7 @@ def test_push_study_survival_grid(tmp_path, capsys):
     assert (tmp_path / "push_study.png").stat().st_size > 5000
     table = format_table(result)
     assert "2000N" in table and "0.50 of 8 runs" in table
+    assert "0.50 survived with the feet never crossed" in table
 
 
 def test_push_study_grid_errors(tmp_path, capsys):

@@ -7,6 +7,7 @@ import math
 import numpy as np
 
 from ..errors import ConfigError
+from ..robots.description import FOOT_GROUPS
 from ..sim.loop import SimulationLog
 
 
@@ -111,6 +112,26 @@ def foot_slip(foot_position: np.ndarray, foot_contact: np.ndarray) -> float:
     return worst
 
 
+def leg_crossing(log: SimulationLog) -> dict[str, float] | None:
+    """How far and how long the feet stood in the wrong order across the pelvis.
+
+    s = (p_L - p_R) . y_pelvis [m], p the feet's centres (``foot_position``), y_pelvis =
+    (-sin psi, cos psi) the pelvis's lateral axis on the ground (psi its yaw, world frame):
+    s is about the feet's width apart walking straight, negative while the left foot stands
+    to the right of the right one, which a robot whose legs collide can only do by stepping
+    around the other leg. Returns {"leg_crossing_m": max(0, -min s), "legs_crossed_s": the
+    time with s < 0}; None unless the log has both feet (``left_foot``, ``right_foot``)."""
+    if not all(g in log.groups for g in FOOT_GROUPS) or not len(log["t"]):
+        return None
+    feet = log["foot_position"]
+    left, right = (feet[:, log.groups.index(g), :2] for g in FOOT_GROUPS)
+    yaw = log["base_rpy"][:, 2]
+    separation = (right[:, 0] - left[:, 0]) * np.sin(yaw) \
+        + (left[:, 1] - right[:, 1]) * np.cos(yaw)
+    return {"leg_crossing_m": float(max(0.0, -np.min(separation))),
+            "legs_crossed_s": float(np.count_nonzero(separation < 0.0) * log.dt_s)}
+
+
 def _time_until_held(t: np.ndarray, ok: np.ndarray, after_s: float, hold_s: float
                      ) -> float | None:
     """Time [s] from ``after_s`` to the first tick from which ``ok`` stays True for
@@ -125,7 +146,8 @@ def _time_until_held(t: np.ndarray, ok: np.ndarray, after_s: float, hold_s: floa
 
 
 def walking_metrics(log: SimulationLog, desired_speed_mps: float | None = None) -> dict:
-    """steps, mean forward speed over the last 3 s, heading RMS, recovery after the last push.
+    """steps, mean forward speed over the last 3 s, heading RMS, recovery after the last push,
+    the feet's crossing (:func:`leg_crossing`).
 
     Recovery: the first time after the last push ends at which the forward CoM speed is back
     within 10 % of the target (the desired speed, else the mean speed over the second before
@@ -139,7 +161,8 @@ def walking_metrics(log: SimulationLog, desired_speed_mps: float | None = None) 
     out = {"steps": log.counters.get("steps"),
            "mean_speed_mps": float(np.mean(v[last])) if last.any() else None,
            "heading_error_rad": float(np.sqrt(np.mean(yaw**2))),
-           "recovery_time_s": None}
+           "recovery_time_s": None,
+           **(leg_crossing(log) or {"leg_crossing_m": None, "legs_crossed_s": None})}
     end_s = t[-1] + log.dt_s if len(t) else 0.0
     pushes = [p for p in log.pushes if 0.5 < p.start_s < end_s]  # the run's, not its start's
     # per push: time from its end until |heading error| < 0.1 rad for 0.5 s (None: never)

@@ -108,10 +108,14 @@ class PushStudy:
         return 2 * np.pi * np.arange(self.n_directions) / self.n_directions
 
 
-def survives(study: PushStudy, distributor: str, force: np.ndarray,
-             push_time_s: float | None = None) -> bool:
+def run_once(study: PushStudy, distributor: str, force: np.ndarray,
+             push_time_s: float | None = None) -> tuple[bool, float | None]:
     """One run: the push (``force`` (fx, fy) [N] on the pelvis) at ``push_time_s`` (default
-    the study's), then ``settle_s``; True if the robot has not fallen by the end."""
+    the study's), then ``settle_s``; (True if the robot has not fallen by the end, how far
+    the feet crossed [m]: :func:`~qpforce.analysis.metrics.leg_crossing`, None without two
+    feet)."""
+    from ..analysis.metrics import leg_crossing
+
     start = study.push_time_s if push_time_s is None else push_time_s
     push = Push(start, (float(force[0]), float(force[1]), 0.0), study.push_duration_s)
     robot = robots.load(study.robot)
@@ -122,7 +126,14 @@ def survives(study: PushStudy, distributor: str, force: np.ndarray,
                    pushes=[push],
                    conditions=study.conditions, variation=study.variation(),
                    plant_mass_scale=study.plant_mass_scale)
-    return not log.fell
+    crossing = leg_crossing(log)
+    return not log.fell, None if crossing is None else crossing["leg_crossing_m"]
+
+
+def survives(study: PushStudy, distributor: str, force: np.ndarray,
+             push_time_s: float | None = None) -> bool:
+    """:func:`run_once`'s first answer: True if the robot has not fallen by the end."""
+    return run_once(study, distributor, force, push_time_s)[0]
 
 
 def _bisect_case(args: tuple) -> float:
@@ -130,29 +141,42 @@ def _bisect_case(args: tuple) -> float:
     return largest_push(study, distributor, direction_rad)
 
 
-def _grid_case(args: tuple) -> bool:
+def _grid_case(args: tuple) -> tuple[bool, float | None]:
     study, distributor, force, push_time_s = args
-    return survives(study, distributor, np.asarray(force), push_time_s)
+    return run_once(study, distributor, np.asarray(force), push_time_s)
 
 
 def survival_grid(study: PushStudy, distributor: str, progress: bool = True
-                  ) -> tuple[list[list[float]], list[list[list[bool]]]]:
+                  ) -> tuple[list[list[float]], list[list[list[bool]]],
+                             list[list[list[float | None]]]]:
     """(fraction of ``push_times_s`` survived [direction][force], each run's outcome
-    [direction][force][push time]) of the grid mode."""
+    [direction][force][push time], each run's leg crossing [m] (None: not two feet), the same
+    shape) of the grid mode."""
     times = study.push_times_s or (study.push_time_s,)
     cases = [(study, distributor, (f * np.cos(a), f * np.sin(a)), t)
              for a in study.directions_rad() for f in study.forces_N for t in times]
     with progress_bar(len(cases), f"{distributor}", "runs", enabled=progress) as bar:
         outcomes = map_in_processes(_grid_case, cases, study.jobs, bar)
-    per = np.array(outcomes, dtype=float).reshape(study.n_directions, len(study.forces_N),
-                                                  len(times))
+    shape = (study.n_directions, len(study.forces_N), len(times))
+    per = np.array([o[0] for o in outcomes], dtype=float).reshape(shape)
+    crossing = np.array([o[1] for o in outcomes], dtype=object).reshape(shape)
     rates = per.mean(axis=2)
     if progress:
         for a, row in zip(study.directions_rad(), rates, strict=True):
             cells = zip(study.forces_N, row, strict=True)
             print(f"  {distributor}: {np.degrees(a):5.1f} deg -> "
                   + ", ".join(f"{f:.0f} N {r:.0%}" for f, r in cells), file=sys.stderr, flush=True)
-    return rates.tolist(), per.astype(bool).tolist()
+    return rates.tolist(), per.astype(bool).tolist(), crossing.tolist()
+
+
+def survived_uncrossed(result: dict, distributor: str) -> float | None:
+    """The share of a grid's runs survived with the feet never crossed (``leg_crossing_m``
+    0); None if the runs have no crossing to judge (not two feet)."""
+    survived = np.asarray(result["survived"][distributor], dtype=bool).ravel()
+    crossing = np.asarray(result["leg_crossing_m"][distributor], dtype=object).ravel()
+    if any(c is None for c in crossing):
+        return None
+    return float(np.mean(survived & (crossing.astype(float) <= 0.0)))
 
 
 def largest_push(study: PushStudy, distributor: str, direction_rad: float) -> float:
@@ -177,10 +201,10 @@ def run_push_study(study: PushStudy, out_dir: str | Path, progress: bool = True)
     result = {"study": study.__dict__ | {"distributors": list(study.distributors)},
               "directions_deg": [float(np.degrees(a)) for a in angles]}
     if study.forces_N:  # the survival grid
-        result["survival_fraction"], result["survived"] = {}, {}
+        result["survival_fraction"], result["survived"], result["leg_crossing_m"] = {}, {}, {}
         for name in study.distributors:
-            result["survival_fraction"][name], result["survived"][name] = \
-                survival_grid(study, name, progress)
+            result["survival_fraction"][name], result["survived"][name], \
+                result["leg_crossing_m"][name] = survival_grid(study, name, progress)
         (out / "push_study.json").write_text(json.dumps(result, indent=2))
         polar_figure(result, out / "push_study.png")
         return result
@@ -252,6 +276,11 @@ def format_table(result: dict) -> str:
             lines.append(f"{'':<20}{'all':>7}  {total:.2f} of "
                          f"{len(dirs) * len(forces) * (len(result['study']['push_times_s']) or 1)}"
                          " runs")
+            uncrossed = survived_uncrossed(result, name) if "leg_crossing_m" in result \
+                else None
+            if uncrossed is not None:
+                lines.append(f"{'':<20}{'':>7}  {uncrossed:.2f} survived with the feet never "
+                             f"crossed (leg_crossing_m 0)")
         return "\n".join(lines)
     lines = [f"{'distributor':<20}" + "".join(f"{d:>8.0f}" for d in dirs) + "   (deg; N)"]
     for name, values in result["largest_push_N"].items():

@@ -20,7 +20,7 @@ import numpy as np  # noqa: E402
 
 from ..analysis.plots import distinguishable, legend  # noqa: E402
 from ..control.gains import GAIN_PRESETS, PAPER_GAINS  # noqa: E402
-from .push_study import polar_figure  # noqa: E402
+from .push_study import polar_figure, survived_uncrossed  # noqa: E402
 from .runner import Results, atomic_write_text  # noqa: E402
 
 PAPER_REFERENCE = {
@@ -284,6 +284,13 @@ def report(results: Results, out_dir: str | Path | None = None) -> tuple[Path, P
                        for i, force in enumerate(forces)])
             text = (f"Fraction of the push times survived per {duration:g} s push and "
                     f"direction (0 deg = +x).")
+            uncrossed = {name: survived_uncrossed(study, name)
+                         for name in study["survival_fraction"]} \
+                if "leg_crossing_m" in study else {}
+            if any(v is not None for v in uncrossed.values()):
+                text += (" Survived with the feet never crossed (leg_crossing_m 0): "
+                         + ", ".join(f"{name} {v:.2f}" for name, v in uncrossed.items()
+                                     if v is not None) + " of the runs.")
         if "walk" in study["study"]["scenario"]:
             text += (" The paper's walking survived 1500 N from the front and the back and "
                      "1000 N from the sides.")

@@ -174,6 +174,14 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor | N
     q0, v0 = _checked_initial_state(scenario, robot)
     if variation is not None:
         q0 = variation.initial_state(robot, q0)
+        away = variation.features_away_from_feet(robot, q0) \
+            if not getattr(scenario, "steps", True) else []
+        if away:
+            warnings.warn(f"{', '.join(away)} changes nothing in this run: the scenario "
+                          f"{scenario.name!r} does not step, and its feet start off that "
+                          f"part of the floor (step_x_m = {variation.step_x_m:g} m, "
+                          f"friction_patch_x_m = {variation.friction_patch_x_m}); move it "
+                          f"under the feet or run a walk", stacklevel=2)
     plant = MujocoPlant(robot, mass_scale=plant_mass_scale, mu=mu,
                         scene=scenario.scene_editor(), conditions=conditions,
                         variation=variation)

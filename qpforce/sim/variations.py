@@ -166,12 +166,30 @@ class PlantVariation:
             friction=floor.friction, solref=floor.solref, priority=floor.priority,
             rgba=[0.6, 0.6, 0.6, 1.0])
 
-    def _check_step_ahead_of_feet(self, robot, q: np.ndarray) -> None:
-        """The floor rises at ``step_x_m``: the soles must start before it."""
+    @staticmethod
+    def _sole_x_m(robot, q: np.ndarray) -> list[float]:
+        """World x [m] of the feet's contact sites at configuration ``q`` (pinocchio)."""
         data = robot.model.createData()
         pin.framesForwardKinematics(robot.model, data, q)
-        x = [float(data.oMf[robot.frame_id(site)].translation[0])
-             for g in robot.foot_groups for site in robot.spec.contact_groups[g]]
+        return [float(data.oMf[robot.frame_id(site)].translation[0])
+                for g in robot.foot_groups for site in robot.spec.contact_groups[g]]
+
+    def features_away_from_feet(self, robot, q: np.ndarray) -> list[str]:
+        """The settings of floor features that the soles at ``q`` do not stand on or over:
+        a step (``step_height_m``) beyond them, a friction patch (``friction_patch_mu``)
+        that none of them is over. A robot that does not walk never meets these."""
+        x = self._sole_x_m(robot, q)
+        away = []
+        if self.step_height_m and self.step_x_m > max(x):
+            away.append("step_height_m")
+        start, end = self.friction_patch_x_m
+        if self.friction_patch_mu is not None and not any(start <= xi <= end for xi in x):
+            away.append("friction_patch_mu")
+        return away
+
+    def _check_step_ahead_of_feet(self, robot, q: np.ndarray) -> None:
+        """The floor rises at ``step_x_m``: the soles must start before it."""
+        x = self._sole_x_m(robot, q)
         if self.step_x_m <= max(x):
             raise ConfigError(
                 f"step_x_m = {self.step_x_m:g} m puts the step up under or behind the feet, "

@@ -33,6 +33,7 @@ def test_a_short_walk_lists_only_the_pushes_it_ran():
     assert short["heading_recovery_s"] == []
     line = _summary("driven-walk", "pinv", short)  # no x, y reference: not "tracked"
     assert "CoM RMS x/y/z" not in line and f"{short['steps']} steps  mean speed" in line
+    assert short["leg_crossing_m"] == 0.0 and "crossed" not in line  # an unpushed start
     pushed = compute_metrics(simulate(model, make_scenario("driven-walk"), solvers.make("pinv"),
                                       3.0, pushes=[Push(1.5, (0.0, 200.0, 0.0), 0.1)]))
     assert [p["start_s"] for p in pushed["pushes"]] == [0.2, 1.5]
@@ -89,3 +90,57 @@ def test_friction_violations_count_against_the_patch_under_a_foot():
     assert np.all(mu[:20, :4] == 0.05) and np.all(mu[20:, :4] == 1.0) and np.all(mu[:, 4:] == 1)
     assert friction_violation_ticks(forces, mu) == 20
     assert friction_violation_ticks(forces, 1.0) == 0
+
+
+def _two_feet_log(left_xy, right_xy, yaw_rad, dt_s=1e-3):
+    import numpy as np
+
+    from qpforce.sim.loop import SimulationLog
+
+    n = len(yaw_rad)
+    feet = np.zeros((n, 2, 3))
+    feet[:, 0, :2], feet[:, 1, :2] = left_xy, right_xy
+    rpy = np.zeros((n, 3))
+    rpy[:, 2] = yaw_rad
+    return SimulationLog("s", "d", "r", ["left_foot", "right_foot"], [], dt_s,
+                         series={"t": np.arange(n) * dt_s, "foot_position": feet,
+                                 "base_rpy": rpy},
+                         group_site_start={"left_foot": 0, "right_foot": 4})
+
+
+def test_leg_crossing_is_the_feet_order_across_the_pelvis_in_any_heading():
+    """Feet 0.11 m apart, then the left foot 0.2 m to the right of the right one for 30 of
+    100 ticks: crossed by 0.2 m for 30 ms. It is measured across the pelvis, so the same
+    scene turned by any yaw (feet and pelvis together) gives the same figures, and a pelvis
+    turned by pi over the same footprints swaps the order."""
+    import numpy as np
+
+    from qpforce.analysis.metrics import leg_crossing
+
+    n = 100
+    left = np.tile([0.0, 0.055], (n, 1))
+    right = np.tile([0.0, -0.055], (n, 1))
+    left[40:70] = [0.1, -0.255]  # 0.2 m to the right of the right foot (0.1 m ahead of it)
+    straight = leg_crossing(_two_feet_log(left, right, np.zeros(n)))
+    assert straight["leg_crossing_m"] == pytest.approx(0.2)
+    assert straight["legs_crossed_s"] == pytest.approx(0.030)
+    for yaw in (0.7, -2.0, 3.0):
+        c, s = np.cos(yaw), np.sin(yaw)
+        turn = np.array([[c, -s], [s, c]])
+        turned = leg_crossing(_two_feet_log(left @ turn.T, right @ turn.T, np.full(n, yaw)))
+        assert turned["leg_crossing_m"] == pytest.approx(0.2)
+        assert turned["legs_crossed_s"] == pytest.approx(0.030)
+    backwards = leg_crossing(_two_feet_log(left, right, np.full(n, np.pi)))
+    assert backwards["leg_crossing_m"] == pytest.approx(0.11)  # the 70 uncrossed ticks
+    assert backwards["legs_crossed_s"] == pytest.approx(0.070)
+
+
+def test_leg_crossing_needs_both_feet():
+    import numpy as np
+
+    from qpforce.analysis.metrics import leg_crossing
+    from qpforce.sim.loop import SimulationLog
+
+    log = SimulationLog("s", "d", "r", ["left_foot", "left_hand"], [], 1e-3,
+                        series={"t": np.arange(3) * 1e-3}, group_site_start={})
+    assert leg_crossing(log) is None

@@ -129,3 +129,23 @@ def test_the_half_speed_walk_steps_down_a_centimetre(model1):
     assert log["com"][-1, 0] > 1.0  # it walked past the step
     feet_z = log["foot_position"][-1, :, 2]
     assert feet_z.min() < -0.005  # and its stance foot stands on the lower floor
+
+
+def test_floor_features_a_standing_scenario_never_reaches_are_warned_about(model1):
+    """The squat does not step: a step 0.5 m ahead or a friction patch from 0.3 m on
+    changes nothing in its run, which simulate says; the same patch under the soles (toes
+    at 0.10 m, heels at -0.05 m) acts, and a walk, which reaches both, is not warned."""
+    import warnings
+
+    q, _ = make_scenario("squat").initial_state(model1)
+    away = PlantVariation(step_height_m=0.02, friction_patch_mu=0.3)
+    assert away.features_away_from_feet(model1, q) == ["step_height_m", "friction_patch_mu"]
+    under = PlantVariation(friction_patch_mu=0.3, friction_patch_x_m=(0.0, 1.0))
+    assert under.features_away_from_feet(model1, q) == []
+    with pytest.warns(UserWarning, match="step_height_m, friction_patch_mu changes nothing"):
+        simulate(model1, make_scenario("squat"), solvers.make("pinv"), 0.05, variation=away)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        simulate(model1, make_scenario("squat"), solvers.make("pinv"), 0.05, variation=under)
+        simulate(model1, make_scenario("driven-walk"), solvers.make("pinv"), 0.05,
+                 variation=away)
