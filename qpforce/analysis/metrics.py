@@ -112,24 +112,32 @@ def foot_slip(foot_position: np.ndarray, foot_contact: np.ndarray) -> float:
     return worst
 
 
-def leg_crossing(log: SimulationLog) -> dict[str, float] | None:
-    """How far and how long the feet stood in the wrong order across the pelvis.
+SIDE_BY_SIDE_M = 0.15
+"""Feet closer than this along the pelvis's forward axis stand side by side (a sole's length
+on Model I): in the wrong order there, the shins pass through each other."""
 
-    s = (p_L - p_R) . y_pelvis [m], p the feet's centres (``foot_position``), y_pelvis =
-    (-sin psi, cos psi) the pelvis's lateral axis on the ground (psi its yaw, world frame):
-    s is about the feet's width apart walking straight, negative while the left foot stands
-    to the right of the right one, which a robot whose legs collide can only do by stepping
-    around the other leg. Returns {"leg_crossing_m": max(0, -min s), "legs_crossed_s": the
-    time with s < 0}; None unless the log has both feet (``left_foot``, ``right_foot``)."""
+
+def leg_crossing(log: SimulationLog) -> dict[str, float] | None:
+    """How far and how long the feet stood side by side in the wrong order.
+
+    In the pelvis's frame on the ground (yaw psi, world frame), the feet's centres p
+    (``foot_position``) are s = (p_L - p_R) . (-sin psi, cos psi) apart across it and
+    a = (p_L - p_R) . (cos psi, sin psi) along it [m]. Walking straight s is about the feet's
+    width; s < 0 with |a| < ``SIDE_BY_SIDE_M`` has the left foot beside the right one on its
+    right, the legs crossed through each other (the plant lets them: self-collision is
+    off). Returns {"leg_crossing_m": max(0, -min s) over those ticks, "legs_crossed_s": their
+    time}; None unless the log has both feet (``left_foot``, ``right_foot``)."""
     if not all(g in log.groups for g in FOOT_GROUPS) or not len(log["t"]):
         return None
     feet = log["foot_position"]
     left, right = (feet[:, log.groups.index(g), :2] for g in FOOT_GROUPS)
     yaw = log["base_rpy"][:, 2]
-    separation = (right[:, 0] - left[:, 0]) * np.sin(yaw) \
-        + (left[:, 1] - right[:, 1]) * np.cos(yaw)
-    return {"leg_crossing_m": float(max(0.0, -np.min(separation))),
-            "legs_crossed_s": float(np.count_nonzero(separation < 0.0) * log.dt_s)}
+    dx, dy = left[:, 0] - right[:, 0], left[:, 1] - right[:, 1]
+    across = dy * np.cos(yaw) - dx * np.sin(yaw)
+    along = dx * np.cos(yaw) + dy * np.sin(yaw)
+    crossed = (across < 0.0) & (np.abs(along) < SIDE_BY_SIDE_M)
+    return {"leg_crossing_m": float(-np.min(across[crossed])) if crossed.any() else 0.0,
+            "legs_crossed_s": float(np.count_nonzero(crossed) * log.dt_s)}
 
 
 def _time_until_held(t: np.ndarray, ok: np.ndarray, after_s: float, hold_s: float

@@ -169,14 +169,28 @@ def survival_grid(study: PushStudy, distributor: str, progress: bool = True
     return rates.tolist(), per.astype(bool).tolist(), crossing.tolist()
 
 
-def survived_uncrossed(result: dict, distributor: str) -> float | None:
-    """The share of a grid's runs survived with the feet never crossed (``leg_crossing_m``
-    0); None if the runs have no crossing to judge (not two feet)."""
-    survived = np.asarray(result["survived"][distributor], dtype=bool).ravel()
-    crossing = np.asarray(result["leg_crossing_m"][distributor], dtype=object).ravel()
-    if any(c is None for c in crossing):
+def _uncrossed_runs(result: dict, distributor: str) -> np.ndarray | None:
+    """[direction][force][push time]: survived with the feet never crossed (None if the runs
+    have no crossing to judge: not two feet)."""
+    survived = np.asarray(result["survived"][distributor], dtype=bool)
+    crossing = np.asarray(result["leg_crossing_m"][distributor], dtype=object)
+    if any(c is None for c in crossing.ravel()):
         return None
-    return float(np.mean(survived & (crossing.astype(float) <= 0.0)))
+    return survived & (crossing.astype(float) <= 0.0)
+
+
+def uncrossed_fractions(result: dict, distributor: str) -> list[list[float]] | None:
+    """Per [direction][force], the share of the push times survived with the feet never
+    crossed (``leg_crossing_m`` 0); None without two feet."""
+    runs = _uncrossed_runs(result, distributor)
+    return None if runs is None else runs.mean(axis=2).tolist()
+
+
+def survived_uncrossed(result: dict, distributor: str) -> float | None:
+    """The share of a grid's runs survived with the feet never crossed; None without two
+    feet."""
+    runs = _uncrossed_runs(result, distributor)
+    return None if runs is None else float(runs.mean())
 
 
 def largest_push(study: PushStudy, distributor: str, direction_rad: float) -> float:
@@ -276,11 +290,13 @@ def format_table(result: dict) -> str:
             lines.append(f"{'':<20}{'all':>7}  {total:.2f} of "
                          f"{len(dirs) * len(forces) * (len(result['study']['push_times_s']) or 1)}"
                          " runs")
-            uncrossed = survived_uncrossed(result, name) if "leg_crossing_m" in result \
-                else None
-            if uncrossed is not None:
-                lines.append(f"{'':<20}{'':>7}  {uncrossed:.2f} survived with the feet never "
-                             f"crossed (leg_crossing_m 0)")
+            cells = uncrossed_fractions(result, name) if "leg_crossing_m" in result else None
+            if cells is not None:
+                for k, force in enumerate(forces):
+                    lines.append(f"{'  never crossed':<20}{force:>6.0f}N"
+                                 + "".join(f"{row[k]:>6.2f}" for row in cells))
+                lines.append(f"{'':<20}{'all':>7}  {survived_uncrossed(result, name):.2f} "
+                             f"survived with the feet never crossed (leg_crossing_m 0)")
         return "\n".join(lines)
     lines = [f"{'distributor':<20}" + "".join(f"{d:>8.0f}" for d in dirs) + "   (deg; N)"]
     for name, values in result["largest_push_N"].items():

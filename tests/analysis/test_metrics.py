@@ -133,6 +133,11 @@ def test_leg_crossing_is_the_feet_order_across_the_pelvis_in_any_heading():
     backwards = leg_crossing(_two_feet_log(left, right, np.full(n, np.pi)))
     assert backwards["leg_crossing_m"] == pytest.approx(0.11)  # the 70 uncrossed ticks
     assert backwards["legs_crossed_s"] == pytest.approx(0.070)
+    # a foot 0.4 m ahead and 0.05 m to the right of the other is a long step, not side by
+    # side: the legs pass each other fore and aft
+    left[40:70] = [0.4, -0.105]
+    assert leg_crossing(_two_feet_log(left, right, np.zeros(n))) == {
+        "leg_crossing_m": 0.0, "legs_crossed_s": 0.0}
 
 
 def test_leg_crossing_needs_both_feet():
