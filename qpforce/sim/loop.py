@@ -10,11 +10,12 @@ and tests read; every array is listed in docs/logs.md.
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import time
 import warnings
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 
 import numpy as np
@@ -92,8 +93,70 @@ class SimulationLog:
     def n(self) -> int:
         return len(self.series["t"])
 
+    def metadata(self) -> dict:
+        """Every field but ``series``, as JSON values (what :meth:`load` restores)."""
+        out = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "series"}
+        out["pushes"] = [{"start_s": p.start_s, "force_N": list(p.force_N),
+                          "duration_s": p.duration_s, "body": p.body} for p in self.pushes]
+        return out
+
     def save_npz(self, path) -> None:
-        np.savez_compressed(path, **self.series)
+        """The series as arrays of ``path`` (``np.load`` reads them) and the other fields as
+        one JSON string, ``log_json`` (:meth:`load` reads both)."""
+        np.savez_compressed(path, **self.series, **{LOG_JSON: np.array(json.dumps(
+            self.metadata(), default=_json_value))})
+
+    @classmethod
+    def load(cls, path) -> SimulationLog:
+        """The log a run wrote: a ``log.npz`` (:meth:`save_npz`, ``qpforce run``'s) or the
+        directory of a streamed log (``simulate(log_dir=...)``, ``qpforce run --stream-log``'s
+        ``series/``: its ``.npy`` files' first ``rows`` rows, memory-mapped). The metrics of the
+        loaded log are the run's (:func:`~qpforce.analysis.metrics.compute_metrics`)."""
+        path = Path(path)
+        if path.is_dir():
+            rows_file, meta_file = path / "rows.json", path / LOG_META_FILE
+            if not rows_file.is_file() or not meta_file.is_file():
+                raise ConfigError(f"{str(path)!r} is not a streamed log: it needs rows.json and "
+                                  f"{LOG_META_FILE} beside the .npy files (simulate(log_dir=...) "
+                                  f"writes them at the end of the run; a run that stopped "
+                                  f"early has only the .npy files)")
+            rows = int(json.loads(rows_file.read_text())["rows"])
+            series = {f.stem: np.load(f, mmap_mode="r")[:rows] for f in sorted(path.glob("*.npy"))}
+            meta = json.loads(meta_file.read_text())
+        elif path.is_file():
+            try:
+                with np.load(path, allow_pickle=False) as data:
+                    series = {k: data[k] for k in data.files if k != LOG_JSON}
+                    meta = json.loads(str(data[LOG_JSON])) if LOG_JSON in data.files else None
+            except (OSError, ValueError) as error:
+                raise ConfigError(f"{str(path)!r} is not a log.npz ({error})") from None
+            if meta is None:
+                raise ConfigError(f"{str(path)!r} has no {LOG_JSON!r} (the log's metadata): "
+                                  f"it was written without it (an older qpforce, or "
+                                  f"np.savez); its arrays load with np.load, and a run "
+                                  f"writes a loadable log.npz again")
+        else:
+            raise ConfigError(f"no log at {str(path)!r}: give a log.npz or a streamed log's "
+                              f"directory (qpforce run --out DIR writes DIR/log.npz)")
+        meta["pushes"] = [Push(p["start_s"], tuple(p["force_N"]), p["duration_s"], p["body"])
+                          for p in meta.get("pushes", [])]
+        known = {f.name for f in fields(cls)}
+        return cls(**{k: v for k, v in meta.items() if k in known}, series=series)
+
+
+LOG_JSON = "log_json"
+"""The array of a ``log.npz`` that holds the log's other fields as JSON."""
+LOG_META_FILE = "log.json"
+"""The file beside a streamed log's ``.npy`` files that holds them."""
+
+
+def _json_value(value):
+    """A numpy scalar or array as JSON (json.dumps's ``default``)."""
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.generic):
+        return value.item()
+    raise TypeError(f"{type(value).__name__} is not JSON serialisable")
 
 
 _SERIES_SHAPES = {
@@ -230,6 +293,9 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor | N
         log.counters["video_frames"] = observers[0].frames
     if rerun is not None:
         log.counters["rerun_frames"] = observers[-1].frames
+    if log_dir is not None:  # what SimulationLog.load needs beside the series
+        (Path(log_dir) / LOG_META_FILE).write_text(json.dumps(log.metadata(),
+                                                              default=_json_value))
     return log
 
 
@@ -589,7 +655,6 @@ def _run(log: SimulationLog, scenario: Scenario, controller: Controller, plant: 
     log.series = recorder.series(rows)
     log.wall_time_s = time.perf_counter() - wall0  # the derived series included
     if log_dir is not None:  # the working arrays are no longer needed; the files' length
-        import json
         import shutil
 
         shutil.rmtree(Path(log_dir) / ".work", ignore_errors=True)

@@ -95,6 +95,50 @@ def test_a_streamed_log_is_the_same_log_on_disk(model1, tmp_path):
     assert not (tmp_path / "series" / ".work").exists()
 
 
+def _as_json(metrics: dict):
+    import json
+
+    return json.loads(json.dumps(metrics))  # what metrics.json holds
+
+
+def test_a_saved_log_loads_back_with_the_runs_metrics(model1, tmp_path):
+    """log.npz and a streamed log's directory load back into a SimulationLog whose metrics
+    are the run's, key for key (a pushed walk: pushes, counters, steps, crossing), and whose
+    series are the run's bit for bit."""
+    from qpforce import SimulationLog, compute_metrics
+    from qpforce.sim.plant import Push
+
+    push = [Push(0.5, (0.0, 150.0, 0.0), 0.1)]
+    log = simulate(model1, make_scenario("driven-walk"), solvers.make("pinv"), 1.0, pushes=push)
+    log.save_npz(tmp_path / "log.npz")
+    loaded = SimulationLog.load(tmp_path / "log.npz")
+    assert _as_json(compute_metrics(loaded)) == _as_json(compute_metrics(log))
+    assert loaded.pushes == log.pushes and loaded.groups == log.groups
+    for key, values in log.series.items():
+        assert np.array_equal(values, loaded[key], equal_nan=True), key
+    streamed = simulate(model1, make_scenario("driven-walk"), solvers.make("pinv"), 1.0,
+                        pushes=push, log_dir=tmp_path / "series")
+    from_disk = SimulationLog.load(tmp_path / "series")
+    assert _as_json(compute_metrics(from_disk)) == _as_json(compute_metrics(streamed))
+    assert from_disk.n == streamed.n
+
+
+def test_what_is_not_a_log_is_refused_with_what_would_be(tmp_path):
+    from qpforce import ConfigError, SimulationLog
+
+    with pytest.raises(ConfigError, match="no log at"):
+        SimulationLog.load(tmp_path / "missing.npz")
+    np.savez(tmp_path / "bare.npz", t=np.zeros(3))
+    with pytest.raises(ConfigError, match="has no 'log_json'"):
+        SimulationLog.load(tmp_path / "bare.npz")
+    (tmp_path / "text.npz").write_text("not a zip")
+    with pytest.raises(ConfigError, match="is not a log.npz"):
+        SimulationLog.load(tmp_path / "text.npz")
+    (tmp_path / "series").mkdir()
+    with pytest.raises(ConfigError, match="is not a streamed log"):
+        SimulationLog.load(tmp_path / "series")
+
+
 def test_a_run_with_the_feet_never_on_the_ground_completes(model1):
     """The robot starts 0.2 m above the floor (the floor lowered under it): no tick has a
     measured ZMP, the log's margins are empty rather than a crash."""
