@@ -120,15 +120,22 @@ class SimulationLog:
                                   f"{LOG_META_FILE} beside the .npy files (simulate(log_dir=...) "
                                   f"writes them at the end of the run; a run that stopped "
                                   f"early has only the .npy files)")
-            rows = int(json.loads(rows_file.read_text())["rows"])
-            series = {f.stem: np.load(f, mmap_mode="r")[:rows] for f in sorted(path.glob("*.npy"))}
-            meta = json.loads(meta_file.read_text())
+            try:
+                rows = int(json.loads(rows_file.read_text())["rows"])
+                meta = json.loads(meta_file.read_text())
+                series = {f.stem: np.load(f, mmap_mode="r", allow_pickle=False)[:rows]
+                          for f in sorted(path.glob("*.npy"))}
+            except (OSError, ValueError, KeyError, TypeError) as error:
+                raise ConfigError(f"the streamed log in {str(path)!r} cannot be read "
+                                  f"({type(error).__name__}: {error}); rows.json, "
+                                  f"{LOG_META_FILE} and the .npy files are as a run wrote "
+                                  f"them only if the run completed") from None
         elif path.is_file():
             try:
                 with np.load(path, allow_pickle=False) as data:
                     series = {k: data[k] for k in data.files if k != LOG_JSON}
                     meta = json.loads(str(data[LOG_JSON])) if LOG_JSON in data.files else None
-            except (OSError, ValueError) as error:
+            except (OSError, ValueError, AttributeError) as error:
                 raise ConfigError(f"{str(path)!r} is not a log.npz ({error})") from None
             if meta is None:
                 raise ConfigError(f"{str(path)!r} has no {LOG_JSON!r} (the log's metadata): "
@@ -138,10 +145,14 @@ class SimulationLog:
         else:
             raise ConfigError(f"no log at {str(path)!r}: give a log.npz or a streamed log's "
                               f"directory (qpforce run --out DIR writes DIR/log.npz)")
-        meta["pushes"] = [Push(p["start_s"], tuple(p["force_N"]), p["duration_s"], p["body"])
-                          for p in meta.get("pushes", [])]
         known = {f.name for f in fields(cls)}
-        return cls(**{k: v for k, v in meta.items() if k in known}, series=series)
+        try:
+            meta["pushes"] = [Push(p["start_s"], tuple(p["force_N"]), p["duration_s"],
+                                   p["body"]) for p in meta.get("pushes", [])]
+            return cls(**{k: v for k, v in meta.items() if k in known}, series=series)
+        except (TypeError, KeyError, AttributeError, ConfigError) as error:
+            raise ConfigError(f"the metadata of the log at {str(path)!r} is not a "
+                              f"SimulationLog's ({type(error).__name__}: {error})") from None
 
 
 LOG_JSON = "log_json"

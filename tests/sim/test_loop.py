@@ -131,11 +131,18 @@ def test_what_is_not_a_log_is_refused_with_what_would_be(tmp_path):
     np.savez(tmp_path / "bare.npz", t=np.zeros(3))
     with pytest.raises(ConfigError, match="has no 'log_json'"):
         SimulationLog.load(tmp_path / "bare.npz")
+    np.savez(tmp_path / "other.npz", t=np.zeros(3), log_json=np.array('{"robot": "x"}'))
+    with pytest.raises(ConfigError, match="is not a SimulationLog's"):
+        SimulationLog.load(tmp_path / "other.npz")
     (tmp_path / "text.npz").write_text("not a zip")
     with pytest.raises(ConfigError, match="is not a log.npz"):
         SimulationLog.load(tmp_path / "text.npz")
     (tmp_path / "series").mkdir()
     with pytest.raises(ConfigError, match="is not a streamed log"):
+        SimulationLog.load(tmp_path / "series")
+    (tmp_path / "series" / "rows.json").write_text("{broken")
+    (tmp_path / "series" / "log.json").write_text("{}")
+    with pytest.raises(ConfigError, match="cannot be read"):
         SimulationLog.load(tmp_path / "series")
 
 
