@@ -33,6 +33,9 @@ SCHEMA: dict[str, tuple[str, str]] = {
     "friction_violations": ("int", "ticks with a commanded force outside the true cone"),
     "min_normal_force_N": ("float", "smallest commanded normal force [N]"),
     "foot_slip_m": ("float", "largest stance-foot horizontal travel [m]"),
+    "steps": ("int", "support exchanges (walks); empty otherwise"),
+    "leg_crossing_m": ("float", "walks: how far the feet stood side by side in the wrong "
+                                "order [m] (docs/logs.md); empty otherwise"),
     "solver_failures": ("int", "failed distributions"),
     "fallbacks": ("int", "ticks that used a fallback"),
     "solve_median_us": ("float", "distribution time median [us]"),
