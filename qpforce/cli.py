@@ -10,7 +10,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from . import robots, scenarios, solvers
-from .comparisons.push_study import PushStudy
+from .comparisons.push_study import SURVIVAL_CRITERIA, PushStudy
 from .control.balance import ControllerConfig
 from .control.gains import GAIN_PRESETS, gains_for
 from .errors import ConfigError, QPForceError
@@ -378,7 +378,7 @@ def _cmd_push_study(args: argparse.Namespace) -> int:
                       conditions=args.conditions,
                       distributor_options=tuple(_distributor_options(args).items()),
                       plant=tuple(_parse_settings(args.plant, "--plant", "slope_deg=5").items()),
-                      plant_mass_scale=args.plant_mass_scale)
+                      plant_mass_scale=args.plant_mass_scale, criterion=args.criterion)
     result = run_push_study(study, args.out)
     print(format_table(result))
     print(f"wrote {Path(args.out) / 'push_study.json'}, {Path(args.out) / 'push_study.png'}")
@@ -635,6 +635,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="push starts of the survival grid [s] (default: --push-time)")
     ps.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
                     help="runs at once (processes; the runs time nothing, so every core)")
+    ps.add_argument("--criterion", default="upright", choices=list(SURVIVAL_CRITERIA),
+                    help="what counts as surviving: upright (no fall by the end) or uncrossed "
+                         "(no fall, and the feet never crossed: no step through the other leg)")
     ps.add_argument("--out", default="runs/push-study", help="output directory")
     ps.add_argument("--distributor-option", action="append", default=[], metavar="KEY=VALUE",
                     help="an option given to every distributor of the study (each must "

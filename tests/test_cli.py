@@ -152,6 +152,35 @@ def test_push_study_survival_grid(tmp_path, capsys):
     assert "0.50 survived with the feet never crossed" in table
 
 
+def test_push_study_survival_criterion_judges_the_crossing(tmp_path, monkeypatch):
+    """``uncrossed`` counts a run survived only if the feet never crossed: with runs faked
+    to stand (upright) and to cross by 0.2 m at 90 deg only, the upright grid is all 1 and the
+    uncrossed one 0 at 90 deg; the table says which criterion it shows, and the CLI takes
+    it by name (an unknown one lists the criteria)."""
+    from qpforce.comparisons import push_study
+    from qpforce.comparisons.push_study import PushStudy, format_table, judge, run_push_study
+    from qpforce.errors import UnknownNameError
+
+    def run_once(study, distributor, force, push_time_s=None):
+        return True, 0.2 if force[1] > 1.0 else 0.0
+
+    monkeypatch.setattr(push_study, "run_once", run_once)
+    grids = {}
+    for criterion in ("upright", "uncrossed"):
+        study = PushStudy("squat", ("pinv",), n_directions=4, forces_N=(100.0,),
+                          push_times_s=(1.0, 1.1), criterion=criterion)
+        grids[criterion] = run_push_study(study, tmp_path / criterion, progress=False)
+    assert grids["upright"]["survival_fraction"]["pinv"] == [[1.0]] * 4
+    assert grids["uncrossed"]["survival_fraction"]["pinv"] == [[1.0], [0.0], [1.0], [1.0]]
+    assert "survived with the feet never crossed)" in format_table(grids["uncrossed"])
+    assert "0.75 survived with the feet never crossed" in format_table(grids["upright"])
+    assert judge("uncrossed", True, None) and not judge("uncrossed", False, 0.0)
+    with pytest.raises(UnknownNameError, match="upright, uncrossed"):
+        PushStudy("squat", criterion="no-fall")
+    with pytest.raises(SystemExit):  # argparse's choices: "invalid choice ... upright"
+        main(["push-study", "--criterion", "no-fall", "--out", str(tmp_path)])
+
+
 def test_push_study_grid_errors(tmp_path, capsys):
     from qpforce.comparisons.push_study import PushStudy
     from qpforce.errors import ConfigError

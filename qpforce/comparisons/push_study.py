@@ -2,7 +2,8 @@
 
 For each distributor and each of ``n_directions`` horizontal directions, bisect the force
 magnitude of a push on the pelvis (duration ``push_duration_s``, at ``push_time_s``) between
-0 and ``max_force_N``: a run survives when the robot has not fallen by the end. Writes a table,
+0 and ``max_force_N``: a run survives when the robot has not fallen by the end (``criterion``
+``uncrossed``: and its feet never stood crossed). Writes a table,
 a JSON file and a polar figure. ``settings`` are the scenario's (e.g. ``speed_mps=0.5,
 pushes=None`` for walking at 0.5 m/s without the scenario's own pushes). Bisection assumes
 that survival is monotonic in the magnitude; in walking it also depends on the gait phase at
@@ -22,13 +23,29 @@ from .. import robots, solvers
 from ..control.balance import ControllerConfig
 from ..control.gains import GAIN_PRESETS, gains_for
 from ..control.settings import known_fields
-from ..errors import ConfigError
+from ..errors import ConfigError, UnknownNameError
 from ..scenarios import make_scenario
 from ..sim.loop import simulate
 from ..sim.plant import Push
 from ..sim.progress import progress_bar
 from ..sim.variations import PlantVariation
 from .parallel import map_in_processes
+
+SURVIVAL_CRITERIA: dict[str, str] = {
+    "upright": "no fall by the end of the run",
+    "uncrossed": "no fall by the end, and the feet never stood crossed (leg_crossing_m 0: "
+                 "no step through the other leg, which the plant allows and a robot's legs "
+                 "do not)",
+}
+"""What counts as surviving a push, by name (:attr:`PushStudy.criterion`)."""
+
+
+def judge(criterion: str, upright: bool, leg_crossing_m: float | None) -> bool:
+    """A run's outcome under ``criterion`` (:data:`SURVIVAL_CRITERIA`); a crossing of None (no
+    two feet to judge) counts as never crossed."""
+    if criterion == "uncrossed":
+        return upright and (leg_crossing_m is None or leg_crossing_m <= 0.0)
+    return upright
 
 
 @known_fields
@@ -52,11 +69,15 @@ class PushStudy:
     distributor_options: tuple[tuple[str, object], ...] = ()  # given to every distributor
     plant: tuple[tuple[str, object], ...] = ()  # PlantVariation settings: a plant off the model
     plant_mass_scale: float = 1.0  # every body mass of the simulated plant only
+    criterion: str = "upright"  # what counts as surviving: SURVIVAL_CRITERIA
 
     def __post_init__(self) -> None:
         from ..sim.conditions import make_conditions
 
         make_conditions(self.conditions)  # a typed error for an unknown name
+        if self.criterion not in SURVIVAL_CRITERIA:
+            raise UnknownNameError(f"unknown survival criterion {self.criterion!r}; "
+                                   f"available: {', '.join(SURVIVAL_CRITERIA)}")
         for name in ("n_directions", "jobs"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
@@ -132,8 +153,8 @@ def run_once(study: PushStudy, distributor: str, force: np.ndarray,
 
 def survives(study: PushStudy, distributor: str, force: np.ndarray,
              push_time_s: float | None = None) -> bool:
-    """:func:`run_once`'s first answer: True if the robot has not fallen by the end."""
-    return run_once(study, distributor, force, push_time_s)[0]
+    """:func:`run_once` judged by the study's criterion (:func:`judge`)."""
+    return judge(study.criterion, *run_once(study, distributor, force, push_time_s))
 
 
 def _bisect_case(args: tuple) -> float:
@@ -150,15 +171,15 @@ def survival_grid(study: PushStudy, distributor: str, progress: bool = True
                   ) -> tuple[list[list[float]], list[list[list[bool]]],
                              list[list[list[float | None]]]]:
     """(fraction of ``push_times_s`` survived [direction][force], each run's outcome
-    [direction][force][push time], each run's leg crossing [m] (None: not two feet), the same
-    shape) of the grid mode."""
+    [direction][force][push time], both by the study's criterion, each run's leg crossing [m]
+    (None: not two feet), the same shape) of the grid mode."""
     times = study.push_times_s or (study.push_time_s,)
     cases = [(study, distributor, (f * np.cos(a), f * np.sin(a)), t)
              for a in study.directions_rad() for f in study.forces_N for t in times]
     with progress_bar(len(cases), f"{distributor}", "runs", enabled=progress) as bar:
         outcomes = map_in_processes(_grid_case, cases, study.jobs, bar)
     shape = (study.n_directions, len(study.forces_N), len(times))
-    per = np.array([o[0] for o in outcomes], dtype=float).reshape(shape)
+    per = np.array([judge(study.criterion, *o) for o in outcomes], dtype=float).reshape(shape)
     crossing = np.array([o[1] for o in outcomes], dtype=object).reshape(shape)
     rates = per.mean(axis=2)
     if progress:
@@ -267,6 +288,8 @@ def polar_figure(result: dict, path: Path) -> Path:
             ax.plot(angles, values + values[:1], marker="o", label=name)
         ax.legend(loc="lower left", fontsize=8, bbox_to_anchor=(-0.1, -0.12))
         title = f"largest {s['push_duration_s']} s push survived [N]"
+    if s.get("criterion", "upright") != "upright":
+        title += f"; survival: {s['criterion']}"
     ax.set_title(f"{title}\n{s['scenario']}, {s['gains']} gains, "
                  f"{s.get('conditions', 'realistic')} conditions (0 deg = +x, forward)",
                  fontsize=9)
@@ -280,8 +303,10 @@ def format_table(result: dict) -> str:
     dirs = result["directions_deg"]
     if "survival_fraction" in result:
         forces = result["study"]["forces_N"]
+        survived = "survived" if result["study"].get("criterion", "upright") == "upright" \
+            else "survived with the feet never crossed"
         lines = [f"{'distributor':<20}{'force':>7}" + "".join(f"{d:>6.0f}" for d in dirs)
-                 + "   (deg; fraction of push times survived)"]
+                 + f"   (deg; fraction of push times {survived})"]
         for name, rates in result["survival_fraction"].items():
             for k, force in enumerate(forces):
                 lines.append(f"{name:<20}{force:>6.0f}N"
@@ -290,7 +315,9 @@ def format_table(result: dict) -> str:
             lines.append(f"{'':<20}{'all':>7}  {total:.2f} of "
                          f"{len(dirs) * len(forces) * (len(result['study']['push_times_s']) or 1)}"
                          " runs")
-            cells = uncrossed_fractions(result, name) if "leg_crossing_m" in result else None
+            criterion = result["study"].get("criterion", "upright")
+            cells = uncrossed_fractions(result, name) \
+                if "leg_crossing_m" in result and criterion != "uncrossed" else None
             if cells is not None:
                 for k, force in enumerate(forces):
                     lines.append(f"{'  never crossed':<20}{force:>6.0f}N"
@@ -298,7 +325,9 @@ def format_table(result: dict) -> str:
                 lines.append(f"{'':<20}{'all':>7}  {survived_uncrossed(result, name):.2f} "
                              f"survived with the feet never crossed (leg_crossing_m 0)")
         return "\n".join(lines)
-    lines = [f"{'distributor':<20}" + "".join(f"{d:>8.0f}" for d in dirs) + "   (deg; N)"]
+    criterion = result["study"].get("criterion", "upright")
+    lines = [f"{'distributor':<20}" + "".join(f"{d:>8.0f}" for d in dirs) + "   (deg; N"
+             + ("" if criterion == "upright" else f"; survival: {criterion}") + ")"]
     for name, values in result["largest_push_N"].items():
         lines.append(f"{name:<20}" + "".join(f"{v:>8.0f}" for v in values))
     return "\n".join(lines)

@@ -112,6 +112,9 @@ class SimulationLog:
         directory of a streamed log (``simulate(log_dir=...)``, ``qpforce run --stream-log``'s
         ``series/``: its ``.npy`` files' first ``rows`` rows, memory-mapped). The metrics of the
         loaded log are the run's (:func:`~qpforce.analysis.metrics.compute_metrics`)."""
+        if not isinstance(path, (str, os.PathLike)):
+            raise ConfigError(f"SimulationLog.load takes a path (str or Path) of a log.npz or "
+                              f"a streamed log's directory, got {path!r}")
         path = Path(path)
         if path.is_dir():
             rows_file, meta_file = path / "rows.json", path / LOG_META_FILE

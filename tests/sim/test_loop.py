@@ -128,6 +128,8 @@ def test_what_is_not_a_log_is_refused_with_what_would_be(tmp_path):
 
     with pytest.raises(ConfigError, match="no log at"):
         SimulationLog.load(tmp_path / "missing.npz")
+    with pytest.raises(ConfigError, match="takes a path"):
+        SimulationLog.load(5)
     np.savez(tmp_path / "bare.npz", t=np.zeros(3))
     with pytest.raises(ConfigError, match="has no 'log_json'"):
         SimulationLog.load(tmp_path / "bare.npz")
