@@ -18,6 +18,7 @@ from .paths import directory_problem
 from .sim import conditions as plant_conditions
 from .sim.faults import Faults
 from .sim.faults import latency_s as injected_latency_s
+from .sim.loop import ROWS_FILE
 from .sim.plant import Push
 from .sim.variations import PlantVariation
 from .sim.video import VideoConfig
@@ -230,7 +231,7 @@ def _remove_stale_log(out: Path, streamed: bool) -> None:
 
     if streamed:
         (out / "log.npz").unlink(missing_ok=True)
-    elif (out / "series" / "rows.json").is_file():  # a streamed log of qpforce's own
+    elif (out / "series" / ROWS_FILE).is_file():  # a streamed log of qpforce's own
         shutil.rmtree(out / "series")
 
 

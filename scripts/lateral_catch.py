@@ -9,7 +9,9 @@ edge (the best an ankle can do). With p constant for a time t,
 
 A step landing at time T catches the push if the capture point xi = c + c'/omega is then
 within the new sole (its outer edge, half a sole width beyond its centre) and that centre
-within the leg's reach of the CoM: c'(T) / omega <= reach + half_width.
+within the stepping leg's reach of its hip, the hip ``hip_m`` to its own side of the CoM:
+c'(T) / omega <= reach + half_width + hip_m for a leg stepping out on its own side, and
+reach + half_width - hip_m for a leg stepping across.
 
 - crossing step: the swing foot goes straight to the capture point (across the stance foot),
   landing T1 after the push ends; the CoP on the stance foot's outer edge until then.
@@ -20,7 +22,8 @@ within the leg's reach of the CoM: c'(T) / omega <= reach + half_width.
 Prints, for the push's end T1 before the first touchdown and the outer step's duration T2,
 the largest outward CoM velocity c0' caught either way, and the push that gives it to the
 robot's mass in ``--push-duration`` seconds (pushes are on the pelvis; the gait's own lateral
-velocity is ignored).
+velocity is ignored), for the CoM at ``--com`` metres from the stance foot's centre when the
+push ends (outward positive; give several to see how much the answer depends on it).
 
     python scripts/lateral_catch.py              # Model I's walk: h 0.672 m, 75 kg
 """
@@ -29,6 +32,7 @@ from __future__ import annotations
 
 import argparse
 import math
+from collections.abc import Callable
 
 
 def advance(c: float, v: float, p: float, omega: float, t: float) -> tuple[float, float]:
@@ -37,9 +41,9 @@ def advance(c: float, v: float, p: float, omega: float, t: float) -> tuple[float
     return p + (c - p) * ch + v / omega * sh, (c - p) * omega * sh + v * ch
 
 
-def largest_velocity(catch, limit: float) -> float:
-    """The largest c0' [m/s] whose landing velocity ``catch(c0')`` is <= ``limit`` (the
-    landing velocity grows with c0'; bisection)."""
+def largest_velocity(catch: Callable[[float], float], limit: float) -> float:
+    """The largest c0' [m/s] in [0, 10] whose landing velocity ``catch(c0')`` is <= ``limit``
+    (the landing velocity grows with c0'; bisection); 0 if even c0' = 0 is not caught."""
     lo, hi = 0.0, 10.0
     for _ in range(60):
         mid = 0.5 * (lo + hi)
@@ -53,31 +57,43 @@ def main() -> None:
     parser.add_argument("--mass", type=float, default=75.0, help="robot mass [kg]")
     parser.add_argument("--half-width", type=float, default=0.05, help="half the sole's width [m]")
     parser.add_argument("--reach", type=float, default=0.49,
-                        help="largest horizontal distance of a foot from the CoM [m]")
+                        help="largest horizontal distance of a foot from its hip [m]")
+    parser.add_argument("--hip", type=float, default=0.055,
+                        help="each hip's lateral offset from the CoM [m]")
     parser.add_argument("--gap", type=float, default=0.10,
                         help="the inner foot's centre inside the stance foot's, beside it [m]")
-    parser.add_argument("--com", type=float, default=0.0,
-                        help="the CoM's offset from the stance foot's centre at the push's end [m]")
+    parser.add_argument("--com", type=float, nargs="+", default=[-0.03, 0.0],
+                        help="the CoM's offset from the stance foot's centre at the push's "
+                             "end, outward positive [m]")
     parser.add_argument("--push-duration", type=float, default=0.1, help="[s]")
     args = parser.parse_args()
+    for name in ("height", "mass", "half_width", "reach", "push_duration"):
+        if not getattr(args, name) > 0:
+            parser.error(f"--{name.replace('_', '-')} must be > 0, got {getattr(args, name)}")
     omega = math.sqrt(9.81 / args.height)
-    limit = (args.reach + args.half_width) * omega  # c'(T) at the bound
     edge = args.half_width
-    print(f"omega {omega:.2f} rad/s; a step catches when c'(T) <= {limit:.2f} m/s at touchdown")
-    print(f"{'T1 [s]':>7}{'T2 [s]':>7}  {'crossing step':>22}  {'crossing-free catch':>22}")
-    for t1 in (0.05, 0.1, 0.2, 0.3):
-        for t2 in (0.2, 0.3):
-            def crossing(v0: float, t1: float = t1) -> float:
-                return advance(args.com, v0, edge, omega, t1)[1]
+    outward = (args.reach + edge + args.hip) * omega  # c'(T) at the bound, a step out
+    across = (args.reach + edge - args.hip) * omega  # a step across the stance foot
+    push = args.mass / args.push_duration
+    print(f"omega {omega:.2f} rad/s; a step out catches when c'(T) <= {outward:.2f} m/s at "
+          f"touchdown, a step across when c'(T) <= {across:.2f} m/s")
+    print(f"{'CoM [m]':>8}{'T1 [s]':>7}{'T2 [s]':>7}  {'crossing step':>22}  "
+          f"{'crossing-free catch':>22}")
+    for com in args.com:
+        for t1 in (0.05, 0.1, 0.2, 0.3):
+            for t2 in (0.2, 0.3):
+                def crossing(v0: float, t1: float = t1, com: float = com) -> float:
+                    return advance(com, v0, edge, omega, t1)[1]
 
-            def two_steps(v0: float, t1: float = t1, t2: float = t2) -> float:
-                c, v = advance(args.com, v0, edge, omega, t1)
-                return advance(c, v, -args.gap + edge, omega, t2)[1]
+                def two_steps(v0: float, t1: float = t1, t2: float = t2,
+                              com: float = com) -> float:
+                    c, v = advance(com, v0, edge, omega, t1)
+                    return advance(c, v, -args.gap + edge, omega, t2)[1]
 
-            cross, free = largest_velocity(crossing, limit), largest_velocity(two_steps, limit)
-            push = args.mass / args.push_duration
-            print(f"{t1:>7.2f}{t2:>7.2f}  {cross:>8.2f} m/s ({cross * push:>5.0f} N)"
-                  f"  {free:>8.2f} m/s ({free * push:>5.0f} N)")
+                cross = largest_velocity(crossing, across)
+                free = largest_velocity(two_steps, outward)
+                print(f"{com:>8.2f}{t1:>7.2f}{t2:>7.2f}  {cross:>8.2f} m/s ({cross * push:>5.0f} N)"
+                      f"  {free:>8.2f} m/s ({free * push:>5.0f} N)")
 
 
 if __name__ == "__main__":

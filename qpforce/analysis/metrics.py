@@ -117,21 +117,31 @@ SIDE_BY_SIDE_M = 0.15
 on Model I): in the wrong order there, the shins pass through each other."""
 
 
-def leg_crossing(log: SimulationLog) -> dict[str, float] | None:
-    """How far and how long the feet stood side by side in the wrong order.
+def leg_crossing(log: SimulationLog, after_s: float = 0.0) -> dict[str, float] | None:
+    """How far and how long the feet stood side by side in the wrong order, from ``after_s``
+    until the end or the fall (a falling robot's flailing feet are not a step).
 
     In the pelvis's frame on the ground (yaw psi, world frame), the feet's centres p
     (``foot_position``) are s = (p_L - p_R) . (-sin psi, cos psi) apart across it and
     a = (p_L - p_R) . (cos psi, sin psi) along it [m]. Walking straight s is about the feet's
     width; s < 0 with |a| < ``SIDE_BY_SIDE_M`` has the left foot beside the right one on its
     right, the legs crossed through each other (the plant lets them: self-collision is
-    off). Returns {"leg_crossing_m": max(0, -min s) over those ticks, "legs_crossed_s": their
-    time}; None unless the log has both feet (``left_foot``, ``right_foot``)."""
-    if not all(g in log.groups for g in FOOT_GROUPS) or not len(log["t"]):
+    off). ``SIDE_BY_SIDE_M`` is Model I's sole length, and feet overlapping in the right order
+    are not counted: a lower bound on the legs' collisions. The yaw is the pelvis's ZYX yaw,
+    which is undefined with the pelvis pitched beyond 90 deg (a fall). Returns
+    {"leg_crossing_m": max(0, -min s) over those ticks, "legs_crossed_s": their time}; None
+    unless the log has both feet (``left_foot``, ``right_foot``) and their series."""
+    series = log.series
+    if not all(g in log.groups for g in FOOT_GROUPS) \
+            or any(k not in series for k in ("t", "foot_position", "base_rpy")):
         return None
-    feet = log["foot_position"]
+    t = series["t"]
+    window = t >= after_s
+    if log.fell and log.fall_time_s is not None:
+        window &= t < log.fall_time_s
+    feet = series["foot_position"][window]
     left, right = (feet[:, log.groups.index(g), :2] for g in FOOT_GROUPS)
-    yaw = log["base_rpy"][:, 2]
+    yaw = series["base_rpy"][window, 2]
     dx, dy = left[:, 0] - right[:, 0], left[:, 1] - right[:, 1]
     across = dy * np.cos(yaw) - dx * np.sin(yaw)
     along = dx * np.cos(yaw) + dy * np.sin(yaw)
@@ -259,8 +269,7 @@ def compute_metrics(log: SimulationLog, skip_s: float = 0.0) -> dict:
         else None,
         "real_time_factor": duration / log.wall_time_s if log.wall_time_s > 0 else None,
         "wall_time_s": log.wall_time_s,
-        "pushes": [{"start_s": p.start_s, "force_N": list(p.force_N), "duration_s": p.duration_s,
-                    "body": p.body} for p in log.pushes if p.start_s < log.n * log.dt_s],
+        "pushes": [p.as_dict() for p in log.pushes if p.start_s < log.n * log.dt_s],
         **log.counters,
         **(walking_metrics(log, (log.scenario_config or {}).get("speed_mps"))
            if "steps" in log.counters else {}),

@@ -133,8 +133,8 @@ def run_once(study: PushStudy, distributor: str, force: np.ndarray,
              push_time_s: float | None = None) -> tuple[bool, float | None]:
     """One run: the push (``force`` (fx, fy) [N] on the pelvis) at ``push_time_s`` (default
     the study's), then ``settle_s``; (True if the robot has not fallen by the end, how far
-    the feet crossed [m]: :func:`~qpforce.analysis.metrics.leg_crossing`, None without two
-    feet)."""
+    the feet crossed from the push on [m]: :func:`~qpforce.analysis.metrics.leg_crossing`,
+    None without two feet)."""
     from ..analysis.metrics import leg_crossing
 
     start = study.push_time_s if push_time_s is None else push_time_s
@@ -147,7 +147,7 @@ def run_once(study: PushStudy, distributor: str, force: np.ndarray,
                    pushes=[push],
                    conditions=study.conditions, variation=study.variation(),
                    plant_mass_scale=study.plant_mass_scale)
-    crossing = leg_crossing(log)
+    crossing = leg_crossing(log, after_s=start)  # the push's, not the walk's start
     return not log.fell, None if crossing is None else crossing["leg_crossing_m"]
 
 

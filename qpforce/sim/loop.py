@@ -15,6 +15,7 @@ import math
 import os
 import time
 import warnings
+import zipfile
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 
@@ -94,64 +95,49 @@ class SimulationLog:
         return len(self.series["t"])
 
     def metadata(self) -> dict:
-        """Every field but ``series``, as JSON values (what :meth:`load` restores)."""
+        """Every field but ``series`` as JSON values: pushes as dicts, tuples as lists,
+        numpy values as Python's, non-finite floats as None (``plant_mu`` None: no friction
+        bound; :meth:`load` restores it as inf); what :meth:`load` restores."""
         out = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "series"}
-        out["pushes"] = [{"start_s": p.start_s, "force_N": list(p.force_N),
-                          "duration_s": p.duration_s, "body": p.body} for p in self.pushes]
-        return out
+        out["pushes"] = [p.as_dict() for p in self.pushes]
+        return _jsonable(out)
 
     def save_npz(self, path) -> None:
         """The series as arrays of ``path`` (``np.load`` reads them) and the other fields as
         one JSON string, ``log_json`` (:meth:`load` reads both)."""
-        np.savez_compressed(path, **self.series, **{LOG_JSON: np.array(json.dumps(
-            self.metadata(), default=_json_value))})
+        np.savez_compressed(path, **self.series, **{LOG_JSON: np.array(self._metadata_json())})
+
+    def _metadata_json(self) -> str:
+        return json.dumps(self.metadata(), allow_nan=False)
 
     @classmethod
     def load(cls, path) -> SimulationLog:
-        """The log a run wrote: a ``log.npz`` (:meth:`save_npz`, ``qpforce run``'s) or the
-        directory of a streamed log (``simulate(log_dir=...)``, ``qpforce run --stream-log``'s
-        ``series/``: its ``.npy`` files' first ``rows`` rows, memory-mapped). The metrics of the
-        loaded log are the run's (:func:`~qpforce.analysis.metrics.compute_metrics`)."""
+        """The log a run wrote: a ``log.npz`` (:meth:`save_npz`), the directory of a streamed
+        log (``simulate(log_dir=...)``, ``qpforce run --stream-log``'s ``series/``: its
+        ``.npy`` files' first ``rows`` rows, memory-mapped read-only: copy an array to edit
+        it, and do not stream another run into that directory while it is loaded), or a
+        ``qpforce run --out`` directory holding either. The metrics of the loaded log are the
+        run's (:func:`~qpforce.analysis.metrics.compute_metrics`)."""
         if not isinstance(path, (str, os.PathLike)):
             raise ConfigError(f"SimulationLog.load takes a path (str or Path) of a log.npz or "
                               f"a streamed log's directory, got {path!r}")
         path = Path(path)
+        if path.is_dir() and not (path / ROWS_FILE).is_file():  # a run's --out directory
+            for inner in (path / "log.npz", path / "series"):
+                if inner.exists():
+                    return cls.load(inner)
         if path.is_dir():
-            rows_file, meta_file = path / "rows.json", path / LOG_META_FILE
-            if not rows_file.is_file() or not meta_file.is_file():
-                raise ConfigError(f"{str(path)!r} is not a streamed log: it needs rows.json and "
-                                  f"{LOG_META_FILE} beside the .npy files (simulate(log_dir=...) "
-                                  f"writes them at the end of the run; a run that stopped "
-                                  f"early has only the .npy files)")
-            try:
-                rows = int(json.loads(rows_file.read_text())["rows"])
-                meta = json.loads(meta_file.read_text())
-                series = {f.stem: np.load(f, mmap_mode="r", allow_pickle=False)[:rows]
-                          for f in sorted(path.glob("*.npy"))}
-            except (OSError, ValueError, KeyError, TypeError) as error:
-                raise ConfigError(f"the streamed log in {str(path)!r} cannot be read "
-                                  f"({type(error).__name__}: {error}); rows.json, "
-                                  f"{LOG_META_FILE} and the .npy files are as a run wrote "
-                                  f"them only if the run completed") from None
+            series, meta = _read_streamed(path)
         elif path.is_file():
-            try:
-                with np.load(path, allow_pickle=False) as data:
-                    series = {k: data[k] for k in data.files if k != LOG_JSON}
-                    meta = json.loads(str(data[LOG_JSON])) if LOG_JSON in data.files else None
-            except (OSError, ValueError, AttributeError) as error:
-                raise ConfigError(f"{str(path)!r} is not a log.npz ({error})") from None
-            if meta is None:
-                raise ConfigError(f"{str(path)!r} has no {LOG_JSON!r} (the log's metadata): "
-                                  f"it was written without it (an older qpforce, or "
-                                  f"np.savez); its arrays load with np.load, and a run "
-                                  f"writes a loadable log.npz again")
+            series, meta = _read_npz(path)
         else:
             raise ConfigError(f"no log at {str(path)!r}: give a log.npz or a streamed log's "
                               f"directory (qpforce run --out DIR writes DIR/log.npz)")
         known = {f.name for f in fields(cls)}
         try:
-            meta["pushes"] = [Push(p["start_s"], tuple(p["force_N"]), p["duration_s"],
-                                   p["body"]) for p in meta.get("pushes", [])]
+            meta["pushes"] = [Push.from_dict(p) for p in meta.get("pushes", [])]
+            if meta.get("plant_mu", 1.0) is None:
+                meta["plant_mu"] = math.inf
             return cls(**{k: v for k, v in meta.items() if k in known}, series=series)
         except (TypeError, KeyError, AttributeError, ConfigError) as error:
             raise ConfigError(f"the metadata of the log at {str(path)!r} is not a "
@@ -162,15 +148,66 @@ LOG_JSON = "log_json"
 """The array of a ``log.npz`` that holds the log's other fields as JSON."""
 LOG_META_FILE = "log.json"
 """The file beside a streamed log's ``.npy`` files that holds them."""
+ROWS_FILE = "rows.json"
+"""The file beside a streamed log's ``.npy`` files that gives how many rows hold the run."""
+
+_UNREADABLE = (OSError, ValueError, TypeError, KeyError, EOFError, zipfile.BadZipFile)
 
 
-def _json_value(value):
-    """A numpy scalar or array as JSON (json.dumps's ``default``)."""
+def _jsonable(value):
+    """``value`` as JSON values: dicts and sequences element-wise, numpy values as Python's,
+    non-finite floats as None, anything else JSON cannot hold as its ``str``."""
+    if isinstance(value, dict):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_jsonable(v) for v in value]
     if isinstance(value, np.ndarray):
-        return value.tolist()
+        return _jsonable(value.tolist())
     if isinstance(value, np.generic):
-        return value.item()
-    raise TypeError(f"{type(value).__name__} is not JSON serialisable")
+        value = value.item()
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if value is None or isinstance(value, (bool, int, str)):
+        return value
+    return str(value)
+
+
+def _read_npz(path: Path) -> tuple[dict[str, np.ndarray], dict]:
+    """(series, metadata) of a ``log.npz``."""
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            series = {k: data[k] for k in data.files if k != LOG_JSON}
+            meta = json.loads(str(data[LOG_JSON])) if LOG_JSON in data.files else None
+    except (*_UNREADABLE, AttributeError) as error:
+        raise ConfigError(f"{str(path)!r} is not a log.npz written by SimulationLog.save_npz "
+                          f"({type(error).__name__}: {error})") from None
+    if meta is None:
+        raise ConfigError(f"{str(path)!r} has no {LOG_JSON!r} (the log's metadata): it was "
+                          f"written without it (an older qpforce, or np.savez); its arrays "
+                          f"load with np.load, and a run writes a loadable log.npz again")
+    return series, meta
+
+
+def _read_streamed(path: Path) -> tuple[dict[str, np.ndarray], dict]:
+    """(series, metadata) of a streamed log's directory."""
+    rows_file, meta_file = path / ROWS_FILE, path / LOG_META_FILE
+    if not rows_file.is_file() or not meta_file.is_file():
+        raise ConfigError(f"{str(path)!r} is not a streamed log: it needs {ROWS_FILE} and "
+                          f"{LOG_META_FILE} beside the .npy files (simulate(log_dir=...) "
+                          f"writes them at the end of the run; a run that stopped early has "
+                          f"only the .npy files)")
+    try:
+        rows = int(json.loads(rows_file.read_text())["rows"])
+        meta = json.loads(meta_file.read_text())
+        names = meta.get("series_names") or sorted(f.stem for f in path.glob("*.npy"))
+        series = {name: np.load(path / f"{name}.npy", mmap_mode="r", allow_pickle=False)[:rows]
+                  for name in names}
+    except _UNREADABLE as error:
+        raise ConfigError(f"the streamed log in {str(path)!r} cannot be read "
+                          f"({type(error).__name__}: {error}); {ROWS_FILE}, {LOG_META_FILE} "
+                          f"and the .npy files are as a run wrote them only if the run "
+                          f"completed") from None
+    return series, meta
 
 
 _SERIES_SHAPES = {
@@ -307,9 +344,9 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor | N
         log.counters["video_frames"] = observers[0].frames
     if rerun is not None:
         log.counters["rerun_frames"] = observers[-1].frames
-    if log_dir is not None:  # what SimulationLog.load needs beside the series
-        (Path(log_dir) / LOG_META_FILE).write_text(json.dumps(log.metadata(),
-                                                              default=_json_value))
+    if log_dir is not None:  # what SimulationLog.load needs beside the series: which they are
+        (Path(log_dir) / LOG_META_FILE).write_text(json.dumps(
+            {**log.metadata(), "series_names": list(log.series)}, allow_nan=False))
     return log
 
 
@@ -672,7 +709,7 @@ def _run(log: SimulationLog, scenario: Scenario, controller: Controller, plant: 
         import shutil
 
         shutil.rmtree(Path(log_dir) / ".work", ignore_errors=True)
-        (Path(log_dir) / "rows.json").write_text(json.dumps(
+        (Path(log_dir) / ROWS_FILE).write_text(json.dumps(
             {"rows": rows, "dt_s": plant.dt, "note": "the first `rows` rows of each .npy are "
              "the run; the rest (after a fall) is unused"}))
     log.counters = dict(controller.counters())
@@ -695,6 +732,8 @@ class _Storage:
         self.mapped: list[np.memmap] = []
         if self.directory is not None:
             self.directory.mkdir(parents=True, exist_ok=True)
+            for name in (ROWS_FILE, LOG_META_FILE):  # an earlier run's: not this one's
+                (self.directory / name).unlink(missing_ok=True)
 
     def array(self, name: str, shape: tuple, dtype=float, fill=0) -> np.ndarray:
         if self.directory is None:

@@ -108,6 +108,17 @@ class Push:
         """This push, on ``default_body`` if it names none."""
         return self if self.body is not None else replace(self, body=default_body)
 
+    def as_dict(self) -> dict:
+        """{"start_s", "force_N" (a list), "duration_s", "body"}: the push as JSON values."""
+        return {"start_s": self.start_s, "force_N": list(self.force_N),
+                "duration_s": self.duration_s, "body": self.body}
+
+    @classmethod
+    def from_dict(cls, values: dict) -> Push:
+        """The push of :meth:`as_dict`'s dict."""
+        return cls(values["start_s"], tuple(values["force_N"]), values["duration_s"],
+                   values.get("body"))
+
     @classmethod
     def parse(cls, text: str, body: str | None = None) -> Push:
         """``T:FX,FY,FZ:DUR`` (s, N, s), e.g. ``2.0:150,0,0:0.2``."""

@@ -130,6 +130,11 @@ def test_leg_crossing_is_the_feet_order_across_the_pelvis_in_any_heading():
         turned = leg_crossing(_two_feet_log(left @ turn.T, right @ turn.T, np.full(n, yaw)))
         assert turned["leg_crossing_m"] == pytest.approx(0.2)
         assert turned["legs_crossed_s"] == pytest.approx(0.030)
+    assert leg_crossing(_two_feet_log(left, right, np.zeros(n)), after_s=0.070) == {
+        "leg_crossing_m": 0.0, "legs_crossed_s": 0.0}  # the crossing ended before
+    fallen = _two_feet_log(left, right, np.zeros(n))
+    fallen.fell, fallen.fall_time_s = True, 0.050  # what follows a fall is not counted
+    assert leg_crossing(fallen)["legs_crossed_s"] == pytest.approx(0.010)
     backwards = leg_crossing(_two_feet_log(left, right, np.full(n, np.pi)))
     assert backwards["leg_crossing_m"] == pytest.approx(0.11)  # the 70 uncrossed ticks
     assert backwards["legs_crossed_s"] == pytest.approx(0.070)
@@ -149,3 +154,5 @@ def test_leg_crossing_needs_both_feet():
     log = SimulationLog("s", "d", "r", ["left_foot", "left_hand"], [], 1e-3,
                         series={"t": np.arange(3) * 1e-3}, group_site_start={})
     assert leg_crossing(log) is None
+    both = SimulationLog("s", "d", "r", ["left_foot", "right_foot"], [], 1e-3, series={})
+    assert leg_crossing(both) is None  # no series to measure

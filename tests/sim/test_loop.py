@@ -111,7 +111,7 @@ def test_a_saved_log_loads_back_with_the_runs_metrics(model1, tmp_path):
     push = [Push(0.5, (0.0, 150.0, 0.0), 0.1)]
     log = simulate(model1, make_scenario("driven-walk"), solvers.make("pinv"), 1.0, pushes=push)
     log.save_npz(tmp_path / "log.npz")
-    loaded = SimulationLog.load(tmp_path / "log.npz")
+    loaded = SimulationLog.load(tmp_path)  # a run's --out directory: its log.npz
     assert _as_json(compute_metrics(loaded)) == _as_json(compute_metrics(log))
     assert loaded.pushes == log.pushes and loaded.groups == log.groups
     for key, values in log.series.items():
@@ -120,7 +120,18 @@ def test_a_saved_log_loads_back_with_the_runs_metrics(model1, tmp_path):
                         pushes=push, log_dir=tmp_path / "series")
     from_disk = SimulationLog.load(tmp_path / "series")
     assert _as_json(compute_metrics(from_disk)) == _as_json(compute_metrics(streamed))
-    assert from_disk.n == streamed.n
+    assert from_disk.n == streamed.n and list(from_disk.series) == list(streamed.series)
+
+
+def test_streaming_into_a_used_directory_drops_the_earlier_runs_metadata(tmp_path):
+    """A run streamed where another one was: the earlier rows.json and log.json go at once,
+    so an interrupted run never loads as the earlier one's."""
+    from qpforce.sim.loop import LOG_META_FILE, ROWS_FILE, _Storage
+
+    for name in (ROWS_FILE, LOG_META_FILE):
+        (tmp_path / name).write_text("{}")
+    _Storage(tmp_path)
+    assert not (tmp_path / ROWS_FILE).exists() and not (tmp_path / LOG_META_FILE).exists()
 
 
 def test_what_is_not_a_log_is_refused_with_what_would_be(tmp_path):
@@ -136,6 +147,11 @@ def test_what_is_not_a_log_is_refused_with_what_would_be(tmp_path):
     np.savez(tmp_path / "other.npz", t=np.zeros(3), log_json=np.array('{"robot": "x"}'))
     with pytest.raises(ConfigError, match="is not a SimulationLog's"):
         SimulationLog.load(tmp_path / "other.npz")
+    (tmp_path / "empty.npz").write_bytes(b"")
+    np.save(tmp_path / "array.npy", np.zeros(3))
+    for name in ("empty.npz", "array.npy"):
+        with pytest.raises(ConfigError, match="is not a log.npz"):
+            SimulationLog.load(tmp_path / name)
     (tmp_path / "text.npz").write_text("not a zip")
     with pytest.raises(ConfigError, match="is not a log.npz"):
         SimulationLog.load(tmp_path / "text.npz")
