@@ -109,6 +109,9 @@ def test_bisection_brackets_the_threshold(monkeypatch):
         assert found <= limit < found + 25.0
     assert largest_push(PushStudy("squat", ("pinv",), max_force_N=100.0), "pinv", 0.0) == 100.0
     assert calls[0] == 400.0  # the cap is tried first
+    monkeypatch.setattr(push_study, "survives", lambda *args, **kwargs: False)
+    with pytest.warns(UserWarning, match="fails the 'upright' criterion without a push"):
+        assert largest_push(study, "pinv", 0.0) == 0.0
 
 
 @pytest.mark.slow  # the closed loop of the bisection; its logic: the test above
@@ -176,7 +179,10 @@ def test_push_study_survival_criterion_judges_the_crossing(tmp_path, monkeypatch
     assert grids["uncrossed"]["survival_fraction"]["pinv"] == [[1.0], [0.0], [1.0], [1.0]]
     assert "survived with the feet never crossed)" in format_table(grids["uncrossed"])
     assert "0.75 survived with the feet never crossed" in format_table(grids["upright"])
+    assert grids["uncrossed"]["upright"]["pinv"] == [[[True, True]]] * 4  # kept apart
     assert judge("uncrossed", True, None) and not judge("uncrossed", False, 0.0)
+    with pytest.raises(UnknownNameError, match="upright, uncrossed"):
+        judge("uncrosed", True, 0.0)
     with pytest.raises(UnknownNameError, match="upright, uncrossed"):
         PushStudy("squat", criterion="no-fall")
     with pytest.raises(SystemExit):  # argparse's choices: "invalid choice ... upright"

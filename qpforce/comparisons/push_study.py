@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import json
 import sys
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -43,9 +44,12 @@ SURVIVAL_CRITERIA: dict[str, str] = {
 def judge(criterion: str, upright: bool, leg_crossing_m: float | None) -> bool:
     """A run's outcome under ``criterion`` (:data:`SURVIVAL_CRITERIA`); a crossing of None (no
     two feet to judge) counts as never crossed."""
+    if criterion not in SURVIVAL_CRITERIA:
+        raise UnknownNameError(f"unknown survival criterion {criterion!r}; available: "
+                               f"{', '.join(SURVIVAL_CRITERIA)}")
     if criterion == "uncrossed":
-        return upright and (leg_crossing_m is None or leg_crossing_m <= 0.0)
-    return upright
+        return bool(upright) and (leg_crossing_m is None or leg_crossing_m <= 0.0)
+    return bool(upright)
 
 
 @known_fields
@@ -168,11 +172,12 @@ def _grid_case(args: tuple) -> tuple[bool, float | None]:
 
 
 def survival_grid(study: PushStudy, distributor: str, progress: bool = True
-                  ) -> tuple[list[list[float]], list[list[list[bool]]],
+                  ) -> tuple[list[list[float]], list[list[list[bool]]], list[list[list[bool]]],
                              list[list[list[float | None]]]]:
-    """(fraction of ``push_times_s`` survived [direction][force], each run's outcome
-    [direction][force][push time], both by the study's criterion, each run's leg crossing [m]
-    (None: not two feet), the same shape) of the grid mode."""
+    """(fraction of ``push_times_s`` survived [direction][force] and each run's outcome
+    [direction][force][push time], both by the study's criterion; each run's upright outcome
+    (no fall) and its leg crossing [m] from the push on (None: not two feet), the same shape)
+    of the grid mode."""
     times = study.push_times_s or (study.push_time_s,)
     cases = [(study, distributor, (f * np.cos(a), f * np.sin(a)), t)
              for a in study.directions_rad() for f in study.forces_N for t in times]
@@ -180,6 +185,7 @@ def survival_grid(study: PushStudy, distributor: str, progress: bool = True
         outcomes = map_in_processes(_grid_case, cases, study.jobs, bar)
     shape = (study.n_directions, len(study.forces_N), len(times))
     per = np.array([judge(study.criterion, *o) for o in outcomes], dtype=float).reshape(shape)
+    upright = np.array([bool(o[0]) for o in outcomes]).reshape(shape)
     crossing = np.array([o[1] for o in outcomes], dtype=object).reshape(shape)
     rates = per.mean(axis=2)
     if progress:
@@ -187,17 +193,20 @@ def survival_grid(study: PushStudy, distributor: str, progress: bool = True
             cells = zip(study.forces_N, row, strict=True)
             print(f"  {distributor}: {np.degrees(a):5.1f} deg -> "
                   + ", ".join(f"{f:.0f} N {r:.0%}" for f, r in cells), file=sys.stderr, flush=True)
-    return rates.tolist(), per.astype(bool).tolist(), crossing.tolist()
+    return rates.tolist(), per.astype(bool).tolist(), upright.tolist(), crossing.tolist()
 
 
 def _uncrossed_runs(result: dict, distributor: str) -> np.ndarray | None:
-    """[direction][force][push time]: survived with the feet never crossed (None if the runs
-    have no crossing to judge: not two feet)."""
-    survived = np.asarray(result["survived"][distributor], dtype=bool)
+    """[direction][force][push time]: upright with the feet never crossed (:func:`judge`);
+    None if no run has a crossing to judge (not two feet). A grid saved before the upright
+    outcomes were kept apart judged every run upright: its ``survived`` stands in."""
+    upright = np.asarray((result.get("upright") or result["survived"])[distributor], dtype=bool)
     crossing = np.asarray(result["leg_crossing_m"][distributor], dtype=object)
-    if any(c is None for c in crossing.ravel()):
+    if all(c is None for c in crossing.ravel()):
         return None
-    return survived & (crossing.astype(float) <= 0.0)
+    judged = [judge("uncrossed", u, c) for u, c in zip(upright.ravel(), crossing.ravel(),
+                                                        strict=True)]
+    return np.array(judged, dtype=bool).reshape(upright.shape)
 
 
 def uncrossed_fractions(result: dict, distributor: str) -> list[list[float]] | None:
@@ -215,7 +224,8 @@ def survived_uncrossed(result: dict, distributor: str) -> float | None:
 
 
 def largest_push(study: PushStudy, distributor: str, direction_rad: float) -> float:
-    """Bisection on the magnitude [N] (to ``resolution_N``)."""
+    """Bisection on the magnitude [N] (to ``resolution_N``); 0 with a warning when even the
+    run without a push fails the criterion (nothing to bisect)."""
     unit = np.array([np.cos(direction_rad), np.sin(direction_rad)])
     lo, hi = 0.0, study.max_force_N
     if survives(study, distributor, hi * unit):
@@ -226,6 +236,10 @@ def largest_push(study: PushStudy, distributor: str, direction_rad: float) -> fl
             lo = mid
         else:
             hi = mid
+    if lo == 0.0 and not survives(study, distributor, 0.0 * unit):
+        warnings.warn(f"{study.scenario} with {distributor} fails the {study.criterion!r} "
+                      f"criterion without a push ({SURVIVAL_CRITERIA[study.criterion]}): its "
+                      f"largest push, 0 N, measures the run, not the push", stacklevel=2)
     return lo
 
 
@@ -236,10 +250,12 @@ def run_push_study(study: PushStudy, out_dir: str | Path, progress: bool = True)
     result = {"study": study.__dict__ | {"distributors": list(study.distributors)},
               "directions_deg": [float(np.degrees(a)) for a in angles]}
     if study.forces_N:  # the survival grid
-        result["survival_fraction"], result["survived"], result["leg_crossing_m"] = {}, {}, {}
+        for key in ("survival_fraction", "survived", "upright", "leg_crossing_m"):
+            result[key] = {}
         for name in study.distributors:
             result["survival_fraction"][name], result["survived"][name], \
-                result["leg_crossing_m"][name] = survival_grid(study, name, progress)
+                result["upright"][name], result["leg_crossing_m"][name] = \
+                survival_grid(study, name, progress)
         (out / "push_study.json").write_text(json.dumps(result, indent=2))
         polar_figure(result, out / "push_study.png")
         return result

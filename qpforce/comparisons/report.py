@@ -275,18 +275,23 @@ def report(results: Results, out_dir: str | Path | None = None) -> tuple[Path, P
                       [[name, *(f"{v:.0f}" for v in values)]
                        for name, values in study["largest_push_N"].items()])
             text = (f"Largest {duration:g} s push on the pelvis survived [N] against its "
-                    f"direction (0 deg = +x).")
+                    f"direction (0 deg = +x)"
+                    + ("." if study["study"].get("criterion", "upright") == "upright" else
+                       ", the feet never crossed."))
         else:  # a survival grid: per force, the fraction of push times survived
             forces = study["study"].get("forces_N") or []
             doc.table(["distributor", "force", *dirs],  # rates: per direction, per force
                       [[name, f"{force:g} N", *(f"{per_force[i]:.2f}" for per_force in rates)]
                        for name, rates in study["survival_fraction"].items()
                        for i, force in enumerate(forces)])
+            criterion = study["study"].get("criterion", "upright")
             text = (f"Fraction of the push times survived per {duration:g} s push and "
-                    f"direction (0 deg = +x).")
+                    f"direction (0 deg = +x)"
+                    + ("." if criterion == "upright" else
+                       ", counting only the runs whose feet never crossed."))
             uncrossed = {name: survived_uncrossed(study, name)
                          for name in study["survival_fraction"]} \
-                if "leg_crossing_m" in study else {}
+                if "leg_crossing_m" in study and criterion == "upright" else {}
             if any(v is not None for v in uncrossed.values()):
                 text += (" Survived with the feet never crossed (leg_crossing_m 0): "
                          + ", ".join(f"{name} {v:.2f}" for name, v in uncrossed.items()

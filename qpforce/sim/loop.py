@@ -290,12 +290,14 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor | N
         q0 = variation.initial_state(robot, q0)
         away = variation.features_away_from_feet(robot, q0) \
             if not getattr(scenario, "steps", True) else []
-        if away:
-            warnings.warn(f"{', '.join(away)} changes nothing in this run: the scenario "
-                          f"{scenario.name!r} does not step, and its feet start off that "
-                          f"part of the floor (step_x_m = {variation.step_x_m:g} m, "
-                          f"friction_patch_x_m = {variation.friction_patch_x_m}); move it "
-                          f"under the feet or run a walk", stacklevel=2)
+        where = {"step_height_m": f"the step at x = {variation.step_x_m:g} m",
+                 "friction_patch_mu": "the friction patch over x = {:g}..{:g} m".format(
+                     *variation.friction_patch_x_m)}
+        for name in away:
+            warnings.warn(f"{name} changes nothing in this run: the scenario "
+                          f"{scenario.name!r} does not step, and its feet start off "
+                          f"{where[name]}; move it under the feet or run a walk",
+                          stacklevel=2)
     plant = MujocoPlant(robot, mass_scale=plant_mass_scale, mu=mu,
                         scene=scenario.scene_editor(), conditions=conditions,
                         variation=variation)

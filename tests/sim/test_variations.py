@@ -142,8 +142,11 @@ def test_floor_features_a_standing_scenario_never_reaches_are_warned_about(model
     assert away.features_away_from_feet(model1, q) == ["step_height_m", "friction_patch_mu"]
     under = PlantVariation(friction_patch_mu=0.3, friction_patch_x_m=(0.0, 1.0))
     assert under.features_away_from_feet(model1, q) == []
-    with pytest.warns(UserWarning, match="step_height_m, friction_patch_mu changes nothing"):
+    with pytest.warns(UserWarning) as caught:
         simulate(model1, make_scenario("squat"), solvers.make("pinv"), 0.05, variation=away)
+    messages = [str(w.message) for w in caught]
+    assert any("step_height_m changes nothing" in m and "x = 0.5 m" in m for m in messages)
+    assert any("friction_patch_mu changes nothing" in m and "0.3..1.3 m" in m for m in messages)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         simulate(model1, make_scenario("squat"), solvers.make("pinv"), 0.05, variation=under)
