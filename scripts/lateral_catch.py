@@ -52,7 +52,8 @@ def largest_velocity(catch: Callable[[float], float], limit: float) -> float:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     parser.add_argument("--height", type=float, default=0.672, help="CoM height [m]")
     parser.add_argument("--mass", type=float, default=75.0, help="robot mass [kg]")
     parser.add_argument("--half-width", type=float, default=0.05, help="half the sole's width [m]")
@@ -67,9 +68,16 @@ def main() -> None:
                              "end, outward positive [m]")
     parser.add_argument("--push-duration", type=float, default=0.1, help="[s]")
     args = parser.parse_args()
-    for name in ("height", "mass", "half_width", "reach", "push_duration"):
-        if not getattr(args, name) > 0:
-            parser.error(f"--{name.replace('_', '-')} must be > 0, got {getattr(args, name)}")
+    for name in ("height", "mass", "half_width", "reach", "push_duration", "hip", "gap"):
+        value = getattr(args, name)
+        if not (math.isfinite(value) and (value >= 0 if name in ("hip", "gap") else value > 0)):
+            parser.error(f"--{name.replace('_', '-')} must be a finite number "
+                         f"{'>= 0' if name in ('hip', 'gap') else '> 0'}, got {value}")
+    if args.hip >= args.reach + args.half_width:
+        parser.error(f"--hip {args.hip} leaves a step across no reach (give less than "
+                     f"--reach + --half-width = {args.reach + args.half_width:g})")
+    if not all(math.isfinite(c) for c in args.com):
+        parser.error(f"--com must be finite numbers, got {args.com}")
     omega = math.sqrt(9.81 / args.height)
     edge = args.half_width
     outward = (args.reach + edge + args.hip) * omega  # c'(T) at the bound, a step out

@@ -160,7 +160,8 @@ def _time_until_held(t: np.ndarray, ok: np.ndarray, after_s: float, hold_s: floa
     idx = np.arange(len(tail))
     next_false = np.minimum.accumulate(np.where(tail, len(tail), idx)[::-1])[::-1]
     hits = np.nonzero(next_false - idx >= hold)[0]
-    return float(t[first + hits[0]] - after_s) if len(hits) else None
+    # to the nanosecond: a tick's time minus the push's end is 8.9e-16 for "at once"
+    return round(float(t[first + hits[0]] - after_s), 9) if len(hits) else None
 
 
 def walking_metrics(log: SimulationLog, desired_speed_mps: float | None = None) -> dict:
@@ -208,6 +209,10 @@ def walking_metrics(log: SimulationLog, desired_speed_mps: float | None = None) 
 def compute_metrics(log: SimulationLog, skip_s: float = 0.0) -> dict:
     """Tracking RMS (after ``skip_s``), ZMP containment, timings and counters (the
     containment, extremes, timings and counters over the whole run)."""
+    if not isinstance(log, SimulationLog):
+        raise ConfigError(f"compute_metrics takes a SimulationLog (simulate's, or "
+                          f"SimulationLog.load(path) for a saved one), got "
+                          f"{type(log).__name__}: {log!r:.60}")
     t = log["t"]
     if isinstance(skip_s, bool) or not isinstance(skip_s, (int, float)) \
             or not math.isfinite(skip_s) or skip_s < 0 or (len(t) and skip_s > t[-1]):

@@ -126,6 +126,14 @@ class SimulationLog:
             for inner in (path / "log.npz", path / "series"):
                 if inner.exists():
                     return cls.load(inner)
+            if not any(path.glob("*.npy")):
+                raise ConfigError(f"no log in {str(path)!r}: expected {path}/log.npz (qpforce "
+                                  f"run --out), {path}/series/ (--stream-log) or the .npy "
+                                  f"files, {ROWS_FILE} and {LOG_META_FILE} of "
+                                  f"simulate(log_dir=...)")
+        if path.is_file() and path.suffix == ".npy":
+            raise ConfigError(f"{str(path)!r} is one series of a streamed log: load its "
+                              f"directory, {str(path.parent)!r}")
         if path.is_dir():
             series, meta = _read_streamed(path)
         elif path.is_file():
@@ -174,6 +182,9 @@ def _jsonable(value):
 
 def _read_npz(path: Path) -> tuple[dict[str, np.ndarray], dict]:
     """(series, metadata) of a ``log.npz``."""
+    if not zipfile.is_zipfile(path):
+        raise ConfigError(f"{str(path)!r} is not a log.npz written by SimulationLog.save_npz: "
+                          f"not a zip archive of arrays")
     try:
         with np.load(path, allow_pickle=False) as data:
             series = {k: data[k] for k in data.files if k != LOG_JSON}

@@ -156,3 +156,11 @@ def test_leg_crossing_needs_both_feet():
     assert leg_crossing(log) is None
     both = SimulationLog("s", "d", "r", ["left_foot", "right_foot"], [], 1e-3, series={})
     assert leg_crossing(both) is None  # no series to measure
+
+
+def test_compute_metrics_takes_a_log():
+    from qpforce import ConfigError
+
+    for bad in ("runs/squat", None, {}, 42):
+        with pytest.raises(ConfigError, match="takes a SimulationLog .*SimulationLog.load"):
+            compute_metrics(bad)

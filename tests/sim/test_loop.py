@@ -148,14 +148,18 @@ def test_what_is_not_a_log_is_refused_with_what_would_be(tmp_path):
     with pytest.raises(ConfigError, match="is not a SimulationLog's"):
         SimulationLog.load(tmp_path / "other.npz")
     (tmp_path / "empty.npz").write_bytes(b"")
+    with pytest.raises(ConfigError, match="is not a log.npz .*not a zip archive"):
+        SimulationLog.load(tmp_path / "empty.npz")
     np.save(tmp_path / "array.npy", np.zeros(3))
-    for name in ("empty.npz", "array.npy"):
-        with pytest.raises(ConfigError, match="is not a log.npz"):
-            SimulationLog.load(tmp_path / name)
+    with pytest.raises(ConfigError, match="one series of a streamed log: load its directory"):
+        SimulationLog.load(tmp_path / "array.npy")
     (tmp_path / "text.npz").write_text("not a zip")
     with pytest.raises(ConfigError, match="is not a log.npz"):
         SimulationLog.load(tmp_path / "text.npz")
     (tmp_path / "series").mkdir()
+    with pytest.raises(ConfigError, match="no log in .*log.npz .*--stream-log"):
+        SimulationLog.load(tmp_path / "series")
+    np.save(tmp_path / "series" / "t.npy", np.zeros(3))  # the .npy files alone: cut short
     with pytest.raises(ConfigError, match="is not a streamed log"):
         SimulationLog.load(tmp_path / "series")
     (tmp_path / "series" / "rows.json").write_text("{broken")
