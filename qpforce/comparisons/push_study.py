@@ -79,9 +79,7 @@ class PushStudy:
         from ..sim.conditions import make_conditions
 
         make_conditions(self.conditions)  # a typed error for an unknown name
-        if self.criterion not in SURVIVAL_CRITERIA:
-            raise UnknownNameError(f"unknown survival criterion {self.criterion!r}; "
-                                   f"available: {', '.join(SURVIVAL_CRITERIA)}")
+        judge(self.criterion, True, None)  # a typed error for an unknown criterion, at once
         for name in ("n_directions", "jobs"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
