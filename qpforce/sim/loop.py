@@ -107,8 +107,9 @@ class SimulationLog:
         one JSON string, ``log_json`` (:meth:`load` reads both)."""
         np.savez_compressed(path, **self.series, **{LOG_JSON: np.array(self._metadata_json())})
 
-    def _metadata_json(self) -> str:
-        return json.dumps(self.metadata(), allow_nan=False)
+    def _metadata_json(self, **extra) -> str:
+        """:meth:`metadata` (and ``extra`` entries) as strict JSON."""
+        return json.dumps({**self.metadata(), **extra}, allow_nan=False)
 
     @classmethod
     def load(cls, path) -> SimulationLog:
@@ -358,8 +359,8 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor | N
     if rerun is not None:
         log.counters["rerun_frames"] = observers[-1].frames
     if log_dir is not None:  # what SimulationLog.load needs beside the series: which they are
-        (Path(log_dir) / LOG_META_FILE).write_text(json.dumps(
-            {**log.metadata(), "series_names": list(log.series)}, allow_nan=False))
+        (Path(log_dir) / LOG_META_FILE).write_text(
+            log._metadata_json(series_names=list(log.series)))
     return log
 
 
