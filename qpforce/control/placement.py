@@ -9,17 +9,28 @@ stance foot across the walking line: the legs cross.
 pendulum, xi = c + c'/omega, omega = sqrt(g / h) (h: CoM height above the stance point):
 a foot placed at xi brings the CoM to rest over it. The target is the mirror target while
 the capture point stays within the stride plus the steady gait's lead (v_nominal / omega) of
-the stance point; beyond that it moves from the mirror's to the capture point itself over the
-next ``blend_m``, so a pushed step lands on the capture point when that is within reach.
+the stance point; beyond that it moves from the mirror's to the capture point over the next
+``blend_m`` (to ``overshoot_m`` beyond it, away from the CoM: the capture point runs on while
+the foot is on its way and while the support changes hands), so a pushed step lands on the
+capture point when that is within reach.
 Either way it is then kept within the leg's horizontal reach of the CoM and on the swing
 foot's own side of the stance foot (at least ``min_width_m`` apart across the heading), so
-lateral steps do not cross the legs.
+lateral steps do not cross the legs. A push toward the stance foot's side then leaves the
+capture point beyond the stance sole's outer edge, where no step of the swing foot reaches it
+without crossing: the law answers ``step_now``, and SWC lands the swing foot beside the stance
+foot at once and hands it the support, so that the outer foot, lifted next, steps out toward
+the capture point (a crossing-free catch in two steps). While the capture point lies
+outward of the stance foot's centre (never in the unpushed gaits), the law also asks the
+stance phase for a lateral acceleration (:meth:`CapturePointPlacement.stance_acceleration`):
+the divergent-component law that puts the ZMP beyond the capture point, so that a foot landed
+on it stops the CoM over it instead of letting it run on (the driven walk's CoP otherwise
+stays under the CoM, clipped to the sole's nearest edge).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import NamedTuple, Protocol
+from typing import ClassVar, NamedTuple, Protocol
 
 import numpy as np
 
@@ -32,11 +43,15 @@ from .strategy import StrategyRegistry
 class SwingPlacement(NamedTuple):
     """A placement law's answer: the horizontal target (world, m), its velocity (m/s), and
     whether the law moved the target off the mirror law's (``SymmetricWalkingController.
-    adapted`` keeps the last one)."""
+    adapted`` keeps the last one), and whether the swing foot should land now and take the
+    support (``step_now``: the stance foot cannot hold the capture point and no crossing-free
+    step of the swing foot reaches it; SWC then lowers the target to the ground and exchanges
+    at touchdown without waiting for the stride)."""
 
     position_xy: np.ndarray
     velocity_xy: np.ndarray
     adapted: bool = False
+    step_now: bool = False
 
 
 class FootPlacement(Protocol):
@@ -45,11 +60,25 @@ class FootPlacement(Protocol):
     name: str
 
     def target(self, com: np.ndarray, com_velocity: np.ndarray, stance_xy: np.ndarray,
-               lateral_sign: float, heading_rad: float, stride_m: float) -> SwingPlacement:
+               lateral_sign: float, heading_rad: float, stride_m: float,
+               stance_sites_xy: np.ndarray | None = None) -> SwingPlacement:
         """``com``, ``com_velocity`` (3,) world; ``stance_xy`` the stance point P (2,);
         ``lateral_sign`` +1 if the swing foot is the left one (its side is +y in the heading
         frame), -1 for the right; ``heading_rad`` the walking heading (yaw); ``stride_m``
-        SWC's exchange distance dbar_xy now."""
+        SWC's exchange distance dbar_xy now; ``stance_sites_xy`` (n, 2) the stance sole's
+        contact sites (world, m, (n, 2) or (n, 3); None: the sole taken as the point P)."""
+        ...
+
+    @property
+    def brakes(self) -> bool:
+        """Whether :meth:`stance_acceleration` may answer an acceleration."""
+        ...
+
+    def stance_acceleration(self, com: np.ndarray, com_velocity: np.ndarray,
+                            stance_xy: np.ndarray, lateral_sign: float, heading_rad: float
+                            ) -> np.ndarray | None:
+        """A CoM acceleration (world, m/s^2, (3,)) the law asks of the stance phase, added to
+        the GAF as m c''_ref; None: nothing (the arguments as :meth:`target`'s)."""
         ...
 
 
@@ -59,12 +88,20 @@ class MirrorPlacement:
 
     name: str = "mirror"
 
-    def target(self, com, com_velocity, stance_xy, lateral_sign, heading_rad, stride_m):
+    def target(self, com, com_velocity, stance_xy, lateral_sign, heading_rad, stride_m,
+               stance_sites_xy=None):
         # Python floats: numpy's operations on the 2-vectors without their per-call cost
         (cx, cy), (vx, vy), (px, py) = floats(com, 2), floats(com_velocity, 2), \
             floats(stance_xy, 2)
         return SwingPlacement(np.array([2.0 * cx - px, 2.0 * cy - py]),
                               np.array([2.0 * vx, 2.0 * vy]))
+
+    brakes: ClassVar[bool] = False
+    """The mirror law asks nothing of the stance phase (:meth:`stance_acceleration`)."""
+
+    def stance_acceleration(self, com, com_velocity, stance_xy, lateral_sign, heading_rad):
+        """None: the mirror law leaves the stance phase to the balance layer."""
+        return None
 
 
 @dataclass(frozen=True)
@@ -83,6 +120,12 @@ class CapturePointPlacement:
             to the mirror law.
         blend_m: beyond that the target moves from the mirror's to the capture point over
             this distance of the capture point [m] (no jump at the threshold).
+        step_now_margin_m: ``step_now`` when the capture point lies more than this beyond
+            the stance sole's outer edge across the heading (the edge away from the swing
+            foot) [m]; inf: never (the exchange waits for the stride, as the mirror law's).
+        brake_gain: k of :meth:`stance_acceleration` (0: no stance-phase brake).
+        overshoot_m: an adapted target lies this far beyond the capture point, away from
+            the CoM [m].
     """
 
     name: str = "capture-point"
@@ -90,6 +133,9 @@ class CapturePointPlacement:
     min_width_m: float = 0.08
     nominal_speed_mps: float = 1.0
     blend_m: float = 0.1
+    step_now_margin_m: float = 0.0
+    brake_gain: float = 1.0
+    overshoot_m: float = 0.1
 
     def __post_init__(self) -> None:
         if not (np.isfinite(self.max_reach_m) and self.max_reach_m > 0):
@@ -98,6 +144,15 @@ class CapturePointPlacement:
             raise ConfigError(f"blend_m must be > 0 [m], got {self.blend_m!r}")
         if not (np.isfinite(self.min_width_m) and self.min_width_m >= 0):
             raise ConfigError(f"min_width_m must be >= 0 [m], got {self.min_width_m!r}")
+        if not (np.isfinite(self.brake_gain) and self.brake_gain >= 0):
+            raise ConfigError(f"brake_gain must be a finite number >= 0 (0: no brake), got "
+                              f"{self.brake_gain!r}")
+        if not (np.isfinite(self.overshoot_m) and self.overshoot_m >= 0):
+            raise ConfigError(f"overshoot_m must be a finite length >= 0 [m], got "
+                              f"{self.overshoot_m!r}")
+        if not (self.step_now_margin_m >= 0):  # inf allowed (never), NaN not
+            raise ConfigError(f"step_now_margin_m must be >= 0 [m] (inf: never step at once), "
+                              f"got {self.step_now_margin_m!r}")
 
     @staticmethod
     def capture_point(com: np.ndarray, com_velocity: np.ndarray, ground_z: float = 0.0
@@ -106,32 +161,80 @@ class CapturePointPlacement:
         omega = np.sqrt(GRAVITY_MPS2 / max(float(com[2] - ground_z), 1e-3))
         return com[:2] + com_velocity[:2] / omega
 
-    def target(self, com, com_velocity, stance_xy, lateral_sign, heading_rad, stride_m):
-        mirror, mirror_velocity, _ = MirrorPlacement().target(
+    def target(self, com, com_velocity, stance_xy, lateral_sign, heading_rad, stride_m,
+               stance_sites_xy=None):
+        mirror, mirror_velocity, _, _ = MirrorPlacement().target(
             com, com_velocity, stance_xy, lateral_sign, heading_rad, stride_m)
         xi = self.capture_point(com, com_velocity)
         # the capture point beyond what the mirror step reaches (the stride from P, plus the
         # steady gait's own lead v / omega at the exchange): the target moves from the
         # mirror's to the capture point itself over the next blend_m
         omega = np.sqrt(GRAVITY_MPS2 / max(float(com[2]), 1e-3))
-        excess_vector = xi - stance_xy
-        distance = float(np.linalg.norm(excess_vector))
+        distance = float(np.linalg.norm(xi - stance_xy))
         lead = stride_m + self.nominal_speed_mps / omega
-        share = min(max((distance - lead) / self.blend_m, 0.0), 1.0)
+        lateral_axis = np.array([-np.sin(heading_rad), np.cos(heading_rad)])
+        # the capture point beyond the stance sole's outer edge: the swing foot goes to the
+        # crossing-free point nearest to it (beside the stance foot, the clamps below) at once
+        step_now = self.step_now_margin_m < np.inf and self.beyond_outer_edge_m(
+            xi, stance_xy, stance_sites_xy, lateral_axis * -lateral_sign) \
+            > self.step_now_margin_m
+        share = 1.0 if step_now else min(max((distance - lead) / self.blend_m, 0.0), 1.0)
         adapted = share > 0.0
-        target = mirror + share * (xi - mirror)
+        goal = xi
+        if self.overshoot_m > 0.0:  # beyond the capture point, away from the CoM
+            away = xi - com[:2]
+            length = float(np.linalg.norm(away))
+            if length > 1e-9:
+                goal = xi + away * (self.overshoot_m / length)
+        target = mirror + share * (goal - mirror)
         # within reach of the CoM
         offset = target - com[:2]
         reach = float(np.linalg.norm(offset))
         if reach > self.max_reach_m:
             target = com[:2] + offset * (self.max_reach_m / reach)
         # on the swing foot's own side of the stance point, across the heading
-        lateral_axis = np.array([-np.sin(heading_rad), np.cos(heading_rad)])
         across = float((target - stance_xy) @ lateral_axis) * lateral_sign
         if across < self.min_width_m:
             target = target + (self.min_width_m - across) * lateral_sign * lateral_axis
             adapted = True
-        return SwingPlacement(target, mirror_velocity, adapted)
+        return SwingPlacement(target, mirror_velocity, adapted, step_now)
+
+    @property
+    def brakes(self) -> bool:
+        """Whether :meth:`stance_acceleration` may ask the stance phase for an acceleration
+        (the controller must then add m c''_ref to the GAF)."""
+        return self.brake_gain > 0.0
+
+    def stance_acceleration(self, com: np.ndarray, com_velocity: np.ndarray,
+                            stance_xy: np.ndarray, lateral_sign: float, heading_rad: float
+                            ) -> np.ndarray | None:
+        """The stance phase's lateral capture brake (world, m/s^2, (3,)), None when the
+        capture point xi is not outward of the stance point P: with u the unit vector across
+        the heading away from the swing foot's side and e = (xi - P) . u > 0, the ZMP wanted
+        at z = P + (1 + k) e u along u (k = ``brake_gain``), which the LIP's
+        c'' = omega^2 (c - z) gives as a = omega^2 ((c - P) . u - (1 + k) e) u; then
+        xi' = omega (xi - z) = -k omega e: the capture point returns to P (the balance layer
+        truncates z to the sole, and beyond its edge ``step_now`` takes over)."""
+        if self.brake_gain <= 0.0:
+            return None
+        outward = np.array([np.sin(heading_rad), -np.cos(heading_rad)]) * lateral_sign
+        omega = np.sqrt(GRAVITY_MPS2 / max(float(com[2]), 1e-3))
+        xi = self.capture_point(com, com_velocity)
+        e = float((xi - stance_xy) @ outward)
+        if not e > 0.0:
+            return None
+        a = omega * omega * (float((com[:2] - stance_xy) @ outward) - (1.0 + self.brake_gain) * e)
+        return np.array([a * outward[0], a * outward[1], 0.0])
+
+    @staticmethod
+    def beyond_outer_edge_m(point_xy: np.ndarray, stance_xy: np.ndarray,
+                            stance_sites_xy: np.ndarray | None, outward: np.ndarray) -> float:
+        """How far ``point_xy`` lies beyond the stance sole along the unit vector ``outward``
+        (horizontal, world): (point - P) . u - max_i (s_i - P) . u over the sole's sites s_i
+        (none: the sole is the point P) [m]; negative inside the edge."""
+        edge = 0.0 if stance_sites_xy is None or len(stance_sites_xy) == 0 else \
+            float(np.max((np.asarray(stance_sites_xy)[:, :2] - stance_xy) @ outward))
+        return float((point_xy - stance_xy) @ outward) - edge
 
 
 _REGISTRY = StrategyRegistry("foot placement", {"mirror": MirrorPlacement,

@@ -227,6 +227,7 @@ class SymmetricWalkingController:
         self.start_s = start_s
         self.steps = 0
         self.adapted = False  # the placement law moved the last target off the mirror's
+        self.step_now = False  # the placement law's last target is to be landed on at once
         self.exchange_times: list[float] = []
         self._last_exchange = -np.inf
         self._exchange_distance = 0.0
@@ -340,28 +341,34 @@ class SymmetricWalkingController:
                      swing_position: np.ndarray | None = None,
                      exchange_distance_m: float = 0.0,
                      heading_rad: float = 0.0,
-                     stride_m: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+                     stride_m: float | None = None,
+                     stance_sites_xy: np.ndarray | None = None
+                     ) -> tuple[np.ndarray, np.ndarray]:
         """Eq. 22: Q_xy from the placement law (``mirror``: 2 c_xy - P_xy), z_Q = z_P + zbar(d)
         (P fixed while it stands). With ``swing_position`` (the swing foot's measured centre)
         d is the smaller of the target's and the foot's own distance to P: a foot lagging
         behind its target (after a push) stays lifted instead of being pulled down to the
         ground behind the body. ``stride_m``: :meth:`stride` at ``com_velocity`` if the caller
-        has it."""
+        has it. When the placement law answers ``step_now`` (``stance_sites_xy``: the stance
+        sole's sites it measures the capture point against), the clearance is zero: the foot
+        lands at the target at once (:meth:`_maybe_exchange` then exchanges at touchdown)."""
         c = self.config
         stride = self.stride(com_velocity) if stride_m is None else stride_m
         if self._lateral_sign is None:
             self._lateral_sign = self._lateral_signs(self.balance.robot)
-        q_xy, v_xy, self.adapted = self.placement.target(
+        q_xy, v_xy, self.adapted, self.step_now = self.placement.target(
             com, com_velocity, p[:2], self._lateral_sign.get(self.swing, 1.0), heading_rad,
-            stride)
+            stride, stance_sites_xy)
         d = self.distance(q_xy, p)  # (x, y of each)
+        if self.adapted:  # a target moved beyond the stride: the foot stays up until there
+            stride = max(stride, d)
         if swing_position is not None:
             d = min(d, self.distance(swing_position, p))
         if self._approaching(com, com_velocity, p) < 0.0:
             # first half (the CoM still approaches P): clearance against the feet's distance
             # at the exchange, so that a late exchange (d > stride) still lifts the foot at once
             stride = max(stride, exchange_distance_m)
-        z, dz_dd = self.clearance(d, stride)
+        z, dz_dd = (0.0, 0.0) if self.step_now else self.clearance(d, stride)
         # rel = Q_xy - P_xy; dd/dt = rel . Q'_xy / |rel| (Python floats, numpy's operations)
         (qx, qy), (vx, vy), (px, py, pz) = floats(q_xy, 2), floats(v_xy, 2), floats(p, 3)
         rx, ry = qx - px, qy - py
@@ -376,7 +383,9 @@ class SymmetricWalkingController:
                         com: np.ndarray, com_velocity: np.ndarray,
                         stride_m: float | None = None) -> bool:
         """Exchange the support if eq. 22's conditions hold (``stride_m``: :meth:`stride`
-        now, if the caller has it); True if it did."""
+        now, if the caller has it), or at the swing foot's touchdown when the placement law
+        asked the last tick to step now (whatever the feet's distance and the CoM's
+        direction); True if it did."""
         c = self.config
         d = self.distance(swing_pos, p)
         down = (swing_pos[2] - p[2] < c.touchdown_height_m
@@ -386,12 +395,13 @@ class SymmetricWalkingController:
             away = away and self._approaching(com, com_velocity, swing_pos) < 0.0
         recent = state.time_s - self._last_exchange < 0.1
         stride = self.stride(com_velocity) if stride_m is None else stride_m
-        if d >= stride and down and away and not recent:
+        if down and not recent and (self.step_now or (d >= stride and away)):
             self.stance, self.swing = self.swing, self.stance
             self.steps += 1
             self._last_exchange = state.time_s
             self.exchange_times.append(state.time_s)
             self._exchange_distance = d
+            self.step_now = False  # the new swing foot's law answers next
             return True
         return False
 
@@ -417,10 +427,11 @@ class SymmetricWalkingController:
         if self._maybe_exchange(state, swing_pos, p, kin.com, kin.com_velocity, stride):
             p, swing_pos = swing_pos, p  # the feet swapped roles
         heading = reference.base_rotation
+        heading_rad = math.atan2(float(heading[1, 0]), float(heading[0, 0]))
         position, velocity = self.swing_target(
             kin.com, kin.com_velocity, p, swing_pos if self.config.clearance_from_foot else None,
             self._exchange_distance if self.config.clearance_from_exchange else 0.0,
-            math.atan2(float(heading[1, 0]), float(heading[0, 0])), stride)
+            heading_rad, stride, kin.site_positions[robot.group_slices[self.stance]])
         gains = self._swing_gains
         target = FloatingPointTarget(self.swing, position, velocity, gains,
                                      rotation=heading,
@@ -442,6 +453,11 @@ class SymmetricWalkingController:
             acceleration = np.array([ix / mass, iy / mass, 0.0 / mass])
         else:  # no integral term: its zero force over the mass, as computed
             acceleration = _ZERO3
+        brake = self.placement.stance_acceleration(
+            kin.com, kin.com_velocity, p[:2], self._lateral_sign.get(self.swing, 1.0),
+            heading_rad)
+        if brake is not None:  # the placement law's capture brake (the stance phase)
+            acceleration = acceleration + brake
         torso_rotation, torso_rate = self.torso.reference(
             reference.torso_rotation, reference.torso_angular_velocity, kin.base_rotation,
             kin.base_angular_velocity, self.balance.torso_joint_load(), state.time_s)

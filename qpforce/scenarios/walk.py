@@ -18,6 +18,7 @@ import numpy as np
 from ..control.balance import BalanceController, BalanceReference, ControllerConfig
 from ..control.gaf import GRAVITY_MPS2
 from ..control.gains import PDGains
+from ..control.placement import make_placement
 from ..control.settings import known_fields
 from ..control.swc import SWCConfig, SymmetricWalkingController
 from ..errors import ConfigError
@@ -198,11 +199,13 @@ class WalkScenario(Scenario):
         kp[:2] = 0.0
         kd[:2] = 0.0 if c.speed_mps is None else c.speed_gain_Ns_per_m
         gains = replace(g, com=PDGains(tuple(kp), tuple(kd)))
-        # the speed loop's integral term reaches the GAF as a desired acceleration (m c''_ref)
+        # the speed loop's integral term and the placement law's capture brake reach the GAF
+        # as a desired acceleration (m c''_ref)
         return replace(base, gains=gains, transition_s=self.swc.exchange_transition_s,
                        gate_with_contact_flags=True,
                        com_feedforward=base.com_feedforward or (
-                           c.speed_mps is not None and c.speed_integral_gain_N_per_m > 0))
+                           c.speed_mps is not None and c.speed_integral_gain_N_per_m > 0)
+                       or make_placement(self.swc.placement).brakes)
 
     def make_controller(self, robot: RobotModel, distributor, config: ControllerConfig):
         self._size_to(robot)

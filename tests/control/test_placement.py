@@ -12,8 +12,8 @@ OMEGA = np.sqrt(9.81 / 0.8)
 
 def test_mirror_is_eq_22():
     com, vel, p = np.array([0.1, 0.02, 0.8]), np.array([0.5, -0.1, 0.0]), np.array([0.0, 0.05])
-    q, v, adapted = MirrorPlacement().target(com, vel, p, -1.0, 0.0, 0.2)
-    assert not adapted
+    q, v, adapted, step_now = MirrorPlacement().target(com, vel, p, -1.0, 0.0, 0.2)
+    assert not adapted and not step_now
     np.testing.assert_allclose(q - com[:2], -(p - com[:2]))  # r_Q = -r_P from the CoM
     np.testing.assert_allclose(v, 2 * vel[:2])
 
@@ -36,9 +36,9 @@ def test_the_steady_gait_is_left_to_the_mirror_law():
     cp = CapturePointPlacement()
     p = np.array([0.0, -0.055])
     com, vel = np.array([0.1, 0.0, 0.8]), np.array([0.5, 0.0, 0.0])  # CoM over the front
-    q_cp, _, adapted = cp.target(com, vel, p, 1.0, 0.0, 0.2)
+    q_cp, _, adapted, _ = cp.target(com, vel, p, 1.0, 0.0, 0.2)
     assert not adapted
-    q_mirror, _, _ = MirrorPlacement().target(com, vel, p, 1.0, 0.0, 0.2)
+    q_mirror, *_ = MirrorPlacement().target(com, vel, p, 1.0, 0.0, 0.2)
     np.testing.assert_allclose(q_cp, q_mirror)
 
 
@@ -47,8 +47,8 @@ def test_after_a_push_from_behind_the_step_moves_toward_the_capture_point_within
     p = np.array([0.0, -0.055])
     com, vel = np.array([0.05, 0.0, 0.8]), np.array([2.5, 0.0, 0.0])  # Delta v = 2 m/s
     xi = cp.capture_point(com, vel)
-    q, _, adapted = cp.target(com, vel, p, 1.0, 0.0, 0.45)
-    q_mirror, _, _ = MirrorPlacement().target(com, vel, p, 1.0, 0.0, 0.45)
+    q, _, adapted, _ = cp.target(com, vel, p, 1.0, 0.0, 0.45)
+    q_mirror, *_ = MirrorPlacement().target(com, vel, p, 1.0, 0.0, 0.45)
     assert adapted and q[0] > q_mirror[0]  # further out than the mirror
     assert np.linalg.norm(q - xi) < np.linalg.norm(q_mirror - xi)
     assert np.linalg.norm(q - com[:2]) <= cp.max_reach_m + 1e-12  # within reach
@@ -65,8 +65,8 @@ def test_a_push_sideways_does_not_cross_the_legs(heading):
     p = rot @ np.array([0.0, -0.055])
     com = np.array([*(rot @ np.array([0.0, -0.10])), 0.8])  # CoM already right of P
     vel = np.array([*(rot @ np.array([0.4, -1.3])), 0.0])
-    q_mirror, _, _ = MirrorPlacement().target(com, vel, p, 1.0, heading, 0.2)
-    q, _, adapted = cp.target(com, vel, p, 1.0, heading, 0.2)
+    q_mirror, *_ = MirrorPlacement().target(com, vel, p, 1.0, heading, 0.2)
+    q, _, adapted, _ = cp.target(com, vel, p, 1.0, heading, 0.2)
     assert (q_mirror - p) @ lateral < 0  # the mirror law crosses
     assert adapted and (q - p) @ lateral >= cp.min_width_m - 1e-12
 
@@ -95,6 +95,78 @@ def test_a_pushed_step_lands_on_the_capture_point_when_it_is_within_reach():
     com, vel = np.array([0.26, 0.0, 0.8]), np.array([1.5, 0.0, 0.0])
     xi = cp.capture_point(com, vel)
     assert np.linalg.norm(xi - com[:2]) <= cp.max_reach_m
-    q, _, adapted = cp.target(com, vel, p, 1.0, 0.0, 0.3)  # stride 0.2 s x 1.5 m/s
+    q, _, adapted, _ = cp.target(com, vel, p, 1.0, 0.0, 0.3)  # stride 0.2 s x 1.5 m/s
     assert adapted
     assert abs(xi[0] - q[0]) <= 0.075 and abs(xi[1] - q[1]) <= 0.05
+
+
+def _sole(centre: np.ndarray, heading: float, length: float = 0.15, width: float = 0.10
+          ) -> np.ndarray:
+    """The four corners of a sole centred at ``centre`` along ``heading`` (world, (4, 2))."""
+    rot = np.array([[np.cos(heading), -np.sin(heading)], [np.sin(heading), np.cos(heading)]])
+    corners = np.array([[sx * length / 2, sy * width / 2] for sx in (-1, 1) for sy in (-1, 1)])
+    return centre + corners @ rot.T
+
+
+@pytest.mark.parametrize("heading", [0.0, -0.6])
+def test_a_push_toward_the_stance_side_lands_the_swing_foot_beside_it_now(heading):
+    """The right foot stands, the left swings, the CoM runs to the right at 1.2 m/s: the
+    capture point lies beyond the right sole's outer edge, where no step of the left foot
+    reaches it without crossing. The law answers ``step_now`` with the crossing-free point
+    nearest to it: beside the stance foot, ``min_width_m`` across the heading on the left."""
+    cp = CapturePointPlacement()
+    rot = np.array([[np.cos(heading), -np.sin(heading)], [np.sin(heading), np.cos(heading)]])
+    lateral = rot @ np.array([0.0, 1.0])
+    p = rot @ np.array([0.0, -0.055])
+    com = np.array([*(rot @ np.array([0.02, -0.09])), 0.67])
+    vel = np.array([*(rot @ np.array([0.4, -1.2])), 0.0])
+    xi = cp.capture_point(com, vel)
+    assert (xi - p) @ -lateral > 0.05 + 0.1  # far beyond the sole's outer edge
+    q, _, adapted, step_now = cp.target(com, vel, p, 1.0, heading, 0.25, _sole(p, heading))
+    assert adapted and step_now
+    assert (q - p) @ lateral == pytest.approx(cp.min_width_m, abs=1e-12)
+    assert np.linalg.norm(q - com[:2]) <= cp.max_reach_m + 1e-12
+
+
+def test_a_capture_point_the_stance_sole_holds_does_not_step_now():
+    """The same push, weaker: the capture point outward of the sole's centre but inside its
+    outer edge (0.05 m out): no step now, but the stance phase brakes; and the capture point
+    toward the swing foot's side (the steady gait) asks neither."""
+    cp = CapturePointPlacement()
+    p = np.array([0.0, -0.055])
+    com, vel = np.array([0.02, -0.07, 0.67]), np.array([0.4, -0.05, 0.0])
+    xi = cp.capture_point(com, vel)
+    assert -0.05 < (xi - p)[1] < 0.0
+    *_, step_now = cp.target(com, vel, p, 1.0, 0.0, 0.25, _sole(p, 0.0))
+    assert not step_now
+    assert cp.stance_acceleration(com, vel, p, 1.0, 0.0) is not None
+    steady = np.array([0.05, -0.02, 0.67]), np.array([0.5, 0.1, 0.0])
+    assert not cp.target(*steady, p, 1.0, 0.0, 0.25, _sole(p, 0.0)).step_now
+    assert cp.stance_acceleration(*steady, p, 1.0, 0.0) is None
+
+
+@pytest.mark.parametrize("gain", [0.5, 1.0, 2.0])
+def test_the_stance_brake_brings_the_capture_point_back_to_the_stance_foot(gain):
+    """The linear inverted pendulum over the stance point P (omega^2 = g / h), driven by the
+    law's acceleration tick by tick: the capture point's outward offset e decays as
+    e0 exp(-k omega t) (the divergent component's closed form), and the CoM comes to rest
+    near P instead of running on (it does without the brake)."""
+    h, dt = 0.67, 1e-4
+    omega = np.sqrt(9.81 / h)
+    cp = CapturePointPlacement(brake_gain=gain)
+    p = np.array([0.0, -0.055])
+    for brake in (True, False):
+        c, v = np.array([0.0, -0.10]), np.array([0.0, -0.30])
+        e0 = -(c[1] + v[1] / omega - p[1])
+        for _ in range(int(0.3 / dt)):
+            com, vel = np.array([*c, h]), np.array([*v, 0.0])
+            a = cp.stance_acceleration(com, vel, p, 1.0, 0.0) if brake else None
+            # without the brake: the ZMP under the CoM (the driven walk), no acceleration
+            acc = np.zeros(2) if a is None else a[:2]
+            v = v + acc * dt
+            c = c + v * dt
+        e = -(c[1] + v[1] / omega - p[1])
+        if brake:
+            assert e == pytest.approx(e0 * np.exp(-gain * omega * 0.3), rel=2e-3)
+        else:
+            assert e > e0  # the CoM runs on at its speed

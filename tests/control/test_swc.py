@@ -460,3 +460,29 @@ def test_a_pelvis_tilted_without_a_loaded_waist_keeps_the_papers_torso_reference
     assert (_pelvis_tilt(log["base_rpy"])[t > 0.5] > 0.2).mean() > 0.25
     assert _waist_load(model1, log["torques"]).max() < 0.8
     assert np.all(log["torso_ref_rpy"] == 0.0)
+
+
+def test_a_step_now_lands_the_swing_foot_and_exchanges_at_touchdown(model1):
+    """Pushed toward the stance (right) foot's side: with the capture-point law the swing
+    target comes down to the ground at once, beside the stance foot on the left, and the
+    support changes at touchdown although the feet are closer than the stride and the CoM
+    moves away from the new stance foot; the mirror law in the same state keeps its
+    clearance and its stance foot."""
+    sole = np.array([[sx * 0.075, -0.055 + sy * 0.05, 0.0] for sx in (-1, 1) for sy in (-1, 1)])
+    p = np.array([0.0, -0.055, 0.0])
+    com, v = np.array([0.02, -0.09, 0.67]), np.array([0.4, -1.2, 0.0])
+    state = RobotState(np.zeros(model1.nq), np.zeros(model1.nv), 1.0,
+                       {"left_foot": True, "right_foot": True})
+    beside = np.array([0.05, 0.03, 0.0])  # the left foot down, 8.5 cm left of the stance foot
+    for placement in ("capture-point", "mirror"):
+        ctrl = SymmetricWalkingController(BalanceController(model1, solvers.make("pinv")),
+                                          SWCConfig(placement=placement), stance="right_foot",
+                                          swing="left_foot")
+        target, _ = ctrl.swing_target(com, v, p, np.array([0.0, 0.0, 0.04]), 0.0, 0.0, 0.25,
+                                      sole)
+        exchanged = ctrl._maybe_exchange(state, beside, p, com, v, 0.25)
+        if placement == "capture-point":
+            assert target[2] == p[2] and (target[1] - p[1]) == pytest.approx(0.08)
+            assert exchanged and ctrl.stance == "left_foot"
+        else:
+            assert target[2] > 0.0 and not exchanged and ctrl.stance == "right_foot"
