@@ -427,7 +427,10 @@ class SymmetricWalkingController:
         if self._maybe_exchange(state, swing_pos, p, kin.com, kin.com_velocity, stride):
             p, swing_pos = swing_pos, p  # the feet swapped roles
         heading = reference.base_rotation
-        heading_rad = math.atan2(float(heading[1, 0]), float(heading[0, 0]))
+        # the placement law's "across" is the pelvis's: the legs cross in its frame, and after
+        # a push it can turn far from the walk's heading (the mirror law reads neither)
+        base = kin.base_rotation
+        heading_rad = math.atan2(float(base[1, 0]), float(base[0, 0]))
         position, velocity = self.swing_target(
             kin.com, kin.com_velocity, p, swing_pos if self.config.clearance_from_foot else None,
             self._exchange_distance if self.config.clearance_from_exchange else 0.0,
