@@ -486,3 +486,22 @@ def test_a_step_now_lands_the_swing_foot_and_exchanges_at_touchdown(model1):
             assert exchanged and ctrl.stance == "left_foot"
         else:
             assert target[2] > 0.0 and not exchanged and ctrl.stance == "right_foot"
+
+
+def test_step_adaptation_catches_a_diagonal_push_without_crossing_the_legs(model1):
+    """500 N from the front on the left (toward the right stance foot's side) at 5.0 s in the
+    driven walk: the mirror law survives it by stepping through its stance leg (the feet
+    side by side in the wrong order); the capture-point law catches it with the feet never
+    crossed (``leg_crossing_m`` 0), stepping beside the stance foot first."""
+    from qpforce.analysis.metrics import leg_crossing
+
+    push = ((5.0, -353.55, -353.55),)
+    crossing = {}
+    for placement in ("capture-point", "mirror"):
+        log = simulate(model1, make_scenario("driven-walk", pushes=push,
+                                             **{"swc.placement": placement}),
+                       solvers.make("pinv"), 8.0)
+        assert not log.fell, (placement, log.fall_time_s)
+        crossing[placement] = leg_crossing(log, after_s=5.0)["leg_crossing_m"]
+    assert crossing["capture-point"] == 0.0
+    assert crossing["mirror"] > 0.1
