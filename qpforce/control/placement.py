@@ -64,7 +64,8 @@ class FootPlacement(Protocol):
                stance_sites_xy: np.ndarray | None = None) -> SwingPlacement:
         """``com``, ``com_velocity`` (3,) world; ``stance_xy`` the stance point P (2,);
         ``lateral_sign`` +1 if the swing foot is the left one (its side is +y in the heading
-        frame), -1 for the right; ``heading_rad`` the walking heading (yaw); ``stride_m``
+        frame), -1 for the right; ``heading_rad`` the yaw of the frame "across" is measured
+        in (SWC gives the pelvis's, in which the legs cross); ``stride_m``
         SWC's exchange distance dbar_xy now; ``stance_sites_xy`` (n, 2) the stance sole's
         contact sites (world, m, (n, 2) or (n, 3); None: the sole taken as the point P)."""
         ...
@@ -106,20 +107,23 @@ class MirrorPlacement:
 
 @dataclass(frozen=True)
 class CapturePointPlacement:
-    """The mirror target, moved to the capture point when that lies beyond the mirror step's
-    reach, within the leg's reach and without crossing the legs (module docstring).
+    """The mirror target, moved toward the capture point when that lies beyond the mirror
+    step's reach, within the leg's reach and without crossing the legs; a step now and a
+    lateral stance-phase brake when the stance sole cannot hold it (module docstring).
 
     Attributes:
         max_reach_m: largest horizontal distance of the swing foot's target from the CoM [m]
             (Model I: 0.7 m legs at a 0.8 m CoM height, hips 0.08 m below it, reach about
             0.45 m with the knee still bent).
         min_width_m: the swing foot's target stays at least this far from the stance point
-            across the heading, on its own side [m] (the feet are 0.11 m apart at rest).
+            across the heading, on its own side [m] (the feet are 0.11 m apart at rest; the
+            soles 0.10 m wide, so they may overlap by 2 cm: self-collision is off).
         nominal_speed_mps: the fastest unperturbed walk: a capture point within
             ``stride + nominal_speed / omega`` of the stance point is the gait's own and left
             to the mirror law.
-        blend_m: beyond that the target moves from the mirror's to the capture point over
-            this distance of the capture point [m] (no jump at the threshold).
+        blend_m: beyond that the target moves from the mirror's toward the capture point
+            (``overshoot_m`` beyond it) over this distance of the capture point [m] (no jump
+            at the threshold).
         step_now_margin_m: ``step_now`` when the capture point lies more than this beyond
             the stance sole's outer edge across the heading (the edge away from the swing
             foot) [m]; inf: never (the exchange waits for the stride, as the mirror law's).
@@ -168,7 +172,7 @@ class CapturePointPlacement:
         xi = self.capture_point(com, com_velocity)
         # the capture point beyond what the mirror step reaches (the stride from P, plus the
         # steady gait's own lead v / omega at the exchange): the target moves from the
-        # mirror's to the capture point itself over the next blend_m
+        # mirror's toward it (overshoot_m beyond) over the next blend_m
         omega = np.sqrt(GRAVITY_MPS2 / max(float(com[2]), 1e-3))
         distance = float(np.linalg.norm(xi - stance_xy))
         lead = stride_m + self.nominal_speed_mps / omega
