@@ -186,6 +186,12 @@ def _parse_settings(items: list[str], flag: str = "--set",
                 raise ConfigError(f"bad {flag} {item!r}: {text!r} is not a JSON list of "
                                   f"finite numbers, e.g. [3000, 60] (nan and inf are not "
                                   f"allowed)") from None
+        elif text.strip().startswith("{"):  # options, e.g. swc.placement_options={"a": 1}
+            try:
+                value = json.loads(text)
+            except ValueError:
+                raise ConfigError(f"bad {flag} {item!r}: {text!r} is not a JSON object, e.g. "
+                                  f'{{"brake_gain": 2}} (quote the names)') from None
         else:
             for kind in (int, float):
                 try:

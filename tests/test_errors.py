@@ -113,7 +113,10 @@ def test_nested_scenario_settings(tmp_path, capsys):
     for item, message in (("swc.bogus=1", "its settings: stride_m"),
                           ("nothing.stride_m=1", "no nested settings 'nothing'"),
                           ("swc.stride_m=abc", "must be a finite number"),
-                          ("swc.swing_gains=[1,", "is not a JSON list")):
+                          ("swc.swing_gains=[1,", "is not a JSON list"),
+                          ("swc.placement_options={brake_gain: 2}", "is not a JSON object"),
+                          ('swc.placement_options={"brake_gain": 2}',
+                           "'mirror' has no option 'brake_gain'")):
         assert main(["run", "driven-walk", "--set", item, "--duration", "0.01", "--quiet",
                      "--out", str(tmp_path)]) == 2, item
         assert message in capsys.readouterr().err, item
@@ -122,6 +125,12 @@ def test_nested_scenario_settings(tmp_path, capsys):
                  "0.05", "--quiet", "--out", str(tmp_path / "ok")]) == 0
     config = json.loads((tmp_path / "ok" / "metrics.json").read_text())
     assert "2500" in json.dumps(config)
+    # a placement law's options as a JSON object, recorded with the run
+    assert main(["run", "driven-walk", "--set", "swc.placement=capture-point", "--set",
+                 'swc.placement_options={"brake_gain": 2}', "--duration", "0.05", "--quiet",
+                 "--out", str(tmp_path / "options")]) == 0
+    config = json.loads((tmp_path / "options" / "metrics.json").read_text())
+    assert config["scenario_config"]["swc"]["placement_options"] == [["brake_gain", 2]]
 
 
 def test_a_diverging_simulation_counts_as_a_fall(model1):

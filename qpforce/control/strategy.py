@@ -34,6 +34,11 @@ class StrategyRegistry:
     def make(self, name: str, **options: Any):
         """The strategy of that name (options: its dataclass fields)."""
         cls = self._class(name)
+        unknown = [key for key in options if key not in self.options(name)]
+        if unknown:
+            taken = self.options(name)
+            raise ConfigError(f"{self.kind} {name!r} has no option {unknown[0]!r}; its "
+                              f"options: {', '.join(taken) if taken else 'none'}")
         try:
             return cls(**options)
         except TypeError as exc:

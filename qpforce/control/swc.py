@@ -28,7 +28,7 @@ from .balance import BalanceController, BalanceReference
 from .floating import FloatingPointTarget
 from .gaf import GRAVITY_MPS2
 from .gains import PDGains
-from .placement import make_placement
+from .placement import FootPlacement, make_placement
 from .settings import known_fields, validate_settings
 from .state import RobotState
 from .torso_reference import TorsoReference, make_torso_reference, torso_reference_options
@@ -111,6 +111,9 @@ class SWCConfig:
         placement: the swing foot's horizontal placement law, by name
             (:mod:`qpforce.control.placement`): ``mirror`` (the paper's eq. 22) or ``capture-point``
             (step adaptation: toward the capture point, within reach, legs not crossing).
+        placement_options: the placement law's options (its dataclass fields), as
+            ``{"name": value}`` or ``((name, value), ...)``, e.g. ``--set
+            'swc.placement_options={"brake_gain": 2}'``; kept as sorted pairs.
         torso: what the torso PD (eq. 24) is asked while walking, by name
             (:mod:`qpforce.control.torso_reference`): ``world`` (the scenario's attitude in
             the world frame, the paper's; what the paper's conditions use) or
@@ -146,6 +149,7 @@ class SWCConfig:
     exchange: str = "toward-swing"
     landing: str = "soft"
     placement: str = "mirror"
+    placement_options: tuple[tuple[str, float], ...] = ()
     torso: str = "waist-gated"
     torso_deadzone_rad: float = 0.2
     torso_follow_fraction: float = 1.0
@@ -176,7 +180,17 @@ class SWCConfig:
                               f"{self.max_stride_m:g} m, which bounds every stride; give "
                               f"stride_m <= max_stride_m (or raise max_stride_m)")
         PDGains.checked(self.swing_gains, "SWCConfig.swing_gains")
-        make_placement(self.placement)  # a typed error for an unknown name, at once
+        options = self.placement_options
+        if isinstance(options, dict):
+            options = options.items()
+        try:
+            pairs = tuple(sorted((str(k), v) for k, v in options))
+        except (TypeError, ValueError):
+            raise ConfigError(f"SWCConfig.placement_options must be a mapping of option names "
+                              f"to values, e.g. {{\"brake_gain\": 2}}, got "
+                              f"{self.placement_options!r}") from None
+        object.__setattr__(self, "placement_options", pairs)
+        self.placement_law()  # a typed error for an unknown name or option, at once
         self.torso_rule()
         if self.exchange not in EXCHANGE_RULES:
             raise UnknownNameError(f"unknown SWC exchange rule {self.exchange!r}; "
@@ -189,6 +203,10 @@ class SWCConfig:
                       "torso_waist_load_fraction": "waist_load_fraction",
                       "torso_hold_s": "hold_s"}
     """SWC's torso settings -> the torso reference rules' options."""
+
+    def placement_law(self) -> FootPlacement:
+        """The placement strategy :attr:`placement` names, with :attr:`placement_options`."""
+        return make_placement(self.placement, **dict(self.placement_options))
 
     def torso_rule(self) -> TorsoReference:
         """The torso reference strategy :attr:`torso` names, with its options; a torso setting
@@ -220,7 +238,7 @@ class SymmetricWalkingController:
         self._speed_error_integral = np.zeros(2)
         self._last_time: float | None = None
         self.config = config or SWCConfig()
-        self.placement = make_placement(self.config.placement)
+        self.placement = self.config.placement_law()
         self.torso = self.config.torso_rule()
         self.stance, self.swing = stance, swing
         self._lateral_sign: dict[str, float] | None = None  # from the robot, at first use

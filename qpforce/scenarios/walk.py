@@ -18,7 +18,6 @@ import numpy as np
 from ..control.balance import BalanceController, BalanceReference, ControllerConfig
 from ..control.gaf import GRAVITY_MPS2
 from ..control.gains import PDGains
-from ..control.placement import make_placement
 from ..control.settings import known_fields
 from ..control.swc import SWCConfig, SymmetricWalkingController
 from ..errors import ConfigError
@@ -205,7 +204,7 @@ class WalkScenario(Scenario):
                        gate_with_contact_flags=True,
                        com_feedforward=base.com_feedforward or (
                            c.speed_mps is not None and c.speed_integral_gain_N_per_m > 0)
-                       or make_placement(self.swc.placement).brakes)
+                       or self.swc.placement_law().brakes)
 
     def make_controller(self, robot: RobotModel, distributor, config: ControllerConfig):
         self._size_to(robot)

@@ -78,8 +78,23 @@ def test_placement_is_chosen_by_name_with_typed_errors():
         make_placement("hop")
     with pytest.raises(ConfigError, match="max_reach_m"):
         make_placement("capture-point", max_reach_m=-1.0)
-    with pytest.raises(ConfigError, match="unexpected keyword"):
+    with pytest.raises(ConfigError, match="'mirror' has no option 'reach'; its options: none"):
         make_placement("mirror", reach=1.0)
+    with pytest.raises(ConfigError, match="no option 'brake'; its options: max_reach_m"):
+        make_placement("capture-point", brake=1.0)
+    with pytest.raises(ConfigError, match="brake_gain must be a finite number >= 0"):
+        make_placement("capture-point", brake_gain=-1.0)
+    with pytest.raises(ConfigError, match="step_now_margin_m must be >= 0"):
+        make_placement("capture-point", step_now_margin_m=float("nan"))
+    # the options through the scenario's settings, as --set swc.placement_options={...}
+    tuned = make_scenario("driven-walk", **{"swc.placement": "capture-point",
+                                            "swc.placement_options": {"brake_gain": 2.0}})
+    assert tuned.config.swc.placement_options == (("brake_gain", 2.0),)
+    assert tuned.config.swc.placement_law().brake_gain == 2.0
+    with pytest.raises(ConfigError, match="placement_options must be a mapping"):
+        make_scenario("driven-walk", **{"swc.placement_options": 5})
+    with pytest.raises(ConfigError, match="'mirror' has no option 'brake_gain'"):
+        make_scenario("driven-walk", **{"swc.placement_options": {"brake_gain": 2.0}})
     walk = make_scenario("driven-walk", **{"swc.placement": "capture-point"})
     assert walk.config.swc.placement == "capture-point"
     with pytest.raises(UnknownNameError, match="unknown foot placement 'hop'"):
