@@ -29,7 +29,7 @@ stays under the CoM, clipped to the sole's nearest edge).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import ClassVar, NamedTuple, Protocol
 
 import numpy as np
@@ -66,8 +66,9 @@ class FootPlacement(Protocol):
         ``lateral_sign`` +1 if the swing foot is the left one (its side is +y in the heading
         frame), -1 for the right; ``heading_rad`` the yaw of the frame "across" is measured
         in (SWC gives the pelvis's, in which the legs cross); ``stride_m``
-        SWC's exchange distance dbar_xy now; ``stance_sites_xy`` (n, 2) the stance sole's
-        contact sites (world, m, (n, 2) or (n, 3); None: the sole taken as the point P)."""
+        SWC's exchange distance dbar_xy now; ``stance_sites_xy`` the stance sole's
+        contact sites (world, m, x and y of (n, 2) or (n, 3); None: the sole taken as the
+        point P)."""
         ...
 
     @property
@@ -142,6 +143,15 @@ class CapturePointPlacement:
     overshoot_m: float = 0.1
 
     def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if f.name != "name" and (isinstance(value, bool) or not isinstance(
+                    value, (int, float, np.integer, np.floating))):
+                raise ConfigError(f"capture-point option {f.name} must be a number, got "
+                                  f"{value!r}")
+        if not (np.isfinite(self.nominal_speed_mps) and self.nominal_speed_mps >= 0):
+            raise ConfigError(f"nominal_speed_mps must be a finite speed >= 0 [m/s], got "
+                              f"{self.nominal_speed_mps!r}")
         if not (np.isfinite(self.max_reach_m) and self.max_reach_m > 0):
             raise ConfigError(f"max_reach_m must be > 0 [m], got {self.max_reach_m!r}")
         if not (np.isfinite(self.blend_m) and self.blend_m > 0):
@@ -162,8 +172,7 @@ class CapturePointPlacement:
     def capture_point(com: np.ndarray, com_velocity: np.ndarray, ground_z: float = 0.0
                       ) -> np.ndarray:
         """xi_xy = c_xy + c'_xy / omega, omega = sqrt(g / (c_z - ground_z)) [m]."""
-        omega = np.sqrt(GRAVITY_MPS2 / max(float(com[2] - ground_z), 1e-3))
-        return com[:2] + com_velocity[:2] / omega
+        return com[:2] + com_velocity[:2] / _omega(com, ground_z)
 
     def target(self, com, com_velocity, stance_xy, lateral_sign, heading_rad, stride_m,
                stance_sites_xy=None):
@@ -173,14 +182,14 @@ class CapturePointPlacement:
         # the capture point beyond what the mirror step reaches (the stride from P, plus the
         # steady gait's own lead v / omega at the exchange): the target moves from the
         # mirror's toward it (overshoot_m beyond) over the next blend_m
-        omega = np.sqrt(GRAVITY_MPS2 / max(float(com[2]), 1e-3))
+        omega = _omega(com)
         distance = float(np.linalg.norm(xi - stance_xy))
         lead = stride_m + self.nominal_speed_mps / omega
         lateral_axis = np.array([-np.sin(heading_rad), np.cos(heading_rad)])
         # the capture point beyond the stance sole's outer edge: the swing foot goes to the
         # crossing-free point nearest to it (beside the stance foot, the clamps below) at once
         step_now = self.step_now_margin_m < np.inf and self.beyond_outer_edge_m(
-            xi, stance_xy, stance_sites_xy, lateral_axis * -lateral_sign) \
+            xi, stance_xy, stance_sites_xy, _outward(heading_rad, lateral_sign)) \
             > self.step_now_margin_m
         share = 1.0 if step_now else min(max((distance - lead) / self.blend_m, 0.0), 1.0)
         adapted = share > 0.0
@@ -221,9 +230,9 @@ class CapturePointPlacement:
         truncates z to the sole, and beyond its edge ``step_now`` takes over)."""
         if self.brake_gain <= 0.0:
             return None
-        outward = np.array([np.sin(heading_rad), -np.cos(heading_rad)]) * lateral_sign
-        omega = np.sqrt(GRAVITY_MPS2 / max(float(com[2]), 1e-3))
-        xi = self.capture_point(com, com_velocity)
+        outward = _outward(heading_rad, lateral_sign)
+        omega = _omega(com)
+        xi = com[:2] + com_velocity[:2] / omega  # capture_point's
         e = float((xi - stance_xy) @ outward)
         if not e > 0.0:
             return None
@@ -236,9 +245,22 @@ class CapturePointPlacement:
         """How far ``point_xy`` lies beyond the stance sole along the unit vector ``outward``
         (horizontal, world): (point - P) . u - max_i (s_i - P) . u over the sole's sites s_i
         (none: the sole is the point P) [m]; negative inside the edge."""
-        edge = 0.0 if stance_sites_xy is None or len(stance_sites_xy) == 0 else \
-            float(np.max((np.asarray(stance_sites_xy)[:, :2] - stance_xy) @ outward))
+        sites = None if stance_sites_xy is None else np.atleast_2d(stance_sites_xy)
+        edge = 0.0 if sites is None or sites.shape[0] == 0 else \
+            float(np.max((sites[:, :2] - stance_xy) @ outward))
         return float((point_xy - stance_xy) @ outward) - edge
+
+
+def _omega(com: np.ndarray, ground_z: float = 0.0) -> float:
+    """The linear inverted pendulum's omega = sqrt(g / (c_z - ground_z)) [1/s] (the height
+    floored at 1 mm)."""
+    return np.sqrt(GRAVITY_MPS2 / max(float(com[2] - ground_z), 1e-3))
+
+
+def _outward(heading_rad: float, lateral_sign: float) -> np.ndarray:
+    """The horizontal unit vector across the heading away from the swing foot's side (the
+    swing foot on the left, ``lateral_sign`` +1: the heading frame's -y)."""
+    return np.array([np.sin(heading_rad), -np.cos(heading_rad)]) * lateral_sign
 
 
 _REGISTRY = StrategyRegistry("foot placement", {"mirror": MirrorPlacement,

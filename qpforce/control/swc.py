@@ -16,6 +16,8 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
+from collections.abc import Mapping
 from dataclasses import dataclass, fields
 from typing import ClassVar
 
@@ -181,7 +183,7 @@ class SWCConfig:
                               f"stride_m <= max_stride_m (or raise max_stride_m)")
         PDGains.checked(self.swing_gains, "SWCConfig.swing_gains")
         options = self.placement_options
-        if isinstance(options, dict):
+        if isinstance(options, Mapping):
             options = options.items()
         try:
             pairs = tuple(sorted((str(k), v) for k, v in options))
@@ -239,6 +241,12 @@ class SymmetricWalkingController:
         self._last_time: float | None = None
         self.config = config or SWCConfig()
         self.placement = self.config.placement_law()
+        if self.placement.brakes and not balance.config.com_feedforward:
+            warnings.warn(f"the {self.placement.name!r} placement's capture brake reaches the "
+                          f"GAF as a desired CoM acceleration, which this balance controller "
+                          f"ignores (ControllerConfig.com_feedforward is False): give "
+                          f"com_feedforward=True, or brake_gain=0 in placement_options to "
+                          f"say so (the walking scenarios set it)", stacklevel=2)
         self.torso = self.config.torso_rule()
         self.stance, self.swing = stance, swing
         self._lateral_sign: dict[str, float] | None = None  # from the robot, at first use
@@ -378,7 +386,7 @@ class SymmetricWalkingController:
             com, com_velocity, p[:2], self._lateral_sign.get(self.swing, 1.0), heading_rad,
             stride, stance_sites_xy)
         d = self.distance(q_xy, p)  # (x, y of each)
-        if self.adapted:  # a target moved beyond the stride: the foot stays up until there
+        if self.adapted:  # a target the law moved (or clamped): the foot stays up until there
             stride = max(stride, d)
         if swing_position is not None:
             d = min(d, self.distance(swing_position, p))

@@ -161,27 +161,49 @@ def test_a_capture_point_the_stance_sole_holds_does_not_step_now():
 
 
 @pytest.mark.parametrize("gain", [0.5, 1.0, 2.0])
-def test_the_stance_brake_brings_the_capture_point_back_to_the_stance_foot(gain):
+@pytest.mark.parametrize(("heading", "sign"), [(0.0, 1.0), (0.7, 1.0), (-2.5, -1.0)])
+def test_the_stance_brake_brings_the_capture_point_back_to_the_stance_foot(gain, heading, sign):
     """The linear inverted pendulum over the stance point P (omega^2 = g / h), driven by the
-    law's acceleration tick by tick: the capture point's outward offset e decays as
-    e0 exp(-k omega t) (the divergent component's closed form), and the CoM comes to rest
-    near P instead of running on (it does without the brake)."""
-    h, dt = 0.67, 1e-4
+    law's acceleration tick by tick, the CoM moving outward (away from the swing foot's side,
+    ``sign`` +1: the swing foot on the left) across the heading: the capture point's outward
+    offset e decays as e0 exp(-k omega t) (the divergent component's closed form) and the
+    CoM comes to rest near P; without the brake (the ZMP under the CoM, the driven walk) it
+    runs on at its speed."""
+    h, dt, duration = 0.67, 1e-4, 3.0
     omega = np.sqrt(9.81 / h)
     cp = CapturePointPlacement(brake_gain=gain)
-    p = np.array([0.0, -0.055])
+    rot = np.array([[np.cos(heading), -np.sin(heading)], [np.sin(heading), np.cos(heading)]])
+    outward = rot @ np.array([0.0, -sign])
+    p = rot @ np.array([0.3, -0.055 * sign])
+    c0, v0 = p + 0.02 * outward, 0.3 * outward
+    e0 = (c0 + v0 / omega - p) @ outward
     for brake in (True, False):
-        c, v = np.array([0.0, -0.10]), np.array([0.0, -0.30])
-        e0 = -(c[1] + v[1] / omega - p[1])
-        for _ in range(int(0.3 / dt)):
+        c, v = c0.copy(), v0.copy()
+        for k in range(int(duration / dt)):
             com, vel = np.array([*c, h]), np.array([*v, 0.0])
-            a = cp.stance_acceleration(com, vel, p, 1.0, 0.0) if brake else None
-            # without the brake: the ZMP under the CoM (the driven walk), no acceleration
-            acc = np.zeros(2) if a is None else a[:2]
-            v = v + acc * dt
+            a = cp.stance_acceleration(com, vel, p, sign, heading) if brake else None
+            v = v + (np.zeros(2) if a is None else a[:2]) * dt
             c = c + v * dt
-        e = -(c[1] + v[1] / omega - p[1])
+            if k == int(0.3 / dt) - 1 and brake:
+                e = (c + v / omega - p) @ outward
+                assert e == pytest.approx(e0 * np.exp(-gain * omega * 0.3), rel=2e-3)
         if brake:
-            assert e == pytest.approx(e0 * np.exp(-gain * omega * 0.3), rel=2e-3)
+            assert np.linalg.norm(v) < 0.02 * np.linalg.norm(v0)
+            assert np.linalg.norm(c - p) < 0.01
         else:
-            assert e > e0  # the CoM runs on at its speed
+            assert (c - p) @ outward == pytest.approx(0.02 + 0.3 * duration, rel=1e-6)
+
+
+def test_an_adapted_step_aims_beyond_the_capture_point():
+    """After a push from behind (the capture point beyond the stride plus the gait's lead,
+    within reach), the target lies ``overshoot_m`` beyond the capture point, away from the
+    CoM; with ``overshoot_m`` 0 it is the capture point itself."""
+    p = np.array([0.0, -0.055])
+    com, vel = np.array([0.15, 0.04, 0.67]), np.array([2.0, 0.0, 0.0])
+    for overshoot in (0.0, 0.1):
+        cp = CapturePointPlacement(overshoot_m=overshoot, max_reach_m=1.0)
+        xi = cp.capture_point(com, vel)
+        q, _, adapted, step_now = cp.target(com, vel, p, 1.0, 0.0, 0.24)
+        away = (xi - com[:2]) / np.linalg.norm(xi - com[:2])
+        assert adapted and not step_now
+        np.testing.assert_allclose(q, xi + overshoot * away, atol=1e-12)

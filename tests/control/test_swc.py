@@ -5,7 +5,7 @@ import pytest
 
 from qpforce import RobotState, simulate, solvers
 from qpforce.analysis.metrics import compute_metrics
-from qpforce.control.balance import BalanceController
+from qpforce.control.balance import BalanceController, ControllerConfig
 from qpforce.control.swc import SWCConfig, SymmetricWalkingController
 from qpforce.errors import ConfigError
 from qpforce.scenarios import make_scenario
@@ -462,30 +462,53 @@ def test_a_pelvis_tilted_without_a_loaded_waist_keeps_the_papers_torso_reference
     assert np.all(log["torso_ref_rpy"] == 0.0)
 
 
-def test_a_step_now_lands_the_swing_foot_and_exchanges_at_touchdown(model1):
-    """Pushed toward the stance (right) foot's side: with the capture-point law the swing
-    target comes down to the ground at once, beside the stance foot on the left, and the
+@pytest.mark.parametrize("side", [1.0, -1.0], ids=["right-stance", "left-stance"])
+def test_a_step_now_lands_the_swing_foot_and_exchanges_at_touchdown(model1, side):
+    """Pushed toward the stance foot's side (``side`` +1: the right foot stands, the CoM
+    runs right; -1: the mirror image): with the capture-point law the swing target comes
+    down to the ground at once, beside the stance foot on the swing foot's side, and the
     support changes at touchdown although the feet are closer than the stride and the CoM
-    moves away from the new stance foot; the mirror law in the same state keeps its
-    clearance and its stance foot."""
-    sole = np.array([[sx * 0.075, -0.055 + sy * 0.05, 0.0] for sx in (-1, 1) for sy in (-1, 1)])
-    p = np.array([0.0, -0.055, 0.0])
-    com, v = np.array([0.02, -0.09, 0.67]), np.array([0.4, -1.2, 0.0])
+    moves away from the new stance foot; the flag is then cleared for the new swing foot.
+    The mirror law in the same state keeps its clearance and its stance foot."""
+    stance, swing = ("right_foot", "left_foot") if side > 0 else ("left_foot", "right_foot")
+    sole = np.array([[sx * 0.075, side * (-0.055 + sy * 0.05), 0.0]
+                     for sx in (-1, 1) for sy in (-1, 1)])
+    p = np.array([0.0, -0.055 * side, 0.0])
+    com, v = np.array([0.02, -0.09 * side, 0.67]), np.array([0.4, -1.2 * side, 0.0])
     state = RobotState(np.zeros(model1.nq), np.zeros(model1.nv), 1.0,
                        {"left_foot": True, "right_foot": True})
-    beside = np.array([0.05, 0.03, 0.0])  # the left foot down, 8.5 cm left of the stance foot
+    beside = np.array([0.05, 0.03 * side, 0.0])  # the swing foot down, 8.5 cm inside
+    feedforward = ControllerConfig(com_feedforward=True)  # the walks' (the brake's term)
     for placement in ("capture-point", "mirror"):
-        ctrl = SymmetricWalkingController(BalanceController(model1, solvers.make("pinv")),
-                                          SWCConfig(placement=placement), stance="right_foot",
-                                          swing="left_foot")
+        ctrl = SymmetricWalkingController(
+            BalanceController(model1, solvers.make("pinv"), feedforward),
+            SWCConfig(placement=placement), stance=stance, swing=swing)
         target, _ = ctrl.swing_target(com, v, p, np.array([0.0, 0.0, 0.04]), 0.0, 0.0, 0.25,
                                       sole)
+        assert ctrl.step_now == (placement == "capture-point")
         exchanged = ctrl._maybe_exchange(state, beside, p, com, v, 0.25)
         if placement == "capture-point":
-            assert target[2] == p[2] and (target[1] - p[1]) == pytest.approx(0.08)
-            assert exchanged and ctrl.stance == "left_foot"
+            assert target[2] == p[2]
+            assert (target[1] - p[1]) * side == pytest.approx(0.08)
+            assert exchanged and ctrl.stance == swing and not ctrl.step_now
         else:
-            assert target[2] > 0.0 and not exchanged and ctrl.stance == "right_foot"
+            assert target[2] > 0.0 and not exchanged and ctrl.stance == stance
+
+
+def test_the_capture_brake_reaches_the_gaf_through_the_feedforward(model1):
+    """The walks add m c''_ref to the GAF when the placement law brakes (and only then: the
+    mirror law's walks are as before); a controller built without that term is warned that
+    the brake would be lost, unless the brake is off."""
+    config = ControllerConfig()
+    for placement, expected in (("mirror", False), ("capture-point", True)):
+        walk = make_scenario("driven-walk", **{"swc.placement": placement})
+        assert walk.controller_config(config).com_feedforward is expected
+    off = make_scenario("driven-walk", **{"swc.placement": "capture-point",
+                                          "swc.placement_options": (("brake_gain", 0.0),)})
+    assert not off.controller_config(config).com_feedforward
+    with pytest.warns(UserWarning, match="com_feedforward is False"):
+        SymmetricWalkingController(BalanceController(model1, solvers.make("pinv")),
+                                   SWCConfig(placement="capture-point"))
 
 
 def test_step_adaptation_catches_a_diagonal_push_without_crossing_the_legs(model1):
