@@ -37,6 +37,12 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if args.feedforward:
         scenario_opts["com_feedforward"] = True
     scenario = scenarios.make_scenario(args.scenario, **scenario_opts)
+    swc = getattr(scenario, "swc", None)
+    if args.gcomp_only and swc is not None and swc.placement_law().brakes:
+        raise ConfigError(f"--gcomp-only is gravity compensation and damping only (f_u = 0), "
+                          f"but the {swc.placement!r} placement's capture brake would add a "
+                          f"CoM force term; give --set 'swc.placement_options="
+                          f"{{\"brake_gain\": 0}}' or drop --gcomp-only")
     if args.robot is not None and not args.robot.strip():
         raise ConfigError("--robot needs a name or a description file (qpforce robots lists "
                           "the shipped ones), got ''")

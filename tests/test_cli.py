@@ -442,6 +442,17 @@ def test_run_refuses_flags_that_ask_opposite_things_of_the_gaf(tmp_path, capsys,
     assert not (tmp_path / "metrics.json").exists()
 
 
+def test_gcomp_only_refuses_the_capture_brake_and_takes_it_off(tmp_path, capsys):
+    """The capture-point placement's brake is a CoM force term, which --gcomp-only excludes;
+    with the brake off the same run goes."""
+    args = ["run", "driven-walk", "--gcomp-only", "--duration", "0.01", "--quiet", "--set",
+            "swc.placement=capture-point"]
+    assert main([*args, "--out", str(tmp_path / "brake")]) != 0
+    assert "capture brake would add a CoM force term" in capsys.readouterr().err
+    assert main([*args, "--set", 'swc.placement_options={"brake_gain": 0}',
+                 "--out", str(tmp_path / "off")]) == 0
+
+
 def test_a_setting_given_twice_with_two_values_is_refused(tmp_path, capsys):
     for flag, first, second in (("--distributor-option", "faces=8", "faces=16"),
                                 ("--set", "squat_amplitude_m=0.01", "squat_amplitude_m=0.02")):
