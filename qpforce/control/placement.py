@@ -232,7 +232,7 @@ class CapturePointPlacement:
             return None
         outward = _outward(heading_rad, lateral_sign)
         omega = _omega(com)
-        xi = com[:2] + com_velocity[:2] / omega  # capture_point's
+        xi = self.capture_point(com, com_velocity)
         e = float((xi - stance_xy) @ outward)
         if not e > 0.0:
             return None

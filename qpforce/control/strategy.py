@@ -34,9 +34,9 @@ class StrategyRegistry:
     def make(self, name: str, **options: Any):
         """The strategy of that name (options: its dataclass fields)."""
         cls = self._class(name)
-        unknown = [key for key in options if key not in self.options(name)]
+        taken = self.options(name)
+        unknown = [key for key in options if key not in taken]
         if unknown:
-            taken = self.options(name)
             raise ConfigError(f"{self.kind} {name!r} has no option {unknown[0]!r}; its "
                               f"options: {', '.join(taken) if taken else 'none'}")
         try:

@@ -482,11 +482,12 @@ class SymmetricWalkingController:
             acceleration = np.array([ix / mass, iy / mass, 0.0 / mass])
         else:  # no integral term: its zero force over the mass, as computed
             acceleration = _ZERO3
-        brake = self.placement.stance_acceleration(
-            kin.com, kin.com_velocity, p[:2], self._lateral_sign.get(self.swing, 1.0),
-            heading_rad)
-        if brake is not None:  # the placement law's capture brake (the stance phase)
-            acceleration = acceleration + brake
+        if self.placement.brakes:  # the placement law's capture brake (the stance phase)
+            brake = self.placement.stance_acceleration(
+                kin.com, kin.com_velocity, p[:2], self._lateral_sign.get(self.swing, 1.0),
+                heading_rad)
+            if brake is not None:
+                acceleration = acceleration + brake
         torso_rotation, torso_rate = self.torso.reference(
             reference.torso_rotation, reference.torso_angular_velocity, kin.base_rotation,
             kin.base_angular_velocity, self.balance.torso_joint_load(), state.time_s)
