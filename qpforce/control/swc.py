@@ -103,7 +103,17 @@ class SWCConfig:
             the driven walk, and the drag sped the gait up to 1 m/s; at 1 m/s it made the
             QP distributors fall or stall). On in both walking scenarios.
         compensate_swing_force: add the swing foot's interaction force to the GAF (eq. 15),
-            so that the ground, not the CoM, supplies it.
+            so that the ground, not the CoM, supplies it. Not while the placement law brakes
+            the stance phase (:meth:`~qpforce.control.placement.FootPlacement.
+            stance_acceleration`): the brake asks the ground for the whole body's
+            deceleration, and the swing foot's pull toward the capture point, compensated,
+            took it back (the brake's 234 N of lateral force became 22 N in the GAF).
+        adapted_swing_lead_m: a target the placement law moved off the mirror's (``adapted``)
+            is tracked through a PD target at most this far ahead of the swing foot,
+            horizontally, re-planned every tick: the pull stays under K_P x lead (300 N at
+            the default gains) instead of the hip motors saturating on a 0.4 m jump of the
+            target, whose reaction spun the new stance foot about the vertical [m]; 0: no
+            bound (the target itself). The mirror law never adapts.
         exchange: the exchange's direction test, by name (:data:`EXCHANGE_RULES`):
             ``away-from-stance`` (eq. 22 as printed: the CoM moves away from P) or
             ``toward-swing`` (also toward the swing foot Q). After a side push at speed the
@@ -144,6 +154,7 @@ class SWCConfig:
     landing_brake: float = 0.3
     exchange_transition_s: float = 0.03
     compensate_swing_force: bool = True
+    adapted_swing_lead_m: float = 0.1
     clearance_from_foot: bool = True
     stride_time_s: float = 0.2
     max_stride_m: float = 0.45
@@ -172,7 +183,7 @@ class SWCConfig:
         "stride_m", "clearance_m", "lateral_half_separation_m", "touchdown_height_m",
         "landing_brake", "exchange_transition_s", "stride_time_s", "max_stride_m",
         "torso_deadzone_rad", "torso_follow_fraction", "torso_waist_load_fraction",
-        "torso_hold_s")
+        "torso_hold_s", "adapted_swing_lead_m")
     """The settings that cannot be negative (lengths, times, fractions)."""
 
     def __post_init__(self) -> None:
@@ -405,6 +416,18 @@ class SymmetricWalkingController:
         velocity = np.array([vx * brake, vy * brake, descent])
         return position, velocity
 
+    def _within_lead(self, position: np.ndarray, swing_xy: np.ndarray) -> np.ndarray:
+        """``position`` (world, m) with its horizontal part moved to at most
+        ``adapted_swing_lead_m`` from the swing foot's ``swing_xy`` (its height kept)."""
+        lead = self.config.adapted_swing_lead_m
+        (qx, qy, qz), (sx, sy) = floats(position, 3), floats(swing_xy, 2)
+        dx, dy = qx - sx, qy - sy
+        gap = math.hypot(dx, dy)
+        if lead <= 0.0 or gap <= lead:
+            return position
+        scale = lead / gap
+        return np.array([sx + dx * scale, sy + dy * scale, qz])
+
     def _maybe_exchange(self, state: RobotState, swing_pos: np.ndarray, p: np.ndarray,
                         com: np.ndarray, com_velocity: np.ndarray,
                         stride_m: float | None = None) -> bool:
@@ -461,10 +484,16 @@ class SymmetricWalkingController:
             kin.com, kin.com_velocity, p, swing_pos if self.config.clearance_from_foot else None,
             self._exchange_distance if self.config.clearance_from_exchange else 0.0,
             heading_rad, stride, kin.site_positions[robot.group_slices[self.stance]])
+        if self.adapted:
+            position = self._within_lead(position, swing_pos)
+        brake = self.placement.stance_acceleration(
+            kin.com, kin.com_velocity, p[:2], self._lateral_sign.get(self.swing, 1.0),
+            heading_rad) if self.placement.brakes else None
         gains = self._swing_gains
         target = FloatingPointTarget(self.swing, position, velocity, gains,
                                      rotation=heading,
-                                     compensate_force=self.config.compensate_swing_force,
+                                     compensate_force=self.config.compensate_swing_force
+                                     and brake is None,
                                      compensate_moment=False)  # its moment: internal
         floating = (target,)
         if state.contact_flags and not state.contact_flags.get(self.stance, True):
@@ -482,12 +511,8 @@ class SymmetricWalkingController:
             acceleration = np.array([ix / mass, iy / mass, 0.0 / mass])
         else:  # no integral term: its zero force over the mass, as computed
             acceleration = _ZERO3
-        if self.placement.brakes:  # the placement law's capture brake (the stance phase)
-            brake = self.placement.stance_acceleration(
-                kin.com, kin.com_velocity, p[:2], self._lateral_sign.get(self.swing, 1.0),
-                heading_rad)
-            if brake is not None:
-                acceleration = acceleration + brake
+        if brake is not None:  # the placement law's capture brake (the stance phase)
+            acceleration = acceleration + brake
         torso_rotation, torso_rate = self.torso.reference(
             reference.torso_rotation, reference.torso_angular_velocity, kin.base_rotation,
             kin.base_angular_velocity, self.balance.torso_joint_load(), state.time_s)

@@ -528,3 +528,72 @@ def test_step_adaptation_catches_a_diagonal_push_without_crossing_the_legs(model
         crossing[placement] = leg_crossing(log, after_s=5.0)["leg_crossing_m"]
     assert crossing["capture-point"] == 0.0
     assert crossing["mirror"] > 0.1
+
+
+def test_an_adapted_target_is_tracked_within_the_lead(model1):
+    """The PD target of an adapted step lies at most ``adapted_swing_lead_m`` from the swing
+    foot horizontally, on the segment toward the law's target, its height kept; a target
+    within the lead, or a lead of 0, is the law's own."""
+    feedforward = ControllerConfig(com_feedforward=True)  # the walks' (the brake's term)
+    ctrl = SymmetricWalkingController(
+        BalanceController(model1, solvers.make("pinv"), feedforward),
+        SWCConfig(placement="capture-point"))
+    foot = np.array([0.3, -0.1, 0.05])
+    far = np.array([0.6, 0.3, 0.02])  # 0.5 m away horizontally
+    pd_target = ctrl._within_lead(far, foot[:2])
+    assert np.hypot(*(pd_target[:2] - foot[:2])) == pytest.approx(0.1)
+    direction = (far[:2] - foot[:2]) / np.linalg.norm(far[:2] - foot[:2])
+    assert (pd_target[:2] - foot[:2]) / 0.1 == pytest.approx(direction)
+    assert pd_target[2] == far[2]
+    near = np.array([0.35, -0.05, 0.04])
+    assert ctrl._within_lead(near, foot[:2]) is near
+    unbounded = SymmetricWalkingController(
+        BalanceController(model1, solvers.make("pinv"), feedforward),
+        SWCConfig(placement="capture-point", adapted_swing_lead_m=0.0))
+    assert unbounded._within_lead(far, foot[:2]) is far
+    with pytest.raises(ConfigError, match="adapted_swing_lead_m"):
+        SWCConfig(adapted_swing_lead_m=-0.1)
+
+
+def test_the_swing_force_is_not_compensated_while_the_law_brakes(model1, monkeypatch):
+    """Through the closed loop, 1000 N from the left at 2.0 s in the driven walk with the
+    capture-point law: on every tick the brake acts (the driven walk's only CoM acceleration
+    reference), the swing foot's force is left out of the GAF; on every other tick it is
+    compensated (eq. 15), as the mirror law's always is."""
+    ticks = []
+    original = BalanceController.compute
+
+    def record(self, state, reference, *args, **kwargs):
+        swing = [t for t in reference.floating_points if t.group not in reference.support_groups]
+        if swing and reference.com_acceleration is not None:
+            ticks.append((bool(np.any(reference.com_acceleration[:2] != 0.0)),
+                          swing[0].compensate_force))
+        return original(self, state, reference, *args, **kwargs)
+
+    monkeypatch.setattr(BalanceController, "compute", record)
+    for placement in ("capture-point", "mirror"):
+        ticks.clear()
+        simulate(model1, make_scenario("driven-walk", pushes=((2.0, 0.0, -1000.0),),
+                                       **{"swc.placement": placement}),
+                 solvers.make("pinv"), 2.6)
+        braking = [compensated for brakes, compensated in ticks if brakes]
+        free = [compensated for brakes, compensated in ticks if not brakes]
+        assert free and all(free)
+        if placement == "capture-point":
+            assert len(braking) > 20 and not any(braking)
+        else:
+            assert not braking
+
+
+def test_step_adaptation_catches_1000_newtons_from_the_side_without_crossing(model1):
+    """1000 N from the left at 5.0 s, toward the right stance foot's side (the CoM runs 0.37
+    m beyond it in capture-point terms): the two-step catch holds it with the feet never
+    crossed; without the lead bound and with the swing force compensated against the brake,
+    the same push made the law fall (docs/walking.md, "Step adaptation")."""
+    from qpforce.analysis.metrics import leg_crossing
+
+    log = simulate(model1, make_scenario("driven-walk", pushes=((5.0, 0.0, -1000.0),),
+                                         **{"swc.placement": "capture-point"}),
+                   solvers.make("pinv"), 8.0)
+    assert not log.fell, log.fall_time_s
+    assert leg_crossing(log, after_s=5.0)["leg_crossing_m"] == 0.0
