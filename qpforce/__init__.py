@@ -18,7 +18,8 @@ if _sys.platform.startswith("linux") and not _os.environ.get("DISPLAY") \
     _os.environ.setdefault("MUJOCO_GL", "egl")
 
 from . import analysis, comparisons, control, robots, scenarios, sim, solvers
-from .analysis import energy, metrics, plots
+from .analysis import energy, falls, metrics, plots
+from .analysis.falls import FallSigns, FallSignThresholds, fall_signs
 from .analysis.metrics import compute_metrics
 from .control import placement
 from .control.balance import (
@@ -64,14 +65,15 @@ __all__ = [
     "GAIN_PRESETS", "PAPER_GAINS", "STIFF_GAINS", "BalanceController", "BalanceGains",
     "BalanceReference", "CapturePointPlacement", "ConfigError", "CornerSpringGround",
     "ContactProblem", "ControlOutput", "ControllerConfig", "Distribution",
-    "DistributionStatus", "Faults", "FollowPelvisTorso", "InvalidOptionError",
-    "InvalidProblemError", "Kinematics",
+    "DistributionStatus", "FallSignThresholds", "FallSigns", "Faults", "FollowPelvisTorso",
+    "InvalidOptionError", "InvalidProblemError", "Kinematics",
     "MirrorPlacement", "ModelError", "MujocoPlant", "PDGains", "PlantConditions",
     "PlantVariation", "Push", "QPForceError", "RobotState",
     "SimulationLog", "SolverError", "SupportPolygon", "TorqueLayer", "UnknownNameError",
     "WaistGatedTorso", "WorldTorso",
     "ZMPOutsideSupportError", "convex_hull_indices", "mujoco_to_pinocchio",
     "analysis", "comparisons", "compute_metrics", "conditions", "control", "energy",
+    "fall_signs", "falls",
     "make_conditions", "make_placement", "make_torso_reference", "metrics",
     "pinocchio_to_mujoco", "placement",
     "plots", "robots", "scenarios", "sim", "simulate", "solvers",

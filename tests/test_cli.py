@@ -155,6 +155,18 @@ def test_push_study_survival_grid(tmp_path, capsys):
     table = format_table(result)
     assert "2000N" in table and "0.50 of 8 runs" in table
     assert "0.50 survived with the feet never crossed" in table
+    # each run's fall signs: 2000 N for 0.1 s (2.7 m/s on 75 kg) throws the robot off its
+    # feet, motors at their limits first; the 50 N survivors show no sign at all
+    signs = result["fall_signs"]["pinv"]
+    assert all(signs[d][0][t]["first"] is None for d in range(2) for t in range(2))
+    summary = result["fall_signs_summary"]["pinv"]
+    assert summary["fell"]["runs"] == 4 and summary["survived"]["runs"] == 4
+    for sign in ("torque_saturation", "flight"):
+        assert summary["fell"]["signs"][sign]["runs"] == 4
+        assert 0.0 < summary["fell"]["signs"][sign]["median_onset_s"] < 0.2
+    assert summary["fell"]["signs"]["torque_saturation"]["first"] == 4
+    assert "the signs of a fall" in table and "fell (4)" in table
+    assert saved["fall_signs"] == result["fall_signs"]
 
 
 def test_push_study_survival_criterion_judges_the_crossing(tmp_path, monkeypatch):
@@ -166,10 +178,10 @@ def test_push_study_survival_criterion_judges_the_crossing(tmp_path, monkeypatch
     from qpforce.comparisons.push_study import PushStudy, format_table, judge, run_push_study
     from qpforce.errors import UnknownNameError
 
-    def run_once(study, distributor, force, push_time_s=None):
-        return True, 0.2 if force[1] > 1.0 else 0.0
+    def grid_run(study, distributor, force, push_time_s=None):
+        return push_study.GridRun(True, 0.2 if force[1] > 1.0 else 0.0)
 
-    monkeypatch.setattr(push_study, "run_once", run_once)
+    monkeypatch.setattr(push_study, "grid_run", grid_run)
     grids = {}
     for criterion in ("upright", "uncrossed"):
         study = PushStudy("squat", ("pinv",), n_directions=4, forces_N=(100.0,),

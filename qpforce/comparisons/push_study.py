@@ -17,16 +17,20 @@ import sys
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
 from .. import robots, solvers
+from ..analysis.falls import format_fall_signs, summarize_fall_signs
 from ..control.balance import ControllerConfig
 from ..control.gains import GAIN_PRESETS, gains_for
 from ..control.settings import known_fields
 from ..errors import ConfigError, UnknownNameError
+from ..robots import RobotModel
 from ..scenarios import make_scenario
-from ..sim.loop import simulate
+from ..sim.conditions import make_conditions
+from ..sim.loop import SimulationLog, simulate
 from ..sim.plant import Push
 from ..sim.progress import progress_bar
 from ..sim.variations import PlantVariation
@@ -131,14 +135,21 @@ class PushStudy:
         return 2 * np.pi * np.arange(self.n_directions) / self.n_directions
 
 
-def run_once(study: PushStudy, distributor: str, force: np.ndarray,
-             push_time_s: float | None = None) -> tuple[bool, float | None]:
-    """One run: the push (``force`` (fx, fy) [N] on the pelvis) at ``push_time_s`` (default
-    the study's), then ``settle_s``; (True if the robot has not fallen by the end, how far
-    the feet crossed from the push on [m]: :func:`~qpforce.analysis.metrics.leg_crossing`,
-    None without two feet)."""
-    from ..analysis.metrics import leg_crossing
+class GridRun(NamedTuple):
+    """One run of a survival grid: no fall by the end, how far the feet crossed from the push
+    on [m] (None: not two feet), and the fall's signs
+    (:meth:`~qpforce.analysis.falls.FallSigns.as_dict`, dated from the push)."""
 
+    upright: bool
+    leg_crossing_m: float | None
+    fall_signs: dict | None = None
+
+
+def _pushed_run(study: PushStudy, distributor: str, force: np.ndarray,
+                push_time_s: float | None) -> tuple[SimulationLog, float, RobotModel]:
+    """The simulated run with the push (``force`` (fx, fy) [N] on the pelvis) at
+    ``push_time_s`` (default the study's), then ``settle_s``; (its log, the push's start [s],
+    the robot)."""
     start = study.push_time_s if push_time_s is None else push_time_s
     push = Push(start, (float(force[0]), float(force[1]), 0.0), study.push_duration_s)
     robot = robots.load(study.robot)
@@ -149,8 +160,38 @@ def run_once(study: PushStudy, distributor: str, force: np.ndarray,
                    pushes=[push],
                    conditions=study.conditions, variation=study.variation(),
                    plant_mass_scale=study.plant_mass_scale)
-    crossing = leg_crossing(log, after_s=start)  # the push's, not the walk's start
-    return not log.fell, None if crossing is None else crossing["leg_crossing_m"]
+    return log, start, robot
+
+
+def _crossing_after(log: SimulationLog, start_s: float) -> float | None:
+    from ..analysis.metrics import leg_crossing
+
+    crossing = leg_crossing(log, after_s=start_s)  # the push's, not the walk's start
+    return None if crossing is None else crossing["leg_crossing_m"]
+
+
+def run_once(study: PushStudy, distributor: str, force: np.ndarray,
+             push_time_s: float | None = None) -> tuple[bool, float | None]:
+    """One run: the push (``force`` (fx, fy) [N] on the pelvis) at ``push_time_s`` (default
+    the study's), then ``settle_s``; (True if the robot has not fallen by the end, how far
+    the feet crossed from the push on [m]: :func:`~qpforce.analysis.metrics.leg_crossing`,
+    None without two feet)."""
+    log, start, _ = _pushed_run(study, distributor, force, push_time_s)
+    return not log.fell, _crossing_after(log, start)
+
+
+def grid_run(study: PushStudy, distributor: str, force: np.ndarray,
+             push_time_s: float | None = None) -> GridRun:
+    """:func:`run_once` with the fall's signs dated from the push
+    (:func:`~qpforce.analysis.falls.fall_signs`, the motors' limits those the plant
+    enforces: none under conditions without torque limits)."""
+    from ..analysis.falls import fall_signs
+
+    log, start, robot = _pushed_run(study, distributor, force, push_time_s)
+    limits = robot.torque_limits_Nm if make_conditions(study.conditions).torque_limits \
+        else None
+    return GridRun(not log.fell, _crossing_after(log, start),
+                   fall_signs(log, start, limits).as_dict())
 
 
 def survives(study: PushStudy, distributor: str, force: np.ndarray,
@@ -164,34 +205,38 @@ def _bisect_case(args: tuple) -> float:
     return largest_push(study, distributor, direction_rad)
 
 
-def _grid_case(args: tuple) -> tuple[bool, float | None]:
+def _grid_case(args: tuple) -> GridRun:
     study, distributor, force, push_time_s = args
-    return run_once(study, distributor, np.asarray(force), push_time_s)
+    return grid_run(study, distributor, np.asarray(force), push_time_s)
 
 
 def survival_grid(study: PushStudy, distributor: str, progress: bool = True
                   ) -> tuple[list[list[float]], list[list[list[bool]]], list[list[list[bool]]],
-                             list[list[list[float | None]]]]:
+                             list[list[list[float | None]]], list[list[list[dict | None]]]]:
     """(fraction of ``push_times_s`` survived [direction][force] and each run's outcome
     [direction][force][push time], both by the study's criterion; each run's upright outcome
-    (no fall) and its leg crossing [m] from the push on (None: not two feet), the same shape)
-    of the grid mode."""
+    (no fall), its leg crossing [m] from the push on (None: not two feet) and its fall's signs
+    (:class:`GridRun`), the same shape) of the grid mode."""
     times = study.push_times_s or (study.push_time_s,)
     cases = [(study, distributor, (f * np.cos(a), f * np.sin(a)), t)
              for a in study.directions_rad() for f in study.forces_N for t in times]
     with progress_bar(len(cases), f"{distributor}", "runs", enabled=progress) as bar:
         outcomes = map_in_processes(_grid_case, cases, study.jobs, bar)
     shape = (study.n_directions, len(study.forces_N), len(times))
-    per = np.array([judge(study.criterion, *o) for o in outcomes], dtype=float).reshape(shape)
+    per = np.array([judge(study.criterion, o[0], o[1]) for o in outcomes],
+                   dtype=float).reshape(shape)
     upright = np.array([bool(o[0]) for o in outcomes]).reshape(shape)
     crossing = np.array([o[1] for o in outcomes], dtype=object).reshape(shape)
+    signs = np.empty(len(outcomes), dtype=object)
+    signs[:] = [o[2] if len(o) > 2 else None for o in outcomes]
     rates = per.mean(axis=2)
     if progress:
         for a, row in zip(study.directions_rad(), rates, strict=True):
             cells = zip(study.forces_N, row, strict=True)
             print(f"  {distributor}: {np.degrees(a):5.1f} deg -> "
                   + ", ".join(f"{f:.0f} N {r:.0%}" for f, r in cells), file=sys.stderr, flush=True)
-    return rates.tolist(), per.astype(bool).tolist(), upright.tolist(), crossing.tolist()
+    return (rates.tolist(), per.astype(bool).tolist(), upright.tolist(), crossing.tolist(),
+            signs.reshape(shape).tolist())
 
 
 def _uncrossed_runs(result: dict, distributor: str) -> np.ndarray | None:
@@ -248,12 +293,16 @@ def run_push_study(study: PushStudy, out_dir: str | Path, progress: bool = True)
     result = {"study": study.__dict__ | {"distributors": list(study.distributors)},
               "directions_deg": [float(np.degrees(a)) for a in angles]}
     if study.forces_N:  # the survival grid
-        for key in ("survival_fraction", "survived", "upright", "leg_crossing_m"):
+        for key in ("survival_fraction", "survived", "upright", "leg_crossing_m", "fall_signs",
+                    "fall_signs_summary"):
             result[key] = {}
         for name in study.distributors:
             result["survival_fraction"][name], result["survived"][name], \
-                result["upright"][name], result["leg_crossing_m"][name] = \
-                survival_grid(study, name, progress)
+                result["upright"][name], result["leg_crossing_m"][name], \
+                result["fall_signs"][name] = survival_grid(study, name, progress)
+            result["fall_signs_summary"][name] = summarize_fall_signs(
+                list(np.ravel(np.array(result["fall_signs"][name], dtype=object))),
+                [not u for u in np.ravel(result["upright"][name])])
         (out / "push_study.json").write_text(json.dumps(result, indent=2))
         polar_figure(result, out / "push_study.png")
         return result
@@ -338,6 +387,10 @@ def format_table(result: dict) -> str:
                                  + "".join(f"{row[k]:>6.2f}" for row in cells))
                 lines.append(f"{'':<20}{'all':>7}  {survived_uncrossed(result, name):.2f} "
                              f"survived with the feet never crossed (leg_crossing_m 0)")
+            signs = result.get("fall_signs_summary", {}).get(name)
+            if signs and signs["fell"]["runs"]:
+                lines.append(f"  {name}: the signs of a fall, first seen [s after the push]")
+                lines += ["    " + line for line in format_fall_signs(signs).splitlines()]
         return "\n".join(lines)
     criterion = result["study"].get("criterion", "upright")
     lines = [f"{'distributor':<20}" + "".join(f"{d:>8.0f}" for d in dirs) + "   (deg; N"

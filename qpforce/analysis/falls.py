@@ -1,0 +1,180 @@
+"""How a pushed run falls: when each warning sign first appeared after the push.
+
+A fall is the end of a chain (a motor at its limit, the pelvis turning, a sole sliding, the
+feet leaving the ground, ...). :func:`fall_signs` dates the first appearance of each sign in
+a log from a given time (the push) to the fall or the end; :func:`summarize_fall_signs`
+counts them over the runs of a grid, the fallen apart from the survivors, so that what comes
+first in the falls and rarely in the survivors stands out (``qpforce push-study`` prints it
+for a survival grid; docs/walking.md, "How the speed walk falls").
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+from typing import NamedTuple
+
+import numpy as np
+
+from ..errors import ConfigError
+from ..robots.description import FOOT_GROUPS
+from ..sim.loop import SimulationLog
+
+SIGNS = ("torque_saturation", "pelvis_roll", "pelvis_yaw", "pelvis_pitch", "stance_slip",
+         "flight")
+"""The signs :func:`fall_signs` dates, in a fixed order (a tie goes to the earlier one)."""
+
+
+@dataclass(frozen=True)
+class FallSignThresholds:
+    """Where each sign begins.
+
+    Attributes:
+        saturation_fraction: a joint's commanded torque at this fraction of its limit.
+        pelvis_roll_rad, pelvis_pitch_rad: the pelvis's ZYX roll, pitch beyond these [rad].
+        pelvis_yaw_rad: the pelvis turned this far from its yaw at the push [rad].
+        stance_slip_m: a foot's horizontal travel while in contact, summed from the push [m]
+            (:func:`~qpforce.analysis.metrics.foot_slip` over the window).
+        flight_s: no foot in contact for this long without a break [s].
+    """
+
+    saturation_fraction: float = 0.98
+    pelvis_roll_rad: float = 0.3
+    pelvis_pitch_rad: float = 0.5
+    pelvis_yaw_rad: float = 0.5
+    stance_slip_m: float = 0.15
+    flight_s: float = 0.03
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) \
+                    or not math.isfinite(value) or value <= 0:
+                raise ConfigError(f"FallSignThresholds.{f.name} must be a finite number > 0, "
+                                  f"got {value!r}")
+
+
+class FallSigns(NamedTuple):
+    """Each sign's first appearance [s after the push] (None: not seen), and the joint whose
+    torque reached its limit first (None: none did)."""
+
+    onset_s: dict[str, float | None]
+    saturated_joint: str | None = None
+
+    @property
+    def first(self) -> str | None:
+        """The sign seen first (None: none)."""
+        seen = [(t, SIGNS.index(s), s) for s, t in self.onset_s.items() if t is not None]
+        return min(seen)[2] if seen else None
+
+    def as_dict(self) -> dict:
+        return {"onset_s": dict(self.onset_s), "saturated_joint": self.saturated_joint,
+                "first": self.first}
+
+
+def fall_signs(log: SimulationLog, after_s: float,
+               torque_limits_Nm: np.ndarray | None = None,
+               thresholds: FallSignThresholds | None = None) -> FallSigns:
+    """The signs of :data:`SIGNS` dated in ``log`` from ``after_s`` [s] to the fall (or the
+    end), each by the tick it first holds at, minus ``after_s`` [s].
+
+    ``torque_limits_Nm`` (n_joints,): the motors' limits, for ``torque_saturation`` (None, or
+    infinite limits: not dated); the other signs need the log's ``base_rpy``,
+    ``foot_position`` and ``foot_contact`` series (a sign whose series is missing is None).
+    """
+    th = thresholds or FallSignThresholds()
+    s = log.series
+    if "t" not in s:
+        raise ConfigError("fall_signs needs a log with its time series 't'")
+    t = s["t"]
+    window = t >= after_s
+    if log.fell and log.fall_time_s is not None:
+        window &= t < log.fall_time_s
+    ticks = np.flatnonzero(window)
+    onset: dict[str, float | None] = dict.fromkeys(SIGNS)
+    joint = None
+    if not len(ticks):
+        return FallSigns(onset)
+
+    def first(mask: np.ndarray) -> float | None:
+        hits = np.flatnonzero(mask)
+        return None if not len(hits) else float(t[ticks[hits[0]]] - after_s)
+
+    if torque_limits_Nm is not None and "torques" in s:
+        limits = np.asarray(torque_limits_Nm, dtype=float)
+        tau = s["torques"][ticks]
+        if limits.shape != (tau.shape[1],):
+            raise ConfigError(f"fall_signs: torque_limits_Nm of the log's {tau.shape[1]} "
+                              f"joints expected, got shape {limits.shape}")
+        finite = np.isfinite(limits)
+        at_limit = np.abs(tau) >= th.saturation_fraction * np.where(finite, limits, np.inf)
+        onset["torque_saturation"] = first(at_limit.any(axis=1))
+        if onset["torque_saturation"] is not None:
+            row = at_limit[np.flatnonzero(at_limit.any(axis=1))[0]]
+            j = int(np.flatnonzero(row)[0])
+            joint = log.joint_names[j] if j < len(log.joint_names) else str(j)
+    if "base_rpy" in s:
+        rpy = s["base_rpy"][ticks]
+        onset["pelvis_roll"] = first(np.abs(rpy[:, 0]) > th.pelvis_roll_rad)
+        onset["pelvis_pitch"] = first(np.abs(rpy[:, 1]) > th.pelvis_pitch_rad)
+        yaw = np.unwrap(rpy[:, 2])
+        onset["pelvis_yaw"] = first(np.abs(yaw - yaw[0]) > th.pelvis_yaw_rad)
+    feet = [log.groups.index(g) for g in FOOT_GROUPS if g in log.groups]
+    if feet and "foot_contact" in s:
+        contact = s["foot_contact"][ticks][:, feet]
+        off = ~contact.any(axis=1)
+        hold = max(int(round(th.flight_s / log.dt_s)), 1)
+        run = np.convolve(off.astype(float), np.ones(hold), mode="full")[:len(off)]
+        held_off = np.flatnonzero(run >= hold - 0.5)  # the last tick of each held stretch
+        if len(held_off):  # dated from the stretch's first tick
+            onset["flight"] = float(t[ticks[held_off[0] - hold + 1]] - after_s)
+        if "foot_position" in s:
+            position = s["foot_position"][ticks][:, feet, :2]
+            step = np.linalg.norm(np.diff(position, axis=0), axis=2)
+            held = contact[1:] & contact[:-1]
+            travel = np.cumsum(np.where(held, step, 0.0), axis=0).max(axis=1)
+            onset["stance_slip"] = first(np.r_[False, travel > th.stance_slip_m])
+    return FallSigns(onset, joint)
+
+
+def summarize_fall_signs(signs: list[dict | None], fell: list[bool]) -> dict:
+    """Over a grid's runs (each one's :meth:`FallSigns.as_dict`, None: not dated), for the
+    fallen and the survivors apart: how many runs, per sign how many showed it, how many
+    showed it first, and its median onset [s after the push], and per joint how often it was
+    the first at its limit."""
+    out = {}
+    for label, wanted in (("fell", True), ("survived", False)):
+        rows = [x for x, f in zip(signs, fell, strict=True) if x is not None and f is wanted]
+        per = {}
+        for sign in SIGNS:
+            times = [x["onset_s"][sign] for x in rows if x["onset_s"].get(sign) is not None]
+            per[sign] = {"runs": len(times), "first": sum(x["first"] == sign for x in rows),
+                         "median_onset_s": float(np.median(times)) if times else None}
+        joints: dict[str, int] = {}
+        for x in rows:
+            if x["saturated_joint"] is not None:
+                joints[x["saturated_joint"]] = joints.get(x["saturated_joint"], 0) + 1
+        out[label] = {"runs": len(rows), "signs": per,
+                      "first_saturated_joint": dict(sorted(joints.items(),
+                                                           key=lambda kv: -kv[1]))}
+    return out
+
+
+def format_fall_signs(summary: dict) -> str:
+    """The summary as a table: per sign, runs showing it / first / median onset, for the
+    fallen and the survivors."""
+    lines = [f"{'sign':<19}" + "".join(f"{label + ' (' + str(summary[label]['runs']) + ')':>30}"
+                                        for label in ("fell", "survived")),
+             f"{'':<19}" + f"{'seen  first  median onset':>30}" * 2]
+    for sign in SIGNS:
+        cells = []
+        for label in ("fell", "survived"):
+            c = summary[label]["signs"][sign]
+            onset = "-" if c["median_onset_s"] is None else f"{c['median_onset_s']:.2f} s"
+            cells.append(f"{c['runs']:>10}{c['first']:>7}{onset:>13}")
+        lines.append(f"{sign:<19}" + "".join(cells))
+    joints = summary["fell"]["first_saturated_joint"]
+    if joints:
+        lines.append("first joint at its limit in the falls: "
+                     + ", ".join(f"{j} {n}" for j, n in list(joints.items())[:6]))
+    return "\n".join(lines)
