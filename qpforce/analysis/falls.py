@@ -10,12 +10,12 @@ for a survival grid; docs/walking.md, "How the speed walk falls").
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, fields
 from typing import NamedTuple
 
 import numpy as np
 
+from ..control.settings import known_fields, validate_settings
 from ..errors import ConfigError
 from ..robots.description import FOOT_GROUPS
 from ..sim.loop import SimulationLog
@@ -25,6 +25,7 @@ SIGNS = ("torque_saturation", "pelvis_roll", "pelvis_yaw", "pelvis_pitch", "stan
 """The signs :func:`fall_signs` dates, in a fixed order (a tie goes to the earlier one)."""
 
 
+@known_fields
 @dataclass(frozen=True)
 class FallSignThresholds:
     """Where each sign begins.
@@ -46,12 +47,11 @@ class FallSignThresholds:
     flight_s: float = 0.03
 
     def __post_init__(self) -> None:
+        validate_settings(self)  # finite numbers
         for f in fields(self):
-            value = getattr(self, f.name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) \
-                    or not math.isfinite(value) or value <= 0:
-                raise ConfigError(f"FallSignThresholds.{f.name} must be a finite number > 0, "
-                                  f"got {value!r}")
+            if not getattr(self, f.name) > 0:
+                raise ConfigError(f"FallSignThresholds.{f.name} must be > 0, got "
+                                  f"{getattr(self, f.name)!r}")
 
 
 class FallSigns(NamedTuple):

@@ -10,7 +10,7 @@ from qpforce.analysis.falls import (
     format_fall_signs,
     summarize_fall_signs,
 )
-from qpforce.errors import ConfigError
+from qpforce.errors import ConfigError, InvalidOptionError
 from qpforce.sim.loop import SimulationLog
 
 DT = 1e-3
@@ -85,6 +85,8 @@ def test_short_flights_and_the_thresholds():
     for bad in (0.0, -1.0, float("nan"), True, "0.3"):
         with pytest.raises(ConfigError, match="pelvis_roll_rad"):
             FallSignThresholds(pelvis_roll_rad=bad)
+    with pytest.raises(InvalidOptionError, match="flight_s"):  # lists the settings it has
+        FallSignThresholds(flight_ms=30)
     with pytest.raises(ConfigError, match="torque_limits_Nm"):
         fall_signs(log, 0.0, np.ones(5))
 
