@@ -55,11 +55,13 @@ class FallSignThresholds:
 
 
 class FallSigns(NamedTuple):
-    """Each sign's first appearance [s after the push] (None: not seen), and the joint whose
-    torque reached its limit first (None: none did)."""
+    """Each sign's first appearance [s after the push] (None: not seen), the joint whose
+    torque reached its limit first (None: none did) and how long the log was searched from
+    the push [s] (0: the run ended or fell before it)."""
 
     onset_s: dict[str, float | None]
     saturated_joint: str | None = None
+    window_s: float = 0.0
 
     @property
     def first(self) -> str | None:
@@ -69,23 +71,28 @@ class FallSigns(NamedTuple):
 
     def as_dict(self) -> dict:
         return {"onset_s": dict(self.onset_s), "saturated_joint": self.saturated_joint,
-                "first": self.first}
+                "first": self.first, "window_s": self.window_s}
 
 
 def fall_signs(log: SimulationLog, after_s: float,
                torque_limits_Nm: np.ndarray | None = None,
                thresholds: FallSignThresholds | None = None) -> FallSigns:
     """The signs of :data:`SIGNS` dated in ``log`` from ``after_s`` [s] to the fall (or the
-    end), each by the tick it first holds at, minus ``after_s`` [s].
+    end), each by the tick it first holds at, minus ``after_s`` [s] (rounded to 1 ns).
 
-    ``torque_limits_Nm`` (n_joints,): the motors' limits, for ``torque_saturation`` (None, or
-    infinite limits: not dated); the other signs need the log's ``base_rpy``,
+    ``torque_limits_Nm`` (n_joints,): the motors' limits (> 0; inf: unlimited), for
+    ``torque_saturation`` (None: not dated); the other signs need the log's ``base_rpy``,
     ``foot_position`` and ``foot_contact`` series (a sign whose series is missing is None).
+    Non-finite samples (a diverging state) count as no sign at their ticks.
     """
     th = thresholds or FallSignThresholds()
     s = log.series
     if "t" not in s:
         raise ConfigError("fall_signs needs a log with its time series 't'")
+    if isinstance(after_s, bool) or not isinstance(after_s, (int, float, np.number)) \
+            or not np.isfinite(after_s):
+        raise ConfigError(f"fall_signs: after_s must be a finite time [s] (the push's start), "
+                          f"got {after_s!r}")
     t = s["t"]
     window = t >= after_s
     if log.fell and log.fall_time_s is not None:
@@ -96,55 +103,69 @@ def fall_signs(log: SimulationLog, after_s: float,
     if not len(ticks):
         return FallSigns(onset)
 
+    def at(k: int) -> float:
+        return round(float(t[ticks[k]] - after_s), 9)
+
     def first(mask: np.ndarray) -> float | None:
         hits = np.flatnonzero(mask)
-        return None if not len(hits) else float(t[ticks[hits[0]]] - after_s)
+        return None if not len(hits) else at(int(hits[0]))
 
     if torque_limits_Nm is not None and "torques" in s:
         limits = np.asarray(torque_limits_Nm, dtype=float)
         tau = s["torques"][ticks]
-        if limits.shape != (tau.shape[1],):
-            raise ConfigError(f"fall_signs: torque_limits_Nm of the log's {tau.shape[1]} "
-                              f"joints expected, got shape {limits.shape}")
-        finite = np.isfinite(limits)
-        at_limit = np.abs(tau) >= th.saturation_fraction * np.where(finite, limits, np.inf)
-        onset["torque_saturation"] = first(at_limit.any(axis=1))
-        if onset["torque_saturation"] is not None:
-            row = at_limit[np.flatnonzero(at_limit.any(axis=1))[0]]
-            j = int(np.flatnonzero(row)[0])
-            joint = log.joint_names[j] if j < len(log.joint_names) else str(j)
+        if limits.shape != (tau.shape[1],) or len(log.joint_names) != tau.shape[1]:
+            raise ConfigError(f"fall_signs: torque_limits_Nm and the log's joint_names for its "
+                              f"{tau.shape[1]} joints expected, got shape {limits.shape} and "
+                              f"{len(log.joint_names)} names")
+        if not np.all(limits > 0):  # NaN too
+            raise ConfigError(f"fall_signs: torque_limits_Nm must be > 0 (inf: unlimited), "
+                              f"got {limits.tolist()}")
+        with np.errstate(invalid="ignore"):
+            at_limit = np.abs(tau) >= th.saturation_fraction * limits
+        saturated = np.flatnonzero(at_limit.any(axis=1))
+        if len(saturated):
+            onset["torque_saturation"] = at(int(saturated[0]))
+            joint = log.joint_names[int(np.flatnonzero(at_limit[saturated[0]])[0])]
     if "base_rpy" in s:
         rpy = s["base_rpy"][ticks]
-        onset["pelvis_roll"] = first(np.abs(rpy[:, 0]) > th.pelvis_roll_rad)
-        onset["pelvis_pitch"] = first(np.abs(rpy[:, 1]) > th.pelvis_pitch_rad)
-        yaw = np.unwrap(rpy[:, 2])
-        onset["pelvis_yaw"] = first(np.abs(yaw - yaw[0]) > th.pelvis_yaw_rad)
+        with np.errstate(invalid="ignore"):
+            onset["pelvis_roll"] = first(np.abs(rpy[:, 0]) > th.pelvis_roll_rad)
+            onset["pelvis_pitch"] = first(np.abs(rpy[:, 1]) > th.pelvis_pitch_rad)
+        finite = np.flatnonzero(np.isfinite(rpy[:, 2]))
+        if len(finite):  # the turn from the first finite heading, unwrapped over finite ones
+            yaw = np.unwrap(rpy[finite, 2])
+            turned = np.flatnonzero(np.abs(yaw - yaw[0]) > th.pelvis_yaw_rad)
+            if len(turned):
+                onset["pelvis_yaw"] = at(int(finite[turned[0]]))
     feet = [log.groups.index(g) for g in FOOT_GROUPS if g in log.groups]
     if feet and "foot_contact" in s:
-        contact = s["foot_contact"][ticks][:, feet]
+        contact = s["foot_contact"][ticks][:, feet].astype(bool)
         off = ~contact.any(axis=1)
         hold = max(int(round(th.flight_s / log.dt_s)), 1)
         run = np.convolve(off.astype(float), np.ones(hold), mode="full")[:len(off)]
         held_off = np.flatnonzero(run >= hold - 0.5)  # the last tick of each held stretch
         if len(held_off):  # dated from the stretch's first tick
-            onset["flight"] = float(t[ticks[held_off[0] - hold + 1]] - after_s)
+            onset["flight"] = at(int(held_off[0]) - hold + 1)
         if "foot_position" in s:
             position = s["foot_position"][ticks][:, feet, :2]
             step = np.linalg.norm(np.diff(position, axis=0), axis=2)
-            held = contact[1:] & contact[:-1]
+            held = contact[1:] & contact[:-1] & np.isfinite(step)
             travel = np.cumsum(np.where(held, step, 0.0), axis=0).max(axis=1)
             onset["stance_slip"] = first(np.r_[False, travel > th.stance_slip_m])
-    return FallSigns(onset, joint)
+    return FallSigns(onset, joint, round(len(ticks) * log.dt_s, 9))
 
 
 def summarize_fall_signs(signs: list[dict | None], fell: list[bool]) -> dict:
     """Over a grid's runs (each one's :meth:`FallSigns.as_dict`, None: not dated), for the
-    fallen and the survivors apart: how many runs, per sign how many showed it, how many
-    showed it first, and its median onset [s after the push], and per joint how often it was
-    the first at its limit."""
+    fallen and the survivors apart: how many runs (``undated``: those that ended or fell
+    before the push, left out), per sign how many showed it, how many showed it first, and
+    its median onset [s after the push], and per joint how often it was the first at its
+    limit."""
     out = {}
     for label, wanted in (("fell", True), ("survived", False)):
-        rows = [x for x, f in zip(signs, fell, strict=True) if x is not None and f is wanted]
+        judged = [x for x, f in zip(signs, fell, strict=True)
+                  if x is not None and bool(f) == wanted]
+        rows = [x for x in judged if x.get("window_s", 1.0) > 0]  # a window to search
         per = {}
         for sign in SIGNS:
             times = [x["onset_s"][sign] for x in rows if x["onset_s"].get(sign) is not None]
@@ -154,7 +175,7 @@ def summarize_fall_signs(signs: list[dict | None], fell: list[bool]) -> dict:
         for x in rows:
             if x["saturated_joint"] is not None:
                 joints[x["saturated_joint"]] = joints.get(x["saturated_joint"], 0) + 1
-        out[label] = {"runs": len(rows), "signs": per,
+        out[label] = {"runs": len(rows), "undated": len(judged) - len(rows), "signs": per,
                       "first_saturated_joint": dict(sorted(joints.items(),
                                                            key=lambda kv: -kv[1]))}
     return out

@@ -228,7 +228,7 @@ def survival_grid(study: PushStudy, distributor: str, progress: bool = True
     upright = np.array([bool(o[0]) for o in outcomes]).reshape(shape)
     crossing = np.array([o[1] for o in outcomes], dtype=object).reshape(shape)
     signs = np.empty(len(outcomes), dtype=object)
-    signs[:] = [o[2] if len(o) > 2 else None for o in outcomes]
+    signs[:] = [o.fall_signs for o in outcomes]
     rates = per.mean(axis=2)
     if progress:
         for a, row in zip(study.directions_rad(), rates, strict=True):

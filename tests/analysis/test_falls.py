@@ -44,8 +44,8 @@ def test_each_sign_is_dated_from_the_push():
     """From the push at 0.2 s: joint b at 98 % of its 50 N m at 0.30 s; the pelvis rolled
     past 0.3 rad at 0.45 s; turned by more than 0.5 rad from its yaw at the push (which
     was already 3 rad, wrapping past pi) at 0.50 s; pitched past 0.5 rad at 0.70 s; the
-    left sole sliding 1 mm per tick while down from 0.55 s (0.15 m after 150 ticks, at
-    0.70 s); both feet off from 0.80 s for 50 ticks. An infinite limit never saturates."""
+    left sole sliding 1 mm per tick while down from 0.55 s (beyond 0.15 m after 151 ticks,
+    at 0.701 s); both feet off from 0.80 s for 50 ticks. An infinite limit never saturates."""
     log = _log()
     s = log.series
     s["torques"][300:, 1] = 49.0
@@ -59,17 +59,17 @@ def test_each_sign_is_dated_from_the_push():
     s["foot_contact"][800:850] = False
     signs = fall_signs(log, 0.2, LIMITS)
     expected = {"torque_saturation": 0.1, "pelvis_roll": 0.25, "pelvis_yaw": 0.3,
-                "pelvis_pitch": 0.5, "stance_slip": 0.5, "flight": 0.6}
-    assert signs.onset_s == pytest.approx(expected, abs=1.5e-3)
+                "pelvis_pitch": 0.5, "stance_slip": 0.501, "flight": 0.6}
+    assert signs.onset_s == pytest.approx(expected, abs=1e-9)
     assert signs.saturated_joint == "b" and signs.first == "torque_saturation"
     d = signs.as_dict()
     assert d["first"] == "torque_saturation" and d["onset_s"]["flight"] == \
-        pytest.approx(0.6, abs=1.5e-3)
+        pytest.approx(0.6, abs=1e-9)
     # the same log cut by a fall at 0.6 s: what came after the fall is not a sign of it
     log.fell, log.fall_time_s = True, 0.6
     cut = fall_signs(log, 0.2, LIMITS)
     assert cut.onset_s["pelvis_pitch"] is None and cut.onset_s["flight"] is None
-    assert cut.onset_s["pelvis_yaw"] == pytest.approx(0.3, abs=1.5e-3)
+    assert cut.onset_s["pelvis_yaw"] == pytest.approx(0.3, abs=1e-9)
     # no limits given: saturation is not dated
     assert fall_signs(log, 0.2).onset_s["torque_saturation"] is None
 
@@ -81,7 +81,7 @@ def test_short_flights_and_the_thresholds():
     log.series["foot_contact"][400:420] = False
     assert fall_signs(log, 0.0).onset_s["flight"] is None
     short = fall_signs(log, 0.0, thresholds=FallSignThresholds(flight_s=0.015))
-    assert short.onset_s["flight"] == pytest.approx(0.4, abs=1.5e-3)
+    assert short.onset_s["flight"] == pytest.approx(0.4, abs=1e-9)
     for bad in (0.0, -1.0, float("nan"), True, "0.3"):
         with pytest.raises(ConfigError, match="pelvis_roll_rad"):
             FallSignThresholds(pelvis_roll_rad=bad)
@@ -97,12 +97,67 @@ def test_the_summary_counts_falls_and_survivors_apart():
     b = {"onset_s": {**dict.fromkeys(SIGNS), "pelvis_yaw": 0.5}, "saturated_joint": None,
          "first": "pelvis_yaw"}
     c = {"onset_s": dict.fromkeys(SIGNS), "saturated_joint": None, "first": None}
-    summary = summarize_fall_signs([a, b, c, None], [True, True, False, True])
+    early = {"onset_s": dict.fromkeys(SIGNS), "saturated_joint": None, "first": None,
+             "window_s": 0.0}  # fell before the push
+    summary = summarize_fall_signs([a, b, c, None, early],
+                                   np.array([True, True, False, True, True]))  # numpy's bools
     fell, survived = summary["fell"], summary["survived"]
-    assert fell["runs"] == 2 and survived["runs"] == 1
+    assert fell["runs"] == 2 and survived["runs"] == 1 and fell["undated"] == 1
     assert fell["signs"]["pelvis_yaw"] == {"runs": 2, "first": 2, "median_onset_s": 0.4}
     assert fell["signs"]["flight"]["runs"] == 1 and fell["first_saturated_joint"] == {"b": 1}
     assert survived["signs"]["pelvis_yaw"]["median_onset_s"] is None
     table = format_fall_signs(summary)
     assert "fell (2)" in table and "survived (1)" in table and "0.40 s" in table
     assert "first joint at its limit in the falls: b 1" in table
+
+
+def test_the_edges_of_each_sign_to_the_tick():
+    """29 ticks off the ground are no flight, 30 are one, dated from their first tick; a
+    flight under way at the push is dated 0; a sign at the fall's own tick is the fall's, not
+    a sign of it; a foot that moves while off the ground does not slide; the turn is measured
+    from the heading at the push, whatever it drifted before; NaN samples are no sign."""
+    log = _log()
+    c = log.series["foot_contact"]
+    c[300:329] = False
+    assert fall_signs(log, 0.0).onset_s["flight"] is None
+    c[500:530] = False
+    assert fall_signs(log, 0.0).onset_s["flight"] == pytest.approx(0.5, abs=1e-9)
+    assert fall_signs(log, 0.51).onset_s["flight"] is None  # 20 of its ticks after 0.51 s
+    c[600:700] = False
+    assert fall_signs(log, 0.62).onset_s["flight"] == pytest.approx(0.0, abs=1e-9)
+    assert fall_signs(log, 0.62).window_s == pytest.approx(0.38, abs=1e-9)
+
+    log = _log()
+    log.fell, log.fall_time_s = True, float(log.series["t"][700])
+    log.series["base_rpy"][700:, 0] = 0.4  # from the fall's tick on
+    assert fall_signs(log, 0.2).onset_s["pelvis_roll"] is None
+    log.series["base_rpy"][699, 0] = 0.4
+    assert fall_signs(log, 0.2).onset_s["pelvis_roll"] == pytest.approx(0.499, abs=1e-9)
+    assert fall_signs(log, 0.8).window_s == 0.0  # fell before: nothing searched
+
+    log = _log()
+    p, c = log.series["foot_position"], log.series["foot_contact"]
+    p[100:400, 0, 0] = np.arange(300) * 1e-2  # 1 cm per tick while off the ground...
+    c[100:400, 0] = False
+    p[400:, 0, 0] = p[399, 0, 0] + 0.2  # touching down 0.2 m from its last airborne sample
+    assert fall_signs(log, 0.0).onset_s["stance_slip"] is None
+    p[600:, 1, 0] = np.arange(400) * 1e-3  # ... and 1 mm per tick while down: 0.15 m at 751
+    assert fall_signs(log, 0.0).onset_s["stance_slip"] == pytest.approx(0.751, abs=1e-9)
+    p[650, 1, 0] = np.nan  # a NaN sample loses its two steps (2 mm), not the rest
+    assert fall_signs(log, 0.0).onset_s["stance_slip"] == pytest.approx(0.753, abs=1e-9)
+
+    log = _log()
+    yaw = log.series["base_rpy"][:, 2]
+    yaw[:] = np.linspace(-2.0, 0.0, 1000)  # 2 rad of drift before the push...
+    y0 = yaw[400]
+    yaw[401:], yaw[800:] = y0 + 0.3, y0 + 0.55  # ... then 0.55 rad from the push's heading
+    assert fall_signs(log, 0.4).onset_s["pelvis_yaw"] == pytest.approx(0.4, abs=1e-9)
+    yaw[400] = np.nan  # the heading at the push unknown: the first finite one after it
+    assert fall_signs(log, 0.4).onset_s["pelvis_yaw"] is None  # 0.25 rad from y0 + 0.3
+    yaw[900:] = y0 + 0.9
+    assert fall_signs(log, 0.4).onset_s["pelvis_yaw"] == pytest.approx(0.5, abs=1e-9)
+    with pytest.raises(ConfigError, match="after_s"):
+        fall_signs(log, float("nan"))
+    for limits in (np.array([100.0, 0.0, 1.0]), np.array([100.0, np.nan, 1.0])):
+        with pytest.raises(ConfigError, match="> 0"):
+            fall_signs(log, 0.0, limits)
