@@ -201,6 +201,31 @@ def test_push_study_survival_criterion_judges_the_crossing(tmp_path, monkeypatch
         main(["push-study", "--criterion", "no-fall", "--out", str(tmp_path)])
 
 
+def test_push_study_warns_of_the_scenarios_own_pushes(tmp_path, monkeypatch):
+    """A study on the speed walk as it comes would give every run Fig. 12's -1500 N at 4 s
+    besides its own push: the study says so and how to remove them; with ``pushes=None``
+    (and for the driven walk's starting push, long before) it is silent."""
+    import warnings
+
+    from qpforce.comparisons import push_study
+    from qpforce.comparisons.push_study import PushStudy, run_push_study
+
+    monkeypatch.setattr(push_study, "grid_run",
+                        lambda *args, **kwargs: push_study.GridRun(True, 0.0))
+    study = PushStudy("speed-walk", ("pinv",), n_directions=1, forces_N=(100.0,),
+                      push_times_s=(4.1,))
+    assert [(p.start_s, p.force_N[0]) for p in study.own_pushes_in_runs()] == [(4.0, -1500.0)]
+    with pytest.warns(UserWarning, match=r"own pushes .*4 s, -1500 / 0 N.*pushes=none"):
+        run_push_study(study, tmp_path / "a", progress=False)
+    for scenario in ("speed-walk", "driven-walk"):
+        quiet = PushStudy(scenario, ("pinv",), n_directions=1, forces_N=(100.0,),
+                          push_times_s=(4.1,), settings=(("pushes", None),))
+        assert quiet.own_pushes_in_runs() == []
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            run_push_study(quiet, tmp_path / scenario, progress=False)
+
+
 def test_push_study_grid_errors(tmp_path, capsys):
     from qpforce.comparisons.push_study import PushStudy
     from qpforce.errors import ConfigError

@@ -127,6 +127,17 @@ class PushStudy:
         for name in self.distributors:
             solvers.make(name, **dict(self.distributor_options))
 
+    def own_pushes_in_runs(self) -> list[Push]:
+        """The scenario's own pushes (its settings') that land within a second before the
+        study's earliest push or during a run after it: each run then takes them besides the
+        study's push (e.g. the speed walk's -1500 N at 4 s; ``--set pushes=none`` removes
+        them). A walk's starting push, long before, is not one of them."""
+        times = self.push_times_s if self.forces_N and self.push_times_s else (self.push_time_s,)
+        start, end = min(times) - 1.0, max(times) + self.settle_s
+        scenario = make_scenario(self.scenario, **dict(self.settings))
+        return [p for p in scenario.pushes()
+                if p.start_s + p.duration_s > start and p.start_s < end]
+
     def variation(self) -> PlantVariation | None:
         """The plant's variation from the model and flat ground (None: none)."""
         return PlantVariation.from_settings(dict(self.plant)) if self.plant else None
@@ -287,6 +298,14 @@ def largest_push(study: PushStudy, distributor: str, direction_rad: float) -> fl
 
 
 def run_push_study(study: PushStudy, out_dir: str | Path, progress: bool = True) -> dict:
+    own = study.own_pushes_in_runs()
+    if own:
+        warnings.warn(f"{study.scenario}'s own pushes land within the study's runs ("
+                      + ", ".join(f"{p.start_s:g} s, {p.force_N[0]:g} / {p.force_N[1]:g} N"
+                                  for p in own)
+                      + "): every run takes them besides the study's push; give "
+                      "--set pushes=none (settings pushes=None) to measure the study's push "
+                      "alone", stacklevel=2)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     angles = study.directions_rad()
