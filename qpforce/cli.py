@@ -380,11 +380,14 @@ def _cmd_push_study(args: argparse.Namespace) -> int:
     bisection = {key: value for key, value in (("max_force_N", args.max_force),
                                                ("resolution_N", args.resolution))
                  if value is not None}
+    settings = _parse_settings(args.set)
+    robot = args.robot or scenarios.make_scenario(args.scenario, **settings).default_robot
+    gains = args.gains or robots.get_spec(robot).gain_preset
     study = PushStudy(args.scenario, _split_names(args.distributors, "--distributors"),
                       args.directions, push_time_s=args.push_time,
                       push_duration_s=args.push_duration, settle_s=args.settle,
-                      gains=args.gains, **bisection,
-                      settings=tuple(_parse_settings(args.set).items()),
+                      gains=gains, robot=robot, **bisection,
+                      settings=tuple(settings.items()),
                       forces_N=forces,
                       push_times_s=_float_list("--push-times", args.push_times, distinct=True),
                       jobs=args.jobs,
@@ -633,7 +636,12 @@ def build_parser() -> argparse.ArgumentParser:
     ps.add_argument("--settle", type=float, default=3.0, help="time after the push [s]")
     ps.add_argument("--resolution", type=float, default=None,
                     help=f"the bisection's resolution [N] (default {PushStudy.resolution_N:g})")
-    ps.add_argument("--gains", default="paper", choices=sorted(GAIN_PRESETS))
+    ps.add_argument("--robot", default=None,
+                    help=f"one of: {', '.join(robots.available())} (default: the scenario's "
+                         f"robot, model1 for the paper's)")
+    ps.add_argument("--gains", default=None, choices=sorted(GAIN_PRESETS),
+                    help="gain preset (default: the robot's, paper unless its description "
+                         "names another)")
     ps.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="scenario setting, e.g. --set speed_mps=0.5 --set pushes=none")
     ps.add_argument("--plant", action="append", default=[], metavar="KEY=VALUE",

@@ -226,6 +226,24 @@ def test_push_study_warns_of_the_scenarios_own_pushes(tmp_path, monkeypatch):
             run_push_study(quiet, tmp_path / scenario, progress=False)
 
 
+def test_push_study_runs_on_the_scenarios_robot_or_the_one_named(tmp_path, capsys):
+    """table-lean needs hands: the study takes the scenario's own robot (Model II) and its
+    gains unless told, ``--robot`` names another, and an unknown name is a usage error that
+    lists the robots."""
+    from qpforce import robots
+
+    out = str(tmp_path / "lean")
+    grid = ["push-study", "--scenario", "table-lean", "--forces", "300", "--directions", "1",
+            "--push-times", "2.0", "--settle", "0.5", "--distributors", "pinv", "--jobs", "1"]
+    assert main([*grid, "--out", out]) == 0
+    study = json.loads((tmp_path / "lean" / "push_study.json").read_text())["study"]
+    assert study["robot"] == "model2" and study["gains"] == robots.get_spec("model2").gain_preset
+    assert study["forces_N"] == [300.0]
+    capsys.readouterr()
+    assert main([*grid, "--robot", "nosuch", "--out", str(tmp_path / "x")]) == 2
+    assert "model2" in capsys.readouterr().err
+
+
 def test_push_study_grid_errors(tmp_path, capsys):
     from qpforce.comparisons.push_study import PushStudy
     from qpforce.errors import ConfigError
