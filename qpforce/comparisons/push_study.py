@@ -22,7 +22,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .. import robots, solvers
-from ..analysis.falls import format_fall_signs, summarize_fall_signs
+from ..analysis.falls import fall_signs, format_fall_signs, summarize_fall_signs
 from ..control.balance import ControllerConfig
 from ..control.gains import GAIN_PRESETS, gains_for
 from ..control.settings import known_fields
@@ -196,8 +196,6 @@ def grid_run(study: PushStudy, distributor: str, force: np.ndarray,
     """:func:`run_once` with the fall's signs dated from the push
     (:func:`~qpforce.analysis.falls.fall_signs`, the motors' limits those the plant
     enforces: none under conditions without torque limits)."""
-    from ..analysis.falls import fall_signs
-
     log, start, robot = _pushed_run(study, distributor, force, push_time_s)
     limits = robot.torque_limits_Nm if make_conditions(study.conditions).torque_limits \
         else None
