@@ -36,7 +36,8 @@ class FallSignThresholds:
         pelvis_yaw_rad: the pelvis turned this far from its yaw at the push [rad].
         stance_slip_m: a foot's horizontal travel while in contact, summed from the push [m]
             (:func:`~qpforce.analysis.metrics.foot_slip` over the window).
-        flight_s: no foot in contact for this long without a break [s].
+        flight_s: no contact group in contact (no foot, no hand on a support) for this long
+            without a break [s].
     """
 
     saturation_fraction: float = 0.98
@@ -139,8 +140,9 @@ def fall_signs(log: SimulationLog, after_s: float,
                 onset["pelvis_yaw"] = at(int(finite[turned[0]]))
     feet = [log.groups.index(g) for g in FOOT_GROUPS if g in log.groups]
     if feet and "foot_contact" in s:
-        contact = s["foot_contact"][ticks][:, feet].astype(bool)
-        off = ~contact.any(axis=1)
+        flags = s["foot_contact"][ticks].astype(bool)  # every contact group's (hands too)
+        contact = flags[:, feet]
+        off = ~flags.any(axis=1)  # the robot touches nothing: no foot, no hand on a table
         hold = max(int(round(th.flight_s / log.dt_s)), 1)
         run = np.convolve(off.astype(float), np.ones(hold), mode="full")[:len(off)]
         held_off = np.flatnonzero(run >= hold - 0.5)  # the last tick of each held stretch

@@ -161,3 +161,18 @@ def test_the_edges_of_each_sign_to_the_tick():
     for limits in (np.array([100.0, 0.0, 1.0]), np.array([100.0, np.nan, 1.0])):
         with pytest.raises(ConfigError, match="> 0"):
             fall_signs(log, 0.0, limits)
+
+
+def test_a_hand_on_a_support_is_no_flight():
+    """Both feet up for 100 ticks while a hand holds a table: no flight; the hand letting go
+    for the last 40 of them: a flight from then."""
+    log = _log()
+    log.groups = ["left_foot", "right_foot", "left_hand"]
+    flags = np.ones((1000, 3), dtype=bool)
+    flags[300:400, :2] = False
+    log.series["foot_contact"] = flags
+    log.series["foot_position"] = np.concatenate(
+        [log.series["foot_position"], np.zeros((1000, 1, 3))], axis=1)
+    assert fall_signs(log, 0.0).onset_s["flight"] is None
+    flags[360:400, 2] = False
+    assert fall_signs(log, 0.0).onset_s["flight"] == pytest.approx(0.36, abs=1e-9)
