@@ -5,7 +5,7 @@ feet leaving the ground, ...). :func:`fall_signs` dates the first appearance of 
 a log from a given time (the push) to the fall or the end; :func:`summarize_fall_signs`
 counts them over the runs of a grid, the fallen apart from the survivors, so that what comes
 first in the falls and rarely in the survivors stands out (``qpforce push-study`` prints it
-for a survival grid; docs/walking.md, "How the speed walk falls").
+for a survival grid; docs/walking.md, "How the capture-point law's walks fall").
 """
 
 from __future__ import annotations
