@@ -19,9 +19,13 @@ lateral steps do not cross the legs. A push toward the stance foot's side then l
 capture point beyond the stance sole's outer edge, where no step of the swing foot reaches it
 without crossing: the law answers ``step_now``, and SWC lands the swing foot beside the stance
 foot at once and hands it the support, so that the outer foot, lifted next, steps out toward
-the capture point (a crossing-free catch in two steps). While the capture point lies
-outward of the stance foot's centre (never in the unpushed gaits), the law also asks the
-stance phase for a lateral acceleration (:meth:`CapturePointPlacement.stance_acceleration`):
+the capture point (a crossing-free catch in two steps). That outer step is the catch's
+(``catching``): its target goes to the capture point (``catch_share`` of the way from the
+mirror's) even when the capture point lies within the mirror step's reach, as it does at
+speed, where the forward lead hides a lateral one (the mirror step keeps the lateral
+velocity). While the capture point lies outward of the stance foot's centre (never in the
+unpushed gaits), the law also asks the stance phase for a lateral acceleration
+(:meth:`CapturePointPlacement.stance_acceleration`):
 the divergent-component law that puts the ZMP beyond the capture point, so that a foot landed
 on it stops the CoM over it instead of letting it run on (the driven walk's CoP otherwise
 stays under the CoM, clipped to the sole's nearest edge).
@@ -61,14 +65,16 @@ class FootPlacement(Protocol):
 
     def target(self, com: np.ndarray, com_velocity: np.ndarray, stance_xy: np.ndarray,
                lateral_sign: float, heading_rad: float, stride_m: float,
-               stance_sites_xy: np.ndarray | None = None) -> SwingPlacement:
+               stance_sites_xy: np.ndarray | None = None,
+               catching: bool = False) -> SwingPlacement:
         """``com``, ``com_velocity`` (3,) world; ``stance_xy`` the stance point P (2,);
         ``lateral_sign`` +1 if the swing foot is the left one (its side is +y in the heading
         frame), -1 for the right; ``heading_rad`` the yaw of the frame "across" is measured
         in (SWC gives the pelvis's, in which the legs cross); ``stride_m``
         SWC's exchange distance dbar_xy now; ``stance_sites_xy`` the stance sole's
         contact sites (world, m, x and y of (n, 2) or (n, 3); None: the sole taken as the
-        point P)."""
+        point P); ``catching``: this swing is the outer step of a crossing-free catch (the
+        support was handed over at a ``step_now`` touchdown)."""
         ...
 
     @property
@@ -91,7 +97,7 @@ class MirrorPlacement:
     name: str = "mirror"
 
     def target(self, com, com_velocity, stance_xy, lateral_sign, heading_rad, stride_m,
-               stance_sites_xy=None):
+               stance_sites_xy=None, catching=False):
         # Python floats: numpy's operations on the 2-vectors without their per-call cost
         (cx, cy), (vx, vy), (px, py) = floats(com, 2), floats(com_velocity, 2), \
             floats(stance_xy, 2)
@@ -131,6 +137,9 @@ class CapturePointPlacement:
         brake_gain: k of :meth:`stance_acceleration` (0: no stance-phase brake).
         overshoot_m: an adapted target lies this far beyond the capture point, away from
             the CoM [m].
+        catch_share: the outer step of a crossing-free catch (``catching``) goes at least
+            this share of the way from the mirror's target to the capture point (0..1; 0:
+            the blend alone decides, as for any step).
     """
 
     name: str = "capture-point"
@@ -141,6 +150,7 @@ class CapturePointPlacement:
     step_now_margin_m: float = 0.0
     brake_gain: float = 1.0
     overshoot_m: float = 0.1
+    catch_share: float = 1.0
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -164,6 +174,9 @@ class CapturePointPlacement:
         if not (np.isfinite(self.overshoot_m) and self.overshoot_m >= 0):
             raise ConfigError(f"overshoot_m must be a finite length >= 0 [m], got "
                               f"{self.overshoot_m!r}")
+        if not (0.0 <= self.catch_share <= 1.0):
+            raise ConfigError(f"catch_share must be a share in [0, 1] (0: a catch's outer step "
+                              f"is adapted as any step), got {self.catch_share!r}")
         if not (self.step_now_margin_m >= 0):  # inf allowed (never), NaN not
             raise ConfigError(f"step_now_margin_m must be >= 0 [m] (inf: never step at once), "
                               f"got {self.step_now_margin_m!r}")
@@ -175,7 +188,7 @@ class CapturePointPlacement:
         return com[:2] + com_velocity[:2] / _omega(com, ground_z)
 
     def target(self, com, com_velocity, stance_xy, lateral_sign, heading_rad, stride_m,
-               stance_sites_xy=None):
+               stance_sites_xy=None, catching=False):
         mirror, mirror_velocity, _, _ = MirrorPlacement().target(
             com, com_velocity, stance_xy, lateral_sign, heading_rad, stride_m)
         xi = self.capture_point(com, com_velocity)
@@ -192,6 +205,8 @@ class CapturePointPlacement:
             xi, stance_xy, stance_sites_xy, _outward(heading_rad, lateral_sign)) \
             > self.step_now_margin_m
         share = 1.0 if step_now else min(max((distance - lead) / self.blend_m, 0.0), 1.0)
+        if catching:  # the catch's outer step: to the capture point, whatever the lead
+            share = max(share, self.catch_share)
         adapted = share > 0.0
         goal = xi
         if self.overshoot_m > 0.0:  # beyond the capture point, away from the CoM

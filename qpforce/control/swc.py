@@ -265,6 +265,7 @@ class SymmetricWalkingController:
         self.steps = 0
         self.adapted = False  # the placement law moved the last target off the mirror's
         self.step_now = False  # the placement law's last target is to be landed on at once
+        self.catching = False  # this swing is a catch's outer step (exchanged at a step now)
         self.exchange_times: list[float] = []
         self._last_exchange = -np.inf
         self._exchange_distance = 0.0
@@ -388,14 +389,15 @@ class SymmetricWalkingController:
         ground behind the body. ``stride_m``: :meth:`stride` at ``com_velocity`` if the caller
         has it. When the placement law answers ``step_now`` (``stance_sites_xy``: the stance
         sole's sites it measures the capture point against), the clearance is zero: the foot
-        lands at the target at once (:meth:`_maybe_exchange` then exchanges at touchdown)."""
+        lands at the target at once (:meth:`_maybe_exchange` then exchanges at touchdown),
+        and the swing that follows is the catch's outer step (``catching``, passed to the law)."""
         c = self.config
         stride = self.stride(com_velocity) if stride_m is None else stride_m
         if self._lateral_sign is None:
             self._lateral_sign = self._lateral_signs(self.balance.robot)
         q_xy, v_xy, self.adapted, self.step_now = self.placement.target(
             com, com_velocity, p[:2], self._lateral_sign.get(self.swing, 1.0), heading_rad,
-            stride, stance_sites_xy)
+            stride, stance_sites_xy, self.catching)
         d = self.distance(q_xy, p)  # (x, y of each)
         if self.adapted:  # a target the law moved (or clamped): the foot stays up until there
             stride = max(stride, d)
@@ -450,6 +452,7 @@ class SymmetricWalkingController:
             self._last_exchange = state.time_s
             self.exchange_times.append(state.time_s)
             self._exchange_distance = d
+            self.catching = self.step_now  # the outer foot, lifted now, catches
             self.step_now = False  # the new swing foot's law answers next
             return True
         return False

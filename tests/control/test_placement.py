@@ -86,6 +86,9 @@ def test_placement_is_chosen_by_name_with_typed_errors():
         make_placement("capture-point", brake_gain=-1.0)
     with pytest.raises(ConfigError, match="step_now_margin_m must be >= 0"):
         make_placement("capture-point", step_now_margin_m=float("nan"))
+    for share in (-0.1, 1.5, float("nan")):
+        with pytest.raises(ConfigError, match=r"catch_share must be a share in \[0, 1\]"):
+            make_placement("capture-point", catch_share=share)
     # the options through the scenario's settings, as --set swc.placement_options={...}
     tuned = make_scenario("driven-walk", **{"swc.placement": "capture-point",
                                             "swc.placement_options": {"brake_gain": 2.0}})
@@ -207,3 +210,40 @@ def test_an_adapted_step_aims_beyond_the_capture_point():
         away = (xi - com[:2]) / np.linalg.norm(xi - com[:2])
         assert adapted and not step_now
         np.testing.assert_allclose(q, xi + overshoot * away, atol=1e-12)
+
+
+def test_a_catch_outer_step_goes_to_the_capture_point_at_speed():
+    """At 1 m/s, the support just handed to the inner foot at a step now, the CoM 8 cm
+    outside it and running outward at 0.42 m/s (the speed walk after 500 N from the left):
+    the capture point lies within the stride plus the gait's forward lead of the stance
+    point, so an ordinary step keeps the mirror's target, which carries the lateral speed on.
+    The catch's outer step (``catching``) aims ``overshoot_m`` beyond the capture point
+    instead, within reach and on its own side; ``catch_share`` blends between the two; the
+    mirror law reads no flag."""
+    omega = np.sqrt(9.81 / 0.668)
+    p = np.zeros(2)  # the left foot stands; the right one (lateral sign -1) swings
+    com, vel = np.array([-0.15, -0.08, 0.668]), np.array([0.89, -0.42, 0.0])
+    xi = com[:2] + vel[:2] / omega  # independent of the code
+    stride = 0.2
+    assert np.linalg.norm(xi - p) < stride + 1.0 / omega  # within the gait's lead
+    cp = CapturePointPlacement()
+    mirror, *_ = MirrorPlacement().target(com, vel, p, -1.0, 0.0, stride)
+    ordinary = cp.target(com, vel, p, -1.0, 0.0, stride)
+    assert not ordinary.adapted and not ordinary.step_now
+    np.testing.assert_allclose(ordinary.position_xy, mirror)
+    catch = cp.target(com, vel, p, -1.0, 0.0, stride, catching=True)
+    away = (xi - com[:2]) / np.linalg.norm(xi - com[:2])
+    goal = xi + cp.overshoot_m * away
+    assert catch.adapted and not catch.step_now
+    np.testing.assert_allclose(catch.position_xy, goal, atol=1e-12)
+    assert catch.position_xy[1] < mirror[1] - 0.05  # further out than the mirror's
+    assert np.linalg.norm(catch.position_xy - com[:2]) <= cp.max_reach_m
+    half = CapturePointPlacement(catch_share=0.5).target(com, vel, p, -1.0, 0.0, stride,
+                                                          catching=True)
+    np.testing.assert_allclose(half.position_xy, 0.5 * (mirror + goal), atol=1e-12)
+    off = CapturePointPlacement(catch_share=0.0).target(com, vel, p, -1.0, 0.0, stride,
+                                                         catching=True)
+    assert not off.adapted
+    np.testing.assert_allclose(off.position_xy, mirror)
+    flagged = MirrorPlacement().target(com, vel, p, -1.0, 0.0, stride, catching=True)
+    np.testing.assert_array_equal(flagged.position_xy, mirror)

@@ -491,8 +491,17 @@ def test_a_step_now_lands_the_swing_foot_and_exchanges_at_touchdown(model1, side
             assert target[2] == p[2]
             assert (target[1] - p[1]) * side == pytest.approx(0.08)
             assert exchanged and ctrl.stance == swing and not ctrl.step_now
+            assert ctrl.catching  # the outer foot, lifted next, is the catch's step
+            # its touchdown a stride on, the CoM leaving the inner foot: an ordinary
+            # exchange, after which the swing is an ordinary step again
+            later = RobotState(state.q, state.v, 1.5, state.contact_flags)
+            outer = np.array([0.35, -0.2 * side, 0.0])
+            ahead, forward = np.array([0.2, -0.1 * side, 0.67]), np.array([0.6, 0.0, 0.0])
+            assert ctrl._maybe_exchange(later, outer, beside, ahead, forward, 0.25)
+            assert ctrl.stance == stance and not ctrl.catching
         else:
             assert target[2] > 0.0 and not exchanged and ctrl.stance == stance
+            assert not ctrl.catching
 
 
 def test_the_capture_brake_reaches_the_gaf_through_the_feedforward(model1):
@@ -597,3 +606,26 @@ def test_step_adaptation_catches_1000_newtons_from_the_side_without_crossing(mod
                    solvers.make("pinv"), 8.0)
     assert not log.fell, log.fall_time_s
     assert leg_crossing(log, after_s=5.0)["leg_crossing_m"] == 0.0
+
+
+@pytest.mark.parametrize(("push_s", "force_y_N"), [(4.2, -500.0), (4.1, 500.0)],
+                         ids=["from-the-left", "from-the-right"])
+def test_the_speed_walk_catches_a_side_push_in_two_steps(model1, push_s, force_y_N):
+    """500 N from a side toward the stance foot's side at 1 m/s: the capture point lies
+    within the forward lead of the mirror step, so only the catch's outer step aimed at it
+    (``catch_share`` 1, the default) stops the lateral run; the walk stays up with the feet
+    never crossed. With ``catch_share`` 0 (the outer step the mirror's) the same push from
+    the left made the walk fall (docs/walking.md, "After the catch")."""
+    from qpforce.analysis.metrics import leg_crossing
+
+    def walk(share: float):
+        scenario = make_scenario("speed-walk", pushes=((push_s, 0.0, force_y_N),),
+                                 **{"swc.placement": "capture-point",
+                                    "swc.placement_options": {"catch_share": share}})
+        return simulate(model1, scenario, solvers.make("pinv"), push_s + 3.0)
+
+    log = walk(1.0)
+    assert not log.fell, log.fall_time_s
+    assert leg_crossing(log, after_s=push_s)["leg_crossing_m"] == 0.0
+    if force_y_N < 0:
+        assert walk(0.0).fell
