@@ -138,8 +138,9 @@ class CapturePointPlacement:
         overshoot_m: an adapted target lies this far beyond the capture point, away from
             the CoM [m].
         catch_share: the outer step of a crossing-free catch (``catching``) goes at least
-            this share of the way from the mirror's target to the capture point (0..1; 0:
-            the blend alone decides, as for any step).
+            this share of the way from the mirror's target to the adapted goal
+            (``overshoot_m`` beyond the capture point) (0..1; 0: the blend alone decides, as
+            for any step).
     """
 
     name: str = "capture-point"
