@@ -82,6 +82,13 @@ class FootPlacement(Protocol):
         """Whether :meth:`stance_acceleration` may answer an acceleration."""
         ...
 
+    @property
+    def leads_every_step(self) -> bool:
+        """Whether SWC tracks every step of this law through a PD target bounded to
+        ``SWCConfig.adapted_swing_lead_m`` ahead of the swing foot, not only the targets the
+        law adapted (``SwingPlacement.adapted``)."""
+        ...
+
     def stance_acceleration(self, com: np.ndarray, com_velocity: np.ndarray,
                             stance_xy: np.ndarray, lateral_sign: float, heading_rad: float
                             ) -> np.ndarray | None:
@@ -106,6 +113,8 @@ class MirrorPlacement:
 
     brakes: ClassVar[bool] = False
     """The mirror law asks nothing of the stance phase (:meth:`stance_acceleration`)."""
+    leads_every_step: ClassVar[bool] = False
+    """The paper's swing PD pulls toward the mirror target itself (eq. 14, 22)."""
 
     def stance_acceleration(self, com, com_velocity, stance_xy, lateral_sign, heading_rad):
         """None: the mirror law leaves the stance phase to the balance layer."""
@@ -233,6 +242,11 @@ class CapturePointPlacement:
         """Whether :meth:`stance_acceleration` may ask the stance phase for an acceleration
         (the controller must then add m c''_ref to the GAF)."""
         return self.brake_gain > 0.0
+
+    leads_every_step: ClassVar[bool] = True
+    """Every step's pull is bounded, not only an adapted one's: a step that keeps the mirror
+    target after an adapted or clamped one starts up to 0.16 m across from it (the CoM no
+    longer midway between the feet), and the swing PD's unbounded pull rolled the pelvis."""
 
     def stance_acceleration(self, com: np.ndarray, com_velocity: np.ndarray,
                             stance_xy: np.ndarray, lateral_sign: float, heading_rad: float

@@ -108,7 +108,8 @@ class SWCConfig:
             stance_acceleration`): the brake asks the ground for the whole body's
             deceleration, and the swing foot's pull toward the capture point, compensated,
             took it back (the brake's 234 N of lateral force became 22 N in the GAF).
-        adapted_swing_lead_m: a target the placement law moved off the mirror's (``adapted``)
+        adapted_swing_lead_m: a target the placement law moved off the mirror's (``adapted``),
+            and every target of a law that ``leads_every_step`` (``capture-point``),
             is tracked through a PD target at most this far ahead of the swing foot,
             horizontally, re-planned every tick: the pull stays under K_P x lead (300 N at
             the default gains) instead of the hip motors saturating on a 0.4 m jump of the
@@ -487,7 +488,7 @@ class SymmetricWalkingController:
             kin.com, kin.com_velocity, p, swing_pos if self.config.clearance_from_foot else None,
             self._exchange_distance if self.config.clearance_from_exchange else 0.0,
             heading_rad, stride, kin.site_positions[robot.group_slices[self.stance]])
-        if self.adapted:
+        if self.adapted or self.placement.leads_every_step:
             position = self._within_lead(position, swing_pos)
         brake = self.placement.stance_acceleration(
             kin.com, kin.com_velocity, p[:2], self._lateral_sign.get(self.swing, 1.0),

@@ -608,14 +608,14 @@ def test_step_adaptation_catches_1000_newtons_from_the_side_without_crossing(mod
     assert leg_crossing(log, after_s=5.0)["leg_crossing_m"] == 0.0
 
 
-@pytest.mark.parametrize(("push_s", "force_y_N"), [(4.2, -500.0), (4.1, 500.0)],
+@pytest.mark.parametrize(("push_s", "force_y_N"), [(4.1, -500.0), (4.2, 500.0)],
                          ids=["from-the-left", "from-the-right"])
 def test_the_speed_walk_catches_a_side_push_in_two_steps(model1, push_s, force_y_N):
     """500 N from a side toward the stance foot's side at 1 m/s: the capture point lies
     within the forward lead of the mirror step, so only the catch's outer step aimed at it
     (``catch_share`` 1, the default) stops the lateral run; the walk stays up with the feet
     never crossed. With ``catch_share`` 0 (the outer step the mirror's) the same push from
-    the left made the walk fall (docs/walking.md, "After the catch")."""
+    the right made the walk fall, the feet crossed (docs/walking.md, "After the catch")."""
     from qpforce.analysis.metrics import leg_crossing
 
     def walk(share: float):
@@ -627,5 +627,34 @@ def test_the_speed_walk_catches_a_side_push_in_two_steps(model1, push_s, force_y
     log = walk(1.0)
     assert not log.fell, log.fall_time_s
     assert leg_crossing(log, after_s=push_s)["leg_crossing_m"] == 0.0
-    if force_y_N < 0:
+    if force_y_N > 0:
         assert walk(0.0).fell
+
+
+def test_every_step_of_the_capture_point_law_pulls_within_the_lead(model1, monkeypatch):
+    """500 N from behind at 4.2 s at 1 m/s: the step after a clamped one keeps the mirror
+    target, which then starts 0.15 m across from the foot (the CoM no longer midway between
+    the feet). The capture-point law ``leads_every_step``: every swing target of the walk is
+    tracked within ``adapted_swing_lead_m`` of the foot, and the walk stays up with the feet
+    never crossed; with only adapted targets bounded (the law's flag off) the unbounded pull
+    rolled the pelvis and the same push made the walk fall (docs/walking.md, "After the
+    catch")."""
+    from qpforce.analysis.metrics import leg_crossing
+    from qpforce.control.placement import CapturePointPlacement, MirrorPlacement
+
+    assert CapturePointPlacement().leads_every_step and not MirrorPlacement().leads_every_step
+
+    def walk():
+        scenario = make_scenario("speed-walk", pushes=((4.2, 500.0, 0.0),),
+                                 **{"swc.placement": "capture-point"})
+        return simulate(model1, scenario, solvers.make("pinv"), 7.2)
+
+    log = walk()
+    assert not log.fell, log.fall_time_s
+    assert leg_crossing(log, after_s=4.2)["leg_crossing_m"] == 0.0
+    target, foot = log["floating_reference"][:, :, :2], log["foot_position"][:, :, :2]
+    swinging = np.isfinite(target[..., 0]) & (log["t"][:, None] >= 1.0)
+    gap = np.linalg.norm(target - foot, axis=-1)[swinging]
+    assert swinging.sum() > 3000 and gap.max() <= 0.1 + 1e-9, gap.max()
+    monkeypatch.setattr(CapturePointPlacement, "leads_every_step", False)
+    assert walk().fell
