@@ -245,7 +245,7 @@ class CapturePointPlacement:
 
     leads_every_step: ClassVar[bool] = True
     """Every step's pull is bounded, not only an adapted one's: a step that keeps the mirror
-    target after an adapted or clamped one starts up to 0.16 m across from it (the CoM no
+    target after an adapted or clamped one started 0.15 m across from it (the CoM no
     longer midway between the feet), and the swing PD's unbounded pull rolled the pelvis."""
 
     def stance_acceleration(self, com: np.ndarray, com_velocity: np.ndarray,
