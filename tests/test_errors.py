@@ -293,6 +293,9 @@ def test_robot_init_names_what_is_wrong_with_the_urdf(tmp_path, capsys):
     ("speed-walk", "speed_mps=-3", "a walk stays below sqrt(g h)"),
     ("driven-walk", "swc.stride_m=5", "stride_m 5 m exceeds max_stride_m 0.45 m"),
     ("reach", "double_support_fraction=2", "double_support_fraction must be in [0, 1]"),
+    ("reach", "amplitude_m=[0.1,0.1]", "amplitude_m must be 3 finite numbers"),
+    ("reach", "amplitude_m=5", "amplitude_m must be 3 finite numbers"),
+    ("reach", 'amplitude_m=[0.1,0.1,"x"]', "amplitude_m must be 3 finite numbers"),
 ])
 def test_scenario_settings_out_of_their_range_are_refused(tmp_path, capsys, scenario, item,
                                                           message):
@@ -577,6 +580,7 @@ def test_a_push_on_no_body_of_the_robot_is_refused(model1, body, match):
     ({"gains": "soft"}, ConfigError), ({"robot": "nope"}, UnknownNameError),
     ({"settings": (("bogus", 1),)}, ConfigError),
     ({"distributor_options": (("bogus", 1),)}, InvalidOptionError),
+    ({"resolution_N": 1500.0}, ConfigError), ({"max_force_N": 20.0}, ConfigError),
 ])
 def test_a_push_study_checks_its_settings_when_built(kwargs, error):
     from qpforce.comparisons.push_study import PushStudy

@@ -99,6 +99,11 @@ class PushStudy:
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and np.isfinite(value) and value > 0):
                 raise ConfigError(f"{name} must be a finite number > 0 [N], got {value!r}")
+        if not self.forces_N and self.resolution_N >= self.max_force_N:
+            raise ConfigError(f"resolution_N ({self.resolution_N:g} N) must be below "
+                              f"max_force_N ({self.max_force_N:g} N): the bisection on "
+                              f"[0, max_force_N] would stop before its first run and report "
+                              f"0 N; give e.g. resolution_N={self.max_force_N / 60:g}")
         if not (isinstance(self.push_time_s, (int, float)) and np.isfinite(self.push_time_s)
                 and self.push_time_s >= 0):
             raise ConfigError(f"push_time_s must be a finite number >= 0 [s], got "

@@ -101,6 +101,16 @@ class ReachConfig:
             raise ConfigError(f"ReachConfig.stance and swing must be two different feet, got "
                               f"{self.stance!r} for both (e.g. stance='left_foot', "
                               f"swing='right_foot')")
+        if self.amplitude_m is not None:
+            try:
+                amplitude = np.asarray(self.amplitude_m, dtype=float)
+            except (TypeError, ValueError):
+                amplitude = None
+            if amplitude is None or amplitude.shape != (3,) or not np.isfinite(amplitude).all():
+                raise ConfigError(f"ReachConfig.amplitude_m must be 3 finite numbers, the "
+                                  f"(x, y, z) amplitudes of the swing foot's target [m], e.g. "
+                                  f"(0.1, 0.05, 0.03); None: Model I's scaled to the robot; "
+                                  f"got {self.amplitude_m!r}")
         if not 0.0 <= self.double_support_min_depth <= 0.5:
             raise ConfigError(f"ReachConfig.double_support_min_depth must be in [0, 0.5] (a "
                               f"fraction of the sole's width inside its inner edge; 0.5 is "
@@ -112,9 +122,9 @@ class ReachScenario(Scenario):
     steps = False
 
     def __init__(self, **config):
-        if config.get("amplitude_m") is not None and not isinstance(config["amplitude_m"],
-                                                                       tuple):
-            config["amplitude_m"] = tuple(config["amplitude_m"])
+        amplitude = config.get("amplitude_m")
+        if isinstance(amplitude, (list, np.ndarray)):  # a tuple, as the frozen config holds
+            config["amplitude_m"] = tuple(amplitude)  # (anything else: ReachConfig says)
         self.config = ReachConfig(**config)
         self.lift_height_m = MODEL1_LIFT_HEIGHT_M
         self.amplitude_m = MODEL1_AMPLITUDE_M

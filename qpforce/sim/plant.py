@@ -133,6 +133,18 @@ class Push:
                 f"bad push {text!r}; expected T:FX,FY,FZ:DUR, e.g. 2.0:150,0,0:0.2") from None
 
 
+def _refresh_subtree_masses(model: mujoco.MjModel) -> None:
+    """``body_subtreemass`` from ``body_mass`` after the masses were edited in a compiled
+    model, as ``mj_setConst`` sums them (leaves to the root): MuJoCo divides by it for every
+    ``subtree_com``, so a stale one puts the plant's CoM off by the mass scale. The other
+    constants of ``mj_setConst`` (the inverse weights that scale the contacts' softness) stay
+    the compiled model's."""
+    subtree = model.body_mass.copy()
+    for body in range(model.nbody - 1, 0, -1):
+        subtree[model.body_parentid[body]] += subtree[body]
+    model.body_subtreemass[:] = subtree
+
+
 class MujocoPlant:
     """MuJoCo simulation of a :class:`RobotModel`'s MJCF; one :meth:`step` is one control
     tick of the MJCF's time step (``dt``), split into physics substeps by a spring ground."""
@@ -248,6 +260,7 @@ class MujocoPlant:
         if mass_scale != 1.0:
             model.body_mass[1:] *= mass_scale
             model.body_inertia[1:] *= mass_scale
+            _refresh_subtree_masses(model)
         if mu is not None:
             if not np.isfinite(mu) or mu <= 0:
                 raise ConfigError(f"mu must be a finite number > 0 (a floor without friction "

@@ -154,6 +154,35 @@ def test_torque_limits_are_respected():
         assert np.all(np.abs(tau) <= limits + 1e-4), backend
 
 
+@pytest.mark.parametrize("backend", QP_BACKENDS)
+@pytest.mark.parametrize("formulation", FORMULATIONS)
+def test_a_bound_that_loosens_between_solves_is_loosened(formulation, backend):
+    """One distributor over a sequence whose bounds tighten and loosen again (the minimum
+    normal force; the torque rows' bounds, which move with the offset every tick) answers
+    each problem as a fresh one does: a warm start must not keep a bound that moved."""
+    def at_least(fmin):
+        return ContactProblem(feet(), COM, [0.0, 0.0, 736.0], desired_zmp_in_world=[0.02, 0.0],
+                              min_normal_force_N=fmin)
+    tmap = np.zeros((1, 24))
+    tmap[0, 2] = 1.0  # tau = offset + f_z of the first corner
+
+    def torque(offset):
+        return ContactProblem(feet(), COM, [0.0, 0.0, 736.0], desired_zmp_in_world=[0.02, 0.0],
+                              joint_torque_map=tmap, joint_torque_offset_Nm=[offset],
+                              joint_torque_limits_Nm=[50.0])
+    name = f"{formulation}/{backend}"
+    for options, sequence in (({}, [at_least(f) for f in (0.0, 100.0, 0.0, 100.0, 0.0)]),
+                              ({"torque_limits": True},
+                               [torque(o) for o in (-100.0, 0.0, -100.0, 0.0)])):
+        reused = make_qp(name, **options)
+        for problem in sequence:
+            fresh = make_qp(name, **options).distribute(problem)
+            again = reused.distribute(problem)
+            assert again.status == fresh.status, (name, options)
+            np.testing.assert_allclose(again.forces_in_world, fresh.forces_in_world,
+                                       atol=1e-4 * np.abs(fresh.forces_in_world).max())
+
+
 def test_options_are_validated():
     with pytest.raises(InvalidOptionError, match="valid"):
         solvers.make("qp-pyramid/gurobi")

@@ -45,16 +45,21 @@ class ProxQPBackend:
             self._constraints[key] = (qp.C, qp.l, qp.u)
         else:
             previous = self._constraints[key]
-            if previous[0] is qp.C and previous[1] is qp.l and previous[2] is qp.u:
+            same_constraints = previous[0] is qp.C and previous[1] is qp.l \
+                and previous[2] is qp.u
+            if same_constraints:
                 # the friction rows come from a cache: same objects, so only H and g change
                 solver.update(H=qp.H, g=qp.g, A=qp.A_eq, b=qp.b_eq)
             else:
                 solver.update(qp.H, qp.g, qp.A_eq, qp.b_eq, qp.C, qp.l, qp.u)
                 self._constraints[key] = (qp.C, qp.l, qp.u)
             solver.solve()
-            if solver.results.info.status != px.QPSolverOutput.PROXQP_SOLVED:
+            solved = solver.results.info.status == px.QPSolverOutput.PROXQP_SOLVED
+            if not solved or (self.settings.warm_start and not same_constraints
+                              and not _complementary(solver.results, qp)):
                 # a warm start from a distant solution can end in a false infeasibility
-                # report: retry once from scratch
+                # report, and after a bound moved it can stop at once at the old solution
+                # (its residuals do not test complementarity): retry once from scratch
                 solver.settings.initial_guess = px.InitialGuess.NO_INITIAL_GUESS
                 solver.solve()
                 solver.settings.initial_guess = px.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
@@ -67,3 +72,21 @@ class ProxQPBackend:
             status = "failed"
         x = np.array(solver.results.x)
         return BackendResult(x, status, int(info.iter), {"backend_status": str(info.status)})
+
+
+COMPLEMENTARITY_TOLERANCE = 1e-6
+"""A solution's largest |z_i| times its row's distance from the bound z_i holds it at,
+relative to 1 + max |z| (a solved QP: about the primal tolerance times |z|)."""
+
+
+def _complementary(results, qp: QPData) -> bool:
+    """Whether ProxQP's multipliers are complementary to its solution: a multiplier that
+    holds a row at a bound the row no longer touches (the bound moved since a warm start)
+    leaves the residuals ProxQP stops on at zero and the solution the old one."""
+    z = np.asarray(results.z)
+    if not len(z):
+        return True
+    cx = qp.C @ np.asarray(results.x)
+    gap = np.maximum(-z, 0.0) * (cx - qp.l) + np.maximum(z, 0.0) * (qp.u - cx)
+    return bool(np.nanmax(gap, initial=0.0)
+                <= COMPLEMENTARITY_TOLERANCE * (1.0 + np.abs(z).max()))

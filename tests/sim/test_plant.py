@@ -1,0 +1,32 @@
+"""The MuJoCo plant: what it is built from and what it reports."""
+
+import numpy as np
+import pytest
+
+from qpforce import simulate, solvers
+from qpforce.scenarios import make_scenario
+from qpforce.sim.plant import MujocoPlant
+
+
+@pytest.mark.parametrize("scale", [0.5, 2.0])
+def test_a_mass_scaled_plant_reports_its_own_centre_of_mass(model1, scale):
+    """A uniform mass scale moves no CoM: MuJoCo's subtree CoM (the plant's ``com()``, the
+    fall test's and the tip test's) against the mass-weighted mean of the bodies' CoMs."""
+    q, v = make_scenario("squat").initial_state(model1)
+    nominal, scaled = MujocoPlant(model1), MujocoPlant(model1, mass_scale=scale)
+    for plant in (nominal, scaled):
+        plant.reset(q, v)
+    masses, centres = scaled.model.body_mass[1:], scaled.data.xipos[1:]
+    weighted = (masses[:, None] * centres).sum(axis=0) / masses.sum()
+    np.testing.assert_allclose(scaled.com(), weighted, atol=1e-9)
+    np.testing.assert_allclose(scaled.com(), nominal.com(), atol=1e-9)
+    assert scaled.model.body_subtreemass[0] == pytest.approx(scale * model1.mass_kg)
+
+
+def test_a_twice_heavier_plant_sags_without_a_false_fall(model1):
+    """The controller's model is half the plant's mass: the squat sags (the GAF's gravity
+    term is half the weight) but stays well above the fall test's half height."""
+    log = simulate(model1, make_scenario("squat"), solvers.make("pinv"), 1.0,
+                   plant_mass_scale=2.0)
+    assert not log.fell
+    assert log["com"][:, 2].min() > 0.5  # the fall test: below 0.395 m
