@@ -11,10 +11,11 @@ after the first 500 ticks.
 ``--floor`` runs the simulation loop itself (``qpforce.simulate``, a 3 s squat with pinv)
 four ways, alternating, ROUNDS times (default 3): as shipped; with the scenario's
 references computed before the loop (a reference that costs nothing); with the recorder's
-per-tick work cut to the contact sensing the fall test needs and no series derived at
-the end (a log that costs nothing beyond it); and with both. It prints the wall time per simulated tick over the tick's median
-for each, the lower bound of the loop / tick ratio of ``qpforce bench`` that the reference
-and the log can reach. docs/performance.md ("What bounds it now") quotes both.
+per-tick work cut to the contact sensing the fall test needs and no series derived at the
+end (a log that costs nothing beyond it); and with both. It prints the wall time per
+simulated tick over the tick's median for each: the lower bound of ``qpforce bench``'s
+loop / tick that a faster reference and log can reach. docs/performance.md ("What bounds
+it now") quotes both forms.
 """
 
 from __future__ import annotations
