@@ -428,6 +428,29 @@ def test_a_controller_refuses_bad_normals_and_a_state_of_the_wrong_size(model1):
                            BalanceReference(np.array([0.0, 0.0, 0.79])))
 
 
+def test_a_state_whose_quaternion_is_no_rotation_is_refused_and_a_near_unit_one_normalized(
+        model1):
+    """Pinocchio reads a quaternion of norm n as a rotation scaled by n^2 (the torques then
+    scale with it): a nearly unit one is normalized, one that is no rotation refused."""
+    from qpforce import BalanceController, BalanceReference, RobotState
+    from qpforce.robots.posture import standing_configuration
+
+    q = standing_configuration(model1, 0.79)
+    q[3:7] = [0.0, np.sin(0.05), 0.0, np.cos(0.05)]  # pitched by 0.1 rad
+    ref = BalanceReference(np.array([0.0, 0.0, 0.79]))
+
+    def torques(quaternion_scale):
+        scaled = q.copy()
+        scaled[3:7] *= quaternion_scale
+        controller = BalanceController(model1, solvers.make("pinv"))
+        return controller.compute(RobotState(scaled, np.zeros(model1.nv)), ref)
+    unit = torques(1.0)
+    np.testing.assert_allclose(torques(1.0 + 1e-4), unit, rtol=1e-9, atol=1e-9)
+    for scale in (2.0, 0.5, 0.0):
+        with pytest.raises(InvalidProblemError, match="must be a unit quaternion"):
+            torques(scale)
+
+
 def test_a_wrench_beyond_floating_point_fails_with_finite_forces():
     """|F| = 1e155 N and beyond overflow the QPs' scaling: FAILED, finite forces, no NaN."""
     import warnings

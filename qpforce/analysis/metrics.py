@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 
+from ..checks import is_real
 from ..errors import ConfigError
 from ..robots.description import FOOT_GROUPS
 from ..sim.loop import SimulationLog
@@ -214,8 +215,8 @@ def compute_metrics(log: SimulationLog, skip_s: float = 0.0) -> dict:
                           f"SimulationLog.load(path) for a saved one), got "
                           f"{type(log).__name__}: {log!r:.60}")
     t = log["t"]
-    if isinstance(skip_s, bool) or not isinstance(skip_s, (int, float)) \
-            or not math.isfinite(skip_s) or skip_s < 0 or (len(t) and skip_s > t[-1]):
+    if not is_real(skip_s) or not math.isfinite(skip_s) or skip_s < 0 \
+            or (len(t) and skip_s > t[-1]):
         last = float(t[-1]) if len(t) else 0.0
         raise ConfigError(f"skip_s must be a number in [0, {last:g}] s (the log's last tick), "
                           f"got {skip_s!r}")

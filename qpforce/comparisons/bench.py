@@ -18,6 +18,7 @@ import numpy as np
 
 from .. import robots, solvers
 from ..analysis.metrics import timing_stats
+from ..checks import is_integer
 from ..control.balance import BalanceController
 from ..scenarios import make_scenario
 from ..sim.loop import simulate
@@ -140,7 +141,7 @@ def run_bench(distributors: list[str] | None = None, problems: str = "squat",
 
     ``rounds`` > 1 repeats the whole measurement: the tables are the first round's, every
     ratio is the median over the rounds (``ratios``), each round's in ``ratios_per_round``."""
-    if not (isinstance(rounds, int) and rounds >= 1):
+    if not (is_integer(rounds) and rounds >= 1):
         from ..errors import ConfigError
 
         raise ConfigError(f"rounds must be an integer >= 1, got {rounds!r}")

@@ -14,6 +14,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from ..checks import is_real
 from ..control.settings import known_fields
 from ..errors import ConfigError
 from ..sim.plant import Push
@@ -92,13 +93,11 @@ class Grid:
             raise ConfigError(f"the grid's seeds must be integers >= 0 (0 is the nominal run), "
                               f"got {bad} in {self.seeds}")
         d = self.duration_s
-        if d is not None and (isinstance(d, bool) or not isinstance(d, (int, float))
-                              or not math.isfinite(d) or d <= 0):
+        if d is not None and (not is_real(d) or not math.isfinite(d) or d <= 0):
             raise ConfigError(f"the grid's duration must be a finite number > 0 [s] (None: "
                               f"each scenario's own), got {d!r}")
         for mu in self.mus:
-            if mu is not None and (isinstance(mu, bool) or not isinstance(mu, (int, float))
-                                   or not math.isfinite(mu) or mu <= 0):
+            if mu is not None and (not is_real(mu) or not math.isfinite(mu) or mu <= 0):
                 raise ConfigError(f"the grid's friction coefficients must be finite numbers "
                                   f"> 0 (None: the model's), got {mu!r} in {self.mus}")
 

@@ -23,6 +23,7 @@ import numpy as np
 
 from .. import robots, solvers
 from ..analysis.falls import fall_signs, format_fall_signs, summarize_fall_signs
+from ..checks import is_real
 from ..control.balance import ControllerConfig
 from ..control.gains import GAIN_PRESETS, gains_for
 from ..control.settings import known_fields
@@ -97,14 +98,14 @@ class PushStudy:
                 raise ConfigError(f"{name} must be a number, got {value!r}")
         for name in ("max_force_N", "resolution_N"):
             value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and np.isfinite(value) and value > 0):
+            if not (is_real(value) and np.isfinite(value) and value > 0):
                 raise ConfigError(f"{name} must be a finite number > 0 [N], got {value!r}")
         if not self.forces_N and self.resolution_N >= self.max_force_N:
             raise ConfigError(f"resolution_N ({self.resolution_N:g} N) must be below "
                               f"max_force_N ({self.max_force_N:g} N): the bisection on "
                               f"[0, max_force_N] would stop before its first run and report "
                               f"0 N; give e.g. resolution_N={self.max_force_N / 60:g}")
-        if not (isinstance(self.push_time_s, (int, float)) and np.isfinite(self.push_time_s)
+        if not (is_real(self.push_time_s) and np.isfinite(self.push_time_s)
                 and self.push_time_s >= 0):
             raise ConfigError(f"push_time_s must be a finite number >= 0 [s], got "
                               f"{self.push_time_s!r}")

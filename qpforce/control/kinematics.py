@@ -10,6 +10,7 @@ Computes, into preallocated arrays, everything the torque layer and the GAF need
 
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
@@ -19,6 +20,27 @@ from ..errors import InvalidProblemError
 from ..robots.spec import RobotModel
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+QUATERNION_NORM_TOLERANCE = 1e-9
+"""|q_xyzw|^2 - 1 beyond which the base quaternion is normalized (a state from MuJoCo or from
+a rotation matrix is within 1e-15) [-]."""
+QUATERNION_NORM_LIMIT = 0.01
+"""|q_xyzw|^2 - 1 beyond which the base quaternion is refused as no rotation [-]."""
+
+
+def _with_unit_quaternion(q: np.ndarray, norm2: float) -> np.ndarray:
+    """A copy of ``q`` with its base quaternion (q[3:7], xyzw) normalized; an
+    :class:`InvalidProblemError` when it is too far from unit norm to be a rotation
+    (pinocchio would read a scaled one as a rotation scaled by |q|^2)."""
+    if not abs(norm2 - 1.0) <= QUATERNION_NORM_LIMIT:
+        raise InvalidProblemError(
+            f"the state's base orientation q[3:7] must be a unit quaternion (x, y, z, w), got "
+            f"{np.asarray(q[3:7]).tolist()} of norm {math.sqrt(max(norm2, 0.0)):.6g}: "
+            f"normalize it (a rotation's quaternion has norm 1; the identity is (0, 0, 0, 1))")
+    unit = np.array(q, dtype=float)
+    unit[3:7] /= math.sqrt(norm2)
+    return unit
 
 
 class Kinematics:
@@ -54,16 +76,20 @@ class Kinematics:
         """Forward kinematics, CoM, Jacobians at (q, v) [pinocchio convention]."""
         start = time.perf_counter()
         model, data = self.model, self.data
+        try:
+            qx, qy, qz, qw = q[3:7].tolist()
+        except (TypeError, ValueError, AttributeError, IndexError):
+            raise self._state_error(q, v) from None
+        norm2 = qx * qx + qy * qy + qz * qz + qw * qw
+        if abs(norm2 - 1.0) > QUATERNION_NORM_TOLERANCE:  # NaN: a sensor's, counted later
+            q = _with_unit_quaternion(q, norm2)
         # also the forward kinematics and the joint Jacobians data.J (world frame)
         try:
             self.com_jacobian[:] = pin.jacobianCenterOfMass(model, data, q, False)
             self.com[:] = data.com[0]
             np.dot(self.com_jacobian, v, out=self.com_velocity)
         except (TypeError, ValueError):  # pinocchio's and numpy's messages name neither
-            raise InvalidProblemError(
-                f"the state must be q of {model.nq} and v of {model.nv} numbers (pinocchio's "
-                f"convention: the free flyer's position and xyzw quaternion, then the joints), "
-                f"got shapes {np.shape(q)} and {np.shape(v)}") from None
+            raise self._state_error(q, v) from None
         pin.updateFramePlacements(model, data)
         for k, fid in enumerate(self._site_ids):
             self.site_positions[k] = data.oMf[fid].translation
@@ -78,6 +104,13 @@ class Kinematics:
         )[3:]
         np.dot(self.torso_angular_jacobian, v, out=self.torso_angular_velocity)
         self.update_time_s = time.perf_counter() - start
+
+    def _state_error(self, q, v) -> InvalidProblemError:
+        """What a state of the wrong shape or kind is told."""
+        return InvalidProblemError(
+            f"the state must be q of {self.model.nq} and v of {self.model.nv} numbers "
+            f"(pinocchio's convention: the free flyer's position and xyzw quaternion, then the "
+            f"joints), got shapes {np.shape(q)} and {np.shape(v)}")
 
     def group_frame(self, group: str, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(rotation, angular velocity (world), angular Jacobian (3, nv)) of the body that

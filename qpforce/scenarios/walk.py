@@ -15,6 +15,7 @@ from typing import ClassVar
 
 import numpy as np
 
+from ..checks import is_real
 from ..control.balance import BalanceController, BalanceReference, ControllerConfig
 from ..control.gaf import GRAVITY_MPS2
 from ..control.gains import PDGains
@@ -105,8 +106,7 @@ class WalkConfig:
             raise ConfigError(f"WalkConfig.swc must be an SWCConfig (or None: the walk's "
                               f"own), got {self.swc!r}; set its fields as swc.stride_m=...")
         for push in self.pushes:
-            if len(push) != 3 or not all(isinstance(x, (int, float)) and not isinstance(x, bool)
-                                         and math.isfinite(x) for x in push):
+            if len(push) != 3 or not all(is_real(x) and math.isfinite(x) for x in push):
                 raise ConfigError(f"WalkConfig.pushes must be (time s, fx N, fy N) triples, "
                                   f"e.g. [[5.0, -1500, 0]], got {push!r} in {self.pushes!r}")
         if not 0.0 < self.hip_height_fraction < 1.0:

@@ -27,6 +27,7 @@ from dataclasses import asdict, dataclass, fields
 import numpy as np
 import pinocchio as pin
 
+from ..checks import is_integer, is_real
 from ..control.settings import known_fields
 from ..control.state import RobotState
 from ..errors import ConfigError
@@ -62,23 +63,25 @@ class Faults:
     seed: int = 0
 
     def __post_init__(self) -> None:
-        if isinstance(self.latency_ticks, bool) or not isinstance(self.latency_ticks, int) \
-                or self.latency_ticks < 0:
+        if not is_integer(self.latency_ticks) or self.latency_ticks < 0:
             raise ConfigError(f"latency_ticks must be an integer >= 0 (control ticks), got "
                               f"{self.latency_ticks!r}")
-        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+        if not is_integer(self.seed) or self.seed < 0:
             raise ConfigError(f"seed must be an integer >= 0, got {self.seed!r}")
+        object.__setattr__(self, "latency_ticks", int(self.latency_ticks))  # numpy's: Python's
+        object.__setattr__(self, "seed", int(self.seed))
         for f in fields(self):
             value = getattr(self, f.name)
             if f.name in ("latency_ticks", "seed") or (
                     f.name == "actuator_bandwidth_hz" and value is None):
                 continue
-            if isinstance(value, bool) or not isinstance(value, (int, float)) \
-                    or not math.isfinite(value) or value < 0:
+            if f.name == "actuator_bandwidth_hz":
+                if not is_real(value) or not math.isfinite(value) or value <= 0:
+                    raise ConfigError(f"actuator_bandwidth_hz must be a finite number > 0 "
+                                      f"[Hz] (None: no lag), got {value!r}")
+            elif not is_real(value) or not math.isfinite(value) or value < 0:
                 raise ConfigError(f"fault {f.name} must be a finite number >= 0, got {value!r}")
-        if self.actuator_bandwidth_hz is not None and self.actuator_bandwidth_hz <= 0:
-            raise ConfigError(f"actuator_bandwidth_hz must be > 0 Hz (None: no lag), got "
-                              f"{self.actuator_bandwidth_hz!r}")
+            object.__setattr__(self, f.name, float(value))
         for name in ("contact_dropout_probability", "false_contact_probability"):
             if getattr(self, name) > 1:
                 raise ConfigError(f"{name} must be in [0, 1], got {getattr(self, name)!r}")

@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from ..checks import is_integer
 from ..control.settings import known_fields
 from ..errors import ConfigError
 
@@ -69,7 +70,7 @@ class CornerSpringGround:
         if self.mu is not None and not (np.isfinite(self.mu) and self.mu >= 0):
             raise ConfigError(f"CornerSpringGround.mu must be >= 0 or None (no slip), "
                               f"got {self.mu!r}")
-        if not (isinstance(self.substeps, int) and self.substeps >= 1):
+        if not (is_integer(self.substeps) and self.substeps >= 1):
             raise ConfigError(f"CornerSpringGround.substeps must be an integer >= 1, "
                               f"got {self.substeps!r}")
 

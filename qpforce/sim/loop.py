@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..checks import is_real
 from ..control.attitude import rotation_angles, rpy_of_rotations
 from ..control.balance import BalanceReference, ControllerConfig
 from ..control.gains import gains_for
@@ -282,6 +283,8 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor | N
     _check_arguments(robot, scenario, distributor, controller, pushes, plant_mass_scale,
                      stop_after_fall_s, faults, variation, base_config, mu, log_dir)
     _check_run_options(duration_s, progress, viewer, video, video_config)
+    plant_mass_scale, stop_after_fall_s = float(plant_mass_scale), float(stop_after_fall_s)
+    mu = None if mu is None else float(mu)  # numpy's numbers as Python's (the metadata's JSON)
     conditions = make_conditions(conditions).with_friction(mu)
     if not conditions.torque_limits and getattr(distributor, "needs_torque_map", False):
         raise ConfigError(f"under {conditions.name} conditions the motors have no torque "
@@ -443,8 +446,8 @@ def _check_arguments(robot, scenario, distributor, controller, pushes, plant_mas
     for name, value, positive in (("plant_mass_scale", plant_mass_scale, True),
                                   ("stop_after_fall_s", stop_after_fall_s, False),
                                   ("mu", 1.0 if mu is None else mu, True)):
-        if isinstance(value, bool) or not isinstance(value, (int, float)) \
-                or not math.isfinite(value) or value < 0 or (positive and value == 0):
+        if not is_real(value) or not math.isfinite(value) or value < 0 \
+                or (positive and value == 0):
             raise ConfigError(f"simulate(): {name} must be a finite number "
                               f"{'> 0' if positive else '>= 0'}, got {value!r}")
     if log_dir is not None:

@@ -23,6 +23,7 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 
+from ..checks import is_real
 from ..control.settings import known_fields
 from ..errors import ConfigError
 
@@ -60,8 +61,7 @@ class PlantVariation:
 
     def __post_init__(self) -> None:
         def number(name: str, value) -> float:
-            if isinstance(value, bool) or not isinstance(value, (int, float)) \
-                    or not math.isfinite(value):
+            if not is_real(value) or not math.isfinite(value):
                 raise ConfigError(f"{name} must be a finite number, got {value!r}")
             return float(value)
 

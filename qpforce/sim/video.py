@@ -24,6 +24,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from ..checks import is_integer
 from ..control.settings import known_fields
 from ..errors import QPForceError
 
@@ -49,7 +50,7 @@ class VideoConfig:
     def __post_init__(self) -> None:
         for name in ("width", "height", "fps"):
             value = getattr(self, name)
-            if not isinstance(value, int) or value <= 0:
+            if not is_integer(value) or value <= 0:
                 raise VideoError(f"VideoConfig.{name} must be a positive integer, got {value!r}")
         if self.width % 2 or self.height % 2:
             raise VideoError(f"video width and height must be even (H.264), got "

@@ -28,6 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..checks import is_integer, is_real
 from ..errors import InvalidOptionError
 from .kernels import wrench_fit_into
 from .pinv import general_closed_form, wrench_matrix
@@ -59,19 +60,23 @@ class FormulationOptions:
     def __post_init__(self) -> None:
         if self.kind not in ("unilateral", "pyramid", "cone"):
             raise InvalidOptionError(f"kind must be unilateral, pyramid or cone, got {self.kind!r}")
-        if not isinstance(self.faces, int) or self.faces < 3:
+        if not is_integer(self.faces) or self.faces < 3:
             raise InvalidOptionError(f"faces must be an integer >= 3, got {self.faces!r}")
+        object.__setattr__(self, "faces", int(self.faces))  # numpy's integer: Python's
         if self.pyramid not in ("inner", "outer"):
             raise InvalidOptionError(f"pyramid must be 'inner' or 'outer', got {self.pyramid!r}")
         for name in ("wrench_weight", "moment_scale_m"):
             value = getattr(self, name)
-            if not isinstance(value, (int, float)) or not np.isfinite(value) or value <= 0:
+            if not is_real(value) or not np.isfinite(value) or value <= 0:
                 raise InvalidOptionError(f"{name} must be a number > 0, got {value!r}")
+            object.__setattr__(self, name, float(value))
         for name in ("mu", "min_normal_force_N"):
             value = getattr(self, name)
-            if value is not None and (not isinstance(value, (int, float))
-                                      or not np.isfinite(value) or value < 0):
+            if value is not None and (not is_real(value) or not np.isfinite(value)
+                                      or value < 0):
                 raise InvalidOptionError(f"{name} must be a number >= 0 or None, got {value!r}")
+            if value is not None:
+                object.__setattr__(self, name, float(value))
 
     def friction_coefficient(self, problem: ContactProblem) -> float:
         """mu of the constraints: the option's, else the problem's, at most

@@ -24,6 +24,7 @@ import time
 
 import numpy as np
 
+from ..checks import is_real
 from ..errors import InvalidOptionError, InvalidProblemError, ZMPOutsideSupportError
 from .interface import DistributorBase, flag_option, require_problem
 from .kernels import closed_form_into
@@ -75,7 +76,7 @@ class ClosedFormDistributor(DistributorBase):
 
     def __init__(self, zmp_tolerance_m: float = 1e-6, general_contacts: bool = True,
                  nonnegative_region: bool = False):
-        if not isinstance(zmp_tolerance_m, (int, float)) or not np.isfinite(zmp_tolerance_m) \
+        if not is_real(zmp_tolerance_m) or not np.isfinite(zmp_tolerance_m) \
                 or zmp_tolerance_m < 0:
             raise InvalidOptionError(f"zmp_tolerance_m must be a number >= 0, got "
                                      f"{zmp_tolerance_m!r}")

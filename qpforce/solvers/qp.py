@@ -7,6 +7,7 @@ import time
 
 import numpy as np
 
+from ..checks import is_integer, is_real
 from ..errors import InvalidOptionError
 from .backends import SolverSettings, make_backend
 from .formulation import (
@@ -80,18 +81,18 @@ class QPDistributor(DistributorBase):
         solver = solver or ("clarabel" if cones else DEFAULT_QP_SOLVER)
         if not isinstance(solver, str):
             raise InvalidOptionError(f"solver must be a name, got {solver!r}")
-        if not isinstance(max_iter, int) or max_iter < 1:
+        if not is_integer(max_iter) or max_iter < 1:
             raise InvalidOptionError(f"max_iter must be a positive integer, got {max_iter!r}")
         for key, value in (("time_limit_s", time_limit_s), ("eps_abs", eps_abs),
                            ("accept_tolerance", accept_tolerance),
                            ("wrench_tolerance", wrench_tolerance)):
-            if not isinstance(value, (int, float)) or not np.isfinite(value) or value <= 0:
+            if not is_real(value) or not np.isfinite(value) or value <= 0:
                 raise InvalidOptionError(f"{key} must be a number > 0, got {value!r}")
         self.options = FormulationOptions(kind, faces, pyramid,
                                           flag_option(torque_limits, "torque_limits"),
                                           flag_option(hard_wrench, "hard_wrench"),
                                           wrench_weight, moment_scale_m, mu, min_normal_force_N)
-        self.settings = SolverSettings(max_iter, time_limit_s, eps_abs,
+        self.settings = SolverSettings(int(max_iter), float(time_limit_s), float(eps_abs),
                                        flag_option(warm_start, "warm_start"))
         self.backend = make_backend(solver, self.settings, cones=cones)
         self.accept_tolerance = float(accept_tolerance)
