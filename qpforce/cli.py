@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import re
 import sys
 from dataclasses import replace
 from pathlib import Path
@@ -44,8 +45,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
                           f"CoM force term; give --set 'swc.placement_options="
                           f"{{\"brake_gain\": 0}}' or drop --gcomp-only")
     if args.robot is not None and not args.robot.strip():
-        raise ConfigError("--robot needs a name or a description file (qpforce robots lists "
-                          "the shipped ones), got ''")
+        raise ConfigError(f"--robot needs a name or a description file, one of: "
+                          f"{', '.join(robots.available())}, or a ROBOT.toml; got "
+                          f"{args.robot!r}")
     robot = robots.load(args.robot or scenario.default_robot)
     if args.robot and Path(args.robot).suffix in (".toml", ".xml", ".urdf") and not args.quiet:
         from .robots.check import check_robot  # a description of the user's: checked first
@@ -707,8 +709,42 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+_NEGATIVE_VALUE = re.compile(r"^-[\d.]")
+
+
+def _value_options(parser: argparse.ArgumentParser) -> set[str]:
+    """The long options of ``parser`` and its subcommands that take a value."""
+    out: set[str] = set()
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in action.choices.values():
+                out |= _value_options(sub)
+        elif action.option_strings and action.nargs != 0:
+            out |= {o for o in action.option_strings if o.startswith("--")}
+    return out
+
+
+def _attach_negative_values(argv: list[str], options: set[str]) -> list[str]:
+    """``--push -1:100,0,0:0.1`` as ``--push=-1:100,0,0:0.1``: argparse takes a value that
+    starts with '-' and is not a plain number for an option, and says "expected one
+    argument" instead of what is wrong with the value."""
+    out: list[str] = []
+    i = 0
+    while i < len(argv):
+        token = argv[i]
+        if token in options and i + 1 < len(argv) and _NEGATIVE_VALUE.match(argv[i + 1]):
+            out.append(f"{token}={argv[i + 1]}")
+            i += 2
+            continue
+        out.append(token)
+        i += 1
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    args = parser.parse_args(_attach_negative_values(argv, _value_options(parser)))
     try:
         return int(args.func(args))
     except QPForceError as exc:

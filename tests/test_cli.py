@@ -442,7 +442,8 @@ def test_robustness_settings_reach_every_run_and_are_checked(tmp_path, capsys):
 
 def test_push_study_runs_on_the_plant_given(tmp_path, monkeypatch, capsys):
     """``--plant`` and ``--plant-mass-scale`` reach every run and the JSON: a squat that holds
-    a 50 N push on its own plant falls on one 2.5 times as heavy; the variation is handed to
+    a 50 N push on its own plant falls on one four times as heavy (its gravity compensation a
+    quarter of the weight); the variation is handed to
     the simulation as given; a bad plant setting is a clear error."""
     from qpforce.comparisons import push_study
     from qpforce.comparisons.push_study import PushStudy, survives
@@ -451,7 +452,7 @@ def test_push_study_runs_on_the_plant_given(tmp_path, monkeypatch, capsys):
               "forces_N": (50.0,), "push_times_s": (1.0,)}
     push = np.array([50.0, 0.0])
     assert survives(PushStudy("squat", ("pinv",), **kwargs), "pinv", push, 1.0)
-    assert not survives(PushStudy("squat", ("pinv",), plant_mass_scale=2.5, **kwargs), "pinv",
+    assert not survives(PushStudy("squat", ("pinv",), plant_mass_scale=4.0, **kwargs), "pinv",
                         push, 1.0)
     seen = []
     real = push_study.simulate

@@ -294,6 +294,7 @@ def test_robot_init_names_what_is_wrong_with_the_urdf(tmp_path, capsys):
     ("driven-walk", "swc.stride_m=5", "stride_m 5 m exceeds max_stride_m 0.45 m"),
     ("reach", "double_support_fraction=2", "double_support_fraction must be in [0, 1]"),
     ("reach", "amplitude_m=[0.1,0.1]", "amplitude_m must be 3 finite numbers"),
+    ("squat", "torso_pitch_amplitude_rad=3", "torso_pitch_amplitude_rad must be below pi/2"),
     ("reach", "amplitude_m=5", "amplitude_m must be 3 finite numbers"),
     ("reach", 'amplitude_m=[0.1,0.1,"x"]', "amplitude_m must be 3 finite numbers"),
 ])
@@ -451,6 +452,18 @@ def test_a_state_whose_quaternion_is_no_rotation_is_refused_and_a_near_unit_one_
             torques(scale)
 
 
+def test_a_controller_built_from_names_says_what_it_is_built_from(model1):
+    from qpforce import BalanceController
+
+    pinv = solvers.make("pinv")
+    for args, message in (((model1, "pinv"), r"solvers.make\('pinv'\)"),
+                          ((model1, None), "must be a Distributor"),
+                          (("model1", pinv), r"qpforce.robots.load\('model1'\)"),
+                          ((model1, pinv, {"mu": 1.0}), "must be a ControllerConfig")):
+        with pytest.raises(ConfigError, match=message):
+            BalanceController(*args)
+
+
 def test_a_wrench_beyond_floating_point_fails_with_finite_forces():
     """|F| = 1e155 N and beyond overflow the QPs' scaling: FAILED, finite forces, no NaN."""
     import warnings
@@ -544,6 +557,18 @@ def test_numpy_numbers_are_numbers_in_scenario_settings():
 def test_a_scenario_default_duration_must_be_positive(name):
     with pytest.raises(ConfigError, match="duration_s .* must be > 0"):
         make_scenario(name, duration_s=-1.0)
+
+
+@pytest.mark.parametrize("args, message", [
+    (["run", "squat", "--push", "-1:100,0,0:0.1"], "a push needs a finite start >= 0 s"),
+    (["run", "squat", "--com-integral-gain", "-1,0,0"], "three finite gains >= 0"),
+    (["push-study", "--forces", "-100,200"], "forces_N must be finite and > 0"),
+])
+def test_a_value_starting_with_a_minus_is_checked_not_taken_for_an_option(args, message,
+                                                                         tmp_path, capsys):
+    assert main([*args, "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert message in err and "expected one argument" not in err, err
 
 
 def test_an_empty_robot_name_is_refused(capsys):

@@ -233,13 +233,13 @@ def run(grid: Grid, out_dir: str | Path, jobs: int = 1, engine: str = "local",
         if row is None or (rerun_errors and row.get("status") == "error"):
             todo.append(cell)
     skipped = len(cells) - len(todo)
-    if progress:
-        print(f"qpforce compare: {len(cells)} cells, {skipped} already done, {len(todo)} to run "
-              f"({engine}, {jobs} job{'s' if jobs > 1 else ''})", file=sys.stderr, flush=True)
     if engine not in ("local", "ray"):
         raise ConfigError(f"unknown engine {engine!r}; use 'local' or 'ray'")
     if jobs < 1:
         raise ConfigError(f"jobs must be >= 1, got {jobs}")
+    if progress:
+        print(f"qpforce compare: {len(cells)} cells, {skipped} already done, {len(todo)} to run "
+              f"({engine}, {jobs} job{'s' if jobs > 1 else ''})", file=sys.stderr, flush=True)
     start = time.perf_counter()
     bar = progress_bar(len(todo), "cells", "cells", enabled=progress)
 

@@ -344,6 +344,22 @@ def _block(indices: np.ndarray) -> slice | None:
     return slice(int(indices[0]), int(indices[-1]) + 1)
 
 
+def _check_construction(robot, distributor, config) -> None:
+    """A ``ConfigError`` saying what a controller is built from, for arguments of another
+    kind (a robot's name, a distributor's name)."""
+    if not isinstance(robot, RobotModel):
+        raise ConfigError(f"a controller's robot must be a RobotModel, e.g. "
+                          f"qpforce.robots.load('model1'), got {robot!r:.80}")
+    if isinstance(distributor, str) or not callable(getattr(distributor, "distribute", None)):
+        hint = f"solvers.make({distributor!r})" if isinstance(distributor, str) \
+            else "qpforce.solvers.make('pinv')"
+        raise ConfigError(f"a controller's distributor must be a Distributor (an object with "
+                          f"distribute(problem)), e.g. {hint}, got {distributor!r:.80}")
+    if config is not None and not isinstance(config, ControllerConfig):
+        raise ConfigError(f"a controller's config must be a ControllerConfig or None, got "
+                          f"{config!r:.80}")
+
+
 class BalanceController:
     """Hyon & Cheng's passivity-based full-body force controller for one robot.
 
@@ -354,6 +370,7 @@ class BalanceController:
 
     def __init__(self, robot: RobotModel, distributor: Distributor,
                  config: ControllerConfig | None = None):
+        _check_construction(robot, distributor, config)
         self.robot = robot
         self.distributor = distributor
         self.config = config or ControllerConfig()  # its settings checked on construction

@@ -6,6 +6,7 @@ torso pitch reference a sinusoid; amplitudes ramp in over ``ramp_s`` after ``sta
 
 from __future__ import annotations
 
+import math
 import warnings
 from dataclasses import dataclass, replace
 from typing import ClassVar
@@ -64,6 +65,10 @@ class SquatConfig:
 
     def __post_init__(self) -> None:
         validate_config(self)
+        if not abs(self.torso_pitch_amplitude_rad) < 0.5 * math.pi:
+            raise ConfigError(f"SquatConfig.torso_pitch_amplitude_rad must be below pi/2 in "
+                              f"magnitude (the torso horizontal) [rad]; the paper swings "
+                              f"0.2 rad; got {self.torso_pitch_amplitude_rad!r}")
 
 
 class SquatScenario(Scenario):

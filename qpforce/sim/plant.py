@@ -25,7 +25,7 @@ from .conditions import PlantConditions, make_conditions
 from .ground import CornerSpringContact
 from .kernels import contact_code, free_flyer_state_into, sense_feet_into
 from .kernels import warm_up as warm_up_kernels
-from .variations import GROUND_PREFIX, PlantVariation
+from .variations import GROUND_PREFIX, MAX_MUJOCO_FRICTION, PlantVariation
 
 MUJOCO_LOGGER = logging.getLogger("qpforce.mujoco")
 
@@ -267,6 +267,13 @@ class MujocoPlant:
                                   f"cannot carry the balance's horizontal forces, and MuJoCo's "
                                   f"pyramidal cone degenerates at 0; a slippery floor is e.g. "
                                   f"0.1), got {mu}")
+            if self.conditions.ground is None and mu > MAX_MUJOCO_FRICTION:
+                raise ConfigError(f"mu must be at most {MAX_MUJOCO_FRICTION:g} on MuJoCo's "
+                                  f"contact: its pyramidal cone then loses the normal stiffness "
+                                  f"and the feet sink (mu = 10: 45 mm, a fall within 0.1 s); "
+                                  f"for a floor that never slips run the paper's corner ground "
+                                  f"(conditions='paper', --conditions paper, whose mu is "
+                                  f"unbounded), got {mu}")
             model.geom_friction[:, 0] = mu
             if variation.friction_patch_mu is not None:  # the patch keeps its own
                 patch = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM,

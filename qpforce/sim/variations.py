@@ -31,6 +31,14 @@ GROUND_PREFIX = "ground_"
 _HALF_EXTENT_M = 20.0  # of the added ground geometry (the floor plane's size)
 
 
+MAX_MUJOCO_FRICTION = 5.0
+"""The largest friction coefficient MuJoCo's pyramidal contact is given: beyond it the
+pyramid's edges lie almost in the floor and the contact loses its normal stiffness (Model I
+standing: the squat's CoM error 9.5 mm at 5, 16.5 at 8, and at 10 the feet sink 45 mm and
+the robot falls within 0.1 s). A floor that never slips is the paper's corner ground
+(``conditions="paper"``, no friction bound)."""
+
+
 @known_fields
 @dataclass(frozen=True)
 class PlantVariation:
@@ -76,10 +84,12 @@ class PlantVariation:
         if abs(number("step_height_m", self.step_height_m)) > 0.2:
             raise ConfigError(f"step_height_m must be within +-0.2 m, got {self.step_height_m!r}")
         number("step_x_m", self.step_x_m)
-        if self.friction_patch_mu is not None and number(
-                "friction_patch_mu", self.friction_patch_mu) <= 0:
-            raise ConfigError(f"friction_patch_mu must be > 0 (MuJoCo's friction cone "
-                              f"degenerates at 0), got {self.friction_patch_mu!r}")
+        if self.friction_patch_mu is not None and not 0 < number(
+                "friction_patch_mu", self.friction_patch_mu) <= MAX_MUJOCO_FRICTION:
+            raise ConfigError(f"friction_patch_mu must be in (0, {MAX_MUJOCO_FRICTION:g}] "
+                              f"(MuJoCo's friction cone degenerates at 0 and loses its normal "
+                              f"stiffness beyond {MAX_MUJOCO_FRICTION:g}), got "
+                              f"{self.friction_patch_mu!r}")
         patch = tuple(self.friction_patch_x_m) if np.ndim(self.friction_patch_x_m) == 1 else ()
         if len(patch) != 2 or number("friction_patch_x_m", patch[0]) >= number(
                 "friction_patch_x_m", patch[1]):

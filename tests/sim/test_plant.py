@@ -30,3 +30,17 @@ def test_a_twice_heavier_plant_sags_without_a_false_fall(model1):
                    plant_mass_scale=2.0)
     assert not log.fell
     assert log["com"][:, 2].min() > 0.5  # the fall test: below 0.395 m
+
+
+def test_a_friction_beyond_what_mujocos_pyramid_holds_is_refused(model1):
+    """Above mu = 5 MuJoCo's pyramidal contact lets the feet sink (a squat falls at mu = 10);
+    the paper's corner ground has no such bound."""
+    from qpforce import ConfigError, PlantVariation
+
+    with pytest.raises(ConfigError, match="mu must be at most 5 on MuJoCo's contact"):
+        MujocoPlant(model1, mu=10.0)
+    with pytest.raises(ConfigError, match=r"friction_patch_mu must be in \(0, 5\]"):
+        PlantVariation(friction_patch_mu=100.0)
+    MujocoPlant(model1, mu=10.0, conditions="paper")
+    log = simulate(model1, make_scenario("squat"), solvers.make("pinv"), 0.5, mu=5.0)
+    assert not log.fell and np.abs(log["com"][:, 2] - log["com_ref"][:, 2]).max() < 0.012
