@@ -48,6 +48,7 @@ Controller (pinocchio) and plant (MuJoCo) then load that one generated file, wri
 from __future__ import annotations
 
 import hashlib
+import math
 import os
 import tomllib
 import warnings
@@ -319,6 +320,30 @@ def _cache_dir() -> Path:
     return Path(os.environ.get("QPFORCE_CACHE", Path.home() / ".cache" / "qpforce")) / "robots"
 
 
+PLANT_MJCF_VERSION = 2
+"""The plant MJCF's builder version, part of the cache key: a cached MJCF of an earlier
+builder is built again (2: the corner spheres on the sole's upper side, whatever way the
+foot body's z axis points)."""
+
+
+def _sole_up(corners: np.ndarray, body_com: np.ndarray) -> np.ndarray:
+    """The unit normal of the sole's corners (the foot body's frame) on the side of the
+    foot's CoM: the foot lies above its sole, so the corner spheres go there to touch the
+    floor at the corners (a foot body whose z axis points down, iCub's, had them sunk 1 cm
+    into the floor at the start). +z for fewer than three corners or collinear ones."""
+    normal = np.array([0.0, 0.0, 1.0])
+    if len(corners) >= 3:
+        centred = corners - corners.mean(axis=0)
+        _, singular, vt = np.linalg.svd(centred)
+        if singular[1] > 1e-9:  # a plane, not a line
+            normal = vt[2] / np.linalg.norm(vt[2])
+            if abs(normal[2]) == 1.0 or (normal[0] == 0.0 and normal[1] == 0.0):
+                normal = np.array([0.0, 0.0, math.copysign(1.0, normal[2])])
+    if float(normal @ (body_com - corners.mean(axis=0))) < 0.0:
+        normal = -normal
+    return normal
+
+
 def _load_spec(model: Path, desc_file: Path):
     """MuJoCo's spec of a description's model file; a ``ModelError`` naming both files if
     MuJoCo cannot parse it."""
@@ -339,7 +364,8 @@ def build_plant_mjcf(model: Path, desc: dict, faces: list[ContactFace],
 
     stat = model.stat()
     key = hashlib.sha256(repr((desc_file.read_text(), str(model), stat.st_size,
-                               stat.st_mtime_ns, mujoco.__version__)).encode()).hexdigest()[:16]
+                               stat.st_mtime_ns, mujoco.__version__,
+                               PLANT_MJCF_VERSION)).encode()).hexdigest()[:16]
     out = _cache_dir() / f"{desc['name']}-{key}.xml"
     if out.is_file():
         return out
@@ -399,11 +425,12 @@ def build_plant_mjcf(model: Path, desc: dict, faces: list[ContactFace],
         if body is None:
             raise ModelError(f"{desc_file}: contact body {face.body!r} ({face.group}) is not "
                              f"a body of {model.name}")
+        up = _sole_up(np.asarray(face.corners, dtype=float), np.asarray(body.ipos, dtype=float))
         for site, corner in zip(face.site_names(), face.corners, strict=True):
             c = np.asarray(corner)
             body.add_site(name=site, pos=c, size=[0.004, 0, 0])
             body.add_geom(name=f"{site}_geom", type=mujoco.mjtGeom.mjGEOM_SPHERE,
-                          size=[radius, 0, 0], pos=c + (0, 0, radius), contype=2,
+                          size=[radius, 0, 0], pos=c + radius * up, contype=2,
                           conaffinity=1, condim=3, friction=friction, solref=[0.004, 1],
                           rgba=[0.9, 0.3, 0.2, 1], mass=0)
     actuated = {a.target for a in spec.actuators}

@@ -173,3 +173,25 @@ def test_a_sole_without_area_is_a_model_error(tmp_path, corners):
     with pytest.raises(ModelError, match="left_foot .* span no area"):
         robots.load(str(path))
     assert main(["robot", "check", str(path)]) == 2
+
+
+def test_the_shipped_robots_corner_spheres_touch_the_floor_at_their_corners():
+    """Each corner sphere's lowest point is its corner site at the standing posture, whichever
+    way the foot body's z axis points (iCub's points down: its spheres sat 1 cm in the floor
+    and the first tick's 6.5 kN threw the 28 kg robot up)."""
+    import mujoco
+
+    from qpforce.scenarios import make_scenario
+    from qpforce.sim.plant import MujocoPlant
+
+    for name in ("g1", "talos", "romeo", "icub"):
+        robot = robots.load(name)
+        plant = MujocoPlant(robot)
+        plant.reset(*make_scenario("squat").initial_state(robot))
+        mujoco.mj_forward(plant.model, plant.data)
+        for sites in robot.spec.contact_groups.values():
+            for site in sites:
+                geom = plant.model.geom(f"{site}_geom").id
+                lowest = plant.data.geom_xpos[geom][2] - plant.model.geom_size[geom][0]
+                assert abs(lowest - plant.data.site(site).xpos[2]) < 1e-6, (name, site)
+        assert all(plant.data.contact[i].dist > -1e-3 for i in range(plant.data.ncon)), name
