@@ -42,3 +42,22 @@ def test_the_lateral_catch_pendulum_matches_a_numerical_integration():
     limit = 2.0
     v = catch.largest_velocity(landing, limit)
     assert landing(v) <= limit < landing(v + 1e-6)
+
+
+def test_the_loop_floor_restores_the_recorder_and_reports_every_way(capsys):
+    """``loop_floor.py --floor``: the four ways of the loop each give a wall time per tick
+    above the tick (the loop contains it), and the shipped recorder is back afterwards (a
+    later run logs its series)."""
+    from qpforce import simulate, solvers
+    from qpforce.robots import load
+    from qpforce.scenarios import make_scenario
+    from qpforce.sim import loop
+
+    shipped = loop.Recorder.record, loop.Recorder.series
+    _load("loop_floor").floor(rounds=1, duration_s=0.4)
+    lines = [line for line in capsys.readouterr().out.splitlines() if "loop / tick" in line]
+    assert len(lines) == 4
+    assert all(float(line.split("loop / tick")[1].split()[0]) > 1.0 for line in lines)
+    assert (loop.Recorder.record, loop.Recorder.series) == shipped
+    log = simulate(load("model1"), make_scenario("squat"), solvers.make("pinv"), 0.05)
+    assert len(log["tick_time_us"]) == 50
