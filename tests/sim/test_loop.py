@@ -182,17 +182,19 @@ def test_a_run_with_the_feet_never_on_the_ground_completes(model1):
 
 @pytest.mark.parametrize("how", ["push", "mass"])
 def test_a_diverging_plant_is_a_fall_with_finite_torques(model1, how):
-    """A push of 1e300 N or a plant 1e300 times heavier: the state leaves floating point;
-    the run ends as a fall (not a crash in a factorization), the torques stay finite and the
-    failed distributions are counted."""
+    """A push of 1e300 N: the state leaves floating point, the run ends as a fall (not a
+    crash in a factorization), the torques stay finite and the failed distributions are
+    counted. A plant 1e300 times heavier than its model stays in floating point and
+    collapses under its weight: a fall too, with finite torques."""
     from qpforce.sim.plant import Push
 
     kwargs = {"pushes": [Push(0.01, (1e300, 0.0, 0.0), 0.01)]} if how == "push" \
         else {"plant_mass_scale": 1e300}
-    log = simulate(model1, make_scenario("squat"), solvers.make("pinv"), 0.1, **kwargs)
+    log = simulate(model1, make_scenario("squat"), solvers.make("pinv"), 0.5, **kwargs)
     assert log.fell
     assert np.all(np.isfinite(log["torques"]))
-    assert log.counters["solver_failures"] > 0 or log.counters.get("simulation_diverged")
+    if how == "push":
+        assert log.counters["solver_failures"] > 0 or log.counters.get("simulation_diverged")
 
 
 def test_a_log_too_large_for_the_machine_is_refused_before_the_run(model1, tmp_path):
