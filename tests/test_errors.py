@@ -424,6 +424,9 @@ def test_a_controller_refuses_bad_normals_and_a_state_of_the_wrong_size(model1):
     before = controller.counters()["nonfinite_torques"]  # a sensor's NaN: counted, no NaN out
     tau = controller.compute(nan_state, BalanceReference(np.array([0.0, 0.0, 0.79])))
     assert np.all(np.isfinite(tau)) and controller.counters()["nonfinite_torques"] == before + 1
+    with pytest.raises(ConfigError, match=r"contact_flags names \['left_fot'\]"):
+        controller.compute(RobotState(q, np.zeros(model1.nv), contact_flags={"left_fot": True}),
+                           BalanceReference(np.array([0.0, 0.0, 0.79])))
     with pytest.raises(InvalidProblemError, match=f"q of {model1.nq} and v of {model1.nv}"):
         controller.compute(RobotState(q[:-2], np.zeros(model1.nv)),
                            BalanceReference(np.array([0.0, 0.0, 0.79])))

@@ -395,6 +395,7 @@ class BalanceController:
         self.nonfinite_torques = 0
         self.wrench_relaxations = 0
         self.output: ControlOutput | None = None
+        self._group_names = frozenset(robot.groups)
         self._needs_torque_map = bool(distributor.needs_torque_map)
         self.floating: FloatingTerms | None = None
         self.reference: BalanceReference | None = None
@@ -590,6 +591,9 @@ class BalanceController:
         an upper layer such as SWC)."""
         start = time.perf_counter()
         self.reference = reference  # what this tick was asked (an upper layer's, e.g. SWC's)
+        flags = state.contact_flags
+        if flags and flags.keys() != self._group_names:
+            self._check_flag_names(flags)
         if update_kinematics:
             self.kin.update(state.q, state.v)
         try:
@@ -617,6 +621,14 @@ class BalanceController:
                                     distribution.status, distribution.solve_time_s,
                                     time.perf_counter() - start, self.kin.update_time_s)
         return tau
+
+    def _check_flag_names(self, flags: dict) -> None:
+        """A ``ConfigError`` for contact flags that name no contact group of the robot (a
+        misspelt group would be read as no flag at all)."""
+        unknown = sorted(str(g) for g in flags if g not in self._group_names)
+        if unknown:
+            raise ConfigError(f"RobotState.contact_flags names {unknown}, not contact groups "
+                              f"of {self.robot.spec.name!r}: {sorted(self._group_names)}")
 
     def _desired_wrench(self, state: RobotState, reference: BalanceReference
                         ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -31,6 +31,8 @@ GROUND_PREFIX = "ground_"
 _HALF_EXTENT_M = 20.0  # of the added ground geometry (the floor plane's size)
 
 
+MAX_COM_OFFSET_M = 0.5
+"""The largest shift of the heaviest body's CoM a plant variation takes [m]."""
 MAX_MUJOCO_FRICTION = 5.0
 """The largest friction coefficient MuJoCo's pyramidal contact is given: beyond it the
 pyramid's edges lie almost in the floor and the contact loses its normal stiffness (Model I
@@ -77,6 +79,10 @@ class PlantVariation:
         if len(offset) != 3:
             raise ConfigError(f"com_offset_m must be (x, y, z) [m], got {self.com_offset_m!r}")
         object.__setattr__(self, "com_offset_m", tuple(number("com_offset_m", v) for v in offset))
+        if math.hypot(*self.com_offset_m) > MAX_COM_OFFSET_M:
+            raise ConfigError(f"com_offset_m must be within {MAX_COM_OFFSET_M:g} m of the body's "
+                              f"CoM (a model error, not another robot; the sweeps go to 0.1 m), "
+                              f"got {self.com_offset_m!r}")
         if number("inertia_scale", self.inertia_scale) <= 0:
             raise ConfigError(f"inertia_scale must be > 0, got {self.inertia_scale!r}")
         if abs(number("slope_deg", self.slope_deg)) >= 30:

@@ -82,6 +82,7 @@ def test_the_inertia_scale_scales_every_body(model1):
 
 @pytest.mark.parametrize("settings", [
     {"slope_deg": 45.0}, {"inertia_scale": 0.0}, {"com_offset_m": (0.1, 0.0)},
+    {"com_offset_m": (5.0, 0.0, 0.0)}, {"friction_patch_mu": 100.0},
     {"friction_patch_x_m": (1.0, 0.5)}, {"friction_patch_mu": -0.1},
     {"ground_time_constant_s": float("nan")}, {"step_height_m": "1cm"}])
 def test_bad_variations_are_typed_errors(settings):
