@@ -87,6 +87,7 @@ def _complementary(results, qp: QPData) -> bool:
     if not len(z):
         return True
     cx = qp.C @ np.asarray(results.x)
-    gap = np.maximum(-z, 0.0) * (cx - qp.l) + np.maximum(z, 0.0) * (qp.u - cx)
-    return bool(np.nanmax(gap, initial=0.0)
-                <= COMPLEMENTARITY_TOLERANCE * (1.0 + np.abs(z).max()))
+    with np.errstate(invalid="ignore"):  # 0 x an infinite bound: no gap (NaN, skipped)
+        gap = np.maximum(-z, 0.0) * (cx - qp.l) + np.maximum(z, 0.0) * (qp.u - cx)
+        largest = np.nanmax(np.where(np.isnan(gap), 0.0, gap), initial=0.0)
+    return bool(largest <= COMPLEMENTARITY_TOLERANCE * (1.0 + np.abs(z).max()))
