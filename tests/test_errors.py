@@ -574,6 +574,15 @@ def test_a_value_starting_with_a_minus_is_checked_not_taken_for_an_option(args, 
     assert message in err and "expected one argument" not in err, err
 
 
+def test_a_scenario_is_made_from_its_name_and_keyword_settings():
+    from qpforce.scenarios import make_scenario
+
+    with pytest.raises(ConfigError, match="settings by keyword"):
+        make_scenario("squat", 1)
+    with pytest.raises(ConfigError, match="name must be a string"):
+        make_scenario(["squat"])
+
+
 def test_an_empty_robot_name_is_refused(capsys):
     assert main(["run", "squat", "--robot", "", "--duration", "0.01"]) == 2
     assert "--robot needs a name" in capsys.readouterr().err

@@ -100,8 +100,15 @@ def entries() -> list[ScenarioEntry]:
     return [_REGISTRY[n] for n in available()]
 
 
-def make_scenario(name: str, /, **config) -> Scenario:
+def make_scenario(name: str, /, *positional, **config) -> Scenario:
     """Build a registered scenario; an error that lists the available names otherwise."""
+    if positional:
+        raise ConfigError(f"make_scenario takes the scenario's name and its settings by "
+                          f"keyword, e.g. make_scenario('squat', duration_s=5.0), got "
+                          f"{len(positional)} more positional argument(s) {positional!r:.80}")
+    if not isinstance(name, str):
+        raise ConfigError(f"a scenario's name must be a string, one of {', '.join(available())}; "
+                          f"got {name!r:.80}")
     if name not in _REGISTRY:
         raise UnknownNameError(
             f"unknown scenario {name!r}; available scenarios: {', '.join(available())}")
