@@ -349,6 +349,13 @@ def _cmd_compare(args: argparse.Namespace) -> int:
         scenario = scenarios.make_scenario(name)  # fail fast on a typo, before any cell runs
         if robot is not None:  # and on a robot the scenario cannot stand (e.g. no hands)
             scenario.initial_state(robot)
+        if "tsid" in grid.distributors:  # and on cells the TSID baseline cannot run
+            from .comparisons.tsid_baseline import check_tsid_scenario
+
+            check_tsid_scenario(scenario)
+    if "tsid" in grid.distributors and grid.conditions != "realistic":
+        raise ConfigError(f"the TSID baseline runs on the realistic plant only, not "
+                          f"{grid.conditions!r}: drop tsid or --conditions")
     for name in grid.distributors:
         if name != "tsid":
             solvers.make(name)

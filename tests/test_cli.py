@@ -474,16 +474,29 @@ def test_push_study_runs_on_the_plant_given(tmp_path, monkeypatch, capsys):
     assert "slope_deg must be within" in capsys.readouterr().err
 
 
-def test_compare_exits_nonzero_when_cells_fail(tmp_path, capsys):
-    """A grid whose cells raised as they ran (the TSID baseline asked for the paper's plant,
-    which only its cell finds out) is not a success for a script or CI: exit 1, the count on
-    stderr, the errors in the table."""
+def test_compare_exits_nonzero_when_cells_fail(tmp_path, capsys, monkeypatch):
+    """A grid whose cells raised as they ran is not a success for a script or CI: exit 1, the
+    count on stderr, the errors in the table. What the CLI can know before the first cell
+    (the TSID baseline on the paper's plant or on a walk) it refuses at once."""
+    from qpforce.comparisons import runner
+    from qpforce.errors import SolverError
+
+    def fails(*args, **kwargs):
+        raise SolverError("a cell that fails as it runs")
+
+    monkeypatch.setattr(runner, "simulate_cell", fails)
     out = tmp_path / "grid"
-    assert main(["compare", "--scenarios", "squat", "--distributors", "tsid",
-                 "--conditions", "paper", "--duration", "0.2", "--out", str(out),
-                 "--no-report"]) == 1
+    assert main(["compare", "--scenarios", "squat", "--distributors", "pinv", "--duration",
+                 "0.2", "--out", str(out), "--no-report"]) == 1
     assert "1 of 1 cells failed" in capsys.readouterr().err
-    assert "ConfigError" in (out / "results.csv").read_text()
+    assert "SolverError" in (out / "results.csv").read_text()
+    for args, message in ((["--scenarios", "squat", "--conditions", "paper"],
+                           "runs on the realistic plant only"),
+                          (["--scenarios", "driven-walk"], "has no walking controller")):
+        assert main(["compare", *args, "--distributors", "tsid", "--duration", "0.2",
+                     "--out", str(tmp_path / "refused"), "--no-report"]) == 2
+        assert message in capsys.readouterr().err
+    assert not (tmp_path / "refused" / "results.csv").exists()
 
 
 @pytest.mark.parametrize("flags, message", [

@@ -295,6 +295,7 @@ def test_robot_init_names_what_is_wrong_with_the_urdf(tmp_path, capsys):
     ("reach", "double_support_fraction=2", "double_support_fraction must be in [0, 1]"),
     ("reach", "amplitude_m=[0.1,0.1]", "amplitude_m must be 3 finite numbers"),
     ("squat", "torso_pitch_amplitude_rad=3", "torso_pitch_amplitude_rad must be below pi/2"),
+    ("driven-walk", 'swc.placement_options={"name": "mirror"}', "has no option 'name'"),
     ("reach", "amplitude_m=5", "amplitude_m must be 3 finite numbers"),
     ("reach", 'amplitude_m=[0.1,0.1,"x"]', "amplitude_m must be 3 finite numbers"),
 ])
@@ -572,6 +573,13 @@ def test_a_value_starting_with_a_minus_is_checked_not_taken_for_an_option(args, 
     assert main([*args, "--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err
     assert message in err and "expected one argument" not in err, err
+
+
+def test_a_push_whose_force_is_a_string_is_refused():
+    from qpforce import Push
+
+    with pytest.raises(ConfigError, match="a push needs numbers"):
+        Push(0.1, "150", 0.1)
 
 
 def test_a_scenario_is_made_from_its_name_and_keyword_settings():

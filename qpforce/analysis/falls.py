@@ -15,6 +15,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ..checks import is_real
 from ..control.settings import known_fields, validate_settings
 from ..errors import ConfigError
 from ..robots.description import FOOT_GROUPS
@@ -86,14 +87,17 @@ def fall_signs(log: SimulationLog, after_s: float,
     ``foot_position`` and ``foot_contact`` series (a sign whose series is missing is None).
     Non-finite samples (a diverging state) count as no sign at their ticks.
     """
+    if thresholds is not None and not isinstance(thresholds, FallSignThresholds):
+        raise ConfigError(f"fall_signs: thresholds must be a FallSignThresholds (e.g. "
+                          f"FallSignThresholds(pelvis_roll_rad=0.2)) or None, got "
+                          f"{thresholds!r:.80}")
     th = thresholds or FallSignThresholds()
     s = log.series
     if "t" not in s:
         raise ConfigError("fall_signs needs a log with its time series 't'")
-    if isinstance(after_s, bool) or not isinstance(after_s, (int, float, np.number)) \
-            or not np.isfinite(after_s):
-        raise ConfigError(f"fall_signs: after_s must be a finite time [s] (the push's start), "
-                          f"got {after_s!r}")
+    if not is_real(after_s) or not np.isfinite(after_s) or after_s < 0:
+        raise ConfigError(f"fall_signs: after_s must be a finite time >= 0 [s] (the push's "
+                          f"start), got {after_s!r}")
     t = s["t"]
     window = t >= after_s
     if log.fell and log.fall_time_s is not None:
@@ -112,7 +116,11 @@ def fall_signs(log: SimulationLog, after_s: float,
         return None if not len(hits) else at(int(hits[0]))
 
     if torque_limits_Nm is not None and "torques" in s:
-        limits = np.asarray(torque_limits_Nm, dtype=float)
+        try:
+            limits = np.asarray(torque_limits_Nm, dtype=float)
+        except (TypeError, ValueError):
+            raise ConfigError(f"fall_signs: torque_limits_Nm must be the motors' limits, one "
+                              f"number per joint [N m], got {torque_limits_Nm!r:.80}") from None
         tau = s["torques"][ticks]
         if limits.shape != (tau.shape[1],) or len(log.joint_names) != tau.shape[1]:
             raise ConfigError(f"fall_signs: torque_limits_Nm and the log's joint_names for its "

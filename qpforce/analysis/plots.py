@@ -11,6 +11,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from ..errors import ConfigError
 from ..sim.loop import SimulationLog  # noqa: E402
 from .energy import energy_budget  # noqa: E402
 
@@ -61,6 +62,24 @@ def _push_markers(ax, log: SimulationLog) -> None:
         ax.axvline(log.fall_time_s, color="k", lw=0.8, ls=":")
 
 
+def _save(fig, path: str | Path) -> Path:
+    """Write ``fig`` to ``path`` and close it; a ``ConfigError`` for a folder that does not
+    exist or a file type matplotlib does not write (the figure closed either way)."""
+    path = Path(path)
+    try:
+        kinds = fig.canvas.get_supported_filetypes()
+        if path.suffix.lstrip(".").lower() not in kinds:
+            raise ConfigError(f"a figure is written as one of {', '.join(sorted(kinds))} "
+                              f"(its file's suffix), got {str(path)!r}")
+        if not path.parent.is_dir():
+            raise ConfigError(f"the figure's folder {str(path.parent)!r} does not exist; "
+                              f"create it or give another path")
+        fig.savefig(path, dpi=110)
+    finally:
+        plt.close(fig)
+    return path
+
+
 def _finish(fig, log: SimulationLog, path: str | Path, title: str | None = None) -> Path:
     """Title (scenario / distributor / robot, FELL if it fell), layout, save, close."""
     conditions = "" if log.conditions == "realistic" else f" / {log.conditions} conditions"
@@ -68,10 +87,7 @@ def _finish(fig, log: SimulationLog, path: str | Path, title: str | None = None)
     fig.suptitle(title or f"{log.scenario} / {log.distributor} / {log.robot}{conditions}"
                  + fell)
     fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def _min_span(ax, span: float = 0.01) -> None:
@@ -219,7 +235,4 @@ def energy_figure(log: SimulationLog, path: str | Path) -> Path:
     ax.set_title("passivity budget: storage stays below supplied minus dissipated")
     ax.legend()
     fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)

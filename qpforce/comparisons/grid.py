@@ -19,6 +19,9 @@ from ..control.settings import known_fields
 from ..errors import ConfigError
 from ..sim.plant import Push
 
+CONTROL_TICK_S = 1e-3
+"""The shipped robots' control tick, MuJoCo's time step [s]: the shortest run."""
+
 
 @dataclass(frozen=True)
 class Cell:
@@ -93,9 +96,10 @@ class Grid:
             raise ConfigError(f"the grid's seeds must be integers >= 0 (0 is the nominal run), "
                               f"got {bad} in {self.seeds}")
         d = self.duration_s
-        if d is not None and (not is_real(d) or not math.isfinite(d) or d <= 0):
-            raise ConfigError(f"the grid's duration must be a finite number > 0 [s] (None: "
-                              f"each scenario's own), got {d!r}")
+        if d is not None and (not is_real(d) or not math.isfinite(d) or d < CONTROL_TICK_S):
+            raise ConfigError(f"the grid's duration must be a finite number of at least one "
+                              f"control tick, {CONTROL_TICK_S:g} s (None: each scenario's "
+                              f"own), got {d!r}")
         for mu in self.mus:
             if mu is not None and (not is_real(mu) or not math.isfinite(mu) or mu <= 0):
                 raise ConfigError(f"the grid's friction coefficients must be finite numbers "

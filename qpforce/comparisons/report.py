@@ -7,6 +7,7 @@ import base64
 import html
 import io
 import json
+import math
 import platform
 from collections import defaultdict
 from datetime import UTC, datetime
@@ -23,22 +24,61 @@ from ..control.gains import GAIN_PRESETS, PAPER_GAINS  # noqa: E402
 from .push_study import polar_figure, survived_uncrossed  # noqa: E402
 from .runner import Results, atomic_write_text  # noqa: E402
 
+
+def _pushes(metrics: dict) -> str:
+    """The pushes a cell applied within its run, as "F N (fx, fy) at t s"."""
+    pushes = [p for p in metrics.get("pushes") or ()
+              if p["start_s"] < float(metrics.get("duration_s", math.inf))]
+    if not pushes:
+        return "none within the run"
+    return ", ".join(f"{math.hypot(*p['force_N'][:2]):.0f} N ({p['force_N'][0]:+.0f}, "
+                     f"{p['force_N'][1]:+.0f}) at {p['start_s']:g} s" for p in pushes)
+
+
+def _number(value) -> float:
+    """A metric as a float (NaN when a run has none, e.g. no speed in a short walk)."""
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        return math.nan
+
+
+def _config(metrics: dict, key: str, default=None):
+    return (metrics.get("scenario_config") or {}).get(key, default)
+
+
 PAPER_REFERENCE = {
+    # (quantity, the paper's, this run's: a string, or read from a cell's metrics.json)
     "squat": [("CoM gains (horizontal / vertical)", "(100, 50) / (5000, 500)",
                "same (paper preset)"),
               ("torso attitude gains (eq. 24)", "(1000, 10)", "same"),
               ("joint damping d_legs / d_torso", "2 / 8", "same"),
-              ("CoM height motion", "sinusoid (amplitude not stated)", "8 cm p-p at 0.5 Hz"),
-              ("torso motion", "swinging for 1-3 s", "+-0.2 rad pitch at 0.5 Hz")],
-    "driven-walk": [("switching stride", "0.15 m fixed", "0.20 m (docs/design.md, SWC geometry)"),
-                    ("CoM height", "0.8 m", "0.8 m"),
+              ("CoM height motion", "sinusoid (amplitude not stated)",
+               lambda m: f"{200 * _config(m, 'squat_amplitude_m', math.nan):.1f} cm p-p at "
+                         f"{_config(m, 'squat_frequency_hz', math.nan):g} Hz about "
+                         f"{_config(m, 'com_height_m', math.nan):.3f} m"),
+              ("torso motion", "swinging for 1-3 s",
+               lambda m: f"+-{_config(m, 'torso_pitch_amplitude_rad', math.nan):g} rad pitch at "
+                         f"{_config(m, 'torso_frequency_hz', math.nan):g} Hz")],
+    "driven-walk": [("switching stride", "0.15 m fixed",
+                     lambda m: f"{(_config(m, 'swc') or {}).get('stride_m', math.nan):g} m, "
+                               f"growing with speed (docs/design.md, SWC geometry)"),
+                    ("CoM height", "0.8 m",
+                     lambda m: f"{_config(m, 'com_height_m', math.nan):.3f} m"),
                     ("pushes on the base link, 0.1 s", "1500 N front, 1500 N back, 1000 N left, "
-                     "1000 N right, 500 N left", "the same, 4 s apart from t = 5 s"),
-                    ("walking speed", "about 0.5 m/s, steady", "started at 0.45 m/s, decays")],
-    "speed-walk": [("desired speed", "1 m/s", "1 m/s"),
-                   ("push", "-1500 N at 4-4.1 s", "the same")],
+                     "1000 N right, 500 N left", _pushes),
+                    ("walking speed", "about 0.5 m/s, steady",
+                     lambda m: f"{_number(m.get('mean_speed_mps')):.2f} m/s (mean of the "
+                               f"last 3 s), {_number(m.get('steps')):.0f} steps in "
+                               f"{_number(m.get('duration_s')):g} s")],
+    "speed-walk": [("desired speed", "1 m/s",
+                    lambda m: f"{_config(m, 'speed_mps', math.nan):g} m/s"),
+                   ("push", "-1500 N at 4-4.1 s", _pushes)],
     "reach": [("swing-foot gains (eq. 14)", "(1000, 10)", "same"),
-              ("swing target", "0.2 Hz sinusoids in x, y, z", "0.2 Hz: 10 / 5 / 3 cm"),
+              ("swing target", "0.2 Hz sinusoids in x, y, z",
+               lambda m: f"{_config(m, 'frequency_hz', math.nan):g} Hz: "
+                         + " / ".join(f"{100 * a:g}" for a in _config(m, 'amplitude_m', ()))
+                         + " cm"),
               ("CoM height", "not controlled, damped with K_DC", "K_PC = 0, K_DC = 500"),
               ("horizontal CoM", "regulated to the stance sole centre", "same, (100, 50)")],
 }
@@ -161,6 +201,18 @@ HEADER = ["distributor", "mu", "push", "runs", "falls", "CoM RMS x/y/z [mm]", "Z
           "tick med [us]", "RTF"]
 
 
+def _first_metrics(results: Results, scenario: str) -> dict | None:
+    """The metrics.json of the scenario's first completed nominal cell (its key added as
+    ``cell_key``), None without one."""
+    for row in results.rows:
+        if row.get("status") != "ok" or row["scenario"] != scenario or row["seed"] != 0:
+            continue
+        path = results.out_dir / "cells" / row["key"] / "metrics.json"
+        if path.is_file():
+            return {**json.loads(path.read_text()), "cell_key": row["key"]}
+    return None
+
+
 def _logs(results: Results, scenario: str) -> list[tuple[str, dict]]:
     out = []
     for row in results.rows:
@@ -250,12 +302,16 @@ def report(results: Results, out_dir: str | Path | None = None) -> tuple[Path, P
             ratio = float(others[0][15]) / float(tsid[0][15])
             doc.p(f"Per-tick time, measured in this run: qpforce (pinv) {others[0][15]} us vs "
                   f"TSID {tsid[0][15]} us, ratio qpforce / TSID = {ratio:.2f}.")
-        if scenario in PAPER_REFERENCE:
+        metrics = _first_metrics(results, scenario)
+        if scenario in PAPER_REFERENCE and metrics is not None:
             presets = sorted({str(r.get("gains") or "paper") for r in results.rows
                               if r.get("scenario") == scenario})
-            doc.p("The paper's conditions beside the ones used here:")
+            doc.p(f"The paper's conditions beside the ones used here (read from the cell "
+                  f"{metrics['cell_key']}, {metrics.get('conditions', 'realistic')} "
+                  f"conditions):")
             doc.table(["quantity", "paper (Hyon & Cheng 2006)", "this run"],
-                      [[q, paper, ours if presets == ["paper"] or ours != "same (paper preset)"
+                      [[q, paper, ours(metrics) if callable(ours) else
+                        ours if presets == ["paper"] or ours != "same (paper preset)"
                         else f"the {' / '.join(presets)} preset (below)"]
                        for q, paper, ours in PAPER_REFERENCE[scenario]])
         logs = _logs(results, scenario)

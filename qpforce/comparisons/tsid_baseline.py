@@ -194,11 +194,23 @@ class TSIDController:
         return np.vstack(forces), np.array(active)
 
 
+def check_tsid_scenario(scenario) -> None:
+    """A ``ConfigError`` for a scenario that steps: the TSID baseline holds its CoM and feet
+    tasks where they are (no SWC), so a walk would stand still and read as a result."""
+    if getattr(scenario, "steps", True):
+        raise ConfigError(f"the TSID baseline has no walking controller (it balances in place): "
+                          f"scenario {scenario.name!r} steps; compare TSID on squat, reach or "
+                          f"table-lean")
+
+
 def simulate_tsid(robot, scenario, duration_s, pushes, mass_scale: float = 1.0,
                   mu: float | None = None):
-    """:func:`qpforce.sim.loop.simulate` with the TSID controller."""
+    """:func:`qpforce.sim.loop.simulate` with the TSID controller (a scenario that stands:
+    the baseline has no walking controller)."""
     from ..sim.loop import simulate
     from ..sim.plant import MujocoPlant
+
+    check_tsid_scenario(scenario)
 
     q0, _ = scenario.initial_state(robot)
     # the friction the plant will have: the grid's, else the MJCF floor's

@@ -301,6 +301,6 @@ def available() -> list[str]:
     return _REGISTRY.available()
 
 
-def make_placement(name: str, **options) -> FootPlacement:
+def make_placement(name: str, /, **options) -> FootPlacement:
     """The placement strategy of that name (options: its dataclass fields)."""
     return _REGISTRY.make(name, **options)

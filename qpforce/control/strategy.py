@@ -31,7 +31,7 @@ class StrategyRegistry:
         """The options the strategy of that name takes (its dataclass fields but ``name``)."""
         return tuple(f.name for f in fields(self._class(name)) if f.init and f.name != "name")
 
-    def make(self, name: str, **options: Any):
+    def make(self, name: str, /, **options: Any):
         """The strategy of that name (options: its dataclass fields)."""
         cls = self._class(name)
         taken = self.options(name)

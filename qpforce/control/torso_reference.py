@@ -190,6 +190,6 @@ def torso_reference_options(name: str) -> tuple[str, ...]:
     return _REGISTRY.options(name)
 
 
-def make_torso_reference(name: str, **options) -> TorsoReference:
+def make_torso_reference(name: str, /, **options) -> TorsoReference:
     """The torso reference rule of that name (options: its dataclass fields)."""
     return _REGISTRY.make(name, **options)

@@ -220,6 +220,12 @@ def _read_streamed(path: Path) -> tuple[dict[str, np.ndarray], dict]:
                           f"({type(error).__name__}: {error}); {ROWS_FILE}, {LOG_META_FILE} "
                           f"and the .npy files are as a run wrote them only if the run "
                           f"completed") from None
+    short = sorted(name for name, values in series.items() if len(values) != rows)
+    if rows < 0 or short:
+        what = "it cannot be negative" if rows < 0 else \
+            f"the series {', '.join(short[:4])} hold fewer"
+        raise ConfigError(f"the streamed log in {str(path)!r} says {rows} rows in {ROWS_FILE}, "
+                          f"but {what}; the files are not one run's as it wrote them")
     return series, meta
 
 

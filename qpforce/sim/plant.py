@@ -83,6 +83,8 @@ class Push:
 
     def __post_init__(self) -> None:
         try:
+            if isinstance(self.force_N, (str, bytes)):  # its characters are no force
+                raise TypeError
             force = tuple(float(f) for f in self.force_N)
             start, duration = float(self.start_s), float(self.duration_s)
         except (TypeError, ValueError):

@@ -47,7 +47,7 @@ def entries() -> list[DistributorEntry]:
     return [_REGISTRY[n] for n in available()]
 
 
-def make(name: str, **options: Any) -> Distributor:
+def make(name: str, /, **options: Any) -> Distributor:
     """Build the distributor ``name`` with ``options``.
 
     Raises :class:`UnknownNameError` (listing the available names) or

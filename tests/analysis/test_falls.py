@@ -156,8 +156,13 @@ def test_the_edges_of_each_sign_to_the_tick():
     assert fall_signs(log, 0.4).onset_s["pelvis_yaw"] is None  # 0.25 rad from y0 + 0.3
     yaw[900:] = y0 + 0.9
     assert fall_signs(log, 0.4).onset_s["pelvis_yaw"] == pytest.approx(0.5, abs=1e-9)
-    with pytest.raises(ConfigError, match="after_s"):
-        fall_signs(log, float("nan"))
+    for after_s in (float("nan"), -5.0, "abc"):
+        with pytest.raises(ConfigError, match="after_s"):
+            fall_signs(log, after_s)
+    with pytest.raises(ConfigError, match="torque_limits_Nm must be the motors' limits"):
+        fall_signs(log, 0.0, "abc")
+    with pytest.raises(ConfigError, match="thresholds must be a FallSignThresholds"):
+        fall_signs(log, 0.0, thresholds={"pelvis_roll_rad": 0.1})
     for limits in (np.array([100.0, 0.0, 1.0]), np.array([100.0, np.nan, 1.0])):
         with pytest.raises(ConfigError, match="> 0"):
             fall_signs(log, 0.0, limits)

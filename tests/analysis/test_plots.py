@@ -32,3 +32,19 @@ def test_flat_panels_are_labelled_and_overlays_differ():
     plt.close(fig)
     styles = [distinguishable(i) for i in range(4)]
     assert len({(s["ls"], s["lw"]) for s in styles}) == 4
+
+
+def test_a_figure_path_that_cannot_be_written_is_a_clear_error(model1, tmp_path):
+    import matplotlib.pyplot as plt
+    import pytest
+
+    from qpforce import ConfigError
+
+    log = simulate(model1, make_scenario("squat"), solvers.make("pinv"), 0.05)
+    before = len(plt.get_fignums())
+    with pytest.raises(ConfigError, match="does not exist"):
+        scenario_figure(log, tmp_path / "missing" / "x.png")
+    with pytest.raises(ConfigError, match="its file's suffix"):
+        scenario_figure(log, tmp_path / "x.xyz")
+    assert len(plt.get_fignums()) == before  # closed either way
+    assert scenario_figure(log, tmp_path / "x.png").stat().st_size > 0

@@ -166,6 +166,34 @@ def test_report_includes_a_push_study(tmp_path):
     assert html.read_text().count("data:image/png;base64,") >= 4
 
 
+def test_the_reports_run_column_is_read_from_the_cells(tmp_path):
+    """The paper's conditions beside this run's: the walk's height, pushes and steps as the
+    cell ran them (a 1 s walk with one side push meets none of the paper's pushes)."""
+    from qpforce.sim.plant import Push
+
+    results = run(Grid(("driven-walk",), ("pinv",), pushes=(Push(0.5, (0.0, 300.0, 0.0), 0.1),),
+                       duration_s=1.0), tmp_path, progress=False)
+    metrics = json.loads(next(tmp_path.glob("cells/*/metrics.json")).read_text())
+    text = report(results)[0].read_text()
+    row = next(line for line in text.splitlines() if line.startswith("| CoM height |"))
+    assert f"| {metrics['scenario_config']['com_height_m']:.3f} m |" in row
+    pushes = next(line for line in text.splitlines() if line.startswith("| pushes"))
+    assert "300 N (+0, +300) at 0.5 s" in pushes and "4 s apart" not in pushes
+
+
+def test_the_tsid_baseline_refuses_a_walk_and_a_grid_a_run_below_one_tick():
+    from qpforce.comparisons.tsid_baseline import check_tsid_scenario
+    from qpforce.errors import ConfigError
+    from qpforce.scenarios import make_scenario
+
+    check_tsid_scenario(make_scenario("squat"))
+    for name in ("driven-walk", "speed-walk"):
+        with pytest.raises(ConfigError, match="has no walking controller"):
+            check_tsid_scenario(make_scenario(name))
+    with pytest.raises(ConfigError, match="at least one control tick"):
+        Grid(("squat",), ("pinv",), duration_s=0.0005)
+
+
 def test_cells_run_under_the_paper_conditions(tmp_path):
     """A conditions axis: realistic cells keep the key they had before the field existed,
     paper cells get their own and run on the spring ground (no friction bound)."""

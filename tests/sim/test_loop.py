@@ -166,6 +166,11 @@ def test_what_is_not_a_log_is_refused_with_what_would_be(tmp_path):
     (tmp_path / "series" / "log.json").write_text("{}")
     with pytest.raises(ConfigError, match="cannot be read"):
         SimulationLog.load(tmp_path / "series")
+    for rows, message in ((4, "says 4 rows in rows.json, but the series t hold fewer"),
+                          (-1, "it cannot be negative")):
+        (tmp_path / "series" / "rows.json").write_text(f'{{"rows": {rows}}}')
+        with pytest.raises(ConfigError, match=message):
+            SimulationLog.load(tmp_path / "series")
 
 
 def test_a_run_with_the_feet_never_on_the_ground_completes(model1):
