@@ -97,9 +97,9 @@ class Grid:
                               f"got {bad} in {self.seeds}")
         d = self.duration_s
         if d is not None and (not is_real(d) or not math.isfinite(d) or d < CONTROL_TICK_S):
-            raise ConfigError(f"the grid's duration must be a finite number of at least one "
-                              f"control tick, {CONTROL_TICK_S:g} s (None: each scenario's "
-                              f"own), got {d!r}")
+            raise ConfigError(f"the grid's duration must be a finite number > 0 [s], at "
+                              f"least one control tick ({CONTROL_TICK_S:g} s; None: each "
+                              f"scenario's own), got {d!r}")
         for mu in self.mus:
             if mu is not None and (not is_real(mu) or not math.isfinite(mu) or mu <= 0):
                 raise ConfigError(f"the grid's friction coefficients must be finite numbers "
