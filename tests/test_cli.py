@@ -77,6 +77,15 @@ def test_bench_json(tmp_path, capsys):
     assert "median" in out and "tick / kinematics" in out
 
 
+def test_bench_refuses_a_duration_shorter_than_a_tick(capsys):
+    """0.1 ms of squat or of random problems is no problem at all (one per 1 ms tick): the
+    bench printed nan medians; now it says what duration it needs."""
+    for problems in ("random", "squat"):
+        assert main(["bench", "--problems", problems, "--duration", "0.0001",
+                     "--distributors", "pinv", "--no-loop"]) == 2
+        assert "at least one control tick (0.001 s" in capsys.readouterr().err
+
+
 def test_bench_rounds_take_the_median_of_each_ratio():
     from qpforce.comparisons.bench import _median_ratios, run_bench
     from qpforce.errors import ConfigError

@@ -283,6 +283,7 @@ def test_robot_init_names_what_is_wrong_with_the_urdf(tmp_path, capsys):
     ("driven-walk", "pushes=5", "pushes must be a list of (time s, fx N, fy N)"),
     ("driven-walk", "pushes=[[1,2]]", "must be (time s, fx N, fy N) triples"),
     ("driven-walk", 'pushes=[["a",1,2]]', "must be (time s, fx N, fy N) triples"),
+    ("speed-walk", 'pushes=["1:100,0,0:0.1"]', "'T:FX,FY,FZ:DURATION' is what the CLI's --push"),
     ("driven-walk", "swc.swing_gains=[1]", "SWCConfig.swing_gains must be (K_P, K_D)"),
     ("driven-walk", "swc.swing_gains=[-3000,60]", "must be finite and >= 0"),
     ("driven-walk", "swc=1", "WalkConfig.swc must be an SWCConfig"),

@@ -18,7 +18,7 @@ import numpy as np
 
 from .. import robots, solvers
 from ..analysis.metrics import timing_stats
-from ..checks import is_integer
+from ..checks import is_integer, is_real
 from ..control.balance import BalanceController
 from ..scenarios import make_scenario
 from ..sim.loop import simulate
@@ -141,10 +141,15 @@ def run_bench(distributors: list[str] | None = None, problems: str = "squat",
 
     ``rounds`` > 1 repeats the whole measurement: the tables are the first round's, every
     ratio is the median over the rounds (``ratios``), each round's in ``ratios_per_round``."""
-    if not (is_integer(rounds) and rounds >= 1):
-        from ..errors import ConfigError
+    from ..errors import ConfigError
+    from .grid import CONTROL_TICK_S
 
+    if not (is_integer(rounds) and rounds >= 1):
         raise ConfigError(f"rounds must be an integer >= 1, got {rounds!r}")
+    if not (is_real(duration_s) and CONTROL_TICK_S <= duration_s < float("inf")):
+        raise ConfigError(f"duration must be a finite time of at least one control tick "
+                          f"({CONTROL_TICK_S:g} s: the problems recorded or drawn, one per "
+                          f"tick), got {duration_s!r}")
     if rounds > 1:
         runs = []
         for k in range(rounds):
@@ -163,10 +168,8 @@ def run_bench(distributors: list[str] | None = None, problems: str = "squat",
     if problems == "squat":
         seq = record_problems("squat", duration_s, robot)
     elif problems == "random":
-        seq = random_problems(int(duration_s * 1000))
+        seq = random_problems(max(int(round(duration_s / CONTROL_TICK_S)), 1))
     else:
-        from ..errors import ConfigError
-
         raise ConfigError(f"unknown problem set {problems!r}; use 'squat' or 'random'")
     rows, loops = [], []
     for name in names:
@@ -194,7 +197,7 @@ def run_bench(distributors: list[str] | None = None, problems: str = "squat",
             if progress:
                 print("  closed loop: the driven walk with pinv", flush=True)
             result["walk_loop"] = walk_loop_timing(robot, duration_s)
-        result["ratios"] = loop_ratios(result, robot)
+        result["ratios"] = loop_ratios(result, robot, duration_s)
     return result
 
 
@@ -260,7 +263,7 @@ def kinematics_alone_us(robot: str = "model1", iterations: int = 2000) -> dict:
     return timing_stats(times)
 
 
-def loop_ratios(result: dict, robot: str = "model1") -> dict:
+def loop_ratios(result: dict, robot: str = "model1", duration_s: float = 3.0) -> dict:
     """The closed loop's overheads as ratios of medians measured in this run (comparable
     across machines). Each closed-loop run is bracketed by measurements of pinocchio's
     kinematics alone and of MuJoCo's step alone, so that a machine whose speed drifts
@@ -281,7 +284,7 @@ def loop_ratios(result: dict, robot: str = "model1") -> dict:
     - ``walk`` (Model I): the driven walk's pinv tick (SWC and the balance layer) over the
       squat's, and its loop over its tick (mean and median), over its walking ticks;
     - with TSID installed, ``tsid_over_qpforce`` per scenario (TSID's tick / pinv's, same
-      plant and references, runs alternating)."""
+      plant and references, runs alternating, each ``duration_s`` long)."""
     loops = {r["name"]: r for r in result["closed_loop"]}
     reference = loops.get("pinv") or next(r for r in result["closed_loop"] if "loop_us" in r)
     tick = reference["tick_us"]["median"]
@@ -307,7 +310,7 @@ def loop_ratios(result: dict, robot: str = "model1") -> dict:
         ratios["walk"] = {"tick_over_squat_tick": walk_tick / tick,
                           "loop_over_tick": walk["loop_us"] / walk_tick,
                           "loop_median_over_tick": walk["loop_tick_us"]["median"] / walk_tick}
-    tsid = tsid_ratios(robot)
+    tsid = tsid_ratios(robot, duration_s)
     if tsid is not None:
         ratios["tsid_over_qpforce"] = tsid
     return ratios

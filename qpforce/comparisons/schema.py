@@ -20,8 +20,8 @@ SCHEMA: dict[str, tuple[str, str]] = {
     "conditions": ("str", "simulation conditions: realistic (the shipped model) or paper"),
     "duration_s": ("float", "simulated time [s]"),
     "fell": ("bool", "the run fell (docs/logs.md, Falls)"),
-    "fall_cause": ("str", "why: low-com, non-foot-contact, tipped, tipping-at-end, diverged; "
-                          "empty without a fall"),
+    "fall_cause": ("str", "why: low-com, non-foot-contact, tipped, tipping-at-end, "
+                          "falling-at-end, diverged; empty without a fall"),
     "com_rms_x_m": ("float", "CoM tracking RMS x [m]"),
     "com_rms_y_m": ("float", "CoM tracking RMS y [m]"),
     "com_rms_z_m": ("float", "CoM tracking RMS z [m]"),

@@ -79,7 +79,21 @@ def standing_configuration(
             raise unreachable
     if np.max(np.abs(com_of(x))) > 1e-6:
         raise unreachable
-    return _place(robot, x[0], x[1])
+    q = _place(robot, x[0], x[1])
+    if _lowest_joint_z(robot, q) < 0.0:  # a folded solution through the floor, not a stance
+        raise unreachable
+    return q
+
+
+def _lowest_joint_z(robot: RobotModel, q: np.ndarray) -> float:
+    """The lowest joint origin's height above the lowest sole corner (z = 0 in
+    :func:`_place`'s placement) [m]: negative for a pose folded through the floor (at CoM
+    heights below a deep squat the Newton solve can land on a leg lean that turns the
+    pelvis below the feet)."""
+    model = robot.model
+    data = model.createData()
+    pin.forwardKinematics(model, data, q)
+    return float(min(data.oMi[j].translation[2] for j in range(1, model.njoints)))
 
 
 def hip_height_fraction(robot: RobotModel, q: np.ndarray) -> float:

@@ -45,8 +45,9 @@ class TableLeanConfig:
             [0.2 s, ``start_s``]; the hands' share of the weight grows with it.
         sway_amplitude_m, sway_frequency_hz: CoM x sinusoid about the lean [m, Hz].
         start_s, ramp_s: the sway starts after this long and ramps in over ``ramp_s`` [s].
-        table_margin_m: the table's front edge is this far in front of the hands' rear
-            corners [m].
+        table_margin_m: the table's near edge (toward the robot) is this far behind the
+            hands' rear contact corners: the hands rest that far in from it [m], >= 0, the
+            edge kept in front of the feet's toes.
         com_feedforward: add m c''_ref to the GAF (on: the sway is above the bandwidth of the
             paper's horizontal CoM gains, sqrt(100 / 75) rad/s = 0.18 Hz).
         stiff_horizontal_gains: use the ``stiff`` preset's horizontal CoM gains (900, 500):
@@ -156,7 +157,33 @@ class TableLeanScenario(Scenario):
         self._hand_rear_x = min(
             data.oMf[robot.frame_id(s)].translation[0]
             for g in HANDS for s in robot.site_names[robot.group_slices[g]])
+        self._check_table_and_lean(robot, data)
         return q, np.zeros(robot.nv)
+
+    def _check_table_and_lean(self, robot: RobotModel, data) -> None:
+        """A ``ConfigError`` unless the table's near edge lies between the feet's toes and
+        the hands' rear corners (``table_margin_m`` >= 0: the hands on the table; the edge in
+        front of the toes: the box clear of the legs) and the CoM's lean and sway stay
+        between the heels and the hands' rear corners (the support's extent along x)."""
+        feet_x = [data.oMf[robot.frame_id(s)].translation[0]
+                  for g in robot.foot_groups for s in robot.site_names[robot.group_slices[g]]]
+        heel_x, toe_x = min(feet_x), max(feet_x)
+        margin = self.sizes_m["table_margin_m"]
+        if not 0.0 <= margin < self._hand_rear_x - toe_x:
+            raise ConfigError(
+                f"table_margin_m must be in [0, {self._hand_rear_x - toe_x:.3f}) m: the table's "
+                f"near edge lies that far behind the hands' rear corners (x = "
+                f"{self._hand_rear_x:.3f} m), so below 0 the hands miss the table and beyond "
+                f"it the table reaches past the toes (x = {toe_x:.3f} m) into the legs; got "
+                f"{margin:g}")
+        lean, sway = self.sizes_m["lean_m"], self.sizes_m["sway_amplitude_m"]
+        low, high = self._com0[0] + lean - sway, self._com0[0] + lean + sway
+        if not (heel_x < low and high < self._hand_rear_x):
+            raise ConfigError(
+                f"lean_m {lean:g} with sway_amplitude_m {sway:g} moves the CoM over x = "
+                f"{low:.3f}..{high:.3f} m, beyond the support from the heels (x = {heel_x:.3f} "
+                f"m) to the hands' rear corners (x = {self._hand_rear_x:.3f} m): give a lean "
+                f"within it")
 
     def describe(self) -> dict:
         """The settings, the robot-scaled lengths as used (after :meth:`initial_state`)."""

@@ -121,12 +121,15 @@ class WalkScenario(Scenario):
         self.name = name
         if "pushes" in config:
             try:
-                if isinstance(config["pushes"], str):
-                    raise TypeError
+                if isinstance(config["pushes"], str) or any(
+                        isinstance(p, str) for p in config["pushes"] or ()):
+                    raise TypeError  # not read letter by letter
                 config["pushes"] = tuple(tuple(p) for p in (config["pushes"] or ()))
             except TypeError:
                 raise ConfigError(f"pushes must be a list of (time s, fx N, fy N) triples, e.g. "
-                                  f"[[5.0, -1500, 0]], got {config['pushes']!r}") from None
+                                  f"[[5.0, -1500, 0]], got {config['pushes']!r} (a push as "
+                                  f"'T:FX,FY,FZ:DURATION' is what the CLI's --push takes)"
+                                  ) from None
         self.config = WalkConfig(**config)
         self.default_duration_s = self.config.duration_s
         self.swc = self.config.swc or SWCConfig()

@@ -42,11 +42,25 @@ from .plant import MujocoPlant, Push
 from .progress import progress_bar
 from .variations import PlantVariation
 
-FALL_CAUSES = ("low-com", "non-foot-contact", "tipped", "tipping-at-end", "diverged")
+FALL_CAUSES = ("low-com", "non-foot-contact", "tipped", "tipping-at-end", "falling-at-end",
+               "diverged")
 """What made a run a fall (:attr:`SimulationLog.fall_cause`): the CoM below half its initial
 height; a body other than a foot on the floor; the CoM's ground projection beyond the support
 by more than :data:`TIP_MARGIN_M` (scenarios that do not step); the run ending with the
-capture point that far beyond it (the same scenarios); MuJoCo's state diverging."""
+capture point that far beyond it (the same scenarios); a stepping scenario's run ending with
+the pelvis tilted beyond :data:`END_TILT_RAD` and the CoM descending faster than
+:data:`END_DESCENT_MPS`; MuJoCo's state diverging."""
+
+END_TILT_RAD = 0.8
+"""A stepping scenario's run that ends with the pelvis's vertical axis this far from the
+world's [rad] (46 deg) while the CoM descends faster than :data:`END_DESCENT_MPS` is a fall
+under way (``falling-at-end``): walks are judged by the CoM height and the contacts, which a
+fall reaches a few tenths of a second after the pelvis tips over (a run cut at that moment
+was counted as upright)."""
+
+END_DESCENT_MPS = 0.3
+"""The CoM's downward speed [m/s] that, with :data:`END_TILT_RAD`, makes the end of a
+stepping scenario's run a fall under way (a walk's CoM bobs at about 0.1 m/s)."""
 
 TIP_MARGIN_M = 0.05
 """How far beyond the support the CoM's ground projection may go before a scenario that does
@@ -663,6 +677,16 @@ class FallDetector:
                 and capture_point_beyond_support_m > self.tip_margin_m:
             log.fell, log.fall_time_s, log.fall_cause = True, time_s, "tipping-at-end"
 
+    def falling_at_end(self, log: SimulationLog, time_s: float, base_tilt_rad: float,
+                       com_vertical_velocity_mps: float) -> None:
+        """A stepping scenario's run ended with the pelvis tilted beyond
+        :data:`END_TILT_RAD` and the CoM descending faster than :data:`END_DESCENT_MPS`: a
+        fall under way, at the end at the latest."""
+        if self.fall_tick is None and self.tip_margin_m is None \
+                and base_tilt_rad > END_TILT_RAD \
+                and com_vertical_velocity_mps < -END_DESCENT_MPS:
+            log.fell, log.fall_time_s, log.fall_cause = True, time_s, "falling-at-end"
+
     def diverged(self, log: SimulationLog, time_s: float) -> None:
         """MuJoCo reset its state: a fall at the latest now."""
         if self.fall_tick is None:
@@ -725,6 +749,9 @@ def _run(log: SimulationLog, scenario: Scenario, controller: Controller, plant: 
                                                      recorder.feet_height_m())
             falls.tipping_at_end(log, t, recorder.com_beyond_support_m(
                 np.array([xi[0], xi[1], com[2]])))
+        elif not diverged:  # a walk: the pelvis tipped over and the body coming down
+            tilt = math.acos(min(max(float(kin.base_rotation[2, 2]), -1.0), 1.0))
+            falls.falling_at_end(log, t, tilt, float(kin.com_velocity[2]))
     bar.close()
     log.series = recorder.series(rows)
     log.wall_time_s = time.perf_counter() - wall0  # the derived series included

@@ -258,6 +258,14 @@ class MujocoPlant:
                 scene(spec)
             variation.edit(spec)
             model = spec.compile()
+            softest = 2.0 * model.opt.timestep  # MuJoCo clamps stiffer time constants to it
+            if variation.ground_time_constant_s is not None and \
+                    variation.ground_time_constant_s < softest:
+                raise ConfigError(f"ground_time_constant_s must be at least {softest:g} s, twice "
+                                  f"the plant's {model.opt.timestep:g} s physics step (MuJoCo "
+                                  f"raises a shorter contact time constant to that, so the "
+                                  f"ground would not change; soft ground is longer, e.g. "
+                                  f"0.02), got {variation.ground_time_constant_s!r}")
         model.opt.enableflags |= int(mujoco.mjtEnableBit.mjENBL_ENERGY)
         if mass_scale != 1.0:
             model.body_mass[1:] *= mass_scale

@@ -50,14 +50,16 @@ class PlantVariation:
     Attributes:
         com_offset_m: (x, y, z) shift of the heaviest body's CoM, in that body's frame [m].
         inertia_scale: every body's rotational inertia times this (> 0).
-        slope_deg: the floor's tilt about the world y axis, uphill toward +x [deg], |.| < 30.
+        slope_deg: the floor's tilt about the world y axis, uphill toward +x [deg], |.| < 30
+            (not with a step or a friction patch: they are level slabs).
         step_height_m: the floor beyond ``step_x_m`` raised (> 0) or lowered (< 0) [m].
         step_x_m: where the step is, world x [m] (a step up ahead of the feet at the start:
             checked by :meth:`initial_state`).
         friction_patch_mu: friction coefficient of a 1 mm raised strip of floor (None: none).
-        friction_patch_x_m: the strip's (start, end) along world x [m].
+        friction_patch_x_m: the strip's (start, end) along world x [m], wholly on one side of a
+            step (it lies on the floor's height there).
         ground_time_constant_s: the floor's contact time constant (soft ground) [s] (None:
-            the MJCF's).
+            the MJCF's; at least twice the plant's physics step, which MuJoCo clamps it to).
     """
 
     com_offset_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
@@ -106,6 +108,23 @@ class PlantVariation:
                 "ground_time_constant_s", self.ground_time_constant_s) <= 0:
             raise ConfigError(f"ground_time_constant_s must be > 0 s, got "
                               f"{self.ground_time_constant_s!r}")
+        self._check_floor_features()
+
+    def _check_floor_features(self) -> None:
+        """The step and the friction patch are level slabs: refused on a slope (they would be
+        buried uphill and float downhill), and a patch must lie on one side of a step (it
+        is laid on the floor's height there)."""
+        features = [name for name, on in (("step_height_m", bool(self.step_height_m)), (
+            "friction_patch_mu", self.friction_patch_mu is not None)) if on]
+        if self.slope_deg and features:
+            raise ConfigError(f"slope_deg cannot be combined with {' or '.join(features)}: the "
+                              f"step and the friction patch are level slabs, which a tilted "
+                              f"floor would bury or leave floating; vary one at a time")
+        start, end = self.friction_patch_x_m
+        if len(features) == 2 and start < self.step_x_m < end:
+            raise ConfigError(f"the friction patch over x = {start:g}..{end:g} m spans the step "
+                              f"at x = {self.step_x_m:g} m: give friction_patch_x_m wholly "
+                              f"before or beyond step_x_m (it lies on the floor there)")
 
     @classmethod
     def from_settings(cls, settings: dict) -> PlantVariation:
@@ -159,9 +178,11 @@ class PlantVariation:
             self._add_step(spec, floor)
         if self.friction_patch_mu is not None:
             start, end = self.friction_patch_x_m
+            # on the floor where it lies: beyond a step, the step's height (up or down)
+            z = self.step_height_m if self.step_height_m and start >= self.step_x_m else 0.0
             spec.worldbody.add_geom(
                 name=f"{GROUND_PREFIX}friction_patch", type=mujoco.mjtGeom.mjGEOM_BOX,
-                pos=[0.5 * (start + end), 0.0, 0.0], size=[0.5 * (end - start), 2.0, 0.001],
+                pos=[0.5 * (start + end), 0.0, z], size=[0.5 * (end - start), 2.0, 0.001],
                 friction=[self.friction_patch_mu, *list(floor.friction)[1:]],
                 solref=floor.solref, priority=2, rgba=[0.3, 0.5, 0.8, 1.0])
 

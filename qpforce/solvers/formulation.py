@@ -43,6 +43,11 @@ reports inaccurate or relaxed solutions of feasible problems; a tangential force
 the normal one is never asked of a contact, so the cap changes no solution."""
 
 
+MAX_PYRAMID_FACES = 1024
+"""The most faces a friction pyramid is given: its rows grow with them (a million faces
+asked for gigabytes of constraint matrix), while 128 are already within 0.5 % of the cone."""
+
+
 @dataclass(frozen=True)
 class FormulationOptions:
     """Which constraints, and how the fit is weighted."""
@@ -60,8 +65,11 @@ class FormulationOptions:
     def __post_init__(self) -> None:
         if self.kind not in ("unilateral", "pyramid", "cone"):
             raise InvalidOptionError(f"kind must be unilateral, pyramid or cone, got {self.kind!r}")
-        if not is_integer(self.faces) or self.faces < 3:
-            raise InvalidOptionError(f"faces must be an integer >= 3, got {self.faces!r}")
+        if not is_integer(self.faces) or not 3 <= self.faces <= MAX_PYRAMID_FACES:
+            raise InvalidOptionError(f"faces must be an integer in [3, {MAX_PYRAMID_FACES}] (a "
+                                     f"row per face and contact point; 128 faces are within "
+                                     f"0.5 % of the exact cone, which socp-cone solves), got "
+                                     f"{self.faces!r}")
         object.__setattr__(self, "faces", int(self.faces))  # numpy's integer: Python's
         if self.pyramid not in ("inner", "outer"):
             raise InvalidOptionError(f"pyramid must be 'inner' or 'outer', got {self.pyramid!r}")

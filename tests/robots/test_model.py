@@ -66,6 +66,22 @@ def test_walking_height_with_bent_knees(model1):
     assert 0.6 < knee < 1.4, "0.8 m must be reached with the knees clearly bent"
 
 
+@pytest.mark.parametrize("height", [0.05, 0.1, 0.15])
+def test_a_height_below_a_deep_squat_is_refused(model1, height):
+    """Below a deep squat Newton's lean can fold the legs through the floor (the pelvis at
+    -0.23 m for 0.1 m, hips at -4.4 rad): refused as out of reach, as 0.3 m is; whatever is
+    returned keeps every joint above the soles (pinocchio's placements, independent of the
+    solve)."""
+    from qpforce.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="cannot stand with its CoM"):
+        standing_configuration(model1, height)
+    q = standing_configuration(model1, 0.6)
+    data = model1.model.createData()
+    pin.forwardKinematics(model1.model, data, q)
+    assert min(data.oMi[j].translation[2] for j in range(1, model1.model.njoints)) > 0.0
+
+
 @pytest.mark.parametrize("fraction", [0.6, 2.0 / 3.0, 0.8])
 def test_knee_bent_walking_height_checked_in_mujoco(model1, mj, fraction):
     """com_height_for_hip_fraction: at the standing posture of the height it returns, MuJoCo

@@ -64,3 +64,18 @@ def test_pinv_generalised_closed_form_is_used_on_the_table(model2):
 def test_table_lean_needs_hands(model1):
     with pytest.raises(ConfigError, match="model2"):
         make_scenario("table-lean").initial_state(model1)
+
+
+@pytest.mark.parametrize("settings, message", [
+    ({"table_margin_m": -0.5}, "table_margin_m must be in"),
+    ({"table_margin_m": 1.0}, "table_margin_m must be in"),
+    ({"lean_m": 2.0}, "beyond the support"), ({"lean_m": -0.3}, "beyond the support")])
+def test_a_table_off_the_hands_or_into_the_legs_and_a_lean_off_the_support_are_refused(
+        model2, settings, message):
+    """Model II's hands rest with their rear corners at x = 0.355 m, its toes at 0.10 m: a
+    negative margin leaves the hands off the table (no hand contact in the run), a margin
+    beyond 0.255 m puts the 0.5 m table box through the legs, and a lean past the hands or
+    behind the heels takes the CoM off the support; the defaults stand."""
+    with pytest.raises(ConfigError, match=message):
+        make_scenario("table-lean", **settings).initial_state(model2)
+    make_scenario("table-lean", table_margin_m=0.0, lean_m=0.2).initial_state(model2)

@@ -265,6 +265,27 @@ def test_a_run_ending_while_the_robot_tips_is_a_fall(model1):
     assert make_scenario("driven-walk").steps and not make_scenario("reach").steps
 
 
+def test_a_walk_ending_while_it_topples_is_a_fall(model1):
+    """Romeo's speed walk tips over sideways within its first second: at 1.0 s the pelvis is
+    tilted 0.93 rad and the CoM comes down at 0.76 m/s (at 80 % of its height). A run cut
+    there is a fall under way (``falling-at-end``), as the longer run confirms (low-com at
+    1.12 s); an unpushed Model I walk that ends mid-stride is not one."""
+    from qpforce import robots
+    from qpforce.sim.loop import END_DESCENT_MPS, END_TILT_RAD
+
+    romeo = robots.load("romeo")
+    log = simulate(romeo, make_scenario("speed-walk"), solvers.make("pinv"), 1.0)
+    assert log.fell and log.fall_cause == "falling-at-end"
+    assert log.fall_time_s == pytest.approx(1.0, abs=2e-3)
+    roll, pitch, _ = log["base_rpy"][-1]
+    assert np.arccos(np.cos(roll) * np.cos(pitch)) > END_TILT_RAD
+    assert log["com_velocity"][-1, 2] < -END_DESCENT_MPS
+    longer = simulate(romeo, make_scenario("speed-walk"), solvers.make("pinv"), 1.3)
+    assert longer.fell and longer.fall_cause == "low-com" and 1.0 < longer.fall_time_s < 1.3
+    walk = simulate(model1, make_scenario("speed-walk", pushes=()), solvers.make("pinv"), 2.3)
+    assert not walk.fell
+
+
 def test_the_fall_detector_names_the_first_cause():
     """One cause per fall, the first tick's: the CoM low before a non-foot contact before
     tipping; tipping only for a detector with a margin; a NaN distance is no tip; the end

@@ -80,6 +80,40 @@ def test_the_inertia_scale_scales_every_body(model1):
     assert np.allclose(scaled.model.body_mass, plain.model.body_mass)
 
 
+@pytest.mark.parametrize("height_m", [0.02, -0.05])
+def test_a_patch_beyond_a_step_lies_on_the_floor_there(model1, height_m):
+    """A friction patch wholly beyond a step is laid on the floor's height there, up or down
+    (MuJoCo's ray casts: the patch 1 mm above the step's top), one wholly before it on z = 0;
+    a patch over the step, or a step or patch on a slope (level slabs on a tilted floor:
+    buried or floating), is refused."""
+    beyond = MujocoPlant(model1, variation=PlantVariation(
+        step_height_m=height_m, step_x_m=0.5, friction_patch_mu=0.2, friction_patch_x_m=(0.6,
+                                                                                     1.0)))
+    height, name = _ground_height(beyond, 0.8)
+    assert name == "ground_friction_patch" and height == pytest.approx(height_m + 0.001)
+    assert _ground_height(beyond, 1.2)[0] == pytest.approx(height_m, abs=1e-9)
+    before = MujocoPlant(model1, variation=PlantVariation(
+        step_height_m=height_m, step_x_m=0.5, friction_patch_mu=0.2, friction_patch_x_m=(0.1,
+                                                                                     0.5)))
+    assert _ground_height(before, 0.3) == (pytest.approx(0.001), "ground_friction_patch")
+    with pytest.raises(ConfigError, match="spans the step at x = 0.5 m"):
+        PlantVariation(step_height_m=height_m, friction_patch_mu=0.2)  # patch 0.3..1.3 m
+    for feature in ({"step_height_m": height_m}, {"friction_patch_mu": 0.2}):
+        with pytest.raises(ConfigError, match="slope_deg cannot be combined with"):
+            PlantVariation(slope_deg=10.0, **feature)
+
+
+@pytest.mark.parametrize("time_constant_s", [1e-6, 0.001, 0.00199])
+def test_a_ground_stiffer_than_mujoco_resolves_is_refused(model1, time_constant_s):
+    """MuJoCo raises a contact time constant below twice the physics step (1 ms) to 2 ms: a
+    shorter one would change nothing (the same trajectory bit for bit), so it is refused;
+    2 ms itself is taken."""
+    with pytest.raises(ConfigError, match="at least 0.002 s, twice"):
+        MujocoPlant(model1, variation=PlantVariation(ground_time_constant_s=time_constant_s))
+    plant = MujocoPlant(model1, variation=PlantVariation(ground_time_constant_s=0.002))
+    assert plant.model.geom("floor").solref[0] == pytest.approx(0.002)
+
+
 @pytest.mark.parametrize("settings", [
     {"slope_deg": 45.0}, {"inertia_scale": 0.0}, {"com_offset_m": (0.1, 0.0)},
     {"com_offset_m": (5.0, 0.0, 0.0)}, {"friction_patch_mu": 100.0},
@@ -139,14 +173,14 @@ def test_floor_features_a_standing_scenario_never_reaches_are_warned_about(model
     import warnings
 
     q, _ = make_scenario("squat").initial_state(model1)
-    away = PlantVariation(step_height_m=0.02, friction_patch_mu=0.3)
+    away = PlantVariation(step_height_m=0.02, step_x_m=1.5, friction_patch_mu=0.3)
     assert away.features_away_from_feet(model1, q) == ["step_height_m", "friction_patch_mu"]
     under = PlantVariation(friction_patch_mu=0.3, friction_patch_x_m=(0.0, 1.0))
     assert under.features_away_from_feet(model1, q) == []
     with pytest.warns(UserWarning) as caught:
         simulate(model1, make_scenario("squat"), solvers.make("pinv"), 0.05, variation=away)
     messages = [str(w.message) for w in caught]
-    assert any("step_height_m changes nothing" in m and "x = 0.5 m" in m for m in messages)
+    assert any("step_height_m changes nothing" in m and "x = 1.5 m" in m for m in messages)
     assert any("friction_patch_mu changes nothing" in m and "0.3..1.3 m" in m for m in messages)
     with warnings.catch_warnings():
         warnings.simplefilter("error")

@@ -188,6 +188,8 @@ def test_options_are_validated():
         solvers.make("qp-pyramid/gurobi")
     with pytest.raises(InvalidOptionError, match="faces"):
         solvers.make("qp-pyramid", faces=2)
+    with pytest.raises(InvalidOptionError, match=r"faces must be an integer in \[3, 1024\]"):
+        solvers.make("qp-pyramid", faces=10**7)
     with pytest.raises(InvalidOptionError, match="inner"):
         solvers.make("qp-pyramid", pyramid="middle")
     with pytest.raises(InvalidOptionError, match="second-order"):
