@@ -15,14 +15,15 @@ from .comparisons.push_study import SURVIVAL_CRITERIA, PushStudy
 from .control.balance import ControllerConfig
 from .control.gains import GAIN_PRESETS, gains_for
 from .errors import ConfigError, QPForceError
-from .paths import directory_problem
+from .paths import directory_problem, file_problem
 from .sim import conditions as plant_conditions
 from .sim.faults import Faults
 from .sim.faults import latency_s as injected_latency_s
 from .sim.loop import ROWS_FILE
 from .sim.plant import Push
+from .sim.rerun_log import check_rerun_target
 from .sim.variations import PlantVariation
-from .sim.video import VideoConfig
+from .sim.video import MAX_FPS, VideoConfig, check_video_path
 
 DEFAULT_VIDEO_SIZE = f"{VideoConfig.width}x{VideoConfig.height}"
 DEFAULT_VIDEO_FPS = VideoConfig.fps
@@ -85,9 +86,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
         _parse_settings(args.plant, "--plant", "slope_deg=5")) if args.plant else None
     pushes = [Push.parse(p) for p in args.push]
     out = _output_directory(args.out)
-    for flag, path in (("--video", args.video), ("--rerun", args.rerun)):
-        if path is not None:
-            _output_directory(str(Path(path).parent), flag)
+    if args.video is not None:
+        check_video_path(args.video, "--video")
+    if args.rerun is not None:
+        check_rerun_target(args.rerun, "--rerun")
     if args.stream_log:  # the series are written while the run goes
         out.mkdir(parents=True, exist_ok=True)
     duration = args.duration if args.duration is not None else scenario.default_duration_s
@@ -260,6 +262,16 @@ def _output_directory(path: str, flag: str = "--out") -> Path:
     return out
 
 
+def _output_file(path: str, flag: str) -> Path:
+    """``path`` as a file to write (its folder made later if missing); a ``ConfigError`` when
+    it is a directory or its folder cannot be one (``flag``: the option it came from)."""
+    problem = file_problem(path)
+    if problem is not None:
+        raise ConfigError(f"{flag}: cannot write {path!r}, {problem}; give a file path such "
+                          f"as 'bench.json'")
+    return Path(path)
+
+
 def _read_json(path: str, option: str):
     """The JSON file ``path`` names; a ``ConfigError`` if it is missing or not JSON."""
     try:
@@ -317,7 +329,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     names = list(_split_names(args.distributors, "--distributors")) \
         if args.distributors is not None else list(DEFAULT_DISTRIBUTORS)
     if args.json:  # refused before the minutes of timing, not after
-        _output_directory(str(Path(args.json).parent), "--json")
+        _output_file(args.json, "--json")
     result = run_bench(names, args.problems, args.duration, args.robot,
                        with_yardstick=not args.no_yardstick, loop=not args.no_loop,
                        progress=True, rounds=args.rounds)
@@ -569,8 +581,9 @@ def build_parser() -> argparse.ArgumentParser:
                      help="write the log's series to OUT/series/*.npy as the run goes instead of "
                           "holding them in memory (long runs; no log.npz then)")
     run.add_argument("--video", default=None, metavar="FILE.mp4",
-                     help="render an offscreen video with CoM, ZMP and contact-force markers "
-                          "(MUJOCO_GL=egl or osmesa; pip install 'qpforce[video]')")
+                     help="render an offscreen H.264 video (.mp4, .m4v, .mkv or .mov) with "
+                          "CoM, ZMP and contact-force markers (MUJOCO_GL=egl or osmesa; pip "
+                          "install 'qpforce[video]')")
     run.add_argument("--rerun", default=None, metavar="FILE.rrd",
                      help="log the run to a Rerun recording: bodies, CoM, ZMPs, contact forces, "
                           "pushes, metrics (pip install 'qpforce[rerun]'; open: rerun FILE.rrd)")
@@ -579,8 +592,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--video-size", default=None, metavar="WxH",
                      help=f"video frame size (with --video; default {DEFAULT_VIDEO_SIZE})")
     run.add_argument("--video-fps", type=int, default=None,
-                     help=f"video frames per simulated s (with --video; default "
-                          f"{DEFAULT_VIDEO_FPS})")
+                     help=f"video frames per simulated s, at most {MAX_FPS} (one per control "
+                          f"tick; with --video; default {DEFAULT_VIDEO_FPS})")
     run.add_argument("--viewer", action="store_true",
                      help="show the run in MuJoCo's interactive viewer (needs a display)")
     run.add_argument("--quiet", action="store_true", help="no progress output")
@@ -605,7 +618,8 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--no-loop", action="store_true", help="skip the closed-loop tick timing")
     b.add_argument("--rounds", type=int, default=1,
                    help="repeat the measurement; the ratios are the medians over the rounds")
-    b.add_argument("--json", default=None, help="write the results to this JSON file")
+    b.add_argument("--json", default=None,
+                   help="write the results to this JSON file (its missing folders made)")
     b.set_defaults(func=_cmd_bench)
     c = _subcommand(sub, "compare", help="scenarios x distributors grid, results table, report")
     c.add_argument("--scenarios", default="squat,reach", help="comma-separated scenario names")

@@ -44,3 +44,15 @@ def directory_problem(path: str | Path) -> str | None:
         return f"{str(part)!r} is a file"
     reason = cannot_create_directory(path)
     return None if reason is None else f"it cannot be made ({reason})"
+
+
+def file_problem(path: str | Path) -> str | None:
+    """Why ``path`` cannot be a file to write, as a clause for an error message (a directory
+    standing at it, or its folder's :func:`directory_problem`); None if it can (a missing
+    folder is made by the writer)."""
+    out = Path(path)
+    if out.is_dir():
+        return "it is a directory"
+    problem = directory_problem(out.parent)
+    return None if problem is None else \
+        f"its folder {str(out.parent)!r} cannot be a directory, {problem}"

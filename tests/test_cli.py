@@ -566,3 +566,36 @@ def test_compare_refuses_a_scenario_the_robot_cannot_stand_before_any_cell(tmp_p
                  "--no-report"]) == 2
     assert "table-lean needs hand contact groups" in capsys.readouterr().err
     assert not out.exists()  # no cell ran
+
+
+def test_bench_json_that_cannot_be_written_is_refused_before_the_timing(tmp_path, capsys,
+                                                                        monkeypatch):
+    """A directory, or a file where its folder should be: refused before any timing; a
+    missing folder is made."""
+    import qpforce.comparisons.bench as bench
+
+    def no_timing(*args, **kwargs):
+        raise AssertionError("timed before the --json path was checked")
+
+    monkeypatch.setattr(bench, "run_bench", no_timing)
+    (tmp_path / "afile").write_text("")
+    for path, message in ((tmp_path, "is a directory"),
+                          (tmp_path / "afile" / "b.json", "afile' is a file")):
+        assert main(["bench", "--distributors", "pinv", "--duration", "0.05", "--no-loop",
+                     "--json", str(path)]) == 2
+        err = capsys.readouterr().err
+        assert f"--json: cannot write {str(path)!r}" in err and message in err, err
+    monkeypatch.setattr(bench, "run_bench", lambda *args, **kwargs: {"n_problems": 0})
+    monkeypatch.setattr(bench, "format_table", lambda result: "table")
+    path = tmp_path / "new" / "bench.json"
+    assert main(["bench", "--distributors", "pinv", "--json", str(path)]) == 0
+    assert json.loads(path.read_text()) == {"n_problems": 0}
+
+
+def test_run_rerun_to_a_directory_is_refused_before_the_run(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert main(["run", "squat", "--duration", "0.1", "--quiet", "--out", str(out),
+                 "--rerun", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert "--rerun: cannot write the recording" in err and "it is a directory" in err, err
+    assert not (out / "metrics.json").exists()

@@ -44,3 +44,15 @@ def test_cli_outputs_that_cannot_be_made_are_refused_before_the_run(capsys):
     assert "cannot be made" in capsys.readouterr().err
     assert main(["bench", "--duration", "0.1", "--json", "/proc/qpforce-no-such/b.json"]) == 2
     assert "cannot be made" in capsys.readouterr().err
+
+
+def test_a_file_path_that_is_a_directory_or_under_a_file_is_reported(tmp_path):
+    from qpforce.paths import file_problem
+
+    blocker = tmp_path / "afile"
+    blocker.write_text("")
+    assert file_problem(tmp_path / "new" / "x.json") is None  # its folder is made later
+    assert file_problem(blocker) is None  # overwritten
+    assert file_problem(tmp_path) == "it is a directory"
+    assert file_problem(blocker / "x.json") == (f"its folder {str(blocker)!r} cannot be a "
+                                                f"directory, {str(blocker)!r} is a file")

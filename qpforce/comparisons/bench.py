@@ -13,6 +13,7 @@ from __future__ import annotations
 import json
 import platform
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -425,5 +426,7 @@ def format_table(result: dict) -> str:
 
 
 def write_json(result: dict, path: str) -> None:
+    """Write ``result`` to the JSON file ``path``, making its missing folders."""
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
     with open(path, "w") as fh:
         json.dump(result, fh, indent=2)

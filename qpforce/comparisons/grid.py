@@ -17,10 +17,7 @@ import numpy as np
 from ..checks import is_real
 from ..control.settings import known_fields
 from ..errors import ConfigError
-from ..sim.plant import Push
-
-CONTROL_TICK_S = 1e-3
-"""The shipped robots' control tick, MuJoCo's time step [s]: the shortest run."""
+from ..sim.plant import CONTROL_TICK_S, Push
 
 
 @dataclass(frozen=True)

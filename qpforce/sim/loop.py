@@ -288,7 +288,7 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor | N
     """
     _check_arguments(robot, scenario, distributor, controller, pushes, plant_mass_scale,
                      stop_after_fall_s, faults, variation, base_config, mu, log_dir)
-    _check_run_options(duration_s, progress, viewer, video, video_config)
+    _check_run_options(duration_s, progress, viewer, video, video_config, rerun)
     plant_mass_scale, stop_after_fall_s = float(plant_mass_scale), float(stop_after_fall_s)
     mu = None if mu is None else float(mu)  # numpy's numbers as Python's (the metadata's JSON)
     conditions = make_conditions(conditions).with_friction(mu)
@@ -547,13 +547,29 @@ def _check_reference_frequencies(scenario: Scenario, dt_s: float) -> None:
                               f"{dt_s * 1e3:g} ms a tick): give a frequency well below it")
 
 
-def _check_run_options(duration_s, progress, viewer, video=None, video_config=None) -> None:
+def _check_run_options(duration_s, progress, viewer, video=None, video_config=None,
+                       rerun=None) -> None:
     """A ``ConfigError`` for a duration that is not a number (a string, a bool), for on/off
-    options that are not bools (``progress="no"`` would read as on), and for a video's
-    settings without a video."""
+    options that are not bools (``progress="no"`` would read as on), for a video's settings
+    without a video, and for a video, its settings or a Rerun target of the wrong kind or at
+    a path that cannot be written (before the run, not after it)."""
     if video_config is not None and video is None:
         raise ConfigError("simulate(): video_config sets the video, but no video path was "
                           "given: add video='run.mp4', or drop video_config")
+    if video is not None:
+        from .video import VideoConfig, check_video_path
+
+        check_video_path(video, "simulate(): video")
+        if video_config is not None and not isinstance(video_config, VideoConfig):
+            example = "VideoConfig(fps=10)"
+            if isinstance(video_config, dict) and video_config:
+                example = f"VideoConfig({', '.join(f'{k}={v!r}' for k, v in video_config.items())})"
+            raise ConfigError(f"simulate(): video_config must be a qpforce.sim.video."
+                              f"VideoConfig, e.g. {example}, or None, got {video_config!r}")
+    if rerun is not None:
+        from .rerun_log import check_rerun_target
+
+        check_rerun_target(rerun, "simulate(): rerun")
     if duration_s is not None and (isinstance(duration_s, (bool, np.bool_, str, bytes))
                                    or not isinstance(duration_s, (int, float, np.number))):
         raise ConfigError(f"simulate(): duration_s must be a number of seconds or None (the "

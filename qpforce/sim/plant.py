@@ -29,6 +29,10 @@ from .variations import GROUND_PREFIX, MAX_MUJOCO_FRICTION, PlantVariation
 
 MUJOCO_LOGGER = logging.getLogger("qpforce.mujoco")
 
+CONTROL_TICK_S = 1e-3
+"""The shipped robots' control tick, MuJoCo's time step [s] (``MujocoPlant.dt``): the shortest
+run, the shortest video frame."""
+
 
 # MuJoCo's warnings of a state it reset: a huge or non-finite acceleration, position, velocity
 _BADQACC = int(mujoco.mjtWarning.mjWARN_BADQACC)

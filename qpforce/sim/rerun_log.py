@@ -18,11 +18,28 @@ Needs ``rerun-sdk`` (``pip install "qpforce[rerun]"``).
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import ConfigError
+from ..paths import file_problem
+
+
+def check_rerun_target(target, what: str = "rerun") -> None:
+    """A ``ConfigError`` (``what``: the argument or option it came from) unless ``target`` is
+    ``"spawn"`` or a path (str or os.PathLike) of a recording that can be written; checked
+    before rerun-sdk is imported."""
+    if not isinstance(target, (str, os.PathLike)):
+        raise ConfigError(f"{what} must be a recording's file path (str or os.PathLike) such "
+                          f"as 'run.rrd', or 'spawn' for a live viewer, got {target!r}")
+    if str(target) == "spawn":
+        return
+    problem = file_problem(target)
+    if problem is not None:
+        raise ConfigError(f"{what}: cannot write the recording {str(target)!r}, {problem}; "
+                          f"give a file path such as 'run.rrd' (or 'spawn' for a live viewer)")
 
 
 def _rerun():
@@ -39,6 +56,7 @@ class RerunRecorder:
 
     def __init__(self, target: str | Path, plant, robot, every_ticks: int = 10,
                  force_scale_m_per_N: float = 0.002):
+        check_rerun_target(target)
         rr = self.rr = _rerun()
         if every_ticks < 1:
             raise ConfigError(f"every_ticks must be >= 1, got {every_ticks}")

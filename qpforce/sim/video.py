@@ -14,7 +14,9 @@ exists, synchronised with the simulation (slowed to real time).
 
 from __future__ import annotations
 
+import contextlib
 import os
+import re
 import shutil
 import subprocess
 import time
@@ -26,7 +28,20 @@ import numpy as np
 
 from ..checks import is_integer
 from ..control.settings import known_fields
-from ..errors import QPForceError
+from ..errors import ConfigError, QPForceError
+from ..paths import file_problem
+from .plant import CONTROL_TICK_S
+
+VIDEO_SUFFIXES = (".mp4", ".m4v", ".mkv", ".mov")
+"""The file types of a video (its suffix, any case): containers ffmpeg writes H.264 into."""
+
+MAX_FPS = round(1.0 / CONTROL_TICK_S)
+"""The highest frame rate [1/s of simulated time]: a frame is rendered after a control tick
+at most, so a higher rate would label the ticks' frames as shorter than they are."""
+
+FFMPEG_MESSAGE_LINES = 6
+"""How many of ffmpeg's last lines of error output a :class:`VideoError` quotes (the cause
+comes a few lines before the end: "Conversion failed!", "Nothing was written ...")."""
 
 
 class VideoError(QPForceError, RuntimeError):
@@ -52,9 +67,29 @@ class VideoConfig:
             value = getattr(self, name)
             if not is_integer(value) or value <= 0:
                 raise VideoError(f"VideoConfig.{name} must be a positive integer, got {value!r}")
+        if self.fps > MAX_FPS:
+            raise VideoError(f"VideoConfig.fps must be at most {MAX_FPS} (one frame per "
+                             f"{CONTROL_TICK_S * 1e3:g} ms control tick), got {self.fps}: the "
+                             f"video would play faster than the run; give fps <= {MAX_FPS}")
         if self.width % 2 or self.height % 2:
             raise VideoError(f"video width and height must be even (H.264), got "
                              f"{self.width} x {self.height}")
+
+
+def check_video_path(path, what: str = "video") -> None:
+    """A ``ConfigError`` (``what``: the argument or option it came from) unless ``path`` is a
+    path (str or os.PathLike) of a :data:`VIDEO_SUFFIXES` file that can be written."""
+    if not isinstance(path, (str, os.PathLike)):
+        raise ConfigError(f"{what} must be a file path (str or os.PathLike) such as "
+                          f"'run.mp4', got {path!r}")
+    problem = file_problem(path)
+    if problem is not None:
+        raise ConfigError(f"{what}: cannot write the video {str(path)!r}, {problem}; give "
+                          f"a file path such as 'run.mp4'")
+    if Path(path).suffix.lower() not in VIDEO_SUFFIXES:
+        raise ConfigError(f"{what}: a video is written as H.264 in one of "
+                          f"{', '.join(VIDEO_SUFFIXES)} (its file's suffix), got "
+                          f"{str(path)!r}; give e.g. 'run.mp4'")
 
 
 def _ffmpeg_executable() -> str:
@@ -137,8 +172,13 @@ class VideoRecorder(_Observer):
     """Observer of :func:`~qpforce.sim.loop.simulate` that writes an MP4 (H.264)."""
 
     def __init__(self, path: str | Path, plant, robot, config: VideoConfig | None = None):
+        check_video_path(path)
         super().__init__(plant, robot)
         self.config = config or VideoConfig()
+        if self.config.fps * plant.dt > 1.0 + 1e-9:
+            raise VideoError(f"VideoConfig.fps = {self.config.fps} is above this plant's "
+                             f"control rate ({1.0 / plant.dt:g} Hz): give fps <= "
+                             f"{int(1.0 / plant.dt + 1e-9)}")
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         c = self.config
@@ -152,6 +192,8 @@ class VideoRecorder(_Observer):
         self.camera.elevation = c.camera_elevation_deg
         self.frames = 0
         self._next_time = 0.0
+        self._stderr: str | None = None  # ffmpeg's error output, read once it has stopped
+        self._failed = False
         cmd = [_ffmpeg_executable(), "-loglevel", "error", "-y", "-f", "rawvideo",
                "-pix_fmt", "rgb24", "-s", f"{c.width}x{c.height}", "-r", str(c.fps), "-i", "-",
                "-an", "-vcodec", "libx264", "-pix_fmt", "yuv420p", "-preset", "veryfast",
@@ -172,17 +214,35 @@ class VideoRecorder(_Observer):
         try:
             self._proc.stdin.write(np.ascontiguousarray(frame).tobytes())
         except BrokenPipeError:
-            raise VideoError(f"ffmpeg stopped: {self._proc.stderr.read().decode()}") from None
+            self._failed = True
+            raise self._ffmpeg_error("stopped writing") from None
         self.frames += 1
 
+    def _ffmpeg_error(self, what: str) -> VideoError:
+        """A :class:`VideoError` quoting the last lines ffmpeg wrote to its error output (read
+        once: ffmpeg has stopped); the empty file it leaves is removed."""
+        if self._stderr is None:
+            self._stderr = self._proc.stderr.read().decode(errors="replace")
+        status = self._proc.wait(timeout=60)
+        lines = [re.sub(r" @ 0x[0-9a-f]+", "", line.strip())  # not its objects' addresses
+                 for line in self._stderr.splitlines() if line.strip()]
+        said = "; ".join(lines[-FFMPEG_MESSAGE_LINES:]) or "no message"
+        if self.path.is_file() and self.path.stat().st_size == 0:
+            self.path.unlink()
+        return VideoError(f"ffmpeg {what} {self.path} (exit status {status}): {said}")
+
     def close(self) -> None:
-        """Finish the file (idempotent)."""
-        if self._proc.stdin and not self._proc.stdin.closed:
-            self._proc.stdin.close()
-            if self._proc.wait(timeout=60) != 0:
-                raise VideoError(f"ffmpeg failed writing {self.path}: "
-                                 f"{self._proc.stderr.read().decode()}")
-        self.renderer.close()
+        """Finish the file (idempotent); a :class:`VideoError` with ffmpeg's message if it
+        failed (once: not again after the frame that found it stopped)."""
+        try:
+            if self._proc.stdin and not self._proc.stdin.closed:
+                with contextlib.suppress(BrokenPipeError):  # ffmpeg stopped: see its status
+                    self._proc.stdin.close()
+                if self._proc.wait(timeout=60) != 0 and not self._failed:
+                    self._failed = True
+                    raise self._ffmpeg_error("failed writing")
+        finally:
+            self.renderer.close()
 
 
 def display_available() -> bool:

@@ -327,3 +327,26 @@ def test_a_users_controller_has_its_torques_checked(model1):
 
     with pytest.raises(ConfigError, match="controller lacks kin, output, reference"):
         simulate(model1, squat, None, 0.2, controller=NoKinematics())
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"video": "a.mp4", "video_config": {"fps": 10}},
+     r"video_config must be a qpforce.sim.video.VideoConfig, e.g. VideoConfig\(fps=10\)"),
+    ({"video": 123}, r"video must be a file path \(str or os.PathLike\)"),
+    ({"video": "DIR"}, "cannot write the video .*it is a directory"),
+    ({"video": "a.gif"}, r"H.264 in one of .mp4"),
+    ({"rerun": 5}, r"rerun must be a recording's file path .*or 'spawn'"),
+    ({"rerun": "DIR"}, "cannot write the recording .*it is a directory"),
+    ({"rerun": "FILE/run.rrd"}, "its folder .* cannot be a directory, .* is a file"),
+])
+def test_video_and_rerun_arguments_are_checked_before_the_run(model1, tmp_path, monkeypatch,
+                                                               kwargs, match):
+    from qpforce.errors import ConfigError
+
+    monkeypatch.chdir(tmp_path)  # a.mp4, a.gif: nothing written where the tests run
+    (tmp_path / "FILE").write_text("")
+    paths = {"DIR": str(tmp_path), "FILE/run.rrd": str(tmp_path / "FILE" / "run.rrd")}
+    kwargs = {k: paths.get(v, v) if isinstance(v, str) else v for k, v in kwargs.items()}
+    with pytest.raises(ConfigError, match=match):
+        simulate(model1, make_scenario("squat"), solvers.make("pinv"), 0.05, **kwargs)
+    assert not list(tmp_path.glob("*.mp4")) and not (tmp_path / "a.gif").exists()

@@ -71,3 +71,52 @@ def test_cli_video_settings_without_a_video_are_refused(tmp_path, capsys, flag, 
                  flag, value]) == 2
     assert "no --video" in capsys.readouterr().err
     assert not (out / "metrics.json").exists()  # refused before the run
+
+
+@pytest.mark.parametrize("name, message", [
+    ("v2.gif", "one of .mp4, .m4v, .mkv, .mov"),
+    ("noext", "one of .mp4, .m4v, .mkv, .mov"),
+    ("adir.mp4", "it is a directory"),
+])
+def test_cli_video_path_ffmpeg_cannot_write_is_refused_before_the_run(tmp_path, capsys, name,
+                                                                      message):
+    from qpforce.cli import main
+
+    (tmp_path / "adir.mp4").mkdir()
+    out = tmp_path / "run"
+    assert main(["run", "squat", "--duration", "1", "--quiet", "--out", str(out),
+                 "--video", str(tmp_path / name)]) == 2
+    err = capsys.readouterr().err
+    assert "--video: " in err and message in err, err
+    assert not (out / "metrics.json").exists()  # refused before the run
+    assert not (tmp_path / "v2.gif").exists() and not (tmp_path / "noext").exists()
+
+
+def test_an_ffmpeg_failure_quotes_ffmpegs_message(tmp_path, model1, monkeypatch):
+    """ffmpeg cannot put H.264 in a GIF: the error says what ffmpeg said, not nothing, and the
+    empty file it left is removed."""
+    import qpforce.sim.video as video
+
+    monkeypatch.setattr(video, "VIDEO_SUFFIXES", (*video.VIDEO_SUFFIXES, ".gif"))
+    path = tmp_path / "v.gif"
+    with pytest.raises(VideoError, match=r"ffmpeg .*/v\.gif \(exit status [1-9]\d*\): \S") \
+            as caught:
+        simulate(model1, make_scenario("squat"), solvers.make("pinv"), 0.05, video=path,
+                 video_config=VideoConfig(width=160, height=120))
+    assert "gif" in str(caught.value).split("): ", 1)[1]  # ffmpeg's own words
+    assert not path.exists()
+
+
+def test_a_video_fps_above_the_control_rate_is_refused(tmp_path, capsys):
+    """One frame at most per 1 ms control tick: a higher fps would label the frames shorter
+    than they are and the video play too fast."""
+    from qpforce.cli import main
+
+    assert VideoConfig(fps=1000).fps == 1000
+    with pytest.raises(VideoError, match="at most 1000 .*1 ms control tick.*got 5000"):
+        VideoConfig(fps=5000)
+    out = tmp_path / "run"
+    assert main(["run", "squat", "--duration", "0.2", "--quiet", "--out", str(out),
+                 "--video", str(tmp_path / "v.mp4"), "--video-fps", "5000"]) == 2
+    assert "fps must be at most 1000" in capsys.readouterr().err
+    assert not (out / "metrics.json").exists() and not (tmp_path / "v.mp4").exists()
