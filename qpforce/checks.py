@@ -1,8 +1,10 @@
-"""Type tests for a user's numbers: Python's and numpy's scalars alike, never a bool."""
+"""Type tests for a user's numbers (Python's and numpy's scalars alike, never a bool) and
+the checks of a study's fields built on them: sequences, counts, distributor names."""
 
 from __future__ import annotations
 
 import numbers
+from collections.abc import Callable
 
 import numpy as np
 
@@ -16,3 +18,45 @@ def is_real(value) -> bool:
     """A real number, Python's or numpy's (``np.float32(1.1)``, an integer too), not a
     bool; finiteness is the caller's to test."""
     return isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_))
+
+
+def check_sequence(what: str, value, kind: str, example: str,
+                   item_ok: Callable[[object], bool] | None = None) -> None:
+    """A ``ConfigError`` unless ``value`` is a non-empty tuple or list whose items pass
+    ``item_ok``: ``what`` names the field, ``kind`` its items (``"distributor names"``),
+    ``example`` a value to write; a lone string is refused with it in a tuple."""
+    from .errors import ConfigError
+
+    if isinstance(value, str):
+        raise ConfigError(f"{what} must be a tuple of {kind}, e.g. {example}, not the string "
+                          f"{value!r} (read letter by letter): write ({value!r},)")
+    if not isinstance(value, (tuple, list)) or not value:
+        raise ConfigError(f"{what} must be a non-empty tuple of {kind}, e.g. {example}, got "
+                          f"{value!r}")
+    bad = [item for item in value if item_ok is not None and not item_ok(item)]
+    if bad:
+        raise ConfigError(f"{what} must be a tuple of {kind}, e.g. {example}; got {bad[0]!r} "
+                          f"in {value!r}")
+
+
+def check_count(what: str, value, minimum: int = 1) -> None:
+    """A ``ConfigError`` unless ``value`` is an integer (:func:`is_integer`) >= ``minimum``."""
+    from .errors import ConfigError
+
+    if not (is_integer(value) and value >= minimum):
+        raise ConfigError(f"{what} must be an integer >= {minimum}, got {value!r}")
+
+
+def check_distributors(what: str, names, options: dict | None = None,
+                       baselines: tuple[str, ...] = ()) -> None:
+    """A typed error unless ``names`` is a tuple of distributor names that the solvers'
+    registry makes (with ``options``): an unknown formulation, backend (``qp-pyramid/daqp``)
+    or option is refused before any run; ``baselines`` are names the caller runs itself
+    (``tsid``)."""
+    from . import solvers
+
+    check_sequence(what, names, "distributor names", "('pinv',) or ('pinv', "
+                   "'qp-pyramid/daqp')", lambda name: isinstance(name, str))
+    for name in names:
+        if name not in baselines:
+            solvers.make(name, **(options or {}))

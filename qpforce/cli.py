@@ -12,6 +12,7 @@ from pathlib import Path
 
 from . import robots, scenarios, solvers
 from .comparisons.push_study import SURVIVAL_CRITERIA, PushStudy
+from .comparisons.robustness import RobustnessStudy
 from .control.balance import ControllerConfig
 from .control.gains import GAIN_PRESETS, gains_for
 from .errors import ConfigError, QPForceError
@@ -280,12 +281,30 @@ def _split_names(text: str, option: str) -> tuple[str, ...]:
     return names
 
 
-def _refuse_repeats(option: str, values: tuple) -> None:
-    """A ``ConfigError`` if ``values`` holds one twice (a run repeated, counted twice)."""
+def _refuse_repeats(option: str, values: tuple, note: str = "") -> None:
+    """A ``ConfigError`` if ``values`` holds one twice (a run repeated, counted twice);
+    ``note`` says why two of them are the same."""
     repeated = sorted({str(v) for v in values if values.count(v) > 1})
     if repeated:
-        raise ConfigError(f"{option} gives {', '.join(repeated)} more than once; give each "
-                          f"once")
+        raise ConfigError(f"{option} gives {', '.join(repeated)} more than once{note}; give "
+                          f"each once")
+
+
+def _refuse_model_mu_repeats(mus: tuple[float | None, ...], robot_names: set[str],
+                             conditions: str) -> None:
+    """``--mu``'s 'model' (None in ``mus``) counted as the friction it runs with: a
+    ``ConfigError`` if a number given beside it is the same cell, the plant model's friction
+    at the feet (and the controller's default mu) for one of the grid's robots."""
+    if None not in mus or len(mus) < 2:
+        return
+    from .sim.loop import plant_friction
+    from .sim.plant import MujocoPlant
+
+    for name in sorted(robot_names):
+        model = plant_friction(MujocoPlant(robots.load(name), conditions=conditions), None)
+        if model == ControllerConfig().mu:  # else the controller's mu tells them apart
+            _refuse_repeats("--mu", tuple(model if m is None else m for m in mus),
+                            f" ('model' is {name}'s friction, {model:g})")
 
 
 def _cmd_distributors(args: argparse.Namespace) -> int:
@@ -344,6 +363,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
                 _split_names(args.distributors, "--distributors"),
                 tuple(range(args.seeds)), mus, pushes, args.duration, gains, args.robot,
                 conditions=args.conditions)
+    _refuse_model_mu_repeats(mus, {cell.robot for cell in grid.cells()}, grid.conditions)
     robot = robots.load(args.robot) if args.robot else None
     for name in grid.scenarios:
         scenario = scenarios.make_scenario(name)  # fail fast on a typo, before any cell runs
@@ -356,9 +376,6 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     if "tsid" in grid.distributors and grid.conditions != "realistic":
         raise ConfigError(f"the TSID baseline runs on the realistic plant only, not "
                           f"{grid.conditions!r}: drop tsid or --conditions")
-    for name in grid.distributors:
-        if name != "tsid":
-            solvers.make(name)
     results = run(grid, args.out, jobs=args.jobs, engine=args.engine,
                   rerun_errors=args.rerun_errors)
     print(f"{len(results.rows)} cells ({results.ran} run, {results.skipped} already done); "
@@ -414,24 +431,33 @@ def _cmd_robustness(args: argparse.Namespace) -> int:
     from .comparisons.robustness import (
         FAULTS,
         SCENARIOS,
-        RobustnessStudy,
         format_table,
         merge_results,
         run_study,
         write,
     )
 
-    def names(text: str | None, default: dict, option: str) -> tuple[str, ...]:
+    def names(text: str | None, default: dict | tuple, option: str) -> tuple[str, ...]:
         return tuple(default) if text is None else _split_names(text, option)
 
     _output_directory(args.out)
     if args.merge:
-        result = merge_results([_read_json(p, "--merge") for p in args.merge])
+        sweep = [flag for flag, value in (
+            ("--faults", args.faults), ("--scenarios", args.scenarios),
+            ("--distributors", args.distributors), ("--set", args.set or None),
+            ("--duration-scale", args.duration_scale)) if value is not None]
+        if sweep:
+            raise ConfigError(f"--merge only merges the studies' robustness.json, it runs "
+                              f"nothing: {' and '.join(sweep)} would be ignored; drop "
+                              f"{' and '.join(sweep)}, or run the sweep without --merge")
+        result = merge_results([_read_json(p, "--merge") for p in args.merge], args.merge)
     else:
         study = RobustnessStudy(names(args.faults, FAULTS, "--faults"),
                                 names(args.scenarios, SCENARIOS, "--scenarios"),
-                                _split_names(args.distributors, "--distributors"),
-                                args.duration_scale,
+                                names(args.distributors, RobustnessStudy.distributors,
+                                      "--distributors"),
+                                RobustnessStudy.duration_scale if args.duration_scale is None
+                                else args.duration_scale,
                                 args.jobs, tuple(_parse_settings(args.set).items()))
         result = run_study(study, progress=not args.quiet)
     paths = write(result, Path(args.out))
@@ -685,10 +711,12 @@ def build_parser() -> argparse.ArgumentParser:
                          "soft-ground)")
     rb.add_argument("--scenarios", default=None, metavar="NAME,...",
                     help="squat, reach, walk (0.5 m/s), table-lean (default: all)")
-    rb.add_argument("--distributors", default="pinv,qp-pyramid/daqp",
-                    help="comma-separated distributor names")
-    rb.add_argument("--duration-scale", type=float, default=1.0,
-                    help="shorten every run by this factor (a quick look)")
+    rb.add_argument("--distributors", default=None,
+                    help=f"comma-separated distributor names (default: "
+                         f"{','.join(RobustnessStudy.distributors)})")
+    rb.add_argument("--duration-scale", type=float, default=None,
+                    help=f"shorten every run by this factor, in (0, 1] (a quick look; "
+                         f"default: {RobustnessStudy.duration_scale:g})")
     rb.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
                     help="chains at once (processes; the runs time nothing, so every core)")
     rb.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",

@@ -275,6 +275,10 @@ def test_push_study_grid_errors(tmp_path, capsys):
     (["robustness", "--distributors", "pinv,pinv"], "--distributors gives pinv"),
     (["compare", "--mu", ""], "--mu needs at least one"),
     (["compare", "--mu", "0.5,0.5"], "--mu gives 0.5 more than once"),
+    (["compare", "--mu", "model,1.0", "--scenarios", "squat"],
+     "--mu gives 1.0 more than once ('model' is model1's friction, 1)"),
+    (["compare", "--mu", "1,model", "--scenarios", "table-lean"],
+     "--mu gives 1.0 more than once ('model' is model2's friction, 1)"),
     (["compare", "--scenarios", "squat,squat"], "--scenarios gives squat"),
     (["bench", "--distributors", ""], "--distributors needs at least one name"),
     (["bench", "--distributors", "pinv,pinv"], "--distributors gives pinv"),
@@ -395,6 +399,54 @@ def test_robustness_sweeps_levels_until_the_first_fall(tmp_path, capsys):
     assert (tmp_path / "robustness.png").stat().st_size > 5_000
     assert "latency (2, 5, 8, 12 ms)" in capsys.readouterr().out
     assert main(["robustness", "--faults", "wind", "--out", str(tmp_path)]) == 2
+
+
+def test_compare_counts_the_model_friction_apart_where_it_runs_unbounded():
+    """Under the paper's conditions 'model' is the corner ground without a friction bound:
+    another cell than any number's."""
+    from qpforce.cli import _refuse_model_mu_repeats
+
+    _refuse_model_mu_repeats((None, 1.0), {"model1"}, "paper")
+    _refuse_model_mu_repeats((None, 0.5), {"model1", "model2"}, "realistic")
+
+
+@pytest.mark.parametrize("option", [["--faults", "latency"], ["--scenarios", "squat"],
+                                    ["--distributors", "pinv"], ["--set", "pushes=none"],
+                                    ["--duration-scale", "0.5"]])
+def test_robustness_merge_refuses_the_options_of_a_sweep(tmp_path, capsys, option):
+    """--merge runs nothing: a sweep's option beside it would be ignored."""
+    assert main(["robustness", "--merge", str(tmp_path / "a.json"), *option,
+                 "--out", str(tmp_path / "merged")]) == 2
+    assert f"--merge only merges the studies' robustness.json, it runs nothing: {option[0]} " \
+           f"would be ignored" in capsys.readouterr().err
+    assert not (tmp_path / "merged").exists()
+
+
+def test_robustness_merge_names_the_file_it_cannot_table(tmp_path, capsys):
+    """A fault of another version, or a chain without its scenario: a clear error naming the
+    file, not a KeyError from the table."""
+    chain = {"fault": "wind", "scenario": "squat", "distributor": "pinv", "cells": [],
+             "largest_held": None}
+    study = {"faults": {"wind": {"levels": [1], "unit": "m/s"}}, "scenarios": ["squat"],
+             "distributors": ["pinv"], "nominal": [], "chains": [chain], "duration_scale": 1.0}
+    path = tmp_path / "robustness.json"
+    path.write_text(json.dumps(study))
+    assert main(["robustness", "--merge", str(path), "--out", str(tmp_path / "merged")]) == 2
+    assert f"{str(path)!r} to merge is not a robustness.json (written by 'qpforce " \
+           f"robustness'): its fault 'wind' is unknown" in capsys.readouterr().err
+    del chain["scenario"]
+    path.write_text(json.dumps({**study, "faults": {}}))
+    assert main(["robustness", "--merge", str(path), "--out", str(tmp_path / "merged")]) == 2
+    assert "its chain 1 lacks scenario" in capsys.readouterr().err
+    assert not (tmp_path / "merged").exists()
+
+
+def test_robustness_refuses_faults_that_apply_to_none_of_its_scenarios(tmp_path, capsys):
+    assert main(["robustness", "--faults", "step-up", "--scenarios", "squat",
+                 "--out", str(tmp_path / "out")]) == 2
+    assert "no fault of the study applies to its scenarios (squat): step-up applies to walk " \
+           "only" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()
 
 
 def test_robustness_merges_studies(tmp_path, capsys):

@@ -12,11 +12,13 @@ import json
 import math
 from dataclasses import asdict, dataclass, field
 
-import numpy as np
-
-from ..checks import is_real
+from .. import robots
+from ..checks import check_distributors, check_sequence, is_integer, is_real
+from ..control.gains import gain_preset
 from ..control.settings import known_fields
 from ..errors import ConfigError
+from ..scenarios import make_scenario
+from ..sim.conditions import make_conditions
 from ..sim.plant import Push
 
 CONTROL_TICK_S = 1e-3
@@ -72,7 +74,9 @@ class Cell:
 @known_fields
 @dataclass(frozen=True)
 class Grid:
-    """The cartesian product of the axes, in a stable order."""
+    """The cartesian product of the axes, in a stable order. The axes and names are checked
+    when the grid is built (a distributor through the solvers' registry, ``tsid`` aside);
+    ``extra`` cells run as they are given."""
 
     scenarios: tuple[str, ...]
     distributors: tuple[str, ...]
@@ -86,24 +90,40 @@ class Grid:
     conditions: str = "realistic"
 
     def __post_init__(self) -> None:
-        if not self.scenarios or not self.distributors:
-            raise ConfigError("a grid needs at least one scenario and one distributor")
-        if not self.seeds:
-            raise ConfigError("a grid needs at least one seed")
-        bad = [s for s in self.seeds
-               if isinstance(s, bool) or not isinstance(s, (int, np.integer)) or s < 0]
+        check_sequence("the grid's scenarios", self.scenarios, "scenario names", "('squat',)",
+                       lambda name: isinstance(name, str))
+        check_sequence("the grid's seeds", self.seeds, "integers >= 0 (0 is the nominal run)",
+                       "(0,) or tuple(range(3))")
+        bad = [s for s in self.seeds if not is_integer(s) or s < 0]
         if bad:
             raise ConfigError(f"the grid's seeds must be integers >= 0 (0 is the nominal run), "
                               f"got {bad} in {self.seeds}")
+        check_sequence("the grid's mus", self.mus, "friction coefficients or None (the "
+                       "model's)", "(None,) or (1.0, 0.3)")
+        for mu in self.mus:
+            if mu is not None and (not is_real(mu) or not math.isfinite(mu) or mu <= 0):
+                raise ConfigError(f"the grid's friction coefficients must be finite numbers "
+                                  f"> 0 (None: the model's), got {mu!r} in {self.mus}")
+        check_sequence("the grid's pushes", self.pushes, "Push or None (no push)",
+                       "(None,) or (Push(3.0, (300.0, 0.0, 0.0), 0.1),)",
+                       lambda push: push is None or isinstance(push, Push))
         d = self.duration_s
         if d is not None and (not is_real(d) or not math.isfinite(d) or d < CONTROL_TICK_S):
             raise ConfigError(f"the grid's duration must be a finite number > 0 [s], at "
                               f"least one control tick ({CONTROL_TICK_S:g} s; None: each "
                               f"scenario's own), got {d!r}")
-        for mu in self.mus:
-            if mu is not None and (not is_real(mu) or not math.isfinite(mu) or mu <= 0):
-                raise ConfigError(f"the grid's friction coefficients must be finite numbers "
-                                  f"> 0 (None: the model's), got {mu!r} in {self.mus}")
+        if not isinstance(self.extra, (tuple, list)) \
+                or not all(isinstance(c, Cell) for c in self.extra):
+            raise ConfigError(f"the grid's extra cells must be a tuple of Cell, e.g. "
+                              f"(Cell('squat', 'pinv', seed=5),), got {self.extra!r}")
+        # the names, before any cell runs
+        gain_preset(self.gains)
+        make_conditions(self.conditions)
+        if self.robot is not None:
+            robots.get_spec(self.robot)
+        for name in self.scenarios:
+            make_scenario(name)
+        check_distributors("the grid's distributors", self.distributors, baselines=("tsid",))
 
     def cells(self) -> list[Cell]:
         out = [Cell(s, d, seed, mu, push, self.duration_s, self.gains,
@@ -114,6 +134,4 @@ class Grid:
 
 
 def _default_robot(scenario: str) -> str:
-    from ..scenarios import make_scenario
-
     return make_scenario(scenario).default_robot

@@ -23,9 +23,9 @@ import numpy as np
 
 from .. import robots, solvers
 from ..analysis.falls import fall_signs, format_fall_signs, summarize_fall_signs
-from ..checks import is_real
+from ..checks import check_count, check_distributors, is_real
 from ..control.balance import ControllerConfig
-from ..control.gains import GAIN_PRESETS, gains_for
+from ..control.gains import gain_preset, gains_for
 from ..control.settings import known_fields
 from ..errors import ConfigError, UnknownNameError
 from ..robots import RobotModel
@@ -86,12 +86,7 @@ class PushStudy:
         make_conditions(self.conditions)  # a typed error for an unknown name
         judge(self.criterion, True, None)  # a typed error for an unknown criterion, at once
         for name in ("n_directions", "jobs"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
-                raise ConfigError(f"{name} must be an integer >= 1, got {value!r}")
-        if not self.distributors or isinstance(self.distributors, str):
-            raise ConfigError(f"distributors must be a tuple of at least one distributor "
-                              f"name, e.g. ('pinv',), got {self.distributors!r}")
+            check_count(name, getattr(self, name))
         for name in ("push_duration_s", "settle_s", "plant_mass_scale"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float, np.number)):
@@ -126,12 +121,9 @@ class PushStudy:
         self.variation()  # a typed error for a bad plant setting, before the runs
         # and for the names and settings the runs would meet first
         robots.get_spec(self.robot)
-        if self.gains not in GAIN_PRESETS:
-            raise ConfigError(f"gains must be a preset, one of {sorted(GAIN_PRESETS)}, got "
-                              f"{self.gains!r}")
+        gain_preset(self.gains)
         make_scenario(self.scenario, **dict(self.settings))
-        for name in self.distributors:
-            solvers.make(name, **dict(self.distributor_options))
+        check_distributors("distributors", self.distributors, dict(self.distributor_options))
 
     def own_pushes_in_runs(self) -> list[Push]:
         """The scenario's own pushes (its settings') that land within a second before the

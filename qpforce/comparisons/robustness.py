@@ -13,6 +13,7 @@ the model and ground variations of :mod:`qpforce.sim.variations`.
 from __future__ import annotations
 
 import json
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -20,6 +21,7 @@ import numpy as np
 
 from .. import robots, solvers
 from ..analysis.metrics import compute_metrics
+from ..checks import check_count, check_distributors, check_sequence, is_real
 from ..control.balance import ControllerConfig
 from ..control.settings import known_fields
 from ..errors import ConfigError
@@ -115,19 +117,40 @@ class RobustnessStudy:
     def __post_init__(self) -> None:
         for kind, names, known in (("fault", self.faults, FAULTS),
                                    ("scenario", self.scenarios, SCENARIOS)):
+            check_sequence(f"the study's {kind}s", names, f"{kind} names",
+                           f"({next(iter(known))!r},)", lambda name: isinstance(name, str))
             unknown = [n for n in names if n not in known]
-            if unknown or not names:
-                raise ConfigError(f"unknown {kind} {unknown[0] if unknown else '(none given)'!r};"
-                                  f" {kind}s: {', '.join(known)}")
-        for name in self.distributors:
-            solvers.make(name)  # a typed error for a typo, before hours of runs
-        if not (np.isfinite(self.duration_scale) and 0 < self.duration_scale <= 1):
-            raise ConfigError(f"duration_scale must be in (0, 1], got {self.duration_scale!r}")
-        if self.jobs < 1:
-            raise ConfigError(f"jobs must be >= 1, got {self.jobs}")
+            if unknown:
+                raise ConfigError(f"unknown {kind} {unknown[0]!r}; {kind}s: {', '.join(known)}")
+        check_distributors("the study's distributors", self.distributors)  # before hours of runs
+        d = self.duration_scale
+        if not (is_real(d) and np.isfinite(d) and 0 < d <= 1):
+            raise ConfigError(f"duration_scale must be a number in (0, 1] (1: the full runs), "
+                              f"got {d!r}")
+        check_count("jobs", self.jobs)
+        self._check_faults_apply()
         for scenario in self.scenarios:  # a typed error for a bad setting, before the runs
             name, settings = scenario_settings(scenario, self.settings)
             make_scenario(name, **settings)
+
+    def _check_faults_apply(self) -> None:
+        """A ``ConfigError`` when no fault of the study applies to any of its scenarios (the
+        ground ahead: the walk only), a warning for each fault that applies to none (unless
+        the faults are the default, every one)."""
+        idle = [f for f in self.faults if not any(applies(f, s) for s in self.scenarios)]
+        if not idle or tuple(self.faults) == tuple(FAULTS):
+            return
+        where = "; ".join(f"{f} applies to {', '.join(FAULTS[f].scenarios or ())} only"
+                          for f in idle)
+        scenarios = ", ".join(self.scenarios)
+        if len(idle) == len(self.faults):
+            raise ConfigError(f"no fault of the study applies to its scenarios ({scenarios}): "
+                              f"{where}; add such a scenario, or a fault of every scenario "
+                              f"(e.g. latency)")
+        one = len(idle) == 1
+        warnings.warn(f"{', '.join(idle)} appl{'ies' if one else 'y'} to none of the study's "
+                      f"scenarios ({scenarios}), so {'its row' if one else 'their rows'} will "
+                      f"be '-': {where}", stacklevel=5)  # the caller of RobustnessStudy()
 
 
 def scenario_settings(scenario: str, override: tuple[tuple[str, object], ...] = ()
@@ -192,17 +215,59 @@ def run_study(study: RobustnessStudy, progress: bool = True) -> dict:
             "nominal": nominal, "chains": results}
 
 
-def merge_results(results: list[dict]) -> dict:
+def _result_problem(result) -> str | None:
+    """What keeps ``result`` from being a robustness.json this version can table (a key
+    missing, a fault unknown), or None."""
+    required = ("faults", "scenarios", "distributors", "nominal", "chains", "duration_scale")
+    missing = [k for k in required if not isinstance(result, dict) or k not in result]
+    if missing:
+        return f"it lacks {', '.join(missing)}"
+    lists = [k for k in ("scenarios", "distributors", "nominal", "chains")
+             if not isinstance(result[k], list)]
+    if lists:
+        return f"its {', '.join(lists)} must be JSON lists"
+    if not isinstance(result["faults"], dict):
+        return "its faults must be a JSON object (fault name -> levels, unit)"
+    for name, info in result["faults"].items():
+        if name not in FAULTS:
+            return (f"its fault {name!r} is unknown to this version of qpforce (faults: "
+                    f"{', '.join(FAULTS)})")
+        lacks = [k for k in ("levels", "unit") if not isinstance(info, dict) or k not in info]
+        if lacks:
+            return f"its fault {name!r} lacks {', '.join(lacks)}"
+    for kind, entries, keys in (
+            ("nominal run", result["nominal"], ("scenario", "distributor")),
+            ("chain", result["chains"], ("fault", "scenario", "distributor", "cells",
+                                         "largest_held"))):
+        for i, entry in enumerate(entries):
+            lacks = [k for k in keys if not isinstance(entry, dict) or k not in entry]
+            if lacks:
+                return f"its {kind} {i + 1} lacks {', '.join(lacks)}"
+    for i, chain in enumerate(result["chains"]):
+        if chain["fault"] not in FAULTS:
+            return (f"its chain {i + 1}'s fault {chain['fault']!r} is unknown to this version "
+                    f"of qpforce (faults: {', '.join(FAULTS)})")
+        cells = chain["cells"] if isinstance(chain["cells"], list) else [None]
+        for cell in cells:
+            lacks = [k for k in ("level", "held", "com_rms_m")
+                     if not isinstance(cell, dict) or k not in cell]
+            if lacks:
+                return f"a cell of its chain {i + 1} lacks {', '.join(lacks)}"
+    return None
+
+
+def merge_results(results: list[dict], sources: list[str] | None = None) -> dict:
     """Several studies' results as one (e.g. one distributor or scenario per run): the union
-    of their scenarios, distributors and chains (a later run's chain replaces an earlier's)."""
+    of their scenarios, distributors and chains (a later run's chain replaces an earlier's);
+    ``sources`` (their files) name them in the errors."""
     if not results:
         raise ConfigError("nothing to merge: give at least one robustness.json")
-    required = ("faults", "scenarios", "distributors", "nominal", "chains", "duration_scale")
     for i, result in enumerate(results):
-        missing = [k for k in required if not isinstance(result, dict) or k not in result]
-        if missing:
-            raise ConfigError(f"study {i + 1} to merge is not a robustness.json (written by "
-                              f"'qpforce robustness'): it lacks {', '.join(missing)}")
+        problem = _result_problem(result)
+        if problem is not None:
+            label = repr(sources[i]) if sources else f"study {i + 1}"
+            raise ConfigError(f"{label} to merge is not a robustness.json (written by "
+                              f"'qpforce robustness'): {problem}")
     merged = {"faults": {}, "scenarios": [], "distributors": [], "nominal": [], "chains": [],
               "duration_scale": results[0]["duration_scale"],
               "settings": results[0].get("settings", {})}

@@ -101,9 +101,13 @@ GAIN_PRESETS = {"paper": PAPER_GAINS, "stiff": STIFF_GAINS}
 def gains_for(robot, preset: str | None = None) -> BalanceGains:
     """The gains of ``preset`` ("paper", "stiff"), or of the robot's own preset when None
     (a description's ``gains`` key; "paper" for Model I and Model II)."""
+    return gain_preset(robot.spec.gain_preset if preset is None else preset)
+
+
+def gain_preset(name: str) -> BalanceGains:
+    """The gains of the preset ``name``; a ``ConfigError`` listing the presets otherwise."""
     from ..errors import ConfigError
 
-    name = robot.spec.gain_preset if preset is None else preset
-    if name not in GAIN_PRESETS:
+    if not isinstance(name, str) or name not in GAIN_PRESETS:
         raise ConfigError(f"unknown gain preset {name!r}; valid: {sorted(GAIN_PRESETS)}")
     return GAIN_PRESETS[name]

@@ -591,7 +591,7 @@ def _new_log(scenario: Scenario, controller: Controller, robot: RobotModel,
                                             else v for k, v in vars(config).items()
                                             if k != "gains"},  # JSON: null for unbounded
                          group_site_start={g: sl.start for g, sl in robot.group_slices.items()},
-                         plant_mu=_plant_friction(plant, mu), conditions=plant.conditions.name)
+                         plant_mu=plant_friction(plant, mu), conditions=plant.conditions.name)
 
 
 def _observers(scenario: Scenario, plant: MujocoPlant, robot: RobotModel, video,
@@ -613,7 +613,7 @@ def _observers(scenario: Scenario, plant: MujocoPlant, robot: RobotModel, video,
     return observers
 
 
-def _plant_friction(plant: MujocoPlant, mu: float | None) -> float:
+def plant_friction(plant: MujocoPlant, mu: float | None) -> float:
     """The plant's friction coefficient at the feet (inf on the corner ground without one)."""
     ground = plant.conditions.ground
     if ground is not None:  # the feet's friction is the corner springs'

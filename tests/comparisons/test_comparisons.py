@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from qpforce.comparisons import SCHEMA, TIMING_COLUMNS, Cell, Grid, read_table, report, run
+from qpforce.errors import ConfigError, InvalidOptionError, UnknownNameError
 
 SHORT = 0.6
 
@@ -62,7 +63,9 @@ def test_rerun_skips_and_changes_nothing(tmp_path):
 
 
 def test_failing_cell_is_recorded_and_sweep_goes_on(tmp_path):
-    grid = Grid(("squat",), ("qp-pyramid/no-such-backend", "pinv"), duration_s=SHORT)
+    # the grid refuses an unknown backend when built; an extra cell is run as it is
+    grid = Grid(("squat",), ("pinv",), duration_s=SHORT,
+                extra=(Cell("squat", "qp-pyramid/no-such-backend", duration_s=SHORT),))
     results = run(grid, tmp_path, progress=False)
     by = {r["distributor"]: r for r in results.rows}
     assert by["qp-pyramid/no-such-backend"]["status"] == "error"
@@ -233,3 +236,107 @@ def test_a_seeded_cell_is_its_scenario_with_one_perturbation(model1):
     assert not np.array_equal(v1, two.initial_state(model1)[1])
     assert np.array_equal(q1, make_scenario("squat").initial_state(model1)[0])
     assert one.steps is False and _SeededScenario(make_scenario("driven-walk"), 1).steps
+
+
+@pytest.mark.parametrize("kwargs, error, message", [
+    ({"distributors": "pinv"}, ConfigError, r"not the string 'pinv' .*write \('pinv',\)"),
+    ({"scenarios": "squat"}, ConfigError, r"write \('squat',\)"),
+    ({"distributors": ()}, ConfigError, "must be a non-empty tuple of distributor names"),
+    ({"distributors": ("nope",)}, UnknownNameError, "unknown distributor 'nope'"),
+    ({"distributors": ("qp-pyramid/nope",)}, InvalidOptionError, "unknown solver 'nope'"),
+    ({"scenarios": ("nope",)}, UnknownNameError, "unknown scenario 'nope'"),
+    ({"gains": "ultra"}, ConfigError, r"unknown gain preset 'ultra'; valid: \['paper'"),
+    ({"conditions": "ideal"}, UnknownNameError, "unknown conditions 'ideal'"),
+    ({"robot": "nobody"}, UnknownNameError, "unknown robot 'nobody'"),
+    ({"seeds": 3}, ConfigError, r"seeds must be a non-empty tuple .*tuple\(range\(3\)\)"),
+    ({"mus": 0.5}, ConfigError, r"mus must be a non-empty tuple .*got 0.5"),
+    ({"pushes": (3,)}, ConfigError, "pushes must be a tuple of Push or None"),
+    ({"extra": ("squat",)}, ConfigError, "extra cells must be a tuple of Cell"),
+])
+def test_a_grid_checks_its_axes_and_names_when_built(kwargs, error, message):
+    """A string is no tuple of names (it ran one error cell per letter), and every name is
+    checked (a distributor's backend too) before any cell runs."""
+    args = {"scenarios": ("squat",), "distributors": ("pinv",), "duration_s": 0.01, **kwargs}
+    with pytest.raises(error, match=message):
+        Grid(**args)
+
+
+def test_a_grid_takes_lists_names_with_backends_and_the_tsid_baseline():
+    grid = Grid(["squat"], ["pinv", "qp-pyramid/daqp", "tsid"], seeds=[0, 1], mus=[None, 0.5],
+                gains="stiff", robot="model1", conditions="paper")
+    assert len(grid.cells()) == 12
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    ({"faults": "latency"}, r"faults must be a tuple of fault names.*write \('latency',\)"),
+    ({"scenarios": "squat"}, r"write \('squat',\)"),
+    ({"distributors": "pinv"}, r"write \('pinv',\)"),
+    ({"faults": ("wind",)}, "unknown fault 'wind'; faults: latency"),
+    ({"jobs": "2"}, "jobs must be an integer >= 1, got '2'"),
+    ({"jobs": 1.5}, "jobs must be an integer >= 1, got 1.5"),
+    ({"duration_scale": "0.5"}, r"duration_scale must be a number in \(0, 1\]"),
+    ({"duration_scale": 0.0}, r"duration_scale must be a number in \(0, 1\]"),
+])
+def test_a_robustness_study_checks_its_settings_when_built(kwargs, message):
+    from qpforce.comparisons.robustness import RobustnessStudy
+
+    with pytest.raises(ConfigError, match=message):
+        RobustnessStudy(**{"scenarios": ("squat",), **kwargs})
+
+
+def test_a_robustness_study_refuses_faults_that_apply_to_none_of_its_scenarios():
+    """The ground ahead is met by the walk only: a sweep of it over the squat alone would run
+    the fault-free runs and table '-'; one fault of that kind among others is a warning."""
+    import warnings
+
+    from qpforce.comparisons.robustness import RobustnessStudy
+
+    with pytest.raises(ConfigError, match="no fault of the study applies to its scenarios "
+                                          r"\(squat\): step-up applies to walk only"):
+        RobustnessStudy(faults=("step-up",), scenarios=("squat",))
+    with pytest.warns(UserWarning, match="step-up applies to none of the study's scenarios "
+                                         r"\(squat, reach\)"):
+        RobustnessStudy(faults=("latency", "step-up"), scenarios=("squat", "reach"))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        RobustnessStudy(faults=("step-up",), scenarios=("squat", "walk"))
+        RobustnessStudy(scenarios=("squat",))  # every fault, the default: no warning
+
+
+def _robustness_result(**changes) -> dict:
+    """A one-chain robustness.json as 'qpforce robustness' writes it."""
+    cell = {"level": 1.2, "held": True, "fall_time_s": None, "com_rms_m": 0.01,
+            "mean_speed_mps": None}
+    result = {"faults": {"inertia": {"key": "inertia_scale", "levels": [1.2, 1.5, 2.0, 3.0],
+                                     "unit": "x", "description": "every inertia scaled"}},
+              "scenarios": ["squat"], "distributors": ["pinv"], "duration_scale": 0.1,
+              "settings": {},
+              "nominal": [{"scenario": "squat", "distributor": "pinv", "held": True,
+                           "fall_time_s": None, "com_rms_m": 0.01, "mean_speed_mps": None}],
+              "chains": [{"fault": "inertia", "scenario": "squat", "distributor": "pinv",
+                          "cells": [cell], "largest_held": 1.2}]}
+    return {**result, **changes}
+
+
+def test_merging_refuses_a_robustness_json_this_version_cannot_table():
+    from qpforce.comparisons.robustness import format_table, merge_results
+
+    assert "| inertia (1.2, 1.5, 2, 3 x) | 1.2 [1.0x] |" in format_table(
+        merge_results([_robustness_result()], ["a.json"]))
+    base = _robustness_result()
+    wind = {"wind": base["faults"]["inertia"]}
+    chain = {k: v for k, v in base["chains"][0].items() if k != "scenario"}
+    cell = {k: v for k, v in base["chains"][0]["cells"][0].items() if k != "held"}
+    for result, message in (
+            (_robustness_result(faults=wind), "its fault 'wind' is unknown to this version"),
+            (_robustness_result(chains=[{**base["chains"][0], "fault": "wind"}]),
+             "its chain 1's fault 'wind' is unknown"),
+            (_robustness_result(chains=[chain]), "its chain 1 lacks scenario"),
+            (_robustness_result(nominal=[{"distributor": "pinv"}]),
+             "its nominal run 1 lacks scenario"),
+            (_robustness_result(chains=[{**base["chains"][0], "cells": [cell]}]),
+             "a cell of its chain 1 lacks held"),
+            (_robustness_result(scenarios="squat"), "its scenarios must be JSON lists")):
+        with pytest.raises(ConfigError, match=f"'b.json' to merge is not a robustness.json "
+                                              f".*: {message}"):
+            merge_results([_robustness_result(), result], ["a.json", "b.json"])
