@@ -652,7 +652,9 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--distributors", default="pinv,qp-pyramid/proxqp,socp-cone",
                    help="comma-separated distributors ('tsid' for the TSID baseline)")
     c.add_argument("--seeds", type=int, default=1, help="seeds 0..N-1 (0 is nominal)")
-    c.add_argument("--mu", default=None, help="comma-separated ground frictions ('model' = 1.0)")
+    c.add_argument("--mu", default=None,
+                   help="comma-separated ground frictions ('model': the robot's own, Model "
+                        "I's 1.0; under --conditions paper no friction bound)")
     c.add_argument("--push", action="append", default=[], metavar="T:FX,FY,FZ:DUR",
                    help="push sweep: one grid axis value per --push")
     c.add_argument("--duration", type=float, default=None, help="override every duration [s]")

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
+
+from .errors import ConfigError
 
 
 def file_in_the_way(path: str | Path, *, include_self: bool = True) -> Path | None:
@@ -56,3 +59,19 @@ def file_problem(path: str | Path) -> str | None:
     problem = directory_problem(out.parent)
     return None if problem is None else \
         f"its folder {str(out.parent)!r} cannot be a directory, {problem}"
+
+
+def check_output_path(path, what: str, thing: str, example: str, *, directory: bool = False,
+                      alternative: str = "") -> None:
+    """A ``ConfigError`` unless ``path`` is a path (str or os.PathLike) where ``thing`` (a
+    video, a recording, a log) can be written: a file (:func:`file_problem`) or, with
+    ``directory``, a directory (:func:`directory_problem`). ``what`` names the argument or
+    option, ``example`` a valid path and ``alternative`` another valid value (", or ...")."""
+    kind = "directory" if directory else "file"
+    if not isinstance(path, (str, os.PathLike)):
+        raise ConfigError(f"{what} must be a {kind} path (str or os.PathLike) such as "
+                          f"{example!r}{alternative}, got {path!r}")
+    problem = (directory_problem if directory else file_problem)(path)
+    if problem is not None:
+        raise ConfigError(f"{what}: cannot write the {thing} {str(path)!r}, {problem}; give a "
+                          f"{kind} path such as {example!r}{alternative}")

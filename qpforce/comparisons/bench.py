@@ -23,7 +23,7 @@ from ..checks import is_integer, is_real
 from ..control.balance import BalanceController
 from ..scenarios import make_scenario
 from ..sim.loop import simulate
-from ..sim.plant import MujocoPlant, Push
+from ..sim.plant import CONTROL_TICK_S, MujocoPlant, Push
 from ..solvers.interface import Distributor, DistributorBase
 from ..solvers.problem import ContactProblem, DistributionStatus
 
@@ -143,7 +143,6 @@ def run_bench(distributors: list[str] | None = None, problems: str = "squat",
     ``rounds`` > 1 repeats the whole measurement: the tables are the first round's, every
     ratio is the median over the rounds (``ratios``), each round's in ``ratios_per_round``."""
     from ..errors import ConfigError
-    from .grid import CONTROL_TICK_S
 
     if not (is_integer(rounds) and rounds >= 1):
         raise ConfigError(f"rounds must be an integer >= 1, got {rounds!r}")

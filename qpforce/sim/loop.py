@@ -30,7 +30,7 @@ from ..control.kinematics import Kinematics
 from ..control.placement import CapturePointPlacement
 from ..control.state import RobotState
 from ..errors import ConfigError
-from ..paths import directory_problem
+from ..paths import check_output_path
 from ..robots.spec import RobotModel
 from ..scenarios.base import Scenario
 from ..solvers.interface import Distributor
@@ -471,13 +471,8 @@ def _check_arguments(robot, scenario, distributor, controller, pushes, plant_mas
             raise ConfigError(f"simulate(): {name} must be a finite number "
                               f"{'> 0' if positive else '>= 0'}, got {value!r}")
     if log_dir is not None:
-        if not isinstance(log_dir, (str, os.PathLike)):
-            raise ConfigError(f"simulate(): log_dir must be a directory path (str or Path) or "
-                              f"None, got {log_dir!r}")
-        problem = directory_problem(log_dir)
-        if problem is not None:
-            raise ConfigError(f"simulate(): log_dir {str(log_dir)!r} cannot be a "
-                              f"directory, {problem}; give another path")
+        check_output_path(log_dir, "simulate(): log_dir", "log", "logs", directory=True,
+                          alternative=", or None")
 
 
 LOG_MEMORY_FACTOR = 2.5

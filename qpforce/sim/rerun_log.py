@@ -18,28 +18,22 @@ Needs ``rerun-sdk`` (``pip install "qpforce[rerun]"``).
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import ConfigError
-from ..paths import file_problem
+from ..paths import check_output_path
 
 
 def check_rerun_target(target, what: str = "rerun") -> None:
     """A ``ConfigError`` (``what``: the argument or option it came from) unless ``target`` is
     ``"spawn"`` or a path (str or os.PathLike) of a recording that can be written; checked
     before rerun-sdk is imported."""
-    if not isinstance(target, (str, os.PathLike)):
-        raise ConfigError(f"{what} must be a recording's file path (str or os.PathLike) such "
-                          f"as 'run.rrd', or 'spawn' for a live viewer, got {target!r}")
-    if str(target) == "spawn":
+    if isinstance(target, str) and target == "spawn":
         return
-    problem = file_problem(target)
-    if problem is not None:
-        raise ConfigError(f"{what}: cannot write the recording {str(target)!r}, {problem}; "
-                          f"give a file path such as 'run.rrd' (or 'spawn' for a live viewer)")
+    check_output_path(target, what, "recording", "run.rrd",
+                      alternative=", or 'spawn' for a live viewer")
 
 
 def _rerun():

@@ -29,7 +29,7 @@ import numpy as np
 from ..checks import is_integer
 from ..control.settings import known_fields
 from ..errors import ConfigError, QPForceError
-from ..paths import file_problem
+from ..paths import check_output_path
 from .plant import CONTROL_TICK_S
 
 VIDEO_SUFFIXES = (".mp4", ".m4v", ".mkv", ".mov")
@@ -79,13 +79,7 @@ class VideoConfig:
 def check_video_path(path, what: str = "video") -> None:
     """A ``ConfigError`` (``what``: the argument or option it came from) unless ``path`` is a
     path (str or os.PathLike) of a :data:`VIDEO_SUFFIXES` file that can be written."""
-    if not isinstance(path, (str, os.PathLike)):
-        raise ConfigError(f"{what} must be a file path (str or os.PathLike) such as "
-                          f"'run.mp4', got {path!r}")
-    problem = file_problem(path)
-    if problem is not None:
-        raise ConfigError(f"{what}: cannot write the video {str(path)!r}, {problem}; give "
-                          f"a file path such as 'run.mp4'")
+    check_output_path(path, what, "video", "run.mp4")
     if Path(path).suffix.lower() not in VIDEO_SUFFIXES:
         raise ConfigError(f"{what}: a video is written as H.264 in one of "
                           f"{', '.join(VIDEO_SUFFIXES)} (its file's suffix), got "

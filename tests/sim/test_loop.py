@@ -356,7 +356,7 @@ def test_a_users_controller_has_its_torques_checked(model1):
     ({"video": 123}, r"video must be a file path \(str or os.PathLike\)"),
     ({"video": "DIR"}, "cannot write the video .*it is a directory"),
     ({"video": "a.gif"}, r"H.264 in one of .mp4"),
-    ({"rerun": 5}, r"rerun must be a recording's file path .*or 'spawn'"),
+    ({"rerun": 5}, r"rerun must be a file path .*or 'spawn'"),
     ({"rerun": "DIR"}, "cannot write the recording .*it is a directory"),
     ({"rerun": "FILE/run.rrd"}, "its folder .* cannot be a directory, .* is a file"),
 ])
