@@ -96,7 +96,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     duration = args.duration if args.duration is not None else scenario.default_duration_s
     if not args.quiet:
         print(f"qpforce run {scenario.name}: robot {robot.spec.name}, distributor "
-              f"{args.distributor}, {duration:.1f} s, {args.conditions} conditions, plant mass "
+              f"{args.distributor}, {duration:g} s, {args.conditions} conditions, plant mass "
               f"x{args.plant_mass_scale}",
               file=sys.stderr)
     video_config = None

@@ -432,6 +432,29 @@ def test_a_controller_refuses_bad_normals_and_a_state_of_the_wrong_size(model1):
     with pytest.raises(InvalidProblemError, match=f"q of {model1.nq} and v of {model1.nv}"):
         controller.compute(RobotState(q[:-2], np.zeros(model1.nv)),
                            BalanceReference(np.array([0.0, 0.0, 0.79])))
+    with pytest.raises(InvalidProblemError, match=r"got list and list: give numpy arrays"):
+        controller.compute(RobotState(q.tolist(), [0.0] * model1.nv),
+                           BalanceReference(np.array([0.0, 0.0, 0.79])))
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf])
+def test_a_nonfinite_reference_after_good_ticks_is_refused_at_once(model1, bad):
+    """After good ticks the failure fallback holds the last good forces for 20 ticks: a NaN
+    or inf reference is the caller's bug and still raises on its first tick, while a
+    sensor's NaN in the state is bridged (no error, finite torques)."""
+    from qpforce import BalanceController, BalanceReference, RobotState
+    from qpforce.robots.posture import standing_configuration
+
+    controller = BalanceController(model1, solvers.make("pinv"))
+    q = standing_configuration(model1, 0.79)
+    good = BalanceReference(np.array([0.0, 0.0, 0.79]))
+    controller.compute(RobotState(q, np.zeros(model1.nv), 0.0), good)
+    with pytest.raises(ConfigError, match="BalanceReference.com_position must be finite"):
+        controller.compute(RobotState(q, np.zeros(model1.nv), 0.001),
+                           BalanceReference(np.array([0.0, bad, 0.79])))
+    nan_state = RobotState(np.where(np.arange(model1.nq) == 9, np.nan, q), np.zeros(model1.nv),
+                           0.002)
+    assert np.all(np.isfinite(controller.compute(nan_state, good)))
 
 
 def test_a_state_whose_quaternion_is_no_rotation_is_refused_and_a_near_unit_one_normalized(

@@ -36,7 +36,7 @@ def _swing_rms(log: SimulationLog) -> dict | None:
     return {"x": float(rms[0]), "y": float(rms[1]), "z": float(rms[2])}
 
 
-def _rms(x: np.ndarray, axis: int = 0) -> np.ndarray:
+def _rms(x: np.ndarray, axis: int | None = 0) -> np.ndarray:
     return np.sqrt(np.nanmean(np.square(x), axis=axis))
 
 
@@ -250,8 +250,10 @@ def compute_metrics(log: SimulationLog, skip_s: float = 0.0) -> dict:
         if measured.any() else None,
         "feet_loaded_fraction": float(np.mean(measured)) if len(measured) else 0.0,
         "zmp_min_margin_m": float(np.min(log["zmp_margin_m"])) if measured.any() else None,
+        # over the ticks and the groups: |f_measured - f_commanded| of each group, not of the
+        # groups stacked (which grew with their number, by sqrt(2) on two feet)
         "contact_force_rms_N": float(_rms(np.linalg.norm(
-            (forces_meas - forces_cmd).reshape(len(t), -1), axis=1)[sel])),
+            forces_meas - forces_cmd, axis=2)[sel], axis=None)),
         "max_abs_torque_Nm": float(np.max(np.abs(log["torques"]))),
         "conditions": log.conditions,
         "faults": log.faults,

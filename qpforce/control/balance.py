@@ -797,20 +797,30 @@ class BalanceController:
         try:
             result = self.distributor.distribute(problem)
         except (QPForceError, np.linalg.LinAlgError):  # refused, or a factorization failed
-            return self.fallback.replace(groups, problem)
+            return self._fall_back(groups, problem, force, moment)
         except Exception as exc:  # noqa: BLE001 - a distributor's bug: counted, said once
             self._warn_distributor_once(f"raised {exc!r}")
-            return self.fallback.replace(groups, problem)
+            return self._fall_back(groups, problem, force, moment)
         if type(result) is not Distribution or type(result.forces_in_world) is not np.ndarray \
                 or result.forces_in_world.dtype != np.float64 \
                 or type(result.solve_time_s) is not float:
             result = self._as_distribution(result)
             if result is None:
-                return self.fallback.replace(groups, problem)
+                return self._fall_back(groups, problem, force, moment)
         if not self.fallback.usable(result):
-            return self.fallback.replace(groups, problem)
+            return self._fall_back(groups, problem, force, moment)
         if remember:
             self.fallback.remember(groups, result.forces_in_world)
             self.wrench_relaxations += result.status == DistributionStatus.RELAXED
         return result
+
+    def _fall_back(self, groups: tuple[str, ...], problem: ContactProblem, force: np.ndarray,
+                   moment: np.ndarray) -> Distribution:
+        """The fallback's forces for a failed distribution; a ``ConfigError`` instead when a
+        non-finite request came from the caller's reference (a NaN or inf reference is the
+        caller's bug, to be said at once, not bridged for the fallback's 20 ticks like a
+        sensor's NaN or a solver's failure)."""
+        if not (all_finite(force) and all_finite(moment)):
+            _refuse_bad_reference(self.reference, self.robot.groups)  # raises if it is that
+        return self.fallback.replace(groups, problem)
 

@@ -107,10 +107,13 @@ class Kinematics:
 
     def _state_error(self, q, v) -> InvalidProblemError:
         """What a state of the wrong shape or kind is told."""
+        kinds = [type(x).__name__ for x in (q, v) if not isinstance(x, np.ndarray)]
+        got = f"got {' and '.join(kinds)}: give numpy arrays (np.asarray(q, dtype=float))" \
+            if kinds else f"got shapes {np.shape(q)} and {np.shape(v)}"
         return InvalidProblemError(
-            f"the state must be q of {self.model.nq} and v of {self.model.nv} numbers "
-            f"(pinocchio's convention: the free flyer's position and xyzw quaternion, then the "
-            f"joints), got shapes {np.shape(q)} and {np.shape(v)}")
+            f"the state must be q of {self.model.nq} and v of {self.model.nv} numbers as "
+            f"numpy arrays (pinocchio's convention: the free flyer's position and xyzw "
+            f"quaternion, then the joints), {got}")
 
     def group_frame(self, group: str, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(rotation, angular velocity (world), angular Jacobian (3, nv)) of the body that

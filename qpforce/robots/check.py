@@ -132,6 +132,11 @@ def _corner_findings(robot: RobotModel, q: np.ndarray) -> list[Finding]:
     return out
 
 
+MIN_MASS_KG = 0.1
+"""A robot lighter than this in all is a model whose masses are missing, not a robot [kg]
+(the smallest humanoids weigh kilograms)."""
+
+
 def check_robot(robot: RobotModel) -> RobotCheck:
     """The checks of the module docstring for a loaded robot."""
     data = robot.model.createData()
@@ -167,6 +172,12 @@ def check_robot(robot: RobotModel) -> RobotCheck:
                 f"the {posture} posture (CoM at {height:.3f} m) puts {joint} {-margin:.3f} rad "
                 f"past its limit: raise nominal_com_height_m (the legs straighten at "
                 f"{straight:.3f} m) or squat less (squat_amplitude_m)"))
+    if not robot.mass_kg >= MIN_MASS_KG:
+        report.findings.append(Finding(
+            "error", "model",
+            f"the model weighs {robot.mass_kg:.3g} kg in all: its links' <inertial> masses are "
+            f"missing or zero (MuJoCo's boundmass leaves grams), so the gravity compensation "
+            f"and every force would be a toy's; give the links their masses"))
     missing = [g for g in FOOT_GROUPS if g not in robot.foot_groups]
     if missing:
         report.findings.append(Finding(

@@ -110,13 +110,16 @@ def _feet(model, data, name: str) -> tuple[int, int]:
               if b not in chain and first not in _path_to_root(model, b)}
     if not others:
         raise ModelError(f"{name}: found one lowest body ({model.body(first).name}), not "
-                         f"two feet")
+                         f"two feet on two branches of the tree (the feet need collision "
+                         f"geometry); write the [feet.left_foot] and [feet.right_foot] tables "
+                         f"by hand (docs/robots.md)")
     second = min(others, key=lambda b: (others[b], -len(_path_to_root(model, b))))
     if others[second] > lows[first] + 0.02:
         raise ModelError(f"{name}: the lowest bodies on two branches, "
                          f"{model.body(first).name} and {model.body(second).name}, are "
                          f"{others[second] - lows[first]:.3f} m apart in height: not two feet "
-                         f"on the floor at the zero posture")
+                         f"on the floor at the zero posture; write the [feet.left_foot] and "
+                         f"[feet.right_foot] tables by hand (docs/robots.md)")
     return first, second
 
 

@@ -86,14 +86,16 @@ def standing_configuration(
 
 
 def _lowest_joint_z(robot: RobotModel, q: np.ndarray) -> float:
-    """The lowest joint origin's height above the lowest sole corner (z = 0 in
-    :func:`_place`'s placement) [m]: negative for a pose folded through the floor (at CoM
-    heights below a deep squat the Newton solve can land on a leg lean that turns the
-    pelvis below the feet)."""
+    """The lowest height of the base and the stance legs' sagittal joints (hip, knee,
+    ankle) above the lowest sole corner (z = 0 in :func:`_place`'s placement) [m]: negative
+    for a pose folded through the floor (at CoM heights below a deep squat the Newton solve
+    can land on a leg lean that turns the pelvis below the feet)."""
     model = robot.model
     data = model.createData()
     pin.forwardKinematics(model, data, q)
-    return float(min(data.oMi[j].translation[2] for j in range(1, model.njoints)))
+    joints = [1] + [model.getJointId(j) for chain in robot.spec.sagittal_chains.values()
+                    for j in chain]
+    return float(min(data.oMi[j].translation[2] for j in joints))
 
 
 def hip_height_fraction(robot: RobotModel, q: np.ndarray) -> float:

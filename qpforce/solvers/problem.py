@@ -164,7 +164,9 @@ class ContactProblem:
             [N m]; None = zero. Its x, y parts shift the ZMP, its z part is the yaw moment
             tau_z of eqs. 16-21.
         desired_zmp_in_world: desired ZMP (x, y) [m] on the contact plane; if given it fixes
-            the roll/pitch moment (then ``moment_about_com_in_world`` may only carry z).
+            the roll/pitch moment (then ``moment_about_com_in_world`` may only carry z). A
+            point (x, y, z) is taken as its (x, y): the ZMP lies on the contact plane, whatever
+            its z.
         mu: friction coefficient (>= 0) of the ground.
         min_normal_force_N: lower bound on each point's normal force (>= 0) [N], used by the
             constrained distributors.

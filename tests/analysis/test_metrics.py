@@ -1,5 +1,6 @@
 """Metrics that say when the robot was off the ground."""
 
+import numpy as np
 import pytest
 
 from qpforce import compute_metrics, robots, solvers
@@ -164,3 +165,16 @@ def test_compute_metrics_takes_a_log():
     for bad in ("runs/squat", None, {}, 42):
         with pytest.raises(ConfigError, match="takes a SimulationLog .*SimulationLog.load"):
             compute_metrics(bad)
+
+
+def test_the_contact_force_error_is_per_group_whatever_their_number():
+    """contact_force_rms_N is the RMS over ticks and groups of each group's error norm,
+    computed here from the log's arrays: the table-lean's four groups and a squat's two give
+    the same kind of figure (stacked, the groups' errors grew by sqrt(4) and sqrt(2))."""
+    for robot, scenario, groups in (("model2", "table-lean", 4), ("model1", "squat", 2)):
+        log = simulate(robots.load(robot), make_scenario(scenario), solvers.make("pinv"), 0.3)
+        error = log["forces_measured"] - log["forces_commanded"]
+        per_group = np.sqrt(np.mean(np.sum(error ** 2, axis=2)))
+        assert error.shape[1] == groups
+        assert compute_metrics(log)["contact_force_rms_N"] == pytest.approx(per_group,
+                                                                            rel=1e-12)

@@ -195,3 +195,46 @@ def test_the_shipped_robots_corner_spheres_touch_the_floor_at_their_corners():
                 lowest = plant.data.geom_xpos[geom][2] - plant.model.geom_size[geom][0]
                 assert abs(lowest - plant.data.site(site).xpos[2]) < 1e-6, (name, site)
         assert all(plant.data.contact[i].dist > -1e-3 for i in range(plant.data.ncon)), name
+
+
+_ONE_LEG_URDF = """<robot name="oneleg">
+  <link name="pelvis"><inertial><mass value="5"/><inertia ixx="0.1" iyy="0.1" izz="0.1"
+    ixy="0" ixz="0" iyz="0"/></inertial>
+    <collision><geometry><box size="0.2 0.2 0.1"/></geometry></collision></link>
+  <link name="foot"><inertial><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.01"
+    ixy="0" ixz="0" iyz="0"/></inertial>
+    <collision><geometry><box size="0.2 0.1 0.02"/></geometry></collision></link>
+  <joint name="knee" type="revolute"><parent link="pelvis"/><child link="foot"/>
+    <origin xyz="0 0 -0.6"/><axis xyz="0 1 0"/>
+    <limit lower="-1" upper="1" effort="100" velocity="10"/></joint>
+</robot>
+"""
+
+
+def test_init_without_two_feet_says_how_to_give_them(tmp_path):
+    """A tree with one foot on one branch: robot init cannot find two feet and says where
+    to give them by hand, as docs/robots.md describes."""
+    from qpforce.robots.init import draft_description
+
+    urdf = tmp_path / "oneleg.urdf"
+    urdf.write_text(_ONE_LEG_URDF)
+    with pytest.raises(ModelError, match=r"not two feet .*write the \[feet.left_foot\] and "
+                                         r"\[feet.right_foot\] tables by hand"):
+        draft_description(urdf, tmp_path / "cache")
+
+
+def test_a_model_without_masses_is_an_error_of_the_check():
+    """A description whose links carry no mass (a URDF with every <mass value="0"/> loads
+    with MuJoCo's boundmass grams and ran as a robot): the check reports it on `model`; Model
+    I's 75 kg pass."""
+    import copy
+
+    from qpforce.robots.check import MIN_MASS_KG
+
+    model1 = robots.load("model1")
+    light = copy.copy(model1)
+    light.mass_kg = 0.001
+    report = check_robot(light)
+    assert not report.ok and light.mass_kg < MIN_MASS_KG
+    assert any(f.key == "model" and "missing or zero" in f.message for f in report.findings)
+    assert not any(f.key == "model" for f in check_robot(model1).findings)
