@@ -60,3 +60,14 @@ def check_distributors(what: str, names, options: dict | None = None,
     for name in names:
         if name not in baselines:
             solvers.make(name, **(options or {}))
+
+
+def refuse_repeats(what: str, values: tuple, note: str = "") -> None:
+    """A ``ConfigError`` if ``values`` holds one twice (a run repeated, counted twice):
+    ``what`` names the option or field, ``note`` says why two of them are the same."""
+    from .errors import ConfigError
+
+    repeated = sorted({str(v) for v in values if values.count(v) > 1})
+    if repeated:
+        raise ConfigError(f"{what} gives {', '.join(repeated)} more than once{note}; give "
+                          f"each once")

@@ -11,6 +11,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from . import robots, scenarios, solvers
+from .checks import refuse_repeats
 from .comparisons.push_study import SURVIVAL_CRITERIA, PushStudy
 from .comparisons.robustness import RobustnessStudy
 from .control.balance import ControllerConfig
@@ -289,34 +290,8 @@ def _split_names(text: str, option: str) -> tuple[str, ...]:
     names = tuple(name.strip() for name in text.split(",") if name.strip())
     if not names:
         raise ConfigError(f"{option} needs at least one name (comma-separated), got {text!r}")
-    _refuse_repeats(option, names)
+    refuse_repeats(option, names)
     return names
-
-
-def _refuse_repeats(option: str, values: tuple, note: str = "") -> None:
-    """A ``ConfigError`` if ``values`` holds one twice (a run repeated, counted twice);
-    ``note`` says why two of them are the same."""
-    repeated = sorted({str(v) for v in values if values.count(v) > 1})
-    if repeated:
-        raise ConfigError(f"{option} gives {', '.join(repeated)} more than once{note}; give "
-                          f"each once")
-
-
-def _refuse_model_mu_repeats(mus: tuple[float | None, ...], robot_names: set[str],
-                             conditions: str) -> None:
-    """``--mu``'s 'model' (None in ``mus``) counted as the friction it runs with: a
-    ``ConfigError`` if a number given beside it is the same cell, the plant model's friction
-    at the feet (and the controller's default mu) for one of the grid's robots."""
-    if None not in mus or len(mus) < 2:
-        return
-    from .sim.loop import plant_friction
-    from .sim.plant import MujocoPlant
-
-    for name in sorted(robot_names):
-        model = plant_friction(MujocoPlant(robots.load(name), conditions=conditions), None)
-        if model == ControllerConfig().mu:  # else the controller's mu tells them apart
-            _refuse_repeats("--mu", tuple(model if m is None else m for m in mus),
-                            f" ('model' is {name}'s friction, {model:g})")
 
 
 def _cmd_distributors(args: argparse.Namespace) -> int:
@@ -367,7 +342,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
                           "--mu 0.5,model; got ''")
     mus = tuple(None if m.strip() in ("", "model") else _float_list("--mu", m, "0.5,model")[0]
                 for m in args.mu.split(",")) if args.mu else (None,)
-    _refuse_repeats("--mu", mus)
+    refuse_repeats("--mu", mus)
     pushes = tuple(Push.parse(p) for p in args.push) or (None,)
     gains = args.gains or (robots.get_spec(args.robot).gain_preset if args.robot else "paper")
     _output_directory(args.out)
@@ -375,7 +350,6 @@ def _cmd_compare(args: argparse.Namespace) -> int:
                 _split_names(args.distributors, "--distributors"),
                 tuple(range(args.seeds)), mus, pushes, args.duration, gains, args.robot,
                 conditions=args.conditions)
-    _refuse_model_mu_repeats(mus, {cell.robot for cell in grid.cells()}, grid.conditions)
     robot = robots.load(args.robot) if args.robot else None
     for name in grid.scenarios:
         scenario = scenarios.make_scenario(name)  # fail fast on a typo, before any cell runs
@@ -508,7 +482,7 @@ def _float_list(option: str, text: str | None, example: str = "1000,1500",
         raise ConfigError(f"{option} takes comma-separated numbers, e.g. {option} {example}; "
                           f"got {text!r}") from None
     if distinct:
-        _refuse_repeats(option, values)
+        refuse_repeats(option, values)
     return values
 
 

@@ -285,9 +285,9 @@ def test_push_study_grid_errors(tmp_path, capsys):
     (["compare", "--mu", ""], "--mu needs at least one"),
     (["compare", "--mu", "0.5,0.5"], "--mu gives 0.5 more than once"),
     (["compare", "--mu", "model,1.0", "--scenarios", "squat"],
-     "--mu gives 1.0 more than once ('model' is model1's friction, 1)"),
+     "the grid's mus gives 1.0 more than once ('model' is model1's friction, 1)"),
     (["compare", "--mu", "1,model", "--scenarios", "table-lean"],
-     "--mu gives 1.0 more than once ('model' is model2's friction, 1)"),
+     "the grid's mus gives 1.0 more than once ('model' is model2's friction, 1)"),
     (["compare", "--scenarios", "squat,squat"], "--scenarios gives squat"),
     (["bench", "--distributors", ""], "--distributors needs at least one name"),
     (["bench", "--distributors", "pinv,pinv"], "--distributors gives pinv"),
@@ -413,10 +413,10 @@ def test_robustness_sweeps_levels_until_the_first_fall(tmp_path, capsys):
 def test_compare_counts_the_model_friction_apart_where_it_runs_unbounded():
     """Under the paper's conditions 'model' is the corner ground without a friction bound:
     another cell than any number's."""
-    from qpforce.cli import _refuse_model_mu_repeats
+    from qpforce.comparisons.grid import refuse_model_mu_repeats
 
-    _refuse_model_mu_repeats((None, 1.0), {"model1"}, "paper")
-    _refuse_model_mu_repeats((None, 0.5), {"model1", "model2"}, "realistic")
+    refuse_model_mu_repeats("mus", (None, 1.0), {"model1"}, "paper")
+    refuse_model_mu_repeats("mus", (None, 0.5), {"model1", "model2"}, "realistic")
 
 
 @pytest.mark.parametrize("option", [["--faults", "latency"], ["--scenarios", "squat"],

@@ -13,7 +13,7 @@ import math
 from dataclasses import asdict, dataclass, field
 
 from .. import robots
-from ..checks import check_distributors, check_sequence, is_integer, is_real
+from ..checks import check_distributors, check_sequence, is_integer, is_real, refuse_repeats
 from ..control.gains import gain_preset
 from ..control.settings import known_fields
 from ..errors import ConfigError
@@ -121,6 +121,11 @@ class Grid:
         for name in self.scenarios:
             make_scenario(name)
         check_distributors("the grid's distributors", self.distributors, baselines=("tsid",))
+        for axis in ("scenarios", "distributors", "seeds", "mus", "pushes"):
+            refuse_repeats(f"the grid's {axis}", tuple(getattr(self, axis)))
+        refuse_model_mu_repeats("the grid's mus", self.mus,
+                                {self.robot or _default_robot(s) for s in self.scenarios},
+                                self.conditions)
 
     def cells(self) -> list[Cell]:
         out = [Cell(s, d, seed, mu, push, self.duration_s, self.gains,
@@ -128,6 +133,25 @@ class Grid:
                for s, d, seed, mu, push in itertools.product(
                    self.scenarios, self.distributors, self.seeds, self.mus, self.pushes)]
         return out + list(self.extra)
+
+
+def refuse_model_mu_repeats(what: str, mus: tuple[float | None, ...], robot_names: set[str],
+                            conditions: str) -> None:
+    """The model's friction (None in ``mus``) counted as the friction it runs with: a
+    ``ConfigError`` if a number given beside it is the same cell, the plant model's friction
+    at the feet (and the controller's default mu) for one of the grid's robots; under the
+    paper's corner ground without a friction bound None is a cell of its own."""
+    if None not in mus or len(mus) < 2:
+        return
+    from ..control.balance import ControllerConfig
+    from ..sim.loop import plant_friction
+    from ..sim.plant import MujocoPlant
+
+    for name in sorted(robot_names):
+        model = plant_friction(MujocoPlant(robots.load(name), conditions=conditions), None)
+        if model == ControllerConfig().mu:  # else the controller's mu tells them apart
+            refuse_repeats(what, tuple(model if m is None else m for m in mus),
+                            f" ('model' is {name}'s friction, {model:g})")
 
 
 def _default_robot(scenario: str) -> str:

@@ -340,3 +340,18 @@ def test_merging_refuses_a_robustness_json_this_version_cannot_table():
         with pytest.raises(ConfigError, match=f"'b.json' to merge is not a robustness.json "
                                               f".*: {message}"):
             merge_results([_robustness_result(), result], ["a.json", "b.json"])
+
+
+@pytest.mark.parametrize("axes, message", [
+    ({"mus": (None, 1.0)}, "the grid's mus gives 1.0 more than once ('model' is model1's"),
+    ({"mus": (0.5, 0.5)}, "the grid's mus gives 0.5 more than once"),
+    ({"seeds": (0, 0)}, "the grid's seeds gives 0 more than once"),
+    ({"distributors": ("pinv", "pinv")}, "the grid's distributors gives pinv more than once")])
+def test_a_grid_axis_that_names_a_cell_twice_is_refused(axes, message):
+    """Through the API as through the CLI: a value twice on an axis is one cell run and
+    counted twice; the model's friction (None) on Model I is mu = 1, so None and 1.0 are
+    one cell too (under the paper's unbounded corner ground they are two)."""
+    settings = {"distributors": ("pinv",), **axes}
+    with pytest.raises(ConfigError, match=message.replace("(", r"\(")):
+        Grid(("squat",), **settings)
+    Grid(("squat",), ("pinv",), mus=(None, 1.0), conditions="paper")
