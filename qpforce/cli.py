@@ -17,7 +17,7 @@ from .comparisons.robustness import RobustnessStudy
 from .control.balance import ControllerConfig
 from .control.gains import GAIN_PRESETS, gains_for
 from .errors import ConfigError, QPForceError
-from .paths import directory_problem, file_problem
+from .paths import check_output_path, directory_problem
 from .sim import conditions as plant_conditions
 from .sim.faults import Faults
 from .sim.faults import latency_s as injected_latency_s
@@ -264,16 +264,6 @@ def _output_directory(path: str, flag: str = "--out") -> Path:
     return out
 
 
-def _output_file(path: str, flag: str) -> Path:
-    """``path`` as a file to write (its folder made later if missing); a ``ConfigError`` when
-    it is a directory or its folder cannot be one (``flag``: the option it came from)."""
-    problem = file_problem(path)
-    if problem is not None:
-        raise ConfigError(f"{flag}: cannot write {path!r}, {problem}; give a file path such "
-                          f"as 'bench.json'")
-    return Path(path)
-
-
 def _read_json(path: str, option: str):
     """The JSON file ``path`` names; a ``ConfigError`` if it is missing or not JSON."""
     try:
@@ -323,7 +313,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     names = list(_split_names(args.distributors, "--distributors")) \
         if args.distributors is not None else list(DEFAULT_DISTRIBUTORS)
     if args.json:  # refused before the minutes of timing, not after
-        _output_file(args.json, "--json")
+        check_output_path(args.json, "--json", "", "bench.json")
     result = run_bench(names, args.problems, args.duration, args.robot,
                        with_yardstick=not args.no_yardstick, loop=not args.no_loop,
                        progress=True, rounds=args.rounds)

@@ -66,12 +66,14 @@ def check_output_path(path, what: str, thing: str, example: str, *, directory: b
     """A ``ConfigError`` unless ``path`` is a path (str or os.PathLike) where ``thing`` (a
     video, a recording, a log) can be written: a file (:func:`file_problem`) or, with
     ``directory``, a directory (:func:`directory_problem`). ``what`` names the argument or
-    option, ``example`` a valid path and ``alternative`` another valid value (", or ...")."""
+    option (``thing`` may be empty), ``example`` a valid path and ``alternative`` another
+    valid value (", or ...")."""
     kind = "directory" if directory else "file"
     if not isinstance(path, (str, os.PathLike)):
         raise ConfigError(f"{what} must be a {kind} path (str or os.PathLike) such as "
                           f"{example!r}{alternative}, got {path!r}")
     problem = (directory_problem if directory else file_problem)(path)
     if problem is not None:
-        raise ConfigError(f"{what}: cannot write the {thing} {str(path)!r}, {problem}; give a "
+        named = f"the {thing} " if thing else ""
+        raise ConfigError(f"{what}: cannot write {named}{str(path)!r}, {problem}; give a "
                           f"{kind} path such as {example!r}{alternative}")
