@@ -171,13 +171,18 @@ def _converted(source: Path, folder: Path, name: str) -> Path:
 
 
 def read_urdf(urdf: str | Path) -> ET.ElementTree:
-    """The URDF's XML tree; a ``ModelError`` naming the file if it cannot be read or parsed."""
+    """The URDF's XML tree; a ``ModelError`` naming the file if it cannot be read or parsed,
+    or if its root element is not a URDF's ``<robot>``."""
     try:
-        return ET.parse(urdf)
+        tree = ET.parse(urdf)
     except OSError as exc:
         raise ModelError(f"cannot read the URDF {str(urdf)!r}: {exc.strerror or exc}") from None
     except ET.ParseError as exc:
         raise ModelError(f"{Path(urdf).name} is not a well-formed URDF (XML): {exc}") from None
+    if tree.getroot().tag != "robot":
+        raise ModelError(f"{Path(urdf).name} is not a URDF: its root element is "
+                         f"<{tree.getroot().tag}>, a URDF's is <robot>")
+    return tree
 
 
 def prepare_urdf(urdf: Path, cache: Path, fallback_dir: Path | None = None,

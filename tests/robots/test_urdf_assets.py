@@ -94,6 +94,21 @@ def test_init_drafts_torque_limits_for_joints_without_effort(tmp_path):
     assert _joints_without_effort(urdf) == ["finger"]
 
 
+def test_xml_that_is_not_a_urdf_is_a_model_error(tmp_path, capsys):
+    """Well-formed XML whose root is not <robot> (an MJCF, a typo'd file): a ModelError
+    naming the root element, for robot init and for a description's model alike (init
+    raised MuJoCo's bare ValueError "Unrecognized XML model type")."""
+    from qpforce.cli import main
+    from qpforce.robots.urdf_assets import read_urdf
+
+    urdf = tmp_path / "foo.urdf"
+    urdf.write_text("<foo/>")
+    with pytest.raises(ModelError, match=r"foo.urdf is not a URDF: its root element is <foo>"):
+        read_urdf(urdf)
+    assert main(["robot", "init", str(urdf), "--out", str(tmp_path / "foo.toml")]) == 2
+    assert "a URDF's is <robot>" in capsys.readouterr().err
+
+
 def test_a_missing_mesh_names_where_it_looked(package, tmp_path):
     urdf = _write_urdf(package)
     urdf.write_text(urdf.read_text().replace("foot.dae", "nofoot.dae"))
