@@ -28,6 +28,9 @@ class PDGains:
         a ``ConfigError`` naming ``what`` otherwise."""
         try:
             kp, kd = pair
+            if any(isinstance(x, (str, bytes, bool, np.bool_)) or x is None
+                   for g in (kp, kd) for x in np.ravel(np.asarray(g, dtype=object))):
+                raise TypeError  # a gain is a number: "1", True and None are not
             per_axis = [np.broadcast_to(np.asarray(g, dtype=float), (3,)) for g in (kp, kd)]
         except (TypeError, ValueError):
             raise ConfigError(f"{what} must be (K_P, K_D), each a number or 3 numbers, e.g. "
@@ -85,6 +88,14 @@ class BalanceGains:
     torso: PDGains = PDGains(kp=1000.0, kd=10.0)
     heading: PDGains = PDGains(kp=1000.0, kd=10.0)
     base_attitude: PDGains = PDGains(kp=400.0, kd=40.0)
+
+    def __post_init__(self) -> None:
+        for name in ("com", "torso", "heading", "base_attitude"):
+            gains = getattr(self, name)
+            if not isinstance(gains, PDGains):
+                raise ConfigError(f"BalanceGains.{name} must be a PDGains, e.g. "
+                                  f"PDGains(kp=1000.0, kd=10.0), got {gains!r}")
+            PDGains.checked((gains.kp, gains.kd), f"BalanceGains.{name}")
 
 
 PAPER_GAINS = BalanceGains()
