@@ -28,8 +28,9 @@ def check_sequence(what: str, value, kind: str, example: str,
     from .errors import ConfigError
 
     if isinstance(value, str):
+        hint = f": write ({value!r},)" if item_ok is None or item_ok(value) else ""
         raise ConfigError(f"{what} must be a tuple of {kind}, e.g. {example}, not the string "
-                          f"{value!r} (read letter by letter): write ({value!r},)")
+                          f"{value!r} (read letter by letter){hint}")
     if not isinstance(value, (tuple, list)) or not value:
         raise ConfigError(f"{what} must be a non-empty tuple of {kind}, e.g. {example}, got "
                           f"{value!r}")

@@ -23,7 +23,7 @@ import numpy as np
 
 from .. import robots, solvers
 from ..analysis.falls import fall_signs, format_fall_signs, summarize_fall_signs
-from ..checks import check_count, check_distributors, is_real
+from ..checks import check_count, check_distributors, check_sequence, is_real, refuse_repeats
 from ..control.balance import ControllerConfig
 from ..control.gains import gain_preset, gains_for
 from ..control.settings import known_fields
@@ -108,6 +108,12 @@ class PushStudy:
             raise ConfigError(f"push_duration_s must be > 0, got {self.push_duration_s}")
         if not (np.isfinite(self.settle_s) and self.settle_s > 0):
             raise ConfigError(f"settle_s must be > 0, got {self.settle_s}")
+        for name, example in (("forces_N", "(500.0, 1000.0)"), ("push_times_s", "(3.0, 3.25)")):
+            value = getattr(self, name)
+            if isinstance(value, (tuple, list)) and not value:
+                continue  # () : not a survival grid, or the grid at push_time_s
+            check_sequence(name, value, "numbers", example, is_real)
+            refuse_repeats(name, tuple(value))
         if any(not (np.isfinite(f) and f > 0) for f in self.forces_N):
             raise ConfigError(f"forces_N must be finite and > 0 [N], got {self.forces_N}")
         if any(not (np.isfinite(t) and t >= 0) for t in self.push_times_s):
@@ -122,7 +128,8 @@ class PushStudy:
         # and for the names and settings the runs would meet first
         robots.get_spec(self.robot)
         gain_preset(self.gains)
-        make_scenario(self.scenario, **dict(self.settings))
+        scenario = make_scenario(self.scenario, **dict(self.settings))
+        scenario.initial_state(robots.load(self.robot))  # a robot it cannot stand (no hands)
         check_distributors("distributors", self.distributors, dict(self.distributor_options))
 
     def own_pushes_in_runs(self) -> list[Push]:

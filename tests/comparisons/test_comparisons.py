@@ -268,6 +268,29 @@ def test_a_grid_takes_lists_names_with_backends_and_the_tsid_baseline():
 
 
 @pytest.mark.parametrize("kwargs, message", [
+    ({"forces_N": 500.0}, r"forces_N must be a non-empty tuple of numbers, e.g. \(500.0, "),
+    ({"forces_N": ("500",)}, r"forces_N must be a tuple of numbers.*got '500'"),
+    ({"forces_N": (True,)}, r"forces_N must be a tuple of numbers.*got True"),
+    ({"forces_N": (500.0, 500.0)}, "forces_N gives 500.0 more than once"),
+    ({"forces_N": (500.0,), "push_times_s": 3.0}, "push_times_s must be a non-empty tuple"),
+    ({"forces_N": (500.0,), "push_times_s": "3"},
+     r"push_times_s must be a tuple of numbers.*not the string '3' \(read letter by letter\)$"),
+    ({"forces_N": (500.0,), "push_times_s": (3.0, 3.0)}, "push_times_s gives 3.0 more than"),
+    ({"scenario": "table-lean", "robot": "model1"}, "table-lean needs hand contact groups"),
+])
+def test_a_push_study_checks_its_grid_and_robot_when_built(kwargs, message):
+    """A grid's forces and push times that are no tuple of numbers raised numpy's or
+    Python's TypeError, a bool or a repeated value ran (a repeat counted twice in the
+    share survived); a robot the scenario cannot stand on failed in the first run's
+    process, after the progress bar had started."""
+    from qpforce.comparisons.push_study import PushStudy
+
+    with pytest.raises(ConfigError, match=message):
+        PushStudy(**kwargs)
+    assert PushStudy(forces_N=[500.0, 1000.0], push_times_s=[3.0, 3.25]).forces_N
+
+
+@pytest.mark.parametrize("kwargs, message", [
     ({"faults": "latency"}, r"faults must be a tuple of fault names.*write \('latency',\)"),
     ({"scenarios": "squat"}, r"write \('squat',\)"),
     ({"distributors": "pinv"}, r"write \('pinv',\)"),
