@@ -40,6 +40,24 @@ def check_sequence(what: str, value, kind: str, example: str,
                           f"in {value!r}")
 
 
+def check_pairs(what: str, value, example: str) -> None:
+    """A ``ConfigError`` unless ``value`` is a dict or a tuple or list of (name, value) pairs
+    whose names are strings (a study's settings, options, plant variation): ``what`` names
+    the field, ``example`` a value to write."""
+    from .errors import ConfigError
+
+    if isinstance(value, dict):
+        items = list(value.items())
+    elif isinstance(value, (tuple, list)):
+        items = list(value)
+    else:
+        raise ConfigError(f"{what} must be (name, value) pairs, e.g. {example}, got {value!r}")
+    for item in items:
+        if not (isinstance(item, (tuple, list)) and len(item) == 2 and isinstance(item[0], str)):
+            raise ConfigError(f"{what} must be (name, value) pairs, e.g. {example}; got "
+                              f"{item!r} in {value!r}")
+
+
 def check_count(what: str, value, minimum: int = 1) -> None:
     """A ``ConfigError`` unless ``value`` is an integer (:func:`is_integer`) >= ``minimum``."""
     from .errors import ConfigError

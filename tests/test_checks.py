@@ -32,3 +32,22 @@ def test_settings_take_numpy_scalars_and_keep_python_numbers(model1):
         qpforce.Faults(latency_ticks=True)
     with pytest.raises(ConfigError, match="actuator_bandwidth_hz must be a finite number > 0"):
         qpforce.Faults(actuator_bandwidth_hz=-5)
+
+
+@pytest.mark.parametrize("value", [(("speed_mps",),), "speed_mps=0.5", ((1, 0.5),), 5])
+def test_settings_pairs_that_are_not_pairs_are_a_config_error(value):
+    """A study's settings, distributor options and plant given as something else than
+    (name, value) pairs raised Python's ValueError or TypeError from dict()."""
+    from qpforce.checks import check_pairs
+    from qpforce.comparisons.push_study import PushStudy
+    from qpforce.comparisons.robustness import RobustnessStudy
+
+    with pytest.raises(ConfigError, match=r"settings must be \(name, value\) pairs"):
+        check_pairs("settings", value, "(('speed_mps', 0.5),)")
+    for field in ("settings", "distributor_options", "plant"):
+        with pytest.raises(ConfigError, match=rf"^{field} must be \(name, value\) pairs"):
+            PushStudy(**{field: value})
+    with pytest.raises(ConfigError, match=r"^settings must be \(name, value\) pairs"):
+        RobustnessStudy(scenarios=("walk",), faults=("latency",), settings=value)
+    check_pairs("settings", {"speed_mps": 0.5}, "")
+    check_pairs("settings", [("speed_mps", 0.5)], "")

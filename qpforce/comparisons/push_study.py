@@ -23,7 +23,14 @@ import numpy as np
 
 from .. import robots, solvers
 from ..analysis.falls import fall_signs, format_fall_signs, summarize_fall_signs
-from ..checks import check_count, check_distributors, check_sequence, is_real, refuse_repeats
+from ..checks import (
+    check_count,
+    check_distributors,
+    check_pairs,
+    check_sequence,
+    is_real,
+    refuse_repeats,
+)
 from ..control.balance import ControllerConfig
 from ..control.gains import gain_preset, gains_for
 from ..control.settings import known_fields
@@ -124,6 +131,10 @@ class PushStudy:
                               "(bisection uses push_time_s)")
         if not (np.isfinite(self.plant_mass_scale) and self.plant_mass_scale > 0):
             raise ConfigError(f"plant_mass_scale must be > 0, got {self.plant_mass_scale}")
+        for name, example in (("settings", "(('speed_mps', 0.5), ('pushes', None))"),
+                              ("distributor_options", "(('faces', 8),)"),
+                              ("plant", "(('slope_deg', 5.0),)")):
+            check_pairs(name, getattr(self, name), example)
         self.variation()  # a typed error for a bad plant setting, before the runs
         # and for the names and settings the runs would meet first
         robots.get_spec(self.robot)

@@ -21,7 +21,7 @@ import numpy as np
 
 from .. import robots, solvers
 from ..analysis.metrics import compute_metrics
-from ..checks import check_count, check_distributors, check_sequence, is_real
+from ..checks import check_count, check_distributors, check_pairs, check_sequence, is_real
 from ..control.balance import ControllerConfig
 from ..control.settings import known_fields
 from ..errors import ConfigError
@@ -129,6 +129,7 @@ class RobustnessStudy:
                               f"got {d!r}")
         check_count("jobs", self.jobs)
         self._check_faults_apply()
+        check_pairs("settings", self.settings, "(('swc.torso', 'world'),)")
         for scenario in self.scenarios:  # a typed error for a bad setting, before the runs
             name, settings = scenario_settings(scenario, self.settings)
             make_scenario(name, **settings)
