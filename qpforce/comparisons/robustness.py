@@ -132,7 +132,8 @@ class RobustnessStudy:
         check_pairs("settings", self.settings, "(('swc.torso', 'world'),)")
         for scenario in self.scenarios:  # a typed error for a bad setting, before the runs
             name, settings = scenario_settings(scenario, self.settings)
-            make_scenario(name, **settings)
+            # and for one the scenario's robot cannot stand with (a squat through the floor)
+            make_scenario(name, **settings).initial_state(robots.load(SCENARIOS[scenario][3]))
 
     def _check_faults_apply(self) -> None:
         """A ``ConfigError`` when no fault of the study applies to any of its scenarios (the

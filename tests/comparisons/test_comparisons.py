@@ -299,6 +299,8 @@ def test_a_push_study_checks_its_grid_and_robot_when_built(kwargs, message):
     ({"jobs": 1.5}, "jobs must be an integer >= 1, got 1.5"),
     ({"duration_scale": "0.5"}, r"duration_scale must be a number in \(0, 1\]"),
     ({"duration_scale": 0.0}, r"duration_scale must be a number in \(0, 1\]"),
+    # a setting the scenario's robot cannot stand with: refused before the first chain ran
+    ({"settings": (("squat_amplitude_m", -1.0),)}, "takes the CoM to -0.210 m"),
 ])
 def test_a_robustness_study_checks_its_settings_when_built(kwargs, message):
     from qpforce.comparisons.robustness import RobustnessStudy
