@@ -292,6 +292,10 @@ def test_robot_init_names_what_is_wrong_with_the_urdf(tmp_path, capsys):
     ("speed-walk", "speed_gain_Ns_per_m=-100", "speed_gain_Ns_per_m must be >= 0"),
     ("speed-walk", "speed_mps=50", "a walk stays below sqrt(g h) = 2.57 m/s"),
     ("speed-walk", "speed_mps=-3", "a walk stays below sqrt(g h)"),
+    # the speed loop's gains on the driven walk, which has none: they changed nothing
+    ("driven-walk", "speed_gain_Ns_per_m=500", "speed_gain_Ns_per_m sets the speed loop, which "
+                                               "a walk without speed_mps"),
+    ("driven-walk", "speed_integral_gain_N_per_m=0", "give speed_mps too"),
     ("driven-walk", "swc.stride_m=5", "stride_m 5 m exceeds max_stride_m 0.45 m"),
     ("reach", "double_support_fraction=2", "double_support_fraction must be in [0, 1]"),
     ("reach", "amplitude_m=[0.1,0.1]", "amplitude_m must be 3 finite numbers"),

@@ -10,7 +10,7 @@ at 4-4.1 s.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields, replace
 from typing import ClassVar
 
 import numpy as np
@@ -112,6 +112,15 @@ class WalkConfig:
         if not 0.0 < self.hip_height_fraction < 1.0:
             raise ConfigError(f"hip_height_fraction must be in (0, 1) (1: straight legs), got "
                               f"{self.hip_height_fraction!r}")
+        defaults = {f.name: f.default for f in fields(self)}
+        loop = ("speed_gain_Ns_per_m", "speed_integral_gain_N_per_m")
+        idle = [n for n in loop if getattr(self, n) != defaults[n]] if self.speed_mps is None \
+            else []
+        if idle:  # the speed loop acts only with a desired speed (the speed walk's)
+            raise ConfigError(f"{' and '.join(idle)} set{'s' if len(idle) == 1 else ''} the "
+                              f"speed loop, which a walk without speed_mps (the driven walk: "
+                              f"no speed feedback) does not have, so it would change nothing; "
+                              f"give speed_mps too (e.g. speed_mps=0.5) or drop it")
 
 
 class WalkScenario(Scenario):
