@@ -419,7 +419,10 @@ class BalanceController:
                 inertia = self.robot.model.inertias[1].inertia
                 i_h = float(min(inertia[0, 0], inertia[1, 1]))
                 np.minimum(self._base_kd, i_h / c.latency_s, out=self._base_kd)
-                np.minimum(self._base_kp, i_h * (LATENCY_CROSSOVER_RAD / c.latency_s) ** 2,
+                crossover = LATENCY_CROSSOVER_RAD / c.latency_s  # [rad/s]
+                # beyond 1e150 rad/s (a latency under 1e-150 s) the square would overflow
+                # Python's float: no limit then
+                np.minimum(self._base_kp, i_h * crossover ** 2 if crossover < 1e150 else math.inf,
                            out=self._base_kp)
         if c.heading:
             self._base_kp[2] = g.heading.kp_vector[2]

@@ -74,3 +74,21 @@ def test_a_reference_that_breaks_a_tick_is_named_in_a_config_error(model1, chang
     controller.compute(state, scenario.reference(0.0))  # the reference as it is: fine
     with pytest.raises(ConfigError, match=match):
         controller.compute(state, change(scenario.reference(0.0)))
+
+
+def test_a_latency_below_1e_150_s_leaves_the_base_pd_unlimited(model1):
+    """The delay-limited base PD's K_P bound i_h (x / tau)^2 overflowed Python's float for a
+    latency of 8e-189 s (found by the fuzzer): an OverflowError building the controller. A
+    latency that small limits nothing; 5 ms limits as before."""
+    from qpforce.robots.posture import standing_configuration
+
+    unlimited = BalanceController(model1, solvers.make("pinv"), ControllerConfig())
+    tiny = BalanceController(model1, solvers.make("pinv"), ControllerConfig(latency_s=8e-189))
+    assert np.array_equal(tiny._base_kp, unlimited._base_kp)
+    assert np.array_equal(tiny._base_kd, unlimited._base_kd)
+    limited = BalanceController(model1, solvers.make("pinv"), ControllerConfig(latency_s=0.005))
+    assert np.all(limited._base_kp[:2] < unlimited._base_kp[:2])
+    q = standing_configuration(model1)
+    tau = tiny.compute(RobotState(q, np.zeros(model1.nv), 0.0),
+                       BalanceReference(com_position=np.array([0.0, 0.0, 0.79])))
+    assert np.all(np.isfinite(tau))
