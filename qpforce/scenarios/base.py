@@ -89,6 +89,17 @@ _REGISTRY: dict[str, ScenarioEntry] = {}
 
 
 def register_scenario(name: str, factory: Callable[..., Scenario], description: str) -> None:
+    """Register a scenario factory (a :class:`Scenario` class or a function returning one,
+    taking its settings as keywords) under ``name``: a non-empty string without ``/`` or
+    ``,`` (the CLI's lists and a comparison's cell folders split there); a ``ConfigError``
+    otherwise."""
+    if not isinstance(name, str) or not name.strip() or "/" in name or "," in name:
+        raise ConfigError(f"a scenario's name must be a non-empty string without '/' or ',' "
+                          f"(--scenarios splits at ',', a comparison's cell folders at '/'), "
+                          f"e.g. 'my-squat', got {name!r}")
+    if not callable(factory):
+        raise ConfigError(f"scenario {name!r}: the factory must be a callable that returns a "
+                          f"Scenario (a class or a function), got {factory!r}")
     _REGISTRY[name] = ScenarioEntry(name, factory, description)
 
 

@@ -7,7 +7,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from ..errors import InvalidOptionError, UnknownNameError
+from ..errors import ConfigError, InvalidOptionError, UnknownNameError
 from .interface import Distributor
 
 
@@ -34,7 +34,16 @@ _REGISTRY: dict[str, DistributorEntry] = {}
 def register(name: str, factory: Callable[..., Distributor], description: str,
              not_options: tuple[str, ...] = ()) -> None:
     """Register a distributor factory under ``name`` (``not_options``: parameters of the
-    factory that this distributor does not use, refused if given)."""
+    factory that this distributor does not use, refused if given). A name is a non-empty
+    string without ``/`` (which :func:`make` reads as ``NAME/BACKEND``) or ``,`` (where the
+    CLI's ``--distributors`` splits), the factory a callable; a ``ConfigError`` otherwise."""
+    if not isinstance(name, str) or not name.strip() or "/" in name or "," in name:
+        raise ConfigError(f"a distributor's name must be a non-empty string without '/' or "
+                          f"',' (make() reads 'NAME/BACKEND' as a backend of NAME, "
+                          f"--distributors splits at ','), e.g. 'my-qp', got {name!r}")
+    if not callable(factory):
+        raise ConfigError(f"distributor {name!r}: the factory must be a callable that returns "
+                          f"a Distributor (a class or a function), got {factory!r}")
     _REGISTRY[name] = DistributorEntry(name, factory, description, tuple(not_options))
 
 
