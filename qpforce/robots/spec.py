@@ -121,6 +121,8 @@ class RobotModel:
         self.base_joint_id = 1
         self.torso_joint_id = self.model.frames[self.frame_id(spec.torso_body)].parentJoint
         self.torso_v_indices = np.array([self.v_index(j) for j in spec.torso_joints])
+        self._check_chain(f"torso joint(s) {list(spec.torso_joints)}", spec.torso_joints,
+                          self.torso_joint_id, f"the torso body {spec.torso_body!r}")
         self.torque_limits_Nm = self._read_torque_limits(path)
         self.damping_Nms = np.array([self._damping_of(n) for n in self.joint_names])
         self._read_neutral_frames()
@@ -164,6 +166,10 @@ class RobotModel:
                         f"the lateral axis y: list the hip pitch, knee and ankle pitch")
                 signs.append(1.0 if axis[1] > 0 else -1.0)
             self.sagittal_signs[group] = tuple(signs)  # type: ignore[assignment]
+            foot = self.model.frames[self.frame_id(self.site_names[
+                self.group_slices[group].start])].parentJoint
+            self._check_chain(f"the sagittal joints of {group}", chain, foot,
+                              f"its contact body {self.spec.contact_bodies[group]!r}")
             corners = np.array([data.oMf[self.frame_id(site)].translation
                                 for site in self.spec.contact_groups[group]])
             if len(convex_hull_indices(corners[:, :2], tol=1e-8)) < 3:
@@ -177,6 +183,22 @@ class RobotModel:
         self.leg_length_m = float(np.mean(legs)) if legs else float("nan")
         """Hip pitch axis to sole, straight legs (the zero posture) [m]: the length the
         scenarios' default amplitudes scale with (:mod:`qpforce.robots.scaling`)."""
+
+    def _check_chain(self, what: str, names, joint_id: int, end: str) -> None:
+        """A ``ModelError`` unless the joints ``names`` are distinct and each lies on the chain
+        from the base to the joint ``joint_id`` (``end`` names the body it moves): a joint of
+        another branch (the other leg's knee as a waist joint) would be driven by the wrong
+        PD."""
+        repeated = sorted({n for n in names if list(names).count(n) > 1})
+        if repeated:
+            raise ModelError(f"robot {self.spec.name!r}: {what} list {', '.join(repeated)} "
+                             f"more than once; give each once")
+        chain = [self.model.names[j] for j in self.model.supports[joint_id]
+                 if j > self.base_joint_id]
+        off = [n for n in names if n not in chain]
+        if off:
+            raise ModelError(f"robot {self.spec.name!r}: {what}: {', '.join(off)} not on the "
+                             f"chain from the base to {end}, whose joints are {chain}")
 
     def frame_id(self, name: str) -> int:
         """pinocchio frame id of a site or body; a clear error if it is missing."""

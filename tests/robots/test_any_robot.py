@@ -88,6 +88,25 @@ def test_users_mjcf_with_a_sidecar_description_runs_the_squat(tmp_path):
     (lambda d: d.replace('sagittal = ["l_hip_pitch", "l_knee", "l_ankle_pitch"]',
                          'sagittal = ["l_hip_roll", "l_knee", "l_ankle_pitch"]'),
      "sagittal joint 'l_hip_roll' of left_foot turns about .* not about the lateral axis y"),
+    # joints of another branch or twice: they loaded, and the torso PD drove a knee, the
+    # checks' postures bent the other leg
+    (lambda d: d.replace('torso_joints = ["waist_yaw", "waist_roll", "waist_pitch"]',
+                         'torso_joints = ["waist_pitch", "l_knee"]'),
+     "torso joint.*l_knee not on the chain from the base to the torso body 'torso', whose "
+     "joints are \\['waist_yaw', 'waist_roll', 'waist_pitch'\\]"),
+    (lambda d: d.replace('torso_joints = ["waist_yaw", "waist_roll", "waist_pitch"]',
+                         'torso_joints = ["waist_pitch", "waist_pitch"]'),
+     "torso joint.* list waist_pitch more than once"),
+    (lambda d: d.replace('torso_body = "torso"', 'torso_body = "l_foot"'),
+     "waist_yaw, waist_roll, waist_pitch not on the chain from the base to the torso body "
+     "'l_foot'"),
+    (lambda d: d.replace('sagittal = ["l_hip_pitch", "l_knee", "l_ankle_pitch"]',
+                         'sagittal = ["r_hip_pitch", "r_knee", "r_ankle_pitch"]', 1),
+     "the sagittal joints of left_foot: r_hip_pitch, r_knee, r_ankle_pitch not on the chain "
+     "from the base to its contact body 'l_foot'"),
+    (lambda d: d.replace('sagittal = ["l_hip_pitch", "l_knee", "l_ankle_pitch"]',
+                         'sagittal = ["l_hip_pitch", "l_knee", "l_knee"]'),
+     "the sagittal joints of left_foot list l_knee more than once"),
 ])
 def test_bad_descriptions_are_clear_errors(tmp_path, change, match):
     model = tmp_path / "my_biped.xml"
