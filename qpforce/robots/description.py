@@ -28,10 +28,10 @@ default. Example (the Unitree G1 shipped as ``qpforce/robots/descriptions/g1.tom
 Optional top-level keys: ``torque_limits_Nm`` (prefix -> |tau| bound, for joints whose
 model gives none), ``meshdir`` (URDF meshes, default ``../meshes`` beside the URDF),
 ``contact_radius_m`` (0.005), ``armature`` (added where the model has none, 0.01),
-``friction`` (1.0), ``forward_axis`` (``"+x"``: which axis of a URDF's root link points
-forward; iCub's is ``"-x"``, the model is then turned to face +x), ``gains`` (the gain
-preset runs use by default: ``"paper"``, or ``"stiff"`` for soles small for the stance,
-as G1's and iCub's). ``model`` is a path
+``friction`` (1.0, in (0, 5] as ``--mu``), ``forward_axis`` (``"+x"``: which axis of a
+URDF's root link points forward; iCub's is ``"-x"``, the model is then turned to face
++x), ``gains`` (the gain preset runs use by default: ``"paper"``, or ``"stiff"`` for soles
+small for the stance, as G1's and iCub's). ``model`` is a path
 relative to the description, or
 ``package:DISTRIBUTION:PATH`` for a file inside an installed PyPI package (found offline).
 ``--robot ROBOT.xml`` / ``ROBOT.urdf`` reads the description ``ROBOT.qpforce.toml`` beside it.
@@ -229,9 +229,17 @@ def _check_types(desc: dict, desc_file: Path) -> None:
     for key, low in (("nominal_com_height_m", 0.0), ("contact_radius_m", 0.0)):
         if key in desc and not (number(desc[key]) and desc[key] > low):
             fail(key, f"a finite number > {low:g}")
-    for key in ("armature", "friction"):
-        if key in desc and not (number(desc[key]) and desc[key] >= 0):
-            fail(key, "a finite number >= 0")
+    if "armature" in desc and not (number(desc["armature"]) and desc["armature"] >= 0):
+        fail("armature", "a finite number >= 0")
+    from ..sim.variations import MAX_MUJOCO_FRICTION
+
+    if "friction" in desc and not (number(desc["friction"])
+                                   and 0 < desc["friction"] <= MAX_MUJOCO_FRICTION):
+        fail("friction", f"a number in (0, {MAX_MUJOCO_FRICTION:g}] (MuJoCo's pyramidal cone "
+                         f"degenerates at 0 and loses its normal stiffness beyond "
+                         f"{MAX_MUJOCO_FRICTION:g}, as --mu)")
+    if "compiler" in desc and not isinstance(desc["compiler"], dict):
+        fail("compiler", "a table [compiler] of MuJoCo compiler options, e.g. boundmass = 0.01")
     for key in ("damping_Nms", "torque_limits_Nm"):
         table = desc.get(key, {})
         if not isinstance(table, dict) or not all(

@@ -107,6 +107,10 @@ def test_users_mjcf_with_a_sidecar_description_runs_the_squat(tmp_path):
     (lambda d: d.replace('sagittal = ["l_hip_pitch", "l_knee", "l_ankle_pitch"]',
                          'sagittal = ["l_hip_pitch", "l_knee", "l_knee"]'),
      "the sagittal joints of left_foot list l_knee more than once"),
+    # a friction --mu refuses (0: no cone; 100: the feet sink), and a number for a table
+    (lambda d: "friction = 0\n" + d, "friction must be a number in \\(0, 5\\]"),
+    (lambda d: "friction = 100\n" + d, "friction must be a number in \\(0, 5\\].*got 100"),
+    (lambda d: "compiler = 5\n" + d, "compiler must be a table \\[compiler\\]"),
 ])
 def test_bad_descriptions_are_clear_errors(tmp_path, change, match):
     model = tmp_path / "my_biped.xml"
