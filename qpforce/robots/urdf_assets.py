@@ -182,7 +182,20 @@ def read_urdf(urdf: str | Path) -> ET.ElementTree:
     if tree.getroot().tag != "robot":
         raise ModelError(f"{Path(urdf).name} is not a URDF: its root element is "
                          f"<{tree.getroot().tag}>, a URDF's is <robot>")
+    bad = [f"{link.get('name', '?')} ({mass.get('value')!r})"
+           for link in tree.getroot().iter("link") for mass in link.findall("inertial/mass")
+           if not _mass_ok(mass.get("value", "0"))]
+    if bad:  # MuJoCo's boundmass would raise a negative mass to its bound, silently
+        raise ModelError(f"{Path(urdf).name}: the mass of link(s) {', '.join(bad)} is not a "
+                         f"finite number >= 0 [kg] (0 for a massless link)")
     return tree
+
+
+def _mass_ok(text: str) -> bool:
+    try:
+        return math.isfinite(float(text)) and float(text) >= 0.0
+    except ValueError:
+        return False
 
 
 def prepare_urdf(urdf: Path, cache: Path, fallback_dir: Path | None = None,

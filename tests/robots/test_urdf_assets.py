@@ -109,6 +109,27 @@ def test_xml_that_is_not_a_urdf_is_a_model_error(tmp_path, capsys):
     assert "a URDF's is <robot>" in capsys.readouterr().err
 
 
+def test_a_negative_mass_in_a_urdf_is_a_model_error(tmp_path):
+    """A link of mass -1 kg: robot init's draft (MuJoCo's boundmass in its [compiler] table)
+    raised it to 1e-4 kg without a word and the draft's robot check passed; now read_urdf
+    refuses it, naming the links. A massless link (0) stays fine."""
+    from qpforce.robots.init import draft_description
+    from qpforce.robots.urdf_assets import read_urdf
+
+    urdf = tmp_path / "r.urdf"
+    link = ('<link name="{0}"><inertial><mass value="{1}"/><inertia ixx="0.01" iyy="0.01" '
+            'izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>')
+    urdf.write_text(f'<robot name="r">{link.format("base", 5)}{link.format("foot", -1)}'
+                    f'{link.format("sensor", 0)}</robot>')
+    with pytest.raises(ModelError, match=r"r.urdf: the mass of link\(s\) foot \('-1'\) is not "
+                                         r"a finite number >= 0"):
+        read_urdf(urdf)
+    with pytest.raises(ModelError, match="the mass of link"):
+        draft_description(urdf, tmp_path / "cache")
+    urdf.write_text(urdf.read_text().replace('value="-1"', 'value="1"'))
+    assert read_urdf(urdf).getroot().tag == "robot"
+
+
 def test_a_missing_mesh_names_where_it_looked(package, tmp_path):
     urdf = _write_urdf(package)
     urdf.write_text(urdf.read_text().replace("foot.dae", "nofoot.dae"))
