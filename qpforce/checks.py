@@ -28,8 +28,9 @@ def check_sequence(what: str, value, kind: str, example: str,
     from .errors import ConfigError
 
     if isinstance(value, str):
+        hint = f": write ({value!r},)" if item_ok is None or item_ok(value) else ""
         raise ConfigError(f"{what} must be a tuple of {kind}, e.g. {example}, not the string "
-                          f"{value!r} (read letter by letter): write ({value!r},)")
+                          f"{value!r} (read letter by letter){hint}")
     if not isinstance(value, (tuple, list)) or not value:
         raise ConfigError(f"{what} must be a non-empty tuple of {kind}, e.g. {example}, got "
                           f"{value!r}")
@@ -37,6 +38,24 @@ def check_sequence(what: str, value, kind: str, example: str,
     if bad:
         raise ConfigError(f"{what} must be a tuple of {kind}, e.g. {example}; got {bad[0]!r} "
                           f"in {value!r}")
+
+
+def check_pairs(what: str, value, example: str) -> None:
+    """A ``ConfigError`` unless ``value`` is a dict or a tuple or list of (name, value) pairs
+    whose names are strings (a study's settings, options, plant variation): ``what`` names
+    the field, ``example`` a value to write."""
+    from .errors import ConfigError
+
+    if isinstance(value, dict):
+        items = list(value.items())
+    elif isinstance(value, (tuple, list)):
+        items = list(value)
+    else:
+        raise ConfigError(f"{what} must be (name, value) pairs, e.g. {example}, got {value!r}")
+    for item in items:
+        if not (isinstance(item, (tuple, list)) and len(item) == 2 and isinstance(item[0], str)):
+            raise ConfigError(f"{what} must be (name, value) pairs, e.g. {example}; got "
+                              f"{item!r} in {value!r}")
 
 
 def check_count(what: str, value, minimum: int = 1) -> None:

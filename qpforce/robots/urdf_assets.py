@@ -171,13 +171,31 @@ def _converted(source: Path, folder: Path, name: str) -> Path:
 
 
 def read_urdf(urdf: str | Path) -> ET.ElementTree:
-    """The URDF's XML tree; a ``ModelError`` naming the file if it cannot be read or parsed."""
+    """The URDF's XML tree; a ``ModelError`` naming the file if it cannot be read or parsed,
+    or if its root element is not a URDF's ``<robot>``."""
     try:
-        return ET.parse(urdf)
+        tree = ET.parse(urdf)
     except OSError as exc:
         raise ModelError(f"cannot read the URDF {str(urdf)!r}: {exc.strerror or exc}") from None
     except ET.ParseError as exc:
         raise ModelError(f"{Path(urdf).name} is not a well-formed URDF (XML): {exc}") from None
+    if tree.getroot().tag != "robot":
+        raise ModelError(f"{Path(urdf).name} is not a URDF: its root element is "
+                         f"<{tree.getroot().tag}>, a URDF's is <robot>")
+    bad = [f"{link.get('name', '?')} ({mass.get('value')!r})"
+           for link in tree.getroot().iter("link") for mass in link.findall("inertial/mass")
+           if not _mass_ok(mass.get("value", "0"))]
+    if bad:  # MuJoCo's boundmass would raise a negative mass to its bound, silently
+        raise ModelError(f"{Path(urdf).name}: the mass of link(s) {', '.join(bad)} is not a "
+                         f"finite number >= 0 [kg] (0 for a massless link)")
+    return tree
+
+
+def _mass_ok(text: str) -> bool:
+    try:
+        return math.isfinite(float(text)) and float(text) >= 0.0
+    except ValueError:
+        return False
 
 
 def prepare_urdf(urdf: Path, cache: Path, fallback_dir: Path | None = None,
