@@ -86,6 +86,18 @@ def test_bench_refuses_a_duration_shorter_than_a_tick(capsys):
         assert "at least one control tick (0.001 s" in capsys.readouterr().err
 
 
+def test_bench_refuses_problems_beyond_the_machines_memory(capsys):
+    """A duration whose problems cannot fit in memory is refused before anything is built,
+    with the bench's own hint: random problems used to be drawn until the machine ran out
+    of memory, and recorded ones pointed to ``qpforce run --stream-log``."""
+    for problems in ("random", "squat"):
+        assert main(["bench", "--problems", problems, "--duration", "1e9",
+                     "--distributors", "pinv", "--no-loop"]) == 2
+        err = capsys.readouterr().err
+        assert "GiB of contact problems" in err and "give a shorter --duration" in err
+        assert "stream-log" not in err
+
+
 def test_bench_rounds_take_the_median_of_each_ratio():
     from qpforce.comparisons.bench import _median_ratios, run_bench
     from qpforce.errors import ConfigError

@@ -335,6 +335,16 @@ def test_on_off_options_take_only_true_or_false():
     assert not solvers.make("qp-pyramid/daqp", torque_limits=False).options.torque_limits
 
 
+def test_optional_bounds_say_how_the_command_line_writes_none(tmp_path, capsys):
+    """``--distributor-option mu=null`` was told "a number >= 0 or None", which the command
+    line cannot write: it now names ``none``, the spelling it takes."""
+    for option in ("mu", "min_normal_force_N"):
+        with pytest.raises(InvalidOptionError, match="none on the command line"):
+            solvers.make("qp-pyramid/daqp", **{option: "null"})
+    assert main(["run", "squat", "--distributor", "qp-pyramid/daqp", "--distributor-option",
+                 "mu=none", "--duration", "0.01", "--quiet", "--out", str(tmp_path)]) == 0
+
+
 def test_distributor_names_and_options_that_do_nothing_are_refused():
     for name in ("socp-cone", "qp-unilateral/daqp"):
         for option in ({"faces": 8}, {"pyramid": "outer"}):
@@ -683,6 +693,16 @@ def test_a_push_study_checks_its_settings_when_built(kwargs, error):
 
     with pytest.raises(error):
         PushStudy(**kwargs)
+
+
+def test_a_push_study_says_its_times_must_be_finite():
+    """``push-study --settle nan`` was told "must be > 0, got nan"."""
+    from qpforce.comparisons.push_study import PushStudy
+
+    for name in ("settle_s", "push_duration_s"):
+        for value in (float("nan"), float("inf"), 0.0):
+            with pytest.raises(ConfigError, match=f"{name} must be a finite number > 0"):
+                PushStudy(**{name: value})
 
 
 def test_a_grid_needs_seeds_that_are_non_negative_integers():

@@ -21,6 +21,7 @@ from .. import robots, solvers
 from ..analysis.metrics import timing_stats
 from ..checks import is_integer, is_real
 from ..control.balance import BalanceController
+from ..control.gaf import GRAVITY_MPS2
 from ..scenarios import make_scenario
 from ..sim.loop import simulate
 from ..sim.plant import CONTROL_TICK_S, MujocoPlant, Push
@@ -55,17 +56,28 @@ def record_problems(scenario: str = "squat", duration_s: float = 3.0, robot: str
     return rec.problems
 
 
-def random_problems(n: int = 2000, seed: int = 0, mu: float = 0.6) -> list[ContactProblem]:
-    """Double-support problems (two Model I soles) with random wrenches and ZMPs."""
+def random_problems(n: int = 2000, seed: int = 0, mu: float = 0.6, robot: str = "model1"
+                    ) -> list[ContactProblem]:
+    """Double-support problems on ``robot``'s soles as it stands (the squat's initial state):
+    random wrenches (F_z uniform in 0.4-1.6 m g, each horizontal component within +-0.2 m g,
+    a yaw moment within +-10 N m) and a ZMP uniform over the soles' bounding box (world,
+    N, N m, m)."""
+    model = robots.load(robot)
+    q, v = make_scenario("squat").initial_state(model)
+    kin = BalanceController(model, solvers.make("pinv")).kin
+    kin.update(q, v)
+    pts = np.concatenate([kin.site_positions[model.group_slices[g]] for g in model.foot_groups])
+    com = np.array(kin.com, dtype=float)
+    weight = model.mass_kg * GRAVITY_MPS2
+    low, high = pts[:, :2].min(axis=0), pts[:, :2].max(axis=0)
     rng = np.random.default_rng(seed)
-    pts = np.array([[x, y0 + dy, 0.0] for y0 in (0.055, -0.055)
-                    for x, dy in ((0.10, 0.05), (0.10, -0.05), (-0.05, -0.05), (-0.05, 0.05))])
     out = []
     for _ in range(n):
-        force = np.array([*rng.uniform(-150, 150, 2), rng.uniform(300, 1200)])
-        zmp = np.array([rng.uniform(-0.05, 0.10), rng.uniform(-0.105, 0.105)])
-        out.append(ContactProblem(pts, np.array([0.02, 0.0, 0.79]), force,
-                                  np.array([0.0, 0.0, rng.uniform(-10, 10)]), zmp, mu=mu))
+        force = np.array([*rng.uniform(-0.2 * weight, 0.2 * weight, 2),
+                          rng.uniform(0.4 * weight, 1.6 * weight)])
+        zmp = rng.uniform(low, high)
+        out.append(ContactProblem(pts, com, force, np.array([0.0, 0.0, rng.uniform(-10, 10)]),
+                                  zmp, mu=mu))
     return out
 
 
@@ -165,12 +177,13 @@ def run_bench(distributors: list[str] | None = None, problems: str = "squat",
     names = list(distributors or DEFAULT_DISTRIBUTORS)
     for name in names:  # fail on a typo before recording thousands of problems
         solvers.make(name)
+    if problems not in ("squat", "random"):
+        raise ConfigError(f"unknown problem set {problems!r}; use 'squat' or 'random'")
+    _check_problem_memory(duration_s, robot if problems == "squat" else None)
     if problems == "squat":
         seq = record_problems("squat", duration_s, robot)
-    elif problems == "random":
-        seq = random_problems(max(int(round(duration_s / CONTROL_TICK_S)), 1))
     else:
-        raise ConfigError(f"unknown problem set {problems!r}; use 'squat' or 'random'")
+        seq = random_problems(max(int(round(duration_s / CONTROL_TICK_S)), 1), robot=robot)
     rows, loops = [], []
     for name in names:
         if progress:
@@ -199,6 +212,32 @@ def run_bench(distributors: list[str] | None = None, problems: str = "squat",
             result["walk_loop"] = walk_loop_timing(robot, duration_s)
         result["ratios"] = loop_ratios(result, robot, duration_s)
     return result
+
+
+BYTES_PER_PROBLEM = 4096
+"""What one benched contact problem holds in memory, with its fresh copy for the timing
+[bytes] (about 1.4-1.7 kB each, measured with tracemalloc on Model I's soles)."""
+
+
+def _check_problem_memory(duration_s: float, recorded_on: str | None) -> None:
+    """A ``ConfigError`` before anything is built if the bench's problems (one per control
+    tick of ``duration_s``; with ``recorded_on``, the robot whose squat records them, that
+    run's log too) cannot fit in the machine's memory."""
+    from ..errors import ConfigError
+    from ..sim.loop import LOG_MEMORY_FACTOR, log_bytes_per_tick, machine_memory_bytes
+
+    memory = machine_memory_bytes()
+    if memory is None:
+        return
+    per_tick = BYTES_PER_PROBLEM
+    if recorded_on is not None:
+        per_tick += LOG_MEMORY_FACTOR * log_bytes_per_tick(robots.load(recorded_on))
+    need = duration_s / CONTROL_TICK_S * per_tick
+    if need > memory:
+        gib = 2.0 ** 30
+        raise ConfigError(f"a {duration_s:g} s bench holds about {need / gib:.3g} GiB of contact "
+                          f"problems (one per {CONTROL_TICK_S * 1e3:g} ms tick), more than this "
+                          f"machine's {memory / gib:.3g} GiB of memory: give a shorter --duration")
 
 
 def _median_ratios(per_round: list[dict]) -> dict:

@@ -112,9 +112,10 @@ class PushStudy:
             raise ConfigError(f"push_time_s must be a finite number >= 0 [s], got "
                               f"{self.push_time_s!r}")
         if not (np.isfinite(self.push_duration_s) and self.push_duration_s > 0):
-            raise ConfigError(f"push_duration_s must be > 0, got {self.push_duration_s}")
+            raise ConfigError(f"push_duration_s must be a finite number > 0 [s], got "
+                              f"{self.push_duration_s!r}")
         if not (np.isfinite(self.settle_s) and self.settle_s > 0):
-            raise ConfigError(f"settle_s must be > 0, got {self.settle_s}")
+            raise ConfigError(f"settle_s must be a finite number > 0 [s], got {self.settle_s!r}")
         for name, example in (("forces_N", "(500.0, 1000.0)"), ("push_times_s", "(3.0, 3.25)")):
             value = getattr(self, name)
             if isinstance(value, (tuple, list)) and not value:

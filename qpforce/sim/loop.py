@@ -488,6 +488,15 @@ def log_bytes_per_tick(robot: RobotModel) -> int:
     return 8 * (width + 10 * len(robot.groups) + 2)
 
 
+def machine_memory_bytes() -> int | None:
+    """The machine's physical memory [bytes]; None where the system does not say (not
+    POSIX)."""
+    try:
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (AttributeError, ValueError, OSError):
+        return None
+
+
 def _check_log_size(robot: RobotModel, duration_s: float, dt_s: float, log_dir) -> None:
     """A ``ConfigError`` before the run if its log cannot fit: in memory (about
     ``LOG_MEMORY_FACTOR`` x the recorder's arrays against the machine's memory), or with
@@ -497,9 +506,8 @@ def _check_log_size(robot: RobotModel, duration_s: float, dt_s: float, log_dir) 
     need = duration_s / dt_s * log_bytes_per_tick(robot)
     gib = 2.0 ** 30
     if log_dir is None:
-        try:
-            memory = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
-        except (AttributeError, ValueError, OSError):  # not a POSIX system: numpy will tell
+        memory = machine_memory_bytes()
+        if memory is None:  # not a POSIX system: numpy will tell
             return
         if need * LOG_MEMORY_FACTOR > memory:
             in_memory = need * LOG_MEMORY_FACTOR / gib

@@ -82,7 +82,8 @@ class FormulationOptions:
             value = getattr(self, name)
             if value is not None and (not is_real(value) or not np.isfinite(value)
                                       or value < 0):
-                raise InvalidOptionError(f"{name} must be a number >= 0 or None, got {value!r}")
+                raise InvalidOptionError(f"{name} must be a finite number >= 0 or None (none on "
+                                         f"the command line), got {value!r}")
             if value is not None:
                 object.__setattr__(self, name, float(value))
 

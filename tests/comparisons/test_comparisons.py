@@ -380,3 +380,23 @@ def test_a_grid_axis_that_names_a_cell_twice_is_refused(axes, message):
     with pytest.raises(ConfigError, match=message.replace("(", r"\(")):
         Grid(("squat",), **settings)
     Grid(("squat",), ("pinv",), mus=(None, 1.0), conditions="paper")
+
+
+@pytest.mark.parametrize("robot", ["model1", "g1"])
+def test_the_random_bench_problems_stand_on_the_benched_robots_soles(robot):
+    """``bench --problems random --robot g1`` used to time Model I's soles while its JSON
+    said g1: the problems' points are the robot's own sole sites, as MuJoCo places them at
+    the standing posture, and the forces scale with its weight."""
+    import mujoco
+
+    from qpforce.comparisons.bench import _standing_plant, random_problems
+
+    model, plant = _standing_plant(robot)
+    sites = [mujoco.mj_name2id(plant.model, mujoco.mjtObj.mjOBJ_SITE, s)
+             for g in model.foot_groups for s in model.spec.contact_groups[g]]
+    problems = random_problems(50, robot=robot)
+    for p in problems:
+        assert np.allclose(p.points_in_world, plant.data.site_xpos[sites], atol=1e-6)
+    weight = model.mass_kg * 9.81
+    normal = np.array([p.force_in_world[2] for p in problems])
+    assert 0.4 * weight <= normal.min() and normal.max() <= 1.6 * weight
