@@ -21,7 +21,6 @@ from .. import robots, solvers
 from ..analysis.metrics import timing_stats
 from ..checks import is_integer, is_real
 from ..control.balance import BalanceController
-from ..control.gaf import GRAVITY_MPS2
 from ..scenarios import make_scenario
 from ..sim.loop import simulate
 from ..sim.plant import CONTROL_TICK_S, MujocoPlant, Push
@@ -59,22 +58,22 @@ def record_problems(scenario: str = "squat", duration_s: float = 3.0, robot: str
 def random_problems(n: int = 2000, seed: int = 0, mu: float = 0.6, robot: str = "model1"
                     ) -> list[ContactProblem]:
     """Double-support problems on ``robot``'s soles as it stands (the squat's initial state):
-    random wrenches (F_z uniform in 0.4-1.6 m g, each horizontal component within +-0.2 m g,
-    a yaw moment within +-10 N m) and a ZMP uniform over the soles' bounding box (world,
-    N, N m, m)."""
+    random wrenches (on Model I's 75 kg F_z uniform in 300-1200 N and each horizontal
+    component within +-150 N, scaled to the robot's weight; a yaw moment within +-10 N m)
+    and a ZMP uniform over the soles' bounding box (world, N, N m, m)."""
     model = robots.load(robot)
     q, v = make_scenario("squat").initial_state(model)
     kin = BalanceController(model, solvers.make("pinv")).kin
     kin.update(q, v)
     pts = np.concatenate([kin.site_positions[model.group_slices[g]] for g in model.foot_groups])
     com = np.array(kin.com, dtype=float)
-    weight = model.mass_kg * GRAVITY_MPS2
+    scale = model.mass_kg / 75.0  # Model I's weight the reference
     low, high = pts[:, :2].min(axis=0), pts[:, :2].max(axis=0)
     rng = np.random.default_rng(seed)
     out = []
     for _ in range(n):
-        force = np.array([*rng.uniform(-0.2 * weight, 0.2 * weight, 2),
-                          rng.uniform(0.4 * weight, 1.6 * weight)])
+        force = np.array([*rng.uniform(-150.0 * scale, 150.0 * scale, 2),
+                          rng.uniform(300.0 * scale, 1200.0 * scale)])
         zmp = rng.uniform(low, high)
         out.append(ContactProblem(pts, com, force, np.array([0.0, 0.0, rng.uniform(-10, 10)]),
                                   zmp, mu=mu))

@@ -397,6 +397,6 @@ def test_the_random_bench_problems_stand_on_the_benched_robots_soles(robot):
     problems = random_problems(50, robot=robot)
     for p in problems:
         assert np.allclose(p.points_in_world, plant.data.site_xpos[sites], atol=1e-6)
-    weight = model.mass_kg * 9.81
+    scale = model.mass_kg / 75.0  # Model I's 300-1200 N, scaled to the robot's weight
     normal = np.array([p.force_in_world[2] for p in problems])
-    assert 0.4 * weight <= normal.min() and normal.max() <= 1.6 * weight
+    assert 300.0 * scale <= normal.min() and normal.max() <= 1200.0 * scale
