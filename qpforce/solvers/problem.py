@@ -13,6 +13,7 @@ from typing import ClassVar
 import numpy as np
 from numba import njit
 
+from ..checks import is_real
 from ..errors import InvalidProblemError
 from .support import SupportPolygon
 from .vectors import vector3
@@ -259,8 +260,7 @@ class ContactProblem:
             object.__setattr__(self, "normals_in_world", normals / norms[:, None])
         for name in ("mu", "min_normal_force_N"):
             value = getattr(self, name)
-            if isinstance(value, (bool, np.bool_)) \
-                    or not isinstance(value, (int, float, np.floating)) or not np.isfinite(value):
+            if not is_real(value) or not np.isfinite(value):
                 raise InvalidProblemError(f"{name} must be a finite number, got {value!r}")
             if value < 0:
                 raise InvalidProblemError(f"{name} must be >= 0, got {value}")
