@@ -122,6 +122,8 @@ def contact_frames(normals_in_world: np.ndarray) -> np.ndarray:
 
 
 def _as_array(name: str, value, shape: tuple[int, ...] | None = None) -> np.ndarray:
+    if np.iscomplexobj(value):  # float() would drop the imaginary parts with a warning
+        raise InvalidProblemError(f"{name} must be real numbers, got complex ones: {value!r}")
     try:
         arr = np.array(value, dtype=float)
     except (TypeError, ValueError) as exc:
@@ -242,11 +244,14 @@ class ContactProblem:
                     f"joint_torque_map must have shape (n_joints, {n}), got {tmap.shape}")
             off = _as_array("joint_torque_offset_Nm", self.joint_torque_offset_Nm,
                             (tmap.shape[0],))
-            lim = np.array(self.joint_torque_limits_Nm, dtype=float)
+            try:
+                lim = np.array(self.joint_torque_limits_Nm, dtype=float)
+            except (TypeError, ValueError):
+                lim = np.array(np.nan)  # refused below, quoting what was given
             if lim.shape != (tmap.shape[0],) or np.any(np.isnan(lim)) or np.any(lim <= 0):
                 raise InvalidProblemError(
                     f"joint_torque_limits_Nm must be {tmap.shape[0]} positive values (inf "
-                    f"allowed), got {lim}")
+                    f"allowed), got {self.joint_torque_limits_Nm!r}")
             object.__setattr__(self, "joint_torque_map", tmap)
             object.__setattr__(self, "joint_torque_offset_Nm", off)
             object.__setattr__(self, "joint_torque_limits_Nm", lim)
@@ -258,6 +263,11 @@ class ContactProblem:
                     f"normals_in_world has zero rows {np.flatnonzero(norms < 1e-9).tolist()}: "
                     f"each contact needs a unit normal (e.g. (0, 0, 1) for the floor)")
             object.__setattr__(self, "normals_in_world", normals / norms[:, None])
+        if self.support is not None and not isinstance(self.support, SupportPolygon):
+            raise InvalidProblemError(
+                f"support must be the points' SupportPolygon (qpforce.solvers.support."
+                f"SupportPolygon.from_points(points)) or None (computed from the points), got "
+                f"{self.support!r:.80}")
         for name in ("mu", "min_normal_force_N"):
             value = getattr(self, name)
             if not is_real(value) or not np.isfinite(value):

@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from qpforce import ContactProblem, solvers
+from qpforce import ContactProblem, InvalidProblemError, solvers
+from qpforce.solvers.support import SupportPolygon
 
 from ..helpers import double_support
 
@@ -17,3 +18,26 @@ def test_numpy_numbers_are_numbers_for_mu_and_the_normal_bound(value):
     assert problem.mu == float(value) and type(problem.mu) is float
     assert problem.min_normal_force_N == float(value)
     assert solvers.make("qp-unilateral/daqp").distribute(problem).status.name == "OPTIMAL"
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"support": "abc"}, "support must be the points' SupportPolygon"),
+    ({"support": double_support()}, "support must be the points' SupportPolygon"),
+    ({"joint_torque_map": np.zeros((2, 24)), "joint_torque_offset_Nm": np.zeros(2),
+      "joint_torque_limits_Nm": "abc"}, "joint_torque_limits_Nm must be 2 positive values"),
+    ({"joint_torque_map": np.zeros((2, 24)), "joint_torque_offset_Nm": np.zeros(2),
+      "joint_torque_limits_Nm": [100.0, None]}, "joint_torque_limits_Nm must be 2 positive"),
+    ({"points_in_world": double_support() + 1e-3j}, "points_in_world must be real numbers"),
+    ({"force_in_world": F + 0j}, "force_in_world must be real numbers"),
+])
+def test_inputs_of_the_wrong_kind_are_typed_errors(kwargs, match):
+    args = {"points_in_world": double_support(), "com_in_world": COM, "force_in_world": F,
+            **kwargs}
+    with pytest.raises(InvalidProblemError, match=match):
+        ContactProblem(**args)
+
+
+def test_a_given_support_polygon_is_used():
+    pts = double_support()
+    problem = ContactProblem(pts, COM, F, support=SupportPolygon.from_points(pts))
+    assert solvers.make("pinv").distribute(problem).status.name == "OPTIMAL"
