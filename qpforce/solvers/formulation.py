@@ -43,6 +43,13 @@ reports inaccurate or relaxed solutions of feasible problems; a tangential force
 the normal one is never asked of a contact, so the cap changes no solution."""
 
 
+MIN_MOMENT_SCALE_M = 1e-3
+"""The shortest ``moment_scale_m``: the moment rows weigh 1 / l^2 times the force rows, so
+the shorter it is, the more problems the backends fail or relax (at 1 mm OSQP failed
+problems the default solves; below 1e-154 m 1 / l^2 overflowed and the build raised
+``ZeroDivisionError``)."""
+
+
 MAX_PYRAMID_FACES = 1024
 """The most faces a friction pyramid is given: its rows grow with them (a million faces
 asked for gigabytes of constraint matrix), while 128 are already within 0.5 % of the cone."""
@@ -78,6 +85,11 @@ class FormulationOptions:
             if not is_real(value) or not np.isfinite(value) or value <= 0:
                 raise InvalidOptionError(f"{name} must be a number > 0, got {value!r}")
             object.__setattr__(self, name, float(value))
+        if self.moment_scale_m < MIN_MOMENT_SCALE_M:
+            raise InvalidOptionError(
+                f"moment_scale_m must be at least {MIN_MOMENT_SCALE_M:g} m (a length weighing "
+                f"moment errors against force errors; 0.1 by default, the CoM height gives "
+                f"them equal effect on the ZMP), got {self.moment_scale_m!r}")
         for name in ("mu", "min_normal_force_N"):
             value = getattr(self, name)
             if value is not None and (not is_real(value) or not np.isfinite(value)

@@ -28,6 +28,9 @@ DEFAULT_QP_SOLVER = "proxqp"
 # (1e-17 typical: 1e-14 N at 1 kN) and are not cleaned up; far inside the acceptance tests'
 # 1e-7 N and 1e-6 |f|
 ROUNDING_VIOLATION = 1e-12
+MAX_ITERATIONS = 2**31 - 1
+"""The largest ``max_iter``: the backends take it as a C int (OSQP failed every solve on
+2**31, Clarabel's setup raised ``OverflowError`` beyond 2**63)."""
 
 
 def enforce_constraints(forces: np.ndarray, opts: FormulationOptions, mu: float,
@@ -58,7 +61,8 @@ class QPDistributor(DistributorBase):
     Options (validated): ``solver`` (backend name), ``mu`` (overrides the problem's),
     ``faces``, ``pyramid`` ("inner"/"outer"), ``torque_limits``, ``hard_wrench``,
     ``wrench_weight``, ``moment_scale_m`` (the length l that weighs a moment error M against a
-    force error: |F - F_d|^2 + |M - M_d|^2 / l^2; larger l gives the force priority),
+    force error: |F - F_d|^2 + |M - M_d|^2 / l^2; larger l gives the force priority; at
+    least 1 mm, ``MIN_MOMENT_SCALE_M``),
     ``min_normal_force_N``, ``max_iter``, ``time_limit_s`` (for the solvers that take a time
     limit: osqp, clarabel and qpsolvers' osqp and clarabel; DAQP, ProxQP and casadi's are
     bounded by ``max_iter`` alone), ``eps_abs``,
@@ -81,8 +85,9 @@ class QPDistributor(DistributorBase):
         solver = solver or ("clarabel" if cones else DEFAULT_QP_SOLVER)
         if not isinstance(solver, str):
             raise InvalidOptionError(f"solver must be a name, got {solver!r}")
-        if not is_integer(max_iter) or max_iter < 1:
-            raise InvalidOptionError(f"max_iter must be a positive integer, got {max_iter!r}")
+        if not is_integer(max_iter) or not 1 <= max_iter <= MAX_ITERATIONS:
+            raise InvalidOptionError(f"max_iter must be an integer in [1, {MAX_ITERATIONS}] "
+                                     f"(the solvers' C int), got {max_iter!r}")
         for key, value in (("time_limit_s", time_limit_s), ("eps_abs", eps_abs),
                            ("accept_tolerance", accept_tolerance),
                            ("wrench_tolerance", wrench_tolerance)):

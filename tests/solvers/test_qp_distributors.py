@@ -200,6 +200,22 @@ def test_options_are_validated():
         solvers.make("qp-pyramid", torque_limits=True).distribute(interior_problem())
 
 
+@pytest.mark.parametrize("name", ["qp-pyramid/daqp", "qp-unilateral/osqp", "socp-cone"])
+def test_a_moment_scale_or_iteration_cap_the_solvers_cannot_take_is_refused(name):
+    """A moment scale under a millimetre (1e-200 m raised ZeroDivisionError building the QP)
+    and an iteration cap beyond the backends' C int (OSQP failed every solve, Clarabel's
+    setup raised OverflowError) are refused when the distributor is made."""
+    for scale in (1e-200, 1e-4):
+        with pytest.raises(InvalidOptionError, match="moment_scale_m must be at least"):
+            solvers.make(name, moment_scale_m=scale)
+    for cap in (2**31, 10**30):
+        with pytest.raises(InvalidOptionError, match=r"max_iter must be an integer in \[1, "):
+            solvers.make(name, max_iter=cap)
+    solvers.make(name, moment_scale_m=1e-3)  # the shortest taken
+    assert solvers.make(name, max_iter=2**31 - 1).distribute(interior_problem()).status.name \
+        == "OPTIMAL"
+
+
 @pytest.mark.parametrize("backend", FAST)
 def test_perturbed_sequence_never_fails(backend):
     """1000 perturbed problems in sequence (a squat-like drift) on each fast path."""
