@@ -21,6 +21,8 @@ import numpy as np  # noqa: E402
 
 from ..analysis.plots import distinguishable, legend  # noqa: E402
 from ..control.gains import GAIN_PRESETS, PAPER_GAINS  # noqa: E402
+from ..errors import ConfigError  # noqa: E402
+from ..paths import check_output_path  # noqa: E402
 from .push_study import polar_figure, survived_uncrossed  # noqa: E402
 from .runner import Results, atomic_write_text  # noqa: E402
 
@@ -272,7 +274,13 @@ def _solve_time_figure(scenario: str, logs: list[tuple[str, dict]]):
 
 
 def report(results: Results, out_dir: str | Path | None = None) -> tuple[Path, Path]:
-    """Write ``report.md`` (+ ``figures/``) and a self-contained ``report.html``."""
+    """Write ``report.md`` (+ ``figures/``) and a self-contained ``report.html`` into
+    ``out_dir`` (default: the results' own directory)."""
+    if not isinstance(results, Results):
+        raise ConfigError(f"report takes the Results of comparisons.run(grid, out_dir), got "
+                          f"{type(results).__name__}: {results!r:.80}")
+    if out_dir is not None:
+        check_output_path(out_dir, "out_dir", "report", "runs/compare", directory=True)
     out = Path(out_dir) if out_dir is not None else results.out_dir
     doc = _Doc()
     doc.h(1, "qpforce comparison report")

@@ -21,7 +21,9 @@ from pathlib import Path
 
 import numpy as np
 
+from ..checks import check_count
 from ..errors import ConfigError
+from ..paths import check_output_path
 from ..scenarios.base import Scenario
 from ..sim.progress import progress_bar
 from .grid import Cell, Grid
@@ -221,6 +223,11 @@ def run(grid: Grid, out_dir: str | Path, jobs: int = 1, engine: str = "local",
     """Run every unfinished cell of ``grid`` and write the results table."""
     from .table import write_table
 
+    if not isinstance(grid, Grid):
+        raise ConfigError(f"run takes a comparisons.Grid (e.g. Grid(('squat',), ('pinv',))), "
+                          f"got {type(grid).__name__}: {grid!r:.80}")
+    check_output_path(out_dir, "out_dir", "comparison", "runs/compare", directory=True)
+    check_count("jobs", jobs)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     cells = grid.cells()
@@ -235,8 +242,6 @@ def run(grid: Grid, out_dir: str | Path, jobs: int = 1, engine: str = "local",
     skipped = len(cells) - len(todo)
     if engine not in ("local", "ray"):
         raise ConfigError(f"unknown engine {engine!r}; use 'local' or 'ray'")
-    if jobs < 1:
-        raise ConfigError(f"jobs must be >= 1, got {jobs}")
     if progress:
         print(f"qpforce compare: {len(cells)} cells, {skipped} already done, {len(todo)} to run "
               f"({engine}, {jobs} job{'s' if jobs > 1 else ''})", file=sys.stderr, flush=True)

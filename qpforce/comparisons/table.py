@@ -7,11 +7,13 @@ import io
 import json
 from pathlib import Path
 
+from ..errors import ConfigError
 from .runner import atomic_write_text
 from .schema import SCHEMA
 
 
-def write_table(rows: list[dict], path: Path) -> None:
+def write_table(rows: list[dict], path: str | Path) -> None:
+    path = Path(path)
     buf = io.StringIO()
     writer = csv.DictWriter(buf, fieldnames=list(SCHEMA), extrasaction="ignore")
     writer.writeheader()
@@ -22,11 +24,23 @@ def write_table(rows: list[dict], path: Path) -> None:
     atomic_write_text(path.with_suffix(".schema.json"), json.dumps(schema, indent=2))
 
 
-def read_table(path: Path) -> list[dict]:
-    """Rows with values converted to their schema types (empty -> None)."""
+def read_table(path: str | Path) -> list[dict]:
+    """Rows with values converted to their schema types (empty -> None); a ``ConfigError``
+    for a path that is no results table (missing, a directory, another file's header)."""
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"no results table at {str(path)!r} ("
+                          f"{'a directory' if path.is_dir() else 'no such file'}): give a "
+                          f"comparison's results.csv, e.g. runs/compare/results.csv")
     out = []
     with open(path, newline="") as fh:
-        for raw in csv.DictReader(fh):
+        reader = csv.DictReader(fh)
+        missing = [key for key in ("key", "status") if key not in (reader.fieldnames or ())]
+        if missing:
+            raise ConfigError(f"{str(path)!r} is no results table: its header lacks "
+                              f"{', '.join(missing)} (a comparison's results.csv starts with "
+                              f"{', '.join(list(SCHEMA)[:3])}, ...)")
+        for raw in reader:
             row = {}
             for key, text in raw.items():
                 kind = SCHEMA.get(key, ("str", ""))[0]

@@ -10,7 +10,17 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from qpforce.comparisons import SCHEMA, TIMING_COLUMNS, Cell, Grid, read_table, report, run
+from qpforce.comparisons import (
+    SCHEMA,
+    TIMING_COLUMNS,
+    Cell,
+    Grid,
+    Results,
+    read_table,
+    report,
+    run,
+    write_table,
+)
 from qpforce.errors import ConfigError, InvalidOptionError, UnknownNameError
 
 SHORT = 0.6
@@ -380,3 +390,46 @@ def test_a_grid_axis_that_names_a_cell_twice_is_refused(axes, message):
     with pytest.raises(ConfigError, match=message.replace("(", r"\(")):
         Grid(("squat",), **settings)
     Grid(("squat",), ("pinv",), mus=(None, 1.0), conditions="paper")
+
+
+def test_run_refuses_arguments_of_the_wrong_kind_before_any_cell(tmp_path):
+    """run() with a jobs count that is no integer (Python's TypeError deep in the pool), a
+    tuple for the grid (AttributeError) or a file for the directory (FileExistsError) is a
+    ConfigError, and no cell is written."""
+    grid = Grid(("squat",), ("pinv",), duration_s=SHORT)
+    (tmp_path / "file").write_text("x")
+    for kwargs, message in [({"jobs": "2"}, "jobs must be an integer >= 1, got '2'"),
+                            ({"jobs": 1.5}, "jobs must be an integer >= 1, got 1.5"),
+                            ({"out_dir": tmp_path / "file"}, "out_dir: cannot write the "
+                                                             "comparison .* is a file")]:
+        args = {"grid": grid, "out_dir": tmp_path / "out", "progress": False, **kwargs}
+        with pytest.raises(ConfigError, match=message):
+            run(**args)
+    with pytest.raises(ConfigError, match="run takes a comparisons.Grid"):
+        run(("squat",), tmp_path / "out", progress=False)
+    assert not (tmp_path / "out" / "cells").exists()
+
+
+def test_reading_back_refuses_what_is_no_results_table(tmp_path):
+    """read_table on a missing file, a directory or a file of another header is a
+    ConfigError (FileNotFoundError, IsADirectoryError, or rows of HTML before); write_table
+    takes a str path (AttributeError before) and reads back as written."""
+    with pytest.raises(ConfigError, match=r"no results table at .*\(no such file\)"):
+        read_table(tmp_path / "results.csv")
+    with pytest.raises(ConfigError, match=r"no results table at .*\(a directory\)"):
+        read_table(tmp_path)
+    (tmp_path / "report.html").write_text("<!doctype html><html>\n<p>a, b</p>\n")
+    with pytest.raises(ConfigError, match="is no results table: its header lacks key, status"):
+        read_table(tmp_path / "report.html")
+    row = {"key": "k", "status": "ok", "seed": 0, "fell": False, "mu": 0.5}
+    write_table([row], str(tmp_path / "results.csv"))
+    back = read_table(str(tmp_path / "results.csv"))[0]
+    assert {k: back[k] for k in row} == row
+
+
+def test_report_refuses_what_is_no_results_and_a_file_for_its_directory(tmp_path):
+    (tmp_path / "file").write_text("x")
+    with pytest.raises(ConfigError, match="report takes the Results"):
+        report(str(tmp_path))
+    with pytest.raises(ConfigError, match="out_dir: cannot write the report .* is a file"):
+        report(Results([], tmp_path, 0, 0), tmp_path / "file")
