@@ -86,6 +86,12 @@ PAPER_REFERENCE = {
 }
 
 
+def _markdown_cell(text: str) -> str:
+    """``text`` as one Markdown table cell: a ``|`` escaped, line breaks as ``<br>`` (a
+    cell's error message may hold both, e.g. MuJoCo's)."""
+    return text.replace("|", "\\|").replace("\r\n", "<br>").replace("\n", "<br>")
+
+
 class _Doc:
     """Blocks rendered to Markdown and HTML."""
 
@@ -118,7 +124,7 @@ class _Doc:
                 header, rows = value
                 out.append("| " + " | ".join(header) + " |")
                 out.append("|" + "---|" * len(header))
-                out += ["| " + " | ".join(r) + " |" for r in rows]
+                out += ["| " + " | ".join(_markdown_cell(c) for c in r) + " |" for r in rows]
             else:
                 name, data, caption = value
                 fig_dir.mkdir(parents=True, exist_ok=True)

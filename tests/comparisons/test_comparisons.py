@@ -433,3 +433,18 @@ def test_report_refuses_what_is_no_results_and_a_file_for_its_directory(tmp_path
         report(str(tmp_path))
     with pytest.raises(ConfigError, match="out_dir: cannot write the report .* is a file"):
         report(Results([], tmp_path, 0, 0), tmp_path / "file")
+
+
+def test_an_error_with_a_bar_or_a_line_break_stays_one_table_row(tmp_path):
+    """A cell's error text holding '|' or a line break (MuJoCo's XML errors do) split its
+    row of the Markdown report's table into broken rows."""
+    error = "ModelError: XML Error: bad | attribute\nElement 'body', line 3"
+    row = {"key": "squat__pinv__s0__x", "status": "error", "error": error,
+           "scenario": "squat", "distributor": "pinv", "seed": 0}
+    md, html_path = report(Results([row], tmp_path, 1, 0))
+    lines = md.read_text().splitlines()
+    at = lines.index("| cell | error |")
+    assert lines[at + 2] == ("| squat__pinv__s0__x | ModelError: XML Error: bad \\| attribute"
+                             "<br>Element 'body', line 3 |")
+    assert lines[at + 3] == ""
+    assert "bad | attribute" in html_path.read_text()  # the HTML table as it was
