@@ -111,6 +111,10 @@ class ReachConfig:
                                   f"(x, y, z) amplitudes of the swing foot's target [m], e.g. "
                                   f"(0.1, 0.05, 0.03); None: Model I's scaled to the robot; "
                                   f"got {self.amplitude_m!r}")
+        if self.frequency_hz == 0:
+            raise ConfigError("ReachConfig.frequency_hz must be > 0 (the swing foot's "
+                              "sinusoids, 0.2 Hz in the paper; amplitude_m=(0, 0, 0) holds "
+                              "the lifted foot still), got 0")
         if not 0.0 <= self.double_support_min_depth <= 0.5:
             raise ConfigError(f"ReachConfig.double_support_min_depth must be in [0, 0.5] (a "
                               f"fraction of the sole's width inside its inner edge; 0.5 is "
@@ -168,6 +172,12 @@ class ReachScenario(Scenario):
         self.lift_height_m = scaled(c.lift_height_m, MODEL1_LIFT_HEIGHT_M, robot)
         self.amplitude_m = tuple(c.amplitude_m) if c.amplitude_m is not None else tuple(
             scaled(None, a, robot) for a in MODEL1_AMPLITUDE_M)
+        below = abs(self.amplitude_m[2]) - self.lift_height_m
+        if below > 0:  # the sole would be driven into the floor it was lifted from
+            raise ConfigError(f"the reach's swing-foot target would go {100 * below:.1f} cm "
+                              f"into the floor: it is lifted {self.lift_height_m:g} m "
+                              f"(lift_height_m) and swings +-{abs(self.amplitude_m[2]):g} m "
+                              f"vertically (amplitude_m's z); give |z| <= lift_height_m")
         # the CoM's double-support goal: the fraction of the way, but inside the stance sole
         self._double_support_fraction = MODEL1_DOUBLE_SUPPORT_FRACTION \
             if c.double_support_fraction is None else c.double_support_fraction

@@ -80,3 +80,21 @@ def test_reach_feet_that_are_not_two_of_the_robots_are_refused(model1, settings,
 
     with pytest.raises(ConfigError, match=match):
         make_scenario("reach", **settings).initial_state(model1)
+
+
+@pytest.mark.parametrize("settings, match", [
+    ({"amplitude_m": (0.0, 0.0, 0.12)}, "would go 6.0 cm into the floor"),
+    ({"amplitude_m": (0.0, 0.0, -0.07)}, "would go 1.0 cm into the floor"),
+    ({"lift_height_m": 0.0}, "would go 3.0 cm into the floor"),
+    ({"frequency_hz": 0}, "frequency_hz must be > 0"),
+])
+def test_a_swing_target_into_the_floor_or_without_frequency_is_refused(model1, settings, match):
+    """The swing foot's target swung below the floor it was lifted from (6 cm under it with
+    a 12 cm vertical amplitude): the sole pressed on the ground half the time, unknown to the
+    single-support controller, and the run reported a reach (CoM z RMS 18 mm against 1.4);
+    a frequency of 0 raised ZeroDivisionError at the lift-off."""
+    from qpforce.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=match):
+        make_scenario("reach", **settings).initial_state(model1)
+    make_scenario("reach", amplitude_m=(0.0, 0.0, 0.06)).initial_state(model1)  # touches
