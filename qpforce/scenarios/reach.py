@@ -87,7 +87,7 @@ class ReachConfig:
     duration_s: float = 15.0
 
     NONNEGATIVE: ClassVar[tuple[str, ...]] = ("shift_start_s", "shift_s", "hold_s", "lift_s",
-                                              "frequency_hz", "lift_height_m")
+                                              "frequency_hz", "lift_height_m", "ramp_s")
 
     def __post_init__(self) -> None:
         validate_config(self)

@@ -31,6 +31,8 @@ HANDS = ("left_hand", "right_hand")
 MODEL2_SIZES_M = {"hand_forward_m": 0.36, "table_height_m": 0.92, "lean_m": 0.10,
                   "sway_amplitude_m": 0.03, "table_margin_m": 0.06}
 """The table-lean's lengths on Model II [m] (its legs are Model I's)."""
+LEAN_START_S = 0.2
+"""The CoM's lean toward the table starts at this time [s] and ends at ``start_s``."""
 
 
 @known_fields
@@ -42,9 +44,11 @@ class TableLeanConfig:
         hand_forward_m: hands' contact-face centres this far in front of the feet centre [m].
         table_height_m: table top height [m] (where the hand faces rest).
         lean_m: mean CoM shift toward the table from its initial position [m], over
-            [0.2 s, ``start_s``]; the hands' share of the weight grows with it.
+            [0.2 s, ``start_s``] (``LEAN_START_S``); the hands' share of the weight grows
+            with it.
         sway_amplitude_m, sway_frequency_hz: CoM x sinusoid about the lean [m, Hz].
-        start_s, ramp_s: the sway starts after this long and ramps in over ``ramp_s`` [s].
+        start_s, ramp_s: the sway starts after this long (>= 0.2 s, when the lean starts)
+            and ramps in over ``ramp_s`` [s].
         table_margin_m: the table's near edge (toward the robot) is this far behind the
             hands' rear contact corners: the hands rest that far in from it [m], >= 0, the
             edge kept in front of the feet's toes.
@@ -71,10 +75,14 @@ class TableLeanConfig:
     stiff_horizontal_gains: bool = True
     duration_s: float = 10.0
 
-    NONNEGATIVE: ClassVar[tuple[str, ...]] = ("sway_frequency_hz",)
+    NONNEGATIVE: ClassVar[tuple[str, ...]] = ("sway_frequency_hz", "start_s", "ramp_s")
 
     def __post_init__(self) -> None:
         validate_config(self)
+        if self.start_s < LEAN_START_S:
+            raise ConfigError(f"TableLeanConfig.start_s must be >= {LEAN_START_S:g} s: the lean "
+                              f"goes from {LEAN_START_S:g} s to start_s, then the sway starts "
+                              f"(2 s by default), got {self.start_s!r}")
         if any(v is not None and v <= 0 for v in (self.table_height_m, self.hand_forward_m)):
             raise ConfigError("table_height_m and hand_forward_m must be > 0")
 
@@ -211,7 +219,7 @@ class TableLeanScenario(Scenario):
         c, lean_m = self.config, self.sizes_m["lean_m"]
         x, dx, ddx = ramped_sine(time_s, self.sizes_m["sway_amplitude_m"], c.sway_frequency_hz,
                                  c.start_s, c.ramp_s)
-        lean, dlean, ddlean = smoothstep(time_s, 0.2, c.start_s - 0.2)
+        lean, dlean, ddlean = smoothstep(time_s, LEAN_START_S, c.start_s - LEAN_START_S)
         com = self._com0 + np.array([lean_m * lean + x, 0.0, 0.0])
         return BalanceReference(
             com_position=com,

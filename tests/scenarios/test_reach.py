@@ -98,3 +98,11 @@ def test_a_swing_target_into_the_floor_or_without_frequency_is_refused(model1, s
     with pytest.raises(ConfigError, match=match):
         make_scenario("reach", **settings).initial_state(model1)
     make_scenario("reach", amplitude_m=(0.0, 0.0, 0.06)).initial_state(model1)  # touches
+
+
+def test_a_negative_ramp_is_refused():
+    """The sinusoids' ramp_s < 0 was taken as 0 (the full amplitude at once)."""
+    from qpforce.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="ramp_s must be >= 0"):
+        make_scenario("reach", ramp_s=-1.0)

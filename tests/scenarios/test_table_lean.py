@@ -79,3 +79,18 @@ def test_a_table_off_the_hands_or_into_the_legs_and_a_lean_off_the_support_are_r
     with pytest.raises(ConfigError, match=message):
         make_scenario("table-lean", **settings).initial_state(model2)
     make_scenario("table-lean", table_margin_m=0.0, lean_m=0.2).initial_state(model2)
+
+
+@pytest.mark.parametrize("settings, message", [
+    ({"start_s": -1.0}, r"start_s must be >= 0"),
+    ({"start_s": 0.1}, r"start_s must be >= 0.2 s"),
+    ({"ramp_s": -1.0}, r"ramp_s must be >= 0"),
+])
+def test_a_sway_that_starts_before_the_lean_or_ramps_in_negative_time_is_refused(
+        model2, settings, message):
+    """``start_s`` before the lean's 0.2 s (the 10 cm lean was a step, and a negative one
+    started the sway before the run: the reference 3 cm off the initial CoM at t = 0) and a
+    negative ``ramp_s`` were accepted; 0.2 s (a lean at once) and ramp_s 0 still are."""
+    with pytest.raises(ConfigError, match=message):
+        make_scenario("table-lean", **settings)
+    make_scenario("table-lean", start_s=0.2, ramp_s=0.0).initial_state(model2)
