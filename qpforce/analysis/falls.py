@@ -20,6 +20,7 @@ from ..control.settings import known_fields, validate_settings
 from ..errors import ConfigError
 from ..robots.description import FOOT_GROUPS
 from ..sim.loop import SimulationLog
+from .metrics import require_log
 
 SIGNS = ("torque_saturation", "pelvis_roll", "pelvis_yaw", "pelvis_pitch", "stance_slip",
          "flight")
@@ -87,6 +88,7 @@ def fall_signs(log: SimulationLog, after_s: float,
     ``foot_position`` and ``foot_contact`` series (a sign whose series is missing is None).
     Non-finite samples (a diverging state) count as no sign at their ticks.
     """
+    require_log(log, "fall_signs")
     if thresholds is not None and not isinstance(thresholds, FallSignThresholds):
         raise ConfigError(f"fall_signs: thresholds must be a FallSignThresholds (e.g. "
                           f"FallSignThresholds(pelvis_roll_rad=0.2)) or None, got "

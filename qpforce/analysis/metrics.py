@@ -12,6 +12,15 @@ from ..robots.description import FOOT_GROUPS
 from ..sim.loop import SimulationLog
 
 
+def require_log(log, what: str) -> None:
+    """A ``ConfigError`` unless ``log`` is a :class:`SimulationLog` (``what``: the function
+    given it), instead of an ``AttributeError`` at its first lookup."""
+    if not isinstance(log, SimulationLog):
+        raise ConfigError(f"{what} takes a SimulationLog (simulate's, or "
+                          f"SimulationLog.load(path) for a saved one), got "
+                          f"{type(log).__name__}: {log!r:.60}")
+
+
 def timing_stats(values_us: np.ndarray) -> dict[str, float]:
     """median, p99 and max [us]."""
     if len(values_us) == 0:
@@ -210,10 +219,7 @@ def walking_metrics(log: SimulationLog, desired_speed_mps: float | None = None) 
 def compute_metrics(log: SimulationLog, skip_s: float = 0.0) -> dict:
     """Tracking RMS (after ``skip_s``), ZMP containment, timings and counters (the
     containment, extremes, timings and counters over the whole run)."""
-    if not isinstance(log, SimulationLog):
-        raise ConfigError(f"compute_metrics takes a SimulationLog (simulate's, or "
-                          f"SimulationLog.load(path) for a saved one), got "
-                          f"{type(log).__name__}: {log!r:.60}")
+    require_log(log, "compute_metrics")
     t = log["t"]
     if not is_real(skip_s) or not math.isfinite(skip_s) or skip_s < 0 \
             or (len(t) and skip_s > t[-1]):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from dataclasses import replace
 from pathlib import Path
 
@@ -14,6 +15,7 @@ import numpy as np  # noqa: E402
 from ..errors import ConfigError
 from ..sim.loop import SimulationLog  # noqa: E402
 from .energy import energy_budget  # noqa: E402
+from .metrics import require_log  # noqa: E402
 
 FLAT_TOLERANCE = 1e-6
 """A panel whose every curve stays within this of zero is labelled as identically zero
@@ -65,8 +67,11 @@ def _push_markers(ax, log: SimulationLog) -> None:
 def _save(fig, path: str | Path) -> Path:
     """Write ``fig`` to ``path`` and close it; a ``ConfigError`` for a folder that does not
     exist or a file type matplotlib does not write (the figure closed either way)."""
-    path = Path(path)
     try:
+        if not isinstance(path, (str, os.PathLike)):
+            raise ConfigError(f"a figure's path must be a file path (str or os.PathLike) such "
+                              f"as 'figure.png', got {path!r:.60}")
+        path = Path(path)
         kinds = fig.canvas.get_supported_filetypes()
         if path.suffix.lstrip(".").lower() not in kinds:
             raise ConfigError(f"a figure is written as one of {', '.join(sorted(kinds))} "
@@ -100,6 +105,7 @@ def _min_span(ax, span: float = 0.01) -> None:
 
 def squat_figure(log: SimulationLog, path: str | Path, title: str | None = None) -> Path:
     """CoM x, y, z with references; ZMP x, y desired and measured; torso and base attitude."""
+    require_log(log, "squat_figure")
     log = until_fall(log)
     t = log["t"]
     fig, axes = plt.subplots(3, 2, figsize=(11, 8.5), sharex=True)
@@ -139,6 +145,7 @@ def squat_figure(log: SimulationLog, path: str | Path, title: str | None = None)
 def reach_figure(log: SimulationLog, path: str | Path) -> Path:
     """Fig. 10-like: swing-foot position with its references, CoM x/y with references,
     vertical contact force per foot."""
+    require_log(log, "reach_figure")
     log = until_fall(log)
     t = log["t"]
     fig, axes = plt.subplots(3, 2, figsize=(11, 8.5), sharex=True)
@@ -173,6 +180,7 @@ def reach_figure(log: SimulationLog, path: str | Path) -> Path:
 def walk_figure(log: SimulationLog, path: str | Path) -> Path:
     """Fig. 11(c)/12-like: CoM velocities with the pushes marked, torso and base attitude,
     the path on the ground with the stance feet."""
+    require_log(log, "walk_figure")
     log = until_fall(log)
     t = log["t"]
     fig, axes = plt.subplots(2, 2, figsize=(11, 7))
@@ -214,6 +222,7 @@ def walk_figure(log: SimulationLog, path: str | Path) -> Path:
 def scenario_figure(log: SimulationLog, path: str | Path) -> Path:
     """The figure that fits the scenario: walking (steps counted) Fig. 11/12-like,
     Fig. 10-like with floating points, else Fig. 7."""
+    require_log(log, "scenario_figure")
     if "steps" in log.counters:
         return walk_figure(log, path)
     if np.isfinite(log["floating_reference"]).any():
@@ -223,6 +232,7 @@ def scenario_figure(log: SimulationLog, path: str | Path) -> Path:
 
 def energy_figure(log: SimulationLog, path: str | Path) -> Path:
     """Passivity budget: storage change vs push work minus damping work."""
+    require_log(log, "energy_figure")
     b = energy_budget(log)
     fig, ax = plt.subplots(figsize=(8, 4))
     ax.plot(b["t"], b["storage_change_J"], label="V(t) - V(0)")

@@ -181,3 +181,11 @@ def test_a_hand_on_a_support_is_no_flight():
     assert fall_signs(log, 0.0).onset_s["flight"] is None
     flags[360:400, 2] = False
     assert fall_signs(log, 0.0).onset_s["flight"] == pytest.approx(0.36, abs=1e-9)
+
+
+def test_fall_signs_take_a_log():
+    """A path or None for the log raised AttributeError ('str' object has no attribute
+    'series'); it is a ConfigError naming SimulationLog.load, as compute_metrics's."""
+    for bad in ("runs/walk/log.npz", None, {}):
+        with pytest.raises(ConfigError, match="fall_signs takes a SimulationLog .*load"):
+            fall_signs(bad, 0.0)

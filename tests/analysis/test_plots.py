@@ -48,3 +48,23 @@ def test_a_figure_path_that_cannot_be_written_is_a_clear_error(model1, tmp_path)
         scenario_figure(log, tmp_path / "x.xyz")
     assert len(plt.get_fignums()) == before  # closed either way
     assert scenario_figure(log, tmp_path / "x.png").stat().st_size > 0
+
+
+def test_a_figure_takes_a_log_and_a_path(model1, tmp_path):
+    """A path given for the log (AttributeError: no attribute 'counters') and None for the
+    figure's path (TypeError from pathlib) are ConfigErrors; the figure is closed."""
+    import matplotlib.pyplot as plt
+    import pytest
+
+    from qpforce import ConfigError
+    from qpforce.analysis.plots import energy_figure, reach_figure, squat_figure, walk_figure
+
+    for figure in (scenario_figure, squat_figure, reach_figure, walk_figure, energy_figure):
+        with pytest.raises(ConfigError, match=f"{figure.__name__} takes a SimulationLog"):
+            figure("runs/squat/log.npz", tmp_path / "x.png")
+    log = simulate(model1, make_scenario("squat"), solvers.make("pinv"), 0.05)
+    before = len(plt.get_fignums())
+    for bad in (None, 3):
+        with pytest.raises(ConfigError, match="a figure's path must be a file path"):
+            scenario_figure(log, bad)
+    assert len(plt.get_fignums()) == before
