@@ -20,6 +20,7 @@ from ..errors import ConfigError
 from ..scenarios import make_scenario
 from ..sim.conditions import make_conditions
 from ..sim.plant import CONTROL_TICK_S, Push
+from ..sim.variations import MAX_MUJOCO_FRICTION
 
 
 @dataclass(frozen=True)
@@ -115,7 +116,14 @@ class Grid:
                               f"(Cell('squat', 'pinv', seed=5),), got {self.extra!r}")
         # the names, before any cell runs
         gain_preset(self.gains)
-        make_conditions(self.conditions)
+        if make_conditions(self.conditions).ground is None:  # MuJoCo's contact at the feet
+            beyond = [mu for mu in self.mus if mu is not None and mu > MAX_MUJOCO_FRICTION]
+            if beyond:
+                raise ConfigError(f"the grid's friction coefficients must be at most "
+                                  f"{MAX_MUJOCO_FRICTION:g} on MuJoCo's contact (its pyramidal "
+                                  f"cone loses the normal stiffness beyond), got {beyond[0]!r} "
+                                  f"in {self.mus}; the paper's corner ground "
+                                  f"(conditions='paper') takes any")
         if self.robot is not None:
             robots.get_spec(self.robot)
         for name in self.scenarios:

@@ -262,6 +262,7 @@ def test_a_seeded_cell_is_its_scenario_with_one_perturbation(model1):
     ({"mus": 0.5}, ConfigError, r"mus must be a non-empty tuple .*got 0.5"),
     ({"pushes": (3,)}, ConfigError, "pushes must be a tuple of Push or None"),
     ({"extra": ("squat",)}, ConfigError, "extra cells must be a tuple of Cell"),
+    ({"mus": (0.5, 6.0)}, ConfigError, "friction coefficients must be at most 5 on MuJoCo's"),
 ])
 def test_a_grid_checks_its_axes_and_names_when_built(kwargs, error, message):
     """A string is no tuple of names (it ran one error cell per letter), and every name is
@@ -269,6 +270,14 @@ def test_a_grid_checks_its_axes_and_names_when_built(kwargs, error, message):
     args = {"scenarios": ("squat",), "distributors": ("pinv",), "duration_s": 0.01, **kwargs}
     with pytest.raises(error, match=message):
         Grid(**args)
+
+
+def test_a_friction_beyond_mujocos_is_refused_before_any_cell_but_not_on_the_corner_ground():
+    """``compare --mu 1e9`` ran its cells, each an error (the plant refuses mu > 5); the
+    grid refuses it when built, unless the paper's corner ground, whose mu is unbounded."""
+    with pytest.raises(ConfigError, match=r"at most 5 on MuJoCo's contact .*got 1000000000.0"):
+        Grid(("squat",), ("pinv",), mus=(1e9,))
+    assert Grid(("squat",), ("pinv",), mus=(1e9,), conditions="paper").mus == (1e9,)
 
 
 def test_a_grid_takes_lists_names_with_backends_and_the_tsid_baseline():
