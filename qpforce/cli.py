@@ -333,6 +333,9 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     mus = tuple(None if m.strip() in ("", "model") else _float_list("--mu", m, "0.5,model")[0]
                 for m in args.mu.split(",")) if args.mu else (None,)
     refuse_repeats("--mu", mus)
+    if args.seeds < 1:
+        raise ConfigError(f"--seeds is how many seeds to run (0..N-1, seed 0 the nominal "
+                          f"run): give N >= 1, got {args.seeds}")
     pushes = tuple(Push.parse(p) for p in args.push) or (None,)
     gains = args.gains or (robots.get_spec(args.robot).gain_preset if args.robot else "paper")
     _output_directory(args.out)

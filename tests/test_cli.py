@@ -289,6 +289,9 @@ def test_push_study_grid_errors(tmp_path, capsys):
     (["compare", "--mu", "1,model", "--scenarios", "table-lean"],
      "the grid's mus gives 1.0 more than once ('model' is model2's friction, 1)"),
     (["compare", "--scenarios", "squat,squat"], "--scenarios gives squat"),
+    (["compare", "--seeds", "0"], "--seeds is how many seeds to run (0..N-1, seed 0 the "
+                                  "nominal run): give N >= 1, got 0"),
+    (["compare", "--seeds", "-2"], "give N >= 1, got -2"),
     (["bench", "--distributors", ""], "--distributors needs at least one name"),
     (["bench", "--distributors", "pinv,pinv"], "--distributors gives pinv"),
 ])
