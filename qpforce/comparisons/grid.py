@@ -51,6 +51,25 @@ class Cell:
     robot: str = "model1"
     conditions: str = "realistic"
 
+    def __post_init__(self) -> None:
+        """The numbers and the push checked (a cell given by hand, as a grid's ``extra``,
+        ran into numpy's "expected non-negative integer" for ``seed=-1``); the names are
+        checked by the :class:`Grid` or by the run."""
+        if not is_integer(self.seed) or self.seed < 0:
+            raise ConfigError(f"a cell's seed must be an integer >= 0 (0 is the nominal run), "
+                              f"got {self.seed!r}")
+        if self.mu is not None and (not is_real(self.mu) or not math.isfinite(self.mu)
+                                    or self.mu <= 0):
+            raise ConfigError(f"a cell's mu must be a finite number > 0 (None: the model's), "
+                              f"got {self.mu!r}")
+        if self.push is not None and not isinstance(self.push, Push):
+            raise ConfigError(f"a cell's push must be a Push or None, got {self.push!r}")
+        d = self.duration_s
+        if d is not None and (not is_real(d) or not math.isfinite(d) or d < CONTROL_TICK_S):
+            raise ConfigError(f"a cell's duration must be a finite number of at least one "
+                              f"control tick ({CONTROL_TICK_S:g} s; None: the scenario's), "
+                              f"got {d!r}")
+
     def config(self) -> dict:
         d = asdict(self)
         d["push"] = None if self.push is None else asdict(self.push)

@@ -457,3 +457,18 @@ def test_an_error_with_a_bar_or_a_line_break_stays_one_table_row(tmp_path):
                              "<br>Element 'body', line 3 |")
     assert lines[at + 3] == ""
     assert "bad | attribute" in html_path.read_text()  # the HTML table as it was
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    ({"seed": -1}, r"a cell's seed must be an integer >= 0 .*got -1"),
+    ({"seed": 1.5}, "a cell's seed must be an integer"),
+    ({"mu": -1.0}, r"a cell's mu must be a finite number > 0 .*got -1.0"),
+    ({"push": "1:100,0,0:0.1"}, "a cell's push must be a Push or None"),
+    ({"duration_s": 0.0}, "a cell's duration must be a finite number of at least one"),
+])
+def test_a_cell_given_by_hand_checks_its_numbers(kwargs, message):
+    """A grid's extra cell of seed -1 ran into numpy's "ValueError: expected non-negative
+    integer", recorded as the cell's error after the sweep started."""
+    with pytest.raises(ConfigError, match=message):
+        Cell("squat", "pinv", **kwargs)
+    assert Cell("squat", "pinv", seed=2, mu=0.5, duration_s=0.001).seed == 2
