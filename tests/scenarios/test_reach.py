@@ -91,7 +91,7 @@ def test_reach_feet_that_are_not_two_of_the_robots_are_refused(model1, settings,
 def test_a_swing_target_into_the_floor_or_without_frequency_is_refused(model1, settings, match):
     """The swing foot's target swung below the floor it was lifted from (6 cm under it with
     a 12 cm vertical amplitude): the sole pressed on the ground half the time, unknown to the
-    single-support controller, and the run reported a reach (CoM z RMS 18 mm against 1.4);
+    single-support controller, and the run reported a reach (CoM z RMS 18 mm against 1.2);
     a frequency of 0 raised ZeroDivisionError at the lift-off."""
     from qpforce.errors import ConfigError
 
