@@ -20,6 +20,7 @@ from ..errors import ConfigError
 from ..scenarios import make_scenario
 from ..sim.conditions import make_conditions
 from ..sim.plant import CONTROL_TICK_S, Push
+from ..sim.variations import MAX_MUJOCO_FRICTION
 
 
 @dataclass(frozen=True)
@@ -49,6 +50,25 @@ class Cell:
     gains: str = "paper"
     robot: str = "model1"
     conditions: str = "realistic"
+
+    def __post_init__(self) -> None:
+        """The numbers and the push checked (a cell given by hand, as a grid's ``extra``,
+        ran into numpy's "expected non-negative integer" for ``seed=-1``); the names are
+        checked by the :class:`Grid` or by the run."""
+        if not is_integer(self.seed) or self.seed < 0:
+            raise ConfigError(f"a cell's seed must be an integer >= 0 (0 is the nominal run), "
+                              f"got {self.seed!r}")
+        if self.mu is not None and (not is_real(self.mu) or not math.isfinite(self.mu)
+                                    or self.mu <= 0):
+            raise ConfigError(f"a cell's mu must be a finite number > 0 (None: the model's), "
+                              f"got {self.mu!r}")
+        if self.push is not None and not isinstance(self.push, Push):
+            raise ConfigError(f"a cell's push must be a Push or None, got {self.push!r}")
+        d = self.duration_s
+        if d is not None and (not is_real(d) or not math.isfinite(d) or d < CONTROL_TICK_S):
+            raise ConfigError(f"a cell's duration must be a finite number of at least one "
+                              f"control tick ({CONTROL_TICK_S:g} s; None: the scenario's), "
+                              f"got {d!r}")
 
     def config(self) -> dict:
         d = asdict(self)
@@ -115,7 +135,14 @@ class Grid:
                               f"(Cell('squat', 'pinv', seed=5),), got {self.extra!r}")
         # the names, before any cell runs
         gain_preset(self.gains)
-        make_conditions(self.conditions)
+        if make_conditions(self.conditions).ground is None:  # MuJoCo's contact at the feet
+            beyond = [mu for mu in self.mus if mu is not None and mu > MAX_MUJOCO_FRICTION]
+            if beyond:
+                raise ConfigError(f"the grid's friction coefficients must be at most "
+                                  f"{MAX_MUJOCO_FRICTION:g} on MuJoCo's contact (its pyramidal "
+                                  f"cone loses the normal stiffness beyond), got {beyond[0]!r} "
+                                  f"in {self.mus}; the paper's corner ground "
+                                  f"(conditions='paper') takes any")
         if self.robot is not None:
             robots.get_spec(self.robot)
         for name in self.scenarios:

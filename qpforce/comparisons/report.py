@@ -21,6 +21,8 @@ import numpy as np  # noqa: E402
 
 from ..analysis.plots import distinguishable, legend  # noqa: E402
 from ..control.gains import GAIN_PRESETS, PAPER_GAINS  # noqa: E402
+from ..errors import ConfigError  # noqa: E402
+from ..paths import check_output_path  # noqa: E402
 from .push_study import polar_figure, survived_uncrossed  # noqa: E402
 from .runner import Results, atomic_write_text  # noqa: E402
 
@@ -84,6 +86,12 @@ PAPER_REFERENCE = {
 }
 
 
+def _markdown_cell(text: str) -> str:
+    """``text`` as one Markdown table cell: a ``|`` escaped, line breaks as ``<br>`` (a
+    cell's error message may hold both, e.g. MuJoCo's)."""
+    return text.replace("|", "\\|").replace("\r\n", "<br>").replace("\n", "<br>")
+
+
 class _Doc:
     """Blocks rendered to Markdown and HTML."""
 
@@ -116,7 +124,7 @@ class _Doc:
                 header, rows = value
                 out.append("| " + " | ".join(header) + " |")
                 out.append("|" + "---|" * len(header))
-                out += ["| " + " | ".join(r) + " |" for r in rows]
+                out += ["| " + " | ".join(_markdown_cell(c) for c in r) + " |" for r in rows]
             else:
                 name, data, caption = value
                 fig_dir.mkdir(parents=True, exist_ok=True)
@@ -272,7 +280,13 @@ def _solve_time_figure(scenario: str, logs: list[tuple[str, dict]]):
 
 
 def report(results: Results, out_dir: str | Path | None = None) -> tuple[Path, Path]:
-    """Write ``report.md`` (+ ``figures/``) and a self-contained ``report.html``."""
+    """Write ``report.md`` (+ ``figures/``) and a self-contained ``report.html`` into
+    ``out_dir`` (default: the results' own directory)."""
+    if not isinstance(results, Results):
+        raise ConfigError(f"report takes the Results of comparisons.run(grid, out_dir), got "
+                          f"{type(results).__name__}: {results!r:.80}")
+    if out_dir is not None:
+        check_output_path(out_dir, "out_dir", "report", "runs/compare", directory=True)
     out = Path(out_dir) if out_dir is not None else results.out_dir
     doc = _Doc()
     doc.h(1, "qpforce comparison report")

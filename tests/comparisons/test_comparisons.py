@@ -10,7 +10,17 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from qpforce.comparisons import SCHEMA, TIMING_COLUMNS, Cell, Grid, read_table, report, run
+from qpforce.comparisons import (
+    SCHEMA,
+    TIMING_COLUMNS,
+    Cell,
+    Grid,
+    Results,
+    read_table,
+    report,
+    run,
+    write_table,
+)
 from qpforce.errors import ConfigError, InvalidOptionError, UnknownNameError
 
 SHORT = 0.6
@@ -252,6 +262,7 @@ def test_a_seeded_cell_is_its_scenario_with_one_perturbation(model1):
     ({"mus": 0.5}, ConfigError, r"mus must be a non-empty tuple .*got 0.5"),
     ({"pushes": (3,)}, ConfigError, "pushes must be a tuple of Push or None"),
     ({"extra": ("squat",)}, ConfigError, "extra cells must be a tuple of Cell"),
+    ({"mus": (0.5, 6.0)}, ConfigError, "friction coefficients must be at most 5 on MuJoCo's"),
 ])
 def test_a_grid_checks_its_axes_and_names_when_built(kwargs, error, message):
     """A string is no tuple of names (it ran one error cell per letter), and every name is
@@ -259,6 +270,14 @@ def test_a_grid_checks_its_axes_and_names_when_built(kwargs, error, message):
     args = {"scenarios": ("squat",), "distributors": ("pinv",), "duration_s": 0.01, **kwargs}
     with pytest.raises(error, match=message):
         Grid(**args)
+
+
+def test_a_friction_beyond_mujocos_is_refused_before_any_cell_but_not_on_the_corner_ground():
+    """``compare --mu 1e9`` ran its cells, each an error (the plant refuses mu > 5); the
+    grid refuses it when built, unless the paper's corner ground, whose mu is unbounded."""
+    with pytest.raises(ConfigError, match=r"at most 5 on MuJoCo's contact .*got 1000000000.0"):
+        Grid(("squat",), ("pinv",), mus=(1e9,))
+    assert Grid(("squat",), ("pinv",), mus=(1e9,), conditions="paper").mus == (1e9,)
 
 
 def test_a_grid_takes_lists_names_with_backends_and_the_tsid_baseline():
@@ -400,3 +419,76 @@ def test_the_random_bench_problems_stand_on_the_benched_robots_soles(robot):
     scale = model.mass_kg / 75.0  # Model I's 300-1200 N, scaled to the robot's weight
     normal = np.array([p.force_in_world[2] for p in problems])
     assert 300.0 * scale <= normal.min() and normal.max() <= 1200.0 * scale
+
+
+def test_run_refuses_arguments_of_the_wrong_kind_before_any_cell(tmp_path):
+    """run() with a jobs count that is no integer (Python's TypeError deep in the pool), a
+    tuple for the grid (AttributeError) or a file for the directory (FileExistsError) is a
+    ConfigError, and no cell is written."""
+    grid = Grid(("squat",), ("pinv",), duration_s=SHORT)
+    (tmp_path / "file").write_text("x")
+    for kwargs, message in [({"jobs": "2"}, "jobs must be an integer >= 1, got '2'"),
+                            ({"jobs": 1.5}, "jobs must be an integer >= 1, got 1.5"),
+                            ({"out_dir": tmp_path / "file"}, "out_dir: cannot write the "
+                                                             "comparison .* is a file")]:
+        args = {"grid": grid, "out_dir": tmp_path / "out", "progress": False, **kwargs}
+        with pytest.raises(ConfigError, match=message):
+            run(**args)
+    with pytest.raises(ConfigError, match="run takes a comparisons.Grid"):
+        run(("squat",), tmp_path / "out", progress=False)
+    assert not (tmp_path / "out" / "cells").exists()
+
+
+def test_reading_back_refuses_what_is_no_results_table(tmp_path):
+    """read_table on a missing file, a directory or a file of another header is a
+    ConfigError (FileNotFoundError, IsADirectoryError, or rows of HTML before); write_table
+    takes a str path (AttributeError before) and reads back as written."""
+    with pytest.raises(ConfigError, match=r"no results table at .*\(no such file\)"):
+        read_table(tmp_path / "results.csv")
+    with pytest.raises(ConfigError, match=r"no results table at .*\(a directory\)"):
+        read_table(tmp_path)
+    (tmp_path / "report.html").write_text("<!doctype html><html>\n<p>a, b</p>\n")
+    with pytest.raises(ConfigError, match="is no results table: its header lacks key, status"):
+        read_table(tmp_path / "report.html")
+    row = {"key": "k", "status": "ok", "seed": 0, "fell": False, "mu": 0.5}
+    write_table([row], str(tmp_path / "results.csv"))
+    back = read_table(str(tmp_path / "results.csv"))[0]
+    assert {k: back[k] for k in row} == row
+
+
+def test_report_refuses_what_is_no_results_and_a_file_for_its_directory(tmp_path):
+    (tmp_path / "file").write_text("x")
+    with pytest.raises(ConfigError, match="report takes the Results"):
+        report(str(tmp_path))
+    with pytest.raises(ConfigError, match="out_dir: cannot write the report .* is a file"):
+        report(Results([], tmp_path, 0, 0), tmp_path / "file")
+
+
+def test_an_error_with_a_bar_or_a_line_break_stays_one_table_row(tmp_path):
+    """A cell's error text holding '|' or a line break (MuJoCo's XML errors do) split its
+    row of the Markdown report's table into broken rows."""
+    error = "ModelError: XML Error: bad | attribute\nElement 'body', line 3"
+    row = {"key": "squat__pinv__s0__x", "status": "error", "error": error,
+           "scenario": "squat", "distributor": "pinv", "seed": 0}
+    md, html_path = report(Results([row], tmp_path, 1, 0))
+    lines = md.read_text().splitlines()
+    at = lines.index("| cell | error |")
+    assert lines[at + 2] == ("| squat__pinv__s0__x | ModelError: XML Error: bad \\| attribute"
+                             "<br>Element 'body', line 3 |")
+    assert lines[at + 3] == ""
+    assert "bad | attribute" in html_path.read_text()  # the HTML table as it was
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    ({"seed": -1}, r"a cell's seed must be an integer >= 0 .*got -1"),
+    ({"seed": 1.5}, "a cell's seed must be an integer"),
+    ({"mu": -1.0}, r"a cell's mu must be a finite number > 0 .*got -1.0"),
+    ({"push": "1:100,0,0:0.1"}, "a cell's push must be a Push or None"),
+    ({"duration_s": 0.0}, "a cell's duration must be a finite number of at least one"),
+])
+def test_a_cell_given_by_hand_checks_its_numbers(kwargs, message):
+    """A grid's extra cell of seed -1 ran into numpy's "ValueError: expected non-negative
+    integer", recorded as the cell's error after the sweep started."""
+    with pytest.raises(ConfigError, match=message):
+        Cell("squat", "pinv", **kwargs)
+    assert Cell("squat", "pinv", seed=2, mu=0.5, duration_s=0.001).seed == 2
