@@ -173,6 +173,9 @@ def summarize_fall_signs(signs: list[dict | None], fell: list[bool]) -> dict:
     before the push, left out), per sign how many showed it, how many showed it first, and
     its median onset [s after the push], and per joint how often it was the first at its
     limit."""
+    if len(signs) != len(fell):
+        raise ConfigError(f"summarize_fall_signs takes one entry of signs and one of fell per "
+                          f"run, got {len(signs)} signs and {len(fell)} fell")
     out = {}
     for label, wanted in (("fell", True), ("survived", False)):
         judged = [x for x, f in zip(signs, fell, strict=True)

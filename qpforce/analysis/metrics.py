@@ -56,6 +56,10 @@ def friction_violation_ticks(site_forces: np.ndarray, mu: float | np.ndarray,
     f_n < 0, included) about its contact's normal (``site_normals`` (n, sites, 3) unit
     vectors; None = world z); ``mu`` one coefficient or one per tick and site (n, sites,
     :func:`ground_mu`); inactive points (zero force) never count."""
+    mu_values = np.asarray(mu, dtype=float)
+    if not np.all(mu_values >= 0):  # NaN fails too; inf is a ground without a friction bound
+        raise ConfigError(f"friction_violation_ticks: mu must be a number >= 0 (inf: no bound; "
+                          f"one coefficient or one per tick and site), got {mu!r:.60}")
     if site_normals is None:
         tangential = np.linalg.norm(site_forces[..., :2], axis=-1)
         normal = site_forces[..., 2]

@@ -189,3 +189,9 @@ def test_fall_signs_take_a_log():
     for bad in ("runs/walk/log.npz", None, {}):
         with pytest.raises(ConfigError, match="fall_signs takes a SimulationLog .*load"):
             fall_signs(bad, 0.0)
+
+
+def test_the_summary_takes_one_sign_and_one_verdict_per_run():
+    """``summarize_fall_signs([None], [])`` raised zip's bare ValueError."""
+    with pytest.raises(ConfigError, match="1 signs and 0 fell"):
+        summarize_fall_signs([None], [])

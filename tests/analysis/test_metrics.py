@@ -178,3 +178,16 @@ def test_the_contact_force_error_is_per_group_whatever_their_number():
         assert error.shape[1] == groups
         assert compute_metrics(log)["contact_force_rms_N"] == pytest.approx(per_group,
                                                                             rel=1e-12)
+
+
+def test_friction_violations_refuse_a_negative_or_nan_mu():
+    """A negative mu counted every loaded tick as outside its cone."""
+    from qpforce.analysis.metrics import friction_violation_ticks
+    from qpforce.errors import ConfigError
+
+    forces = np.tile([0.0, 0.0, 100.0], (5, 4, 1))
+    assert friction_violation_ticks(forces, 0.5) == 0
+    assert friction_violation_ticks(forces, np.inf) == 0  # no bound: the paper's ground
+    for mu in (-1.0, float("nan"), np.full((5, 4), -0.1)):
+        with pytest.raises(ConfigError, match="mu must be a number >= 0"):
+            friction_violation_ticks(forces, mu)
