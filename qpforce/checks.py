@@ -90,3 +90,19 @@ def refuse_repeats(what: str, values: tuple, note: str = "") -> None:
     if repeated:
         raise ConfigError(f"{what} gives {', '.join(repeated)} more than once{note}; give "
                           f"each once")
+
+
+def check_registry_entry(kind: str, name, factory, splits: str, example: str,
+                         returns: str) -> None:
+    """A ``ConfigError`` unless ``name`` is a non-empty string without ``/`` or ``,`` and
+    ``factory`` a callable: what a registry (of ``kind``: "scenario", "distributor") takes;
+    ``splits`` says where the CLI or the registry cut names, ``example`` a good name,
+    ``returns`` what the factory builds."""
+    from .errors import ConfigError
+
+    if not isinstance(name, str) or not name.strip() or "/" in name or "," in name:
+        raise ConfigError(f"a {kind}'s name must be a non-empty string without '/' or ',' "
+                          f"({splits}), e.g. {example!r}, got {name!r}")
+    if not callable(factory):
+        raise ConfigError(f"{kind} {name!r}: the factory must be a callable that returns a "
+                          f"{returns} (a class or a function), got {factory!r}")

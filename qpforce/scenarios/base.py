@@ -9,6 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..checks import check_registry_entry
 from ..control.balance import BalanceController, BalanceReference, ControllerConfig
 from ..control.interface import Controller
 from ..control.settings import validate_settings
@@ -93,13 +94,8 @@ def register_scenario(name: str, factory: Callable[..., Scenario], description: 
     taking its settings as keywords) under ``name``: a non-empty string without ``/`` or
     ``,`` (the CLI's lists and a comparison's cell folders split there); a ``ConfigError``
     otherwise."""
-    if not isinstance(name, str) or not name.strip() or "/" in name or "," in name:
-        raise ConfigError(f"a scenario's name must be a non-empty string without '/' or ',' "
-                          f"(--scenarios splits at ',', a comparison's cell folders at '/'), "
-                          f"e.g. 'my-squat', got {name!r}")
-    if not callable(factory):
-        raise ConfigError(f"scenario {name!r}: the factory must be a callable that returns a "
-                          f"Scenario (a class or a function), got {factory!r}")
+    check_registry_entry("scenario", name, factory, "--scenarios splits at ',', a "
+                         "comparison's cell folders at '/'", "my-squat", "Scenario")
     _REGISTRY[name] = ScenarioEntry(name, factory, description)
 
 

@@ -7,7 +7,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from ..errors import ConfigError, InvalidOptionError, UnknownNameError
+from ..checks import check_registry_entry
+from ..errors import InvalidOptionError, UnknownNameError
 from .interface import Distributor
 
 
@@ -37,13 +38,8 @@ def register(name: str, factory: Callable[..., Distributor], description: str,
     factory that this distributor does not use, refused if given). A name is a non-empty
     string without ``/`` (which :func:`make` reads as ``NAME/BACKEND``) or ``,`` (where the
     CLI's ``--distributors`` splits), the factory a callable; a ``ConfigError`` otherwise."""
-    if not isinstance(name, str) or not name.strip() or "/" in name or "," in name:
-        raise ConfigError(f"a distributor's name must be a non-empty string without '/' or "
-                          f"',' (make() reads 'NAME/BACKEND' as a backend of NAME, "
-                          f"--distributors splits at ','), e.g. 'my-qp', got {name!r}")
-    if not callable(factory):
-        raise ConfigError(f"distributor {name!r}: the factory must be a callable that returns "
-                          f"a Distributor (a class or a function), got {factory!r}")
+    check_registry_entry("distributor", name, factory, "make() reads 'NAME/BACKEND' as a "
+                         "backend of NAME, --distributors splits at ','", "my-qp", "Distributor")
     _REGISTRY[name] = DistributorEntry(name, factory, description, tuple(not_options))
 
 
