@@ -429,6 +429,15 @@ def build_plant_mjcf(model: Path, desc: dict, faces: list[ContactFace],
                                  type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL)
     radius = float(desc.get("contact_radius_m", 0.005))
     for face in faces:
+        corners = np.asarray(face.corners, dtype=float)
+        gaps = [float(np.linalg.norm(a - b)) for i, a in enumerate(corners)
+                for b in corners[i + 1:]]
+        if gaps and radius >= 0.5 * min(gaps):
+            raise ModelError(f"{desc_file}: contact_radius_m = {radius:g} m is not under half "
+                             f"the {min(gaps):g} m between the nearest corners of "
+                             f"{face.group}: the spheres would not be corners; give a radius "
+                             f"of a few millimetres (default 0.005)")
+    for face in faces:
         body = spec.body(face.body)
         if body is None:
             raise ModelError(f"{desc_file}: contact body {face.body!r} ({face.group}) is not "

@@ -111,6 +111,8 @@ def test_users_mjcf_with_a_sidecar_description_runs_the_squat(tmp_path):
     (lambda d: "friction = 0\n" + d, "friction must be a number in \\(0, 5\\]"),
     (lambda d: "friction = 100\n" + d, "friction must be a number in \\(0, 5\\].*got 100"),
     (lambda d: "compiler = 5\n" + d, "compiler must be a table \\[compiler\\]"),
+    # corner spheres as large as the sole: no corners (5 m loaded and passed robot check)
+    (lambda d: "contact_radius_m = 5\n" + d, "contact_radius_m = 5 m is not under half"),
 ])
 def test_bad_descriptions_are_clear_errors(tmp_path, change, match):
     model = tmp_path / "my_biped.xml"
