@@ -430,8 +430,8 @@ def build_plant_mjcf(model: Path, desc: dict, faces: list[ContactFace],
     radius = float(desc.get("contact_radius_m", 0.005))
     for face in faces:
         corners = np.asarray(face.corners, dtype=float)
-        gaps = [float(np.linalg.norm(a - b)) for i, a in enumerate(corners)
-                for b in corners[i + 1:]]
+        gaps = [gap for i, a in enumerate(corners) for b in corners[i + 1:]
+                if (gap := float(np.linalg.norm(a - b))) > 1e-9]  # coincident: the area check's
         if gaps and radius >= 0.5 * min(gaps):
             raise ModelError(f"{desc_file}: contact_radius_m = {radius:g} m is not under half "
                              f"the {min(gaps):g} m between the nearest corners of "
