@@ -21,6 +21,7 @@ from .. import robots, solvers
 from ..analysis.metrics import timing_stats
 from ..checks import is_integer, is_real
 from ..control.balance import BalanceController
+from ..control.kinematics import Kinematics
 from ..scenarios import make_scenario
 from ..sim.loop import simulate
 from ..sim.plant import CONTROL_TICK_S, MujocoPlant, Push
@@ -63,7 +64,7 @@ def random_problems(n: int = 2000, seed: int = 0, mu: float = 0.6, robot: str = 
     and a ZMP uniform over the soles' bounding box (world, N, N m, m)."""
     model = robots.load(robot)
     q, v = make_scenario("squat").initial_state(model)
-    kin = BalanceController(model, solvers.make("pinv")).kin
+    kin = Kinematics(model)
     kin.update(q, v)
     pts = np.concatenate([kin.site_positions[model.group_slices[g]] for g in model.foot_groups])
     com = np.array(kin.com, dtype=float)
