@@ -20,6 +20,16 @@ def is_real(value) -> bool:
     return isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_))
 
 
+def _as_number(text: str) -> int | float | None:
+    """``text`` read as an int, else a float, else None."""
+    for kind in (int, float):
+        try:
+            return kind(text)
+        except ValueError:
+            pass
+    return None
+
+
 def check_sequence(what: str, value, kind: str, example: str,
                    item_ok: Callable[[object], bool] | None = None) -> None:
     """A ``ConfigError`` unless ``value`` is a non-empty tuple or list whose items pass
@@ -28,7 +38,11 @@ def check_sequence(what: str, value, kind: str, example: str,
     from .errors import ConfigError
 
     if isinstance(value, str):
-        hint = f": write ({value!r},)" if item_ok is None or item_ok(value) else ""
+        hint = ""
+        if item_ok is None or item_ok(value):
+            hint = f": write ({value!r},)"
+        elif _as_number(value) is not None and item_ok(_as_number(value)):
+            hint = f": write ({_as_number(value)!r},)"  # "3" for seeds: (3,), not ('3',)
         raise ConfigError(f"{what} must be a tuple of {kind}, e.g. {example}, not the string "
                           f"{value!r} (read letter by letter){hint}")
     if not isinstance(value, (tuple, list)) or not value:

@@ -424,7 +424,8 @@ def _cmd_robustness(args: argparse.Namespace) -> int:
         sweep = [flag for flag, value in (
             ("--faults", args.faults), ("--scenarios", args.scenarios),
             ("--distributors", args.distributors), ("--set", args.set or None),
-            ("--duration-scale", args.duration_scale)) if value is not None]
+            ("--duration-scale", args.duration_scale), ("--jobs", args.jobs))
+            if value is not None]
         if sweep:
             raise ConfigError(f"--merge only merges the studies' robustness.json, it runs "
                               f"nothing: {' and '.join(sweep)} would be ignored; drop "
@@ -437,7 +438,8 @@ def _cmd_robustness(args: argparse.Namespace) -> int:
                                       "--distributors"),
                                 RobustnessStudy.duration_scale if args.duration_scale is None
                                 else args.duration_scale,
-                                args.jobs, tuple(_parse_settings(args.set).items()))
+                                os.cpu_count() or 1 if args.jobs is None else args.jobs,
+                                tuple(_parse_settings(args.set).items()))
         result = run_study(study, progress=not args.quiet)
     paths = write(result, Path(args.out))
     print(format_table(result))
@@ -506,13 +508,39 @@ def _scenario_durations() -> str:
     return ", ".join(durations)
 
 
+class _StoreOnce(argparse._StoreAction):
+    """An option's value, refused when the option is given twice (argparse would keep the
+    last one without a word: ``--duration 5 --duration 10`` ran 10 s)."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        given = namespace.__dict__.setdefault(_GIVEN, set())
+        if option_string is not None and self.dest in given:
+            parser.error(f"{'/'.join(self.option_strings)} given twice: give it once (the "
+                         f"options that add up, such as --set and --push, may repeat)")
+        given.add(self.dest)
+        super().__call__(parser, namespace, values, option_string)
+
+
+_GIVEN = "_qpforce_options_given"
+
+
+class _Parser(argparse.ArgumentParser):
+    """The CLI's parser (and its subcommands'): an option that takes one value is refused
+    when repeated."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.register("action", None, _StoreOnce)
+        self.register("action", "store", _StoreOnce)
+
+
 def _subcommand(sub, name: str, help: str) -> argparse.ArgumentParser:
     """A subcommand whose help shows the defaults."""
     return sub.add_parser(name, help=help, formatter_class=_DefaultsFormatter)
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="qpforce", description="Passivity-based full-body force control (Hyon & Cheng 2006)")
     sub = parser.add_subparsers(dest="command", required=True)
     run = _subcommand(sub, "run",
@@ -700,8 +728,9 @@ def build_parser() -> argparse.ArgumentParser:
     rb.add_argument("--duration-scale", type=float, default=None,
                     help=f"shorten every run by this factor, in (0, 1] (a quick look; "
                          f"default: {RobustnessStudy.duration_scale:g})")
-    rb.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
-                    help="chains at once (processes; the runs time nothing, so every core)")
+    rb.add_argument("--jobs", type=int, default=None,
+                    help="chains at once (processes; the runs time nothing; default: every "
+                         "core)")
     rb.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="a setting of every swept scenario, e.g. --scenarios walk --set "
                          "swc.torso=world")
@@ -763,6 +792,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     argv = sys.argv[1:] if argv is None else list(argv)
     args = parser.parse_args(_attach_negative_values(argv, _value_options(parser)))
+    args.__dict__.pop(_GIVEN, None)
     try:
         return int(args.func(args))
     except QPForceError as exc:

@@ -436,7 +436,7 @@ def test_compare_counts_the_model_friction_apart_where_it_runs_unbounded():
 
 @pytest.mark.parametrize("option", [["--faults", "latency"], ["--scenarios", "squat"],
                                     ["--distributors", "pinv"], ["--set", "pushes=none"],
-                                    ["--duration-scale", "0.5"]])
+                                    ["--duration-scale", "0.5"], ["--jobs", "2"]])
 def test_robustness_merge_refuses_the_options_of_a_sweep(tmp_path, capsys, option):
     """--merge runs nothing: a sweep's option beside it would be ignored."""
     assert main(["robustness", "--merge", str(tmp_path / "a.json"), *option,
@@ -607,6 +607,22 @@ def test_a_setting_given_twice_with_two_values_is_refused(tmp_path, capsys):
         assert "is given twice" in capsys.readouterr().err
     assert main(["run", "squat", "--duration", "0.01", "--quiet", "--out", str(tmp_path),
                  "--set", "squat_amplitude_m=0.01", "--set", "squat_amplitude_m=0.01"]) == 0
+
+
+@pytest.mark.parametrize("argv", [
+    ["run", "squat", "--duration", "0.01", "--duration", "0.02"],
+    ["run", "squat", "--distributor", "pinv", "--distributor", "qp-unilateral/daqp"],
+    ["push-study", "--scenario", "squat", "--jobs", "1", "--jobs", "2"],
+    ["compare", "--out", "a", "--out", "b"],
+    ["robustness", "--merge", "a.json", "--merge", "b.json"]])
+def test_an_option_of_one_value_given_twice_is_refused(argv, capsys):
+    """argparse keeps the last of a repeated option without a word (``--duration 0.01
+    --duration 0.02`` ran 0.02 s): refused, naming the option; the options that add up
+    (``--set``, ``--push``) may repeat (the test above)."""
+    with pytest.raises(SystemExit) as exit_:
+        main(argv)
+    assert exit_.value.code == 2
+    assert f"{argv[-2]} given twice: give it once" in capsys.readouterr().err
 
 
 def test_a_run_replaces_the_other_form_of_an_earlier_runs_log(tmp_path):

@@ -1,6 +1,7 @@
 """Bad input never yields NaN: each gets a typed QPForceError with a helpful message."""
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -246,7 +247,7 @@ def test_bad_values_of_the_study_commands_are_clear_errors(tmp_path, capsys):
                  "--out", str(tmp_path / "c")]) == 2
     assert "--mu takes comma-separated numbers" in capsys.readouterr().err
     for args, message in ((["--duration", "-1"], "duration must be a finite number > 0"),
-                          (["--mu", "-1"], "friction coefficients must be finite numbers > 0")):
+                          (["--mu", "-1"], "friction coefficients, finite numbers > 0")):
         assert main(["compare", "--scenarios", "squat", "--distributors", "pinv", *args,
                      "--out", str(tmp_path / "c")]) == 2
         assert message in capsys.readouterr().err
@@ -709,8 +710,16 @@ def test_a_grid_needs_seeds_that_are_non_negative_integers():
     from qpforce.comparisons import Grid
 
     for seeds in ((-1,), (0.5,), (True,)):
-        with pytest.raises(ConfigError, match="seeds must be integers >= 0"):
+        with pytest.raises(ConfigError, match="seeds must be a tuple of integers >= 0"):
             Grid(("squat",), ("pinv",), seeds)
+    # a string is read letter by letter; the hint writes what was meant, a tuple of numbers
+    with pytest.raises(ConfigError, match=re.escape("not the string '3' (read letter by "
+                                                    "letter): write (3,)")):
+        Grid(("squat",), ("pinv",), "3")
+    with pytest.raises(ConfigError, match=re.escape("write (0.5,)")):
+        Grid(("squat",), ("pinv",), mus="0.5")
+    with pytest.raises(ConfigError, match=r"string 'x' \(read letter by letter\)$"):
+        Grid(("squat",), ("pinv",), "x")
     assert len(Grid(("squat",), ("pinv",), (0, 1)).cells()) == 2
 
 

@@ -110,17 +110,10 @@ class Grid:
         check_sequence("the grid's scenarios", self.scenarios, "scenario names", "('squat',)",
                        lambda name: isinstance(name, str))
         check_sequence("the grid's seeds", self.seeds, "integers >= 0 (0 is the nominal run)",
-                       "(0,) or tuple(range(3))")
-        bad = [s for s in self.seeds if not is_integer(s) or s < 0]
-        if bad:
-            raise ConfigError(f"the grid's seeds must be integers >= 0 (0 is the nominal run), "
-                              f"got {bad} in {self.seeds}")
-        check_sequence("the grid's mus", self.mus, "friction coefficients or None (the "
-                       "model's)", "(None,) or (1.0, 0.3)")
-        for mu in self.mus:
-            if mu is not None and (not is_real(mu) or not math.isfinite(mu) or mu <= 0):
-                raise ConfigError(f"the grid's friction coefficients must be finite numbers "
-                                  f"> 0 (None: the model's), got {mu!r} in {self.mus}")
+                       "(0,) or tuple(range(3))", lambda seed: is_integer(seed) and seed >= 0)
+        check_sequence("the grid's mus", self.mus, "friction coefficients, finite numbers > 0 "
+                       "or None (the model's)", "(None,) or (1.0, 0.3)",
+                       lambda mu: mu is None or (is_real(mu) and math.isfinite(mu) and mu > 0))
         check_sequence("the grid's pushes", self.pushes, "Push or None (no push)",
                        "(None,) or (Push(3.0, (300.0, 0.0, 0.0), 0.1),)",
                        lambda push: push is None or isinstance(push, Push))

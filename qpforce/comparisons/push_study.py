@@ -41,7 +41,7 @@ from ..sim.conditions import make_conditions
 from ..sim.loop import SimulationLog, simulate
 from ..sim.plant import Push
 from ..sim.progress import progress_bar
-from ..sim.variations import PlantVariation
+from ..sim.variations import PlantVariation, check_model_scale
 from .parallel import map_in_processes
 
 SURVIVAL_CRITERIA: dict[str, str] = {
@@ -130,8 +130,7 @@ class PushStudy:
         if self.push_times_s and not self.forces_N:
             raise ConfigError("push_times_s is for the survival grid: give forces_N too "
                               "(bisection uses push_time_s)")
-        if not (np.isfinite(self.plant_mass_scale) and self.plant_mass_scale > 0):
-            raise ConfigError(f"plant_mass_scale must be > 0, got {self.plant_mass_scale}")
+        check_model_scale("plant_mass_scale", self.plant_mass_scale)
         for name, example in (("settings", "(('speed_mps', 0.5), ('pushes', None))"),
                               ("distributor_options", "(('faces', 8),)"),
                               ("plant", "(('slope_deg', 5.0),)")):

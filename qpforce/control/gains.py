@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -11,8 +12,20 @@ from ..errors import ConfigError
 from .settings import known_fields
 
 
-def _read_only(gain) -> np.ndarray:
-    out = np.broadcast_to(np.asarray(gain, dtype=float), (3,)).copy()
+def _read_only(gain, name: str) -> np.ndarray:
+    """``gain`` (a number or 3) per axis, read-only; a ConfigError for a gain that is not a
+    finite number >= 0 (a PDGains built directly, not through :meth:`PDGains.checked`, is
+    checked here, at its first use)."""
+    try:
+        if isinstance(gain, (str, bytes, bool, np.bool_)) or gain is None:
+            raise TypeError
+        out = np.broadcast_to(np.asarray(gain, dtype=float), (3,)).copy()
+    except (TypeError, ValueError):
+        raise ConfigError(f"PDGains {name} must be a number or 3 numbers, e.g. 1000.0 or "
+                          f"(1000.0, 1000.0, 5000.0), got {gain!r}") from None
+    if not all(0.0 <= v < math.inf for v in out.tolist()):
+        raise ConfigError(f"PDGains {name} must be finite and >= 0 on every axis (a negative "
+                          f"gain pushes away from the reference), got {gain!r}")
     out.flags.writeable = False
     return out
 
@@ -45,12 +58,12 @@ class PDGains:
     @cached_property
     def kp_per_axis(self) -> np.ndarray:
         """K_P per axis (3,), read-only (computed once; for the per-tick terms)."""
-        return _read_only(self.kp)
+        return _read_only(self.kp, "kp")
 
     @cached_property
     def kd_per_axis(self) -> np.ndarray:
         """K_D per axis (3,), read-only."""
-        return _read_only(self.kd)
+        return _read_only(self.kd, "kd")
 
     @cached_property
     def neg_kp_per_axis(self) -> np.ndarray:

@@ -40,7 +40,7 @@ from .faults import FaultInjector, Faults
 from .kernels import com_beyond_support_m, tick_row_into
 from .plant import MujocoPlant, Push
 from .progress import progress_bar
-from .variations import PlantVariation
+from .variations import PlantVariation, check_model_scale
 
 FALL_CAUSES = ("low-com", "non-foot-contact", "tipped", "tipping-at-end", "falling-at-end",
                "diverged")
@@ -463,8 +463,8 @@ def _check_arguments(robot, scenario, distributor, controller, pushes, plant_mas
            "a PlantVariation (e.g. PlantVariation(slope_deg=5)) or None", optional=True)
     expect(base_config, ControllerConfig, "base_config", "a ControllerConfig or None",
            optional=True)
-    for name, value, positive in (("plant_mass_scale", plant_mass_scale, True),
-                                  ("stop_after_fall_s", stop_after_fall_s, False),
+    check_model_scale("simulate(): plant_mass_scale", plant_mass_scale)
+    for name, value, positive in (("stop_after_fall_s", stop_after_fall_s, False),
                                   ("mu", 1.0 if mu is None else mu, True)):
         if not is_real(value) or not math.isfinite(value) or value < 0 \
                 or (positive and value == 0):

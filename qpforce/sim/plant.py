@@ -25,7 +25,7 @@ from .conditions import PlantConditions, make_conditions
 from .ground import CornerSpringContact
 from .kernels import contact_code, free_flyer_state_into, sense_feet_into
 from .kernels import warm_up as warm_up_kernels
-from .variations import GROUND_PREFIX, MAX_MUJOCO_FRICTION, PlantVariation
+from .variations import GROUND_PREFIX, MAX_MUJOCO_FRICTION, PlantVariation, check_model_scale
 
 MUJOCO_LOGGER = logging.getLogger("qpforce.mujoco")
 
@@ -164,8 +164,7 @@ class MujocoPlant:
         limits, spring-damper sole corners; ``mu`` then bounds their friction).
         ``variation``: model errors and uneven or soft ground
         (:class:`~qpforce.sim.variations.PlantVariation`)."""
-        if not np.isfinite(mass_scale) or mass_scale <= 0:
-            raise ConfigError(f"mass_scale must be > 0, got {mass_scale}")
+        mass_scale = check_model_scale("mass_scale", mass_scale)
         self.robot = robot
         self.conditions = make_conditions(conditions).with_friction(mu)
         self.variation = variation if variation is not None else PlantVariation()

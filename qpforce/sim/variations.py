@@ -33,6 +33,23 @@ _HALF_EXTENT_M = 20.0  # of the added ground geometry (the floor plane's size)
 
 MAX_COM_OFFSET_M = 0.5
 """The largest shift of the heaviest body's CoM a plant variation takes [m]."""
+MODEL_SCALE_RANGE = (0.1, 10.0)
+"""The plant's mass or inertia scale a variation takes (a model error, not another robot: the
+robustness sweeps go from 0.6 to 3); beyond it the plant is a different machine, whose
+contacts and joints MuJoCo's step no longer resolves at the MJCF's time step."""
+
+
+def check_model_scale(name: str, value) -> float:
+    """``value`` as a float within :data:`MODEL_SCALE_RANGE`, else a ConfigError naming
+    ``name`` and the range."""
+    low, high = MODEL_SCALE_RANGE
+    if not is_real(value) or not math.isfinite(value) or not low <= value <= high:
+        raise ConfigError(f"{name} must be a finite number in [{low:g}, {high:g}] (a model "
+                          f"error, not another robot; the robustness sweeps go from 0.6 to 3), "
+                          f"got {value!r}")
+    return float(value)
+
+
 MAX_MUJOCO_FRICTION = 5.0
 """The largest friction coefficient MuJoCo's pyramidal contact is given: beyond it the
 pyramid's edges lie almost in the floor and the contact loses its normal stiffness (Model I
@@ -49,7 +66,7 @@ class PlantVariation:
 
     Attributes:
         com_offset_m: (x, y, z) shift of the heaviest body's CoM, in that body's frame [m].
-        inertia_scale: every body's rotational inertia times this (> 0).
+        inertia_scale: every body's rotational inertia times this (in [0.1, 10]).
         slope_deg: the floor's tilt about the world y axis, uphill toward +x [deg], |.| < 30
             (not with a step or a friction patch: they are level slabs).
         step_height_m: the floor beyond ``step_x_m`` raised (> 0) or lowered (< 0) [m].
@@ -85,8 +102,7 @@ class PlantVariation:
             raise ConfigError(f"com_offset_m must be within {MAX_COM_OFFSET_M:g} m of the body's "
                               f"CoM (a model error, not another robot; the sweeps go to 0.1 m), "
                               f"got {self.com_offset_m!r}")
-        if number("inertia_scale", self.inertia_scale) <= 0:
-            raise ConfigError(f"inertia_scale must be > 0, got {self.inertia_scale!r}")
+        check_model_scale("inertia_scale", self.inertia_scale)
         if abs(number("slope_deg", self.slope_deg)) >= 30:
             raise ConfigError(f"slope_deg must be within (-30, 30) deg, got {self.slope_deg!r}")
         if abs(number("step_height_m", self.step_height_m)) > 0.2:

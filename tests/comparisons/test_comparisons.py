@@ -293,7 +293,8 @@ def test_a_grid_takes_lists_names_with_backends_and_the_tsid_baseline():
     ({"forces_N": (500.0, 500.0)}, "forces_N gives 500.0 more than once"),
     ({"forces_N": (500.0,), "push_times_s": 3.0}, "push_times_s must be a non-empty tuple"),
     ({"forces_N": (500.0,), "push_times_s": "3"},
-     r"push_times_s must be a tuple of numbers.*not the string '3' \(read letter by letter\)$"),
+     r"push_times_s must be a tuple of numbers.*not the string '3' \(read letter by letter\): "
+     r"write \(3,\)$"),
     ({"forces_N": (500.0,), "push_times_s": (3.0, 3.0)}, "push_times_s gives 3.0 more than"),
     ({"scenario": "table-lean", "robot": "model1"}, "table-lean needs hand contact groups"),
 ])

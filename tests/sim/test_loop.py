@@ -189,17 +189,34 @@ def test_a_run_with_the_feet_never_on_the_ground_completes(model1):
 def test_a_diverging_plant_is_a_fall_with_finite_torques(model1, how):
     """A push of 1e300 N: the state leaves floating point, the run ends as a fall (not a
     crash in a factorization), the torques stay finite and the failed distributions are
-    counted. A plant 1e300 times heavier than its model stays in floating point and
-    collapses under its weight: a fall too, with finite torques."""
+    counted. A plant ten times heavier than its model (the largest scale taken) collapses
+    under its weight: a fall too, with finite torques."""
     from qpforce.sim.plant import Push
 
     kwargs = {"pushes": [Push(0.01, (1e300, 0.0, 0.0), 0.01)]} if how == "push" \
-        else {"plant_mass_scale": 1e300}
+        else {"plant_mass_scale": 10.0}
     log = simulate(model1, make_scenario("squat"), solvers.make("pinv"), 0.5, **kwargs)
     assert log.fell
     assert np.all(np.isfinite(log["torques"]))
     if how == "push":
         assert log.counters["solver_failures"] > 0 or log.counters.get("simulation_diverged")
+
+
+@pytest.mark.parametrize("scale", [1e300, 10.5, 0.05, 0.0, -1.0, float("nan")])
+def test_a_plant_mass_scale_beyond_a_model_error_is_refused(model1, scale):
+    """A plant 0.1-10 times its model's mass is a model error; 1e300 times is no robot, and is
+    refused before the run (by simulate, the plant and a push study alike)."""
+    from qpforce.comparisons.push_study import PushStudy
+    from qpforce.errors import ConfigError
+    from qpforce.sim.plant import MujocoPlant
+
+    with pytest.raises(ConfigError, match=r"plant_mass_scale must be a finite number in \[0.1, 10\]"):
+        simulate(model1, make_scenario("squat"), solvers.make("pinv"), 0.01,
+                 plant_mass_scale=scale)
+    with pytest.raises(ConfigError, match=r"mass_scale must be a finite number in \[0.1, 10\]"):
+        MujocoPlant(model1, mass_scale=scale)
+    with pytest.raises(ConfigError, match="plant_mass_scale must be a finite number"):
+        PushStudy("squat", ("pinv",), plant_mass_scale=scale)
 
 
 def test_a_log_too_large_for_the_machine_is_refused_before_the_run(model1, tmp_path):

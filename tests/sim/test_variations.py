@@ -115,7 +115,8 @@ def test_a_ground_stiffer_than_mujoco_resolves_is_refused(model1, time_constant_
 
 
 @pytest.mark.parametrize("settings", [
-    {"slope_deg": 45.0}, {"inertia_scale": 0.0}, {"com_offset_m": (0.1, 0.0)},
+    {"slope_deg": 45.0}, {"inertia_scale": 0.0}, {"inertia_scale": 1e9},
+    {"inertia_scale": 0.01}, {"com_offset_m": (0.1, 0.0)},
     {"com_offset_m": (5.0, 0.0, 0.0)}, {"friction_patch_mu": 100.0},
     {"friction_patch_x_m": (1.0, 0.5)}, {"friction_patch_mu": -0.1},
     {"ground_time_constant_s": float("nan")}, {"step_height_m": "1cm"}])
