@@ -46,7 +46,7 @@ def test_a_pd_built_directly_is_checked_at_its_first_use(model1, kp, kd, bad):
 
     gains = PDGains(kp, kd)
     with pytest.raises(ConfigError, match=f"PDGains {bad} must be"):
-        gains.kp_per_axis, gains.kd_per_axis
+        _ = gains.kp_per_axis, gains.kd_per_axis
     from qpforce import BalanceController, BalanceReference, solvers
     from qpforce.sim.plant import MujocoPlant
 

@@ -210,10 +210,11 @@ def test_a_plant_mass_scale_beyond_a_model_error_is_refused(model1, scale):
     from qpforce.errors import ConfigError
     from qpforce.sim.plant import MujocoPlant
 
-    with pytest.raises(ConfigError, match=r"plant_mass_scale must be a finite number in \[0.1, 10\]"):
+    in_range = r"must be a finite number in \[0.1, 10\]"
+    with pytest.raises(ConfigError, match="plant_mass_scale " + in_range):
         simulate(model1, make_scenario("squat"), solvers.make("pinv"), 0.01,
                  plant_mass_scale=scale)
-    with pytest.raises(ConfigError, match=r"mass_scale must be a finite number in \[0.1, 10\]"):
+    with pytest.raises(ConfigError, match="mass_scale " + in_range):
         MujocoPlant(model1, mass_scale=scale)
     with pytest.raises(ConfigError, match="plant_mass_scale must be a finite number"):
         PushStudy("squat", ("pinv",), plant_mass_scale=scale)
