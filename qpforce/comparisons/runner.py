@@ -218,6 +218,19 @@ class Results:
         return self.out_dir / "results.csv"
 
 
+def _check_tsid_installed(cells: list[Cell]) -> None:
+    """A ConfigError before any cell runs when cells to run are the TSID baseline's and tsid
+    is not installed (each would be recorded as an error, after the others had run)."""
+    from .tsid_baseline import tsid_available
+
+    n = sum(cell.distributor == "tsid" for cell in cells)
+    if n and not tsid_available():
+        raise ConfigError(f"{n} cell{'s' if n > 1 else ''} to run {'are' if n > 1 else 'is'} "
+                          f"the TSID baseline's, and tsid is not installed here: install it "
+                          f"(bash scripts/install_tsid.sh) or drop tsid from the "
+                          f"distributors")
+
+
 def run(grid: Grid, out_dir: str | Path, jobs: int = 1, engine: str = "local",
         progress: bool = True, rerun_errors: bool = False) -> Results:
     """Run every unfinished cell of ``grid`` and write the results table."""
@@ -242,6 +255,7 @@ def run(grid: Grid, out_dir: str | Path, jobs: int = 1, engine: str = "local",
     skipped = len(cells) - len(todo)
     if engine not in ("local", "ray"):
         raise ConfigError(f"unknown engine {engine!r}; use 'local' or 'ray'")
+    _check_tsid_installed(todo)
     if progress:
         print(f"qpforce compare: {len(cells)} cells, {skipped} already done, {len(todo)} to run "
               f"({engine}, {jobs} job{'s' if jobs > 1 else ''})", file=sys.stderr, flush=True)

@@ -178,6 +178,7 @@ class ReachScenario(Scenario):
                               f"into the floor: it is lifted {self.lift_height_m:g} m "
                               f"(lift_height_m) and swings +-{abs(self.amplitude_m[2]):g} m "
                               f"vertically (amplitude_m's z); give |z| <= lift_height_m")
+        self._check_within_reach(robot, data)
         # the CoM's double-support goal: the fraction of the way, but inside the stance sole
         self._double_support_fraction = MODEL1_DOUBLE_SUPPORT_FRACTION \
             if c.double_support_fraction is None else c.double_support_fraction
@@ -190,6 +191,32 @@ class ReachScenario(Scenario):
             if self._outward * (mid_y - deepest) > 0:  # short of that depth into the sole
                 self._double_support_fraction = (deepest - start_y) / (goal_y - start_y)
         return q, np.zeros(robot.nv)
+
+    def _check_within_reach(self, robot: RobotModel, data) -> None:
+        """A ConfigError when a corner of the swing target's box (x +-a_x, y 0..2 a_y
+        outward, z +-a_z about the lifted foot) lies farther from the swing leg's hip pitch
+        axis than the straight leg (:attr:`RobotModel.leg_length_m`): the hip taken where it
+        stands, moved with the CoM onto the stance foot (the pelvis follows the CoM)."""
+        chain = robot.spec.sagittal_chains[self.config.swing]
+        hip = data.oMi[robot.model.getJointId(chain[0])].translation.copy()
+        hip[:2] += self._stance_centre[:2] - self._com0[:2]
+        lifted = self._swing_start + np.array([0.0, 0.0, self.lift_height_m])
+
+        def farthest(amplitude) -> float:
+            ax, ay, az = (abs(a) for a in amplitude)
+            corners = np.array([lifted + (x, self._outward * y, z) for x in (-ax, ax)
+                                for y in (0.0, 2 * ay) for z in (-az, az)])
+            return float(np.linalg.norm(corners - hip, axis=1).max())
+
+        distance = farthest(self.amplitude_m)
+        if distance > robot.leg_length_m:
+            default = tuple(round(scaled(None, a, robot), 4) for a in MODEL1_AMPLITUDE_M)
+            raise ConfigError(
+                f"the reach's swing-foot target comes {distance:.3f} m from the swing hip, "
+                f"beyond {robot.spec.name}'s straight leg ({robot.leg_length_m:.3f} m, hip "
+                f"pitch axis to sole): amplitude_m {tuple(self.amplitude_m)} with "
+                f"lift_height_m {self.lift_height_m:g} m; give smaller amplitudes (the "
+                f"default {default} comes {farthest(default):.3f} m from it)")
 
     def describe(self) -> dict:
         """The settings, the robot-scaled ones as used (after :meth:`initial_state`)."""

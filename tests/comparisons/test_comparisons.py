@@ -493,3 +493,24 @@ def test_a_cell_given_by_hand_checks_its_numbers(kwargs, message):
     with pytest.raises(ConfigError, match=message):
         Cell("squat", "pinv", **kwargs)
     assert Cell("squat", "pinv", seed=2, mu=0.5, duration_s=0.001).seed == 2
+
+
+def test_a_grid_with_the_tsid_baseline_needs_tsid_before_any_cell_runs(tmp_path, monkeypatch,
+                                                                         capsys):
+    """Without tsid installed, the TSID cells would each be recorded as an error after the
+    others had run: refused before the first cell, through the API and the CLI."""
+    from qpforce.cli import main
+    from qpforce.comparisons import tsid_baseline
+    from qpforce.errors import ConfigError
+
+    monkeypatch.setattr(tsid_baseline, "tsid_available", lambda: False)
+    with pytest.raises(ConfigError, match="1 cell to run is the TSID baseline's, and tsid is "
+                                          "not installed here"):
+        run(Grid(("squat",), ("pinv", "tsid"), duration_s=SHORT), tmp_path / "api",
+            progress=False)
+    assert not list((tmp_path / "api").glob("cells/*"))
+    assert main(["compare", "--scenarios", "squat", "--distributors", "pinv,tsid",
+                 "--duration", "0.2", "--out", str(tmp_path / "cli"), "--no-report"]) == 2
+    assert "bash scripts/install_tsid.sh" in capsys.readouterr().err
+    assert not (tmp_path / "cli" / "results.csv").exists()
+    run(Grid(("squat",), ("pinv",), duration_s=SHORT), tmp_path / "api", progress=False)

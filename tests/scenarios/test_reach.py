@@ -106,3 +106,19 @@ def test_a_negative_ramp_is_refused():
 
     with pytest.raises(ConfigError, match="ramp_s must be >= 0"):
         make_scenario("reach", ramp_s=-1.0)
+
+
+@pytest.mark.parametrize("amplitude_m", [(0.75, 0.0, 0.0), (0.0, 0.36, 0.0), (0.3, 0.2, 0.05)])
+def test_a_swing_target_beyond_the_straight_leg_is_refused(model1, amplitude_m):
+    """Model I's leg is 0.70 m from the hip pitch axis to the sole: a target 0.75 m ahead of
+    the lifted foot, or 0.72 m outward of it (y swings over 0..2 a_y), lies beyond it whatever
+    the hip's height, and is refused before the run (the swing leg would stretch to its
+    singularity chasing it); the shipped robots' defaults are within reach."""
+    from qpforce import robots
+    from qpforce.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=r"comes \d\.\d{3} m from the swing hip, beyond "
+                                          r"model1's straight leg \(0\.700 m"):
+        make_scenario("reach", amplitude_m=amplitude_m).initial_state(model1)
+    for name in robots.available():
+        make_scenario("reach").initial_state(robots.load(name))
