@@ -49,6 +49,28 @@ def _config(metrics: dict, key: str, default=None):
     return (metrics.get("scenario_config") or {}).get(key, default)
 
 
+def _once_started(start_s, describe):
+    """``describe`` (metrics -> text) for a motion that starts at ``start_s(metrics)``; a run
+    that ends by then says so instead of describing a motion it never made."""
+    def text(metrics: dict) -> str:
+        start, end = _number(start_s(metrics)), _number(metrics.get("duration_s"))
+        if end <= start:
+            return f"none within the run (it starts at {start:g} s, the run ends at {end:g} s)"
+        return describe(metrics)
+    return text
+
+
+def _squat_start_s(m: dict) -> float:
+    return _number(_config(m, "start_s"))
+
+
+def _reach_start_s(m: dict) -> float:
+    """The reach's sinusoids' start: the CoM's shift, the hold, the shift again in single
+    support and the lift (:class:`~qpforce.scenarios.reach.ReachScenario`)."""
+    return sum(_number(_config(m, k)) for k in ("shift_start_s", "shift_s", "hold_s", "shift_s",
+                                                "lift_s"))
+
+
 PAPER_REFERENCE = {
     # (quantity, the paper's, this run's: a string, or read from a cell's metrics.json)
     "squat": [("CoM gains (horizontal / vertical)", "(100, 50) / (5000, 500)",
@@ -56,12 +78,14 @@ PAPER_REFERENCE = {
               ("torso attitude gains (eq. 24)", "(1000, 10)", "same"),
               ("joint damping d_legs / d_torso", "2 / 8", "same"),
               ("CoM height motion", "sinusoid (amplitude not stated)",
-               lambda m: f"{200 * _config(m, 'squat_amplitude_m', math.nan):.1f} cm p-p at "
-                         f"{_config(m, 'squat_frequency_hz', math.nan):g} Hz about "
-                         f"{_config(m, 'com_height_m', math.nan):.3f} m"),
+               _once_started(_squat_start_s, lambda m: (
+                   f"{200 * _config(m, 'squat_amplitude_m', math.nan):.1f} cm p-p at "
+                   f"{_config(m, 'squat_frequency_hz', math.nan):g} Hz about "
+                   f"{_config(m, 'com_height_m', math.nan):.3f} m"))),
               ("torso motion", "swinging for 1-3 s",
-               lambda m: f"+-{_config(m, 'torso_pitch_amplitude_rad', math.nan):g} rad pitch at "
-                         f"{_config(m, 'torso_frequency_hz', math.nan):g} Hz")],
+               _once_started(_squat_start_s, lambda m: (
+                   f"+-{_config(m, 'torso_pitch_amplitude_rad', math.nan):g} rad pitch at "
+                   f"{_config(m, 'torso_frequency_hz', math.nan):g} Hz")))],
     "driven-walk": [("switching stride", "0.15 m fixed",
                      lambda m: f"{(_config(m, 'swc') or {}).get('stride_m', math.nan):g} m, "
                                f"growing with speed (docs/design.md, SWC geometry)"),
@@ -78,9 +102,10 @@ PAPER_REFERENCE = {
                    ("push", "-1500 N at 4-4.1 s", _pushes)],
     "reach": [("swing-foot gains (eq. 14)", "(1000, 10)", "same"),
               ("swing target", "0.2 Hz sinusoids in x, y, z",
-               lambda m: f"{_config(m, 'frequency_hz', math.nan):g} Hz: "
-                         + " / ".join(f"{100 * a:g}" for a in _config(m, 'amplitude_m', ()))
-                         + " cm"),
+               _once_started(_reach_start_s, lambda m: (
+                   f"{_config(m, 'frequency_hz', math.nan):g} Hz: "
+                   + " / ".join(f"{100 * a:g}" for a in _config(m, 'amplitude_m', ()))
+                   + " cm"))),
               ("CoM height", "not controlled, damped with K_DC", "K_PC = 0, K_DC = 500"),
               ("horizontal CoM", "regulated to the stance sole centre", "same, (100, 50)")],
 }

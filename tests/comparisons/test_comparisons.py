@@ -514,3 +514,15 @@ def test_a_grid_with_the_tsid_baseline_needs_tsid_before_any_cell_runs(tmp_path,
     assert "bash scripts/install_tsid.sh" in capsys.readouterr().err
     assert not (tmp_path / "cli" / "results.csv").exists()
     run(Grid(("squat",), ("pinv",), duration_s=SHORT), tmp_path / "api", progress=False)
+
+
+def test_the_report_says_when_the_runs_end_before_the_motion_starts(tmp_path):
+    """A squat cut at 0.3 s never squats (its motion starts at 0.5 s): the paper table says
+    so instead of describing a 10 cm squat; a run past the start describes it."""
+    short = run(Grid(("squat",), ("pinv",), duration_s=0.3), tmp_path / "short", progress=False)
+    md, _ = report(short)
+    text = md.read_text()
+    assert text.count("none within the run (it starts at 0.5 s, the run ends at 0.3 s)") == 2
+    longer = run(Grid(("squat",), ("pinv",), duration_s=0.6), tmp_path / "long", progress=False)
+    md, _ = report(longer)
+    assert "cm p-p at" in md.read_text() and "none within the run (it" not in md.read_text()
