@@ -50,6 +50,17 @@ problems the default solves; below 1e-154 m 1 / l^2 overflowed and the build rai
 ``ZeroDivisionError``)."""
 
 
+MAX_ROW_WEIGHT = 1e8
+"""The largest weight a wrench row gets: ``wrench_weight`` w on the force rows, w / l^2 on
+the moment rows (l = ``moment_scale_m``; the default 1e4 and 0.1 m: 1e6, so the shortest l
+with the default w is 1 cm). Measured against the closed form on a problem no constraint
+touches (the QP's answer must be it): at a row weight of 1e8 DAQP, quadprog and qpOASES
+give it within 3e-6 of |F| and PIQP within 3e-5, at 1e10 only within 3e-4 / 1e-5 / 1e-4 /
+1e-2 (the regularization lost in round-off); OSQP fails from 1e8, ProxQP and Clarabel are
+inaccurate from 1e6-1e8; at 1e22 a ProxQP solve takes seconds. For an exact fit use
+``hard_wrench=True``."""
+
+
 MAX_PYRAMID_FACES = 1024
 """The most faces a friction pyramid is given: its rows grow with them (a million faces
 asked for gigabytes of constraint matrix), while 128 are already within 0.5 % of the cone."""
@@ -90,6 +101,15 @@ class FormulationOptions:
                 f"moment_scale_m must be at least {MIN_MOMENT_SCALE_M:g} m (a length weighing "
                 f"moment errors against force errors; 0.1 by default, the CoM height gives "
                 f"them equal effect on the ZMP), got {self.moment_scale_m!r}")
+        row_weight = self.wrench_weight * max(1.0, 1.0 / self.moment_scale_m ** 2)
+        if not row_weight <= MAX_ROW_WEIGHT:
+            raise InvalidOptionError(
+                f"wrench_weight {self.wrench_weight:g} with moment_scale_m "
+                f"{self.moment_scale_m:g} m weighs a wrench row {row_weight:.3g} times the "
+                f"regularization, beyond {MAX_ROW_WEIGHT:g}, where the backends lose the "
+                f"closed form the regularization asks for or fail (the default 1e4 and 0.1 m: "
+                f"1e6); give a smaller wrench_weight or a longer moment_scale_m, or "
+                f"hard_wrench=True for an exact fit")
         for name in ("mu", "min_normal_force_N"):
             value = getattr(self, name)
             if value is not None and (not is_real(value) or not np.isfinite(value)

@@ -62,7 +62,8 @@ class QPDistributor(DistributorBase):
     ``faces``, ``pyramid`` ("inner"/"outer"), ``torque_limits``, ``hard_wrench``,
     ``wrench_weight``, ``moment_scale_m`` (the length l that weighs a moment error M against a
     force error: |F - F_d|^2 + |M - M_d|^2 / l^2; larger l gives the force priority; at
-    least 1 mm, ``MIN_MOMENT_SCALE_M``),
+    least 1 mm, ``MIN_MOMENT_SCALE_M``, and ``wrench_weight`` / l^2 at most
+    ``MAX_ROW_WEIGHT``, 1e8: 1 cm with the default weight),
     ``min_normal_force_N``, ``max_iter``, ``time_limit_s`` (for the solvers that take a time
     limit: osqp, clarabel and qpsolvers' osqp and clarabel; DAQP, ProxQP and casadi's are
     bounded by ``max_iter`` alone), ``eps_abs``,

@@ -211,9 +211,28 @@ def test_a_moment_scale_or_iteration_cap_the_solvers_cannot_take_is_refused(name
     for cap in (2**31, 10**30):
         with pytest.raises(InvalidOptionError, match=r"max_iter must be an integer in \[1, "):
             solvers.make(name, max_iter=cap)
-    solvers.make(name, moment_scale_m=1e-3)  # the shortest taken
+    solvers.make(name, moment_scale_m=1e-3, wrench_weight=100.0)  # the shortest taken
+    solvers.make(name, moment_scale_m=0.01)  # the shortest with the default wrench weight
     assert solvers.make(name, max_iter=2**31 - 1).distribute(interior_problem()).status.name \
         == "OPTIMAL"
+
+
+@pytest.mark.parametrize("weight, scale", [(1e300, 0.1), (1e7, 0.1), (1e9, 1.0), (1e4, 5e-3)])
+def test_a_wrench_weight_beyond_what_the_backends_solve_is_refused(weight, scale):
+    """A wrench row weighted beyond 1e8 times the regularization (w on the force rows, w /
+    l^2 on the moment rows) is refused when the distributor is made: 1e300 was taken, ProxQP
+    then spent seconds a solve, and at 1e10 DAQP's answer to a problem no constraint touches
+    was 3e-4 of |F| off the closed form; at the largest taken it is within 1e-6 of it."""
+    with pytest.raises(InvalidOptionError, match=r"weighs a wrench row .* beyond 1e\+08"):
+        solvers.make("qp-unilateral/daqp", wrench_weight=weight, moment_scale_m=scale)
+    problem = interior_problem()
+    for kwargs in ({"wrench_weight": 1e6}, {"wrench_weight": 1e8, "moment_scale_m": 1.0},
+                   {"moment_scale_m": 0.01}):
+        largest = solvers.make("qp-unilateral/daqp", **kwargs).distribute(problem)
+        assert largest.status.name == "OPTIMAL"
+        np.testing.assert_allclose(largest.forces_in_world,
+                                   solvers.make("pinv").distribute(problem).forces_in_world,
+                                   rtol=0, atol=1e-6 * 736)
 
 
 @pytest.mark.parametrize("backend", FAST)
