@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..checks import is_real
+from ..checks import is_integer, is_real
 from ..control.attitude import rotation_angles, rpy_of_rotations
 from ..control.balance import BalanceReference, ControllerConfig
 from ..control.gains import gains_for
@@ -157,6 +157,10 @@ class SimulationLog:
         else:
             raise ConfigError(f"no log at {str(path)!r}: give a log.npz or a streamed log's "
                               f"directory (qpforce run --out DIR writes DIR/log.npz)")
+        problem = _metadata_problem(meta)
+        if problem is not None:
+            raise ConfigError(f"the metadata of the log at {str(path)!r} is not a "
+                              f"SimulationLog's: {problem}")
         known = {f.name for f in fields(cls)}
         try:
             meta["pushes"] = [Push.from_dict(p) for p in meta.get("pushes", [])]
@@ -196,6 +200,52 @@ def _jsonable(value):
     return str(value)
 
 
+def _metadata_problem(meta) -> str | None:
+    """What in a log's metadata (:meth:`SimulationLog.metadata`, read back from JSON) is not
+    of its field's kind, as a clause for an error message; None if nothing (a field that is
+    missing is the constructor's to name, an unknown one is ignored)."""
+    def real(value) -> bool:
+        return is_real(value) and math.isfinite(value)
+
+    def names(value) -> bool:
+        return isinstance(value, list) and all(isinstance(v, str) for v in value)
+
+    def counts(value) -> bool:
+        return isinstance(value, dict) and all(is_integer(v) for v in value.values())
+
+    kinds = {
+        "scenario": (lambda v: isinstance(v, str), "a name (a string)"),
+        "distributor": (lambda v: isinstance(v, str), "a name (a string)"),
+        "robot": (lambda v: isinstance(v, str), "a name (a string)"),
+        "conditions": (lambda v: isinstance(v, str), "a name (a string)"),
+        "groups": (names, "a list of contact group names"),
+        "joint_names": (names, "a list of joint names"),
+        "dt_s": (lambda v: real(v) and v > 0, "the control tick, a finite number > 0 [s]"),
+        "pushes": (lambda v: isinstance(v, list) and all(isinstance(p, dict) for p in v),
+                   "a list of pushes as Push.as_dict() writes them"),
+        "fell": (lambda v: isinstance(v, bool), "true or false"),
+        "fall_time_s": (lambda v: v is None or (real(v) and v >= 0),
+                        "null or a time >= 0 [s]"),
+        "fall_cause": (lambda v: v is None or v in FALL_CAUSES,
+                       f"null or one of {', '.join(FALL_CAUSES)}"),
+        "wall_time_s": (lambda v: real(v) and v >= 0, "a time >= 0 [s]"),
+        "counters": (counts, "an object of integer counts"),
+        "group_site_start": (counts, "an object of site indices"),
+        "scenario_config": (lambda v: isinstance(v, dict), "an object"),
+        "controller_config": (lambda v: isinstance(v, dict), "an object"),
+        "plant_mu": (lambda v: v is None or (is_real(v) and v > 0),
+                     "null (no friction bound) or a number > 0"),
+        "faults": (lambda v: v is None or isinstance(v, dict), "null or an object"),
+        "plant_variation": (lambda v: v is None or isinstance(v, dict), "null or an object"),
+    }
+    if not isinstance(meta, dict):
+        return f"it must be a JSON object of the log's fields, got {meta!r:.60}"
+    for name, (ok, kind) in kinds.items():
+        if name in meta and not ok(meta[name]):
+            return f"{name} must be {kind}, got {meta[name]!r:.60}"
+    return None
+
+
 def _read_npz(path: Path) -> tuple[dict[str, np.ndarray], dict]:
     """(series, metadata) of a ``log.npz``."""
     if not zipfile.is_zipfile(path):
@@ -224,9 +274,17 @@ def _read_streamed(path: Path) -> tuple[dict[str, np.ndarray], dict]:
                           f"writes them at the end of the run; a run that stopped early has "
                           f"only the .npy files)")
     try:
-        rows = int(json.loads(rows_file.read_text())["rows"])
+        rows = json.loads(rows_file.read_text())["rows"]
+        if not is_integer(rows):
+            raise ValueError(f"rows must be an integer count of ticks, got {rows!r}")
         meta = json.loads(meta_file.read_text())
+        if not isinstance(meta, dict):
+            raise ValueError(f"{LOG_META_FILE} must hold a JSON object of the log's fields, "
+                             f"got {meta!r:.60}")
         names = meta.get("series_names") or sorted(f.stem for f in path.glob("*.npy"))
+        if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
+            raise ValueError(f"series_names must be a list of the series' names, got "
+                             f"{names!r:.60}")
         series = {name: np.load(path / f"{name}.npy", mmap_mode="r", allow_pickle=False)[:rows]
                   for name in names}
     except _UNREADABLE as error:

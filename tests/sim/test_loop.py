@@ -173,6 +173,70 @@ def test_what_is_not_a_log_is_refused_with_what_would_be(tmp_path):
             SimulationLog.load(tmp_path / "series")
 
 
+@pytest.fixture(scope="module")
+def saved_log(tmp_path_factory):
+    """A short squat's log.npz and its streamed directory."""
+    from qpforce import robots
+
+    out = tmp_path_factory.mktemp("saved")
+    robot = robots.load("model1")
+    simulate(robot, make_scenario("squat"), solvers.make("pinv"), 0.01).save_npz(out / "log.npz")
+    simulate(robot, make_scenario("squat"), solvers.make("pinv"), 0.01, log_dir=out / "series")
+    return out
+
+
+def _npz_with(path, target, **changes):
+    """``path``'s log.npz with its metadata's ``changes`` (a value of None: the field
+    removed), written at ``target``."""
+    import json
+
+    with np.load(path) as data:
+        arrays = {k: data[k] for k in data.files}
+    meta = json.loads(str(arrays["log_json"]))
+    meta.update(changes)
+    arrays["log_json"] = np.array(json.dumps(meta))
+    np.savez(target, **arrays)
+    return target
+
+
+@pytest.mark.parametrize(("field", "value", "message"), [
+    ("dt_s", "abc", "dt_s must be the control tick, a finite number > 0"),
+    ("dt_s", -1.0, "dt_s must be the control tick"),
+    ("counters", [1], "counters must be an object of integer counts"),
+    ("plant_mu", "x", "plant_mu must be null .* or a number > 0"),
+    ("fell", "yes", "fell must be true or false"),
+    ("fall_cause", "bogus", "fall_cause must be null or one of low-com"),
+    ("groups", "left_foot", "groups must be a list of contact group names"),
+])
+def test_a_logs_metadata_of_the_wrong_kind_is_refused_at_load(saved_log, tmp_path, field,
+                                                              value, message):
+    """A log whose fields are not of their kind (another program's, edited by hand) is
+    refused naming the field: it loaded, and the metrics failed with numpy's TypeError, or
+    gave a negative duration."""
+    from qpforce import ConfigError, SimulationLog
+
+    bad = _npz_with(saved_log / "log.npz", tmp_path / "log.npz", **{field: value})
+    with pytest.raises(ConfigError, match=f"is not a SimulationLog's: {message}"):
+        SimulationLog.load(bad)
+
+
+def test_a_streamed_logs_files_of_the_wrong_kind_are_refused(saved_log, tmp_path):
+    import shutil
+
+    from qpforce import ConfigError, SimulationLog
+
+    series = shutil.copytree(saved_log / "series", tmp_path / "series")
+    assert SimulationLog.load(series).n == 10
+    for rows in ("3.7", "true", '"3"'):
+        (series / "rows.json").write_text(f'{{"rows": {rows}}}')
+        with pytest.raises(ConfigError, match="rows must be an integer count of ticks"):
+            SimulationLog.load(series)
+    (series / "rows.json").write_text('{"rows": 10}')
+    (series / "log.json").write_text("[1]")
+    with pytest.raises(ConfigError, match="log.json must hold a JSON object"):
+        SimulationLog.load(series)
+
+
 def test_a_run_with_the_feet_never_on_the_ground_completes(model1):
     """The robot starts 0.2 m above the floor (the floor lowered under it): no tick has a
     measured ZMP, the log's margins are empty rather than a crash."""
