@@ -166,10 +166,15 @@ class SimulationLog:
             meta["pushes"] = [Push.from_dict(p) for p in meta.get("pushes", [])]
             if meta.get("plant_mu", 1.0) is None:
                 meta["plant_mu"] = math.inf
-            return cls(**{k: v for k, v in meta.items() if k in known}, series=series)
+            log = cls(**{k: v for k, v in meta.items() if k in known}, series=series)
         except (TypeError, KeyError, AttributeError, ConfigError) as error:
             raise ConfigError(f"the metadata of the log at {str(path)!r} is not a "
                               f"SimulationLog's ({type(error).__name__}: {error})") from None
+        problem = _series_problem(log)
+        if problem is not None:
+            raise ConfigError(f"the log at {str(path)!r} is not a run's as qpforce writes it: "
+                              f"{problem}; its arrays still load with np.load")
+        return log
 
 
 LOG_JSON = "log_json"
@@ -243,6 +248,43 @@ def _metadata_problem(meta) -> str | None:
     for name, (ok, kind) in kinds.items():
         if name in meta and not ok(meta[name]):
             return f"{name} must be {kind}, got {meta[name]!r:.60}"
+    return None
+
+
+OPTIONAL_SERIES = ("kinematics_time_us", "loop_time_us", "site_normals")
+"""The series a log may lack (the metrics then leave them out): the timings a controller
+need not report, the normals a scenario with vertical ones does not write."""
+
+
+def _series_problem(log: SimulationLog) -> str | None:
+    """What in a loaded log's series is not as a run writes them (docs/logs.md): a series
+    missing, not numeric, of another length than ``t``, or of another shape than its per-tick
+    one for the log's groups and joints; as a clause for an error message, None if nothing."""
+    series = log.series
+    missing = [name for name in _SERIES_ORDER
+               if name not in series and name not in OPTIONAL_SERIES]
+    if missing:
+        return (f"it lacks the series {', '.join(missing[:6])}"
+                f"{' ...' if len(missing) > 6 else ''} (every run writes them)")
+    g, j = len(log.groups), len(log.joint_names)
+    sites = series["site_forces_commanded"].shape[1:2]
+    shapes = {**_SERIES_SHAPES, "foot_contact": (g,), "torques": (j,),
+              "site_forces_commanded": (*sites, 3), "site_normals": (*sites, 3),
+              **dict.fromkeys(("forces_commanded", "forces_measured", "foot_position",
+                               "floating_position", "floating_reference", "floating_force"),
+                              (g, 3))}
+    n = series["t"].shape[0] if series["t"].ndim else None
+    for name, values in series.items():
+        if not (np.issubdtype(values.dtype, np.number) or values.dtype == bool):
+            return f"the series {name} holds {values.dtype} values, not numbers"
+        expected = (n, *shapes[name]) if name in shapes else None
+        if n is None or values.ndim == 0 or values.shape[0] != n or \
+                (expected is not None and values.shape != expected):
+            per_tick = "" if expected is None else \
+                f" ({' x '.join(map(str, expected[1:])) or 'one value'} a tick)"
+            return (f"the series {name} has shape {values.shape}, a run writes "
+                    f"{n if n is not None else 'n'} rows, one a tick of t{per_tick}"
+                    f" for its {g} groups and {j} joints")
     return None
 
 

@@ -220,6 +220,31 @@ def test_a_logs_metadata_of_the_wrong_kind_is_refused_at_load(saved_log, tmp_pat
         SimulationLog.load(bad)
 
 
+def test_a_logs_series_missing_or_of_another_shape_are_refused_at_load(saved_log, tmp_path):
+    """A log.npz lacking a series, or one of another length or per-tick shape (another
+    layout, an edited file), is refused naming the series: it loaded, and the metrics failed
+    with a KeyError or numpy's broadcasting error."""
+    from qpforce import ConfigError, SimulationLog
+
+    with np.load(saved_log / "log.npz") as data:
+        arrays = {k: data[k] for k in data.files}
+    cases = [({"com": None}, "it lacks the series com"),
+             ({"t": None}, "it lacks the series t"),
+             ({"com": arrays["com"][:4]}, r"the series com has shape \(4, 3\), a run writes 10"),
+             ({"com": arrays["com"][:, :2]}, r"com has shape \(10, 2\).*\(3 a tick\)"),
+             ({"torques": arrays["torques"][:, :3]}, r"torques has shape \(10, 3\)"),
+             ({"t": np.zeros((10, 2))}, r"the series t has shape \(10, 2\).*one value a tick"),
+             ({"com": np.full((10, 3), "x")}, "the series com holds <U1 values, not numbers")]
+    for changes, message in cases:
+        edited = {k: v for k, v in {**arrays, **changes}.items() if v is not None}
+        np.savez(tmp_path / "log.npz", **edited)
+        with pytest.raises(ConfigError, match=message):
+            SimulationLog.load(tmp_path / "log.npz")
+    np.savez(tmp_path / "log.npz", **{k: v for k, v in arrays.items()
+                                       if k not in ("loop_time_us", "kinematics_time_us")})
+    assert SimulationLog.load(tmp_path / "log.npz").n == 10  # the optional timings
+
+
 def test_a_streamed_logs_files_of_the_wrong_kind_are_refused(saved_log, tmp_path):
     import shutil
 
