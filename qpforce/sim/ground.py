@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from ..checks import is_integer
+from ..checks import is_integer, is_real
 from ..control.settings import known_fields
 from ..errors import ConfigError
 
@@ -59,15 +59,16 @@ class CornerSpringGround:
     def __post_init__(self) -> None:
         for name in ("stiffness_N_per_m", "tangential_stiffness_N_per_m"):
             value = getattr(self, name)
-            if not (np.isfinite(value) and value > 0):
+            if not (is_real(value) and np.isfinite(value) and value > 0):
                 raise ConfigError(f"CornerSpringGround.{name} must be a finite number > 0, "
                                   f"got {value!r}")
         for name in ("damping_Ns_per_m", "tangential_damping_Ns_per_m"):
             value = getattr(self, name)
-            if not (np.isfinite(value) and value >= 0):
+            if not (is_real(value) and np.isfinite(value) and value >= 0):
                 raise ConfigError(f"CornerSpringGround.{name} must be a finite number >= 0, "
                                   f"got {value!r}")
-        if self.mu is not None and not (np.isfinite(self.mu) and self.mu >= 0):
+        if self.mu is not None and not (is_real(self.mu) and np.isfinite(self.mu)
+                                        and self.mu >= 0):
             raise ConfigError(f"CornerSpringGround.mu must be >= 0 or None (no slip), "
                               f"got {self.mu!r}")
         if not (is_integer(self.substeps) and self.substeps >= 1):

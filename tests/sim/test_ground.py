@@ -131,6 +131,16 @@ def test_conditions_are_chosen_by_name_with_typed_errors():
         CornerSpringGround(mu=float("nan"))
 
 
+@pytest.mark.parametrize(("name", "value"), [
+    ("stiffness_N_per_m", "1e5"), ("stiffness_N_per_m", True), ("damping_Ns_per_m", None),
+    ("tangential_damping_Ns_per_m", [1.0]), ("mu", "0.5"), ("mu", True)])
+def test_a_corner_ground_of_no_numbers_is_refused_naming_the_setting(name, value):
+    """Text, None or a bool for a spring's setting is a ConfigError naming it (numpy's
+    TypeError from isfinite before; True was taken as 1 N/m)."""
+    with pytest.raises(ConfigError, match=f"CornerSpringGround.{name} must be"):
+        CornerSpringGround(**{name: value})
+
+
 @pytest.mark.parametrize("scenario,duration,keys,tolerance", [
     ("squat", 5.0, ("z",), 0.05),         # CoM z RMS within 5 % of MuJoCo's contact
     ("reach", 6.0, ("x", "y", "z"), 0.1),  # swing-foot RMS within 10 %
