@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
-from ..errors import UnknownNameError
+from ..errors import ConfigError, UnknownNameError
 from .ground import CornerSpringGround
 
 
@@ -71,6 +71,9 @@ def make_conditions(conditions: str | PlantConditions) -> PlantConditions:
     """The registered conditions of that name (or ``conditions`` itself)."""
     if isinstance(conditions, PlantConditions):
         return conditions
+    if not isinstance(conditions, str):
+        raise ConfigError(f"conditions must be a name, one of {', '.join(available())}, or a "
+                          f"PlantConditions, got {conditions!r:.60}")
     if conditions not in _REGISTRY:
         raise UnknownNameError(f"unknown conditions {conditions!r}; available: "
                                f"{', '.join(available())}")

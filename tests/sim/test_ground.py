@@ -123,6 +123,10 @@ def test_conditions_are_chosen_by_name_with_typed_errors():
     assert make_conditions("paper").with_friction(0.7).ground.mu == 0.7
     with pytest.raises(UnknownNameError, match="available: paper, realistic"):
         make_conditions("mars")
+    for wrong in (["paper"], 5, None):  # a list was an unhashable-type TypeError
+        with pytest.raises(ConfigError, match="conditions must be a name, one of paper, "
+                                              "realistic, or a PlantConditions"):
+            make_conditions(wrong)
     with pytest.raises(ConfigError, match="stiffness_N_per_m"):
         CornerSpringGround(stiffness_N_per_m=-1.0)
     with pytest.raises(ConfigError, match="substeps"):
