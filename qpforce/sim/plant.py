@@ -17,6 +17,7 @@ from dataclasses import dataclass, replace
 import mujoco
 import numpy as np
 
+from ..checks import is_real
 from ..control.state import RobotState, pinocchio_to_mujoco
 from ..errors import ConfigError
 from ..robots.spec import RobotModel
@@ -151,6 +152,24 @@ def _refresh_subtree_masses(model: mujoco.MjModel) -> None:
     model.body_subtreemass[:] = subtree
 
 
+def _check_plant_arguments(robot, mu, scene, variation) -> None:
+    """A ``ConfigError`` naming the argument of :class:`MujocoPlant` of the wrong kind
+    (instead of an ``AttributeError`` or a ``TypeError`` deep in the model's build)."""
+    if not isinstance(robot, RobotModel):
+        raise ConfigError(f"MujocoPlant: robot must be a RobotModel, e.g. "
+                          f"qpforce.robots.load('model1'), got {robot!r:.60}")
+    if mu is not None and not is_real(mu):
+        raise ConfigError(f"MujocoPlant: mu must be a finite number > 0 or None (the MJCF's "
+                          f"friction), got {mu!r:.60}")
+    if scene is not None and not callable(scene):
+        raise ConfigError(f"MujocoPlant: scene must be a callable that edits the "
+                          f"mujoco.MjSpec before it is compiled (a scenario's scene_editor()), "
+                          f"or None, got {scene!r:.60}")
+    if variation is not None and not isinstance(variation, PlantVariation):
+        raise ConfigError(f"MujocoPlant: variation must be a PlantVariation (e.g. "
+                          f"PlantVariation(slope_deg=5)) or None, got {variation!r:.60}")
+
+
 class MujocoPlant:
     """MuJoCo simulation of a :class:`RobotModel`'s MJCF; one :meth:`step` is one control
     tick of the MJCF's time step (``dt``), split into physics substeps by a spring ground."""
@@ -164,6 +183,7 @@ class MujocoPlant:
         limits, spring-damper sole corners; ``mu`` then bounds their friction).
         ``variation``: model errors and uneven or soft ground
         (:class:`~qpforce.sim.variations.PlantVariation`)."""
+        _check_plant_arguments(robot, mu, scene, variation)
         mass_scale = check_model_scale("mass_scale", mass_scale)
         self.robot = robot
         self.conditions = make_conditions(conditions).with_friction(mu)
@@ -328,8 +348,22 @@ class MujocoPlant:
     # -- state ---------------------------------------------------------------------------
 
     def reset(self, q: np.ndarray, v: np.ndarray | None = None) -> None:
-        """Set the state from pinocchio (q, v)."""
-        qpos, qvel = pinocchio_to_mujoco(q, np.zeros(self.model.nv) if v is None else v)
+        """Set the state from pinocchio (q, v): ``nq`` and ``nv`` finite numbers (v None:
+        at rest)."""
+        nq, nv = self.robot.model.nq, self.robot.model.nv
+        try:
+            q = np.asarray(q, dtype=float)
+            v = np.zeros(nv) if v is None else np.asarray(v, dtype=float)
+        except (TypeError, ValueError):
+            q = v = np.empty(0)
+        if q.shape != (nq,) or v.shape != (nv,) or not (np.all(np.isfinite(q))
+                                                         and np.all(np.isfinite(v))):
+            raise ConfigError(f"MujocoPlant.reset takes (q, v): finite arrays of the robot's "
+                              f"nq = {nq} and nv = {nv} (pinocchio's convention; v None: at "
+                              f"rest), got shapes {q.shape} and {v.shape}"
+                              + ("" if q.shape != (nq,) or v.shape != (nv,)
+                                 else " with non-finite entries"))
+        qpos, qvel = pinocchio_to_mujoco(q, v)
         mujoco.mj_resetData(self.model, self.data)
         self.data.qpos[:] = qpos
         self.data.qvel[:] = qvel

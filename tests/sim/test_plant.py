@@ -44,3 +44,37 @@ def test_a_friction_beyond_what_mujocos_pyramid_holds_is_refused(model1):
     MujocoPlant(model1, mu=10.0, conditions="paper")
     log = simulate(model1, make_scenario("squat"), solvers.make("pinv"), 0.5, mu=5.0)
     assert not log.fell and np.abs(log["com"][:, 2] - log["com_ref"][:, 2]).max() < 0.012
+
+
+@pytest.mark.parametrize(("kwargs", "message"), [
+    ({"mu": "0.5"}, "mu must be a finite number > 0 or None"),
+    ({"scene": "table"}, "scene must be a callable"),
+    ({"variation": {"slope_deg": 5}}, r"variation must be a PlantVariation \(e.g."),
+])
+def test_a_plants_arguments_of_the_wrong_kind_are_refused(model1, kwargs, message):
+    """The plant's arguments of the wrong kind are ConfigErrors naming them: numpy's
+    TypeError, "'str' object is not callable" and an AttributeError before."""
+    from qpforce import ConfigError
+
+    with pytest.raises(ConfigError, match=f"MujocoPlant: {message}"):
+        MujocoPlant(model1, **kwargs)
+    with pytest.raises(ConfigError, match="MujocoPlant: robot must be a RobotModel"):
+        MujocoPlant("model1")
+
+
+def test_a_reset_to_a_state_of_the_wrong_size_is_refused(model1):
+    """reset() of a q or v of the wrong size or with a NaN is a ConfigError giving nq and nv
+    (an IndexError of the conversion, or MuJoCo resetting the NaN state later)."""
+    from qpforce import ConfigError
+
+    plant = MujocoPlant(model1)
+    q, v = make_scenario("squat").initial_state(model1)
+    nq, nv = model1.model.nq, model1.model.nv
+    with pytest.raises(ConfigError, match=rf"nq = {nq} and nv = {nv}.*got shapes \(3,\)"):
+        plant.reset(np.zeros(3))
+    with pytest.raises(ConfigError, match=r"got shapes .* \(4,\)"):
+        plant.reset(q, np.zeros(4))
+    with pytest.raises(ConfigError, match="with non-finite entries"):
+        plant.reset(np.full(nq, np.nan), v)
+    plant.reset(q)  # v None: at rest
+    assert np.all(plant.data.qvel == 0.0)
