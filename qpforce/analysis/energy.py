@@ -12,13 +12,14 @@ from __future__ import annotations
 import numpy as np
 
 from ..sim.loop import SimulationLog
-from .metrics import require_log
+from .metrics import require_log, require_ticks
 
 
 def energy_budget(log: SimulationLog) -> dict[str, np.ndarray]:
     """Time series [J]: storage V - V(0), supplied push work, dissipated damping work and the
     budget's slack = supplied - dissipated - (V - V(0)) (>= 0 up to the tolerance)."""
     require_log(log, "energy_budget")
+    require_ticks(log, "energy_budget")
     dt = log.dt_s
     storage = log["kinetic_energy_J"] + log["com_potential_J"]
     # the state logged at tick k is the one before step k: integrate powers of ticks < k

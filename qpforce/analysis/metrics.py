@@ -21,6 +21,13 @@ def require_log(log, what: str) -> None:
                           f"{type(log).__name__}: {log!r:.60}")
 
 
+def require_ticks(log: SimulationLog, what: str) -> None:
+    """A ``ConfigError`` unless ``log`` has a tick (``what``: the function given it)."""
+    if not len(log["t"]):
+        raise ConfigError(f"{what}: the log has no ticks: the run ended before its first "
+                          f"(e.g. MuJoCo reset a non-finite initial state); nothing to measure")
+
+
 def timing_stats(values_us: np.ndarray) -> dict[str, float]:
     """median, p99 and max [us]."""
     if len(values_us) == 0:
@@ -230,9 +237,7 @@ def compute_metrics(log: SimulationLog, skip_s: float = 0.0) -> dict:
         last = float(t[-1]) if len(t) else 0.0
         raise ConfigError(f"skip_s must be a number in [0, {last:g}] s (the log's last tick), "
                           f"got {skip_s!r}")
-    if not len(t):
-        raise ConfigError("the log has no ticks: the run ended before its first (e.g. MuJoCo "
-                          "reset a non-finite initial state); nothing to measure")
+    require_ticks(log, "compute_metrics")
     sel = t >= skip_s
     com_err = (log["com"] - log["com_ref"])[sel]
     com_rms = _rms(com_err)
