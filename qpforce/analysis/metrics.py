@@ -264,7 +264,8 @@ def compute_metrics(log: SimulationLog, skip_s: float = 0.0) -> dict:
         "zmp_inside_fraction": float(np.mean(log["zmp_inside"][measured]))
         if measured.any() else None,
         "feet_loaded_fraction": float(np.mean(measured)) if len(measured) else 0.0,
-        "zmp_min_margin_m": float(np.min(log["zmp_margin_m"])) if measured.any() else None,
+        "zmp_min_margin_m": float(np.min(log["zmp_margin_m"][measured]))
+        if measured.any() else None,  # a tick without a measured ZMP has no margin (0)
         # over the ticks and the groups: |f_measured - f_commanded| of each group, not of the
         # groups stacked (which grew with their number, by sqrt(2) on two feet)
         "contact_force_rms_N": float(_rms(np.linalg.norm(

@@ -191,3 +191,24 @@ def test_friction_violations_refuse_a_negative_or_nan_mu():
     for mu in (-1.0, float("nan"), np.full((5, 4), -0.1)):
         with pytest.raises(ConfigError, match="mu must be a number >= 0"):
             friction_violation_ticks(forces, mu)
+
+
+def test_the_smallest_zmp_margin_is_of_the_ticks_with_a_measured_zmp(model1):
+    """Ticks without a measured ZMP (the feet unloaded) hold a margin of 0 in the log; the
+    smallest margin is of the other ticks, as zmp_inside_fraction is (it was 0 for any run
+    with an unloaded tick, however far inside its ZMP stayed)."""
+    import numpy as np
+
+    from qpforce import compute_metrics, simulate, solvers
+    from qpforce.scenarios import make_scenario
+
+    log = simulate(model1, make_scenario("squat"), solvers.make("pinv"), 0.02)
+    loaded_min = float(log["zmp_margin_m"].min())
+    assert loaded_min > 0.03  # the squat's ZMP well inside its soles
+    log.series["zmp_measured"][5:8] = np.nan  # as the recorder writes an unloaded tick
+    log.series["zmp_margin_m"][5:8] = 0.0
+    log.series["zmp_inside"][5:8] = 0.0
+    metrics = compute_metrics(log)
+    assert metrics["zmp_min_margin_m"] == pytest.approx(
+        float(np.delete(log["zmp_margin_m"], range(5, 8)).min()))
+    assert metrics["zmp_min_margin_m"] > 0.03 and metrics["zmp_inside_fraction"] == 1.0
