@@ -90,6 +90,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
     out = _output_directory(args.out)
     if args.video is not None:
         check_video_path(args.video, "--video")
+    if args.rerun is not None and args.rerun_viewer:
+        raise ConfigError(f"--rerun {args.rerun} writes a recording and --rerun-viewer logs to a "
+                          f"live viewer instead; give one (open a recording later with rerun "
+                          f"{args.rerun})")
     if args.rerun is not None:
         check_rerun_target(args.rerun, "--rerun")
     if args.stream_log:  # the series are written while the run goes

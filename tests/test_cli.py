@@ -691,3 +691,14 @@ def test_run_rerun_to_a_directory_is_refused_before_the_run(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "--rerun: cannot write the recording" in err and "it is a directory" in err, err
     assert not (out / "metrics.json").exists()
+
+
+def test_run_refuses_a_rerun_recording_with_the_live_viewer(tmp_path, capsys):
+    """--rerun FILE with --rerun-viewer: the recording was dropped without a word for the
+    viewer (with a display)."""
+    out = tmp_path / "run"
+    assert main(["run", "squat", "--duration", "0.1", "--quiet", "--out", str(out),
+                 "--rerun", str(tmp_path / "run.rrd"), "--rerun-viewer"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("qpforce: error: --rerun ") and "give one" in err, err
+    assert not (out / "metrics.json").exists()
