@@ -26,7 +26,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from ..checks import is_integer
+from ..checks import is_integer, is_real
 from ..control.settings import known_fields
 from ..errors import ConfigError, QPForceError
 from ..paths import check_output_path
@@ -74,6 +74,24 @@ class VideoConfig:
         if self.width % 2 or self.height % 2:
             raise VideoError(f"video width and height must be even (H.264), got "
                              f"{self.width} x {self.height}")
+        checks = (("camera_distance_m", self.camera_distance_m is None
+                   or (_finite(self.camera_distance_m) and self.camera_distance_m > 0),
+                   "a finite distance > 0 [m] or None (4 x the CoM height)"),
+                  ("camera_azimuth_deg", _finite(self.camera_azimuth_deg), "a finite angle [deg]"),
+                  ("camera_elevation_deg", _finite(self.camera_elevation_deg),
+                   "a finite angle [deg]"),
+                  ("markers", isinstance(self.markers, (bool, np.bool_)), "True or False"),
+                  ("force_scale_m_per_N", _finite(self.force_scale_m_per_N)
+                   and self.force_scale_m_per_N >= 0, "a finite number >= 0 [m/N]"))
+        for name, ok, kind in checks:
+            if not ok:
+                raise ConfigError(f"VideoConfig.{name} must be {kind}, got "
+                                  f"{getattr(self, name)!r}")
+
+
+def _finite(value) -> bool:
+    """A finite real number (not a bool)."""
+    return is_real(value) and bool(np.isfinite(value))
 
 
 def check_video_path(path, what: str = "video") -> None:

@@ -44,6 +44,20 @@ def test_video_config_errors():
         VideoConfig(fps=0)
 
 
+@pytest.mark.parametrize(("name", "value"), [
+    ("camera_distance_m", -3.0), ("camera_distance_m", float("nan")), ("camera_distance_m", "3"),
+    ("camera_azimuth_deg", float("inf")), ("camera_elevation_deg", None), ("markers", "no"),
+    ("force_scale_m_per_N", -0.002)])
+def test_a_video_configs_camera_and_markers_are_checked(name, value):
+    """A camera behind the CoM, a NaN angle, markers="no" (read as on) or a negative force
+    scale (arrows turned round) are refused naming the setting; they were taken."""
+    from qpforce import ConfigError
+
+    with pytest.raises(ConfigError, match=f"VideoConfig.{name} must be"):
+        VideoConfig(**{name: value})
+    assert VideoConfig(camera_distance_m=3, markers=np.bool_(False)).camera_distance_m == 3
+
+
 def test_cli_video(tmp_path):
     from qpforce.cli import main
 
