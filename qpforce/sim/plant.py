@@ -129,6 +129,10 @@ class Push:
     @classmethod
     def parse(cls, text: str, body: str | None = None) -> Push:
         """``T:FX,FY,FZ:DUR`` (s, N, s), e.g. ``2.0:150,0,0:0.2``."""
+        if not isinstance(text, str):
+            raise ConfigError(f"a push to parse is the text T:FX,FY,FZ:DUR, e.g. "
+                              f"'2.0:150,0,0:0.2', got {text!r:.60} (build a Push(start_s, "
+                              f"force_N, duration_s) from numbers)")
         try:
             t, f, d = text.split(":")
             fx, fy, fz = (float(x) for x in f.split(","))

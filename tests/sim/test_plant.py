@@ -78,3 +78,13 @@ def test_a_reset_to_a_state_of_the_wrong_size_is_refused(model1):
         plant.reset(np.full(nq, np.nan), v)
     plant.reset(q)  # v None: at rest
     assert np.all(plant.data.qvel == 0.0)
+
+
+@pytest.mark.parametrize("text", [None, 5, ("1", "100,0,0", "0.1")])
+def test_a_push_to_parse_that_is_not_text_is_refused(text):
+    """Push.parse of no text said "'NoneType' object has no attribute 'split'"."""
+    from qpforce import ConfigError
+    from qpforce.sim.plant import Push
+
+    with pytest.raises(ConfigError, match="the text T:FX,FY,FZ:DUR, e.g. '2.0:150,0,0:0.2'"):
+        Push.parse(text)
