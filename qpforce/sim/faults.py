@@ -90,6 +90,10 @@ class Faults:
     def from_settings(cls, settings: dict) -> Faults:
         """From ``KEY=VALUE`` settings (the CLI's ``--fault``); unknown keys list the valid."""
         valid = [f.name for f in fields(cls)]
+        if not isinstance(settings, dict):
+            raise ConfigError(f"Faults.from_settings takes a dict of fault settings, e.g. "
+                              f"{{'latency_ticks': 5}}, got {settings!r:.60}; faults: "
+                              f"{', '.join(valid)}")
         unknown = sorted(set(settings) - set(valid))
         if unknown:
             raise ConfigError(f"unknown fault {unknown[0]!r}; faults: {', '.join(valid)}")

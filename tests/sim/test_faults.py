@@ -85,6 +85,14 @@ def test_unknown_fault_names_list_the_valid_ones():
         Faults.from_settings({"latency": 5})
 
 
+@pytest.mark.parametrize("settings", [["latency_ticks"], "latency_ticks=5", None])
+def test_fault_settings_that_are_not_a_dict_are_refused(settings):
+    """A list or a string of settings was Python's "argument after ** must be a mapping"."""
+    with pytest.raises(ConfigError, match="Faults.from_settings takes a dict of fault "
+                                          "settings, e.g. {'latency_ticks': 5}"):
+        Faults.from_settings(settings)
+
+
 def test_the_log_keeps_the_true_state_under_sensor_noise(model1):
     """With 10 mrad encoder noise the controller's CoM jumps by millimetres every tick; the
     log's CoM is the plant's, which moves smoothly."""
