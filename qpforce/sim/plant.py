@@ -446,7 +446,11 @@ class MujocoPlant:
             if p.body not in self._push_bodies:
                 bid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, p.body)
                 if bid < 0:
-                    raise ConfigError(f"push body {p.body!r} is not in the model")
+                    bodies = [self.model.body(b).name for b in range(1, self.model.nbody)]
+                    raise ConfigError(f"push body {p.body!r} is not in the model; give one of "
+                                      f"its bodies ({', '.join(bodies[:8])}"
+                                      f"{', ...' if len(bodies) > 8 else ''}) or None for its "
+                                      f"floating base ({self.robot.spec.base_body!r})")
                 if bid == 0:  # MuJoCo's world body: a force on it moves nothing
                     raise ConfigError(f"push body {p.body!r} is the world, which a force "
                                       f"cannot move; push a body of the robot (None: its "

@@ -88,3 +88,14 @@ def test_a_push_to_parse_that_is_not_text_is_refused(text):
 
     with pytest.raises(ConfigError, match="the text T:FX,FY,FZ:DUR, e.g. '2.0:150,0,0:0.2'"):
         Push.parse(text)
+
+
+def test_a_push_on_a_body_not_in_the_model_names_the_bodies(model1):
+    """The error said only that the body is not in the model, not which are."""
+    from qpforce import ConfigError
+    from qpforce.sim.plant import Push
+
+    with pytest.raises(ConfigError, match=r"'hand' is not in the model; give one of its bodies "
+                                          r"\(pelvis, .*\) or None for its floating base "
+                                          r"\('pelvis'\)"):
+        MujocoPlant(model1).add_pushes([Push(1.0, (10.0, 0.0, 0.0), 0.1, "hand")])
