@@ -21,6 +21,13 @@ def require_log(log, what: str) -> None:
                           f"{type(log).__name__}: {log!r:.60}")
 
 
+def require_ticks(log: SimulationLog, what: str) -> None:
+    """A ``ConfigError`` unless ``log`` has a tick (``what``: the function given it)."""
+    if not len(log["t"]):
+        raise ConfigError(f"{what}: the log has no ticks: the run ended before its first "
+                          f"(e.g. MuJoCo reset a non-finite initial state); nothing to measure")
+
+
 def timing_stats(values_us: np.ndarray) -> dict[str, float]:
     """median, p99 and max [us]."""
     if len(values_us) == 0:
@@ -230,9 +237,7 @@ def compute_metrics(log: SimulationLog, skip_s: float = 0.0) -> dict:
         last = float(t[-1]) if len(t) else 0.0
         raise ConfigError(f"skip_s must be a number in [0, {last:g}] s (the log's last tick), "
                           f"got {skip_s!r}")
-    if not len(t):
-        raise ConfigError("the log has no ticks: the run ended before its first (e.g. MuJoCo "
-                          "reset a non-finite initial state); nothing to measure")
+    require_ticks(log, "compute_metrics")
     sel = t >= skip_s
     com_err = (log["com"] - log["com_ref"])[sel]
     com_rms = _rms(com_err)
@@ -259,7 +264,8 @@ def compute_metrics(log: SimulationLog, skip_s: float = 0.0) -> dict:
         "zmp_inside_fraction": float(np.mean(log["zmp_inside"][measured]))
         if measured.any() else None,
         "feet_loaded_fraction": float(np.mean(measured)) if len(measured) else 0.0,
-        "zmp_min_margin_m": float(np.min(log["zmp_margin_m"])) if measured.any() else None,
+        "zmp_min_margin_m": float(np.min(log["zmp_margin_m"][measured]))
+        if measured.any() else None,  # a tick without a measured ZMP has no margin (0)
         # over the ticks and the groups: |f_measured - f_commanded| of each group, not of the
         # groups stacked (which grew with their number, by sqrt(2) on two feet)
         "contact_force_rms_N": float(_rms(np.linalg.norm(

@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..checks import is_real
+from ..checks import is_integer, is_real
 from ..control.attitude import rotation_angles, rpy_of_rotations
 from ..control.balance import BalanceReference, ControllerConfig
 from ..control.gains import gains_for
@@ -157,15 +157,24 @@ class SimulationLog:
         else:
             raise ConfigError(f"no log at {str(path)!r}: give a log.npz or a streamed log's "
                               f"directory (qpforce run --out DIR writes DIR/log.npz)")
+        problem = _metadata_problem(meta)
+        if problem is not None:
+            raise ConfigError(f"the metadata of the log at {str(path)!r} is not a "
+                              f"SimulationLog's: {problem}")
         known = {f.name for f in fields(cls)}
         try:
             meta["pushes"] = [Push.from_dict(p) for p in meta.get("pushes", [])]
             if meta.get("plant_mu", 1.0) is None:
                 meta["plant_mu"] = math.inf
-            return cls(**{k: v for k, v in meta.items() if k in known}, series=series)
+            log = cls(**{k: v for k, v in meta.items() if k in known}, series=series)
         except (TypeError, KeyError, AttributeError, ConfigError) as error:
             raise ConfigError(f"the metadata of the log at {str(path)!r} is not a "
                               f"SimulationLog's ({type(error).__name__}: {error})") from None
+        problem = _series_problem(log)
+        if problem is not None:
+            raise ConfigError(f"the log at {str(path)!r} is not a run's as qpforce writes it: "
+                              f"{problem}; its arrays still load with np.load")
+        return log
 
 
 LOG_JSON = "log_json"
@@ -196,6 +205,89 @@ def _jsonable(value):
     return str(value)
 
 
+def _metadata_problem(meta) -> str | None:
+    """What in a log's metadata (:meth:`SimulationLog.metadata`, read back from JSON) is not
+    of its field's kind, as a clause for an error message; None if nothing (a field that is
+    missing is the constructor's to name, an unknown one is ignored)."""
+    def real(value) -> bool:
+        return is_real(value) and math.isfinite(value)
+
+    def names(value) -> bool:
+        return isinstance(value, list) and all(isinstance(v, str) for v in value)
+
+    def counts(value) -> bool:
+        return isinstance(value, dict) and all(is_integer(v) for v in value.values())
+
+    kinds = {
+        "scenario": (lambda v: isinstance(v, str), "a name (a string)"),
+        "distributor": (lambda v: isinstance(v, str), "a name (a string)"),
+        "robot": (lambda v: isinstance(v, str), "a name (a string)"),
+        "conditions": (lambda v: isinstance(v, str), "a name (a string)"),
+        "groups": (names, "a list of contact group names"),
+        "joint_names": (names, "a list of joint names"),
+        "dt_s": (lambda v: real(v) and v > 0, "the control tick, a finite number > 0 [s]"),
+        "pushes": (lambda v: isinstance(v, list) and all(isinstance(p, dict) for p in v),
+                   "a list of pushes as Push.as_dict() writes them"),
+        "fell": (lambda v: isinstance(v, bool), "true or false"),
+        "fall_time_s": (lambda v: v is None or (real(v) and v >= 0),
+                        "null or a time >= 0 [s]"),
+        "fall_cause": (lambda v: v is None or v in FALL_CAUSES,
+                       f"null or one of {', '.join(FALL_CAUSES)}"),
+        "wall_time_s": (lambda v: real(v) and v >= 0, "a time >= 0 [s]"),
+        "counters": (counts, "an object of integer counts"),
+        "group_site_start": (counts, "an object of site indices"),
+        "scenario_config": (lambda v: isinstance(v, dict), "an object"),
+        "controller_config": (lambda v: isinstance(v, dict), "an object"),
+        "plant_mu": (lambda v: v is None or (is_real(v) and v > 0),
+                     "null (no friction bound) or a number > 0"),
+        "faults": (lambda v: v is None or isinstance(v, dict), "null or an object"),
+        "plant_variation": (lambda v: v is None or isinstance(v, dict), "null or an object"),
+    }
+    if not isinstance(meta, dict):
+        return f"it must be a JSON object of the log's fields, got {meta!r:.60}"
+    for name, (ok, kind) in kinds.items():
+        if name in meta and not ok(meta[name]):
+            return f"{name} must be {kind}, got {meta[name]!r:.60}"
+    return None
+
+
+OPTIONAL_SERIES = ("kinematics_time_us", "loop_time_us", "site_normals")
+"""The series a log may lack (the metrics then leave them out): the timings a controller
+need not report, the normals a scenario with vertical ones does not write."""
+
+
+def _series_problem(log: SimulationLog) -> str | None:
+    """What in a loaded log's series is not as a run writes them (docs/logs.md): a series
+    missing, not numeric, of another length than ``t``, or of another shape than its per-tick
+    one for the log's groups and joints; as a clause for an error message, None if nothing."""
+    series = log.series
+    missing = [name for name in _SERIES_ORDER
+               if name not in series and name not in OPTIONAL_SERIES]
+    if missing:
+        return (f"it lacks the series {', '.join(missing[:6])}"
+                f"{' ...' if len(missing) > 6 else ''} (every run writes them)")
+    g, j = len(log.groups), len(log.joint_names)
+    sites = series["site_forces_commanded"].shape[1:2]
+    shapes = {**_SERIES_SHAPES, "foot_contact": (g,), "torques": (j,),
+              "site_forces_commanded": (*sites, 3), "site_normals": (*sites, 3),
+              **dict.fromkeys(("forces_commanded", "forces_measured", "foot_position",
+                               "floating_position", "floating_reference", "floating_force"),
+                              (g, 3))}
+    n = series["t"].shape[0] if series["t"].ndim else None
+    for name, values in series.items():
+        if not (np.issubdtype(values.dtype, np.number) or values.dtype == bool):
+            return f"the series {name} holds {values.dtype} values, not numbers"
+        expected = (n, *shapes[name]) if name in shapes else None
+        if n is None or values.ndim == 0 or values.shape[0] != n or \
+                (expected is not None and values.shape != expected):
+            per_tick = "" if expected is None else \
+                f" ({' x '.join(map(str, expected[1:])) or 'one value'} a tick)"
+            return (f"the series {name} has shape {values.shape}, a run writes "
+                    f"{n if n is not None else 'n'} rows, one a tick of t{per_tick}"
+                    f" for its {g} groups and {j} joints")
+    return None
+
+
 def _read_npz(path: Path) -> tuple[dict[str, np.ndarray], dict]:
     """(series, metadata) of a ``log.npz``."""
     if not zipfile.is_zipfile(path):
@@ -224,9 +316,17 @@ def _read_streamed(path: Path) -> tuple[dict[str, np.ndarray], dict]:
                           f"writes them at the end of the run; a run that stopped early has "
                           f"only the .npy files)")
     try:
-        rows = int(json.loads(rows_file.read_text())["rows"])
+        rows = json.loads(rows_file.read_text())["rows"]
+        if not is_integer(rows):
+            raise ValueError(f"rows must be an integer count of ticks, got {rows!r}")
         meta = json.loads(meta_file.read_text())
+        if not isinstance(meta, dict):
+            raise ValueError(f"{LOG_META_FILE} must hold a JSON object of the log's fields, "
+                             f"got {meta!r:.60}")
         names = meta.get("series_names") or sorted(f.stem for f in path.glob("*.npy"))
+        if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
+            raise ValueError(f"series_names must be a list of the series' names, got "
+                             f"{names!r:.60}")
         series = {name: np.load(path / f"{name}.npy", mmap_mode="r", allow_pickle=False)[:rows]
                   for name in names}
     except _UNREADABLE as error:

@@ -123,12 +123,26 @@ def test_conditions_are_chosen_by_name_with_typed_errors():
     assert make_conditions("paper").with_friction(0.7).ground.mu == 0.7
     with pytest.raises(UnknownNameError, match="available: paper, realistic"):
         make_conditions("mars")
+    for wrong in (["paper"], 5, None):  # a list was an unhashable-type TypeError
+        with pytest.raises(ConfigError, match="conditions must be a name, one of paper, "
+                                              "realistic, or a PlantConditions"):
+            make_conditions(wrong)
     with pytest.raises(ConfigError, match="stiffness_N_per_m"):
         CornerSpringGround(stiffness_N_per_m=-1.0)
     with pytest.raises(ConfigError, match="substeps"):
         CornerSpringGround(substeps=0)
     with pytest.raises(ConfigError, match="mu"):
         CornerSpringGround(mu=float("nan"))
+
+
+@pytest.mark.parametrize(("name", "value"), [
+    ("stiffness_N_per_m", "1e5"), ("stiffness_N_per_m", True), ("damping_Ns_per_m", None),
+    ("tangential_damping_Ns_per_m", [1.0]), ("mu", "0.5"), ("mu", True)])
+def test_a_corner_ground_of_no_numbers_is_refused_naming_the_setting(name, value):
+    """Text, None or a bool for a spring's setting is a ConfigError naming it (numpy's
+    TypeError from isfinite before; True was taken as 1 N/m)."""
+    with pytest.raises(ConfigError, match=f"CornerSpringGround.{name} must be"):
+        CornerSpringGround(**{name: value})
 
 
 @pytest.mark.parametrize("scenario,duration,keys,tolerance", [
