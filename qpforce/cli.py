@@ -17,6 +17,7 @@ from .comparisons.robustness import RobustnessStudy
 from .control.balance import ControllerConfig
 from .control.gains import GAIN_PRESETS, gains_for
 from .errors import ConfigError, QPForceError
+from .jsonvalues import json_text
 from .paths import check_output_path, directory_problem
 from .sim import conditions as plant_conditions
 from .sim.faults import Faults
@@ -130,7 +131,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     metrics["plant_mass_scale"] = args.plant_mass_scale
     metrics["distributor_options"] = options
     out.mkdir(parents=True, exist_ok=True)
-    (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
+    (out / "metrics.json").write_text(json_text(metrics))
     if not args.stream_log:
         log.save_npz(out / "log.npz")
     scenario_figure(log, out / "figure.png")

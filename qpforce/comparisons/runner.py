@@ -23,6 +23,7 @@ import numpy as np
 
 from ..checks import check_count
 from ..errors import ConfigError
+from ..jsonvalues import json_text
 from ..paths import check_output_path
 from ..scenarios.base import Scenario
 from ..sim.progress import progress_bar
@@ -179,7 +180,7 @@ def run_cell(cell: Cell, out_dir: str, parallel_jobs: int = 1, engine: str = "lo
         log = simulate_cell(cell, progress)
         metrics = compute_metrics(log)
         metrics["cell"] = cell.config()
-        atomic_write_text(cell_dir / "metrics.json", json.dumps(metrics, indent=2))
+        atomic_write_text(cell_dir / "metrics.json", json_text(metrics))
         fd, tmp = tempfile.mkstemp(dir=cell_dir, suffix=".npz")
         os.close(fd)
         log.save_npz(tmp)

@@ -30,6 +30,7 @@ from ..control.kinematics import Kinematics
 from ..control.placement import CapturePointPlacement
 from ..control.state import RobotState
 from ..errors import ConfigError
+from ..jsonvalues import jsonable
 from ..paths import check_output_path
 from ..robots.spec import RobotModel
 from ..scenarios.base import Scenario
@@ -115,7 +116,7 @@ class SimulationLog:
         bound; :meth:`load` restores it as inf); what :meth:`load` restores."""
         out = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "series"}
         out["pushes"] = [p.as_dict() for p in self.pushes]
-        return _jsonable(out)
+        return jsonable(out)
 
     def save_npz(self, path) -> None:
         """The series as arrays of ``path`` (``np.load`` reads them) and the other fields as
@@ -185,24 +186,6 @@ ROWS_FILE = "rows.json"
 """The file beside a streamed log's ``.npy`` files that gives how many rows hold the run."""
 
 _UNREADABLE = (OSError, ValueError, TypeError, KeyError, EOFError, zipfile.BadZipFile)
-
-
-def _jsonable(value):
-    """``value`` as JSON values: dicts and sequences element-wise, numpy values as Python's,
-    non-finite floats as None, anything else JSON cannot hold as its ``str``."""
-    if isinstance(value, dict):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return _jsonable(value.tolist())
-    if isinstance(value, np.generic):
-        value = value.item()
-    if isinstance(value, float):
-        return value if math.isfinite(value) else None
-    if value is None or isinstance(value, (bool, int, str)):
-        return value
-    return str(value)
 
 
 def _metadata_problem(meta) -> str | None:
