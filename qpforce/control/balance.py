@@ -46,7 +46,7 @@ from .gaf import (
 from .gains import PAPER_GAINS, BalanceGains
 from .kinematics import Kinematics
 from .settings import known_fields
-from .state import RobotState
+from .state import RobotState, refuse_bad_state
 from .support import SupportSchedule, SupportScheduler
 from .torque import TorqueLayer
 from .zmp import bound_yaw_moment, truncate_to_support
@@ -594,9 +594,13 @@ class BalanceController:
         an upper layer such as SWC)."""
         start = time.perf_counter()
         self.reference = reference  # what this tick was asked (an upper layer's, e.g. SWC's)
-        flags = state.contact_flags
-        if flags and flags.keys() != self._group_names:
-            self._check_flag_names(flags)
+        try:
+            flags = state.contact_flags
+            if flags and flags.keys() != self._group_names:
+                self._check_flag_names(flags)
+        except AttributeError:  # not a RobotState, or flags that are not a dict
+            refuse_bad_state(state)
+            raise
         if update_kinematics:
             self.kin.update(state.q, state.v)
         try:
@@ -612,6 +616,7 @@ class BalanceController:
             raise
         except (AttributeError, TypeError, KeyError, IndexError, ValueError,
                 ZeroDivisionError):
+            refuse_bad_state(state)
             _refuse_bad_reference(reference, self.robot.groups)  # a clearer error, if it is
             raise
         if not all_finite(tau):

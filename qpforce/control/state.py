@@ -17,6 +17,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..errors import InvalidProblemError
+
 
 @dataclass(slots=True)
 class RobotState:
@@ -34,6 +36,22 @@ class RobotState:
     v: np.ndarray
     time_s: float = 0.0
     contact_flags: dict[str, bool] = field(default_factory=dict)
+
+
+def refuse_bad_state(state) -> None:
+    """An :class:`~qpforce.errors.InvalidProblemError` naming what is wrong with a state a
+    controller was given: not a :class:`RobotState`, contact flags that are not a dict of
+    group names to True/False. Returns if it finds
+    nothing (q and v are :class:`~qpforce.control.kinematics.Kinematics`'s to check)."""
+    if not isinstance(state, RobotState):
+        raise InvalidProblemError(f"a controller's state must be a qpforce.RobotState(q, v, "
+                                  f"time_s, contact_flags), got {type(state).__name__}: "
+                                  f"{state!r:.80}")
+    flags = state.contact_flags
+    if flags is not None and not isinstance(flags, dict):
+        raise InvalidProblemError(f"RobotState.contact_flags must be a dict of contact group "
+                                  f"-> True/False, e.g. {{'left_foot': True}}, or empty, got "
+                                  f"{flags!r:.80}")
 
 
 def quat_wxyz_to_rotation(quat_wxyz: np.ndarray) -> np.ndarray:

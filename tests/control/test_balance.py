@@ -92,3 +92,21 @@ def test_a_latency_below_1e_150_s_leaves_the_base_pd_unlimited(model1):
     tau = tiny.compute(RobotState(q, np.zeros(model1.nv), 0.0),
                        BalanceReference(com_position=np.array([0.0, 0.0, 0.79])))
     assert np.all(np.isfinite(tau))
+
+
+@pytest.mark.parametrize("bad, match", [
+    (lambda q, v: (q, v), "state must be a qpforce.RobotState"),
+    (lambda q, v: RobotState(q, v, 0.0, ["left_foot"]), "contact_flags must be a dict"),
+    (lambda q, v: RobotState(q, v, 0.0, {"left_foot", "right_foot"}),
+     "contact_flags must be a dict"),
+])
+def test_a_state_of_the_wrong_kind_is_named_in_a_typed_error(model1, bad, match):
+    """A state that is not a RobotState, or contact flags that are not a dict, were an
+    AttributeError from inside the tick."""
+    from qpforce.errors import InvalidProblemError
+
+    scenario = make_scenario("squat")
+    q, v = scenario.initial_state(model1)
+    controller = BalanceController(model1, solvers.make("pinv"))
+    with pytest.raises(InvalidProblemError, match=match):
+        controller.compute(bad(q, v), scenario.reference(0.0))
