@@ -595,12 +595,14 @@ class BalanceController:
         start = time.perf_counter()
         self.reference = reference  # what this tick was asked (an upper layer's, e.g. SWC's)
         try:
-            flags = state.contact_flags
-            if flags and flags.keys() != self._group_names:
-                self._check_flag_names(flags)
-        except AttributeError:  # not a RobotState, or flags that are not a dict
+            t, flags = state.time_s, state.contact_flags
+        except AttributeError:  # not a RobotState
             refuse_bad_state(state)
             raise
+        if not (type(t) is float and t - t == 0.0) or type(flags) is not dict:
+            refuse_bad_state(state)  # NaN, inf, not a float; flags that are not a dict
+        if flags and flags.keys() != self._group_names:
+            self._check_flag_names(flags)
         if update_kinematics:
             self.kin.update(state.q, state.v)
         try:

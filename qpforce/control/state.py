@@ -13,10 +13,12 @@ Conventions (docs/design.md):
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..checks import is_real
 from ..errors import InvalidProblemError
 
 
@@ -40,18 +42,23 @@ class RobotState:
 
 def refuse_bad_state(state) -> None:
     """An :class:`~qpforce.errors.InvalidProblemError` naming what is wrong with a state a
-    controller was given: not a :class:`RobotState`, contact flags that are not a dict of
-    group names to True/False. Returns if it finds
+    controller was given: not a :class:`RobotState`, a time that is not a finite number,
+    contact flags that are not a dict of group names to True/False. Returns if it finds
     nothing (q and v are :class:`~qpforce.control.kinematics.Kinematics`'s to check)."""
     if not isinstance(state, RobotState):
         raise InvalidProblemError(f"a controller's state must be a qpforce.RobotState(q, v, "
                                   f"time_s, contact_flags), got {type(state).__name__}: "
                                   f"{state!r:.80}")
+    t = state.time_s
+    if not (is_real(t) and math.isfinite(t)):
+        raise InvalidProblemError(f"RobotState.time_s must be a finite number of seconds (the "
+                                  f"controller's clock: its blends, debouncing and integrals "
+                                  f"run on it), got {t!r}")
     flags = state.contact_flags
-    if flags is not None and not isinstance(flags, dict):
+    if not isinstance(flags, dict):
         raise InvalidProblemError(f"RobotState.contact_flags must be a dict of contact group "
-                                  f"-> True/False, e.g. {{'left_foot': True}}, or empty, got "
-                                  f"{flags!r:.80}")
+                                  f"-> True/False, e.g. {{'left_foot': True}} ({{}}: no flags), "
+                                  f"got {flags!r:.80}")
 
 
 def quat_wxyz_to_rotation(quat_wxyz: np.ndarray) -> np.ndarray:

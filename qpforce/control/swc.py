@@ -32,7 +32,7 @@ from .gaf import GRAVITY_MPS2
 from .gains import PDGains
 from .placement import FootPlacement, make_placement
 from .settings import known_fields, validate_settings
-from .state import RobotState
+from .state import RobotState, refuse_bad_state
 from .torso_reference import TorsoReference, make_torso_reference, torso_reference_options
 from .torso_reference import available as torso_rules
 
@@ -461,7 +461,14 @@ class SymmetricWalkingController:
     def compute(self, state: RobotState, reference: BalanceReference) -> np.ndarray:
         """The balance layer's torques for this tick's swing target and support; the tick
         time reported (``output.tick_time_s``) includes SWC's own work."""
-        if state.time_s < self.start_s:
+        try:
+            t, flags = state.time_s, state.contact_flags
+        except AttributeError:  # not a RobotState
+            refuse_bad_state(state)
+            raise
+        if not (type(t) is float and t - t == 0.0) or type(flags) is not dict:
+            refuse_bad_state(state)  # NaN, inf, not a float; flags that are not a dict
+        if t < self.start_s:
             return self.balance.compute(state, reference)
         start = time.perf_counter()
         tau = self._compute(state, reference)

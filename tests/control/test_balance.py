@@ -110,3 +110,42 @@ def test_a_state_of_the_wrong_kind_is_named_in_a_typed_error(model1, bad, match)
     controller = BalanceController(model1, solvers.make("pinv"))
     with pytest.raises(InvalidProblemError, match=match):
         controller.compute(bad(q, v), scenario.reference(0.0))
+
+
+@pytest.mark.parametrize("time_s", [float("nan"), float("inf"), "0.1", None])
+def test_a_time_that_is_not_a_finite_number_is_refused(model1, time_s):
+    """A NaN time was taken: with the CoM integral on it made the integral NaN for good
+    (every later tick a solver failure on the fallback), and during a support blend it gave
+    NaN forces; a string failed with a TypeError at the next tick."""
+    from qpforce.control.swc import SymmetricWalkingController
+    from qpforce.errors import InvalidProblemError
+
+    scenario = make_scenario("squat")
+    q, v = scenario.initial_state(model1)
+    config = ControllerConfig(com_integral_gain_N_per_ms=(0.0, 0.0, 5000.0))
+    controller = BalanceController(model1, solvers.make("pinv"), config)
+    controller.compute(RobotState(q, v, 0.0), scenario.reference(0.0))
+    with pytest.raises(InvalidProblemError, match="time_s must be a finite number"):
+        controller.compute(RobotState(q, v, time_s), scenario.reference(0.0))
+    controller.compute(RobotState(q, v, 0.001), scenario.reference(0.0))
+    assert controller.counters()["solver_failures"] == 0
+    assert np.all(np.isfinite(controller._com_error_integral))
+    swc = SymmetricWalkingController(BalanceController(model1, solvers.make("pinv")))
+    with pytest.raises(InvalidProblemError, match="time_s must be a finite number"):
+        swc.compute(RobotState(q, v, time_s), scenario.reference(0.0))
+    assert np.all(np.isfinite(controller.compute(RobotState(q, v, 0), scenario.reference(0.0))))
+
+
+def test_contact_flags_of_none_are_refused_by_both_layers(model1):
+    """SWC read None flags with .get (an AttributeError once the swing foot was up); both
+    layers now say a state's flags are a dict ({} for none)."""
+    from qpforce.control.swc import SymmetricWalkingController
+    from qpforce.errors import InvalidProblemError
+
+    scenario = make_scenario("squat")
+    q, v = scenario.initial_state(model1)
+    for controller in (BalanceController(model1, solvers.make("pinv")),
+                       SymmetricWalkingController(BalanceController(model1,
+                                                                    solvers.make("pinv")))):
+        with pytest.raises(InvalidProblemError, match="contact_flags must be a dict"):
+            controller.compute(RobotState(q, v, 0.0, None), scenario.reference(0.0))
