@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import ConfigError, QPForceError
+from ..errors import ConfigError, InvalidProblemError, QPForceError
 from ..robots.spec import RobotModel
 from ..solvers.interface import Distributor
 from ..solvers.kernels import all_finite
@@ -394,6 +394,7 @@ class BalanceController:
         self._distributor_warned = False  # a user's distributor's unusable answer: said once
         self.nonfinite_torques = 0
         self.wrench_relaxations = 0
+        self._last_time_s = -math.inf  # the last tick's time [s]
         self.output: ControlOutput | None = None
         self._group_names = frozenset(robot.groups)
         self._needs_torque_map = bool(distributor.needs_torque_map)
@@ -588,7 +589,8 @@ class BalanceController:
     # -- the tick ------------------------------------------------------------------------
     def compute(self, state: RobotState, reference: BalanceReference,
                 update_kinematics: bool = True) -> np.ndarray:
-        """Joint torques (n_joints,) [N m] for the measured state; never NaN.
+        """Joint torques (n_joints,) [N m] for the measured state; never NaN. The states'
+        times must not go back (a new run: a new controller).
 
         ``update_kinematics=False`` reuses ``self.kin`` as already updated at this state (by
         an upper layer such as SWC)."""
@@ -601,6 +603,9 @@ class BalanceController:
             raise
         if not (type(t) is float and t - t == 0.0) or type(flags) is not dict:
             refuse_bad_state(state)  # NaN, inf, not a float; flags that are not a dict
+        if t < self._last_time_s:
+            self._refuse_time_going_back(t)
+        self._last_time_s = t
         if flags and flags.keys() != self._group_names:
             self._check_flag_names(flags)
         if update_kinematics:
@@ -631,6 +636,15 @@ class BalanceController:
                                     distribution.status, distribution.solve_time_s,
                                     time.perf_counter() - start, self.kin.update_time_s)
         return tau
+
+    def _refuse_time_going_back(self, time_s: float) -> None:
+        """An ``InvalidProblemError`` for a tick earlier than the last one (a controller
+        reused for a new run): its CoM integral would integrate a negative dt, the support
+        blend and the contact debouncing would wait for the old run's times."""
+        raise InvalidProblemError(
+            f"RobotState.time_s went back from {self._last_time_s!r} s to {time_s!r} s: a "
+            f"controller's ticks must come in time order (its CoM integral, support blend and "
+            f"contact debouncing run on the time); build a new controller for a new run")
 
     def _check_flag_names(self, flags: dict) -> None:
         """A ``ConfigError`` for contact flags that name no contact group of the robot (a

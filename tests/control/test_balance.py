@@ -133,7 +133,7 @@ def test_a_time_that_is_not_a_finite_number_is_refused(model1, time_s):
     swc = SymmetricWalkingController(BalanceController(model1, solvers.make("pinv")))
     with pytest.raises(InvalidProblemError, match="time_s must be a finite number"):
         swc.compute(RobotState(q, v, time_s), scenario.reference(0.0))
-    assert np.all(np.isfinite(controller.compute(RobotState(q, v, 0), scenario.reference(0.0))))
+    assert np.all(np.isfinite(controller.compute(RobotState(q, v, 1), scenario.reference(0.0))))
 
 
 def test_contact_flags_of_none_are_refused_by_both_layers(model1):
@@ -149,3 +149,22 @@ def test_contact_flags_of_none_are_refused_by_both_layers(model1):
                                                                     solvers.make("pinv")))):
         with pytest.raises(InvalidProblemError, match="contact_flags must be a dict"):
             controller.compute(RobotState(q, v, 0.0, None), scenario.reference(0.0))
+
+
+def test_a_time_earlier_than_the_last_ticks_is_refused(model1):
+    """A controller reused for a second run from t = 0 integrated the CoM error over the
+    negative dt of the jump back (the integral's full 0.3 m g, the wrong way, at the new run's
+    first tick); its ticks must come in time order, the same time twice is fine."""
+    from qpforce.errors import InvalidProblemError
+
+    scenario = make_scenario("squat")
+    q, v = scenario.initial_state(model1)
+    config = ControllerConfig(com_integral_gain_N_per_ms=(0.0, 0.0, 5000.0))
+    controller = BalanceController(model1, solvers.make("pinv"), config)
+    for t in (0.0, 10.0, 10.0):
+        controller.compute(RobotState(q, v, t), scenario.reference(0.0))
+    integral = controller._com_error_integral.copy()
+    with pytest.raises(InvalidProblemError, match="went back from 10.0 s to 0.0 s.*new "
+                                                  "controller for a new run"):
+        controller.compute(RobotState(q, v, 0.0), scenario.reference(0.0))
+    np.testing.assert_array_equal(controller._com_error_integral, integral)
