@@ -43,7 +43,7 @@ from .gaf import (
     WRENCH_TORSO,
     desired_wrench_into,
 )
-from .gains import PAPER_GAINS, BalanceGains
+from .gains import PAPER_GAINS, BalanceGains, PDGains
 from .kinematics import Kinematics
 from .settings import known_fields
 from .state import RobotState, refuse_bad_state
@@ -310,6 +310,13 @@ def _refuse_bad_reference(reference, groups) -> None:
                     ConfigError)
         if target.rotation is not None:
             _refuse_non_rotation(target.rotation, f"floating_points[{i}].rotation")
+        for name, default in (("gains", "None: the paper's 1000 N/m, 10 N s/m"),
+                              ("orientation_gains", "used with a rotation")):
+            gains = getattr(target, name)
+            if not isinstance(gains, PDGains) and (gains is not None or name != "gains"):
+                raise ConfigError(f"BalanceReference.floating_points[{i}].{name} must be a "
+                                  f"PDGains ({default}), e.g. qpforce.PDGains(kp=3000.0, "
+                                  f"kd=60.0), got {gains!r:.80}")
     _refuse_nonfinite_reference(reference)
 
 

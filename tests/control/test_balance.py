@@ -62,6 +62,13 @@ def test_a_reference_of_lists_gives_the_same_torques(model1):
     (lambda r: replace(r, support_groups=("left_foot",), floating_points=(
         FloatingPointTarget("right_foot", np.array([np.nan, -0.1, 0.05])),)),
      "floating_points\\[0\\].position must be finite"),
+    (lambda r: replace(r, support_groups=("left_foot",), floating_points=(
+        FloatingPointTarget("right_foot", np.array([0.0, -0.1, 0.05]), gains=(3000, 60)),)),
+     "floating_points\\[0\\].gains must be a PDGains"),
+    (lambda r: replace(r, support_groups=("left_foot",), floating_points=(
+        FloatingPointTarget("right_foot", np.array([0.0, -0.1, 0.05]), rotation=np.eye(3),
+                            orientation_gains=None),)),
+     "floating_points\\[0\\].orientation_gains must be a PDGains"),
 ])
 def test_a_reference_that_breaks_a_tick_is_named_in_a_config_error(model1, change, match):
     """What a scenario's reference got wrong, named, instead of an exception from deep in the
