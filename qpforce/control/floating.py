@@ -165,4 +165,15 @@ def floating_terms(kin, robot, targets: tuple[FloatingPointTarget, ...], v: np.n
                                       target.compensate_moment, tau, moment)
         forces[target.group] = f
         positions[target.group] = position
+    if len(forces) != len(targets):
+        _refuse_repeated_groups(targets)
     return FloatingTerms(force_sum, moment, tau, forces, positions)
+
+
+def _refuse_repeated_groups(targets: tuple[FloatingPointTarget, ...]) -> None:
+    """A ``ConfigError`` for floating points that drive one contact group twice (both PDs'
+    torques would be applied, one force kept and logged)."""
+    from ..checks import refuse_repeats
+
+    refuse_repeats("BalanceReference.floating_points", tuple(t.group for t in targets),
+                   " (two PDs on one floating point: both torques applied, one force logged)")
