@@ -137,6 +137,19 @@ def _vectors(target: FloatingPointTarget) -> tuple[np.ndarray, np.ndarray, np.nd
     return checked("position"), checked("velocity"), feedforward
 
 
+def _switches(target: FloatingPointTarget) -> tuple[bool, bool]:
+    """A target's ``compensate_force`` and ``compensate_moment`` as bools (numpy's too); a
+    ``ConfigError`` for anything else (a string such as "no" would read as True)."""
+    values = []
+    for name in ("compensate_force", "compensate_moment"):
+        value = getattr(target, name)
+        if not isinstance(value, (bool, np.bool_)):
+            raise ConfigError(f"FloatingPointTarget.{name} of {target.group!r} must be True or "
+                              f"False, got {value!r}")
+        values.append(bool(value))
+    return values[0], values[1]
+
+
 def floating_terms(kin, robot, targets: tuple[FloatingPointTarget, ...], v: np.ndarray
                    ) -> FloatingTerms:
     """Eqs. 14, 15, 20 for every target, from the controller's kinematics ``kin``."""
@@ -150,10 +163,13 @@ def floating_terms(kin, robot, targets: tuple[FloatingPointTarget, ...], v: np.n
         gains = target.gains or PAPER_FLOATING_GAINS
         f, position = np.empty(3), np.empty(3)
         target_position, target_velocity, feedforward = _vectors(target)
+        compensate_force, compensate_moment = target.compensate_force, target.compensate_moment
+        if type(compensate_force) is not bool or type(compensate_moment) is not bool:
+            compensate_force, compensate_moment = _switches(target)
         floating_point_into(kin.site_positions, kin.site_jacobians, sl.start, sl.stop, v, kin.com,
                             kin.com_jacobian, target_position, target_velocity,
                             gains.neg_kp_per_axis, gains.kd_per_axis, feedforward,
-                            target.compensate_force, target.compensate_moment, position, f, tau,
+                            compensate_force, compensate_moment, position, f, tau,
                             force_sum, moment)
         if target.rotation is not None:
             rotation, ang_jac = kin.group_attitude(target.group)
@@ -162,7 +178,7 @@ def floating_terms(kin, robot, targets: tuple[FloatingPointTarget, ...], v: np.n
             floating_orientation_into(orientation.neg_kp_per_axis,
                                       orientation_error(rotation, target.rotation),
                                       orientation.kd_per_axis, v, ang_jac,
-                                      target.compensate_moment, tau, moment)
+                                      compensate_moment, tau, moment)
         forces[target.group] = f
         positions[target.group] = position
     if len(forces) != len(targets):
