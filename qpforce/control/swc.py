@@ -24,6 +24,7 @@ from typing import ClassVar
 import numpy as np
 from numba import njit
 
+from ..checks import is_real
 from ..errors import ConfigError, UnknownNameError
 from ..solvers.vectors import floats
 from .balance import BalanceController, BalanceReference
@@ -239,6 +240,33 @@ class SWCConfig:
         return make_torso_reference(self.torso, **options)
 
 
+def _check_walking_controller(balance, config, stance, swing, start_s, gain) -> None:
+    """A ``ConfigError`` naming what a :class:`SymmetricWalkingController` is built from
+    wrongly (each failed later: a KeyError at the first tick, an AttributeError, a float()
+    ValueError, or a walk on one foot)."""
+    if balance is not None and not isinstance(balance, BalanceController):
+        raise ConfigError(f"SWC wraps a BalanceController (or None for its geometry alone), "
+                          f"e.g. BalanceController(robot, solvers.make('pinv')), got "
+                          f"{balance!r:.80}")
+    if config is not None and not isinstance(config, SWCConfig):
+        raise ConfigError(f"SWC's config must be an SWCConfig or None (the defaults), e.g. "
+                          f"SWCConfig(stride_m=0.2), got {config!r:.80}")
+    feet = balance.robot.foot_groups if balance is not None else None
+    for name, group in (("stance", stance), ("swing", swing)):
+        if not isinstance(group, str) or (feet is not None and group not in feet):
+            raise ConfigError(f"SWC's {name} must be a foot group of the robot"
+                              f"{': ' + ', '.join(feet) if feet is not None else ''}; got "
+                              f"{group!r}")
+    if stance == swing:
+        raise ConfigError(f"SWC's stance and swing must be two feet, got {stance!r} for both")
+    for name, value, low in (("start_s", start_s, -math.inf),
+                             ("speed_integral_gain_N_per_m", gain, 0.0)):
+        if not (is_real(value) and math.isfinite(value) and value >= low):
+            bound = "a finite number >= 0 (0: no integral term)" if low == 0.0 \
+                else "a finite time [s]"
+            raise ConfigError(f"SWC's {name} must be {bound}, got {value!r}")
+
+
 class SymmetricWalkingController:
     """Wraps a :class:`BalanceController`; ``compute`` has the same signature."""
 
@@ -246,7 +274,11 @@ class SymmetricWalkingController:
                  stance: str = "left_foot", swing: str = "right_foot", start_s: float = 0.0,
                  speed_integral_gain_N_per_m: float = 0.0):
         """``speed_integral_gain_N_per_m``: K_I of an integral term of the upper layer's
-        speed loop (0: none), see :meth:`speed_integral_force`."""
+        speed loop (0: none), see :meth:`speed_integral_force`; ``stance``, ``swing``: two
+        foot groups of the robot; ``balance`` None: the geometry alone (:meth:`stride`,
+        :meth:`clearance`, ...), no ticks."""
+        _check_walking_controller(balance, config, stance, swing, start_s,
+                                  speed_integral_gain_N_per_m)
         self.balance = balance
         self.speed_integral_gain_N_per_m = float(speed_integral_gain_N_per_m)
         self._speed_error_integral = np.zeros(2)

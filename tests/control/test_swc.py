@@ -658,3 +658,23 @@ def test_every_step_of_the_capture_point_law_pulls_within_the_lead(model1, monke
     assert swinging.sum() > 3000 and gap.max() <= 0.1 + 1e-9, gap.max()
     monkeypatch.setattr(CapturePointPlacement, "leads_every_step", False)
     assert walk().fell
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"stance": "left"}, "stance must be a foot group of the robot: left_foot, right_foot"),
+    ({"swing": 1}, "swing must be a foot group"),
+    ({"stance": "left_foot", "swing": "left_foot"}, "must be two feet"),
+    ({"speed_integral_gain_N_per_m": "a"}, "speed_integral_gain_N_per_m must be a finite"),
+    ({"speed_integral_gain_N_per_m": -100.0}, "must be a finite number >= 0"),
+    ({"speed_integral_gain_N_per_m": float("nan")}, "must be a finite number >= 0"),
+    ({"start_s": float("nan")}, "start_s must be a finite time"),
+    ({"config": {"stride_m": 0.2}}, "config must be an SWCConfig"),
+])
+def test_a_walking_controller_built_wrongly_is_a_config_error(model1, kwargs, match):
+    """An unknown stance foot was a KeyError at the first tick, one foot for both a walk on
+    one leg, a negative or NaN speed gain positive feedback or NaN, a dict config an
+    AttributeError."""
+    with pytest.raises(ConfigError, match=match):
+        SymmetricWalkingController(BalanceController(model1, solvers.make("pinv")), **kwargs)
+    with pytest.raises(ConfigError, match="wraps a BalanceController"):
+        SymmetricWalkingController("pinv")
