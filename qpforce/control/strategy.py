@@ -22,6 +22,9 @@ class StrategyRegistry:
         return sorted(self._classes)
 
     def _class(self, name: str) -> type:
+        if not isinstance(name, str):  # a list is unhashable: a bare TypeError otherwise
+            raise UnknownNameError(f"a {self.kind}'s name must be a string, one of "
+                                   f"{', '.join(self.available())}; got {name!r:.80}")
         if name not in self._classes:
             raise UnknownNameError(f"unknown {self.kind} {name!r}; available: "
                                    f"{', '.join(self.available())}")
