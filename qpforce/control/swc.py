@@ -24,7 +24,7 @@ from typing import ClassVar
 import numpy as np
 from numba import njit
 
-from ..checks import is_real
+from ..checks import is_real, refuse_repeats
 from ..errors import ConfigError, UnknownNameError
 from ..solvers.vectors import floats
 from .balance import BalanceController, BalanceReference
@@ -199,12 +199,14 @@ class SWCConfig:
         if isinstance(options, Mapping):
             options = options.items()
         try:
-            pairs = tuple(sorted((str(k), v) for k, v in options))
+            pairs = [(str(k), v) for k, v in options]
         except (TypeError, ValueError):
             raise ConfigError(f"SWCConfig.placement_options must be a mapping of option names "
                               f"to values, e.g. {{\"brake_gain\": 2}}, got "
                               f"{self.placement_options!r}") from None
-        object.__setattr__(self, "placement_options", pairs)
+        refuse_repeats("SWCConfig.placement_options", tuple(k for k, _ in pairs),
+                       " (the last value would be taken silently)")
+        object.__setattr__(self, "placement_options", tuple(sorted(pairs)))
         self.placement_law()  # a typed error for an unknown name or option, at once
         self.torso_rule()
         if self.exchange not in EXCHANGE_RULES:

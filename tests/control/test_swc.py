@@ -678,3 +678,16 @@ def test_a_walking_controller_built_wrongly_is_a_config_error(model1, kwargs, ma
         SymmetricWalkingController(BalanceController(model1, solvers.make("pinv")), **kwargs)
     with pytest.raises(ConfigError, match="wraps a BalanceController"):
         SymmetricWalkingController("pinv")
+
+
+def test_a_placement_option_given_twice_is_refused():
+    """(("brake_gain", 1), ("brake_gain", 2)) took the last silently, and with values that do
+    not compare (None and 2) said the options were not a mapping."""
+    for values in ((1.0, 2.0), (None, 2.0)):
+        with pytest.raises(ConfigError, match="placement_options gives brake_gain more than "
+                                              "once"):
+            SWCConfig(placement="capture-point",
+                      placement_options=(("brake_gain", values[0]), ("brake_gain", values[1])))
+    pairs = SWCConfig(placement="capture-point",
+                      placement_options={"overshoot_m": 0.2, "brake_gain": 2}).placement_options
+    assert pairs == (("brake_gain", 2), ("overshoot_m", 0.2))
