@@ -35,12 +35,13 @@ and the rule is ``world``.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from typing import Protocol
 
 import numpy as np
 import pinocchio as pin
 
+from ..checks import is_real
 from ..errors import ConfigError
 from .strategy import StrategyRegistry
 
@@ -71,6 +72,17 @@ def _pelvis_tilt(base_rotation: np.ndarray) -> tuple[tuple[float, float], float,
     ax, ay = -zy, zx
     sin_tilt = math.sqrt(ax * ax + ay * ay + 0.0 * 0.0)
     return (ax, ay), sin_tilt, math.atan2(sin_tilt, zz)
+
+
+def _refuse_non_numbers(rule) -> None:
+    """A ``ConfigError`` naming the first option of the torso ``rule`` (a dataclass) that is
+    not a real number (a bool, a string, None: ``math.isfinite`` took True as 1 and said of
+    a string only "must be real number, not str")."""
+    for f in fields(rule):
+        value = getattr(rule, f.name)
+        if f.init and f.name != "name" and not is_real(value):
+            raise ConfigError(f"torso reference {rule.name!r}: option {f.name} must be a "
+                              f"number, got {value!r}")
 
 
 def _check_follow_options(deadzone_rad: float, fraction: float) -> None:
@@ -114,6 +126,7 @@ class FollowPelvisTorso:
     fraction: float = 1.0
 
     def __post_init__(self) -> None:
+        _refuse_non_numbers(self)
         _check_follow_options(self.deadzone_rad, self.fraction)
 
     def reference(self, rotation, angular_velocity, base_rotation, base_angular_velocity,
@@ -148,6 +161,7 @@ class WaistGatedTorso:
     _last_time_s: float = field(default=-math.inf, init=False, compare=False, repr=False)
 
     def __post_init__(self) -> None:
+        _refuse_non_numbers(self)
         _check_follow_options(self.deadzone_rad, self.fraction)
         if not (math.isfinite(self.waist_load_fraction) and 0.0 < self.waist_load_fraction <= 1.0):
             raise ConfigError(f"the waist load that engages the torso rule must be a fraction "

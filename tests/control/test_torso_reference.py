@@ -130,3 +130,16 @@ def test_the_shipped_gait_gates_on_the_waist_and_the_papers_holds_the_world():
     assert SWCConfig(torso="follow-pelvis", torso_deadzone_rad=0.3).torso_rule().deadzone_rad \
         == 0.3
     assert SWCConfig.paper_eq22().torso_rule().name == "world"
+
+
+@pytest.mark.parametrize("rule, option", [("follow-pelvis", "deadzone_rad"),
+                                          ("follow-pelvis", "fraction"),
+                                          ("waist-gated", "waist_load_fraction"),
+                                          ("waist-gated", "hold_s")])
+def test_an_option_that_is_not_a_number_is_named(rule, option):
+    """True was taken as 1 (a hold of 1 s, a full follow), a string said only "must be real
+    number, not str"; numpy's numbers are numbers."""
+    for bad in (True, "0.1", None):
+        with pytest.raises(ConfigError, match=f"{rule}'?: option {option} must be a number"):
+            make_torso_reference(rule, **{option: bad})
+    assert getattr(make_torso_reference(rule, **{option: np.float64(0.5)}), option) == 0.5
