@@ -190,6 +190,12 @@ class CapturePointPlacement:
         if not (self.step_now_margin_m >= 0):  # inf allowed (never), NaN not
             raise ConfigError(f"step_now_margin_m must be >= 0 [m] (inf: never step at once), "
                               f"got {self.step_now_margin_m!r}")
+        if self.min_width_m >= self.max_reach_m:  # the width is kept after the reach
+            raise ConfigError(f"min_width_m {self.min_width_m!r} m must be below max_reach_m "
+                              f"{self.max_reach_m!r} m: the width from the stance point is "
+                              f"kept after the reach from the CoM, so with the CoM over the "
+                              f"stance foot every target would lie beyond the reach; give a "
+                              f"smaller min_width_m or a larger max_reach_m")
 
     @staticmethod
     def capture_point(com: np.ndarray, com_velocity: np.ndarray, ground_z: float = 0.0

@@ -247,3 +247,17 @@ def test_a_catch_outer_step_goes_to_the_capture_point_at_speed():
     np.testing.assert_allclose(off.position_xy, mirror)
     flagged = MirrorPlacement().target(com, vel, p, -1.0, 0.0, stride, catching=True)
     np.testing.assert_array_equal(flagged.position_xy, mirror)
+
+
+def test_a_min_width_beyond_the_reach_is_contradictory():
+    """The width is kept after the reach: min_width_m 0.5 with max_reach_m 0.45 put a target
+    0.5 m from a CoM over the stance foot, past the reach it was to stay within."""
+    law = CapturePointPlacement(min_width_m=0.4, max_reach_m=0.45)
+    com, p = np.array([0.0, 0.05, 0.8]), np.array([0.0, 0.05])
+    q = law.target(com, np.zeros(3), p, -1.0, 0.0, 0.2).position_xy
+    assert np.linalg.norm(q - com[:2]) <= 0.45 + 1e-12
+    with pytest.raises(ConfigError, match="min_width_m 0.5 m must be below max_reach_m 0.45"):
+        CapturePointPlacement(min_width_m=0.5, max_reach_m=0.45)
+    with pytest.raises(ConfigError, match="min_width_m .* must be below max_reach_m"):
+        make_scenario("driven-walk", **{"swc.placement": "capture-point",
+                                        "swc.placement_options": {"max_reach_m": 0.05}})
