@@ -16,7 +16,7 @@ import time
 import numpy as np
 import pinocchio as pin
 
-from ..errors import InvalidProblemError
+from ..errors import ConfigError, InvalidProblemError
 from ..robots.spec import RobotModel
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -47,6 +47,9 @@ class Kinematics:
     """A pinocchio workspace for one robot; call :meth:`update` once per control tick."""
 
     def __init__(self, robot: RobotModel):
+        if not isinstance(robot, RobotModel):
+            raise ConfigError(f"Kinematics is built from a RobotModel, e.g. "
+                              f"qpforce.robots.load('model1'), got {robot!r:.80}")
         self.robot = robot
         self.model = robot.model
         self.data = self.model.createData()
