@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import ConfigError, QPForceError
+from ..errors import ConfigError, InvalidProblemError, QPForceError
 from ..robots.spec import RobotModel
 from ..solvers.interface import Distributor
 from ..solvers.kernels import all_finite
@@ -43,10 +43,10 @@ from .gaf import (
     WRENCH_TORSO,
     desired_wrench_into,
 )
-from .gains import PAPER_GAINS, BalanceGains
+from .gains import PAPER_GAINS, BalanceGains, PDGains
 from .kinematics import Kinematics
 from .settings import known_fields
-from .state import RobotState
+from .state import RobotState, refuse_bad_state
 from .support import SupportSchedule, SupportScheduler
 from .torque import TorqueLayer
 from .zmp import bound_yaw_moment, truncate_to_support
@@ -310,6 +310,13 @@ def _refuse_bad_reference(reference, groups) -> None:
                     ConfigError)
         if target.rotation is not None:
             _refuse_non_rotation(target.rotation, f"floating_points[{i}].rotation")
+        for name, default in (("gains", "None: the paper's 1000 N/m, 10 N s/m"),
+                              ("orientation_gains", "used with a rotation")):
+            gains = getattr(target, name)
+            if not isinstance(gains, PDGains) and (gains is not None or name != "gains"):
+                raise ConfigError(f"BalanceReference.floating_points[{i}].{name} must be a "
+                                  f"PDGains ({default}), e.g. qpforce.PDGains(kp=3000.0, "
+                                  f"kd=60.0), got {gains!r:.80}")
     _refuse_nonfinite_reference(reference)
 
 
@@ -394,6 +401,7 @@ class BalanceController:
         self._distributor_warned = False  # a user's distributor's unusable answer: said once
         self.nonfinite_torques = 0
         self.wrench_relaxations = 0
+        self._last_time_s = -math.inf  # the last tick's time [s]
         self.output: ControlOutput | None = None
         self._group_names = frozenset(robot.groups)
         self._needs_torque_map = bool(distributor.needs_torque_map)
@@ -588,13 +596,23 @@ class BalanceController:
     # -- the tick ------------------------------------------------------------------------
     def compute(self, state: RobotState, reference: BalanceReference,
                 update_kinematics: bool = True) -> np.ndarray:
-        """Joint torques (n_joints,) [N m] for the measured state; never NaN.
+        """Joint torques (n_joints,) [N m] for the measured state; never NaN. The states'
+        times must not go back (a new run: a new controller).
 
         ``update_kinematics=False`` reuses ``self.kin`` as already updated at this state (by
         an upper layer such as SWC)."""
         start = time.perf_counter()
         self.reference = reference  # what this tick was asked (an upper layer's, e.g. SWC's)
-        flags = state.contact_flags
+        try:
+            t, flags = state.time_s, state.contact_flags
+        except AttributeError:  # not a RobotState
+            refuse_bad_state(state)
+            raise
+        if not (type(t) is float and t - t == 0.0) or type(flags) is not dict:
+            refuse_bad_state(state)  # NaN, inf, not a float; flags that are not a dict
+        if t < self._last_time_s:
+            self._refuse_time_going_back(t)
+        self._last_time_s = t
         if flags and flags.keys() != self._group_names:
             self._check_flag_names(flags)
         if update_kinematics:
@@ -612,6 +630,7 @@ class BalanceController:
             raise
         except (AttributeError, TypeError, KeyError, IndexError, ValueError,
                 ZeroDivisionError):
+            refuse_bad_state(state)
             _refuse_bad_reference(reference, self.robot.groups)  # a clearer error, if it is
             raise
         if not all_finite(tau):
@@ -624,6 +643,15 @@ class BalanceController:
                                     distribution.status, distribution.solve_time_s,
                                     time.perf_counter() - start, self.kin.update_time_s)
         return tau
+
+    def _refuse_time_going_back(self, time_s: float) -> None:
+        """An ``InvalidProblemError`` for a tick earlier than the last one (a controller
+        reused for a new run): its CoM integral would integrate a negative dt, the support
+        blend and the contact debouncing would wait for the old run's times."""
+        raise InvalidProblemError(
+            f"RobotState.time_s went back from {self._last_time_s!r} s to {time_s!r} s: a "
+            f"controller's ticks must come in time order (its CoM integral, support blend and "
+            f"contact debouncing run on the time); build a new controller for a new run")
 
     def _check_flag_names(self, flags: dict) -> None:
         """A ``ConfigError`` for contact flags that name no contact group of the robot (a

@@ -62,6 +62,13 @@ def test_a_reference_of_lists_gives_the_same_torques(model1):
     (lambda r: replace(r, support_groups=("left_foot",), floating_points=(
         FloatingPointTarget("right_foot", np.array([np.nan, -0.1, 0.05])),)),
      "floating_points\\[0\\].position must be finite"),
+    (lambda r: replace(r, support_groups=("left_foot",), floating_points=(
+        FloatingPointTarget("right_foot", np.array([0.0, -0.1, 0.05]), gains=(3000, 60)),)),
+     "floating_points\\[0\\].gains must be a PDGains"),
+    (lambda r: replace(r, support_groups=("left_foot",), floating_points=(
+        FloatingPointTarget("right_foot", np.array([0.0, -0.1, 0.05]), rotation=np.eye(3),
+                            orientation_gains=None),)),
+     "floating_points\\[0\\].orientation_gains must be a PDGains"),
 ])
 def test_a_reference_that_breaks_a_tick_is_named_in_a_config_error(model1, change, match):
     """What a scenario's reference got wrong, named, instead of an exception from deep in the
@@ -92,3 +99,79 @@ def test_a_latency_below_1e_150_s_leaves_the_base_pd_unlimited(model1):
     tau = tiny.compute(RobotState(q, np.zeros(model1.nv), 0.0),
                        BalanceReference(com_position=np.array([0.0, 0.0, 0.79])))
     assert np.all(np.isfinite(tau))
+
+
+@pytest.mark.parametrize("bad, match", [
+    (lambda q, v: (q, v), "state must be a qpforce.RobotState"),
+    (lambda q, v: RobotState(q, v, 0.0, ["left_foot"]), "contact_flags must be a dict"),
+    (lambda q, v: RobotState(q, v, 0.0, {"left_foot", "right_foot"}),
+     "contact_flags must be a dict"),
+])
+def test_a_state_of_the_wrong_kind_is_named_in_a_typed_error(model1, bad, match):
+    """A state that is not a RobotState, or contact flags that are not a dict, were an
+    AttributeError from inside the tick."""
+    from qpforce.errors import InvalidProblemError
+
+    scenario = make_scenario("squat")
+    q, v = scenario.initial_state(model1)
+    controller = BalanceController(model1, solvers.make("pinv"))
+    with pytest.raises(InvalidProblemError, match=match):
+        controller.compute(bad(q, v), scenario.reference(0.0))
+
+
+@pytest.mark.parametrize("time_s", [float("nan"), float("inf"), "0.1", None])
+def test_a_time_that_is_not_a_finite_number_is_refused(model1, time_s):
+    """A NaN time was taken: with the CoM integral on it made the integral NaN for good
+    (every later tick a solver failure on the fallback), and during a support blend it gave
+    NaN forces; a string failed with a TypeError at the next tick."""
+    from qpforce.control.swc import SymmetricWalkingController
+    from qpforce.errors import InvalidProblemError
+
+    scenario = make_scenario("squat")
+    q, v = scenario.initial_state(model1)
+    config = ControllerConfig(com_integral_gain_N_per_ms=(0.0, 0.0, 5000.0))
+    controller = BalanceController(model1, solvers.make("pinv"), config)
+    controller.compute(RobotState(q, v, 0.0), scenario.reference(0.0))
+    with pytest.raises(InvalidProblemError, match="time_s must be a finite number"):
+        controller.compute(RobotState(q, v, time_s), scenario.reference(0.0))
+    controller.compute(RobotState(q, v, 0.001), scenario.reference(0.0))
+    assert controller.counters()["solver_failures"] == 0
+    assert np.all(np.isfinite(controller._com_error_integral))
+    swc = SymmetricWalkingController(BalanceController(model1, solvers.make("pinv")))
+    with pytest.raises(InvalidProblemError, match="time_s must be a finite number"):
+        swc.compute(RobotState(q, v, time_s), scenario.reference(0.0))
+    assert np.all(np.isfinite(controller.compute(RobotState(q, v, 1), scenario.reference(0.0))))
+
+
+def test_contact_flags_of_none_are_refused_by_both_layers(model1):
+    """SWC read None flags with .get (an AttributeError once the swing foot was up); both
+    layers now say a state's flags are a dict ({} for none)."""
+    from qpforce.control.swc import SymmetricWalkingController
+    from qpforce.errors import InvalidProblemError
+
+    scenario = make_scenario("squat")
+    q, v = scenario.initial_state(model1)
+    for controller in (BalanceController(model1, solvers.make("pinv")),
+                       SymmetricWalkingController(BalanceController(model1,
+                                                                    solvers.make("pinv")))):
+        with pytest.raises(InvalidProblemError, match="contact_flags must be a dict"):
+            controller.compute(RobotState(q, v, 0.0, None), scenario.reference(0.0))
+
+
+def test_a_time_earlier_than_the_last_ticks_is_refused(model1):
+    """A controller reused for a second run from t = 0 integrated the CoM error over the
+    negative dt of the jump back (the integral's full 0.3 m g, the wrong way, at the new run's
+    first tick); its ticks must come in time order, the same time twice is fine."""
+    from qpforce.errors import InvalidProblemError
+
+    scenario = make_scenario("squat")
+    q, v = scenario.initial_state(model1)
+    config = ControllerConfig(com_integral_gain_N_per_ms=(0.0, 0.0, 5000.0))
+    controller = BalanceController(model1, solvers.make("pinv"), config)
+    for t in (0.0, 10.0, 10.0):
+        controller.compute(RobotState(q, v, t), scenario.reference(0.0))
+    integral = controller._com_error_integral.copy()
+    with pytest.raises(InvalidProblemError, match="went back from 10.0 s to 0.0 s.*new "
+                                                  "controller for a new run"):
+        controller.compute(RobotState(q, v, 0.0), scenario.reference(0.0))
+    np.testing.assert_array_equal(controller._com_error_integral, integral)

@@ -658,3 +658,36 @@ def test_every_step_of_the_capture_point_law_pulls_within_the_lead(model1, monke
     assert swinging.sum() > 3000 and gap.max() <= 0.1 + 1e-9, gap.max()
     monkeypatch.setattr(CapturePointPlacement, "leads_every_step", False)
     assert walk().fell
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"stance": "left"}, "stance must be a foot group of the robot: left_foot, right_foot"),
+    ({"swing": 1}, "swing must be a foot group"),
+    ({"stance": "left_foot", "swing": "left_foot"}, "must be two feet"),
+    ({"speed_integral_gain_N_per_m": "a"}, "speed_integral_gain_N_per_m must be a finite"),
+    ({"speed_integral_gain_N_per_m": -100.0}, "must be a finite number >= 0"),
+    ({"speed_integral_gain_N_per_m": float("nan")}, "must be a finite number >= 0"),
+    ({"start_s": float("nan")}, "start_s must be a finite time"),
+    ({"config": {"stride_m": 0.2}}, "config must be an SWCConfig"),
+])
+def test_a_walking_controller_built_wrongly_is_a_config_error(model1, kwargs, match):
+    """An unknown stance foot was a KeyError at the first tick, one foot for both a walk on
+    one leg, a negative or NaN speed gain positive feedback or NaN, a dict config an
+    AttributeError."""
+    with pytest.raises(ConfigError, match=match):
+        SymmetricWalkingController(BalanceController(model1, solvers.make("pinv")), **kwargs)
+    with pytest.raises(ConfigError, match="wraps a BalanceController"):
+        SymmetricWalkingController("pinv")
+
+
+def test_a_placement_option_given_twice_is_refused():
+    """(("brake_gain", 1), ("brake_gain", 2)) took the last silently, and with values that do
+    not compare (None and 2) said the options were not a mapping."""
+    for values in ((1.0, 2.0), (None, 2.0)):
+        with pytest.raises(ConfigError, match="placement_options gives brake_gain more than "
+                                              "once"):
+            SWCConfig(placement="capture-point",
+                      placement_options=(("brake_gain", values[0]), ("brake_gain", values[1])))
+    pairs = SWCConfig(placement="capture-point",
+                      placement_options={"overshoot_m": 0.2, "brake_gain": 2}).placement_options
+    assert pairs == (("brake_gain", 2), ("overshoot_m", 0.2))
