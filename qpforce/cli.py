@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import re
 import sys
@@ -81,6 +82,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
     faults = Faults.from_settings(_parse_settings(args.fault, "--fault", "latency_ticks=5")) \
         if args.fault else None
     latency_s = args.controller_latency_s  # by default the controller knows its latency
+    if latency_s is not None and not (math.isfinite(latency_s) and latency_s >= 0):
+        raise ConfigError(f"--controller-latency-s must be a finite number >= 0 [s] (the "
+                          f"latency the controller expects; 0: none), got {latency_s!r}")
     if latency_s is None:
         latency_s = injected_latency_s(faults, robot)
     if latency_s:

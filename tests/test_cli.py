@@ -399,6 +399,11 @@ def test_run_with_faults_and_a_varied_plant_records_them(tmp_path, capsys):
     (["--fault", "torque_noise_Nm=-1"], "torque_noise_Nm must be a finite number >= 0"),
     (["--plant", "slope=5"], "unknown plant variation 'slope'"),
     (["--plant", "slope_deg=90"], "slope_deg must be within"),
+    (["--fault", "seed=3"], "seed=3 seeds the noises and the contact-flag faults, and none is "
+                            "given: alone it changes nothing"),
+    (["--fault", "seed=3", "--fault", "latency_ticks=2"], "alone it changes nothing"),
+    (["--controller-latency-s", "-1"], "--controller-latency-s must be a finite number >= 0"),
+    (["--controller-latency-s", "nan"], "--controller-latency-s must be a finite number >= 0"),
 ])
 def test_bad_faults_and_variations_are_clear_errors(tmp_path, capsys, args, message):
     code = main(["run", "squat", "--duration", "0.1", "--out", str(tmp_path), "--quiet", *args])

@@ -614,11 +614,17 @@ def test_a_value_starting_with_a_minus_is_checked_not_taken_for_an_option(args, 
     assert message in err and "expected one argument" not in err, err
 
 
-def test_a_push_whose_force_is_a_string_is_refused():
+@pytest.mark.parametrize("start, force, duration", [
+    (0.1, "150", 0.1), (True, (100.0, 0.0, 0.0), 0.1), ("5.0", (100.0, 0.0, 0.0), 0.1),
+    (0.1, (100.0, "0", 0.0), 0.1), (0.1, (100.0, 0.0, 0.0), True), (0.1, (None, 0, 0), 0.1)])
+def test_a_push_of_something_other_than_numbers_is_refused(start, force, duration):
+    """A string force, or a start, duration or force component that is a string or a bool
+    (True was read as 1 s, "5.0" as 5 s), is refused; numpy's numbers are taken."""
     from qpforce import Push
 
     with pytest.raises(ConfigError, match="a push needs numbers"):
-        Push(0.1, "150", 0.1)
+        Push(start, force, duration)
+    assert Push(np.float32(0.5), np.array([100.0, 0.0, 0.0]), 1).start_s == 0.5
 
 
 def test_a_scenario_is_made_from_its_name_and_keyword_settings():

@@ -97,13 +97,26 @@ class Faults:
         unknown = sorted(set(settings) - set(valid))
         if unknown:
             raise ConfigError(f"unknown fault {unknown[0]!r}; faults: {', '.join(valid)}")
-        return cls(**settings)
+        faults = cls(**settings)
+        if "seed" in settings and not faults.random:
+            raise ConfigError(f"seed={settings['seed']!r} seeds the noises and the contact-flag "
+                              f"faults, and none is given: alone it changes nothing; give one "
+                              f"too (e.g. joint_position_noise_rad=0.001), or drop seed")
+        return faults
 
     @property
     def active(self) -> bool:
         """True when any fault is on."""
         return any(getattr(self, f.name) not in (0, 0.0, None)
                    for f in fields(self) if f.name != "seed")
+
+    @property
+    def random(self) -> bool:
+        """True when a fault drawn from the seeded generator is on (a noise or a contact-flag
+        fault): what ``seed`` changes."""
+        return any(getattr(self, f.name) for f in fields(self)
+                   if f.name.endswith(("_noise_rad", "_noise_radps", "_noise_mps", "_noise_Nm",
+                                       "_probability")))
 
     def describe(self) -> dict:
         """The settings as plain values (metrics.json)."""

@@ -90,6 +90,9 @@ class Push:
         try:
             if isinstance(self.force_N, (str, bytes)):  # its characters are no force
                 raise TypeError
+            values = (*self.force_N, self.start_s, self.duration_s)
+            if not all(is_real(v) for v in values):  # "5.0" and True are no numbers
+                raise TypeError
             force = tuple(float(f) for f in self.force_N)
             start, duration = float(self.start_s), float(self.duration_s)
         except (TypeError, ValueError):
