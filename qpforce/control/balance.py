@@ -367,6 +367,22 @@ def _check_construction(robot, distributor, config) -> None:
                           f"{config!r:.80}")
 
 
+def _check_point_bound(robot: RobotModel, min_point_normal_force_N: float) -> None:
+    """A ``ConfigError`` when the per-point normal-force bound times the corners of a foot
+    exceeds the robot's weight: a support on that foot alone would have to push the robot
+    up at every tick (the constrained distributors would relax every fit)."""
+    weight_N = robot.mass_kg * GRAVITY_MPS2
+    for group in robot.foot_groups:
+        n = len(robot.spec.contact_groups[group])
+        if n * min_point_normal_force_N > weight_N:
+            raise ConfigError(
+                f"ControllerConfig.min_point_normal_force_N {min_point_normal_force_N:g} N "
+                f"on each of the {n} points of {group} asks {n * min_point_normal_force_N:g} N "
+                f"of that foot alone, more than {robot.spec.name}'s weight "
+                f"({weight_N:.0f} N): give at most {weight_N / n:.0f} N (a few N keep the "
+                f"points loaded)")
+
+
 class BalanceController:
     """Hyon & Cheng's passivity-based full-body force controller for one robot.
 
@@ -382,6 +398,7 @@ class BalanceController:
         self.distributor = distributor
         self.config = config or ControllerConfig()  # its settings checked on construction
         c = self.config
+        _check_point_bound(robot, c.min_point_normal_force_N)
         self._mu = c.friction_margin * c.mu
         warm_up_kernels()  # the compiled distribution kernels, before the first tick
         self.kin = Kinematics(robot)

@@ -40,8 +40,12 @@ class StrategyRegistry:
         taken = self.options(name)
         unknown = [key for key in options if key not in taken]
         if unknown:
+            owners = [other for other in self.available()
+                      if other != name and unknown[0] in self.options(other)]
+            hint = f"; {unknown[0]!r} is an option of {' and '.join(map(repr, owners))}: " \
+                   f"choose that {self.kind} by name" if owners else ""
             raise ConfigError(f"{self.kind} {name!r} has no option {unknown[0]!r}; its "
-                              f"options: {', '.join(taken) if taken else 'none'}")
+                              f"options: {', '.join(taken) if taken else 'none'}{hint}")
         try:
             return cls(**options)
         except TypeError as exc:

@@ -190,6 +190,15 @@ class SWCConfig:
 
     def __post_init__(self) -> None:
         validate_settings(self)
+        if self.stride_m == 0:
+            raise ConfigError("SWCConfig.stride_m must be > 0 m (dbar_xy, the exchange "
+                              "distance: at 0 eq. 22's exchange test holds at every tick and "
+                              f"the swing clearance is 0), got {self.stride_m!r}; the paper's is "
+                              f"0.15 m")
+        if self.landing_brake > 1:
+            raise ConfigError(f"SWCConfig.landing_brake must be in [0, 1] (a fraction of the "
+                              f"clearance over which the landing is braked; beyond 1 every "
+                              f"step is braked from lift-off), got {self.landing_brake!r}")
         if self.stride_m > self.max_stride_m:
             raise ConfigError(f"SWCConfig.stride_m {self.stride_m:g} m exceeds max_stride_m "
                               f"{self.max_stride_m:g} m, which bounds every stride; give "

@@ -175,3 +175,22 @@ def test_a_time_earlier_than_the_last_ticks_is_refused(model1):
                                                   "controller for a new run"):
         controller.compute(RobotState(q, v, 0.0), scenario.reference(0.0))
     np.testing.assert_array_equal(controller._com_error_integral, integral)
+
+
+@pytest.mark.parametrize("robot_name", ["model1", "g1"])
+def test_a_point_bound_a_foot_alone_cannot_carry_is_refused(robot_name):
+    """200 N on each of Model I's 4 sole corners is 800 N of one foot, over its 736 N weight:
+    the QPs pushed the robot up at every single-support tick (every fit relaxed). Refused
+    when the controller is built, the bound a foot's corners can carry named; a bound under
+    it is taken."""
+    from qpforce import robots
+
+    robot = robots.load(robot_name)
+    weight_N = robot.mass_kg * 9.81
+    corners = min(len(robot.spec.contact_groups[g]) for g in robot.foot_groups)
+    too_much = 1.05 * weight_N / corners
+    with pytest.raises(ConfigError, match=r"min_point_normal_force_N .* more than .* weight"):
+        BalanceController(robot, solvers.make("qp-unilateral/daqp"),
+                          ControllerConfig(min_point_normal_force_N=too_much))
+    BalanceController(robot, solvers.make("qp-unilateral/daqp"),
+                      ControllerConfig(min_point_normal_force_N=0.9 * weight_N / corners))

@@ -96,8 +96,13 @@ def test_placement_is_chosen_by_name_with_typed_errors():
     assert tuned.config.swc.placement_law().brake_gain == 2.0
     with pytest.raises(ConfigError, match="placement_options must be a mapping"):
         make_scenario("driven-walk", **{"swc.placement_options": 5})
-    with pytest.raises(ConfigError, match="'mirror' has no option 'brake_gain'"):
+    with pytest.raises(ConfigError, match="'mirror' has no option 'brake_gain'; its options: "
+                                          "none; 'brake_gain' is an option of 'capture-point': "
+                                          "choose that foot placement by name"):
         make_scenario("driven-walk", **{"swc.placement_options": {"brake_gain": 2.0}})
+    with pytest.raises(ConfigError, match=r"has no option 'colour'; its options: [a-z_, ]+$"):
+        make_scenario("driven-walk", **{"swc.placement": "capture-point",
+                                        "swc.placement_options": {"colour": 2.0}})
     walk = make_scenario("driven-walk", **{"swc.placement": "capture-point"})
     assert walk.config.swc.placement == "capture-point"
     with pytest.raises(UnknownNameError, match="unknown foot placement 'hop'"):

@@ -691,3 +691,16 @@ def test_a_placement_option_given_twice_is_refused():
     pairs = SWCConfig(placement="capture-point",
                       placement_options={"overshoot_m": 0.2, "brake_gain": 2}).placement_options
     assert pairs == (("brake_gain", 2), ("overshoot_m", 0.2))
+
+
+@pytest.mark.parametrize("settings, message", [
+    ({"stride_m": 0.0}, "stride_m must be > 0 m"),
+    ({"landing_brake": 1.5}, r"landing_brake must be in \[0, 1\]")])
+def test_a_zero_stride_or_a_landing_brake_beyond_the_clearance_is_refused(settings, message):
+    """A zero stride made eq. 22's exchange test hold at every tick (and the clearance 0);
+    a landing brake beyond 1 braked every step from its lift-off."""
+    from qpforce.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=message):
+        SWCConfig(**settings)
+    SWCConfig(landing_brake=1.0, stride_m=0.01)
