@@ -36,6 +36,16 @@ def timing_stats(values_us: np.ndarray) -> dict[str, float]:
             "max": float(np.max(values_us))}
 
 
+def _max_tilt_rad(base_rpy: np.ndarray) -> float:
+    """The largest angle between the pelvis's z axis and the world's [rad]: for roll-pitch-yaw
+    (R = Rz Ry Rx), R_zz = cos(roll) cos(pitch), whatever branch the angles are on (past
+    90 deg of pitch the angles flip to a roll of pi, which the largest |roll| read as pi)."""
+    if not len(base_rpy):
+        return 0.0
+    cos_tilt = np.cos(base_rpy[:, 0]) * np.cos(base_rpy[:, 1])
+    return float(np.max(np.arccos(np.clip(cos_tilt, -1.0, 1.0))))
+
+
 def _min_active_normal(site_forces: np.ndarray) -> float | None:
     active = np.linalg.norm(site_forces, axis=-1) > 1e-9
     return float(site_forces[..., 2][active].min()) if active.any() else None
@@ -258,7 +268,7 @@ def compute_metrics(log: SimulationLog, skip_s: float = 0.0) -> dict:
         "com_rms_m": {"x": float(com_rms[0]), "y": float(com_rms[1]), "z": float(com_rms[2])},
         "com_max_error_m": float(np.max(np.linalg.norm(com_err, axis=1))) if len(com_err) else 0.0,
         "torso_rms_rad": float(_rms(log["torso_error_rad"][sel])),
-        "base_max_tilt_rad": float(np.max(np.abs(log["base_rpy"][:, :2]))),
+        "base_max_tilt_rad": _max_tilt_rad(log["base_rpy"]),
         "zmp_rms_m": float(_rms(np.linalg.norm(zmp_err[valid], axis=1))) if valid.any() else None,
         # over the ticks with a measured ZMP (a normal force on the feet)
         "zmp_inside_fraction": float(np.mean(log["zmp_inside"][measured]))

@@ -212,3 +212,25 @@ def test_the_smallest_zmp_margin_is_of_the_ticks_with_a_measured_zmp(model1):
     assert metrics["zmp_min_margin_m"] == pytest.approx(
         float(np.delete(log["zmp_margin_m"], range(5, 8)).min()))
     assert metrics["zmp_min_margin_m"] > 0.03 and metrics["zmp_inside_fraction"] == 1.0
+
+
+def test_the_max_tilt_is_the_pelvis_axis_angle_whatever_branch_the_angles_are_on():
+    """Past 90 deg of pitch the roll-pitch-yaw angles flip to a roll of pi: the largest
+    |roll| read as pi (a paper-conditions squat without base attitude reported 3.14 rad for
+    a pelvis tilted 1.84 rad). The tilt is the angle between the pelvis's z axis and the
+    world's, checked against pinocchio's rotation matrix of each tick's angles."""
+    import pinocchio as pin
+
+    log = simulate(robots.load("model1"), make_scenario("squat"), solvers.make("pinv"), 0.02)
+    n = len(log["t"])
+    rpy = np.zeros((n, 3))
+    rpy[:, 0] = np.pi  # the flipped branch of a pelvis pitched beyond 90 deg
+    rpy[:, 1] = np.linspace(np.pi - 1.0, np.pi - 1.84, n)
+    rpy[:, 2] = 0.3
+    log.series["base_rpy"] = rpy
+    expected = max(np.arccos(pin.rpy.rpyToMatrix(*row)[2, 2]) for row in rpy)
+    assert compute_metrics(log)["base_max_tilt_rad"] == pytest.approx(expected, abs=1e-9)
+    assert expected == pytest.approx(1.84, abs=1e-9)
+    rpy[:, :2] = [[0.1, -0.2]]  # on the usual branch: the combined tilt, above either angle
+    assert compute_metrics(log)["base_max_tilt_rad"] == pytest.approx(
+        np.arccos(np.cos(0.1) * np.cos(0.2)), abs=1e-12)
