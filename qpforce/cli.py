@@ -548,6 +548,12 @@ def _subcommand(sub, name: str, help: str) -> argparse.ArgumentParser:
     return sub.add_parser(name, help=help, formatter_class=_DefaultsFormatter)
 
 
+def _robot_help(default: str) -> str:
+    """The --robot option's help: the shipped robots or a description file, and the default."""
+    return (f"one of: {', '.join(robots.available())}, or a robot description (ROBOT.toml, or "
+            f"ROBOT.xml/.urdf with ROBOT.qpforce.toml beside it); default: {default}")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="qpforce", description="Passivity-based full-body force control (Hyon & Cheng 2006)")
@@ -561,10 +567,8 @@ def build_parser() -> argparse.ArgumentParser:
                           "'qpforce distributors'")
     run.add_argument("--distributor-option", action="append", default=[], metavar="KEY=VALUE",
                      help="distributor option, e.g. faces=8, pyramid=outer, torque_limits=true")
-    run.add_argument("--robot", default=None,
-                     help=f"one of: {', '.join(robots.available())}, or a robot description "
-                          f"(ROBOT.toml, or ROBOT.xml/.urdf with ROBOT.qpforce.toml beside "
-                          f"it); default: the scenario's robot (model1 for the paper's)")
+    run.add_argument("--robot", default=None, help=_robot_help("the scenario's robot (model1 "
+                                                               "for the paper's)"))
     run.add_argument("--gains", default=None, choices=sorted(GAIN_PRESETS),
                      help="gain preset: the paper's (Sec. V-A) or stiffer horizontal CoM gains "
                           "(default: the robot's, paper unless its description names another)")
@@ -667,7 +671,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "names another)")
     c.add_argument("--out", default="runs/compare", help="output directory (resumable)")
     c.add_argument("--robot", default=None,
-                   help="robot of every cell (default: each scenario's own robot)")
+                   help="robot of every cell: " + _robot_help("each scenario's own robot"))
     c.add_argument("--jobs", type=int, default=1,
                    help="cells at once (1 keeps the timing fair; more distorts it)")
     c.add_argument("--engine", default="local", choices=["local", "ray"],
@@ -691,9 +695,8 @@ def build_parser() -> argparse.ArgumentParser:
     ps.add_argument("--settle", type=float, default=3.0, help="time after the push [s]")
     ps.add_argument("--resolution", type=float, default=None,
                     help=f"the bisection's resolution [N] (default {PushStudy.resolution_N:g})")
-    ps.add_argument("--robot", default=None,
-                    help=f"one of: {', '.join(robots.available())} (default: the scenario's "
-                         f"robot, model1 for the paper's)")
+    ps.add_argument("--robot", default=None, help=_robot_help("the scenario's robot (model1 "
+                                                              "for the paper's)"))
     ps.add_argument("--gains", default=None, choices=sorted(GAIN_PRESETS),
                     help="gain preset (default: the robot's, paper unless its description "
                          "names another)")
