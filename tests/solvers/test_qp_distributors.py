@@ -360,3 +360,26 @@ def test_a_huge_friction_coefficient_solves_as_an_unbinding_one(name, mu):
     assert d.status == DistributionStatus.OPTIMAL, d.status
     rel = np.abs(d.forces_in_world - ref).max() / np.abs(ref).max()
     assert rel <= 5e-6, rel
+
+
+@pytest.mark.skipif("osqp" not in QP_BACKENDS, reason="osqp not installed")
+@pytest.mark.parametrize("cap", [{"max_iter": 1}, {"time_limit": 1e-9}])
+def test_osqp_cap_gives_an_iterate_to_check_not_a_failure(cap):
+    """OSQP's iteration and time caps end with an iterate, which the distributor checks by its
+    residuals (as ProxQP's and Clarabel's caps): its status text "maximum iterations
+    reached" had been read as a failure, 254 fallbacks in 3 s of the speed walk."""
+    distributor = solvers.make("qp-pyramid/osqp")
+
+    def scaled(force, zmp, mu):
+        problem = ContactProblem(double_support(), np.array([0.02, 0.0, 0.8]), force,
+                                 np.array([0.0, 0.0, 5.0]), np.array(zmp), mu=mu)
+        return build(problem, distributor.options, ConstraintCache())
+
+    backend = distributor.backend
+    assert backend.solve(scaled([30.0, 10.0, 736.0], [0.02, 0.0], 1.0)).status == "optimal"
+    (workspace, _), = backend._workspaces.values()
+    workspace.update_settings(**cap)  # the next, new problem stops at the cap
+    capped = backend.solve(scaled([60.0, 0.0, 736.0], [0.09, 0.0], 0.5))
+    assert "reached" in capped.info["backend_status"]
+    assert capped.status == "inaccurate"
+    assert capped.x is not None and np.all(np.isfinite(capped.x))

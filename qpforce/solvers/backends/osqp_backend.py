@@ -33,6 +33,11 @@ class OSQPBackend:
 
         self._osqp = osqp
         self.settings = settings
+        self._solved = osqp.constant("OSQP_SOLVED")
+        # its caps end with an iterate, to be checked by its residuals as ProxQP's and
+        # Clarabel's are (the status text reads "maximum iterations reached")
+        self._inaccurate = {osqp.constant(name) for name in (
+            "OSQP_SOLVED_INACCURATE", "OSQP_MAX_ITER_REACHED", "OSQP_TIME_LIMIT_REACHED")}
         self._workspaces: dict[tuple[int, int], tuple[object, np.ndarray]] = {}
 
     def solve(self, qp: QPData) -> BackendResult:
@@ -60,9 +65,9 @@ class OSQPBackend:
             solver.update(q=qp.g, l=lo, u=hi, Px=px, Ax=ax)
         res = solver.solve(raise_error=False)
         status_text = str(res.info.status).lower()
-        if status_text == "solved":
+        if res.info.status_val == self._solved:
             status = "optimal"
-        elif "inaccurate" in status_text or "max_iter" in status_text or "time" in status_text:
+        elif res.info.status_val in self._inaccurate:
             status = "inaccurate"
         else:
             status = "failed"
