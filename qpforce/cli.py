@@ -33,6 +33,18 @@ DEFAULT_VIDEO_SIZE = f"{VideoConfig.width}x{VideoConfig.height}"
 DEFAULT_VIDEO_FPS = VideoConfig.fps
 
 
+def _warn_if_the_preset_changes_nothing(preset: str, scenario, robot, config) -> None:
+    """A line on stderr when ``--gains PRESET`` gives the scenario the gains another preset
+    gives (the walks set the horizontal CoM gains, the only ones the presets differ in)."""
+    used = scenario.controller_config(config).gains
+    same = [other for other in sorted(GAIN_PRESETS) if other != preset and scenario.
+            controller_config(replace(config, gains=gains_for(robot, other))).gains == used]
+    if same:
+        print(f"qpforce run: --gains {preset} gives {scenario.name} the gains --gains "
+              f"{same[0]} gives: the scenario sets the CoM gains the presets differ in "
+              f"(metrics.json: controller_config.gains)", file=sys.stderr)
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
     from .analysis.metrics import compute_metrics
     from .analysis.plots import energy_figure, scenario_figure
@@ -104,6 +116,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if args.stream_log:  # the series are written while the run goes
         out.mkdir(parents=True, exist_ok=True)
     duration = args.duration if args.duration is not None else scenario.default_duration_s
+    if args.gains is not None:
+        _warn_if_the_preset_changes_nothing(args.gains, scenario, robot, config)
     if not args.quiet:
         print(f"qpforce run {scenario.name}: robot {robot.spec.name}, distributor "
               f"{args.distributor}, {duration:g} s, {args.conditions} conditions, plant mass "

@@ -707,3 +707,25 @@ def test_run_refuses_a_rerun_recording_with_the_live_viewer(tmp_path, capsys):
     err = capsys.readouterr().err
     assert err.startswith("qpforce: error: --rerun ") and "give one" in err, err
     assert not (out / "metrics.json").exists()
+
+
+def test_a_gain_preset_the_scenario_overrides_is_said_and_the_gains_used_are_recorded(
+        tmp_path, capsys):
+    """The walks set the horizontal CoM gains, the only ones the presets differ in: --gains
+    stiff ran the paper's gains without a word, and metrics.json recorded no gains. The run
+    says so, and controller_config.gains holds what ran (the squat's stiff CoM gains are the
+    preset's, (900, 500) horizontally; the walk's horizontal CoM gains are 0)."""
+    from qpforce import STIFF_GAINS
+
+    assert main(["run", "driven-walk", "--gains", "stiff", "--duration", "0.01", "--quiet",
+                 "--out", str(tmp_path / "walk")]) == 0
+    assert "--gains stiff gives driven-walk the gains --gains paper gives" in \
+        capsys.readouterr().err
+    walk = json.loads((tmp_path / "walk" / "metrics.json").read_text())
+    assert walk["controller_config"]["gains"]["com"]["kp"][:2] == [0.0, 0.0]
+    assert main(["run", "squat", "--gains", "stiff", "--duration", "0.01", "--quiet",
+                 "--out", str(tmp_path / "squat")]) == 0
+    assert "gives squat the gains" not in capsys.readouterr().err
+    squat = json.loads((tmp_path / "squat" / "metrics.json").read_text())
+    assert squat["controller_config"]["gains"]["com"]["kp"] == list(STIFF_GAINS.com.kp)
+    assert squat["controller_config"]["gains"]["com"]["kd"] == list(STIFF_GAINS.com.kd)

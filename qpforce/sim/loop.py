@@ -16,7 +16,7 @@ import os
 import time
 import warnings
 import zipfile
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
 
 import numpy as np
@@ -703,9 +703,10 @@ def _new_log(scenario: Scenario, controller: Controller, robot: RobotModel,
     return SimulationLog(scenario.name, controller.name, robot.spec.name, list(robot.groups),
                          list(robot.joint_names), plant.dt, pushes,
                          scenario_config=scenario.describe(),
-                         controller_config={k: None if isinstance(v, float) and math.isinf(v)
-                                            else v for k, v in vars(config).items()
-                                            if k != "gains"},  # JSON: null for unbounded
+                         controller_config={**{k: None if isinstance(v, float) and math.isinf(v)
+                                               else v for k, v in vars(config).items()
+                                               if k != "gains"},  # JSON: null for unbounded
+                                            "gains": jsonable(asdict(config.gains))},
                          group_site_start={g: sl.start for g, sl in robot.group_slices.items()},
                          plant_mu=plant_friction(plant, mu), conditions=plant.conditions.name)
 
