@@ -194,7 +194,10 @@ def smoothstep(t: float, t0: float, ramp_s: float) -> tuple[float, float, float]
         return 1.0, 0.0, 0.0
     v = s**3 * (10 - 15 * s + 6 * s * s)
     d1 = 30 * s * s * (1 - s) ** 2 / ramp_s
-    d2 = 60 * s * (1 - s) * (1 - 2 * s) / ramp_s**2
+    try:
+        d2 = 60 * s * (1 - s) * (1 - 2 * s) / ramp_s**2
+    except OverflowError:  # a ramp over 1e154 s: its second derivative is 0 to the last bit
+        d2 = 0.0
     return v, d1, d2
 
 

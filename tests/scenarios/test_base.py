@@ -1,5 +1,6 @@
 """The scenarios' registry: a name the CLI and a comparison can use, a factory to call."""
 
+import numpy as np
 import pytest
 
 from qpforce import ConfigError
@@ -26,3 +27,17 @@ def test_a_factory_that_is_not_callable_is_refused(scratch_registry):
         register_scenario("mine", "squat", "a user's")
     register_scenario("my-squat", SquatScenario, "a user's")
     assert isinstance(make_scenario("my-squat", squat_amplitude_m=0.0), SquatScenario)
+
+
+def test_a_ramp_longer_than_floating_point_squares_is_flat():
+    """A table-lean whose lean takes 1.3e154 s (its start_s) raised OverflowError squaring
+    the ramp for the second derivative: the ramp is flat (0, 0, 0) at t = 1 s, and a
+    scenario made with it gives finite references."""
+    from qpforce import robots
+    from qpforce.scenarios import make_scenario
+    from qpforce.scenarios.base import smoothstep
+
+    assert smoothstep(1.0, 0.2, 1.3407807929942597e154) == (0.0, 0.0, 0.0)
+    scenario = make_scenario("table-lean", start_s=1.3407807929942597e154)
+    scenario.initial_state(robots.load(scenario.default_robot))
+    assert np.all(np.isfinite(scenario.reference(1.0).com_position))

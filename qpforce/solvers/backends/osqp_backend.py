@@ -33,10 +33,16 @@ class OSQPBackend:
 
         self._osqp = osqp
         self.settings = settings
-        self._solved = osqp.constant("OSQP_SOLVED")
+        statuses = getattr(osqp, "SolverStatus", None)  # osqp >= 1.0; constant() before
+
+        def status(name: str) -> int:
+            return int(getattr(statuses, name)) if statuses is not None \
+                else int(osqp.constant(name))
+
+        self._solved = status("OSQP_SOLVED")
         # its caps end with an iterate, to be checked by its residuals as ProxQP's and
         # Clarabel's are (the status text reads "maximum iterations reached")
-        self._inaccurate = {osqp.constant(name) for name in (
+        self._inaccurate = {status(name) for name in (
             "OSQP_SOLVED_INACCURATE", "OSQP_MAX_ITER_REACHED", "OSQP_TIME_LIMIT_REACHED")}
         self._workspaces: dict[tuple[int, int], tuple[object, np.ndarray]] = {}
 
