@@ -20,6 +20,16 @@ def is_real(value) -> bool:
     return isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_))
 
 
+def expect_type(value, kind, what: str, hint: str, optional: bool = False) -> None:
+    """A ``ConfigError`` "WHAT must be HINT, got VALUE" unless ``value`` is a ``kind`` (or
+    None, if ``optional``): ``what`` names the argument with its owner (``"simulate():
+    robot"``), ``hint`` what to give (``"a RobotModel, e.g. qpforce.robots.load('model1')"``)."""
+    from .errors import ConfigError
+
+    if not (isinstance(value, kind) or (optional and value is None)):
+        raise ConfigError(f"{what} must be {hint}, got {value!r:.80}")
+
+
 def _as_number(text: str) -> int | float | None:
     """``text`` read as an int, else a float, else None."""
     for kind in (int, float):

@@ -46,7 +46,7 @@ from .gaf import (
 from .gains import PAPER_GAINS, BalanceGains, PDGains
 from .kinematics import Kinematics
 from .settings import known_fields
-from .state import RobotState, refuse_bad_state
+from .state import RobotState, refuse_bad_state, time_and_flags
 from .support import SupportSchedule, SupportScheduler
 from .torque import TorqueLayer
 from .zmp import bound_yaw_moment, truncate_to_support
@@ -620,13 +620,7 @@ class BalanceController:
         an upper layer such as SWC)."""
         start = time.perf_counter()
         self.reference = reference  # what this tick was asked (an upper layer's, e.g. SWC's)
-        try:
-            t, flags = state.time_s, state.contact_flags
-        except AttributeError:  # not a RobotState
-            refuse_bad_state(state)
-            raise
-        if not (type(t) is float and t - t == 0.0) or type(flags) is not dict:
-            refuse_bad_state(state)  # NaN, inf, not a float; flags that are not a dict
+        t, flags = time_and_flags(state)
         if t < self._last_time_s:
             self._refuse_time_going_back(t)
         self._last_time_s = t

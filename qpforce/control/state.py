@@ -40,6 +40,20 @@ class RobotState:
     contact_flags: dict[str, bool] = field(default_factory=dict)
 
 
+def time_and_flags(state) -> tuple[float, dict]:
+    """``(state.time_s, state.contact_flags)`` of a controller's state, checked cheaply
+    every tick (a float that is finite, a dict); :func:`refuse_bad_state` names what is wrong
+    with anything else (a numpy float passes there)."""
+    try:
+        t, flags = state.time_s, state.contact_flags
+    except AttributeError:  # not a RobotState
+        refuse_bad_state(state)
+        raise
+    if not (type(t) is float and t - t == 0.0) or type(flags) is not dict:
+        refuse_bad_state(state)  # NaN, inf, not a float; flags that are not a dict
+    return t, flags
+
+
 def refuse_bad_state(state) -> None:
     """An :class:`~qpforce.errors.InvalidProblemError` naming what is wrong with a state a
     controller was given: not a :class:`RobotState`, a time that is not a finite number,

@@ -24,7 +24,7 @@ from typing import ClassVar
 import numpy as np
 from numba import njit
 
-from ..checks import is_real, refuse_repeats
+from ..checks import expect_type, is_real, refuse_repeats
 from ..errors import ConfigError, UnknownNameError
 from ..solvers.vectors import floats
 from .balance import BalanceController, BalanceReference
@@ -33,7 +33,7 @@ from .gaf import GRAVITY_MPS2
 from .gains import PDGains
 from .placement import FootPlacement, make_placement
 from .settings import known_fields, validate_settings
-from .state import RobotState, refuse_bad_state
+from .state import RobotState, time_and_flags
 from .torso_reference import TorsoReference, make_torso_reference, torso_reference_options
 from .torso_reference import available as torso_rules
 
@@ -255,13 +255,11 @@ def _check_walking_controller(balance, config, stance, swing, start_s, gain) -> 
     """A ``ConfigError`` naming what a :class:`SymmetricWalkingController` is built from
     wrongly (each failed later: a KeyError at the first tick, an AttributeError, a float()
     ValueError, or a walk on one foot)."""
-    if balance is not None and not isinstance(balance, BalanceController):
-        raise ConfigError(f"SWC wraps a BalanceController (or None for its geometry alone), "
-                          f"e.g. BalanceController(robot, solvers.make('pinv')), got "
-                          f"{balance!r:.80}")
-    if config is not None and not isinstance(config, SWCConfig):
-        raise ConfigError(f"SWC's config must be an SWCConfig or None (the defaults), e.g. "
-                          f"SWCConfig(stride_m=0.2), got {config!r:.80}")
+    expect_type(balance, BalanceController, "SWC's balance layer", "a BalanceController (or "
+                "None for its geometry alone), e.g. BalanceController(robot, "
+                "solvers.make('pinv'))", optional=True)
+    expect_type(config, SWCConfig, "SWC's config", "an SWCConfig or None (the defaults), e.g. "
+                "SWCConfig(stride_m=0.2)", optional=True)
     feet = balance.robot.foot_groups if balance is not None else None
     for name, group in (("stance", stance), ("swing", swing)):
         if not isinstance(group, str) or (feet is not None and group not in feet):
@@ -504,13 +502,7 @@ class SymmetricWalkingController:
     def compute(self, state: RobotState, reference: BalanceReference) -> np.ndarray:
         """The balance layer's torques for this tick's swing target and support; the tick
         time reported (``output.tick_time_s``) includes SWC's own work."""
-        try:
-            t, flags = state.time_s, state.contact_flags
-        except AttributeError:  # not a RobotState
-            refuse_bad_state(state)
-            raise
-        if not (type(t) is float and t - t == 0.0) or type(flags) is not dict:
-            refuse_bad_state(state)  # NaN, inf, not a float; flags that are not a dict
+        t, flags = time_and_flags(state)
         if t < self.start_s:
             return self.balance.compute(state, reference)
         start = time.perf_counter()

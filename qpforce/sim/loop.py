@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..checks import is_integer, is_real
+from ..checks import expect_type, is_integer, is_real
 from ..control.attitude import rotation_angles, rpy_of_rotations
 from ..control.balance import BalanceReference, ControllerConfig
 from ..control.gains import gains_for
@@ -516,8 +516,7 @@ def _check_arguments(robot, scenario, distributor, controller, pushes, plant_mas
                      log_dir=None) -> None:
     """A ``ConfigError`` naming the argument of :func:`simulate` that has the wrong kind."""
     def expect(value, kind, what: str, hint: str, optional: bool = False) -> None:
-        if not (isinstance(value, kind) or (optional and value is None)):
-            raise ConfigError(f"simulate(): {what} must be {hint}, got {value!r}")
+        expect_type(value, kind, f"simulate(): {what}", hint, optional)
 
     expect(robot, RobotModel, "robot", "a RobotModel, e.g. qpforce.robots.load('model1')")
     if not all(callable(getattr(scenario, m, None)) for m in ("initial_state", "reference")):

@@ -17,7 +17,7 @@ from dataclasses import dataclass, replace
 import mujoco
 import numpy as np
 
-from ..checks import is_real
+from ..checks import expect_type, is_real
 from ..control.state import RobotState, pinocchio_to_mujoco
 from ..errors import ConfigError
 from ..robots.spec import RobotModel
@@ -162,9 +162,8 @@ def _refresh_subtree_masses(model: mujoco.MjModel) -> None:
 def _check_plant_arguments(robot, mu, scene, variation) -> None:
     """A ``ConfigError`` naming the argument of :class:`MujocoPlant` of the wrong kind
     (instead of an ``AttributeError`` or a ``TypeError`` deep in the model's build)."""
-    if not isinstance(robot, RobotModel):
-        raise ConfigError(f"MujocoPlant: robot must be a RobotModel, e.g. "
-                          f"qpforce.robots.load('model1'), got {robot!r:.60}")
+    expect_type(robot, RobotModel, "MujocoPlant: robot",
+                "a RobotModel, e.g. qpforce.robots.load('model1')")
     if mu is not None and not is_real(mu):
         raise ConfigError(f"MujocoPlant: mu must be a finite number > 0 or None (the MJCF's "
                           f"friction), got {mu!r:.60}")
@@ -172,9 +171,8 @@ def _check_plant_arguments(robot, mu, scene, variation) -> None:
         raise ConfigError(f"MujocoPlant: scene must be a callable that edits the "
                           f"mujoco.MjSpec before it is compiled (a scenario's scene_editor()), "
                           f"or None, got {scene!r:.60}")
-    if variation is not None and not isinstance(variation, PlantVariation):
-        raise ConfigError(f"MujocoPlant: variation must be a PlantVariation (e.g. "
-                          f"PlantVariation(slope_deg=5)) or None, got {variation!r:.60}")
+    expect_type(variation, PlantVariation, "MujocoPlant: variation",
+                "a PlantVariation (e.g. PlantVariation(slope_deg=5)) or None", optional=True)
 
 
 class MujocoPlant:

@@ -676,7 +676,7 @@ def test_a_walking_controller_built_wrongly_is_a_config_error(model1, kwargs, ma
     AttributeError."""
     with pytest.raises(ConfigError, match=match):
         SymmetricWalkingController(BalanceController(model1, solvers.make("pinv")), **kwargs)
-    with pytest.raises(ConfigError, match="wraps a BalanceController"):
+    with pytest.raises(ConfigError, match="balance layer must be a BalanceController"):
         SymmetricWalkingController("pinv")
 
 
