@@ -8,22 +8,36 @@ from functools import cached_property
 
 import numpy as np
 
+from ..checks import is_real
 from ..errors import ConfigError
 from .settings import known_fields
 
 
-def _read_only(gain, name: str) -> np.ndarray:
-    """``gain`` (a number or 3) per axis, read-only; a ConfigError for a gain that is not a
-    finite number >= 0 (a PDGains built directly, not through :meth:`PDGains.checked`, is
-    checked here, at its first use)."""
-    try:
-        if isinstance(gain, (str, bytes, bool, np.bool_)) or gain is None:
+def _per_axis(gain) -> np.ndarray:
+    """``gain`` (a number or 3) as a (3,) float array; TypeError or ValueError for anything
+    else ("1", True and None are no gains, nor is a list holding one)."""
+    if isinstance(gain, np.ndarray):
+        if gain.dtype.kind not in "fiu":
             raise TypeError
-        out = np.broadcast_to(np.asarray(gain, dtype=float), (3,)).copy()
+    elif not all(is_real(x) for x in (gain if isinstance(gain, (tuple, list)) else (gain,))):
+        raise TypeError
+    return np.broadcast_to(np.asarray(gain, dtype=float), (3,)).copy()
+
+
+def _finite_nonnegative(per_axis: np.ndarray) -> bool:
+    return all(0.0 <= v < math.inf for v in per_axis.tolist())
+
+
+def _read_only(gain, name: str) -> np.ndarray:
+    """``gain`` per axis, read-only; a ConfigError for a gain that is not a finite number
+    >= 0 (a PDGains built directly, not through :meth:`PDGains.checked`, is checked here, at
+    its first use)."""
+    try:
+        out = _per_axis(gain)
     except (TypeError, ValueError):
         raise ConfigError(f"PDGains {name} must be a number or 3 numbers, e.g. 1000.0 or "
                           f"(1000.0, 1000.0, 5000.0), got {gain!r}") from None
-    if not all(0.0 <= v < math.inf for v in out.tolist()):
+    if not _finite_nonnegative(out):
         raise ConfigError(f"PDGains {name} must be finite and >= 0 on every axis (a negative "
                           f"gain pushes away from the reference), got {gain!r}")
     out.flags.writeable = False
@@ -41,14 +55,11 @@ class PDGains:
         a ``ConfigError`` naming ``what`` otherwise."""
         try:
             kp, kd = pair
-            if any(isinstance(x, (str, bytes, bool, np.bool_)) or x is None
-                   for g in (kp, kd) for x in np.ravel(np.asarray(g, dtype=object))):
-                raise TypeError  # a gain is a number: "1", True and None are not
-            per_axis = [np.broadcast_to(np.asarray(g, dtype=float), (3,)) for g in (kp, kd)]
+            per_axis = [_per_axis(g) for g in (kp, kd)]
         except (TypeError, ValueError):
             raise ConfigError(f"{what} must be (K_P, K_D), each a number or 3 numbers, e.g. "
                               f"[3000, 60], got {pair!r}") from None
-        if not all(np.all(np.isfinite(g)) and np.all(g >= 0) for g in per_axis):
+        if not all(_finite_nonnegative(g) for g in per_axis):
             raise ConfigError(f"{what} must be finite and >= 0, got {pair!r}")
         return cls(kp, kd)
 
