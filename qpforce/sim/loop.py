@@ -702,10 +702,9 @@ def _new_log(scenario: Scenario, controller: Controller, robot: RobotModel,
     return SimulationLog(scenario.name, controller.name, robot.spec.name, list(robot.groups),
                          list(robot.joint_names), plant.dt, pushes,
                          scenario_config=scenario.describe(),
-                         controller_config={**{k: None if isinstance(v, float) and math.isinf(v)
-                                               else v for k, v in vars(config).items()
-                                               if k != "gains"},  # JSON: null for unbounded
-                                            "gains": jsonable(asdict(config.gains))},
+                         # as JSON values: null for an unbounded setting
+                         controller_config=jsonable({**vars(config),
+                                                     "gains": asdict(config.gains)}),
                          group_site_start={g: sl.start for g, sl in robot.group_slices.items()},
                          plant_mu=plant_friction(plant, mu), conditions=plant.conditions.name)
 
