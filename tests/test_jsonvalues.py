@@ -58,3 +58,38 @@ def test_a_runs_metrics_json_is_strict_json(argv, tmp_path, monkeypatch):
     assert cli.main([*argv, "--out", str(tmp_path)]) == 0
     metrics = strict_loads((tmp_path / "metrics.json").read_text())
     assert metrics["kinematics_time_us"]["median"] is None
+
+
+def test_a_cells_result_json_is_strict_json_and_the_row_the_same_run_now_or_resumed(
+        model1, tmp_path, monkeypatch):
+    """result.json wrote a NaN metric as NaN; it is null, and the row run_cell returns is
+    the one a resumed sweep loads from the file (None, not NaN, in both)."""
+    from qpforce.analysis import metrics as metrics_module
+    from qpforce.comparisons import Cell, runner
+
+    log = simulate(model1, make_scenario("squat"), solvers.make("pinv"), 0.01)
+    real = metrics_module.compute_metrics
+    monkeypatch.setattr(runner, "simulate_cell", lambda cell, progress: log)
+    monkeypatch.setattr(metrics_module, "compute_metrics",
+                        lambda log: {**real(log), "torso_rms_rad": math.nan})
+    cell = Cell("squat", "pinv", duration_s=0.01)
+    row = runner.run_cell(cell, str(tmp_path))
+    saved = strict_loads(next(tmp_path.glob("cells/*/result.json")).read_text())
+    assert saved["torso_rms_rad"] is None and row == saved == runner.load_result(tmp_path, cell)
+
+
+def test_robustness_and_bench_json_are_strict_json(tmp_path):
+    from qpforce.comparisons.bench import write_json
+    from qpforce.comparisons.robustness import format_table, write
+
+    from .comparisons.test_comparisons import _robustness_result
+
+    result = _robustness_result()
+    result["nominal"][0]["com_rms_m"] = math.nan  # a run whose CoM RMS is not finite
+    write(result, tmp_path)
+    saved = strict_loads((tmp_path / "robustness.json").read_text())
+    assert saved["nominal"][0]["com_rms_m"] is None
+    assert "| inertia (1.2, 1.5, 2, 3 x) | 1.2 [n/a] |" in format_table(saved)
+    write_json({"median_us": math.nan, "ratios": [1.0, math.inf]}, str(tmp_path / "b.json"))
+    assert strict_loads((tmp_path / "b.json").read_text()) == {"median_us": None,
+                                                              "ratios": [1.0, None]}

@@ -10,7 +10,6 @@ backend (the uniform path), as a ratio.
 
 from __future__ import annotations
 
-import json
 import platform
 import time
 from pathlib import Path
@@ -22,6 +21,7 @@ from ..analysis.metrics import timing_stats
 from ..checks import is_integer, is_real
 from ..control.balance import BalanceController
 from ..control.kinematics import Kinematics
+from ..jsonvalues import json_text
 from ..scenarios import make_scenario
 from ..sim.loop import simulate
 from ..sim.plant import CONTROL_TICK_S, MujocoPlant, Push
@@ -469,5 +469,4 @@ def format_table(result: dict) -> str:
 def write_json(result: dict, path: str) -> None:
     """Write ``result`` to the JSON file ``path``, making its missing folders."""
     Path(path).parent.mkdir(parents=True, exist_ok=True)
-    with open(path, "w") as fh:
-        json.dump(result, fh, indent=2)
+    Path(path).write_text(json_text(result))

@@ -12,7 +12,6 @@ the push, so a walking study's figure is an estimate at that push time.
 
 from __future__ import annotations
 
-import json
 import sys
 import warnings
 from dataclasses import dataclass
@@ -35,6 +34,7 @@ from ..control.balance import ControllerConfig
 from ..control.gains import gain_preset, gains_for
 from ..control.settings import known_fields
 from ..errors import ConfigError, UnknownNameError
+from ..jsonvalues import json_text
 from ..robots import RobotModel
 from ..scenarios import make_scenario
 from ..sim.conditions import make_conditions
@@ -336,7 +336,7 @@ def run_push_study(study: PushStudy, out_dir: str | Path, progress: bool = True)
             result["fall_signs_summary"][name] = summarize_fall_signs(
                 list(np.ravel(np.array(result["fall_signs"][name], dtype=object))),
                 [not u for u in np.ravel(result["upright"][name])])
-        (out / "push_study.json").write_text(json.dumps(result, indent=2))
+        (out / "push_study.json").write_text(json_text(result))
         polar_figure(result, out / "push_study.png")
         return result
     result["largest_push_N"] = {}
@@ -349,7 +349,7 @@ def run_push_study(study: PushStudy, out_dir: str | Path, progress: bool = True)
                                           for a, v in zip(angles, values, strict=True)),
                   file=sys.stderr, flush=True)
         result["largest_push_N"][name] = values
-    (out / "push_study.json").write_text(json.dumps(result, indent=2))
+    (out / "push_study.json").write_text(json_text(result))
     polar_figure(result, out / "push_study.png")
     return result
 

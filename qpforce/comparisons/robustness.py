@@ -12,7 +12,6 @@ the model and ground variations of :mod:`qpforce.sim.variations`.
 
 from __future__ import annotations
 
-import json
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
@@ -25,6 +24,7 @@ from ..checks import check_count, check_distributors, check_pairs, check_sequenc
 from ..control.balance import ControllerConfig
 from ..control.settings import known_fields
 from ..errors import ConfigError
+from ..jsonvalues import json_text
 from ..scenarios import make_scenario
 from ..sim.faults import Faults, latency_s
 from ..sim.loop import simulate
@@ -309,8 +309,8 @@ def _level_text(fault: str, level) -> str:
 def format_table(result: dict) -> str:
     """Markdown: per fault (rows) and scenario/distributor (columns) the largest level held
     (every milder one held too) and, in brackets, the CoM RMS there over the fault-free
-    run's (the walk: its mean speed there; its CoM has no fixed reference). The study's
-    scenario settings, if any, on a line before the table."""
+    run's (n/a: either not finite; the walk: its mean speed there, its CoM has no fixed
+    reference). The study's scenario settings, if any, on a line before the table."""
     nominal = {(n["scenario"], n["distributor"]): n for n in result["nominal"]}
     columns = [(s, d) for s in result["scenarios"] for d in result["distributors"]]
     head = "| fault (levels) | " + " | ".join(f"{s}, {d}" for s, d in columns) + " |"
@@ -334,9 +334,10 @@ def format_table(result: dict) -> str:
             if cell.get("mean_speed_mps") is not None:
                 row.append(f"{text} [{cell['mean_speed_mps']:.2f} m/s]")
                 continue
-            base = nominal.get((s, d), {}).get("com_rms_m", float("nan"))
-            ratio = cell["com_rms_m"] / base if base > 0 else float("nan")
-            row.append(f"{text} [{ratio:.1f}x]")
+            base = nominal.get((s, d), {}).get("com_rms_m")  # None: not finite (null)
+            ratio = cell["com_rms_m"] / base if cell["com_rms_m"] is not None and \
+                base is not None and base > 0 else float("nan")
+            row.append(f"{text} [{ratio:.1f}x]" if np.isfinite(ratio) else f"{text} [n/a]")
         lines.append("| " + " | ".join(row) + " |")
     settings = result.get("settings") or {}
     if settings:
@@ -384,7 +385,7 @@ def figure(result: dict, path) -> None:
 def write(result: dict, out: Path) -> list[Path]:
     out.mkdir(parents=True, exist_ok=True)
     paths = [out / "robustness.json", out / "robustness.md", out / "robustness.png"]
-    paths[0].write_text(json.dumps(result, indent=2))
+    paths[0].write_text(json_text(result))
     paths[1].write_text(format_table(result) + "\n")
     figure(result, paths[2])
     return paths

@@ -23,7 +23,7 @@ import numpy as np
 
 from ..checks import check_count
 from ..errors import ConfigError
-from ..jsonvalues import json_text
+from ..jsonvalues import json_text, jsonable
 from ..paths import check_output_path
 from ..scenarios.base import Scenario
 from ..sim.progress import progress_bar
@@ -192,7 +192,8 @@ def run_cell(cell: Cell, out_dir: str, parallel_jobs: int = 1, engine: str = "lo
                "traceback": traceback.format_exc(), "scenario": cell.scenario,
                "distributor": cell.distributor, "seed": cell.seed, "mu": cell.mu,
                "gains": cell.gains, "robot": cell.robot, "conditions": cell.conditions}
-    atomic_write_text(cell_dir / RESULT_FILE, json.dumps(row, indent=2, default=str))
+    row = jsonable(row)  # as result.json holds it, whether run now or loaded on a resume
+    atomic_write_text(cell_dir / RESULT_FILE, json_text(row))
     return row
 
 
