@@ -430,6 +430,7 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor | N
     if not np.isfinite(duration) or duration < plant.dt:
         raise ConfigError(f"duration must be a finite number >= one time step ({plant.dt} s), "
                           f"got {duration_s!r}")
+    _warn_about_partial_tick(duration, plant.dt)
     _check_log_size(robot, duration, plant.dt, log_dir)
     _check_reference_frequencies(scenario, plant.dt)
     # the caller's pushes only: a scenario's own sequence may run past a short run on purpose
@@ -577,6 +578,15 @@ def machine_memory_bytes() -> int | None:
         return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
     except (AttributeError, ValueError, OSError):
         return None
+
+
+def _warn_about_partial_tick(duration_s: float, dt_s: float) -> None:
+    """A ``UserWarning`` for a duration that is not a whole number of control ticks: the
+    run is rounded to the nearest tick (as :func:`_run` does), which it says."""
+    ticks = round(duration_s / dt_s)
+    if abs(ticks * dt_s - duration_s) > 1e-6 * dt_s:
+        warnings.warn(f"the duration {duration_s!r} s is not a whole number of {dt_s:g} s "
+                      f"ticks: the run is {ticks * dt_s:.6g} s ({ticks} ticks)", stacklevel=3)
 
 
 def _check_log_size(robot: RobotModel, duration_s: float, dt_s: float, log_dir) -> None:

@@ -478,3 +478,17 @@ def test_video_and_rerun_arguments_are_checked_before_the_run(model1, tmp_path, 
     with pytest.raises(ConfigError, match=match):
         simulate(model1, make_scenario("squat"), solvers.make("pinv"), 0.05, **kwargs)
     assert not list(tmp_path.glob("*.mp4")) and not (tmp_path / "a.gif").exists()
+
+
+def test_a_duration_between_ticks_is_rounded_with_a_warning(model1):
+    """0.0104 s is 10.4 ticks of 1 ms: the run is 10 ticks, as before, and now says so; a
+    whole number of ticks, even off by float rounding (0.1 * 3), runs without a word."""
+    import warnings
+
+    with pytest.warns(UserWarning, match=r"the duration 0.0104 s is not a whole number of "
+                                         r"0.001 s ticks: the run is 0.01 s \(10 ticks\)"):
+        log = simulate(model1, make_scenario("squat"), solvers.make("pinv"), 0.0104)
+    assert len(log.series["t"]) == 10
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        simulate(model1, make_scenario("squat"), solvers.make("pinv"), 0.1 * 0.3)
