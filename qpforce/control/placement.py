@@ -101,7 +101,7 @@ class FootPlacement(Protocol):
 class MirrorPlacement:
     """Eq. 22: Q_xy = 2 c_xy - P_xy, Q'_xy = 2 c'_xy."""
 
-    name: str = "mirror"
+    name: ClassVar[str] = "mirror"
 
     def target(self, com, com_velocity, stance_xy, lateral_sign, heading_rad, stride_m,
                stance_sites_xy=None, catching=False):
@@ -152,7 +152,7 @@ class CapturePointPlacement:
             for any step).
     """
 
-    name: str = "capture-point"
+    name: ClassVar[str] = "capture-point"
     max_reach_m: float = 0.45
     min_width_m: float = 0.08
     nominal_speed_mps: float = 1.0

@@ -31,8 +31,8 @@ class StrategyRegistry:
         return self._classes[name]
 
     def options(self, name: str) -> tuple[str, ...]:
-        """The options the strategy of that name takes (its dataclass fields but ``name``)."""
-        return tuple(f.name for f in fields(self._class(name)) if f.init and f.name != "name")
+        """The options the strategy of that name takes (its dataclass fields)."""
+        return tuple(f.name for f in fields(self._class(name)) if f.init)
 
     def make(self, name: str, /, **options: Any):
         """The strategy of that name (options: its dataclass fields)."""

@@ -36,7 +36,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, fields
-from typing import Protocol
+from typing import ClassVar, Protocol
 
 import numpy as np
 import pinocchio as pin
@@ -104,7 +104,7 @@ def _tilted(rotation: np.ndarray, axis: tuple[float, float], sin_tilt: float,
 class WorldTorso:
     """Eq. 24's reference as given: the torso held at the scenario's attitude in the world."""
 
-    name: str = "world"
+    name: ClassVar[str] = "world"
 
     def reference(self, rotation, angular_velocity, base_rotation, base_angular_velocity,
                   waist_load, time_s):
@@ -121,7 +121,7 @@ class FollowPelvisTorso:
         fraction: the share of the tilt beyond the dead zone the reference follows (0-1).
     """
 
-    name: str = "follow-pelvis"
+    name: ClassVar[str] = "follow-pelvis"
     deadzone_rad: float = 0.2
     fraction: float = 1.0
 
@@ -151,7 +151,7 @@ class WaistGatedTorso:
             still engages the rule [s].
     """
 
-    name: str = "waist-gated"
+    name: ClassVar[str] = "waist-gated"
     deadzone_rad: float = 0.2
     fraction: float = 1.0
     waist_load_fraction: float = 0.95
