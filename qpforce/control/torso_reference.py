@@ -80,7 +80,7 @@ def _refuse_non_numbers(rule) -> None:
     a string only "must be real number, not str")."""
     for f in fields(rule):
         value = getattr(rule, f.name)
-        if f.init and f.name != "name" and not is_real(value):
+        if f.init and not is_real(value):
             raise ConfigError(f"torso reference {rule.name!r}: option {f.name} must be a "
                               f"number, got {value!r}")
 
