@@ -27,22 +27,7 @@ class ProxQPBackend:
         key = (qp.n, n_eq, qp.C.shape[0])
         solver = self._workspaces.get(key)
         if solver is None:
-            solver = px.dense.QP(qp.n, n_eq, qp.C.shape[0])
-            solver.settings.eps_abs = self.settings.eps_abs
-            solver.settings.eps_rel = 0.0
-            solver.settings.max_iter = self.settings.max_iter
-            solver.settings.verbose = False
-            # the default certificate threshold (1e-4) reported a feasible problem (x = 0 is
-            # always feasible here) primal infeasible with the wrench weight's large Hessian
-            solver.settings.eps_primal_inf = 1e-6
-            solver.settings.eps_dual_inf = 1e-6
-            solver.init(qp.H, qp.g, qp.A_eq, qp.b_eq, qp.C, qp.l, qp.u)
-            solver.solve()
-            # only after a first solve: warm-starting from a missing result crashes proxsuite
-            if self.settings.warm_start:
-                solver.settings.initial_guess = px.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
-            self._workspaces[key] = solver
-            self._constraints[key] = (qp.C, qp.l, qp.u)
+            solver = self._new_workspace(qp, key)
         else:
             previous = self._constraints[key]
             same_constraints = previous[0] is qp.C and previous[1] is qp.l \
@@ -63,6 +48,10 @@ class ProxQPBackend:
                 solver.settings.initial_guess = px.InitialGuess.NO_INITIAL_GUESS
                 solver.solve()
                 solver.settings.initial_guess = px.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+                if solver.results.info.status != px.QPSolverOutput.PROXQP_SOLVED:
+                    # an updated workspace keeps state that a cold start does not reset:
+                    # it reported feasible problems primal infeasible that a new one solves
+                    solver = self._new_workspace(qp, key)
         info = solver.results.info
         if info.status == px.QPSolverOutput.PROXQP_SOLVED:
             status = "optimal"
@@ -72,6 +61,29 @@ class ProxQPBackend:
             status = "failed"
         x = np.array(solver.results.x)
         return BackendResult(x, status, int(info.iter), {"backend_status": str(info.status)})
+
+    def _new_workspace(self, qp: QPData, key: tuple[int, int, int]):
+        """A ProxQP workspace for ``qp``'s size, set up on ``qp`` and solved from scratch
+        (kept under ``key`` for the next solves of that size, warm-started)."""
+        px = self._proxsuite.proxqp
+        n_eq = 0 if qp.A_eq is None else qp.A_eq.shape[0]
+        solver = px.dense.QP(qp.n, n_eq, qp.C.shape[0])
+        solver.settings.eps_abs = self.settings.eps_abs
+        solver.settings.eps_rel = 0.0
+        solver.settings.max_iter = self.settings.max_iter
+        solver.settings.verbose = False
+        # the default certificate threshold (1e-4) reported a feasible problem (x = 0 is
+        # always feasible here) primal infeasible with the wrench weight's large Hessian
+        solver.settings.eps_primal_inf = 1e-6
+        solver.settings.eps_dual_inf = 1e-6
+        solver.init(qp.H, qp.g, qp.A_eq, qp.b_eq, qp.C, qp.l, qp.u)
+        solver.solve()
+        # only after a first solve: warm-starting from a missing result crashes proxsuite
+        if self.settings.warm_start:
+            solver.settings.initial_guess = px.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+        self._workspaces[key] = solver
+        self._constraints[key] = (qp.C, qp.l, qp.u)
+        return solver
 
 
 COMPLEMENTARITY_TOLERANCE = 1e-6
