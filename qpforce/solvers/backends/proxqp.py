@@ -45,9 +45,10 @@ class ProxQPBackend:
                 # a warm start from a distant solution can end in a false infeasibility
                 # report, and after a bound moved it can stop at once at the old solution
                 # (its residuals do not test complementarity): retry once from scratch
+                guess = solver.settings.initial_guess  # the warm_start option's
                 solver.settings.initial_guess = px.InitialGuess.NO_INITIAL_GUESS
                 solver.solve()
-                solver.settings.initial_guess = px.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+                solver.settings.initial_guess = guess
                 if solver.results.info.status != px.QPSolverOutput.PROXQP_SOLVED:
                     # an updated workspace keeps state that a cold start does not reset:
                     # it reported feasible problems primal infeasible that a new one solves

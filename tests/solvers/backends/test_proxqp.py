@@ -45,3 +45,16 @@ def test_a_warm_workspace_solves_what_a_new_one_solves():
         for run in runs:
             assert run[i].status != DistributionStatus.FAILED, (i, run[i].info)
             assert np.abs(run[i].forces_in_world - fresh.forces_in_world).max() <= 1e-5 * scale
+
+
+def test_warm_start_false_stays_off_after_a_retry():
+    """``warm_start=False``: a solve that stopped at its cap was retried cold and then left
+    the workspace warm-starting from the previous result for every later solve."""
+    import proxsuite
+
+    warm = proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+    distributor = solvers.make("qp-pyramid/proxqp", warm_start=False, max_iter=13)
+    for problem in mixed_contact_sets(40):
+        distributor.distribute(problem)
+        guesses = [w.settings.initial_guess for w in distributor.backend._workspaces.values()]
+        assert warm not in guesses
