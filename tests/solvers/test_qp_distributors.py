@@ -383,3 +383,18 @@ def test_osqp_cap_gives_an_iterate_to_check_not_a_failure(cap):
     assert "reached" in capped.info["backend_status"]
     assert capped.status == "inaccurate"
     assert capped.x is not None and np.all(np.isfinite(capped.x))
+
+
+@pytest.mark.parametrize("name", [n for n in ("daqp", "casadi:daqp", "casadi:qpoases",
+                                              "qpsolvers:daqp") if n in QP_BACKENDS])
+def test_the_iteration_cap_reaches_the_active_set_solvers(name):
+    """``max_iter`` bounds DAQP and qpOASES too: they were called without it, so that
+    ``max_iter=1`` returned an OPTIMAL solution after the 13 active-set iterations it
+    takes (an unbounded solve in a real-time loop whatever the option said)."""
+    problem = ContactProblem(feet(), COM, [60.0, 40.0, 736.0], np.array([0, 0, 2.0]),
+                             np.array([0.07, 0.07]), mu=0.5)
+    assert make_qp(f"qp-pyramid/{name}").distribute(problem).status \
+        == DistributionStatus.OPTIMAL
+    capped = make_qp(f"qp-pyramid/{name}", max_iter=1).distribute(problem)
+    assert capped.status != DistributionStatus.OPTIMAL
+    assert capped.info["iterations"] <= 1

@@ -13,14 +13,14 @@ from ..formulation import QPData
 from .base import OSQP_EPS, BackendResult, SolverSettings, stacked_bounds
 
 _PLUGIN_OPTIONS = {
-    "qpoases": lambda s: {"printLevel": "none", "error_on_fail": False},
+    "qpoases": lambda s: {"printLevel": "none", "error_on_fail": False, "nWSR": s.max_iter},
     "osqp": lambda s: {"osqp": {"verbose": False, "eps_abs": max(s.eps_abs, OSQP_EPS),
                                 "eps_rel": 0.0, "polish": False,
                                 "max_iter": max(s.max_iter, 10000)},
                        "error_on_fail": False},
     "proxqp": lambda s: {"proxqp": {"eps_abs": s.eps_abs, "max_iter": s.max_iter},
                          "error_on_fail": False},
-    "daqp": lambda s: {"error_on_fail": False},
+    "daqp": lambda s: {"daqp": {"iter_limit": s.max_iter}, "error_on_fail": False},
 }
 
 

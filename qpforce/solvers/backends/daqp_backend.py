@@ -8,6 +8,8 @@ from ..formulation import INF, QPData
 from .base import BackendResult, SolverSettings, stacked_bounds
 
 DAQP_INF = 1e30
+DAQP_ITERATION_LIMIT = -4
+"""DAQP's exit flag when it stopped at ``iter_limit`` (``SolverSettings.max_iter``)."""
 
 
 class DAQPBackend:
@@ -35,7 +37,10 @@ class DAQPBackend:
             c = np.ascontiguousarray(c)
             if qp.A_eq is None:
                 self._last = (qp.C, qp.l, qp.u, (c, lo, hi, sense))
-        x, _, exitflag, info = self._daqp.solve(qp.H, qp.g, c, hi, lo, sense.copy())
-        status = "optimal" if exitflag in (1, 2) else "failed"
+        x, _, exitflag, info = self._daqp.solve(qp.H, qp.g, c, hi, lo, sense.copy(),
+                                                iter_limit=self.settings.max_iter)
+        # at its cap an iterate, to be checked by its residuals as the other caps' are
+        status = "optimal" if exitflag in (1, 2) else \
+            "inaccurate" if exitflag == DAQP_ITERATION_LIMIT else "failed"
         return BackendResult(np.asarray(x, dtype=float), status, int(info.get("iterations", 0)),
                              {"exitflag": int(exitflag)})

@@ -16,6 +16,7 @@ _SOLVER_KWARGS = {
     "clarabel": lambda s: {"max_iter": s.max_iter, "time_limit": s.time_limit_s,
                            "tol_gap_abs": 1e-12, "tol_gap_rel": 1e-12, "tol_feas": 1e-12,
                            "tol_ktratio": 1e-10},
+    "daqp": lambda s: {"iter_limit": s.max_iter},
     "piqp": lambda s: {"eps_abs": s.eps_abs, "eps_rel": 1e-12, "max_iter": s.max_iter},
 }
 
