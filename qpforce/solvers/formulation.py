@@ -101,7 +101,9 @@ class FormulationOptions:
                 f"moment_scale_m must be at least {MIN_MOMENT_SCALE_M:g} m (a length weighing "
                 f"moment errors against force errors; 0.1 by default, the CoM height gives "
                 f"them equal effect on the ZMP), got {self.moment_scale_m!r}")
-        row_weight = self.wrench_weight * max(1.0, 1.0 / self.moment_scale_m ** 2)
+        # l * l, not l ** 2: Python's power raises OverflowError beyond l = 1e154 m
+        length = self.moment_scale_m
+        row_weight = self.wrench_weight * max(1.0, 1.0 / (length * length))
         if not row_weight <= MAX_ROW_WEIGHT:
             raise InvalidOptionError(
                 f"wrench_weight {self.wrench_weight:g} with moment_scale_m "

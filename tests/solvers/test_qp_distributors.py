@@ -398,3 +398,13 @@ def test_the_iteration_cap_reaches_the_active_set_solvers(name):
     capped = make_qp(f"qp-pyramid/{name}", max_iter=1).distribute(problem)
     assert capped.status != DistributionStatus.OPTIMAL
     assert capped.info["iterations"] <= 1
+
+
+@pytest.mark.parametrize("length", [1e155, 1e300])
+def test_a_long_moment_scale_gives_the_force_priority_not_an_overflow(length):
+    """A moment scale beyond 1e154 m raised Python's OverflowError from the row-weight check;
+    it is a distributor whose fit weighs the moment nothing against the force."""
+    d = make_qp("qp-pyramid/daqp", moment_scale_m=length)
+    result = d.distribute(interior_problem())
+    assert result.status == DistributionStatus.OPTIMAL
+    assert np.isfinite(result.forces_in_world).all()
