@@ -83,7 +83,8 @@ class QPDistributor(DistributorBase):
                  accept_tolerance: float = 1e-4, warm_start: bool = True,
                  wrench_tolerance: float = 1e-3):
         cones = kind == "cone"
-        solver = solver or ("clarabel" if cones else DEFAULT_QP_SOLVER)
+        if solver is None:  # only None: an empty name is refused, not read as the default
+            solver = "clarabel" if cones else DEFAULT_QP_SOLVER
         if not isinstance(solver, str):
             raise InvalidOptionError(f"solver must be a name, got {solver!r}")
         if not is_integer(max_iter) or not 1 <= max_iter <= MAX_ITERATIONS:

@@ -408,3 +408,11 @@ def test_a_long_moment_scale_gives_the_force_priority_not_an_overflow(length):
     result = d.distribute(interior_problem())
     assert result.status == DistributionStatus.OPTIMAL
     assert np.isfinite(result.forces_in_world).all()
+
+
+@pytest.mark.parametrize("name", ["qp-pyramid", "qp-unilateral", "socp-cone"])
+def test_an_empty_solver_name_is_refused(name):
+    """``solver=""`` (``--distributor-option solver=``) silently ran the default backend,
+    while ``make("qp-pyramid/")`` is refused; it is an error listing the backends."""
+    with pytest.raises(InvalidOptionError, match="clarabel"):
+        solvers.make(name, solver="")
