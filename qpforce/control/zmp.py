@@ -18,7 +18,7 @@ import numpy as np
 from numba import njit
 
 from ..solvers.kernels import project_into
-from ..solvers.problem import zmp_into, zmp_of_wrench
+from ..solvers.problem import require_normal_force, zmp_into, zmp_of_wrench
 from ..solvers.support import SupportPolygon
 from ..solvers.vectors import floats, vector3
 
@@ -97,6 +97,7 @@ def truncate_to_support(com: np.ndarray, force: np.ndarray, moment: np.ndarray,
     ZMP projected onto the polygon and F_xy through it, F_z and M kept."""
     com, force, moment = (vector3(com, "the CoM"), vector3(force, "the contact force"),
                           vector3(moment, "the contact moment"))
+    require_normal_force(force, "truncate_to_support")
     if polygon.halfplanes is not None:  # the whole truncation in one compiled call
         zmp, out = np.empty(2), np.empty(3)
         done = truncate_into(com, force, moment, float(ground_height_m),

@@ -23,12 +23,27 @@ def zmp_of_wrench(point: np.ndarray, force: np.ndarray, moment: np.ndarray,
                   ground_height_m: float) -> np.ndarray:
     """ZMP (x, y) [m] on the plane z = ``ground_height_m`` of the wrench (F, M about
     ``point``), world frame: from M = (p - c) x F + tau_z e_z with h = c_z - z_g,
-    p_x = c_x - (h F_x + M_y) / F_z, p_y = c_y - (h F_y - M_x) / F_z. F_z must be > 0.
-    The one place qpforce computes a ZMP (desired, requested or measured)."""
+    p_x = c_x - (h F_x + M_y) / F_z, p_y = c_y - (h F_y - M_x) / F_z. F_z must be > 0
+    (:func:`require_normal_force`). The one place qpforce computes a ZMP (desired,
+    requested or measured)."""
     out = np.empty(2)
-    zmp_into(vector3(point, "zmp_of_wrench: the point"), vector3(force, "zmp_of_wrench: force"),
+    force = vector3(force, "zmp_of_wrench: force")
+    require_normal_force(force, "zmp_of_wrench")
+    zmp_into(vector3(point, "zmp_of_wrench: the point"), force,
              vector3(moment, "zmp_of_wrench: moment"), float(ground_height_m), out)
     return out
+
+
+def require_normal_force(force: np.ndarray, what: str) -> None:
+    """An ``InvalidProblemError`` naming ``what`` if the force (3,) [N, world] has
+    F_z <= 0: such a wrench has no ZMP (F_z = 0 divided by zero, F_z < 0 gave a point the
+    ground cannot push through). A NaN passes: its ZMP is NaN, for the caller to handle."""
+    fz = float(force[2])
+    if fz <= 0.0:
+        raise InvalidProblemError(
+            f"{what}: a ZMP needs a positive normal force (the ground only pushes), got "
+            f"F_z = {fz:.6g} N; bound F_z from below first (e.g. ControllerConfig."
+            f"min_normal_force_fraction > 0)")
 
 
 @njit(cache=True)

@@ -17,6 +17,7 @@ import pytest
 
 from qpforce.control.state import mujoco_to_pinocchio, quat_wxyz_to_rotation
 from qpforce.control.torque import TorqueLayer
+from qpforce.errors import InvalidProblemError
 from qpforce.solvers.kernels import all_finite
 from qpforce.solvers.problem import (
     COPLANAR_TOLERANCE_M,
@@ -277,7 +278,7 @@ def test_zmp_kernel_is_the_python_float_formula():
                                  zip(*polygon.halfplanes, strict=True))
             if inside:
                 assert polygon.contains(out, tol=0.0)
-    with pytest.raises(ZeroDivisionError):
+    with pytest.raises(InvalidProblemError, match="positive normal force"):
         zmp_of_wrench(np.zeros(3), np.zeros(3), np.zeros(3), 0.0)
 
 

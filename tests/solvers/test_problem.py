@@ -41,3 +41,20 @@ def test_a_given_support_polygon_is_used():
     pts = double_support()
     problem = ContactProblem(pts, COM, F, support=SupportPolygon.from_points(pts))
     assert solvers.make("pinv").distribute(problem).status.name == "OPTIMAL"
+
+
+@pytest.mark.parametrize("fz", [0.0, -1.0])
+def test_a_wrench_without_a_positive_normal_force_has_no_zmp(fz):
+    """``zmp_of_wrench`` and ``truncate_to_support`` raised a bare ZeroDivisionError at
+    F_z = 0 and returned a ZMP for F_z < 0; both say what is missing now."""
+    from qpforce.control.zmp import truncate_to_support
+    from qpforce.solvers.problem import zmp_of_wrench
+
+    with pytest.raises(InvalidProblemError, match="positive normal force"):
+        zmp_of_wrench([0.0, 0.0, 0.8], [5.0, 0.0, fz], [0.0, 0.0, 0.0], 0.0)
+    for points in (double_support(), np.array([[0.1, 0.0, 0.0], [-0.1, 0.0, 0.0]])):
+        polygon = SupportPolygon.from_points(points)
+        with pytest.raises(InvalidProblemError, match="positive normal force"):
+            truncate_to_support([0.0, 0.0, 0.8], [5.0, 0.0, fz], [0.0, 0.0, 0.0], polygon, 0.0)
+    nan = zmp_of_wrench([0.0, 0.0, 0.8], [5.0, 0.0, np.nan], [0.0, 0.0, 0.0], 0.0)
+    assert np.isnan(nan).all()  # a NaN request stays the caller's to handle
