@@ -383,3 +383,36 @@ def test_osqp_cap_gives_an_iterate_to_check_not_a_failure(cap):
     assert "reached" in capped.info["backend_status"]
     assert capped.status == "inaccurate"
     assert capped.x is not None and np.all(np.isfinite(capped.x))
+
+
+@pytest.mark.parametrize("name", [n for n in ("daqp", "casadi:daqp", "casadi:qpoases",
+                                              "qpsolvers:daqp") if n in QP_BACKENDS])
+def test_the_iteration_cap_reaches_the_active_set_solvers(name):
+    """``max_iter`` bounds DAQP and qpOASES too: they were called without it, so that
+    ``max_iter=1`` returned an OPTIMAL solution after the 13 active-set iterations it
+    takes (an unbounded solve in a real-time loop whatever the option said)."""
+    problem = ContactProblem(feet(), COM, [60.0, 40.0, 736.0], np.array([0, 0, 2.0]),
+                             np.array([0.07, 0.07]), mu=0.5)
+    assert make_qp(f"qp-pyramid/{name}").distribute(problem).status \
+        == DistributionStatus.OPTIMAL
+    capped = make_qp(f"qp-pyramid/{name}", max_iter=1).distribute(problem)
+    assert capped.status != DistributionStatus.OPTIMAL
+    assert capped.info["iterations"] <= 1
+
+
+@pytest.mark.parametrize("length", [1e155, 1e300])
+def test_a_long_moment_scale_gives_the_force_priority_not_an_overflow(length):
+    """A moment scale beyond 1e154 m raised Python's OverflowError from the row-weight check;
+    it is a distributor whose fit weighs the moment nothing against the force."""
+    d = make_qp("qp-pyramid/daqp", moment_scale_m=length)
+    result = d.distribute(interior_problem())
+    assert result.status == DistributionStatus.OPTIMAL
+    assert np.isfinite(result.forces_in_world).all()
+
+
+@pytest.mark.parametrize("name", ["qp-pyramid", "qp-unilateral", "socp-cone"])
+def test_an_empty_solver_name_is_refused(name):
+    """``solver=""`` (``--distributor-option solver=``) silently ran the default backend,
+    while ``make("qp-pyramid/")`` is refused; it is an error listing the backends."""
+    with pytest.raises(InvalidOptionError, match="clarabel"):
+        solvers.make(name, solver="")
