@@ -69,7 +69,8 @@ class ControllerConfig:
         base_attitude: base roll/pitch PD through the contact moment (qpforce extension).
         heading: base yaw PD, eq. 19.
         torso_attitude: torso PD, eq. 24.
-        min_normal_force_fraction: lower bound on F_z as a fraction of m g (no take-off).
+        min_normal_force_fraction: lower bound on F_z as a fraction of m g (no take-off;
+            > 0: a desired wrench without an upward force has no ZMP to truncate).
         zmp_margin_m: the desired ZMP is truncated to the support polygon shrunk by this [m],
             and to the distributor's admissible region if it has one (``pinv``: where its
             normal forces are non-negative).
@@ -150,7 +151,7 @@ class ControllerConfig:
                 raise ConfigError(f"ControllerConfig.{name} must be a finite number {bound}, "
                                   f"got {value!r}")
 
-        number("min_normal_force_fraction", 0.0, 1.0)
+        number("min_normal_force_fraction", 0.0, 1.0, low_open=True)  # F_z > 0: a ZMP
         number("zmp_margin_m", 0.0)
         number("mu", 0.0, low_open=True)  # mu = 0: no horizontal force, nothing to balance with
         number("friction_margin", 0.0, 1.0, low_open=True)

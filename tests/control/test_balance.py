@@ -194,3 +194,16 @@ def test_a_point_bound_a_foot_alone_cannot_carry_is_refused(robot_name):
                           ControllerConfig(min_point_normal_force_N=too_much))
     BalanceController(robot, solvers.make("qp-unilateral/daqp"),
                       ControllerConfig(min_point_normal_force_N=0.9 * weight_N / corners))
+
+
+def test_a_normal_force_bound_of_zero_is_refused(model1):
+    """At min_normal_force_fraction = 0 a desired force that points down (the CoM asked to
+    fall faster than g) is clipped to F_z = 0, which has no ZMP: the truncation would raise
+    mid-run. The bound is > 0."""
+    from qpforce import ControllerConfig
+    from qpforce.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=r"min_normal_force_fraction must be a finite "
+                                          r"number in \(0.0, 1.0\], got 0.0"):
+        ControllerConfig(min_normal_force_fraction=0.0)
+    ControllerConfig(min_normal_force_fraction=1e-3)
