@@ -419,6 +419,7 @@ class BalanceController:
         self._distributor_warned = False  # a user's distributor's unusable answer: said once
         self.nonfinite_torques = 0
         self.wrench_relaxations = 0
+        self.inaccurate_solves = 0
         self._last_time_s = -math.inf  # the last tick's time [s]
         self.output: ControlOutput | None = None
         self._group_names = frozenset(robot.groups)
@@ -527,10 +528,12 @@ class BalanceController:
 
     def counters(self) -> dict[str, int]:
         """What went wrong, counted: failed distributions, ticks on a fallback, relaxed
-        distributions (the net wrench given way to the constraints), non-finite torques
-        replaced by damping, ticks with a torque clipped."""
+        distributions (the net wrench given way to the constraints), inaccurate ones (a
+        solver stopped at its iteration or time cap, its iterate within the constraints),
+        non-finite torques replaced by damping, ticks with a torque clipped."""
         return {"solver_failures": self.solver_failures, "fallbacks": self.fallbacks,
                 "wrench_relaxations": self.wrench_relaxations,
+                "inaccurate_solves": self.inaccurate_solves,
                 "nonfinite_torques": self.nonfinite_torques,
                 "torque_saturations": self.torque_layer.saturated}
 
@@ -855,6 +858,7 @@ class BalanceController:
         if remember:
             self.fallback.remember(groups, result.forces_in_world)
             self.wrench_relaxations += result.status == DistributionStatus.RELAXED
+            self.inaccurate_solves += result.status == DistributionStatus.INACCURATE
         return result
 
     def _fall_back(self, groups: tuple[str, ...], problem: ContactProblem, force: np.ndarray,

@@ -147,7 +147,10 @@ class QPDistributor(DistributorBase):
             problem.points_in_world, problem.com_in_world, forces, problem.force_in_world,
             problem.moment)
         info["force_error_N"], info["moment_error_Nm"] = force_error, moment_error
-        if self._relaxed(force_error, moment_error, qp.scale_N):
+        # RELAXED: a solution the constraints kept from the wrench; an iterate stopped at its
+        # cap that misses the wrench is INACCURATE, the errors in ``info``
+        if status is DistributionStatus.OPTIMAL and \
+                self._relaxed(force_error, moment_error, qp.scale_N):
             status = DistributionStatus.RELAXED
         return Distribution(forces, status, time.perf_counter() - start, info)
 

@@ -118,3 +118,29 @@ def test_a_users_distributor_that_misbehaves_is_counted_or_converted(model1, ans
     if not counted:  # the same forces as pinv's own: the same run
         ref = simulate(model1, make_scenario("squat"), solvers.make("pinv"), 0.1)
         assert np.allclose(log["torques"], ref["torques"], atol=1e-3)
+
+
+def test_an_iterate_at_its_cap_is_inaccurate_not_relaxed_and_counted(model1):
+    """DAQP stopped after one iteration missed the wrench and was reported RELAXED ("the
+    constraints did not allow it"), though the problem solves OPTIMAL without the cap: it
+    is INACCURATE, with its errors in info, and the controller counts it."""
+    from qpforce.solvers import ContactProblem, DistributionStatus
+
+    feet = np.array([[0.1, 0.1, 0], [0.1, -0.1, 0], [-0.1, 0.1, 0], [-0.1, -0.1, 0]], float)
+    problem = ContactProblem(feet, [0.01, 0, 0.79], [60, 40, 736], [0, 0, 2], [0.07, 0.07],
+                             mu=0.5)
+    capped = solvers.make("qp-pyramid/daqp", max_iter=1).distribute(problem)
+    assert capped.status == DistributionStatus.INACCURATE, capped.status
+    assert capped.info["force_error_N"] > 1e-3 * np.linalg.norm([60, 40, 736])
+    assert solvers.make("qp-pyramid/daqp").distribute(problem).status == \
+        DistributionStatus.OPTIMAL
+    from qpforce import simulate
+    from qpforce.scenarios import make_scenario
+
+    def inaccurate(p):  # the closed form's forces, reported as a capped iterate
+        return Distribution(solvers.make("pinv").distribute(p).forces_in_world,
+                            DistributionStatus.INACCURATE)
+
+    log = simulate(model1, make_scenario("squat"), _distributor(inaccurate), 0.05)
+    assert log.counters["inaccurate_solves"] == 50  # one a tick, applied (no fallback)
+    assert log.counters["fallbacks"] == log.counters["wrench_relaxations"] == 0
