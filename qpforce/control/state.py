@@ -51,13 +51,18 @@ def time_and_flags(state) -> tuple[float, dict]:
         raise
     if not (type(t) is float and t - t == 0.0) or type(flags) is not dict:
         refuse_bad_state(state)  # NaN, inf, not a float; flags that are not a dict
+    for flag in flags.values():
+        if flag is not True and flag is not False:
+            refuse_bad_state(state)  # a numpy bool or a 0/1 passes there
+            break
     return t, flags
 
 
 def refuse_bad_state(state) -> None:
     """An :class:`~qpforce.errors.InvalidProblemError` naming what is wrong with a state a
     controller was given: not a :class:`RobotState`, a time that is not a finite number,
-    contact flags that are not a dict of group names to True/False. Returns if it finds
+    contact flags that are not a dict of group names to True/False (a numpy bool or a 0/1
+    int is one). Returns if it finds
     nothing (q and v are :class:`~qpforce.control.kinematics.Kinematics`'s to check)."""
     if not isinstance(state, RobotState):
         raise InvalidProblemError(f"a controller's state must be a qpforce.RobotState(q, v, "
@@ -73,6 +78,12 @@ def refuse_bad_state(state) -> None:
         raise InvalidProblemError(f"RobotState.contact_flags must be a dict of contact group "
                                   f"-> True/False, e.g. {{'left_foot': True}} ({{}}: no flags), "
                                   f"got {flags!r:.80}")
+    for group, flag in flags.items():
+        if not (isinstance(flag, (bool, np.bool_)) or (type(flag) is int and flag in (0, 1))):
+            raise InvalidProblemError(
+                f"RobotState.contact_flags[{group!r}] must be True or False (whether the "
+                f"group touches), got {flag!r:.40} ({type(flag).__name__}; a string such as "
+                f"'False' would read as contact)")
 
 
 def quat_wxyz_to_rotation(quat_wxyz: np.ndarray) -> np.ndarray:

@@ -207,3 +207,26 @@ def test_a_normal_force_bound_of_zero_is_refused(model1):
                                           r"number in \(0.0, 1.0\], got 0.0"):
         ControllerConfig(min_normal_force_fraction=0.0)
     ControllerConfig(min_normal_force_fraction=1e-3)
+
+
+@pytest.mark.parametrize("flag, refused", [("False", True), (None, True), (0.5, True),
+                                           (np.nan, True), (np.bool_(False), False),
+                                           (0, False), (True, False)])
+def test_a_contact_flag_that_is_not_true_or_false_is_refused(model1, flag, refused):
+    """A flag "False" (a string from a config file) read as contact (any non-empty string
+    is truthy); a flag is True or False (a numpy bool or a 0/1 int is one), in both layers."""
+    from qpforce.control.swc import SymmetricWalkingController
+    from qpforce.errors import InvalidProblemError
+
+    scenario = make_scenario("squat")
+    q, v = scenario.initial_state(model1)
+    state = RobotState(q, v, 0.0, {"left_foot": True, "right_foot": flag})
+    for controller in (BalanceController(model1, solvers.make("pinv")),
+                       SymmetricWalkingController(BalanceController(model1,
+                                                                    solvers.make("pinv")))):
+        if refused:
+            with pytest.raises(InvalidProblemError,
+                               match=r"contact_flags\['right_foot'\] must be True or False"):
+                controller.compute(state, scenario.reference(0.0))
+        else:
+            assert np.all(np.isfinite(controller.compute(state, scenario.reference(0.0))))
