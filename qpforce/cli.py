@@ -8,6 +8,7 @@ import math
 import os
 import re
 import sys
+import warnings
 from dataclasses import replace
 from pathlib import Path
 
@@ -819,6 +820,8 @@ def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     args = parser.parse_args(_attach_negative_values(argv, _value_options(parser)))
     args.__dict__.pop(_GIVEN, None)
+    formatwarning = warnings.formatwarning
+    warnings.formatwarning = _format_warning  # one line, as the errors are
     try:
         return int(args.func(args))
     except QPForceError as exc:
@@ -828,6 +831,14 @@ def main(argv: list[str] | None = None) -> int:
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())  # no second error when Python flushes stdout
         return 0
+    finally:
+        warnings.formatwarning = formatwarning
+
+
+def _format_warning(message, category, filename, lineno, line=None) -> str:
+    """A warning as the command line shows it: ``qpforce: warning: ...`` on one line, not
+    Python's file, line number and source line of the library's call."""
+    return f"qpforce: warning: {message}\n"
 
 
 if __name__ == "__main__":

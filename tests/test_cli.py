@@ -729,3 +729,17 @@ def test_a_gain_preset_the_scenario_overrides_is_said_and_the_gains_used_are_rec
     squat = json.loads((tmp_path / "squat" / "metrics.json").read_text())
     assert squat["controller_config"]["gains"]["com"]["kp"] == list(STIFF_GAINS.com.kp)
     assert squat["controller_config"]["gains"]["com"]["kd"] == list(STIFF_GAINS.com.kd)
+
+
+def test_a_warning_is_one_line_of_the_command_line_s_own(tmp_path):
+    """Warnings showed Python's form (the library's file, line number and the source line of
+    its call, "UserWarning: ..."); the command line shows them as it shows errors."""
+    import subprocess
+    import sys
+
+    done = subprocess.run([sys.executable, "-m", "qpforce.cli", "run", "squat", "--duration",
+                           "0.0104", "--quiet", "--out", str(tmp_path)],
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert "qpforce: warning: the duration 0.0104 s is not a whole number" in done.stderr
+    assert "UserWarning" not in done.stderr and ".py:" not in done.stderr
