@@ -198,13 +198,21 @@ def run_cell(cell: Cell, out_dir: str, parallel_jobs: int = 1, engine: str = "lo
 
 
 def load_result(out_dir: Path, cell: Cell) -> dict | None:
+    """The row ``cells/<key>/result.json`` holds for ``cell``; None (the cell is run again)
+    unless it is a row :func:`run_cell` writes: a JSON object of this cell's key whose status
+    is ok or error (a file edited or overwritten by hand, ``[]`` or another cell's row, would
+    be tabled as this cell's or stop the table with an ``AttributeError``)."""
     path = Path(out_dir) / "cells" / cell.key / RESULT_FILE
     if not path.is_file():
         return None
     try:
-        return json.loads(path.read_text())
-    except json.JSONDecodeError:
+        row = json.loads(path.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError):
         return None  # cannot happen with atomic writes; rerun the cell if it does
+    if not isinstance(row, dict) or row.get("key") != cell.key \
+            or row.get("status") not in ("ok", "error"):
+        return None
+    return row
 
 
 @dataclass

@@ -86,6 +86,31 @@ def test_failing_cell_is_recorded_and_sweep_goes_on(tmp_path):
     assert run(grid, tmp_path, progress=False, rerun_errors=True).ran == 1
 
 
+@pytest.mark.parametrize("damage", ["[]", '"ok"', "null", "{}", "not json {",
+                                    "another cell's", "no status"])
+def test_a_damaged_result_file_runs_its_cell_again(tmp_path, damage):
+    """A result.json that is no row of its cell (a list, a string, another cell's row, a row
+    without a status) stopped the table with an AttributeError or was tabled as the cell's:
+    the cell runs again, the others are kept."""
+    grid = Grid(("squat",), ("pinv", "qp-pyramid/daqp"), duration_s=0.2)
+    first = run(grid, tmp_path, progress=False)
+    pinv, other = (tmp_path / "cells" / row["key"] / "result.json" for row in first.rows)
+    kept = other.stat().st_mtime_ns
+    if damage == "another cell's":
+        pinv.write_text(other.read_text())
+    elif damage == "no status":
+        row = json.loads(pinv.read_text())
+        del row["status"]
+        pinv.write_text(json.dumps(row))
+    else:
+        pinv.write_text(damage)
+    again = run(grid, tmp_path, progress=False)
+    assert (again.ran, again.skipped) == (1, 1)
+    assert [r["distributor"] for r in again.rows] == ["pinv", "qp-pyramid/daqp"]
+    assert [r["status"] for r in read_table(again.table_path())] == ["ok", "ok"]
+    assert other.stat().st_mtime_ns == kept
+
+
 KILL_ON_SECOND_CELL = """
 import os, signal, sys
 from qpforce.comparisons import runner
