@@ -218,6 +218,11 @@ def _check_types(desc: dict, desc_file: Path) -> None:
     for key in ("name", "model", "base_body", "torso_body", "meshdir", "forward_axis"):
         if key in desc and (not isinstance(desc[key], str) or not desc[key].strip()):
             fail(key, "a non-empty string")
+    name = desc.get("name")
+    if isinstance(name, str) and (name.startswith(".") or any(
+            c in name for c in ("/", "\\", os.sep)) or not name.isprintable()):
+        fail("name", "a plain name without '/' or '\\', not starting with '.' (the plant "
+                     "MJCF is written to the cache folder under it), e.g. \"my_biped\"")
     from ..control.gains import GAIN_PRESETS
 
     if "gains" in desc and (not isinstance(desc["gains"], str)

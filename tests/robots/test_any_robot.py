@@ -122,6 +122,19 @@ def test_bad_descriptions_are_clear_errors(tmp_path, change, match):
         robots.load(str(model))
 
 
+@pytest.mark.parametrize("name", ["../escaped", "sub/dir", "back\\\\slash", ".hidden", "tab\\t"])
+def test_a_robot_name_that_is_no_plain_name_is_refused(tmp_path, name):
+    """The description's name names the plant MJCF in the cache: "../escaped" wrote the MJCF
+    beside the cache folder, "sub/dir" into a folder of it."""
+    model = tmp_path / "my_biped.xml"
+    shutil.copy(models_dir() / "model1.xml", model)
+    (tmp_path / "my_biped.qpforce.toml").write_text(
+        MODEL1_DESCRIPTION.replace('name = "my_biped"', f'name = "{name}"'))
+    with pytest.raises(ModelError, match="name must be a plain name without '/'"):
+        robots.load(str(model))
+    assert sorted(p.name for p in tmp_path.rglob("*.xml")) == ["my_biped.xml"]
+
+
 def test_missing_files_and_packages_are_clear_errors(tmp_path):
     with pytest.raises(ModelError, match="robot model not found: .*nothing.xml"):
         robots.load(str(tmp_path / "nothing.xml"))
