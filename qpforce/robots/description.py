@@ -169,9 +169,14 @@ def load_description(path: str | Path) -> RobotSpec:
         raise ModelError(f"robot description not found: {desc_file} (its keys: "
                          f"docs/robots.md, qpforce.robots.description)")
     try:
-        desc = tomllib.loads(desc_file.read_text())
+        desc = tomllib.loads(desc_file.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as exc:
         raise ModelError(f"{desc_file}: not valid TOML: {exc}") from None
+    except UnicodeDecodeError as exc:
+        raise ModelError(f"{desc_file}: not a TOML description: not UTF-8 text (byte "
+                         f"{exc.start} is {exc.object[exc.start:exc.start + 1]!r}); TOML files "
+                         f"are UTF-8 (its keys: docs/robots.md, qpforce.robots.description)"
+                         ) from None
     unknown = set(desc) - _TOP_KEYS
     if unknown:
         raise ModelError(f"{desc_file}: unknown keys {sorted(unknown)}; valid keys: "
@@ -376,7 +381,7 @@ def build_plant_mjcf(model: Path, desc: dict, faces: list[ContactFace],
     import mujoco
 
     stat = model.stat()
-    key = hashlib.sha256(repr((desc_file.read_text(), str(model), stat.st_size,
+    key = hashlib.sha256(repr((desc_file.read_text(encoding="utf-8"), str(model), stat.st_size,
                                stat.st_mtime_ns, mujoco.__version__,
                                PLANT_MJCF_VERSION)).encode()).hexdigest()[:16]
     out = _cache_dir() / f"{desc['name']}-{key}.xml"

@@ -135,6 +135,15 @@ def test_a_robot_name_that_is_no_plain_name_is_refused(tmp_path, name):
     assert sorted(p.name for p in tmp_path.rglob("*.xml")) == ["my_biped.xml"]
 
 
+def test_a_description_that_is_not_utf8_text_is_a_clear_error(tmp_path):
+    """A description in Latin-1 (or any binary file named .toml) raised UnicodeDecodeError."""
+    description = tmp_path / "r.toml"
+    description.write_bytes(MODEL1_DESCRIPTION.replace("my_biped", "m\xfcller").encode("latin-1"))
+    with pytest.raises(ModelError, match="r.toml: not a TOML description: not UTF-8 text "
+                                         "\\(byte 10 is b'\\\\xfc'\\)"):
+        robots.load(str(description))
+
+
 def test_missing_files_and_packages_are_clear_errors(tmp_path):
     with pytest.raises(ModelError, match="robot model not found: .*nothing.xml"):
         robots.load(str(tmp_path / "nothing.xml"))
