@@ -258,6 +258,28 @@ def _logs(results: Results, scenario: str) -> list[tuple[str, dict]]:
     return out
 
 
+def _read_push_study(path: Path) -> dict:
+    """The push study a ``push_study.json`` beside the cells holds (``run_push_study``'s
+    result); a ``ConfigError`` naming the file when it is not one (half written, edited, or
+    another program's), which the report would otherwise fail on with a ``KeyError``."""
+    try:
+        study = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:  # JSONDecodeError, UnicodeDecodeError
+        problem = f"not JSON ({type(exc).__name__}: {exc})"
+    else:
+        keys = ("study", "directions_deg")
+        if not isinstance(study, dict) or any(k not in study for k in keys) \
+                or not isinstance(study["study"], dict) \
+                or not ("largest_push_N" in study or "survival_fraction" in study):
+            problem = (f"not a push study's result (a JSON object with {', '.join(keys)} and "
+                       f"largest_push_N or survival_fraction)")
+        else:
+            return study
+    raise ConfigError(f"{str(path)!r} in the comparison's folder is {problem}: run the push "
+                      f"study again (qpforce push-study --out {path.parent}) or move the file "
+                      f"out of the folder")
+
+
 def _series_figure(scenario: str, logs: list[tuple[str, dict]]):
     """CoM (or swing foot) time series of every distributor, one line style each, so that
     coinciding runs stay visible; the reference in black."""
@@ -360,7 +382,7 @@ def report(results: Results, out_dir: str | Path | None = None) -> tuple[Path, P
             doc.image(_solve_time_figure(scenario, logs), f"{scenario}_solve_times.png",
                       f"{scenario}: solve-time distributions")
     for study_path in sorted(results.out_dir.glob("**/push_study.json")):
-        study = json.loads(study_path.read_text())
+        study = _read_push_study(study_path)
         doc.h(2, f"Push robustness: {study['study']['scenario']} "
                  f"({study_path.parent.relative_to(results.out_dir) or '.'})")
         dirs = [f"{d:.0f} deg" for d in study["directions_deg"]]

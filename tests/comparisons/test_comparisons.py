@@ -204,6 +204,22 @@ def test_report_includes_a_push_study(tmp_path):
     assert html.read_text().count("data:image/png;base64,") >= 4
 
 
+@pytest.mark.parametrize("text, problem", [
+    ('{"study": {"scenario": "squat"', "not JSON"),
+    ("{}", "not a push study's result"),
+    ("[1, 2]", "not a push study's result"),
+    ('{"study": {}, "directions_deg": [0.0]}', "not a push study's result"),
+])
+def test_a_push_study_file_that_is_none_is_named_by_the_report(tmp_path, text, problem):
+    """A half-written or foreign push_study.json in the comparison's folder stopped the
+    report with a JSONDecodeError or a KeyError 'study'."""
+    (tmp_path / "push").mkdir()
+    (tmp_path / "push" / "push_study.json").write_text(text)
+    with pytest.raises(ConfigError, match=f"push_study.json' in the comparison's folder is "
+                                          f"{problem}.*qpforce push-study --out "):
+        report(Results([], tmp_path, 0, 0))
+
+
 def test_the_reports_run_column_is_read_from_the_cells(tmp_path):
     """The paper's conditions beside this run's: the walk's height, pushes and steps as the
     cell ran them (a 1 s walk with one side push meets none of the paper's pushes)."""
