@@ -16,6 +16,7 @@ import os
 import time
 import warnings
 import zipfile
+import zlib
 from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
 
@@ -185,7 +186,10 @@ LOG_META_FILE = "log.json"
 ROWS_FILE = "rows.json"
 """The file beside a streamed log's ``.npy`` files that gives how many rows hold the run."""
 
-_UNREADABLE = (OSError, ValueError, TypeError, KeyError, EOFError, zipfile.BadZipFile)
+UNREADABLE = (OSError, ValueError, TypeError, KeyError, EOFError, zipfile.BadZipFile,
+              zlib.error)
+"""What reading a damaged ``.npz``, ``.npy`` or JSON file raises (``zlib.error``: a
+compressed member whose bytes were changed, which no check of the zip archive sees)."""
 
 
 def _metadata_problem(meta) -> str | None:
@@ -280,7 +284,7 @@ def _read_npz(path: Path) -> tuple[dict[str, np.ndarray], dict]:
         with np.load(path, allow_pickle=False) as data:
             series = {k: data[k] for k in data.files if k != LOG_JSON}
             meta = json.loads(str(data[LOG_JSON])) if LOG_JSON in data.files else None
-    except (*_UNREADABLE, AttributeError) as error:
+    except (*UNREADABLE, AttributeError) as error:
         raise ConfigError(f"{str(path)!r} is not a log.npz written by SimulationLog.save_npz "
                           f"({type(error).__name__}: {error})") from None
     if meta is None:
@@ -312,7 +316,7 @@ def _read_streamed(path: Path) -> tuple[dict[str, np.ndarray], dict]:
                              f"{names!r:.60}")
         series = {name: np.load(path / f"{name}.npy", mmap_mode="r", allow_pickle=False)[:rows]
                   for name in names}
-    except _UNREADABLE as error:
+    except UNREADABLE as error:
         raise ConfigError(f"the streamed log in {str(path)!r} cannot be read "
                           f"({type(error).__name__}: {error}); {ROWS_FILE}, {LOG_META_FILE} "
                           f"and the .npy files are as a run wrote them only if the run "

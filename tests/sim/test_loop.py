@@ -185,6 +185,27 @@ def saved_log(tmp_path_factory):
     return out
 
 
+def test_a_log_npz_whose_compressed_bytes_are_damaged_is_refused(saved_log, tmp_path):
+    """A log.npz with bytes overwritten inside a compressed series (a bad copy, a bad disk)
+    raised zlib.error from its first read: the archive's own checks pass until then."""
+    import struct
+    import zipfile
+
+    from qpforce import ConfigError, SimulationLog
+
+    data = bytearray((saved_log / "log.npz").read_bytes())
+    first = zipfile.ZipFile(saved_log / "log.npz").infolist()[0]
+    name_len, extra_len = struct.unpack("<HH", data[first.header_offset + 26:
+                                                     first.header_offset + 30])
+    start = first.header_offset + 30 + name_len + extra_len  # the member's deflated bytes
+    data[start] = 0xFF  # block type 3: reserved, "invalid block type"
+    (tmp_path / "log.npz").write_bytes(bytes(data))
+    with pytest.raises(ConfigError, match="is not a log.npz written by SimulationLog.save_npz "
+                                          "\\(error: Error -3 while decompressing data: "
+                                          "invalid block type\\)"):
+        SimulationLog.load(tmp_path / "log.npz")
+
+
 def _npz_with(path, target, **changes):
     """``path``'s log.npz with its metadata's ``changes`` (a value of None: the field
     removed), written at ``target``."""
