@@ -23,6 +23,7 @@ from ..analysis.plots import distinguishable, legend  # noqa: E402
 from ..control.gains import GAIN_PRESETS, PAPER_GAINS  # noqa: E402
 from ..errors import ConfigError  # noqa: E402
 from ..paths import check_output_path  # noqa: E402
+from ..sim.loop import UNREADABLE  # noqa: E402
 from .push_study import polar_figure, survived_uncrossed  # noqa: E402
 from .runner import Results, atomic_write_text  # noqa: E402
 
@@ -234,27 +235,57 @@ HEADER = ["distributor", "mu", "push", "runs", "falls", "CoM RMS x/y/z [mm]", "Z
           "tick med [us]", "RTF"]
 
 
+_FIGURE_SERIES = ("t", "com", "com_ref", "floating_position", "floating_reference",
+                  "solve_time_us")
+"""The series of a cell's ``log.npz`` the report's figures draw."""
+
+
+def _damaged_cell(path: Path, problem: str) -> ConfigError:
+    """The error for a finished cell's file that the report cannot read: which file, why,
+    and that removing the cell's folder runs the cell again on the next sweep."""
+    return ConfigError(f"{str(path)!r} of a finished cell is {problem}: remove its folder "
+                       f"{str(path.parent)!r} and run the comparison again (the cell is run "
+                       f"again, the others are kept)")
+
+
 def _first_metrics(results: Results, scenario: str) -> dict | None:
     """The metrics.json of the scenario's first completed nominal cell (its key added as
-    ``cell_key``), None without one."""
+    ``cell_key``), None without one; a ``ConfigError`` naming a damaged one."""
     for row in results.rows:
         if row.get("status") != "ok" or row["scenario"] != scenario or row["seed"] != 0:
             continue
         path = results.out_dir / "cells" / row["key"] / "metrics.json"
         if path.is_file():
-            return {**json.loads(path.read_text()), "cell_key": row["key"]}
+            try:
+                metrics = json.loads(path.read_text(encoding="utf-8"))
+            except (OSError, ValueError) as exc:  # JSONDecodeError, UnicodeDecodeError
+                raise _damaged_cell(path, f"not JSON ({type(exc).__name__}: {exc})") from None
+            if not isinstance(metrics, dict):
+                raise _damaged_cell(path, f"not a JSON object of metrics, got {metrics!r:.40}")
+            return {**metrics, "cell_key": row["key"]}
     return None
 
 
 def _logs(results: Results, scenario: str) -> list[tuple[str, dict]]:
+    """The ``log.npz`` series of the scenario's completed nominal cells, by distributor; a
+    ``ConfigError`` naming one that is damaged or lacks a series the figures draw."""
     out = []
     for row in results.rows:
         if row.get("status") != "ok" or row["scenario"] != scenario or row["seed"] != 0:
             continue
         path = results.out_dir / "cells" / row["key"] / "log.npz"
         if path.is_file():
-            with np.load(path) as data:
-                out.append((row["distributor"], {k: data[k] for k in data.files}))
+            try:
+                with np.load(path, allow_pickle=False) as data:
+                    series = {k: data[k] for k in data.files}
+            except UNREADABLE as exc:
+                raise _damaged_cell(path, f"not an archive of arrays ({type(exc).__name__}: "
+                                          f"{exc})") from None
+            missing = [k for k in _FIGURE_SERIES if k not in series]
+            if missing:
+                raise _damaged_cell(path, f"without the series {', '.join(missing)} the "
+                                          f"figures draw")
+            out.append((row["distributor"], series))
     return out
 
 

@@ -220,6 +220,27 @@ def test_a_push_study_file_that_is_none_is_named_by_the_report(tmp_path, text, p
         report(Results([], tmp_path, 0, 0))
 
 
+@pytest.mark.parametrize("damage, problem", [
+    ("metrics.json", "not JSON"),
+    ("log.npz", "not an archive of arrays"),
+    ("series", "without the series com_ref the figures draw"),
+])
+def test_a_finished_cells_damaged_file_is_named_by_the_report(tmp_path, damage, problem):
+    """A finished cell's metrics.json or log.npz damaged after its run (cut short, edited)
+    stopped the report with a JSONDecodeError, BadZipFile or KeyError."""
+    results = run(Grid(("squat",), ("pinv",), duration_s=0.2), tmp_path, progress=False)
+    cell = tmp_path / "cells" / results.rows[0]["key"]
+    if damage == "series":
+        with np.load(cell / "log.npz") as data:
+            arrays = {k: data[k] for k in data.files if k != "com_ref"}
+        np.savez(cell / "log.npz", **arrays)
+    else:
+        (cell / damage).write_bytes((cell / damage).read_bytes()[:40])
+    with pytest.raises(ConfigError, match=f"{damage if damage != 'series' else 'log.npz'}' of "
+                                          f"a finished cell is {problem}.*remove its folder"):
+        report(results)
+
+
 def test_the_reports_run_column_is_read_from_the_cells(tmp_path):
     """The paper's conditions beside this run's: the walk's height, pushes and steps as the
     cell ran them (a 1 s walk with one side push meets none of the paper's pushes)."""
