@@ -26,7 +26,9 @@ def write_table(rows: list[dict], path: str | Path) -> None:
 
 def read_table(path: str | Path) -> list[dict]:
     """Rows with values converted to their schema types (empty -> None); a ``ConfigError``
-    for a path that is no results table (missing, a directory, another file's header)."""
+    for a path that is no results table (missing, a directory, another file's header) or a
+    value that is not of its column's type (``fell`` neither True nor False was read as
+    False)."""
     path = Path(path)
     if not path.is_file():
         raise ConfigError(f"no results table at {str(path)!r} ("
@@ -42,17 +44,40 @@ def read_table(path: str | Path) -> list[dict]:
                               f"{', '.join(list(SCHEMA)[:3])}, ...)")
         for raw in reader:
             row = {}
+            if None in raw:  # csv's key for the fields beyond the header's
+                raise ConfigError(f"{str(path)!r}, line {reader.line_num}: more fields than "
+                                  f"the header's {len(reader.fieldnames or ())}{_EDITED}")
             for key, text in raw.items():
                 kind = SCHEMA.get(key, ("str", ""))[0]
-                if text == "":
+                if text == "" or text is None:  # None: a row shorter than the header
                     row[key] = None
-                elif kind == "float":
-                    row[key] = float(text)
-                elif kind == "int":
-                    row[key] = int(float(text))
-                elif kind == "bool":
-                    row[key] = text == "True"
-                else:
-                    row[key] = text
+                    continue
+                try:
+                    row[key] = _typed(kind, text)
+                except ValueError:
+                    raise ConfigError(f"{str(path)!r}, line {reader.line_num}: column {key!r} "
+                                      f"holds {text!r:.40}, not {_KINDS[kind]}{_EDITED}"
+                                      ) from None
             out.append(row)
     return out
+
+
+_EDITED = (" (a results table as a comparison writes it has none such; running the "
+           "comparison again rewrites it from its cells)")
+_KINDS = {"float": "a number", "int": "an integer", "bool": "True or False", "str": "text"}
+
+
+def _typed(kind: str, text: str):
+    """A table cell's text as its schema type (``kind``); ``ValueError`` if it is none."""
+    if kind == "float":
+        return float(text)
+    if kind == "int":
+        value = float(text)
+        if not value.is_integer():  # NaN, inf and 1.5 too
+            raise ValueError(text)
+        return int(value)
+    if kind == "bool":
+        if text not in ("True", "False"):
+            raise ValueError(text)
+        return text == "True"
+    return text

@@ -519,6 +519,28 @@ def test_reading_back_refuses_what_is_no_results_table(tmp_path):
     assert {k: back[k] for k in row} == row
 
 
+@pytest.mark.parametrize("column, text, message", [
+    ("seed", "x", "column 'seed' holds 'x', not an integer"),
+    ("seed", "1.5", "column 'seed' holds '1.5', not an integer"),
+    ("fell", "maybe", "column 'fell' holds 'maybe', not True or False"),
+    ("mu", "high", "column 'mu' holds 'high', not a number"),
+    ("extra", "1,2", "more fields than the header's 4"),
+])
+def test_reading_back_refuses_a_value_not_of_its_columns_type(tmp_path, column, text,
+                                                              message):
+    """A results.csv edited by hand: a seed 'x' raised numpy's ValueError, a 'fell' of
+    'maybe' was read as False."""
+    path = tmp_path / "results.csv"
+    values = {"key": "k", "status": "ok", "seed": "0", "fell": "False", "mu": "1.0"}
+    header = ["key", "status", "seed", "fell"] + (["mu"] if column == "mu" else [])
+    cells = [values[k] if k != column else text for k in header]
+    if column == "extra":
+        cells.append(text)
+    path.write_text(",".join(header) + "\n" + ",".join(cells) + "\n")
+    with pytest.raises(ConfigError, match=f"results.csv', line 2: {message}"):
+        read_table(path)
+
+
 def test_report_refuses_what_is_no_results_and_a_file_for_its_directory(tmp_path):
     (tmp_path / "file").write_text("x")
     with pytest.raises(ConfigError, match="report takes the Results"):
