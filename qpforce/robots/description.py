@@ -57,6 +57,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..checks import is_real
 from ..errors import ModelError
 from .spec import RobotSpec
 from .urdf_assets import prepare_urdf, read_urdf
@@ -133,9 +134,11 @@ def _faces(table: dict, kind: str, need_sagittal: bool) -> list[ContactFace]:
         if unknown or "body" not in entry or "corners" not in entry:
             raise ModelError(f"[{kind}.{group}] needs body and corners (optional sagittal); "
                              f"unknown keys: {sorted(unknown)}")
-        try:
-            corners = np.asarray(entry["corners"], dtype=float)
-        except (TypeError, ValueError):
+        raw = entry["corners"]
+        if isinstance(raw, list) and raw and all(  # [x, y, z] numbers, not true/false
+                isinstance(c, list) and len(c) == 3 and all(map(is_real, c)) for c in raw):
+            corners = np.asarray(raw, dtype=float)
+        else:
             corners = np.zeros((0, 0))
         if corners.ndim != 2 or corners.shape[1] != 3 or len(corners) < 1 \
                 or not np.all(np.isfinite(corners)):
