@@ -13,7 +13,14 @@ import math
 from dataclasses import asdict, dataclass, field
 
 from .. import robots
-from ..checks import check_distributors, check_sequence, is_integer, is_real, refuse_repeats
+from ..checks import (
+    check_distributors,
+    check_sequence,
+    expect_type,
+    is_integer,
+    is_real,
+    refuse_repeats,
+)
 from ..control.gains import gain_preset
 from ..control.settings import known_fields
 from ..errors import ConfigError
@@ -54,7 +61,12 @@ class Cell:
     def __post_init__(self) -> None:
         """The numbers and the push checked (a cell given by hand, as a grid's ``extra``,
         ran into numpy's "expected non-negative integer" for ``seed=-1``); the names are
-        checked by the :class:`Grid` or by the run."""
+        strings (a distributor given as a number stopped the key with an ``AttributeError``),
+        which the :class:`Grid` or the run look up."""
+        for name, example in (("scenario", "'squat'"), ("distributor", "'pinv'"),
+                              ("gains", "'paper'"), ("robot", "'model1' or 'my_robot.toml'"),
+                              ("conditions", "'realistic'")):
+            expect_type(getattr(self, name), str, f"a cell's {name}", f"a name, e.g. {example}")
         if not is_integer(self.seed) or self.seed < 0:
             raise ConfigError(f"a cell's seed must be an integer >= 0 (0 is the nominal run), "
                               f"got {self.seed!r}")

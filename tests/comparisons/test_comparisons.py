@@ -570,12 +570,16 @@ def test_an_error_with_a_bar_or_a_line_break_stays_one_table_row(tmp_path):
     ({"mu": -1.0}, r"a cell's mu must be a finite number > 0 .*got -1.0"),
     ({"push": "1:100,0,0:0.1"}, "a cell's push must be a Push or None"),
     ({"duration_s": 0.0}, "a cell's duration must be a finite number of at least one"),
+    # a name that is no string: the key's str.replace raised AttributeError
+    ({"distributor": 5}, "a cell's distributor must be a name, e.g. 'pinv', got 5"),
+    ({"scenario": None}, "a cell's scenario must be a name, e.g. 'squat', got None"),
+    ({"robot": 3}, "a cell's robot must be a name, e.g. 'model1' or 'my_robot.toml', got 3"),
 ])
 def test_a_cell_given_by_hand_checks_its_numbers(kwargs, message):
     """A grid's extra cell of seed -1 ran into numpy's "ValueError: expected non-negative
     integer", recorded as the cell's error after the sweep started."""
     with pytest.raises(ConfigError, match=message):
-        Cell("squat", "pinv", **kwargs)
+        Cell(**{"scenario": "squat", "distributor": "pinv", **kwargs})
     assert Cell("squat", "pinv", seed=2, mu=0.5, duration_s=0.001).seed == 2
 
 
