@@ -26,7 +26,7 @@ from ..control.settings import known_fields
 from ..errors import ConfigError
 from ..scenarios import make_scenario
 from ..sim.conditions import make_conditions
-from ..sim.plant import CONTROL_TICK_S, Push
+from ..sim.plant import CONTROL_TICK_S, MujocoPlant, Push
 from ..sim.variations import MAX_MUJOCO_FRICTION
 
 
@@ -155,9 +155,9 @@ class Grid:
         check_distributors("the grid's distributors", self.distributors, baselines=("tsid",))
         for axis in ("scenarios", "distributors", "seeds", "mus", "pushes"):
             refuse_repeats(f"the grid's {axis}", tuple(getattr(self, axis)))
-        refuse_model_mu_repeats("the grid's mus", self.mus,
-                                {self.robot or _default_robot(s) for s in self.scenarios},
-                                self.conditions)
+        robot_names = {self.robot or _default_robot(s) for s in self.scenarios}
+        refuse_model_mu_repeats("the grid's mus", self.mus, robot_names, self.conditions)
+        check_push_bodies("the grid's pushes", self.pushes, robot_names, self.conditions)
 
     def cells(self) -> list[Cell]:
         out = [Cell(s, d, seed, mu, push, self.duration_s, self.gains,
@@ -177,13 +177,26 @@ def refuse_model_mu_repeats(what: str, mus: tuple[float | None, ...], robot_name
         return
     from ..control.balance import ControllerConfig
     from ..sim.loop import plant_friction
-    from ..sim.plant import MujocoPlant
 
     for name in sorted(robot_names):
         model = plant_friction(MujocoPlant(robots.load(name), conditions=conditions), None)
         if model == ControllerConfig().mu:  # else the controller's mu tells them apart
             refuse_repeats(what, tuple(model if m is None else m for m in mus),
                             f" ('model' is {name}'s friction, {model:g})")
+
+
+def check_push_bodies(what: str, pushes: tuple[Push | None, ...], robot_names: set[str],
+                      conditions: str) -> None:
+    """A ``ConfigError`` before any cell runs if a push names a body that one of the grid's
+    robots lacks (each cell would be recorded with that error, after the others had run)."""
+    named = [p for p in pushes if p is not None and p.body is not None]
+    if not named:
+        return
+    for name in sorted(robot_names):
+        try:
+            MujocoPlant(robots.load(name), conditions=conditions).add_pushes(named)
+        except ConfigError as exc:
+            raise ConfigError(f"{what} on robot {name}: {exc}") from None
 
 
 def _default_robot(scenario: str) -> str:

@@ -334,6 +334,18 @@ def test_a_grid_checks_its_axes_and_names_when_built(kwargs, error, message):
         Grid(**args)
 
 
+def test_a_push_on_a_body_the_robot_lacks_is_refused_before_any_cell():
+    """A grid's push on a body of no robot of the grid was found by each cell, recorded as
+    its error after the others had run."""
+    from qpforce.sim.plant import Push
+
+    with pytest.raises(ConfigError, match="the grid's pushes on robot model1: push body "
+                                          "'l_hand' is not in the model; give one of its"):
+        Grid(("squat",), ("pinv",), pushes=(Push(1.0, (50.0, 0.0, 0.0), 0.1, body="l_hand"),))
+    grid = Grid(("squat",), ("pinv",), pushes=(Push(1.0, (50.0, 0.0, 0.0), 0.1, body="torso"),))
+    assert grid.cells()[0].push.body == "torso"
+
+
 def test_a_friction_beyond_mujocos_is_refused_before_any_cell_but_not_on_the_corner_ground():
     """``compare --mu 1e9`` ran its cells, each an error (the plant refuses mu > 5); the
     grid refuses it when built, unless the paper's corner ground, whose mu is unbounded."""
