@@ -115,6 +115,8 @@ def load_share(log: SimulationLog, after_s: float = 0.0) -> dict[str, dict[str, 
     ``after_s`` where the total exceeds 10 % of the largest total (flight, falls excluded)
     and at least half the groups' summed magnitudes (a group pulling along its normal, a
     normal given the wrong way round, would otherwise divide by a total near zero)."""
+    require_log(log, "load_share")
+    require_ticks(log, "load_share")
     forces = log["forces_measured"]
     if "site_normals" in log.series:
         first = [log.group_site_start[g] for g in log.groups]
@@ -205,6 +207,8 @@ def walking_metrics(log: SimulationLog, desired_speed_mps: float | None = None) 
     0.5 s mean (about two steps): the instantaneous CoM speed of any gait swings by +-15 %
     within each step.
     """
+    require_log(log, "walking_metrics")
+    require_ticks(log, "walking_metrics")
     t, v = log["t"], log["com_velocity"][:, 0]
     last = t >= t[-1] - 3.0
     yaw = log["base_rpy"][:, 2]

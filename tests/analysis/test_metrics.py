@@ -167,6 +167,24 @@ def test_compute_metrics_takes_a_log():
             compute_metrics(bad)
 
 
+@pytest.mark.parametrize("name", ["walking_metrics", "load_share"])
+def test_the_public_metrics_refuse_what_is_no_log_and_a_log_without_ticks(name):
+    """walking_metrics raised IndexError and load_share numpy's "zero-size array to
+    reduction" on a log of no ticks (a run that ended before its first); a dict for a log
+    raised AttributeError or TypeError."""
+    from qpforce import ConfigError
+    from qpforce.analysis import metrics
+    from qpforce.sim.loop import SimulationLog
+
+    series = {"t": np.zeros(0), "com_velocity": np.zeros((0, 3)), "base_rpy": np.zeros((0, 3)),
+              "forces_measured": np.zeros((0, 2, 3))}
+    empty = SimulationLog("s", "d", "r", ["left_foot", "right_foot"], [], 1e-3, series=series)
+    with pytest.raises(ConfigError, match=f"{name}: the log has no ticks"):
+        getattr(metrics, name)(empty)
+    with pytest.raises(ConfigError, match=f"{name} takes a SimulationLog"):
+        getattr(metrics, name)({"t": np.zeros(3)})
+
+
 def test_the_contact_force_error_is_per_group_whatever_their_number():
     """contact_force_rms_N is the RMS over ticks and groups of each group's error norm,
     computed here from the log's arrays: the table-lean's four groups and a squat's two give
