@@ -79,7 +79,14 @@ class RobotModel:
         path = Path(spec.mjcf_path)
         if not path.is_file():
             raise ModelError(f"MJCF file of robot {spec.name!r} not found: {path}")
-        self.model = pin.buildModelFromMJCF(str(path))
+        try:
+            self.model = pin.buildModelFromMJCF(str(path))
+        except (ValueError, RuntimeError) as exc:  # pinocchio's parser: "... message: WHY"
+            reason = " ".join(str(exc).split("message:")[-1].split())[:200] or "unreadable"
+            raise ModelError(f"robot {spec.name!r}: its MJCF {path} is not a model pinocchio "
+                             f"can read ({reason}); mjcf_path must be a MuJoCo XML model (a "
+                             f"description's URDF is converted: qpforce.robots."
+                             f"load_description)") from None
         if self.model.joints[1].shortname() != "JointModelFreeFlyer":
             raise ModelError(
                 f"robot {spec.name!r}: the first joint must be a free joint (floating base), "

@@ -195,3 +195,19 @@ def test_unknown_robot_lists_names():
 
     with pytest.raises(UnknownNameError, match="model1"):
         robots.load("nao")
+
+
+@pytest.mark.parametrize("text", ["", "<robot name='r'><link name='a'/></robot>"])
+def test_a_spec_whose_mjcf_pinocchio_cannot_read_is_a_model_error(tmp_path, text):
+    """A RobotSpec by hand whose mjcf_path is empty or a URDF raised pinocchio's bare
+    ValueError with its C++ file and line."""
+    from dataclasses import replace
+
+    from qpforce import ModelError
+
+    path = tmp_path / "robot.xml"
+    path.write_text(text)
+    with pytest.raises(ModelError, match="robot 'mine': its MJCF .*robot.xml is not a model "
+                                         "pinocchio can read \\(This is not a standard mujoco "
+                                         "model. Cannot parse it.\\); mjcf_path must be"):
+        robots.RobotModel(replace(robots.MODEL1, name="mine", mjcf_path=path))
