@@ -6,12 +6,14 @@ robot (pinocchio, from the same MJCF the plant loads), with index maps and actua
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
+from ..checks import is_real
 from ..errors import ModelError
 from ..solvers.support import convex_hull_indices
 
@@ -255,10 +257,17 @@ class RobotModel:
                                                                             "yaw"))}
 
     def _damping_of(self, joint: str) -> float:
-        for prefix, value in self.spec.joint_damping_Nms.items():
-            if prefix != "*" and joint.startswith(prefix):
-                return float(value)
-        return float(self.spec.joint_damping_Nms.get("*", 0.0))
+        """d of eq. 12 for ``joint`` [N m s/rad]: the first matching prefix's, else ``"*"``'s;
+        a ``ModelError`` unless it is a finite number >= 0 (a negative d feeds energy in,
+        which the passivity argument rules out)."""
+        table = self.spec.joint_damping_Nms
+        prefix = next((p for p in table if p != "*" and joint.startswith(p)), "*")
+        value = table.get(prefix, 0.0)
+        if not (is_real(value) and math.isfinite(value) and value >= 0):
+            raise ModelError(f"robot {self.spec.name!r}: joint_damping_Nms[{prefix!r}] (joint "
+                             f"{joint!r}) must be a finite number >= 0 [N m s/rad], got "
+                             f"{value!r}")
+        return float(value)
 
     def _read_torque_limits(self, path: Path) -> np.ndarray:
         import mujoco  # reading the model description only; the controller never sees MjData

@@ -211,3 +211,19 @@ def test_a_spec_whose_mjcf_pinocchio_cannot_read_is_a_model_error(tmp_path, text
                                          "pinocchio can read \\(This is not a standard mujoco "
                                          "model. Cannot parse it.\\); mjcf_path must be"):
         robots.RobotModel(replace(robots.MODEL1, name="mine", mjcf_path=path))
+
+
+@pytest.mark.parametrize("value, shown", [(-5.0, "-5.0"), ("x", "'x'"), (float("nan"), "nan"),
+                                          (True, "True")])
+def test_a_spec_damping_that_is_no_number_at_least_0_is_a_model_error(value, shown):
+    """A RobotSpec by hand with a damping of "x" raised float()'s ValueError; -5 was taken,
+    a joint damper feeding energy in."""
+    from dataclasses import replace
+
+    from qpforce import ModelError
+
+    spec = replace(robots.MODEL1, name="mine", joint_damping_Nms={"waist": 8.0, "*": value})
+    with pytest.raises(ModelError, match=f"robot 'mine': joint_damping_Nms\\['\\*'\\] \\(joint "
+                                         f"'l_hip_yaw'\\) must be a finite number >= 0 "
+                                         f"\\[N m s/rad\\], got {shown}"):
+        robots.RobotModel(spec)
