@@ -11,7 +11,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..errors import UnknownNameError
+from ..checks import expect_type
+from ..errors import ConfigError, UnknownNameError
 from .description import load_description
 from .model1 import MODEL1
 from .model2 import MODEL2
@@ -28,7 +29,13 @@ def available() -> list[str]:
 
 
 def register(spec: RobotSpec) -> None:
-    """Register a robot spec under ``spec.name`` (overwrites an existing one)."""
+    """Register a robot spec under ``spec.name`` (overwrites an existing one); a
+    ``ConfigError`` for what is no :class:`RobotSpec` or has no name."""
+    expect_type(spec, RobotSpec, "robots.register(): spec",
+                "a RobotSpec, e.g. dataclasses.replace(qpforce.robots.MODEL1, name='mine')")
+    if not isinstance(spec.name, str) or not spec.name.strip():
+        raise ConfigError(f"robots.register(): the spec's name must be a non-empty string "
+                          f"(the name robots.load takes), got {spec.name!r}")
     _REGISTRY[spec.name] = spec
 
 

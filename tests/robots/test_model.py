@@ -227,3 +227,17 @@ def test_a_spec_damping_that_is_no_number_at_least_0_is_a_model_error(value, sho
                                          f"'l_hip_yaw'\\) must be a finite number >= 0 "
                                          f"\\[N m s/rad\\], got {shown}"):
         robots.RobotModel(spec)
+
+
+def test_register_takes_a_named_robot_spec():
+    """robots.register("g2") raised AttributeError: 'str' object has no attribute 'name'."""
+    from dataclasses import replace
+
+    from qpforce import ConfigError
+
+    for bad in ("g2", None, robots.load("model1")):
+        with pytest.raises(ConfigError, match="robots.register\\(\\): spec must be a RobotSpec"):
+            robots.register(bad)
+    with pytest.raises(ConfigError, match="the spec's name must be a non-empty string"):
+        robots.register(replace(robots.MODEL1, name=""))
+    assert "" not in robots.available()
