@@ -2,6 +2,30 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
+
+from ..errors import ConfigError
+
+
+@contextmanager
+def process_pool(jobs: int, after_death: str) -> Iterator:
+    """A pool of ``jobs`` spawned processes (``concurrent.futures.ProcessPoolExecutor``); a
+    ``ConfigError`` when one of them dies before its work is done (a signal, the
+    out-of-memory killer) instead of ``BrokenProcessPool``'s traceback: ``after_death`` says
+    what was kept and how to go on."""
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+    from concurrent.futures.process import BrokenProcessPool
+
+    try:
+        with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn")) as pool:
+            yield pool
+    except BrokenProcessPool:
+        raise ConfigError(f"a worker process (one of {jobs}) died before its run finished, "
+                          f"killed by a signal (the out-of-memory killer's, if memory ran "
+                          f"out); {after_death}") from None
+
 
 def map_in_processes(function, cases: list, jobs: int, bar) -> list:
     """``function`` over ``cases`` in order, in ``jobs`` processes (1: here), advancing
@@ -12,11 +36,9 @@ def map_in_processes(function, cases: list, jobs: int, bar) -> list:
             out.append(function(case))
             bar.update(1)
         return out
-    import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor
-
     out = []
-    with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn")) as pool:
+    with process_pool(jobs, "nothing was written: run it again, with fewer jobs if memory "
+                            "ran out") as pool:
         for value in pool.map(function, cases):  # in order, as each completes
             out.append(value)
             bar.update(1)

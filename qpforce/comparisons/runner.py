@@ -28,6 +28,7 @@ from ..paths import check_output_path
 from ..scenarios.base import Scenario
 from ..sim.progress import progress_bar
 from .grid import Cell, Grid
+from .parallel import process_pool
 
 RESULT_FILE = "result.json"
 
@@ -297,10 +298,10 @@ def _run_cells(todo: list[Cell], out: Path, jobs: int, engine: str, progress: bo
         for cell in todo:
             report(cell, run_cell(cell, str(out), 1, "local", progress))
     else:
-        import multiprocessing as mp
-        from concurrent.futures import ProcessPoolExecutor, as_completed
+        from concurrent.futures import as_completed
 
-        with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn")) as pool:
+        with process_pool(jobs, "the cells that finished are kept: run the same sweep again "
+                                "to run the others (with fewer jobs if memory ran out)") as pool:
             futures = {pool.submit(run_cell, c, str(out), jobs, "local"): c for c in todo}
             for fut in as_completed(futures):
                 report(futures[fut], fut.result())
