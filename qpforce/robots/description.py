@@ -3,7 +3,7 @@
 The description names what qpforce needs beyond the model file; every other setting has a
 default. Example (the Unitree G1 shipped as ``qpforce/robots/descriptions/g1.toml``)::
 
-    name = "g1"
+    name = "g1"                         # a plain name (no '/' or '\\', no leading '.')
     model = "package:example-robot-data:robots/g1_description/urdf/g1_29dof_rev_1_0.urdf"
     base_body = "pelvis"                # floating base (a free joint is added if missing)
     torso_body = "torso_link"           # attitude of eq. 24
