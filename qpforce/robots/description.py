@@ -148,6 +148,10 @@ def _faces(table: dict, kind: str, need_sagittal: bool) -> list[ContactFace]:
         if need_sagittal and (not isinstance(sagittal, list) or len(sagittal) != 3):
             raise ModelError(f"[{kind}.{group}].sagittal must list the hip pitch, knee and "
                              f"ankle pitch joints (3 names)")
+        if not need_sagittal and sagittal is not None:
+            raise ModelError(f"[{kind}.{group}] takes no sagittal: only the feet's joints "
+                             f"build the standing posture (a hand is placed by its "
+                             f"scenario); remove it")
         check = entry.get("check_corners", True)
         if not isinstance(check, bool):
             raise ModelError(f"[{kind}.{group}].check_corners must be true or false, got "

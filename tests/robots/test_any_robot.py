@@ -72,6 +72,10 @@ def test_users_mjcf_with_a_sidecar_description_runs_the_squat(tmp_path):
     (lambda d: d.replace('sagittal = ["l_hip_pitch", "l_knee", "l_ankle_pitch"]', ""),
      "sagittal must list"),
     (lambda d: d.replace("[[0.1, 0.05, -0.06],", "[[0.1, 0.05],"), "corners must be"),
+    # a hand's sagittal joints were read and ignored
+    (lambda d: d + '[hands.left_hand]\nbody = "torso"\ncorners = [[0, 0, 0], [0.1, 0, 0], '
+               '[0, 0.1, 0]]\nsagittal = ["l_hip_pitch", "l_knee", "l_ankle_pitch"]\n',
+     "\\[hands.left_hand\\] takes no sagittal"),
     # true/false read as 1/0: a corner 1 m away that loaded and only robot check refused
     (lambda d: d.replace("[[0.1, 0.05, -0.06],", "[[true, 0.05, -0.06],"),
      "corners must be a list of \\[x, y, z\\] points .*got \\[\\[True, 0.05"),
