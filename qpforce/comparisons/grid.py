@@ -81,6 +81,12 @@ class Cell:
             raise ConfigError(f"a cell's duration must be a finite number of at least one "
                               f"control tick ({CONTROL_TICK_S:g} s; None: the scenario's), "
                               f"got {d!r}")
+        # as Python's int and float: numpy's (seeds=tuple(np.arange(3))) stopped the key's
+        # JSON with a TypeError, and mu=1 and mu=1.0 were two keys of one cell
+        object.__setattr__(self, "seed", int(self.seed))
+        for name in ("mu", "duration_s"):
+            if getattr(self, name) is not None:
+                object.__setattr__(self, name, float(getattr(self, name)))
 
     def config(self) -> dict:
         d = asdict(self)

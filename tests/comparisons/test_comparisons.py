@@ -619,6 +619,18 @@ def test_a_cell_given_by_hand_checks_its_numbers(kwargs, message):
     assert Cell("squat", "pinv", seed=2, mu=0.5, duration_s=0.001).seed == 2
 
 
+def test_a_cells_numbers_are_keyed_as_pythons_whatever_their_type():
+    """seeds=tuple(np.arange(2)) (numpy integers, which the checks take) stopped the cell's
+    key with "Object of type int64 is not JSON serializable"; mu=1 and mu=1.0 were two keys
+    of one cell, so a resume ran it again."""
+    grid = Grid(("squat",), ("pinv",), seeds=tuple(np.arange(2)), mus=(np.float32(0.5),),
+                duration_s=np.float64(0.2))
+    keys = [cell.key for cell in grid.cells()]
+    assert keys == [Cell("squat", "pinv", seed=s, mu=0.5, duration_s=0.2).key for s in (0, 1)]
+    assert type(grid.cells()[1].seed) is int and type(grid.cells()[0].mu) is float
+    assert Cell("squat", "pinv", mu=1).key == Cell("squat", "pinv", mu=1.0).key
+
+
 def test_a_grid_with_the_tsid_baseline_needs_tsid_before_any_cell_runs(tmp_path, monkeypatch,
                                                                          capsys):
     """Without tsid installed, the TSID cells would each be recorded as an error after the
