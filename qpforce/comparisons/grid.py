@@ -13,13 +13,20 @@ import math
 from dataclasses import asdict, dataclass, field
 
 from .. import robots
-from ..checks import check_distributors, check_sequence, is_integer, is_real, refuse_repeats
+from ..checks import (
+    check_distributors,
+    check_sequence,
+    expect_type,
+    is_integer,
+    is_real,
+    refuse_repeats,
+)
 from ..control.gains import gain_preset
 from ..control.settings import known_fields
 from ..errors import ConfigError
 from ..scenarios import make_scenario
 from ..sim.conditions import make_conditions
-from ..sim.plant import CONTROL_TICK_S, Push
+from ..sim.plant import CONTROL_TICK_S, MujocoPlant, Push
 from ..sim.variations import MAX_MUJOCO_FRICTION
 
 
@@ -54,7 +61,12 @@ class Cell:
     def __post_init__(self) -> None:
         """The numbers and the push checked (a cell given by hand, as a grid's ``extra``,
         ran into numpy's "expected non-negative integer" for ``seed=-1``); the names are
-        checked by the :class:`Grid` or by the run."""
+        strings (a distributor given as a number stopped the key with an ``AttributeError``),
+        which the :class:`Grid` or the run look up."""
+        for name, example in (("scenario", "'squat'"), ("distributor", "'pinv'"),
+                              ("gains", "'paper'"), ("robot", "'model1' or 'my_robot.toml'"),
+                              ("conditions", "'realistic'")):
+            expect_type(getattr(self, name), str, f"a cell's {name}", f"a name, e.g. {example}")
         if not is_integer(self.seed) or self.seed < 0:
             raise ConfigError(f"a cell's seed must be an integer >= 0 (0 is the nominal run), "
                               f"got {self.seed!r}")
@@ -69,6 +81,12 @@ class Cell:
             raise ConfigError(f"a cell's duration must be a finite number of at least one "
                               f"control tick ({CONTROL_TICK_S:g} s; None: the scenario's), "
                               f"got {d!r}")
+        # as Python's int and float: numpy's (seeds=tuple(np.arange(3))) stopped the key's
+        # JSON with a TypeError, and mu=1 and mu=1.0 were two keys of one cell
+        object.__setattr__(self, "seed", int(self.seed))
+        for name in ("mu", "duration_s"):
+            if getattr(self, name) is not None:
+                object.__setattr__(self, name, float(getattr(self, name)))
 
     def config(self) -> dict:
         d = asdict(self)
@@ -143,9 +161,9 @@ class Grid:
         check_distributors("the grid's distributors", self.distributors, baselines=("tsid",))
         for axis in ("scenarios", "distributors", "seeds", "mus", "pushes"):
             refuse_repeats(f"the grid's {axis}", tuple(getattr(self, axis)))
-        refuse_model_mu_repeats("the grid's mus", self.mus,
-                                {self.robot or _default_robot(s) for s in self.scenarios},
-                                self.conditions)
+        robot_names = {self.robot or _default_robot(s) for s in self.scenarios}
+        refuse_model_mu_repeats("the grid's mus", self.mus, robot_names, self.conditions)
+        check_push_bodies("the grid's pushes", self.pushes, robot_names, self.conditions)
 
     def cells(self) -> list[Cell]:
         out = [Cell(s, d, seed, mu, push, self.duration_s, self.gains,
@@ -165,13 +183,26 @@ def refuse_model_mu_repeats(what: str, mus: tuple[float | None, ...], robot_name
         return
     from ..control.balance import ControllerConfig
     from ..sim.loop import plant_friction
-    from ..sim.plant import MujocoPlant
 
     for name in sorted(robot_names):
         model = plant_friction(MujocoPlant(robots.load(name), conditions=conditions), None)
         if model == ControllerConfig().mu:  # else the controller's mu tells them apart
             refuse_repeats(what, tuple(model if m is None else m for m in mus),
                             f" ('model' is {name}'s friction, {model:g})")
+
+
+def check_push_bodies(what: str, pushes: tuple[Push | None, ...], robot_names: set[str],
+                      conditions: str) -> None:
+    """A ``ConfigError`` before any cell runs if a push names a body that one of the grid's
+    robots lacks (each cell would be recorded with that error, after the others had run)."""
+    named = [p for p in pushes if p is not None and p.body is not None]
+    if not named:
+        return
+    for name in sorted(robot_names):
+        try:
+            MujocoPlant(robots.load(name), conditions=conditions).add_pushes(named)
+        except ConfigError as exc:
+            raise ConfigError(f"{what} on robot {name}: {exc}") from None
 
 
 def _default_robot(scenario: str) -> str:

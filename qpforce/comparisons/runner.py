@@ -28,6 +28,7 @@ from ..paths import check_output_path
 from ..scenarios.base import Scenario
 from ..sim.progress import progress_bar
 from .grid import Cell, Grid
+from .parallel import process_pool
 
 RESULT_FILE = "result.json"
 
@@ -198,13 +199,21 @@ def run_cell(cell: Cell, out_dir: str, parallel_jobs: int = 1, engine: str = "lo
 
 
 def load_result(out_dir: Path, cell: Cell) -> dict | None:
+    """The row ``cells/<key>/result.json`` holds for ``cell``; None (the cell is run again)
+    unless it is a row :func:`run_cell` writes: a JSON object of this cell's key whose status
+    is ok or error (a file edited or overwritten by hand, ``[]`` or another cell's row, would
+    be tabled as this cell's or stop the table with an ``AttributeError``)."""
     path = Path(out_dir) / "cells" / cell.key / RESULT_FILE
     if not path.is_file():
         return None
     try:
-        return json.loads(path.read_text())
-    except json.JSONDecodeError:
+        row = json.loads(path.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError):
         return None  # cannot happen with atomic writes; rerun the cell if it does
+    if not isinstance(row, dict) or row.get("key") != cell.key \
+            or row.get("status") not in ("ok", "error"):
+        return None
+    return row
 
 
 @dataclass
@@ -289,10 +298,10 @@ def _run_cells(todo: list[Cell], out: Path, jobs: int, engine: str, progress: bo
         for cell in todo:
             report(cell, run_cell(cell, str(out), 1, "local", progress))
     else:
-        import multiprocessing as mp
-        from concurrent.futures import ProcessPoolExecutor, as_completed
+        from concurrent.futures import as_completed
 
-        with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn")) as pool:
+        with process_pool(jobs, "the cells that finished are kept: run the same sweep again "
+                                "to run the others (with fewer jobs if memory ran out)") as pool:
             futures = {pool.submit(run_cell, c, str(out), jobs, "local"): c for c in todo}
             for fut in as_completed(futures):
                 report(futures[fut], fut.result())

@@ -3,7 +3,7 @@
 The description names what qpforce needs beyond the model file; every other setting has a
 default. Example (the Unitree G1 shipped as ``qpforce/robots/descriptions/g1.toml``)::
 
-    name = "g1"
+    name = "g1"                         # a plain name (no '/' or '\\', no leading '.')
     model = "package:example-robot-data:robots/g1_description/urdf/g1_29dof_rev_1_0.urdf"
     base_body = "pelvis"                # floating base (a free joint is added if missing)
     torso_body = "torso_link"           # attitude of eq. 24
@@ -57,6 +57,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..checks import is_real
 from ..errors import ModelError
 from .spec import RobotSpec
 from .urdf_assets import prepare_urdf, read_urdf
@@ -133,9 +134,11 @@ def _faces(table: dict, kind: str, need_sagittal: bool) -> list[ContactFace]:
         if unknown or "body" not in entry or "corners" not in entry:
             raise ModelError(f"[{kind}.{group}] needs body and corners (optional sagittal); "
                              f"unknown keys: {sorted(unknown)}")
-        try:
-            corners = np.asarray(entry["corners"], dtype=float)
-        except (TypeError, ValueError):
+        raw = entry["corners"]
+        if isinstance(raw, list) and raw and all(  # [x, y, z] numbers, not true/false
+                isinstance(c, list) and len(c) == 3 and all(map(is_real, c)) for c in raw):
+            corners = np.asarray(raw, dtype=float)
+        else:
             corners = np.zeros((0, 0))
         if corners.ndim != 2 or corners.shape[1] != 3 or len(corners) < 1 \
                 or not np.all(np.isfinite(corners)):
@@ -145,6 +148,10 @@ def _faces(table: dict, kind: str, need_sagittal: bool) -> list[ContactFace]:
         if need_sagittal and (not isinstance(sagittal, list) or len(sagittal) != 3):
             raise ModelError(f"[{kind}.{group}].sagittal must list the hip pitch, knee and "
                              f"ankle pitch joints (3 names)")
+        if not need_sagittal and sagittal is not None:
+            raise ModelError(f"[{kind}.{group}] takes no sagittal: only the feet's joints "
+                             f"build the standing posture (a hand is placed by its "
+                             f"scenario); remove it")
         check = entry.get("check_corners", True)
         if not isinstance(check, bool):
             raise ModelError(f"[{kind}.{group}].check_corners must be true or false, got "
@@ -169,9 +176,14 @@ def load_description(path: str | Path) -> RobotSpec:
         raise ModelError(f"robot description not found: {desc_file} (its keys: "
                          f"docs/robots.md, qpforce.robots.description)")
     try:
-        desc = tomllib.loads(desc_file.read_text())
+        desc = tomllib.loads(desc_file.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as exc:
         raise ModelError(f"{desc_file}: not valid TOML: {exc}") from None
+    except UnicodeDecodeError as exc:
+        raise ModelError(f"{desc_file}: not a TOML description: not UTF-8 text (byte "
+                         f"{exc.start} is {exc.object[exc.start:exc.start + 1]!r}); TOML files "
+                         f"are UTF-8 (its keys: docs/robots.md, qpforce.robots.description)"
+                         ) from None
     unknown = set(desc) - _TOP_KEYS
     if unknown:
         raise ModelError(f"{desc_file}: unknown keys {sorted(unknown)}; valid keys: "
@@ -218,6 +230,11 @@ def _check_types(desc: dict, desc_file: Path) -> None:
     for key in ("name", "model", "base_body", "torso_body", "meshdir", "forward_axis"):
         if key in desc and (not isinstance(desc[key], str) or not desc[key].strip()):
             fail(key, "a non-empty string")
+    name = desc.get("name")
+    if isinstance(name, str) and (name.startswith(".") or any(
+            c in name for c in ("/", "\\", os.sep)) or not name.isprintable()):
+        fail("name", "a plain name without '/' or '\\', not starting with '.' (the plant "
+                     "MJCF is written to the cache folder under it), e.g. \"my_biped\"")
     from ..control.gains import GAIN_PRESETS
 
     if "gains" in desc and (not isinstance(desc["gains"], str)
@@ -371,7 +388,7 @@ def build_plant_mjcf(model: Path, desc: dict, faces: list[ContactFace],
     import mujoco
 
     stat = model.stat()
-    key = hashlib.sha256(repr((desc_file.read_text(), str(model), stat.st_size,
+    key = hashlib.sha256(repr((desc_file.read_text(encoding="utf-8"), str(model), stat.st_size,
                                stat.st_mtime_ns, mujoco.__version__,
                                PLANT_MJCF_VERSION)).encode()).hexdigest()[:16]
     out = _cache_dir() / f"{desc['name']}-{key}.xml"

@@ -86,6 +86,31 @@ def test_failing_cell_is_recorded_and_sweep_goes_on(tmp_path):
     assert run(grid, tmp_path, progress=False, rerun_errors=True).ran == 1
 
 
+@pytest.mark.parametrize("damage", ["[]", '"ok"', "null", "{}", "not json {",
+                                    "another cell's", "no status"])
+def test_a_damaged_result_file_runs_its_cell_again(tmp_path, damage):
+    """A result.json that is no row of its cell (a list, a string, another cell's row, a row
+    without a status) stopped the table with an AttributeError or was tabled as the cell's:
+    the cell runs again, the others are kept."""
+    grid = Grid(("squat",), ("pinv", "qp-pyramid/daqp"), duration_s=0.2)
+    first = run(grid, tmp_path, progress=False)
+    pinv, other = (tmp_path / "cells" / row["key"] / "result.json" for row in first.rows)
+    kept = other.stat().st_mtime_ns
+    if damage == "another cell's":
+        pinv.write_text(other.read_text())
+    elif damage == "no status":
+        row = json.loads(pinv.read_text())
+        del row["status"]
+        pinv.write_text(json.dumps(row))
+    else:
+        pinv.write_text(damage)
+    again = run(grid, tmp_path, progress=False)
+    assert (again.ran, again.skipped) == (1, 1)
+    assert [r["distributor"] for r in again.rows] == ["pinv", "qp-pyramid/daqp"]
+    assert [r["status"] for r in read_table(again.table_path())] == ["ok", "ok"]
+    assert other.stat().st_mtime_ns == kept
+
+
 KILL_ON_SECOND_CELL = """
 import os, signal, sys
 from qpforce.comparisons import runner
@@ -123,6 +148,30 @@ def test_killed_sweep_resumes_keeping_finished_cells(tmp_path):
         assert path.stat().st_mtime_ns == mtime  # finished cells were kept, not rerun
     rows = read_table(out / "results.csv")
     assert [r["status"] for r in rows] == ["ok"] * 3
+
+
+def _killed(*_args):
+    """A worker killed as it starts (a signal, the out-of-memory killer)."""
+    import os
+
+    os.kill(os.getpid(), signal.SIGKILL)
+
+
+def test_a_worker_killed_is_a_clear_error_not_a_broken_pool(tmp_path, monkeypatch):
+    """A worker process killed mid-sweep (jobs > 1) ended the sweep with concurrent.futures'
+    BrokenProcessPool traceback; the push study and robustness sweep likewise."""
+    from qpforce.comparisons import runner
+    from qpforce.comparisons.parallel import map_in_processes
+    from qpforce.sim.progress import progress_bar
+
+    monkeypatch.setattr(runner, "run_cell", _killed)
+    with pytest.raises(ConfigError, match="a worker process \\(one of 2\\) died before its "
+                                          "run finished.*the cells that finished are kept"):
+        run(Grid(("squat",), ("pinv", "qp-pyramid/daqp"), duration_s=0.1), tmp_path,
+            jobs=2, progress=False)
+    with progress_bar(2, "runs", "runs", enabled=False) as bar, \
+            pytest.raises(ConfigError, match="died before its run finished.*nothing was written"):
+        map_in_processes(_killed, [1, 2], 2, bar)
 
 
 def test_ray_engine_matches_local(tmp_path):
@@ -177,6 +226,43 @@ def test_report_includes_a_push_study(tmp_path):
     assert "| pinv | 50 N |" in text and "Fraction of the push times survived" in text
     assert "walking survived 1500 N" not in text  # the paper's walking: not the squat's
     assert html.read_text().count("data:image/png;base64,") >= 4
+
+
+@pytest.mark.parametrize("text, problem", [
+    ('{"study": {"scenario": "squat"', "not JSON"),
+    ("{}", "not a push study's result"),
+    ("[1, 2]", "not a push study's result"),
+    ('{"study": {}, "directions_deg": [0.0]}', "not a push study's result"),
+])
+def test_a_push_study_file_that_is_none_is_named_by_the_report(tmp_path, text, problem):
+    """A half-written or foreign push_study.json in the comparison's folder stopped the
+    report with a JSONDecodeError or a KeyError 'study'."""
+    (tmp_path / "push").mkdir()
+    (tmp_path / "push" / "push_study.json").write_text(text)
+    with pytest.raises(ConfigError, match=f"push_study.json' in the comparison's folder is "
+                                          f"{problem}.*qpforce push-study --out "):
+        report(Results([], tmp_path, 0, 0))
+
+
+@pytest.mark.parametrize("damage, problem", [
+    ("metrics.json", "not JSON"),
+    ("log.npz", "not an archive of arrays"),
+    ("series", "without the series com_ref the figures draw"),
+])
+def test_a_finished_cells_damaged_file_is_named_by_the_report(tmp_path, damage, problem):
+    """A finished cell's metrics.json or log.npz damaged after its run (cut short, edited)
+    stopped the report with a JSONDecodeError, BadZipFile or KeyError."""
+    results = run(Grid(("squat",), ("pinv",), duration_s=0.2), tmp_path, progress=False)
+    cell = tmp_path / "cells" / results.rows[0]["key"]
+    if damage == "series":
+        with np.load(cell / "log.npz") as data:
+            arrays = {k: data[k] for k in data.files if k != "com_ref"}
+        np.savez(cell / "log.npz", **arrays)
+    else:
+        (cell / damage).write_bytes((cell / damage).read_bytes()[:40])
+    with pytest.raises(ConfigError, match=f"{damage if damage != 'series' else 'log.npz'}' of "
+                                          f"a finished cell is {problem}.*remove its folder"):
+        report(results)
 
 
 def test_the_reports_run_column_is_read_from_the_cells(tmp_path):
@@ -270,6 +356,18 @@ def test_a_grid_checks_its_axes_and_names_when_built(kwargs, error, message):
     args = {"scenarios": ("squat",), "distributors": ("pinv",), "duration_s": 0.01, **kwargs}
     with pytest.raises(error, match=message):
         Grid(**args)
+
+
+def test_a_push_on_a_body_the_robot_lacks_is_refused_before_any_cell():
+    """A grid's push on a body of no robot of the grid was found by each cell, recorded as
+    its error after the others had run."""
+    from qpforce.sim.plant import Push
+
+    with pytest.raises(ConfigError, match="the grid's pushes on robot model1: push body "
+                                          "'l_hand' is not in the model; give one of its"):
+        Grid(("squat",), ("pinv",), pushes=(Push(1.0, (50.0, 0.0, 0.0), 0.1, body="l_hand"),))
+    grid = Grid(("squat",), ("pinv",), pushes=(Push(1.0, (50.0, 0.0, 0.0), 0.1, body="torso"),))
+    assert grid.cells()[0].push.body == "torso"
 
 
 def test_a_friction_beyond_mujocos_is_refused_before_any_cell_but_not_on_the_corner_ground():
@@ -457,6 +555,28 @@ def test_reading_back_refuses_what_is_no_results_table(tmp_path):
     assert {k: back[k] for k in row} == row
 
 
+@pytest.mark.parametrize("column, text, message", [
+    ("seed", "x", "column 'seed' holds 'x', not an integer"),
+    ("seed", "1.5", "column 'seed' holds '1.5', not an integer"),
+    ("fell", "maybe", "column 'fell' holds 'maybe', not True or False"),
+    ("mu", "high", "column 'mu' holds 'high', not a number"),
+    ("extra", "1,2", "more fields than the header's 4"),
+])
+def test_reading_back_refuses_a_value_not_of_its_columns_type(tmp_path, column, text,
+                                                              message):
+    """A results.csv edited by hand: a seed 'x' raised numpy's ValueError, a 'fell' of
+    'maybe' was read as False."""
+    path = tmp_path / "results.csv"
+    values = {"key": "k", "status": "ok", "seed": "0", "fell": "False", "mu": "1.0"}
+    header = ["key", "status", "seed", "fell"] + (["mu"] if column == "mu" else [])
+    cells = [values[k] if k != column else text for k in header]
+    if column == "extra":
+        cells.append(text)
+    path.write_text(",".join(header) + "\n" + ",".join(cells) + "\n")
+    with pytest.raises(ConfigError, match=f"results.csv', line 2: {message}"):
+        read_table(path)
+
+
 def test_report_refuses_what_is_no_results_and_a_file_for_its_directory(tmp_path):
     (tmp_path / "file").write_text("x")
     with pytest.raises(ConfigError, match="report takes the Results"):
@@ -486,13 +606,29 @@ def test_an_error_with_a_bar_or_a_line_break_stays_one_table_row(tmp_path):
     ({"mu": -1.0}, r"a cell's mu must be a finite number > 0 .*got -1.0"),
     ({"push": "1:100,0,0:0.1"}, "a cell's push must be a Push or None"),
     ({"duration_s": 0.0}, "a cell's duration must be a finite number of at least one"),
+    # a name that is no string: the key's str.replace raised AttributeError
+    ({"distributor": 5}, "a cell's distributor must be a name, e.g. 'pinv', got 5"),
+    ({"scenario": None}, "a cell's scenario must be a name, e.g. 'squat', got None"),
+    ({"robot": 3}, "a cell's robot must be a name, e.g. 'model1' or 'my_robot.toml', got 3"),
 ])
 def test_a_cell_given_by_hand_checks_its_numbers(kwargs, message):
     """A grid's extra cell of seed -1 ran into numpy's "ValueError: expected non-negative
     integer", recorded as the cell's error after the sweep started."""
     with pytest.raises(ConfigError, match=message):
-        Cell("squat", "pinv", **kwargs)
+        Cell(**{"scenario": "squat", "distributor": "pinv", **kwargs})
     assert Cell("squat", "pinv", seed=2, mu=0.5, duration_s=0.001).seed == 2
+
+
+def test_a_cells_numbers_are_keyed_as_pythons_whatever_their_type():
+    """seeds=tuple(np.arange(2)) (numpy integers, which the checks take) stopped the cell's
+    key with "Object of type int64 is not JSON serializable"; mu=1 and mu=1.0 were two keys
+    of one cell, so a resume ran it again."""
+    grid = Grid(("squat",), ("pinv",), seeds=tuple(np.arange(2)), mus=(np.float32(0.5),),
+                duration_s=np.float64(0.2))
+    keys = [cell.key for cell in grid.cells()]
+    assert keys == [Cell("squat", "pinv", seed=s, mu=0.5, duration_s=0.2).key for s in (0, 1)]
+    assert type(grid.cells()[1].seed) is int and type(grid.cells()[0].mu) is float
+    assert Cell("squat", "pinv", mu=1).key == Cell("squat", "pinv", mu=1.0).key
 
 
 def test_a_grid_with_the_tsid_baseline_needs_tsid_before_any_cell_runs(tmp_path, monkeypatch,

@@ -72,6 +72,13 @@ def test_users_mjcf_with_a_sidecar_description_runs_the_squat(tmp_path):
     (lambda d: d.replace('sagittal = ["l_hip_pitch", "l_knee", "l_ankle_pitch"]', ""),
      "sagittal must list"),
     (lambda d: d.replace("[[0.1, 0.05, -0.06],", "[[0.1, 0.05],"), "corners must be"),
+    # a hand's sagittal joints were read and ignored
+    (lambda d: d + '[hands.left_hand]\nbody = "torso"\ncorners = [[0, 0, 0], [0.1, 0, 0], '
+               '[0, 0.1, 0]]\nsagittal = ["l_hip_pitch", "l_knee", "l_ankle_pitch"]\n',
+     "\\[hands.left_hand\\] takes no sagittal"),
+    # true/false read as 1/0: a corner 1 m away that loaded and only robot check refused
+    (lambda d: d.replace("[[0.1, 0.05, -0.06],", "[[true, 0.05, -0.06],"),
+     "corners must be a list of \\[x, y, z\\] points .*got \\[\\[True, 0.05"),
     (lambda d: d.replace('name = "my_biped"', ""), "missing required keys \\['name'\\]"),
     (lambda d: d + "\n= = =\n", "not valid TOML"),
     (lambda d: d.replace("[feet.left_foot]", "[feet.lfoot]"),
@@ -120,6 +127,28 @@ def test_bad_descriptions_are_clear_errors(tmp_path, change, match):
     (tmp_path / "my_biped.qpforce.toml").write_text(change(MODEL1_DESCRIPTION))
     with pytest.raises(ModelError, match=match):
         robots.load(str(model))
+
+
+@pytest.mark.parametrize("name", ["../escaped", "sub/dir", "back\\\\slash", ".hidden", "tab\\t"])
+def test_a_robot_name_that_is_no_plain_name_is_refused(tmp_path, name):
+    """The description's name names the plant MJCF in the cache: "../escaped" wrote the MJCF
+    beside the cache folder, "sub/dir" into a folder of it."""
+    model = tmp_path / "my_biped.xml"
+    shutil.copy(models_dir() / "model1.xml", model)
+    (tmp_path / "my_biped.qpforce.toml").write_text(
+        MODEL1_DESCRIPTION.replace('name = "my_biped"', f'name = "{name}"'))
+    with pytest.raises(ModelError, match="name must be a plain name without '/'"):
+        robots.load(str(model))
+    assert sorted(p.name for p in tmp_path.rglob("*.xml")) == ["my_biped.xml"]
+
+
+def test_a_description_that_is_not_utf8_text_is_a_clear_error(tmp_path):
+    """A description in Latin-1 (or any binary file named .toml) raised UnicodeDecodeError."""
+    description = tmp_path / "r.toml"
+    description.write_bytes(MODEL1_DESCRIPTION.replace("my_biped", "m\xfcller").encode("latin-1"))
+    with pytest.raises(ModelError, match="r.toml: not a TOML description: not UTF-8 text "
+                                         "\\(byte 10 is b'\\\\xfc'\\)"):
+        robots.load(str(description))
 
 
 def test_missing_files_and_packages_are_clear_errors(tmp_path):

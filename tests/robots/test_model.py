@@ -195,3 +195,49 @@ def test_unknown_robot_lists_names():
 
     with pytest.raises(UnknownNameError, match="model1"):
         robots.load("nao")
+
+
+@pytest.mark.parametrize("text", ["", "<robot name='r'><link name='a'/></robot>"])
+def test_a_spec_whose_mjcf_pinocchio_cannot_read_is_a_model_error(tmp_path, text):
+    """A RobotSpec by hand whose mjcf_path is empty or a URDF raised pinocchio's bare
+    ValueError with its C++ file and line."""
+    from dataclasses import replace
+
+    from qpforce import ModelError
+
+    path = tmp_path / "robot.xml"
+    path.write_text(text)
+    with pytest.raises(ModelError, match="robot 'mine': its MJCF .*robot.xml is not a model "
+                                         "pinocchio can read \\(This is not a standard mujoco "
+                                         "model. Cannot parse it.\\); mjcf_path must be"):
+        robots.RobotModel(replace(robots.MODEL1, name="mine", mjcf_path=path))
+
+
+@pytest.mark.parametrize("value, shown", [(-5.0, "-5.0"), ("x", "'x'"), (float("nan"), "nan"),
+                                          (True, "True")])
+def test_a_spec_damping_that_is_no_number_at_least_0_is_a_model_error(value, shown):
+    """A RobotSpec by hand with a damping of "x" raised float()'s ValueError; -5 was taken,
+    a joint damper feeding energy in."""
+    from dataclasses import replace
+
+    from qpforce import ModelError
+
+    spec = replace(robots.MODEL1, name="mine", joint_damping_Nms={"waist": 8.0, "*": value})
+    with pytest.raises(ModelError, match=f"robot 'mine': joint_damping_Nms\\['\\*'\\] \\(joint "
+                                         f"'l_hip_yaw'\\) must be a finite number >= 0 "
+                                         f"\\[N m s/rad\\], got {shown}"):
+        robots.RobotModel(spec)
+
+
+def test_register_takes_a_named_robot_spec():
+    """robots.register("g2") raised AttributeError: 'str' object has no attribute 'name'."""
+    from dataclasses import replace
+
+    from qpforce import ConfigError
+
+    for bad in ("g2", None, robots.load("model1")):
+        with pytest.raises(ConfigError, match="robots.register\\(\\): spec must be a RobotSpec"):
+            robots.register(bad)
+    with pytest.raises(ConfigError, match="the spec's name must be a non-empty string"):
+        robots.register(replace(robots.MODEL1, name=""))
+    assert "" not in robots.available()
