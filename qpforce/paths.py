@@ -1,8 +1,10 @@
-"""Output paths: what stands in the way of writing a directory or a file."""
+"""Output paths: what stands in the way of writing a directory or a file, and writing a
+file whole (readers see the old one or the new one)."""
 
 from __future__ import annotations
 
 import os
+import tempfile
 from pathlib import Path
 
 from .errors import ConfigError
@@ -77,3 +79,20 @@ def check_output_path(path, what: str, thing: str, example: str, *, directory: b
         named = f"the {thing} " if thing else ""
         raise ConfigError(f"{what}: cannot write {named}{str(path)!r}, {problem}; give a "
                           f"{kind} path such as {example!r}{alternative}")
+
+
+def atomic_write_text(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` so that readers see the old file or the new one, never half."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if path.is_file() and path.read_bytes() == text.encode():
+        return  # unchanged: keep the file (and its time stamp) as it is
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as fh:
+            fh.write(text)
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise

@@ -93,3 +93,27 @@ def test_robustness_and_bench_json_are_strict_json(tmp_path):
     write_json({"median_us": math.nan, "ratios": [1.0, math.inf]}, str(tmp_path / "b.json"))
     assert strict_loads((tmp_path / "b.json").read_text()) == {"median_us": None,
                                                               "ratios": [1.0, None]}
+
+
+def test_robustness_files_are_written_whole_or_not_at_all(tmp_path, monkeypatch):
+    """robustness.json (as push_study.json and the bench's JSON) was written in place: a run
+    stopped while writing left half a file. It is written beside and moved in, so the last
+    whole file stays."""
+    import os
+
+    from qpforce import paths
+    from qpforce.comparisons.robustness import write
+
+    from .comparisons.test_comparisons import _robustness_result
+
+    write(_robustness_result(), tmp_path)
+    before = (tmp_path / "robustness.json").read_text()
+
+    def interrupted(src, dst):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(paths.os, "replace", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        write(_robustness_result(duration_scale=0.5), tmp_path)
+    assert (tmp_path / "robustness.json").read_text() == before
+    assert not [p for p in os.listdir(tmp_path) if p.endswith(".tmp")]

@@ -22,6 +22,7 @@ from ..checks import is_integer, is_real
 from ..control.balance import BalanceController
 from ..control.kinematics import Kinematics
 from ..jsonvalues import json_text
+from ..paths import atomic_write_text
 from ..scenarios import make_scenario
 from ..sim.loop import simulate
 from ..sim.plant import CONTROL_TICK_S, MujocoPlant, Push
@@ -469,4 +470,4 @@ def format_table(result: dict) -> str:
 def write_json(result: dict, path: str) -> None:
     """Write ``result`` to the JSON file ``path``, making its missing folders."""
     Path(path).parent.mkdir(parents=True, exist_ok=True)
-    Path(path).write_text(json_text(result))
+    atomic_write_text(Path(path), json_text(result))

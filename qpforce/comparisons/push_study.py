@@ -35,6 +35,7 @@ from ..control.gains import gain_preset, gains_for
 from ..control.settings import known_fields
 from ..errors import ConfigError, UnknownNameError
 from ..jsonvalues import json_text
+from ..paths import atomic_write_text
 from ..robots import RobotModel
 from ..scenarios import make_scenario
 from ..sim.conditions import make_conditions
@@ -336,7 +337,7 @@ def run_push_study(study: PushStudy, out_dir: str | Path, progress: bool = True)
             result["fall_signs_summary"][name] = summarize_fall_signs(
                 list(np.ravel(np.array(result["fall_signs"][name], dtype=object))),
                 [not u for u in np.ravel(result["upright"][name])])
-        (out / "push_study.json").write_text(json_text(result))
+        atomic_write_text(out / "push_study.json", json_text(result))
         polar_figure(result, out / "push_study.png")
         return result
     result["largest_push_N"] = {}
@@ -349,7 +350,7 @@ def run_push_study(study: PushStudy, out_dir: str | Path, progress: bool = True)
                                           for a, v in zip(angles, values, strict=True)),
                   file=sys.stderr, flush=True)
         result["largest_push_N"][name] = values
-    (out / "push_study.json").write_text(json_text(result))
+    atomic_write_text(out / "push_study.json", json_text(result))
     polar_figure(result, out / "push_study.png")
     return result
 

@@ -22,10 +22,10 @@ import numpy as np  # noqa: E402
 from ..analysis.plots import distinguishable, legend  # noqa: E402
 from ..control.gains import GAIN_PRESETS, PAPER_GAINS  # noqa: E402
 from ..errors import ConfigError  # noqa: E402
-from ..paths import check_output_path  # noqa: E402
+from ..paths import atomic_write_text, check_output_path  # noqa: E402
 from ..sim.loop import UNREADABLE  # noqa: E402
 from .push_study import polar_figure, survived_uncrossed  # noqa: E402
-from .runner import Results, atomic_write_text  # noqa: E402
+from .runner import Results  # noqa: E402
 
 
 def _pushes(metrics: dict) -> str:

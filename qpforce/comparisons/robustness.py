@@ -25,6 +25,7 @@ from ..control.balance import ControllerConfig
 from ..control.settings import known_fields
 from ..errors import ConfigError
 from ..jsonvalues import json_text
+from ..paths import atomic_write_text
 from ..scenarios import make_scenario
 from ..sim.faults import Faults, latency_s
 from ..sim.loop import simulate
@@ -385,7 +386,7 @@ def figure(result: dict, path) -> None:
 def write(result: dict, out: Path) -> list[Path]:
     out.mkdir(parents=True, exist_ok=True)
     paths = [out / "robustness.json", out / "robustness.md", out / "robustness.png"]
-    paths[0].write_text(json_text(result))
-    paths[1].write_text(format_table(result) + "\n")
+    atomic_write_text(paths[0], json_text(result))
+    atomic_write_text(paths[1], format_table(result) + "\n")
     figure(result, paths[2])
     return paths

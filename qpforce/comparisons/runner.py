@@ -24,30 +24,13 @@ import numpy as np
 from ..checks import check_count
 from ..errors import ConfigError
 from ..jsonvalues import json_text, jsonable
-from ..paths import check_output_path
+from ..paths import atomic_write_text, check_output_path
 from ..scenarios.base import Scenario
 from ..sim.progress import progress_bar
 from .grid import Cell, Grid
 from .parallel import process_pool
 
 RESULT_FILE = "result.json"
-
-
-def atomic_write_text(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` so that readers see the old file or the new one, never half."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    if path.is_file() and path.read_bytes() == text.encode():
-        return  # unchanged: keep the file (and its time stamp) as it is
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as fh:
-            fh.write(text)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
 
 
 def _versions() -> dict:

@@ -8,7 +8,7 @@ import json
 from pathlib import Path
 
 from ..errors import ConfigError
-from .runner import atomic_write_text
+from ..paths import atomic_write_text
 from .schema import SCHEMA
 
 
