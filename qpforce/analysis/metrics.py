@@ -25,7 +25,8 @@ def require_ticks(log: SimulationLog, what: str) -> None:
     """A ``ConfigError`` unless ``log`` has a tick (``what``: the function given it)."""
     if not len(log["t"]):
         raise ConfigError(f"{what}: the log has no ticks: the run ended before its first "
-                          f"(e.g. MuJoCo reset a non-finite initial state); nothing to measure")
+                          f"(e.g. MuJoCo reset a non-finite initial state); nothing to measure "
+                          f"or draw")
 
 
 def timing_stats(values_us: np.ndarray) -> dict[str, float]:

@@ -15,7 +15,7 @@ import numpy as np  # noqa: E402
 from ..errors import ConfigError
 from ..sim.loop import SimulationLog  # noqa: E402
 from .energy import energy_budget  # noqa: E402
-from .metrics import require_log  # noqa: E402
+from .metrics import require_log, require_ticks  # noqa: E402
 
 FLAT_TOLERANCE = 1e-6
 """A panel whose every curve stays within this of zero is labelled as identically zero
@@ -88,7 +88,8 @@ def _save(fig, path: str | Path) -> Path:
 def _finish(fig, log: SimulationLog, path: str | Path, title: str | None = None) -> Path:
     """Title (scenario / distributor / robot, FELL if it fell), layout, save, close."""
     conditions = "" if log.conditions == "realistic" else f" / {log.conditions} conditions"
-    fell = f"  (FELL at {log.fall_time_s:.2f} s)" if log.fell and log.fall_time_s else ""
+    fell = f"  (FELL at {log.fall_time_s:.2f} s)" if log.fell and log.fall_time_s is not None \
+        else ""
     fig.suptitle(title or f"{log.scenario} / {log.distributor} / {log.robot}{conditions}"
                  + fell)
     fig.tight_layout()
@@ -106,6 +107,7 @@ def _min_span(ax, span: float = 0.01) -> None:
 def squat_figure(log: SimulationLog, path: str | Path, title: str | None = None) -> Path:
     """CoM x, y, z with references; ZMP x, y desired and measured; torso and base attitude."""
     require_log(log, "squat_figure")
+    require_ticks(log, "squat_figure")  # not an empty figure
     log = until_fall(log)
     t = log["t"]
     fig, axes = plt.subplots(3, 2, figsize=(11, 8.5), sharex=True)
@@ -146,6 +148,7 @@ def reach_figure(log: SimulationLog, path: str | Path) -> Path:
     """Fig. 10-like: swing-foot position with its references, CoM x/y with references,
     vertical contact force per foot."""
     require_log(log, "reach_figure")
+    require_ticks(log, "reach_figure")  # not an empty figure
     log = until_fall(log)
     t = log["t"]
     fig, axes = plt.subplots(3, 2, figsize=(11, 8.5), sharex=True)
@@ -181,6 +184,7 @@ def walk_figure(log: SimulationLog, path: str | Path) -> Path:
     """Fig. 11(c)/12-like: CoM velocities with the pushes marked, torso and base attitude,
     the path on the ground with the stance feet."""
     require_log(log, "walk_figure")
+    require_ticks(log, "walk_figure")  # not an empty figure
     log = until_fall(log)
     t = log["t"]
     fig, axes = plt.subplots(2, 2, figsize=(11, 7))
@@ -223,6 +227,7 @@ def scenario_figure(log: SimulationLog, path: str | Path) -> Path:
     """The figure that fits the scenario: walking (steps counted) Fig. 11/12-like,
     Fig. 10-like with floating points, else Fig. 7."""
     require_log(log, "scenario_figure")
+    require_ticks(log, "scenario_figure")  # not an empty figure
     if "steps" in log.counters:
         return walk_figure(log, path)
     if np.isfinite(log["floating_reference"]).any():

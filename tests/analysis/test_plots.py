@@ -68,3 +68,29 @@ def test_a_figure_takes_a_log_and_a_path(model1, tmp_path):
         with pytest.raises(ConfigError, match="a figure's path must be a file path"):
             scenario_figure(log, bad)
     assert len(plt.get_fignums()) == before
+
+
+def test_a_log_without_ticks_is_no_figure_and_a_fall_at_0_s_is_titled(model1, tmp_path,
+                                                                      monkeypatch):
+    """A log without ticks gave an empty PNG (the energy figure refused it); a fall dated
+    0.0 s was left out of the title (``if log.fall_time_s``)."""
+    from dataclasses import replace
+
+    import matplotlib.pyplot as plt
+    import pytest
+
+    from qpforce import ConfigError
+    from qpforce.analysis.plots import reach_figure, squat_figure, walk_figure
+
+    log = simulate(model1, make_scenario("squat"), solvers.make("pinv"), 0.05)
+    empty = replace(log, series={k: v[:0] for k, v in log.series.items()})
+    for figure in (scenario_figure, squat_figure, reach_figure, walk_figure):
+        with pytest.raises(ConfigError, match=f"{figure.__name__}: the log has no ticks"):
+            figure(empty, tmp_path / "x.png")
+        assert not (tmp_path / "x.png").exists()
+    titles = []
+    real = plt.Figure.suptitle
+    monkeypatch.setattr(plt.Figure, "suptitle",
+                        lambda fig, text, *a, **k: titles.append(text) or real(fig, text, *a, **k))
+    squat_figure(replace(log, fell=True, fall_time_s=0.0), tmp_path / "fell.png")
+    assert "FELL at 0.00 s" in titles[-1]
