@@ -15,6 +15,7 @@ is the one with the knees bent 0.95 rad, as Model I's.
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import mujoco
@@ -215,9 +216,10 @@ def draft_description(urdf: str | Path, cache: Path | None = None) -> str:
     mass = float(model.body_subtreemass[base])
     lines = [f"# drafted by qpforce robot init from {urdf.name}: review every key, then run",
              "# qpforce robot check on this file (it suggests nominal_com_height_m)",
-             f'name = "{urdf.stem}"', f'model = "{urdf}"',
-             f'base_body = "{model.body(base).name}"', f'torso_body = "{model.body(torso).name}"',
-             f"torso_joints = {list(torso_joints)!r}".replace("'", '"'),
+             f"name = {_toml(urdf.stem.lstrip('.') or 'robot')}", f"model = {_toml(str(urdf))}",
+             f"base_body = {_toml(model.body(base).name)}",
+             f"torso_body = {_toml(model.body(torso).name)}",
+             f"torso_joints = {_toml(list(torso_joints))}",
              "nominal_com_height_m = 0.0  # set below from the legs' geometry"]
     if forward != "+x":
         lines.append(f'forward_axis = "{forward}"  # the root link\'s axis that points '
@@ -228,8 +230,8 @@ def draft_description(urdf: str | Path, cache: Path | None = None) -> str:
     lines.append("")
     for group, (body, corners, chain) in feet.items():
         rows = ", ".join("[" + ", ".join(f"{v:.4f}" for v in c) + "]" for c in corners)
-        lines += [f"[feet.{group}]", f'body = "{body}"', f"corners = [{rows}]",
-                  f"sagittal = {list(chain)!r}".replace("'", '"'), ""]
+        lines += [f"[feet.{group}]", f"body = {_toml(body)}", f"corners = [{rows}]",
+                  f"sagittal = {_toml(list(chain))}", ""]
     lines += ["[compiler]  # links of (nearly) zero mass or inertia, which MuJoCo refuses",
               *(f"{k} = {v:g}" for k, v in DRAFT_COMPILER.items()), "balanceinertia = true",
               ""]
@@ -242,8 +244,15 @@ def draft_description(urdf: str | Path, cache: Path | None = None) -> str:
         bound = min([v for v in _urdf_efforts(urdf).values() if v > 0] or [10.0])
         lines += [f"[torque_limits_Nm]  # the URDF gives these joints no effort limit: the "
                   f"smallest it gives ({bound:g} N m), review",
-                  *(f'"{name}" = {bound:g}' for name in missing), ""]
+                  *(f"{_toml(name)} = {bound:g}" for name in missing), ""]
     return "\n".join(lines)
+
+
+def _toml(value: str | list[str]) -> str:
+    """A string, or a list of strings, as TOML writes it: JSON's escapes are TOML's basic
+    strings' (a quote or a backslash in a path or a link's name kept the draft from
+    loading)."""
+    return json.dumps(value, ensure_ascii=False)
 
 
 def init_description(urdf: str | Path, out: str | Path) -> Path:

@@ -238,3 +238,24 @@ def test_a_model_without_masses_is_an_error_of_the_check():
     assert not report.ok and light.mass_kg < MIN_MASS_KG
     assert any(f.key == "model" and "missing or zero" in f.message for f in report.findings)
     assert not any(f.key == "model" for f in check_robot(model1).findings)
+
+
+def test_init_drafts_a_description_that_loads_whatever_the_urdfs_path(tmp_path):
+    """A URDF under a folder with a quote in its name wrote ``model = "..."..."`` (no TOML
+    escaping, a draft that does not parse), and ``.talos.urdf`` the name ".talos", which a
+    description refuses (not a plain name): the strings are escaped, the name a plain one."""
+    import shutil
+    import tomllib
+
+    from qpforce.robots.description import resolve_model
+    from qpforce.robots.init import init_description
+
+    urdf = resolve_model("package:example-robot-data:robots/talos_data/robots/talos_reduced.urdf",
+                         tmp_path)
+    folder = tmp_path / 'it\'s "quoted" \\ here'
+    folder.mkdir()
+    copy = folder / ".talos.urdf"
+    shutil.copy(urdf, copy)
+    written = init_description(copy, tmp_path / "draft.toml")  # loads it to suggest a height
+    draft = tomllib.loads(written.read_text())
+    assert draft["model"] == str(copy) and draft["name"] == "talos"
