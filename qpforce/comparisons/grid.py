@@ -11,6 +11,7 @@ import itertools
 import json
 import math
 from dataclasses import asdict, dataclass, field
+from pathlib import Path
 
 from .. import robots
 from ..checks import (
@@ -24,6 +25,7 @@ from ..checks import (
 from ..control.gains import gain_preset
 from ..control.settings import known_fields
 from ..errors import ConfigError
+from ..robots.description import description_digest
 from ..scenarios import make_scenario
 from ..sim.conditions import make_conditions
 from ..sim.plant import CONTROL_TICK_S, MujocoPlant, Push
@@ -95,6 +97,11 @@ class Cell:
             d["push"]["body"] = "pelvis"
         if self.conditions == "realistic":  # keys of realistic cells as before the field
             del d["conditions"]
+        if Path(self.robot).suffix in (".toml", ".xml", ".urdf") and \
+                self.robot not in robots.available():
+            # a described robot by its files' content: an edited description or model is a
+            # new cell, not the last results read back as done
+            d["robot_files_sha1"] = description_digest(self.robot)
         return d
 
     @property

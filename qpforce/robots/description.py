@@ -98,6 +98,29 @@ def description_path(path: str | Path) -> Path:
                      f"with a ROBOT.qpforce.toml description beside it")
 
 
+def description_digest(path: str | Path) -> str | None:
+    """sha1 (hex) of the files that define the robot ``--robot PATH`` names: its description's
+    bytes and its model file's (a ``package:`` model by its reference alone: the package's
+    version stands for it); None when the description is missing (its run says why).
+    Meshes the model names are not read."""
+    desc_file = description_path(path)
+    if not desc_file.is_file():
+        return None
+    digest = hashlib.sha1(desc_file.read_bytes())
+    try:
+        reference = tomllib.loads(desc_file.read_text(encoding="utf-8")).get("model")
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError):
+        reference = None  # a description that does not load: its bytes say enough
+    if reference is None and Path(path).suffix in (".xml", ".urdf"):
+        reference = Path(path).name
+    if isinstance(reference, str):
+        digest.update(reference.encode())
+        model = desc_file.parent / reference
+        if not reference.startswith("package:") and model.is_file():
+            digest.update(model.read_bytes())
+    return digest.hexdigest()
+
+
 def resolve_model(reference: str, base_dir: Path) -> Path:
     """A model path relative to ``base_dir``, or ``package:DIST:PATH`` inside an installed
     distribution (cmeel packages such as example-robot-data keep data in cmeel.prefix/share)."""

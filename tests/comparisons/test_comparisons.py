@@ -196,6 +196,30 @@ def test_cell_key_is_stable_and_distinct():
     assert Path(a.key).name == a.key
 
 
+def test_a_described_robot_s_cells_are_keyed_by_its_files_content(tmp_path):
+    """A cell's key held the --robot path alone: after an edit of the description (or of a
+    local model file it names) a resumed sweep read the old results back as done. The key
+    follows the files' content; a registered robot's keys are as they were."""
+    import shutil
+
+    from qpforce.robots import _DESCRIPTIONS
+
+    description = tmp_path / "my_robot.toml"
+    shutil.copy(_DESCRIPTIONS / "talos.toml", description)
+    before = Cell("squat", "pinv", robot=str(description)).key
+    assert Cell("squat", "pinv", robot=str(description)).key == before
+    description.write_text(description.read_text().replace(
+        "nominal_com_height_m = 0.86", "nominal_com_height_m = 0.84"))
+    assert Cell("squat", "pinv", robot=str(description)).key != before
+    model = tmp_path / "robot.xml"  # a local model beside its sidecar description
+    model.write_text("<mujoco/>")
+    (tmp_path / "robot.qpforce.toml").write_text('name = "r"\n')
+    first = Cell("squat", "pinv", robot=str(model)).key
+    model.write_text("<mujoco model='edited'/>")
+    assert Cell("squat", "pinv", robot=str(model)).key != first
+    assert "robot_files_sha1" not in Cell("squat", "pinv", robot="talos").config()
+
+
 def test_tsid_baseline_row(tmp_path):
     """The TSID peer baseline drives the same Model I squat and gets its own row."""
     from qpforce.comparisons.tsid_baseline import tsid_available
