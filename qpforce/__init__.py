@@ -47,6 +47,7 @@ from .errors import (
     QPForceError,
     SolverError,
     UnknownNameError,
+    WorkerError,
     ZMPOutsideSupportError,
 )
 from .sim import conditions
@@ -70,7 +71,7 @@ __all__ = [
     "MirrorPlacement", "ModelError", "MujocoPlant", "PDGains", "PlantConditions",
     "PlantVariation", "Push", "QPForceError", "RobotState",
     "SimulationLog", "SolverError", "SupportPolygon", "TorqueLayer", "UnknownNameError",
-    "WaistGatedTorso", "WorldTorso",
+    "WaistGatedTorso", "WorkerError", "WorldTorso",
     "ZMPOutsideSupportError", "convex_hull_indices", "mujoco_to_pinocchio",
     "analysis", "comparisons", "compute_metrics", "conditions", "control", "energy",
     "fall_signs", "falls",

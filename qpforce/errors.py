@@ -50,3 +50,8 @@ class ConfigError(QPForceError, ValueError):
 
 class SolverError(QPForceError, RuntimeError):
     """A distributor could not produce forces (the control loop falls back and counts it)."""
+
+
+class WorkerError(QPForceError, RuntimeError):
+    """A worker process of a parallel run (a sweep, a grid, a study) died before its work was
+    done: killed by a signal, e.g. the out-of-memory killer's. Says what was kept."""

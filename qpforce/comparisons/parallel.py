@@ -5,15 +5,15 @@ from __future__ import annotations
 from collections.abc import Iterator
 from contextlib import contextmanager
 
-from ..errors import ConfigError
+from ..errors import WorkerError
 
 
 @contextmanager
 def process_pool(jobs: int, after_death: str) -> Iterator:
     """A pool of ``jobs`` spawned processes (``concurrent.futures.ProcessPoolExecutor``); a
-    ``ConfigError`` when one of them dies before its work is done (a signal, the
-    out-of-memory killer) instead of ``BrokenProcessPool``'s traceback: ``after_death`` says
-    what was kept and how to go on."""
+    :class:`~qpforce.errors.WorkerError` when one of them dies before its work is done (a
+    signal, the out-of-memory killer) instead of ``BrokenProcessPool``'s traceback:
+    ``after_death`` says what was kept and how to go on."""
     import multiprocessing as mp
     from concurrent.futures import ProcessPoolExecutor
     from concurrent.futures.process import BrokenProcessPool
@@ -22,7 +22,7 @@ def process_pool(jobs: int, after_death: str) -> Iterator:
         with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn")) as pool:
             yield pool
     except BrokenProcessPool:
-        raise ConfigError(f"a worker process (one of {jobs}) died before its run finished, "
+        raise WorkerError(f"a worker process (one of {jobs}) died before its run finished, "
                           f"killed by a signal (the out-of-memory killer's, if memory ran "
                           f"out); {after_death}") from None
 

@@ -160,17 +160,18 @@ def _killed(*_args):
 def test_a_worker_killed_is_a_clear_error_not_a_broken_pool(tmp_path, monkeypatch):
     """A worker process killed mid-sweep (jobs > 1) ended the sweep with concurrent.futures'
     BrokenProcessPool traceback; the push study and robustness sweep likewise."""
+    from qpforce import WorkerError
     from qpforce.comparisons import runner
     from qpforce.comparisons.parallel import map_in_processes
     from qpforce.sim.progress import progress_bar
 
     monkeypatch.setattr(runner, "run_cell", _killed)
-    with pytest.raises(ConfigError, match="a worker process \\(one of 2\\) died before its "
+    with pytest.raises(WorkerError, match="a worker process \\(one of 2\\) died before its "
                                           "run finished.*the cells that finished are kept"):
         run(Grid(("squat",), ("pinv", "qp-pyramid/daqp"), duration_s=0.1), tmp_path,
             jobs=2, progress=False)
     with progress_bar(2, "runs", "runs", enabled=False) as bar, \
-            pytest.raises(ConfigError, match="died before its run finished.*nothing was written"):
+            pytest.raises(WorkerError, match="died before its run finished.*nothing was written"):
         map_in_processes(_killed, [1, 2], 2, bar)
 
 
