@@ -40,7 +40,7 @@ from ..solvers.support import SupportPolygonCache
 from .conditions import PlantConditions, make_conditions
 from .faults import FaultInjector, Faults
 from .kernels import com_beyond_support_m, tick_row_into
-from .plant import MujocoPlant, Push
+from .plant import PUSH_TICK_TOLERANCE, MujocoPlant, Push
 from .progress import progress_bar
 from .variations import PlantVariation, check_model_scale
 
@@ -435,6 +435,7 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor | N
         raise ConfigError(f"duration must be a finite number >= one time step ({plant.dt} s), "
                           f"got {duration_s!r}")
     _warn_about_partial_tick(duration, plant.dt)
+    _check_push_ticks(all_pushes, plant.dt)
     _check_log_size(robot, duration, plant.dt, log_dir)
     _check_reference_frequencies(scenario, plant.dt)
     # the caller's pushes only: a scenario's own sequence may run past a short run on purpose
@@ -591,6 +592,26 @@ def _warn_about_partial_tick(duration_s: float, dt_s: float) -> None:
     if abs(ticks * dt_s - duration_s) > 1e-6 * dt_s:
         warnings.warn(f"the duration {duration_s!r} s is not a whole number of {dt_s:g} s "
                       f"ticks: the run is {ticks * dt_s:.6g} s ({ticks} ticks)", stacklevel=3)
+
+
+def _check_push_ticks(pushes: list[Push], dt_s: float) -> None:
+    """A ``ConfigError`` for a push that acts on no control tick (it lies between two: the
+    plant would never apply it), a ``UserWarning`` for one whose ticks (:meth:`Push.ticks`)
+    last longer or shorter than its duration, which says the impulse the plant applies."""
+    for p in pushes:
+        ticks = p.ticks(dt_s)
+        where = f"the push at {p.start_s:g} s for {p.duration_s:g} s"
+        if not ticks:
+            raise ConfigError(f"{where} lies between two control ticks ({dt_s:g} s apart) and "
+                              f"would never act: give a duration of at least one tick, e.g. "
+                              f"{dt_s:g} s")
+        applied = len(ticks) * dt_s
+        if abs(applied - p.duration_s) > PUSH_TICK_TOLERANCE * dt_s:
+            impulse = ", ".join(f"{f * applied:.4g}" for f in p.force_N)
+            warnings.warn(f"{where} acts on {len(ticks)} control tick(s) of {dt_s:g} s, "
+                          f"{applied:.6g} s: its impulse is ({impulse}) N s, not force x "
+                          f"duration; give a whole number of ticks",
+                          stacklevel=3)
 
 
 def _check_log_size(robot: RobotModel, duration_s: float, dt_s: float, log_dir) -> None:
@@ -1140,9 +1161,9 @@ class Recorder:
         e = out["com"] - out["com_ref"]
         out["com_potential_J"] = 0.5 * np.einsum("ij,ij->i", e, columns["com_stiffness"] * e)
         out["push_force"] = np.zeros((rows, 3))
-        for p in self.plant.pushes:
-            t = out["t"]
-            out["push_force"][(p.start_s <= t) & (t < p.start_s + p.duration_s)] += p.force_N
+        for p in self.plant.pushes:  # on the ticks the plant applied it at
+            ticks = p.ticks(self.plant.dt)
+            out["push_force"][min(ticks.start, rows):min(ticks.stop, rows)] += p.force_N
         derived = {key: self.storage.keep(key, val) if key not in self.s else val
                    for key, val in out.items()}  # the table's columns to files when streaming
         return {key: derived[key] for key in _SERIES_ORDER} | {

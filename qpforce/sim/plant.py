@@ -33,6 +33,9 @@ MUJOCO_LOGGER = logging.getLogger("qpforce.mujoco")
 CONTROL_TICK_S = 1e-3
 """The shipped robots' control tick, MuJoCo's time step [s] (``MujocoPlant.dt``): the shortest
 run, the shortest video frame."""
+PUSH_TICK_TOLERANCE = 1e-6
+"""A push's start and end are rounded to the tick within this fraction of a tick
+(:meth:`Push.ticks`)."""
 
 
 # MuJoCo's warnings of a state it reset: a huge or non-finite acceleration, position, velocity
@@ -111,8 +114,19 @@ class Push:
         object.__setattr__(self, "start_s", start)
         object.__setattr__(self, "duration_s", duration)
 
-    def active(self, time_s: float) -> bool:
-        return self.start_s <= time_s < self.start_s + self.duration_s
+    def ticks(self, dt_s: float) -> range:
+        """The control ticks k (at k ``dt_s``) the push acts on: those with ``start_s <= k dt
+        < start_s + duration_s``, to a millionth of a tick, so that a push from 0.2 s for
+        0.1 s acts on ticks 200..299 (0.2 + 0.1 is 0.30000000000000004 in floating point)
+        and its impulse is the force times the duration. The plant applies it there and the
+        log's ``push_force`` shows it there."""
+        first = math.ceil(self.start_s / dt_s - PUSH_TICK_TOLERANCE)
+        end = math.ceil((self.start_s + self.duration_s) / dt_s - PUSH_TICK_TOLERANCE)
+        return range(first, max(first, end))
+
+    def active(self, time_s: float, dt_s: float = CONTROL_TICK_S) -> bool:
+        """Whether the push acts on the tick at ``time_s`` (:meth:`ticks`)."""
+        return round(time_s / dt_s) in self.ticks(dt_s)
 
     def on_body(self, default_body: str) -> Push:
         """This push, on ``default_body`` if it names none."""
@@ -244,8 +258,9 @@ class MujocoPlant:
         self._bind_views()
         self._pushes: list[Push] = []
         self._push_bodies: dict[str, int] = {}
-        # the pushes as (start, end, body id, force): the per-tick look-up without objects
-        self._push_table: list[tuple[float, float, int, np.ndarray]] = []
+        # the pushes as (first tick, end tick, body id, force): the per-tick look-up without
+        # objects
+        self._push_table: list[tuple[int, int, int, np.ndarray]] = []
         self._xfrc_dirty = False
         # (step count, ncon, time) of the contact list _flags / _other_contact describe
         self._contacts_step: tuple | None = None
@@ -458,14 +473,20 @@ class MujocoPlant:
                                       f"floating base)")
                 self._push_bodies[p.body] = bid
         self._pushes.extend(pushes)
-        self._push_table = [(p.start_s, p.start_s + p.duration_s, self._push_bodies[p.body],
-                             np.asarray(p.force_N, dtype=float)) for p in self._pushes]
+        self._push_table = []
+        for p in self._pushes:
+            ticks = p.ticks(self.dt)
+            self._push_table.append((ticks.start, ticks.stop, self._push_bodies[p.body],
+                                     np.asarray(p.force_N, dtype=float)))
 
     def push_force(self, time_s: float) -> tuple[int, np.ndarray]:
-        """(body id, force) of the pushes active at ``time_s`` (summed; one body assumed)."""
+        """(body id, force) of the pushes acting on the tick at ``time_s`` (summed; one body
+        assumed): :meth:`Push.ticks`, the tick the time rounds to (MuJoCo's clock, a sum of
+        time steps, drifts from k dt by its rounding errors)."""
         total, body = np.zeros(3), -1
-        for start, end, push_body, force in self._push_table:
-            if start <= time_s < end:  # Push.active
+        tick = round(time_s / self.dt)
+        for first, end, push_body, force in self._push_table:
+            if first <= tick < end:  # Push.ticks
                 total += force
                 body = push_body
         return body, total

@@ -513,3 +513,17 @@ def test_a_duration_between_ticks_is_rounded_with_a_warning(model1):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         simulate(model1, make_scenario("squat"), solvers.make("pinv"), 0.1 * 0.3)
+
+
+def test_a_push_between_two_ticks_is_refused_and_a_partial_one_warned(model1):
+    """A push of 0.1 ms at 1.2345 s covered no tick and was silently never applied; one of
+    1.5 ms acts on one tick, half its impulse lost."""
+    from qpforce import ConfigError, Push
+
+    squat = make_scenario("squat")
+    with pytest.raises(ConfigError, match="lies between two control ticks"):
+        simulate(model1, squat, solvers.make("pinv"), 0.01,
+                 pushes=[Push(0.0025, (100.0, 0.0, 0.0), 0.0001)])
+    with pytest.warns(UserWarning, match=r"acts on 1 control tick\(s\).*impulse is \(0.1, 0, 0\)"):
+        simulate(model1, squat, solvers.make("pinv"), 0.01,
+                 pushes=[Push(0.0025, (100.0, 0.0, 0.0), 0.0015)])
