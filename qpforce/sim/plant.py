@@ -479,17 +479,25 @@ class MujocoPlant:
             self._push_table.append((ticks.start, ticks.stop, self._push_bodies[p.body],
                                      np.asarray(p.force_N, dtype=float)))
 
-    def push_force(self, time_s: float) -> tuple[int, np.ndarray]:
-        """(body id, force) of the pushes acting on the tick at ``time_s`` (summed; one body
-        assumed): :meth:`Push.ticks`, the tick the time rounds to (MuJoCo's clock, a sum of
-        time steps, drifts from k dt by its rounding errors)."""
-        total, body = np.zeros(3), -1
+    def push_forces(self, time_s: float) -> dict[int, np.ndarray]:
+        """{body id: force} of the pushes acting on the tick at ``time_s``, summed per body:
+        :meth:`Push.ticks`, the tick the time rounds to (MuJoCo's clock, a sum of time
+        steps, drifts from k dt by its rounding errors)."""
+        out: dict[int, np.ndarray] = {}
         tick = round(time_s / self.dt)
         for first, end, push_body, force in self._push_table:
             if first <= tick < end:  # Push.ticks
-                total += force
-                body = push_body
-        return body, total
+                out[push_body] = out[push_body] + force if push_body in out else force.copy()
+        return out
+
+    def push_force(self, time_s: float) -> tuple[int, np.ndarray]:
+        """(body id, force) of the pushes acting on the tick at ``time_s``: the force summed
+        over every pushed body, the body the first of them (-1: none);
+        :meth:`push_forces` gives each body's."""
+        forces = self.push_forces(time_s)
+        if not forces:
+            return -1, np.zeros(3)
+        return next(iter(forces)), np.sum(list(forces.values()), axis=0)
 
     def step(self, torques_Nm: np.ndarray) -> None:
         """Apply joint torques (robot joint order) and pushes, advance one time step."""
@@ -504,8 +512,7 @@ class MujocoPlant:
             self._xfrc[:] = 0.0
             self._xfrc_dirty = False
         if self._push_table:
-            body, force = self.push_force(float(self.data.time))
-            if body >= 0:
+            for body, force in self.push_forces(float(self.data.time)).items():
                 self._xfrc[body, :3] = force
                 self._xfrc_dirty = True
         if self.ground is None:
@@ -589,13 +596,13 @@ class MujocoPlant:
         return float(self._energy[1])
 
     def push_power(self, time_s: float) -> float:
-        """v . f of the active push at the pushed body's CoM [W]."""
-        body, force = self.push_force(time_s)
-        if body < 0:
-            return 0.0
-        vel = np.zeros(6)
-        mujoco.mj_objectVelocity(self.model, self.data, mujoco.mjtObj.mjOBJ_BODY, body, vel, 0)
-        return float(vel[3:] @ force)
+        """The active pushes' power, v . f at each pushed body's CoM, summed [W]."""
+        power, vel = 0.0, np.zeros(6)
+        for body, force in self.push_forces(time_s).items():
+            mujoco.mj_objectVelocity(self.model, self.data, mujoco.mjtObj.mjOBJ_BODY, body,
+                                     vel, 0)
+            power += float(vel[3:] @ force)
+        return power
 
     def com(self) -> np.ndarray:
         """Whole-robot CoM (world) from MuJoCo [m]."""

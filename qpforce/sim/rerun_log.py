@@ -102,9 +102,9 @@ class RerunRecorder:
         rec.log("world/contact_forces",
                 rr.Arrows3D(origins=points, vectors=self.force_scale * out.forces_in_world,
                             colors=[[255, 140, 0]]))
-        body, push = self.plant.push_force(float(time_s))
-        vectors = [self.force_scale * push] if body >= 0 else np.zeros((0, 3))
-        origins = [data.xpos[body]] if body >= 0 else np.zeros((0, 3))
+        pushes = self.plant.push_forces(float(time_s))
+        vectors = [self.force_scale * f for f in pushes.values()] or np.zeros((0, 3))
+        origins = [data.xpos[body] for body in pushes] or np.zeros((0, 3))
         rec.log("world/push", rr.Arrows3D(origins=origins, vectors=vectors,
                                            colors=[[200, 0, 200]]))
         self._log_metrics(controller, zmp_measured)

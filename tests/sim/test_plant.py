@@ -126,3 +126,23 @@ def test_a_push_acts_on_the_ticks_of_its_duration_and_the_log_shows_those(model1
     assert list(pushed) == list(range(200, 300))
     impulse = log["push_force"][:, 0].sum() * plant.dt
     assert impulse == pytest.approx(100.0 * 0.1, rel=1e-12)
+
+
+def test_pushes_on_two_bodies_at_once_each_act_on_their_own_body(model1):
+    """A push on the torso and one on the pelvis at the same time: the plant summed both
+    onto the last one's body (the torso took 150 N, the pelvis none)."""
+    from qpforce.sim.plant import Push
+
+    plant = MujocoPlant(model1)
+    q, v = make_scenario("squat").initial_state(model1)
+    plant.reset(q, v)
+    plant.add_pushes([Push(0.0, (100.0, 0.0, 0.0), 0.01, "pelvis"),
+                      Push(0.0, (0.0, 50.0, 0.0), 0.01, "torso")])
+    plant.step(np.zeros(model1.n_joints))
+    pelvis, torso = (plant.model.body(name).id for name in ("pelvis", "torso"))
+    np.testing.assert_array_equal(plant._xfrc[pelvis, :3], [100.0, 0.0, 0.0])
+    np.testing.assert_array_equal(plant._xfrc[torso, :3], [0.0, 50.0, 0.0])
+    forces = plant.push_forces(0.005)
+    assert set(forces) == {pelvis, torso}
+    body, total = plant.push_force(0.005)
+    np.testing.assert_array_equal(total, [100.0, 50.0, 0.0])
