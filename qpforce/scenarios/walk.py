@@ -112,15 +112,29 @@ class WalkConfig:
         if not 0.0 < self.hip_height_fraction < 1.0:
             raise ConfigError(f"hip_height_fraction must be in (0, 1) (1: straight legs), got "
                               f"{self.hip_height_fraction!r}")
-        defaults = {f.name: f.default for f in fields(self)}
         loop = ("speed_gain_Ns_per_m", "speed_integral_gain_N_per_m")
-        idle = [n for n in loop if getattr(self, n) != defaults[n]] if self.speed_mps is None \
-            else []
+        idle = self.changed(loop) if self.speed_mps is None else []
         if idle:  # the speed loop acts only with a desired speed (the speed walk's)
             raise ConfigError(f"{' and '.join(idle)} set{'s' if len(idle) == 1 else ''} the "
                               f"speed loop, which a walk without speed_mps (the driven walk: "
                               f"no speed feedback) does not have, so it would change nothing; "
                               f"give speed_mps too (e.g. speed_mps=0.5) or drop it")
+        for names, needs, reason in (
+                (("push_offset_s", "push_duration_s"), not self.pushes,
+                 "the walk has no pushes (pushes=none) to shift or to time"),
+                (("start_push_s",), self.start_push_N == 0,
+                 "start_push_N=0 gives no starting push to time"),
+                (("hip_height_fraction",), self.com_height_m is not None,
+                 "com_height_m gives the walking height")):
+            idle = self.changed(names) if needs else []
+            if idle:
+                raise ConfigError(f"{' and '.join(idle)} would change nothing: {reason}; "
+                                  f"drop {' and '.join(idle)}")
+
+    def changed(self, names: tuple[str, ...]) -> list[str]:
+        """Those of the settings ``names`` that differ from their defaults."""
+        defaults = {f.name: f.default for f in fields(self)}
+        return [n for n in names if getattr(self, n) != defaults[n]]
 
 
 class WalkScenario(Scenario):
@@ -154,6 +168,13 @@ class WalkScenario(Scenario):
         if c.com_height_m is not None:
             self.com_height_m = c.com_height_m
         elif self.paper_settings:
+            if c.changed(("hip_height_fraction",)):
+                raise ConfigError(f"hip_height_fraction {c.hip_height_fraction:g} sets the "
+                                  f"knee-bent walking height, which conditions with the "
+                                  f"paper's settings (--conditions paper) replace by the "
+                                  f"paper's ({robot.spec.nominal_com_height_m:g} m), so it "
+                                  f"would change nothing; give com_height_m instead, or "
+                                  f"realistic conditions")
             self.com_height_m = robot.spec.nominal_com_height_m
         else:
             self.com_height_m = com_height_for_hip_fraction(robot, c.hip_height_fraction)

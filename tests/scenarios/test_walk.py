@@ -1,0 +1,35 @@
+"""The walks' settings: each one given changes the run, or it is refused saying why not."""
+
+import pytest
+
+from qpforce import ConfigError
+from qpforce.scenarios import make_scenario
+from qpforce.sim.conditions import make_conditions
+
+
+@pytest.mark.parametrize("name", ["driven-walk", "speed-walk"])
+@pytest.mark.parametrize(("settings", "message"), [
+    ({"pushes": None, "push_offset_s": 0.1}, "push_offset_s would change nothing: the walk has "
+                                             "no pushes"),
+    ({"pushes": None, "push_duration_s": 0.2}, "push_duration_s would change nothing"),
+    ({"start_push_N": 0.0, "start_push_s": 1.0}, "start_push_N=0 gives no starting push"),
+    ({"com_height_m": 0.8, "hip_height_fraction": 0.7}, "com_height_m gives the walking height"),
+])
+def test_a_setting_that_another_overrides_is_refused(name, settings, message):
+    """These were accepted and ignored: the run was the one without them."""
+    with pytest.raises(ConfigError, match=message):
+        make_scenario(name, **settings)
+
+
+def test_the_hip_height_fraction_under_the_papers_conditions_is_refused(model1):
+    """Under --conditions paper the walk holds the paper's 0.8 m: the fraction was ignored."""
+    walk = make_scenario("driven-walk", hip_height_fraction=0.7)
+    walk.use_conditions(make_conditions("paper"))
+    with pytest.raises(ConfigError, match="give com_height_m instead"):
+        walk.initial_state(model1)
+    walk.use_conditions(make_conditions("realistic"))
+    walk.initial_state(model1)
+    plain = make_scenario("driven-walk")
+    plain.use_conditions(make_conditions("paper"))
+    plain.initial_state(model1)
+    assert plain.com_height_m == pytest.approx(model1.spec.nominal_com_height_m)
