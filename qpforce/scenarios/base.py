@@ -183,6 +183,16 @@ def validate_config(config) -> None:
                           f"be > 0 [s], got {duration!r}")
 
 
+def refuse_still_sine(config, frequency: str, amplitude: str, example: str) -> None:
+    """A ``ConfigError`` when ``config``'s ``frequency`` field is 0 while its ``amplitude``
+    field is not (None: the robot's default, not 0): sin(0) holds the reference still, so
+    the amplitude would change nothing; ``example`` is the default frequency, as text."""
+    if getattr(config, frequency) == 0 and getattr(config, amplitude) != 0:
+        raise ConfigError(f"{type(config).__name__}.{frequency} must be > 0 [Hz] ({example} by "
+                          f"default): at 0 the sinusoid stays at its start and {amplitude} "
+                          f"would change nothing; {amplitude}=0 holds it still")
+
+
 def smoothstep(t: float, t0: float, ramp_s: float) -> tuple[float, float, float]:
     """C2 ramp 0 -> 1 over [t0, t0 + ramp_s]: value, first and second derivatives."""
     if ramp_s <= 0:

@@ -20,7 +20,7 @@ from ..errors import ConfigError, QPForceError
 from ..robots.posture import standing_configuration
 from ..robots.scaling import MODEL1_NOMINAL_COM_HEIGHT_M, scaled
 from ..robots.spec import RobotModel
-from .base import Scenario, ramped_sine, smoothstep, validate_config
+from .base import Scenario, ramped_sine, refuse_still_sine, smoothstep, validate_config
 
 MODEL1_BELOW_NOMINAL_M = 0.01
 """The squat's mean CoM height below the nominal standing height, on Model I [m]."""
@@ -65,6 +65,8 @@ class SquatConfig:
 
     def __post_init__(self) -> None:
         validate_config(self)
+        refuse_still_sine(self, "squat_frequency_hz", "squat_amplitude_m", "0.5 Hz")
+        refuse_still_sine(self, "torso_frequency_hz", "torso_pitch_amplitude_rad", "0.5 Hz")
         if not abs(self.torso_pitch_amplitude_rad) < 0.5 * math.pi:
             raise ConfigError(f"SquatConfig.torso_pitch_amplitude_rad must be below pi/2 in "
                               f"magnitude (the torso horizontal) [rad]; the paper swings "

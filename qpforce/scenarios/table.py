@@ -25,7 +25,7 @@ from ..errors import ConfigError
 from ..robots.posture import standing_configuration
 from ..robots.scaling import scaled
 from ..robots.spec import RobotModel
-from .base import Scenario, ramped_sine, smoothstep, validate_config
+from .base import Scenario, ramped_sine, refuse_still_sine, smoothstep, validate_config
 
 HANDS = ("left_hand", "right_hand")
 MODEL2_SIZES_M = {"hand_forward_m": 0.36, "table_height_m": 0.92, "lean_m": 0.10,
@@ -79,6 +79,7 @@ class TableLeanConfig:
 
     def __post_init__(self) -> None:
         validate_config(self)
+        refuse_still_sine(self, "sway_frequency_hz", "sway_amplitude_m", "0.25 Hz")
         if self.start_s < LEAN_START_S:
             raise ConfigError(f"TableLeanConfig.start_s must be >= {LEAN_START_S:g} s: the lean "
                               f"goes from {LEAN_START_S:g} s to start_s, then the sway starts "

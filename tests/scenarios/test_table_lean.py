@@ -94,3 +94,11 @@ def test_a_sway_that_starts_before_the_lean_or_ramps_in_negative_time_is_refused
     with pytest.raises(ConfigError, match=message):
         make_scenario("table-lean", **settings)
     make_scenario("table-lean", start_s=0.2, ramp_s=0.0).initial_state(model2)
+
+
+def test_a_sway_at_zero_frequency_with_an_amplitude_is_refused(model2):
+    """At 0 Hz the sway's sine stayed at 0: the 3 cm sway ran as a still lean."""
+    with pytest.raises(ConfigError, match="sway_frequency_hz must be > 0 .* sway_amplitude_m "
+                                          "would change nothing"):
+        make_scenario("table-lean", sway_frequency_hz=0)
+    make_scenario("table-lean", sway_frequency_hz=0, sway_amplitude_m=0).initial_state(model2)

@@ -1,0 +1,25 @@
+"""The squat's settings: refused when they would not do what they say."""
+
+import pytest
+
+from qpforce import ConfigError
+from qpforce.scenarios import make_scenario
+
+
+@pytest.mark.parametrize(("settings", "message"), [
+    ({"squat_frequency_hz": 0}, "squat_frequency_hz must be > 0 .* squat_amplitude_m would "
+                                "change nothing"),
+    ({"squat_frequency_hz": 0, "squat_amplitude_m": 0.02}, "squat_amplitude_m=0 holds it"),
+    ({"torso_frequency_hz": 0}, "torso_pitch_amplitude_rad would change nothing"),
+])
+def test_a_sinusoid_at_zero_frequency_with_an_amplitude_is_refused(settings, message):
+    """At 0 Hz sin(0) held the reference at its start: the 4 cm squat ran standing still."""
+    with pytest.raises(ConfigError, match=message):
+        make_scenario("squat", **settings)
+
+
+def test_a_zero_frequency_with_no_amplitude_is_a_still_reference(model1):
+    squat = make_scenario("squat", squat_frequency_hz=0, squat_amplitude_m=0,
+                          torso_frequency_hz=0, torso_pitch_amplitude_rad=0)
+    squat.initial_state(model1)
+    assert squat.reference(3.0).com_position[2] == pytest.approx(squat.com_height_m)
