@@ -177,14 +177,23 @@ class TableLeanScenario(Scenario):
         feet_x = [data.oMf[robot.frame_id(s)].translation[0]
                   for g in robot.foot_groups for s in robot.site_names[robot.group_slices[g]]]
         heel_x, toe_x = min(feet_x), max(feet_x)
-        margin = self.sizes_m["table_margin_m"]
-        if not 0.0 <= margin < self._hand_rear_x - toe_x:
+        margin, room = self.sizes_m["table_margin_m"], self._hand_rear_x - toe_x
+        forward = self.sizes_m["hand_forward_m"]
+        if room <= 0:  # no margin puts the table's edge in front of the toes
             raise ConfigError(
-                f"table_margin_m must be in [0, {self._hand_rear_x - toe_x:.3f}) m: the table's "
+                f"hand_forward_m {forward:g} m puts the hands' rear corners at x = "
+                f"{self._hand_rear_x:.3f} m, not in front of the toes (x = {toe_x:.3f} m): "
+                f"the table under the hands would stand in the legs; give hand_forward_m > "
+                f"{forward - room:.3f} m")
+        if not 0.0 <= margin < room:
+            raise ConfigError(
+                f"table_margin_m must be in [0, {room:.3f}) m: the table's "
                 f"near edge lies that far behind the hands' rear corners (x = "
                 f"{self._hand_rear_x:.3f} m), so below 0 the hands miss the table and beyond "
                 f"it the table reaches past the toes (x = {toe_x:.3f} m) into the legs; got "
-                f"{margin:g}")
+                f"{margin:g}" + (f" (its default; or give hand_forward_m > "
+                                 f"{forward - room + margin:.3f} m)"
+                                 if self.config.table_margin_m is None and margin > 0 else ""))
         lean, sway = self.sizes_m["lean_m"], self.sizes_m["sway_amplitude_m"]
         low, high = self._com0[0] + lean - sway, self._com0[0] + lean + sway
         if not (heel_x < low and high < self._hand_rear_x):

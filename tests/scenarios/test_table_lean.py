@@ -102,3 +102,17 @@ def test_a_sway_at_zero_frequency_with_an_amplitude_is_refused(model2):
                                           "would change nothing"):
         make_scenario("table-lean", sway_frequency_hz=0)
     make_scenario("table-lean", sway_frequency_hz=0, sway_amplitude_m=0).initial_state(model2)
+
+
+@pytest.mark.parametrize("settings, message", [
+    ({"hand_forward_m": 0.05}, r"hand_forward_m 0.05 m puts the hands' rear corners at x = "
+                               r"0.045 m, not in front of the toes .* give hand_forward_m > "
+                               r"0.105 m"),
+    ({"hand_forward_m": 0.12}, r"got 0.06 \(its default; or give hand_forward_m > 0.165 m\)"),
+])
+def test_hands_too_close_to_the_feet_name_the_setting_to_change(model2, settings, message):
+    """Hands behind the toes were refused as "table_margin_m must be in [0, -0.055)", an
+    empty range of a setting not given; the message names hand_forward_m and its bound."""
+    with pytest.raises(ConfigError, match=message):
+        make_scenario("table-lean", **settings).initial_state(model2)
+    make_scenario("table-lean", hand_forward_m=0.17).initial_state(model2)
