@@ -57,7 +57,7 @@ class ReachConfig:
         lift_s: the swing foot rises to ``lift_height_m`` over this after the switch [s].
         lift_height_m: None: 6 cm on Model I, scaled to the robot's legs
             (:mod:`qpforce.robots.scaling`).
-        amplitude_m: (x, y, z) amplitudes of the swing-foot target [m]; y moves outward.
+        amplitude_m: (x, y, z) amplitudes of the swing-foot target [m]; y (>= 0) moves outward.
             None: (10, 5, 3) cm on Model I, scaled to the robot's legs.
         frequency_hz: 0.2 Hz in the paper.
         ramp_s: the sinusoids ramp in over this [s].
@@ -111,6 +111,13 @@ class ReachConfig:
                                   f"(x, y, z) amplitudes of the swing foot's target [m], e.g. "
                                   f"(0.1, 0.05, 0.03); None: Model I's scaled to the robot; "
                                   f"got {self.amplitude_m!r}")
+            if amplitude[1] < 0:  # 1 - cos: 0..2 a_y, outward only when a_y >= 0
+                raise ConfigError(f"ReachConfig.amplitude_m's y must be >= 0: the swing foot "
+                                  f"moves 0..2 y outward, away from the stance foot, and a "
+                                  f"negative y would swing it inward, {-2 * amplitude[1]:g} m "
+                                  f"toward and through the stance foot; got "
+                                  f"{self.amplitude_m!r} (x and z may be negative: a sine's "
+                                  f"phase)")
         if self.frequency_hz == 0:
             raise ConfigError("ReachConfig.frequency_hz must be > 0 (the swing foot's "
                               "sinusoids, 0.2 Hz in the paper; amplitude_m=(0, 0, 0) holds "

@@ -122,3 +122,15 @@ def test_a_swing_target_beyond_the_straight_leg_is_refused(model1, amplitude_m):
         make_scenario("reach", amplitude_m=amplitude_m).initial_state(model1)
     for name in robots.available():
         make_scenario("reach").initial_state(robots.load(name))
+
+
+def test_an_inward_swing_through_the_stance_foot_is_refused(model1):
+    """amplitude_m's y is the outward reach (1 - cos: 0..2 y outward); a negative y swung the
+    right foot's target to y = +0.045 m, 1 cm from the left sole's centre, through it (the
+    within-reach check measured the outward box instead)."""
+    from qpforce.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=r"amplitude_m's y must be >= 0.*0.1 m toward and "
+                                          r"through the stance foot"):
+        make_scenario("reach", amplitude_m=(0.1, -0.05, 0.03))
+    make_scenario("reach", amplitude_m=(-0.1, 0.0, -0.03)).initial_state(model1)
