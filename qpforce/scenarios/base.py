@@ -72,6 +72,12 @@ class Scenario:
         """The scenario's own pushes."""
         return []
 
+    def given_nested(self, head: str, names: tuple[str, ...]) -> None:
+        """Told by :func:`make_scenario` which fields ``names`` of the nested settings
+        ``head`` dotted keys gave (``swc.stride_m``): a scenario that sizes those settings
+        to the robot or the conditions (the walks' SWC) keeps its own for the others.
+        Nothing by default."""
+
     def describe(self) -> dict:
         """The settings, for metrics.json."""
         from dataclasses import asdict
@@ -132,7 +138,10 @@ def make_scenario(name: str, /, *positional, **config) -> Scenario:
             base = factory(**flat)
             for head, sub in nested.items():
                 flat[head] = _replace_nested(name, base, head, sub)
-        return factory(**flat)
+        scenario = factory(**flat)
+        for head, sub in nested.items():
+            scenario.given_nested(head, tuple(sub))
+        return scenario
     except TypeError as exc:
         raise ConfigError(f"scenario {name!r}: {exc}") from None
 

@@ -74,9 +74,9 @@ class WalkConfig:
             defaults themselves on Model I; under conditions with the paper's settings, with
             eq. 22's exchange test as printed, its unbraked descent and the torso held in the
             world frame, ``exchange="away-from-stance", landing="horizontal",
-            torso="world"``). An SWC
-            config given, or any ``swc.*`` setting
-            (``--set swc.placement=capture-point``), is used as it is, at Model I's sizes.
+            torso="world"``). An ``swc.*`` setting (``--set swc.placement=capture-point``)
+            replaces that field of these; an SWC config given is used as it is, at Model
+            I's sizes.
         duration_s: default duration [s].
 
     The pushes (``pushes``) are forces as given, the paper's for Model I.
@@ -161,6 +161,12 @@ class WalkScenario(Scenario):
         self.paper_settings = False  # the paper's CoM height and SWC rules (when unset)
         self.start_push_N = MODEL1_START_PUSH_N if self.config.start_push_N is None \
             else self.config.start_push_N
+        self._swc_given: tuple[str, ...] | None = None  # None: config.swc used as it is
+
+    def given_nested(self, head: str, names: tuple[str, ...]) -> None:
+        """``swc.*`` settings: those fields of ``config.swc``, the rest the walk's own."""
+        if head == "swc":
+            self._swc_given = names
 
     def _size_to(self, robot: RobotModel) -> None:
         """The unset heights, lengths and the starting push sized to ``robot``."""
@@ -182,12 +188,15 @@ class WalkScenario(Scenario):
             self._check_walkable_speed(c.speed_mps)
         self.start_push_N = c.start_push_N if c.start_push_N is not None else \
             MODEL1_START_PUSH_N * mass_scale(robot)
-        if c.swc is None:
+        if c.swc is None or self._swc_given is not None:
             d = SWCConfig(exchange="away-from-stance", landing="horizontal", torso="world") \
                 if self.paper_settings else SWCConfig()
+            given = {k: getattr(c.swc, k) for k in self._swc_given or ()}
             self.swc = replace(
                 d, **{k: scaled(None, getattr(d, k), robot) for k in SWC_LENGTHS},
                 lateral_half_separation_m=d.lateral_half_separation_m * stance_scale(robot))
+            if given:  # the swc.* settings over the walk's own
+                self.swc = replace(self.swc, **given)
 
     def _check_walkable_speed(self, speed_mps: float) -> None:
         """A ``ConfigError`` for a speed at or beyond sqrt(g h), h the walking CoM height: the

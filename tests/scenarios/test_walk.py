@@ -33,3 +33,25 @@ def test_the_hip_height_fraction_under_the_papers_conditions_is_refused(model1):
     plain.use_conditions(make_conditions("paper"))
     plain.initial_state(model1)
     assert plain.com_height_m == pytest.approx(model1.spec.nominal_com_height_m)
+
+
+@pytest.mark.parametrize(("robot_name", "conditions"), [("model1", "paper"), ("g1", "realistic"),
+                                                        ("g1", "paper")])
+def test_an_swc_setting_replaces_only_its_field_of_the_walks_own(robot_name, conditions):
+    """``--set swc.stride_m=0.2`` (Model I's own stride) under --conditions paper swapped the
+    paper's exchange, landing and torso rules for the realistic plant's, and on G1 its
+    lateral half separation of 0.118 m for Model I's 0.055 m: the whole SWC config was
+    Model I's realistic one. Now the field given replaces that field alone."""
+    from dataclasses import asdict, replace
+
+    from qpforce import robots
+
+    robot = robots.load(robot_name)
+    own = make_scenario("driven-walk")
+    own.use_conditions(make_conditions(conditions))
+    own.initial_state(robot)
+    walk = make_scenario("driven-walk", **{"swc.stride_m": 0.2, "swc.placement": "mirror"})
+    walk.use_conditions(make_conditions(conditions))
+    walk.initial_state(robot)
+    assert asdict(walk.swc) == asdict(replace(own.swc, stride_m=0.2, placement="mirror"))
+    assert walk.describe()["swc"]["stride_m"] == 0.2
