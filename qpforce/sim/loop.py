@@ -1161,8 +1161,7 @@ class Recorder:
         e = out["com"] - out["com_ref"]
         out["com_potential_J"] = 0.5 * np.einsum("ij,ij->i", e, columns["com_stiffness"] * e)
         out["push_force"] = np.zeros((rows, 3))
-        for p in self.plant.pushes:  # on the ticks the plant applied it at
-            ticks = p.ticks(self.plant.dt)
+        for p, ticks in zip(self.plant.pushes, self.plant.applied_push_ticks(), strict=True):
             out["push_force"][min(ticks.start, rows):min(ticks.stop, rows)] += p.force_N
         derived = {key: self.storage.keep(key, val) if key not in self.s else val
                    for key, val in out.items()}  # the table's columns to files when streaming

@@ -115,18 +115,17 @@ class Push:
         object.__setattr__(self, "duration_s", duration)
 
     def ticks(self, dt_s: float) -> range:
-        """The control ticks k (at k ``dt_s``) the push acts on: those with ``start_s <= k dt
-        < start_s + duration_s``, to a millionth of a tick, so that a push from 0.2 s for
-        0.1 s acts on ticks 200..299 (0.2 + 0.1 is 0.30000000000000004 in floating point)
-        and its impulse is the force times the duration. The plant applies it there and the
-        log's ``push_force`` shows it there."""
+        """The control ticks k (at k ``dt_s``) within the push, ``start_s <= k dt < start_s
+        + duration_s``, to a millionth of a tick (0.2 + 0.1 s ends at tick 300, not 301):
+        how many ticks it acts on. The plant reads its start and end on MuJoCo's clock, a
+        sum of time steps, which may fall a tick later
+        (:meth:`MujocoPlant.applied_push_ticks`)."""
         first = math.ceil(self.start_s / dt_s - PUSH_TICK_TOLERANCE)
         end = math.ceil((self.start_s + self.duration_s) / dt_s - PUSH_TICK_TOLERANCE)
         return range(first, max(first, end))
 
-    def active(self, time_s: float, dt_s: float = CONTROL_TICK_S) -> bool:
-        """Whether the push acts on the tick at ``time_s`` (:meth:`ticks`)."""
-        return round(time_s / dt_s) in self.ticks(dt_s)
+    def active(self, time_s: float) -> bool:
+        return self.start_s <= time_s < self.start_s + self.duration_s
 
     def on_body(self, default_body: str) -> Push:
         """This push, on ``default_body`` if it names none."""
@@ -258,9 +257,10 @@ class MujocoPlant:
         self._bind_views()
         self._pushes: list[Push] = []
         self._push_bodies: dict[str, int] = {}
-        # the pushes as (first tick, end tick, body id, force): the per-tick look-up without
-        # objects
-        self._push_table: list[tuple[int, int, int, np.ndarray]] = []
+        # the pushes as (start, end, body id, force): the per-tick look-up without objects
+        self._push_table: list[tuple[float, float, int, np.ndarray]] = []
+        self._push_applied: list[list[int]] = []  # per push: [first, end) tick it acted on
+        self._tick = 0  # control ticks stepped since the reset
         self._xfrc_dirty = False
         # (step count, ncon, time) of the contact list _flags / _other_contact describe
         self._contacts_step: tuple | None = None
@@ -389,6 +389,8 @@ class MujocoPlant:
         self.data.qvel[:] = qvel
         mujoco.mj_forward(self.model, self.data)
         self._steps += 1  # a new contact list
+        self._tick = 0
+        self._push_applied = [[-1, -1] for _ in self._pushes]
         self._xfrc_dirty = False  # mj_resetData cleared xfrc_applied
         if self.ground is not None:
             self.ground.reset()
@@ -473,22 +475,35 @@ class MujocoPlant:
                                       f"floating base)")
                 self._push_bodies[p.body] = bid
         self._pushes.extend(pushes)
-        self._push_table = []
-        for p in self._pushes:
-            ticks = p.ticks(self.dt)
-            self._push_table.append((ticks.start, ticks.stop, self._push_bodies[p.body],
-                                     np.asarray(p.force_N, dtype=float)))
+        self._push_table = [(p.start_s, p.start_s + p.duration_s, self._push_bodies[p.body],
+                             np.asarray(p.force_N, dtype=float)) for p in self._pushes]
+        self._push_applied += [[-1, -1] for _ in pushes]
 
     def push_forces(self, time_s: float) -> dict[int, np.ndarray]:
-        """{body id: force} of the pushes acting on the tick at ``time_s``, summed per body:
-        :meth:`Push.ticks`, the tick the time rounds to (MuJoCo's clock, a sum of time
-        steps, drifts from k dt by its rounding errors)."""
+        """{body id: force} of the pushes active at ``time_s`` (:meth:`Push.active`), summed
+        per body."""
+        return self._active_pushes(time_s, None)
+
+    def _active_pushes(self, time_s: float, tick: int | None) -> dict[int, np.ndarray]:
+        """:meth:`push_forces`; with ``tick``, each active push records it as applied."""
         out: dict[int, np.ndarray] = {}
-        tick = round(time_s / self.dt)
-        for first, end, push_body, force in self._push_table:
-            if first <= tick < end:  # Push.ticks
+        for i, (start, end, push_body, force) in enumerate(self._push_table):
+            if start <= time_s < end:  # Push.active
                 out[push_body] = out[push_body] + force if push_body in out else force.copy()
+                if tick is not None:
+                    applied = self._push_applied[i]
+                    if applied[0] < 0:
+                        applied[0] = tick
+                    applied[1] = tick + 1
         return out
+
+    def applied_push_ticks(self) -> list[range]:
+        """Per push (:attr:`pushes`' order), the ticks since the last reset the plant applied
+        it on: from the first tick whose start MuJoCo's clock (a sum of time steps) reads
+        within the push, which may be a tick after :meth:`Push.ticks`' (a push at 4 s acts
+        from tick 4001); empty for one not reached."""
+        return [range(first, end) if first >= 0 else range(0)
+                for first, end in self._push_applied]
 
     def push_force(self, time_s: float) -> tuple[int, np.ndarray]:
         """(body id, force) of the pushes acting on the tick at ``time_s``: the force summed
@@ -512,9 +527,10 @@ class MujocoPlant:
             self._xfrc[:] = 0.0
             self._xfrc_dirty = False
         if self._push_table:
-            for body, force in self.push_forces(float(self.data.time)).items():
+            for body, force in self._active_pushes(float(self.data.time), self._tick).items():
                 self._xfrc[body, :3] = force
                 self._xfrc_dirty = True
+        self._tick += 1
         if self.ground is None:
             mujoco.mj_step(self.model, self.data)
             return

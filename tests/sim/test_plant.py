@@ -101,11 +101,12 @@ def test_a_push_on_a_body_not_in_the_model_names_the_bodies(model1):
         MujocoPlant(model1).add_pushes([Push(1.0, (10.0, 0.0, 0.0), 0.1, "hand")])
 
 
-def test_a_push_acts_on_the_ticks_of_its_duration_and_the_log_shows_those(model1):
-    """MuJoCo's clock is a sum of time steps: it read 4.0 s a tick late, so the speed walk's
-    push at 4 s acted from tick 4001, and the log (k dt) showed 0.2 s + 0.1 s as 101 ticks
-    (0.2 + 0.1 > 0.3) where the plant applied 100. Both now use Push.ticks: a push of 0.1 s
-    acts on 100 ticks from its start's, and the log's push_force is what was applied."""
+def test_the_logs_push_force_is_what_the_plant_applied(model1):
+    """The log's push_force was derived on k dt: it showed the walks' start push (0.2 s for
+    0.1 s; 0.2 + 0.1 > 0.3) on 101 ticks where the plant applied 100, and a push at 4 s from
+    tick 4000 where the plant, on MuJoCo's clock (a sum of time steps), applied it from
+    4001. The plant now reports the ticks it applied each push on, and the log shows those:
+    the impulse is the force times 100 ticks."""
     from qpforce.sim.plant import Push
 
     plant = MujocoPlant(model1)
@@ -117,13 +118,16 @@ def test_a_push_acts_on_the_ticks_of_its_duration_and_the_log_shows_those(model1
     for _ in range(4200):
         plant.step(np.zeros(model1.n_joints))
         applied.append(plant._xfrc.any())
-    ticks = np.flatnonzero(applied)
-    assert list(ticks) == [*range(200, 300), *range(4000, 4100)]
-    assert list(pushes[0].ticks(plant.dt)) == list(range(200, 300))
+    reported = plant.applied_push_ticks()
+    assert list(np.flatnonzero(applied)) == [*reported[0], *reported[1]]
+    assert [len(ticks) for ticks in reported] == [100, 100]
+    assert [len(p.ticks(plant.dt)) for p in pushes] == [100, 100]
+    plant.reset(q, v)
+    assert plant.applied_push_ticks() == [range(0), range(0)]
     log = simulate(model1, make_scenario("squat"), solvers.make("pinv"), 0.4,
                    pushes=pushes[:1])
     pushed = np.flatnonzero(log["push_force"][:, 0])
-    assert list(pushed) == list(range(200, 300))
+    assert list(pushed) == list(reported[0])
     impulse = log["push_force"][:, 0].sum() * plant.dt
     assert impulse == pytest.approx(100.0 * 0.1, rel=1e-12)
 
