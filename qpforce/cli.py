@@ -54,6 +54,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     scenario_opts = _parse_settings(args.set)
     _refuse_conflicting_force_terms(args, scenario_opts)
     if args.feedforward:
+        _check_feedforward_setting(args.scenario)
         scenario_opts["com_feedforward"] = True
     scenario = scenarios.make_scenario(args.scenario, **scenario_opts)
     swc = getattr(scenario, "swc", None)
@@ -263,6 +264,25 @@ def _refuse_conflicting_force_terms(args: argparse.Namespace, scenario_opts: dic
             raise ConfigError(f"--gcomp-only is gravity compensation and damping only "
                               f"(f_u = 0), but {' and '.join(added)} would add a CoM force term; "
                               f"drop one")
+
+
+def _check_feedforward_setting(name: str) -> None:
+    """A ``ConfigError`` for ``--feedforward`` on a scenario whose settings have no
+    ``com_feedforward`` (the flag sets it), instead of an error naming a setting not given."""
+    if _lacks_setting(name, "com_feedforward"):
+        having = [n for n in scenarios.available() if not _lacks_setting(n, "com_feedforward")]
+        raise ConfigError(f"--feedforward sets a scenario's com_feedforward (m c''_ref added to "
+                          f"the GAF), which {name} does not have; scenarios that do: "
+                          f"{', '.join(having)}. Drop --feedforward")
+
+
+def _lacks_setting(name: str, setting: str) -> bool:
+    """Whether scenario ``name``'s settings are a dataclass without the field ``setting``."""
+    import dataclasses
+
+    config = scenarios.make_scenario(name).config
+    return dataclasses.is_dataclass(config) and setting not in {
+        f.name for f in dataclasses.fields(config)}
 
 
 def _remove_stale_log(out: Path, streamed: bool) -> None:

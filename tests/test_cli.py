@@ -592,6 +592,19 @@ def test_run_refuses_flags_that_ask_opposite_things_of_the_gaf(tmp_path, capsys,
     assert not (tmp_path / "metrics.json").exists()
 
 
+@pytest.mark.parametrize("scenario", ["driven-walk", "reach"])
+def test_feedforward_on_a_scenario_without_the_setting_names_the_flag(tmp_path, capsys,
+                                                                      scenario):
+    """--feedforward on a walk was refused as "scenario 'driven-walk' has no setting
+    'com_feedforward'", a setting the command line did not give."""
+    assert main(["run", scenario, "--feedforward", "--duration", "0.01", "--out",
+                 str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert f"--feedforward sets a scenario's com_feedforward (m c''_ref added to the GAF), " \
+           f"which {scenario} does not have; scenarios that do: squat, table-lean" in err
+    assert not (tmp_path / "metrics.json").exists()
+
+
 def test_gcomp_only_refuses_the_capture_brake_and_takes_it_off(tmp_path, capsys):
     """The capture-point placement's brake is a CoM force term, which --gcomp-only excludes;
     with the brake off the same run goes."""
