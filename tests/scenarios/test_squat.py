@@ -23,3 +23,12 @@ def test_a_zero_frequency_with_no_amplitude_is_a_still_reference(model1):
                           torso_frequency_hz=0, torso_pitch_amplitude_rad=0)
     squat.initial_state(model1)
     assert squat.reference(3.0).com_position[2] == pytest.approx(squat.com_height_m)
+
+
+def test_a_squat_faster_than_the_com_falls_is_refused(model1):
+    """4 cm at 4 Hz asks 25 m/s^2 downward, which unilateral feet cannot give: the run
+    tracked half of it (CoM z RMS 23 mm) and reported no fall. 2.4 Hz (9.1 m/s^2) goes."""
+    with pytest.raises(ConfigError, match=r"accelerate downward at 25.3 m/s\^2, faster than "
+                                          r"it falls .* below 2.49 Hz"):
+        make_scenario("squat", squat_frequency_hz=4).initial_state(model1)
+    make_scenario("squat", squat_frequency_hz=2.4).initial_state(model1)
