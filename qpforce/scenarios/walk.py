@@ -109,6 +109,16 @@ class WalkConfig:
             if len(push) != 3 or not all(is_real(x) and math.isfinite(x) for x in push):
                 raise ConfigError(f"WalkConfig.pushes must be (time s, fx N, fy N) triples, "
                                   f"e.g. [[5.0, -1500, 0]], got {push!r} in {self.pushes!r}")
+        if self.pushes and self.push_duration_s <= 0:
+            raise ConfigError(f"WalkConfig.push_duration_s must be > 0 s (each of the walk's "
+                              f"pushes lasts this long; 0.1 s by default), got "
+                              f"{self.push_duration_s!r}")
+        starts = [t + self.push_offset_s for t, _, _ in self.pushes]
+        if starts and min(starts) < 0:
+            first = min(t for t, _, _ in self.pushes)
+            raise ConfigError(f"the walk's push at {first:g} s starts at {min(starts):g} s with "
+                              f"push_offset_s {self.push_offset_s:g} s, before the run: give "
+                              f"push_offset_s >= {-first:g} s and push times >= 0")
         if not 0.0 < self.hip_height_fraction < 1.0:
             raise ConfigError(f"hip_height_fraction must be in (0, 1) (1: straight legs), got "
                               f"{self.hip_height_fraction!r}")

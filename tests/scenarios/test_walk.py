@@ -55,3 +55,16 @@ def test_an_swc_setting_replaces_only_its_field_of_the_walks_own(robot_name, con
     walk.initial_state(robot)
     assert asdict(walk.swc) == asdict(replace(own.swc, stride_m=0.2, placement="mirror"))
     assert walk.describe()["swc"]["stride_m"] == 0.2
+
+
+@pytest.mark.parametrize(("settings", "message"), [
+    ({"push_offset_s": -5.0}, r"the walk's push at 4 s starts at -1 s with push_offset_s -5 s, "
+                              r"before the run: give push_offset_s >= -4 s"),
+    ({"pushes": [[-1.0, 100.0, 0.0]]}, r"push at -1 s starts at -1 s"),
+    ({"push_duration_s": 0.0}, r"push_duration_s must be > 0 s"),
+])
+def test_walk_pushes_before_the_run_or_of_no_duration_name_their_setting(settings, message):
+    """These were refused only when the run built its pushes, as "a push needs a finite
+    start >= 0 s ... got start -1.0", naming neither push_offset_s nor push_duration_s."""
+    with pytest.raises(ConfigError, match=message):
+        make_scenario("speed-walk", **settings)
