@@ -53,6 +53,11 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
     scenario_opts = _parse_settings(args.set)
     _refuse_conflicting_force_terms(args, scenario_opts)
+    if args.duration is not None and "duration_s" in scenario_opts \
+            and scenario_opts["duration_s"] != args.duration:
+        raise ConfigError(f"--duration {args.duration:g} and --set duration_s="
+                          f"{scenario_opts['duration_s']!r} both give the run's length, and "
+                          f"--duration would win; give one")
     if args.feedforward:
         _check_feedforward_setting(args.scenario)
         scenario_opts["com_feedforward"] = True

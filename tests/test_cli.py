@@ -605,6 +605,17 @@ def test_feedforward_on_a_scenario_without_the_setting_names_the_flag(tmp_path, 
     assert not (tmp_path / "metrics.json").exists()
 
 
+def test_a_duration_given_twice_as_an_option_and_a_setting_is_refused(tmp_path, capsys):
+    """--duration 0.01 --set duration_s=5 ran 0.01 s, the setting ignored; the same length
+    both ways goes."""
+    args = ["run", "squat", "--quiet", "--out", str(tmp_path)]
+    assert main([*args, "--duration", "0.01", "--set", "duration_s=5"]) == 2
+    assert "--duration 0.01 and --set duration_s=5 both give the run's length" in \
+        capsys.readouterr().err
+    assert not (tmp_path / "metrics.json").exists()
+    assert main([*args, "--duration", "0.01", "--set", "duration_s=0.01"]) == 0
+
+
 def test_gcomp_only_refuses_the_capture_brake_and_takes_it_off(tmp_path, capsys):
     """The capture-point placement's brake is a CoM force term, which --gcomp-only excludes;
     with the brake off the same run goes."""
