@@ -327,6 +327,13 @@ class MujocoPlant:
                                   f"for a floor that never slips run the paper's corner ground "
                                   f"(conditions='paper', --conditions paper, whose mu is "
                                   f"unbounded), got {mu}")
+            if scene is not None and mu > MAX_MUJOCO_FRICTION:  # furniture: MuJoCo's contact
+                raise ConfigError(f"mu must be at most {MAX_MUJOCO_FRICTION:g} with the "
+                                  f"scene's furniture (the table-lean's table): under "
+                                  f"{self.conditions.name} conditions the feet stand on corner "
+                                  f"springs, but what the scene adds is MuJoCo's contact, whose "
+                                  f"pyramidal cone then loses the normal stiffness (mu = 10: "
+                                  f"the hands sink 27 cm through the table); got {mu}")
             model.geom_friction[:, 0] = mu
             if variation.friction_patch_mu is not None:  # the patch keeps its own
                 patch = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM,

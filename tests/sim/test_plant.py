@@ -150,3 +150,19 @@ def test_pushes_on_two_bodies_at_once_each_act_on_their_own_body(model1):
     assert set(forces) == {pelvis, torso}
     body, total = plant.push_force(0.005)
     np.testing.assert_array_equal(total, [100.0, 50.0, 0.0])
+
+
+def test_a_friction_beyond_mujocos_pyramid_is_refused_on_furniture_under_the_paper_ground():
+    """Under --conditions paper the mu bound of MuJoCo's contact was skipped, but the
+    table-lean's hands still rest on MuJoCo's contact: at mu = 10 they sank 27 cm through
+    the table (0.92 -> 0.65 m) carrying 3 % of the weight, and the run reported no fall.
+    The corner ground without furniture takes any mu."""
+    from qpforce import ConfigError, robots
+
+    model2 = robots.load("model2")
+    table = make_scenario("table-lean")
+    table.initial_state(model2)
+    with pytest.raises(ConfigError, match="mu must be at most 5 with the scene's furniture"):
+        MujocoPlant(model2, mu=10.0, conditions="paper", scene=table.scene_editor())
+    MujocoPlant(model2, mu=5.0, conditions="paper", scene=table.scene_editor())
+    MujocoPlant(model2, mu=10.0, conditions="paper")
