@@ -592,6 +592,30 @@ def test_run_refuses_flags_that_ask_opposite_things_of_the_gaf(tmp_path, capsys,
     assert not (tmp_path / "metrics.json").exists()
 
 
+@pytest.mark.parametrize("scenario", ["driven-walk", "reach"])
+def test_feedforward_on_a_scenario_without_the_setting_names_the_flag(tmp_path, capsys,
+                                                                      scenario):
+    """--feedforward on a walk was refused as "scenario 'driven-walk' has no setting
+    'com_feedforward'", a setting the command line did not give."""
+    assert main(["run", scenario, "--feedforward", "--duration", "0.01", "--out",
+                 str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert f"--feedforward sets a scenario's com_feedforward (m c''_ref added to the GAF), " \
+           f"which {scenario} does not have; scenarios that do: squat, table-lean" in err
+    assert not (tmp_path / "metrics.json").exists()
+
+
+def test_a_duration_given_twice_as_an_option_and_a_setting_is_refused(tmp_path, capsys):
+    """--duration 0.01 --set duration_s=5 ran 0.01 s, the setting ignored; the same length
+    both ways goes."""
+    args = ["run", "squat", "--quiet", "--out", str(tmp_path)]
+    assert main([*args, "--duration", "0.01", "--set", "duration_s=5"]) == 2
+    assert "--duration 0.01 and --set duration_s=5 both give the run's length" in \
+        capsys.readouterr().err
+    assert not (tmp_path / "metrics.json").exists()
+    assert main([*args, "--duration", "0.01", "--set", "duration_s=0.01"]) == 0
+
+
 def test_gcomp_only_refuses_the_capture_brake_and_takes_it_off(tmp_path, capsys):
     """The capture-point placement's brake is a CoM force term, which --gcomp-only excludes;
     with the brake off the same run goes."""

@@ -72,6 +72,12 @@ class Scenario:
         """The scenario's own pushes."""
         return []
 
+    def given_nested(self, head: str, names: tuple[str, ...]) -> None:
+        """Told by :func:`make_scenario` which fields ``names`` of the nested settings
+        ``head`` dotted keys gave (``swc.stride_m``): a scenario that sizes those settings
+        to the robot or the conditions (the walks' SWC) keeps its own for the others.
+        Nothing by default."""
+
     def describe(self) -> dict:
         """The settings, for metrics.json."""
         from dataclasses import asdict
@@ -132,7 +138,10 @@ def make_scenario(name: str, /, *positional, **config) -> Scenario:
             base = factory(**flat)
             for head, sub in nested.items():
                 flat[head] = _replace_nested(name, base, head, sub)
-        return factory(**flat)
+        scenario = factory(**flat)
+        for head, sub in nested.items():
+            scenario.given_nested(head, tuple(sub))
+        return scenario
     except TypeError as exc:
         raise ConfigError(f"scenario {name!r}: {exc}") from None
 
@@ -181,6 +190,16 @@ def validate_config(config) -> None:
     if duration is not None and duration <= 0:
         raise ConfigError(f"{type(config).__name__}.duration_s (the default run length) must "
                           f"be > 0 [s], got {duration!r}")
+
+
+def refuse_still_sine(config, frequency: str, amplitude: str, example: str) -> None:
+    """A ``ConfigError`` when ``config``'s ``frequency`` field is 0 while its ``amplitude``
+    field is not (None: the robot's default, not 0): sin(0) holds the reference still, so
+    the amplitude would change nothing; ``example`` is the default frequency, as text."""
+    if getattr(config, frequency) == 0 and getattr(config, amplitude) != 0:
+        raise ConfigError(f"{type(config).__name__}.{frequency} must be > 0 [Hz] ({example} by "
+                          f"default): at 0 the sinusoid stays at its start and {amplitude} "
+                          f"would change nothing; {amplitude}=0 holds it still")
 
 
 def smoothstep(t: float, t0: float, ramp_s: float) -> tuple[float, float, float]:

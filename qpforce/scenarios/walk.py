@@ -74,9 +74,9 @@ class WalkConfig:
             defaults themselves on Model I; under conditions with the paper's settings, with
             eq. 22's exchange test as printed, its unbraked descent and the torso held in the
             world frame, ``exchange="away-from-stance", landing="horizontal",
-            torso="world"``). An SWC
-            config given, or any ``swc.*`` setting
-            (``--set swc.placement=capture-point``), is used as it is, at Model I's sizes.
+            torso="world"``). An ``swc.*`` setting (``--set swc.placement=capture-point``)
+            replaces that field of these; an SWC config given is used as it is, at Model
+            I's sizes.
         duration_s: default duration [s].
 
     The pushes (``pushes``) are forces as given, the paper's for Model I.
@@ -109,18 +109,42 @@ class WalkConfig:
             if len(push) != 3 or not all(is_real(x) and math.isfinite(x) for x in push):
                 raise ConfigError(f"WalkConfig.pushes must be (time s, fx N, fy N) triples, "
                                   f"e.g. [[5.0, -1500, 0]], got {push!r} in {self.pushes!r}")
+        if self.pushes and self.push_duration_s <= 0:
+            raise ConfigError(f"WalkConfig.push_duration_s must be > 0 s (each of the walk's "
+                              f"pushes lasts this long; 0.1 s by default), got "
+                              f"{self.push_duration_s!r}")
+        starts = [t + self.push_offset_s for t, _, _ in self.pushes]
+        if starts and min(starts) < 0:
+            first = min(t for t, _, _ in self.pushes)
+            raise ConfigError(f"the walk's push at {first:g} s starts at {min(starts):g} s with "
+                              f"push_offset_s {self.push_offset_s:g} s, before the run: give "
+                              f"push_offset_s >= {-first:g} s and push times >= 0")
         if not 0.0 < self.hip_height_fraction < 1.0:
             raise ConfigError(f"hip_height_fraction must be in (0, 1) (1: straight legs), got "
                               f"{self.hip_height_fraction!r}")
-        defaults = {f.name: f.default for f in fields(self)}
         loop = ("speed_gain_Ns_per_m", "speed_integral_gain_N_per_m")
-        idle = [n for n in loop if getattr(self, n) != defaults[n]] if self.speed_mps is None \
-            else []
+        idle = self.changed(loop) if self.speed_mps is None else []
         if idle:  # the speed loop acts only with a desired speed (the speed walk's)
             raise ConfigError(f"{' and '.join(idle)} set{'s' if len(idle) == 1 else ''} the "
                               f"speed loop, which a walk without speed_mps (the driven walk: "
                               f"no speed feedback) does not have, so it would change nothing; "
                               f"give speed_mps too (e.g. speed_mps=0.5) or drop it")
+        for names, needs, reason in (
+                (("push_offset_s", "push_duration_s"), not self.pushes,
+                 "the walk has no pushes (pushes=none) to shift or to time"),
+                (("start_push_s",), self.start_push_N == 0,
+                 "start_push_N=0 gives no starting push to time"),
+                (("hip_height_fraction",), self.com_height_m is not None,
+                 "com_height_m gives the walking height")):
+            idle = self.changed(names) if needs else []
+            if idle:
+                raise ConfigError(f"{' and '.join(idle)} would change nothing: {reason}; "
+                                  f"drop {' and '.join(idle)}")
+
+    def changed(self, names: tuple[str, ...]) -> list[str]:
+        """Those of the settings ``names`` that differ from their defaults."""
+        defaults = {f.name: f.default for f in fields(self)}
+        return [n for n in names if getattr(self, n) != defaults[n]]
 
 
 class WalkScenario(Scenario):
@@ -147,6 +171,12 @@ class WalkScenario(Scenario):
         self.paper_settings = False  # the paper's CoM height and SWC rules (when unset)
         self.start_push_N = MODEL1_START_PUSH_N if self.config.start_push_N is None \
             else self.config.start_push_N
+        self._swc_given: tuple[str, ...] | None = None  # None: config.swc used as it is
+
+    def given_nested(self, head: str, names: tuple[str, ...]) -> None:
+        """``swc.*`` settings: those fields of ``config.swc``, the rest the walk's own."""
+        if head == "swc":
+            self._swc_given = names
 
     def _size_to(self, robot: RobotModel) -> None:
         """The unset heights, lengths and the starting push sized to ``robot``."""
@@ -154,6 +184,13 @@ class WalkScenario(Scenario):
         if c.com_height_m is not None:
             self.com_height_m = c.com_height_m
         elif self.paper_settings:
+            if c.changed(("hip_height_fraction",)):
+                raise ConfigError(f"hip_height_fraction {c.hip_height_fraction:g} sets the "
+                                  f"knee-bent walking height, which conditions with the "
+                                  f"paper's settings (--conditions paper) replace by the "
+                                  f"paper's ({robot.spec.nominal_com_height_m:g} m), so it "
+                                  f"would change nothing; give com_height_m instead, or "
+                                  f"realistic conditions")
             self.com_height_m = robot.spec.nominal_com_height_m
         else:
             self.com_height_m = com_height_for_hip_fraction(robot, c.hip_height_fraction)
@@ -161,12 +198,15 @@ class WalkScenario(Scenario):
             self._check_walkable_speed(c.speed_mps)
         self.start_push_N = c.start_push_N if c.start_push_N is not None else \
             MODEL1_START_PUSH_N * mass_scale(robot)
-        if c.swc is None:
+        if c.swc is None or self._swc_given is not None:
             d = SWCConfig(exchange="away-from-stance", landing="horizontal", torso="world") \
                 if self.paper_settings else SWCConfig()
+            given = {k: getattr(c.swc, k) for k in self._swc_given or ()}
             self.swc = replace(
                 d, **{k: scaled(None, getattr(d, k), robot) for k in SWC_LENGTHS},
                 lateral_half_separation_m=d.lateral_half_separation_m * stance_scale(robot))
+            if given:  # the swc.* settings over the walk's own
+                self.swc = replace(self.swc, **given)
 
     def _check_walkable_speed(self, speed_mps: float) -> None:
         """A ``ConfigError`` for a speed at or beyond sqrt(g h), h the walking CoM height: the

@@ -33,6 +33,9 @@ MUJOCO_LOGGER = logging.getLogger("qpforce.mujoco")
 CONTROL_TICK_S = 1e-3
 """The shipped robots' control tick, MuJoCo's time step [s] (``MujocoPlant.dt``): the shortest
 run, the shortest video frame."""
+PUSH_TICK_TOLERANCE = 1e-6
+"""A push's start and end are rounded to the tick within this fraction of a tick
+(:meth:`Push.ticks`)."""
 
 
 # MuJoCo's warnings of a state it reset: a huge or non-finite acceleration, position, velocity
@@ -110,6 +113,16 @@ class Push:
         object.__setattr__(self, "force_N", force)
         object.__setattr__(self, "start_s", start)
         object.__setattr__(self, "duration_s", duration)
+
+    def ticks(self, dt_s: float) -> range:
+        """The control ticks k (at k ``dt_s``) within the push, ``start_s <= k dt < start_s
+        + duration_s``, to a millionth of a tick (0.2 + 0.1 s ends at tick 300, not 301):
+        how many ticks it acts on. The plant reads its start and end on MuJoCo's clock, a
+        sum of time steps, which may fall a tick later
+        (:meth:`MujocoPlant.applied_push_ticks`)."""
+        first = math.ceil(self.start_s / dt_s - PUSH_TICK_TOLERANCE)
+        end = math.ceil((self.start_s + self.duration_s) / dt_s - PUSH_TICK_TOLERANCE)
+        return range(first, max(first, end))
 
     def active(self, time_s: float) -> bool:
         return self.start_s <= time_s < self.start_s + self.duration_s
@@ -246,6 +259,8 @@ class MujocoPlant:
         self._push_bodies: dict[str, int] = {}
         # the pushes as (start, end, body id, force): the per-tick look-up without objects
         self._push_table: list[tuple[float, float, int, np.ndarray]] = []
+        self._push_applied: list[list[int]] = []  # per push: [first, end) tick it acted on
+        self._tick = 0  # control ticks stepped since the reset
         self._xfrc_dirty = False
         # (step count, ncon, time) of the contact list _flags / _other_contact describe
         self._contacts_step: tuple | None = None
@@ -312,6 +327,13 @@ class MujocoPlant:
                                   f"for a floor that never slips run the paper's corner ground "
                                   f"(conditions='paper', --conditions paper, whose mu is "
                                   f"unbounded), got {mu}")
+            if scene is not None and mu > MAX_MUJOCO_FRICTION:  # furniture: MuJoCo's contact
+                raise ConfigError(f"mu must be at most {MAX_MUJOCO_FRICTION:g} with the "
+                                  f"scene's furniture (the table-lean's table): under "
+                                  f"{self.conditions.name} conditions the feet stand on corner "
+                                  f"springs, but what the scene adds is MuJoCo's contact, whose "
+                                  f"pyramidal cone then loses the normal stiffness (mu = 10: "
+                                  f"the hands sink 27 cm through the table); got {mu}")
             model.geom_friction[:, 0] = mu
             if variation.friction_patch_mu is not None:  # the patch keeps its own
                 patch = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM,
@@ -374,6 +396,8 @@ class MujocoPlant:
         self.data.qvel[:] = qvel
         mujoco.mj_forward(self.model, self.data)
         self._steps += 1  # a new contact list
+        self._tick = 0
+        self._push_applied = [[-1, -1] for _ in self._pushes]
         self._xfrc_dirty = False  # mj_resetData cleared xfrc_applied
         if self.ground is not None:
             self.ground.reset()
@@ -460,15 +484,42 @@ class MujocoPlant:
         self._pushes.extend(pushes)
         self._push_table = [(p.start_s, p.start_s + p.duration_s, self._push_bodies[p.body],
                              np.asarray(p.force_N, dtype=float)) for p in self._pushes]
+        self._push_applied += [[-1, -1] for _ in pushes]
+
+    def push_forces(self, time_s: float) -> dict[int, np.ndarray]:
+        """{body id: force} of the pushes active at ``time_s`` (:meth:`Push.active`), summed
+        per body."""
+        return self._active_pushes(time_s, None)
+
+    def _active_pushes(self, time_s: float, tick: int | None) -> dict[int, np.ndarray]:
+        """:meth:`push_forces`; with ``tick``, each active push records it as applied."""
+        out: dict[int, np.ndarray] = {}
+        for i, (start, end, push_body, force) in enumerate(self._push_table):
+            if start <= time_s < end:  # Push.active
+                out[push_body] = out[push_body] + force if push_body in out else force.copy()
+                if tick is not None:
+                    applied = self._push_applied[i]
+                    if applied[0] < 0:
+                        applied[0] = tick
+                    applied[1] = tick + 1
+        return out
+
+    def applied_push_ticks(self) -> list[range]:
+        """Per push (:attr:`pushes`' order), the ticks since the last reset the plant applied
+        it on: from the first tick whose start MuJoCo's clock (a sum of time steps) reads
+        within the push, which may be a tick after :meth:`Push.ticks`' (a push at 4 s acts
+        from tick 4001); empty for one not reached."""
+        return [range(first, end) if first >= 0 else range(0)
+                for first, end in self._push_applied]
 
     def push_force(self, time_s: float) -> tuple[int, np.ndarray]:
-        """(body id, force) of the pushes active at ``time_s`` (summed; one body assumed)."""
-        total, body = np.zeros(3), -1
-        for start, end, push_body, force in self._push_table:
-            if start <= time_s < end:  # Push.active
-                total += force
-                body = push_body
-        return body, total
+        """(body id, force) of the pushes acting on the tick at ``time_s``: the force summed
+        over every pushed body, the body the first of them (-1: none);
+        :meth:`push_forces` gives each body's."""
+        forces = self.push_forces(time_s)
+        if not forces:
+            return -1, np.zeros(3)
+        return next(iter(forces)), np.sum(list(forces.values()), axis=0)
 
     def step(self, torques_Nm: np.ndarray) -> None:
         """Apply joint torques (robot joint order) and pushes, advance one time step."""
@@ -483,10 +534,10 @@ class MujocoPlant:
             self._xfrc[:] = 0.0
             self._xfrc_dirty = False
         if self._push_table:
-            body, force = self.push_force(float(self.data.time))
-            if body >= 0:
+            for body, force in self._active_pushes(float(self.data.time), self._tick).items():
                 self._xfrc[body, :3] = force
                 self._xfrc_dirty = True
+        self._tick += 1
         if self.ground is None:
             mujoco.mj_step(self.model, self.data)
             return
@@ -568,13 +619,13 @@ class MujocoPlant:
         return float(self._energy[1])
 
     def push_power(self, time_s: float) -> float:
-        """v . f of the active push at the pushed body's CoM [W]."""
-        body, force = self.push_force(time_s)
-        if body < 0:
-            return 0.0
-        vel = np.zeros(6)
-        mujoco.mj_objectVelocity(self.model, self.data, mujoco.mjtObj.mjOBJ_BODY, body, vel, 0)
-        return float(vel[3:] @ force)
+        """The active pushes' power, v . f at each pushed body's CoM, summed [W]."""
+        power, vel = 0.0, np.zeros(6)
+        for body, force in self.push_forces(time_s).items():
+            mujoco.mj_objectVelocity(self.model, self.data, mujoco.mjtObj.mjOBJ_BODY, body,
+                                     vel, 0)
+            power += float(vel[3:] @ force)
+        return power
 
     def com(self) -> np.ndarray:
         """Whole-robot CoM (world) from MuJoCo [m]."""

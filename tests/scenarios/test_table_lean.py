@@ -94,3 +94,25 @@ def test_a_sway_that_starts_before_the_lean_or_ramps_in_negative_time_is_refused
     with pytest.raises(ConfigError, match=message):
         make_scenario("table-lean", **settings)
     make_scenario("table-lean", start_s=0.2, ramp_s=0.0).initial_state(model2)
+
+
+def test_a_sway_at_zero_frequency_with_an_amplitude_is_refused(model2):
+    """At 0 Hz the sway's sine stayed at 0: the 3 cm sway ran as a still lean."""
+    with pytest.raises(ConfigError, match="sway_frequency_hz must be > 0 .* sway_amplitude_m "
+                                          "would change nothing"):
+        make_scenario("table-lean", sway_frequency_hz=0)
+    make_scenario("table-lean", sway_frequency_hz=0, sway_amplitude_m=0).initial_state(model2)
+
+
+@pytest.mark.parametrize("settings, message", [
+    ({"hand_forward_m": 0.05}, r"hand_forward_m 0.05 m puts the hands' rear corners at x = "
+                               r"0.045 m, not in front of the toes .* give hand_forward_m > "
+                               r"0.105 m"),
+    ({"hand_forward_m": 0.12}, r"got 0.06 \(its default; or give hand_forward_m > 0.165 m\)"),
+])
+def test_hands_too_close_to_the_feet_name_the_setting_to_change(model2, settings, message):
+    """Hands behind the toes were refused as "table_margin_m must be in [0, -0.055)", an
+    empty range of a setting not given; the message names hand_forward_m and its bound."""
+    with pytest.raises(ConfigError, match=message):
+        make_scenario("table-lean", **settings).initial_state(model2)
+    make_scenario("table-lean", hand_forward_m=0.17).initial_state(model2)

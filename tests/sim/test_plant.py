@@ -99,3 +99,70 @@ def test_a_push_on_a_body_not_in_the_model_names_the_bodies(model1):
                                           r"\(pelvis, .*\) or None for its floating base "
                                           r"\('pelvis'\)"):
         MujocoPlant(model1).add_pushes([Push(1.0, (10.0, 0.0, 0.0), 0.1, "hand")])
+
+
+def test_the_logs_push_force_is_what_the_plant_applied(model1):
+    """The log's push_force was derived on k dt: it showed the walks' start push (0.2 s for
+    0.1 s; 0.2 + 0.1 > 0.3) on 101 ticks where the plant applied 100, and a push at 4 s from
+    tick 4000 where the plant, on MuJoCo's clock (a sum of time steps), applied it from
+    4001. The plant now reports the ticks it applied each push on, and the log shows those:
+    the impulse is the force times 100 ticks."""
+    from qpforce.sim.plant import Push
+
+    plant = MujocoPlant(model1)
+    q, v = make_scenario("squat").initial_state(model1)
+    plant.reset(q, v)
+    pushes = [Push(0.2, (100.0, 0.0, 0.0), 0.1), Push(4.0, (0.0, -50.0, 0.0), 0.1)]
+    plant.add_pushes(pushes)
+    applied = []
+    for _ in range(4200):
+        plant.step(np.zeros(model1.n_joints))
+        applied.append(plant._xfrc.any())
+    reported = plant.applied_push_ticks()
+    assert list(np.flatnonzero(applied)) == [*reported[0], *reported[1]]
+    assert [len(ticks) for ticks in reported] == [100, 100]
+    assert [len(p.ticks(plant.dt)) for p in pushes] == [100, 100]
+    plant.reset(q, v)
+    assert plant.applied_push_ticks() == [range(0), range(0)]
+    log = simulate(model1, make_scenario("squat"), solvers.make("pinv"), 0.4,
+                   pushes=pushes[:1])
+    pushed = np.flatnonzero(log["push_force"][:, 0])
+    assert list(pushed) == list(reported[0])
+    impulse = log["push_force"][:, 0].sum() * plant.dt
+    assert impulse == pytest.approx(100.0 * 0.1, rel=1e-12)
+
+
+def test_pushes_on_two_bodies_at_once_each_act_on_their_own_body(model1):
+    """A push on the torso and one on the pelvis at the same time: the plant summed both
+    onto the last one's body (the torso took 150 N, the pelvis none)."""
+    from qpforce.sim.plant import Push
+
+    plant = MujocoPlant(model1)
+    q, v = make_scenario("squat").initial_state(model1)
+    plant.reset(q, v)
+    plant.add_pushes([Push(0.0, (100.0, 0.0, 0.0), 0.01, "pelvis"),
+                      Push(0.0, (0.0, 50.0, 0.0), 0.01, "torso")])
+    plant.step(np.zeros(model1.n_joints))
+    pelvis, torso = (plant.model.body(name).id for name in ("pelvis", "torso"))
+    np.testing.assert_array_equal(plant._xfrc[pelvis, :3], [100.0, 0.0, 0.0])
+    np.testing.assert_array_equal(plant._xfrc[torso, :3], [0.0, 50.0, 0.0])
+    forces = plant.push_forces(0.005)
+    assert set(forces) == {pelvis, torso}
+    body, total = plant.push_force(0.005)
+    np.testing.assert_array_equal(total, [100.0, 50.0, 0.0])
+
+
+def test_a_friction_beyond_mujocos_pyramid_is_refused_on_furniture_under_the_paper_ground():
+    """Under --conditions paper the mu bound of MuJoCo's contact was skipped, but the
+    table-lean's hands still rest on MuJoCo's contact: at mu = 10 they sank 27 cm through
+    the table (0.92 -> 0.65 m) carrying 3 % of the weight, and the run reported no fall.
+    The corner ground without furniture takes any mu."""
+    from qpforce import ConfigError, robots
+
+    model2 = robots.load("model2")
+    table = make_scenario("table-lean")
+    table.initial_state(model2)
+    with pytest.raises(ConfigError, match="mu must be at most 5 with the scene's furniture"):
+        MujocoPlant(model2, mu=10.0, conditions="paper", scene=table.scene_editor())
+    MujocoPlant(model2, mu=5.0, conditions="paper", scene=table.scene_editor())
+    MujocoPlant(model2, mu=10.0, conditions="paper")
