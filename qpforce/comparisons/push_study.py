@@ -136,6 +136,10 @@ class PushStudy:
                               ("distributor_options", "(('faces', 8),)"),
                               ("plant", "(('slope_deg', 5.0),)")):
             check_pairs(name, getattr(self, name), example)
+        if "duration_s" in dict(self.settings):
+            raise ConfigError("a push study's runs last from the start to the push time plus "
+                              "settle_s: set duration_s does not apply; give --settle S "
+                              "(PushStudy(settle_s=S)) for the time after the push")
         self.variation()  # a typed error for a bad plant setting, before the runs
         # and for the names and settings the runs would meet first
         robots.get_spec(self.robot)

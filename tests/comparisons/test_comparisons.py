@@ -420,6 +420,8 @@ def test_a_grid_takes_lists_names_with_backends_and_the_tsid_baseline():
      r"write \(3,\)$"),
     ({"forces_N": (500.0,), "push_times_s": (3.0, 3.0)}, "push_times_s gives 3.0 more than"),
     ({"scenario": "table-lean", "robot": "model1"}, "table-lean needs hand contact groups"),
+    ({"settings": (("duration_s", 20.0),)},  # accepted, and the runs kept their length
+     r"set duration_s does not apply; give --settle S"),
 ])
 def test_a_push_study_checks_its_grid_and_robot_when_built(kwargs, message):
     """A grid's forces and push times that are no tuple of numbers raised numpy's or
