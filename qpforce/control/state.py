@@ -62,8 +62,8 @@ def refuse_bad_state(state) -> None:
     """An :class:`~qpforce.errors.InvalidProblemError` naming what is wrong with a state a
     controller was given: not a :class:`RobotState`, a time that is not a finite number,
     contact flags that are not a dict of group names to True/False (a numpy bool or a 0/1
-    int is one). Returns if it finds
-    nothing (q and v are :class:`~qpforce.control.kinematics.Kinematics`'s to check)."""
+    int is one). Returns if it finds nothing (q and v are
+    :class:`~qpforce.control.kinematics.Kinematics`'s to check)."""
     if not isinstance(state, RobotState):
         raise InvalidProblemError(f"a controller's state must be a qpforce.RobotState(q, v, "
                                   f"time_s, contact_flags), got {type(state).__name__}: "

@@ -40,7 +40,7 @@ from ..solvers.support import SupportPolygonCache
 from .conditions import PlantConditions, make_conditions
 from .faults import FaultInjector, Faults
 from .kernels import com_beyond_support_m, tick_row_into
-from .plant import PUSH_TICK_TOLERANCE, MujocoPlant, Push
+from .plant import TICK_TOLERANCE, MujocoPlant, Push
 from .progress import progress_bar
 from .variations import PlantVariation, check_model_scale
 
@@ -589,7 +589,7 @@ def _warn_about_partial_tick(duration_s: float, dt_s: float) -> None:
     """A ``UserWarning`` for a duration that is not a whole number of control ticks: the
     run is rounded to the nearest tick (as :func:`_run` does), which it says."""
     ticks = round(duration_s / dt_s)
-    if abs(ticks * dt_s - duration_s) > 1e-6 * dt_s:
+    if abs(ticks * dt_s - duration_s) > TICK_TOLERANCE * dt_s:
         warnings.warn(f"the duration {duration_s!r} s is not a whole number of {dt_s:g} s "
                       f"ticks: the run is {ticks * dt_s:.6g} s ({ticks} ticks)", stacklevel=3)
 
@@ -606,7 +606,7 @@ def _check_push_ticks(pushes: list[Push], dt_s: float) -> None:
                               f"would never act: give a duration of at least one tick, e.g. "
                               f"{dt_s:g} s")
         applied = len(ticks) * dt_s
-        if abs(applied - p.duration_s) > PUSH_TICK_TOLERANCE * dt_s:
+        if abs(applied - p.duration_s) > TICK_TOLERANCE * dt_s:
             impulse = ", ".join(f"{f * applied:.4g}" for f in p.force_N)
             warnings.warn(f"{where} acts on {len(ticks)} control tick(s) of {dt_s:g} s, "
                           f"{applied:.6g} s: its impulse is ({impulse}) N s, not force x "

@@ -33,9 +33,9 @@ MUJOCO_LOGGER = logging.getLogger("qpforce.mujoco")
 CONTROL_TICK_S = 1e-3
 """The shipped robots' control tick, MuJoCo's time step [s] (``MujocoPlant.dt``): the shortest
 run, the shortest video frame."""
-PUSH_TICK_TOLERANCE = 1e-6
-"""A push's start and end are rounded to the tick within this fraction of a tick
-(:meth:`Push.ticks`)."""
+TICK_TOLERANCE = 1e-6
+"""A time within this fraction of a tick of a tick is on it: a push's start and end
+(:meth:`Push.ticks`), a run's duration (``simulate`` warns of one between ticks)."""
 
 
 # MuJoCo's warnings of a state it reset: a huge or non-finite acceleration, position, velocity
@@ -120,8 +120,8 @@ class Push:
         how many ticks it acts on. The plant reads its start and end on MuJoCo's clock, a
         sum of time steps, which may fall a tick later
         (:meth:`MujocoPlant.applied_push_ticks`)."""
-        first = math.ceil(self.start_s / dt_s - PUSH_TICK_TOLERANCE)
-        end = math.ceil((self.start_s + self.duration_s) / dt_s - PUSH_TICK_TOLERANCE)
+        first = math.ceil(self.start_s / dt_s - TICK_TOLERANCE)
+        end = math.ceil((self.start_s + self.duration_s) / dt_s - TICK_TOLERANCE)
         return range(first, max(first, end))
 
     def active(self, time_s: float) -> bool:
