@@ -208,6 +208,15 @@ def _summary(scenario: str, distributor: str, metrics: dict) -> str:
             f"{metrics['real_time_factor']:.1f}")
 
 
+def _all_numbers(parts: list[str]) -> bool:
+    """Whether every text of ``parts`` reads as a float."""
+    try:
+        [float(part) for part in parts]
+    except ValueError:
+        return False
+    return True
+
+
 def _parse_settings(items: list[str], flag: str = "--set",
                     example: str = "squat_amplitude_m=0") -> dict:
     """``KEY=VALUE`` overrides; values parsed as bool, int, float or left as text."""
@@ -241,6 +250,9 @@ def _parse_settings(items: list[str], flag: str = "--set",
                     break
                 except ValueError:
                     continue
+            if value is text and "," in text and _all_numbers(text.split(",")):
+                raise ConfigError(f"bad {flag} {item!r}: a list is written in brackets, "
+                                  f"e.g. {key.strip()}=[{text}]")
         key = key.strip()
         if key in out and out[key] != value:
             raise ConfigError(f"{flag} {key} is given twice, as {out[key]!r} and {value!r}; "

@@ -115,6 +115,8 @@ def test_nested_scenario_settings(tmp_path, capsys):
                           ("nothing.stride_m=1", "no nested settings 'nothing'"),
                           ("swc.stride_m=abc", "must be a finite number"),
                           ("swc.swing_gains=[1,", "is not a JSON list"),
+                          ("swc.swing_gains=2000,40",
+                           "a list is written in brackets, e.g. swc.swing_gains=[2000,40]"),
                           ("swc.placement_options={brake_gain: 2}", "is not a JSON object"),
                           ('swc.placement_options={"brake_gain": 2}',
                            "'mirror' has no option 'brake_gain'")):
