@@ -183,7 +183,8 @@ def _summary(scenario: str, distributor: str, metrics: dict) -> str:
     if "steps" in metrics:  # a walk: no horizontal CoM reference, its x, y are the distance
         speed = metrics.get("mean_speed_mps")
         com = (f"CoM height RMS {c['z'] * 1e3:.1f} mm  {metrics['steps']} steps  mean speed "
-               + ("n/a" if speed is None else f"{speed:.2f} m/s") + " (last 3 s)")
+               + ("n/a" if speed is None else f"{speed:.2f} m/s")
+               + (" (last 3 s before the fall)" if metrics["fell"] else " (last 3 s)"))
         crossing = metrics.get("leg_crossing_m")
         if crossing:  # a step through the other leg, which the plant lets pass
             com += (f"  feet crossed by up to {crossing * 1e3:.0f} mm for "

@@ -202,6 +202,10 @@ def walking_metrics(log: SimulationLog, desired_speed_mps: float | None = None) 
     """steps, mean forward speed over the last 3 s, heading RMS, recovery after the last push,
     the feet's crossing (:func:`leg_crossing`).
 
+    The mean speed (``mean_speed_mps``) of a run that fell is over the last 3 s before the
+    fall (``log.fall_time_s``): the speed it walked at, not the fall's (a run goes on
+    ``stop_after_fall_s`` after its fall).
+
     Recovery: the first time after the last push ends at which the forward CoM speed is back
     within 10 % of the target (the desired speed, else the mean speed over the second before
     that push) and stays there for 1 s; None if never. The speed compared is the trailing
@@ -211,7 +215,10 @@ def walking_metrics(log: SimulationLog, desired_speed_mps: float | None = None) 
     require_log(log, "walking_metrics")
     require_ticks(log, "walking_metrics")
     t, v = log["t"], log["com_velocity"][:, 0]
-    last = t >= t[-1] - 3.0
+    if log.fell and log.fall_time_s is not None:
+        last = (t >= log.fall_time_s - 3.0) & (t < log.fall_time_s)
+    else:
+        last = t >= t[-1] - 3.0
     yaw = log["base_rpy"][:, 2]
     out = {"steps": log.counters.get("steps"),
            "mean_speed_mps": float(np.mean(v[last])) if last.any() else None,

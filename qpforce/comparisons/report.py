@@ -96,7 +96,8 @@ PAPER_REFERENCE = {
                      "1000 N right, 500 N left", _pushes),
                     ("walking speed", "about 0.5 m/s, steady",
                      lambda m: f"{_number(m.get('mean_speed_mps')):.2f} m/s (mean of the "
-                               f"last 3 s), {_number(m.get('steps')):.0f} steps in "
+                               f"last 3 s{' before the fall' if m.get('fell') else ''}), "
+                               f"{_number(m.get('steps')):.0f} steps in "
                                f"{_number(m.get('duration_s')):g} s")],
     "speed-walk": [("desired speed", "1 m/s",
                     lambda m: f"{_config(m, 'speed_mps', math.nan):g} m/s"),

@@ -159,6 +159,35 @@ def test_leg_crossing_needs_both_feet():
     assert leg_crossing(both) is None  # no series to measure
 
 
+def test_the_mean_speed_of_a_run_that_fell_is_the_walk_before_the_fall():
+    """1 m/s for 5.5 s, then 3 m/s backward while falling for the 0.5 s the run goes on:
+    the mean speed was over the last 3 s (0.33 m/s, the fall's half second in it); it is
+    over the 3 s before the fall, 1 m/s. Unfallen, the same log keeps its last 3 s."""
+    from qpforce.analysis.metrics import walking_metrics
+    from qpforce.sim.loop import SimulationLog
+
+    n, dt = 6000, 1e-3
+    t = np.arange(n) * dt
+    velocity = np.zeros((n, 3))
+    velocity[:, 0] = 1.0
+    velocity[t >= 5.5, 0] = -3.0
+    log = SimulationLog("s", "d", "r", ["left_foot", "right_foot"], [], dt,
+                        series={"t": t, "com_velocity": velocity, "base_rpy": np.zeros((n, 3))})
+    assert walking_metrics(log)["mean_speed_mps"] == pytest.approx(1.0 - 4.0 * 0.5 / 3.0,
+                                                                   abs=2e-3)
+    log.fell, log.fall_time_s = True, 5.5
+    assert walking_metrics(log)["mean_speed_mps"] == 1.0
+    log.fall_time_s = 1.0  # a fall within the first 3 s: the walk until it
+    assert walking_metrics(log)["mean_speed_mps"] == 1.0
+    log.fall_time_s = 0.0
+    assert walking_metrics(log)["mean_speed_mps"] is None
+    line = {"com_rms_m": {"x": 0.0, "y": 0.0, "z": 0.0}, "zmp_inside_fraction": 1.0,
+            "torso_rms_rad": 0.0, "tick_time_us": {"median": 1.0}, "real_time_factor": 1.0,
+            "steps": 12, "mean_speed_mps": 1.0, "fell": True, "fall_time_s": 5.5}
+    assert "mean speed 1.00 m/s (last 3 s before the fall)" in _summary("w", "d", line)
+    assert "(last 3 s)" in _summary("w", "d", {**line, "fell": False})
+
+
 def test_compute_metrics_takes_a_log():
     from qpforce import ConfigError
 
