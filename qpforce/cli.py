@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import re
 import sys
@@ -16,7 +15,7 @@ from . import robots, scenarios, solvers
 from .checks import refuse_repeats
 from .comparisons.push_study import SURVIVAL_CRITERIA, PushStudy
 from .comparisons.robustness import RobustnessStudy
-from .control.balance import ControllerConfig
+from .control.balance import ControllerConfig, check_latency_s
 from .control.gains import GAIN_PRESETS, gains_for
 from .errors import ConfigError, QPForceError
 from .jsonvalues import json_text
@@ -101,10 +100,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
     faults = Faults.from_settings(_parse_settings(args.fault, "--fault", "latency_ticks=5")) \
         if args.fault else None
     latency_s = args.controller_latency_s  # by default the controller knows its latency
-    if latency_s is not None and not (math.isfinite(latency_s) and latency_s >= 0):
-        raise ConfigError(f"--controller-latency-s must be a finite number >= 0 [s] (the "
-                          f"latency the controller expects; 0: none), got {latency_s!r}")
-    if latency_s is None:
+    if latency_s is not None:  # shorter than the run: simulate checks it
+        check_latency_s(latency_s, "--controller-latency-s")
+    else:
         latency_s = injected_latency_s(faults, robot)
     if latency_s:
         config = replace(config, latency_s=latency_s)
@@ -648,7 +646,8 @@ def build_parser() -> argparse.ArgumentParser:
                           "(qpforce.sim.variations.PlantVariation)")
     run.add_argument("--controller-latency-s", type=float, default=None, metavar="S",
                      help="the latency the controller expects [s] (limits the base attitude "
-                          "PD); default: the injected latency_ticks x the time step")
+                          "PD), shorter than the run; default: the injected latency_ticks x "
+                          "the time step")
     run.add_argument("--energy", action="store_true",
                      help="also plot the passivity budget (meaningful with fixed references)")
     run.add_argument("--out", default="runs/latest", help="output directory")

@@ -404,6 +404,8 @@ def test_run_with_faults_and_a_varied_plant_records_them(tmp_path, capsys):
     (["--fault", "seed=3", "--fault", "latency_ticks=2"], "alone it changes nothing"),
     (["--controller-latency-s", "-1"], "--controller-latency-s must be a finite number >= 0"),
     (["--controller-latency-s", "nan"], "--controller-latency-s must be a finite number >= 0"),
+    (["--controller-latency-s", "10"], "latency_s = 10 s must be shorter than the run (0.1 s)"),
+    (["--fault", "latency_ticks=100"], "latency_s = 0.1 s must be shorter than the run"),
 ])
 def test_bad_faults_and_variations_are_clear_errors(tmp_path, capsys, args, message):
     code = main(["run", "squat", "--duration", "0.1", "--out", str(tmp_path), "--quiet", *args])

@@ -114,7 +114,8 @@ class ControllerConfig:
             alone) is then limited to K_D <= I / tau and K_P <= I (0.5 / tau)^2, I the base
             body's smaller horizontal inertia: a rate feedback delayed by tau on an inertia I
             is unstable beyond K_D tau = (pi / 2) I, and the crossover is kept below 0.5 / tau
-            (docs/results/robustness.md). The paper's gains are not changed.
+            (docs/results/robustness.md). The paper's gains are not changed. ``simulate``
+            refuses a latency that is not shorter than the run (:func:`check_latency_s`).
     """
 
     gains: BalanceGains = PAPER_GAINS
@@ -158,7 +159,7 @@ class ControllerConfig:
         number("min_point_normal_force_N", 0.0)
         number("transition_s", 0.0)
         number("contact_off_delay_s", 0.0)
-        number("latency_s", 0.0)
+        check_latency_s(self.latency_s)
         y = self.yaw_torsion_fraction
         if isinstance(y, bool) or not isinstance(y, (int, float, np.floating)) \
                 or math.isnan(y) or y < 0:
@@ -185,6 +186,27 @@ class ControllerConfig:
             raise ConfigError(f"ControllerConfig.com_integral_gain_N_per_ms must be three "
                               f"finite gains >= 0 (x, y, z) [N/(m s)], got "
                               f"{self.com_integral_gain_N_per_ms!r}")
+
+
+def check_latency_s(latency_s, name: str = "ControllerConfig.latency_s",
+                    duration_s: float | None = None) -> None:
+    """A ``ConfigError`` unless ``latency_s``, the measurement-to-torque latency a controller
+    is told (:attr:`ControllerConfig.latency_s`), is a finite number >= 0 [s] and, given the
+    run's ``duration_s`` (a valid one), shorter than the run: told a latency as long as the
+    run, the controller expects none of its torques to act within it. ``name`` names the
+    setting in the message (``--controller-latency-s`` for the CLI's)."""
+    if isinstance(latency_s, (bool, np.bool_)) \
+            or not isinstance(latency_s, (int, float, np.integer, np.floating)) \
+            or not math.isfinite(latency_s) or latency_s < 0:
+        raise ConfigError(f"{name} must be a finite number >= 0 [s] (the latency the "
+                          f"controller expects; 0: none), got {latency_s!r}")
+    if duration_s is not None and latency_s > 0 and latency_s >= duration_s:
+        raise ConfigError(f"{name} = {latency_s:g} s must be shorter than the run "
+                          f"({duration_s:g} s): told a latency no shorter than the run, the "
+                          f"controller expects none of its torques to act within it; give the "
+                          f"latency the plant has, below {duration_s:g} s (qpforce run: "
+                          f"--controller-latency-s, by default the injected latency_ticks x "
+                          f"the time step), or a longer run")
 
 
 COM_INTEGRAL_LIMIT_G = 0.3

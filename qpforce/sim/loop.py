@@ -24,7 +24,7 @@ import numpy as np
 
 from ..checks import expect_type, is_integer, is_real
 from ..control.attitude import rotation_angles, rpy_of_rotations
-from ..control.balance import BalanceReference, ControllerConfig
+from ..control.balance import BalanceReference, ControllerConfig, check_latency_s
 from ..control.gains import gains_for
 from ..control.interface import Controller
 from ..control.kinematics import Kinematics
@@ -434,6 +434,7 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor | N
     if not np.isfinite(duration) or duration < plant.dt:
         raise ConfigError(f"duration must be a finite number >= one time step ({plant.dt} s), "
                           f"got {duration_s!r}")
+    check_latency_s(config.latency_s, "ControllerConfig.latency_s", duration)
     _warn_about_partial_tick(duration, plant.dt)
     _check_push_ticks(all_pushes, plant.dt)
     _check_log_size(robot, duration, plant.dt, log_dir)

@@ -122,3 +122,16 @@ def test_latency_setting_is_checked():
 
         BalanceController(robots.load("model1"), solvers.make("pinv"),
                           ControllerConfig(latency_s=-1.0))
+
+
+def test_a_latency_no_shorter_than_the_run_is_refused(model1):
+    """Told a 10 s latency, a 0.05 s squat ran (its base PD limited to next to nothing)
+    although no torque could act within the run: a latency at or beyond the run is refused,
+    as the CLI's --controller-latency-s (one check, the same message); a shorter one runs."""
+    squat, pinv = make_scenario("squat"), solvers.make("pinv")
+    for latency in (10.0, 0.05):
+        with pytest.raises(ConfigError, match=r"ControllerConfig.latency_s = .* s must be "
+                                              r"shorter than the run \(0.05 s\)"):
+            simulate(model1, squat, pinv, 0.05, base_config=ControllerConfig(latency_s=latency))
+    log = simulate(model1, squat, pinv, 0.05, base_config=ControllerConfig(latency_s=0.049))
+    assert log.controller_config["latency_s"] == 0.049
