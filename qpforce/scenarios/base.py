@@ -16,7 +16,7 @@ from ..control.settings import validate_settings
 from ..errors import ConfigError, UnknownNameError
 from ..robots.spec import RobotModel
 from ..sim.conditions import PlantConditions
-from ..sim.plant import Push
+from ..sim.plant import CONTROL_TICK_S, Push
 from ..solvers.interface import Distributor
 
 
@@ -183,13 +183,35 @@ def _replace_nested(name: str, scenario: Scenario, head: str, sub: dict):
 
 def validate_config(config) -> None:
     """A scenario config's fields checked (:func:`~qpforce.control.settings.validate_settings`:
-    finite numbers, bools, the class's ``NONNEGATIVE`` fields >= 0) and its default duration
-    > 0."""
+    finite numbers, bools, the class's ``NONNEGATIVE`` fields >= 0), its default duration
+    > 0 and its frequencies below the shipped robots' Nyquist frequency
+    (:func:`refuse_aliased_frequencies`)."""
     validate_settings(config)
     duration = getattr(config, "duration_s", None)
     if duration is not None and duration <= 0:
         raise ConfigError(f"{type(config).__name__}.duration_s (the default run length) must "
                           f"be > 0 [s], got {duration!r}")
+    refuse_aliased_frequencies(config)
+
+
+def refuse_aliased_frequencies(config, dt_s: float = CONTROL_TICK_S) -> None:
+    """A ``ConfigError`` for a field ``*frequency_hz`` of the scenario config ``config`` at or
+    above the Nyquist frequency 1 / (2 ``dt_s``) of a control tick: sampled once a tick, such
+    a reference aliases to another (or to none), and far beyond it (1e154 Hz) its
+    derivatives overflow to inf and NaN. A config checks itself at the shipped robots' tick
+    (:data:`~qpforce.sim.plant.CONTROL_TICK_S`), ``simulate`` again at its plant's."""
+    import dataclasses
+
+    if not dataclasses.is_dataclass(config):
+        return
+    nyquist = 0.5 / dt_s
+    for f in dataclasses.fields(config):
+        value = getattr(config, f.name)
+        if f.name.endswith("frequency_hz") and isinstance(value, (int, float)) \
+                and value >= nyquist:
+            raise ConfigError(f"{type(config).__name__}.{f.name} = {value:g} Hz is at or above "
+                              f"the control rate's Nyquist frequency ({nyquist:g} Hz at "
+                              f"{dt_s * 1e3:g} ms a tick): give a frequency well below it")
 
 
 def refuse_still_sine(config, frequency: str, amplitude: str, example: str) -> None:

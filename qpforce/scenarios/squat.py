@@ -21,7 +21,6 @@ from ..errors import ConfigError, QPForceError
 from ..robots.posture import standing_configuration
 from ..robots.scaling import MODEL1_NOMINAL_COM_HEIGHT_M, scaled
 from ..robots.spec import RobotModel
-from ..sim.plant import CONTROL_TICK_S
 from .base import Scenario, ramped_sine, refuse_still_sine, smoothstep, validate_config
 
 MODEL1_BELOW_NOMINAL_M = 0.01
@@ -107,10 +106,8 @@ class SquatScenario(Scenario):
                 raise ConfigError(f"the squat's amplitude {self.squat_amplitude_m:g} m about "
                                   f"{self.com_height_m:.3f} m takes the CoM to {height:.3f} m: "
                                   f"{exc}") from None
-        w = 2 * math.pi * self.config.squat_frequency_hz
-        sampled = self.config.squat_frequency_hz < 0.5 / CONTROL_TICK_S  # (the loop refuses
-        # a frequency at the control rate's Nyquist frequency or above it, as it aliases)
-        if sampled and abs(self.squat_amplitude_m) * w * w >= GRAVITY_MPS2:  # the peak c''_z
+        w = 2 * math.pi * self.config.squat_frequency_hz  # below Nyquist: the config's
+        if abs(self.squat_amplitude_m) * w * w >= GRAVITY_MPS2:  # the peak c''_z
             top_hz = math.sqrt(GRAVITY_MPS2 / abs(self.squat_amplitude_m)) / (2 * math.pi)
             raise ConfigError(f"the squat's {self.squat_amplitude_m:g} m at "
                               f"{self.config.squat_frequency_hz:g} Hz asks the CoM to accelerate "

@@ -34,7 +34,7 @@ from ..errors import ConfigError
 from ..jsonvalues import jsonable
 from ..paths import check_output_path
 from ..robots.spec import RobotModel
-from ..scenarios.base import Scenario
+from ..scenarios.base import Scenario, refuse_aliased_frequencies
 from ..solvers.interface import Distributor
 from ..solvers.support import SupportPolygonCache
 from .conditions import PlantConditions, make_conditions
@@ -438,7 +438,7 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor | N
     _warn_about_partial_tick(duration, plant.dt)
     _check_push_ticks(all_pushes, plant.dt)
     _check_log_size(robot, duration, plant.dt, log_dir)
-    _check_reference_frequencies(scenario, plant.dt)
+    refuse_aliased_frequencies(getattr(scenario, "config", None), plant.dt)
     # the caller's pushes only: a scenario's own sequence may run past a short run on purpose
     late = [p for p in pushes or () if p.start_s >= duration]
     if late:
@@ -661,25 +661,6 @@ def _checked_initial_state(scenario: Scenario, robot: RobotModel
                           f"finite arrays of the robot's nq = {nq} and nv = {nv} (pinocchio's "
                           f"convention), got {state!r:.120}")
     return q, v
-
-
-def _check_reference_frequencies(scenario: Scenario, dt_s: float) -> None:
-    """A ``ConfigError`` for a scenario setting ``*frequency_hz`` at or above the control
-    rate's Nyquist frequency, 1 / (2 dt): sampled once a tick, such a reference aliases to
-    another (or to none)."""
-    import dataclasses
-
-    config = getattr(scenario, "config", None)
-    if config is None or not dataclasses.is_dataclass(config):
-        return
-    nyquist = 0.5 / dt_s
-    for f in dataclasses.fields(config):
-        value = getattr(config, f.name)
-        if f.name.endswith("frequency_hz") and isinstance(value, (int, float)) \
-                and value >= nyquist:
-            raise ConfigError(f"{type(config).__name__}.{f.name} = {value:g} Hz is at or above "
-                              f"the control rate's Nyquist frequency ({nyquist:g} Hz at "
-                              f"{dt_s * 1e3:g} ms a tick): give a frequency well below it")
 
 
 def _check_run_options(duration_s, progress, viewer, video=None, video_config=None,

@@ -41,3 +41,26 @@ def test_a_ramp_longer_than_floating_point_squares_is_flat():
     scenario = make_scenario("table-lean", start_s=1.3407807929942597e154)
     scenario.initial_state(robots.load(scenario.default_robot))
     assert np.all(np.isfinite(scenario.reference(1.0).com_position))
+
+
+@pytest.mark.parametrize("config, setting", [("SquatConfig", "squat_frequency_hz"),
+                                             ("SquatConfig", "torso_frequency_hz"),
+                                             ("ReachConfig", "frequency_hz"),
+                                             ("TableLeanConfig", "sway_frequency_hz")])
+def test_a_config_refuses_a_frequency_its_reference_cannot_be_sampled_at(config, setting):
+    """``SquatConfig(squat_frequency_hz=1e300)`` was made, and its reference's acceleration
+    was -inf (only ``simulate`` refused it): the config refuses a frequency at or above the
+    Nyquist frequency of the shipped robots' 1 ms tick, the check ``simulate`` repeats at
+    its plant's step (one coarser than 1 ms refuses more); just below it is taken."""
+    from qpforce.scenarios import reach, squat, table
+
+    cls = getattr({"SquatConfig": squat, "ReachConfig": reach,
+                   "TableLeanConfig": table}[config], config)
+    for frequency in (1e300, 500.0):
+        with pytest.raises(ConfigError, match=rf"{config}.{setting} = .* Hz is at or above "
+                                              rf"the control rate's Nyquist frequency \(500 Hz"):
+            cls(**{setting: frequency})
+    made = cls(**{setting: 400.0})
+    base.refuse_aliased_frequencies(made)
+    with pytest.raises(ConfigError, match=r"Nyquist frequency \(250 Hz at 2 ms a tick\)"):
+        base.refuse_aliased_frequencies(made, 2e-3)
