@@ -100,6 +100,7 @@ def fall_signs(log: SimulationLog, after_s: float,
     if not is_real(after_s) or not np.isfinite(after_s) or after_s < 0:
         raise ConfigError(f"fall_signs: after_s must be a finite time >= 0 [s] (the push's "
                           f"start), got {after_s!r}")
+    limits = None if torque_limits_Nm is None else _checked_limits(torque_limits_Nm, log)
     t = s["t"]
     window = t >= after_s
     if log.fell and log.fall_time_s is not None:
@@ -117,20 +118,12 @@ def fall_signs(log: SimulationLog, after_s: float,
         hits = np.flatnonzero(mask)
         return None if not len(hits) else at(int(hits[0]))
 
-    if torque_limits_Nm is not None and "torques" in s:
-        try:
-            limits = np.asarray(torque_limits_Nm, dtype=float)
-        except (TypeError, ValueError):
-            raise ConfigError(f"fall_signs: torque_limits_Nm must be the motors' limits, one "
-                              f"number per joint [N m], got {torque_limits_Nm!r:.80}") from None
+    if limits is not None and "torques" in s:
         tau = s["torques"][ticks]
-        if limits.shape != (tau.shape[1],) or len(log.joint_names) != tau.shape[1]:
+        if limits.shape != (tau.shape[1],):
             raise ConfigError(f"fall_signs: torque_limits_Nm and the log's joint_names for its "
                               f"{tau.shape[1]} joints expected, got shape {limits.shape} and "
                               f"{len(log.joint_names)} names")
-        if not np.all(limits > 0):  # NaN too
-            raise ConfigError(f"fall_signs: torque_limits_Nm must be > 0 (inf: unlimited), "
-                              f"got {limits.tolist()}")
         with np.errstate(invalid="ignore"):
             at_limit = np.abs(tau) >= th.saturation_fraction * limits
         saturated = np.flatnonzero(at_limit.any(axis=1))
@@ -165,6 +158,25 @@ def fall_signs(log: SimulationLog, after_s: float,
             travel = np.cumsum(np.where(held, step, 0.0), axis=0).max(axis=1)
             onset["stance_slip"] = first(np.r_[False, travel > th.stance_slip_m])
     return FallSigns(onset, joint, round(len(ticks) * log.dt_s, 9))
+
+
+def _checked_limits(torque_limits_Nm, log: SimulationLog) -> np.ndarray:
+    """``torque_limits_Nm`` as an array, one limit > 0 (inf: unlimited) per joint of ``log``:
+    checked whatever the log holds (a run that ended before the push, a log without its
+    torques), not only when a torque is compared with them."""
+    try:
+        limits = np.asarray(torque_limits_Nm, dtype=float)
+    except (TypeError, ValueError):
+        raise ConfigError(f"fall_signs: torque_limits_Nm must be the motors' limits, one "
+                          f"number per joint [N m], got {torque_limits_Nm!r:.80}") from None
+    if limits.shape != (len(log.joint_names),):
+        raise ConfigError(f"fall_signs: torque_limits_Nm must hold one limit per joint of the "
+                          f"log's joint_names ({len(log.joint_names)}), got shape "
+                          f"{limits.shape}")
+    if not np.all(limits > 0):  # NaN and -inf too
+        raise ConfigError(f"fall_signs: torque_limits_Nm must be > 0 (inf: unlimited), "
+                          f"got {limits.tolist()}")
+    return limits
 
 
 def summarize_fall_signs(signs: list[dict | None], fell: list[bool]) -> dict:

@@ -168,6 +168,28 @@ def test_the_edges_of_each_sign_to_the_tick():
             fall_signs(log, 0.0, limits)
 
 
+def test_bad_torque_limits_are_refused_whatever_the_log_holds():
+    """The limits were checked only when compared with torques: a run that fell before the
+    push, one that ended before it, or a log without its torques took NaN, -inf, 0 or a
+    wrong count of limits. They are refused up front; inf (an unlimited motor) is taken."""
+    fell_before = _log(fell_at_s=0.1)
+    no_torques = _log()
+    del no_torques.series["torques"]
+    for log, after_s in ((fell_before, 0.2), (_log(), 5.0), (no_torques, 0.2)):
+        for limits in ([100.0, np.nan, 1.0], [100.0, -np.inf, 1.0], [100.0, 0.0, 1.0],
+                       [-1.0, 50.0, 1.0]):
+            with pytest.raises(ConfigError, match=r"torque_limits_Nm must be > 0 \(inf: "
+                                                  r"unlimited\), got"):
+                fall_signs(log, after_s, limits)
+        with pytest.raises(ConfigError, match=r"one limit per joint of the log's joint_names "
+                                              r"\(3\), got shape \(2,\)"):
+            fall_signs(log, after_s, [100.0, 50.0])
+        with pytest.raises(ConfigError, match="torque_limits_Nm must be the motors' limits"):
+            fall_signs(log, after_s, "abc")
+        assert fall_signs(log, after_s, [np.inf, np.inf, 1.0]).onset_s["torque_saturation"] \
+            is None
+
+
 def test_a_hand_on_a_support_is_no_flight():
     """Both feet up for 100 ticks while a hand holds a table: no flight; the hand letting go
     for the last 40 of them: a flight from then."""
