@@ -66,12 +66,14 @@ class QPDistributor(DistributorBase):
     ``MAX_ROW_WEIGHT``, 1e8: 1 cm with the default weight),
     ``min_normal_force_N``, ``max_iter``, ``time_limit_s`` (for the solvers that take a time
     limit: osqp, clarabel and qpsolvers' osqp and clarabel; DAQP, ProxQP and casadi's are
-    bounded by ``max_iter`` alone), ``eps_abs``,
+    bounded by ``max_iter`` alone), ``eps_abs`` (the backends' absolute tolerance on the
+    forces over |F|),
     ``accept_tolerance`` (largest constraint violation, relative to |F|, still accepted and
     cleaned up; beyond it the solve is FAILED), ``warm_start``, ``wrench_tolerance`` (a
     solution whose net force misses the request by more than this fraction of |F|, or its
     moment by more than this fraction of |F| times ``moment_scale_m``, is RELAXED, not
-    OPTIMAL; the errors are in ``info``).
+    OPTIMAL; the errors are in ``info``). The three tolerances are fractions of |F|, in
+    (0, 1).
     """
 
     def __init__(self, kind: str, solver: str | None = None, mu: float | None = None,
@@ -90,11 +92,17 @@ class QPDistributor(DistributorBase):
         if not is_integer(max_iter) or not 1 <= max_iter <= MAX_ITERATIONS:
             raise InvalidOptionError(f"max_iter must be an integer in [1, {MAX_ITERATIONS}] "
                                      f"(the solvers' C int), got {max_iter!r}")
-        for key, value in (("time_limit_s", time_limit_s), ("eps_abs", eps_abs),
-                           ("accept_tolerance", accept_tolerance),
+        if not is_real(time_limit_s) or not np.isfinite(time_limit_s) or time_limit_s <= 0:
+            raise InvalidOptionError(f"time_limit_s must be a number > 0, got {time_limit_s!r}")
+        for key, value in (("eps_abs", eps_abs), ("accept_tolerance", accept_tolerance),
                            ("wrench_tolerance", wrench_tolerance)):
-            if not is_real(value) or not np.isfinite(value) or value <= 0:
-                raise InvalidOptionError(f"{key} must be a number > 0, got {value!r}")
+            # fractions of |F| (the QP is solved for f / |F|): at 1 an error as large as the
+            # request passes (wrench_tolerance=1e10 called a 6 % miss of F OPTIMAL)
+            if not is_real(value) or not np.isfinite(value) or not 0 < value < 1:
+                raise InvalidOptionError(
+                    f"{key} must be a number in (0, 1), a fraction of the requested force "
+                    f"|F| (the QP is solved for the forces over |F|; at 1 an error as large "
+                    f"as the request would pass), got {value!r}")
         self.options = FormulationOptions(kind, faces, pyramid,
                                           flag_option(torque_limits, "torque_limits"),
                                           flag_option(hard_wrench, "hard_wrench"),

@@ -200,6 +200,22 @@ def test_options_are_validated():
         solvers.make("qp-pyramid", torque_limits=True).distribute(interior_problem())
 
 
+@pytest.mark.parametrize("key", ["eps_abs", "accept_tolerance", "wrench_tolerance"])
+def test_a_tolerance_of_the_whole_request_or_more_is_refused(key):
+    """The tolerances are fractions of |F| (the QP is solved for the forces over |F|);
+    ``wrench_tolerance=1e10`` called a distribution OPTIMAL whose net force missed the
+    request by 43 N of 736 (RELAXED at the default). From 1 (an error as large as the
+    request) they are refused; just below is taken."""
+    for value in (1.0, 1e10, 0.0, -1e-3, float("nan")):
+        with pytest.raises(InvalidOptionError, match=rf"{key} must be a number in \(0, 1\), "
+                                                     rf"a fraction of the requested force"):
+            solvers.make("qp-pyramid/daqp", **{key: value})
+    assert solvers.make("qp-pyramid/daqp", **{key: 0.5}).distribute(interior_problem()).status \
+        is DistributionStatus.OPTIMAL
+    edge = make_qp("qp-pyramid/daqp").distribute(edge_problem())
+    assert edge.status is DistributionStatus.RELAXED and edge.info["force_error_N"] > 40
+
+
 @pytest.mark.parametrize("name", ["qp-pyramid/daqp", "qp-unilateral/osqp", "socp-cone"])
 def test_a_moment_scale_or_iteration_cap_the_solvers_cannot_take_is_refused(name):
     """A moment scale under a millimetre (1e-200 m raised ZeroDivisionError building the QP)
