@@ -8,6 +8,20 @@ import numpy as np
 from ..formulation import INF, QPData
 from .base import BackendResult, SolverSettings
 
+INACCURATE_STATUSES = ("AlmostSolved", "MaxIterations", "MaxTime", "InsufficientProgress")
+"""Clarabel's statuses that end with an iterate to check by its residuals (``inaccurate``):
+"almost solved" to reduced tolerances, or stopped at a cap or a stall."""
+
+
+def clarabel_state(status: str) -> str:
+    """``optimal``, ``inaccurate`` or ``failed`` for Clarabel's status text (``str`` of a
+    ``clarabel.SolverStatus``), whichever path called it (here or through qpsolvers)."""
+    if status == "Solved":
+        return "optimal"
+    if any(k in status for k in INACCURATE_STATUSES):
+        return "inaccurate"
+    return "failed"
+
 
 class ClarabelBackend:
     name = "clarabel"
@@ -64,13 +78,7 @@ class ClarabelBackend:
         solver = cl.DefaultSolver(p, qp.g, a_all, b_all, cones, self._clarabel_settings)
         sol = solver.solve()
         status = str(sol.status)
-        if status == "Solved":
-            state = "optimal"
-        elif any(k in status for k in ("AlmostSolved", "MaxIterations", "MaxTime",
-                                       "InsufficientProgress")):
-            state = "inaccurate"
-        else:
-            state = "failed"
+        state = clarabel_state(status)
         x = np.array(sol.x, dtype=float)
         if not np.all(np.isfinite(x)):
             x, state = None, "failed"

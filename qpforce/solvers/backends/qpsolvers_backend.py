@@ -7,6 +7,7 @@ import numpy as np
 
 from ..formulation import QPData
 from .base import OSQP_EPS, BackendResult, SolverSettings, to_inequalities
+from .clarabel_backend import clarabel_state
 
 # per-solver keyword names for tolerances and iteration caps
 _SOLVER_KWARGS = {
@@ -49,6 +50,17 @@ class QPSolversBackend:
                                                      verbose=False, **self._kwargs)
         except Exception as exc:  # noqa: BLE001 - any backend error is a failed solve
             return BackendResult(None, "failed", 0, {"error": repr(exc)})
-        if not solution.found or solution.x is None or not np.all(np.isfinite(solution.x)):
+        x = solution.x
+        if x is None or not np.all(np.isfinite(x)):
             return BackendResult(None, "failed", 0, {})
-        return BackendResult(np.asarray(solution.x, dtype=float), "optimal", 0, {})
+        if solution.found:
+            return BackendResult(np.asarray(x, dtype=float), "optimal", 0, {})
+        # qpsolvers finds only a Clarabel "Solved"; its "AlmostSolved" and capped iterates
+        # are checked by their residuals as the direct Clarabel backend's (extras keep the
+        # status; the other solvers' are not read here: failed)
+        extras = solution.extras if isinstance(solution.extras, dict) else {}
+        status = str(extras.get("status", ""))
+        if self.solver == "clarabel" and clarabel_state(status) == "inaccurate":
+            return BackendResult(np.asarray(x, dtype=float), "inaccurate", 0,
+                                 {"backend_status": status})
+        return BackendResult(None, "failed", 0, {"backend_status": status} if status else {})
