@@ -13,9 +13,14 @@ _SOLVER_KWARGS = {
     "osqp": lambda s: {"eps_abs": max(s.eps_abs, OSQP_EPS), "eps_rel": 0.0, "polishing": False,
                        "max_iter": max(s.max_iter, 10000), "time_limit": 10 * s.time_limit_s},
     "proxqp": lambda s: {"eps_abs": s.eps_abs, "eps_rel": 0.0, "max_iter": s.max_iter},
+    # the clarabel fast path's tolerances and, as there, the refinement they need: with the
+    # default refinement Clarabel stalled ("InsufficientProgress", not found) on feasible
+    # problems
     "clarabel": lambda s: {"max_iter": s.max_iter, "time_limit": s.time_limit_s,
                            "tol_gap_abs": 1e-12, "tol_gap_rel": 1e-12, "tol_feas": 1e-12,
-                           "tol_ktratio": 1e-10},
+                           "tol_ktratio": 1e-10, "iterative_refinement_reltol": 1e-14,
+                           "iterative_refinement_abstol": 1e-14,
+                           "iterative_refinement_max_iter": 50},
     "daqp": lambda s: {"iter_limit": s.max_iter},
     "piqp": lambda s: {"eps_abs": s.eps_abs, "eps_rel": 1e-12, "max_iter": s.max_iter},
 }
