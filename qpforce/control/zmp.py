@@ -17,6 +17,7 @@ import math
 import numpy as np
 from numba import njit
 
+from ..errors import ConfigError, InvalidProblemError
 from ..solvers.kernels import project_into
 from ..solvers.problem import require_normal_force, zmp_into, zmp_of_wrench
 from ..solvers.support import SupportPolygon
@@ -124,6 +125,9 @@ def torsional_friction_limit(points: np.ndarray, zmp_xy: np.ndarray, force_z_N: 
     """mu F_z rho [N m], rho = mean_i |p_i,xy - zmp_xy| [m]: the yaw moment about the ZMP that
     friction gives with F_z spread evenly over the points, each tangential force mu f_z,i
     perpendicular to its lever (sum_i mu f_z,i r_i). Zero for F_z <= 0 or mu = 0."""
+    if not len(points):
+        raise InvalidProblemError("torsional_friction_limit: no contact points (a support "
+                                  "needs at least one)")
     if force_z_N <= 0.0 or mu <= 0.0:
         return 0.0
     zx, zy = float(zmp_xy[0]), float(zmp_xy[1])
@@ -139,6 +143,12 @@ def bound_yaw_moment(moment_z_Nm: float, points: np.ndarray, zmp_xy: np.ndarray,
     (``fraction`` inf: unbounded). A larger demand cannot be met by the sole: the corner
     forces it asks exceed the friction cone, the foot twists on the floor and the hip and
     ankle yaw motors saturate (docs/walking.md, the speed walk's side pushes)."""
+    if not fraction >= 0.0:  # a negative one flipped the demand's sign, NaN left it unbounded
+        raise ConfigError(f"bound_yaw_moment: the fraction of the torsional friction must be a "
+                          f"number >= 0 (inf: no bound), got {fraction!r}")
+    if not len(points):
+        raise InvalidProblemError("bound_yaw_moment: no contact points (a support needs at "
+                                  "least one)")
     if math.isinf(fraction):
         return moment_z_Nm
     if force_z_N > 0.0 and mu > 0.0 and fraction >= 0.0:

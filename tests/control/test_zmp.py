@@ -7,7 +7,7 @@ import pytest
 
 from qpforce.control.balance import ControllerConfig
 from qpforce.control.zmp import bound_yaw_moment, torsional_friction_limit
-from qpforce.errors import ConfigError
+from qpforce.errors import ConfigError, InvalidProblemError
 
 SOLE = np.array([[0.10, 0.05, 0.0], [0.10, -0.05, 0.0], [-0.05, -0.05, 0.0],
                  [-0.05, 0.05, 0.0]])
@@ -56,3 +56,19 @@ def test_yaw_torsion_fraction_is_checked(bad):
     with pytest.raises(ConfigError, match="yaw_torsion_fraction"):
         ControllerConfig(yaw_torsion_fraction=bad)
     ControllerConfig(yaw_torsion_fraction=math.inf)  # no bound: allowed
+
+
+@pytest.mark.parametrize("bad", [-1.0, -math.inf, float("nan")])
+def test_bound_yaw_moment_refuses_a_negative_or_nan_fraction(bad):
+    # -1 returned -limit for a demand of +5 N m (the sign flipped), NaN and -inf the demand
+    # unbounded
+    with pytest.raises(ConfigError, match="fraction"):
+        bound_yaw_moment(5.0, SOLE, np.array([0.025, 0.0]), 700.0, 1.0, bad)
+
+
+def test_torsion_of_no_contact_points_is_an_error():
+    empty = np.zeros((0, 3))
+    with pytest.raises(InvalidProblemError, match="no contact points"):
+        torsional_friction_limit(empty, np.zeros(2), 700.0, 1.0)
+    with pytest.raises(InvalidProblemError, match="no contact points"):
+        bound_yaw_moment(5.0, empty, np.zeros(2), 700.0, 1.0, 1.0)
