@@ -27,8 +27,8 @@ def convex_hull_indices(points_xy: np.ndarray, tol: float = 1e-12) -> list[int]:
     Collinear boundary points are dropped. Returns 1 index for coincident points and 2 for
     collinear ones.
     """
-    pts = np.asarray(points_xy, dtype=float)
-    if pts.ndim == 2 and len(pts) >= 2:
+    pts = _planar_points(points_xy, "convex_hull_indices")
+    if len(pts) >= 2:
         out = np.empty(2 * len(pts), dtype=np.int64)
         count = hull_indices_into(np.ascontiguousarray(pts[:, :2]), float(tol), out)
         if count > 0:  # else a NaN: the Python below
@@ -37,6 +37,16 @@ def convex_hull_indices(points_xy: np.ndarray, tol: float = 1e-12) -> list[int]:
                 return [hull[0]]
             return hull
     return python_hull_indices(pts, tol)
+
+
+def _planar_points(points, what: str) -> np.ndarray:
+    """``points`` as a float (n >= 1, >= 2) array (x, y first); an ``InvalidProblemError``
+    naming ``what`` for anything else (an empty or 1-D array gave an ``IndexError``)."""
+    pts = np.asarray(points, dtype=float)
+    if pts.ndim != 2 or pts.shape[1] < 2 or not len(pts):
+        raise InvalidProblemError(f"{what}: points must be an (n >= 1, 2 or 3) array (x, y[, "
+                                  f"z]), got shape {pts.shape}")
+    return pts
 
 
 def python_hull_indices(points_xy: np.ndarray, tol: float = 1e-12) -> list[int]:
@@ -108,7 +118,7 @@ class SupportPolygon:
     @classmethod
     def from_points(cls, points: np.ndarray) -> SupportPolygon:
         """The convex hull of contact points (n, 2) or (n, 3) (z ignored)."""
-        pts = np.asarray(points, dtype=float)[:, :2]
+        pts = _planar_points(points, "SupportPolygon.from_points")[:, :2]
         return cls(pts[convex_hull_indices(pts)])
 
     @property

@@ -6,6 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from qpforce.control.zmp import truncate_to_support, zmp_of_wrench
+from qpforce.errors import InvalidProblemError
 from qpforce.solvers.support import SupportPolygon, convex_hull_indices
 
 SQUARE = np.array([[0, 0], [1, 0], [1, 1], [0, 1], [0.5, 0.5]], dtype=float)
@@ -72,3 +73,13 @@ def test_signed_distances_of_many_points_are_those_of_one_at_a_time():
         one = np.array([polygon.signed_distance(p) for p in points])
         assert np.allclose(many, one, rtol=0, atol=1e-15)
     assert polygons[-1].signed_distances(np.zeros((0, 2))).shape == (0,)
+
+
+@pytest.mark.parametrize("points", [np.zeros((0, 2)), np.zeros((0, 3)), np.array([0.1, 0.2]),
+                                    np.zeros((3, 1))])
+def test_hull_of_no_points_or_a_wrong_shape_is_a_typed_error(points):
+    # an empty or 1-D array gave a bare IndexError (or TypeError)
+    with pytest.raises(InvalidProblemError, match="points must be"):
+        convex_hull_indices(points)
+    with pytest.raises(InvalidProblemError, match="points must be"):
+        SupportPolygon.from_points(points)
