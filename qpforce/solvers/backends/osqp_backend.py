@@ -24,6 +24,20 @@ def _dense_csc(shape: tuple[int, int], upper_triangular: bool = False):
     return sp.csc_matrix((data, indices, indptr), shape=shape), indices, indptr
 
 
+def _update_matrices(solver, px: np.ndarray, ax: np.ndarray) -> bool:
+    """Update the workspace's matrix values; False when OSQP refuses them (osqp >= 1.0's
+    wrapper drops the exit flag of ``update_data_mat``, read here; before 1.0 a refusal
+    raises)."""
+    inner = getattr(solver, "_solver", None)
+    if inner is not None and hasattr(inner, "update_data_mat"):
+        return inner.update_data_mat(P_x=px, P_i=None, A_x=ax, A_i=None) == 0
+    try:
+        solver.update(Px=px, Ax=ax)
+    except ValueError:
+        return False
+    return True
+
+
 class OSQPBackend:
     name = "osqp"
     supports_cones = False
@@ -68,7 +82,14 @@ class OSQPBackend:
             self._workspaces[key] = (solver, triu)
         else:
             solver, _ = entry
-            solver.update(q=qp.g, l=lo, u=hi, Px=px, Ax=ax)
+            solver.update(q=qp.g, l=lo, u=hi)
+            if not _update_matrices(solver, px, ax):
+                # OSQP refused the matrices (a KKT matrix not quasidefinite, e.g. entries of
+                # 1e306) and its factorization is left broken: every later solve on the
+                # workspace failed. Drop it; the next problem of this size sets up anew.
+                del self._workspaces[key]
+                return BackendResult(None, "failed", 0,
+                                     {"backend_status": "matrix update refused"})
         res = solver.solve(raise_error=False)
         status_text = str(res.info.status).lower()
         if res.info.status_val == self._solved:
