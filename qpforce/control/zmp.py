@@ -99,6 +99,10 @@ def truncate_to_support(com: np.ndarray, force: np.ndarray, moment: np.ndarray,
     com, force, moment = (vector3(com, "the CoM"), vector3(force, "the contact force"),
                           vector3(moment, "the contact moment"))
     require_normal_force(force, "truncate_to_support")
+    if not isinstance(polygon, SupportPolygon):
+        raise InvalidProblemError(f"truncate_to_support: the support must be a SupportPolygon "
+                                  f"(SupportPolygon.from_points(points)), got "
+                                  f"{type(polygon).__name__}")
     if polygon.halfplanes is not None:  # the whole truncation in one compiled call
         zmp, out = np.empty(2), np.empty(3)
         done = truncate_into(com, force, moment, float(ground_height_m),

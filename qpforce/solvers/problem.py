@@ -26,6 +26,9 @@ def zmp_of_wrench(point: np.ndarray, force: np.ndarray, moment: np.ndarray,
     p_x = c_x - (h F_x + M_y) / F_z, p_y = c_y - (h F_y - M_x) / F_z. F_z must be > 0
     (:func:`require_normal_force`). The one place qpforce computes a ZMP (desired,
     requested or measured)."""
+    if not is_real(ground_height_m):
+        raise InvalidProblemError(f"zmp_of_wrench: the ground height must be a number [m], "
+                                  f"got {ground_height_m!r}")
     out = np.empty(2)
     force = vector3(force, "zmp_of_wrench: force")
     require_normal_force(force, "zmp_of_wrench")

@@ -154,7 +154,11 @@ class SupportPolygon:
 
     def contains(self, point_xy: np.ndarray, tol: float = 1e-9) -> bool:
         if tol >= 0.0 and len(self.vertices) >= 3:  # inside every half-plane: distance <= 0
-            px, py = floats(point_xy, 2)
+            try:
+                px, py = floats(point_xy, 2)
+            except (ValueError, TypeError):
+                raise InvalidProblemError(f"SupportPolygon.contains: the point must be (x, y) "
+                                          f"[m], got {point_xy!r}") from None
             for nx, ny, offset in self._halfplanes:
                 if not nx * px + ny * py - offset >= 0.0:  # outside, or NaN
                     break
@@ -184,6 +188,10 @@ class SupportPolygon:
         """The polygon with every edge moved inward by ``margin_m`` (a safety margin for the
         desired ZMP). Segments and points are returned unchanged; a margin that would empty
         the polygon shrinks it to half its size about the centroid instead."""
+        if not isinstance(margin_m, (int, float, np.integer, np.floating)) \
+                or isinstance(margin_m, (bool, np.bool_)) or math.isnan(margin_m):
+            raise InvalidProblemError(f"SupportPolygon.shrunk: the margin must be a length "
+                                      f"[m] (<= 0: none), got {margin_m!r}")
         if margin_m <= 0.0 or len(self.vertices) < 3:
             return self
         planes = [(nx, ny, off + margin_m) for nx, ny, off in self._halfplanes]

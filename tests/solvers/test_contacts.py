@@ -83,3 +83,18 @@ def test_hull_of_no_points_or_a_wrong_shape_is_a_typed_error(points):
         convex_hull_indices(points)
     with pytest.raises(InvalidProblemError, match="points must be"):
         SupportPolygon.from_points(points)
+
+
+def test_bad_arguments_of_the_polygon_helpers_are_typed_errors():
+    # a NaN margin shrank the polygon to half its size, a 1-vector point and a string ground
+    # height gave a bare ValueError, an array for the polygon an AttributeError
+    poly = SupportPolygon.from_points(SQUARE)
+    with pytest.raises(InvalidProblemError, match="margin must be a length"):
+        poly.shrunk(float("nan"))
+    with pytest.raises(InvalidProblemError, match="the point must be"):
+        poly.contains([0.5])
+    with pytest.raises(InvalidProblemError, match="must be a SupportPolygon"):
+        truncate_to_support([0, 0, 0.8], [0, 0, 700], [0, 0, 0], SQUARE, 0.0)
+    with pytest.raises(InvalidProblemError, match="ground height must be a number"):
+        zmp_of_wrench([0, 0, 0.8], [0, 0, 700], [0, 0, 0], "0")
+    assert poly.shrunk(0.1).contains([0.5, 0.5]) and not poly.shrunk(0.1).contains([0.05, 0.5])
