@@ -1,5 +1,8 @@
 """An independent construction of the same QP through casadi's conic interface (plugins
-qpoases, osqp, proxqp, daqp, qrqp, highs, ...), one solver object per problem size."""
+qpoases, osqp, proxqp, daqp, qrqp, highs, ...), one solver object per problem size, rebuilt
+after a failed solve: qpOASES keeps its working set and factorisation from one call to the
+next, and after a failure (points at 1e10 m, a Cholesky breakdown) it reported every later
+problem of that size infeasible or at its working-set cap."""
 
 from __future__ import annotations
 
@@ -63,10 +66,13 @@ class CasadiBackend:
         try:
             out = solver(h=qp.H, g=qp.g, a=c, lba=lo, uba=hi)
         except RuntimeError as exc:
+            del self._solvers[key]  # its internal state may be what failed
             return BackendResult(None, "failed", 0, {"error": str(exc)})
         stats = solver.stats()
         x = np.array(out["x"], dtype=float).reshape(-1)
         ok = bool(stats.get("success", False)) and np.all(np.isfinite(x))
+        if not ok:  # the next solve of this size starts from a new solver
+            del self._solvers[key]
         return BackendResult(x if ok else None, "optimal" if ok else "failed",
                              int(stats.get("iter_count", 0) or 0),
                              {"return_status": str(stats.get("return_status", ""))})
