@@ -38,7 +38,11 @@ def _compiled(urdf: Path, cache: Path, forward_axis: str = "+x"
     from .description import repair_inertias
 
     prepared, meshdir = prepare_urdf(urdf, cache, forward_axis=forward_axis)
-    spec = mujoco.MjSpec.from_file(str(prepared))
+    try:
+        spec = mujoco.MjSpec.from_file(str(prepared))
+    except ValueError as exc:  # MuJoCo's URDF import: "XML Error: ..." with the element
+        reason = " ".join(str(exc).split())[:200] or "unreadable"
+        raise ModelError(f"{urdf.name}: MuJoCo could not read it ({reason})") from None
     spec.compiler.fusestatic = False
     spec.compiler.discardvisual = True
     spec.compiler.balanceinertia = True

@@ -172,7 +172,8 @@ def _converted(source: Path, folder: Path, name: str) -> Path:
 
 def read_urdf(urdf: str | Path) -> ET.ElementTree:
     """The URDF's XML tree; a ``ModelError`` naming the file if it cannot be read or parsed,
-    or if its root element is not a URDF's ``<robot>``."""
+    if its root element is not a URDF's ``<robot>``, or naming the element of a malformed
+    tree (:func:`_check_tree`)."""
     try:
         tree = ET.parse(urdf)
     except OSError as exc:
@@ -188,7 +189,78 @@ def read_urdf(urdf: str | Path) -> ET.ElementTree:
     if bad:  # MuJoCo's boundmass would raise a negative mass to its bound, silently
         raise ModelError(f"{Path(urdf).name}: the mass of link(s) {', '.join(bad)} is not a "
                          f"finite number >= 0 [kg] (0 for a massless link)")
+    _check_tree(tree.getroot(), Path(urdf).name)
     return tree
+
+
+_NUMBERS = {"origin": {"xyz": 3, "rpy": 3}, "axis": {"xyz": 3}, "box": {"size": 3},
+            "mesh": {"scale": 3}, "cylinder": {"radius": 1, "length": 1},
+            "sphere": {"radius": 1},
+            "inertia": {k: 1 for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")},
+            "limit": {"lower": 1, "upper": 1, "effort": 1, "velocity": 1}}
+"""The numeric attributes of URDF elements, with their counts of numbers."""
+
+
+def _check_tree(root: ET.Element, name: str) -> None:
+    """A ``ModelError`` naming the element for what MuJoCo's URDF import raises a bare
+    ``ValueError`` on, or takes silently: a link or joint name given twice (a repeated joint
+    lost its name), a joint whose parent or child is no link, a number that is not one (or
+    not finite), a moving joint's zero axis, limits with lower above upper."""
+    for kind in ("link", "joint"):
+        names = [e.get("name", "") for e in root.findall(kind)]
+        repeated = sorted({n for n in names if names.count(n) > 1})
+        if repeated:
+            raise ModelError(f"{name}: {kind} name(s) {', '.join(map(repr, repeated))} given "
+                             f"more than once; each {kind} needs a name of its own")
+    links = {e.get("name") for e in root.findall("link")}
+    for owner in (*root.findall("link"), *root.findall("joint")):
+        where = f"{owner.tag} {owner.get('name', '?')!r}"
+        for element in owner.iter():
+            for attribute, count in _NUMBERS.get(element.tag, {}).items():
+                text = element.get(attribute)
+                if text is None:
+                    continue
+                try:
+                    values = [float(v) for v in text.split()]
+                except ValueError:
+                    values = []
+                if len(values) != count or not all(map(math.isfinite, values)):
+                    raise ModelError(f"{name}: {where}: <{element.tag} {attribute}="
+                                     f"\"{text}\"> must be {count} finite number"
+                                     f"{'s' if count > 1 else ''}")
+    for joint in root.findall("joint"):
+        where = f"joint {joint.get('name', '?')!r}"
+        for end in ("parent", "child"):
+            element = joint.find(end)
+            if element is None or element.get("link") not in links:
+                raise ModelError(f"{name}: {where}: its <{end} link=...> "
+                                 f"{None if element is None else element.get('link')!r} is "
+                                 f"not a link of the URDF")
+        if joint.get("type") in ("revolute", "continuous", "prismatic"):
+            axis = joint.find("axis")
+            if axis is not None and not np.any(_numbers(axis.get("xyz"), "1 0 0")):
+                raise ModelError(f"{name}: {where}: its <axis xyz=\"{axis.get('xyz')}\"> is "
+                                 f"zero; give the direction it turns about (or slides along)")
+    parents: dict[str, list[str]] = {}
+    for joint in root.findall("joint"):
+        parents.setdefault(joint.find("child").get("link"), []).append(joint.get("name", "?"))
+    twice = {link: joints for link, joints in parents.items() if len(joints) > 1}
+    if twice:
+        link, joints = sorted(twice.items())[0]
+        raise ModelError(f"{name}: link {link!r} is the child of joints {joints}: a URDF is a "
+                         f"tree (closed chains are not supported); keep one of them")
+    if links and links <= set(parents):
+        raise ModelError(f"{name}: every link is the child of a joint, so the joints close a "
+                         f"loop and there is no root link (the floating base); a URDF is a "
+                         f"tree, remove the joint that closes the loop")
+    for joint in root.findall("joint"):
+        where = f"joint {joint.get('name', '?')!r}"
+        limit = joint.find("limit")
+        if joint.get("type") in ("revolute", "prismatic") and limit is not None \
+                and float(limit.get("lower", 0)) > float(limit.get("upper", 0)):
+            raise ModelError(f"{name}: {where}: its <limit lower=\"{limit.get('lower')}\" "
+                             f"upper=\"{limit.get('upper')}\"> has lower above upper; swap "
+                             f"them")
 
 
 def _mass_ok(text: str) -> bool:

@@ -130,6 +130,49 @@ def test_a_negative_mass_in_a_urdf_is_a_model_error(tmp_path):
     assert read_urdf(urdf).getroot().tag == "robot"
 
 
+_TWO_LINKS = """<robot name="r">
+  <link name="base"><inertial><mass value="5"/><inertia ixx="0.1" iyy="0.1" izz="0.1"
+    ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <link name="shank"><inertial><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.01"
+    ixy="0" ixz="0" iyz="0"/></inertial>
+    <collision><geometry><box size="0.1 0.1 0.3"/></geometry></collision></link>
+  <joint name="knee" type="revolute"><parent link="base"/><child link="shank"/>
+    <origin xyz="0 0 -0.3"/><axis xyz="0 1 0"/>
+    <limit lower="0" upper="2" effort="100" velocity="10"/></joint>
+</robot>"""
+
+
+@pytest.mark.parametrize("old, new, match", [
+    # MuJoCo's URDF import raised a bare ValueError ("repeated URDF name: ", "bad format in
+    # attribute", "URDF joint parent or child missing", "URDF body not found")
+    ('<link name="shank">', '<link name="base">', "link name.*'base' given more than once"),
+    ('<box size="0.1 0.1 0.3"/>', '<box size="0.1 0.1 0.3m"/>',
+     "link 'shank': <box size=\"0.1 0.1 0.3m\"> must be 3 finite numbers"),
+    ('ixx="0.01"', 'ixx="abc"', "link 'shank': <inertia ixx=\"abc\"> must be 1 finite"),
+    ('<origin xyz="0 0 -0.3"/>', '<origin xyz="0 0 nan"/>', "joint 'knee': <origin xyz"),
+    ('<child link="shank"/>', '<child link="shin"/>',
+     "joint 'knee': its <child link=...> 'shin' is not a link"),
+    ('</robot>', '<joint name="loop" type="fixed"><parent link="shank"/><child link="base"/>'
+     '</joint></robot>', "the joints close a loop and there is no root link"),
+    # taken silently: a repeated joint lost its name (the draft's sagittal list had ""), a
+    # zero axis, lower above upper (robot check called it a posture past a limit)
+    ('</robot>', '<link name="foot"/><joint name="knee" type="fixed"><parent link="shank"/>'
+     '<child link="foot"/></joint></robot>', "joint name.*'knee' given more than once"),
+    ('<axis xyz="0 1 0"/>', '<axis xyz="0 0 0"/>', "joint 'knee': its <axis xyz=\"0 0 0\"> is "
+     "zero"),
+    ('lower="0" upper="2"', 'lower="2" upper="0"',
+     "joint 'knee': its <limit lower=\"2\" upper=\"0\"> has lower above upper; swap them"),
+])
+def test_a_malformed_urdf_is_a_model_error_naming_the_element(tmp_path, old, new, match):
+    from qpforce.robots.init import draft_description
+
+    assert old in _TWO_LINKS
+    urdf = tmp_path / "r.urdf"
+    urdf.write_text(_TWO_LINKS.replace(old, new, 1))
+    with pytest.raises(ModelError, match=match):
+        draft_description(urdf, tmp_path / "cache")
+
+
 def test_a_missing_mesh_names_where_it_looked(package, tmp_path):
     urdf = _write_urdf(package)
     urdf.write_text(urdf.read_text().replace("foot.dae", "nofoot.dae"))
