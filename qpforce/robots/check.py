@@ -4,10 +4,10 @@
 naming the key) and reports: the mass; the straight-leg CoM height and a suggested
 ``nominal_com_height_m`` (the knees bent as Model I's at its nominal height, 0.95 rad); the
 joint-limit margins of the standing posture and of the squat's extremes (as the squat runs
-them: 1 cm below nominal +-4 cm on Model I, scaled to the robot's legs);
-which axes the torso joints can turn; the sole corners against the foot's own collision
-geometry; soles narrow for the stance (the ``stiff`` gains advised). Each problem names
-the key to change.
+them: 1 cm below nominal +-4 cm on Model I, scaled to the robot's legs); motors too weak to
+hold those postures; which axes the torso joints can turn; the sole corners against the
+foot's own collision geometry; soles narrow for the stance (the ``stiff`` gains advised).
+Each problem names the key to change.
 """
 
 from __future__ import annotations
@@ -132,6 +132,24 @@ def _corner_findings(robot: RobotModel, q: np.ndarray) -> list[Finding]:
     return out
 
 
+def _standing_torques(robot: RobotModel, q: np.ndarray) -> np.ndarray:
+    """|tau| (n_joints,) [N m] that holds the posture ``q`` still with the weight shared
+    equally by the feet, each sole's share at its corners: gravity's generalized torques
+    less the ground reactions' through the corners' Jacobians."""
+    model, data = robot.model, robot.model.createData()
+    tau = pin.computeGeneralizedGravity(model, data, q).copy()
+    pin.computeJointJacobians(model, data, q)
+    pin.updateFramePlacements(model, data)
+    share = robot.mass_kg * float(np.linalg.norm(model.gravity.linear)) / len(robot.foot_groups)
+    for group in robot.foot_groups:
+        sites = robot.spec.contact_groups[group]
+        for site in sites:
+            jac = pin.getFrameJacobian(model, data, robot.frame_id(site),
+                                       pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+            tau -= jac[2] * share / len(sites)
+    return np.abs(tau[6:])
+
+
 MIN_MASS_KG = 0.1
 """A robot lighter than this in all is a model whose masses are missing, not a robot [kg]
 (the smallest humanoids weigh kilograms)."""
@@ -153,6 +171,7 @@ def check_robot(robot: RobotModel) -> RobotCheck:
 
     mean = nominal - scaled(None, MODEL1_BELOW_NOMINAL_M, robot)  # the squat's, as it runs
     amplitude = scaled(None, MODEL1_SQUAT_AMPLITUDE_M, robot)
+    overload = ("", 0.0, 1.0, 0)  # the posture whose torques most exceed a limit
     for posture, height in (("standing", nominal), ("squat, lowest", mean - amplitude),
                             ("squat, highest", mean + amplitude)):
         try:
@@ -164,6 +183,9 @@ def check_robot(robot: RobotModel) -> RobotCheck:
                 f"straighten at {straight:.3f} m; try {suggested:.3f} m"))
             continue
         standing = q if standing is None else standing
+        ratio = _standing_torques(robot, q) / robot.torque_limits_Nm
+        if np.max(ratio) > 1.0 and np.max(ratio) > overload[2]:
+            overload = (posture, height, float(np.max(ratio)), int(np.argmax(ratio)))
         joint, margin = _margins(robot, q, legs)
         report.joint_margins_rad[posture] = (joint, margin)
         if margin < 0:
@@ -172,6 +194,15 @@ def check_robot(robot: RobotModel) -> RobotCheck:
                 f"the {posture} posture (CoM at {height:.3f} m) puts {joint} {-margin:.3f} rad "
                 f"past its limit: raise nominal_com_height_m (the legs straighten at "
                 f"{straight:.3f} m) or squat less (squat_amplitude_m)"))
+    if overload[0]:
+        posture, height, ratio, j = overload
+        joint, limit = robot.joint_names[j], robot.torque_limits_Nm[j]
+        report.findings.append(Finding(
+            "error", "torque_limits_Nm",
+            f"the {posture} posture (CoM at {height:.3f} m, the weight shared by the feet) "
+            f"needs {ratio * limit:.1f} N m at {joint}, {ratio:.1f} times its limit of "
+            f"{limit:g} N m: the legs would fold; give the motors' limits (the URDF's "
+            f"<limit effort>, or torque_limits_Nm in the description)"))
     if not robot.mass_kg >= MIN_MASS_KG:
         report.findings.append(Finding(
             "error", "model",

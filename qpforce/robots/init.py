@@ -245,9 +245,12 @@ def draft_description(urdf: str | Path, cache: Path | None = None) -> str:
     if missing:
         from .description import _urdf_efforts
 
-        bound = min([v for v in _urdf_efforts(urdf).values() if v > 0] or [10.0])
+        given = [v for v in _urdf_efforts(urdf).values() if v > 0]
+        bound = min(given or [10.0])
         lines += [f"[torque_limits_Nm]  # the URDF gives these joints no effort limit: the "
-                  f"smallest it gives ({bound:g} N m), review",
+                  f"smallest it gives ({bound:g} N m), review" if given else
+                  f"[torque_limits_Nm]  # the URDF gives no joint an effort limit: {bound:g} "
+                  f"N m is a placeholder; give the motors' limits",
                   *(f"{_toml(name)} = {bound:g}" for name in missing), ""]
     return "\n".join(lines)
 

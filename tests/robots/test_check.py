@@ -1,6 +1,7 @@
 """qpforce robot check: each problem found on a description broken on purpose, named by the
 key to change."""
 
+import re
 from pathlib import Path
 
 import pytest
@@ -42,6 +43,19 @@ def test_a_damping_prefix_that_matches_no_joint_is_a_warning(tmp_path):
     assert len(found) == 1 and found[0].severity == "warning"
     assert "['wiast'] match no joint" in found[0].message
     assert not [f for f in check_robot(robots.load("g1")).findings if f.key == "damping_Nms"]
+
+
+def test_motors_too_weak_to_stand_are_an_error_on_the_torque_limits(tmp_path):
+    """A URDF exported from CAD gives every joint effort="0": robot init drafted 10 N m for
+    each, the check passed and the squat fell at once with every motor saturated. The
+    check compares the torques that hold its postures (the weight shared by the feet) with
+    the limits; the shipped robots need at most a third of theirs."""
+    path = _edited(tmp_path, "g1", "[damping_Nms]",
+                   '[torque_limits_Nm]\n"left_knee" = 5\n\n[damping_Nms]')
+    errors = [f for f in check_robot(robots.load(str(path))).findings if f.severity == "error"]
+    assert [f.key for f in errors] == ["torque_limits_Nm"]
+    assert re.search(r"the squat, lowest posture .* needs 1\d\.\d N m at left_knee_joint, "
+                     r"\d\.\d times its limit of 5 N m", errors[0].message), errors[0].message
 
 
 def test_a_one_legged_description_loads_but_is_an_error_of_the_check(tmp_path):
