@@ -5,7 +5,8 @@ default. Example (the Unitree G1 shipped as ``qpforce/robots/descriptions/g1.tom
 
     name = "g1"                         # a plain name (no '/' or '\\', no leading '.')
     model = "package:example-robot-data:robots/g1_description/urdf/g1_29dof_rev_1_0.urdf"
-    base_body = "pelvis"                # floating base (a free joint is added if missing)
+    base_body = "pelvis"                # floating base (a free joint is added if missing;
+                                        # a URDF's root if fixed joints hang it from it)
     torso_body = "torso_link"           # attitude of eq. 24
     torso_joints = ["waist_yaw_joint", "waist_roll_joint", "waist_pitch_joint"]
     nominal_com_height_m = 0.60         # standing CoM height with bent knees
@@ -424,7 +425,8 @@ def build_plant_mjcf(model: Path, desc: dict, faces: list[ContactFace],
             meshdir = (desc_file.parent / meshdir).resolve()
         try:
             urdf, meshdir = prepare_urdf(model, _cache_dir(), meshdir,
-                                         forward_axis=str(desc.get("forward_axis", "+x")))
+                                         forward_axis=str(desc.get("forward_axis", "+x")),
+                                         base=str(desc["base_body"]))
         except ModelError as exc:
             raise ModelError(f"{desc_file}: {exc}") from None
         spec = _load_spec(urdf, desc_file)

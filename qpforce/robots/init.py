@@ -1,16 +1,17 @@
 """``qpforce robot init URDF``: a first robot description drafted from a URDF, for review.
 
-At the URDF's zero posture: the base is the root link; the feet are the lowest body (the
-lowest collision geometry) and the lowest on another branch of the tree; forward is where a
-knee's flexion does not swing its foot (the knee: the middle one of the leg's hinges along
-the line between the feet, its range one-sided; a root link facing another way than +x gets
-``forward_axis`` and the rest is read from the turned model); left is the foot at +y; each
-sole's corners are the corners of that body's geometry within 5 mm of its bottom, 5 mm
-inside; each leg's sagittal joints are the hinges between the pelvis (the deepest body both
-legs hang from) and the foot whose axes lie along the world y axis (hip pitch, knee, ankle
-pitch, in that order); the torso is the first body above the pelvis where the chain that is
-not a leg branches (arms, head), its joints the hinges on the way. The nominal CoM height
-is the one with the knees bent 0.95 rad, as Model I's.
+At the URDF's zero posture: the base is the root link (below a massless frame that a fixed
+joint holds away from it, a ``base_footprint``: :func:`base_link_of`); the feet are the
+lowest body (the lowest collision geometry) and the lowest on another branch of the tree;
+forward is where a knee's flexion does not swing its foot (the knee: the middle one of the
+leg's hinges along the line between the feet, its range one-sided; a root link facing
+another way than +x gets ``forward_axis`` and the rest is read from the turned model); left
+is the foot at +y; each sole's corners are the corners of that body's geometry within 5 mm
+of its bottom, 5 mm inside; each leg's sagittal joints are the hinges between the pelvis
+(the deepest body both legs hang from) and the foot whose axes lie along the world y axis
+(hip pitch, knee, ankle pitch, in that order); the torso is the first body above the pelvis
+where the chain that is not a leg branches (arms, head), its joints the hinges on the way.
+The nominal CoM height is the one with the knees bent 0.95 rad, as Model I's.
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ import numpy as np
 from ..errors import ConfigError, ModelError
 from ..paths import directory_problem
 from .geometry import geom_points_in_world
-from .urdf_assets import prepare_urdf
+from .urdf_assets import prepare_urdf, read_urdf
 
 SOLE_BAND_M = 0.005
 INSET_M = 0.005
@@ -33,11 +34,11 @@ DRAFT_COMPILER = {"boundmass": 1e-4, "boundinertia": 1e-8}
 zero mass (sensor frames, iCub's hip links), which MuJoCo refuses."""
 
 
-def _compiled(urdf: Path, cache: Path, forward_axis: str = "+x"
+def _compiled(urdf: Path, cache: Path, forward_axis: str = "+x", base: str | None = None
               ) -> tuple[mujoco.MjModel, mujoco.MjData]:
     from .description import repair_inertias
 
-    prepared, meshdir = prepare_urdf(urdf, cache, forward_axis=forward_axis)
+    prepared, meshdir = prepare_urdf(urdf, cache, forward_axis=forward_axis, base=base)
     try:
         spec = mujoco.MjSpec.from_file(str(prepared))
     except ValueError as exc:  # MuJoCo's URDF import: "XML Error: ..." with the element
@@ -85,10 +86,34 @@ def _hinges(model, data, bodies: list[int]) -> list[tuple[str, np.ndarray]]:
     return out
 
 
+def base_link_of(urdf: Path) -> str | None:
+    """The link to float: the root link, or, when the root is a massless frame away from
+    its only child that a fixed joint holds (a ``base_footprint`` on the floor below the
+    pelvis), that child, and so on down. The floating base there put the robot's pushes at
+    the floor and its posture's base below the soles once the knees bent. None for a URDF
+    without one root link."""
+    root = read_urdf(urdf).getroot()
+    joints = root.findall("joint")
+    children = {j.find("child").get("link") for j in joints}
+    roots = [link for link in root.findall("link") if link.get("name") not in children]
+    if len(roots) != 1:
+        return None
+    link = roots[0]
+    while True:
+        mass = link.find("inertial/mass")
+        below = [j for j in joints if j.find("parent").get("link") == link.get("name")]
+        origin = below[0].find("origin") if len(below) == 1 else None
+        offset = origin is not None and any(float(v) for v in origin.get("xyz", "0 0 0").split())
+        if (mass is not None and float(mass.get("value", "0")) > 0) or not offset \
+                or below[0].get("type") != "fixed":
+            return link.get("name")
+        name = below[0].find("child").get("link")
+        link = next(e for e in root.findall("link") if e.get("name") == name)
+
+
 def _joints_without_effort(urdf: Path) -> list[str]:
     """The URDF's moving joints whose <limit> gives no positive effort."""
     from .description import _urdf_efforts
-    from .urdf_assets import read_urdf
 
     efforts = _urdf_efforts(urdf)
     return [j.get("name", "") for j in read_urdf(urdf).getroot().iter("joint")
@@ -176,7 +201,8 @@ def draft_description(urdf: str | Path, cache: Path | None = None) -> str:
     if not urdf.is_file():
         raise ModelError(f"URDF file not found: {urdf}")
     cache = cache or _cache_dir()
-    model, data = _compiled(urdf, cache)
+    floating = base_link_of(urdf)
+    model, data = _compiled(urdf, cache, base=floating)
     roots = [b for b in range(1, model.nbody) if model.body_parentid[b] == 0]
     if len(roots) != 1:
         raise ModelError(f"{urdf.name}: expected one root link, found {len(roots)}")
@@ -185,7 +211,7 @@ def draft_description(urdf: str | Path, cache: Path | None = None) -> str:
     found = forward_axis_of(model, data, feet_pair, _pelvis(model, feet_pair))
     forward = found or "+x"
     if forward != "+x":  # turned to face +x: the frames below are then qpforce's
-        model, data = _compiled(urdf, cache, forward)
+        model, data = _compiled(urdf, cache, forward, base=floating)
         feet_pair = _feet(model, data, urdf.name)
     pelvis = _pelvis(model, feet_pair)
     left, right = sorted(feet_pair, key=lambda b: -data.xpos[b][1])

@@ -87,6 +87,37 @@ def face_forward(root: ET.Element, forward_axis: str) -> None:
         origin.set("rpy", " ".join(f"{v:.17g}" for v in rpy))
 
 
+def reroot(root: ET.Element, base: str) -> bool:
+    """Make the link ``base`` the root of a URDF tree (``<robot>`` element, in place) when it
+    hangs from the root through fixed joints only (a massless ``base_footprint`` on the
+    floor above the pelvis): each fixed joint on the way is reversed, its parent and child
+    swapped and its origin inverted, so the links above hang from ``base`` where they were.
+    Returns whether the tree changed; a moving joint on the way, or ``base`` the root or no
+    link, leaves it as it is. A root link named ``world`` stays: MuJoCo's import makes it
+    the world body, and its child a body of the world already."""
+    by_child = {j.find("child").get("link"): j for j in root.findall("joint")}
+    path, link = [], base
+    while link in by_child and by_child[link].find("parent").get("link") != "world":
+        joint = by_child[link]
+        if joint.get("type") != "fixed":
+            return False
+        path.append(joint)
+        link = joint.find("parent").get("link")
+    for joint in path:
+        parent, child = joint.find("parent"), joint.find("child")
+        parent_link, child_link = parent.get("link"), child.get("link")
+        parent.set("link", child_link)
+        child.set("link", parent_link)
+        origin = joint.find("origin")
+        if origin is None:
+            continue
+        rotation = _rpy_matrix(_numbers(origin.get("rpy"), "0 0 0"))
+        origin.set("xyz", " ".join(f"{v:.17g}" for v in
+                                   -rotation.T @ _numbers(origin.get("xyz"), "0 0 0")))
+        origin.set("rpy", " ".join(f"{v:.17g}" for v in _matrix_rpy(rotation.T)))
+    return bool(path)
+
+
 def _package_roots(name: str, urdf: Path) -> list[Path]:
     """Where ``package://NAME/`` may be: an ancestor folder of the URDF named NAME (or one
     holding NAME), an installed distribution's share folder (cmeel packages), the folders of
@@ -271,10 +302,12 @@ def _mass_ok(text: str) -> bool:
 
 
 def prepare_urdf(urdf: Path, cache: Path, fallback_dir: Path | None = None,
-                 forward_axis: str = "+x") -> tuple[Path, Path]:
+                 forward_axis: str = "+x", base: str | None = None) -> tuple[Path, Path]:
     """(A copy of ``urdf`` in ``cache`` whose meshes are unique files, their folder); the
-    root link turned to face +x (:func:`face_forward`)."""
+    link ``base`` made the root when fixed joints hang it from the root (:func:`reroot`),
+    then the root link turned to face +x (:func:`face_forward`)."""
     tree = read_urdf(urdf)
+    rerooted = base is not None and reroot(tree.getroot(), base)
     face_forward(tree.getroot(), forward_axis)
     meshes = list(tree.getroot().iter("mesh"))
     key = hashlib.sha256(str(urdf.resolve()).encode()).hexdigest()[:12]
@@ -296,6 +329,8 @@ def prepare_urdf(urdf: Path, cache: Path, fallback_dir: Path | None = None,
         element.set("filename", target.name)
     turned = "" if forward_axis == "+x" else "-facing" + forward_axis.replace("+", "p").replace(
         "-", "m")
+    if rerooted:
+        turned += "-base-" + hashlib.sha256(str(base).encode()).hexdigest()[:8]
     out = cache / f"{urdf.stem}-{key}{turned}.urdf"
     tree.write(out)
     return out, folder

@@ -4,6 +4,8 @@ key to change."""
 import re
 from pathlib import Path
 
+import numpy as np
+import pinocchio as pin
 import pytest
 
 from qpforce import ModelError, robots
@@ -273,3 +275,53 @@ def test_init_drafts_a_description_that_loads_whatever_the_urdfs_path(tmp_path):
     written = init_description(copy, tmp_path / "draft.toml")  # loads it to suggest a height
     draft = tomllib.loads(written.read_text())
     assert draft["model"] == str(copy) and draft["name"] == "talos"
+
+
+def _biped_urdf(before: str = "") -> str:
+    """A 3-DOF-per-leg biped (hip pitch, knee, ankle pitch), pelvis 0.75 m above the soles;
+    ``before`` is URDF text put first (a root link above the pelvis)."""
+    inertia = 'ixx="{0}" iyy="{0}" izz="{0}" ixy="0" ixz="0" iyz="0"'
+    parts = [f'<robot name="biped">{before}<link name="pelvis"><inertial><mass value="20"/>'
+             f'<inertia {inertia.format(0.3)}/></inertial><collision><geometry>'
+             f'<box size="0.2 0.3 0.1"/></geometry></collision></link>']
+    for side, y in (("l", 0.1), ("r", -0.1)):
+        chain = (("hip", "pelvis", f"0 {y} -0.05", "-2 1", "thigh", "0.3", "0 0 -0.15"),
+                 ("knee", "thigh", "0 0 -0.3", "0 2.5", "shank", "0.3", "0 0 -0.15"),
+                 ("ankle", "shank", "0 0 -0.3", "-1 1", "foot", "0.02", "0.03 0 -0.06"))
+        for joint, parent, xyz, limits, child, height, centre in chain:
+            lower, upper = limits.split()
+            size = "0.2 0.1" if child == "foot" else "0.05 0.05"
+            parts.append(
+                f'<link name="{side}_{child}"><inertial><mass value="3"/>'
+                f'<inertia {inertia.format(0.02)}/></inertial><collision><origin '
+                f'xyz="{centre}"/><geometry><box size="{size} {height}"/></geometry>'
+                f'</collision></link><joint name="{side}_{joint}" type="revolute"><parent '
+                f'link="{side + "_" + parent if parent != "pelvis" else parent}"/><child '
+                f'link="{side}_{child}"/><origin xyz="{xyz}"/><axis xyz="0 1 0"/><limit '
+                f'lower="{lower}" upper="{upper}" effort="200" velocity="10"/></joint>')
+    return "\n".join(parts) + "</robot>"
+
+
+def test_init_floats_the_pelvis_below_a_footprint_root(tmp_path):
+    """ROS URDFs hang the robot from a massless base_footprint on the floor: init made it
+    the floating base, whose frame went below the soles as the knees bent, so robot check
+    found no posture it could stand in ("cannot be reached ... try" the nominal height
+    itself), and pushes went to the floor. The pelvis is the base now, the footprint hangs
+    from it where it was."""
+    from qpforce.robots.init import init_description
+
+    urdf = tmp_path / "biped.urdf"
+    urdf.write_text(_biped_urdf(
+        '<link name="base_footprint"/><joint name="footprint" type="fixed"><parent '
+        'link="base_footprint"/><child link="pelvis"/><origin xyz="0 0 0.75"/></joint>'))
+    draft = init_description(urdf, tmp_path / "biped.toml")
+    assert 'base_body = "pelvis"' in draft.read_text()
+    robot = robots.load(str(draft))
+    report = check_robot(robot)
+    assert report.ok, report.format()
+    data = robot.model.createData()
+    q = robots.standing_configuration(robot)
+    pin.framesForwardKinematics(robot.model, data, q)
+    footprint = data.oMf[robot.model.getFrameId("base_footprint")].translation
+    pelvis = data.oMf[robot.model.getFrameId("pelvis")].translation
+    assert np.allclose(footprint - pelvis, [0.0, 0.0, -0.75])
