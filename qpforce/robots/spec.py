@@ -179,6 +179,11 @@ class RobotModel:
                 self.group_slices[group].start])].parentJoint
             self._check_chain(f"the sagittal joints of {group}", chain, foot,
                               f"its contact body {self.spec.contact_bodies[group]!r}")
+            down = sorted(chain, key=lambda n: self.model.getJointId(n))  # base to foot
+            if list(chain) != down:  # the posture bent the hip as the ankle: no stance
+                raise ModelError(f"robot {self.spec.name!r}: the sagittal joints of {group} "
+                                 f"must be the hip pitch, knee and ankle pitch in that order "
+                                 f"(from the base down), got {list(chain)}; give {down}")
             corners = np.array([data.oMf[self.frame_id(site)].translation
                                 for site in self.spec.contact_groups[group]])
             if len(convex_hull_indices(corners[:, :2], tol=1e-8)) < 3:

@@ -114,6 +114,13 @@ def test_users_mjcf_with_a_sidecar_description_runs_the_squat(tmp_path):
     (lambda d: d.replace('sagittal = ["l_hip_pitch", "l_knee", "l_ankle_pitch"]',
                          'sagittal = ["l_hip_pitch", "l_knee", "l_knee"]'),
      "the sagittal joints of left_foot list l_knee more than once"),
+    # the chain given foot first: the posture bent the ankle as a hip, robot check then said
+    # no height could be reached, the straight-leg height's neighbour suggested
+    (lambda d: d.replace('sagittal = ["l_hip_pitch", "l_knee", "l_ankle_pitch"]',
+                         'sagittal = ["l_ankle_pitch", "l_knee", "l_hip_pitch"]'),
+     "the sagittal joints of left_foot must be the hip pitch, knee and ankle pitch in that "
+     "order \\(from the base down\\), got \\['l_ankle_pitch', 'l_knee', 'l_hip_pitch'\\]; "
+     "give \\['l_hip_pitch', 'l_knee', 'l_ankle_pitch'\\]"),
     # a friction --mu refuses (0: no cone; 100: the feet sink), and a number for a table
     (lambda d: "friction = 0\n" + d, "friction must be a number in \\(0, 5\\]"),
     (lambda d: "friction = 100\n" + d, "friction must be a number in \\(0, 5\\].*got 100"),
