@@ -123,7 +123,8 @@ def _joints_without_effort(urdf: Path) -> list[str]:
 
 def _feet(model, data, name: str) -> tuple[int, int]:
     """The two feet: the lowest body, then the lowest on another branch of the tree (a
-    shank or an ankle link just above a foot is on the foot's own chain)."""
+    shank or an ankle link just above a foot is on the foot's own chain); of the bodies on
+    a foot's chain as low as it, the one with the largest footprint (:func:`_sole_body`)."""
     lows = {}
     for b in range(1, model.nbody):
         points = _body_points(model, data, b)
@@ -134,7 +135,8 @@ def _feet(model, data, name: str) -> tuple[int, int]:
                          f"({', '.join(model.body(b).name for b in lows) or 'none'}): too few "
                          f"to find the feet from; write the [feet.left_foot] and "
                          f"[feet.right_foot] tables by hand (docs/robots.md)")
-    first = min(lows, key=lambda b: (lows[b], -len(_path_to_root(model, b))))
+    first = _sole_body(model, data, lows, min(lows, key=lambda b: (
+        lows[b], -len(_path_to_root(model, b)))))
     chain = set(_path_to_root(model, first))
     others = {b: z for b, z in lows.items()
               if b not in chain and first not in _path_to_root(model, b)}
@@ -143,7 +145,8 @@ def _feet(model, data, name: str) -> tuple[int, int]:
                          f"two feet on two branches of the tree (the feet need collision "
                          f"geometry); write the [feet.left_foot] and [feet.right_foot] tables "
                          f"by hand (docs/robots.md)")
-    second = min(others, key=lambda b: (others[b], -len(_path_to_root(model, b))))
+    second = _sole_body(model, data, others, min(others, key=lambda b: (
+        others[b], -len(_path_to_root(model, b)))))
     if others[second] > lows[first] + 0.02:
         raise ModelError(f"{name}: the lowest bodies on two branches, "
                          f"{model.body(first).name} and {model.body(second).name}, are "
@@ -151,6 +154,24 @@ def _feet(model, data, name: str) -> tuple[int, int]:
                          f"on the floor at the zero posture; write the [feet.left_foot] and "
                          f"[feet.right_foot] tables by hand (docs/robots.md)")
     return first, second
+
+
+def _footprint_m2(model, data, body: int) -> float:
+    """The area [m^2] of the box around a body's collision points within the sole band of
+    its bottom."""
+    points = _body_points(model, data, body)
+    sole = points[points[:, 2] < points[:, 2].min() + SOLE_BAND_M]
+    return float(np.prod(np.ptp(sole[:, :2], axis=0)))
+
+
+def _sole_body(model, data, lows: dict[int, float], lowest: int) -> int:
+    """Of the bodies on ``lowest``'s chain (its ancestors and descendants) whose geometry
+    reaches within the sole band of its bottom, the one with the largest footprint: the
+    foot, not a toe link hinged to its front nor an ankle link as low as the foot."""
+    chain = set(_path_to_root(model, lowest))
+    near = [b for b, z in lows.items() if z < lows[lowest] + SOLE_BAND_M
+            and (b in chain or lowest in _path_to_root(model, b))]
+    return max(near, key=lambda b: (_footprint_m2(model, data, b), b == lowest))
 
 
 def _pelvis(model, feet: tuple[int, int]) -> int:

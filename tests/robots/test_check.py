@@ -325,3 +325,24 @@ def test_init_floats_the_pelvis_below_a_footprint_root(tmp_path):
     footprint = data.oMf[robot.model.getFrameId("base_footprint")].translation
     pelvis = data.oMf[robot.model.getFrameId("pelvis")].translation
     assert np.allclose(footprint - pelvis, [0.0, 0.0, -0.75])
+
+
+def test_init_takes_the_foot_not_a_toe_hinged_to_its_front(tmp_path):
+    """A foot with a toe link as low as its sole: init took the toe (the deepest of the
+    lowest bodies) for the foot, its pitch hinge for the ankle and the ankle for the knee,
+    and the check found no height to stand at. The foot is the low body with the largest
+    footprint on the leg."""
+    from qpforce.robots.init import draft_description
+
+    toes = "".join(
+        f'<link name="{side}_toe"><inertial><mass value="0.2"/><inertia ixx="1e-4" '
+        f'iyy="1e-4" izz="1e-4" ixy="0" ixz="0" iyz="0"/></inertial><collision><origin '
+        f'xyz="0.03 0 0"/><geometry><box size="0.06 0.1 0.02"/></geometry></collision>'
+        f'</link><joint name="{side}_toe_pitch" type="revolute"><parent link="{side}_foot"/>'
+        f'<child link="{side}_toe"/><origin xyz="0.13 0 -0.06"/><axis xyz="0 1 0"/><limit '
+        f'lower="-0.5" upper="0.5" effort="20" velocity="5"/></joint>' for side in "lr")
+    urdf = tmp_path / "biped.urdf"
+    urdf.write_text(_biped_urdf().replace("</robot>", toes + "</robot>"))
+    draft = draft_description(urdf, tmp_path / "cache")
+    assert 'body = "l_foot"' in draft and 'body = "r_foot"' in draft
+    assert 'sagittal = ["l_hip", "l_knee", "l_ankle"]' in draft
