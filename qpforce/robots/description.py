@@ -40,7 +40,8 @@ relative to the description, or
 The model is turned into a plant MJCF with :mod:`mujoco`'s ``MjSpec``: free joint on the
 base, a floor named ``floor`` (if missing), a torque motor on every joint without one
 (ctrlrange = the URDF effort or ``torque_limits_Nm``), a site and a 5 mm contact sphere at
-every corner (the contact body's own geoms stop colliding), every other robot geom
+every corner (the contact body's own geoms and those of the bodies it carries stop
+colliding), every other robot geom
 colliding with the floor only (no self-collision, as the paper), 1 kHz implicitfast.
 Controller (pinocchio) and plant (MuJoCo) then load that one generated file, written to
 ``$QPFORCE_CACHE`` (default ``~/.cache/qpforce``) under a hash of its inputs.
@@ -369,10 +370,11 @@ def _cache_dir() -> Path:
     return Path(os.environ.get("QPFORCE_CACHE", Path.home() / ".cache" / "qpforce")) / "robots"
 
 
-PLANT_MJCF_VERSION = 2
+PLANT_MJCF_VERSION = 3
 """The plant MJCF's builder version, part of the cache key: a cached MJCF of an earlier
 builder is built again (2: the corner spheres on the sole's upper side, whatever way the
-foot body's z axis points)."""
+foot body's z axis points; 3: the geoms of the bodies a contact body carries, a toe's,
+collide with nothing, as the contact body's own)."""
 
 
 def _sole_up(corners: np.ndarray, body_com: np.ndarray) -> np.ndarray:
@@ -454,12 +456,21 @@ def build_plant_mjcf(model: Path, desc: dict, faces: list[ContactFace],
     spec.option.cone = mujoco.mjtCone.mjCONE_PYRAMIDAL
     friction = [float(desc.get("friction", 1.0)), 0.005, 0.0001]
     contact_bodies = {f.body for f in faces}
+
+    def on_contact_body(body) -> bool:  # the body or one it hangs from (a toe, a finger)
+        while body is not None and body.name != "world":
+            if body.name in contact_bodies:
+                return True
+            body = body.parent
+        return False
+
     for geom in spec.geoms:
         if geom.parent.name == "world":
             continue
-        if geom.parent.name in contact_bodies:
+        if on_contact_body(geom.parent):
             # the corner spheres touch the floor instead; kept (a geom that collides with
-            # nothing is discarded by MuJoCo as visual) but colliding with nothing: 4 & 8
+            # nothing is discarded by MuJoCo as visual) but colliding with nothing: 4 & 8;
+            # a toe's too, which touching the floor was a fall (a non-foot contact)
             geom.contype, geom.conaffinity = 4, 8
         elif geom.contype or geom.conaffinity:
             geom.contype, geom.conaffinity = 2, 1  # the floor only: no self-collision

@@ -327,13 +327,8 @@ def test_init_floats_the_pelvis_below_a_footprint_root(tmp_path):
     assert np.allclose(footprint - pelvis, [0.0, 0.0, -0.75])
 
 
-def test_init_takes_the_foot_not_a_toe_hinged_to_its_front(tmp_path):
-    """A foot with a toe link as low as its sole: init took the toe (the deepest of the
-    lowest bodies) for the foot, its pitch hinge for the ankle and the ankle for the knee,
-    and the check found no height to stand at. The foot is the low body with the largest
-    footprint on the leg."""
-    from qpforce.robots.init import draft_description
-
+def _toed_biped(tmp_path) -> Path:
+    """:func:`_biped_urdf` with a toe link hinged to each foot's front, as low as its sole."""
     toes = "".join(
         f'<link name="{side}_toe"><inertial><mass value="0.2"/><inertia ixx="1e-4" '
         f'iyy="1e-4" izz="1e-4" ixy="0" ixz="0" iyz="0"/></inertial><collision><origin '
@@ -343,6 +338,30 @@ def test_init_takes_the_foot_not_a_toe_hinged_to_its_front(tmp_path):
         f'lower="-0.5" upper="0.5" effort="20" velocity="5"/></joint>' for side in "lr")
     urdf = tmp_path / "biped.urdf"
     urdf.write_text(_biped_urdf().replace("</robot>", toes + "</robot>"))
-    draft = draft_description(urdf, tmp_path / "cache")
+    return urdf
+
+
+def test_init_takes_the_foot_not_a_toe_hinged_to_its_front(tmp_path):
+    """A foot with a toe link as low as its sole: init took the toe (the deepest of the
+    lowest bodies) for the foot, its pitch hinge for the ankle and the ankle for the knee,
+    and the check found no height to stand at. The foot is the low body with the largest
+    footprint on the leg."""
+    from qpforce.robots.init import draft_description
+
+    draft = draft_description(_toed_biped(tmp_path), tmp_path / "cache")
     assert 'body = "l_foot"' in draft and 'body = "r_foot"' in draft
     assert 'sagittal = ["l_hip", "l_knee", "l_ankle"]' in draft
+
+
+def test_a_toe_on_the_floor_is_part_of_the_foot_not_a_fall(tmp_path):
+    """The toes' geoms touched the floor beside the foot's corner spheres: every run of the
+    draft fell at 0.00 s, a non-foot body on the ground. The bodies a contact body carries
+    collide with nothing, as its own geoms."""
+    from qpforce import compute_metrics, solvers
+    from qpforce.robots.init import init_description
+    from qpforce.scenarios import make_scenario
+    from qpforce.sim.loop import simulate
+
+    robot = robots.load(str(init_description(_toed_biped(tmp_path), tmp_path / "b.toml")))
+    log = simulate(robot, make_scenario("squat"), solvers.make("pinv"), 0.05)
+    assert not compute_metrics(log)["fell"]
