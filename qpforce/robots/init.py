@@ -240,6 +240,23 @@ def draft_description(urdf: str | Path, cache: Path | None = None) -> str:
     for group, body in (("left_foot", left), ("right_foot", right)):
         points = _body_points(model, data, body)
         sole = points[points[:, 2] < points[:, 2].min() + SOLE_BAND_M]
+        span, extent = np.ptp(sole[:, :2], axis=0), np.ptp(points[:, :2], axis=0)
+        if np.any(span < 0.5 * extent):  # a tilted foot's edge (the first corners crossed)
+            raise ModelError(
+                f"{urdf.name}: the sole of {model.body(body).name} is not flat at the zero "
+                f"posture: within {SOLE_BAND_M * 1e3:g} mm of its bottom its collision "
+                f"geometry spans {span[0]:.3f} x {span[1]:.3f} m of the foot's "
+                f"{extent[0]:.3f} x {extent[1]:.3f} m (x by y), too little for a sole; "
+                f"qpforce needs the URDF's zero posture upright with the feet flat (docs/"
+                f"robots.md), else write the [feet.left_foot] and [feet.right_foot] tables "
+                f"by hand")
+        if np.any(span <= 2 * INSET_M + 0.01):
+            raise ModelError(
+                f"{urdf.name}: the sole of {model.body(body).name} spans {span[0]:.3f} x "
+                f"{span[1]:.3f} m (x by y): too small for corners {INSET_M * 1e3:g} mm inside "
+                f"its edges at least 1 cm apart (the contact spheres' 5 mm radius); write the "
+                f"[feet.left_foot] and [feet.right_foot] tables by hand, with a smaller "
+                f"contact_radius_m")
         (x0, y0), (x1, y1) = sole[:, :2].min(axis=0) + INSET_M, sole[:, :2].max(axis=0) - INSET_M
         z = float(points[:, 2].min())
         world = np.array([[x1, y1, z], [x1, y0, z], [x0, y0, z], [x0, y1, z]])

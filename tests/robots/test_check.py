@@ -365,3 +365,25 @@ def test_a_toe_on_the_floor_is_part_of_the_foot_not_a_fall(tmp_path):
     robot = robots.load(str(init_description(_toed_biped(tmp_path), tmp_path / "b.toml")))
     log = simulate(robot, make_scenario("squat"), solvers.make("pinv"), 0.05)
     assert not compute_metrics(log)["fell"]
+
+
+@pytest.mark.parametrize("edit, match", [
+    # the feet pitched 0.3 rad at the zero posture: the sole band held the toe edge only,
+    # and the draft's corners crossed (x0 > x1) on a 1 cm sliver that robot check passed
+    (lambda t: re.sub(r'(<joint name="._ankle".*?<origin xyz="0 0 -0.3")', r'\1 rpy="0 0.3 0"',
+                      t), r"the sole of l_foot is not flat at the zero posture: within 5 mm of "
+                          r"its bottom its collision geometry spans 0.0\d\d x 0.100 m of the "
+                          r"foot's 0.1\d\d x 0.100 m"),
+    # a sole 15 mm wide: corners 5 mm inside it 5 mm apart, as close as the spheres' radius
+    (lambda t: t.replace('size="0.2 0.1 0.02"', 'size="0.2 0.015 0.02"'),
+     r"the sole of l_foot spans 0.200 x 0.015 m \(x by y\): too small for corners 5 mm "
+     r"inside its edges"),
+])
+def test_init_refuses_a_sole_it_cannot_take_corners_from(tmp_path, edit, match):
+    from qpforce.robots.init import draft_description
+
+    urdf = tmp_path / "biped.urdf"
+    urdf.write_text(edit(_biped_urdf()))
+    assert urdf.read_text() != _biped_urdf()
+    with pytest.raises(ModelError, match=match):
+        draft_description(urdf, tmp_path / "cache")
