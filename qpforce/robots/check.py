@@ -88,9 +88,10 @@ def _margins(robot: RobotModel, q: np.ndarray, joints: list[str]) -> tuple[str, 
     return worst
 
 
-def _corner_findings(robot: RobotModel, q: np.ndarray) -> list[Finding]:
+def _corner_findings(robot: RobotModel, q: np.ndarray,
+                     posture: str = "the standing posture") -> list[Finding]:
     """Each foot's corners against the extent of the foot body's own collision geoms (the
-    MJCF the plant uses; the 5 mm corner spheres excluded), at the standing posture."""
+    MJCF the plant uses; the 5 mm corner spheres excluded), at ``q`` (``posture``)."""
     from ..control.state import pinocchio_to_mujoco
 
     model = mujoco.MjModel.from_xml_path(str(robot.spec.mjcf_path))
@@ -127,8 +128,7 @@ def _corner_findings(robot: RobotModel, q: np.ndarray) -> list[Finding]:
                     f"corner {site} at ({p[0]:.3f}, {p[1]:.3f}, {p[2]:.3f}) m is "
                     f"{max(outside, 0.0) * 1e3:.0f} mm outside and {below_sole * 1e3:.0f} mm "
                     f"above or below the sole of {body!r} (x {low[0]:.3f}..{high[0]:.3f}, y "
-                    f"{low[1]:.3f}..{high[1]:.3f}, bottom z {low[2]:.3f} m at the standing "
-                    f"posture)"))
+                    f"{low[1]:.3f}..{high[1]:.3f}, bottom z {low[2]:.3f} m at {posture})"))
     return out
 
 
@@ -228,8 +228,10 @@ def check_robot(robot: RobotModel) -> RobotCheck:
             report.findings.append(Finding(
                 "warning", "torso_joints",
                 f"{list(robot.spec.torso_joints)} cannot {axis} the torso: {effect}"))
-    if standing is not None:
-        report.findings += _corner_findings(robot, standing)
+    # with no posture reached, at straight legs: corners given in mm put the legs' reach
+    # 60 m up, and the corners were never compared with the foot
+    report.findings += _corner_findings(robot, standing) if standing is not None else \
+        _corner_findings(robot, _place(robot, 0.05, 0.0), "straight legs")
     if narrow_soles(robot) and robot.spec.gain_preset == "paper":
         report.findings.append(Finding(
             "warning", "gains",

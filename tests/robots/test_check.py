@@ -88,6 +88,19 @@ def test_misplaced_sole_corners_are_errors_on_the_corners(tmp_path):
     assert "left_foot_corner1" in bad[1].message
 
 
+def test_corners_in_millimetres_are_errors_on_the_corners(tmp_path):
+    """Corners written in mm put the lowest one 35 m below the foot: no posture was reached
+    (the legs "straighten at 35 m") and the corners, compared with the foot at the standing
+    posture only, were never named. They are compared at straight legs then."""
+    path = _edited(tmp_path, "g1", "[[0.12, 0.03, -0.035], [0.12, -0.03, -0.035], "
+                   "[-0.05, -0.025, -0.035], [-0.05, 0.025, -0.035]]",
+                   "[[120, 30, -35], [120, -30, -35], [-50, -25, -35], [-50, 25, -35]]")
+    report = check_robot(robots.load(str(path)))
+    bad = [f for f in report.findings if f.key == "feet.left_foot.corners"]
+    assert len(bad) == 4 and not report.ok
+    assert "at straight legs" in bad[0].message and "mm outside" in bad[0].message
+
+
 def test_a_wrong_group_name_is_a_typed_error(tmp_path):
     path = _edited(tmp_path, "talos", "[feet.left_foot]", "[feet.left]")
     with pytest.raises(ModelError, match=r"\[feet.left_foot\] and \[feet.right_foot\]"):
