@@ -226,7 +226,10 @@ def draft_description(urdf: str | Path, cache: Path | None = None) -> str:
     model, data = _compiled(urdf, cache, base=floating)
     roots = [b for b in range(1, model.nbody) if model.body_parentid[b] == 0]
     if len(roots) != 1:
-        raise ModelError(f"{urdf.name}: expected one root link, found {len(roots)}")
+        raise ModelError(f"{urdf.name}: expected one root link (the floating base), found "
+                         f"{len(roots)}: {', '.join(model.body(b).name for b in roots)}; a "
+                         f"robot is one tree of links: join the others to it by a joint, or "
+                         f"remove them")
     base = roots[0]
     feet_pair = _feet(model, data, urdf.name)
     found = forward_axis_of(model, data, feet_pair, _pelvis(model, feet_pair))

@@ -244,6 +244,8 @@ def _check_tree(root: ET.Element, name: str) -> None:
             raise ModelError(f"{name}: {kind} name(s) {', '.join(map(repr, repeated))} given "
                              f"more than once; each {kind} needs a name of its own")
     links = {e.get("name") for e in root.findall("link")}
+    if not links:
+        raise ModelError(f"{name}: the URDF has no <link>: nothing to build a robot of")
     for owner in (*root.findall("link"), *root.findall("joint")):
         where = f"{owner.tag} {owner.get('name', '?')!r}"
         for element in owner.iter():

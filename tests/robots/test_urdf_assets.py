@@ -173,6 +173,21 @@ def test_a_malformed_urdf_is_a_model_error_naming_the_element(tmp_path, old, new
         draft_description(urdf, tmp_path / "cache")
 
 
+def test_a_urdf_of_no_link_or_of_two_trees_is_a_model_error_naming_them(tmp_path):
+    """robot init said "expected one root link, found 2" without naming them, and "found
+    0" for a URDF with no link at all."""
+    from qpforce.robots.init import draft_description
+
+    urdf = tmp_path / "r.urdf"
+    urdf.write_text('<robot name="r"/>')
+    with pytest.raises(ModelError, match="r.urdf: the URDF has no <link>"):
+        draft_description(urdf, tmp_path / "cache")
+    urdf.write_text(_TWO_LINKS.replace("</robot>", '<link name="stray"/></robot>'))
+    with pytest.raises(ModelError, match="expected one root link \\(the floating base\\), "
+                                         "found 2: base, stray; a robot is one tree"):
+        draft_description(urdf, tmp_path / "cache")
+
+
 def test_a_missing_mesh_names_where_it_looked(package, tmp_path):
     urdf = _write_urdf(package)
     urdf.write_text(urdf.read_text().replace("foot.dae", "nofoot.dae"))
