@@ -272,7 +272,10 @@ def draft_description(urdf: str | Path, cache: Path | None = None) -> str:
         if len(pitch) < 3:
             raise ModelError(f"{urdf.name}: the leg to {model.body(body).name} has "
                              f"{len(pitch)} hinges along y ({pitch}), a hip pitch, a knee and an "
-                             f"ankle pitch are needed")
+                             f"ankle pitch are needed (the feet are the lowest links with "
+                             f"<collision> geometry: a foot with <visual> geometry only is not "
+                             f"seen; give it a <collision>, or write the [feet.left_foot] and "
+                             f"[feet.right_foot] tables by hand)")
         feet[group] = (model.body(body).name, local, (pitch[0], pitch[-2], pitch[-1]))
     torso, torso_joints = pelvis, []
     while True:  # up the chain that is not a leg, to where it branches

@@ -400,3 +400,16 @@ def test_init_refuses_a_sole_it_cannot_take_corners_from(tmp_path, edit, match):
     assert urdf.read_text() != _biped_urdf()
     with pytest.raises(ModelError, match=match):
         draft_description(urdf, tmp_path / "cache")
+
+
+def test_init_on_feet_without_collision_geometry_says_why_it_took_the_shanks(tmp_path):
+    """Feet with <visual> geometry only: init took the shanks, the lowest links it sees, and
+    said only that the leg to a shank has 2 hinges along y."""
+    from qpforce.robots.init import draft_description
+
+    urdf = tmp_path / "biped.urdf"
+    urdf.write_text(re.sub(r'(<link name="._foot">.*?)<collision>(.*?)</collision>',
+                           r"\1<visual>\2</visual>", _biped_urdf()))
+    with pytest.raises(ModelError, match=r"the leg to ._shank has 2 hinges along y .* a foot "
+                                         r"with <visual> geometry only is not seen"):
+        draft_description(urdf, tmp_path / "cache")
