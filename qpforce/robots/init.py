@@ -218,7 +218,9 @@ def draft_description(urdf: str | Path, cache: Path | None = None) -> str:
 
     urdf = Path(urdf).resolve()
     if urdf.suffix != ".urdf":
-        raise ModelError(f"robot init needs a .urdf file, got {urdf}")
+        raise ModelError(f"robot init needs a .urdf file, got {urdf}" + (
+            f" (a xacro file: expand it first, e.g. xacro {urdf.name} > robot.urdf)"
+            if urdf.suffix == ".xacro" else ""))
     if not urdf.is_file():
         raise ModelError(f"URDF file not found: {urdf}")
     cache = cache or _cache_dir()

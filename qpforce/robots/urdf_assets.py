@@ -214,6 +214,11 @@ def read_urdf(urdf: str | Path) -> ET.ElementTree:
     if tree.getroot().tag != "robot":
         raise ModelError(f"{Path(urdf).name} is not a URDF: its root element is "
                          f"<{tree.getroot().tag}>, a URDF's is <robot>")
+    if any(str(e.tag).startswith("{") and "xacro" in str(e.tag).split("}")[0] or any(
+            "${" in v for v in e.attrib.values()) for e in tree.getroot().iter()):
+        raise ModelError(f"{Path(urdf).name} is a xacro file (<xacro:...> elements, ${{...}} "
+                         f"expressions), not a URDF: expand it first, e.g. xacro "
+                         f"{Path(urdf).name} > robot.urdf")
     bad = [f"{link.get('name', '?')} ({mass.get('value')!r})"
            for link in tree.getroot().iter("link") for mass in link.findall("inertial/mass")
            if not _mass_ok(mass.get("value", "0"))]

@@ -188,6 +188,24 @@ def test_a_urdf_of_no_link_or_of_two_trees_is_a_model_error_naming_them(tmp_path
         draft_description(urdf, tmp_path / "cache")
 
 
+@pytest.mark.parametrize("name, text", [
+    ("r.urdf", _TWO_LINKS.replace('<robot name="r">', '<robot name="r" xmlns:xacro='
+                                  '"http://wiki.ros.org/xacro"><xacro:property name="l" '
+                                  'value="0.3"/>')),
+    ("r.urdf", _TWO_LINKS.replace('xyz="0 0 -0.3"', 'xyz="0 0 ${-l}"')),
+    ("r.urdf.xacro", _TWO_LINKS),
+])
+def test_a_xacro_file_is_a_model_error_saying_to_expand_it(tmp_path, name, text):
+    """A ROS package's robot.urdf.xacro, or a URDF that still holds xacro: "needs a .urdf
+    file", or a number that is not one."""
+    from qpforce.robots.init import draft_description
+
+    path = tmp_path / name
+    path.write_text(text)
+    with pytest.raises(ModelError, match=r"xacro file.*expand it first, e\.g\. xacro "):
+        draft_description(path, tmp_path / "cache")
+
+
 def test_a_missing_mesh_names_where_it_looked(package, tmp_path):
     urdf = _write_urdf(package)
     urdf.write_text(urdf.read_text().replace("foot.dae", "nofoot.dae"))
