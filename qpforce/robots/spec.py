@@ -215,14 +215,19 @@ class RobotModel:
                              f"chain from the base to {end}, whose joints are {chain}")
 
     def frame_id(self, name: str) -> int:
-        """pinocchio frame id of a site or body; a clear error if it is missing."""
+        """pinocchio frame id of a site or body (a body's frame before a joint's of the same
+        name: URDFs may name a joint as its child link, which made pinocchio's look-up by
+        name raise "Several frames match"); a clear error if it is missing."""
         if name not in self._frame_ids:
             if not self.model.existFrame(name):
                 raise ModelError(
                     f"robot {self.spec.name!r} has no site or body named {name!r}; "
                     f"contact sites must exist in {self.spec.mjcf_path.name}"
                 )
-            self._frame_ids[name] = self.model.getFrameId(name)
+            kinds = (pin.FrameType.BODY, pin.FrameType.OP_FRAME, pin.FrameType.FIXED_JOINT,
+                     pin.FrameType.JOINT, pin.FrameType.SENSOR)
+            kind = next(k for k in kinds if self.model.existFrame(name, k))
+            self._frame_ids[name] = self.model.getFrameId(name, kind)
         return self._frame_ids[name]
 
     def v_index(self, joint_name: str) -> int:

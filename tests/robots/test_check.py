@@ -413,3 +413,20 @@ def test_init_on_feet_without_collision_geometry_says_why_it_took_the_shanks(tmp
     with pytest.raises(ModelError, match=r"the leg to ._shank has 2 hinges along y .* a foot "
                                          r"with <visual> geometry only is not seen"):
         draft_description(urdf, tmp_path / "cache")
+
+
+def test_joints_named_as_their_child_links_load(tmp_path):
+    """A URDF may name each joint as the link it moves: pinocchio's look-up of the torso's
+    or a foot's frame by name raised its bare ValueError "Several frames match the
+    filter"; a body's frame is taken before a joint's."""
+    from qpforce.robots.init import init_description
+
+    text = re.sub(r'<joint name="[^"]+"( type="[^"]+"><parent link="[^"]+"/><child link=")'
+                  r'([^"]+)"', r'<joint name="\2"\1\2"', _biped_urdf())
+    assert '<joint name="l_shank"' in text
+    urdf = tmp_path / "biped.urdf"
+    urdf.write_text(text)
+    robot = robots.load(str(init_description(urdf, tmp_path / "biped.toml")))
+    assert robot.spec.sagittal_chains["left_foot"] == ("l_thigh", "l_shank", "l_foot")
+    assert robot.model.frames[robot.frame_id("l_foot")].type == pin.FrameType.BODY
+    assert check_robot(robot).ok
