@@ -337,13 +337,18 @@ def _toml(value: str | list[str]) -> str:
 def init_description(urdf: str | Path, out: str | Path) -> Path:
     """Write the draft of ``urdf`` to ``out`` with the suggested nominal height; returns the
     file written. ``out`` an existing directory: ``URDF_STEM.qpforce.toml`` in it; missing
-    parent directories are made."""
+    parent directories are made; a ``ConfigError`` for a file not named ``.toml`` (the URDF
+    itself was overwritten)."""
     from . import load
     from .check import check_robot, narrow_soles
 
     out = Path(out)
     if out.is_dir():
         out = out / f"{Path(urdf).stem}.qpforce.toml"
+    if out.suffix != ".toml":  # --out robot.urdf wrote the draft over the URDF itself
+        raise ConfigError(f"robot init writes a TOML description: the output path must end "
+                          f"in .toml (or be a folder), got {str(out)!r}; e.g. "
+                          f"{str(out.with_suffix('.qpforce.toml'))!r}")
     problem = directory_problem(out.parent)
     if problem is not None:
         raise ConfigError(f"robot init: cannot write {str(out)!r}, its folder "

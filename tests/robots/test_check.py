@@ -159,6 +159,22 @@ def test_init_writes_into_a_directory_or_new_folders_and_refuses_a_file_path(tmp
         init_description(urdf, blocker / "talos.toml")
 
 
+def test_init_refuses_to_write_the_draft_over_a_file_that_is_no_toml(tmp_path):
+    """``--out robot.urdf`` (the URDF's own path) wrote the draft over the URDF, then failed
+    to load it as a description: the URDF was lost."""
+    from qpforce import ConfigError
+    from qpforce.cli import main
+    from qpforce.robots.init import init_description
+
+    urdf = tmp_path / "biped.urdf"
+    urdf.write_text(_biped_urdf())
+    for out in (urdf, tmp_path / "biped.xml", tmp_path / "draft"):
+        with pytest.raises(ConfigError, match="the output path must end in .toml"):
+            init_description(urdf, out)
+    assert main(["robot", "init", str(urdf), "--out", str(urdf)]) == 2
+    assert urdf.read_text() == _biped_urdf()
+
+
 def test_init_finds_icubs_feet_torso_and_forward_axis(tmp_path):
     """iCub's URDF as published: its root link faces -x, an ankle link hangs as low as the
     foot below it, the pelvis sits below a massless base link; the draft turns the model,
