@@ -311,10 +311,22 @@ def _set_compiler_options(spec, options: dict, desc_file: Path) -> None:
             valid = sorted(k for k in dir(spec.compiler) if not k.startswith("_"))
             raise ModelError(f"{desc_file}: [compiler] {key!r} is not a MuJoCo compiler "
                              f"option; options: {', '.join(valid)}")
+        current = getattr(spec.compiler, key)
+        kind = {bool: "true or false", float: "a finite number", int: "an integer",
+                str: "a string"}.get(type(current))
+        if kind is not None and not (
+                isinstance(value, bool) if isinstance(current, bool)
+                else is_real(value) and math.isfinite(value) if isinstance(current, float)
+                else isinstance(value, type(current)) and not isinstance(value, bool)):
+            # pybind took true as 1.0 (a boundmass of 1 kg), and inf wrote a plant MJCF that
+            # MuJoCo then refused to load
+            raise ModelError(f"{desc_file}: [compiler] {key} must be {kind} (MuJoCo's "
+                             f"{type(current).__name__}), got {value!r}")
         try:
             setattr(spec.compiler, key, value)
         except (TypeError, ValueError) as exc:
-            raise ModelError(f"{desc_file}: [compiler] {key} = {value!r}: {exc}") from None
+            reason = " ".join(str(exc).split("\n")[0].split())
+            raise ModelError(f"{desc_file}: [compiler] {key} = {value!r}: {reason}") from None
 
 
 def repair_inertias(spec, source: str) -> None:

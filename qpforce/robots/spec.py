@@ -282,7 +282,12 @@ class RobotModel:
     def _read_torque_limits(self, path: Path) -> np.ndarray:
         import mujoco  # reading the model description only; the controller never sees MjData
 
-        mj_model = mujoco.MjModel.from_xml_path(str(path))
+        try:
+            mj_model = mujoco.MjModel.from_xml_path(str(path))
+        except ValueError as exc:  # pinocchio read it, MuJoCo does not
+            reason = " ".join(str(exc).split())[:200]
+            raise ModelError(f"robot {self.spec.name!r}: MuJoCo cannot load its MJCF {path} "
+                             f"({reason})") from None
         limits = np.full(self.n_joints, np.inf)
         for a in range(mj_model.nu):
             joint = mj_model.joint(int(mj_model.actuator_trnid[a, 0])).name

@@ -125,6 +125,12 @@ def test_users_mjcf_with_a_sidecar_description_runs_the_squat(tmp_path):
     (lambda d: "friction = 0\n" + d, "friction must be a number in \\(0, 5\\]"),
     (lambda d: "friction = 100\n" + d, "friction must be a number in \\(0, 5\\].*got 100"),
     (lambda d: "compiler = 5\n" + d, "compiler must be a table \\[compiler\\]"),
+    # MuJoCo's bindings took true as a 1 kg boundmass, and inf wrote a plant MJCF that
+    # MuJoCo then refused to load (its bare ValueError)
+    (lambda d: d + "\n[compiler]\nboundmass = true\n",
+     "\\[compiler\\] boundmass must be a finite number \\(MuJoCo's float\\), got True"),
+    (lambda d: d + "\n[compiler]\nboundmass = inf\n", "boundmass must be a finite number"),
+    (lambda d: d + "\n[compiler]\nbalanceinertia = 1\n", "balanceinertia must be true or false"),
     # corner spheres as large as the sole: no corners (5 m loaded and passed robot check)
     (lambda d: "contact_radius_m = 5\n" + d, "contact_radius_m = 5 m is not under half"),
 ])
