@@ -5,7 +5,8 @@ default. Example (the Unitree G1 shipped as ``qpforce/robots/descriptions/g1.tom
 
     name = "g1"                         # a plain name (no '/' or '\\', no leading '.')
     model = "package:example-robot-data:robots/g1_description/urdf/g1_29dof_rev_1_0.urdf"
-    base_body = "pelvis"                # floating base (a free joint is added if missing)
+    base_body = "pelvis"                # floating base (a free joint is added if missing;
+                                        # a URDF's root if fixed joints hang it from it)
     torso_body = "torso_link"           # attitude of eq. 24
     torso_joints = ["waist_yaw_joint", "waist_roll_joint", "waist_pitch_joint"]
     nominal_com_height_m = 0.60         # standing CoM height with bent knees
@@ -39,7 +40,8 @@ relative to the description, or
 The model is turned into a plant MJCF with :mod:`mujoco`'s ``MjSpec``: free joint on the
 base, a floor named ``floor`` (if missing), a torque motor on every joint without one
 (ctrlrange = the URDF effort or ``torque_limits_Nm``), a site and a 5 mm contact sphere at
-every corner (the contact body's own geoms stop colliding), every other robot geom
+every corner (the contact body's own geoms and those of the bodies it carries stop
+colliding), every other robot geom
 colliding with the floor only (no self-collision, as the paper), 1 kHz implicitfast.
 Controller (pinocchio) and plant (MuJoCo) then load that one generated file, written to
 ``$QPFORCE_CACHE`` (default ``~/.cache/qpforce``) under a hash of its inputs.
@@ -309,10 +311,22 @@ def _set_compiler_options(spec, options: dict, desc_file: Path) -> None:
             valid = sorted(k for k in dir(spec.compiler) if not k.startswith("_"))
             raise ModelError(f"{desc_file}: [compiler] {key!r} is not a MuJoCo compiler "
                              f"option; options: {', '.join(valid)}")
+        current = getattr(spec.compiler, key)
+        kind = {bool: "true or false", float: "a finite number", int: "an integer",
+                str: "a string"}.get(type(current))
+        if kind is not None and not (
+                isinstance(value, bool) if isinstance(current, bool)
+                else is_real(value) and math.isfinite(value) if isinstance(current, float)
+                else isinstance(value, type(current)) and not isinstance(value, bool)):
+            # pybind took true as 1.0 (a boundmass of 1 kg), and inf wrote a plant MJCF that
+            # MuJoCo then refused to load
+            raise ModelError(f"{desc_file}: [compiler] {key} must be {kind} (MuJoCo's "
+                             f"{type(current).__name__}), got {value!r}")
         try:
             setattr(spec.compiler, key, value)
         except (TypeError, ValueError) as exc:
-            raise ModelError(f"{desc_file}: [compiler] {key} = {value!r}: {exc}") from None
+            reason = " ".join(str(exc).split("\n")[0].split())
+            raise ModelError(f"{desc_file}: [compiler] {key} = {value!r}: {reason}") from None
 
 
 def repair_inertias(spec, source: str) -> None:
@@ -368,10 +382,11 @@ def _cache_dir() -> Path:
     return Path(os.environ.get("QPFORCE_CACHE", Path.home() / ".cache" / "qpforce")) / "robots"
 
 
-PLANT_MJCF_VERSION = 2
+PLANT_MJCF_VERSION = 3
 """The plant MJCF's builder version, part of the cache key: a cached MJCF of an earlier
 builder is built again (2: the corner spheres on the sole's upper side, whatever way the
-foot body's z axis points)."""
+foot body's z axis points; 3: the geoms of the bodies a contact body carries, a toe's,
+collide with nothing, as the contact body's own)."""
 
 
 def _sole_up(corners: np.ndarray, body_com: np.ndarray) -> np.ndarray:
@@ -424,7 +439,8 @@ def build_plant_mjcf(model: Path, desc: dict, faces: list[ContactFace],
             meshdir = (desc_file.parent / meshdir).resolve()
         try:
             urdf, meshdir = prepare_urdf(model, _cache_dir(), meshdir,
-                                         forward_axis=str(desc.get("forward_axis", "+x")))
+                                         forward_axis=str(desc.get("forward_axis", "+x")),
+                                         base=str(desc["base_body"]))
         except ModelError as exc:
             raise ModelError(f"{desc_file}: {exc}") from None
         spec = _load_spec(urdf, desc_file)
@@ -452,12 +468,21 @@ def build_plant_mjcf(model: Path, desc: dict, faces: list[ContactFace],
     spec.option.cone = mujoco.mjtCone.mjCONE_PYRAMIDAL
     friction = [float(desc.get("friction", 1.0)), 0.005, 0.0001]
     contact_bodies = {f.body for f in faces}
+
+    def on_contact_body(body) -> bool:  # the body or one it hangs from (a toe, a finger)
+        while body is not None and body.name != "world":
+            if body.name in contact_bodies:
+                return True
+            body = body.parent
+        return False
+
     for geom in spec.geoms:
         if geom.parent.name == "world":
             continue
-        if geom.parent.name in contact_bodies:
+        if on_contact_body(geom.parent):
             # the corner spheres touch the floor instead; kept (a geom that collides with
-            # nothing is discarded by MuJoCo as visual) but colliding with nothing: 4 & 8
+            # nothing is discarded by MuJoCo as visual) but colliding with nothing: 4 & 8;
+            # a toe's too, which touching the floor was a fall (a non-foot contact)
             geom.contype, geom.conaffinity = 4, 8
         elif geom.contype or geom.conaffinity:
             geom.contype, geom.conaffinity = 2, 1  # the floor only: no self-collision

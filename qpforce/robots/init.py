@@ -1,16 +1,17 @@
 """``qpforce robot init URDF``: a first robot description drafted from a URDF, for review.
 
-At the URDF's zero posture: the base is the root link; the feet are the lowest body (the
-lowest collision geometry) and the lowest on another branch of the tree; forward is where a
-knee's flexion does not swing its foot (the knee: the middle one of the leg's hinges along
-the line between the feet, its range one-sided; a root link facing another way than +x gets
-``forward_axis`` and the rest is read from the turned model); left is the foot at +y; each
-sole's corners are the corners of that body's geometry within 5 mm of its bottom, 5 mm
-inside; each leg's sagittal joints are the hinges between the pelvis (the deepest body both
-legs hang from) and the foot whose axes lie along the world y axis (hip pitch, knee, ankle
-pitch, in that order); the torso is the first body above the pelvis where the chain that is
-not a leg branches (arms, head), its joints the hinges on the way. The nominal CoM height
-is the one with the knees bent 0.95 rad, as Model I's.
+At the URDF's zero posture: the base is the root link (below a massless frame that a fixed
+joint holds away from it, a ``base_footprint``: :func:`base_link_of`); the feet are the
+lowest body (the lowest collision geometry) and the lowest on another branch of the tree;
+forward is where a knee's flexion does not swing its foot (the knee: the middle one of the
+leg's hinges along the line between the feet, its range one-sided; a root link facing
+another way than +x gets ``forward_axis`` and the rest is read from the turned model); left
+is the foot at +y; each sole's corners are the corners of that body's geometry within 5 mm
+of its bottom, 5 mm inside; each leg's sagittal joints are the hinges between the pelvis
+(the deepest body both legs hang from) and the foot whose axes lie along the world y axis
+(hip pitch, knee, ankle pitch, in that order); the torso is the first body above the pelvis
+where the chain that is not a leg branches (arms, head), its joints the hinges on the way.
+The nominal CoM height is the one with the knees bent 0.95 rad, as Model I's.
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ import numpy as np
 from ..errors import ConfigError, ModelError
 from ..paths import directory_problem
 from .geometry import geom_points_in_world
-from .urdf_assets import prepare_urdf
+from .urdf_assets import prepare_urdf, read_urdf
 
 SOLE_BAND_M = 0.005
 INSET_M = 0.005
@@ -33,12 +34,16 @@ DRAFT_COMPILER = {"boundmass": 1e-4, "boundinertia": 1e-8}
 zero mass (sensor frames, iCub's hip links), which MuJoCo refuses."""
 
 
-def _compiled(urdf: Path, cache: Path, forward_axis: str = "+x"
+def _compiled(urdf: Path, cache: Path, forward_axis: str = "+x", base: str | None = None
               ) -> tuple[mujoco.MjModel, mujoco.MjData]:
     from .description import repair_inertias
 
-    prepared, meshdir = prepare_urdf(urdf, cache, forward_axis=forward_axis)
-    spec = mujoco.MjSpec.from_file(str(prepared))
+    prepared, meshdir = prepare_urdf(urdf, cache, forward_axis=forward_axis, base=base)
+    try:
+        spec = mujoco.MjSpec.from_file(str(prepared))
+    except ValueError as exc:  # MuJoCo's URDF import: "XML Error: ..." with the element
+        reason = " ".join(str(exc).split())[:200] or "unreadable"
+        raise ModelError(f"{urdf.name}: MuJoCo could not read it ({reason})") from None
     spec.compiler.fusestatic = False
     spec.compiler.discardvisual = True
     spec.compiler.balanceinertia = True
@@ -81,10 +86,34 @@ def _hinges(model, data, bodies: list[int]) -> list[tuple[str, np.ndarray]]:
     return out
 
 
+def base_link_of(urdf: Path) -> str | None:
+    """The link to float: the root link, or, when the root is a massless frame away from
+    its only child that a fixed joint holds (a ``base_footprint`` on the floor below the
+    pelvis), that child, and so on down. The floating base there put the robot's pushes at
+    the floor and its posture's base below the soles once the knees bent. None for a URDF
+    without one root link."""
+    root = read_urdf(urdf).getroot()
+    joints = root.findall("joint")
+    children = {j.find("child").get("link") for j in joints}
+    roots = [link for link in root.findall("link") if link.get("name") not in children]
+    if len(roots) != 1:
+        return None
+    link = roots[0]
+    while True:
+        mass = link.find("inertial/mass")
+        below = [j for j in joints if j.find("parent").get("link") == link.get("name")]
+        origin = below[0].find("origin") if len(below) == 1 else None
+        offset = origin is not None and any(float(v) for v in origin.get("xyz", "0 0 0").split())
+        if (mass is not None and float(mass.get("value", "0")) > 0) or not offset \
+                or below[0].get("type") != "fixed":
+            return link.get("name")
+        name = below[0].find("child").get("link")
+        link = next(e for e in root.findall("link") if e.get("name") == name)
+
+
 def _joints_without_effort(urdf: Path) -> list[str]:
     """The URDF's moving joints whose <limit> gives no positive effort."""
     from .description import _urdf_efforts
-    from .urdf_assets import read_urdf
 
     efforts = _urdf_efforts(urdf)
     return [j.get("name", "") for j in read_urdf(urdf).getroot().iter("joint")
@@ -94,7 +123,8 @@ def _joints_without_effort(urdf: Path) -> list[str]:
 
 def _feet(model, data, name: str) -> tuple[int, int]:
     """The two feet: the lowest body, then the lowest on another branch of the tree (a
-    shank or an ankle link just above a foot is on the foot's own chain)."""
+    shank or an ankle link just above a foot is on the foot's own chain); of the bodies on
+    a foot's chain as low as it, the one with the largest footprint (:func:`_sole_body`)."""
     lows = {}
     for b in range(1, model.nbody):
         points = _body_points(model, data, b)
@@ -105,7 +135,8 @@ def _feet(model, data, name: str) -> tuple[int, int]:
                          f"({', '.join(model.body(b).name for b in lows) or 'none'}): too few "
                          f"to find the feet from; write the [feet.left_foot] and "
                          f"[feet.right_foot] tables by hand (docs/robots.md)")
-    first = min(lows, key=lambda b: (lows[b], -len(_path_to_root(model, b))))
+    first = _sole_body(model, data, lows, min(lows, key=lambda b: (
+        lows[b], -len(_path_to_root(model, b)))))
     chain = set(_path_to_root(model, first))
     others = {b: z for b, z in lows.items()
               if b not in chain and first not in _path_to_root(model, b)}
@@ -114,7 +145,8 @@ def _feet(model, data, name: str) -> tuple[int, int]:
                          f"two feet on two branches of the tree (the feet need collision "
                          f"geometry); write the [feet.left_foot] and [feet.right_foot] tables "
                          f"by hand (docs/robots.md)")
-    second = min(others, key=lambda b: (others[b], -len(_path_to_root(model, b))))
+    second = _sole_body(model, data, others, min(others, key=lambda b: (
+        others[b], -len(_path_to_root(model, b)))))
     if others[second] > lows[first] + 0.02:
         raise ModelError(f"{name}: the lowest bodies on two branches, "
                          f"{model.body(first).name} and {model.body(second).name}, are "
@@ -122,6 +154,24 @@ def _feet(model, data, name: str) -> tuple[int, int]:
                          f"on the floor at the zero posture; write the [feet.left_foot] and "
                          f"[feet.right_foot] tables by hand (docs/robots.md)")
     return first, second
+
+
+def _footprint_m2(model, data, body: int) -> float:
+    """The area [m^2] of the box around a body's collision points within the sole band of
+    its bottom."""
+    points = _body_points(model, data, body)
+    sole = points[points[:, 2] < points[:, 2].min() + SOLE_BAND_M]
+    return float(np.prod(np.ptp(sole[:, :2], axis=0)))
+
+
+def _sole_body(model, data, lows: dict[int, float], lowest: int) -> int:
+    """Of the bodies on ``lowest``'s chain (its ancestors and descendants) whose geometry
+    reaches within the sole band of its bottom, the one with the largest footprint: the
+    foot, not a toe link hinged to its front nor an ankle link as low as the foot."""
+    chain = set(_path_to_root(model, lowest))
+    near = [b for b, z in lows.items() if z < lows[lowest] + SOLE_BAND_M
+            and (b in chain or lowest in _path_to_root(model, b))]
+    return max(near, key=lambda b: (_footprint_m2(model, data, b), b == lowest))
 
 
 def _pelvis(model, feet: tuple[int, int]) -> int:
@@ -168,20 +218,26 @@ def draft_description(urdf: str | Path, cache: Path | None = None) -> str:
 
     urdf = Path(urdf).resolve()
     if urdf.suffix != ".urdf":
-        raise ModelError(f"robot init needs a .urdf file, got {urdf}")
+        raise ModelError(f"robot init needs a .urdf file, got {urdf}" + (
+            f" (a xacro file: expand it first, e.g. xacro {urdf.name} > robot.urdf)"
+            if urdf.suffix == ".xacro" else ""))
     if not urdf.is_file():
         raise ModelError(f"URDF file not found: {urdf}")
     cache = cache or _cache_dir()
-    model, data = _compiled(urdf, cache)
+    floating = base_link_of(urdf)
+    model, data = _compiled(urdf, cache, base=floating)
     roots = [b for b in range(1, model.nbody) if model.body_parentid[b] == 0]
     if len(roots) != 1:
-        raise ModelError(f"{urdf.name}: expected one root link, found {len(roots)}")
+        raise ModelError(f"{urdf.name}: expected one root link (the floating base), found "
+                         f"{len(roots)}: {', '.join(model.body(b).name for b in roots)}; a "
+                         f"robot is one tree of links: join the others to it by a joint, or "
+                         f"remove them")
     base = roots[0]
     feet_pair = _feet(model, data, urdf.name)
     found = forward_axis_of(model, data, feet_pair, _pelvis(model, feet_pair))
     forward = found or "+x"
     if forward != "+x":  # turned to face +x: the frames below are then qpforce's
-        model, data = _compiled(urdf, cache, forward)
+        model, data = _compiled(urdf, cache, forward, base=floating)
         feet_pair = _feet(model, data, urdf.name)
     pelvis = _pelvis(model, feet_pair)
     left, right = sorted(feet_pair, key=lambda b: -data.xpos[b][1])
@@ -189,6 +245,23 @@ def draft_description(urdf: str | Path, cache: Path | None = None) -> str:
     for group, body in (("left_foot", left), ("right_foot", right)):
         points = _body_points(model, data, body)
         sole = points[points[:, 2] < points[:, 2].min() + SOLE_BAND_M]
+        span, extent = np.ptp(sole[:, :2], axis=0), np.ptp(points[:, :2], axis=0)
+        if np.any(span < 0.5 * extent):  # a tilted foot's edge (the first corners crossed)
+            raise ModelError(
+                f"{urdf.name}: the sole of {model.body(body).name} is not flat at the zero "
+                f"posture: within {SOLE_BAND_M * 1e3:g} mm of its bottom its collision "
+                f"geometry spans {span[0]:.3f} x {span[1]:.3f} m of the foot's "
+                f"{extent[0]:.3f} x {extent[1]:.3f} m (x by y), too little for a sole; "
+                f"qpforce needs the URDF's zero posture upright with the feet flat (docs/"
+                f"robots.md), else write the [feet.left_foot] and [feet.right_foot] tables "
+                f"by hand")
+        if np.any(span <= 2 * INSET_M + 0.01):
+            raise ModelError(
+                f"{urdf.name}: the sole of {model.body(body).name} spans {span[0]:.3f} x "
+                f"{span[1]:.3f} m (x by y): too small for corners {INSET_M * 1e3:g} mm inside "
+                f"its edges at least 1 cm apart (the contact spheres' 5 mm radius); write the "
+                f"[feet.left_foot] and [feet.right_foot] tables by hand, with a smaller "
+                f"contact_radius_m")
         (x0, y0), (x1, y1) = sole[:, :2].min(axis=0) + INSET_M, sole[:, :2].max(axis=0) - INSET_M
         z = float(points[:, 2].min())
         world = np.array([[x1, y1, z], [x1, y0, z], [x0, y0, z], [x0, y1, z]])
@@ -201,7 +274,10 @@ def draft_description(urdf: str | Path, cache: Path | None = None) -> str:
         if len(pitch) < 3:
             raise ModelError(f"{urdf.name}: the leg to {model.body(body).name} has "
                              f"{len(pitch)} hinges along y ({pitch}), a hip pitch, a knee and an "
-                             f"ankle pitch are needed")
+                             f"ankle pitch are needed (the feet are the lowest links with "
+                             f"<collision> geometry: a foot with <visual> geometry only is not "
+                             f"seen; give it a <collision>, or write the [feet.left_foot] and "
+                             f"[feet.right_foot] tables by hand)")
         feet[group] = (model.body(body).name, local, (pitch[0], pitch[-2], pitch[-1]))
     torso, torso_joints = pelvis, []
     while True:  # up the chain that is not a leg, to where it branches
@@ -241,9 +317,12 @@ def draft_description(urdf: str | Path, cache: Path | None = None) -> str:
     if missing:
         from .description import _urdf_efforts
 
-        bound = min([v for v in _urdf_efforts(urdf).values() if v > 0] or [10.0])
+        given = [v for v in _urdf_efforts(urdf).values() if v > 0]
+        bound = min(given or [10.0])
         lines += [f"[torque_limits_Nm]  # the URDF gives these joints no effort limit: the "
-                  f"smallest it gives ({bound:g} N m), review",
+                  f"smallest it gives ({bound:g} N m), review" if given else
+                  f"[torque_limits_Nm]  # the URDF gives no joint an effort limit: {bound:g} "
+                  f"N m is a placeholder; give the motors' limits",
                   *(f"{_toml(name)} = {bound:g}" for name in missing), ""]
     return "\n".join(lines)
 
@@ -258,13 +337,18 @@ def _toml(value: str | list[str]) -> str:
 def init_description(urdf: str | Path, out: str | Path) -> Path:
     """Write the draft of ``urdf`` to ``out`` with the suggested nominal height; returns the
     file written. ``out`` an existing directory: ``URDF_STEM.qpforce.toml`` in it; missing
-    parent directories are made."""
+    parent directories are made; a ``ConfigError`` for a file not named ``.toml`` (the URDF
+    itself was overwritten)."""
     from . import load
     from .check import check_robot, narrow_soles
 
     out = Path(out)
     if out.is_dir():
         out = out / f"{Path(urdf).stem}.qpforce.toml"
+    if out.suffix != ".toml":  # --out robot.urdf wrote the draft over the URDF itself
+        raise ConfigError(f"robot init writes a TOML description: the output path must end "
+                          f"in .toml (or be a folder), got {str(out)!r}; e.g. "
+                          f"{str(out.with_suffix('.qpforce.toml'))!r}")
     problem = directory_problem(out.parent)
     if problem is not None:
         raise ConfigError(f"robot init: cannot write {str(out)!r}, its folder "

@@ -179,6 +179,11 @@ class RobotModel:
                 self.group_slices[group].start])].parentJoint
             self._check_chain(f"the sagittal joints of {group}", chain, foot,
                               f"its contact body {self.spec.contact_bodies[group]!r}")
+            down = sorted(chain, key=lambda n: self.model.getJointId(n))  # base to foot
+            if list(chain) != down:  # the posture bent the hip as the ankle: no stance
+                raise ModelError(f"robot {self.spec.name!r}: the sagittal joints of {group} "
+                                 f"must be the hip pitch, knee and ankle pitch in that order "
+                                 f"(from the base down), got {list(chain)}; give {down}")
             corners = np.array([data.oMf[self.frame_id(site)].translation
                                 for site in self.spec.contact_groups[group]])
             if len(convex_hull_indices(corners[:, :2], tol=1e-8)) < 3:
@@ -210,14 +215,19 @@ class RobotModel:
                              f"chain from the base to {end}, whose joints are {chain}")
 
     def frame_id(self, name: str) -> int:
-        """pinocchio frame id of a site or body; a clear error if it is missing."""
+        """pinocchio frame id of a site or body (a body's frame before a joint's of the same
+        name: URDFs may name a joint as its child link, which made pinocchio's look-up by
+        name raise "Several frames match"); a clear error if it is missing."""
         if name not in self._frame_ids:
             if not self.model.existFrame(name):
                 raise ModelError(
                     f"robot {self.spec.name!r} has no site or body named {name!r}; "
                     f"contact sites must exist in {self.spec.mjcf_path.name}"
                 )
-            self._frame_ids[name] = self.model.getFrameId(name)
+            kinds = (pin.FrameType.BODY, pin.FrameType.OP_FRAME, pin.FrameType.FIXED_JOINT,
+                     pin.FrameType.JOINT, pin.FrameType.SENSOR)
+            kind = next(k for k in kinds if self.model.existFrame(name, k))
+            self._frame_ids[name] = self.model.getFrameId(name, kind)
         return self._frame_ids[name]
 
     def v_index(self, joint_name: str) -> int:
@@ -272,7 +282,12 @@ class RobotModel:
     def _read_torque_limits(self, path: Path) -> np.ndarray:
         import mujoco  # reading the model description only; the controller never sees MjData
 
-        mj_model = mujoco.MjModel.from_xml_path(str(path))
+        try:
+            mj_model = mujoco.MjModel.from_xml_path(str(path))
+        except ValueError as exc:  # pinocchio read it, MuJoCo does not
+            reason = " ".join(str(exc).split())[:200]
+            raise ModelError(f"robot {self.spec.name!r}: MuJoCo cannot load its MJCF {path} "
+                             f"({reason})") from None
         limits = np.full(self.n_joints, np.inf)
         for a in range(mj_model.nu):
             joint = mj_model.joint(int(mj_model.actuator_trnid[a, 0])).name

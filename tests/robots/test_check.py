@@ -1,8 +1,11 @@
 """qpforce robot check: each problem found on a description broken on purpose, named by the
 key to change."""
 
+import re
 from pathlib import Path
 
+import numpy as np
+import pinocchio as pin
 import pytest
 
 from qpforce import ModelError, robots
@@ -44,6 +47,19 @@ def test_a_damping_prefix_that_matches_no_joint_is_a_warning(tmp_path):
     assert not [f for f in check_robot(robots.load("g1")).findings if f.key == "damping_Nms"]
 
 
+def test_motors_too_weak_to_stand_are_an_error_on_the_torque_limits(tmp_path):
+    """A URDF exported from CAD gives every joint effort="0": robot init drafted 10 N m for
+    each, the check passed and the squat fell at once with every motor saturated. The
+    check compares the torques that hold its postures (the weight shared by the feet) with
+    the limits; the shipped robots need at most a third of theirs."""
+    path = _edited(tmp_path, "g1", "[damping_Nms]",
+                   '[torque_limits_Nm]\n"left_knee" = 5\n\n[damping_Nms]')
+    errors = [f for f in check_robot(robots.load(str(path))).findings if f.severity == "error"]
+    assert [f.key for f in errors] == ["torque_limits_Nm"]
+    assert re.search(r"the squat, lowest posture .* needs 1\d\.\d N m at left_knee_joint, "
+                     r"\d\.\d times its limit of 5 N m", errors[0].message), errors[0].message
+
+
 def test_a_one_legged_description_loads_but_is_an_error_of_the_check(tmp_path):
     text = (DESCRIPTIONS / "g1.toml").read_text()
     path = tmp_path / "g1.toml"
@@ -70,6 +86,19 @@ def test_misplaced_sole_corners_are_errors_on_the_corners(tmp_path):
     assert len(bad) == 2 and not report.ok
     assert "left_foot_corner0" in bad[0].message and "mm outside" in bad[0].message
     assert "left_foot_corner1" in bad[1].message
+
+
+def test_corners_in_millimetres_are_errors_on_the_corners(tmp_path):
+    """Corners written in mm put the lowest one 35 m below the foot: no posture was reached
+    (the legs "straighten at 35 m") and the corners, compared with the foot at the standing
+    posture only, were never named. They are compared at straight legs then."""
+    path = _edited(tmp_path, "g1", "[[0.12, 0.03, -0.035], [0.12, -0.03, -0.035], "
+                   "[-0.05, -0.025, -0.035], [-0.05, 0.025, -0.035]]",
+                   "[[120, 30, -35], [120, -30, -35], [-50, -25, -35], [-50, 25, -35]]")
+    report = check_robot(robots.load(str(path)))
+    bad = [f for f in report.findings if f.key == "feet.left_foot.corners"]
+    assert len(bad) == 4 and not report.ok
+    assert "at straight legs" in bad[0].message and "mm outside" in bad[0].message
 
 
 def test_a_wrong_group_name_is_a_typed_error(tmp_path):
@@ -128,6 +157,22 @@ def test_init_writes_into_a_directory_or_new_folders_and_refuses_a_file_path(tmp
     blocker.write_text("")
     with pytest.raises(ConfigError, match="is a file"):
         init_description(urdf, blocker / "talos.toml")
+
+
+def test_init_refuses_to_write_the_draft_over_a_file_that_is_no_toml(tmp_path):
+    """``--out robot.urdf`` (the URDF's own path) wrote the draft over the URDF, then failed
+    to load it as a description: the URDF was lost."""
+    from qpforce import ConfigError
+    from qpforce.cli import main
+    from qpforce.robots.init import init_description
+
+    urdf = tmp_path / "biped.urdf"
+    urdf.write_text(_biped_urdf())
+    for out in (urdf, tmp_path / "biped.xml", tmp_path / "draft"):
+        with pytest.raises(ConfigError, match="the output path must end in .toml"):
+            init_description(urdf, out)
+    assert main(["robot", "init", str(urdf), "--out", str(urdf)]) == 2
+    assert urdf.read_text() == _biped_urdf()
 
 
 def test_init_finds_icubs_feet_torso_and_forward_axis(tmp_path):
@@ -259,3 +304,145 @@ def test_init_drafts_a_description_that_loads_whatever_the_urdfs_path(tmp_path):
     written = init_description(copy, tmp_path / "draft.toml")  # loads it to suggest a height
     draft = tomllib.loads(written.read_text())
     assert draft["model"] == str(copy) and draft["name"] == "talos"
+
+
+def _biped_urdf(before: str = "") -> str:
+    """A 3-DOF-per-leg biped (hip pitch, knee, ankle pitch), pelvis 0.75 m above the soles;
+    ``before`` is URDF text put first (a root link above the pelvis)."""
+    inertia = 'ixx="{0}" iyy="{0}" izz="{0}" ixy="0" ixz="0" iyz="0"'
+    parts = [f'<robot name="biped">{before}<link name="pelvis"><inertial><mass value="20"/>'
+             f'<inertia {inertia.format(0.3)}/></inertial><collision><geometry>'
+             f'<box size="0.2 0.3 0.1"/></geometry></collision></link>']
+    for side, y in (("l", 0.1), ("r", -0.1)):
+        chain = (("hip", "pelvis", f"0 {y} -0.05", "-2 1", "thigh", "0.3", "0 0 -0.15"),
+                 ("knee", "thigh", "0 0 -0.3", "0 2.5", "shank", "0.3", "0 0 -0.15"),
+                 ("ankle", "shank", "0 0 -0.3", "-1 1", "foot", "0.02", "0.03 0 -0.06"))
+        for joint, parent, xyz, limits, child, height, centre in chain:
+            lower, upper = limits.split()
+            size = "0.2 0.1" if child == "foot" else "0.05 0.05"
+            parts.append(
+                f'<link name="{side}_{child}"><inertial><mass value="3"/>'
+                f'<inertia {inertia.format(0.02)}/></inertial><collision><origin '
+                f'xyz="{centre}"/><geometry><box size="{size} {height}"/></geometry>'
+                f'</collision></link><joint name="{side}_{joint}" type="revolute"><parent '
+                f'link="{side + "_" + parent if parent != "pelvis" else parent}"/><child '
+                f'link="{side}_{child}"/><origin xyz="{xyz}"/><axis xyz="0 1 0"/><limit '
+                f'lower="{lower}" upper="{upper}" effort="200" velocity="10"/></joint>')
+    return "\n".join(parts) + "</robot>"
+
+
+def test_init_floats_the_pelvis_below_a_footprint_root(tmp_path):
+    """ROS URDFs hang the robot from a massless base_footprint on the floor: init made it
+    the floating base, whose frame went below the soles as the knees bent, so robot check
+    found no posture it could stand in ("cannot be reached ... try" the nominal height
+    itself), and pushes went to the floor. The pelvis is the base now, the footprint hangs
+    from it where it was."""
+    from qpforce.robots.init import init_description
+
+    urdf = tmp_path / "biped.urdf"
+    urdf.write_text(_biped_urdf(
+        '<link name="base_footprint"/><joint name="footprint" type="fixed"><parent '
+        'link="base_footprint"/><child link="pelvis"/><origin xyz="0 0 0.75"/></joint>'))
+    draft = init_description(urdf, tmp_path / "biped.toml")
+    assert 'base_body = "pelvis"' in draft.read_text()
+    robot = robots.load(str(draft))
+    report = check_robot(robot)
+    assert report.ok, report.format()
+    data = robot.model.createData()
+    q = robots.standing_configuration(robot)
+    pin.framesForwardKinematics(robot.model, data, q)
+    footprint = data.oMf[robot.model.getFrameId("base_footprint")].translation
+    pelvis = data.oMf[robot.model.getFrameId("pelvis")].translation
+    assert np.allclose(footprint - pelvis, [0.0, 0.0, -0.75])
+
+
+def _toed_biped(tmp_path) -> Path:
+    """:func:`_biped_urdf` with a toe link hinged to each foot's front, as low as its sole."""
+    toes = "".join(
+        f'<link name="{side}_toe"><inertial><mass value="0.2"/><inertia ixx="1e-4" '
+        f'iyy="1e-4" izz="1e-4" ixy="0" ixz="0" iyz="0"/></inertial><collision><origin '
+        f'xyz="0.03 0 0"/><geometry><box size="0.06 0.1 0.02"/></geometry></collision>'
+        f'</link><joint name="{side}_toe_pitch" type="revolute"><parent link="{side}_foot"/>'
+        f'<child link="{side}_toe"/><origin xyz="0.13 0 -0.06"/><axis xyz="0 1 0"/><limit '
+        f'lower="-0.5" upper="0.5" effort="20" velocity="5"/></joint>' for side in "lr")
+    urdf = tmp_path / "biped.urdf"
+    urdf.write_text(_biped_urdf().replace("</robot>", toes + "</robot>"))
+    return urdf
+
+
+def test_init_takes_the_foot_not_a_toe_hinged_to_its_front(tmp_path):
+    """A foot with a toe link as low as its sole: init took the toe (the deepest of the
+    lowest bodies) for the foot, its pitch hinge for the ankle and the ankle for the knee,
+    and the check found no height to stand at. The foot is the low body with the largest
+    footprint on the leg."""
+    from qpforce.robots.init import draft_description
+
+    draft = draft_description(_toed_biped(tmp_path), tmp_path / "cache")
+    assert 'body = "l_foot"' in draft and 'body = "r_foot"' in draft
+    assert 'sagittal = ["l_hip", "l_knee", "l_ankle"]' in draft
+
+
+def test_a_toe_on_the_floor_is_part_of_the_foot_not_a_fall(tmp_path):
+    """The toes' geoms touched the floor beside the foot's corner spheres: every run of the
+    draft fell at 0.00 s, a non-foot body on the ground. The bodies a contact body carries
+    collide with nothing, as its own geoms."""
+    from qpforce import compute_metrics, solvers
+    from qpforce.robots.init import init_description
+    from qpforce.scenarios import make_scenario
+    from qpforce.sim.loop import simulate
+
+    robot = robots.load(str(init_description(_toed_biped(tmp_path), tmp_path / "b.toml")))
+    log = simulate(robot, make_scenario("squat"), solvers.make("pinv"), 0.05)
+    assert not compute_metrics(log)["fell"]
+
+
+@pytest.mark.parametrize("edit, match", [
+    # the feet pitched 0.3 rad at the zero posture: the sole band held the toe edge only,
+    # and the draft's corners crossed (x0 > x1) on a 1 cm sliver that robot check passed
+    (lambda t: re.sub(r'(<joint name="._ankle".*?<origin xyz="0 0 -0.3")', r'\1 rpy="0 0.3 0"',
+                      t), r"the sole of l_foot is not flat at the zero posture: within 5 mm of "
+                          r"its bottom its collision geometry spans 0.0\d\d x 0.100 m of the "
+                          r"foot's 0.1\d\d x 0.100 m"),
+    # a sole 15 mm wide: corners 5 mm inside it 5 mm apart, as close as the spheres' radius
+    (lambda t: t.replace('size="0.2 0.1 0.02"', 'size="0.2 0.015 0.02"'),
+     r"the sole of l_foot spans 0.200 x 0.015 m \(x by y\): too small for corners 5 mm "
+     r"inside its edges"),
+])
+def test_init_refuses_a_sole_it_cannot_take_corners_from(tmp_path, edit, match):
+    from qpforce.robots.init import draft_description
+
+    urdf = tmp_path / "biped.urdf"
+    urdf.write_text(edit(_biped_urdf()))
+    assert urdf.read_text() != _biped_urdf()
+    with pytest.raises(ModelError, match=match):
+        draft_description(urdf, tmp_path / "cache")
+
+
+def test_init_on_feet_without_collision_geometry_says_why_it_took_the_shanks(tmp_path):
+    """Feet with <visual> geometry only: init took the shanks, the lowest links it sees, and
+    said only that the leg to a shank has 2 hinges along y."""
+    from qpforce.robots.init import draft_description
+
+    urdf = tmp_path / "biped.urdf"
+    urdf.write_text(re.sub(r'(<link name="._foot">.*?)<collision>(.*?)</collision>',
+                           r"\1<visual>\2</visual>", _biped_urdf()))
+    with pytest.raises(ModelError, match=r"the leg to ._shank has 2 hinges along y .* a foot "
+                                         r"with <visual> geometry only is not seen"):
+        draft_description(urdf, tmp_path / "cache")
+
+
+def test_joints_named_as_their_child_links_load(tmp_path):
+    """A URDF may name each joint as the link it moves: pinocchio's look-up of the torso's
+    or a foot's frame by name raised its bare ValueError "Several frames match the
+    filter"; a body's frame is taken before a joint's."""
+    from qpforce.robots.init import init_description
+
+    text = re.sub(r'<joint name="[^"]+"( type="[^"]+"><parent link="[^"]+"/><child link=")'
+                  r'([^"]+)"', r'<joint name="\2"\1\2"', _biped_urdf())
+    assert '<joint name="l_shank"' in text
+    urdf = tmp_path / "biped.urdf"
+    urdf.write_text(text)
+    robot = robots.load(str(init_description(urdf, tmp_path / "biped.toml")))
+    assert robot.spec.sagittal_chains["left_foot"] == ("l_thigh", "l_shank", "l_foot")
+    assert robot.model.frames[robot.frame_id("l_foot")].type == pin.FrameType.BODY
+    assert check_robot(robot).ok
