@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..checks import is_real
 from ..errors import ConfigError, InvalidProblemError, QPForceError
 from ..robots.spec import RobotModel
 from ..solvers.interface import Distributor
@@ -195,9 +196,7 @@ def check_latency_s(latency_s, name: str = "ControllerConfig.latency_s",
     run's ``duration_s`` (a valid one), shorter than the run: told a latency as long as the
     run, the controller expects none of its torques to act within it. ``name`` names the
     setting in the message (``--controller-latency-s`` for the CLI's)."""
-    if isinstance(latency_s, (bool, np.bool_)) \
-            or not isinstance(latency_s, (int, float, np.integer, np.floating)) \
-            or not math.isfinite(latency_s) or latency_s < 0:
+    if not is_real(latency_s) or not math.isfinite(latency_s) or latency_s < 0:
         raise ConfigError(f"{name} must be a finite number >= 0 [s] (the latency the "
                           f"controller expects; 0: none), got {latency_s!r}")
     if duration_s is not None and latency_s > 0 and latency_s >= duration_s:

@@ -11,6 +11,7 @@ import math
 
 import numpy as np
 
+from ..checks import is_real
 from ..errors import InvalidProblemError
 from .kernels import (
     hull_indices_into,
@@ -188,8 +189,7 @@ class SupportPolygon:
         """The polygon with every edge moved inward by ``margin_m`` (a safety margin for the
         desired ZMP). Segments and points are returned unchanged; a margin that would empty
         the polygon shrinks it to half its size about the centroid instead."""
-        if not isinstance(margin_m, (int, float, np.integer, np.floating)) \
-                or isinstance(margin_m, (bool, np.bool_)) or math.isnan(margin_m):
+        if not is_real(margin_m) or math.isnan(margin_m):
             raise InvalidProblemError(f"SupportPolygon.shrunk: the margin must be a length "
                                       f"[m] (<= 0: none), got {margin_m!r}")
         if margin_m <= 0.0 or len(self.vertices) < 3:
