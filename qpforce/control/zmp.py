@@ -5,6 +5,8 @@ p_x = c_x - (h F_x + M_y) / F_z, p_y = c_y - (h F_y - M_x) / F_z with h = c_z - 
 (M = 0: the line of action of F through the CoM, footnote 2). When p leaves the support
 polygon it is projected onto it and F_xy is recomputed so that the wrench passes through the
 truncated ZMP (Sec. V-B: "GAF f_u is then truncated accordingly"), keeping F_z and M.
+That takes a lever arm: with the CoM on the contact plane (h = 0) no F_xy moves the ZMP (an
+``InvalidProblemError``, or with ``keep_force_on_plane`` the ZMP projected and F kept).
 
 The yaw moment is bounded alike (:func:`bound_yaw_moment`): by the torsional friction the
 support can give about the ZMP, mu F_z rho (rho the points' mean distance from the ZMP).
@@ -23,8 +25,8 @@ from ..solvers.problem import require_normal_force, zmp_into, zmp_of_wrench
 from ..solvers.support import SupportPolygon
 from ..solvers.vectors import floats, vector3
 
-__all__ = ["bound_yaw_moment", "horizontal_force_through", "torsional_friction_limit",
-           "truncate_to_support", "zmp_of_wrench"]
+__all__ = ["bound_yaw_moment", "horizontal_force_through", "no_lever_arm",
+           "torsional_friction_limit", "truncate_to_support", "zmp_of_wrench"]
 
 
 def horizontal_force_through(com: np.ndarray, force_z: float, moment: np.ndarray,
@@ -56,7 +58,23 @@ def zmp_inside_into(com: np.ndarray, force: np.ndarray, moment: np.ndarray,
 
 TRUNCATE_INSIDE, TRUNCATE_PROJECTED, TRUNCATE_ON_PLANE = 0, 1, 2
 """What :func:`truncate_into` did: the ZMP inside (or on the boundary), projected, or (the CoM
-on the contact plane) left to the caller."""
+on the contact plane, :func:`no_lever_arm`) left to the caller."""
+
+
+@njit(cache=True)
+def no_lever_arm(com: np.ndarray, force: np.ndarray, moment: np.ndarray, zmp_x: float,
+                 zmp_y: float, lever_arm_m: float) -> bool:
+    """Whether no finite F_xy puts the ZMP of (F, M about the CoM) at (``zmp_x``, ``zmp_y``)
+    [m] (:func:`horizontal_force_through`) for finite numerators (c_xy - zmp) F_z -+ M: the
+    CoM on the contact plane (h = ``lever_arm_m`` = 0) or so near it (|h| below ~1e-300 m)
+    that F_xy overflows. False for a NaN or inf input (the caller's to handle)."""
+    nx = (com[0] - zmp_x) * force[2] - moment[1]
+    ny = (com[1] - zmp_y) * force[2] + moment[0]
+    if not (math.isfinite(nx) and math.isfinite(ny) and math.isfinite(lever_arm_m)):
+        return False
+    if lever_arm_m == 0.0:
+        return True
+    return math.isinf(nx / lever_arm_m) or math.isinf(ny / lever_arm_m)
 
 
 @njit(cache=True)
@@ -69,20 +87,21 @@ def truncate_into(com: np.ndarray, force: np.ndarray, moment: np.ndarray,
     ``zmp_out``; inside every half-plane (or projected onto itself): TRUNCATE_INSIDE.
     Otherwise the projection (:func:`~qpforce.solvers.kernels.project_into`) into
     ``zmp_out`` and F with F_xy through it (:func:`horizontal_force_through`) into
-    ``force_out``: TRUNCATE_PROJECTED; with the CoM on the contact plane (h = 0, numpy's inf
-    or NaN) TRUNCATE_ON_PLANE, ``zmp_out`` the ZMP and ``force_out`` unwritten."""
+    ``force_out``: TRUNCATE_PROJECTED; with the CoM on the contact plane
+    (:func:`no_lever_arm`, or h = 0 with a NaN or inf elsewhere) TRUNCATE_ON_PLANE,
+    ``zmp_out`` the ZMP and ``force_out`` unwritten."""
     if zmp_inside_into(com, force, moment, ground_height_m, normals, offsets, zmp_out):
         return TRUNCATE_INSIDE
     px, py = zmp_out[0], zmp_out[1]
     h = com[2] - ground_height_m
-    if h == 0.0:
-        return TRUNCATE_ON_PLANE
     projected = np.empty(2)
     project_into(vertices, edges, normals, offsets, px, py, projected)
     qx, qy = projected[0], projected[1]
     dx, dy = qx - px, qy - py
     if math.sqrt(dx * dx + dy * dy) <= 0.0:  # on the boundary: SupportPolygon.contains(tol=0)
         return TRUNCATE_INSIDE
+    if h == 0.0 or no_lever_arm(com, force, moment, qx, qy, h):
+        return TRUNCATE_ON_PLANE
     zmp_out[0], zmp_out[1] = qx, qy
     fz = force[2]
     force_out[0] = ((com[0] - qx) * fz - moment[1]) / h
@@ -92,10 +111,16 @@ def truncate_into(com: np.ndarray, force: np.ndarray, moment: np.ndarray,
 
 
 def truncate_to_support(com: np.ndarray, force: np.ndarray, moment: np.ndarray,
-                        polygon: SupportPolygon, ground_height_m: float
+                        polygon: SupportPolygon, ground_height_m: float, *,
+                        keep_force_on_plane: bool = False
                         ) -> tuple[np.ndarray, np.ndarray, bool]:
-    """(zmp_xy, force adjusted, truncated?) with the ZMP inside ``polygon``: footnote 2, the
-    ZMP projected onto the polygon and F_xy through it, F_z and M kept."""
+    """(zmp_xy [m], force adjusted [N], truncated?) with the ZMP inside ``polygon``, world
+    frame: footnote 2, the ZMP projected onto the polygon and F_xy through it, F_z and M
+    (about the CoM) kept. F_xy moves the ZMP by its lever arm h = c_z - ``ground_height_m``
+    [m]: with the CoM on the contact plane (:func:`no_lever_arm`) no finite F_xy puts the
+    ZMP in the support, an ``InvalidProblemError``; with ``keep_force_on_plane`` the ZMP
+    projected and F returned as it is instead (the moment about the CoM is then the one of
+    F through that ZMP, not M). A NaN or inf input passes through to the result."""
     com, force, moment = (vector3(com, "the CoM"), vector3(force, "the contact force"),
                           vector3(moment, "the contact moment"))
     require_normal_force(force, "truncate_to_support")
@@ -103,6 +128,9 @@ def truncate_to_support(com: np.ndarray, force: np.ndarray, moment: np.ndarray,
         raise InvalidProblemError(f"truncate_to_support: the support must be a SupportPolygon "
                                   f"(SupportPolygon.from_points(points)), got "
                                   f"{type(polygon).__name__}")
+    if keep_force_on_plane is not True and keep_force_on_plane is not False:
+        raise InvalidProblemError(f"truncate_to_support: keep_force_on_plane must be True or "
+                                  f"False, got {keep_force_on_plane!r}")
     if polygon.halfplanes is not None:  # the whole truncation in one compiled call
         zmp, out = np.empty(2), np.empty(3)
         done = truncate_into(com, force, moment, float(ground_height_m),
@@ -118,10 +146,19 @@ def truncate_to_support(com: np.ndarray, force: np.ndarray, moment: np.ndarray,
     dx, dy = qx - px, qy - py
     if math.sqrt(dx * dx + dy * dy) <= 0.0:  # on the boundary: SupportPolygon.contains(tol=0)
         return zmp, force, False
-    zmp = projected
+    h = float(com[2]) - float(ground_height_m)
+    if no_lever_arm(com, force, moment, qx, qy, h):
+        if keep_force_on_plane:
+            return projected, force, True
+        raise InvalidProblemError(
+            f"truncate_to_support: the CoM is on the contact plane (c_z - z_g = {h:.3g} m): "
+            f"F_xy has no lever arm to move the ZMP from ({px:.6g}, {py:.6g}) m to the "
+            f"support's nearest point ({qx:.6g}, {qy:.6g}) m, no finite horizontal force "
+            f"does; give a CoM above the plane, or keep_force_on_plane=True to keep the force "
+            f"with the ZMP projected")
     out = force.copy()
-    out[:2] = horizontal_force_through(com, force[2], moment, zmp, ground_height_m)
-    return zmp, out, True
+    out[:2] = horizontal_force_through(com, force[2], moment, projected, ground_height_m)
+    return projected, out, True
 
 
 def torsional_friction_limit(points: np.ndarray, zmp_xy: np.ndarray, force_z_N: float,

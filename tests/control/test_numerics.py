@@ -497,7 +497,7 @@ def _truncation_reference(com, force, moment, polygon, ground):
 def test_the_compiled_truncation_is_footnote_2_step_by_step():
     """truncate_to_support (one compiled call for polygons) against the reference, bit for
     bit: random wrenches about random polygons, ZMPs inside, outside, on a vertex and on an
-    edge; a CoM on the contact plane keeps numpy's inf/NaN."""
+    edge; a CoM on the contact plane is refused (no F_xy moves the ZMP)."""
     from qpforce.control.zmp import truncate_to_support
 
     for trial in range(4000):
@@ -518,8 +518,6 @@ def test_the_compiled_truncation_is_footnote_2_step_by_step():
         assert got[2] == want[2]
         assert np.array_equal(got[0], want[0]) and np.array_equal(got[1], want[1])
     square = SupportPolygon.from_points(np.array([[0, 0], [1, 0], [1, 1], [0, 1.0]]))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        zmp, out, truncated = truncate_to_support(np.array([2.0, 0.5, 0.0]),
-                                                  np.array([0.0, 0.0, 10.0]), np.zeros(3),
-                                                  square, 0.0)
-    assert truncated and np.array_equal(zmp, [1.0, 0.5]) and np.isinf(out[0])
+    with pytest.raises(InvalidProblemError, match="the CoM is on the contact plane"):
+        truncate_to_support(np.array([2.0, 0.5, 0.0]), np.array([0.0, 0.0, 10.0]),
+                            np.zeros(3), square, 0.0)

@@ -1,13 +1,17 @@
-"""The yaw moment bound: the torsional friction of the support about the ZMP."""
+"""The yaw moment bound (the torsional friction of the support about the ZMP) and the ZMP's
+truncation to the support with the CoM on the contact plane."""
 
 import math
+import warnings
 
 import numpy as np
 import pytest
 
 from qpforce.control.balance import ControllerConfig
-from qpforce.control.zmp import bound_yaw_moment, torsional_friction_limit
+from qpforce.control.zmp import bound_yaw_moment, torsional_friction_limit, truncate_to_support
 from qpforce.errors import ConfigError, InvalidProblemError
+from qpforce.solvers.problem import zmp_of_wrench
+from qpforce.solvers.support import SupportPolygon
 
 SOLE = np.array([[0.10, 0.05, 0.0], [0.10, -0.05, 0.0], [-0.05, -0.05, 0.0],
                  [-0.05, 0.05, 0.0]])
@@ -72,3 +76,79 @@ def test_torsion_of_no_contact_points_is_an_error():
         torsional_friction_limit(empty, np.zeros(2), 700.0, 1.0)
     with pytest.raises(InvalidProblemError, match="no contact points"):
         bound_yaw_moment(5.0, empty, np.zeros(2), 700.0, 1.0, 1.0)
+
+
+SQUARE = SupportPolygon.from_points(np.array([[0, 0], [1, 0], [1, 1], [0, 1.0]]))
+
+
+@pytest.mark.parametrize("polygon", [SQUARE, SupportPolygon.from_points(np.array([[0, 0],
+                                                                                 [1, 0.0]])),
+                                     SupportPolygon.from_points(np.array([[0, 0.0]]))])
+@pytest.mark.parametrize("com_z", [0.0, -0.0, 1e-320])
+def test_a_com_on_the_contact_plane_is_refused_or_keeps_the_force(polygon, com_z):
+    """With the CoM on the contact plane (or within 1e-300 m of it) F_xy has no lever arm:
+    the truncation returned inf or NaN horizontal forces (with numpy's warnings). It is an
+    InvalidProblemError, or with keep_force_on_plane the ZMP projected and F kept."""
+    com, force = np.array([2.0, 0.5, com_z]), np.array([3.0, 0.0, 10.0])
+    with pytest.raises(InvalidProblemError, match="the CoM is on the contact plane"):
+        truncate_to_support(com, force, np.zeros(3), polygon, 0.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        zmp, out, truncated = truncate_to_support(com, force, np.zeros(3), polygon, 0.0,
+                                                  keep_force_on_plane=True)
+    assert truncated and np.array_equal(out, force) and np.array_equal(zmp, polygon.project(
+        zmp_of_wrench(com, force, np.zeros(3), 0.0)))
+    # off the plane, above or below it, F_xy through the projected ZMP as before
+    for height in (0.8, -0.3, 1e-12):
+        lifted = np.array([2.0, 0.5, height])
+        kept = truncate_to_support(lifted, force, np.zeros(3), polygon, 0.0,
+                                   keep_force_on_plane=True)
+        zmp, out, truncated = truncate_to_support(lifted, force, np.zeros(3), polygon, 0.0)
+        assert truncated and np.all(np.isfinite(out)) and out[2] == force[2]
+        assert all(np.array_equal(a, b) for a, b in zip(kept[:2], (zmp, out), strict=True))
+        np.testing.assert_allclose(zmp_of_wrench(lifted, out, np.zeros(3), 0.0), zmp,
+                                   atol=1e-9)
+    # a NaN is the caller's to handle, on the plane too: it passes through
+    with np.errstate(divide="ignore", invalid="ignore"):
+        _, out, _ = truncate_to_support([2.0, 0.5, 0.0], force, [np.nan, 0.0, 0.0], polygon,
+                                        0.0)
+    assert np.isnan(out[1])
+
+
+@pytest.mark.parametrize("bad", [1, "yes", None, np.bool_(True)])
+def test_keep_force_on_plane_must_be_true_or_false(bad):
+    with pytest.raises(InvalidProblemError, match="keep_force_on_plane must be True or False"):
+        truncate_to_support([0.5, 0.5, 0.8], [0.0, 0.0, 10.0], np.zeros(3), SQUARE, 0.0,
+                            keep_force_on_plane=bad)
+
+
+def test_the_controller_on_the_contact_plane_keeps_finite_forces(model1, monkeypatch):
+    """The balance controller on a robot whose CoM is on its contact plane (a robot down on
+    its supports; here the plane's height patched to the CoM's): the truncation's inf F_xy
+    became the tick's forces, replaced by damping as non-finite torques. The ZMP is
+    projected with F kept: finite forces, a ZMP in the support, nothing replaced."""
+    import pinocchio as pin
+
+    from qpforce import solvers
+    from qpforce.control import balance
+    from qpforce.control.balance import BalanceController, BalanceReference
+    from qpforce.control.state import RobotState
+    from qpforce.robots.posture import standing_configuration
+
+    q = standing_configuration(model1)
+    q[3:7] = pin.Quaternion(pin.utils.rpyToMatrix(0.0, 0.4, 0.0)).coeffs()  # leaning 0.4 rad
+    for name in ("pinv", "qp-pyramid/daqp"):
+        controller = BalanceController(model1, solvers.make(name))
+        monkeypatch.setattr(balance, "contact_plane",
+                            lambda points, kin=controller.kin: (float(kin.com[2]), True))
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            tau = controller.compute(RobotState(q, np.zeros(model1.nv), 0.0),
+                                     BalanceReference(com_position=np.array([0.0, 0.0, 0.79])))
+        out = controller.output
+        assert np.all(np.isfinite(tau)) and controller.nonfinite_torques == 0, name
+        assert controller.solver_failures == 0, name
+        assert out.zmp_truncated and np.all(np.isfinite(out.forces_in_world)), name
+        assert np.all(np.isfinite(out.force_desired_in_world)), name
+        points = controller.kin.site_positions[out.active_sites]
+        assert SupportPolygon.from_points(points).contains(out.zmp_desired, tol=1e-9), name
