@@ -182,12 +182,18 @@ class QPDistributor(DistributorBase):
 
     def _failed(self, problem: ContactProblem, reference: np.ndarray, start: float,
                 info: dict) -> Distribution:
-        """Never NaN: the closed form clipped to the constraints (zero forces if even that
-        is not finite: a wrench beyond floating point), marked FAILED."""
+        """Never NaN: the closed form (alpha, 3) [N, world] moved into the distributor's own
+        friction constraint in each contact frame (:func:`enforce_constraints`: the pyramid
+        of qp-pyramid, the cone of socp-cone; qp-unilateral's the cone as well) and normal
+        bound (zero forces if even that is not finite: a wrench beyond floating point),
+        marked FAILED."""
+        opts = self.options
+        mu, fmin = opts.friction_coefficient(problem), opts.min_normal_force(problem)
         with np.errstate(invalid="ignore", over="ignore"):
-            forces = clip_to_constraints(reference, self.options.friction_coefficient(problem),
-                                         self.options.min_normal_force(problem),
-                                         problem.contact_frames)
+            if opts.kind == "pyramid":
+                forces = enforce_constraints(reference, opts, mu, fmin, problem.contact_frames)
+            else:  # the cone (qp-unilateral has no friction rows: the cone is within them)
+                forces = clip_to_constraints(reference, mu, fmin, problem.contact_frames)
         if not np.isfinite(forces).all():
             forces = np.zeros_like(reference)
             info["nonfinite_reference"] = True

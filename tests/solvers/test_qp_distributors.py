@@ -7,7 +7,7 @@ from hypothesis import strategies as st
 
 from qpforce import ContactProblem, DistributionStatus, InvalidOptionError, solvers
 from qpforce.solvers.backends import available_backends
-from qpforce.solvers.formulation import ConstraintCache, build
+from qpforce.solvers.formulation import ConstraintCache, build, reference_forces
 
 from ..helpers import double_support
 
@@ -432,3 +432,41 @@ def test_an_empty_solver_name_is_refused(name):
     while ``make("qp-pyramid/")`` is refused; it is an error listing the backends."""
     with pytest.raises(InvalidOptionError, match="clarabel"):
         solvers.make(name, solver="")
+
+
+def _tilted_edge_problem():
+    """:func:`edge_problem` with each contact normal tilted 0.2 rad about x: the friction
+    constraints in frames that are not the world's."""
+    base = edge_problem()
+    normal = np.array([0.0, -np.sin(0.2), np.cos(0.2)])
+    return ContactProblem(base.points_in_world, base.com_in_world, base.force_in_world,
+                          base.moment, mu=base.mu, normals_in_world=np.tile(normal, (8, 1)))
+
+
+def _local(problem, forces):
+    frames = problem.contact_frames
+    return forces if frames is None else np.einsum("jik,ji->jk", frames, forces)
+
+
+@pytest.mark.parametrize("make_problem", [edge_problem, _tilted_edge_problem])
+@pytest.mark.parametrize("name, kind, faces", [("qp-pyramid/daqp", "pyramid", 3),
+                                               ("qp-pyramid/daqp", "pyramid", 4),
+                                               ("socp-cone", "cone", 4)])
+def test_a_failed_solve_falls_back_within_the_distributors_own_friction(
+        monkeypatch, make_problem, name, kind, faces):
+    """A failed solve's forces are the closed form moved into the constraints: qp-pyramid's
+    were clipped to the friction cone, outside its inner pyramid (with 3 faces up to half of
+    mu f_n beyond a face). They hold the distributor's own pyramid, or cone, now."""
+    problem = make_problem()
+    options = {"faces": faces} if kind == "pyramid" else {}
+    distributor = make_qp(name, **options)
+
+    def broken(qp):
+        raise RuntimeError("a backend broken on purpose")
+
+    monkeypatch.setattr(distributor.backend, "solve", broken)
+    result = distributor.distribute(problem)
+    assert result.status == DistributionStatus.FAILED and "broken" in result.info["error"]
+    local = _local(problem, result.forces_in_world)
+    _check_constraints(problem, local, kind, faces)
+    assert not np.allclose(result.forces_in_world, reference_forces(problem))  # moved in
