@@ -61,7 +61,7 @@ import numpy as np
 
 from ..checks import is_real
 from ..errors import ModelError
-from .spec import RobotSpec
+from .spec import RobotSpec, corner_plane_normal
 from .urdf_assets import prepare_urdf, read_urdf
 
 _TOP_KEYS = {"name", "model", "base_body", "torso_body", "torso_joints", "feet", "hands",
@@ -169,6 +169,13 @@ def _faces(table: dict, kind: str, need_sagittal: bool) -> list[ContactFace]:
                 or not np.all(np.isfinite(corners)):
             raise ModelError(f"[{kind}.{group}].corners must be a list of [x, y, z] points in "
                              f"the body frame [m], got {entry['corners']!r}")
+        if corner_plane_normal(corners) is None:  # a point or a line: the body turns about it
+            raise ModelError(
+                f"[{kind}.{group}].corners span no area (fewer than 3, or they coincide or lie "
+                f"on a line): a contact surface needs at least 3 corners around it, e.g. its 4 "
+                f"corners (a point or a line cannot hold the "
+                f"{'foot' if need_sagittal else 'hand'} from turning about it); got "
+                f"{len(corners)}: {entry['corners']!r}")
         sagittal = entry.get("sagittal")
         if need_sagittal and (not isinstance(sagittal, list) or len(sagittal) != 3):
             raise ModelError(f"[{kind}.{group}].sagittal must list the hip pitch, knee and "
@@ -394,14 +401,11 @@ def _sole_up(corners: np.ndarray, body_com: np.ndarray) -> np.ndarray:
     foot's CoM: the foot lies above its sole, so the corner spheres go there to touch the
     floor at the corners (a foot body whose z axis points down, iCub's, had them sunk 1 cm
     into the floor at the start). +z for fewer than three corners or collinear ones."""
-    normal = np.array([0.0, 0.0, 1.0])
-    if len(corners) >= 3:
-        centred = corners - corners.mean(axis=0)
-        _, singular, vt = np.linalg.svd(centred)
-        if singular[1] > 1e-9:  # a plane, not a line
-            normal = vt[2] / np.linalg.norm(vt[2])
-            if abs(normal[2]) == 1.0 or (normal[0] == 0.0 and normal[1] == 0.0):
-                normal = np.array([0.0, 0.0, math.copysign(1.0, normal[2])])
+    normal = corner_plane_normal(corners)
+    if normal is None:
+        normal = np.array([0.0, 0.0, 1.0])
+    elif abs(normal[2]) == 1.0 or (normal[0] == 0.0 and normal[1] == 0.0):
+        normal = np.array([0.0, 0.0, math.copysign(1.0, normal[2])])
     if float(normal @ (body_com - corners.mean(axis=0))) < 0.0:
         normal = -normal
     return normal

@@ -23,6 +23,18 @@ def models_dir() -> Path:
     return Path(__file__).parent / "models"
 
 
+def corner_plane_normal(corners: np.ndarray) -> np.ndarray | None:
+    """The unit normal (3,) of the plane through contact corners (k, 3) [m, in any one frame:
+    their body's, the world] (the least-squares plane), or None for fewer than three corners
+    or ones that coincide or lie on a line (a contact surface without an area)."""
+    if len(corners) < 3:
+        return None
+    _, singular, vt = np.linalg.svd(corners - corners.mean(axis=0))
+    if not singular[1] > 1e-9:  # a line (or a point), not a plane
+        return None
+    return vt[2] / np.linalg.norm(vt[2])
+
+
 @dataclass(frozen=True)
 class RobotSpec:
     """What qpforce needs to know about a humanoid besides its MJCF.
@@ -194,6 +206,15 @@ class RobotModel:
                     f"corners around its footprint, e.g. its 4 corners")
             sole_z = float(corners[:, 2].min())
             legs.append(float(data.oMi[self.model.getJointId(chain[0])].translation[2] - sole_z))
+        for group, sites in self.spec.contact_groups.items():  # the hands: in any orientation
+            points = np.array([data.oMf[self.frame_id(site)].translation for site in sites])
+            if group not in self.spec.sagittal_chains and corner_plane_normal(points) is None:
+                raise ModelError(
+                    f"robot {self.spec.name!r}: the contact sites of {group} "
+                    f"({', '.join(sites) or 'none'}) span no area (fewer than 3, or they "
+                    f"coincide or lie on a line): a contact surface needs at least 3 corners "
+                    f"around it, e.g. its 4 corners (a point or a line cannot hold the body "
+                    f"from turning about it)")
         self.leg_length_m = float(np.mean(legs)) if legs else float("nan")
         """Hip pitch axis to sole, straight legs (the zero posture) [m]: the length the
         scenarios' default amplitudes scale with (:mod:`qpforce.robots.scaling`)."""

@@ -76,6 +76,16 @@ def test_users_mjcf_with_a_sidecar_description_runs_the_squat(tmp_path):
     (lambda d: d + '[hands.left_hand]\nbody = "torso"\ncorners = [[0, 0, 0], [0.1, 0, 0], '
                '[0, 0.1, 0]]\nsagittal = ["l_hip_pitch", "l_knee", "l_ankle_pitch"]\n',
      "\\[hands.left_hand\\] takes no sagittal"),
+    # a hand of one corner, or of corners on a line, loaded: a contact the hand turns about
+    (lambda d: d + '[hands.left_hand]\nbody = "torso"\ncorners = [[0.1, 0.2, 0.3]]\n',
+     "\\[hands.left_hand\\].corners span no area \\(fewer than 3, or they coincide or lie "
+     "on a line\\): a contact surface needs at least 3 corners around it.*hold the hand from "
+     "turning about it\\); got 1: \\[\\[0.1, 0.2, 0.3\\]\\]"),
+    (lambda d: d + '[hands.left_hand]\nbody = "torso"\ncorners = [[0, 0, 0], [0, 0.05, 0], '
+               '[0, 0.1, 0]]\n', "\\[hands.left_hand\\].corners span no area.*got 3:"),
+    (lambda d: d.replace("[[0.1, 0.05, -0.06], [0.1, -0.05, -0.06], [-0.05, -0.05, -0.06], "
+                         "[-0.05, 0.05, -0.06]]", "[[0.1, 0.05, -0.06], [0.1, -0.05, -0.06]]"),
+     "\\[feet.left_foot\\].corners span no area.*hold the foot from turning"),
     # true/false read as 1/0: a corner 1 m away that loaded and only robot check refused
     (lambda d: d.replace("[[0.1, 0.05, -0.06],", "[[true, 0.05, -0.06],"),
      "corners must be a list of \\[x, y, z\\] points .*got \\[\\[True, 0.05"),
@@ -198,7 +208,7 @@ torso_body = "base"
 torso_joints = []
 [feet.left_foot]
 body = "foot"
-corners = [[0, 0, 0]]
+corners = [[0.1, 0.05, 0], [0.1, -0.05, 0], [-0.05, 0, 0]]
 sagittal = ["knee", "knee", "knee"]
 """)
     with pytest.raises(ModelError, match="torque_limits_Nm"):

@@ -215,7 +215,7 @@ def test_a_sole_without_area_is_a_model_error(tmp_path, corners):
     path = _edited(tmp_path, "talos", "corners = [[0.095, 0.062, -0.107], [0.095, -0.062, "
                    "-0.107], [-0.108, -0.062, -0.107], [-0.108, 0.062, -0.107]]\nsagittal = "
                    '["leg_left', f'corners = {corners}\nsagittal = ["leg_left')
-    with pytest.raises(ModelError, match="left_foot .* span no area"):
+    with pytest.raises(ModelError, match="left_foot.* span no area"):
         robots.load(str(path))
     assert main(["robot", "check", str(path)]) == 2
 

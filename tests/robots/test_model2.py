@@ -88,3 +88,21 @@ def test_model2_hand_as_a_floating_point_tracks_while_balancing(model2):
     moved = np.ptp(log["floating_position"][sel, gi], axis=0)
     assert moved[1] > 0.1 and moved[2] > 0.1  # it really drew the circle
     assert m["com_rms_m"]["x"] < 0.02 and m["com_rms_m"]["y"] < 0.02
+
+
+@pytest.mark.parametrize("sites", [("l_hand_fo",), ("l_hand_fo", "l_hand_bi"),
+                                   ("l_hand_fo", "l_hand_fo", "l_hand_bi")])
+def test_a_hand_without_an_area_is_a_model_error(sites):
+    """A hand's contact group of one site, or of sites on a line, loaded (the feet need 3
+    around their soles): a contact the hand turns about."""
+    from dataclasses import replace
+
+    from qpforce import ModelError
+    from qpforce.robots.model2 import MODEL2
+    from qpforce.robots.spec import RobotModel
+
+    spec = replace(MODEL2, contact_groups={**MODEL2.contact_groups, "left_hand": sites})
+    with pytest.raises(ModelError, match=f"the contact sites of left_hand \\({', '.join(sites)}"
+                                         f"\\) span no area .* at least 3 corners"):
+        RobotModel(spec)
+    RobotModel(MODEL2)  # its 6 x 6 cm faces: 4 corners each
