@@ -25,7 +25,7 @@ import numpy as np
 from ..errors import ConfigError, ModelError
 from ..paths import directory_problem
 from .geometry import geom_points_in_world
-from .urdf_assets import prepare_urdf, read_urdf
+from .urdf_assets import prepare_urdf, read_urdf, root_links
 
 SOLE_BAND_M = 0.005
 INSET_M = 0.005
@@ -86,19 +86,14 @@ def _hinges(model, data, bodies: list[int]) -> list[tuple[str, np.ndarray]]:
     return out
 
 
-def base_link_of(urdf: Path) -> str | None:
+def base_link_of(urdf: Path) -> str:
     """The link to float: the root link, or, when the root is a massless frame away from
     its only child that a fixed joint holds (a ``base_footprint`` on the floor below the
     pelvis), that child, and so on down. The floating base there put the robot's pushes at
-    the floor and its posture's base below the soles once the knees bent. None for a URDF
-    without one root link."""
-    root = read_urdf(urdf).getroot()
+    the floor and its posture's base below the soles once the knees bent."""
+    root = read_urdf(urdf).getroot()  # one root link: read_urdf refuses others
     joints = root.findall("joint")
-    children = {j.find("child").get("link") for j in joints}
-    roots = [link for link in root.findall("link") if link.get("name") not in children]
-    if len(roots) != 1:
-        return None
-    link = roots[0]
+    link = root_links(root)[0]
     while True:
         mass = link.find("inertial/mass")
         below = [j for j in joints if j.find("parent").get("link") == link.get("name")]

@@ -54,6 +54,14 @@ def _numbers(text: str | None, default: str) -> np.ndarray:
     return np.array([float(v) for v in (text or default).split()])
 
 
+def root_links(root: ET.Element) -> list[ET.Element]:
+    """The ``<link>`` elements of a URDF tree (``<robot>`` element) that are no joint's
+    child, in the file's order: one for a robot (its root, the floating base or ``world``)."""
+    children = {j.find("child").get("link") for j in root.iter("joint")
+                if j.find("child") is not None}
+    return [link for link in root.findall("link") if link.get("name") not in children]
+
+
 def face_forward(root: ET.Element, forward_axis: str) -> None:
     """Rotate a URDF tree (``<robot>`` element, in place) so that the root link's
     ``forward_axis`` ("+x", "-x", "+y" or "-y") becomes +x: every ``<origin>`` of the root
@@ -65,9 +73,7 @@ def face_forward(root: ET.Element, forward_axis: str) -> None:
     yaw = FORWARD_AXES[forward_axis]
     if yaw == 0.0:
         return
-    children = {j.find("child").get("link") for j in root.iter("joint")
-                if j.find("child") is not None}
-    roots = [link for link in root.findall("link") if link.get("name") not in children]
+    roots = root_links(root)
     if len(roots) != 1:
         raise ModelError(f"forward_axis: the URDF must have one root link, found "
                          f"{[link.get('name') for link in roots]}")
@@ -241,7 +247,8 @@ def _check_tree(root: ET.Element, name: str) -> None:
     """A ``ModelError`` naming the element for what MuJoCo's URDF import raises a bare
     ``ValueError`` on, or takes silently: a link or joint name given twice (a repeated joint
     lost its name), a joint whose parent or child is no link, a number that is not one (or
-    not finite), a moving joint's zero axis, limits with lower above upper."""
+    not finite), a moving joint's zero axis, limits with lower above upper, a second root
+    link (a link no joint holds: MuJoCo made it a static body at the origin)."""
     for kind in ("link", "joint"):
         names = [e.get("name", "") for e in root.findall(kind)]
         repeated = sorted({n for n in names if names.count(n) > 1})
@@ -291,6 +298,11 @@ def _check_tree(root: ET.Element, name: str) -> None:
         raise ModelError(f"{name}: every link is the child of a joint, so the joints close a "
                          f"loop and there is no root link (the floating base); a URDF is a "
                          f"tree, remove the joint that closes the loop")
+    roots = [link.get("name") for link in root_links(root)]
+    if len(roots) > 1:
+        raise ModelError(f"{name}: expected one root link (the floating base), found "
+                         f"{len(roots)}: {', '.join(roots)}; a robot is one tree of links: "
+                         f"join the others to it by a joint, or remove them")
     for joint in root.findall("joint"):
         where = f"joint {joint.get('name', '?')!r}"
         limit = joint.find("limit")

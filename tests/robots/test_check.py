@@ -356,6 +356,25 @@ def test_init_floats_the_pelvis_below_a_footprint_root(tmp_path):
     assert np.allclose(footprint - pelvis, [0.0, 0.0, -0.75])
 
 
+def test_a_second_root_link_in_a_described_urdf_is_a_model_error_naming_the_roots(tmp_path):
+    """A link no joint holds, beside the robot's tree: robot init refused it, but a
+    description over that URDF loaded it as a static body at the origin (a 30 cm box where
+    the robot stands). Every read of the URDF refuses it, naming the roots."""
+    from qpforce.robots.init import init_description
+
+    urdf = tmp_path / "biped.urdf"
+    urdf.write_text(_biped_urdf())
+    draft = init_description(urdf, tmp_path / "biped.toml")
+    urdf.write_text(_biped_urdf().replace("</robot>", (
+        '<link name="stray"><inertial><mass value="2"/><inertia ixx="0.01" iyy="0.01" '
+        'izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial><collision><geometry><box '
+        'size="0.3 0.3 0.3"/></geometry></collision></link></robot>')))
+    with pytest.raises(ModelError, match="biped.toml: biped.urdf: expected one root link "
+                                         "\\(the floating base\\), found 2: pelvis, stray; a "
+                                         "robot is one tree of links"):
+        robots.load(str(draft))
+
+
 def _toed_biped(tmp_path) -> Path:
     """:func:`_biped_urdf` with a toe link hinged to each foot's front, as low as its sole."""
     toes = "".join(

@@ -119,8 +119,10 @@ def test_a_negative_mass_in_a_urdf_is_a_model_error(tmp_path):
     urdf = tmp_path / "r.urdf"
     link = ('<link name="{0}"><inertial><mass value="{1}"/><inertia ixx="0.01" iyy="0.01" '
             'izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>')
+    joints = "".join(f'<joint name="{child}_joint" type="fixed"><parent link="base"/><child '
+                     f'link="{child}"/></joint>' for child in ("foot", "sensor"))
     urdf.write_text(f'<robot name="r">{link.format("base", 5)}{link.format("foot", -1)}'
-                    f'{link.format("sensor", 0)}</robot>')
+                    f'{link.format("sensor", 0)}{joints}</robot>')
     with pytest.raises(ModelError, match=r"r.urdf: the mass of link\(s\) foot \('-1'\) is not "
                                          r"a finite number >= 0"):
         read_urdf(urdf)
@@ -177,6 +179,7 @@ def test_a_urdf_of_no_link_or_of_two_trees_is_a_model_error_naming_them(tmp_path
     """robot init said "expected one root link, found 2" without naming them, and "found
     0" for a URDF with no link at all."""
     from qpforce.robots.init import draft_description
+    from qpforce.robots.urdf_assets import read_urdf
 
     urdf = tmp_path / "r.urdf"
     urdf.write_text('<robot name="r"/>')
@@ -186,6 +189,9 @@ def test_a_urdf_of_no_link_or_of_two_trees_is_a_model_error_naming_them(tmp_path
     with pytest.raises(ModelError, match="expected one root link \\(the floating base\\), "
                                          "found 2: base, stray; a robot is one tree"):
         draft_description(urdf, tmp_path / "cache")
+    with pytest.raises(ModelError, match="r.urdf: expected one root link .* found 2: base, "
+                                         "stray"):
+        read_urdf(urdf)  # every reader of the URDF: a description's load too
 
 
 @pytest.mark.parametrize("name, text", [
