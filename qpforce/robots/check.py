@@ -150,6 +150,29 @@ def _standing_torques(robot: RobotModel, q: np.ndarray) -> np.ndarray:
     return np.abs(tau[6:])
 
 
+def _postures(robot: RobotModel, nominal_m: float) -> tuple[tuple[str, float], ...]:
+    """(posture, CoM height [m]) of what the scenarios stand in with ``nominal_m`` as
+    ``nominal_com_height_m``: standing, and the squat's extremes as it runs them (1 cm below
+    nominal +-4 cm on Model I, scaled to the robot's legs)."""
+    from ..scenarios.squat import MODEL1_BELOW_NOMINAL_M, MODEL1_SQUAT_AMPLITUDE_M
+    from .scaling import scaled
+
+    mean = nominal_m - scaled(None, MODEL1_BELOW_NOMINAL_M, robot)
+    amplitude = scaled(None, MODEL1_SQUAT_AMPLITUDE_M, robot)
+    return (("standing", nominal_m), ("squat, lowest", mean - amplitude),
+            ("squat, highest", mean + amplitude))
+
+
+def _reachable(robot: RobotModel, nominal_m: float) -> bool:
+    """Whether every posture of :func:`_postures` at ``nominal_m`` can be stood in."""
+    try:
+        for _, height in _postures(robot, nominal_m):
+            standing_configuration(robot, height)
+    except ConfigError:
+        return False
+    return True
+
+
 MIN_MASS_KG = 0.1
 """A robot lighter than this in all is a model whose masses are missing, not a robot [kg]
 (the smallest humanoids weigh kilograms)."""
@@ -166,21 +189,19 @@ def check_robot(robot: RobotModel) -> RobotCheck:
                         torso_axes=robot.torso_axes())
     standing = None
     legs = [j for chain in robot.spec.sagittal_chains.values() for j in chain]
-    from ..scenarios.squat import MODEL1_BELOW_NOMINAL_M, MODEL1_SQUAT_AMPLITUDE_M
-    from .scaling import scaled
-
-    mean = nominal - scaled(None, MODEL1_BELOW_NOMINAL_M, robot)  # the squat's, as it runs
-    amplitude = scaled(None, MODEL1_SQUAT_AMPLITUDE_M, robot)
     overload = ("", 0.0, 1.0, 0)  # the posture whose torques most exceed a limit
-    for posture, height in (("standing", nominal), ("squat, lowest", mean - amplitude),
-                            ("squat, highest", mean + amplitude)):
+    hint = None  # "; try H m" once a posture fails: H stood at, never the height that failed
+    for posture, height in _postures(robot, nominal):
         try:
             q = standing_configuration(robot, height)
         except ConfigError:
+            if hint is None:
+                hint = f"; try {suggested:.3f} m" if f"{suggested:.3f}" != f"{nominal:.3f}" \
+                    and _reachable(robot, suggested) else ""
             report.findings.append(Finding(
                 "error", "nominal_com_height_m",
                 f"the {posture} posture (CoM at {height:.3f} m) cannot be reached: the legs "
-                f"straighten at {straight:.3f} m; try {suggested:.3f} m"))
+                f"straighten at {straight:.3f} m{hint}"))
             continue
         standing = q if standing is None else standing
         ratio = _standing_torques(robot, q) / robot.torque_limits_Nm

@@ -356,6 +356,34 @@ def test_init_floats_the_pelvis_below_a_footprint_root(tmp_path):
     assert np.allclose(footprint - pelvis, [0.0, 0.0, -0.75])
 
 
+def test_robot_check_suggests_a_height_that_stands_never_the_one_that_failed(tmp_path):
+    """A description floating a massless base_footprint on the floor stands at no height
+    (its base goes below the soles as the knees bend): robot check said the nominal height
+    "cannot be reached ... try" that very height. It suggests a height only where every
+    posture can be stood in, and one other than the nominal."""
+    from qpforce.robots.init import init_description
+
+    urdf = tmp_path / "biped.urdf"
+    urdf.write_text(_biped_urdf(
+        '<link name="base_footprint"/><joint name="footprint" type="fixed"><parent '
+        'link="base_footprint"/><child link="pelvis"/><origin xyz="0 0 0.75"/></joint>'))
+    draft = init_description(urdf, tmp_path / "biped.toml")
+    text = draft.read_text()
+    nominal = re.search(r"nominal_com_height_m = ([0-9.]+)", text).group(1)
+    footprint = tmp_path / "footprint.toml"
+    footprint.write_text(text.replace('base_body = "pelvis"', 'base_body = "base_footprint"'))
+    report = check_robot(robots.load(str(footprint)))
+    unreached = [f.message for f in report.findings if "cannot be reached" in f.message]
+    assert f"{report.suggested_nominal_com_height_m:.3f}" == nominal and len(unreached) == 3
+    assert not any("try" in message for message in unreached), unreached
+    high = tmp_path / "high.toml"  # above the straight legs: the suggestion stands
+    high.write_text(text.replace(f"nominal_com_height_m = {nominal}", "nominal_com_height_m = "
+                                                                      "0.600"))
+    report = check_robot(robots.load(str(high)))
+    unreached = [f.message for f in report.findings if "cannot be reached" in f.message]
+    assert unreached and all(m.endswith(f"; try {nominal} m") for m in unreached), unreached
+
+
 def test_a_second_root_link_in_a_described_urdf_is_a_model_error_naming_the_roots(tmp_path):
     """A link no joint holds, beside the robot's tree: robot init refused it, but a
     description over that URDF loaded it as a static body at the origin (a 30 cm box where
