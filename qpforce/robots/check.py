@@ -20,7 +20,7 @@ import pinocchio as pin
 
 from ..errors import ConfigError
 from .description import FOOT_GROUPS
-from .geometry import geom_points_in_world
+from .geometry import geom_points_in_world, sole_yaw_rad, turned_xy
 from .posture import _place, standing_configuration
 from .spec import RobotModel
 
@@ -115,20 +115,26 @@ def _corner_findings(robot: RobotModel, q: np.ndarray,
                                f"body {body!r} has no geometry of its own to check the corners "
                                f"against"))
             continue
-        boxes = [geom_points_in_world(model, data, g) for g in geoms]
-        points = np.vstack(boxes)
-        low, high = points.min(axis=0), points.max(axis=0)
+        points = np.vstack([geom_points_in_world(model, data, g) for g in geoms])
+        # in the foot's own horizontal axes: a foot turned toes-out has a world box larger
+        # than its sole, which corners centimetres off the sole passed
+        yaw = sole_yaw_rad(data.xmat[bid].reshape(3, 3))
+        flat = turned_xy(points[:, :2], -yaw)
+        (x_low, y_low), (x_high, y_high) = flat.min(axis=0), flat.max(axis=0)
+        bottom = float(points[:, 2].min())
+        axes = "" if yaw == 0.0 else f"in the foot's axes, turned {np.degrees(yaw):.0f} deg: "
         for site in robot.spec.contact_groups[group]:
             p = data.site_xpos[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, site)]
-            outside = max(float(np.max(low[:2] - p[:2])), float(np.max(p[:2] - high[:2])))
-            below_sole = abs(float(p[2] - low[2]))
+            px, py = turned_xy(p[None, :2], -yaw)[0]
+            outside = max(x_low - px, y_low - py, px - x_high, py - y_high)
+            below_sole = abs(float(p[2]) - bottom)
             if outside > CORNER_TOLERANCE_M or below_sole > CORNER_TOLERANCE_M:
                 out.append(Finding(
                     "error", f"feet.{group}.corners",
                     f"corner {site} at ({p[0]:.3f}, {p[1]:.3f}, {p[2]:.3f}) m is "
                     f"{max(outside, 0.0) * 1e3:.0f} mm outside and {below_sole * 1e3:.0f} mm "
-                    f"above or below the sole of {body!r} (x {low[0]:.3f}..{high[0]:.3f}, y "
-                    f"{low[1]:.3f}..{high[1]:.3f}, bottom z {low[2]:.3f} m at {posture})"))
+                    f"above or below the sole of {body!r} ({axes}x {x_low:.3f}..{x_high:.3f}, "
+                    f"y {y_low:.3f}..{y_high:.3f}, bottom z {bottom:.3f} m at {posture})"))
     return out
 
 

@@ -7,11 +7,12 @@ forward is where a knee's flexion does not swing its foot (the knee: the middle 
 leg's hinges along the line between the feet, its range one-sided; a root link facing
 another way than +x gets ``forward_axis`` and the rest is read from the turned model); left
 is the foot at +y; each sole's corners are the corners of that body's geometry within 5 mm
-of its bottom, 5 mm inside; each leg's sagittal joints are the hinges between the pelvis
-(the deepest body both legs hang from) and the foot whose axes lie along the world y axis
-(hip pitch, knee, ankle pitch, in that order); the torso is the first body above the pelvis
-where the chain that is not a leg branches (arms, head), its joints the hinges on the way.
-The nominal CoM height is the one with the knees bent 0.95 rad, as Model I's.
+of its bottom, 5 mm inside, boxed in the foot's own horizontal axes; each leg's sagittal
+joints are the hinges between the pelvis (the deepest body both legs hang from) and the foot
+whose axes lie along the world y axis (hip pitch, knee, ankle pitch, in that order); the
+torso is the first body above the pelvis where the chain that is not a leg branches (arms,
+head), its joints the hinges on the way. The nominal CoM height is the one with the knees
+bent 0.95 rad, as Model I's.
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ import numpy as np
 
 from ..errors import ConfigError, ModelError
 from ..paths import directory_problem
-from .geometry import geom_points_in_world
+from .geometry import geom_points_in_world, sole_yaw_rad, turned_xy
 from .urdf_assets import prepare_urdf, read_urdf, root_links
 
 SOLE_BAND_M = 0.005
@@ -239,8 +240,12 @@ def draft_description(urdf: str | Path, cache: Path | None = None) -> str:
     feet, leg_bodies = {}, set()
     for group, body in (("left_foot", left), ("right_foot", right)):
         points = _body_points(model, data, body)
-        sole = points[points[:, 2] < points[:, 2].min() + SOLE_BAND_M]
-        span, extent = np.ptp(sole[:, :2], axis=0), np.ptp(points[:, :2], axis=0)
+        # the sole boxed in the foot's own horizontal axes (a foot turned toes-out at the
+        # zero posture: the world's axes boxed it with corners centimetres off the sole)
+        yaw = sole_yaw_rad(data.xmat[body].reshape(3, 3))
+        flat = turned_xy(points[:, :2], -yaw)
+        sole = flat[points[:, 2] < points[:, 2].min() + SOLE_BAND_M]
+        span, extent = np.ptp(sole, axis=0), np.ptp(flat, axis=0)
         if np.any(span < 0.5 * extent):  # a tilted foot's edge (the first corners crossed)
             raise ModelError(
                 f"{urdf.name}: the sole of {model.body(body).name} is not flat at the zero "
@@ -257,9 +262,10 @@ def draft_description(urdf: str | Path, cache: Path | None = None) -> str:
                 f"its edges at least 1 cm apart (the contact spheres' 5 mm radius); write the "
                 f"[feet.left_foot] and [feet.right_foot] tables by hand, with a smaller "
                 f"contact_radius_m")
-        (x0, y0), (x1, y1) = sole[:, :2].min(axis=0) + INSET_M, sole[:, :2].max(axis=0) - INSET_M
+        (x0, y0), (x1, y1) = sole.min(axis=0) + INSET_M, sole.max(axis=0) - INSET_M
         z = float(points[:, 2].min())
-        world = np.array([[x1, y1, z], [x1, y0, z], [x0, y0, z], [x0, y1, z]])
+        box = turned_xy(np.array([[x1, y1], [x1, y0], [x0, y0], [x0, y1]]), yaw)
+        world = np.column_stack([box, np.full(4, z)])
         rotation = data.xmat[body].reshape(3, 3)
         local = (world - data.xpos[body]) @ rotation  # R^T (p - o), row-wise
         path = _path_to_root(model, body)

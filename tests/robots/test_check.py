@@ -403,6 +403,53 @@ def test_a_second_root_link_in_a_described_urdf_is_a_model_error_naming_the_root
         robots.load(str(draft))
 
 
+def _toed_out_biped() -> str:
+    """:func:`_biped_urdf` with each leg turned 0.3 rad toes-out at the hip (the feet turned
+    in yaw at the zero posture, their soles still flat)."""
+    text = _biped_urdf()
+    for side, y, yaw in (("l", "0.1", "0.3"), ("r", "-0.1", "-0.3")):
+        text = re.sub(rf'(<joint name="{side}_hip".*?<origin xyz="0 {y} -0.05")',
+                      rf'\1 rpy="0 0 {yaw}"', text)
+    assert text.count('rpy="0 0 ') == 2
+    return text
+
+
+def test_a_sole_turned_in_yaw_is_boxed_in_the_foots_own_axes(tmp_path):
+    """Feet turned 0.3 rad toes-out: init boxed each sole in the world's axes, two of its
+    corners 5 cm beside the 10 cm wide sole in the foot's frame, and robot check, comparing
+    with the world box around the turned foot, passed them. The draft's corners are the
+    straight feet's (in the foot's frame), and the check compares in the foot's axes."""
+    import tomllib
+
+    from qpforce.robots.init import draft_description, init_description
+
+    straight, toed = tmp_path / "straight.urdf", tmp_path / "toed.urdf"
+    straight.write_text(_biped_urdf())
+    toed.write_text(_toed_out_biped())
+    cache = tmp_path / "cache"
+    want = tomllib.loads(draft_description(straight, cache))["feet"]
+    got = tomllib.loads(draft_description(toed, cache))["feet"]
+    for group in ("left_foot", "right_foot"):
+        np.testing.assert_allclose(got[group]["corners"], want[group]["corners"], atol=1e-4)
+    draft = init_description(toed, tmp_path / "toed.toml")
+    report = check_robot(robots.load(str(draft)))
+    assert report.ok, report.format()
+    # the world-boxed corners written by hand: outside the sole, an error now
+    text = draft.read_text()
+    old = ("[[0.1250, 0.0450, -0.0700], [0.1250, -0.0450, -0.0700], [-0.0650, -0.0450, "
+           "-0.0700], [-0.0650, 0.0450, -0.0700]]")
+    assert text.count(old) == 2
+    world_boxed = tmp_path / "world_boxed.toml"
+    world_boxed.write_text(text.replace(old, "[[0.1520, 0.0380, -0.0700], [0.1092, -0.1002, "
+                                             "-0.0700], [-0.0920, -0.0380, -0.0700], [-0.0492, "
+                                             "0.1002, -0.0700]]", 1))
+    errors = [f for f in check_robot(robots.load(str(world_boxed))).findings
+              if f.severity == "error"]
+    assert {f.key for f in errors} == {"feet.left_foot.corners"} and len(errors) == 4
+    assert all(re.search(r"is [25]\d mm outside .* \(in the foot's axes, turned 17 deg: x ",
+                         f.message) for f in errors), errors
+
+
 def _toed_biped(tmp_path) -> Path:
     """:func:`_biped_urdf` with a toe link hinged to each foot's front, as low as its sole."""
     toes = "".join(
