@@ -20,7 +20,7 @@ import pinocchio as pin
 
 from ..errors import ConfigError
 from .description import FOOT_GROUPS
-from .geometry import geom_points_in_world
+from .geometry import geom_points_in_world, sole_yaw_rad, turned_xy
 from .posture import _place, standing_configuration
 from .spec import RobotModel
 
@@ -115,20 +115,26 @@ def _corner_findings(robot: RobotModel, q: np.ndarray,
                                f"body {body!r} has no geometry of its own to check the corners "
                                f"against"))
             continue
-        boxes = [geom_points_in_world(model, data, g) for g in geoms]
-        points = np.vstack(boxes)
-        low, high = points.min(axis=0), points.max(axis=0)
+        points = np.vstack([geom_points_in_world(model, data, g) for g in geoms])
+        # in the foot's own horizontal axes: a foot turned toes-out has a world box larger
+        # than its sole, which corners centimetres off the sole passed
+        yaw = sole_yaw_rad(data.xmat[bid].reshape(3, 3))
+        flat = turned_xy(points[:, :2], -yaw)
+        (x_low, y_low), (x_high, y_high) = flat.min(axis=0), flat.max(axis=0)
+        bottom = float(points[:, 2].min())
+        axes = "" if yaw == 0.0 else f"in the foot's axes, turned {np.degrees(yaw):.0f} deg: "
         for site in robot.spec.contact_groups[group]:
             p = data.site_xpos[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, site)]
-            outside = max(float(np.max(low[:2] - p[:2])), float(np.max(p[:2] - high[:2])))
-            below_sole = abs(float(p[2] - low[2]))
+            px, py = turned_xy(p[None, :2], -yaw)[0]
+            outside = max(x_low - px, y_low - py, px - x_high, py - y_high)
+            below_sole = abs(float(p[2]) - bottom)
             if outside > CORNER_TOLERANCE_M or below_sole > CORNER_TOLERANCE_M:
                 out.append(Finding(
                     "error", f"feet.{group}.corners",
                     f"corner {site} at ({p[0]:.3f}, {p[1]:.3f}, {p[2]:.3f}) m is "
                     f"{max(outside, 0.0) * 1e3:.0f} mm outside and {below_sole * 1e3:.0f} mm "
-                    f"above or below the sole of {body!r} (x {low[0]:.3f}..{high[0]:.3f}, y "
-                    f"{low[1]:.3f}..{high[1]:.3f}, bottom z {low[2]:.3f} m at {posture})"))
+                    f"above or below the sole of {body!r} ({axes}x {x_low:.3f}..{x_high:.3f}, "
+                    f"y {y_low:.3f}..{y_high:.3f}, bottom z {bottom:.3f} m at {posture})"))
     return out
 
 
@@ -150,6 +156,29 @@ def _standing_torques(robot: RobotModel, q: np.ndarray) -> np.ndarray:
     return np.abs(tau[6:])
 
 
+def _postures(robot: RobotModel, nominal_m: float) -> tuple[tuple[str, float], ...]:
+    """(posture, CoM height [m]) of what the scenarios stand in with ``nominal_m`` as
+    ``nominal_com_height_m``: standing, and the squat's extremes as it runs them (1 cm below
+    nominal +-4 cm on Model I, scaled to the robot's legs)."""
+    from ..scenarios.squat import MODEL1_BELOW_NOMINAL_M, MODEL1_SQUAT_AMPLITUDE_M
+    from .scaling import scaled
+
+    mean = nominal_m - scaled(None, MODEL1_BELOW_NOMINAL_M, robot)
+    amplitude = scaled(None, MODEL1_SQUAT_AMPLITUDE_M, robot)
+    return (("standing", nominal_m), ("squat, lowest", mean - amplitude),
+            ("squat, highest", mean + amplitude))
+
+
+def _reachable(robot: RobotModel, nominal_m: float) -> bool:
+    """Whether every posture of :func:`_postures` at ``nominal_m`` can be stood in."""
+    try:
+        for _, height in _postures(robot, nominal_m):
+            standing_configuration(robot, height)
+    except ConfigError:
+        return False
+    return True
+
+
 MIN_MASS_KG = 0.1
 """A robot lighter than this in all is a model whose masses are missing, not a robot [kg]
 (the smallest humanoids weigh kilograms)."""
@@ -166,21 +195,19 @@ def check_robot(robot: RobotModel) -> RobotCheck:
                         torso_axes=robot.torso_axes())
     standing = None
     legs = [j for chain in robot.spec.sagittal_chains.values() for j in chain]
-    from ..scenarios.squat import MODEL1_BELOW_NOMINAL_M, MODEL1_SQUAT_AMPLITUDE_M
-    from .scaling import scaled
-
-    mean = nominal - scaled(None, MODEL1_BELOW_NOMINAL_M, robot)  # the squat's, as it runs
-    amplitude = scaled(None, MODEL1_SQUAT_AMPLITUDE_M, robot)
     overload = ("", 0.0, 1.0, 0)  # the posture whose torques most exceed a limit
-    for posture, height in (("standing", nominal), ("squat, lowest", mean - amplitude),
-                            ("squat, highest", mean + amplitude)):
+    hint = None  # "; try H m" once a posture fails: H stood at, never the height that failed
+    for posture, height in _postures(robot, nominal):
         try:
             q = standing_configuration(robot, height)
         except ConfigError:
+            if hint is None:
+                hint = f"; try {suggested:.3f} m" if f"{suggested:.3f}" != f"{nominal:.3f}" \
+                    and _reachable(robot, suggested) else ""
             report.findings.append(Finding(
                 "error", "nominal_com_height_m",
                 f"the {posture} posture (CoM at {height:.3f} m) cannot be reached: the legs "
-                f"straighten at {straight:.3f} m; try {suggested:.3f} m"))
+                f"straighten at {straight:.3f} m{hint}"))
             continue
         standing = q if standing is None else standing
         ratio = _standing_torques(robot, q) / robot.torque_limits_Nm

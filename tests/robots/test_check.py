@@ -215,7 +215,7 @@ def test_a_sole_without_area_is_a_model_error(tmp_path, corners):
     path = _edited(tmp_path, "talos", "corners = [[0.095, 0.062, -0.107], [0.095, -0.062, "
                    "-0.107], [-0.108, -0.062, -0.107], [-0.108, 0.062, -0.107]]\nsagittal = "
                    '["leg_left', f'corners = {corners}\nsagittal = ["leg_left')
-    with pytest.raises(ModelError, match="left_foot .* span no area"):
+    with pytest.raises(ModelError, match="left_foot.* span no area"):
         robots.load(str(path))
     assert main(["robot", "check", str(path)]) == 2
 
@@ -354,6 +354,100 @@ def test_init_floats_the_pelvis_below_a_footprint_root(tmp_path):
     footprint = data.oMf[robot.model.getFrameId("base_footprint")].translation
     pelvis = data.oMf[robot.model.getFrameId("pelvis")].translation
     assert np.allclose(footprint - pelvis, [0.0, 0.0, -0.75])
+
+
+def test_robot_check_suggests_a_height_that_stands_never_the_one_that_failed(tmp_path):
+    """A description floating a massless base_footprint on the floor stands at no height
+    (its base goes below the soles as the knees bend): robot check said the nominal height
+    "cannot be reached ... try" that very height. It suggests a height only where every
+    posture can be stood in, and one other than the nominal."""
+    from qpforce.robots.init import init_description
+
+    urdf = tmp_path / "biped.urdf"
+    urdf.write_text(_biped_urdf(
+        '<link name="base_footprint"/><joint name="footprint" type="fixed"><parent '
+        'link="base_footprint"/><child link="pelvis"/><origin xyz="0 0 0.75"/></joint>'))
+    draft = init_description(urdf, tmp_path / "biped.toml")
+    text = draft.read_text()
+    nominal = re.search(r"nominal_com_height_m = ([0-9.]+)", text).group(1)
+    footprint = tmp_path / "footprint.toml"
+    footprint.write_text(text.replace('base_body = "pelvis"', 'base_body = "base_footprint"'))
+    report = check_robot(robots.load(str(footprint)))
+    unreached = [f.message for f in report.findings if "cannot be reached" in f.message]
+    assert f"{report.suggested_nominal_com_height_m:.3f}" == nominal and len(unreached) == 3
+    assert not any("try" in message for message in unreached), unreached
+    high = tmp_path / "high.toml"  # above the straight legs: the suggestion stands
+    high.write_text(text.replace(f"nominal_com_height_m = {nominal}", "nominal_com_height_m = "
+                                                                      "0.600"))
+    report = check_robot(robots.load(str(high)))
+    unreached = [f.message for f in report.findings if "cannot be reached" in f.message]
+    assert unreached and all(m.endswith(f"; try {nominal} m") for m in unreached), unreached
+
+
+def test_a_second_root_link_in_a_described_urdf_is_a_model_error_naming_the_roots(tmp_path):
+    """A link no joint holds, beside the robot's tree: robot init refused it, but a
+    description over that URDF loaded it as a static body at the origin (a 30 cm box where
+    the robot stands). Every read of the URDF refuses it, naming the roots."""
+    from qpforce.robots.init import init_description
+
+    urdf = tmp_path / "biped.urdf"
+    urdf.write_text(_biped_urdf())
+    draft = init_description(urdf, tmp_path / "biped.toml")
+    urdf.write_text(_biped_urdf().replace("</robot>", (
+        '<link name="stray"><inertial><mass value="2"/><inertia ixx="0.01" iyy="0.01" '
+        'izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial><collision><geometry><box '
+        'size="0.3 0.3 0.3"/></geometry></collision></link></robot>')))
+    with pytest.raises(ModelError, match="biped.toml: biped.urdf: expected one root link "
+                                         "\\(the floating base\\), found 2: pelvis, stray; a "
+                                         "robot is one tree of links"):
+        robots.load(str(draft))
+
+
+def _toed_out_biped() -> str:
+    """:func:`_biped_urdf` with each leg turned 0.3 rad toes-out at the hip (the feet turned
+    in yaw at the zero posture, their soles still flat)."""
+    text = _biped_urdf()
+    for side, y, yaw in (("l", "0.1", "0.3"), ("r", "-0.1", "-0.3")):
+        text = re.sub(rf'(<joint name="{side}_hip".*?<origin xyz="0 {y} -0.05")',
+                      rf'\1 rpy="0 0 {yaw}"', text)
+    assert text.count('rpy="0 0 ') == 2
+    return text
+
+
+def test_a_sole_turned_in_yaw_is_boxed_in_the_foots_own_axes(tmp_path):
+    """Feet turned 0.3 rad toes-out: init boxed each sole in the world's axes, two of its
+    corners 5 cm beside the 10 cm wide sole in the foot's frame, and robot check, comparing
+    with the world box around the turned foot, passed them. The draft's corners are the
+    straight feet's (in the foot's frame), and the check compares in the foot's axes."""
+    import tomllib
+
+    from qpforce.robots.init import draft_description, init_description
+
+    straight, toed = tmp_path / "straight.urdf", tmp_path / "toed.urdf"
+    straight.write_text(_biped_urdf())
+    toed.write_text(_toed_out_biped())
+    cache = tmp_path / "cache"
+    want = tomllib.loads(draft_description(straight, cache))["feet"]
+    got = tomllib.loads(draft_description(toed, cache))["feet"]
+    for group in ("left_foot", "right_foot"):
+        np.testing.assert_allclose(got[group]["corners"], want[group]["corners"], atol=1e-4)
+    draft = init_description(toed, tmp_path / "toed.toml")
+    report = check_robot(robots.load(str(draft)))
+    assert report.ok, report.format()
+    # the world-boxed corners written by hand: outside the sole, an error now
+    text = draft.read_text()
+    old = ("[[0.1250, 0.0450, -0.0700], [0.1250, -0.0450, -0.0700], [-0.0650, -0.0450, "
+           "-0.0700], [-0.0650, 0.0450, -0.0700]]")
+    assert text.count(old) == 2
+    world_boxed = tmp_path / "world_boxed.toml"
+    world_boxed.write_text(text.replace(old, "[[0.1520, 0.0380, -0.0700], [0.1092, -0.1002, "
+                                             "-0.0700], [-0.0920, -0.0380, -0.0700], [-0.0492, "
+                                             "0.1002, -0.0700]]", 1))
+    errors = [f for f in check_robot(robots.load(str(world_boxed))).findings
+              if f.severity == "error"]
+    assert {f.key for f in errors} == {"feet.left_foot.corners"} and len(errors) == 4
+    assert all(re.search(r"is [25]\d mm outside .* \(in the foot's axes, turned 17 deg: x ",
+                         f.message) for f in errors), errors
 
 
 def _toed_biped(tmp_path) -> Path:
