@@ -168,6 +168,11 @@ class RobotModel:
             j: data.oMi[j].rotation.T.copy() for j in sorted(joints)
             if np.max(np.abs(data.oMi[j].rotation - np.eye(3))) > 1e-9}
         pin.updateFramePlacements(self.model, data)
+        self.neutral_site_positions: np.ndarray = np.array(
+            [data.oMf[self.frame_id(site)].translation for site in self.site_names]
+        ).reshape(len(self.site_names), 3)
+        """The contact sites at the zero posture (n_sites, 3) [m, world], in ``site_names``'s
+        order: the reference a group's attitude is fitted against (``foot_rpy`` in the log)."""
         self.sagittal_signs: dict[str, tuple[float, float, float]] = {}
         legs = []
         for group, chain in self.spec.sagittal_chains.items():

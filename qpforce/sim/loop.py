@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from ..checks import expect_type, is_integer, is_real
-from ..control.attitude import rotation_angles, rpy_of_rotations
+from ..control.attitude import fitted_rotations, rotation_angles, rpy_of_rotations
 from ..control.balance import BalanceReference, ControllerConfig, check_latency_s
 from ..control.gains import gains_for
 from ..control.interface import Controller
@@ -238,9 +238,10 @@ def _metadata_problem(meta) -> str | None:
     return None
 
 
-OPTIONAL_SERIES = ("kinematics_time_us", "loop_time_us", "site_normals")
+OPTIONAL_SERIES = ("kinematics_time_us", "loop_time_us", "site_normals", "foot_rpy")
 """The series a log may lack (the metrics then leave them out): the timings a controller
-need not report, the normals a scenario with vertical ones does not write."""
+need not report, the normals a scenario with vertical ones does not write, the groups'
+attitudes a log written before they were recorded lacks."""
 
 
 def _series_problem(log: SimulationLog) -> str | None:
@@ -258,7 +259,8 @@ def _series_problem(log: SimulationLog) -> str | None:
     shapes = {**_SERIES_SHAPES, "foot_contact": (g,), "torques": (j,),
               "site_forces_commanded": (*sites, 3), "site_normals": (*sites, 3),
               **dict.fromkeys(("forces_commanded", "forces_measured", "foot_position",
-                               "floating_position", "floating_reference", "floating_force"),
+                               "foot_rpy", "floating_position", "floating_reference",
+                               "floating_force"),
                               (g, 3))}
     n = series["t"].shape[0] if series["t"].ndim else None
     for name, values in series.items():
@@ -342,8 +344,8 @@ _SERIES_SHAPES = {
     "non_foot_contact": (),
 }
 _SERIES_ORDER = (*_SERIES_SHAPES, "forces_commanded", "site_forces_commanded", "foot_position",
-                 "foot_contact", "floating_position", "floating_reference", "floating_force",
-                 "forces_measured", "torques")
+                 "foot_rpy", "foot_contact", "floating_position", "floating_reference",
+                 "floating_force", "forces_measured", "torques")
 
 
 def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor | None,
@@ -1133,6 +1135,12 @@ class Recorder:
             sl = self.robot.group_slices[grp]
             out["forces_commanded"][:, gi] = commanded[:, sl].sum(axis=1)
             out["foot_position"][:, gi] = sites[:, sl].mean(axis=1)
+        out["foot_rpy"] = np.zeros((rows, g, 3))
+        if rows:
+            for gi, grp in enumerate(self.groups):
+                sl = self.robot.group_slices[grp]
+                out["foot_rpy"][:, gi] = rpy_of_rotations(fitted_rotations(
+                    self.robot.neutral_site_positions[sl], sites[:, sl]))
         floating = ~np.isnan(out["floating_reference"][..., 0])
         out["floating_position"] = np.full((rows, g, 3), np.nan)
         out["floating_position"][floating] = out["foot_position"][floating]

@@ -5,6 +5,7 @@ import pinocchio as pin
 import pytest
 
 from qpforce.control.attitude import (
+    fitted_rotations,
     orientation_error,
     rotation_angles,
     rotation_rpy,
@@ -33,6 +34,24 @@ def test_rpy_of_many_rotations_is_pinocchios_one_by_one():
     # and each triple rebuilds its rotation
     rebuilt = np.array([rotation_rpy(*a) for a in ours])
     assert np.abs(rebuilt - rots).max() < 1e-9
+
+
+def test_fitted_rotations_recover_a_rigid_motion_of_a_sole():
+    """Four coplanar corners (a sole) moved by random rotations and translations give their
+    rotations back, never a reflection; noise of 0.1 mm on the corners moves the fit by
+    less than 5 mrad; fewer dimensions than points per tick keep the leading axis."""
+    rng = np.random.default_rng(2)
+    sole = np.array([[0.1, 0.05, 0.0], [0.1, -0.05, 0.0], [-0.05, -0.05, 0.0],
+                     [-0.05, 0.05, 0.0]])
+    rots = _rotations(rng, 100)
+    moved = np.einsum("nij,kj->nki", rots, sole) + rng.normal(size=(len(rots), 1, 3))
+    fit = fitted_rotations(sole, moved)
+    assert np.abs(fit - rots).max() < 1e-9
+    assert np.allclose(np.linalg.det(fit), 1.0)
+    noisy = moved + rng.normal(scale=1e-4, size=moved.shape)
+    assert rotation_angles(np.einsum("nji,njk->nik", fitted_rotations(sole, noisy),
+                                     rots)).max() < 5e-3
+    assert fitted_rotations(sole, moved[:0]).shape == (0, 3, 3)
 
 
 def test_rotation_angles_are_the_norms_of_pinocchios_log():
