@@ -23,7 +23,7 @@ from ..sim.loop import SimulationLog
 from .metrics import require_log
 
 SIGNS = ("torque_saturation", "pelvis_roll", "pelvis_yaw", "pelvis_pitch", "stance_slip",
-         "flight")
+         "sole_turn", "flight")
 """The signs :func:`fall_signs` dates, in a fixed order (a tie goes to the earlier one)."""
 
 
@@ -38,6 +38,8 @@ class FallSignThresholds:
         pelvis_yaw_rad: the pelvis turned this far from its yaw at the push [rad].
         stance_slip_m: a foot's horizontal travel while in contact, summed from the push [m]
             (:func:`~qpforce.analysis.metrics.foot_slip` over the window).
+        sole_turn_rad: a foot's turn about the vertical while in contact (the yaw of the
+            log's ``foot_rpy``), summed from the push [rad]: a sole twisting on the floor.
         flight_s: no contact group in contact (no foot, no hand on a support) for this long
             without a break [s].
     """
@@ -47,6 +49,7 @@ class FallSignThresholds:
     pelvis_pitch_rad: float = 0.5
     pelvis_yaw_rad: float = 0.5
     stance_slip_m: float = 0.15
+    sole_turn_rad: float = 0.3
     flight_s: float = 0.03
 
     def __post_init__(self) -> None:
@@ -85,7 +88,8 @@ def fall_signs(log: SimulationLog, after_s: float,
 
     ``torque_limits_Nm`` (n_joints,): the motors' limits (> 0; inf: unlimited), for
     ``torque_saturation`` (None: not dated); the other signs need the log's ``base_rpy``,
-    ``foot_position`` and ``foot_contact`` series (a sign whose series is missing is None).
+    ``foot_position``, ``foot_rpy`` and ``foot_contact`` series (a sign whose series is
+    missing is None).
     Non-finite samples (a diverging state) count as no sign at their ticks.
     """
     require_log(log, "fall_signs")
@@ -157,6 +161,14 @@ def fall_signs(log: SimulationLog, after_s: float,
             held = contact[1:] & contact[:-1] & np.isfinite(step)
             travel = np.cumsum(np.where(held, step, 0.0), axis=0).max(axis=1)
             onset["stance_slip"] = first(np.r_[False, travel > th.stance_slip_m])
+        if "foot_rpy" in s:
+            held = contact[1:] & contact[:-1]
+            with np.errstate(invalid="ignore"):
+                turn = np.abs(np.angle(np.exp(1j * np.diff(s["foot_rpy"][ticks][:, feet, 2],
+                                                            axis=0))))
+                turned = np.cumsum(np.where(held & np.isfinite(turn), turn, 0.0),
+                                   axis=0).max(axis=1)
+            onset["sole_turn"] = first(np.r_[False, turned > th.sole_turn_rad])
     return FallSigns(onset, joint, round(len(ticks) * log.dt_s, 9))
 
 

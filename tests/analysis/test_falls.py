@@ -20,7 +20,7 @@ def _log(n=1000, fell_at_s=None):
     """Both feet down and still, the pelvis level, torques at zero: no sign anywhere."""
     feet = np.zeros((n, 2, 3))
     feet[:, 0, 1], feet[:, 1, 1] = 0.055, -0.055
-    series = {"t": np.arange(n) * DT, "foot_position": feet,
+    series = {"t": np.arange(n) * DT, "foot_position": feet, "foot_rpy": np.zeros((n, 2, 3)),
               "foot_contact": np.ones((n, 2), dtype=bool), "base_rpy": np.zeros((n, 3)),
               "torques": np.zeros((n, 3))}
     return SimulationLog("s", "d", "r", ["left_foot", "right_foot"], ["a", "b", "c"], DT,
@@ -45,7 +45,8 @@ def test_each_sign_is_dated_from_the_push():
     past 0.3 rad at 0.45 s; turned by more than 0.5 rad from its yaw at the push (which
     was already 3 rad, wrapping past pi) at 0.50 s; pitched past 0.5 rad at 0.70 s; the
     left sole sliding 1 mm per tick while down from 0.55 s (beyond 0.15 m after 151 ticks,
-    at 0.701 s); both feet off from 0.80 s for 50 ticks. An infinite limit never saturates."""
+    at 0.701 s); the right one turning 1.9 mrad per tick from 0.60 s (past 0.3 rad
+    at 0.758 s); both feet off from 0.80 s for 50 ticks. An infinite limit never saturates."""
     log = _log()
     s = log.series
     s["torques"][300:, 1] = 49.0
@@ -56,10 +57,11 @@ def test_each_sign_is_dated_from_the_push():
     s["base_rpy"][:, 2] = (yaw + np.pi) % (2 * np.pi) - np.pi  # as measured: wrapped
     s["base_rpy"][700:, 1] = -0.51
     s["foot_position"][550:, 0, 0] = np.arange(450) * 1e-3
+    s["foot_rpy"][600:, 1, 2] = -np.arange(400) * 1.9e-3
     s["foot_contact"][800:850] = False
     signs = fall_signs(log, 0.2, LIMITS)
     expected = {"torque_saturation": 0.1, "pelvis_roll": 0.25, "pelvis_yaw": 0.3,
-                "pelvis_pitch": 0.5, "stance_slip": 0.501, "flight": 0.6}
+                "pelvis_pitch": 0.5, "stance_slip": 0.501, "sole_turn": 0.558, "flight": 0.6}
     assert signs.onset_s == pytest.approx(expected, abs=1e-9)
     assert signs.saturated_joint == "b" and signs.first == "torque_saturation"
     d = signs.as_dict()
@@ -166,6 +168,30 @@ def test_the_edges_of_each_sign_to_the_tick():
     for limits in (np.array([100.0, 0.0, 1.0]), np.array([100.0, np.nan, 1.0])):
         with pytest.raises(ConfigError, match="> 0"):
             fall_signs(log, 0.0, limits)
+
+
+def test_a_sole_turning_on_the_floor_is_dated_by_its_turn_in_contact():
+    """The right sole turns 1.9 mrad per tick while down from 0.5 s (past 0.3 rad after 158
+    ticks, at 0.658 s from a push at 0.0 s), its yaw wrapping past pi on the way: a sole
+    turning. Turning while off the ground and touching down turned is no sign; a NaN sample
+    loses its two steps; a log without ``foot_rpy`` leaves the sign undated."""
+    log = _log()
+    yaw = np.full(1000, 3.0)
+    yaw[500:] += np.arange(500) * 1.9e-3
+    log.series["foot_rpy"][:, 1, 2] = (yaw + np.pi) % (2 * np.pi) - np.pi  # as measured
+    yaw = log.series["foot_rpy"][:, 1, 2]
+    assert fall_signs(log, 0.0).onset_s["sole_turn"] == pytest.approx(0.658, abs=1e-9)
+    assert fall_signs(log, 0.9).onset_s["sole_turn"] is None  # 0.19 rad after 0.9 s
+    yaw[600] = np.nan
+    assert fall_signs(log, 0.0).onset_s["sole_turn"] == pytest.approx(0.660, abs=1e-9)
+
+    log = _log()
+    left, c = log.series["foot_rpy"][:, 0, 2], log.series["foot_contact"]
+    left[100:400], c[100:400, 0] = np.linspace(0.0, 1.5, 300), False  # a swing foot turns
+    left[400:] = 1.6  # ... and lands turned
+    assert fall_signs(log, 0.0).onset_s["sole_turn"] is None
+    del log.series["foot_rpy"]
+    assert fall_signs(log, 0.0).onset_s["sole_turn"] is None
 
 
 def test_bad_torque_limits_are_refused_whatever_the_log_holds():
