@@ -38,8 +38,9 @@ class FallSignThresholds:
         pelvis_yaw_rad: the pelvis turned this far from its yaw at the push [rad].
         stance_slip_m: a foot's horizontal travel while in contact, summed from the push [m]
             (:func:`~qpforce.analysis.metrics.foot_slip` over the window).
-        sole_turn_rad: a foot's turn about the vertical while in contact (the yaw of the
-            log's ``foot_rpy``), summed from the push [rad]: a sole twisting on the floor.
+        sole_turn_rad: a foot's turn about the vertical (the yaw of the log's ``foot_rpy``)
+            within one stance, from its touchdown (or the push) [rad]: a sole twisting on
+            the floor (flag gaps under :data:`STANCE_GAP_S` are the same stance).
         flight_s: no contact group in contact (no foot, no hand on a support) for this long
             without a break [s].
     """
@@ -162,14 +163,41 @@ def fall_signs(log: SimulationLog, after_s: float,
             travel = np.cumsum(np.where(held, step, 0.0), axis=0).max(axis=1)
             onset["stance_slip"] = first(np.r_[False, travel > th.stance_slip_m])
         if "foot_rpy" in s:
-            held = contact[1:] & contact[:-1]
-            with np.errstate(invalid="ignore"):
-                turn = np.abs(np.angle(np.exp(1j * np.diff(s["foot_rpy"][ticks][:, feet, 2],
-                                                            axis=0))))
-                turned = np.cumsum(np.where(held & np.isfinite(turn), turn, 0.0),
-                                   axis=0).max(axis=1)
-            onset["sole_turn"] = first(np.r_[False, turned > th.sole_turn_rad])
+            gap = max(int(round(STANCE_GAP_S / log.dt_s)), 1)
+            turned = _first_sole_turn(s["foot_rpy"][ticks][:, feet, 2], contact, gap,
+                                      th.sole_turn_rad)
+            onset["sole_turn"] = None if turned is None else at(turned)
     return FallSigns(onset, joint, round(len(ticks) * log.dt_s, 9))
+
+
+STANCE_GAP_S = 0.02
+"""A foot's contact flag off for less than this [s] is the same stance (the flag flickers
+for a few milliseconds as a sole chatters): :func:`fall_signs`' ``sole_turn``."""
+
+
+def _first_sole_turn(yaw_rad: np.ndarray, contact: np.ndarray, gap_ticks: int,
+                     threshold_rad: float) -> int | None:
+    """The first tick (index into the rows of ``yaw_rad`` (n, feet)) at which a foot has
+    turned by more than ``threshold_rad`` since its stance began (the stance: ticks in
+    ``contact`` (n, feet) with gaps of at most ``gap_ticks``, its yaw unwrapped over the
+    finite samples), or None."""
+    hits = []
+    for j in range(yaw_rad.shape[1]):
+        down = np.flatnonzero(contact[:, j])
+        if not len(down):
+            continue
+        breaks = np.flatnonzero(np.diff(down) > gap_ticks)
+        for a, b in zip(np.r_[down[0], down[breaks + 1]], np.r_[down[breaks], down[-1]],
+                        strict=True):
+            finite = np.flatnonzero(np.isfinite(yaw_rad[a:b + 1, j]))
+            if len(finite) < 2:
+                continue
+            yaw = np.unwrap(yaw_rad[a + finite, j])
+            beyond = np.flatnonzero(np.abs(yaw - yaw[0]) > threshold_rad)
+            if len(beyond):
+                hits.append(int(a + finite[beyond[0]]))
+                break
+    return min(hits) if hits else None
 
 
 def _checked_limits(torque_limits_Nm, log: SimulationLog) -> np.ndarray:

@@ -148,17 +148,19 @@ def fitted_rotations(reference_points: np.ndarray, points: np.ndarray) -> np.nda
     """The rotations R (n, 3, 3) that best turn ``reference_points`` (k, 3) into each of
     ``points`` (n, k, 3), both about their centroids (least squares, the Kabsch/SVD fit:
     H = sum_i a_i b_i^T = U S V^T, R = V diag(1, 1, det(V U^T)) U^T, never a reflection).
-    Exact for a rigid motion of k >= 3 points not on one line (coplanar is enough)."""
+    Exact for a rigid motion of k >= 3 points not on one line (coplanar is enough); NaN
+    for a row of ``points`` that is not finite (a diverged state)."""
     a = np.asarray(reference_points, dtype=float)
     b = np.asarray(points, dtype=float)
     a = a - a.mean(axis=0)
-    b = b - b.mean(axis=1, keepdims=True)
+    out = np.full((b.shape[0], 3, 3), np.nan)
+    finite = np.isfinite(b).all(axis=(1, 2))
+    b = b[finite] - b[finite].mean(axis=1, keepdims=True)
     u, _, vt = np.linalg.svd(np.einsum("ki,nkj->nij", a, b))
     v = np.swapaxes(vt, 1, 2)
-    flip = np.sign(np.linalg.det(v @ np.swapaxes(u, 1, 2)))
-    flip[flip == 0.0] = 1.0
-    v[:, :, 2] *= flip[:, None]
-    return v @ np.swapaxes(u, 1, 2)
+    v[:, :, 2] *= np.sign(np.linalg.det(v @ np.swapaxes(u, 1, 2)))[:, None]  # no reflection
+    out[finite] = v @ np.swapaxes(u, 1, 2)
+    return out
 
 
 def rotation_angles(rotations: np.ndarray) -> np.ndarray:

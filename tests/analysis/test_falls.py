@@ -173,8 +173,9 @@ def test_the_edges_of_each_sign_to_the_tick():
 def test_a_sole_turning_on_the_floor_is_dated_by_its_turn_in_contact():
     """The right sole turns 1.9 mrad per tick while down from 0.5 s (past 0.3 rad after 158
     ticks, at 0.658 s from a push at 0.0 s), its yaw wrapping past pi on the way: a sole
-    turning. Turning while off the ground and touching down turned is no sign; a NaN sample
-    loses its two steps; a log without ``foot_rpy`` leaves the sign undated."""
+    turning within one stance. A flag flickering off for less than 20 ms keeps the stance, a
+    longer lift starts a new one; turning while off the ground and touching down turned is
+    no sign; a log without ``foot_rpy`` leaves the sign undated."""
     log = _log()
     yaw = np.full(1000, 3.0)
     yaw[500:] += np.arange(500) * 1.9e-3
@@ -182,8 +183,14 @@ def test_a_sole_turning_on_the_floor_is_dated_by_its_turn_in_contact():
     yaw = log.series["foot_rpy"][:, 1, 2]
     assert fall_signs(log, 0.0).onset_s["sole_turn"] == pytest.approx(0.658, abs=1e-9)
     assert fall_signs(log, 0.9).onset_s["sole_turn"] is None  # 0.19 rad after 0.9 s
-    yaw[600] = np.nan
-    assert fall_signs(log, 0.0).onset_s["sole_turn"] == pytest.approx(0.660, abs=1e-9)
+    yaw[600] = np.nan  # a NaN sample is skipped, the turn measured over the others
+    assert fall_signs(log, 0.0).onset_s["sole_turn"] == pytest.approx(0.658, abs=1e-9)
+    c = log.series["foot_contact"]
+    c[550:565, 1] = False  # a 15 ms flicker of the flag: the same stance
+    assert fall_signs(log, 0.0).onset_s["sole_turn"] == pytest.approx(0.658, abs=1e-9)
+    c[550:600, 1] = False  # a 50 ms lift: a new stance from 0.6 s, measured from its first
+    assert fall_signs(log, 0.0).onset_s["sole_turn"] == pytest.approx(0.759, abs=1e-9)  # finite
+    # sample (0.601 s), 0.3 rad 158 ticks later
 
     log = _log()
     left, c = log.series["foot_rpy"][:, 0, 2], log.series["foot_contact"]

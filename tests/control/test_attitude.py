@@ -39,7 +39,7 @@ def test_rpy_of_many_rotations_is_pinocchios_one_by_one():
 def test_fitted_rotations_recover_a_rigid_motion_of_a_sole():
     """Four coplanar corners (a sole) moved by random rotations and translations give their
     rotations back, never a reflection; noise of 0.1 mm on the corners moves the fit by
-    less than 5 mrad; fewer dimensions than points per tick keep the leading axis."""
+    less than 5 mrad; no ticks give no rotations, a non-finite tick a NaN one."""
     rng = np.random.default_rng(2)
     sole = np.array([[0.1, 0.05, 0.0], [0.1, -0.05, 0.0], [-0.05, -0.05, 0.0],
                      [-0.05, 0.05, 0.0]])
@@ -52,6 +52,10 @@ def test_fitted_rotations_recover_a_rigid_motion_of_a_sole():
     assert rotation_angles(np.einsum("nji,njk->nik", fitted_rotations(sole, noisy),
                                      rots)).max() < 5e-3
     assert fitted_rotations(sole, moved[:0]).shape == (0, 3, 3)
+    moved[3, 2, 1] = np.nan  # a diverged sample: its rotation NaN, the others unchanged
+    with_nan = fitted_rotations(sole, moved)
+    assert np.isnan(with_nan[3]).all() and np.array_equal(np.delete(with_nan, 3, axis=0),
+                                                          np.delete(fit, 3, axis=0))
 
 
 def test_rotation_angles_are_the_norms_of_pinocchios_log():

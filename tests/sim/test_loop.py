@@ -123,23 +123,31 @@ def test_a_saved_log_loads_back_with_the_runs_metrics(model1, tmp_path):
     assert from_disk.n == streamed.n and list(from_disk.series) == list(streamed.series)
 
 
-def test_the_logged_foot_attitude_is_mujocos_body_orientation(model1, tmp_path, monkeypatch):
+@pytest.mark.parametrize("robot_name", ["model1", "icub"])
+def test_the_logged_foot_attitude_is_mujocos_body_orientation(robot_name, model1, tmp_path,
+                                                               monkeypatch):
     """``foot_rpy``, fitted from each group's contact sites, is the attitude of the group's
-    body in MuJoCo (``xmat``, read by an observer at every tick) within 1e-9 rad through a
-    pushed walk whose soles tip and turn; a log saved before the series existed loads."""
+    body in MuJoCo relative to the zero posture, R R0^T (``xmat`` read by an observer at
+    every tick, R0 at MuJoCo's own zero posture), within 1e-9 rad: through a pushed walk
+    whose soles tip and turn (Model I, R0 = I) and a squat of iCub, whose foot frames have
+    z down at the zero posture. A log saved before the series existed loads."""
     import mujoco
 
     import qpforce.sim.loop as loop
     from qpforce import SimulationLog
+    from qpforce import robots as shipped
     from qpforce.control.attitude import rpy_of_rotations
     from qpforce.sim.plant import Push
 
-    seen = []
+    seen, zero = [], []
     observers = loop._observers
 
     def with_recorder(scenario, plant, robot, *args):
         ids = [mujoco.mj_name2id(plant.model, mujoco.mjtObj.mjOBJ_BODY,
                                  robot.spec.contact_bodies[g]) for g in robot.groups]
+        at_zero = mujoco.MjData(plant.model)
+        mujoco.mj_kinematics(plant.model, at_zero)
+        zero.append(at_zero.xmat[ids].reshape(-1, 3, 3).copy())
 
         class Recorder:
             frames = 0
@@ -153,19 +161,27 @@ def test_the_logged_foot_attitude_is_mujocos_body_orientation(model1, tmp_path, 
         return [*observers(scenario, plant, robot, *args), Recorder()]
 
     monkeypatch.setattr(loop, "_observers", with_recorder)
-    push = [Push(0.5, (400.0, 400.0, 0.0), 0.1)]
-    log = simulate(model1, make_scenario("driven-walk"), solvers.make("pinv"), 1.5, pushes=push)
-    mujocos = np.array(seen)
-    theirs = np.stack([rpy_of_rotations(mujocos[:, i]) for i in range(mujocos.shape[1])], axis=1)
+    if robot_name == "model1":
+        push = [Push(0.5, (400.0, 400.0, 0.0), 0.1)]
+        log = simulate(model1, make_scenario("driven-walk"), solvers.make("pinv"), 1.5,
+                       pushes=push)
+    else:
+        log = simulate(shipped.load(robot_name), make_scenario("squat"), solvers.make("pinv"),
+                       0.3)
+    relative = np.einsum("ngij,gkj->ngik", np.array(seen), zero[0])
+    theirs = np.stack([rpy_of_rotations(relative[:, i]) for i in range(relative.shape[1])],
+                      axis=1)
     ours = log["foot_rpy"]
     assert ours.shape == (log.n, len(log.groups), 3) == theirs.shape
     assert np.abs(np.angle(np.exp(1j * (ours - theirs)))).max() < 1e-9
-    assert np.abs(ours[..., 1]).max() > 0.05  # the soles did tip
-    log.save_npz(tmp_path / "log.npz")
-    with np.load(tmp_path / "log.npz") as saved:
-        np.savez(tmp_path / "old.npz", **{k: saved[k] for k in saved.files if k != "foot_rpy"})
-    old = SimulationLog.load(tmp_path / "old.npz")
-    assert "foot_rpy" not in old.series and old.n == log.n
+    if robot_name == "model1":
+        assert np.abs(ours[..., 1]).max() > 0.05  # the soles did tip
+        log.save_npz(tmp_path / "log.npz")
+        with np.load(tmp_path / "log.npz") as saved:
+            np.savez(tmp_path / "old.npz",
+                     **{k: saved[k] for k in saved.files if k != "foot_rpy"})
+        old = SimulationLog.load(tmp_path / "old.npz")
+        assert "foot_rpy" not in old.series and old.n == log.n
 
 
 def test_streaming_into_a_used_directory_drops_the_earlier_runs_metadata(tmp_path):
