@@ -30,8 +30,9 @@ FUZZ = settings(max_examples=60, deadline=None,
                 suppress_health_check=[HealthCheck.function_scoped_fixture])
 
 
-def _accepts_or_explains(make, *args, **kwargs):
-    """``make`` returns, or raises a QPForceError whose message is a sentence."""
+def _accepts_or_explains(make, /, *args, **kwargs):
+    """``make`` returns, or raises a QPForceError whose message is a sentence (``make``
+    positional-only: a fuzzed keyword may be called "make")."""
     try:
         return make(*args, **kwargs)
     except QPForceError as exc:
