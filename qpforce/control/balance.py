@@ -739,8 +739,8 @@ class BalanceController:
                         moment: np.ndarray, state: RobotState, tau_a: np.ndarray):
         """(active sites, their forces (alpha, 3) [N, world], the Distribution, the desired
         ZMP, truncated?): the ZMP truncated to the support (footnote 2), F_xy with it (F kept
-        with the CoM on the contact plane), then the distribution, blended with the previous
-        support's while it changes."""
+        with the CoM on the contact plane or within ``zmp.MIN_LEVER_ARM_M`` of it), then the
+        distribution, blended with the previous support's while it changes."""
         groups, previous = schedule.groups, schedule.previous
         active = self.active_sites(groups)
         if not len(active):
@@ -754,8 +754,9 @@ class BalanceController:
         hull, polygon = self.support_polygon(
             shared, points if shared is groups else kin.site_positions[self.active_sites(shared)])
         ground, coplanar = contact_plane(points)
-        # the CoM on the contact plane (a robot down on its supports): no F_xy moves the ZMP,
-        # the ZMP is projected with F kept (its moment the one through that ZMP), never inf
+        # the CoM on the contact plane or within 1 cm of it (a robot down on its supports):
+        # no F_xy within friction moves the ZMP, the ZMP is projected with F kept (its moment
+        # the one through that ZMP), never inf or many times F_z
         zmp, force, truncated = truncate_to_support(kin.com, force, moment, polygon, ground,
                                                     keep_force_on_plane=True)
         if shared != groups:

@@ -5,7 +5,9 @@ p_x = c_x - (h F_x + M_y) / F_z, p_y = c_y - (h F_y - M_x) / F_z with h = c_z - 
 (M = 0: the line of action of F through the CoM, footnote 2). When p leaves the support
 polygon it is projected onto it and F_xy is recomputed so that the wrench passes through the
 truncated ZMP (Sec. V-B: "GAF f_u is then truncated accordingly"), keeping F_z and M.
-That takes a lever arm: with the CoM on the contact plane (h = 0) no F_xy moves the ZMP (an
+That takes a lever arm: F_xy moves the ZMP by d = |F_xy| h / F_z, so with the CoM on the
+contact plane (h = 0) no F_xy does, and with |h| below ``MIN_LEVER_ARM_M`` (1 cm) the F_xy
+that does is many times F_z, beyond any floor's friction. Both are the plane's case (an
 ``InvalidProblemError``, or with ``keep_force_on_plane`` the ZMP projected and F kept).
 
 The yaw moment is bounded alike (:func:`bound_yaw_moment`): by the torsional friction the
@@ -25,8 +27,16 @@ from ..solvers.problem import require_normal_force, zmp_into, zmp_of_wrench
 from ..solvers.support import SupportPolygon
 from ..solvers.vectors import floats, vector3
 
-__all__ = ["bound_yaw_moment", "horizontal_force_through", "no_lever_arm",
+__all__ = ["MIN_LEVER_ARM_M", "bound_yaw_moment", "horizontal_force_through", "no_lever_arm",
            "torsional_friction_limit", "truncate_to_support", "zmp_of_wrench"]
+
+
+MIN_LEVER_ARM_M = 0.01
+"""The smallest |h| = |c_z - z_g| [m] the truncation moves the ZMP with F_xy. Moving it by d
+takes |F_xy| = d F_z / |h|: at 1 cm, 10 F_z for a ZMP 10 cm (a sole's length) outside the
+support, ten times what a floor's friction (mu <= 1) gives; closer to the plane it only
+grows. A standing or walking humanoid's CoM is 0.3-1 m above its soles, 30 times higher
+or more: only a robot down on its supports comes this close."""
 
 
 def horizontal_force_through(com: np.ndarray, force_z: float, moment: np.ndarray,
@@ -64,15 +74,16 @@ on the contact plane, :func:`no_lever_arm`) left to the caller."""
 @njit(cache=True)
 def no_lever_arm(com: np.ndarray, force: np.ndarray, moment: np.ndarray, zmp_x: float,
                  zmp_y: float, lever_arm_m: float) -> bool:
-    """Whether no finite F_xy puts the ZMP of (F, M about the CoM) at (``zmp_x``, ``zmp_y``)
-    [m] (:func:`horizontal_force_through`) for finite numerators (c_xy - zmp) F_z -+ M: the
-    CoM on the contact plane (h = ``lever_arm_m`` = 0) or so near it (|h| below ~1e-300 m)
-    that F_xy overflows. False for a NaN or inf input (the caller's to handle)."""
+    """Whether F_xy has no lever arm to put the ZMP of (F, M about the CoM) at (``zmp_x``,
+    ``zmp_y``) [m] (:func:`horizontal_force_through`) for finite numerators (c_xy - zmp)
+    F_z -+ M: the CoM on the contact plane or within ``MIN_LEVER_ARM_M`` of it (|h| =
+    |``lever_arm_m``| < 0.01 m, where F_xy would be many times F_z), or F_xy overflowing.
+    False for a NaN or inf input (the caller's to handle)."""
     nx = (com[0] - zmp_x) * force[2] - moment[1]
     ny = (com[1] - zmp_y) * force[2] + moment[0]
     if not (math.isfinite(nx) and math.isfinite(ny) and math.isfinite(lever_arm_m)):
         return False
-    if lever_arm_m == 0.0:
+    if abs(lever_arm_m) < MIN_LEVER_ARM_M:
         return True
     return math.isinf(nx / lever_arm_m) or math.isinf(ny / lever_arm_m)
 
@@ -87,7 +98,7 @@ def truncate_into(com: np.ndarray, force: np.ndarray, moment: np.ndarray,
     ``zmp_out``; inside every half-plane (or projected onto itself): TRUNCATE_INSIDE.
     Otherwise the projection (:func:`~qpforce.solvers.kernels.project_into`) into
     ``zmp_out`` and F with F_xy through it (:func:`horizontal_force_through`) into
-    ``force_out``: TRUNCATE_PROJECTED; with the CoM on the contact plane
+    ``force_out``: TRUNCATE_PROJECTED; with the CoM on or near the contact plane
     (:func:`no_lever_arm`, or h = 0 with a NaN or inf elsewhere) TRUNCATE_ON_PLANE,
     ``zmp_out`` the ZMP and ``force_out`` unwritten."""
     if zmp_inside_into(com, force, moment, ground_height_m, normals, offsets, zmp_out):
@@ -116,9 +127,11 @@ def truncate_to_support(com: np.ndarray, force: np.ndarray, moment: np.ndarray,
                         ) -> tuple[np.ndarray, np.ndarray, bool]:
     """(zmp_xy [m], force adjusted [N], truncated?) with the ZMP inside ``polygon``, world
     frame: footnote 2, the ZMP projected onto the polygon and F_xy through it, F_z and M
-    (about the CoM) kept. F_xy moves the ZMP by its lever arm h = c_z - ``ground_height_m``
-    [m]: with the CoM on the contact plane (:func:`no_lever_arm`) no finite F_xy puts the
-    ZMP in the support, an ``InvalidProblemError``; with ``keep_force_on_plane`` the ZMP
+    (about the CoM) kept: F_xy = ((c - zmp)_xy F_z -+ M_yx) / h [N] with the lever arm
+    h = c_z - ``ground_height_m`` [m]. With the CoM on the contact plane or within
+    ``MIN_LEVER_ARM_M`` (1 cm) of it (:func:`no_lever_arm`) no finite F_xy, or none within
+    a floor's friction, puts the ZMP in the support: an ``InvalidProblemError``; with
+    ``keep_force_on_plane`` the ZMP
     projected and F returned as it is instead (the moment about the CoM is then the one of
     F through that ZMP, not M). A NaN or inf input passes through to the result."""
     com, force, moment = (vector3(com, "the CoM"), vector3(force, "the contact force"),
@@ -151,11 +164,12 @@ def truncate_to_support(com: np.ndarray, force: np.ndarray, moment: np.ndarray,
         if keep_force_on_plane:
             return projected, force, True
         raise InvalidProblemError(
-            f"truncate_to_support: the CoM is on the contact plane (c_z - z_g = {h:.3g} m): "
-            f"F_xy has no lever arm to move the ZMP from ({px:.6g}, {py:.6g}) m to the "
-            f"support's nearest point ({qx:.6g}, {qy:.6g}) m, no finite horizontal force "
-            f"does; give a CoM above the plane, or keep_force_on_plane=True to keep the force "
-            f"with the ZMP projected")
+            f"truncate_to_support: the CoM is on the contact plane (c_z - z_g = {h:.3g} m, "
+            f"|h| < MIN_LEVER_ARM_M = {MIN_LEVER_ARM_M:g} m): F_xy has no lever arm to move "
+            f"the ZMP from ({px:.6g}, {py:.6g}) m to the support's nearest point "
+            f"({qx:.6g}, {qy:.6g}) m, no horizontal force within a floor's friction does; "
+            f"give a CoM at least {MIN_LEVER_ARM_M:g} m off the plane, or "
+            f"keep_force_on_plane=True to keep the force with the ZMP projected")
     out = force.copy()
     out[:2] = horizontal_force_through(com, force[2], moment, projected, ground_height_m)
     return projected, out, True

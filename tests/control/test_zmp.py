@@ -99,7 +99,7 @@ def test_a_com_on_the_contact_plane_is_refused_or_keeps_the_force(polygon, com_z
     assert truncated and np.array_equal(out, force) and np.array_equal(zmp, polygon.project(
         zmp_of_wrench(com, force, np.zeros(3), 0.0)))
     # off the plane, above or below it, F_xy through the projected ZMP as before
-    for height in (0.8, -0.3, 1e-12):
+    for height in (0.8, -0.3, 0.01):
         lifted = np.array([2.0, 0.5, height])
         kept = truncate_to_support(lifted, force, np.zeros(3), polygon, 0.0,
                                    keep_force_on_plane=True)
@@ -115,6 +115,30 @@ def test_a_com_on_the_contact_plane_is_refused_or_keeps_the_force(polygon, com_z
     assert np.isnan(out[1])
 
 
+@pytest.mark.parametrize("com_z", [1e-12, 1e-3, -1e-3, 0.0099])
+def test_a_com_within_a_centimetre_of_the_contact_plane_is_on_it(com_z):
+    """A CoM 1 mm above the plane gave F_xy = (c - zmp)_xy F_z / h through the projected
+    ZMP: 50 F_z sideways for a ZMP 5 cm outside the sole, far beyond any floor's friction.
+    Below MIN_LEVER_ARM_M (1 cm) the lever arm counts as none, as on the plane: an
+    InvalidProblemError, or with keep_force_on_plane the ZMP projected and F kept."""
+    from qpforce.control import zmp as zmp_module
+
+    com, force = np.array([1.05, 0.5, com_z]), np.array([0.0, 0.0, 10.0])
+    with pytest.raises(InvalidProblemError, match="the CoM is on the contact plane"):
+        truncate_to_support(com, force, np.zeros(3), SQUARE, 0.0)
+    zmp, out, truncated = truncate_to_support(com, force, np.zeros(3), SQUARE, 0.0,
+                                              keep_force_on_plane=True)
+    assert truncated and np.array_equal(out, force)
+    np.testing.assert_array_equal(zmp, [1.0, 0.5])
+    # at the bound and above it the lever arm is F_xy's again, through the projected ZMP
+    assert zmp_module.MIN_LEVER_ARM_M == 0.01
+    for height in (0.01, -0.01, 0.3):
+        lifted = np.array([1.05, 0.5, height])
+        zmp, out, truncated = truncate_to_support(lifted, force, np.zeros(3), SQUARE, 0.0)
+        assert truncated and out[0] == pytest.approx(0.05 * 10.0 / height)
+        np.testing.assert_array_equal(zmp, [1.0, 0.5])
+
+
 @pytest.mark.parametrize("bad", [1, "yes", None, np.bool_(True)])
 def test_keep_force_on_plane_must_be_true_or_false(bad):
     with pytest.raises(InvalidProblemError, match="keep_force_on_plane must be True or False"):
@@ -122,11 +146,14 @@ def test_keep_force_on_plane_must_be_true_or_false(bad):
                             keep_force_on_plane=bad)
 
 
-def test_the_controller_on_the_contact_plane_keeps_finite_forces(model1, monkeypatch):
+@pytest.mark.parametrize("below_com_m", [0.0, 1e-3])
+def test_the_controller_on_the_contact_plane_keeps_finite_forces(model1, monkeypatch,
+                                                                 below_com_m):
     """The balance controller on a robot whose CoM is on its contact plane (a robot down on
-    its supports; here the plane's height patched to the CoM's): the truncation's inf F_xy
-    became the tick's forces, replaced by damping as non-finite torques. The ZMP is
-    projected with F kept: finite forces, a ZMP in the support, nothing replaced."""
+    its supports; here the plane's height patched to the CoM's, or 1 mm below it): the
+    truncation's inf F_xy became the tick's forces, replaced by damping as non-finite
+    torques, and 1 mm below it F_xy tens of F_z. The ZMP is projected with F kept: finite
+    forces summing to F, a ZMP in the support, nothing replaced."""
     import pinocchio as pin
 
     from qpforce import solvers
@@ -139,8 +166,8 @@ def test_the_controller_on_the_contact_plane_keeps_finite_forces(model1, monkeyp
     q[3:7] = pin.Quaternion(pin.utils.rpyToMatrix(0.0, 0.4, 0.0)).coeffs()  # leaning 0.4 rad
     for name in ("pinv", "qp-pyramid/daqp"):
         controller = BalanceController(model1, solvers.make(name))
-        monkeypatch.setattr(balance, "contact_plane",
-                            lambda points, kin=controller.kin: (float(kin.com[2]), True))
+        monkeypatch.setattr(balance, "contact_plane", lambda points, kin=controller.kin: (
+            float(kin.com[2]) - below_com_m, True))
         with warnings.catch_warnings():
             warnings.simplefilter("error")
             tau = controller.compute(RobotState(q, np.zeros(model1.nv), 0.0),
@@ -150,5 +177,8 @@ def test_the_controller_on_the_contact_plane_keeps_finite_forces(model1, monkeyp
         assert controller.solver_failures == 0, name
         assert out.zmp_truncated and np.all(np.isfinite(out.forces_in_world)), name
         assert np.all(np.isfinite(out.force_desired_in_world)), name
+        if name == "pinv":  # the closed form meets the wrench's force exactly
+            np.testing.assert_allclose(out.forces_in_world.sum(axis=0),
+                                       out.force_desired_in_world, rtol=1e-9, atol=1e-6)
         points = controller.kin.site_positions[out.active_sites]
         assert SupportPolygon.from_points(points).contains(out.zmp_desired, tol=1e-9), name
