@@ -2,7 +2,8 @@
 
 :func:`check_robot` loads the description (its own errors are typed :class:`ModelError`
 naming the key) and reports: the mass; the straight-leg CoM height and a suggested
-``nominal_com_height_m`` (the knees bent as Model I's at its nominal height, 0.95 rad); the
+``nominal_com_height_m`` (the knees bent as Model I's at its nominal height, 0.95 rad; no
+suggestion where the scenarios' postures cannot all be stood in with it); the
 joint-limit margins of the standing posture and of the squat's extremes (as the squat runs
 them: 1 cm below nominal +-4 cm on Model I, scaled to the robot's legs); motors too weak to
 hold those postures; which axes the torso joints can turn; the sole corners against the
@@ -43,7 +44,10 @@ class Finding:
 
 @dataclass
 class RobotCheck:
-    """What :func:`check_robot` found (heights in m, margins in rad)."""
+    """What :func:`check_robot` found (heights in m, margins in rad).
+    ``suggested_nominal_com_height_m`` is the CoM height with the knees bent as Model I's,
+    a suggestion only where ``suggested_height_stands`` (every posture of the scenarios can
+    be stood in with it as the nominal height)."""
 
     robot: str
     mass_kg: float
@@ -53,17 +57,21 @@ class RobotCheck:
     joint_margins_rad: dict[str, tuple[str, float]] = field(default_factory=dict)
     torso_axes: dict[str, bool] = field(default_factory=dict)
     findings: list[Finding] = field(default_factory=list)
+    suggested_height_stands: bool = True
 
     @property
     def ok(self) -> bool:
         return not any(f.severity == "error" for f in self.findings)
 
     def format(self) -> str:
+        knees = self.suggested_nominal_com_height_m
+        suggestion = f"suggested {knees:.3f} m: knees at {MODEL_I_NOMINAL_KNEE_RAD} rad" \
+            if self.suggested_height_stands else \
+            f"the knees at {MODEL_I_NOMINAL_KNEE_RAD} rad give {knees:.3f} m, where not " \
+            f"every posture can be stood in: none suggested"
         lines = [f"robot {self.robot}: {self.mass_kg:.1f} kg",
                  f"  CoM height with straight legs {self.straight_leg_com_height_m:.3f} m; "
-                 f"nominal_com_height_m {self.nominal_com_height_m:.3f} m (suggested "
-                 f"{self.suggested_nominal_com_height_m:.3f} m: knees at "
-                 f"{MODEL_I_NOMINAL_KNEE_RAD} rad)"]
+                 f"nominal_com_height_m {self.nominal_com_height_m:.3f} m ({suggestion})"]
         for posture, (joint, margin) in self.joint_margins_rad.items():
             lines.append(f"  {posture}: smallest leg joint-limit margin {margin:+.3f} rad "
                          f"({joint})")
@@ -192,7 +200,8 @@ def check_robot(robot: RobotModel) -> RobotCheck:
         robot.model, data, _place(robot, MODEL_I_NOMINAL_KNEE_RAD, 0.0))[2])
     nominal = float(robot.spec.nominal_com_height_m)
     report = RobotCheck(robot.spec.name, robot.mass_kg, straight, suggested, nominal,
-                        torso_axes=robot.torso_axes())
+                        torso_axes=robot.torso_axes(),
+                        suggested_height_stands=_reachable(robot, suggested))
     standing = None
     legs = [j for chain in robot.spec.sagittal_chains.values() for j in chain]
     overload = ("", 0.0, 1.0, 0)  # the posture whose torques most exceed a limit
@@ -203,7 +212,7 @@ def check_robot(robot: RobotModel) -> RobotCheck:
         except ConfigError:
             if hint is None:
                 hint = f"; try {suggested:.3f} m" if f"{suggested:.3f}" != f"{nominal:.3f}" \
-                    and _reachable(robot, suggested) else ""
+                    and report.suggested_height_stands else ""
             report.findings.append(Finding(
                 "error", "nominal_com_height_m",
                 f"the {posture} posture (CoM at {height:.3f} m) cannot be reached: the legs "

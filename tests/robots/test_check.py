@@ -356,11 +356,10 @@ def test_init_floats_the_pelvis_below_a_footprint_root(tmp_path):
     assert np.allclose(footprint - pelvis, [0.0, 0.0, -0.75])
 
 
-def test_robot_check_suggests_a_height_that_stands_never_the_one_that_failed(tmp_path):
-    """A description floating a massless base_footprint on the floor stands at no height
-    (its base goes below the soles as the knees bend): robot check said the nominal height
-    "cannot be reached ... try" that very height. It suggests a height only where every
-    posture can be stood in, and one other than the nominal."""
+def _footprint_and_high_descriptions(tmp_path) -> tuple[str, Path, Path]:
+    """(the drafted nominal height, a description floating a massless base_footprint on the
+    floor, which stands at no height, and one of the drafted biped at 0.600 m, above its
+    straight legs, whose drafted height stands)."""
     from qpforce.robots.init import init_description
 
     urdf = tmp_path / "biped.urdf"
@@ -372,16 +371,37 @@ def test_robot_check_suggests_a_height_that_stands_never_the_one_that_failed(tmp
     nominal = re.search(r"nominal_com_height_m = ([0-9.]+)", text).group(1)
     footprint = tmp_path / "footprint.toml"
     footprint.write_text(text.replace('base_body = "pelvis"', 'base_body = "base_footprint"'))
+    high = tmp_path / "high.toml"
+    high.write_text(text.replace(f"nominal_com_height_m = {nominal}", "nominal_com_height_m = "
+                                                                      "0.600"))
+    return nominal, footprint, high
+
+
+def test_robot_check_suggests_a_height_that_stands_never_the_one_that_failed(tmp_path):
+    """A description floating a massless base_footprint on the floor stands at no height
+    (its base goes below the soles as the knees bend): robot check said the nominal height
+    "cannot be reached ... try" that very height. It suggests a height only where every
+    posture can be stood in, and one other than the nominal."""
+    nominal, footprint, high = _footprint_and_high_descriptions(tmp_path)
     report = check_robot(robots.load(str(footprint)))
     unreached = [f.message for f in report.findings if "cannot be reached" in f.message]
     assert f"{report.suggested_nominal_com_height_m:.3f}" == nominal and len(unreached) == 3
     assert not any("try" in message for message in unreached), unreached
-    high = tmp_path / "high.toml"  # above the straight legs: the suggestion stands
-    high.write_text(text.replace(f"nominal_com_height_m = {nominal}", "nominal_com_height_m = "
-                                                                      "0.600"))
-    report = check_robot(robots.load(str(high)))
+    report = check_robot(robots.load(str(high)))  # above the straight legs: it stands
     unreached = [f.message for f in report.findings if "cannot be reached" in f.message]
     assert unreached and all(m.endswith(f"; try {nominal} m") for m in unreached), unreached
+
+
+def test_robot_checks_header_suggests_no_height_that_does_not_stand(tmp_path):
+    """The report's header called the knees-bent height "suggested" where the findings had
+    stopped suggesting it, every posture failing there. It says that height does not stand
+    and suggests none; where it stands, it is the suggested one."""
+    nominal, footprint, high = _footprint_and_high_descriptions(tmp_path)
+    header = check_robot(robots.load(str(footprint))).format().splitlines()[1]
+    assert "(suggested" not in header and f"give {nominal} m" in header, header
+    assert "not every posture" in header and "none suggested" in header, header
+    header = check_robot(robots.load(str(high))).format().splitlines()[1]
+    assert f"(suggested {nominal} m: knees at 0.95 rad)" in header, header
 
 
 def test_a_second_root_link_in_a_described_urdf_is_a_model_error_naming_the_roots(tmp_path):
