@@ -26,7 +26,7 @@ import numpy as np
 from ..errors import ConfigError, ModelError
 from ..paths import directory_problem
 from .geometry import geom_points_in_world, sole_yaw_rad, turned_xy
-from .urdf_assets import prepare_urdf, read_urdf, root_links
+from .urdf_assets import prepare_urdf, read_urdf, require_one_root, root_links
 
 SOLE_BAND_M = 0.005
 INSET_M = 0.005
@@ -222,12 +222,10 @@ def draft_description(urdf: str | Path, cache: Path | None = None) -> str:
     cache = cache or _cache_dir()
     floating = base_link_of(urdf)
     model, data = _compiled(urdf, cache, base=floating)
+    # read_urdf refused a second root link; a root link 'world' (MuJoCo's world body)
+    # holding two trees is caught on the bodies MuJoCo made of it
     roots = [b for b in range(1, model.nbody) if model.body_parentid[b] == 0]
-    if len(roots) != 1:
-        raise ModelError(f"{urdf.name}: expected one root link (the floating base), found "
-                         f"{len(roots)}: {', '.join(model.body(b).name for b in roots)}; a "
-                         f"robot is one tree of links: join the others to it by a joint, or "
-                         f"remove them")
+    require_one_root(urdf.name, [model.body(b).name for b in roots])
     base = roots[0]
     feet_pair = _feet(model, data, urdf.name)
     found = forward_axis_of(model, data, feet_pair, _pelvis(model, feet_pair))

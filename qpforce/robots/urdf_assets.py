@@ -62,6 +62,17 @@ def root_links(root: ET.Element) -> list[ET.Element]:
     return [link for link in root.findall("link") if link.get("name") not in children]
 
 
+def require_one_root(name: str, roots: list[str]) -> None:
+    """A ``ModelError`` naming the file ``name`` and ``roots`` unless there is one: the
+    URDF's root links (:func:`root_links`), or the bodies of the world in the model MuJoCo
+    compiles from it (more than one when a root link ``world``, MuJoCo's world body, holds
+    two trees)."""
+    if len(roots) != 1:
+        raise ModelError(f"{name}: expected one root link (the floating base), found "
+                         f"{len(roots)}: {', '.join(roots)}; a robot is one tree of links: "
+                         f"join the others to it by a joint, or remove them")
+
+
 def face_forward(root: ET.Element, forward_axis: str) -> None:
     """Rotate a URDF tree (``<robot>`` element, in place) so that the root link's
     ``forward_axis`` ("+x", "-x", "+y" or "-y") becomes +x: every ``<origin>`` of the root
@@ -258,6 +269,9 @@ def _check_tree(root: ET.Element, name: str) -> None:
     links = {e.get("name") for e in root.findall("link")}
     if not links:
         raise ModelError(f"{name}: the URDF has no <link>: nothing to build a robot of")
+    if links == {"world"}:  # MuJoCo's import: the world body, and no body in it
+        raise ModelError(f"{name}: the URDF has no <link> but 'world' (MuJoCo's world body): "
+                         f"nothing to build a robot of")
     for owner in (*root.findall("link"), *root.findall("joint")):
         where = f"{owner.tag} {owner.get('name', '?')!r}"
         for element in owner.iter():
@@ -298,11 +312,7 @@ def _check_tree(root: ET.Element, name: str) -> None:
         raise ModelError(f"{name}: every link is the child of a joint, so the joints close a "
                          f"loop and there is no root link (the floating base); a URDF is a "
                          f"tree, remove the joint that closes the loop")
-    roots = [link.get("name") for link in root_links(root)]
-    if len(roots) > 1:
-        raise ModelError(f"{name}: expected one root link (the floating base), found "
-                         f"{len(roots)}: {', '.join(roots)}; a robot is one tree of links: "
-                         f"join the others to it by a joint, or remove them")
+    require_one_root(name, [link.get("name") for link in root_links(root)])
     for joint in root.findall("joint"):
         where = f"joint {joint.get('name', '?')!r}"
         limit = joint.find("limit")

@@ -177,7 +177,8 @@ def test_a_malformed_urdf_is_a_model_error_naming_the_element(tmp_path, old, new
 
 def test_a_urdf_of_no_link_or_of_two_trees_is_a_model_error_naming_them(tmp_path):
     """robot init said "expected one root link, found 2" without naming them, and "found
-    0" for a URDF with no link at all."""
+    0" for a URDF with no link at all, and "found 0: ;" for one of the world link alone
+    (MuJoCo's world body, no robot). A world link holding two trees is two roots."""
     from qpforce.robots.init import draft_description
     from qpforce.robots.urdf_assets import read_urdf
 
@@ -185,6 +186,18 @@ def test_a_urdf_of_no_link_or_of_two_trees_is_a_model_error_naming_them(tmp_path
     urdf.write_text('<robot name="r"/>')
     with pytest.raises(ModelError, match="r.urdf: the URDF has no <link>"):
         draft_description(urdf, tmp_path / "cache")
+    urdf.write_text('<robot name="r"><link name="world"/></robot>')
+    for read in (lambda: draft_description(urdf, tmp_path / "cache"), lambda: read_urdf(urdf)):
+        with pytest.raises(ModelError, match="r.urdf: the URDF has no <link> but 'world' "
+                                             "\\(MuJoCo's world body\\): nothing to build"):
+            read()
+    urdf.write_text(_TWO_LINKS.replace("</robot>", (
+        '<link name="world"/><joint name="free" type="floating"><parent link="world"/>'
+        '<child link="base"/></joint><link name="stray"/><joint name="fix" type="fixed">'
+        '<parent link="world"/><child link="stray"/></joint></robot>')))
+    with pytest.raises(ModelError, match="r.urdf: expected one root link \\(the floating "
+                                         "base\\), found 2: base, stray; a robot is one tree"):
+        draft_description(urdf, tmp_path / "cache")  # the world's bodies, as MuJoCo builds
     urdf.write_text(_TWO_LINKS.replace("</robot>", '<link name="stray"/></robot>'))
     with pytest.raises(ModelError, match="expected one root link \\(the floating base\\), "
                                          "found 2: base, stray; a robot is one tree"):
