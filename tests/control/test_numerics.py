@@ -28,16 +28,21 @@ from qpforce.solvers.problem import (
 )
 from qpforce.solvers.support import SupportPolygon
 
-RNG = np.random.default_rng(2026)
+
+@pytest.fixture
+def rng() -> np.random.Generator:
+    """A generator of its own for each test, so that a test's draws do not depend on which
+    tests ran before it in the same process (pytest-xdist distributes them)."""
+    return np.random.default_rng(2026)
 
 
 @pytest.mark.parametrize("n", [1, 2, 7, 8, 9, 16, 23, 128, 129, 300])
-def test_numpy_sum_is_numpys_pairwise_sum(n):
+def test_numpy_sum_is_numpys_pairwise_sum(n, rng):
     for _ in range(200):
-        values = RNG.normal(size=n) * 10.0 ** RNG.uniform(-6, 6, size=n)
+        values = rng.normal(size=n) * 10.0 ** rng.uniform(-6, 6, size=n)
         assert numpy_sum(values) == float(np.add.reduce(values))
         assert numpy_sum(values[::3]) == float(np.add.reduce(values[::3]))
-        points = RNG.normal(size=(n, 3))
+        points = rng.normal(size=(n, 3))
         assert mean_height_m(points) == float(points[:, 2].sum()) / n
         z = points[:, 2].tolist()
         assert contact_plane(points) == (float(points[:, 2].sum()) / n,
@@ -49,13 +54,13 @@ def test_numpy_sum_is_numpys_pairwise_sum(n):
         assert contact_plane(points)[1] == (max(z) - min(z) <= COPLANAR_TOLERANCE_M)
 
 
-def test_base_velocity_conversion_is_numpys_product():
+def test_base_velocity_conversion_is_numpys_product(rng):
     """v[0:3] = R^T qvel[0:3]: numpy's product with the rotation matrix to a few ulp (its
     kernel's last bit varies by CPU), and pinocchio's quaternion rotation within rounding."""
     for _ in range(2000):
-        qpos = RNG.normal(size=19)
+        qpos = rng.normal(size=19)
         qpos[3:7] /= np.linalg.norm(qpos[3:7])
-        qvel = RNG.normal(size=18) * 10.0 ** RNG.uniform(-4, 4)
+        qvel = rng.normal(size=18) * 10.0 ** rng.uniform(-4, 4)
         q, v = mujoco_to_pinocchio(qpos, qvel)
         rotation = quat_wxyz_to_rotation(qpos[3:7])
         scale = np.abs(rotation).T @ np.abs(qvel[0:3])  # the sum of |products|
@@ -82,21 +87,21 @@ def _numpy_torques(site_jacobians, com_jacobian, forces, qd, damping, tau_a, lim
 
 
 @pytest.mark.parametrize("alpha", [0, 1, 4, 8, 12])
-def test_torque_kernel_is_the_numpy_expression(alpha):
+def test_torque_kernel_is_the_numpy_expression(alpha, rng):
     """The compiled torque layer against numpy's expressions: its BLAS products to a few
     ulp (the last bit is the BLAS kernel's), the clip exactly, NaN and inf passed on."""
     nv = 18
     for trial in range(300):
-        jac = RNG.normal(size=(alpha, 3, nv))
-        com_jac = RNG.normal(size=(3, nv))
-        forces = RNG.normal(size=(alpha, 3)) * 300.0
-        qd = RNG.normal(size=nv - 6) * 3.0
-        damping = np.abs(RNG.normal(size=nv - 6))
-        tau_a = None if trial % 3 == 0 else RNG.normal(size=nv - 6) * 50.0
-        limits = np.abs(RNG.normal(size=nv - 6)) * 200.0
-        limits[RNG.integers(nv - 6)] = np.inf
+        jac = rng.normal(size=(alpha, 3, nv))
+        com_jac = rng.normal(size=(3, nv))
+        forces = rng.normal(size=(alpha, 3)) * 300.0
+        qd = rng.normal(size=nv - 6) * 3.0
+        damping = np.abs(rng.normal(size=nv - 6))
+        tau_a = None if trial % 3 == 0 else rng.normal(size=nv - 6) * 50.0
+        limits = np.abs(rng.normal(size=nv - 6)) * 200.0
+        limits[rng.integers(nv - 6)] = np.inf
         if trial % 5 == 1:
-            qd[RNG.integers(nv - 6)] = RNG.choice([np.nan, np.inf, -np.inf])
+            qd[rng.integers(nv - 6)] = rng.choice([np.nan, np.inf, -np.inf])
         layer = TorqueLayer(damping, limits, nv)
         tau = layer.torques(jac, com_jac, forces, qd, tau_a)
         expected, saturated = _numpy_torques(jac, com_jac, forces, qd, damping, tau_a, limits)
@@ -113,19 +118,19 @@ def test_torque_kernel_is_the_numpy_expression(alpha):
                       <= 8 * np.spacing(scale[finite]))
 
 
-def test_all_finite_is_isfinite_all():
+def test_all_finite_is_isfinite_all(rng):
     for _ in range(3000):
-        x = RNG.normal(size=(RNG.integers(1, 9), 3))
-        if RNG.random() < 0.5:
-            x[RNG.integers(len(x)), RNG.integers(3)] = RNG.choice([np.nan, np.inf, -np.inf])
+        x = rng.normal(size=(rng.integers(1, 9), 3))
+        if rng.random() < 0.5:
+            x[rng.integers(len(x)), rng.integers(3)] = rng.choice([np.nan, np.inf, -np.inf])
         assert all_finite(x) == bool(np.isfinite(x).all())
         assert all_finite(x[:, ::2]) == bool(np.isfinite(x[:, ::2]).all())
 
 
-def test_polygon_distance_outside_is_numpys_norm():
+def test_polygon_distance_outside_is_numpys_norm(rng):
     square = SupportPolygon(np.array([[0.0, 0.0], [0.2, 0.0], [0.2, 0.1], [0.0, 0.1]]))
     for _ in range(3000):
-        p = RNG.normal(size=2) * 0.3
+        p = rng.normal(size=2) * 0.3
         d = square.signed_distance(p)
         if d > 0.0:
             assert abs(d - float(np.linalg.norm(square.project(p) - p))) <= 2 * np.spacing(d)
@@ -199,7 +204,7 @@ def test_compiled_hull_and_planes_are_the_python_ones():
 
 @pytest.mark.parametrize("idx", [[6, 7, 8], [9], [7, 12], [6, 10, 11, 14]])
 @pytest.mark.parametrize("terms", range(32))
-def test_desired_wrench_kernel_is_the_numpy_expression(terms, idx):
+def test_desired_wrench_kernel_is_the_numpy_expression(terms, idx, rng):
     """The compiled desired wrench (GAF, attitude PDs, torso torques, floating terms) against
     numpy's expressions of eqs. 13, 15, 19, 23, 24: elementwise exactly, the torso's
     Jacobian product to a few ulp (BLAS)."""
@@ -210,14 +215,14 @@ def test_desired_wrench_kernel_is_the_numpy_expression(terms, idx):
     nv, n = 18, 12
     idx = np.array(idx, dtype=np.int64)  # torso joints: three, one (numpy's dot), scattered
     for trial in range(25):
-        gains = np.abs(RNG.normal(size=(6, 3))) * 300.0
+        gains = np.abs(rng.normal(size=(6, 3))) * 300.0
         gains[[0, 4]] *= -1.0
-        vec = [RNG.normal(size=3) * 10.0 ** RNG.uniform(-18, 1) for _ in range(10)]
+        vec = [rng.normal(size=3) * 10.0 ** rng.uniform(-18, 1) for _ in range(10)]
         com, vcom, w_base, w_torso, c_ref, v_ref, a_ref, w_ref, e_base, e_torso = vec
-        jac = RNG.normal(size=(3, nv))
-        f_int = RNG.normal(size=3) * 20.0 if trial % 2 else np.zeros(0)
-        f_float, m_float = RNG.normal(size=3) * 50.0, RNG.normal(size=3) * 5.0
-        t_float = RNG.normal(size=n) * 10.0
+        jac = rng.normal(size=(3, nv))
+        f_int = rng.normal(size=3) * 20.0 if trial % 2 else np.zeros(0)
+        f_float, m_float = rng.normal(size=3) * 50.0, rng.normal(size=3) * 5.0
+        t_float = rng.normal(size=n) * 10.0
         mass, fmin = 60.0, 117.0 if trial % 3 else 1e4
         force, moment, tau_a = np.empty(3), np.empty(3), np.empty(n)
         desired_wrench_into(terms, gains, com, vcom, w_base, w_torso, c_ref, v_ref, a_ref, w_ref,
@@ -249,26 +254,26 @@ def test_desired_wrench_kernel_is_the_numpy_expression(terms, idx):
         assert np.all(np.abs(tau_a - ta) <= 8 * np.spacing(scale))
 
 
-def test_zmp_kernel_is_the_python_float_formula():
+def test_zmp_kernel_is_the_python_float_formula(rng):
     """zmp_of_wrench (compiled) against its formula in Python floats, bit for bit, and the
     compiled inside test against SupportPolygon.contains (points on and near edges too)."""
     from qpforce.control.zmp import zmp_inside_into
     from qpforce.solvers.problem import zmp_of_wrench
 
     for _ in range(3000):
-        c, f, m = RNG.normal(size=3), RNG.normal(size=3) * 100.0, RNG.normal(size=3) * 10.0
+        c, f, m = rng.normal(size=3), rng.normal(size=3) * 100.0, rng.normal(size=3) * 10.0
         f[2] = abs(f[2]) + 1e-3
-        ground = float(RNG.normal() * 0.1)
+        ground = float(rng.normal() * 0.1)
         (cx, cy, cz), (fx, fy, fz), (mx, my, _) = c.tolist(), f.tolist(), m.tolist()
         h = cz - ground
         expected = [cx - (h * fx + my) / fz, cy - (h * fy - mx) / fz]
         zmp = zmp_of_wrench(c, f, m, ground)
         assert zmp.tolist() == expected
         assert zmp_of_wrench(c.tolist(), f.tolist(), m.tolist(), ground).tolist() == expected
-        polygon = SupportPolygon.from_points(RNG.normal(size=(6, 2)) * 0.1 + zmp)
+        polygon = SupportPolygon.from_points(rng.normal(size=(6, 2)) * 0.1 + zmp)
         if polygon.halfplanes is None:
             continue
-        vertex = polygon.vertices[RNG.integers(len(polygon.vertices))]
+        vertex = polygon.vertices[rng.integers(len(polygon.vertices))]
         for shift in (np.zeros(3), np.r_[vertex - zmp, 0.0]):
             c2 = c + shift  # moves the ZMP by the shift: onto a vertex (within rounding)
             out = np.empty(2)
@@ -282,14 +287,14 @@ def test_zmp_kernel_is_the_python_float_formula():
         zmp_of_wrench(np.zeros(3), np.zeros(3), np.zeros(3), 0.0)
 
 
-def test_relative_rotation_is_numpys_product():
+def test_relative_rotation_is_numpys_product(rng):
     """R R_ref^T compiled against numpy's product (to a few ulp: BLAS's last bit) for C and
     Fortran-ordered rotations, and a rotation itself (orthonormal, det 1)."""
     from qpforce.control.attitude import orientation_error, relative_rotation
 
     for trial in range(3000):
-        a = pin.rpy.rpyToMatrix(*RNG.uniform(-3.0, 3.0, 3))
-        b = pin.rpy.rpyToMatrix(*RNG.uniform(-3.0, 3.0, 3))
+        a = pin.rpy.rpyToMatrix(*rng.uniform(-3.0, 3.0, 3))
+        b = pin.rpy.rpyToMatrix(*rng.uniform(-3.0, 3.0, 3))
         if trial % 3 == 0:
             b = np.asfortranarray(b)
         r = relative_rotation(a, b)
@@ -335,7 +340,7 @@ def _numpy_floating_terms(kin, robot, targets, v):
     return force_sum, moment, tau, scale
 
 
-def test_floating_terms_kernel_is_the_numpy_expression(model1):
+def test_floating_terms_kernel_is_the_numpy_expression(model1, rng):
     """The compiled floating points (swing feet, hands) against numpy's expressions of
     eqs. 14, 15, 20 with and without orientation, feed-forward and compensation, targets as
     lists too: to a few ulp (the centroid's mean, BLAS products)."""
@@ -346,17 +351,17 @@ def test_floating_terms_kernel_is_the_numpy_expression(model1):
     kin = Kinematics(model1)
     for trial in range(200):
         q = pin.randomConfiguration(model1.model, -np.ones(model1.nq), np.ones(model1.nq))
-        v = RNG.normal(size=model1.nv)
+        v = rng.normal(size=model1.nv)
         kin.update(q, v)
         targets = []
         for group, flag in (("right_foot", trial % 2), ("left_foot", trial % 3 == 0)):
-            rotation = pin.rpy.rpyToMatrix(*RNG.uniform(-1, 1, 3)) if trial % 4 else None
-            position = RNG.normal(size=3) * 0.3
+            rotation = pin.rpy.rpyToMatrix(*rng.uniform(-1, 1, 3)) if trial % 4 else None
+            position = rng.normal(size=3) * 0.3
             targets.append(FloatingPointTarget(
                 group, position.tolist() if trial % 5 == 0 else position,
-                velocity=RNG.normal(size=3), rotation=rotation,
-                gains=PDGains(*np.abs(RNG.normal(size=2)) * 1000) if flag else None,
-                feedforward_force=RNG.normal(size=3) * 10 if trial % 3 == 1 else None,
+                velocity=rng.normal(size=3), rotation=rotation,
+                gains=PDGains(*np.abs(rng.normal(size=2)) * 1000) if flag else None,
+                feedforward_force=rng.normal(size=3) * 10 if trial % 3 == 1 else None,
                 compensate_force=bool(flag), compensate_moment=not flag))
         terms = floating_terms(kin, model1, tuple(targets), v)
         force_sum, moment, tau, scale = _numpy_floating_terms(kin, model1, targets, v)
@@ -369,7 +374,7 @@ def test_floating_terms_kernel_is_the_numpy_expression(model1):
                                        kin.site_positions[sl].mean(axis=0), rtol=0, atol=1e-15)
 
 
-def test_swc_scalar_helpers_are_numpys():
+def test_swc_scalar_helpers_are_numpys(rng):
     """SWC's compiled centroid and stride speed, the torso rule's pelvis tilt: numpy's
     sum / n, np.hypot and the 3-vector norm, bit for bit (and the centroid within rounding of
     the mean)."""
@@ -377,14 +382,14 @@ def test_swc_scalar_helpers_are_numpys():
     from qpforce.control.torso_reference import _pelvis_tilt
 
     for _ in range(3000):
-        points = RNG.normal(size=(9, 3)) * 10.0 ** RNG.uniform(-3, 1)
-        start = int(RNG.integers(0, 8))
-        stop = int(RNG.integers(start + 1, 10))
+        points = rng.normal(size=(9, 3)) * 10.0 ** rng.uniform(-3, 1)
+        start = int(rng.integers(0, 8))
+        stop = int(rng.integers(start + 1, 10))
         assert np.array_equal(centroid(points, start, stop),
                               points[start:stop].sum(axis=0) / (stop - start))
-        x, y = RNG.normal(size=2) * 10.0 ** RNG.uniform(-6, 2, 2)
+        x, y = rng.normal(size=2) * 10.0 ** rng.uniform(-6, 2, 2)
         assert _hypot(float(x), float(y)) == float(np.hypot(x, y))
-        rotation = pin.rpy.rpyToMatrix(*RNG.uniform(-2, 2, 3))
+        rotation = pin.rpy.rpyToMatrix(*rng.uniform(-2, 2, 3))
         (ax, ay), sin_tilt, tilt = _pelvis_tilt(rotation)
         z = rotation[:, 2]
         axis = np.array([-z[1], z[0], 0.0])
@@ -394,16 +399,16 @@ def test_swc_scalar_helpers_are_numpys():
         np.testing.assert_allclose(tilt, np.arccos(np.clip(z[2], -1, 1)), atol=1e-7)
 
 
-def test_torso_joint_load_is_the_numpy_expression(model1):
+def test_torso_joint_load_is_the_numpy_expression(model1, rng):
     from qpforce import solvers
     from qpforce.control.balance import BalanceController, BalanceReference
     from qpforce.control.state import RobotState
 
     ctrl = BalanceController(model1, solvers.make("pinv"))
     assert ctrl.torso_joint_load() == 0.0
-    state = RobotState(pin.neutral(model1.model), RNG.normal(size=model1.nv), 0.0)
+    state = RobotState(pin.neutral(model1.model), rng.normal(size=model1.nv), 0.0)
     for _ in range(50):
-        state.v[:] = RNG.normal(size=model1.nv) * 5
+        state.v[:] = rng.normal(size=model1.nv) * 5
         tau = ctrl.compute(state, BalanceReference(com_position=np.array([0.0, 0.0, 0.7])))
         idx = ctrl._torso_joint_indices
         assert ctrl.torso_joint_load() == float(
@@ -453,21 +458,21 @@ def test_the_compiled_paths_refuse_bad_shapes(model1):
     assert np.all(np.isfinite(terms.torques))
 
 
-def test_the_yaw_bounds_shortcut_is_exact():
+def test_the_yaw_bounds_shortcut_is_exact(rng):
     """bound_yaw_moment's compiled lower bound of the torsional limit returns a demand within
     it unchanged: the same result (value, sign of zero, type) as clipping to the exact limit,
     and the limit itself an independent mean of distances."""
     from qpforce.control.zmp import bound_yaw_moment, torsional_friction_limit
 
     for trial in range(20000):
-        pts = RNG.normal(size=(int(RNG.integers(1, 9)), 3)) * 0.1
-        zmp = RNG.normal(size=2) * 0.1
+        pts = rng.normal(size=(int(rng.integers(1, 9)), 3)) * 0.1
+        zmp = rng.normal(size=2) * 0.1
         if trial % 997 == 0:
             zmp[0] = np.nan
-        fz, mu = float(RNG.normal() * 500 + 300), float(abs(RNG.normal()))
-        fraction = float(RNG.choice([1.0, 0.5, 0.0, np.inf]))
+        fz, mu = float(rng.normal() * 500 + 300), float(abs(rng.normal()))
+        fraction = float(rng.choice([1.0, 0.5, 0.0, np.inf]))
         m = np.float64(-0.0) if trial % 101 == 0 else np.float64(
-            RNG.normal() * 10.0 ** RNG.uniform(-3, 2))
+            rng.normal() * 10.0 ** rng.uniform(-3, 2))
         got = bound_yaw_moment(m, pts, zmp, fz, mu, fraction)
         limit = fraction * torsional_friction_limit(pts, zmp, fz, mu) \
             if not math.isinf(fraction) else math.inf
@@ -494,21 +499,21 @@ def _truncation_reference(com, force, moment, polygon, ground):
     return projected, out, True
 
 
-def test_the_compiled_truncation_is_footnote_2_step_by_step():
+def test_the_compiled_truncation_is_footnote_2_step_by_step(rng):
     """truncate_to_support (one compiled call for polygons) against the reference, bit for
     bit: random wrenches about random polygons, ZMPs inside, outside, on a vertex and on an
     edge; a CoM on the contact plane is refused (no F_xy moves the ZMP)."""
     from qpforce.control.zmp import truncate_to_support
 
     for trial in range(4000):
-        n = int(RNG.integers(3, 9))
-        polygon = SupportPolygon.from_points(RNG.normal(size=(n, 2)) * 0.1)
+        n = int(rng.integers(3, 9))
+        polygon = SupportPolygon.from_points(rng.normal(size=(n, 2)) * 0.1)
         if polygon.halfplanes is None:
             continue
-        com = np.array([*(RNG.normal(size=2) * 0.1), 0.8 + RNG.normal() * 0.1])
-        force = np.array([*(RNG.normal(size=2) * 300), 700.0 + RNG.normal() * 200])
-        moment = RNG.normal(size=3) * 30
-        ground = float(RNG.normal() * 0.01)
+        com = np.array([*(rng.normal(size=2) * 0.1), 0.8 + rng.normal() * 0.1])
+        force = np.array([*(rng.normal(size=2) * 300), rng.uniform(100.0, 1300.0)])  # F_z > 0
+        moment = rng.normal(size=3) * 30
+        ground = float(rng.normal() * 0.01)
         if trial % 50 == 0:  # the wrench through a vertex: its ZMP on the boundary
             vertex = polygon.vertices[0]
             moment = np.zeros(3)
