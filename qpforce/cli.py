@@ -459,7 +459,8 @@ def _cmd_push_study(args: argparse.Namespace) -> int:
                       conditions=args.conditions,
                       distributor_options=tuple(_distributor_options(args).items()),
                       plant=tuple(_parse_settings(args.plant, "--plant", "slope_deg=5").items()),
-                      plant_mass_scale=args.plant_mass_scale, criterion=args.criterion)
+                      plant_mass_scale=args.plant_mass_scale, criterion=args.criterion,
+                      mu=args.mu)
     result = run_push_study(study, args.out)
     print(format_table(result))
     print(f"wrote {Path(args.out) / 'push_study.json'}, {Path(args.out) / 'push_study.png'}")
@@ -541,13 +542,13 @@ def _float_list(option: str, text: str | None, example: str = "1000,1500",
     return values
 
 
-def _add_conditions(parser: argparse.ArgumentParser, has_mu: bool = True) -> None:
+def _add_conditions(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--conditions", default="realistic",
                         choices=plant_conditions.available(),
                         help="simulation conditions: realistic (the shipped model: joint ranges, "
                              "torque limits, MuJoCo contacts) or paper (Sec. V-A: no joint or "
                              "torque limits, spring-damper sole corners without slip"
-                             + ("; --mu bounds their friction)" if has_mu else ")"))
+                             "; --mu bounds their friction)")
 
 
 class _DefaultsFormatter(argparse.HelpFormatter):
@@ -774,7 +775,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="an option given to every distributor of the study (each must "
                          "take it), e.g. --distributors qp-unilateral/daqp "
                          "--distributor-option moment_scale_m=0.8")
-    _add_conditions(ps, has_mu=False)
+    ps.add_argument("--mu", type=float, default=None,
+                    help="ground friction (plant and controller; default: the model's)")
+    _add_conditions(ps)
     ps.set_defaults(func=_cmd_push_study)
     rb = _subcommand(sub, "robustness",
                      help="survival and tracking per fault x level x distributor x scenario")

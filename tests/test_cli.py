@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from qpforce.cli import main
+from qpforce.errors import ConfigError
 
 REQUIRED = {"scenario", "distributor", "robot", "duration_s", "fell", "com_rms_m",
             "torso_rms_rad", "zmp_rms_m", "solve_time_us", "tick_time_us", "real_time_factor",
@@ -188,6 +189,35 @@ def test_push_study_survival_grid(tmp_path, capsys):
     assert summary["fell"]["signs"]["torque_saturation"]["first"] == 4
     assert "the signs of a fall" in table and "fell (4)" in table
     assert saved["fall_signs"] == result["fall_signs"]
+
+
+def test_push_study_runs_on_the_ground_friction_it_is_given(monkeypatch, tmp_path):
+    """``mu`` (``--mu``) is the friction of the plant's floor and of the controller, as in
+    ``qpforce run``: the same 400 N push slides the feet 5 cm on mu = 0.15 and about 1 mm
+    on the model's mu = 1; above what MuJoCo's contact takes it is refused at once."""
+    from qpforce.analysis.metrics import foot_slip
+    from qpforce.comparisons import push_study
+    from qpforce.comparisons.push_study import PushStudy
+
+    slip = {}
+    for mu in (None, 0.15):
+        study = PushStudy("squat", ("pinv",), settle_s=0.6, gains="stiff", mu=mu)
+        log, _, _ = push_study._pushed_run(study, "pinv", np.array([400.0, 0.0]), 1.0)
+        assert log.plant_mu == log.controller_config["mu"] == (1.0 if mu is None else mu)
+        slip[mu] = foot_slip(log["foot_position"], log["foot_contact"])
+    assert slip[0.15] > 0.03 and slip[None] < 0.005
+    for bad in (0.0, -1.0, float("nan"), "0.5"):
+        with pytest.raises(ConfigError, match="mu must be a finite number > 0"):
+            PushStudy(mu=bad)
+    with pytest.raises(ConfigError, match="mu must be at most 5 on MuJoCo's contact"):
+        PushStudy(mu=6.0)
+    PushStudy(mu=6.0, conditions="paper")  # the corner springs take any
+    seen = {}
+    monkeypatch.setattr(push_study, "run_push_study",
+                        lambda study, out: seen.setdefault("study", study) and {})
+    monkeypatch.setattr(push_study, "format_table", lambda result: "")
+    main(["push-study", "--scenario", "squat", "--mu", "0.4", "--out", str(tmp_path)])
+    assert seen["study"].mu == 0.4
 
 
 def test_push_study_survival_criterion_judges_the_crossing(tmp_path, monkeypatch):

@@ -27,9 +27,8 @@ from ..control.settings import known_fields
 from ..errors import ConfigError
 from ..robots.description import description_digest
 from ..scenarios import make_scenario
-from ..sim.conditions import make_conditions
+from ..sim.conditions import refuse_friction_beyond_contact
 from ..sim.plant import CONTROL_TICK_S, MujocoPlant, Push
-from ..sim.variations import MAX_MUJOCO_FRICTION
 
 
 @dataclass(frozen=True)
@@ -153,14 +152,8 @@ class Grid:
                               f"(Cell('squat', 'pinv', seed=5),), got {self.extra!r}")
         # the names, before any cell runs
         gain_preset(self.gains)
-        if make_conditions(self.conditions).ground is None:  # MuJoCo's contact at the feet
-            beyond = [mu for mu in self.mus if mu is not None and mu > MAX_MUJOCO_FRICTION]
-            if beyond:
-                raise ConfigError(f"the grid's friction coefficients must be at most "
-                                  f"{MAX_MUJOCO_FRICTION:g} on MuJoCo's contact (its pyramidal "
-                                  f"cone loses the normal stiffness beyond), got {beyond[0]!r} "
-                                  f"in {self.mus}; the paper's corner ground "
-                                  f"(conditions='paper') takes any")
+        refuse_friction_beyond_contact(self.mus, self.conditions,
+                                       "the grid's friction coefficients")
         if self.robot is not None:
             robots.get_spec(self.robot)
         for name in self.scenarios:

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import sys
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import NamedTuple
 
@@ -38,7 +38,7 @@ from ..jsonvalues import json_text
 from ..paths import atomic_write_text
 from ..robots import RobotModel
 from ..scenarios import make_scenario
-from ..sim.conditions import make_conditions
+from ..sim.conditions import make_conditions, refuse_friction_beyond_contact
 from ..sim.loop import SimulationLog, simulate
 from ..sim.plant import Push
 from ..sim.progress import progress_bar
@@ -87,6 +87,7 @@ class PushStudy:
     plant: tuple[tuple[str, object], ...] = ()  # PlantVariation settings: a plant off the model
     plant_mass_scale: float = 1.0  # every body mass of the simulated plant only
     criterion: str = "upright"  # what counts as surviving: SURVIVAL_CRITERIA
+    mu: float | None = None  # ground friction, plant and controller (None: the model's)
 
     def __post_init__(self) -> None:
         from ..sim.conditions import make_conditions
@@ -132,6 +133,12 @@ class PushStudy:
             raise ConfigError("push_times_s is for the survival grid: give forces_N too "
                               "(bisection uses push_time_s)")
         check_model_scale("plant_mass_scale", self.plant_mass_scale)
+        if self.mu is not None and not (is_real(self.mu) and np.isfinite(self.mu)
+                                        and self.mu > 0):
+            raise ConfigError(f"mu must be a finite number > 0, the ground's friction "
+                              f"coefficient for the plant and the controller (None: the "
+                              f"model's), got {self.mu!r}")
+        refuse_friction_beyond_contact((self.mu,), self.conditions, "mu")
         for name, example in (("settings", "(('speed_mps', 0.5), ('pushes', None))"),
                               ("distributor_options", "(('faces', 8),)"),
                               ("plant", "(('slope_deg', 5.0),)")):
@@ -185,13 +192,14 @@ def _pushed_run(study: PushStudy, distributor: str, force: np.ndarray,
     start = study.push_time_s if push_time_s is None else push_time_s
     push = Push(start, (float(force[0]), float(force[1]), 0.0), study.push_duration_s)
     robot = robots.load(study.robot)
+    config = ControllerConfig(gains=gains_for(robot, study.gains))
+    if study.mu is not None:
+        config = replace(config, mu=study.mu)
     log = simulate(robot, make_scenario(study.scenario, **dict(study.settings)),
                    solvers.make(distributor, **dict(study.distributor_options)),
-                   start + study.settle_s,
-                   base_config=ControllerConfig(gains=gains_for(robot, study.gains)),
-                   pushes=[push],
+                   start + study.settle_s, base_config=config, pushes=[push],
                    conditions=study.conditions, variation=study.variation(),
-                   plant_mass_scale=study.plant_mass_scale)
+                   plant_mass_scale=study.plant_mass_scale, mu=study.mu)
     return log, start, robot
 
 

@@ -15,6 +15,7 @@ from dataclasses import dataclass, replace
 
 from ..errors import ConfigError, UnknownNameError
 from .ground import CornerSpringGround
+from .variations import MAX_MUJOCO_FRICTION
 
 
 @dataclass(frozen=True)
@@ -78,3 +79,20 @@ def make_conditions(conditions: str | PlantConditions) -> PlantConditions:
         raise UnknownNameError(f"unknown conditions {conditions!r}; available: "
                                f"{', '.join(available())}")
     return _REGISTRY[conditions]
+
+
+def refuse_friction_beyond_contact(mus, conditions: str | PlantConditions, what: str) -> None:
+    """A ``ConfigError`` if a friction coefficient of ``mus`` (None: the model's) exceeds
+    what MuJoCo's contact takes (``MAX_MUJOCO_FRICTION``) under ``conditions`` whose feet
+    stand on it; ``what`` names them in the message (e.g. "the grid's friction
+    coefficients")."""
+    if make_conditions(conditions).ground is not None:  # the corner springs take any mu
+        return
+    mus = tuple(mus)
+    beyond = [mu for mu in mus if mu is not None and mu > MAX_MUJOCO_FRICTION]
+    if beyond:
+        among = f" in {mus}" if len(mus) > 1 else ""
+        raise ConfigError(f"{what} must be at most {MAX_MUJOCO_FRICTION:g} on MuJoCo's contact "
+                          f"(its pyramidal cone loses the normal stiffness beyond), got "
+                          f"{beyond[0]!r}{among}; the paper's corner ground "
+                          f"(conditions='paper') takes any")
