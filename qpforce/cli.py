@@ -546,9 +546,11 @@ def _add_conditions(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--conditions", default="realistic",
                         choices=plant_conditions.available(),
                         help="simulation conditions: realistic (the shipped model: joint ranges, "
-                             "torque limits, MuJoCo contacts) or paper (Sec. V-A: no joint or "
-                             "torque limits, spring-damper sole corners without slip"
-                             "; --mu bounds their friction)")
+                             "torque limits, MuJoCo contacts), paper (Sec. V-A: no joint or "
+                             "torque limits, spring-damper sole corners without slip; --mu "
+                             "bounds their friction), or the realistic plant without its "
+                             "torque limits (ideal-motors), joint ranges (no-joint-limits) or "
+                             "both (unlimited)")
 
 
 class _DefaultsFormatter(argparse.HelpFormatter):

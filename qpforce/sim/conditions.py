@@ -6,7 +6,9 @@ far as the paper states it: "the self-collision between limbs and the joint angl
 disregarded" (no joint ranges; self-collision is off in both), no torque limits are stated
 (ideal motors, and the controller's torque layer does not clip either), and the ground is
 unilateral spring-dampers at the sole corners without a friction bound
-(:class:`~qpforce.sim.ground.CornerSpringGround`).
+(:class:`~qpforce.sim.ground.CornerSpringGround`). ``ideal-motors``, ``no-joint-limits`` and
+``unlimited`` lift the realistic plant's torque limits, its joint ranges or both, keeping
+MuJoCo's contacts and qpforce's settings: they tell which limit a result runs into.
 """
 
 from __future__ import annotations
@@ -61,7 +63,19 @@ PAPER = PlantConditions(
     "paper", "Sec. V-A: no joint or torque limits, spring-damper sole corners, no slip",
     joint_limits=False, torque_limits=False, ground=CornerSpringGround(), paper_settings=True)
 
-_REGISTRY: dict[str, PlantConditions] = {c.name: c for c in (REALISTIC, PAPER)}
+IDEAL_MOTORS = PlantConditions(
+    "ideal-motors", "the shipped MJCF with motors without torque limits (nor clipping)",
+    torque_limits=False)
+NO_JOINT_LIMITS = PlantConditions(
+    "no-joint-limits", "the shipped MJCF without joint ranges", joint_limits=False)
+UNLIMITED = PlantConditions(
+    "unlimited", "the shipped MJCF without joint ranges or torque limits, MuJoCo contacts",
+    joint_limits=False, torque_limits=False)
+"""The realistic plant with one or both of its limits lifted, on MuJoCo's contact and with
+qpforce's own settings: which of a result's limits binds (docs/walking.md)."""
+
+_REGISTRY: dict[str, PlantConditions] = {
+    c.name: c for c in (REALISTIC, PAPER, IDEAL_MOTORS, NO_JOINT_LIMITS, UNLIMITED)}
 
 
 def available() -> list[str]:

@@ -118,14 +118,41 @@ def test_the_paper_plant_has_no_joint_or_torque_limits(model1):
     assert paper.data.actuator_force[act] == pytest.approx(1000.0)
 
 
+@pytest.mark.parametrize("name, ranges, motors_limited", [
+    ("ideal-motors", True, False), ("no-joint-limits", False, True), ("unlimited", False, False)])
+def test_the_realistic_plant_with_a_limit_lifted(model1, name, ranges, motors_limited):
+    """The ablation conditions lift the realistic plant's joint ranges, its torque limits or
+    both and keep MuJoCo's foot contacts and qpforce's settings; the controller's torque
+    layer clips exactly where the motors are limited."""
+    plant = MujocoPlant(model1, conditions=name)
+    assert (plant.model.jnt_limited[1:].all() if ranges else not plant.model.jnt_limited.any())
+    assert (plant.model.actuator_ctrllimited.all() if motors_limited
+            else not plant.model.actuator_ctrllimited.any())
+    assert plant.ground is None and plant.conditions.ground is None
+    assert not plant.conditions.paper_settings
+    assert np.array_equal(plant.model.geom_contype, MujocoPlant(model1).model.geom_contype)
+    knee = model1.joint_names.index("l_knee")
+    tau = np.zeros(model1.n_joints)
+    tau[knee] = 1000.0  # over the shipped 300 N m
+    plant.reset(standing_configuration(model1, 0.80))
+    plant.step(tau)
+    act = [plant.model.actuator(a).name for a in range(plant.model.nu)].index("l_knee")
+    assert plant.data.actuator_force[act] == pytest.approx(300.0 if motors_limited else 1000.0)
+    log = simulate(model1, make_scenario("squat"), solvers.make("pinv"), 0.05, conditions=name)
+    assert log.conditions == name
+    assert log.controller_config["clip_torques"] is motors_limited
+
+
 def test_conditions_are_chosen_by_name_with_typed_errors():
     assert make_conditions("paper") is PAPER
     assert make_conditions("paper").with_friction(0.7).ground.mu == 0.7
-    with pytest.raises(UnknownNameError, match="available: paper, realistic"):
+    with pytest.raises(UnknownNameError, match="available: ideal-motors, no-joint-limits, "
+                                               "paper, realistic, unlimited"):
         make_conditions("mars")
     for wrong in (["paper"], 5, None):  # a list was an unhashable-type TypeError
-        with pytest.raises(ConfigError, match="conditions must be a name, one of paper, "
-                                              "realistic, or a PlantConditions"):
+        with pytest.raises(ConfigError, match="conditions must be a name, one of ideal-motors, "
+                                              "no-joint-limits, paper, realistic, unlimited, "
+                                              "or a PlantConditions"):
             make_conditions(wrong)
     with pytest.raises(ConfigError, match="stiffness_N_per_m"):
         CornerSpringGround(stiffness_N_per_m=-1.0)
