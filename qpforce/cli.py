@@ -778,7 +778,8 @@ def build_parser() -> argparse.ArgumentParser:
                          "take it), e.g. --distributors qp-unilateral/daqp "
                          "--distributor-option moment_scale_m=0.8")
     ps.add_argument("--mu", type=float, default=None,
-                    help="ground friction (plant and controller; default: the model's)")
+                    help="ground friction (plant and controller; default: the model's, and "
+                         "none on the paper's corner ground)")
     _add_conditions(ps)
     ps.set_defaults(func=_cmd_push_study)
     rb = _subcommand(sub, "robustness",

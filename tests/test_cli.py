@@ -212,6 +212,12 @@ def test_push_study_runs_on_the_ground_friction_it_is_given(monkeypatch, tmp_pat
     with pytest.raises(ConfigError, match="mu must be at most 5 on MuJoCo's contact"):
         PushStudy(mu=6.0)
     PushStudy(mu=6.0, conditions="paper")  # the corner springs take any
+    with pytest.raises(ConfigError, match="the scene's furniture stands on MuJoCo's contact"):
+        PushStudy(scenario="table-lean", robot="model2", conditions="paper", mu=6.0)
+    # the table says the friction when it is not the model's
+    table = push_study.format_table({"directions_deg": [0.0], "largest_push_N": {"pinv": [1.0]},
+                                     "study": {"mu": 0.4}})
+    assert "mu = 0.4)" in table
     seen = {}
     monkeypatch.setattr(push_study, "run_push_study",
                         lambda study, out: seen.setdefault("study", study) and {})

@@ -157,7 +157,10 @@ class Grid:
         if self.robot is not None:
             robots.get_spec(self.robot)
         for name in self.scenarios:
-            make_scenario(name)
+            if make_scenario(name).scene_editor() is not None:  # furniture: MuJoCo's contact
+                refuse_friction_beyond_contact(self.mus, self.conditions,
+                                               f"the grid's friction coefficients with {name}",
+                                               scene=True)
         check_distributors("the grid's distributors", self.distributors, baselines=("tsid",))
         for axis in ("scenarios", "distributors", "seeds", "mus", "pushes"):
             refuse_repeats(f"the grid's {axis}", tuple(getattr(self, axis)))

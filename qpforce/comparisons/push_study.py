@@ -138,7 +138,6 @@ class PushStudy:
             raise ConfigError(f"mu must be a finite number > 0, the ground's friction "
                               f"coefficient for the plant and the controller (None: the "
                               f"model's), got {self.mu!r}")
-        refuse_friction_beyond_contact((self.mu,), self.conditions, "mu")
         for name, example in (("settings", "(('speed_mps', 0.5), ('pushes', None))"),
                               ("distributor_options", "(('faces', 8),)"),
                               ("plant", "(('slope_deg', 5.0),)")):
@@ -153,6 +152,8 @@ class PushStudy:
         gain_preset(self.gains)
         scenario = make_scenario(self.scenario, **dict(self.settings))
         scenario.initial_state(robots.load(self.robot))  # a robot it cannot stand (no hands)
+        refuse_friction_beyond_contact((self.mu,), self.conditions, "mu",
+                                       scene=scenario.scene_editor() is not None)
         check_distributors("distributors", self.distributors, dict(self.distributor_options))
 
     def own_pushes_in_runs(self) -> list[Push]:
@@ -400,12 +401,19 @@ def polar_figure(result: dict, path: Path) -> Path:
     if s.get("criterion", "upright") != "upright":
         title += f"; survival: {s['criterion']}"
     ax.set_title(f"{title}\n{s['scenario']}, {s['gains']} gains, "
-                 f"{s.get('conditions', 'realistic')} conditions (0 deg = +x, forward)",
+                 f"{s.get('conditions', 'realistic')} conditions{_friction_note(s)} "
+                 f"(0 deg = +x, forward)",
                  fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def _friction_note(study: dict) -> str:
+    """", mu = 0.5" for a study on a friction of its own (``mu`` set), else ""."""
+    mu = study.get("mu")
+    return "" if mu is None else f", mu = {mu:g}"
 
 
 def format_table(result: dict) -> str:
@@ -415,7 +423,7 @@ def format_table(result: dict) -> str:
         survived = "survived" if result["study"].get("criterion", "upright") == "upright" \
             else "survived with the feet never crossed"
         lines = [f"{'distributor':<20}{'force':>7}" + "".join(f"{d:>6.0f}" for d in dirs)
-                 + f"   (deg; fraction of push times {survived})"]
+                 + f"   (deg; fraction of push times {survived}{_friction_note(result['study'])})"]
         for name, rates in result["survival_fraction"].items():
             for k, force in enumerate(forces):
                 lines.append(f"{name:<20}{force:>6.0f}N"
@@ -440,7 +448,8 @@ def format_table(result: dict) -> str:
         return "\n".join(lines)
     criterion = result["study"].get("criterion", "upright")
     lines = [f"{'distributor':<20}" + "".join(f"{d:>8.0f}" for d in dirs) + "   (deg; N"
-             + ("" if criterion == "upright" else f"; survival: {criterion}") + ")"]
+             + ("" if criterion == "upright" else f"; survival: {criterion}")
+             + _friction_note(result["study"]) + ")"]
     for name, values in result["largest_push_N"].items():
         lines.append(f"{name:<20}" + "".join(f"{v:>8.0f}" for v in values))
     return "\n".join(lines)

@@ -17,7 +17,9 @@ SCHEMA: dict[str, tuple[str, str]] = {
     "push": ("str", "extra push T:FX,FY,FZ:DUR or empty"),
     "gains": ("str", "gain preset"),
     "robot": ("str", "robot name"),
-    "conditions": ("str", "simulation conditions: realistic (the shipped model) or paper"),
+    "conditions": ("str", "simulation conditions: realistic (the shipped model), paper, or "
+                          "the shipped model with limits lifted (ideal-motors, no-joint-limits, "
+                          "unlimited)"),
     "duration_s": ("float", "simulated time [s]"),
     "fell": ("bool", "the run fell (docs/logs.md, Falls)"),
     "fall_cause": ("str", "why: low-com, non-foot-contact, tipped, tipping-at-end, "

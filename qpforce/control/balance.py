@@ -754,9 +754,9 @@ class BalanceController:
         hull, polygon = self.support_polygon(
             shared, points if shared is groups else kin.site_positions[self.active_sites(shared)])
         ground, coplanar = contact_plane(points)
-        # the CoM on the contact plane or within 1 cm of it (a robot down on its supports):
-        # no F_xy within friction moves the ZMP, the ZMP is projected with F kept (its moment
-        # the one through that ZMP), never inf or many times F_z
+        # the CoM on the contact plane or within MIN_LEVER_ARM_M of it (a robot down on its
+        # supports): no F_xy within friction moves the ZMP, the ZMP is projected with F kept
+        # (its moment the one through that ZMP), never inf or many times F_z
         zmp, force, truncated = truncate_to_support(kin.com, force, moment, polygon, ground,
                                                     keep_force_on_plane=True)
         if shared != groups:

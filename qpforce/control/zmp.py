@@ -32,11 +32,13 @@ __all__ = ["MIN_LEVER_ARM_M", "bound_yaw_moment", "horizontal_force_through", "n
 
 
 MIN_LEVER_ARM_M = 0.01
-"""The smallest |h| = |c_z - z_g| [m] the truncation moves the ZMP with F_xy. Moving it by d
-takes |F_xy| = d F_z / |h|: at 1 cm, 10 F_z for a ZMP 10 cm (a sole's length) outside the
-support, ten times what a floor's friction (mu <= 1) gives; closer to the plane it only
-grows. A standing or walking humanoid's CoM is 0.3-1 m above its soles, 30 times higher
-or more: only a robot down on its supports comes this close."""
+"""The smallest |h| = |c_z - z_g| [m] the truncation moves the ZMP with F_xy: a guard
+against the degenerate lever arm, not a friction bound (the distributors and the loop's
+guards bound F_xy). Moving the ZMP by d takes |F_xy| = d F_z / |h|: at 1 cm, 10 F_z for a
+ZMP 10 cm (a sole's length) outside the support, ten times what a floor's friction
+(mu <= 1) gives; closer to the plane it only grows. A standing or walking humanoid's CoM is
+0.3-1 m above its soles, 30 times higher or more: only a robot down on its supports comes
+this close."""
 
 
 def horizontal_force_through(com: np.ndarray, force_z: float, moment: np.ndarray,
@@ -163,9 +165,11 @@ def truncate_to_support(com: np.ndarray, force: np.ndarray, moment: np.ndarray,
     if no_lever_arm(com, force, moment, qx, qy, h):
         if keep_force_on_plane:
             return projected, force, True
+        near = f", |h| < MIN_LEVER_ARM_M = {MIN_LEVER_ARM_M:g} m" \
+            if abs(h) < MIN_LEVER_ARM_M else ""
         raise InvalidProblemError(
-            f"truncate_to_support: the CoM is on the contact plane (c_z - z_g = {h:.3g} m, "
-            f"|h| < MIN_LEVER_ARM_M = {MIN_LEVER_ARM_M:g} m): F_xy has no lever arm to move "
+            f"truncate_to_support: the CoM is on the contact plane (c_z - z_g = {h:.3g} m"
+            f"{near}): F_xy has no lever arm to move "
             f"the ZMP from ({px:.6g}, {py:.6g}) m to the support's nearest point "
             f"({qx:.6g}, {qy:.6g}) m, no horizontal force within a floor's friction does; "
             f"give a CoM at least {MIN_LEVER_ARM_M:g} m off the plane, or "

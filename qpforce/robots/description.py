@@ -62,7 +62,7 @@ import numpy as np
 from ..checks import is_real
 from ..errors import ModelError
 from .spec import RobotSpec, corner_plane_normal
-from .urdf_assets import prepare_urdf, read_urdf
+from .urdf_assets import prepare_urdf, read_urdf, require_one_root
 
 _TOP_KEYS = {"name", "model", "base_body", "torso_body", "torso_joints", "feet", "hands",
              "nominal_com_height_m", "damping_Nms", "torque_limits_Nm", "meshdir",
@@ -448,6 +448,8 @@ def build_plant_mjcf(model: Path, desc: dict, faces: list[ContactFace],
         except ModelError as exc:
             raise ModelError(f"{desc_file}: {exc}") from None
         spec = _load_spec(urdf, desc_file)
+        # a root link named world is MuJoCo's world body: the trees it holds are the roots
+        require_one_root(f"{desc_file}: {model.name}", [b.name for b in spec.worldbody.bodies])
         spec.compiler.fusestatic = False  # keep the base body (URDF imports fuse it away)
         spec.meshdir = str(meshdir)
     else:

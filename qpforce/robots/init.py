@@ -357,12 +357,15 @@ def init_description(urdf: str | Path, out: str | Path) -> Path:
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(text.replace("nominal_com_height_m = 0.0", "nominal_com_height_m = 0.8"))
     robot = load(str(out))
-    suggested = check_robot(robot).suggested_nominal_com_height_m
+    report = check_robot(robot)
+    suggested = report.suggested_nominal_com_height_m
+    note = "the knees bent 0.95 rad; review" if report.suggested_height_stands else \
+        "the knees bent 0.95 rad, where not every posture stands: see qpforce robot check"
     if narrow_soles(robot):
         text = text.replace("nominal_com_height_m = 0.0  # set below from the legs' geometry",
                             "nominal_com_height_m = 0.0  # set below from the legs' geometry\n"
                             'gains = "stiff"  # soles narrow for the stance (robot check)')
     out.write_text(text.replace(
         "nominal_com_height_m = 0.0  # set below from the legs' geometry",
-        f"nominal_com_height_m = {suggested:.3f}  # the knees bent 0.95 rad; review"))
+        f"nominal_com_height_m = {suggested:.3f}  # {note}"))
     return out

@@ -85,9 +85,7 @@ def face_forward(root: ET.Element, forward_axis: str) -> None:
     if yaw == 0.0:
         return
     roots = root_links(root)
-    if len(roots) != 1:
-        raise ModelError(f"forward_axis: the URDF must have one root link, found "
-                         f"{[link.get('name') for link in roots]}")
+    require_one_root("forward_axis", [link.get("name", "") for link in roots])
     name = roots[0].get("name")
     turn = _rpy_matrix(np.array([0.0, 0.0, yaw]))
     holders = [*roots[0].findall("inertial"), *roots[0].findall("visual"),

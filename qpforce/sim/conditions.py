@@ -13,6 +13,7 @@ MuJoCo's contacts and qpforce's settings: they tell which limit a result runs in
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass, replace
 
 from ..errors import ConfigError, UnknownNameError
@@ -63,16 +64,17 @@ PAPER = PlantConditions(
     "paper", "Sec. V-A: no joint or torque limits, spring-damper sole corners, no slip",
     joint_limits=False, torque_limits=False, ground=CornerSpringGround(), paper_settings=True)
 
+# the realistic plant with one or both of its limits lifted, on MuJoCo's contact and with
+# qpforce's own settings: which of a result's limits binds (docs/walking.md)
 IDEAL_MOTORS = PlantConditions(
-    "ideal-motors", "the shipped MJCF with motors without torque limits (nor clipping)",
-    torque_limits=False)
+    "ideal-motors", "the shipped MJCF without torque limits (the torque layer not clipping), "
+    "MuJoCo contacts", torque_limits=False)
 NO_JOINT_LIMITS = PlantConditions(
-    "no-joint-limits", "the shipped MJCF without joint ranges", joint_limits=False)
+    "no-joint-limits", "the shipped MJCF without joint ranges, MuJoCo contacts",
+    joint_limits=False)
 UNLIMITED = PlantConditions(
     "unlimited", "the shipped MJCF without joint ranges or torque limits, MuJoCo contacts",
     joint_limits=False, torque_limits=False)
-"""The realistic plant with one or both of its limits lifted, on MuJoCo's contact and with
-qpforce's own settings: which of a result's limits binds (docs/walking.md)."""
 
 _REGISTRY: dict[str, PlantConditions] = {
     c.name: c for c in (REALISTIC, PAPER, IDEAL_MOTORS, NO_JOINT_LIMITS, UNLIMITED)}
@@ -95,18 +97,22 @@ def make_conditions(conditions: str | PlantConditions) -> PlantConditions:
     return _REGISTRY[conditions]
 
 
-def refuse_friction_beyond_contact(mus, conditions: str | PlantConditions, what: str) -> None:
+def refuse_friction_beyond_contact(mus: Iterable[float | None],
+                                   conditions: str | PlantConditions, what: str,
+                                   scene: bool = False) -> None:
     """A ``ConfigError`` if a friction coefficient of ``mus`` (None: the model's) exceeds
-    what MuJoCo's contact takes (``MAX_MUJOCO_FRICTION``) under ``conditions`` whose feet
-    stand on it; ``what`` names them in the message (e.g. "the grid's friction
-    coefficients")."""
-    if make_conditions(conditions).ground is not None:  # the corner springs take any mu
+    what MuJoCo's contact takes (``MAX_MUJOCO_FRICTION``) where the robot meets it: the feet
+    under ``conditions`` without the corner springs, and a ``scene``'s furniture (e.g. the
+    table-lean's table) under any. ``what`` names them in the message (e.g. "the grid's
+    friction coefficients")."""
+    if make_conditions(conditions).ground is not None and not scene:  # the springs take any
         return
     mus = tuple(mus)
     beyond = [mu for mu in mus if mu is not None and mu > MAX_MUJOCO_FRICTION]
     if beyond:
         among = f" in {mus}" if len(mus) > 1 else ""
+        where = ("the scene's furniture stands on MuJoCo's contact under any conditions"
+                 if scene else "the paper's corner ground (conditions='paper') takes any")
         raise ConfigError(f"{what} must be at most {MAX_MUJOCO_FRICTION:g} on MuJoCo's contact "
                           f"(its pyramidal cone loses the normal stiffness beyond), got "
-                          f"{beyond[0]!r}{among}; the paper's corner ground "
-                          f"(conditions='paper') takes any")
+                          f"{beyond[0]!r}{among}; {where}")

@@ -360,9 +360,11 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor | N
              log_dir=None) -> SimulationLog:
     """Run ``scenario`` with ``distributor`` on a MuJoCo plant of ``robot``.
 
-    ``conditions`` (:mod:`qpforce.sim.conditions`): ``realistic``, the shipped model, or
+    ``conditions`` (:mod:`qpforce.sim.conditions`): ``realistic``, the shipped model;
     ``paper``, Sec. V-A's simulator (no joint or torque limits, the torque layer not
-    clipping either, spring-damper sole corners; ``mu`` then bounds the corners' friction).
+    clipping either, spring-damper sole corners; ``mu`` then bounds the corners' friction);
+    or the shipped model with its torque limits, joint ranges or both lifted
+    (``ideal-motors``, ``no-joint-limits``, ``unlimited``).
     ``pushes`` are added to the scenario's own; ``plant_mass_scale`` scales the plant only.
 
     ``video`` (a path) writes an MP4 with the Fig. 6 markers (:mod:`qpforce.sim.video`,

@@ -374,6 +374,9 @@ def test_a_seeded_cell_is_its_scenario_with_one_perturbation(model1):
     ({"pushes": (3,)}, ConfigError, "pushes must be a tuple of Push or None"),
     ({"extra": ("squat",)}, ConfigError, "extra cells must be a tuple of Cell"),
     ({"mus": (0.5, 6.0)}, ConfigError, "friction coefficients must be at most 5 on MuJoCo's"),
+    # the table-lean's table is MuJoCo's contact under the paper's ground too
+    ({"scenarios": ("table-lean",), "mus": (6.0,), "conditions": "paper", "robot": "model2"},
+     ConfigError, "with table-lean must be at most 5 on MuJoCo's contact .* the scene's"),
 ])
 def test_a_grid_checks_its_axes_and_names_when_built(kwargs, error, message):
     """A string is no tuple of names (it ran one error cell per letter), and every name is

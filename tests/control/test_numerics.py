@@ -10,6 +10,7 @@ varies between CPUs; those are compared with numpy to within a few units in the 
 """
 
 import math
+import zlib
 
 import numpy as np
 import pinocchio as pin
@@ -30,10 +31,11 @@ from qpforce.solvers.support import SupportPolygon
 
 
 @pytest.fixture
-def rng() -> np.random.Generator:
-    """A generator of its own for each test, so that a test's draws do not depend on which
-    tests ran before it in the same process (pytest-xdist distributes them)."""
-    return np.random.default_rng(2026)
+def rng(request: pytest.FixtureRequest) -> np.random.Generator:
+    """A generator of its own for each test, seeded by the test's id: its draws do not
+    depend on which tests ran before it in the same process (pytest-xdist distributes
+    them), and each parametrized case draws its own values."""
+    return np.random.default_rng([2026, zlib.crc32(request.node.nodeid.encode())])
 
 
 @pytest.mark.parametrize("n", [1, 2, 7, 8, 9, 16, 23, 128, 129, 300])

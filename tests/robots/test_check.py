@@ -356,7 +356,7 @@ def test_init_floats_the_pelvis_below_a_footprint_root(tmp_path):
     assert np.allclose(footprint - pelvis, [0.0, 0.0, -0.75])
 
 
-def _footprint_and_high_descriptions(tmp_path) -> tuple[str, Path, Path]:
+def _footprint_and_high_descriptions(tmp_path: Path) -> tuple[str, Path, Path]:
     """(the drafted nominal height, a description floating a massless base_footprint on the
     floor, which stands at no height, and one of the drafted biped at 0.600 m, above its
     straight legs, whose drafted height stands)."""
@@ -420,6 +420,18 @@ def test_a_second_root_link_in_a_described_urdf_is_a_model_error_naming_the_root
     with pytest.raises(ModelError, match="biped.toml: biped.urdf: expected one root link "
                                          "\\(the floating base\\), found 2: pelvis, stray; a "
                                          "robot is one tree of links"):
+        robots.load(str(draft))
+    # a root link named world (MuJoCo's world body) holding the robot and the stray link:
+    # one root in the URDF, two trees in the model MuJoCo compiles
+    stray = ('<link name="stray"><inertial><mass value="2"/><inertia ixx="0.01" iyy="0.01" '
+             'izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial><collision><geometry><box '
+             'size="0.3 0.3 0.3"/></geometry></collision></link>')
+    urdf.write_text(_biped_urdf().replace("</robot>", (
+        '<link name="world"/><joint name="float" type="floating"><parent link="world"/>'
+        '<child link="pelvis"/></joint>' + stray + '<joint name="fix" type="fixed"><parent '
+        'link="world"/><child link="stray"/></joint></robot>')))
+    with pytest.raises(ModelError, match="biped.toml: biped.urdf: expected one root link "
+                                         "\\(the floating base\\), found 2: pelvis, stray"):
         robots.load(str(draft))
 
 

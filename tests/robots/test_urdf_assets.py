@@ -329,6 +329,9 @@ def test_a_root_link_facing_another_way_is_turned_to_face_x(tmp_path, axis, forw
     assert np.allclose(com[1], turn @ com[0], atol=1e-12)
     with pytest.raises(ModelError, match="forward_axis must be one of"):
         face_forward(ET.parse(source).getroot(), "x")
+    with pytest.raises(ModelError, match="forward_axis: expected one root link \\(the floating "
+                                         "base\\), found 2: a, b; a robot is one tree"):
+        face_forward(ET.fromstring('<robot><link name="a"/><link name="b"/></robot>'), "-x")
 
 
 def test_icub_faces_forward_with_its_frames_read_from_the_zero_posture():
