@@ -357,7 +357,8 @@ def test_unknown_conditions_are_refused(tmp_path, capsys):
     from qpforce.comparisons.push_study import PushStudy
     from qpforce.errors import UnknownNameError
 
-    with pytest.raises(UnknownNameError, match="available: paper, realistic"):
+    with pytest.raises(UnknownNameError, match="available: ideal-motors, no-joint-limits, paper, "
+                                               "realistic, unlimited"):
         PushStudy("squat", conditions="moon")
     for command in (["push-study"], ["compare"]):
         with pytest.raises(SystemExit):
