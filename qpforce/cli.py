@@ -392,7 +392,10 @@ def _cmd_compare(args: argparse.Namespace) -> int:
                           "--mu 0.5,model; got ''")
     mus = tuple(None if m.strip() in ("", "model") else _float_list("--mu", m, "0.5,model")[0]
                 for m in args.mu.split(",")) if args.mu else (None,)
-    refuse_repeats("--mu", mus)
+    # the model's friction by the name the user gives it (an empty entry is the model's too)
+    refuse_repeats("--mu", tuple("model" if mu is None else mu for mu in mus),
+                   " (an empty entry is the model's friction as well)" if "" in
+                   [m.strip() for m in (args.mu or "").split(",")] else "")
     if args.seeds < 1:
         raise ConfigError(f"--seeds is how many seeds to run (0..N-1, seed 0 the nominal "
                           f"run): give N >= 1, got {args.seeds}")
@@ -454,7 +457,8 @@ def _cmd_push_study(args: argparse.Namespace) -> int:
                       gains=gains, robot=robot, **bisection,
                       settings=tuple(settings.items()),
                       forces_N=forces,
-                      push_times_s=_float_list("--push-times", args.push_times, distinct=True),
+                      push_times_s=_float_list("--push-times", args.push_times, "5.0,5.1",
+                                                distinct=True),
                       jobs=args.jobs,
                       conditions=args.conditions,
                       distributor_options=tuple(_distributor_options(args).items()),

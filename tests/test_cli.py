@@ -211,6 +211,8 @@ def test_push_study_runs_on_the_ground_friction_it_is_given(monkeypatch, tmp_pat
             PushStudy(mu=bad)
     with pytest.raises(ConfigError, match="mu must be at most 5 on MuJoCo's contact"):
         PushStudy(mu=6.0)
+    with pytest.raises(ConfigError, match="mu must be at least 0.001 on MuJoCo's contact"):
+        PushStudy(mu=1e-4)
     PushStudy(mu=6.0, conditions="paper")  # the corner springs take any
     with pytest.raises(ConfigError, match="the scene's furniture stands on MuJoCo's contact"):
         PushStudy(scenario="table-lean", robot="model2", conditions="paper", mu=6.0)
@@ -332,6 +334,12 @@ def test_push_study_grid_errors(tmp_path, capsys):
     (["robustness", "--distributors", "pinv,pinv"], "--distributors gives pinv"),
     (["compare", "--mu", ""], "--mu needs at least one"),
     (["compare", "--mu", "0.5,0.5"], "--mu gives 0.5 more than once"),
+    # the model's friction named as the user gives it (it said "None")
+    (["compare", "--mu", "model,model"], "--mu gives model more than once; give each once"),
+    (["compare", "--mu", "0.5,,model"], "--mu gives model more than once (an empty entry "
+                                        "is the model's friction as well)"),
+    (["push-study", "--forces", "100", "--push-times", ""],
+     "--push-times takes comma-separated numbers, e.g. --push-times 5.0,5.1"),
     (["compare", "--mu", "model,1.0", "--scenarios", "squat"],
      "the grid's mus gives 1.0 more than once ('model' is model1's friction, 1)"),
     (["compare", "--mu", "1,model", "--scenarios", "table-lean"],

@@ -561,10 +561,14 @@ def test_faults_that_cannot_act_are_warned_about(model1):
 def test_torque_limited_distribution_under_unlimited_motors_is_refused(model1):
     from qpforce import simulate
 
-    with pytest.raises(ConfigError, match="the motors have no torque limits"):
-        simulate(model1, make_scenario("squat"), solvers.make("qp-pyramid/daqp",
-                                                               torque_limits=True),
-                 0.01, conditions="paper")
+    for conditions in ("paper", "ideal-motors", "unlimited"):
+        with pytest.raises(ConfigError, match="the motors have no torque limits.*conditions "
+                                              "with torque limits \\(realistic, no-joint"):
+            simulate(model1, make_scenario("squat"), solvers.make("qp-pyramid/daqp",
+                                                                   torque_limits=True),
+                     0.01, conditions=conditions)
+    simulate(model1, make_scenario("squat"), solvers.make("qp-pyramid/daqp", torque_limits=True),
+             0.01, conditions="no-joint-limits")
 
 
 @pytest.mark.parametrize("name", ["pinv", "qp-pyramid/daqp", "socp-cone"])

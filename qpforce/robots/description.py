@@ -236,6 +236,11 @@ def load_description(path: str | Path) -> RobotSpec:
         raise ModelError(f"{desc_file}: the feet must be the tables [feet.left_foot] and "
                          f"[feet.right_foot] (the scenarios stand and step on these), got "
                          f"{odd}")
+    shared = sorted({f.group for f in feet} & {h.group for h in hands})
+    if shared:
+        raise ModelError(f"{desc_file}: {', '.join(f'[hands.{g}]' for g in shared)} has the "
+                         f"name of a foot; give each contact group its own name (e.g. "
+                         f"[hands.left_hand])")
     mjcf = build_plant_mjcf(model, desc, feet + hands, desc_file)
     damping = {str(k): float(v) for k, v in desc.get("damping_Nms", {"*": 2.0}).items()}
     return RobotSpec(
@@ -462,6 +467,9 @@ def build_plant_mjcf(model: Path, desc: dict, faces: list[ContactFace],
     if base is None:
         raise ModelError(f"{desc_file}: base_body {desc['base_body']!r} is not a body of "
                          f"{model.name}")
+    if base.parent is None:
+        raise ModelError(f"{desc_file}: base_body {desc['base_body']!r} is MuJoCo's world "
+                         f"body itself; give the robot's floating base, a child of the world")
     if base.parent.name != "world":
         raise ModelError(f"{desc_file}: base_body {desc['base_body']!r} must be a child of "
                          f"the world body")

@@ -16,9 +16,10 @@ from __future__ import annotations
 from collections.abc import Iterable
 from dataclasses import dataclass, replace
 
+from ..checks import is_real
 from ..errors import ConfigError, UnknownNameError
 from .ground import CornerSpringGround
-from .variations import MAX_MUJOCO_FRICTION
+from .variations import MAX_MUJOCO_FRICTION, MIN_MUJOCO_FRICTION
 
 
 @dataclass(frozen=True)
@@ -45,11 +46,31 @@ class PlantConditions:
     ground: CornerSpringGround | None = None
     paper_settings: bool = False
 
+    def __post_init__(self) -> None:
+        for name in ("name", "description"):
+            if not isinstance(getattr(self, name), str):
+                raise ConfigError(f"PlantConditions.{name} must be a string, got "
+                                  f"{getattr(self, name)!r:.60}")
+        if not self.name:
+            raise ConfigError("PlantConditions.name must not be empty (it is the registry's "
+                              "and metrics.json's name of the conditions)")
+        for name in ("joint_limits", "torque_limits", "paper_settings"):
+            if not isinstance(getattr(self, name), bool):  # "no" would read as True
+                raise ConfigError(f"PlantConditions.{name} must be True or False, got "
+                                  f"{getattr(self, name)!r:.60}")
+        if self.ground is not None and not isinstance(self.ground, CornerSpringGround):
+            raise ConfigError(f"PlantConditions.ground must be a CornerSpringGround (the "
+                              f"paper's corner springs) or None (MuJoCo's contact), got "
+                              f"{self.ground!r:.60}")
+
     def with_friction(self, mu: float | None) -> PlantConditions:
         """The same conditions with the spring ground's friction bound set to ``mu`` (no
         change for MuJoCo's ground, whose friction the plant sets itself)."""
         if mu is None or self.ground is None:
             return self
+        if not is_real(mu):
+            raise ConfigError(f"the corner ground's friction bound mu must be a number >= 0 "
+                              f"or None (no slip), got {mu!r:.60}")
         return replace(self, ground=replace(self.ground, mu=float(mu)))
 
     def describe(self) -> dict:
@@ -100,17 +121,23 @@ def make_conditions(conditions: str | PlantConditions) -> PlantConditions:
 def refuse_friction_beyond_contact(mus: Iterable[float | None],
                                    conditions: str | PlantConditions, what: str,
                                    scene: bool = False) -> None:
-    """A ``ConfigError`` if a friction coefficient of ``mus`` (None: the model's) exceeds
-    what MuJoCo's contact takes (``MAX_MUJOCO_FRICTION``) where the robot meets it: the feet
+    """A ``ConfigError`` if a friction coefficient of ``mus`` (None: the model's) lies outside
+    what MuJoCo's contact takes (``MIN_MUJOCO_FRICTION`` to ``MAX_MUJOCO_FRICTION``) where
+    the robot meets it: the feet
     under ``conditions`` without the corner springs, and a ``scene``'s furniture (e.g. the
     table-lean's table) under any. ``what`` names them in the message (e.g. "the grid's
     friction coefficients")."""
     if make_conditions(conditions).ground is not None and not scene:  # the springs take any
         return
     mus = tuple(mus)
+    among = f" in {mus}" if len(mus) > 1 else ""
+    below = [mu for mu in mus if mu is not None and mu < MIN_MUJOCO_FRICTION]
+    if below:
+        raise ConfigError(f"{what} must be at least {MIN_MUJOCO_FRICTION:g} on MuJoCo's "
+                          f"contact (its pyramidal cone loses the normal stiffness below), got "
+                          f"{below[0]!r}{among}")
     beyond = [mu for mu in mus if mu is not None and mu > MAX_MUJOCO_FRICTION]
     if beyond:
-        among = f" in {mus}" if len(mus) > 1 else ""
         where = ("the scene's furniture stands on MuJoCo's contact under any conditions"
                  if scene else "the paper's corner ground (conditions='paper') takes any")
         raise ConfigError(f"{what} must be at most {MAX_MUJOCO_FRICTION:g} on MuJoCo's contact "

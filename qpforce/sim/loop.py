@@ -401,7 +401,7 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor | N
         raise ConfigError(f"under {conditions.name} conditions the motors have no torque "
                           f"limits, but the distributor {distributor.name!r} bounds the forces "
                           f"by the model's (torque_limits=true): drop the option or use "
-                          f"realistic conditions")
+                          f"conditions with torque limits (realistic, no-joint-limits)")
     scenario.use_conditions(conditions)
     config = scenario.controller_config(base_config or ControllerConfig(gains=gains_for(robot)))
     if not conditions.torque_limits:
@@ -794,9 +794,11 @@ class FallDetector:
     def tipping_at_end(self, log: SimulationLog, time_s: float,
                        capture_point_beyond_support_m: float) -> None:
         """The run ended with the capture point more than ``tip_margin_m`` outside the
-        support (a scenario that does not step): a fall under way, at the end at the latest."""
+        support, or with no support at all (NaN: no group in contact, the robot thrown off
+        the ground), in a scenario that does not step: a fall under way, at the end at the
+        latest."""
         if self.fall_tick is None and self.tip_margin_m is not None \
-                and capture_point_beyond_support_m > self.tip_margin_m:
+                and not capture_point_beyond_support_m <= self.tip_margin_m:
             log.fell, log.fall_time_s, log.fall_cause = True, time_s, "tipping-at-end"
 
     def falling_at_end(self, log: SimulationLog, time_s: float, base_tilt_rad: float,

@@ -26,7 +26,13 @@ from .conditions import PlantConditions, make_conditions
 from .ground import CornerSpringContact
 from .kernels import contact_code, free_flyer_state_into, sense_feet_into
 from .kernels import warm_up as warm_up_kernels
-from .variations import GROUND_PREFIX, MAX_MUJOCO_FRICTION, PlantVariation, check_model_scale
+from .variations import (
+    GROUND_PREFIX,
+    MAX_MUJOCO_FRICTION,
+    MIN_MUJOCO_FRICTION,
+    PlantVariation,
+    check_model_scale,
+)
 
 MUJOCO_LOGGER = logging.getLogger("qpforce.mujoco")
 
@@ -320,6 +326,13 @@ class MujocoPlant:
                                   f"cannot carry the balance's horizontal forces, and MuJoCo's "
                                   f"pyramidal cone degenerates at 0; a slippery floor is e.g. "
                                   f"0.1), got {mu}")
+            if (self.conditions.ground is None or scene is not None) \
+                    and mu < MIN_MUJOCO_FRICTION:
+                raise ConfigError(f"mu must be at least {MIN_MUJOCO_FRICTION:g} on MuJoCo's "
+                                  f"contact (the feet's, or a scene's furniture): below it its "
+                                  f"pyramidal cone loses the normal stiffness too (mu = 1e-4: "
+                                  f"the standing robot sinks 8 cm and tips); a floor of ice is "
+                                  f"about 0.02; got {mu}")
             if self.conditions.ground is None and mu > MAX_MUJOCO_FRICTION:
                 raise ConfigError(f"mu must be at most {MAX_MUJOCO_FRICTION:g} on MuJoCo's "
                                   f"contact: its pyramidal cone then loses the normal stiffness "

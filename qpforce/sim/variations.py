@@ -58,6 +58,13 @@ the robot falls within 0.1 s). A floor that never slips is the paper's corner gr
 (``conditions="paper"``, no friction bound)."""
 
 
+MIN_MUJOCO_FRICTION = 1e-3
+"""The smallest friction coefficient MuJoCo's pyramidal contact is given: below it the
+pyramid's edges close onto the normal and the contact loses its normal stiffness too (Model I
+standing in the squat: CoM error 3.3 mm at 1e-3, at 1e-4 the CoM sinks 8 cm and the robot
+tips within 1 s, at 1e-5 the simulation diverges). A floor of ice is about 0.02."""
+
+
 @known_fields
 @dataclass(frozen=True)
 class PlantVariation:
@@ -108,12 +115,11 @@ class PlantVariation:
         if abs(number("step_height_m", self.step_height_m)) > 0.2:
             raise ConfigError(f"step_height_m must be within +-0.2 m, got {self.step_height_m!r}")
         number("step_x_m", self.step_x_m)
-        if self.friction_patch_mu is not None and not 0 < number(
+        if self.friction_patch_mu is not None and not MIN_MUJOCO_FRICTION <= number(
                 "friction_patch_mu", self.friction_patch_mu) <= MAX_MUJOCO_FRICTION:
-            raise ConfigError(f"friction_patch_mu must be in (0, {MAX_MUJOCO_FRICTION:g}] "
-                              f"(MuJoCo's friction cone degenerates at 0 and loses its normal "
-                              f"stiffness beyond {MAX_MUJOCO_FRICTION:g}), got "
-                              f"{self.friction_patch_mu!r}")
+            raise ConfigError(f"friction_patch_mu must be in [{MIN_MUJOCO_FRICTION:g}, "
+                              f"{MAX_MUJOCO_FRICTION:g}] (MuJoCo's friction cone loses its "
+                              f"normal stiffness outside), got {self.friction_patch_mu!r}")
         patch = tuple(self.friction_patch_x_m) if np.ndim(self.friction_patch_x_m) == 1 else ()
         if len(patch) != 2 or number("friction_patch_x_m", patch[0]) >= number(
                 "friction_patch_x_m", patch[1]):

@@ -374,6 +374,7 @@ def test_a_seeded_cell_is_its_scenario_with_one_perturbation(model1):
     ({"pushes": (3,)}, ConfigError, "pushes must be a tuple of Push or None"),
     ({"extra": ("squat",)}, ConfigError, "extra cells must be a tuple of Cell"),
     ({"mus": (0.5, 6.0)}, ConfigError, "friction coefficients must be at most 5 on MuJoCo's"),
+    ({"mus": (1e-4, 0.5)}, ConfigError, "coefficients must be at least 0.001 on MuJoCo's"),
     # the table-lean's table is MuJoCo's contact under the paper's ground too
     ({"scenarios": ("table-lean",), "mus": (6.0,), "conditions": "paper", "robot": "model2"},
      ConfigError, "with table-lean must be at most 5 on MuJoCo's contact .* the scene's"),

@@ -90,6 +90,13 @@ def test_users_mjcf_with_a_sidecar_description_runs_the_squat(tmp_path):
     (lambda d: d.replace("[[0.1, 0.05, -0.06],", "[[true, 0.05, -0.06],"),
      "corners must be a list of \\[x, y, z\\] points .*got \\[\\[True, 0.05"),
     (lambda d: d.replace('name = "my_biped"', ""), "missing required keys \\['name'\\]"),
+    # a group of each kind with one name: MuJoCo's repeated-site ValueError
+    (lambda d: d + '[hands.left_foot]\nbody = "torso"\ncorners = [[0.1, 0.2, 0.3], '
+               '[0.1, -0.2, 0.3], [0.2, 0, 0.3]]\n',
+     "\\[hands.left_foot\\] has the name of a foot; give each contact group its own name"),
+    # the world body as the base: an AttributeError on its parent
+    (lambda d: d.replace('base_body = "pelvis"', 'base_body = "world"'),
+     "base_body 'world' is MuJoCo's world body itself; give the robot's floating base"),
     (lambda d: d + "\n= = =\n", "not valid TOML"),
     (lambda d: d.replace("[feet.left_foot]", "[feet.lfoot]"),
      "feet must be the tables \\[feet.left_foot\\] and \\[feet.right_foot\\].*feet.lfoot"),

@@ -146,6 +146,18 @@ def test_the_realistic_plant_with_a_limit_lifted(model1, name, ranges, motors_li
 def test_conditions_are_chosen_by_name_with_typed_errors():
     assert make_conditions("paper") is PAPER
     assert make_conditions("paper").with_friction(0.7).ground.mu == 0.7
+    # conditions built in code: a string for a flag read as True, a ground of the wrong kind
+    # failed in the run as an AttributeError
+    from qpforce.sim.conditions import PlantConditions
+
+    for kwargs, message in (({"joint_limits": "no"}, "joint_limits must be True or False"),
+                            ({"ground": "springs"}, "ground must be a CornerSpringGround"),
+                            ({"name": ""}, "name must not be empty"),
+                            ({"description": None}, "description must be a string")):
+        with pytest.raises(ConfigError, match=message):
+            PlantConditions(**({"name": "mine", "description": "a plant"} | kwargs))
+    with pytest.raises(ConfigError, match="friction bound mu must be a number"):
+        PAPER.with_friction("abc")
     with pytest.raises(UnknownNameError, match="available: ideal-motors, no-joint-limits, "
                                                "paper, realistic, unlimited"):
         make_conditions("mars")

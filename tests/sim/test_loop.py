@@ -454,6 +454,19 @@ def test_a_run_ending_while_the_robot_tips_is_a_fall(model1):
     assert make_scenario("driven-walk").steps and not make_scenario("reach").steps
 
 
+def test_a_run_ending_with_the_robot_in_the_air_is_a_fall(model1):
+    """A 100 kN push for 10 ms throws the squatting robot off the ground: at the end of a
+    0.05 s run no foot touches it, the support is empty and its distance NaN, which no
+    margin exceeds; it was reported upright. No support at the end is a fall under way."""
+    from qpforce.sim.plant import Push
+
+    log = simulate(model1, make_scenario("squat"), solvers.make("pinv"), 0.05,
+                   pushes=[Push(0.01, (1e5, 0.0, 0.0), 0.01)])
+    assert not log["foot_contact"][-1].any()
+    assert np.linalg.norm(log["com_velocity"][-1]) > 5.0
+    assert log.fell and log.fall_cause == "tipping-at-end"
+
+
 def test_a_walk_ending_while_it_topples_is_a_fall(model1):
     """Romeo's speed walk tips over sideways within its first second: at 1.0 s the pelvis is
     tilted 0.93 rad and the CoM comes down at 0.76 m/s (at 80 % of its height). A run cut

@@ -39,10 +39,25 @@ def test_a_friction_beyond_what_mujocos_pyramid_holds_is_refused(model1):
 
     with pytest.raises(ConfigError, match="mu must be at most 5 on MuJoCo's contact"):
         MujocoPlant(model1, mu=10.0)
-    with pytest.raises(ConfigError, match=r"friction_patch_mu must be in \(0, 5\]"):
-        PlantVariation(friction_patch_mu=100.0)
+    for patch in (100.0, 1e-4):
+        with pytest.raises(ConfigError, match=r"friction_patch_mu must be in \[0.001, 5\]"):
+            PlantVariation(friction_patch_mu=patch)
     MujocoPlant(model1, mu=10.0, conditions="paper")
     log = simulate(model1, make_scenario("squat"), solvers.make("pinv"), 0.5, mu=5.0)
+    assert not log.fell and np.abs(log["com"][:, 2] - log["com_ref"][:, 2]).max() < 0.012
+
+
+def test_a_friction_below_what_mujocos_pyramid_holds_is_refused(model1):
+    """Below mu = 1e-3 MuJoCo's pyramid closes onto the normal: at 1e-4 the robot standing
+    in the squat sank 8 cm and tipped within 1 s, at 1e-5 the simulation diverged, and both
+    were reported as runs. At the bound the same second stands as at mu = 1 (an icy floor
+    does not trouble a robot standing still); the corner ground takes any friction."""
+    from qpforce import ConfigError
+
+    with pytest.raises(ConfigError, match="mu must be at least 0.001 on MuJoCo's contact"):
+        MujocoPlant(model1, mu=1e-4)
+    MujocoPlant(model1, mu=1e-4, conditions="paper")
+    log = simulate(model1, make_scenario("squat"), solvers.make("pinv"), 1.0, mu=1e-3)
     assert not log.fell and np.abs(log["com"][:, 2] - log["com_ref"][:, 2]).max() < 0.012
 
 
