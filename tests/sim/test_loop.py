@@ -490,8 +490,9 @@ def test_a_walk_ending_while_it_topples_is_a_fall(model1):
 
 def test_the_fall_detector_names_the_first_cause():
     """One cause per fall, the first tick's: the CoM low before a non-foot contact before
-    tipping; tipping only for a detector with a margin; a NaN distance is no tip; the end
-    of a run with the capture point beyond the margin is a fall under way."""
+    tipping; tipping only for a detector with a margin; a NaN distance during the run is no
+    tip (a tick not checked); the end of a run with the capture point beyond the margin, or
+    with no support to measure it against (NaN), is a fall under way."""
     from qpforce.sim.loop import FallDetector, SimulationLog
 
     def log():
@@ -508,10 +509,16 @@ def test_the_fall_detector_names_the_first_cause():
         run = log()
         assert not detector.update(run, 10, 0.01, 0.8, False, beyond) and not run.fell
     run, detector = log(), FallDetector(0.8, 0.5, tip_margin_m=0.05)
-    detector.tipping_at_end(run, 3.0, float("nan"))
+    detector.tipping_at_end(run, 3.0, 0.05)
     assert not run.fell
     detector.tipping_at_end(run, 3.0, 0.06)
     assert run.fell and run.fall_cause == "tipping-at-end" and run.fall_time_s == 3.0
+    run = log()
+    detector.tipping_at_end(run, 3.0, float("nan"))  # no foot on the ground at the end
+    assert run.fell and run.fall_cause == "tipping-at-end"
+    run = log()
+    FallDetector(0.8, 0.5).tipping_at_end(run, 3.0, float("nan"))  # a walk: not this test
+    assert not run.fell
 
 
 def test_a_users_controller_has_its_torques_checked(model1):
