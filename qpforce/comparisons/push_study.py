@@ -411,7 +411,8 @@ def polar_figure(result: dict, path: Path) -> Path:
 
 
 def _friction_note(study: dict) -> str:
-    """", mu = 0.5" for a study on a friction of its own (``mu`` set), else ""."""
+    """The title's and the table's note of a study's own friction (``mu`` set), e.g.
+    ", mu = 0.5"; empty for the model's."""
     mu = study.get("mu")
     return "" if mu is None else f", mu = {mu:g}"
 

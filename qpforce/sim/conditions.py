@@ -123,10 +123,9 @@ def refuse_friction_beyond_contact(mus: Iterable[float | None],
                                    scene: bool = False) -> None:
     """A ``ConfigError`` if a friction coefficient of ``mus`` (None: the model's) lies outside
     what MuJoCo's contact takes (``MIN_MUJOCO_FRICTION`` to ``MAX_MUJOCO_FRICTION``) where
-    the robot meets it: the feet
-    under ``conditions`` without the corner springs, and a ``scene``'s furniture (e.g. the
-    table-lean's table) under any. ``what`` names them in the message (e.g. "the grid's
-    friction coefficients")."""
+    the robot meets it: the feet under ``conditions`` without the corner springs, and a
+    ``scene``'s furniture (e.g. the table-lean's table) under any. ``what`` names them in
+    the message (e.g. "the grid's friction coefficients")."""
     if make_conditions(conditions).ground is not None and not scene:  # the springs take any
         return
     mus = tuple(mus)
