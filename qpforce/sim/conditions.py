@@ -125,7 +125,9 @@ def refuse_friction_beyond_contact(mus: Iterable[float | None],
     what MuJoCo's contact takes (``MIN_MUJOCO_FRICTION`` to ``MAX_MUJOCO_FRICTION``) where
     the robot meets it: the feet under ``conditions`` without the corner springs, and a
     ``scene``'s furniture (e.g. the table-lean's table) under any. ``what`` names them in
-    the message (e.g. "the grid's friction coefficients")."""
+    the message (e.g. "the grid's friction coefficients"). The one check of the plant, the
+    grids and the push studies, so a value is refused alike when a study is built and when
+    a plant is."""
     if make_conditions(conditions).ground is not None and not scene:  # the springs take any
         return
     mus = tuple(mus)
@@ -133,12 +135,17 @@ def refuse_friction_beyond_contact(mus: Iterable[float | None],
     below = [mu for mu in mus if mu is not None and mu < MIN_MUJOCO_FRICTION]
     if below:
         raise ConfigError(f"{what} must be at least {MIN_MUJOCO_FRICTION:g} on MuJoCo's "
-                          f"contact (its pyramidal cone loses the normal stiffness below), got "
-                          f"{below[0]!r}{among}")
+                          f"contact (the feet's, or a scene's furniture): below it its "
+                          f"pyramidal cone loses the normal stiffness too (mu = 1e-4: the "
+                          f"standing robot sinks 8 cm and tips); a floor of ice is about "
+                          f"0.02; got {below[0]!r}{among}")
     beyond = [mu for mu in mus if mu is not None and mu > MAX_MUJOCO_FRICTION]
     if beyond:
-        where = ("the scene's furniture stands on MuJoCo's contact under any conditions"
-                 if scene else "the paper's corner ground (conditions='paper') takes any")
+        where = ("the scene's furniture stands on MuJoCo's contact under any conditions (mu "
+                 "= 10: the hands sink 27 cm through the table-lean's table)" if scene else
+                 "the feet sink (mu = 10: 45 mm, a fall within 0.1 s); for a floor that never "
+                 "slips run the paper's corner ground (conditions='paper', --conditions "
+                 "paper), whose mu is unbounded")
         raise ConfigError(f"{what} must be at most {MAX_MUJOCO_FRICTION:g} on MuJoCo's contact "
                           f"(its pyramidal cone loses the normal stiffness beyond), got "
                           f"{beyond[0]!r}{among}; {where}")

@@ -22,14 +22,12 @@ from ..control.state import RobotState, pinocchio_to_mujoco
 from ..errors import ConfigError
 from ..robots.spec import RobotModel
 from ..solvers.problem import zmp_of_wrench
-from .conditions import PlantConditions, make_conditions
+from .conditions import PlantConditions, make_conditions, refuse_friction_beyond_contact
 from .ground import CornerSpringContact
 from .kernels import contact_code, free_flyer_state_into, sense_feet_into
 from .kernels import warm_up as warm_up_kernels
 from .variations import (
     GROUND_PREFIX,
-    MAX_MUJOCO_FRICTION,
-    MIN_MUJOCO_FRICTION,
     PlantVariation,
     check_model_scale,
 )
@@ -326,27 +324,8 @@ class MujocoPlant:
                                   f"cannot carry the balance's horizontal forces, and MuJoCo's "
                                   f"pyramidal cone degenerates at 0; a slippery floor is e.g. "
                                   f"0.1), got {mu}")
-            if (self.conditions.ground is None or scene is not None) \
-                    and mu < MIN_MUJOCO_FRICTION:
-                raise ConfigError(f"mu must be at least {MIN_MUJOCO_FRICTION:g} on MuJoCo's "
-                                  f"contact (the feet's, or a scene's furniture): below it its "
-                                  f"pyramidal cone loses the normal stiffness too (mu = 1e-4: "
-                                  f"the standing robot sinks 8 cm and tips); a floor of ice is "
-                                  f"about 0.02; got {mu}")
-            if self.conditions.ground is None and mu > MAX_MUJOCO_FRICTION:
-                raise ConfigError(f"mu must be at most {MAX_MUJOCO_FRICTION:g} on MuJoCo's "
-                                  f"contact: its pyramidal cone then loses the normal stiffness "
-                                  f"and the feet sink (mu = 10: 45 mm, a fall within 0.1 s); "
-                                  f"for a floor that never slips run the paper's corner ground "
-                                  f"(conditions='paper', --conditions paper, whose mu is "
-                                  f"unbounded), got {mu}")
-            if scene is not None and mu > MAX_MUJOCO_FRICTION:  # furniture: MuJoCo's contact
-                raise ConfigError(f"mu must be at most {MAX_MUJOCO_FRICTION:g} with the "
-                                  f"scene's furniture (the table-lean's table): under "
-                                  f"{self.conditions.name} conditions the feet stand on corner "
-                                  f"springs, but what the scene adds is MuJoCo's contact, whose "
-                                  f"pyramidal cone then loses the normal stiffness (mu = 10: "
-                                  f"the hands sink 27 cm through the table); got {mu}")
+            refuse_friction_beyond_contact((mu,), self.conditions, "mu",
+                                           scene=scene is not None)
             model.geom_friction[:, 0] = mu
             if variation.friction_patch_mu is not None:  # the patch keeps its own
                 patch = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM,

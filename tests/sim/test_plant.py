@@ -177,7 +177,8 @@ def test_a_friction_beyond_mujocos_pyramid_is_refused_on_furniture_under_the_pap
     model2 = robots.load("model2")
     table = make_scenario("table-lean")
     table.initial_state(model2)
-    with pytest.raises(ConfigError, match="mu must be at most 5 with the scene's furniture"):
+    with pytest.raises(ConfigError, match="mu must be at most 5 on MuJoCo's contact .* the "
+                                          "scene's furniture stands"):
         MujocoPlant(model2, mu=10.0, conditions="paper", scene=table.scene_editor())
     MujocoPlant(model2, mu=5.0, conditions="paper", scene=table.scene_editor())
     MujocoPlant(model2, mu=10.0, conditions="paper")
