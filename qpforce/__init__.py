@@ -17,7 +17,7 @@ if _sys.platform.startswith("linux") and not _os.environ.get("DISPLAY") \
         and not _os.environ.get("WAYLAND_DISPLAY"):
     _os.environ.setdefault("MUJOCO_GL", "egl")
 
-from . import analysis, comparisons, control, robots, scenarios, sim, solvers
+from . import analysis, comparisons, control, plugins, robots, scenarios, sim, solvers
 from .analysis import energy, falls, metrics, plots
 from .analysis.falls import FallSigns, FallSignThresholds, fall_signs
 from .analysis.metrics import compute_metrics
@@ -30,7 +30,12 @@ from .control.balance import (
 )
 from .control.gains import GAIN_PRESETS, PAPER_GAINS, STIFF_GAINS, BalanceGains, PDGains
 from .control.kinematics import Kinematics
-from .control.placement import CapturePointPlacement, MirrorPlacement, make_placement
+from .control.placement import (
+    CapturePointPlacement,
+    MirrorPlacement,
+    make_placement,
+    register_placement,
+)
 from .control.state import RobotState, mujoco_to_pinocchio, pinocchio_to_mujoco
 from .control.torque import TorqueLayer
 from .control.torso_reference import (
@@ -38,18 +43,21 @@ from .control.torso_reference import (
     WaistGatedTorso,
     WorldTorso,
     make_torso_reference,
+    register_torso_reference,
 )
 from .errors import (
     ConfigError,
     InvalidOptionError,
     InvalidProblemError,
     ModelError,
+    PluginError,
     QPForceError,
     SolverError,
     UnknownNameError,
     WorkerError,
     ZMPOutsideSupportError,
 )
+from .plugins import load_plugin
 from .sim import conditions
 from .sim.conditions import PlantConditions, make_conditions
 from .sim.faults import Faults
@@ -68,14 +76,17 @@ __all__ = [
     "ContactProblem", "ControlOutput", "ControllerConfig", "Distribution",
     "DistributionStatus", "FallSignThresholds", "FallSigns", "Faults", "FollowPelvisTorso",
     "InvalidOptionError", "InvalidProblemError", "Kinematics",
-    "MirrorPlacement", "ModelError", "MujocoPlant", "PDGains", "PlantConditions",
+    "MirrorPlacement", "ModelError", "MujocoPlant", "PluginError", "PDGains", "PlantConditions",
     "PlantVariation", "Push", "QPForceError", "RobotState",
     "SimulationLog", "SolverError", "SupportPolygon", "TorqueLayer", "UnknownNameError",
     "WaistGatedTorso", "WorkerError", "WorldTorso",
     "ZMPOutsideSupportError", "convex_hull_indices", "mujoco_to_pinocchio",
     "analysis", "comparisons", "compute_metrics", "conditions", "control", "energy",
     "fall_signs", "falls",
-    "make_conditions", "make_placement", "make_torso_reference", "metrics",
-    "pinocchio_to_mujoco", "placement",
+    "load_plugin", "make_conditions", "make_placement", "make_torso_reference", "metrics",
+    "pinocchio_to_mujoco", "placement", "plugins", "register_placement",
+    "register_torso_reference",
     "plots", "robots", "scenarios", "sim", "simulate", "solvers",
 ]
+
+plugins.mark_ready()  # what is registered from here on is the user's (worker processes)

@@ -11,7 +11,7 @@ import warnings
 from dataclasses import replace
 from pathlib import Path
 
-from . import robots, scenarios, solvers
+from . import plugins, robots, scenarios, solvers
 from .checks import refuse_repeats
 from .comparisons.push_study import SURVIVAL_CRITERIA, PushStudy
 from .comparisons.robustness import RobustnessStudy
@@ -352,7 +352,7 @@ def _cmd_distributors(args: argparse.Namespace) -> int:
         if args.verbose:
             opts = ", ".join(f"{k}={v!r}" for k, v in entry.options.items())
             print(f"{'':<16} options: {opts or 'none'}")
-        if entry.name == "pinv":
+        if "solver" not in entry.options:  # no backend to choose (pinv, a user's own)
             continue
         backends = available_backends(cones=entry.name == "socp-cone")
         for backend, ok in backends.items():
@@ -615,6 +615,10 @@ def _robot_help(default: str) -> str:
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="qpforce", description="Passivity-based full-body force control (Hyon & Cheng 2006)")
+    parser.add_argument("--plugin", action="append", default=[], metavar="MODULE_OR_FILE",
+                        help="import a plugin first, a module name or a .py file, whose import "
+                             "registers distributors, scenarios, robots or SWC strategies "
+                             "(repeatable; before the command; docs/extending.md)")
     sub = parser.add_subparsers(dest="command", required=True)
     run = _subcommand(sub, "run",
                       help="run a paper scenario in MuJoCo; writes metrics, log, figure")
@@ -862,9 +866,32 @@ def _attach_negative_values(argv: list[str], options: set[str]) -> list[str]:
     return out
 
 
+def _leading_plugins(argv: list[str]) -> list[str]:
+    """The ``--plugin`` values before the command (``qpforce --plugin X run ...``), read
+    before the parser is built, so that what the plugins register is in its choices."""
+    plugins, i = [], 0
+    while i < len(argv) and argv[i].startswith("--plugin"):
+        if argv[i] == "--plugin" and i + 1 < len(argv):
+            plugins.append(argv[i + 1])
+            i += 2
+        elif argv[i].startswith("--plugin="):
+            plugins.append(argv[i].split("=", 1)[1])
+            i += 1
+        else:
+            break
+    return plugins
+
+
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
     argv = sys.argv[1:] if argv is None else list(argv)
+    try:
+        plugins.load_entry_point_plugins()
+        for plugin in _leading_plugins(argv):
+            plugins.load_plugin(plugin)
+    except QPForceError as exc:
+        print(f"qpforce: error: {exc}", file=sys.stderr)
+        return 2
+    parser = build_parser()
     args = parser.parse_args(_attach_negative_values(argv, _value_options(parser)))
     args.__dict__.pop(_GIVEN, None)
     formatwarning = warnings.formatwarning

@@ -55,3 +55,8 @@ class SolverError(QPForceError, RuntimeError):
 class WorkerError(QPForceError, RuntimeError):
     """A worker process of a parallel run (a sweep, a grid, a study) died before its work was
     done: killed by a signal, e.g. the out-of-memory killer's. Says what was kept."""
+
+
+class PluginError(QPForceError, ImportError):
+    """A plugin (``qpforce --plugin``, an installed ``qpforce.plugins`` entry point) could
+    not be found or failed to import; says which and why."""

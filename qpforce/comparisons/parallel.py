@@ -5,6 +5,7 @@ from __future__ import annotations
 from collections.abc import Iterator
 from contextlib import contextmanager
 
+from .. import plugins
 from ..errors import WorkerError
 
 
@@ -13,13 +14,16 @@ def process_pool(jobs: int, after_death: str) -> Iterator:
     """A pool of ``jobs`` spawned processes (``concurrent.futures.ProcessPoolExecutor``); a
     :class:`~qpforce.errors.WorkerError` when one of them dies before its work is done (a
     signal, the out-of-memory killer) instead of ``BrokenProcessPool``'s traceback:
-    ``after_death`` says what was kept and how to go on."""
+    ``after_death`` says what was kept and how to go on. Each process starts with this one's
+    plugins and registrations (:func:`qpforce.plugins.worker_setup`)."""
     import multiprocessing as mp
     from concurrent.futures import ProcessPoolExecutor
     from concurrent.futures.process import BrokenProcessPool
 
+    setup = plugins.worker_setup()  # a ConfigError here, before any process starts
     try:
-        with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn")) as pool:
+        with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn"),
+                                 initializer=plugins.init_worker, initargs=setup) as pool:
             yield pool
     except BrokenProcessPool:
         raise WorkerError(f"a worker process (one of {jobs}) died before its run finished, "

@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import plugins
 from ..checks import check_count
 from ..errors import ConfigError
 from ..jsonvalues import json_text, jsonable
@@ -301,8 +302,9 @@ def _run_ray(todo: list[Cell], out: Path, jobs: int, report) -> None:
                  ignore_reinit_error=True)
         started = True
     try:
-        remote = ray.remote(run_cell)
-        pending = {remote.remote(c, str(out), jobs, "ray"): c for c in todo}
+        remote = ray.remote(_run_cell_in_worker)
+        setup = plugins.worker_setup()  # a Ray worker imports qpforce afresh too
+        pending = {remote.remote(setup, c, str(out), jobs): c for c in todo}
         while pending:
             ready, _ = ray.wait(list(pending), num_returns=1)
             for ref in ready:
@@ -310,3 +312,11 @@ def _run_ray(todo: list[Cell], out: Path, jobs: int, report) -> None:
     finally:
         if started:
             ray.shutdown()
+
+
+def _run_cell_in_worker(setup: tuple[tuple[str, ...], bytes], cell: Cell, out_dir: str,
+                        jobs: int) -> dict:
+    """:func:`run_cell` in a Ray worker, after the main process's plugins and registrations
+    (:func:`qpforce.plugins.init_worker`; loading them again is a no-op)."""
+    plugins.init_worker(*setup)
+    return run_cell(cell, out_dir, jobs, "ray")

@@ -300,11 +300,19 @@ def _outward(heading_rad: float, lateral_sign: float) -> np.ndarray:
 
 
 _REGISTRY = StrategyRegistry("foot placement", {"mirror": MirrorPlacement,
-                                                "capture-point": CapturePointPlacement})
+                                                "capture-point": CapturePointPlacement},
+                             members=("name", "target", "brakes", "leads_every_step",
+                                      "stance_acceleration"))
 
 
 def available() -> list[str]:
     return _REGISTRY.available()
+
+
+def register_placement(name: str, cls: type) -> None:
+    """Add a placement law: ``cls`` a frozen dataclass implementing :class:`FootPlacement`
+    (its fields the options), chosen as ``swc.placement=name``; docs/extending.md."""
+    _REGISTRY.register(name, cls)
 
 
 def make_placement(name: str, /, **options) -> FootPlacement:

@@ -4,19 +4,42 @@ errors for an unknown name or option."""
 
 from __future__ import annotations
 
-from dataclasses import fields
+from dataclasses import fields, is_dataclass
 from typing import Any
 
+from .. import plugins
+from ..checks import check_registry_entry
 from ..errors import ConfigError, UnknownNameError
 
 
 class StrategyRegistry:
     """The strategies of one ``kind`` (a noun for the error messages, e.g. "foot
-    placement"), each a class made from its options."""
+    placement"), each a class made from its options; ``members`` are the attributes a
+    strategy class must have (its protocol's), checked when one is registered."""
 
-    def __init__(self, kind: str, classes: dict[str, type]):
+    def __init__(self, kind: str, classes: dict[str, type], members: tuple[str, ...] = ()):
         self.kind = kind
+        self.members = members
         self._classes = dict(classes)
+        plugins.track(kind, self._classes)
+
+    def register(self, name: str, cls: type) -> None:
+        """Add the strategy class ``cls`` under ``name`` (overwrites one of that name): a
+        frozen dataclass whose fields are its options, with the protocol's members; a
+        ``ConfigError`` otherwise."""
+        check_registry_entry(self.kind, name, cls, "--set's lists split at ','",
+                             "my-law", "strategy")
+        if not isinstance(cls, type) or not is_dataclass(cls):
+            raise ConfigError(f"{self.kind} {name!r}: a strategy is a dataclass class (its "
+                              f"fields are its options, e.g. @dataclass(frozen=True) class "
+                              f"MyLaw: gain: float = 1.0), got {cls!r:.80}")
+        missing = [m for m in self.members if not hasattr(cls, m)]
+        if missing:
+            raise ConfigError(f"{self.kind} {name!r}: {cls.__name__} lacks "
+                              f"{', '.join(missing)} of the {self.kind} protocol (needed: "
+                              f"{', '.join(self.members)})")
+        self._classes[name] = cls
+        plugins.note_registration(self.kind, name)
 
     def available(self) -> list[str]:
         return sorted(self._classes)
@@ -27,7 +50,8 @@ class StrategyRegistry:
                                    f"{', '.join(self.available())}; got {name!r:.80}")
         if name not in self._classes:
             raise UnknownNameError(f"unknown {self.kind} {name!r}; available: "
-                                   f"{', '.join(self.available())}")
+                                   f"{', '.join(self.available())}"
+                                   f"{plugins.unknown_hint(self.kind, name)}")
         return self._classes[name]
 
     def options(self, name: str) -> tuple[str, ...]:

@@ -191,7 +191,8 @@ class WaistGatedTorso:
 
 _REGISTRY = StrategyRegistry("torso reference", {"world": WorldTorso,
                                                  "follow-pelvis": FollowPelvisTorso,
-                                                 "waist-gated": WaistGatedTorso})
+                                                 "waist-gated": WaistGatedTorso},
+                             members=("name", "reference"))
 
 
 def available() -> list[str]:
@@ -202,6 +203,12 @@ def available() -> list[str]:
 def torso_reference_options(name: str) -> tuple[str, ...]:
     """The options the torso reference rule of that name takes."""
     return _REGISTRY.options(name)
+
+
+def register_torso_reference(name: str, cls: type) -> None:
+    """Add a torso reference rule: ``cls`` a frozen dataclass implementing
+    :class:`TorsoReference` (its fields the options), chosen as ``swc.torso=name``."""
+    _REGISTRY.register(name, cls)
 
 
 def make_torso_reference(name: str, /, **options) -> TorsoReference:

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from .. import plugins
 from ..checks import expect_type
 from ..errors import ConfigError, UnknownNameError
 from .description import load_description
@@ -20,6 +21,7 @@ from .posture import standing_configuration
 from .spec import RobotModel, RobotSpec
 
 _REGISTRY: dict[str, RobotSpec] = {MODEL1.name: MODEL1, MODEL2.name: MODEL2}
+plugins.track("robot", _REGISTRY)
 _DESCRIPTIONS = Path(__file__).parent / "descriptions"
 
 
@@ -37,6 +39,7 @@ def register(spec: RobotSpec) -> None:
         raise ConfigError(f"robots.register(): the spec's name must be a non-empty string "
                           f"(the name robots.load takes), got {spec.name!r}")
     _REGISTRY[spec.name] = spec
+    plugins.note_registration("robot", spec.name)
 
 
 def get_spec(name: str) -> RobotSpec:
@@ -57,7 +60,8 @@ def get_spec(name: str) -> RobotSpec:
         return load_description(name)
     raise UnknownNameError(
         f"unknown robot {name!r}; available robots: {', '.join(available())}, or a path to a "
-        f"robot description (.toml, or ROBOT.xml/.urdf with ROBOT.qpforce.toml beside it)")
+        f"robot description (.toml, or ROBOT.xml/.urdf with ROBOT.qpforce.toml beside it)"
+        f"{plugins.unknown_hint('robot', name)}")
 
 
 def load(name: str = "model1") -> RobotModel:

@@ -9,6 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import plugins
 from ..checks import check_registry_entry
 from ..control.balance import BalanceController, BalanceReference, ControllerConfig
 from ..control.interface import Controller
@@ -93,6 +94,7 @@ class ScenarioEntry:
 
 
 _REGISTRY: dict[str, ScenarioEntry] = {}
+plugins.track("scenario", _REGISTRY)
 
 
 def register_scenario(name: str, factory: Callable[..., Scenario], description: str) -> None:
@@ -103,6 +105,7 @@ def register_scenario(name: str, factory: Callable[..., Scenario], description: 
     check_registry_entry("scenario", name, factory, "--scenarios splits at ',', a "
                          "comparison's cell folders at '/'", "my-squat", "Scenario")
     _REGISTRY[name] = ScenarioEntry(name, factory, description)
+    plugins.note_registration("scenario", name)
 
 
 def available() -> list[str]:
@@ -124,7 +127,8 @@ def make_scenario(name: str, /, *positional, **config) -> Scenario:
                           f"got {name!r:.80}")
     if name not in _REGISTRY:
         raise UnknownNameError(
-            f"unknown scenario {name!r}; available scenarios: {', '.join(available())}")
+            f"unknown scenario {name!r}; available scenarios: {', '.join(available())}"
+            f"{plugins.unknown_hint('scenario', name)}")
     factory = _REGISTRY[name].factory
     flat = {k: v for k, v in config.items() if "." not in k}
     nested: dict[str, dict] = {}

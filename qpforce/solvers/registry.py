@@ -7,6 +7,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
+from .. import plugins
 from ..checks import check_registry_entry
 from ..errors import InvalidOptionError, UnknownNameError
 from .interface import Distributor
@@ -30,6 +31,7 @@ class DistributorEntry:
 
 
 _REGISTRY: dict[str, DistributorEntry] = {}
+plugins.track("distributor", _REGISTRY)
 
 
 def register(name: str, factory: Callable[..., Distributor], description: str,
@@ -41,6 +43,7 @@ def register(name: str, factory: Callable[..., Distributor], description: str,
     check_registry_entry("distributor", name, factory, "make() reads 'NAME/BACKEND' as a "
                          "backend of NAME, --distributors splits at ','", "my-qp", "Distributor")
     _REGISTRY[name] = DistributorEntry(name, factory, description, tuple(not_options))
+    plugins.note_registration("distributor", name)
 
 
 def available() -> list[str]:
@@ -75,7 +78,8 @@ def make(name: str, /, **options: Any) -> Distributor:
         options = {**options, "solver": solver}
     if name not in _REGISTRY:
         raise UnknownNameError(
-            f"unknown distributor {name!r}; available distributors: {', '.join(available())}")
+            f"unknown distributor {name!r}; available distributors: {', '.join(available())}"
+            f"{plugins.unknown_hint('distributor', name)}")
     entry = _REGISTRY[name]
     valid = entry.options
     unknown = sorted(set(options) - set(valid))

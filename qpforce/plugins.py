@@ -1,0 +1,200 @@
+"""Extensions: plugins loaded by name or path, and what this process registered, carried to
+the worker processes of a study.
+
+A plugin is a Python module whose import registers what it adds through qpforce's public
+registration functions (``solvers.registry.register``, ``scenarios.register_scenario``,
+``robots.register``, ``placement.register_placement``,
+``torso_reference.register_torso_reference``). The command line loads those named by
+``qpforce --plugin MODULE_OR_FILE ...`` and those installed packages declare under the entry
+point group :data:`ENTRY_POINT_GROUP` (docs/extending.md).
+
+Studies with ``jobs > 1`` run in spawned processes, which import qpforce afresh: what the
+main process registered after qpforce's import (in a plugin or in a script's ``main()``) is
+sent to each of them when the pool starts (:func:`worker_setup`), with the plugin files to
+load first, so that a user's distributor, scenario, robot or strategy is known there too.
+"""
+
+from __future__ import annotations
+
+import importlib
+import importlib.util
+import pickle
+import sys
+from collections.abc import MutableMapping
+from pathlib import Path
+from types import ModuleType
+
+from .errors import ConfigError, PluginError
+
+ENTRY_POINT_GROUP = "qpforce.plugins"
+"""The entry point group of installed plugins: each entry names a module (``pkg.mod``),
+imported, or a callable (``pkg.mod:register``), called without arguments."""
+
+_registries: dict[str, MutableMapping] = {}  # kind -> the registry's name -> entry mapping
+_journal: dict[tuple[str, str], None] = {}  # (kind, name) registered after the import, in order
+_ready = False  # qpforce's own registrations are done (set at the end of its __init__)
+_files: dict[str, str] = {}  # plugin files loaded here: module name -> path
+_loaded: list[str] = []  # the plugins loaded here, as given (module names, paths, entries)
+_unavailable: dict[tuple[str, str], str] = {}  # in a worker: entries it could not rebuild
+
+
+def track(kind: str, registry: MutableMapping) -> None:
+    """Make the registry of ``kind`` (e.g. "distributor") known, as its name -> entry
+    mapping, so that what is added to it can be sent to worker processes."""
+    _registries[kind] = registry
+
+
+def note_registration(kind: str, name: str) -> None:
+    """Called by every registration function: after qpforce's own, the entry ``name`` of
+    ``kind`` is the user's, and is sent to worker processes."""
+    if _ready:
+        _journal.pop((kind, name), None)
+        _journal[(kind, name)] = None
+
+
+def mark_ready() -> None:
+    """qpforce's own registrations are done: what is registered from now on is the user's."""
+    global _ready
+    _ready = True
+
+
+def load_plugin(spec: str) -> ModuleType:
+    """Import the plugin ``spec``: a module name (``my_lab.qpforce_plugin``, on the Python
+    path) or a path to a ``.py`` file. Its import registers what it adds. Loading the same
+    one again does nothing. A :class:`PluginError` if it cannot be found or its import
+    fails (with the cause)."""
+    if not isinstance(spec, str) or not spec.strip():
+        raise ConfigError(f"a plugin is a module name (e.g. my_lab.qpforce_plugin) or a path "
+                          f"to a .py file, got {spec!r}")
+    if spec.endswith(".py") or "/" in spec or "\\" in spec:
+        module = _load_file(spec)
+    else:
+        try:
+            module = importlib.import_module(spec)
+        except ModuleNotFoundError as exc:
+            if exc.name is not None and (spec == exc.name or spec.startswith(exc.name + ".")):
+                raise PluginError(f"plugin {spec!r}: no module of that name on the Python "
+                                  f"path ({sys.path[0] or '.'} first); give its package's "
+                                  f"name as `import` takes it, or a path to a .py file "
+                                  f"(e.g. ./my_plugin.py)") from None
+            raise PluginError(f"plugin {spec!r} failed to import: {exc}") from exc
+        except PluginError:
+            raise
+        except Exception as exc:
+            raise PluginError(f"plugin {spec!r} failed to import: "
+                              f"{type(exc).__name__}: {exc}") from exc
+    if spec not in _loaded:
+        _loaded.append(spec)
+    return module
+
+
+def _load_file(spec: str) -> ModuleType:
+    path = Path(spec).expanduser().resolve()
+    if path.suffix != ".py" or not path.is_file():
+        raise PluginError(f"plugin {spec!r}: no Python file there (a plugin file is a .py "
+                          f"file; a module on the Python path is given by its name)")
+    for name, known in _files.items():
+        if known == str(path):
+            return sys.modules[name]
+    name = f"qpforce_plugin_{path.stem}"
+    if name in sys.modules or name in _files:
+        raise PluginError(f"plugin {spec!r}: a plugin module named {path.stem!r} is loaded "
+                          f"already, from {_files.get(name, 'elsewhere')}; give the files "
+                          f"different names")
+    module_spec = importlib.util.spec_from_file_location(name, path)
+    if module_spec is None or module_spec.loader is None:
+        raise PluginError(f"plugin {spec!r}: Python cannot load {path} as a module")
+    module = importlib.util.module_from_spec(module_spec)
+    sys.modules[name] = module  # its functions pickle by this name (worker processes)
+    try:
+        module_spec.loader.exec_module(module)
+    except Exception as exc:
+        del sys.modules[name]
+        raise PluginError(f"plugin {spec!r} failed to import: "
+                          f"{type(exc).__name__}: {exc}") from exc
+    _files[name] = str(path)
+    return module
+
+
+def load_entry_point_plugins() -> list[str]:
+    """Load the installed plugins (entry point group :data:`ENTRY_POINT_GROUP`); their
+    names. A :class:`PluginError` naming the entry and its distribution if one fails."""
+    from importlib.metadata import entry_points
+
+    names = []
+    for entry in entry_points(group=ENTRY_POINT_GROUP):
+        key = f"entry point {entry.name} = {entry.value}"
+        if key in _loaded:
+            continue
+        owner = getattr(entry.dist, "name", None) or "an installed package"
+        try:
+            target = entry.load()
+            if callable(target) and not isinstance(target, ModuleType):
+                target()
+        except Exception as exc:
+            raise PluginError(f"the plugin {entry.name!r} of {owner} ({ENTRY_POINT_GROUP} "
+                              f"entry point {entry.value!r}) failed to load: "
+                              f"{type(exc).__name__}: {exc}") from exc
+        _loaded.append(key)
+        names.append(entry.name)
+    return names
+
+
+def loaded_plugins() -> list[str]:
+    """The plugins loaded in this process, as given (module names, paths, entry points)."""
+    return list(_loaded)
+
+
+def user_registrations() -> dict[str, list[str]]:
+    """What was registered after qpforce's own registrations: kind -> names, in order."""
+    out: dict[str, list[str]] = {}
+    for kind, name in _journal:
+        out.setdefault(kind, []).append(name)
+    return out
+
+
+def worker_setup() -> tuple[tuple[str, ...], bytes]:
+    """The arguments of :func:`init_worker` for a spawned process: the plugin files to load
+    and the user's registrations, each pickled. An entry that cannot be pickled (a lambda, a
+    function defined inside another) is sent as the reason instead: a worker that is asked
+    for it says why it does not have it (:func:`unknown_hint`)."""
+    entries = []
+    for kind, name in _journal:
+        entry = _registries[kind].get(name)
+        if entry is None:
+            continue
+        try:
+            entries.append((kind, name, pickle.dumps(entry), None))
+        except Exception as exc:
+            entries.append((kind, name, None, f"it cannot be pickled: {type(exc).__name__}: "
+                                              f"{exc}"))
+    return tuple(_files.values()), pickle.dumps(entries)
+
+
+def init_worker(files: tuple[str, ...], registrations: bytes) -> None:
+    """A spawned worker's start: load the plugin ``files`` (under the names they have in the
+    main process), then add the main process's registrations to its registries."""
+    import qpforce  # noqa: F401  (its own registrations, and the registries' tracking)
+
+    for path in files:
+        load_plugin(path)
+    for kind, name, entry, reason in pickle.loads(registrations):
+        if entry is not None:
+            try:
+                _registries[kind][name] = pickle.loads(entry)
+                continue
+            except Exception as exc:  # e.g. a function of an interactive interpreter's __main__
+                reason = f"it cannot be rebuilt here: {type(exc).__name__}: {exc}"
+        _unavailable[(kind, name)] = reason
+
+
+def unknown_hint(kind: str, name: str) -> str:
+    """For an unknown-name error in a worker process: why the main process's entry of that
+    name is missing here ("" if it is not one)."""
+    reason = _unavailable.get((kind, name))
+    if reason is None:
+        return ""
+    return (f"; the main process registered it, but not for its worker processes ({reason}):"
+            f" register a class or a function defined at a module's top level, in a module or "
+            f"a plugin file (qpforce --plugin), not a lambda, a nested function or one of an "
+            f"interactive interpreter; or run with jobs=1")

@@ -1,0 +1,215 @@
+"""Plugins and user registrations: docs/extending.md's plugin works as documented (a
+distributor checked against an independent minimum-norm solution, a scenario, a placement
+law that widens the steps in a walk), reaches the worker processes of a parallel study, and
+every bad plugin or registration is a typed error that says what is wrong."""
+
+import re
+import sys
+from importlib.metadata import EntryPoint
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import qpforce
+from qpforce import plugins, robots, scenarios, simulate, solvers
+from qpforce.cli import main
+from qpforce.comparisons.push_study import PushStudy, survival_grid
+from qpforce.errors import ConfigError, PluginError, UnknownNameError
+
+DOC = Path(__file__).resolve().parents[1] / "docs" / "extending.md"
+
+
+@pytest.fixture
+def registries():
+    """Every registry and the plugin bookkeeping as they were before the test, after it."""
+    saved = {kind: dict(reg) for kind, reg in plugins._registries.items()}
+    state = (dict(plugins._journal), dict(plugins._files), list(plugins._loaded),
+             dict(plugins._unavailable))
+    yield
+    for kind, reg in plugins._registries.items():
+        reg.clear()
+        reg.update(saved[kind])
+    for name in set(plugins._files) - set(state[1]):
+        sys.modules.pop(name, None)
+    for live, old in zip((plugins._journal, plugins._files, plugins._loaded,
+                          plugins._unavailable), state, strict=True):
+        live.clear()
+        live.update(old) if isinstance(live, dict) else live.extend(old)
+
+
+@pytest.fixture
+def doc_plugin(tmp_path, registries):
+    """docs/extending.md's plugin (its first Python block), as a file."""
+    block = re.findall(r"```python\n(.*?)```", DOC.read_text(), re.S)[0]
+    assert block.startswith("# my_plugin.py")
+    path = tmp_path / "my_plugin.py"
+    path.write_text(block)
+    return path
+
+
+def make_user_pinv():
+    """A user's distributor factory, at a module's top level (it pickles by reference)."""
+    return solvers.make("pinv")
+
+
+def test_the_documented_distributor_is_the_minimum_norm_wrench_fit(doc_plugin):
+    """With damping -> 0 the plugin's ``dls`` is min |f| s.t. G f = (F, M), checked against
+    numpy's pseudo-inverse of G built here from cross products, on two feet's corners."""
+    qpforce.load_plugin(str(doc_plugin))
+    rng = np.random.default_rng(3)
+    corners = np.array([[0.1, 0.05], [0.1, -0.05], [-0.05, -0.05], [-0.05, 0.05]])
+    points = np.concatenate([np.c_[corners + [0.0, 0.1], np.zeros(4)],
+                             np.c_[corners + [0.05, -0.1], np.zeros(4)]])
+    com = np.array([0.03, 0.0, 0.7]) + rng.normal(0, 0.01, 3)
+    force = np.array([20.0, -10.0, 736.0])
+    moment = np.array([3.0, -5.0, 2.0])
+    problem = qpforce.ContactProblem(points, com, force, moment_about_com_in_world=moment)
+    forces = solvers.make("dls", damping=1e-9).distribute(problem).forces_in_world
+    g = np.zeros((6, 3 * len(points)))
+    for j, p in enumerate(points):
+        g[:3, 3 * j:3 * j + 3] = np.eye(3)
+        g[3:, 3 * j:3 * j + 3] = np.array([np.cross(p - com, e) for e in np.eye(3)]).T
+    expected = np.linalg.pinv(g) @ np.concatenate([force, moment])
+    assert np.allclose(forces.ravel(), expected, atol=1e-6)
+    assert np.allclose(forces.sum(axis=0), force, atol=1e-6)
+
+
+def test_the_documented_plugin_balances_a_squat_and_widens_the_walks_steps(doc_plugin):
+    """In closed loop: the slow squat with ``dls`` stands and tracks; the driven walk with
+    ``wide-mirror`` walks with its feet further apart than the mirror law's, at least
+    ``min_width_m`` apart at every touchdown."""
+    qpforce.load_plugin(str(doc_plugin))
+    model1 = robots.load("model1")
+    squat = simulate(model1, scenarios.make_scenario("slow-squat"), solvers.make("dls"), 3.0)
+    assert not squat.fell
+    assert np.abs(squat["com"] - squat["com_ref"])[:, [0, 2]].max() < 0.03
+    assert scenarios.make_scenario("slow-squat").config.squat_frequency_hz == 0.25
+
+    widths = {}
+    for law in ("mirror", "wide-mirror"):
+        walk = scenarios.make_scenario("driven-walk", pushes=(), **{"swc.placement": law})
+        log = simulate(model1, walk, solvers.make("pinv"), 4.0)
+        assert not log.fell, law
+        feet, contact = log["foot_position"], log["foot_contact"]
+        both = contact.all(axis=1)
+        landing = np.flatnonzero(both[1:] & ~both[:-1]) + 1  # double support begins
+        landing = landing[log["t"][landing] > 1.5]  # after the starting push
+        widths[law] = np.abs(feet[landing, 0, 1] - feet[landing, 1, 1])
+    assert len(widths["wide-mirror"]) >= 4
+    assert widths["wide-mirror"].min() > 0.15 - 0.02  # its minimum, within the landing's slip
+    assert widths["wide-mirror"].mean() > widths["mirror"].mean() + 0.02
+
+
+def test_a_distributor_registered_in_a_function_reaches_a_studys_worker_processes(registries):
+    """A name registered after qpforce's import (a script's main()) was unknown in the
+    spawned processes of a study with jobs=2; now it runs there as it does here. A lambda
+    cannot be sent: the worker's error says so and what to do."""
+    solvers.register("user-pinv", make_user_pinv, "a user's copy of pinv")
+    study = PushStudy(scenario="squat", distributors=("user-pinv", "pinv"), n_directions=2,
+                      forces_N=(60.0, 600.0), push_times_s=(1.0,), settle_s=0.5, jobs=2)
+    mine, pinv = (survival_grid(study, name, progress=False) for name in ("user-pinv", "pinv"))
+    assert mine[2] == pinv[2]  # each run as pinv's, in the workers as here
+    assert [[runs[0] for runs in row] for row in mine[2]] == [[True, False], [True, False]]
+
+    solvers.register("user-lambda", lambda: solvers.make("pinv"), "a lambda")
+    study = PushStudy(scenario="squat", distributors=("user-lambda",), n_directions=2,
+                      forces_N=(150.0,), push_times_s=(1.0,), settle_s=0.5, jobs=2)
+    with pytest.raises(UnknownNameError, match="registered it, but not for its worker "
+                                               "processes .*cannot be pickled.*jobs=1"):
+        survival_grid(study, "user-lambda", progress=False)
+
+
+def test_a_worker_that_cannot_rebuild_an_entry_says_why(registries):
+    """An entry pickled by reference to a function its worker does not have (an interactive
+    interpreter's): the worker's unknown-name error gives the reason."""
+    import pickle
+
+    payload = pickle.dumps([("scenario", "ghost", pickle.dumps(make_user_pinv)
+                             .replace(b"make_user_pinv", b"make_user_pinx"), None)])
+    plugins.init_worker((), payload)
+    with pytest.raises(UnknownNameError, match="unknown scenario 'ghost'.*cannot be rebuilt "
+                                               "here: AttributeError"):
+        scenarios.make_scenario("ghost")
+
+
+def test_bad_plugins_are_plugin_errors_that_name_the_cause(tmp_path, registries):
+    with pytest.raises(PluginError, match="plugin 'no_such_plugin': no module of that name"):
+        qpforce.load_plugin("no_such_plugin")
+    with pytest.raises(PluginError, match="no Python file there"):
+        qpforce.load_plugin(str(tmp_path / "absent.py"))
+    broken = tmp_path / "broken.py"
+    broken.write_text("raise ValueError('the lab server is down')\n")
+    with pytest.raises(PluginError, match="failed to import: ValueError: the lab server"):
+        qpforce.load_plugin(str(broken))
+    needs = tmp_path / "needs.py"
+    needs.write_text("import no_such_dependency\n")
+    with pytest.raises(PluginError, match="failed to import: .*no_such_dependency"):
+        qpforce.load_plugin(str(needs))
+    with pytest.raises(ConfigError, match="a plugin is a module name"):
+        qpforce.load_plugin("")
+    good = tmp_path / "good.py"
+    good.write_text("from qpforce import solvers\nsolvers.register('g', solvers.pinv."
+                    "ClosedFormDistributor, 'g')\n")
+    assert qpforce.load_plugin(str(good)) is qpforce.load_plugin(str(good))  # once
+    assert plugins.loaded_plugins().count(str(good)) == 1
+    other = tmp_path / "elsewhere"
+    other.mkdir()
+    (other / "good.py").write_text("")
+    with pytest.raises(PluginError, match="a plugin module named 'good' is loaded already"):
+        qpforce.load_plugin(str(other / "good.py"))
+
+
+def test_installed_plugins_load_from_their_entry_points(tmp_path, monkeypatch, registries):
+    (tmp_path / "lab_plugin.py").write_text(
+        "from qpforce import scenarios\n"
+        "from qpforce.scenarios import SquatScenario\n"
+        "def register():\n"
+        "    scenarios.register_scenario('lab-squat', SquatScenario, 'the lab squat')\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    entries = [EntryPoint("lab", "lab_plugin:register", plugins.ENTRY_POINT_GROUP)]
+    monkeypatch.setattr("importlib.metadata.entry_points", lambda group: entries)
+    assert plugins.load_entry_point_plugins() == ["lab"]
+    assert "lab-squat" in scenarios.available()
+    assert plugins.user_registrations()["scenario"][-1] == "lab-squat"
+    assert plugins.load_entry_point_plugins() == []  # loaded once
+    entries[:] = [EntryPoint("bad", "lab_plugin:missing", plugins.ENTRY_POINT_GROUP)]
+    with pytest.raises(PluginError, match="the plugin 'bad' .*'lab_plugin:missing'.* failed"):
+        plugins.load_entry_point_plugins()
+
+
+def test_the_command_line_loads_plugins_before_the_command(doc_plugin, capsys):
+    assert main(["--plugin", str(doc_plugin), "scenarios"]) == 0
+    assert "slow-squat" in capsys.readouterr().out
+    assert main([f"--plugin={doc_plugin}", "distributors"]) == 0
+    listing = capsys.readouterr().out
+    assert "dls " in listing and "dls/" not in listing  # no backend to choose
+    assert main(["--plugin", "no_such_plugin", "scenarios"]) == 2
+    assert "plugin 'no_such_plugin': no module" in capsys.readouterr().err
+
+
+def test_bad_strategies_are_refused_when_registered(registries):
+    from dataclasses import dataclass
+
+    class NotADataclass:
+        pass
+
+    @dataclass(frozen=True)
+    class NoBrake:
+        name = "no-brake"
+
+        def target(self, *args, **kwargs):
+            return None
+
+    with pytest.raises(ConfigError, match="a strategy is a dataclass class"):
+        qpforce.register_placement("mine", NotADataclass)
+    with pytest.raises(ConfigError, match="NoBrake lacks brakes, leads_every_step, "
+                                          "stance_acceleration of the foot placement"):
+        qpforce.register_placement("mine", NoBrake)
+    with pytest.raises(ConfigError, match="lacks reference of the torso reference protocol"):
+        qpforce.register_torso_reference("mine", NoBrake)
+    with pytest.raises(ConfigError, match="name must be a non-empty string without '/'"):
+        qpforce.register_placement("a/b", qpforce.MirrorPlacement)
+    qpforce.register_placement("my-mirror", qpforce.MirrorPlacement)
+    assert "my-mirror" in qpforce.placement.available()
+    assert plugins.user_registrations()["foot placement"] == ["my-mirror"]
