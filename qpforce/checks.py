@@ -30,6 +30,12 @@ def expect_type(value, kind, what: str, hint: str, optional: bool = False) -> No
         raise ConfigError(f"{what} must be {hint}, got {value!r:.80}")
 
 
+def few_names(names: list[str], shown: int = 8) -> str:
+    """``names`` for a message: the first ``shown`` joined by commas, ``...`` after them if
+    there are more (a model's bodies, which a humanoid has 30 of)."""
+    return ", ".join(names[:shown]) + (", ..." if len(names) > shown else "")
+
+
 def _as_number(text: str) -> int | float | None:
     """``text`` read as an int, else a float, else None."""
     for kind in (int, float):

@@ -249,6 +249,11 @@ def _parse_settings(items: list[str], flag: str = "--set",
                     break
                 except ValueError:
                     continue
+            if value is not text and "_" in text:  # Python's digit grouping: 1_0 is 10
+                raise ConfigError(f"bad {flag} {item!r}: {text.strip()!r} is a number only "
+                                  f"with Python's digit grouping (read as {value!r}); write "
+                                  f"it without underscores, e.g. {key.strip()}="
+                                  f"{text.strip().replace('_', '')}")
             if value is text and "," in text and _all_numbers(text.split(",")):
                 raise ConfigError(f"bad {flag} {item!r}: a list is written in brackets, "
                                   f"e.g. {key.strip()}=[{text}]")
@@ -315,7 +320,12 @@ def _remove_stale_log(out: Path, streamed: bool) -> None:
 
 def _output_directory(path: str, flag: str = "--out") -> Path:
     """``path`` as a directory to write into (made later if missing); a ``ConfigError`` when a
-    file stands where it or one of its parents should be (``flag``: the option it came from)."""
+    file stands where it or one of its parents should be, or for an empty path, which would
+    write into the current directory (``flag``: the option it came from)."""
+    if not path.strip():
+        raise ConfigError(f"{flag} needs a directory to write into, got an empty path {path!r} "
+                          f"(read as the current directory); give one, e.g. {flag} runs/mine, "
+                          f"or {flag} . for the current directory")
     out = Path(path)
     problem = directory_problem(out)
     if problem is not None:

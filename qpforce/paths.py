@@ -43,10 +43,12 @@ def cannot_create_directory(path: str | Path) -> str | None:
 
 def directory_problem(path: str | Path) -> str | None:
     """Why ``path`` cannot be a directory to write into, as a clause for an error message
-    (a file standing at it or at a parent, or the OS's refusal to make it); None if it can."""
+    (a file, or another thing that is no directory such as ``/dev/null``, standing at it or
+    at a parent, or the OS's refusal to make it); None if it can."""
     part = file_in_the_way(path)
     if part is not None:
-        return f"{str(part)!r} is a file"
+        return f"{str(part)!r} is a file" if part.is_file() else \
+            f"{str(part)!r} exists and is not a directory"
     reason = cannot_create_directory(path)
     return None if reason is None else f"it cannot be made ({reason})"
 

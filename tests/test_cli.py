@@ -814,3 +814,40 @@ def test_a_warning_is_one_line_of_the_command_line_s_own(tmp_path):
     assert done.returncode == 0, done.stderr
     assert "qpforce: warning: the duration 0.0104 s is not a whole number" in done.stderr
     assert "UserWarning" not in done.stderr and ".py:" not in done.stderr
+
+
+@pytest.mark.parametrize("command", [
+    ["run", "squat", "--duration", "0.01", "--quiet"],
+    ["compare", "--scenarios", "squat", "--distributors", "pinv", "--duration", "0.01",
+     "--no-report"],
+    ["push-study", "--forces", "500", "--directions", "1"]])
+def test_an_empty_output_directory_is_refused(command, tmp_path, monkeypatch, capsys):
+    """``--out ''`` wrote the run into the current directory; refused, '.' named for it."""
+    monkeypatch.chdir(tmp_path)
+    assert main([*command, "--out", ""]) == 2
+    assert "--out needs a directory to write into, got an empty path ''" in \
+        capsys.readouterr().err
+    assert not list(tmp_path.iterdir())
+
+
+def test_a_number_with_digit_grouping_in_a_setting_is_refused(tmp_path, capsys):
+    """``--set x=1_0`` was read as 10 (Python's digit grouping); refused, naming the key and
+    the value; a text with an underscore stays a text."""
+    for flag, item, fix in (("--set", "squat_amplitude_m=0.0_5", "squat_amplitude_m=0.05"),
+                            ("--distributor-option", "faces=1_6", "faces=16")):
+        assert main(["run", "squat", "--distributor", "qp-pyramid/daqp", "--duration", "0.01",
+                     "--quiet", "--out", str(tmp_path), flag, item]) == 2
+        err = capsys.readouterr().err
+        assert f"bad {flag} {item!r}: {item.split('=')[1]!r} is a number only with Python's " \
+               f"digit grouping" in err and f"e.g. {fix}" in err, err
+    from qpforce.cli import _parse_settings
+
+    assert _parse_settings(["swc.placement=capture_point"]) == {
+        "swc.placement": "capture_point"}
+
+
+def test_an_output_directory_that_exists_as_no_directory_is_named_as_it_is(capsys):
+    """``--out /dev/null`` was called a file; it exists and is not a directory."""
+    assert main(["run", "squat", "--duration", "0.01", "--quiet", "--out", "/dev/null"]) == 2
+    err = capsys.readouterr().err
+    assert "'/dev/null' exists and is not a directory" in err and "is a file" not in err, err

@@ -56,3 +56,12 @@ def test_a_file_path_that_is_a_directory_or_under_a_file_is_reported(tmp_path):
     assert file_problem(tmp_path) == "it is a directory"
     assert file_problem(blocker / "x.json") == (f"its folder {str(blocker)!r} cannot be a "
                                                 f"directory, {str(blocker)!r} is a file")
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="needs /dev/null")
+def test_a_thing_in_the_way_that_is_no_file_is_not_called_one(tmp_path):
+    """/dev/null (a device) was "a file" in the message; a file in the way still is one."""
+    assert directory_problem("/dev/null") == "'/dev/null' exists and is not a directory"
+    assert directory_problem("/dev/null/run") == "'/dev/null' exists and is not a directory"
+    (tmp_path / "afile").write_text("")
+    assert directory_problem(tmp_path / "afile") == f"{str(tmp_path / 'afile')!r} is a file"

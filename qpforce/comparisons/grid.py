@@ -27,7 +27,7 @@ from ..control.settings import known_fields
 from ..errors import ConfigError
 from ..robots.description import description_digest
 from ..scenarios import make_scenario
-from ..sim.conditions import refuse_friction_beyond_contact
+from ..sim.conditions import PlantConditions, refuse_friction_beyond_contact, registered_name
 from ..sim.plant import CONTROL_TICK_S, MujocoPlant, Push
 
 
@@ -46,7 +46,8 @@ class Cell:
         gains: gain preset name.
         robot: robot name.
         conditions: simulation conditions (:mod:`qpforce.sim.conditions`), ``realistic`` or
-            ``paper``.
+            ``paper``; registered :class:`~qpforce.sim.conditions.PlantConditions` are
+            kept as their name.
     """
 
     scenario: str
@@ -63,11 +64,14 @@ class Cell:
         """The numbers and the push checked (a cell given by hand, as a grid's ``extra``,
         ran into numpy's "expected non-negative integer" for ``seed=-1``); the names are
         strings (a distributor given as a number stopped the key with an ``AttributeError``),
-        which the :class:`Grid` or the run look up."""
+        which the :class:`Grid` or the run look up; the conditions and the friction are
+        checked as the grid checks them (an unknown name or mu = 6 on MuJoCo's contact was
+        an error row of the run)."""
         for name, example in (("scenario", "'squat'"), ("distributor", "'pinv'"),
-                              ("gains", "'paper'"), ("robot", "'model1' or 'my_robot.toml'"),
-                              ("conditions", "'realistic'")):
+                              ("gains", "'paper'"), ("robot", "'model1' or 'my_robot.toml'")):
             expect_type(getattr(self, name), str, f"a cell's {name}", f"a name, e.g. {example}")
+        object.__setattr__(self, "conditions",
+                           registered_name(self.conditions, "a cell's conditions"))
         if not is_integer(self.seed) or self.seed < 0:
             raise ConfigError(f"a cell's seed must be an integer >= 0 (0 is the nominal run), "
                               f"got {self.seed!r}")
@@ -75,6 +79,9 @@ class Cell:
                                     or self.mu <= 0):
             raise ConfigError(f"a cell's mu must be a finite number > 0 (None: the model's), "
                               f"got {self.mu!r}")
+        if self.mu is not None:
+            refuse_friction_of_scenarios((self.mu,), self.conditions, (self.scenario,),
+                                         "a cell's mu")
         if self.push is not None and not isinstance(self.push, Push):
             raise ConfigError(f"a cell's push must be a Push or None, got {self.push!r}")
         d = self.duration_s
@@ -128,9 +135,11 @@ class Grid:
     gains: str = "paper"
     robot: str | None = None  # None: each scenario's own robot (model1; model2 for table-lean)
     extra: tuple[Cell, ...] = field(default_factory=tuple)
-    conditions: str = "realistic"
+    conditions: str = "realistic"  # or registered PlantConditions, kept as their name
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "conditions",
+                           registered_name(self.conditions, "the grid's conditions"))
         check_sequence("the grid's scenarios", self.scenarios, "scenario names", "('squat',)",
                        lambda name: isinstance(name, str))
         check_sequence("the grid's seeds", self.seeds, "integers >= 0 (0 is the nominal run)",
@@ -152,15 +161,10 @@ class Grid:
                               f"(Cell('squat', 'pinv', seed=5),), got {self.extra!r}")
         # the names, before any cell runs
         gain_preset(self.gains)
-        refuse_friction_beyond_contact(self.mus, self.conditions,
-                                       "the grid's friction coefficients")
         if self.robot is not None:
             robots.get_spec(self.robot)
-        for name in self.scenarios:
-            if make_scenario(name).scene_editor() is not None:  # furniture: MuJoCo's contact
-                refuse_friction_beyond_contact(self.mus, self.conditions,
-                                               f"the grid's friction coefficients with {name}",
-                                               scene=True)
+        refuse_friction_of_scenarios(self.mus, self.conditions, self.scenarios,
+                                     "the grid's friction coefficients")
         check_distributors("the grid's distributors", self.distributors, baselines=("tsid",))
         for axis in ("scenarios", "distributors", "seeds", "mus", "pushes"):
             refuse_repeats(f"the grid's {axis}", tuple(getattr(self, axis)))
@@ -174,6 +178,19 @@ class Grid:
                for s, d, seed, mu, push in itertools.product(
                    self.scenarios, self.distributors, self.seeds, self.mus, self.pushes)]
         return out + list(self.extra)
+
+
+def refuse_friction_of_scenarios(mus: tuple[float | None, ...],
+                                 conditions: str | PlantConditions,
+                                 scenarios: tuple[str, ...], what: str) -> None:
+    """A ``ConfigError`` for a friction of ``mus`` that MuJoCo's contact does not take where
+    the runs of ``scenarios`` meet it: the feet (unless the corner springs of ``conditions``)
+    and a scene's furniture (the table-lean's table) under any conditions;
+    :func:`~qpforce.sim.conditions.refuse_friction_beyond_contact` names ``what``."""
+    refuse_friction_beyond_contact(mus, conditions, what)
+    for name in scenarios:
+        if make_scenario(name).scene_editor() is not None:  # furniture: MuJoCo's contact
+            refuse_friction_beyond_contact(mus, conditions, f"{what} with {name}", scene=True)
 
 
 def refuse_model_mu_repeats(what: str, mus: tuple[float | None, ...], robot_names: set[str],

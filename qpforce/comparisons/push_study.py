@@ -30,7 +30,7 @@ from ..checks import (
     is_real,
     refuse_repeats,
 )
-from ..control.balance import ControllerConfig
+from ..control.balance import ControllerConfig, check_distributor_point_bound
 from ..control.gains import gain_preset, gains_for
 from ..control.settings import known_fields
 from ..errors import ConfigError, UnknownNameError
@@ -151,10 +151,14 @@ class PushStudy:
         robots.get_spec(self.robot)
         gain_preset(self.gains)
         scenario = make_scenario(self.scenario, **dict(self.settings))
-        scenario.initial_state(robots.load(self.robot))  # a robot it cannot stand (no hands)
+        robot = robots.load(self.robot)
+        scenario.initial_state(robot)  # a robot it cannot stand (no hands)
         refuse_friction_beyond_contact((self.mu,), self.conditions, "mu",
                                        scene=scenario.scene_editor() is not None)
-        check_distributors("distributors", self.distributors, dict(self.distributor_options))
+        options = dict(self.distributor_options)
+        check_distributors("distributors", self.distributors, options)
+        for name in self.distributors:  # a normal-force bound no foot of the robot carries
+            check_distributor_point_bound(robot, solvers.make(name, **options))
 
     def own_pushes_in_runs(self) -> list[Push]:
         """The scenario's own pushes (its settings') that land within a second before the

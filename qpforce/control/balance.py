@@ -24,8 +24,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..checks import is_real
-from ..errors import ConfigError, InvalidProblemError, QPForceError
+from ..errors import ConfigError, InvalidOptionError, InvalidProblemError, QPForceError
 from ..robots.spec import RobotModel
+from ..solvers.formulation import FormulationOptions
 from ..solvers.interface import Distributor
 from ..solvers.kernels import all_finite
 from ..solvers.kernels import warm_up as warm_up_kernels
@@ -389,20 +390,34 @@ def _check_construction(robot, distributor, config) -> None:
                           f"{config!r:.80}")
 
 
-def _check_point_bound(robot: RobotModel, min_point_normal_force_N: float) -> None:
-    """A ``ConfigError`` when the per-point normal-force bound times the corners of a foot
+def _check_point_bound(robot: RobotModel, min_point_normal_force_N: float,
+                       what: str = "ControllerConfig.min_point_normal_force_N",
+                       error: type[QPForceError] = ConfigError) -> None:
+    """An ``error`` when the per-point normal-force bound times the corners of a foot
     exceeds the robot's weight: a support on that foot alone would have to push the robot
-    up at every tick (the constrained distributors would relax every fit)."""
+    up at every tick (the constrained distributors would relax every fit). ``what`` names
+    the bound in the message (the config's, or a distributor's option)."""
     weight_N = robot.mass_kg * GRAVITY_MPS2
     for group in robot.foot_groups:
         n = len(robot.spec.contact_groups[group])
         if n * min_point_normal_force_N > weight_N:
-            raise ConfigError(
-                f"ControllerConfig.min_point_normal_force_N {min_point_normal_force_N:g} N "
-                f"on each of the {n} points of {group} asks {n * min_point_normal_force_N:g} N "
-                f"of that foot alone, more than {robot.spec.name}'s weight "
-                f"({weight_N:.0f} N): give at most {weight_N / n:.0f} N (a few N keep the "
-                f"points loaded)")
+            raise error(
+                f"{what} {min_point_normal_force_N:g} N on each of the {n} points of {group} "
+                f"asks {n * min_point_normal_force_N:g} N of that foot alone, more than "
+                f"{robot.spec.name}'s weight ({weight_N:.0f} N): give at most "
+                f"{weight_N / n:.0f} N (a few N keep the points loaded)")
+
+
+def check_distributor_point_bound(robot: RobotModel, distributor: Distributor) -> None:
+    """The same bound for a distributor's own ``min_normal_force_N`` option (a QP's, which
+    overrides the config's): an ``InvalidOptionError`` naming the option, when a controller
+    or a push study is built."""
+    options = getattr(distributor, "options", None)
+    if isinstance(options, FormulationOptions) and options.min_normal_force_N is not None:
+        name = getattr(distributor, "name", "the distributor")
+        _check_point_bound(robot, options.min_normal_force_N,
+                           f"{name}'s option min_normal_force_N (--distributor-option)",
+                           InvalidOptionError)
 
 
 class BalanceController:
@@ -421,6 +436,7 @@ class BalanceController:
         self.config = config or ControllerConfig()  # its settings checked on construction
         c = self.config
         _check_point_bound(robot, c.min_point_normal_force_N)
+        check_distributor_point_bound(robot, distributor)
         self._mu = c.friction_margin * c.mu
         warm_up_kernels()  # the compiled distribution kernels, before the first tick
         self.kin = Kinematics(robot)

@@ -59,7 +59,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..checks import is_real
+from ..checks import few_names, is_real
 from ..errors import ModelError
 from .spec import RobotSpec, corner_plane_normal
 from .urdf_assets import prepare_urdf, read_urdf, require_one_root
@@ -429,6 +429,18 @@ def _load_spec(model: Path, desc_file: Path):
                          f"read ({reason}); give an MJCF (.xml) or URDF (.urdf) file") from None
 
 
+def _described_body(spec, what: str, name: str, desc_file: Path, model_name: str):
+    """The body ``name`` of ``spec``, which the description gives as ``what`` (its key,
+    ``torso_body``); a ``ModelError`` naming the key, the value and the model's bodies (the
+    first few) if the model has no body of that name."""
+    body = spec.body(name)
+    if body is None:
+        names = [b.name for b in spec.bodies if b.name and b.name != "world"]
+        raise ModelError(f"{desc_file}: {what} {name!r} is not a body of {model_name}; give "
+                         f"one of its bodies: {few_names(names) or 'none'}")
+    return body
+
+
 def build_plant_mjcf(model: Path, desc: dict, faces: list[ContactFace],
                      desc_file: Path) -> Path:
     """Generate (or reuse from the cache) the plant MJCF of a described robot."""
@@ -463,10 +475,8 @@ def build_plant_mjcf(model: Path, desc: dict, faces: list[ContactFace],
                              f"body of {model.name} to face +x in the MJCF instead")
         spec = _load_spec(model, desc_file)
     _set_compiler_options(spec, desc.get("compiler", {}), desc_file)
-    base = spec.body(str(desc["base_body"]))
-    if base is None:
-        raise ModelError(f"{desc_file}: base_body {desc['base_body']!r} is not a body of "
-                         f"{model.name}")
+    base = _described_body(spec, "base_body", str(desc["base_body"]), desc_file, model.name)
+    _described_body(spec, "torso_body", str(desc["torso_body"]), desc_file, model.name)
     if base.parent is None:
         raise ModelError(f"{desc_file}: base_body {desc['base_body']!r} is MuJoCo's world "
                          f"body itself; give the robot's floating base, a child of the world")
@@ -517,10 +527,8 @@ def build_plant_mjcf(model: Path, desc: dict, faces: list[ContactFace],
                              f"{face.group}: the spheres would not be corners; give a radius "
                              f"of a few millimetres (default 0.005)")
     for face in faces:
-        body = spec.body(face.body)
-        if body is None:
-            raise ModelError(f"{desc_file}: contact body {face.body!r} ({face.group}) is not "
-                             f"a body of {model.name}")
+        body = _described_body(spec, f"{face.group}'s contact body", face.body, desc_file,
+                               model.name)
         up = _sole_up(np.asarray(face.corners, dtype=float), np.asarray(body.ipos, dtype=float))
         for site, corner in zip(face.site_names(), face.corners, strict=True):
             c = np.asarray(corner)

@@ -118,6 +118,22 @@ def make_conditions(conditions: str | PlantConditions) -> PlantConditions:
     return _REGISTRY[conditions]
 
 
+def registered_name(conditions: str | PlantConditions, what: str) -> str:
+    """The registry's name of ``conditions``, a name (checked by :func:`make_conditions`) or
+    a registered :class:`PlantConditions` (``PAPER``): what a grid's cells keep, whose keys
+    and results table name their conditions by name. A ``ConfigError`` for conditions the
+    registry does not hold; ``what`` names the field in the message."""
+    made = make_conditions(conditions)
+    if _REGISTRY.get(made.name) != made:
+        raise ConfigError(f"{what} must be registered conditions, a name "
+                          f"({', '.join(available())}) or the registry's PlantConditions "
+                          f"(e.g. qpforce.sim.conditions.PAPER): a grid's cells name their "
+                          f"conditions in their keys and the results table; got a "
+                          f"PlantConditions {made.name!r} that the registry does not hold "
+                          f"(simulate(conditions=...) runs it)")
+    return made.name
+
+
 def refuse_friction_beyond_contact(mus: Iterable[float | None],
                                    conditions: str | PlantConditions, what: str,
                                    scene: bool = False) -> None:

@@ -40,7 +40,7 @@ from ..solvers.support import SupportPolygonCache
 from .conditions import PlantConditions, make_conditions
 from .faults import FaultInjector, Faults
 from .kernels import com_beyond_support_m, tick_row_into
-from .plant import TICK_TOLERANCE, MujocoPlant, Push
+from .plant import TICK_TOLERANCE, MujocoPlant, Push, refuse_floor_changes
 from .progress import progress_bar
 from .variations import PlantVariation, check_model_scale
 
@@ -397,6 +397,7 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor | N
     plant_mass_scale, stop_after_fall_s = float(plant_mass_scale), float(stop_after_fall_s)
     mu = None if mu is None else float(mu)  # numpy's numbers as Python's (the metadata's JSON)
     conditions = make_conditions(conditions).with_friction(mu)
+    refuse_floor_changes(conditions, variation)  # before the variation's warnings
     if not conditions.torque_limits and getattr(distributor, "needs_torque_map", False):
         raise ConfigError(f"under {conditions.name} conditions the motors have no torque "
                           f"limits, but the distributor {distributor.name!r} bounds the forces "

@@ -17,7 +17,7 @@ from dataclasses import dataclass, replace
 import mujoco
 import numpy as np
 
-from ..checks import expect_type, is_real
+from ..checks import expect_type, few_names, is_real
 from ..control.state import RobotState, pinocchio_to_mujoco
 from ..errors import ConfigError
 from ..robots.spec import RobotModel
@@ -192,6 +192,20 @@ def _check_plant_arguments(robot, mu, scene, variation) -> None:
                 "a PlantVariation (e.g. PlantVariation(slope_deg=5)) or None", optional=True)
 
 
+def refuse_floor_changes(conditions: PlantConditions, variation: PlantVariation | None) -> None:
+    """A ``ConfigError`` when ``variation`` changes MuJoCo's floor (a slope, a step, a
+    friction patch, soft ground) under ``conditions`` whose feet stand on the corner springs
+    instead, where it would change nothing: the plant's check, which ``simulate`` makes
+    first, before any warning about the variation."""
+    changed = variation.ground_changes() if variation is not None else []
+    if conditions.ground is not None and changed:
+        raise ConfigError(
+            f"under {conditions.name} conditions the feet stand on spring-damper "
+            f"corners over the flat floor z = 0, not on MuJoCo's floor; "
+            f"{', '.join(changed)} would change only MuJoCo's floor: use realistic "
+            f"conditions for uneven or soft ground")
+
+
 class MujocoPlant:
     """MuJoCo simulation of a :class:`RobotModel`'s MJCF; one :meth:`step` is one control
     tick of the MJCF's time step (``dt``), split into physics substeps by a spring ground."""
@@ -210,14 +224,7 @@ class MujocoPlant:
         self.robot = robot
         self.conditions = make_conditions(conditions).with_friction(mu)
         self.variation = variation if variation is not None else PlantVariation()
-        if self.conditions.ground is not None:
-            changed = self.variation.ground_changes()
-            if changed:
-                raise ConfigError(
-                    f"under {self.conditions.name} conditions the feet stand on spring-damper "
-                    f"corners over the flat floor z = 0, not on MuJoCo's floor; "
-                    f"{', '.join(changed)} would change only MuJoCo's floor: use realistic "
-                    f"conditions for uneven or soft ground")
+        refuse_floor_changes(self.conditions, self.variation)
         self.model = self._build_model(robot, mass_scale, mu, scene)
         self.dt = float(self.model.opt.timestep)
         self._floor = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, "floor")
@@ -465,8 +472,7 @@ class MujocoPlant:
                 if bid < 0:
                     bodies = [self.model.body(b).name for b in range(1, self.model.nbody)]
                     raise ConfigError(f"push body {p.body!r} is not in the model; give one of "
-                                      f"its bodies ({', '.join(bodies[:8])}"
-                                      f"{', ...' if len(bodies) > 8 else ''}) or None for its "
+                                      f"its bodies ({few_names(bodies)}) or None for its "
                                       f"floating base ({self.robot.spec.base_body!r})")
                 if bid == 0:  # MuJoCo's world body: a force on it moves nothing
                     raise ConfigError(f"push body {p.body!r} is the world, which a force "

@@ -407,6 +407,19 @@ def test_a_friction_beyond_mujocos_is_refused_before_any_cell_but_not_on_the_cor
     assert Grid(("squat",), ("pinv",), mus=(1e9,), conditions="paper").mus == (1e9,)
 
 
+def test_a_push_study_refuses_a_normal_force_bound_no_foot_carries_when_built():
+    """distributor_options min_normal_force_N=1e6 failed in the first run's process, after
+    the progress bar had started; refused when the study is built, as by the controller."""
+    from qpforce.comparisons.push_study import PushStudy
+
+    with pytest.raises(InvalidOptionError, match="qp-pyramid/daqp's option "
+                                                 "min_normal_force_N .* give at most 184 N"):
+        PushStudy(distributors=("qp-pyramid/daqp", "qp-unilateral/daqp"),
+                  distributor_options=(("min_normal_force_N", 1e6),))
+    PushStudy(distributors=("qp-unilateral/daqp",),
+              distributor_options=(("min_normal_force_N", 10.0),))
+
+
 def test_a_grid_takes_lists_names_with_backends_and_the_tsid_baseline():
     grid = Grid(["squat"], ["pinv", "qp-pyramid/daqp", "tsid"], seeds=[0, 1], mus=[None, 0.5],
                 gains="stiff", robot="model1", conditions="paper")
@@ -648,6 +661,41 @@ def test_a_cell_given_by_hand_checks_its_numbers(kwargs, message):
     with pytest.raises(ConfigError, match=message):
         Cell(**{"scenario": "squat", "distributor": "pinv", **kwargs})
     assert Cell("squat", "pinv", seed=2, mu=0.5, duration_s=0.001).seed == 2
+
+
+def test_a_cell_given_by_hand_checks_its_conditions_and_friction_as_a_grid_does():
+    """Cell(conditions="bogus") and Cell(mu=6) were built and only failed as error rows when
+    run; they are refused when built, with the grid's messages (the table-lean's table is
+    MuJoCo's contact under any conditions), and mu = 6 on the corner ground is taken."""
+    with pytest.raises(UnknownNameError, match="unknown conditions 'bogus'; available: "):
+        Cell("squat", "pinv", conditions="bogus")
+    with pytest.raises(ConfigError, match="a cell's mu must be at most 5 on MuJoCo's contact"):
+        Cell("squat", "pinv", mu=6)
+    with pytest.raises(ConfigError, match="a cell's mu with table-lean must be at most 5"):
+        Cell("table-lean", "pinv", mu=6, conditions="paper")
+    assert Cell("squat", "pinv", mu=6, conditions="paper").mu == 6.0
+
+
+def test_a_grid_takes_registered_plant_conditions_as_their_name():
+    """Grid(conditions=PAPER) was built and failed in run() (its cells took names only): a
+    registered PlantConditions is its name, the same cells; conditions the registry does
+    not hold, which the cells' keys could not tell apart, are refused when built."""
+    from dataclasses import replace
+
+    from qpforce.sim.conditions import PAPER
+
+    grid = Grid(("squat",), ("pinv",), conditions=PAPER)
+    assert grid.conditions == "paper"
+    assert grid.cells() == Grid(("squat",), ("pinv",), conditions="paper").cells()
+    assert Cell("squat", "pinv", conditions=PAPER).key == Cell("squat", "pinv",
+                                                               conditions="paper").key
+    stiff = replace(PAPER, ground=replace(PAPER.ground, stiffness_N_per_m=1e6))
+    for build in (lambda: Grid(("squat",), ("pinv",), conditions=stiff),
+                  lambda: Cell("squat", "pinv", conditions=stiff)):
+        with pytest.raises(ConfigError, match="conditions must be registered conditions, a "
+                                              "name .* got a PlantConditions 'paper' that the "
+                                              "registry does not hold"):
+            build()
 
 
 def test_a_cells_numbers_are_keyed_as_pythons_whatever_their_type():

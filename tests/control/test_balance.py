@@ -196,6 +196,22 @@ def test_a_point_bound_a_foot_alone_cannot_carry_is_refused(robot_name):
                       ControllerConfig(min_point_normal_force_N=0.9 * weight_N / corners))
 
 
+def test_a_distributor_point_bound_a_foot_alone_cannot_carry_is_refused(model1):
+    """A QP's own min_normal_force_N (--distributor-option min_normal_force_N=1e6) overrides
+    the config's bound: it was taken, the robot launched and only wrench_relaxations told.
+    Refused when the controller is built, naming the option and the bound a foot can carry;
+    a bound under it is taken."""
+    from qpforce.errors import InvalidOptionError
+
+    corners = min(len(model1.spec.contact_groups[g]) for g in model1.foot_groups)
+    most = model1.mass_kg * 9.81 / corners
+    with pytest.raises(InvalidOptionError, match=r"option min_normal_force_N .* more than "
+                       rf".* weight .* give at most {most:.0f} N"):
+        BalanceController(model1, solvers.make("qp-unilateral/daqp", min_normal_force_N=1e6))
+    BalanceController(model1, solvers.make("qp-unilateral/daqp",
+                                           min_normal_force_N=0.9 * most))
+
+
 def test_a_normal_force_bound_of_zero_is_refused(model1):
     """At min_normal_force_fraction = 0 a desired force that points down (the CoM asked to
     fall faster than g) is clipped to F_z = 0, which has no ZMP: the truncation would raise

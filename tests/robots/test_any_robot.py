@@ -69,6 +69,10 @@ def test_users_mjcf_with_a_sidecar_description_runs_the_squat(tmp_path):
     (lambda d: "colour = 'red'\n" + d, "unknown keys \\['colour'\\]"),
     (lambda d: d.replace('base_body = "pelvis"', 'base_body = "hips"'), "base_body 'hips'"),
     (lambda d: d.replace('body = "l_foot"', 'body = "l_sock"'), "contact body 'l_sock'"),
+    # a torso body not in the model: reported as a missing contact site of the plant MJCF
+    (lambda d: d.replace('torso_body = "torso"', 'torso_body = "nosuch"'),
+     "torso_body 'nosuch' is not a body of my_biped.xml; give one of its bodies: pelvis, "
+     "waist_yaw_link, .*, \\.\\.\\.$"),
     (lambda d: d.replace('sagittal = ["l_hip_pitch", "l_knee", "l_ankle_pitch"]', ""),
      "sagittal must list"),
     (lambda d: d.replace("[[0.1, 0.05, -0.06],", "[[0.1, 0.05],"), "corners must be"),

@@ -391,6 +391,23 @@ def test_a_plant_mass_scale_beyond_a_model_error_is_refused(model1, scale):
         PushStudy("squat", ("pinv",), plant_mass_scale=scale)
 
 
+def test_a_floor_variation_on_the_corner_ground_is_refused_before_any_warning(model1):
+    """A friction patch under the paper's conditions (the feet on the corner springs) is
+    refused; simulate warned first that the squat never reaches the patch, a warning about
+    a run that was not going to start."""
+    import warnings
+
+    from qpforce import ConfigError, PlantVariation
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(ConfigError, match="under paper conditions the feet stand on "
+                                              "spring-damper corners .* friction_patch_mu "
+                                              "would change only MuJoCo's floor"):
+            simulate(model1, make_scenario("squat"), solvers.make("pinv"), 0.05,
+                     conditions="paper", variation=PlantVariation(friction_patch_mu=0.3))
+
+
 def test_a_log_too_large_for_the_machine_is_refused_before_the_run(model1, tmp_path):
     from qpforce.errors import ConfigError
     from qpforce.sim.loop import Recorder, log_bytes_per_tick
