@@ -36,6 +36,11 @@ class UnknownNameError(QPForceError, LookupError):
         return str(self.args[0]) if self.args else ""
 
 
+class UnknownKeyError(UnknownNameError, KeyError):
+    """A key that a mapping-like object (a :class:`~qpforce.sim.loop.SimulationLog`'s
+    arrays) does not hold; a ``KeyError`` too, so ``except KeyError`` still catches it."""
+
+
 class InvalidOptionError(QPForceError, TypeError):
     """An option passed to a factory is unknown or has a bad value."""
 

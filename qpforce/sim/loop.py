@@ -30,7 +30,7 @@ from ..control.interface import Controller
 from ..control.kinematics import Kinematics
 from ..control.placement import CapturePointPlacement
 from ..control.state import RobotState
-from ..errors import ConfigError
+from ..errors import ConfigError, UnknownKeyError
 from ..jsonvalues import jsonable
 from ..paths import check_output_path
 from ..robots.spec import RobotModel
@@ -105,7 +105,11 @@ class SimulationLog:
     plant_variation: dict | None = None
 
     def __getitem__(self, key: str) -> np.ndarray:
-        return self.series[key]
+        try:
+            return self.series[key]
+        except (KeyError, TypeError):
+            raise UnknownKeyError(f"the log has no array {key!r}; its arrays: "
+                                  f"{', '.join(self.series)} (docs/logs.md)") from None
 
     @property
     def n(self) -> int:

@@ -116,6 +116,11 @@ def test_a_saved_log_loads_back_with_the_runs_metrics(model1, tmp_path):
     assert loaded.pushes == log.pushes and loaded.groups == log.groups
     for key, values in log.series.items():
         assert np.array_equal(values, loaded[key], equal_nan=True), key
+    from qpforce import UnknownKeyError
+
+    with pytest.raises(UnknownKeyError, match=r"the log has no array 'time'; its arrays: t, "):
+        loaded["time"]  # a KeyError too, for the code that catches one
+    assert issubclass(UnknownKeyError, KeyError)
     streamed = simulate(model1, make_scenario("driven-walk"), solvers.make("pinv"), 1.0,
                         pushes=push, log_dir=tmp_path / "series")
     from_disk = SimulationLog.load(tmp_path / "series")
