@@ -203,6 +203,10 @@ def _summary(scenario: str, distributor: str, metrics: dict) -> str:
     if swing:
         text += (f"  swing RMS x/y/z = {swing['x'] * 1e3:.1f}/{swing['y'] * 1e3:.1f}/"
                  f"{swing['z'] * 1e3:.1f} mm  slip {metrics['foot_slip_m'] * 1e3:.1f} mm")
+    fallbacks = metrics.get("fallbacks") or 0
+    if fallbacks:  # a distribution that failed: its forces were the fallback's
+        text += (f"  {fallbacks} ticks on the fallback's forces "
+                 f"({metrics.get('solver_failures', 0)} failed distributions)")
     return (text + f"  tick median {metrics['tick_time_us']['median']:.0f} us  RTF "
             f"{metrics['real_time_factor']:.1f}")
 
@@ -579,9 +583,15 @@ class _DefaultsFormatter(argparse.HelpFormatter):
 
 
 def _scenario_durations() -> str:
+    """The registered scenarios' default durations, for --duration's help; a scenario that
+    cannot be built without settings (a plugin's) is listed without one instead of stopping
+    every command."""
     durations = []
     for name in scenarios.available():
-        durations.append(f"{name} {scenarios.make_scenario(name).default_duration_s:g} s")
+        try:
+            durations.append(f"{name} {scenarios.make_scenario(name).default_duration_s:g} s")
+        except Exception:  # noqa: BLE001 - its own run reports what is wrong with it
+            durations.append(f"{name} (its own)")
     return ", ".join(durations)
 
 
@@ -609,6 +619,12 @@ class _Parser(argparse.ArgumentParser):
         super().__init__(*args, **kwargs)
         self.register("action", None, _StoreOnce)
         self.register("action", "store", _StoreOnce)
+
+    def error(self, message: str):
+        if "unrecognized arguments" in message and "--plugin" in message:
+            message += ("; --plugin goes before the command, e.g. qpforce --plugin "
+                        "my_plugin.py run ...")
+        super().error(message)
 
 
 def _subcommand(sub, name: str, help: str) -> argparse.ArgumentParser:

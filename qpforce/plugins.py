@@ -16,6 +16,7 @@ load first, so that a user's distributor, scenario, robot or strategy is known t
 
 from __future__ import annotations
 
+import hashlib
 import importlib
 import importlib.util
 import pickle
@@ -35,6 +36,7 @@ _journal: dict[tuple[str, str], None] = {}  # (kind, name) registered after the 
 _ready = False  # qpforce's own registrations are done (set at the end of its __init__)
 _files: dict[str, str] = {}  # plugin files loaded here: module name -> path
 _loaded: list[str] = []  # the plugins loaded here, as given (module names, paths, entries)
+_modules: list[str] = []  # plugin modules loaded by name here (a worker imports them too)
 _unavailable: dict[tuple[str, str], str] = {}  # in a worker: entries it could not rebuild
 
 
@@ -73,10 +75,13 @@ def load_plugin(spec: str) -> ModuleType:
             module = importlib.import_module(spec)
         except ModuleNotFoundError as exc:
             if exc.name is not None and (spec == exc.name or spec.startswith(exc.name + ".")):
+                here = Path(*spec.split(".")).with_suffix(".py")
+                hint = (f"{here} is a file here: give it as a path, ./{here.as_posix()} (the "
+                        f"current directory is not on the qpforce command's Python path)"
+                        if here.is_file() else "give its package's name as `import` takes "
+                        "it, or a path to a .py file (e.g. ./my_plugin.py)")
                 raise PluginError(f"plugin {spec!r}: no module of that name on the Python "
-                                  f"path ({sys.path[0] or '.'} first); give its package's "
-                                  f"name as `import` takes it, or a path to a .py file "
-                                  f"(e.g. ./my_plugin.py)") from None
+                                  f"path ({sys.path[0] or '.'} first); {hint}") from None
             raise PluginError(f"plugin {spec!r} failed to import: {exc}") from exc
         except PluginError:
             raise
@@ -85,6 +90,8 @@ def load_plugin(spec: str) -> ModuleType:
                               f"{type(exc).__name__}: {exc}") from exc
     if spec not in _loaded:
         _loaded.append(spec)
+    if module.__name__ == spec and spec not in _modules:
+        _modules.append(spec)
     return module
 
 
@@ -153,11 +160,28 @@ def user_registrations() -> dict[str, list[str]]:
     return out
 
 
+def source_digest(kind: str, name: str) -> str | None:
+    """The SHA-1 of the source file that defines the user's entry ``name`` of ``kind`` (its
+    factory's or class's module), for a comparison cell's key: an edited plugin is a new
+    cell. None for qpforce's own entries and for what has no source file."""
+    if (kind, name) not in _journal:
+        return None
+    entry = _registries[kind].get(name)
+    target = getattr(entry, "factory", entry)
+    target = getattr(target, "func", target)  # functools.partial
+    module = sys.modules.get(getattr(target, "__module__", None) or "")
+    path = getattr(module, "__file__", None)
+    if not path or not Path(path).is_file():
+        return None
+    return hashlib.sha1(Path(path).read_bytes()).hexdigest()
+
+
 def worker_setup() -> tuple[tuple[str, ...], bytes]:
-    """The arguments of :func:`init_worker` for a spawned process: the plugin files to load
-    and the user's registrations, each pickled. An entry that cannot be pickled (a lambda, a
-    function defined inside another) is sent as the reason instead: a worker that is asked
-    for it says why it does not have it (:func:`unknown_hint`)."""
+    """The arguments of :func:`init_worker` for a spawned process: the plugins to load
+    (files and modules; the worker loads the installed ones itself) and the user's
+    registrations, each pickled. An entry that cannot be pickled (a lambda, a function
+    defined inside another) is sent as the reason instead: unless a plugin the worker loads
+    registers it, the worker says why it does not have it (:func:`unknown_hint`)."""
     entries = []
     for kind, name in _journal:
         entry = _registries[kind].get(name)
@@ -168,23 +192,32 @@ def worker_setup() -> tuple[tuple[str, ...], bytes]:
         except Exception as exc:
             entries.append((kind, name, None, f"it cannot be pickled: {type(exc).__name__}: "
                                               f"{exc}"))
-    return tuple(_files.values()), pickle.dumps(entries)
+    return (*_files.values(), *_modules), pickle.dumps(entries)
 
 
-def init_worker(files: tuple[str, ...], registrations: bytes) -> None:
-    """A spawned worker's start: load the plugin ``files`` (under the names they have in the
-    main process), then add the main process's registrations to its registries."""
+def init_worker(plugins: tuple[str, ...], registrations: bytes) -> None:
+    """A spawned worker's start: load the installed plugins and ``plugins`` (files under the
+    names they have in the main process, and modules), then add the main process's
+    registrations to its registries. An entry the main process could not send is left to
+    the plugins that register it here; one they do not register (or a shipped name it
+    replaced) is unavailable, with the reason."""
     import qpforce  # noqa: F401  (its own registrations, and the registries' tracking)
 
-    for path in files:
-        load_plugin(path)
+    shipped = {kind: set(registry) for kind, registry in _registries.items()}
+    load_entry_point_plugins()
+    for plugin in plugins:
+        load_plugin(plugin)
     for kind, name, entry, reason in pickle.loads(registrations):
         if entry is not None:
             try:
                 _registries[kind][name] = pickle.loads(entry)
+                note_registration(kind, name)
                 continue
             except Exception as exc:  # e.g. a function of an interactive interpreter's __main__
                 reason = f"it cannot be rebuilt here: {type(exc).__name__}: {exc}"
+        if name in _registries[kind] and name not in shipped[kind]:
+            continue  # a plugin loaded here registered it
+        _registries[kind].pop(name, None)
         _unavailable[(kind, name)] = reason
 
 

@@ -283,6 +283,15 @@ def test_push_study_warns_of_the_scenarios_own_pushes(tmp_path, monkeypatch):
         with warnings.catch_warnings():
             warnings.simplefilter("error")
             run_push_study(quiet, tmp_path / scenario, progress=False)
+    # pushed 0.8 s after the driven walk's starting push, which pushes=none keeps: not one
+    # of its own pushes (that advice would not remove it), but a gait still forming
+    early = PushStudy("driven-walk", ("pinv",), n_directions=1, forces_N=(100.0,),
+                      push_times_s=(1.0,), settle_s=0.5, settings=(("pushes", None),))
+    assert early.own_pushes_in_runs() == []
+    assert [(p.start_s, p.force_N[0]) for p in early.starting_pushes_before()] == [(0.2, 375.0)]
+    with pytest.warns(UserWarning, match=r"starting push \(0.2 s, 375 N, which pushes=none "
+                                         r"keeps\).*push later"):
+        run_push_study(early, tmp_path / "early", progress=False)
 
 
 def test_push_study_runs_on_the_scenarios_robot_or_the_one_named(tmp_path, capsys):

@@ -213,3 +213,177 @@ def test_bad_strategies_are_refused_when_registered(registries):
     qpforce.register_placement("my-mirror", qpforce.MirrorPlacement)
     assert "my-mirror" in qpforce.placement.available()
     assert plugins.user_registrations()["foot placement"] == ["my-mirror"]
+
+
+def test_a_torso_rule_of_ones_own_takes_its_options_and_keeps_its_defaults(registries):
+    """A rule's options go through ``swc.torso_options``; SWC's own torso settings reach it
+    only when changed (before, its defaults replaced a rule's own, e.g. fraction 0.5 -> 1)."""
+    from dataclasses import dataclass
+    from typing import ClassVar
+
+    from qpforce.control.swc import SWCConfig
+
+    @dataclass(frozen=True)
+    class HalfFollow(qpforce.FollowPelvisTorso):
+        name: ClassVar[str] = "half-follow"
+        fraction: float = 0.5
+        deadzone_rad: float = 0.05
+
+    qpforce.register_torso_reference("half-follow", HalfFollow)
+    assert SWCConfig(torso="half-follow").torso_rule() == HalfFollow()
+    assert SWCConfig(torso="half-follow", torso_options={"fraction": 0.3}).torso_rule() \
+        == HalfFollow(fraction=0.3)
+    assert SWCConfig(torso="half-follow", torso_follow_fraction=0.7).torso_rule() \
+        == HalfFollow(fraction=0.7)
+    with pytest.raises(ConfigError, match="fraction is given twice"):
+        SWCConfig(torso="half-follow", torso_follow_fraction=0.7,
+                  torso_options={"fraction": 0.3})
+    with pytest.raises(ConfigError, match="has no option 'gain'"):
+        SWCConfig(torso="half-follow", torso_options={"gain": 1.0})
+    assert SWCConfig().torso_rule() == qpforce.WaistGatedTorso()  # the shipped defaults
+
+
+def test_a_users_broken_answers_are_said_counted_and_replaced(tmp_path, registries, capsys):
+    """A distributor without distribute() is refused when made; one that answers NaN with a
+    success status or forces of the wrong shape is warned about once, each tick counted and
+    replaced by the fallback's forces (the robot stands), and the run's summary line says
+    so; one that does not time itself is timed by the loop. A placement law whose answer is
+    not a SwingPlacement and a torso rule whose answer is not (rotation, rate) are errors
+    that name them."""
+    (tmp_path / "broken_answers.py").write_text('''
+import numpy as np
+from dataclasses import dataclass
+from typing import ClassVar
+from qpforce import MirrorPlacement, WorldTorso, register_placement, register_torso_reference
+from qpforce import solvers
+from qpforce.solvers import Distribution, DistributorBase
+
+class NoDistribute:
+    name = "no-distribute"
+
+class NaNs(DistributorBase):
+    name = "nans"
+    def distribute(self, problem):
+        return Distribution(np.full((problem.n_points, 3), np.nan))
+
+class Flat(DistributorBase):
+    name = "flat"
+    def distribute(self, problem):
+        return Distribution(np.zeros(3 * problem.n_points))
+
+class Untimed(DistributorBase):
+    name = "untimed"
+    def distribute(self, problem):
+        return solvers.make("pinv").distribute(problem).__class__(
+            solvers.make("pinv").distribute(problem).forces_in_world)
+
+@dataclass(frozen=True)
+class TwoValues(MirrorPlacement):
+    name: ClassVar[str] = "two-values"
+    def target(self, *args, **kwargs):
+        answer = super().target(*args, **kwargs)
+        return answer.position_xy, answer.velocity_xy
+
+@dataclass(frozen=True)
+class OneValue(WorldTorso):
+    name: ClassVar[str] = "one-value"
+    def reference(self, rotation, *args):
+        return rotation
+
+for cls in (NoDistribute, NaNs, Flat, Untimed):
+    solvers.register(cls.name, cls, cls.name)
+register_placement("two-values", TwoValues)
+register_torso_reference("one-value", OneValue)
+''')
+    plugin = str(tmp_path / "broken_answers.py")
+    qpforce.load_plugin(plugin)
+    with pytest.raises(qpforce.InvalidOptionError, match="'no-distribute' returned is no "
+                                                         "distributor: .* lacks .*distribute"):
+        solvers.make("no-distribute")
+    model1 = robots.load("model1")
+    for name, what in (("nans", "non-finite forces with status optimal"),
+                       ("flat", r"forces of shape \(24,\) for 8 contact points")):
+        with pytest.warns(UserWarning, match=f"distributor '{name}' returned {what}"):
+            log = simulate(model1, scenarios.make_scenario("squat"), solvers.make(name), 0.2)
+        assert log.counters["fallbacks"] == log.counters["solver_failures"] == log.n
+        assert not log.fell and np.abs(log["com"] - log["com_ref"]).max() < 0.01
+    assert main(["--plugin", plugin, "run", "squat", "--distributor", "nans", "--duration",
+                 "0.1", "--out", str(tmp_path / "run")]) == 0
+    assert "100 ticks on the fallback's forces (100 failed distributions)" in \
+        capsys.readouterr().out
+    timed = simulate(model1, scenarios.make_scenario("squat"), solvers.make("untimed"), 0.1)
+    assert (timed["solve_time_us"] > 0).all()
+    for settings, match in (({"swc.placement": "two-values"}, "foot placement 'two-values'"),
+                            ({"swc.torso": "one-value"}, "torso reference 'one-value'")):
+        walk = scenarios.make_scenario("driven-walk", pushes=(), **settings)
+        with pytest.raises(ConfigError, match=match):
+            simulate(model1, walk, solvers.make("pinv"), 0.5)
+
+
+def test_a_scenario_that_needs_settings_does_not_stop_the_command_line(tmp_path, registries,
+                                                                       capsys):
+    """The help lists every scenario's default duration by building it: a plugin's scenario
+    that needs a setting stopped every command with a traceback; now its own run says what
+    it needs. --plugin after the command, or a plugin file given by module name, is told
+    how to give it."""
+    (tmp_path / "needs_depth.py").write_text(
+        "from qpforce import scenarios\n"
+        "class Deep(scenarios.SquatScenario):\n"
+        "    name = 'deep'\n"
+        "    def __init__(self, depth, **config):\n"
+        "        super().__init__(**config)\n"
+        "scenarios.register_scenario('deep', Deep, 'needs depth')\n")
+    plugin = str(tmp_path / "needs_depth.py")
+    assert main(["--plugin", plugin, "scenarios"]) == 0
+    assert "deep" in capsys.readouterr().out
+    assert main(["--plugin", plugin, "run", "deep", "--duration", "0.1",
+                 "--out", str(tmp_path / "o")]) == 2
+    assert "missing 1 required positional argument: 'depth'" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["scenarios", "--plugin", plugin])
+    assert "--plugin goes before the command" in capsys.readouterr().err
+
+
+def test_a_plugin_file_named_as_a_module_is_told_to_give_its_path(tmp_path, monkeypatch,
+                                                                   registries):
+    (tmp_path / "here_plugin.py").write_text("")
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(PluginError, match=r"here_plugin.py is a file here: give it as a "
+                                          r"path, ./here_plugin.py"):
+        qpforce.load_plugin("here_plugin")
+
+
+def test_a_lambda_a_plugin_registers_reaches_the_workers_and_an_edit_is_a_new_cell(
+        tmp_path, registries):
+    """A worker imports the plugin itself, so what the plugin registers needs no pickling
+    (a lambda); a comparison cell of a plugin's entry is keyed by the plugin's source, so
+    editing the plugin runs the cell again, while a shipped cell's key stays."""
+    from qpforce.comparisons.grid import Cell
+
+    path = tmp_path / "lambda_plugin.py"
+    path.write_text("from qpforce import solvers\n"
+                    "solvers.register('lambda-pinv', lambda: solvers.make('pinv'), 'a lambda')\n")
+    qpforce.load_plugin(str(path))
+    study = PushStudy(scenario="squat", distributors=("lambda-pinv",), n_directions=2,
+                      forces_N=(60.0,), push_times_s=(1.0,), settle_s=0.5, jobs=2)
+    assert survival_grid(study, "lambda-pinv", progress=False)[2] == [[[True]], [[True]]]
+    shipped, mine = Cell("squat", "pinv"), Cell("squat", "lambda-pinv")
+    before = (shipped.key, mine.key)
+    path.write_text(path.read_text() + "# tuned\n")
+    assert shipped.key == before[0] and mine.key != before[1]
+
+
+def test_a_parallel_run_from_a_script_on_standard_input_is_refused_before_it_starts(
+        monkeypatch):
+    """Spawned processes run the main script again from its file: from ``python - <
+    script.py`` each died at start-up, reported as killed by a signal."""
+    import types
+
+    from qpforce.comparisons.parallel import process_pool
+
+    fake = types.ModuleType("__main__")
+    fake.__file__ = "<stdin>"
+    monkeypatch.setitem(sys.modules, "__main__", fake)
+    with pytest.raises(ConfigError, match="from a main script read from <stdin>.*jobs=1"), \
+            process_pool(2, "nothing was written"):
+        pass

@@ -13,7 +13,7 @@ import math
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
-from .. import robots
+from .. import plugins, robots
 from ..checks import (
     check_distributors,
     check_sequence,
@@ -108,6 +108,11 @@ class Cell:
             # a described robot by its files' content: an edited description or model is a
             # new cell, not the last results read back as done
             d["robot_files_sha1"] = description_digest(self.robot)
+        sources = {kind: digest for kind, name in (
+            ("scenario", self.scenario), ("distributor", self.distributor.split("/")[0]))
+            if (digest := plugins.source_digest(kind, name))}
+        if sources:  # a plugin's entry by its source: an edited plugin is a new cell
+            d["plugin_sources_sha1"] = sources
         return d
 
     @property

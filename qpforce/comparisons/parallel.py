@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
+from pathlib import Path
 
 from .. import plugins
-from ..errors import WorkerError
+from ..errors import ConfigError, WorkerError
 
 
 @contextmanager
@@ -20,7 +22,15 @@ def process_pool(jobs: int, after_death: str) -> Iterator:
     from concurrent.futures import ProcessPoolExecutor
     from concurrent.futures.process import BrokenProcessPool
 
-    setup = plugins.worker_setup()  # a ConfigError here, before any process starts
+    main = sys.modules.get("__main__")
+    main_file = getattr(main, "__file__", None)  # spawn runs it again unless a module's
+    if getattr(getattr(main, "__spec__", None), "name", None) is None \
+            and main_file is not None and not Path(main_file).is_file():  # e.g. "<stdin>"
+        raise ConfigError(f"a parallel run (jobs={jobs}) cannot start its worker processes "
+                          f"from a main script read from {main_file}: a spawned process runs "
+                          f"the main script again from its file; save the script to a file "
+                          f"and run that, or run with jobs=1")
+    setup = plugins.worker_setup()
     try:
         with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn"),
                                  initializer=plugins.init_worker, initargs=setup) as pool:

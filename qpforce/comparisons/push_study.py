@@ -165,11 +165,22 @@ class PushStudy:
         study's earliest push or during a run after it: each run then takes them besides the
         study's push (e.g. the speed walk's -1500 N at 4 s; ``--set pushes=none`` removes
         them). A walk's starting push, long before, is not one of them."""
-        times = self.push_times_s if self.forces_N and self.push_times_s else (self.push_time_s,)
-        start, end = min(times) - 1.0, max(times) + self.settle_s
+        start, end = min(self._times()) - 1.0, max(self._times()) + self.settle_s
         scenario = make_scenario(self.scenario, **dict(self.settings))
-        return [p for p in scenario.pushes()
-                if p.start_s + p.duration_s > start and p.start_s < end]
+        starting = scenario.starting_pushes()
+        return [p for p in scenario.pushes() if p not in starting
+                and p.start_s + p.duration_s > start and p.start_s < end]
+
+    def starting_pushes_before(self) -> list[Push]:
+        """The scenario's starting pushes (a walk's first) that end within a second before
+        the study's earliest push: the study pushes a gait still forming."""
+        earliest = min(self._times())
+        scenario = make_scenario(self.scenario, **dict(self.settings))
+        return [p for p in scenario.starting_pushes()
+                if earliest - 1.0 < p.start_s + p.duration_s <= earliest + self.settle_s]
+
+    def _times(self) -> tuple[float, ...]:
+        return self.push_times_s if self.forces_N and self.push_times_s else (self.push_time_s,)
 
     def variation(self) -> PlantVariation | None:
         """The plant's variation from the model and flat ground (None: none)."""
@@ -338,6 +349,11 @@ def run_push_study(study: PushStudy, out_dir: str | Path, progress: bool = True)
                       + "): every run takes them besides the study's push; give "
                       "--set pushes=none (settings pushes=None) to measure the study's push "
                       "alone", stacklevel=2)
+    for p in study.starting_pushes_before():
+        warnings.warn(f"{study.scenario}'s starting push ({p.start_s:g} s, {p.force_N[0]:g} N, "
+                      f"which pushes=none keeps) ends within a second before the study's "
+                      f"push at {min(study._times()):g} s: the study pushes a gait still "
+                      f"forming; push later (the walks' grids push at 4-5 s)", stacklevel=2)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     angles = study.directions_rad()

@@ -34,7 +34,7 @@ from ..solvers.problem import ContactProblem, Distribution, DistributionStatus, 
 from ..solvers.support import SupportPolygon, SupportPolygonCache
 from ..solvers.vectors import EMPTY, vector3
 from .attitude import IDENTITY, orientation_error
-from .fallback import FailureFallback
+from .fallback import USABLE, FailureFallback
 from .floating import FloatingPointTarget, FloatingTerms, floating_terms
 from .gaf import (
     GRAVITY_MPS2,
@@ -882,6 +882,7 @@ class BalanceController:
             torque_terms=torque_terms, normals_in_world=self.contact_normals(groups),
             ground_height_m=ground_height_m, zmp_inside_support=zmp_inside_support,
             coplanar=coplanar)
+        start = time.perf_counter()
         try:
             result = self.distributor.distribute(problem)
         except (QPForceError, np.linalg.LinAlgError):  # refused, or a factorization failed
@@ -895,7 +896,17 @@ class BalanceController:
             result = self._as_distribution(result)
             if result is None:
                 return self._fall_back(groups, problem, force, moment)
+        if result.solve_time_s == 0.0:  # not timed by the distributor (a user's): the call's
+            result.solve_time_s = time.perf_counter() - start
+        if result.forces_in_world.shape != (len(points), 3):
+            self._warn_distributor_once(f"returned forces of shape "
+                                        f"{result.forces_in_world.shape} for {len(points)} "
+                                        f"contact points, not ({len(points)}, 3)")
+            return self._fall_back(groups, problem, force, moment)
         if not self.fallback.usable(result):
+            if result.status in USABLE:  # a success claimed with NaN or inf forces
+                self._warn_distributor_once(f"returned non-finite forces with status "
+                                            f"{result.status.value}")
             return self._fall_back(groups, problem, force, moment)
         if remember:
             self.fallback.remember(groups, result.forces_in_world)

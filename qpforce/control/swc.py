@@ -31,7 +31,7 @@ from .balance import BalanceController, BalanceReference
 from .floating import FloatingPointTarget
 from .gaf import GRAVITY_MPS2
 from .gains import PDGains
-from .placement import FootPlacement, make_placement
+from .placement import FootPlacement, SwingPlacement, make_placement
 from .settings import known_fields, validate_settings
 from .state import RobotState, time_and_flags
 from .torso_reference import TorsoReference, make_torso_reference, torso_reference_options
@@ -138,6 +138,9 @@ class SWCConfig:
             ``torso_hold_s`` after a waist joint reached ``torso_waist_load_fraction`` of its
             torque limit, then held until the pelvis is back within it: the realistic
             default).
+        torso_options: the torso rule's options (its dataclass fields), as
+            ``placement_options``, e.g. ``--set 'swc.torso_options={"deadzone_rad": 0.3}'``
+            (a rule of one's own takes its options only this way).
         torso_deadzone_rad: the follow rules' dead zone: the pelvis tilt below which the
             torso reference is the scenario's [rad].
         torso_follow_fraction: the follow rules' share of the tilt beyond the dead zone.
@@ -166,6 +169,7 @@ class SWCConfig:
     placement: str = "mirror"
     placement_options: tuple[tuple[str, float], ...] = ()
     torso: str = "waist-gated"
+    torso_options: tuple[tuple[str, float], ...] = ()
     torso_deadzone_rad: float = 0.2
     torso_follow_fraction: float = 1.0
     torso_waist_load_fraction: float = 0.95
@@ -204,18 +208,9 @@ class SWCConfig:
                               f"{self.max_stride_m:g} m, which bounds every stride; give "
                               f"stride_m <= max_stride_m (or raise max_stride_m)")
         PDGains.checked(self.swing_gains, "SWCConfig.swing_gains")
-        options = self.placement_options
-        if isinstance(options, Mapping):
-            options = options.items()
-        try:
-            pairs = [(str(k), v) for k, v in options]
-        except (TypeError, ValueError):
-            raise ConfigError(f"SWCConfig.placement_options must be a mapping of option names "
-                              f"to values, e.g. {{\"brake_gain\": 2}}, got "
-                              f"{self.placement_options!r}") from None
-        refuse_repeats("SWCConfig.placement_options", tuple(k for k, _ in pairs),
-                       " (the last value would be taken silently)")
-        object.__setattr__(self, "placement_options", tuple(sorted(pairs)))
+        for name, example in (("placement_options", "brake_gain"),
+                              ("torso_options", "deadzone_rad")):
+            object.__setattr__(self, name, _option_pairs(name, getattr(self, name), example))
         self.placement_law()  # a typed error for an unknown name or option, at once
         self.torso_rule()
         if self.exchange not in EXCHANGE_RULES:
@@ -235,20 +230,55 @@ class SWCConfig:
         return make_placement(self.placement, **dict(self.placement_options))
 
     def torso_rule(self) -> TorsoReference:
-        """The torso reference strategy :attr:`torso` names, with its options; a torso setting
-        changed from its default for a rule that does not take it is an error."""
+        """The torso reference strategy :attr:`torso` names, with :attr:`torso_options` and
+        the torso settings changed from their defaults (the shipped rules' own defaults are
+        the same; a rule of one's own keeps its own); a torso setting changed for a rule that
+        does not take it, or given both ways, is an error."""
         taken = torso_reference_options(self.torso)
         defaults = {f.name: f.default for f in fields(self)}
-        options = {}
+        options = dict(self.torso_options)
         for setting, option in self._TORSO_OPTIONS.items():
             value = getattr(self, setting)
-            if option in taken:
-                options[option] = value
-            elif value != defaults[setting]:
+            if value == defaults[setting]:
+                continue
+            if option not in taken:
                 users = [n for n in torso_rules() if option in torso_reference_options(n)]
                 raise ConfigError(f"swc.{setting} is an option of the torso rule(s) "
                                   f"{', '.join(users)}, not of {self.torso!r}")
+            if option in options:
+                raise ConfigError(f"the torso rule's {option} is given twice, as swc.{setting} "
+                                  f"and in swc.torso_options: give it once")
+            options[option] = value
         return make_torso_reference(self.torso, **options)
+
+
+def _checked_placement(answer, law: str) -> SwingPlacement:
+    """A placement law's answer that is not a :class:`SwingPlacement` (a law of one's own):
+    as one if it is one in all but type, a ``ConfigError`` naming the law otherwise."""
+    try:
+        position, velocity, adapted, step_now = answer
+        position = np.asarray(position, dtype=float).reshape(2)
+        velocity = np.asarray(velocity, dtype=float).reshape(2)
+    except (TypeError, ValueError):
+        raise ConfigError(f"the foot placement {law!r}'s target() returned {answer!r:.80}, not "
+                          f"a SwingPlacement (position_xy (2,) m, velocity_xy (2,) m/s, "
+                          f"adapted, step_now) of qpforce.control.placement") from None
+    return SwingPlacement(position, velocity, bool(adapted), bool(step_now))
+
+
+def _option_pairs(name: str, options, example: str) -> tuple[tuple[str, object], ...]:
+    """A strategy's options (``SWCConfig.placement_options``, ``torso_options``) given as a
+    mapping or pairs, as sorted (name, value) pairs; a ``ConfigError`` otherwise or for a
+    repeated name."""
+    items = options.items() if isinstance(options, Mapping) else options
+    try:
+        pairs = [(str(k), v) for k, v in items]
+    except (TypeError, ValueError):
+        raise ConfigError(f"SWCConfig.{name} must be a mapping of option names to values, e.g. "
+                          f"{{\"{example}\": 2}}, got {options!r}") from None
+    refuse_repeats(f"SWCConfig.{name}", tuple(k for k, _ in pairs),
+                   " (the last value would be taken silently)")
+    return tuple(sorted(pairs))
 
 
 def _check_walking_controller(balance, config, stance, swing, start_s, gain) -> None:
@@ -437,9 +467,12 @@ class SymmetricWalkingController:
         stride = self.stride(com_velocity) if stride_m is None else stride_m
         if self._lateral_sign is None:
             self._lateral_sign = self._lateral_signs(self.balance.robot)
-        q_xy, v_xy, self.adapted, self.step_now = self.placement.target(
+        answer = self.placement.target(
             com, com_velocity, p[:2], self._lateral_sign.get(self.swing, 1.0), heading_rad,
             stride, stance_sites_xy, self.catching)
+        if type(answer) is not SwingPlacement:
+            answer = _checked_placement(answer, self.config.placement)
+        q_xy, v_xy, self.adapted, self.step_now = answer
         d = self.distance(q_xy, p)  # (x, y of each)
         if self.adapted:  # a target the law moved (or clamped): the foot stays up until there
             stride = max(stride, d)
@@ -559,9 +592,17 @@ class SymmetricWalkingController:
             acceleration = _ZERO3
         if brake is not None:  # the placement law's capture brake (the stance phase)
             acceleration = acceleration + brake
-        torso_rotation, torso_rate = self.torso.reference(
+        torso = self.torso.reference(
             reference.torso_rotation, reference.torso_angular_velocity, kin.base_rotation,
             kin.base_angular_velocity, self.balance.torso_joint_load(), state.time_s)
+        try:
+            torso_rotation, torso_rate = torso
+            if torso_rotation.shape != (3, 3) or torso_rate.shape != (3,):
+                raise ValueError
+        except (TypeError, ValueError, AttributeError):
+            raise ConfigError(f"the torso reference {self.config.torso!r}'s reference() "
+                              f"returned {torso!r:.80}, not (rotation (3, 3), angular "
+                              f"velocity (3,)) as numpy arrays, world frame") from None
         (cx, cy, _), (vx, vy) = floats(kin.com, 3), floats(v_ref, 2)
         ref = BalanceReference(
             com_position=np.array([cx, cy, float(reference.com_position[2])]),

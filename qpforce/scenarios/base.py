@@ -70,7 +70,12 @@ class Scenario:
         return None
 
     def pushes(self) -> list[Push]:
-        """The scenario's own pushes."""
+        """The scenario's own pushes (its starting pushes among them)."""
+        return []
+
+    def starting_pushes(self) -> list[Push]:
+        """Those of :meth:`pushes` that start the scenario (a walk's first push), which
+        ``pushes=none`` leaves in place; none by default."""
         return []
 
     def given_nested(self, head: str, names: tuple[str, ...]) -> None:

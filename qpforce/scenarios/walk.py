@@ -267,11 +267,14 @@ class WalkScenario(Scenario):
 
     def pushes(self) -> list[Push]:
         c = self.config
-        out = [Push(c.start_push_s, (self.start_push_N, 0.0, 0.0), 0.1)] \
+        return self.starting_pushes() + [Push(t + c.push_offset_s, (fx, fy, 0.0),
+                                              c.push_duration_s) for t, fx, fy in c.pushes]
+
+    def starting_pushes(self) -> list[Push]:
+        """The push that starts the walk (``start_push_N`` at ``start_push_s``)."""
+        c = self.config
+        return [Push(c.start_push_s, (self.start_push_N, 0.0, 0.0), 0.1)] \
             if self.start_push_N else []
-        out += [Push(t + c.push_offset_s, (fx, fy, 0.0), c.push_duration_s)
-                for t, fx, fy in c.pushes]
-        return out
 
 
 def driven_walk(**config) -> WalkScenario:

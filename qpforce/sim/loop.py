@@ -35,7 +35,7 @@ from ..jsonvalues import jsonable
 from ..paths import check_output_path
 from ..robots.spec import RobotModel
 from ..scenarios.base import Scenario, refuse_aliased_frequencies
-from ..solvers.interface import Distributor
+from ..solvers.interface import Distributor, require_distributor
 from ..solvers.support import SupportPolygonCache
 from .conditions import PlantConditions, make_conditions
 from .faults import FaultInjector, Faults
@@ -552,6 +552,8 @@ def _check_arguments(robot, scenario, distributor, controller, pushes, plant_mas
         raise ConfigError(f"simulate(): distributor must be a distributor, e.g. "
                           f"qpforce.solvers.make('pinv') (or give a controller), "
                           f"got {distributor!r}")
+    if controller is None:
+        require_distributor(distributor, "simulate()'s distributor")
     expect(pushes, (list, tuple), "pushes", "a list of Push", optional=True)
     for push in pushes or ():
         expect(push, Push, "each push", "a Push, e.g. Push(5.0, (100.0, 0.0, 0.0), 0.1)")

@@ -33,6 +33,24 @@ def require_problem(problem, distributor_name: str) -> None:
             f"force, ...), got {type(problem).__name__}: {problem!r:.80}")
 
 
+DISTRIBUTOR_MEMBERS = ("name", "needs_torque_map", "distribute", "admissible_zmp_region")
+"""What the balance controller reads of a distributor (:class:`Distributor`)."""
+
+
+def require_distributor(distributor, what: str) -> None:
+    """An ``InvalidOptionError`` naming the members of :class:`Distributor` that
+    ``distributor`` lacks (``what`` says where it came from); subclassing
+    :class:`DistributorBase` gives all but ``distribute``."""
+    missing = [m for m in DISTRIBUTOR_MEMBERS if not hasattr(distributor, m)]
+    if not missing and callable(distributor.distribute):
+        return
+    lacks = ", ".join(missing) if missing else "a callable distribute"
+    raise InvalidOptionError(f"{what} is no distributor: {distributor!r:.80} lacks {lacks} "
+                             f"(a distributor has {', '.join(DISTRIBUTOR_MEMBERS)}: subclass "
+                             f"qpforce.solvers.DistributorBase and define "
+                             f"distribute(problem) -> Distribution)")
+
+
 class Distributor(Protocol):
     """``distribute(problem) -> Distribution``, a ``name``, and two declared options:
 

@@ -420,7 +420,8 @@ class Distribution:
     Attributes:
         forces_in_world: f_j on the robot, shape (alpha, 3), world frame [N].
         status: :class:`DistributionStatus`.
-        solve_time_s: wall time of the distribution [s].
+        solve_time_s: wall time of the distribution [s]; left 0, the control loop times the
+            distributor's ``distribute`` call instead (a distributor of one's own).
         info: distributor-specific details (iterations, residuals, ...).
     """
 

@@ -10,7 +10,7 @@ from typing import Any
 from .. import plugins
 from ..checks import check_registry_entry
 from ..errors import InvalidOptionError, UnknownNameError
-from .interface import Distributor
+from .interface import Distributor, require_distributor
 
 
 @dataclass(frozen=True)
@@ -88,4 +88,6 @@ def make(name: str, /, **options: Any) -> Distributor:
         raise InvalidOptionError(
             f"distributor {name!r} has no option(s) {', '.join(unknown)}; valid options "
             f"(with defaults): {listing}")
-    return entry.factory(**options)
+    distributor = entry.factory(**options)
+    require_distributor(distributor, f"what the factory of distributor {name!r} returned")
+    return distributor
