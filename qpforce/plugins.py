@@ -19,6 +19,7 @@ from __future__ import annotations
 import hashlib
 import importlib
 import importlib.util
+import os
 import pickle
 import sys
 from collections.abc import MutableMapping
@@ -30,6 +31,10 @@ from .errors import ConfigError, PluginError
 ENTRY_POINT_GROUP = "qpforce.plugins"
 """The entry point group of installed plugins: each entry names a module (``pkg.mod``),
 imported, or a callable (``pkg.mod:register``), called without arguments."""
+
+DISABLE_AUTOLOAD = "QPFORCE_DISABLE_PLUGIN_AUTOLOAD"
+"""The environment variable that, set to 1, keeps the installed plugins from loading (a
+broken one stops every command otherwise)."""
 
 _registries: dict[str, MutableMapping] = {}  # kind -> the registry's name -> entry mapping
 _journal: dict[tuple[str, str], None] = {}  # (kind, name) registered after the import, in order
@@ -125,9 +130,12 @@ def _load_file(spec: str) -> ModuleType:
 
 def load_entry_point_plugins() -> list[str]:
     """Load the installed plugins (entry point group :data:`ENTRY_POINT_GROUP`); their
-    names. A :class:`PluginError` naming the entry and its distribution if one fails."""
+    names. A :class:`PluginError` naming the entry and its distribution if one fails. None
+    with the environment variable :data:`DISABLE_AUTOLOAD` set (to 1)."""
     from importlib.metadata import entry_points
 
+    if os.environ.get(DISABLE_AUTOLOAD, "") not in ("", "0"):
+        return []
     names = []
     for entry in entry_points(group=ENTRY_POINT_GROUP):
         key = f"entry point {entry.name} = {entry.value}"
@@ -141,7 +149,8 @@ def load_entry_point_plugins() -> list[str]:
         except Exception as exc:
             raise PluginError(f"the plugin {entry.name!r} of {owner} ({ENTRY_POINT_GROUP} "
                               f"entry point {entry.value!r}) failed to load: "
-                              f"{type(exc).__name__}: {exc}") from exc
+                              f"{type(exc).__name__}: {exc} (uninstall it, or set "
+                              f"{DISABLE_AUTOLOAD}=1 to skip the installed plugins)") from exc
         _loaded.append(key)
         names.append(entry.name)
     return names

@@ -174,8 +174,11 @@ def test_installed_plugins_load_from_their_entry_points(tmp_path, monkeypatch, r
     assert plugins.user_registrations()["scenario"][-1] == "lab-squat"
     assert plugins.load_entry_point_plugins() == []  # loaded once
     entries[:] = [EntryPoint("bad", "lab_plugin:missing", plugins.ENTRY_POINT_GROUP)]
-    with pytest.raises(PluginError, match="the plugin 'bad' .*'lab_plugin:missing'.* failed"):
+    with pytest.raises(PluginError, match="the plugin 'bad' .*'lab_plugin:missing'.* failed"
+                                          ".*QPFORCE_DISABLE_PLUGIN_AUTOLOAD=1"):
         plugins.load_entry_point_plugins()
+    monkeypatch.setenv(plugins.DISABLE_AUTOLOAD, "1")
+    assert plugins.load_entry_point_plugins() == []  # skipped, the broken one too
 
 
 def test_the_command_line_loads_plugins_before_the_command(doc_plugin, capsys):
