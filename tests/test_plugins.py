@@ -75,13 +75,16 @@ def test_the_documented_distributor_is_the_minimum_norm_wrench_fit(doc_plugin):
     assert np.allclose(forces.sum(axis=0), force, atol=1e-6)
 
 
-def test_the_documented_plugin_balances_a_squat_and_widens_the_walks_steps(doc_plugin):
-    """In closed loop: the slow squat with ``dls`` stands and tracks; the driven walk with
-    ``wide-mirror`` walks with its feet further apart than the mirror law's, at least
-    ``min_width_m`` apart at every touchdown."""
-    qpforce.load_plugin(str(doc_plugin))
+def test_the_documented_plugin_balances_a_squat_and_widens_the_walks_steps(doc_plugin,
+                                                                          monkeypatch):
+    """In closed loop: the guide's own Python (the slow squat with ``dls``) stands and
+    tracks; the driven walk with ``wide-mirror`` walks with its feet further apart than the
+    mirror law's, at least ``min_width_m`` apart at every touchdown."""
+    monkeypatch.chdir(doc_plugin.parent)  # the guide loads "my_plugin.py" from here
+    namespace: dict = {}
+    exec(re.findall(r"```python\n(.*?)```", DOC.read_text(), re.S)[1], namespace)
+    squat = namespace["log"]
     model1 = robots.load("model1")
-    squat = simulate(model1, scenarios.make_scenario("slow-squat"), solvers.make("dls"), 3.0)
     assert not squat.fell
     assert np.abs(squat["com"] - squat["com_ref"])[:, [0, 2]].max() < 0.03
     assert scenarios.make_scenario("slow-squat").config.squat_frequency_hz == 0.25
