@@ -937,8 +937,11 @@ def main(argv: list[str] | None = None) -> int:
 
 def _format_warning(message, category, filename, lineno, line=None) -> str:
     """A warning as the command line shows it: ``qpforce: warning: ...`` on one line, not
-    Python's file, line number and source line of the library's call."""
-    return f"qpforce: warning: {message}\n"
+    Python's file, line number and source line of the library's call; on a line of its own
+    when a progress bar is being drawn."""
+    from .sim.progress import bar_on_screen
+
+    return f"{chr(10) if bar_on_screen() else ''}qpforce: warning: {message}\n"
 
 
 if __name__ == "__main__":

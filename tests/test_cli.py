@@ -860,3 +860,16 @@ def test_an_output_directory_that_exists_as_no_directory_is_named_as_it_is(capsy
     assert main(["run", "squat", "--duration", "0.01", "--quiet", "--out", "/dev/null"]) == 2
     err = capsys.readouterr().err
     assert "'/dev/null' exists and is not a directory" in err and "is a file" not in err, err
+
+
+def test_a_warning_during_a_progress_bar_starts_a_line_of_its_own():
+    """A warning printed while a run's bar was drawn ran on after the bar's text on the
+    same line (``0/0.3 s simulated [...]qpforce: warning: ...``)."""
+    from qpforce.cli import _format_warning
+    from qpforce.sim.progress import progress_bar
+
+    assert _format_warning("w", UserWarning, "f.py", 1) == "qpforce: warning: w\n"
+    with progress_bar(10, "run", "ticks"):
+        assert _format_warning("w", UserWarning, "f.py", 1) == "\nqpforce: warning: w\n"
+    with progress_bar(10, "run", "ticks", enabled=False):
+        assert _format_warning("w", UserWarning, "f.py", 1) == "qpforce: warning: w\n"

@@ -7,6 +7,12 @@ import sys
 from tqdm import tqdm
 
 
+def bar_on_screen() -> bool:
+    """Whether a progress bar is drawn on stderr now (its line not yet ended): a message
+    printed then starts on a line of its own."""
+    return any(not getattr(bar, "disable", True) for bar in list(getattr(tqdm, "_instances", ())))
+
+
 def progress_bar(total: int, description: str, unit: str, enabled: bool = True,
                  leave: bool = True, unit_scale: float = 1.0) -> tqdm:
     """A bar over ``total`` steps (ticks, runs, cells) on stderr, shown in ``unit`` with each
