@@ -8,6 +8,7 @@ import os
 import re
 import sys
 import warnings
+from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
 
@@ -211,6 +212,36 @@ def _summary(scenario: str, distributor: str, metrics: dict) -> str:
             f"{metrics['real_time_factor']:.1f}")
 
 
+def _grouped_number(text: str) -> str | None:
+    """What a number written with Python's digit grouping (``1_0``, read as 10) is refused
+    with, or None for text without it: every number the command line takes is checked so."""
+    if "_" not in text:
+        return None
+    for kind in (int, float):
+        try:
+            value = kind(text)
+        except ValueError:
+            continue
+        return (f"{text.strip()!r} is a number only with Python's digit grouping (read as "
+                f"{value!r}); write it without underscores, e.g. ")
+    return None
+
+
+def _strict(kind: type) -> Callable[[str], float]:
+    """argparse's ``type=float`` / ``type=int``, refusing digit grouping."""
+    def parse(text: str):
+        problem = _grouped_number(text)
+        if problem:
+            raise argparse.ArgumentTypeError(problem + text.strip().replace("_", ""))
+        return kind(text)
+
+    parse.__name__ = kind.__name__  # argparse's "invalid float value" names the type
+    return parse
+
+
+_STRICT_TYPES = {float: _strict(float), int: _strict(int)}
+
+
 def _all_numbers(parts: list[str]) -> bool:
     """Whether every text of ``parts`` reads as a float."""
     try:
@@ -253,10 +284,9 @@ def _parse_settings(items: list[str], flag: str = "--set",
                     break
                 except ValueError:
                     continue
-            if value is not text and "_" in text:  # Python's digit grouping: 1_0 is 10
-                raise ConfigError(f"bad {flag} {item!r}: {text.strip()!r} is a number only "
-                                  f"with Python's digit grouping (read as {value!r}); write "
-                                  f"it without underscores, e.g. {key.strip()}="
+            grouped = _grouped_number(text) if value is not text else None
+            if grouped:  # Python's digit grouping: 1_0 is 10
+                raise ConfigError(f"bad {flag} {item!r}: {grouped}{key.strip()}="
                                   f"{text.strip().replace('_', '')}")
             if value is text and "," in text and _all_numbers(text.split(",")):
                 raise ConfigError(f"bad {flag} {item!r}: a list is written in brackets, "
@@ -550,6 +580,9 @@ def _float_list(option: str, text: str | None, example: str = "1000,1500",
     value given twice is refused."""
     if text is None:
         return ()
+    grouped = next((g for x in text.split(",") if (g := _grouped_number(x))), None)
+    if grouped:
+        raise ConfigError(f"{option}: {grouped}{option} {text.replace('_', '')}")
     try:
         values = tuple(float(x) for x in text.split(","))
     except ValueError:
@@ -619,6 +652,12 @@ class _Parser(argparse.ArgumentParser):
         super().__init__(*args, **kwargs)
         self.register("action", None, _StoreOnce)
         self.register("action", "store", _StoreOnce)
+
+    def add_argument(self, *args, **kwargs):
+        kind = kwargs.get("type")
+        if kind in _STRICT_TYPES:  # no digit grouping: --duration 1_0 was 10 s
+            kwargs["type"] = _STRICT_TYPES[kind]
+        return super().add_argument(*args, **kwargs)
 
     def error(self, message: str):
         if "unrecognized arguments" in message and "--plugin" in message:

@@ -873,3 +873,19 @@ def test_a_warning_during_a_progress_bar_starts_a_line_of_its_own():
         assert _format_warning("w", UserWarning, "f.py", 1) == "\nqpforce: warning: w\n"
     with progress_bar(10, "run", "ticks", enabled=False):
         assert _format_warning("w", UserWarning, "f.py", 1) == "qpforce: warning: w\n"
+
+
+def test_every_number_of_the_command_line_refuses_digit_grouping(capsys):
+    """``--duration 1_0`` ran 10 s and ``--forces 1_000`` pushed 1000 N (Python reads 1_0 as
+    10): every number the command line takes refuses it, saying what to write."""
+    with pytest.raises(SystemExit):
+        main(["run", "squat", "--duration", "1_0"])
+    assert "argument --duration: '1_0' is a number only with Python's digit grouping (read " \
+           "as 10); write it without underscores, e.g. 10" in capsys.readouterr().err
+    assert main(["push-study", "--scenario", "squat", "--forces", "500,1_000",
+                 "--push-times", "1"]) == 2
+    assert "--forces: '1_000' is a number only with Python's digit grouping (read as 1000)" \
+           "; write it without underscores, e.g. --forces 500,1000" in capsys.readouterr().err
+    assert main(["run", "squat", "--push", "1:1_500,0,0:0.1"]) == 2
+    assert "bad push '1:1_500,0,0:0.1': write its numbers without digit grouping " \
+           "(underscores), e.g. 1:1500,0,0:0.1" in capsys.readouterr().err

@@ -153,6 +153,9 @@ class Push:
             raise ConfigError(f"a push to parse is the text T:FX,FY,FZ:DUR, e.g. "
                               f"'2.0:150,0,0:0.2', got {text!r:.60} (build a Push(start_s, "
                               f"force_N, duration_s) from numbers)")
+        if "_" in text:  # Python's float() reads 1_500 as 1500
+            raise ConfigError(f"bad push {text!r}: write its numbers without digit grouping "
+                              f"(underscores), e.g. {text.replace('_', '')}")
         try:
             t, f, d = text.split(":")
             fx, fy, fz = (float(x) for x in f.split(","))
