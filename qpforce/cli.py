@@ -405,6 +405,21 @@ def _cmd_distributors(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_strategies(_: argparse.Namespace) -> int:
+    from .control.placement import placement_registry
+    from .control.torso_reference import torso_reference_registry
+
+    for registry, field in ((placement_registry(), "placement"),
+                            (torso_reference_registry(), "torso")):
+        print(f"{registry.kind}s (--set swc.{field}=NAME, options --set "
+              f"'swc.{field}_options={{\"OPTION\": VALUE}}'):")
+        for name in registry.available():
+            print(f"  {name:<16} {registry.summary(name)}")
+            options = ", ".join(f"{k}={v!r}" for k, v in registry.defaults(name).items())
+            print(f"  {'':<16} options: {options or 'none'}")
+    return 0
+
+
 def _cmd_scenarios(_: argparse.Namespace) -> int:
     for entry in scenarios.entries():
         print(f"{entry.name:<16} {entry.description}")
@@ -765,6 +780,9 @@ def build_parser() -> argparse.ArgumentParser:
     d = _subcommand(sub, "distributors", help="list the distributors (formulation/backend)")
     d.add_argument("--verbose", action="store_true", help="also list each one's options")
     d.set_defaults(func=_cmd_distributors)
+    st = _subcommand(sub, "strategies", help="list SWC's foot placement laws and torso "
+                                               "reference rules, with their options")
+    st.set_defaults(func=_cmd_strategies)
     s = _subcommand(sub, "scenarios", help="list the scenarios")
     s.set_defaults(func=_cmd_scenarios)
     b = _subcommand(sub, "bench", help="distributor solve times on recorded problems; the tick")

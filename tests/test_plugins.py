@@ -221,6 +221,15 @@ def test_bad_strategies_are_refused_when_registered(registries):
     assert plugins.user_registrations()["foot placement"] == ["my-mirror"]
 
 
+def test_the_strategies_are_listed_with_their_options(doc_plugin, capsys):
+    assert main(["--plugin", str(doc_plugin), "strategies"]) == 0
+    listing = capsys.readouterr().out
+    for line in ("capture-point", "mirror", "wide-mirror", "world", "waist-gated",
+                 "options: min_width_m=0.15", "options: deadzone_rad=0.2, fraction=1.0, "
+                 "waist_load_fraction=0.95, hold_s=1.0", "swc.torso_options="):
+        assert line in listing, line
+
+
 def test_a_torso_rule_of_ones_own_takes_its_options_and_keeps_its_defaults(registries):
     """A rule's options go through ``swc.torso_options``; SWC's own torso settings reach it
     only when changed (before, its defaults replaced a rule's own, e.g. fraction 0.5 -> 1)."""

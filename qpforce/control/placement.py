@@ -309,6 +309,11 @@ def available() -> list[str]:
     return _REGISTRY.available()
 
 
+def placement_registry() -> StrategyRegistry:
+    """The registry of the placement laws (names, options, defaults)."""
+    return _REGISTRY
+
+
 def register_placement(name: str, cls: type) -> None:
     """Add a placement law: ``cls`` a frozen dataclass implementing :class:`FootPlacement`
     (its fields the options), chosen as ``swc.placement=name``; docs/extending.md."""

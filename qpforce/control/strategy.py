@@ -54,6 +54,17 @@ class StrategyRegistry:
                                    f"{plugins.unknown_hint(self.kind, name)}")
         return self._classes[name]
 
+    def defaults(self, name: str) -> dict[str, Any]:
+        """The options of the strategy of that name with their defaults."""
+        from dataclasses import MISSING
+
+        return {f.name: (f.default if f.default is not MISSING else None)
+                for f in fields(self._class(name)) if f.init}
+
+    def summary(self, name: str) -> str:
+        """The first paragraph of the strategy's docstring, on one line."""
+        return " ".join((self._class(name).__doc__ or "").strip().split("\n\n")[0].split())
+
     def options(self, name: str) -> tuple[str, ...]:
         """The options the strategy of that name takes (its dataclass fields)."""
         return tuple(f.name for f in fields(self._class(name)) if f.init)

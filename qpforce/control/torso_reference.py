@@ -205,6 +205,11 @@ def torso_reference_options(name: str) -> tuple[str, ...]:
     return _REGISTRY.options(name)
 
 
+def torso_reference_registry() -> StrategyRegistry:
+    """The registry of the torso reference rules (names, options, defaults)."""
+    return _REGISTRY
+
+
 def register_torso_reference(name: str, cls: type) -> None:
     """Add a torso reference rule: ``cls`` a frozen dataclass implementing
     :class:`TorsoReference` (its fields the options), chosen as ``swc.torso=name``."""
