@@ -88,6 +88,20 @@ def check_pairs(what: str, value, example: str) -> None:
                               f"{item!r} in {value!r}")
 
 
+def sorted_pairs(what: str, value, example: str) -> tuple[tuple[str, object], ...]:
+    """``value`` (a dict or (name, value) pairs, :func:`check_pairs`) as sorted pairs whose
+    list values are tuples (hashable, one key for one content); a name given twice is an
+    error."""
+    check_pairs(what, value, example)
+    items = list(value.items()) if isinstance(value, dict) else [tuple(i) for i in value]
+    refuse_repeats(what, tuple(name for name, _ in items))
+
+    def frozen(v):
+        return tuple(frozen(x) for x in v) if isinstance(v, (list, tuple)) else v
+
+    return tuple(sorted((name, frozen(v)) for name, v in items))
+
+
 def check_count(what: str, value, minimum: int = 1) -> None:
     """A ``ConfigError`` unless ``value`` is an integer (:func:`is_integer`) >= ``minimum``."""
     from .errors import ConfigError

@@ -464,10 +464,12 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     grid = Grid(_split_names(args.scenarios, "--scenarios"),
                 _split_names(args.distributors, "--distributors"),
                 tuple(range(args.seeds)), mus, pushes, args.duration, gains, args.robot,
-                conditions=args.conditions)
+                conditions=args.conditions, settings=_parse_settings(args.set),
+                distributor_options=_distributor_options(args))
     robot = robots.load(args.robot) if args.robot else None
     for name in grid.scenarios:
-        scenario = scenarios.make_scenario(name)  # fail fast on a typo, before any cell runs
+        # fail fast on a typo, before any cell runs
+        scenario = scenarios.make_scenario(name, **dict(grid.settings))
         if robot is not None:  # and on a robot the scenario cannot stand (e.g. no hands)
             scenario.initial_state(robot)
         if "tsid" in grid.distributors:  # and on cells the TSID baseline cannot run
@@ -812,6 +814,11 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--push", action="append", default=[], metavar="T:FX,FY,FZ:DUR",
                    help="push sweep: one grid axis value per --push")
     c.add_argument("--duration", type=float, default=None, help="override every duration [s]")
+    c.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="a setting of every scenario, e.g. --set swc.placement=capture-point "
+                        "(the cells are keyed by it)")
+    c.add_argument("--distributor-option", action="append", default=[], metavar="KEY=VALUE",
+                   help="an option of every distributor, e.g. moment_scale_m=0.8")
     c.add_argument("--gains", default=None, choices=sorted(GAIN_PRESETS),
                    help="gain preset (default: the robot's, paper unless its description "
                         "names another)")

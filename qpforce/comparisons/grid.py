@@ -21,6 +21,7 @@ from ..checks import (
     is_integer,
     is_real,
     refuse_repeats,
+    sorted_pairs,
 )
 from ..control.gains import gain_preset
 from ..control.settings import known_fields
@@ -48,6 +49,9 @@ class Cell:
         conditions: simulation conditions (:mod:`qpforce.sim.conditions`), ``realistic`` or
             ``paper``; registered :class:`~qpforce.sim.conditions.PlantConditions` are
             kept as their name.
+        settings: the scenario's settings, (name, value) pairs as ``make_scenario`` takes
+            them (e.g. ``(("swc.placement", "capture-point"),)``); kept sorted.
+        distributor_options: the distributor's options, (name, value) pairs; kept sorted.
     """
 
     scenario: str
@@ -59,10 +63,13 @@ class Cell:
     gains: str = "paper"
     robot: str = "model1"
     conditions: str = "realistic"
+    settings: tuple[tuple[str, object], ...] = ()
+    distributor_options: tuple[tuple[str, object], ...] = ()
 
     def __post_init__(self) -> None:
-        """The numbers and the push checked (a cell given by hand, as a grid's ``extra``,
-        ran into numpy's "expected non-negative integer" for ``seed=-1``); the names are
+        """The settings and options as sorted pairs; the numbers and the push checked (a
+        cell given by hand, as a grid's ``extra``, ran into numpy's "expected non-negative
+        integer" for ``seed=-1``); the names are
         strings (a distributor given as a number stopped the key with an ``AttributeError``),
         which the :class:`Grid` or the run look up; the conditions and the friction are
         checked as the grid checks them (an unknown name or mu = 6 on MuJoCo's contact was
@@ -72,6 +79,10 @@ class Cell:
             expect_type(getattr(self, name), str, f"a cell's {name}", f"a name, e.g. {example}")
         object.__setattr__(self, "conditions",
                            registered_name(self.conditions, "a cell's conditions"))
+        for name, example in (("settings", "(('swc.placement', 'capture-point'),)"),
+                              ("distributor_options", "(('faces', 8),)")):
+            object.__setattr__(self, name, sorted_pairs(f"a cell's {name}",
+                                                        getattr(self, name), example))
         if not is_integer(self.seed) or self.seed < 0:
             raise ConfigError(f"a cell's seed must be an integer >= 0 (0 is the nominal run), "
                               f"got {self.seed!r}")
@@ -103,6 +114,9 @@ class Cell:
             d["push"]["body"] = "pelvis"
         if self.conditions == "realistic":  # keys of realistic cells as before the field
             del d["conditions"]
+        for name in ("settings", "distributor_options"):  # keys as before the fields
+            if not d[name]:
+                del d[name]
         if Path(self.robot).suffix in (".toml", ".xml", ".urdf") and \
                 self.robot not in robots.available():
             # a described robot by its files' content: an edited description or model is a
@@ -141,10 +155,16 @@ class Grid:
     robot: str | None = None  # None: each scenario's own robot (model1; model2 for table-lean)
     extra: tuple[Cell, ...] = field(default_factory=tuple)
     conditions: str = "realistic"  # or registered PlantConditions, kept as their name
+    settings: tuple[tuple[str, object], ...] = ()  # every scenario's (make_scenario's)
+    distributor_options: tuple[tuple[str, object], ...] = ()  # every distributor's
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "conditions",
                            registered_name(self.conditions, "the grid's conditions"))
+        for name, example in (("settings", "(('swc.placement', 'capture-point'),)"),
+                              ("distributor_options", "(('faces', 8),)")):
+            object.__setattr__(self, name, sorted_pairs(f"the grid's {name}",
+                                                        getattr(self, name), example))
         check_sequence("the grid's scenarios", self.scenarios, "scenario names", "('squat',)",
                        lambda name: isinstance(name, str))
         check_sequence("the grid's seeds", self.seeds, "integers >= 0 (0 is the nominal run)",
@@ -170,7 +190,14 @@ class Grid:
             robots.get_spec(self.robot)
         refuse_friction_of_scenarios(self.mus, self.conditions, self.scenarios,
                                      "the grid's friction coefficients")
-        check_distributors("the grid's distributors", self.distributors, baselines=("tsid",))
+        check_distributors("the grid's distributors", self.distributors,
+                           dict(self.distributor_options), baselines=("tsid",))
+        if self.distributor_options and "tsid" in self.distributors:
+            raise ConfigError("the grid's distributor options go to every distributor, but "
+                              "the TSID baseline is a controller without options: run it in "
+                              "a grid of its own")
+        for name in self.scenarios:  # the settings each scenario is given, before any cell
+            make_scenario(name, **dict(self.settings))
         for axis in ("scenarios", "distributors", "seeds", "mus", "pushes"):
             refuse_repeats(f"the grid's {axis}", tuple(getattr(self, axis)))
         robot_names = {self.robot or _default_robot(s) for s in self.scenarios}
@@ -179,7 +206,8 @@ class Grid:
 
     def cells(self) -> list[Cell]:
         out = [Cell(s, d, seed, mu, push, self.duration_s, self.gains,
-                    self.robot or _default_robot(s), self.conditions)
+                    self.robot or _default_robot(s), self.conditions, self.settings,
+                    self.distributor_options)
                for s, d, seed, mu, push in itertools.product(
                    self.scenarios, self.distributors, self.seeds, self.mus, self.pushes)]
         return out + list(self.extra)

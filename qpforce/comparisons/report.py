@@ -384,6 +384,13 @@ def report(results: Results, out_dir: str | Path | None = None) -> tuple[Path, P
               "rerun with --jobs 1 for timing." if parallel > 1 else
               "Cells ran one at a time (--jobs 1), so timings are comparable within this "
               "report."))
+    given = sorted({(str(r.get("settings") or ""), str(r.get("distributor_options") or ""))
+                    for r in results.rows} - {("", "")})
+    for settings, options in given:  # compare --set / --distributor-option
+        doc.p("Cells run with " + " and ".join(
+            f"{what} {text}" for what, text in (("the scenario settings", settings),
+                                               ("the distributor options", options)) if text)
+              + " (the table's settings and distributor_options columns).")
     errors = [r for r in results.rows if r.get("status") != "ok"]
     tables = headline_rows(results)
     for scenario, lines in tables.items():

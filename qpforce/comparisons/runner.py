@@ -102,7 +102,7 @@ def simulate_cell(cell: Cell, progress: bool = False):
     from ..sim.loop import simulate
 
     robot = robots.load(cell.robot)
-    scenario = make_scenario(cell.scenario)
+    scenario = make_scenario(cell.scenario, **dict(cell.settings))
     mass_scale = 1.0
     if cell.seed:
         scenario = _SeededScenario(scenario, cell.seed)
@@ -118,9 +118,17 @@ def simulate_cell(cell: Cell, progress: bool = False):
             raise ConfigError(f"the TSID baseline runs on the realistic plant only, not "
                               f"{cell.conditions!r}")
         return simulate_tsid(robot, scenario, cell.duration_s, pushes, mass_scale, cell.mu)
-    return simulate(robot, scenario, solvers.make(cell.distributor), cell.duration_s,
+    distributor = solvers.make(cell.distributor, **dict(cell.distributor_options))
+    return simulate(robot, scenario, distributor, cell.duration_s,
                     base_config=config, pushes=pushes, plant_mass_scale=mass_scale, mu=cell.mu,
                     progress=progress, conditions=cell.conditions)
+
+
+def _given(cell: Cell) -> dict:
+    """The cell's scenario settings and distributor options as the table's JSON text (empty:
+    none)."""
+    return {name: json.dumps(dict(getattr(cell, name))) if getattr(cell, name) else ""
+            for name in ("settings", "distributor_options")}
 
 
 def row_from_metrics(cell: Cell, metrics: dict) -> dict:
@@ -132,7 +140,8 @@ def row_from_metrics(cell: Cell, metrics: dict) -> dict:
     return {
         "scenario": cell.scenario, "distributor": cell.distributor, "seed": cell.seed,
         "mu": metrics.get("mu"), "push": push, "gains": cell.gains, "robot": cell.robot,
-        "conditions": cell.conditions, "duration_s": metrics["duration_s"], "fell": metrics["fell"],
+        "conditions": cell.conditions, **_given(cell),
+        "duration_s": metrics["duration_s"], "fell": metrics["fell"],
         "fall_cause": metrics.get("fall_cause"),
         "com_rms_x_m": metrics["com_rms_m"]["x"], "com_rms_y_m": metrics["com_rms_m"]["y"],
         "com_rms_z_m": metrics["com_rms_m"]["z"], "torso_rms_rad": metrics["torso_rms_rad"],
@@ -176,7 +185,8 @@ def run_cell(cell: Cell, out_dir: str, parallel_jobs: int = 1, engine: str = "lo
         row = {**base, "status": "error", "error": f"{type(exc).__name__}: {exc}",
                "traceback": traceback.format_exc(), "scenario": cell.scenario,
                "distributor": cell.distributor, "seed": cell.seed, "mu": cell.mu,
-               "gains": cell.gains, "robot": cell.robot, "conditions": cell.conditions}
+               "gains": cell.gains, "robot": cell.robot, "conditions": cell.conditions,
+               **_given(cell)}
     row = jsonable(row)  # as result.json holds it, whether run now or loaded on a resume
     atomic_write_text(cell_dir / RESULT_FILE, json_text(row))
     return row

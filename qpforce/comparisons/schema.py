@@ -20,6 +20,9 @@ SCHEMA: dict[str, tuple[str, str]] = {
     "conditions": ("str", "simulation conditions: realistic (the shipped model), paper, or "
                           "the shipped model with limits lifted (ideal-motors, no-joint-limits, "
                           "unlimited)"),
+    "settings": ("str", "the scenario's settings as JSON (compare --set), empty: none"),
+    "distributor_options": ("str", "the distributor's options as JSON (compare "
+                                   "--distributor-option), empty: none"),
     "duration_s": ("float", "simulated time [s]"),
     "fell": ("bool", "the run fell (docs/logs.md, Falls)"),
     "fall_cause": ("str", "why: low-com, non-foot-contact, tipped, tipping-at-end, "

@@ -1,6 +1,7 @@
 """The comparison harness itself: schema, a two-cell grid end to end, resume after a kill,
 a failing cell, and the Ray engine against the local one."""
 
+import csv
 import json
 import signal
 import subprocess
@@ -325,7 +326,8 @@ def test_cells_run_under_the_paper_conditions(tmp_path):
     from dataclasses import asdict
 
     plain = Cell("squat", "pinv")
-    legacy = {k: v for k, v in asdict(plain).items() if k != "conditions"}
+    legacy = {k: v for k, v in asdict(plain).items()  # the fields that came later, unset
+              if k not in ("conditions", "settings", "distributor_options")}
     digest = hashlib.sha1(json.dumps(legacy, sort_keys=True).encode()).hexdigest()[:10]
     assert plain.key.endswith(digest)
     assert Cell("squat", "pinv", conditions="paper").key != plain.key
@@ -741,3 +743,37 @@ def test_the_report_says_when_the_runs_end_before_the_motion_starts(tmp_path):
     longer = run(Grid(("squat",), ("pinv",), duration_s=0.6), tmp_path / "long", progress=False)
     md, _ = report(longer)
     assert "cm p-p at" in md.read_text() and "none within the run (it" not in md.read_text()
+
+
+def test_a_grid_gives_every_cell_its_settings_and_distributor_options(tmp_path):
+    """``compare --set`` / ``--distributor-option``: every cell runs with them (the squat
+    without its squat holds its height within a millimetre, where the nominal one moves by
+    centimetres), they key the cells (a cell without them keeps its key), the table and the
+    report say them, and a setting or option no scenario or distributor takes is refused
+    before any cell runs."""
+    from qpforce.cli import main
+
+    assert Cell("squat", "pinv", settings={"squat_amplitude_m": 0.0}).key \
+        != Cell("squat", "pinv").key
+    assert Cell("squat", "pinv", settings=(("a", [1, 2]),)).settings == (("a", (1, 2)),)
+    out = tmp_path / "cmp"
+    assert main(["compare", "--scenarios", "squat", "--distributors", "pinv", "--duration",
+                 "2", "--set", "squat_amplitude_m=0", "--distributor-option",
+                 "nonnegative_region=true", "--out", str(out)]) == 0
+    flat, = list(csv.DictReader((out / "results.csv").open()))
+    assert json.loads(flat["settings"]) == {"squat_amplitude_m": 0.0}
+    assert json.loads(flat["distributor_options"]) == {"nonnegative_region": True}
+    assert float(flat["com_rms_z_m"]) < 0.001
+    nominal = tmp_path / "nominal"
+    assert main(["compare", "--scenarios", "squat", "--distributors", "pinv", "--duration",
+                 "2", "--out", str(nominal), "--no-report"]) == 0
+    row, = list(csv.DictReader((nominal / "results.csv").open()))
+    assert float(row["com_rms_z_m"]) > 0.003 and row["settings"] == ""
+    assert "Cells run with the scenario settings {\"squat_amplitude_m\": 0} and the " \
+           "distributor options {\"nonnegative_region\": true}" in (out / "report.md").read_text()
+    with pytest.raises(ConfigError, match="scenario 'squat' has no nested settings 'swc'"):
+        Grid(("squat", "driven-walk"), ("pinv",), settings={"swc.placement": "capture-point"})
+    with pytest.raises(InvalidOptionError, match="distributor 'pinv' has no option"):
+        Grid(("squat",), ("pinv",), distributor_options={"faces": 8})
+    with pytest.raises(ConfigError, match="the TSID baseline is a controller without options"):
+        Grid(("squat",), ("tsid",), distributor_options={"faces": 8})
