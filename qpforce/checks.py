@@ -89,9 +89,11 @@ def check_pairs(what: str, value, example: str) -> None:
 
 
 def sorted_pairs(what: str, value, example: str) -> tuple[tuple[str, object], ...]:
-    """``value`` (a dict or (name, value) pairs, :func:`check_pairs`) as sorted pairs whose
-    list values are tuples (hashable, one key for one content); a name given twice is an
-    error."""
+    """``value`` (a dict or (name, value) pairs, :func:`check_pairs`) as sorted pairs of
+    Python values (numpy's numbers as Python's, lists as tuples: one key, one JSON text for
+    one content); a name given twice is an error."""
+    from .jsonvalues import jsonable
+
     check_pairs(what, value, example)
     items = list(value.items()) if isinstance(value, dict) else [tuple(i) for i in value]
     refuse_repeats(what, tuple(name for name, _ in items))
@@ -99,7 +101,7 @@ def sorted_pairs(what: str, value, example: str) -> tuple[tuple[str, object], ..
     def frozen(v):
         return tuple(frozen(x) for x in v) if isinstance(v, (list, tuple)) else v
 
-    return tuple(sorted((name, frozen(v)) for name, v in items))
+    return tuple(sorted((name, frozen(jsonable(v))) for name, v in items))
 
 
 def check_count(what: str, value, minimum: int = 1) -> None:

@@ -695,8 +695,9 @@ def _robot_help(default: str) -> str:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(
-        prog="qpforce", description="Passivity-based full-body force control (Hyon & Cheng 2006)")
+    parser = _Parser(  # no abbreviations: --plug would parse, but load no plugin
+        prog="qpforce", description="Passivity-based full-body force control (Hyon & Cheng 2006)",
+        allow_abbrev=False)
     parser.add_argument("--plugin", action="append", default=[], metavar="MODULE_OR_FILE",
                         help="import a plugin first, a module name or a .py file, whose import "
                              "registers distributors, scenarios, robots or SWC strategies "

@@ -41,7 +41,8 @@ _journal: dict[tuple[str, str], None] = {}  # (kind, name) registered after the 
 _ready = False  # qpforce's own registrations are done (set at the end of its __init__)
 _files: dict[str, str] = {}  # plugin files loaded here: module name -> path
 _loaded: list[str] = []  # the plugins loaded here, as given (module names, paths, entries)
-_modules: list[str] = []  # plugin modules loaded by name here (a worker imports them too)
+_replay: list[str] = []  # plugin files (paths) and modules loaded here, in order: a worker's
+_applied: set[bytes] = set()  # the worker setups applied in this process (Ray reuses one)
 _unavailable: dict[tuple[str, str], str] = {}  # in a worker: entries it could not rebuild
 
 
@@ -95,8 +96,9 @@ def load_plugin(spec: str) -> ModuleType:
                               f"{type(exc).__name__}: {exc}") from exc
     if spec not in _loaded:
         _loaded.append(spec)
-    if module.__name__ == spec and spec not in _modules:
-        _modules.append(spec)
+    again = getattr(module, "__file__", None) if module.__name__ in _files else module.__name__
+    if again and again not in _replay:
+        _replay.append(again)
     return module
 
 
@@ -185,12 +187,13 @@ def source_digest(kind: str, name: str) -> str | None:
     return hashlib.sha1(Path(path).read_bytes()).hexdigest()
 
 
-def worker_setup() -> tuple[tuple[str, ...], bytes]:
-    """The arguments of :func:`init_worker` for a spawned process: the plugins to load
-    (files and modules; the worker loads the installed ones itself) and the user's
+def worker_setup() -> tuple[tuple[str, ...], bool, bytes]:
+    """The arguments of :func:`init_worker` for a spawned process: the plugins loaded here by
+    name or file, in their order, whether the installed ones were loaded, and the user's
     registrations, each pickled. An entry that cannot be pickled (a lambda, a function
-    defined inside another) is sent as the reason instead: unless a plugin the worker loads
-    registers it, the worker says why it does not have it (:func:`unknown_hint`)."""
+    defined inside another) is sent as the reason instead: unless a plugin or module the
+    worker imports registers it there too, the worker says why it does not have it
+    (:func:`unknown_hint`)."""
     entries = []
     for kind, name in _journal:
         entry = _registries[kind].get(name)
@@ -201,19 +204,25 @@ def worker_setup() -> tuple[tuple[str, ...], bytes]:
         except Exception as exc:
             entries.append((kind, name, None, f"it cannot be pickled: {type(exc).__name__}: "
                                               f"{exc}"))
-    return (*_files.values(), *_modules), pickle.dumps(entries)
+    installed = any(spec.startswith("entry point ") for spec in _loaded)
+    return tuple(_replay), installed, pickle.dumps(entries)
 
 
-def init_worker(plugins: tuple[str, ...], registrations: bytes) -> None:
-    """A spawned worker's start: load the installed plugins and ``plugins`` (files under the
-    names they have in the main process, and modules), then add the main process's
-    registrations to its registries. An entry the main process could not send is left to
-    the plugins that register it here; one they do not register (or a shipped name it
-    replaced) is unavailable, with the reason."""
+def init_worker(plugins: tuple[str, ...], installed: bool, registrations: bytes) -> None:
+    """A spawned worker's start (or a Ray task's; a setup applied once is not applied
+    again): load the installed plugins if the main process did, and ``plugins`` in their
+    order (files under the names they have in the main process, modules), then add the
+    main process's registrations to the registries. An entry the main process could not
+    send is kept where this process registered it too (a plugin, or a module the main
+    script imports, registers it again here); otherwise it is unavailable, with the
+    reason."""
     import qpforce  # noqa: F401  (its own registrations, and the registries' tracking)
 
-    shipped = {kind: set(registry) for kind, registry in _registries.items()}
-    load_entry_point_plugins()
+    setup = hashlib.sha1(repr((plugins, installed)).encode() + registrations).digest()
+    if setup in _applied:
+        return
+    if installed:
+        load_entry_point_plugins()
     for plugin in plugins:
         load_plugin(plugin)
     for kind, name, entry, reason in pickle.loads(registrations):
@@ -224,10 +233,11 @@ def init_worker(plugins: tuple[str, ...], registrations: bytes) -> None:
                 continue
             except Exception as exc:  # e.g. a function of an interactive interpreter's __main__
                 reason = f"it cannot be rebuilt here: {type(exc).__name__}: {exc}"
-        if name in _registries[kind] and name not in shipped[kind]:
-            continue  # a plugin loaded here registered it
-        _registries[kind].pop(name, None)
+        if (kind, name) in _journal and name in _registries[kind]:
+            continue  # registered here too, after qpforce's import
+        _registries[kind].pop(name, None)  # not a shipped entry of that name instead
         _unavailable[(kind, name)] = reason
+    _applied.add(setup)
 
 
 def unknown_hint(kind: str, name: str) -> str:

@@ -24,18 +24,18 @@ DOC = Path(__file__).resolve().parents[1] / "docs" / "extending.md"
 def registries():
     """Every registry and the plugin bookkeeping as they were before the test, after it."""
     saved = {kind: dict(reg) for kind, reg in plugins._registries.items()}
-    state = (dict(plugins._journal), dict(plugins._files), list(plugins._loaded),
-             dict(plugins._unavailable))
+    live = (plugins._journal, plugins._files, plugins._loaded, plugins._unavailable,
+            plugins._replay, plugins._applied)
+    state = tuple(type(x)(x) for x in live)
     yield
     for kind, reg in plugins._registries.items():
         reg.clear()
         reg.update(saved[kind])
     for name in set(plugins._files) - set(state[1]):
         sys.modules.pop(name, None)
-    for live, old in zip((plugins._journal, plugins._files, plugins._loaded,
-                          plugins._unavailable), state, strict=True):
-        live.clear()
-        live.update(old) if isinstance(live, dict) else live.extend(old)
+    for now, old in zip(live, state, strict=True):
+        now.clear()
+        now.update(old) if isinstance(now, (dict, set)) else now.extend(old)
 
 
 @pytest.fixture
@@ -130,7 +130,7 @@ def test_a_worker_that_cannot_rebuild_an_entry_says_why(registries):
 
     payload = pickle.dumps([("scenario", "ghost", pickle.dumps(make_user_pinv)
                              .replace(b"make_user_pinv", b"make_user_pinx"), None)])
-    plugins.init_worker((), payload)
+    plugins.init_worker((), False, payload)
     with pytest.raises(UnknownNameError, match="unknown scenario 'ghost'.*cannot be rebuilt "
                                                "here: AttributeError"):
         scenarios.make_scenario("ghost")
@@ -163,16 +163,20 @@ def test_bad_plugins_are_plugin_errors_that_name_the_cause(tmp_path, registries)
         qpforce.load_plugin(str(other / "good.py"))
 
 
-def test_installed_plugins_load_from_their_entry_points(tmp_path, monkeypatch, registries):
+def test_installed_plugins_load_from_their_entry_points(tmp_path, monkeypatch, registries,
+                                                        request):
     (tmp_path / "lab_plugin.py").write_text(
         "from qpforce import scenarios\n"
         "from qpforce.scenarios import SquatScenario\n"
         "def register():\n"
         "    scenarios.register_scenario('lab-squat', SquatScenario, 'the lab squat')\n")
     monkeypatch.syspath_prepend(str(tmp_path))
+    request.addfinalizer(lambda: sys.modules.pop("lab_plugin", None))
     entries = [EntryPoint("lab", "lab_plugin:register", plugins.ENTRY_POINT_GROUP)]
     monkeypatch.setattr("importlib.metadata.entry_points", lambda group: entries)
+    assert plugins.worker_setup()[1] is False  # a worker loads them only if this process did
     assert plugins.load_entry_point_plugins() == ["lab"]
+    assert plugins.worker_setup()[1] is True
     assert "lab-squat" in scenarios.available()
     assert plugins.user_registrations()["scenario"][-1] == "lab-squat"
     assert plugins.load_entry_point_plugins() == []  # loaded once
@@ -312,8 +316,8 @@ register_torso_reference("one-value", OneValue)
 ''')
     plugin = str(tmp_path / "broken_answers.py")
     qpforce.load_plugin(plugin)
-    with pytest.raises(qpforce.InvalidOptionError, match="'no-distribute' returned is no "
-                                                         "distributor: .* lacks .*distribute"):
+    with pytest.raises(ConfigError, match="'no-distribute' returned is no distributor: .* "
+                                          "lacks .*distribute"):
         solvers.make("no-distribute")
     model1 = robots.load("model1")
     for name, what in (("nans", "non-finite forces with status optimal"),
@@ -402,3 +406,82 @@ def test_a_parallel_run_from_a_script_on_standard_input_is_refused_before_it_sta
     with pytest.raises(ConfigError, match="from a main script read from <stdin>.*jobs=1"), \
             process_pool(2, "nothing was written"):
         pass
+
+
+def test_a_worker_setup_applied_twice_keeps_what_the_plugins_registered(tmp_path, registries):
+    """A Ray worker runs every task's setup: the second time, a lambda its plugin registered
+    was taken for one the worker could not rebuild and removed. A setup already applied is
+    skipped, and an entry this process registered itself is kept."""
+    path = tmp_path / "twice_plugin.py"
+    path.write_text("from qpforce import solvers\n"
+                    "solvers.register('twice-pinv', lambda: solvers.make('pinv'), 'a lambda')\n")
+    qpforce.load_plugin(str(path))
+    setup = plugins.worker_setup()
+    assert setup[0] == (str(path.resolve()),)
+    for _ in range(2):
+        plugins.init_worker(*setup)
+        assert "twice-pinv" in solvers.available()
+    plugins._applied.clear()  # not seen before: its entries are checked again
+    plugins.init_worker(*setup)
+    assert solvers.make("twice-pinv").name == "pinv"
+
+
+def test_a_cell_a_worker_cannot_rebuild_is_an_error_row_under_the_main_processs_key(
+        tmp_path, registries):
+    """A cell's key names a plugin's source; a worker that cannot rebuild the entry (a
+    lambda registered in a script) computed another key, wrote its error row there, and
+    the cell went missing from the table. The main process's key is the worker's."""
+    from qpforce.comparisons import Grid, run
+
+    solvers.register("main-lambda", lambda: solvers.make("pinv"), "a lambda in main()")
+    results = run(Grid(("squat",), ("main-lambda", "pinv"), duration_s=0.05), tmp_path,
+                  jobs=2, progress=False)
+    by = {row["distributor"]: row for row in results.rows}
+    assert by["pinv"]["status"] == "ok"
+    assert by["main-lambda"]["status"] == "error"
+    assert "cannot be pickled" in by["main-lambda"]["error"]
+
+
+def test_the_loops_answers_leave_a_distributors_own_objects_alone(tmp_path, registries):
+    """The loop timed an untimed distribution by writing into it: a distributor that
+    returns one object every tick got the first tick's time frozen into it."""
+    import numpy as np
+
+    class Cached(solvers.DistributorBase):
+        name = "cached"
+
+        def __init__(self):
+            self.answer = None
+
+        def distribute(self, problem):
+            if self.answer is None or self.answer.forces_in_world.shape[0] != problem.n_points:
+                forces = solvers.make("pinv").distribute(problem).forces_in_world
+                self.answer = qpforce.Distribution(np.array(forces))
+            return self.answer
+
+    cached = Cached()
+    log = simulate(robots.load("model1"), scenarios.make_scenario("squat"), cached, 0.05)
+    assert cached.answer.solve_time_s == 0.0 and (log["solve_time_us"] > 0).all()
+
+
+def test_a_grids_scenarios_are_built_with_its_settings_and_numpy_values_key(registries):
+    """The grid's friction check built each scenario without the grid's settings (a
+    scenario that needs one could not be compared); a numpy number in the settings stopped
+    the key's JSON; an abbreviated --plugin parsed but loaded nothing."""
+    from qpforce.comparisons import Cell, Grid
+
+    class Deep(scenarios.SquatScenario):
+        name = "deep"
+
+        def __init__(self, depth, **config):
+            super().__init__(**config)
+
+    scenarios.register_scenario("deep", Deep, "needs depth")
+    Grid(("deep",), ("pinv",), mus=(0.5,), settings={"depth": 0.1})
+    Cell("deep", "pinv", mu=0.5, settings={"depth": 0.1})
+    cell = Cell("squat", "pinv", settings={"squat_amplitude_m": np.float64(0.0),
+                                           "ramp_s": np.int64(2)})
+    assert cell.key == Cell("squat", "pinv", settings={"squat_amplitude_m": 0.0,
+                                                       "ramp_s": 2}).key
+    with pytest.raises(SystemExit):
+        main(["--plug", "x.py", "scenarios"])

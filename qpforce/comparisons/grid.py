@@ -92,7 +92,7 @@ class Cell:
                               f"got {self.mu!r}")
         if self.mu is not None:
             refuse_friction_of_scenarios((self.mu,), self.conditions, (self.scenario,),
-                                         "a cell's mu")
+                                         "a cell's mu", self.settings)
         if self.push is not None and not isinstance(self.push, Push):
             raise ConfigError(f"a cell's push must be a Push or None, got {self.push!r}")
         d = self.duration_s
@@ -189,7 +189,7 @@ class Grid:
         if self.robot is not None:
             robots.get_spec(self.robot)
         refuse_friction_of_scenarios(self.mus, self.conditions, self.scenarios,
-                                     "the grid's friction coefficients")
+                                     "the grid's friction coefficients", self.settings)
         check_distributors("the grid's distributors", self.distributors,
                            dict(self.distributor_options), baselines=("tsid",))
         if self.distributor_options and "tsid" in self.distributors:
@@ -198,15 +198,23 @@ class Grid:
                               "a grid of its own")
         for name in self.scenarios:  # the settings each scenario is given, before any cell
             make_scenario(name, **dict(self.settings))
+        if self.distributor_options:  # a normal-force bound no foot of a robot carries
+            from .. import solvers
+            from ..control.balance import check_distributor_point_bound
+
+            for robot in {self.robot or _default_robot(s, self.settings) for s in self.scenarios}:
+                for name in self.distributors:
+                    check_distributor_point_bound(
+                        robots.load(robot), solvers.make(name, **dict(self.distributor_options)))
         for axis in ("scenarios", "distributors", "seeds", "mus", "pushes"):
             refuse_repeats(f"the grid's {axis}", tuple(getattr(self, axis)))
-        robot_names = {self.robot or _default_robot(s) for s in self.scenarios}
+        robot_names = {self.robot or _default_robot(s, self.settings) for s in self.scenarios}
         refuse_model_mu_repeats("the grid's mus", self.mus, robot_names, self.conditions)
         check_push_bodies("the grid's pushes", self.pushes, robot_names, self.conditions)
 
     def cells(self) -> list[Cell]:
         out = [Cell(s, d, seed, mu, push, self.duration_s, self.gains,
-                    self.robot or _default_robot(s), self.conditions, self.settings,
+                    self.robot or _default_robot(s, self.settings), self.conditions, self.settings,
                     self.distributor_options)
                for s, d, seed, mu, push in itertools.product(
                    self.scenarios, self.distributors, self.seeds, self.mus, self.pushes)]
@@ -215,14 +223,17 @@ class Grid:
 
 def refuse_friction_of_scenarios(mus: tuple[float | None, ...],
                                  conditions: str | PlantConditions,
-                                 scenarios: tuple[str, ...], what: str) -> None:
+                                 scenarios: tuple[str, ...], what: str,
+                                 settings: tuple[tuple[str, object], ...] = ()) -> None:
     """A ``ConfigError`` for a friction of ``mus`` that MuJoCo's contact does not take where
-    the runs of ``scenarios`` meet it: the feet (unless the corner springs of ``conditions``)
-    and a scene's furniture (the table-lean's table) under any conditions;
-    :func:`~qpforce.sim.conditions.refuse_friction_beyond_contact` names ``what``."""
+    the runs of ``scenarios`` (with ``settings``) meet it: the feet (unless the corner
+    springs of ``conditions``) and a scene's furniture (the table-lean's table) under any
+    conditions; :func:`~qpforce.sim.conditions.refuse_friction_beyond_contact` names
+    ``what``."""
     refuse_friction_beyond_contact(mus, conditions, what)
     for name in scenarios:
-        if make_scenario(name).scene_editor() is not None:  # furniture: MuJoCo's contact
+        # furniture: MuJoCo's contact
+        if make_scenario(name, **dict(settings)).scene_editor() is not None:
             refuse_friction_beyond_contact(mus, conditions, f"{what} with {name}", scene=True)
 
 
@@ -258,5 +269,5 @@ def check_push_bodies(what: str, pushes: tuple[Push | None, ...], robot_names: s
             raise ConfigError(f"{what} on robot {name}: {exc}") from None
 
 
-def _default_robot(scenario: str) -> str:
-    return make_scenario(scenario).default_robot
+def _default_robot(scenario: str, settings: tuple[tuple[str, object], ...] = ()) -> str:
+    return make_scenario(scenario, **dict(settings)).default_robot

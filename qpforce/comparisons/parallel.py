@@ -38,7 +38,8 @@ def process_pool(jobs: int, after_death: str) -> Iterator:
     except BrokenProcessPool:
         raise WorkerError(f"a worker process (one of {jobs}) died before its run finished, "
                           f"killed by a signal (the out-of-memory killer's, if memory ran "
-                          f"out); {after_death}") from None
+                          f"out) or failing to start (a plugin that does not import in a "
+                          f"fresh process); {after_death}") from None
 
 
 def map_in_processes(function, cases: list, jobs: int, bar) -> list:

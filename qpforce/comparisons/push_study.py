@@ -173,11 +173,11 @@ class PushStudy:
 
     def starting_pushes_before(self) -> list[Push]:
         """The scenario's starting pushes (a walk's first) that end within a second before
-        the study's earliest push: the study pushes a gait still forming."""
+        the study's earliest push, or after it: the study pushes a gait still forming."""
         earliest = min(self._times())
         scenario = make_scenario(self.scenario, **dict(self.settings))
         return [p for p in scenario.starting_pushes()
-                if earliest - 1.0 < p.start_s + p.duration_s <= earliest + self.settle_s]
+                if p.start_s + p.duration_s > earliest - 1.0]
 
     def _times(self) -> tuple[float, ...]:
         return self.push_times_s if self.forces_N and self.push_times_s else (self.push_time_s,)
@@ -351,9 +351,10 @@ def run_push_study(study: PushStudy, out_dir: str | Path, progress: bool = True)
                       "alone", stacklevel=2)
     for p in study.starting_pushes_before():
         warnings.warn(f"{study.scenario}'s starting push ({p.start_s:g} s, {p.force_N[0]:g} N, "
-                      f"which pushes=none keeps) ends within a second before the study's "
-                      f"push at {min(study._times()):g} s: the study pushes a gait still "
-                      f"forming; push later (the walks' grids push at 4-5 s)", stacklevel=2)
+                      f"which pushes=none keeps) ends less than a second before the study's "
+                      f"push at {min(study._times()):g} s, or after it: the study pushes a "
+                      f"gait still forming; push later (the walks' grids push at 4-5 s)",
+                      stacklevel=2)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     angles = study.directions_rad()

@@ -202,20 +202,24 @@ def _mean(rows: list[dict], key: str):
 
 
 def headline_rows(results: Results) -> dict[str, list[list[str]]]:
-    """Per scenario: one line per (distributor, mu, push), averaged over seeds."""
+    """Per scenario: one line per (distributor, mu, push, settings, distributor options),
+    averaged over seeds."""
     groups: dict[str, dict[tuple, list[dict]]] = defaultdict(lambda: defaultdict(list))
     for row in results.rows:
         if row.get("status") != "ok":
             continue
-        groups[row["scenario"]][(row["distributor"], row.get("mu"), row.get("push") or "")
-                                ].append(row)
+        groups[row["scenario"]][(row["distributor"], row.get("mu"), row.get("push") or "",
+                                 row.get("settings") or "", row.get("distributor_options")
+                                 or "")].append(row)
     out = {}
     for scenario, by in groups.items():
         lines = []
-        for (dist, mu, push), rows in by.items():
+        for (dist, mu, push, settings, options), rows in by.items():
             falls = sum(bool(r["fell"]) for r in rows)
+            given = " ".join(text for text in (settings, options) if text)
             lines.append([
-                dist, _fmt(mu, digits=2), push or "-", str(len(rows)), str(falls),
+                f"{dist} {given}" if given else dist, _fmt(mu, digits=2), push or "-",
+                str(len(rows)), str(falls),
                 "/".join(_fmt(_mean(rows, f"com_rms_{a}_m"), 1e3) for a in "xyz"),
                 _fmt(_mean(rows, "zmp_rms_m"), 1e3), _fmt(_mean(rows, "torso_rms_rad"), 1e3),
                 "/".join(_fmt(_mean(rows, f"swing_rms_{a}_m"), 1e3) for a in "xyz")
@@ -396,8 +400,8 @@ def report(results: Results, out_dir: str | Path | None = None) -> tuple[Path, P
     for scenario, lines in tables.items():
         doc.h(2, f"Scenario {scenario}")
         doc.table(HEADER, lines)
-        tsid = [line for line in lines if line[0] == "tsid"]
-        others = [line for line in lines if line[0] == "pinv"]
+        tsid = [line for line in lines if line[0].split(" ")[0] == "tsid"]
+        others = [line for line in lines if line[0].split(" ")[0] == "pinv"]
         if tsid and others and tsid[0][15] != "-" and others[0][15] != "-":
             ratio = float(others[0][15]) / float(tsid[0][15])
             doc.p(f"Per-tick time, measured in this run: qpforce (pinv) {others[0][15]} us vs "

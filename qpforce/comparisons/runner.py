@@ -162,14 +162,17 @@ def row_from_metrics(cell: Cell, metrics: dict) -> dict:
 
 
 def run_cell(cell: Cell, out_dir: str, parallel_jobs: int = 1, engine: str = "local",
-             progress: bool = False) -> dict:
+             progress: bool = False, key: str | None = None) -> dict:
     """Run one cell and write ``cells/<key>/`` (metrics.json, log.npz, result.json last);
-    ``progress``: the cell's own progress bar over simulated time."""
+    ``progress``: the cell's own progress bar over simulated time; ``key``: the cell's key
+    as the main process computed it (a worker may not know a plugin's source the key
+    names; None: ``cell.key``)."""
     from ..analysis.metrics import compute_metrics
 
-    cell_dir = Path(out_dir) / "cells" / cell.key
+    key = cell.key if key is None else key
+    cell_dir = Path(out_dir) / "cells" / key
     cell_dir.mkdir(parents=True, exist_ok=True)
-    base = {"key": cell.key, "parallel_jobs": parallel_jobs, "engine": engine, **_versions()}
+    base = {"key": key, "parallel_jobs": parallel_jobs, "engine": engine, **_versions()}
     try:
         log = simulate_cell(cell, progress)
         metrics = compute_metrics(log)
@@ -296,7 +299,8 @@ def _run_cells(todo: list[Cell], out: Path, jobs: int, engine: str, progress: bo
 
         with process_pool(jobs, "the cells that finished are kept: run the same sweep again "
                                 "to run the others (with fewer jobs if memory ran out)") as pool:
-            futures = {pool.submit(run_cell, c, str(out), jobs, "local"): c for c in todo}
+            futures = {pool.submit(run_cell, c, str(out), jobs, "local", key=c.key): c
+                       for c in todo}
             for fut in as_completed(futures):
                 report(futures[fut], fut.result())
 
@@ -313,8 +317,8 @@ def _run_ray(todo: list[Cell], out: Path, jobs: int, report) -> None:
         started = True
     try:
         remote = ray.remote(_run_cell_in_worker)
-        setup = plugins.worker_setup()  # a Ray worker imports qpforce afresh too
-        pending = {remote.remote(setup, c, str(out), jobs): c for c in todo}
+        setup = ray.put(plugins.worker_setup())  # a Ray worker imports qpforce afresh too
+        pending = {remote.remote(setup, c, str(out), jobs, c.key): c for c in todo}
         while pending:
             ready, _ = ray.wait(list(pending), num_returns=1)
             for ref in ready:
@@ -324,9 +328,10 @@ def _run_ray(todo: list[Cell], out: Path, jobs: int, report) -> None:
             ray.shutdown()
 
 
-def _run_cell_in_worker(setup: tuple[tuple[str, ...], bytes], cell: Cell, out_dir: str,
-                        jobs: int) -> dict:
+def _run_cell_in_worker(setup: tuple[tuple[str, ...], bool, bytes], cell: Cell, out_dir: str,
+                        jobs: int, key: str) -> dict:
     """:func:`run_cell` in a Ray worker, after the main process's plugins and registrations
-    (:func:`qpforce.plugins.init_worker`; loading them again is a no-op)."""
+    (:func:`qpforce.plugins.init_worker`; a worker that ran a task of this setup before
+    skips it)."""
     plugins.init_worker(*setup)
-    return run_cell(cell, out_dir, jobs, "ray")
+    return run_cell(cell, out_dir, jobs, "ray", key=key)

@@ -19,7 +19,7 @@ from __future__ import annotations
 import math
 import time
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -897,14 +897,15 @@ class BalanceController:
             if result is None:
                 return self._fall_back(groups, problem, force, moment)
         if result.solve_time_s == 0.0:  # not timed by the distributor (a user's): the call's
-            result.solve_time_s = time.perf_counter() - start
+            result = replace(result, solve_time_s=time.perf_counter() - start)  # not its own
         if result.forces_in_world.shape != (len(points), 3):
             self._warn_distributor_once(f"returned forces of shape "
                                         f"{result.forces_in_world.shape} for {len(points)} "
                                         f"contact points, not ({len(points)}, 3)")
             return self._fall_back(groups, problem, force, moment)
         if not self.fallback.usable(result):
-            if result.status in USABLE:  # a success claimed with NaN or inf forces
+            if result.status in USABLE and all_finite(points) and all_finite(force) \
+                    and all_finite(moment):  # NaN forces claimed a success from a finite ask
                 self._warn_distributor_once(f"returned non-finite forces with status "
                                             f"{result.status.value}")
             return self._fall_back(groups, problem, force, moment)

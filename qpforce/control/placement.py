@@ -315,7 +315,7 @@ def placement_registry() -> StrategyRegistry:
 
 
 def register_placement(name: str, cls: type) -> None:
-    """Add a placement law: ``cls`` a frozen dataclass implementing :class:`FootPlacement`
+    """Add a placement law: ``cls`` a dataclass implementing :class:`FootPlacement`
     (its fields the options), chosen as ``swc.placement=name``; docs/extending.md."""
     _REGISTRY.register(name, cls)
 

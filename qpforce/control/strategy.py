@@ -1,4 +1,4 @@
-"""Strategies chosen by name: a registry of one kind's frozen dataclasses (SWC's foot
+"""Strategies chosen by name: a registry of one kind's dataclasses (SWC's foot
 placement laws, its torso reference rules), made with their fields as options and typed
 errors for an unknown name or option."""
 
@@ -25,8 +25,8 @@ class StrategyRegistry:
 
     def register(self, name: str, cls: type) -> None:
         """Add the strategy class ``cls`` under ``name`` (overwrites one of that name): a
-        frozen dataclass whose fields are its options, with the protocol's members; a
-        ``ConfigError`` otherwise."""
+        dataclass (frozen unless it keeps state) whose fields are its options, with the
+        protocol's members; a ``ConfigError`` otherwise."""
         check_registry_entry(self.kind, name, cls, "--set's lists split at ','",
                              "my-law", "strategy")
         if not isinstance(cls, type) or not is_dataclass(cls):

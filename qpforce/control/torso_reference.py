@@ -211,7 +211,7 @@ def torso_reference_registry() -> StrategyRegistry:
 
 
 def register_torso_reference(name: str, cls: type) -> None:
-    """Add a torso reference rule: ``cls`` a frozen dataclass implementing
+    """Add a torso reference rule: ``cls`` a dataclass implementing
     :class:`TorsoReference` (its fields the options), chosen as ``swc.torso=name``."""
     _REGISTRY.register(name, cls)
 

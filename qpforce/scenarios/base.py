@@ -161,7 +161,10 @@ def _check_setting_names(name: str, factory: Callable[..., Scenario], flat: dict
 
     if not flat:
         return
-    config = factory().config
+    try:
+        config = factory().config
+    except TypeError:  # a factory that needs a setting: its own call says what it takes
+        return
     if not dataclasses.is_dataclass(config):
         return
     fields = [f.name for f in dataclasses.fields(config)]

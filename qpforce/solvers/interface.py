@@ -11,7 +11,7 @@ from typing import Protocol
 
 import numpy as np
 
-from ..errors import InvalidOptionError, InvalidProblemError
+from ..errors import ConfigError, InvalidOptionError, InvalidProblemError
 from .problem import ContactProblem, Distribution
 from .support import SupportPolygon
 
@@ -38,14 +38,14 @@ DISTRIBUTOR_MEMBERS = ("name", "needs_torque_map", "distribute", "admissible_zmp
 
 
 def require_distributor(distributor, what: str) -> None:
-    """An ``InvalidOptionError`` naming the members of :class:`Distributor` that
+    """A ``ConfigError`` naming the members of :class:`Distributor` that
     ``distributor`` lacks (``what`` says where it came from); subclassing
     :class:`DistributorBase` gives all but ``distribute``."""
     missing = [m for m in DISTRIBUTOR_MEMBERS if not hasattr(distributor, m)]
     if not missing and callable(distributor.distribute):
         return
     lacks = ", ".join(missing) if missing else "a callable distribute"
-    raise InvalidOptionError(f"{what} is no distributor: {distributor!r:.80} lacks {lacks} "
+    raise ConfigError(f"{what} is no distributor: {distributor!r:.80} lacks {lacks} "
                              f"(a distributor has {', '.join(DISTRIBUTOR_MEMBERS)}: subclass "
                              f"qpforce.solvers.DistributorBase and define "
                              f"distribute(problem) -> Distribution)")
