@@ -27,7 +27,7 @@ from ..checks import is_real
 from ..errors import ConfigError, InvalidOptionError, InvalidProblemError, QPForceError
 from ..robots.spec import RobotModel
 from ..solvers.formulation import FormulationOptions
-from ..solvers.interface import Distributor
+from ..solvers.interface import Distributor, require_distributor
 from ..solvers.kernels import all_finite
 from ..solvers.kernels import warm_up as warm_up_kernels
 from ..solvers.problem import ContactProblem, Distribution, DistributionStatus, contact_plane
@@ -385,6 +385,7 @@ def _check_construction(robot, distributor, config) -> None:
             else "qpforce.solvers.make('pinv')"
         raise ConfigError(f"a controller's distributor must be a Distributor (an object with "
                           f"distribute(problem)), e.g. {hint}, got {distributor!r:.80}")
+    require_distributor(distributor, "a controller's distributor")
     if config is not None and not isinstance(config, ControllerConfig):
         raise ConfigError(f"a controller's config must be a ControllerConfig or None, got "
                           f"{config!r:.80}")
