@@ -151,7 +151,7 @@ def test_killed_sweep_resumes_keeping_finished_cells(tmp_path):
     assert [r["status"] for r in rows] == ["ok"] * 3
 
 
-def _killed(*_args):
+def _killed(*_args, **_kwargs):
     """A worker killed as it starts (a signal, the out-of-memory killer)."""
     import os
 
