@@ -32,6 +32,17 @@ from ..sim.conditions import PlantConditions, refuse_friction_beyond_contact, re
 from ..sim.plant import CONTROL_TICK_S, MujocoPlant, Push
 
 
+def _normalize(config, owner: str) -> None:
+    """A :class:`Cell`'s or :class:`Grid`'s conditions as their registered name, its settings
+    and distributor options as sorted pairs; ``owner`` names it in the errors."""
+    object.__setattr__(config, "conditions",
+                       registered_name(config.conditions, f"{owner} conditions"))
+    for name, example in (("settings", "(('swc.placement', 'capture-point'),)"),
+                          ("distributor_options", "(('faces', 8),)")):
+        object.__setattr__(config, name, sorted_pairs(f"{owner} {name}",
+                                                      getattr(config, name), example))
+
+
 @dataclass(frozen=True)
 class Cell:
     """One run: a scenario with one distributor (or controller) under one condition.
@@ -77,12 +88,7 @@ class Cell:
         for name, example in (("scenario", "'squat'"), ("distributor", "'pinv'"),
                               ("gains", "'paper'"), ("robot", "'model1' or 'my_robot.toml'")):
             expect_type(getattr(self, name), str, f"a cell's {name}", f"a name, e.g. {example}")
-        object.__setattr__(self, "conditions",
-                           registered_name(self.conditions, "a cell's conditions"))
-        for name, example in (("settings", "(('swc.placement', 'capture-point'),)"),
-                              ("distributor_options", "(('faces', 8),)")):
-            object.__setattr__(self, name, sorted_pairs(f"a cell's {name}",
-                                                        getattr(self, name), example))
+        _normalize(self, "a cell's")
         if not is_integer(self.seed) or self.seed < 0:
             raise ConfigError(f"a cell's seed must be an integer >= 0 (0 is the nominal run), "
                               f"got {self.seed!r}")
@@ -159,12 +165,7 @@ class Grid:
     distributor_options: tuple[tuple[str, object], ...] = ()  # every distributor's
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "conditions",
-                           registered_name(self.conditions, "the grid's conditions"))
-        for name, example in (("settings", "(('swc.placement', 'capture-point'),)"),
-                              ("distributor_options", "(('faces', 8),)")):
-            object.__setattr__(self, name, sorted_pairs(f"the grid's {name}",
-                                                        getattr(self, name), example))
+        _normalize(self, "the grid's")
         check_sequence("the grid's scenarios", self.scenarios, "scenario names", "('squat',)",
                        lambda name: isinstance(name, str))
         check_sequence("the grid's seeds", self.seeds, "integers >= 0 (0 is the nominal run)",
