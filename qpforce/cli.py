@@ -961,6 +961,11 @@ def _leading_plugins(argv: list[str]) -> list[str]:
     """The ``--plugin`` values before the command (``qpforce --plugin X run ...``), read
     before the parser is built, so that what the plugins register is in its choices."""
     plugins, i = [], 0
+    if argv and argv[0].startswith("--p") and argv[0].split("=")[0] != "--plugin" \
+            and "--plugin".startswith(argv[0].split("=")[0]):
+        raise ConfigError(f"unknown option {argv[0].split('=')[0]}: the option before the "
+                          f"command is --plugin, written out (e.g. qpforce --plugin "
+                          f"my_plugin.py run ...)")
     while i < len(argv) and argv[i].startswith("--plugin"):
         if argv[i] == "--plugin" and i + 1 < len(argv):
             plugins.append(argv[i + 1])

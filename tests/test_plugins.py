@@ -483,5 +483,4 @@ def test_a_grids_scenarios_are_built_with_its_settings_and_numpy_values_key(regi
                                            "ramp_s": np.int64(2)})
     assert cell.key == Cell("squat", "pinv", settings={"squat_amplitude_m": 0.0,
                                                        "ramp_s": 2}).key
-    with pytest.raises(SystemExit):
-        main(["--plug", "x.py", "scenarios"])
+    assert main(["--plug", "x.py", "scenarios"]) == 2
