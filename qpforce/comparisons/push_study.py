@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import sys
 import warnings
-from dataclasses import dataclass, replace
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import NamedTuple
 
@@ -38,7 +38,8 @@ from ..jsonvalues import json_text
 from ..paths import atomic_write_text
 from ..robots import RobotModel
 from ..scenarios import make_scenario
-from ..sim.conditions import make_conditions, refuse_friction_beyond_contact
+from ..sim.conditions import PlantConditions, make_conditions, refuse_friction_beyond_contact
+from ..sim.conditions import available as available_conditions
 from ..sim.loop import SimulationLog, simulate
 from ..sim.plant import Push
 from ..sim.progress import progress_bar
@@ -82,7 +83,7 @@ class PushStudy:
     forces_N: tuple[float, ...] = ()
     push_times_s: tuple[float, ...] = ()
     jobs: int = 1
-    conditions: str = "realistic"
+    conditions: str | PlantConditions = "realistic"  # a name, or conditions of one's own
     distributor_options: tuple[tuple[str, object], ...] = ()  # given to every distributor
     plant: tuple[tuple[str, object], ...] = ()  # PlantVariation settings: a plant off the model
     plant_mass_scale: float = 1.0  # every body mass of the simulated plant only
@@ -340,6 +341,16 @@ def largest_push(study: PushStudy, distributor: str, direction_rad: float) -> fl
     return lo
 
 
+def _conditions_entries(conditions: str | PlantConditions) -> dict:
+    """The study's conditions as its JSON gives them: the name (as a run's metrics do) and,
+    for conditions the registry does not hold, their whole definition, which the name alone
+    does not tell apart from a registered one's."""
+    made = make_conditions(conditions)
+    if made.name in available_conditions() and make_conditions(made.name) == made:
+        return {"conditions": made.name}
+    return {"conditions": made.name, "conditions_definition": asdict(made)}
+
+
 def run_push_study(study: PushStudy, out_dir: str | Path, progress: bool = True) -> dict:
     own = study.own_pushes_in_runs()
     if own:
@@ -358,7 +369,8 @@ def run_push_study(study: PushStudy, out_dir: str | Path, progress: bool = True)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     angles = study.directions_rad()
-    result = {"study": study.__dict__ | {"distributors": list(study.distributors)},
+    result = {"study": study.__dict__ | {"distributors": list(study.distributors)}
+              | _conditions_entries(study.conditions),
               "directions_deg": [float(np.degrees(a)) for a in angles]}
     if study.forces_N:  # the survival grid
         for key in ("survival_fraction", "survived", "upright", "leg_crossing_m", "fall_signs",

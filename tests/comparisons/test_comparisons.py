@@ -254,6 +254,30 @@ def test_report_includes_a_push_study(tmp_path):
     assert html.read_text().count("data:image/png;base64,") >= 4
 
 
+def test_a_push_study_names_its_conditions_and_defines_its_own(tmp_path):
+    """A PushStudy given conditions of one's own wrote their repr into push_study.json and
+    the report's title; registered conditions are their name there (as a run's metrics),
+    one's own the name with their whole definition, told apart from the registered ones."""
+    import json
+    from dataclasses import replace
+
+    from qpforce.comparisons.push_study import PushStudy, run_push_study
+    from qpforce.sim.conditions import PAPER
+
+    stiff = replace(PAPER, ground=replace(PAPER.ground, stiffness_N_per_m=5e5))
+    for conditions, path in ((PAPER, "registered"), (stiff, "own")):
+        study = PushStudy("squat", ("pinv",), n_directions=1, push_time_s=0.5, settle_s=0.5,
+                          forces_N=(100.0,), conditions=conditions)
+        result = run_push_study(study, tmp_path / path, progress=False)
+        assert result["survived"]["pinv"] == [[[True]]]  # 100 N for 0.1 s: the squat stands
+        written = json.loads((tmp_path / path / "push_study.json").read_text())["study"]
+        assert written["conditions"] == "paper"
+        if conditions is PAPER:
+            assert "conditions_definition" not in written
+        else:
+            assert written["conditions_definition"]["ground"]["stiffness_N_per_m"] == 5e5
+
+
 @pytest.mark.parametrize("text, problem", [
     ('{"study": {"scenario": "squat"', "not JSON"),
     ("{}", "not a push study's result"),
