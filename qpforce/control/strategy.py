@@ -4,6 +4,8 @@ errors for an unknown name or option."""
 
 from __future__ import annotations
 
+import numbers
+import typing
 from dataclasses import fields, is_dataclass
 from typing import Any
 
@@ -81,7 +83,30 @@ class StrategyRegistry:
                    f"choose that {self.kind} by name" if owners else ""
             raise ConfigError(f"{self.kind} {name!r} has no option {unknown[0]!r}; its "
                               f"options: {', '.join(taken) if taken else 'none'}{hint}")
+        for key, value in options.items():
+            self._check_type(name, cls, key, value)
         try:
             return cls(**options)
         except TypeError as exc:
             raise ConfigError(f"{self.kind} {name!r}: {exc}") from None
+
+    def _check_type(self, name: str, cls: type, option: str, value: Any) -> None:
+        """A ``ConfigError`` for an option's value of another kind than its field's plain
+        annotation (``float``: a real number, not a bool; ``int``: an integer; ``bool``;
+        ``str``); other annotations, and ones that do not resolve, are the class's to check."""
+        try:
+            expected = typing.get_type_hints(cls).get(option)
+        except Exception:  # an annotation naming what its module does not import
+            return
+        kinds = {float: ("a number", lambda v: isinstance(v, numbers.Real)),
+                 int: ("an integer", lambda v: isinstance(v, numbers.Integral)),
+                 bool: ("True or False", lambda v: isinstance(v, bool)),
+                 str: ("a string", lambda v: isinstance(v, str))}
+        if expected not in kinds:
+            return
+        what, accepts = kinds[expected]
+        if accepts(value) and (expected is bool or not isinstance(value, bool)):
+            return
+        raise ConfigError(f"{self.kind} {name!r}: option {option} must be {what} "
+                          f"({expected.__name__}), got {value!r:.60} "
+                          f"({type(value).__name__})")

@@ -35,3 +35,37 @@ def test_a_strategys_name_is_its_class_s_not_an_option(module, registry):
         assert "name" not in [f.name for f in fields(strategy)]
         with pytest.raises(TypeError, match="name"):
             type(strategy)(name="other")
+
+
+def test_a_registered_strategys_options_are_checked_against_their_annotations():
+    """A plugin's strategy took ``--set 'swc.placement_options={"gain": "2"}'`` as the string
+    "2" (and True as 1), failing later inside SWC or not at all; options annotated float,
+    int, bool or str are checked by the registry when made, others left to the class."""
+    from dataclasses import dataclass
+
+    from qpforce.control.strategy import StrategyRegistry
+    from qpforce.errors import ConfigError
+
+    @dataclass(frozen=True)
+    class Law:
+        name = "law"
+        gain: float = 1.0
+        steps: int = 2
+        wide: bool = False
+        label: str = "a"
+        anything: object = None
+
+    registry = StrategyRegistry("test law", {"law": Law})  # not a shipped kind's registry
+    import numpy as np
+
+    made = registry.make("law", gain=np.float64(2.0), steps=np.int64(3), wide=True,
+                         label="b", anything="x")
+    assert (made.gain, made.steps, made.wide, made.label, made.anything) == (2.0, 3, True,
+                                                                             "b", "x")
+    assert registry.make("law", gain=2).gain == 2  # an integer is a number
+    for option, bad, what in (("gain", "2", "a number"), ("gain", True, "a number"),
+                              ("steps", 2.5, "an integer"), ("steps", False, "an integer"),
+                              ("wide", 1, "True or False"), ("label", 3, "a string")):
+        with pytest.raises(ConfigError, match=f"test law 'law': option {option} must "
+                                              f"be {what} .*got {bad!r}"):
+            registry.make("law", **{option: bad})
