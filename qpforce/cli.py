@@ -584,7 +584,11 @@ def _cmd_robot_check(args: argparse.Namespace) -> int:
 def _cmd_robot_init(args: argparse.Namespace) -> int:
     from .robots.init import init_description
 
-    out = Path(args.out) if args.out else Path(args.urdf).with_suffix(".qpforce.toml")
+    if args.out is not None and not args.out.strip():
+        raise ConfigError(f"--out needs a file to write the description into, got an empty "
+                          f"path {args.out!r}; give one, e.g. --out robot.qpforce.toml, or "
+                          f"leave --out out for {Path(args.urdf).with_suffix('.qpforce.toml')}")
+    out = Path(args.out) if args.out is not None else Path(args.urdf).with_suffix(".qpforce.toml")
     out = init_description(args.urdf, out)
     print(out.read_text())
     print(f"wrote {out}; review it, then: qpforce robot check {out}")

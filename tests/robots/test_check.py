@@ -175,6 +175,18 @@ def test_init_refuses_to_write_the_draft_over_a_file_that_is_no_toml(tmp_path):
     assert urdf.read_text() == _biped_urdf()
 
 
+def test_init_refuses_an_empty_out_path(tmp_path, capsys):
+    """``--out ''`` wrote the draft beside the URDF, as if --out were not given."""
+    from qpforce.cli import main
+
+    urdf = tmp_path / "biped.urdf"
+    urdf.write_text(_biped_urdf())
+    for out in ("", "  "):
+        assert main(["robot", "init", str(urdf), "--out", out]) == 2
+        assert "--out needs a file to write the description into" in capsys.readouterr().err
+    assert not (tmp_path / "biped.qpforce.toml").exists()
+
+
 def test_init_finds_icubs_feet_torso_and_forward_axis(tmp_path):
     """iCub's URDF as published: its root link faces -x, an ankle link hangs as low as the
     foot below it, the pelvis sits below a massless base link; the draft turns the model,
