@@ -19,6 +19,7 @@ from __future__ import annotations
 import hashlib
 import math
 import os
+import warnings
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -328,6 +329,30 @@ def _mass_ok(text: str) -> bool:
         return False
 
 
+def _drop_missing_visuals(root, urdf: Path, fallback_dir: Path | None) -> None:
+    """Remove the ``<visual>`` elements whose mesh file cannot be found, with one warning
+    naming them: a visual mesh only draws the robot (``robot init`` discards them, the
+    simulation collides with ``<collision>`` geometry), so a package shipped without its
+    visual meshes still loads. A missing collision mesh stays a ``ModelError``."""
+    dropped: list[str] = []
+    for link in root.iter("link"):
+        for visual in list(link.findall("visual")):
+            mesh = visual.find("geometry/mesh")
+            if mesh is None:
+                continue
+            try:
+                resolve_mesh(mesh.get("filename", ""), urdf, fallback_dir)
+            except ModelError:
+                link.remove(visual)
+                dropped.append(f"{link.get('name')} ({mesh.get('filename', '')})")
+    if dropped:
+        shown = ", ".join(dropped[:3]) + (f" and {len(dropped) - 3} more" if len(dropped) > 3
+                                          else "")
+        warnings.warn(f"{urdf.name}: {len(dropped)} visual mesh(es) not found, drawn without "
+                      f"them: {shown} (the collision geometry is complete; set meshdir in the "
+                      f"description or ROS_PACKAGE_PATH to draw them)", stacklevel=3)
+
+
 def prepare_urdf(urdf: Path, cache: Path, fallback_dir: Path | None = None,
                  forward_axis: str = "+x", base: str | None = None) -> tuple[Path, Path]:
     """(A copy of ``urdf`` in ``cache`` whose meshes are unique files, their folder); the
@@ -336,6 +361,7 @@ def prepare_urdf(urdf: Path, cache: Path, fallback_dir: Path | None = None,
     tree = read_urdf(urdf)
     rerooted = base is not None and reroot(tree.getroot(), base)
     face_forward(tree.getroot(), forward_axis)
+    _drop_missing_visuals(tree.getroot(), urdf, fallback_dir)
     meshes = list(tree.getroot().iter("mesh"))
     key = hashlib.sha256(str(urdf.resolve()).encode()).hexdigest()[:12]
     folder = cache / f"meshes-{urdf.stem}-{key}"

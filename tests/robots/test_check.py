@@ -343,6 +343,38 @@ def _biped_urdf(before: str = "") -> str:
     return "\n".join(parts) + "</robot>"
 
 
+def test_a_missing_visual_mesh_is_drawn_without_and_a_missing_collision_mesh_refused(
+        tmp_path):
+    """A package shipped without its visual meshes stopped ``robot init`` ("mesh ... not
+    found"), though the draft discards visuals and the plant collides with <collision>
+    geometry; such visuals are now dropped with a warning naming them, and the draft and
+    its robot's mass are the complete URDF's. A missing collision mesh is still a
+    ModelError."""
+    from qpforce.errors import ModelError
+    from qpforce.robots.init import init_description
+
+    visual = ('<visual><geometry><mesh filename="package://biped_meshes/pelvis.stl"/>'
+              '</geometry></visual>')
+    urdf = tmp_path / "biped.urdf"
+    urdf.write_text(_biped_urdf().replace('<collision><geometry><box size="0.2 0.3 0.1"/>',
+                                          visual + '<collision><geometry><box size="0.2 0.3 '
+                                          '0.1"/>', 1))
+    with pytest.warns(UserWarning, match=r"1 visual mesh\(es\) not found, drawn without "
+                                         r"them: pelvis \(package://biped_meshes/pelvis.stl\)"):
+        draft = init_description(urdf, tmp_path / "biped.toml")
+    (tmp_path / "plain").mkdir()
+    plain = tmp_path / "plain" / "biped.urdf"
+    plain.write_text(_biped_urdf())
+    reference = init_description(plain, tmp_path / "plain" / "biped.toml")
+    assert draft.read_text() == reference.read_text().replace(str(plain), str(urdf))
+    assert robots.load(str(draft)).mass_kg == pytest.approx(robots.load(str(reference)).mass_kg)
+    broken = tmp_path / "broken.urdf"
+    broken.write_text(_biped_urdf().replace(
+        '<box size="0.2 0.3 0.1"/>', '<mesh filename="package://biped_meshes/pelvis.stl"/>', 1))
+    with pytest.raises(ModelError, match="mesh 'package://biped_meshes/pelvis.stl' not found"):
+        init_description(broken, tmp_path / "broken.toml")
+
+
 def test_init_floats_the_pelvis_below_a_footprint_root(tmp_path):
     """ROS URDFs hang the robot from a massless base_footprint on the floor: init made it
     the floating base, whose frame went below the soles as the knees bent, so robot check
