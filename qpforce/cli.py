@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import os
 import re
@@ -299,6 +300,29 @@ def _parse_settings(items: list[str], flag: str = "--set",
     return out
 
 
+def _parse_variants(items: list[str], fixed: dict) -> tuple[tuple[tuple[str, object], ...], ...]:
+    """``compare --vary KEY=VALUE`` items as a grid's variants: the values of one KEY are an
+    axis, in the order given, and the axes of the KEYs cross (the first KEY's varies
+    slowest); each value parsed as ``--set``'s (:func:`_parse_settings`). A ``ConfigError``
+    for a KEY that ``--set`` (``fixed``) gives too, or a KEY=VALUE given twice."""
+    axes: dict[str, list] = {}
+    for item in items:
+        (key, value), = _parse_settings([item], "--vary", "swc.placement=mirror").items()
+        if key in fixed:
+            raise ConfigError(f"--set and --vary both give {key}: --set gives every cell one "
+                              f"value, --vary each cell one of its values; drop --set {key} "
+                              f"and give each value as --vary {key}=VALUE (the --set one too, "
+                              f"if it is to run)")
+        values = axes.setdefault(key, [])
+        if value in values:
+            raise ConfigError(f"--vary {item.strip()} is given twice (as {key}="
+                              f"{values[values.index(value)]!r} before); give each value of "
+                              f"{key} once")
+        values.append(value)
+    return tuple(tuple(zip(axes, values, strict=True))
+                 for values in itertools.product(*axes.values())) if axes else ()
+
+
 def _distributor_options(args: argparse.Namespace) -> dict:
     """``--distributor-option KEY=VALUE`` items as keyword arguments."""
     return _parse_settings(args.distributor_option, "--distributor-option", "faces=8")
@@ -461,15 +485,17 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     pushes = tuple(Push.parse(p) for p in args.push) or (None,)
     gains = args.gains or (robots.get_spec(args.robot).gain_preset if args.robot else "paper")
     _output_directory(args.out)
+    settings = _parse_settings(args.set)
     grid = Grid(_split_names(args.scenarios, "--scenarios"),
                 _split_names(args.distributors, "--distributors"),
                 tuple(range(args.seeds)), mus, pushes, args.duration, gains, args.robot,
-                conditions=args.conditions, settings=_parse_settings(args.set),
-                distributor_options=_distributor_options(args))
+                conditions=args.conditions, settings=settings,
+                distributor_options=_distributor_options(args),
+                variants=_parse_variants(args.vary, settings))
     robot = robots.load(args.robot) if args.robot else None
-    for name in grid.scenarios:
+    for name, cell_settings in itertools.product(grid.scenarios, grid.cell_settings()):
         # fail fast on a typo, before any cell runs
-        scenario = scenarios.make_scenario(name, **dict(grid.settings))
+        scenario = scenarios.make_scenario(name, **dict(cell_settings))
         if robot is not None:  # and on a robot the scenario cannot stand (e.g. no hands)
             scenario.initial_state(robot)
         if "tsid" in grid.distributors:  # and on cells the TSID baseline cannot run
@@ -818,6 +844,10 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="a setting of every scenario, e.g. --set swc.placement=capture-point "
                         "(the cells are keyed by it)")
+    c.add_argument("--vary", action="append", default=[], metavar="KEY=VALUE",
+                   help="a setting axis: each value of a KEY runs in cells of its own, "
+                        "different KEYs cross, e.g. --vary swc.placement=mirror --vary "
+                        "swc.placement=capture-point")
     c.add_argument("--distributor-option", action="append", default=[], metavar="KEY=VALUE",
                    help="an option of every distributor, e.g. moment_scale_m=0.8")
     c.add_argument("--gains", default=None, choices=sorted(GAIN_PRESETS),

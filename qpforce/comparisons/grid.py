@@ -1,4 +1,5 @@
-"""A comparison grid: scenarios x distributors x seeds x optional friction and push sweeps.
+"""A comparison grid: scenarios x distributors x seeds x optional settings, friction and push
+sweeps.
 
 Every cell is a frozen :class:`Cell`; its ``key`` (a hash of its config) names its result, so
 a rerun finds what is already done.
@@ -31,13 +32,15 @@ from ..scenarios import make_scenario
 from ..sim.conditions import PlantConditions, refuse_friction_beyond_contact, registered_name
 from ..sim.plant import CONTROL_TICK_S, MujocoPlant, Push
 
+_SETTINGS_EXAMPLE = "(('swc.placement', 'capture-point'),)"
+
 
 def _normalize(config, owner: str) -> None:
     """A :class:`Cell`'s or :class:`Grid`'s conditions as their registered name, its settings
     and distributor options as sorted pairs; ``owner`` names it in the errors."""
     object.__setattr__(config, "conditions",
                        registered_name(config.conditions, f"{owner} conditions"))
-    for name, example in (("settings", "(('swc.placement', 'capture-point'),)"),
+    for name, example in (("settings", _SETTINGS_EXAMPLE),
                           ("distributor_options", "(('faces', 8),)")):
         object.__setattr__(config, name, sorted_pairs(f"{owner} {name}",
                                                       getattr(config, name), example))
@@ -147,9 +150,17 @@ class Cell:
 @known_fields
 @dataclass(frozen=True)
 class Grid:
-    """The cartesian product of the axes, in a stable order. The axes and names are checked
-    when the grid is built (a distributor through the solvers' registry, ``tsid`` aside);
-    ``extra`` cells run as they are given."""
+    """The cartesian product of the axes, in a stable order (scenarios, distributors, seeds,
+    variants, mus, pushes; the last varies fastest). The axes and names are checked when the
+    grid is built (a distributor through the solvers' registry, ``tsid`` aside); ``extra``
+    cells run as they are given.
+
+    ``settings`` go to every cell; ``variants`` is an axis of settings (``compare --vary``):
+    each variant is settings as ``settings`` are given (pairs or a dict), and each cell runs
+    with the grid's settings and one variant's, e.g. ``variants=((("squat_amplitude_m",
+    0.0),), (("squat_amplitude_m", 0.03),))``; ``()``, the default, is no axis (the cells of
+    the grid's settings alone, keyed as before the field). A variant gives no setting that
+    ``settings`` gives."""
 
     scenarios: tuple[str, ...]
     distributors: tuple[str, ...]
@@ -163,9 +174,11 @@ class Grid:
     conditions: str = "realistic"  # or registered PlantConditions, kept as their name
     settings: tuple[tuple[str, object], ...] = ()  # every scenario's (make_scenario's)
     distributor_options: tuple[tuple[str, object], ...] = ()  # every distributor's
+    variants: tuple[tuple[tuple[str, object], ...], ...] = ()  # a settings axis; (): none
 
     def __post_init__(self) -> None:
         _normalize(self, "the grid's")
+        object.__setattr__(self, "variants", _checked_variants(self.variants, self.settings))
         check_sequence("the grid's scenarios", self.scenarios, "scenario names", "('squat',)",
                        lambda name: isinstance(name, str))
         check_sequence("the grid's seeds", self.seeds, "integers >= 0 (0 is the nominal run)",
@@ -189,37 +202,74 @@ class Grid:
         gain_preset(self.gains)
         if self.robot is not None:
             robots.get_spec(self.robot)
-        refuse_friction_of_scenarios(self.mus, self.conditions, self.scenarios,
-                                     "the grid's friction coefficients", self.settings)
+        every = self.cell_settings()  # the settings of the cells: the grid's and a variant's
+        for settings in every:
+            refuse_friction_of_scenarios(self.mus, self.conditions, self.scenarios,
+                                         "the grid's friction coefficients", settings)
         check_distributors("the grid's distributors", self.distributors,
                            dict(self.distributor_options), baselines=("tsid",))
         if self.distributor_options and "tsid" in self.distributors:
             raise ConfigError("the grid's distributor options go to every distributor, but "
                               "the TSID baseline is a controller without options: run it in "
                               "a grid of its own")
-        for name in self.scenarios:  # the settings each scenario is given, before any cell
-            make_scenario(name, **dict(self.settings))
+        for settings in every:  # the settings each scenario is given, before any cell
+            for name in self.scenarios:
+                make_scenario(name, **dict(settings))
+        robot_names = {self.robot or _default_robot(s, settings)
+                       for s in self.scenarios for settings in every}
         if self.distributor_options:  # a normal-force bound no foot of a robot carries
             from .. import solvers
             from ..control.balance import check_distributor_point_bound
 
-            for robot in {self.robot or _default_robot(s, self.settings) for s in self.scenarios}:
+            for robot in sorted(robot_names):
                 for name in self.distributors:
                     check_distributor_point_bound(
                         robots.load(robot), solvers.make(name, **dict(self.distributor_options)))
         for axis in ("scenarios", "distributors", "seeds", "mus", "pushes"):
             refuse_repeats(f"the grid's {axis}", tuple(getattr(self, axis)))
-        robot_names = {self.robot or _default_robot(s, self.settings) for s in self.scenarios}
         refuse_model_mu_repeats("the grid's mus", self.mus, robot_names, self.conditions)
         check_push_bodies("the grid's pushes", self.pushes, robot_names, self.conditions)
 
+    def cell_settings(self) -> tuple[tuple[tuple[str, object], ...], ...]:
+        """The settings the grid's cells run with, as sorted pairs: the grid's merged with
+        each variant's, in the variants' order; the grid's alone without variants."""
+        return tuple(sorted_pairs("the grid's settings", self.settings + variant,
+                                  _SETTINGS_EXAMPLE) for variant in self.variants or ((),))
+
     def cells(self) -> list[Cell]:
         out = [Cell(s, d, seed, mu, push, self.duration_s, self.gains,
-                    self.robot or _default_robot(s, self.settings), self.conditions, self.settings,
+                    self.robot or _default_robot(s, settings), self.conditions, settings,
                     self.distributor_options)
-               for s, d, seed, mu, push in itertools.product(
-                   self.scenarios, self.distributors, self.seeds, self.mus, self.pushes)]
+               for s, d, seed, settings, mu, push in itertools.product(
+                   self.scenarios, self.distributors, self.seeds, self.cell_settings(),
+                   self.mus, self.pushes)]
         return out + list(self.extra)
+
+
+def _checked_variants(variants, settings: tuple[tuple[str, object], ...]
+                      ) -> tuple[tuple[tuple[str, object], ...], ...]:
+    """A grid's ``variants`` as sorted pairs each (:func:`~qpforce.checks.sorted_pairs`); a
+    ``ConfigError`` unless they are a tuple of settings, none given twice and none giving a
+    setting that the grid's ``settings`` (every cell's) give."""
+    example = "((('swc.placement', 'mirror'),), (('swc.placement', 'capture-point'),))"
+    if not isinstance(variants, (tuple, list)):
+        raise ConfigError(f"the grid's variants must be a tuple of settings, one per value "
+                          f"of the axis, e.g. {example} (() for none), got {variants!r:.80}")
+    if variants and all(isinstance(v, (tuple, list)) and len(v) == 2 and isinstance(v[0], str)
+                        for v in variants):  # pairs: one variant's settings, not variants
+        raise ConfigError(f"the grid's variants are settings, each a tuple of pairs or a "
+                          f"dict, not pairs: write each pair in a tuple of its own, e.g. "
+                          f"{example}; got {variants!r:.80}")
+    out = tuple(sorted_pairs(f"the grid's variant {i}", variant, _SETTINGS_EXAMPLE)
+                for i, variant in enumerate(variants))
+    refuse_repeats("the grid's variants", tuple(dict(variant) for variant in out))
+    fixed = {name for name, _ in settings}
+    both = sorted(fixed & {name for variant in out for name, _ in variant})
+    if both:
+        raise ConfigError(f"the grid's settings and its variants both give {', '.join(both)}: "
+                          f"the settings go to every cell, a variant to its own cells; give "
+                          f"{both[0]} in the variants alone, with its value in each")
+    return out
 
 
 def refuse_friction_of_scenarios(mus: tuple[float | None, ...],

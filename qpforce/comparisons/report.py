@@ -201,9 +201,37 @@ def _mean(rows: list[dict], key: str):
     return float(np.mean(vals)) if vals else None
 
 
+def _settings(row: dict) -> dict:
+    """A row's scenario settings (the table's JSON text; empty: none)."""
+    return json.loads(row.get("settings") or "{}")
+
+
+_MISSING = object()
+
+
+def _shared_settings(rows: list[dict]) -> tuple[dict, list[str]]:
+    """The scenario settings every row of ``rows`` runs with (name -> value), and the names
+    of those that differ between them (a ``compare --vary`` axis, or cells given by hand),
+    sorted."""
+    given = [_settings(row) for row in rows]
+    names = sorted({name for settings in given for name in settings})
+    common = {name: given[0][name] for name in names
+              if all(name in s and s[name] == given[0][name] for s in given)}
+    return common, [name for name in names if name not in common]
+
+
+def _varied_text(row: dict, varied: list[str]) -> str:
+    """The row's values of the ``varied`` settings as ``--vary`` takes them (``name=value``,
+    a text bare, anything else as JSON); a setting the row lacks is left out."""
+    settings = _settings(row)
+    return " ".join(f"{name}={value if isinstance(value, str) else json.dumps(value)}"
+                    for name in varied if (value := settings.get(name, _MISSING)) is not _MISSING)
+
+
 def headline_rows(results: Results) -> dict[str, list[list[str]]]:
     """Per scenario: one line per (distributor, mu, push, settings, distributor options),
-    averaged over seeds."""
+    averaged over seeds; where the scenario's cells differ in their settings, a line names
+    the values of those that differ, else all its settings."""
     groups: dict[str, dict[tuple, list[dict]]] = defaultdict(lambda: defaultdict(list))
     for row in results.rows:
         if row.get("status") != "ok":
@@ -214,9 +242,11 @@ def headline_rows(results: Results) -> dict[str, list[list[str]]]:
     out = {}
     for scenario, by in groups.items():
         lines = []
+        _, varied = _shared_settings([rows[0] for rows in by.values()])
         for (dist, mu, push, settings, options), rows in by.items():
             falls = sum(bool(r["fell"]) for r in rows)
-            given = " ".join(text for text in (settings, options) if text)
+            shown = _varied_text(rows[0], varied) if varied else settings
+            given = " ".join(text for text in (shown, options) if text)
             lines.append([
                 f"{dist} {given}" if given else dist, _fmt(mu, digits=2), push or "-",
                 str(len(rows)), str(falls),
@@ -271,8 +301,9 @@ def _first_metrics(results: Results, scenario: str) -> dict | None:
     return None
 
 
-def _logs(results: Results, scenario: str) -> list[tuple[str, dict]]:
-    """The ``log.npz`` series of the scenario's completed nominal cells, by distributor; a
+def _logs(results: Results, scenario: str) -> list[tuple[str, dict, str]]:
+    """The ``log.npz`` series of the scenario's completed nominal cells, as (the distributor
+    and the values of the settings the cells differ in, the series, those values alone); a
     ``ConfigError`` naming one that is damaged or lacks a series the figures draw."""
     out = []
     for row in results.rows:
@@ -290,8 +321,10 @@ def _logs(results: Results, scenario: str) -> list[tuple[str, dict]]:
             if missing:
                 raise _damaged_cell(path, f"without the series {', '.join(missing)} the "
                                           f"figures draw")
-            out.append((row["distributor"], series))
-    return out
+            out.append((row, series))
+    _, varied = _shared_settings([row for row, _ in out])
+    return [(" ".join(text for text in (row["distributor"], values) if text), series, values)
+            for row, series in out for values in (_varied_text(row, varied),)]
 
 
 def _read_push_study(path: Path) -> dict:
@@ -316,45 +349,47 @@ def _read_push_study(path: Path) -> dict:
                       f"out of the folder")
 
 
-def _series_figure(scenario: str, logs: list[tuple[str, dict]]):
+def _series_figure(scenario: str, logs: list[tuple[str, dict, str]]):
     """CoM (or swing foot) time series of every distributor, one line style each, so that
-    coinciding runs stay visible; the reference in black."""
+    coinciding runs stay visible; the reference in black, each one that the runs follow
+    (runs of other settings, ``compare --vary``, follow other references)."""
     fig, axes = plt.subplots(1, 2, figsize=(11, 3.8))
     reach = bool(logs) and bool(np.isfinite(logs[0][1]["floating_reference"]).any())
-    for index, (name, log) in enumerate(logs):
+    panels: tuple[list, list] = ([], [])  # per panel: its distinct references (name, t, ref)
+    for index, (name, log, varied) in enumerate(logs):
         t, style = log["t"], distinguishable(index)
         if reach:
             gi = int(np.argmax(np.isfinite(log["floating_reference"][:, :, 0]).any(axis=0)))
-            axes[0].plot(t, log["floating_position"][:, gi, 0], label=name, **style)
-            axes[1].plot(t, log["com"][:, 1], label=name, **style)
+            runs = (log["floating_position"][:, gi, 0], log["com"][:, 1])
+            refs = (log["floating_reference"][:, gi, 0], log["com_ref"][:, 1])
         else:
-            axes[0].plot(t, log["com"][:, 2], label=name, **style)
-            axes[1].plot(t, log["com"][:, 0], label=name, **style)
-    if logs:
-        t, log = logs[0][1]["t"], logs[0][1]
-        if reach:
-            gi = int(np.argmax(np.isfinite(log["floating_reference"][:, :, 0]).any(axis=0)))
-            axes[0].plot(t, log["floating_reference"][:, gi, 0], "k", lw=0.6, label="reference")
-            axes[1].plot(t, log["com_ref"][:, 1], "k", lw=0.6, label="reference")
-        else:
-            axes[0].plot(t, log["com_ref"][:, 2], "k", lw=0.6, label="reference")
-            axes[1].plot(t, log["com_ref"][:, 0], "k", lw=0.6, label="reference")
+            runs = (log["com"][:, 2], log["com"][:, 0])
+            refs = (log["com_ref"][:, 2], log["com_ref"][:, 0])
+        for ax, run, ref, drawn in zip(axes, runs, refs, panels, strict=True):
+            ax.plot(t, run, label=name, **style)
+            if not any(np.array_equal(t, t0) and np.array_equal(ref, r0, equal_nan=True)
+                       for _, t0, r0 in drawn):
+                drawn.append((varied or name, t, ref))
     labels = ("swing foot x [m]", "CoM y [m]") if reach else ("CoM z [m]", "CoM x [m]")
-    for ax, label in zip(axes, labels, strict=True):
+    for ax, label, drawn in zip(axes, labels, panels, strict=True):
+        for index, (name, t, ref) in enumerate(drawn):
+            ax.plot(t, ref, "k", lw=0.6, ls=distinguishable(index)["ls"],
+                    label="reference" if len(drawn) == 1 else f"reference ({name})")
         ax.set_ylabel(label)
         ax.set_xlabel("time [s]")
-        legend(ax)
+        long = any(len(text) > 24 for text in ax.get_legend_handles_labels()[1])
+        legend(ax, ncol=2 if long else 3)
     fig.suptitle(f"{scenario}: time series, seed 0")
     fig.tight_layout()
     return fig
 
 
-def _solve_time_figure(scenario: str, logs: list[tuple[str, dict]]):
+def _solve_time_figure(scenario: str, logs: list[tuple[str, dict, str]]):
     fig, ax = plt.subplots(figsize=(11, 3.6))
-    data = [np.maximum(log["solve_time_us"], 1e-3) for _, log in logs]
+    data = [np.maximum(log["solve_time_us"], 1e-3) for _, log, _ in logs]
     if data:
         ax.boxplot(data, whis=(1, 99), showfliers=False)
-        ax.set_xticks(range(1, len(logs) + 1), [n for n, _ in logs], rotation=15, fontsize=8)
+        ax.set_xticks(range(1, len(logs) + 1), [n for n, _, _ in logs], rotation=15, fontsize=8)
     ax.set_yscale("log")
     ax.set_ylabel("distribution time per tick [us]")
     ax.set_title(f"{scenario}: solve-time distributions (whiskers p1-p99)")
@@ -388,8 +423,15 @@ def report(results: Results, out_dir: str | Path | None = None) -> tuple[Path, P
               "rerun with --jobs 1 for timing." if parallel > 1 else
               "Cells ran one at a time (--jobs 1), so timings are comparable within this "
               "report."))
-    given = sorted({(str(r.get("settings") or ""), str(r.get("distributor_options") or ""))
-                    for r in results.rows} - {("", "")})
+    common, varied = _shared_settings(results.rows)
+    if varied:  # compare --vary: the settings in common, then the options
+        doc.p(f"The cells differ in the scenario settings {', '.join(varied)}, whose values "
+              f"each line of the tables and each legend of the figures names"
+              + (f"; every cell runs with the scenario settings {json.dumps(common)}"
+                 if common else "") + " (the table's settings column).")
+    given = sorted({("" if varied else str(r.get("settings") or ""),
+                     str(r.get("distributor_options") or "")) for r in results.rows}
+                   - {("", "")})
     for settings, options in given:  # compare --set / --distributor-option
         doc.p("Cells run with " + " and ".join(
             f"{what} {text}" for what, text in (("the scenario settings", settings),

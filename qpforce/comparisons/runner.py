@@ -274,7 +274,8 @@ def run(grid: Grid, out_dir: str | Path, jobs: int = 1, engine: str = "local",
         bar.update(1)
         if progress:
             state = row["status"] if row["status"] == "ok" else f"ERROR {row['error']}"
-            bar.write(f"  {cell.scenario}/{cell.distributor} seed {cell.seed}: {state} "
+            varied = f" {_given(cell)['settings']}" if grid.variants else ""
+            bar.write(f"  {cell.scenario}/{cell.distributor} seed {cell.seed}{varied}: {state} "
                       f"({time.perf_counter() - start:.0f} s)", file=sys.stderr)
 
     with bar:
