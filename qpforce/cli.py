@@ -1010,19 +1010,15 @@ def _leading_plugins(argv: list[str]) -> list[str]:
 
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
+    formatwarning = warnings.formatwarning
+    warnings.formatwarning = _format_warning  # one line, as the errors are (a plugin's too)
     try:
         plugins.load_entry_point_plugins()
         for plugin in _leading_plugins(argv):
             plugins.load_plugin(plugin)
-    except QPForceError as exc:
-        print(f"qpforce: error: {exc}", file=sys.stderr)
-        return 2
-    parser = build_parser()
-    args = parser.parse_args(_attach_negative_values(argv, _value_options(parser)))
-    args.__dict__.pop(_GIVEN, None)
-    formatwarning = warnings.formatwarning
-    warnings.formatwarning = _format_warning  # one line, as the errors are
-    try:
+        parser = build_parser()
+        args = parser.parse_args(_attach_negative_values(argv, _value_options(parser)))
+        args.__dict__.pop(_GIVEN, None)
         return int(args.func(args))
     except QPForceError as exc:
         print(f"qpforce: error: {exc}", file=sys.stderr)

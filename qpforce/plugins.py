@@ -19,10 +19,12 @@ from __future__ import annotations
 import hashlib
 import importlib
 import importlib.util
+import multiprocessing
 import os
 import pickle
 import sys
-from collections.abc import MutableMapping
+import warnings
+from collections.abc import Iterable, MutableMapping
 from pathlib import Path
 from types import ModuleType
 
@@ -39,6 +41,9 @@ broken one stops every command otherwise)."""
 _registries: dict[str, MutableMapping] = {}  # kind -> the registry's name -> entry mapping
 _journal: dict[tuple[str, str], None] = {}  # (kind, name) registered after the import, in order
 _ready = False  # qpforce's own registrations are done (set at the end of its __init__)
+_shipped: dict[str, set[str]] = {}  # kind -> the names qpforce ships
+_replaying = False  # a worker applying the main process's setup, which warned already
+_PACKAGE = str(Path(__file__).resolve().parent) + os.sep  # qpforce's files: a warning's caller
 _files: dict[str, str] = {}  # plugin files loaded here: module name -> path
 _loaded: list[str] = []  # the plugins loaded here, as given (module names, paths, entries)
 _replay: list[str] = []  # plugin files (paths) and modules loaded here, in order: a worker's
@@ -46,23 +51,56 @@ _applied: set[bytes] = set()  # the worker setups applied in this process (Ray r
 _unavailable: dict[tuple[str, str], str] = {}  # in a worker: entries it could not rebuild
 
 
-def track(kind: str, registry: MutableMapping) -> None:
+def track(kind: str, registry: MutableMapping, shipped: Iterable[str] = ()) -> None:
     """Make the registry of ``kind`` (e.g. "distributor") known, as its name -> entry
-    mapping, so that what is added to it can be sent to worker processes."""
+    mapping, so that what is added to it can be sent to worker processes; ``shipped``: names
+    qpforce ships that are registered when first used (the robots' descriptions), besides
+    those the registry holds when qpforce's import is done."""
     _registries[kind] = registry
+    _shipped.setdefault(kind, set()).update(shipped)
 
 
 def note_registration(kind: str, name: str) -> None:
     """Called by every registration function: after qpforce's own, the entry ``name`` of
-    ``kind`` is the user's, and is sent to worker processes."""
+    ``kind`` is the user's, and is sent to worker processes. The first registration that
+    replaces a name qpforce ships warns (:func:`_warn_replaced`); one the user made before is
+    replaced without a word."""
     if _ready:
+        if name in _shipped.get(kind, ()) and (kind, name) not in _journal:
+            _warn_replaced(kind, name)
         _journal.pop((kind, name), None)
         _journal[(kind, name)] = None
 
 
+def _warn_replaced(kind: str, name: str) -> None:
+    """A ``UserWarning`` that the user's entry ``name`` of ``kind`` replaces the shipped one,
+    pointing at the first caller outside qpforce (the plugin's line); none in a worker
+    process, where the main process's plugins and registrations are applied again (it
+    warned itself) and a spawned process runs the main script again."""
+    if _replaying or _rerunning_main() or multiprocessing.parent_process() is not None:
+        return
+    level, frame = 3, sys._getframe(2)  # the registry's function, and its stacklevel
+    while frame is not None and os.path.realpath(frame.f_code.co_filename).startswith(_PACKAGE):
+        level, frame = level + 1, frame.f_back
+    warnings.warn(f"the {kind} registry's {name!r} is registered again: yours replaces the "
+                  f"one qpforce ships (here and in the worker processes); to keep both, "
+                  f"register yours under a new name, e.g. 'my-{name}'", stacklevel=level)
+
+
+def _rerunning_main() -> bool:
+    """Whether this is a spawned process running the main script again before its work
+    (multiprocessing runs it as ``__mp_main__``, a module of its own until it is done;
+    elsewhere ``__mp_main__`` is ``__main__`` or absent)."""
+    again = sys.modules.get("__mp_main__")
+    return again is not None and again is not sys.modules.get("__main__")
+
+
 def mark_ready() -> None:
-    """qpforce's own registrations are done: what is registered from now on is the user's."""
+    """qpforce's own registrations are done: what is registered from now on is the user's,
+    and what the registries hold now is what qpforce ships."""
     global _ready
+    for kind, registry in _registries.items():
+        _shipped.setdefault(kind, set()).update(registry)
     _ready = True
 
 
@@ -218,25 +256,30 @@ def init_worker(plugins: tuple[str, ...], installed: bool, registrations: bytes)
     reason."""
     import qpforce  # noqa: F401  (its own registrations, and the registries' tracking)
 
+    global _replaying
     setup = hashlib.sha1(repr((plugins, installed)).encode() + registrations).digest()
     if setup in _applied:
         return
-    if installed:
-        load_entry_point_plugins()
-    for plugin in plugins:
-        load_plugin(plugin)
-    for kind, name, entry, reason in pickle.loads(registrations):
-        if entry is not None:
-            try:
-                _registries[kind][name] = pickle.loads(entry)
-                note_registration(kind, name)
-                continue
-            except Exception as exc:  # e.g. a function of an interactive interpreter's __main__
-                reason = f"it cannot be rebuilt here: {type(exc).__name__}: {exc}"
-        if (kind, name) in _journal and name in _registries[kind]:
-            continue  # registered here too, after qpforce's import
-        _registries[kind].pop(name, None)  # not a shipped entry of that name instead
-        _unavailable[(kind, name)] = reason
+    _replaying = True  # a shipped name replaced: the main process said so
+    try:
+        if installed:
+            load_entry_point_plugins()
+        for plugin in plugins:
+            load_plugin(plugin)
+        for kind, name, entry, reason in pickle.loads(registrations):
+            if entry is not None:
+                try:
+                    _registries[kind][name] = pickle.loads(entry)
+                    note_registration(kind, name)
+                    continue
+                except Exception as exc:  # e.g. a function of an interactive interpreter's
+                    reason = f"it cannot be rebuilt here: {type(exc).__name__}: {exc}"
+            if (kind, name) in _journal and name in _registries[kind]:
+                continue  # registered here too, after qpforce's import
+            _registries[kind].pop(name, None)  # not a shipped entry of that name instead
+            _unavailable[(kind, name)] = reason
+    finally:
+        _replaying = False
     _applied.add(setup)
 
 

@@ -484,3 +484,112 @@ def test_a_grids_scenarios_are_built_with_its_settings_and_numpy_values_key(regi
     assert cell.key == Cell("squat", "pinv", settings={"squat_amplitude_m": 0.0,
                                                        "ramp_s": 2}).key
     assert main(["--plug", "x.py", "scenarios"]) == 2
+
+
+REPLACED = "is registered again: yours replaces the one qpforce ships"
+
+
+def test_a_registration_that_replaces_a_shipped_name_warns_once_naming_it(tmp_path,
+                                                                         registries):
+    """A plugin's ``pinv`` silently took the place of the shipped one. The first registration
+    of a shipped name warns (the registry, the name, a new name to give), pointing at the
+    plugin's line; registering it again, or a name of one's own, does not."""
+    import dataclasses
+    import warnings
+
+    path = tmp_path / "shadow_plugin.py"
+    path.write_text("from qpforce import solvers\n"
+                    "solvers.register('pinv', solvers.pinv.ClosedFormDistributor, 'mine')\n"
+                    "solvers.register('pinv', solvers.pinv.ClosedFormDistributor, 'mine')\n")
+    with pytest.warns(UserWarning, match=f"the distributor registry's 'pinv' {REPLACED} .*"
+                                         f"register yours under a new name, e.g. 'my-pinv'"
+                      ) as caught:
+        qpforce.load_plugin(str(path))
+    assert len(caught) == 1 and (caught[0].filename, caught[0].lineno) == (str(path.resolve()), 2)
+    assert solvers.registry._REGISTRY["pinv"].description == "mine"
+    for register, registry in (
+            (lambda: qpforce.register_placement("mirror", qpforce.MirrorPlacement),
+             "foot placement"),
+            (lambda: qpforce.register_torso_reference("world", qpforce.WorldTorso),
+             "torso reference"),
+            (lambda: scenarios.register_scenario("squat", scenarios.SquatScenario, "mine"),
+             "scenario"),
+            # a shipped description, registered when first loaded: shipped all the same
+            (lambda: robots.register(dataclasses.replace(robots.MODEL1, name="icub")), "robot")):
+        with pytest.warns(UserWarning, match=f"the {registry} registry's '.*' {REPLACED}"):
+            register()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        solvers.register("my-pinv", solvers.pinv.ClosedFormDistributor, "mine")
+        qpforce.register_placement("mirror", qpforce.MirrorPlacement)  # replaced before
+        robots.register(dataclasses.replace(robots.MODEL1, name="my-robot"))
+
+
+def test_a_worker_applying_the_main_processs_setup_does_not_warn_again(tmp_path, registries):
+    """A worker loads the main process's plugins and applies its registrations afresh: each
+    replaced shipped name would warn again in every worker of a study; the main process has
+    warned."""
+    import warnings
+
+    shipped = {kind: dict(reg) for kind, reg in plugins._registries.items()}
+    path = tmp_path / "worker_shadow.py"
+    path.write_text("from qpforce import solvers\n"
+                    "solvers.register('pinv', solvers.pinv.ClosedFormDistributor, 'plugin')\n")
+    with pytest.warns(UserWarning, match=REPLACED):
+        qpforce.load_plugin(str(path))
+    with pytest.warns(UserWarning, match=f"the scenario registry's 'squat' {REPLACED}"):
+        scenarios.register_scenario("squat", scenarios.SquatScenario, "main()'s")
+    setup = plugins.worker_setup()
+    # a fresh worker: qpforce's own entries, no plugin loaded, nothing registered
+    for kind, reg in plugins._registries.items():
+        reg.clear()
+        reg.update(shipped[kind])
+    for name in plugins._files:
+        sys.modules.pop(name, None)
+    for state in (plugins._journal, plugins._files, plugins._applied):
+        state.clear()
+    del plugins._loaded[:], plugins._replay[:]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        plugins.init_worker(*setup)
+    assert solvers.registry._REGISTRY["pinv"].description == "plugin"
+    assert scenarios.base._REGISTRY["squat"].description == "main()'s"
+    assert not plugins._replaying
+
+
+def test_the_spawned_workers_of_a_grid_do_not_repeat_the_warning(tmp_path, registries, capfd):
+    """The study's spawned processes load the plugin again: the warning is the main
+    process's alone, and the cells run with the plugin's entry."""
+    path = tmp_path / "grid_shadow.py"
+    path.write_text("from qpforce import solvers\n"
+                    "solvers.register('pinv', solvers.pinv.ClosedFormDistributor, 'plugin')\n")
+    with pytest.warns(UserWarning, match=REPLACED):
+        qpforce.load_plugin(str(path))
+    from qpforce.comparisons import Grid, run
+
+    results = run(Grid(("squat",), ("pinv", "qp-pyramid/daqp"), duration_s=0.05), tmp_path,
+                  jobs=2, progress=False)
+    assert [row["status"] for row in results.rows] == ["ok", "ok"]
+    assert "registered again" not in capfd.readouterr().err
+
+
+def test_a_script_that_replaces_a_shipped_name_warns_once_not_in_its_workers(tmp_path):
+    """A spawned worker runs the main script again, and with it the script's top-level
+    registration: the warning comes from the main process alone."""
+    import subprocess
+
+    script = tmp_path / "shadow_script.py"
+    script.write_text(
+        "import sys\n"
+        "from qpforce import solvers\n"
+        "from qpforce.comparisons import Grid, run\n"
+        "solvers.register('pinv', solvers.pinv.ClosedFormDistributor, 'the script')\n"
+        "if __name__ == '__main__':\n"
+        "    grid = Grid(('squat',), ('pinv', 'qp-pyramid/daqp'), duration_s=0.05)\n"
+        "    rows = run(grid, sys.argv[1], jobs=2, progress=False).rows\n"
+        "    print([row['status'] for row in rows])\n")
+    done = subprocess.run([sys.executable, str(script), str(tmp_path / "out")],
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "['ok', 'ok']"
+    assert done.stderr.count("registered again") == 1, done.stderr

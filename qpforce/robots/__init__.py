@@ -21,8 +21,9 @@ from .posture import standing_configuration
 from .spec import RobotModel, RobotSpec
 
 _REGISTRY: dict[str, RobotSpec] = {MODEL1.name: MODEL1, MODEL2.name: MODEL2}
-plugins.track("robot", _REGISTRY)
 _DESCRIPTIONS = Path(__file__).parent / "descriptions"
+# the shipped descriptions are registered when first loaded, and shipped all the same
+plugins.track("robot", _REGISTRY, shipped=[p.stem for p in _DESCRIPTIONS.glob("*.toml")])
 
 
 def available() -> list[str]:
