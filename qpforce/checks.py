@@ -4,7 +4,7 @@ the checks of a study's fields built on them: sequences, counts, distributor nam
 from __future__ import annotations
 
 import numbers
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 
 import numpy as np
 
@@ -71,12 +71,12 @@ def check_sequence(what: str, value, kind: str, example: str,
 
 
 def check_pairs(what: str, value, example: str) -> None:
-    """A ``ConfigError`` unless ``value`` is a dict or a tuple or list of (name, value) pairs
-    whose names are strings (a study's settings, options, plant variation): ``what`` names
-    the field, ``example`` a value to write."""
+    """A ``ConfigError`` unless ``value`` is a mapping (a dict) or a tuple or list of (name,
+    value) pairs whose names are strings (a study's settings, options, plant variation):
+    ``what`` names the field, ``example`` a value to write."""
     from .errors import ConfigError
 
-    if isinstance(value, dict):
+    if isinstance(value, Mapping):
         items = list(value.items())
     elif isinstance(value, (tuple, list)):
         items = list(value)
@@ -88,20 +88,23 @@ def check_pairs(what: str, value, example: str) -> None:
                               f"{item!r} in {value!r}")
 
 
-def sorted_pairs(what: str, value, example: str) -> tuple[tuple[str, object], ...]:
-    """``value`` (a dict or (name, value) pairs, :func:`check_pairs`) as sorted pairs of
-    Python values (numpy's numbers as Python's, lists as tuples: one key, one JSON text for
-    one content); a name given twice is an error."""
+def sorted_pairs(what: str, value, example: str, keyed: bool = True,
+                 note: str = "") -> tuple[tuple[str, object], ...]:
+    """``value`` (a mapping or (name, value) pairs, :func:`check_pairs`) as pairs sorted by
+    name; a name given twice is an error (``note``: why, for :func:`refuse_repeats`).
+    ``keyed``: the values as Python's JSON values (numpy's numbers as Python's, lists as
+    tuples: one key, one JSON text for one content), for a comparison cell's key; False:
+    as given (a strategy's options, which its own checks read: NaN stays NaN)."""
     from .jsonvalues import jsonable
 
     check_pairs(what, value, example)
-    items = list(value.items()) if isinstance(value, dict) else [tuple(i) for i in value]
-    refuse_repeats(what, tuple(name for name, _ in items))
+    items = list(value.items()) if isinstance(value, Mapping) else [tuple(i) for i in value]
+    refuse_repeats(what, tuple(name for name, _ in items), note)
 
     def frozen(v):
         return tuple(frozen(x) for x in v) if isinstance(v, (list, tuple)) else v
 
-    return tuple(sorted((name, frozen(jsonable(v))) for name, v in items))
+    return tuple(sorted((name, frozen(jsonable(v)) if keyed else v) for name, v in items))
 
 
 def check_count(what: str, value, minimum: int = 1) -> None:

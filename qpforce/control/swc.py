@@ -17,14 +17,13 @@ from __future__ import annotations
 import math
 import time
 import warnings
-from collections.abc import Mapping
 from dataclasses import dataclass, fields
 from typing import ClassVar
 
 import numpy as np
 from numba import njit
 
-from ..checks import expect_type, is_real, refuse_repeats
+from ..checks import expect_type, is_real, sorted_pairs
 from ..errors import ConfigError, UnknownNameError
 from ..solvers.vectors import floats
 from .balance import BalanceController, BalanceReference
@@ -210,7 +209,10 @@ class SWCConfig:
         PDGains.checked(self.swing_gains, "SWCConfig.swing_gains")
         for name, example in (("placement_options", "brake_gain"),
                               ("torso_options", "deadzone_rad")):
-            object.__setattr__(self, name, _option_pairs(name, getattr(self, name), example))
+            object.__setattr__(self, name, sorted_pairs(
+                f"SWCConfig.{name}", getattr(self, name),
+                f'{{"{example}": 2}} or (("{example}", 2),)', keyed=False,
+                note=" (the last value would be taken silently)"))
         self.placement_law()  # a typed error for an unknown name or option, at once
         self.torso_rule()
         if self.exchange not in EXCHANGE_RULES:
@@ -264,21 +266,6 @@ def _checked_placement(answer, law: str) -> SwingPlacement:
                           f"a SwingPlacement (position_xy (2,) m, velocity_xy (2,) m/s, "
                           f"adapted, step_now) of qpforce.control.placement") from None
     return SwingPlacement(position, velocity, bool(adapted), bool(step_now))
-
-
-def _option_pairs(name: str, options, example: str) -> tuple[tuple[str, object], ...]:
-    """A strategy's options (``SWCConfig.placement_options``, ``torso_options``) given as a
-    mapping or pairs, as sorted (name, value) pairs; a ``ConfigError`` otherwise or for a
-    repeated name."""
-    items = options.items() if isinstance(options, Mapping) else options
-    try:
-        pairs = [(str(k), v) for k, v in items]
-    except (TypeError, ValueError):
-        raise ConfigError(f"SWCConfig.{name} must be a mapping of option names to values, e.g. "
-                          f"{{\"{example}\": 2}}, got {options!r}") from None
-    refuse_repeats(f"SWCConfig.{name}", tuple(k for k, _ in pairs),
-                   " (the last value would be taken silently)")
-    return tuple(sorted(pairs))
 
 
 def _check_walking_controller(balance, config, stance, swing, start_s, gain) -> None:

@@ -94,8 +94,12 @@ def test_placement_is_chosen_by_name_with_typed_errors():
                                             "swc.placement_options": {"brake_gain": 2.0}})
     assert tuned.config.swc.placement_options == (("brake_gain", 2.0),)
     assert tuned.config.swc.placement_law().brake_gain == 2.0
-    with pytest.raises(ConfigError, match="placement_options must be a mapping"):
+    with pytest.raises(ConfigError, match=r'placement_options must be \(name, value\) pairs, '
+                                          r'e.g. \{"brake_gain": 2\} or'):
         make_scenario("driven-walk", **{"swc.placement_options": 5})
+    with pytest.raises(ConfigError, match=r"torso_options must be \(name, value\) pairs.*got "
+                                          r"\(1, 2\) in \{1: 2\}"):  # a name is a string
+        make_scenario("driven-walk", **{"swc.torso_options": {1: 2}})
     with pytest.raises(ConfigError, match="'mirror' has no option 'brake_gain'; its options: "
                                           "none; 'brake_gain' is an option of 'capture-point': "
                                           "choose that foot placement by name"):

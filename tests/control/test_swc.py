@@ -691,6 +691,9 @@ def test_a_placement_option_given_twice_is_refused():
     pairs = SWCConfig(placement="capture-point",
                       placement_options={"overshoot_m": 0.2, "brake_gain": 2}).placement_options
     assert pairs == (("brake_gain", 2), ("overshoot_m", 0.2))
+    # the values as given, for the law's own checks: a NaN is not read as None ("a number")
+    with pytest.raises(ConfigError, match="brake_gain must be a finite number >= 0"):
+        SWCConfig(placement="capture-point", placement_options={"brake_gain": float("nan")})
 
 
 @pytest.mark.parametrize("settings, message", [
