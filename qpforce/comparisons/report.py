@@ -324,7 +324,23 @@ def _logs(results: Results, scenario: str) -> list[tuple[str, dict, str]]:
             out.append((row, series))
     _, varied = _shared_settings([row for row, _ in out])
     return [(" ".join(text for text in (row["distributor"], values) if text), series, values)
-            for row, series in out for values in (_varied_text(row, varied),)]
+            for row, series in out
+            for values in (" ".join(text for text in (_varied_text(row, varied),
+                                                      _varied_cell_text(row, out)) if text),)]
+
+
+def _varied_cell_text(row: dict, rows: list[tuple[dict, dict]]) -> str:
+    """``row``'s friction, push and distributor options where the cells of ``rows`` (row,
+    series) differ in them (``compare --mus``, several ``--push``, options given by hand),
+    as ``mu=0.5 push=... OPTIONS``; empty where they agree."""
+    shown = []
+    for key, name in (("mu", "mu="), ("push", "push="), ("distributor_options", "")):
+        if len({str(other.get(key) or "") for other, _ in rows}) > 1:
+            value = row.get(key)
+            text = ("the model's" if value is None else _fmt(value, digits=2)) if key == "mu" \
+                else value or "-"
+            shown.append(f"{name}{text}")
+    return " ".join(shown)
 
 
 def _read_push_study(path: Path) -> dict:

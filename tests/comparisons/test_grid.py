@@ -151,3 +151,20 @@ def test_the_variants_of_a_squat_run_as_their_settings_say_and_the_report_names_
     assert height == [f"pinv {AMPLITUDE}=0", f"pinv {AMPLITUDE}=0.03",
                       f"reference ({AMPLITUDE}=0)", f"reference ({AMPLITUDE}=0.03)"]
     assert forward[-1] == "reference"  # one forward reference for both
+
+
+def test_the_figures_name_the_friction_and_push_cells_differ_in(tmp_path):
+    """Cells that differ only in their friction (``--mu 0.6,1.0``) or push had one legend label,
+    "pinv", for every line; the labels name the values that differ, and nothing where the
+    cells agree."""
+    out = tmp_path / "cmp"
+    assert main(["compare", "--scenarios", "squat", "--distributors", "pinv", "--duration",
+                 "0.3", "--mu", "0.6,1.0", "--out", str(out)]) == 0
+    rows = list(csv.DictReader((out / "results.csv").open()))
+    results = Results([json.loads((out / "cells" / row["key"] / "result.json").read_text())
+                       for row in rows], out, 0, 2)
+    labels = sorted(name for name, _, _ in _logs(results, "squat"))
+    assert labels == ["pinv mu=0.60", "pinv mu=1.00"]
+    one = Results([json.loads((out / "cells" / rows[0]["key"] / "result.json").read_text())],
+                  out, 0, 1)
+    assert [name for name, _, _ in _logs(one, "squat")] == ["pinv"]
