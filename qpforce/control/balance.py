@@ -262,6 +262,8 @@ class ControlOutput:
 
 
 _NO_FLOATING = FloatingTerms(EMPTY, EMPTY, EMPTY, {}, {})
+_NO_SITES = np.zeros(0, dtype=np.int64)
+_NO_SITES.flags.writeable = False  # the support set of a tick that computed none
 
 
 def _float_vectors(vectors: tuple) -> tuple[np.ndarray, ...]:
@@ -456,6 +458,7 @@ class BalanceController:
         self.fallback = FailureFallback(self._mu, c.min_point_normal_force_N, c.fallback_ticks)
         self._distributor_warned = False  # a user's distributor's unusable answer: said once
         self.nonfinite_torques = 0
+        self._warned_nonfinite_state = False
         self.wrench_relaxations = 0
         self.inaccurate_solves = 0
         self._last_time_s = -math.inf  # the last tick's time [s]
@@ -668,6 +671,8 @@ class BalanceController:
         self._last_time_s = t
         if flags and flags.keys() != self._group_names:
             self._check_flag_names(flags)
+        if self.state_is_nonfinite(state):
+            return self.nonfinite_state_torques(state, start)
         if update_kinematics:
             self.kin.update(state.q, state.v)
         try:
@@ -687,14 +692,50 @@ class BalanceController:
             _refuse_bad_reference(reference, self.robot.groups)  # a clearer error, if it is
             raise
         if not all_finite(tau):
-            if all_finite(state.q) and all_finite(state.v):  # not a sensor's NaN: the request's
-                _refuse_bad_reference(reference, self.robot.groups)
+            _refuse_bad_reference(reference, self.robot.groups)  # the request's, if it is
             self.nonfinite_torques += 1
             tau = -self.robot.damping_Nms * np.nan_to_num(state.v[6:])
             np.clip(tau, -self._torque_limits, self._torque_limits, out=tau)
         self.output = ControlOutput(tau, force, moment, zmp, truncated, forces, active,
                                     distribution.status, distribution.solve_time_s,
                                     time.perf_counter() - start, self.kin.update_time_s)
+        return tau
+
+    def state_is_nonfinite(self, state: RobotState) -> bool:
+        """Whether ``state`` is of the robot's shapes (q (nq,), v (nv,) float arrays) with a
+        non-finite entry: a sensor's NaN, answered by :meth:`nonfinite_state_torques`; a
+        state of other shapes or types is refused by the tick's own checks."""
+        q, v = state.q, state.v
+        return (isinstance(q, np.ndarray) and isinstance(v, np.ndarray)
+                and q.shape == (self.robot.nq,) and v.shape == (self.robot.nv,)
+                and q.dtype.kind == "f" and v.dtype.kind == "f"
+                and not (all_finite(q) and all_finite(v)))
+
+    def nonfinite_state_torques(self, state: RobotState, start_s: float | None = None
+                                ) -> np.ndarray:
+        """The torques for a state with a non-finite entry (a sensor's NaN): the joints'
+        damping alone, -D q' on the finite velocities, within the motors' limits. Nothing is
+        computed from the state (the CoM integral, the support's debouncing and an upper
+        layer's integrators keep their values); counted in ``nonfinite_torques``, said once
+        as a warning. The output has no desired wrench or ZMP (NaN), no contact forces and
+        the status ``FALLBACK``."""
+        self.nonfinite_torques += 1
+        if not self._warned_nonfinite_state:
+            self._warned_nonfinite_state = True
+            bad = [name for name, x in (("q", state.q), ("v", state.v)) if not all_finite(x)]
+            warnings.warn(f"RobotState at {state.time_s:g} s has non-finite entries in "
+                          f"{' and '.join(bad)} (a sensor's NaN or inf): the torques are the "
+                          f"joints' damping alone, -D q', until the state is finite again; "
+                          f"each such tick is counted in nonfinite_torques (said once)",
+                          stacklevel=3)
+        tau = -self.robot.damping_Nms * np.nan_to_num(state.v[6:], nan=0.0, posinf=0.0,
+                                                      neginf=0.0)
+        np.clip(tau, -self._torque_limits, self._torque_limits, out=tau)
+        nan3 = np.full(3, np.nan)
+        now = time.perf_counter()
+        self.output = ControlOutput(tau, nan3, nan3.copy(), np.full(2, np.nan), False,
+                                    np.zeros((0, 3)), _NO_SITES, DistributionStatus.FALLBACK,
+                                    0.0, now - (now if start_s is None else start_s), 0.0)
         return tau
 
     def _refuse_time_going_back(self, time_s: float) -> None:

@@ -526,6 +526,8 @@ class SymmetricWalkingController:
         if t < self.start_s:
             return self.balance.compute(state, reference)
         start = time.perf_counter()
+        if self.balance.state_is_nonfinite(state):  # a sensor's NaN: no exchange, no integral
+            return self.balance.nonfinite_state_torques(state, start)
         tau = self._compute(state, reference)
         self.balance.output.tick_time_s = time.perf_counter() - start
         return tau

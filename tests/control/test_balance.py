@@ -12,7 +12,9 @@ from qpforce.control.floating import FloatingPointTarget
 from qpforce.control.gains import gains_for
 from qpforce.control.state import RobotState
 from qpforce.errors import ConfigError
+from qpforce.robots.posture import standing_configuration
 from qpforce.scenarios import make_scenario
+from qpforce.solvers.problem import DistributionStatus
 
 
 def test_a_reference_of_lists_gives_the_same_torques(model1):
@@ -246,3 +248,39 @@ def test_a_contact_flag_that_is_not_true_or_false_is_refused(model1, flag, refus
                 controller.compute(state, scenario.reference(0.0))
         else:
             assert np.all(np.isfinite(controller.compute(state, scenario.reference(0.0))))
+
+
+def test_a_state_with_a_sensors_nan_gets_damping_once_warned_and_poisons_nothing(
+        model1, capfd):
+    """A NaN in q or v went through the kinematics into the distribution (LAPACK printed
+    "DLASCL parameter number 4 had an illegal value"), the CoM integral took the NaN and
+    kept it, so every later tick fell back too, and nothing was said. Now the tick answers
+    the joints' damping, says so once, computes nothing from the state, and the next finite
+    tick's torques are those of a controller that never saw the bad one."""
+    import warnings
+
+    q = standing_configuration(model1, 0.79)
+    v = np.linspace(-0.1, 0.1, model1.nv)
+    ref = BalanceReference(np.array([0.01, 0.0, 0.80]))
+    config = ControllerConfig(com_integral_gain_N_per_ms=(200.0, 200.0, 5000.0))
+    seen, clean = (BalanceController(model1, solvers.make("pinv"), config) for _ in range(2))
+    for controller in (seen, clean):
+        controller.compute(RobotState(q, v, 0.0), ref)
+    bad_q = q.copy()
+    bad_q[9] = np.nan
+    bad_v = v.copy()
+    bad_v[10] = np.inf
+    with pytest.warns(UserWarning, match=r"RobotState at 0.001 s has non-finite entries in q "
+                                         r"and v .* the joints' damping alone"):
+        tau = seen.compute(RobotState(bad_q, bad_v, 0.001), ref)
+    finite_v = np.where(np.isfinite(bad_v), bad_v, 0.0)
+    assert np.allclose(tau, -model1.damping_Nms * finite_v[6:])
+    assert seen.output.status is DistributionStatus.FALLBACK and seen.nonfinite_torques == 1
+    assert "DLASCL" not in capfd.readouterr().err
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # said once
+        seen.compute(RobotState(bad_q, v, 0.0015), ref)
+    assert seen.nonfinite_torques == 2
+    after = seen.compute(RobotState(q, v, 0.002), ref)
+    assert np.all(np.isfinite(after))
+    np.testing.assert_array_equal(after, clean.compute(RobotState(q, v, 0.002), ref))

@@ -707,3 +707,40 @@ def test_a_zero_stride_or_a_landing_brake_beyond_the_clearance_is_refused(settin
     with pytest.raises(ConfigError, match=message):
         SWCConfig(**settings)
     SWCConfig(landing_brake=1.0, stride_m=0.01)
+
+
+def test_a_sensors_nan_in_the_walk_costs_three_ticks_of_damping_not_the_speed_loop(model1):
+    """A NaN state reached SWC's exchange test, swing target and speed integral: the
+    integral kept the NaN, every later tick fell back to damping and the walk fell. Three
+    ticks of NaN at 2 s now cost three ticks of damping, counted, and the walk goes on at
+    the speed of the walk that never saw them."""
+    from contextlib import nullcontext
+    from dataclasses import replace as replaced
+
+    def walk(bad_ticks):
+        scenario = make_scenario("speed-walk")
+        build = scenario.make_controller
+
+        class WithNaN:
+            def __init__(self, inner):
+                self._inner = inner
+
+            def __getattr__(self, name):
+                return getattr(self._inner, name)
+
+            def compute(self, state, reference):
+                if int(round(state.time_s * 1000)) in bad_ticks:
+                    q = state.q.copy()
+                    q[12] = np.nan
+                    state = replaced(state, q=q)
+                return self._inner.compute(state, reference)
+
+        scenario.make_controller = lambda *args: WithNaN(build(*args))
+        with pytest.warns(UserWarning, match="non-finite entries in q") if bad_ticks \
+                else nullcontext():
+            log = simulate(model1, scenario, solvers.make("pinv"), 4.0)
+        return compute_metrics(log)
+
+    clean, hit = walk(()), walk((2000, 2001, 2002))
+    assert not hit["fell"] and hit["nonfinite_torques"] == 3 and clean["nonfinite_torques"] == 0
+    assert abs(hit["mean_speed_mps"] - clean["mean_speed_mps"]) < 0.05
