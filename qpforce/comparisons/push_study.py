@@ -66,6 +66,11 @@ def judge(criterion: str, upright: bool, leg_crossing_m: float | None) -> bool:
     return bool(upright)
 
 
+SHORT_SETTLE_S = 1.0
+"""A window after the push shorter than this [s] may end before a fall shows (a squat's
+300 N fall takes 0.44 s, a walk's a second or more): :func:`run_push_study` warns."""
+
+
 @known_fields
 @dataclass(frozen=True)
 class PushStudy:
@@ -366,6 +371,13 @@ def run_push_study(study: PushStudy, out_dir: str | Path, progress: bool = True)
                       f"push at {min(study._times()):g} s, or after it: the study pushes a "
                       f"gait still forming; push later (the walks' grids push at 4-5 s)",
                       stacklevel=2)
+    if study.settle_s < SHORT_SETTLE_S:
+        warnings.warn(f"settle_s {study.settle_s:g} s is short: each run is judged when the "
+                      f"window after the push ends, and a fall shows 0.4 s to a few seconds "
+                      f"after the push (a robot tipping over its toes, a walk's pelvis "
+                      f"rolling over), so pushes the robot does not survive may count as "
+                      f"survived; give at least {SHORT_SETTLE_S:g} s (the default 3 s, "
+                      f"docs/logs.md \"Falls\")", stacklevel=2)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     angles = study.directions_rad()

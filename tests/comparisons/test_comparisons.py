@@ -254,6 +254,28 @@ def test_report_includes_a_push_study(tmp_path):
     assert html.read_text().count("data:image/png;base64,") >= 4
 
 
+def test_a_push_study_with_a_window_too_short_for_a_fall_says_so(tmp_path):
+    """``--settle 0.01`` reported the squat surviving 1500 N (nothing falls in 10 ms), where
+    it falls at 100 N with a window of a second, without a word; a window under a second
+    is now warned of, one of a second or more is not."""
+    import warnings
+
+    from qpforce.comparisons.push_study import SHORT_SETTLE_S, PushStudy, run_push_study
+
+    def study(settle_s):
+        return PushStudy("squat", ("pinv",), n_directions=1, push_time_s=0.5,
+                         settle_s=settle_s, forces_N=(300.0,))
+
+    with pytest.warns(UserWarning, match=r"settle_s 0.05 s is short: .* give at least 1 s"):
+        short = run_push_study(study(0.05), tmp_path / "short", progress=False)
+    assert short["survived"]["pinv"] == [[[True]]]  # what the warning is about
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        long = run_push_study(study(SHORT_SETTLE_S), tmp_path / "long", progress=False)
+    assert long["survived"]["pinv"] == [[[False]]]  # 300 N tips the squat within the second
+    assert not [w for w in caught if "settle_s" in str(w.message)]
+
+
 def test_a_push_study_names_its_conditions_and_defines_its_own(tmp_path):
     """A PushStudy given conditions of one's own wrote their repr into push_study.json and
     the report's title; registered conditions are their name there (as a run's metrics),
