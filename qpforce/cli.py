@@ -209,6 +209,13 @@ def _summary(scenario: str, distributor: str, metrics: dict) -> str:
     if fallbacks:  # a distribution that failed: its forces were the fallback's
         text += (f"  {fallbacks} ticks on the fallback's forces "
                  f"({metrics.get('solver_failures', 0)} failed distributions)")
+    inaccurate, relaxed = (metrics.get(k) or 0 for k in ("inaccurate_solves",
+                                                          "wrench_relaxations"))
+    if inaccurate or relaxed:  # applied answers that may miss the wrench (docs/logs.md)
+        text += f"  {inaccurate} inaccurate and {relaxed} relaxed distributions"
+    nonfinite = metrics.get("nonfinite_torques") or 0
+    if nonfinite:  # a NaN state or NaN torques: the joints' damping alone
+        text += f"  {nonfinite} non-finite ticks on damping alone"
     return (text + f"  tick median {metrics['tick_time_us']['median']:.0f} us  RTF "
             f"{metrics['real_time_factor']:.1f}")
 

@@ -889,3 +889,25 @@ def test_every_number_of_the_command_line_refuses_digit_grouping(capsys):
     assert main(["run", "squat", "--push", "1:1_500,0,0:0.1"]) == 2
     assert "bad push '1:1_500,0,0:0.1': write its numbers without digit grouping " \
            "(underscores), e.g. 1:1500,0,0:0.1" in capsys.readouterr().err
+
+
+def test_the_run_summary_names_inaccurate_relaxed_and_nonfinite_ticks(tmp_path, capsys):
+    """A reach whose every solve was INACCURATE (an OSQP time limit no solve meets) doubled
+    its tracking error, and the summary line said nothing; it now names the inaccurate and
+    relaxed distributions and the non-finite ticks, where there are any, and the nominal
+    run's line is unchanged."""
+    from qpforce.cli import _summary
+
+    out = tmp_path / "r"
+    assert main(["run", "reach", "--duration", "0.3", "--distributor", "qp-pyramid/osqp",
+                 "--distributor-option", "time_limit_s=1e-9", "--quiet", "--out",
+                 str(out)]) == 0
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["inaccurate_solves"] > 0
+    line = capsys.readouterr().out
+    assert f"{metrics['inaccurate_solves']} inaccurate and {metrics['wrench_relaxations']} " \
+           f"relaxed distributions" in line
+    clean = {**metrics, "inaccurate_solves": 0, "wrench_relaxations": 0, "nonfinite_torques": 0}
+    assert "inaccurate" not in _summary("reach", "x", clean)
+    assert "3 non-finite ticks on damping alone" in _summary(
+        "reach", "x", {**clean, "nonfinite_torques": 3})
