@@ -622,7 +622,7 @@ def _cmd_robot_init(args: argparse.Namespace) -> int:
                           f"path {args.out!r}; give one, e.g. --out robot.qpforce.toml, or "
                           f"leave --out out for {Path(args.urdf).with_suffix('.qpforce.toml')}")
     out = Path(args.out) if args.out is not None else Path(args.urdf).with_suffix(".qpforce.toml")
-    out = init_description(args.urdf, out)
+    out = init_description(args.urdf, out, overwrite=args.force)
     print(out.read_text())
     print(f"wrote {out}; review it, then: qpforce robot check {out}")
     return 0
@@ -962,6 +962,8 @@ def build_parser() -> argparse.ArgumentParser:
     init.add_argument("urdf", help="the robot's URDF, as published (package:// meshes resolved)")
     init.add_argument("--out", default=None,
                       help="the description to write (default: URDF.qpforce.toml beside it)")
+    init.add_argument("--force", action="store_true",
+                      help="replace a description that exists (refused otherwise)")
     init.set_defaults(func=_cmd_robot_init)
     return parser
 

@@ -333,11 +333,12 @@ def _toml(value: str | list[str]) -> str:
     return json.dumps(value, ensure_ascii=False)
 
 
-def init_description(urdf: str | Path, out: str | Path) -> Path:
+def init_description(urdf: str | Path, out: str | Path, overwrite: bool = False) -> Path:
     """Write the draft of ``urdf`` to ``out`` with the suggested nominal height; returns the
     file written. ``out`` an existing directory: ``URDF_STEM.qpforce.toml`` in it; missing
     parent directories are made; a ``ConfigError`` for a file not named ``.toml`` (the URDF
-    itself was overwritten)."""
+    itself was overwritten) and, unless ``overwrite``, for a file that exists (a draft
+    reviewed and edited by hand was replaced without a word)."""
     from . import load
     from .check import check_robot, narrow_soles
 
@@ -348,6 +349,10 @@ def init_description(urdf: str | Path, out: str | Path) -> Path:
         raise ConfigError(f"robot init writes a TOML description: the output path must end "
                           f"in .toml (or be a folder), got {str(out)!r}; e.g. "
                           f"{str(out.with_suffix('.qpforce.toml'))!r}")
+    if out.exists() and not overwrite:
+        raise ConfigError(f"robot init: {str(out)!r} exists (a description you may have "
+                          f"edited); give --force (overwrite=True) to replace it with a new "
+                          f"draft, or another --out")
     problem = directory_problem(out.parent)
     if problem is not None:
         raise ConfigError(f"robot init: cannot write {str(out)!r}, its folder "

@@ -616,3 +616,22 @@ def test_joints_named_as_their_child_links_load(tmp_path):
     assert robot.spec.sagittal_chains["left_foot"] == ("l_thigh", "l_shank", "l_foot")
     assert robot.model.frames[robot.frame_id("l_foot")].type == pin.FrameType.BODY
     assert check_robot(robot).ok
+
+
+def test_init_refuses_to_replace_a_description_unless_forced(tmp_path, capsys):
+    """Running ``robot init`` again replaced a draft reviewed and edited by hand without a
+    word; it is refused now, and ``--force`` replaces it."""
+    from qpforce.cli import main
+
+    urdf = tmp_path / "biped.urdf"
+    urdf.write_text(_biped_urdf())
+    out = tmp_path / "biped.toml"
+    assert main(["robot", "init", str(urdf), "--out", str(out)]) == 0
+    out.write_text(out.read_text() + "# reviewed\n")
+    capsys.readouterr()
+    assert main(["robot", "init", str(urdf), "--out", str(out)]) == 2
+    assert "exists (a description you may have edited); give --force" in \
+        capsys.readouterr().err
+    assert out.read_text().endswith("# reviewed\n")
+    assert main(["robot", "init", str(urdf), "--out", str(out), "--force"]) == 0
+    assert "# reviewed" not in out.read_text()
