@@ -151,7 +151,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
                    rerun="spawn" if args.rerun_viewer else args.rerun,
                    conditions=args.conditions, faults=faults, variation=variation,
                    log_dir=out / "series" if args.stream_log else None)
-    _remove_stale_log(out, streamed=args.stream_log)
+    _remove_stale_log(out, streamed=args.stream_log, energy=args.energy)
     metrics = compute_metrics(log)
     metrics["plant_mass_scale"] = args.plant_mass_scale
     metrics["distributor_options"] = options
@@ -371,12 +371,15 @@ def _lacks_setting(name: str, setting: str) -> bool:
         f.name for f in dataclasses.fields(config)}
 
 
-def _remove_stale_log(out: Path, streamed: bool) -> None:
-    """The other form of a log an earlier run left in ``out`` (``log.npz`` beside a streamed
-    ``series/``, or a streamed ``series/`` beside a new ``log.npz``), so that the directory
+def _remove_stale_log(out: Path, streamed: bool, energy: bool = False) -> None:
+    """What an earlier run left in ``out`` that this one does not write (the other form of
+    its log: ``log.npz`` beside a streamed ``series/``, or a streamed ``series/`` beside a
+    new ``log.npz``; its ``energy.png`` when this run draws none), so that the directory
     holds one run."""
     import shutil
 
+    if not energy:
+        (out / "energy.png").unlink(missing_ok=True)
     if streamed:
         (out / "log.npz").unlink(missing_ok=True)
     elif (out / "series" / ROWS_FILE).is_file():  # a streamed log of qpforce's own

@@ -911,3 +911,13 @@ def test_the_run_summary_names_inaccurate_relaxed_and_nonfinite_ticks(tmp_path, 
     assert "inaccurate" not in _summary("reach", "x", clean)
     assert "3 non-finite ticks on damping alone" in _summary(
         "reach", "x", {**clean, "nonfinite_torques": 3})
+
+
+def test_a_run_leaves_no_earlier_runs_energy_figure_in_its_folder(tmp_path):
+    """A run without --energy into a folder where an earlier run drew energy.png left that
+    figure beside its own outputs, as if it were this run's."""
+    out = tmp_path / "r"
+    args = ["run", "squat", "--duration", "0.2", "--quiet", "--out", str(out)]
+    assert main([*args, "--energy"]) == 0 and (out / "energy.png").is_file()
+    assert main(args) == 0
+    assert (out / "figure.png").is_file() and not (out / "energy.png").exists()
