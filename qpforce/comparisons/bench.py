@@ -28,6 +28,7 @@ from ..sim.loop import simulate
 from ..sim.plant import CONTROL_TICK_S, MujocoPlant, Push
 from ..solvers.interface import Distributor, DistributorBase
 from ..solvers.problem import ContactProblem, DistributionStatus
+from .runner import processor_name
 
 DEFAULT_DISTRIBUTORS = ("pinv", "qp-unilateral/proxqp", "qp-pyramid/proxqp", "qp-pyramid/daqp",
                         "qp-pyramid/osqp", "socp-cone/clarabel")
@@ -203,7 +204,7 @@ def run_bench(distributors: list[str] | None = None, problems: str = "squat",
             loops.extend(closed_loop_timing([name], robot, duration_s))
     result = {"problems": problems, "n_problems": len(seq), "robot": robot,
               "machine": {"python": platform.python_version(), "machine": platform.machine(),
-                          "processor": platform.processor(), "numpy": np.__version__},
+                          "processor": processor_name(), "numpy": np.__version__},
               "distributors": rows}
     if loop:
         result["closed_loop"] = loops

@@ -34,6 +34,23 @@ from .parallel import process_pool
 RESULT_FILE = "result.json"
 
 
+
+def processor_name() -> str:
+    """The CPU's model name: ``platform.processor()`` where it says one (macOS, Windows),
+    else Linux's ``/proc/cpuinfo`` "model name", else "?"."""
+    name = platform.processor()
+    if name and name not in ("x86_64", "aarch64", "arm64", "i386"):
+        return name
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as cpuinfo:
+            for line in cpuinfo:
+                key, _, value = line.partition(":")
+                if key.strip() in ("model name", "Model") and value.strip():
+                    return value.strip()
+    except OSError:
+        pass
+    return name or "?"
+
 def _versions() -> dict:
     import mujoco
     import pinocchio
@@ -43,7 +60,7 @@ def _versions() -> dict:
     return {"qpforce_version": __version__, "numpy_version": np.__version__,
             "mujoco_version": mujoco.__version__, "pinocchio_version": pinocchio.__version__,
             "python_version": platform.python_version(),
-            "machine": f"{platform.machine()} / {platform.processor() or '?'} / "
+            "machine": f"{platform.machine()} / {processor_name()} / "
                        f"{os.cpu_count()} cpus",
             "hostname": socket.gethostname()}
 

@@ -823,3 +823,23 @@ def test_a_grid_gives_every_cell_its_settings_and_distributor_options(tmp_path):
         Grid(("squat",), ("pinv",), distributor_options={"faces": 8})
     with pytest.raises(ConfigError, match="the TSID baseline is a controller without options"):
         Grid(("squat",), ("tsid",), distributor_options={"faces": 8})
+
+
+def test_the_machine_names_its_processor_where_platform_does_not(monkeypatch):
+    """The report's header named the CPU "?" on Linux, where platform.processor() is empty
+    or the architecture; /proc/cpuinfo's model name is taken there."""
+    import platform
+    from pathlib import Path
+
+    from qpforce.comparisons.runner import processor_name
+
+    monkeypatch.setattr(platform, "processor", lambda: "Intel64 Family 6 Model 85")
+    assert processor_name() == "Intel64 Family 6 Model 85"
+    cpuinfo = Path("/proc/cpuinfo")
+    if not cpuinfo.is_file():
+        pytest.skip("no /proc/cpuinfo here")
+    names = [line.split(":", 1)[1].strip() for line in cpuinfo.read_text().splitlines()
+             if line.split(":", 1)[0].strip() in ("model name", "Model")]
+    for empty in ("", "x86_64"):
+        monkeypatch.setattr(platform, "processor", lambda e=empty: e)
+        assert processor_name() == (names[0] if names else empty or "?")
