@@ -57,9 +57,15 @@ def distinguishable(index: int) -> dict:
 
 
 def _push_markers(ax, log: SimulationLog) -> None:
-    """The pushes as red bands, a fall as a dotted vertical line."""
+    """The pushes as red bands, a fall as a dotted vertical line. Only the pushes that start
+    within the log's time span are drawn, each cut at the log's end: a scenario's later
+    pushes would stretch a short run's time axis to theirs."""
+    t = log["t"]
+    first, last = (float(t[0]), float(t[-1])) if len(t) else (0.0, -1.0)
     for p in log.pushes:
-        ax.axvspan(p.start_s, p.start_s + p.duration_s, color="tab:red", alpha=0.15, lw=0)
+        if first <= p.start_s <= last:
+            ax.axvspan(p.start_s, min(p.start_s + p.duration_s, last), color="tab:red",
+                       alpha=0.15, lw=0)
     if log.fell and log.fall_time_s is not None:
         ax.axvline(log.fall_time_s, color="k", lw=0.8, ls=":")
 

@@ -94,3 +94,27 @@ def test_a_log_without_ticks_is_no_figure_and_a_fall_at_0_s_is_titled(model1, tm
                         lambda fig, text, *a, **k: titles.append(text) or real(fig, text, *a, **k))
     squat_figure(replace(log, fell=True, fall_time_s=0.0), tmp_path / "fell.png")
     assert "FELL at 0.00 s" in titles[-1]
+
+
+def test_pushes_after_a_short_run_are_not_drawn_nor_stretch_its_time_axis(model1, tmp_path,
+                                                                          monkeypatch):
+    """A 2 s driven walk's figure had a 0-22 s time axis: every push of the scenario was
+    drawn, those after the log's end too. Only the pushes starting within the log are drawn,
+    cut at its end."""
+    import matplotlib.pyplot as plt
+
+    from qpforce.analysis import plots
+
+    log = simulate(model1, make_scenario("squat"), solvers.make("pinv"), 0.2,
+                   pushes=[Push(0.15, (5.0, 0.0, 0.0), 0.2), Push(20.0, (5.0, 0.0, 0.0), 0.2)])
+    assert len(log.pushes) == 2 and log["t"][-1] < 0.25
+    kept = {}
+    monkeypatch.setattr(plots, "_save", lambda fig, path: kept.setdefault("fig", fig))
+    plots.squat_figure(log, tmp_path / "x.png")
+    fig = kept["fig"]
+    for ax in fig.axes:
+        assert ax.get_xlim()[1] < 0.3
+    bands = [p for p in fig.axes[0].patches]
+    assert len(bands) == 1
+    assert bands[0].get_x() + bands[0].get_width() <= log["t"][-1] + 1e-12
+    plt.close(fig)
