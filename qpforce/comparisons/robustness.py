@@ -307,11 +307,21 @@ def _level_text(fault: str, level) -> str:
     return f"{level:g}"
 
 
+def shortened(result: dict) -> str | None:
+    """What a study whose runs were shortened (``duration_scale`` below 1) says under its
+    table and in its figure's title; None for the full runs."""
+    scale = result.get("duration_scale", 1.0)
+    if scale == 1:
+        return None
+    return f"runs shortened to {scale:g}x their durations (duration scale {scale:g})"
+
+
 def format_table(result: dict) -> str:
     """Markdown: per fault (rows) and scenario/distributor (columns) the largest level held
     (every milder one held too) and, in brackets, the CoM RMS there over the fault-free
     run's (n/a: either not finite; the walk: its mean speed there, its CoM has no fixed
-    reference). The study's scenario settings, if any, on a line before the table."""
+    reference). The study's scenario settings, if any, on a line before the table; that its
+    runs were shortened, if they were, on a line after it."""
     nominal = {(n["scenario"], n["distributor"]): n for n in result["nominal"]}
     columns = [(s, d) for s in result["scenarios"] for d in result["distributors"]]
     head = "| fault (levels) | " + " | ".join(f"{s}, {d}" for s, d in columns) + " |"
@@ -343,6 +353,9 @@ def format_table(result: dict) -> str:
     settings = result.get("settings") or {}
     if settings:
         lines.insert(0, "settings: " + ", ".join(f"{k}={v}" for k, v in settings.items()) + "\n")
+    note = shortened(result)
+    if note is not None:
+        lines.append(f"\n{note}: a quick look, not the full sweep's table")
     return "\n".join(lines)
 
 
@@ -377,7 +390,9 @@ def figure(result: dict, path) -> None:
             ax.text(j, i, "-" if np.isnan(grid[i, j]) else f"{grid[i, j]:.2f}", ha="center",
                     va="center", fontsize=7)
     fig.colorbar(im, ax=ax, label="fraction of the levels held (milder first)")
-    ax.set_title("robustness: fault levels held per scenario and distributor")
+    note = shortened(result)
+    ax.set_title("robustness: fault levels held per scenario and distributor"
+                 + ("" if note is None else f"\n{note}"))
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -577,6 +577,27 @@ def test_merging_refuses_a_robustness_json_this_version_cannot_table():
             merge_results([_robustness_result(), result], ["a.json", "b.json"])
 
 
+def test_a_shortened_robustness_study_says_so_in_its_table_and_figure(tmp_path, monkeypatch):
+    """Runs shortened by --duration-scale were told only in robustness.json; the table and
+    the figure's title say it too, and the full runs' say nothing."""
+    import matplotlib.pyplot as plt
+
+    from qpforce.comparisons.robustness import figure, format_table
+
+    titles = []
+    close = plt.close
+    monkeypatch.setattr(plt, "close", lambda fig: (titles.append(fig.axes[0].get_title()),
+                                                   close(fig)))
+    for scale, said in ((0.1, True), (1.0, False)):
+        result = _robustness_result(duration_scale=scale)
+        table = format_table(result)
+        figure(result, tmp_path / "robustness.png")
+        assert ("runs shortened to 0.1x their durations (duration scale 0.1)" in table) is said
+        assert table.splitlines()[-1].startswith("runs shortened") is said
+        assert ("runs shortened to 0.1x" in titles[-1]) is said
+    assert "| inertia (1.2, 1.5, 2, 3 x) | 1.2 [1.0x] |" in table
+
+
 @pytest.mark.parametrize("axes, message", [
     ({"mus": (None, 1.0)}, "the grid's mus gives 1.0 more than once ('model' is model1's"),
     ({"mus": (0.5, 0.5)}, "the grid's mus gives 0.5 more than once"),
