@@ -545,7 +545,8 @@ def test_faults_that_cannot_act_are_warned_about(model1):
     from qpforce.sim.faults import Faults
 
     squat, pinv = make_scenario("squat"), solvers.make("pinv")
-    with pytest.warns(UserWarning, match="change nothing in this run"):
+    with pytest.warns(UserWarning, match="change nothing in this run: the controller of "
+                                         "scenario 'squat' does not read the contact flags"):
         simulate(model1, squat, pinv, 0.02, faults=Faults(contact_dropout_probability=0.5))
     with pytest.warns(UserWarning, match="as long as the run"):
         simulate(model1, squat, pinv, 0.02, faults=Faults(latency_ticks=20))

@@ -464,7 +464,7 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor | N
     if faults is not None and faults.active:
         injector = FaultInjector(faults, robot.n_joints, plant.dt)
         _warn_about_idle_faults(faults, None if controller_was_given else config,
-                                duration, plant.dt)
+                                duration, plant.dt, scenario.name)
     log.faults = None if faults is None else faults.describe()
     log.plant_variation = None if variation is None else variation.describe()
     try:
@@ -707,16 +707,17 @@ def _check_run_options(duration_s, progress, viewer, video=None, video_config=No
 
 
 def _warn_about_idle_faults(faults: Faults, config: ControllerConfig | None, duration_s: float,
-                            dt_s: float) -> None:
+                            dt_s: float, scenario: str) -> None:
     """A warning for faults that cannot act on this run: contact-flag faults on a controller
     that does not read the flags (``config``: the scenario's, None for a user's controller),
     a latency as long as the run."""
     contact_faults = faults.contact_dropout_probability > 0 or faults.false_contact_probability > 0
     if contact_faults and config is not None and not config.gate_with_contact_flags:
-        warnings.warn("contact-flag faults (contact_dropout_probability, "
-                      "false_contact_probability) change nothing in this run: its controller "
-                      "does not read the contact flags (ControllerConfig."
-                      "gate_with_contact_flags is False; the walks read them)", stacklevel=3)
+        warnings.warn(f"contact-flag faults (contact_dropout_probability, "
+                      f"false_contact_probability) change nothing in this run: the controller "
+                      f"of scenario {scenario!r} does not read the contact flags "
+                      f"(ControllerConfig.gate_with_contact_flags is False), so the run is the "
+                      f"fault-free one; the walks read them", stacklevel=3)
     if faults.latency_ticks * dt_s >= duration_s:
         warnings.warn(f"latency_ticks={faults.latency_ticks} ({faults.latency_ticks * dt_s:g} s) "
                       f"is as long as the run ({duration_s:g} s): the controller never sees "

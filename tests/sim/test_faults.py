@@ -135,3 +135,22 @@ def test_a_latency_no_shorter_than_the_run_is_refused(model1):
             simulate(model1, squat, pinv, 0.05, base_config=ControllerConfig(latency_s=latency))
     log = simulate(model1, squat, pinv, 0.05, base_config=ControllerConfig(latency_s=0.049))
     assert log.controller_config["latency_s"] == 0.049
+
+
+@pytest.mark.parametrize("scenario", ["squat", "table-lean"])
+def test_contact_dropout_on_a_controller_that_reads_no_flags_is_warned_and_changes_nothing(
+        scenario):
+    """``qpforce run squat --fault contact_dropout_probability=1`` ran the fault-free run
+    without naming why; the warning names the scenario, and the run is the fault-free one
+    (to rounding)."""
+    from qpforce import robots
+
+    robot = robots.load("model2" if scenario == "table-lean" else "model1")
+    with pytest.warns(UserWarning, match=f"the controller of scenario '{scenario}' does not "
+                                         f"read the contact flags"):
+        faulty = simulate(robot, make_scenario(scenario), solvers.make("pinv"), 0.05,
+                          faults=Faults(contact_dropout_probability=1.0))
+    nominal = simulate(robot, make_scenario(scenario), solvers.make("pinv"), 0.05)
+    assert faulty.counters["contact_dropouts"] > 0
+    np.testing.assert_allclose(faulty["torques"], nominal["torques"], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(faulty["com"], nominal["com"], rtol=0, atol=1e-12)
