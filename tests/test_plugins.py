@@ -198,6 +198,22 @@ def test_the_command_line_loads_plugins_before_the_command(doc_plugin, capsys):
     assert "plugin 'no_such_plugin': no module" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("value, said", [
+    ("abc", "dls: damping must be a finite number >= 0, e.g. 1e-3, got 'abc'"),
+    ("-1", "dls: damping must be a finite number >= 0, e.g. 1e-3, got -1")])
+def test_the_documented_distributor_refuses_a_bad_damping(doc_plugin, tmp_path, capsys, value,
+                                                          said):
+    """``--distributor-option damping=abc`` printed Python's ValueError from float() with a
+    traceback; the guide's distributor checks its option and the command line says so."""
+    assert main(["--plugin", str(doc_plugin), "run", "slow-squat", "--distributor", "dls",
+                 "--distributor-option", f"damping={value}", "--duration", "0.05", "--quiet",
+                 "--out", str(tmp_path / "run")]) == 2
+    err = capsys.readouterr().err
+    assert f"qpforce: error: {said}" in err and "Traceback" not in err
+    with pytest.raises(qpforce.InvalidOptionError, match=said):
+        solvers.make("dls", damping=float(value) if value != "abc" else value)
+
+
 def test_bad_strategies_are_refused_when_registered(registries):
     from dataclasses import dataclass
 

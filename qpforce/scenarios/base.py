@@ -14,7 +14,7 @@ from ..checks import check_registry_entry
 from ..control.balance import BalanceController, BalanceReference, ControllerConfig
 from ..control.interface import Controller
 from ..control.settings import validate_settings
-from ..errors import ConfigError, UnknownNameError
+from ..errors import ConfigError, QPForceError, UnknownNameError
 from ..robots.spec import RobotModel
 from ..sim.conditions import PlantConditions
 from ..sim.plant import CONTROL_TICK_S, Push
@@ -153,6 +153,13 @@ def make_scenario(name: str, /, *positional, **config) -> Scenario:
         return scenario
     except TypeError as exc:
         raise ConfigError(f"scenario {name!r}: {exc}") from None
+    except ValueError as exc:
+        if isinstance(exc, QPForceError):  # the scenario's own check says what is right
+            raise
+        given = ", ".join(f"{k}={v!r}" for k, v in config.items()) or "no settings"
+        raise ConfigError(f"scenario {name!r} could not be built with {given}: "
+                          f"{type(exc).__name__}: {exc}; give each setting a value of the "
+                          f"kind the scenario takes") from exc
 
 
 def _check_setting_names(name: str, factory: Callable[..., Scenario], flat: dict) -> None:

@@ -9,7 +9,7 @@ from typing import Any
 
 from .. import plugins
 from ..checks import check_registry_entry
-from ..errors import InvalidOptionError, UnknownNameError
+from ..errors import InvalidOptionError, QPForceError, UnknownNameError
 from .interface import Distributor, require_distributor
 
 
@@ -83,11 +83,20 @@ def make(name: str, /, **options: Any) -> Distributor:
     entry = _REGISTRY[name]
     valid = entry.options
     unknown = sorted(set(options) - set(valid))
+    listing = ", ".join(f"{k}={v!r}" for k, v in valid.items()) or "none"
     if unknown:
-        listing = ", ".join(f"{k}={v!r}" for k, v in valid.items()) or "none"
         raise InvalidOptionError(
             f"distributor {name!r} has no option(s) {', '.join(unknown)}; valid options "
             f"(with defaults): {listing}")
-    distributor = entry.factory(**options)
+    try:
+        distributor = entry.factory(**options)
+    except QPForceError:
+        raise
+    except (TypeError, ValueError) as exc:  # a factory's own conversion, e.g. float("abc")
+        given = ", ".join(f"{k}={v!r}" for k, v in options.items()) or "no options"
+        raise InvalidOptionError(
+            f"distributor {name!r} could not be made with {given}: {type(exc).__name__}: "
+            f"{exc}; give each option a value of the kind its default has (options with "
+            f"defaults: {listing})") from exc
     require_distributor(distributor, f"what the factory of distributor {name!r} returned")
     return distributor

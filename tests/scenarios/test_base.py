@@ -29,6 +29,29 @@ def test_a_factory_that_is_not_callable_is_refused(scratch_registry):
     assert isinstance(make_scenario("my-squat", squat_amplitude_m=0.0), SquatScenario)
 
 
+def _squat_of_numbers(**config):
+    """A user's factory that converts its settings itself, as plugins do."""
+    return SquatScenario(**{k: float(v) for k, v in config.items()})
+
+
+def test_a_factorys_own_value_error_is_a_config_error_naming_the_settings(scratch_registry):
+    """A plugin's factory doing float("abc") stopped the command line with Python's
+    ValueError and a traceback; it is a ConfigError naming the scenario, the settings given
+    and the cause. The scenario's own typed errors pass as they are."""
+    register_scenario("numbers", _squat_of_numbers, "a user's")
+    with pytest.raises(ConfigError, match=r"scenario 'numbers' could not be built with "
+                                          r"squat_amplitude_m='abc': ValueError: could not "
+                                          r"convert string to float: 'abc'; give each setting") \
+            as caught:
+        make_scenario("numbers", squat_amplitude_m="abc")
+    assert isinstance(caught.value.__cause__, ValueError)
+    assert make_scenario("numbers", squat_amplitude_m="0.02").config.squat_amplitude_m == 0.02
+    with pytest.raises(ConfigError, match="^SquatConfig.squat_frequency_hz must be a finite") \
+            as caught:
+        make_scenario("numbers", squat_frequency_hz=float("nan"))
+    assert "could not be built" not in str(caught.value)
+
+
 def test_a_ramp_longer_than_floating_point_squares_is_flat():
     """A table-lean whose lean takes 1.3e154 s (its start_s) raised OverflowError squaring
     the ramp for the second derivative: the ramp is flat (0, 0, 0) at t = 1 s, and a
