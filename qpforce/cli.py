@@ -1039,6 +1039,9 @@ def main(argv: list[str] | None = None) -> int:
     except QPForceError as exc:
         print(f"qpforce: error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:  # Ctrl-C: said as the errors are, not as a traceback
+        print(f"{_own_line()}qpforce: interrupted", file=sys.stderr)
+        return 130
     except BrokenPipeError:  # the output's reader left (e.g. "| head -1"): not an error
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())  # no second error when Python flushes stdout
@@ -1051,9 +1054,15 @@ def _format_warning(message, category, filename, lineno, line=None) -> str:
     """A warning as the command line shows it: ``qpforce: warning: ...`` on one line, not
     Python's file, line number and source line of the library's call; on a line of its own
     when a progress bar is being drawn."""
+    return f"{_own_line()}qpforce: warning: {message}\n"
+
+
+def _own_line() -> str:
+    """A line break when a progress bar is being drawn (what follows starts a line of its
+    own), else nothing."""
     from .sim.progress import bar_on_screen
 
-    return f"{chr(10) if bar_on_screen() else ''}qpforce: warning: {message}\n"
+    return "\n" if bar_on_screen() else ""
 
 
 if __name__ == "__main__":

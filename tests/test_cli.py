@@ -921,3 +921,21 @@ def test_a_run_leaves_no_earlier_runs_energy_figure_in_its_folder(tmp_path):
     assert main([*args, "--energy"]) == 0 and (out / "energy.png").is_file()
     assert main(args) == 0
     assert (out / "figure.png").is_file() and not (out / "energy.png").exists()
+
+
+def test_an_interrupted_command_says_so_without_a_traceback(monkeypatch, tmp_path, capsys):
+    """Ctrl-C during ``qpforce run`` printed Python's KeyboardInterrupt traceback; the
+    command line says it was interrupted and exits 130, as a shell does."""
+    from qpforce import cli
+
+    def interrupted(args):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(cli, "_cmd_run", interrupted)
+    try:
+        code = main(["run", "squat", "--duration", "0.01", "--quiet",
+                     "--out", str(tmp_path / "run")])
+    except KeyboardInterrupt:  # not re-raised: it would stop the test run
+        pytest.fail("the KeyboardInterrupt left main()")
+    assert code == 130
+    assert capsys.readouterr().err == "qpforce: interrupted\n"
