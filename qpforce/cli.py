@@ -402,6 +402,17 @@ def _output_directory(path: str, flag: str = "--out") -> Path:
     return out
 
 
+def _refuse_empty_file(path: str | None, flag: str, what: str, example: str,
+                       without: str) -> None:
+    """A ``ConfigError`` for an empty file path given to ``flag`` (``what``: what it would
+    hold; ``without``: what leaving ``flag`` out does), which would otherwise be read as the
+    current directory or taken as not given."""
+    if path is not None and not path.strip():
+        raise ConfigError(f"{flag} needs a file to write {what} into, got an empty path "
+                          f"{path!r}; give one, e.g. {flag} {example}, or leave {flag} out "
+                          f"{without}")
+
+
 def _read_json(path: str, option: str):
     """The JSON file ``path`` names; a ``ConfigError`` if it is missing or not JSON."""
     try:
@@ -465,13 +476,15 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
     names = list(_split_names(args.distributors, "--distributors")) \
         if args.distributors is not None else list(DEFAULT_DISTRIBUTORS)
-    if args.json:  # refused before the minutes of timing, not after
+    if args.json is not None:  # refused before the minutes of timing, not after
+        _refuse_empty_file(args.json, "--json", "the results", "bench.json",
+                           "to print them only")
         check_output_path(args.json, "--json", "", "bench.json")
     result = run_bench(names, args.problems, args.duration, args.robot,
                        with_yardstick=not args.no_yardstick, loop=not args.no_loop,
                        progress=True, rounds=args.rounds)
     print(format_table(result))
-    if args.json:
+    if args.json is not None:
         write_json(result, args.json)
         print(f"wrote {args.json}")
     return 0
@@ -620,10 +633,8 @@ def _cmd_robot_check(args: argparse.Namespace) -> int:
 def _cmd_robot_init(args: argparse.Namespace) -> int:
     from .robots.init import init_description
 
-    if args.out is not None and not args.out.strip():
-        raise ConfigError(f"--out needs a file to write the description into, got an empty "
-                          f"path {args.out!r}; give one, e.g. --out robot.qpforce.toml, or "
-                          f"leave --out out for {Path(args.urdf).with_suffix('.qpforce.toml')}")
+    _refuse_empty_file(args.out, "--out", "the description", "robot.qpforce.toml",
+                       f"for {Path(args.urdf).with_suffix('.qpforce.toml')}")
     out = Path(args.out) if args.out is not None else Path(args.urdf).with_suffix(".qpforce.toml")
     out = init_description(args.urdf, out, overwrite=args.force)
     print(out.read_text())

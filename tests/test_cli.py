@@ -747,8 +747,8 @@ def test_compare_refuses_a_scenario_the_robot_cannot_stand_before_any_cell(tmp_p
 
 def test_bench_json_that_cannot_be_written_is_refused_before_the_timing(tmp_path, capsys,
                                                                         monkeypatch):
-    """A directory, or a file where its folder should be: refused before any timing; a
-    missing folder is made."""
+    """A directory, a file where its folder should be, or an empty path: refused before any
+    timing; a missing folder is made."""
     import qpforce.comparisons.bench as bench
 
     def no_timing(*args, **kwargs):
@@ -762,6 +762,11 @@ def test_bench_json_that_cannot_be_written_is_refused_before_the_timing(tmp_path
                      "--json", str(path)]) == 2
         err = capsys.readouterr().err
         assert f"--json: cannot write {str(path)!r}" in err and message in err, err
+    for empty in ("", " "):  # was taken as no --json: the results timed and not written
+        assert main(["bench", "--distributors", "pinv", "--json", empty]) == 2
+        assert f"qpforce: error: --json needs a file to write the results into, got an empty " \
+               f"path {empty!r}; give one, e.g. --json bench.json, or leave --json out to " \
+               f"print them only" in capsys.readouterr().err
     monkeypatch.setattr(bench, "run_bench", lambda *args, **kwargs: {"n_problems": 0})
     monkeypatch.setattr(bench, "format_table", lambda result: "table")
     path = tmp_path / "new" / "bench.json"
