@@ -125,7 +125,9 @@ class MirrorPlacement:
 class CapturePointPlacement:
     """The mirror target, moved toward the capture point when that lies beyond the mirror
     step's reach, within the leg's reach and without crossing the legs; a step now and a
-    lateral stance-phase brake when the stance sole cannot hold it (module docstring).
+    lateral stance-phase brake when the stance sole cannot hold it.
+
+    The module docstring gives the law in full.
 
     Attributes:
         max_reach_m: largest horizontal distance of the swing foot's target from the CoM [m]

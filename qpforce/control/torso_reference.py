@@ -113,7 +113,9 @@ class WorldTorso:
 
 @dataclass(frozen=True)
 class FollowPelvisTorso:
-    """The scenario's reference tilted with the pelvis beyond a dead zone (module docstring).
+    """The scenario's reference tilted with the pelvis beyond a dead zone.
+
+    The module docstring gives the rule in full.
 
     Attributes:
         deadzone_rad: the pelvis tilt (the angle of its z axis from the vertical) below which
@@ -141,7 +143,9 @@ class FollowPelvisTorso:
 @dataclass
 class WaistGatedTorso:
     """``follow-pelvis`` engaged by a saturated waist, held while the pelvis is beyond the dead
-    zone (module docstring). Stateful: one instance per controller.
+    zone. Stateful: one instance per controller.
+
+    The module docstring gives the rule in full.
 
     Attributes:
         deadzone_rad, fraction: as :class:`FollowPelvisTorso`'s.

@@ -69,3 +69,17 @@ def test_a_registered_strategys_options_are_checked_against_their_annotations():
         with pytest.raises(ConfigError, match=f"test law 'law': option {option} must "
                                               f"be {what} .*got {bad!r}"):
             registry.make("law", **{option: bad})
+
+
+@pytest.mark.parametrize("module", ["placement", "torso_reference"])
+def test_a_strategys_summary_stands_alone(module):
+    """``qpforce strategies`` described the capture-point law and the torso rules ending in
+    "(module docstring)", a pointer into the source; a summary is the first paragraph of the
+    class's docstring and reads on its own."""
+    import importlib
+
+    registry = importlib.import_module(f"qpforce.control.{module}")._REGISTRY
+    for name in registry.available():
+        summary = registry.summary(name)
+        assert summary.endswith(".") and len(summary) > 20, (name, summary)
+        assert "docstring" not in summary, (name, summary)
