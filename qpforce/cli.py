@@ -14,6 +14,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from . import plugins, robots, scenarios, solvers
+from .analysis.metrics import speed_window
 from .checks import refuse_repeats
 from .comparisons.push_study import SURVIVAL_CRITERIA, PushStudy
 from .comparisons.robustness import RobustnessStudy
@@ -184,7 +185,7 @@ def _summary(scenario: str, distributor: str, metrics: dict) -> str:
         speed = metrics.get("mean_speed_mps")
         com = (f"CoM height RMS {c['z'] * 1e3:.1f} mm  {metrics['steps']} steps  mean speed "
                + ("n/a" if speed is None else f"{speed:.2f} m/s")
-               + (" (last 3 s before the fall)" if metrics["fell"] else " (last 3 s)"))
+               + f" ({speed_window(metrics)})")
         crossing = metrics.get("leg_crossing_m")
         if crossing:  # a step through the other leg, which the plant lets pass
             com += (f"  feet crossed by up to {crossing * 1e3:.0f} mm for "

@@ -198,6 +198,21 @@ def _time_until_held(t: np.ndarray, ok: np.ndarray, after_s: float, hold_s: floa
     return round(float(t[first + hits[0]] - after_s), 9) if len(hits) else None
 
 
+SPEED_WINDOW_S = 3.0
+"""The mean speed (``mean_speed_mps``) is over the last this many seconds of a walk."""
+
+
+def speed_window(metrics: dict) -> str:
+    """What ``mean_speed_mps`` of ``metrics`` was the mean of: ``last 3 s``, or ``last 2 s``
+    for a run of 2 s, ``... before the fall`` for a run that fell (its window ends there)."""
+    fell = bool(metrics.get("fell"))
+    end = metrics.get("fall_time_s") if fell else None
+    end = metrics.get("duration_s") if end is None else end
+    window = SPEED_WINDOW_S if not is_real(end) or not math.isfinite(end) \
+        else min(SPEED_WINDOW_S, end)
+    return f"last {window:g} s" + (" before the fall" if fell else "")
+
+
 def walking_metrics(log: SimulationLog, desired_speed_mps: float | None = None) -> dict:
     """steps, mean forward speed over the last 3 s, heading RMS, recovery after the last push,
     the feet's crossing (:func:`leg_crossing`).
@@ -216,9 +231,9 @@ def walking_metrics(log: SimulationLog, desired_speed_mps: float | None = None) 
     require_ticks(log, "walking_metrics")
     t, v = log["t"], log["com_velocity"][:, 0]
     if log.fell and log.fall_time_s is not None:
-        last = (t >= log.fall_time_s - 3.0) & (t < log.fall_time_s)
+        last = (t >= log.fall_time_s - SPEED_WINDOW_S) & (t < log.fall_time_s)
     else:
-        last = t >= t[-1] - 3.0
+        last = t >= t[-1] - SPEED_WINDOW_S
     yaw = log["base_rpy"][:, 2]
     out = {"steps": log.counters.get("steps"),
            "mean_speed_mps": float(np.mean(v[last])) if last.any() else None,

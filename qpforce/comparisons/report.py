@@ -19,6 +19,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from ..analysis.metrics import speed_window  # noqa: E402
 from ..analysis.plots import distinguishable, legend  # noqa: E402
 from ..control.gains import GAIN_PRESETS, PAPER_GAINS  # noqa: E402
 from ..errors import ConfigError  # noqa: E402
@@ -96,7 +97,7 @@ PAPER_REFERENCE = {
                      "1000 N right, 500 N left", _pushes),
                     ("walking speed", "about 0.5 m/s, steady",
                      lambda m: f"{_number(m.get('mean_speed_mps')):.2f} m/s (mean of the "
-                               f"last 3 s{' before the fall' if m.get('fell') else ''}), "
+                               f"{speed_window(m)}), "
                                f"{_number(m.get('steps')):.0f} steps in "
                                f"{_number(m.get('duration_s')):g} s")],
     "speed-walk": [("desired speed", "1 m/s",

@@ -188,6 +188,28 @@ def test_the_mean_speed_of_a_run_that_fell_is_the_walk_before_the_fall():
     assert "(last 3 s)" in _summary("w", "d", {**line, "fell": False})
 
 
+def test_the_summary_names_the_mean_speeds_window_of_a_short_walk():
+    """A 2 s walk's summary said "mean speed ... (last 3 s)": the window is the run's 2 s (or
+    the time before its fall); from 3 s on the text is as it was."""
+    from qpforce.analysis.metrics import speed_window
+
+    line = {"com_rms_m": {"x": 0.0, "y": 0.0, "z": 0.0}, "zmp_inside_fraction": 1.0,
+            "torso_rms_rad": 0.0, "tick_time_us": {"median": 1.0}, "real_time_factor": 1.0,
+            "steps": 4, "mean_speed_mps": 0.5, "fell": False, "fall_time_s": None}
+    for duration, fell_at, said in ((2.0, None, "last 2 s"),
+                                    (1.9999999999999998, None, "last 2 s"),
+                                    (0.3, None, "last 0.3 s"),
+                                    (3.0, None, "last 3 s"),
+                                    (10.0, None, "last 3 s"),
+                                    (4.0, 1.5, "last 1.5 s before the fall"),
+                                    (10.0, 5.5, "last 3 s before the fall")):
+        metrics = {**line, "duration_s": duration, "fell": fell_at is not None,
+                   "fall_time_s": fell_at}
+        assert speed_window(metrics) == said
+        assert f"mean speed 0.50 m/s ({said})  torso RMS" in _summary("w", "d", metrics)
+    assert speed_window({}) == "last 3 s"  # a row without a duration: the full window
+
+
 def test_compute_metrics_takes_a_log():
     from qpforce import ConfigError
 
