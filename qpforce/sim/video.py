@@ -39,6 +39,11 @@ MAX_FPS = round(1.0 / CONTROL_TICK_S)
 """The highest frame rate [1/s of simulated time]: a frame is rendered after a control tick
 at most, so a higher rate would label the ticks' frames as shorter than they are."""
 
+MAX_SIDE_PX = 8192
+"""The widest and tallest frame [px]: MuJoCo renders offscreen into a framebuffer of the
+frame's size, which OpenGL drivers refuse beyond some size (Mesa's EGL between 8192 and
+20000 px), and a failed one read as a missing library."""
+
 FFMPEG_MESSAGE_LINES = 6
 """How many of ffmpeg's last lines of error output a :class:`VideoError` quotes (the cause
 comes a few lines before the end: "Conversion failed!", "Nothing was written ...")."""
@@ -67,6 +72,12 @@ class VideoConfig:
             value = getattr(self, name)
             if not is_integer(value) or value <= 0:
                 raise VideoError(f"VideoConfig.{name} must be a positive integer, got {value!r}")
+        for name in ("width", "height"):
+            if getattr(self, name) > MAX_SIDE_PX:
+                raise VideoError(f"VideoConfig.{name} must be at most {MAX_SIDE_PX} px (the "
+                                 f"offscreen framebuffer MuJoCo renders a frame into), got "
+                                 f"{getattr(self, name)}; give a smaller frame, e.g. "
+                                 f"1920 x 1080")
         if self.fps > MAX_FPS:
             raise VideoError(f"VideoConfig.fps must be at most {MAX_FPS} (one frame per "
                              f"{CONTROL_TICK_S * 1e3:g} ms control tick), got {self.fps}: the "
@@ -125,6 +136,10 @@ def make_renderer(model: mujoco.MjModel, width: int, height: int) -> mujoco.Rend
         return mujoco.Renderer(model, height, width)
     except Exception as exc:  # mujoco raises FatalError, RuntimeError or AttributeError here
         backend = os.environ.get("MUJOCO_GL", "(unset)")
+        if "framebuffer is not complete" in str(exc):  # rendering works, not at this size
+            raise VideoError(f"offscreen rendering with MUJOCO_GL={backend} cannot make a "
+                             f"framebuffer of {width} x {height} px: {exc}; give a smaller "
+                             f"frame, e.g. 1920 x 1080") from exc
         raise VideoError(
             f"offscreen rendering failed with MUJOCO_GL={backend}: {exc}. On a machine "
             f"without a display set MUJOCO_GL=egl (needs Debian's libegl1, e.g. apt-get "

@@ -134,3 +134,39 @@ def test_a_video_fps_above_the_control_rate_is_refused(tmp_path, capsys):
                  "--video", str(tmp_path / "v.mp4"), "--video-fps", "5000"]) == 2
     assert "fps must be at most 1000" in capsys.readouterr().err
     assert not (out / "metrics.json").exists() and not (tmp_path / "v.mp4").exists()
+
+
+def test_a_frame_larger_than_an_offscreen_framebuffer_is_refused_before_the_run(tmp_path,
+                                                                                capsys):
+    """``--video-size 100000x100000`` ran, then said offscreen rendering failed and to
+    install libegl1, which was there: the frame was too large. Beyond 8192 px a side it is
+    refused when the video is set, before the run; a framebuffer the driver refuses is said
+    to be one."""
+    from qpforce.cli import main
+    from qpforce.sim.video import MAX_SIDE_PX, make_renderer
+
+    assert VideoConfig(width=MAX_SIDE_PX, height=2).width == MAX_SIDE_PX
+    for size in ({"width": 100_000}, {"height": MAX_SIDE_PX + 2}):
+        with pytest.raises(VideoError, match=f"must be at most {MAX_SIDE_PX} px .*offscreen "
+                                             f"framebuffer"):
+            VideoConfig(**size)
+    out = tmp_path / "run"
+    assert main(["run", "squat", "--duration", "0.2", "--quiet", "--out", str(out),
+                 "--video", str(tmp_path / "v.mp4"), "--video-size", "100000x100000"]) == 2
+    err = capsys.readouterr().err
+    assert "VideoConfig.width must be at most 8192 px" in err and "libegl1" not in err
+    assert not (out / "metrics.json").exists() and not (tmp_path / "v.mp4").exists()
+
+    class Incomplete:
+        def __init__(self, *args):
+            raise RuntimeError("Offscreen framebuffer is not complete, error 0x8cd6")
+
+    import mujoco
+
+    model = mujoco.MjModel.from_xml_string("<mujoco><worldbody/></mujoco>")
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(mujoco, "Renderer", Incomplete)
+        with pytest.raises(VideoError, match="cannot make a framebuffer of 640 x 480 px") \
+                as caught:
+            make_renderer(model, 640, 480)
+    assert "libegl1" not in str(caught.value)
