@@ -38,6 +38,10 @@ F = np.array([0.0, 0.0, 700.0])
     ({"mu": True}, "mu must be a finite number, got True"),
     ({"min_normal_force_N": -1.0}, ">= 0"),
     ({"desired_zmp_in_world": [0.0]}, r"shape \(2,\)"),
+    ({"desired_zmp_in_world": [0.02, 0, 5]},  # was cut to (0.02, 0), its z dropped unseen
+     r"must have shape \(2,\), the ZMP's \(x, y\) on the contact plane \[m\], got shape "
+     r"\(3,\) \(\[0.02, 0.0, 5.0\]\); give x and y only"),
+    ({"desired_zmp_in_world": np.zeros((2, 2))}, r"got shape \(2, 2\) \(\[\[0.0, 0.0\]"),
     ({"desired_zmp_in_world": [0.0, 0.0], "moment_about_com_in_world": [1.0, 0, 0]}, "not both"),
 ])
 def test_bad_problem_is_rejected(kwargs, match):

@@ -186,8 +186,8 @@ class ContactProblem:
             tau_z of eqs. 16-21.
         desired_zmp_in_world: desired ZMP (x, y) [m] on the contact plane; if given it fixes
             the roll/pitch moment (then ``moment_about_com_in_world`` may only carry z). A
-            point (x, y, z) is taken as its (x, y): the ZMP lies on the contact plane, whatever
-            its z.
+            point (x, y, z) is refused: the ZMP lies on the contact plane, so a z would be
+            dropped.
         mu: friction coefficient (>= 0) of the ground.
         min_normal_force_N: lower bound on each point's normal force (>= 0) [N], used by the
             constrained distributors.
@@ -238,11 +238,12 @@ class ContactProblem:
                 "moment_about_com_in_world", self.moment_about_com_in_world, (3,)))
         if self.desired_zmp_in_world is not None:
             zmp = _as_array("desired_zmp_in_world", self.desired_zmp_in_world)
-            if zmp.shape == (3,):
-                zmp = zmp[:2]
-            if zmp.shape != (2,):
+            if zmp.shape != (2,):  # a point (x, y, z) too: its z would be dropped unseen
+                given = f" ({zmp.tolist()})" if zmp.size <= 6 else ""
                 raise InvalidProblemError(
-                    f"desired_zmp_in_world must have shape (2,) (x, y), got {zmp.shape}")
+                    f"desired_zmp_in_world must have shape (2,), the ZMP's (x, y) on the "
+                    f"contact plane [m], got shape {zmp.shape}{given}; give x and y only, "
+                    f"e.g. [0.02, 0.0]")
             object.__setattr__(self, "desired_zmp_in_world", zmp)
             m = self.moment_about_com_in_world
             if m is not None and (m[0] != 0.0 or m[1] != 0.0):
