@@ -718,6 +718,14 @@ def _warn_about_idle_faults(faults: Faults, config: ControllerConfig | None, dur
                       f"of scenario {scenario!r} does not read the contact flags "
                       f"(ControllerConfig.gate_with_contact_flags is False), so the run is the "
                       f"fault-free one; the walks read them", stacklevel=3)
+    if faults.latency_ticks and config is not None and not config.latency_s:
+        delay = faults.latency_ticks * dt_s
+        warnings.warn(f"latency_ticks={faults.latency_ticks} delays the torques by {delay:g} s, "
+                      f"but the controller is not told (ControllerConfig.latency_s is 0), as "
+                      f"qpforce run and the robustness sweep tell it: it acts on states "
+                      f"{delay:g} s old without compensating; give base_config="
+                      f"ControllerConfig(latency_s={delay:g}) to tell it (ignore this if the "
+                      f"untold latency is what you study)", stacklevel=3)
     if faults.latency_ticks * dt_s >= duration_s:
         warnings.warn(f"latency_ticks={faults.latency_ticks} ({faults.latency_ticks * dt_s:g} s) "
                       f"is as long as the run ({duration_s:g} s): the controller never sees "

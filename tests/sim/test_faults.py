@@ -154,3 +154,24 @@ def test_contact_dropout_on_a_controller_that_reads_no_flags_is_warned_and_chang
     assert faulty.counters["contact_dropouts"] > 0
     np.testing.assert_allclose(faulty["torques"], nominal["torques"], rtol=0, atol=1e-9)
     np.testing.assert_allclose(faulty["com"], nominal["com"], rtol=0, atol=1e-12)
+
+
+def test_a_latency_the_controller_is_not_told_is_warned_of(model1):
+    """simulate(faults=Faults(latency_ticks=5)) left the controller untold (qpforce run and
+    the robustness sweep tell it), and a run that falls that way gave no hint; the untold
+    latency is warned of, a told one is not."""
+    import warnings
+
+    from qpforce import ControllerConfig, simulate, solvers
+    from qpforce.scenarios import make_scenario
+    from qpforce.sim.faults import Faults
+
+    faults = Faults(latency_ticks=3)
+    with pytest.warns(UserWarning, match=r"latency_ticks=3 delays the torques by 0.003 s, but "
+                                         r"the controller is not told .*latency_s=0.003\)"):
+        simulate(model1, make_scenario("squat"), solvers.make("pinv"), 0.05, faults=faults)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        simulate(model1, make_scenario("squat"), solvers.make("pinv"), 0.05, faults=faults,
+                 base_config=ControllerConfig(latency_s=0.003))
+    assert not [w for w in caught if "not told" in str(w.message)]
