@@ -25,6 +25,7 @@ import numpy as np
 from ..checks import expect_type, is_integer, is_real
 from ..control.attitude import fitted_rotations, rotation_angles, rpy_of_rotations
 from ..control.balance import BalanceReference, ControllerConfig, check_latency_s
+from ..control.gaf import GRAVITY_MPS2
 from ..control.gains import gains_for
 from ..control.interface import Controller
 from ..control.kinematics import Kinematics
@@ -445,7 +446,7 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor | N
                           f"got {duration_s!r}")
     check_latency_s(config.latency_s, "ControllerConfig.latency_s", duration)
     _warn_about_partial_tick(duration, plant.dt)
-    _check_push_ticks(all_pushes, plant.dt)
+    _check_push_ticks(all_pushes, plant.dt, robot.mass_kg * GRAVITY_MPS2)
     _check_log_size(robot, duration, plant.dt, log_dir)
     refuse_aliased_frequencies(getattr(scenario, "config", None), plant.dt)
     # the caller's pushes only: a scenario's own sequence may run past a short run on purpose
@@ -606,11 +607,24 @@ def _warn_about_partial_tick(duration_s: float, dt_s: float) -> None:
                       f"ticks: the run is {ticks * dt_s:.6g} s ({ticks} ticks)", stacklevel=3)
 
 
-def _check_push_ticks(pushes: list[Push], dt_s: float) -> None:
+HARD_PUSH_WEIGHTS = 20.0
+"""A push stronger than this many times the robot's weight is warned of [-]: the paper's
+hardest is 2 (1500 N on 75 kg); far beyond, MuJoCo's state diverges within a tick and the
+run ends before it logs the push."""
+
+
+def _check_push_ticks(pushes: list[Push], dt_s: float, weight_N: float | None = None) -> None:
     """A ``ConfigError`` for a push that acts on no control tick (it lies between two: the
     plant would never apply it), a ``UserWarning`` for one whose ticks (:meth:`Push.ticks`)
-    last longer or shorter than its duration, which says the impulse the plant applies."""
+    last longer or shorter than its duration, which says the impulse the plant applies, and
+    for one beyond :data:`HARD_PUSH_WEIGHTS` times ``weight_N`` (the robot's weight)."""
     for p in pushes:
+        magnitude = float(np.linalg.norm(p.force_N))
+        if weight_N and magnitude > HARD_PUSH_WEIGHTS * weight_N:
+            warnings.warn(f"the push at {p.start_s:g} s is {magnitude:.4g} N, "
+                          f"{magnitude / weight_N:.3g} times the robot's weight ({weight_N:.4g} "
+                          f"N; the paper's hardest push is 2 times): the simulation may "
+                          f"diverge at once and end before it logs the push", stacklevel=3)
         ticks = p.ticks(dt_s)
         where = f"the push at {p.start_s:g} s for {p.duration_s:g} s"
         if not ticks:

@@ -630,3 +630,23 @@ def test_a_push_between_two_ticks_is_refused_and_a_partial_one_warned(model1):
     with pytest.warns(UserWarning, match=r"acts on 1 control tick\(s\).*impulse is \(0.1, 0, 0\)"):
         simulate(model1, squat, solvers.make("pinv"), 0.01,
                  pushes=[Push(0.0025, (100.0, 0.0, 0.0), 0.0015)])
+
+
+def test_a_push_far_beyond_the_robots_weight_is_warned_of(model1):
+    """``--push 0.5:1e12,0,0:0.1`` ran, MuJoCo diverged at the push's first tick and the run
+    ended before it logged the push, without a word on its size; a push beyond 20 times the
+    robot's weight is warned of, the paper's 1500 N is not."""
+    import warnings
+
+    from qpforce.sim.plant import Push
+
+    squat = make_scenario("squat")
+    with pytest.warns(UserWarning, match=r"the push at 0.05 s is 1e\+12 N, 1.36e\+09 times "
+                                         r"the robot's weight \(735.\d N"):
+        simulate(model1, squat, solvers.make("pinv"), 0.1,
+                 pushes=[Push(0.05, (1e12, 0.0, 0.0), 0.01)])
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        simulate(model1, squat, solvers.make("pinv"), 0.06,
+                 pushes=[Push(0.05, (1500.0, 0.0, 0.0), 0.01)])
+    assert not [w for w in caught if "times the robot's weight" in str(w.message)]
