@@ -662,7 +662,8 @@ class BalanceController:
         times must not go back (a new run: a new controller).
 
         ``update_kinematics=False`` reuses ``self.kin`` as already updated at this state (by
-        an upper layer such as SWC)."""
+        an upper layer such as SWC, which answers a non-finite state itself with
+        :meth:`nonfinite_state_torques`)."""
         start = time.perf_counter()
         self.reference = reference  # what this tick was asked (an upper layer's, e.g. SWC's)
         t, flags = time_and_flags(state)
@@ -671,7 +672,7 @@ class BalanceController:
         self._last_time_s = t
         if flags and flags.keys() != self._group_names:
             self._check_flag_names(flags)
-        if self.state_is_nonfinite(state):
+        if update_kinematics and self.state_is_nonfinite(state):  # else the upper layer's check
             return self.nonfinite_state_torques(state, start)
         if update_kinematics:
             self.kin.update(state.q, state.v)
@@ -706,10 +707,14 @@ class BalanceController:
         non-finite entry: a sensor's NaN, answered by :meth:`nonfinite_state_torques`; a
         state of other shapes or types is refused by the tick's own checks."""
         q, v = state.q, state.v
+        try:  # the tick's common case first: finite arrays (one compiled pass each)
+            if all_finite(q) and all_finite(v):
+                return False
+        except Exception:  # noqa: BLE001 - not arrays the compiled pass takes: refused later
+            return False
         return (isinstance(q, np.ndarray) and isinstance(v, np.ndarray)
                 and q.shape == (self.robot.nq,) and v.shape == (self.robot.nv,)
-                and q.dtype.kind == "f" and v.dtype.kind == "f"
-                and not (all_finite(q) and all_finite(v)))
+                and q.dtype.kind == "f" and v.dtype.kind == "f")
 
     def nonfinite_state_torques(self, state: RobotState, start_s: float | None = None
                                 ) -> np.ndarray:
