@@ -695,8 +695,7 @@ class BalanceController:
         if not all_finite(tau):
             _refuse_bad_reference(reference, self.robot.groups)  # the request's, if it is
             self.nonfinite_torques += 1
-            tau = -self.robot.damping_Nms * np.nan_to_num(state.v[6:])
-            np.clip(tau, -self._torque_limits, self._torque_limits, out=tau)
+            tau = self._damping_torques(state.v)
         self.output = ControlOutput(tau, force, moment, zmp, truncated, forces, active,
                                     distribution.status, distribution.solve_time_s,
                                     time.perf_counter() - start, self.kin.update_time_s)
@@ -733,14 +732,19 @@ class BalanceController:
                           f"joints' damping alone, -D q', until the state is finite again; "
                           f"each such tick is counted in nonfinite_torques (said once)",
                           stacklevel=3)
-        tau = -self.robot.damping_Nms * np.nan_to_num(state.v[6:], nan=0.0, posinf=0.0,
-                                                      neginf=0.0)
-        np.clip(tau, -self._torque_limits, self._torque_limits, out=tau)
+        tau = self._damping_torques(state.v)
         nan3 = np.full(3, np.nan)
         now = time.perf_counter()
         self.output = ControlOutput(tau, nan3, nan3.copy(), np.full(2, np.nan), False,
                                     np.zeros((0, 3)), _NO_SITES, DistributionStatus.FALLBACK,
                                     0.0, now - (now if start_s is None else start_s), 0.0)
+        return tau
+
+    def _damping_torques(self, v: np.ndarray) -> np.ndarray:
+        """The joints' damping alone, -D q' (n_joints,) [N m], a non-finite velocity taken as
+        0, within the motors' limits: what a tick answers when it cannot compute more."""
+        tau = -self.robot.damping_Nms * np.nan_to_num(v[6:], nan=0.0, posinf=0.0, neginf=0.0)
+        np.clip(tau, -self._torque_limits, self._torque_limits, out=tau)
         return tau
 
     def _refuse_time_going_back(self, time_s: float) -> None:
