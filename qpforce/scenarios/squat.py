@@ -26,6 +26,14 @@ from .base import Scenario, ramped_sine, refuse_still_sine, smoothstep, validate
 MODEL1_BELOW_NOMINAL_M = 0.01
 """The squat's mean CoM height below the nominal standing height, on Model I [m]."""
 MODEL1_SQUAT_AMPLITUDE_M = 0.04
+TORSO_MAX_ANGULAR_ACCELERATION_RADPS2 = 100.0
+"""The torso pitch reference's largest angular acceleration amplitude, A (2 pi f)^2
+[rad/s^2], that the squat takes without a warning. The reaction moment I a of the upper
+body (its inertia I about the torso's pitch joint) must be carried by the soles; beyond
+a = M g l / I (M the robot's mass, l half the sole's length) it alone takes the ZMP past
+the toes or the heel. That bound is 6 rad/s^2 on Model I, 8 on Model II, 41 on TALOS, 46
+on G1, 79 on iCub and 84 on Romeo: above 100 rad/s^2 no shipped robot could keep its soles
+flat. The paper's 0.2 rad at 0.5 Hz asks 2 rad/s^2."""
 
 
 @known_fields
@@ -42,9 +50,14 @@ class SquatConfig:
             knees are bent alike on every robot.
         squat_amplitude_m: half of the peak-to-peak CoM height motion [m]; None: 4 cm on
             Model I, scaled to the robot's legs (2.7 cm on iCub).
-        squat_frequency_hz: [Hz].
-        torso_pitch_amplitude_rad: [rad].
-        torso_frequency_hz: [Hz].
+        squat_frequency_hz: [Hz]; below the control rate's Nyquist frequency (500 Hz at the
+            1 ms tick) and, with the amplitude, asking a downward CoM acceleration
+            A (2 pi f)^2 [m/s^2] below g (refused when the robot is known, at
+            :meth:`SquatScenario.initial_state`: the feet cannot pull on the floor).
+        torso_pitch_amplitude_rad: [rad], below pi/2 in magnitude.
+        torso_frequency_hz: [Hz]; below the Nyquist frequency; with the amplitude, an
+            angular acceleration amplitude A (2 pi f)^2 [rad/s^2] above
+            :data:`TORSO_MAX_ANGULAR_ACCELERATION_RADPS2` (100 rad/s^2) is warned of.
         start_s: the motion starts after standing still this long [s].
         ramp_s: the amplitudes ramp in over this time [s].
         com_feedforward: add m c''_ref to the GAF (paper: off).
@@ -115,7 +128,25 @@ class SquatScenario(Scenario):
                               f"faster than it falls ({GRAVITY_MPS2} m/s^2): the feet would have "
                               f"to pull on the floor; give a frequency below {top_hz:.2f} Hz "
                               f"for this amplitude, or a smaller amplitude")
+        self._warn_if_the_torso_swing_is_unphysical()
         return q, np.zeros(robot.nv)
+
+    def _warn_if_the_torso_swing_is_unphysical(self) -> None:
+        """A warning when the torso pitch reference's angular acceleration amplitude
+        A (2 pi f)^2 [rad/s^2] exceeds :data:`TORSO_MAX_ANGULAR_ACCELERATION_RADPS2`."""
+        amplitude_rad = abs(self.config.torso_pitch_amplitude_rad)
+        w = 2 * math.pi * self.config.torso_frequency_hz
+        if amplitude_rad * w * w > TORSO_MAX_ANGULAR_ACCELERATION_RADPS2:
+            top_hz = math.sqrt(TORSO_MAX_ANGULAR_ACCELERATION_RADPS2 / amplitude_rad) \
+                / (2 * math.pi)
+            warnings.warn(f"the squat's torso pitch of {amplitude_rad:g} rad at "
+                          f"{self.config.torso_frequency_hz:g} Hz asks an angular acceleration "
+                          f"of {amplitude_rad * w * w:.3g} rad/s^2, beyond "
+                          f"{TORSO_MAX_ANGULAR_ACCELERATION_RADPS2:g} rad/s^2, whose reaction "
+                          f"moment no shipped robot's soles can carry: the torso will not "
+                          f"follow it; give a frequency below {top_hz:.2f} Hz for this "
+                          f"amplitude, or a smaller amplitude (the paper: 0.2 rad at 0.5 Hz)",
+                          stacklevel=3)
 
     def describe(self) -> dict:
         """The settings, the robot-scaled ones as used (after :meth:`initial_state`)."""

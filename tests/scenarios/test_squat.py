@@ -1,5 +1,7 @@
 """The squat's settings: refused when they would not do what they say."""
 
+import warnings
+
 import pytest
 
 from qpforce import ConfigError
@@ -32,3 +34,17 @@ def test_a_squat_faster_than_the_com_falls_is_refused(model1):
                                           r"it falls .* below 2.49 Hz"):
         make_scenario("squat", squat_frequency_hz=4).initial_state(model1)
     make_scenario("squat", squat_frequency_hz=2.4).initial_state(model1)
+
+
+def test_a_torso_swing_no_sole_can_carry_is_warned_of(model1):
+    """``torso_frequency_hz=400`` (below the 500 Hz Nyquist frequency) ran silently: 0.2 rad
+    at 400 Hz asks 1.26e6 rad/s^2 of the torso. The paper's 0.5 Hz does not warn."""
+    with pytest.warns(UserWarning, match=r"torso pitch of 0.2 rad at 400 Hz asks an angular "
+                                         r"acceleration of 1.26e\+06 rad/s\^2, beyond 100 "
+                                         r"rad/s\^2.* below 3.56 Hz"):
+        make_scenario("squat", torso_frequency_hz=400).initial_state(model1)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        make_scenario("squat").initial_state(model1)
+        make_scenario("squat", torso_frequency_hz=3.5).initial_state(model1)
+
