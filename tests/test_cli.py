@@ -867,13 +867,23 @@ def test_an_output_directory_that_exists_as_no_directory_is_named_as_it_is(capsy
     assert "'/dev/null' exists and is not a directory" in err and "is a file" not in err, err
 
 
-def test_a_warning_during_a_progress_bar_starts_a_line_of_its_own():
+def test_a_warning_during_a_progress_bar_starts_a_line_of_its_own(monkeypatch):
     """A warning printed while a run's bar was drawn ran on after the bar's text on the
-    same line (``0/0.3 s simulated [...]qpforce: warning: ...``)."""
+    same line (``0/0.3 s simulated [...]qpforce: warning: ...``); progress through a pipe
+    is whole lines, which a warning follows as it is."""
+    import io
+
     from qpforce.cli import _format_warning
     from qpforce.sim.progress import progress_bar
 
+    class Terminal(io.StringIO):
+        def isatty(self) -> bool:
+            return True
+
     assert _format_warning("w", UserWarning, "f.py", 1) == "qpforce: warning: w\n"
+    with progress_bar(10, "run", "ticks"):  # pytest's captured stderr: no terminal
+        assert _format_warning("w", UserWarning, "f.py", 1) == "qpforce: warning: w\n"
+    monkeypatch.setattr("sys.stderr", Terminal())
     with progress_bar(10, "run", "ticks"):
         assert _format_warning("w", UserWarning, "f.py", 1) == "\nqpforce: warning: w\n"
     with progress_bar(10, "run", "ticks", enabled=False):

@@ -65,8 +65,10 @@ def test_settings_after_the_duration_are_keyword_only(model1):
 
 def test_progress_shows_simulated_time_and_the_time_left(model1, capsys):
     simulate(model1, make_scenario("squat"), solvers.make("pinv"), 0.3, progress=True)
-    err = capsys.readouterr().err
-    assert "squat/pinv" in err and "s simulated" in err and "left" in err
+    err = capsys.readouterr().err  # not a terminal: plain lines, no '\r' redraws
+    assert "squat/pinv" in err and "s simulated" in err and "left" in err and "\r" not in err
+    assert any(line.startswith("squat/pinv:  50% 0.15/0.3 s simulated [00:")
+               for line in err.splitlines()), err
     simulate(model1, make_scenario("squat"), solvers.make("pinv"), 0.1)
     assert capsys.readouterr().err == ""  # quiet by default
 
