@@ -23,22 +23,12 @@ from numba import njit
 
 from ..errors import ConfigError, InvalidProblemError
 from ..solvers.kernels import project_into
-from ..solvers.problem import require_normal_force, zmp_into, zmp_of_wrench
+from ..solvers.problem import MIN_LEVER_ARM_M, require_normal_force, zmp_into, zmp_of_wrench
 from ..solvers.support import SupportPolygon
 from ..solvers.vectors import floats, vector3
 
 __all__ = ["MIN_LEVER_ARM_M", "bound_yaw_moment", "horizontal_force_through", "no_lever_arm",
            "torsional_friction_limit", "truncate_to_support", "zmp_of_wrench"]
-
-
-MIN_LEVER_ARM_M = 0.01
-"""The smallest |h| = |c_z - z_g| [m] the truncation moves the ZMP with F_xy: a guard
-against the degenerate lever arm, not a friction bound (the distributors and the loop's
-guards bound F_xy). Moving the ZMP by d takes |F_xy| = d F_z / |h|: at 1 cm, 10 F_z for a
-ZMP 10 cm (a sole's length) outside the support, ten times what a floor's friction
-(mu <= 1) gives; closer to the plane it only grows. A standing or walking humanoid's CoM is
-0.3-1 m above its soles, 30 times higher or more: only a robot down on its supports comes
-this close."""
 
 
 def horizontal_force_through(com: np.ndarray, force_z: float, moment: np.ndarray,

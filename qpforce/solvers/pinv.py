@@ -28,7 +28,13 @@ from ..checks import is_real
 from ..errors import InvalidOptionError, InvalidProblemError, ZMPOutsideSupportError
 from .interface import DistributorBase, flag_option, require_problem
 from .kernels import closed_form_into
-from .problem import COPLANAR_TOLERANCE_M, ContactProblem, Distribution, DistributionStatus
+from .problem import (
+    COPLANAR_TOLERANCE_M,
+    MIN_LEVER_ARM_M,
+    ContactProblem,
+    Distribution,
+    DistributionStatus,
+)
 from .support import SupportPolygon, clip_polygon
 
 
@@ -52,7 +58,11 @@ def right_pseudo_inverse(a: np.ndarray) -> np.ndarray:
 
 
 class ClosedFormDistributor(DistributorBase):
-    """``pinv``: the paper's minimum-norm closed form. Options:
+    """``pinv``: the paper's minimum-norm closed form. On flat ground (the ZMP formulation)
+    the CoM must not be under the contacts' plane, c_z > z_g - ``MIN_LEVER_ARM_M`` [m] (1 cm):
+    an ``InvalidProblemError`` otherwise (in the control loop a counted failure, replaced by
+    the fallback's forces).
+    Options:
 
     - ``zmp_tolerance_m`` (default 1e-6): how far outside the support polygon the requested ZMP
       may be before :class:`ZMPOutsideSupportError` is raised. The controller truncates the ZMP
@@ -132,6 +142,7 @@ class ClosedFormDistributor(DistributorBase):
             forces, kind = general_closed_form(problem)
             return Distribution(forces, DistributionStatus.OPTIMAL,
                                 time.perf_counter() - start, {"general_contacts": kind})
+        self._check_com_above_plane(problem)
         force = problem.force_in_world
         if force[2] <= 0.0:
             raise InvalidProblemError(
@@ -149,6 +160,28 @@ class ClosedFormDistributor(DistributorBase):
         info = {"yaw_moment_unachievable": True} if code & YAW_UNACHIEVABLE else {}
         return Distribution(forces, DistributionStatus.OPTIMAL,
                             time.perf_counter() - start, info)
+
+    def _check_com_above_plane(self, problem: ContactProblem) -> None:
+        """:class:`InvalidProblemError` for a CoM below the flat contacts' plane by
+        ``MIN_LEVER_ARM_M`` (1 cm) or more: the ZMP formulation (eqs. 9-11) is of a robot
+        standing on its contacts, with the lever arm h = c_z - z_g [m] (z_g the points' mean
+        height, the ZMP's plane) > 0; within 1 cm of the plane is the plane's case (a robot
+        down on its supports, whose ZMP the loop projects with F kept). A CoM under flat
+        contacts pushing up is a CoM and points in different frames, or a robot hanging from
+        them (hands on a bar), for the QP distributors."""
+        com_z, plane_z = float(problem.com_in_world[2]), problem.ground_height_m
+        lever_arm = com_z - plane_z
+        if lever_arm > -MIN_LEVER_ARM_M:
+            return
+        z = problem.points_in_world[:, 2]
+        raise InvalidProblemError(
+            f"pinv (the ZMP closed form) needs the CoM above the contacts' plane: the CoM is "
+            f"at z = {com_z:.4g} m, the contacts at z = {z.min():.4g} to {z.max():.4g} m "
+            f"(their plane at {plane_z:.4g} m), so the ZMP's lever arm c_z - z_g = "
+            f"{lever_arm:.4g} m puts the CoM under them (more than MIN_LEVER_ARM_M = "
+            f"{MIN_LEVER_ARM_M:g} m below the plane; a standing robot's CoM is 0.3-1 m above "
+            f"its soles); give the CoM and the points in one world frame, or for contacts "
+            f"above the CoM (hands on a bar) a QP distributor, e.g. qp-pyramid")
 
     def _check_zmp(self, problem: ContactProblem, zmp: np.ndarray) -> None:
         """:class:`ZMPOutsideSupportError` if the requested ZMP is farther than

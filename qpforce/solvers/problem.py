@@ -62,6 +62,16 @@ COPLANAR_TOLERANCE_M = 0.02
 """Largest height difference between contact points still treated as one horizontal plane
 (a sole tilting on an edge lifts its far corners by a few mm)."""
 
+MIN_LEVER_ARM_M = 0.01
+"""The smallest |h| = |c_z - z_g| [m] the truncation moves the ZMP with F_xy: a guard
+against the degenerate lever arm, not a friction bound (the distributors and the loop's
+guards bound F_xy). Moving the ZMP by d takes |F_xy| = d F_z / |h|: at 1 cm, 10 F_z for a
+ZMP 10 cm (a sole's length) outside the support, ten times what a floor's friction
+(mu <= 1) gives; closer to the plane it only grows. A standing or walking humanoid's CoM is
+0.3-1 m above its soles, 30 times higher or more: only a robot down on its supports comes
+this close. The truncation (:func:`qpforce.control.zmp.truncate_to_support`) and pinv's
+check of a CoM below its flat contacts take it as the contact plane's thickness."""
+
 
 @njit(cache=True)
 def numpy_sum(values: np.ndarray) -> float:

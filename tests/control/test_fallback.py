@@ -144,3 +144,22 @@ def test_an_iterate_at_its_cap_is_inaccurate_not_relaxed_and_counted(model1):
     log = simulate(model1, make_scenario("squat"), _distributor(inaccurate), 0.05)
     assert log.counters["inaccurate_solves"] == 50  # one a tick, applied (no fallback)
     assert log.counters["fallbacks"] == log.counters["wrench_relaxations"] == 0
+
+
+def test_a_com_below_the_feet_is_a_counted_pinv_failure_with_finite_torques(model1):
+    """A robot upside down on its soles (its CoM 0.79 m under them): pinv refuses the ZMP
+    formulation with a typed error, the controller counts the failure and applies the
+    fallback's finite torques; a QP distributes the same problem without a failure."""
+    from qpforce.control.balance import BalanceController
+    from qpforce.control.state import RobotState
+
+    squat = make_scenario("squat")
+    q, v = squat.initial_state(model1)
+    q = q.copy()
+    q[2], q[3:7] = -q[2], (1.0, 0.0, 0.0, 0.0)  # turned about x, the soles kept at z = 0
+    for name, failures in (("pinv", 1), ("qp-pyramid", 0)):
+        controller = BalanceController(model1, solvers.make(name))
+        tau = controller.compute(RobotState(q, v, 0.0), squat.reference(0.0))
+        assert controller.kin.com[2] < controller.kin.site_positions[:, 2].min() - 0.7
+        assert np.all(np.isfinite(tau))
+        assert controller.fallback.solver_failures == failures, name

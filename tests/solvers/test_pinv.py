@@ -212,3 +212,34 @@ def test_forces_beyond_floating_point_are_a_failed_solve_not_nan():
     normal = solvers.make("pinv").distribute(
         ContactProblem(pts, np.array([0.0, 0.0, 0.8]), np.array([0, 0, 700.0])))
     assert normal.status == DistributionStatus.OPTIMAL and "nonfinite_solution" not in normal.info
+
+
+@pytest.mark.parametrize("com_z, lever_arm", [(-0.02, "-0.0225"), (-0.5, "-0.5025")])
+def test_a_com_under_flat_contacts_is_refused_by_pinv_only(com_z, lever_arm):
+    """A CoM under the soles (a CoM in another frame than the points) was distributed as if
+    the robot stood on them. pinv's ZMP formulation refuses it, naming the heights; within
+    MIN_LEVER_ARM_M (1 cm) of the plane is the plane's case it keeps (a robot down on its
+    supports). The QPs take it (hands on a bar above the CoM), as pinv takes non-flat
+    contacts above the CoM (hands on a table: the general closed form)."""
+    from qpforce.errors import InvalidProblemError
+
+    points = single_support()
+    points[3, 2] = 0.01  # within the 2 cm of one plane: its mean height 2.5 mm
+    problem = ContactProblem(points, [0.02, 0.055, com_z], [30.0, 0.0, 700.0])
+    with pytest.raises(InvalidProblemError, match=rf"needs the CoM above the contacts' plane: "
+                                                  rf"the CoM is at z = {com_z:g} m, the "
+                                                  rf"contacts at z = 0 to 0.01 m \(their plane "
+                                                  rf"at 0.0025 m\), so the ZMP's lever arm "
+                                                  rf"c_z - z_g = {lever_arm} m puts the CoM "
+                                                  rf"under them .* a QP distributor"):
+        PINV.distribute(problem)
+    for name in ("qp-pyramid", "socp-cone"):
+        qp = solvers.make(name).distribute(problem)
+        assert qp.status.value == "optimal"
+        np.testing.assert_allclose(qp.wrench_residual(problem), 0.0, atol=1e-3)  # of 700 N
+    for on_plane_z in (0.0025, -0.005):  # on the plane, 7.5 mm below it
+        on_plane = ContactProblem(points, [0.02, 0.055, on_plane_z], [30.0, 0.0, 700.0])
+        assert PINV.distribute(on_plane).status.value == "optimal"
+    above = ContactProblem(np.vstack([single_support(), single_support() + [0, 0, 1.2]]),
+                           COM, [30.0, 0.0, 700.0])
+    assert PINV.distribute(above).info["general_contacts"] == "parallel"
