@@ -24,7 +24,7 @@ import os
 import pickle
 import sys
 import warnings
-from collections.abc import Iterable, MutableMapping
+from collections.abc import Callable, Iterable, MutableMapping
 from pathlib import Path
 from types import ModuleType
 
@@ -283,6 +283,13 @@ def init_worker(plugins: tuple[str, ...], installed: bool, registrations: bytes)
     _applied.add(setup)
 
 
+_WORKER_ADVICE = ("register a class or a function defined at a module's top level, in a "
+                  "module or a plugin file (qpforce --plugin), not a lambda, a nested "
+                  "function or one of an interactive interpreter; or run with jobs=1")
+"""How to make an entry reach the worker processes (an unknown-name error there, the
+refusal before a parallel run)."""
+
+
 def unknown_hint(kind: str, name: str) -> str:
     """For an unknown-name error in a worker process: why the main process's entry of that
     name is missing here ("" if it is not one)."""
@@ -290,6 +297,59 @@ def unknown_hint(kind: str, name: str) -> str:
     if reason is None:
         return ""
     return (f"; the main process registered it, but not for its worker processes ({reason}):"
-            f" register a class or a function defined at a module's top level, in a module or "
-            f"a plugin file (qpforce --plugin), not a lambda, a nested function or one of an "
-            f"interactive interpreter; or run with jobs=1")
+            f" {_WORKER_ADVICE}")
+
+
+def unavailable_entries() -> dict[tuple[str, str], str]:
+    """In a worker process, after :func:`init_worker`: the main process's entries it could
+    neither rebuild nor register itself, (kind, name) -> the reason (none in the main
+    process)."""
+    return dict(_unavailable)
+
+
+def names_in(work: object) -> set[str]:
+    """Every string in ``work`` (what a parallel run sends its workers: cells, studies,
+    their tuples, dicts and dataclasses' fields), and the part before a ``/``
+    (``qp-pyramid/daqp``): the names its runs may look up in a registry."""
+    import dataclasses
+
+    found: set[str] = set()
+    stack, seen = [work], set()
+    while stack:
+        item = stack.pop()
+        if isinstance(item, str):
+            found.update((item, item.split("/", 1)[0]))
+        elif id(item) in seen:
+            continue
+        elif isinstance(item, (tuple, list, set, frozenset)):
+            seen.add(id(item))
+            stack.extend(item)
+        elif isinstance(item, dict):
+            seen.add(id(item))
+            stack.extend(item.keys())
+            stack.extend(item.values())
+        elif dataclasses.is_dataclass(item) and not isinstance(item, type):
+            seen.add(id(item))
+            stack.extend(getattr(item, f.name) for f in dataclasses.fields(item))
+    return found
+
+
+def refuse_unavailable_in_workers(work: object, probe: Callable[[], dict], jobs: int) -> None:
+    """A :class:`ConfigError` before a parallel run of ``jobs`` processes when a user's entry
+    that ``work`` names (:func:`names_in`) would be missing in its workers: sent pickled
+    unless it cannot be (a lambda, a nested function), registered there again if a plugin
+    or a module they import registers it; ``probe()`` asks a started worker what it lacks
+    (:func:`unavailable_entries`), only when ``work`` names one of the user's entries.
+    Otherwise each of its runs would fail there, one by one."""
+    names = names_in(work)
+    mine = {(kind, name) for kind, name in _journal if name in names}
+    if not mine:
+        return
+    missing = {key: reason for key, reason in probe().items() if key in mine}
+    if missing:
+        listed = "; ".join(f"{kind} {name!r}: {reason}" for (kind, name), reason
+                           in sorted(missing.items()))
+        raise ConfigError(f"this parallel run (jobs={jobs}) needs what this process "
+                          f"registered but its worker processes cannot have ({listed}), and "
+                          f"no plugin or module they import registers it again, so each of "
+                          f"its runs would fail there; no run was started: {_WORKER_ADVICE}")

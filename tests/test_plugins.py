@@ -118,8 +118,13 @@ def test_a_distributor_registered_in_a_function_reaches_a_studys_worker_processe
     solvers.register("user-lambda", lambda: solvers.make("pinv"), "a lambda")
     study = PushStudy(scenario="squat", distributors=("user-lambda",), n_directions=2,
                       forces_N=(150.0,), push_times_s=(1.0,), settle_s=0.5, jobs=2)
-    with pytest.raises(UnknownNameError, match="registered it, but not for its worker "
-                                               "processes .*cannot be pickled.*jobs=1"):
+    with pytest.raises(ConfigError, match=r"this parallel run \(jobs=2\) needs what this "
+                                          r"process registered but its worker processes "
+                                          r"cannot have \(distributor 'user-lambda': it "
+                                          r"cannot be pickled: .*no run was started: register "
+                                          r"a class or a function defined at a module's top "
+                                          r"level, in a module or a plugin file \(qpforce "
+                                          r"--plugin\).*jobs=1$"):
         survival_grid(study, "user-lambda", progress=False)
 
 
@@ -442,20 +447,43 @@ def test_a_worker_setup_applied_twice_keeps_what_the_plugins_registered(tmp_path
     assert solvers.make("twice-pinv").name == "pinv"
 
 
-def test_a_cell_a_worker_cannot_rebuild_is_an_error_row_under_the_main_processs_key(
+def test_a_grid_needing_what_its_workers_cannot_have_is_refused_before_any_cell(
         tmp_path, registries):
-    """A cell's key names a plugin's source; a worker that cannot rebuild the entry (a
-    lambda registered in a script) computed another key, wrote its error row there, and
-    the cell went missing from the table. The main process's key is the worker's."""
+    """A lambda registered in a script's main() (or a class defined in a function) cannot
+    be sent to the worker processes: each of its cells failed there, one by one, as error
+    rows. The run is refused before any cell, naming the entry and what to do; an entry the
+    grid does not use keeps it from nothing."""
     from qpforce.comparisons import Grid, run
+    from qpforce.scenarios import SquatScenario
+
+    class LocalSquat(SquatScenario):
+        name = "local-squat"
 
     solvers.register("main-lambda", lambda: solvers.make("pinv"), "a lambda in main()")
-    results = run(Grid(("squat",), ("main-lambda", "pinv"), duration_s=0.05), tmp_path,
-                  jobs=2, progress=False)
-    by = {row["distributor"]: row for row in results.rows}
-    assert by["pinv"]["status"] == "ok"
-    assert by["main-lambda"]["status"] == "error"
-    assert "cannot be pickled" in by["main-lambda"]["error"]
+    scenarios.register_scenario("local-squat", LocalSquat, "a class defined in a function")
+    for grid, named in ((Grid(("squat",), ("main-lambda", "pinv"), duration_s=0.05),
+                         "distributor 'main-lambda'"),
+                        (Grid(("local-squat",), ("pinv",), duration_s=0.05),
+                         "scenario 'local-squat'")):
+        with pytest.raises(ConfigError, match=rf"\(jobs=2\) needs what this process "
+                                              rf"registered but its worker processes cannot "
+                                              rf"have \({named}: it cannot be pickled: .*; "
+                                              rf"no run was started"):
+            run(grid, tmp_path / "refused", jobs=2, progress=False)
+        assert not (tmp_path / "refused" / "cells").exists() or \
+            not any((tmp_path / "refused" / "cells").iterdir())
+    results = run(Grid(("squat",), ("pinv",), duration_s=0.05), tmp_path / "ok", jobs=2,
+                  progress=False)
+    assert [row["status"] for row in results.rows] == ["ok"]
+
+
+def test_the_names_a_parallel_run_sends_are_every_string_of_its_work():
+    from qpforce.comparisons.grid import Cell
+
+    cell = Cell("squat", "qp-pyramid/daqp", settings=(("swc.placement", "my-law"),))
+    names = plugins.names_in([(cell, {"k": ("v",)}, 3.0)])
+    assert {"squat", "qp-pyramid/daqp", "qp-pyramid", "swc.placement", "my-law", "k",
+            "v"} <= names
 
 
 def test_the_loops_answers_leave_a_distributors_own_objects_alone(tmp_path, registries):

@@ -12,12 +12,15 @@ from ..errors import ConfigError, WorkerError
 
 
 @contextmanager
-def process_pool(jobs: int, after_death: str) -> Iterator:
+def process_pool(jobs: int, after_death: str, work: object = ()) -> Iterator:
     """A pool of ``jobs`` spawned processes (``concurrent.futures.ProcessPoolExecutor``); a
     :class:`~qpforce.errors.WorkerError` when one of them dies before its work is done (a
     signal, the out-of-memory killer) instead of ``BrokenProcessPool``'s traceback:
     ``after_death`` says what was kept and how to go on. Each process starts with this one's
-    plugins and registrations (:func:`qpforce.plugins.worker_setup`)."""
+    plugins and registrations (:func:`qpforce.plugins.worker_setup`); a registration that
+    ``work`` (the cells or cases to send) names and the workers cannot have is a
+    ``ConfigError`` before any of it is sent
+    (:func:`qpforce.plugins.refuse_unavailable_in_workers`)."""
     import multiprocessing as mp
     from concurrent.futures import ProcessPoolExecutor
     from concurrent.futures.process import BrokenProcessPool
@@ -34,6 +37,8 @@ def process_pool(jobs: int, after_death: str) -> Iterator:
     try:
         with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn"),
                                  initializer=plugins.init_worker, initargs=setup) as pool:
+            plugins.refuse_unavailable_in_workers(
+                work, lambda: pool.submit(plugins.unavailable_entries).result(), jobs)
             yield pool
     except BrokenProcessPool:
         raise WorkerError(f"a worker process (one of {jobs}) died before its run finished, "
@@ -53,7 +58,7 @@ def map_in_processes(function, cases: list, jobs: int, bar) -> list:
         return out
     out = []
     with process_pool(jobs, "nothing was written: run it again, with fewer jobs if memory "
-                            "ran out") as pool:
+                            "ran out", cases) as pool:
         for value in pool.map(function, cases):  # in order, as each completes
             out.append(value)
             bar.update(1)

@@ -316,7 +316,8 @@ def _run_cells(todo: list[Cell], out: Path, jobs: int, engine: str, progress: bo
         from concurrent.futures import as_completed
 
         with process_pool(jobs, "the cells that finished are kept: run the same sweep again "
-                                "to run the others (with fewer jobs if memory ran out)") as pool:
+                                "to run the others (with fewer jobs if memory ran out)",
+                          todo) as pool:
             futures = {pool.submit(run_cell, c, str(out), jobs, "local", key=c.key): c
                        for c in todo}
             for fut in as_completed(futures):
@@ -336,6 +337,8 @@ def _run_ray(todo: list[Cell], out: Path, jobs: int, report) -> None:
     try:
         remote = ray.remote(_run_cell_in_worker)
         setup = ray.put(plugins.worker_setup())  # a Ray worker imports qpforce afresh too
+        plugins.refuse_unavailable_in_workers(
+            todo, lambda: ray.get(ray.remote(_unavailable_in_worker).remote(setup)), jobs)
         pending = {remote.remote(setup, c, str(out), jobs, c.key): c for c in todo}
         while pending:
             ready, _ = ray.wait(list(pending), num_returns=1)
@@ -344,6 +347,14 @@ def _run_ray(todo: list[Cell], out: Path, jobs: int, report) -> None:
     finally:
         if started:
             ray.shutdown()
+
+
+def _unavailable_in_worker(setup: tuple[tuple[str, ...], bool, bytes]
+                           ) -> dict[tuple[str, str], str]:
+    """A Ray worker's :func:`qpforce.plugins.unavailable_entries` after the main process's
+    setup."""
+    plugins.init_worker(*setup)
+    return plugins.unavailable_entries()
 
 
 def _run_cell_in_worker(setup: tuple[tuple[str, ...], bool, bytes], cell: Cell, out_dir: str,
