@@ -10,6 +10,7 @@ for a survival grid; docs/walking.md, "How the capture-point law's walks fall").
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, fields
 from typing import NamedTuple
 
@@ -107,6 +108,11 @@ def fall_signs(log: SimulationLog, after_s: float,
                           f"start), got {after_s!r}")
     limits = None if torque_limits_Nm is None else _checked_limits(torque_limits_Nm, log)
     t = s["t"]
+    if len(t) and after_s > float(t[-1]) and not log.fell:  # a fall before it: no signs
+        warnings.warn(f"fall_signs: after_s = {after_s:g} s is after the log's end "
+                      f"({float(t[-1]):g} s), which no fall cut short: no sign can be dated "
+                      f"(every onset None); give the push's start within the run",
+                      stacklevel=2)
     window = t >= after_s
     if log.fell and log.fall_time_s is not None:
         window &= t < log.fall_time_s

@@ -298,8 +298,9 @@ def _refuse_bad_reference(reference, groups) -> None:
     is then not the reference's). Run only after a failure: it costs more than a tick's
     use of the reference."""
     if not isinstance(reference, BalanceReference):
-        raise ConfigError(f"a scenario's reference(t) must return a BalanceReference, got "
-                          f"{type(reference).__name__}: {reference!r:.80}")
+        raise ConfigError(f"the reference must be a BalanceReference (what a scenario's "
+                          f"reference(t) returns), got {type(reference).__name__}: "
+                          f"{reference!r:.80}")
     _float_vectors((reference.com_position, reference.com_velocity,
                     reference.com_acceleration, reference.torso_angular_velocity))
     support = reference.support_groups

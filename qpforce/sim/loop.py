@@ -371,6 +371,8 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor | N
     or the shipped model with its torque limits, joint ranges or both lifted
     (``ideal-motors``, ``no-joint-limits``, ``unlimited``).
     ``pushes`` are added to the scenario's own; ``plant_mass_scale`` scales the plant only.
+    ``mu``: the floor's friction coefficient, and the controller's too unless ``base_config``
+    is given (as ``--mu``); a ``base_config`` with another ``mu`` is warned of.
 
     ``video`` (a path) writes an MP4 with the Fig. 6 markers (:mod:`qpforce.sim.video`,
     ``video_config`` a :class:`~qpforce.sim.video.VideoConfig`); ``viewer=True`` mirrors the run
@@ -409,7 +411,7 @@ def simulate(robot: RobotModel, scenario: Scenario, distributor: Distributor | N
                           f"by the model's (torque_limits=true): drop the option or use "
                           f"conditions with torque limits (realistic, no-joint-limits)")
     scenario.use_conditions(conditions)
-    config = scenario.controller_config(base_config or ControllerConfig(gains=gains_for(robot)))
+    config = scenario.controller_config(_friction_config(base_config, mu, robot))
     if not conditions.torque_limits:
         config = replace(config, clip_torques=False)
     if conditions.ground is not None and conditions.ground.mu is None:  # corners never slip
@@ -718,6 +720,24 @@ def _check_run_options(duration_s, progress, viewer, video=None, video_config=No
     for name, value in (("progress", progress), ("viewer", viewer)):
         if not isinstance(value, (bool, np.bool_)):
             raise ConfigError(f"simulate(): {name} must be True or False, got {value!r}")
+
+
+def _friction_config(base_config: ControllerConfig | None, mu: float | None,
+                     robot: RobotModel) -> ControllerConfig:
+    """The controller's configuration before the scenario's changes: ``base_config``, or the
+    robot's gains, with the floor's ``mu`` (as ``--mu`` sets both) when no ``base_config``
+    is given; a given one that believes another friction is warned of (the plant and the
+    controller then disagree: a study of that mismatch, or a forgotten ``mu``)."""
+    if base_config is None:
+        config = ControllerConfig(gains=gains_for(robot))
+        return config if mu is None else replace(config, mu=mu)
+    if mu is not None and base_config.mu != mu:
+        warnings.warn(f"the floor's friction is mu = {mu:g} but base_config.mu = "
+                      f"{base_config.mu:g}: the controller plans its forces for another floor "
+                      f"than the plant's; give base_config=dataclasses.replace(config, "
+                      f"mu={mu:g}) to match (as the command line's --mu does), or keep the "
+                      f"mismatch on purpose", stacklevel=3)
+    return base_config
 
 
 def _warn_about_idle_faults(faults: Faults, config: ControllerConfig | None, duration_s: float,

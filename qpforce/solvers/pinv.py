@@ -27,13 +27,14 @@ import numpy as np
 from ..checks import is_real
 from ..errors import InvalidOptionError, InvalidProblemError, ZMPOutsideSupportError
 from .interface import DistributorBase, flag_option, require_problem
-from .kernels import closed_form_into
+from .kernels import closed_form_into, wrench_errors
 from .problem import (
     COPLANAR_TOLERANCE_M,
     MIN_LEVER_ARM_M,
     ContactProblem,
     Distribution,
     DistributionStatus,
+    wrench_gave_way,
 )
 from .support import SupportPolygon, clip_polygon
 
@@ -140,8 +141,7 @@ class ClosedFormDistributor(DistributorBase):
                     f"(tolerance {COPLANAR_TOLERANCE_M} m) or a normal is tilted. Allow "
                     f"general_contacts=True or use a QP distributor")
             forces, kind = general_closed_form(problem)
-            return Distribution(forces, DistributionStatus.OPTIMAL,
-                                time.perf_counter() - start, {"general_contacts": kind})
+            return _general_distribution(problem, forces, kind, start)
         self._check_com_above_plane(problem)
         force = problem.force_in_world
         if force[2] <= 0.0:
@@ -261,6 +261,31 @@ def general_closed_form(problem: ContactProblem) -> tuple[np.ndarray, str]:
                                problem.moment), "parallel"
     return minimum_norm_forces(problem.points_in_world, problem.com_in_world, force,
                                problem.moment), "minimum-norm"
+
+
+GENERAL_WRENCH_TOLERANCE = 1e-3
+"""The general closed form's share of |F| (at least 1 N) its force may miss, and of |F| x
+``GENERAL_MOMENT_SCALE_M`` its moment, before its answer is RELAXED (the QPs' defaults)."""
+GENERAL_MOMENT_SCALE_M = 0.1
+"""[m], as the QPs' default ``moment_scale_m``."""
+
+
+def _general_distribution(problem: ContactProblem, forces: np.ndarray, kind: str,
+                          start_s: float) -> Distribution:
+    """The general closed form's answer: OPTIMAL if it meets the requested wrench within
+    ``GENERAL_WRENCH_TOLERANCE``, else RELAXED (points at different heights or tilted
+    normals that cannot give it: the least-squares forces), with ``force_error_N`` and
+    ``moment_error_Nm`` in ``info`` either way."""
+    force_error, moment_error = wrench_errors(
+        problem.points_in_world, problem.com_in_world, forces, problem.force_in_world,
+        problem.moment)
+    norm = float(np.linalg.norm(problem.force_in_world))
+    missed = wrench_gave_way(force_error, moment_error, max(norm, 1.0),
+                             GENERAL_WRENCH_TOLERANCE, GENERAL_MOMENT_SCALE_M)
+    return Distribution(forces, DistributionStatus.RELAXED if missed
+                        else DistributionStatus.OPTIMAL, time.perf_counter() - start_s,
+                        {"general_contacts": kind, "force_error_N": force_error,
+                         "moment_error_Nm": moment_error})
 
 
 YAW_UNACHIEVABLE, NONFINITE = 1, 2

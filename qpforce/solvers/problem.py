@@ -424,6 +424,15 @@ class DistributionStatus(str, enum.Enum):  # noqa: UP042 - str() shows the membe
     form)."""
 
 
+def wrench_gave_way(force_error_N: float, moment_error_Nm: float, scale_N: float,
+                    tolerance: float, moment_scale_m: float) -> bool:
+    """Whether a distribution missed its wrench (:attr:`DistributionStatus.RELAXED`): the
+    force error [N] above ``tolerance`` x ``scale_N`` (|F|, at least 1 N), or the moment
+    error [N m] above that times ``moment_scale_m`` [m]."""
+    tol = tolerance * scale_N
+    return force_error_N > tol or moment_error_Nm > tol * moment_scale_m
+
+
 @dataclass
 class Distribution:
     """Contact forces chosen by a distributor.

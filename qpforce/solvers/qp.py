@@ -21,7 +21,7 @@ from .formulation import (
 )
 from .interface import DistributorBase, flag_option, require_problem
 from .kernels import all_finite, max_violation, wrench_errors
-from .problem import ContactProblem, Distribution, DistributionStatus
+from .problem import ContactProblem, Distribution, DistributionStatus, wrench_gave_way
 
 DEFAULT_QP_SOLVER = "proxqp"
 # violations (fraction of |F|) up to this are floating-point rounding of active constraints
@@ -165,8 +165,8 @@ class QPDistributor(DistributorBase):
     def _relaxed(self, force_error_N: float, moment_error_Nm: float, scale_N: float) -> bool:
         """The wrench gave way: force error above ``wrench_tolerance`` |F|, or moment error
         above ``wrench_tolerance`` |F| l (l = ``moment_scale_m``); |F| at least 1 N."""
-        tol = self.wrench_tolerance * scale_N
-        return force_error_N > tol or moment_error_Nm > tol * self.options.moment_scale_m
+        return wrench_gave_way(force_error_N, moment_error_Nm, scale_N, self.wrench_tolerance,
+                               self.options.moment_scale_m)
 
     def _violation(self, qp, x: np.ndarray) -> float:
         """Largest constraint violation in scaled units (fraction of |F| for force rows, of

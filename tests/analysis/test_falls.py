@@ -1,5 +1,7 @@
 """The signs of a fall, dated in logs whose signs are known by construction."""
 
+import warnings
+
 import numpy as np
 import pytest
 
@@ -219,8 +221,10 @@ def test_bad_torque_limits_are_refused_whatever_the_log_holds():
             fall_signs(log, after_s, [100.0, 50.0])
         with pytest.raises(ConfigError, match="torque_limits_Nm must be the motors' limits"):
             fall_signs(log, after_s, "abc")
-        assert fall_signs(log, after_s, [np.inf, np.inf, 1.0]).onset_s["torque_saturation"] \
-            is None
+        with warnings.catch_warnings():  # the log that ended before the push: warned of
+            warnings.simplefilter("ignore")
+            onset = fall_signs(log, after_s, [np.inf, np.inf, 1.0]).onset_s
+        assert onset["torque_saturation"] is None
 
 
 def test_a_hand_on_a_support_is_no_flight():
@@ -250,3 +254,15 @@ def test_the_summary_takes_one_sign_and_one_verdict_per_run():
     """``summarize_fall_signs([None], [])`` raised zip's bare ValueError."""
     with pytest.raises(ConfigError, match="1 signs and 0 fell"):
         summarize_fall_signs([None], [])
+
+
+def test_a_push_after_the_logs_end_is_warned_of_unless_a_fall_ended_it():
+    """fall_signs(log, after_s=10) on a 1 s log answered an empty window silently: now
+    warned of; a log a fall cut short before the push answers no sign without a warning (a
+    push study's run that fell before its push)."""
+    with pytest.warns(UserWarning, match=r"after_s = 10 s is after the log's end \(0.999 s\)"):
+        assert fall_signs(_log(), 10.0, LIMITS).onset_s == dict.fromkeys(SIGNS)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        signs = fall_signs(_log(fell_at_s=0.5), 10.0, LIMITS)
+    assert signs.onset_s == dict.fromkeys(SIGNS)

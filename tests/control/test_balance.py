@@ -41,7 +41,7 @@ def test_a_reference_of_lists_gives_the_same_torques(model1):
 
 
 @pytest.mark.parametrize("change, match", [
-    (lambda r: None, "must return a BalanceReference"),
+    (lambda r: None, "the reference must be a BalanceReference"),
     (lambda r: replace(r, support_groups="left_foot"), "must be a tuple of names, e.g."),
     (lambda r: replace(r, support_groups=("left_foot", "tail")), "unknown contact group 'tail'"),
     (lambda r: replace(r, support_groups=("left_foot", "left_foot", "right_foot")),

@@ -182,3 +182,27 @@ def test_a_friction_beyond_mujocos_pyramid_is_refused_on_furniture_under_the_pap
         MujocoPlant(model2, mu=10.0, conditions="paper", scene=table.scene_editor())
     MujocoPlant(model2, mu=5.0, conditions="paper", scene=table.scene_editor())
     MujocoPlant(model2, mu=10.0, conditions="paper")
+
+
+def test_the_floors_friction_is_the_controllers_unless_a_config_says_otherwise(model1):
+    """simulate(mu=0.3) changed the floor alone while the controller planned for mu = 1 (the
+    command line's --mu sets both): without a base_config the controller now takes the
+    floor's mu; a base_config believing another friction is warned of and kept."""
+    import dataclasses
+    import warnings
+
+    from qpforce import ControllerConfig, compute_metrics
+
+    log = simulate(model1, make_scenario("squat"), solvers.make("pinv"), 0.05, mu=0.3)
+    assert compute_metrics(log)["controller_config"]["mu"] == 0.3
+    assert log.plant_mu == 0.3
+    config = ControllerConfig()
+    with pytest.warns(UserWarning, match=r"the floor's friction is mu = 0.3 but base_config.mu "
+                                         r"= 1: .*mu=0.3"):
+        log = simulate(model1, make_scenario("squat"), solvers.make("pinv"), 0.05, mu=0.3,
+                       base_config=config)
+    assert compute_metrics(log)["controller_config"]["mu"] == 1.0
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        simulate(model1, make_scenario("squat"), solvers.make("pinv"), 0.05, mu=0.3,
+                 base_config=dataclasses.replace(config, mu=0.3))

@@ -243,3 +243,42 @@ def test_a_com_under_flat_contacts_is_refused_by_pinv_only(com_z, lever_arm):
     above = ContactProblem(np.vstack([single_support(), single_support() + [0, 0, 1.2]]),
                            COM, [30.0, 0.0, 700.0])
     assert PINV.distribute(above).info["general_contacts"] == "parallel"
+
+
+def test_the_general_closed_form_says_when_its_contacts_cannot_give_the_wrench():
+    """pinv's general closed form answered OPTIMAL for tilted normals or points at different
+    heights whatever its wrench error; now OPTIMAL only within the QPs' default tolerance,
+    else RELAXED, its errors in info checked against the forces' own sums here."""
+    pinv = solvers.make("pinv", general_contacts=True)
+
+    def own_errors(problem, result):
+        f = result.forces_in_world
+        net = f.sum(axis=0) - problem.force_in_world
+        moment = np.cross(problem.points_in_world - problem.com_in_world, f).sum(axis=0) \
+            - problem.moment
+        return np.linalg.norm(net), np.linalg.norm(moment)
+
+    # two points on a slightly tilted face cannot make a pitch moment about their line
+    tilted = ContactProblem([[0, 0.1, 0], [0, -0.1, 0]], [0, 0, 0.8], [0, 0, 700.0],
+                            moment_about_com_in_world=[0, 10.0, 0],
+                            normals_in_world=[[0.01, 0, 1]] * 2)
+    result = pinv.distribute(tilted)
+    force_error, moment_error = own_errors(tilted, result)
+    assert result.status.value == "relaxed" and moment_error > 1.0
+    assert result.info["general_contacts"] == "minimum-norm"
+    np.testing.assert_allclose([result.info["force_error_N"], result.info["moment_error_Nm"]],
+                               [force_error, moment_error], rtol=1e-9)
+    # the same face asked for a wrench its four corners can give: met, OPTIMAL
+    corners = [[0.1, 0.05, 0], [0.1, -0.05, 0], [-0.05, 0.05, 0], [-0.05, -0.05, 0]]
+    feasible = ContactProblem(corners, [0.02, 0, 0.8], [0, 0, 700.0],
+                              moment_about_com_in_world=[0, 5.0, 0],
+                              normals_in_world=[[0.01, 0, 1]] * 4)
+    result = pinv.distribute(feasible)
+    assert result.status.value == "optimal"
+    assert max(own_errors(feasible, result)) < 1e-6 * 700
+    # a sole on a 5 cm step beside the other: the parallel forces, OPTIMAL when met
+    step = np.vstack([single_support(), single_support() + [0, -0.2, 0.05]])
+    result = pinv.distribute(ContactProblem(step, COM, [0.0, 0.0, 700.0]))
+    assert result.info["general_contacts"] == "parallel"
+    errors = own_errors(ContactProblem(step, COM, [0.0, 0.0, 700.0]), result)
+    assert (result.status.value == "optimal") == (errors[0] <= 0.7 and errors[1] <= 0.07)

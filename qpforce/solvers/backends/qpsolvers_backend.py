@@ -11,8 +11,10 @@ from .clarabel_backend import clarabel_state
 
 # per-solver keyword names for tolerances and iteration caps
 _SOLVER_KWARGS = {
+    # raise_error given: OSQP's status is read, and osqp >= 1 warns of its default otherwise
     "osqp": lambda s: {"eps_abs": max(s.eps_abs, OSQP_EPS), "eps_rel": 0.0, "polishing": False,
-                       "max_iter": max(s.max_iter, 10000), "time_limit": 10 * s.time_limit_s},
+                       "max_iter": max(s.max_iter, 10000), "time_limit": 10 * s.time_limit_s,
+                       "raise_error": False},
     "proxqp": lambda s: {"eps_abs": s.eps_abs, "eps_rel": 0.0, "max_iter": s.max_iter},
     # the clarabel fast path's tolerances and, as there, the refinement they need: with the
     # default refinement Clarabel stalled ("InsufficientProgress", not found) on feasible

@@ -82,3 +82,14 @@ def test_qpsolvers_clarabel_solves_a_feasible_problem_the_fast_path_solves():
     assert fast.status == DistributionStatus.OPTIMAL
     assert yardstick.status == DistributionStatus.OPTIMAL, yardstick.info
     assert abs(yardstick.forces_in_world - fast.forces_in_world).max() <= 1e-6 * 700.0
+
+
+def test_osqp_through_qpsolvers_warns_of_nothing():
+    """osqp >= 1 warns that its raise_error default will change unless it is given (a
+    PendingDeprecationWarning once per process, in every user's run): it is given."""
+    pytest.importorskip("osqp")
+    with warnings.catch_warnings(record=True) as caught:  # "error" would be caught inside
+        warnings.simplefilter("always")
+        result = solvers.make("qp-pyramid/qpsolvers:osqp").distribute(_problem([0, 0, 700.0]))
+    assert [str(w.message) for w in caught] == []
+    assert result.status is DistributionStatus.OPTIMAL
