@@ -7,7 +7,8 @@ suggestion where the scenarios' postures cannot all be stood in with it); the
 joint-limit margins of the standing posture and of the squat's extremes (as the squat runs
 them: 1 cm below nominal +-4 cm on Model I, scaled to the robot's legs); motors too weak to
 hold those postures; which axes the torso joints can turn; the sole corners against the
-foot's own collision geometry; soles narrow for the stance (the ``stiff`` gains advised).
+foot's own collision geometry; soles narrow for the stance (the ``stiff`` gains advised);
+the feet's sides (the left at +y) and legs of fewer than six joints.
 Each problem names the key to change.
 """
 
@@ -264,6 +265,7 @@ def check_robot(robot: RobotModel) -> RobotCheck:
             report.findings.append(Finding(
                 "warning", "torso_joints",
                 f"{list(robot.spec.torso_joints)} cannot {axis} the torso: {effect}"))
+    report.findings += _feet_findings(robot)
     # with no posture reached, at straight legs: corners given in mm put the legs' reach
     # 60 m up, and the corners were never compared with the foot
     report.findings += _corner_findings(robot, standing) if standing is not None else \
@@ -275,6 +277,48 @@ def check_robot(robot: RobotModel) -> RobotCheck:
             "with the paper's horizontal CoM gains the reach's CoM drifts off the stance "
             "sole; set gains = \"stiff\""))
     return report
+
+
+MIN_LEG_JOINTS = 6
+"""A foot's pose (6 numbers) against the pelvis needs six joints of its leg."""
+
+
+def _feet_findings(robot: RobotModel) -> list[Finding]:
+    """The feet's side and the legs' joints: ``[feet.left_foot]`` at the base's right (its
+    corners' mean y below the right foot's at the zero posture, base frame) is an error, the
+    tables swapped; a leg of fewer than :data:`MIN_LEG_JOINTS` joints between the base and
+    the foot (no ankle roll, say) is a warning: with both soles flat the pelvis cannot move
+    across without rolling, so the reach and the walks tip the soles onto their edges."""
+    from .scaling import sole_y_m
+
+    out: list[Finding] = []
+    groups = [g for g in FOOT_GROUPS if g in robot.foot_groups]
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, pin.neutral(robot.model))
+    if len(groups) == 2:
+        left, right = (float(np.mean(sole_y_m(robot, data, g))) for g in FOOT_GROUPS)
+        if left < right:
+            out.append(Finding(
+                "error", "feet",
+                f"[feet.left_foot] is at y = {left:+.3f} m of the base, to the right of "
+                f"[feet.right_foot] at y = {right:+.3f} m (zero posture): the left foot is the "
+                f"one at +y (the base's left, x forward, z up); swap the two tables"))
+    for group in groups:
+        joint = robot.model.frames[robot.frame_id(robot.spec.contact_groups[group][0])
+                                   ].parentJoint
+        names = []
+        while joint > 0 and robot.model.joints[joint].nv == 1:
+            names.append(robot.model.names[joint])
+            joint = robot.model.parents[joint]
+        if len(names) < MIN_LEG_JOINTS:
+            out.append(Finding(
+                "warning", f"feet.{group}",
+                f"its leg has {len(names)} joints between the base and the foot "
+                f"({', '.join(reversed(names))}), fewer than the {MIN_LEG_JOINTS} that hold "
+                f"a sole flat wherever the pelvis goes (an ankle roll missing?): a sideways "
+                f"CoM shift rolls the pelvis and tips the soles onto their edges (the reach, "
+                f"the walks); the squat is unaffected"))
+    return out
 
 
 def narrow_soles(robot: RobotModel) -> bool:

@@ -441,6 +441,24 @@ def _described_body(spec, what: str, name: str, desc_file: Path, model_name: str
     return body
 
 
+def _meshes_present(mjcf: Path) -> bool:
+    """Whether every mesh file a cached plant MJCF names exists (a cached mesh is a link to
+    the robot's own file, broken once that file moves or is deleted: the MJCF is then built
+    again, from the files as they are now)."""
+    import xml.etree.ElementTree as ET
+
+    try:
+        root = ET.parse(mjcf).getroot()
+    except (ET.ParseError, OSError):
+        return False
+    compiler = root.find("compiler")
+    meshdir = Path(compiler.get("meshdir", "")) if compiler is not None else Path()
+    if not meshdir.is_absolute():
+        meshdir = mjcf.parent / meshdir
+    return all((meshdir / mesh.get("file")).exists() for mesh in root.iter("mesh")
+               if mesh.get("file"))
+
+
 def build_plant_mjcf(model: Path, desc: dict, faces: list[ContactFace],
                      desc_file: Path) -> Path:
     """Generate (or reuse from the cache) the plant MJCF of a described robot."""
@@ -451,7 +469,7 @@ def build_plant_mjcf(model: Path, desc: dict, faces: list[ContactFace],
                                stat.st_mtime_ns, mujoco.__version__,
                                PLANT_MJCF_VERSION)).encode()).hexdigest()[:16]
     out = _cache_dir() / f"{desc['name']}-{key}.xml"
-    if out.is_file():
+    if out.is_file() and _meshes_present(out):
         return out
     if model.suffix == ".urdf":
         # meshes resolved with their folders, uniquely named, COLLADA converted

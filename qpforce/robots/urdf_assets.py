@@ -333,7 +333,10 @@ def _drop_missing_visuals(root, urdf: Path, fallback_dir: Path | None) -> None:
     """Remove the ``<visual>`` elements whose mesh file cannot be found, with one warning
     naming them: a visual mesh only draws the robot (``robot init`` discards them, the
     simulation collides with ``<collision>`` geometry), so a package shipped without its
-    visual meshes still loads. A missing collision mesh stays a ``ModelError``."""
+    visual meshes still loads. A missing collision mesh stays a ``ModelError``, raised
+    first (before a warning that would call the collision geometry complete)."""
+    for mesh in root.iterfind("link/collision/geometry/mesh"):
+        resolve_mesh(mesh.get("filename", ""), urdf, fallback_dir)
     dropped: list[str] = []
     for link in root.iter("link"):
         for visual in list(link.findall("visual")):
@@ -372,6 +375,8 @@ def prepare_urdf(urdf: Path, cache: Path, fallback_dir: Path | None = None,
         name = f"{source.stem}-{hashlib.sha256(str(source).encode()).hexdigest()[:8]}"
         if source.suffix.lower() in MUJOCO_MESH_SUFFIXES and not _ascii_stl(source):
             target = folder / f"{name}{source.suffix.lower()}"
+            if target.is_symlink() and not target.exists():  # its file moved or deleted
+                target.unlink()
             if not target.exists():
                 try:
                     target.symlink_to(source)

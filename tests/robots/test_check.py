@@ -635,3 +635,65 @@ def test_init_refuses_to_replace_a_description_unless_forced(tmp_path, capsys):
     assert out.read_text().endswith("# reviewed\n")
     assert main(["robot", "init", str(urdf), "--out", str(out), "--force"]) == 0
     assert "# reviewed" not in out.read_text()
+
+
+def test_swapped_feet_are_an_error_and_short_legs_a_warning_of_the_check(tmp_path):
+    """A description whose [feet.left_foot] names the right leg loaded, passed the check and
+    squatted with its left foot at y = -0.2 m; H1's 5-joint legs (no ankle roll) passed
+    silently, and its reach stood on the soles' edges. The shipped robots show neither."""
+    text = (DESCRIPTIONS / "g1.toml").read_text()
+    swapped = text.replace("[feet.left_foot]", "[feet.x]").replace(
+        "[feet.right_foot]", "[feet.left_foot]").replace("[feet.x]", "[feet.right_foot]")
+    path = tmp_path / "g1.toml"
+    path.write_text(swapped)
+    errors = [f for f in check_robot(robots.load(str(path))).findings if f.severity == "error"]
+    assert [f.key for f in errors] == ["feet"]
+    assert re.search(r"\[feet.left_foot\] is at y = -0\.\d+ m of the base, to the right of "
+                     r"\[feet.right_foot\] at y = \+0\.\d+ m .* swap the two tables",
+                     errors[0].message), errors[0].message
+    for name in ("model1", "model2", "g1", "talos", "romeo", "icub"):
+        assert not [f for f in check_robot(robots.load(name)).findings
+                    if f.key in ("feet", "feet.left_foot", "feet.right_foot")], name
+    urdf = tmp_path / "biped.urdf"  # hip pitch, knee, ankle pitch: three joints a leg
+    urdf.write_text(_biped_urdf())
+    assert main(["robot", "init", str(urdf), "--out", str(tmp_path / "biped.toml")]) == 0
+    short = [f for f in check_robot(robots.load(str(tmp_path / "biped.toml"))).findings
+             if f.key.startswith("feet.") and "joints between the base" in f.message]
+    assert [(f.key, f.severity) for f in short] == [("feet.left_foot", "warning"),
+                                                    ("feet.right_foot", "warning")]
+    assert "its leg has 3 joints between the base and the foot (l_hip, l_knee, l_ankle)" \
+        in short[0].message
+
+
+def _cube_stl(path: Path, half_m: float = 0.05) -> None:
+    """A binary STL cube of side 2 half_m, centred on the origin."""
+    corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)]) * half_m
+    faces = [(0, 1, 3), (0, 3, 2), (4, 6, 7), (4, 7, 5), (0, 4, 5), (0, 5, 1),
+             (2, 3, 7), (2, 7, 6), (0, 2, 6), (0, 6, 4), (1, 5, 7), (1, 7, 3)]
+    body = b"".join(np.zeros(3, "<f4").tobytes() + corners[list(f)].astype("<f4").tobytes()
+                    + b"\0\0" for f in faces)
+    path.write_bytes(b"\0" * 80 + len(faces).to_bytes(4, "little") + body)
+
+
+def test_a_cached_plant_whose_mesh_was_deleted_is_built_again(tmp_path, monkeypatch):
+    """The cached plant MJCF links the robot's own mesh files; once one was deleted the
+    cache still named it, and MuJoCo's "Error opening file" named neither the URDF's mesh
+    nor a fix. The plant is built again from the files as they are: the error names the
+    mesh and where it was looked for; the file put back, the robot loads again."""
+    from qpforce.errors import ModelError
+
+    monkeypatch.setenv("QPFORCE_CACHE", str(tmp_path / "cache"))
+    (tmp_path / "meshes").mkdir()
+    _cube_stl(tmp_path / "meshes" / "pelvis.stl")
+    urdf = tmp_path / "biped.urdf"
+    urdf.write_text(_biped_urdf().replace('<collision><geometry><box size="0.2 0.3 0.1"/>',
+                                          '<collision><geometry><mesh filename='
+                                          '"meshes/pelvis.stl"/>', 1))
+    assert main(["robot", "init", str(urdf), "--out", str(tmp_path / "biped.toml")]) == 0
+    mass = robots.load(str(tmp_path / "biped.toml")).mass_kg
+    kept = (tmp_path / "meshes" / "pelvis.stl").read_bytes()
+    (tmp_path / "meshes" / "pelvis.stl").unlink()
+    with pytest.raises(ModelError, match=r"mesh 'meshes/pelvis.stl' not found; looked in"):
+        robots.load(str(tmp_path / "biped.toml"))
+    (tmp_path / "meshes" / "pelvis.stl").write_bytes(kept)
+    assert robots.load(str(tmp_path / "biped.toml")).mass_kg == mass
