@@ -32,7 +32,7 @@ F = np.array([0.0, 0.0, 700.0])
     ({"com_in_world": [0, 0, np.inf]}, "NaN or inf"),
     ({"com_in_world": [0, 0]}, r"shape \(3,\)"),
     ({"force_in_world": [0, np.nan, 1]}, "NaN or inf"),
-    ({"force_in_world": "up"}, "numeric"),
+    ({"force_in_world": "up"}, r"force_in_world must be real numbers of shape \(3,\), got text"),
     ({"mu": -0.1}, "mu must be >= 0"),
     ({"mu": float("nan")}, "finite"),
     ({"mu": True}, "mu must be a finite number, got True"),

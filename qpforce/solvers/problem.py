@@ -16,7 +16,7 @@ from numba import njit
 from ..checks import is_real
 from ..errors import InvalidProblemError
 from .support import SupportPolygon
-from .vectors import vector3
+from .vectors import real_array, vector3
 
 
 def zmp_of_wrench(point: np.ndarray, force: np.ndarray, moment: np.ndarray,
@@ -149,13 +149,13 @@ def contact_frames(normals_in_world: np.ndarray) -> np.ndarray:
     return np.stack([t1, t2, n], axis=2)
 
 
-def _as_array(name: str, value, shape: tuple[int, ...] | None = None) -> np.ndarray:
-    if np.iscomplexobj(value):  # float() would drop the imaginary parts with a warning
-        raise InvalidProblemError(f"{name} must be real numbers, got complex ones: {value!r}")
-    try:
-        arr = np.array(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InvalidProblemError(f"{name} must be numeric, got {value!r}") from exc
+def _as_array(name: str, value, expected: str,
+              shape: tuple[int, ...] | None = None) -> np.ndarray:
+    """``value`` as the problem's own float array, finite (a copy: the caller's array stays
+    as it was), or an ``InvalidProblemError`` naming the field ``name`` and its ``expected``
+    shape (:func:`~qpforce.solvers.vectors.real_array`); ``shape``: the shape it must have,
+    if the caller does not test it itself."""
+    arr = real_array(value, name, expected)
     if shape is not None and arr.shape != shape:
         raise InvalidProblemError(f"{name} must have shape {shape}, got {arr.shape}")
     if not np.isfinite(arr).all():
@@ -210,6 +210,10 @@ class ContactProblem:
             surface pushes the robot (normalised on construction); None = world +z for every
             point (flat ground). The friction cone, the pyramid and the normal-force bound of
             each point are taken about its own normal.
+
+    An array field given ragged rows, text, booleans, complex numbers or None is an
+    ``InvalidProblemError`` naming the field and its shape, as ``mu`` and
+    ``min_normal_force_N`` refuse a string or a bool.
     """
 
     points_in_world: np.ndarray
@@ -231,7 +235,7 @@ class ContactProblem:
     :meth:`unchecked`."""
 
     def __post_init__(self) -> None:
-        pts = _as_array("points_in_world", self.points_in_world)
+        pts = _as_array("points_in_world", self.points_in_world, "(alpha, 3)")
         if pts.ndim != 2 or pts.shape[1] != 3:
             raise InvalidProblemError(
                 f"points_in_world must have shape (alpha, 3), got {pts.shape}")
@@ -240,14 +244,12 @@ class ContactProblem:
                 "points_in_world is empty: at least one contact point is needed to produce "
                 "a contact force (a flight phase has no distribution problem)")
         object.__setattr__(self, "points_in_world", pts)
-        object.__setattr__(self, "com_in_world", _as_array("com_in_world", self.com_in_world, (3,)))
-        object.__setattr__(
-            self, "force_in_world", _as_array("force_in_world", self.force_in_world, (3,)))
-        if self.moment_about_com_in_world is not None:
-            object.__setattr__(self, "moment_about_com_in_world", _as_array(
-                "moment_about_com_in_world", self.moment_about_com_in_world, (3,)))
+        for name in ("com_in_world", "force_in_world", "moment_about_com_in_world"):
+            value = getattr(self, name)
+            if value is not None:  # the moment: None for zero
+                object.__setattr__(self, name, _as_array(name, value, "(3,)", (3,)))
         if self.desired_zmp_in_world is not None:
-            zmp = _as_array("desired_zmp_in_world", self.desired_zmp_in_world)
+            zmp = _as_array("desired_zmp_in_world", self.desired_zmp_in_world, "(2,)")
             if zmp.shape != (2,):  # a point (x, y, z) too: its z would be dropped unseen
                 given = f" ({zmp.tolist()})" if zmp.size <= 6 else ""
                 raise InvalidProblemError(
@@ -267,25 +269,28 @@ class ContactProblem:
                 raise InvalidProblemError(
                     "give all of joint_torque_map, joint_torque_offset_Nm and "
                     "joint_torque_limits_Nm, or none")
-            tmap = _as_array("joint_torque_map", self.joint_torque_map)
+            tmap = _as_array("joint_torque_map", self.joint_torque_map, f"(n_joints, {n})")
             if tmap.ndim != 2 or tmap.shape[1] != n:
                 raise InvalidProblemError(
                     f"joint_torque_map must have shape (n_joints, {n}), got {tmap.shape}")
+            joints = tmap.shape[0]
             off = _as_array("joint_torque_offset_Nm", self.joint_torque_offset_Nm,
-                            (tmap.shape[0],))
+                            f"({joints},)", (joints,))
             try:
-                lim = np.array(self.joint_torque_limits_Nm, dtype=float)
-            except (TypeError, ValueError):
+                lim = real_array(self.joint_torque_limits_Nm, "joint_torque_limits_Nm",
+                                 f"({joints},)")
+            except InvalidProblemError:
                 lim = np.array(np.nan)  # refused below, quoting what was given
-            if lim.shape != (tmap.shape[0],) or np.any(np.isnan(lim)) or np.any(lim <= 0):
+            if lim.shape != (joints,) or np.any(np.isnan(lim)) or np.any(lim <= 0):
                 raise InvalidProblemError(
-                    f"joint_torque_limits_Nm must be {tmap.shape[0]} positive values (inf "
+                    f"joint_torque_limits_Nm must be {joints} positive values (inf "
                     f"allowed), got {self.joint_torque_limits_Nm!r}")
             object.__setattr__(self, "joint_torque_map", tmap)
             object.__setattr__(self, "joint_torque_offset_Nm", off)
             object.__setattr__(self, "joint_torque_limits_Nm", lim)
         if self.normals_in_world is not None:
-            normals = _as_array("normals_in_world", self.normals_in_world, pts.shape)
+            normals = _as_array("normals_in_world", self.normals_in_world,
+                                f"(alpha, 3) = {pts.shape}", pts.shape)
             norms = np.linalg.norm(normals, axis=1)
             if np.any(norms < 1e-9):
                 raise InvalidProblemError(

@@ -58,3 +58,54 @@ def test_a_wrench_without_a_positive_normal_force_has_no_zmp(fz):
             truncate_to_support([0.0, 0.0, 0.8], [5.0, 0.0, fz], [0.0, 0.0, 0.0], polygon, 0.0)
     nan = zmp_of_wrench([0.0, 0.0, 0.8], [5.0, 0.0, np.nan], [0.0, 0.0, 0.0], 0.0)
     assert np.isnan(nan).all()  # a NaN request stays the caller's to handle
+
+
+@pytest.mark.parametrize("field, value, match", [
+    ("points_in_world", [[0, 0, 0], [1, 1]], r"points_in_world must be real numbers of shape "
+     r"\(alpha, 3\), got a ragged sequence"),
+    ("com_in_world", [0, [1, 2], 3], r"com_in_world must be real numbers of shape \(3,\), "
+     r"got a ragged sequence"),
+    ("force_in_world", [0, [1, 2], 3], r"force_in_world must be real numbers of shape "
+     r"\(3,\), got a ragged sequence"),
+    ("moment_about_com_in_world", [[0], 0, 0], r"moment_about_com_in_world .* ragged"),
+    ("desired_zmp_in_world", [0, [0]], r"desired_zmp_in_world .* \(2,\), got a ragged"),
+    ("normals_in_world", [[0, 0, 1]] * 7 + [[0, 1]], r"normals_in_world .* ragged"),
+])
+def test_ragged_fields_are_typed_errors_naming_the_field_and_its_shape(field, value, match):
+    # numpy's bare "inhomogeneous shape" ValueError escaped (np.iscomplexobj ran first)
+    args = {"points_in_world": double_support(), "com_in_world": COM, "force_in_world": F,
+            field: value}
+    with pytest.raises(InvalidProblemError, match=match):
+        ContactProblem(**args)
+
+
+@pytest.mark.parametrize("field, value, match", [
+    ("force_in_world", ["0", "0", "736"], r"force_in_world must be real numbers of shape "
+     r"\(3,\), got text \(give numbers, not strings\)"),
+    ("com_in_world", np.array(["0", "0", "0.8"]), "com_in_world .* got text"),
+    ("points_in_world", np.ones((8, 3), dtype=bool), r"points_in_world must be real numbers "
+     r"of shape \(alpha, 3\), got booleans"),
+    ("force_in_world", [0.0, True, 736.0], "force_in_world .* got booleans"),
+    ("force_in_world", [0.0, None, 736.0], "force_in_world .* got None, which is not a "
+     "number"),
+    ("force_in_world", np.array([0.0, None, 736.0]), "got None, which is not a number"),
+    ("desired_zmp_in_world", ["0.02", "0"], "desired_zmp_in_world .* got text"),
+])
+def test_text_booleans_and_none_are_refused_in_arrays_as_for_mu(field, value, match):
+    # the strings were read as numbers and the bools as 0 and 1 (mu="0.5" and mu=True are
+    # refused); a None gave "has NaN or inf entries"
+    args = {"points_in_world": double_support(), "com_in_world": COM, "force_in_world": F,
+            field: value}
+    with pytest.raises(InvalidProblemError, match=match):
+        ContactProblem(**args)
+    for bad in ("0.5", True):
+        with pytest.raises(InvalidProblemError, match="mu must be a finite number"):
+            ContactProblem(double_support(), COM, F, mu=bad)
+
+
+def test_numbers_in_lists_tuples_and_numpy_scalars_stay_accepted():
+    listed = ContactProblem(double_support().tolist(), (0, 0, 0.8), [np.float32(0), 0, 736])
+    arrays = ContactProblem(double_support(), COM, F)
+    assert np.array_equal(listed.points_in_world, arrays.points_in_world)
+    assert np.array_equal(listed.force_in_world, arrays.force_in_world)
+    assert listed.force_in_world.dtype == np.float64
