@@ -151,15 +151,16 @@ def contact_frames(normals_in_world: np.ndarray) -> np.ndarray:
 
 def _as_array(name: str, value, expected: str,
               shape: tuple[int, ...] | None = None) -> np.ndarray:
-    """``value`` as the problem's own float array, finite (a copy: the caller's array stays
-    as it was), or an ``InvalidProblemError`` naming the field ``name`` and its ``expected``
-    shape (:func:`~qpforce.solvers.vectors.real_array`); ``shape``: the shape it must have,
-    if the caller does not test it itself."""
+    """``value`` as the problem's own float array, finite and read-only (a copy: the
+    caller's array stays as it was, writeable), or an ``InvalidProblemError`` naming the
+    field ``name`` and its ``expected`` shape (:func:`~qpforce.solvers.vectors.real_array`);
+    ``shape``: the shape it must have, if the caller does not test it itself."""
     arr = real_array(value, name, expected)
     if shape is not None and arr.shape != shape:
         raise InvalidProblemError(f"{name} must have shape {shape}, got {arr.shape}")
     if not np.isfinite(arr).all():
         raise InvalidProblemError(f"{name} has NaN or inf entries: {arr}")
+    arr.flags.writeable = False  # a value derived from it (moment, zmp) is computed once
     return arr
 
 
@@ -210,6 +211,11 @@ class ContactProblem:
             surface pushes the robot (normalised on construction); None = world +z for every
             point (flat ground). The friction cone, the pyramid and the normal-force bound of
             each point are taken about its own normal.
+
+    The problem keeps its own copies of the arrays, read-only: an in-place write raises
+    numpy's ``ValueError`` (a value derived from them, such as :attr:`moment`, is computed
+    once), and the caller's arrays stay as they were. :meth:`unchecked` problems (the
+    control loop's) are not made read-only.
 
     An array field given ragged rows, text, booleans, complex numbers or None is an
     ``InvalidProblemError`` naming the field and its shape, as ``mu`` and
@@ -285,6 +291,7 @@ class ContactProblem:
                 raise InvalidProblemError(
                     f"joint_torque_limits_Nm must be {joints} positive values (inf "
                     f"allowed), got {self.joint_torque_limits_Nm!r}")
+            lim.flags.writeable = False
             object.__setattr__(self, "joint_torque_map", tmap)
             object.__setattr__(self, "joint_torque_offset_Nm", off)
             object.__setattr__(self, "joint_torque_limits_Nm", lim)
@@ -296,7 +303,9 @@ class ContactProblem:
                 raise InvalidProblemError(
                     f"normals_in_world has zero rows {np.flatnonzero(norms < 1e-9).tolist()}: "
                     f"each contact needs a unit normal (e.g. (0, 0, 1) for the floor)")
-            object.__setattr__(self, "normals_in_world", normals / norms[:, None])
+            unit = normals / norms[:, None]
+            unit.flags.writeable = False
+            object.__setattr__(self, "normals_in_world", unit)
         if self.support is not None and not isinstance(self.support, SupportPolygon):
             raise InvalidProblemError(
                 f"support must be the points' SupportPolygon (qpforce.solvers.support."
@@ -321,7 +330,9 @@ class ContactProblem:
                   zmp_inside_support: bool = False,
                   coplanar: bool | None = None) -> ContactProblem:
         """Build without validation, for a control loop whose inputs are finite float arrays
-        of the right shapes by construction (the arrays are copied, not checked);
+        of the right shapes by construction (the points, CoM and force are copied, not
+        checked; the other arrays are kept as given; none is made read-only, which would
+        cost the tick a flag per array: the loop and the distributors only read them);
         ``ground_height_m``: the points' mean height if the caller has it (the same sum);
         ``zmp_inside_support``: the desired ZMP is inside ``support`` by construction;
         ``coplanar``: the points' heights are within ``COPLANAR_TOLERANCE_M``, if the caller

@@ -109,3 +109,28 @@ def test_numbers_in_lists_tuples_and_numpy_scalars_stay_accepted():
     assert np.array_equal(listed.points_in_world, arrays.points_in_world)
     assert np.array_equal(listed.force_in_world, arrays.force_in_world)
     assert listed.force_in_world.dtype == np.float64
+
+
+def test_the_problems_arrays_are_its_own_and_read_only():
+    """A write into a problem's force left its cached moment (from the desired ZMP) at the
+    old force while pinv used the new one; the arrays are the problem's copies, read-only,
+    and the caller's stay writeable."""
+    pts, com, force = double_support(), COM.copy(), F.copy()
+    normals, zmp = np.tile([0.0, 0.0, 2.0], (len(pts), 1)), np.array([0.02, 0.0])
+    torque = (np.zeros((2, 3 * len(pts))), np.zeros(2), np.full(2, 100.0))
+    problem = ContactProblem(pts, com, force, np.zeros(3), zmp, normals_in_world=normals,
+                             joint_torque_map=torque[0], joint_torque_offset_Nm=torque[1],
+                             joint_torque_limits_Nm=torque[2])
+    moment = problem.moment.copy()
+    for name in ("points_in_world", "com_in_world", "force_in_world",
+                 "moment_about_com_in_world", "desired_zmp_in_world", "normals_in_world",
+                 "joint_torque_map", "joint_torque_offset_Nm", "joint_torque_limits_Nm"):
+        array = getattr(problem, name)
+        with pytest.raises(ValueError, match="read-only"):
+            array[0] *= 2
+    for given in (pts, com, force, normals, zmp, *torque):  # copied, not frozen in place
+        assert given.flags.writeable
+    force[2] *= 2  # the caller's array changes, the problem's does not
+    assert problem.force_in_world[2] == F[2] and np.array_equal(problem.moment, moment)
+    forces = solvers.make("pinv").distribute(problem).forces_in_world
+    np.testing.assert_allclose(forces.sum(axis=0), F, atol=1e-9)
