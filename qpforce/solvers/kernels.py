@@ -226,13 +226,13 @@ def _cross(xy: np.ndarray, o: int, a: int, b: int) -> float:
 @njit(cache=True)
 def hull_indices_into(xy: np.ndarray, tol: float, out: np.ndarray) -> int:
     """Andrew's monotone chain on points (n >= 2, 2): the hull's indices, counter-clockwise,
-    into ``out`` (2 n,); returns their count (0: no vertex beyond the first point, -1: a NaN,
-    for the caller's Python path). The points sorted by (x, y) stably (insertion sort: the
-    order of Python's ``sorted``), then exactly :func:`~qpforce.solvers.support.
+    into ``out`` (2 n,); returns their count (0: no vertex beyond the first point, -1: a NaN
+    or an infinity, which the caller refuses). The points sorted by (x, y) stably (insertion
+    sort: the order of Python's ``sorted``), then exactly :func:`~qpforce.solvers.support.
     convex_hull_indices`'s cross products and ``<= tol`` tests."""
     n = xy.shape[0]
     for i in range(n):
-        if xy[i, 0] != xy[i, 0] or xy[i, 1] != xy[i, 1]:
+        if not (math.isfinite(xy[i, 0]) and math.isfinite(xy[i, 1])):
             return -1
     order = np.empty(n, dtype=np.int64)
     for i in range(n):

@@ -19,31 +19,53 @@ from .kernels import (
     polygon_planes_into,
     project_into,
 )
-from .vectors import floats
+from .vectors import floats, real_array
 
 
 def convex_hull_indices(points_xy: np.ndarray, tol: float = 1e-12) -> list[int]:
     """Indices of the convex hull vertices, counter-clockwise (Andrew's monotone chain).
 
     Collinear boundary points are dropped. Returns 1 index for coincident points and 2 for
-    collinear ones.
+    collinear ones. Points (n >= 1, 2 or 3) with finite x and y (z ignored); anything else
+    is an ``InvalidProblemError``.
     """
-    pts = _planar_points(points_xy, "convex_hull_indices")
+    return _hull_indices(_planar_points(points_xy, "convex_hull_indices"), tol,
+                         "convex_hull_indices")
+
+
+def _hull_indices(pts: np.ndarray, tol: float, what: str) -> list[int]:
+    """:func:`convex_hull_indices` of checked points (``_planar_points``); an
+    ``InvalidProblemError`` naming ``what`` for a NaN or an infinity among their x, y (the
+    chain's comparisons gave a wrong hull, [0, 2, 1, 2] for a triangle with a NaN)."""
     if len(pts) >= 2:
         out = np.empty(2 * len(pts), dtype=np.int64)
         count = hull_indices_into(np.ascontiguousarray(pts[:, :2]), float(tol), out)
-        if count > 0:  # else a NaN: the Python below
+        if count > 0:
             hull = out[:count].tolist()
             if len(hull) == 2 and np.allclose(pts[hull[0]], pts[hull[1]], atol=1e-12):
                 return [hull[0]]
             return hull
-    return python_hull_indices(pts, tol)
+        if count < 0:
+            raise _nonfinite_points(pts, what)
+    elif not (math.isfinite(pts[0, 0]) and math.isfinite(pts[0, 1])):
+        raise _nonfinite_points(pts, what)
+    return python_hull_indices(pts, tol)  # coincident points: the first
+
+
+def _nonfinite_points(pts: np.ndarray, what: str) -> InvalidProblemError:
+    rows = np.flatnonzero(~np.isfinite(pts[:, :2]).all(axis=1))
+    return InvalidProblemError(
+        f"{what}: the points must have finite x and y [m], got NaN or inf in row(s) "
+        f"{rows[:8].tolist()} ({pts[rows[0], :2].tolist()} first); drop or fix those points")
 
 
 def _planar_points(points, what: str) -> np.ndarray:
-    """``points`` as a float (n >= 1, >= 2) array (x, y first); an ``InvalidProblemError``
-    naming ``what`` for anything else (an empty or 1-D array gave an ``IndexError``)."""
-    pts = np.asarray(points, dtype=float)
+    """``points`` as a float (n >= 1, >= 2) array (x, y first; a float array itself, others
+    converted by :func:`~qpforce.solvers.vectors.real_array`); an ``InvalidProblemError``
+    naming ``what`` for anything else (an empty or 1-D array gave an ``IndexError``, ragged
+    rows numpy's bare ``ValueError``)."""
+    pts = points if isinstance(points, np.ndarray) and points.dtype == np.float64 \
+        else real_array(points, f"{what}: points", "(n >= 1, 2 or 3)")
     if pts.ndim != 2 or pts.shape[1] < 2 or not len(pts):
         raise InvalidProblemError(f"{what}: points must be an (n >= 1, 2 or 3) array (x, y[, "
                                   f"z]), got shape {pts.shape}")
@@ -51,8 +73,8 @@ def _planar_points(points, what: str) -> np.ndarray:
 
 
 def python_hull_indices(points_xy: np.ndarray, tol: float = 1e-12) -> list[int]:
-    """:func:`convex_hull_indices` in plain Python floats: the compiled kernel's reference,
-    and its path for points with a NaN."""
+    """:func:`convex_hull_indices` in plain Python floats (finite points): the compiled
+    kernel's reference, and its path for coincident points."""
     pts = np.asarray(points_xy, dtype=float)
     xy = [(x, y) for x, y, *_ in pts.tolist()]
     order = sorted(range(len(xy)), key=xy.__getitem__)
@@ -120,7 +142,7 @@ class SupportPolygon:
     def from_points(cls, points: np.ndarray) -> SupportPolygon:
         """The convex hull of contact points (n, 2) or (n, 3) (z ignored)."""
         pts = _planar_points(points, "SupportPolygon.from_points")[:, :2]
-        return cls(pts[convex_hull_indices(pts)])
+        return cls(pts[_hull_indices(pts, 1e-12, "SupportPolygon.from_points")])
 
     @property
     def centroid(self) -> np.ndarray:

@@ -192,7 +192,7 @@ def test_compiled_hull_and_planes_are_the_python_ones():
     sets = [rng.normal(size=(rng.integers(2, 12), 2)) * 0.1 for _ in range(3000)]
     sets += [np.round(rng.normal(size=(rng.integers(2, 12), 2)), 1) for _ in range(1000)]  # ties
     sets += [np.array([[0.0, 0.0], [0.1, 0.0], [0.2, 0.0]]), np.zeros((3, 2)),
-             np.array([[0.1, 0.2], [0.1, 0.2]]), np.array([[0.0, 0.0], [np.nan, 1.0]])]
+             np.array([[0.1, 0.2], [0.1, 0.2]])]  # a NaN: refused (tests/solvers/test_support)
     for points in sets:
         hull = convex_hull_indices(points)
         assert hull == python_hull_indices(points), points
