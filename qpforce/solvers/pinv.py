@@ -125,8 +125,8 @@ class ClosedFormDistributor(DistributorBase):
         for a_j in a:
             vertices = clip_polygon(vertices, a_j, float(a_j @ centroid) - 1.0 / alpha)
             if len(vertices) < 3:
-                return SupportPolygon(np.array([centroid]))
-        return SupportPolygon(vertices)
+                return SupportPolygon.unchecked(np.array([centroid]))
+        return SupportPolygon.unchecked(vertices)
 
     def distribute(self, problem: ContactProblem) -> Distribution:
         start = time.perf_counter()

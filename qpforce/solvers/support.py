@@ -52,11 +52,13 @@ def _hull_indices(pts: np.ndarray, tol: float, what: str) -> list[int]:
     return python_hull_indices(pts, tol)  # coincident points: the first
 
 
-def _nonfinite_points(pts: np.ndarray, what: str) -> InvalidProblemError:
+def _nonfinite_points(pts: np.ndarray, what: str, noun: str = "points") -> InvalidProblemError:
+    """The error for points (n, >= 2) with a NaN or an infinity among their x, y: ``what``
+    and the rows."""
     rows = np.flatnonzero(~np.isfinite(pts[:, :2]).all(axis=1))
     return InvalidProblemError(
-        f"{what}: the points must have finite x and y [m], got NaN or inf in row(s) "
-        f"{rows[:8].tolist()} ({pts[rows[0], :2].tolist()} first); drop or fix those points")
+        f"{what}: the {noun} must have finite x and y [m], got NaN or inf in row(s) "
+        f"{rows[:8].tolist()} ({pts[rows[0], :2].tolist()} first); drop or fix those {noun}")
 
 
 def _planar_points(points, what: str) -> np.ndarray:
@@ -103,12 +105,80 @@ def python_hull_indices(points_xy: np.ndarray, tol: float = 1e-12) -> list[int]:
 
 _NO_PLANES = (np.zeros((0, 2)), np.zeros(0))
 
+_FLOAT64 = np.dtype(np.float64)
+
+
+def _checked_vertices(vertices_xy) -> np.ndarray:
+    """The public constructor's vertices: a new float (k >= 1, 2) array of finite (x, y);
+    an ``InvalidProblemError`` saying what to give for anything else."""
+    what = "SupportPolygon: the vertices"
+    vertices = real_array(vertices_xy, what, "(k >= 1, 2)")
+    if vertices.ndim != 2 or vertices.shape[1] != 2:
+        hint = "; contact points (x, y, z) take SupportPolygon.from_points(points), which " \
+            "ignores z" if vertices.ndim == 2 and vertices.shape[1] == 3 else ""
+        raise InvalidProblemError(f"{what} must be a (k >= 1, 2) array of (x, y) [m] "
+                                  f"(counter-clockwise), got shape {vertices.shape}{hint}")
+    if not len(vertices):
+        raise InvalidProblemError(f"{what}: an empty support polygon has no vertices; give at "
+                                  f"least one (x, y) [m] (1: a point, 2: a segment)")
+    if not np.isfinite(vertices).all():
+        raise _nonfinite_points(vertices, "SupportPolygon", "vertices")
+    if len(vertices) == 2 and np.allclose(vertices[0], vertices[1], atol=1e-12):
+        raise InvalidProblemError(f"{what}: the 2 vertices coincide ({vertices[0].tolist()}), "
+                                  f"a segment of no length; give that point alone, or "
+                                  f"SupportPolygon.from_points(vertices)")
+    return vertices
+
+
+def _point_xy(point, what: str) -> tuple[float, float]:
+    """(x, y) of a point given as 2 numbers, as Python floats (a float (2,) array's at
+    once); an ``InvalidProblemError`` naming ``SupportPolygon.what`` for anything else, a
+    point (x, y, z) too (the polygon lies in the ground plane: its z was dropped unseen)."""
+    if type(point) is np.ndarray and point.shape == (2,) and point.dtype is _FLOAT64:
+        x, y = point.tolist()
+        return x, y
+    p = real_array(point, f"SupportPolygon.{what}: the point", "(2,), its (x, y) [m]")
+    if p.shape != (2,):
+        given = f" ({p.tolist()})" if p.size <= 6 else ""
+        raise InvalidProblemError(
+            f"SupportPolygon.{what}: the point must be (x, y) [m], 2 numbers, got shape "
+            f"{p.shape}{given}; give x and y only, e.g. point[:2] (the polygon lies in the "
+            f"ground plane)")
+    x, y = p.tolist()
+    return x, y
+
 
 class SupportPolygon:
-    """Convex support polygon with vertices (k, 2) counter-clockwise [m], world x-y."""
+    """Convex support polygon with vertices (k, 2) counter-clockwise [m], world x-y.
 
-    def __init__(self, vertices_xy: np.ndarray):
-        self.vertices = np.asarray(vertices_xy, dtype=float).reshape(-1, 2)
+    The constructor checks its vertices (a copy of them is kept): k >= 1 rows of finite
+    (x, y) [m]; from 3 on a strictly convex polygon, counter-clockwise; 2 are a segment, 1 a
+    point. An ``InvalidProblemError`` says what is wrong: contact points (n, 3) or in any
+    order take :meth:`from_points` (their convex hull), clockwise vertices reversed
+    (``vertices[::-1]``). :meth:`unchecked` skips the checks for vertices that are a hull by
+    construction (the control loop's polygon cache and the shrunk polygons, every refresh);
+    :meth:`from_points` builds that way too, its hull being checked as it is made.
+    """
+
+    def __init__(self, vertices_xy: np.ndarray) -> None:
+        self._build(_checked_vertices(vertices_xy))
+        turns = self._turns()
+        if turns and not all(t > 0.0 for t in turns):
+            raise self._not_convex(turns)
+
+    @classmethod
+    def unchecked(cls, vertices_xy: np.ndarray) -> SupportPolygon:
+        """The polygon of ``vertices_xy``, a float (k, 2) array kept as given, without the
+        constructor's checks: for vertices that are a convex counter-clockwise hull by
+        construction, or are tested after (:meth:`is_convex_ccw`, as the polygon cache does
+        when it reuses a contact set's vertex order)."""
+        polygon = object.__new__(cls)
+        polygon._build(np.asarray(vertices_xy, dtype=float).reshape(-1, 2))
+        return polygon
+
+    def _build(self, vertices: np.ndarray) -> None:
+        """The vertices (k, 2), their edges and (k >= 3) half-planes."""
+        self.vertices = vertices
         k = len(self.vertices)
         if k >= 3:  # edges, inward unit normals and half-plane offsets n . p >= offset
             self._edges, self._normals = np.empty((k, 2)), np.empty((k, 2))
@@ -124,6 +194,30 @@ class SupportPolygon:
                  for i, (x, y) in enumerate(verts)]
         self._edges = np.array(edges).reshape(-1, 2)
         self._normals, self._offsets = _NO_PLANES
+
+    def _turns(self) -> list[float]:
+        """The cross product of each edge with the next (k >= 3; none for a segment or a
+        point): all > 0 for a strictly convex counter-clockwise polygon, all < 0 clockwise."""
+        if len(self.vertices) < 3:
+            return []
+        e = self._edges.tolist()
+        return [ex * ny - ey * nx for (ex, ey), (nx, ny) in zip(e, e[1:] + e[:1], strict=True)]
+
+    def _not_convex(self, turns: list[float]) -> InvalidProblemError:
+        """The constructor's error for vertices that are not strictly convex and
+        counter-clockwise (their ``turns``)."""
+        if all(t < 0.0 for t in turns):
+            return InvalidProblemError(
+                f"SupportPolygon: the {len(turns)} vertices run clockwise; give them "
+                f"counter-clockwise (vertices[::-1]), or SupportPolygon.from_points(vertices) "
+                f"for their convex hull in that order")
+        bad = next(i for i, t in enumerate(turns) if not t > 0.0)
+        vertex = (bad + 1) % len(turns)
+        return InvalidProblemError(
+            f"SupportPolygon: the vertices are not a strictly convex counter-clockwise polygon: "
+            f"vertex {vertex} {self.vertices[vertex].tolist()} turns the wrong way, repeats "
+            f"its neighbour or lies on the line through them; "
+            f"SupportPolygon.from_points(vertices) gives their convex hull")
 
     @property
     def halfplanes(self) -> tuple[np.ndarray, np.ndarray] | None:
@@ -142,29 +236,37 @@ class SupportPolygon:
     def from_points(cls, points: np.ndarray) -> SupportPolygon:
         """The convex hull of contact points (n, 2) or (n, 3) (z ignored)."""
         pts = _planar_points(points, "SupportPolygon.from_points")[:, :2]
-        return cls(pts[_hull_indices(pts, 1e-12, "SupportPolygon.from_points")])
+        return cls.unchecked(pts[_hull_indices(pts, 1e-12, "SupportPolygon.from_points")])
 
     @property
     def centroid(self) -> np.ndarray:
         return self.vertices.mean(axis=0)
 
     def signed_distance(self, point_xy: np.ndarray) -> float:
-        """Distance to the boundary, negative inside (only for non-degenerate polygons);
-        for a segment or a point, the (non-negative) distance to it."""
-        p = np.asarray(point_xy, dtype=float)
-        if len(self.vertices) >= 3:
-            px, py = p.tolist()  # >= 0 inside each half-plane
+        """Distance of a point (x, y) [m] to the boundary, negative inside (only for
+        non-degenerate polygons); for a segment or a point, the (non-negative) distance to
+        it. Anything but 2 numbers (a point (x, y, z) too) is an ``InvalidProblemError``."""
+        px, py = _point_xy(point_xy, "signed_distance")
+        return self._signed_distance(px, py)
+
+    def _signed_distance(self, px: float, py: float) -> float:
+        if len(self.vertices) >= 3:  # >= 0 inside each half-plane
             inside = min(nx * px + ny * py - offset for nx, ny, offset in self._halfplanes)
             if inside >= 0.0:
                 return -inside
         # |project(p) - p| in Python floats (as numpy's norm of a 2-vector: sqrt(x x + y y))
-        (qx, qy), (px, py) = self.project(p).tolist(), p.tolist()
+        qx, qy = self._project(px, py).tolist()
         dx, dy = qx - px, qy - py
         return math.sqrt(dx * dx + dy * dy)
 
     def signed_distances(self, points_xy: np.ndarray) -> np.ndarray:
         """:meth:`signed_distance` of many points (n, 2) at once (n,) [m]."""
-        p = np.asarray(points_xy, dtype=float).reshape(-1, 2)
+        p = np.asarray(points_xy, dtype=float)
+        if p.size and p.shape[-1:] != (2,):  # (n, 3) was read as (3 n / 2, 2)
+            raise InvalidProblemError(
+                f"SupportPolygon.signed_distances: the points must be an (n, 2) array of "
+                f"(x, y) [m], got shape {p.shape}; give x and y only, e.g. points[:, :2]")
+        p = p.reshape(-1, 2)
         out = np.empty(len(p))
         outside = np.ones(len(p), dtype=bool)
         if len(self.vertices) >= 3:
@@ -176,36 +278,34 @@ class SupportPolygon:
         return out
 
     def contains(self, point_xy: np.ndarray, tol: float = 1e-9) -> bool:
+        """Whether a point (x, y) [m] lies in the polygon or within ``tol`` of it (a NaN:
+        False). Anything but 2 numbers (a point (x, y, z) too) is an
+        ``InvalidProblemError``."""
+        px, py = _point_xy(point_xy, "contains")
         if tol >= 0.0 and len(self.vertices) >= 3:  # inside every half-plane: distance <= 0
-            try:
-                px, py = floats(point_xy, 2)
-            except (ValueError, TypeError):
-                raise InvalidProblemError(f"SupportPolygon.contains: the point must be (x, y) "
-                                          f"[m], got {point_xy!r}") from None
             for nx, ny, offset in self._halfplanes:
                 if not nx * px + ny * py - offset >= 0.0:  # outside, or NaN
                     break
             else:
                 return True
-        return self.signed_distance(point_xy) <= tol
+        return self._signed_distance(px, py) <= tol
 
     def project(self, point_xy: np.ndarray) -> np.ndarray:
-        """Nearest point of the polygon (itself if inside), compiled
-        (:func:`~qpforce.solvers.kernels.project_into`)."""
+        """Nearest point of the polygon to a point (x, y) [m] (itself if inside), compiled
+        (:func:`~qpforce.solvers.kernels.project_into`). Anything but 2 numbers (a point
+        (x, y, z) too) is an ``InvalidProblemError``."""
+        return self._project(*_point_xy(point_xy, "project"))
+
+    def _project(self, px: float, py: float) -> np.ndarray:
         if not len(self.vertices):
             raise InvalidProblemError("an empty support polygon has no nearest point")
-        px, py = floats(point_xy, 2)
         out = np.empty(2)
         project_into(self.vertices, self._edges, self._normals, self._offsets, px, py, out)
         return out
 
     def is_convex_ccw(self) -> bool:
         """True when the vertices still form a strictly convex counter-clockwise polygon."""
-        if len(self.vertices) < 3:
-            return True
-        e = self._edges.tolist()
-        return all(ex * ny - ey * nx > 0.0
-                   for (ex, ey), (nx, ny) in zip(e, e[1:] + e[:1], strict=True))
+        return all(t > 0.0 for t in self._turns())
 
     def shrunk(self, margin_m: float) -> SupportPolygon:
         """The polygon with every edge moved inward by ``margin_m`` (a safety margin for the
@@ -226,14 +326,14 @@ class SupportPolygon:
                 vertices.append((math.nan, math.nan))
                 continue
             vertices.append(((p_off * ny - py * off) / det, (px * off - p_off * nx) / det))
-        shrunk = SupportPolygon(np.array(vertices))
+        shrunk = SupportPolygon.unchecked(np.array(vertices))
         if all(math.isfinite(x) and math.isfinite(y) for x, y in vertices) \
                 and shrunk.is_convex_ccw() and all(
                     nx * x + ny * y - off >= -1e-9 for x, y in vertices
                     for nx, ny, off in self._halfplanes):
             return shrunk
         c = self.centroid
-        return SupportPolygon(c + 0.5 * (self.vertices - c))
+        return SupportPolygon.unchecked(c + 0.5 * (self.vertices - c))
 
 
 def clip_polygon(vertices: np.ndarray, normal: np.ndarray, offset: float) -> np.ndarray:
@@ -278,10 +378,10 @@ class SupportPolygonCache:
             self._key = key
             self._age = self.refresh_ticks
         if self._age >= self.refresh_ticks or self.hull is None:
-            hull = SupportPolygon(points[self._indices, :2])
+            hull = SupportPolygon.unchecked(points[self._indices, :2])
             if not hull.is_convex_ccw():
                 self._indices = convex_hull_indices(points[:, :2])
-                hull = SupportPolygon(points[self._indices, :2])
+                hull = SupportPolygon.unchecked(points[self._indices, :2])
             admissible = hull.shrunk(self.margin_m)
             if self.region is not None:
                 admissible = self.region(points, admissible)
@@ -326,7 +426,7 @@ class SupportPolygonCache:
             indices = self._indices
             if len(indices) < 3:  # a segment or a point: convex by definition
                 for block in range(b, n_blocks):
-                    polygon = SupportPolygon(points[block, indices, :2])
+                    polygon = SupportPolygon.unchecked(points[block, indices, :2])
                     rows = slice(block * size, min((block + 1) * size, m))
                     out[rows] = polygon.signed_distances(queries[rows])
                     last_vertices = polygon.vertices
@@ -344,13 +444,13 @@ class SupportPolygonCache:
             b += good
             if b < n_blocks:  # not convex any more: the block's own hull
                 self._indices = convex_hull_indices(points[b, :, :2])
-                polygon = SupportPolygon(points[b, self._indices, :2])
+                polygon = SupportPolygon.unchecked(points[b, self._indices, :2])
                 rows = slice(b * size, min((b + 1) * size, m))
                 out[rows] = polygon.signed_distances(queries[rows])
                 last_vertices = polygon.vertices
                 b += 1
         if last_vertices is not None:  # the cache as the last refresh left it
-            last_polygon = SupportPolygon(last_vertices)
+            last_polygon = SupportPolygon.unchecked(last_vertices)
             admissible = last_polygon.shrunk(self.margin_m)
             if self.region is not None:
                 admissible = self.region(points[-1], admissible)
