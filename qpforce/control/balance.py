@@ -75,7 +75,9 @@ class ControllerConfig:
             > 0: a desired wrench without an upward force has no ZMP to truncate).
         zmp_margin_m: the desired ZMP is truncated to the support polygon shrunk by this [m],
             and to the distributor's admissible region if it has one (``pinv``: where its
-            normal forces are non-negative).
+            normal forces are non-negative). A margin at or beyond a sole's inradius (half
+            the width of a rectangular sole) leaves its deepest points only and is warned
+            of when the controller is built.
         mu: friction coefficient of the ground (the plant's, if known).
         friction_margin: the distributor is given ``friction_margin * mu`` (1: the true
             cone). Below 1 keeps forces off the cone's surface, where MuJoCo's soft contacts
@@ -411,6 +413,31 @@ def _check_point_bound(robot: RobotModel, min_point_normal_force_N: float,
                 f"{weight_N / n:.0f} N (a few N keep the points loaded)")
 
 
+def warn_margin_beyond_soles(robot: RobotModel, zmp_margin_m: float) -> None:
+    """Warn when ``ControllerConfig.zmp_margin_m`` reaches a foot's inradius (the largest
+    margin its sole's support polygon has, at the zero posture): standing on that foot
+    alone, no point is that far inside every edge and the desired ZMP is held to the
+    sole's deepest point or segment (:meth:`SupportPolygon.shrunk`). Once, when the
+    controller is built: a margin a sole has no room for is a setting's mistake, not
+    something to find from the ticks (a foot tipping onto its edge thins its polygon
+    too, which the loop takes without a word)."""
+    radii = {}
+    for group in robot.foot_groups:
+        sole = SupportPolygon.from_points(
+            robot.neutral_site_positions[robot.group_slices[group]])
+        if len(sole.vertices) >= 3:
+            radii[group] = sole.inradius()
+    if not radii or zmp_margin_m < min(radii.values()):
+        return
+    group = min(radii, key=radii.__getitem__)
+    warnings.warn(f"ControllerConfig.zmp_margin_m = {zmp_margin_m:g} m is not smaller than "
+                  f"the inradius of {robot.spec.name}'s {group} sole ({radii[group]:.3g} m, "
+                  f"the radius of the largest circle inside it: no point of it is farther "
+                  f"inside every edge): on that foot alone the desired ZMP is held to the "
+                  f"sole's deepest point or segment, not a margin inside its edges; give a "
+                  f"margin below {radii[group]:.3g} m (the default is 0.01 m)", stacklevel=3)
+
+
 def check_distributor_point_bound(robot: RobotModel, distributor: Distributor) -> None:
     """The same bound for a distributor's own ``min_normal_force_N`` option (a QP's, which
     overrides the config's): an ``InvalidOptionError`` naming the option, when a controller
@@ -440,6 +467,7 @@ class BalanceController:
         c = self.config
         _check_point_bound(robot, c.min_point_normal_force_N)
         check_distributor_point_bound(robot, distributor)
+        warn_margin_beyond_soles(robot, c.zmp_margin_m)
         self._mu = c.friction_margin * c.mu
         warm_up_kernels()  # the compiled distribution kernels, before the first tick
         self.kin = Kinematics(robot)

@@ -7,6 +7,7 @@ containment, distance and projection below handle all three cases.
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -308,9 +309,12 @@ class SupportPolygon:
         return all(t > 0.0 for t in self._turns())
 
     def shrunk(self, margin_m: float) -> SupportPolygon:
-        """The polygon with every edge moved inward by ``margin_m`` (a safety margin for the
-        desired ZMP). Segments and points are returned unchanged; a margin that would empty
-        the polygon shrinks it to half its size about the centroid instead."""
+        """The points at least ``margin_m`` [m] inside every edge (a safety margin for the
+        desired ZMP): the polygon with every edge moved inward by it. Segments and points are
+        returned unchanged. A margin at or beyond the :meth:`inradius` (no point is that far
+        inside every edge) leaves the polygon's deepest points, the centre of its largest
+        inscribed circle or the segment of centres (a rectangle's, between its long edges):
+        the result never grows as the margin grows."""
         if not is_real(margin_m) or math.isnan(margin_m):
             raise InvalidProblemError(f"SupportPolygon.shrunk: the margin must be a length "
                                       f"[m] (<= 0: none), got {margin_m!r}")
@@ -327,13 +331,66 @@ class SupportPolygon:
                 continue
             vertices.append(((p_off * ny - py * off) / det, (px * off - p_off * nx) / det))
         shrunk = SupportPolygon.unchecked(np.array(vertices))
+        # every vertex inside every moved edge: past the inradius the moved edges cross and
+        # their intersections form the polygon turned inside out (convex and counter-clockwise
+        # still, inside the original), which grew back as the margin grew
         if all(math.isfinite(x) and math.isfinite(y) for x, y in vertices) \
                 and shrunk.is_convex_ccw() and all(
                     nx * x + ny * y - off >= -1e-9 for x, y in vertices
-                    for nx, ny, off in self._halfplanes):
+                    for nx, ny, off in planes):
             return shrunk
-        c = self.centroid
-        return SupportPolygon.unchecked(c + 0.5 * (self.vertices - c))
+        return self._eroded(margin_m)
+
+    def _eroded(self, margin_m: float) -> SupportPolygon:
+        """:meth:`shrunk` where moving each edge and intersecting neighbours does not give
+        it: an edge shorter than the margin allows vanished (the polygon cut by every moved
+        edge instead), or nothing is left (the margin at or beyond the inradius: the deepest
+        points)."""
+        vertices = self.vertices
+        for normal, offset in zip(self._normals, self._offsets.tolist(), strict=True):
+            vertices = clip_polygon(vertices, normal, offset + margin_m)
+        keep = np.any(np.abs(vertices - np.roll(vertices, 1, axis=0)) > 1e-12, axis=1)
+        if np.count_nonzero(keep) >= 3:  # else empty, or a sliver within rounding of it
+            polygon = SupportPolygon.unchecked(vertices[keep])
+            if polygon.is_convex_ccw():
+                return polygon
+        return SupportPolygon.unchecked(self._deepest()[1])
+
+    def inradius(self) -> float:
+        """The radius of the largest circle inside the polygon [m]: the largest margin by
+        which :meth:`shrunk` can move every edge inward (half the width of a rectangle);
+        0 for a segment or a point."""
+        return self._deepest()[0] if len(self.vertices) >= 3 else 0.0
+
+    def _deepest(self) -> tuple[float, np.ndarray]:
+        """(the inradius r [m], the deepest points (1 or 2, 2)) for k >= 3. The depth
+        min_i (n_i . p - offset_i) is largest where three edges are at one distance (a
+        vertex of the linear program max r s.t. n_i . p - r >= offset_i): the points
+        equidistant from each three edges, the deepest of them; two at that depth apart are
+        the ends of a segment of centres (two parallel edges 2 r apart), else the centre.
+        k (k - 1) (k - 2) / 6 candidates: about 1 ms for a contact hull (k <= 16)."""
+        usable = np.isfinite(self._normals).all(axis=1)  # a repeated vertex's edge: none
+        normals, offsets = self._normals[usable], self._offsets[usable]
+        triples = np.array(list(itertools.combinations(range(len(offsets)), 3)),
+                           dtype=np.int64).reshape(-1, 3)
+        centres, depths = [np.zeros((0, 2))], [np.zeros(0)]
+        for start in range(0, len(triples), 4096):  # (4096, k) depths at a time
+            chunk = triples[start:start + 4096]
+            a = np.empty((len(chunk), 3, 3))
+            a[:, :, :2], a[:, :, 2] = normals[chunk], -1.0  # n . p - r = offset
+            solvable = np.abs(np.linalg.det(a)) > 1e-12
+            x = np.linalg.solve(a[solvable], offsets[chunk][solvable][:, :, None])[:, :2, 0]
+            centres.append(x)
+            depths.append((x @ normals.T - offsets).min(axis=1))
+        centre, depth = np.concatenate(centres), np.concatenate(depths)
+        if not len(depth):
+            return 0.0, self.centroid[None]
+        radius = float(depth.max())
+        best = centre[depth >= radius - 1e-12]
+        gaps = np.linalg.norm(best[:, None] - best[None], axis=2)
+        i, j = np.unravel_index(np.argmax(gaps), gaps.shape)
+        ends = best[[i, j]] if gaps[i, j] > 1e-12 else best[:1]
+        return max(radius, 0.0), ends
 
 
 def clip_polygon(vertices: np.ndarray, normal: np.ndarray, offset: float) -> np.ndarray:

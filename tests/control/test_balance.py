@@ -284,3 +284,22 @@ def test_a_state_with_a_sensors_nan_gets_damping_once_warned_and_poisons_nothing
     after = seen.compute(RobotState(q, v, 0.002), ref)
     assert np.all(np.isfinite(after))
     np.testing.assert_array_equal(after, clean.compute(RobotState(q, v, 0.002), ref))
+
+
+def test_a_zmp_margin_a_sole_has_no_room_for_is_warned_once_when_built(model1):
+    """A margin at or beyond a sole's inradius (Model I's 0.15 x 0.10 m soles: 0.05 m) left
+    no point that far inside every edge, silently; the controller says so when it is built,
+    with the largest margin the soles take. The default 0.01 m is not warned of."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        BalanceController(model1, solvers.make("pinv"))
+        BalanceController(model1, solvers.make("pinv"), ControllerConfig(zmp_margin_m=0.049))
+    for margin in (0.05, 0.2):
+        with pytest.warns(UserWarning, match=rf"zmp_margin_m = {margin:g} m is not smaller "
+                          r"than the inradius of model1's left_foot sole \(0.05 m, .*the "
+                          r"desired ZMP is held to the sole's deepest point or segment.*give "
+                          r"a margin below 0.05 m") as record:
+            BalanceController(model1, solvers.make("pinv"), ControllerConfig(zmp_margin_m=margin))
+        assert len(record) == 1

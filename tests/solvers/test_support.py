@@ -101,3 +101,77 @@ def test_a_nan_point_stays_outside_and_projects_to_nan():
     polygon = SupportPolygon(SQUARE)
     assert not polygon.contains(np.array([np.nan, 0.5]))
     assert np.isnan(polygon.project(np.array([np.nan, 0.5]))).any()
+
+
+def _edge_by_edge(polygon: SupportPolygon, margin: float) -> np.ndarray:
+    """The shrunk polygon's vertices as the margin's construction makes them: each edge
+    moved inward, each vertex where two neighbours meet (what ``shrunk`` returned before,
+    also where it was wrong)."""
+    planes = [(nx, ny, off + margin) for nx, ny, off in polygon._halfplanes]
+    out = []
+    for (px, py, p_off), (nx, ny, off) in zip(planes[-1:] + planes[:-1], planes, strict=True):
+        det = px * ny - py * nx
+        out.append(((p_off * ny - py * off) / det, (px * off - p_off * nx) / det))
+    return np.array(out)
+
+
+def _area(polygon: SupportPolygon) -> float:
+    x, y = polygon.vertices.T
+    return 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y)) if len(x) >= 3 else 0.0
+
+
+UNIT = SupportPolygon(SQUARE)
+SOLE = SupportPolygon.from_points(np.array([[0.10, 0.05], [0.10, -0.05], [-0.05, -0.05],
+                                            [-0.05, 0.05]]))  # Model I's, 0.15 x 0.10 m
+IRREGULAR = SupportPolygon(np.array([[0.0, 0.0], [0.2, 0.0], [0.23, 0.03], [0.22, 0.06],
+                                     [0.05, 0.09]]))  # short edges that vanish first
+
+
+@pytest.mark.parametrize("polygon, inradius", [(UNIT, 0.5), (SOLE, 0.05), (IRREGULAR, None)])
+def test_a_growing_margin_never_grows_the_shrunk_polygon(polygon, inradius):
+    """Past the inradius the moved edges' intersections were the polygon turned inside out,
+    which grew back ([0.4, 0.6]^2 at 0.6, the whole unit square at 1.0); below it, where an
+    edge vanished, the half-size fallback jumped up. Every result lies within the one of a
+    smaller margin; beyond the inradius the deepest points are left."""
+    radius = polygon.inradius()
+    if inradius is not None:
+        assert radius == pytest.approx(inradius, abs=1e-15)
+    previous = polygon
+    for margin in np.linspace(0.0, 2.5 * radius, 301)[1:]:
+        shrunk = polygon.shrunk(margin)
+        assert _area(shrunk) <= _area(previous) + 1e-15, margin
+        assert all(previous.contains(v, tol=1e-9) for v in shrunk.vertices), margin
+        for nx, ny, off in polygon._halfplanes:  # at least the margin inside every edge
+            depth = min(margin, radius)
+            assert np.all(shrunk.vertices @ [nx, ny] - off >= depth - 1e-9), margin
+        previous = shrunk
+
+
+def test_beyond_the_inradius_the_deepest_points_are_left():
+    for margin in (0.5, 0.6, 0.9, 1.0, 10.0):
+        assert UNIT.shrunk(margin).vertices.tolist() == [[0.5, 0.5]]
+    for margin in (0.05, 0.06, 1.0):  # the sole's segment of centres, between its long edges
+        ends = SOLE.shrunk(margin).vertices
+        assert np.array(sorted(ends.tolist())) == pytest.approx(
+            np.array([[0.0, 0.0], [0.05, 0.0]]), abs=1e-15)
+    triangle = SupportPolygon([[0.0, 0.0], [4.0, 0.0], [0.0, 3.0]])  # a 3-4-5 triangle: r = 1
+    assert triangle.inradius() == pytest.approx(1.0, abs=1e-15)
+    assert triangle.shrunk(1.5).vertices == pytest.approx(np.array([[1.0, 1.0]]), abs=1e-15)
+    segment = SupportPolygon(SQUARE[:2])
+    assert segment.inradius() == 0.0 and segment.shrunk(0.5) is segment  # as before
+
+
+@pytest.mark.parametrize("polygon", [UNIT, SOLE, IRREGULAR])
+def test_below_the_inradius_the_shrunk_polygon_is_the_edge_by_edge_one_bit_for_bit(polygon):
+    """Where each moved edge keeps a side (every edge of the square and the sole up to the
+    inradius: the controller's 0.01 m on Model I's soles), the vertices are the
+    construction's to the bit."""
+    radius, kept = polygon.inradius(), 0
+    for margin in [0.01, *np.linspace(0.0, radius, 97)[1:-1]]:
+        expected = _edge_by_edge(polygon, margin)
+        holds = all(nx * x + ny * y - off >= margin - 1e-9 for x, y in expected
+                    for nx, ny, off in polygon._halfplanes)
+        if holds:
+            assert np.array_equal(polygon.shrunk(margin).vertices, expected), margin
+            kept += 1
+    assert kept >= 10 and (polygon is IRREGULAR or kept == 96)
