@@ -198,6 +198,9 @@ def _summary(scenario: str, distributor: str, metrics: dict) -> str:
     loaded = metrics.get("feet_loaded_fraction")
     if loaded is not None and loaded < 0.995:  # the robot off the ground (a launch, a fall)
         text += f" of the {loaded:.1%} of ticks with the feet on the ground"
+    lost = metrics.get("support_lost_s")
+    if lost:  # a loaded support off the floor, uncommanded (docs/logs.md)
+        text += f"  a loaded support off the ground for {lost:.3f} s"
     hands = {g: v for g, v in (metrics.get("load_share") or {}).items() if "hand" in g}
     share = sum(v["mean"] for v in hands.values())
     if share > 0.005:

@@ -146,6 +146,38 @@ def foot_slip(foot_position: np.ndarray, foot_contact: np.ndarray) -> float:
     return worst
 
 
+SUPPORT_LOST_SHARE = 0.05
+"""A contact group counts as loaded while its commanded normal force is at least this share
+of the run's median total commanded normal force (the weight, standing or walking)."""
+SUPPORT_LOST_MIN_S = 0.02
+"""... and as lost when it stays loaded and out of contact this long [s] (an exchange's
+touchdown, a sole's chatter take a few ticks)."""
+
+
+def support_lost_s(forces_commanded: np.ndarray, contact: np.ndarray, dt_s: float) -> float:
+    """The time [s], summed over the contact groups, that a group the controller loaded
+    (commanded normal force >= ``SUPPORT_LOST_SHARE`` of the run's median total) was off the
+    ground, in stretches of at least ``SUPPORT_LOST_MIN_S``: a support that left the floor
+    uncommanded (a foot flung by pulling corner forces, a sole tipped away, a fall). 0 in
+    the shipped robots' unpushed scenarios. ``forces_commanded`` (n, groups, 3) [N, world],
+    ``contact`` (n, groups) bool."""
+    if not len(forces_commanded):
+        return 0.0
+    normal = forces_commanded[:, :, 2]
+    total = np.nansum(np.clip(normal, 0.0, None), axis=1)
+    threshold = SUPPORT_LOST_SHARE * float(np.median(total))
+    if not threshold > 0.0:
+        return 0.0
+    lost = (normal >= threshold) & ~contact.astype(bool)
+    least = int(math.ceil(SUPPORT_LOST_MIN_S / dt_s - 1e-9))
+    ticks = 0
+    for g in range(lost.shape[1]):
+        edges = np.diff(np.concatenate(([0], lost[:, g].astype(np.int8), [0])))
+        lengths = np.flatnonzero(edges == -1) - np.flatnonzero(edges == 1)
+        ticks += int(lengths[lengths >= least].sum())
+    return ticks * dt_s
+
+
 SIDE_BY_SIDE_M = 0.15
 """Feet closer than this along the pelvis's forward axis stand side by side (a sole's length
 on Model I): in the wrong order there, the shins pass through each other."""
@@ -321,6 +353,7 @@ def compute_metrics(log: SimulationLog, skip_s: float = 0.0) -> dict:
             (log.scenario_config or {}).get("start_s", 0.0) or 0.0))),
         "min_normal_force_N": _min_active_normal(log["site_forces_commanded"]),
         "foot_slip_m": foot_slip(log["foot_position"], log["foot_contact"]),
+        "support_lost_s": support_lost_s(forces_cmd, log["foot_contact"], log.dt_s),
         "swing_rms_m": _swing_rms(log),
         "solve_time_us": timing_stats(log["solve_time_us"]),
         "tick_time_us": timing_stats(log["tick_time_us"]),

@@ -303,3 +303,25 @@ def test_the_max_tilt_is_the_pelvis_axis_angle_whatever_branch_the_angles_are_on
     rpy[:, :2] = [[0.1, -0.2]]  # on the usual branch: the combined tilt, above either angle
     assert compute_metrics(log)["base_max_tilt_rad"] == pytest.approx(
         np.arccos(np.cos(0.1) * np.cos(0.2)), abs=1e-12)
+
+
+def test_a_loaded_support_off_the_ground_is_timed_in_stretches_of_20_ms():
+    """A foot flung by pulling corner forces while the reach reported no fall (Unitree
+    H1_2 with pinv) showed only in min_normal_force_N; support_lost_s times a group loaded
+    (>= 5 % of the median total commanded normal force) and out of contact, in stretches of
+    20 ms or more, summed over the groups."""
+    from qpforce.analysis.metrics import support_lost_s
+
+    n, dt = 1000, 1e-3
+    forces = np.zeros((n, 2, 3))
+    forces[:, :, 2] = 350.0  # 700 N shared
+    contact = np.ones((n, 2), dtype=bool)
+    assert support_lost_s(forces, contact, dt) == 0.0
+    contact[100:119, 0] = False  # 19 ms: a touchdown's few ticks, not counted
+    assert support_lost_s(forces, contact, dt) == 0.0
+    contact[500:530, 0] = False  # 30 ms loaded and off the ground
+    contact[600:625, 1] = False  # 25 ms, the other foot
+    assert support_lost_s(forces, contact, dt) == pytest.approx(0.055)
+    forces[500:530, 0, 2] = 30.0  # unloaded there (under 5 % of 700 N): a swing, not a loss
+    assert support_lost_s(forces, contact, dt) == pytest.approx(0.025)
+    assert support_lost_s(forces[:0], contact[:0], dt) == 0.0
