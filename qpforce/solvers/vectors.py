@@ -26,14 +26,16 @@ EMPTY.flags.writeable = False
 
 def vector3(value, what: str, error: type[Exception] = InvalidProblemError) -> np.ndarray:
     """``value`` as a float (3,) array (itself if it is one; a user's lists or integers
-    converted); ``error`` naming ``what`` for anything else."""
+    converted); ``error`` naming ``what`` for anything else: another shape, and text,
+    booleans or None among the numbers (:func:`real_array`'s refusals)."""
     if isinstance(value, np.ndarray) and value.dtype == np.float64 and value.shape == (3,):
         return value
     try:
-        array = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        array = None
-    if array is None or array.shape != (3,):
+        array = real_array(value, what, "(3,)", error)
+    except error as exc:  # its reason ("got text ...") under this function's message
+        reason = str(exc).split(", got ", 1)[-1]
+        raise error(f"{what} must be 3 numbers (world frame), got {reason}") from None
+    if array.shape != (3,):
         raise error(f"{what} must be 3 numbers (world frame), got {value!r}")
     return array
 

@@ -34,7 +34,8 @@ def test_a_reference_of_lists_gives_the_same_torques(model1):
                                      com_acceleration=None, torso_angular_velocity=[0, 0.2, 0])
     c = BalanceController(model1, solvers.make("pinv")).compute(state, optional_none)
     assert np.array_equal(a, c)  # None for an unused feed-forward: zero, as before
-    for bad in ([0.0, 0.7], np.array([0.0, 0.7]), "up", np.zeros(4), None):
+    for bad in ([0.0, 0.7], np.array([0.0, 0.7]), "up", np.zeros(4), None, ["0", "0", "0.7"],
+                [0, True, 0.7], [0, None, 0.7]):  # text and booleans were read as numbers
         with pytest.raises(ConfigError, match="com_position must be 3 numbers"):
             BalanceController(model1, solvers.make("pinv")).compute(
                 state, BalanceReference(com_position=bad))
