@@ -329,12 +329,18 @@ def _mass_ok(text: str) -> bool:
         return False
 
 
+_SAID_DROPPED: set[tuple[str, tuple[str, ...]]] = set()
+"""The (URDF, dropped visuals) already warned of in this process."""
+
+
 def _drop_missing_visuals(root, urdf: Path, fallback_dir: Path | None) -> None:
     """Remove the ``<visual>`` elements whose mesh file cannot be found, with one warning
     naming them: a visual mesh only draws the robot (``robot init`` discards them, the
     simulation collides with ``<collision>`` geometry), so a package shipped without its
-    visual meshes still loads. A missing collision mesh stays a ``ModelError``, raised
-    first (before a warning that would call the collision geometry complete)."""
+    visual meshes still loads (warned of once per process for a URDF and its missing
+    visuals: ``robot init`` prepares it for the draft and again for its check). A missing
+    collision mesh stays a ``ModelError``, raised first (before a warning that would call
+    the collision geometry complete)."""
     for mesh in root.iterfind("link/collision/geometry/mesh"):
         resolve_mesh(mesh.get("filename", ""), urdf, fallback_dir)
     dropped: list[str] = []
@@ -348,7 +354,9 @@ def _drop_missing_visuals(root, urdf: Path, fallback_dir: Path | None) -> None:
             except ModelError:
                 link.remove(visual)
                 dropped.append(f"{link.get('name')} ({mesh.get('filename', '')})")
-    if dropped:
+    said = (str(urdf.resolve()), tuple(dropped))
+    if dropped and said not in _SAID_DROPPED:  # robot init then its check: one warning
+        _SAID_DROPPED.add(said)
         shown = ", ".join(dropped[:3]) + (f" and {len(dropped) - 3} more" if len(dropped) > 3
                                           else "")
         warnings.warn(f"{urdf.name}: {len(dropped)} visual mesh(es) not found, drawn without "

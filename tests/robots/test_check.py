@@ -360,8 +360,11 @@ def test_a_missing_visual_mesh_is_drawn_without_and_a_missing_collision_mesh_ref
                                           visual + '<collision><geometry><box size="0.2 0.3 '
                                           '0.1"/>', 1))
     with pytest.warns(UserWarning, match=r"1 visual mesh\(es\) not found, drawn without "
-                                         r"them: pelvis \(package://biped_meshes/pelvis.stl\)"):
+                                         r"them: pelvis \(package://biped_meshes/pelvis.stl\)"
+                      ) as caught:
         draft = init_description(urdf, tmp_path / "biped.toml")
+    # the draft's preparation and its check's: said once
+    assert sum("visual mesh(es) not found" in str(w.message) for w in caught) == 1
     (tmp_path / "plain").mkdir()
     plain = tmp_path / "plain" / "biped.urdf"
     plain.write_text(_biped_urdf())
