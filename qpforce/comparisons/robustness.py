@@ -131,10 +131,35 @@ class RobustnessStudy:
         check_count("jobs", self.jobs)
         self._check_faults_apply()
         check_pairs("settings", self.settings, "(('swc.torso', 'world'),)")
+        plants = {}
         for scenario in self.scenarios:  # a typed error for a bad setting, before the runs
             name, settings = scenario_settings(scenario, self.settings)
+            robot = plants[scenario] = robots.load(SCENARIOS[scenario][3])
             # and for one the scenario's robot cannot stand with (a squat through the floor)
-            make_scenario(name, **settings).initial_state(robots.load(SCENARIOS[scenario][3]))
+            make_scenario(name, **settings).initial_state(robot)
+        self._check_durations(plants)
+
+    def _check_durations(self, plants: dict) -> None:
+        """A ``ConfigError`` when ``duration_scale`` makes a scenario's runs shorter than one
+        time step of its robot's plant (``plants``: scenario -> robot), or not longer than the
+        largest latency the study sweeps: such runs would be refused mid-study, the chains
+        before them lost."""
+        ticks = max(FAULTS["latency"].levels) if "latency" in self.faults else 0
+        needs = {}  # scenario -> (the plant's step [s], the scale that gives its shortest run)
+        for scenario, robot in plants.items():
+            step = latency_s(Faults(latency_ticks=1), robot)
+            needs[scenario] = (step, (ticks + 1) * step / SCENARIOS[scenario][2])
+        scenario = max(needs, key=lambda s: needs[s][1])
+        step, scale = needs[scenario]
+        shortest = (ticks + 1) * step  # longer than the latency, and at least one step
+        duration = SCENARIOS[scenario][2] * self.duration_scale
+        if duration < shortest - 1e-12:
+            need = f"longer than the {ticks * step:g} s latency the study sweeps" if ticks \
+                else "at least one time step"
+            raise ConfigError(
+                f"duration_scale {self.duration_scale:g} makes the {scenario}'s run "
+                f"{duration:g} s long; it must be {need} ({shortest:g} s or more): give "
+                f"duration_scale >= {scale:g}")
 
     def _check_faults_apply(self) -> None:
         """A ``ConfigError`` when no fault of the study applies to any of its scenarios (the

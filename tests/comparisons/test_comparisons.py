@@ -509,6 +509,12 @@ def test_a_push_study_checks_its_grid_and_robot_when_built(kwargs, message):
     ({"jobs": 1.5}, "jobs must be an integer >= 1, got 1.5"),
     ({"duration_scale": "0.5"}, r"duration_scale must be a number in \(0, 1\]"),
     ({"duration_scale": 0.0}, r"duration_scale must be a number in \(0, 1\]"),
+    # runs too short for the latency levels swept: refused mid-study, the chains before lost
+    ({"faults": ("latency",), "scenarios": ("reach", "squat"), "duration_scale": 0.001},
+     r"duration_scale 0.001 makes the squat's run 0.01 s long; it must be longer than the "
+     r"0.012 s latency the study sweeps \(0.013 s or more\): give duration_scale >= 0.0013"),
+    ({"faults": ("inertia",), "duration_scale": 1e-5},
+     r"the squat's run 0.0001 s long; it must be at least one time step \(0.001 s or more\)"),
     # a setting the scenario's robot cannot stand with: refused before the first chain ran
     ({"settings": (("squat_amplitude_m", -1.0),)}, "takes the CoM to -0.210 m"),
 ])
