@@ -3,6 +3,7 @@ file whole (readers see the old one or the new one)."""
 
 from __future__ import annotations
 
+import contextlib
 import os
 import tempfile
 from pathlib import Path
@@ -41,16 +42,37 @@ def cannot_create_directory(path: str | Path) -> str | None:
     return None
 
 
+def cannot_write_into(path: str | Path) -> str | None:
+    """Why no file can be written into the existing directory ``path`` (the OS's reason, e.g.
+    a read-only folder or a file system such as ``/proc``), or None if one can or ``path`` is
+    no directory. Tried by writing a hidden file into it and removing it."""
+    out = Path(path)
+    if not out.is_dir():
+        return None
+    try:
+        fd, probe = tempfile.mkstemp(dir=out, prefix=".qpforce-probe-")
+    except OSError as exc:
+        return exc.strerror or str(exc)
+    os.close(fd)
+    with contextlib.suppress(OSError):  # written, so writable: a leftover probe is harmless
+        os.remove(probe)
+    return None
+
+
 def directory_problem(path: str | Path) -> str | None:
     """Why ``path`` cannot be a directory to write into, as a clause for an error message
     (a file, or another thing that is no directory such as ``/dev/null``, standing at it or
-    at a parent, or the OS's refusal to make it); None if it can."""
+    at a parent, the OS's refusal to make it, or to write into it where it exists); None if
+    it can."""
     part = file_in_the_way(path)
     if part is not None:
         return f"{str(part)!r} is a file" if part.is_file() else \
             f"{str(part)!r} exists and is not a directory"
     reason = cannot_create_directory(path)
-    return None if reason is None else f"it cannot be made ({reason})"
+    if reason is not None:
+        return f"it cannot be made ({reason})"
+    reason = cannot_write_into(path)
+    return None if reason is None else f"it exists but takes no new files ({reason})"
 
 
 def file_problem(path: str | Path) -> str | None:

@@ -46,6 +46,29 @@ def test_cli_outputs_that_cannot_be_made_are_refused_before_the_run(capsys):
     assert "cannot be made" in capsys.readouterr().err
 
 
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="needs /proc")
+def test_an_existing_directory_that_takes_no_files_is_refused_before_the_run(tmp_path, capsys):
+    """An existing folder no file can be written into (/proc; a read-only one) passed the
+    check, and the run, the sweep or the bench ended in a traceback when writing its
+    results; a writable one is probed and left as it was."""
+    from qpforce.cli import main
+    from qpforce.paths import cannot_write_into
+
+    assert cannot_write_into("/proc")
+    assert directory_problem("/proc").startswith("it exists but takes no new files (")
+    assert cannot_write_into(tmp_path) is None and not list(tmp_path.iterdir())
+    assert main(["run", "squat", "--duration", "0.01", "--quiet", "--out", "/proc"]) == 2
+    assert "'/proc' cannot be a directory, it exists but takes no new files" in \
+        capsys.readouterr().err
+    assert main(["bench", "--duration", "0.1", "--json", "/proc/b.json"]) == 2
+    assert "its folder '/proc' cannot be a directory, it exists but takes no new" in \
+        capsys.readouterr().err
+    assert main(["robustness", "--faults", "inertia", "--scenarios", "squat", "--distributors",
+                 "pinv", "--duration-scale", "0.001", "--jobs", "1", "--quiet",
+                 "--out", "/proc"]) == 2
+    assert "it exists but takes no new files" in capsys.readouterr().err
+
+
 def test_a_file_path_that_is_a_directory_or_under_a_file_is_reported(tmp_path):
     from qpforce.paths import file_problem
 
