@@ -406,7 +406,10 @@ def figure(result: dict, path) -> None:
                     break
                 held += 1
             grid[i, j] = held / len(result["faults"][f]["levels"])
-    fig, ax = plt.subplots(figsize=(1.3 * len(columns) + 3, 0.42 * len(faults) + 1.8))
+    # at least the title's width and the colour bar's label's height: a small sweep's
+    # figure (one fault, one or two columns) cut both off
+    fig, ax = plt.subplots(figsize=(max(1.3 * len(columns) + 3, 7.0),
+                                    max(0.42 * len(faults) + 1.8, 3.4)))
     im = ax.imshow(grid, cmap="RdYlGn", vmin=0, vmax=1, aspect="auto")
     ax.set_xticks(range(len(columns)), [f"{s}\n{d}" for s, d in columns], fontsize=7)
     ax.set_yticks(range(len(faults)), faults, fontsize=8)
@@ -414,7 +417,7 @@ def figure(result: dict, path) -> None:
         for j in range(len(columns)):
             ax.text(j, i, "-" if np.isnan(grid[i, j]) else f"{grid[i, j]:.2f}", ha="center",
                     va="center", fontsize=7)
-    fig.colorbar(im, ax=ax, label="fraction of the levels held (milder first)")
+    fig.colorbar(im, ax=ax, label="fraction of the levels held\n(milder first)")
     note = shortened(result)
     ax.set_title("robustness: fault levels held per scenario and distributor"
                  + ("" if note is None else f"\n{note}"))

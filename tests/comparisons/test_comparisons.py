@@ -870,3 +870,29 @@ def test_the_machine_names_its_processor_where_platform_does_not(monkeypatch):
     for empty in ("", "x86_64"):
         monkeypatch.setattr(platform, "processor", lambda e=empty: e)
         assert processor_name() == (names[0] if names else empty or "?")
+
+
+@pytest.mark.parametrize("shortened", [0.1, 1.0])
+def test_a_small_robustness_study_figure_shows_its_title_and_colour_bar_whole(
+        tmp_path, monkeypatch, shortened):
+    """One fault on one column made a figure 4.3 x 2.2 in that cut off the title (and the
+    shortened runs' note under it) and the colour bar's label; every text lies inside it."""
+    import matplotlib.pyplot as plt
+
+    from qpforce.comparisons.robustness import figure
+
+    outside = []
+
+    def measure(fig) -> None:  # as drawn, before the figure is closed
+        fig.canvas.draw()
+        renderer, bounds = fig.canvas.get_renderer(), fig.bbox
+        for text in (fig.axes[0].title, *(ax.yaxis.label for ax in fig.axes)):
+            box = text.get_window_extent(renderer)
+            if box.x0 < bounds.x0 - 1 or box.x1 > bounds.x1 + 1 or \
+                    box.y0 < bounds.y0 - 1 or box.y1 > bounds.y1 + 1:
+                outside.append(text.get_text())
+
+    close = plt.close
+    monkeypatch.setattr(plt, "close", lambda fig: (measure(fig), close(fig)))
+    figure(_robustness_result(duration_scale=shortened), tmp_path / "robustness.png")
+    assert not outside
