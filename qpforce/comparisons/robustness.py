@@ -200,8 +200,25 @@ def run_cell(scenario: str, distributor: str, duration_scale: float = 1.0,
     log = simulate(robot, make_scenario(name, **settings), solvers.make(distributor),
                    duration * duration_scale, base_config=config, **kwargs)
     m = compute_metrics(log)
-    return {"held": not m["fell"], "fall_time_s": m["fall_time_s"],
+    cell = {"held": not m["fell"], "fall_time_s": m["fall_time_s"],
             "com_rms_m": max(m["com_rms_m"].values()), "mean_speed_mps": m.get("mean_speed_mps")}
+    start = ground_ahead_x(kwargs.get("variation"), FAULTS[fault].key) if fault else None
+    if start is not None:
+        cell["met"] = bool(np.nanmax(log["foot_position"][:, :, 0]) >= start)
+    return cell
+
+
+def ground_ahead_x(variation: PlantVariation | None, key: str) -> float | None:
+    """Where the ground ahead that ``variation``'s field ``key`` makes begins, world x [m]
+    (the step's edge, the friction strip's start), or None for a fault met from the start.
+    A run meets it once a foot's centre has passed there (its cell's ``met``)."""
+    if variation is None:
+        return None
+    if key == "step_height_m":
+        return float(variation.step_x_m)
+    if key == "friction_patch_mu":
+        return float(variation.friction_patch_x_m[0])
+    return None
 
 
 def _chain(args: tuple) -> dict:
@@ -345,13 +362,15 @@ def format_table(result: dict) -> str:
     """Markdown: per fault (rows) and scenario/distributor (columns) the largest level held
     (every milder one held too) and, in brackets, the CoM RMS there over the fault-free
     run's (n/a: either not finite; the walk: its mean speed there, its CoM has no fixed
-    reference). The study's scenario settings, if any, on a line before the table; that its
-    runs were shortened, if they were, on a line after it."""
+    reference; "(not met)": a level held before a foot reached the ground ahead,
+    :data:`NOT_MET`, said under the table). The study's scenario settings, if any, on a line
+    before the table; that its runs were shortened, if they were, on a line after it."""
     nominal = {(n["scenario"], n["distributor"]): n for n in result["nominal"]}
     columns = [(s, d) for s in result["scenarios"] for d in result["distributors"]]
     head = "| fault (levels) | " + " | ".join(f"{s}, {d}" for s, d in columns) + " |"
     lines = [head, "|" + "---|" * (len(columns) + 1)]
     chains = {(c["fault"], c["scenario"], c["distributor"]): c for c in result["chains"]}
+    unmet = False
     for fault, info in result["faults"].items():
         levels = ", ".join(_level_text(fault, v) for v in info["levels"])
         row = [f"{fault} ({levels} {info['unit']})"]
@@ -367,6 +386,8 @@ def format_table(result: dict) -> str:
             cell = next(c for c in chain["cells"] if c["level"] == largest)
             all_held = len(chain["cells"]) == len(info["levels"]) and chain["cells"][-1]["held"]
             text = _level_text(fault, largest) + (" (all)" if all_held else "")
+            if not_met(chain):
+                text, unmet = text + " (not met)", True
             if cell.get("mean_speed_mps") is not None:
                 row.append(f"{text} [{cell['mean_speed_mps']:.2f} m/s]")
                 continue
@@ -378,10 +399,24 @@ def format_table(result: dict) -> str:
     settings = result.get("settings") or {}
     if settings:
         lines.insert(0, "settings: " + ", ".join(f"{k}={v}" for k, v in settings.items()) + "\n")
+    if unmet:
+        lines.append(f"\n{NOT_MET}")
     note = shortened(result)
     if note is not None:
         lines.append(f"\n{note}: a quick look, not the full sweep's table")
     return "\n".join(lines)
+
+
+NOT_MET = ("(not met): a level held without a foot reaching the step or the friction strip "
+           "(x = 0.5 m, 0.3 m) before the run ended, so it says nothing of that ground; "
+           "longer runs (a larger duration scale) meet it")
+"""The table's note under a chain marked ``(not met)`` (:func:`not_met`)."""
+
+
+def not_met(chain: dict) -> bool:
+    """Whether a level ``chain`` held was never met: the run ended before a foot reached the
+    ground ahead (a cell's ``met`` False; a shortened walk's)."""
+    return any(c.get("held") and c.get("met") is False for c in chain["cells"])
 
 
 def figure(result: dict, path) -> None:
@@ -394,6 +429,7 @@ def figure(result: dict, path) -> None:
     columns = [(s, d) for s in result["scenarios"] for d in result["distributors"]]
     faults = list(result["faults"])
     chains = {(c["fault"], c["scenario"], c["distributor"]): c for c in result["chains"]}
+    unmet = {key for key, chain in chains.items() if not_met(chain)}
     grid = np.full((len(faults), len(columns)), np.nan)
     for i, f in enumerate(faults):
         for j, (s, d) in enumerate(columns):
@@ -415,8 +451,10 @@ def figure(result: dict, path) -> None:
     ax.set_yticks(range(len(faults)), faults, fontsize=8)
     for i in range(len(faults)):
         for j in range(len(columns)):
-            ax.text(j, i, "-" if np.isnan(grid[i, j]) else f"{grid[i, j]:.2f}", ha="center",
-                    va="center", fontsize=7)
+            label = "-" if np.isnan(grid[i, j]) else f"{grid[i, j]:.2f}"
+            if (faults[i], *columns[j]) in unmet:
+                label += "\nnot met"
+            ax.text(j, i, label, ha="center", va="center", fontsize=7)
     fig.colorbar(im, ax=ax, label="fraction of the levels held\n(milder first)")
     note = shortened(result)
     ax.set_title("robustness: fault levels held per scenario and distributor"

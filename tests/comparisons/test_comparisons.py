@@ -896,3 +896,31 @@ def test_a_small_robustness_study_figure_shows_its_title_and_colour_bar_whole(
     monkeypatch.setattr(plt, "close", lambda fig: (measure(fig), close(fig)))
     figure(_robustness_result(duration_scale=shortened), tmp_path / "robustness.png")
     assert not outside
+
+
+def test_a_walk_that_ends_before_the_ground_ahead_is_marked_not_met(tmp_path):
+    """A walk shortened to 1 s ends with its feet at x = 0.43 m, before the step at 0.5 m:
+    every step-down level 'held' and the table said '-0.05 (all)', a result of no run that
+    met the step. The cell records whether a foot reached the ground ahead, the table and the
+    figure mark the chain '(not met)' and say why under it; the strip at 0.3 m is met."""
+    from qpforce.comparisons.robustness import NOT_MET, format_table, run_cell
+
+    step = run_cell("walk", "pinv", 0.1, "step-down", -0.01)
+    strip = run_cell("walk", "pinv", 0.1, "friction-patch", 0.5)
+    assert step["held"] and step["met"] is False
+    assert strip["met"] is True
+    assert "met" not in run_cell("squat", "pinv", 0.01, "slope", 2.0)  # met from the start
+    chain = {"fault": "step-down", "scenario": "walk", "distributor": "pinv",
+             "cells": [{"level": -0.01, **step}], "largest_held": -0.01}
+    faults = {"step-down": {"key": "step_height_m", "levels": [-0.01, -0.02, -0.03, -0.05],
+                            "unit": "m", "description": "the floor drops"}}
+    result = _robustness_result(faults=faults, scenarios=["walk"], chains=[chain],
+                                nominal=[{"scenario": "walk", "distributor": "pinv",
+                                          **run_cell("walk", "pinv", 0.1)}])
+    table = format_table(result)
+    assert "| step-down (-0.01, -0.02, -0.03, -0.05 m) | -0.01 (not met) [" in table
+    assert NOT_MET in table and NOT_MET.startswith("(not met): a level held without a foot")
+    chain["cells"][0]["met"] = True
+    assert "not met" not in format_table(result)
+    del chain["cells"][0]["met"]  # a robustness.json written before cells recorded it
+    assert "not met" not in format_table(result)
