@@ -317,13 +317,18 @@ def merge_results(results: list[dict], sources: list[str] | None = None) -> dict
               "duration_scale": results[0]["duration_scale"],
               "settings": results[0].get("settings", {})}
     chains, nominal = {}, {}
-    for result in results:
+    labels = [repr(sources[i]) if sources else f"study {i + 1}" for i in range(len(results))]
+    for i, result in enumerate(results):
         if result["duration_scale"] != merged["duration_scale"]:
-            raise ConfigError("the studies to merge have different duration scales")
+            raise ConfigError(f"the studies to merge have different duration scales: "
+                              f"{labels[0]} {merged['duration_scale']:g}, {labels[i]} "
+                              f"{result['duration_scale']:g} (their runs are not alike); "
+                              f"merge studies run with one --duration-scale")
         if result.get("settings", {}) != results[0].get("settings", {}):
             raise ConfigError(f"the studies to merge have different scenario settings: "
-                              f"{results[0].get('settings', {})} and "
-                              f"{result.get('settings', {})}")
+                              f"{labels[0]} {results[0].get('settings', {})} and {labels[i]} "
+                              f"{result.get('settings', {})}; merge studies run with the "
+                              f"same --set")
         merged["faults"].update(result["faults"])
         for key in ("scenarios", "distributors"):
             merged[key] += [x for x in result[key] if x not in merged[key]]

@@ -583,6 +583,23 @@ def test_merging_refuses_a_robustness_json_this_version_cannot_table():
             merge_results([_robustness_result(), result], ["a.json", "b.json"])
 
 
+def test_merging_studies_of_other_runs_names_the_files_and_what_to_run():
+    """'the studies to merge have different duration scales' named neither file, nor the
+    scales, nor what would merge."""
+    from qpforce.comparisons.robustness import merge_results
+
+    with pytest.raises(ConfigError, match=r"different duration scales: 'a.json' 0.1, 'b.json' "
+                                          r"0.5 \(their runs are not alike\); merge studies "
+                                          r"run with one --duration-scale$"):
+        merge_results([_robustness_result(), _robustness_result(duration_scale=0.5)],
+                      ["a.json", "b.json"])
+    with pytest.raises(ConfigError, match=r"different scenario settings: study 1 \{\} and "
+                                          r"study 2 \{'squat_amplitude_m': 0\}; merge studies "
+                                          r"run with the same --set$"):
+        merge_results([_robustness_result(),
+                       _robustness_result(settings={"squat_amplitude_m": 0})])
+
+
 def test_a_shortened_robustness_study_says_so_in_its_table_and_figure(tmp_path, monkeypatch):
     """Runs shortened by --duration-scale were told only in robustness.json; the table and
     the figure's title say it too, and the full runs' say nothing."""
