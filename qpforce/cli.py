@@ -271,6 +271,9 @@ def _parse_settings(items: list[str], flag: str = "--set",
         if "=" not in item:
             raise ConfigError(f"bad {flag} {item!r}; expected KEY=VALUE, e.g. {example}")
         key, text = item.split("=", 1)
+        if not key.strip():
+            raise ConfigError(f"bad {flag} {item!r}: no KEY before the '='; expected "
+                              f"KEY=VALUE, e.g. {example}")
         value: object = text
         if text.lower() in ("true", "false"):
             value = text.lower() == "true"

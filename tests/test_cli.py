@@ -450,6 +450,12 @@ def test_run_with_faults_and_a_varied_plant_records_them(tmp_path, capsys):
 @pytest.mark.parametrize("args, message", [
     (["--fault", "latency=3"], "unknown fault 'latency'; faults: latency_ticks"),
     (["--fault", "latency_ticks"], "expected KEY=VALUE, e.g. latency_ticks=5"),
+    # an empty KEY: "unknown fault ''", and "distributor 'pinv' has no option(s) ;"
+    (["--fault", " =3"], "bad --fault ' =3': no KEY before the '='; expected KEY=VALUE, e.g. "
+                         "latency_ticks=5"),
+    (["--distributor-option", "=1"], "bad --distributor-option '=1': no KEY before the '='"),
+    (["--set", "=0"], "bad --set '=0': no KEY before the '='; expected KEY=VALUE, e.g. "
+                      "squat_amplitude_m=0"),
     (["--fault", "torque_noise_Nm=-1"], "torque_noise_Nm must be a finite number >= 0"),
     (["--plant", "slope=5"], "unknown plant variation 'slope'"),
     (["--plant", "slope_deg=90"], "slope_deg must be within"),
