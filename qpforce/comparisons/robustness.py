@@ -368,8 +368,9 @@ def format_table(result: dict) -> str:
     (every milder one held too) and, in brackets, the CoM RMS there over the fault-free
     run's (n/a: either not finite; the walk: its mean speed there, its CoM has no fixed
     reference; "(not met)": a level held before a foot reached the ground ahead,
-    :data:`NOT_MET`, said under the table). The study's scenario settings, if any, on a line
-    before the table; that its runs were shortened, if they were, on a line after it."""
+    :data:`NOT_MET`, said under the table), and under it what the cells say
+    (:data:`LEGEND`). The study's scenario settings, if any, on a line before the table;
+    that its runs were shortened, if they were, on the last line."""
     nominal = {(n["scenario"], n["distributor"]): n for n in result["nominal"]}
     columns = [(s, d) for s in result["scenarios"] for d in result["distributors"]]
     head = "| fault (levels) | " + " | ".join(f"{s}, {d}" for s, d in columns) + " |"
@@ -404,6 +405,7 @@ def format_table(result: dict) -> str:
     settings = result.get("settings") or {}
     if settings:
         lines.insert(0, "settings: " + ", ".join(f"{k}={v}" for k, v in settings.items()) + "\n")
+    lines.append(f"\n{LEGEND}")
     if unmet:
         lines.append(f"\n{NOT_MET}")
     note = shortened(result)
@@ -411,6 +413,13 @@ def format_table(result: dict) -> str:
         lines.append(f"\n{note}: a quick look, not the full sweep's table")
     return "\n".join(lines)
 
+
+LEGEND = ("Each cell: the largest level held (no fall by the run's end) with every milder "
+          "one held too, '(all)' when the harshest held too, 'falls at L' when the mildest "
+          "fell; in brackets the CoM RMS there (its largest axis) over the fault-free run's, "
+          "or the walk's mean speed over its last 3 s; '-': the scenario does not meet the "
+          "fault")
+"""What the table's cells say, under it."""
 
 NOT_MET = ("(not met): a level held without a foot reaching the step or the friction strip "
            "(x = 0.5 m, 0.3 m) before the run ended, so it says nothing of that ground; "

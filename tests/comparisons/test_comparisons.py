@@ -616,6 +616,8 @@ def test_a_shortened_robustness_study_says_so_in_its_table_and_figure(tmp_path, 
         table = format_table(result)
         figure(result, tmp_path / "robustness.png")
         assert ("runs shortened to 0.1x their durations (duration scale 0.1)" in table) is said
+        assert "\n\nEach cell: the largest level held (no fall by the run's end) with every " \
+            "milder one held too" in table  # what the cells and their brackets are
         assert table.splitlines()[-1].startswith("runs shortened") is said
         assert ("runs shortened to 0.1x" in titles[-1]) is said
     assert "| inertia (1.2, 1.5, 2, 3 x) | 1.2 [1.0x] |" in table
