@@ -78,6 +78,23 @@ def test_bench_json(tmp_path, capsys):
     assert "median" in out and "tick / kinematics" in out
 
 
+def test_bench_says_when_it_has_no_tsid_ratio():
+    """Without TSID the bench's TSID / qpforce tick ratios (README, docs/performance.md) were
+    left out without a word; the table says they were not measured, and why."""
+    from qpforce.comparisons.bench import format_table
+
+    ratios = {"tick_over_kinematics": 2.9, "tick_over_kinematics_in_tick": 2.1,
+              "loop_over_tick": 1.7, "mujoco_step_us": 20.0, "loop_over_tick_plus_step": 1.5,
+              "distributors": {}}
+    result = {"n_problems": 1, "problems": "squat", "distributors": [], "closed_loop": [],
+              "ratios": ratios}
+    assert "  TSID tick / qpforce tick: not measured, TSID is not installed (bash " \
+           "scripts/install_tsid.sh)" in format_table(result)
+    ratios["tsid_over_qpforce"] = {"squat": 2.5, "reach": 2.6}
+    table = format_table(result)
+    assert "TSID tick / qpforce tick, squat: 2.50" in table and "not measured" not in table
+
+
 def test_bench_refuses_a_duration_shorter_than_a_tick(capsys):
     """0.1 ms of squat or of random problems is no problem at all (one per 1 ms tick): the
     bench printed nan medians; now it says what duration it needs."""

@@ -463,6 +463,9 @@ def format_table(result: dict) -> str:
                          f"{walk['loop_median_over_tick']:.2f}")
         for scenario, value in ratios.get("tsid_over_qpforce", {}).items():
             lines.append(f"  TSID tick / qpforce tick, {scenario}: {value:.2f}")
+        if "tsid_over_qpforce" not in ratios:  # said, not left out without a word
+            lines.append("  TSID tick / qpforce tick: not measured, TSID is not installed "
+                         "(bash scripts/install_tsid.sh)")
         if "ratios_per_round" in result:
             lines.append(f"  (medians over {len(result['ratios_per_round'])} rounds)")
     return "\n".join(lines)
