@@ -291,6 +291,9 @@ def run(grid: Grid, out_dir: str | Path, jobs: int = 1, engine: str = "local",
         bar.update(1)
         if progress:
             state = row["status"] if row["status"] == "ok" else f"ERROR {row['error']}"
+            if row["status"] == "ok" and row.get("fell"):  # ran to its end, and fell
+                cause = row.get("fall_cause")
+                state += ", fell" + (f" ({cause})" if cause else "")
             varied = f" {_given(cell)['settings']}" if grid.variants else ""
             bar.write(f"  {cell.scenario}/{cell.distributor} seed {cell.seed}{varied}: {state} "
                       f"({time.perf_counter() - start:.0f} s)", file=sys.stderr)

@@ -943,3 +943,18 @@ def test_a_walk_that_ends_before_the_ground_ahead_is_marked_not_met(tmp_path):
     assert "not met" not in format_table(result)
     del chain["cells"][0]["met"]  # a robustness.json written before cells recorded it
     assert "not met" not in format_table(result)
+
+
+def test_a_serial_sweep_says_which_cells_fell(tmp_path, capsys):
+    """A cell that ran to its end and fell was reported 'ok', as one that stood; its line
+    says it fell, and why."""
+    from qpforce.sim.plant import Push
+
+    grid = Grid(("squat",), ("pinv",), duration_s=1.0,
+                pushes=(None, Push.parse("0.1:3000,0,0:0.2")))
+    results = run(grid, tmp_path / "sweep", progress=True)
+    err = capsys.readouterr().err
+    fell = [row for row in results.rows if row["fell"]]
+    assert len(fell) == 1
+    assert f"squat/pinv seed 0: ok, fell ({fell[0]['fall_cause']})" in err
+    assert "squat/pinv seed 0: ok (" in err  # the unpushed cell stood
