@@ -125,9 +125,20 @@ def check_distributors(what: str, names, options: dict | None = None,
 
     check_sequence(what, names, "distributor names", "('pinv',) or ('pinv', "
                    "'qp-pyramid/daqp')", lambda name: isinstance(name, str))
+    from .errors import InvalidOptionError
+
     for name in names:
-        if name not in baselines:
+        if name in baselines:
+            continue
+        try:
             solvers.make(name, **(options or {}))
+        except InvalidOptionError as exc:
+            others = [n for n in names if n != name and n not in baselines]
+            if not options or not others or "has no option" not in str(exc):
+                raise
+            raise InvalidOptionError(  # compare --distributor-option with pinv among the QPs
+                f"{exc}; the options ({', '.join(options)}) go to every one of {what}: run "
+                f"{name} without them, in a run of its own") from None
 
 
 def refuse_repeats(what: str, values: tuple, note: str = "") -> None:

@@ -867,6 +867,14 @@ def test_a_grid_gives_every_cell_its_settings_and_distributor_options(tmp_path):
         Grid(("squat", "driven-walk"), ("pinv",), settings={"swc.placement": "capture-point"})
     with pytest.raises(InvalidOptionError, match="distributor 'pinv' has no option"):
         Grid(("squat",), ("pinv",), distributor_options={"faces": 8})
+    # beside distributors that take it (the help's moment_scale_m=0.8 with the default ones)
+    with pytest.raises(InvalidOptionError, match=r"distributor 'pinv' has no option\(s\) "
+                                                 r"moment_scale_m; .*; the options "
+                                                 r"\(moment_scale_m\) go to every one of the "
+                                                 r"grid's distributors: run pinv without "
+                                                 r"them, in a run of its own$"):
+        Grid(("squat",), ("qp-unilateral/daqp", "pinv"),
+             distributor_options={"moment_scale_m": 0.8})
     with pytest.raises(ConfigError, match="the TSID baseline is a controller without options"):
         Grid(("squat",), ("tsid",), distributor_options={"faces": 8})
 
