@@ -248,7 +248,8 @@ def run_study(study: RobustnessStudy, progress: bool = True) -> dict:
     pairs = [(s, d) for s in study.scenarios for d in study.distributors]
     chains = [(study, f, s, d) for f in study.faults for s, d in pairs
               if applies(f, s)]
-    bar = progress_bar(len(pairs) + len(chains), "robustness", "chains", enabled=progress)
+    bar = progress_bar(len(pairs) + len(chains), "robustness", "fault-free runs and chains",
+                       enabled=progress)
     nominal = map_in_processes(_nominal, [(study, s, d) for s, d in pairs], study.jobs, bar)
     results = map_in_processes(_chain, chains, study.jobs, bar)
     bar.close()

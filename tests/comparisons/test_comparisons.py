@@ -966,3 +966,18 @@ def test_a_serial_sweep_says_which_cells_fell(tmp_path, capsys):
     assert len(fell) == 1
     assert f"squat/pinv seed 0: ok, fell ({fell[0]['fall_cause']})" in err
     assert "squat/pinv seed 0: ok (" in err  # the unpushed cell stood
+
+
+def test_a_robustness_study_s_progress_counts_its_fault_free_runs_too(monkeypatch, capsys):
+    """One fault-free run and one chain showed as '1/2 chains' after the fault-free run."""
+    from qpforce.comparisons import robustness
+
+    def run_none(fn, items, jobs, bar):  # the runs' progress, without the runs
+        bar.update(len(items))
+        return [{} for _ in items]
+
+    monkeypatch.setattr(robustness, "map_in_processes", run_none)
+    study = robustness.RobustnessStudy(faults=("inertia",), scenarios=("squat",),
+                                       distributors=("pinv",), duration_scale=0.1)
+    robustness.run_study(study, progress=True)
+    assert "2/2 fault-free runs and chains" in capsys.readouterr().err
