@@ -26,7 +26,7 @@ from ..paths import atomic_write_text
 from ..scenarios import make_scenario
 from ..sim.loop import simulate
 from ..sim.plant import CONTROL_TICK_S, MujocoPlant, Push
-from ..solvers.interface import Distributor, DistributorBase
+from ..solvers.interface import Distributor, DistributorBase, zmp_truncation_of
 from ..solvers.problem import ContactProblem, DistributionStatus
 from .runner import processor_name
 
@@ -43,6 +43,7 @@ class _Recorder(DistributorBase):
         self.name = inner.name
         self.needs_torque_map = inner.needs_torque_map
         self.admissible_zmp_region = inner.admissible_zmp_region
+        self.zmp_truncation = zmp_truncation_of(inner)
         self.problems: list[ContactProblem] = []
 
     def distribute(self, problem):

@@ -27,7 +27,7 @@ from ..checks import is_real
 from ..errors import ConfigError, InvalidOptionError, InvalidProblemError, QPForceError
 from ..robots.spec import RobotModel
 from ..solvers.formulation import FormulationOptions
-from ..solvers.interface import Distributor, require_distributor
+from ..solvers.interface import Distributor, require_distributor, zmp_truncation_of
 from ..solvers.kernels import all_finite
 from ..solvers.kernels import warm_up as warm_up_kernels
 from ..solvers.problem import ContactProblem, Distribution, DistributionStatus, contact_plane
@@ -486,6 +486,9 @@ class BalanceController:
                                           c.transition_s)
         self.fallback = FailureFallback(self._mu, c.min_point_normal_force_N, c.fallback_ticks)
         self._distributor_warned = False  # a user's distributor's unusable answer: said once
+        # the distributor fits the GAF's wrench itself (``zmp_truncation`` "fit") instead of
+        # being given the one the ZMP's truncation leaves (footnote 2, "paper")
+        self._fits_asked_wrench = zmp_truncation_of(distributor) == "fit"
         self.nonfinite_torques = 0
         self._warned_nonfinite_state = False
         self.wrench_relaxations = 0
@@ -853,6 +856,7 @@ class BalanceController:
         # the CoM on the contact plane or within MIN_LEVER_ARM_M of it (a robot down on its
         # supports): no F_xy within friction moves the ZMP, the ZMP is projected with F kept
         # (its moment the one through that ZMP), never inf or many times F_z
+        asked = force if self._fits_asked_wrench else None
         zmp, force, truncated = truncate_to_support(kin.com, force, moment, polygon, ground,
                                                     keep_force_on_plane=True)
         if shared != groups:
@@ -862,17 +866,19 @@ class BalanceController:
         # the ZMP is in the shrunk polygon, inside ``hull`` when both come from one set
         distribution = self._distribute(groups, points, force, moment, zmp, hull, torque_terms,
                                         ground_height_m=ground, coplanar=coplanar,
-                                        zmp_inside_support=shared is groups)
+                                        zmp_inside_support=shared is groups,
+                                        asked_force=asked)
         forces = distribution.forces_in_world
         if previous is not None:
             active, forces, distribution = self._blend(
                 previous, active, forces, distribution, force, moment, zmp, schedule.fraction,
-                state, tau_a)
+                state, tau_a, asked)
         return active, forces, distribution, zmp, truncated
 
     def _blend(self, previous: tuple[str, ...], active: np.ndarray, forces: np.ndarray,
                distribution: Distribution, force: np.ndarray, moment: np.ndarray,
-               zmp: np.ndarray, fraction: float, state: RobotState, tau_a: np.ndarray):
+               zmp: np.ndarray, fraction: float, state: RobotState, tau_a: np.ndarray,
+               asked_force: np.ndarray | None = None):
         """(1 - s) * distribution on the previous set + s * the new one, per site."""
         prev_active = self.active_sites(previous)
         prev_points = self.kin.site_positions[prev_active]
@@ -883,7 +889,7 @@ class BalanceController:
         # single exchange) it lies in the new set's polygon: the old set gets its own nearest
         prev = self._distribute(previous, prev_points, force, moment, prev_hull.project(zmp),
                                 prev_hull, torque_terms, remember=False,
-                                zmp_inside_support=True)
+                                zmp_inside_support=True, asked_force=asked_force)
         union, new_rows, old_rows = self._union(prev_active, active)
         blended = np.zeros((len(union), 3))
         blended[new_rows] += fraction * forces
@@ -953,18 +959,30 @@ class BalanceController:
                     moment: np.ndarray, zmp: np.ndarray, hull: SupportPolygon,
                     torque_terms: tuple | None = None, remember: bool = True,
                     ground_height_m: float | None = None, coplanar: bool | None = None,
-                    zmp_inside_support: bool = False) -> Distribution:
+                    zmp_inside_support: bool = False,
+                    asked_force: np.ndarray | None = None) -> Distribution:
+        """The distributor's forces for the truncated request (``force``, the ``zmp`` in
+        ``hull``, ``moment``'s yaw bounded by the sole's torsion), or, with ``asked_force``
+        (a distributor whose ``zmp_truncation`` is "fit"), for the wrench as the GAF asked
+        it: ``asked_force`` and ``moment`` about the CoM, the same bounded yaw; a failure's
+        fallback is the truncated request's either way."""
         yaw = bound_yaw_moment(moment[2], points, zmp, force[2], self._mu,
                                self.config.yaw_torsion_fraction)
+        normals = self.contact_normals(groups)
         problem = ContactProblem.unchecked(
             points, self.kin.com, force, np.array([0.0, 0.0, yaw]), zmp,
             self._mu, self.config.min_point_normal_force_N, support=hull,
-            torque_terms=torque_terms, normals_in_world=self.contact_normals(groups),
+            torque_terms=torque_terms, normals_in_world=normals,
             ground_height_m=ground_height_m, zmp_inside_support=zmp_inside_support,
             coplanar=coplanar)
+        asked = problem if asked_force is None else ContactProblem.unchecked(
+            points, self.kin.com, asked_force, np.array([moment[0], moment[1], yaw]), None,
+            self._mu, self.config.min_point_normal_force_N, support=hull,
+            torque_terms=torque_terms, normals_in_world=normals,
+            ground_height_m=ground_height_m, coplanar=coplanar)
         start = time.perf_counter()
         try:
-            result = self.distributor.distribute(problem)
+            result = self.distributor.distribute(asked)
         except (QPForceError, np.linalg.LinAlgError):  # refused, or a factorization failed
             return self._fall_back(groups, problem, force, moment)
         except Exception as exc:  # noqa: BLE001 - a distributor's bug: counted, said once

@@ -51,6 +51,24 @@ def require_distributor(distributor, what: str) -> None:
                              f"distribute(problem) -> Distribution)")
 
 
+ZMP_TRUNCATIONS = ("paper", "fit")
+"""What a distributor is given (its ``zmp_truncation``): ``paper``, the wrench the ZMP's
+truncation leaves (footnote 2: the desired ZMP projected onto the support, F_z and the moment
+about the CoM kept, F_xy through that ZMP); ``fit``, the wrench the GAF asks, which a QP
+then fits within its constraints, trading moment against force by its ``moment_scale_m``."""
+
+
+def zmp_truncation_of(distributor) -> str:
+    """The distributor's ``zmp_truncation`` (:data:`ZMP_TRUNCATIONS`); "paper" for one
+    without it; a ``ConfigError`` for any other value."""
+    value = getattr(distributor, "zmp_truncation", "paper")
+    if not isinstance(value, str) or value not in ZMP_TRUNCATIONS:
+        raise ConfigError(f"distributor {getattr(distributor, 'name', distributor)!r} has "
+                          f"zmp_truncation {value!r}; it must be one of "
+                          f"{', '.join(ZMP_TRUNCATIONS)}")
+    return value
+
+
 class Distributor(Protocol):
     """``distribute(problem) -> Distribution``, a ``name``, and two declared options:
 
@@ -58,6 +76,9 @@ class Distributor(Protocol):
       affine map and limits), e.g. for a QP with torque limits;
     - ``admissible_zmp_region(points, support)``: the part of the (shrunk) support polygon
       where the distributor's answer is admissible; the desired ZMP is truncated to it.
+
+    Optional: ``zmp_truncation`` (:data:`ZMP_TRUNCATIONS`; "paper" if absent), whether the
+    controller gives the distributor the truncated wrench or the one the GAF asks.
     """
 
     name: str
@@ -74,6 +95,7 @@ class DistributorBase:
 
     name = "distributor"
     needs_torque_map = False
+    zmp_truncation = "paper"
 
     def admissible_zmp_region(self, points_in_world: np.ndarray,
                               support: SupportPolygon) -> SupportPolygon:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 
 import numpy as np
 
@@ -19,7 +20,7 @@ from .formulation import (
     to_local,
     to_world,
 )
-from .interface import DistributorBase, flag_option, require_problem
+from .interface import ZMP_TRUNCATIONS, DistributorBase, flag_option, require_problem
 from .kernels import all_finite, max_violation, wrench_errors
 from .problem import ContactProblem, Distribution, DistributionStatus, wrench_gave_way
 
@@ -55,6 +56,27 @@ def enforce_constraints(forces: np.ndarray, opts: FormulationOptions, mu: float,
     return out
 
 
+def _checked_truncation(value, kind: str, options: FormulationOptions) -> str:
+    """``zmp_truncation`` checked: one of :data:`ZMP_TRUNCATIONS`; "fit" refused with
+    ``hard_wrench`` (the GAF's wrench exactly: infeasible whenever its ZMP leaves the
+    support) and warned of for qp-unilateral (nothing bounds the horizontal force it fits:
+    of the driven walk's 96-push grid it survived 8, qp-pyramid 83; docs/walking.md)."""
+    if not isinstance(value, str) or value not in ZMP_TRUNCATIONS:
+        raise InvalidOptionError(f"zmp_truncation must be one of {', '.join(ZMP_TRUNCATIONS)} "
+                                 f"(paper: the truncated wrench of footnote 2; fit: the "
+                                 f"wrench as the GAF asks it, fitted), got {value!r}")
+    if value == "fit" and options.hard_wrench:
+        raise InvalidOptionError("zmp_truncation='fit' with hard_wrench=True asks the GAF's "
+                                 "wrench exactly, which no forces in the support give once its "
+                                 "ZMP leaves the support: give one of them")
+    if value == "fit" and kind == "unilateral":
+        warnings.warn("zmp_truncation='fit' with qp-unilateral: its normal bounds alone do "
+                      "not bound the horizontal force the fit takes from the GAF, and the feet "
+                      "slip (pushed walks fall); qp-pyramid or socp-cone bound it by friction",
+                      stacklevel=4)
+    return value
+
+
 class QPDistributor(DistributorBase):
     """A convex distributor: a formulation solved by a backend, checked by residuals.
 
@@ -68,6 +90,10 @@ class QPDistributor(DistributorBase):
     limit: osqp, clarabel and qpsolvers' osqp and clarabel; DAQP, ProxQP and casadi's are
     bounded by ``max_iter`` alone), ``eps_abs`` (the backends' absolute tolerance on the
     forces over |F|),
+    ``zmp_truncation`` ("paper" or "fit", :data:`~qpforce.solvers.interface.ZMP_TRUNCATIONS`:
+    in a control loop, be given the wrench the ZMP's truncation leaves, or the GAF's wrench
+    itself, which the fit then trades against the constraints by ``moment_scale_m``; "fit"
+    needs the friction constraints, qp-pyramid or socp-cone, and excludes ``hard_wrench``),
     ``accept_tolerance`` (largest constraint violation, relative to |F|, still accepted and
     cleaned up; beyond it the solve is FAILED), ``warm_start``, ``wrench_tolerance`` (a
     solution whose net force misses the request by more than this fraction of |F|, or its
@@ -83,7 +109,7 @@ class QPDistributor(DistributorBase):
                  max_iter: int = 500,
                  time_limit_s: float = 0.005, eps_abs: float = 1e-9,
                  accept_tolerance: float = 1e-4, warm_start: bool = True,
-                 wrench_tolerance: float = 1e-3):
+                 wrench_tolerance: float = 1e-3, zmp_truncation: str = "paper"):
         cones = kind == "cone"
         if solver is None:  # only None: an empty name is refused, not read as the default
             solver = "clarabel" if cones else DEFAULT_QP_SOLVER
@@ -107,6 +133,7 @@ class QPDistributor(DistributorBase):
                                           flag_option(torque_limits, "torque_limits"),
                                           flag_option(hard_wrench, "hard_wrench"),
                                           wrench_weight, moment_scale_m, mu, min_normal_force_N)
+        self.zmp_truncation = _checked_truncation(zmp_truncation, kind, self.options)
         self.settings = SolverSettings(int(max_iter), float(time_limit_s), float(eps_abs),
                                        flag_option(warm_start, "warm_start"))
         self.backend = make_backend(solver, self.settings, cones=cones)

@@ -304,3 +304,71 @@ def test_a_zmp_margin_a_sole_has_no_room_for_is_warned_once_when_built(model1):
                           r"a margin below 0.05 m") as record:
             BalanceController(model1, solvers.make("pinv"), ControllerConfig(zmp_margin_m=margin))
         assert len(record) == 1
+
+
+class _Recording:
+    """A distributor that keeps the problems it is given and answers with ``inner``'s."""
+
+    def __init__(self, inner):
+        self.inner, self.problems = inner, []
+        self.name, self.needs_torque_map = inner.name, inner.needs_torque_map
+        self.admissible_zmp_region = inner.admissible_zmp_region
+        self.zmp_truncation = inner.zmp_truncation
+
+    def distribute(self, problem):
+        self.problems.append(problem)
+        return self.inner.distribute(problem)
+
+
+def test_a_fit_distributor_is_given_the_asked_wrench_and_trades_it_within_friction(model1):
+    """Standing on both soles with the pelvis asked to pitch 0.4 rad (the base attitude PD's
+    160 N m about the CoM), the desired ZMP lies 0.22 m behind the CoM, beyond the heels. With ``zmp_truncation="paper"`` the QP is given the truncated
+    wrench (its ZMP inside the support); with ``"fit"`` the GAF's own force and moment about
+    the CoM, and its forces then stay unilateral and within the pyramid, their CoP inside the
+    support, and their wrench misses the asked one by less, in the QP's weighted norm
+    (|dF|^2 + |dM|^2 / l^2), than the paper's truncated wrench does: that one is among the
+    fit's candidates (its forces within friction here)."""
+    from qpforce.solvers.pinv import wrench_matrix
+    from qpforce.solvers.support import SupportPolygon
+
+    q = standing_configuration(model1)
+    state = RobotState(q, np.zeros(model1.nv), 0.0)
+    lean = pin.rpy.rpyToMatrix(0.0, 0.4, 0.0)
+    answers = {}
+    for truncation in ("paper", "fit"):
+        dist = _Recording(solvers.make("qp-pyramid/daqp", moment_scale_m=0.67,
+                                       zmp_truncation=truncation))
+        ctrl = BalanceController(model1, dist)
+        ctrl.compute(state, BalanceReference(com_position=np.zeros(3)))  # kinematics first
+        com = ctrl.kin.com.copy()
+        ctrl.compute(state, BalanceReference(com_position=com, base_rotation=lean))
+        problem, out = dist.problems[-1], ctrl.output
+        points = problem.points_in_world
+        support = SupportPolygon.from_points(points)
+        asked_zmp = problem.zmp if truncation == "fit" else out.zmp_desired
+        answers[truncation] = (problem, out, points, support)
+        if truncation == "paper":
+            assert out.zmp_truncated and support.contains(problem.zmp)
+            np.testing.assert_allclose(problem.force_in_world[2], out.force_desired_in_world[2])
+            continue
+        np.testing.assert_allclose(problem.force_in_world, out.force_desired_in_world)
+        np.testing.assert_allclose(problem.moment[:2], out.moment_desired_about_com[:2])
+        assert not support.contains(asked_zmp)  # the GAF's ZMP: beyond the heels
+    problem, out, points, support = answers["fit"]
+    forces = out.forces_in_world
+    assert forces[:, 2].min() >= -1e-9
+    mu_4 = 1.0 * np.cos(np.pi / 4)  # the inner pyramid's faces
+    assert np.all(np.abs(forces[:, :2]) <= mu_4 * forces[:, 2:3] + 1e-6)
+    g = wrench_matrix(points, problem.com_in_world)
+    wrench = g @ forces.reshape(-1)
+    h = problem.com_in_world[2] - points[:, 2].mean()
+    cop = problem.com_in_world[:2] + np.array(
+        [-(h * wrench[0] + wrench[4]), -(h * wrench[1] - wrench[3])]) / wrench[2]
+    assert support.contains(cop)
+    asked = np.concatenate([problem.force_in_world, problem.moment])
+    weights = np.array([1, 1, 1, 1 / 0.67**2, 1 / 0.67**2, 1 / 0.67**2])
+    paper_problem, paper_out = answers["paper"][0], answers["paper"][1]
+    paper_wrench = g @ paper_out.forces_in_world.reshape(-1)
+    fit_error = float(weights @ (wrench - asked) ** 2)
+    paper_error = float(weights @ (paper_wrench - asked) ** 2)
+    assert fit_error < 0.9 * paper_error, (fit_error, paper_error)

@@ -9,6 +9,7 @@ from qpforce.control.balance import BalanceController, ControllerConfig
 from qpforce.control.swc import SWCConfig, SymmetricWalkingController
 from qpforce.errors import ConfigError
 from qpforce.scenarios import make_scenario
+from qpforce.sim.plant import Push
 from qpforce.sim.variations import PlantVariation
 
 
@@ -744,3 +745,25 @@ def test_a_sensors_nan_in_the_walk_costs_three_ticks_of_damping_not_the_speed_lo
     clean, hit = walk(()), walk((2000, 2001, 2002))
     assert not hit["fell"] and hit["nonfinite_torques"] == 3 and clean["nonfinite_torques"] == 0
     assert abs(hit["mean_speed_mps"] - clean["mean_speed_mps"]) < 0.05
+
+
+def test_realistic_driven_walk_fitting_the_asked_wrench_catches_1500_n_from_behind(model1):
+    """The realistic plant, the capture-point law, qp-pyramid/daqp given the GAF's wrench
+    (``zmp_truncation="fit"``, moment against force weighed by the CoM height): 1500 N from
+    behind at 5.3 s is caught (given the paper's truncated wrench, with the same weighting,
+    that run falls at 6.75 s, and at 7.17 s after the same push at 5.0 s), the feet
+    never crossed, every commanded corner force unilateral and inside the inner friction
+    pyramid, the feet leaving the floor only in steps."""
+    scenario = make_scenario("driven-walk", pushes=None, **{"swc.placement": "capture-point"})
+    distributor = solvers.make("qp-pyramid/daqp", moment_scale_m=0.67, zmp_truncation="fit")
+    log = simulate(model1, scenario, distributor, 8.3,
+                   pushes=[Push(5.3, np.array([1500.0, 0.0, 0.0]), 0.1)])
+    m = compute_metrics(log)
+    assert [p["force_N"][0] for p in m["pushes"]][-1] == 1500.0
+    assert not m["fell"], m["fall_time_s"]
+    assert m["leg_crossing_m"] == 0.0
+    assert m["steps"] >= 12
+    forces = log["site_forces_commanded"]
+    assert forces[:, :, 2].min() >= -1e-6
+    tangential = np.abs(forces[:, :, :2]).max(axis=2)
+    assert np.all(tangential <= np.cos(np.pi / 4) * forces[:, :, 2] + 1e-3)

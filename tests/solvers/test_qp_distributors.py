@@ -470,3 +470,37 @@ def test_a_failed_solve_falls_back_within_the_distributors_own_friction(
     local = _local(problem, result.forces_in_world)
     _check_constraints(problem, local, kind, faces)
     assert not np.allclose(result.forces_in_world, reference_forces(problem))  # moved in
+
+
+def test_zmp_truncation_is_an_option_of_the_qps_checked_when_made():
+    """What the control loop gives a QP: the truncated wrench ("paper", the default, and
+    what a distributor without the member gets) or the GAF's ("fit"); another name, "fit"
+    with ``hard_wrench`` (the untruncated wrench exactly, infeasible once its ZMP leaves the
+    support) are typed errors, "fit" with qp-unilateral (nothing bounds the horizontal force)
+    a warning."""
+    import warnings
+
+    from qpforce.errors import ConfigError
+    from qpforce.solvers.interface import DistributorBase, zmp_truncation_of
+
+    assert solvers.make("qp-pyramid/daqp").zmp_truncation == "paper"
+    assert zmp_truncation_of(solvers.make("pinv")) == "paper"
+    assert zmp_truncation_of(object()) == "paper"
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        fit = solvers.make("qp-pyramid/daqp", zmp_truncation="fit")
+        assert zmp_truncation_of(fit) == "fit"
+        assert solvers.make("socp-cone/clarabel", zmp_truncation="fit").zmp_truncation == "fit"
+    for bad in ("none", "Fit", None, 1):
+        with pytest.raises(InvalidOptionError, match="zmp_truncation must be one of paper, fit"):
+            solvers.make("qp-pyramid/daqp", zmp_truncation=bad)
+    with pytest.raises(InvalidOptionError, match="hard_wrench=True asks the GAF's wrench"):
+        solvers.make("qp-pyramid/daqp", zmp_truncation="fit", hard_wrench=True)
+    with pytest.warns(UserWarning, match="qp-unilateral: its normal bounds alone"):
+        solvers.make("qp-unilateral/daqp", zmp_truncation="fit")
+
+    class Odd(DistributorBase):
+        zmp_truncation = "sometimes"
+
+    with pytest.raises(ConfigError, match="zmp_truncation 'sometimes'; it must be one of"):
+        zmp_truncation_of(Odd())
