@@ -322,8 +322,8 @@ class _Recording:
 
 def test_a_fit_distributor_is_given_the_asked_wrench_and_trades_it_within_friction(model1):
     """Standing on both soles with the pelvis asked to pitch 0.4 rad (the base attitude PD's
-    160 N m about the CoM), the desired ZMP lies 0.22 m behind the CoM, beyond the heels. With ``zmp_truncation="paper"`` the QP is given the truncated
-    wrench (its ZMP inside the support); with ``"fit"`` the GAF's own force and moment about
+    160 N m about the CoM), the desired ZMP lies 0.22 m behind the CoM, beyond the heels.
+    With ``zmp_truncation="paper"`` the QP is given the truncated wrench (its ZMP inside the support); with ``"fit"`` the GAF's own force and moment about
     the CoM, and its forces then stay unilateral and within the pyramid, their CoP inside the
     support, and their wrench misses the asked one by less, in the QP's weighted norm
     (|dF|^2 + |dM|^2 / l^2), than the paper's truncated wrench does: that one is among the
@@ -367,8 +367,7 @@ def test_a_fit_distributor_is_given_the_asked_wrench_and_trades_it_within_fricti
     assert support.contains(cop)
     asked = np.concatenate([problem.force_in_world, problem.moment])
     weights = np.array([1, 1, 1, 1 / 0.67**2, 1 / 0.67**2, 1 / 0.67**2])
-    paper_problem, paper_out = answers["paper"][0], answers["paper"][1]
-    paper_wrench = g @ paper_out.forces_in_world.reshape(-1)
+    paper_wrench = g @ answers["paper"][1].forces_in_world.reshape(-1)
     fit_error = float(weights @ (wrench - asked) ** 2)
     paper_error = float(weights @ (paper_wrench - asked) ** 2)
     assert fit_error < 0.9 * paper_error, (fit_error, paper_error)
