@@ -325,9 +325,10 @@ def test_a_fit_distributor_is_given_the_asked_wrench_and_trades_it_within_fricti
     160 N m about the CoM), the desired ZMP lies 0.22 m behind the CoM, beyond the heels.
     With ``zmp_truncation="paper"`` the QP is given the truncated wrench (its ZMP inside the
     support); with ``"fit"`` the GAF's own force and moment about the CoM, and its forces
-    then stay unilateral and within the pyramid, their CoP inside the support, and their wrench misses the asked one by less, in the QP's weighted norm
-    (|dF|^2 + |dM|^2 / l^2), than the paper's truncated wrench does: that one is among the
-    fit's candidates (its forces within friction here)."""
+    then stay unilateral and within the pyramid, their CoP inside the support, and their
+    wrench misses the asked one by less, in the QP's weighted norm (|dF|^2 + |dM|^2 / l^2),
+    than the paper's truncated wrench does: that one is among the fit's candidates (its
+    forces within friction here)."""
     from qpforce.solvers.pinv import wrench_matrix
     from qpforce.solvers.support import SupportPolygon
 
