@@ -60,7 +60,8 @@ def _checked_truncation(value, kind: str, options: FormulationOptions) -> str:
     """``zmp_truncation`` checked: one of :data:`ZMP_TRUNCATIONS`; "fit" refused with
     ``hard_wrench`` (the GAF's wrench exactly: infeasible whenever its ZMP leaves the
     support) and warned of for qp-unilateral (nothing bounds the horizontal force it fits:
-    of the driven walk's 96-push grid it survived 8, qp-pyramid 83; docs/walking.md)."""
+    of the driven walk's 96-push grid it survived 8 at l = 0.67 m, qp-pyramid 80;
+    docs/walking.md)."""
     if not isinstance(value, str) or value not in ZMP_TRUNCATIONS:
         raise InvalidOptionError(f"zmp_truncation must be one of {', '.join(ZMP_TRUNCATIONS)} "
                                  f"(paper: the truncated wrench of footnote 2; fit: the "
