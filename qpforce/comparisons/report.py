@@ -372,7 +372,7 @@ def _series_figure(scenario: str, logs: list[tuple[str, dict, str]]):
     (runs of other settings, ``compare --vary``, follow other references)."""
     fig, axes = plt.subplots(1, 2, figsize=(11, 3.8))
     reach = bool(logs) and bool(np.isfinite(logs[0][1]["floating_reference"]).any())
-    panels: tuple[list, list] = ([], [])  # per panel: its distinct references (name, t, ref)
+    panels: tuple[list, list] = ([], [])  # per panel: distinct references (setting, run, t, ref)
     for index, (name, log, varied) in enumerate(logs):
         t, style = log["t"], distinguishable(index)
         if reach:
@@ -385,17 +385,22 @@ def _series_figure(scenario: str, logs: list[tuple[str, dict, str]]):
         for ax, run, ref, drawn in zip(axes, runs, refs, panels, strict=True):
             ax.plot(t, run, label=name, **style)
             if not any(np.array_equal(t, t0) and np.array_equal(ref, r0, equal_nan=True)
-                       for _, t0, r0 in drawn):
-                drawn.append((varied or name, t, ref))
+                       for _, _, t0, r0 in drawn):
+                drawn.append((varied, name, t, ref))
     labels = ("swing foot x [m]", "CoM y [m]") if reach else ("CoM z [m]", "CoM x [m]")
     for ax, label, drawn in zip(axes, labels, panels, strict=True):
-        for index, (name, t, ref) in enumerate(drawn):
+        # each reference named by its setting, or by its run where the runs of one setting
+        # follow references of their own (a swing foot's follows its own foot)
+        settings = [varied for varied, _, _, _ in drawn]
+        for index, (varied, run, t, ref) in enumerate(drawn):
+            name = varied if varied and settings.count(varied) == 1 else run
             ax.plot(t, ref, "k", lw=0.6, ls=distinguishable(index)["ls"],
                     label="reference" if len(drawn) == 1 else f"reference ({name})")
         ax.set_ylabel(label)
         ax.set_xlabel("time [s]")
-        long = any(len(text) > 24 for text in ax.get_legend_handles_labels()[1])
-        legend(ax, ncol=2 if long else 3)
+        longest = max((len(text) for text in ax.get_legend_handles_labels()[1]), default=0)
+        # columns that fit above half the figure's width (about 70 characters at 7 pt)
+        legend(ax, ncol=3 if longest <= 20 else 2 if longest <= 32 else 1)
     fig.suptitle(f"{scenario}: time series, seed 0")
     fig.tight_layout()
     return fig

@@ -5,6 +5,8 @@ robot as their settings say."""
 import csv
 import json
 
+import matplotlib.pyplot as plt
+import numpy as np
 import pytest
 
 from qpforce.cli import _parse_variants, main
@@ -151,6 +153,40 @@ def test_the_variants_of_a_squat_run_as_their_settings_say_and_the_report_names_
     assert height == [f"pinv {AMPLITUDE}=0", f"pinv {AMPLITUDE}=0.03",
                       f"reference ({AMPLITUDE}=0)", f"reference ({AMPLITUDE}=0.03)"]
     assert forward[-1] == "reference"  # one forward reference for both
+
+
+def _walk_log(t, offset_m: float) -> dict:
+    """A walk's log as the series figure reads it: a swing foot (group 0) tracking a
+    reference of its own, ``offset_m`` from the others', and one shared CoM reference."""
+    swing = np.full((len(t), 2, 3), np.nan)
+    swing[:, 0, 0] = 0.4 * t + offset_m
+    com = np.zeros((len(t), 3))
+    com[:, 1] = -0.02 * t
+    return {"t": t, "floating_reference": swing, "floating_position": swing + 0.005,
+            "com": com, "com_ref": np.zeros((len(t), 3))}
+
+
+def test_the_series_figure_names_each_reference_once_and_keeps_long_legends_inside():
+    """Two distributors x two ``--vary`` values of a walk: each run's swing foot follows a
+    reference of its own, so the four references are named by their runs (two were named
+    by the setting alone, twice the same label); the CoM's one shared reference is
+    "reference"; and the legends of such long labels stay inside the figure (two columns
+    of them ran past its right edge)."""
+    t = np.linspace(0.0, 3.0, 301)
+    runs = [(f"{d} swc.placement={v}", v) for d in ("pinv", "qp-pyramid/daqp")
+            for v in ("mirror", "capture-point")]
+    logs = [(name, _walk_log(t, 0.01 * i), f"swc.placement={v}")
+            for i, (name, v) in enumerate(runs)]
+    fig = _series_figure("driven-walk", logs)
+    swing, com = (ax.get_legend_handles_labels()[1] for ax in fig.axes)
+    assert swing == [name for name, _ in runs] + [f"reference ({name})" for name, _ in runs]
+    assert com == [name for name, _ in runs] + ["reference"]
+    fig.canvas.draw()
+    width, height = fig.canvas.get_width_height()
+    for ax in fig.axes:
+        box = ax.get_legend().get_window_extent()
+        assert 0.0 <= box.x0 and box.x1 <= width and 0.0 <= box.y0 and box.y1 <= height
+    plt.close(fig)
 
 
 def test_the_figures_name_the_friction_and_push_cells_differ_in(tmp_path):
