@@ -185,7 +185,7 @@ def test_the_series_figure_names_each_reference_once_and_keeps_long_legends_insi
     width, height = fig.canvas.get_width_height()
     for ax in fig.axes:
         box = ax.get_legend().get_window_extent()
-        assert 0.0 <= box.x0 and box.x1 <= width and 0.0 <= box.y0 and box.y1 <= height
+        assert box.x0 >= 0.0 and box.x1 <= width and box.y0 >= 0.0 and box.y1 <= height
     plt.close(fig)
 
 
